@@ -1,0 +1,18 @@
+"""The paper's mathematics, pure numpy (no bpy): importable anywhere.
+
+- ``quat``: quaternion algebra in exponential notation (section 2, eq. 1-7)
+- ``belt``: the belt's geodesic, frame, spine and ruled surface (section 4.2, eq. 13-14)
+- ``demonstrator``: the regulated demonstrator (sections 4.1, 4.3, 5.1, eq. 12, 16-18)
+- ``deformations``: the belt trick and the unfurling of the hollow ball (section 3, eq. 8-11)
+- ``paths``: quaternion paths on the S^2 slice of S^3 (figures 4, 6, 7)
+"""
+
+from . import quat
+from .belt import belt_vertices
+from .demonstrator import Demonstrator, State, parse_program
+from .deformations import belt_trick_deformation, unfurling_deformation
+
+__all__ = [
+    "quat", "belt_vertices", "Demonstrator", "State", "parse_program",
+    "belt_trick_deformation", "unfurling_deformation",
+]

@@ -1,0 +1,175 @@
+"""The belt of the quaternion demonstrator (section 4.2, eq. 13-14, figures 7-8).
+
+A belt state is a pure quaternion w, the exponential coordinates of the geodesic from 1 to
+the tag's quaternion q = e^w, with |w| <= pi. Along the belt, s in [0, 1]:
+
+* the geodesic gamma(s) = e^{s w} (eq. 13), a rotation by s*Theta about u, where
+  Theta = 2|w| and u = w/|w|;
+* the frame t(s), b(s), n(s) = R(gamma(s)) applied to t0 = k, b0 = i, n0 = j (figure 8);
+* the spine x(s) = x0 + integral_0^s t(sigma) dsigma (eq. 14), x0 = 0;
+* the ruled surface x(s) +- rho b(s).
+
+The spine integral has a closed form. By Rodrigues' formula
+R(gamma(sigma)) v = cos(sigma Theta) v + sin(sigma Theta) (u x v) + (1 - cos(sigma Theta)) u (u.v),
+so x(s) = S(s) t0 + C(s) (u x t0) + (s - S(s)) u (u.t0), with S = sin(s Theta)/Theta and
+C = (1 - cos(s Theta))/Theta. It is exact for any sample count. The paper's qd used an
+Euler sum of eq. 14 (section 5.1); ``method="euler"`` reproduces it.
+"""
+
+from functools import lru_cache
+
+import numpy as np
+
+from . import quat
+
+T0 = np.array([0.0, 0.0, 1.0])
+B0 = np.array([1.0, 0.0, 0.0])
+N0 = np.array([0.0, 1.0, 0.0])
+
+METHODS = ("exact", "euler")
+_SMALL_ANGLE = 1e-4
+
+
+def _check_positive_int(name, value, minimum=1):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+
+
+def _check_positive(name, value):
+    if not (isinstance(value, (int, float, np.floating, np.integer)) and np.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
+
+
+def check_state(w):
+    """w as a float (3,) array; ValueError for NaN or a geodesic longer than pi."""
+    w = np.asarray(w, dtype=float)
+    if w.shape != (3,):
+        raise ValueError(f"a belt state is one 3-vector, got shape {w.shape}")
+    if not w @ w <= (np.pi * (1 + 1e-12)) ** 2:
+        raise ValueError(f"a belt state needs finite w with |w| <= pi (at most a full turn of "
+                         f"twist), got w = {w.tolist()}")
+    return w
+
+
+@lru_cache(maxsize=16)
+def _parameters(samples):
+    s = np.linspace(0.0, 1.0, samples)
+    s.setflags(write=False)
+    return s
+
+
+@lru_cache(maxsize=4)
+def _scratch(samples):
+    # Reused between calls: a fresh array this large would be mapped from the system and
+    # page-faulted on every call, which doubles the cost at 16384 samples.
+    return np.empty((6, samples))
+
+
+def sample_parameters(samples):
+    """s_k = k/(samples-1), k = 0 .. samples-1."""
+    _check_positive_int("samples", samples, minimum=2)
+    return _parameters(int(samples))
+
+
+def _axis_and_angle(w):
+    half_angle = float(np.sqrt(w @ w))
+    u = w / half_angle if half_angle > 0.0 else T0
+    return u, 2.0 * half_angle
+
+
+def _basis(theta, s, method):
+    """Rows [S, C, s - S, cos, sin, 1 - cos] of the closed form (or Euler sum) at s, shape (6, n).
+
+    The first three weigh t0, u x t0 and u(u.t0) in the spine, the last three weigh
+    b0, u x b0 and u(u.b0) in the binormal.
+    """
+    basis = _scratch(s.size)
+    spine_weights, cos, sin, one_minus_cos = basis[:3], basis[3], basis[4], basis[5]
+    np.multiply(theta, s, out=sin)
+    np.cos(sin, out=cos)
+    np.sin(sin, out=sin)
+    np.subtract(1.0, cos, out=one_minus_cos)
+    if method == "euler":
+        spine_weights[:2, 0] = 0.0
+        np.cumsum(basis[3:5, :-1], axis=1, out=spine_weights[:2, 1:])
+        spine_weights[:2, 1:] *= s[1]
+    elif theta > _SMALL_ANGLE:
+        np.divide(basis[4:6], theta, out=spine_weights[:2])
+    else:
+        x2 = (s * theta) ** 2
+        spine_weights[0] = s * (1.0 - x2 / 6.0 + x2 * x2 / 120.0)
+        spine_weights[1] = s * (s * theta) * (0.5 - x2 / 24.0 + x2 * x2 / 720.0)
+    np.subtract(s, spine_weights[0], out=spine_weights[2])
+    return basis
+
+
+def _rodrigues_rows(u, v):
+    """Rows v, u x v, u (u.v): R_u(phi) v = cos phi row0 + sin phi row1 + (1 - cos phi) row2."""
+    ux, uy, uz = u
+    vx, vy, vz = v
+    along = ux * vx + uy * vy + uz * vz
+    return np.array([v, (uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx), u * along])
+
+
+def geodesic(w, s):
+    """gamma(s) = e^{s w}, the orientations along the belt (eq. 13); shape (len(s), 4)."""
+    w = quat.as_vector(w)
+    return quat.exp(np.asarray(s, dtype=float)[:, None] * w)
+
+
+def frames(w, samples=256):
+    """The frame t(s), b(s), n(s) = R(gamma(s)) (t0, b0, n0) at s_k (figure 8), each (samples, 3)."""
+    w = check_state(w)
+    s = sample_parameters(samples)
+    u, theta = _axis_and_angle(w)
+    phi = theta * s
+    weights = np.stack([np.cos(phi), np.sin(phi), 1.0 - np.cos(phi)], axis=-1)
+    return tuple(weights @ _rodrigues_rows(u, v) for v in (T0, B0, N0))
+
+
+def spine(w, samples=256, length=1.0, method="exact"):
+    """The spine x(s_k) = length * integral_0^{s_k} t(sigma) dsigma (eq. 14), shape (samples, 3)."""
+    w, s, method = _check_belt_arguments(w, samples, length, 1.0, method)
+    u, theta = _axis_and_angle(w)
+    return length * (_basis(theta, s, method)[:3].T @ _rodrigues_rows(u, T0))
+
+
+def _check_belt_arguments(w, samples, length, half_width, method):
+    w = check_state(w)
+    s = sample_parameters(samples)
+    _check_positive("length", length)
+    _check_positive("half_width", half_width)
+    if method not in METHODS:
+        raise ValueError(f"unknown spine method {method!r}: expected one of {', '.join(METHODS)}")
+    return w, s, method
+
+
+def belt_vertices(w, samples=256, half_width=0.06, length=1.0, method="exact", out=None):
+    """The ruled surface x(s) +- rho b(s) (section 4.2) as float32 vertices, shape (2*samples, 3).
+
+    Vertices 2k and 2k+1 are the edges x(s_k) + rho b(s_k) and x(s_k) - rho b(s_k) at
+    s_k = k/(samples-1). The fixed end is centred at the origin with tangent +k, binormal
+    +i and normal +j; ``length`` is the belt's arc length and ``half_width`` is rho.
+    ``out``, a C-contiguous float32 array of that shape, is filled and returned instead of
+    a new array (for per-frame use).
+    """
+    w, s, method = _check_belt_arguments(w, samples, length, half_width, method)
+    if out is None:
+        out = np.empty((2 * s.size, 3), dtype=np.float32)
+    elif out.shape != (2 * s.size, 3) or out.dtype != np.float32 or not out.flags.c_contiguous:
+        raise ValueError(f"out must be a C-contiguous float32 array of shape {(2 * s.size, 3)}, "
+                         f"got {out.dtype} {out.shape}")
+    u, theta = _axis_and_angle(w)
+    edge = half_width * _rodrigues_rows(u, B0)
+    coefficients = np.empty((6, 6))
+    coefficients[:3, :3] = coefficients[:3, 3:] = length * _rodrigues_rows(u, T0)
+    coefficients[3:, :3] = edge
+    coefficients[3:, 3:] = -edge
+    np.matmul(_basis(theta, s, method).T, coefficients, out=out.reshape(s.size, 6), casting="same_kind")
+    return out
+
+
+def tag_pose(w, length=1.0):
+    """The tag at the free end: (centre x(1), rotation matrix R(e^w)) (section 4.1)."""
+    w = check_state(w)
+    return spine(w, samples=2, length=length)[-1], quat.to_matrix(quat.exp(w))

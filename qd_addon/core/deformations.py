@@ -1,0 +1,75 @@
+"""Global deformations of the hollow ball (section 3 of the paper, eq. 8-11, appendix eq. 32).
+
+The hollow ball HB is the union of the spheres S(r), r0 <= r <= 1. A belt joins the inner
+sphere S(r0) (the tag) to the outer sphere S(1) (the fixed end). Both deformations rotate
+each spherical shell by an angle that grows from 0 on the outer sphere to 2 pi on the inner
+one (eq. 8). Outside HB the angle is held at its boundary value, so the inside of the inner
+sphere turns rigidly with it and everything beyond the outer sphere stays put.
+
+Eq. 11 as printed twists by the constant R(e^{s pi k}), a rigid rotation of all of space,
+which contradicts the paper's own text (B_{-1,0} leaves the belt unchanged), figure 6 and
+the appendix (B_{1,0} winds [r0, 1]i twice around the origin). The consistent reading,
+implemented here, grows the twist with the shell angle:
+B_{s,t}(x) = R(e^{theta(x) u(t)/2}) R(e^{s theta(x) k/2}) x.
+"""
+
+import numpy as np
+
+from . import quat
+
+
+def check_inner_radius(r0):
+    """r0 as a float; ValueError unless 0 < r0 < 1."""
+    if isinstance(r0, bool) or not isinstance(r0, (int, float, np.floating, np.integer)) or not 0.0 < r0 < 1.0:
+        raise ValueError(f"the inner radius r0 must lie strictly between 0 and 1, got {r0!r}")
+    return float(r0)
+
+
+def _finite(name, value):
+    value = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(value)):
+        raise ValueError(f"{name} must be finite, got {value.tolist()}")
+    return value
+
+
+def shell_angle(x, r0):
+    """theta(x) = 2 pi (1 - |x|)/(1 - r0) (eq. 8), held at 2 pi inside and 0 outside HB."""
+    r0 = check_inner_radius(r0)
+    radius = np.linalg.norm(quat.as_vector(x), axis=-1)
+    return 2.0 * np.pi * np.clip((1.0 - radius) / (1.0 - r0), 0.0, 1.0)
+
+
+def trick_axis(t):
+    """u(t) = e^{pi t j} k = (sin pi t, 0, cos pi t) (eq. 9)."""
+    t = _finite("t", t)
+    return np.stack([np.sin(np.pi * t), np.zeros_like(t), np.cos(np.pi * t)], axis=-1)
+
+
+def belt_trick_rotation(x, t, r0):
+    """The unit quaternion e^{theta(x) u(t)/2} that B_t applies at x (eq. 10), shape (..., 4)."""
+    theta = shell_angle(x, r0)
+    return quat.exp(0.5 * theta[..., None] * trick_axis(t))
+
+
+def unfurling_rotation(x, s, t, r0):
+    """The unit quaternion e^{theta(x) u(t)/2} e^{s theta(x) k/2} of B_{s,t} at x (eq. 11, consistent form)."""
+    s = _finite("s", s)
+    theta = shell_angle(x, r0)
+    twist = quat.exp(0.5 * (s * theta)[..., None] * quat.AXES["k"])
+    return quat.mul(belt_trick_rotation(x, t, r0), twist)
+
+
+def belt_trick_deformation(x, t, r0):
+    """B_t(x) = R(e^{theta(x) u(t)/2}) x (eq. 10): t = 0 twists the belt +360 degrees, t = 1 -360."""
+    return quat.rotate(belt_trick_rotation(x, t, r0), x)
+
+
+def unfurling_deformation(x, s, t, r0):
+    """B_{s,t}(x) (eq. 11, consistent form): identity at (-1, 0) and (1, 1), a 720-degree twist at (1, 0)."""
+    return quat.rotate(unfurling_rotation(x, s, t, r0), x)
+
+
+def lipschitz_bound(r0):
+    """Lip B_{1,0} = sqrt(1 + 16 pi^2/(1 - r0)^2) (eq. 32), a bound for every B_{s,t} and B_t."""
+    r0 = check_inner_radius(r0)
+    return float(np.sqrt(1.0 + 16.0 * np.pi ** 2 / (1.0 - r0) ** 2))

@@ -1,0 +1,337 @@
+"""The simulated quaternion demonstrator (sections 4.1, 4.3 and 5.1 of the paper).
+
+The state is the tag's unit quaternion q together with the belt's geodesic w, a pure
+quaternion with |w| <= pi and e^w = q. Carrying w, not only q, is what lets a direct hit on
+-1 keep its meaning: at q = -1 every w with |w| = pi is a valid belt (i*i leaves the belt
+looping back to the fixed end, k*k leaves it straight with a full twist), and a belt trick
+is w travelling across that sphere from pi*d to -pi*d while the tag stays at -1.
+
+Holding a key turns the tag by q1 = q0 e^{lambda epsilon u} (eq. 12 and 18). The scale
+lambda in (0, 1] bounds the swing of the geodesic, measured as the paper does by the
+distance between the equator points of the two geodesics (eq. 16-17): for geodesics longer
+than pi/2 that is the angle between w0 and w1. Eq. 17 computes lambda once from a linear
+estimate, which does not bound the swing near -1; here lambda is found by bisection, so the
+bound holds by construction. Where the path passes through -1 exactly (floating point has
+no noise to make it miss, contrary to section 4.3's second remedy) the swing is
+discontinuous; the tag then stops at -1 and the geodesic slides across the sphere of
+geodesics to -1 in steps of s_max, which is the belt trick, animated.
+
+The arithmetic runs on plain floats (numpy's per-call cost would dominate a 4-component
+step); ``quat`` is the vectorized reference the tests hold it to.
+
+Two remedies of section 4.3 are offered: ``belt_trick="automatic"`` (the second remedy,
+regulated as above) and ``belt_trick="explicit"`` (the first remedy: when the path would
+swing the belt faster than s_max, the demonstrator takes control, turns the tag on along
+its own geodesic to -1, performs the belt trick there and hands control back).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import quat
+
+BELT_TRICK_MODES = ("automatic", "explicit")
+PROGRAM_TOKENS = tuple(quat.AXES) + ("reset",)
+
+_ONE = (1.0, 0.0, 0.0, 0.0)
+_MINUS_ONE = (-1.0, 0.0, 0.0, 0.0)
+_K = (0.0, 0.0, 1.0)
+_PI_BELOW = math.pi * (1.0 - 2.0 ** -50)  # |w| for q = -1: no norm algorithm rounds it past pi
+_BISECTIONS = 60
+_SNAP_DISTANCE = 1e-6
+_MAX_STEPS_PER_MULTIPLICATION = 100_000
+
+
+@dataclass(frozen=True)
+class State:
+    """One state of the demonstrator: the tag's quaternion q and the belt's geodesic w."""
+
+    q: np.ndarray
+    w: np.ndarray
+
+    @property
+    def twist(self):
+        """The belt's twist in radians: the rotation angle 2|w| from the fixed end to the tag."""
+        return 2.0 * float(np.linalg.norm(self.w))
+
+    def __eq__(self, other):
+        return (isinstance(other, State) and np.array_equal(self.q, other.q)
+                and np.array_equal(self.w, other.w))
+
+    __hash__ = None
+
+
+# --- scalar arithmetic on tuples -----------------------------------------------------------
+
+def _length(v):
+    return math.hypot(*v)
+
+
+def _scaled(v, factor):
+    return tuple(factor * c for c in v)
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def angle_between(a, b):
+    """The angle between two 3-vectors, accurate near 0 and pi."""
+    ax, ay, az = a
+    bx, by, bz = b
+    cross = math.hypot(ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx)
+    return math.atan2(cross, ax * bx + ay * by + az * bz)
+
+
+def _exp(w):
+    half_angle = _length(w)
+    if half_angle == 0.0:
+        return _ONE
+    return (math.cos(half_angle),) + _scaled(w, math.sin(half_angle) / half_angle)
+
+
+def _log(q, direction_at_minus_one):
+    sin_half = _length(q[1:])
+    if sin_half == 0.0:
+        return (0.0, 0.0, 0.0) if q[0] > 0 else _scaled(direction_at_minus_one, math.pi)
+    return _scaled(q[1:], math.atan2(sin_half, q[0]) / sin_half)
+
+
+def _normalized(q):
+    return _scaled(q, 1.0 / math.sqrt(sum(c * c for c in q)))
+
+
+def equator_distance(w0, w1):
+    """The swing of the geodesic from w0 to w1 (section 4.3, Gamma_d).
+
+    For geodesics that reach the equator of S^3 (|w| > pi/2) this is the distance of their
+    equator points, the angle between w0 and w1; shorter geodesics do not swing the belt
+    noticeably and count 0.
+    """
+    if max(_length(w0), _length(w1)) <= math.pi / 2:
+        return 0.0
+    return angle_between(w0, w1)
+
+
+def default_belt_trick_axis(d):
+    """The unit vector perpendicular to d that a belt trick at -1 passes through.
+
+    Figure 4: the trick from pi*k to -pi*k passes through i (u(t) = e^{pi t j} k, eq. 9).
+    In general: the principal axis least aligned with d, made perpendicular to it.
+    """
+    d = tuple(float(c) for c in d)
+    axis = min(range(3), key=lambda n: abs(d[n]))
+    e = tuple(1.0 if n == axis else 0.0 for n in range(3))
+    p = tuple(ec - d[axis] * dc for ec, dc in zip(e, d))
+    return _scaled(p, 1.0 / _length(p))
+
+
+def parse_program(program):
+    """The tokens of a program such as "i j -k" or "k k reset"; ValueError naming unknown tokens."""
+    if not isinstance(program, str):
+        raise ValueError(f"a program is a string of tokens, got {program!r}")
+    tokens = program.split()
+    unknown = [token for token in tokens if token not in PROGRAM_TOKENS]
+    if unknown:
+        raise ValueError(f"unknown program token(s) {', '.join(map(repr, unknown))}: "
+                         f"expected {', '.join(PROGRAM_TOKENS)}")
+    return tokens
+
+
+def _positive(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
+    return float(value)
+
+
+def _axis(axis):
+    return tuple(float(c) for c in quat.axis_vector(axis))
+
+
+class Demonstrator:
+    """The quaternion demonstrator: a tag turned by i, j and k, and its regulated belt.
+
+    ``epsilon`` is the step of eq. 12 (radians of the quaternion exponent, so a step turns
+    the tag by 2*epsilon), ``s_max`` bounds the swing of the geodesic per step (eq. 17).
+    """
+
+    def __init__(self, epsilon=0.02, s_max=0.1, belt_trick="automatic"):
+        self.epsilon = _positive("epsilon", epsilon)
+        self.s_max = _positive("s_max", s_max)
+        if belt_trick not in BELT_TRICK_MODES:
+            raise ValueError(f"unknown belt trick mode {belt_trick!r}: expected one of "
+                             f"{', '.join(BELT_TRICK_MODES)}")
+        self.belt_trick_mode = belt_trick
+        self.reset()
+
+    @classmethod
+    def from_geodesic(cls, w, **settings):
+        """A demonstrator in the state with geodesic w (q = e^w).
+
+        A geodesic within 1e-6 of length pi is taken to end on -1 exactly: single-precision
+        storage (Blender's properties) rounds pi up, and e^w would then miss -1 on the
+        wrong side of the sphere.
+        """
+        demonstrator = cls(**settings)
+        w = tuple(float(c) for c in quat.as_vector(w))
+        length = _length(w)
+        if abs(length - math.pi) <= _SNAP_DISTANCE:
+            demonstrator._set(_MINUS_ONE, _scaled(w, math.pi / length))
+        elif length > math.pi:
+            raise ValueError(f"a belt state needs |w| <= pi, got |w| = {length!r} for w = {list(w)}")
+        else:
+            demonstrator._set(_exp(w), w)
+        return demonstrator
+
+    @property
+    def q(self):
+        return np.array(self._q)
+
+    @property
+    def w(self):
+        return np.array(self._w)
+
+    @property
+    def state(self):
+        return State(self.q, self.w)
+
+    @property
+    def at_minus_one(self):
+        return self._q == _MINUS_ONE
+
+    def _set(self, q, w):
+        self._q = tuple(float(c) for c in q)
+        w = tuple(float(c) for c in w)
+        if _length(w) > _PI_BELOW:  # pi*d rounds past pi by an ulp in some norms
+            w = _scaled(w, _PI_BELOW / _length(w))
+        self._w = w
+        return self.state
+
+    def reset(self):
+        """Back to the 1 state with an untwisted belt (section 5.1's space bar)."""
+        return self._set(_ONE, (0.0, 0.0, 0.0))
+
+    # --- one step --------------------------------------------------------------------
+
+    def step(self, axis):
+        """One tick of holding the key ``axis`` (i, j, k, -i, -j, -k): eq. 12 regulated by eq. 18."""
+        return self._advance(_axis(axis), self.epsilon)
+
+    def _direction(self):
+        length = _length(self._w)
+        return _scaled(self._w, 1.0 / length) if length > 0 else _K
+
+    def _turned(self, u, angle):
+        """(q0 e^{angle u}, its log continued from the current geodesic)."""
+        q1 = _normalized(quat.hamilton_product(self._q, _exp(_scaled(u, angle))))
+        return q1, _log(q1, self._direction())
+
+    def _advance(self, u, size):
+        if self.at_minus_one:
+            heading = _scaled(u, -1.0)  # -e^{a u} = e^{-(pi - a) u}: beyond -1 the geodesics point along -u
+            if angle_between(self._direction(), heading) > self.s_max:
+                return self._slide_towards(heading)
+        q1, w1 = self._turned(u, size)
+        if equator_distance(self._w, w1) <= self.s_max:
+            return self._set(q1, w1)
+        if self.belt_trick_mode == "explicit":
+            return self._steer_to_minus_one()
+        return self._regulated(u, size)
+
+    def _regulated(self, u, size):
+        """The largest fraction of the step whose swing stays within s_max (bisection on lambda)."""
+        w0 = self._w
+        low, high, best = 0.0, 1.0, None
+        for _ in range(_BISECTIONS):
+            middle = 0.5 * (low + high)
+            trial = self._turned(u, middle * size)
+            if equator_distance(w0, trial[1]) <= self.s_max:
+                low, best = middle, trial
+            else:
+                high = middle
+        if best is not None and equator_distance(w0, best[1]) >= 0.5 * self.s_max:
+            return self._set(*best)
+        # The swing jumps: the path runs through -1, where the principal log flips.
+        near = best[0] if best is not None else self._q
+        if math.dist(near, _MINUS_ONE) <= _SNAP_DISTANCE:
+            return self._set(_MINUS_ONE, _scaled(self._direction(), math.pi))
+        return self._set(*(best if best is not None else self._turned(u, size)))
+
+    def _steer_to_minus_one(self):
+        """First remedy: turn the tag on along its own geodesic, towards -1 (swing 0)."""
+        d = self._direction()
+        length = _length(self._w) + self.epsilon
+        if length >= math.pi:
+            return self._set(_MINUS_ONE, _scaled(d, math.pi))
+        w1 = _scaled(d, length)
+        return self._set(_exp(w1), w1)
+
+    def _slide_towards(self, heading, via=None):
+        """One step of the belt trick at -1: the geodesic pi*d turns towards pi*heading by s_max."""
+        d = self._direction()
+        if angle_between(d, heading) <= self.s_max:
+            return self._set(_MINUS_ONE, _scaled(heading, math.pi))
+        if via is None:
+            along = _dot(heading, d)
+            perpendicular = tuple(h - along * c for h, c in zip(heading, d))
+            length = _length(perpendicular)
+            via = _scaled(perpendicular, 1.0 / length) if length > 1e-9 else default_belt_trick_axis(d)
+        d1 = tuple(math.cos(self.s_max) * c + math.sin(self.s_max) * v for c, v in zip(d, via))
+        return self._set(_MINUS_ONE, _scaled(d1, math.pi / _length(d1)))
+
+    # --- whole operations --------------------------------------------------------------
+
+    def multiply(self, axis):
+        """Multiply q by the imaginary ``axis`` exactly, in regulated steps of at most epsilon.
+
+        Returns the states after each step, one per animation frame. The steps aim at the
+        exact product q*u from wherever the tag is, so a belt trick on the way (which may
+        divert the tag in explicit mode) still ends on q*u.
+        """
+        target = _normalized(quat.hamilton_product(self._q, (0.0,) + _axis(axis)))
+        states = []
+        for _ in range(_MAX_STEPS_PER_MULTIPLICATION):
+            conjugate = (self._q[0], -self._q[1], -self._q[2], -self._q[3])
+            remaining = _log(quat.hamilton_product(conjugate, target), _K)
+            angle = _length(remaining)
+            if angle <= 1e-13:
+                break
+            states.append(self._advance(_scaled(remaining, 1.0 / angle), min(self.epsilon, angle)))
+        else:  # pragma: no cover - the steps above always converge
+            raise RuntimeError(f"multiplication by {axis} did not converge from q = {self._q}")
+        final = self._set(target, _log(target, self._direction()))
+        if states:
+            states[-1] = final
+        else:
+            states.append(final)
+        return states
+
+    def belt_trick(self, via=None):
+        """The explicit belt trick at -1 (section 3, figure 3): w from pi*d to -pi*d, the tag still.
+
+        ``via`` is the direction the geodesic passes through half way (default: see
+        ``default_belt_trick_axis``). ValueError when the tag is not at -1.
+        """
+        if not self.at_minus_one:
+            raise ValueError(f"a belt trick needs the -1 state (where the belt has a full twist), "
+                             f"the demonstrator is at q = {quat.format_quaternion(self._q)}")
+        d = self._direction()
+        via = default_belt_trick_axis(d) if via is None else tuple(float(c) for c in quat.as_vector(via))
+        along = _dot(via, d)
+        via = tuple(v - along * c for v, c in zip(via, d))
+        if _length(via) < 1e-9:
+            raise ValueError(f"the belt trick's via direction must not be parallel to the geodesic {list(d)}")
+        opposite = _scaled(d, -1.0)
+        states = [self._slide_towards(opposite, via=_scaled(via, 1.0 / _length(via)))]
+        while angle_between(self._direction(), opposite) > 1e-12:
+            states.append(self._slide_towards(opposite))
+        return states
+
+    def run(self, program):
+        """Run a program such as "i j -k" or "k k reset": the states, one per frame."""
+        states = []
+        for token in parse_program(program):
+            states.extend([self.reset()] if token == "reset" else self.multiply(token))
+        return states

@@ -1,0 +1,233 @@
+"""Quaternion algebra in exponential notation (section 2 of the paper, eq. 1-7).
+
+Quaternions are numpy arrays of shape (..., 4) ordered (w, x, y, z) = r + xi + yj + zk;
+pure quaternions (vectors, eq. 3) are arrays of shape (..., 3). Every function is
+vectorized over the leading axes and works in double precision.
+
+The exponential map follows the paper's notation: ``exp(v)`` of a pure quaternion v with
+|v| = theta/2 and v = (theta/2) u is e^{(theta/2) u} = cos(theta/2) + sin(theta/2) u, the
+rotation of theta about u. ``log`` is its principal inverse, |log q| <= pi.
+"""
+
+import numpy as np
+
+ONE = np.array([1.0, 0.0, 0.0, 0.0])
+MINUS_ONE = -ONE
+
+#: The principal imaginaries and their negatives, as unit pure quaternions (eq. 3).
+AXES = {
+    "i": np.array([1.0, 0.0, 0.0]),
+    "j": np.array([0.0, 1.0, 0.0]),
+    "k": np.array([0.0, 0.0, 1.0]),
+    "-i": np.array([-1.0, 0.0, 0.0]),
+    "-j": np.array([0.0, -1.0, 0.0]),
+    "-k": np.array([0.0, 0.0, -1.0]),
+}
+
+
+def axis_vector(axis):
+    """The unit vector of an axis name: one of i, j, k, -i, -j, -k."""
+    try:
+        return AXES[axis].copy()
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown axis {axis!r}: expected one of {', '.join(AXES)}") from None
+
+
+def as_quaternion(q):
+    """``q`` as a float array of shape (..., 4); ValueError for another shape or NaN."""
+    q = np.asarray(q, dtype=float)
+    if q.shape[-1:] != (4,):
+        raise ValueError(f"a quaternion needs 4 components (w, x, y, z), got shape {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"quaternion has a NaN or infinite component: {q.tolist()}")
+    return q
+
+
+def as_vector(v):
+    """``v`` as a float array of shape (..., 3); ValueError for another shape or NaN."""
+    v = np.asarray(v, dtype=float)
+    if v.shape[-1:] != (3,):
+        raise ValueError(f"a pure quaternion needs 3 components (x, y, z), got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"vector has a NaN or infinite component: {v.tolist()}")
+    return v
+
+
+def cross(a, b):
+    """The cross product a x b over the last axis (faster than np.cross for small arrays)."""
+    ax, ay, az = np.moveaxis(np.asarray(a, dtype=float), -1, 0)
+    bx, by, bz = np.moveaxis(np.asarray(b, dtype=float), -1, 0)
+    return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
+
+
+def hamilton_product(p, q):
+    """The components of pq from the components of p and q (arrays or plain floats).
+
+    pq = a1 a2 - v1.v2 + a1 v2 + a2 v1 + v1 x v2 (section 2); one formula for the
+    vectorized ``mul`` and for scalar code that cannot afford numpy's per-call cost.
+    """
+    w1, x1, y1, z1 = p
+    w2, x2, y2, z2 = q
+    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 + y1 * w2 + z1 * x2 - x1 * z2,
+            w1 * z2 + z1 * w2 + x1 * y2 - y1 * x2)
+
+
+def mul(p, q):
+    """The quaternion product pq (section 2), vectorized over leading axes."""
+    p = np.moveaxis(np.asarray(p, dtype=float), -1, 0)
+    q = np.moveaxis(np.asarray(q, dtype=float), -1, 0)
+    return np.stack(hamilton_product(p, q), axis=-1)
+
+
+def conj(q):
+    """The conjugate a - bu; for a unit quaternion also the inverse (eq. 6)."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[..., :1], -q[..., 1:]], axis=-1)
+
+
+def norm(q):
+    """The magnitude ||q|| = sqrt(a^2 + b^2) (eq. 5)."""
+    return np.linalg.norm(np.asarray(q, dtype=float), axis=-1)
+
+
+def normalize(q):
+    """q / ||q||; ValueError for a zero or non-finite quaternion."""
+    q = as_quaternion(q)
+    n = norm(q)
+    if np.any(n == 0.0):
+        raise ValueError(f"cannot normalize the zero quaternion: {q.tolist()}")
+    return q / n[..., None]
+
+
+def exp(v):
+    """e^v for a pure quaternion v = (theta/2) u: cos(theta/2) + sin(theta/2) u (section 2.1).
+
+    Exact for v = 0 and stable near it (sin|v|/|v| through numpy's sinc).
+    """
+    v = as_vector(v)
+    half_angle = np.linalg.norm(v, axis=-1, keepdims=True)
+    sin_over_norm = np.sinc(half_angle / np.pi)
+    return np.concatenate([np.cos(half_angle), sin_over_norm * v], axis=-1)
+
+
+def log(q, axis_at_minus_one=(0.0, 0.0, 1.0)):
+    """The principal logarithm: the pure quaternion v with e^v = q/||q|| and |v| <= pi.
+
+    At exactly -1 every v with |v| = pi qualifies (every geodesic from 1 reaches -1); the
+    result is then pi times the unit ``axis_at_minus_one``. Callers that follow a path pass
+    their previous direction here, so that a direct hit on -1 keeps its geodesic.
+    """
+    q = normalize(q)
+    r, v = q[..., 0], q[..., 1:]
+    sin_half = np.linalg.norm(v, axis=-1)
+    half_angle = np.arctan2(sin_half, r)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(sin_half > 0.0, half_angle / np.where(sin_half > 0.0, sin_half, 1.0), 1.0)
+    result = scale[..., None] * v
+    at_minus_one = (sin_half == 0.0) & (r < 0.0)
+    if np.any(at_minus_one):
+        fallback = np.pi * _unit(as_vector(axis_at_minus_one))
+        result = np.where(at_minus_one[..., None], fallback, result)
+    return result
+
+
+def _unit(v):
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    if np.any(n == 0.0):
+        raise ValueError(f"an axis must be non-zero, got {np.asarray(v).tolist()}")
+    return v / n
+
+
+def from_axis_angle(axis, angle):
+    """The unit quaternion e^{(angle/2) u} of a rotation by ``angle`` radians about ``axis``."""
+    u = _unit(as_vector(axis))
+    return exp(0.5 * np.asarray(angle, dtype=float)[..., None] * u)
+
+
+def to_axis_angle(q):
+    """(axis, angle) of the rotation R(q), angle in [0, 2 pi]: q = e^{(angle/2) axis}.
+
+    The angle keeps the double cover: q and -q give angles a and 2 pi - a about
+    opposite axes. For q = +-1 the axis is k.
+    """
+    v = log(q)
+    half_angle = np.linalg.norm(v, axis=-1)
+    axis = np.where(half_angle[..., None] > 0.0, v / np.where(half_angle > 0, half_angle, 1.0)[..., None],
+                    np.array([0.0, 0.0, 1.0]))
+    return axis, 2.0 * half_angle
+
+
+def rotate(q, v):
+    """R(q) v = q v q^-1 (eq. 7): the vector v rotated by the unit quaternion q."""
+    q = normalize(q)
+    v = as_vector(v)
+    r, u = q[..., :1], q[..., 1:]
+    uv = cross(u, v)
+    return v + 2.0 * (r * uv + cross(u, uv))
+
+
+def to_matrix(q):
+    """R(q) as a 3x3 rotation matrix (eq. 7), shape (..., 3, 3), columns R(q)i, R(q)j, R(q)k."""
+    q = normalize(q)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
+    ], axis=-2)
+
+
+def to_polar(q):
+    """The polar form (alpha, phi, theta) of a unit quaternion (section 4.3, after Misner et al.).
+
+    x = sin a sin p cos t, y = sin a sin p sin t, z = sin a cos p, r = cos a, with
+    alpha in [0, pi], phi in [0, pi] and theta in (-pi, pi]. The paper's inverse through
+    cos^-1 divides by sin alpha; this one uses arctan2 and is defined everywhere.
+    """
+    q = normalize(q)
+    r, x, y, z = np.moveaxis(q, -1, 0)
+    alpha = np.arctan2(np.sqrt(x * x + y * y + z * z), r)
+    phi = np.arctan2(np.sqrt(x * x + y * y), z)
+    theta = np.arctan2(y, x)
+    return alpha, phi, theta
+
+
+def from_polar(alpha, phi, theta):
+    """The unit quaternion of the polar form (alpha, phi, theta) (section 4.3)."""
+    alpha, phi, theta = (np.asarray(a, dtype=float) for a in (alpha, phi, theta))
+    sa = np.sin(alpha)
+    return np.stack([np.cos(alpha), sa * np.sin(phi) * np.cos(theta),
+                     sa * np.sin(phi) * np.sin(theta), sa * np.cos(phi)], axis=-1)
+
+
+def _signed_terms(values, names, digits):
+    """'a + bi - cj ...' with the sign of each term shown, and -0.000 printed as +0.000."""
+    text = ""
+    for value, name in zip(values, names):
+        value = float(value)
+        negative = value < 0 and round(value, digits) != 0
+        number = f"{abs(value):.{digits}f}{name}"
+        if not text:
+            text = ("-" if negative else "") + number
+        else:
+            text += (" - " if negative else " + ") + number
+    return text
+
+
+def format_quaternion(q, digits=3):
+    """'0.000 + 0.000i + 0.000j + 1.000k', as the paper's qd prints the current state."""
+    return _signed_terms(np.asarray(q, dtype=float), ("", "i", "j", "k"), digits)
+
+
+def format_exponential(w, digits=1):
+    """The exponential form e^{(theta/2)u} of the state with geodesic w (theta in degrees).
+
+    'e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}' for the k state reached by a turn.
+    """
+    w = as_vector(w)
+    half_angle = float(np.linalg.norm(w))
+    u = w / half_angle if half_angle > 0 else np.array([0.0, 0.0, 1.0])
+    return (f"e^{{({np.degrees(2 * half_angle):.{digits}f}\u00b0/2)"
+            f"({_signed_terms(u, ('i', 'j', 'k'), 3)})}}")

@@ -1,0 +1,140 @@
+"""The belt (section 4.2, eq. 13-14, figures 7-8) against quadrature, mathutils and the paper."""
+
+import numpy as np
+import pytest
+
+from qd_addon.core import belt, belt_vertices, quat
+
+PI = np.pi
+
+
+def simpson_spine(w, s_values, intervals=4000):
+    """An independent reference for eq. 14: composite Simpson over t(sigma) = R(e^{sigma w}) k."""
+    points = []
+    for s in s_values:
+        sigma = np.linspace(0.0, s, intervals + 1)
+        tangent = quat.rotate(quat.exp(sigma[:, None] * np.asarray(w)), np.tile([0.0, 0, 1], (sigma.size, 1)))
+        weights = np.ones(intervals + 1)
+        weights[1:-1:2], weights[2:-1:2] = 4, 2
+        points.append((s / intervals / 3) * weights @ tangent)
+    return np.array(points)
+
+
+STATES = {
+    "1": [0, 0, 0],
+    "i": [PI / 2, 0, 0],
+    "j": [0, PI / 2, 0],
+    "k": [0, 0, PI / 2],
+    "i^2": [PI, 0, 0],
+    "k^2": [0, 0, PI],
+    "tiny": [1e-7, -2e-7, 5e-8],
+    "small": [3e-5, 1e-5, 0.0],
+    "generic": [0.3, -1.2, 2.0],
+}
+
+
+@pytest.mark.parametrize("name", STATES)
+def test_exact_spine_matches_quadrature_at_any_sample_count(name):
+    w = np.array(STATES[name], dtype=float)
+    for samples in (2, 7, 256):
+        s = belt.sample_parameters(samples)
+        picks = np.unique(np.linspace(0, samples - 1, 5).astype(int))
+        np.testing.assert_allclose(belt.spine(w, samples)[picks], simpson_spine(w, s[picks]), atol=1e-12)
+
+
+def test_paper_tag_positions_section_4_2():
+    """State i: tag under the fixed end at (0, -2/pi, 0); j: to the right at (2/pi, 0, 0);
+    i^2: back at the fixed end; k: straight, with the tag at (0, 0, 1)."""
+    tip = {name: belt.tag_pose(STATES[name])[0] for name in ("i", "j", "i^2", "k", "k^2")}
+    np.testing.assert_allclose(tip["i"], [0, -2 / PI, 0], atol=1e-15)
+    np.testing.assert_allclose(tip["j"], [2 / PI, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(tip["i^2"], [0, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(tip["k"], [0, 0, 1], atol=1e-15)
+    np.testing.assert_allclose(tip["k^2"], [0, 0, 1], atol=1e-15)
+
+
+def test_tag_pose_rotation_is_R_of_q(mathutils):
+    w = np.array(STATES["generic"])
+    _, matrix = belt.tag_pose(w)
+    reference = mathutils.Quaternion(quat.exp(w)).to_matrix()
+    np.testing.assert_allclose(matrix, np.array(reference), atol=3e-7)
+
+
+def test_frames_are_the_rotated_fixed_frame_fig8(mathutils):
+    w = np.array(STATES["generic"])
+    t, b, n = belt.frames(w, samples=9)
+    for s, tk, bk, nk in zip(belt.sample_parameters(9), t, b, n):
+        rotation = mathutils.Quaternion(quat.exp(s * w))
+        np.testing.assert_allclose(tk, tuple(rotation @ mathutils.Vector((0, 0, 1))), atol=1e-6)
+        np.testing.assert_allclose(bk, tuple(rotation @ mathutils.Vector((1, 0, 0))), atol=1e-6)
+        np.testing.assert_allclose(nk, tuple(rotation @ mathutils.Vector((0, 1, 0))), atol=1e-6)
+
+
+def test_belt_vertices_layout_and_width():
+    w = np.array(STATES["generic"])
+    vertices = belt_vertices(w, samples=64, half_width=0.05, length=2.0)
+    assert vertices.dtype == np.float32 and vertices.shape == (128, 3)
+    x = belt.spine(w, samples=64, length=2.0)
+    _, b, _ = belt.frames(w, samples=64)
+    np.testing.assert_allclose(vertices[0::2], x + 0.05 * b, atol=2e-7)
+    np.testing.assert_allclose(vertices[1::2], x - 0.05 * b, atol=2e-7)
+    np.testing.assert_allclose(np.linalg.norm(vertices[0::2] - vertices[1::2], axis=1), 0.1, atol=1e-6)
+
+
+def test_fixed_end_is_centred_at_origin_with_binormal_i():
+    for w in STATES.values():
+        vertices = belt_vertices(w, samples=16, half_width=0.06)
+        np.testing.assert_allclose(vertices[:2], [[0.06, 0, 0], [-0.06, 0, 0]], atol=1e-8)
+
+
+def test_belt_is_inextensible():
+    """The frame is only rotated, so the spine keeps its length (section 4.2)."""
+    w = np.array(STATES["generic"])
+    x = belt.spine(w, samples=4097, length=1.5)
+    assert np.sum(np.linalg.norm(np.diff(x, axis=0), axis=1)) == pytest.approx(1.5, abs=1e-7)
+
+
+def test_full_twist_of_k_squared():
+    """k^2: a straight belt whose binormal turns through 360 degrees about k."""
+    _, b, _ = belt.frames(STATES["k^2"], samples=257)
+    turned = np.unwrap(np.arctan2(b[:, 1], b[:, 0]))
+    assert turned[-1] - turned[0] == pytest.approx(2 * PI, abs=1e-12)
+
+
+def test_out_buffer_is_filled_in_place():
+    out = np.empty((32, 3), dtype=np.float32)
+    result = belt_vertices(STATES["generic"], samples=16, out=out)
+    assert result is out
+    np.testing.assert_array_equal(out, belt_vertices(STATES["generic"], samples=16))
+    with pytest.raises(ValueError, match="out must be"):
+        belt_vertices(STATES["generic"], samples=16, out=np.empty((32, 3)))
+
+
+def test_euler_method_is_the_papers_left_sum():
+    """Section 5.1: x_{k+1} = x_k + t(s_k) ds; first order, so doubling samples halves the error."""
+    w = np.array(STATES["generic"])
+    samples = 33
+    s = belt.sample_parameters(samples)
+    tangents = quat.rotate(quat.exp(s[:, None] * w), np.tile([0.0, 0, 1], (samples, 1)))
+    reference = np.vstack([[0, 0, 0], np.cumsum(tangents[:-1], axis=0) / (samples - 1)])
+    np.testing.assert_allclose(belt.spine(w, samples, method="euler"), reference, atol=1e-15)
+    errors = [np.linalg.norm(belt.spine(w, n, method="euler")[-1] - belt.spine(w, n)[-1]) for n in (256, 511)]
+    assert errors[0] / errors[1] == pytest.approx(2.0, rel=0.02)
+    assert 1e-4 < errors[0] < 1e-2
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"samples": 0}, "samples"), ({"samples": -3}, "samples"), ({"samples": 1}, "samples"),
+    ({"samples": 2.5}, "samples"), ({"samples": True}, "samples"),
+    ({"half_width": 0}, "half_width"), ({"half_width": -0.1}, "half_width"),
+    ({"length": np.nan}, "length"), ({"method": "rk4"}, "rk4"),
+])
+def test_bad_arguments_raise_naming_the_value(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        belt_vertices([0, 0, 1], **kwargs)
+
+
+@pytest.mark.parametrize("w", [[np.nan, 0, 0], [0, 0, 3.2], [1, 2]])
+def test_bad_states_raise(w):
+    with pytest.raises(ValueError, match="belt state"):
+        belt_vertices(w)

@@ -1,0 +1,165 @@
+"""Quaternion algebra (section 2, eq. 1-7) against mathutils and closed forms."""
+
+import numpy as np
+import pytest
+
+from qd_addon.core import quat
+
+BASIS = {
+    "1": np.array([1.0, 0, 0, 0]),
+    "i": np.array([0, 1.0, 0, 0]),
+    "j": np.array([0, 0, 1.0, 0]),
+    "k": np.array([0, 0, 0, 1.0]),
+}
+
+
+def random_unit_quaternions(rng, n):
+    q = rng.normal(size=(n, 4))
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def test_hamilton_rules_eq1():
+    i, j, k, one = BASIS["i"], BASIS["j"], BASIS["k"], BASIS["1"]
+    for square in (quat.mul(i, i), quat.mul(j, j), quat.mul(k, k), quat.mul(quat.mul(i, j), k)):
+        np.testing.assert_array_equal(square, -one)
+
+
+@pytest.mark.parametrize("a, b, product, sign", [
+    ("i", "j", "k", 1), ("j", "k", "i", 1), ("k", "i", "j", 1),
+    ("j", "i", "k", -1), ("k", "j", "i", -1), ("i", "k", "j", -1),
+])
+def test_products_of_imaginaries_eq2(a, b, product, sign):
+    np.testing.assert_array_equal(quat.mul(BASIS[a], BASIS[b]), sign * BASIS[product])
+
+
+def test_mul_matches_mathutils(rng, mathutils):
+    p, q = random_unit_quaternions(rng, 50), random_unit_quaternions(rng, 50)
+    ours = quat.mul(p, q)
+    for a, b, c in zip(p, q, ours):
+        reference = mathutils.Quaternion(a) @ mathutils.Quaternion(b)
+        np.testing.assert_allclose(c, tuple(reference), atol=3e-7)
+
+
+def test_mul_broadcasts_over_leading_axes(rng):
+    p = random_unit_quaternions(rng, 6).reshape(2, 3, 4)
+    q = random_unit_quaternions(rng, 1)[0]
+    out = quat.mul(p, q)
+    assert out.shape == (2, 3, 4)
+    np.testing.assert_allclose(out[1, 2], quat.mul(p[1, 2], q))
+
+
+def test_conjugate_is_inverse_eq6_and_norm_eq5(rng):
+    q = random_unit_quaternions(rng, 20)
+    np.testing.assert_allclose(quat.mul(q, quat.conj(q)), np.tile(BASIS["1"], (20, 1)), atol=1e-15)
+    np.testing.assert_allclose(quat.norm(3.0 * q), 3.0)
+    np.testing.assert_allclose(quat.norm(quat.normalize(5.0 * q)), 1.0, atol=1e-15)
+
+
+def test_rotate_and_matrix_eq7_match_mathutils(rng, mathutils):
+    q = random_unit_quaternions(rng, 30)
+    v = rng.normal(size=(30, 3))
+    rotated = quat.rotate(q, v)
+    matrices = quat.to_matrix(q)
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", matrices, v), rotated, atol=1e-14)
+    for qn, vn, rn, mn in zip(q, v, rotated, matrices):
+        reference = mathutils.Quaternion(qn)
+        np.testing.assert_allclose(rn, tuple(reference @ mathutils.Vector(vn)), atol=1e-6)
+        np.testing.assert_allclose(mn, np.array(reference.to_matrix()), atol=3e-7)
+
+
+def test_rotate_equals_quaternion_sandwich_eq7(rng):
+    q = random_unit_quaternions(rng, 10)
+    v = rng.normal(size=(10, 3))
+    sandwich = quat.mul(quat.mul(q, np.concatenate([np.zeros((10, 1)), v], axis=1)), quat.conj(q))
+    np.testing.assert_allclose(sandwich[:, 0], 0.0, atol=1e-15)
+    np.testing.assert_allclose(sandwich[:, 1:], quat.rotate(q, v), atol=1e-14)
+
+
+def test_exp_is_cos_plus_sin_u():
+    u = np.array([2.0, -1.0, 2.0]) / 3.0
+    for half_angle in (0.0, 1e-9, 0.3, np.pi / 2, np.pi, 2.5 * np.pi):
+        q = quat.exp(half_angle * u)
+        np.testing.assert_allclose(q, np.concatenate([[np.cos(half_angle)], np.sin(half_angle) * u]), atol=1e-15)
+
+
+def test_log_inverts_exp_inside_the_ball(rng):
+    w = rng.normal(size=(200, 3))
+    w *= (rng.uniform(0, np.pi * 0.999999, size=200) / np.linalg.norm(w, axis=1))[:, None]
+    np.testing.assert_allclose(quat.log(quat.exp(w)), w, atol=1e-12)
+    assert np.all(np.linalg.norm(quat.log(random_unit_quaternions(rng, 100)), axis=1) <= np.pi)
+
+
+def test_log_is_principal_beyond_pi():
+    """e^{4k} (a rotation of 8 rad about k) has principal log (4 - 2 pi)k."""
+    np.testing.assert_allclose(quat.log(quat.exp([0, 0, 4.0])), [0, 0, 4.0 - 2 * np.pi], atol=1e-14)
+
+
+def test_log_at_minus_one_takes_the_given_axis():
+    np.testing.assert_array_equal(quat.log(-BASIS["1"]), [0, 0, np.pi])
+    np.testing.assert_allclose(quat.log(-BASIS["1"], axis_at_minus_one=[2.0, 0, 0]), [np.pi, 0, 0])
+    np.testing.assert_array_equal(quat.log(BASIS["1"]), [0, 0, 0])
+
+
+def test_axis_angle_keeps_the_double_cover(mathutils):
+    """mathutils wraps the angle into (-pi, pi]; ours keeps e^{2k} apart from -e^{2k} (DESIGN.md)."""
+    q = quat.from_axis_angle([0, 0, 1], 4.0)
+    np.testing.assert_allclose(q, [np.cos(2.0), 0, 0, np.sin(2.0)], atol=1e-15)
+    axis, angle = quat.to_axis_angle(q)
+    np.testing.assert_allclose(angle, 4.0, atol=1e-14)
+    np.testing.assert_allclose(axis, [0, 0, 1], atol=1e-15)
+    axis, angle = quat.to_axis_angle(-q)  # the same rotation, the other belt: 2 pi - 4 about -k
+    np.testing.assert_allclose(angle, 2 * np.pi - 4.0, atol=1e-14)
+    np.testing.assert_allclose(axis, [0, 0, -1], atol=1e-15)
+    reference = mathutils.Quaternion((0, 0, 1), 4.0)
+    np.testing.assert_allclose(np.array(reference.to_matrix()), quat.to_matrix(q), atol=3e-7)
+    assert reference.w == pytest.approx(-q[0], abs=1e-6)  # mathutils lost the sign
+
+
+def test_axis_angle_round_trip(rng):
+    axes = rng.normal(size=(50, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = rng.uniform(0, 2 * np.pi, size=50)
+    axis, angle = quat.to_axis_angle(quat.from_axis_angle(axes, angles))
+    np.testing.assert_allclose(angle, angles, atol=1e-12)
+    np.testing.assert_allclose(axis, axes, atol=1e-12)
+
+
+def test_polar_form_section_4_3(rng):
+    q = random_unit_quaternions(rng, 100)
+    alpha, phi, theta = quat.to_polar(q)
+    x = np.sin(alpha) * np.sin(phi) * np.cos(theta)
+    y = np.sin(alpha) * np.sin(phi) * np.sin(theta)
+    z = np.sin(alpha) * np.cos(phi)
+    np.testing.assert_allclose(np.stack([np.cos(alpha), x, y, z], axis=1), q, atol=1e-14)
+    np.testing.assert_allclose(quat.from_polar(alpha, phi, theta), q, atol=1e-14)
+    assert np.all((alpha >= 0) & (alpha <= np.pi) & (phi >= 0) & (phi <= np.pi))
+    # alpha is the geodesic distance from the north pole 1: |log q|
+    np.testing.assert_allclose(alpha, np.linalg.norm(quat.log(q), axis=1), atol=1e-14)
+
+
+@pytest.mark.parametrize("bad", [[0, 0, 0, 0], [np.nan, 0, 0, 1], [1, 0, np.inf, 0]])
+def test_bad_quaternions_raise_naming_the_value(bad):
+    with pytest.raises(ValueError, match="quaternion"):
+        quat.normalize(bad)
+    with pytest.raises(ValueError):
+        quat.log(bad)
+    with pytest.raises(ValueError):
+        quat.rotate(bad, [1, 0, 0])
+
+
+def test_wrong_shapes_and_axes_raise():
+    with pytest.raises(ValueError, match="4 components"):
+        quat.normalize([1, 0, 0])
+    with pytest.raises(ValueError, match="3 components"):
+        quat.exp([1, 0, 0, 0])
+    with pytest.raises(ValueError, match="'x'"):
+        quat.axis_vector("x")
+    with pytest.raises(ValueError, match="non-zero"):
+        quat.from_axis_angle([0, 0, 0], 1.0)
+
+
+def test_formatting_as_the_paper_prints_it():
+    assert quat.format_quaternion([0, 0, 0, 1]) == "0.000 + 0.000i + 0.000j + 1.000k"
+    assert quat.format_quaternion([-1, -1e-9, 0.5, -0.25]) == "-1.000 + 0.000i + 0.500j - 0.250k"
+    assert quat.format_exponential([0, 0, np.pi / 2]) == "e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}"
+    assert quat.format_exponential([-np.pi, 0, 0]) == "e^{(360.0\u00b0/2)(-1.000i + 0.000j + 0.000k)}"
