@@ -15,3 +15,28 @@ def mathutils():
     import mathutils as module
 
     return module
+
+
+_exit_status = 0
+
+
+def pytest_sessionfinish(session, exitstatus):
+    global _exit_status
+    _exit_status = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """The bpy 4.2 module segfaults at interpreter exit once a property with a Python update
+    callback has been registered (reproduced with a one-property PropertyGroup, registered
+    and unregistered again); Blender itself exits differently. Under bpy 4.2 the test
+    process therefore leaves without the interpreter's teardown, with pytest's own status."""
+    import sys
+
+    bpy = sys.modules.get("bpy")
+    if bpy is not None and bpy.app.version < (4, 3, 0):
+        import os
+
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_exit_status)

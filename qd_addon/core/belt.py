@@ -51,6 +51,23 @@ def check_state(w):
     return w
 
 
+def as_belt_state(w, rounding=1e-5):
+    """The belt state (|w| <= pi) for a stored geodesic w.
+
+    Stored values (Blender keeps single precision) may overshoot pi by a rounding error:
+    within ``rounding`` (relative) such a w is scaled back onto |w| = pi, keeping its belt.
+    A longer w has more than a full turn of twist; it becomes the principal log of e^w,
+    the shortest belt to the same tag.
+    """
+    w = quat.as_vector(w)
+    length = float(np.linalg.norm(w))
+    if length <= np.pi:
+        return w
+    if length <= np.pi * (1 + rounding):
+        return w * (np.pi * (1 - 2.0 ** -50) / length)
+    return quat.log(quat.exp(w))
+
+
 @lru_cache(maxsize=16)
 def _parameters(samples):
     s = np.linspace(0.0, 1.0, samples)
@@ -144,6 +161,33 @@ def _check_belt_arguments(w, samples, length, half_width, method):
     return w, s, method
 
 
+def _check_out(out, shape):
+    if out is None:
+        return np.empty(shape, dtype=np.float32)
+    if out.shape != shape or out.dtype != np.float32 or not out.flags.c_contiguous:
+        raise ValueError(f"out must be a C-contiguous float32 array of shape {shape}, got {out.dtype} {out.shape}")
+    return out
+
+
+def _offset_vertices(w, s, method, length, offsets, out):
+    """x(s) + a b(s) + c n(s) for each (a, c) in ``offsets``, interleaved per sample, into out.
+
+    Rodrigues' rows (v, u x v, u (u.v)) of the spine's vector length*t0 and of each offset
+    a b0 + c n0, in plain floats: numpy's per-call cost would exceed the arithmetic.
+    """
+    u, theta = _axis_and_angle(w)
+    ux, uy, uz = (float(c) for c in u)
+    spine_rows = ((0.0, 0.0, length), (length * uy, -length * ux, 0.0), (length * uz * ux, length * uz * uy, length * uz * uz))
+    rows = [[], [], [], [], [], []]
+    for a, c in offsets:
+        along = ux * a + uy * c
+        offset_rows = ((a, c, 0.0), (-uz * c, uz * a, ux * c - uy * a), (ux * along, uy * along, uz * along))
+        for row, values in zip(rows, spine_rows + offset_rows):
+            row.extend(values)
+    np.matmul(_basis(theta, s, method).T, np.array(rows), out=out.reshape(s.size, -1), casting="same_kind")
+    return out
+
+
 def belt_vertices(w, samples=256, half_width=0.06, length=1.0, method="exact", out=None):
     """The ruled surface x(s) +- rho b(s) (section 4.2) as float32 vertices, shape (2*samples, 3).
 
@@ -154,19 +198,23 @@ def belt_vertices(w, samples=256, half_width=0.06, length=1.0, method="exact", o
     a new array (for per-frame use).
     """
     w, s, method = _check_belt_arguments(w, samples, length, half_width, method)
-    if out is None:
-        out = np.empty((2 * s.size, 3), dtype=np.float32)
-    elif out.shape != (2 * s.size, 3) or out.dtype != np.float32 or not out.flags.c_contiguous:
-        raise ValueError(f"out must be a C-contiguous float32 array of shape {(2 * s.size, 3)}, "
-                         f"got {out.dtype} {out.shape}")
-    u, theta = _axis_and_angle(w)
-    edge = half_width * _rodrigues_rows(u, B0)
-    coefficients = np.empty((6, 6))
-    coefficients[:3, :3] = coefficients[:3, 3:] = length * _rodrigues_rows(u, T0)
-    coefficients[3:, :3] = edge
-    coefficients[3:, 3:] = -edge
-    np.matmul(_basis(theta, s, method).T, coefficients, out=out.reshape(s.size, 6), casting="same_kind")
-    return out
+    out = _check_out(out, (2 * s.size, 3))
+    return _offset_vertices(w, s, method, length, ((half_width, 0.0), (-half_width, 0.0)), out)
+
+
+def ribbon_vertices(w, samples=256, half_width=0.06, thickness=0.006, length=1.0, method="exact", out=None):
+    """The belt as a thin solid ribbon: x(s) +- rho b(s) +- (thickness/2) n(s), shape (4*samples, 3).
+
+    Vertices 4k .. 4k+3 at s_k are (+b, +n), (-b, +n), (+b, -n), (-b, -n): the top face
+    (+n, the side that faces j in the 1 state) and the bottom face, so that a renderer can
+    colour the two faces of the belt apart.
+    """
+    w, s, method = _check_belt_arguments(w, samples, length, half_width, method)
+    _check_positive("thickness", thickness)
+    out = _check_out(out, (4 * s.size, 3))
+    h = 0.5 * thickness
+    corners = ((half_width, h), (-half_width, h), (half_width, -h), (-half_width, -h))
+    return _offset_vertices(w, s, method, length, corners, out)
 
 
 def tag_pose(w, length=1.0):

@@ -138,3 +138,24 @@ def test_bad_arguments_raise_naming_the_value(kwargs, message):
 def test_bad_states_raise(w):
     with pytest.raises(ValueError, match="belt state"):
         belt_vertices(w)
+
+
+def test_ribbon_is_the_belt_offset_along_the_normal():
+    w = np.array(STATES["generic"])
+    ribbon = belt.ribbon_vertices(w, samples=32, half_width=0.05, thickness=0.01)
+    assert ribbon.shape == (128, 3) and ribbon.dtype == np.float32
+    surface = belt_vertices(w, samples=32, half_width=0.05)
+    _, _, n = belt.frames(w, samples=32)
+    for corner, (edge, side) in enumerate(((0, 1), (1, 1), (0, -1), (1, -1))):
+        np.testing.assert_allclose(ribbon[corner::4], surface[edge::2] + side * 0.005 * n, atol=2e-7)
+    with pytest.raises(ValueError, match="thickness"):
+        belt.ribbon_vertices(w, thickness=0)
+
+
+def test_as_belt_state_repairs_stored_geodesics():
+    np.testing.assert_array_equal(belt.as_belt_state([0.1, 0.2, 0.3]), [0.1, 0.2, 0.3])
+    pi32 = float(np.float32(PI))
+    repaired = belt.as_belt_state([0, pi32, 0])
+    assert np.linalg.norm(repaired) <= PI and repaired[1] == pytest.approx(PI, abs=1e-14)
+    np.testing.assert_allclose(belt.as_belt_state([0, 0, 4.0]), [0, 0, 4.0 - 2 * PI], atol=1e-14)
+    np.testing.assert_allclose(quat.exp(belt.as_belt_state([1.0, 2.0, 3.0])), quat.exp([1.0, 2.0, 3.0]), atol=1e-15)

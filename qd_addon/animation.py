@@ -1,0 +1,89 @@
+"""Keyframes of the demonstrator's state, across Blender's action APIs (4.2 to 5.x).
+
+Blender 4.4 introduced slotted actions and 5.0 removed ``Action.fcurves``; these helpers
+reach the F-curves of ``qd.w`` and ``qd.q`` through whichever API the running Blender has.
+The state is read from the F-curves, so that a frame-change handler sees the new frame's
+state before the depsgraph is evaluated (the original properties are stale then).
+"""
+
+import bpy
+import numpy as np
+
+CHANNELS = tuple(("qd.w", i) for i in range(3)) + tuple(("qd.q", i) for i in range(4))
+
+
+def _fcurve_collection(obj):
+    animation = obj.animation_data
+    action = animation.action if animation else None
+    if action is None:
+        return ()
+    if hasattr(animation, "action_slot"):  # slotted actions, Blender 4.4 and newer
+        from bpy_extras.anim_utils import action_get_channelbag_for_slot
+
+        channelbag = action_get_channelbag_for_slot(action, animation.action_slot)
+        return channelbag.fcurves if channelbag else ()
+    return action.fcurves
+
+
+def state_fcurves(obj):
+    """{(data_path, index): fcurve} of the state channels that are animated."""
+    return {(fc.data_path, fc.array_index): fc for fc in _fcurve_collection(obj)
+            if (fc.data_path, fc.array_index) in CHANNELS}
+
+
+def geodesic_at(obj, frame):
+    """The belt's geodesic w at ``frame``: from its F-curves if animated, else the property."""
+    curves = state_fcurves(obj)
+    w = list(obj.qd.w)
+    for index in range(3):
+        curve = curves.get(("qd.w", index))
+        if curve is not None and not curve.mute:
+            w[index] = curve.evaluate(frame)
+    return np.array(w)
+
+
+def _ensure_fcurve(obj, data_path, index):
+    animation = obj.animation_data or obj.animation_data_create()
+    if animation.action is None:
+        animation.action = bpy.data.actions.new(f"{obj.name} quaternion state")
+    action = animation.action
+    if hasattr(action, "fcurve_ensure_for_datablock"):  # Blender 4.4 and newer
+        return action.fcurve_ensure_for_datablock(obj, data_path, index=index, group_name="Quaternion State")
+    return action.fcurves.find(data_path, index=index) or action.fcurves.new(
+        data_path, index=index, action_group="Quaternion State")
+
+
+def _remove_points(curve, keep):
+    """Remove the keyframes whose frame fails ``keep``, last first (indices stay valid)."""
+    doomed = [n for n, point in enumerate(curve.keyframe_points) if not keep(point.co[0])]
+    for n in reversed(doomed):
+        curve.keyframe_points.remove(curve.keyframe_points[n], fast=True)
+    return len(doomed)
+
+
+def keyframe_states(obj, frames, states):
+    """Key the states (q, w) at the given frames, replacing keys from the first frame on.
+
+    Keys later than the first frame belong to motion that this one replaces; they go.
+    Interpolation is linear: consecutive states are close, and w must not overshoot.
+    Returns the number of keys removed.
+    """
+    frames = np.asarray(frames, dtype=float)
+    values = {("qd.w", i): [s.w[i] for s in states] for i in range(3)}
+    values.update({("qd.q", i): [s.q[i] for s in states] for i in range(4)})
+    removed = 0
+    for (data_path, index), channel in values.items():
+        curve = _ensure_fcurve(obj, data_path, index)
+        removed += _remove_points(curve, keep=lambda frame: frame < frames[0] - 1e-6)
+        start = len(curve.keyframe_points)
+        curve.keyframe_points.add(len(frames))
+        points = curve.keyframe_points
+        coordinates = np.empty(2 * len(points), dtype=np.float32)
+        points.foreach_get("co", coordinates)
+        coordinates[2 * start::2] = frames
+        coordinates[2 * start + 1::2] = channel
+        points.foreach_set("co", coordinates)
+        for point in points[start:]:
+            point.interpolation = "LINEAR"
+        curve.update()
+    return removed // len(values)

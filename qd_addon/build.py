@@ -1,0 +1,141 @@
+"""Building a demonstrator in the scene (figure 1): root, belt, tag and labels, axes, fixed end.
+
+Objects are laid out in the paper's coordinates (section 2.2: i right, j up, k towards the
+viewer, the fixed end at the origin and the belt along +k). The root carries the map to
+Blender's world, where z is up: a quarter turn about x, so that Blender's front view is the
+paper's view. Parts are found again through ``obj.qd.role`` and the parent hierarchy, which
+survives duplication.
+"""
+
+import math
+
+import bpy
+from mathutils import Matrix, Vector
+
+from . import geometry
+
+# The labels on the tag (section 2.2, figure 1), in the tag's frame: (text, right, up, face,
+# place): face +1 is the top (+j), -1 the bottom; place -1 is left of the centre, +1 right.
+# The top (+j) carries 1 and an upside-down j; the bottom (-j) carries k and an upside-down i.
+# Each reads upright, seen from the positive j-k quadrant, in the state it names.
+TAG_LABELS = (
+    ("1", (1, 0, 0), (0, 0, -1), 1, -1),
+    ("j", (-1, 0, 0), (0, 0, 1), 1, 1),
+    ("k", (-1, 0, 0), (0, 0, -1), -1, 1),
+    ("i", (1, 0, 0), (0, 0, 1), -1, -1),
+)
+AXIS_COLOURS = {"i": (0.85, 0.12, 0.1, 1.0), "j": (0.1, 0.6, 0.15, 1.0), "k": (0.12, 0.3, 0.9, 1.0)}
+BELT_COLOURS = {
+    "QD Belt Front": (0.95, 0.62, 0.18, 1.0),
+    "QD Belt Back": (0.16, 0.45, 0.85, 1.0),
+    "QD Belt Edge": (0.12, 0.12, 0.12, 1.0),
+}
+
+
+def material(name, colour, roughness=0.45, emission=0.0):
+    """A material by name, created once per file: node colour for renders, diffuse for Solid."""
+    existing = bpy.data.materials.get(name)
+    if existing is not None:
+        return existing
+    mat = bpy.data.materials.new(name)
+    mat.diffuse_color = colour
+    mat.roughness = roughness
+    if not getattr(mat, "node_tree", None):
+        mat.use_nodes = True
+    principled = next(node for node in mat.node_tree.nodes if node.type == "BSDF_PRINCIPLED")
+    principled.inputs["Base Color"].default_value = colour
+    principled.inputs["Roughness"].default_value = roughness
+    if emission:
+        principled.inputs["Emission Color"].default_value = colour
+        principled.inputs["Emission Strength"].default_value = emission
+    return mat
+
+
+def _link(context, name, data, parent, role, matrix=None):
+    obj = bpy.data.objects.new(name, data)
+    context.collection.objects.link(obj)
+    obj.parent = parent
+    obj.qd.role = role
+    if matrix is not None:
+        obj.matrix_basis = matrix
+    return obj
+
+
+def _frame(right, up, location):
+    """The matrix whose x, y, z axes are right, up and right x up, at location."""
+    right, up = Vector(right), Vector(up)
+    matrix = Matrix((right, up, right.cross(up))).transposed().to_4x4()
+    matrix.translation = location
+    return matrix
+
+
+def text(context, name, body, parent, matrix, size, colour, role="PART", align="CENTER"):
+    curve = bpy.data.curves.new(name, type="FONT")
+    curve.body = body
+    curve.size = size
+    curve.align_x = align
+    curve.align_y = "CENTER"
+    curve.materials.append(material(f"QD Text {name}", colour, roughness=0.6))
+    return _link(context, name, curve, parent, role, matrix)
+
+
+def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
+    """Create a demonstrator in the 1 state at ``location``; returns its belt object."""
+    root = _link(context, "Quaternion Demonstrator", None, None, "ROOT")
+    root.empty_display_type = "PLAIN_AXES"
+    root.empty_display_size = 0.15
+    root.location = location
+    root.rotation_euler = (math.pi / 2, 0.0, 0.0)
+
+    belt = _link(context, "QD Belt", bpy.data.meshes.new("QD Belt"), root, "BELT")
+    belt.qd.is_belt = True
+    for name, colour in BELT_COLOURS.items():
+        belt.data.materials.append(material(name, colour))
+    settings = belt.qd
+    rho, half = settings.half_width, 0.5 * settings.thickness
+
+    tag = _link(context, "QD Tag", None, belt, "TAG")
+    tag.empty_display_size = 0.05
+    plate_half_width, plate_length = 1.6 * rho, 2.6 * rho
+    plate = _link(context, "QD Tag Plate", geometry.box(bpy.data.meshes.new("QD Tag Plate"),
+                  (-plate_half_width, -half, 0.0), (plate_half_width, half, plate_length)), tag, "PART")
+    plate.data.materials.append(material("QD Tag", (0.92, 0.92, 0.88, 1.0)))
+    for label, right, up, side, position in TAG_LABELS:
+        location_on_tag = (position * 0.55 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)
+        text(context, f"QD Tag {label}", label, tag, _frame(right, up, location_on_tag),
+             size=1.3 * rho, colour=(0.05, 0.05, 0.05, 1.0))
+
+    clamp = geometry.box(bpy.data.meshes.new("QD Fixed End"), (-1.5 * rho, -4 * half, -0.08), (1.5 * rho, 4 * half, 0.0))
+    _link(context, "QD Fixed End", clamp, root, "PART").data.materials.append(
+        material("QD Fixed End", (0.2, 0.2, 0.22, 1.0)))
+
+    _add_axes(context, root, origin=Vector((-0.55, -0.25, 0.0)), length=0.3)
+    text(context, "QD Readout", "", root, _frame((1, 0, 0), (0, 1, 0), (-0.75, 0.55, 0.0)),
+         size=0.055, colour=(0.05, 0.05, 0.05, 1.0), role="READOUT", align="LEFT")
+
+    from . import driver
+
+    driver.refresh(belt, rebuild=True)
+    return belt
+
+
+def _add_axes(context, root, origin, length):
+    """The i, j, k axes with labels, in the colours of figure 2."""
+    directions = {"i": Vector((1, 0, 0)), "j": Vector((0, 1, 0)), "k": Vector((0, 0, 1))}
+    for name, direction in directions.items():
+        shape = geometry.arrow(bpy.data.meshes.new(f"QD Axis {name}"), length, 0.006, 0.05, 0.016)
+        rotation = Vector((0, 0, 1)).rotation_difference(direction).to_matrix().to_4x4()
+        rotation.translation = origin
+        arrow_obj = _link(context, f"QD Axis {name}", shape, root, "PART", rotation)
+        arrow_obj.data.materials.append(material(f"QD Axis {name}", AXIS_COLOURS[name]))
+        text(context, f"QD Axis Label {name}", name, root,
+             _frame((1, 0, 0), (0, 1, 0), origin + direction * (length + 0.05)),
+             size=0.07, colour=AXIS_COLOURS[name])
+
+
+def demonstrator_parts(belt):
+    """(tag, readout) of a belt: the tag is the belt's child, the readout the root's."""
+    tag = next((child for child in belt.children if child.qd.role == "TAG"), None)
+    siblings = belt.parent.children if belt.parent else ()
+    readout = next((child for child in siblings if child.qd.role == "READOUT"), None)
+    return tag, readout

@@ -1,0 +1,172 @@
+"""Operators: thin wrappers that check the context and call ``timeline`` and ``build``."""
+
+import bpy
+from bpy.props import EnumProperty, StringProperty
+
+from . import timeline
+
+AXIS_ITEMS = tuple((axis, axis, f"Multiply by {axis}") for axis in ("i", "j", "k", "-i", "-j", "-k"))
+NO_DEMONSTRATOR = "Select a quaternion demonstrator (Add > Quaternion Demonstrator)"
+
+
+class _BeltOperator:
+    """Operators that act on the selected demonstrator's belt, undoably."""
+
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None or timeline.find_belt(context.active_object) is None:
+            cls.poll_message_set(NO_DEMONSTRATOR)
+            return False
+        return True
+
+    def execute(self, context):
+        belt = timeline.find_belt(context.active_object)
+        try:
+            end = self.act(belt, context.scene)
+        except ValueError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"Keyed up to frame {end}")
+        return {"FINISHED"}
+
+
+class QD_OT_add_demonstrator(bpy.types.Operator):
+    """Add a quaternion demonstrator: a belt fixed at one end, with a labelled tag"""
+
+    bl_idname = "qd.add_demonstrator"
+    bl_label = "Quaternion Demonstrator"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None or context.collection is None:
+            cls.poll_message_set("Needs a scene with an active collection")
+            return False
+        return True
+
+    def execute(self, context):
+        from . import build
+
+        if context.view_layer.objects.active is not None and context.mode != "OBJECT":
+            self.report({"ERROR"}, "Switch to Object Mode to add a demonstrator")
+            return {"CANCELLED"}
+        belt = build.add_demonstrator(context, location=context.scene.cursor.location.copy())
+        context.scene.render.use_lock_interface = True  # the driver writes meshes while rendering
+        for obj in context.selected_objects:
+            obj.select_set(False)
+        belt.select_set(True)
+        context.view_layer.objects.active = belt
+        return {"FINISHED"}
+
+
+class QD_OT_multiply(_BeltOperator, bpy.types.Operator):
+    """Multiply the tag's quaternion by an imaginary, animated from the current frame"""
+
+    bl_idname = "qd.multiply"
+    bl_label = "Multiply"
+    axis: EnumProperty(name="Axis", items=AXIS_ITEMS, default="i")
+
+    @classmethod
+    def description(cls, context, properties):
+        return f"Multiply q by {properties.axis}: the tag turns 180 degrees, animated and keyed from the current frame"
+
+    def act(self, belt, scene):
+        return timeline.multiply(belt, scene, self.axis)
+
+
+class QD_OT_reset(_BeltOperator, bpy.types.Operator):
+    """Back to the 1 state with an untwisted belt, keyed at the next frame"""
+
+    bl_idname = "qd.reset"
+    bl_label = "Reset"
+
+    def act(self, belt, scene):
+        return timeline.reset(belt, scene)
+
+
+class QD_OT_run_program(_BeltOperator, bpy.types.Operator):
+    """Key a whole program of multiplications, such as "i j -k" (tokens i, j, k, -i, -j, -k, reset)"""
+
+    bl_idname = "qd.run_program"
+    bl_label = "Run Program"
+    program: StringProperty(name="Program", description="Leave empty for the demonstrator's own program")
+
+    def act(self, belt, scene):
+        return timeline.run_program(belt, scene, self.program or belt.qd.program)
+
+
+class QD_OT_belt_trick(_BeltOperator, bpy.types.Operator):
+    """Key an explicit belt trick at -1: the twist reverses while the tag stays (figure 3, k^2 = (-k)^2)"""
+
+    bl_idname = "qd.belt_trick"
+    bl_label = "Belt Trick"
+
+    def act(self, belt, scene):
+        return timeline.belt_trick(belt, scene)
+
+
+class QD_OT_interactive(bpy.types.Operator):
+    """Turn the tag live, as in the paper's qd: hold I, J or K (Shift: negative), Space resets, R records, Esc leaves"""
+
+    bl_idname = "qd.interactive"
+    bl_label = "Interactive Mode"
+    bl_options = {"REGISTER", "UNDO"}
+
+    KEYS = {"I": "i", "J": "j", "K": "k"}
+
+    @classmethod
+    def poll(cls, context):
+        if context.area is None or context.area.type != "VIEW_3D":
+            cls.poll_message_set("Run it from a 3D Viewport")
+            return False
+        return _BeltOperator.poll.__func__(cls, context)
+
+    def invoke(self, context, event):
+        self.belt = timeline.find_belt(context.active_object)
+        self.demonstrator = timeline.demonstrator_at(self.belt, context.scene.frame_current)
+        self.held = None
+        self.timer = context.window_manager.event_timer_add(1 / 30, window=context.window)
+        context.window_manager.modal_handler_add(self)
+        self.show_status(context)
+        return {"RUNNING_MODAL"}
+
+    def show_status(self, context):
+        record = "on" if self.belt.qd.record else "off"
+        context.area.header_text_set(
+            f"Quaternion demonstrator: hold I, J, K (Shift: -i, -j, -k) | Space: reset | "
+            f"R: record ({record}) | Esc: done")
+
+    def modal(self, context, event):
+        if event.type in self.KEYS:
+            axis = ("-" if event.shift else "") + self.KEYS[event.type]
+            if event.value == "PRESS":
+                self.held = axis
+            elif event.value == "RELEASE" and self.held and self.held.endswith(self.KEYS[event.type]):
+                self.held = None
+            return {"RUNNING_MODAL"}
+        if event.type == "SPACE" and event.value == "PRESS":
+            timeline.interactive_tick(self.belt, context.scene, self.demonstrator, None, self.belt.qd.record)
+            return {"RUNNING_MODAL"}
+        if event.type == "R" and event.value == "PRESS":
+            self.belt.qd.record = not self.belt.qd.record
+            self.show_status(context)
+            return {"RUNNING_MODAL"}
+        if event.type == "TIMER" and self.held:
+            timeline.interactive_tick(self.belt, context.scene, self.demonstrator, self.held, self.belt.qd.record)
+            context.area.tag_redraw()
+            return {"RUNNING_MODAL"}
+        if event.type in {"ESC", "RIGHTMOUSE"} and event.value == "PRESS":
+            context.window_manager.event_timer_remove(self.timer)
+            context.area.header_text_set(None)
+            return {"FINISHED"}
+        return {"PASS_THROUGH"}
+
+
+CLASSES = (QD_OT_add_demonstrator, QD_OT_multiply, QD_OT_reset, QD_OT_run_program, QD_OT_belt_trick,
+           QD_OT_interactive)
+
+
+def menu_add(self, context):
+    self.layout.operator(QD_OT_add_demonstrator.bl_idname, icon="ORIENTATION_GIMBAL")

@@ -1,0 +1,92 @@
+"""The N-panel: a "Quaternion" tab in the 3D Viewport's sidebar."""
+
+import math
+
+import bpy
+import numpy as np
+
+from . import driver, timeline
+from .core import belt as core_belt
+from .core import quat
+
+
+class _QuaternionTab:
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Quaternion"
+
+
+class QD_PT_demonstrator(_QuaternionTab, bpy.types.Panel):
+    bl_label = "Quaternion Demonstrator"
+
+    def draw(self, context):
+        layout = self.layout
+        belt = timeline.find_belt(context.active_object)
+        if belt is None:
+            layout.label(text="No demonstrator selected", icon="INFO")
+            layout.operator("qd.add_demonstrator", icon="ADD")
+            return
+        w = core_belt.as_belt_state(belt.qd.w)
+        state = layout.box().column(align=True)
+        q_line, exponential = driver.readout_text(w).split("\n")
+        state.label(text=q_line)
+        state.label(text=exponential.strip())
+        twist = math.degrees(2 * float(np.linalg.norm(w)))
+        at_minus_one = np.allclose(quat.exp(w), quat.MINUS_ONE, atol=1e-6)
+        state.label(text=f"Twist {twist:.1f}\u00b0" + ("   at -1: a belt trick is possible" if at_minus_one else ""))
+
+        layout.label(text="Multiply")
+        for row_axes in (("i", "j", "k"), ("-i", "-j", "-k")):
+            row = layout.row(align=True)
+            row.scale_y = 1.3
+            for axis in row_axes:
+                row.operator("qd.multiply", text=axis).axis = axis
+        row = layout.row(align=True)
+        row.operator("qd.reset", icon="LOOP_BACK")
+        row.operator("qd.belt_trick", icon="FORCE_VORTEX")
+
+        column = layout.column(align=True)
+        column.prop(belt.qd, "program", text="")
+        column.operator("qd.run_program", icon="PLAY").program = ""
+        row = layout.row(align=True)
+        row.operator("qd.interactive", icon="HAND")
+        row.prop(belt.qd, "record", toggle=True, icon="REC")
+
+
+class QD_PT_settings(_QuaternionTab, bpy.types.Panel):
+    bl_label = "Belt Settings"
+    bl_parent_id = "QD_PT_demonstrator"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    @classmethod
+    def poll(cls, context):
+        return timeline.find_belt(context.active_object) is not None
+
+    def draw(self, context):
+        settings = timeline.find_belt(context.active_object).qd
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        for name in ("samples", "half_width", "length", "thickness", "spine_method"):
+            layout.prop(settings, name)
+        layout.separator()
+        for name in ("epsilon", "s_max", "belt_trick", "steps_per_frame", "show_readout"):
+            layout.prop(settings, name)
+
+
+class QD_PT_state(_QuaternionTab, bpy.types.Panel):
+    bl_label = "State"
+    bl_parent_id = "QD_PT_demonstrator"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    @classmethod
+    def poll(cls, context):
+        return timeline.find_belt(context.active_object) is not None
+
+    def draw(self, context):
+        settings = timeline.find_belt(context.active_object).qd
+        self.layout.prop(settings, "q")
+        self.layout.prop(settings, "w")
+
+
+CLASSES = (QD_PT_demonstrator, QD_PT_settings, QD_PT_state)

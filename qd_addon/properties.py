@@ -1,0 +1,96 @@
+"""The demonstrator's state and settings, stored on its objects as ``obj.qd``.
+
+The belt object carries the state: ``w`` (the geodesic from 1 to q, exponential coordinates
+with |w| <= pi) and ``q`` (the tag's quaternion, e^w), both keyframable, and the settings
+of its belt and regulation. ``role`` tells the other parts of a demonstrator apart.
+"""
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty, StringProperty
+
+ROLES = (
+    ("NONE", "None", "Not part of a quaternion demonstrator"),
+    ("ROOT", "Root", "The demonstrator's root: move, rotate or scale it to place the demonstrator"),
+    ("BELT", "Belt", "The belt; it carries the demonstrator's state"),
+    ("TAG", "Tag", "The tag at the free end of the belt"),
+    ("READOUT", "Readout", "The current quaternion as text"),
+    ("PART", "Part", "A fixed part: axes, labels, the fixed end"),
+)
+
+
+def _state_edited(settings, context):
+    from . import driver
+
+    driver.state_edited(settings.id_data, changed="w")
+
+
+def _quaternion_edited(settings, context):
+    from . import driver
+
+    driver.state_edited(settings.id_data, changed="q")
+
+
+def _shape_edited(settings, context):
+    from . import driver
+
+    driver.refresh(settings.id_data, rebuild=True)
+
+
+def _look_edited(settings, context):
+    from . import driver
+
+    driver.refresh(settings.id_data)
+
+
+class QD_ObjectSettings(bpy.types.PropertyGroup):
+    is_belt: BoolProperty(name="Is Belt", description="This object is a demonstrator's belt", default=False)
+    role: EnumProperty(name="Role", items=ROLES, default="NONE")
+
+    w: FloatVectorProperty(
+        name="Geodesic w", size=3, subtype="XYZ", default=(0.0, 0.0, 0.0), update=_state_edited,
+        description="The belt's geodesic from 1 to q in exponential coordinates (q = e^w, |w| <= pi)")
+    q: FloatVectorProperty(
+        name="Quaternion q", size=4, subtype="QUATERNION", default=(1.0, 0.0, 0.0, 0.0), update=_quaternion_edited,
+        description="The tag's unit quaternion (w, x, y, z) = r + xi + yj + zk; editing it takes the shortest belt")
+
+    samples: IntProperty(name="Samples", default=256, min=2, soft_max=4096, max=65536, update=_shape_edited,
+                         description="Samples along the belt (the paper's qd used 256)")
+    half_width: FloatProperty(name="Half Width", default=0.06, min=0.001, soft_max=0.5, unit="LENGTH",
+                              update=_look_edited, description="Half the belt's width, rho")
+    length: FloatProperty(name="Length", default=1.0, min=0.01, soft_max=10.0, unit="LENGTH",
+                          update=_look_edited, description="The belt's length")
+    thickness: FloatProperty(name="Thickness", default=0.008, min=0.0001, soft_max=0.05, unit="LENGTH",
+                             update=_look_edited, description="The belt's thickness")
+    spine_method: EnumProperty(
+        name="Spine", default="exact", update=_look_edited,
+        items=(("exact", "Exact", "Integrate the spine (eq. 14) in closed form"),
+               ("euler", "Euler", "The paper's Euler sum of eq. 14 (section 5.1)")))
+
+    epsilon: FloatProperty(name="Epsilon", default=0.02, min=0.0005, max=0.5, precision=4,
+                           description="The step of eq. 12 in radians (a step turns the tag by 2 epsilon)")
+    s_max: FloatProperty(name="s max", default=0.1, min=0.005, max=1.0, precision=3,
+                         description="The largest swing of the belt's geodesic per step (eq. 17)")
+    belt_trick: EnumProperty(
+        name="Belt Trick", default="automatic",
+        items=(("automatic", "Automatic", "Regulated automatic belt tricks (section 4.3, second remedy)"),
+               ("explicit", "Explicit", "Steer the tag to -1 and perform the belt trick there (first remedy)")))
+    steps_per_frame: FloatProperty(name="Steps per Frame", default=1.0, min=0.05, max=50.0,
+                                   description="Animation speed: demonstrator steps per frame")
+
+    show_readout: BoolProperty(name="Show Quaternion", default=True, update=_look_edited,
+                               description="Show the current quaternion as text in the viewport and renders")
+    program: StringProperty(name="Program", default="i j -k",
+                            description="Tokens i, j, k, -i, -j, -k and reset, separated by spaces")
+    record: BoolProperty(name="Record", default=True,
+                         description="Interactive mode keyframes what is done, a step a frame")
+
+
+CLASSES = (QD_ObjectSettings,)
+
+
+def register():
+    bpy.types.Object.qd = bpy.props.PointerProperty(type=QD_ObjectSettings)
+
+
+def unregister():
+    del bpy.types.Object.qd

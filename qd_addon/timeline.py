@@ -1,0 +1,80 @@
+"""What the operators do, as plain functions: animate demonstrator states into keyframes.
+
+Each action starts from the state keyed at the current frame, runs the core demonstrator,
+keys the states one step per frame (scaled by the belt's steps-per-frame setting) and moves
+the playhead to the end. Bad input raises ValueError before anything is keyed.
+"""
+
+import math
+
+import numpy as np
+
+from . import animation, driver
+from .core import Demonstrator, parse_program
+
+
+def find_belt(obj):
+    """The belt of the demonstrator that ``obj`` belongs to (itself, an ancestor's or a child's)."""
+    while obj is not None and not obj.qd.is_belt:
+        belts = [child for child in obj.children if child.qd.is_belt]
+        if belts:
+            return belts[0]
+        obj = obj.parent
+    return obj
+
+
+def demonstrator_at(belt, frame):
+    """A core Demonstrator in the belt's state at ``frame``, with the belt's settings."""
+    settings = belt.qd
+    return Demonstrator.from_geodesic(animation.geodesic_at(belt, frame), epsilon=settings.epsilon,
+                                      s_max=settings.s_max, belt_trick=settings.belt_trick)
+
+
+def animate(belt, scene, run):
+    """Key the states ``run(demonstrator)`` returns from the current frame on; the end frame.
+
+    The start state is keyed at the current frame too, so that the motion starts from it.
+    """
+    start_frame = scene.frame_current
+    demonstrator = demonstrator_at(belt, start_frame)
+    start = demonstrator.state
+    states = run(demonstrator)
+    if not states:
+        raise ValueError("nothing to animate: the program is empty")
+    frames = start_frame + np.arange(len(states) + 1) / belt.qd.steps_per_frame
+    animation.keyframe_states(belt, frames, [start, *states])
+    end_frame = math.ceil(frames[-1] - 1e-9)
+    scene.frame_end = max(scene.frame_end, end_frame)
+    scene.frame_set(end_frame)
+    return end_frame
+
+
+def multiply(belt, scene, axis):
+    return animate(belt, scene, lambda demonstrator: demonstrator.multiply(axis))
+
+
+def reset(belt, scene):
+    return animate(belt, scene, lambda demonstrator: [demonstrator.reset()])
+
+
+def run_program(belt, scene, program):
+    parse_program(program)  # raises before anything is keyed
+    return animate(belt, scene, lambda demonstrator: demonstrator.run(program))
+
+
+def belt_trick(belt, scene):
+    return animate(belt, scene, lambda demonstrator: demonstrator.belt_trick())
+
+
+def interactive_tick(belt, scene, demonstrator, axis, record):
+    """One tick of interactive mode: step (or reset, axis None), then key it or just show it."""
+    state = demonstrator.reset() if axis is None else demonstrator.step(axis)
+    if record:
+        frame = scene.frame_current + 1
+        animation.keyframe_states(belt, [frame], [state])
+        scene.frame_end = max(scene.frame_end, frame)
+        scene.frame_set(frame)
+    else:
+        belt.qd["w"], belt.qd["q"] = state.w.tolist(), state.q.tolist()
+        driver.refresh(belt)
+    return state

@@ -1,0 +1,190 @@
+"""The geometry driver: belts follow the keyframed state in the depsgraph, renders and files."""
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import bpy
+import numpy as np
+import pytest
+
+from qd_addon import build
+from qd_addon.core import belt as core_belt, quat
+from tests.addon.helpers import evaluated_vertices, expected_states, ribbon
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_add_builds_the_demonstrator_in_the_1_state(belt):
+    assert belt.qd.is_belt and belt.qd.role == "BELT"
+    root = belt.parent
+    assert root.qd.role == "ROOT" and root.parent is None
+    assert len(belt.data.vertices) == 4 * belt.qd.samples
+    assert [m.name for m in belt.data.materials] == ["QD Belt Front", "QD Belt Back", "QD Belt Edge"]
+    assert belt.data.materials[0].diffuse_color[:] != belt.data.materials[1].diffuse_color[:]
+    np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [0, 0, 0]), atol=1e-6)
+    labels = sorted(o.data.body for o in bpy.data.objects if o.parent and o.parent.qd.role == "TAG" and o.type == "FONT")
+    assert labels == ["1", "i", "j", "k"]
+    axis_labels = sorted(o.data.body for o in root.children if o.type == "FONT" and o.qd.role == "PART")
+    assert axis_labels == ["i", "j", "k"]
+    assert bpy.context.scene.render.use_lock_interface
+
+
+@pytest.mark.parametrize("program", ["i j -k", "k k k", "i i"])
+def test_evaluated_belt_equals_the_core_belt_at_every_keyed_frame(belt, program):
+    states = expected_states(program)
+    assert bpy.ops.qd.run_program(program=program) == {"FINISHED"}
+    scene = bpy.context.scene
+    assert scene.frame_current == 1 + len(states) - 1
+    for frame in (1, 2, 17, len(states) // 2, len(states)):
+        scene.frame_set(frame)
+        np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, states[frame - 1].w), atol=2e-6)
+
+
+def paper_matrix(obj):
+    """An object's world matrix in the paper's coordinates (the root's frame)."""
+    root = obj
+    while root.parent is not None:
+        root = root.parent
+    return np.array(root.matrix_world.inverted() @ obj.matrix_world)
+
+
+def test_tag_sits_at_the_free_end_turned_by_q(belt):
+    bpy.ops.qd.run_program(program="i j")
+    tag, _ = build.demonstrator_parts(belt)
+    for frame in (1, 40, 100, bpy.context.scene.frame_current):
+        bpy.context.scene.frame_set(frame)
+        w = core_belt.as_belt_state(belt.qd.w)
+        matrix = paper_matrix(tag)
+        np.testing.assert_allclose(matrix[:3, 3], core_belt.spine(w, 2)[-1], atol=1e-5)
+        np.testing.assert_allclose(matrix[:3, :3], quat.to_matrix(quat.exp(w)), atol=1e-5)
+
+
+@pytest.mark.parametrize("program, label", [("", "1"), ("i", "i"), ("j", "j"), ("k", "k")])
+def test_the_label_of_each_state_reads_upright(belt, program, label):
+    """Section 2.2: seen from the positive j-k quadrant, the tag reads the state's name."""
+    if program:
+        bpy.ops.qd.run_program(program=program)
+    tag, _ = build.demonstrator_parts(belt)
+    text = next(o for o in tag.children if o.type == "FONT" and o.data.body == label)
+    matrix = paper_matrix(text)
+    np.testing.assert_allclose(matrix[:3, 0], [1, 0, 0], atol=1e-5)  # reads left to right along i
+    np.testing.assert_allclose(matrix[:3, 1], [0, 0, -1], atol=1e-5)  # its top away from the viewer
+    np.testing.assert_allclose(matrix[:3, 2], [0, 1, 0], atol=1e-5)  # facing up
+
+
+def test_readout_shows_the_quaternion(belt):
+    _, readout = build.demonstrator_parts(belt)
+    assert readout.data.body.startswith("q = 1.000 + 0.000i + 0.000j + 0.000k")
+    bpy.ops.qd.run_program(program="i j")
+    assert readout.data.body.startswith("q = 0.000 + 0.000i + 0.000j + 1.000k")
+    assert "e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}" in readout.data.body
+    belt.qd.show_readout = False
+    assert readout.hide_render and readout.hide_viewport
+
+
+def test_several_demonstrators_and_several_scenes(belt):
+    scene = bpy.context.scene
+    bpy.ops.qd.run_program(program="i")
+    second = bpy.data.scenes.new("Second")
+    with bpy.context.temp_override(scene=second, collection=second.collection):
+        bpy.ops.qd.add_demonstrator()
+    other = next(o for o in second.objects if o.qd.is_belt)
+    third_state = expected_states("k")
+    with bpy.context.temp_override(scene=second, active_object=other, collection=second.collection):
+        second.frame_set(1)
+        bpy.ops.qd.run_program(program="k")
+    states = expected_states("i")
+    for frame in (10, 30):
+        scene.frame_set(frame)
+        second.frame_set(frame + 5)
+        np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, states[frame - 1].w), atol=2e-6)
+        np.testing.assert_allclose(np.array(other.evaluated_get(second.view_layers[0].depsgraph).data.vertices[7].co),
+                                   ribbon(other.qd, third_state[frame + 4].w)[7], atol=2e-6)
+
+
+def test_editing_the_state_moves_the_belt_and_keeps_q_the_exponential(belt):
+    belt.qd.w = (0.0, 0.0, math.pi / 2)
+    np.testing.assert_allclose(belt.qd.q, [0, 0, 0, 1], atol=1e-7)
+    np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [0, 0, math.pi / 2]), atol=2e-6)
+    belt.qd.q = (0.0, 2.0, 0.0, 0.0)  # not unit: normalized, the shortest belt taken
+    np.testing.assert_allclose(belt.qd.w, [math.pi / 2, 0, 0], atol=1e-7)
+    belt.qd.w = (0.0, 0.0, 4.0)  # more than a full twist: the shortest belt to the same tag
+    np.testing.assert_allclose(belt.qd.w, [0, 0, 4.0 - 2 * math.pi], atol=1e-6)
+    belt.qd.samples = 32
+    assert len(belt.data.vertices) == 128
+
+
+def render_frame(scene, engine, path, frame, animation):
+    scene.render.engine = engine
+    scene.render.resolution_x, scene.render.resolution_y = 64, 36
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "PNG"
+    if engine == "CYCLES":
+        scene.cycles.samples = 1
+        scene.cycles.use_denoising = False
+        scene.cycles.seed = 1
+    if animation:
+        scene.frame_start = scene.frame_end = frame
+        scene.render.filepath = str(path) + "_"
+        bpy.ops.render.render(animation=True)
+        path = Path(f"{path}_{frame:04d}.png")
+    else:
+        path = Path(f"{path}.png")
+        scene.render.filepath = str(path)
+        bpy.ops.render.render(write_still=True)
+    image = bpy.data.images.load(str(path))
+    pixels = np.array(image.pixels[:])
+    bpy.data.images.remove(image)
+    return pixels
+
+
+def add_camera(scene):
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(camera)
+    camera.location = (0.6, -2.6, 1.4)
+    camera.rotation_euler = (1.1, 0.0, 0.25)
+    scene.camera = camera
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    sun.data.energy = 4.0
+    scene.collection.objects.link(sun)
+    scene.world = bpy.data.worlds.new("World")
+    scene.world.color = (0.6, 0.6, 0.6)
+
+
+@pytest.mark.parametrize("engine", ["BLENDER_WORKBENCH", "CYCLES"])
+def test_a_render_sees_the_frame_it_renders(belt, tmp_path, engine):
+    """An animation render of frame 60 (playhead elsewhere) equals a still of that state."""
+    scene = bpy.context.scene
+    add_camera(scene)
+    bpy.ops.qd.run_program(program="i j")
+    scene.frame_set(1)
+    animated = render_frame(scene, engine, tmp_path / "animated", 60, animation=True)
+    state = expected_states("i j")[59]
+    belt.animation_data_clear()
+    belt.qd.w = state.w
+    scene.frame_set(1)
+    still = render_frame(scene, engine, tmp_path / "still", 1, animation=False)
+    belt.qd.w = (0, 0, 0)
+    other = render_frame(scene, engine, tmp_path / "other", 1, animation=False)
+    assert np.abs(animated - other).max() > 0.1  # the belt moved visibly
+    np.testing.assert_allclose(animated, still, atol=1e-3)
+
+
+def test_the_saved_file_gives_the_same_vertices_in_a_fresh_process(belt, tmp_path):
+    bpy.ops.qd.run_program(program="j k")
+    path = tmp_path / "saved.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    script = (
+        "import sys, bpy, numpy as np; import qd_addon; qd_addon.register();"
+        f"bpy.ops.wm.open_mainfile(filepath={str(path)!r}); scene = bpy.context.scene; scene.frame_set(50);"
+        "belt = next(o for o in scene.objects if o.qd.is_belt);"
+        "co = np.empty(3 * len(belt.data.vertices), np.float32); belt.data.vertices.foreach_get('co', co);"
+        f"np.save({str(tmp_path / 'fresh.npy')!r}, co.reshape(-1, 3));"
+        "import os; os._exit(0)"  # bpy 4.2 crashes at interpreter exit: see tests/conftest.py
+    )
+    subprocess.run([sys.executable, "-c", script], cwd=REPO, check=True, capture_output=True)
+    bpy.context.scene.frame_set(50)
+    np.testing.assert_array_equal(np.load(tmp_path / "fresh.npy"), evaluated_vertices(belt))
+    np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, expected_states("j k")[49].w), atol=2e-6)

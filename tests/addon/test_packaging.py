@@ -1,0 +1,57 @@
+"""The extension zip: built and validated by Blender's tooling, installed, used and disabled."""
+
+import json
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+from scripts.build_extension import build
+
+INSTALL_AND_USE = r"""
+import json, os, sys
+import bpy
+zip_path, report = sys.argv[-2:]
+result = {"install": list(bpy.ops.extensions.package_install_files(
+    filepath=zip_path, repo="user_default", enable_on_install=True))}
+module = next(a.module for a in bpy.context.preferences.addons if a.module.endswith(".quaternion_demonstrator"))
+result["module"] = module
+result["add"] = list(bpy.ops.qd.add_demonstrator())
+result["multiply"] = list(bpy.ops.qd.multiply(axis="j"))
+result["q"] = list(bpy.context.active_object.qd.q)
+result["disable"] = list(bpy.ops.preferences.addon_disable(module=module))
+result["left"] = {
+    "property": hasattr(bpy.types.Object, "qd"),
+    "operators": [name for name in dir(bpy.ops.qd)],
+    "handlers": [h.__name__ for hs in (bpy.app.handlers.frame_change_pre, bpy.app.handlers.load_post) for h in hs
+                 if "quaternion_demonstrator" in getattr(h, "__module__", "")],
+}
+with open(report, "w") as out:
+    json.dump(result, out)
+os._exit(0)  # bpy 4.2 crashes at interpreter exit: see tests/conftest.py
+"""
+
+
+def test_zip_holds_only_the_add_on(tmp_path):
+    path = build(tmp_path)
+    assert path.name == "quaternion_demonstrator-0.1.0.zip"
+    names = zipfile.ZipFile(path).namelist()
+    assert {"blender_manifest.toml", "__init__.py", "LICENSE", "qd_addon/core/demonstrator.py"} <= set(names)
+    assert all(n in ("blender_manifest.toml", "__init__.py", "LICENSE") or
+               (n.startswith("qd_addon/") and n.endswith(".py")) for n in names), names
+    assert list(tmp_path.iterdir()) == [path]  # nothing half-written left beside it
+
+
+def test_the_zip_installs_enables_works_and_disables_cleanly(tmp_path):
+    path = build(tmp_path / "dist")
+    report = tmp_path / "report.json"
+    environment = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    subprocess.run([sys.executable, "-c", INSTALL_AND_USE, str(path), str(report)], env=environment,
+                   check=True, capture_output=True, cwd=tmp_path)
+    result = json.loads(report.read_text())
+    assert result["module"] == "bl_ext.user_default.quaternion_demonstrator"
+    assert result["install"] == result["add"] == result["multiply"] == result["disable"] == ["FINISHED"]
+    assert abs(result["q"][2] - 1.0) < 1e-6
+    assert result["left"] == {"property": False, "operators": [], "handlers": []}
+    assert (tmp_path / "user" / "extensions" / "user_default" / "quaternion_demonstrator" / "__init__.py").exists()

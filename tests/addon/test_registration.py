@@ -1,0 +1,36 @@
+"""Registration: register, unregister and register again in one process, leaving nothing behind."""
+
+import bpy
+
+import qd_addon
+from qd_addon import driver, operators, panel, properties
+
+CLASSES = properties.CLASSES + operators.CLASSES + panel.CLASSES
+CLASS_NAMES = [cls.__name__ for cls in CLASSES]
+
+
+def our_handlers():
+    return [h for handlers in (bpy.app.handlers.frame_change_pre, bpy.app.handlers.load_post,
+                               bpy.app.handlers.undo_post, bpy.app.handlers.redo_post)
+            for h in handlers if getattr(h, "__module__", "") == driver.__name__]
+
+
+def registered():
+    return {
+        "classes": [cls.__name__ for cls in CLASSES if cls.is_registered],
+        "property": hasattr(bpy.types.Object, "qd"),
+        "handlers": len(our_handlers()),
+        "menu": operators.menu_add in bpy.types.VIEW3D_MT_add._dyn_ui_initialize(),
+        "operators": hasattr(bpy.ops.qd, "multiply") and "multiply" in dir(bpy.ops.qd),
+    }
+
+
+def test_register_unregister_register():
+    on = registered()
+    assert on == {"classes": CLASS_NAMES, "property": True, "handlers": 4, "menu": True, "operators": True}
+    qd_addon.unregister()
+    assert registered() == {"classes": [], "property": False, "handlers": 0, "menu": False, "operators": False}
+    qd_addon.register()
+    assert registered() == on
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    assert bpy.ops.qd.multiply(axis="i") == {"FINISHED"}
