@@ -1,28 +1,32 @@
-"""Cost of ``scene.frame_set``: the add-on's belt against a Geometry Nodes belt of the same shape.
+"""Cost of ``scene.frame_set``: the add-on's belt against Geometry Nodes belts of the same shape.
 
 Run: .venv/bin/python benchmarks/bench_frame_set.py   (bpy as a Python module, 4.2 or newer)
 
-Scenes of one file are timed side by side in this one process, at 256 and at 4096 samples
-along the belt:
+Five scenes of one file, each with the objects below only, are timed side by side in this
+one process, at 256 and at 4096 samples along the belt:
 
-* static mesh: one object with the belt's mesh and nothing animated, the cost of
-  ``frame_set`` itself;
-* GN belt: one object whose Geometry Nodes modifier builds the ribbon from a vector input w,
-  keyed at every frame with the state that the add-on's belt draws at that frame. The node
-  tree evaluates the closed form of ``qd_addon.core.belt`` (its module docstring) per vertex
-  on a mesh of the add-on's size (4 vertices per sample, 4 (samples - 1) + 2 faces); its
-  positions are checked against ``ribbon_vertices`` before anything is timed;
-* qd demonstrator: a demonstrator as ``qd.add_demonstrator`` creates it (belt, tag with
-  labels, readout, axes), animated by ``qd.run_program``; its frame-change handler rebuilds
-  the belt, moves the tag and rewrites the readout;
-* qd belt alone: that scene with every object but the belt deleted, the like of the GN belt.
+* static mesh (baseline): the add-on belt's mesh, still: the cost of ``frame_set`` itself;
+* two GN belts: an object whose Geometry Nodes modifier places the ribbon's vertices from a
+  vector input w, keyed at every frame with the state that the add-on's belt draws at that
+  frame. The node tree evaluates the closed form of ``qd_addon.core.belt`` (its module
+  docstring) per vertex, either on a grid of samples x 4 vertices that it makes itself
+  ("grid in the tree", 3 quads per sample) or on a copy of the add-on's mesh ("on the qd
+  mesh", the same 4 (samples - 1) + 2 faces). Before any timing their evaluated vertices
+  are asserted equal to ``ribbon_vertices`` at CHECKED_FRAMES;
+* qd demonstrator: a demonstrator as ``qd.add_demonstrator`` makes it (belt, tag with labels,
+  readout, axes), animated by ``qd.run_program``; the add-on's frame-change handler rebuilds
+  the belt's vertices, moves the tag and rewrites the readout;
+* qd belt alone: another such demonstrator with every object but its belt deleted, the
+  like of a GN belt.
 
-Each figure is the median over ``PASSES`` passes through every animated frame in order (the
-state changes on every call), one ``time.perf_counter`` interval per call, after a warm-up
-pass; the timed scene is the window's, as in the interface. The add-on's handler stays
-registered throughout: in the scenes without a belt it finds none. Targets are the issue's.
+Each figure is the median over PASSES passes through every animated frame in order (the
+state changes on every call), one ``time.perf_counter`` interval per call; the scenes take
+turns a pass at a time after a warm-up pass each. Ratios and targets (the issue's) compare
+qd with the faster of the two GN belts. The add-on's handler stays registered throughout:
+in the scenes without a belt it finds none.
 """
 
+import os
 import statistics
 import sys
 import time
@@ -39,17 +43,31 @@ from qd_addon.core import belt as core_belt  # noqa: E402
 
 PROGRAM = "i j k k"
 SAMPLE_COUNTS = (256, 4096)
-PASSES = 3
+PASSES = 5
 CHECKED_FRAMES = (100, 250)
 TOLERANCE = 1e-5
 TARGET_MS = 0.15  # at 256 samples
 TARGET_RATIOS = {256: 0.6, 4096: 0.5}  # of GN's time
-GN_INPUTS = (("w", "NodeSocketVector"), ("Samples", "NodeSocketInt"), ("Half Width", "NodeSocketFloat"),
-             ("Thickness", "NodeSocketFloat"), ("Length", "NodeSocketFloat"))
-# The GN belt's vertex 4k + c is corner c of sample k, going round the cross-section so that
-# Curve to Mesh makes the ribbon's faces: (+b, +n), (-b, +n), (-b, -n), (+b, -n). These are
-# the corners 0, 1, 3, 2 of ribbon_vertices.
-GN_CORNERS = [0, 1, 3, 2]
+# Inputs of the GN belt's modifier: (name, socket type, the add-on's setting it copies).
+GN_INPUTS = (("w", "NodeSocketVector", "w"), ("Samples", "NodeSocketInt", "samples"),
+             ("Half Width", "NodeSocketFloat", "half_width"), ("Thickness", "NodeSocketFloat", "thickness"),
+             ("Length", "NodeSocketFloat", "length"))
+# Vertex 4k + c is corner c of sample k. On the add-on's mesh the corners are those of
+# ribbon_vertices: (+b, +n), (-b, +n), (+b, -n), (-b, -n). Across a grid they go round the
+# cross-section instead, so that the grid's quads are the ribbon's: (+b, +n), (-b, +n),
+# (-b, -n), (+b, -n), that is the corners 0, 1, 3, 2 of ribbon_vertices.
+RIBBON_CORNERS = [0, 1, 2, 3]
+GRID_CORNERS = [0, 1, 3, 2]
+
+
+def add_demonstrator(scene):
+    """A demonstrator in ``scene``, animated by PROGRAM from frame 1; its belt."""
+    bpy.context.window.scene = scene
+    scene.frame_set(1)
+    bpy.ops.qd.add_demonstrator()
+    belt = bpy.context.active_object
+    bpy.ops.qd.run_program(program=PROGRAM)
+    return belt
 
 
 class NodeBuilder:
@@ -90,30 +108,28 @@ class NodeBuilder:
         return self.vector("ADD", self.vector("ADD", terms[0], terms[1]), terms[2])
 
 
-def gn_belt_tree():
-    """A Geometry Nodes modifier tree that builds the belt of state w as ribbon_vertices does.
+def gn_belt_tree(on_mesh):
+    """A Geometry Nodes modifier tree that places the belt of state w as ribbon_vertices does.
 
-    Topology: Curve to Mesh of a poly line of ``Samples`` points and a closed four-point
-    profile, caps filled. Set Position then moves vertex 4k + c (sample k, corner c) to
-    x(s) + R(s) (a i + c' j) at s = k / (samples - 1), with x(s) the closed-form spine
-    length (S t0 + C (u x t0) + (s - S) (u.t0) u), R(s) the rotation by s Theta about u
-    and (a, c') = (+-rho, +-thickness/2) the corner's offset. 1 - cos is computed as
-    2 sin^2(s Theta / 2) (single precision); Theta is kept above 0 and u is 0 for w = 0,
-    which gives the straight belt.
+    On the object's mesh (``on_mesh``: the add-on's ribbon) or on a grid of Samples x 4
+    vertices that it makes (3 of the ribbon's 4 quads per sample, no caps), Set Position
+    moves vertex 4k + c, corner c of sample k at s = k / (samples - 1), to
+    x(s) +- rho b(s) +- (thickness/2) n(s). The spine is the closed form
+    x(s) = length (S t0 + C (u x t0) + (s - S) (u.t0) u), and b(s), n(s) are i, j turned by
+    s Theta about u (Rodrigues' formula). In single precision 1 - cos is 2 sin^2(s Theta/2);
+    Theta is kept above 0 and u is 0 for w = 0, which gives the straight belt.
     """
     tree = bpy.data.node_groups.new("GN Belt", "GeometryNodeTree")
     tree.is_modifier = True
     tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
-    for name, socket_type in GN_INPUTS:
+    if on_mesh:
+        tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    for name, socket_type, _ in GN_INPUTS:
         tree.interface.new_socket(name, in_out="INPUT", socket_type=socket_type)
     nodes = NodeBuilder(tree)
     group = tree.nodes.new("NodeGroupInput").outputs
-    w, samples, half_width, thickness, length = (group[name] for name, _ in GN_INPUTS)
-
-    line = nodes.node("GeometryNodeMeshToCurve", nodes.node("GeometryNodeMeshLine", samples).outputs[0])
-    ribbon = nodes.node("GeometryNodeCurveToMesh", line.outputs[0],
-                        nodes.node("GeometryNodeCurvePrimitiveQuadrilateral").outputs[0])
-    ribbon.inputs["Fill Caps"].default_value = True
+    w, samples, half_width, thickness, length = (group[name] for name, _, _ in GN_INPUTS)
+    mesh = group["Geometry"] if on_mesh else nodes.node("GeometryNodeMeshGrid", 1.0, 1.0, samples, 4).outputs[0]
 
     index = nodes.node("GeometryNodeInputIndex").outputs[0]
     sample = nodes.math("FLOOR", nodes.math("DIVIDE", index, 4.0))
@@ -129,134 +145,146 @@ def gn_belt_tree():
     spine = nodes.rodrigues_form(u, (0.0, 0.0, 1.0), (
         big_s, nodes.math("DIVIDE", one_minus_cos, theta), nodes.math("SUBTRACT", s, big_s)))
 
-    # Corners 0 .. 3 have normal signs +, +, -, - and binormal signs +, -, -, +.
+    # ribbon_vertices' corners 0 .. 3 have binormal signs +, -, +, - and normal signs +, +, -, -;
+    # round the grid, corners 2 and 3 trade places.
     normal_sign = nodes.math("MULTIPLY_ADD", nodes.math("FLOOR", nodes.math("DIVIDE", corner, 2.0)), -2.0, 1.0)
-    binormal_sign = nodes.math("MULTIPLY", normal_sign,
-                               nodes.math("MULTIPLY_ADD", nodes.math("MODULO", corner, 2.0), -2.0, 1.0))
+    binormal_sign = nodes.math("MULTIPLY_ADD", nodes.math("MODULO", corner, 2.0), -2.0, 1.0)
+    if not on_mesh:
+        binormal_sign = nodes.math("MULTIPLY", binormal_sign, normal_sign)
     offset = nodes.node("ShaderNodeCombineXYZ", nodes.math("MULTIPLY", binormal_sign, half_width),
                         nodes.math("MULTIPLY", normal_sign, nodes.math("MULTIPLY", thickness, 0.5)), 0.0)
     position = nodes.vector("ADD", nodes.vector("SCALE", spine, length),
                             nodes.rodrigues_form(u, offset.outputs[0], (cos, sin, one_minus_cos)))
 
-    moved = nodes.node("GeometryNodeSetPosition", ribbon.outputs[0], True, position)
+    moved = nodes.node("GeometryNodeSetPosition", mesh, True, position)
     nodes.feed(tree.nodes.new("NodeGroupOutput").inputs, (moved.outputs[0],))
     return tree
 
 
-def add_gn_belt(scene, settings, states):
-    """The GN belt in ``scene`` with the add-on belt's settings, w keyed at each frame of ``states``."""
-    obj = bpy.data.objects.new("GN Belt", bpy.data.meshes.new("GN Belt"))
-    scene.collection.objects.link(obj)
-    modifier = obj.modifiers.new("GN Belt", "NODES")
-    modifier.node_group = gn_belt_tree()
-    key = {item.name: item.identifier for item in modifier.node_group.interface.items_tree}
-    modifier[key["Half Width"]] = settings.half_width
-    modifier[key["Thickness"]] = settings.thickness
-    modifier[key["Length"]] = settings.length
-    for frame, w in states.items():
-        modifier[key["w"]] = w
-        obj.keyframe_insert(f'modifiers["{modifier.name}"]["{key["w"]}"]', frame=frame)
-    return obj, key["Samples"]
+class GNBelt:
+    """A GN belt alone in a scene of its own, its w keyed at every frame with the add-on belt's state."""
+
+    def __init__(self, name, on_mesh, states):
+        self.scene = bpy.data.scenes.new(name)
+        self.on_mesh = on_mesh
+        self.corners = RIBBON_CORNERS if on_mesh else GRID_CORNERS
+        self.obj = bpy.data.objects.new(name, bpy.data.meshes.new(name))
+        self.scene.collection.objects.link(self.obj)
+        self.modifier = self.obj.modifiers.new("GN Belt", "NODES")
+        self.modifier.node_group = gn_belt_tree(on_mesh)
+        self.keys = {item.name: item.identifier for item in self.modifier.node_group.interface.items_tree}
+        path = f'modifiers["{self.modifier.name}"]["{self.keys["w"]}"]'
+        for frame, w in states.items():
+            self.modifier[self.keys["w"]] = w
+            self.obj.keyframe_insert(path, frame=frame)
+
+    def match(self, belt):
+        """Take the add-on belt's settings but w (keyed), and its mesh if the tree works on the object's."""
+        for name, _, setting in GN_INPUTS[1:]:
+            self.modifier[self.keys[name]] = getattr(belt.qd, setting)
+        if self.on_mesh:
+            self.obj.data = belt.data.copy()
+        self.obj.update_tag()
+
+    def check(self, settings, states):
+        """Assert that the evaluated vertices are ribbon_vertices at CHECKED_FRAMES; the largest error."""
+        errors = []
+        for frame in CHECKED_FRAMES:
+            self.scene.frame_set(frame)
+            evaluated = self.obj.evaluated_get(self.scene.view_layers[0].depsgraph)
+            mesh = evaluated.to_mesh()
+            positions = np.empty(3 * len(mesh.vertices), dtype=np.float32)
+            mesh.vertices.foreach_get("co", positions)
+            evaluated.to_mesh_clear()
+            expected = core_belt.ribbon_vertices(states[frame], settings.samples, settings.half_width,
+                                                 settings.thickness, settings.length)
+            expected = expected.reshape(-1, 4, 3)[:, self.corners].reshape(-1)
+            assert positions.shape == expected.shape, f"{self.scene.name}: {len(positions) // 3} vertices"
+            errors.append(float(np.abs(positions - expected).max()))
+            assert errors[-1] <= TOLERANCE, f"{self.scene.name} is off by {errors[-1]:.2e} at frame {frame}"
+        return max(errors)
 
 
-def evaluated_positions(obj, scene):
-    evaluated = obj.evaluated_get(scene.view_layers[0].depsgraph)
-    mesh = evaluated.to_mesh()
-    positions = np.empty(3 * len(mesh.vertices), dtype=np.float32)
-    mesh.vertices.foreach_get("co", positions)
-    faces = len(mesh.polygons)
-    evaluated.to_mesh_clear()
-    return positions.reshape(-1, 3), faces
+def show_still_copy(scene, mesh):
+    """Make an object with a copy of ``mesh`` the only object of ``scene``."""
+    for obj in list(scene.collection.objects):
+        bpy.data.objects.remove(obj)
+    scene.collection.objects.link(bpy.data.objects.new("Still Belt", mesh.copy()))
 
 
-def check_gn_belt(obj, scene, settings, states):
-    """Assert that the GN belt's vertices are ribbon_vertices at CHECKED_FRAMES; the largest error."""
-    errors = []
-    for frame in CHECKED_FRAMES:
-        scene.frame_set(frame)
-        positions, faces = evaluated_positions(obj, scene)
-        expected = core_belt.ribbon_vertices(states[frame], settings.samples, settings.half_width,
-                                             settings.thickness, settings.length)
-        expected = expected.reshape(-1, 4, 3)[:, GN_CORNERS].reshape(-1, 3)
-        assert positions.shape == expected.shape and faces == 4 * (settings.samples - 1) + 2, \
-            f"GN belt has {len(positions)} vertices and {faces} faces at {settings.samples} samples"
-        errors.append(float(np.abs(positions - expected).max()))
-        assert errors[-1] <= TOLERANCE, f"GN belt is off by {errors[-1]:.2e} at frame {frame}"
-    return max(errors)
+def median_ms(scenes, frames):
+    """{scene name: median ms of scene.frame_set}, over PASSES passes through ``frames`` each.
 
-
-def median_ms(scene, frames):
-    """Median time of scene.frame_set over PASSES passes through ``frames``, after a warm-up pass."""
-    bpy.context.window.scene = scene
-    for frame in frames:
-        scene.frame_set(frame)
-    times = []
-    for _ in range(PASSES):
-        for frame in frames:
-            start = time.perf_counter()
-            scene.frame_set(frame)
-            times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
+    The scenes take turns, a pass at a time, so that a change of machine load hits them alike;
+    each first makes a warm-up pass.
+    """
+    times = {scene.name: [] for scene in scenes}
+    for rep in range(PASSES + 1):
+        for scene in scenes:
+            for frame in frames:
+                start = time.perf_counter()
+                scene.frame_set(frame)
+                elapsed = time.perf_counter() - start
+                if rep:
+                    times[scene.name].append(elapsed)
+    return {name: 1e3 * statistics.median(values) for name, values in times.items()}
 
 
 def run():
     qd_addon.register()
     bpy.ops.wm.read_homefile(use_empty=True)
     qd_scene = bpy.context.scene
-    qd_scene.frame_set(1)
-    bpy.ops.qd.add_demonstrator()
-    belt = bpy.context.active_object
-    bpy.ops.qd.run_program(program=PROGRAM)
+    qd_scene.name = "qd demonstrator"
+    belt = add_demonstrator(qd_scene)
+    alone_scene = bpy.data.scenes.new("qd belt alone")
+    alone = add_demonstrator(alone_scene)
+    for obj in [obj for obj in alone_scene.objects if obj != alone]:
+        bpy.data.objects.remove(obj)
     frames = range(1, qd_scene.frame_end + 1)
     states = {frame: core_belt.as_belt_state(animation.geodesic_at(belt, frame)) for frame in frames}
+    still_scene = bpy.data.scenes.new("static mesh (baseline)")
+    gn_belts = [GNBelt("GN belt, grid in the tree", False, states), GNBelt("GN belt, on the qd mesh", True, states)]
+    scenes = [still_scene, *(gn.scene for gn in gn_belts), qd_scene, alone_scene]
 
-    gn_scene, static_scene = bpy.data.scenes.new("GN"), bpy.data.scenes.new("Static")
-    gn_belt, samples_key = add_gn_belt(gn_scene, belt.qd, states)
-    static_mesh = bpy.data.objects.new("Static Belt", None)
-
-    rows = {"static mesh (baseline)": {}, "GN belt": {}, "qd demonstrator": {}, "qd belt alone": {}}
-    gn_errors = []
+    columns, gn_error = {}, 0.0
     for samples in SAMPLE_COUNTS:
-        belt.qd.samples = samples
-        gn_belt.modifiers[0][samples_key] = samples
-        gn_belt.update_tag()
-        gn_errors.append(check_gn_belt(gn_belt, gn_scene, belt.qd, states))
-        if static_mesh.name in static_scene.collection.objects:
-            static_scene.collection.objects.unlink(static_mesh)
-        static_mesh = bpy.data.objects.new("Static Belt", belt.data.copy())
-        static_scene.collection.objects.link(static_mesh)
-        rows["static mesh (baseline)"][samples] = median_ms(static_scene, frames)
-        rows["GN belt"][samples] = median_ms(gn_scene, frames)
-        rows["qd demonstrator"][samples] = median_ms(qd_scene, frames)
-    for obj in [obj for obj in qd_scene.objects if obj != belt]:
-        bpy.data.objects.remove(obj)
-    for samples in SAMPLE_COUNTS:
-        belt.qd.samples = samples
-        rows["qd belt alone"][samples] = median_ms(qd_scene, frames)
-    report(rows, frames, max(gn_errors))
+        belt.qd.samples = alone.qd.samples = samples
+        show_still_copy(still_scene, belt.data)
+        for gn in gn_belts:
+            gn.match(belt)
+            gn_error = max(gn_error, gn.check(belt.qd, states))
+        columns[samples] = median_ms(scenes, frames)
+    rows = {scene.name: {samples: columns[samples][scene.name] for samples in SAMPLE_COUNTS} for scene in scenes}
+    report(rows, [gn.scene.name for gn in gn_belts], frames, gn_error)
 
 
-def report(rows, frames, gn_error):
+def report(rows, gn_names, frames, gn_error):
+    """Print the medians, the ratios of qd to the faster GN belt, and the targets."""
     print(f"scene.frame_set, Blender {bpy.app.version_string}: program {PROGRAM!r}, frames "
           f"{frames[0]}-{frames[-1]}, median of {PASSES * len(frames)} calls per figure")
-    print(f"GN belt = ribbon_vertices at frames {', '.join(map(str, CHECKED_FRAMES))} "
-          f"(largest error {gn_error:.1e}, tolerance {TOLERANCE:.0e})\n")
-    print(f"{'':<28}" + "".join(f"{f'{samples} samples':>16}" for samples in SAMPLE_COUNTS))
+    print(f"GN belts = ribbon_vertices at frames {', '.join(map(str, CHECKED_FRAMES))}: "
+          f"largest error {gn_error:.1e} (tolerance {TOLERANCE:.0e})\n")
+    print(f"{'':<30}" + "".join(f"{f'{samples} samples':>16}" for samples in SAMPLE_COUNTS))
     for name, times in rows.items():
-        print(f"{name:<28}" + "".join(f"{times[samples]:>13.3f} ms" for samples in SAMPLE_COUNTS))
-    gn = rows["GN belt"]
-    for name in ("qd demonstrator", "qd belt alone"):
-        print(f"{name + ' / GN':<28}" + "".join(f"{rows[name][n] / gn[n]:>15.2f}x" for n in SAMPLE_COUNTS))
+        print(f"{name:<30}" + "".join(f"{times[samples]:>13.3f} ms" for samples in SAMPLE_COUNTS))
+    gn = {samples: min(rows[name][samples] for name in gn_names) for samples in SAMPLE_COUNTS}
+    ratios = {name: {samples: rows[name][samples] / gn[samples] for samples in SAMPLE_COUNTS}
+              for name in ("qd demonstrator", "qd belt alone")}
+    for name, ratio in ratios.items():
+        print(f"{name + ' / faster GN':<30}" + "".join(f"{ratio[samples]:>15.2f}x" for samples in SAMPLE_COUNTS))
 
     print("\ntargets (issue)")
-    for name in ("qd demonstrator", "qd belt alone"):
-        times = rows[name]
-        checks = [(f"{name} at 256 samples <= {TARGET_MS} ms", times[256], f"{times[256]:.3f} ms", TARGET_MS)]
-        checks += [(f"{name} / GN at {n} samples <= {ratio}x", times[n] / gn[n], f"{times[n] / gn[n]:.2f}x", ratio)
-                   for n, ratio in TARGET_RATIOS.items()]
+    for name, ratio in ratios.items():
+        checks = [(f"{name} at 256 samples <= {TARGET_MS} ms", rows[name][256], f"{rows[name][256]:.3f} ms",
+                   TARGET_MS)]
+        checks += [(f"{name} / faster GN at {samples} samples <= {limit}x", ratio[samples],
+                    f"{ratio[samples]:.2f}x", limit) for samples, limit in TARGET_RATIOS.items()]
         for label, value, shown, limit in checks:
-            print(f"  {label:<46} {shown:>10}  {'met' if value <= limit else 'missed'}")
+            print(f"  {label:<52} {shown:>10}  {'met' if value <= limit else 'missed'}")
 
 
 if __name__ == "__main__":
     run()
+    if bpy.app.version < (4, 3, 0):  # the bpy 4.2 module segfaults in the interpreter's teardown: tests/conftest.py
+        sys.stdout.flush()
+        os._exit(0)

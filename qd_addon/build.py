@@ -96,20 +96,20 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
 
     tag = _link(context, "QD Tag", None, belt, "TAG")
     tag.empty_display_size = 0.05
-    plate_half_width, plate_length = 1.6 * rho, 2.6 * rho
+    plate_half_width, plate_length = 1.8 * rho, 3.0 * rho
     plate = _link(context, "QD Tag Plate", geometry.box(bpy.data.meshes.new("QD Tag Plate"),
                   (-plate_half_width, -half, 0.0), (plate_half_width, half, plate_length)), tag, "PART")
     plate.data.materials.append(material("QD Tag", (0.92, 0.92, 0.88, 1.0)))
     for label, right, up, side, position in TAG_LABELS:
         location_on_tag = (position * 0.55 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)
         text(context, f"QD Tag {label}", label, tag, _frame(right, up, location_on_tag),
-             size=1.3 * rho, colour=(0.05, 0.05, 0.05, 1.0))
+             size=1.9 * rho, colour=(0.05, 0.05, 0.05, 1.0))
 
     clamp = geometry.box(bpy.data.meshes.new("QD Fixed End"), (-1.5 * rho, -4 * half, -0.08), (1.5 * rho, 4 * half, 0.0))
     _link(context, "QD Fixed End", clamp, root, "PART").data.materials.append(
         material("QD Fixed End", (0.2, 0.2, 0.22, 1.0)))
 
-    _add_axes(context, root, origin=Vector((-0.55, -0.25, 0.0)), length=0.3)
+    _add_axes(context, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
     text(context, "QD Readout", "", root, _frame((1, 0, 0), (0, 1, 0), (-0.75, 0.55, 0.0)),
          size=0.055, colour=(0.05, 0.05, 0.05, 1.0), role="READOUT", align="LEFT")
 
@@ -126,11 +126,11 @@ def _add_axes(context, root, origin, length):
         shape = geometry.arrow(bpy.data.meshes.new(f"QD Axis {name}"), length, 0.006, 0.05, 0.016)
         rotation = Vector((0, 0, 1)).rotation_difference(direction).to_matrix().to_4x4()
         rotation.translation = origin
-        arrow_obj = _link(context, f"QD Axis {name}", shape, root, "PART", rotation)
+        arrow_obj = _link(context, f"QD Axis {name}", shape, root, "AXIS", rotation)
         arrow_obj.data.materials.append(material(f"QD Axis {name}", AXIS_COLOURS[name]))
         text(context, f"QD Axis Label {name}", name, root,
              _frame((1, 0, 0), (0, 1, 0), origin + direction * (length + 0.05)),
-             size=0.07, colour=AXIS_COLOURS[name])
+             size=0.07, colour=AXIS_COLOURS[name], role="AXIS")
 
 
 def demonstrator_parts(belt):

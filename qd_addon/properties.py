@@ -14,7 +14,8 @@ ROLES = (
     ("BELT", "Belt", "The belt; it carries the demonstrator's state"),
     ("TAG", "Tag", "The tag at the free end of the belt"),
     ("READOUT", "Readout", "The current quaternion as text"),
-    ("PART", "Part", "A fixed part: axes, labels, the fixed end"),
+    ("AXIS", "Axis", "An axis arrow or its label"),
+    ("PART", "Part", "Another part: the tag's plate and labels, the fixed end"),
 )
 
 

@@ -10,6 +10,16 @@ def rng():
 
 
 @pytest.fixture(scope="session")
+def addon():
+    """The add-on, registered once for the session (and unregistered at its end)."""
+    import qd_addon
+
+    qd_addon.register()
+    yield qd_addon
+    qd_addon.unregister()
+
+
+@pytest.fixture(scope="session")
 def mathutils():
     import bpy  # noqa: F401  (mathutils ships inside the bpy module)
     import mathutils as module

@@ -308,6 +308,26 @@ class Demonstrator:
             states.append(final)
         return states
 
+    def hold(self, axis, turn):
+        """Hold the key ``axis`` until the tag has turned by ``turn`` radians; the states.
+
+        Section 5.1: holding k for 720 degrees (turn = 4 pi) shows the automatic belt trick
+        at the midway point and ends with the belt untwisted. Steps during a belt trick turn
+        the tag little or not at all, so they add to the count; the last step is shortened
+        to land on the turn exactly.
+        """
+        u = _axis(axis)
+        turn = _positive("turn", turn)
+        states, turned = [], 0.0
+        for _ in range(_MAX_STEPS_PER_MULTIPLICATION):
+            if turned >= turn:
+                return states
+            before = self._q
+            states.append(self._advance(u, min(self.epsilon, 0.5 * (turn - turned))))
+            relative = quat.hamilton_product((before[0], -before[1], -before[2], -before[3]), self._q)
+            turned += 2.0 * math.atan2(_length(relative[1:]), abs(relative[0]))
+        raise RuntimeError(f"holding {axis} did not turn the tag by {turn} radians")  # pragma: no cover
+
     def belt_trick(self, via=None):
         """The explicit belt trick at -1 (section 3, figure 3): w from pi*d to -pi*d, the tag still.
 

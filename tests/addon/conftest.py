@@ -1,16 +1,7 @@
-"""Fixtures for the add-on tests: the add-on registered once, an empty scene per test."""
+"""Fixtures for the add-on tests: an empty scene per test (the add-on is registered once)."""
 
 import bpy
 import pytest
-
-import qd_addon
-
-
-@pytest.fixture(scope="session", autouse=True)
-def addon():
-    qd_addon.register()
-    yield qd_addon
-    qd_addon.unregister()
 
 
 @pytest.fixture(autouse=True)

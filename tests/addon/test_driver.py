@@ -26,7 +26,7 @@ def test_add_builds_the_demonstrator_in_the_1_state(belt):
     np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [0, 0, 0]), atol=1e-6)
     labels = sorted(o.data.body for o in bpy.data.objects if o.parent and o.parent.qd.role == "TAG" and o.type == "FONT")
     assert labels == ["1", "i", "j", "k"]
-    axis_labels = sorted(o.data.body for o in root.children if o.type == "FONT" and o.qd.role == "PART")
+    axis_labels = sorted(o.data.body for o in root.children if o.type == "FONT" and o.qd.role == "AXIS")
     assert axis_labels == ["i", "j", "k"]
     assert bpy.context.scene.render.use_lock_interface
 

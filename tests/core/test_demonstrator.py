@@ -104,6 +104,20 @@ def test_holding_k_from_one_untwists_after_720_degrees():
     np.testing.assert_allclose(demonstrator.q, [1, 0, 0, 0], atol=EPSILON)
 
 
+def test_hold_k_for_720_degrees_untwists_the_belt():
+    demonstrator = Demonstrator()
+    states = demonstrator.hold("k", 4 * math.pi)
+    np.testing.assert_allclose(demonstrator.q, [1, 0, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(demonstrator.w, [0, 0, 0], atol=1e-12)
+    assert len(states) <= math.ceil(2 * math.pi / EPSILON) + TRICK_STEPS + 1
+    assert sum(1 for s in states if np.array_equal(s.q, [-1.0, 0, 0, 0])) >= math.pi / S_MAX - 1
+    half = Demonstrator()
+    half.hold("-j", math.pi)  # 180 degrees about -j: the -j state
+    np.testing.assert_allclose(half.q, [0, 0, -1, 0], atol=1e-12)
+    with pytest.raises(ValueError, match="turn"):
+        half.hold("k", -1.0)
+
+
 @pytest.mark.parametrize("first, second, product", [
     ("i", "j", "k"), ("j", "k", "i"), ("k", "i", "j"),
     ("j", "i", "-k"), ("k", "j", "-i"), ("i", "k", "-j"),

@@ -1,0 +1,146 @@
+"""Presets that reproduce the paper's figures, and the default movie.
+
+A preset adds its demonstrators to the scene, keys their animation with the add-on's own
+functions (``qd_addon.timeline``) and says how the camera should look and what the caption
+says. A program such as "i j -k" is a preset of its own: one demonstrator running it.
+"""
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import bpy
+from qd_addon import build, timeline
+from qd_addon.core import parse_program
+
+from .stage import Look, paper_to_world
+
+LEAD_IN = 12  # frames the first state is held before anything moves
+HOLD = 24  # frames the last state is held at the end
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str
+    description: str
+    build: Callable  # build(scene) -> list of belts, animation keyed from frame 1 + LEAD_IN
+    caption: str = ""
+    look: Look = field(default_factory=Look)
+    best: float = 0.5  # where in its motion (0 to 1) a still shows the preset best
+
+
+def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=True):
+    """A demonstrator whose root sits at ``offset`` (paper coordinates), optionally recoloured,
+    turned over (to show the tag's bottom) or without its axes (beside another's)."""
+    with bpy.context.temp_override(scene=scene, collection=scene.collection):
+        belt = build.add_demonstrator(bpy.context, location=paper_to_world(offset))
+    if not axes:
+        for part in belt.parent.children:
+            if part.qd.role == "AXIS":
+                part.hide_render = part.hide_viewport = True
+    if colours is not None:
+        front, back = colours
+        belt.data.materials[0] = build.material(f"QD Belt Front {front}", front)
+        belt.data.materials[1] = build.material(f"QD Belt Back {back}", back)
+    if turned_over:  # the bottom view of figure 1: turned 180 degrees about the belt (k)
+        belt.parent.rotation_euler = (math.pi / 2, math.pi, 0.0)
+    return belt
+
+
+def run(scene, belt, action, *arguments):
+    """Key ``action`` (a qd_addon.timeline function) on a belt, starting after the lead-in."""
+    scene.frame_set(1 + LEAD_IN)
+    return getattr(timeline, action)(belt, scene, *arguments)
+
+
+def hold_720(scene, belt, axis="k"):
+    return run(scene, belt, "animate", lambda demonstrator: demonstrator.hold(axis, 4 * math.pi))
+
+
+def _fig1(scene):
+    return [add(scene, (-0.35, 0.0, 0.0)), add(scene, (0.75, 0.0, 0.0), turned_over=True, axes=False)]
+
+
+FIGURE_2_COLOURS = {"i": ((0.85, 0.15, 0.12, 1), (0.35, 0.1, 0.1, 1)),
+                    "j": ((0.2, 0.7, 0.2, 1), (0.1, 0.3, 0.1, 1)),
+                    "k": ((0.15, 0.35, 0.9, 1), (0.1, 0.12, 0.35, 1))}
+
+
+def _fig2(scene):
+    belts = []
+    for n, (axis, colours) in enumerate(FIGURE_2_COLOURS.items()):
+        belt = add(scene, ((n - 1) * 1.3, 0.0, 0.0), colours=colours, axes=n == 0)
+        run(scene, belt, "multiply", axis)
+        belts.append(belt)
+    return belts
+
+
+def _fig3(scene):
+    belt = add(scene)
+    run(scene, belt, "run_program", "k k")
+    timeline.belt_trick(belt, scene)
+    return [belt]
+
+
+def _program(text):
+    def build_program(scene):
+        belt = add(scene)
+        run(scene, belt, "run_program", text)
+        return [belt]
+
+    return build_program
+
+
+def _hold_k(scene):
+    belt = add(scene)
+    hold_720(scene, belt)
+    return [belt]
+
+
+def _default(scene):
+    belt = add(scene)
+    belt.qd.steps_per_frame = 2.0
+    run(scene, belt, "run_program", "i j -k")
+    scene.frame_set(scene.frame_current + LEAD_IN)
+    timeline.animate(belt, scene, lambda demonstrator: demonstrator.hold("k", 4 * math.pi))
+    return [belt]
+
+
+WIDE = Look(target=(0.0, -0.1, 0.45), distance=4.6, elevation=0.5, azimuth=0.0, lens=40.0)
+PRESETS = {preset.name: preset for preset in (
+    Preset("fig1", "the 1 state, top and bottom views (figure 1)", _fig1,
+           caption="the 1 state: top and bottom", look=Look(target=(0.0, -0.1, 0.55), distance=3.6, azimuth=0.0),
+           best=0.0),
+    Preset("fig2", "multiplication by i (red), j (green) and k (blue) (figure 2)", _fig2,
+           caption="i, j and k", look=WIDE, best=1.0),
+    Preset("fig3", "the belt trick equation k^2 = (-k)^2 (figure 3)", _fig3,
+           caption="k\u00b2 = (\u2212k)\u00b2", best=0.91),
+    Preset("ijk", "i then j gives k, then -k returns to 1 (section 2.2)", _program("i j -k"),
+           caption="i j = k, then k (\u2212k) = 1", best=0.66),
+    Preset("hold-k", "holding k: the belt trick at the midway point, untwisted after 720 degrees (section 5.1)",
+           _hold_k, caption="holding k"),
+    Preset("plate", "the plate trick j^4 = 1 (section 3)", _program("j j j j"), caption="j\u2074 = 1"),
+    Preset("default", "the tour: i j -k, then holding k through 720 degrees", _default,
+           caption="qd: the quaternion demonstrator", best=0.7),
+)}
+
+
+def preset_for(program):
+    """The preset named ``program``, or a one-demonstrator preset running it; ValueError if neither."""
+    if program in PRESETS:
+        return PRESETS[program]
+    try:
+        parse_program(program)
+    except ValueError as error:
+        raise ValueError(f"--program {program!r} is neither a preset ({', '.join(PRESETS)}) nor a program: {error}") \
+            from None
+    if not program.split():
+        raise ValueError("--program is empty: give a preset name or tokens such as 'i j -k'")
+    return Preset("program", f"the program {program}", _program(program), caption=program)
+
+
+def key_frames(scene, preset):
+    """Frames of a built preset's start, its motion's middle, its end and its best still."""
+    first, last = 1 + LEAD_IN, scene.frame_end - HOLD
+    return {"start": 1, "middle": (first + last) // 2, "end": scene.frame_end,
+            "best": max(1, round(first + preset.best * (last - first)))}

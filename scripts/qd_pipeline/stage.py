@@ -1,0 +1,156 @@
+"""Staging a demonstrator scene for rendering: camera, lights, world, floor and engine.
+
+The camera stands in the positive j-k quadrant of the paper's coordinates (section 2.2),
+above and in front of the belt, so the belt's two faces and the tag's labels read clearly;
+readouts and captions are turned to face it.
+"""
+
+import math
+from dataclasses import dataclass
+
+import bpy
+from mathutils import Matrix, Vector
+
+ENGINES = ("cycles", "eevee", "workbench")
+BACKGROUND = (0.8, 0.82, 0.86)
+
+
+def engine_id(engine):
+    """Blender's identifier for an engine name (EEVEE was 'BLENDER_EEVEE_NEXT' in 4.2 to 4.5)."""
+    if engine == "eevee":
+        return "BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0) else "BLENDER_EEVEE_NEXT"
+    return {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH"}[engine]
+
+
+@dataclass(frozen=True)
+class Look:
+    """Where the camera looks, in the paper's coordinates of the first demonstrator's root."""
+
+    target: tuple = (0.0, -0.1, 0.5)
+    distance: float = 3.1
+    elevation: float = 0.48  # radians above the i-k plane, towards +j
+    azimuth: float = 0.28  # radians from +k towards +i
+    lens: float = 42.0
+
+
+def paper_to_world(point):
+    """The paper's (i, j, k) to Blender's world for a root at the origin: i -> x, j -> z, k -> -y."""
+    x, y, z = point
+    return Vector((x, -z, y))
+
+
+def add_camera(scene, look):
+    target = Vector(look.target)
+    direction = Vector((math.cos(look.elevation) * math.sin(look.azimuth), math.sin(look.elevation),
+                        math.cos(look.elevation) * math.cos(look.azimuth)))
+    camera = bpy.data.objects.new("QD Camera", bpy.data.cameras.new("QD Camera"))
+    scene.collection.objects.link(camera)
+    camera.data.lens = look.lens
+    camera.location = paper_to_world(target + look.distance * direction)
+    camera.rotation_euler = (paper_to_world(target) - camera.location).to_track_quat("-Z", "Y").to_euler()
+    scene.camera = camera
+    return camera
+
+
+def _light(scene, name, kind, energy, location, target, size=1.0):
+    light = bpy.data.lights.new(name, kind)
+    light.energy = energy
+    if kind == "AREA":
+        light.size = size
+    obj = bpy.data.objects.new(name, light)
+    scene.collection.objects.link(obj)
+    obj.location = location
+    obj.rotation_euler = (Vector(target) - Vector(location)).to_track_quat("-Z", "Y").to_euler()
+    return obj
+
+
+def add_lights_and_world(scene, floor_height=-1.0, floor=True):
+    """A key, a fill and a rim light, a soft grey world and (optionally) a floor that catches
+    shadows. Workbench lights from the view, which leaves a floor dim: leave it out there."""
+    centre = (0.0, -0.5, 0.0)
+    _light(scene, "QD Key", "AREA", 150.0, (2.2, -2.8, 3.2), centre, size=2.5)
+    _light(scene, "QD Fill", "AREA", 45.0, (-2.8, -1.8, 1.2), centre, size=3.0)
+    _light(scene, "QD Rim", "AREA", 70.0, (0.5, 2.5, 2.0), centre, size=2.0)
+    world = bpy.data.worlds.new("QD World")
+    world.color = BACKGROUND
+    if getattr(world, "node_tree", None) is None:
+        world.use_nodes = True
+    background = next(node for node in world.node_tree.nodes if node.type == "BACKGROUND")
+    background.inputs["Color"].default_value = (*BACKGROUND, 1.0)
+    background.inputs["Strength"].default_value = 0.35
+    scene.world = world
+    if not floor:
+        return
+    floor_mesh = bpy.data.meshes.new("QD Floor")
+    floor_mesh.from_pydata([(-8, -8, 0), (8, -8, 0), (8, 8, 0), (-8, 8, 0)], [], [(0, 1, 2, 3)])
+    floor = bpy.data.objects.new("QD Floor", floor_mesh)
+    floor.location.z = floor_height
+    scene.collection.objects.link(floor)
+    from qd_addon.build import material
+
+    floor_mesh.materials.append(material("QD Floor", (1.0, 1.0, 1.0, 1.0), roughness=0.9))
+
+
+def pin_to_view(obj, scene, camera, x, y, height, distance=2.0):
+    """Place a text in the camera's view at (x, y) of the frame (0..1 from the bottom left),
+    facing the camera, with its text size scaled to ``height`` of the frame's height."""
+    render = scene.render
+    half_width = distance * 0.5 * camera.data.sensor_width / camera.data.lens
+    half_height = half_width * render.resolution_y / render.resolution_x
+    point = Vector(((2 * x - 1) * half_width, (2 * y - 1) * half_height, -distance))
+    scale = height * 2 * half_height / obj.data.size
+    obj.matrix_world = camera.matrix_world @ Matrix.Translation(point) @ Matrix.Scale(scale, 4)
+
+
+def frame_position(scene, camera, world_point):
+    """(x, y) of a world point in the camera's frame, 0..1 from the bottom left."""
+    from bpy_extras.object_utils import world_to_camera_view
+
+    x, y, _ = world_to_camera_view(scene, camera, world_point)
+    return x, y
+
+
+def caption(scene, camera, body, size=0.055):
+    """A title such as 'k^2 = (-k)^2' across the top of the frame."""
+    from qd_addon.build import material
+
+    curve = bpy.data.curves.new("QD Caption", type="FONT")
+    curve.body = body
+    curve.size = 0.1
+    curve.align_x = "CENTER"
+    curve.align_y = "TOP"
+    curve.materials.append(material("QD Caption", (0.05, 0.05, 0.08, 1.0), roughness=0.7))
+    obj = bpy.data.objects.new("QD Caption", curve)
+    scene.collection.objects.link(obj)
+    pin_to_view(obj, scene, camera, 0.5, 0.95, size)
+    return obj
+
+
+def configure_engine(scene, engine, samples, resolution, fps):
+    render = scene.render
+    render.engine = engine_id(engine)
+    render.resolution_x, render.resolution_y = resolution
+    render.resolution_percentage = 100
+    render.fps = fps
+    render.use_lock_interface = True  # the add-on's driver writes meshes while rendering
+    render.film_transparent = False
+    scene.view_settings.view_transform = "Standard" if engine == "workbench" else "AgX"
+    if engine == "cycles":
+        scene.cycles.samples = samples
+        scene.cycles.use_denoising = samples >= 16
+        scene.cycles.device = "CPU"
+        scene.cycles.max_bounces = 4
+    elif engine == "eevee":
+        scene.eevee.taa_render_samples = samples
+    else:
+        aa = {1: "OFF", 2: "FXAA", 5: "5", 8: "8", 11: "11", 16: "16", 32: "32"}
+        scene.display.render_aa = aa[max(level for level in aa if level <= max(samples, 1))]
+        shading = scene.display.shading
+        shading.light = "STUDIO"
+        shading.color_type = "MATERIAL"
+        shading.show_shadows = True
+        shading.shadow_intensity = 0.35
+        shading.show_cavity = True
+        shading.cavity_type = "WORLD"
+        shading.background_type = "WORLD"
+        scene.display.light_direction = (0.45, -0.5, 0.75)

@@ -1,0 +1,125 @@
+"""scripts/render_movie.py: presets render, movies decode, chunks and baked files agree, bad input."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import bpy
+import numpy as np
+import pytest
+
+from scripts import render_movie
+from scripts.qd_pipeline.presets import PRESETS
+from tests.pipeline.conftest import read_png
+
+REPO = Path(__file__).resolve().parents[2]
+TINY = ["--resolution", "64x36", "--samples", "1"]
+
+
+def run(*arguments):
+    return render_movie.main([*TINY, *map(str, arguments)])
+
+
+@pytest.mark.parametrize("engine", ["workbench", "cycles"])
+@pytest.mark.parametrize("preset", sorted(PRESETS))
+def test_every_preset_renders_two_frames(tmp_path, preset, engine):
+    assert run("--program", preset, "--engine", engine, "--frames", "20:21", "--out", tmp_path / "frames") == 0
+    frames = sorted((tmp_path / "frames").iterdir())
+    assert [f.name for f in frames] == ["frame_0020.png", "frame_0021.png"]
+    first = read_png(frames[0])
+    assert first.shape == (36, 64, 4)
+    assert first[..., :3].std() > 0.02  # not a blank image: the demonstrator is in view
+    assert not list((tmp_path / "frames").glob(".partial*"))
+
+
+def test_eevee_smoke(tmp_path):
+    assert run("--program", "ijk", "--engine", "eevee", "--out", tmp_path / "eevee.png") == 0
+    assert read_png(tmp_path / "eevee.png")[..., :3].std() > 0.02
+
+
+def test_the_movie_decodes_with_blenders_reader(tmp_path, capsys):
+    out = tmp_path / "ijk.mp4"
+    assert run("--program", "ijk", "--frames", "1:12", "--fps", "24", "--out", out) == 0
+    clip = bpy.data.movieclips.load(str(out))
+    assert clip.frame_duration == 12 and tuple(clip.size) == (64, 36)
+    assert abs(clip.fps - 24) < 1e-6
+    progress = [line for line in capsys.readouterr().out.splitlines() if line.startswith("frame ")]
+    assert len(progress) == 12 and "(12 of 12)" in progress[-1] and "left" in progress[-1]
+    assert not list(tmp_path.glob(".*partial*"))
+
+
+def test_chunks_give_the_same_frames_as_a_whole_run(tmp_path):
+    assert run("--program", "i j", "--frames", "10:29", "--out", tmp_path / "whole") == 0
+    assert run("--program", "i j", "--frames", "10:19", "--out", tmp_path / "chunks") == 0
+    assert run("--program", "i j", "--frames", "20:29", "--out", tmp_path / "chunks") == 0
+    whole = sorted(p.name for p in (tmp_path / "whole").iterdir())
+    assert whole == sorted(p.name for p in (tmp_path / "chunks").iterdir()) and len(whole) == 20
+    for name in whole:
+        np.testing.assert_array_equal(read_png(tmp_path / "whole" / name), read_png(tmp_path / "chunks" / name))
+    assert np.abs(read_png(tmp_path / "whole" / whole[0]) - read_png(tmp_path / "whole" / whole[-1])).max() > 0.1
+
+
+RENDER_WITHOUT_ADDON = r"""
+import os, sys
+import bpy
+blend, frame, out = sys.argv[-3:]
+bpy.ops.wm.open_mainfile(filepath=blend)
+assert not hasattr(bpy.types.Object, "qd"), "the add-on must not be here"
+scene = bpy.context.scene
+scene.frame_set(int(frame))
+scene.render.image_settings.file_format = "PNG"
+scene.render.filepath = out
+bpy.ops.render.render(write_still=True)
+sys.stdout.flush()
+os._exit(0)  # bpy 4.2 crashes at interpreter exit: see tests/conftest.py
+"""
+
+
+def test_the_baked_blend_renders_the_same_frames_without_the_add_on(tmp_path):
+    blend = tmp_path / "farm" / "scene.blend"
+    assert run("--program", "k k", "--frames", "60:61", "--out", tmp_path / "frames", "--save-blend", blend) == 0
+    assert blend.exists() and not list(blend.parent.glob(".*partial*"))
+    for frame in (60, 150):
+        out = tmp_path / f"farm_{frame}.png"
+        subprocess.run([sys.executable, "-c", RENDER_WITHOUT_ADDON, str(blend), str(frame), str(out)],
+                       check=True, capture_output=True, cwd=tmp_path, env=dict(os.environ, PYTHONPATH=""))
+        if frame == 60:
+            np.testing.assert_allclose(read_png(out), read_png(tmp_path / "frames" / "frame_0060.png"), atol=2 / 255)
+    assert run("--program", "k k", "--frames", "150:150", "--out", tmp_path / "late") == 0
+    np.testing.assert_allclose(read_png(tmp_path / "farm_150.png"), read_png(tmp_path / "late" / "frame_0150.png"),
+                               atol=2 / 255)
+
+
+@pytest.mark.parametrize("arguments, named", [
+    (["--bogus"], "--bogus"),
+    (["--program", "i x j"], "'x'"),
+    (["--program", "fig9"], "fig9"),
+    (["--frames", "30:20"], "30:20"),
+    (["--frames", "1:99999"], "1:99999"),
+    (["--frames", "a:b"], "a:b"),
+    (["--resolution", "12x"], "12x"),
+    (["--engine", "povray"], "povray"),
+    (["--fps", "0"], "0"),
+    (["--out", "/proc/qd/movie.mp4"], "/proc/qd"),
+    (["--out", "movie.gif"], "movie.gif"),
+    (["--save-blend", "scene.txt"], "scene.txt"),
+    (["--out", "x.png", "--still-frame", "soon"], "soon"),
+])
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, arguments, named, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert render_movie.main([*TINY, "--out", "out.mp4", *arguments]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and error[0].startswith("render_movie.py: error:") and named in error[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_command_line_exits_with_status_2(tmp_path):
+    result = subprocess.run([sys.executable, str(REPO / "scripts" / "render_movie.py"), "--frames", "9:1",
+                             "--out", str(tmp_path / "x.mp4")], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines()[-1].startswith("render_movie.py: error: --frames 9:1")
+    assert list(tmp_path.iterdir()) == []
+    help_text = subprocess.run([sys.executable, str(REPO / "scripts" / "render_movie.py"), "--help"],
+                               capture_output=True, text=True)
+    assert help_text.returncode == 0 and "fig3" in help_text.stdout and "--save-blend" in help_text.stdout
