@@ -33,13 +33,13 @@ def state_fcurves(obj):
 
 def geodesic_at(obj, frame):
     """The belt's geodesic w at ``frame``: from its F-curves if animated, else the property."""
-    curves = state_fcurves(obj)
-    w = list(obj.qd.w)
-    for index in range(3):
-        curve = curves.get(("qd.w", index))
-        if curve is not None and not curve.mute:
-            w[index] = curve.evaluate(frame)
-    return np.array(w)
+    w = tuple(obj.qd.w)
+    curves = _fcurve_collection(obj)
+    if not curves:
+        return w
+    found = [curves.find("qd.w", index=index) for index in range(3)]
+    return tuple(curve.evaluate(frame) if curve is not None and not curve.mute else value
+                 for curve, value in zip(found, w))
 
 
 def _ensure_fcurve(obj, data_path, index):

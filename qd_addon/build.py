@@ -110,8 +110,7 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
         material("QD Fixed End", (0.2, 0.2, 0.22, 1.0)))
 
     _add_axes(context, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
-    text(context, "QD Readout", "", root, _frame((1, 0, 0), (0, 1, 0), (-0.75, 0.55, 0.0)),
-         size=0.055, colour=(0.05, 0.05, 0.05, 1.0), role="READOUT", align="LEFT")
+    belt.qd.tag = tag
 
     from . import driver
 
@@ -133,9 +132,14 @@ def _add_axes(context, root, origin, length):
              size=0.07, colour=AXIS_COLOURS[name], role="AXIS")
 
 
-def demonstrator_parts(belt):
-    """(tag, readout) of a belt: the tag is the belt's child, the readout the root's."""
-    tag = next((child for child in belt.children if child.qd.role == "TAG"), None)
-    siblings = belt.parent.children if belt.parent else ()
-    readout = next((child for child in siblings if child.qd.role == "READOUT"), None)
-    return tag, readout
+def tag_of(belt):
+    """A belt's tag, through its pointer, found again among the belt's children if stale.
+
+    The hierarchy survives duplication; the pointer makes the per-frame look-up cheap.
+    """
+    tag = belt.qd.tag
+    if tag is None or tag.parent != belt:
+        tag = next((child for child in belt.children if child.qd.role == "TAG"), None)
+        if tag is not None:
+            belt.qd.tag = tag
+    return tag

@@ -2,46 +2,88 @@
 
 A persistent ``frame_change_pre`` handler rebuilds each belt's vertices from the state at
 the new frame (read from the F-curves: before evaluation the properties are stale, see
-``animation``), moves the tag to the belt's free end and writes the readout. The result is
-a pure function of the frame, so calling it twice (a still render does) changes nothing.
+``animation``) and moves the tag to the belt's free end. The result is a pure function of
+the frame, so calling it twice (a still render does) changes nothing.
+
+It runs every frame, so it does only what it must: the shape's checks are cached and the
+state is handled in plain floats. The quaternion readout costs nothing here: the viewport
+draws it (``overlay``), and renders burn it in as the render stamp's note, written only
+while a render runs (a text object would re-evaluate its curve, about 2 ms a frame, and a
+scene setting written every frame costs a scene update, about 0.1 ms).
 """
+
+import math
+from functools import lru_cache
 
 import bpy
 import numpy as np
 from bpy.app.handlers import persistent
-from mathutils import Matrix
+from mathutils import Matrix, Quaternion
 
 from . import animation, build, geometry
 from .core import belt as core_belt
 from .core import quat
 
 _editing = False
+_rendering = set()  # names of the scenes being rendered
+
+
+@lru_cache(maxsize=64)
+def _ribbon(samples, half_width, thickness, length, method):
+    return core_belt.Ribbon(samples, half_width, thickness, length, method)
+
+
+def ribbon_of(settings):
+    """The core Ribbon for a belt's shape settings (checked once per distinct shape)."""
+    return _ribbon(settings.samples, settings.half_width, settings.thickness, settings.length,
+                   settings.spine_method)
+
+
+def belt_state(w):
+    """A stored geodesic as a belt state, a tuple of floats (see ``core.belt.as_belt_state``)."""
+    w = tuple(float(c) for c in w)
+    return w if math.hypot(*w) <= math.pi else tuple(float(c) for c in core_belt.as_belt_state(w))
+
+
+def exponential(w):
+    """q = e^w in plain floats (section 2.1)."""
+    half_angle = math.hypot(*w)
+    scale = math.sin(half_angle) / half_angle if half_angle > 0 else 1.0
+    return (math.cos(half_angle), scale * w[0], scale * w[1], scale * w[2])
 
 
 def readout_text(w):
     """The quaternion as the paper's qd prints it, and its exponential form."""
-    return f"q = {quat.format_quaternion(quat.exp(w))}\n     {quat.format_exponential(w)}"
+    return f"q = {quat.format_quaternion(exponential(w))}\n    {quat.format_exponential(w)}"
 
 
 def refresh(belt, frame=None, rebuild=False):
-    """Bring a belt, its tag and its readout to the state at ``frame`` (default: the properties)."""
+    """Bring a belt and its tag to the state at ``frame`` (default: the properties); the state."""
     settings = belt.qd
     mesh = belt.data
     if rebuild or len(mesh.vertices) != 4 * settings.samples:
         geometry.build_belt_topology(mesh, settings.samples)
-    w = core_belt.as_belt_state(settings.w if frame is None else animation.geodesic_at(belt, frame))
-    geometry.write_belt(mesh, settings, w)
-    tag, readout = build.demonstrator_parts(belt)
+    w = belt_state(settings.w if frame is None else animation.geodesic_at(belt, frame))
+    vertices = ribbon_of(settings).vertices(w)
+    geometry.write_positions(mesh, vertices)
+    tag = build.tag_of(belt)
     if tag is not None:
-        position, rotation = core_belt.tag_pose(w, settings.length)
-        matrix = np.eye(4)
-        matrix[:3, :3], matrix[:3, 3] = rotation, position
-        tag.matrix_basis = Matrix(matrix.tolist())
-    if readout is not None:
-        readout.hide_viewport = readout.hide_render = not settings.show_readout
-        body = readout_text(w)
-        if readout.data.body != body:
-            readout.data.body = body
+        free_end = 0.5 * (vertices[-4] + vertices[-1])  # the corners' centre is the spine's end, x(1)
+        tag.matrix_basis = Matrix.LocRotScale(free_end.tolist(), Quaternion(exponential(w)), None)
+    return w
+
+
+def stamp_note(states):
+    """The render stamp's note for (belt, w) pairs: each shown readout on one line."""
+    return "   |   ".join(" ".join(readout_text(w).split()) for belt, w in states if belt.qd.show_readout)
+
+
+def write_stamp(scene, states):
+    """Burn the readouts into renders as the stamp's note (only written when it changes)."""
+    note = stamp_note(states)
+    render = scene.render
+    if render.stamp_note_text != note:
+        render.stamp_note_text = note
 
 
 def state_edited(belt, changed):
@@ -65,6 +107,19 @@ def state_edited(belt, changed):
     refresh(belt)
 
 
+def enable_stamp(scene):
+    """Burn the readout into renders: the stamp with its note only, dark on a clear band."""
+    render = scene.render
+    for name in dir(render):
+        if name.startswith("use_stamp_") and name not in ("use_stamp_note", "use_stamp_labels"):
+            setattr(render, name, False)
+    render.use_stamp = render.use_stamp_note = True
+    render.use_stamp_labels = False
+    render.stamp_font_size = 22
+    render.stamp_foreground = (0.02, 0.02, 0.02, 1.0)
+    render.stamp_background = (1.0, 1.0, 1.0, 0.0)
+
+
 def belts(scene):
     return [obj for obj in scene.objects if obj.qd.is_belt]
 
@@ -72,8 +127,21 @@ def belts(scene):
 @persistent
 def on_frame_change(scene, depsgraph=None):
     frame = scene.frame_current + scene.frame_subframe
-    for belt in belts(scene):
-        refresh(belt, frame)
+    states = [(belt, refresh(belt, frame)) for belt in belts(scene)]
+    if scene.name in _rendering:
+        write_stamp(scene, states)
+
+
+@persistent
+def on_render_init(scene, *_args):
+    _rendering.add(scene.name)
+    frame = scene.frame_current + scene.frame_subframe
+    write_stamp(scene, [(belt, belt_state(animation.geodesic_at(belt, frame))) for belt in belts(scene)])
+
+
+@persistent
+def on_render_end(scene, *_args):
+    _rendering.discard(scene.name)
 
 
 @persistent
@@ -87,6 +155,9 @@ HANDLERS = (
     (bpy.app.handlers.load_post, on_load),
     (bpy.app.handlers.undo_post, on_load),
     (bpy.app.handlers.redo_post, on_load),
+    (bpy.app.handlers.render_init, on_render_init),
+    (bpy.app.handlers.render_complete, on_render_end),
+    (bpy.app.handlers.render_cancel, on_render_end),
 )
 
 

@@ -8,8 +8,6 @@ attribute from a float32 buffer (the fastest path, see DESIGN.md).
 
 import numpy as np
 
-from .core import belt as core_belt
-
 FRONT, BACK, EDGE = 0, 1, 2  # material slots of the belt
 
 
@@ -46,11 +44,8 @@ def build_belt_topology(mesh, samples):
     mesh.update()
 
 
-def write_belt(mesh, settings, w):
-    """Move the ribbon's vertices to the belt of state w (section 4.2)."""
-    vertices = core_belt.ribbon_vertices(
-        w, samples=settings.samples, half_width=settings.half_width, thickness=settings.thickness,
-        length=settings.length, method=settings.spine_method)
+def write_positions(mesh, vertices):
+    """Move the mesh's vertices to ``vertices`` (float32, shape (n, 3)) without touching topology."""
     mesh.attributes["position"].data.foreach_set("vector", vertices.ravel())
     mesh.update()
 

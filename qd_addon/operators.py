@@ -52,8 +52,13 @@ class QD_OT_add_demonstrator(bpy.types.Operator):
         if context.view_layer.objects.active is not None and context.mode != "OBJECT":
             self.report({"ERROR"}, "Switch to Object Mode to add a demonstrator")
             return {"CANCELLED"}
+        from . import driver
+
         belt = build.add_demonstrator(context, location=context.scene.cursor.location.copy())
         context.scene.render.use_lock_interface = True  # the driver writes meshes while rendering
+        if not context.scene.render.use_stamp:
+            driver.enable_stamp(context.scene)
+        driver.refresh(belt)
         for obj in context.selected_objects:
             obj.select_set(False)
         belt.select_set(True)

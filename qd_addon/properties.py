@@ -6,14 +6,14 @@ of its belt and regulation. ``role`` tells the other parts of a demonstrator apa
 """
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty, StringProperty
+from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
+                       PointerProperty, StringProperty)
 
 ROLES = (
     ("NONE", "None", "Not part of a quaternion demonstrator"),
     ("ROOT", "Root", "The demonstrator's root: move, rotate or scale it to place the demonstrator"),
     ("BELT", "Belt", "The belt; it carries the demonstrator's state"),
     ("TAG", "Tag", "The tag at the free end of the belt"),
-    ("READOUT", "Readout", "The current quaternion as text"),
     ("AXIS", "Axis", "An axis arrow or its label"),
     ("PART", "Part", "Another part: the tag's plate and labels, the fixed end"),
 )
@@ -46,6 +46,7 @@ def _look_edited(settings, context):
 class QD_ObjectSettings(bpy.types.PropertyGroup):
     is_belt: BoolProperty(name="Is Belt", description="This object is a demonstrator's belt", default=False)
     role: EnumProperty(name="Role", items=ROLES, default="NONE")
+    tag: PointerProperty(name="Tag", type=bpy.types.Object, description="The belt's tag (found again if stale)")
 
     w: FloatVectorProperty(
         name="Geodesic w", size=3, subtype="XYZ", default=(0.0, 0.0, 0.0), update=_state_edited,
@@ -79,7 +80,8 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
                                    description="Animation speed: demonstrator steps per frame")
 
     show_readout: BoolProperty(name="Show Quaternion", default=True, update=_look_edited,
-                               description="Show the current quaternion as text in the viewport and renders")
+                               description="Show the current quaternion as text in the viewport (beside the "
+                                           "demonstrator) and in renders (the render stamp's note)")
     program: StringProperty(name="Program", default="i j -k",
                             description="Tokens i, j, k, -i, -j, -k and reset, separated by spaces")
     record: BoolProperty(name="Record", default=True,

@@ -131,8 +131,8 @@ def build_scene(args):
     """A fresh scene with the preset's demonstrators, keyed; returns (scene, preset, belts)."""
     import bpy
 
-    from qd_addon.build import demonstrator_parts
-    from scripts.qd_pipeline import presets, stage
+    from qd_addon.build import material
+    from scripts.qd_pipeline import presets, readout, stage
 
     preset = presets.preset_for(args.program)
     bpy.ops.wm.read_homefile(use_empty=True)
@@ -147,12 +147,15 @@ def build_scene(args):
     stage.configure_engine(scene, args.engine, args.samples or samples[args.engine],
                            (max(16, round(width * scale)), max(16, round(height * scale))), args.fps)
     bpy.context.view_layer.update()
+    scene.render.use_stamp = False  # the movies show the readout in the scene instead
+    text_material = material("QD Readout", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
     for belt in belts:
-        _, readout = demonstrator_parts(belt)
-        readout.data.align_y = "TOP"
-        readout.data.align_x = "CENTER" if len(belts) > 1 else "LEFT"
-        x = stage.frame_position(scene, camera, belt.parent.matrix_world.translation)[0] if len(belts) > 1 else 0.04
-        stage.pin_to_view(readout, scene, camera, x, 0.16, 0.032 if len(belts) == 1 else 0.022)
+        display = readout.attach(belt, scene, text_material)
+        if len(belts) == 1:
+            stage.pin_to_view(display, scene, camera, 0.04, 0.16, 0.045)
+        else:  # centred under each demonstrator
+            x = stage.frame_position(scene, camera, belt.parent.matrix_world.translation)[0]
+            stage.pin_to_view(display, scene, camera, x, 0.16, 0.03, shift=-0.5 * readout.advance() * 44)
     if preset.caption:
         stage.caption(scene, camera, preset.caption)
     scene.frame_set(1)

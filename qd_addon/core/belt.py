@@ -202,19 +202,31 @@ def belt_vertices(w, samples=256, half_width=0.06, length=1.0, method="exact", o
     return _offset_vertices(w, s, method, length, ((half_width, 0.0), (-half_width, 0.0)), out)
 
 
-def ribbon_vertices(w, samples=256, half_width=0.06, thickness=0.006, length=1.0, method="exact", out=None):
-    """The belt as a thin solid ribbon: x(s) +- rho b(s) +- (thickness/2) n(s), shape (4*samples, 3).
+class Ribbon:
+    """The belt as a thin solid ribbon, its shape checked once: ``Ribbon(...).vertices(w)``.
 
-    Vertices 4k .. 4k+3 at s_k are (+b, +n), (-b, +n), (+b, -n), (-b, -n): the top face
-    (+n, the side that faces j in the 1 state) and the bottom face, so that a renderer can
-    colour the two faces of the belt apart.
+    The vertices are x(s) +- rho b(s) +- (thickness/2) n(s): at s_k, vertices 4k .. 4k+3 are
+    (+b, +n), (-b, +n), (+b, -n), (-b, -n), the top face (+n, the side that faces j in the 1
+    state) and the bottom face, so that a renderer can colour the two faces apart. Checking
+    the shape once keeps the per-frame call to the arithmetic.
     """
-    w, s, method = _check_belt_arguments(w, samples, length, half_width, method)
-    _check_positive("thickness", thickness)
-    out = _check_out(out, (4 * s.size, 3))
-    h = 0.5 * thickness
-    corners = ((half_width, h), (-half_width, h), (half_width, -h), (-half_width, -h))
-    return _offset_vertices(w, s, method, length, corners, out)
+
+    def __init__(self, samples=256, half_width=0.06, thickness=0.006, length=1.0, method="exact"):
+        _, self.s, self.method = _check_belt_arguments((0.0, 0.0, 0.0), samples, length, half_width, method)
+        _check_positive("thickness", thickness)
+        self.length = length
+        h = 0.5 * thickness
+        self.corners = ((half_width, h), (-half_width, h), (half_width, -h), (-half_width, -h))
+
+    def vertices(self, w, out=None):
+        """The ribbon of state w, float32, shape (4*samples, 3)."""
+        out = _check_out(out, (4 * self.s.size, 3))
+        return _offset_vertices(check_state(w), self.s, self.method, self.length, self.corners, out)
+
+
+def ribbon_vertices(w, samples=256, half_width=0.06, thickness=0.006, length=1.0, method="exact", out=None):
+    """The ribbon of state w (see ``Ribbon``), shape (4*samples, 3)."""
+    return Ribbon(samples, half_width, thickness, length, method).vertices(w, out)
 
 
 def tag_pose(w, length=1.0):

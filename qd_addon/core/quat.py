@@ -9,6 +9,8 @@ The exponential map follows the paper's notation: ``exp(v)`` of a pure quaternio
 rotation of theta about u. ``log`` is its principal inverse, |log q| <= pi.
 """
 
+import math
+
 import numpy as np
 
 ONE = np.array([1.0, 0.0, 0.0, 0.0])
@@ -218,16 +220,19 @@ def _signed_terms(values, names, digits):
 
 def format_quaternion(q, digits=3):
     """'0.000 + 0.000i + 0.000j + 1.000k', as the paper's qd prints the current state."""
-    return _signed_terms(np.asarray(q, dtype=float), ("", "i", "j", "k"), digits)
+    return _signed_terms(q, ("", "i", "j", "k"), digits)
 
 
 def format_exponential(w, digits=1):
     """The exponential form e^{(theta/2)u} of the state with geodesic w (theta in degrees).
 
     'e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}' for the k state reached by a turn.
+    Plain floats throughout: the readout calls it every frame.
     """
-    w = as_vector(w)
-    half_angle = float(np.linalg.norm(w))
-    u = w / half_angle if half_angle > 0 else np.array([0.0, 0.0, 1.0])
-    return (f"e^{{({np.degrees(2 * half_angle):.{digits}f}\u00b0/2)"
+    x, y, z = (float(c) for c in w)
+    half_angle = math.hypot(x, y, z)
+    if not math.isfinite(half_angle):
+        raise ValueError(f"vector has a NaN or infinite component: {[x, y, z]}")
+    u = (x / half_angle, y / half_angle, z / half_angle) if half_angle > 0 else (0.0, 0.0, 1.0)
+    return (f"e^{{({math.degrees(2 * half_angle):.{digits}f}\u00b0/2)"
             f"({_signed_terms(u, ('i', 'j', 'k'), 3)})}}")

@@ -13,6 +13,8 @@ import numpy as np
 
 from qd_addon import build, driver
 
+from . import readout as readout_glyphs
+
 
 def _key_constant(id_data, data_path, frame_values, index=-1):
     for frame, value in frame_values:
@@ -38,10 +40,11 @@ def _fcurves(id_data, data_path):
     return [curve for curve in _fcurve_collection(id_data) if curve.data_path == data_path]
 
 
-def bake_belt(scene, belt, frames):
-    """Shape keys for the belt's vertices at every frame, and keyed tag transforms."""
+def bake_belt(scene, belt, frames, readout=None):
+    """Shape keys for the belt's vertices at every frame, keyed tag transforms, and the
+    readout (if any) as one object per distinct text."""
     mesh = belt.data
-    tag, readout = build.demonstrator_parts(belt)
+    tag = build.tag_of(belt)
     basis = belt.shape_key_add(name="Basis", from_mix=False)
     basis.interpolation = "KEY_LINEAR"
     texts = {}
@@ -54,7 +57,7 @@ def bake_belt(scene, belt, frames):
         key.data.foreach_set("co", positions)
         tag_matrices.append((frame, tag.matrix_basis.copy()))
         if readout is not None and not readout.hide_render:
-            texts.setdefault(readout.data.body, []).append(frame)
+            texts.setdefault(readout_glyphs.text_of(readout), []).append(frame)
     keys = mesh.shape_keys
     for n, frame in enumerate(frames):
         block = keys.key_blocks[f"frame {frame}"]
@@ -80,9 +83,8 @@ def _bake_readout(scene, readout, texts, frames):
     for n, (body, shown) in enumerate(texts.items()):
         copy = readout.copy()
         copy.data = readout.data.copy()
-        copy.data.body = body
         copy.name = f"{readout.name} {n}"
-        copy.qd.role = "PART"
+        readout_glyphs.write(copy, body)
         for collection in readout.users_collection:
             collection.objects.link(copy)
         shown = set(shown)
@@ -90,13 +92,13 @@ def _bake_readout(scene, readout, texts, frames):
         _key_constant(copy, "hide_render", [(f, f not in shown) for f in changes])
         _key_constant(copy, "hide_viewport", [(f, f not in shown) for f in changes])
     readout.hide_render = readout.hide_viewport = True
-    readout.qd.role = "PART"
 
 
 def bake_scene(scene):
     """Bake every belt of the scene over its frame range (see the module docstring)."""
     frames = list(range(scene.frame_start, scene.frame_end + 1))
     current = scene.frame_current
+    displays = {belt.name: obj for obj, belt in readout_glyphs.readouts(scene)}
     for belt in driver.belts(scene):
-        bake_belt(scene, belt, frames)
+        bake_belt(scene, belt, frames, displays.get(belt.name))
     scene.frame_set(current)

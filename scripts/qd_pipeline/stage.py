@@ -91,14 +91,15 @@ def add_lights_and_world(scene, floor_height=-1.0, floor=True):
     floor_mesh.materials.append(material("QD Floor", (1.0, 1.0, 1.0, 1.0), roughness=0.9))
 
 
-def pin_to_view(obj, scene, camera, x, y, height, distance=2.0):
+def pin_to_view(obj, scene, camera, x, y, height, em=1.0, shift=0.0, distance=2.0):
     """Place a text in the camera's view at (x, y) of the frame (0..1 from the bottom left),
-    facing the camera, with its text size scaled to ``height`` of the frame's height."""
+    facing the camera, its characters (``em`` object units high) scaled to ``height`` of the
+    frame's height and moved ``shift`` ems to the right."""
     render = scene.render
     half_width = distance * 0.5 * camera.data.sensor_width / camera.data.lens
     half_height = half_width * render.resolution_y / render.resolution_x
-    point = Vector(((2 * x - 1) * half_width, (2 * y - 1) * half_height, -distance))
-    scale = height * 2 * half_height / obj.data.size
+    scale = height * 2 * half_height / em
+    point = Vector(((2 * x - 1) * half_width + shift * em * scale, (2 * y - 1) * half_height, -distance))
     obj.matrix_world = camera.matrix_world @ Matrix.Translation(point) @ Matrix.Scale(scale, 4)
 
 
@@ -122,7 +123,7 @@ def caption(scene, camera, body, size=0.055):
     curve.materials.append(material("QD Caption", (0.05, 0.05, 0.08, 1.0), roughness=0.7))
     obj = bpy.data.objects.new("QD Caption", curve)
     scene.collection.objects.link(obj)
-    pin_to_view(obj, scene, camera, 0.5, 0.95, size)
+    pin_to_view(obj, scene, camera, 0.5, 0.95, size, em=curve.size)
     return obj
 
 

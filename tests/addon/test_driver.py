@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import build
+from qd_addon import build, driver
 from qd_addon.core import belt as core_belt, quat
 from tests.addon.helpers import evaluated_vertices, expected_states, ribbon
 
@@ -25,6 +25,7 @@ def test_add_builds_the_demonstrator_in_the_1_state(belt):
     assert belt.data.materials[0].diffuse_color[:] != belt.data.materials[1].diffuse_color[:]
     np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [0, 0, 0]), atol=1e-6)
     labels = sorted(o.data.body for o in bpy.data.objects if o.parent and o.parent.qd.role == "TAG" and o.type == "FONT")
+    assert build.tag_of(belt).parent == belt
     assert labels == ["1", "i", "j", "k"]
     axis_labels = sorted(o.data.body for o in root.children if o.type == "FONT" and o.qd.role == "AXIS")
     assert axis_labels == ["i", "j", "k"]
@@ -52,7 +53,7 @@ def paper_matrix(obj):
 
 def test_tag_sits_at_the_free_end_turned_by_q(belt):
     bpy.ops.qd.run_program(program="i j")
-    tag, _ = build.demonstrator_parts(belt)
+    tag = build.tag_of(belt)
     for frame in (1, 40, 100, bpy.context.scene.frame_current):
         bpy.context.scene.frame_set(frame)
         w = core_belt.as_belt_state(belt.qd.w)
@@ -66,7 +67,7 @@ def test_the_label_of_each_state_reads_upright(belt, program, label):
     """Section 2.2: seen from the positive j-k quadrant, the tag reads the state's name."""
     if program:
         bpy.ops.qd.run_program(program=program)
-    tag, _ = build.demonstrator_parts(belt)
+    tag = build.tag_of(belt)
     text = next(o for o in tag.children if o.type == "FONT" and o.data.body == label)
     matrix = paper_matrix(text)
     np.testing.assert_allclose(matrix[:3, 0], [1, 0, 0], atol=1e-5)  # reads left to right along i
@@ -74,14 +75,58 @@ def test_the_label_of_each_state_reads_upright(belt, program, label):
     np.testing.assert_allclose(matrix[:3, 2], [0, 1, 0], atol=1e-5)  # facing up
 
 
-def test_readout_shows_the_quaternion(belt):
-    _, readout = build.demonstrator_parts(belt)
-    assert readout.data.body.startswith("q = 1.000 + 0.000i + 0.000j + 0.000k")
+def note_of_a_render(scene, tmp_path):
+    render_frame(scene, "BLENDER_WORKBENCH", tmp_path / "note", scene.frame_current, animation=False)
+    return scene.render.stamp_note_text
+
+
+def test_readout_is_the_render_stamps_note(belt, tmp_path):
+    scene = bpy.context.scene
+    add_camera(scene)
+    render = scene.render
+    assert render.use_stamp and render.use_stamp_note and not render.use_stamp_date and not render.use_stamp_frame
+    assert note_of_a_render(scene, tmp_path) == \
+        "q = 1.000 + 0.000i + 0.000j + 0.000k e^{(0.0\u00b0/2)(0.000i + 0.000j + 1.000k)}"
     bpy.ops.qd.run_program(program="i j")
-    assert readout.data.body.startswith("q = 0.000 + 0.000i + 0.000j + 1.000k")
-    assert "e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}" in readout.data.body
+    assert note_of_a_render(scene, tmp_path).startswith("q = 0.000 + 0.000i + 0.000j + 1.000k e^{(180.0\u00b0/2)")
+    scene.frame_set(40)  # 39 steps into the multiplication by i: q = e^{39 epsilon i}
+    half_angle = 39 * belt.qd.epsilon
+    assert note_of_a_render(scene, tmp_path).startswith(
+        f"q = {math.cos(half_angle):.3f} + {math.sin(half_angle):.3f}i + 0.000j + 0.000k "
+        f"e^{{({math.degrees(2 * half_angle):.1f}\u00b0/2)(1.000i")
     belt.qd.show_readout = False
-    assert readout.hide_render and readout.hide_viewport
+    assert note_of_a_render(scene, tmp_path) == ""
+
+
+def test_an_animation_render_stamps_each_frame_and_the_viewport_pays_nothing(belt, tmp_path):
+    scene = bpy.context.scene
+    add_camera(scene)
+    bpy.ops.qd.run_program(program="k")
+    scene.render.stamp_note_text = "untouched"
+    scene.frame_set(30)
+    assert scene.render.stamp_note_text == "untouched"  # no scene update per frame outside renders
+    render_frame(scene, "BLENDER_WORKBENCH", tmp_path / "anim", 50, animation=True)
+    assert scene.render.stamp_note_text.startswith(f"q = {math.cos(49 * belt.qd.epsilon):.3f} + 0.000i")
+
+
+def test_stamp_lists_every_demonstrator(belt, tmp_path):
+    bpy.ops.qd.add_demonstrator()
+    bpy.ops.qd.multiply(axis="k")
+    add_camera(bpy.context.scene)
+    notes = note_of_a_render(bpy.context.scene, tmp_path).split("   |   ")
+    assert sorted(note[:38] for note in notes) == ["q = 0.000 + 0.000i + 0.000j + 1.000k e", "q = 1.000 + 0.000i + 0.000j + 0.000k e"]
+
+
+def test_stamp_is_burnt_into_renders(belt, tmp_path):
+    """The note shows in the rendered image: with and without it, the images differ in one band."""
+    scene = bpy.context.scene
+    add_camera(scene)
+    with_note = render_frame(scene, "BLENDER_WORKBENCH", tmp_path / "note", 1, False, resolution=(640, 360))
+    scene.render.use_stamp = False
+    without = render_frame(scene, "BLENDER_WORKBENCH", tmp_path / "plain", 1, False, resolution=(640, 360))
+    difference = np.abs(with_note - without).max(axis=2)
+    rows = np.flatnonzero(difference.max(axis=1) > 0.2)
+    assert rows.size and rows.max() - rows.min() < with_note.shape[0] // 4
 
 
 def test_several_demonstrators_and_several_scenes(belt):
@@ -116,9 +161,10 @@ def test_editing_the_state_moves_the_belt_and_keeps_q_the_exponential(belt):
     assert len(belt.data.vertices) == 128
 
 
-def render_frame(scene, engine, path, frame, animation):
+def render_frame(scene, engine, path, frame, animation, resolution=(64, 36)):
+    """Render a frame (as an animation of one frame, or a still); its pixels (height, width, 4)."""
     scene.render.engine = engine
-    scene.render.resolution_x, scene.render.resolution_y = 64, 36
+    scene.render.resolution_x, scene.render.resolution_y = resolution
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
     if engine == "CYCLES":
@@ -135,7 +181,7 @@ def render_frame(scene, engine, path, frame, animation):
         scene.render.filepath = str(path)
         bpy.ops.render.render(write_still=True)
     image = bpy.data.images.load(str(path))
-    pixels = np.array(image.pixels[:])
+    pixels = np.array(image.pixels[:]).reshape(resolution[1], resolution[0], 4)
     bpy.data.images.remove(image)
     return pixels
 

@@ -3,16 +3,15 @@
 import bpy
 
 import qd_addon
-from qd_addon import driver, operators, panel, properties
+from qd_addon import driver, operators, overlay, panel, properties
 
 CLASSES = properties.CLASSES + operators.CLASSES + panel.CLASSES
 CLASS_NAMES = [cls.__name__ for cls in CLASSES]
 
 
 def our_handlers():
-    return [h for handlers in (bpy.app.handlers.frame_change_pre, bpy.app.handlers.load_post,
-                               bpy.app.handlers.undo_post, bpy.app.handlers.redo_post)
-            for h in handlers if getattr(h, "__module__", "") == driver.__name__]
+    return [h for handlers, _ in driver.HANDLERS for h in handlers
+            if getattr(h, "__module__", "") == driver.__name__]
 
 
 def registered():
@@ -22,14 +21,17 @@ def registered():
         "handlers": len(our_handlers()),
         "menu": operators.menu_add in bpy.types.VIEW3D_MT_add._dyn_ui_initialize(),
         "operators": hasattr(bpy.ops.qd, "multiply") and "multiply" in dir(bpy.ops.qd),
+        "overlay": overlay._state["handle"] is not None,
     }
 
 
 def test_register_unregister_register():
     on = registered()
-    assert on == {"classes": CLASS_NAMES, "property": True, "handlers": 4, "menu": True, "operators": True}
+    assert on == {"classes": CLASS_NAMES, "property": True, "handlers": 7, "menu": True, "operators": True,
+                  "overlay": True}
     qd_addon.unregister()
-    assert registered() == {"classes": [], "property": False, "handlers": 0, "menu": False, "operators": False}
+    assert registered() == {"classes": [], "property": False, "handlers": 0, "menu": False, "operators": False,
+                            "overlay": False}
     qd_addon.register()
     assert registered() == on
     assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
