@@ -1,6 +1,6 @@
 """Render the README's gallery: a small still of each preset, into docs/gallery/.
 
-Run: .venv/bin/python scripts/render_gallery.py [--engine cycles] [--resolution 480x270]
+Run: .venv/bin/python scripts/render_gallery.py [--engine workbench] [--resolution 480x270]
 Each still is rendered by scripts/render_movie.py itself, at the preset's most telling frame.
 """
 
@@ -17,9 +17,9 @@ from scripts.qd_pipeline.presets import PRESETS  # noqa: E402
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--engine", default="cycles", choices=("cycles", "eevee", "workbench"))
+    parser.add_argument("--engine", default="workbench", choices=("cycles", "eevee", "workbench"))
     parser.add_argument("--resolution", default="480x270")
-    parser.add_argument("--samples", default="32")
+    parser.add_argument("--samples", default="8", help="Workbench's anti-aliasing samples (default 8)")
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "gallery")
     args = parser.parse_args(argv)
     for name in PRESETS:

@@ -150,12 +150,13 @@ def build_scene(args):
     scene.render.use_stamp = False  # the movies show the readout in the scene instead
     text_material = material("QD Readout", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
     for belt in belts:
-        display = readout.attach(belt, scene, text_material)
         if len(belts) == 1:
+            display = readout.attach(belt, scene, text_material)
             stage.pin_to_view(display, scene, camera, 0.04, 0.16, 0.045)
-        else:  # centred under each demonstrator
+        else:  # q alone, centred under each demonstrator
+            display = readout.attach(belt, scene, text_material, lines=1)
             x = stage.frame_position(scene, camera, belt.parent.matrix_world.translation)[0]
-            stage.pin_to_view(display, scene, camera, x, 0.16, 0.03, shift=-0.5 * readout.advance() * 44)
+            stage.pin_to_view(display, scene, camera, x, 0.2, 0.028, shift=-0.5 * readout.advance() * 37)
     if preset.caption:
         stage.caption(scene, camera, preset.caption)
     scene.frame_set(1)
@@ -189,6 +190,8 @@ def render(scene, args, preset):
     if args.kind == "still":
         frame = _still_frame(args.still_frame or "best", presets.key_frames(scene, preset), start, end)
         image.file_format = "PNG"
+        image.color_mode, image.compression = "RGB", 100  # stills are for documents: keep them small,
+        scene.render.dither_intensity = 0.0  # and without dithering noise, which PNG cannot compress
         partial = args.out.with_name(f".{args.out.stem}.partial.png")
         scene.frame_set(frame)
         scene.render.filepath = str(partial)

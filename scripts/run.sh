@@ -25,7 +25,7 @@ if [ ! -e "$stamp" ]; then
 fi
 
 case "$job" in
-    movie) exec "$venv/bin/python" scripts/hold_k_table.py "$@" ;;
+    movie) exec "$venv/bin/python" scripts/render_movie.py "$@" ;;
     test) exec "$venv/bin/python" -m pytest "$@" ;;
     build) exec "$venv/bin/python" scripts/build_extension.py "$@" ;;
     *) echo "usage: bash scripts/run.sh movie|test|build [options]" >&2; exit 2 ;;

@@ -145,11 +145,13 @@ def text_of(obj):
     return obj.get("qd_text", "")
 
 
-def attach(belt, scene, material):
-    """A readout in ``scene`` that shows ``belt``'s quaternion every frame."""
+def attach(belt, scene, material, lines=LINES):
+    """A readout in ``scene`` that shows ``belt``'s quaternion every frame (its first ``lines``
+    lines: q, then its exponential form)."""
     obj = make_readout(f"{belt.name} Readout", material)
     scene.collection.objects.link(obj)
     obj["qd_belt"] = belt
+    obj["qd_lines"] = lines
     if update not in bpy.app.handlers.frame_change_pre:
         bpy.app.handlers.frame_change_pre.append(update)
     update(scene)
@@ -165,4 +167,5 @@ def readouts(scene):
 def update(scene, depsgraph=None):
     frame = scene.frame_current + scene.frame_subframe
     for obj, belt in readouts(scene):
-        write(obj, driver.readout_text(driver.belt_state(animation.geodesic_at(belt, frame))))
+        text = driver.readout_text(driver.belt_state(animation.geodesic_at(belt, frame)))
+        write(obj, "\n".join(text.split("\n")[:obj["qd_lines"]]))
