@@ -51,9 +51,9 @@ def material(name, colour, roughness=0.45, emission=0.0):
     return mat
 
 
-def _link(context, name, data, parent, role, matrix=None):
+def _link(collection, name, data, parent, role, matrix=None):
     obj = bpy.data.objects.new(name, data)
-    context.collection.objects.link(obj)
+    collection.objects.link(obj)
     obj.parent = parent
     obj.qd.role = role
     if matrix is not None:
@@ -69,48 +69,42 @@ def _frame(right, up, location):
     return matrix
 
 
-def text(context, name, body, parent, matrix, size, colour, role="PART", align="CENTER"):
+def text(collection, name, body, parent, matrix, size, colour, role="PART", align="CENTER"):
     curve = bpy.data.curves.new(name, type="FONT")
     curve.body = body
     curve.size = size
     curve.align_x = align
     curve.align_y = "CENTER"
     curve.materials.append(material(f"QD Text {name}", colour, roughness=0.6))
-    return _link(context, name, curve, parent, role, matrix)
+    return _link(collection, name, curve, parent, role, matrix)
 
 
 def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
     """Create a demonstrator in the 1 state at ``location``; returns its belt object."""
-    root = _link(context, "Quaternion Demonstrator", None, None, "ROOT")
+    collection = context.collection
+    root = _link(collection, "Quaternion Demonstrator", None, None, "ROOT")
     root.empty_display_type = "PLAIN_AXES"
     root.empty_display_size = 0.15
     root.location = location
     root.rotation_euler = (math.pi / 2, 0.0, 0.0)
 
-    belt = _link(context, "QD Belt", bpy.data.meshes.new("QD Belt"), root, "BELT")
+    belt = _link(collection, "QD Belt", bpy.data.meshes.new("QD Belt"), root, "BELT")
     belt.qd.is_belt = True
     for name, colour in BELT_COLOURS.items():
         belt.data.materials.append(material(name, colour))
     settings = belt.qd
     rho, half = settings.half_width, 0.5 * settings.thickness
 
-    tag = _link(context, "QD Tag", None, belt, "TAG")
+    tag = _link(collection, "QD Tag", None, belt, "TAG")
     tag.empty_display_size = 0.05
-    plate_half_width, plate_length = 1.8 * rho, 3.0 * rho
-    plate = _link(context, "QD Tag Plate", geometry.box(bpy.data.meshes.new("QD Tag Plate"),
-                  (-plate_half_width, -half, 0.0), (plate_half_width, half, plate_length)), tag, "PART")
-    plate.data.materials.append(material("QD Tag", (0.92, 0.92, 0.88, 1.0)))
-    for label, right, up, side, position in TAG_LABELS:
-        location_on_tag = (position * 0.55 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)
-        text(context, f"QD Tag {label}", label, tag, _frame(right, up, location_on_tag),
-             size=1.9 * rho, colour=(0.05, 0.05, 0.05, 1.0))
+    belt.qd.tag = tag
+    build_tag(belt)
 
     clamp = geometry.box(bpy.data.meshes.new("QD Fixed End"), (-1.5 * rho, -4 * half, -0.08), (1.5 * rho, 4 * half, 0.0))
-    _link(context, "QD Fixed End", clamp, root, "PART").data.materials.append(
+    _link(collection, "QD Fixed End", clamp, root, "PART").data.materials.append(
         material("QD Fixed End", (0.2, 0.2, 0.22, 1.0)))
 
-    _add_axes(context, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
-    belt.qd.tag = tag
+    _add_axes(collection, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
 
     from . import driver
 
@@ -118,16 +112,72 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
     return belt
 
 
-def _add_axes(context, root, origin, length):
+def build_tag(belt):
+    """(Re)build what the tag carries: the labelled plate of figure 1, or a regular solid."""
+    tag = tag_of(belt)
+    collection = tag.users_collection[0]
+    for part in list(tag.children):
+        data, kind = part.data, part.type
+        bpy.data.objects.remove(part)
+        if data is not None and data.users == 0:
+            (bpy.data.curves if kind == "FONT" else bpy.data.meshes).remove(data)
+    if belt.qd.tag_shape == "TAG":
+        _labelled_plate(collection, tag, belt.qd)
+    else:
+        _labelled_solid(collection, tag, belt.qd.tag_shape.lower(), radius=2.2 * belt.qd.half_width)
+
+
+def _labelled_plate(collection, tag, settings):
+    rho, half = settings.half_width, 0.5 * settings.thickness
+    plate_half_width, plate_length = 1.8 * rho, 3.0 * rho
+    plate = _link(collection, "QD Tag Plate", geometry.box(bpy.data.meshes.new("QD Tag Plate"),
+                  (-plate_half_width, -half, 0.0), (plate_half_width, half, plate_length)), tag, "PART")
+    plate.data.materials.append(material("QD Tag", (0.92, 0.92, 0.88, 1.0)))
+    for label, right, up, side, position in TAG_LABELS:
+        location_on_tag = (position * 0.55 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)
+        text(collection, f"QD Tag {label}", label, tag, _frame(right, up, location_on_tag),
+             size=1.9 * rho, colour=(0.05, 0.05, 0.05, 1.0))
+
+
+SOLID_COLOURS = ((0.93, 0.93, 0.9, 1.0), (0.95, 0.75, 0.3, 1.0), (0.45, 0.7, 0.95, 1.0), (0.85, 0.45, 0.45, 1.0))
+
+
+def _labelled_solid(collection, tag, name, radius):
+    """A regular solid on the tag (section 5.2), its faces numbered, centred one radius beyond
+    the belt's end, in the orientation its binary group's generators are given in."""
+    from .core.binary_groups import solid
+
+    shape = solid(name)
+    centre = Vector((0.0, 0.0, radius))
+    mesh = bpy.data.meshes.new(f"QD {name.title()}")
+    mesh.from_pydata((shape.vertices * radius).tolist(), [], [list(face) for face in shape.faces])
+    for colour in SOLID_COLOURS:
+        mesh.materials.append(material(f"QD Solid {colour}", colour, roughness=0.5))
+    mesh.polygons.foreach_set("material_index", [n % len(SOLID_COLOURS) for n in range(len(shape.faces))])
+    mesh.update()
+    _link(collection, f"QD {name.title()}", mesh, tag, "PART", Matrix.Translation(centre))
+    label_size = 1.6 * radius / math.sqrt(len(shape.faces))
+    for number, face in enumerate(shape.faces, start=1):
+        corners = [Vector(shape.vertices[index]) * radius for index in face]
+        middle = sum(corners, Vector()) / len(corners)
+        normal = middle.normalized()
+        up = (corners[0] - middle) - (corners[0] - middle).project(normal)
+        right = up.cross(normal).normalized()
+        text(collection, f"QD Face {number}", str(number), tag,
+             _frame(right, up.normalized(), centre + middle + 0.002 * normal), size=label_size,
+             colour=(0.05, 0.05, 0.05, 1.0))
+
+
+def _add_axes(collection, root, origin, length):
     """The i, j, k axes with labels, in the colours of figure 2."""
     directions = {"i": Vector((1, 0, 0)), "j": Vector((0, 1, 0)), "k": Vector((0, 0, 1))}
     for name, direction in directions.items():
         shape = geometry.arrow(bpy.data.meshes.new(f"QD Axis {name}"), length, 0.006, 0.05, 0.016)
         rotation = Vector((0, 0, 1)).rotation_difference(direction).to_matrix().to_4x4()
         rotation.translation = origin
-        arrow_obj = _link(context, f"QD Axis {name}", shape, root, "AXIS", rotation)
+        arrow_obj = _link(collection, f"QD Axis {name}", shape, root, "AXIS", rotation)
         arrow_obj.data.materials.append(material(f"QD Axis {name}", AXIS_COLOURS[name]))
-        text(context, f"QD Axis Label {name}", name, root,
+        text(collection, f"QD Axis Label {name}", name, root,
              _frame((1, 0, 0), (0, 1, 0), origin + direction * (length + 0.05)),
              size=0.07, colour=AXIS_COLOURS[name], role="AXIS")
 

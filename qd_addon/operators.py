@@ -112,6 +112,17 @@ class QD_OT_belt_trick(_BeltOperator, bpy.types.Operator):
         return timeline.belt_trick(belt, scene)
 
 
+class QD_OT_multiply_generator(_BeltOperator, bpy.types.Operator):
+    """Multiply by a generator of the binary group of what the belt carries (section 5.2)"""
+
+    bl_idname = "qd.multiply_generator"
+    bl_label = "Multiply by Generator"
+    generator: StringProperty(name="Generator", description="A generator's name, such as face4 for the cube")
+
+    def act(self, belt, scene):
+        return timeline.multiply_generator(belt, scene, self.generator)
+
+
 class QD_OT_interactive(bpy.types.Operator):
     """Turn the tag live, as in the paper's qd: hold I, J or K (Shift: negative), Space resets, R records, Esc leaves"""
 
@@ -170,7 +181,7 @@ class QD_OT_interactive(bpy.types.Operator):
 
 
 CLASSES = (QD_OT_add_demonstrator, QD_OT_multiply, QD_OT_reset, QD_OT_run_program, QD_OT_belt_trick,
-           QD_OT_interactive)
+           QD_OT_multiply_generator, QD_OT_interactive)
 
 
 def menu_add(self, context):

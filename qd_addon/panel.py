@@ -53,6 +53,37 @@ class QD_PT_demonstrator(_QuaternionTab, bpy.types.Panel):
         row.prop(belt.qd, "record", toggle=True, icon="REC")
 
 
+class QD_PT_symmetry(_QuaternionTab, bpy.types.Panel):
+    bl_label = "Symmetry Group"
+    bl_parent_id = "QD_PT_demonstrator"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    @classmethod
+    def poll(cls, context):
+        return timeline.find_belt(context.active_object) is not None
+
+    def draw(self, context):
+        from .core import binary_groups
+
+        belt = timeline.find_belt(context.active_object)
+        layout = self.layout
+        layout.prop(belt.qd, "tag_shape")
+        name = timeline.group_name(belt)
+        group = binary_groups.binary_group(name)
+        row = layout.row(align=True)
+        for generator in binary_groups.generators(name):
+            row.operator("qd.multiply_generator", text=generator).generator = generator
+        element = timeline.group_element(belt)
+        box = layout.box().column(align=True)
+        if element is None:
+            box.label(text=f"Between elements of the {len(group)}-element group")
+            return
+        index, word, q = element
+        box.label(text=f"Element {index} of {len(group)}")
+        box.label(text="Word: " + (" ".join(word) if word else "1 (the empty word)"))
+        box.label(text="q = " + quat.format_quaternion(q))
+
+
 class QD_PT_settings(_QuaternionTab, bpy.types.Panel):
     bl_label = "Belt Settings"
     bl_parent_id = "QD_PT_demonstrator"
@@ -89,4 +120,4 @@ class QD_PT_state(_QuaternionTab, bpy.types.Panel):
         self.layout.prop(settings, "w")
 
 
-CLASSES = (QD_PT_demonstrator, QD_PT_settings, QD_PT_state)
+CLASSES = (QD_PT_demonstrator, QD_PT_symmetry, QD_PT_settings, QD_PT_state)

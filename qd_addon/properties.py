@@ -37,6 +37,13 @@ def _shape_edited(settings, context):
     driver.refresh(settings.id_data, rebuild=True)
 
 
+def _tag_edited(settings, context):
+    from . import build, driver
+
+    build.build_tag(settings.id_data)
+    driver.refresh(settings.id_data)
+
+
 def _look_edited(settings, context):
     from . import driver
 
@@ -79,6 +86,15 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
     steps_per_frame: FloatProperty(name="Steps per Frame", default=1.0, min=0.05, max=50.0,
                                    description="Animation speed: demonstrator steps per frame")
 
+    tag_shape: EnumProperty(
+        name="Tag", default="TAG", update=_tag_edited,
+        description="What the belt carries: the labelled tag of figure 1, or a regular solid (section 5.2)",
+        items=(("TAG", "Tag", "The rectangular tag, its symmetries the quaternion group (eq. 20)"),
+               ("TETRAHEDRON", "Tetrahedron", "The binary tetrahedral group, 24 elements"),
+               ("CUBE", "Cube", "The binary octahedral group, 48 elements"),
+               ("OCTAHEDRON", "Octahedron", "The binary octahedral group, 48 elements"),
+               ("DODECAHEDRON", "Dodecahedron", "The binary icosahedral group, 120 elements"),
+               ("ICOSAHEDRON", "Icosahedron", "The binary icosahedral group, 120 elements")))
     show_readout: BoolProperty(name="Show Quaternion", default=True, update=_look_edited,
                                description="Show the current quaternion as text in the viewport (beside the "
                                            "demonstrator) and in renders (the render stamp's note)")

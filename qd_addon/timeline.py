@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from . import animation, driver
-from .core import Demonstrator, parse_program
+from .core import Demonstrator, binary_groups, parse_program, quat
 
 
 def find_belt(obj):
@@ -64,6 +64,39 @@ def run_program(belt, scene, program):
 
 def belt_trick(belt, scene):
     return animate(belt, scene, lambda demonstrator: demonstrator.belt_trick())
+
+
+def group_name(belt):
+    """The binary group of what the belt carries: "tag" (eq. 20) or a solid's name (section 5.2)."""
+    return "tag" if belt.qd.tag_shape == "TAG" else belt.qd.tag_shape.lower()
+
+
+def multiply_generator(belt, scene, generator):
+    """Multiply by a generator of the belt's binary group, animated like ``multiply``."""
+    gens = binary_groups.generators(group_name(belt))
+    if generator not in gens:
+        raise ValueError(f"unknown generator {generator!r} for the {group_name(belt)}: expected one of "
+                         f"{', '.join(gens)}")
+    return animate(belt, scene, lambda demonstrator: demonstrator.multiply_by(gens[generator]))
+
+
+def group_element(belt, tolerance=1e-5):
+    """(index, shortest word, q) of the belt's state in its binary group, or None between elements.
+
+    The state is stored in single precision, hence the tolerance.
+    """
+    name = group_name(belt)
+    q = quat.exp(belt_state_of(belt))
+    try:
+        index = binary_groups.element_index(binary_groups.binary_group(name), q, tol=tolerance)
+    except ValueError:
+        return None
+    element = binary_groups.binary_group(name)[index]
+    return index, binary_groups.shortest_word(name, element), element
+
+
+def belt_state_of(belt):
+    return driver.belt_state(belt.qd.w)
 
 
 def interactive_tick(belt, scene, demonstrator, axis, record):

@@ -286,11 +286,20 @@ class Demonstrator:
     def multiply(self, axis):
         """Multiply q by the imaginary ``axis`` exactly, in regulated steps of at most epsilon.
 
-        Returns the states after each step, one per animation frame. The steps aim at the
-        exact product q*u from wherever the tag is, so a belt trick on the way (which may
-        divert the tag in explicit mode) still ends on q*u.
+        Returns the states after each step, one per animation frame (see ``multiply_by``).
         """
-        target = _normalized(quat.hamilton_product(self._q, (0.0,) + _axis(axis)))
+        return self.multiply_by((0.0,) + _axis(axis))
+
+    def multiply_by(self, g):
+        """Multiply q on the right by the unit quaternion g exactly, in regulated steps.
+
+        The steps aim at the exact product q g from wherever the tag is, so a belt trick on
+        the way (which may divert the tag in explicit mode) still ends on q g; the last state
+        is q g itself. For g = u, an imaginary, this is the multiplication of section 2.2;
+        for a generator of a binary polyhedral group, a symmetry of a solid (section 5.2).
+        """
+        g = tuple(float(c) for c in quat.normalize(g))
+        target = _normalized(quat.hamilton_product(self._q, g))
         states = []
         for _ in range(_MAX_STEPS_PER_MULTIPLICATION):
             conjugate = (self._q[0], -self._q[1], -self._q[2], -self._q[3])
@@ -300,7 +309,7 @@ class Demonstrator:
                 break
             states.append(self._advance(_scaled(remaining, 1.0 / angle), min(self.epsilon, angle)))
         else:  # pragma: no cover - the steps above always converge
-            raise RuntimeError(f"multiplication by {axis} did not converge from q = {self._q}")
+            raise RuntimeError(f"multiplication by {g} did not converge from q = {self._q}")
         final = self._set(target, _log(target, self._direction()))
         if states:
             states[-1] = final

@@ -106,6 +106,34 @@ def _default(scene):
     return [belt]
 
 
+def _solid(name):
+    """The solid's highest-order generator applied 2n times: the solid is back after n turns
+    (q = -1, the belt twisted a full turn), the belt only after 2n (section 5.2)."""
+    def build_solid(scene):
+        from qd_addon.core.binary_groups import solid
+
+        belt = add(scene)
+        belt.qd.tag_shape = name.upper()
+        orders = solid(name).generator_orders
+        generator = max(orders, key=orders.get)
+        scene.frame_set(1 + LEAD_IN)
+        for _ in range(2 * orders[generator]):
+            timeline.multiply_generator(belt, scene, generator)
+        return [belt]
+
+    return build_solid
+
+
+def _solid_preset(name):
+    from qd_addon.core.binary_groups import solid
+
+    orders = solid(name).generator_orders
+    n = max(orders.values())
+    return Preset(name, f"the {name}'s {n}-fold turn {2 * n} times: the solid is back after {n}, the belt "
+                        f"after {2 * n} (section 5.2)", _solid(name),
+                  caption=f"{name}: back after {n} turns, the belt after {2 * n}", best=0.5)
+
+
 WIDE = Look(target=(0.0, -0.1, 0.45), distance=4.6, elevation=0.5, azimuth=0.0, lens=40.0)
 PRESETS = {preset.name: preset for preset in (
     Preset("fig1", "the 1 state, top and bottom views (figure 1)", _fig1,
@@ -122,6 +150,7 @@ PRESETS = {preset.name: preset for preset in (
     Preset("plate", "the plate trick j^4 = 1 (section 3)", _program("j j j j"), caption="j\u2074 = 1"),
     Preset("default", "the tour: i j -k, then holding k through 720 degrees", _default,
            caption="qd: the quaternion demonstrator", best=0.7),
+    *(_solid_preset(name) for name in ("tetrahedron", "cube", "octahedron", "dodecahedron", "icosahedron")),
 )}
 
 

@@ -171,3 +171,48 @@ def test_interactive_ticks_step_reset_and_record(belt):
     np.testing.assert_array_equal(belt.qd.w, [0, 0, 0])
     scene.frame_set(6)
     np.testing.assert_allclose(belt.qd.w, reference.w, atol=1e-7)
+
+
+@pytest.mark.parametrize("shape, faces", [("TETRAHEDRON", 4), ("CUBE", 6), ("OCTAHEDRON", 8),
+                                          ("DODECAHEDRON", 12), ("ICOSAHEDRON", 20)])
+def test_a_solid_tag_with_numbered_faces(belt, shape, faces):
+    belt.qd.tag_shape = shape
+    tag = next(child for child in belt.children if child.qd.role == "TAG")
+    meshes = [part for part in tag.children if part.type == "MESH"]
+    labels = sorted(int(part.data.body) for part in tag.children if part.type == "FONT")
+    assert len(meshes) == 1 and len(meshes[0].data.polygons) == faces and labels == list(range(1, faces + 1))
+    belt.qd.tag_shape = "TAG"
+    assert sorted(part.data.body for part in tag.children if part.type == "FONT") == ["1", "i", "j", "k"]
+
+
+def test_generators_land_on_group_elements_and_the_belt_needs_twice_the_turns(belt):
+    """The cube's 4-fold turn: the cube is back after 4 (q = -1, a full twist), the belt after 8."""
+    from qd_addon.core.binary_groups import binary_group
+
+    belt.qd.tag_shape = "CUBE"
+    group = binary_group("cube")
+    for turn in range(1, 9):
+        assert bpy.ops.qd.multiply_generator(generator="face4") == {"FINISHED"}
+        index, word, q = timeline.group_element(belt)
+        np.testing.assert_allclose(Demonstrator.from_geodesic(belt.qd.w).q, group[index], atol=1e-6)
+        if turn == 4:
+            assert Demonstrator.from_geodesic(belt.qd.w).at_minus_one  # exactly -1: the solid is back
+            assert np.linalg.norm(belt.qd.w) == pytest.approx(math.pi, abs=1e-6)  # the belt is not
+    assert timeline.group_element(belt)[0] == 0 and np.allclose(belt.qd.w, 0, atol=1e-6)
+
+
+def test_group_element_names_the_word(belt):
+    bpy.ops.qd.run_program(program="i j")
+    index, word, q = timeline.group_element(belt)
+    np.testing.assert_allclose(q, [0, 0, 0, 1], atol=1e-12)  # ij = k, in the tag's group (eq. 20)
+    assert word == ["i", "j"]
+    belt.qd.w = (0.1, 0, 0)
+    assert timeline.group_element(belt) is None
+
+
+def test_an_unknown_generator_reports_and_changes_nothing(belt):
+    belt.qd.tag_shape = "TETRAHEDRON"
+    before = snapshot(bpy.context.scene)
+    with pytest.raises(RuntimeError, match="'face5'.*vertex3, edge2"):
+        bpy.ops.qd.multiply_generator(generator="face5")
+    assert snapshot(bpy.context.scene) == before

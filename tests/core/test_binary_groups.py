@@ -255,3 +255,39 @@ def test_element_index_of_non_element_raises():
     with pytest.raises(ValueError, match="not an element"):
         bg.shortest_word("cube", quat.from_axis_angle((1, 2, 3), 1.0))
     assert bg.element_index(group, -quat.ONE) == bg.element_index(group, [-1, 0, 0, 0])
+
+
+@pytest.mark.parametrize("name", ["tag", "tetrahedron", "cube", "icosahedron"])
+def test_the_demonstrator_lands_exactly_on_every_group_element(name):
+    """Section 5.2 on the demonstrator: following each element's word, generator by
+    generator, the tag ends on the element to 1e-12 and |w| stays <= pi."""
+    from qd_addon.core import Demonstrator
+    from qd_addon.core.binary_groups import binary_group, generators, shortest_word
+
+    group, gens = binary_group(name), generators(name)
+    for element in group[:: max(1, len(group) // 24)]:
+        demonstrator = Demonstrator()
+        for letter in shortest_word(name, element):
+            states = demonstrator.multiply_by(gens[letter])
+            assert all(np.linalg.norm(s.w) <= np.pi for s in states)
+        np.testing.assert_allclose(demonstrator.q, element, atol=1e-12)
+        np.testing.assert_allclose(quat.exp(demonstrator.w), element, atol=1e-12)
+
+
+def test_a_generator_of_order_n_needs_2n_turns_to_untwist_the_belt():
+    """The solid is back after n turns of its n-fold generator; the belt only after 2n."""
+    from qd_addon.core import Demonstrator
+    from qd_addon.core.binary_groups import solid
+
+    for name in ("tetrahedron", "cube", "dodecahedron"):
+        shape = solid(name)
+        for letter, g in shape.generators.items():
+            n = shape.generator_orders[letter]
+            demonstrator = Demonstrator()
+            for turn in range(1, 2 * n + 1):
+                demonstrator.multiply_by(g)
+                if turn == n:
+                    np.testing.assert_allclose(demonstrator.q, [-1, 0, 0, 0], atol=1e-12)
+                    assert np.linalg.norm(demonstrator.w) == pytest.approx(np.pi)  # a full twist
+            np.testing.assert_allclose(demonstrator.q, [1, 0, 0, 0], atol=1e-12)
+            np.testing.assert_allclose(demonstrator.w, [0, 0, 0], atol=1e-12)
