@@ -12,7 +12,7 @@ import numpy as np
 CHANNELS = tuple(("qd.w", i) for i in range(3)) + tuple(("qd.q", i) for i in range(4))
 
 
-def _fcurve_collection(obj):
+def fcurve_collection(obj):
     animation = obj.animation_data
     action = animation.action if animation else None
     if action is None:
@@ -27,14 +27,14 @@ def _fcurve_collection(obj):
 
 def state_fcurves(obj):
     """{(data_path, index): fcurve} of the state channels that are animated."""
-    return {(fc.data_path, fc.array_index): fc for fc in _fcurve_collection(obj)
+    return {(fc.data_path, fc.array_index): fc for fc in fcurve_collection(obj)
             if (fc.data_path, fc.array_index) in CHANNELS}
 
 
 def geodesic_at(obj, frame):
     """The belt's geodesic w at ``frame``: from its F-curves if animated, else the property."""
     w = tuple(obj.qd.w)
-    curves = _fcurve_collection(obj)
+    curves = fcurve_collection(obj)
     if not curves:
         return w
     found = [curves.find("qd.w", index=index) for index in range(3)]
@@ -45,12 +45,12 @@ def geodesic_at(obj, frame):
 def _ensure_fcurve(obj, data_path, index):
     animation = obj.animation_data or obj.animation_data_create()
     if animation.action is None:
-        animation.action = bpy.data.actions.new(f"{obj.name} quaternion state")
+        animation.action = bpy.data.actions.new(f"{obj.name} state")
     action = animation.action
     if hasattr(action, "fcurve_ensure_for_datablock"):  # Blender 4.4 and newer
-        return action.fcurve_ensure_for_datablock(obj, data_path, index=index, group_name="Quaternion State")
+        return action.fcurve_ensure_for_datablock(obj, data_path, index=index, group_name="qd State")
     return action.fcurves.find(data_path, index=index) or action.fcurves.new(
-        data_path, index=index, action_group="Quaternion State")
+        data_path, index=index, action_group="qd State")
 
 
 def _remove_points(curve, keep):
@@ -64,15 +64,23 @@ def _remove_points(curve, keep):
 def keyframe_states(obj, frames, states):
     """Key the states (q, w) at the given frames, replacing keys from the first frame on.
 
-    Keys later than the first frame belong to motion that this one replaces; they go.
-    Interpolation is linear: consecutive states are close, and w must not overshoot.
-    Returns the number of keys removed.
+    Returns the number of keys removed (see ``keyframe_values``).
     """
-    frames = np.asarray(frames, dtype=float)
-    values = {("qd.w", i): [s.w[i] for s in states] for i in range(3)}
-    values.update({("qd.q", i): [s.q[i] for s in states] for i in range(4)})
+    values = {("qd.w", i): (frames, [s.w[i] for s in states]) for i in range(3)}
+    values.update({("qd.q", i): (frames, [s.q[i] for s in states]) for i in range(4)})
+    return keyframe_values(obj, values)
+
+
+def keyframe_values(obj, channels):
+    """Key {(data_path, index): (frames, values)} on obj, replacing keys from each first frame on.
+
+    Keys later than the first frame belong to motion that this one replaces; they go.
+    Interpolation is linear: consecutive values are close, and must not overshoot.
+    Returns the number of keys removed per channel.
+    """
     removed = 0
-    for (data_path, index), channel in values.items():
+    for (data_path, index), (frames, channel) in channels.items():
+        frames = np.asarray(frames, dtype=float)
         curve = _ensure_fcurve(obj, data_path, index)
         removed += _remove_points(curve, keep=lambda frame: frame < frames[0] - 1e-6)
         start = len(curve.keyframe_points)
@@ -86,4 +94,4 @@ def keyframe_states(obj, frames, states):
         for point in points[start:]:
             point.interpolation = "LINEAR"
         curve.update()
-    return removed // len(values)
+    return removed // len(channels)

@@ -126,8 +126,12 @@ def belts(scene):
 
 @persistent
 def on_frame_change(scene, depsgraph=None):
+    from . import dirac_rig
+
     frame = scene.frame_current + scene.frame_subframe
     states = [(belt, refresh(belt, frame)) for belt in belts(scene)]
+    for rig in dirac_rig.rigs(scene):
+        dirac_rig.refresh(rig, frame)
     if scene.name in _rendering:
         write_stamp(scene, states)
 

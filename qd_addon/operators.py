@@ -1,7 +1,7 @@
 """Operators: thin wrappers that check the context and call ``timeline`` and ``build``."""
 
 import bpy
-from bpy.props import EnumProperty, StringProperty
+from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from . import timeline
 
@@ -123,6 +123,92 @@ class QD_OT_multiply_generator(_BeltOperator, bpy.types.Operator):
         return timeline.multiply_generator(belt, scene, self.generator)
 
 
+class QD_OT_add_dirac_belts(bpy.types.Operator):
+    """Add Dirac belts: belts from an inner object to an outer sphere, for the belt trick and the unfurling"""
+
+    bl_idname = "qd.add_dirac_belts"
+    bl_label = "Dirac Belts"
+    bl_options = {"REGISTER", "UNDO"}
+
+    count: IntProperty(name="Belts", default=8, min=1, max=64)
+    r0: FloatProperty(name="Inner Radius", default=0.3, min=0.05, max=0.9)
+    inner: EnumProperty(name="Inner Object", default="SPHERE",
+                        items=(("SPHERE", "Sphere", "A sphere inside the inner sphere"),
+                               ("CUBE", "Cube", "A cube, the classic picture of orientation entanglement"),
+                               ("SELECTED", "Selected Mesh", "The selected mesh object, scaled to fit")))
+
+    poll = QD_OT_add_demonstrator.poll
+
+    def execute(self, context):
+        from . import dirac_rig
+
+        chosen = None
+        if self.inner == "SELECTED":
+            chosen = context.active_object
+            if chosen is None or chosen.type != "MESH" or chosen.qd.role != "NONE":
+                self.report({"ERROR"}, "Select a mesh object (not part of a demonstrator) for the inner object")
+                return {"CANCELLED"}
+            size = max(chosen.dimensions) or 1.0
+            chosen.scale = chosen.scale * (1.6 * self.r0 / size)
+        rig = dirac_rig.add_rig(context, location=context.scene.cursor.location.copy(), count=self.count,
+                                r0=self.r0, inner_shape=self.inner, inner_object=chosen)
+        context.scene.render.use_lock_interface = True
+        for obj in context.selected_objects:
+            obj.select_set(False)
+        rig.select_set(True)
+        context.view_layer.objects.active = rig
+        return {"FINISHED"}
+
+
+def find_rig(obj):
+    while obj is not None and not obj.qd_dirac.is_rig:
+        obj = obj.parent
+    return obj
+
+
+class _RigOperator:
+    bl_options = {"REGISTER", "UNDO"}
+    frames: IntProperty(name="Frames", default=96, min=2, max=10000, description="Frames for each phase")
+
+    @classmethod
+    def poll(cls, context):
+        if find_rig(context.active_object) is None:
+            cls.poll_message_set("Select a Dirac belts rig (Add > Dirac Belts)")
+            return False
+        return True
+
+    def execute(self, context):
+        from . import dirac_rig
+
+        end = getattr(dirac_rig, self.action)(find_rig(context.active_object), context.scene, self.frames)
+        self.report({"INFO"}, f"Keyed up to frame {end}")
+        return {"FINISHED"}
+
+
+class QD_OT_dirac_belt_trick(_RigOperator, bpy.types.Operator):
+    """Key the belt trick B_t, t from 0 to 1: the belts' 360-degree twist becomes the opposite one (eq. 10)"""
+
+    bl_idname = "qd.dirac_belt_trick"
+    bl_label = "Belt Trick"
+    action = "belt_trick"
+
+
+class QD_OT_dirac_unfurl(_RigOperator, bpy.types.Operator):
+    """Key the unfurling: s from -1 to 1 twists the belts 720 degrees, then t from 0 to 1 unfurls them (figure 5)"""
+
+    bl_idname = "qd.dirac_unfurl"
+    bl_label = "Unfurl"
+    action = "unfurl"
+
+
+class QD_OT_dirac_spin(_RigOperator, bpy.types.Operator):
+    """Key a continuous spin of the inner object through 720 degrees; the belts never tangle"""
+
+    bl_idname = "qd.dirac_spin"
+    bl_label = "Spin 720\u00b0"
+    action = "spin"
+
+
 class QD_OT_interactive(bpy.types.Operator):
     """Turn the tag live, as in the paper's qd: hold I, J or K (Shift: negative), Space resets, R records, Esc leaves"""
 
@@ -181,8 +267,10 @@ class QD_OT_interactive(bpy.types.Operator):
 
 
 CLASSES = (QD_OT_add_demonstrator, QD_OT_multiply, QD_OT_reset, QD_OT_run_program, QD_OT_belt_trick,
-           QD_OT_multiply_generator, QD_OT_interactive)
+           QD_OT_multiply_generator, QD_OT_add_dirac_belts, QD_OT_dirac_belt_trick, QD_OT_dirac_unfurl,
+           QD_OT_dirac_spin, QD_OT_interactive)
 
 
 def menu_add(self, context):
     self.layout.operator(QD_OT_add_demonstrator.bl_idname, icon="ORIENTATION_GIMBAL")
+    self.layout.operator(QD_OT_add_dirac_belts.bl_idname, icon="SPHERE")

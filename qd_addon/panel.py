@@ -120,4 +120,27 @@ class QD_PT_state(_QuaternionTab, bpy.types.Panel):
         self.layout.prop(settings, "w")
 
 
-CLASSES = (QD_PT_demonstrator, QD_PT_symmetry, QD_PT_settings, QD_PT_state)
+class QD_PT_dirac(_QuaternionTab, bpy.types.Panel):
+    bl_label = "Dirac Belts"
+
+    @classmethod
+    def poll(cls, context):
+        from .operators import find_rig
+
+        return find_rig(context.active_object) is not None
+
+    def draw(self, context):
+        from .operators import find_rig
+
+        settings = find_rig(context.active_object).qd_dirac
+        layout = self.layout
+        row = layout.row(align=True)
+        row.operator("qd.dirac_belt_trick", icon="FORCE_VORTEX")
+        row.operator("qd.dirac_unfurl", icon="MOD_SCREW")
+        row.operator("qd.dirac_spin", icon="FILE_REFRESH")
+        layout.use_property_split = True
+        for name in ("mode", "s", "t", "count", "r0", "half_width", "radial", "across"):
+            layout.prop(settings, name)
+
+
+CLASSES = (QD_PT_demonstrator, QD_PT_symmetry, QD_PT_settings, QD_PT_state, QD_PT_dirac)

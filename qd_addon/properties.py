@@ -16,6 +16,9 @@ ROLES = (
     ("TAG", "Tag", "The tag at the free end of the belt"),
     ("AXIS", "Axis", "An axis arrow or its label"),
     ("PART", "Part", "Another part: the tag's plate and labels, the fixed end"),
+    ("DIRAC_BELTS", "Dirac Belts", "The belts of a Dirac belts rig"),
+    ("DIRAC_INNER", "Dirac Inner", "The inner object of a Dirac belts rig: it turns with the inner sphere"),
+    ("DIRAC_OUTER", "Dirac Outer", "The outer sphere of a Dirac belts rig"),
 )
 
 
@@ -104,12 +107,51 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
                          description="Interactive mode keyframes what is done, a step a frame")
 
 
-CLASSES = (QD_ObjectSettings,)
+def _rig_edited(settings, context):
+    from . import dirac_rig
+
+    dirac_rig.refresh(settings.id_data)
+
+
+def _rig_shape_edited(settings, context):
+    from . import dirac_rig
+
+    if settings.half_width >= settings.r0:
+        settings.half_width = 0.5 * settings.r0
+    dirac_rig.refresh(settings.id_data, rebuild=True)
+
+
+class QD_DiracSettings(bpy.types.PropertyGroup):
+    """A Dirac belts rig (section 3): belts between an inner and an outer sphere."""
+
+    is_rig: BoolProperty(name="Is Dirac Rig", default=False)
+    mode: EnumProperty(
+        name="Deformation", default="unfurl", update=_rig_edited,
+        items=(("trick", "Belt Trick", "B_t (eq. 10): a 360-degree twist turned into the opposite one"),
+               ("unfurl", "Unfurling", "B_{s,t} (eq. 11): s turns the inner sphere 720 degrees, t unfurls"),
+               ("spin", "Spin", "s and t together: the inner object spins 720 degrees, the belts never tangle")))
+    s: FloatProperty(name="s", default=-1.0, min=-1.0, max=1.0, update=_rig_edited,
+                     description="The twist parameter of the unfurling (eq. 11): -1 untwisted, 1 a 720-degree twist")
+    t: FloatProperty(name="t", default=0.0, min=0.0, max=1.0, update=_rig_edited,
+                     description="The belt trick's time (eq. 9-10)")
+    count: IntProperty(name="Belts", default=8, min=1, max=64, update=_rig_shape_edited)
+    r0: FloatProperty(name="Inner Radius", default=0.3, min=0.05, max=0.9, update=_rig_shape_edited,
+                      description="r0, the radius of the inner sphere (the outer one is 1)")
+    half_width: FloatProperty(name="Half Width", default=0.05, min=0.005, max=0.4, update=_rig_shape_edited)
+    radial: IntProperty(name="Subdivisions", default=48, min=2, max=512, update=_rig_shape_edited,
+                        description="Vertices along each belt")
+    across: IntProperty(name="Across", default=4, min=2, max=32, update=_rig_shape_edited,
+                        description="Vertices across each belt")
+
+
+CLASSES = (QD_ObjectSettings, QD_DiracSettings)
 
 
 def register():
     bpy.types.Object.qd = bpy.props.PointerProperty(type=QD_ObjectSettings)
+    bpy.types.Object.qd_dirac = bpy.props.PointerProperty(type=QD_DiracSettings)
 
 
 def unregister():
+    del bpy.types.Object.qd_dirac
     del bpy.types.Object.qd

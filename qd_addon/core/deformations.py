@@ -70,6 +70,21 @@ def unfurling_deformation(x, s, t, r0):
 
 
 def lipschitz_bound(r0):
-    """Lip B_{1,0} = sqrt(1 + 16 pi^2/(1 - r0)^2) (eq. 32), a bound for every B_{s,t} and B_t."""
+    """Eq. 32 as printed: sqrt(1 + 16 pi^2/(1 - r0)^2), how much B_{1,0} stretches a radius.
+
+    It is not quite a bound: see ``lipschitz_constant``, about 0.2 % larger.
+    """
     r0 = check_inner_radius(r0)
     return float(np.sqrt(1.0 + 16.0 * np.pi ** 2 / (1.0 - r0) ** 2))
+
+
+def lipschitz_constant(r0):
+    """The Lipschitz constant of B_{1,0}, a bound for every B_{s,t} and B_t (appendix, corrected).
+
+    The Jacobian of these deformations is a rotation times a shear I + a n^T, n = x/|x|, with
+    |a| <= A = 4 pi/(1 - r0), reached by B_{1,0}. Eq. 30-32 measure the column norm of the
+    shear, sqrt(1 + A^2); its largest singular value is (A + sqrt(A^2 + 4))/2, larger by
+    about 1/(2A): 16.815 against 16.785 at r0 = 0.25, near |x| = 1 in the i-j plane.
+    """
+    a = 4.0 * np.pi / (1.0 - check_inner_radius(r0))
+    return float(0.5 * (a + np.sqrt(a * a + 4.0)))

@@ -12,15 +12,17 @@ D^-1(y) = R(conj q(|y|)) y with q evaluated at y itself.
 
 Sphere tracing steps along a ray by the function's value divided by its Lipschitz constant
 (eq. 24): Lip(f∘D^-1) <= Lip(f) Lip(D^-1) = Lip(D^-1). The Jacobian of D is a rotation times
-the shear I + a n^T (n radial, a = omega x x perpendicular to n, omega the angular velocity of
-q(r)); that of D^-1 is its inverse, the shear by -a, with the same singular values, so
-Lip(D^-1) = Lip(D), which eq. 32 bounds by Lip B_{1,0} = sqrt(1 + 16 pi^2/(1 - r0)^2).
-Eq. 30-32 measure the stretch of the radial segment (a column norm of the shear); the shear's
-largest singular value is (a + sqrt(a^2 + 4))/2 with a = 4 pi/(1 - r0) (``shear_lipschitz_bound``),
-about 1/(2a) more (16.815 against 16.785 at r0 = 0.25), approached at |x| -> 1 on the equator
-of B_{1,0}. The tracer steps by eq. 32, as the paper does: a step can then land at most 0.2 %
-past the distance it was promised, far less than the belt's thickness, and
-``lipschitz_ratio`` checks the bound numerically along the traced rays.
+the shear I + a n^T, n = x/|x|, a = omega × x perpendicular to n, omega the angular velocity
+of q(r) per unit radius (|omega| <= 4 pi/(1 - r0), reached by B_{1,0}). That of D^-1 is its
+inverse, the shear by -a, with the same singular values: Lip(D^-1) = Lip(D), which eq. 32
+bounds by Lip B_{1,0} = sqrt(1 + A^2), A = 4 pi/(1 - r0).
+
+Eq. 30-32 measure how much the radial segment stretches (a column norm of the shear). The
+shear's largest singular value, (A + sqrt(A^2 + 4))/2 (``deformations.lipschitz_constant``),
+is about 1/(2A) more: 16.815 against 16.785 at r0 = 0.25, approached by B_{1,0} as |x| -> 1 in
+the i-j plane. The tracer steps by that corrected constant, so that no step can pass the
+surface; with eq. 32 itself a step could be up to 0.2 % too long. ``lipschitz_ratio`` checks
+the bound numerically along the traced rays.
 
 ``Camera`` is a pinhole camera that a Blender camera reproduces exactly; ``render`` returns an
 RGB image and the hit mask; ``write_png`` stores an image with zlib and struct only.
@@ -33,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import quat
-from .deformations import belt_trick_rotation, check_inner_radius, lipschitz_bound, unfurling_rotation
+from .deformations import belt_trick_rotation, check_inner_radius, lipschitz_constant, unfurling_rotation
 
 FAMILIES = ("unfurling", "belt_trick")
 RHO_FRACTION = 0.6  # the default half width rho = 0.6 r0 (section 3.1 asks rho < r0)
@@ -65,13 +67,6 @@ def _size(name, value):
 
 def _unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
-def shear_lipschitz_bound(r0):
-    """The exact Lip B_{1,0} = (a + sqrt(a^2 + 4))/2, a = 4 pi/(1 - r0): the largest singular
-    value of the shear I + a n^T at |x| = 1, slightly above eq. 32's sqrt(1 + a^2)."""
-    a = 4.0 * np.pi / (1.0 - check_inner_radius(r0))
-    return float(0.5 * (a + np.sqrt(a * a + 4.0)))
 
 
 def box_sdf(points, half_extents, centre=(0.0, 0.0, 0.0)):
@@ -112,7 +107,7 @@ class DeformedBelt:
     @property
     def lipschitz(self):
         """Eq. 32: the paper's bound for Lip D^-1, hence for Lip f∘D^-1."""
-        return lipschitz_bound(self.r0)
+        return lipschitz_constant(self.r0)
 
     def rotation(self, points):
         """The unit quaternion q(|x|) that D applies on the sphere through each point."""
@@ -271,7 +266,7 @@ def lipschitz_ratio(s, t, r0, width=64, height=48, camera=Camera(), family="unfu
     Each ray through the ball gives ``pairs`` pairs on its traced segment (entry to hit, or to
     exit): every other pair far apart, the others at most 1e-3 apart (the local slope).
     """
-    belt = DeformedBelt(s, t, r0, family, rho, thickness)
+    belt, pairs = DeformedBelt(s, t, r0, family, rho, thickness), _size("pairs", pairs)
     directions, hit, distance = trace(belt, camera, width, height)
     near, far = clip_to_ball(camera.position, directions)
     inside = far > near

@@ -35,9 +35,9 @@ def setattr_path(id_data, data_path, value, index):
 
 
 def _fcurves(id_data, data_path):
-    from qd_addon.animation import _fcurve_collection
+    from qd_addon.animation import fcurve_collection
 
-    return [curve for curve in _fcurve_collection(id_data) if curve.data_path == data_path]
+    return [curve for curve in fcurve_collection(id_data) if curve.data_path == data_path]
 
 
 def bake_belt(scene, belt, frames, readout=None):

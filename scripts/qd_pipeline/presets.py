@@ -134,6 +134,21 @@ def _solid_preset(name):
                   caption=f"{name}: back after {n} turns, the belt after {2 * n}", best=0.5)
 
 
+def _dirac(action, count, inner, **keywords):
+    """A Dirac belts rig (section 3) keyed with a ``qd_addon.dirac_rig`` action after the lead-in."""
+    def build_dirac(scene):
+        from qd_addon import dirac_rig
+
+        with bpy.context.temp_override(scene=scene, collection=scene.collection):
+            rig = dirac_rig.add_rig(bpy.context, count=count, inner_shape=inner)
+        scene.frame_set(1 + LEAD_IN)
+        getattr(dirac_rig, action)(rig, scene, **keywords)
+        return []
+
+    return build_dirac
+
+
+BALL = Look(target=(0.0, 0.0, 0.0), distance=5.0, elevation=0.45, azimuth=0.5, lens=40.0)
 WIDE = Look(target=(0.0, -0.1, 0.45), distance=4.6, elevation=0.5, azimuth=0.0, lens=40.0)
 PRESETS = {preset.name: preset for preset in (
     Preset("fig1", "the 1 state, top and bottom views (figure 1)", _fig1,
@@ -151,6 +166,13 @@ PRESETS = {preset.name: preset for preset in (
     Preset("default", "the tour: i j -k, then holding k through 720 degrees", _default,
            caption="qd: the quaternion demonstrator", best=0.7),
     *(_solid_preset(name) for name in ("tetrahedron", "cube", "octahedron", "dodecahedron", "icosahedron")),
+    Preset("belt-trick", "the belt trick in the hollow ball: B_t, t from 0 to 1 (figure 3, global form)",
+           _dirac("belt_trick", 1, "SPHERE", frames=120), caption="the belt trick, B_t", look=BALL),
+    Preset("unfurl", "the unfurling: a 720-degree twist removed without moving either end (figure 5)",
+           _dirac("unfurl", 1, "SPHERE", frames=120), caption="the unfurling", look=BALL, best=0.75),
+    Preset("entanglement", "a cube on 8 belts spun through 720 degrees; the belts never tangle",
+           _dirac("spin", 8, "CUBE", frames=240), caption="orientation entanglement: 720\u00b0", look=BALL,
+           best=0.35),
 )}
 
 

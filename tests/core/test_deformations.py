@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from qd_addon.core import belt_trick_deformation, unfurling_deformation
-from qd_addon.core.deformations import lipschitz_bound, shell_angle
+from qd_addon.core.deformations import lipschitz_bound, lipschitz_constant, shell_angle
 
 R0 = 0.25
 
@@ -99,17 +99,27 @@ def largest_dilation(deform, x, h=1e-6):
 
 
 @pytest.mark.parametrize("r0", [0.25, 0.5])
-def test_eq32_bounds_the_dilation_of_every_deformation(r0):
+def test_the_lipschitz_constant_bounds_the_dilation_of_every_deformation(r0):
     x = ball_points(2000) * 0.999
     x = x[(np.linalg.norm(x, axis=1) > r0 * 1.001)]
-    bound = lipschitz_bound(r0)
+    bound = lipschitz_constant(r0)
     unfurling = max(largest_dilation(lambda p: unfurling_deformation(p, s, t, r0), x)
                     for s in np.linspace(-1, 1, 5) for t in np.linspace(0, 1, 5))
     trick = max(largest_dilation(lambda p: belt_trick_deformation(p, t, r0), x) for t in np.linspace(0, 1, 5))
     at_b10 = largest_dilation(lambda p: unfurling_deformation(p, 1.0, 0.0, r0), x)
     assert unfurling <= bound and trick <= bound
     assert at_b10 == pytest.approx(unfurling)  # B_{1,0} dilates most (appendix)
-    assert at_b10 > 0.9 * bound  # and eq. 32 is close to tight there
+    assert at_b10 > 0.9 * bound  # and the bound is close to tight there
+
+
+@pytest.mark.parametrize("r0", [0.25, 0.5, 0.75])
+def test_eq32_falls_short_of_the_largest_stretch_near_the_outer_sphere(r0):
+    """Eq. 32 measures the radius's stretch; B_{1,0} stretches more across, at |x| -> 1 in the
+    i-j plane, where the Jacobian is the shear I + a n^T with |a| = 4 pi/(1 - r0)."""
+    x = np.array([[0.99999, 0.0, 0.0], [0.0, 0.99999, 0.0], [0.70710, 0.70710, 0.0]])
+    measured = largest_dilation(lambda p: unfurling_deformation(p, 1.0, 0.0, r0), x, h=1e-7)
+    assert lipschitz_bound(r0) < measured <= lipschitz_constant(r0) * (1 + 1e-6)
+    assert measured == pytest.approx(lipschitz_constant(r0), rel=2e-5)
 
 
 @pytest.mark.parametrize("r0", [0, 1, -0.5, 1.5, float("nan"), "half"])
