@@ -126,12 +126,14 @@ def belts(scene):
 
 @persistent
 def on_frame_change(scene, depsgraph=None):
-    from . import dirac_rig
+    from . import dirac_rig, paths_display
 
     frame = scene.frame_current + scene.frame_subframe
     states = [(belt, refresh(belt, frame)) for belt in belts(scene)]
     for rig in dirac_rig.rigs(scene):
         dirac_rig.refresh(rig, frame)
+    for display in paths_display.displays(scene):
+        paths_display.refresh(display, frame)
     if scene.name in _rendering:
         write_stamp(scene, states)
 

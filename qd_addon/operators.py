@@ -209,6 +209,32 @@ class QD_OT_dirac_spin(_RigOperator, bpy.types.Operator):
     action = "spin"
 
 
+class QD_OT_add_quaternion_paths(bpy.types.Operator):
+    """Show the selected belt's geodesic, or the Dirac rig's deformation, as a path on the S^2 slice of S^3"""
+
+    bl_idname = "qd.add_quaternion_paths"
+    bl_label = "Quaternion Paths"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        if timeline.find_belt(obj) is None and find_rig(obj) is None:
+            cls.poll_message_set("Select a quaternion demonstrator or a Dirac belts rig")
+            return False
+        return True
+
+    def execute(self, context):
+        from mathutils import Vector
+
+        from . import paths_display
+
+        source = find_rig(context.active_object) or timeline.find_belt(context.active_object)
+        anchor = (source.parent or source).matrix_world.translation
+        paths_display.add_display(context, source, anchor + Vector((1.8, 0.0, 0.3)))
+        return {"FINISHED"}
+
+
 class QD_OT_interactive(bpy.types.Operator):
     """Turn the tag live, as in the paper's qd: hold I, J or K (Shift: negative), Space resets, R records, Esc leaves"""
 
@@ -268,7 +294,7 @@ class QD_OT_interactive(bpy.types.Operator):
 
 CLASSES = (QD_OT_add_demonstrator, QD_OT_multiply, QD_OT_reset, QD_OT_run_program, QD_OT_belt_trick,
            QD_OT_multiply_generator, QD_OT_add_dirac_belts, QD_OT_dirac_belt_trick, QD_OT_dirac_unfurl,
-           QD_OT_dirac_spin, QD_OT_interactive)
+           QD_OT_dirac_spin, QD_OT_add_quaternion_paths, QD_OT_interactive)
 
 
 def menu_add(self, context):

@@ -51,6 +51,7 @@ class QD_PT_demonstrator(_QuaternionTab, bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("qd.interactive", icon="HAND")
         row.prop(belt.qd, "record", toggle=True, icon="REC")
+        layout.operator("qd.add_quaternion_paths", icon="CURVE_BEZCIRCLE")
 
 
 class QD_PT_symmetry(_QuaternionTab, bpy.types.Panel):
@@ -138,6 +139,7 @@ class QD_PT_dirac(_QuaternionTab, bpy.types.Panel):
         row.operator("qd.dirac_belt_trick", icon="FORCE_VORTEX")
         row.operator("qd.dirac_unfurl", icon="MOD_SCREW")
         row.operator("qd.dirac_spin", icon="FILE_REFRESH")
+        layout.operator("qd.add_quaternion_paths", icon="CURVE_BEZCIRCLE")
         layout.use_property_split = True
         for name in ("mode", "s", "t", "count", "r0", "half_width", "radial", "across"):
             layout.prop(settings, name)

@@ -19,6 +19,9 @@ ROLES = (
     ("DIRAC_BELTS", "Dirac Belts", "The belts of a Dirac belts rig"),
     ("DIRAC_INNER", "Dirac Inner", "The inner object of a Dirac belts rig: it turns with the inner sphere"),
     ("DIRAC_OUTER", "Dirac Outer", "The outer sphere of a Dirac belts rig"),
+    ("PATHS", "Quaternion Paths", "A display of quaternion paths on the S^2 slice of S^3"),
+    ("PATHS_CURVE", "Paths Curve", "The path of a quaternion paths display"),
+    ("PATHS_MARKER", "Paths Marker", "The marker at the end of a displayed path"),
 )
 
 
@@ -57,6 +60,8 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
     is_belt: BoolProperty(name="Is Belt", description="This object is a demonstrator's belt", default=False)
     role: EnumProperty(name="Role", items=ROLES, default="NONE")
     tag: PointerProperty(name="Tag", type=bpy.types.Object, description="The belt's tag (found again if stale)")
+    paths_source: PointerProperty(name="Source", type=bpy.types.Object,
+                                  description="The belt or Dirac rig whose quaternion paths are shown")
 
     w: FloatVectorProperty(
         name="Geodesic w", size=3, subtype="XYZ", default=(0.0, 0.0, 0.0), update=_state_edited,

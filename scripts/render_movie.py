@@ -21,6 +21,8 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+from scripts.qd_pipeline.cli import Parser, UsageError, resolution  # noqa: E402
+
 # quality: (resolution scale, samples for each engine; for Workbench the anti-aliasing samples,
 # where 2 is FXAA: at 1280x720 on a 2-core CPU a frame takes 0.5 s with FXAA, 1 s with 5 samples)
 QUALITIES = {
@@ -31,19 +33,10 @@ DEFAULTS = {"program": "default", "engine": "workbench", "resolution": "1280x720
             "quality": "final", "out": "renders/qd.mp4"}
 
 
-class UsageError(Exception):
-    """Bad input on the command line: reported in one line, exit status 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise UsageError(message)
-
-
 def parse_arguments(argv):
     from scripts.qd_pipeline.presets import PRESETS
 
-    parser = _Parser(prog="render_movie.py", description=__doc__.splitlines()[0],
+    parser = Parser(prog="render_movie.py", description=__doc__.splitlines()[0],
                      formatter_class=argparse.RawDescriptionHelpFormatter,
                      epilog="presets: " + "; ".join(f"{p.name}: {p.description}" for p in PRESETS.values()))
     parser.add_argument("--program", default=DEFAULTS["program"],
@@ -63,7 +56,7 @@ def parse_arguments(argv):
     parser.add_argument("--still-frame", help="with a .png --out: a frame number, or start, middle, end or "
                                               "best (default: best, the preset's most telling frame)")
     args = parser.parse_args(argv)
-    args.resolution = _resolution(args.resolution)
+    args.resolution = resolution(args.resolution)
     if args.fps < 1 or args.fps > 240:
         raise UsageError(f"--fps must be between 1 and 240, got {args.fps}")
     if args.samples is not None and args.samples < 1:
@@ -74,16 +67,6 @@ def parse_arguments(argv):
     if args.out.suffix and args.kind == "frames":
         raise UsageError(f"--out {args.out}: expected a .mp4 or .png file, or a folder")
     return args
-
-
-def _resolution(text):
-    try:
-        width, height = (int(part) for part in text.lower().split("x"))
-    except ValueError:
-        raise UsageError(f"--resolution must be WxH such as 1280x720, got {text!r}") from None
-    if not (16 <= width <= 8192 and 16 <= height <= 8192):
-        raise UsageError(f"--resolution {text}: width and height must be between 16 and 8192")
-    return width, height
 
 
 def parse_frames(text, first, last):

@@ -3,14 +3,12 @@
     python scripts/sphere_trace.py --s 1 --t 0.5 --r0 0.25 --resolution 320x240 --out unfurl.png
 
 Pure numpy, no Blender: the deformed belt is rendered directly as the implicit surface
-f∘D^-1, stepping by the value over eq. 32's Lipschitz bound (qd_addon/core/sphere_tracing.py).
+f∘D^-1, stepping by the value over the Lipschitz constant of the appendix (eq. 32, corrected
+for the shear: qd_addon/core/sphere_tracing.py).
 Bad input prints one line naming it and exits with status 2.
 """
 
-import argparse
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -19,23 +17,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from qd_addon.core import sphere_tracing  # noqa: E402
-
-
-class UsageError(Exception):
-    """Bad input on the command line: reported in one line, exit status 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise UsageError(message)
-
-
-def _resolution(text):
-    try:
-        width, height = (int(part) for part in text.lower().split("x"))
-    except ValueError:
-        raise UsageError(f"--resolution must be WxH such as 320x240, got {text!r}") from None
-    return width, height
+from scripts.qd_pipeline.cli import Parser, UsageError, resolution, write_png_atomically  # noqa: E402
 
 
 def _vector(text):
@@ -50,7 +32,7 @@ def _vector(text):
 
 def parse_arguments(argv):
     camera = sphere_tracing.Camera()
-    parser = _Parser(prog="sphere_trace.py", description=__doc__.splitlines()[0])
+    parser = Parser(prog="sphere_trace.py", description=__doc__.splitlines()[0])
     parser.add_argument("--s", type=float, default=1.0, help="the twist s in [-1, 1] (default 1)")
     parser.add_argument("--t", type=float, default=0.5, help="the time t in [0, 1] (default 0.5)")
     parser.add_argument("--r0", type=float, default=0.25, help="the inner radius, 0 < r0 < 1 (default 0.25)")
@@ -62,32 +44,13 @@ def parse_arguments(argv):
     parser.add_argument("--fov", type=float, default=camera.fov_y, help="vertical field of view in degrees")
     parser.add_argument("--out", type=Path, default=Path("unfurl.png"), help="the PNG to write")
     args = parser.parse_args(argv)
-    args.resolution = _resolution(args.resolution)
+    args.resolution = resolution(args.resolution, example="320x240", low=1)
     args.camera = _vector(args.camera)
     if args.out.suffix.lower() != ".png":
         raise UsageError(f"--out {args.out}: expected a .png path")
     if args.out.is_dir():
         raise UsageError(f"cannot write {args.out}: it is a folder")
     return args
-
-
-def write_atomically(path, rgb):
-    """Write the PNG beside ``path`` first, then move it into place; UsageError if it cannot."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, partial = tempfile.mkstemp(dir=path.parent, prefix=".partial-", suffix=".png")
-    except OSError as error:
-        raise UsageError(f"cannot write {path}: {error.strerror}") from None
-    os.close(handle)
-    try:
-        sphere_tracing.write_png(partial, rgb)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(partial, 0o666 & ~umask)  # mkstemp makes the file private
-        os.replace(partial, path)
-    except BaseException:
-        os.unlink(partial)
-        raise
 
 
 def main(argv):
@@ -97,7 +60,7 @@ def main(argv):
         camera = sphere_tracing.Camera(position=args.camera, fov_y=args.fov)
         width, height = args.resolution
         rgb, hit = sphere_tracing.render(args.s, args.t, args.r0, width, height, camera, args.family)
-        write_atomically(args.out, rgb)
+        write_png_atomically(args.out, rgb)
     except (UsageError, ValueError, OSError) as error:
         print(f"sphere_trace.py: error: {error}", file=sys.stderr)
         return 2

@@ -25,11 +25,9 @@ surface; with eq. 32 itself a step could be up to 0.2 % too long. ``lipschitz_ra
 the bound numerically along the traced rays.
 
 ``Camera`` is a pinhole camera that a Blender camera reproduces exactly; ``render`` returns an
-RGB image and the hit mask; ``write_png`` stores an image with zlib and struct only.
+RGB image and the hit mask (scripts/sphere_trace.py writes it as a PNG).
 """
 
-import struct
-import zlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -281,21 +279,3 @@ def lipschitz_ratio(s, t, r0, width=64, height=48, camera=Camera(), family="unfu
     on_ray = np.asarray(camera.position) + directions[:, None, :] * np.stack([ta, tb])[..., None]
     change = np.abs(belt.sdf(on_ray[0]) - belt.sdf(on_ray[1]))
     return float(np.max(change[gap > 0] / (belt.lipschitz * gap[gap > 0])))
-
-
-def write_png(path, rgb):
-    """Write an (h, w, 3) RGB or (h, w, 4) RGBA image with values in [0, 1] as an 8-bit PNG
-    (row 0 at the top), with zlib and struct only."""
-    pixels = np.clip(np.round(np.asarray(rgb, dtype=float) * 255.0), 0, 255).astype(np.uint8)
-    if pixels.ndim != 3 or pixels.shape[2] not in (3, 4) or 0 in pixels.shape:
-        raise ValueError(f"an image must have shape (height, width, 3 or 4), got {pixels.shape}")
-    height, width, channels = pixels.shape
-    rows = np.concatenate([np.zeros((height, 1), np.uint8), pixels.reshape(height, -1)], axis=1)
-
-    def chunk(kind, data):
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
-
-    header = struct.pack(">IIBBBBB", width, height, 8, 2 if channels == 3 else 6, 0, 0, 0)
-    with open(path, "wb") as stream:
-        stream.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows.tobytes(), 6))
-                     + chunk(b"IEND", b""))

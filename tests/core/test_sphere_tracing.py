@@ -2,8 +2,6 @@
 deformation, the Lipschitz bound of eq. 32, the camera, a small render and bad input."""
 
 import re
-import struct
-import zlib
 
 import numpy as np
 import pytest
@@ -146,20 +144,3 @@ def test_bad_input_raises_a_value_error_naming_the_value(change, named):
 def test_bad_cameras_raise_value_errors(change):
     with pytest.raises(ValueError, match="camera|fov_y"):
         st.Camera(**change)
-
-
-def test_write_png_round_trip(tmp_path):
-    rgb = np.random.default_rng(1).random((5, 7, 3))
-    path = tmp_path / "image.png"
-    st.write_png(path, rgb)
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    length, kind = struct.unpack(">I4s", data[8:16])
-    assert (kind, struct.unpack(">IIBBBBB", data[16:16 + length])) == (b"IHDR", (7, 5, 8, 2, 0, 0, 0))
-    start = data.index(b"IDAT")
-    (idat_length,) = struct.unpack(">I", data[start - 4:start])
-    rows = np.frombuffer(zlib.decompress(data[start + 4:start + 4 + idat_length]), np.uint8).reshape(5, 1 + 7 * 3)
-    assert not rows[:, 0].any()
-    np.testing.assert_array_equal(rows[:, 1:].reshape(5, 7, 3), np.round(rgb * 255).astype(np.uint8))
-    with pytest.raises(ValueError, match="shape"):
-        st.write_png(path, rgb[..., :2])
