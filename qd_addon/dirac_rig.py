@@ -1,6 +1,6 @@
 """Dirac belts in Blender (section 3): a hollow ball whose belts the global deformations move.
 
-A rig is an empty (``obj.qd_dirac.is_rig``) with three children: the belts (one mesh, its
+A rig is an empty (``obj.qd_dirac.is_rig``, role DIRAC_RIG) with three children: the belts (one mesh, its
 topology built once), the inner object (a sphere or cube, or any mesh the user picks; it
 turns with the inner sphere) and the outer sphere, drawn as a see-through shell. The
 driver (``driver.on_frame_change``) moves the belts every frame from the keyable s and t.
@@ -85,10 +85,6 @@ def refresh(rig, frame=None, rebuild=False):
         inner.matrix_basis = Matrix.LocRotScale(None, Quaternion(q.tolist()), inner.matrix_basis.to_scale())
 
 
-def rigs(scene):
-    return [obj for obj in scene.objects if obj.qd_dirac.is_rig]
-
-
 def _uv_sphere(mesh, radius, rings=24, segments=48):
     theta = np.linspace(0, np.pi, rings + 1)[1:-1]
     phi = np.linspace(0, 2 * np.pi, segments, endpoint=False)
@@ -121,6 +117,7 @@ def add_rig(context, location=(0.0, 0.0, 0.0), count=8, r0=0.3, inner_shape="SPH
     rig.empty_display_size = 0.2
     settings = rig.qd_dirac
     settings.is_rig, settings.count, settings.r0 = True, count, r0
+    rig.qd.role = "DIRAC_RIG"
 
     belts = bpy.data.objects.new("Dirac Belts Strips", bpy.data.meshes.new("Dirac Belts Strips"))
     collection.objects.link(belts)

@@ -120,8 +120,19 @@ def enable_stamp(scene):
     render.stamp_background = (1.0, 1.0, 1.0, 0.0)
 
 
+def driven(scene):
+    """{role: objects} of what the driver moves in a scene (one pass over its objects)."""
+    found = {"BELT": [], "DIRAC_RIG": [], "PATHS": []}
+    for obj in scene.objects:
+        role = obj.qd.role
+        if role in found:
+            found[role].append(obj)
+    found["BELT"] = [belt for belt in found["BELT"] if belt.qd.is_belt]
+    return found
+
+
 def belts(scene):
-    return [obj for obj in scene.objects if obj.qd.is_belt]
+    return driven(scene)["BELT"]
 
 
 @persistent
@@ -129,11 +140,13 @@ def on_frame_change(scene, depsgraph=None):
     from . import dirac_rig, paths_display
 
     frame = scene.frame_current + scene.frame_subframe
-    states = [(belt, refresh(belt, frame)) for belt in belts(scene)]
-    for rig in dirac_rig.rigs(scene):
+    objects = driven(scene)
+    states = [(belt, refresh(belt, frame)) for belt in objects["BELT"]]
+    for rig in objects["DIRAC_RIG"]:
         dirac_rig.refresh(rig, frame)
-    for display in paths_display.displays(scene):
-        paths_display.refresh(display, frame)
+    for display in objects["PATHS"]:
+        if display.qd.paths_source is not None:
+            paths_display.refresh(display, frame)
     if scene.name in _rendering:
         write_stamp(scene, states)
 

@@ -54,14 +54,19 @@ class QD_PT_demonstrator(_QuaternionTab, bpy.types.Panel):
         layout.operator("qd.add_quaternion_paths", icon="CURVE_BEZCIRCLE")
 
 
-class QD_PT_symmetry(_QuaternionTab, bpy.types.Panel):
-    bl_label = "Symmetry Group"
+class _BeltSubpanel(_QuaternionTab):
+    """A closed-by-default subpanel of the demonstrator's, shown when one is selected."""
+
     bl_parent_id = "QD_PT_demonstrator"
     bl_options = {"DEFAULT_CLOSED"}
 
     @classmethod
     def poll(cls, context):
         return timeline.find_belt(context.active_object) is not None
+
+
+class QD_PT_symmetry(_BeltSubpanel, bpy.types.Panel):
+    bl_label = "Symmetry Group"
 
     def draw(self, context):
         from .core import binary_groups
@@ -85,14 +90,8 @@ class QD_PT_symmetry(_QuaternionTab, bpy.types.Panel):
         box.label(text="q = " + quat.format_quaternion(q))
 
 
-class QD_PT_settings(_QuaternionTab, bpy.types.Panel):
+class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):
     bl_label = "Belt Settings"
-    bl_parent_id = "QD_PT_demonstrator"
-    bl_options = {"DEFAULT_CLOSED"}
-
-    @classmethod
-    def poll(cls, context):
-        return timeline.find_belt(context.active_object) is not None
 
     def draw(self, context):
         settings = timeline.find_belt(context.active_object).qd
@@ -106,14 +105,8 @@ class QD_PT_settings(_QuaternionTab, bpy.types.Panel):
             layout.prop(settings, name)
 
 
-class QD_PT_state(_QuaternionTab, bpy.types.Panel):
+class QD_PT_state(_BeltSubpanel, bpy.types.Panel):
     bl_label = "State"
-    bl_parent_id = "QD_PT_demonstrator"
-    bl_options = {"DEFAULT_CLOSED"}
-
-    @classmethod
-    def poll(cls, context):
-        return timeline.find_belt(context.active_object) is not None
 
     def draw(self, context):
         settings = timeline.find_belt(context.active_object).qd

@@ -51,10 +51,6 @@ def refresh(display, frame=None):
         marker.matrix_basis = Matrix.Translation(points[-1].tolist())
 
 
-def displays(scene):
-    return [obj for obj in scene.objects if obj.qd.role == "PATHS" and obj.qd.paths_source is not None]
-
-
 def add_display(context, source, location):
     """A paths display for a belt or a rig, at ``location``; returns its root."""
     collection = context.collection

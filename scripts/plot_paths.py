@@ -22,7 +22,7 @@ if str(REPO) not in sys.path:
 
 from qd_addon.core import paths  # noqa: E402
 from qd_addon.core.belt import check_state  # noqa: E402
-from scripts.qd_pipeline.cli import Parser, UsageError, resolution, write_png_atomically  # noqa: E402
+from scripts.qd_pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically  # noqa: E402
 
 VIEW = np.array([0.45, 1.0, 0.35])  # towards the viewer (k, as in section 2.2), in slice coordinates (i, k, r)
 BACKGROUND, OUTLINE = np.array([1.0, 1.0, 1.0]), np.array([0.55, 0.58, 0.65])
@@ -108,8 +108,7 @@ def parse_arguments(argv):
         raise UsageError(f"--w {args.w!r}: {error}") from None
     if not 1 <= args.paths <= 50:
         raise UsageError(f"--paths must be between 1 and 50, got {args.paths}")
-    if args.out.suffix.lower() != ".png" or args.out.is_dir():
-        raise UsageError(f"--out {args.out}: expected a .png file")
+    png_path(args.out)
     return args
 
 

@@ -17,7 +17,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from qd_addon.core import sphere_tracing  # noqa: E402
-from scripts.qd_pipeline.cli import Parser, UsageError, resolution, write_png_atomically  # noqa: E402
+from scripts.qd_pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically  # noqa: E402
 
 
 def _vector(text):
@@ -46,10 +46,7 @@ def parse_arguments(argv):
     args = parser.parse_args(argv)
     args.resolution = resolution(args.resolution, example="320x240", low=1)
     args.camera = _vector(args.camera)
-    if args.out.suffix.lower() != ".png":
-        raise UsageError(f"--out {args.out}: expected a .png path")
-    if args.out.is_dir():
-        raise UsageError(f"cannot write {args.out}: it is a folder")
+    png_path(args.out)
     return args
 
 

@@ -32,6 +32,13 @@ def resolution(text, example="1280x720", low=16, high=8192):
     return width, height
 
 
+def png_path(path):
+    """``path`` if it names a .png file (not a folder); UsageError naming it otherwise."""
+    if path.suffix.lower() != ".png" or path.is_dir():
+        raise UsageError(f"--out {path}: expected a .png file")
+    return path
+
+
 def write_png(path, rgb):
     """Write an (h, w, 3) RGB or (h, w, 4) RGBA image with values in [0, 1] as an 8-bit PNG
     (row 0 at the top), with zlib and struct only."""

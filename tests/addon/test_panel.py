@@ -1,0 +1,77 @@
+"""The N-panel's draw code runs against a recording layout (the bpy module has no window)."""
+
+import types
+
+import bpy
+import pytest
+
+from qd_addon import panel
+
+
+class RecordingLayout:
+    """Stands in for bpy's UILayout: every call is recorded and returns another layout."""
+
+    def __init__(self, calls):
+        self.__dict__["calls"] = calls
+
+    def __getattr__(self, name):
+        def record(*args, **kwargs):
+            self.calls.append((name, args, kwargs))
+            return RecordingLayout(self.calls)
+        return record
+
+    def __setattr__(self, name, value):
+        self.calls.append(("set", name, value))
+
+
+def draw(panel_class):
+    calls = []
+    panel_class.draw(types.SimpleNamespace(layout=RecordingLayout(calls)), bpy.context)
+    return calls
+
+
+def texts(calls):
+    return [kwargs.get("text", "") for name, _, kwargs in calls if name == "label"]
+
+
+def operators(calls):
+    return [args[0] for name, args, _ in calls if name == "operator"]
+
+
+def test_without_a_demonstrator_the_panel_offers_to_add_one():
+    assert operators(draw(panel.QD_PT_demonstrator)) == ["qd.add_demonstrator"]
+    assert not panel.QD_PT_settings.poll(bpy.context)
+
+
+def test_the_panel_reads_the_state_at_a_glance(belt):
+    bpy.ops.qd.run_program(program="k k")
+    calls = draw(panel.QD_PT_demonstrator)
+    labels = texts(calls)
+    assert labels[0] == "q = -1.000 + 0.000i + 0.000j + 0.000k"
+    assert labels[1].startswith("e^{(360.0\u00b0/2)")
+    assert "Twist 360.0\u00b0" in labels[2] and "belt trick" in labels[2]
+    assert operators(calls).count("qd.multiply") == 6
+    assert {"qd.reset", "qd.belt_trick", "qd.run_program", "qd.interactive", "qd.add_quaternion_paths"} <= \
+        set(operators(calls))
+
+
+@pytest.mark.parametrize("panel_class", [panel.QD_PT_settings, panel.QD_PT_state, panel.QD_PT_symmetry])
+def test_subpanels_draw(belt, panel_class):
+    assert panel_class.poll(bpy.context)
+    assert draw(panel_class)
+
+
+def test_the_symmetry_panel_names_the_element(belt):
+    belt.qd.tag_shape = "CUBE"
+    bpy.ops.qd.multiply_generator(generator="face4")
+    calls = draw(panel.QD_PT_symmetry)
+    assert operators(calls) == ["qd.multiply_generator", "qd.multiply_generator"]
+    labels = texts(calls)
+    assert labels[0].startswith("Element ") and labels[0].endswith(" of 48")
+    assert labels[1] == "Word: face4"
+
+
+def test_the_dirac_panel(empty_scene):
+    bpy.ops.qd.add_dirac_belts()
+    assert panel.QD_PT_dirac.poll(bpy.context)
+    assert {"qd.dirac_belt_trick", "qd.dirac_unfurl", "qd.dirac_spin"} <= set(operators(draw(panel.QD_PT_dirac)))
