@@ -69,13 +69,14 @@ def _frame(right, up, location):
     return matrix
 
 
-def text(collection, name, body, parent, matrix, size, colour, role="PART", align="CENTER"):
+def text(collection, name, body, parent, matrix, size, colour, role="PART"):
+    """A centred label: a text object with its own dark material."""
     curve = bpy.data.curves.new(name, type="FONT")
     curve.body = body
     curve.size = size
-    curve.align_x = align
+    curve.align_x = "CENTER"
     curve.align_y = "CENTER"
-    curve.materials.append(material(f"QD Text {name}", colour, roughness=0.6))
+    curve.materials.append(material("QD Text " + " ".join(f"{c:.2f}" for c in colour[:3]), colour, roughness=0.6))
     return _link(collection, name, curve, parent, role, matrix)
 
 
@@ -152,7 +153,7 @@ def _labelled_solid(collection, tag, name, radius):
     mesh = bpy.data.meshes.new(f"QD {name.title()}")
     mesh.from_pydata((shape.vertices * radius).tolist(), [], [list(face) for face in shape.faces])
     for colour in SOLID_COLOURS:
-        mesh.materials.append(material(f"QD Solid {colour}", colour, roughness=0.5))
+        mesh.materials.append(material("QD Solid " + " ".join(f"{c:.2f}" for c in colour[:3]), colour, roughness=0.5))
     mesh.polygons.foreach_set("material_index", [n % len(SOLID_COLOURS) for n in range(len(shape.faces))])
     mesh.update()
     _link(collection, f"QD {name.title()}", mesh, tag, "PART", Matrix.Translation(centre))

@@ -11,6 +11,7 @@ import numpy as np
 
 from . import animation, driver
 from .core import Demonstrator, binary_groups, parse_program, quat
+from .core import belt as core_belt
 
 
 def find_belt(obj):
@@ -23,20 +24,31 @@ def find_belt(obj):
     return obj
 
 
-def demonstrator_at(belt, frame):
-    """A core Demonstrator in the belt's state at ``frame``, with the belt's settings."""
+def demonstrator_at(belt, frame, group=None):
+    """A core Demonstrator in the belt's state at ``frame``, with the belt's settings.
+
+    Keys hold single precision. With ``group`` (unit quaternions, (n, 4)), a state within
+    1e-5 of an element starts from the element itself, so that products of generators stay
+    exact (to 1e-12) however many are chained.
+    """
     settings = belt.qd
-    return Demonstrator.from_geodesic(animation.geodesic_at(belt, frame), epsilon=settings.epsilon,
-                                      s_max=settings.s_max, belt_trick=settings.belt_trick)
+    w = np.array(animation.geodesic_at(belt, frame), dtype=float)
+    if group is not None:
+        distances = np.abs(group - quat.exp(core_belt.as_belt_state(w))).max(axis=1)
+        if distances.min() <= 1e-5:
+            w = quat.log(group[int(np.argmin(distances))], axis_at_minus_one=w if np.any(w) else (0, 0, 1))
+    return Demonstrator.from_geodesic(w, epsilon=settings.epsilon, s_max=settings.s_max,
+                                      belt_trick=settings.belt_trick)
 
 
-def animate(belt, scene, run):
+def animate(belt, scene, run, group=None):
     """Key the states ``run(demonstrator)`` returns from the current frame on; the end frame.
 
     The start state is keyed at the current frame too, so that the motion starts from it.
+    ``group``: see ``demonstrator_at``.
     """
     start_frame = scene.frame_current
-    demonstrator = demonstrator_at(belt, start_frame)
+    demonstrator = demonstrator_at(belt, start_frame, group)
     start = demonstrator.state
     states = run(demonstrator)
     if not states:
@@ -77,7 +89,8 @@ def multiply_generator(belt, scene, generator):
     if generator not in gens:
         raise ValueError(f"unknown generator {generator!r} for the {group_name(belt)}: expected one of "
                          f"{', '.join(gens)}")
-    return animate(belt, scene, lambda demonstrator: demonstrator.multiply_by(gens[generator]))
+    return animate(belt, scene, lambda demonstrator: demonstrator.multiply_by(gens[generator]),
+                   group=binary_groups.binary_group(group_name(belt)))
 
 
 def group_element(belt, tolerance=1e-5):
@@ -86,17 +99,13 @@ def group_element(belt, tolerance=1e-5):
     The state is stored in single precision, hence the tolerance.
     """
     name = group_name(belt)
-    q = quat.exp(belt_state_of(belt))
+    q = quat.exp(driver.belt_state(belt.qd.w))
     try:
         index = binary_groups.element_index(binary_groups.binary_group(name), q, tol=tolerance)
     except ValueError:
         return None
     element = binary_groups.binary_group(name)[index]
     return index, binary_groups.shortest_word(name, element), element
-
-
-def belt_state_of(belt):
-    return driver.belt_state(belt.qd.w)
 
 
 def interactive_tick(belt, scene, demonstrator, axis, record):

@@ -216,3 +216,24 @@ def test_an_unknown_generator_reports_and_changes_nothing(belt):
     with pytest.raises(RuntimeError, match="'face5'.*vertex3, edge2"):
         bpy.ops.qd.multiply_generator(generator="face5")
     assert snapshot(bpy.context.scene) == before
+
+
+def test_the_generator_operator_keys_states_that_land_on_the_element_to_1e_12(belt, monkeypatch):
+    """Blender keeps keys in single precision; the states the operator computes and keys are
+    exact: capture them on their way to the F-curves."""
+    from qd_addon.core import quat
+    from qd_addon.core.binary_groups import binary_group, element_index, generators
+
+    belt.qd.tag_shape = "ICOSAHEDRON"
+    keyed_states = []
+    original = animation.keyframe_states
+    monkeypatch.setattr(animation, "keyframe_states",
+                        lambda obj, frames, states: (keyed_states.append(states), original(obj, frames, states))[1])
+    group, gens = binary_group("icosahedron"), generators("icosahedron")
+    expected = np.array([1.0, 0, 0, 0])
+    for generator in ("vertex5", "face3", "vertex5"):
+        bpy.ops.qd.multiply_generator(generator=generator)
+        expected = quat.mul(expected, gens[generator])
+        final = keyed_states[-1][-1]
+        np.testing.assert_allclose(final.q, expected, atol=1e-12)
+        assert np.abs(group[element_index(group, final.q)] - final.q).max() < 1e-12
