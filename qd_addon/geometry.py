@@ -47,7 +47,7 @@ def build_belt_topology(mesh, samples):
 def write_positions(mesh, vertices):
     """Move the mesh's vertices to ``vertices`` (float32, shape (n, 3)) without touching topology."""
     mesh.attributes["position"].data.foreach_set("vector", vertices.ravel())
-    mesh.update_tag()
+    mesh.update()
 
 
 def box(mesh, low, high):
