@@ -32,12 +32,23 @@ def state_fcurves(obj):
 
 
 def geodesic_at(obj, frame):
-    """The belt's geodesic w at ``frame``: from its F-curves if animated, else the property."""
+    """The belt's geodesic w at ``frame``: from its F-curves if animated, else the property.
+
+    Where only q is keyed (by hand), the belt is the shortest one to q: w = log q.
+    """
     w = tuple(obj.qd.w)
     curves = fcurve_collection(obj)
     if not curves:
         return w
     found = [curves.find("qd.w", index=index) for index in range(3)]
+    if not any(found):
+        keyed_q = [curves.find("qd.q", index=index) for index in range(4)]
+        if any(keyed_q):
+            from .core import quat
+
+            q = [c.evaluate(frame) if c is not None else value for c, value in zip(keyed_q, obj.qd.q)]
+            return tuple(float(c) for c in quat.log(q if any(q) else quat.ONE))
+        return w
     return tuple(curve.evaluate(frame) if curve is not None and not curve.mute else value
                  for curve, value in zip(found, w))
 
@@ -71,11 +82,11 @@ def keyframe_states(obj, frames, states):
     return keyframe_values(obj, values)
 
 
-def keyframe_values(obj, channels):
+def keyframe_values(obj, channels, interpolation="LINEAR"):
     """Key {(data_path, index): (frames, values)} on obj, replacing keys from each first frame on.
 
     Keys later than the first frame belong to motion that this one replaces; they go.
-    Interpolation is linear: consecutive values are close, and must not overshoot.
+    Interpolation is linear by default: consecutive values are close, and must not overshoot.
     Returns the number of keys removed per channel.
     """
     removed = 0
@@ -92,6 +103,6 @@ def keyframe_values(obj, channels):
         coordinates[2 * start + 1::2] = channel
         points.foreach_set("co", coordinates)
         for point in points[start:]:
-            point.interpolation = "LINEAR"
+            point.interpolation = interpolation
         curve.update()
     return removed // len(channels)

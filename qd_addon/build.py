@@ -116,8 +116,10 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
 def build_tag(belt):
     """(Re)build what the tag carries: the labelled plate of figure 1, or a regular solid."""
     tag = tag_of(belt)
+    if tag is None:
+        return
     collection = tag.users_collection[0]
-    for part in list(tag.children):
+    for part in [child for child in tag.children if child.qd.role == "PART"]:  # not the user's own
         data, kind = part.data, part.type
         bpy.data.objects.remove(part)
         if data is not None and data.users == 0:

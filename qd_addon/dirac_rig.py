@@ -57,15 +57,19 @@ def build_topology(belts, settings):
 
 
 def parameters_at(rig, frame):
-    """(s, t) at ``frame``, from the F-curves when animated."""
+    """(mode, s, t) at ``frame``, from the F-curves when animated (the mode is keyed too, as its
+    index in ``core.dirac.MODES``, the order of QD_DiracSettings.mode's items)."""
     settings = rig.qd_dirac
-    values = {"qd_dirac.s": settings.s, "qd_dirac.t": settings.t}
+    mode, values = settings.mode, {"qd_dirac.s": settings.s, "qd_dirac.t": settings.t}
     curves = animation.fcurve_collection(rig)
     for path in values:
         curve = curves.find(path) if curves else None
         if curve is not None and not curve.mute:
             values[path] = min(max(curve.evaluate(frame), -1.0 if path.endswith("s") else 0.0), 1.0)
-    return values["qd_dirac.s"], values["qd_dirac.t"]
+    keyed_mode = curves.find("qd_dirac.mode") if curves else None
+    if keyed_mode is not None and not keyed_mode.mute:
+        mode = dirac.MODES[min(max(round(keyed_mode.evaluate(frame)), 0), len(dirac.MODES) - 1)]
+    return mode, values["qd_dirac.s"], values["qd_dirac.t"]
 
 
 def refresh(rig, frame=None, rebuild=False):
@@ -76,12 +80,12 @@ def refresh(rig, frame=None, rebuild=False):
         return
     if rebuild or len(belts.data.vertices) != settings.count * settings.radial * settings.across:
         build_topology(belts, settings)
-    s, t = (settings.s, settings.t) if frame is None else parameters_at(rig, frame)
+    mode, s, t = (settings.mode, settings.s, settings.t) if frame is None else parameters_at(rig, frame)
     points = undeformed(settings)
-    moved = dirac.deform(points, settings.mode, s, t, settings.r0).astype(np.float32)
+    moved = dirac.deform(points, mode, s, t, settings.r0).astype(np.float32)
     geometry.write_positions(belts.data, moved.reshape(-1, 3))
     if inner is not None:
-        q = dirac.inner_rotation(settings.mode, s, t, settings.r0)
+        q = dirac.inner_rotation(mode, s, t, settings.r0)
         inner.matrix_basis = Matrix.LocRotScale(None, Quaternion(q.tolist()), inner.matrix_basis.to_scale())
 
 
@@ -162,11 +166,13 @@ def _see_through(mat):
 def keyframe_sequence(rig, scene, mode, phases):
     """Key s and t from the current frame: ``phases`` is a list of (s0, t0, s1, t1, frames).
 
-    Keys from the current frame on are replaced, like the demonstrator's (``animation``).
+    Keys from the current frame on are replaced, like the demonstrator's (``animation``); the
+    mode is keyed with constant interpolation, so earlier motion keeps its own.
     Returns the last frame.
     """
     rig.qd_dirac.mode = mode
     start = scene.frame_current
+    animation.keyframe_values(rig, {("qd_dirac.mode", 0): ([start], [dirac.MODES.index(mode)])}, "CONSTANT")
     frames, values = [start], [(phases[0][0], phases[0][1])]
     for s0, t0, s1, t1, length in phases:
         tau = np.arange(1, length + 1) / length

@@ -75,7 +75,8 @@ def refresh(belt, frame=None, rebuild=False):
 
 def stamp_note(states):
     """The render stamp's note for (belt, w) pairs: each shown readout on one line."""
-    return "   |   ".join(" ".join(readout_text(w).split()) for belt, w in states if belt.qd.show_readout)
+    return "   |   ".join(" ".join(readout_text(w).split()) for belt, w in states
+                          if belt.qd.show_readout and not belt.hide_render)
 
 
 def write_stamp(scene, states):
@@ -141,14 +142,35 @@ def on_frame_change(scene, depsgraph=None):
 
     frame = scene.frame_current + scene.frame_subframe
     objects = driven(scene)
-    states = [(belt, refresh(belt, frame)) for belt in objects["BELT"]]
+    states = []
+    for belt in objects["BELT"]:
+        w = _guarded(belt, refresh, belt, frame)
+        if w is not None:
+            states.append((belt, w))
     for rig in objects["DIRAC_RIG"]:
-        dirac_rig.refresh(rig, frame)
+        _guarded(rig, dirac_rig.refresh, rig, frame)
     for display in objects["PATHS"]:
         if display.qd.paths_source is not None:
-            paths_display.refresh(display, frame)
+            _guarded(display, paths_display.refresh, display, frame)
     if scene.name in _rendering:
         write_stamp(scene, states)
+
+
+_reported = set()
+
+
+def _guarded(obj, update, *arguments):
+    """Run one object's per-frame update. An object in Edit Mode is left alone (its mesh is
+    the edit copy); an error in one object is reported once and does not stop the others."""
+    if obj.mode == "EDIT" or any(child.mode == "EDIT" for child in obj.children):
+        return None
+    try:
+        return update(*arguments)
+    except Exception as error:  # noqa: BLE001 - a handler must not raise every frame
+        if obj.name not in _reported:
+            _reported.add(obj.name)
+            print(f"qd: could not update {obj.name!r}: {error}")
+        return None
 
 
 @persistent
@@ -165,7 +187,11 @@ def on_render_end(scene, *_args):
 
 @persistent
 def on_load(*_args):
+    _reported.clear()
     for scene in bpy.data.scenes:
+        found = driven(scene)
+        if any(found.values()):
+            scene.render.use_lock_interface = True  # the driver writes meshes while rendering
         on_frame_change(scene)
 
 

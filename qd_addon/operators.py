@@ -267,6 +267,13 @@ class QD_OT_interactive(bpy.types.Operator):
             f"R: record ({record}) | Esc: done")
 
     def modal(self, context, event):
+        try:
+            self.belt.name  # ReferenceError once the belt is deleted or undone away
+        except ReferenceError:
+            return self.finish(context, {"CANCELLED"})
+        if event.type == "WINDOW_DEACTIVATE":
+            self.held = None
+            return {"PASS_THROUGH"}
         if event.type in self.KEYS:
             axis = ("-" if event.shift else "") + self.KEYS[event.type]
             if event.value == "PRESS":
@@ -286,10 +293,20 @@ class QD_OT_interactive(bpy.types.Operator):
             context.area.tag_redraw()
             return {"RUNNING_MODAL"}
         if event.type in {"ESC", "RIGHTMOUSE"} and event.value == "PRESS":
-            context.window_manager.event_timer_remove(self.timer)
-            context.area.header_text_set(None)
-            return {"FINISHED"}
+            return self.finish(context, {"FINISHED"})
         return {"PASS_THROUGH"}
+
+    def finish(self, context, result):
+        self.cancel(context)
+        return result
+
+    def cancel(self, context):
+        """Every way out (Esc, a deleted belt, a file loaded meanwhile) removes the timer and header."""
+        if self.timer is not None:
+            context.window_manager.event_timer_remove(self.timer)
+            self.timer = None
+        if context.area is not None:
+            context.area.header_text_set(None)
 
 
 CLASSES = (QD_OT_add_demonstrator, QD_OT_multiply, QD_OT_reset, QD_OT_run_program, QD_OT_belt_trick,

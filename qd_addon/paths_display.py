@@ -23,10 +23,11 @@ def path_of(source, frame=None):
     """The quaternions of a belt's geodesic or of a rig's deformation, shape (SAMPLES, 4)."""
     if source.qd_dirac.is_rig:
         settings = source.qd_dirac
-        s, t = (settings.s, settings.t) if frame is None else dirac_rig.parameters_at(source, frame)
-        if settings.mode == "trick":
+        mode, s, t = (settings.mode, settings.s, settings.t) if frame is None else \
+            dirac_rig.parameters_at(source, frame)
+        if mode == "trick":
             return paths.belt_trick_path(t, SAMPLES)
-        return paths.unfurling_path(2.0 * t - 1.0 if settings.mode == "spin" else s, t, SAMPLES)
+        return paths.unfurling_path(2.0 * t - 1.0 if mode == "spin" else s, t, SAMPLES)
     w = source.qd.w if frame is None else animation.geodesic_at(source, frame)
     return paths.belt_path(np.array(driver.belt_state(w)), SAMPLES)
 

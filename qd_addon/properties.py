@@ -74,11 +74,11 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
     samples: IntProperty(name="Samples", default=256, min=2, soft_max=4096, max=65536, update=_shape_edited,
                          description="Samples along the belt (the paper's qd used 256)")
     half_width: FloatProperty(name="Half Width", default=0.06, min=0.001, soft_max=0.5, unit="LENGTH",
-                              update=_look_edited, description="Half the belt's width, rho")
+                              update=_tag_edited, description="Half the belt's width, rho")
     length: FloatProperty(name="Length", default=1.0, min=0.01, soft_max=10.0, unit="LENGTH",
                           update=_look_edited, description="The belt's length")
     thickness: FloatProperty(name="Thickness", default=0.008, min=0.0001, soft_max=0.05, unit="LENGTH",
-                             update=_look_edited, description="The belt's thickness")
+                             update=_tag_edited, description="The belt's thickness")
     spine_method: EnumProperty(
         name="Spine", default="exact", update=_look_edited,
         items=(("exact", "Exact", "Integrate the spine (eq. 14) in closed form"),

@@ -126,9 +126,10 @@ def build_scene(args):
     camera = stage.add_camera(scene, preset.look)
     stage.add_lights_and_world(scene, floor=args.engine != "workbench")
     scale, samples = QUALITIES[args.quality]
-    width, height = args.resolution
-    stage.configure_engine(scene, args.engine, args.samples or samples[args.engine],
-                           (max(16, round(width * scale)), max(16, round(height * scale))), args.fps)
+    size = [max(16, round(side * scale)) for side in args.resolution]
+    if args.kind == "movie":  # H.264 needs even sizes
+        size = [side - side % 2 for side in size]
+    stage.configure_engine(scene, args.engine, args.samples or samples[args.engine], tuple(size), args.fps)
     bpy.context.view_layer.update()
     scene.render.use_stamp = False  # the movies show the readout in the scene instead
     text_material = material("QD Readout", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
@@ -250,6 +251,11 @@ def save_baked(scene, path):
     from scripts.qd_pipeline.bake import bake_scene
 
     bake_scene(scene)
+    scene.render.filepath = "//frames/frame_####"  # beside the .blend, for blender -b scene.blend -a
+    image = scene.render.image_settings
+    if hasattr(image, "media_type"):  # Blender 5.0 and newer
+        image.media_type = "IMAGE"
+    image.file_format = "PNG"
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.with_name(f".{path.stem}.partial.blend")
     bpy.ops.wm.save_as_mainfile(filepath=str(partial), copy=True, compress=True)
@@ -278,16 +284,21 @@ def main(argv):
     except UsageError as error:
         print(f"render_movie.py: error: {error}", file=sys.stderr)
         return 2
+    except Exception as error:  # noqa: BLE001 - under blender -b -P an escaping error would exit 0
+        print(f"render_movie.py: failed: {type(error).__name__}: {error}", file=sys.stderr)
+        return 1
     names = written if len(written) <= 3 else [f"{len(written)} frames in {args.out}"]
     print(f"wrote {', '.join(map(str, names))} in {time.monotonic() - started:.1f}s")
     return 0
 
 
 def command_line_arguments():
-    """Arguments after '--' under 'blender -b -P', else the script's own."""
+    """Arguments after '--' inside Blender (blender -b -P ... -- options), else the script's own."""
+    import bpy
+
     if "--" in sys.argv:
         return sys.argv[sys.argv.index("--") + 1:]
-    return [] if os.path.basename(sys.argv[0]).startswith("blender") else sys.argv[1:]
+    return [] if bpy.app.binary_path else sys.argv[1:]
 
 
 def exit_with(status):

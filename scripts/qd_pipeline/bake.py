@@ -1,11 +1,12 @@
 """Baking a demonstrator scene so that stock Blender renders it with no add-on installed.
 
-The add-on rebuilds each belt every frame from its state; a render farm's Blender has no
-add-on. Baking replaces that with data Blender animates by itself: one shape key a frame
-for each belt (its value keyed 1 on its frame and 0 elsewhere, with constant interpolation),
-keyed transforms for the tag, and one readout text object per distinct text, shown only on
-its frames. The belts stop being belts for the driver (``qd.is_belt`` off), so a Blender
-that does have the add-on renders the same baked frames.
+The add-on rebuilds belts, Dirac belts and quaternion paths every frame; a render farm's
+Blender has no add-on. Baking replaces that with data Blender animates by itself: one shape
+key a frame for each driven mesh or curve (its value keyed 1 on its frame and 0 elsewhere,
+with constant interpolation), keyed transforms for tags, inner objects and markers, and one
+readout object per distinct text, shown only on its frames. The baked objects stop being
+driven (``qd.is_belt`` off, roles cleared), so a Blender that does have the add-on renders
+the same baked frames.
 """
 
 import bpy
@@ -40,42 +41,40 @@ def _fcurves(id_data, data_path):
     return [curve for curve in fcurve_collection(id_data) if curve.data_path == data_path]
 
 
-def bake_belt(scene, belt, frames, readout=None):
-    """Shape keys for the belt's vertices at every frame, keyed tag transforms, and the
-    readout (if any) as one object per distinct text."""
-    mesh = belt.data
-    tag = build.tag_of(belt)
-    basis = belt.shape_key_add(name="Basis", from_mix=False)
-    basis.interpolation = "KEY_LINEAR"
-    texts = {}
-    tag_matrices = []
+def _positions(obj):
+    """Vertex (mesh) or point (curve) positions, flat float32."""
+    if obj.type == "MESH":
+        positions = np.empty(3 * len(obj.data.vertices), dtype=np.float32)
+        obj.data.attributes["position"].data.foreach_get("vector", positions)
+        return positions
+    points = obj.data.splines[0].points
+    coordinates = np.empty(4 * len(points), dtype=np.float32)
+    points.foreach_get("co", coordinates)
+    return np.ascontiguousarray(coordinates.reshape(-1, 4)[:, :3]).ravel()
+
+
+def _shape_keys(obj, frames, positions):
+    """One shape key a frame, its value keyed 1 on its frame and 0 elsewhere (constant)."""
+    obj.shape_key_add(name="Basis", from_mix=False).interpolation = "KEY_LINEAR"
+    for frame, frame_positions in zip(frames, positions):
+        obj.shape_key_add(name=f"frame {frame}", from_mix=False).data.foreach_set("co", frame_positions)
+    keys = obj.data.shape_keys
     for frame in frames:
-        scene.frame_set(frame)
-        positions = np.empty(3 * len(mesh.vertices), dtype=np.float32)
-        mesh.attributes["position"].data.foreach_get("vector", positions)
-        key = belt.shape_key_add(name=f"frame {frame}", from_mix=False)
-        key.data.foreach_set("co", positions)
-        tag_matrices.append((frame, tag.matrix_basis.copy()))
-        if readout is not None and not readout.hide_render:
-            texts.setdefault(readout_glyphs.text_of(readout), []).append(frame)
-    keys = mesh.shape_keys
-    for n, frame in enumerate(frames):
-        block = keys.key_blocks[f"frame {frame}"]
-        _key_constant(keys, f'key_blocks["{block.name}"].value',
+        _key_constant(keys, f'key_blocks["frame {frame}"].value',
                       [(f, 1.0 if f == frame else 0.0) for f in sorted({frames[0], frame - 1, frame, frame + 1})
                        if frames[0] <= f <= frames[-1]])
-    tag.rotation_mode = "QUATERNION"
-    for frame, matrix in tag_matrices:
-        tag.location = matrix.to_translation()
-        tag.rotation_quaternion = matrix.to_quaternion()
-        tag.keyframe_insert("location", frame=frame)
-        tag.keyframe_insert("rotation_quaternion", frame=frame)
-    for curve in _fcurves(tag, "location") + _fcurves(tag, "rotation_quaternion"):
-        for point in curve.keyframe_points:
-            point.interpolation = "CONSTANT"
-    if readout is not None:
-        _bake_readout(scene, readout, texts, frames)
-    belt.qd.is_belt = False
+
+
+def _key_transforms(obj, frames, matrices):
+    obj.rotation_mode = "QUATERNION"
+    for frame, matrix in zip(frames, matrices):
+        obj.location, obj.rotation_quaternion, obj.scale = matrix.decompose()
+        for path in ("location", "rotation_quaternion", "scale"):
+            obj.keyframe_insert(path, frame=frame)
+    for path in ("location", "rotation_quaternion", "scale"):
+        for curve in _fcurves(obj, path):
+            for point in curve.keyframe_points:
+                point.interpolation = "CONSTANT"
 
 
 def _bake_readout(scene, readout, texts, frames):
@@ -95,10 +94,43 @@ def _bake_readout(scene, readout, texts, frames):
 
 
 def bake_scene(scene):
-    """Bake every belt of the scene over its frame range (see the module docstring)."""
+    """Bake everything the add-on drives over the scene's frame range (see the module docstring)."""
+    from qd_addon import dirac_rig, paths_display
+
     frames = list(range(scene.frame_start, scene.frame_end + 1))
     current = scene.frame_current
-    displays = {belt.name: obj for obj, belt in readout_glyphs.readouts(scene)}
-    for belt in driver.belts(scene):
-        bake_belt(scene, belt, frames, displays.get(belt.name))
+    found = driver.driven(scene)
+    shaped, moved = [], []
+    for belt in found["BELT"]:
+        shaped.append(belt)
+        moved.append(build.tag_of(belt))
+    for rig in found["DIRAC_RIG"]:
+        strips, inner, _ = dirac_rig.parts(rig)
+        shaped.append(strips)
+        moved.append(inner)
+    for display in found["PATHS"]:
+        curve, marker = paths_display.parts(display)
+        shaped.append(curve)
+        moved.append(marker)
+    shaped, moved = [o for o in shaped if o is not None], [o for o in moved if o is not None]
+    readouts = [display for display, _ in readout_glyphs.readouts(scene)]
+    shapes, matrices, texts = {o.name: [] for o in shaped}, {o.name: [] for o in moved}, {r.name: {} for r in readouts}
+    for frame in frames:
+        scene.frame_set(frame)
+        for obj in shaped:
+            shapes[obj.name].append(_positions(obj))
+        for obj in moved:
+            matrices[obj.name].append(obj.matrix_basis.copy())
+        for display in readouts:
+            texts[display.name].setdefault(readout_glyphs.text_of(display), []).append(frame)
+    for obj in shaped:
+        _shape_keys(obj, frames, shapes[obj.name])
+    for obj in moved:
+        _key_transforms(obj, frames, matrices[obj.name])
+    for display in readouts:
+        _bake_readout(scene, display, texts[display.name], frames)
+    for belt in found["BELT"]:
+        belt.qd.is_belt = False  # the driver and the readouts leave the baked belts alone
+    for obj in found["DIRAC_RIG"] + found["PATHS"]:
+        obj.qd.role = "NONE"
     scene.frame_set(current)

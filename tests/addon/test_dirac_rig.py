@@ -106,3 +106,15 @@ def test_any_selected_mesh_can_be_the_inner_object(empty_scene):
     rig = bpy.context.active_object
     _, inner, _ = belts_of(rig)
     assert inner == monkey and max(monkey.dimensions) == pytest.approx(0.48, rel=1e-3)
+
+
+def test_each_sequence_keeps_its_own_deformation(rig):
+    """Keying a spin after an unfurling leaves the unfurling's frames as they were."""
+    scene = bpy.context.scene
+    bpy.ops.qd.dirac_unfurl(frames=20)
+    bpy.ops.qd.dirac_spin(frames=20)
+    belts, _, _ = belts_of(rig)
+    scene.frame_set(6)
+    np.testing.assert_allclose(evaluated_vertices(belts), expected(rig, "unfurl", -0.5, 0.0).reshape(-1, 3), atol=2e-6)
+    scene.frame_set(51)
+    np.testing.assert_allclose(evaluated_vertices(belts), expected(rig, "spin", 0, 0.5).reshape(-1, 3), atol=2e-6)

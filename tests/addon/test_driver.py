@@ -234,3 +234,37 @@ def test_the_saved_file_gives_the_same_vertices_in_a_fresh_process(belt, tmp_pat
     bpy.context.scene.frame_set(50)
     np.testing.assert_array_equal(np.load(tmp_path / "fresh.npy"), evaluated_vertices(belt))
     np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, expected_states("j k")[49].w), atol=2e-6)
+
+
+def test_a_belt_in_edit_mode_is_left_alone_and_the_others_still_follow(belt, capsys):
+    bpy.ops.qd.add_demonstrator()
+    other = bpy.context.active_object
+    bpy.ops.qd.multiply(axis="k")
+    bpy.context.view_layer.objects.active = belt
+    for obj in bpy.context.selected_objects:
+        obj.select_set(False)
+    belt.select_set(True)
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.context.scene.frame_set(40)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    assert "could not update" not in capsys.readouterr().out
+    np.testing.assert_allclose(evaluated_vertices(other), ribbon(other.qd, expected_states("k")[39].w), atol=2e-6)
+
+
+def test_keying_q_alone_gives_the_shortest_belt(belt):
+    belt.qd.q = (1.0, 0.0, 0.0, 0.0)
+    belt.keyframe_insert("qd.q", frame=1)
+    belt.qd.q = (0.0, 1.0, 0.0, 0.0)
+    belt.keyframe_insert("qd.q", frame=20)
+    bpy.context.scene.frame_set(20)
+    np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [math.pi / 2, 0, 0]), atol=2e-6)
+
+
+def test_changing_the_tag_keeps_the_users_own_children(belt):
+    tag = build.tag_of(belt)
+    mine = bpy.data.objects.new("My Model", None)
+    bpy.context.collection.objects.link(mine)
+    mine.parent = tag
+    belt.qd.tag_shape = "CUBE"
+    belt.qd.half_width = 0.1
+    assert mine.parent == tag and mine.name in bpy.data.objects

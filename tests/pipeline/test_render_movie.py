@@ -91,6 +91,39 @@ def test_the_baked_blend_renders_the_same_frames_without_the_add_on(tmp_path):
                                atol=2 / 255)
 
 
+def test_the_baked_dirac_belts_render_the_same_without_the_add_on(tmp_path):
+    blend = tmp_path / "farm.blend"
+    assert run("--program", "entanglement", "--frames", "90:90", "--out", tmp_path / "frames",
+               "--save-blend", blend) == 0
+    out = tmp_path / "farm_90.png"
+    subprocess.run([sys.executable, "-c", RENDER_WITHOUT_ADDON, str(blend), "90", str(out)],
+                   check=True, capture_output=True, cwd=tmp_path, env=dict(os.environ, PYTHONPATH=""))
+    np.testing.assert_allclose(read_png(out), read_png(tmp_path / "frames" / "frame_0090.png"), atol=2 / 255)
+
+
+def test_the_saved_blend_renders_png_frames_beside_itself(tmp_path):
+    blend = tmp_path / "farm.blend"
+    assert run("--program", "i", "--frames", "1:1", "--out", tmp_path / "x.mp4", "--save-blend", blend) == 0
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    render = bpy.context.scene.render
+    assert render.filepath == "//frames/frame_####" and render.image_settings.file_format == "PNG"
+
+
+def test_odd_movie_sizes_are_made_even_for_h264(tmp_path):
+    out = tmp_path / "odd.mp4"
+    assert run("--program", "i", "--frames", "1:3", "--resolution", "65x37", "--out", out) == 0
+    assert tuple(bpy.data.movieclips.load(str(out)).size) == (64, 36)
+
+
+def test_a_failure_is_one_line_and_status_1(tmp_path, capsys, monkeypatch):
+    def broken(*_arguments):
+        raise RuntimeError("the engine fell over")
+
+    monkeypatch.setattr(render_movie, "render", broken)
+    assert run("--program", "i", "--out", tmp_path / "x.png") == 1
+    assert capsys.readouterr().err.strip() == "render_movie.py: failed: RuntimeError: the engine fell over"
+
+
 @pytest.mark.parametrize("arguments, named", [
     (["--bogus"], "--bogus"),
     (["--program", "i x j"], "'x'"),
