@@ -45,16 +45,9 @@ def belt_state(w):
     return w if math.hypot(*w) <= math.pi else tuple(float(c) for c in core_belt.as_belt_state(w))
 
 
-def exponential(w):
-    """q = e^w in plain floats (section 2.1)."""
-    half_angle = math.hypot(*w)
-    scale = math.sin(half_angle) / half_angle if half_angle > 0 else 1.0
-    return (math.cos(half_angle), scale * w[0], scale * w[1], scale * w[2])
-
-
 def readout_text(w):
     """The quaternion as the paper's qd prints it, and its exponential form."""
-    return f"q = {quat.format_quaternion(exponential(w))}\n    {quat.format_exponential(w)}"
+    return f"q = {quat.format_quaternion(quat.exp_of_floats(w))}\n    {quat.format_exponential(w)}"
 
 
 def refresh(belt, frame=None, rebuild=False):
@@ -69,7 +62,7 @@ def refresh(belt, frame=None, rebuild=False):
     tag = build.tag_of(belt)
     if tag is not None:
         free_end = 0.5 * (vertices[-4] + vertices[-1])  # the corners' centre is the spine's end, x(1)
-        tag.matrix_basis = Matrix.LocRotScale(free_end.tolist(), Quaternion(exponential(w)), None)
+        tag.matrix_basis = Matrix.LocRotScale(free_end.tolist(), Quaternion(quat.exp_of_floats(w)), None)
     return w
 
 

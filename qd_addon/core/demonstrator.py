@@ -85,13 +85,6 @@ def angle_between(a, b):
     return math.atan2(cross, ax * bx + ay * by + az * bz)
 
 
-def _exp(w):
-    half_angle = _length(w)
-    if half_angle == 0.0:
-        return _ONE
-    return (math.cos(half_angle),) + _scaled(w, math.sin(half_angle) / half_angle)
-
-
 def _log(q, direction_at_minus_one):
     sin_half = _length(q[1:])
     if sin_half == 0.0:
@@ -182,7 +175,7 @@ class Demonstrator:
         elif length > math.pi:
             raise ValueError(f"a belt state needs |w| <= pi, got |w| = {length!r} for w = {list(w)}")
         else:
-            demonstrator._set(_exp(w), w)
+            demonstrator._set(quat.exp_of_floats(w), w)
         return demonstrator
 
     @property
@@ -225,7 +218,7 @@ class Demonstrator:
 
     def _turned(self, u, angle):
         """(q0 e^{angle u}, its log continued from the current geodesic)."""
-        q1 = _normalized(quat.hamilton_product(self._q, _exp(_scaled(u, angle))))
+        q1 = _normalized(quat.hamilton_product(self._q, quat.exp_of_floats(_scaled(u, angle))))
         return q1, _log(q1, self._direction())
 
     def _advance(self, u, size):
@@ -266,7 +259,7 @@ class Demonstrator:
         if length >= math.pi:
             return self._set(_MINUS_ONE, _scaled(d, math.pi))
         w1 = _scaled(d, length)
-        return self._set(_exp(w1), w1)
+        return self._set(quat.exp_of_floats(w1), w1)
 
     def _slide_towards(self, heading, via=None):
         """One step of the belt trick at -1: the geodesic pi*d turns towards pi*heading by s_max."""

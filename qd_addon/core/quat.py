@@ -114,6 +114,19 @@ def exp(v):
     return np.concatenate([np.cos(half_angle), sin_over_norm * v], axis=-1)
 
 
+def exp_of_floats(w):
+    """e^w for one pure quaternion given as three floats, as a tuple of four floats.
+
+    The same as ``exp`` without numpy's per-call cost, for code that runs every step or frame.
+    """
+    x, y, z = w
+    half_angle = math.hypot(x, y, z)
+    if half_angle == 0.0:
+        return (1.0, 0.0, 0.0, 0.0)
+    scale = math.sin(half_angle) / half_angle
+    return (math.cos(half_angle), scale * x, scale * y, scale * z)
+
+
 def log(q, axis_at_minus_one=(0.0, 0.0, 1.0)):
     """The principal logarithm: the pure quaternion v with e^v = q/||q|| and |v| <= pi.
 

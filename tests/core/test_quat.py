@@ -163,3 +163,8 @@ def test_formatting_as_the_paper_prints_it():
     assert quat.format_quaternion([-1, -1e-9, 0.5, -0.25]) == "-1.000 + 0.000i + 0.500j - 0.250k"
     assert quat.format_exponential([0, 0, np.pi / 2]) == "e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}"
     assert quat.format_exponential([-np.pi, 0, 0]) == "e^{(360.0\u00b0/2)(-1.000i + 0.000j + 0.000k)}"
+
+
+def test_exp_of_floats_is_exp(rng):
+    for w in [(0.0, 0.0, 0.0), (1e-9, 0, 0), *rng.normal(size=(20, 3)).tolist()]:
+        np.testing.assert_allclose(quat.exp_of_floats(w), quat.exp(w), atol=1e-15)
