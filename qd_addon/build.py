@@ -172,17 +172,51 @@ def _labelled_solid(collection, tag, name, radius):
 
 
 def _add_axes(collection, root, origin, length):
-    """The i, j, k axes with labels, in the colours of figure 2."""
+    """The i, j, k axes with labels, in the colours of figure 2, as one mesh object.
+
+    One object rather than six: every object costs Blender a few microseconds a frame, moving
+    or not, and the axes never move.
+    """
     directions = {"i": Vector((1, 0, 0)), "j": Vector((0, 1, 0)), "k": Vector((0, 0, 1))}
+    parts = []
     for name, direction in directions.items():
         shape = geometry.arrow(bpy.data.meshes.new(f"QD Axis {name}"), length, 0.006, 0.05, 0.016)
         rotation = Vector((0, 0, 1)).rotation_difference(direction).to_matrix().to_4x4()
         rotation.translation = origin
         arrow_obj = _link(collection, f"QD Axis {name}", shape, root, "AXIS", rotation)
         arrow_obj.data.materials.append(material(f"QD Axis {name}", AXIS_COLOURS[name]))
-        text(collection, f"QD Axis Label {name}", name, root,
-             _frame((1, 0, 0), (0, 1, 0), origin + direction * (length + 0.05)),
-             size=0.07, colour=AXIS_COLOURS[name], role="AXIS")
+        parts.append(arrow_obj)
+        parts.append(text(collection, f"QD Axis Label {name}", name, root,
+                          _frame((1, 0, 0), (0, 1, 0), origin + direction * (length + 0.05)),
+                          size=0.07, colour=AXIS_COLOURS[name], role="AXIS"))
+    return merge(collection, root, parts, "QD Axes", "AXIS")
+
+
+def merge(collection, parent, parts, name, role):
+    """Join ``parts`` (children of ``parent``; meshes or texts) into one mesh object."""
+    import bmesh
+
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    joined, materials = bmesh.new(), []
+    for part in parts:
+        piece = bpy.data.meshes.new_from_object(part.evaluated_get(depsgraph))
+        piece.transform(part.matrix_basis)
+        offset = len(materials)
+        materials.extend(piece.materials)
+        piece.polygons.foreach_set("material_index", [p.material_index + offset for p in piece.polygons])
+        joined.from_mesh(piece)
+        bpy.data.meshes.remove(piece)
+    mesh = bpy.data.meshes.new(name)
+    joined.to_mesh(mesh)
+    joined.free()
+    for mat in materials:
+        mesh.materials.append(mat)
+    for part in parts:
+        data, kind = part.data, part.type
+        bpy.data.objects.remove(part)
+        if data is not None and data.users == 0:
+            (bpy.data.curves if kind == "FONT" else bpy.data.meshes).remove(data)
+    return _link(collection, name, mesh, parent, role)
 
 
 def tag_of(belt):

@@ -27,8 +27,10 @@ def test_add_builds_the_demonstrator_in_the_1_state(belt):
     labels = sorted(o.data.body for o in bpy.data.objects if o.parent and o.parent.qd.role == "TAG" and o.type == "FONT")
     assert build.tag_of(belt).parent == belt
     assert labels == ["1", "i", "j", "k"]
-    axis_labels = sorted(o.data.body for o in root.children if o.type == "FONT" and o.qd.role == "AXIS")
-    assert axis_labels == ["i", "j", "k"]
+    axes = [o for o in root.children if o.qd.role == "AXIS"]
+    assert len(axes) == 1 and [m.name for m in axes[0].data.materials][::2] == ["QD Axis i", "QD Axis j", "QD Axis k"]
+    colours = {tuple(round(c, 2) for c in m.diffuse_color) for m in axes[0].data.materials}
+    assert len(colours) == 3  # red, green and blue arrows, their labels alike
     assert bpy.context.scene.render.use_lock_interface
 
 
