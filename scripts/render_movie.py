@@ -53,6 +53,8 @@ def parse_arguments(argv):
     parser.add_argument("--out", default=DEFAULTS["out"],
                         help="x.mp4 (H.264 movie), x.png (one still) or a folder (numbered PNG frames)")
     parser.add_argument("--save-blend", type=Path, help="also save the scene, baked for stock Blender")
+    parser.add_argument("--axes", action=argparse.BooleanOptionalAction, default=True,
+                        help="show the i, j, k axes (default: shown; --no-axes hides them)")
     parser.add_argument("--still-frame", help="with a .png --out: a frame number, or start, middle, end or "
                                               "best (default: best, the preset's most telling frame)")
     args = parser.parse_args(argv)
@@ -132,6 +134,10 @@ def build_scene(args):
     stage.configure_engine(scene, args.engine, args.samples or samples[args.engine], tuple(size), args.fps)
     bpy.context.view_layer.update()
     scene.render.use_stamp = False  # the movies show the readout in the scene instead
+    if not args.axes:
+        for obj in scene.objects:
+            if obj.qd.role == "AXIS":
+                obj.hide_render = obj.hide_viewport = True
     text_material = material("QD Readout", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
     for belt in belts:
         if len(belts) == 1:

@@ -109,6 +109,17 @@ def test_the_saved_blend_renders_png_frames_beside_itself(tmp_path):
     assert render.filepath == "//frames/frame_####" and render.image_settings.file_format == "PNG"
 
 
+def test_the_axes_are_optional(tmp_path):
+    assert run("--program", "i", "--out", tmp_path / "axes.png", "--resolution", "320x180") == 0
+    assert run("--program", "i", "--out", tmp_path / "none.png", "--resolution", "320x180", "--no-axes") == 0
+    shown, hidden = read_png(tmp_path / "axes.png"), read_png(tmp_path / "none.png")
+
+    def red(image):  # the i axis: red, with little green or blue (the belt's amber has more green)
+        return ((image[..., 0] > 0.55) & (image[..., 1] < 0.35) & (image[..., 2] < 0.35)).sum()
+
+    assert red(shown) > 10 and red(hidden) == 0
+
+
 def test_odd_movie_sizes_are_made_even_for_h264(tmp_path):
     out = tmp_path / "odd.mp4"
     assert run("--program", "i", "--frames", "1:3", "--resolution", "65x37", "--out", out) == 0
