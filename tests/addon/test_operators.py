@@ -133,24 +133,24 @@ def test_duplicated_demonstrators_are_independent(belt):
     np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [0, 0, 0]), atol=2e-6)
 
 
-def test_undo_restores_the_state_and_keys(belt, tmp_path):
-    """Blender's undo in Object Mode restores the file's data (memfile undo). The bpy module
-    has no window, so ed.undo cannot run here; this test restores a copy saved before the
-    multiplication, the same data undo restores, and checks the driver's undo handler."""
-    assert "UNDO" in bpy.types.QD_OT_multiply.bl_options
-    bpy.ops.qd.multiply(axis="i")
+def test_undo_and_redo_restore_the_state_and_keys(empty_scene):
+    """Blender's own undo. The bpy module starts with no undo stack: ed.undo_push makes one,
+    and operators called with undo=True push their steps as the interface does."""
+    bpy.ops.ed.undo_push(message="start")
+    bpy.ops.qd.add_demonstrator("EXEC_DEFAULT", True)
+    bpy.ops.qd.multiply("EXEC_DEFAULT", True, axis="i")
     before = snapshot(bpy.context.scene)
-    saved = tmp_path / "before.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(saved), copy=True)
-    bpy.ops.qd.multiply(axis="j")
-    assert snapshot(bpy.context.scene) != before
-    bpy.ops.wm.open_mainfile(filepath=str(saved))
-    assert any(h.__module__ == "qd_addon.driver" for h in bpy.app.handlers.undo_post)
-    for handler in bpy.app.handlers.undo_post:
-        handler(bpy.context.scene)
+    bpy.ops.qd.multiply("EXEC_DEFAULT", True, axis="j")
+    after = snapshot(bpy.context.scene)
+    assert after != before
+    bpy.ops.ed.undo()
     assert snapshot(bpy.context.scene) == before
-    belt = next(o for o in bpy.context.scene.objects if o.qd.is_belt)
+    belt = next(o for o in bpy.context.scene.objects if o.qd.is_belt)  # undo replaced the Python objects
     np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [math.pi / 2, 0, 0]), atol=2e-6)
+    bpy.ops.ed.redo()
+    assert snapshot(bpy.context.scene) == after
+    belt = next(o for o in bpy.context.scene.objects if o.qd.is_belt)
+    np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [0, 0, math.pi / 2]), atol=2e-6)
 
 
 def test_interactive_ticks_step_reset_and_record(belt):
