@@ -1,18 +1,23 @@
 """The Blender add-on: properties, the geometry driver, operators and the N-panel.
 
 The mathematics lives in ``core`` (pure numpy); the modules beside it are thin Blender glue.
+Nothing here imports bpy until ``register()``, so ``qd_addon.core`` imports anywhere.
 """
 
-import bpy
 
-from . import driver, operators, overlay, panel, properties
+def _classes():
+    from . import operators, panel, properties
 
-_register_classes, _unregister_classes = bpy.utils.register_classes_factory(
-    properties.CLASSES + operators.CLASSES + panel.CLASSES)
+    return properties.CLASSES + operators.CLASSES + panel.CLASSES
 
 
 def register():
-    _register_classes()
+    import bpy
+
+    from . import driver, operators, overlay, properties
+
+    for cls in _classes():
+        bpy.utils.register_class(cls)
     properties.register()
     driver.register()
     overlay.register()
@@ -20,8 +25,13 @@ def register():
 
 
 def unregister():
+    import bpy
+
+    from . import driver, operators, overlay, properties
+
     bpy.types.VIEW3D_MT_add.remove(operators.menu_add)
     overlay.unregister()
     driver.unregister()
     properties.unregister()
-    _unregister_classes()
+    for cls in reversed(_classes()):
+        bpy.utils.unregister_class(cls)

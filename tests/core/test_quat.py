@@ -168,3 +168,15 @@ def test_formatting_as_the_paper_prints_it():
 def test_exp_of_floats_is_exp(rng):
     for w in [(0.0, 0.0, 0.0), (1e-9, 0, 0), *rng.normal(size=(20, 3)).tolist()]:
         np.testing.assert_allclose(quat.exp_of_floats(w), quat.exp(w), atol=1e-15)
+
+
+def test_the_core_imports_without_bpy():
+    """qd_addon.core is pure numpy: it imports in a Python that has no bpy at all."""
+    import subprocess
+    import sys
+
+    script = ("import sys; sys.modules['bpy'] = None; sys.modules['mathutils'] = None\n"
+              "from qd_addon.core import Demonstrator, belt_vertices, quat, binary_groups, dirac, sphere_tracing\n"
+              "d = Demonstrator(); d.run('i j'); print(quat.format_quaternion(d.q))")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "0.000 + 0.000i + 0.000j + 1.000k"
