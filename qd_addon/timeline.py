@@ -34,9 +34,11 @@ def demonstrator_at(belt, frame, group=None):
     settings = belt.qd
     w = np.array(animation.geodesic_at(belt, frame), dtype=float)
     if group is not None:
-        distances = np.abs(group - quat.exp(core_belt.as_belt_state(w))).max(axis=1)
-        if distances.min() <= 1e-5:
-            w = quat.log(group[int(np.argmin(distances))], axis_at_minus_one=w if np.any(w) else (0, 0, 1))
+        try:
+            element = group[binary_groups.element_index(group, quat.exp(core_belt.as_belt_state(w)), tol=1e-5)]
+            w = quat.log(element, axis_at_minus_one=w if np.any(w) else (0, 0, 1))
+        except ValueError:  # between elements: start where the keys are
+            pass
     return Demonstrator.from_geodesic(w, epsilon=settings.epsilon, s_max=settings.s_max,
                                       belt_trick=settings.belt_trick)
 
