@@ -51,6 +51,16 @@ def material(name, colour, roughness=0.45, emission=0.0):
     return mat
 
 
+def see_through(mat):
+    """Alpha blending in EEVEE and Cycles (Principled alpha), transparency in Workbench."""
+    principled = next(node for node in mat.node_tree.nodes if node.type == "BSDF_PRINCIPLED")
+    principled.inputs["Alpha"].default_value = mat.diffuse_color[3]
+    if hasattr(mat, "surface_render_method"):  # Blender 4.2 and newer
+        mat.surface_render_method = "BLENDED"
+    else:  # pragma: no cover - older EEVEE
+        mat.blend_method = "BLEND"
+
+
 def _link(collection, name, data, parent, role, matrix=None):
     obj = bpy.data.objects.new(name, data)
     collection.objects.link(obj)

@@ -89,29 +89,6 @@ def refresh(rig, frame=None, rebuild=False):
         inner.matrix_basis = Matrix.LocRotScale(None, Quaternion(q.tolist()), inner.matrix_basis.to_scale())
 
 
-def _uv_sphere(mesh, radius, rings=24, segments=48):
-    theta = np.linspace(0, np.pi, rings + 1)[1:-1]
-    phi = np.linspace(0, 2 * np.pi, segments, endpoint=False)
-    ring_points = np.stack([np.outer(np.sin(theta), np.cos(phi)), np.outer(np.sin(theta), np.sin(phi)),
-                            np.outer(np.cos(theta), np.ones(segments))], axis=-1).reshape(-1, 3)
-    vertices = np.vstack([ring_points, [[0, 0, 1], [0, 0, -1]]]) * radius
-    top, bottom = len(ring_points), len(ring_points) + 1
-    faces = []
-    for ring in range(rings - 2):
-        for n in range(segments):
-            m = (n + 1) % segments
-            a, b = ring * segments, (ring + 1) * segments
-            faces.append((a + n, b + n, b + m, a + m))
-    for n in range(segments):
-        m = (n + 1) % segments
-        faces.append((top, n, m))
-        faces.append((bottom, (rings - 2) * segments + m, (rings - 2) * segments + n))
-    mesh.from_pydata(vertices.tolist(), [], faces)
-    mesh.polygons.foreach_set("use_smooth", np.ones(len(faces), dtype=bool))
-    mesh.update()
-    return mesh
-
-
 def add_rig(context, location=(0.0, 0.0, 0.0), count=8, r0=0.3, inner_shape="SPHERE", inner_object=None):
     """Create a Dirac belts rig; returns the rig (the root empty)."""
     collection = context.collection
@@ -129,11 +106,11 @@ def add_rig(context, location=(0.0, 0.0, 0.0), count=8, r0=0.3, inner_shape="SPH
     for n, colour in enumerate(PALETTE):
         belts.data.materials.append(build.material(f"QD Dirac Belt {n}", colour))
 
-    outer = bpy.data.objects.new("Dirac Outer Sphere", _uv_sphere(bpy.data.meshes.new("Dirac Outer Sphere"), 1.0))
+    outer = bpy.data.objects.new("Dirac Outer Sphere", geometry.uv_sphere(bpy.data.meshes.new("Dirac Outer Sphere"), 1.0))
     collection.objects.link(outer)
     outer.parent, outer.qd.role = rig, "DIRAC_OUTER"
     shell = build.material("QD Dirac Shell", (0.7, 0.8, 0.95, 0.12), roughness=0.2)
-    _see_through(shell)
+    build.see_through(shell)
     outer.data.materials.append(shell)
 
     if inner_object is None:
@@ -142,7 +119,7 @@ def add_rig(context, location=(0.0, 0.0, 0.0), count=8, r0=0.3, inner_shape="SPH
             half = 0.98 * r0 / math.sqrt(3)  # the cube's corners just inside the inner sphere
             geometry.box(mesh, (-half, -half, -half), (half, half, half))
         else:
-            _uv_sphere(mesh, 0.98 * r0, rings=16, segments=32)
+            geometry.uv_sphere(mesh, 0.98 * r0, rings=16, segments=32)
         inner_object = bpy.data.objects.new("Dirac Inner", mesh)
         collection.objects.link(inner_object)
         inner_object.data.materials.append(build.material("QD Dirac Inner", (0.92, 0.92, 0.88, 1.0)))
@@ -151,16 +128,6 @@ def add_rig(context, location=(0.0, 0.0, 0.0), count=8, r0=0.3, inner_shape="SPH
     inner_object.location = (0.0, 0.0, 0.0)
     refresh(rig, rebuild=True)
     return rig
-
-
-def _see_through(mat):
-    """Alpha blending in EEVEE and Cycles (Principled alpha), transparency in Workbench."""
-    principled = next(node for node in mat.node_tree.nodes if node.type == "BSDF_PRINCIPLED")
-    principled.inputs["Alpha"].default_value = mat.diffuse_color[3]
-    if hasattr(mat, "surface_render_method"):  # Blender 4.2 and newer
-        mat.surface_render_method = "BLENDED"
-    else:  # pragma: no cover - older EEVEE
-        mat.blend_method = "BLEND"
 
 
 def keyframe_sequence(rig, scene, mode, phases):

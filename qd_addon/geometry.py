@@ -78,3 +78,27 @@ def arrow(mesh, length, radius, head_length, head_radius, segments=16):
     mesh.from_pydata(vertices.tolist(), [], faces)
     mesh.update()
     return mesh
+
+
+def uv_sphere(mesh, radius, rings=24, segments=48):
+    """A UV sphere mesh of ``radius`` about the origin, smooth shaded."""
+    theta = np.linspace(0, np.pi, rings + 1)[1:-1]
+    phi = np.linspace(0, 2 * np.pi, segments, endpoint=False)
+    ring_points = np.stack([np.outer(np.sin(theta), np.cos(phi)), np.outer(np.sin(theta), np.sin(phi)),
+                            np.outer(np.cos(theta), np.ones(segments))], axis=-1).reshape(-1, 3)
+    vertices = np.vstack([ring_points, [[0, 0, 1], [0, 0, -1]]]) * radius
+    top, bottom = len(ring_points), len(ring_points) + 1
+    faces = []
+    for ring in range(rings - 2):
+        for n in range(segments):
+            m = (n + 1) % segments
+            a, b = ring * segments, (ring + 1) * segments
+            faces.append((a + n, b + n, b + m, a + m))
+    for n in range(segments):
+        m = (n + 1) % segments
+        faces.append((top, n, m))
+        faces.append((bottom, (rings - 2) * segments + m, (rings - 2) * segments + n))
+    mesh.from_pydata(vertices.tolist(), [], faces)
+    mesh.polygons.foreach_set("use_smooth", np.ones(len(faces), dtype=bool))
+    mesh.update()
+    return mesh

@@ -12,7 +12,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from . import animation, build, dirac_rig, driver
+from . import animation, build, dirac_rig, driver, geometry
 from .core import paths
 
 RADIUS = 0.5
@@ -60,12 +60,12 @@ def add_display(context, source, location):
     root.location, root.empty_display_size = location, 0.1
     root.qd.role, root.qd.paths_source = "PATHS", source
 
-    sphere = bpy.data.objects.new("Paths S2 Slice", dirac_rig._uv_sphere(bpy.data.meshes.new("Paths S2 Slice"),
+    sphere = bpy.data.objects.new("Paths S2 Slice", geometry.uv_sphere(bpy.data.meshes.new("Paths S2 Slice"),
                                                                          RADIUS))
     collection.objects.link(sphere)
     sphere.parent, sphere.qd.role = root, "PART"
     shell = build.material("QD Paths Sphere", (0.75, 0.8, 0.9, 0.15), roughness=0.3)
-    dirac_rig._see_through(shell)
+    build.see_through(shell)
     sphere.data.materials.append(shell)
 
     data = bpy.data.curves.new("Paths Curve", type="CURVE")
@@ -76,7 +76,7 @@ def add_display(context, source, location):
     collection.objects.link(curve)
     curve.parent, curve.qd.role = root, "PATHS_CURVE"
 
-    marker = bpy.data.objects.new("Paths Marker", dirac_rig._uv_sphere(bpy.data.meshes.new("Paths Marker"), 0.025,
+    marker = bpy.data.objects.new("Paths Marker", geometry.uv_sphere(bpy.data.meshes.new("Paths Marker"), 0.025,
                                                                        rings=8, segments=16))
     collection.objects.link(marker)
     marker.parent, marker.qd.role = root, "PATHS_MARKER"

@@ -101,13 +101,12 @@ def group_element(belt, tolerance=1e-5):
     The state is stored in single precision, hence the tolerance.
     """
     name = group_name(belt)
-    q = quat.exp(driver.belt_state(belt.qd.w))
+    group = binary_groups.binary_group(name)
     try:
-        index = binary_groups.element_index(binary_groups.binary_group(name), q, tol=tolerance)
+        index = binary_groups.element_index(group, quat.exp(driver.belt_state(belt.qd.w)), tol=tolerance)
     except ValueError:
         return None
-    element = binary_groups.binary_group(name)[index]
-    return index, binary_groups.shortest_word(name, element), element
+    return index, binary_groups.shortest_word(name, group[index]), group[index]
 
 
 def interactive_tick(belt, scene, demonstrator, axis, record):

@@ -9,7 +9,6 @@ driven (``qd.is_belt`` off, roles cleared), so a Blender that does have the add-
 the same baked frames.
 """
 
-import bpy
 import numpy as np
 
 from qd_addon import build, driver

@@ -53,8 +53,9 @@ def run(scene, belt, action, *arguments):
     return getattr(timeline, action)(belt, scene, *arguments)
 
 
-def hold_720(scene, belt, axis="k"):
-    return run(scene, belt, "animate", lambda demonstrator: demonstrator.hold(axis, 4 * math.pi))
+def holding_720(axis="k"):
+    """The action of holding ``axis`` until the tag has turned 720 degrees (section 5.1)."""
+    return lambda demonstrator: demonstrator.hold(axis, 4 * math.pi)
 
 
 def _fig1(scene):
@@ -93,7 +94,7 @@ def _program(text):
 
 def _hold_k(scene):
     belt = add(scene)
-    hold_720(scene, belt)
+    run(scene, belt, "animate", holding_720())
     return [belt]
 
 
@@ -102,7 +103,7 @@ def _default(scene):
     belt.qd.steps_per_frame = 2.0
     run(scene, belt, "run_program", "i j -k")
     scene.frame_set(scene.frame_current + LEAD_IN)
-    timeline.animate(belt, scene, lambda demonstrator: demonstrator.hold("k", 4 * math.pi))
+    timeline.animate(belt, scene, holding_720())
     return [belt]
 
 

@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import build, driver
+from qd_addon import build
 from qd_addon.core import belt as core_belt, quat
 from tests.addon.helpers import evaluated_vertices, expected_states, ribbon
 
