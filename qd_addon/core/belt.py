@@ -16,6 +16,7 @@ C = (1 - cos(s Theta))/Theta. It is exact for any sample count. The paper's qd u
 Euler sum of eq. 14 (section 5.1); ``method="euler"`` reproduces it.
 """
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -28,6 +29,7 @@ N0 = np.array([0.0, 1.0, 0.0])
 
 METHODS = ("exact", "euler")
 _SMALL_ANGLE = 1e-4
+_STRAIGHT = 1e-12  # Theta below this draws the straight belt (off by < length*Theta)
 
 
 def _check_positive_int(name, value, minimum=1):
@@ -169,23 +171,83 @@ def _check_out(out, shape):
     return out
 
 
-def _offset_vertices(w, s, method, length, offsets, out):
-    """x(s) + a b(s) + c n(s) for each (a, c) in ``offsets``, interleaved per sample, into out.
+class _OffsetSurface:
+    """x(s) + a b(s) + c n(s) for fixed offsets (a, c): float32 vertices interleaved per sample.
 
-    Rodrigues' rows (v, u x v, u (u.v)) of the spine's vector length*t0 and of each offset
-    a b0 + c n0, in plain floats: numpy's per-call cost would exceed the arithmetic.
+    The shape (samples, length, offsets, method) is fixed; ``vertices(w)`` is the per-frame
+    arithmetic. For the exact spine, with phi = s Theta and r = length/Theta, each vertex is
+    v + 2 sin^2(phi/2) (r (u x t0) - v + u (u.v)) + s length u (u.t0)
+    + sin(phi) (r (t0 - u (u.t0)) + u x v), for v = a b0 + c n0: the closed form of the module
+    docstring regrouped so that no two terms cancel (each is at most of the size of length).
+    So single-precision arithmetic (vectorised sine, one sgemm) is safe: every vertex is within
+    about 3e-7 (length + |v|) of the exact surface, which float32 vertices hold only to within
+    about 6e-8 of their size anyway. The Euler sum (section 5.1) keeps the double-precision path.
     """
-    u, theta = _axis_and_angle(w)
-    ux, uy, uz = (float(c) for c in u)
-    spine_rows = ((0.0, 0.0, length), (length * uy, -length * ux, 0.0), (length * uz * ux, length * uz * uy, length * uz * uz))
-    rows = [[], [], [], [], [], []]
-    for a, c in offsets:
-        along = ux * a + uy * c
-        offset_rows = ((a, c, 0.0), (-uz * c, uz * a, ux * c - uy * a), (ux * along, uy * along, uz * along))
-        for row, values in zip(rows, spine_rows + offset_rows):
-            row.extend(values)
-    np.matmul(_basis(theta, s, method).T, np.array(rows), out=out.reshape(s.size, -1), casting="same_kind")
-    return out
+
+    def __init__(self, samples, length, offsets, method):
+        self.s = sample_parameters(samples)
+        self.length = float(length)
+        self.offsets = tuple((float(a), float(c)) for a, c in offsets)
+        self.method = method
+        # Rows 1, s, sin^2(phi/2), sin(phi) of the exact form; the last two change with w.
+        self._basis = np.empty((4, samples), dtype=np.float32)
+        self._basis[0] = 1.0
+        self._basis[1] = self.s
+        self._s = self._basis[1].copy()
+        self._constant = [coordinate for a, c in self.offsets for coordinate in (a, c, 0.0)]
+
+    def vertices(self, w, out=None):
+        w = check_state(w)
+        out = _check_out(out, (len(self.offsets) * self.s.size, 3))
+        if self.method == "euler":
+            return self._euler_vertices(w, out)
+        half_angle = math.sqrt(float(w @ w))
+        straight = 2.0 * half_angle < _STRAIGHT
+        u = (0.0, 0.0, 1.0) if straight else (w / half_angle).tolist()
+        r = 0.0 if straight else self.length / (2.0 * half_angle)
+        half_sin, sin = self._basis[2], self._basis[3]
+        np.multiply(self._s, np.float32(half_angle), out=half_sin)
+        np.sin(half_sin, out=half_sin)
+        np.square(half_sin, out=half_sin)
+        np.multiply(self._s, np.float32(2.0 * half_angle), out=sin)
+        np.sin(sin, out=sin)
+        np.matmul(self._basis.T, self._exact_rows(u, r), out=out.reshape(self.s.size, -1))
+        return out
+
+    def _exact_rows(self, u, r):
+        """The weights of the rows 1, s, sin^2(phi/2), sin(phi), one column per coordinate."""
+        ux, uy, uz = u
+        length = self.length
+        along_s, half_sin_rows, sin_rows = [], [], []
+        for a, c in self.offsets:
+            along = ux * a + uy * c
+            along_s += (length * ux * uz, length * uy * uz, length * uz * uz)
+            half_sin_rows += (2.0 * (r * uy - a + along * ux), 2.0 * (-r * ux - c + along * uy), 2.0 * along * uz)
+            sin_rows += (-c * uz - r * ux * uz, a * uz - r * uy * uz, c * ux - a * uy + r * (1.0 - uz * uz))
+        return np.array((self._constant, along_s, half_sin_rows, sin_rows), dtype=np.float32)
+
+    def _euler_vertices(self, w, out):
+        """Rodrigues' rows (v, u x v, u (u.v)) of length*t0 and of each offset, against _basis."""
+        u, theta = _axis_and_angle(w)
+        ux, uy, uz = (float(c) for c in u)
+        length = self.length
+        spine_rows = ((0.0, 0.0, length), (length * uy, -length * ux, 0.0),
+                      (length * uz * ux, length * uz * uy, length * uz * uz))
+        rows = [[], [], [], [], [], []]
+        for a, c in self.offsets:
+            along = ux * a + uy * c
+            offset_rows = ((a, c, 0.0), (-uz * c, uz * a, ux * c - uy * a), (ux * along, uy * along, uz * along))
+            for row, values in zip(rows, spine_rows + offset_rows):
+                row.extend(values)
+        np.matmul(_basis(theta, self.s, "euler").T, np.array(rows), out=out.reshape(self.s.size, -1),
+                  casting="same_kind")
+        return out
+
+
+@lru_cache(maxsize=16)
+def _edges(samples, half_width, length, method):
+    _check_belt_arguments((0.0, 0.0, 0.0), samples, length, half_width, method)
+    return _OffsetSurface(samples, length, ((half_width, 0.0), (-half_width, 0.0)), method)
 
 
 def belt_vertices(w, samples=256, half_width=0.06, length=1.0, method="exact", out=None):
@@ -197,9 +259,7 @@ def belt_vertices(w, samples=256, half_width=0.06, length=1.0, method="exact", o
     ``out``, a C-contiguous float32 array of that shape, is filled and returned instead of
     a new array (for per-frame use).
     """
-    w, s, method = _check_belt_arguments(w, samples, length, half_width, method)
-    out = _check_out(out, (2 * s.size, 3))
-    return _offset_vertices(w, s, method, length, ((half_width, 0.0), (-half_width, 0.0)), out)
+    return _edges(samples, half_width, length, method).vertices(w, out)
 
 
 class Ribbon:
@@ -212,16 +272,15 @@ class Ribbon:
     """
 
     def __init__(self, samples=256, half_width=0.06, thickness=0.006, length=1.0, method="exact"):
-        _, self.s, self.method = _check_belt_arguments((0.0, 0.0, 0.0), samples, length, half_width, method)
+        _, s, method = _check_belt_arguments((0.0, 0.0, 0.0), samples, length, half_width, method)
         _check_positive("thickness", thickness)
-        self.length = length
         h = 0.5 * thickness
-        self.corners = ((half_width, h), (-half_width, h), (half_width, -h), (-half_width, -h))
+        corners = ((half_width, h), (-half_width, h), (half_width, -h), (-half_width, -h))
+        self._surface = _OffsetSurface(s.size, length, corners, method)
 
     def vertices(self, w, out=None):
         """The ribbon of state w, float32, shape (4*samples, 3)."""
-        out = _check_out(out, (4 * self.s.size, 3))
-        return _offset_vertices(check_state(w), self.s, self.method, self.length, self.corners, out)
+        return self._surface.vertices(w, out)
 
 
 def ribbon_vertices(w, samples=256, half_width=0.06, thickness=0.006, length=1.0, method="exact", out=None):
