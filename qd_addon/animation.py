@@ -18,10 +18,15 @@ def fcurve_collection(obj):
     if action is None:
         return ()
     if hasattr(animation, "action_slot"):  # slotted actions, Blender 4.4 and newer
-        from bpy_extras.anim_utils import action_get_channelbag_for_slot
-
-        channelbag = action_get_channelbag_for_slot(action, animation.action_slot)
-        return channelbag.fcurves if channelbag else ()
+        slot = animation.action_slot
+        if slot is None:
+            return ()
+        for layer in action.layers:  # as bpy_extras.anim_utils.action_get_channelbag_for_slot
+            for strip in layer.strips:
+                channelbag = strip.channelbag(slot)
+                if channelbag is not None:
+                    return channelbag.fcurves
+        return ()
     return action.fcurves
 
 
@@ -36,11 +41,11 @@ def geodesic_at(obj, frame):
 
     Where only q is keyed (by hand), the belt is the shortest one to q: w = log q.
     """
-    w = tuple(obj.qd.w)
     curves = fcurve_collection(obj)
     if not curves:
-        return w
+        return tuple(obj.qd.w)
     found = [curves.find("qd.w", index=index) for index in range(3)]
+    w = tuple(obj.qd.w)
     if not any(found):
         keyed_q = [curves.find("qd.q", index=index) for index in range(4)]
         if any(keyed_q):

@@ -141,10 +141,10 @@ def on_frame_change(scene, depsgraph=None):
         if w is not None:
             states.append((belt, w))
     for rig in objects["DIRAC_RIG"]:
-        _guarded(rig, dirac_rig.refresh, rig, frame)
+        _guarded(rig, dirac_rig.refresh, rig, frame, meshes_of_children=True)
     for display in objects["PATHS"]:
         if display.qd.paths_source is not None:
-            _guarded(display, paths_display.refresh, display, frame)
+            _guarded(display, paths_display.refresh, display, frame, meshes_of_children=True)
     if scene.name in _rendering:
         write_stamp(scene, states)
 
@@ -152,10 +152,12 @@ def on_frame_change(scene, depsgraph=None):
 _reported = set()
 
 
-def _guarded(obj, update, *arguments):
-    """Run one object's per-frame update. An object in Edit Mode is left alone (its mesh is
-    the edit copy); an error in one object is reported once and does not stop the others."""
-    if obj.mode == "EDIT" or any(child.mode == "EDIT" for child in obj.children):
+def _guarded(obj, update, *arguments, meshes_of_children=False):
+    """Run one object's per-frame update. An object whose mesh it writes is left alone while
+    in Edit Mode (its mesh is the edit copy): the object's own, and its children's if
+    ``meshes_of_children``. An error in one object is reported once and does not stop the others.
+    """
+    if obj.mode == "EDIT" or (meshes_of_children and any(child.mode == "EDIT" for child in obj.children)):
         return None
     try:
         return update(*arguments)
