@@ -106,9 +106,7 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
     settings = belt.qd
     rho, half = settings.half_width, 0.5 * settings.thickness
 
-    tag = _link(collection, "QD Tag", None, belt, "TAG")
-    tag.empty_display_size = 0.05
-    belt.qd.tag = tag
+    belt.qd.tag = _link(collection, "QD Tag", bpy.data.meshes.new("QD Tag"), belt, "TAG")
     build_tag(belt)
 
     clamp = geometry.box(bpy.data.meshes.new("QD Fixed End"), (-1.5 * rho, -4 * half, -0.08), (1.5 * rho, 4 * half, 0.0))
@@ -124,32 +122,41 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
 
 
 def build_tag(belt):
-    """(Re)build what the tag carries: the labelled plate of figure 1, or a regular solid."""
+    """(Re)build the tag's mesh: the labelled plate of figure 1, or a regular solid.
+
+    The plate (or solid) and its labels are one mesh, the tag object itself, so that the
+    tag costs one object a frame. Each label's vertices form a vertex group named after it.
+    """
     tag = tag_of(belt)
-    if tag is None:
+    if tag is None or tag.type != "MESH":
         return
     collection = tag.users_collection[0]
-    for part in [child for child in tag.children if child.qd.role == "PART"]:  # not the user's own
-        data, kind = part.data, part.type
-        bpy.data.objects.remove(part)
-        if data is not None and data.users == 0:
-            (bpy.data.curves if kind == "FONT" else bpy.data.meshes).remove(data)
     if belt.qd.tag_shape == "TAG":
-        _labelled_plate(collection, tag, belt.qd)
+        parts, labels = _labelled_plate(collection, tag, belt.qd)
     else:
-        _labelled_solid(collection, tag, belt.qd.tag_shape.lower(), radius=2.2 * belt.qd.half_width)
+        parts, labels = _labelled_solid(collection, tag, belt.qd.tag_shape.lower(), radius=2.2 * belt.qd.half_width)
+    old = tag.data
+    tag.data, pieces = merged_mesh(parts, f"QD Tag {belt.qd.tag_shape.title()}")
+    if old.users == 0:
+        bpy.data.meshes.remove(old)
+    tag.vertex_groups.clear()
+    for label, vertices in zip(labels, pieces[-len(labels):]):
+        tag.vertex_groups.new(name=label).add(list(vertices), 1.0, "REPLACE")
 
 
 def _labelled_plate(collection, tag, settings):
+    """The plate and its four labels as separate objects (to be merged), and the labels' names."""
     rho, half = settings.half_width, 0.5 * settings.thickness
     plate_half_width, plate_length = 1.8 * rho, 3.0 * rho
     plate = _link(collection, "QD Tag Plate", geometry.box(bpy.data.meshes.new("QD Tag Plate"),
                   (-plate_half_width, -half, 0.0), (plate_half_width, half, plate_length)), tag, "PART")
     plate.data.materials.append(material("QD Tag", (0.92, 0.92, 0.88, 1.0)))
+    parts = [plate]
     for label, right, up, side, position in TAG_LABELS:
         location_on_tag = (position * 0.55 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)
-        text(collection, f"QD Tag {label}", label, tag, _frame(right, up, location_on_tag),
-             size=1.9 * rho, colour=(0.05, 0.05, 0.05, 1.0))
+        parts.append(text(collection, f"QD Tag {label}", label, tag, _frame(right, up, location_on_tag),
+                          size=1.9 * rho, colour=(0.05, 0.05, 0.05, 1.0)))
+    return parts, [label for label, *_ in TAG_LABELS]
 
 
 SOLID_COLOURS = ((0.93, 0.93, 0.9, 1.0), (0.95, 0.75, 0.3, 1.0), (0.45, 0.7, 0.95, 1.0), (0.85, 0.45, 0.45, 1.0))
@@ -157,7 +164,8 @@ SOLID_COLOURS = ((0.93, 0.93, 0.9, 1.0), (0.95, 0.75, 0.3, 1.0), (0.45, 0.7, 0.9
 
 def _labelled_solid(collection, tag, name, radius):
     """A regular solid on the tag (section 5.2), its faces numbered, centred one radius beyond
-    the belt's end, in the orientation its binary group's generators are given in."""
+    the belt's end, in the orientation its binary group's generators are given in: the solid
+    and its numbers as separate objects (to be merged), and the numbers."""
     from .core.binary_groups import solid
 
     shape = solid(name)
@@ -168,7 +176,7 @@ def _labelled_solid(collection, tag, name, radius):
         mesh.materials.append(material("QD Solid " + " ".join(f"{c:.2f}" for c in colour[:3]), colour, roughness=0.5))
     mesh.polygons.foreach_set("material_index", [n % len(SOLID_COLOURS) for n in range(len(shape.faces))])
     mesh.update()
-    _link(collection, f"QD {name.title()}", mesh, tag, "PART", Matrix.Translation(centre))
+    parts = [_link(collection, f"QD {name.title()}", mesh, tag, "PART", Matrix.Translation(centre))]
     label_size = 1.6 * radius / math.sqrt(len(shape.faces))
     for number, face in enumerate(shape.faces, start=1):
         corners = [Vector(shape.vertices[index]) * radius for index in face]
@@ -176,9 +184,10 @@ def _labelled_solid(collection, tag, name, radius):
         normal = middle.normalized()
         up = (corners[0] - middle) - (corners[0] - middle).project(normal)
         right = up.cross(normal).normalized()
-        text(collection, f"QD Face {number}", str(number), tag,
-             _frame(right, up.normalized(), centre + middle + 0.002 * normal), size=label_size,
-             colour=(0.05, 0.05, 0.05, 1.0))
+        parts.append(text(collection, f"QD Face {number}", str(number), tag,
+                          _frame(right, up.normalized(), centre + middle + 0.002 * normal), size=label_size,
+                          colour=(0.05, 0.05, 0.05, 1.0)))
+    return parts, [str(number) for number in range(1, len(shape.faces) + 1)]
 
 
 def _add_axes(collection, root, origin, length):
@@ -204,17 +213,29 @@ def _add_axes(collection, root, origin, length):
 
 def merge(collection, parent, parts, name, role):
     """Join ``parts`` (children of ``parent``; meshes or texts) into one mesh object."""
+    mesh, _ = merged_mesh(parts, name)
+    return _link(collection, name, mesh, parent, role)
+
+
+def merged_mesh(parts, name):
+    """Join ``parts`` (meshes or texts, each placed by its matrix_basis) into a new mesh, and
+    remove them. Returns the mesh and each part's vertex indices in it (ranges, in order).
+    Materials shared by parts get one slot."""
     import bmesh
 
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    joined, materials = bmesh.new(), []
+    joined, materials, pieces = bmesh.new(), [], []
     for part in parts:
         piece = bpy.data.meshes.new_from_object(part.evaluated_get(depsgraph))
         piece.transform(part.matrix_basis)
-        offset = len(materials)
-        materials.extend(piece.materials)
-        piece.polygons.foreach_set("material_index", [p.material_index + offset for p in piece.polygons])
+        for mat in piece.materials:
+            if mat not in materials:
+                materials.append(mat)
+        slots = [materials.index(mat) for mat in piece.materials] or [0]
+        piece.polygons.foreach_set("material_index", [slots[p.material_index] for p in piece.polygons])
+        start = len(joined.verts)
         joined.from_mesh(piece)
+        pieces.append(range(start, len(joined.verts)))
         bpy.data.meshes.remove(piece)
     mesh = bpy.data.meshes.new(name)
     joined.to_mesh(mesh)
@@ -226,7 +247,7 @@ def merge(collection, parent, parts, name, role):
         bpy.data.objects.remove(part)
         if data is not None and data.users == 0:
             (bpy.data.curves if kind == "FONT" else bpy.data.meshes).remove(data)
-    return _link(collection, name, mesh, parent, role)
+    return mesh, pieces
 
 
 def tag_of(belt):

@@ -15,7 +15,7 @@ ROLES = (
     ("BELT", "Belt", "The belt; it carries the demonstrator's state"),
     ("TAG", "Tag", "The tag at the free end of the belt"),
     ("AXIS", "Axis", "An axis arrow or its label"),
-    ("PART", "Part", "Another part: the tag's plate and labels, the fixed end"),
+    ("PART", "Part", "Another part: the fixed end, the sphere of the quaternion paths"),
     ("DIRAC_RIG", "Dirac Rig", "A Dirac belts rig: it carries the deformation's s and t"),
     ("DIRAC_BELTS", "Dirac Belts", "The belts of a Dirac belts rig"),
     ("DIRAC_INNER", "Dirac Inner", "The inner object of a Dirac belts rig: it turns with the inner sphere"),

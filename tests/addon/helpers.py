@@ -25,3 +25,25 @@ def evaluated_vertices(obj):
 def ribbon(settings, w):
     return core_belt.ribbon_vertices(w, settings.samples, settings.half_width, settings.thickness,
                                      settings.length, settings.spine_method)
+
+
+def label_vertices(tag, label):
+    """The world positions of the tag's label ``label``: the vertices of its vertex group."""
+    group = tag.vertex_groups[label].index
+    mesh = tag.data
+    indices = [v.index for v in mesh.vertices if any(g.group == group for g in v.groups)]
+    return np.array([tuple(tag.matrix_world @ mesh.vertices[i].co) for i in indices])
+
+
+def glyph(body, size):
+    """A centred text's mesh as Blender tessellates it, in the text's own frame (z = 0)."""
+    curve = bpy.data.curves.new("glyph", type="FONT")
+    curve.body, curve.size, curve.align_x, curve.align_y = body, size, "CENTER", "CENTER"
+    obj = bpy.data.objects.new("glyph", curve)
+    bpy.context.scene.collection.objects.link(obj)
+    mesh = bpy.data.meshes.new_from_object(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()))
+    vertices = np.array([tuple(v.co) for v in mesh.vertices])
+    bpy.data.objects.remove(obj)
+    bpy.data.curves.remove(curve)
+    bpy.data.meshes.remove(mesh)
+    return vertices

@@ -11,7 +11,7 @@ import pytest
 
 from qd_addon import build
 from qd_addon.core import belt as core_belt, quat
-from tests.addon.helpers import evaluated_vertices, expected_states, ribbon
+from tests.addon.helpers import evaluated_vertices, expected_states, glyph, label_vertices, ribbon
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -24,9 +24,10 @@ def test_add_builds_the_demonstrator_in_the_1_state(belt):
     assert [m.name for m in belt.data.materials] == ["QD Belt Front", "QD Belt Back", "QD Belt Edge"]
     assert belt.data.materials[0].diffuse_color[:] != belt.data.materials[1].diffuse_color[:]
     np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [0, 0, 0]), atol=1e-6)
-    labels = sorted(o.data.body for o in bpy.data.objects if o.parent and o.parent.qd.role == "TAG" and o.type == "FONT")
-    assert build.tag_of(belt).parent == belt
-    assert labels == ["1", "i", "j", "k"]
+    tag = build.tag_of(belt)
+    assert tag.parent == belt and tag.type == "MESH" and not tag.children  # plate and labels: one object
+    assert sorted(group.name for group in tag.vertex_groups) == ["1", "i", "j", "k"]
+    assert [m.name for m in tag.data.materials] == ["QD Tag", "QD Text 0.05 0.05 0.05"]
     axes = [o for o in root.children if o.qd.role == "AXIS"]
     assert len(axes) == 1 and [m.name for m in axes[0].data.materials][::2] == ["QD Axis i", "QD Axis j", "QD Axis k"]
     colours = {tuple(round(c, 2) for c in m.diffuse_color) for m in axes[0].data.materials}
@@ -70,11 +71,17 @@ def test_the_label_of_each_state_reads_upright(belt, program, label):
     if program:
         bpy.ops.qd.run_program(program=program)
     tag = build.tag_of(belt)
-    text = next(o for o in tag.children if o.type == "FONT" and o.data.body == label)
-    matrix = paper_matrix(text)
-    np.testing.assert_allclose(matrix[:3, 0], [1, 0, 0], atol=1e-5)  # reads left to right along i
-    np.testing.assert_allclose(matrix[:3, 1], [0, 0, -1], atol=1e-5)  # its top away from the viewer
-    np.testing.assert_allclose(matrix[:3, 2], [0, 1, 0], atol=1e-5)  # facing up
+    to_paper = paper_matrix(tag) @ np.linalg.inv(np.array(tag.matrix_world))
+    placed = label_vertices(tag, label) @ to_paper[:3, :3].T
+    letter = glyph(label, size=1.9 * belt.qd.half_width)
+    # Reads left to right along i, its top away from the viewer (-k): the letter as Blender
+    # draws it, its x turned onto i and its y onto -k, so that it faces up (+j).
+    upright = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]]).T
+    np.testing.assert_allclose(placed - placed.mean(axis=0), (letter - letter.mean(axis=0)) @ upright.T, atol=1e-5)
+    group = tag.vertex_groups[label].index
+    normals = [tuple(p.normal) for p in tag.data.polygons
+               if all(group in [g.group for g in tag.data.vertices[v].groups] for v in p.vertices)]
+    np.testing.assert_allclose(np.array(normals) @ paper_matrix(tag)[:3, :3].T, [[0, 1, 0]] * len(normals), atol=1e-5)
 
 
 def note_of_a_render(scene, tmp_path):

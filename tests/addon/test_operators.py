@@ -178,11 +178,13 @@ def test_interactive_ticks_step_reset_and_record(belt):
 def test_a_solid_tag_with_numbered_faces(belt, shape, faces):
     belt.qd.tag_shape = shape
     tag = next(child for child in belt.children if child.qd.role == "TAG")
-    meshes = [part for part in tag.children if part.type == "MESH"]
-    labels = sorted(int(part.data.body) for part in tag.children if part.type == "FONT")
-    assert len(meshes) == 1 and len(meshes[0].data.polygons) == faces and labels == list(range(1, faces + 1))
+    solid_slots = {n for n, m in enumerate(tag.data.materials) if m.name.startswith("QD Solid")}
+    assert sum(p.material_index in solid_slots for p in tag.data.polygons) == faces
+    assert sorted(int(group.name) for group in tag.vertex_groups) == list(range(1, faces + 1))
     belt.qd.tag_shape = "TAG"
-    assert sorted(part.data.body for part in tag.children if part.type == "FONT") == ["1", "i", "j", "k"]
+    assert sorted(group.name for group in tag.vertex_groups) == ["1", "i", "j", "k"]
+    assert not any(m.name.startswith("QD Solid") for m in tag.data.materials)
+    assert not [mesh for mesh in bpy.data.meshes if mesh.users == 0]  # the solid's mesh is gone
 
 
 def test_generators_land_on_group_elements_and_the_belt_needs_twice_the_turns(belt):
