@@ -21,7 +21,11 @@ def fcurve_collection(obj):
         slot = animation.action_slot
         if slot is None:
             return ()
-        for layer in action.layers:  # as bpy_extras.anim_utils.action_get_channelbag_for_slot
+        layers = action.layers
+        if len(layers) == 1 and len(layers[0].strips) == 1:  # every action Blender 4.4 to 5.x makes
+            channelbag = layers[0].strips[0].channelbag(slot)
+            return channelbag.fcurves if channelbag is not None else ()
+        for layer in layers:  # as bpy_extras.anim_utils.action_get_channelbag_for_slot
             for strip in layer.strips:
                 channelbag = strip.channelbag(slot)
                 if channelbag is not None:
@@ -42,10 +46,12 @@ def geodesic_at(obj, frame):
     Where only q is keyed (by hand), the belt is the shortest one to q: w = log q.
     """
     curves = fcurve_collection(obj)
-    if not curves:
-        return tuple(obj.qd.w)
-    found = [curves.find("qd.w", index=index) for index in range(3)]
+    found = [curves.find("qd.w", index=index) for index in range(3)] if curves else []
+    if found and all(found) and not any(curve.mute for curve in found):  # the usual case, every frame
+        return tuple(curve.evaluate(frame) for curve in found)
     w = tuple(obj.qd.w)
+    if not curves:
+        return w
     if not any(found):
         keyed_q = [curves.find("qd.q", index=index) for index in range(4)]
         if any(keyed_q):

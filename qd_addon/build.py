@@ -79,23 +79,25 @@ def _frame(right, up, location):
     return matrix
 
 
-def text(collection, name, body, parent, matrix, size, colour, role="PART"):
-    """A centred label: a text object with its own dark material."""
+def text(collection, name, body, parent, matrix, size, mat, role="PART"):
+    """A centred label: a text object in the material ``mat``."""
     curve = bpy.data.curves.new(name, type="FONT")
     curve.body = body
     curve.size = size
     curve.align_x = "CENTER"
     curve.align_y = "CENTER"
-    curve.materials.append(material("QD Text " + " ".join(f"{c:.2f}" for c in colour[:3]), colour, roughness=0.6))
+    curve.materials.append(mat)
     return _link(collection, name, curve, parent, role, matrix)
+
+
+def dark_text():
+    return material("QD Text", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
 
 
 def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
     """Create a demonstrator in the 1 state at ``location``; returns its belt object."""
     collection = context.collection
-    root = _link(collection, "Quaternion Demonstrator", None, None, "ROOT")
-    root.empty_display_type = "PLAIN_AXES"
-    root.empty_display_size = 0.15
+    root = _link(collection, "Quaternion Demonstrator", bpy.data.meshes.new("QD Stand"), None, "ROOT")
     root.location = location
     root.rotation_euler = (math.pi / 2, 0.0, 0.0)
 
@@ -103,17 +105,9 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
     belt.qd.is_belt = True
     for name, colour in BELT_COLOURS.items():
         belt.data.materials.append(material(name, colour))
-    settings = belt.qd
-    rho, half = settings.half_width, 0.5 * settings.thickness
-
     belt.qd.tag = _link(collection, "QD Tag", bpy.data.meshes.new("QD Tag"), belt, "TAG")
     build_tag(belt)
-
-    clamp = geometry.box(bpy.data.meshes.new("QD Fixed End"), (-1.5 * rho, -4 * half, -0.08), (1.5 * rho, 4 * half, 0.0))
-    _link(collection, "QD Fixed End", clamp, root, "PART").data.materials.append(
-        material("QD Fixed End", (0.2, 0.2, 0.22, 1.0)))
-
-    _add_axes(collection, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
+    build_stand(belt)
 
     from . import driver
 
@@ -135,13 +129,39 @@ def build_tag(belt):
         parts, labels = _labelled_plate(collection, tag, belt.qd)
     else:
         parts, labels = _labelled_solid(collection, tag, belt.qd.tag_shape.lower(), radius=2.2 * belt.qd.half_width)
-    old = tag.data
-    tag.data, pieces = merged_mesh(parts, f"QD Tag {belt.qd.tag_shape.title()}")
-    if old.users == 0:
-        bpy.data.meshes.remove(old)
+    pieces = _replace_mesh(tag, parts, f"QD Tag {belt.qd.tag_shape.title()}")
     tag.vertex_groups.clear()
     for label, vertices in zip(labels, pieces[-len(labels):]):
         tag.vertex_groups.new(name=label).add(list(vertices), 1.0, "REPLACE")
+
+
+def build_stand(belt):
+    """(Re)build the root's mesh, the stand: the clamp at the fixed end and, if the belt's
+    ``show_axes`` is on, the i, j, k axes with their labels in the colours of figure 2.
+
+    One object: every object costs Blender a few microseconds a frame, moving or not.
+    """
+    root = belt.parent
+    if root is None or root.qd.role != "ROOT" or root.type != "MESH":
+        return
+    collection = root.users_collection[0]
+    rho, half = belt.qd.half_width, 0.5 * belt.qd.thickness
+    clamp = _link(collection, "QD Fixed End", geometry.box(bpy.data.meshes.new("QD Fixed End"),
+                  (-1.5 * rho, -4 * half, -0.08), (1.5 * rho, 4 * half, 0.0)), root, "PART")
+    clamp.data.materials.append(material("QD Fixed End", (0.2, 0.2, 0.22, 1.0)))
+    parts = [clamp]
+    if belt.qd.show_axes:
+        parts += _axes(collection, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
+    _replace_mesh(root, parts, "QD Stand")
+
+
+def _replace_mesh(obj, parts, name):
+    """Give ``obj`` the merged mesh of ``parts`` (see ``merged_mesh``); its old mesh goes if unused."""
+    old = obj.data
+    obj.data, pieces = merged_mesh(parts, name)
+    if old.users == 0:
+        bpy.data.meshes.remove(old)
+    return pieces
 
 
 def _labelled_plate(collection, tag, settings):
@@ -155,7 +175,7 @@ def _labelled_plate(collection, tag, settings):
     for label, right, up, side, position in TAG_LABELS:
         location_on_tag = (position * 0.55 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)
         parts.append(text(collection, f"QD Tag {label}", label, tag, _frame(right, up, location_on_tag),
-                          size=1.9 * rho, colour=(0.05, 0.05, 0.05, 1.0)))
+                          size=1.9 * rho, mat=dark_text()))
     return parts, [label for label, *_ in TAG_LABELS]
 
 
@@ -186,29 +206,25 @@ def _labelled_solid(collection, tag, name, radius):
         right = up.cross(normal).normalized()
         parts.append(text(collection, f"QD Face {number}", str(number), tag,
                           _frame(right, up.normalized(), centre + middle + 0.002 * normal), size=label_size,
-                          colour=(0.05, 0.05, 0.05, 1.0)))
+                          mat=dark_text()))
     return parts, [str(number) for number in range(1, len(shape.faces) + 1)]
 
 
-def _add_axes(collection, root, origin, length):
-    """The i, j, k axes with labels, in the colours of figure 2, as one mesh object.
-
-    One object rather than six: every object costs Blender a few microseconds a frame, moving
-    or not, and the axes never move.
-    """
+def _axes(collection, root, origin, length):
+    """The i, j, k arrows and their labels, each label in its arrow's material (to be merged)."""
     directions = {"i": Vector((1, 0, 0)), "j": Vector((0, 1, 0)), "k": Vector((0, 0, 1))}
     parts = []
     for name, direction in directions.items():
         shape = geometry.arrow(bpy.data.meshes.new(f"QD Axis {name}"), length, 0.006, 0.05, 0.016)
         rotation = Vector((0, 0, 1)).rotation_difference(direction).to_matrix().to_4x4()
         rotation.translation = origin
-        arrow_obj = _link(collection, f"QD Axis {name}", shape, root, "AXIS", rotation)
-        arrow_obj.data.materials.append(material(f"QD Axis {name}", AXIS_COLOURS[name]))
+        colour = material(f"QD Axis {name}", AXIS_COLOURS[name])
+        arrow_obj = _link(collection, f"QD Axis {name}", shape, root, "PART", rotation)
+        arrow_obj.data.materials.append(colour)
         parts.append(arrow_obj)
         parts.append(text(collection, f"QD Axis Label {name}", name, root,
-                          _frame((1, 0, 0), (0, 1, 0), origin + direction * (length + 0.05)),
-                          size=0.07, colour=AXIS_COLOURS[name], role="AXIS"))
-    return merge(collection, root, parts, "QD Axes", "AXIS")
+                          _frame((1, 0, 0), (0, 1, 0), origin + direction * (length + 0.05)), size=0.07, mat=colour))
+    return parts
 
 
 def merge(collection, parent, parts, name, role):

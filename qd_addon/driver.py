@@ -54,15 +54,16 @@ def refresh(belt, frame=None, rebuild=False):
     """Bring a belt and its tag to the state at ``frame`` (default: the properties); the state."""
     settings = belt.qd
     mesh = belt.data
-    if rebuild or len(mesh.vertices) != 4 * settings.samples:
-        geometry.build_belt_topology(mesh, settings.samples)
+    ribbon = ribbon_of(settings)
+    if rebuild or len(mesh.vertices) != 4 * ribbon.samples:
+        geometry.build_belt_topology(mesh, ribbon.samples)
     w = belt_state(settings.w if frame is None else animation.geodesic_at(belt, frame))
-    vertices = ribbon_of(settings).vertices(w)
+    vertices = ribbon.vertices(w)
     geometry.write_positions(mesh, vertices)
     tag = build.tag_of(belt)
-    if tag is not None:
-        free_end = 0.5 * (vertices[-4] + vertices[-1])  # the corners' centre is the spine's end, x(1)
-        tag.matrix_basis = Matrix.LocRotScale(free_end.tolist(), Quaternion(quat.exp_of_floats(w)), None)
+    if tag is not None:  # at the spine's end x(1), the centre of the last corners
+        free_end = [0.5 * (a + b) for a, b in zip(vertices[-4].tolist(), vertices[-1].tolist())]
+        tag.matrix_basis = Matrix.LocRotScale(free_end, Quaternion(quat.exp_of_floats(w)), None)
     return w
 
 
@@ -131,8 +132,6 @@ def belts(scene):
 
 @persistent
 def on_frame_change(scene, depsgraph=None):
-    from . import dirac_rig, paths_display
-
     frame = scene.frame_current + scene.frame_subframe
     objects = driven(scene)
     states = []
@@ -140,13 +139,20 @@ def on_frame_change(scene, depsgraph=None):
         w = _guarded(belt, refresh, belt, frame)
         if w is not None:
             states.append((belt, w))
+    if objects["DIRAC_RIG"] or objects["PATHS"]:
+        _refresh_rigs_and_paths(objects, frame)
+    if _rendering and scene.name in _rendering:
+        write_stamp(scene, states)
+
+
+def _refresh_rigs_and_paths(objects, frame):
+    from . import dirac_rig, paths_display
+
     for rig in objects["DIRAC_RIG"]:
         _guarded(rig, dirac_rig.refresh, rig, frame, meshes_of_children=True)
     for display in objects["PATHS"]:
         if display.qd.paths_source is not None:
             _guarded(display, paths_display.refresh, display, frame, meshes_of_children=True)
-    if scene.name in _rendering:
-        write_stamp(scene, states)
 
 
 _reported = set()

@@ -83,6 +83,6 @@ def add_display(context, source, location):
     marker.data.materials.append(build.material("QD Paths Marker", (0.1, 0.1, 0.1, 1.0)))
     for pole, height in (("1", RADIUS + 0.06), ("-1", -RADIUS - 0.1)):
         build.text(collection, f"Paths {pole}", pole, root, Matrix.Translation((0.0, 0.0, height)), 0.07,
-                   (0.1, 0.1, 0.1, 1.0))
+                   build.dark_text())
     refresh(root)
     return root

@@ -11,11 +11,10 @@ from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorPro
 
 ROLES = (
     ("NONE", "None", "Not part of a quaternion demonstrator"),
-    ("ROOT", "Root", "The demonstrator's root: move, rotate or scale it to place the demonstrator"),
+    ("ROOT", "Root", "The demonstrator's root, its stand (the fixed end and the axes): move, rotate or scale it to place the demonstrator"),
     ("BELT", "Belt", "The belt; it carries the demonstrator's state"),
     ("TAG", "Tag", "The tag at the free end of the belt"),
-    ("AXIS", "Axis", "An axis arrow or its label"),
-    ("PART", "Part", "Another part: the fixed end, the sphere of the quaternion paths"),
+    ("PART", "Part", "Another part: the sphere of the quaternion paths and its labels"),
     ("DIRAC_RIG", "Dirac Rig", "A Dirac belts rig: it carries the deformation's s and t"),
     ("DIRAC_BELTS", "Dirac Belts", "The belts of a Dirac belts rig"),
     ("DIRAC_INNER", "Dirac Inner", "The inner object of a Dirac belts rig: it turns with the inner sphere"),
@@ -48,6 +47,7 @@ def _tag_edited(settings, context):
     from . import build, driver
 
     build.build_tag(settings.id_data)
+    build.build_stand(settings.id_data)
     driver.refresh(settings.id_data)
 
 
@@ -104,6 +104,8 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
                ("OCTAHEDRON", "Octahedron", "The binary octahedral group, 48 elements"),
                ("DODECAHEDRON", "Dodecahedron", "The binary icosahedral group, 120 elements"),
                ("ICOSAHEDRON", "Icosahedron", "The binary icosahedral group, 120 elements")))
+    show_axes: BoolProperty(name="Show Axes", default=True, update=_tag_edited,
+                            description="Show the i, j, k axes beside the fixed end (part of the root's mesh)")
     show_readout: BoolProperty(name="Show Quaternion", default=True, update=_look_edited,
                                description="Show the current quaternion as text in the viewport (beside the "
                                            "demonstrator) and in renders (the render stamp's note)")

@@ -135,9 +135,8 @@ def build_scene(args):
     bpy.context.view_layer.update()
     scene.render.use_stamp = False  # the movies show the readout in the scene instead
     if not args.axes:
-        for obj in scene.objects:
-            if obj.qd.role == "AXIS":
-                obj.hide_render = obj.hide_viewport = True
+        for belt in belts:
+            belt.qd.show_axes = False
     text_material = material("QD Readout", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
     for belt in belts:
         if len(belts) == 1:

@@ -42,6 +42,20 @@ def _check_positive(name, value):
         raise ValueError(f"{name} must be a positive number, got {value!r}")
 
 
+def _state_floats(w):
+    """A belt state as plain floats x, y, z and |w|, checked as ``check_state`` checks it
+    (which raises, naming the value) without numpy's per-call cost in the usual case."""
+    try:
+        x, y, z = (float(c) for c in w)
+    except (TypeError, ValueError):
+        x = y = z = math.nan
+    half_angle = math.sqrt(x * x + y * y + z * z)
+    if not half_angle <= np.pi * (1 + 1e-12):
+        x, y, z = check_state(w).tolist()
+        half_angle = math.sqrt(x * x + y * y + z * z)
+    return x, y, z, half_angle
+
+
 def check_state(w):
     """w as a float (3,) array; ValueError for NaN or a geodesic longer than pi."""
     w = np.asarray(w, dtype=float)
@@ -197,13 +211,12 @@ class _OffsetSurface:
         self._constant = [coordinate for a, c in self.offsets for coordinate in (a, c, 0.0)]
 
     def vertices(self, w, out=None):
-        w = check_state(w)
         out = _check_out(out, (len(self.offsets) * self.s.size, 3))
         if self.method == "euler":
-            return self._euler_vertices(w, out)
-        half_angle = math.sqrt(float(w @ w))
+            return self._euler_vertices(check_state(w), out)
+        x, y, z, half_angle = _state_floats(w)
         straight = 2.0 * half_angle < _STRAIGHT
-        u = (0.0, 0.0, 1.0) if straight else (w / half_angle).tolist()
+        u = (0.0, 0.0, 1.0) if straight else (x / half_angle, y / half_angle, z / half_angle)
         r = 0.0 if straight else self.length / (2.0 * half_angle)
         half_sin, sin = self._basis[2], self._basis[3]
         np.multiply(self._s, np.float32(half_angle), out=half_sin)
@@ -277,6 +290,10 @@ class Ribbon:
         h = 0.5 * thickness
         corners = ((half_width, h), (-half_width, h), (half_width, -h), (-half_width, -h))
         self._surface = _OffsetSurface(s.size, length, corners, method)
+
+    @property
+    def samples(self):
+        return self._surface.s.size
 
     def vertices(self, w, out=None):
         """The ribbon of state w, float32, shape (4*samples, 3)."""

@@ -35,9 +35,7 @@ def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=Tru
     with bpy.context.temp_override(scene=scene, collection=scene.collection):
         belt = build.add_demonstrator(bpy.context, location=paper_to_world(offset))
     if not axes:
-        for part in belt.parent.children:
-            if part.qd.role == "AXIS":
-                part.hide_render = part.hide_viewport = True
+        belt.qd.show_axes = False
     if colours is not None:
         front, back = colours
         belt.data.materials[0] = build.material(f"QD Belt Front {front}", front)

@@ -27,12 +27,29 @@ def test_add_builds_the_demonstrator_in_the_1_state(belt):
     tag = build.tag_of(belt)
     assert tag.parent == belt and tag.type == "MESH" and not tag.children  # plate and labels: one object
     assert sorted(group.name for group in tag.vertex_groups) == ["1", "i", "j", "k"]
-    assert [m.name for m in tag.data.materials] == ["QD Tag", "QD Text 0.05 0.05 0.05"]
-    axes = [o for o in root.children if o.qd.role == "AXIS"]
-    assert len(axes) == 1 and [m.name for m in axes[0].data.materials][::2] == ["QD Axis i", "QD Axis j", "QD Axis k"]
-    colours = {tuple(round(c, 2) for c in m.diffuse_color) for m in axes[0].data.materials}
-    assert len(colours) == 3  # red, green and blue arrows, their labels alike
+    assert [m.name for m in tag.data.materials] == ["QD Tag", "QD Text"]
+    # The root is the stand: the clamp and the i, j, k axes, each label in its arrow's colour.
+    assert root.type == "MESH" and [child.name for child in root.children] == ["QD Belt"]
+    assert [m.name for m in root.data.materials] == ["QD Fixed End", "QD Axis i", "QD Axis j", "QD Axis k"]
+    colours = {tuple(round(c, 2) for c in m.diffuse_color) for m in root.data.materials[1:]}
+    assert len(colours) == 3  # red, green and blue
     assert bpy.context.scene.render.use_lock_interface
+
+
+def test_the_axes_can_be_hidden_and_the_stand_follows_the_belts_width(belt):
+    root = belt.parent
+    clamp_only = 8  # the clamp is a box
+    assert len(root.data.vertices) > clamp_only
+    belt.qd.show_axes = False
+    assert len(root.data.vertices) == clamp_only and [m.name for m in root.data.materials] == ["QD Fixed End"]
+    corners = np.array([tuple(v.co) for v in root.data.vertices])
+    np.testing.assert_allclose(np.ptp(corners[:, 0]), 3 * belt.qd.half_width, rtol=1e-6)  # 1.5 rho each side
+    belt.qd.half_width *= 2
+    corners = np.array([tuple(v.co) for v in root.data.vertices])
+    np.testing.assert_allclose(np.ptp(corners[:, 0]), 3 * belt.qd.half_width, rtol=1e-6)
+    belt.qd.show_axes = True
+    assert len(root.data.vertices) > clamp_only
+    assert not [mesh.name for mesh in bpy.data.meshes if mesh.users == 0]  # old stands are removed
 
 
 @pytest.mark.parametrize("program", ["i j -k", "k k k", "i i"])
