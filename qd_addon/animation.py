@@ -12,26 +12,31 @@ import numpy as np
 CHANNELS = tuple(("qd.w", i) for i in range(3)) + tuple(("qd.q", i) for i in range(4))
 
 
+SLOTTED = "action_slot" in bpy.types.AnimData.bl_rna.properties  # slotted actions, Blender 4.4 and newer
+
+
 def fcurve_collection(obj):
+    """The F-curves of the object's action (for its slot), or () when it has none."""
     animation = obj.animation_data
     action = animation.action if animation else None
     if action is None:
         return ()
-    if hasattr(animation, "action_slot"):  # slotted actions, Blender 4.4 and newer
-        slot = animation.action_slot
-        if slot is None:
-            return ()
-        layers = action.layers
-        if len(layers) == 1 and len(layers[0].strips) == 1:  # every action Blender 4.4 to 5.x makes
-            channelbag = layers[0].strips[0].channelbag(slot)
-            return channelbag.fcurves if channelbag is not None else ()
-        for layer in layers:  # as bpy_extras.anim_utils.action_get_channelbag_for_slot
-            for strip in layer.strips:
-                channelbag = strip.channelbag(slot)
-                if channelbag is not None:
-                    return channelbag.fcurves
+    if not SLOTTED:
+        return action.fcurves
+    slot = animation.action_slot
+    if slot is None:
         return ()
-    return action.fcurves
+    layers = action.layers
+    strips = layers[0].strips if len(layers) == 1 else ()
+    if len(strips) == 1:  # every action that Blender 4.4 to 5.x makes
+        channelbag = strips[0].channelbag(slot)
+        return channelbag.fcurves if channelbag is not None else ()
+    for layer in layers:  # as bpy_extras.anim_utils.action_get_channelbag_for_slot
+        for strip in layer.strips:
+            channelbag = strip.channelbag(slot)
+            if channelbag is not None:
+                return channelbag.fcurves
+    return ()
 
 
 def state_fcurves(obj):
@@ -46,12 +51,12 @@ def geodesic_at(obj, frame):
     Where only q is keyed (by hand), the belt is the shortest one to q: w = log q.
     """
     curves = fcurve_collection(obj)
-    found = [curves.find("qd.w", index=index) for index in range(3)] if curves else []
-    if found and all(found) and not any(curve.mute for curve in found):  # the usual case, every frame
+    if isinstance(curves, tuple):  # not animated
+        return tuple(obj.qd.w)
+    found = [curves.find("qd.w", index=index) for index in range(3)]
+    if all(found) and not any(curve.mute for curve in found):  # the usual case, every frame
         return tuple(curve.evaluate(frame) for curve in found)
     w = tuple(obj.qd.w)
-    if not curves:
-        return w
     if not any(found):
         keyed_q = [curves.find("qd.q", index=index) for index in range(4)]
         if any(keyed_q):

@@ -208,7 +208,8 @@ class _OffsetSurface:
         self._basis[0] = 1.0
         self._basis[1] = self.s
         self._s = self._basis[1].copy()
-        self._constant = [coordinate for a, c in self.offsets for coordinate in (a, c, 0.0)]
+        self._rows = np.empty((4, 3 * len(self.offsets)), dtype=np.float32)
+        self._row_weights = _row_weights(self.length, self.offsets)
 
     def vertices(self, w, out=None):
         out = _check_out(out, (len(self.offsets) * self.s.size, 3))
@@ -224,20 +225,9 @@ class _OffsetSurface:
         np.square(half_sin, out=half_sin)
         np.multiply(self._s, np.float32(2.0 * half_angle), out=sin)
         np.sin(sin, out=sin)
-        np.matmul(self._basis.T, self._exact_rows(u, r), out=out.reshape(self.s.size, -1))
+        self._rows.ravel()[:] = np.dot(_monomials(u, r), self._row_weights)
+        np.matmul(self._basis.T, self._rows, out=out.reshape(self.s.size, -1))
         return out
-
-    def _exact_rows(self, u, r):
-        """The weights of the rows 1, s, sin^2(phi/2), sin(phi), one column per coordinate."""
-        ux, uy, uz = u
-        length = self.length
-        along_s, half_sin_rows, sin_rows = [], [], []
-        for a, c in self.offsets:
-            along = ux * a + uy * c
-            along_s += (length * ux * uz, length * uy * uz, length * uz * uz)
-            half_sin_rows += (2.0 * (r * uy - a + along * ux), 2.0 * (-r * ux - c + along * uy), 2.0 * along * uz)
-            sin_rows += (-c * uz - r * ux * uz, a * uz - r * uy * uz, c * ux - a * uy + r * (1.0 - uz * uz))
-        return np.array((self._constant, along_s, half_sin_rows, sin_rows), dtype=np.float32)
 
     def _euler_vertices(self, w, out):
         """Rodrigues' rows (v, u x v, u (u.v)) of length*t0 and of each offset, against _basis."""
@@ -255,6 +245,39 @@ class _OffsetSurface:
         np.matmul(_basis(theta, self.s, "euler").T, np.array(rows), out=out.reshape(self.s.size, -1),
                   casting="same_kind")
         return out
+
+
+ONE, UX, UY, UZ, XX, YY, ZZ, XY, XZ, YZ, RX, RY, R, RXZ, RYZ, RZZ = range(16)
+
+
+def _monomials(u, r):
+    """The monomials of the axis u and r = length/Theta that the exact form's weights are linear in."""
+    ux, uy, uz = u
+    return (1.0, ux, uy, uz, ux * ux, uy * uy, uz * uz, ux * uy, ux * uz, uy * uz,
+            r * ux, r * uy, r, r * ux * uz, r * uy * uz, r * uz * uz)
+
+
+def _row_weights(length, offsets):
+    """W, shape (16, 4 * 3m): _monomials(u, r) @ W are the weights of the rows 1, s, sin^2(phi/2)
+    and sin(phi) (see _OffsetSurface), coordinate by coordinate of each offset v = (a, c, 0):
+    v; length u (u.t0); 2 (r (u x t0) - v + u (u.v)); r (t0 - u (u.t0)) + u x v.
+    Zero weights are exact zeros, so that r (huge near the straight belt) leaks nowhere."""
+    width = 3 * len(offsets)
+    weights = np.zeros((16, 4, width))
+    for k, (a, c) in enumerate(offsets):
+        x, y, z = 3 * k, 3 * k + 1, 3 * k + 2
+        for row, column, terms in (
+            (0, x, {ONE: a}), (0, y, {ONE: c}),
+            (1, x, {XZ: length}), (1, y, {YZ: length}), (1, z, {ZZ: length}),
+            (2, x, {RY: 2.0, ONE: -2.0 * a, XX: 2.0 * a, XY: 2.0 * c}),
+            (2, y, {RX: -2.0, ONE: -2.0 * c, XY: 2.0 * a, YY: 2.0 * c}),
+            (2, z, {XZ: 2.0 * a, YZ: 2.0 * c}),
+            (3, x, {RXZ: -1.0, UZ: -c}), (3, y, {RYZ: -1.0, UZ: a}),
+            (3, z, {R: 1.0, RZZ: -1.0, UX: c, UY: -a}),
+        ):
+            for monomial, weight in terms.items():
+                weights[monomial, row, column] = weight
+    return weights.reshape(16, 4 * width)
 
 
 @lru_cache(maxsize=16)
