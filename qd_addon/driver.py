@@ -119,10 +119,10 @@ def driven(scene):
     """{role: objects} of what the driver moves in a scene (one pass over its objects)."""
     found = {"BELT": [], "DIRAC_RIG": [], "PATHS": []}
     for obj in scene.objects:
-        role = obj.qd.role
-        if role in found:
+        settings = obj.qd
+        role = settings.role
+        if role in found and (role != "BELT" or settings.is_belt):
             found[role].append(obj)
-    found["BELT"] = [belt for belt in found["BELT"] if belt.qd.is_belt]
     return found
 
 

@@ -207,9 +207,9 @@ class _OffsetSurface:
         self._basis = np.empty((4, samples), dtype=np.float32)
         self._basis[0] = 1.0
         self._basis[1] = self.s
-        self._s = self._basis[1].copy()
+        self._s_twice = np.stack([self._basis[1], 2.0 * self._basis[1]])  # phi/2 and phi, over |w|
         self._rows = np.empty((4, 3 * len(self.offsets)), dtype=np.float32)
-        self._row_weights = _row_weights(self.length, self.offsets)
+        self._row_weights = _row_weights(self.length, self.offsets).astype(np.float32)
 
     def vertices(self, w, out=None):
         out = _check_out(out, (len(self.offsets) * self.s.size, 3))
@@ -219,13 +219,11 @@ class _OffsetSurface:
         straight = 2.0 * half_angle < _STRAIGHT
         u = (0.0, 0.0, 1.0) if straight else (x / half_angle, y / half_angle, z / half_angle)
         r = 0.0 if straight else self.length / (2.0 * half_angle)
-        half_sin, sin = self._basis[2], self._basis[3]
-        np.multiply(self._s, np.float32(half_angle), out=half_sin)
-        np.sin(half_sin, out=half_sin)
-        np.square(half_sin, out=half_sin)
-        np.multiply(self._s, np.float32(2.0 * half_angle), out=sin)
-        np.sin(sin, out=sin)
-        self._rows.ravel()[:] = np.dot(_monomials(u, r), self._row_weights)
+        sines = self._basis[2:]
+        np.multiply(self._s_twice, np.float32(half_angle), out=sines)
+        np.sin(sines, out=sines)
+        np.square(sines[0], out=sines[0])
+        np.dot(np.array(_monomials(u, r), dtype=np.float32), self._row_weights, out=self._rows.reshape(-1))
         np.matmul(self._basis.T, self._rows, out=out.reshape(self.s.size, -1))
         return out
 
