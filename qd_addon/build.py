@@ -28,7 +28,6 @@ AXIS_COLOURS = {"i": (0.85, 0.12, 0.1, 1.0), "j": (0.1, 0.6, 0.15, 1.0), "k": (0
 BELT_COLOURS = {
     "QD Belt Front": (0.95, 0.62, 0.18, 1.0),
     "QD Belt Back": (0.16, 0.45, 0.85, 1.0),
-    "QD Belt Edge": (0.12, 0.12, 0.12, 1.0),
 }
 
 
@@ -90,8 +89,10 @@ def text(collection, name, body, parent, matrix, size, mat, role="PART"):
     return _link(collection, name, curve, parent, role, matrix)
 
 
-def dark_text():
-    return material("QD Text", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
+def dark():
+    """The one dark material: the belt's edges, the labels, the clamp (each material costs
+    Blender about a microsecond a frame, so the parts share what they can)."""
+    return material("QD Dark", (0.06, 0.06, 0.06, 1.0), roughness=0.55)
 
 
 def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
@@ -105,6 +106,7 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
     belt.qd.is_belt = True
     for name, colour in BELT_COLOURS.items():
         belt.data.materials.append(material(name, colour))
+    belt.data.materials.append(dark())  # the edges
     belt.qd.tag = _link(collection, "QD Tag", bpy.data.meshes.new("QD Tag"), belt, "TAG")
     build_tag(belt)
     build_stand(belt)
@@ -148,7 +150,7 @@ def build_stand(belt):
     rho, half = belt.qd.half_width, 0.5 * belt.qd.thickness
     clamp = _link(collection, "QD Fixed End", geometry.box(bpy.data.meshes.new("QD Fixed End"),
                   (-1.5 * rho, -4 * half, -0.08), (1.5 * rho, 4 * half, 0.0)), root, "PART")
-    clamp.data.materials.append(material("QD Fixed End", (0.2, 0.2, 0.22, 1.0)))
+    clamp.data.materials.append(dark())
     parts = [clamp]
     if belt.qd.show_axes:
         parts += _axes(collection, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
@@ -175,7 +177,7 @@ def _labelled_plate(collection, tag, settings):
     for label, right, up, side, position in TAG_LABELS:
         location_on_tag = (position * 0.55 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)
         parts.append(text(collection, f"QD Tag {label}", label, tag, _frame(right, up, location_on_tag),
-                          size=1.9 * rho, mat=dark_text()))
+                          size=1.9 * rho, mat=dark()))
     return parts, [label for label, *_ in TAG_LABELS]
 
 
@@ -206,7 +208,7 @@ def _labelled_solid(collection, tag, name, radius):
         right = up.cross(normal).normalized()
         parts.append(text(collection, f"QD Face {number}", str(number), tag,
                           _frame(right, up.normalized(), centre + middle + 0.002 * normal), size=label_size,
-                          mat=dark_text()))
+                          mat=dark()))
     return parts, [str(number) for number in range(1, len(shape.faces) + 1)]
 
 

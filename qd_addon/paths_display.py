@@ -80,9 +80,9 @@ def add_display(context, source, location):
                                                                        rings=8, segments=16))
     collection.objects.link(marker)
     marker.parent, marker.qd.role = root, "PATHS_MARKER"
-    marker.data.materials.append(build.material("QD Paths Marker", (0.1, 0.1, 0.1, 1.0)))
+    marker.data.materials.append(build.dark())
     for pole, height in (("1", RADIUS + 0.06), ("-1", -RADIUS - 0.1)):
         build.text(collection, f"Paths {pole}", pole, root, Matrix.Translation((0.0, 0.0, height)), 0.07,
-                   build.dark_text())
+                   build.dark())
     refresh(root)
     return root

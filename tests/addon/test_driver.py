@@ -21,16 +21,16 @@ def test_add_builds_the_demonstrator_in_the_1_state(belt):
     root = belt.parent
     assert root.qd.role == "ROOT" and root.parent is None
     assert len(belt.data.vertices) == 4 * belt.qd.samples
-    assert [m.name for m in belt.data.materials] == ["QD Belt Front", "QD Belt Back", "QD Belt Edge"]
+    assert [m.name for m in belt.data.materials] == ["QD Belt Front", "QD Belt Back", "QD Dark"]
     assert belt.data.materials[0].diffuse_color[:] != belt.data.materials[1].diffuse_color[:]
     np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [0, 0, 0]), atol=1e-6)
     tag = build.tag_of(belt)
     assert tag.parent == belt and tag.type == "MESH" and not tag.children  # plate and labels: one object
     assert sorted(group.name for group in tag.vertex_groups) == ["1", "i", "j", "k"]
-    assert [m.name for m in tag.data.materials] == ["QD Tag", "QD Text"]
+    assert [m.name for m in tag.data.materials] == ["QD Tag", "QD Dark"]
     # The root is the stand: the clamp and the i, j, k axes, each label in its arrow's colour.
     assert root.type == "MESH" and [child.name for child in root.children] == ["QD Belt"]
-    assert [m.name for m in root.data.materials] == ["QD Fixed End", "QD Axis i", "QD Axis j", "QD Axis k"]
+    assert [m.name for m in root.data.materials] == ["QD Dark", "QD Axis i", "QD Axis j", "QD Axis k"]
     colours = {tuple(round(c, 2) for c in m.diffuse_color) for m in root.data.materials[1:]}
     assert len(colours) == 3  # red, green and blue
     assert bpy.context.scene.render.use_lock_interface
@@ -41,7 +41,7 @@ def test_the_axes_can_be_hidden_and_the_stand_follows_the_belts_width(belt):
     clamp_only = 8  # the clamp is a box
     assert len(root.data.vertices) > clamp_only
     belt.qd.show_axes = False
-    assert len(root.data.vertices) == clamp_only and [m.name for m in root.data.materials] == ["QD Fixed End"]
+    assert len(root.data.vertices) == clamp_only and [m.name for m in root.data.materials] == ["QD Dark"]
     corners = np.array([tuple(v.co) for v in root.data.vertices])
     np.testing.assert_allclose(np.ptp(corners[:, 0]), 3 * belt.qd.half_width, rtol=1e-6)  # 1.5 rho each side
     belt.qd.half_width *= 2
