@@ -13,9 +13,9 @@ one process, at 256 and at 4096 samples along the belt:
   ("grid in the tree", 3 quads per sample) or on a copy of the add-on's mesh ("on the qd
   mesh", the same 4 (samples - 1) + 2 faces). Before any timing their evaluated vertices
   are asserted equal to ``ribbon_vertices`` at CHECKED_FRAMES;
-* qd demonstrator: a demonstrator as ``qd.add_demonstrator`` makes it (belt, tag with labels,
-  readout, axes), animated by ``qd.run_program``; the add-on's frame-change handler rebuilds
-  the belt's vertices, moves the tag and rewrites the readout;
+* qd demonstrator: a demonstrator as ``qd.add_demonstrator`` makes it (the stand with the
+  fixed end and the axes, the belt, the tag with its labels), animated by ``qd.run_program``;
+  the add-on's frame-change handler rebuilds the belt's vertices and moves the tag;
 * qd belt alone: another such demonstrator with every object but its belt deleted, the
   like of a GN belt.
 
@@ -43,7 +43,7 @@ from qd_addon.core import belt as core_belt  # noqa: E402
 
 PROGRAM = "i j k k"
 SAMPLE_COUNTS = (256, 4096)
-PASSES = 5
+PASSES = 7
 CHECKED_FRAMES = (100, 250)
 TOLERANCE = 1e-5
 TARGET_MS = 0.15  # at 256 samples
@@ -216,7 +216,8 @@ def median_ms(scenes, frames):
     """{scene name: median ms of scene.frame_set}, over PASSES passes through ``frames`` each.
 
     The scenes take turns, a pass at a time, so that a change of machine load hits them alike;
-    each first makes a warm-up pass.
+    each first makes a warm-up pass. (Turns every few frames would time each scene from cold
+    caches, which playback, one scene at a time, does not see.)
     """
     times = {scene.name: [] for scene in scenes}
     for rep in range(PASSES + 1):

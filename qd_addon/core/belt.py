@@ -223,7 +223,7 @@ class _OffsetSurface:
         np.multiply(self._s_twice, np.float32(half_angle), out=sines)
         np.sin(sines, out=sines)
         np.square(sines[0], out=sines[0])
-        np.dot(np.array(_monomials(u, r), dtype=np.float32), self._row_weights, out=self._rows.reshape(-1))
+        np.array(_monomials(u, r), dtype=np.float32).dot(self._row_weights, out=self._rows.reshape(-1))
         np.matmul(self._basis.T, self._rows, out=out.reshape(self.s.size, -1))
         return out
 
