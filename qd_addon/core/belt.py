@@ -196,6 +196,7 @@ class _OffsetSurface:
     So single-precision arithmetic (vectorised sine, one sgemm) is safe: every vertex is within
     about 3e-7 (length + |v|) of the exact surface, which float32 vertices hold only to within
     about 6e-8 of their size anyway. The Euler sum (section 5.1) keeps the double-precision path.
+    An instance reuses its scratch arrays between calls: one thread at a time.
     """
 
     def __init__(self, samples, length, offsets, method):

@@ -152,18 +152,19 @@ def test_ribbon_is_the_belt_offset_along_the_normal():
         belt.ribbon_vertices(w, thickness=0)
 
 
-def exact_ribbon(w, samples, half_width, thickness, length):
+def exact_ribbon(w, samples, half_width, thickness, length, method="exact"):
     """The ribbon's corners from the double-precision spine and frames (eq. 14, figure 8)."""
-    x, (_, b, n) = belt.spine(w, samples, length), belt.frames(w, samples)
+    x, (_, b, n) = belt.spine(w, samples, length, method), belt.frames(w, samples)
     corners = [x + sb * half_width * b + sn * 0.5 * thickness * n for sn in (1, -1) for sb in (1, -1)]
     return np.stack(corners, axis=1).reshape(-1, 3)
 
 
+@pytest.mark.parametrize("method", ["exact", "euler"])
 @pytest.mark.parametrize("length", [0.5, 1.0, 12.0])
 @pytest.mark.parametrize("samples", [2, 256, 4097])
-def test_float32_ribbon_is_within_its_stated_error_of_the_exact_surface(samples, length):
+def test_float32_ribbon_is_within_its_stated_error_of_the_exact_surface(samples, length, method):
     """Single-precision arithmetic, at most 3e-7 (length + |offset|) off, from the straight belt
-    through angles near the straight cut-off to the full turn."""
+    through angles near the straight cut-off to the full turn (the Euler sum: off its own spine)."""
     rng = np.random.default_rng(samples)
     directions = rng.normal(size=(24, 3))
     directions /= np.linalg.norm(directions, axis=1)[:, None]
@@ -172,8 +173,8 @@ def test_float32_ribbon_is_within_its_stated_error_of_the_exact_surface(samples,
     bound = 3e-7 * (length + np.hypot(half_width, thickness / 2))
     for direction, half_angle in zip(directions, half_angles * 2):
         w = half_angle * direction
-        ribbon = belt.ribbon_vertices(w, samples, half_width, thickness, length)
-        error = np.abs(ribbon - exact_ribbon(w, samples, half_width, thickness, length)).max()
+        ribbon = belt.ribbon_vertices(w, samples, half_width, thickness, length, method)
+        error = np.abs(ribbon - exact_ribbon(w, samples, half_width, thickness, length, method)).max()
         assert error <= bound, f"w = {w.tolist()}: off by {error:.2e}"
 
 
