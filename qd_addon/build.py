@@ -229,12 +229,6 @@ def _axes(collection, root, origin, length):
     return parts
 
 
-def merge(collection, parent, parts, name, role):
-    """Join ``parts`` (children of ``parent``; meshes or texts) into one mesh object."""
-    mesh, _ = merged_mesh(parts, name)
-    return _link(collection, name, mesh, parent, role)
-
-
 def merged_mesh(parts, name):
     """Join ``parts`` (meshes or texts, each placed by its matrix_basis) into a new mesh, and
     remove them. Returns the mesh and each part's vertex indices in it (ranges, in order).

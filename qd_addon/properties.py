@@ -43,12 +43,18 @@ def _shape_edited(settings, context):
     driver.refresh(settings.id_data, rebuild=True)
 
 
-def _tag_edited(settings, context):
-    from . import build, driver
+def _rebuilt(*parts):
+    """An update callback that rebuilds the named parts ("tag", "stand") and refreshes the belt."""
+    def update(settings, context):
+        from . import build, driver
 
-    build.build_tag(settings.id_data)
-    build.build_stand(settings.id_data)
-    driver.refresh(settings.id_data)
+        for part in parts:
+            getattr(build, f"build_{part}")(settings.id_data)
+        driver.refresh(settings.id_data)
+    return update
+
+
+_tag_edited, _stand_edited, _width_edited = _rebuilt("tag"), _rebuilt("stand"), _rebuilt("tag", "stand")
 
 
 def _look_edited(settings, context):
@@ -74,11 +80,11 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
     samples: IntProperty(name="Samples", default=256, min=2, soft_max=4096, max=65536, update=_shape_edited,
                          description="Samples along the belt (the paper's qd used 256)")
     half_width: FloatProperty(name="Half Width", default=0.06, min=0.001, soft_max=0.5, unit="LENGTH",
-                              update=_tag_edited, description="Half the belt's width, rho")
+                              update=_width_edited, description="Half the belt's width, rho")
     length: FloatProperty(name="Length", default=1.0, min=0.01, soft_max=10.0, unit="LENGTH",
                           update=_look_edited, description="The belt's length")
     thickness: FloatProperty(name="Thickness", default=0.008, min=0.0001, soft_max=0.05, unit="LENGTH",
-                             update=_tag_edited, description="The belt's thickness")
+                             update=_width_edited, description="The belt's thickness")
     spine_method: EnumProperty(
         name="Spine", default="exact", update=_look_edited,
         items=(("exact", "Exact", "Integrate the spine (eq. 14) in closed form"),
@@ -104,7 +110,7 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
                ("OCTAHEDRON", "Octahedron", "The binary octahedral group, 48 elements"),
                ("DODECAHEDRON", "Dodecahedron", "The binary icosahedral group, 120 elements"),
                ("ICOSAHEDRON", "Icosahedron", "The binary icosahedral group, 120 elements")))
-    show_axes: BoolProperty(name="Show Axes", default=True, update=_tag_edited,
+    show_axes: BoolProperty(name="Show Axes", default=True, update=_stand_edited,
                             description="Show the i, j, k axes beside the fixed end (part of the root's mesh)")
     show_readout: BoolProperty(name="Show Quaternion", default=True, update=_look_edited,
                                description="Show the current quaternion as text in the viewport (beside the "
