@@ -19,9 +19,10 @@ one process, at 256 and at 4096 samples along the belt:
 * qd belt alone: another such demonstrator with every object but its belt deleted, the
   like of a GN belt.
 
-Each figure is the median over PASSES passes through every animated frame in order (the
-state changes on every call), one ``time.perf_counter`` interval per call; the scenes take
-turns a pass at a time after a warm-up pass each. Ratios and targets (the issue's) compare
+Each pass times every animated frame in order (the state changes on every call), one
+``time.perf_counter`` interval per call, and takes the median; the scenes take turns a pass at
+a time after a warm-up pass. A time is the median over PASSES passes; a ratio is the median of
+the ratios within each pass, whose range is printed beside it. Ratios and targets (the issue's) compare
 qd with the faster of the two GN belts. The add-on's handler stays registered throughout:
 in the scenes without a belt it finds none.
 """
@@ -212,23 +213,24 @@ def show_still_copy(scene, mesh):
     scene.collection.objects.link(bpy.data.objects.new("Still Belt", mesh.copy()))
 
 
-def median_ms(scenes, frames):
-    """{scene name: median ms of scene.frame_set}, over PASSES passes through ``frames`` each.
+def pass_medians_ms(scenes, frames):
+    """{scene name: [median ms of scene.frame_set in each of PASSES passes through ``frames``]}.
 
-    The scenes take turns, a pass at a time, so that a change of machine load hits them alike;
-    each first makes a warm-up pass. (Turns every few frames would time each scene from cold
-    caches, which playback, one scene at a time, does not see.)
+    The scenes take turns, a pass at a time, in an order reversed every pass, so that a change
+    of machine load hits them alike; each first makes a warm-up pass. (Turns every few frames
+    would time each scene from cold caches, which playback, one scene at a time, does not see.)
     """
-    times = {scene.name: [] for scene in scenes}
+    medians = {scene.name: [] for scene in scenes}
     for rep in range(PASSES + 1):
-        for scene in scenes:
+        for scene in scenes if rep % 2 else scenes[::-1]:
+            times = []
             for frame in frames:
                 start = time.perf_counter()
                 scene.frame_set(frame)
-                elapsed = time.perf_counter() - start
-                if rep:
-                    times[scene.name].append(elapsed)
-    return {name: 1e3 * statistics.median(values) for name, values in times.items()}
+                times.append(time.perf_counter() - start)
+            if rep:
+                medians[scene.name].append(1e3 * statistics.median(times))
+    return medians
 
 
 def run():
@@ -254,32 +256,44 @@ def run():
         for gn in gn_belts:
             gn.match(belt)
             gn_error = max(gn_error, gn.check(belt.qd, states))
-        columns[samples] = median_ms(scenes, frames)
-    rows = {scene.name: {samples: columns[samples][scene.name] for samples in SAMPLE_COUNTS} for scene in scenes}
-    report(rows, [gn.scene.name for gn in gn_belts], frames, gn_error)
+        columns[samples] = pass_medians_ms(scenes, frames)
+    passes = {scene.name: {samples: columns[samples][scene.name] for samples in SAMPLE_COUNTS} for scene in scenes}
+    report(passes, [gn.scene.name for gn in gn_belts], frames, gn_error)
 
 
-def report(rows, gn_names, frames, gn_error):
-    """Print the medians, the ratios of qd to the faster GN belt, and the targets."""
+def report(passes, gn_names, frames, gn_error):
+    """Print the medians, the ratios of qd to the faster GN belt, and the targets.
+
+    A time is the median of the passes' medians; a ratio is the median of the ratios within
+    each pass (the scenes of a pass run seconds apart), printed with the passes' range.
+    """
     print(f"scene.frame_set, Blender {bpy.app.version_string}: program {PROGRAM!r}, frames "
-          f"{frames[0]}-{frames[-1]}, median of {PASSES * len(frames)} calls per figure")
+          f"{frames[0]}-{frames[-1]}, {PASSES} passes")
     print(f"GN belts = ribbon_vertices at frames {', '.join(map(str, CHECKED_FRAMES))}: "
           f"largest error {gn_error:.1e} (tolerance {TOLERANCE:.0e})\n")
-    print(f"{'':<30}" + "".join(f"{f'{samples} samples':>16}" for samples in SAMPLE_COUNTS))
+    print(f"{'':<30}" + "".join(f"{f'{samples} samples':>22}" for samples in SAMPLE_COUNTS))
+    rows = {name: {samples: statistics.median(values) for samples, values in times.items()}
+            for name, times in passes.items()}
     for name, times in rows.items():
-        print(f"{name:<30}" + "".join(f"{times[samples]:>13.3f} ms" for samples in SAMPLE_COUNTS))
-    gn = {samples: min(rows[name][samples] for name in gn_names) for samples in SAMPLE_COUNTS}
-    ratios = {name: {samples: rows[name][samples] / gn[samples] for samples in SAMPLE_COUNTS}
-              for name in ("qd demonstrator", "qd belt alone")}
+        print(f"{name:<30}" + "".join(f"{times[samples]:>19.3f} ms" for samples in SAMPLE_COUNTS))
+    ratios = {}
+    for name in ("qd demonstrator", "qd belt alone"):
+        ratios[name] = {}
+        for samples in SAMPLE_COUNTS:
+            per_pass = [qd / min(gn) for qd, *gn in
+                        zip(passes[name][samples], *(passes[gn_name][samples] for gn_name in gn_names))]
+            ratios[name][samples] = statistics.median(per_pass), min(per_pass), max(per_pass)
     for name, ratio in ratios.items():
-        print(f"{name + ' / faster GN':<30}" + "".join(f"{ratio[samples]:>15.2f}x" for samples in SAMPLE_COUNTS))
+        print(f"{name + ' / faster GN':<30}" + "".join(
+            f"{f'{ratio[samples][0]:.2f}x ({ratio[samples][1]:.2f}-{ratio[samples][2]:.2f})':>22}"
+            for samples in SAMPLE_COUNTS))
 
     print("\ntargets (issue)")
     for name, ratio in ratios.items():
         checks = [(f"{name} at 256 samples <= {TARGET_MS} ms", rows[name][256], f"{rows[name][256]:.3f} ms",
                    TARGET_MS)]
-        checks += [(f"{name} / faster GN at {samples} samples <= {limit}x", ratio[samples],
-                    f"{ratio[samples]:.2f}x", limit) for samples, limit in TARGET_RATIOS.items()]
+        checks += [(f"{name} / faster GN at {samples} samples <= {limit}x", ratio[samples][0],
+                    f"{ratio[samples][0]:.2f}x", limit) for samples, limit in TARGET_RATIOS.items()]
         for label, value, shown, limit in checks:
             print(f"  {label:<52} {shown:>10}  {'met' if value <= limit else 'missed'}")
 
