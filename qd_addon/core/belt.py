@@ -246,9 +246,6 @@ class _OffsetSurface:
         return out
 
 
-ONE, UX, UY, UZ, XX, YY, ZZ, XY, XZ, YZ, RX, RY, R, RXZ, RYZ, RZZ = range(16)
-
-
 def _monomials(u, r):
     """The monomials of the axis u and r = length/Theta that the exact form's weights are linear in."""
     ux, uy, uz = u
@@ -261,6 +258,7 @@ def _row_weights(length, offsets):
     and sin(phi) (see _OffsetSurface), coordinate by coordinate of each offset v = (a, c, 0):
     v; length u (u.t0); 2 (r (u x t0) - v + u (u.v)); r (t0 - u (u.t0)) + u x v.
     Zero weights are exact zeros, so that r (huge near the straight belt) leaks nowhere."""
+    ONE, UX, UY, UZ, XX, YY, ZZ, XY, XZ, YZ, RX, RY, R, RXZ, RYZ, RZZ = range(16)  # _monomials' order
     width = 3 * len(offsets)
     weights = np.zeros((16, 4, width))
     for k, (a, c) in enumerate(offsets):
