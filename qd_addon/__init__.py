@@ -1,4 +1,4 @@
-"""The Blender add-on: properties, the geometry driver, operators and the N-panel.
+"""The Blender add-on: properties, the frame handlers, operators and the N-panel.
 
 The mathematics lives in ``core`` (pure numpy); the modules beside it are thin Blender glue.
 Nothing here imports bpy until ``register()``, so ``qd_addon.core`` imports anywhere.
@@ -14,12 +14,12 @@ def _classes():
 def register():
     import bpy
 
-    from . import driver, operators, overlay, properties
+    from . import handlers, operators, overlay, properties
 
     for cls in _classes():
         bpy.utils.register_class(cls)
     properties.register()
-    driver.register()
+    handlers.register()
     overlay.register()
     bpy.types.VIEW3D_MT_add.append(operators.menu_add)
 
@@ -27,11 +27,11 @@ def register():
 def unregister():
     import bpy
 
-    from . import driver, operators, overlay, properties
+    from . import handlers, operators, overlay, properties
 
     bpy.types.VIEW3D_MT_add.remove(operators.menu_add)
     overlay.unregister()
-    driver.unregister()
+    handlers.unregister()
     properties.unregister()
     for cls in reversed(_classes()):
         bpy.utils.unregister_class(cls)

@@ -1,9 +1,10 @@
 """Dirac belts in Blender (section 3): a hollow ball whose belts the global deformations move.
 
-A rig is an empty (``obj.qd_dirac.is_rig``, role DIRAC_RIG) with three children: the belts (one mesh, its
-topology built once), the inner object (a sphere or cube, or any mesh the user picks; it
-turns with the inner sphere) and the outer sphere, drawn as a see-through shell. The
-driver (``driver.on_frame_change``) moves the belts every frame from the keyable s and t.
+A rig is an empty (role DIRAC_RIG, its settings in ``obj.qd_dirac``) with three children: the
+belts (one mesh, its topology built once), the inner object (a sphere or cube, or any mesh the
+user picks; it turns with the inner sphere) and the outer sphere, drawn as a see-through
+shell. A kind of driven object (see ``handlers``): ``refresh`` deforms the belts every frame
+from the keyable s and t.
 """
 
 import math
@@ -13,8 +14,11 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Quaternion
 
-from . import animation, build, geometry
-from .core import dirac
+from . import animation, lookup, materials, meshes, objects
+from .core import dirac, topology
+
+ROLE = "DIRAC_RIG"
+WRITES_CHILDREN = True  # the belts' mesh is a child's
 
 PALETTE = ((0.9, 0.3, 0.2, 1), (0.95, 0.7, 0.2, 1), (0.3, 0.7, 0.3, 1), (0.2, 0.5, 0.9, 1),
            (0.6, 0.35, 0.85, 1), (0.2, 0.75, 0.75, 1), (0.85, 0.45, 0.65, 1), (0.5, 0.5, 0.5, 1))
@@ -31,29 +35,17 @@ def undeformed(settings):
     return _undeformed(settings.count, settings.half_width, settings.r0, settings.radial, settings.across)
 
 
-def grid_faces(count, radial, across):
-    """Quads of ``count`` grids of radial x across vertices, and each face's belt."""
-    r, a = np.meshgrid(np.arange(radial - 1), np.arange(across - 1), indexing="ij")
-    corner = (r * across + a).ravel()
-    one = np.stack([corner, corner + across, corner + across + 1, corner + 1], axis=1)
-    faces = np.concatenate([one + belt * radial * across for belt in range(count)])
-    return faces, np.repeat(np.arange(count), len(one))
-
-
 def parts(rig):
     """(belts, inner, outer) children of a rig, by role."""
-    found = {child.qd.role: child for child in rig.children}
+    found = lookup.children_by_role(rig)
     return found.get("DIRAC_BELTS"), found.get("DIRAC_INNER"), found.get("DIRAC_OUTER")
 
 
 def build_topology(belts, settings):
-    faces, belt_of_face = grid_faces(settings.count, settings.radial, settings.across)
-    mesh = belts.data
-    mesh.clear_geometry()
-    mesh.from_pydata(undeformed(settings).reshape(-1, 3).tolist(), [], faces.tolist())
-    mesh.polygons.foreach_set("material_index", (belt_of_face % len(PALETTE)).astype(np.int32))
-    mesh.polygons.foreach_set("use_smooth", np.ones(len(faces), dtype=bool))
-    mesh.update()
+    """The belts' grid faces, each belt in its colour of the palette, smooth."""
+    faces, belt_of_face = topology.grid_faces(settings.count, settings.radial, settings.across)
+    meshes.write_topology(belts.data, settings.count * settings.radial * settings.across, faces,
+                          belt_of_face % len(PALETTE), smooth=True)
 
 
 def parameters_at(rig, frame):
@@ -83,49 +75,48 @@ def refresh(rig, frame=None, rebuild=False):
     mode, s, t = (settings.mode, settings.s, settings.t) if frame is None else parameters_at(rig, frame)
     points = undeformed(settings)
     moved = dirac.deform(points, mode, s, t, settings.r0).astype(np.float32)
-    geometry.write_positions(belts.data, moved.reshape(-1, 3))
+    meshes.write_positions(belts.data, moved.reshape(-1, 3))
     if inner is not None:
         q = dirac.inner_rotation(mode, s, t, settings.r0)
         inner.matrix_basis = Matrix.LocRotScale(None, Quaternion(q.tolist()), inner.matrix_basis.to_scale())
 
 
+def bake_targets(rig):
+    """What baking keeps of a rig: the belts, whose shape changes, and the inner object, which turns."""
+    belts, inner, _ = parts(rig)
+    return [belts] if belts is not None else [], [inner] if inner is not None else []
+
+
+def _inner_mesh(shape, r0):
+    mesh = bpy.data.meshes.new("Dirac Inner")
+    if shape == "CUBE":
+        half = 0.98 * r0 / math.sqrt(3)  # the cube's corners just inside the inner sphere
+        return meshes.box(mesh, (-half, -half, -half), (half, half, half))
+    return meshes.uv_sphere(mesh, 0.98 * r0, rings=16, segments=32)
+
+
 def add_rig(context, location=(0.0, 0.0, 0.0), count=8, r0=0.3, inner_shape="SPHERE", inner_object=None):
-    """Create a Dirac belts rig; returns the rig (the root empty)."""
+    """Create a Dirac belts rig; returns the rig (the root empty). ``inner_object``, a mesh the
+    user chose, becomes the inner object; otherwise an ``inner_shape`` (SPHERE or CUBE) is made."""
     collection = context.collection
-    rig = bpy.data.objects.new("Dirac Belts", None)
-    collection.objects.link(rig)
+    rig = objects.link(collection, "Dirac Belts", None, None, ROLE)
     rig.location = location
     rig.empty_display_size = 0.2
     settings = rig.qd_dirac
-    settings.is_rig, settings.count, settings.r0 = True, count, r0
-    rig.qd.role = "DIRAC_RIG"
+    settings.count, settings.r0 = count, r0
 
-    belts = bpy.data.objects.new("Dirac Belts Strips", bpy.data.meshes.new("Dirac Belts Strips"))
-    collection.objects.link(belts)
-    belts.parent, belts.qd.role = rig, "DIRAC_BELTS"
+    belts = objects.link(collection, "Dirac Belts Strips", bpy.data.meshes.new("Dirac Belts Strips"), rig,
+                         "DIRAC_BELTS")
     for n, colour in enumerate(PALETTE):
-        belts.data.materials.append(build.material(f"QD Dirac Belt {n}", colour))
-
-    outer = bpy.data.objects.new("Dirac Outer Sphere", geometry.uv_sphere(bpy.data.meshes.new("Dirac Outer Sphere"), 1.0))
-    collection.objects.link(outer)
-    outer.parent, outer.qd.role = rig, "DIRAC_OUTER"
-    shell = build.material("QD Dirac Shell", (0.7, 0.8, 0.95, 0.12), roughness=0.2)
-    build.see_through(shell)
-    outer.data.materials.append(shell)
-
+        belts.data.materials.append(materials.material(f"QD Dirac Belt {n}", colour))
+    objects.shell_sphere(collection, "Dirac Outer Sphere", rig, 1.0, (0.7, 0.8, 0.95, 0.12), 0.2, "DIRAC_OUTER")
     if inner_object is None:
-        mesh = bpy.data.meshes.new("Dirac Inner")
-        if inner_shape == "CUBE":
-            half = 0.98 * r0 / math.sqrt(3)  # the cube's corners just inside the inner sphere
-            geometry.box(mesh, (-half, -half, -half), (half, half, half))
-        else:
-            geometry.uv_sphere(mesh, 0.98 * r0, rings=16, segments=32)
-        inner_object = bpy.data.objects.new("Dirac Inner", mesh)
-        collection.objects.link(inner_object)
-        inner_object.data.materials.append(build.material("QD Dirac Inner", (0.92, 0.92, 0.88, 1.0)))
+        inner_object = objects.link(collection, "Dirac Inner", _inner_mesh(inner_shape, r0), rig, "DIRAC_INNER")
+        inner_object.data.materials.append(materials.material("QD Dirac Inner", (0.92, 0.92, 0.88, 1.0)))
     inner_object.parent, inner_object.qd.role = rig, "DIRAC_INNER"
     inner_object.matrix_parent_inverse = Matrix.Identity(4)
     inner_object.location = (0.0, 0.0, 0.0)
+    objects.require_interface_lock(context.scene)
     refresh(rig, rebuild=True)
     return rig
 

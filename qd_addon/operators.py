@@ -1,30 +1,39 @@
-"""Operators: thin wrappers that check the context and call ``timeline`` and ``build``."""
+"""Operators: thin wrappers that check the context in ``poll`` and call tested functions
+(``timeline`` for the demonstrator's keys, the kind modules for building and the Dirac keys)."""
 
 import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
+from mathutils import Vector
 
-from . import timeline
+from . import demonstrator_rig, dirac_rig, lookup, objects, paths_display, stamp, timeline
 
 AXIS_ITEMS = tuple((axis, axis, f"Multiply by {axis}") for axis in ("i", "j", "k", "-i", "-j", "-k"))
 NO_DEMONSTRATOR = "Select a quaternion demonstrator (Add > Quaternion Demonstrator)"
+NO_RIG = "Select a Dirac belts rig (Add > Dirac Belts)"
 
 
-class _BeltOperator:
-    """Operators that act on the selected demonstrator's belt, undoably."""
+class _KeyingOperator:
+    """Operators that key motion on what the active object belongs to, undoably.
+
+    ``find`` looks the target up from the active object (None: the poll fails with ``missing``);
+    ``key(target, scene)`` keys the motion and returns the last frame keyed, or raises
+    ValueError, reported, with nothing keyed.
+    """
 
     bl_options = {"REGISTER", "UNDO"}
+    find = staticmethod(lookup.find_belt)
+    missing = NO_DEMONSTRATOR
 
     @classmethod
     def poll(cls, context):
-        if context.scene is None or timeline.find_belt(context.active_object) is None:
-            cls.poll_message_set(NO_DEMONSTRATOR)
+        if context.scene is None or cls.find(context.active_object) is None:
+            cls.poll_message_set(cls.missing)
             return False
         return True
 
     def execute(self, context):
-        belt = timeline.find_belt(context.active_object)
         try:
-            end = self.act(belt, context.scene)
+            end = self.key(self.find(context.active_object), context.scene)
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -32,11 +41,9 @@ class _BeltOperator:
         return {"FINISHED"}
 
 
-class QD_OT_add_demonstrator(bpy.types.Operator):
-    """Add a quaternion demonstrator: a belt fixed at one end, with a labelled tag"""
+class _AddOperator:
+    """Operators that add something at the 3D cursor, in Object Mode, and select it."""
 
-    bl_idname = "qd.add_demonstrator"
-    bl_label = "Quaternion Demonstrator"
     bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
@@ -44,29 +51,27 @@ class QD_OT_add_demonstrator(bpy.types.Operator):
         if context.scene is None or context.collection is None:
             cls.poll_message_set("Needs a scene with an active collection")
             return False
+        if context.view_layer.objects.active is not None and context.mode != "OBJECT":
+            cls.poll_message_set("Switch to Object Mode to add it")
+            return False
         return True
 
+
+class QD_OT_add_demonstrator(_AddOperator, bpy.types.Operator):
+    """Add a quaternion demonstrator: a belt fixed at one end, with a labelled tag"""
+
+    bl_idname = "qd.add_demonstrator"
+    bl_label = "Quaternion Demonstrator"
+
     def execute(self, context):
-        from . import build
-
-        if context.view_layer.objects.active is not None and context.mode != "OBJECT":
-            self.report({"ERROR"}, "Switch to Object Mode to add a demonstrator")
-            return {"CANCELLED"}
-        from . import driver
-
-        belt = build.add_demonstrator(context, location=context.scene.cursor.location.copy())
-        context.scene.render.use_lock_interface = True  # the driver writes meshes while rendering
+        belt = demonstrator_rig.add_demonstrator(context, location=context.scene.cursor.location.copy())
         if not context.scene.render.use_stamp:
-            driver.enable_stamp(context.scene)
-        driver.refresh(belt)
-        for obj in context.selected_objects:
-            obj.select_set(False)
-        belt.select_set(True)
-        context.view_layer.objects.active = belt
+            stamp.enable(context.scene)
+        objects.select_only(context, belt)
         return {"FINISHED"}
 
 
-class QD_OT_multiply(_BeltOperator, bpy.types.Operator):
+class QD_OT_multiply(_KeyingOperator, bpy.types.Operator):
     """Multiply the tag's quaternion by an imaginary, animated from the current frame"""
 
     bl_idname = "qd.multiply"
@@ -77,58 +82,57 @@ class QD_OT_multiply(_BeltOperator, bpy.types.Operator):
     def description(cls, context, properties):
         return f"Multiply q by {properties.axis}: the tag turns 180 degrees, animated and keyed from the current frame"
 
-    def act(self, belt, scene):
+    def key(self, belt, scene):
         return timeline.multiply(belt, scene, self.axis)
 
 
-class QD_OT_reset(_BeltOperator, bpy.types.Operator):
+class QD_OT_reset(_KeyingOperator, bpy.types.Operator):
     """Back to the 1 state with an untwisted belt, keyed at the next frame"""
 
     bl_idname = "qd.reset"
     bl_label = "Reset"
 
-    def act(self, belt, scene):
+    def key(self, belt, scene):
         return timeline.reset(belt, scene)
 
 
-class QD_OT_run_program(_BeltOperator, bpy.types.Operator):
+class QD_OT_run_program(_KeyingOperator, bpy.types.Operator):
     """Key a whole program of multiplications, such as "i j -k" (tokens i, j, k, -i, -j, -k, reset)"""
 
     bl_idname = "qd.run_program"
     bl_label = "Run Program"
     program: StringProperty(name="Program", description="Leave empty for the demonstrator's own program")
 
-    def act(self, belt, scene):
+    def key(self, belt, scene):
         return timeline.run_program(belt, scene, self.program or belt.qd.program)
 
 
-class QD_OT_belt_trick(_BeltOperator, bpy.types.Operator):
+class QD_OT_belt_trick(_KeyingOperator, bpy.types.Operator):
     """Key an explicit belt trick at -1: the twist reverses while the tag stays (figure 3, k^2 = (-k)^2)"""
 
     bl_idname = "qd.belt_trick"
     bl_label = "Belt Trick"
 
-    def act(self, belt, scene):
+    def key(self, belt, scene):
         return timeline.belt_trick(belt, scene)
 
 
-class QD_OT_multiply_generator(_BeltOperator, bpy.types.Operator):
+class QD_OT_multiply_generator(_KeyingOperator, bpy.types.Operator):
     """Multiply by a generator of the binary group of what the belt carries (section 5.2)"""
 
     bl_idname = "qd.multiply_generator"
     bl_label = "Multiply by Generator"
     generator: StringProperty(name="Generator", description="A generator's name, such as face4 for the cube")
 
-    def act(self, belt, scene):
+    def key(self, belt, scene):
         return timeline.multiply_generator(belt, scene, self.generator)
 
 
-class QD_OT_add_dirac_belts(bpy.types.Operator):
+class QD_OT_add_dirac_belts(_AddOperator, bpy.types.Operator):
     """Add Dirac belts: belts from an inner object to an outer sphere, for the belt trick and the unfurling"""
 
     bl_idname = "qd.add_dirac_belts"
     bl_label = "Dirac Belts"
-    bl_options = {"REGISTER", "UNDO"}
 
     count: IntProperty(name="Belts", default=8, min=1, max=64)
     r0: FloatProperty(name="Inner Radius", default=0.3, min=0.05, max=0.9)
@@ -137,11 +141,7 @@ class QD_OT_add_dirac_belts(bpy.types.Operator):
                                ("CUBE", "Cube", "A cube, the classic picture of orientation entanglement"),
                                ("SELECTED", "Selected Mesh", "The selected mesh object, scaled to fit")))
 
-    poll = QD_OT_add_demonstrator.poll
-
     def execute(self, context):
-        from . import dirac_rig
-
         chosen = None
         if self.inner == "SELECTED":
             chosen = context.active_object
@@ -152,37 +152,14 @@ class QD_OT_add_dirac_belts(bpy.types.Operator):
             chosen.scale = chosen.scale * (1.6 * self.r0 / size)
         rig = dirac_rig.add_rig(context, location=context.scene.cursor.location.copy(), count=self.count,
                                 r0=self.r0, inner_shape=self.inner, inner_object=chosen)
-        context.scene.render.use_lock_interface = True
-        for obj in context.selected_objects:
-            obj.select_set(False)
-        rig.select_set(True)
-        context.view_layer.objects.active = rig
+        objects.select_only(context, rig)
         return {"FINISHED"}
 
 
-def find_rig(obj):
-    while obj is not None and not obj.qd_dirac.is_rig:
-        obj = obj.parent
-    return obj
-
-
-class _RigOperator:
-    bl_options = {"REGISTER", "UNDO"}
+class _RigOperator(_KeyingOperator):
+    find = staticmethod(lookup.find_rig)
+    missing = NO_RIG
     frames: IntProperty(name="Frames", default=96, min=2, max=10000, description="Frames for each phase")
-
-    @classmethod
-    def poll(cls, context):
-        if find_rig(context.active_object) is None:
-            cls.poll_message_set("Select a Dirac belts rig (Add > Dirac Belts)")
-            return False
-        return True
-
-    def execute(self, context):
-        from . import dirac_rig
-
-        end = getattr(dirac_rig, self.action)(find_rig(context.active_object), context.scene, self.frames)
-        self.report({"INFO"}, f"Keyed up to frame {end}")
-        return {"FINISHED"}
 
 
 class QD_OT_dirac_belt_trick(_RigOperator, bpy.types.Operator):
@@ -190,7 +167,9 @@ class QD_OT_dirac_belt_trick(_RigOperator, bpy.types.Operator):
 
     bl_idname = "qd.dirac_belt_trick"
     bl_label = "Belt Trick"
-    action = "belt_trick"
+
+    def key(self, rig, scene):
+        return dirac_rig.belt_trick(rig, scene, self.frames)
 
 
 class QD_OT_dirac_unfurl(_RigOperator, bpy.types.Operator):
@@ -198,7 +177,9 @@ class QD_OT_dirac_unfurl(_RigOperator, bpy.types.Operator):
 
     bl_idname = "qd.dirac_unfurl"
     bl_label = "Unfurl"
-    action = "unfurl"
+
+    def key(self, rig, scene):
+        return dirac_rig.unfurl(rig, scene, self.frames)
 
 
 class QD_OT_dirac_spin(_RigOperator, bpy.types.Operator):
@@ -206,7 +187,9 @@ class QD_OT_dirac_spin(_RigOperator, bpy.types.Operator):
 
     bl_idname = "qd.dirac_spin"
     bl_label = "Spin 720\u00b0"
-    action = "spin"
+
+    def key(self, rig, scene):
+        return dirac_rig.spin(rig, scene, self.frames)
 
 
 class QD_OT_add_quaternion_paths(bpy.types.Operator):
@@ -216,20 +199,19 @@ class QD_OT_add_quaternion_paths(bpy.types.Operator):
     bl_label = "Quaternion Paths"
     bl_options = {"REGISTER", "UNDO"}
 
+    @staticmethod
+    def source(obj):
+        return lookup.find_rig(obj) or lookup.find_belt(obj)
+
     @classmethod
     def poll(cls, context):
-        obj = context.active_object
-        if timeline.find_belt(obj) is None and find_rig(obj) is None:
+        if cls.source(context.active_object) is None:
             cls.poll_message_set("Select a quaternion demonstrator or a Dirac belts rig")
             return False
         return True
 
     def execute(self, context):
-        from mathutils import Vector
-
-        from . import paths_display
-
-        source = find_rig(context.active_object) or timeline.find_belt(context.active_object)
+        source = self.source(context.active_object)
         anchor = (source.parent or source).matrix_world.translation
         paths_display.add_display(context, source, anchor + Vector((1.8, 0.0, 0.3)))
         return {"FINISHED"}
@@ -249,10 +231,13 @@ class QD_OT_interactive(bpy.types.Operator):
         if context.area is None or context.area.type != "VIEW_3D":
             cls.poll_message_set("Run it from a 3D Viewport")
             return False
-        return _BeltOperator.poll.__func__(cls, context)
+        if lookup.find_belt(context.active_object) is None:
+            cls.poll_message_set(NO_DEMONSTRATOR)
+            return False
+        return True
 
     def invoke(self, context, event):
-        self.belt = timeline.find_belt(context.active_object)
+        self.belt = lookup.find_belt(context.active_object)
         self.demonstrator = timeline.demonstrator_at(self.belt, context.scene.frame_current)
         self.held = None
         self.timer = context.window_manager.event_timer_add(1 / 30, window=context.window)

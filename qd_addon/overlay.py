@@ -1,7 +1,7 @@
 """The quaternion readout in the 3D viewport: text drawn beside each demonstrator.
 
 Drawn by the viewport itself (a POST_PIXEL draw handler with blf), so it costs nothing
-when frames change; renders carry the same text as the render stamp's note (``driver``).
+when frames change; renders carry the same text as the render stamp's note (``stamp``).
 """
 
 import os
@@ -11,7 +11,9 @@ import bpy
 from bpy_extras.view3d_utils import location_3d_to_region_2d
 from mathutils import Vector
 
-from . import driver
+from . import lookup
+from .core.belt import as_belt_state
+from .core.readout import readout_text
 
 ANCHOR = Vector((-0.75, 0.62, 0.0))  # in a demonstrator's root frame (the paper's): above, to the left
 _state = {"handle": None, "font": 0}
@@ -33,14 +35,14 @@ def draw():
     blf.color(font, 0.95, 0.95, 0.95, 1.0)
     blf.enable(font, blf.SHADOW)
     blf.shadow(font, 3, 0.0, 0.0, 0.0, 0.8)
-    for belt in driver.belts(context.scene):
+    for belt in lookup.belts(context.scene):
         if not belt.qd.show_readout or not belt.visible_get():
             continue
         root = belt.parent or belt
         position = location_3d_to_region_2d(region, view, root.matrix_world @ ANCHOR)
         if position is None:
             continue
-        for line_number, line in enumerate(driver.readout_text(driver.belt_state(belt.qd.w)).split("\n")):
+        for line_number, line in enumerate(readout_text(as_belt_state(belt.qd.w)).split("\n")):
             blf.position(font, position.x, position.y - line_number * 18 * scale, 0)
             blf.draw(font, line)
     blf.disable(font, blf.SHADOW)

@@ -5,9 +5,10 @@ import math
 import bpy
 import numpy as np
 
-from . import driver, timeline
+from . import lookup, timeline
 from .core import belt as core_belt
-from .core import quat
+from .core import binary_groups, quat
+from .core.readout import readout_text
 
 
 class _QuaternionTab:
@@ -21,14 +22,14 @@ class QD_PT_demonstrator(_QuaternionTab, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        belt = timeline.find_belt(context.active_object)
+        belt = lookup.find_belt(context.active_object)
         if belt is None:
             layout.label(text="No demonstrator selected", icon="INFO")
             layout.operator("qd.add_demonstrator", icon="ADD")
             return
         w = core_belt.as_belt_state(belt.qd.w)
         state = layout.box().column(align=True)
-        q_line, exponential = driver.readout_text(w).split("\n")
+        q_line, exponential = readout_text(w).split("\n")
         state.label(text=q_line)
         state.label(text=exponential.strip())
         twist = math.degrees(2 * float(np.linalg.norm(w)))
@@ -62,16 +63,14 @@ class _BeltSubpanel(_QuaternionTab):
 
     @classmethod
     def poll(cls, context):
-        return timeline.find_belt(context.active_object) is not None
+        return lookup.find_belt(context.active_object) is not None
 
 
 class QD_PT_symmetry(_BeltSubpanel, bpy.types.Panel):
     bl_label = "Symmetry Group"
 
     def draw(self, context):
-        from .core import binary_groups
-
-        belt = timeline.find_belt(context.active_object)
+        belt = lookup.find_belt(context.active_object)
         layout = self.layout
         layout.prop(belt.qd, "tag_shape")
         name = timeline.group_name(belt)
@@ -94,7 +93,7 @@ class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):
     bl_label = "Belt Settings"
 
     def draw(self, context):
-        settings = timeline.find_belt(context.active_object).qd
+        settings = lookup.find_belt(context.active_object).qd
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
@@ -109,7 +108,7 @@ class QD_PT_state(_BeltSubpanel, bpy.types.Panel):
     bl_label = "State"
 
     def draw(self, context):
-        settings = timeline.find_belt(context.active_object).qd
+        settings = lookup.find_belt(context.active_object).qd
         self.layout.prop(settings, "q")
         self.layout.prop(settings, "w")
 
@@ -119,14 +118,10 @@ class QD_PT_dirac(_QuaternionTab, bpy.types.Panel):
 
     @classmethod
     def poll(cls, context):
-        from .operators import find_rig
-
-        return find_rig(context.active_object) is not None
+        return lookup.find_rig(context.active_object) is not None
 
     def draw(self, context):
-        from .operators import find_rig
-
-        settings = find_rig(context.active_object).qd_dirac
+        settings = lookup.find_rig(context.active_object).qd_dirac
         layout = self.layout
         row = layout.row(align=True)
         row.operator("qd.dirac_belt_trick", icon="FORCE_VORTEX")

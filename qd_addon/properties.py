@@ -2,12 +2,16 @@
 
 The belt object carries the state: ``w`` (the geodesic from 1 to q, exponential coordinates
 with |w| <= pi) and ``q`` (the tag's quaternion, e^w), both keyframable, and the settings
-of its belt and regulation. ``role`` tells the other parts of a demonstrator apart.
+of its belt and regulation. ``role`` is the one record of what an object is: a demonstrator's
+belt, tag or stand, a Dirac rig or one of its parts, a paths display (its items keep their
+order: files store the index).
 """
 
 import bpy
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
                        PointerProperty, StringProperty)
+
+from . import demonstrator_rig, dirac_rig
 
 ROLES = (
     ("NONE", "None", "Not part of a quaternion demonstrator"),
@@ -26,45 +30,33 @@ ROLES = (
 
 
 def _state_edited(settings, context):
-    from . import driver
-
-    driver.state_edited(settings.id_data, changed="w")
+    demonstrator_rig.state_edited(settings.id_data, changed="w")
 
 
 def _quaternion_edited(settings, context):
-    from . import driver
-
-    driver.state_edited(settings.id_data, changed="q")
+    demonstrator_rig.state_edited(settings.id_data, changed="q")
 
 
-def _shape_edited(settings, context):
-    from . import driver
-
-    driver.refresh(settings.id_data, rebuild=True)
-
-
-def _rebuilt(*parts):
-    """An update callback that rebuilds the named parts ("tag", "stand") and refreshes the belt."""
+def _refreshed(*builders, rebuild=False):
+    """An update callback that rebuilds parts (``demonstrator_rig.build_tag``, ``build_stand``)
+    and refreshes the belt (its topology too if ``rebuild``)."""
     def update(settings, context):
-        from . import build, driver
-
-        for part in parts:
-            getattr(build, f"build_{part}")(settings.id_data)
-        driver.refresh(settings.id_data)
+        if settings.id_data.qd.role != demonstrator_rig.ROLE:
+            return
+        for build in builders:
+            build(settings.id_data)
+        demonstrator_rig.refresh(settings.id_data, rebuild=rebuild)
     return update
 
 
-_tag_edited, _stand_edited, _width_edited = _rebuilt("tag"), _rebuilt("stand"), _rebuilt("tag", "stand")
-
-
-def _look_edited(settings, context):
-    from . import driver
-
-    driver.refresh(settings.id_data)
+_shape_edited = _refreshed(rebuild=True)
+_look_edited = _refreshed()
+_tag_edited = _refreshed(demonstrator_rig.build_tag)
+_stand_edited = _refreshed(demonstrator_rig.build_stand)
+_width_edited = _refreshed(demonstrator_rig.build_tag, demonstrator_rig.build_stand)
 
 
 class QD_ObjectSettings(bpy.types.PropertyGroup):
-    is_belt: BoolProperty(name="Is Belt", description="This object is a demonstrator's belt", default=False)
     role: EnumProperty(name="Role", items=ROLES, default="NONE")
     tag: PointerProperty(name="Tag", type=bpy.types.Object, description="The belt's tag (found again if stale)")
     paths_source: PointerProperty(name="Source", type=bpy.types.Object,
@@ -122,23 +114,20 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
 
 
 def _rig_edited(settings, context):
-    from . import dirac_rig
-
-    dirac_rig.refresh(settings.id_data)
+    if settings.id_data.qd.role == dirac_rig.ROLE:
+        dirac_rig.refresh(settings.id_data)
 
 
 def _rig_shape_edited(settings, context):
-    from . import dirac_rig
-
     if settings.half_width >= settings.r0:
         settings.half_width = 0.5 * settings.r0
-    dirac_rig.refresh(settings.id_data, rebuild=True)
+    if settings.id_data.qd.role == dirac_rig.ROLE:
+        dirac_rig.refresh(settings.id_data, rebuild=True)
 
 
 class QD_DiracSettings(bpy.types.PropertyGroup):
     """A Dirac belts rig (section 3): belts between an inner and an outer sphere."""
 
-    is_rig: BoolProperty(name="Is Dirac Rig", default=False)
     mode: EnumProperty(
         name="Deformation", default="unfurl", update=_rig_edited,
         items=(("trick", "Belt Trick", "B_t (eq. 10): a 360-degree twist turned into the opposite one"),

@@ -9,19 +9,9 @@ import math
 
 import numpy as np
 
-from . import animation, driver
+from . import animation, demonstrator_rig
 from .core import Demonstrator, binary_groups, parse_program, quat
 from .core import belt as core_belt
-
-
-def find_belt(obj):
-    """The belt of the demonstrator that ``obj`` belongs to (itself, an ancestor's or a child's)."""
-    while obj is not None and not obj.qd.is_belt:
-        belts = [child for child in obj.children if child.qd.is_belt]
-        if belts:
-            return belts[0]
-        obj = obj.parent
-    return obj
 
 
 def demonstrator_at(belt, frame, group=None):
@@ -103,7 +93,7 @@ def group_element(belt, tolerance=1e-5):
     name = group_name(belt)
     group = binary_groups.binary_group(name)
     try:
-        index = binary_groups.element_index(group, quat.exp(driver.belt_state(belt.qd.w)), tol=tolerance)
+        index = binary_groups.element_index(group, quat.exp(core_belt.as_belt_state(belt.qd.w)), tol=tolerance)
     except ValueError:
         return None
     return index, binary_groups.shortest_word(name, group[index]), group[index]
@@ -119,5 +109,5 @@ def interactive_tick(belt, scene, demonstrator, axis, record):
         scene.frame_set(frame)
     else:
         belt.qd["w"], belt.qd["q"] = state.w.tolist(), state.q.tolist()
-        driver.refresh(belt)
+        demonstrator_rig.refresh(belt)
     return state

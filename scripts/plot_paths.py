@@ -16,12 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for its packages
 
 from qd_addon.core import paths  # noqa: E402
 from qd_addon.core.belt import check_state  # noqa: E402
+from scripts.qd_pipeline import cli  # noqa: E402
 from scripts.qd_pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically  # noqa: E402
 
 VIEW = np.array([0.45, 1.0, 0.35])  # towards the viewer (k, as in section 2.2), in slice coordinates (i, k, r)
@@ -112,17 +111,17 @@ def parse_arguments(argv):
     return args
 
 
-def main(argv):
+def plot_to_file(argv):
     started = time.monotonic()
-    try:
-        args = parse_arguments(argv)
-        write_png_atomically(args.out, plot(args.figure, args.w, args.paths, args.resolution))
-    except UsageError as error:
-        print(f"plot_paths.py: error: {error}", file=sys.stderr)
-        return 2
+    args = parse_arguments(argv)
+    write_png_atomically(args.out, plot(args.figure, args.w, args.paths, args.resolution))
     print(f"wrote {args.out} in {time.monotonic() - started:.1f}s")
-    return 0
+
+
+def main(argv):
+    """The command: its exit status (see ``cli.run``)."""
+    return cli.run("plot_paths.py", plot_to_file, argv)
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    cli.exit_with(main(sys.argv[1:]))

@@ -9,9 +9,10 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO))  # the repository, for its packages
 
 from scripts import render_movie  # noqa: E402
+from scripts.qd_pipeline import cli  # noqa: E402
 from scripts.qd_pipeline.presets import PRESETS  # noqa: E402
 
 
@@ -31,4 +32,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    render_movie.exit_with(main())
+    cli.exit_with(main())

@@ -12,11 +12,10 @@ import sys
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for its packages
 
 from qd_addon.core import sphere_tracing  # noqa: E402
+from scripts.qd_pipeline import cli  # noqa: E402
 from scripts.qd_pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically  # noqa: E402
 
 
@@ -50,21 +49,24 @@ def parse_arguments(argv):
     return args
 
 
-def main(argv):
+def trace_to_file(argv):
     started = time.monotonic()
+    args = parse_arguments(argv)
+    camera = sphere_tracing.Camera(position=args.camera, fov_y=args.fov)
+    width, height = args.resolution
     try:
-        args = parse_arguments(argv)
-        camera = sphere_tracing.Camera(position=args.camera, fov_y=args.fov)
-        width, height = args.resolution
         rgb, hit = sphere_tracing.render(args.s, args.t, args.r0, width, height, camera, args.family)
-        write_png_atomically(args.out, rgb)
-    except (UsageError, ValueError, OSError) as error:
-        print(f"sphere_trace.py: error: {error}", file=sys.stderr)
-        return 2
+    except ValueError as error:  # s, t, r0 or the camera out of range
+        raise UsageError(str(error)) from None
+    write_png_atomically(args.out, rgb)
     print(f"wrote {args.out} ({width}x{height}, {hit.mean():.1%} of pixels on the belt) "
           f"in {time.monotonic() - started:.1f}s")
-    return 0
+
+
+def main(argv):
+    """The command: its exit status (see ``cli.run``)."""
+    return cli.run("sphere_trace.py", trace_to_file, argv)
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    cli.exit_with(main(sys.argv[1:]))

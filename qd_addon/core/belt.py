@@ -68,20 +68,27 @@ def check_state(w):
 
 
 def as_belt_state(w, rounding=1e-5):
-    """The belt state (|w| <= pi) for a stored geodesic w.
+    """The belt state (|w| <= pi) for a stored geodesic w, as a tuple of three floats.
 
     Stored values (Blender keeps single precision) may overshoot pi by a rounding error:
     within ``rounding`` (relative) such a w is scaled back onto |w| = pi, keeping its belt.
     A longer w has more than a full turn of twist; it becomes the principal log of e^w,
-    the shortest belt to the same tag.
+    the shortest belt to the same tag. Plain floats in the usual case: the driver calls
+    this every frame. ValueError for NaN or infinite components.
     """
-    w = quat.as_vector(w)
-    length = float(np.linalg.norm(w))
+    try:
+        x, y, z = (float(c) for c in w)
+    except (TypeError, ValueError):
+        raise ValueError(f"a belt state is one 3-vector, got {w!r}") from None
+    length = math.sqrt(x * x + y * y + z * z)
     if length <= np.pi:
-        return w
+        return x, y, z
+    if not math.isfinite(length):
+        raise ValueError(f"a belt state needs finite components, got w = {[x, y, z]}")
     if length <= np.pi * (1 + rounding):
-        return w * (np.pi * (1 - 2.0 ** -50) / length)
-    return quat.log(quat.exp(w))
+        scale = np.pi * (1 - 2.0 ** -50) / length
+        return x * scale, y * scale, z * scale
+    return tuple(float(c) for c in quat.log(quat.exp((x, y, z))))
 
 
 @lru_cache(maxsize=16)

@@ -4,14 +4,14 @@ The add-on rebuilds belts, Dirac belts and quaternion paths every frame; a rende
 Blender has no add-on. Baking replaces that with data Blender animates by itself: one shape
 key a frame for each driven mesh or curve (its value keyed 1 on its frame and 0 elsewhere,
 with constant interpolation), keyed transforms for tags, inner objects and markers, and one
-readout object per distinct text, shown only on its frames. The baked objects stop being
-driven (``qd.is_belt`` off, roles cleared), so a Blender that does have the add-on renders
-the same baked frames.
+readout object per distinct text, shown only on its frames. Each kind of driven object says
+what to bake (``bake_targets``); the baked objects stop being driven (their role cleared), so
+a Blender that does have the add-on renders the same baked frames.
 """
 
 import numpy as np
 
-from qd_addon import build, driver
+from qd_addon import animation, handlers
 
 from . import readout as readout_glyphs
 
@@ -35,9 +35,7 @@ def setattr_path(id_data, data_path, value, index):
 
 
 def _fcurves(id_data, data_path):
-    from qd_addon.animation import fcurve_collection
-
-    return [curve for curve in fcurve_collection(id_data) if curve.data_path == data_path]
+    return [curve for curve in animation.fcurve_collection(id_data) if curve.data_path == data_path]
 
 
 def _positions(obj):
@@ -94,24 +92,16 @@ def _bake_readout(scene, readout, texts, frames):
 
 def bake_scene(scene):
     """Bake everything the add-on drives over the scene's frame range (see the module docstring)."""
-    from qd_addon import dirac_rig, paths_display
-
     frames = list(range(scene.frame_start, scene.frame_end + 1))
     current = scene.frame_current
-    found = driver.driven(scene)
+    found = handlers.driven(scene)
+    driven = [obj for kind in handlers.KINDS for obj in found[kind.ROLE]]
     shaped, moved = [], []
-    for belt in found["BELT"]:
-        shaped.append(belt)
-        moved.append(build.tag_of(belt))
-    for rig in found["DIRAC_RIG"]:
-        strips, inner, _ = dirac_rig.parts(rig)
-        shaped.append(strips)
-        moved.append(inner)
-    for display in found["PATHS"]:
-        curve, marker = paths_display.parts(display)
-        shaped.append(curve)
-        moved.append(marker)
-    shaped, moved = [o for o in shaped if o is not None], [o for o in moved if o is not None]
+    for kind in handlers.KINDS:
+        for obj in found[kind.ROLE]:
+            shapes, transforms = kind.bake_targets(obj)
+            shaped += shapes
+            moved += transforms
     readouts = [display for display, _ in readout_glyphs.readouts(scene)]
     shapes, matrices, texts = {o.name: [] for o in shaped}, {o.name: [] for o in moved}, {r.name: {} for r in readouts}
     for frame in frames:
@@ -128,8 +118,6 @@ def bake_scene(scene):
         _key_transforms(obj, frames, matrices[obj.name])
     for display in readouts:
         _bake_readout(scene, display, texts[display.name], frames)
-    for belt in found["BELT"]:
-        belt.qd.is_belt = False  # the driver and the readouts leave the baked belts alone
-    for obj in found["DIRAC_RIG"] + found["PATHS"]:
-        obj.qd.role = "NONE"
+    for obj in driven:
+        obj.qd.role = "NONE"  # the handlers and the readouts leave the baked objects alone
     scene.frame_set(current)

@@ -1,9 +1,11 @@
-"""What the command-line tools share: one-line usage errors (exit status 2), WxH sizes, and
-images written under a temporary name and renamed when complete. No bpy here."""
+"""What the command-line tools share: exit statuses (one line and status 2 for bad input, 1 for a
+failure), the arguments under ``blender -b -P``, WxH sizes, and images written under a temporary
+name and renamed when complete. No bpy here."""
 
 import argparse
 import os
 import struct
+import sys
 import tempfile
 import zlib
 
@@ -19,6 +21,40 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message):
         raise UsageError(message)
+
+
+def run(program, main, argv):
+    """``main(argv)`` as a command: its status (0 unless it returns another), 2 with one line for
+    a UsageError, 1 with one line for any other failure (under ``blender -b -P`` an escaping
+    error would exit 0)."""
+    try:
+        return main(argv) or 0
+    except UsageError as error:
+        print(f"{program}: error: {error}", file=sys.stderr)
+        return 2
+    except Exception as error:  # noqa: BLE001 - one line, not a traceback
+        print(f"{program}: failed: {type(error).__name__}: {error}", file=sys.stderr)
+        return 1
+
+
+def command_line_arguments():
+    """The arguments after '--' inside Blender (blender -b -P script -- options); the script's own
+    arguments under a plain Python."""
+    bpy = sys.modules.get("bpy")
+    if "--" in sys.argv:
+        return sys.argv[sys.argv.index("--") + 1:]
+    return [] if bpy is not None and bpy.app.binary_path else sys.argv[1:]
+
+
+def exit_with(status):
+    """Exit with ``status``. The bpy 4.2 module segfaults in the interpreter's teardown once the
+    add-on is registered, which would replace the status: skip the teardown there."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    bpy = sys.modules.get("bpy")
+    if bpy is not None and bpy.app.version < (4, 3, 0) and not bpy.app.binary_path:
+        os._exit(status)
+    sys.exit(status)
 
 
 def resolution(text, example="1280x720", low=16, high=8192):

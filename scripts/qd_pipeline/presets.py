@@ -10,8 +10,9 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import bpy
-from qd_addon import build, timeline
+from qd_addon import demonstrator_rig, dirac_rig, materials, timeline
 from qd_addon.core import parse_program
+from qd_addon.core.binary_groups import solid
 
 from .stage import Look, paper_to_world
 
@@ -33,13 +34,13 @@ def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=Tru
     """A demonstrator whose root sits at ``offset`` (paper coordinates), optionally recoloured,
     turned over (to show the tag's bottom) or without its axes (beside another's)."""
     with bpy.context.temp_override(scene=scene, collection=scene.collection):
-        belt = build.add_demonstrator(bpy.context, location=paper_to_world(offset))
+        belt = demonstrator_rig.add_demonstrator(bpy.context, location=paper_to_world(offset))
     if not axes:
         belt.qd.show_axes = False
     if colours is not None:
         front, back = colours
-        belt.data.materials[0] = build.material(f"QD Belt Front {front}", front)
-        belt.data.materials[1] = build.material(f"QD Belt Back {back}", back)
+        belt.data.materials[0] = materials.material(f"QD Belt Front {front}", front)
+        belt.data.materials[1] = materials.material(f"QD Belt Back {back}", back)
     if turned_over:  # the bottom view of figure 1: turned 180 degrees about the belt (k)
         belt.parent.rotation_euler = (math.pi / 2, math.pi, 0.0)
     return belt
@@ -48,7 +49,7 @@ def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=Tru
 def run(scene, belt, action, *arguments):
     """Key ``action`` (a qd_addon.timeline function) on a belt, starting after the lead-in."""
     scene.frame_set(1 + LEAD_IN)
-    return getattr(timeline, action)(belt, scene, *arguments)
+    return action(belt, scene, *arguments)
 
 
 def holding_720(axis="k"):
@@ -69,14 +70,14 @@ def _fig2(scene):
     belts = []
     for n, (axis, colours) in enumerate(FIGURE_2_COLOURS.items()):
         belt = add(scene, ((n - 1) * 1.3, 0.0, 0.0), colours=colours, axes=n == 0)
-        run(scene, belt, "multiply", axis)
+        run(scene, belt, timeline.multiply, axis)
         belts.append(belt)
     return belts
 
 
 def _fig3(scene):
     belt = add(scene)
-    run(scene, belt, "run_program", "k k")
+    run(scene, belt, timeline.run_program, "k k")
     timeline.belt_trick(belt, scene)
     return [belt]
 
@@ -84,7 +85,7 @@ def _fig3(scene):
 def _program(text):
     def build_program(scene):
         belt = add(scene)
-        run(scene, belt, "run_program", text)
+        run(scene, belt, timeline.run_program, text)
         return [belt]
 
     return build_program
@@ -92,14 +93,14 @@ def _program(text):
 
 def _hold_k(scene):
     belt = add(scene)
-    run(scene, belt, "animate", holding_720())
+    run(scene, belt, timeline.animate, holding_720())
     return [belt]
 
 
 def _default(scene):
     belt = add(scene)
     belt.qd.steps_per_frame = 2.0
-    run(scene, belt, "run_program", "i j -k")
+    run(scene, belt, timeline.run_program, "i j -k")
     scene.frame_set(scene.frame_current + LEAD_IN)
     timeline.animate(belt, scene, holding_720())
     return [belt]
@@ -109,8 +110,6 @@ def _solid(name):
     """The solid's highest-order generator applied 2n times: the solid is back after n turns
     (q = -1, the belt twisted a full turn), the belt only after 2n (section 5.2)."""
     def build_solid(scene):
-        from qd_addon.core.binary_groups import solid
-
         belt = add(scene)
         belt.qd.tag_shape = name.upper()
         orders = solid(name).generator_orders
@@ -124,8 +123,6 @@ def _solid(name):
 
 
 def _solid_preset(name):
-    from qd_addon.core.binary_groups import solid
-
     orders = solid(name).generator_orders
     n = max(orders.values())
     return Preset(name, f"the {name}'s {n}-fold turn {2 * n} times: the solid is back after {n}, the belt "
@@ -134,14 +131,13 @@ def _solid_preset(name):
 
 
 def _dirac(action, count, inner, **keywords):
-    """A Dirac belts rig (section 3) keyed with a ``qd_addon.dirac_rig`` action after the lead-in."""
+    """A Dirac belts rig (section 3) keyed with ``action`` (a ``qd_addon.dirac_rig`` function)
+    after the lead-in."""
     def build_dirac(scene):
-        from qd_addon import dirac_rig
-
         with bpy.context.temp_override(scene=scene, collection=scene.collection):
             rig = dirac_rig.add_rig(bpy.context, count=count, inner_shape=inner)
         scene.frame_set(1 + LEAD_IN)
-        getattr(dirac_rig, action)(rig, scene, **keywords)
+        action(rig, scene, **keywords)
         return []
 
     return build_dirac
@@ -166,11 +162,11 @@ PRESETS = {preset.name: preset for preset in (
            caption="qd: the quaternion demonstrator", best=0.7),
     *(_solid_preset(name) for name in ("tetrahedron", "cube", "octahedron", "dodecahedron", "icosahedron")),
     Preset("belt-trick", "the belt trick in the hollow ball: B_t, t from 0 to 1 (figure 3, global form)",
-           _dirac("belt_trick", 1, "SPHERE", frames=120), caption="the belt trick, B_t", look=BALL),
+           _dirac(dirac_rig.belt_trick, 1, "SPHERE", frames=120), caption="the belt trick, B_t", look=BALL),
     Preset("unfurl", "the unfurling: a 720-degree twist removed without moving either end (figure 5)",
-           _dirac("unfurl", 1, "SPHERE", frames=120), caption="the unfurling", look=BALL, best=0.75),
+           _dirac(dirac_rig.unfurl, 1, "SPHERE", frames=120), caption="the unfurling", look=BALL, best=0.75),
     Preset("entanglement", "a cube on 8 belts spun through 720 degrees; the belts never tangle",
-           _dirac("spin", 8, "CUBE", frames=240), caption="orientation entanglement: 720\u00b0", look=BALL,
+           _dirac(dirac_rig.spin, 8, "CUBE", frames=240), caption="orientation entanglement: 720\u00b0", look=BALL,
            best=0.35),
 )}
 

@@ -14,7 +14,9 @@ import os
 import bpy
 import numpy as np
 
-from qd_addon import animation, driver
+from qd_addon import animation
+from qd_addon.core.belt import as_belt_state
+from qd_addon.core.readout import readout_text
 
 CHARACTERS = " 0123456789.+-=/^(){}\u00b0eijkq"
 COLUMNS, LINES = 48, 2
@@ -161,11 +163,11 @@ def attach(belt, scene, material, lines=LINES):
 def readouts(scene):
     """(readout, belt) pairs of the scene's live readouts."""
     return [(obj, obj["qd_belt"]) for obj in scene.objects
-            if obj.get("qd_belt") is not None and obj["qd_belt"].qd.is_belt]
+            if obj.get("qd_belt") is not None and obj["qd_belt"].qd.role == "BELT"]
 
 
 def update(scene, depsgraph=None):
     frame = scene.frame_current + scene.frame_subframe
     for obj, belt in readouts(scene):
-        text = driver.readout_text(driver.belt_state(animation.geodesic_at(belt, frame)))
+        text = readout_text(as_belt_state(animation.geodesic_at(belt, frame)))
         write(obj, "\n".join(text.split("\n")[:obj["qd_lines"]]))

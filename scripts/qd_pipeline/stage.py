@@ -9,7 +9,10 @@ import math
 from dataclasses import dataclass
 
 import bpy
+from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Matrix, Vector
+
+from qd_addon.materials import material
 
 ENGINES = ("cycles", "eevee", "workbench")
 BACKGROUND = (0.8, 0.82, 0.86)
@@ -86,8 +89,6 @@ def add_lights_and_world(scene, floor_height=-1.0, floor=True):
     floor = bpy.data.objects.new("QD Floor", floor_mesh)
     floor.location.z = floor_height
     scene.collection.objects.link(floor)
-    from qd_addon.build import material
-
     floor_mesh.materials.append(material("QD Floor", (1.0, 1.0, 1.0, 1.0), roughness=0.9))
 
 
@@ -105,16 +106,12 @@ def pin_to_view(obj, scene, camera, x, y, height, em=1.0, shift=0.0, distance=2.
 
 def frame_position(scene, camera, world_point):
     """(x, y) of a world point in the camera's frame, 0..1 from the bottom left."""
-    from bpy_extras.object_utils import world_to_camera_view
-
     x, y, _ = world_to_camera_view(scene, camera, world_point)
     return x, y
 
 
 def caption(scene, camera, body, size=0.055):
     """A title such as 'k^2 = (-k)^2' across the top of the frame."""
-    from qd_addon.build import material
-
     curve = bpy.data.curves.new("QD Caption", type="FONT")
     curve.body = body
     curve.size = 0.1
@@ -133,7 +130,6 @@ def configure_engine(scene, engine, samples, resolution, fps):
     render.resolution_x, render.resolution_y = resolution
     render.resolution_percentage = 100
     render.fps = fps
-    render.use_lock_interface = True  # the add-on's driver writes meshes while rendering
     render.film_transparent = False
     scene.view_settings.view_transform = "Standard" if engine == "workbench" else "AgX"
     if engine == "cycles":

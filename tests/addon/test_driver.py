@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import build
+from qd_addon import lookup
 from qd_addon.core import belt as core_belt, quat
 from tests.addon.helpers import evaluated_vertices, expected_states, glyph, label_vertices, ribbon
 
@@ -17,14 +17,14 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def test_add_builds_the_demonstrator_in_the_1_state(belt):
-    assert belt.qd.is_belt and belt.qd.role == "BELT"
+    assert belt.qd.role == "BELT"
     root = belt.parent
     assert root.qd.role == "ROOT" and root.parent is None
     assert len(belt.data.vertices) == 4 * belt.qd.samples
     assert [m.name for m in belt.data.materials] == ["QD Belt Front", "QD Belt Back", "QD Dark"]
     assert belt.data.materials[0].diffuse_color[:] != belt.data.materials[1].diffuse_color[:]
     np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [0, 0, 0]), atol=1e-6)
-    tag = build.tag_of(belt)
+    tag = lookup.tag_of(belt)
     assert tag.parent == belt and tag.type == "MESH" and not tag.children  # plate and labels: one object
     assert sorted(group.name for group in tag.vertex_groups) == ["1", "i", "j", "k"]
     assert [m.name for m in tag.data.materials] == ["QD Tag", "QD Dark"]
@@ -73,7 +73,7 @@ def paper_matrix(obj):
 
 def test_tag_sits_at_the_free_end_turned_by_q(belt):
     bpy.ops.qd.run_program(program="i j")
-    tag = build.tag_of(belt)
+    tag = lookup.tag_of(belt)
     for frame in (1, 40, 100, bpy.context.scene.frame_current):
         bpy.context.scene.frame_set(frame)
         w = core_belt.as_belt_state(belt.qd.w)
@@ -87,7 +87,7 @@ def test_the_label_of_each_state_reads_upright(belt, program, label):
     """Section 2.2: seen from the positive j-k quadrant, the tag reads the state's name."""
     if program:
         bpy.ops.qd.run_program(program=program)
-    tag = build.tag_of(belt)
+    tag = lookup.tag_of(belt)
     to_paper = paper_matrix(tag) @ np.linalg.inv(np.array(tag.matrix_world))
     placed = label_vertices(tag, label) @ to_paper[:3, :3].T
     letter = glyph(label, size=1.9 * belt.qd.half_width)
@@ -161,7 +161,7 @@ def test_several_demonstrators_and_several_scenes(belt):
     second = bpy.data.scenes.new("Second")
     with bpy.context.temp_override(scene=second, collection=second.collection):
         bpy.ops.qd.add_demonstrator()
-    other = next(o for o in second.objects if o.qd.is_belt)
+    other = next(o for o in second.objects if o.qd.role == "BELT")
     third_state = expected_states("k")
     with bpy.context.temp_override(scene=second, active_object=other, collection=second.collection):
         second.frame_set(1)
@@ -251,7 +251,7 @@ def test_the_saved_file_gives_the_same_vertices_in_a_fresh_process(belt, tmp_pat
     script = (
         "import sys, bpy, numpy as np; import qd_addon; qd_addon.register();"
         f"bpy.ops.wm.open_mainfile(filepath={str(path)!r}); scene = bpy.context.scene; scene.frame_set(50);"
-        "belt = next(o for o in scene.objects if o.qd.is_belt);"
+        "belt = next(o for o in scene.objects if o.qd.role == 'BELT');"
         "co = np.empty(3 * len(belt.data.vertices), np.float32); belt.data.vertices.foreach_get('co', co);"
         f"np.save({str(tmp_path / 'fresh.npy')!r}, co.reshape(-1, 3));"
         "import os; os._exit(0)"  # bpy 4.2 crashes at interpreter exit: see tests/conftest.py
@@ -287,7 +287,7 @@ def test_keying_q_alone_gives_the_shortest_belt(belt):
 
 
 def test_changing_the_tag_keeps_the_users_own_children(belt):
-    tag = build.tag_of(belt)
+    tag = lookup.tag_of(belt)
     mine = bpy.data.objects.new("My Model", None)
     bpy.context.collection.objects.link(mine)
     mine.parent = tag

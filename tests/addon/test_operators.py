@@ -6,7 +6,7 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import animation, timeline
+from qd_addon import animation, lookup, timeline
 from qd_addon.core import Demonstrator
 from tests.addon.helpers import evaluated_vertices, expected_states, ribbon
 
@@ -76,7 +76,7 @@ def test_plate_trick_j4_is_1_with_the_belt_untwisted(belt):
 
 
 def snapshot(scene):
-    belts = [o for o in scene.objects if o.qd.is_belt]
+    belts = [o for o in scene.objects if o.qd.role == "BELT"]
     return (scene.frame_current, scene.frame_end, sorted(o.name for o in bpy.data.objects),
             [keyed(b) for b in belts], [tuple(b.qd.w) for b in belts])
 
@@ -115,7 +115,7 @@ def test_operators_find_the_belt_from_any_part(belt):
     bpy.context.view_layer.objects.active = root
     assert bpy.ops.qd.multiply(axis="k") == {"FINISHED"}
     tag = next(child for child in belt.children if child.qd.role == "TAG")
-    assert timeline.find_belt(tag) == belt and timeline.find_belt(root) == belt
+    assert lookup.find_belt(tag) == belt and lookup.find_belt(root) == belt
 
 
 def test_duplicated_demonstrators_are_independent(belt):
@@ -125,8 +125,8 @@ def test_duplicated_demonstrators_are_independent(belt):
     bpy.context.view_layer.objects.active = root
     bpy.ops.object.select_grouped(type="CHILDREN_RECURSIVE", extend=True)
     bpy.ops.object.duplicate()
-    copy = next(o for o in bpy.context.selected_objects if o.qd.is_belt)
-    assert copy != belt and timeline.find_belt(copy.parent) == copy
+    copy = next(o for o in bpy.context.selected_objects if o.qd.role == "BELT")
+    assert copy != belt and lookup.find_belt(copy.parent) == copy
     bpy.context.view_layer.objects.active = copy
     bpy.ops.qd.multiply(axis="j")
     np.testing.assert_allclose(evaluated_vertices(copy), ribbon(copy.qd, [0, math.pi / 2, 0]), atol=2e-6)
@@ -145,11 +145,11 @@ def test_undo_and_redo_restore_the_state_and_keys(empty_scene):
     assert after != before
     bpy.ops.ed.undo()
     assert snapshot(bpy.context.scene) == before
-    belt = next(o for o in bpy.context.scene.objects if o.qd.is_belt)  # undo replaced the Python objects
+    belt = next(o for o in bpy.context.scene.objects if o.qd.role == "BELT")  # undo replaced the Python objects
     np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [math.pi / 2, 0, 0]), atol=2e-6)
     bpy.ops.ed.redo()
     assert snapshot(bpy.context.scene) == after
-    belt = next(o for o in bpy.context.scene.objects if o.qd.is_belt)
+    belt = next(o for o in bpy.context.scene.objects if o.qd.role == "BELT")
     np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, [0, 0, math.pi / 2]), atol=2e-6)
 
 

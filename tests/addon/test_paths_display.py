@@ -5,6 +5,7 @@ import numpy as np
 
 from qd_addon import paths_display
 from qd_addon.core import paths
+from tests.addon.helpers import expected_states
 
 
 def curve_points(display):
@@ -20,12 +21,14 @@ def test_a_belts_geodesic_fig7(empty_scene):
     bpy.ops.qd.run_program(program="i j")
     bpy.ops.qd.add_quaternion_paths()
     display = next(o for o in bpy.context.scene.objects if o.qd.role == "PATHS")
+    states = expected_states("i j")  # one a frame from frame 1, by the core demonstrator
     for frame in (1, 40, 120):
         bpy.context.scene.frame_set(frame)
         points, marker = curve_points(display)
-        expected = paths.to_slice(paths.belt_path(np.array(belt.qd.w), paths_display.SAMPLES)) * paths_display.RADIUS
-        np.testing.assert_allclose(points, expected, atol=1e-6)
-        np.testing.assert_allclose(marker, expected[-1], atol=1e-6)
+        w = states[min(frame - 1, len(states) - 1)].w
+        expected = paths.to_slice(paths.belt_path(w, paths_display.SAMPLES)) * paths_display.RADIUS
+        np.testing.assert_allclose(points, expected, atol=1e-5)
+        np.testing.assert_allclose(marker, expected[-1], atol=1e-5)
     np.testing.assert_allclose(points[0], [0, 0, paths_display.RADIUS], atol=1e-6)  # every path starts at 1
 
 

@@ -3,15 +3,15 @@
 import bpy
 
 import qd_addon
-from qd_addon import driver, operators, overlay, panel, properties
+from qd_addon import handlers, operators, overlay, panel, properties
 
 CLASSES = properties.CLASSES + operators.CLASSES + panel.CLASSES
 CLASS_NAMES = [cls.__name__ for cls in CLASSES]
 
 
 def our_handlers():
-    return [h for handlers, _ in driver.HANDLERS for h in handlers
-            if getattr(h, "__module__", "") == driver.__name__]
+    return [h for registered_list, _ in handlers.HANDLERS for h in registered_list
+            if getattr(h, "__module__", "") == handlers.__name__]
 
 
 def registered():

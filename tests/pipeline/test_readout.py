@@ -1,10 +1,13 @@
 """The movies' glyph readout: Blender's evaluated instances spell the belt's quaternion."""
 
-import bpy
+import re
 
-from qd_addon import driver
-from qd_addon.build import material
+import bpy
+import numpy as np
+
+from qd_addon.materials import material
 from scripts.qd_pipeline import readout
+from tests.addon.helpers import expected_states
 
 
 def instanced_glyphs(display):
@@ -25,12 +28,19 @@ def test_the_readout_spells_the_quaternion_frame_by_frame():
     scene = bpy.context.scene
     display = readout.attach(belt, scene, material("QD Readout", (0, 0, 0, 1)))
     bpy.ops.qd.run_program(program="-j")
-    for frame in (1, 40, scene.frame_current):
+    states = expected_states("-j")  # one a frame from frame 1, by the core demonstrator
+    scene.frame_set(1)
+    assert readout.text_of(display) == "q = 1.000 + 0.000i + 0.000j + 0.000k\n    e^{(0.0\u00b0/2)(0.000i + 0.000j + 1.000k)}"
+    scene.frame_set(scene.frame_end)
+    assert readout.text_of(display) == "q = 0.000 + 0.000i - 1.000j + 0.000k\n    e^{(180.0\u00b0/2)(0.000i - 1.000j + 0.000k)}"
+    for frame in (1, 20, 40, scene.frame_end):
         scene.frame_set(frame)
-        expected = driver.readout_text(driver.belt_state(belt.qd.w))
-        assert readout.text_of(display) == expected
-        assert instanced_glyphs(display) == expected.replace(" ", "").replace("\n", "")
-    assert readout.text_of(display).startswith("q = 0.000 + 0.000i - 1.000j + 0.000k")
+        shown = readout.text_of(display)
+        assert instanced_glyphs(display) == shown.replace(" ", "").replace("\n", "")
+        q_line = shown.split("\n")[0]
+        numbers = [float(a.replace(" ", "")) for a in re.findall(r"([+-]? ?\d\.\d{3})", q_line.replace("q = ", "+"))]
+        q = states[min(frame - 1, len(states) - 1)].q
+        np.testing.assert_allclose(numbers, q, atol=1.5e-3)
 
 
 def test_unknown_characters_are_blank_and_long_lines_are_cut():

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from scripts import render_movie
+from scripts.qd_pipeline import output
 from scripts.qd_pipeline.presets import PRESETS
 from tests.pipeline.conftest import read_png
 
@@ -130,7 +131,7 @@ def test_a_failure_is_one_line_and_status_1(tmp_path, capsys, monkeypatch):
     def broken(*_arguments):
         raise RuntimeError("the engine fell over")
 
-    monkeypatch.setattr(render_movie, "render", broken)
+    monkeypatch.setattr(output, "render_still", broken)
     assert run("--program", "i", "--out", tmp_path / "x.png") == 1
     assert capsys.readouterr().err.strip() == "render_movie.py: failed: RuntimeError: the engine fell over"
 

@@ -1,0 +1,42 @@
+"""Mesh topology of the belts, as index arrays: the ribbon of the demonstrator and the grid of
+the Dirac belts. Built once per shape; per frame only the vertices move."""
+
+import numpy as np
+
+FRONT, BACK, EDGE = 0, 1, 2  # the ribbon's material slots: top face, bottom face, edges
+
+
+def ribbon_faces(samples):
+    """Quads of the thin solid ribbon (``core.belt.ribbon_vertices``) and their material slots.
+
+    Vertex 4k + c is corner c at sample k: corners 0 (+b, +n), 1 (-b, +n), 2 (+b, -n),
+    3 (-b, -n). The top faces (+n) are FRONT, the bottom ones BACK, the sides and the two
+    end caps EDGE. Faces wind outwards.
+    """
+    k = 4 * np.arange(samples - 1)[:, None]
+    top = k + [0, 1, 5, 4]
+    bottom = k + [2, 6, 7, 3]
+    side_plus = k + [0, 4, 6, 2]
+    side_minus = k + [1, 3, 7, 5]
+    last = 4 * (samples - 1)
+    caps = np.array([[0, 2, 3, 1], [last, last + 1, last + 3, last + 2]])
+    faces = np.vstack([top, bottom, side_plus, side_minus, caps])
+    materials = np.repeat([FRONT, BACK, EDGE, EDGE, EDGE], [samples - 1] * 4 + [2])
+    return faces, materials
+
+
+def long_edges(edges):
+    """Which of the ribbon's edges (pairs of vertex indices) run along it: the same corner at
+    neighbouring samples. These stay sharp under smooth shading."""
+    edges = np.asarray(edges).reshape(-1, 2)
+    return edges[:, 0] % 4 == edges[:, 1] % 4
+
+
+def grid_faces(count, radial, across):
+    """Quads of ``count`` grids of radial x across vertices (vertex (belt, r, a) at index
+    (belt * radial + r) * across + a), and the belt each face belongs to."""
+    r, a = np.meshgrid(np.arange(radial - 1), np.arange(across - 1), indexing="ij")
+    corner = (r * across + a).ravel()
+    one = np.stack([corner, corner + across, corner + across + 1, corner + 1], axis=1)
+    faces = np.concatenate([one + belt * radial * across for belt in range(count)])
+    return faces, np.repeat(np.arange(count), len(one))

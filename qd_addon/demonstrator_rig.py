@@ -1,0 +1,223 @@
+"""The quaternion demonstrator in the scene (figure 1): stand, belt and tag, and its per-frame refresh.
+
+Objects are laid out in the paper's coordinates (section 2.2: i right, j up, k towards the
+viewer, the fixed end at the origin and the belt along +k). The root, the stand, carries the
+map to Blender's world, where z is up: a quarter turn about x, so that Blender's front view
+is the paper's view. The belt carries the state (``obj.qd.w`` and ``obj.qd.q``).
+
+A kind of driven object (see ``handlers``): ``refresh(belt, frame)`` rebuilds the belt's
+vertices from the state at the frame and moves the tag to the belt's free end. The result
+is a pure function of the frame, so calling it twice (a still render does) changes nothing.
+"""
+
+import math
+from functools import lru_cache
+
+import bpy
+from mathutils import Matrix, Quaternion, Vector
+
+from . import animation, lookup, materials, meshes, objects
+from .core import belt as core_belt
+from .core import binary_groups, quat, topology
+
+ROLE = "BELT"
+WRITES_CHILDREN = False  # the tag is moved, not rewritten
+
+# The labels on the tag (section 2.2, figure 1), in the tag's frame: (text, right, up, face,
+# place): face +1 is the top (+j), -1 the bottom; place -1 is left of the centre, +1 right.
+# The top (+j) carries 1 and an upside-down j; the bottom (-j) carries k and an upside-down i.
+# Each reads upright, seen from the positive j-k quadrant, in the state it names.
+TAG_LABELS = (
+    ("1", (1, 0, 0), (0, 0, -1), 1, -1),
+    ("j", (-1, 0, 0), (0, 0, 1), 1, 1),
+    ("k", (-1, 0, 0), (0, 0, -1), -1, 1),
+    ("i", (1, 0, 0), (0, 0, 1), -1, -1),
+)
+BELT_COLOURS = {
+    "QD Belt Front": (0.95, 0.62, 0.18, 1.0),
+    "QD Belt Back": (0.16, 0.45, 0.85, 1.0),
+}
+SOLID_COLOURS = ((0.93, 0.93, 0.9, 1.0), (0.95, 0.75, 0.3, 1.0), (0.45, 0.7, 0.95, 1.0), (0.85, 0.45, 0.45, 1.0))
+
+
+def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
+    """Create a demonstrator in the 1 state at ``location``; returns its belt object."""
+    collection = context.collection
+    root = objects.link(collection, "Quaternion Demonstrator", bpy.data.meshes.new("QD Stand"), None, "ROOT")
+    root.location = location
+    root.rotation_euler = (math.pi / 2, 0.0, 0.0)
+
+    belt = objects.link(collection, "QD Belt", bpy.data.meshes.new("QD Belt"), root, ROLE)
+    for name, colour in BELT_COLOURS.items():
+        belt.data.materials.append(materials.material(name, colour))
+    belt.data.materials.append(materials.dark())  # the edges
+    belt.qd.tag = objects.link(collection, "QD Tag", bpy.data.meshes.new("QD Tag"), belt, "TAG")
+    build_tag(belt)
+    build_stand(belt)
+    objects.require_interface_lock(context.scene)
+    refresh(belt, rebuild=True)
+    return belt
+
+
+def build_tag(belt):
+    """(Re)build the tag's mesh: the labelled plate of figure 1, or a regular solid.
+
+    The plate (or solid) and its labels are one mesh, the tag object itself, so that the
+    tag costs one object a frame. Each label's vertices form a vertex group named after it.
+    """
+    tag = lookup.tag_of(belt)
+    if tag is None or tag.type != "MESH":
+        return
+    collection = tag.users_collection[0]
+    if belt.qd.tag_shape == "TAG":
+        parts, labels = _labelled_plate(collection, tag, belt.qd)
+    else:
+        parts, labels = _labelled_solid(collection, tag, belt.qd.tag_shape.lower(), radius=2.2 * belt.qd.half_width)
+    pieces = meshes.replace_mesh(tag, parts, f"QD Tag {belt.qd.tag_shape.title()}")
+    tag.vertex_groups.clear()
+    for label, vertices in zip(labels, pieces[-len(labels):]):
+        tag.vertex_groups.new(name=label).add(list(vertices), 1.0, "REPLACE")
+
+
+def build_stand(belt):
+    """(Re)build the root's mesh, the stand: the clamp at the fixed end and, if the belt's
+    ``show_axes`` is on, the i, j, k axes with their labels in the colours of figure 2.
+
+    One object: every object costs Blender a few microseconds a frame, moving or not.
+    """
+    root = belt.parent
+    if root is None or root.qd.role != "ROOT" or root.type != "MESH":
+        return
+    collection = root.users_collection[0]
+    rho, half = belt.qd.half_width, 0.5 * belt.qd.thickness
+    clamp = objects.link(collection, "QD Fixed End", meshes.box(bpy.data.meshes.new("QD Fixed End"),
+                         (-1.5 * rho, -4 * half, -0.08), (1.5 * rho, 4 * half, 0.0)), root, "PART")
+    clamp.data.materials.append(materials.dark())
+    parts = [clamp]
+    if belt.qd.show_axes:
+        parts += _axes(collection, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
+    meshes.replace_mesh(root, parts, "QD Stand")
+
+
+def _labelled_plate(collection, tag, settings):
+    """The plate and its four labels as separate objects (to be merged), and the labels' names."""
+    rho, half = settings.half_width, 0.5 * settings.thickness
+    plate_half_width, plate_length = 1.8 * rho, 3.0 * rho
+    plate = objects.link(collection, "QD Tag Plate", meshes.box(bpy.data.meshes.new("QD Tag Plate"),
+                         (-plate_half_width, -half, 0.0), (plate_half_width, half, plate_length)), tag, "PART")
+    plate.data.materials.append(materials.material("QD Tag", (0.92, 0.92, 0.88, 1.0)))
+    parts = [plate]
+    for label, right, up, side, position in TAG_LABELS:
+        location_on_tag = (position * 0.55 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)
+        parts.append(objects.text(collection, f"QD Tag {label}", label, tag,
+                                  objects.frame(right, up, location_on_tag), size=1.9 * rho, mat=materials.dark()))
+    return parts, [label for label, *_ in TAG_LABELS]
+
+
+def _labelled_solid(collection, tag, name, radius):
+    """A regular solid on the tag (section 5.2), its faces numbered, centred one radius beyond
+    the belt's end, in the orientation its binary group's generators are given in: the solid
+    and its numbers as separate objects (to be merged), and the numbers."""
+    shape = binary_groups.solid(name)
+    centre = Vector((0.0, 0.0, radius))
+    mesh = bpy.data.meshes.new(f"QD {name.title()}")
+    mesh.from_pydata((shape.vertices * radius).tolist(), [], [list(face) for face in shape.faces])
+    for colour in SOLID_COLOURS:
+        mesh.materials.append(materials.material("QD Solid " + " ".join(f"{c:.2f}" for c in colour[:3]), colour,
+                                                 roughness=0.5))
+    mesh.polygons.foreach_set("material_index", [n % len(SOLID_COLOURS) for n in range(len(shape.faces))])
+    mesh.update()
+    parts = [objects.link(collection, f"QD {name.title()}", mesh, tag, "PART", Matrix.Translation(centre))]
+    label_size = 1.6 * radius / math.sqrt(len(shape.faces))
+    for number, face in enumerate(shape.faces, start=1):
+        corners = [Vector(shape.vertices[index]) * radius for index in face]
+        middle = sum(corners, Vector()) / len(corners)
+        normal = middle.normalized()
+        up = (corners[0] - middle) - (corners[0] - middle).project(normal)
+        right = up.cross(normal).normalized()
+        parts.append(objects.text(collection, f"QD Face {number}", str(number), tag,
+                                  objects.frame(right, up.normalized(), centre + middle + 0.002 * normal),
+                                  size=label_size, mat=materials.dark()))
+    return parts, [str(number) for number in range(1, len(shape.faces) + 1)]
+
+
+def _axes(collection, root, origin, length):
+    """The i, j, k arrows and their labels, each label in its arrow's material (to be merged)."""
+    directions = {"i": Vector((1, 0, 0)), "j": Vector((0, 1, 0)), "k": Vector((0, 0, 1))}
+    parts = []
+    for name, direction in directions.items():
+        shape = meshes.arrow(bpy.data.meshes.new(f"QD Axis {name}"), length, 0.006, 0.05, 0.016)
+        rotation = Vector((0, 0, 1)).rotation_difference(direction).to_matrix().to_4x4()
+        rotation.translation = origin
+        colour = materials.material(f"QD Axis {name}", materials.AXIS_COLOURS[name])
+        arrow_obj = objects.link(collection, f"QD Axis {name}", shape, root, "PART", rotation)
+        arrow_obj.data.materials.append(colour)
+        parts.append(arrow_obj)
+        parts.append(objects.text(collection, f"QD Axis Label {name}", name, root,
+                                  objects.frame((1, 0, 0), (0, 1, 0), origin + direction * (length + 0.05)),
+                                  size=0.07, mat=colour))
+    return parts
+
+
+@lru_cache(maxsize=64)
+def _ribbon(samples, half_width, thickness, length, method):
+    return core_belt.Ribbon(samples, half_width, thickness, length, method)
+
+
+def ribbon_of(settings):
+    """The core Ribbon for a belt's shape settings (checked once per distinct shape)."""
+    return _ribbon(settings.samples, settings.half_width, settings.thickness, settings.length,
+                   settings.spine_method)
+
+
+def write_belt_topology(mesh, samples):
+    """Give the belt's mesh the ribbon's faces for ``samples`` samples: its two faces smooth
+    in their own materials, the long edges sharp."""
+    faces, slots = topology.ribbon_faces(samples)
+    meshes.write_topology(mesh, 4 * samples, faces, slots, smooth=slots != topology.EDGE)
+    meshes.mark_sharp(mesh, topology.long_edges(meshes.edge_vertices(mesh)))
+
+
+def refresh(belt, frame=None, rebuild=False):
+    """Bring a belt and its tag to the state at ``frame`` (default: the properties); the state."""
+    settings = belt.qd
+    mesh = belt.data
+    ribbon = ribbon_of(settings)
+    if rebuild or len(mesh.vertices) != 4 * ribbon.samples:
+        write_belt_topology(mesh, ribbon.samples)
+    w = core_belt.as_belt_state(settings.w if frame is None else animation.geodesic_at(belt, frame))
+    vertices = ribbon.vertices(w)
+    meshes.write_positions(mesh, vertices)
+    tag = lookup.tag_of(belt)
+    if tag is not None:  # at the spine's end x(1), the centre of the last corners
+        free_end = [0.5 * (a + b) for a, b in zip(vertices[-4].tolist(), vertices[-1].tolist())]
+        tag.matrix_basis = Matrix.LocRotScale(free_end, Quaternion(quat.exp_of_floats(w)), None)
+    return w
+
+
+def bake_targets(belt):
+    """What baking keeps of a belt: the objects whose shape changes, and those that only move."""
+    return [belt], [tag for tag in (lookup.tag_of(belt),) if tag is not None]
+
+
+_editing = False
+
+
+def state_edited(belt, changed):
+    """An edit of w or q in the interface: keep q = e^w, the belt the shortest for an edited q."""
+    global _editing
+    if _editing or belt.qd.role != ROLE:
+        return
+    _editing = True
+    try:
+        settings = belt.qd
+        if changed == "w":
+            w = core_belt.as_belt_state(settings.w)
+        else:
+            q = quat.normalize(settings.q) if any(settings.q) else quat.ONE
+            w = quat.log(q, axis_at_minus_one=settings.w if any(settings.w) else (0, 0, 1))
+        settings.w = w
+        settings.q = quat.exp(w)
+    finally:
+        _editing = False
+    refresh(belt)

@@ -1,0 +1,116 @@
+"""The handlers: every driven object follows its keyed state on every frame, load, undo and render.
+
+Three kinds of object are driven, each a module with the same small interface: its ``ROLE``,
+``refresh(obj, frame)``, whether it writes its children's meshes (``WRITES_CHILDREN``) and
+``bake_targets(obj)`` (what baking keeps). A persistent ``frame_change_pre`` handler refreshes
+every driven object of the scene from the state at the new frame, read from the F-curves:
+before Blender evaluates a frame, the properties still hold the previous frame's values.
+"""
+
+import bpy
+from bpy.app.handlers import persistent
+
+from . import animation, demonstrator_rig, dirac_rig, lookup, objects, paths_display, stamp
+from .core import belt as core_belt
+
+KINDS = (demonstrator_rig, dirac_rig, paths_display)
+ROLES = tuple(kind.ROLE for kind in KINDS)
+
+_rendering = set()  # names of the scenes being rendered
+_reported = set()  # names of the objects whose refresh failed (reported once)
+
+
+def driven(scene):
+    """{role: objects} of what the handlers drive in a scene."""
+    return lookup.by_role(scene, ROLES)
+
+
+def refresh_scene(scene, frame):
+    """Refresh every driven object of the scene at ``frame``; the (belt, w) of each demonstrator."""
+    found = driven(scene)
+    states = []
+    for kind in KINDS:
+        for obj in found[kind.ROLE]:
+            state = _guarded(kind, obj, frame)
+            if kind is demonstrator_rig and state is not None:
+                states.append((obj, state))
+    return states
+
+
+def _guarded(kind, obj, frame):
+    """One object's refresh. An object whose mesh it writes is left alone while in Edit Mode
+    (its mesh is then the edit copy): its own, and its children's for kinds that write them.
+    An error in one object is reported once and does not stop the others."""
+    if obj.mode == "EDIT" or (kind.WRITES_CHILDREN and any(child.mode == "EDIT" for child in obj.children)):
+        return None
+    try:
+        return kind.refresh(obj, frame)
+    except Exception as error:  # noqa: BLE001 - a handler must not raise every frame
+        if obj.name not in _reported:
+            _reported.add(obj.name)
+            print(f"qd: could not update {obj.name!r}: {error}")
+        return None
+
+
+@persistent
+def on_frame_change(scene, depsgraph=None):
+    states = refresh_scene(scene, scene.frame_current + scene.frame_subframe)
+    if scene.name in _rendering:
+        stamp.write(scene, states)
+
+
+@persistent
+def on_render_init(scene, *_args):
+    _rendering.add(scene.name)
+    frame = scene.frame_current + scene.frame_subframe
+    stamp.write(scene, [(belt, core_belt.as_belt_state(animation.geodesic_at(belt, frame)))
+                        for belt in lookup.belts(scene)])
+
+
+@persistent
+def on_render_end(scene, *_args):
+    _rendering.discard(scene.name)
+
+
+def migrate(obj):
+    """Objects saved by qd 0.1 kept their kind twice, in ``role`` and a flag (``is_belt``):
+    a baked belt kept its role with the flag off. The flag, read from the stored data, decides
+    for such files."""
+    if obj.qd.role == "BELT" and obj.qd.get("is_belt", 1) == 0:
+        obj.qd.role = "NONE"
+
+
+@persistent
+def on_load(*_args):
+    _reported.clear()
+    for obj in bpy.data.objects:
+        migrate(obj)
+    for scene in bpy.data.scenes:
+        if any(driven(scene).values()):
+            objects.require_interface_lock(scene)
+        on_frame_change(scene)
+
+
+HANDLERS = (
+    (bpy.app.handlers.frame_change_pre, on_frame_change),
+    (bpy.app.handlers.load_post, on_load),
+    (bpy.app.handlers.undo_post, on_load),
+    (bpy.app.handlers.redo_post, on_load),
+    (bpy.app.handlers.render_init, on_render_init),
+    (bpy.app.handlers.render_complete, on_render_end),
+    (bpy.app.handlers.render_cancel, on_render_end),
+)
+
+
+def register():
+    for handlers, function in HANDLERS:
+        if function not in handlers:
+            handlers.append(function)
+
+
+def unregister():
+    """Remove our handlers, also copies left by an earlier import of this module."""
+    for handlers, function in HANDLERS:
+        for handler in [h for h in handlers if getattr(h, "__qualname__", None) == function.__qualname__
+                        and getattr(h, "__module__", None) == function.__module__]:
+            handlers.remove(handler)

@@ -1,0 +1,49 @@
+"""Materials shared by the demonstrator, the Dirac belts and the paths display, made once per file.
+
+Each material costs Blender about a microsecond a frame, so the parts share what they can:
+one dark material serves the belt's edges, the labels and the clamp.
+"""
+
+import bpy
+
+AXIS_COLOURS = {"i": (0.85, 0.12, 0.1, 1.0), "j": (0.1, 0.6, 0.15, 1.0), "k": (0.12, 0.3, 0.9, 1.0)}
+
+
+def _principled(mat):
+    return next(node for node in mat.node_tree.nodes if node.type == "BSDF_PRINCIPLED")
+
+
+def material(name, colour, roughness=0.45, emission=0.0):
+    """A material by name, created once per file: node colour for renders, diffuse for Solid."""
+    existing = bpy.data.materials.get(name)
+    if existing is not None:
+        return existing
+    mat = bpy.data.materials.new(name)
+    mat.diffuse_color = colour
+    mat.roughness = roughness
+    if not getattr(mat, "node_tree", None):
+        mat.use_nodes = True
+    principled = _principled(mat)
+    principled.inputs["Base Color"].default_value = colour
+    principled.inputs["Roughness"].default_value = roughness
+    if emission:
+        principled.inputs["Emission Color"].default_value = colour
+        principled.inputs["Emission Strength"].default_value = emission
+    return mat
+
+
+def see_through(name, colour, roughness):
+    """A translucent material (its alpha from ``colour``): alpha blending in EEVEE and Cycles,
+    transparency in Workbench."""
+    mat = material(name, colour, roughness=roughness)
+    _principled(mat).inputs["Alpha"].default_value = colour[3]
+    if hasattr(mat, "surface_render_method"):  # EEVEE Next (Blender 4.2 and newer)
+        mat.surface_render_method = "BLENDED"
+    else:  # pragma: no cover - the older EEVEE
+        mat.blend_method = "BLEND"
+    return mat
+
+
+def dark():
+    """The one dark material: the belt's edges, the labels, the clamp, markers."""
+    return material("QD Dark", (0.06, 0.06, 0.06, 1.0), roughness=0.55)

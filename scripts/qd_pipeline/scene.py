@@ -1,0 +1,92 @@
+"""Assembling a render scene: a preset's demonstrators, keyed, with camera, lights, readout and caption.
+
+``build_scene`` takes the parsed command-line options (``scripts/render_movie.py``) and leaves a
+fresh scene ready to render; writing it out is ``output``'s job.
+"""
+
+from dataclasses import dataclass
+
+import bpy
+
+from qd_addon import materials
+
+from . import presets, readout, stage
+
+# quality: (resolution scale, samples for each engine; for Workbench the anti-aliasing samples,
+# where 2 is FXAA, the cheapest that keeps the text's edges clean)
+QUALITIES = {
+    "preview": (0.5, {"cycles": 16, "eevee": 16, "workbench": 2}),
+    "final": (1.0, {"cycles": 64, "eevee": 64, "workbench": 2}),
+}
+
+
+@dataclass(frozen=True)
+class SceneOptions:
+    """What a render scene is made of (the command line's choices)."""
+
+    program: str = "default"
+    engine: str = "workbench"
+    resolution: tuple = (1280, 720)
+    fps: int = 30
+    quality: str = "final"
+    samples: int | None = None
+    axes: bool = True
+    even_size: bool = False  # H.264 needs even sizes
+
+
+def ensure_addon():
+    """The add-on's operators: the installed extension if enabled, else this repository's copy."""
+    if not hasattr(bpy.types.Object, "qd"):
+        import qd_addon
+
+        qd_addon.register()
+
+
+def render_size(options):
+    """The pixel size the quality and resolution ask for (even where H.264 needs it)."""
+    scale, _ = QUALITIES[options.quality]
+    size = [max(16, round(side * scale)) for side in options.resolution]
+    return tuple(side - side % 2 if options.even_size else side for side in size)
+
+
+def build_scene(options):
+    """A fresh scene with the preset's demonstrators, keyed; returns (scene, preset).
+
+    ValueError (naming it) for a program that is neither a preset nor valid tokens.
+    """
+    preset = presets.preset_for(options.program)
+    ensure_addon()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    scene.frame_start = scene.frame_end = 1
+    belts = preset.build(scene)
+    scene.frame_end += presets.HOLD
+    camera = stage.add_camera(scene, preset.look)
+    stage.add_lights_and_world(scene, floor=options.engine != "workbench")
+    _, samples = QUALITIES[options.quality]
+    stage.configure_engine(scene, options.engine, options.samples or samples[options.engine], render_size(options),
+                           options.fps)
+    bpy.context.view_layer.update()
+    scene.render.use_stamp = False  # the movies show the readout in the scene instead
+    if not options.axes:
+        for belt in belts:
+            belt.qd.show_axes = False
+    _add_readouts(scene, camera, belts)
+    if preset.caption:
+        stage.caption(scene, camera, preset.caption)
+    scene.frame_set(1)
+    return scene, preset
+
+
+def _add_readouts(scene, camera, belts):
+    """The quaternion readout: both lines at the top left for one demonstrator; q alone, centred
+    under each, for several."""
+    text_material = materials.material("QD Readout", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
+    for belt in belts:
+        if len(belts) == 1:
+            display = readout.attach(belt, scene, text_material)
+            stage.pin_to_view(display, scene, camera, 0.04, 0.16, 0.045)
+        else:
+            display = readout.attach(belt, scene, text_material, lines=1)
+            x = stage.frame_position(scene, camera, belt.parent.matrix_world.translation)[0]
+            stage.pin_to_view(display, scene, camera, x, 0.2, 0.028, shift=-0.5 * readout.advance() * 37)

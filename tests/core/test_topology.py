@@ -1,0 +1,40 @@
+"""Mesh topology of the belts: every vertex used, faces wound outwards, materials per face."""
+
+import numpy as np
+import pytest
+
+from qd_addon.core import topology
+from qd_addon.core.belt import ribbon_vertices
+
+
+@pytest.mark.parametrize("samples", [2, 3, 17])
+def test_the_ribbon_is_a_closed_solid_wound_outwards(samples):
+    faces, materials = topology.ribbon_faces(samples)
+    assert faces.shape == (4 * (samples - 1) + 2, 4) and sorted(set(faces.ravel())) == list(range(4 * samples))
+    edges = {}
+    for face in faces:  # a closed, consistently wound surface uses each directed edge once
+        for a, b in zip(face, np.roll(face, -1)):
+            edges[(a, b)] = edges.get((a, b), 0) + 1
+    assert set(edges.values()) == {1} and all((b, a) in edges for a, b in edges)
+    vertices = ribbon_vertices((0.0, 0.0, 0.0), samples, half_width=0.1, thickness=0.02, length=1.0)
+    centre = vertices.mean(axis=0)
+    for face in faces:  # the straight belt is a box: each face's normal points away from its centre
+        corners = vertices[face]
+        normal = np.cross(corners[1] - corners[0], corners[2] - corners[0])
+        assert normal @ (corners.mean(axis=0) - centre) > 0
+    assert np.bincount(materials).tolist() == [samples - 1, samples - 1, 2 * (samples - 1) + 2]
+
+
+def test_the_top_faces_face_plus_n_and_the_long_edges_are_found():
+    faces, materials = topology.ribbon_faces(4)
+    vertices = ribbon_vertices((0.0, 0.0, 0.0), 4, half_width=0.1, thickness=0.02, length=1.0)
+    top = vertices[faces[materials == topology.FRONT]]
+    bottom = vertices[faces[materials == topology.BACK]]
+    assert top[..., 1].min() > bottom[..., 1].max()  # the untwisted belt's normal is +j
+    assert topology.long_edges([[0, 4], [4, 8], [0, 1], [2, 3], [1, 5]]).tolist() == [True, True, False, False, True]
+
+
+def test_grid_faces_cover_each_belt_in_order():
+    faces, belt_of_face = topology.grid_faces(count=2, radial=3, across=2)
+    assert faces.tolist() == [[0, 2, 3, 1], [2, 4, 5, 3], [6, 8, 9, 7], [8, 10, 11, 9]]
+    assert belt_of_face.tolist() == [0, 0, 1, 1]
