@@ -25,6 +25,14 @@ a time after a warm-up pass. A time is the median over PASSES passes; a ratio is
 the ratios within each pass, whose range is printed beside it. Ratios and targets (the issue's) compare
 qd with the faster of the two GN belts. The add-on's handler stays registered throughout:
 in the scenes without a belt it finds none.
+
+Measured facts behind the add-on's design (bpy 5.0.1, this 2-core machine), which these
+scenes show: every object costs Blender a few microseconds a frame even when nothing about it
+changes, and every material about a microsecond (hence the one-mesh tag and stand and the
+shared dark material); a text object whose body changes re-evaluates its curve, about 2 ms a
+frame (hence the movies' glyph readout); writing vertices through the ``position`` attribute
+from float32 is many times faster than ``vertices.foreach_set('co')``, and rebuilding topology
+costs milliseconds (hence topology once, positions per frame).
 """
 
 import os

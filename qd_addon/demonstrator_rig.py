@@ -83,7 +83,7 @@ def build_stand(belt):
     """(Re)build the root's mesh, the stand: the clamp at the fixed end and, if the belt's
     ``show_axes`` is on, the i, j, k axes with their labels in the colours of figure 2.
 
-    One object: every object costs Blender a few microseconds a frame, moving or not.
+    One object: every object costs Blender time each frame, moving or not.
     """
     root = belt.parent
     if root is None or root.qd.role != "ROOT" or root.type != "MESH":

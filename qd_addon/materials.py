@@ -1,7 +1,7 @@
 """Materials shared by the demonstrator, the Dirac belts and the paths display, made once per file.
 
-Each material costs Blender about a microsecond a frame, so the parts share what they can:
-one dark material serves the belt's edges, the labels and the clamp.
+Every material costs Blender time each frame (``benchmarks/bench_frame_set.py``), so the parts
+share what they can: one dark material serves the belt's edges, the labels and the clamp.
 """
 
 import bpy

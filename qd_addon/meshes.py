@@ -2,8 +2,8 @@
 vertex writes, and parts merged into one mesh.
 
 Per frame only vertex positions change, written through the ``position`` attribute from a
-float32 buffer: the fastest way into a mesh (``vertices.foreach_set('co')`` is many times
-slower, and rebuilding topology costs milliseconds: never per frame).
+float32 buffer, the fastest way into a mesh; topology is written once per shape
+(``benchmarks/bench_frame_set.py`` has the measurements).
 """
 
 import bmesh

@@ -3,8 +3,13 @@
 - ``quat``: quaternion algebra in exponential notation (section 2, eq. 1-7)
 - ``belt``: the belt's geodesic, frame, spine and ruled surface (section 4.2, eq. 13-14)
 - ``demonstrator``: the regulated demonstrator (sections 4.1, 4.3, 5.1, eq. 12, 16-18)
-- ``deformations``: the belt trick and the unfurling of the hollow ball (section 3, eq. 8-11)
+- ``deformations``: the belt trick and the unfurling of the hollow ball (section 3, eq. 8-11, 32)
+- ``dirac``: Dirac belts between the inner and the outer sphere (section 3)
 - ``paths``: quaternion paths on the S^2 slice of S^3 (figures 4, 6, 7)
+- ``binary_groups``: the binary polyhedral groups and their solids (section 5.2, eq. 19-20)
+- ``sphere_tracing``: the unfurled belt rendered as an implicit surface (the appendix, eq. 21-32)
+- ``topology``: the faces of the demonstrator's ribbon and of the Dirac belts' grid
+- ``readout``: the state as text, as the paper's qd printed it (section 4.1)
 """
 
 from . import quat

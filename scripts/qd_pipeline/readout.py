@@ -1,7 +1,7 @@
 """The movies' quaternion readout: text in the scene that changes every frame, cheaply.
 
-A Blender text object re-evaluates its whole curve when its body changes (about 2 ms a
-frame for the readout). Here the readout is a mesh of fixed character slots, one vertex a
+A Blender text object re-evaluates its whole curve when its body changes, which is slow to do
+every frame (``benchmarks/bench_frame_set.py``). Here the readout is a mesh of fixed character slots, one vertex a
 slot, whose integer attribute ``glyph`` picks a character; a Geometry Nodes modifier puts
 an instance of that character's mesh on each vertex. A frame writes the attribute only.
 The glyphs are meshes made once per file from Blender's monospace font, so the readout

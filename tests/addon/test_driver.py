@@ -263,18 +263,26 @@ def test_the_saved_file_gives_the_same_vertices_in_a_fresh_process(belt, tmp_pat
 
 
 def test_a_belt_in_edit_mode_is_left_alone_and_the_others_still_follow(belt, capsys):
+    scene = bpy.context.scene
+    bpy.ops.qd.multiply(axis="i")
+    scene.frame_set(1)
     bpy.ops.qd.add_demonstrator()
     other = bpy.context.active_object
     bpy.ops.qd.multiply(axis="k")
+    scene.frame_set(1)
+    before = evaluated_vertices(belt)
     bpy.context.view_layer.objects.active = belt
     for obj in bpy.context.selected_objects:
         obj.select_set(False)
     belt.select_set(True)
     bpy.ops.object.mode_set(mode="EDIT")
-    bpy.context.scene.frame_set(40)
+    scene.frame_set(40)
     bpy.ops.object.mode_set(mode="OBJECT")
     assert "could not update" not in capsys.readouterr().out
+    np.testing.assert_array_equal(evaluated_vertices(belt), before)  # the edit copy was not written under it
     np.testing.assert_allclose(evaluated_vertices(other), ribbon(other.qd, expected_states("k")[39].w), atol=2e-6)
+    scene.frame_set(40)  # back in Object Mode it follows again
+    np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, expected_states("i")[39].w), atol=2e-6)
 
 
 def test_keying_q_alone_gives_the_shortest_belt(belt):

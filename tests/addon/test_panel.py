@@ -6,6 +6,7 @@ import bpy
 import pytest
 
 from qd_addon import panel
+from qd_addon.core import binary_groups
 
 
 class RecordingLayout:
@@ -55,10 +56,28 @@ def test_the_panel_reads_the_state_at_a_glance(belt):
         set(operators(calls))
 
 
-@pytest.mark.parametrize("panel_class", [panel.QD_PT_settings, panel.QD_PT_state, panel.QD_PT_symmetry])
-def test_subpanels_draw(belt, panel_class):
+def properties(calls):
+    return [args[1] for name, args, _ in calls if name == "prop"]
+
+
+@pytest.mark.parametrize("panel_class, shown", [
+    (panel.QD_PT_settings, ["samples", "half_width", "length", "thickness", "spine_method", "epsilon", "s_max",
+                            "belt_trick", "steps_per_frame", "show_readout", "show_axes"]),
+    (panel.QD_PT_state, ["q", "w"]),
+    (panel.QD_PT_symmetry, ["tag_shape"]),
+])
+def test_subpanels_show_their_settings(belt, panel_class, shown):
     assert panel_class.poll(bpy.context)
-    assert draw(panel_class)
+    calls = draw(panel_class)
+    assert properties(calls) == shown
+    assert all(args[0] == belt.qd for name, args, _ in calls if name == "prop")
+
+
+def test_the_symmetry_panel_offers_the_tags_generators(belt):
+    calls = draw(panel.QD_PT_symmetry)
+    offered = [value for name, attribute, value in calls if name == "set" and attribute == "generator"]
+    assert offered == list(binary_groups.generators("tag"))
+    assert texts(calls)[0] == "Element 0 of 8" or texts(calls)[0].endswith(" of 8")
 
 
 def test_the_symmetry_panel_names_the_element(belt):
