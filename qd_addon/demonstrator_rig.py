@@ -11,12 +11,11 @@ is a pure function of the frame, so calling it twice (a still render does) chang
 """
 
 import math
-from functools import lru_cache
 
 import bpy
 from mathutils import Matrix, Quaternion, Vector
 
-from . import animation, lookup, materials, meshes, objects
+from . import animation, lookup, materials, meshes, objects, validation
 from .core import belt as core_belt
 from .core import binary_groups, quat, topology
 
@@ -159,15 +158,23 @@ def _axes(collection, root, origin, length):
     return parts
 
 
-@lru_cache(maxsize=64)
-def _ribbon(samples, half_width, thickness, length, method):
-    return core_belt.Ribbon(samples, half_width, thickness, length, method)
+SHAPE = ("samples", "half_width", "thickness", "length")
+LONGEST_GEODESIC = 2 * math.pi  # an edited w longer than two full turns of twist is no belt anyone made
+_ribbons = {}  # (samples, half_width, thickness, length, method): core Ribbon
+_last_states = {}  # belt.session_uid: the last state drawn, kept when an edit is refused
 
 
 def ribbon_of(settings):
-    """The core Ribbon for a belt's shape settings (checked once per distinct shape)."""
-    return _ribbon(settings.samples, settings.half_width, settings.thickness, settings.length,
-                   settings.spine_method)
+    """The core Ribbon for a belt's shape settings, checked once per distinct shape (ValueError
+    naming a setting out of its range)."""
+    key = (settings.samples, settings.half_width, settings.thickness, settings.length, settings.spine_method)
+    ribbon = _ribbons.get(key)
+    if ribbon is None:
+        validation.check(settings, SHAPE)
+        if len(_ribbons) >= 64:
+            _ribbons.clear()
+        ribbon = _ribbons[key] = core_belt.Ribbon(*key)
+    return ribbon
 
 
 def write_belt_topology(mesh, samples):
@@ -192,6 +199,7 @@ def refresh(belt, frame=None, rebuild=False):
     if tag is not None:  # at the spine's end x(1), the centre of the last corners
         free_end = [0.5 * (a + b) for a, b in zip(vertices[-4].tolist(), vertices[-1].tolist())]
         tag.matrix_basis = Matrix.LocRotScale(free_end, Quaternion(quat.exp_of_floats(w)), None)
+    _last_states[belt.session_uid] = w
     return w
 
 
@@ -204,20 +212,30 @@ _editing = False
 
 
 def state_edited(belt, changed):
-    """An edit of w or q in the interface: keep q = e^w, the belt the shortest for an edited q."""
+    """An edit of w or q: keep q = e^w, the belt the shortest for an edited q. A value that is
+    not finite is refused, named in one line, and the state stays as it was."""
     global _editing
     if _editing or belt.qd.role != ROLE:
         return
     _editing = True
+    settings = belt.qd
     try:
-        settings = belt.qd
-        if changed == "w":
-            w = core_belt.as_belt_state(settings.w)
-        else:
-            q = quat.normalize(settings.q) if any(settings.q) else quat.ONE
-            w = quat.log(q, axis_at_minus_one=settings.w if any(settings.w) else (0, 0, 1))
+        w = _edited_state(settings, changed)
+    except ValueError as error:
+        print(f"qd: refused: {error}")
+        w = _last_states.get(belt.session_uid, (0.0, 0.0, 0.0))
+    try:
         settings.w = w
         settings.q = quat.exp(w)
     finally:
         _editing = False
     refresh(belt)
+
+
+def _edited_state(settings, changed):
+    """The belt state an edit of ``changed`` ("w" or "q") asks for; ValueError if it is not finite."""
+    if changed == "w":
+        return core_belt.as_belt_state(validation.finite_vector(settings, "w", LONGEST_GEODESIC))
+    q = validation.finite_vector(settings, "q")
+    q = quat.normalize(q) if any(q) else quat.ONE
+    return quat.log(q, axis_at_minus_one=settings.w if any(settings.w) else (0, 0, 1))

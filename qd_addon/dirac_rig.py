@@ -14,7 +14,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Quaternion
 
-from . import animation, lookup, materials, meshes, objects
+from . import animation, lookup, materials, meshes, objects, validation
 from .core import dirac, topology
 
 ROLE = "DIRAC_RIG"
@@ -31,8 +31,12 @@ def _undeformed(count, half_width, r0, radial, across):
     return points
 
 
+SHAPE = ("count", "half_width", "r0", "radial", "across")
+
+
 def undeformed(settings):
-    return _undeformed(settings.count, settings.half_width, settings.r0, settings.radial, settings.across)
+    """The belts' points before any deformation (ValueError naming a setting out of its range)."""
+    return _undeformed(*validation.check(settings, SHAPE))
 
 
 def parts(rig):
@@ -52,7 +56,8 @@ def parameters_at(rig, frame):
     """(mode, s, t) at ``frame``, from the F-curves when animated (the mode is keyed too, as its
     index in ``core.dirac.MODES``, the order of QD_DiracSettings.mode's items)."""
     settings = rig.qd_dirac
-    mode, values = settings.mode, {"qd_dirac.s": settings.s, "qd_dirac.t": settings.t}
+    s, t = validation.check(settings, ("s", "t"))
+    mode, values = settings.mode, {"qd_dirac.s": s, "qd_dirac.t": t}
     curves = animation.fcurve_collection(rig)
     for path in values:
         curve = curves.find(path) if curves else None
@@ -70,10 +75,11 @@ def refresh(rig, frame=None, rebuild=False):
     belts, inner, _ = parts(rig)
     if belts is None:
         return
-    if rebuild or len(belts.data.vertices) != settings.count * settings.radial * settings.across:
-        build_topology(belts, settings)
-    mode, s, t = (settings.mode, settings.s, settings.t) if frame is None else parameters_at(rig, frame)
     points = undeformed(settings)
+    if rebuild or len(belts.data.vertices) != points.size // 3:
+        build_topology(belts, settings)
+    mode, s, t = (settings.mode, *validation.check(settings, ("s", "t"))) if frame is None else \
+        parameters_at(rig, frame)
     moved = dirac.deform(points, mode, s, t, settings.r0).astype(np.float32)
     meshes.write_positions(belts.data, moved.reshape(-1, 3))
     if inner is not None:

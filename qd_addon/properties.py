@@ -71,11 +71,11 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
 
     samples: IntProperty(name="Samples", default=256, min=2, soft_max=4096, max=65536, update=_shape_edited,
                          description="Samples along the belt (the paper's qd used 256)")
-    half_width: FloatProperty(name="Half Width", default=0.06, min=0.001, soft_max=0.5, unit="LENGTH",
+    half_width: FloatProperty(name="Half Width", default=0.06, min=0.001, soft_max=0.5, max=5.0, unit="LENGTH",
                               update=_width_edited, description="Half the belt's width, rho")
-    length: FloatProperty(name="Length", default=1.0, min=0.01, soft_max=10.0, unit="LENGTH",
+    length: FloatProperty(name="Length", default=1.0, min=0.01, soft_max=10.0, max=100.0, unit="LENGTH",
                           update=_look_edited, description="The belt's length")
-    thickness: FloatProperty(name="Thickness", default=0.008, min=0.0001, soft_max=0.05, unit="LENGTH",
+    thickness: FloatProperty(name="Thickness", default=0.008, min=0.0001, soft_max=0.05, max=1.0, unit="LENGTH",
                              update=_width_edited, description="The belt's thickness")
     spine_method: EnumProperty(
         name="Spine", default="exact", update=_look_edited,

@@ -2,16 +2,20 @@
 
 Each action starts from the state keyed at the current frame, runs the core demonstrator,
 keys the states one step per frame (scaled by the belt's steps-per-frame setting) and moves
-the playhead to the end. Bad input raises ValueError before anything is keyed.
+the playhead to the end. Bad input, settings out of range included, raises ValueError before
+anything is keyed: the keys and the frame stay exactly as they were.
 """
 
 import math
 
 import numpy as np
 
-from . import animation, demonstrator_rig
+from . import animation, demonstrator_rig, validation
 from .core import Demonstrator, binary_groups, parse_program, quat
 from .core import belt as core_belt
+
+
+LAST_FRAME = 1_048_574  # Blender's MAXFRAME
 
 
 def demonstrator_at(belt, frame, group=None):
@@ -29,8 +33,8 @@ def demonstrator_at(belt, frame, group=None):
             w = quat.log(element, axis_at_minus_one=w if np.any(w) else (0, 0, 1))
         except ValueError:  # between elements: start where the keys are
             pass
-    return Demonstrator.from_geodesic(w, epsilon=settings.epsilon, s_max=settings.s_max,
-                                      belt_trick=settings.belt_trick)
+    epsilon, s_max = validation.check(settings, ("epsilon", "s_max"))
+    return Demonstrator.from_geodesic(w, epsilon=epsilon, s_max=s_max, belt_trick=settings.belt_trick)
 
 
 def animate(belt, scene, run, group=None):
@@ -40,12 +44,16 @@ def animate(belt, scene, run, group=None):
     ``group``: see ``demonstrator_at``.
     """
     start_frame = scene.frame_current
+    (steps_per_frame,) = validation.check(belt.qd, ("steps_per_frame",))
     demonstrator = demonstrator_at(belt, start_frame, group)
     start = demonstrator.state
     states = run(demonstrator)
     if not states:
         raise ValueError("nothing to animate: the program is empty")
-    frames = start_frame + np.arange(len(states) + 1) / belt.qd.steps_per_frame
+    frames = start_frame + np.arange(len(states) + 1) / steps_per_frame
+    if frames[-1] > LAST_FRAME:
+        raise ValueError(f"the animation would end at frame {math.ceil(frames[-1])}, past Blender's last frame "
+                         f"{LAST_FRAME}: shorten it or raise the steps per frame")
     animation.keyframe_states(belt, frames, [start, *states])
     end_frame = math.ceil(frames[-1] - 1e-9)
     scene.frame_end = max(scene.frame_end, end_frame)
