@@ -3,22 +3,58 @@
 #   bash scripts/run.sh movie [render_movie options]   the main job: the default movie
 #   bash scripts/run.sh test  [pytest options]         the test suite
 #   bash scripts/run.sh build                          the extension zip, in dist/
-# QD_REQUIREMENTS picks another pinned toolchain (requirements-bpy4.2.txt: Blender 4.2 LTS);
-# each requirements file gets a virtual environment of its own.
+# QD_REQUIREMENTS picks another pinned toolchain (requirements-bpy4.2.txt: Blender 4.2 LTS,
+# requirements-bpy5.3.txt: Blender 5.3...); each requirements file gets a virtual environment
+# of its own, made with the Python its first line names ("# python: 3.13"), found on PATH or
+# through pyenv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 job=${1:-}
 shift || true
 requirements=${QD_REQUIREMENTS:-requirements.txt}
-python=${QD_PYTHON:-python3}
+if [ ! -f "$requirements" ]; then
+    echo "run.sh: no requirements file $requirements" >&2
+    exit 2
+fi
+version=$(sed -n '1s/^# python: *\([0-9]*\.[0-9]*\) *$/\1/p' "$requirements")
+if [ -z "$version" ]; then
+    echo "run.sh: $requirements does not start with a '# python: X.Y' line" >&2
+    exit 2
+fi
+
+# Prints the path of a working python$version: the one on PATH (a pyenv shim for another
+# version fails to run, and is passed over), else pyenv's newest $version.N.
+find_python() {
+    if "python$version" -c '' 2>/dev/null; then
+        command -v "python$version"
+        return
+    fi
+    command -v pyenv >/dev/null || return 1
+    local release
+    release=$(pyenv versions --bare --skip-aliases 2>/dev/null \
+        | grep -E "^${version//./\\.}\.[0-9]+$" | sort -V | tail -n 1)
+    [ -n "$release" ] || return 1
+    local python
+    python="$(pyenv prefix "$release")/bin/python$version"
+    "$python" -c '' 2>/dev/null && echo "$python"
+}
+
 name=$(basename "$requirements" .txt)
 venv=.venv${name#requirements}
 stamp="$venv/.installed-$(sha1sum "$requirements" | cut -c1-12)"
 
 if [ ! -e "$stamp" ]; then
-    echo "setting up $venv from $requirements (bpy is about 800 MB)..." >&2
-    "$python" -m venv "$venv"
+    if ! python=$(find_python); then
+        echo "run.sh: $requirements needs Python $version: install python$version (on PATH or through pyenv)" >&2
+        exit 2
+    fi
+    echo "setting up $venv from $requirements with $python (bpy is about 800 MB)..." >&2
+    clear=()
+    if [ -x "$venv/bin/python" ] && ! "$venv/bin/python" -c "import sys; sys.exit(f'{sys.version_info[0]}.{sys.version_info[1]}' != '$version')"; then
+        clear=(--clear)   # made with another Python: start again
+    fi
+    "$python" -m venv "${clear[@]}" "$venv"
     "$venv/bin/python" -m pip install --quiet --upgrade pip
     "$venv/bin/python" -m pip install --quiet -r "$requirements"
     touch "$stamp"
