@@ -23,20 +23,25 @@ def fcurve_collection(obj):
         return ()
     if not SLOTTED:
         return action.fcurves
+    channelbag = _channelbag(animation)
+    return channelbag.fcurves if channelbag is not None else ()
+
+
+def _channelbag(animation):
+    """The channelbag of the animation data's action for its slot (slotted actions), or None."""
     slot = animation.action_slot
     if slot is None:
-        return ()
-    layers = action.layers
+        return None
+    layers = animation.action.layers
     strips = layers[0].strips if len(layers) == 1 else ()
     if len(strips) == 1:  # every action that Blender 4.4 to 5.x makes
-        channelbag = strips[0].channelbag(slot)
-        return channelbag.fcurves if channelbag is not None else ()
+        return strips[0].channelbag(slot)
     for layer in layers:  # as bpy_extras.anim_utils.action_get_channelbag_for_slot
         for strip in layer.strips:
             channelbag = strip.channelbag(slot)
             if channelbag is not None:
-                return channelbag.fcurves
-    return ()
+                return channelbag
+    return None
 
 
 def state_fcurves(obj):
@@ -69,15 +74,26 @@ def geodesic_at(obj, frame):
                  for curve, value in zip(found, w))
 
 
+GROUP = "qd State"
+_ENSURE = bpy.types.Action.bl_rna.functions.get("fcurve_ensure_for_datablock")  # slotted actions
+
+
 def _ensure_fcurve(obj, data_path, index):
+    """The F-curve of ``data_path[index]`` in the object's action, made if missing, in GROUP."""
     animation = obj.animation_data or obj.animation_data_create()
     if animation.action is None:
         animation.action = bpy.data.actions.new(f"{obj.name} state")
     action = animation.action
-    if hasattr(action, "fcurve_ensure_for_datablock"):  # Blender 4.4 and newer
-        return action.fcurve_ensure_for_datablock(obj, data_path, index=index, group_name="qd State")
-    return action.fcurves.find(data_path, index=index) or action.fcurves.new(
-        data_path, index=index, action_group="qd State")
+    if _ENSURE is None:
+        return action.fcurves.find(data_path, index=index) or action.fcurves.new(
+            data_path, index=index, action_group=GROUP)
+    if "group_name" in _ENSURE.parameters:
+        return action.fcurve_ensure_for_datablock(obj, data_path, index=index, group_name=GROUP)
+    curve = action.fcurve_ensure_for_datablock(obj, data_path, index=index)  # no group_name: group it here
+    if curve.group is None:
+        groups = _channelbag(animation).groups
+        curve.group = groups.get(GROUP) or groups.new(GROUP)
+    return curve
 
 
 def _remove_points(curve, keep):
