@@ -27,7 +27,6 @@ qd with the faster of the two GN belts. The add-on's handler stays registered th
 in the scenes without a belt it finds none.
 """
 
-import os
 import statistics
 import sys
 import time
@@ -41,6 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import qd_addon  # noqa: E402
 from qd_addon import animation  # noqa: E402
 from qd_addon.core import belt as core_belt  # noqa: E402
+from scripts.qd_pipeline.cli import end_bpy_module_process  # noqa: E402
 
 PROGRAM = "i j k k"
 SAMPLE_COUNTS = (256, 4096)
@@ -300,6 +300,4 @@ def report(passes, gn_names, frames, gn_error):
 
 if __name__ == "__main__":
     run()
-    if bpy.app.version < (4, 3, 0):  # the bpy 4.2 module segfaults in the interpreter's teardown: tests/conftest.py
-        sys.stdout.flush()
-        os._exit(0)
+    end_bpy_module_process(0)

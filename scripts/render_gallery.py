@@ -12,6 +12,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from scripts import render_movie  # noqa: E402
+from scripts.qd_pipeline.cli import exit_with  # noqa: E402
 from scripts.qd_pipeline.presets import PRESETS  # noqa: E402
 
 
@@ -31,4 +32,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    render_movie.exit_with(main())
+    exit_with(main())

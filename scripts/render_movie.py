@@ -21,7 +21,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from scripts.qd_pipeline.cli import Parser, UsageError, resolution  # noqa: E402
+from scripts.qd_pipeline.cli import Parser, UsageError, exit_with, resolution  # noqa: E402
 
 # quality: (resolution scale, samples for each engine; for Workbench the anti-aliasing samples,
 # where 2 is FXAA: at 1280x720 on a 2-core CPU a frame takes 0.5 s with FXAA, 1 s with 5 samples)
@@ -304,17 +304,6 @@ def command_line_arguments():
     if "--" in sys.argv:
         return sys.argv[sys.argv.index("--") + 1:]
     return [] if bpy.app.binary_path else sys.argv[1:]
-
-
-def exit_with(status):
-    """Exit with ``status``. The bpy 4.2 module segfaults in the interpreter's teardown once the
-    add-on is registered (see tests/conftest.py), which would replace the status: skip it there."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    bpy = sys.modules.get("bpy")
-    if bpy is not None and bpy.app.version < (4, 3, 0) and not bpy.app.binary_path:
-        os._exit(status)
-    sys.exit(status)
 
 
 if __name__ == "__main__":

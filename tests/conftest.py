@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 
+from scripts.qd_pipeline.cli import end_bpy_module_process
+
 
 @pytest.fixture
 def rng():
@@ -37,16 +39,7 @@ def pytest_sessionfinish(session, exitstatus):
 
 @pytest.hookimpl(trylast=True)
 def pytest_unconfigure(config):
-    """The bpy 4.2 module segfaults at interpreter exit once a property with a Python update
-    callback has been registered (reproduced with a one-property PropertyGroup, registered
-    and unregistered again); Blender itself exits differently. Under bpy 4.2 the test
-    process therefore leaves without the interpreter's teardown, with pytest's own status."""
-    import sys
-
-    bpy = sys.modules.get("bpy")
-    if bpy is not None and bpy.app.version < (4, 3, 0):
-        import os
-
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(_exit_status)
+    """Under the bpy module the test process leaves without the interpreter's teardown, with
+    pytest's own status: the bpy 4.2 and 4.5 modules crash or hang in it (see
+    ``end_bpy_module_process``)."""
+    end_bpy_module_process(_exit_status)

@@ -1,9 +1,11 @@
-"""What the command-line tools share: one-line usage errors (exit status 2), WxH sizes, and
-images written under a temporary name and renamed when complete. No bpy here."""
+"""What the command-line tools share: one-line usage errors (exit status 2), WxH sizes,
+images written under a temporary name and renamed when complete, and the way out of a
+process. No bpy here."""
 
 import argparse
 import os
 import struct
+import sys
 import tempfile
 import zlib
 
@@ -19,6 +21,29 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message):
         raise UsageError(message)
+
+
+def end_bpy_module_process(status):
+    """Under the bpy module, end the process now with ``status``, after flushing its output.
+
+    The bpy modules of Blender 4.2 and 4.5 crash or hang in the interpreter's teardown once an
+    add-on property with an update callback has been registered (reproduced with a
+    one-property PropertyGroup, registered and unregistered again), which replaces the status
+    or never exits; Blender itself (``bpy.app.binary_path`` set) exits its own way. A crash
+    cannot be checked for beforehand, so every bpy module process leaves without the
+    teardown. Returns (doing nothing) anywhere else.
+    """
+    bpy = sys.modules.get("bpy")
+    if bpy is not None and not bpy.app.binary_path:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+
+
+def exit_with(status):
+    """Exit with ``status``: at once under the bpy module (``end_bpy_module_process``)."""
+    end_bpy_module_process(status)
+    sys.exit(status)
 
 
 def resolution(text, example="1280x720", low=16, high=8192):
