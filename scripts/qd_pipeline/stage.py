@@ -18,7 +18,8 @@ BACKGROUND = (0.8, 0.82, 0.86)
 def engine_id(engine):
     """Blender's identifier for an engine name (EEVEE was 'BLENDER_EEVEE_NEXT' in 4.2 to 4.5)."""
     if engine == "eevee":
-        return "BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0) else "BLENDER_EEVEE_NEXT"
+        engines = bpy.types.RenderSettings.bl_rna.properties["engine"].enum_items.keys()
+        return "BLENDER_EEVEE" if "BLENDER_EEVEE" in engines else "BLENDER_EEVEE_NEXT"
     return {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH"}[engine]
 
 
