@@ -121,9 +121,9 @@ def test_operators_find_the_belt_from_any_part(belt):
 def test_duplicated_demonstrators_are_independent(belt):
     root = belt.parent
     bpy.ops.object.select_all(action="DESELECT")
-    root.select_set(True)
+    for obj in (root, *root.children_recursive):
+        obj.select_set(True)
     bpy.context.view_layer.objects.active = root
-    bpy.ops.object.select_grouped(type="CHILDREN_RECURSIVE", extend=True)
     bpy.ops.object.duplicate()
     copy = next(o for o in bpy.context.selected_objects if o.qd.is_belt)
     assert copy != belt and timeline.find_belt(copy.parent) == copy
