@@ -6,9 +6,9 @@ Nothing here imports bpy until ``register()``, so ``qd_addon.core`` imports anyw
 
 
 def _classes():
-    from . import operators, panel, properties
+    from . import interactive, operators, panel, properties
 
-    return properties.CLASSES + operators.CLASSES + panel.CLASSES
+    return properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES
 
 
 def register():

@@ -235,83 +235,9 @@ class QD_OT_add_quaternion_paths(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class QD_OT_interactive(bpy.types.Operator):
-    """Turn the tag live, as in the paper's qd: hold I, J or K (Shift: negative), Space resets, R records, Esc leaves"""
-
-    bl_idname = "qd.interactive"
-    bl_label = "Interactive Mode"
-    bl_options = {"REGISTER", "UNDO"}
-
-    KEYS = {"I": "i", "J": "j", "K": "k"}
-
-    @classmethod
-    def poll(cls, context):
-        if context.area is None or context.area.type != "VIEW_3D":
-            cls.poll_message_set("Run it from a 3D Viewport")
-            return False
-        return _BeltOperator.poll.__func__(cls, context)
-
-    def invoke(self, context, event):
-        self.belt = timeline.find_belt(context.active_object)
-        self.demonstrator = timeline.demonstrator_at(self.belt, context.scene.frame_current)
-        self.held = None
-        self.timer = context.window_manager.event_timer_add(1 / 30, window=context.window)
-        context.window_manager.modal_handler_add(self)
-        self.show_status(context)
-        return {"RUNNING_MODAL"}
-
-    def show_status(self, context):
-        record = "on" if self.belt.qd.record else "off"
-        context.area.header_text_set(
-            f"Quaternion demonstrator: hold I, J, K (Shift: -i, -j, -k) | Space: reset | "
-            f"R: record ({record}) | Esc: done")
-
-    def modal(self, context, event):
-        try:
-            self.belt.name  # ReferenceError once the belt is deleted or undone away
-        except ReferenceError:
-            return self.finish(context, {"CANCELLED"})
-        if event.type == "WINDOW_DEACTIVATE":
-            self.held = None
-            return {"PASS_THROUGH"}
-        if event.type in self.KEYS:
-            axis = ("-" if event.shift else "") + self.KEYS[event.type]
-            if event.value == "PRESS":
-                self.held = axis
-            elif event.value == "RELEASE" and self.held and self.held.endswith(self.KEYS[event.type]):
-                self.held = None
-            return {"RUNNING_MODAL"}
-        if event.type == "SPACE" and event.value == "PRESS":
-            timeline.interactive_tick(self.belt, context.scene, self.demonstrator, None, self.belt.qd.record)
-            return {"RUNNING_MODAL"}
-        if event.type == "R" and event.value == "PRESS":
-            self.belt.qd.record = not self.belt.qd.record
-            self.show_status(context)
-            return {"RUNNING_MODAL"}
-        if event.type == "TIMER" and self.held:
-            timeline.interactive_tick(self.belt, context.scene, self.demonstrator, self.held, self.belt.qd.record)
-            context.area.tag_redraw()
-            return {"RUNNING_MODAL"}
-        if event.type in {"ESC", "RIGHTMOUSE"} and event.value == "PRESS":
-            return self.finish(context, {"FINISHED"})
-        return {"PASS_THROUGH"}
-
-    def finish(self, context, result):
-        self.cancel(context)
-        return result
-
-    def cancel(self, context):
-        """Every way out (Esc, a deleted belt, a file loaded meanwhile) removes the timer and header."""
-        if self.timer is not None:
-            context.window_manager.event_timer_remove(self.timer)
-            self.timer = None
-        if context.area is not None:
-            context.area.header_text_set(None)
-
-
 CLASSES = (QD_OT_add_demonstrator, QD_OT_multiply, QD_OT_reset, QD_OT_run_program, QD_OT_belt_trick,
            QD_OT_multiply_generator, QD_OT_add_dirac_belts, QD_OT_dirac_belt_trick, QD_OT_dirac_unfurl,
-           QD_OT_dirac_spin, QD_OT_add_quaternion_paths, QD_OT_interactive)
+           QD_OT_dirac_spin, QD_OT_add_quaternion_paths)
 
 
 def menu_add(self, context):

@@ -109,15 +109,16 @@ def group_element(belt, tolerance=1e-5):
     return index, binary_groups.shortest_word(name, group[index]), group[index]
 
 
-def interactive_tick(belt, scene, demonstrator, axis, record):
-    """One tick of interactive mode: step (or reset, axis None), then key it or just show it."""
-    state = demonstrator.reset() if axis is None else demonstrator.step(axis)
+def interactive_tick(belt, scene, demonstrator, axis, record, steps=1):
+    """One tick of interactive mode: ``steps`` steps by ``axis`` (or a reset, axis None), then
+    key them a step a frame and show the last frame, or just show the last state."""
+    states = [demonstrator.reset()] if axis is None else [demonstrator.step(axis) for _ in range(steps)]
     if record:
-        frame = scene.frame_current + 1
-        animation.keyframe_states(belt, [frame], [state])
-        scene.frame_end = max(scene.frame_end, frame)
-        scene.frame_set(frame)
+        frames = list(range(scene.frame_current + 1, scene.frame_current + 1 + len(states)))
+        animation.keyframe_states(belt, frames, states)
+        scene.frame_end = max(scene.frame_end, frames[-1])
+        scene.frame_set(frames[-1])
     else:
-        belt.qd["w"], belt.qd["q"] = state.w.tolist(), state.q.tolist()
+        belt.qd["w"], belt.qd["q"] = states[-1].w.tolist(), states[-1].q.tolist()
         driver.refresh(belt)
-    return state
+    return states[-1]

@@ -3,9 +3,9 @@
 import bpy
 
 import qd_addon
-from qd_addon import driver, operators, overlay, panel, properties
+from qd_addon import driver, interactive, operators, overlay, panel, properties
 
-CLASSES = properties.CLASSES + operators.CLASSES + panel.CLASSES
+CLASSES = properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES
 CLASS_NAMES = [cls.__name__ for cls in CLASSES]
 
 
