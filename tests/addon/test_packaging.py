@@ -2,9 +2,12 @@
 
 import json
 import os
+import re
 import subprocess
 import sys
+import tomllib
 import zipfile
+from pathlib import Path
 
 from scripts.build_extension import build
 
@@ -54,3 +57,11 @@ def test_the_zip_installs_enables_works_and_disables_cleanly(tmp_path):
     assert abs(result["q"][2] - 1.0) < 1e-6
     assert result["left"] == {"property": False, "operators": [], "handlers": []}
     assert (tmp_path / "user" / "extensions" / "user_default" / "quaternion_demonstrator" / "__init__.py").exists()
+
+
+def test_the_manifest_asks_for_the_oldest_blender_tested():
+    repo = Path(__file__).resolve().parents[2]
+    tested = [tuple(int(part) for part in re.search(r"^bpy==(\d+)\.(\d+)\.", path.read_text(), re.MULTILINE).groups())
+              for path in repo.glob("requirements*.txt")]
+    manifest = tomllib.loads((repo / "blender_manifest.toml").read_text())
+    assert len(tested) == 5 and manifest["blender_version_min"] == "{}.{}.0".format(*min(tested))
