@@ -1,7 +1,8 @@
 """Keyframes of the demonstrator's state, across Blender's action APIs (4.2 to 5.x).
 
-Blender 4.4 introduced slotted actions and 5.0 removed ``Action.fcurves``; these helpers
-reach the F-curves of ``qd.w`` and ``qd.q`` through whichever API the running Blender has.
+Blender 4.4 introduced slotted actions (``Action.fcurve_ensure_for_datablock``, which took a
+``group_name`` only later) and 5.0 removed ``Action.fcurves``; these helpers reach the
+F-curves of ``qd.w`` and ``qd.q`` through whichever API the running Blender has.
 The state is read from the F-curves, so that a frame-change handler sees the new frame's
 state before the depsgraph is evaluated (the original properties are stale then).
 """

@@ -72,7 +72,7 @@ scene.render.image_settings.file_format = "PNG"
 scene.render.filepath = out
 bpy.ops.render.render(write_still=True)
 sys.stdout.flush()
-os._exit(0)  # bpy 4.2 crashes at interpreter exit: see tests/conftest.py
+os._exit(0)  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see scripts/qd_pipeline/cli.py
 """
 
 
