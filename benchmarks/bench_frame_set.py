@@ -35,7 +35,6 @@ from float32 is many times faster than ``vertices.foreach_set('co')``, and rebui
 costs milliseconds (hence topology once, positions per frame).
 """
 
-import os
 import statistics
 import sys
 import time
@@ -49,6 +48,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import qd_addon  # noqa: E402
 from qd_addon import animation  # noqa: E402
 from qd_addon.core import belt as core_belt  # noqa: E402
+from scripts.qd_pipeline.cli import end_bpy_module_process  # noqa: E402
 
 PROGRAM = "i j k k"
 SAMPLE_COUNTS = (256, 4096)
@@ -308,6 +308,4 @@ def report(passes, gn_names, frames, gn_error):
 
 if __name__ == "__main__":
     run()
-    if bpy.app.version < (4, 3, 0):  # the bpy 4.2 module segfaults in the interpreter's teardown: tests/conftest.py
-        sys.stdout.flush()
-        os._exit(0)
+    end_bpy_module_process(0)

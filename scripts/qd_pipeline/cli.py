@@ -1,6 +1,6 @@
 """What the command-line tools share: exit statuses (one line and status 2 for bad input, 1 for a
-failure), the arguments under ``blender -b -P``, WxH sizes, and images written under a temporary
-name and renamed when complete. No bpy here."""
+failure), the arguments under ``blender -b -P``, WxH sizes, images written under a temporary
+name and renamed when complete, and the way out of a process. No bpy here."""
 
 import argparse
 import os
@@ -46,14 +46,26 @@ def command_line_arguments():
     return [] if bpy is not None and bpy.app.binary_path else sys.argv[1:]
 
 
-def exit_with(status):
-    """Exit with ``status``. The bpy 4.2 module segfaults in the interpreter's teardown once the
-    add-on is registered, which would replace the status: skip the teardown there."""
-    sys.stdout.flush()
-    sys.stderr.flush()
+def end_bpy_module_process(status):
+    """Under the bpy module, end the process now with ``status``, after flushing its output.
+
+    The bpy modules of Blender 4.2 and 4.5 crash or hang in the interpreter's teardown once an
+    add-on property with an update callback has been registered (reproduced with a
+    one-property PropertyGroup, registered and unregistered again), which replaces the status
+    or never exits; Blender itself (``bpy.app.binary_path`` set) exits its own way. A crash
+    cannot be checked for beforehand, so every bpy module process leaves without the
+    teardown. Returns (doing nothing) anywhere else.
+    """
     bpy = sys.modules.get("bpy")
-    if bpy is not None and bpy.app.version < (4, 3, 0) and not bpy.app.binary_path:
+    if bpy is not None and not bpy.app.binary_path:
+        sys.stdout.flush()
+        sys.stderr.flush()
         os._exit(status)
+
+
+def exit_with(status):
+    """Exit with ``status``: at once under the bpy module (``end_bpy_module_process``)."""
+    end_bpy_module_process(status)
     sys.exit(status)
 
 
