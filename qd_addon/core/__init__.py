@@ -5,11 +5,16 @@
 - ``demonstrator``: the regulated demonstrator (sections 4.1, 4.3, 5.1, eq. 12, 16-18)
 - ``deformations``: the belt trick and the unfurling of the hollow ball (section 3, eq. 8-11)
 - ``paths``: quaternion paths on the S^2 slice of S^3 (figures 4, 6, 7)
+- ``program``: the program language (moves: i, j, k, reset, trick, hold, pause, captions)
+- ``pacing``: a program as frames with rhythm (holds, easing, a regulated belt trick)
+- ``captions``: the words of each step, as WebVTT and SRT cues and chapter marks
+- ``typeset``: the readout and captions as placed glyphs (bold i, j, k; true minus; exponents)
 """
 
 from . import quat
 from .belt import belt_vertices
-from .demonstrator import Demonstrator, State, parse_program
+from .demonstrator import Demonstrator, State
+from .program import parse_program
 from .deformations import belt_trick_deformation, unfurling_deformation
 
 __all__ = [

@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import quat
+from .program import parse
 
 BELT_TRICK_MODES = ("automatic", "explicit")
-PROGRAM_TOKENS = tuple(quat.AXES) + ("reset",)
 
 _ONE = (1.0, 0.0, 0.0, 0.0)
 _MINUS_ONE = (-1.0, 0.0, 0.0, 0.0)
@@ -119,18 +119,6 @@ def default_belt_trick_axis(d):
     e = tuple(1.0 if n == axis else 0.0 for n in range(3))
     p = tuple(ec - d[axis] * dc for ec, dc in zip(e, d))
     return _scaled(p, 1.0 / _length(p))
-
-
-def parse_program(program):
-    """The tokens of a program such as "i j -k" or "k k reset"; ValueError naming unknown tokens."""
-    if not isinstance(program, str):
-        raise ValueError(f"a program is a string of tokens, got {program!r}")
-    tokens = program.split()
-    unknown = [token for token in tokens if token not in PROGRAM_TOKENS]
-    if unknown:
-        raise ValueError(f"unknown program token(s) {', '.join(map(repr, unknown))}: "
-                         f"expected {', '.join(PROGRAM_TOKENS)}")
-    return tokens
 
 
 def _positive(name, value):
@@ -352,8 +340,8 @@ class Demonstrator:
         return states
 
     def run(self, program):
-        """Run a program such as "i j -k" or "k k reset": the states, one per frame."""
+        """Run a program such as "i j -k" or "k k reset" (``program.parse``): the states, one per step."""
         states = []
-        for token in parse_program(program):
-            states.extend([self.reset()] if token == "reset" else self.multiply(token))
+        for move in parse(program):
+            states.extend(move.states(self))
         return states

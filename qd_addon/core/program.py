@@ -1,0 +1,190 @@
+"""The demonstrator's program language: the moves of a lesson, parsed from one line of text.
+
+A program is tokens separated by white space:
+
+* ``i j k -i -j -k``: multiply the tag by that imaginary (section 2.2);
+* ``reset``: back to the 1 state, the belt untwisted (section 5.1's space bar);
+* ``trick``: the explicit belt trick at -1 (section 3, figure 3: k^2 = (-k)^2);
+* ``hold:AXIS:DEGREES``: hold the key AXIS until the tag has turned DEGREES
+  (``hold:k:720`` is section 5.1's automatic belt trick, back to 1 after 720 degrees);
+* ``pause`` or ``pause:SECONDS``: keep still (the default pause, or SECONDS);
+* ``"text"``: the caption of the next move, replacing the generated ones;
+  ``+"text"``: a caption added to the next move's generated ones.
+
+Moves carry no timing and no state: ``pacing`` turns them into frames, ``captions`` into
+words. Each move can act on a demonstrator (``move.states(demonstrator)``), which is how
+``Demonstrator.run`` and the pacing share one meaning of the language.
+"""
+
+import math
+from dataclasses import dataclass
+
+AXES = ("i", "j", "k", "-i", "-j", "-k")
+KEYWORDS = ("reset", "trick", "pause", "hold")
+MAX_TOKENS = 1000
+MAX_CHARACTERS = 20_000
+MAX_HOLD_DEGREES = 7200.0
+MAX_PAUSE_SECONDS = 600.0
+MAX_CAPTION_CHARACTERS = 200
+SYNTAX = ('expected i, j, k, -i, -j, -k, reset, trick, pause, pause:SECONDS, hold:AXIS:DEGREES, '
+          '"caption" or +"caption"')
+
+
+@dataclass(frozen=True)
+class Move:
+    """A move of a program: its token, its number in the program (1-based) and captions."""
+
+    token: str
+    position: int
+    caption: str | None = None   # replaces the generated captions
+    added: str | None = None     # shown with the generated captions
+
+
+@dataclass(frozen=True)
+class Multiply(Move):
+    axis: str = "i"
+
+    def states(self, demonstrator):
+        return demonstrator.multiply(self.axis)
+
+
+@dataclass(frozen=True)
+class Reset(Move):
+    def states(self, demonstrator):
+        return [demonstrator.reset()]
+
+
+@dataclass(frozen=True)
+class BeltTrick(Move):
+    def states(self, demonstrator):
+        return demonstrator.belt_trick()
+
+
+@dataclass(frozen=True)
+class Hold(Move):
+    axis: str = "k"
+    degrees: float = 720.0
+
+    def states(self, demonstrator):
+        return demonstrator.hold(self.axis, math.radians(self.degrees))
+
+
+@dataclass(frozen=True)
+class Pause(Move):
+    seconds: float | None = None  # None: the pacing's default pause
+
+    def states(self, demonstrator):
+        return []
+
+
+def _problem(position, token, message):
+    return ValueError(f"program token {position} {token!r}: {message}")
+
+
+def _number(position, token, text, name, maximum):
+    try:
+        value = float(text)
+    except ValueError:
+        raise _problem(position, token, f"{name} {text!r} is not a number") from None
+    if not (math.isfinite(value) and 0 < value <= maximum):
+        raise _problem(position, token, f"{name} must be in (0, {maximum:g}], got {text}")
+    return value
+
+
+def _move(position, token, caption, added):
+    keywords = {"token": token, "position": position, "caption": caption, "added": added}
+    if token in AXES:
+        return Multiply(axis=token, **keywords)
+    if token == "reset":
+        return Reset(**keywords)
+    if token == "trick":
+        return BeltTrick(**keywords)
+    name, _, rest = token.partition(":")
+    if name == "pause":
+        if not _:
+            return Pause(**keywords)
+        return Pause(seconds=_number(position, token, rest, "the pause", MAX_PAUSE_SECONDS), **keywords)
+    if name == "hold":
+        axis, colon, degrees = rest.partition(":")
+        if axis not in AXES or not colon:
+            raise _problem(position, token, "a hold is hold:AXIS:DEGREES, AXIS one of i, j, k, -i, -j, -k")
+        return Hold(axis=axis, degrees=_number(position, token, degrees, "the turn", MAX_HOLD_DEGREES),
+                    **keywords)
+    raise _problem(position, token, f"unknown token; {SYNTAX}")
+
+
+def tokenize(text):
+    """The tokens of a program with their positions: [(position, token)], quotes kept.
+
+    ValueError for a program too long (checked first), an unclosed or empty caption.
+    """
+    if not isinstance(text, str):
+        raise ValueError(f"a program is a string of tokens, got {text!r}")
+    if len(text) > MAX_CHARACTERS:
+        raise ValueError(f"a program has at most {MAX_CHARACTERS} characters, got {len(text)}")
+    tokens, index = [], 0
+    while index < len(text):  # each pass consumes at least one character
+        if text[index].isspace():
+            index += 1
+            continue
+        if len(tokens) == MAX_TOKENS:
+            raise ValueError(f"a program has at most {MAX_TOKENS} tokens; token {MAX_TOKENS + 1} "
+                             f"starts at character {index + 1}: {text[index:index + 20]!r}")
+        quote = 1 if text.startswith('"', index) else 2 if text.startswith('+"', index) else 0
+        if quote:
+            end = text.find('"', index + quote)
+            if end < 0:
+                raise _problem(len(tokens) + 1, text[index:index + 20], "the caption has no closing quote")
+            end += 1
+        else:
+            end = index
+            while end < len(text) and not text[end].isspace() and text[end] != '"':
+                end += 1
+        tokens.append((len(tokens) + 1, text[index:end]))
+        index = end
+    return tokens
+
+
+def _caption_text(position, token):
+    body = token[token.index('"') + 1:-1].strip()
+    if not body:
+        raise _problem(position, token, "the caption is empty")
+    if len(body) > MAX_CAPTION_CHARACTERS:
+        raise _problem(position, token, f"a caption has at most {MAX_CAPTION_CHARACTERS} characters")
+    if any(not character.isprintable() for character in body):
+        raise _problem(position, token, "the caption has a control character")
+    return body
+
+
+def parse(text):
+    """The moves of a program (see the module's docstring).
+
+    ValueError naming each bad token (its position and text, the first five) before any move is made.
+    """
+    moves, problems, caption, added = [], [], None, None
+    for position, token in tokenize(text):
+        if token.startswith(('"', '+"')):
+            text_of_caption = _caption_text(position, token)
+            if token.startswith("+"):
+                added = text_of_caption if added is None else f"{added}\n{text_of_caption}"
+            elif caption is not None:
+                raise _problem(position, token, "two captions for one move")
+            else:
+                caption = text_of_caption
+            continue
+        try:
+            moves.append(_move(position, token, caption, added))
+        except ValueError as error:
+            problems.append(str(error))
+        caption = added = None
+    if problems:
+        more = f" (and {len(problems) - 5} more)" if len(problems) > 5 else ""
+        raise ValueError(f"{'; '.join(problems[:5])}{more}; {SYNTAX}")
+    if caption is not None or added is not None:
+        raise ValueError(f"the program ends with a caption ({caption or added!r}) and no move for it")
+    return moves
+
+
+def parse_program(text):
+    """The tokens of the program's moves, e.g. ["i", "j", "-k", "reset"]; ValueError for bad input."""
+    return [move.token for move in parse(text)]
