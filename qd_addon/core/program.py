@@ -110,7 +110,7 @@ def _move(position, token, caption, added):
             raise _problem(position, token, "a hold is hold:AXIS:DEGREES, AXIS one of i, j, k, -i, -j, -k")
         return Hold(axis=axis, degrees=_number(position, token, degrees, "the turn", MAX_HOLD_DEGREES),
                     **keywords)
-    raise _problem(position, token, f"unknown token; {SYNTAX}")
+    raise _problem(position, token, "unknown token")
 
 
 def tokenize(text):

@@ -1,0 +1,83 @@
+"""The program language: tokens to moves, captions, limits and errors."""
+
+import math
+
+import numpy as np
+import pytest
+
+from qd_addon.core import Demonstrator, parse_program
+from qd_addon.core.program import (MAX_TOKENS, BeltTrick, Hold, Multiply, Pause, Reset, parse,
+                                   tokenize)
+
+
+def test_moves_of_every_token():
+    moves = parse('i -j reset trick hold:k:720 hold:-i:90.5 pause pause:2.5')
+    assert moves == [
+        Multiply("i", 1, axis="i"), Multiply("-j", 2, axis="-j"), Reset("reset", 3), BeltTrick("trick", 4),
+        Hold("hold:k:720", 5, axis="k", degrees=720.0), Hold("hold:-i:90.5", 6, axis="-i", degrees=90.5),
+        Pause("pause", 7), Pause("pause:2.5", 8, seconds=2.5),
+    ]
+
+
+def test_existing_programs_parse_as_before():
+    assert parse_program(" i  j -k reset ") == ["i", "j", "-k", "reset"]
+    assert parse_program("k k reset") == ["k", "k", "reset"]
+    assert parse_program("") == []
+
+
+def test_captions_replace_or_add_to_the_next_move():
+    moves = parse('"a flip" i +"first" +"second" j "now k" +"and more" k')
+    assert [(move.caption, move.added) for move in moves] == [
+        ("a flip", None), (None, "first\nsecond"), ("now k", "and more")]
+    assert parse('  "  spaced out  "  i')[0].caption == "spaced out"
+    assert parse('"i j = k"i')[0] == Multiply("i", 2, caption="i j = k", axis="i")
+    assert [token for _, token in tokenize('i"x y"+"z" j')] == ["i", '"x y"', '+"z"', "j"]
+
+
+@pytest.mark.parametrize("program, message", [
+    ("i x j 2", r"token 2 'x': unknown token; program token 4 '2': unknown token; expected i, j, k"),
+    ("i hold:q:90", r"token 2 'hold:q:90': a hold is hold:AXIS:DEGREES"),
+    ("hold:k", r"token 1 'hold:k': a hold is"),
+    ("hold:k:abc", r"token 1 'hold:k:abc': the turn 'abc' is not a number"),
+    ("hold:k:0", r"the turn must be in \(0, 7200\], got 0"),
+    ("hold:k:nan", r"got nan"),
+    ("hold:k:1e9", r"got 1e9"),
+    ("pause:-1", r"token 1 'pause:-1': the pause must be in \(0, 600\]"),
+    ("pause:", r"token 1 'pause:': the pause '' is not a number"),
+    ('i "unclosed j', r"token 2 '\"unclosed j': the caption has no closing quote"),
+    ('"" i', r"token 1 '\"\"': the caption is empty"),
+    ('"a" "b" i', r"token 2 '\"b\"': two captions for one move"),
+    ('i "dangling"', r"ends with a caption \('dangling'\) and no move"),
+    ('"tab\there" i', r"control character"),
+    (["i"], r"a program is a string"),
+])
+def test_bad_programs_name_the_problem(program, message):
+    with pytest.raises(ValueError, match=message):
+        parse(program)
+
+
+def test_more_than_five_bad_tokens_are_counted():
+    with pytest.raises(ValueError, match=r"token 5 'e'.*\(and 2 more\)"):
+        parse("a b c d e f g")
+
+
+def test_length_is_checked_before_parsing():
+    parse(" ".join(["i"] * MAX_TOKENS))
+    with pytest.raises(ValueError, match=f"at most {MAX_TOKENS} tokens; token {MAX_TOKENS + 1} starts at character"):
+        parse(" ".join(["i"] * MAX_TOKENS + ["nonsense"]))
+    with pytest.raises(ValueError, match="at most 20000 characters"):
+        parse("i " * 10_001)
+
+
+def test_moves_act_on_a_demonstrator():
+    """hold:k:720 is holding k through 4 pi (section 5.1: back to 1, untwisted); trick needs -1."""
+    demonstrator = Demonstrator()
+    states = demonstrator.run("hold:k:720")
+    np.testing.assert_allclose(states[-1].q, [1, 0, 0, 0], atol=1e-9)
+    assert np.linalg.norm(states[-1].w) < 1e-6
+    assert max(state.twist for state in states) == pytest.approx(2 * math.pi)
+    assert demonstrator.run("pause:3") == []
+    states = Demonstrator().run("k k trick")
+    np.testing.assert_allclose(states[-1].w, [0, 0, -math.pi], atol=1e-9)  # k^2 = (-k)^2: the twist reversed
+    with pytest.raises(ValueError, match="needs the -1 state"):
+        Demonstrator().run("i trick")
