@@ -1,0 +1,279 @@
+"""A program as an animation with rhythm: frames of belt states, eased, held and regulated.
+
+The demonstrator (``demonstrator``) turns a move into small steps; this module gives them
+time. Each move's steps are split into runs: a *turn* (the tag rotates) or a *trick* (the
+tag stays at -1 while the geodesic w slides across the sphere |w| = pi from pi*d towards
+-pi*d, section 4.3). Every run is eased in and out (smoothstep, s(u) = 3u^2 - 2u^3, on the
+step index), and between consecutive steps w is interpolated (its length and direction, so a
+trick stays on |w| = pi):
+
+* a turn runs at the pace of a multiplication: ``multiply_seconds`` per half turn of the
+  tag (multiplying by i, j or k turns it 180 degrees), so holding k through 720 degrees
+  takes four multiplications' time;
+* a trick lasts at least ``trick_seconds`` and its tag (the belt's free end x(1), eq. 14)
+  moves at most ``trick_speed_ratio`` times as far in a frame as in the fastest frame of the
+  multiplication 1 i at this pace (the reference: multiplying by k from 1 does not move the
+  free end, by i or j it does the most);
+* every run is slowed until no frame moves the free end further than that bound;
+* after each move the state reached is held for ``hold_seconds``; ``pause`` holds longer;
+* ``reset`` shrinks w to 0 along its own direction at the pace of a turn, so the twist 2|w|
+  decreases monotonically (no belt trick, never more than the twist it starts from).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import belt, quat
+from .demonstrator import Demonstrator, State
+from .program import Move, Pause, Reset, parse
+
+_MINUS_ONE = np.array([-1.0, 0.0, 0.0, 0.0])
+_MAX_RETIMINGS = 12
+#: The tag's free end and the far corners of the default tag plate (half width 1.8 rho, length
+#: 3 rho along the belt, rho = 0.06 belt lengths), in the tag's frame (i across, k along the belt).
+TAG_POINTS = ((0.0, 0.0, 0.0), (0.108, 0.0, 0.18), (-0.108, 0.0, 0.18), (0.108, 0.0, 0.0), (-0.108, 0.0, 0.0))
+
+
+def _positive(name, value, maximum=math.inf):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (0 < value <= maximum):
+        raise ValueError(f"{name} must be a number in (0, {maximum:g}], got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Pace:
+    """The rhythm of a movie: seconds (a turn's per half turn of the tag), ``fps`` frames a second.
+
+    ``tag_points``: where the tag's speed is measured, offsets in the tag's frame.
+    """
+
+    fps: float = 30.0
+    multiply_seconds: float = 1.3
+    hold_seconds: float = 0.6
+    trick_seconds: float = 2.0
+    trick_speed_ratio: float = 3.0
+    pause_seconds: float = 1.0
+    lead_in_seconds: float = 0.6
+    reset_seconds: float = 0.8
+    tag_points: tuple = TAG_POINTS
+    max_frames: int = 108_000  # an hour at 30 fps
+
+    def __post_init__(self):
+        _positive("fps", self.fps, 240)
+        for name in ("multiply_seconds", "hold_seconds", "trick_seconds", "pause_seconds", "lead_in_seconds",
+                     "reset_seconds"):
+            _positive(name, getattr(self, name), 600)
+        _positive("trick_speed_ratio", self.trick_speed_ratio, 100)
+        if isinstance(self.max_frames, bool) or not isinstance(self.max_frames, int) or self.max_frames < 1:
+            raise ValueError(f"max_frames must be a positive integer, got {self.max_frames!r}")
+
+    def frames(self, seconds):
+        """The whole number of frames that lasts at least ``seconds``."""
+        return math.ceil(seconds * self.fps - 1e-9)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One move on the timeline: frames [start, end); the state reached is shown from ``still`` on.
+
+    ``tricks``: the frame ranges [a, b) of the belt tricks within the move. ``move`` is None
+    for the lead-in (the start state, held).
+    """
+
+    move: Move | None
+    start: int
+    still: int
+    end: int
+    state: State
+    tricks: tuple = ()
+
+
+@dataclass(frozen=True)
+class Timeline:
+    """Per-frame belt states (w, q: arrays (frames, 3) and (frames, 4)) and the segments."""
+
+    pace: Pace
+    w: np.ndarray
+    q: np.ndarray
+    segments: tuple
+
+    @property
+    def frames(self):
+        return len(self.w)
+
+    @property
+    def seconds(self):
+        return self.frames / self.pace.fps
+
+    def distinct(self):
+        """Boolean per frame: True where the state differs from the frame before (frame 0: True)."""
+        changed = np.ones(self.frames, dtype=bool)
+        changed[1:] = np.any(self.w[1:] != self.w[:-1], axis=1)
+        return changed
+
+    def states(self):
+        return [State(q, w) for q, w in zip(self.q, self.w)]
+
+
+def tag_points(w, points=TAG_POINTS, length=1.0):
+    """Where the tag's ``points`` (offsets in the tag's frame) are for each geodesic in ``w`` (n, 3):
+    x(1) + R(e^w) p, with x(1) the belt's free end (eq. 14); shape (n, len(points), 3)."""
+    w = np.reshape(np.asarray(w, dtype=float), (-1, 3))
+    ends = np.array([belt.spine(state, samples=2, length=length)[-1] for state in w])
+    return ends[:, None, :] + quat.rotate(quat.exp(w)[:, None, :], np.asarray(points, dtype=float)[None])
+
+
+def tag_speeds(w, points=TAG_POINTS, length=1.0):
+    """How far the tag moves from each frame to the next (its fastest point), in belt lengths (n - 1,)."""
+    return np.max(np.linalg.norm(np.diff(tag_points(w, points, length), axis=0), axis=2), axis=1)
+
+
+def smoothstep(u):
+    """3u^2 - 2u^3: from 0 to 1 with zero speed at both ends, 1.5 times the mean speed at u = 1/2."""
+    u = np.clip(u, 0.0, 1.0)
+    return u * u * (3.0 - 2.0 * u)
+
+
+def _between(a, b, fraction):
+    """w a fraction of the way from a to b: length and direction interpolated (a trick stays on |w| = pi)."""
+    mixed = (1.0 - fraction)[:, None] * a + fraction[:, None] * b
+    la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+    lm = np.linalg.norm(mixed, axis=1)
+    length = (1.0 - fraction) * la + fraction * lb
+    scale = np.divide(length, lm, out=np.ones_like(lm), where=(lm > 1e-12) & (la > 1e-9) & (lb > 1e-9))
+    return mixed * scale[:, None]
+
+
+def _sample(points, frames):
+    """The run through ``points`` (n + 1 geodesics) eased over ``frames`` frames (the last: points[-1])."""
+    position = smoothstep(np.arange(1, frames + 1) / frames) * (len(points) - 1)
+    index = np.minimum(position.astype(int), len(points) - 2)
+    return _between(points[index], points[index + 1], position - index)
+
+
+def _turn_angle(q):
+    """The tag's rotation along the quaternions q (n, 4), radians."""
+    relative = quat.mul(quat.conj(q[:-1]), q[1:])
+    return float(np.sum(2.0 * np.arctan2(np.linalg.norm(relative[:, 1:], axis=1), np.abs(relative[:, 0]))))
+
+
+def _runs(start, states):
+    """The steps from ``start`` through ``states`` as runs [(kind, states)], kind "turn" or "trick"."""
+    runs, previous = [], start
+    for state in states:
+        kind = "trick" if np.array_equal(previous.q, _MINUS_ONE) and np.array_equal(state.q, _MINUS_ONE) else "turn"
+        if runs and runs[-1][0] == kind:
+            runs[-1][1].append(state)
+        else:
+            runs.append((kind, [state]))
+        previous = state
+    return runs
+
+
+def _shrinking(state, epsilon):
+    """Reset's path: w shrunk to 0 along its own direction in steps of at most epsilon."""
+    length = float(np.linalg.norm(state.w))
+    steps = math.ceil(length / epsilon)
+    return [State(quat.exp(state.w * (1.0 - n / steps)), state.w * (1.0 - n / steps)) for n in range(1, steps + 1)]
+
+
+class _Builder:
+    def __init__(self, pace, demonstrator):
+        self.pace, self.demonstrator = pace, demonstrator
+        slower, faster = reference_speeds(pace, demonstrator.epsilon, demonstrator.s_max)
+        self.caps = {"trick": pace.trick_speed_ratio * slower, "turn": pace.trick_speed_ratio * faster}
+        self.w, self.q, self.segments = [demonstrator.w], [demonstrator.q], []
+
+    def _append(self, w, q, move):
+        self.w.extend(w)
+        self.q.extend(q)
+        if len(self.w) > self.pace.max_frames:
+            where = "the lead-in" if move is None else f"move {move.position} {move.token!r}"
+            raise ValueError(f"the movie would pass {self.pace.max_frames} frames at {where} "
+                             f"({self.pace.fps:g} fps): shorten the program or the durations")
+
+    def _run_frames(self, kind, previous, states, reset=False):
+        points = np.array([previous.w] + [state.w for state in states])
+        pace, cap = self.pace, self.caps[kind]
+        if kind == "trick":
+            path = float(np.sum(tag_speeds(points, pace.tag_points)))
+            frames = max(pace.frames(pace.trick_seconds), math.ceil(1.5 * path / cap))
+        else:
+            turn = _turn_angle(np.array([previous.q] + [state.q for state in states]))
+            frames = _turn_frames(pace, turn, pace.reset_seconds if reset else None)
+        for _ in range(_MAX_RETIMINGS):
+            w = _sample(points, frames)
+            fastest = float(np.max(tag_speeds(np.vstack([previous.w, w]), pace.tag_points)))
+            if fastest <= cap:
+                break
+            frames = math.ceil(frames * fastest / cap * 1.01)
+        else:  # pragma: no cover - each retiming scales the speeds down past the cap
+            raise RuntimeError(f"a {kind} could not be slowed under {cap} belt lengths a frame")
+        q = np.array([_MINUS_ONE if kind == "trick" else quat.exp(x) for x in w])
+        q[-1], w[-1] = states[-1].q, states[-1].w  # the run ends on the demonstrator's state exactly
+        return w, q
+
+    def move(self, move):
+        pace, start, previous = self.pace, len(self.w), self.demonstrator.state
+        if isinstance(move, Pause):
+            states, still = [], pace.frames(move.seconds or pace.pause_seconds)
+        elif isinstance(move, Reset):
+            states, still = _shrinking(previous, self.demonstrator.epsilon), pace.frames(pace.hold_seconds)
+            self.demonstrator.reset()
+        else:
+            try:
+                states = move.states(self.demonstrator)
+            except ValueError as error:
+                raise ValueError(f"move {move.position} {move.token!r}: {error}") from None
+            still = pace.frames(pace.hold_seconds)
+        tricks = []
+        for kind, run in _runs(previous, states):
+            w, q = self._run_frames(kind, previous, run, reset=isinstance(move, Reset))
+            if kind == "trick":
+                tricks.append((len(self.w), len(self.w) + len(w)))
+            self._append(w, q, move)
+            previous = run[-1]
+        arrival = len(self.w) - 1 if states else start
+        self._append([self.w[-1]] * still, [self.q[-1]] * still, move)
+        self.segments.append(Segment(move, start, arrival, len(self.w), self.demonstrator.state, tuple(tricks)))
+
+
+def reference_speeds(pace=Pace(), epsilon=0.02, s_max=0.1):
+    """How fast a multiplication moves the tag: the fastest frame (belt lengths a frame,
+    ``tag_speeds``) of multiplying 1 by k (the tag turns in place) and by i (the tag swings
+    round, the fastest), at this pace: (slower, faster)."""
+    fastest, frames = [], _turn_frames(pace, math.pi)
+    for axis in ("i", "k"):
+        demonstrator = Demonstrator(epsilon=epsilon, s_max=s_max)
+        start = demonstrator.state
+        points = np.array([start.w] + [state.w for state in demonstrator.multiply(axis)])
+        fastest.append(float(np.max(tag_speeds(np.vstack([start.w, _sample(points, frames)]), pace.tag_points))))
+    return min(fastest), max(fastest)
+
+
+def _turn_frames(pace, turn, seconds=None):
+    """Frames for turning the tag by ``turn`` radians at ``seconds`` (default: multiply_seconds) a half turn."""
+    return max(1, round((seconds or pace.multiply_seconds) * pace.fps * turn / math.pi))
+
+
+def timeline(program, pace=Pace(), demonstrator=None):
+    """The timeline of ``program`` (text or moves from ``program.parse``) from the demonstrator's
+    state (default: a new Demonstrator, at 1), which is left in the state reached.
+
+    ValueError for bad input (before any work), a belt trick away from -1 (naming the move),
+    or a movie longer than ``pace.max_frames``.
+    """
+    moves = parse(program) if isinstance(program, str) else list(program)
+    if not isinstance(pace, Pace):
+        raise ValueError(f"pace must be a Pace, got {pace!r}")
+    demonstrator = Demonstrator() if demonstrator is None else demonstrator
+    builder = _Builder(pace, demonstrator)
+    lead_in = pace.frames(pace.lead_in_seconds)
+    builder._append([builder.w[0]] * lead_in, [builder.q[0]] * lead_in, None)
+    builder.segments.append(Segment(None, 0, 0, lead_in + 1, demonstrator.state))
+    for move in moves:
+        builder.move(move)
+    return Timeline(pace, np.array(builder.w), np.array(builder.q), tuple(builder.segments))
+

@@ -1,0 +1,169 @@
+"""The timeline with rhythm: holds, easing, the regulated belt trick, the animated reset."""
+
+import math
+
+import numpy as np
+import pytest
+
+from qd_addon.core import Demonstrator
+from qd_addon.core.pacing import TAG_POINTS, Pace, smoothstep, tag_points, timeline
+
+FPS = 30
+
+
+def rodrigues(w):
+    """R(e^w) as a matrix: a rotation by 2|w| about w/|w| (Rodrigues' formula)."""
+    theta = 2.0 * np.linalg.norm(w)
+    if theta == 0.0:
+        return np.eye(3)
+    u = w / np.linalg.norm(w)
+    cross = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+    return np.eye(3) + math.sin(theta) * cross + (1 - math.cos(theta)) * cross @ cross
+
+
+def reference_tag(w, samples=4001):
+    """The tag's points by eq. 14 integrated numerically (trapezoid rule over R(e^{s w}) k)."""
+    s = np.linspace(0.0, 1.0, samples)
+    tangents = np.array([rodrigues(sigma * w)[:, 2] for sigma in s])
+    end = np.trapezoid(tangents, s, axis=0) if hasattr(np, "trapezoid") else np.trapz(tangents, s, axis=0)
+    return end + np.array(TAG_POINTS) @ rodrigues(w).T
+
+
+def reference_speeds(ws):
+    points = np.array([reference_tag(w, samples=401) for w in ws])
+    return np.max(np.linalg.norm(np.diff(points, axis=0), axis=2), axis=1)
+
+
+def still_runs(w):
+    """Lengths of the runs of identical consecutive frames."""
+    runs, length = [], 1
+    for a, b in zip(w[:-1], w[1:]):
+        if np.array_equal(a, b):
+            length += 1
+        else:
+            runs.append(length)
+            length = 1
+    return runs + [length]
+
+
+@pytest.fixture(scope="module")
+def hold_k():
+    return timeline("hold:k:720", Pace(fps=FPS))
+
+
+def test_smoothstep():
+    u = np.linspace(0, 1, 101)
+    np.testing.assert_allclose(smoothstep(u), 3 * u ** 2 - 2 * u ** 3)
+    assert smoothstep(-1.0) == 0.0 and smoothstep(2.0) == 1.0
+
+
+def test_tag_points_follow_eq_14():
+    rng = np.random.default_rng(3)
+    for w in [np.zeros(3), np.array([0, 0, math.pi]), np.array([math.pi / 2, 0, 0])] + list(rng.uniform(-1.8, 1.8, (4, 3))):
+        np.testing.assert_allclose(tag_points(w)[0], reference_tag(w), atol=1e-6)
+
+
+def test_a_multiplication_is_eased_and_held():
+    pace = Pace(fps=FPS)
+    result = timeline("i", pace)
+    lead, move = result.segments
+    assert (lead.start, lead.still, lead.end) == (0, 0, 19)   # 0.6 s of the 1 state after frame 0
+    assert move.still - move.start + 1 == 39                  # 1.3 s at 30 fps
+    assert move.end - move.still == 1 + 18                    # the arrival, then 0.6 s still
+    assert result.frames == move.end
+    np.testing.assert_array_equal(result.q[-1], [0, 1, 0, 0])   # exactly i
+    np.testing.assert_allclose(result.w[-1], [math.pi / 2, 0, 0], atol=1e-12)
+    steps = np.linalg.norm(np.diff(result.w[move.start - 1:move.still + 1], axis=0), axis=1)
+    assert steps[0] < 0.1 * steps.max() and steps[-1] < 0.1 * steps.max()  # eased in and out
+    assert abs(np.argmax(steps) - (len(steps) - 1) / 2) <= 1
+    assert steps.max() == pytest.approx(1.5 * steps.mean(), rel=0.03)      # smoothstep's peak
+    # every frame's q is the exponential of its w (eq. 4): cos|w| + sin|w| w/|w|
+    length = np.linalg.norm(result.w, axis=1)
+    direction = np.divide(result.w, length[:, None], out=np.zeros_like(result.w), where=length[:, None] > 0)
+    np.testing.assert_allclose(result.q, np.column_stack([np.cos(length), np.sin(length)[:, None] * direction]),
+                               atol=1e-12)
+
+
+def test_every_state_reached_is_held_half_a_second():
+    result = timeline("i j -k reset k k trick hold:k:360 pause", Pace(fps=FPS))
+    for segment in result.segments:
+        assert np.all(result.w[segment.still:segment.end] == result.w[segment.still])
+        assert segment.end - segment.still >= 0.5 * FPS
+    pause = result.segments[-1]
+    assert pause.start == pause.still and pause.end - pause.start == FPS   # pause: 1 s by default
+    assert min(still_runs(result.w)) == 1 and max(still_runs(result.w)) >= FPS
+    assert timeline("i pause:2.5", Pace(fps=FPS)).segments[-1].end - timeline("i").frames == 75
+
+
+def test_the_automatic_belt_trick_is_slowed(hold_k):
+    """Section 5.1: holding k, the trick at the midway point; it lasts >= 2 s and the tag moves at
+    most 3 times as fast as in the fastest frame of a multiplication by k (which turns it in place)
+    or by i (which swings it round)."""
+    (segment,) = hold_k.segments[1:]
+    (trick,) = segment.tricks
+    a, b = trick
+    assert b - a >= 2 * FPS
+    np.testing.assert_array_equal(hold_k.q[a:b], np.tile([-1.0, 0, 0, 0], (b - a, 1)))   # the tag stays at -1
+    np.testing.assert_allclose(hold_k.w[a - 1], [0, 0, math.pi], atol=1e-9)              # from pi k
+    assert np.arccos(-hold_k.w[b - 1][2] / math.pi) <= 0.1 + 1e-9                         # to -pi k, within s_max
+    np.testing.assert_allclose(np.linalg.norm(hold_k.w[a:b], axis=1), math.pi, atol=1e-9)
+    speeds = reference_speeds(hold_k.w)
+    during_trick = speeds[a - 1:b - 1].max()
+    turning = np.delete(speeds, np.arange(a - 1, b - 1))
+    assert during_trick <= 3.0 * turning.max()
+    multiply_k, multiply_i = (reference_speeds(timeline(axis, Pace(fps=FPS)).w).max() for axis in "ki")
+    assert during_trick <= 3.0 * multiply_k * 1.001 and during_trick <= 3.0 * multiply_i
+    assert np.allclose(hold_k.q[-1], [1, 0, 0, 0]) and np.linalg.norm(hold_k.w[-1]) < 1e-6   # back to 1 after 720
+
+
+def test_the_belt_never_passes_a_full_twist():
+    result = timeline("k k k k i i i reset hold:j:1080", Pace(fps=FPS))
+    assert np.max(np.linalg.norm(result.w, axis=1)) <= math.pi
+    assert sum(len(segment.tricks) for segment in result.segments) >= 3
+
+
+def test_reset_unwinds_monotonically():
+    demonstrator = Demonstrator()
+    demonstrator.run("i j")   # k, w = (pi/2) k
+    demonstrator.multiply("i")  # k i = j, off the principal path
+    result = timeline("reset", Pace(fps=FPS), demonstrator)
+    start = np.linalg.norm(result.w[0])
+    twist = 2 * np.linalg.norm(result.w, axis=1)
+    assert np.all(np.diff(twist) <= 1e-12) and twist[0] == pytest.approx(2 * start)
+    moving = result.w[:result.segments[1].still]
+    directions = moving / np.linalg.norm(moving, axis=1)[:, None]
+    np.testing.assert_allclose(np.abs(directions @ (result.w[0] / start)), 1.0, atol=1e-9)
+    np.testing.assert_array_equal(result.w[-1], [0, 0, 0])
+    np.testing.assert_array_equal(result.q[-1], [1, 0, 0, 0])
+    assert np.array_equal(demonstrator.q, [1, 0, 0, 0])
+    assert timeline("reset reset", Pace(fps=FPS)).segments[1].still == timeline("reset").segments[1].start
+
+
+def test_durations_are_configurable():
+    pace = Pace(fps=24, multiply_seconds=2.0, hold_seconds=1.0, trick_seconds=5.0, lead_in_seconds=0.25)
+    result = timeline("k k trick", pace)
+    lead, first, second, trick = result.segments
+    assert lead.end == 7 and first.still - first.start + 1 == 48 and first.end - first.still == 1 + 24
+    assert trick.tricks[0][1] - trick.tricks[0][0] >= 5 * 24
+
+
+def test_bad_input_changes_nothing():
+    demonstrator = Demonstrator()
+    demonstrator.multiply("i")
+    before = demonstrator.state
+    with pytest.raises(ValueError, match="move 2 'trick': a belt trick needs the -1 state"):
+        timeline("j trick", Pace(), Demonstrator())
+    with pytest.raises(ValueError, match="token 1 'x'"):
+        timeline("x", Pace(), demonstrator)
+    assert demonstrator.state == before
+    with pytest.raises(ValueError, match="would pass 100 frames at move 2 'j'"):
+        timeline("i j k", Pace(max_frames=100))
+    for bad in ({"fps": 0}, {"hold_seconds": -1}, {"trick_speed_ratio": math.nan}, {"max_frames": 1.5},
+                {"multiply_seconds": True}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            Pace(**bad)
+
+
+def test_distinct_frames_skip_the_holds(hold_k):
+    distinct = hold_k.distinct()
+    assert distinct[0] and distinct.sum() == hold_k.frames - sum(run - 1 for run in still_runs(hold_k.w))
