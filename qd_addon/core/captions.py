@@ -1,0 +1,233 @@
+"""The words of a lesson: a caption for every step of a timeline, as subtitles and chapters.
+
+Each segment of a ``pacing.Timeline`` gets cues in order, never overlapping, covering the
+movie: while the tag moves, what is done ("× i", "holding k"); while the belt trick runs,
+"belt trick: k² = (−k)²" (section 3, figure 3); while the state is held, its algebra
+("i j = k", "k k = −1", eq. 1), multiplied out to the state reached when it is one of ±1,
+±i, ±j, ±k. A return to 1 after passing through -1 is the tag's 720-degree turn that
+leaves the belt untwisted (section 5.1): "back to 1 after 720°". A move's own caption
+(``"text"`` in the program) replaces its cues; an added one (``+"text"``) is a further line
+of each.
+
+Text uses the true minus sign U+2212, × U+00D7 and superscript digits. Times are whole
+milliseconds, computed once per frame boundary, so WebVTT and SRT carry identical timing.
+"""
+
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from .program import BeltTrick, Hold, Multiply, Pause, Reset
+
+MINUS, TIMES = "\u2212", "\u00d7"
+SUPERSCRIPTS = str.maketrans("0123456789", "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+_NAMED = {(1, 0, 0, 0): "1", (0, 1, 0, 0): "i", (0, 0, 1, 0): "j", (0, 0, 0, 1): "k"}
+_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class Cue:
+    """A caption shown from ``start`` to ``end`` (milliseconds, end exclusive)."""
+
+    start: int
+    end: int
+    text: str
+
+
+def signed(name):
+    """'-k' as '−k' (true minus)."""
+    return name.replace("-", MINUS)
+
+
+def state_name(q):
+    """'1', '−1', 'i', '−k'... for a q within 1e-6 of one of them, else None."""
+    q = np.asarray(q, dtype=float)
+    for unit, name in _NAMED.items():
+        for sign, prefix in ((1.0, ""), (-1.0, MINUS)):
+            if np.max(np.abs(q - sign * np.array(unit))) <= _TOLERANCE:
+                return prefix + name
+    return None
+
+
+def _factor(name):
+    return f"({name})" if name.startswith(MINUS) else name
+
+
+def _power(name, exponent):
+    return _factor(name) + (str(exponent).translate(SUPERSCRIPTS) if exponent != 1 else "")
+
+
+def _trick_text(axis_name):
+    if axis_name is None:
+        return "belt trick"
+    opposite = axis_name[1:] if axis_name.startswith(MINUS) else MINUS + axis_name
+    return f"belt trick: {_power(axis_name, 2)} = {_power(opposite, 2)}"
+
+
+def _axis_of(w):
+    """The name of the principal axis along w ('k', '−i'...), or None."""
+    length = float(np.linalg.norm(w))
+    if length == 0.0:
+        return None
+    return state_name(np.concatenate([[0.0], np.asarray(w) / length]))
+
+
+def _algebra(before, move, after):
+    """'i j = k' for the move from state ``before`` to ``after`` (names, or None when not named);
+    from 1, 'q = i' for one factor and 'k⁴ = 1' for a power; None if there is no such equation."""
+    if isinstance(move, Multiply):
+        factor, power = _factor(signed(move.axis)), False
+    else:
+        exponent = move.degrees / 180.0
+        if not math.isclose(exponent, round(exponent), abs_tol=1e-9):
+            return None
+        factor, power = _power(signed(move.axis), round(exponent)), round(exponent) != 1
+    if after is None or before is None:
+        return None
+    if before == "1":
+        return f"{factor} = {after}" if power else f"q = {after}"
+    return f"{_factor(before)} {factor} = {after}"
+
+
+class _Words:
+    """The cue texts of each segment, tracking whether the tag has been at -1 since it was at 1."""
+
+    def __init__(self, timeline):
+        self.timeline, self.through_minus_one = timeline, False
+
+    def _passed_minus_one(self, start, end):
+        return bool(np.any(np.all(np.abs(self.timeline.q[start:end] - [-1.0, 0, 0, 0]) <= _TOLERANCE, axis=1)))
+
+    def held(self, segment, before):
+        """The text while the state ``segment`` reached is held."""
+        move, after = segment.move, state_name(segment.state.q)
+        if self._passed_minus_one(segment.start, segment.end):
+            self.through_minus_one = True
+        if move is None:
+            return f"q = {after}" if after else "the start"
+        if isinstance(move, Pause):
+            return None
+        if isinstance(move, Reset):
+            text = "back to 1"
+        elif isinstance(move, BeltTrick):
+            text = f"{MINUS}1 again, the twist reversed"
+        else:
+            text = _algebra(before, move, after) or (
+                f"{signed(move.axis)} held through {move.degrees:g}\u00b0" if isinstance(move, Hold)
+                else self.moving(segment))
+        if after == "1" and np.linalg.norm(segment.state.w) < 1e-6:
+            if self.through_minus_one and not isinstance(move, Reset):
+                text += "\nback to 1 after 720\u00b0"
+            self.through_minus_one = False
+        return text
+
+    @staticmethod
+    def moving(segment):
+        move = segment.move
+        if isinstance(move, Multiply):
+            return f"{TIMES} {_factor(signed(move.axis))}"
+        if isinstance(move, Hold):
+            return f"holding {signed(move.axis)}"
+        if isinstance(move, Reset):
+            return "reset"
+        return None
+
+    def trick(self, segment, frame):
+        return _trick_text(_axis_of(self.timeline.w[frame - 1]))
+
+
+def _milliseconds(frame, fps):
+    return round(frame * 1000 / fps)
+
+
+def _segment_cues(timeline):
+    """The cues of each segment, [[Cue]], in order."""
+    words, fps, result, before, previous_held = _Words(timeline), timeline.pace.fps, [], None, None
+    for segment in timeline.segments:
+        held = words.held(segment, before)
+        held = previous_held if held is None else held
+        parts, edge = [], segment.start
+        for a, b in segment.tricks:
+            b = min(b, segment.still)  # a trick that ends the move ends on the state reached
+            parts += [(edge, a, words.moving(segment)), (a, b, words.trick(segment, a))]
+            edge = b
+        parts += [(edge, segment.still, words.moving(segment)), (segment.still, segment.end, held)]
+        move = segment.move
+        if move is not None and move.caption is not None:
+            parts = [(segment.start, segment.end, move.caption)]
+        segment_cues = []
+        for start, end, text in parts:
+            if end > start:
+                text = text or held
+                if move is not None and move.added:
+                    text = f"{text}\n{move.added}"
+                segment_cues.append(Cue(_milliseconds(start, fps), _milliseconds(end, fps), text))
+        result.append(segment_cues)
+        before, previous_held = state_name(segment.state.q), held
+    return result
+
+
+def cues(timeline):
+    """The cues of a timeline: one or more a segment, in order, contiguous, covering the movie."""
+    return [cue for segment_cues in _segment_cues(timeline) for cue in segment_cues]
+
+
+def chapters(timeline):
+    """Chapter marks, one a segment: [(start in seconds, title)], the title the first line of the
+    segment's last cue (the state's algebra, or the move's own caption)."""
+    return [(segment.start / timeline.pace.fps, segment_cues[-1].text.split("\n")[0])
+            for segment, segment_cues in zip(timeline.segments, _segment_cues(timeline))]
+
+
+# --- subtitle files -------------------------------------------------------------------------
+
+def _timestamp(milliseconds, separator):
+    hours, rest = divmod(milliseconds, 3_600_000)
+    minutes, rest = divmod(rest, 60_000)
+    seconds, millis = divmod(rest, 1000)
+    return f"{hours:02d}:{minutes:02d}:{seconds:02d}{separator}{millis:03d}"
+
+
+def _blocks(cue_list, separator):
+    return "".join(f"{number}\n{_timestamp(cue.start, separator)} --> {_timestamp(cue.end, separator)}\n"
+                   f"{cue.text}\n\n" for number, cue in enumerate(cue_list, 1))
+
+
+def webvtt(cue_list):
+    """The cues as a WebVTT file's text."""
+    return "WEBVTT\n\n" + _blocks(cue_list, ".")
+
+
+def srt(cue_list):
+    """The cues as a SubRip (.srt) file's text."""
+    return _blocks(cue_list, ",")
+
+
+_TIMING = re.compile(r"^(\d{2,}):(\d{2}):(\d{2})[.,](\d{3}) --> (\d{2,}):(\d{2}):(\d{2})[.,](\d{3})$")
+
+
+def parse_subtitles(text):
+    """The cues of a WebVTT or SRT text written by ``webvtt`` or ``srt`` (numbered blocks);
+    ValueError naming a block that does not parse."""
+    body = text[len("WEBVTT\n\n"):] if text.startswith("WEBVTT\n\n") else text
+    result = []
+    for number, block in enumerate(filter(None, body.split("\n\n")), 1):
+        lines = block.split("\n")
+        timing = _TIMING.match(lines[1]) if len(lines) >= 3 and lines[0] == str(number) else None
+        if timing is None:
+            raise ValueError(f"subtitle block {number} does not parse: {block[:60]!r}")
+        h1, m1, s1, f1, h2, m2, s2, f2 = map(int, timing.groups())
+        result.append(Cue(((h1 * 60 + m1) * 60 + s1) * 1000 + f1, ((h2 * 60 + m2) * 60 + s2) * 1000 + f2,
+                          "\n".join(lines[2:])))
+    return result
+
+
+def ffmetadata(marks, end_seconds):
+    """Chapter marks as an FFmpeg metadata file (``ffmpeg -i movie -i chapters.txt -map_metadata 1``)."""
+    escaped = [(start, re.sub(r"([=;#\\\n])", r"\\\1", title)) for start, title in marks]
+    ends = [start for start, _ in marks[1:]] + [end_seconds]
+    return ";FFMETADATA1\n" + "".join(
+        f"[CHAPTER]\nTIMEBASE=1/1000\nSTART={round(start * 1000)}\nEND={round(end * 1000)}\ntitle={title}\n"
+        for (start, title), end in zip(escaped, ends))
