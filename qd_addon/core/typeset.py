@@ -1,0 +1,212 @@
+"""Typeset mathematics for the readout and the captions: placed glyphs, not strings.
+
+The paper sets the imaginaries in bold (**i**, **j**, **k**, section 2.2); numbers and signs are
+upright, with the true minus sign U+2212 (as wide as "+", so a sign change moves nothing).
+Text is laid out as a tuple of ``Glyph`` (a character, its style, its pen position x in ems
+from the line's start, its baseline shift y in ems and its scale), which maps onto glyph
+instancing: one point a glyph at (x, y) with a scale and an integer glyph index (see
+``glyph_indices``).
+
+Fonts (the DejaVu fonts, Debian's fonts-dejavu-core 2.37, under the free Bitstream Vera /
+DejaVu licence): "regular" is DejaVu Sans (DejaVuSans.ttf), "bold" DejaVu Sans Bold
+(DejaVuSans-Bold.ttf, only i, j and k are needed). The advance widths below are the fonts'
+own (units of 1/2048 em), so a layout needs no font at hand. DejaVu Sans's digits share one
+width (tabular figures): fixed-width numeric fields keep every column still from frame to
+frame, and ``readout`` places every glyph at the same spot whatever the state.
+"""
+
+import math
+from dataclasses import dataclass
+
+FONTS = {"regular": "DejaVuSans.ttf", "bold": "DejaVuSans-Bold.ttf"}
+MINUS, TIMES, DOT, DEGREE = "\u2212", "\u00d7", "\u00b7", "\u00b0"
+SCRIPT_SCALE = 0.7      # an exponent's size
+SCRIPT_RAISE = 0.42     # its baseline above the line's, ems
+LINE_SPACING = 1.3      # ems from one baseline to the next
+SUPERSCRIPT_DIGITS = "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079"
+
+_UNITS_PER_EM = 2048
+_REGULAR_WIDTHS = {
+    563: "'", 569: "ijl", 604: "IJ", 651: " ,.\u00b7", 690: "/:;\\|", 721: "f", 739: "-", 799: "()[]",
+    803: "t", 821: "!", 842: "r", 942: '"', 1024: "*_`\u00b0", 1067: "s", 1075: "z", 1087: "?", 1126: "c",
+    1141: "L", 1178: "F", 1186: "k", 1212: "vxy", 1235: "P", 1251: "TY", 1253: "o", 1255: "a", 1260: "e",
+    1294: "E", 1298: "hnu", 1300: "Sbdgpq", 1303: "$0123456789{}", 1343: "K", 1401: "AV", 1403: "XZ",
+    1405: "B", 1423: "R", 1430: "C", 1499: "U", 1532: "N", 1540: "H", 1577: "D", 1587: "G", 1597: "&",
+    1612: "OQ", 1675: "w", 1716: "#+<=>^~\u2212\u00d7", 1767: "M", 1946: "%", 1995: "m", 2025: "W", 2048: "@",
+}
+_BOLD_WIDTHS = {702: "ij", 1362: "k"}
+ADVANCES = {
+    **{(character, "regular"): width / _UNITS_PER_EM for width, characters in _REGULAR_WIDTHS.items()
+       for character in characters},
+    **{(character, "bold"): width / _UNITS_PER_EM for width, characters in _BOLD_WIDTHS.items()
+       for character in characters},
+}
+#: Every (character, style) a layout can hold, the blank first: the glyph set to build.
+GLYPH_SET = (" ", "regular"), *sorted(key for key in ADVANCES if key[0] != " ")
+
+
+@dataclass(frozen=True)
+class Glyph:
+    """A placed glyph: ``character`` in ``style`` with its origin at (x, y) ems, ``scale`` times the size."""
+
+    character: str
+    style: str
+    x: float
+    y: float = 0.0
+    scale: float = 1.0
+
+    @property
+    def advance(self):
+        return advance(self.character, self.style) * self.scale
+
+
+def advance(character, style="regular"):
+    """The advance width of a character in ems; ValueError for one the fonts' table lacks."""
+    try:
+        return ADVANCES[character, style]
+    except KeyError:
+        raise ValueError(f"no {style} glyph for {character!r} (U+{ord(character):04X}) in the typeset fonts; "
+                         f"characters: printable ASCII and {MINUS}{TIMES}{DOT}{DEGREE}, bold i, j, k") from None
+
+
+def width(glyphs):
+    """The width of a line of glyphs in ems (to the end of its last advance)."""
+    return max((glyph.x + glyph.advance for glyph in glyphs), default=0.0)
+
+
+class _Pen:
+    def __init__(self):
+        self.x, self.glyphs = 0.0, []
+
+    def put(self, character, style="regular", y=0.0, scale=1.0, slot=None):
+        """Set ``character`` (blank if " ") at the pen, advancing by the widest of ``slot``'s characters."""
+        self.glyphs.append(Glyph(character, style, self.x, y, scale))
+        self.x += max(advance(c, style) for c in (slot or character)) * scale
+
+
+def _is_letter(character):
+    return character.isalpha()
+
+
+def _style(text, index):
+    """Bold for an i, j or k standing alone (the imaginaries), not for one inside a word."""
+    character = text[index]
+    alone = not (index > 0 and _is_letter(text[index - 1])) and not (
+        index + 1 < len(text) and _is_letter(text[index + 1]))
+    return "bold" if character in "ijk" and alone else "regular"
+
+
+def typeset(text):
+    """One line of text as glyphs: bold imaginaries, superscript digits as raised smaller digits,
+    an ASCII '-' as a true minus before a letter, digit or '(' unless it joins a word (a
+    hyphen). Spaces advance the pen and leave no glyph."""
+    pen = _Pen()
+    for index, character in enumerate(text):
+        if character in SUPERSCRIPT_DIGITS:
+            pen.put(str(SUPERSCRIPT_DIGITS.index(character)), y=SCRIPT_RAISE, scale=SCRIPT_SCALE)
+        elif character == " ":
+            pen.x += advance(" ")
+        else:
+            following, preceding = text[index + 1:index + 2], text[index - 1:index] if index else ""
+            if character == "-" and (following.isalnum() or following == "(") and not _is_letter(preceding):
+                character = MINUS
+            pen.put(character, _style(text, index))
+    return tuple(pen.glyphs)
+
+
+def layout(text, align="left"):
+    """Lines of text (split at newlines) as glyphs, each line LINE_SPACING below the one before
+    (y of the first baseline 0), aligned "left" or "center" (about x = 0)."""
+    if align not in ("left", "center"):
+        raise ValueError(f"align must be 'left' or 'center', got {align!r}")
+    placed = []
+    for number, line in enumerate(text.split("\n")):
+        glyphs = typeset(line)
+        shift = -0.5 * width(glyphs) if align == "center" else 0.0
+        placed += [Glyph(g.character, g.style, g.x + shift, g.y - number * LINE_SPACING, g.scale) for g in glyphs]
+    return tuple(placed)
+
+
+# --- the readout: fixed fields -------------------------------------------------------------
+
+def _number(pen, value, digits, integer_digits=1, y=0.0, scale=1.0, signed=False):
+    """A fixed-width field: [sign slot] integer digits (leading ones blank), '.', decimals.
+
+    A value that rounds to zero is printed unsigned: no "−0.000".
+    """
+    text = f"{abs(value):.{digits}f}"
+    negative = value < 0 and float(text) != 0.0
+    if signed:
+        pen.put(MINUS if negative else " ", y=y, scale=scale, slot=MINUS)
+    whole, _, fraction = text.partition(".")
+    if len(whole) > integer_digits:
+        raise ValueError(f"{value!r} needs more than {integer_digits} integer digits")
+    for character in whole.rjust(integer_digits):
+        pen.put(character, y=y, scale=scale, slot="0")
+    pen.put(".", y=y, scale=scale)
+    for character in fraction:
+        pen.put(character, y=y, scale=scale)
+    return negative
+
+
+def _sum(pen, values, units, digits, y=0.0, scale=1.0):
+    """a + b i + c j ... in fixed fields: the first sign a slot, then '+' or '−' operators."""
+    for n, (value, unit) in enumerate(zip(values, units)):
+        if n:
+            text = f"{abs(value):.{digits}f}"
+            pen.x += advance(" ") * scale
+            pen.put(MINUS if value < 0 and float(text) != 0.0 else "+", y=y, scale=scale, slot="+")
+            pen.x += advance(" ") * scale
+            _number(pen, abs(value), digits, y=y, scale=scale)
+        else:
+            _number(pen, value, digits, y=y, scale=scale, signed=True)
+        if unit:
+            pen.put(unit, "bold", y=y, scale=scale)
+
+
+def readout(w, digits=3, angle_digits=1):
+    """The readout of the state with geodesic w (|w| <= pi), as two lines of glyphs:
+
+    q = r + x i + y j + z k              (the tag's quaternion e^w, eq. 4)
+      = e^{(theta/2)(u_x i + u_y j + u_z k)}   (theta = 2|w| in degrees; the exponent raised
+                                          and smaller, its parentheses the only brackets)
+
+    Every state gives the same glyphs at the same places; only the characters change (a
+    blank slot holds " ")."""
+    x, y, z = (float(c) for c in w)
+    half = math.hypot(x, y, z)
+    if not (math.isfinite(half) and half <= math.pi * (1 + 1e-12)):
+        raise ValueError(f"a readout needs a finite geodesic with |w| <= pi, got {[x, y, z]}")
+    sine = math.sin(half) / half if half > 0 else 1.0
+    u = (x / half, y / half, z / half) if half > 0 else (0.0, 0.0, 1.0)
+    pen = _Pen()
+    pen.put("q")
+    pen.x += advance(" ")
+    equals = pen.x
+    pen.put("=")
+    pen.x += advance(" ")
+    _sum(pen, (math.cos(half), sine * x, sine * y, sine * z), ("", "i", "j", "k"), digits)
+    line_one = tuple(pen.glyphs)
+    pen = _Pen()
+    pen.x = equals
+    pen.put("=")
+    pen.x += advance(" ")
+    pen.put("e")
+    raised = {"y": SCRIPT_RAISE, "scale": SCRIPT_SCALE}
+    pen.put("(", **raised)
+    _number(pen, math.degrees(2 * half), angle_digits, integer_digits=3, **raised)
+    for character in DEGREE + "/2)(":
+        pen.put(character, **raised)
+    _sum(pen, u, ("i", "j", "k"), digits, **raised)
+    pen.put(")", **raised)
+    line_two = tuple(Glyph(g.character, g.style, g.x, g.y - LINE_SPACING, g.scale) for g in pen.glyphs)
+    return line_one + line_two
+
+
+def glyph_indices(glyphs, glyph_set=GLYPH_SET):
+    """The index in ``glyph_set`` of each glyph's (character, style); ValueError for one not in it."""
+    index = {key: n for n, key in enumerate(glyph_set)}
+    try:
+        return [index[glyph.character, glyph.style] for glyph in glyphs]
+    except KeyError as error:
+        raise ValueError(f"glyph {error.args[0]!r} is not in the glyph set") from None
