@@ -4,8 +4,8 @@ Each segment of a ``pacing.Timeline`` gets cues in order, never overlapping, cov
 movie: while the tag moves, what is done ("× i", "holding k"); while the belt trick runs,
 "belt trick: k² = (−k)²" (section 3, figure 3); while the state is held, its algebra
 ("i j = k", "k k = −1", eq. 1), multiplied out to the state reached when it is one of ±1,
-±i, ±j, ±k. A return to 1 after passing through -1 is the tag's 720-degree turn that
-leaves the belt untwisted (section 5.1): "back to 1 after 720°". A move's own caption
+±i, ±j, ±k. A return to 1 with the belt untwisted after a belt trick is the tag's
+720-degree turn (section 5.1): "back to 1 after 720°" (undoing a 360-degree twist is not). A move's own caption
 (``"text"`` in the program) replaces its cues; an added one (``+"text"``) is a further line
 of each.
 
@@ -92,19 +92,15 @@ def _algebra(before, move, after):
 
 
 class _Words:
-    """The cue texts of each segment, tracking whether the tag has been at -1 since it was at 1."""
+    """The cue texts of each segment, tracking whether a belt trick has happened since 1."""
 
     def __init__(self, timeline):
-        self.timeline, self.through_minus_one = timeline, False
-
-    def _passed_minus_one(self, start, end):
-        return bool(np.any(np.all(np.abs(self.timeline.q[start:end] - [-1.0, 0, 0, 0]) <= _TOLERANCE, axis=1)))
+        self.timeline, self.tricked = timeline, False
 
     def held(self, segment, before):
         """The text while the state ``segment`` reached is held."""
         move, after = segment.move, state_name(segment.state.q)
-        if self._passed_minus_one(segment.start, segment.end):
-            self.through_minus_one = True
+        self.tricked = self.tricked or bool(segment.tricks)
         if move is None:
             return f"q = {after}" if after else "the start"
         if isinstance(move, Pause):
@@ -118,9 +114,9 @@ class _Words:
                 f"{signed(move.axis)} held through {move.degrees:g}\u00b0" if isinstance(move, Hold)
                 else self.moving(segment))
         if after == "1" and np.linalg.norm(segment.state.w) < 1e-6:
-            if self.through_minus_one and not isinstance(move, Reset):
+            if self.tricked and not isinstance(move, Reset):
                 text += "\nback to 1 after 720\u00b0"
-            self.through_minus_one = False
+            self.tricked = False
         return text
 
     @staticmethod

@@ -3,7 +3,8 @@
 The demonstrator (``demonstrator``) turns a move into small steps; this module gives them
 time. Each move's steps are split into runs: a *turn* (the tag rotates) or a *trick* (the
 tag stays at -1 while the geodesic w slides across the sphere |w| = pi from pi*d towards
--pi*d, section 4.3). Every run is eased in and out (smoothstep, s(u) = 3u^2 - 2u^3, on the
+-pi*d, section 4.3; or, where the tag's path misses -1 narrowly, steps shortened to bound
+the geodesic's swing, eq. 16-18). Every run is eased in and out (smoothstep, s(u) = 3u^2 - 2u^3, on the
 step index), and between consecutive steps w is interpolated (its length and direction, so a
 trick stays on |w| = pi):
 
@@ -26,10 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import belt, quat
-from .demonstrator import Demonstrator, State
+from .demonstrator import Demonstrator, State, equator_distance
 from .program import Move, Pause, Reset, parse
 
-_MINUS_ONE = np.array([-1.0, 0.0, 0.0, 0.0])
 _MAX_RETIMINGS = 12
 #: The tag's free end and the far corners of the default tag plate (half width 1.8 rho, length
 #: 3 rho along the belt, rho = 0.06 belt lengths), in the tag's frame (i across, k along the belt).
@@ -113,9 +113,6 @@ class Timeline:
         changed[1:] = np.any(self.w[1:] != self.w[:-1], axis=1)
         return changed
 
-    def states(self):
-        return [State(q, w) for q, w in zip(self.q, self.w)]
-
 
 def tag_points(w, points=TAG_POINTS, length=1.0):
     """Where the tag's ``points`` (offsets in the tag's frame) are for each geodesic in ``w`` (n, 3):
@@ -159,11 +156,20 @@ def _turn_angle(q):
     return float(np.sum(2.0 * np.arctan2(np.linalg.norm(relative[:, 1:], axis=1), np.abs(relative[:, 0]))))
 
 
-def _runs(start, states):
+def _is_trick_step(before, after, epsilon, s_max):
+    """A step of a belt trick: the tag stays while w slides (across |w| = pi at -1), or, near a
+    miss of -1, the step was shortened to keep the geodesic's swing within s_max (eq. 16-18)."""
+    if np.array_equal(before.q, after.q):
+        return not np.array_equal(before.w, after.w)
+    turn = _turn_angle(np.array([before.q, after.q]))
+    return equator_distance(before.w, after.w) >= 0.5 * s_max and turn < 2.0 * epsilon * (1.0 - 1e-6)
+
+
+def _runs(start, states, epsilon, s_max):
     """The steps from ``start`` through ``states`` as runs [(kind, states)], kind "turn" or "trick"."""
     runs, previous = [], start
     for state in states:
-        kind = "trick" if np.array_equal(previous.q, _MINUS_ONE) and np.array_equal(state.q, _MINUS_ONE) else "turn"
+        kind = "trick" if _is_trick_step(previous, state, epsilon, s_max) else "turn"
         if runs and runs[-1][0] == kind:
             runs[-1][1].append(state)
         else:
@@ -211,7 +217,8 @@ class _Builder:
             frames = math.ceil(frames * fastest / cap * 1.01)
         else:  # pragma: no cover - each retiming scales the speeds down past the cap
             raise RuntimeError(f"a {kind} could not be slowed under {cap} belt lengths a frame")
-        q = np.array([_MINUS_ONE if kind == "trick" else quat.exp(x) for x in w])
+        still = all(np.array_equal(state.q, previous.q) for state in states)
+        q = np.tile(previous.q, (len(w), 1)) if still else quat.exp(w)
         q[-1], w[-1] = states[-1].q, states[-1].w  # the run ends on the demonstrator's state exactly
         return w, q
 
@@ -229,7 +236,7 @@ class _Builder:
                 raise ValueError(f"move {move.position} {move.token!r}: {error}") from None
             still = pace.frames(pace.hold_seconds)
         tricks = []
-        for kind, run in _runs(previous, states):
+        for kind, run in _runs(previous, states, self.demonstrator.epsilon, self.demonstrator.s_max):
             w, q = self._run_frames(kind, previous, run, reset=isinstance(move, Reset))
             if kind == "trick":
                 tricks.append((len(self.w), len(self.w) + len(w)))

@@ -37,7 +37,8 @@ def test_subtitle_files_for_a_small_program():
     assert srt([Cue(3_723_004, 3_723_005, "late\ntwo lines")]) == "1\n01:02:03,004 --> 01:02:03,005\nlate\ntwo lines\n\n"
 
 
-@pytest.mark.parametrize("program", [TOUR, "hold:k:720", 'k k trick pause "own" i +"more" j hold:-j:90 k', "reset"])
+@pytest.mark.parametrize("program", [TOUR, "hold:k:720", 'k k trick pause "own" i +"more" j hold:-j:90 k',
+                                     "reset"])
 def test_cues_cover_the_movie_in_order(program):
     result = timeline(program, Pace(fps=24))
     cue_list = cues(result)
@@ -83,7 +84,9 @@ def test_holds_and_tricks():
     texts = [cue.text for cue in cues(timeline("-j -j trick hold:i:90"))]
     assert "belt trick: (\u2212j)\u00b2 = j\u00b2" in texts and "\u22121 again, the twist reversed" in texts
     assert texts[-1] == "i held through 90\u00b0"
-    assert "back to 1 after 720\u00b0" not in " ".join(cue.text for cue in cues(timeline("i -i k k reset")))
+    for program in ("i -i k k reset", "i i -i -i"):   # no trick: a twist undone, not a 720-degree turn
+        assert "after 720" not in " ".join(cue.text for cue in cues(timeline(program)))
+    assert cues(timeline("i i i i"))[-1].text == "(\u2212i) i = 1\nback to 1 after 720\u00b0"
 
 
 def test_user_captions_replace_or_add():

@@ -59,7 +59,8 @@ def test_smoothstep():
 
 def test_tag_points_follow_eq_14():
     rng = np.random.default_rng(3)
-    for w in [np.zeros(3), np.array([0, 0, math.pi]), np.array([math.pi / 2, 0, 0])] + list(rng.uniform(-1.8, 1.8, (4, 3))):
+    states = [np.zeros(3), np.array([0, 0, math.pi]), np.array([math.pi / 2, 0, 0])]
+    for w in states + list(rng.uniform(-1.8, 1.8, (4, 3))):
         np.testing.assert_allclose(tag_points(w)[0], reference_tag(w), atol=1e-6)
 
 
@@ -114,6 +115,20 @@ def test_the_automatic_belt_trick_is_slowed(hold_k):
     multiply_k, multiply_i = (reference_speeds(timeline(axis, Pace(fps=FPS)).w).max() for axis in "ki")
     assert during_trick <= 3.0 * multiply_k * 1.001 and during_trick <= 3.0 * multiply_i
     assert np.allclose(hold_k.q[-1], [1, 0, 0, 0]) and np.linalg.norm(hold_k.w[-1]) < 1e-6   # back to 1 after 720
+
+
+def test_a_near_miss_of_minus_one_is_a_slowed_trick_too():
+    """Section 4.3: a tag path that misses -1 narrowly swings the geodesic across S^3 in a few
+    regulated steps while the tag barely turns; that too is a trick, and is slowed."""
+    result = timeline("hold:k:720", Pace(fps=FPS), Demonstrator.from_geodesic([0.1, 0.2, 3.0]))
+    (a, b), = result.segments[1].tricks
+    assert b - a >= 2 * FPS
+    before, after = result.w[a - 1], result.w[b - 1]
+    assert np.degrees(np.arccos(before @ after / np.linalg.norm(before) / np.linalg.norm(after))) > 150
+    assert np.all(np.linalg.norm(result.w[a:b], axis=1) > 3.0)  # near the sphere |w| = pi
+    speeds = reference_speeds(result.w)
+    multiply_k = reference_speeds(timeline("k", Pace(fps=FPS)).w).max()
+    assert speeds[a - 1:b - 1].max() <= 3.0 * multiply_k * 1.001
 
 
 def test_the_belt_never_passes_a_full_twist():
