@@ -4,21 +4,25 @@ The demonstrator (``demonstrator``) turns a move into small steps; this module g
 time. Each move's steps are split into runs: a *turn* (the tag rotates) or a *trick* (the
 tag stays at -1 while the geodesic w slides across the sphere |w| = pi from pi*d towards
 -pi*d, section 4.3; or, where the tag's path misses -1 narrowly, steps shortened to bound
-the geodesic's swing, eq. 16-18). Every run is eased in and out (smoothstep, s(u) = 3u^2 - 2u^3, on the
-step index), and between consecutive steps w is interpolated (its length and direction, so a
-trick stays on |w| = pi):
+the geodesic's swing, eq. 16-18). Every run is eased in and out (smoothstep,
+s(u) = 3u^2 - 2u^3, on the step index), and between consecutive steps w is interpolated in
+length and direction, so a trick stays on |w| = pi.
+
+The tag's speed is how far its fastest point moves in a frame (``tag_speeds``: the belt's
+free end x(1), eq. 14, and the tag plate's corners, carried by R(e^w)). The reference is a
+multiplication from 1 at this pace: by k (the tag turns in place, the slowest) and by i
+(it swings round, the fastest).
 
 * a turn runs at the pace of a multiplication: ``multiply_seconds`` per half turn of the
   tag (multiplying by i, j or k turns it 180 degrees), so holding k through 720 degrees
-  takes four multiplications' time;
-* a trick lasts at least ``trick_seconds`` and its tag (the belt's free end x(1), eq. 14)
-  moves at most ``trick_speed_ratio`` times as far in a frame as in the fastest frame of the
-  multiplication 1 i at this pace (the reference: multiplying by k from 1 does not move the
-  free end, by i or j it does the most);
-* every run is slowed until no frame moves the free end further than that bound;
+  takes four multiplications' time; ``reset`` turns at ``reset_seconds`` a half turn;
+* a trick lasts at least ``trick_seconds``, and no frame of it moves the tag more than
+  ``trick_speed_ratio`` times the fastest frame of multiplying by k (so also of i);
+* no frame of a turn moves the tag more than ``trick_speed_ratio`` times the fastest frame
+  of multiplying by i (this slows only swings near -1);
 * after each move the state reached is held for ``hold_seconds``; ``pause`` holds longer;
-* ``reset`` shrinks w to 0 along its own direction at the pace of a turn, so the twist 2|w|
-  decreases monotonically (no belt trick, never more than the twist it starts from).
+* ``reset`` shrinks w to 0 along its own direction, so the twist 2|w| decreases
+  monotonically (no belt trick, never more than the twist it starts from).
 """
 
 import math
@@ -44,10 +48,9 @@ def _positive(name, value, maximum=math.inf):
 
 @dataclass(frozen=True)
 class Pace:
-    """The rhythm of a movie: seconds (a turn's per half turn of the tag), ``fps`` frames a second.
-
-    ``tag_points``: where the tag's speed is measured, offsets in the tag's frame.
-    """
+    """The rhythm of a movie: durations in seconds (those of turns per half turn of the tag),
+    ``fps`` frames a second; ``tag_points``: where the tag's speed is measured, offsets in
+    the tag's frame; ``max_frames``: the longest movie allowed."""
 
     fps: float = 30.0
     multiply_seconds: float = 1.3
