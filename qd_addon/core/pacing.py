@@ -40,10 +40,10 @@ _MAX_RETIMINGS = 12
 TAG_POINTS = ((0.0, 0.0, 0.0), (0.108, 0.0, 0.18), (-0.108, 0.0, 0.18), (0.108, 0.0, 0.0), (-0.108, 0.0, 0.0))
 
 
-def _positive(name, value, maximum=math.inf):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (0 < value <= maximum):
-        raise ValueError(f"{name} must be a number in (0, {maximum:g}], got {value!r}")
-    return float(value)
+def _check(name, value, maximum, zero=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+            (0 <= value if zero else 0 < value) and value <= maximum):
+        raise ValueError(f"{name} must be a number in {'[' if zero else '('}0, {maximum:g}], got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -64,11 +64,12 @@ class Pace:
     max_frames: int = 108_000  # an hour at 30 fps
 
     def __post_init__(self):
-        _positive("fps", self.fps, 240)
-        for name in ("multiply_seconds", "hold_seconds", "trick_seconds", "pause_seconds", "lead_in_seconds",
-                     "reset_seconds"):
-            _positive(name, getattr(self, name), 600)
-        _positive("trick_speed_ratio", self.trick_speed_ratio, 100)
+        _check("fps", self.fps, 240)
+        for name in ("multiply_seconds", "trick_seconds", "pause_seconds", "reset_seconds"):
+            _check(name, getattr(self, name), 600)
+        for name in ("hold_seconds", "lead_in_seconds"):  # 0: none (an operator keying one move)
+            _check(name, getattr(self, name), 600, zero=True)
+        _check("trick_speed_ratio", self.trick_speed_ratio, 100)
         if isinstance(self.max_frames, bool) or not isinstance(self.max_frames, int) or self.max_frames < 1:
             raise ValueError(f"max_frames must be a positive integer, got {self.max_frames!r}")
 

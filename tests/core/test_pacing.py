@@ -173,7 +173,8 @@ def test_bad_input_changes_nothing():
     assert demonstrator.state == before
     with pytest.raises(ValueError, match="would pass 100 frames at move 2 'j'"):
         timeline("i j k", Pace(max_frames=100))
-    for bad in ({"fps": 0}, {"hold_seconds": -1}, {"trick_speed_ratio": math.nan}, {"max_frames": 1.5},
+    assert timeline("i", Pace(hold_seconds=0, lead_in_seconds=0)).frames == 1 + 39
+    for bad in ({"fps": 0}, {"hold_seconds": -1}, {"trick_seconds": 0}, {"trick_speed_ratio": math.nan}, {"max_frames": 1.5},
                 {"multiply_seconds": True}):
         with pytest.raises(ValueError, match=next(iter(bad))):
             Pace(**bad)
