@@ -10,11 +10,16 @@
 - ``sphere_tracing``: the unfurled belt rendered as an implicit surface (the appendix, eq. 21-32)
 - ``topology``: the faces of the demonstrator's ribbon and of the Dirac belts' grid
 - ``readout``: the state as text, as the paper's qd printed it (section 4.1)
+- ``program``: the program language (moves: i, j, k, reset, trick, hold, pause, captions)
+- ``pacing``: a program as frames with rhythm (holds, easing, a regulated belt trick)
+- ``captions``: the words of each step, as WebVTT and SRT cues and chapter marks
+- ``typeset``: the readout and captions as placed glyphs (bold i, j, k; true minus; exponents)
 """
 
 from . import quat
 from .belt import belt_vertices
-from .demonstrator import Demonstrator, State, parse_program
+from .demonstrator import Demonstrator, State
+from .program import parse_program
 from .deformations import belt_trick_deformation, unfurling_deformation
 
 __all__ = [

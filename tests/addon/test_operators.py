@@ -93,7 +93,7 @@ def test_operators_without_a_demonstrator_report_and_change_nothing(call):
     assert snapshot(bpy.context.scene) == before
 
 
-@pytest.mark.parametrize("program, message", [("i x j", "'x'"), ("", "empty"), ("k 2 reset -q", "'2', '-q'")])
+@pytest.mark.parametrize("program, message", [("i x j", "'x'"), ("", "empty"), ("k 2 reset -q", "'2'.*'-q'")])
 def test_bad_programs_report_by_name_and_key_nothing(belt, program, message):
     belt.qd.program = ""
     before = snapshot(bpy.context.scene)
