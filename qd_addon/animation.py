@@ -105,13 +105,13 @@ def _remove_points(curve, keep):
     return len(doomed)
 
 
-def keyframe_states(obj, frames, states):
-    """Key the states (q, w) at the given frames, replacing keys from the first frame on.
-
-    Returns the number of keys removed (see ``keyframe_values``).
-    """
-    values = {("qd.w", i): (frames, [s.w[i] for s in states]) for i in range(3)}
-    values.update({("qd.q", i): (frames, [s.q[i] for s in states]) for i in range(4)})
+def keyframe_states(obj, frames, w, q):
+    """Key the states, geodesics ``w`` (n, 3) and quaternions ``q`` (n, 4), at the given frames,
+    replacing keys from the first frame on. Returns the number of keys removed (see
+    ``keyframe_values``)."""
+    w, q = np.asarray(w, dtype=float), np.asarray(q, dtype=float)
+    values = {("qd.w", i): (frames, w[:, i]) for i in range(3)}
+    values.update({("qd.q", i): (frames, q[:, i]) for i in range(4)})
     return keyframe_values(obj, values)
 
 

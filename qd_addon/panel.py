@@ -100,7 +100,8 @@ class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):
         for name in ("samples", "half_width", "length", "thickness", "spine_method"):
             layout.prop(settings, name)
         layout.separator()
-        for name in ("epsilon", "s_max", "belt_trick", "steps_per_frame", "show_readout", "show_axes"):
+        for name in ("epsilon", "s_max", "belt_trick", "multiply_seconds", "hold_seconds", "trick_seconds",
+                     "show_readout", "show_axes"):
             layout.prop(settings, name)
 
 

@@ -90,8 +90,14 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
         name="Belt Trick", default="automatic",
         items=(("automatic", "Automatic", "Regulated automatic belt tricks (section 4.3, second remedy)"),
                ("explicit", "Explicit", "Steer the tag to -1 and perform the belt trick there (first remedy)")))
-    steps_per_frame: FloatProperty(name="Steps per Frame", default=1.0, min=0.05, max=50.0,
-                                   description="Animation speed: demonstrator steps per frame")
+    multiply_seconds: FloatProperty(name="Turn Time", default=1.3, min=0.1, max=60.0, unit="TIME_ABSOLUTE",
+                                    description="Seconds for each half turn of the tag (a multiplication by i, "
+                                                "j or k), eased in and out")
+    hold_seconds: FloatProperty(name="Hold Time", default=0.6, min=0.0, max=60.0, unit="TIME_ABSOLUTE",
+                                description="Seconds the state reached is held after each move")
+    trick_seconds: FloatProperty(name="Belt Trick Time", default=2.0, min=0.1, max=60.0, unit="TIME_ABSOLUTE",
+                                 description="The shortest a belt trick may last; it is also never faster than "
+                                             "three times the tag's speed in a turn")
 
     tag_shape: EnumProperty(
         name="Tag", default="TAG", update=_tag_edited,
@@ -108,7 +114,8 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
                                description="Show the current quaternion as text in the viewport (beside the "
                                            "demonstrator) and in renders (the render stamp's note)")
     program: StringProperty(name="Program", default="i j -k",
-                            description="Tokens i, j, k, -i, -j, -k and reset, separated by spaces")
+                            description="Tokens separated by spaces: i, j, k, -i, -j, -k, reset, trick, "
+                                        "pause or pause:SECONDS, hold:AXIS:DEGREES (such as hold:k:720)")
     record: BoolProperty(name="Record", default=True,
                          description="Interactive mode keyframes what is done, a step a frame")
 

@@ -1,9 +1,11 @@
 """What the operators do, as plain functions: animate demonstrator states into keyframes.
 
-Each action starts from the state keyed at the current frame, runs the core demonstrator,
-keys the states one step per frame (scaled by the belt's steps-per-frame setting) and moves
-the playhead to the end. Bad input, settings out of range included, raises ValueError before
-anything is keyed: the keys and the frame stay exactly as they were.
+Each action starts from the state keyed at the current frame, runs the core demonstrator
+through the paced timeline (``core.pacing``: each turn eased in and out, the state reached held,
+a belt trick at its own slower pace), keys the state at every frame and moves the playhead to
+the end. The pace comes from the belt's settings and the scene's frame rate. Bad input,
+settings out of range included, raises ValueError before anything is keyed: the keys and the
+frame stay exactly as they were.
 """
 
 import math
@@ -11,10 +13,10 @@ import math
 import numpy as np
 
 from . import animation, demonstrator_rig, validation
-from .core import Demonstrator, binary_groups, parse_program, quat
+from .core import Demonstrator, binary_groups, pacing, program, quat
 from .core import belt as core_belt
 
-
+PACE_SETTINGS = ("multiply_seconds", "hold_seconds", "trick_seconds")
 LAST_FRAME = 1_048_574  # Blender's MAXFRAME
 
 
@@ -37,45 +39,55 @@ def demonstrator_at(belt, frame, group=None):
     return Demonstrator.from_geodesic(w, epsilon=epsilon, s_max=s_max, belt_trick=settings.belt_trick)
 
 
-def animate(belt, scene, run, group=None):
-    """Key the states ``run(demonstrator)`` returns from the current frame on; the end frame.
+def pace_of(belt, scene):
+    """The pace the belt's settings ask for at the scene's frame rate, with no lead-in (an
+    operator's motion starts at the current frame)."""
+    multiply_seconds, hold_seconds, trick_seconds = validation.check(belt.qd, PACE_SETTINGS)
+    return pacing.Pace(fps=scene.render.fps / scene.render.fps_base, multiply_seconds=multiply_seconds,
+                       hold_seconds=hold_seconds, trick_seconds=trick_seconds, lead_in_seconds=0.0)
 
-    The start state is keyed at the current frame too, so that the motion starts from it.
-    ``group``: see ``demonstrator_at``.
+
+def animate_timeline(belt, scene, moves, group=None, pace=None):
+    """Key the paced timeline of ``moves`` (program text or ``core.program`` moves) from the
+    current frame on (its frame 0, the start state, at the current frame); the timeline.
+
+    ``group``: see ``demonstrator_at``; ``pace``: default ``pace_of(belt, scene)``.
     """
     start_frame = scene.frame_current
-    (steps_per_frame,) = validation.check(belt.qd, ("steps_per_frame",))
-    demonstrator = demonstrator_at(belt, start_frame, group)
-    start = demonstrator.state
-    states = run(demonstrator)
-    if not states:
+    pace = pace_of(belt, scene) if pace is None else pace
+    line = pacing.timeline(moves, pace, demonstrator_at(belt, start_frame, group))
+    if line.frames < 2:
         raise ValueError("nothing to animate: the program is empty")
-    frames = start_frame + np.arange(len(states) + 1) / steps_per_frame
-    if frames[-1] > LAST_FRAME:
-        raise ValueError(f"the animation would end at frame {math.ceil(frames[-1])}, past Blender's last frame "
-                         f"{LAST_FRAME}: shorten it or raise the steps per frame")
-    animation.keyframe_states(belt, frames, [start, *states])
-    end_frame = math.ceil(frames[-1] - 1e-9)
+    end_frame = start_frame + line.frames - 1
+    if end_frame > LAST_FRAME:
+        raise ValueError(f"the animation would end at frame {end_frame}, past Blender's last frame {LAST_FRAME}: "
+                         f"shorten it or speed it up")
+    animation.keyframe_states(belt, np.arange(start_frame, end_frame + 1), line.w, line.q)
     scene.frame_end = max(scene.frame_end, end_frame)
     scene.frame_set(end_frame)
-    return end_frame
+    return line
+
+
+def animate(belt, scene, moves, group=None):
+    """``animate_timeline``'s keys; the last frame keyed (where the playhead is left)."""
+    animate_timeline(belt, scene, moves, group)
+    return scene.frame_current
 
 
 def multiply(belt, scene, axis):
-    return animate(belt, scene, lambda demonstrator: demonstrator.multiply(axis))
+    return animate(belt, scene, axis)
 
 
 def reset(belt, scene):
-    return animate(belt, scene, lambda demonstrator: [demonstrator.reset()])
+    return animate(belt, scene, "reset")
 
 
-def run_program(belt, scene, program):
-    parse_program(program)  # raises before anything is keyed
-    return animate(belt, scene, lambda demonstrator: demonstrator.run(program))
+def run_program(belt, scene, text):
+    return animate(belt, scene, program.parse(text))
 
 
 def belt_trick(belt, scene):
-    return animate(belt, scene, lambda demonstrator: demonstrator.belt_trick())
+    return animate(belt, scene, "trick")
 
 
 def group_name(belt):
@@ -89,8 +101,8 @@ def multiply_generator(belt, scene, generator):
     if generator not in gens:
         raise ValueError(f"unknown generator {generator!r} for the {group_name(belt)}: expected one of "
                          f"{', '.join(gens)}")
-    return animate(belt, scene, lambda demonstrator: demonstrator.multiply_by(gens[generator]),
-                   group=binary_groups.binary_group(group_name(belt)))
+    move = program.MultiplyBy(generator, 1, name=generator, q=tuple(gens[generator]))
+    return animate(belt, scene, [move], group=binary_groups.binary_group(group_name(belt)))
 
 
 def group_element(belt, tolerance=1e-5):
@@ -113,7 +125,7 @@ def interactive_tick(belt, scene, demonstrator, axis, record, steps=1):
     states = [demonstrator.reset()] if axis is None else [demonstrator.step(axis) for _ in range(steps)]
     if record:
         frames = list(range(scene.frame_current + 1, scene.frame_current + 1 + len(states)))
-        animation.keyframe_states(belt, frames, states)
+        animation.keyframe_states(belt, frames, [s.w for s in states], [s.q for s in states])
         scene.frame_end = max(scene.frame_end, frames[-1])
         scene.frame_set(frames[-1])
     else:

@@ -30,8 +30,9 @@ def parse_arguments(argv):
                     formatter_class=argparse.RawDescriptionHelpFormatter,
                     epilog="presets: " + "; ".join(f"{p.name}: {p.description}" for p in presets.PRESETS.values()))
     parser.add_argument("--program", default=DEFAULTS["program"],
-                        help="a preset name or tokens such as 'i j -k' (i, j, k, -i, -j, -k, reset); "
-                             "default: the tour")
+                        help="a preset name or a program such as 'i j -k': tokens i, j, k, -i, -j, -k, reset, "
+                             "trick, pause or pause:SECONDS, hold:AXIS:DEGREES, \"caption\" (replaces the next "
+                             "move's captions) or +\"caption\" (adds to them); default: the tour")
     parser.add_argument("--engine", choices=("cycles", "eevee", "workbench"), default=DEFAULTS["engine"],
                         help="render engine (default workbench: fast on a CPU)")
     parser.add_argument("--resolution", default=DEFAULTS["resolution"], help="WxH (default 1280x720)")
@@ -45,6 +46,13 @@ def parse_arguments(argv):
     parser.add_argument("--save-blend", type=Path, help="also save the scene, baked for stock Blender")
     parser.add_argument("--axes", action=argparse.BooleanOptionalAction, default=True,
                         help="show the i, j, k axes (default: shown; --no-axes hides them)")
+    pace = parser.add_argument_group("pace", "seconds (the preset's own pace unless given)")
+    pace.add_argument("--multiply-seconds", type=float, help="each half turn of the tag (a multiplication), "
+                                                             "eased in and out (default 1.3)")
+    pace.add_argument("--hold-seconds", type=float, help="the state reached, held after each move (default 0.6)")
+    pace.add_argument("--trick-seconds", type=float, help="the shortest belt trick (default 2; never faster than "
+                                                          "3 times the tag's speed in a turn)")
+    pace.add_argument("--pause-seconds", type=float, help="a 'pause' token without a duration (default 1)")
     parser.add_argument("--still-frame", help="with a .png --out: a frame number, or start, middle, end or "
                                               "best (default: best, the preset's most telling frame)")
     args = parser.parse_args(argv)
@@ -94,7 +102,9 @@ def still_frame(choice, key_frames, start, end):
 def scene_options(args):
     return scene.SceneOptions(program=args.program, engine=args.engine, resolution=args.resolution, fps=args.fps,
                               quality=args.quality, samples=args.samples, axes=args.axes,
-                              even_size=args.kind == "movie")
+                              even_size=args.kind == "movie", multiply_seconds=args.multiply_seconds,
+                              hold_seconds=args.hold_seconds, trick_seconds=args.trick_seconds,
+                              pause_seconds=args.pause_seconds)
 
 
 def render(argv):
@@ -102,12 +112,12 @@ def render(argv):
     started = time.monotonic()
     args = parse_arguments(argv)
     try:
-        built, preset = scene.build_scene(scene_options(args))
+        built, preset, staged = scene.build_scene(scene_options(args))
     except ValueError as error:
         raise UsageError(str(error)) from None
     start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
     if args.kind == "still":
-        frame = still_frame(args.still_frame or "best", presets.key_frames(built, preset), start, end)
+        frame = still_frame(args.still_frame or "best", presets.key_frames(built, staged, preset), start, end)
         written = output.render_still(built, frame, args.out)
     else:
         written = output.render_animation(built, start, end, args.out, args.kind)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .program import BeltTrick, Hold, Multiply, Pause, Reset
+from .program import BeltTrick, Hold, Multiply, MultiplyBy, Pause, Reset
 
 MINUS, TIMES = "\u2212", "\u00d7"
 SUPERSCRIPTS = str.maketrans("0123456789", "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
@@ -77,6 +77,8 @@ def _axis_of(w):
 def _algebra(before, move, after):
     """'i j = k' for the move from state ``before`` to ``after`` (names, or None when not named);
     from 1, 'q = i' for one factor and 'k⁴ = 1' for a power; None if there is no such equation."""
+    if isinstance(move, MultiplyBy):
+        return None
     if isinstance(move, Multiply):
         factor, power = _factor(signed(move.axis)), False
     else:
@@ -124,6 +126,8 @@ class _Words:
         move = segment.move
         if isinstance(move, Multiply):
             return f"{TIMES} {_factor(signed(move.axis))}"
+        if isinstance(move, MultiplyBy):
+            return f"{TIMES} {move.name}"
         if isinstance(move, Hold):
             return f"holding {signed(move.axis)}"
         if isinstance(move, Reset):

@@ -49,6 +49,18 @@ class Multiply(Move):
 
 
 @dataclass(frozen=True)
+class MultiplyBy(Move):
+    """Multiply by any unit quaternion ``q``, such as a generator of a binary group (section 5.2),
+    named ``name``; made by code, not parsed."""
+
+    name: str = ""
+    q: tuple = (1.0, 0.0, 0.0, 0.0)
+
+    def states(self, demonstrator):
+        return demonstrator.multiply_by(self.q)
+
+
+@dataclass(frozen=True)
 class Reset(Move):
     def states(self, demonstrator):
         return [demonstrator.reset()]

@@ -13,6 +13,7 @@ import numpy as np
 
 from qd_addon import animation, handlers
 
+from . import glyphs
 from . import readout as readout_glyphs
 
 
@@ -74,20 +75,23 @@ def _key_transforms(obj, frames, matrices):
                 point.interpolation = "CONSTANT"
 
 
-def _bake_readout(scene, readout, texts, frames):
-    """One text object per distinct readout, visible only on its frames."""
-    for n, (body, shown) in enumerate(texts.items()):
-        copy = readout.copy()
-        copy.data = readout.data.copy()
-        copy.name = f"{readout.name} {n}"
-        readout_glyphs.write(copy, body)
-        for collection in readout.users_collection:
-            collection.objects.link(copy)
-        shown = set(shown)
-        changes = [f for f in frames if (f in shown) != (f - 1 in shown) or f == frames[0]]
-        _key_constant(copy, "hide_render", [(f, f not in shown) for f in changes])
-        _key_constant(copy, "hide_viewport", [(f, f not in shown) for f in changes])
-    readout.hide_render = readout.hide_viewport = True
+def _copy_text(readout, n):
+    """A still copy of a readout showing what it shows now (its mesh holds the glyph indices)."""
+    copy = readout.copy()
+    copy.data = readout.data.copy()
+    copy.name = f"{readout.name} {n}"
+    for key in ("qd_belt", "qd_lines"):
+        del copy[key]
+    for collection in readout.users_collection:
+        collection.objects.link(copy)
+    return copy
+
+
+def key_shown(obj, shown, frames):
+    """Key ``obj`` visible on the frames in ``shown`` only (constant interpolation)."""
+    changes = [f for f in frames if (f in shown) != (f - 1 in shown) or f == frames[0]]
+    _key_constant(obj, "hide_render", [(f, f not in shown) for f in changes])
+    _key_constant(obj, "hide_viewport", [(f, f not in shown) for f in changes])
 
 
 def bake_scene(scene):
@@ -103,7 +107,8 @@ def bake_scene(scene):
             shaped += shapes
             moved += transforms
     readouts = [display for display, _ in readout_glyphs.readouts(scene)]
-    shapes, matrices, texts = {o.name: [] for o in shaped}, {o.name: [] for o in moved}, {r.name: {} for r in readouts}
+    shapes, matrices = {o.name: [] for o in shaped}, {o.name: [] for o in moved}
+    copies = {r.name: {} for r in readouts}  # readout: {text: (still copy, frames shown)}
     for frame in frames:
         scene.frame_set(frame)
         for obj in shaped:
@@ -111,13 +116,19 @@ def bake_scene(scene):
         for obj in moved:
             matrices[obj.name].append(obj.matrix_basis.copy())
         for display in readouts:
-            texts[display.name].setdefault(readout_glyphs.text_of(display), []).append(frame)
+            texts = copies[display.name]
+            text = glyphs.text_of(display)
+            if text not in texts:
+                texts[text] = (_copy_text(display, len(texts)), set())
+            texts[text][1].add(frame)
     for obj in shaped:
         _shape_keys(obj, frames, shapes[obj.name])
     for obj in moved:
         _key_transforms(obj, frames, matrices[obj.name])
     for display in readouts:
-        _bake_readout(scene, display, texts[display.name], frames)
+        for copy, shown in copies[display.name].values():
+            key_shown(copy, shown, frames)
+        display.hide_render = display.hide_viewport = True
     for obj in driven:
         obj.qd.role = "NONE"  # the handlers and the readouts leave the baked objects alone
     scene.frame_set(current)

@@ -1,33 +1,45 @@
-"""Presets that reproduce the paper's figures, and the default movie.
+"""Presets that reproduce the paper's figures, and the default movie: the tour, a lesson.
 
-A preset adds its demonstrators to the scene, keys their animation with the add-on's own
-functions (``qd_addon.timeline``) and says how the camera should look and what the caption
-says. A program such as "i j -k" is a preset of its own: one demonstrator running it.
+A preset adds its demonstrators to the scene and keys their animation with the add-on's own
+functions (``qd_addon.timeline``) at a pace (``core.pacing``: eased turns, holds at each state,
+a belt trick at its own pace), and says how the camera should look. Its captions come from the
+lead demonstrator's timeline (``core.captions``: every step named) or, for the Dirac belts,
+from its phases. A program such as "i j -k" is a preset of its own: one demonstrator running it.
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import bpy
 from qd_addon import demonstrator_rig, dirac_rig, materials, timeline
-from qd_addon.core import parse_program
-from qd_addon.core.binary_groups import solid
+from qd_addon.core import binary_groups, captions, pacing, program
 
 from .stage import Look, paper_to_world
 
-LEAD_IN = 12  # frames the first state is held before anything moves
-HOLD = 24  # frames the last state is held at the end
+END_HOLD_SECONDS = 1.0  # the last state stays a little longer than the holds between moves
+
+
+@dataclass(frozen=True)
+class Staged:
+    """What a preset put in the scene: its belts, the lead demonstrator's timeline (frame 0 at
+    the scene's frame 1; None for the Dirac belts) and the captions' cues (milliseconds)."""
+
+    belts: list
+    lesson: pacing.Timeline | None
+    cues: list
+    motion: tuple  # (first, last) scene frame of the motion
 
 
 @dataclass(frozen=True)
 class Preset:
     name: str
     description: str
-    build: Callable  # build(scene) -> list of belts, animation keyed from frame 1 + LEAD_IN
-    caption: str = ""
+    build: Callable  # build(scene, pace) -> (belts, lesson timeline or None, cues or None)
     look: Look = field(default_factory=Look)
     best: float = 0.5  # where in its motion (0 to 1) a still shows the preset best
+    pace: dict = field(default_factory=dict)  # the preset's own durations (the command line's win)
+    title: str = ""  # the caption of a preset without a lesson timeline
 
 
 def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=True):
@@ -46,19 +58,25 @@ def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=Tru
     return belt
 
 
-def run(scene, belt, action, *arguments):
-    """Key ``action`` (a qd_addon.timeline function) on a belt, starting after the lead-in."""
-    scene.frame_set(1 + LEAD_IN)
-    return action(belt, scene, *arguments)
+def key(scene, belt, moves, pace):
+    """Key ``moves`` (program text or moves) on a belt from frame 1 at ``pace``; the timeline."""
+    scene.frame_set(1)
+    return timeline.animate_timeline(belt, scene, moves, pace=pace)
 
 
-def holding_720(axis="k"):
-    """The action of holding ``axis`` until the tag has turned 720 degrees (section 5.1)."""
-    return lambda demonstrator: demonstrator.hold(axis, 4 * math.pi)
+def _program(text):
+    def build_program(scene, pace):
+        belt = add(scene)
+        return [belt], key(scene, belt, text, pace), None
+
+    return build_program
 
 
-def _fig1(scene):
-    return [add(scene, (-0.35, 0.0, 0.0)), add(scene, (0.75, 0.0, 0.0), turned_over=True, axes=False)]
+def _fig1(scene, pace):
+    belts = [add(scene, (-0.35, 0.0, 0.0)), add(scene, (0.75, 0.0, 0.0), turned_over=True, axes=False)]
+    still = '"the 1 state: the top (left) and the bottom (right)" pause:2'
+    lesson = [key(scene, belt, still, pace) for belt in belts][0]
+    return belts, lesson, None
 
 
 FIGURE_2_COLOURS = {"i": ((0.85, 0.15, 0.12, 1), (0.35, 0.1, 0.1, 1)),
@@ -66,127 +84,122 @@ FIGURE_2_COLOURS = {"i": ((0.85, 0.15, 0.12, 1), (0.35, 0.1, 0.1, 1)),
                     "k": ((0.15, 0.35, 0.9, 1), (0.1, 0.12, 0.35, 1))}
 
 
-def _fig2(scene):
-    belts = []
+def _fig2(scene, pace):
+    belts, lessons = [], []
     for n, (axis, colours) in enumerate(FIGURE_2_COLOURS.items()):
         belt = add(scene, ((n - 1) * 1.3, 0.0, 0.0), colours=colours, axes=n == 0)
-        run(scene, belt, timeline.multiply, axis)
+        lessons.append(key(scene, belt, f'"\u00d7 i (red), \u00d7 j (green), \u00d7 k (blue)" {axis}', pace))
         belts.append(belt)
-    return belts
-
-
-def _fig3(scene):
-    belt = add(scene)
-    run(scene, belt, timeline.run_program, "k k")
-    timeline.belt_trick(belt, scene)
-    return [belt]
-
-
-def _program(text):
-    def build_program(scene):
-        belt = add(scene)
-        run(scene, belt, timeline.run_program, text)
-        return [belt]
-
-    return build_program
-
-
-def _hold_k(scene):
-    belt = add(scene)
-    run(scene, belt, timeline.animate, holding_720())
-    return [belt]
-
-
-def _default(scene):
-    belt = add(scene)
-    belt.qd.steps_per_frame = 2.0
-    run(scene, belt, timeline.run_program, "i j -k")
-    scene.frame_set(scene.frame_current + LEAD_IN)
-    timeline.animate(belt, scene, holding_720())
-    return [belt]
+    return belts, lessons[0], None
 
 
 def _solid(name):
     """The solid's highest-order generator applied 2n times: the solid is back after n turns
     (q = -1, the belt twisted a full turn), the belt only after 2n (section 5.2)."""
-    def build_solid(scene):
+    def build_solid(scene, pace):
         belt = add(scene)
         belt.qd.tag_shape = name.upper()
-        orders = solid(name).generator_orders
+        orders = binary_groups.solid(name).generator_orders
         generator = max(orders, key=orders.get)
-        scene.frame_set(1 + LEAD_IN)
-        for _ in range(2 * orders[generator]):
-            timeline.multiply_generator(belt, scene, generator)
-        return [belt]
+        n, q = orders[generator], tuple(binary_groups.generators(name)[generator])
+        moves = [program.MultiplyBy(generator, turn, caption=_solid_caption(name, turn, n), name=generator, q=q)
+                 for turn in range(1, 2 * n + 1)]
+        scene.frame_set(1)
+        lesson = timeline.animate_timeline(belt, scene, moves, group=binary_groups.binary_group(name), pace=pace)
+        return [belt], lesson, None
 
     return build_solid
 
 
+def _solid_caption(name, turn, n):
+    if turn == n:
+        return f"{name}: back after {n} turns, q = \u22121: the belt has a full twist"
+    if turn == 2 * n:
+        return f"{2 * n} turns: the belt is back too, q = 1"
+    return f"{name}: turn {turn} of {2 * n}"
+
+
 def _solid_preset(name):
-    orders = solid(name).generator_orders
-    n = max(orders.values())
+    n = max(binary_groups.solid(name).generator_orders.values())
     return Preset(name, f"the {name}'s {n}-fold turn {2 * n} times: the solid is back after {n}, the belt "
-                        f"after {2 * n} (section 5.2)", _solid(name),
-                  caption=f"{name}: back after {n} turns, the belt after {2 * n}", best=0.5)
+                        f"after {2 * n} (section 5.2)", _solid(name))
 
 
 def _dirac(action, count, inner, **keywords):
     """A Dirac belts rig (section 3) keyed with ``action`` (a ``qd_addon.dirac_rig`` function)
     after the lead-in."""
-    def build_dirac(scene):
+    def build_dirac(scene, pace):
         with bpy.context.temp_override(scene=scene, collection=scene.collection):
             rig = dirac_rig.add_rig(bpy.context, count=count, inner_shape=inner)
-        scene.frame_set(1 + LEAD_IN)
+        scene.frame_set(1 + pace.frames(pace.lead_in_seconds))
         action(rig, scene, **keywords)
-        return []
+        return [], None, None
 
     return build_dirac
 
 
+TOUR = ('"this is 1: the label 1 faces you" pause:1.5 i reset j reset k reset i j reset k k hold:k:360')
 BALL = Look(target=(0.0, 0.0, 0.0), distance=5.0, elevation=0.45, azimuth=0.5, lens=40.0)
 WIDE = Look(target=(0.0, -0.1, 0.45), distance=4.6, elevation=0.5, azimuth=0.0, lens=40.0)
 PRESETS = {preset.name: preset for preset in (
     Preset("fig1", "the 1 state, top and bottom views (figure 1)", _fig1,
-           caption="the 1 state: top and bottom", look=Look(target=(0.0, -0.1, 0.55), distance=3.6, azimuth=0.0),
-           best=0.0),
-    Preset("fig2", "multiplication by i (red), j (green) and k (blue) (figure 2)", _fig2,
-           caption="i, j and k", look=WIDE, best=1.0),
-    Preset("fig3", "the belt trick equation k^2 = (-k)^2 (figure 3)", _fig3,
-           caption="k\u00b2 = (\u2212k)\u00b2", best=0.91),
-    Preset("ijk", "i then j gives k, then -k returns to 1 (section 2.2)", _program("i j -k"),
-           caption="i j = k, then k (\u2212k) = 1", best=0.66),
+           look=Look(target=(0.0, -0.1, 0.55), distance=3.6, azimuth=0.0), best=0.0),
+    Preset("fig2", "multiplication by i (red), j (green) and k (blue) (figure 2)", _fig2, look=WIDE, best=1.0),
+    Preset("fig3", "the belt trick equation k^2 = (-k)^2 (figure 3)", _program("k k trick"), best=0.85),
+    Preset("ijk", "i then j gives k, then -k returns to 1 (section 2.2)", _program("i j -k"), best=0.6),
     Preset("hold-k", "holding k: the belt trick at the midway point, untwisted after 720 degrees (section 5.1)",
-           _hold_k, caption="holding k"),
-    Preset("plate", "the plate trick j^4 = 1 (section 3)", _program("j j j j"), caption="j\u2074 = 1"),
-    Preset("default", "the tour: i j -k, then holding k through 720 degrees", _default,
-           caption="qd: the quaternion demonstrator", best=0.7),
+           _program("hold:k:720")),
+    Preset("plate", "the plate trick j^4 = 1 (section 3)", _program("j j j j")),
+    Preset("default", "the tour, a lesson: 1, i, j and k one at a time, i j = k, k k = -1, then holding k: "
+                      "the belt trick and back to 1 after 720 degrees", _program(TOUR), best=0.62,
+           pace={"multiply_seconds": 1.0, "hold_seconds": 1.0}),
     *(_solid_preset(name) for name in ("tetrahedron", "cube", "octahedron", "dodecahedron", "icosahedron")),
     Preset("belt-trick", "the belt trick in the hollow ball: B_t, t from 0 to 1 (figure 3, global form)",
-           _dirac(dirac_rig.belt_trick, 1, "SPHERE", frames=120), caption="the belt trick, B_t", look=BALL),
+           _dirac(dirac_rig.belt_trick, 1, "SPHERE", frames=120), title="the belt trick, B_t", look=BALL),
     Preset("unfurl", "the unfurling: a 720-degree twist removed without moving either end (figure 5)",
-           _dirac(dirac_rig.unfurl, 1, "SPHERE", frames=120), caption="the unfurling", look=BALL, best=0.75),
+           _dirac(dirac_rig.unfurl, 1, "SPHERE", frames=120), title="the unfurling", look=BALL, best=0.75),
     Preset("entanglement", "a cube on 8 belts spun through 720 degrees; the belts never tangle",
-           _dirac(dirac_rig.spin, 8, "CUBE", frames=240), caption="orientation entanglement: 720\u00b0", look=BALL,
+           _dirac(dirac_rig.spin, 8, "CUBE", frames=240), title="orientation entanglement: 720\u00b0", look=BALL,
            best=0.35),
 )}
 
 
-def preset_for(program):
-    """The preset named ``program``, or a one-demonstrator preset running it; ValueError if neither."""
-    if program in PRESETS:
-        return PRESETS[program]
-    try:
-        parse_program(program)
-    except ValueError as error:
-        raise ValueError(f"--program {program!r} is neither a preset ({', '.join(PRESETS)}) nor a program: {error}") \
-            from None
-    if not program.split():
+def preset_for(text):
+    """The preset named ``text``, or a one-demonstrator preset running it; ValueError if neither."""
+    if text in PRESETS:
+        return PRESETS[text]
+    if not text.split():
         raise ValueError("--program is empty: give a preset name or tokens such as 'i j -k'")
-    return Preset("program", f"the program {program}", _program(program), caption=program)
+    try:
+        program.parse(text)
+    except ValueError as error:
+        raise ValueError(f"--program {text!r} is neither a preset ({', '.join(PRESETS)}) nor a program: {error}") \
+            from None
+    return Preset("program", f"the program {text}", _program(text))
 
 
-def key_frames(scene, preset):
-    """Frames of a built preset's start, its motion's middle, its end and its best still."""
-    first, last = 1 + LEAD_IN, scene.frame_end - HOLD
+def pace_for(preset, fps, **chosen):
+    """The pace of a preset's movie at ``fps``: the preset's own durations, then those chosen
+    (not None) on the command line. ValueError for a duration out of range."""
+    return pacing.Pace(fps=fps, **{**preset.pace, **{k: v for k, v in chosen.items() if v is not None}})
+
+
+def stage(scene, preset, pace):
+    """Build the preset in ``scene`` from frame 1 at ``pace``, the end held; what it staged."""
+    scene.frame_start = scene.frame_end = 1
+    belts, lesson, cues = preset.build(scene, pace)
+    last = scene.frame_end
+    scene.frame_end = last + pace.frames(END_HOLD_SECONDS)
+    length_ms = round((scene.frame_end - scene.frame_start + 1) * 1000 / pace.fps)
+    if cues is None:
+        cues = captions.cues(lesson) if lesson is not None else [captions.Cue(0, length_ms, preset.title)]
+    cues = [*cues[:-1], replace(cues[-1], end=length_ms)]  # the last caption stays to the end
+    first = 1 + (lesson.segments[0].end - 1 if lesson is not None else pace.frames(pace.lead_in_seconds))
+    return Staged(belts, lesson, cues, (min(first, last), last))
+
+
+def key_frames(scene, staged, preset):
+    """Frames of a staged preset's start, its motion's middle, its end and its best still."""
+    first, last = staged.motion
     return {"start": 1, "middle": (first + last) // 2, "end": scene.frame_end,
             "best": max(1, round(first + preset.best * (last - first)))}

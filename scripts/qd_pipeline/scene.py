@@ -9,8 +9,9 @@ from dataclasses import dataclass
 import bpy
 
 from qd_addon import materials
+from qd_addon.core import typeset
 
-from . import presets, readout, stage
+from . import caption_texts, presets, readout, stage
 
 # quality: (resolution scale, samples for each engine; for Workbench the anti-aliasing samples,
 # where 2 is FXAA, the cheapest that keeps the text's edges clean)
@@ -32,6 +33,10 @@ class SceneOptions:
     samples: int | None = None
     axes: bool = True
     even_size: bool = False  # H.264 needs even sizes
+    multiply_seconds: float | None = None  # the pace (None: the preset's, else core.pacing's default)
+    hold_seconds: float | None = None
+    trick_seconds: float | None = None
+    pause_seconds: float | None = None
 
 
 def ensure_addon():
@@ -50,43 +55,46 @@ def render_size(options):
 
 
 def build_scene(options):
-    """A fresh scene with the preset's demonstrators, keyed; returns (scene, preset).
+    """A fresh scene with the preset's demonstrators, keyed at its pace, with camera, lights,
+    readout and captions; returns (scene, preset, staged: ``presets.Staged``).
 
-    ValueError (naming it) for a program that is neither a preset nor valid tokens.
+    ValueError (naming it) for a program that is neither a preset nor valid tokens, or a pace
+    out of range.
     """
     preset = presets.preset_for(options.program)
+    pace = presets.pace_for(preset, options.fps, multiply_seconds=options.multiply_seconds,
+                            hold_seconds=options.hold_seconds, trick_seconds=options.trick_seconds,
+                            pause_seconds=options.pause_seconds)
     ensure_addon()
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
-    scene.frame_start = scene.frame_end = 1
-    belts = preset.build(scene)
-    scene.frame_end += presets.HOLD
-    camera = stage.add_camera(scene, preset.look)
-    stage.add_lights_and_world(scene, floor=options.engine != "workbench")
     _, samples = QUALITIES[options.quality]
     stage.configure_engine(scene, options.engine, options.samples or samples[options.engine], render_size(options),
                            options.fps)
+    staged = presets.stage(scene, preset, pace)
+    camera = stage.add_camera(scene, preset.look)
+    stage.add_lights_and_world(scene, floor=options.engine != "workbench")
     bpy.context.view_layer.update()
     scene.render.use_stamp = False  # the movies show the readout in the scene instead
     if not options.axes:
-        for belt in belts:
+        for belt in staged.belts:
             belt.qd.show_axes = False
-    _add_readouts(scene, camera, belts)
-    if preset.caption:
-        stage.caption(scene, camera, preset.caption)
-    scene.frame_set(1)
-    return scene, preset
-
-
-def _add_readouts(scene, camera, belts):
-    """The quaternion readout: both lines at the top left for one demonstrator; q alone, centred
-    under each, for several."""
     text_material = materials.material("QD Readout", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
+    _add_readouts(scene, camera, staged.belts, text_material)
+    caption_texts.add(scene, camera, staged.cues, text_material)
+    scene.frame_set(1)
+    return scene, preset, staged
+
+
+def _add_readouts(scene, camera, belts, text_material):
+    """The quaternion readout: both lines at the bottom left for one demonstrator; q alone,
+    centred under each, for several."""
     for belt in belts:
         if len(belts) == 1:
             display = readout.attach(belt, scene, text_material)
-            stage.pin_to_view(display, scene, camera, 0.04, 0.16, 0.045)
+            stage.pin_to_view(display, scene, camera, 0.04, 0.14, 0.045)
         else:
             display = readout.attach(belt, scene, text_material, lines=1)
             x = stage.frame_position(scene, camera, belt.parent.matrix_world.translation)[0]
-            stage.pin_to_view(display, scene, camera, x, 0.2, 0.028, shift=-0.5 * readout.advance() * 37)
+            width = typeset.width(readout.lines_of((0.0, 0.0, 0.0), 1))
+            stage.pin_to_view(display, scene, camera, x, 0.2, 0.028, shift=-0.5 * width)

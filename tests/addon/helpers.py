@@ -3,13 +3,26 @@
 import bpy
 import numpy as np
 
-from qd_addon.core import Demonstrator, belt as core_belt
+from qd_addon.core import Demonstrator, State, pacing
+from qd_addon.core import belt as core_belt
 
 
 def expected_states(program, start=None):
-    """The states a program passes through, one per frame, after the start state."""
+    """The states a program passes through, a step at a time, after the start state (how
+    qd 0.1 keyed them: one step a frame)."""
     demonstrator = Demonstrator() if start is None else Demonstrator.from_geodesic(start)
     return [demonstrator.state] + demonstrator.run(program)
+
+
+def paced_states(program, multiply_seconds=1.3, hold_seconds=0.6, trick_seconds=2.0):
+    """The state at every frame of a program keyed by the add-on's operators from frame 1 in
+    the current scene: the core pacing at the scene's frame rate, the add-on's default
+    durations, no lead-in. Index n is frame 1 + n."""
+    render = bpy.context.scene.render
+    pace = pacing.Pace(fps=render.fps / render.fps_base, multiply_seconds=multiply_seconds, hold_seconds=hold_seconds,
+                       trick_seconds=trick_seconds, lead_in_seconds=0.0)
+    line = pacing.timeline(program, pace)
+    return [State(q, w) for q, w in zip(line.q, line.w)]
 
 
 def evaluated_vertices(obj):

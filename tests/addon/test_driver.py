@@ -11,7 +11,7 @@ import pytest
 
 from qd_addon import lookup
 from qd_addon.core import belt as core_belt, quat
-from tests.addon.helpers import evaluated_vertices, expected_states, glyph, label_vertices, ribbon
+from tests.addon.helpers import evaluated_vertices, paced_states, glyph, label_vertices, ribbon
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -54,7 +54,7 @@ def test_the_axes_can_be_hidden_and_the_stand_follows_the_belts_width(belt):
 
 @pytest.mark.parametrize("program", ["i j -k", "k k k", "i i"])
 def test_evaluated_belt_equals_the_core_belt_at_every_keyed_frame(belt, program):
-    states = expected_states(program)
+    states = paced_states(program)
     assert bpy.ops.qd.run_program(program=program) == {"FINISHED"}
     scene = bpy.context.scene
     assert scene.frame_current == 1 + len(states) - 1
@@ -115,8 +115,9 @@ def test_readout_is_the_render_stamps_note(belt, tmp_path):
         "q = 1.000 + 0.000i + 0.000j + 0.000k e^{(0.0\u00b0/2)(0.000i + 0.000j + 1.000k)}"
     bpy.ops.qd.run_program(program="i j")
     assert note_of_a_render(scene, tmp_path).startswith("q = 0.000 + 0.000i + 0.000j + 1.000k e^{(180.0\u00b0/2)")
-    scene.frame_set(40)  # 39 steps into the multiplication by i: q = e^{39 epsilon i}
-    half_angle = 39 * belt.qd.epsilon
+    scene.frame_set(20)  # part way into the multiplication by i: q = e^{w}, w along i
+    half_angle = paced_states("i j")[19].w[0]
+    assert 0.1 < half_angle < 1.4
     assert note_of_a_render(scene, tmp_path).startswith(
         f"q = {math.cos(half_angle):.3f} + {math.sin(half_angle):.3f}i + 0.000j + 0.000k "
         f"e^{{({math.degrees(2 * half_angle):.1f}\u00b0/2)(1.000i")
@@ -131,8 +132,10 @@ def test_an_animation_render_stamps_each_frame_and_the_viewport_pays_nothing(bel
     scene.render.stamp_note_text = "untouched"
     scene.frame_set(30)
     assert scene.render.stamp_note_text == "untouched"  # no scene update per frame outside renders
-    render_frame(scene, "BLENDER_WORKBENCH", tmp_path / "anim", 50, animation=True)
-    assert scene.render.stamp_note_text.startswith(f"q = {math.cos(49 * belt.qd.epsilon):.3f} + 0.000i")
+    render_frame(scene, "BLENDER_WORKBENCH", tmp_path / "anim", 20, animation=True)
+    half_angle = paced_states("k")[19].w[2]
+    assert 0.1 < half_angle < math.pi / 2
+    assert scene.render.stamp_note_text.startswith(f"q = {math.cos(half_angle):.3f} + 0.000i")
 
 
 def test_stamp_lists_every_demonstrator(belt, tmp_path):
@@ -162,11 +165,11 @@ def test_several_demonstrators_and_several_scenes(belt):
     with bpy.context.temp_override(scene=second, collection=second.collection):
         bpy.ops.qd.add_demonstrator()
     other = next(o for o in second.objects if o.qd.role == "BELT")
-    third_state = expected_states("k")
+    third_state = paced_states("k")
     with bpy.context.temp_override(scene=second, active_object=other, collection=second.collection):
         second.frame_set(1)
         bpy.ops.qd.run_program(program="k")
-    states = expected_states("i")
+    states = paced_states("i")
     for frame in (10, 30):
         scene.frame_set(frame)
         second.frame_set(frame + 5)
@@ -233,7 +236,7 @@ def test_a_render_sees_the_frame_it_renders(belt, tmp_path, engine):
     bpy.ops.qd.run_program(program="i j")
     scene.frame_set(1)
     animated = render_frame(scene, engine, tmp_path / "animated", 60, animation=True)
-    state = expected_states("i j")[59]
+    state = paced_states("i j")[59]
     belt.animation_data_clear()
     belt.qd.w = state.w
     scene.frame_set(1)
@@ -259,7 +262,7 @@ def test_the_saved_file_gives_the_same_vertices_in_a_fresh_process(belt, tmp_pat
     subprocess.run([sys.executable, "-c", script], cwd=REPO, check=True, capture_output=True)
     bpy.context.scene.frame_set(50)
     np.testing.assert_array_equal(np.load(tmp_path / "fresh.npy"), evaluated_vertices(belt))
-    np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, expected_states("j k")[49].w), atol=2e-6)
+    np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, paced_states("j k")[49].w), atol=2e-6)
 
 
 def test_a_belt_in_edit_mode_is_left_alone_and_the_others_still_follow(belt, capsys):
@@ -280,9 +283,9 @@ def test_a_belt_in_edit_mode_is_left_alone_and_the_others_still_follow(belt, cap
     bpy.ops.object.mode_set(mode="OBJECT")
     assert "could not update" not in capsys.readouterr().out
     np.testing.assert_array_equal(evaluated_vertices(belt), before)  # the edit copy was not written under it
-    np.testing.assert_allclose(evaluated_vertices(other), ribbon(other.qd, expected_states("k")[39].w), atol=2e-6)
+    np.testing.assert_allclose(evaluated_vertices(other), ribbon(other.qd, paced_states("k")[39].w), atol=2e-6)
     scene.frame_set(40)  # back in Object Mode it follows again
-    np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, expected_states("i")[39].w), atol=2e-6)
+    np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, paced_states("i")[39].w), atol=2e-6)
 
 
 def test_keying_q_alone_gives_the_shortest_belt(belt):

@@ -8,7 +8,7 @@ import pytest
 
 from qd_addon import animation, lookup, timeline
 from qd_addon.core import Demonstrator
-from tests.addon.helpers import evaluated_vertices, expected_states, ribbon
+from tests.addon.helpers import evaluated_vertices, paced_states, ribbon
 
 
 def keyed(belt):
@@ -17,32 +17,45 @@ def keyed(belt):
             for channel, curve in sorted(animation.state_fcurves(belt).items())}
 
 
-def test_multiply_keys_one_step_a_frame_and_moves_the_playhead(belt):
+def test_multiply_keys_an_eased_turn_and_a_hold_and_moves_the_playhead(belt):
     scene = bpy.context.scene
     assert bpy.ops.qd.multiply(axis="i") == {"FINISHED"}
-    states = expected_states("i")
+    states = paced_states("i")
     assert scene.frame_current == len(states)  # frame 1 holds the start state
     np.testing.assert_allclose(belt.qd.q, [0, 1, 0, 0], atol=1e-7)
     keys = keyed(belt)
     assert len(keys) == 7 and all(len(points) == len(states) for points in keys.values())
     assert [p.interpolation for p in animation.state_fcurves(belt)["qd.w", 0].keyframe_points] == ["LINEAR"] * len(states)
     np.testing.assert_allclose([v for _, v in keys["qd.w", 0]], [s.w[0] for s in states], atol=1e-7)
+    angle = np.array([v for _, v in keys["qd.w", 0]])  # w = (theta/2) i: half the tag's turn
+    fps = scene.render.fps / scene.render.fps_base
+    held = int(np.sum(np.isclose(angle, np.pi / 2, atol=1e-6)))
+    assert held >= 0.6 * fps  # the state reached is held
+    turn = np.diff(angle[:len(angle) - held + 1])
+    assert (turn >= 0).all() and turn[0] < 0.25 * turn.max() and turn[-1] < 0.25 * turn.max()  # eased in and out
+    assert len(turn) == pytest.approx(1.3 * fps, abs=1)  # a half turn in the turn time
 
 
-def test_speed_scales_the_frames(belt):
-    belt.qd.steps_per_frame = 2.0
+def test_the_turn_time_scales_the_turn_not_the_hold(belt):
     bpy.ops.qd.multiply(axis="j")
-    assert bpy.context.scene.frame_current == 1 + math.ceil(len(expected_states("j")[1:]) / 2)
+    quick = bpy.context.scene.frame_current
+    bpy.ops.qd.reset()
+    start = bpy.context.scene.frame_current
+    belt.qd.multiply_seconds = 2.6
+    bpy.ops.qd.multiply(axis="j")
+    fps = bpy.context.scene.render.fps
+    assert bpy.context.scene.frame_current - start == pytest.approx(2 * (quick - 1) - round(0.6 * fps) + 1, abs=2)
 
 
 def test_multiplying_from_a_later_frame_continues_from_the_state_there(belt):
     scene = bpy.context.scene
     bpy.ops.qd.multiply(axis="i")
+    at_i = scene.frame_current
     bpy.ops.qd.multiply(axis="j")
     np.testing.assert_allclose(belt.qd.q, [0, 0, 0, 1], atol=1e-7)  # ij = k
     bpy.ops.qd.multiply(axis="-k")
     np.testing.assert_allclose(belt.qd.q, [1, 0, 0, 0], atol=1e-7)  # k(-k) = 1
-    scene.frame_set(80)  # back at i: multiplying again replaces everything after it
+    scene.frame_set(at_i)  # back at i: multiplying again replaces everything after it
     bpy.ops.qd.multiply(axis="i")
     np.testing.assert_allclose(belt.qd.q, [-1, 0, 0, 0], atol=1e-7)
     assert max(f for f, _ in keyed(belt)["qd.w", 0]) == scene.frame_current
@@ -62,9 +75,11 @@ def test_belt_trick_operator_reproduces_k_squared_equals_minus_k_squared(belt):
     start = scene.frame_current
     assert bpy.ops.qd.belt_trick() == {"FINISHED"}
     np.testing.assert_allclose(belt.qd.w, [0, 0, -math.pi], atol=1e-6)
-    assert scene.frame_current - start == math.ceil(math.pi / belt.qd.s_max)
-    scene.frame_set(start + 16)  # half way the geodesic passes through i (figure 4)
-    np.testing.assert_allclose(belt.qd.w, [math.pi, 0, 0], atol=0.2)
+    w = np.array([animation.geodesic_at(belt, frame) for frame in range(start, scene.frame_current + 1)])
+    np.testing.assert_allclose(np.linalg.norm(w, axis=1), math.pi, atol=1e-5)  # the tag stays at -1 throughout
+    arrived = start + int(np.argmax(np.isclose(w[:, 2], -math.pi, atol=1e-6)))
+    assert arrived - start >= 2.0 * scene.render.fps  # the trick takes its time: at least 2 s
+    assert np.min(np.linalg.norm(w - [math.pi, 0, 0], axis=1)) < 0.2  # half way through i (figure 4)
 
 
 def test_plate_trick_j4_is_1_with_the_belt_untwisted(belt):
@@ -230,12 +245,12 @@ def test_the_generator_operator_keys_states_that_land_on_the_element_to_1e_12(be
     keyed_states = []
     original = animation.keyframe_states
     monkeypatch.setattr(animation, "keyframe_states",
-                        lambda obj, frames, states: (keyed_states.append(states), original(obj, frames, states))[1])
+                        lambda obj, frames, w, q: (keyed_states.append(q), original(obj, frames, w, q))[1])
     group, gens = binary_group("icosahedron"), generators("icosahedron")
     expected = np.array([1.0, 0, 0, 0])
     for generator in ("vertex5", "face3", "vertex5"):
         bpy.ops.qd.multiply_generator(generator=generator)
         expected = quat.mul(expected, gens[generator])
         final = keyed_states[-1][-1]
-        np.testing.assert_allclose(final.q, expected, atol=1e-12)
-        assert np.abs(group[element_index(group, final.q)] - final.q).max() < 1e-12
+        np.testing.assert_allclose(final, expected, atol=1e-12)
+        assert np.abs(group[element_index(group, final)] - final).max() < 1e-12

@@ -5,7 +5,7 @@ import numpy as np
 
 from qd_addon import paths_display
 from qd_addon.core import paths
-from tests.addon.helpers import expected_states
+from tests.addon.helpers import paced_states
 
 
 def curve_points(display):
@@ -21,7 +21,7 @@ def test_a_belts_geodesic_fig7(empty_scene):
     bpy.ops.qd.run_program(program="i j")
     bpy.ops.qd.add_quaternion_paths()
     display = next(o for o in bpy.context.scene.objects if o.qd.role == "PATHS")
-    states = expected_states("i j")  # one a frame from frame 1, by the core demonstrator
+    states = paced_states("i j")  # a state a frame from frame 1, by the core pacing
     for frame in (1, 40, 120):
         bpy.context.scene.frame_set(frame)
         points, marker = curve_points(display)

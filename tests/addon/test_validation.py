@@ -31,8 +31,9 @@ def refused(operator, report_names, **arguments):
 @pytest.mark.parametrize("name, value, named", [
     ("s_max", 1e-9, "s_max"),
     ("epsilon", 1e-6, "epsilon"),
-    ("steps_per_frame", 0.0, "steps_per_frame"),
-    ("steps_per_frame", math.nan, "steps_per_frame"),
+    ("multiply_seconds", 0.0, "multiply_seconds"),
+    ("hold_seconds", math.nan, "hold_seconds"),
+    ("trick_seconds", -1.0, "trick_seconds"),
 ])
 @pytest.mark.parametrize("operator, arguments", [
     (bpy.ops.qd.multiply, {"axis": "i"}),
@@ -46,7 +47,8 @@ def test_a_setting_out_of_range_cancels_every_operator_and_keeps_the_keys(progra
     before, frame = keyed(programmed), scene.frame_current
     refused(operator, named, **arguments)
     assert keyed(programmed) == before and scene.frame_current == frame
-    programmed.qd[name] = {"s_max": 0.1, "epsilon": 0.02, "steps_per_frame": 1.0}[name]
+    programmed.qd[name] = {"s_max": 0.1, "epsilon": 0.02, "multiply_seconds": 1.3, "hold_seconds": 0.6,
+                           "trick_seconds": 2.0}[name]
     assert operator(**arguments) == {"FINISHED"}  # nothing was left broken
 
 

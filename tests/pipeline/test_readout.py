@@ -1,50 +1,85 @@
-"""The movies' glyph readout: Blender's evaluated instances spell the belt's quaternion."""
+"""The movies' typeset readout and captions: Blender's evaluated glyph instances spell the state."""
 
 import re
 
 import bpy
 import numpy as np
+import pytest
 
+from qd_addon.core import typeset
 from qd_addon.materials import material
-from scripts.qd_pipeline import readout
-from tests.addon.helpers import expected_states
+from scripts.qd_pipeline import glyphs, readout
+from tests.addon.helpers import paced_states
+
+MINUS = "\u2212"
 
 
-def instanced_glyphs(display):
-    """The characters Blender instances on the readout, in slot order (blanks left out)."""
-    glyph_of = {f"QD Glyph {n:03d}": c for n, c in enumerate(readout.CHARACTERS)}
+def instanced(text_object):
+    """(line, x, character, style, scale, y) of each glyph Blender instances on a text, in reading
+    order (line: the nearest baseline, from 0 at the top)."""
     found = []
     for instance in bpy.context.evaluated_depsgraph_get().object_instances:
-        if instance.is_instance and instance.parent and instance.parent.original == display:
-            local = display.matrix_world.inverted() @ instance.matrix_world.translation
-            found.append((-round(local.y, 3), round(local.x, 3), glyph_of[instance.object.original.name]))
-    return "".join(c for _, _, c in sorted(found) if c != " ")
+        if instance.is_instance and instance.parent and instance.parent.original == text_object:
+            local = text_object.matrix_world.inverted() @ instance.matrix_world
+            character, style = glyphs.character_of(instance.object.original.name)
+            y = local.translation.y
+            found.append((round(-y / typeset.LINE_SPACING), round(local.translation.x, 4), character, style,
+                          round(local.to_scale().x, 3), round(y, 4)))
+    return sorted(found)
 
 
-def test_the_readout_spells_the_quaternion_frame_by_frame():
+def spelled(text_object):
+    """The characters instanced on a text, each line's in order, blanks left out."""
+    lines = {}
+    for line, _, character, *_ in instanced(text_object):
+        if character != " ":
+            lines.setdefault(line, []).append(character)
+    return ["".join(characters) for _, characters in sorted(lines.items())]
+
+
+@pytest.fixture
+def shown():
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.qd.add_demonstrator()
     belt = bpy.context.active_object
+    return belt, readout.attach(belt, bpy.context.scene, material("QD Readout", (0, 0, 0, 1)))
+
+
+def test_the_readout_spells_the_quaternion_frame_by_frame(shown):
+    belt, display = shown
     scene = bpy.context.scene
-    display = readout.attach(belt, scene, material("QD Readout", (0, 0, 0, 1)))
     bpy.ops.qd.run_program(program="-j")
-    states = expected_states("-j")  # one a frame from frame 1, by the core demonstrator
     scene.frame_set(1)
-    assert readout.text_of(display) == "q = 1.000 + 0.000i + 0.000j + 0.000k\n    e^{(0.0\u00b0/2)(0.000i + 0.000j + 1.000k)}"
+    assert spelled(display) == ["q=1.000+0.000i+0.000j+0.000k", "=e(0.0\u00b0/2)(0.000i+0.000j+1.000k)"]
     scene.frame_set(scene.frame_end)
-    assert readout.text_of(display) == "q = 0.000 + 0.000i - 1.000j + 0.000k\n    e^{(180.0\u00b0/2)(0.000i - 1.000j + 0.000k)}"
-    for frame in (1, 20, 40, scene.frame_end):
+    assert spelled(display) == [f"q=0.000+0.000i{MINUS}1.000j+0.000k", f"=e(180.0\u00b0/2)(0.000i{MINUS}1.000j+0.000k)"]
+    states = paced_states("-j")  # a state a frame from frame 1, by the core pacing
+    for frame in (8, 16, 24):
         scene.frame_set(frame)
-        shown = readout.text_of(display)
-        assert instanced_glyphs(display) == shown.replace(" ", "").replace("\n", "")
-        q_line = shown.split("\n")[0]
-        numbers = [float(a.replace(" ", "")) for a in re.findall(r"([+-]? ?\d\.\d{3})", q_line.replace("q = ", "+"))]
-        q = states[min(frame - 1, len(states) - 1)].q
-        np.testing.assert_allclose(numbers, q, atol=1.5e-3)
+        numbers = re.findall(f"([+{MINUS}]?)(\\d\\.\\d{{3}})", spelled(display)[0][2:])
+        values = [float(number) * (-1 if sign == MINUS else 1) for sign, number in numbers]
+        np.testing.assert_allclose(values, states[frame - 1].q, atol=1.5e-3)
 
 
-def test_unknown_characters_are_blank_and_long_lines_are_cut():
-    indices = readout.glyph_indices("q = \u00e9" + "1" * 60 + "\nk")
-    assert indices[3] == 0 and indices[4] == 0  # the space and the unknown character
-    assert list(indices[5:readout.COLUMNS]) == [readout.CHARACTERS.index("1")] * (readout.COLUMNS - 5)
-    assert indices[readout.COLUMNS] == readout.CHARACTERS.index("k")
+def test_the_readout_is_typeset_and_its_glyphs_never_move(shown):
+    belt, display = shown
+    scene = bpy.context.scene
+    before = [(line, x) for line, x, *_ in instanced(display)]
+    bpy.ops.qd.run_program(program="i j")
+    scene.frame_set(20)
+    placed = instanced(display)
+    assert [(line, x) for line, x, *_ in placed] == before  # only the characters change
+    styles = {character: style for _, _, character, style, *_ in placed if character in "ijk"}
+    assert styles == {"i": "bold", "j": "bold", "k": "bold"}
+    degree = next(entry for entry in placed if entry[2] == "\u00b0")
+    base = next(entry for entry in placed if entry[2] == "e")
+    assert degree[0] == base[0] == 1 and degree[4] == pytest.approx(typeset.SCRIPT_SCALE)  # the exponent: smaller
+    assert degree[5] - base[5] == pytest.approx(typeset.SCRIPT_RAISE, abs=1e-3)  # and raised
+
+
+def test_a_glyph_is_one_em_of_the_font():
+    """DejaVu Sans's digits are 0.729 em tall (1493 of 2048 units) and 0.636 em wide apart."""
+    collection = glyphs.glyph_collection(material("QD Readout", (0, 0, 0, 1)))
+    zero = collection.objects[f"QD Glyph {typeset.GLYPH_SET.index(('0', 'regular')):03d}"]
+    heights = [vertex.co.y for vertex in zero.data.vertices]
+    assert max(heights) - min(heights) == pytest.approx(1493 / 2048 + 2 * 29 / 2048, abs=0.01)  # with overshoot

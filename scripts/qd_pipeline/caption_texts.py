@@ -1,0 +1,32 @@
+"""The captions burnt into the movies: one typeset text a cue, shown only during its cue.
+
+Each cue of the preset's captions (``core.captions``: milliseconds from the movie's first frame)
+becomes a glyph text (``glyphs``) centred at the top of the frame, its visibility keyed on the
+frames the cue covers, so a baked .blend carries the captions as they are.
+"""
+
+from qd_addon.core import typeset
+
+from . import glyphs, stage
+from .bake import key_shown
+
+
+def frames_of(cue, fps, first_frame=1):
+    """The scene frames a cue covers: from its start up to (not including) its end."""
+    start, end = (round(milliseconds * fps / 1000) for milliseconds in (cue.start, cue.end))
+    return set(range(first_frame + start, first_frame + end))
+
+
+def add(scene, camera, cues, material, height=0.05, top=0.9):
+    """A caption text for each cue, pinned to the camera's view at the top of the frame, the
+    first line's baseline at ``top`` and its em ``height`` of the frame's height; the texts."""
+    frames = list(range(scene.frame_start, scene.frame_end + 1))
+    texts = []
+    for number, cue in enumerate(cues):
+        obj = glyphs.make_text(f"QD Caption {number:03d}", typeset.layout(cue.text, "center"), material)
+        scene.collection.objects.link(obj)
+        obj["qd_caption"] = cue.text
+        stage.pin_to_view(obj, scene, camera, 0.5, top, height)
+        key_shown(obj, frames_of(cue, scene.render.fps / scene.render.fps_base, scene.frame_start), frames)
+        texts.append(obj)
+    return texts

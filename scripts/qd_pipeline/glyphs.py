@@ -1,0 +1,140 @@
+"""Typeset text in the scene, rendered by every engine: one point a glyph, instanced by Geometry Nodes.
+
+A text is a mesh with one vertex a placed glyph (``core.typeset.Glyph``: x and y in ems) and
+two point attributes, ``glyph`` (the index of its character and style in
+``typeset.GLYPH_SET``) and ``scale``; a Geometry Nodes modifier puts an instance of that
+glyph's mesh on each vertex. Changing what a text says writes the ``glyph`` attribute only
+(the readout, ``readout``), so a frame costs next to nothing; a caption is a text of its own.
+The glyph meshes are made once per file from the fonts in ``assets/fonts`` (DejaVu Sans and
+DejaVu Sans Bold, subset to the glyph set), so a .blend needs neither the fonts nor the add-on.
+"""
+
+import bpy
+import numpy as np
+from mathutils import Matrix
+
+from qd_addon import assets
+from qd_addon.core import typeset
+
+GLYPHS = "QD Glyphs"
+NODE_GROUP = "QD Glyph Text"
+GLYPH_ATTRIBUTE, SCALE_ATTRIBUTE = "glyph", "scale"
+FONT_ASSETS = {style: f"fonts/{name}" for style, name in typeset.FONTS.items()}
+
+
+def _text_mesh(font, body):
+    """Blender's tessellation of ``body`` in ``font`` at text size 1, as a new mesh."""
+    curve = bpy.data.curves.new("QD glyph", type="FONT")
+    curve.font, curve.body, curve.size = font, body, 1.0
+    holder = bpy.data.objects.new("QD glyph", curve)
+    bpy.context.scene.collection.objects.link(holder)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    mesh = bpy.data.meshes.new_from_object(holder.evaluated_get(depsgraph))
+    bpy.data.objects.remove(holder)
+    bpy.data.curves.remove(curve)
+    return mesh
+
+
+def _right_edge(font, body):
+    mesh = _text_mesh(font, body)
+    right = max(vertex.co.x for vertex in mesh.vertices)
+    bpy.data.meshes.remove(mesh)
+    return right
+
+
+def units_per_em(font, style):
+    """Blender units of one em of ``font`` (in ``style``) at text size 1, measured: the advance
+    of "k" (the right edge of "kk" less that of "k") over the font's own advance in ems."""
+    return (_right_edge(font, "kk") - _right_edge(font, "k")) / typeset.advance("k", style)
+
+
+def _glyph_mesh(font, character, material, scale):
+    mesh = _text_mesh(font, character)
+    mesh.transform(Matrix.Scale(scale, 4))
+    mesh.materials.append(material)
+    return mesh
+
+
+def glyph_collection(material):
+    """The collection of glyph objects, one a (character, style) of GLYPH_SET in its order
+    (made once per file; the blank first)."""
+    existing = bpy.data.collections.get(GLYPHS)
+    if existing is not None and len(existing.objects) == len(typeset.GLYPH_SET):
+        return existing
+    collection = existing or bpy.data.collections.new(GLYPHS)
+    fonts = {style: bpy.data.fonts.load(assets.path(asset), check_existing=True)
+             for style, asset in FONT_ASSETS.items()}
+    to_ems = {style: 1.0 / units_per_em(font, style) for style, font in fonts.items()}
+    for index, (character, style) in enumerate(typeset.GLYPH_SET):
+        mesh = bpy.data.meshes.new("QD Glyph blank") if character == " " else \
+            _glyph_mesh(fonts[style], character, material, to_ems[style])
+        mesh.name = f"QD Glyph {index:03d}"
+        collection.objects.link(bpy.data.objects.new(f"QD Glyph {index:03d}", mesh))
+    for font in fonts.values():
+        bpy.data.fonts.remove(font)
+    return collection
+
+
+def character_of(glyph_object_name):
+    """The (character, style) a glyph object of ``glyph_collection`` stands for, by its name."""
+    return typeset.GLYPH_SET[int(glyph_object_name.rsplit(" ", 1)[1])]
+
+
+def node_group(collection):
+    """Instance glyph[i] on each point, scaled (Geometry Nodes, made once per file)."""
+    existing = bpy.data.node_groups.get(NODE_GROUP)
+    if existing is not None:
+        return existing
+    tree = bpy.data.node_groups.new(NODE_GROUP, "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    nodes, links = tree.nodes, tree.links
+    group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
+    glyphs = nodes.new("GeometryNodeCollectionInfo")
+    glyphs.inputs["Collection"].default_value = collection
+    glyphs.inputs["Separate Children"].default_value = True
+    glyphs.inputs["Reset Children"].default_value = True
+    glyphs.transform_space = "ORIGINAL"
+    index, scale = nodes.new("GeometryNodeInputNamedAttribute"), nodes.new("GeometryNodeInputNamedAttribute")
+    index.data_type, scale.data_type = "INT", "FLOAT"
+    index.inputs["Name"].default_value, scale.inputs["Name"].default_value = GLYPH_ATTRIBUTE, SCALE_ATTRIBUTE
+    instance = nodes.new("GeometryNodeInstanceOnPoints")
+    instance.inputs["Pick Instance"].default_value = True
+    links.new(group_in.outputs[0], instance.inputs["Points"])
+    links.new(glyphs.outputs["Instances"], instance.inputs["Instance"])
+    links.new(index.outputs["Attribute"], instance.inputs["Instance Index"])
+    links.new(scale.outputs["Attribute"], instance.inputs["Scale"])
+    links.new(instance.outputs["Instances"], group_out.inputs[0])
+    return tree
+
+
+def make_text(name, glyphs, material):
+    """A text object showing ``glyphs`` (placed ``typeset.Glyph``), one em a unit, the first
+    baseline at its origin. Scale the object to size its characters."""
+    collection = glyph_collection(material)
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata([(glyph.x, glyph.y, 0.0) for glyph in glyphs], [], [])
+    mesh.attributes.new(GLYPH_ATTRIBUTE, "INT", "POINT")
+    mesh.attributes.new(SCALE_ATTRIBUTE, "FLOAT", "POINT").data.foreach_set(
+        "value", np.array([glyph.scale for glyph in glyphs], dtype=np.float32))
+    obj = bpy.data.objects.new(name, mesh)
+    obj.modifiers.new("QD Glyph Text", "NODES").node_group = node_group(collection)
+    write(obj, glyphs)
+    return obj
+
+
+def write(obj, glyphs):
+    """Show ``glyphs`` (placed as the text's were made: only the characters change); writes
+    only when they changed. The shown text is kept as ``qd_text`` (for baking and tests)."""
+    text = "".join(glyph.character for glyph in glyphs)
+    if obj.get("qd_text") == text:
+        return
+    obj["qd_text"] = text
+    obj.data.attributes[GLYPH_ATTRIBUTE].data.foreach_set(
+        "value", np.array(typeset.glyph_indices(glyphs), dtype=np.int32))
+    obj.data.update()
+
+
+def text_of(obj):
+    """The characters a text shows, in glyph order (blanks as spaces)."""
+    return obj.get("qd_text", "")
