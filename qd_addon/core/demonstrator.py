@@ -41,7 +41,23 @@ _K = (0.0, 0.0, 1.0)
 _PI_BELOW = math.pi * (1.0 - 2.0 ** -50)  # |w| for q = -1: no norm algorithm rounds it past pi
 _BISECTIONS = 60
 _SNAP_DISTANCE = 1e-6
-_MAX_STEPS_PER_MULTIPLICATION = 100_000
+
+#: The range of ``epsilon``. A multiplication by i, j or k takes ceil((pi/2)/epsilon)
+#: steps when it does not pass -1, so the minimum keeps it to 3142 (about 2 minutes at
+#: 24 fps); at the maximum a step turns the tag by 1 radian, and ``hold`` measures the turn
+#: of each step, which must stay below pi.
+MIN_EPSILON, MAX_EPSILON = 0.0005, 0.5
+#: The smallest ``s_max``: a belt trick takes ceil(pi/s_max) steps, 629 at the minimum.
+#: There is no upper bound: from pi on no swing is regulated (no two directions are more
+#: than pi apart).
+MIN_S_MAX = 0.005
+#: The most steps (frames) of one animation, about 69 minutes at 24 fps. An operation whose
+#: stated bound exceeds it is refused before any work; ``check_total_steps`` does the same
+#: for an animation made of several operations.
+MAX_STEPS = 100_000
+#: ``hold`` stops once the tag has turned to within this many radians of the asked turn
+#: (each step's turn is measured from the states, to about 1e-16 radians).
+TURN_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -133,10 +149,24 @@ def parse_program(program):
     return tokens
 
 
-def _positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a positive number, got {value!r}")
+def _number(name, value, low, high=math.inf):
+    """``value`` as a float; ValueError naming it unless it is a finite number in [low, high]."""
+    if (isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating))
+            or not (math.isfinite(value) and low <= value <= high)):
+        bounds = f"at least {low:g}" if high == math.inf else f"in [{low:g}, {high:g}]"
+        raise ValueError(f"{name} must be a finite number {bounds}, got {value!r}")
     return float(value)
+
+
+def check_total_steps(steps, what="the animation"):
+    """``steps`` as an int; ValueError naming it when it exceeds MAX_STEPS (one animation's cap).
+
+    For callers that add up the stated bounds of several operations before doing any.
+    """
+    if steps > MAX_STEPS:
+        raise ValueError(f"{what} could take up to {steps} steps, more than the {MAX_STEPS} "
+                         f"steps (frames) an animation may have")
+    return int(steps)
 
 
 def _axis(axis):
@@ -148,11 +178,14 @@ class Demonstrator:
 
     ``epsilon`` is the step of eq. 12 (radians of the quaternion exponent, so a step turns
     the tag by 2*epsilon), ``s_max`` bounds the swing of the geodesic per step (eq. 17).
+    ValueError unless MIN_EPSILON <= epsilon <= MAX_EPSILON and s_max >= MIN_S_MAX: these
+    keep every operation within its stated number of steps (``belt_trick_steps``,
+    ``max_steps_for_multiplication``, ``max_steps_for_turn``).
     """
 
     def __init__(self, epsilon=0.02, s_max=0.1, belt_trick="automatic"):
-        self.epsilon = _positive("epsilon", epsilon)
-        self.s_max = _positive("s_max", s_max)
+        self.epsilon = _number("epsilon", epsilon, MIN_EPSILON, MAX_EPSILON)
+        self.s_max = _number("s_max", s_max, MIN_S_MAX)
         if belt_trick not in BELT_TRICK_MODES:
             raise ValueError(f"unknown belt trick mode {belt_trick!r}: expected one of "
                              f"{', '.join(BELT_TRICK_MODES)}")
@@ -201,6 +234,48 @@ class Demonstrator:
             w = _scaled(w, _PI_BELOW / _length(w))
         self._w = w
         return self.state
+
+    # --- stated bounds ----------------------------------------------------------------
+
+    def belt_trick_steps(self):
+        """The steps of ``belt_trick``: ceil(pi/s_max) (the geodesic turns by pi, s_max a step)."""
+        return math.ceil(math.pi / self.s_max)
+
+    def passage_steps(self):
+        """The most steps that one passage of the tag by -1 adds to those that turn it.
+
+        3 ceil(pi/s_max) + 3. Along q e^{tau u} the geodesic's direction is that of the
+        vector part, an ellipse about the origin (antipodal after tau = pi): while the
+        swing counts (|w| > pi/2) it turns by at most pi per passage. Automatic: each
+        regulated step swings it by at least s_max/2 and each slide at -1 by s_max, at
+        most 2 ceil(pi/s_max) in all. Explicit: steering starts only where one step could
+        swing the geodesic by more than s_max, within asin(epsilon/sin s_max) of -1, so it
+        and the way back each take at most (pi^2/4)/s_max steps, and the belt trick
+        ceil(pi/s_max). Plus a snap onto -1, a shortened step and one for rounding.
+        """
+        return 3 * math.ceil(math.pi / self.s_max) + 3
+
+    def max_steps_for_multiplication(self, g):
+        """The most steps ``multiply_by(g)`` (or ``multiply``, g an axis name) can take.
+
+        ceil(a/epsilon) + ``passage_steps()``, a = |log g| <= pi (pi/2 for an axis): the
+        steps aim along the geodesic to q g, a remaining angle of a, and a geodesic that
+        short passes -1 at most once.
+        """
+        angle = math.pi / 2 if isinstance(g, str) else float(np.linalg.norm(quat.log(g)))
+        return math.ceil(angle / self.epsilon) + self.passage_steps()
+
+    def max_steps_for_turn(self, turn):
+        """The most steps ``hold(axis, turn)`` can take: ValueError for a turn that is no
+        positive finite number.
+
+        ceil(turn/(2 epsilon)) + 1 + (floor(turn/(4 pi)) + 1) ``passage_steps()``: each
+        step turns the tag by 2 epsilon but the last and those near -1, which the tag passes
+        once per 720 degrees of a hold.
+        """
+        turn = _number("turn", turn, TURN_TOLERANCE)
+        passages = math.floor(turn / (4.0 * math.pi)) + 1
+        return math.ceil(turn / (2.0 * self.epsilon)) + 1 + passages * self.passage_steps()
 
     def reset(self):
         """Back to the 1 state with an untwisted belt (section 5.1's space bar)."""
@@ -274,6 +349,11 @@ class Demonstrator:
         d1 = tuple(math.cos(self.s_max) * c + math.sin(self.s_max) * v for c, v in zip(d, via))
         return self._set(_MINUS_ONE, _scaled(d1, math.pi / _length(d1)))
 
+    def _log_to(self, target):
+        """log(q^-1 target): the rest of the way to ``target``, as the exponent of a turn."""
+        conjugate = (self._q[0], -self._q[1], -self._q[2], -self._q[3])
+        return _log(quat.hamilton_product(conjugate, target), _K)
+
     # --- whole operations --------------------------------------------------------------
 
     def multiply(self, axis):
@@ -293,16 +373,16 @@ class Demonstrator:
         """
         g = tuple(float(c) for c in quat.normalize(g))
         target = _normalized(quat.hamilton_product(self._q, g))
+        bound = self.max_steps_for_multiplication(g)
         states = []
-        for _ in range(_MAX_STEPS_PER_MULTIPLICATION):
-            conjugate = (self._q[0], -self._q[1], -self._q[2], -self._q[3])
-            remaining = _log(quat.hamilton_product(conjugate, target), _K)
+        while True:
+            remaining = self._log_to(target)
             angle = _length(remaining)
             if angle <= 1e-13:
                 break
+            if len(states) == bound:  # pragma: no cover - passage_steps() states why this cannot happen
+                raise RuntimeError(f"multiplication by {g} took more than its stated {bound} steps")
             states.append(self._advance(_scaled(remaining, 1.0 / angle), min(self.epsilon, angle)))
-        else:  # pragma: no cover - the steps above always converge
-            raise RuntimeError(f"multiplication by {g} did not converge from q = {self._q}")
         final = self._set(target, _log(target, self._direction()))
         if states:
             states[-1] = final
@@ -316,19 +396,25 @@ class Demonstrator:
         Section 5.1: holding k for 720 degrees (turn = 4 pi) shows the automatic belt trick
         at the midway point and ends with the belt untwisted. Steps during a belt trick turn
         the tag little or not at all, so they add to the count; the last step is shortened
-        to land on the turn exactly.
+        to land on the turn (within TURN_TOLERANCE). ValueError, before any step, for a turn
+        below TURN_TOLERANCE or one whose ``max_steps_for_turn`` exceeds MAX_STEPS.
         """
         u = _axis(axis)
-        turn = _positive("turn", turn)
+        bound = self.max_steps_for_turn(turn)
+        turn = float(turn)
+        check_total_steps(bound, f"holding {axis} for a turn of {turn!r} radians")
         states, turned = [], 0.0
-        for _ in range(_MAX_STEPS_PER_MULTIPLICATION):
-            if turned >= turn:
+        for _ in range(bound):
+            if turned >= turn - TURN_TOLERANCE:
                 return states
             before = self._q
             states.append(self._advance(u, min(self.epsilon, 0.5 * (turn - turned))))
             relative = quat.hamilton_product((before[0], -before[1], -before[2], -before[3]), self._q)
             turned += 2.0 * math.atan2(_length(relative[1:]), abs(relative[0]))
-        raise RuntimeError(f"holding {axis} did not turn the tag by {turn} radians")  # pragma: no cover
+        if turned >= turn - TURN_TOLERANCE:
+            return states
+        raise RuntimeError(f"holding {axis} took more than its stated {bound} steps "  # pragma: no cover
+                           f"to turn the tag by {turn} radians")
 
     def belt_trick(self, via=None):
         """The explicit belt trick at -1 (section 3, figure 3): w from pi*d to -pi*d, the tag still.
@@ -347,9 +433,12 @@ class Demonstrator:
             raise ValueError(f"the belt trick's via direction must not be parallel to the geodesic {list(d)}")
         opposite = _scaled(d, -1.0)
         states = [self._slide_towards(opposite, via=_scaled(via, 1.0 / _length(via)))]
-        while angle_between(self._direction(), opposite) > 1e-12:
+        for _ in range(self.belt_trick_steps()):
+            if angle_between(self._direction(), opposite) <= 1e-12:
+                return states
             states.append(self._slide_towards(opposite))
-        return states
+        raise RuntimeError(f"the belt trick took more than its stated {self.belt_trick_steps()} "  # pragma: no cover
+                           f"steps")
 
     def run(self, program):
         """Run a program such as "i j -k" or "k k reset": the states, one per frame."""

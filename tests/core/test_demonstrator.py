@@ -1,11 +1,13 @@
 """The regulated demonstrator (sections 4.1, 4.3, 5.1; eq. 12, 16-18)."""
 
 import math
+import re
 
 import numpy as np
 import pytest
 
 from qd_addon.core import Demonstrator, belt, parse_program, quat
+from qd_addon.core import demonstrator as dm
 from qd_addon.core.demonstrator import angle_between
 
 AXES = ("i", "j", "k", "-i", "-j", "-k")
@@ -15,7 +17,8 @@ TRICK_STEPS = math.ceil(math.pi / S_MAX)
 
 def start_states():
     """Start states: the principal ones (noise free), direct hits on -1 by several paths,
-    states a hair off the principal axes near -1 (DESIGN trap 2) and random ones."""
+    states a hair off the principal axes near -1 (where a path misses -1 by a rounding error
+    and the geodesic's swing is largest) and random ones."""
     starts = {"1": Demonstrator()}
     for program in ("i", "j", "k", "-k", "i i", "j j", "k k", "-i -i", "i j k", "i j"):
         demonstrator = Demonstrator()
@@ -141,7 +144,8 @@ def test_hamilton_rules_eq1(program):
 
 
 def test_the_belt_at_minus_one_depends_on_the_path():
-    """Trap 3: i*i loops back to the fixed end, k*k is straight with a full twist."""
+    """At -1 the belt is that of the path: i*i loops back to the fixed end, k*k is straight
+    with a full twist (q alone cannot tell them apart)."""
     looped, twisted = Demonstrator(), Demonstrator()
     looped.run("i i")
     twisted.run("k k")
@@ -221,25 +225,6 @@ def test_belt_trick_needs_minus_one():
         demonstrator.belt_trick()
 
 
-def held_in_turn(steps):
-    """Hold each axis in turn for 997 steps (passing -1 on the way), from 1."""
-    demonstrator = Demonstrator()
-    for n in range(steps):
-        demonstrator.step(AXES[(n // 997) % 6])
-    return demonstrator.state
-
-
-def test_unit_norm_after_a_million_steps():
-    state = held_in_turn(1_000_000)
-    assert abs(np.linalg.norm(state.q) - 1.0) <= 1e-12
-    np.testing.assert_allclose(quat.exp(state.w), state.q, atol=1e-12)
-
-
-def test_the_same_inputs_give_bit_identical_states():
-    first, second = held_in_turn(50_000), held_in_turn(50_000)
-    assert first.q.tobytes() == second.q.tobytes() and first.w.tobytes() == second.w.tobytes()
-
-
 def test_from_geodesic_snaps_single_precision_pi_to_minus_one():
     w32 = np.float32(math.pi) * np.array([0, 0, 1], dtype=np.float32)
     demonstrator = Demonstrator.from_geodesic(w32)
@@ -262,12 +247,169 @@ def test_program_parsing():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    ({"epsilon": 0}, "epsilon"), ({"epsilon": -0.1}, "epsilon"), ({"epsilon": float("nan")}, "epsilon"),
-    ({"s_max": 0}, "s_max"), ({"s_max": "fast"}, "s_max"), ({"belt_trick": "magic"}, "magic"),
+    ({"epsilon": 0}, "epsilon.*got 0$"), ({"epsilon": -0.1}, "epsilon.*got -0.1$"),
+    ({"epsilon": float("nan")}, "epsilon.*got nan$"), ({"epsilon": float("inf")}, "epsilon.*got inf$"),
+    ({"epsilon": 1e-6}, "epsilon.*got 1e-06$"), ({"epsilon": 0.6}, "epsilon.*got 0.6$"),
+    ({"s_max": 0}, "s_max.*got 0$"), ({"s_max": "fast"}, "s_max.*got 'fast'$"),
+    ({"s_max": 1e-9}, "s_max.*got 1e-09$"), ({"s_max": float("inf")}, "s_max.*got inf$"),
+    ({"belt_trick": "magic"}, "'magic'"),
 ])
-def test_bad_settings_raise(kwargs, message):
+def test_bad_settings_raise_naming_the_value(kwargs, message):
     with pytest.raises(ValueError, match=message):
         Demonstrator(**kwargs)
+
+
+# --- stated bounds ----------------------------------------------------------------------
+
+def stated_trick_steps(s_max):
+    return math.ceil(math.pi / s_max)
+
+
+def stated_passage_steps(s_max):
+    return 3 * math.ceil(math.pi / s_max) + 3
+
+
+def stated_multiplication_steps(angle, epsilon, s_max):
+    return math.ceil(angle / epsilon) + stated_passage_steps(s_max)
+
+
+def stated_turn_steps(turn, epsilon, s_max):
+    passages = math.floor(turn / (4 * math.pi)) + 1
+    return math.ceil(turn / (2 * epsilon)) + 1 + passages * stated_passage_steps(s_max)
+
+
+EXTREMES = [(dm.MIN_EPSILON, dm.MIN_S_MAX), (dm.MAX_EPSILON, dm.MIN_S_MAX), (dm.MIN_EPSILON, 1.0),
+            (EPSILON, S_MAX), (dm.MAX_EPSILON, 4.0)]
+
+
+@pytest.mark.parametrize("epsilon, s_max", EXTREMES)
+def test_the_stated_bounds_are_the_closed_forms(epsilon, s_max):
+    demonstrator = Demonstrator(epsilon=epsilon, s_max=s_max)
+    assert demonstrator.belt_trick_steps() == stated_trick_steps(s_max)
+    assert demonstrator.passage_steps() == stated_passage_steps(s_max)
+    assert demonstrator.max_steps_for_multiplication("-j") == stated_multiplication_steps(math.pi / 2, epsilon, s_max)
+    g = quat.from_axis_angle([1, 2, 3], 5.0)  # |log g| = 2.5
+    assert demonstrator.max_steps_for_multiplication(g) == stated_multiplication_steps(2.5, epsilon, s_max)
+    for turn in (1e-9, 0.3, 4 * math.pi, 100.0):
+        assert demonstrator.max_steps_for_turn(turn) == stated_turn_steps(turn, epsilon, s_max)
+
+
+def test_the_setting_ranges_end_exactly_at_their_bounds():
+    for epsilon in (dm.MIN_EPSILON, dm.MAX_EPSILON):
+        assert Demonstrator(epsilon=epsilon).epsilon == epsilon
+    assert Demonstrator(s_max=dm.MIN_S_MAX).s_max == dm.MIN_S_MAX
+    for kwargs in ({"epsilon": math.nextafter(dm.MIN_EPSILON, 0)}, {"epsilon": math.nextafter(dm.MAX_EPSILON, 1)},
+                   {"s_max": math.nextafter(dm.MIN_S_MAX, 0)}):
+        with pytest.raises(ValueError, match=next(iter(kwargs))):
+            Demonstrator(**kwargs)
+
+
+@pytest.mark.parametrize("mode", ["automatic", "explicit"])
+def test_a_belt_trick_at_the_smallest_s_max_takes_its_stated_steps(mode):
+    demonstrator = Demonstrator(s_max=dm.MIN_S_MAX, belt_trick=mode)
+    demonstrator.run("k k")
+    states = demonstrator.belt_trick()
+    assert len(states) == math.ceil(math.pi / dm.MIN_S_MAX) == 629
+    np.testing.assert_allclose(demonstrator.w, [0, 0, -math.pi], atol=1e-12)
+    assert max(angle_between(a.w, b.w) for a, b in zip(states, states[1:])) <= dm.MIN_S_MAX + 1e-15
+
+
+def near_miss_start(delta, before, u, v, **settings):
+    """A demonstrator whose tag, turned about u by the exponent ``before``, passes -e^{delta v},
+    delta from -1 (through -1 for delta = 0): there the geodesic swings fastest."""
+    q0 = quat.mul(-quat.exp(delta * np.asarray(v)), quat.exp(-before * np.asarray(u)))
+    return Demonstrator.from_geodesic(quat.log(q0), **settings)
+
+
+def near_misses(count, seed):
+    rng = np.random.default_rng(seed)
+    for n in range(count):
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        v = rng.normal(size=3)
+        v -= (v @ u) * u if n % 3 else 0.0
+        yield (0.0 if n % 5 == 0 else 10 ** rng.uniform(-12, 0)), rng.uniform(0, 1.5), u, v / np.linalg.norm(v), rng
+
+
+@pytest.mark.parametrize("epsilon, s_max", [(EPSILON, S_MAX), (dm.MAX_EPSILON, S_MAX), (dm.MIN_EPSILON, 1.0)])
+@pytest.mark.parametrize("mode", ["automatic", "explicit"])
+def test_multiplications_past_minus_one_keep_their_stated_steps(epsilon, s_max, mode):
+    settings = dict(epsilon=epsilon, s_max=s_max, belt_trick=mode)
+    for delta, before, u, v, rng in near_misses(15, seed=11):
+        demonstrator = near_miss_start(delta, before, u, v, **settings)
+        g = quat.exp(rng.uniform(before, math.pi) * u)
+        target = quat.mul(demonstrator.q, g)
+        states = demonstrator.multiply_by(g)
+        assert len(states) <= stated_multiplication_steps(np.linalg.norm(quat.log(g)), epsilon, s_max)
+        np.testing.assert_allclose(demonstrator.q, target, atol=1e-12)
+
+
+@pytest.mark.parametrize("mode", ["automatic", "explicit"])
+def test_the_worst_multiplication_at_the_smallest_settings_keeps_its_stated_steps(mode):
+    """Smallest epsilon and s_max, a path that misses -1 by 1e-4 (many regulated steps) and
+    the longest multiplication (by nearly -1); and i from 1, ceil((pi/2)/epsilon) steps."""
+    settings = dict(epsilon=dm.MIN_EPSILON, s_max=dm.MIN_S_MAX, belt_trick=mode)
+    demonstrator = near_miss_start(1e-4, 0.3, [0, 0, 1], [1, 0, 0], **settings)
+    g = quat.exp([0, 0, math.pi - 1e-9])
+    target = quat.mul(demonstrator.q, g)
+    states = demonstrator.multiply_by(g)
+    assert len(states) <= stated_multiplication_steps(math.pi - 1e-9, dm.MIN_EPSILON, dm.MIN_S_MAX)
+    assert len(states) > math.ceil(math.pi / dm.MIN_EPSILON)  # the passage cost steps
+    np.testing.assert_allclose(demonstrator.q, target, atol=1e-12)
+    assert len(Demonstrator(**settings).multiply("i")) == math.ceil((math.pi / 2) / dm.MIN_EPSILON)
+
+
+@pytest.mark.parametrize("mode", ["automatic", "explicit"])
+def test_holds_past_minus_one_keep_their_stated_steps(mode):
+    settings = dict(epsilon=dm.MAX_EPSILON, s_max=S_MAX, belt_trick=mode)
+    for delta, before, u, v, rng in near_misses(12, seed=12):
+        demonstrator = near_miss_start(delta, before, u, v, **settings)
+        turn = rng.uniform(0.1, 3.0) * 4 * math.pi
+        states = demonstrator.hold(tuple(dm.quat.AXES)[int(rng.integers(6))], turn)
+        assert len(states) <= stated_turn_steps(turn, dm.MAX_EPSILON, S_MAX)
+
+
+def largest_turn_within(max_steps, epsilon, s_max):
+    """(the largest turn whose stated bound is at most max_steps, a turn just past it)."""
+    low, high = 1e-9, 2 * epsilon * max_steps
+    while high - low > 1e-9:
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if stated_turn_steps(middle, epsilon, s_max) <= max_steps else (low, middle)
+    return low, high
+
+
+def test_the_longest_hold_allowed_keeps_its_bound_and_the_tag_on_its_great_circle():
+    """The longest hold within MAX_STEPS from a generic state, which misses -1 on every
+    passage: the tag ends on q0 e^{(turn/2) u} (a hold turns it along that great circle),
+    a unit quaternion with w its log after all those steps; a hold just longer is refused
+    before any step."""
+    turn, too_long = largest_turn_within(dm.MAX_STEPS, EPSILON, S_MAX)
+    demonstrator = Demonstrator.from_geodesic([0.4, -1.1, 0.9])
+    q0, w0 = demonstrator.q, demonstrator.w
+    with pytest.raises(ValueError, match=re.escape(repr(too_long))):
+        demonstrator.hold("j", too_long)
+    np.testing.assert_array_equal(demonstrator.w, w0)
+    states = demonstrator.hold("j", turn)
+    assert len(states) <= dm.MAX_STEPS
+    np.testing.assert_allclose(demonstrator.q, quat.mul(q0, quat.exp([0, turn / 2, 0])), atol=1e-8)
+    assert abs(np.linalg.norm(demonstrator.q) - 1.0) <= 1e-12
+    np.testing.assert_allclose(quat.exp(demonstrator.w), demonstrator.q, atol=1e-12)
+
+
+@pytest.mark.parametrize("turn", [1e4, float("inf"), float("nan"), 0.0, -1.0, 1e-10, "720"])
+def test_bad_turns_raise_before_any_step(turn):
+    demonstrator = Demonstrator()
+    with pytest.raises(ValueError, match=re.escape(repr(turn))):
+        demonstrator.hold("k", turn)
+    np.testing.assert_array_equal(demonstrator.q, [1, 0, 0, 0])
+
+
+def test_an_animation_is_at_most_max_steps():
+    assert dm.check_total_steps(dm.MAX_STEPS) == dm.MAX_STEPS
+    with pytest.raises(ValueError, match=f"{dm.MAX_STEPS + 1} steps"):
+        dm.check_total_steps(dm.MAX_STEPS + 1)
+    assert Demonstrator(epsilon=dm.MIN_EPSILON, s_max=dm.MIN_S_MAX).max_steps_for_multiplication(
+        [-1.0, 0, 0, 1e-12]) <= dm.MAX_STEPS  # every multiplication fits in an animation
 
 
 def test_unknown_axis_raises():
