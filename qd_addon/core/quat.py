@@ -89,27 +89,40 @@ def conj(q):
     return np.concatenate([q[..., :1], -q[..., 1:]], axis=-1)
 
 
+def _by_largest(q):
+    """(q / m, m) with m = max |component| (1 where q = 0): components of at most 1, whose
+    squares neither overflow (1e300) nor underflow (1e-300)."""
+    largest = np.max(np.abs(q), axis=-1, keepdims=True)
+    largest = np.where(largest > 0.0, largest, 1.0)
+    return q / largest, largest[..., 0]
+
+
 def norm(q):
-    """The magnitude ||q|| = sqrt(a^2 + b^2) (eq. 5)."""
-    return np.linalg.norm(np.asarray(q, dtype=float), axis=-1)
+    """The magnitude ||q|| = sqrt(a^2 + b^2) (eq. 5), for any finite q (scaled before squaring);
+    also the length of pure quaternions (..., 3)."""
+    scaled, largest = _by_largest(np.asarray(q, dtype=float))
+    return largest * np.linalg.norm(scaled, axis=-1)
 
 
 def normalize(q):
-    """q / ||q||; ValueError for a zero or non-finite quaternion."""
+    """q / ||q|| for any finite non-zero q (scaled by its largest component first, so that
+    [1e300, 1e300, 0, 0] and [1e-300, 0, 0, 0] work); ValueError for zero, NaN or infinity."""
     q = as_quaternion(q)
-    n = norm(q)
+    scaled, _ = _by_largest(q)
+    n = np.linalg.norm(scaled, axis=-1)
     if np.any(n == 0.0):
         raise ValueError(f"cannot normalize the zero quaternion: {q.tolist()}")
-    return q / n[..., None]
+    return scaled / n[..., None]
 
 
 def exp(v):
     """e^v for a pure quaternion v = (theta/2) u: cos(theta/2) + sin(theta/2) u (section 2.1).
 
-    Exact for v = 0 and stable near it (sin|v|/|v| through numpy's sinc).
+    Exact for v = 0 and stable near it (sin|v|/|v| through numpy's sinc); |v| is scaled
+    before squaring, so any finite v works. ValueError for NaN or infinity.
     """
     v = as_vector(v)
-    half_angle = np.linalg.norm(v, axis=-1, keepdims=True)
+    half_angle = norm(v)[..., None]
     sin_over_norm = np.sinc(half_angle / np.pi)
     return np.concatenate([np.cos(half_angle), sin_over_norm * v], axis=-1)
 
@@ -121,6 +134,8 @@ def exp_of_floats(w):
     """
     x, y, z = w
     half_angle = math.hypot(x, y, z)
+    if not math.isfinite(half_angle):
+        raise ValueError(f"vector has a NaN or infinite component: {[x, y, z]}")
     if half_angle == 0.0:
         return (1.0, 0.0, 0.0, 0.0)
     scale = math.sin(half_angle) / half_angle
@@ -158,7 +173,10 @@ def _unit(v):
 def from_axis_angle(axis, angle):
     """The unit quaternion e^{(angle/2) u} of a rotation by ``angle`` radians about ``axis``."""
     u = _unit(as_vector(axis))
-    return exp(0.5 * np.asarray(angle, dtype=float)[..., None] * u)
+    angle = np.asarray(angle, dtype=float)
+    if not np.all(np.isfinite(angle)):
+        raise ValueError(f"a rotation angle must be finite, got {angle.tolist()}")
+    return exp(0.5 * angle[..., None] * u)
 
 
 def to_axis_angle(q):
@@ -210,8 +228,12 @@ def to_polar(q):
 
 
 def from_polar(alpha, phi, theta):
-    """The unit quaternion of the polar form (alpha, phi, theta) (section 4.3)."""
+    """The unit quaternion of the polar form (alpha, phi, theta) (section 4.3); ValueError
+    for a NaN or infinite angle."""
     alpha, phi, theta = (np.asarray(a, dtype=float) for a in (alpha, phi, theta))
+    for name, angle in (("alpha", alpha), ("phi", phi), ("theta", theta)):
+        if not np.all(np.isfinite(angle)):
+            raise ValueError(f"the polar angle {name} must be finite, got {angle.tolist()}")
     sa = np.sin(alpha)
     return np.stack([np.cos(alpha), sa * np.sin(phi) * np.cos(theta),
                      sa * np.sin(phi) * np.sin(theta), sa * np.cos(phi)], axis=-1)
@@ -232,8 +254,12 @@ def _signed_terms(values, names, digits):
 
 
 def format_quaternion(q, digits=3):
-    """'0.000 + 0.000i + 0.000j + 1.000k', as the paper's qd prints the current state."""
-    return _signed_terms(q, ("", "i", "j", "k"), digits)
+    """'0.000 + 0.000i + 0.000j + 1.000k', as the paper's qd prints the current state;
+    ValueError for a NaN or infinite component."""
+    values = [float(c) for c in q]
+    if len(values) != 4 or not all(math.isfinite(c) for c in values):
+        raise ValueError(f"a quaternion needs 4 finite components, got {values}")
+    return _signed_terms(values, ("", "i", "j", "k"), digits)
 
 
 def format_exponential(w, digits=1):

@@ -1,5 +1,7 @@
 """Quaternion algebra (section 2, eq. 1-7) against mathutils and closed forms."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -101,7 +103,8 @@ def test_log_at_minus_one_takes_the_given_axis():
 
 
 def test_axis_angle_keeps_the_double_cover(mathutils):
-    """mathutils wraps the angle into (-pi, pi]; ours keeps e^{2k} apart from -e^{2k} (DESIGN.md)."""
+    """mathutils wraps the angle into (-pi, pi]; ours keeps e^{2k} apart from -e^{2k}: the
+    same rotation, but the belt of the other geodesic (twisted the other way)."""
     q = quat.from_axis_angle([0, 0, 1], 4.0)
     np.testing.assert_allclose(q, [np.cos(2.0), 0, 0, np.sin(2.0)], atol=1e-15)
     axis, angle = quat.to_axis_angle(q)
@@ -145,6 +148,54 @@ def test_bad_quaternions_raise_naming_the_value(bad):
         quat.log(bad)
     with pytest.raises(ValueError):
         quat.rotate(bad, [1, 0, 0])
+
+
+BIGGEST = np.finfo(float).max
+TINIEST = np.finfo(float).smallest_subnormal
+
+
+@pytest.mark.parametrize("q, unit", [
+    ([1e300, 1e300, 0, 0], [2 ** -0.5, 2 ** -0.5, 0, 0]), ([BIGGEST] * 4, [0.5] * 4),
+    ([-3e300, 0, 4e300, 0], [-0.6, 0, 0.8, 0]), ([1e-300, 0, 0, -1e-300], [2 ** -0.5, 0, 0, -2 ** -0.5]),
+    ([0, TINIEST, 0, 0], [0, 1, 0, 0]), ([1e300, 1e-300, 0, 0], [1, 0, 0, 0]),
+])
+def test_finite_extremes_normalize(q, unit):
+    """Scaled by the largest component before squaring, no finite quaternion overflows or
+    underflows; the 3-4-5 triangle gives the exact norm."""
+    np.testing.assert_allclose(quat.normalize(q), unit, rtol=1e-15, atol=1e-300)
+    assert quat.norm([3e300, 4e300, 0, 0]) == pytest.approx(5e300, rel=1e-15)
+    assert quat.norm([0, 3e-310, 0, 4e-310]) == pytest.approx(5e-310, rel=1e-9)
+    np.testing.assert_allclose(quat.norm([[0, 0, 0, 0], [BIGGEST, 0, 0, 0]]), [0, BIGGEST])
+
+
+def test_exp_and_log_of_finite_extremes():
+    """e^v = cos|v| + sin|v| v/|v| for any finite v (math's cos and sin as the reference)."""
+    for v in ([1e300, 0, 0], [0, -2e200, 0], [0, 0, 1e-310]):
+        half_angle = math.hypot(*v)
+        expected = [math.cos(half_angle)] + [math.sin(half_angle) * (c / half_angle) for c in v]
+        np.testing.assert_allclose(quat.exp(v), expected, rtol=1e-14, atol=1e-320)
+        np.testing.assert_allclose(quat.exp_of_floats(v), expected, rtol=1e-14, atol=1e-320)
+    np.testing.assert_allclose(quat.log([1e300, -1e300, 0, 0]), [-math.pi / 4, 0, 0], rtol=1e-15)
+    np.testing.assert_allclose(quat.log([-BIGGEST, 0, 0, 0], (0, 1, 0)), [0, math.pi, 0])
+
+
+NON_FINITE = [math.nan, math.inf, -math.inf]
+
+
+@pytest.mark.parametrize("bad", NON_FINITE)
+def test_nan_and_infinity_raise_value_errors_everywhere(bad):
+    calls = {
+        "exp": lambda: quat.exp([bad, 0, 0]), "exp_of_floats": lambda: quat.exp_of_floats((0, bad, 0)),
+        "log": lambda: quat.log([1, 0, 0, bad]), "norm": lambda: quat.normalize([bad, 1, 0, 0]),
+        "angle": lambda: quat.from_axis_angle([0, 0, 1], bad), "axis": lambda: quat.from_axis_angle([bad, 0, 1], 1),
+        "polar": lambda: quat.from_polar(0.5, bad, 0.1), "rotate": lambda: quat.rotate([1, 0, 0, 0], [bad, 0, 0]),
+        "format": lambda: quat.format_quaternion([0, 0, bad, 1]),
+        "format_exponential": lambda: quat.format_exponential([0, 0, bad]),
+        "log_axis": lambda: quat.log([-1, 0, 0, 0], (0, bad, 1)),
+    }
+    for name, call in calls.items():
+        with pytest.raises(ValueError, match=str(bad)):
+            call()
 
 
 def test_wrong_shapes_and_axes_raise():
