@@ -28,18 +28,28 @@ B0 = np.array([1.0, 0.0, 0.0])
 N0 = np.array([0.0, 1.0, 0.0])
 
 METHODS = ("exact", "euler")
+#: The range of the belt's length, half width and thickness. The vertices are single
+#: precision and the closed form's largest intermediate is length/Theta, up to 1e12 length
+#: (see _STRAIGHT): sizes within these bounds keep every intermediate far from float32's
+#: overflow (3.4e38) and underflow (1.2e-38), so the stated accuracy (``_OffsetSurface``)
+#: holds over the whole range.
+MIN_SIZE, MAX_SIZE = 1e-6, 1e6
+#: The most samples along a belt (a ribbon of 4 * 65536 vertices is 3 MB of float32).
+MAX_SAMPLES = 65536
 _SMALL_ANGLE = 1e-4
 _STRAIGHT = 1e-12  # Theta below this draws the straight belt (off by < length*Theta)
 
 
-def _check_positive_int(name, value, minimum=1):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+def _check_samples(samples):
+    if (isinstance(samples, bool) or not isinstance(samples, (int, np.integer))
+            or not 2 <= samples <= MAX_SAMPLES):
+        raise ValueError(f"samples must be an integer from 2 to {MAX_SAMPLES}, got {samples!r}")
 
 
-def _check_positive(name, value):
-    if not (isinstance(value, (int, float, np.floating, np.integer)) and np.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a positive number, got {value!r}")
+def _check_size(name, value):
+    if (isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer))
+            or not MIN_SIZE <= value <= MAX_SIZE):
+        raise ValueError(f"{name} must be a number from {MIN_SIZE:g} to {MAX_SIZE:g}, got {value!r}")
 
 
 def _state_floats(w):
@@ -99,8 +109,8 @@ def _scratch(samples):
 
 
 def sample_parameters(samples):
-    """s_k = k/(samples-1), k = 0 .. samples-1."""
-    _check_positive_int("samples", samples, minimum=2)
+    """s_k = k/(samples-1), k = 0 .. samples-1; ValueError unless 2 <= samples <= MAX_SAMPLES."""
+    _check_samples(samples)
     return _parameters(int(samples))
 
 
@@ -170,8 +180,8 @@ def spine(w, samples=256, length=1.0, method="exact"):
 def _check_belt_arguments(w, samples, length, half_width, method):
     w = check_state(w)
     s = sample_parameters(samples)
-    _check_positive("length", length)
-    _check_positive("half_width", half_width)
+    _check_size("length", length)
+    _check_size("half_width", half_width)
     if method not in METHODS:
         raise ValueError(f"unknown spine method {method!r}: expected one of {', '.join(METHODS)}")
     return w, s, method
@@ -194,7 +204,7 @@ class _OffsetSurface:
     + sin(phi) (r (t0 - u (u.t0)) + u x v), for v = a b0 + c n0: the closed form of the module
     docstring regrouped so that no two terms cancel (each is at most of the size of length).
     So single-precision arithmetic (vectorised sine, one sgemm) is safe: every vertex is within
-    about 3e-7 (length + |v|) of the exact surface, which float32 vertices hold only to within
+    about 3e-7 (length + |v|) of the exact surface where |v| <= length (5e-7 for wider belts), which float32 vertices hold only to within
     about 6e-8 of their size anyway. The Euler sum (section 5.1) keeps the double-precision path.
     An instance reuses its scratch arrays between calls: one thread at a time.
     """
@@ -288,8 +298,8 @@ def belt_vertices(w, samples=256, half_width=0.06, length=1.0, method="exact", o
 
     Vertices 2k and 2k+1 are the edges x(s_k) + rho b(s_k) and x(s_k) - rho b(s_k) at
     s_k = k/(samples-1). The fixed end is centred at the origin with tangent +k, binormal
-    +i and normal +j; ``length`` is the belt's arc length and ``half_width`` is rho.
-    ``out``, a C-contiguous float32 array of that shape, is filled and returned instead of
+    +i and normal +j; ``length`` is the belt's arc length and ``half_width`` is rho (both
+    from MIN_SIZE to MAX_SIZE, else ValueError; NaN never passes). ``out``, a C-contiguous float32 array of that shape, is filled and returned instead of
     a new array (for per-frame use).
     """
     return _edges(samples, half_width, length, method).vertices(w, out)
@@ -306,7 +316,7 @@ class Ribbon:
 
     def __init__(self, samples=256, half_width=0.06, thickness=0.006, length=1.0, method="exact"):
         _, s, method = _check_belt_arguments((0.0, 0.0, 0.0), samples, length, half_width, method)
-        _check_positive("thickness", thickness)
+        _check_size("thickness", thickness)
         h = 0.5 * thickness
         corners = ((half_width, h), (-half_width, h), (half_width, -h), (-half_width, -h))
         self._surface = _OffsetSurface(s.size, length, corners, method)

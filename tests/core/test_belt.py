@@ -123,10 +123,33 @@ def test_euler_method_is_the_papers_left_sum():
     assert 1e-4 < errors[0] < 1e-2
 
 
+SIZE_CORNERS = [(belt.MIN_SIZE, belt.MIN_SIZE, belt.MIN_SIZE), (belt.MAX_SIZE, belt.MAX_SIZE, belt.MAX_SIZE),
+                (belt.MIN_SIZE, belt.MAX_SIZE, belt.MIN_SIZE), (belt.MAX_SIZE, belt.MIN_SIZE, belt.MAX_SIZE)]
+
+
+@pytest.mark.parametrize("length, half_width, thickness", SIZE_CORNERS)
+def test_the_corners_of_the_size_range_keep_the_stated_error(length, half_width, thickness):
+    """From a micron to 1000 km: still within 3e-7 (length + |offset|) of the exact surface,
+    5e-7 where the offset is wider than the belt is long."""
+    offset = np.hypot(half_width, thickness / 2)
+    bound = (3e-7 if offset <= length else 5e-7) * (length + offset)
+    for w in ([0, 0, 0], [1e-13, 0, 0], [0, 1e-7, 0], [0.3, -1.2, 2.0], [0, 0, PI]):
+        ribbon = belt.ribbon_vertices(w, 257, half_width, thickness, length)
+        assert np.all(np.isfinite(ribbon))
+        assert np.abs(ribbon - exact_ribbon(w, 257, half_width, thickness, length)).max() <= bound
+    w = [0.3, -1.2, 2.0]
+    edges, x, (_, b, _) = belt_vertices(w, 65, half_width, length), belt.spine(w, 65, length), belt.frames(w, 65)
+    assert np.abs(edges - np.stack([x + half_width * b, x - half_width * b], axis=1).reshape(-1, 3)).max() <= bound
+
+
 @pytest.mark.parametrize("kwargs, message", [
     ({"samples": 0}, "samples"), ({"samples": -3}, "samples"), ({"samples": 1}, "samples"),
     ({"samples": 2.5}, "samples"), ({"samples": True}, "samples"),
+    ({"samples": belt.MAX_SAMPLES + 1}, "samples.*65537$"),
     ({"half_width": 0}, "half_width"), ({"half_width": -0.1}, "half_width"),
+    ({"half_width": 1e300}, "half_width.*1e\\+300$"), ({"half_width": 3e38}, "half_width.*3e\\+38$"),
+    ({"half_width": np.nextafter(belt.MAX_SIZE, np.inf)}, "half_width"),
+    ({"length": np.nextafter(belt.MIN_SIZE, 0)}, "length"), ({"length": np.inf}, "length.*inf$"),
     ({"length": np.nan}, "length"), ({"method": "rk4"}, "rk4"),
 ])
 def test_bad_arguments_raise_naming_the_value(kwargs, message):
@@ -148,8 +171,9 @@ def test_ribbon_is_the_belt_offset_along_the_normal():
     _, _, n = belt.frames(w, samples=32)
     for corner, (edge, side) in enumerate(((0, 1), (1, 1), (0, -1), (1, -1))):
         np.testing.assert_allclose(ribbon[corner::4], surface[edge::2] + side * 0.005 * n, atol=2e-7)
-    with pytest.raises(ValueError, match="thickness"):
-        belt.ribbon_vertices(w, thickness=0)
+    for thickness in (0, np.nan, 2e6):
+        with pytest.raises(ValueError, match="thickness"):
+            belt.ribbon_vertices(w, thickness=thickness)
 
 
 def exact_ribbon(w, samples, half_width, thickness, length, method="exact"):
