@@ -121,19 +121,27 @@ def test_hold_k_for_720_degrees_untwists_the_belt():
         half.hold("k", -1.0)
 
 
-@pytest.mark.parametrize("first, second, product", [
-    ("i", "j", "k"), ("j", "k", "i"), ("k", "i", "j"),
-    ("j", "i", "-k"), ("k", "j", "-i"), ("i", "k", "-j"),
-])
-def test_multiplications_eq2(first, second, product, mathutils):
+PRODUCTS = [("i", "j", "k"), ("j", "k", "i"), ("k", "i", "j"), ("j", "i", "-k"), ("k", "j", "-i"), ("i", "k", "-j")]
+
+
+def multiplied(first, second):
     demonstrator = Demonstrator()
     demonstrator.multiply(first)
     demonstrator.multiply(second)
+    return demonstrator.q
+
+
+@pytest.mark.parametrize("first, second, product", PRODUCTS)
+def test_multiplications_eq2(first, second, product):
     expected = np.concatenate([[0.0], quat.axis_vector(product)])
-    np.testing.assert_allclose(demonstrator.q, expected, atol=1e-12)
-    reference = mathutils.Quaternion(np.concatenate([[0.0], quat.axis_vector(first)])) @ \
-        mathutils.Quaternion(np.concatenate([[0.0], quat.axis_vector(second)]))
-    np.testing.assert_allclose(demonstrator.q, tuple(reference), atol=1e-7)
+    np.testing.assert_allclose(multiplied(first, second), expected, atol=1e-12)
+
+
+def test_multiplications_match_mathutils(mathutils):
+    for first, second, _ in PRODUCTS:
+        reference = mathutils.Quaternion(np.concatenate([[0.0], quat.axis_vector(first)])) @ \
+            mathutils.Quaternion(np.concatenate([[0.0], quat.axis_vector(second)]))
+        np.testing.assert_allclose(multiplied(first, second), tuple(reference), atol=1e-7)
 
 
 @pytest.mark.parametrize("program", ["i i", "j j", "k k", "i j k", "-i -i"])

@@ -102,9 +102,9 @@ def test_log_at_minus_one_takes_the_given_axis():
     np.testing.assert_array_equal(quat.log(BASIS["1"]), [0, 0, 0])
 
 
-def test_axis_angle_keeps_the_double_cover(mathutils):
-    """mathutils wraps the angle into (-pi, pi]; ours keeps e^{2k} apart from -e^{2k}: the
-    same rotation, but the belt of the other geodesic (twisted the other way)."""
+def test_axis_angle_keeps_the_double_cover():
+    """Angles in [0, 2 pi] keep e^{2k} apart from -e^{2k}: the same
+    rotation, but the belt of the other geodesic (twisted the other way)."""
     q = quat.from_axis_angle([0, 0, 1], 4.0)
     np.testing.assert_allclose(q, [np.cos(2.0), 0, 0, np.sin(2.0)], atol=1e-15)
     axis, angle = quat.to_axis_angle(q)
@@ -113,9 +113,14 @@ def test_axis_angle_keeps_the_double_cover(mathutils):
     axis, angle = quat.to_axis_angle(-q)  # the same rotation, the other belt: 2 pi - 4 about -k
     np.testing.assert_allclose(angle, 2 * np.pi - 4.0, atol=1e-14)
     np.testing.assert_allclose(axis, [0, 0, -1], atol=1e-15)
+
+
+def test_mathutils_wraps_the_angle_and_loses_the_sign(mathutils):
+    """mathutils wraps the angle into (-pi, pi]: the same rotation matrix, the opposite q."""
+    q = quat.from_axis_angle([0, 0, 1], 4.0)
     reference = mathutils.Quaternion((0, 0, 1), 4.0)
     np.testing.assert_allclose(np.array(reference.to_matrix()), quat.to_matrix(q), atol=3e-7)
-    assert reference.w == pytest.approx(-q[0], abs=1e-6)  # mathutils lost the sign
+    assert reference.w == pytest.approx(-q[0], abs=1e-6)
 
 
 def test_axis_angle_round_trip(rng):
