@@ -143,7 +143,10 @@ def generators(name):
 
 
 def element_index(group, q, tol=1e-9):
-    """The index of the unit quaternion q in ``group`` (n, 4); ValueError if q is not in it."""
+    """The index of the unit quaternion q in ``group`` (n, 4); ValueError if q is not in it
+    (no element within ``tol``, a positive number, in every component)."""
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)) or not 0 < tol < np.inf:
+        raise ValueError(f"tol must be a positive finite number, got {tol!r}")
     q = quat.as_quaternion(q)
     if q.shape != (4,):
         raise ValueError(f"expected a single quaternion of shape (4,), got shape {q.shape}")

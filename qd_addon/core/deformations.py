@@ -25,7 +25,8 @@ def check_inner_radius(r0):
     return float(r0)
 
 
-def _finite(name, value):
+def finite(name, value):
+    """``value`` as a float array; ValueError naming it if any element is NaN or infinite."""
     value = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(value)):
         raise ValueError(f"{name} must be finite, got {value.tolist()}")
@@ -41,7 +42,7 @@ def shell_angle(x, r0):
 
 def trick_axis(t):
     """u(t) = e^{pi t j} k = (sin pi t, 0, cos pi t) (eq. 9)."""
-    t = _finite("t", t)
+    t = finite("t", t)
     return np.stack([np.sin(np.pi * t), np.zeros_like(t), np.cos(np.pi * t)], axis=-1)
 
 
@@ -53,7 +54,7 @@ def belt_trick_rotation(x, t, r0):
 
 def unfurling_rotation(x, s, t, r0):
     """The unit quaternion e^{theta(x) u(t)/2} e^{s theta(x) k/2} of B_{s,t} at x (eq. 11, consistent form)."""
-    s = _finite("s", s)
+    s = finite("s", s)
     theta = shell_angle(x, r0)
     twist = quat.exp(0.5 * (s * theta)[..., None] * quat.AXES["k"])
     return quat.mul(belt_trick_rotation(x, t, r0), twist)

@@ -20,6 +20,9 @@ from . import quat
 from .deformations import belt_trick_rotation, check_inner_radius, unfurling_rotation
 
 MODES = ("trick", "unfurl", "spin")
+#: The most grid points along and across a belt (64 belts of 512 x 32 points are 1 M points,
+#: 24 MB in double precision, each deformed every frame).
+MAX_RADIAL, MAX_ACROSS = 512, 32
 
 
 def belt_directions(count):
@@ -48,11 +51,11 @@ def belt_points(count, half_width, r0, radial=48, across=4):
     Row 0 lies on the inner sphere S(r0) and row radial-1 on the outer sphere S(1).
     """
     r0 = check_inner_radius(r0)
-    if not 0 < half_width < r0:
+    if not (_is_number(half_width) and 0 < half_width < r0):
         raise ValueError(f"the belts' half width must be positive and below r0 = {r0}, got {half_width!r}")
-    for name, value in (("radial", radial), ("across", across)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 2:
-            raise ValueError(f"{name} must be an integer of at least 2, got {value!r}")
+    for name, value, most in (("radial", radial, MAX_RADIAL), ("across", across, MAX_ACROSS)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 2 <= value <= most:
+            raise ValueError(f"{name} must be an integer from 2 to {most}, got {value!r}")
     d = belt_directions(count)
     e = _across(d)
     r = np.linspace(r0, 1.0, radial)[None, :, None, None]
@@ -60,11 +63,15 @@ def belt_points(count, half_width, r0, radial=48, across=4):
     return a * e[:, None, None, :] + np.sqrt(r * r - a * a) * d[:, None, None, :]
 
 
+def _is_number(value):
+    return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
+
+
 def _parameters(mode, s, t):
     if mode not in MODES:
         raise ValueError(f"unknown deformation {mode!r}: expected one of {', '.join(MODES)}")
     for name, value, low, high in (("s", s, -1.0, 1.0), ("t", t, 0.0, 1.0)):
-        if not (np.isfinite(value) and low - 1e-9 <= value <= high + 1e-9):
+        if not (_is_number(value) and low - 1e-9 <= value <= high + 1e-9):
             raise ValueError(f"{name} must lie in [{low:g}, {high:g}], got {value!r}")
     if mode == "spin":
         return 2.0 * t - 1.0, t

@@ -12,7 +12,7 @@ import numpy as np
 
 from . import quat
 from .belt import geodesic, sample_parameters
-from .deformations import trick_axis
+from .deformations import finite, trick_axis
 
 
 def to_slice(q):
@@ -34,7 +34,7 @@ def belt_trick_path(t, samples=129):
 def unfurling_path(s, t, samples=129):
     """The quaternions e^{theta u(t)/2} e^{s theta k/2} of B_{s,t}, theta in [0, 2 pi] (figure 6)."""
     theta = _shell_angles(samples)[:, None]
-    twist = quat.exp(0.5 * s * theta * quat.AXES["k"])
+    twist = quat.exp(0.5 * finite("s", s) * theta * quat.AXES["k"])
     return quat.mul(quat.exp(0.5 * theta * trick_axis(t)), twist)
 
 

@@ -257,6 +257,19 @@ def test_element_index_of_non_element_raises():
     assert bg.element_index(group, -quat.ONE) == bg.element_index(group, [-1, 0, 0, 0])
 
 
+@pytest.mark.parametrize("tol", [float("nan"), float("inf"), 0.0, -1e-9, "1e-9"])
+def test_a_bad_tolerance_raises_instead_of_admitting_anything(tol):
+    """A NaN tolerance compared false against every distance and took any q as an element."""
+    with pytest.raises(ValueError, match=f"tol.*{tol!r}"):
+        bg.element_index(bg.binary_group("cube"), quat.from_axis_angle((0, 0, 1), 0.3), tol=tol)
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf")])
+def test_non_finite_quaternions_raise(bad):
+    with pytest.raises(ValueError, match=str(bad)):
+        bg.shortest_word("cube", [bad, 0, 0, 1])
+
+
 @pytest.mark.parametrize("name", ["tag", "tetrahedron", "cube", "icosahedron"])
 def test_the_demonstrator_lands_exactly_on_every_group_element(name):
     """Section 5.2 on the demonstrator: following each element's word, generator by

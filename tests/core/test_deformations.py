@@ -128,10 +128,17 @@ def test_bad_inner_radius_raises(r0):
         belt_trick_deformation([[0, 0, 0.5]], 0.0, r0)
 
 
-def test_bad_parameters_raise():
-    with pytest.raises(ValueError, match="t must be finite"):
-        belt_trick_deformation([[0, 0, 0.5]], float("nan"), R0)
-    with pytest.raises(ValueError, match="s must be finite"):
-        unfurling_deformation([[0, 0, 0.5]], float("inf"), 0.0, R0)
-    with pytest.raises(ValueError, match="NaN"):
-        unfurling_deformation([[0, np.nan, 0.5]], 0.0, 0.0, R0)
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf")])
+def test_non_finite_parameters_raise_naming_them(bad):
+    calls = [
+        ("t must be finite", lambda: belt_trick_deformation([[0, 0, 0.5]], bad, R0)),
+        ("s must be finite", lambda: unfurling_deformation([[0, 0, 0.5]], bad, 0.0, R0)),
+        ("t must be finite", lambda: unfurling_deformation([[0, 0, 0.5]], 0.3, [0.1, bad], R0)),
+        ("NaN or infinite", lambda: unfurling_deformation([[0, bad, 0.5]], 0.0, 0.0, R0)),
+        ("inner radius", lambda: unfurling_deformation([[0, 0, 0.5]], 0.0, 0.0, bad)),
+        ("inner radius", lambda: lipschitz_constant(bad)),
+        ("inner radius", lambda: shell_angle([0, 0, 0.5], bad)),
+    ]
+    for message, call in calls:
+        with pytest.raises(ValueError, match=message):
+            call()

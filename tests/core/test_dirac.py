@@ -72,7 +72,38 @@ def test_unfurl_is_the_unfurling_deformation():
     (lambda: dirac.deform(np.zeros((1, 3)) + 0.5, "twirl", 0, 0, R0), "twirl"),
     (lambda: dirac.deform(np.zeros((1, 3)) + 0.5, "unfurl", 2.0, 0, R0), "s must"),
     (lambda: dirac.deform(np.zeros((1, 3)) + 0.5, "trick", 0, -0.5, R0), "t must"),
+    (lambda: dirac.belt_points(4, 0.05, R0, radial=dirac.MAX_RADIAL + 1), "radial.*513$"),
+    (lambda: dirac.belt_points(4, 0.05, R0, across=dirac.MAX_ACROSS + 1), "across.*33$"),
+    (lambda: dirac.belt_points(4, "wide", R0), "half width.*'wide'$"),
+    (lambda: dirac.deform(np.zeros((1, 3)) + 0.5, "unfurl", "s", 0, R0), "s must.*'s'$"),
 ])
 def test_bad_input_raises(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+NON_FINITE = [float("nan"), float("inf"), -float("inf")]
+
+
+@pytest.mark.parametrize("bad", NON_FINITE)
+@pytest.mark.parametrize("mode", dirac.MODES)
+def test_non_finite_s_t_and_r0_raise_value_errors_naming_them(mode, bad):
+    """A NaN r0 (or s, t) is refused by every function the rig calls, before any point moves."""
+    points = dirac.belt_points(2, 0.05, R0, radial=3, across=2)
+    for message, call in [("inner radius.*nan|inner radius.*inf", lambda: dirac.belt_points(2, 0.05, bad)),
+                          ("half width", lambda: dirac.belt_points(2, bad, R0)),
+                          ("inner radius", lambda: dirac.deform(points, mode, 0.5, 0.5, bad)),
+                          ("inner radius", lambda: dirac.inner_rotation(mode, 0.5, 0.5, bad)),
+                          ("t must", lambda: dirac.deform(points, mode, 0.5, bad, R0)),
+                          ("NaN or infinite", lambda: dirac.deform(points + [0, 0, bad], mode, 0.5, 0.5, R0))]:
+        with pytest.raises(ValueError, match=message):
+            call()
+    if mode != "spin":  # the spin derives s from t
+        with pytest.raises(ValueError, match="s must"):
+            dirac.deform(points, mode, bad, 0.5, R0)
+
+
+def test_the_largest_grid_is_allowed():
+    points = dirac.belt_points(1, 0.05, R0, radial=dirac.MAX_RADIAL, across=dirac.MAX_ACROSS)
+    assert points.shape == (1, dirac.MAX_RADIAL, dirac.MAX_ACROSS, 3)
+    np.testing.assert_allclose(np.linalg.norm(points[0, [0, -1]], axis=-1), [[R0] * 32, [1.0] * 32])

@@ -46,3 +46,14 @@ def test_belt_geodesic_fig7():
     np.testing.assert_allclose(paths.to_slice(q)[16], [0, math.sin(math.pi / 4), math.cos(math.pi / 4)], atol=1e-15)
     with pytest.raises(ValueError, match="samples"):
         paths.belt_path(w, samples=0)
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf")])
+def test_non_finite_parameters_raise_naming_them(bad):
+    for message, call in [("t must be finite", lambda: paths.belt_trick_path(bad)),
+                          ("s must be finite", lambda: paths.unfurling_path(bad, 0.5)),
+                          ("t must be finite", lambda: paths.unfurling_path(0.5, bad)),
+                          ("NaN or infinite", lambda: paths.belt_path([0, bad, 1])),
+                          ("NaN or infinite", lambda: paths.to_slice([1, 0, bad, 0]))]:
+        with pytest.raises(ValueError, match=message):
+            call()
