@@ -41,6 +41,7 @@ THICKNESS = 0.02
 EPSILON = 1e-4  # a hit: f∘D^-1 below this (in undeformed units)
 MAX_STEPS = 2000  # where D^-1 compresses 17-fold a ray needs ~2000 steps; few rays get there
 NORMAL_STEP = 1e-4
+MAX_PIXELS = 3840 * 2160  # 4K UHD; a render holds a few hundred bytes of arrays per pixel
 TOP_COLOUR = np.array([0.95, 0.55, 0.15])  # the +j side of the undeformed belt (1 and j on the tag)
 BOTTOM_COLOUR = np.array([0.2, 0.45, 0.9])  # the -j side (k and i)
 BACKGROUND = np.array([0.93, 0.93, 0.93])
@@ -191,6 +192,8 @@ class Camera:
     def rays(self, width, height):
         """Unit ray directions, shape (height, width, 3), row 0 at the top of the image."""
         width, height = _size("width", width), _size("height", height)
+        if width * height > MAX_PIXELS:
+            raise ValueError(f"an image may have at most {MAX_PIXELS} pixels (3840x2160), got {width}x{height}")
         right, up, forward = self.basis()
         half = np.tan(np.radians(self.fov_y) / 2.0)
         u = (2.0 * (np.arange(width) + 0.5) / width - 1.0) * half * width / height
@@ -214,7 +217,12 @@ def sphere_trace(sdf, origin, directions, lipschitz, epsilon=EPSILON, max_steps=
     without one when it leaves the ball (or after max_steps: a ray grazing the surface). Only
     the rays still marching are evaluated. Returns (hit (n,) bool, distance (n,)).
     """
+    for name, value in (("lipschitz", lipschitz), ("epsilon", epsilon), ("radius", radius)):
+        _number(name, value, 0.0, np.inf, "()")
+    max_steps = _size("max_steps", max_steps)
     origin = np.asarray(origin, dtype=float)
+    if origin.shape != (3,) or not np.all(np.isfinite(origin)):
+        raise ValueError(f"the rays' origin must be 3 finite numbers, got {origin.tolist()}")
     near, far = clip_to_ball(origin, directions, radius)
     distance, hit = near.copy(), np.zeros(len(directions), dtype=bool)
     active = np.flatnonzero(far > near)

@@ -62,14 +62,35 @@ def test_undeform_inverts_deform(rng, belt):
     np.testing.assert_array_equal(belt.deform(x), reference)
 
 
+def stretched_pairs(rng, n, r0):
+    """Pairs where B_{1,0} and its inverse stretch most: just inside the outer sphere in the
+    i-j plane (|a| = 4 pi/(1 - r0) there), a step mostly radial, n + c a/|a| with |c| about
+    the 1/|a| of the shear's singular vectors, 1e-7 to 1e-4 long."""
+    azimuth, radius = rng.uniform(0, 2 * np.pi, n), 1.0 - 10.0 ** rng.uniform(-4, -1.5, n)
+    normal = np.stack([np.cos(azimuth), np.sin(azimuth), 1e-3 * rng.normal(size=n)], axis=1)
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    tangent = np.cross([0.0, 0.0, 1.0], normal)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    slope = rng.uniform(-2, 2, (n, 1)) * (1 - r0) / (4 * np.pi)
+    step = normal + slope * tangent
+    step *= 10.0 ** rng.uniform(-7, -4, (n, 1)) / np.linalg.norm(step, axis=1, keepdims=True)
+    a = radius[:, None] * normal - step
+    return a, a + step * rng.choice([-1.0, 1.0], (n, 1))
+
+
 @pytest.mark.parametrize("belt", BELTS, ids=lambda b: f"{b.family}-{b.s}-{b.t}")
-def test_deformed_sdf_and_inverse_deformation_keep_eq32s_bound_on_random_pairs(rng, belt):
-    a, b = point_pairs(rng, 30_000)
+def test_deformed_sdf_and_inverse_deformation_keep_the_lipschitz_constant_where_it_is_reached(rng, belt):
+    """Random pairs in the ball and pairs where the stretch is largest: at most
+    lipschitz_constant; for B_{1,0} these pairs come closer to it than eq. 32 (they would fail it)."""
+    pairs = [point_pairs(rng, 20_000), stretched_pairs(rng, 20_000, R0)]
+    a, b = (np.concatenate(points) for points in zip(*pairs))
     distance = np.linalg.norm(a - b, axis=1)
     sdf_ratio = np.abs(belt.sdf(a) - belt.sdf(b)) / distance
     inverse_ratio = np.linalg.norm(belt.undeform(a) - belt.undeform(b), axis=1) / distance
-    assert sdf_ratio.max() <= lipschitz_bound(R0)
-    assert inverse_ratio.max() <= lipschitz_bound(R0)
+    assert sdf_ratio.max() <= lipschitz_constant(R0)
+    assert inverse_ratio.max() <= lipschitz_constant(R0) * (1 + 1e-9)
+    if (belt.family, belt.s, belt.t) == ("unfurling", 1.0, 0.0):
+        assert inverse_ratio.max() > lipschitz_bound(R0)
 
 
 @pytest.mark.parametrize("r0", [0.1, 0.25, 0.6])
@@ -128,7 +149,9 @@ BAD = [
     (dict(r0=1.0), "1.0"), (dict(r0=0), "0"), (dict(r0=-0.5), "-0.5"), (dict(s=1.5), "1.5"), (dict(s=-2), "-2"),
     (dict(t=-0.1), "-0.1"), (dict(t=1.01), "1.01"), (dict(s=float("nan")), "nan"), (dict(width=0), "0"),
     (dict(height=-3), "-3"), (dict(width=2.5), "2.5"), (dict(family="twist"), "'twist'"),
-    (dict(rho=0.3), "0.3"), (dict(thickness=0.0), "0.0"),
+    (dict(rho=0.3), "0.3"), (dict(thickness=0.0), "0.0"), (dict(r0=float("nan")), "nan"),
+    (dict(t=float("inf")), "inf"), (dict(rho=float("nan")), "nan"), (dict(thickness=float("inf")), "inf"),
+    (dict(width=4000, height=3000), "4000x3000"),
 ]
 
 
@@ -144,3 +167,15 @@ def test_bad_input_raises_a_value_error_naming_the_value(change, named):
 def test_bad_cameras_raise_value_errors(change):
     with pytest.raises(ValueError, match="camera|fov_y"):
         st.Camera(**change)
+
+
+@pytest.mark.parametrize("change, named", [
+    (dict(lipschitz=0.0), "lipschitz"), (dict(lipschitz=float("nan")), "lipschitz"), (dict(epsilon=-1.0), "epsilon"),
+    (dict(max_steps=0), "max_steps"), (dict(max_steps=2.5), "max_steps"), (dict(radius=float("inf")), "radius"),
+    (dict(origin=(0.0, float("nan"), 3.0)), "origin"),
+])
+def test_bad_tracing_arguments_raise_naming_them(change, named):
+    arguments = dict(sdf=BELTS[0].sdf, origin=(0.0, 0.0, 3.0), directions=np.array([[0.0, 0.0, -1.0]]),
+                     lipschitz=BELTS[0].lipschitz) | change
+    with pytest.raises(ValueError, match=named):
+        st.sphere_trace(**arguments)
