@@ -40,6 +40,7 @@ _MINUS_ONE = (-1.0, 0.0, 0.0, 0.0)
 _K = (0.0, 0.0, 1.0)
 _PI_BELOW = math.pi * (1.0 - 2.0 ** -50)  # |w| for q = -1: no norm algorithm rounds it past pi
 _BISECTIONS = 60
+_FULL_SWING = 0.95  # a regulated step swings the geodesic by 0.95 s_max to s_max
 _SNAP_DISTANCE = 1e-6
 
 #: The range of ``epsilon``. A multiplication by i, j or k takes ceil((pi/2)/epsilon)
@@ -309,17 +310,21 @@ class Demonstrator:
         return self._regulated(u, size)
 
     def _regulated(self, u, size):
-        """The largest fraction of the step whose swing stays within s_max (bisection on lambda)."""
+        """A fraction of the step whose swing is within s_max, and at least _FULL_SWING s_max
+        where the swing is continuous (bisection on lambda, at most _BISECTIONS halvings)."""
         w0 = self._w
-        low, high, best = 0.0, 1.0, None
+        low, high, best, swing = 0.0, 1.0, None, 0.0
         for _ in range(_BISECTIONS):
             middle = 0.5 * (low + high)
             trial = self._turned(u, middle * size)
-            if equator_distance(w0, trial[1]) <= self.s_max:
-                low, best = middle, trial
+            trial_swing = equator_distance(w0, trial[1])
+            if trial_swing <= self.s_max:
+                low, best, swing = middle, trial, trial_swing
+                if swing >= _FULL_SWING * self.s_max:
+                    break
             else:
                 high = middle
-        if best is not None and equator_distance(w0, best[1]) >= 0.5 * self.s_max:
+        if swing >= 0.5 * self.s_max:
             return self._set(*best)
         # The swing jumps: the path runs through -1, where the principal log flips.
         near = best[0] if best is not None else self._q

@@ -1,0 +1,84 @@
+"""Worst cases of the demonstrator's stated bounds: time and memory at the smallest settings.
+
+Run: .venv/bin/python benchmarks/bench_bounds.py
+For each operation: its stated bound, the steps it took, the wall time of one run and, in a
+second run under tracemalloc (which slows it), the peak memory its states hold. The worst multiplication has the smallest epsilon
+and s_max, runs by nearly -1 (the longest geodesic) past a point that misses -1 by 1e-4,
+where every step near -1 needs the bisection on lambda. The worst holds are the longest
+that MAX_STEPS allows: at the largest epsilon and smallest s_max (the most passages by -1
+per step, each mostly regulated steps) and at the default settings.
+"""
+
+import math
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from qd_addon.core import quat  # noqa: E402
+from qd_addon.core import demonstrator as dm  # noqa: E402
+
+
+def near_miss(delta, before, **settings):
+    """A demonstrator whose tag, turned about k by the exponent ``before``, passes delta from -1."""
+    q0 = quat.mul(-quat.exp([delta, 0.0, 0.0]), quat.exp([0.0, 0.0, -before]))
+    return dm.Demonstrator.from_geodesic(quat.log(q0), **settings)
+
+
+def measure(label, prepare):
+    """``prepare()`` returns (stated bound, the operation) on a fresh demonstrator."""
+    bound, operation = prepare()
+    start = time.perf_counter()
+    steps = len(operation())
+    seconds = time.perf_counter() - start
+    _, operation = prepare()
+    tracemalloc.start()
+    operation()
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    print(f"{label:<58} {bound:>7} {steps:>7} {seconds:>8.2f}s {peak / 2 ** 20:>7.1f}MB")
+
+
+def longest_turn(demonstrator):
+    """The largest turn whose stated bound is within MAX_STEPS (bisection on the bound)."""
+    low, high = 1e-6, 2.0 * demonstrator.epsilon * dm.MAX_STEPS
+    while high - low > 1e-6:
+        middle = 0.5 * (low + high)
+        fits = demonstrator.max_steps_for_turn(middle) <= dm.MAX_STEPS
+        low, high = (middle, high) if fits else (low, middle)
+    return low
+
+
+def main():
+    print(f"MIN_EPSILON {dm.MIN_EPSILON}, MAX_EPSILON {dm.MAX_EPSILON}, MIN_S_MAX {dm.MIN_S_MAX}, "
+          f"MAX_STEPS {dm.MAX_STEPS}")
+    print(f"{'operation':<58} {'bound':>7} {'steps':>7} {'time':>9} {'states':>9}")
+    smallest = dict(epsilon=dm.MIN_EPSILON, s_max=dm.MIN_S_MAX)
+    g = quat.exp([0.0, 0.0, math.pi - 1e-9])
+
+    def multiplication(mode):
+        demonstrator = near_miss(1e-4, 0.3, belt_trick=mode, **smallest)
+        return demonstrator.max_steps_for_multiplication(g), lambda: demonstrator.multiply_by(g)
+
+    def belt_trick():
+        demonstrator = dm.Demonstrator(**smallest)
+        demonstrator.run("k k")
+        return demonstrator.belt_trick_steps(), demonstrator.belt_trick
+
+    def hold(settings):
+        demonstrator = dm.Demonstrator.from_geodesic([0.4, -1.1, 0.9], **settings)
+        turn = longest_turn(demonstrator)
+        return demonstrator.max_steps_for_turn(turn), lambda: demonstrator.hold("j", turn)
+
+    for mode in dm.BELT_TRICK_MODES:
+        measure(f"multiply_by(nearly -1), smallest settings, {mode}", lambda: multiplication(mode))
+    measure("belt_trick() at the smallest s_max", belt_trick)
+    for settings in (dict(epsilon=dm.MAX_EPSILON, s_max=dm.MIN_S_MAX), smallest, {}):
+        name = ", ".join(f"{key} {value}" for key, value in settings.items()) or "default settings"
+        turn = longest_turn(dm.Demonstrator(**settings))
+        measure(f"hold('j', {turn:.1f}), {name}", lambda: hold(settings))
+
+if __name__ == "__main__":
+    main()
