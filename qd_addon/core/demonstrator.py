@@ -19,6 +19,11 @@ geodesics to -1 in steps of s_max, which is the belt trick, animated.
 The arithmetic runs on plain floats (numpy's per-call cost would dominate a 4-component
 step); ``quat`` is the vectorized reference the tests hold it to.
 
+Every operation has a stated bound on its steps, checked before any work:
+``belt_trick_steps``, ``max_steps_for_multiplication`` and ``max_steps_for_turn``, which the
+ranges of epsilon and s_max (MIN_EPSILON, MAX_EPSILON, MIN_S_MAX) keep finite and small, and
+MAX_STEPS for one animation. Input that would exceed them is a ValueError naming it.
+
 Two remedies of section 4.3 are offered: ``belt_trick="automatic"`` (the second remedy,
 regulated as above) and ``belt_trick="explicit"`` (the first remedy: when the path would
 swing the belt faster than s_max, the demonstrator takes control, turns the tag on along
@@ -179,19 +184,34 @@ class Demonstrator:
 
     ``epsilon`` is the step of eq. 12 (radians of the quaternion exponent, so a step turns
     the tag by 2*epsilon), ``s_max`` bounds the swing of the geodesic per step (eq. 17).
-    ValueError unless MIN_EPSILON <= epsilon <= MAX_EPSILON and s_max >= MIN_S_MAX: these
-    keep every operation within its stated number of steps (``belt_trick_steps``,
+    ValueError unless MIN_EPSILON <= epsilon <= MAX_EPSILON and s_max >= MIN_S_MAX (when
+    constructed or assigned later): these keep every operation within its stated number of steps (``belt_trick_steps``,
     ``max_steps_for_multiplication``, ``max_steps_for_turn``).
     """
 
     def __init__(self, epsilon=0.02, s_max=0.1, belt_trick="automatic"):
-        self.epsilon = _number("epsilon", epsilon, MIN_EPSILON, MAX_EPSILON)
-        self.s_max = _number("s_max", s_max, MIN_S_MAX)
+        self.epsilon, self.s_max = epsilon, s_max
         if belt_trick not in BELT_TRICK_MODES:
             raise ValueError(f"unknown belt trick mode {belt_trick!r}: expected one of "
                              f"{', '.join(BELT_TRICK_MODES)}")
         self.belt_trick_mode = belt_trick
         self.reset()
+
+    @property
+    def epsilon(self):
+        return self._epsilon
+
+    @epsilon.setter
+    def epsilon(self, value):
+        self._epsilon = _number("epsilon", value, MIN_EPSILON, MAX_EPSILON)
+
+    @property
+    def s_max(self):
+        return self._s_max
+
+    @s_max.setter
+    def s_max(self, value):
+        self._s_max = _number("s_max", value, MIN_S_MAX)
 
     @classmethod
     def from_geodesic(cls, w, **settings):

@@ -308,8 +308,13 @@ def test_the_setting_ranges_end_exactly_at_their_bounds():
     assert Demonstrator(s_max=dm.MIN_S_MAX).s_max == dm.MIN_S_MAX
     for kwargs in ({"epsilon": math.nextafter(dm.MIN_EPSILON, 0)}, {"epsilon": math.nextafter(dm.MAX_EPSILON, 1)},
                    {"s_max": math.nextafter(dm.MIN_S_MAX, 0)}):
-        with pytest.raises(ValueError, match=next(iter(kwargs))):
+        (name, value), = kwargs.items()
+        with pytest.raises(ValueError, match=f"{name}.*{value!r}"):
             Demonstrator(**kwargs)
+        demonstrator = Demonstrator()
+        with pytest.raises(ValueError, match=f"{name}.*{value!r}"):
+            setattr(demonstrator, name, value)  # assigned later: refused the same way, nothing changed
+        assert (demonstrator.epsilon, demonstrator.s_max) == (EPSILON, S_MAX)
 
 
 @pytest.mark.parametrize("mode", ["automatic", "explicit"])
