@@ -19,6 +19,11 @@ geodesics to -1 in steps of s_max, which is the belt trick, animated.
 The arithmetic runs on plain floats (numpy's per-call cost would dominate a 4-component
 step); ``quat`` is the vectorized reference the tests hold it to.
 
+Every operation has a stated bound on its steps, checked before any work:
+``belt_trick_steps``, ``max_steps_for_multiplication`` and ``max_steps_for_turn``, which the
+ranges of epsilon and s_max (MIN_EPSILON, MAX_EPSILON, MIN_S_MAX) keep finite and small, and
+MAX_STEPS for one animation. Input that would exceed them is a ValueError naming it.
+
 Two remedies of section 4.3 are offered: ``belt_trick="automatic"`` (the second remedy,
 regulated as above) and ``belt_trick="explicit"`` (the first remedy: when the path would
 swing the belt faster than s_max, the demonstrator takes control, turns the tag on along
@@ -40,8 +45,25 @@ _MINUS_ONE = (-1.0, 0.0, 0.0, 0.0)
 _K = (0.0, 0.0, 1.0)
 _PI_BELOW = math.pi * (1.0 - 2.0 ** -50)  # |w| for q = -1: no norm algorithm rounds it past pi
 _BISECTIONS = 60
+_FULL_SWING = 0.95  # a regulated step swings the geodesic by 0.95 s_max to s_max
 _SNAP_DISTANCE = 1e-6
-_MAX_STEPS_PER_MULTIPLICATION = 100_000
+
+#: The range of ``epsilon``. A multiplication by i, j or k takes ceil((pi/2)/epsilon)
+#: steps when it does not pass -1, so the minimum keeps it to 3142 (about 2 minutes at
+#: 24 fps); at the maximum a step turns the tag by 1 radian, and ``hold`` measures the turn
+#: of each step, which must stay below pi.
+MIN_EPSILON, MAX_EPSILON = 0.0005, 0.5
+#: The smallest ``s_max``: a belt trick takes ceil(pi/s_max) steps, 629 at the minimum.
+#: There is no upper bound: from pi on no swing is regulated (no two directions are more
+#: than pi apart).
+MIN_S_MAX = 0.005
+#: The most steps (frames) of one animation, about 69 minutes at 24 fps. An operation whose
+#: stated bound exceeds it is refused before any work; ``check_total_steps`` does the same
+#: for an animation made of several operations.
+MAX_STEPS = 100_000
+#: ``hold`` stops once the tag has turned to within this many radians of the asked turn
+#: (each step's turn is measured from the states, to about 1e-16 radians).
+TURN_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -121,10 +143,24 @@ def default_belt_trick_axis(d):
     return _scaled(p, 1.0 / _length(p))
 
 
-def _positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a positive number, got {value!r}")
+def _number(name, value, low, high=math.inf):
+    """``value`` as a float; ValueError naming it unless it is a finite number in [low, high]."""
+    if (isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating))
+            or not (math.isfinite(value) and low <= value <= high)):
+        bounds = f"at least {low:g}" if high == math.inf else f"in [{low:g}, {high:g}]"
+        raise ValueError(f"{name} must be a finite number {bounds}, got {value!r}")
     return float(value)
+
+
+def check_total_steps(steps, what="the animation"):
+    """``steps`` as an int; ValueError naming it when it exceeds MAX_STEPS (one animation's cap).
+
+    For callers that add up the stated bounds of several operations before doing any.
+    """
+    if steps > MAX_STEPS:
+        raise ValueError(f"{what} could take up to {steps} steps, more than the {MAX_STEPS} "
+                         f"steps (frames) an animation may have")
+    return int(steps)
 
 
 def _axis(axis):
@@ -136,16 +172,34 @@ class Demonstrator:
 
     ``epsilon`` is the step of eq. 12 (radians of the quaternion exponent, so a step turns
     the tag by 2*epsilon), ``s_max`` bounds the swing of the geodesic per step (eq. 17).
+    ValueError unless MIN_EPSILON <= epsilon <= MAX_EPSILON and s_max >= MIN_S_MAX (when
+    constructed or assigned later): these keep every operation within its stated number of steps (``belt_trick_steps``,
+    ``max_steps_for_multiplication``, ``max_steps_for_turn``).
     """
 
     def __init__(self, epsilon=0.02, s_max=0.1, belt_trick="automatic"):
-        self.epsilon = _positive("epsilon", epsilon)
-        self.s_max = _positive("s_max", s_max)
+        self.epsilon, self.s_max = epsilon, s_max
         if belt_trick not in BELT_TRICK_MODES:
             raise ValueError(f"unknown belt trick mode {belt_trick!r}: expected one of "
                              f"{', '.join(BELT_TRICK_MODES)}")
         self.belt_trick_mode = belt_trick
         self.reset()
+
+    @property
+    def epsilon(self):
+        return self._epsilon
+
+    @epsilon.setter
+    def epsilon(self, value):
+        self._epsilon = _number("epsilon", value, MIN_EPSILON, MAX_EPSILON)
+
+    @property
+    def s_max(self):
+        return self._s_max
+
+    @s_max.setter
+    def s_max(self, value):
+        self._s_max = _number("s_max", value, MIN_S_MAX)
 
     @classmethod
     def from_geodesic(cls, w, **settings):
@@ -190,6 +244,48 @@ class Demonstrator:
         self._w = w
         return self.state
 
+    # --- stated bounds ----------------------------------------------------------------
+
+    def belt_trick_steps(self):
+        """The steps of ``belt_trick``: ceil(pi/s_max) (the geodesic turns by pi, s_max a step)."""
+        return math.ceil(math.pi / self.s_max)
+
+    def passage_steps(self):
+        """The most steps that one passage of the tag by -1 adds to those that turn it.
+
+        3 ceil(pi/s_max) + 3. Along q e^{tau u} the geodesic's direction is that of the
+        vector part, an ellipse about the origin (antipodal after tau = pi): while the
+        swing counts (|w| > pi/2) it turns by at most pi per passage. Automatic: each
+        regulated step swings it by at least s_max/2 and each slide at -1 by s_max, at
+        most 2 ceil(pi/s_max) in all. Explicit: steering starts only where one step could
+        swing the geodesic by more than s_max, within asin(epsilon/sin s_max) of -1, so it
+        and the way back each take at most (pi^2/4)/s_max steps, and the belt trick
+        ceil(pi/s_max). Plus a snap onto -1, a shortened step and one for rounding.
+        """
+        return 3 * math.ceil(math.pi / self.s_max) + 3
+
+    def max_steps_for_multiplication(self, g):
+        """The most steps ``multiply_by(g)`` (or ``multiply``, g an axis name) can take.
+
+        ceil(a/epsilon) + ``passage_steps()``, a = |log g| <= pi (pi/2 for an axis): the
+        steps aim along the geodesic to q g, a remaining angle of a, and a geodesic that
+        short passes -1 at most once.
+        """
+        angle = math.pi / 2 if isinstance(g, str) else float(np.linalg.norm(quat.log(g)))
+        return math.ceil(angle / self.epsilon) + self.passage_steps()
+
+    def max_steps_for_turn(self, turn):
+        """The most steps ``hold(axis, turn)`` can take: ValueError for a turn that is no
+        positive finite number.
+
+        ceil(turn/(2 epsilon)) + 1 + (floor(turn/(4 pi)) + 1) ``passage_steps()``: each
+        step turns the tag by 2 epsilon but the last and those near -1, which the tag passes
+        once per 720 degrees of a hold.
+        """
+        turn = _number("turn", turn, TURN_TOLERANCE)
+        passages = math.floor(turn / (4.0 * math.pi)) + 1
+        return math.ceil(turn / (2.0 * self.epsilon)) + 1 + passages * self.passage_steps()
+
     def reset(self):
         """Back to the 1 state with an untwisted belt (section 5.1's space bar)."""
         return self._set(_ONE, (0.0, 0.0, 0.0))
@@ -222,17 +318,21 @@ class Demonstrator:
         return self._regulated(u, size)
 
     def _regulated(self, u, size):
-        """The largest fraction of the step whose swing stays within s_max (bisection on lambda)."""
+        """A fraction of the step whose swing is within s_max, and at least _FULL_SWING s_max
+        where the swing is continuous (bisection on lambda, at most _BISECTIONS halvings)."""
         w0 = self._w
-        low, high, best = 0.0, 1.0, None
+        low, high, best, swing = 0.0, 1.0, None, 0.0
         for _ in range(_BISECTIONS):
             middle = 0.5 * (low + high)
             trial = self._turned(u, middle * size)
-            if equator_distance(w0, trial[1]) <= self.s_max:
-                low, best = middle, trial
+            trial_swing = equator_distance(w0, trial[1])
+            if trial_swing <= self.s_max:
+                low, best, swing = middle, trial, trial_swing
+                if swing >= _FULL_SWING * self.s_max:
+                    break
             else:
                 high = middle
-        if best is not None and equator_distance(w0, best[1]) >= 0.5 * self.s_max:
+        if swing >= 0.5 * self.s_max:
             return self._set(*best)
         # The swing jumps: the path runs through -1, where the principal log flips.
         near = best[0] if best is not None else self._q
@@ -262,6 +362,11 @@ class Demonstrator:
         d1 = tuple(math.cos(self.s_max) * c + math.sin(self.s_max) * v for c, v in zip(d, via))
         return self._set(_MINUS_ONE, _scaled(d1, math.pi / _length(d1)))
 
+    def _log_to(self, target):
+        """log(q^-1 target): the rest of the way to ``target``, as the exponent of a turn."""
+        conjugate = (self._q[0], -self._q[1], -self._q[2], -self._q[3])
+        return _log(quat.hamilton_product(conjugate, target), _K)
+
     # --- whole operations --------------------------------------------------------------
 
     def multiply(self, axis):
@@ -281,16 +386,16 @@ class Demonstrator:
         """
         g = tuple(float(c) for c in quat.normalize(g))
         target = _normalized(quat.hamilton_product(self._q, g))
+        bound = self.max_steps_for_multiplication(g)
         states = []
-        for _ in range(_MAX_STEPS_PER_MULTIPLICATION):
-            conjugate = (self._q[0], -self._q[1], -self._q[2], -self._q[3])
-            remaining = _log(quat.hamilton_product(conjugate, target), _K)
+        while True:
+            remaining = self._log_to(target)
             angle = _length(remaining)
             if angle <= 1e-13:
                 break
+            if len(states) == bound:  # pragma: no cover - passage_steps() states why this cannot happen
+                raise RuntimeError(f"multiplication by {g} took more than its stated {bound} steps")
             states.append(self._advance(_scaled(remaining, 1.0 / angle), min(self.epsilon, angle)))
-        else:  # pragma: no cover - the steps above always converge
-            raise RuntimeError(f"multiplication by {g} did not converge from q = {self._q}")
         final = self._set(target, _log(target, self._direction()))
         if states:
             states[-1] = final
@@ -304,19 +409,25 @@ class Demonstrator:
         Section 5.1: holding k for 720 degrees (turn = 4 pi) shows the automatic belt trick
         at the midway point and ends with the belt untwisted. Steps during a belt trick turn
         the tag little or not at all, so they add to the count; the last step is shortened
-        to land on the turn exactly.
+        to land on the turn (within TURN_TOLERANCE). ValueError, before any step, for a turn
+        below TURN_TOLERANCE or one whose ``max_steps_for_turn`` exceeds MAX_STEPS.
         """
         u = _axis(axis)
-        turn = _positive("turn", turn)
+        bound = self.max_steps_for_turn(turn)
+        turn = float(turn)
+        check_total_steps(bound, f"holding {axis} for a turn of {turn!r} radians")
         states, turned = [], 0.0
-        for _ in range(_MAX_STEPS_PER_MULTIPLICATION):
-            if turned >= turn:
+        for _ in range(bound):
+            if turned >= turn - TURN_TOLERANCE:
                 return states
             before = self._q
             states.append(self._advance(u, min(self.epsilon, 0.5 * (turn - turned))))
             relative = quat.hamilton_product((before[0], -before[1], -before[2], -before[3]), self._q)
             turned += 2.0 * math.atan2(_length(relative[1:]), abs(relative[0]))
-        raise RuntimeError(f"holding {axis} did not turn the tag by {turn} radians")  # pragma: no cover
+        if turned >= turn - TURN_TOLERANCE:
+            return states
+        raise RuntimeError(f"holding {axis} took more than its stated {bound} steps "  # pragma: no cover
+                           f"to turn the tag by {turn} radians")
 
     def belt_trick(self, via=None):
         """The explicit belt trick at -1 (section 3, figure 3): w from pi*d to -pi*d, the tag still.
@@ -335,9 +446,12 @@ class Demonstrator:
             raise ValueError(f"the belt trick's via direction must not be parallel to the geodesic {list(d)}")
         opposite = _scaled(d, -1.0)
         states = [self._slide_towards(opposite, via=_scaled(via, 1.0 / _length(via)))]
-        while angle_between(self._direction(), opposite) > 1e-12:
+        for _ in range(self.belt_trick_steps()):
+            if angle_between(self._direction(), opposite) <= 1e-12:
+                return states
             states.append(self._slide_towards(opposite))
-        return states
+        raise RuntimeError(f"the belt trick took more than its stated {self.belt_trick_steps()} "  # pragma: no cover
+                           f"steps")
 
     def run(self, program):
         """Run a program such as "i j -k" or "k k reset" (``program.parse``): the states, one per step."""
