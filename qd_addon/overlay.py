@@ -4,23 +4,20 @@ Drawn by the viewport itself (a POST_PIXEL draw handler with blf), so it costs n
 when frames change; renders carry the same text as the render stamp's note (``driver``).
 """
 
-import os
-
 import blf
 import bpy
 from bpy_extras.view3d_utils import location_3d_to_region_2d
 from mathutils import Vector
 
-from . import driver
+from . import assets, driver
 
 ANCHOR = Vector((-0.75, 0.62, 0.0))  # in a demonstrator's root frame (the paper's): above, to the left
 _state = {"handle": None, "font": 0}
 
 
 def _monospace_font():
-    path = os.path.join(bpy.utils.resource_path("LOCAL"), "datafiles", "fonts", "DejaVuSansMono.woff2")
-    font = blf.load(path) if os.path.exists(path) else -1
-    return font if font != -1 else 0
+    font = blf.load(assets.path(assets.MONOSPACE_FONT))
+    return font if font != -1 else 0  # -1: unreadable; 0 is Blender's default font
 
 
 def draw():

@@ -4,17 +4,15 @@ A Blender text object re-evaluates its whole curve when its body changes (about 
 frame for the readout). Here the readout is a mesh of fixed character slots, one vertex a
 slot, whose integer attribute ``glyph`` picks a character; a Geometry Nodes modifier puts
 an instance of that character's mesh on each vertex. A frame writes the attribute only.
-The glyphs are meshes made once per file from Blender's monospace font, so the readout
+The glyphs are meshes made once per file from the monospace font in ``assets/``, so the readout
 renders in every engine, and a .blend keeps no reference to the font file. Each readout
 names its belt (custom property ``qd_belt``); a frame-change handler keeps it current.
 """
 
-import os
-
 import bpy
 import numpy as np
 
-from qd_addon import animation, driver
+from qd_addon import animation, assets, driver
 
 CHARACTERS = " 0123456789.+-=/^(){}\u00b0eijkq"
 COLUMNS, LINES = 48, 2
@@ -34,8 +32,7 @@ def glyph_indices(text):
 
 
 def _font():
-    path = os.path.join(bpy.utils.resource_path("LOCAL"), "datafiles", "fonts", "DejaVuSansMono.woff2")
-    return bpy.data.fonts.load(path, check_existing=True)
+    return bpy.data.fonts.load(assets.path(assets.MONOSPACE_FONT), check_existing=True)
 
 
 def _glyph_mesh(font, character, material):
