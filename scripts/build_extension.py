@@ -1,6 +1,7 @@
 """Build the extension zip, dist/<id>-<version>.zip, with Blender's own extension tooling.
 
-Run: bash scripts/run.sh build   (or: .venv/bin/python scripts/build_extension.py)
+Run: bash scripts/run.sh build   (or: .venv/bin/python scripts/build_extension.py [options],
+or with a Blender binary: blender -b -P scripts/build_extension.py -- [options])
 Blender's builder validates the manifest and packs the repository root, leaving out what
 ``[build] paths_exclude_pattern`` lists (tests, scripts, benchmarks...). The zip is written
 under a temporary name and renamed, so a failed build leaves no partial zip.
@@ -14,6 +15,10 @@ import tomllib
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from scripts.qd_pipeline.cli import script_arguments  # noqa: E402
 
 
 def build(output_dir):
@@ -50,4 +55,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(script_arguments()))

@@ -21,7 +21,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from scripts.qd_pipeline.cli import Parser, UsageError, resolution  # noqa: E402
+from scripts.qd_pipeline.cli import Parser, UsageError, resolution, script_arguments  # noqa: E402
 
 # quality: (resolution scale, samples for each engine; for Workbench the anti-aliasing samples,
 # where 2 is FXAA: at 1280x720 on a 2-core CPU a frame takes 0.5 s with FXAA, 1 s with 5 samples)
@@ -297,15 +297,6 @@ def main(argv):
     return 0
 
 
-def command_line_arguments():
-    """Arguments after '--' inside Blender (blender -b -P ... -- options), else the script's own."""
-    import bpy
-
-    if "--" in sys.argv:
-        return sys.argv[sys.argv.index("--") + 1:]
-    return [] if bpy.app.binary_path else sys.argv[1:]
-
-
 def exit_with(status):
     """Exit with ``status``. The bpy 4.2 module segfaults in the interpreter's teardown once the
     add-on is registered (see tests/conftest.py), which would replace the status: skip it there."""
@@ -318,4 +309,4 @@ def exit_with(status):
 
 
 if __name__ == "__main__":
-    exit_with(main(command_line_arguments()))
+    exit_with(main(script_arguments()))

@@ -4,10 +4,22 @@ images written under a temporary name and renamed when complete. No bpy here."""
 import argparse
 import os
 import struct
+import sys
 import tempfile
 import zlib
 
 import numpy as np
+
+
+def script_arguments(argv=None):
+    """A script's own arguments. Under a Blender binary (``blender -b -P script.py -- options``)
+    ``sys.argv`` is Blender's command line and the script's part follows '--'; under the bpy
+    module (``python script.py options``) it is everything after the script's name."""
+    argv = sys.argv if argv is None else argv
+    if "--" in argv:
+        return argv[argv.index("--") + 1:]
+    bpy = sys.modules.get("bpy")
+    return [] if bpy is not None and bpy.app.binary_path else argv[1:]
 
 
 class UsageError(Exception):

@@ -1,8 +1,12 @@
-"""The command-line tools' shared pieces: the PNG writer (read back by Blender), WxH sizes."""
+"""The command-line tools' shared pieces: the PNG writer (read back by Blender), WxH sizes, the
+scripts' own arguments."""
 
 import struct
+import sys
+import types
 import zlib
 
+import bpy
 import numpy as np
 import pytest
 
@@ -33,3 +37,18 @@ def test_resolution_names_bad_text(text, message):
     with pytest.raises(cli.UsageError, match=message):
         cli.resolution(text)
     assert cli.resolution("640x360") == (640, 360)
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["/usr/bin/blender", "-b", "-P", "scripts/x.py", "--", "--out", "a.png"], ["--out", "a.png"]),
+    (["/usr/bin/blender", "-b", "-P", "scripts/x.py"], []),  # Blender's own arguments are not the script's
+])
+def test_script_arguments_under_a_blender_binary(monkeypatch, argv, expected):
+    blender = types.SimpleNamespace(app=types.SimpleNamespace(binary_path="/usr/bin/blender"))
+    monkeypatch.setitem(sys.modules, "bpy", blender)  # the binary itself: tests/blender_binary
+    assert cli.script_arguments(argv) == expected
+
+
+def test_script_arguments_under_the_bpy_module():
+    assert bpy.app.binary_path == ""  # the module: sys.argv is python's
+    assert cli.script_arguments(["scripts/x.py", "--out", "a.png"]) == ["--out", "a.png"]
