@@ -1,0 +1,123 @@
+#!/usr/bin/env bash
+# Debian's own Blender (the `blender` package of Debian unstable), in a chroot, for testing qd
+# with a real Blender binary rather than the bpy module. Needs root.
+#   bash scripts/debian_blender.sh setup               create the chroot once (reused after)
+#   bash scripts/debian_blender.sh run CMD [ARGS...]   run CMD in it, e.g. `run blender --version`
+#   bash scripts/debian_blender.sh test [PYTEST ARGS]  the real-binary tests, tests/blender_binary/
+# QD_DEBIAN_ROOT: where the chroot lives (default /var/cache/qd-debian; about 2 GB).
+# QD_DEBIAN_MIRROR: the Debian archive (default: the one the host's apt sources use).
+# During `run` and `test` /proc, /sys and /dev and the repository (at its own path) are
+# mounted in the chroot; the mounts are undone on exit, whatever the exit.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+repo=$(pwd -P)
+root=${QD_DEBIAN_ROOT:-/var/cache/qd-debian}
+root=${root%/}
+packages=(blender python3-numpy python3-cattr python3-requests xvfb xauth xdotool imagemagick ffmpeg)
+lock_seconds=3600   # one session at a time: a second waits for the first, at most this long
+
+die() { echo "debian_blender: $*" >&2; exit 2; }
+
+[ "$(id -u)" = 0 ] || die "needs root (debootstrap, chroot and mount)"
+
+host_mirror() {
+    # The first Debian archive (a URI ending in /debian) named by an enabled apt source.
+    local files=() file
+    for file in /etc/apt/sources.list /etc/apt/sources.list.d/*.list /etc/apt/sources.list.d/*.sources; do
+        [ -f "$file" ] && files+=("$file")
+    done
+    [ ${#files[@]} -gt 0 ] || return 0
+    awk '/^[ \t]*#/ { next }
+         /^URIs:/ { for (i = 2; i <= NF; i++) print $i; next }
+         $1 == "deb" { for (i = 2; i <= NF; i++) if ($i !~ /^\[/) { print $i; break } }' "${files[@]}" \
+        | sed 's,/*$,,' | grep -m1 -E '^https?://.*/debian$' || true
+}
+
+mounted_under() {
+    # Mount points at or below $1 (so that nothing is ever deleted through a live mount).
+    awk -v dir="$1" '$5 == dir || index($5, dir "/") == 1 { print $5 }' /proc/self/mountinfo
+}
+
+in_chroot() {
+    # A command in the chroot with a clean environment (none of the host's venv or paths).
+    local dir=$1
+    shift
+    chroot "$dir" /usr/bin/env -i PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
+        HOME=/root LANG=C.UTF-8 DEBIAN_FRONTEND=noninteractive "$@"
+}
+
+mount_all() {
+    local dir=$1
+    mkdir -p "$dir$repo"
+    mount -t proc proc "$dir/proc"
+    mount --rbind /sys "$dir/sys" && mount --make-rslave "$dir/sys"
+    mount --rbind /dev "$dir/dev" && mount --make-rslave "$dir/dev"
+    mount --bind "$repo" "$dir$repo"
+}
+
+unmount_all() {
+    local dir=$1 point
+    # Deepest first; a busy mount is detached lazily rather than left behind.
+    for point in $(mounted_under "$dir" | sort -r); do
+        umount "$point" 2>/dev/null || umount -l "$point" || true
+    done
+}
+
+setup() {
+    exec 8>"$root.lock"
+    flock -w "$lock_seconds" 8 || die "another setup of $root holds $root.lock"
+    [ -e "$root/.qd-ready" ] && return 0
+    local mirror=${QD_DEBIAN_MIRROR:-$(host_mirror)}
+    [ -n "$mirror" ] || die "no Debian archive in the host's apt sources; set QD_DEBIAN_MIRROR"
+    local partial="$root.partial"
+    [ -z "$(mounted_under "$partial")" ] || die "$partial has mounts; unmount them first"
+    rm -rf "$partial"   # an interrupted setup starts over
+    if ! command -v debootstrap >/dev/null; then
+        apt-get update -q
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -q debootstrap
+    fi
+    echo "debian_blender: debootstrap sid from $mirror into $partial" >&2
+    mkdir -p "$partial"
+    debootstrap --variant=minbase sid "$partial" "$mirror" >&2
+    # The archive's Release file can be older than its Valid-Until date says it may be.
+    printf '%s\n' 'Acquire::Check-Valid-Until "false";' 'APT::Install-Recommends "false";' \
+        > "$partial/etc/apt/apt.conf.d/99qd"
+    printf '#!/bin/sh\nexit 101\n' > "$partial/usr/sbin/policy-rc.d"   # start no services
+    chmod +x "$partial/usr/sbin/policy-rc.d"
+    cp /etc/resolv.conf "$partial/etc/resolv.conf" 2>/dev/null || true
+    trap 'unmount_all "$partial"' EXIT
+    mount_all "$partial"
+    in_chroot "$partial" apt-get update -q >&2
+    in_chroot "$partial" apt-get install -y -q --no-install-recommends "${packages[@]}" >&2
+    in_chroot "$partial" apt-get clean
+    unmount_all "$partial"
+    trap - EXIT
+    touch "$partial/.qd-ready"
+    mv -T "$partial" "$root"
+    echo "debian_blender: ready: $(in_chroot "$root" blender --version 2>/dev/null | head -n1)" >&2
+}
+
+session() {
+    # Mount, run "$@" on the host (it reaches the chroot through QD_DEBIAN_ROOT), unmount.
+    setup
+    [ -z "$(mounted_under "$root")" ] || die "$root is already mounted (a session that did not end?)"
+    trap 'unmount_all "$root"' EXIT
+    trap 'exit 130' INT TERM
+    mount_all "$root"
+    local status=0
+    QD_DEBIAN_ROOT=$root "$@" || status=$?
+    return $status
+}
+
+job=${1:-}
+shift || true
+case "$job" in
+    setup) setup ;;
+    run)
+        [ $# -gt 0 ] || die "usage: bash scripts/debian_blender.sh run CMD [ARGS...]"
+        session in_chroot "$root" "$@" ;;
+    test)
+        [ -x .venv/bin/python ] || bash scripts/run.sh test --version >/dev/null   # sets up .venv
+        session .venv/bin/python -m pytest tests/blender_binary "$@" ;;
+    *) die "usage: bash scripts/debian_blender.sh setup|run CMD [ARGS...]|test [pytest options]" ;;
+esac
