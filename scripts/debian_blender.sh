@@ -13,7 +13,10 @@ cd "$(dirname "$0")/.."
 repo=$(pwd -P)
 root=${QD_DEBIAN_ROOT:-/var/cache/qd-debian}
 root=${root%/}
-packages=(blender python3-numpy python3-cattr python3-requests xvfb xauth xdotool imagemagick ffmpeg)
+# Blender, bl_pkg's needs (cattrs, requests), Mesa's EGL and GL for EEVEE and Workbench,
+# an X server and the GUI test's tools, ffmpeg to decode what is rendered.
+packages=(blender python3-numpy python3-cattr python3-requests libegl1 libegl-mesa0 libgl1-mesa-dri
+          libglx-mesa0 xvfb xauth xdotool imagemagick ffmpeg)
 lock_seconds=3600   # one session at a time: a second waits for the first, at most this long
 
 die() { echo "debian_blender: $*" >&2; exit 2; }
@@ -42,17 +45,21 @@ in_chroot() {
     # A command in the chroot with a clean environment (none of the host's venv or paths).
     local dir=$1
     shift
-    chroot "$dir" /usr/bin/env -i PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
+    chroot "$dir" /usr/bin/env -i -C "$repo" PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
         HOME=/root LANG=C.UTF-8 DEBIAN_FRONTEND=noninteractive "$@"
 }
 
 mount_all() {
-    local dir=$1
-    mkdir -p "$dir$repo"
+    # /proc, /sys, /dev, and the repository and any further folders at their own paths.
+    local dir=$1 shared
+    shift
     mount -t proc proc "$dir/proc"
     mount --rbind /sys "$dir/sys" && mount --make-rslave "$dir/sys"
     mount --rbind /dev "$dir/dev" && mount --make-rslave "$dir/dev"
-    mount --bind "$repo" "$dir$repo"
+    for shared in "$repo" "$@"; do
+        mkdir -p "$dir$shared"
+        mount --bind "$shared" "$dir$shared"
+    done
 }
 
 unmount_all() {
@@ -63,15 +70,13 @@ unmount_all() {
     done
 }
 
-setup() {
-    exec 8>"$root.lock"
-    flock -w "$lock_seconds" 8 || die "another setup of $root holds $root.lock"
-    [ -e "$root/.qd-ready" ] && return 0
+bootstrap() {
+    # A minimal Debian sid in $root, built aside and renamed when complete.
     local mirror=${QD_DEBIAN_MIRROR:-$(host_mirror)}
     [ -n "$mirror" ] || die "no Debian archive in the host's apt sources; set QD_DEBIAN_MIRROR"
     local partial="$root.partial"
     [ -z "$(mounted_under "$partial")" ] || die "$partial has mounts; unmount them first"
-    rm -rf "$partial"   # an interrupted setup starts over
+    rm -rf "$partial"   # an interrupted bootstrap starts over
     if ! command -v debootstrap >/dev/null; then
         apt-get update -q
         DEBIAN_FRONTEND=noninteractive apt-get install -y -q debootstrap
@@ -85,28 +90,39 @@ setup() {
     printf '#!/bin/sh\nexit 101\n' > "$partial/usr/sbin/policy-rc.d"   # start no services
     chmod +x "$partial/usr/sbin/policy-rc.d"
     cp /etc/resolv.conf "$partial/etc/resolv.conf" 2>/dev/null || true
-    trap 'unmount_all "$partial"' EXIT
-    mount_all "$partial"
-    in_chroot "$partial" apt-get update -q >&2
-    in_chroot "$partial" apt-get install -y -q --no-install-recommends "${packages[@]}" >&2
-    in_chroot "$partial" apt-get clean
-    unmount_all "$partial"
-    trap - EXIT
-    touch "$partial/.qd-ready"
+    [ -e "$partial/etc/mtab" ] || ln -s /proc/self/mounts "$partial/etc/mtab"
     mv -T "$partial" "$root"
+}
+
+setup() {
+    # Idempotent: bootstraps once, installs the packages again only when their list changed
+    # (or an install was interrupted); $root/.qd-packages records the list installed.
+    exec 8>"$root.lock"
+    flock -w "$lock_seconds" 8 || die "another session of $root holds $root.lock"
+    [ -d "$root" ] || bootstrap
+    [ "$(cat "$root/.qd-packages" 2>/dev/null)" = "${packages[*]}" ] && return 0
+    [ -z "$(mounted_under "$root")" ] || die "$root is already mounted (a session that did not end?)"
+    trap 'unmount_all "$root"' EXIT
+    mount_all "$root"
+    in_chroot "$root" apt-get update -q >&2
+    in_chroot "$root" apt-get install -y -q --no-install-recommends "${packages[@]}" >&2
+    in_chroot "$root" apt-get clean
+    unmount_all "$root"
+    trap - EXIT
+    echo "${packages[*]}" > "$root/.qd-packages"
     echo "debian_blender: ready: $(in_chroot "$root" blender --version 2>/dev/null | head -n1)" >&2
 }
 
 session() {
-    # Mount, run "$@" on the host (it reaches the chroot through QD_DEBIAN_ROOT), unmount.
+    # Mount (with the folder $work shared, if set), run "$@" on the host, unmount. The host
+    # side reaches the chroot through QD_DEBIAN_ROOT (tests/blender_binary/conftest.py).
     setup
     [ -z "$(mounted_under "$root")" ] || die "$root is already mounted (a session that did not end?)"
     trap 'unmount_all "$root"' EXIT
-    trap 'exit 130' INT TERM
-    mount_all "$root"
-    local status=0
-    QD_DEBIAN_ROOT=$root "$@" || status=$?
-    return $status
+    trap "exit 130" INT
+    trap "exit 143" TERM
+    mount_all "$root" ${work:+"$work"}
+    QD_DEBIAN_ROOT=$root "$@"
 }
 
 job=${1:-}
@@ -117,7 +133,12 @@ case "$job" in
         [ $# -gt 0 ] || die "usage: bash scripts/debian_blender.sh run CMD [ARGS...]"
         session in_chroot "$root" "$@" ;;
     test)
-        [ -x .venv/bin/python ] || bash scripts/run.sh test --version >/dev/null   # sets up .venv
-        session .venv/bin/python -m pytest tests/blender_binary "$@" ;;
+        # pytest's temporary folders live in $work, which the chroot shares at the same path;
+        # the GUI's screenshots are kept in QD_ARTIFACTS (default $work/artifacts).
+        bash scripts/run.sh test --version >/dev/null   # sets up .venv if need be
+        work=$(mktemp -d "${TMPDIR:-/tmp}/qd-blender-binary.XXXXXX")
+        export QD_ARTIFACTS=${QD_ARTIFACTS:-$work/artifacts}
+        echo "debian_blender: working in $work; screenshots in $QD_ARTIFACTS" >&2
+        session .venv/bin/python -m pytest tests/blender_binary --basetemp="$work/pytest" "$@" ;;
     *) die "usage: bash scripts/debian_blender.sh setup|run CMD [ARGS...]|test [pytest options]" ;;
 esac

@@ -50,3 +50,17 @@ def pytest_unconfigure(config):
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(_exit_status)
+
+
+BINARY_TESTS = "blender_binary"
+
+
+def pytest_ignore_collect(collection_path, config):
+    """Leave tests/blender_binary out unless it (or a file in it) is named on the command line.
+    Those tests drive Debian's Blender in a chroot (root, 2 GB, minutes: see their conftest);
+    `bash scripts/debian_blender.sh test` runs them, `.ci/run` after the bpy suites. Named,
+    they run, and fail when the binary is missing; never skipped."""
+    if collection_path.name != BINARY_TESTS or collection_path.parent != config.rootpath / "tests":
+        return None
+    named = (config.invocation_params.dir / arg.split("::")[0] for arg in config.args)
+    return not any(collection_path == path or collection_path in path.resolve().parents for path in named) or None
