@@ -10,6 +10,7 @@ and a 2 GB chroot, and takes minutes); named on the command line it is collected
 test fails, rather than skips, when the binary cannot be had.
 """
 
+import json
 import os
 import subprocess
 import tempfile
@@ -58,6 +59,13 @@ class Chroot:
                               "rawvideo", "-pix_fmt", "rgb24", "-"], stdout=subprocess.PIPE, check=True,
                              timeout=120).stdout
         return np.frombuffer(raw, np.uint8).reshape(-1, height, width, 3)
+
+
+def result_of(output):
+    """The JSON that a script run in Blender printed after 'RESULT ' (its last such line)."""
+    lines = [line[7:] for line in output.splitlines() if line.startswith("RESULT ")]
+    assert lines, output
+    return json.loads(lines[-1])
 
 
 @pytest.fixture(scope="session")

@@ -1,10 +1,9 @@
 """The extension through Blender's own command line: validated, built, installed from the zip
 into a fresh user folder, and enabled in a new session with its operators and assets."""
 
-import json
 import zipfile
 
-from tests.blender_binary.conftest import REPO
+from tests.blender_binary.conftest import REPO, result_of
 
 # Run in a new Blender session after the install: what the enabled extension offers.
 USE_INSTALLED = r"""
@@ -18,13 +17,6 @@ result = {"enabled": module in bpy.context.preferences.addons,
 result["q"] = list(bpy.context.active_object.qd.q)
 print("RESULT " + json.dumps(result))
 """
-
-
-def result_of(output):
-    """The JSON a script printed after 'RESULT '."""
-    lines = [line[7:] for line in output.splitlines() if line.startswith("RESULT ")]
-    assert lines, output
-    return json.loads(lines[-1])
 
 
 def test_validate_build_install_and_use(chroot, tmp_path):

@@ -1,0 +1,90 @@
+"""scripts/render_movie.py under the binary (``blender -b -P scripts/render_movie.py -- ...``):
+a movie and stills decoded by ffmpeg, each engine, bad input, and a --save-blend file that
+stock Blender renders to the pipeline's own frames."""
+
+import numpy as np
+import pytest
+
+from tests.blender_binary.conftest import result_of
+
+STILL = 128, 72  # the belt a few hundred pixels: enough to compare engines, EEVEE still quick
+
+
+def render(chroot, *options, size=(64, 36), check=True):
+    resolution = "x".join(map(str, size))
+    return chroot.blender("-b", "-P", "scripts/render_movie.py", "--", "--resolution", resolution, *options,
+                          check=check)
+
+
+def belt_mask(rgb):
+    """Where the belt's blue bottom face shows: blue well above red (the background is grey)."""
+    rgb = rgb.astype(int)
+    return rgb[..., 2] - rgb[..., 0] > 20
+
+
+def test_a_movie_decodes_to_its_frames(chroot, tmp_path):
+    movie = tmp_path / "i.mp4"
+    render(chroot, "--program", "i", "--frames", "1:30", "--out", movie)
+    assert chroot.probe(movie) == (30, 64, 36)
+    frames = chroot.pixels(movie)
+    assert np.abs(frames[0].astype(int) - frames[-1]).max() > 50  # the tag has turned
+    assert [p.name for p in tmp_path.iterdir()] == ["i.mp4"]  # no temporaries left
+
+
+@pytest.fixture(scope="module")
+def workbench_still(chroot, tmp_path_factory):
+    still = tmp_path_factory.mktemp("workbench") / "ijk.png"
+    render(chroot, "--program", "ijk", "--engine", "workbench", "--out", still, size=STILL)
+    return chroot.pixels(still)[0]
+
+
+def test_workbench_still(chroot, workbench_still):
+    assert workbench_still.shape == (STILL[1], STILL[0], 3)
+    assert 40 < belt_mask(workbench_still).sum() < STILL[0] * STILL[1] / 10  # a belt, not the picture
+
+
+@pytest.mark.parametrize("engine", ["cycles", "eevee"])
+def test_the_other_engines_show_the_same_belt(chroot, tmp_path, workbench_still, engine):
+    """Cycles (which in Debian's build has no OpenImageDenoise) and EEVEE (through Mesa): the
+    belt where Workbench draws it."""
+    still = tmp_path / f"{engine}.png"
+    render(chroot, "--program", "ijk", "--engine", engine, "--samples", "16", "--out", still, size=STILL)
+    pixels = chroot.pixels(still)[0]
+    assert pixels.shape == (STILL[1], STILL[0], 3)
+    mask, reference = belt_mask(pixels), belt_mask(workbench_still)
+    overlap = (mask & reference).sum() / (mask | reference).sum()
+    assert overlap > 0.5
+
+
+@pytest.mark.parametrize("options, named", [
+    (["--engine", "nope"], "--engine"),
+    (["--program", "i x"], "x"),
+    (["--frames", "9:3"], "9:3"),
+])
+def test_bad_input_exits_2_with_one_line(chroot, tmp_path, options, named):
+    result = render(chroot, *options, "--out", tmp_path / "x.png", check=False)
+    errors = [line for line in result.stdout.splitlines() if line.startswith("render_movie.py:")]
+    assert result.returncode == 2, result.stdout
+    assert len(errors) == 1 and named in errors[0], result.stdout
+    assert list(tmp_path.iterdir()) == []
+
+
+# Printed by stock Blender before it renders: the add-on is not there.
+NO_ADDON = r"""
+import bpy
+print("RESULT " + str(hasattr(bpy.types.Object, "qd")).lower())
+"""
+
+
+def test_a_saved_blend_renders_in_stock_blender_to_the_pipelines_frames(chroot, tmp_path):
+    blend = tmp_path / "farm" / "scene.blend"
+    render(chroot, "--program", "ijk", "--frames", "20:22", "--out", tmp_path / "own", "--save-blend", blend)
+    farm = chroot.blender("-b", blend, "--python-expr", NO_ADDON, "-s", "20", "-e", "22", "-a", user=tmp_path / "user")
+    assert result_of(farm.stdout) is False
+    names = [f"frame_{n:04d}.png" for n in (20, 21, 22)]
+    assert sorted(p.name for p in (tmp_path / "own").iterdir()) == names
+    assert sorted(p.name for p in (tmp_path / "farm" / "frames").iterdir()) == names
+    for name in names:
+        own = chroot.pixels(tmp_path / "own" / name)[0].astype(int)
+        baked = chroot.pixels(tmp_path / "farm" / "frames" / name)[0].astype(int)
+        assert np.abs(own - baked).max() <= 8 and np.abs(own - baked).mean() < 0.5, name
