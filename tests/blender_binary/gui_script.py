@@ -1,0 +1,120 @@
+"""Blender's startup script (--python) for test_gui.py: drives the GUI as a user would.
+
+In a timer, once the window is up: adds a demonstrator in the 3D viewport's context, opens the
+sidebar on its Quaternion tab, runs i, j, k, the belt trick and reset through the operators,
+and after each lets the window redraw and takes a screenshot of the X screen (ImageMagick's
+``import -window root``). Writes the belt's q and w after each step to the JSON file given
+after '--', then quits. Arguments: -- FOLDER (screenshots and steps.json go there).
+"""
+
+import json
+import os
+import subprocess
+import sys
+
+import bpy
+
+FOLDER = sys.argv[sys.argv.index("--") + 1]
+def add():
+    cube = bpy.data.objects.get("Cube")
+    if cube is not None:
+        bpy.data.objects.remove(cube)
+    return bpy.ops.qd.add_demonstrator()
+
+
+STEPS = [("add", add),
+         ("i", lambda: bpy.ops.qd.multiply(axis="i")),
+         ("j", lambda: bpy.ops.qd.multiply(axis="j")),
+         ("k", lambda: bpy.ops.qd.multiply(axis="k")),
+         ("belt_trick", lambda: bpy.ops.qd.belt_trick()),
+         ("reset", lambda: bpy.ops.qd.reset())]
+REDRAW_SECONDS = 2.0  # software OpenGL: a redraw of the whole window takes a fraction of this
+ATTEMPTS = 60  # waiting for the window: at most a minute
+VIEW_DISTANCE = 2.5  # the demonstrator fills the viewport
+TAB_STRIP = 20  # pixels: the width of the sidebar's column of tabs (at a UI scale of 1)
+TAB_FLIPS = 8  # each way: more than the sidebar has tabs
+state = {"step": 0, "attempts": 0, "flips": 0, "results": [], "belt": None}
+
+
+def viewport():
+    """(window, area, region) of the first 3D viewport, or None before the window exists."""
+    for window in bpy.context.window_manager.windows:
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                return window, area, next(r for r in area.regions if r.type == "WINDOW")
+    return None
+
+
+def xdotool(*commands):
+    subprocess.run(["xdotool", *commands], check=True, timeout=30)
+
+
+def next_tab(window, sidebar, button):
+    """Ctrl+wheel over the sidebar's tabs (along its right edge; over a field it would change the
+    field's value), as a user flips them: button 4 up, 5 down. The press and the release are sent
+    apart, since X can lose a click sent as one."""
+    x = window.x + sidebar.x + sidebar.width - TAB_STRIP // 2
+    y = window.y + window.height - (sidebar.y + sidebar.height // 2)  # X counts from the top
+    xdotool("mousemove", str(x), str(y), "keydown", "ctrl", "mousedown", str(button))
+    xdotool("sleep", "0.1", "mouseup", str(button), "keyup", "ctrl")
+
+
+def screenshot(name):
+    path = os.path.join(FOLDER, f"{len(state['results']):02d}-{name}.png")
+    subprocess.run(["import", "-window", "root", path], check=True, timeout=60)
+
+
+def finish():
+    with open(os.path.join(FOLDER, "steps.json"), "w") as out:
+        json.dump(state["results"], out)
+    window, _, _ = viewport()
+    with bpy.context.temp_override(window=window):
+        bpy.ops.wm.quit_blender()
+
+
+def tick():
+    """One step of the session; the number of seconds to the next, or None when it is over."""
+    try:
+        return step()
+    except Exception:  # a traceback in the log fails the test; quit rather than hang
+        import traceback
+
+        traceback.print_exc()
+        sys.stdout.flush()
+        return finish()
+
+
+def step():
+    found = viewport()
+    if found is None:
+        state["attempts"] += 1
+        return 1.0 if state["attempts"] < ATTEMPTS else finish()
+    window, area, region = found
+    sidebar = next(r for r in area.regions if r.type == "UI")
+    if state["step"] == 1 and sidebar.active_panel_category != "Quaternion" and state["flips"] < 2 * TAB_FLIPS:
+        next_tab(window, sidebar, 5 if state["flips"] < TAB_FLIPS else 4)
+        state["flips"] += 1
+        return 0.5
+    index = state["step"]
+    if index > 0:  # the previous step has been drawn by now
+        screenshot(STEPS[index - 1][0])
+    if index == len(STEPS):
+        return finish()
+    name, operator = STEPS[index]
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        status = list(operator())
+        if name == "add":
+            belt = bpy.context.active_object
+            state["belt"] = belt.name
+            area.spaces.active.show_region_ui = True
+            bpy.ops.view3d.view_axis(type="FRONT")  # the paper's view: i right, j up, k towards you
+            view = area.spaces.active.region_3d
+            view.view_location, view.view_distance = (belt.parent or belt).matrix_world.translation, VIEW_DISTANCE
+    belt = bpy.data.objects[state["belt"]]
+    state["results"].append({"step": name, "status": status, "q": list(belt.qd.q), "w": list(belt.qd.w),
+                             "tab": sidebar.active_panel_category, "frame": bpy.context.scene.frame_current})
+    state["step"] += 1
+    return REDRAW_SECONDS
+
+
+bpy.app.timers.register(tick, first_interval=1.0)

@@ -1,0 +1,85 @@
+"""The GUI under Xvfb: Blender starts with the installed extension, and gui_script.py (its
+--python startup script) adds a demonstrator in the 3D viewport, opens the sidebar's
+Quaternion tab, runs i, j, k, the belt trick and reset, and takes a screenshot after each.
+The screenshots are kept (see the ``artifacts`` fixture)."""
+
+import json
+import math
+import select
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from tests.blender_binary.conftest import PATH, REPO
+
+SCREEN = 1280, 720
+STARTUP_SECONDS = 20  # Xvfb tells its display number within this
+
+
+@pytest.fixture
+def display(chroot):
+    """An Xvfb server in the chroot (it picks a free display itself): ":N"."""
+    server = subprocess.Popen(["chroot", chroot.root, "/usr/bin/env", "-i", f"PATH={PATH}", "Xvfb", "-displayfd", "1",
+                               "-screen", "0", f"{SCREEN[0]}x{SCREEN[1]}x24", "-nolisten", "tcp"],
+                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    try:
+        ready, _, _ = select.select([server.stdout], [], [], STARTUP_SECONDS)
+        number = server.stdout.readline().strip() if ready else b""
+        if not number.isdigit():
+            pytest.fail("Xvfb did not start")
+        yield f":{number.decode()}"
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+
+
+NO_SPLASH = "import bpy; bpy.context.preferences.view.show_splash = False; bpy.ops.wm.save_userpref()"
+
+
+def install_extension(chroot, tmp_path):
+    """Built and installed as in test_extension.py, in a user folder whose preferences have the
+    splash screen turned off (it would cover the sidebar and take the input)."""
+    (tmp_path / "dist").mkdir()
+    chroot.blender("--command", "extension", "build", "--source-dir", REPO, "--output-dir", tmp_path / "dist")
+    (zip_path,) = (tmp_path / "dist").iterdir()
+    user = tmp_path / "user"
+    chroot.blender("--command", "extension", "install-file", "-r", "user_default", "-e", zip_path, user=user)
+    chroot.blender("-b", "--python-expr", NO_SPLASH, user=user)
+
+
+def close(a, b):
+    return np.allclose(a, b, atol=1e-5)
+
+
+def test_the_panels_operators_in_a_real_session(chroot, display, tmp_path, artifacts):
+    install_extension(chroot, tmp_path)
+    shots = tmp_path / "shots"
+    shots.mkdir()
+    session = chroot.blender("--gpu-backend", "opengl", "--window-geometry", "0", "0", *map(str, SCREEN),
+                             "--python", REPO / "tests" / "blender_binary" / "gui_script.py", "--", shots,
+                             user=tmp_path / "user", env={"DISPLAY": display}, timeout=150)
+    (tmp_path / "blender.log").write_text(session.stdout)
+    kept = artifacts / "gui"
+    shutil.copytree(shots, kept, dirs_exist_ok=True)
+    shutil.copy(tmp_path / "blender.log", kept)
+    print(f"\nGUI screenshots and log in {kept}")
+    assert "Traceback" not in session.stdout, session.stdout
+    steps = {step["step"]: step for step in json.loads((shots / "steps.json").read_text())}
+    assert list(steps) == ["add", "i", "j", "k", "belt_trick", "reset"]
+    assert all(step["status"] == ["FINISHED"] for step in steps.values())
+    assert all(steps[name]["tab"] == "Quaternion" for name in list(steps)[1:])  # flipped to after adding
+    assert close(steps["add"]["q"], [1, 0, 0, 0]) and close(steps["add"]["w"], [0, 0, 0])
+    assert close(steps["i"]["q"], [0, 1, 0, 0])
+    assert close(steps["j"]["q"], [0, 0, 0, 1])  # i j = k
+    assert close(steps["k"]["q"], [-1, 0, 0, 0])  # k k = -1: a full twist, |w| = pi
+    assert math.isclose(np.linalg.norm(steps["k"]["w"]), math.pi, abs_tol=1e-5)
+    assert close(steps["belt_trick"]["q"], [-1, 0, 0, 0])  # the tag stays; the belt's w crosses to -w
+    assert close(steps["belt_trick"]["w"], -np.array(steps["k"]["w"]))
+    assert close(steps["reset"]["q"], [1, 0, 0, 0]) and close(steps["reset"]["w"], [0, 0, 0])
+    frames = sorted(p.name for p in shots.glob("*.png"))
+    assert len(frames) == 6
+    for name in frames:  # the screen itself: Blender's window, not a black or blank image
+        assert chroot.probe(shots / name)[1:] == SCREEN
+        assert chroot.pixels(shots / name)[0].std() > 10, name
