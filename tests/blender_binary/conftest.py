@@ -29,13 +29,16 @@ class Chroot:
     def __init__(self, root, user):
         self.root, self.user = root, user
 
+    def command(self, *argv, env=None):
+        """The host's command line that runs ``argv`` in the chroot."""
+        variables = {"PATH": PATH, "HOME": "/root", "LANG": "C.UTF-8", **(env or {})}
+        return ["chroot", self.root, "/usr/bin/env", "-i", "-C", str(REPO),
+                *(f"{k}={v}" for k, v in variables.items()), *map(str, argv)]
+
     def run(self, *argv, env=None, timeout=300, check=True):
         """``argv`` in the chroot; its stdout and stderr (merged, as text) in ``.stdout``."""
-        variables = {"PATH": PATH, "HOME": "/root", "LANG": "C.UTF-8", **(env or {})}
-        command = ["chroot", self.root, "/usr/bin/env", "-i", "-C", str(REPO),
-                   *(f"{k}={v}" for k, v in variables.items()), *map(str, argv)]
-        result = subprocess.run(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                timeout=timeout)
+        result = subprocess.run(self.command(*argv, env=env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True, timeout=timeout)
         if check and result.returncode != 0:
             raise AssertionError(f"{' '.join(map(str, argv))} exited {result.returncode}:\n{result.stdout[-4000:]}")
         return result
@@ -55,9 +58,8 @@ class Chroot:
     def pixels(self, path):
         """The frames of a video or image as uint8 (frames, height, width, 3), decoded by ffmpeg."""
         _, width, height = self.probe(path)
-        raw = subprocess.run(["chroot", self.root, "/usr/bin/ffmpeg", "-v", "error", "-i", str(path), "-f",
-                              "rawvideo", "-pix_fmt", "rgb24", "-"], stdout=subprocess.PIPE, check=True,
-                             timeout=120).stdout
+        raw = subprocess.run(self.command("ffmpeg", "-v", "error", "-i", path, "-f", "rawvideo", "-pix_fmt", "rgb24",
+                                          "-"), stdout=subprocess.PIPE, check=True, timeout=120).stdout
         return np.frombuffer(raw, np.uint8).reshape(-1, height, width, 3)
 
 

@@ -1,7 +1,8 @@
 """Blender's startup script (--python) for test_gui.py: drives the GUI as a user would.
 
 In a timer, once the window is up: adds a demonstrator in the 3D viewport's context, opens the
-sidebar on its Quaternion tab, runs i, j, k, the belt trick and reset through the operators,
+sidebar and flips it to its Quaternion tab with ctrl+wheel through xdotool, as a user would
+(``Region.active_panel_category`` is read-only), runs i, j, k, the belt trick and reset through the operators,
 and after each lets the window redraw and takes a screenshot of the X screen (ImageMagick's
 ``import -window root``). Writes the belt's q and w after each step to the JSON file given
 after '--', then quits. Arguments: -- FOLDER (screenshots and steps.json go there).
@@ -15,6 +16,8 @@ import sys
 import bpy
 
 FOLDER = sys.argv[sys.argv.index("--") + 1]
+
+
 def add():
     cube = bpy.data.objects.get("Cube")
     if cube is not None:
@@ -67,8 +70,8 @@ def screenshot(name):
 def finish():
     with open(os.path.join(FOLDER, "steps.json"), "w") as out:
         json.dump(state["results"], out)
-    window, _, _ = viewport()
-    with bpy.context.temp_override(window=window):
+    found = viewport()
+    with bpy.context.temp_override(**({"window": found[0]} if found else {})):
         bpy.ops.wm.quit_blender()
 
 

@@ -12,7 +12,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from tests.blender_binary.conftest import PATH, REPO
+from tests.blender_binary.conftest import REPO
 
 SCREEN = 1280, 720
 STARTUP_SECONDS = 20  # Xvfb tells its display number within this
@@ -21,9 +21,8 @@ STARTUP_SECONDS = 20  # Xvfb tells its display number within this
 @pytest.fixture
 def display(chroot):
     """An Xvfb server in the chroot (it picks a free display itself): ":N"."""
-    server = subprocess.Popen(["chroot", chroot.root, "/usr/bin/env", "-i", f"PATH={PATH}", "Xvfb", "-displayfd", "1",
-                               "-screen", "0", f"{SCREEN[0]}x{SCREEN[1]}x24", "-nolisten", "tcp"],
-                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    server = subprocess.Popen(chroot.command("Xvfb", "-displayfd", "1", "-screen", "0", f"{SCREEN[0]}x{SCREEN[1]}x24",
+                                            "-nolisten", "tcp"), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
     try:
         ready, _, _ = select.select([server.stdout], [], [], STARTUP_SECONDS)
         number = server.stdout.readline().strip() if ready else b""
