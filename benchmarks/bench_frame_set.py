@@ -25,9 +25,16 @@ a time after a warm-up pass. A time is the median over PASSES passes; a ratio is
 the ratios within each pass, whose range is printed beside it. Ratios and targets (the issue's) compare
 qd with the faster of the two GN belts. The add-on's handler stays registered throughout:
 in the scenes without a belt it finds none.
+
+Measured facts behind the add-on's design (bpy 5.0.1, this 2-core machine), which these
+scenes show: every object costs Blender a few microseconds a frame even when nothing about it
+changes, and every material about a microsecond (hence the one-mesh tag and stand and the
+shared dark material); a text object whose body changes re-evaluates its curve, about 2 ms a
+frame (hence the movies' glyph readout); writing vertices through the ``position`` attribute
+from float32 is many times faster than ``vertices.foreach_set('co')``, and rebuilding topology
+costs milliseconds (hence topology once, positions per frame).
 """
 
-import os
 import statistics
 import sys
 import time
@@ -41,6 +48,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import qd_addon  # noqa: E402
 from qd_addon import animation  # noqa: E402
 from qd_addon.core import belt as core_belt  # noqa: E402
+from scripts.qd_pipeline.cli import end_bpy_module_process  # noqa: E402
 
 PROGRAM = "i j k k"
 SAMPLE_COUNTS = (256, 4096)
@@ -300,6 +308,4 @@ def report(passes, gn_names, frames, gn_error):
 
 if __name__ == "__main__":
     run()
-    if bpy.app.version < (4, 3, 0):  # the bpy 4.2 module segfaults in the interpreter's teardown: tests/conftest.py
-        sys.stdout.flush()
-        os._exit(0)
+    end_bpy_module_process(0)

@@ -2,26 +2,20 @@
 
 Each action starts from the state keyed at the current frame, runs the core demonstrator,
 keys the states one step per frame (scaled by the belt's steps-per-frame setting) and moves
-the playhead to the end. Bad input raises ValueError before anything is keyed.
+the playhead to the end. Bad input, settings out of range included, raises ValueError before
+anything is keyed: the keys and the frame stay exactly as they were.
 """
 
 import math
 
 import numpy as np
 
-from . import animation, driver
+from . import animation, demonstrator_rig, validation
 from .core import Demonstrator, binary_groups, parse_program, quat
 from .core import belt as core_belt
 
 
-def find_belt(obj):
-    """The belt of the demonstrator that ``obj`` belongs to (itself, an ancestor's or a child's)."""
-    while obj is not None and not obj.qd.is_belt:
-        belts = [child for child in obj.children if child.qd.is_belt]
-        if belts:
-            return belts[0]
-        obj = obj.parent
-    return obj
+LAST_FRAME = 1_048_574  # Blender's MAXFRAME
 
 
 def demonstrator_at(belt, frame, group=None):
@@ -39,8 +33,8 @@ def demonstrator_at(belt, frame, group=None):
             w = quat.log(element, axis_at_minus_one=w if np.any(w) else (0, 0, 1))
         except ValueError:  # between elements: start where the keys are
             pass
-    return Demonstrator.from_geodesic(w, epsilon=settings.epsilon, s_max=settings.s_max,
-                                      belt_trick=settings.belt_trick)
+    epsilon, s_max = validation.check(settings, ("epsilon", "s_max"))
+    return Demonstrator.from_geodesic(w, epsilon=epsilon, s_max=s_max, belt_trick=settings.belt_trick)
 
 
 def animate(belt, scene, run, group=None):
@@ -50,12 +44,16 @@ def animate(belt, scene, run, group=None):
     ``group``: see ``demonstrator_at``.
     """
     start_frame = scene.frame_current
+    (steps_per_frame,) = validation.check(belt.qd, ("steps_per_frame",))
     demonstrator = demonstrator_at(belt, start_frame, group)
     start = demonstrator.state
     states = run(demonstrator)
     if not states:
         raise ValueError("nothing to animate: the program is empty")
-    frames = start_frame + np.arange(len(states) + 1) / belt.qd.steps_per_frame
+    frames = start_frame + np.arange(len(states) + 1) / steps_per_frame
+    if frames[-1] > LAST_FRAME:
+        raise ValueError(f"the animation would end at frame {math.ceil(frames[-1])}, past Blender's last frame "
+                         f"{LAST_FRAME}: shorten it or raise the steps per frame")
     animation.keyframe_states(belt, frames, [start, *states])
     end_frame = math.ceil(frames[-1] - 1e-9)
     scene.frame_end = max(scene.frame_end, end_frame)
@@ -103,21 +101,22 @@ def group_element(belt, tolerance=1e-5):
     name = group_name(belt)
     group = binary_groups.binary_group(name)
     try:
-        index = binary_groups.element_index(group, quat.exp(driver.belt_state(belt.qd.w)), tol=tolerance)
+        index = binary_groups.element_index(group, quat.exp(core_belt.as_belt_state(belt.qd.w)), tol=tolerance)
     except ValueError:
         return None
     return index, binary_groups.shortest_word(name, group[index]), group[index]
 
 
-def interactive_tick(belt, scene, demonstrator, axis, record):
-    """One tick of interactive mode: step (or reset, axis None), then key it or just show it."""
-    state = demonstrator.reset() if axis is None else demonstrator.step(axis)
+def interactive_tick(belt, scene, demonstrator, axis, record, steps=1):
+    """One tick of interactive mode: ``steps`` steps by ``axis`` (or a reset, axis None), then
+    key them a step a frame and show the last frame, or just show the last state."""
+    states = [demonstrator.reset()] if axis is None else [demonstrator.step(axis) for _ in range(steps)]
     if record:
-        frame = scene.frame_current + 1
-        animation.keyframe_states(belt, [frame], [state])
-        scene.frame_end = max(scene.frame_end, frame)
-        scene.frame_set(frame)
+        frames = list(range(scene.frame_current + 1, scene.frame_current + 1 + len(states)))
+        animation.keyframe_states(belt, frames, states)
+        scene.frame_end = max(scene.frame_end, frames[-1])
+        scene.frame_set(frames[-1])
     else:
-        belt.qd["w"], belt.qd["q"] = state.w.tolist(), state.q.tolist()
-        driver.refresh(belt)
-    return state
+        belt.qd["w"], belt.qd["q"] = states[-1].w.tolist(), states[-1].q.tolist()
+        demonstrator_rig.refresh(belt)
+    return states[-1]

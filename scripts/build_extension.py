@@ -18,7 +18,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from scripts.qd_pipeline.cli import script_arguments  # noqa: E402
+from scripts.qd_pipeline.cli import command_line_arguments  # noqa: E402
 
 
 def build(output_dir):
@@ -55,4 +55,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main(script_arguments()))
+    sys.exit(main(command_line_arguments()))

@@ -1,5 +1,6 @@
-"""What the command-line tools share: one-line usage errors (exit status 2), WxH sizes, and
-images written under a temporary name and renamed when complete. No bpy here."""
+"""What the command-line tools share: exit statuses (one line and status 2 for bad input, 1 for a
+failure), the arguments under ``blender -b -P``, WxH sizes, images written under a temporary
+name and renamed when complete, and the way out of a process. No bpy here."""
 
 import argparse
 import os
@@ -11,17 +12,6 @@ import zlib
 import numpy as np
 
 
-def script_arguments(argv=None):
-    """A script's own arguments. Under a Blender binary (``blender -b -P script.py -- options``)
-    ``sys.argv`` is Blender's command line and the script's part follows '--'; under the bpy
-    module (``python script.py options``) it is everything after the script's name."""
-    argv = sys.argv if argv is None else argv
-    if "--" in argv:
-        return argv[argv.index("--") + 1:]
-    bpy = sys.modules.get("bpy")
-    return [] if bpy is not None and bpy.app.binary_path else argv[1:]
-
-
 class UsageError(Exception):
     """Bad input on the command line: reported in one line, exit status 2."""
 
@@ -31,6 +21,52 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message):
         raise UsageError(message)
+
+
+def run(program, main, argv):
+    """``main(argv)`` as a command: its status (0 unless it returns another), 2 with one line for
+    a UsageError, 1 with one line for any other failure (under ``blender -b -P`` an escaping
+    error would exit 0)."""
+    try:
+        return main(argv) or 0
+    except UsageError as error:
+        print(f"{program}: error: {error}", file=sys.stderr)
+        return 2
+    except Exception as error:  # noqa: BLE001 - one line, not a traceback
+        print(f"{program}: failed: {type(error).__name__}: {error}", file=sys.stderr)
+        return 1
+
+
+def command_line_arguments():
+    """The arguments after '--' inside Blender (blender -b -P script -- options); the script's own
+    arguments under a plain Python."""
+    bpy = sys.modules.get("bpy")
+    if "--" in sys.argv:
+        return sys.argv[sys.argv.index("--") + 1:]
+    return [] if bpy is not None and bpy.app.binary_path else sys.argv[1:]
+
+
+def end_bpy_module_process(status):
+    """Under the bpy module, end the process now with ``status``, after flushing its output.
+
+    The bpy modules of Blender 4.2 and 4.5 crash or hang in the interpreter's teardown once an
+    add-on property with an update callback has been registered (reproduced with a
+    one-property PropertyGroup, registered and unregistered again), which replaces the status
+    or never exits; Blender itself (``bpy.app.binary_path`` set) exits its own way. A crash
+    cannot be checked for beforehand, so every bpy module process leaves without the
+    teardown. Returns (doing nothing) anywhere else.
+    """
+    bpy = sys.modules.get("bpy")
+    if bpy is not None and not bpy.app.binary_path:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+
+
+def exit_with(status):
+    """Exit with ``status``: at once under the bpy module (``end_bpy_module_process``)."""
+    end_bpy_module_process(status)
+    sys.exit(status)
 
 
 def resolution(text, example="1280x720", low=16, high=8192):

@@ -1,7 +1,7 @@
 """The movies' quaternion readout: text in the scene that changes every frame, cheaply.
 
-A Blender text object re-evaluates its whole curve when its body changes (about 2 ms a
-frame for the readout). Here the readout is a mesh of fixed character slots, one vertex a
+A Blender text object re-evaluates its whole curve when its body changes, which is slow to do
+every frame (``benchmarks/bench_frame_set.py``). Here the readout is a mesh of fixed character slots, one vertex a
 slot, whose integer attribute ``glyph`` picks a character; a Geometry Nodes modifier puts
 an instance of that character's mesh on each vertex. A frame writes the attribute only.
 The glyphs are meshes made once per file from the monospace font in ``assets/``, so the readout
@@ -12,7 +12,9 @@ names its belt (custom property ``qd_belt``); a frame-change handler keeps it cu
 import bpy
 import numpy as np
 
-from qd_addon import animation, assets, driver
+from qd_addon import animation, assets
+from qd_addon.core.belt import as_belt_state
+from qd_addon.core.readout import readout_text
 
 CHARACTERS = " 0123456789.+-=/^(){}\u00b0eijkq"
 COLUMNS, LINES = 48, 2
@@ -158,11 +160,11 @@ def attach(belt, scene, material, lines=LINES):
 def readouts(scene):
     """(readout, belt) pairs of the scene's live readouts."""
     return [(obj, obj["qd_belt"]) for obj in scene.objects
-            if obj.get("qd_belt") is not None and obj["qd_belt"].qd.is_belt]
+            if obj.get("qd_belt") is not None and obj["qd_belt"].qd.role == "BELT"]
 
 
 def update(scene, depsgraph=None):
     frame = scene.frame_current + scene.frame_subframe
     for obj, belt in readouts(scene):
-        text = driver.readout_text(driver.belt_state(animation.geodesic_at(belt, frame)))
+        text = readout_text(as_belt_state(animation.geodesic_at(belt, frame)))
         write(obj, "\n".join(text.split("\n")[:obj["qd_lines"]]))

@@ -43,12 +43,14 @@ def test_resolution_names_bad_text(text, message):
     (["/usr/bin/blender", "-b", "-P", "scripts/x.py", "--", "--out", "a.png"], ["--out", "a.png"]),
     (["/usr/bin/blender", "-b", "-P", "scripts/x.py"], []),  # Blender's own arguments are not the script's
 ])
-def test_script_arguments_under_a_blender_binary(monkeypatch, argv, expected):
+def test_command_line_arguments_under_a_blender_binary(monkeypatch, argv, expected):
     blender = types.SimpleNamespace(app=types.SimpleNamespace(binary_path="/usr/bin/blender"))
     monkeypatch.setitem(sys.modules, "bpy", blender)  # the binary itself: tests/blender_binary
-    assert cli.script_arguments(argv) == expected
+    monkeypatch.setattr(sys, "argv", argv)
+    assert cli.command_line_arguments() == expected
 
 
-def test_script_arguments_under_the_bpy_module():
+def test_command_line_arguments_under_the_bpy_module(monkeypatch):
     assert bpy.app.binary_path == ""  # the module: sys.argv is python's
-    assert cli.script_arguments(["scripts/x.py", "--out", "a.png"]) == ["--out", "a.png"]
+    monkeypatch.setattr(sys, "argv", ["scripts/x.py", "--out", "a.png"])
+    assert cli.command_line_arguments() == ["--out", "a.png"]

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from scripts import render_movie
+from scripts.qd_pipeline import output
 from scripts.qd_pipeline.presets import PRESETS
 from tests.pipeline.conftest import read_png
 
@@ -72,7 +73,7 @@ scene.render.image_settings.file_format = "PNG"
 scene.render.filepath = out
 bpy.ops.render.render(write_still=True)
 sys.stdout.flush()
-os._exit(0)  # bpy 4.2 crashes at interpreter exit: see tests/conftest.py
+os._exit(0)  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see scripts/qd_pipeline/cli.py
 """
 
 
@@ -130,7 +131,7 @@ def test_a_failure_is_one_line_and_status_1(tmp_path, capsys, monkeypatch):
     def broken(*_arguments):
         raise RuntimeError("the engine fell over")
 
-    monkeypatch.setattr(render_movie, "render", broken)
+    monkeypatch.setattr(output, "render_still", broken)
     assert run("--program", "i", "--out", tmp_path / "x.png") == 1
     assert capsys.readouterr().err.strip() == "render_movie.py: failed: RuntimeError: the engine fell over"
 
