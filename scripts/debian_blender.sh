@@ -6,6 +6,7 @@
 #   bash scripts/debian_blender.sh test [PYTEST ARGS]  the real-binary tests, tests/blender_binary/
 # QD_DEBIAN_ROOT: where the chroot lives (default /var/cache/qd-debian; about 2 GB).
 # QD_DEBIAN_MIRROR: the Debian archive (default: the one the host's apt sources use).
+# QD_DEBIAN_SHARE: a host folder that `run` also mounts in the chroot, at its own path.
 # During `run` and `test` /proc, /sys and /dev and the repository (at its own path) are
 # mounted in the chroot; the mounts are undone on exit, whatever the exit.
 set -euo pipefail
@@ -13,6 +14,7 @@ cd "$(dirname "$0")/.."
 repo=$(pwd -P)
 root=${QD_DEBIAN_ROOT:-/var/cache/qd-debian}
 root=${root%/}
+work=${QD_DEBIAN_SHARE:-}
 # Blender, bl_pkg's needs (cattrs, requests), Mesa's EGL and GL for EEVEE and Workbench,
 # an X server and the GUI test's tools, ffmpeg to decode what is rendered.
 packages=(blender python3-numpy python3-cattr python3-requests libegl1 libegl-mesa0 libgl1-mesa-dri
@@ -97,6 +99,7 @@ bootstrap() {
 setup() {
     # Idempotent: bootstraps once, installs the packages again only when their list changed
     # (or an install was interrupted); $root/.qd-packages records the list installed.
+    mkdir -p "$(dirname "$root")"
     exec 8>"$root.lock"
     flock -w "$lock_seconds" 8 || die "another session of $root holds $root.lock"
     [ -d "$root" ] || bootstrap
@@ -114,7 +117,7 @@ setup() {
 }
 
 session() {
-    # Mount (with the folder $work shared, if set), run "$@" on the host, unmount. The host
+    # Mount (with the folder $work shared too, if set), run "$@" on the host, unmount. The host
     # side reaches the chroot through QD_DEBIAN_ROOT (tests/blender_binary/conftest.py).
     setup
     [ -z "$(mounted_under "$root")" ] || die "$root is already mounted (a session that did not end?)"
