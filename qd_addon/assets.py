@@ -9,7 +9,9 @@ beside its binary).
 from pathlib import Path
 
 FOLDER = Path(__file__).resolve().parents[1] / "assets"
-MONOSPACE_FONT = "fonts/DejaVuSansMono.woff2"  # DejaVu Sans Mono, licence in fonts/LICENSE-DejaVu.txt
+# The DejaVu fonts, licence in fonts/LICENSE-DejaVu.txt: DejaVu Sans Mono for the viewport's
+# readout, DejaVu Sans and DejaVu Sans Bold (subset to core.typeset's glyphs) for the movies'.
+MONOSPACE_FONT = "fonts/DejaVuSansMono.woff2"
 
 
 def path(name):
