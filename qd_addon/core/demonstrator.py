@@ -246,6 +246,11 @@ class Demonstrator:
 
     # --- stated bounds ----------------------------------------------------------------
 
+    def check_steps(self, moves):
+        """ValueError, before any work, when the moves' stated step bounds (``move.max_steps``,
+        ``core.program``) add up past one animation's cap, MAX_STEPS."""
+        check_total_steps(sum(move.max_steps(self) for move in moves), "the program")
+
     def belt_trick_steps(self):
         """The steps of ``belt_trick``: ceil(pi/s_max) (the geodesic turns by pi, s_max a step)."""
         return math.ceil(math.pi / self.s_max)
@@ -454,8 +459,11 @@ class Demonstrator:
                            f"steps")
 
     def run(self, program):
-        """Run a program such as "i j -k" or "k k reset" (``program.parse``): the states, one per step."""
+        """Run a program such as "i j -k" or "k k reset" (``program.parse``): the states, one per
+        step. ValueError, before any work, for a program whose steps could pass MAX_STEPS."""
+        moves = parse(program)
+        self.check_steps(moves)
         states = []
-        for move in parse(program):
+        for move in moves:
             states.extend(move.states(self))
         return states

@@ -273,13 +273,15 @@ def timeline(program, pace=Pace(), demonstrator=None):
     """The timeline of ``program`` (text or moves from ``program.parse``) from the demonstrator's
     state (default: a new Demonstrator, at 1), which is left in the state reached.
 
-    ValueError for bad input (before any work), a belt trick away from -1 (naming the move),
-    or a movie longer than ``pace.max_frames``.
+    ValueError for bad input or a program whose steps could pass the demonstrator's cap
+    (before any work), a belt trick away from -1 (naming the move), or a movie longer than
+    ``pace.max_frames``.
     """
     moves = parse(program) if isinstance(program, str) else list(program)
     if not isinstance(pace, Pace):
         raise ValueError(f"pace must be a Pace, got {pace!r}")
     demonstrator = Demonstrator() if demonstrator is None else demonstrator
+    demonstrator.check_steps(moves)
     builder = _Builder(pace, demonstrator)
     lead_in = pace.frames(pace.lead_in_seconds)
     builder._append([builder.w[0]] * lead_in, [builder.q[0]] * lead_in, None)

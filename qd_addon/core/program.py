@@ -13,7 +13,9 @@ A program is tokens separated by white space:
 
 Moves carry no timing and no state: ``pacing`` turns them into frames, ``captions`` into
 words. Each move can act on a demonstrator (``move.states(demonstrator)``), which is how
-``Demonstrator.run`` and the pacing share one meaning of the language.
+``Demonstrator.run`` and the pacing share one meaning of the language, and states the most
+steps that can take (``move.max_steps(demonstrator)``), so that a whole program is bounded
+(``Demonstrator.check_steps``) before any work.
 """
 
 import math
@@ -47,6 +49,9 @@ class Multiply(Move):
     def states(self, demonstrator):
         return demonstrator.multiply(self.axis)
 
+    def max_steps(self, demonstrator):
+        return demonstrator.max_steps_for_multiplication(self.axis)
+
 
 @dataclass(frozen=True)
 class MultiplyBy(Move):
@@ -59,17 +64,26 @@ class MultiplyBy(Move):
     def states(self, demonstrator):
         return demonstrator.multiply_by(self.q)
 
+    def max_steps(self, demonstrator):
+        return demonstrator.max_steps_for_multiplication(self.q)
+
 
 @dataclass(frozen=True)
 class Reset(Move):
     def states(self, demonstrator):
         return [demonstrator.reset()]
 
+    def max_steps(self, demonstrator):  # animated, w shrinks by at most epsilon a step from |w| <= pi
+        return math.ceil(math.pi / demonstrator.epsilon)
+
 
 @dataclass(frozen=True)
 class BeltTrick(Move):
     def states(self, demonstrator):
         return demonstrator.belt_trick()
+
+    def max_steps(self, demonstrator):
+        return demonstrator.belt_trick_steps()
 
 
 @dataclass(frozen=True)
@@ -80,6 +94,9 @@ class Hold(Move):
     def states(self, demonstrator):
         return demonstrator.hold(self.axis, math.radians(self.degrees))
 
+    def max_steps(self, demonstrator):
+        return demonstrator.max_steps_for_turn(math.radians(self.degrees))
+
 
 @dataclass(frozen=True)
 class Pause(Move):
@@ -87,6 +104,9 @@ class Pause(Move):
 
     def states(self, demonstrator):
         return []
+
+    def max_steps(self, demonstrator):
+        return 0
 
 
 def _problem(position, token, message):

@@ -81,3 +81,23 @@ def test_moves_act_on_a_demonstrator():
     np.testing.assert_allclose(states[-1].w, [0, 0, -math.pi], atol=1e-9)  # k^2 = (-k)^2: the twist reversed
     with pytest.raises(ValueError, match="needs the -1 state"):
         Demonstrator().run("i trick")
+
+
+def test_a_program_whose_steps_could_pass_the_cap_is_refused_before_any_work():
+    import time
+
+    from qd_addon.core import Demonstrator, pacing
+    from qd_addon.core.demonstrator import MAX_STEPS
+
+    demonstrator = Demonstrator()
+    per_move = demonstrator.max_steps_for_multiplication("i")
+    fits = "i " * (MAX_STEPS // per_move)
+    assert len(demonstrator.run("k")) > 0
+    started = time.perf_counter()
+    with pytest.raises(ValueError, match="could take up to"):
+        Demonstrator().run(fits + "i")
+    with pytest.raises(ValueError, match="could take up to"):
+        pacing.timeline(fits + "i")
+    assert time.perf_counter() - started < 0.5  # refused before any step
+    with pytest.raises(ValueError, match="1000"):  # longer than the language allows at all
+        pacing.timeline("i " * 2000)
