@@ -7,20 +7,33 @@ Builds a demonstrator scene, keys a program (or a preset), and renders it with C
 EEVEE or Workbench: an H.264 movie (--out x.mp4), one still (--out x.png) or numbered PNG
 frames (--out a folder). --save-blend writes a baked .blend that stock Blender renders with
 no add-on (for render farms); --frames A:B renders a chunk of the frames.
-Bad input prints one line naming it and exits with status 2.
+
+Outputs never lie: each is rendered under a temporary name (.qd-tmp.*) beside its final one,
+checked (a movie decoded for its frame count and size, PNGs read back whole, a .blend's
+structure and scenes), and only then renamed over the previous output. A whole run into a
+folder replaces the folder (it must be new or hold numbered frames only); a chunk (--frames
+A:B) replaces only its own frame files, so chunks of one animation fill one folder. A run holds
+a lock on its outputs (.qd-lock.*): a second run to the same output is refused.
+Exit status: 0 done; 2 bad input or an output in use (one line naming it, before any work);
+1 a failure (one line naming the path and the cause; the previous output is kept); 130 and 143
+for SIGINT (Ctrl-C) and SIGTERM (stopped within a frame, the previous output kept).
 """
 
 import argparse
+import contextlib
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: Blender's -P does not add it
 
-from scripts.qd_pipeline import cli, output, presets, scene  # noqa: E402
+from scripts.qd_pipeline import cli, output, presets, scene, staging  # noqa: E402
 from scripts.qd_pipeline.cli import Parser, UsageError  # noqa: E402
 
 PROGRAM = "render_movie.py"
+PROGRAM_TOKENS_MAX = 400  # tokens in a --program
+ANIMATION_FRAMES_MAX = 36_000  # 20 minutes at 30 frames per second
+SAMPLES_MAX = 65_536
 DEFAULTS = {"program": "default", "engine": "workbench", "resolution": "1280x720", "fps": 30,
             "quality": "final", "out": "renders/qd.mp4"}
 
@@ -30,18 +43,21 @@ def parse_arguments(argv):
                     formatter_class=argparse.RawDescriptionHelpFormatter,
                     epilog="presets: " + "; ".join(f"{p.name}: {p.description}" for p in presets.PRESETS.values()))
     parser.add_argument("--program", default=DEFAULTS["program"],
-                        help="a preset name or tokens such as 'i j -k' (i, j, k, -i, -j, -k, reset); "
+                        help="a preset name or tokens such as 'i j -k' (i, j, k, -i, -j, -k, reset), at most "
+                             f"{PROGRAM_TOKENS_MAX} tokens and {ANIMATION_FRAMES_MAX} frames of animation; "
                              "default: the tour")
     parser.add_argument("--engine", choices=("cycles", "eevee", "workbench"), default=DEFAULTS["engine"],
                         help="render engine (default workbench: fast on a CPU)")
     parser.add_argument("--resolution", default=DEFAULTS["resolution"], help="WxH (default 1280x720)")
     parser.add_argument("--fps", type=int, default=DEFAULTS["fps"], help="frames per second (default 30)")
-    parser.add_argument("--samples", type=int, help="render samples (default: set by --quality)")
+    parser.add_argument("--samples", type=int, help=f"render samples, 1 to {SAMPLES_MAX} (default: set by --quality)")
     parser.add_argument("--quality", choices=tuple(scene.QUALITIES), default=DEFAULTS["quality"],
                         help="preview renders at half resolution with fewer samples")
-    parser.add_argument("--frames", help="A:B, render only frames A to B of the animation (a chunk)")
+    parser.add_argument("--frames", help="A:B, render only frames A to B of the animation (a chunk: into a "
+                                         "folder, it replaces only its own frames)")
     parser.add_argument("--out", default=DEFAULTS["out"],
-                        help="x.mp4 (H.264 movie), x.png (one still) or a folder (numbered PNG frames)")
+                        help="x.mp4 (H.264 movie), x.png (one still) or a folder (numbered PNG frames; a whole "
+                             "run replaces the folder)")
     parser.add_argument("--save-blend", type=Path, help="also save the scene, baked for stock Blender")
     parser.add_argument("--axes", action=argparse.BooleanOptionalAction, default=True,
                         help="show the i, j, k axes (default: shown; --no-axes hides them)")
@@ -51,11 +67,18 @@ def parse_arguments(argv):
     args.resolution = cli.resolution(args.resolution)
     if args.fps < 1 or args.fps > 240:
         raise UsageError(f"--fps must be between 1 and 240, got {args.fps}")
-    if args.samples is not None and args.samples < 1:
-        raise UsageError(f"--samples must be positive, got {args.samples}")
+    if args.samples is not None and not 1 <= args.samples <= SAMPLES_MAX:
+        raise UsageError(f"--samples must be between 1 and {SAMPLES_MAX}, got {args.samples}")
+    tokens = 0 if args.program in presets.PRESETS else len(args.program.split())
+    if tokens > PROGRAM_TOKENS_MAX:
+        raise UsageError(f"--program has {tokens} tokens, more than the {PROGRAM_TOKENS_MAX} allowed")
+    if not args.out.strip():
+        raise UsageError("--out is empty: give a .mp4 or .png file, or a folder for the frames")
     args.out = Path(args.out)
     args.kind = output.kind_of(args.out)
     output.check_writable(args.out)
+    if args.kind == "frames" and args.frames is None:
+        output.check_replaceable_folder(args.out)
     if args.save_blend:
         if args.save_blend.suffix != ".blend":
             raise UsageError(f"--save-blend {args.save_blend}: expected a .blend path")
@@ -98,24 +121,36 @@ def scene_options(args):
 
 
 def render(argv):
-    """Build, render and write what ``argv`` asks for; UsageError for bad input."""
+    """Build, render and write what ``argv`` asks for, holding the outputs' locks; UsageError for
+    bad input, staging.OutputInUse if another run holds an output."""
     started = time.monotonic()
     args = parse_arguments(argv)
-    try:
-        built, preset = scene.build_scene(scene_options(args))
-    except ValueError as error:
-        raise UsageError(str(error)) from None
-    start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
-    if args.kind == "still":
-        frame = still_frame(args.still_frame or "best", presets.key_frames(built, preset), start, end)
-        written = output.render_still(built, frame, args.out)
-    else:
-        written = output.render_animation(built, start, end, args.out, args.kind)
-    if args.save_blend:
-        output.save_baked(built, args.save_blend)
-    names = written if len(written) <= 3 else [f"{len(written)} frames in {args.out}"]
-    saved = [args.save_blend] if args.save_blend else []
-    print(f"wrote {', '.join(map(str, names + saved))} in {time.monotonic() - started:.1f}s")
+    with contextlib.ExitStack() as claims:
+        for path in filter(None, (args.out, args.save_blend)):
+            claims.enter_context(staging.claimed(path))
+        try:
+            built, preset = scene.build_scene(scene_options(args))
+        except ValueError as error:
+            raise UsageError(str(error)) from None
+        frames = built.frame_end - built.frame_start + 1
+        if frames > ANIMATION_FRAMES_MAX:
+            raise UsageError(f"--program {args.program!r} makes {frames} frames of animation, more than the "
+                             f"{ANIMATION_FRAMES_MAX} allowed")
+        start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
+        if args.kind == "still":
+            frame = still_frame(args.still_frame or "best", presets.key_frames(built, preset), start, end)
+            output.render_still(built, frame, args.out)
+            wrote = [f"the still {args.out} (frame {frame})"]
+        elif args.kind == "movie":
+            output.render_animation(built, start, end, args.out, args.kind)
+            wrote = [f"the movie {args.out} ({end - start + 1} frames)"]
+        else:
+            written = output.render_animation(built, start, end, args.out, args.kind, whole=args.frames is None)
+            wrote = [f"{len(written)} frames in {args.out} ({written[0].name} to {written[-1].name})"]
+        if args.save_blend:
+            output.save_baked(built, args.save_blend)
+            wrote.append(f"the baked scene {args.save_blend}")
+    print(f"wrote {' and '.join(wrote)} in {time.monotonic() - started:.1f}s")
 
 
 def main(argv):

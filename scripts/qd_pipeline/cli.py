@@ -1,15 +1,17 @@
-"""What the command-line tools share: exit statuses (one line and status 2 for bad input, 1 for a
-failure), the arguments under ``blender -b -P``, WxH sizes, images written under a temporary
-name and renamed when complete, and the way out of a process. No bpy here."""
+"""What the command-line tools share: exit statuses (one line and status 2 for bad input or an
+output another run holds, 1 for a failure, 130 and 143 for SIGINT and SIGTERM), the arguments
+under ``blender -b -P``, WxH sizes, images written under a temporary name, read back and renamed
+when complete, and the way out of a process. No bpy here."""
 
 import argparse
 import os
 import struct
 import sys
-import tempfile
 import zlib
 
 import numpy as np
+
+from . import staging
 
 
 class UsageError(Exception):
@@ -25,16 +27,25 @@ class Parser(argparse.ArgumentParser):
 
 def run(program, main, argv):
     """``main(argv)`` as a command: its status (0 unless it returns another), 2 with one line for
-    a UsageError, 1 with one line for any other failure (under ``blender -b -P`` an escaping
-    error would exit 0)."""
+    a UsageError or an output in use, 1 with one line for any other failure (under ``blender -b
+    -P`` an escaping error would exit 0); SIGINT and SIGTERM stop it with 130 and 143 (importing
+    bpy swallows SIGINT, so the handlers are set here, after the imports). Whatever happens, the
+    run's temporaries are removed."""
+    previous = staging.stop_on_signals(program)
     try:
         return main(argv) or 0
-    except UsageError as error:
+    except (UsageError, staging.OutputInUse) as error:
         print(f"{program}: error: {error}", file=sys.stderr)
         return 2
+    except staging.WriteFailed as error:
+        print(f"{program}: failed: cannot write {error}", file=sys.stderr)
+        return 1
     except Exception as error:  # noqa: BLE001 - one line, not a traceback
         print(f"{program}: failed: {type(error).__name__}: {error}", file=sys.stderr)
         return 1
+    finally:
+        staging.discard_all()
+        staging.restore_signals(previous)
 
 
 def command_line_arguments():
@@ -106,19 +117,10 @@ def write_png(path, rgb):
 
 
 def write_png_atomically(path, rgb):
-    """Write the PNG beside ``path`` first, then move it into place; UsageError if it cannot."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, partial = tempfile.mkstemp(dir=path.parent, prefix=".partial-", suffix=".png")
-    except OSError as error:
-        raise UsageError(f"cannot write {path}: {error.strerror}") from None
-    os.close(handle)
-    try:
+    """Write the PNG under a temporary name beside ``path``, read it back whole, then rename it
+    into place, holding ``path``'s lock; WriteFailed naming the path and the cause otherwise (the
+    previous file is kept)."""
+    with staging.claimed(path), staging.writing(path) as partial:
         write_png(partial, rgb)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(partial, 0o666 & ~umask)  # mkstemp makes the file private
-        os.replace(partial, path)
-    except BaseException:
-        os.unlink(partial)
-        raise
+        staging.check_png(partial, np.shape(rgb)[1::-1])
+        staging.replace(partial, path)

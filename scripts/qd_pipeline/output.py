@@ -1,14 +1,21 @@
 """Writing what --out asks for: an H.264 movie, one still, or a folder of numbered PNG frames,
-and the farm-ready .blend. Each is written under a temporary name and renamed when complete."""
+and the farm-ready .blend. This is the one place where outputs are written: each is rendered
+under a temporary name beside its final one, checked (a movie decoded by Blender's reader for
+its frame count and size, PNGs read back whole, a .blend's structure and scenes), and only then
+renamed over the previous output (see ``staging``); a failure keeps the previous output."""
 
 import os
+import re
 import tempfile
 import time
 
 import bpy
 
+from . import staging
 from .bake import bake_scene
 from .cli import UsageError
+
+FRAME_NAME = re.compile(r"frame_\d{4,}\.png")
 
 
 def kind_of(path):
@@ -52,41 +59,58 @@ class Progress:
               flush=True)
 
 
+def check_replaceable_folder(folder):
+    """UsageError unless ``folder`` is missing or holds numbered frames only: a whole run replaces it."""
+    if not folder.is_dir():
+        return
+    others = sorted(name for name in os.listdir(folder) if not FRAME_NAME.fullmatch(name))
+    if others:
+        raise UsageError(f"--out {folder}: a whole run replaces the folder, which holds {len(others)} other "
+                         f"files such as {others[0]!r}: give a new folder, one of frames, or --frames A:B")
+
+
+def render_size(scene):
+    render = scene.render
+    return tuple(round(side * render.resolution_percentage / 100) for side in
+                 (render.resolution_x, render.resolution_y))
+
+
 def render_still(scene, frame, out):
     """Render ``frame`` to the PNG ``out``; returns [out]."""
     image = scene.render.image_settings
     image.file_format = "PNG"
     image.color_mode, image.compression = "RGB", 100  # stills are for documents: keep them small,
     scene.render.dither_intensity = 0.0  # and without dithering noise, which PNG cannot compress
-    out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_name(f".{out.stem}.partial.png")
     scene.frame_set(frame)
-    scene.render.filepath = str(partial)
     progress = Progress(1)
-    bpy.ops.render.render(write_still=True)
-    progress.frame_done(frame)
-    os.replace(partial, out)
+    with staging.writing(out) as partial:
+        scene.render.filepath = os.path.abspath(partial)
+        bpy.ops.render.render(write_still=True)
+        progress.frame_done(frame)
+        staging.check_png(partial, render_size(scene))
+        staging.replace(partial, out)
     return [out]
 
 
-def render_animation(scene, start, end, out, kind):
-    """Render frames ``start`` to ``end`` as a movie or a folder of frames; the paths written."""
-    whole = scene.frame_start, scene.frame_end
+def render_animation(scene, start, end, out, kind, whole=True):
+    """Render frames ``start`` to ``end`` as a movie or a folder of frames; the paths written.
+    A folder is replaced as a whole, or with ``whole`` False (a chunk) only the chunk's frames."""
+    frames = scene.frame_start, scene.frame_end
     scene.frame_start, scene.frame_end = start, end
     progress = Progress(end - start + 1)
     handler = lambda scene_, *_: progress.frame_done(scene_.frame_current)  # noqa: E731
     bpy.app.handlers.render_write.append(handler)
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        if kind == "movie":
-            return [_render_movie(scene, out)]
-        return _render_frames(scene, out)
+        with staging.writing(out) as partial:
+            if kind == "movie":
+                return [_render_movie(scene, partial, end - start + 1, out)]
+            return _render_frames(scene, partial, range(start, end + 1), out, whole)
     finally:
         bpy.app.handlers.render_write.remove(handler)
-        scene.frame_start, scene.frame_end = whole
+        scene.frame_start, scene.frame_end = frames
 
 
-def _render_movie(scene, out):
+def _render_movie(scene, partial, count, out):
     image = scene.render.image_settings
     if hasattr(image, "media_type"):  # Blender 5.0 and newer
         image.media_type = "VIDEO"
@@ -95,36 +119,71 @@ def _render_movie(scene, out):
     ffmpeg.format, ffmpeg.codec = "MPEG4", "H264"
     ffmpeg.constant_rate_factor = "HIGH"
     ffmpeg.ffmpeg_preset = "GOOD"
-    partial = out.with_name(f".{out.stem}.partial.mp4")
-    scene.render.filepath = str(partial)
+    scene.render.filepath = os.path.abspath(partial)
     bpy.ops.render.render(animation=True)
-    os.replace(partial, out)
+    check_movie(partial, count, render_size(scene))
+    staging.replace(partial, out)
     return out
 
 
-def _render_frames(scene, folder):
+def check_movie(path, count, size):
+    """staging.Damaged unless Blender's movie reader decodes ``count`` frames of ``size`` from ``path``."""
+    try:
+        clip = bpy.data.movieclips.load(str(path))
+    except RuntimeError:
+        raise staging.Damaged("the movie does not decode") from None
+    try:
+        found = clip.frame_duration, tuple(clip.size)
+    finally:
+        bpy.data.movieclips.remove(clip)
+    if found != (count, tuple(size)):
+        raise staging.Damaged(f"the movie decodes to {found[0]} frames of {found[1][0]}x{found[1][1]}, "
+                              f"expected {count} of {size[0]}x{size[1]}")
+
+
+def _render_frames(scene, partial, frames, folder, whole):
     scene.render.image_settings.file_format = "PNG"
-    folder.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=folder, prefix=".partial-") as partial:
-        scene.render.filepath = os.path.join(partial, "frame_####")
-        bpy.ops.render.render(animation=True)
-        written = []
-        for name in sorted(os.listdir(partial)):
-            os.replace(os.path.join(partial, name), folder / name)
-            written.append(folder / name)
-    return written
+    partial.mkdir()
+    scene.render.filepath = os.path.join(os.path.abspath(partial), "frame_####")
+    bpy.ops.render.render(animation=True)
+    names = [f"frame_{frame:04d}.png" for frame in frames]
+    for name in names:
+        try:
+            staging.check_png(partial / name, render_size(scene))
+        except (staging.Damaged, OSError) as error:
+            raise staging.Damaged(f"{name}: {getattr(error, 'strerror', None) or error}") from None
+    if whole:
+        staging.replace(partial, folder)
+    else:
+        folder.mkdir(exist_ok=True)
+        with staging.signals_held():
+            for name in names:
+                os.replace(partial / name, folder / name)
+    return [folder / name for name in names]
 
 
 def save_baked(scene, path):
-    """Bake the scene for stock Blender and save it (a temporary file renamed at the end)."""
+    """Bake the scene for stock Blender and save it (a temporary file, checked and renamed)."""
     bake_scene(scene)
     scene.render.filepath = "//frames/frame_####"  # beside the .blend, for blender -b scene.blend -a
     image = scene.render.image_settings
     if hasattr(image, "media_type"):  # Blender 5.0 and newer
         image.media_type = "IMAGE"
     image.file_format = "PNG"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(f".{path.stem}.partial.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=str(partial), copy=True, compress=True)
-    os.replace(partial, path)
+    with staging.writing(path) as partial:
+        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(partial), copy=True, compress=True)
+        check_blend(partial, scene.name)
+        staging.replace(partial, path)
     return path
+
+
+def check_blend(path, scene_name):
+    """staging.Damaged unless ``path`` is a whole .blend whose scenes Blender's reader lists."""
+    staging.check_blend_structure(path)
+    try:
+        with bpy.data.libraries.load(str(path)) as (found, _):
+            scenes = list(found.scenes)
+    except (OSError, RuntimeError) as error:
+        raise staging.Damaged(f"Blender cannot read the .blend: {error}") from None
+    if scene_name not in scenes:
+        raise staging.Damaged(f"the .blend holds the scenes {scenes}, not {scene_name!r}")

@@ -1,0 +1,298 @@
+"""Outputs that never lie, without Blender: temporaries beside the final name, a lock per output,
+PNGs and .blend files checked from their bytes, and a swap that replaces a file or a folder whole.
+
+A temporary is named ``.qd-tmp.<pid>.<random>.<suffix>`` in the output's folder: unique per run,
+short whatever the output's name, and marked with its owner so that a later run removes those of
+runs that died (``remove_dead_temporaries``). A run claims each output with ``flock`` on
+``.qd-lock.<name>`` beside it for the whole run; a second run is refused (``OutputInUse``).
+SIGINT and SIGTERM (``stop_on_signals``) remove this run's temporaries and locks and exit 128 +
+the signal's number; renames into place hold those signals until they are done.
+"""
+
+import contextlib
+import ctypes
+import errno
+import fcntl
+import hashlib
+import os
+import re
+import secrets
+import shutil
+import signal
+import struct
+import sys
+import zlib
+
+NAME_MAX = 255  # bytes in one file name (ext4, tmpfs, btrfs, xfs)
+TEMPORARY = ".qd-tmp."
+LOCK = ".qd-lock."
+LOCK_ATTEMPTS = 10  # a lock file removed under us is opened again, at most this often
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+PNG_CHANNELS = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}  # colour type: samples a pixel
+STOPPING = (signal.SIGINT, signal.SIGTERM)
+
+_live = set()  # this run's temporaries and lock files, removed on failure or a signal
+
+
+class OutputInUse(Exception):
+    """Another live run holds the output's lock (exit status 2)."""
+
+
+class WriteFailed(Exception):
+    """An output could not be written or failed its check; the message names the path and the cause."""
+
+
+class Damaged(Exception):
+    """A written file failed its check; the message is the cause."""
+
+
+def temporary(final):
+    """A fresh temporary path beside ``final`` (not created), registered for removal."""
+    path = final.parent / f"{TEMPORARY}{os.getpid()}.{secrets.token_hex(4)}{final.suffix}"
+    _live.add(path)
+    return path
+
+
+def discard(path):
+    """Remove a temporary (a file or a folder) if it exists, and forget it."""
+    with contextlib.suppress(FileNotFoundError):
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
+    _live.discard(path)
+
+
+@contextlib.contextmanager
+def writing(final):
+    """A temporary path beside ``final`` for the block to write, check and ``replace``; any failure
+    there becomes WriteFailed naming ``final`` and the cause, and the temporary is removed."""
+    partial = temporary(final)
+    try:
+        yield partial
+    except Damaged as error:
+        raise WriteFailed(f"{final}: {error}") from None
+    except OSError as error:
+        raise WriteFailed(f"{final}: {error.strerror or error}") from None
+    except RuntimeError as error:  # Blender's operators report a failed write this way
+        raise WriteFailed(f"{final}: {' '.join(str(error).split())}") from None
+    finally:
+        discard(partial)
+
+
+def discard_all():
+    for path in list(_live):
+        with contextlib.suppress(OSError):
+            discard(path)
+
+
+def _owner_is_alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
+
+
+def remove_dead_temporaries(folder):
+    """Remove the temporaries in ``folder`` whose owner process is gone, and lock files nobody holds."""
+    with contextlib.suppress(FileNotFoundError), os.scandir(folder) as entries:
+        for entry in entries:
+            owner = re.fullmatch(re.escape(TEMPORARY) + r"(\d+)\..*", entry.name, re.DOTALL)
+            path = folder / entry.name
+            if owner and not _owner_is_alive(int(owner.group(1))):
+                with contextlib.suppress(OSError):
+                    shutil.rmtree(path) if entry.is_dir(follow_symlinks=False) else path.unlink()
+            elif entry.name.startswith(LOCK) and path not in _live and entry.is_file(follow_symlinks=False):
+                with contextlib.suppress(OSError, OutputInUse), _locked(path):
+                    path.unlink()
+
+
+def lock_path(final):
+    """The lock file's path for ``final``: its name, or a digest of it where that would be too long."""
+    name = LOCK + final.name
+    if len(name.encode()) > NAME_MAX:
+        name = LOCK + hashlib.sha256(final.name.encode()).hexdigest()
+    return final.parent / name
+
+
+@contextlib.contextmanager
+def _locked(path):
+    """Hold ``flock`` on the file at ``path`` (created if missing); OutputInUse if another run holds it.
+
+    A holder removes its lock file before letting go, so a lock won on a file that is no longer at
+    ``path`` is worthless: open the path again."""
+    for _ in range(LOCK_ATTEMPTS):
+        descriptor = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(descriptor)
+            raise OutputInUse(path) from None
+        try:
+            same = os.path.samestat(os.fstat(descriptor), os.stat(path))
+        except FileNotFoundError:
+            same = False
+        if same:
+            try:
+                yield
+            finally:
+                os.close(descriptor)
+            return
+        os.close(descriptor)
+    raise OutputInUse(path)
+
+
+@contextlib.contextmanager
+def claimed(final):
+    """Hold ``final``'s lock for the block (its folder created if missing, and removed again if
+    left empty); the dead runs' temporaries beside it are removed first. OutputInUse naming
+    ``final`` if another run holds it."""
+    created = [folder for folder in [final.parent, *final.parent.parents] if not folder.exists()]
+    final.parent.mkdir(parents=True, exist_ok=True)
+    path = lock_path(final)
+    try:
+        with _locked(path):
+            _live.add(path)
+            try:
+                remove_dead_temporaries(final.parent)
+                yield
+            finally:
+                discard(path)
+    except OutputInUse:
+        raise OutputInUse(f"{final} is in use by another run (it holds {path.name})") from None
+    finally:
+        for folder in created:
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+
+
+@contextlib.contextmanager
+def signals_held():
+    """SIGINT and SIGTERM wait until the block is done (renames are never left half-way)."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, STOPPING)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, STOPPING)
+
+
+def stop_on_signals(program):
+    """SIGINT and SIGTERM: remove this run's temporaries and locks, say so, exit 128 + the signal.
+
+    Leaving with ``os._exit`` from the handler itself works even where the signal arrives inside
+    Blender, which swallows exceptions raised in its callbacks; the handler runs at the next
+    Python callback (every frame of a render). Returns the handlers it replaced."""
+
+    def stop(number, _frame):
+        discard_all()
+        print(f"{program}: stopped by {signal.Signals(number).name}; previous outputs are unchanged",
+              file=sys.stderr)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(128 + number)
+
+    return {number: signal.signal(number, stop) for number in STOPPING}
+
+
+def restore_signals(previous):
+    """Put back the handlers ``stop_on_signals`` replaced (for callers in the same process)."""
+    for number, handler in previous.items():
+        signal.signal(number, handler)
+
+
+def replace(new, final):
+    """Rename the checked ``new`` (a file or a folder) over ``final`` in one step where the system
+    can swap two names (a folder is then never missing), and remove what ``final`` held."""
+    with signals_held():
+        if final.is_dir() and not final.is_symlink():
+            if not _exchange(new, final):
+                aside = temporary(final)
+                os.rename(final, aside)
+                os.rename(new, final)
+                new = aside
+            discard(new)
+        else:
+            os.replace(new, final)
+            _live.discard(new)
+
+
+def _exchange(first, second):
+    """Swap two names atomically (Linux renameat2 RENAME_EXCHANGE); False where unsupported."""
+    renameat2 = getattr(ctypes.CDLL(None, use_errno=True), "renameat2", None)
+    if renameat2 is None:
+        return False
+    at_working_folder, rename_exchange = -100, 2
+    if renameat2(at_working_folder, os.fsencode(first), at_working_folder, os.fsencode(second), rename_exchange) == 0:
+        return True
+    number = ctypes.get_errno()
+    if number in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
+        return False
+    raise OSError(number, os.strerror(number), str(second))
+
+
+def check_png(path, size=None):
+    """Damaged unless ``path`` is a whole PNG: every chunk's checksum, IHDR first, the image
+    data inflating to exactly its rows, IEND at the end, and (width, height) == ``size`` if given."""
+    data = path.read_bytes()
+    if not data.startswith(PNG_SIGNATURE):
+        raise Damaged(f"not a PNG ({len(data)} bytes)")
+    at, header, inflate, inflated = len(PNG_SIGNATURE), None, zlib.decompressobj(), 0
+    while True:  # each pass moves past one chunk, within the file's length
+        if at + 12 > len(data):
+            raise Damaged(f"the PNG ends before its IEND chunk (truncated at byte {len(data)})")
+        length, kind = struct.unpack(">I4s", data[at:at + 8])
+        if at + 12 + length > len(data):
+            raise Damaged(f"the PNG ends inside its {kind.decode('latin-1')} chunk (truncated)")
+        body, (crc,) = data[at + 8:at + 8 + length], struct.unpack(">I", data[at + 8 + length:at + 12 + length])
+        if zlib.crc32(kind + body) != crc:
+            raise Damaged(f"the PNG's {kind.decode('latin-1')} chunk at byte {at} is damaged")
+        if header is None and kind != b"IHDR":
+            raise Damaged("the PNG does not start with IHDR")
+        if kind == b"IHDR":
+            header = struct.unpack(">IIBBBBB", body)
+        elif kind == b"IDAT":
+            try:
+                inflated += len(inflate.decompress(body))
+            except zlib.error as error:
+                raise Damaged(f"the PNG's image data does not inflate: {error}") from None
+        elif kind == b"IEND":
+            break
+        at += 12 + length
+    width, height, depth, colour, _, _, interlace = header
+    row = 1 + (width * PNG_CHANNELS.get(colour, 0) * depth + 7) // 8
+    if interlace or not inflate.eof or inflated != height * row:
+        raise Damaged(f"the PNG's image data holds {inflated} bytes, expected {height * row} "
+                          f"for {width}x{height}")
+    if size is not None and (width, height) != tuple(size):
+        raise Damaged(f"the PNG is {width}x{height}, expected {size[0]}x{size[1]}")
+
+
+ZSTD_FRAME = b"\x28\xb5\x2f\xfd"
+ZSTD_SEEK_TABLE_FOOTER = 0x8F92EAB1  # zstd's seekable format, as Blender writes a compressed .blend
+ZSTD_SKIPPABLE = 0x184D2A5E
+
+
+def check_blend_structure(path):
+    """Damaged unless ``path`` is a whole .blend: uncompressed, it starts with BLENDER and its
+    last block is ENDB; zstd-compressed, its seek table (the last frame) accounts for every byte.
+    Blender's own reader accepts a file missing its tail, so this is checked from the bytes."""
+    data = path.read_bytes()
+    if data.startswith(b"BLENDER"):
+        if b"ENDB" not in data[-32:]:
+            raise Damaged("the .blend has no ENDB block at its end (truncated)")
+        return
+    if not data.startswith(ZSTD_FRAME) or len(data) < 17:
+        raise Damaged(f"not a .blend ({len(data)} bytes)")
+    frames, descriptor, magic = struct.unpack("<IBI", data[-9:])
+    entry = 12 if descriptor & 0x80 else 8
+    table = 8 + frames * entry + 9
+    if magic != ZSTD_SEEK_TABLE_FOOTER or table > len(data) or \
+            struct.unpack("<I", data[-table:-table + 4])[0] != ZSTD_SKIPPABLE:
+        raise Damaged("the compressed .blend has no seek table at its end (truncated)")
+    sizes = struct.unpack(f"<{frames * entry // 4}I", data[-table + 8:-9])[::entry // 4]
+    if sum(sizes) + table != len(data):
+        raise Damaged(f"the compressed .blend's frames add up to {sum(sizes) + table} bytes, "
+                          f"the file has {len(data)}")
