@@ -41,7 +41,8 @@ DEFAULTS = {"program": "default", "engine": "workbench", "resolution": "1280x720
 def parse_arguments(argv):
     parser = Parser(prog=PROGRAM, description=__doc__.splitlines()[0],
                     formatter_class=argparse.RawDescriptionHelpFormatter,
-                    epilog="presets: " + "; ".join(f"{p.name}: {p.description}" for p in presets.PRESETS.values()))
+                    epilog=__doc__[__doc__.index("Outputs never lie"):] + "\npresets: "
+                    + "; ".join(f"{p.name}: {p.description}" for p in presets.PRESETS.values()))
     parser.add_argument("--program", default=DEFAULTS["program"],
                         help="a preset name or tokens such as 'i j -k' (i, j, k, -i, -j, -k, reset), at most "
                              f"{PROGRAM_TOKENS_MAX} tokens and {ANIMATION_FRAMES_MAX} frames of animation; "

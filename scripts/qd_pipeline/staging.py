@@ -276,14 +276,14 @@ ZSTD_SKIPPABLE = 0x184D2A5E
 
 
 def check_blend_structure(path):
-    """Damaged unless ``path`` is a whole .blend: uncompressed, it starts with BLENDER and its
-    last block is ENDB; zstd-compressed, its seek table (the last frame) accounts for every byte.
+    """Damaged unless ``path`` is a whole .blend: uncompressed, it starts with BLENDER and ends
+    with the ENDB block's header; zstd-compressed, its seek table (the last frame) accounts for every byte.
     Blender's own reader accepts a file missing its tail, so this is checked from the bytes."""
     data = path.read_bytes()
     if data.startswith(b"BLENDER"):
-        if b"ENDB" not in data[-32:]:
-            raise Damaged("the .blend has no ENDB block at its end (truncated)")
-        return
+        if data[-_block_header_size(data):].startswith(b"ENDB"):
+            return
+        raise Damaged("the .blend does not end with its ENDB block (truncated)")
     if not data.startswith(ZSTD_FRAME) or len(data) < 17:
         raise Damaged(f"not a .blend ({len(data)} bytes)")
     frames, descriptor, magic = struct.unpack("<IBI", data[-9:])
@@ -296,3 +296,11 @@ def check_blend_structure(path):
     if sum(sizes) + table != len(data):
         raise Damaged(f"the compressed .blend's frames add up to {sum(sizes) + table} bytes, "
                           f"the file has {len(data)}")
+
+
+def _block_header_size(data):
+    """Bytes in a .blend's block header: 'BLENDER17-01v0500' (a header size, then format 01: 32
+    bytes), or 'BLENDER-v402' ('-' 8-byte pointers, '_' 4-byte: 16 bytes and a pointer)."""
+    if data[7:9].isdigit():
+        return 32
+    return 16 + (8 if data[7:8] == b"-" else 4)

@@ -1,5 +1,10 @@
 """Fixtures for the render pipeline's tests."""
 
+import errno
+import os
+import shutil
+import subprocess
+
 import bpy
 import numpy as np
 import pytest
@@ -18,3 +23,44 @@ def read_png(path):
         return np.array(image.pixels[:]).reshape(height, width, 4)
     finally:
         bpy.data.images.remove(image)
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A real 2 MB file system (tmpfs), unmounted at the end; skipped, saying why, where mounting is refused."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(disk)], capture_output=True,
+                             text=True)
+    if mounted.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs (needs root): {mounted.stderr.strip()}")
+    yield disk
+    subprocess.run(["umount", str(disk)], check=True)
+
+
+def fill(disk, leave=0):
+    """Fill ``disk`` with a file until writes fail for want of space, then free ``leave`` bytes."""
+    page = b"\0" * 4096
+    descriptor = os.open(disk / "filler", os.O_WRONLY | os.O_CREAT)
+    try:
+        for _ in range(shutil.disk_usage(disk).total // len(page) + 1):
+            try:
+                os.write(descriptor, page)
+            except OSError as error:
+                assert error.errno == errno.ENOSPC
+                break
+        os.ftruncate(descriptor, os.fstat(descriptor).st_size - leave)
+    finally:
+        os.close(descriptor)
+
+
+def snapshot(path):
+    """A file's bytes, or a folder's {name: bytes}: to compare a previous output before and after."""
+    if path.is_dir():
+        return {entry.name: entry.read_bytes() for entry in sorted(path.iterdir())}
+    return path.read_bytes()
+
+
+def temporaries(folder):
+    """The run-owned names (temporaries and locks) left in ``folder``."""
+    return sorted(entry.name for entry in folder.iterdir() if entry.name.startswith(".qd-"))

@@ -1,0 +1,187 @@
+"""Outputs that never lie, tried for real: a full disk, SIGINT, SIGTERM and kill -9 of a running
+render, two runs to one output, long names, stale frames, and the command line's bounds."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from scripts import render_movie
+from tests.pipeline.conftest import fill, read_png, snapshot, temporaries
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "render_movie.py"
+TINY = ["--resolution", "64x36", "--samples", "1"]
+
+
+def run(*arguments):
+    return render_movie.main([*TINY, *map(str, arguments)])
+
+
+def one_line(capsys):
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1, error
+    return error[0]
+
+
+def start(*arguments):
+    """A render in another process (the venv's Python), its output read line by line."""
+    return subprocess.Popen([sys.executable, str(SCRIPT), *TINY, *map(str, arguments)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def wait_for_progress(process):
+    """Read the process's output up to its first progress line ('frame n (1 of N) ...')."""
+    for line in process.stdout:  # ends with the process's output
+        if line.startswith("frame "):
+            return
+    raise AssertionError(f"no progress line; stderr: {process.stderr.read()}")
+
+
+PREVIOUS = {  # a good previous output of each kind, and a larger run over it
+    "movie": ("m.mp4", ["--program", "i", "--frames", "1:3"], ["--program", "i", "--frames", "1:12"]),
+    "still": ("s.png", ["--program", "i"], ["--program", "i", "--still-frame", "40"]),
+    "frames": ("f", ["--program", "reset"], ["--program", "i j", "--frames", "1:8"]),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(PREVIOUS))
+def test_a_full_disk_keeps_the_previous_output(small_disk, capsys, kind):
+    name, first, second = PREVIOUS[kind]
+    out = small_disk / name
+    assert run(*first, "--out", out) == 0
+    before = snapshot(out)
+    fill(small_disk, leave=4096 if kind == "frames" else 0)  # frames: the first fits, the rest do not
+    capsys.readouterr()
+    assert run(*second, "--out", out) == 1
+    assert one_line(capsys).startswith(f"render_movie.py: failed: cannot write {out}: ")
+    assert snapshot(out) == before
+    assert temporaries(small_disk) == []
+
+
+def test_a_whole_run_replaces_a_folder_of_more_frames(tmp_path):
+    out = tmp_path / "frames"
+    assert run("--program", "i", "--frames", "1:42", "--out", out) == 0
+    assert run("--program", "reset", "--out", out) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == [f"frame_{n:04d}.png" for n in range(1, 39)]  # no stale frames 39 to 42
+    assert read_png(out / names[-1]).shape == (36, 64, 4)
+    assert temporaries(tmp_path) == []
+
+
+def test_a_whole_run_refuses_a_folder_holding_other_files(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("mine")
+    assert run("--program", "reset", "--out", tmp_path) == 2
+    assert "notes.txt" in one_line(capsys)
+    assert [p.name for p in tmp_path.iterdir()] == ["notes.txt"]
+
+
+@pytest.mark.parametrize("number, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_stops_the_render_and_keeps_the_previous_movie(tmp_path, number, status):
+    out = tmp_path / "m.mp4"
+    assert run("--program", "i", "--frames", "1:3", "--out", out) == 0
+    before = snapshot(out)
+    process = start("--program", "i j", "--out", out)
+    wait_for_progress(process)
+    process.send_signal(number)
+    rest, error = process.communicate(timeout=60)
+    assert process.returncode == status
+    assert error.strip().splitlines()[-1] == \
+        f"render_movie.py: stopped by {signal.Signals(number).name}; previous outputs are unchanged"
+    frames_after = [line for line in rest.splitlines() if line.startswith("frame ")]
+    assert len(frames_after) <= 2  # within a frame (plus one the pipe may already hold), not 231 more
+    assert snapshot(out) == before and temporaries(tmp_path) == []
+
+
+def test_after_kill_9_the_next_run_removes_the_dead_runs_temporaries(tmp_path):
+    out = tmp_path / "m.mp4"
+    assert run("--program", "i", "--frames", "1:3", "--out", out) == 0
+    before = snapshot(out)
+    process = start("--program", "i j", "--out", out)
+    wait_for_progress(process)
+    process.kill()
+    process.communicate(timeout=60)
+    assert snapshot(out) == before
+    left = temporaries(tmp_path)
+    assert f".qd-lock.{out.name}" in left and any(name.startswith(f".qd-tmp.{process.pid}.") for name in left)
+    assert run("--program", "i", "--frames", "1:2", "--out", out) == 0
+    assert temporaries(tmp_path) == []
+
+
+def test_a_second_run_to_the_same_output_is_refused(tmp_path, capsys):
+    out = tmp_path / "m.mp4"
+    process = start("--program", "i j", "--out", out)
+    try:
+        wait_for_progress(process)
+        assert run("--program", "i", "--frames", "1:2", "--out", out) == 2
+        captured = capsys.readouterr()
+        assert captured.err.strip() == f"render_movie.py: error: {out} is in use by another run " \
+                                       f"(it holds .qd-lock.{out.name})"
+        assert "frame " not in captured.out  # refused before any work
+    finally:
+        process.terminate()
+        process.communicate(timeout=60)
+    assert process.returncode == 143 and temporaries(tmp_path) == []
+
+
+@pytest.mark.parametrize("suffix, arguments", [(".png", []), (".mp4", ["--frames", "1:2"]), ("", ["--frames", "1:2"])])
+def test_a_252_character_name_works(tmp_path, suffix, arguments):
+    out = tmp_path / ("a" * (252 - len(suffix)) + suffix)
+    assert len(out.name) == 252
+    assert run("--program", "i", *arguments, "--out", out) == 0
+    assert out.exists() and temporaries(tmp_path) == []
+
+
+def test_an_empty_out_is_refused(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert run("--program", "i", "--out", "") == 2
+    assert one_line(capsys) == "render_movie.py: error: --out is empty: give a .mp4 or .png file, or a folder " \
+                                "for the frames"
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("samples", ["1e20", "100000000000000000000", "0", "65537"])
+def test_samples_out_of_range_name_the_option(tmp_path, capsys, samples):
+    assert run("--program", "i", "--samples", samples, "--out", tmp_path / "x.png") == 2
+    assert "--samples" in one_line(capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_program_too_long_is_refused_before_any_work(tmp_path, capsys):
+    assert run("--program", "i " * (render_movie.PROGRAM_TOKENS_MAX + 1), "--out", tmp_path / "x.mp4") == 2
+    captured = capsys.readouterr()
+    assert captured.err.strip() == f"render_movie.py: error: --program has {render_movie.PROGRAM_TOKENS_MAX + 1} " \
+                                   f"tokens, more than the {render_movie.PROGRAM_TOKENS_MAX} allowed"
+    assert captured.out == "" and list(tmp_path.iterdir()) == []
+
+
+def test_an_animation_too_long_is_refused_before_rendering(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(render_movie, "ANIMATION_FRAMES_MAX", 100)
+    assert run("--program", "i", "--out", tmp_path / "new" / "x.mp4") == 2
+    assert one_line(capsys) == "render_movie.py: error: --program 'i' makes 116 frames of animation, more than " \
+                                "the 100 allowed"
+    assert list(tmp_path.iterdir()) == []  # not even the folder it would have made
+
+
+def test_help_states_the_bounds_and_how_folders_are_replaced(capsys):
+    with pytest.raises(SystemExit):
+        render_movie.parse_arguments(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for words in (f"at most {render_movie.PROGRAM_TOKENS_MAX} tokens", f"{render_movie.ANIMATION_FRAMES_MAX} frames",
+                  f"1 to {render_movie.SAMPLES_MAX}", "replaces only its own frames", "a whole run replaces the folder",
+                  "130 and 143"):
+        assert words in text
+
+
+def test_the_final_message_lists_what_was_written(tmp_path, capsys):
+    movie, blend, frames = tmp_path / "m.mp4", tmp_path / "s.blend", tmp_path / "f"
+    assert run("--program", "i", "--frames", "1:2", "--out", movie, "--save-blend", blend) == 0
+    assert re.fullmatch(rf"wrote the movie {movie} \(2 frames\) and the baked scene {blend} in \d+\.\ds",
+                        capsys.readouterr().out.splitlines()[-1])
+    assert run("--program", "i", "--frames", "3:5", "--out", frames) == 0
+    assert re.fullmatch(rf"wrote 3 frames in {frames} \(frame_0003.png to frame_0005.png\) in \d+\.\ds",
+                        capsys.readouterr().out.splitlines()[-1])
+    assert sorted(os.listdir(frames)) == ["frame_0003.png", "frame_0004.png", "frame_0005.png"]

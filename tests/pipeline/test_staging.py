@@ -1,0 +1,111 @@
+"""The pieces under every output: PNG and .blend checks against files Blender writes and damaged
+copies of them, temporaries' names and the removal of dead runs', locks, the PNG writer on a full disk."""
+
+import subprocess
+import sys
+
+import bpy
+import numpy as np
+import pytest
+
+from scripts.qd_pipeline import cli, staging
+from tests.pipeline.conftest import fill, snapshot, temporaries
+
+
+@pytest.fixture
+def blender_png(tmp_path):
+    """A 12x5 RGBA PNG written by Blender's own image writer."""
+    image = bpy.data.images.new("written", 12, 5, alpha=True)
+    try:
+        image.pixels[:] = np.random.default_rng(3).random(12 * 5 * 4)
+        image.filepath_raw, image.file_format = str(tmp_path / "blender.png"), "PNG"
+        image.save()
+    finally:
+        bpy.data.images.remove(image)
+    return tmp_path / "blender.png"
+
+
+def damaged(path, data):
+    path.write_bytes(data)
+    return path
+
+
+def test_check_png_accepts_whole_pngs_and_refuses_damaged_ones(tmp_path, blender_png):
+    staging.check_png(blender_png, (12, 5))
+    cli.write_png(tmp_path / "ours.png", np.zeros((4, 6, 3)))
+    staging.check_png(tmp_path / "ours.png", (6, 4))
+    data = blender_png.read_bytes()
+    iend = data.rindex(b"IEND") - 4
+    idat = data.index(b"IDAT") + 4
+    flipped = bytearray(data)
+    flipped[idat + 3] ^= 0xFF
+    cases = {
+        "no IEND": (data[:iend], "ends before its IEND"),
+        "cut in the image data": (data[:idat + 5], "ends inside its IDAT"),
+        "a flipped byte": (bytes(flipped), "IDAT chunk at byte"),
+        "zero bytes": (b"", "not a PNG"),
+    }
+    for name, (content, cause) in cases.items():
+        with pytest.raises(staging.Damaged, match=cause):
+            staging.check_png(damaged(tmp_path / f"{name}.png", content))
+    with pytest.raises(staging.Damaged, match="is 12x5, expected 64x36"):
+        staging.check_png(blender_png, (64, 36))
+
+
+@pytest.mark.parametrize("compress", [True, False])
+def test_check_blend_finds_a_missing_tail_that_blenders_reader_accepts(tmp_path, compress):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    whole = tmp_path / "whole.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(whole), copy=True, compress=compress)
+    staging.check_blend_structure(whole)
+    cut = damaged(tmp_path / "cut.blend", whole.read_bytes()[:-10])
+    with bpy.data.libraries.load(str(cut)) as (found, _):
+        assert list(found.scenes) == ["Scene"]  # Blender's reader alone would take it
+    with pytest.raises(staging.Damaged, match="truncated"):
+        staging.check_blend_structure(cut)
+
+
+def test_temporaries_and_locks_fit_the_name_limit_and_are_unique(tmp_path):
+    final = tmp_path / ("a" * 248 + ".mp4")
+    names = {staging.temporary(final).name for _ in range(50)}
+    assert len(names) == 50 and all(len(name) <= 255 and name.endswith(".mp4") for name in names)
+    assert len(staging.lock_path(final).name) <= 255
+    staging.discard_all()
+
+
+def test_only_dead_runs_temporaries_and_unheld_locks_are_removed(tmp_path):
+    finished = subprocess.Popen([sys.executable, "-c", "pass"])
+    finished.wait()  # its pid now names no process
+    dead_file = tmp_path / f".qd-tmp.{finished.pid}.00000000.mp4"
+    dead_folder = tmp_path / f".qd-tmp.{finished.pid}.11111111"
+    live = tmp_path / ".qd-tmp.1.22222222.png"  # pid 1 (init) is alive
+    dead_file.write_bytes(b"x")
+    (dead_folder / "frame_0001.png").parent.mkdir()
+    (dead_folder / "frame_0001.png").write_bytes(b"x")
+    live.write_bytes(b"x")
+    (tmp_path / ".qd-lock.old.mp4").write_bytes(b"")
+    (tmp_path / "mine.png").write_bytes(b"x")
+    with staging.claimed(tmp_path / "held.mp4"):
+        staging.remove_dead_temporaries(tmp_path)
+        assert temporaries(tmp_path) == [".qd-lock.held.mp4", live.name]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [live.name, "mine.png"]
+
+
+def test_a_claimed_output_is_refused_until_released(tmp_path):
+    out = tmp_path / "new" / "x.png"
+    with staging.claimed(out):
+        with pytest.raises(staging.OutputInUse, match=f"{out} is in use by another run"), staging.claimed(out):
+            pass
+    assert not (tmp_path / "new").exists()  # the folder it made, left empty, is gone again
+    with staging.claimed(out):
+        pass
+
+
+def test_the_png_writer_on_a_full_disk_keeps_the_previous_image(small_disk):
+    out = small_disk / "plot.png"
+    cli.write_png_atomically(out, np.zeros((8, 8, 3)))
+    before = snapshot(out)
+    fill(small_disk)
+    with pytest.raises(staging.WriteFailed, match=f"{out}: No space left on device"):
+        cli.write_png_atomically(out, np.random.default_rng(1).random((300, 300, 3)))
+    assert snapshot(out) == before and temporaries(small_disk) == []
