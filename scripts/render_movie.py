@@ -10,7 +10,8 @@ no add-on (for render farms); --frames A:B renders a chunk of the frames.
 
 Outputs never lie: each is rendered under a temporary name (.qd-tmp.*) beside its final one,
 checked (a movie decoded for its frame count and size, PNGs read back whole, a .blend's
-structure and scenes), and only then renamed over the previous output. A whole run into a
+structure and scenes), and only then renamed over the previous output, together with the run's
+other output (--save-blend) once both are checked: a failure keeps both previous outputs. A whole run into a
 folder replaces the folder (it must be new or hold numbered frames only); a chunk (--frames
 A:B) replaces only its own frame files, so chunks of one animation fill one folder. A run holds
 a lock on its outputs (.qd-lock.*): a second run to the same output is refused.
@@ -129,6 +130,7 @@ def render(argv):
     with contextlib.ExitStack() as claims:
         for path in filter(None, (args.out, args.save_blend)):
             claims.enter_context(staging.claimed(path))
+        claims.enter_context(staging.together())
         try:
             built, preset = scene.build_scene(scene_options(args))
         except ValueError as error:

@@ -155,10 +155,7 @@ def _render_frames(scene, partial, frames, folder, whole):
     if whole:
         staging.replace(partial, folder)
     else:
-        folder.mkdir(exist_ok=True)
-        with staging.signals_held():
-            for name in names:
-                os.replace(partial / name, folder / name)
+        staging.replace_each(partial, names, folder)
     return [folder / name for name in names]
 
 

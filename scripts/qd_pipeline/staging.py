@@ -32,6 +32,7 @@ PNG_CHANNELS = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}  # colour type: samples a pixel
 STOPPING = (signal.SIGINT, signal.SIGTERM)
 
 _live = set()  # this run's temporaries and lock files, removed on failure or a signal
+_pending = None  # inside ``together``: (temporary, rename) for each output waiting to be renamed
 
 
 class OutputInUse(Exception):
@@ -66,7 +67,8 @@ def discard(path):
 @contextlib.contextmanager
 def writing(final):
     """A temporary path beside ``final`` for the block to write, check and ``replace``; any failure
-    there becomes WriteFailed naming ``final`` and the cause, and the temporary is removed."""
+    there becomes WriteFailed naming ``final`` and the cause, and the temporary is removed (as it
+    is after the block unless ``together`` holds it for renaming)."""
     partial = temporary(final)
     try:
         yield partial
@@ -77,7 +79,8 @@ def writing(final):
     except RuntimeError as error:  # Blender's operators report a failed write this way
         raise WriteFailed(f"{final}: {' '.join(str(error).split())}") from None
     finally:
-        discard(partial)
+        if not _handed_over(partial):
+            discard(partial)
 
 
 def discard_all():
@@ -204,19 +207,65 @@ def restore_signals(previous):
 
 
 def replace(new, final):
-    """Rename the checked ``new`` (a file or a folder) over ``final`` in one step where the system
-    can swap two names (a folder is then never missing), and remove what ``final`` held."""
-    with signals_held():
-        if final.is_dir() and not final.is_symlink():
-            if not _exchange(new, final):
-                aside = temporary(final)
-                os.rename(final, aside)
-                os.rename(new, final)
-                new = aside
+    """Rename the checked ``new`` (a file or a folder) over ``final``: now, or inside ``together``
+    at its end. A folder is swapped in one step where the system can swap two names (it is then
+    never missing), and what ``final`` held is removed."""
+    _commit(new, lambda: _rename_over(new, final))
+
+
+def replace_each(new, names, folder):
+    """Rename the checked files ``names`` from the temporary folder ``new`` into ``folder`` (made
+    if missing), one by one, leaving its other files: now, or inside ``together`` at its end."""
+
+    def rename():
+        folder.mkdir(exist_ok=True)
+        for name in names:
+            os.replace(new / name, folder / name)
+        discard(new)
+
+    _commit(new, rename)
+
+
+@contextlib.contextmanager
+def together():
+    """Outputs replaced in the block are renamed into place at its end, all of them, and only if
+    the whole block succeeded: a failed output never leaves the run's other outputs half-new."""
+    global _pending
+    _pending = []
+    try:
+        yield
+        with signals_held():
+            for _, rename in _pending:
+                rename()
+    finally:
+        for new, _ in _pending:
             discard(new)
-        else:
-            os.replace(new, final)
-            _live.discard(new)
+        _pending = None
+
+
+def _commit(new, rename):
+    if _pending is None:
+        with signals_held():
+            rename()
+    else:
+        _pending.append((new, rename))
+
+
+def _handed_over(partial):
+    return _pending is not None and any(new == partial for new, _ in _pending)
+
+
+def _rename_over(new, final):
+    if final.is_dir() and not final.is_symlink():
+        if not _exchange(new, final):
+            aside = temporary(final)
+            os.rename(final, aside)
+            os.rename(new, final)
+            new = aside
+        discard(new)
+    else:
+        os.replace(new, final)
+        _live.discard(new)
 
 
 def _exchange(first, second):

@@ -62,6 +62,17 @@ def test_a_full_disk_keeps_the_previous_output(small_disk, capsys, kind):
     assert temporaries(small_disk) == []
 
 
+def test_a_failed_baked_scene_keeps_the_runs_other_output_too(small_disk, capsys):
+    frames, blend = small_disk / "f", small_disk / "s.blend"
+    assert run("--program", "i", "--frames", "1:2", "--out", frames, "--save-blend", blend) == 0
+    before = snapshot(frames), snapshot(blend)
+    fill(small_disk, leave=64 * 4096)  # room for the frames, not for a second .blend
+    capsys.readouterr()
+    assert run("--program", "i", "--frames", "1:4", "--out", frames, "--save-blend", blend) == 1
+    assert one_line(capsys).startswith(f"render_movie.py: failed: cannot write {blend}: ")
+    assert (snapshot(frames), snapshot(blend)) == before and temporaries(small_disk) == []
+
+
 def test_a_whole_run_replaces_a_folder_of_more_frames(tmp_path):
     out = tmp_path / "frames"
     assert run("--program", "i", "--frames", "1:42", "--out", out) == 0
