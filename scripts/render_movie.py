@@ -85,6 +85,8 @@ def parse_arguments(argv):
         if args.save_blend.suffix != ".blend":
             raise UsageError(f"--save-blend {args.save_blend}: expected a .blend path")
         output.check_writable(args.save_blend)
+        if args.kind == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
+            raise UsageError(f"--save-blend {args.save_blend}: put it beside the --out folder of frames, not in it")
     return args
 
 

@@ -107,7 +107,7 @@ def remove_dead_temporaries(folder):
             path = folder / entry.name
             if owner and not _owner_is_alive(int(owner.group(1))):
                 with contextlib.suppress(OSError):
-                    shutil.rmtree(path) if entry.is_dir(follow_symlinks=False) else path.unlink()
+                    discard(path)
             elif entry.name.startswith(LOCK) and path not in _live and entry.is_file(follow_symlinks=False):
                 with contextlib.suppress(OSError, OutputInUse), _locked(path):
                     path.unlink()

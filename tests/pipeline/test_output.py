@@ -41,20 +41,20 @@ def wait_for_progress(process):
     raise AssertionError(f"no progress line; stderr: {process.stderr.read()}")
 
 
-PREVIOUS = {  # a good previous output of each kind, and a larger run over it
-    "movie": ("m.mp4", ["--program", "i", "--frames", "1:3"], ["--program", "i", "--frames", "1:12"]),
-    "still": ("s.png", ["--program", "i"], ["--program", "i", "--still-frame", "40"]),
-    "frames": ("f", ["--program", "reset"], ["--program", "i j", "--frames", "1:8"]),
-}
+PREVIOUS = {  # a good previous output of each kind, a larger run over it, and the space left for that
+    "movie": ("m.mp4", ["--program", "i", "--frames", "1:3"], ["--program", "i", "--frames", "1:60"], 4096),
+    "still": ("s.png", ["--program", "i"], ["--program", "i", "--still-frame", "40"], 0),
+    "frames": ("f", ["--program", "reset"], ["--program", "i j", "--frames", "1:8"], 4096),
+}  # a page left: the movie is cut off inside (its 60 frames need more), the first frame fits, the rest do not
 
 
 @pytest.mark.parametrize("kind", sorted(PREVIOUS))
 def test_a_full_disk_keeps_the_previous_output(small_disk, capsys, kind):
-    name, first, second = PREVIOUS[kind]
+    name, first, second, leave = PREVIOUS[kind]
     out = small_disk / name
     assert run(*first, "--out", out) == 0
     before = snapshot(out)
-    fill(small_disk, leave=4096 if kind == "frames" else 0)  # frames: the first fits, the rest do not
+    fill(small_disk, leave)
     capsys.readouterr()
     assert run(*second, "--out", out) == 1
     assert one_line(capsys).startswith(f"render_movie.py: failed: cannot write {out}: ")
@@ -144,6 +144,11 @@ def test_a_252_character_name_works(tmp_path, suffix, arguments):
     assert len(out.name) == 252
     assert run("--program", "i", *arguments, "--out", out) == 0
     assert out.exists() and temporaries(tmp_path) == []
+
+
+def test_a_baked_scene_inside_the_folder_of_frames_is_refused(tmp_path, capsys):
+    assert run("--program", "i", "--out", tmp_path / "f", "--save-blend", tmp_path / "f" / "s.blend") == 2
+    assert "beside the --out folder" in one_line(capsys) and list(tmp_path.iterdir()) == []
 
 
 def test_an_empty_out_is_refused(tmp_path, capsys, monkeypatch):
