@@ -8,16 +8,18 @@ EEVEE or Workbench: an H.264 movie (--out x.mp4), one still (--out x.png) or num
 frames (--out a folder). --save-blend writes a baked .blend that stock Blender renders with
 no add-on (for render farms); --frames A:B renders a chunk of the frames.
 
-Outputs never lie: each is rendered under a temporary name (.qd-tmp.*) beside its final one,
-checked (a movie decoded for its frame count and size, PNGs read back whole, a .blend's
-structure and scenes), and only then renamed over the previous output, together with the run's
-other output (--save-blend) once both are checked: a failure keeps both previous outputs. A whole run into a
-folder replaces the folder (it must be new or hold numbered frames only); a chunk (--frames
-A:B) replaces only its own frame files, so chunks of one animation fill one folder. A run holds
-a lock on its outputs (.qd-lock.*): a second run to the same output is refused.
+Outputs never lie: each is rendered under a temporary name (.qd-tmp.*, marked with its machine
+and process) beside its final one, checked (a movie decoded for its frame count and size, PNGs
+read back whole, a .blend's structure and scenes), and only then renamed over the previous
+output, together with the run's other output (--save-blend) once both are checked: a failure
+keeps both previous outputs. A whole run into a folder replaces the folder (it must be new or
+hold numbered frames only); a chunk (--frames A:B) replaces only its own frame files, so chunks
+of one animation fill one folder. A run holds a lock on its outputs (.qd-lock.*): a second
+run to the same output is refused.
 Exit status: 0 done; 2 bad input or an output in use (one line naming it, before any work);
 1 a failure (one line naming the path and the cause; the previous output is kept); 130 and 143
-for SIGINT (Ctrl-C) and SIGTERM (stopped within a frame, the previous output kept).
+for SIGINT (Ctrl-C) and SIGTERM (stopped within a frame, the previous output kept; a still
+is one frame).
 """
 
 import argparse

@@ -1,9 +1,10 @@
 """Outputs that never lie, without Blender: temporaries beside the final name, a lock per output,
 PNGs and .blend files checked from their bytes, and a swap that replaces a file or a folder whole.
 
-A temporary is named ``.qd-tmp.<pid>.<random>.<suffix>`` in the output's folder: unique per run,
-short whatever the output's name, and marked with its owner so that a later run removes those of
-runs that died (``remove_dead_temporaries``). A run claims each output with ``flock`` on
+A temporary is named ``.qd-tmp.<host>.<pid>.<random><suffix>`` in the output's folder: unique per
+run, short whatever the output's name, and marked with its owner (a digest of the host's name, for
+folders that several machines share, and the process) so that a later run on the same machine
+removes those of runs that died (``remove_dead_temporaries``). A run claims each output with ``flock`` on
 ``.qd-lock.<name>`` beside it for the whole run; a second run is refused (``OutputInUse``).
 SIGINT and SIGTERM (``stop_on_signals``) remove this run's temporaries and locks and exit 128 +
 the signal's number; renames into place hold those signals until they are done.
@@ -19,12 +20,14 @@ import re
 import secrets
 import shutil
 import signal
+import socket
 import struct
 import sys
 import zlib
 
 NAME_MAX = 255  # bytes in one file name (ext4, tmpfs, btrfs, xfs)
 TEMPORARY = ".qd-tmp."
+HOST = hashlib.sha256(socket.gethostname().encode()).hexdigest()[:8]
 LOCK = ".qd-lock."
 LOCK_ATTEMPTS = 10  # a lock file removed under us is opened again, at most this often
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -49,7 +52,7 @@ class Damaged(Exception):
 
 def temporary(final):
     """A fresh temporary path beside ``final`` (not created), registered for removal."""
-    path = final.parent / f"{TEMPORARY}{os.getpid()}.{secrets.token_hex(4)}{final.suffix}"
+    path = final.parent / f"{TEMPORARY}{HOST}.{os.getpid()}.{secrets.token_hex(4)}{final.suffix}"
     _live.add(path)
     return path
 
@@ -100,12 +103,13 @@ def _owner_is_alive(pid):
 
 
 def remove_dead_temporaries(folder):
-    """Remove the temporaries in ``folder`` whose owner process is gone, and lock files nobody holds."""
+    """Remove the temporaries in ``folder`` made on this machine by a process that is gone, and lock
+    files nobody holds."""
     with contextlib.suppress(FileNotFoundError), os.scandir(folder) as entries:
         for entry in entries:
-            owner = re.fullmatch(re.escape(TEMPORARY) + r"(\d+)\..*", entry.name, re.DOTALL)
+            owner = re.fullmatch(re.escape(TEMPORARY) + r"([0-9a-f]{8})\.(\d+)\..*", entry.name, re.DOTALL)
             path = folder / entry.name
-            if owner and not _owner_is_alive(int(owner.group(1))):
+            if owner and owner.group(1) == HOST and not _owner_is_alive(int(owner.group(2))):
                 with contextlib.suppress(OSError):
                     discard(path)
             elif entry.name.startswith(LOCK) and path not in _live and entry.is_file(follow_symlinks=False):

@@ -76,19 +76,20 @@ def test_temporaries_and_locks_fit_the_name_limit_and_are_unique(tmp_path):
 def test_only_dead_runs_temporaries_and_unheld_locks_are_removed(tmp_path):
     finished = subprocess.Popen([sys.executable, "-c", "pass"])
     finished.wait()  # its pid now names no process
-    dead_file = tmp_path / f".qd-tmp.{finished.pid}.00000000.mp4"
-    dead_folder = tmp_path / f".qd-tmp.{finished.pid}.11111111"
-    live = tmp_path / ".qd-tmp.1.22222222.png"  # pid 1 (init) is alive
-    dead_file.write_bytes(b"x")
-    (dead_folder / "frame_0001.png").parent.mkdir()
+    dead_file = tmp_path / f".qd-tmp.{staging.HOST}.{finished.pid}.00000000.mp4"
+    dead_folder = tmp_path / f".qd-tmp.{staging.HOST}.{finished.pid}.11111111"
+    live = tmp_path / f".qd-tmp.{staging.HOST}.1.22222222.png"  # pid 1 (init) is alive
+    elsewhere = tmp_path / f".qd-tmp.{'0' * 8 if staging.HOST != '0' * 8 else '1' * 8}.{finished.pid}.3333.png"
+    for path in (dead_file, live, elsewhere):
+        path.write_bytes(b"x")
+    dead_folder.mkdir()
     (dead_folder / "frame_0001.png").write_bytes(b"x")
-    live.write_bytes(b"x")
     (tmp_path / ".qd-lock.old.mp4").write_bytes(b"")
     (tmp_path / "mine.png").write_bytes(b"x")
     with staging.claimed(tmp_path / "held.mp4"):
         staging.remove_dead_temporaries(tmp_path)
-        assert temporaries(tmp_path) == [".qd-lock.held.mp4", live.name]
-    assert sorted(p.name for p in tmp_path.iterdir()) == [live.name, "mine.png"]
+        assert temporaries(tmp_path) == sorted([".qd-lock.held.mp4", live.name, elsewhere.name])
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, elsewhere.name, "mine.png"])
 
 
 def test_a_claimed_output_is_refused_until_released(tmp_path):
