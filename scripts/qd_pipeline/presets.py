@@ -180,7 +180,7 @@ def preset_for(text):
 
 def pace_for(preset, fps, **chosen):
     """The pace of a preset's movie at ``fps``: the preset's own durations, then those chosen
-    (not None) on the command line. ValueError for a duration out of range."""
+    (not None) on the command line (``max_frames`` too). ValueError for a duration out of range."""
     return pacing.Pace(fps=fps, **{**preset.pace, **{k: v for k, v in chosen.items() if v is not None}})
 
 

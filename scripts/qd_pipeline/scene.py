@@ -37,6 +37,7 @@ class SceneOptions:
     hold_seconds: float | None = None
     trick_seconds: float | None = None
     pause_seconds: float | None = None
+    max_frames: int | None = None  # the longest animation (None: core.pacing's default)
 
 
 def ensure_addon():
@@ -64,7 +65,7 @@ def build_scene(options):
     preset = presets.preset_for(options.program)
     pace = presets.pace_for(preset, options.fps, multiply_seconds=options.multiply_seconds,
                             hold_seconds=options.hold_seconds, trick_seconds=options.trick_seconds,
-                            pause_seconds=options.pause_seconds)
+                            pause_seconds=options.pause_seconds, max_frames=options.max_frames)
     ensure_addon()
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
