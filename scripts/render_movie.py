@@ -74,6 +74,9 @@ def parse_arguments(argv):
     pace.add_argument("--trick-seconds", type=float, help="the shortest belt trick (default 2; never faster than "
                                                           "3 times the tag's speed in a turn)")
     pace.add_argument("--pause-seconds", type=float, help="a 'pause' token without a duration (default 1)")
+    parser.add_argument("--chapters", action=argparse.BooleanOptionalAction, default=True,
+                        help="chapter marks in the movie, one a step (default: on)")
+    parser.add_argument("--verbose", action="store_true", help="show Blender's own log lines while rendering")
     parser.add_argument("--still-frame", help="with a .png --out: a frame number, or start, middle, end or "
                                               "best (default: best, the preset's most telling frame)")
     args = parser.parse_args(argv)
@@ -142,8 +145,9 @@ def render(argv):
     bad input, staging.OutputInUse if another run holds an output."""
     started = time.monotonic()
     args = parse_arguments(argv)
+    subtitles = [args.out.with_suffix(suffix) for suffix in (".vtt", ".srt")] if args.kind == "movie" else []
     with contextlib.ExitStack() as claims:
-        for path in filter(None, (args.out, args.save_blend)):
+        for path in filter(None, (args.out, *subtitles, args.save_blend)):
             claims.enter_context(staging.claimed(path))
         claims.enter_context(staging.together())
         try:
@@ -155,15 +159,20 @@ def render(argv):
             raise UsageError(f"--program {args.program!r} makes {frames} frames of animation, more than the "
                              f"{ANIMATION_FRAMES_MAX} allowed")
         start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
+        fps = built.render.fps / built.render.fps_base
         if args.kind == "still":
             frame = still_frame(args.still_frame or "best", presets.key_frames(built, staged, preset), start, end)
-            output.render_still(built, frame, args.out)
+            output.render_still(built, frame, args.out, verbose=args.verbose)
             wrote = [f"the still {args.out} (frame {frame})"]
         elif args.kind == "movie":
-            output.render_animation(built, start, end, args.out, args.kind)
-            wrote = [f"the movie {args.out} ({end - start + 1} frames)"]
+            chapters = presets.chapters(staged, start, end, fps) if args.chapters else None
+            output.render_animation(built, start, end, args.out, args.kind, verbose=args.verbose, chapters=chapters)
+            output.write_subtitles(args.out, presets.cues_between(staged, start, end, fps))
+            wrote = [f"the movie {args.out} ({end - start + 1} frames) with its captions "
+                     f"{' and '.join(path.name for path in subtitles)}"]
         else:
-            written = output.render_animation(built, start, end, args.out, args.kind, whole=args.frames is None)
+            written = output.render_animation(built, start, end, args.out, args.kind, whole=args.frames is None,
+                                              verbose=args.verbose)
             wrote = [f"{len(written)} frames in {args.out} ({written[0].name} to {written[-1].name})"]
         if args.save_blend:
             output.save_baked(built, args.save_blend)

@@ -4,16 +4,25 @@ under a temporary name beside its final one, checked (a movie decoded by Blender
 its frame count and size, PNGs read back whole, a .blend's structure and scenes), and only then
 renamed over the previous output (see ``staging``); a failure keeps the previous output."""
 
+import contextlib
+import hashlib
 import os
 import re
+import subprocess
+import sys
 import tempfile
-import time
 
 import bpy
+import numpy as np
+
+from qd_addon.core import captions
 
 from . import staging
 from .bake import bake_scene
 from .cli import UsageError
+from .progress import Progress
+
+SHAPED_ROLES = ("BELT", "DIRAC_BELTS", "PATHS_CURVE")  # objects whose points the add-on writes each frame
 
 FRAME_NAME = re.compile(r"frame_\d{4,}\.png")
 
@@ -44,21 +53,6 @@ def check_writable(path):
         raise UsageError(f"cannot write {path}: it is a folder")
 
 
-class Progress:
-    """One line per frame: frame n of N, elapsed time and an estimate of the time left."""
-
-    def __init__(self, total):
-        self.total, self.done = total, 0
-        self.start = time.monotonic()
-
-    def frame_done(self, frame):
-        self.done += 1
-        elapsed = time.monotonic() - self.start
-        left = elapsed / self.done * (self.total - self.done)
-        print(f"frame {frame} ({self.done} of {self.total})  elapsed {elapsed:6.1f}s  left {left:6.1f}s",
-              flush=True)
-
-
 def check_replaceable_folder(folder):
     """UsageError unless ``folder`` is missing or holds numbered frames only: a whole run replaces it."""
     if not folder.is_dir():
@@ -75,42 +69,202 @@ def render_size(scene):
                  (render.resolution_x, render.resolution_y))
 
 
-def render_still(scene, frame, out):
+@contextlib.contextmanager
+def quiet(verbose):
+    """Blender's own log lines (a line a frame written, the GPU's warnings) kept out of the
+    terminal unless ``verbose``: file descriptors 1 and 2 go to a scratch file for the block,
+    while Python's own output (progress, errors) still reaches the terminal."""
+    if verbose:
+        yield
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
+    streams = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = (_onto(stream, saved) for stream in streams)
+    with tempfile.TemporaryFile() as log:
+        for fd in saved:
+            os.dup2(log.fileno(), fd)
+        try:
+            yield
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            for fd, copy in saved.items():
+                os.dup2(copy, fd)
+                os.close(copy)
+            for stream, original in zip((sys.stdout, sys.stderr), streams):
+                if stream is not original:
+                    stream.close()
+            sys.stdout, sys.stderr = streams
+
+
+def _onto(stream, saved):
+    """A Python stream writing to the file descriptor 1 or 2 moved onto its saved copy; any
+    other stream (a test's capture) as it is."""
+    try:
+        fd = stream.fileno()
+    except (AttributeError, OSError, ValueError):
+        return stream
+    return os.fdopen(os.dup(saved[fd]), "w", buffering=1) if fd in saved else stream
+
+
+def render_still(scene, frame, out, verbose=False):
     """Render ``frame`` to the PNG ``out``; returns [out]."""
-    image = scene.render.image_settings
-    image.file_format = "PNG"
-    image.color_mode, image.compression = "RGB", 100  # stills are for documents: keep them small,
-    scene.render.dither_intensity = 0.0  # and without dithering noise, which PNG cannot compress
+    _still_settings(scene)
     scene.frame_set(frame)
-    progress = Progress(1)
-    with staging.writing(out) as partial:
-        scene.render.filepath = os.path.abspath(partial)
-        bpy.ops.render.render(write_still=True)
-        progress.frame_done(frame)
+    with staging.writing(out) as partial, quiet(verbose):
+        progress = Progress(1, stream=sys.stdout)
+        _render_to(scene, partial)
+        progress.frame_done()
+        progress.finish()
         staging.check_png(partial, render_size(scene))
         staging.replace(partial, out)
     return [out]
 
 
-def render_animation(scene, start, end, out, kind, whole=True):
+def _still_settings(scene):
+    image = scene.render.image_settings
+    if hasattr(image, "media_type"):  # Blender 5.0 and newer
+        image.media_type = "IMAGE"
+    image.file_format = "PNG"
+    image.color_mode, image.compression = "RGB", 90  # frames for documents and movies: small,
+    scene.render.dither_intensity = 0.0  # and without dithering noise, which PNG cannot compress
+
+
+def _render_to(scene, path):
+    scene.render.filepath = os.path.abspath(path)
+    bpy.ops.render.render(write_still=True)
+
+
+def frame_signature(scene):
+    """A digest of what a render of the current frame depends on that changes from frame to frame:
+    every object's transform and visibility, the driven meshes' and curves' points and the
+    texts' characters. Two frames with the same signature render the same image."""
+    digest = hashlib.blake2b(digest_size=16)
+    for obj in scene.objects:
+        digest.update(obj.name.encode())
+        digest.update(bytes([obj.hide_render]))
+        digest.update(np.array(obj.matrix_world, dtype=np.float32).tobytes())
+        if obj.qd.role in SHAPED_ROLES:
+            digest.update(_points(obj).tobytes())
+        text = obj.get("qd_text")
+        if text is not None:
+            digest.update(text.encode())
+    return digest.digest()
+
+
+def _points(obj):
+    if obj.type == "MESH":
+        points = np.empty(3 * len(obj.data.vertices), dtype=np.float32)
+        obj.data.attributes["position"].data.foreach_get("vector", points)
+        return points
+    points = np.empty(4 * len(obj.data.splines[0].points), dtype=np.float32)
+    obj.data.splines[0].points.foreach_get("co", points)
+    return points
+
+
+def distinct_frames(scene, frames):
+    """Which of ``frames`` (in order) render differently from the frame before (the first does)."""
+    signatures = []
+    for frame in frames:
+        scene.frame_set(frame)
+        signatures.append(frame_signature(scene))
+    return [n == 0 or signatures[n] != signatures[n - 1] for n in range(len(frames))]
+
+
+def render_animation(scene, start, end, out, kind, whole=True, verbose=False, chapters=None):
     """Render frames ``start`` to ``end`` as a movie or a folder of frames; the paths written.
-    A folder is replaced as a whole, or with ``whole`` False (a chunk) only the chunk's frames."""
-    frames = scene.frame_start, scene.frame_end
-    scene.frame_start, scene.frame_end = start, end
-    progress = Progress(end - start + 1)
-    handler = lambda scene_, *_: progress.frame_done(scene_.frame_current)  # noqa: E731
-    bpy.app.handlers.render_write.append(handler)
+    A folder is replaced as a whole, or with ``whole`` False (a chunk) only the chunk's frames.
+    A frame that renders like the one before it (a hold) is not rendered again but linked.
+    ``chapters``: [(seconds, title)] for the movie's metadata."""
+    frames = list(range(start, end + 1))
+    new = distinct_frames(scene, frames)
+    _still_settings(scene)
+    with staging.writing(out) as partial, quiet(verbose):
+        if kind == "movie":
+            stills = staging.temporary(out.with_suffix(""))
+            try:
+                _render_frames_to(scene, frames, new, stills)
+                encode(stills, frames, partial, scene.render.fps / scene.render.fps_base, chapters)
+            finally:
+                staging.discard(stills)
+            check_movie(partial, len(frames), render_size(scene))
+            staging.replace(partial, out)
+            return [out]
+        names = _render_frames_to(scene, frames, new, partial)
+        for name in names:
+            try:
+                staging.check_png(partial / name, render_size(scene))
+            except (staging.Damaged, OSError) as error:
+                raise staging.Damaged(f"{name}: {getattr(error, 'strerror', None) or error}") from None
+        if whole:
+            staging.replace(partial, out)
+        else:
+            staging.replace_each(partial, names, out)
+        return [out / name for name in names]
+
+
+def _render_frames_to(scene, frames, new, folder):
+    """Render the new frames into ``folder`` as frame_NNNN.png, linking each repeated frame to
+    the one before it; the names, in order."""
+    folder.mkdir()
+    progress = Progress(len(frames), weights=[1.0 if fresh else 0.0 for fresh in new], stream=sys.stdout)
+    names = [f"frame_{frame:04d}.png" for frame in frames]
+    for n, (frame, fresh) in enumerate(zip(frames, new)):
+        if fresh:
+            scene.frame_set(frame)
+            _render_to(scene, folder / names[n])
+        else:
+            os.link(folder / names[n - 1], folder / names[n])
+        progress.frame_done()
+    progress.finish()
+    return names
+
+
+def encode(folder, frames, out, fps, chapters=None):
+    """H.264 from the numbered frames in ``folder``: with the ffmpeg of imageio-ffmpeg where it is
+    installed (fast; with chapter marks), else through Blender's own sequencer."""
     try:
-        with staging.writing(out) as partial:
-            if kind == "movie":
-                return [_render_movie(scene, partial, end - start + 1, out)]
-            return _render_frames(scene, partial, range(start, end + 1), out, whole)
+        import imageio_ffmpeg
+    except ImportError:  # a Blender of its own, without the pipeline's Python packages
+        return _encode_in_blender(folder, frames, out, fps)
+    command = [imageio_ffmpeg.get_ffmpeg_exe(), "-nostdin", "-y", "-loglevel", "error", "-framerate", f"{fps:g}",
+               "-start_number", str(frames[0]), "-i", str(folder / "frame_%04d.png")]
+    if chapters:
+        metadata = folder / "chapters.txt"
+        metadata.write_text(captions.ffmetadata(chapters, len(frames) / fps), encoding="utf-8")
+        command += ["-f", "ffmetadata", "-i", str(metadata), "-map", "0", "-map_metadata", "1", "-map_chapters", "1"]
+    command += ["-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "18", "-preset", "medium", "-movflags",
+                "+faststart", "-f", "mp4", str(out)]
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise staging.Damaged(f"ffmpeg could not encode the movie: {' '.join(result.stderr.split())[-300:]}")
+    return None
+
+
+def _encode_in_blender(folder, frames, out, fps):
+    names = [f"frame_{frame:04d}.png" for frame in frames]
+    size = render_size(bpy.context.scene)
+    encoder = bpy.data.scenes.new("QD Encoder")
+    try:
+        encoder.render.resolution_x, encoder.render.resolution_y = size
+        encoder.render.resolution_percentage = 100
+        encoder.render.fps, encoder.render.fps_base = round(fps * 1000), 1000.0
+        editor = encoder.sequence_editor_create()
+        strips = editor.strips if hasattr(editor, "strips") else editor.sequences  # renamed in Blender 5.0
+        strip = strips.new_image("QD Frames", str(folder / names[0]), 1, 1)
+        for name in names[1:]:
+            strip.elements.append(name)
+        encoder.frame_start, encoder.frame_end = 1, len(names)
+        _movie_settings(encoder)
+        encoder.render.filepath = os.path.abspath(out)
+        bpy.ops.render.render(animation=True, scene=encoder.name)
     finally:
-        bpy.app.handlers.render_write.remove(handler)
-        scene.frame_start, scene.frame_end = frames
+        bpy.data.scenes.remove(encoder)
 
 
-def _render_movie(scene, partial, count, out):
+def _movie_settings(scene):
     image = scene.render.image_settings
     if hasattr(image, "media_type"):  # Blender 5.0 and newer
         image.media_type = "VIDEO"
@@ -119,11 +273,25 @@ def _render_movie(scene, partial, count, out):
     ffmpeg.format, ffmpeg.codec = "MPEG4", "H264"
     ffmpeg.constant_rate_factor = "HIGH"
     ffmpeg.ffmpeg_preset = "GOOD"
-    scene.render.filepath = os.path.abspath(partial)
-    bpy.ops.render.render(animation=True)
-    check_movie(partial, count, render_size(scene))
-    staging.replace(partial, out)
-    return out
+
+
+def write_subtitles(movie, cues):
+    """The captions beside ``movie`` as WebVTT (x.vtt) and SRT (x.srt), the same cues and timing;
+    each read back before it replaces anything. The paths."""
+    written = []
+    for suffix, writer in ((".vtt", captions.webvtt), (".srt", captions.srt)):
+        final = movie.with_suffix(suffix)
+        with staging.writing(final) as partial:
+            partial.write_text(writer(cues), encoding="utf-8")
+            try:
+                read_back = captions.parse_subtitles(partial.read_text(encoding="utf-8"))
+            except ValueError as error:
+                raise staging.Damaged(str(error)) from None
+            if read_back != list(cues):
+                raise staging.Damaged("the subtitles do not read back as written")
+            staging.replace(partial, final)
+        written.append(final)
+    return written
 
 
 def check_movie(path, count, size):
@@ -139,24 +307,6 @@ def check_movie(path, count, size):
     if found != (count, tuple(size)):
         raise staging.Damaged(f"the movie decodes to {found[0]} frames of {found[1][0]}x{found[1][1]}, "
                               f"expected {count} of {size[0]}x{size[1]}")
-
-
-def _render_frames(scene, partial, frames, folder, whole):
-    scene.render.image_settings.file_format = "PNG"
-    partial.mkdir()
-    scene.render.filepath = os.path.join(os.path.abspath(partial), "frame_####")
-    bpy.ops.render.render(animation=True)
-    names = [f"frame_{frame:04d}.png" for frame in frames]
-    for name in names:
-        try:
-            staging.check_png(partial / name, render_size(scene))
-        except (staging.Damaged, OSError) as error:
-            raise staging.Damaged(f"{name}: {getattr(error, 'strerror', None) or error}") from None
-    if whole:
-        staging.replace(partial, folder)
-    else:
-        staging.replace_each(partial, names, folder)
-    return [folder / name for name in names]
 
 
 def save_baked(scene, path):

@@ -198,6 +198,24 @@ def stage(scene, preset, pace):
     return Staged(belts, lesson, cues, (min(first, last), last))
 
 
+def cues_between(staged, start, end, fps):
+    """The staged captions of the scene frames ``start`` to ``end`` (a movie of just those
+    frames): shifted to begin at 0, cut to its length, the empty ones left out."""
+    offset, length = round((start - 1) * 1000 / fps), round((end - start + 1) * 1000 / fps)
+    cut = [captions.Cue(max(0, cue.start - offset), min(length, cue.end - offset), cue.text) for cue in staged.cues]
+    return [cue for cue in cut if cue.end > cue.start]
+
+
+def chapters(staged, start, end, fps):
+    """Chapter marks [(seconds, title)] of the scene frames ``start`` to ``end``: one a step of the
+    lesson (None without one), from the movie's start."""
+    if staged.lesson is None:
+        return None
+    marks = [(seconds - (start - 1) / fps, title) for seconds, title in captions.chapters(staged.lesson)]
+    inside = [(max(0.0, seconds), title) for seconds, title in marks if seconds < (end - start + 1) / fps]
+    return [mark for n, mark in enumerate(inside) if n + 1 == len(inside) or inside[n + 1][0] > 0.0] or None
+
+
 def key_frames(scene, staged, preset):
     """Frames of a staged preset's start, its motion's middle, its end and its best still."""
     first, last = staged.motion

@@ -35,17 +35,18 @@ def start(*arguments):
 
 
 def wait_for_progress(process):
-    """Read the process's output up to its first progress line ('frame n (1 of N) ...')."""
+    """Read the process's output (it runs with --verbose: Blender's line a frame, "Saved: ...")
+    up to its first frame written."""
     for line in process.stdout:  # ends with the process's output
-        if line.startswith("frame "):
+        if "Saved:" in line:
             return
-    raise AssertionError(f"no progress line; stderr: {process.stderr.read()}")
+    raise AssertionError(f"no frame written; stderr: {process.stderr.read()}")
 
 
 PREVIOUS = {  # a good previous output of each kind, a larger run over it, and the space left for that
     "movie": ("m.mp4", ["--program", "i", "--frames", "1:3"], ["--program", "i", "--frames", "1:60"], 4096),
     "still": ("s.png", ["--program", "i"], ["--program", "i", "--still-frame", "40"], 0),
-    "frames": ("f", ["--program", "reset"], ["--program", "i j", "--frames", "1:8"], 4096),
+    "frames": ("f", ["--program", "reset"], ["--program", "i j", "--frames", "20:28"], 4096),
 }  # a page left: the movie is cut off inside (its 60 frames need more), the first frame fits, the rest do not
 
 
@@ -98,14 +99,14 @@ def test_a_signal_stops_the_render_and_keeps_the_previous_movie(tmp_path, number
     out = tmp_path / "m.mp4"
     assert run("--program", "i", "--frames", "1:3", "--out", out) == 0
     before = snapshot(out)
-    process = start("--program", "i j", "--out", out)
+    process = start("--program", "i j", "--out", out, "--verbose")
     wait_for_progress(process)
     process.send_signal(number)
     rest, error = process.communicate(timeout=60)
     assert process.returncode == status
     assert error.strip().splitlines()[-1] == \
         f"render_movie.py: stopped by {signal.Signals(number).name}; previous outputs are unchanged"
-    frames_after = [line for line in rest.splitlines() if line.startswith("frame ")]
+    frames_after = [line for line in rest.splitlines() if "Saved:" in line]
     assert len(frames_after) <= 2  # within a frame (plus one the pipe may already hold), not 231 more
     assert snapshot(out) == before and temporaries(tmp_path) == []
 
@@ -114,7 +115,7 @@ def test_after_kill_9_the_next_run_removes_the_dead_runs_temporaries(tmp_path):
     out = tmp_path / "m.mp4"
     assert run("--program", "i", "--frames", "1:3", "--out", out) == 0
     before = snapshot(out)
-    process = start("--program", "i j", "--out", out)
+    process = start("--program", "i j", "--out", out, "--verbose")
     wait_for_progress(process)
     process.kill()
     process.communicate(timeout=60)
@@ -127,14 +128,14 @@ def test_after_kill_9_the_next_run_removes_the_dead_runs_temporaries(tmp_path):
 
 def test_a_second_run_to_the_same_output_is_refused(tmp_path, capsys):
     out = tmp_path / "m.mp4"
-    process = start("--program", "i j", "--out", out)
+    process = start("--program", "i j", "--out", out, "--verbose")
     try:
         wait_for_progress(process)
         assert run("--program", "i", "--frames", "1:2", "--out", out) == 2
         captured = capsys.readouterr()
         assert captured.err.strip() == f"render_movie.py: error: {out} is in use by another run " \
                                        f"(it holds .qd-lock.{out.name})"
-        assert "frame " not in captured.out  # refused before any work
+        assert "frame " not in captured.err.replace(f"render_movie.py: error: {out}", "")  # before any work
     finally:
         process.terminate()
         process.communicate(timeout=60)
@@ -198,7 +199,8 @@ def test_help_states_the_bounds_and_how_folders_are_replaced(capsys):
 def test_the_final_message_lists_what_was_written(tmp_path, capsys):
     movie, blend, frames = tmp_path / "m.mp4", tmp_path / "s.blend", tmp_path / "f"
     assert run("--program", "i", "--frames", "1:2", "--out", movie, "--save-blend", blend) == 0
-    assert re.fullmatch(rf"wrote the movie {movie} \(2 frames\) and the baked scene {blend} in \d+\.\ds",
+    assert re.fullmatch(rf"wrote the movie {movie} \(2 frames\) with its captions m.vtt and m.srt and the baked "
+                        rf"scene {blend} in \d+\.\ds",
                         capsys.readouterr().out.splitlines()[-1])
     assert run("--program", "i", "--frames", "3:5", "--out", frames) == 0
     assert re.fullmatch(rf"wrote 3 frames in {frames} \(frame_0003.png to frame_0005.png\) in \d+\.\ds",

@@ -45,9 +45,12 @@ def test_the_movie_decodes_with_blenders_reader(tmp_path, capsys):
     clip = bpy.data.movieclips.load(str(out))
     assert clip.frame_duration == 12 and tuple(clip.size) == (64, 36)
     assert abs(clip.fps - 24) < 1e-6
-    progress = [line for line in capsys.readouterr().out.splitlines() if line.startswith("frame ")]
-    assert len(progress) == 12 and "(12 of 12)" in progress[-1] and "left" in progress[-1]
-    assert not list(tmp_path.glob(".*partial*"))
+    captured = capsys.readouterr()
+    progress = [line for line in captured.out.splitlines() if line.startswith("frame ")]
+    assert progress[0].startswith("frame 1 of 12 ") and progress[-1].startswith("frame 12 of 12 ")
+    assert "left" in progress[-1] and len(progress) <= 12  # plain lines in a log, at most one a frame
+    assert "Saved:" not in captured.out  # Blender's own line a frame is kept out without --verbose
+    assert not list(tmp_path.glob(".qd-tmp*"))
 
 
 def test_chunks_give_the_same_frames_as_a_whole_run(tmp_path):
@@ -128,7 +131,7 @@ def test_odd_movie_sizes_are_made_even_for_h264(tmp_path):
 
 
 def test_a_failure_is_one_line_and_status_1(tmp_path, capsys, monkeypatch):
-    def broken(*_arguments):
+    def broken(*_arguments, **_keywords):
         raise RuntimeError("the engine fell over")
 
     monkeypatch.setattr(output, "render_still", broken)
