@@ -1,0 +1,143 @@
+"""Movies a class can follow, measured on what Blender evaluates and on the files written: the
+belt trick's length and speed, the holds, the captions (burnt in and as subtitles) and the
+readout's size and signs."""
+
+import math
+
+import bpy
+import numpy as np
+import pytest
+from bpy_extras.object_utils import world_to_camera_view
+
+from qd_addon import animation, lookup
+from qd_addon.core import captions, typeset
+from scripts import render_movie
+from scripts.qd_pipeline import glyphs, scene as pipeline_scene
+from tests.pipeline.conftest import read_png
+from tests.pipeline.test_readout import spelled
+
+FPS = 30
+
+
+def built(program):
+    options = pipeline_scene.SceneOptions(program=program, resolution=(320, 180), fps=FPS)
+    return pipeline_scene.build_scene(options)
+
+
+def tag_track(scene, belt):
+    """Per frame: the world positions of the tag's corners (its mesh's bounding box) and |w|, q."""
+    tag = lookup.tag_of(belt)
+    corners = [np.array(corner) for corner in tag.bound_box]
+    points, lengths, quaternions = [], [], []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        matrix = np.array(tag.matrix_world)
+        points.append([(matrix @ np.append(corner, 1.0))[:3] for corner in corners])
+        w = np.array(animation.geodesic_at(belt, frame))
+        lengths.append(np.linalg.norm(w))
+        quaternions.append(np.array(belt.qd.q))
+    return np.array(points), np.array(lengths), np.array(quaternions)
+
+
+@pytest.mark.parametrize("program", ["hold-k", "default"])
+def test_the_belt_trick_takes_its_time_and_is_no_whip(program):
+    scene, _, staged = built(program)
+    belt = staged.belts[0]
+    points, lengths, q = tag_track(scene, belt)
+    speed = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1)  # the tag's fastest point a frame
+    at_minus_one = np.abs(q[:, 0] + 1.0) < 1e-5
+    in_trick = at_minus_one[1:] & at_minus_one[:-1] & (np.abs(np.diff(lengths)) < 1e-4) & (speed > 1e-7)
+    runs = np.flatnonzero(np.diff(np.concatenate([[0], in_trick.astype(int), [0]])))
+    tricks = list(zip(runs[::2], runs[1::2]))
+    assert tricks, "no belt trick found"
+    turning = speed[~in_trick & (speed > 1e-7)].max()
+    for start, end in tricks:
+        assert (end - start) / FPS >= 2.0  # at least 2 s at 30 fps
+        assert speed[start:end].max() <= 3.0 * turning + 1e-9  # the tag at most 3 times its fastest turn
+
+
+def test_the_tour_holds_still_at_each_state_it_shows():
+    scene, _, staged = built("default")
+    points, lengths, q = tag_track(scene, staged.belts[0])
+    moved = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) > 1e-7
+    still_runs = np.flatnonzero(np.diff(np.concatenate([[1], moved.astype(int), [1]])))
+    holds = [(b - a) / FPS for a, b in zip(still_runs[::2], still_runs[1::2])]
+    states = [segment for segment in staged.lesson.segments if segment.move is not None]
+    assert len(holds) >= len(states) and min(holds) >= 0.5
+    named = [captions.state_name(segment.state.q) for segment in states]
+    assert named[:7] == ["1", "i", "1", "j", "1", "k", "1"]  # 1, then i, j and k one at a time from it
+    assert "k" in named and "\u22121" in named and named[-1] == "1"  # i j = k, k k = -1, back to 1
+
+
+def test_each_caption_is_burnt_in_during_its_cue_only():
+    scene, _, staged = built('"a caption of my own" i j')
+    texts = sorted((obj for obj in scene.objects if obj.get("qd_caption") is not None), key=lambda o: o.name)
+    assert [obj["qd_caption"] for obj in texts] == [cue.text for cue in staged.cues]
+    assert staged.cues[1].text == "a caption of my own"
+    for cue, text in zip(staged.cues, texts):
+        frame = 1 + round((cue.start + cue.end) / 2 * FPS / 1000)
+        scene.frame_set(frame)
+        shown = [obj for obj in texts if not obj.hide_render]
+        assert shown == [text]
+        assert "".join(spelled(text)) == "".join(g.character for g in typeset.layout(cue.text) if g.character != " ")
+
+
+def test_the_subtitles_beside_a_movie_match_its_steps_and_length(tmp_path):
+    out = tmp_path / "lesson.mp4"
+    assert render_movie.main(["--program", "k k trick", "--resolution", "64x36", "--out", str(out)]) == 0
+    vtt, srt = (captions.parse_subtitles(out.with_suffix(suffix).read_text(encoding="utf-8")) for suffix in
+                (".vtt", ".srt"))
+    assert vtt == srt  # the same cues, the same timing
+    clip = bpy.data.movieclips.load(str(out))
+    length_ms = clip.frame_duration * 1000 / clip.fps
+    assert vtt[0].start == 0 and vtt[-1].end == pytest.approx(length_ms, abs=1)
+    assert all(a.end <= b.start for a, b in zip(vtt, vtt[1:])) and all(c.start < c.end for c in vtt)
+    texts = [cue.text for cue in vtt]
+    assert "\u00d7 k" in texts and "k k = \u22121" in texts and "belt trick: k\u00b2 = (\u2212k)\u00b2" in texts
+
+
+def test_the_readouts_digits_are_18_pixels_tall_at_1280x720():
+    scene, _, staged = built("ijk")
+    scene.render.resolution_x, scene.render.resolution_y = 1280, 720
+    display = next(obj for obj in scene.objects if obj.get("qd_belt") is not None)
+    (matrix, vertices), *_ = placed(display, "1")
+    heights = [world_to_camera_view(scene, scene.camera, matrix @ vertex).y for vertex in vertices]
+    assert (max(heights) - min(heights)) * 720 >= 18  # a digit is as tall as a capital in DejaVu Sans
+
+
+def placed(text_object, character):
+    """(world matrix, glyph vertices) of each instance of ``character`` on a glyph text."""
+    found = []
+    for instance in bpy.context.evaluated_depsgraph_get().object_instances:
+        if instance.is_instance and instance.parent and instance.parent.original == text_object \
+                and glyphs.character_of(instance.object.original.name)[0] == character:
+            found.append((instance.matrix_world.copy(), [v.co.copy() for v in instance.object.data.vertices]))
+    return found
+
+
+@pytest.mark.parametrize("engine, size, samples", [("workbench", (640, 360), 2), ("workbench", (1280, 720), 2),
+                                                   ("cycles", (640, 360), 16)])
+def test_plus_and_minus_keep_their_bars(tmp_path, engine, size, samples):
+    """The readout's + and − render as bars at least half a stroke dark across most of their width,
+    at each engine's default anti-aliasing (Workbench's FXAA, Cycles' preview samples)."""
+    out = tmp_path / "readout.png"
+    width, height = size
+    arguments = ["--program", "k k", "--engine", engine, "--resolution", f"{width}x{height}", "--samples", str(samples),
+                 "--still-frame", "end", "--out", str(out)]
+    assert render_movie.main(arguments) == 0
+    image = read_png(out)[::-1, :, :3].mean(axis=2)  # rows from the top
+    scene, _, _ = built("k k")
+    scene.render.resolution_x, scene.render.resolution_y = size
+    scene.frame_set(scene.frame_end)
+    display = next(obj for obj in scene.objects if obj.get("qd_belt") is not None)
+    background = np.median(image)
+    for character in ("+", "\u2212"):
+        for matrix, vertices in placed(display, character):
+            corners = np.array([world_to_camera_view(scene, scene.camera, matrix @ v)[:2] for v in vertices])
+            left, right = (int(math.floor(corners[:, 0].min() * width)), int(math.ceil(corners[:, 0].max() * width)))
+            top, bottom = (int(math.floor((1 - corners[:, 1].max()) * height)),
+                           int(math.ceil((1 - corners[:, 1].min()) * height)))
+            box = image[top:bottom + 1, left:right + 1]
+            row = box[np.argmin(box.mean(axis=1))]  # the darkest row: the bar
+            dark = row < background - 0.5 * (background - box.min())
+            assert dark.mean() >= 0.6, (character, row)
