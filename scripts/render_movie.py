@@ -17,7 +17,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: Blender's -P does not add it
 
-from scripts.qd_pipeline import cli, output, presets, scene  # noqa: E402
+from scripts.qd_pipeline import cli, output, presets, scene, web  # noqa: E402
 from scripts.qd_pipeline.cli import Parser, UsageError  # noqa: E402
 
 PROGRAM = "render_movie.py"
@@ -41,7 +41,8 @@ def parse_arguments(argv):
                         help="preview renders at half resolution with fewer samples")
     parser.add_argument("--frames", help="A:B, render only frames A to B of the animation (a chunk)")
     parser.add_argument("--out", default=DEFAULTS["out"],
-                        help="x.mp4 (H.264 movie), x.png (one still) or a folder (numbered PNG frames)")
+                        help="x.mp4 (H.264 movie), x.png (one still), a folder (numbered PNG frames) or "
+                             "x.html (a web twin, and x.vtt)")
     parser.add_argument("--save-blend", type=Path, help="also save the scene, baked for stock Blender")
     parser.add_argument("--axes", action=argparse.BooleanOptionalAction, default=True,
                         help="show the i, j, k axes (default: shown; --no-axes hides them)")
@@ -106,7 +107,9 @@ def render(argv):
     except ValueError as error:
         raise UsageError(str(error)) from None
     start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
-    if args.kind == "still":
+    if args.kind == "html":  # the web twin (qd_pipeline.web)
+        written = web.write_twin(built, preset, args.out)
+    elif args.kind == "still":
         frame = still_frame(args.still_frame or "best", presets.key_frames(built, preset), start, end)
         written = output.render_still(built, frame, args.out)
     else:

@@ -12,11 +12,12 @@ from .cli import UsageError
 
 
 def kind_of(path):
-    """'movie' (.mp4), 'still' (.png) or 'frames' (a folder); UsageError for another suffix."""
+    """'movie' (.mp4), 'still' (.png), 'frames' (a folder) or 'html' (a web twin); UsageError for
+    another suffix."""
     suffix = path.suffix.lower()
-    kinds = {"": "frames", ".mp4": "movie", ".png": "still"}
+    kinds = {"": "frames", ".mp4": "movie", ".png": "still", ".html": "html"}
     if suffix not in kinds:
-        raise UsageError(f"--out {path}: expected a .mp4 or .png file, or a folder")
+        raise UsageError(f"--out {path}: expected a .mp4, .png or .html file, or a folder")
     return kinds[suffix]
 
 

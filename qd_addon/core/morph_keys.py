@@ -1,0 +1,54 @@
+"""Fewer morph targets: the frames to keep so that linear interpolation between them redraws
+every other frame within a tolerance.
+
+A baked belt has one shape per frame; a web player blends morph targets linearly between
+keyframes. Keeping frame a and frame b, frame c between them is drawn as
+P(c) ~ P(a) + (c - a)/(b - a) (P(b) - P(a)); the error is measured by ``measure(c, points)``,
+for example the distance in pixels on the screen between those points and the true ones.
+Holds (frames equal to their neighbours) and steady motions collapse to their ends.
+"""
+
+import numpy as np
+
+
+def interpolation_error(positions, a, b, measure):
+    """The largest error (``measure``) over the frames strictly between keyframes a and b."""
+    if b - a < 2:
+        return 0.0
+    inner = np.arange(a + 1, b)
+    t = ((inner - a) / (b - a))[:, None, None]
+    between = positions[a][None] + t * (positions[b] - positions[a])[None]
+    return max(measure(c, points) for c, points in zip(inner, between))
+
+
+def keyframes(positions, tolerance, measure):
+    """Indices of the frames to keep (the first and the last among them) so that every frame is
+    redrawn within ``tolerance`` by linear interpolation between its neighbouring keyframes.
+
+    ``positions``: (frames, vertices, 3); ``measure(c, points)``: the error of ``points`` drawn
+    for frame c. Each keyframe reaches as far as a doubling then a bisection of the span finds
+    (every accepted span is checked), so a long hold costs a few checks, not one a frame.
+    """
+    positions = np.asarray(positions, dtype=float)
+    count = len(positions)
+    if count == 0:
+        raise ValueError("keyframes: no frames")
+    if not tolerance > 0:
+        raise ValueError(f"keyframes: tolerance must be positive, got {tolerance!r}")
+    kept, a = [0], 0
+
+    def fits(b):
+        return interpolation_error(positions, a, b, measure) <= tolerance
+
+    while a < count - 1:  # each pass moves a forward by at least one frame
+        good, step = a + 1, 1
+        while good < count - 1 and fits(min(a + 2 * step, count - 1)):
+            step *= 2
+            good = min(a + step, count - 1)
+        bad = min(a + 2 * step, count - 1) if good < count - 1 else good
+        while bad - good > 1:  # bisection: good fits, bad does not
+            middle = (good + bad) // 2
+            good, bad = (middle, bad) if fits(middle) else (good, middle)
+        kept.append(good)
+        a = good
+    return kept

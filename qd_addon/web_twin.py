@@ -1,0 +1,479 @@
+"""A web twin of a keyed scene: one HTML file that plays the animation in a browser.
+
+The scene's meshes go through Blender's own glTF exporter as a .glb: every driven mesh (a
+belt, a Dirac rig's belts) as morph targets, kept only at the frames that linear blending
+between them cannot redraw within half a pixel of the scene's camera (``core.morph_keys``),
+and every mesh's transform as node animation sampled each frame. The per-frame state (q, w
+and the readout's text for each belt, as the movie keys and prints it), the captions
+(WebVTT), the camera and the frames where each state is reached go beside it as JSON. The
+page (``assets/web``) and three.js, as ES modules in data: URLs (browsers block modules
+loaded from file://), are inlined with the .glb into one file that opens offline.
+
+The work happens on temporary copies in a collection of their own, removed afterwards: the
+scene is left as it was. ``twin_parts`` returns the pieces, ``page`` assembles them,
+``verify`` decodes a written page and checks it.
+"""
+
+import base64
+import json
+import math
+import os
+import re
+import struct
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+from . import animation, handlers, lookup
+from .core import captions, morph_keys, quat
+from .core.belt import as_belt_state
+from .core.readout import readout_text
+
+THREE_VERSION = "0.160.0"
+THREE_INTEGRITY = ("sha512-DLU8lc0zNIPkM7rH5/e1Ks1Z8tWCGRq6g8mPowdDJpw1CFBJMU7UoJjC6PefXW7z//SSl0b2+"
+                   "GCw14LB+uDhng==")  # npm's dist.integrity of three-<THREE_VERSION>.tgz
+#: The import specifiers the page uses, and their files in the three package.
+THREE_MODULES = {
+    "three": "build/three.module.min.js",
+    "three/addons/utils/BufferGeometryUtils.js": "examples/jsm/utils/BufferGeometryUtils.js",
+    "three/addons/loaders/GLTFLoader.js": "examples/jsm/loaders/GLTFLoader.js",
+    "three/addons/controls/OrbitControls.js": "examples/jsm/controls/OrbitControls.js",
+}
+PAGE_ASSETS = Path(__file__).resolve().parents[1] / "assets" / "web"
+TOLERANCE_PIXELS = 0.5  # at the scene's render resolution: under a pixel, with room to spare
+#: WebGL 2 guarantees 256 layers of an array texture; three.js keeps one layer a morph target.
+MAX_TARGETS = 256
+MAX_FRAMES = 108_000  # an hour at 30 fps
+
+
+def cache_folder():
+    """Where three.js is unpacked: $QD_WEB_CACHE, else ~/.cache/qd/web."""
+    return Path(os.environ.get("QD_WEB_CACHE") or Path.home() / ".cache" / "qd" / "web")
+
+
+def three_folder(cache=None):
+    """The unpacked three package of THREE_VERSION (it may not exist yet)."""
+    return (cache or cache_folder()) / f"three-{THREE_VERSION}" / "package"
+
+
+def three_missing(cache=None):
+    """None when three.js is in the cache, else a sentence saying how to fetch it."""
+    folder = three_folder(cache)
+    missing = [path for path in THREE_MODULES.values() if not (folder / path).is_file()]
+    if not missing:
+        return None
+    return (f"three.js {THREE_VERSION} is not in {folder.parent}: run scripts/setup_web.sh (npm pack "
+            f"three@{THREE_VERSION}, unpacked there)")
+
+
+@dataclass
+class Parts:
+    """What a twin is made of: the .glb bytes, the state (JSON-ready) and the WebVTT text."""
+
+    glb: bytes
+    state: dict
+    vtt: str
+
+
+# --- sampling the scene ---------------------------------------------------------------------
+
+def _exported_meshes(scene):
+    """The meshes a viewer sees: visible in renders, with faces; not the readouts (the page
+    prints those) nor text (the captions)."""
+    return [obj for obj in scene.objects if obj.type == "MESH" and not obj.hide_render and obj.get("qd_belt") is None
+            and len(obj.data.polygons) > 0]
+
+
+def _shaped(scene, meshes):
+    """The meshes the add-on rewrites every frame."""
+    found = handlers.driven(scene)
+    names = {obj.name for obj in meshes}
+    return [shape for kind in handlers.KINDS for obj in found[kind.ROLE] for shape in kind.bake_targets(obj)[0]
+            if shape.name in names]
+
+
+def _positions(obj):
+    positions = np.empty(3 * len(obj.data.vertices), dtype=np.float32)
+    obj.data.attributes["position"].data.foreach_get("vector", positions)
+    return positions.reshape(-1, 3)
+
+
+def _sample(scene, frames, meshes, shaped, belts):
+    """Per frame: the shaped meshes' vertices, every mesh's world matrix, each belt's w."""
+    positions = {obj.name: [] for obj in shaped}
+    matrices = {obj.name: [] for obj in meshes}
+    geodesics = {belt.name: [] for belt in belts}
+    for frame in frames:
+        scene.frame_set(frame)
+        for obj in shaped:
+            positions[obj.name].append(_positions(obj))
+        for obj in meshes:
+            matrices[obj.name].append(np.array(obj.matrix_world, dtype=float))
+        for belt in belts:
+            geodesics[belt.name].append(as_belt_state(animation.geodesic_at(belt, frame)))
+    return ({name: np.array(p) for name, p in positions.items()}, {name: np.array(m) for name, m in matrices.items()},
+            geodesics)
+
+
+def _projection(scene):
+    """The world-to-pixel projection of the scene's camera at its render size: (4x4, size)."""
+    render = scene.render
+    size = (round(render.resolution_x * render.resolution_percentage / 100),
+            round(render.resolution_y * render.resolution_percentage / 100))
+    camera = scene.camera
+    matrix = camera.calc_matrix_camera(bpy.context.evaluated_depsgraph_get(), x=size[0], y=size[1],
+                                       scale_x=render.pixel_aspect_x, scale_y=render.pixel_aspect_y)
+    return np.array(matrix, dtype=float) @ np.array(camera.matrix_world.inverted(), dtype=float), size
+
+
+def _pixels(projection, size, world_matrix, points):
+    homogeneous = np.c_[points, np.ones(len(points))] @ (projection @ world_matrix).T
+    depth = np.maximum(homogeneous[:, 3:], 1e-9)  # behind the camera: far off the screen
+    return (homogeneous[:, :2] / depth + 1.0) * 0.5 * np.array(size)
+
+
+def _keyframes(positions, matrices, projection, size):
+    """The frame indices to keep as morph targets of one mesh (see core.morph_keys)."""
+    true = np.array([_pixels(projection, size, m, p) for m, p in zip(matrices, positions)])
+
+    def pixel_error(c, points):
+        return float(np.max(np.linalg.norm(_pixels(projection, size, matrices[c], points) - true[c], axis=1)))
+
+    return morph_keys.keyframes(positions, TOLERANCE_PIXELS, pixel_error)
+
+
+# --- the temporary copies that are exported -------------------------------------------------
+
+def _key(datablock, channels, interpolation):
+    animation.keyframe_values(datablock, channels, interpolation)
+
+
+def _copy_for_export(obj, collection, frames, matrices, positions=None, keep=None):
+    """An unparented copy of ``obj`` keyed with its world matrices, and with ``positions[keep]``
+    as shape keys blended linearly between their frames when given."""
+    copy = obj.copy()
+    copy.animation_data_clear()
+    copy.parent = None
+    copy.qd.role = "NONE"  # the handlers leave it alone
+    collection.objects.link(copy)
+    copy.rotation_mode = "QUATERNION"
+    decomposed = [_decompose(m) for m in matrices]
+    channels = {}
+    for path, part in (("location", 0), ("rotation_quaternion", 1), ("scale", 2)):
+        values = np.array([d[part] for d in decomposed])
+        for index in range(values.shape[1]):
+            channels[(path, index)] = (frames, values[:, index])
+    _key(copy, channels, "LINEAR")
+    if positions is not None:
+        copy.data = obj.data.copy()
+        copy.data.attributes["position"].data.foreach_set("vector", positions[keep[0]].ravel())
+        copy.shape_key_add(name="Basis", from_mix=False)
+        for n in keep:
+            copy.shape_key_add(name=f"frame {frames[n]}", from_mix=False).data.foreach_set("co", positions[n].ravel())
+        weights = {}
+        for place, n in enumerate(keep):  # a tent: 1 on its frame, 0 at the neighbouring keyframes
+            around = [frames[keep[p]] for p in (place - 1, place, place + 1) if 0 <= p < len(keep)]
+            weights[(f'key_blocks["frame {frames[n]}"].value', -1)] = (
+                around, [1.0 if f == frames[n] else 0.0 for f in around])
+        for (path, _), (at, values) in weights.items():
+            _key_shape(copy.data.shape_keys, path, at, values)
+    return copy
+
+
+def _key_shape(keys, path, frames, values):
+    for frame, value in zip(frames, values):
+        keys.path_resolve(path.rpartition(".")[0]).value = value
+        keys.keyframe_insert(path, frame=frame)
+    for curve in (c for c in animation.fcurve_collection(keys) if c.data_path == path):
+        for point in curve.keyframe_points:
+            point.interpolation = "LINEAR"
+        curve.extrapolation = "CONSTANT"
+
+
+def _decompose(matrix):
+    from mathutils import Matrix
+
+    location, rotation, scale = Matrix(matrix.tolist()).decompose()
+    return tuple(location), tuple(rotation), tuple(scale)
+
+
+def _export_glb(scene, copies):
+    """The copies exported by Blender's glTF exporter, as .glb bytes."""
+    import addon_utils
+
+    if not addon_utils.check("io_scene_gltf2")[1]:  # Blender's own exporter, bundled but maybe off
+        addon_utils.enable("io_scene_gltf2")
+    for obj in scene.objects:
+        obj.select_set(obj in copies)
+    handle, path = tempfile.mkstemp(suffix=".glb")
+    os.close(handle)
+    try:
+        with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+            bpy.ops.export_scene.gltf(
+                filepath=path, export_format="GLB", use_selection=True, export_cameras=False,
+                export_lights=False, export_animations=True, export_animation_mode="SCENE",
+                export_force_sampling=True, export_morph_normal=False, export_texcoords=False,
+                export_extras=False, export_yup=True, export_apply=False)
+        return Path(path).read_bytes()
+    finally:
+        os.remove(path)
+
+
+# --- the state, captions and camera ---------------------------------------------------------
+
+def _stops(frames, positions, matrices):
+    """Indices of the frames where a still stretch starts (a state reached), the first and the last."""
+    moving = np.zeros(len(frames), dtype=bool)
+    for data in list(positions.values()) + list(matrices.values()):
+        changes = np.max(np.abs(np.diff(data.reshape(len(frames), -1), axis=0)), axis=1) > 1e-6
+        moving[1:] |= changes
+    starts = [n for n in range(1, len(frames)) if moving[n - 1] and not moving[n]] if len(frames) > 1 else []
+    return sorted({0, *[n - 1 for n in starts], len(frames) - 1})
+
+
+def fallback_cues(frames, fps, states, caption):
+    """Cues when the scene has no lesson timeline: the caption while moving, 'q = k' (the state's
+    name, when it is one of ±1, ±i, ±j, ±k) while still. Times as the movie's: frame f shows at
+    (f - first)/fps."""
+    first = frames[0]
+    q = np.array(states) if states else np.zeros((len(frames), 4))
+    runs, start = [], 0
+    for n in range(1, len(frames) + 1):
+        if n == len(frames) or (np.max(np.abs(q[n] - q[n - 1])) > 1e-9) != (
+                n > start + 1 and np.max(np.abs(q[start + 1] - q[start])) > 1e-9):
+            runs.append((start, n))
+            start = n
+    result = []
+    for a, b in runs:
+        still = b - a == 1 or np.max(np.abs(q[b - 1] - q[a])) <= 1e-9
+        name = captions.state_name(q[a]) if states and still else None
+        text = f"q = {name}" if name else caption
+        if not text:
+            continue
+        start_ms, end_ms = round((frames[a] - first) * 1000 / fps), round((frames[b - 1] + 1 - first) * 1000 / fps)
+        if result and result[-1].text == text and result[-1].end == start_ms:
+            result[-1] = captions.Cue(result[-1].start, end_ms, text)
+        else:
+            result.append(captions.Cue(start_ms, end_ms, text))
+    return result
+
+
+def _y_up(vector):
+    """Blender's Z-up world to glTF's Y-up (as the exporter converts)."""
+    x, y, z = (float(c) for c in vector)
+    return [x, z, -y]
+
+
+def _camera(scene, matrices):
+    camera = scene.camera
+    world = camera.matrix_world
+    forward = -np.array(world.col[2][:3], dtype=float)
+    position = np.array(world.translation, dtype=float)
+    centres = [m[:3, 3] for frames in matrices.values() for m in frames[:1]]
+    depth = max(float(np.dot(np.mean(centres, axis=0) - position, forward)), 0.1) if centres else 1.0
+    data = camera.data
+    render = scene.render
+    width, height = render.resolution_x * render.pixel_aspect_x, render.resolution_y * render.pixel_aspect_y
+    fit = data.sensor_fit if data.sensor_fit != "AUTO" else ("HORIZONTAL" if width >= height else "VERTICAL")
+    sensor = data.sensor_height if data.sensor_fit == "VERTICAL" else data.sensor_width
+    return {"position": _y_up(position), "target": _y_up(position + depth * forward),
+            "up": _y_up(np.array(world.col[1][:3])), "fov": math.degrees(2 * math.atan(sensor / (2 * data.lens))),
+            "fit": fit, "aspect": width / height, "near": data.clip_start, "far": data.clip_end}
+
+
+def twin_parts(scene, caption="", cues=None, readout=readout_text):
+    """The .glb, state and WebVTT of a keyed scene (see the module docstring).
+
+    ``cues``: the lesson's captions (``core.captions.cues``), else generated from the states
+    and ``caption``; ``readout(w)``: the readout's text for a belt state w, as the movie prints
+    it. ValueError for a scene too long to export (MAX_FRAMES, MAX_TARGETS)."""
+    if scene.camera is None:
+        raise ValueError("the scene has no camera: the twin's first view is the camera's")
+    frames = list(range(scene.frame_start, scene.frame_end + 1))
+    if len(frames) > MAX_FRAMES:
+        raise ValueError(f"{len(frames)} frames: a web twin has at most {MAX_FRAMES}")
+    meshes = _exported_meshes(scene)
+    shaped = _shaped(scene, meshes)
+    belts = lookup.belts(scene)
+    current = scene.frame_current
+    try:
+        positions, matrices, geodesics = _sample(scene, frames, meshes, shaped, belts)
+    finally:
+        scene.frame_set(current)
+    projection, size = _projection(scene)
+    kept = {obj.name: _keyframes(positions[obj.name], matrices[obj.name], projection, size) for obj in shaped}
+    too_many = {name: len(keep) for name, keep in kept.items() if len(keep) > MAX_TARGETS}
+    if too_many:
+        name, count = max(too_many.items(), key=lambda item: item[1])
+        raise ValueError(f"{name} needs {count} morph targets to stay within {TOLERANCE_PIXELS} px; a web twin "
+                         f"has at most {MAX_TARGETS} a mesh (WebGL 2's guaranteed texture layers): shorten the "
+                         f"program")
+    collection = bpy.data.collections.new("QD Web Twin")
+    scene.collection.children.link(collection)
+    copies, selected = {}, [obj for obj in scene.objects if obj.select_get()]
+    try:
+        for obj in meshes:
+            shape = positions.get(obj.name)
+            copies[obj.name] = _copy_for_export(obj, collection, frames, matrices[obj.name], shape, kept.get(obj.name))
+        glb = _export_glb(scene, list(copies.values()))
+        copies = {name: copy.name for name, copy in copies.items()}  # the names the .glb's nodes have
+    finally:
+        _remove(collection)
+        for obj in scene.objects:
+            obj.select_set(obj in selected)
+        scene.frame_set(current)
+    states = {name: [{"w": list(w), "q": list(quat.exp_of_floats(w)), "readout": readout(w)} for w in ws]
+              for name, ws in geodesics.items()}
+    silhouette = [copies[obj.name] for belt in belts for obj in (belt, lookup.tag_of(belt))
+                  if obj is not None and obj.name in copies]
+    first_q = [[s["q"] for s in states[belt.name]] for belt in belts[:1]]
+    cue_list = cues if cues is not None else fallback_cues(frames, scene.render.fps / scene.render.fps_base,
+                                                           first_q[0] if first_q else [], caption)
+    state = {"frame_start": frames[0], "frame_end": frames[-1], "fps": scene.render.fps / scene.render.fps_base,
+             "camera": _camera(scene, matrices), "belts": [belt.name for belt in belts], "states": states,
+             "stops": [frames[n] for n in _stops(frames, positions, matrices)], "caption": caption,
+             "silhouette": silhouette, "morphing": [copies[obj.name] for obj in shaped],
+             "targets": {copies[name]: len(keep) for name, keep in kept.items()},
+             "nodes": {copy: name for name, copy in copies.items()}}
+    return Parts(glb, state, captions.webvtt(cue_list))
+
+
+def _remove(collection):
+    """Remove the copies, their meshes and their actions (by name: removing one frees others)."""
+    actions = set()
+    for obj in list(collection.objects):
+        keys = obj.data.shape_keys
+        for owner in (obj, keys):
+            if owner is not None and owner.animation_data and owner.animation_data.action:
+                actions.add(owner.animation_data.action.name)
+        data = obj.data
+        bpy.data.objects.remove(obj)
+        if data.users == 0:
+            bpy.data.meshes.remove(data)
+    for name in actions:
+        action = bpy.data.actions.get(name)
+        if action is not None and action.users == 0:
+            bpy.data.actions.remove(action)
+    bpy.data.collections.remove(collection)
+
+
+# --- the page -------------------------------------------------------------------------------
+
+def _module_url(source):
+    return "data:text/javascript;base64," + base64.b64encode(source.encode()).decode()
+
+
+def _three_sources(cache=None):
+    folder = three_folder(cache)
+    sources = {name: (folder / path).read_text(encoding="utf-8") for name, path in THREE_MODULES.items()}
+    # a data: URL has no base for relative imports: name the one GLTFLoader makes
+    sources["three/addons/loaders/GLTFLoader.js"] = sources["three/addons/loaders/GLTFLoader.js"].replace(
+        "'../utils/BufferGeometryUtils.js'", "'three/addons/utils/BufferGeometryUtils.js'")
+    return sources
+
+
+def _script_text(text):
+    """Text safe inside a <script> element."""
+    return text.replace("</", "<\\/")
+
+
+def page(parts, title, cache=None):
+    """The twin's HTML: the page's assets, three.js and the parts, inlined."""
+    problem = three_missing(cache)
+    if problem:
+        raise ValueError(problem)
+    imports = {"imports": {name: _module_url(source) for name, source in _three_sources(cache).items()}}
+    template = (PAGE_ASSETS / "twin.html").read_text(encoding="utf-8")
+    fills = {
+        "TITLE": title.replace("&", "&amp;").replace("<", "&lt;"),
+        "STYLE": (PAGE_ASSETS / "twin.css").read_text(encoding="utf-8"),
+        "IMPORTMAP": json.dumps(imports),
+        "STATE": _script_text(json.dumps(parts.state, separators=(",", ":"))),
+        "CAPTIONS": _script_text(parts.vtt),
+        "GLB": base64.b64encode(parts.glb).decode(),
+        "SCRIPT": _script_text((PAGE_ASSETS / "twin.js").read_text(encoding="utf-8")),
+    }
+    return re.sub(r"<!--QD:([A-Z]+)-->", lambda match: fills[match.group(1)], template)
+
+
+def _element(html, name):
+    match = re.search(rf'<script type="[^"]*" id="qd-{name}">(.*?)</script>', html, re.S)
+    if match is None:
+        raise ValueError(f"the page has no qd-{name} element")
+    return match.group(1).replace("<\\/", "</")
+
+
+def read_glb(data):
+    """(JSON chunk, binary chunk) of a .glb; ValueError if it is not one."""
+    if len(data) < 28 or data[:4] != b"glTF":
+        raise ValueError("not a binary glTF")
+    _, version, length = struct.unpack_from("<4sII", data)
+    json_length, json_type = struct.unpack_from("<II", data, 12)
+    if version != 2 or length != len(data) or json_type != 0x4E4F534A:
+        raise ValueError("a damaged binary glTF")
+    document = json.loads(data[20:20 + json_length])
+    binary = data[28 + json_length:]
+    return document, binary
+
+
+def read_page(html):
+    """(glTF JSON, glb binary, state, WebVTT text) of a written twin."""
+    glb = base64.b64decode(_element(html, "glb"))
+    document, binary = read_glb(glb)
+    return document, binary, json.loads(_element(html, "state")), _element(html, "captions")
+
+
+def verify(path, frame_count):
+    """Decode a written twin and check its frame counts; ValueError naming what is wrong."""
+    document, _, state, vtt = read_page(Path(path).read_text(encoding="utf-8"))
+    frames = state["frame_end"] - state["frame_start"] + 1
+    if frames != frame_count or any(len(s) != frame_count for s in state["states"].values()):
+        raise ValueError(f"{path}: the state has {frames} frames, expected {frame_count}")
+    accessors = document["accessors"]
+    times = [accessors[sampler["input"]]["count"] for anim in document.get("animations", ())
+             for sampler in anim["samplers"]]
+    if any(count not in (1, 2, frame_count) for count in times):
+        raise ValueError(f"{path}: an animation has {sorted(set(times))} keys, expected {frame_count}")
+    targets = {mesh["name"]: len(mesh["primitives"][0].get("targets", ())) for mesh in document["meshes"]}
+    for node in state["morphing"]:
+        mesh = document["meshes"][next(n["mesh"] for n in document["nodes"] if n["name"] == node)]
+        if len(mesh["primitives"][0].get("targets", ())) != state["targets"][node]:
+            raise ValueError(f"{path}: {node} has {targets} morph targets, expected {state['targets'][node]}")
+    captions.parse_subtitles(vtt)
+    return state
+
+
+def write(scene, path, title, caption="", cues=None, readout=readout_text, cache=None):
+    """Write the twin of ``scene`` to ``path`` (.html) and its captions beside it (.vtt), each under
+    a temporary name, verified, then renamed; returns the paths. ValueError for a scene too long
+    to export or three.js missing (nothing is written then)."""
+    path = Path(path)
+    problem = three_missing(cache)
+    if problem:
+        raise ValueError(problem)
+    parts = twin_parts(scene, caption, cues, readout)
+    html = page(parts, title, cache)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    written = []
+    try:
+        for target, text in ((path, html), (path.with_suffix(".vtt"), parts.vtt)):
+            handle, partial = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=f".partial{target.suffix}",
+                                               dir=target.parent)
+            written.append(partial)
+            with os.fdopen(handle, "w", encoding="utf-8") as stream:
+                stream.write(text)
+            os.chmod(partial, 0o644)  # mkstemp's 0600 would hide a shared lesson from its readers
+        verify(written[0], scene.frame_end - scene.frame_start + 1)
+        if captions.parse_subtitles(Path(written[1]).read_text(encoding="utf-8")) != \
+                captions.parse_subtitles(parts.vtt):
+            raise ValueError(f"{path.with_suffix('.vtt')}: the captions did not read back")
+        os.replace(written[0], path)
+        os.replace(written[1], path.with_suffix(".vtt"))
+    finally:
+        for partial in written:
+            if os.path.exists(partial):
+                os.remove(partial)
+    return [path, path.with_suffix(".vtt")]
