@@ -1,5 +1,7 @@
 """Shared fixtures. Tests run under the pip ``bpy`` module, which also provides mathutils."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -27,6 +29,18 @@ def mathutils():
     import mathutils as module
 
     return module
+
+
+WEB_TESTS = Path(__file__).resolve().parent / "web"
+
+
+def pytest_ignore_collect(collection_path, config):
+    """The browser tests (tests/web) need Chromium: they run when named (pytest tests/web, as
+    .ci/run does after scripts/setup_web_tests.sh), not in the default run."""
+    if collection_path.resolve() != WEB_TESTS:
+        return None
+    named = [Path(arg.split("::")[0]).resolve() for arg in config.args]
+    return not any(path == WEB_TESTS or WEB_TESTS in path.parents for path in named) or None
 
 
 _exit_status = 0

@@ -58,7 +58,7 @@ function resize() {
 }
 
 let mixer = null, frame = first, playing = false, speed = 1, shown = null;
-const fps = state.fps, firstBelt = state.belts[0];
+const fps = state.fps;
 
 function shownFrame() { return Math.min(last, Math.max(first, Math.floor(frame + 1e-6))); }
 
@@ -69,7 +69,9 @@ function update() {
     shown = f;
     element('scrub').value = f;
     element('frame').textContent = `frame ${f} of ${last}`;
-    element('readout').textContent = firstBelt ? state.states[firstBelt][f - first].readout : '';
+    // as the movie: both lines for one belt, q alone for each of several
+    element('readout').textContent = state.belts.map((belt) => state.states[belt][f - first].readout)
+      .map((text) => state.belts.length > 1 ? text.split('\n')[0] : text).join('\n');
     const t = Math.round((f - first) * 1000 / fps);  // whole milliseconds, as the cues are written
     const cue = cues.find((c) => c.start <= t && t < c.end);
     element('caption').textContent = cue ? cue.text : '';

@@ -157,7 +157,8 @@ class Browser:
         return result["result"].get("value")
 
     def open(self, url):
-        """Open ``url`` and wait until the twin's ``window.qd.ready`` has resolved."""
+        """Load ``url`` afresh and wait until the twin's ``window.qd.ready`` has resolved."""
+        self.call("Page.navigate", url="about:blank")  # else a new #fragment alone would not reload
         self.call("Page.navigate", url=url)
         self.evaluate("new Promise((done, fail) => { let n = 0; const wait = () => window.qd ? "
                       "window.qd.ready.then(done, fail) : ++n > 1500 ? fail(new Error('no window.qd')) : "

@@ -1,0 +1,95 @@
+"""Fixtures for the browser tests: a headless Chromium, and twins of presets beside the live scenes
+they were made from (for Blender's own renders of the same frames).
+
+These tests need Chromium and three.js (scripts/setup_web_tests.sh installs both); they run only
+when named (``pytest tests/web``, as .ci/run does) and fail, not skip, when either is missing.
+"""
+
+from pathlib import Path
+
+import bpy
+import numpy as np
+import pytest
+
+from scripts.qd_pipeline import presets, scene, web
+from tests.pipeline.conftest import read_png
+from tests.web.browser import Browser
+
+SIZE = (320, 180)  # the browser's viewport and Blender's mask renders
+RESOLUTION = (1280, 720)  # the scene's: the twin's interpolation is held within half a pixel of it
+
+
+@pytest.fixture(autouse=True)
+def registered(addon):
+    yield addon
+
+
+@pytest.fixture(scope="module")
+def browser():
+    started = Browser(*SIZE)
+    yield started
+    started.close()
+
+
+class Twin:
+    """A preset's twin, written by the pipeline, and the live scene it was made from."""
+
+    def __init__(self, program, folder):
+        self.program = program
+        self.scene, self.preset = scene.build_scene(scene.SceneOptions(program=program, resolution=RESOLUTION))
+        self.path = Path(folder) / f"{program}.html"
+        self.written = web.write_twin(self.scene, self.preset, self.path)
+        self.url = self.path.as_uri()
+
+    def blender_mask(self, frame, folder):
+        """Blender's Workbench render of ``frame`` at SIZE: the belts and tags alone, True where drawn."""
+        shown = {belt.name for belt in _belts(self.scene)} | {belt.qd.tag.name for belt in _belts(self.scene)}
+        hidden = {obj.name: obj.hide_render for obj in self.scene.objects}
+        render = self.scene.render
+        saved = (render.resolution_percentage, render.film_transparent, self.scene.display.render_aa)
+        try:
+            for obj in self.scene.objects:
+                obj.hide_render = obj.name not in shown
+            render.resolution_percentage = round(100 * SIZE[0] / RESOLUTION[0])
+            render.film_transparent, self.scene.display.render_aa = True, "OFF"
+            render.image_settings.file_format, render.image_settings.color_mode = "PNG", "RGBA"
+            self.scene.frame_set(frame)
+            render.filepath = str(Path(folder) / f"blender-{self.program}-{frame}.png")
+            bpy.ops.render.render(write_still=True)
+            return read_png(render.filepath)[..., 3] > 0.5
+        finally:
+            for obj in self.scene.objects:
+                obj.hide_render = hidden[obj.name]
+            render.resolution_percentage, render.film_transparent, self.scene.display.render_aa = saved
+
+
+def _belts(built):
+    return [obj for obj in built.objects if obj.qd.role == "BELT"]
+
+
+def page_mask(browser, twin, frame, folder):
+    """The page's silhouette of ``frame`` (open in its mask view: white belts and tags on black)."""
+    browser.evaluate(f"window.qd.setFrame({frame})")
+    return read_png(browser.screenshot(str(Path(folder) / f"page-{twin.program}-{frame}.png")))[..., 0] > 0.5
+
+
+def iou(a, b):
+    return np.logical_and(a, b).sum() / max(np.logical_or(a, b).sum(), 1)
+
+
+@pytest.fixture(scope="module", params=["fig2", "hold-k", "default"])
+def twin(request, tmp_path_factory):
+    return Twin(request.param, tmp_path_factory.mktemp(request.param))
+
+
+def frames_to_check(twin):
+    """Frames worth checking: the start, each still state, and the middle of each motion."""
+    stops = twin_state(twin)["stops"]
+    middles = [(a + b) // 2 for a, b in zip(stops, stops[1:])]
+    return sorted({presets.key_frames(twin.scene, twin.preset)["best"], *stops, *middles})
+
+
+def twin_state(twin):
+    from qd_addon import web_twin
+
+    return web_twin.read_page(twin.path.read_text(encoding="utf-8"))[2]

@@ -1,0 +1,149 @@
+"""The web twin in a real browser (headless Chromium): it loads cleanly, shows the movie's frames,
+readout and captions at the movie's times, and its controls move through the animation."""
+
+import re
+
+import numpy as np
+
+from qd_addon import web_twin
+from qd_addon.core import captions
+from scripts.qd_pipeline import readout as movie_readout
+from tests.web.conftest import SIZE, frames_to_check, iou, page_mask, twin_state
+
+MAX_BYTES = 10_000_000
+
+
+def test_the_page_loads_with_no_console_error(browser, twin):
+    browser.events.clear()
+    browser.open(twin.url)
+    assert browser.evaluate("window.qd.frame()") == twin.scene.frame_start
+    assert browser.evaluate("document.querySelector('canvas').width") == SIZE[0]
+    assert browser.console_errors() == []
+
+
+def test_the_twin_is_one_file_that_loads_nothing(twin):
+    html = twin.path.read_text(encoding="utf-8")
+    assert not re.search(r"""(src|href)\s*=\s*["'](https?:)?//""", html)
+    assert not re.search(r"""from\s+["']https?:""", html)
+    assert twin.path.stat().st_size <= MAX_BYTES
+    assert [p.name for p in twin.written] == [twin.path.name, twin.path.with_suffix(".vtt").name]
+    assert not list(twin.path.parent.glob(".*partial*"))
+
+
+def test_the_silhouette_matches_blenders_render_of_each_frame(browser, twin, tmp_path):
+    browser.open(twin.url + "#mask")
+    scores = {}
+    for frame in frames_to_check(twin):
+        expected = twin.blender_mask(frame, tmp_path)
+        assert 0.005 < expected.mean() < 0.5  # the belt is in view, and not the whole image
+        scores[frame] = iou(page_mask(browser, twin, frame, tmp_path), expected)
+    assert min(scores.values()) >= 0.9, scores
+
+
+def test_scrubbing_shows_that_frame_and_not_another(browser, twin, tmp_path):
+    first, last = twin.scene.frame_start, twin.scene.frame_end
+    frame = (first + last) // 3
+    browser.open(twin.url + "#mask")
+    browser.evaluate(f"(() => {{ const s = document.getElementById('scrub'); s.value = {frame}; "
+                     "s.dispatchEvent(new Event('input')); })()")
+    assert browser.evaluate("window.qd.frame()") == frame
+    shown = browser.screenshot(str(tmp_path / "scrubbed.png"))
+    from tests.pipeline.conftest import read_png
+
+    mask = read_png(shown)[..., 0] > 0.5
+    assert iou(mask, twin.blender_mask(frame, tmp_path)) >= 0.9
+    distant = first if frame - first > last - frame else last
+    assert iou(mask, twin.blender_mask(distant, tmp_path)) < 0.9  # the comparison tells frames apart
+
+
+def test_the_readout_is_the_movies(browser, twin):
+    """The page prints what the movie's readout objects show: both lines for one belt, q for each of several."""
+    browser.open(twin.url)
+    displays = movie_readout.readouts(twin.scene)
+    assert len(displays) == len(twin_state(twin)["belts"]) >= 1
+    for frame in frames_to_check(twin):
+        twin.scene.frame_set(frame)
+        browser.evaluate(f"window.qd.setFrame({frame})")
+        movie = "\n".join(movie_readout.text_of(display) for display, _ in displays)
+        assert browser.evaluate("window.qd.readout()") == movie
+        assert movie.startswith("q = ")
+
+
+def test_captions_change_at_the_cue_times(browser, twin):
+    html = twin.path.read_text(encoding="utf-8")
+    cues = captions.parse_subtitles(web_twin.read_page(html)[3])
+    assert cues == captions.parse_subtitles(twin.path.with_suffix(".vtt").read_text(encoding="utf-8"))
+    assert len(cues) >= 2
+    state = twin_state(twin)
+    first, fps = state["frame_start"], state["fps"]
+    browser.open(twin.url)
+    for before, cue in zip([None, *cues], cues):
+        frame = next(f for f in range(first, state["frame_end"] + 1) if round((f - first) * 1000 / fps) >= cue.start)
+        browser.evaluate(f"window.qd.setFrame({frame})")
+        assert browser.evaluate("window.qd.caption()") == cue.text
+        if before is not None and frame > first:
+            browser.evaluate(f"window.qd.setFrame({frame - 1})")
+            assert browser.evaluate("window.qd.caption()") == before.text
+
+
+def test_next_state_steps_to_each_state_reached(browser, twin):
+    state = twin_state(twin)
+    browser.open(twin.url)
+    visited = [browser.evaluate("window.qd.frame()")]
+    for _ in state["stops"]:
+        browser.evaluate("document.getElementById('next').click()")
+        visited.append(browser.evaluate("window.qd.frame()"))
+    assert visited[:len(state["stops"])] == state["stops"] and visited[-1] == state["frame_end"]
+    if "QD Belt" in state["states"]:  # each stop but the last starts a still stretch: q does not change
+        q = np.array([s["q"] for s in state["states"]["QD Belt"]])
+        for stop in state["stops"][1:-1]:
+            n = stop - state["frame_start"]
+            np.testing.assert_allclose(q[n + 1], q[n], atol=1e-9)
+            assert np.max(np.abs(q[n] - q[n - 1])) > 1e-6
+    browser.evaluate("document.getElementById('previous').click()")
+    assert browser.evaluate("window.qd.frame()") == state["stops"][-2]
+
+
+PLAY_FOR = """new Promise(done => {
+  const play = document.getElementById('play'), start = performance.now(), from = window.qd.frame();
+  play.click();
+  setTimeout(() => { play.click(); done([(performance.now() - start) / 1000, window.qd.frame() - from]); }, MS);
+})"""
+
+
+def test_play_pause_and_speed(browser, twin):
+    """Playing advances the frame at the frame rate times the speed (to within the browser's
+    frame times); pausing holds it."""
+    fps = twin_state(twin)["fps"]
+    browser.open(twin.url)
+    for speed in (1, 2):
+        browser.evaluate(f"(() => {{ const s = document.getElementById('speed'); s.value = '{speed}'; "
+                         "s.dispatchEvent(new Event('change')); })()")
+        seconds, played = browser.evaluate(PLAY_FOR.replace("MS", "600"))
+        expected = seconds * fps * speed
+        assert abs(played - expected) <= 0.25 * expected + 3, (speed, seconds, played)
+        paused = browser.evaluate("window.qd.frame()")
+        browser.evaluate("new Promise(done => setTimeout(done, 300))")
+        assert browser.evaluate("window.qd.frame()") == paused
+        assert browser.evaluate("document.getElementById('play').textContent") == "play"
+
+
+def test_dragging_orbits_and_the_wheel_zooms(browser, twin, tmp_path):
+    from tests.pipeline.conftest import read_png
+
+    browser.open(twin.url + "#mask")
+    frame = frames_to_check(twin)[-2]
+    browser.evaluate(f"window.qd.setFrame({frame})")
+    before = read_png(browser.screenshot(str(tmp_path / "before.png")))[..., 0] > 0.5
+    x, y = SIZE[0] // 2, SIZE[1] // 2
+    browser.call("Input.dispatchMouseEvent", type="mousePressed", x=x, y=y, button="left", clickCount=1)
+    for n in range(1, 11):
+        browser.call("Input.dispatchMouseEvent", type="mouseMoved", x=x + 8 * n, y=y, button="left", buttons=1)
+    browser.call("Input.dispatchMouseEvent", type="mouseReleased", x=x + 80, y=y, button="left", clickCount=1)
+    browser.evaluate("new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done)))")
+    turned = read_png(browser.screenshot(str(tmp_path / "turned.png")))[..., 0] > 0.5
+    assert iou(before, turned) < 0.8
+    browser.call("Input.dispatchMouseEvent", type="mouseWheel", x=x, y=y, deltaX=0, deltaY=-500)
+    browser.evaluate("new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done)))")
+    zoomed = read_png(browser.screenshot(str(tmp_path / "zoomed.png")))[..., 0] > 0.5
+    assert zoomed.sum() > 1.2 * turned.sum()  # nearer: the silhouette grows
