@@ -57,13 +57,16 @@ function resize() {
   camera.updateProjectionMatrix();
 }
 
-let mixer = null, frame = first, playing = false, speed = 1, shown = null;
+let mixer = null, actions = [], frame = first, playing = false, speed = 1, shown = null, before = 0;
 const fps = state.fps;
 
 function shownFrame() { return Math.min(last, Math.max(first, Math.floor(frame + 1e-6))); }
 
 function update() {
-  if (mixer) mixer.setTime(frame / fps);  // the exporter writes frame f at time f / fps
+  if (mixer) {  // posed at a time, never advanced: the exporter writes frame f at time f / fps
+    for (const action of actions) action.time = Math.min(frame / fps, action.getClip().duration);
+    mixer.update(0);
+  }
   const f = shownFrame();
   if (f !== shown) {
     shown = f;
@@ -81,6 +84,7 @@ function update() {
 
 function setFrame(f) { frame = Math.min(last, Math.max(first, f)); shown = null; update(); }
 function setPlaying(on) {
+  if (on && !playing) before = performance.now();
   playing = on && frame < last;
   element('play').textContent = playing ? 'pause' : 'play';
   element('play').setAttribute('aria-label', playing ? 'pause' : 'play');
@@ -109,8 +113,8 @@ window.addEventListener('keydown', (event) => {
 window.addEventListener('resize', () => { resize(); update(); });
 if (mask) document.body.classList.add('mask');
 
-let before = performance.now();
-function tick(now) {
+function tick() {
+  const now = performance.now();
   if (playing) {
     frame = Math.min(last, frame + (now - before) / 1000 * fps * speed);
     if (frame >= last) setPlaying(false);
@@ -138,12 +142,7 @@ function prepare(gltf) {
   }
   scene.add(gltf.scene);
   mixer = new THREE.AnimationMixer(gltf.scene);
-  for (const clip of gltf.animations) {
-    const action = mixer.clipAction(clip);
-    action.setLoop(THREE.LoopOnce);
-    action.clampWhenFinished = true;
-    action.play();
-  }
+  actions = gltf.animations.map((clip) => mixer.clipAction(clip).play());
 }
 
 const ready = new GLTFLoader().parseAsync(decodeBase64(element('qd-glb').textContent), '').then((gltf) => {

@@ -32,8 +32,8 @@ def test_the_twin_is_one_file_that_loads_nothing(twin):
 
 def test_the_silhouette_matches_blenders_render_of_each_frame(browser, twin, tmp_path):
     browser.open(twin.url + "#mask")
-    scores = {}
-    for frame in frames_to_check(twin):
+    scores, frames = {}, frames_to_check(twin)
+    for frame in frames[::2] + frames[1::2][::-1]:  # forwards, then back: posing does not depend on the past
         expected = twin.blender_mask(frame, tmp_path)
         assert 0.005 < expected.mean() < 0.5  # the belt is in view, and not the whole image
         scores[frame] = iou(page_mask(browser, twin, frame, tmp_path), expected)
