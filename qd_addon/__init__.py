@@ -6,15 +6,15 @@ Nothing here imports bpy until ``register()``, so ``qd_addon.core`` imports anyw
 
 
 def _classes():
-    from . import interactive, operators, panel, properties
+    from . import interactive, operators, panel, properties, web_export
 
-    return properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES
+    return properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES + web_export.CLASSES
 
 
 def register():
     import bpy
 
-    from . import handlers, operators, overlay, properties
+    from . import handlers, operators, overlay, properties, web_export
 
     for cls in _classes():
         bpy.utils.register_class(cls)
@@ -22,13 +22,15 @@ def register():
     handlers.register()
     overlay.register()
     bpy.types.VIEW3D_MT_add.append(operators.menu_add)
+    bpy.types.TOPBAR_MT_file_export.append(web_export.menu_export)
 
 
 def unregister():
     import bpy
 
-    from . import handlers, operators, overlay, properties
+    from . import handlers, operators, overlay, properties, web_export
 
+    bpy.types.TOPBAR_MT_file_export.remove(web_export.menu_export)
     bpy.types.VIEW3D_MT_add.remove(operators.menu_add)
     overlay.unregister()
     handlers.unregister()

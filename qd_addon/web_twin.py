@@ -2,8 +2,8 @@
 
 The scene's meshes go through Blender's own glTF exporter as a .glb: every driven mesh (a
 belt, a Dirac rig's belts) as morph targets, kept only at the frames that linear blending
-between them cannot redraw within half a pixel of the scene's camera (``core.morph_keys``),
-and every mesh's transform as node animation sampled each frame. The per-frame state (q, w
+between them cannot redraw within half a pixel of the scene's camera, at 1280 pixels wide
+or more (``core.morph_keys``), and every mesh's transform as node animation sampled each frame. The per-frame state (q, w
 and the readout's text for each belt, as the movie keys and prints it), the captions
 (WebVTT), the camera and the frames where each state is reached go beside it as JSON. The
 page (``assets/web``) and three.js, as ES modules in data: URLs (browsers block modules
@@ -43,9 +43,11 @@ THREE_MODULES = {
     "three/addons/controls/OrbitControls.js": "examples/jsm/controls/OrbitControls.js",
 }
 PAGE_ASSETS = Path(__file__).resolve().parents[1] / "assets" / "web"
-TOLERANCE_PIXELS = 0.5  # at the scene's render resolution: under a pixel, with room to spare
-#: WebGL 2 guarantees 256 layers of an array texture; three.js keeps one layer a morph target.
-MAX_TARGETS = 256
+TOLERANCE_PIXELS = 0.5  # under a pixel, with room to spare, at the render size or MEASURE_WIDTH
+MEASURE_WIDTH = 1280
+#: three.js gives each morph target a texture layer and a vertex uniform (its weight): WebGL 2 guarantees
+#: 256 of each, and the shader needs some uniforms of its own; many GPUs allow 1024 or more.
+MAX_TARGETS = 200
 MAX_FRAMES = 108_000  # an hour at 30 fps
 
 
@@ -65,8 +67,8 @@ def three_missing(cache=None):
     missing = [path for path in THREE_MODULES.values() if not (folder / path).is_file()]
     if not missing:
         return None
-    return (f"three.js {THREE_VERSION} is not in {folder.parent}: run scripts/setup_web.sh (npm pack "
-            f"three@{THREE_VERSION}, unpacked there)")
+    return (f"three.js {THREE_VERSION} is not in {folder.parent}: run scripts/setup_web.sh from the qd "
+            f"repository, or unpack `npm pack three@{THREE_VERSION}` there")
 
 
 @dataclass
@@ -119,10 +121,13 @@ def _sample(scene, frames, meshes, shaped, belts):
 
 
 def _projection(scene):
-    """The world-to-pixel projection of the scene's camera at its render size: (4x4, size)."""
+    """The world-to-pixel projection of the scene's camera, at its render size or, if that is
+    smaller, MEASURE_WIDTH pixels wide (the twin is watched at any size): (4x4, size)."""
     render = scene.render
-    size = (round(render.resolution_x * render.resolution_percentage / 100),
-            round(render.resolution_y * render.resolution_percentage / 100))
+    width = render.resolution_x * render.resolution_percentage / 100
+    height = render.resolution_y * render.resolution_percentage / 100
+    scale = max(1.0, MEASURE_WIDTH / width)
+    size = (round(width * scale), round(height * scale))
     camera = scene.camera
     matrix = camera.calc_matrix_camera(bpy.context.evaluated_depsgraph_get(), x=size[0], y=size[1],
                                        scale_x=render.pixel_aspect_x, scale_y=render.pixel_aspect_y)
@@ -309,7 +314,7 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
     if too_many:
         name, count = max(too_many.items(), key=lambda item: item[1])
         raise ValueError(f"{name} needs {count} morph targets to stay within {TOLERANCE_PIXELS} px; a web twin "
-                         f"has at most {MAX_TARGETS} a mesh (WebGL 2's guaranteed texture layers): shorten the "
+                         f"has at most {MAX_TARGETS} a mesh (what every WebGL 2 device can blend): shorten the "
                          f"program")
     collection = bpy.data.collections.new("QD Web Twin")
     scene.collection.children.link(collection)

@@ -40,7 +40,8 @@ def test_zip_holds_only_the_add_on(tmp_path):
     assert path.name == "quaternion_demonstrator-0.1.0.zip"
     names = zipfile.ZipFile(path).namelist()
     assert {"blender_manifest.toml", "__init__.py", "LICENSE", "qd_addon/core/demonstrator.py"} <= set(names)
-    assert all(n in ("blender_manifest.toml", "__init__.py", "LICENSE") or
+    assert {"assets/web/twin.html", "assets/web/twin.css", "assets/web/twin.js"} <= set(names)  # the web twin's page
+    assert all(n in ("blender_manifest.toml", "__init__.py", "LICENSE") or n.startswith("assets/") or
                (n.startswith("qd_addon/") and n.endswith(".py")) for n in names), names
     assert list(tmp_path.iterdir()) == [path]  # nothing half-written left beside it
 

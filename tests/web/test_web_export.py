@@ -1,0 +1,96 @@
+"""Writing twins: the CLI (--out x.html) for every preset and its bad input, and the add-on's
+Export Web Twin operator, which leaves the scene as it was."""
+
+from pathlib import Path
+
+import bpy
+import pytest
+
+from qd_addon import web_twin
+from qd_addon.core import captions
+from scripts import render_movie
+from scripts.qd_pipeline.presets import PRESETS
+
+TINY = ["--resolution", "64x36"]
+TOO_LONG = "i j k i j k i j k i j k"  # 1015 frames; the belt needs 251 morph targets
+
+
+def run(*arguments):
+    return render_movie.main([*TINY, *map(str, arguments)])
+
+
+@pytest.mark.parametrize("preset", sorted(PRESETS))
+def test_every_preset_writes_a_twin_that_reads_back(tmp_path, preset):
+    out = tmp_path / f"{preset}.html"
+    assert run("--program", preset, "--out", out) == 0
+    state = web_twin.verify(out, bpy.context.scene.frame_end - bpy.context.scene.frame_start + 1)
+    assert all(count <= web_twin.MAX_TARGETS for count in state["targets"].values())
+    assert captions.parse_subtitles(out.with_suffix(".vtt").read_text(encoding="utf-8"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == [out.name, out.with_suffix(".vtt").name]
+
+
+def test_a_program_too_long_to_export_is_refused_and_the_old_twin_kept(tmp_path, capsys):
+    out = tmp_path / "lesson.html"
+    out.write_text("the previous twin")
+    assert run("--program", TOO_LONG, "--out", out) == 2
+    message = capsys.readouterr().err.strip().splitlines()
+    assert len(message) == 1 and f"at most {web_twin.MAX_TARGETS}" in message[0] and "morph targets" in message[0]
+    assert out.read_text() == "the previous twin"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lesson.html"]
+
+
+def test_bad_paths_are_refused_before_anything_is_built(tmp_path, capsys):
+    assert run("--out", tmp_path / "lesson.htm") == 2
+    assert "expected a .mp4, .png or .html file" in capsys.readouterr().err
+    (tmp_path / "folder.html").mkdir()
+    assert run("--out", tmp_path / "folder.html") == 2
+    assert "it is a folder" in capsys.readouterr().err
+
+
+def test_three_missing_is_named_with_how_to_fetch_it(tmp_path, monkeypatch):
+    monkeypatch.setenv("QD_WEB_CACHE", str(tmp_path / "empty"))
+    assert "scripts/setup_web.sh" in web_twin.three_missing()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    with pytest.raises(ValueError, match=f"three.js {web_twin.THREE_VERSION} is not in"):
+        web_twin.write(bpy.context.scene, tmp_path / "x.html", "x")
+    assert not (tmp_path / "x.html").exists()
+
+
+def _demonstrator_scene():
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    assert bpy.ops.qd.run_program(program="i j") == {"FINISHED"}
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(camera)
+    camera.location, camera.rotation_euler = (0.0, -4.0, 0.5), (1.5, 0.0, 0.0)
+    return scene, camera
+
+
+def _contents():
+    return {kind: sorted(item.name for item in getattr(bpy.data, kind))
+            for kind in ("objects", "meshes", "actions", "collections", "shape_keys", "materials")}
+
+
+def test_the_operator_writes_a_twin_and_leaves_the_scene_as_it_was(tmp_path):
+    scene, camera = _demonstrator_scene()
+    scene.frame_set(7)
+    selected = [obj.name for obj in bpy.context.selected_objects]
+    before = _contents()
+    with pytest.raises(RuntimeError, match="camera"):  # poll: no camera, no first view
+        bpy.ops.qd.export_web_twin(filepath=str(tmp_path / "none.html"))
+    scene.camera = camera
+    out = tmp_path / "twin.html"
+    assert bpy.ops.qd.export_web_twin(filepath=str(out)) == {"FINISHED"}
+    state = web_twin.verify(out, scene.frame_end - scene.frame_start + 1)
+    assert state["states"]["QD Belt"][-1]["q"] == pytest.approx([0.0, 0.0, 0.0, 1.0], abs=1e-6)  # i j = k
+    assert _contents() == before and scene.frame_current == 7
+    assert sorted(obj.name for obj in bpy.context.selected_objects) == sorted(selected)
+
+
+def test_the_operator_refuses_another_suffix_and_writes_nothing(tmp_path):
+    scene, camera = _demonstrator_scene()
+    scene.camera = camera
+    with pytest.raises(RuntimeError, match="a web twin is an .html file"):  # reported as an error: CANCELLED
+        bpy.ops.qd.export_web_twin(filepath=str(tmp_path / "twin.txt"))
+    assert list(Path(tmp_path).iterdir()) == []
