@@ -7,7 +7,8 @@ or more (``core.morph_keys``), and every mesh's transform as node animation samp
 and the readout's text for each belt, as the movie keys and prints it), the captions
 (WebVTT), the camera and the frames where each state is reached go beside it as JSON. The
 page (``assets/web``) and three.js, as ES modules in data: URLs (browsers block modules
-loaded from file://), are inlined with the .glb into one file that opens offline.
+loaded from file://), are inlined with the .glb (gzipped: a third smaller, which Draco is
+not, since it leaves morph targets as they are) into one file that opens offline.
 
 The work happens on temporary copies in a collection of their own, removed afterwards: the
 scene is left as it was. ``twin_parts`` returns the pieces, ``page`` assembles them,
@@ -15,6 +16,7 @@ scene is left as it was. ``twin_parts`` returns the pieces, ``page`` assembles t
 """
 
 import base64
+import gzip
 import json
 import math
 import os
@@ -398,7 +400,7 @@ def page(parts, title, cache=None):
         "IMPORTMAP": json.dumps(imports),
         "STATE": _script_text(json.dumps(parts.state, separators=(",", ":"))),
         "CAPTIONS": _script_text(parts.vtt),
-        "GLB": base64.b64encode(parts.glb).decode(),
+        "GLB": base64.b64encode(gzip.compress(parts.glb, compresslevel=9, mtime=0)).decode(),
         "SCRIPT": _script_text((PAGE_ASSETS / "twin.js").read_text(encoding="utf-8")),
     }
     return re.sub(r"<!--QD:([A-Z]+)-->", lambda match: fills[match.group(1)], template)
@@ -426,7 +428,7 @@ def read_glb(data):
 
 def read_page(html):
     """(glTF JSON, glb binary, state, WebVTT text) of a written twin."""
-    glb = base64.b64decode(_element(html, "glb"))
+    glb = gzip.decompress(base64.b64decode(_element(html, "glb")))
     document, binary = read_glb(glb)
     return document, binary, json.loads(_element(html, "state")), _element(html, "captions")
 

@@ -19,10 +19,10 @@ function parseCaptions(text) {
   });
 }
 
-function decodeBase64(text) {
+function gunzipBase64(text) {  // the .glb, gzipped then base64-encoded
   const binary = atob(text.trim()), bytes = new Uint8Array(binary.length);
   for (let n = 0; n < binary.length; n++) bytes[n] = binary.charCodeAt(n);
-  return bytes.buffer;
+  return new Response(new Blob([bytes]).stream().pipeThrough(new DecompressionStream('gzip'))).arrayBuffer();
 }
 
 const canvas = element('view');
@@ -145,12 +145,14 @@ function prepare(gltf) {
   actions = gltf.animations.map((clip) => mixer.clipAction(clip).play());
 }
 
-const ready = new GLTFLoader().parseAsync(decodeBase64(element('qd-glb').textContent), '').then((gltf) => {
-  prepare(gltf);
-  resize();
-  setFrame(first);
-  requestAnimationFrame(tick);
-});
+const ready = gunzipBase64(element('qd-glb').textContent)
+  .then((glb) => new GLTFLoader().parseAsync(glb, ''))
+  .then((gltf) => {
+    prepare(gltf);
+    resize();
+    setFrame(first);
+    requestAnimationFrame(tick);
+  });
 
 // For scripts and tests: the page's own state, as shown.
 window.qd = {
