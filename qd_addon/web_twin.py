@@ -344,6 +344,7 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
              "stops": [frames[n] for n in _stops(frames, positions, matrices)], "caption": caption,
              "silhouette": silhouette, "morphing": [copies[obj.name] for obj in shaped],
              "targets": {copies[name]: len(keep) for name, keep in kept.items()},
+             "keyframes": {copies[name]: [frames[n] for n in keep] for name, keep in kept.items()},
              "nodes": {copy: name for name, copy in copies.items()}}
     return Parts(glb, state, captions.webvtt(cue_list))
 

@@ -83,10 +83,15 @@ def twin(request, tmp_path_factory):
 
 
 def frames_to_check(twin):
-    """Frames worth checking: the start, each still state, and the middle of each motion."""
-    stops = twin_state(twin)["stops"]
+    """Frames worth checking: the start, each still state, the middle of each motion, and frames
+    the page blends between morph targets (halfway between kept frames, across the animation)."""
+    state = twin_state(twin)
+    stops = state["stops"]
     middles = [(a + b) // 2 for a, b in zip(stops, stops[1:])]
-    return sorted({presets.key_frames(twin.scene, twin.preset)["best"], *stops, *middles})
+    kept = next(iter(state["keyframes"].values()))
+    gaps = [(a, b) for a, b in zip(kept, kept[1:]) if b - a >= 2]
+    blended = [(a + b) // 2 for a, b in gaps[len(gaps) // 4::max(1, len(gaps) // 4)][:3]]
+    return sorted({presets.key_frames(twin.scene, twin.preset)["best"], *stops, *middles, *blended})
 
 
 def twin_state(twin):
