@@ -17,6 +17,7 @@ scene is left as it was. ``twin_parts`` returns the pieces, ``page`` assembles t
 
 import base64
 import gzip
+import itertools
 import json
 import math
 import os
@@ -154,10 +155,6 @@ def _keyframes(positions, matrices, projection, size):
 
 # --- the temporary copies that are exported -------------------------------------------------
 
-def _key(datablock, channels, interpolation):
-    animation.keyframe_values(datablock, channels, interpolation)
-
-
 def _copy_for_export(obj, collection, frames, matrices, positions=None, keep=None):
     """An unparented copy of ``obj`` keyed with its world matrices, and with ``positions[keep]``
     as shape keys blended linearly between their frames when given."""
@@ -169,35 +166,22 @@ def _copy_for_export(obj, collection, frames, matrices, positions=None, keep=Non
     copy.rotation_mode = "QUATERNION"
     decomposed = [_decompose(m) for m in matrices]
     channels = {}
-    for path, part in (("location", 0), ("rotation_quaternion", 1), ("scale", 2)):
+    for part, path in enumerate(("location", "rotation_quaternion", "scale")):
         values = np.array([d[part] for d in decomposed])
-        for index in range(values.shape[1]):
-            channels[(path, index)] = (frames, values[:, index])
-    _key(copy, channels, "LINEAR")
+        channels.update({(path, index): (frames, values[:, index]) for index in range(values.shape[1])})
+    animation.keyframe_values(copy, channels)
     if positions is not None:
         copy.data = obj.data.copy()
         copy.data.attributes["position"].data.foreach_set("vector", positions[keep[0]].ravel())
         copy.shape_key_add(name="Basis", from_mix=False)
-        for n in keep:
-            copy.shape_key_add(name=f"frame {frames[n]}", from_mix=False).data.foreach_set("co", positions[n].ravel())
         weights = {}
         for place, n in enumerate(keep):  # a tent: 1 on its frame, 0 at the neighbouring keyframes
+            copy.shape_key_add(name=f"frame {frames[n]}", from_mix=False).data.foreach_set("co", positions[n].ravel())
             around = [frames[keep[p]] for p in (place - 1, place, place + 1) if 0 <= p < len(keep)]
-            weights[(f'key_blocks["frame {frames[n]}"].value', -1)] = (
+            weights[(f'key_blocks["frame {frames[n]}"].value', 0)] = (
                 around, [1.0 if f == frames[n] else 0.0 for f in around])
-        for (path, _), (at, values) in weights.items():
-            _key_shape(copy.data.shape_keys, path, at, values)
+        animation.keyframe_values(copy.data.shape_keys, weights)
     return copy
-
-
-def _key_shape(keys, path, frames, values):
-    for frame, value in zip(frames, values):
-        keys.path_resolve(path.rpartition(".")[0]).value = value
-        keys.keyframe_insert(path, frame=frame)
-    for curve in (c for c in animation.fcurve_collection(keys) if c.data_path == path):
-        for point in curve.keyframe_points:
-            point.interpolation = "LINEAR"
-        curve.extrapolation = "CONSTANT"
 
 
 def _decompose(matrix):
@@ -241,30 +225,31 @@ def _stops(frames, positions, matrices):
     return sorted({0, *[n - 1 for n in starts], len(frames) - 1})
 
 
-def fallback_cues(frames, fps, states, caption):
-    """Cues when the scene has no lesson timeline: the caption while moving, 'q = k' (the state's
-    name, when it is one of ±1, ±i, ±j, ±k) while still. Times as the movie's: frame f shows at
-    (f - first)/fps."""
-    first = frames[0]
-    q = np.array(states) if states else np.zeros((len(frames), 4))
-    runs, start = [], 0
-    for n in range(1, len(frames) + 1):
-        if n == len(frames) or (np.max(np.abs(q[n] - q[n - 1])) > 1e-9) != (
-                n > start + 1 and np.max(np.abs(q[start + 1] - q[start])) > 1e-9):
-            runs.append((start, n))
-            start = n
-    result = []
-    for a, b in runs:
-        still = b - a == 1 or np.max(np.abs(q[b - 1] - q[a])) <= 1e-9
-        name = captions.state_name(q[a]) if states and still else None
+def fallback_cues(frames, fps, q, caption):
+    """Cues for a scene keyed without a lesson timeline: the caption while q moves, 'q = k' (the
+    state's name, when it is one of ±1, ±i, ±j, ±k) while it is still. Frame f shows from
+    (f - first)/fps, as in the movie; ``q``: the first belt's q each frame, or empty."""
+    q = np.asarray(q, dtype=float).reshape(-1, 4)
+    if len(q) != len(frames) or len(q) < 2:
+        still = [False] * len(frames)  # no belt: the caption throughout
+    else:
+        differs = np.max(np.abs(np.diff(q, axis=0)), axis=1) > 1e-6  # frame n + 1 differs from frame n (q, not w:
+        # a belt trick keeps q at -1 to within rounding while w slides)
+        still = [not differs[0], *(not d for d in differs)]
+    result, n = [], 0
+    for is_still, run in itertools.groupby(still):
+        length = len(list(run))
+        name = captions.state_name(q[n]) if is_still else None
         text = f"q = {name}" if name else caption
+        start = round((frames[n] - frames[0]) * 1000 / fps)
+        end = round((frames[n + length - 1] + 1 - frames[0]) * 1000 / fps)
+        n += length
         if not text:
             continue
-        start_ms, end_ms = round((frames[a] - first) * 1000 / fps), round((frames[b - 1] + 1 - first) * 1000 / fps)
-        if result and result[-1].text == text and result[-1].end == start_ms:
-            result[-1] = captions.Cue(result[-1].start, end_ms, text)
+        if result and result[-1].text == text and result[-1].end == start:
+            result[-1] = captions.Cue(result[-1].start, end, text)
         else:
-            result.append(captions.Cue(start_ms, end_ms, text))
+            result.append(captions.Cue(start, end, text))
     return result
 
 
@@ -336,9 +321,9 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
               for name, ws in geodesics.items()}
     silhouette = [copies[obj.name] for belt in belts for obj in (belt, lookup.tag_of(belt))
                   if obj is not None and obj.name in copies]
-    first_q = [[s["q"] for s in states[belt.name]] for belt in belts[:1]]
+    first_q = [s["q"] for s in states[belts[0].name]] if belts else []
     cue_list = cues if cues is not None else fallback_cues(frames, scene.render.fps / scene.render.fps_base,
-                                                           first_q[0] if first_q else [], caption)
+                                                           first_q, caption)
     state = {"frame_start": frames[0], "frame_end": frames[-1], "fps": scene.render.fps / scene.render.fps_base,
              "camera": _camera(scene, matrices), "belts": [belt.name for belt in belts], "states": states,
              "stops": [frames[n] for n in _stops(frames, positions, matrices)], "caption": caption,
