@@ -3,9 +3,10 @@
 The scene's meshes go through Blender's own glTF exporter as a .glb: every driven mesh (a
 belt, a Dirac rig's belts) as morph targets, kept only at the frames that linear blending
 between them cannot redraw within half a pixel of the scene's camera, at 1280 pixels wide
-or more (``core.morph_keys``), and every mesh's transform as node animation sampled each frame. The per-frame state (q, w
-and the readout's text for each belt, as the movie keys and prints it), the captions
-(WebVTT), the camera and the frames where each state is reached go beside it as JSON. The
+or more (``core.morph_keys``), without normals (the page shades from the surface), and
+every mesh's transform as node animation sampled each frame. The per-frame state (q, w and
+the readout's text for each belt, as the movie keys and prints it), the captions (WebVTT),
+the camera and the frames where each state is reached go beside it as JSON. The
 page (``assets/web``) and three.js, as ES modules in data: URLs (browsers block modules
 loaded from file://), are inlined with the .glb (gzipped: a third smaller, which Draco is
 not, since it leaves morph targets as they are) into one file that opens offline.

@@ -137,7 +137,9 @@ function prepare(gltf) {
       object.visible = silhouette.has(name);
       object.traverse((part) => { if (part.isMesh) part.material = white; });
     } else if (morphing.has(name)) {  // no normals exported for the morph targets: shade from the surface
-      object.traverse((part) => { if (part.isMesh) { part.material.flatShading = true; part.material.needsUpdate = true; } });
+      object.traverse((part) => {
+        if (part.isMesh) { part.material.flatShading = true; part.material.needsUpdate = true; }
+      });
     }
   }
   scene.add(gltf.scene);

@@ -9,6 +9,7 @@ import subprocess
 from pathlib import Path
 
 from qd_addon import web_twin
+from qd_addon.core.readout import readout_text
 
 from .cli import UsageError
 
@@ -25,14 +26,16 @@ def ensure_three():
         raise UsageError(f"cannot fetch three.js {web_twin.THREE_VERSION} for the web twin: {last}")
 
 
-def write_twin(scene, preset, out, cues=None):
+def write_twin(scene, preset, out, cues=None, readout=readout_text):
     """The twin of a built scene at ``out`` (.html, and .vtt beside it); the paths written.
 
     ``cues``: the lesson's captions when the scene was keyed from a pacing timeline
     (``core.captions.cues(timeline)``); without them the captions come from the preset's
-    caption and the states reached."""
+    caption and the states reached. ``readout(w)``: the text the movie's readout shows for a
+    belt state w (the page prints it as it is)."""
     ensure_three()
     try:
-        return web_twin.write(scene, out, title=f"qd: {preset.description}", caption=preset.caption, cues=cues)
+        return web_twin.write(scene, out, title=f"qd: {preset.description}", caption=preset.caption, cues=cues,
+                              readout=readout)
     except ValueError as error:
         raise UsageError(f"--out {out}: {error}") from None
