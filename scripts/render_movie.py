@@ -56,6 +56,8 @@ def parse_arguments(argv):
         raise UsageError(f"--samples must be positive, got {args.samples}")
     args.out = Path(args.out)
     args.kind = output.kind_of(args.out)
+    if args.kind == "html" and args.frames:  # the web twin (qd_pipeline.web)
+        raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")
     output.check_writable(args.out)
     if args.save_blend:
         if args.save_blend.suffix != ".blend":

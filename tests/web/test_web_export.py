@@ -42,6 +42,8 @@ def test_a_program_too_long_to_export_is_refused_and_the_old_twin_kept(tmp_path,
 def test_bad_paths_are_refused_before_anything_is_built(tmp_path, capsys):
     assert run("--out", tmp_path / "lesson.htm") == 2
     assert "expected a .mp4, .png or .html file" in capsys.readouterr().err
+    assert run("--frames", "1:10", "--out", tmp_path / "lesson.html") == 2
+    assert "a web twin" in capsys.readouterr().err and not list(tmp_path.iterdir())
     (tmp_path / "folder.html").mkdir()
     assert run("--out", tmp_path / "folder.html") == 2
     assert "it is a folder" in capsys.readouterr().err
