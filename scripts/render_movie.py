@@ -31,7 +31,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: Blender's -P does not add it
 
 from qd_addon.core import program  # noqa: E402
-from scripts.qd_pipeline import cli, output, presets, scene, staging  # noqa: E402
+from scripts.qd_pipeline import cli, output, presets, scene, staging, web  # noqa: E402
 from scripts.qd_pipeline.cli import Parser, UsageError  # noqa: E402
 
 PROGRAM = "render_movie.py"
@@ -62,8 +62,8 @@ def parse_arguments(argv):
     parser.add_argument("--frames", help="A:B, render only frames A to B of the animation (a chunk: into a "
                                          "folder, it replaces only its own frames)")
     parser.add_argument("--out", default=DEFAULTS["out"],
-                        help="x.mp4 (H.264 movie), x.png (one still) or a folder (numbered PNG frames; a whole "
-                             "run replaces the folder)")
+                        help="x.mp4 (H.264 movie, x.vtt and x.srt beside it), x.png (one still), a folder "
+                             "(numbered PNG frames; a whole run replaces the folder) or x.html (a web twin, and x.vtt)")
     parser.add_argument("--save-blend", type=Path, help="also save the scene, baked for stock Blender")
     parser.add_argument("--axes", action=argparse.BooleanOptionalAction, default=True,
                         help="show the i, j, k axes (default: shown; --no-axes hides them)")
@@ -92,6 +92,8 @@ def parse_arguments(argv):
         raise UsageError("--out is empty: give a .mp4 or .png file, or a folder for the frames")
     args.out = Path(args.out)
     args.kind = output.kind_of(args.out)
+    if args.kind == "html" and args.frames:  # the web twin (qd_pipeline.web)
+        raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")
     output.check_writable(args.out)
     if args.kind == "frames" and args.frames is None:
         output.check_replaceable_folder(args.out)
@@ -145,7 +147,8 @@ def render(argv):
     bad input, staging.OutputInUse if another run holds an output."""
     started = time.monotonic()
     args = parse_arguments(argv)
-    subtitles = [args.out.with_suffix(suffix) for suffix in (".vtt", ".srt")] if args.kind == "movie" else []
+    subtitles = {"movie": [".vtt", ".srt"], "html": [".vtt"]}.get(args.kind, [])
+    subtitles = [args.out.with_suffix(suffix) for suffix in subtitles]
     with contextlib.ExitStack() as claims:
         for path in filter(None, (args.out, *subtitles, args.save_blend)):
             claims.enter_context(staging.claimed(path))
@@ -160,7 +163,10 @@ def render(argv):
                              f"{ANIMATION_FRAMES_MAX} allowed")
         start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
         fps = built.render.fps / built.render.fps_base
-        if args.kind == "still":
+        if args.kind == "html":  # the web twin (qd_pipeline.web)
+            web.write_twin(built, preset, staged, args.out)
+            wrote = [f"the web twin {args.out} with its captions {subtitles[0].name}"]
+        elif args.kind == "still":
             frame = still_frame(args.still_frame or "best", presets.key_frames(built, staged, preset), start, end)
             output.render_still(built, frame, args.out, verbose=args.verbose)
             wrote = [f"the still {args.out} (frame {frame})"]

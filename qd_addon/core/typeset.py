@@ -203,6 +203,31 @@ def readout(w, digits=3, angle_digits=1):
     return line_one + line_two
 
 
+def text_of(glyphs):
+    """Placed glyphs as plain text, a line each: a space where the pen skipped a gap (a blank or
+    a space), "^" before a raised run (an exponent). The readout's text for a web page or a test:
+    'q = −1.000 + 0.000i + ...' and '= e^(360.0°/2)(...)'."""
+    lines = {}
+    for glyph in glyphs:
+        lines.setdefault(round(-glyph.y / LINE_SPACING), []).append(glyph)
+    text = []
+    for number in sorted(lines):
+        baseline, pen, raised, line = -number * LINE_SPACING, None, False, ""
+        for glyph in sorted(lines[number], key=lambda g: g.x):
+            if glyph.character == " ":
+                continue
+            lifted = glyph.y > baseline + 0.5 * SCRIPT_RAISE
+            if pen is not None and glyph.x - pen > 0.2 * glyph.scale and not (lifted and not raised) \
+                    and not line.endswith("("):
+                line += " "
+            if lifted and not raised:
+                line += "^"
+            line += glyph.character
+            pen, raised = glyph.x + glyph.advance, lifted
+        text.append(line)
+    return "\n".join(text)
+
+
 def glyph_indices(glyphs, glyph_set=GLYPH_SET):
     """The index in ``glyph_set`` of each glyph's (character, style); ValueError for one not in it."""
     index = {key: n for n, key in enumerate(glyph_set)}

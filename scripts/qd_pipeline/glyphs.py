@@ -125,8 +125,9 @@ def make_text(name, glyphs, material):
 
 def write(obj, glyphs):
     """Show ``glyphs`` (placed as the text's were made: only the characters change); writes
-    only when they changed. The shown text is kept as ``qd_text`` (for baking and tests)."""
-    text = "".join(glyph.character for glyph in glyphs)
+    only when they changed. The shown text is kept as ``qd_text`` (for baking, the web twin and
+    tests)."""
+    text = typeset.text_of(glyphs)
     if obj.get("qd_text") == text:
         return
     obj["qd_text"] = text
@@ -136,5 +137,5 @@ def write(obj, glyphs):
 
 
 def text_of(obj):
-    """The characters a text shows, in glyph order (blanks as spaces)."""
+    """What a text shows, as plain text (``typeset.text_of``)."""
     return obj.get("qd_text", "")

@@ -20,6 +20,17 @@ def lines_of(w, lines):
     return placed if lines == 2 else tuple(glyph for glyph in placed if glyph.y > -0.5 * typeset.LINE_SPACING)
 
 
+def text(w, lines):
+    """The readout of the belt state w as plain text (its first ``lines`` lines), as a readout
+    object shows it."""
+    return typeset.text_of(lines_of(w, lines))
+
+
+def text_of(obj):
+    """What a readout object shows, as plain text."""
+    return glyphs.text_of(obj)
+
+
 def attach(belt, scene, material, lines=2):
     """A readout in ``scene`` that shows ``belt``'s quaternion every frame (its first ``lines``
     lines: q, then its exponential form). One em is one unit of the object."""

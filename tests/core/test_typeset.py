@@ -115,3 +115,12 @@ def test_glyph_indices():
     assert GLYPH_SET[0] == (" ", "regular") and len(set(GLYPH_SET)) == len(GLYPH_SET)
     with pytest.raises(ValueError, match="not in the glyph set"):
         glyph_indices(glyphs, glyph_set=GLYPH_SET[:5])
+
+
+def test_the_readout_as_text_reads_as_the_paper_prints_it():
+    import math
+
+    from qd_addon.core.typeset import readout, text_of
+
+    assert text_of(readout((0.0, 0.0, math.pi))) == ("q = \u22121.000 + 0.000i + 0.000j + 0.000k\n"
+                                                     "= e^(360.0\u00b0/2)(0.000i + 0.000j + 1.000k)")
