@@ -94,7 +94,7 @@ def build_stand(belt):
     clamp.data.materials.append(materials.dark())
     parts = [clamp]
     if belt.qd.show_axes:
-        parts += _axes(collection, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
+        parts += axes(collection, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
     meshes.replace_mesh(root, parts, "QD Stand")
 
 
@@ -140,8 +140,9 @@ def _labelled_solid(collection, tag, name, radius):
     return parts, [str(number) for number in range(1, len(shape.faces) + 1)]
 
 
-def _axes(collection, root, origin, length):
-    """The i, j, k arrows and their labels, each label in its arrow's material (to be merged)."""
+def axes(collection, root, origin, length, label_up=(0, 1, 0)):
+    """The i, j, k arrows and their labels, each label in its arrow's material (to be merged);
+    the labels read with i to their right and ``label_up`` up."""
     directions = {"i": Vector((1, 0, 0)), "j": Vector((0, 1, 0)), "k": Vector((0, 0, 1))}
     parts = []
     for name, direction in directions.items():
@@ -153,7 +154,7 @@ def _axes(collection, root, origin, length):
         arrow_obj.data.materials.append(colour)
         parts.append(arrow_obj)
         parts.append(objects.text(collection, f"QD Axis Label {name}", name, root,
-                                  objects.frame((1, 0, 0), (0, 1, 0), origin + direction * (length + 0.05)),
+                                  objects.frame((1, 0, 0), label_up, origin + direction * (length + 0.05)),
                                   size=0.07, mat=colour))
     return parts
 

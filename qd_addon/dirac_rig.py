@@ -1,10 +1,13 @@
 """Dirac belts in Blender (section 3): a hollow ball whose belts the global deformations move.
 
-A rig is an empty (role DIRAC_RIG, its settings in ``obj.qd_dirac``) with three children: the
+A rig is an empty (role DIRAC_RIG, its settings in ``obj.qd_dirac``) with four children: the
 belts (one mesh, its topology built once), the inner object (a sphere or cube, or any mesh the
-user picks; it turns with the inner sphere) and the outer sphere, drawn as a see-through
-shell. A kind of driven object (see ``handlers``): ``refresh`` deforms the belts every frame
-from the keyable s and t.
+user picks; it turns with the inner sphere), the outer sphere, drawn as a see-through shell,
+and the i, j, k axes beside it. The belts are thin solids with the demonstrator's colours,
+amber on top and blue underneath, so that a twist reads at a glance; the sphere or cube made
+for the inner object has caps (faces) in the axes' colours where i, j and k leave it, so that
+its turning reads, and that after 720 degrees it is back where it started. A kind of driven
+object (see ``handlers``): ``refresh`` deforms the belts every frame from the keyable s and t.
 """
 
 import math
@@ -12,21 +15,21 @@ from functools import lru_cache
 
 import bpy
 import numpy as np
-from mathutils import Matrix, Quaternion
+from mathutils import Matrix, Quaternion, Vector
 
-from . import animation, lookup, materials, meshes, objects, validation
+from . import animation, demonstrator_rig, lookup, materials, meshes, objects, validation
 from .core import dirac, topology
 
 ROLE = "DIRAC_RIG"
 WRITES_CHILDREN = True  # the belts' mesh is a child's
-
-PALETTE = ((0.9, 0.3, 0.2, 1), (0.95, 0.7, 0.2, 1), (0.3, 0.7, 0.3, 1), (0.2, 0.5, 0.9, 1),
-           (0.6, 0.35, 0.85, 1), (0.2, 0.75, 0.75, 1), (0.85, 0.45, 0.65, 1), (0.5, 0.5, 0.5, 1))
+THICKNESS = 0.12  # the belts' half thickness, in half widths (the demonstrator's belt: 0.004 / 0.06)
+CAP = 0.8  # a face of the inner sphere or cube whose direction is within acos(0.8) of +i, +j or +k
+AXES = ("i", "j", "k")
 
 
 @lru_cache(maxsize=16)
 def _undeformed(count, half_width, r0, radial, across):
-    points = dirac.belt_points(count, half_width, r0, radial, across)
+    points = dirac.slab_points(count, half_width, THICKNESS * half_width, r0, radial, across)
     points.setflags(write=False)
     return points
 
@@ -45,11 +48,22 @@ def parts(rig):
     return found.get("DIRAC_BELTS"), found.get("DIRAC_INNER"), found.get("DIRAC_OUTER")
 
 
+def belt_materials():
+    """The belts' top, bottom and edge materials: the demonstrator's amber, blue and dark."""
+    return [*(materials.material(name, colour) for name, colour in demonstrator_rig.BELT_COLOURS.items()),
+            materials.dark()]
+
+
 def build_topology(belts, settings):
-    """The belts' grid faces, each belt in its colour of the palette, smooth."""
-    faces, belt_of_face = topology.grid_faces(settings.count, settings.radial, settings.across)
-    meshes.write_topology(belts.data, settings.count * settings.radial * settings.across, faces,
-                          belt_of_face % len(PALETTE), smooth=True)
+    """The belts' faces as thin solids: the top faces amber, the bottom ones blue, both smooth;
+    the long sides dark (a rig saved with other materials gets these)."""
+    faces, slots = topology.slab_faces(settings.count, settings.radial, settings.across)
+    if list(belts.data.materials) != belt_materials():
+        belts.data.materials.clear()
+        for mat in belt_materials():
+            belts.data.materials.append(mat)
+    meshes.write_topology(belts.data, 2 * settings.count * settings.radial * settings.across, faces, slots,
+                          smooth=slots != topology.EDGE)
 
 
 def parameters_at(rig, frame):
@@ -94,11 +108,33 @@ def bake_targets(rig):
 
 
 def _inner_mesh(shape, r0):
+    """The inner sphere or cube, grey with a cap in the axis colour where +i, +j and +k leave it."""
     mesh = bpy.data.meshes.new("Dirac Inner")
     if shape == "CUBE":
         half = 0.98 * r0 / math.sqrt(3)  # the cube's corners just inside the inner sphere
-        return meshes.box(mesh, (-half, -half, -half), (half, half, half))
-    return meshes.uv_sphere(mesh, 0.98 * r0, rings=16, segments=32)
+        meshes.box(mesh, (-half, -half, -half), (half, half, half))
+    else:
+        meshes.uv_sphere(mesh, 0.98 * r0, rings=24, segments=48)
+    mesh.materials.append(materials.material("QD Dirac Inner", (0.92, 0.92, 0.88, 1.0)))
+    for axis in AXES:
+        mesh.materials.append(materials.material(f"QD Axis {axis}", materials.AXIS_COLOURS[axis]))
+    centres = np.empty(3 * len(mesh.polygons))
+    mesh.polygons.foreach_get("center", centres)
+    directions = centres.reshape(-1, 3) / np.linalg.norm(centres.reshape(-1, 3), axis=1, keepdims=True)
+    capped = directions.max(axis=1) > CAP
+    mesh.polygons.foreach_set("material_index", np.where(capped, 1 + directions.argmax(axis=1), 0).astype(np.int32))
+    mesh.update()
+    return mesh
+
+
+def _add_axes(collection, rig):
+    """The i, j, k arrows and labels beside the ball (lower left, outside the outer sphere), one
+    mesh: the rig's frame is the paper's, i, j, k along Blender's x, y, z; the labels face -y."""
+    holder = objects.link(collection, "Dirac Axes", bpy.data.meshes.new("Dirac Axes"), rig, "PART")
+    pieces = demonstrator_rig.axes(collection, holder, origin=Vector((-1.5, 0.0, -0.8)), length=0.4,
+                                   label_up=(0, 0, 1))
+    meshes.replace_mesh(holder, pieces, "Dirac Axes")
+    return holder
 
 
 def add_rig(context, location=(0.0, 0.0, 0.0), count=8, r0=0.3, inner_shape="SPHERE", inner_object=None):
@@ -111,14 +147,11 @@ def add_rig(context, location=(0.0, 0.0, 0.0), count=8, r0=0.3, inner_shape="SPH
     settings = rig.qd_dirac
     settings.count, settings.r0 = count, r0
 
-    belts = objects.link(collection, "Dirac Belts Strips", bpy.data.meshes.new("Dirac Belts Strips"), rig,
-                         "DIRAC_BELTS")
-    for n, colour in enumerate(PALETTE):
-        belts.data.materials.append(materials.material(f"QD Dirac Belt {n}", colour))
+    objects.link(collection, "Dirac Belts Strips", bpy.data.meshes.new("Dirac Belts Strips"), rig, "DIRAC_BELTS")
     objects.shell_sphere(collection, "Dirac Outer Sphere", rig, 1.0, (0.7, 0.8, 0.95, 0.12), 0.2, "DIRAC_OUTER")
+    _add_axes(collection, rig)
     if inner_object is None:
         inner_object = objects.link(collection, "Dirac Inner", _inner_mesh(inner_shape, r0), rig, "DIRAC_INNER")
-        inner_object.data.materials.append(materials.material("QD Dirac Inner", (0.92, 0.92, 0.88, 1.0)))
     inner_object.parent, inner_object.qd.role = rig, "DIRAC_INNER"
     inner_object.matrix_parent_inverse = Matrix.Identity(4)
     inner_object.location = (0.0, 0.0, 0.0)

@@ -45,22 +45,41 @@ def _across(direction):
     return across / np.linalg.norm(across, axis=1, keepdims=True)
 
 
-def belt_points(count, half_width, r0, radial=48, across=4):
+def belt_normals(count):
+    """Each belt's normal n = d x e, perpendicular to its direction d and its width e (j for the paper's belt)."""
+    d = belt_directions(count)
+    return np.cross(d, _across(d))
+
+
+def belt_points(count, half_width, r0, radial=48, across=4, offset=0.0):
     """The undeformed belts' grid points, shape (count, radial, across, 3).
 
-    Row 0 lies on the inner sphere S(r0) and row radial-1 on the outer sphere S(1).
+    Row 0 lies on the inner sphere S(r0) and row radial-1 on the outer sphere S(1). ``offset``
+    moves the strip along the belts' normals (``belt_normals``), its ends still on the spheres:
+    p(r, a) = a e + offset n + sqrt(r^2 - a^2 - offset^2) d.
     """
     r0 = check_inner_radius(r0)
     if not (_is_number(half_width) and 0 < half_width < r0):
         raise ValueError(f"the belts' half width must be positive and below r0 = {r0}, got {half_width!r}")
+    if not (_is_number(offset) and half_width ** 2 + offset ** 2 < r0 ** 2):
+        raise ValueError(f"the offset must be a number with half_width^2 + offset^2 < r0^2, got {offset!r}")
     for name, value, most in (("radial", radial, MAX_RADIAL), ("across", across, MAX_ACROSS)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 2 <= value <= most:
             raise ValueError(f"{name} must be an integer from 2 to {most}, got {value!r}")
     d = belt_directions(count)
     e = _across(d)
+    n = np.cross(d, e)
     r = np.linspace(r0, 1.0, radial)[None, :, None, None]
     a = np.linspace(-half_width, half_width, across)[None, None, :, None]
-    return a * e[:, None, None, :] + np.sqrt(r * r - a * a) * d[:, None, None, :]
+    return a * e[:, None, None, :] + offset * n[:, None, None, :] + np.sqrt(r * r - a * a - offset ** 2) * d[:, None, None, :]
+
+
+def slab_points(count, half_width, half_thickness, r0, radial=48, across=4):
+    """The belts as thin solids: their top (+n) and bottom (-n) surfaces, half_thickness from the
+    paper's strip, shape (2, count, radial, across, 3) (``belt_points`` at offset +-half_thickness)."""
+    if not (_is_number(half_thickness) and half_thickness > 0):
+        raise ValueError(f"the belts' half thickness must be positive, got {half_thickness!r}")
+    return np.stack([belt_points(count, half_width, r0, radial, across, side * half_thickness) for side in (1, -1)])
 
 
 def _is_number(value):

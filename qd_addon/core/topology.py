@@ -40,3 +40,20 @@ def grid_faces(count, radial, across):
     one = np.stack([corner, corner + across, corner + across + 1, corner + 1], axis=1)
     faces = np.concatenate([one + belt * radial * across for belt in range(count)])
     return faces, np.repeat(np.arange(count), len(one))
+
+
+def slab_faces(count, radial, across):
+    """Quads of the Dirac belts as thin solids (``core.dirac.slab_points``, the top surface's
+    vertices first, then the bottom's) and their material slots: the top faces FRONT, the
+    bottom ones BACK (wound the other way), the long sides along each belt's edges EDGE."""
+    grid, _ = grid_faces(count, radial, across)
+    layer = count * radial * across
+    rows = (np.arange(count)[:, None] * radial + np.arange(radial - 1)[None, :]).ravel() * across
+    sides = []
+    for a, order in ((0, [0, 3, 2, 1]), (across - 1, [0, 1, 2, 3])):  # the -e edge, then the +e edge
+        corner = rows + a
+        quad = np.stack([corner, corner + across, corner + across + layer, corner + layer], axis=1)
+        sides.append(quad[:, order])
+    faces = np.vstack([grid, grid[:, ::-1] + layer, *sides])
+    materials = np.repeat([FRONT, BACK, EDGE], [len(grid), len(grid), 2 * len(rows)])
+    return faces, materials

@@ -12,7 +12,7 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import animation, lookup
+from qd_addon import animation, dirac_rig, lookup
 from qd_addon.core import dirac
 from tests.addon.helpers import evaluated_vertices, expected_states, ribbon
 
@@ -38,9 +38,11 @@ def test_a_live_file_plays(opened):
     belts = next(child for child in rig.children if child.qd.role == "DIRAC_BELTS")
     start = animation.fcurve_collection(rig).find("qd_dirac.t").keyframe_points[0].co[0]
     scene.frame_set(int(start) + 10)  # the spin was keyed over 20 frames: half way, t = 0.5
-    points = dirac.belt_points(settings.count, settings.half_width, settings.r0, settings.radial, settings.across)
+    points = dirac.slab_points(settings.count, settings.half_width, dirac_rig.THICKNESS * settings.half_width,
+                               settings.r0, settings.radial, settings.across)  # the old strip rebuilt as a solid
     np.testing.assert_allclose(evaluated_vertices(belts), dirac.deform(points, "spin", 0.0, 0.5, settings.r0)
                                .reshape(-1, 3), atol=2e-6)
+    assert [m.name for m in belts.data.materials] == [m.name for m in dirac_rig.belt_materials()]
     assert lookup.find_rig(belts) == rig
     display = next(o for o in scene.objects if o.qd.role == "PATHS")
     assert display.qd.paths_source == belt

@@ -107,3 +107,21 @@ def test_the_largest_grid_is_allowed():
     points = dirac.belt_points(1, 0.05, R0, radial=dirac.MAX_RADIAL, across=dirac.MAX_ACROSS)
     assert points.shape == (1, dirac.MAX_RADIAL, dirac.MAX_ACROSS, 3)
     np.testing.assert_allclose(np.linalg.norm(points[0, [0, -1]], axis=-1), [[R0] * 32, [1.0] * 32])
+
+
+def test_the_slab_is_the_strip_thickened_along_its_normal_ends_on_the_spheres():
+    """The belts as thin solids (two-coloured in the add-on): top and bottom surfaces either side
+    of the paper's strip, along n = d x e (j for the single belt along k, across i)."""
+    slab = dirac.slab_points(8, 0.05, 0.006, R0, radial=9, across=3)
+    middle = dirac.belt_points(8, 0.05, R0, radial=9, across=3)
+    assert slab.shape == (2, 8, 9, 3, 3)
+    np.testing.assert_allclose(np.linalg.norm(slab[:, :, 0], axis=-1), R0)
+    np.testing.assert_allclose(np.linalg.norm(slab[:, :, -1], axis=-1), 1.0)
+    normals = dirac.belt_normals(8)
+    np.testing.assert_allclose(np.einsum("sbrak,bk->sbra", slab - middle, normals)[:, :, 1:],
+                               np.array([0.006, -0.006])[:, None, None, None] * np.ones((2, 8, 8, 3)), atol=1e-12)
+    np.testing.assert_allclose(dirac.belt_normals(1), [[0.0, 1.0, 0.0]], atol=1e-15)
+    with pytest.raises(ValueError, match="half thickness"):
+        dirac.slab_points(8, 0.05, 0.0, R0)
+    with pytest.raises(ValueError, match="offset"):
+        dirac.slab_points(8, 0.05, R0, R0)

@@ -38,3 +38,29 @@ def test_grid_faces_cover_each_belt_in_order():
     faces, belt_of_face = topology.grid_faces(count=2, radial=3, across=2)
     assert faces.tolist() == [[0, 2, 3, 1], [2, 4, 5, 3], [6, 8, 9, 7], [8, 10, 11, 9]]
     assert belt_of_face.tolist() == [0, 0, 1, 1]
+
+
+def test_slab_faces_two_faces_and_sides():
+    """Top faces wind along +n (d x e), bottom faces the other way, sides close the long edges."""
+    from qd_addon.core import dirac
+
+    count, radial, across = 2, 5, 3
+    faces, slots = topology.slab_faces(count, radial, across)
+    points = dirac.slab_points(count, 0.05, 0.01, 0.3, radial, across).reshape(-1, 3)
+    quads = points[faces]
+    normals = np.cross(quads[:, 1] - quads[:, 0], quads[:, 3] - quads[:, 0])
+    belt = (faces[:, 0] % (count * radial * across)) // (radial * across)
+    n = dirac.belt_normals(count)[belt]
+    along = np.einsum("fk,fk->f", normals, n)
+    assert np.all(along[slots == topology.FRONT] > 0) and np.all(along[slots == topology.BACK] < 0)
+    assert np.count_nonzero(slots == topology.FRONT) == np.count_nonzero(slots == topology.BACK) \
+        == count * (radial - 1) * (across - 1)
+    assert np.count_nonzero(slots == topology.EDGE) == 2 * count * (radial - 1)
+    centre = quads.mean(axis=1)
+    spine = dirac.belt_points(count, 0.05, 0.3, radial, across).mean(axis=2).reshape(-1, 3)  # each row's middle
+    outward = np.einsum("fk,fk->f", normals, centre - spine[(faces[:, 0] % (count * radial * across)) // across])
+    assert np.all(outward[slots == topology.EDGE] > 0)  # the sides wind outwards
+    # every edge of the solid is shared by exactly two faces, except the ends on the spheres
+    edges = np.sort(np.stack([faces, np.roll(faces, -1, axis=1)], axis=-1).reshape(-1, 2), axis=1)
+    _, uses = np.unique(edges, axis=0, return_counts=True)
+    assert set(uses) <= {1, 2}
