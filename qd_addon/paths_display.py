@@ -1,12 +1,18 @@
 """Quaternion paths in the viewport (figures 4, 6 and 7): a curve on the S^2 slice of S^3.
 
 A paths display draws the unit quaternions of its source on a translucent sphere, the slice
-of S^3 whose j part is zero (``core.paths``: 1 at the top, -1 at the bottom, i to the
-right, k towards the viewer): a belt's geodesic from 1 to q (figure 7, right), or the
+of S^3 whose j part is zero: a belt's geodesic from 1 to q (figure 7, right), or the
 quaternions a Dirac rig's deformation applies shell by shell (figures 4 and 6). A marker
-follows the path's end: the tag's q, or the inner sphere's rotation. A kind of driven
-object (see ``handlers``): ``refresh`` keeps it current every frame.
+follows the path's end: the tag's q, or the inner sphere's rotation. The root is turned like
+a demonstrator's stand, so the slice (``core.paths``, in the demonstrator's frame) shows i to
+the right and k towards the viewer as the demonstrator's axes do, with 1 at the top where
+the demonstrator has j; the poles 1 and -1, i and k are labelled, and the great circle of the
+pure quaternions (i-k) is drawn. A kind of driven object (see ``handlers``): ``refresh``
+keeps it current every frame.
 """
+
+import math
+
 
 import bpy
 import numpy as np
@@ -63,26 +69,47 @@ def bake_targets(display):
     return [curve] if curve is not None else [], [marker] if marker is not None else []
 
 
+def _polyline(collection, name, points, parent, mat, depth, role="PART"):
+    data = bpy.data.curves.new(name, type="CURVE")
+    data.dimensions, data.bevel_depth = "3D", depth
+    spline = data.splines.new("POLY")
+    spline.points.add(len(points) - 1)
+    coordinates = np.ones((len(points), 4))
+    coordinates[:, :3] = points
+    spline.points.foreach_set("co", coordinates.ravel())
+    data.materials.append(mat)
+    return objects.link(collection, name, data, parent, role)
+
+
+# The labels: (text, where in the slice's coordinates, in radii; size): the poles, i and k, the
+# slice's name under the sphere.
+LABELS = (("1", (0.0, 1.16, 0.0), 0.07), ("\u22121", (0.0, -1.22, 0.0), 0.07),
+          ("i", (1.14, 0.0, 0.0), 0.07), ("k", (0.16, -0.14, 1.02), 0.07),
+          ("the j = 0 slice of S\u00b3", (0.0, -1.5, 0.0), 0.05))
+
+
 def add_display(context, source, location):
     """A paths display for a belt or a rig, at ``location``; returns its root."""
     collection = context.collection
     root = objects.link(collection, "Quaternion Paths", None, None, ROLE)
     root.location, root.empty_display_size = location, 0.1
+    root.rotation_euler = (math.pi / 2, 0.0, 0.0)  # the demonstrator's frame: i right, 1 up, k towards you
     root.qd.paths_source = source
     objects.shell_sphere(collection, "Paths S2 Slice", root, RADIUS, (0.75, 0.8, 0.9, 0.15), 0.3, "PART")
+    angles = np.linspace(0.0, 2.0 * np.pi, 97)
+    equator = RADIUS * np.stack([np.cos(angles), np.zeros_like(angles), np.sin(angles)], axis=1)
+    _polyline(collection, "Paths i-k Circle", equator, root, materials.material("QD Paths Circle",
+              (0.45, 0.5, 0.6, 1.0)), 0.002)
 
-    data = bpy.data.curves.new("Paths Curve", type="CURVE")
-    data.dimensions, data.bevel_depth = "3D", 0.006
-    data.splines.new("POLY").points.add(SAMPLES - 1)
-    data.materials.append(materials.material("QD Paths Curve", (0.85, 0.2, 0.15, 1.0)))
-    objects.link(collection, "Paths Curve", data, root, "PATHS_CURVE")
+    _polyline(collection, "Paths Curve", np.zeros((SAMPLES, 3)), root,
+              materials.material("QD Paths Curve", (0.85, 0.2, 0.15, 1.0)), 0.006, "PATHS_CURVE")
 
     marker = objects.link(collection, "Paths Marker",
                           meshes.uv_sphere(bpy.data.meshes.new("Paths Marker"), 0.025, rings=8, segments=16),
                           root, "PATHS_MARKER")
     marker.data.materials.append(materials.dark())
-    for pole, height in (("1", RADIUS + 0.06), ("-1", -RADIUS - 0.1)):
-        objects.text(collection, f"Paths {pole}", pole, root, Matrix.Translation((0.0, 0.0, height)), 0.07,
-                     materials.dark())
+    for body, place, size in LABELS:
+        objects.text(collection, f"Paths Label {body}", body, root, Matrix.Translation([RADIUS * c for c in place]),
+                     size, materials.dark())
     refresh(root)
     return root

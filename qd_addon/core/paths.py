@@ -1,9 +1,10 @@
 """Unit-quaternion paths drawn on the S^2 slice of S^3 (figures 4, 6 and 7 of the paper).
 
 The paper plots the unit quaternions whose j part is zero: the sphere r^2 + x^2 + z^2 = 1.
-``to_slice`` maps a quaternion to the drawing coordinates (x, z, r): the i part to the
-right, the k part into the page and the real part up, so 1 is the north pole and -1 the
-south pole. Paths of the belt trick (and of a belt's geodesic in the i-k plane) lie on the
+``to_slice`` maps a quaternion r + xi + zk to drawing coordinates in the demonstrator's own
+frame (section 2.2: i right, j up, k towards the viewer), with the real part standing where j
+stands: (x, r, z). So i points right and k towards the viewer, as on the demonstrator's
+stand, and 1 is the north pole, -1 the south pole. Paths of the belt trick (and of a belt's geodesic in the i-k plane) lie on the
 slice exactly; the unfurling's paths leave it between t = 0 and t = 1 and are drawn by
 their projection (the j part dropped), inside the sphere.
 """
@@ -16,9 +17,10 @@ from .deformations import finite, trick_axis
 
 
 def to_slice(q):
-    """Drawing coordinates (x, z, r) of quaternions (..., 4) on the j = 0 slice, shape (..., 3)."""
+    """Drawing coordinates (x, r, z) of quaternions r + xi + yj + zk (..., 4) on the j = 0 slice, in
+    the demonstrator's frame (i right, the real part up, k towards the viewer), shape (..., 3)."""
     q = quat.as_quaternion(q)
-    return np.stack([q[..., 1], q[..., 3], q[..., 0]], axis=-1)
+    return np.stack([q[..., 1], q[..., 0], q[..., 3]], axis=-1)
 
 
 def _shell_angles(samples):

@@ -2,6 +2,7 @@
 
 import bpy
 import numpy as np
+from mathutils import Quaternion, Vector
 
 from qd_addon import paths_display
 from qd_addon.core import paths
@@ -29,7 +30,7 @@ def test_a_belts_geodesic_fig7(empty_scene):
         expected = paths.to_slice(paths.belt_path(w, paths_display.SAMPLES)) * paths_display.RADIUS
         np.testing.assert_allclose(points, expected, atol=1e-5)
         np.testing.assert_allclose(marker, expected[-1], atol=1e-5)
-    np.testing.assert_allclose(points[0], [0, 0, paths_display.RADIUS], atol=1e-6)  # every path starts at 1
+    np.testing.assert_allclose(points[0], [0, paths_display.RADIUS, 0], atol=1e-6)  # every path starts at 1
 
 
 def test_a_rigs_unfurling_fig6_and_belt_trick_fig4(empty_scene):
@@ -50,3 +51,52 @@ def test_a_rigs_unfurling_fig6_and_belt_trick_fig4(empty_scene):
     points, _ = curve_points(display)
     np.testing.assert_allclose(points, paths.to_slice(paths.belt_trick_path(0.5, paths_display.SAMPLES))
                                * paths_display.RADIUS, atol=1e-6)
+
+
+def world(display, local):
+    return np.array(display.matrix_world @ Vector(local))
+
+
+def test_the_slice_has_the_demonstrators_orientation_and_labels(empty_scene):
+    """Seen as the demonstrator is: i to the right and k towards the viewer along the stand's own
+    i and k axes, 1 at the top where the stand has j; 1, -1, i, k and the slice's name labelled."""
+    bpy.ops.qd.add_demonstrator()
+    belt = bpy.context.active_object
+    bpy.ops.qd.add_quaternion_paths()
+    display = next(o for o in bpy.context.scene.objects if o.qd.role == "PATHS")
+    stand = belt.parent.matrix_world.to_3x3()
+    centre = world(display, (0, 0, 0))
+    for q, stand_axis in (((0, 1, 0, 0), (1, 0, 0)), ((1, 0, 0, 0), (0, 1, 0)), ((0, 0, 0, 1), (0, 0, 1))):
+        point = world(display, paths.to_slice(np.array(q)) * paths_display.RADIUS) - centre
+        np.testing.assert_allclose(point / paths_display.RADIUS, np.array(stand @ Vector(stand_axis)), atol=1e-6)
+    labels = {child.data.body: world(display, child.matrix_basis.translation) - centre
+              for child in display.children if child.type == "FONT"}
+    assert set(labels) == {"1", "\u22121", "i", "k", "the j = 0 slice of S\u00b3"}
+    up, right = np.array(stand @ Vector((0, 1, 0))), np.array(stand @ Vector((1, 0, 0)))
+    assert labels["1"] @ up > paths_display.RADIUS and labels["\u22121"] @ up < -paths_display.RADIUS
+    assert labels["i"] @ right > paths_display.RADIUS
+    assert labels["the j = 0 slice of S\u00b3"] @ up < labels["\u22121"] @ up
+    for child in display.children:
+        if child.type == "FONT":  # every label reads facing the stand's viewer (its +k)
+            facing = np.array(child.matrix_world.to_3x3() @ Vector((0, 0, 1)))
+            np.testing.assert_allclose(facing / np.linalg.norm(facing), np.array(stand @ Vector((0, 0, 1))), atol=1e-6)
+
+
+def test_the_marker_is_at_the_tags_q_every_frame(empty_scene):
+    """The marker sits at q, the tag's orientation as Blender evaluates it (the sign of q from the
+    keyed state: q and -q turn the tag alike)."""
+    bpy.ops.qd.add_demonstrator()
+    belt = bpy.context.active_object
+    bpy.ops.qd.run_program(program="i j -k")
+    bpy.ops.qd.add_quaternion_paths()
+    display = next(o for o in bpy.context.scene.objects if o.qd.role == "PATHS")
+    _, marker = paths_display.parts(display)
+    tag = belt.qd.tag
+    scene = bpy.context.scene
+    for frame in range(1, scene.frame_end + 1, 7):
+        scene.frame_set(frame)
+        q = np.array(belt.qd.q)
+        turned = Quaternion(q.tolist()).to_matrix()
+        np.testing.assert_allclose(np.array(tag.matrix_basis.to_3x3()), np.array(turned), atol=1e-5)
+        expected = world(display, np.array([q[1], q[0], q[3]]) * paths_display.RADIUS)
+        np.testing.assert_allclose(np.array(marker.matrix_world.translation), expected, atol=1e-5)

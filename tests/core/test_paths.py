@@ -8,17 +8,26 @@ import pytest
 from qd_addon.core import paths, quat
 from qd_addon.core.deformations import belt_trick_rotation
 
-ONE, MINUS_ONE = (0, 0, 1), (0, 0, -1)  # slice coordinates (x, z, r)
+ONE, MINUS_ONE = (0, 1, 0), (0, -1, 0)  # slice coordinates (x, r, z): i right, 1 up, k towards the viewer
+K, I = (0, 0, 1), (1, 0, 0)
 
 
 def test_belt_trick_paths_fig4():
     """t = 0: from 1 through k to -1; t = 1/2: through i; t = 1: through -k; all on the slice."""
-    for t, middle in ((0.0, (0, 1, 0)), (0.5, (1, 0, 0)), (1.0, (0, -1, 0))):
+    for t, middle in ((0.0, K), (0.5, I), (1.0, (0, 0, -1))):
         q = paths.belt_trick_path(t, samples=129)
         np.testing.assert_array_equal(q[:, 2], 0.0)
         points = paths.to_slice(q)
         np.testing.assert_allclose(np.linalg.norm(points, axis=1), 1.0, atol=1e-15)
         np.testing.assert_allclose(points[[0, 64, 128]], [ONE, middle, MINUS_ONE], atol=1e-15)
+
+
+def test_the_slice_is_drawn_in_the_demonstrators_frame():
+    """i to the right, the real part up (where the demonstrator has j), k towards the viewer; the
+    frame (i, 1, k) right-handed like the demonstrator's (i, j, k)."""
+    axes = paths.to_slice(np.array([[0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 1]]))
+    np.testing.assert_array_equal(axes, np.eye(3))
+    assert np.dot(np.cross(axes[0], axes[1]), axes[2]) == 1.0
 
 
 def test_belt_trick_path_is_what_the_deformation_applies_shell_by_shell():
@@ -30,7 +39,7 @@ def test_belt_trick_path_is_what_the_deformation_applies_shell_by_shell():
 def test_unfurling_paths_fig6():
     """s = 1, t = 0: a full circle from 1 through k, -1 and -k back to 1; t = 1: the point 1."""
     circle = paths.to_slice(paths.unfurling_path(1.0, 0.0, samples=129))
-    np.testing.assert_allclose(circle[[0, 32, 64, 96, 128]], [ONE, (0, 1, 0), MINUS_ONE, (0, -1, 0), ONE], atol=1e-15)
+    np.testing.assert_allclose(circle[[0, 32, 64, 96, 128]], [ONE, K, MINUS_ONE, (0, 0, -1), ONE], atol=1e-15)
     np.testing.assert_allclose(paths.unfurling_path(1.0, 1.0), np.tile([1.0, 0, 0, 0], (129, 1)), atol=1e-15)
     np.testing.assert_allclose(paths.unfurling_path(-1.0, 0.0), np.tile([1.0, 0, 0, 0], (129, 1)), atol=1e-15)
     for t in np.linspace(0, 1, 7):  # every circle begins and ends at 1
@@ -43,7 +52,7 @@ def test_belt_geodesic_fig7():
     w = np.array([0.0, 0.0, math.pi / 2])
     q = paths.belt_path(w, samples=33)
     np.testing.assert_allclose(q[-1], [0, 0, 0, 1], atol=1e-15)
-    np.testing.assert_allclose(paths.to_slice(q)[16], [0, math.sin(math.pi / 4), math.cos(math.pi / 4)], atol=1e-15)
+    np.testing.assert_allclose(paths.to_slice(q)[16], [0, math.cos(math.pi / 4), math.sin(math.pi / 4)], atol=1e-15)
     with pytest.raises(ValueError, match="samples"):
         paths.belt_path(w, samples=0)
 
