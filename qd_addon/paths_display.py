@@ -18,7 +18,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from . import animation, dirac_rig, lookup, materials, meshes, objects
+from . import animation, assets, dirac_rig, lookup, materials, meshes, objects
 from .core import belt as core_belt
 from .core import paths
 
@@ -83,9 +83,26 @@ def _polyline(collection, name, points, parent, mat, depth, role="PART"):
 
 # The labels: (text, where in the slice's coordinates, in radii; size): the poles, i and k, the
 # slice's name under the sphere.
-LABELS = (("1", (0.0, 1.16, 0.0), 0.07), ("\u22121", (0.0, -1.22, 0.0), 0.07),
-          ("i", (1.14, 0.0, 0.0), 0.07), ("k", (0.16, -0.14, 1.02), 0.07),
-          ("the j = 0 slice of S\u00b3", (0.0, -1.5, 0.0), 0.05))
+LABELS = (("1", (0.0, 1.2, 0.0), 0.1), ("\u22121", (0.0, -1.26, 0.0), 0.1),
+          ("i", (1.16, 0.0, 0.0), 0.1), ("k", (0.18, -0.18, 1.02), 0.1),
+          ("the j = 0 slice", (0.0, -1.6, 0.0), 0.07))
+LABEL_FONT = "fonts/DejaVuSans.ttf"  # a 1 with its flag (Blender's own font's 1 reads as an l at this size)
+
+
+def _add_labels(collection, root):
+    """The labels as one mesh (a vertex group a label), so that a saved file needs no font."""
+    font = bpy.data.fonts.load(assets.path(LABEL_FONT), check_existing=True)
+    parts = []
+    for body, place, size in LABELS:
+        parts.append(objects.text(collection, f"Paths Label {body}", body, root,
+                                  Matrix.Translation([RADIUS * c for c in place]), size, materials.dark()))
+        parts[-1].data.font = font
+    holder = objects.link(collection, "Paths Labels", bpy.data.meshes.new("Paths Labels"), root, "PART")
+    for (body, _, _), vertices in zip(LABELS, meshes.replace_mesh(holder, parts, "Paths Labels")):
+        holder.vertex_groups.new(name=body).add(list(vertices), 1.0, "REPLACE")
+    if not any(getattr(curve, "font", None) == font for curve in bpy.data.curves):  # its users may count stale
+        bpy.data.fonts.remove(font)
+    return holder
 
 
 def add_display(context, source, location):
@@ -108,8 +125,6 @@ def add_display(context, source, location):
                           meshes.uv_sphere(bpy.data.meshes.new("Paths Marker"), 0.025, rings=8, segments=16),
                           root, "PATHS_MARKER")
     marker.data.materials.append(materials.dark())
-    for body, place, size in LABELS:
-        objects.text(collection, f"Paths Label {body}", body, root, Matrix.Translation([RADIUS * c for c in place]),
-                     size, materials.dark())
+    _add_labels(collection, root)
     refresh(root)
     return root

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import bpy
-from qd_addon import demonstrator_rig, dirac_rig, materials, timeline
+from qd_addon import demonstrator_rig, dirac_rig, materials, paths_display, timeline
 from qd_addon.core import binary_groups, captions, pacing, program
 
 from .stage import Look, paper_to_world
@@ -163,6 +163,26 @@ PRESETS = {preset.name: preset for preset in (
            best=0.35),
 )}
 
+
+
+def _beside_its_path(text, belt_at=(-0.65, 0.0, 0.0), path_at=(0.6, 0.3, 0.45), scale=0.8):
+    """A demonstrator running ``text`` beside a paths display of its geodesic (figure 7): the
+    path from 1 to q on the j = 0 slice, its marker at the tag's q every frame."""
+    def build_beside_its_path(scene, pace):
+        belt = add(scene, belt_at)
+        with bpy.context.temp_override(scene=scene, collection=scene.collection):
+            display = paths_display.add_display(bpy.context, belt, paper_to_world(path_at))
+        display.scale = (scale, scale, scale)
+        return [belt], key(scene, belt, text, pace), None
+
+    return build_beside_its_path
+
+
+# i j -k stays on the slice: i e^(theta j) = i cos(theta) + k sin(theta), so its path is drawn true.
+PRESETS.update((preset.name, preset) for preset in (
+    Preset("fig7", "the belt beside its geodesic from 1 to q on the j = 0 slice, in sync: i, j, -k (figure 7)",
+           _beside_its_path("i j -k"), look=Look(target=(0.0, 0.1, 0.45), distance=3.6, azimuth=0.15), best=0.42),
+))
 
 def preset_for(text):
     """The preset named ``text``, or a one-demonstrator preset running it; ValueError if neither."""

@@ -6,7 +6,7 @@ from mathutils import Quaternion, Vector
 
 from qd_addon import paths_display
 from qd_addon.core import paths
-from tests.addon.helpers import paced_states
+from tests.addon.helpers import label_vertices, paced_states
 
 
 def curve_points(display):
@@ -69,17 +69,18 @@ def test_the_slice_has_the_demonstrators_orientation_and_labels(empty_scene):
     for q, stand_axis in (((0, 1, 0, 0), (1, 0, 0)), ((1, 0, 0, 0), (0, 1, 0)), ((0, 0, 0, 1), (0, 0, 1))):
         point = world(display, paths.to_slice(np.array(q)) * paths_display.RADIUS) - centre
         np.testing.assert_allclose(point / paths_display.RADIUS, np.array(stand @ Vector(stand_axis)), atol=1e-6)
-    labels = {child.data.body: world(display, child.matrix_basis.translation) - centre
-              for child in display.children if child.type == "FONT"}
-    assert set(labels) == {"1", "\u22121", "i", "k", "the j = 0 slice of S\u00b3"}
+    holder = next(child for child in display.children if child.name.startswith("Paths Labels"))
+    labels = {group.name: label_vertices(holder, group.name) - centre for group in holder.vertex_groups}
+    assert set(labels) == {"1", "\u22121", "i", "k", "the j = 0 slice"}
+    middle = {name: vertices.mean(axis=0) for name, vertices in labels.items()}
     up, right = np.array(stand @ Vector((0, 1, 0))), np.array(stand @ Vector((1, 0, 0)))
-    assert labels["1"] @ up > paths_display.RADIUS and labels["\u22121"] @ up < -paths_display.RADIUS
-    assert labels["i"] @ right > paths_display.RADIUS
-    assert labels["the j = 0 slice of S\u00b3"] @ up < labels["\u22121"] @ up
-    for child in display.children:
-        if child.type == "FONT":  # every label reads facing the stand's viewer (its +k)
-            facing = np.array(child.matrix_world.to_3x3() @ Vector((0, 0, 1)))
-            np.testing.assert_allclose(facing / np.linalg.norm(facing), np.array(stand @ Vector((0, 0, 1))), atol=1e-6)
+    towards = np.array(stand @ Vector((0, 0, 1)))
+    assert middle["1"] @ up > paths_display.RADIUS and middle["\u22121"] @ up < -paths_display.RADIUS
+    assert middle["i"] @ right > paths_display.RADIUS
+    assert middle["the j = 0 slice"] @ up < middle["\u22121"] @ up
+    for name, vertices in labels.items():  # each label lies flat, facing the stand's viewer (its +k)
+        assert np.ptp(vertices @ towards) < 1e-5 and np.ptp(vertices @ right) > 0.004
+    assert not [f for f in bpy.data.fonts if f.filepath.endswith(paths_display.LABEL_FONT.split("/")[-1])]  # meshes: no font needed
 
 
 def test_the_marker_is_at_the_tags_q_every_frame(empty_scene):
