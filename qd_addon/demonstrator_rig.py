@@ -15,7 +15,7 @@ import math
 import bpy
 from mathutils import Matrix, Quaternion, Vector
 
-from . import animation, lookup, materials, meshes, objects, validation
+from . import animation, belt_frame, lookup, materials, meshes, objects, validation
 from .core import belt as core_belt
 from .core import binary_groups, quat, topology
 
@@ -200,13 +200,17 @@ def refresh(belt, frame=None, rebuild=False):
     if tag is not None:  # at the spine's end x(1), the centre of the last corners
         free_end = [0.5 * (a + b) for a, b in zip(vertices[-4].tolist(), vertices[-1].tolist())]
         tag.matrix_basis = Matrix.LocRotScale(free_end, Quaternion(quat.exp_of_floats(w)), None)
+    if settings.show_frame:
+        belt_frame.refresh(belt, w, vertices, ribbon.samples)
     _last_states[belt.session_uid] = w
     return w
 
 
 def bake_targets(belt):
-    """What baking keeps of a belt: the objects whose shape changes, and those that only move."""
-    return [belt], [tag for tag in (lookup.tag_of(belt),) if tag is not None]
+    """What baking keeps of a belt: the objects whose shape changes (the belt, its frame's arrows
+    if shown), and those that only move (the tag)."""
+    shown = belt_frame.find(belt) if belt.qd.show_frame else None
+    return [belt] + ([shown] if shown is not None else []), [tag for tag in (lookup.tag_of(belt),) if tag is not None]
 
 
 _editing = False

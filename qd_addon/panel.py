@@ -101,7 +101,7 @@ class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):
             layout.prop(settings, name)
         layout.separator()
         for name in ("epsilon", "s_max", "belt_trick", "multiply_seconds", "hold_seconds", "trick_seconds",
-                     "show_readout", "show_axes"):
+                     "show_readout", "show_axes", "show_frame"):
             layout.prop(settings, name)
 
 

@@ -11,7 +11,7 @@ import bpy
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
                        PointerProperty, StringProperty)
 
-from . import demonstrator_rig, dirac_rig
+from . import belt_frame, demonstrator_rig, dirac_rig
 
 ROLES = (
     ("NONE", "None", "Not part of a quaternion demonstrator"),
@@ -26,6 +26,7 @@ ROLES = (
     ("PATHS", "Quaternion Paths", "A display of quaternion paths on the S^2 slice of S^3"),
     ("PATHS_CURVE", "Paths Curve", "The path of a quaternion paths display"),
     ("PATHS_MARKER", "Paths Marker", "The marker at the end of a displayed path"),
+    ("BELT_FRAME", "Belt Frame", "The belt's frame (tangent, binormal, normal) drawn along its spine (figure 8)"),
 )
 
 
@@ -54,6 +55,7 @@ _look_edited = _refreshed()
 _tag_edited = _refreshed(demonstrator_rig.build_tag)
 _stand_edited = _refreshed(demonstrator_rig.build_stand)
 _width_edited = _refreshed(demonstrator_rig.build_tag, demonstrator_rig.build_stand)
+_frame_edited = _refreshed(belt_frame.build)
 
 
 class QD_ObjectSettings(bpy.types.PropertyGroup):
@@ -110,6 +112,9 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
                ("ICOSAHEDRON", "Icosahedron", "The binary icosahedral group, 120 elements")))
     show_axes: BoolProperty(name="Show Axes", default=True, update=_stand_edited,
                             description="Show the i, j, k axes beside the fixed end (part of the root's mesh)")
+    show_frame: BoolProperty(name="Show Frame", default=False, update=_frame_edited,
+                             description="Draw the belt's frame along its spine (figure 8): the tangent t (blue, "
+                                         "k at the fixed end), the binormal b (red, i) and the normal n (green, j)")
     show_readout: BoolProperty(name="Show Quaternion", default=True, update=_look_edited,
                                description="Show the current quaternion as text in the viewport (beside the "
                                            "demonstrator) and in renders (the render stamp's note)")

@@ -67,6 +67,8 @@ def parse_arguments(argv):
     parser.add_argument("--save-blend", type=Path, help="also save the scene, baked for stock Blender")
     parser.add_argument("--axes", action=argparse.BooleanOptionalAction, default=True,
                         help="show the i, j, k axes (default: shown; --no-axes hides them)")
+    parser.add_argument("--show-frame", action="store_true",
+                        help="draw each belt's frame along its spine (figure 8): tangent, binormal and normal arrows")
     pace = parser.add_argument_group("pace", "seconds (the preset's own pace unless given)")
     pace.add_argument("--multiply-seconds", type=float, help="each half turn of the tag (a multiplication), "
                                                              "eased in and out (default 1.3)")
@@ -132,6 +134,7 @@ def still_frame(choice, key_frames, start, end):
 def scene_options(args):
     return scene.SceneOptions(program=args.program, engine=args.engine, resolution=args.resolution, fps=args.fps,
                               quality=args.quality, samples=args.samples, axes=args.axes,
+                              show_frame=args.show_frame,
                               even_size=args.kind == "movie", multiply_seconds=args.multiply_seconds,
                               hold_seconds=args.hold_seconds, trick_seconds=args.trick_seconds,
                               pause_seconds=args.pause_seconds, max_frames=ANIMATION_FRAMES_MAX)

@@ -178,10 +178,22 @@ def _beside_its_path(text, belt_at=(-0.65, 0.0, 0.0), path_at=(0.6, 0.3, 0.45), 
     return build_beside_its_path
 
 
+def _with_frame(text):
+    """A demonstrator running ``text`` with its frame drawn along the spine (figure 8)."""
+    def build_with_frame(scene, pace):
+        belt = add(scene)
+        belt.qd.show_frame = True
+        return [belt], key(scene, belt, text, pace), None
+
+    return build_with_frame
+
+
 # i j -k stays on the slice: i e^(theta j) = i cos(theta) + k sin(theta), so its path is drawn true.
 PRESETS.update((preset.name, preset) for preset in (
     Preset("fig7", "the belt beside its geodesic from 1 to q on the j = 0 slice, in sync: i, j, -k (figure 7)",
            _beside_its_path("i j -k"), look=Look(target=(0.0, 0.1, 0.45), distance=3.6, azimuth=0.15), best=0.42),
+    Preset("fig8", "the belt's frame along its spine: tangent (blue), binormal (red), normal (green) (figure 8)",
+           _with_frame("i j -k"), best=0.42),
 ))
 
 def preset_for(text):

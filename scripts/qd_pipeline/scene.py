@@ -32,6 +32,7 @@ class SceneOptions:
     quality: str = "final"
     samples: int | None = None
     axes: bool = True
+    show_frame: bool = False  # the belts' frames along their spines (figure 8)
     even_size: bool = False  # H.264 needs even sizes
     multiply_seconds: float | None = None  # the pace (None: the preset's, else core.pacing's default)
     hold_seconds: float | None = None
@@ -80,6 +81,9 @@ def build_scene(options):
     if not options.axes:
         for belt in staged.belts:
             belt.qd.show_axes = False
+    if options.show_frame:
+        for belt in staged.belts:
+            belt.qd.show_frame = True
     text_material = materials.material("QD Readout", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
     _add_readouts(scene, camera, staged.belts, text_material)
     caption_texts.add(scene, camera, staged.cues, text_material)
