@@ -1,11 +1,11 @@
 """Text for the numpy-only plots: glyph outlines from the font, filled by the winding rule."""
 
+import bpy
 import numpy as np
 import pytest
 
 from qd_addon import assets
-from scripts.qd_pipeline import raster_text
-from tests.core.truetype import advances
+from scripts.qd_pipeline import glyphs, raster_text
 
 
 def test_coverage_is_the_area_inside_each_pixel():
@@ -19,10 +19,27 @@ def test_coverage_is_the_area_inside_each_pixel():
     assert raster_text.coverage([square, hole], 6, 5)[2, 2] == 0.0
 
 
-def test_the_layout_advances_by_the_fonts_own_widths():
-    widths = advances(assets.path(raster_text.FONT), "\u22121 ik=")
-    _, width = raster_text.layout("\u22121 ik=")
-    assert width == pytest.approx(sum(widths.values()))
+@pytest.mark.parametrize("text", ["1", "k", "\u2212", "o", "S", "ik"])
+def test_outlines_and_advances_are_blenders(text):
+    """The outline's extent, in ems, is that of Blender's own tessellation of the same text in
+    the same font (Blender's text size 1 is the em times a factor, measured on "k")."""
+    font = bpy.data.fonts.load(assets.path(raster_text.FONT), check_existing=True)
+    try:
+        scale = glyphs.units_per_em(font, "regular")
+        curve = bpy.data.curves.new("text", type="FONT")
+        curve.font, curve.body = font, text
+        holder = bpy.data.objects.new("text", curve)
+        bpy.context.scene.collection.objects.link(holder)
+        mesh = bpy.data.meshes.new_from_object(holder.evaluated_get(bpy.context.evaluated_depsgraph_get()))
+        blender = np.array([tuple(v.co)[:2] for v in mesh.vertices]) / scale
+        bpy.data.objects.remove(holder)
+        bpy.data.meshes.remove(mesh)
+    finally:
+        bpy.data.fonts.remove(font)
+    polygons, _ = raster_text.layout(text)
+    ours = np.vstack(polygons)
+    np.testing.assert_allclose(ours.min(axis=0), blender.min(axis=0), atol=0.005)
+    np.testing.assert_allclose(ours.max(axis=0), blender.max(axis=0), atol=0.005)
 
 
 def test_glyphs_have_their_shapes():
