@@ -63,7 +63,7 @@ def properties(calls):
 @pytest.mark.parametrize("panel_class, shown", [
     (panel.QD_PT_settings, ["samples", "half_width", "length", "thickness", "spine_method", "epsilon", "s_max",
                             "belt_trick", "multiply_seconds", "hold_seconds", "trick_seconds", "show_readout",
-                            "show_axes"]),
+                            "show_axes", "show_frame"]),
     (panel.QD_PT_state, ["q", "w"]),
     (panel.QD_PT_symmetry, ["tag_shape"]),
 ])
