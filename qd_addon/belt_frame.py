@@ -3,8 +3,9 @@
 Shown when the belt's ``obj.qd.show_frame`` is on: a child mesh of the belt (role BELT_FRAME)
 with three arrows at each of STATIONS samples evenly along the spine, each arrow in the colour
 of the axis it starts as at the fixed end (section 4.2: t0 = k, b0 = i, n0 = j), standing on
-the belt's top face. The frame is R(gamma(s)) applied to (t0, b0, n0) (``core.belt.frames``);
-the demonstrator's refresh rewrites the arrows' vertices with the belt's, one write a frame.
+the belt's top face. The frame is R(gamma(s)) applied to (t0, b0, n0) (``core.belt.frames``),
+read off the belt's own vertices; the demonstrator's refresh rewrites the arrows' vertices with
+the belt's, one write a frame.
 """
 
 from functools import lru_cache
@@ -13,7 +14,6 @@ import bpy
 import numpy as np
 
 from . import materials, meshes, objects
-from .core import belt as core_belt
 
 ROLE = "BELT_FRAME"
 STATIONS = 9
@@ -27,7 +27,7 @@ ARROWS = (("t", "k", (1, 2, 0)), ("b", "i", (2, 0, 1)), ("n", "j", (0, 1, 2)))
 def arrow_template():
     """A unit arrow along +z (``meshes.arrow``): its vertices (v, 3) and faces, as arrays."""
     mesh = meshes.arrow(bpy.data.meshes.new("QD Frame Arrow"), 1.0, 0.05, 0.32, 0.13, segments=8)
-    vertices = np.array([tuple(v.co) for v in mesh.vertices])
+    vertices = np.array([tuple(v.co) for v in mesh.vertices], dtype=np.float32)
     faces = [tuple(p.vertices) for p in mesh.polygons]
     bpy.data.meshes.remove(mesh)
     return vertices, faces
@@ -62,29 +62,40 @@ def build(belt):
     objects.link(belt.users_collection[0], "QD Belt Frame", mesh, belt, ROLE)
 
 
+@lru_cache(maxsize=8)
 def stations(samples):
     """The sample indices the arrows stand at: STATIONS evenly from the fixed end to the tag."""
-    return np.round(np.linspace(0, samples - 1, STATIONS)).astype(int)
+    at = np.round(np.linspace(0, samples - 1, STATIONS)).astype(int)
+    at.setflags(write=False)
+    return at
 
 
-def arrow_vertices(w, ribbon_vertices, samples, length, half_thickness):
-    """The arrows' vertices (3 * STATIONS * v, 3) for a belt state, float32: at each station, the
-    arrows t, b, n in order, from the top face's middle (the spine lifted along n)."""
+def arrow_vertices(ribbon_vertices, samples, length):
+    """The arrows' vertices (3 * STATIONS * v, 3), float32, for the belt's vertices: at each
+    station the arrows t, b, n in order, from the middle of the top face.
+
+    The frame is read off the ribbon's corners (``core.topology.ribbon_faces``: corner 0 is
+    +b +n, 1 is -b +n, 2 is +b -n), so the arrows show the frame of the belt as drawn, at a
+    fraction of the cost of computing it again; t = b x n.
+    """
     template, _ = arrow_template()
-    at = stations(samples)
-    frame = np.stack([vectors[at] for vectors in core_belt.frames(w, samples)], axis=1)  # (stations, 3: t b n, 3)
-    spine = ribbon_vertices.reshape(samples, 4, 3).mean(axis=1)[at]
-    base = spine + half_thickness * frame[:, 2]
-    axes = np.stack([frame[:, list(order)] for _, _, order in ARROWS], axis=1)  # (stations, 3 arrows, xyz, 3)
-    placed = base[:, None, None] + ARROW_LENGTH * length * np.einsum("vc,sacd->savd", template, axes)
-    return placed.reshape(-1, 3).astype(np.float32)
+    corners = ribbon_vertices.reshape(samples, 4, 3)[stations(samples)]
+    b, n = corners[:, 0] - corners[:, 1], corners[:, 0] - corners[:, 2]
+    b /= np.sqrt(np.einsum("ij,ij->i", b, b))[:, None]
+    n /= np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
+    t = b[:, [1, 2, 0]] * n[:, [2, 0, 1]] - b[:, [2, 0, 1]] * n[:, [1, 2, 0]]  # b x n (np.cross costs more)
+    frame = np.stack([t, b, n], axis=1)  # (stations, t b n, 3)
+    base = 0.5 * (corners[:, 0] + corners[:, 1])
+    placed = base[:, None, None] + (ARROW_LENGTH * length) * (template @ frame[:, _ORDERS])
+    return placed.reshape(-1, 3)
 
 
-def refresh(belt, w, ribbon_vertices, samples):
-    """Move the arrows to the state ``w`` (the belt's vertices already computed for it)."""
+_ORDERS = np.array([order for _, _, order in ARROWS])
+
+
+def refresh(belt, ribbon_vertices, samples):
+    """Move the arrows to the belt's vertices (just computed for its state)."""
     shown = find(belt)
     if shown is None or shown.mode == "EDIT":
         return
-    settings = belt.qd
-    meshes.write_positions(shown.data, arrow_vertices(w, ribbon_vertices, samples, settings.length,
-                                                      0.5 * settings.thickness))
+    meshes.write_positions(shown.data, arrow_vertices(ribbon_vertices, samples, belt.qd.length))

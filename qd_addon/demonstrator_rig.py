@@ -201,7 +201,7 @@ def refresh(belt, frame=None, rebuild=False):
         free_end = [0.5 * (a + b) for a, b in zip(vertices[-4].tolist(), vertices[-1].tolist())]
         tag.matrix_basis = Matrix.LocRotScale(free_end, Quaternion(quat.exp_of_floats(w)), None)
     if settings.show_frame:
-        belt_frame.refresh(belt, w, vertices, ribbon.samples)
+        belt_frame.refresh(belt, vertices, ribbon.samples)
     _last_states[belt.session_uid] = w
     return w
 

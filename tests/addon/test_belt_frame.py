@@ -39,8 +39,8 @@ def test_the_arrows_follow_the_frame_along_the_spine(belt):
             turn = Quaternion(Vector(w).normalized(), angle) if angle > 0 else Quaternion()
             for (name, start), (arrow_base, arrow_tip), core in zip(START.items(), placed[station], (t, b, n)):
                 direction = (arrow_tip - arrow_base) / np.linalg.norm(arrow_tip - arrow_base)
-                np.testing.assert_allclose(direction, np.array(turn @ Vector(start)), atol=2e-5)
-                np.testing.assert_allclose(direction, core[k], atol=2e-5)
+                np.testing.assert_allclose(direction, np.array(turn @ Vector(start)), atol=1e-4)
+                np.testing.assert_allclose(direction, core[k], atol=1e-4)  # the belt's float32 corners
                 np.testing.assert_allclose(np.linalg.norm(arrow_tip - arrow_base), belt_frame.ARROW_LENGTH * length,
                                            rtol=1e-4)
             top_middle = corners[k, :2].mean(axis=0)  # corners 0 and 1: the top face's edges (+n)
