@@ -108,23 +108,56 @@ def bake_targets(rig):
 
 
 def _inner_mesh(shape, r0):
-    """The inner sphere or cube, grey with a cap in the axis colour where +i, +j and +k leave it."""
+    """The inner sphere or cube, grey with a cap in the axis colour where +i, +j and +k leave it:
+    the cube's faces; on the sphere, round caps just above its surface."""
     mesh = bpy.data.meshes.new("Dirac Inner")
     if shape == "CUBE":
         half = 0.98 * r0 / math.sqrt(3)  # the cube's corners just inside the inner sphere
         meshes.box(mesh, (-half, -half, -half), (half, half, half))
+        centres = np.empty(3 * len(mesh.polygons))
+        mesh.polygons.foreach_get("center", centres)
+        directions = centres.reshape(-1, 3) / np.linalg.norm(centres.reshape(-1, 3), axis=1, keepdims=True)
+        slots = np.where(directions.max(axis=1) > CAP, 1 + directions.argmax(axis=1), 0)
     else:
-        meshes.uv_sphere(mesh, 0.98 * r0, rings=24, segments=48)
+        slots = _capped_sphere(mesh, 0.98 * r0)
     mesh.materials.append(materials.material("QD Dirac Inner", (0.92, 0.92, 0.88, 1.0)))
     for axis in AXES:
         mesh.materials.append(materials.material(f"QD Axis {axis}", materials.AXIS_COLOURS[axis]))
-    centres = np.empty(3 * len(mesh.polygons))
-    mesh.polygons.foreach_get("center", centres)
-    directions = centres.reshape(-1, 3) / np.linalg.norm(centres.reshape(-1, 3), axis=1, keepdims=True)
-    capped = directions.max(axis=1) > CAP
-    mesh.polygons.foreach_set("material_index", np.where(capped, 1 + directions.argmax(axis=1), 0).astype(np.int32))
+    mesh.polygons.foreach_set("material_index", np.asarray(slots, dtype=np.int32))
     mesh.update()
     return mesh
+
+
+def _capped_sphere(mesh, radius, rings=6, segments=48):
+    """A sphere and three round caps, each ``rings`` rings about +i, +j or +k out to the angle
+    acos(CAP), 0.3% above the sphere (a lat-long sphere's own faces would give staircase edges).
+    Returns each face's material slot: 0 the sphere, 1, 2, 3 the caps of i, j, k."""
+    sphere = meshes.uv_sphere(bpy.data.meshes.new("Dirac Inner Sphere"), radius, rings=24, segments=segments)
+    vertices = [np.array([tuple(v.co) for v in sphere.vertices])]
+    faces = [np.array([tuple(p.vertices) for p in sphere.polygons if p.loop_total == 4])]
+    triangles = [tuple(p.vertices) for p in sphere.polygons if p.loop_total == 3]
+    bpy.data.meshes.remove(sphere)
+    quad_slots, triangle_slots = [np.zeros(len(faces[0]), dtype=int)], [0] * len(triangles)
+    polar = np.linspace(0.0, math.acos(CAP), rings + 1)[1:, None]
+    phi = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False)[None, :]
+    local = np.stack([np.sin(polar) * np.cos(phi), np.sin(polar) * np.sin(phi), np.cos(polar) * np.ones_like(phi)],
+                     axis=-1).reshape(-1, 3)
+    local = 1.003 * radius * np.vstack([local, [[0.0, 0.0, 1.0]]])
+    ring, step = np.meshgrid(np.arange(rings - 1), np.arange(segments), indexing="ij")
+    a, b = ring * segments + step, ring * segments + (step + 1) % segments
+    quads = np.stack([a, a + segments, b + segments, b], axis=-1).reshape(-1, 4)  # wound outwards
+    fan = [(rings * segments, n, (n + 1) % segments) for n in range(segments)]
+    for slot, turn in enumerate(((2, 0, 1), (1, 2, 0), (0, 1, 2)), start=1):  # local z to +i, +j, +k (turned)
+        offset = sum(len(v) for v in vertices)
+        vertices.append(local[:, turn])
+        faces.append(quads + offset)
+        quad_slots.append(np.full(len(quads), slot))
+        triangles += [tuple(index + offset for index in triangle) for triangle in fan]
+        triangle_slots += [slot] * len(fan)
+    mesh.from_pydata(np.vstack(vertices).tolist(), [], [*np.vstack(faces).tolist(), *triangles])
+    mesh.polygons.foreach_set("use_smooth", np.ones(len(mesh.polygons), dtype=bool))
+    mesh.update()
+    return np.concatenate([*quad_slots, triangle_slots])
 
 
 def _add_axes(collection, rig):

@@ -219,3 +219,17 @@ def test_the_rig_has_i_j_k_axes_in_their_colours(rig):
         assert np.argmax(extent) == np.argmax(direction)  # each arrow (and its label) along its axis
         assert axes.data.materials[f"QD Axis {axis}"].diffuse_color[:3] == pytest.approx(
             bpy.data.materials[f"QD Axis {axis}"].diffuse_color[:3])
+
+
+def test_the_inner_spheres_caps_are_round_and_face_outwards(empty_scene):
+    """Each cap's edge is a circle about its axis (no staircase), and every face of the inner
+    sphere and its caps is wound outwards."""
+    bpy.ops.qd.add_dirac_belts(count=1, r0=0.3)
+    _, inner, _ = belts_of(bpy.context.active_object)
+    centres, normals, names = world_faces(inner)
+    assert np.all(np.einsum("fk,fk->f", normals, centres) > 0)
+    for axis, direction in AXIS_DIRECTIONS.items():
+        cap = centres[[name == f"QD Axis {axis}" for name in names]]
+        cosines = cap @ direction / np.linalg.norm(cap, axis=1)
+        outermost = cosines[cosines < cosines.min() + 0.01]  # the outer ring of faces, all at one angle
+        assert len(outermost) >= 32 and np.ptp(outermost) < 1e-3
