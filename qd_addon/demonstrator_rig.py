@@ -15,7 +15,7 @@ import math
 import bpy
 from mathutils import Matrix, Quaternion, Vector
 
-from . import animation, lookup, materials, meshes, objects, validation
+from . import animation, belt_frame, lookup, materials, meshes, objects, validation
 from .core import belt as core_belt
 from .core import binary_groups, quat, topology
 
@@ -94,7 +94,7 @@ def build_stand(belt):
     clamp.data.materials.append(materials.dark())
     parts = [clamp]
     if belt.qd.show_axes:
-        parts += _axes(collection, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
+        parts += axes(collection, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
     meshes.replace_mesh(root, parts, "QD Stand")
 
 
@@ -140,8 +140,9 @@ def _labelled_solid(collection, tag, name, radius):
     return parts, [str(number) for number in range(1, len(shape.faces) + 1)]
 
 
-def _axes(collection, root, origin, length):
-    """The i, j, k arrows and their labels, each label in its arrow's material (to be merged)."""
+def axes(collection, root, origin, length, label_up=(0, 1, 0)):
+    """The i, j, k arrows and their labels, each label in its arrow's material (to be merged);
+    the labels read with i to their right and ``label_up`` up."""
     directions = {"i": Vector((1, 0, 0)), "j": Vector((0, 1, 0)), "k": Vector((0, 0, 1))}
     parts = []
     for name, direction in directions.items():
@@ -153,7 +154,7 @@ def _axes(collection, root, origin, length):
         arrow_obj.data.materials.append(colour)
         parts.append(arrow_obj)
         parts.append(objects.text(collection, f"QD Axis Label {name}", name, root,
-                                  objects.frame((1, 0, 0), (0, 1, 0), origin + direction * (length + 0.05)),
+                                  objects.frame((1, 0, 0), label_up, origin + direction * (length + 0.05)),
                                   size=0.07, mat=colour))
     return parts
 
@@ -199,13 +200,17 @@ def refresh(belt, frame=None, rebuild=False):
     if tag is not None:  # at the spine's end x(1), the centre of the last corners
         free_end = [0.5 * (a + b) for a, b in zip(vertices[-4].tolist(), vertices[-1].tolist())]
         tag.matrix_basis = Matrix.LocRotScale(free_end, Quaternion(quat.exp_of_floats(w)), None)
+    if settings.show_frame:
+        belt_frame.refresh(belt, vertices, ribbon.samples)
     _last_states[belt.session_uid] = w
     return w
 
 
 def bake_targets(belt):
-    """What baking keeps of a belt: the objects whose shape changes, and those that only move."""
-    return [belt], [tag for tag in (lookup.tag_of(belt),) if tag is not None]
+    """What baking keeps of a belt: the objects whose shape changes (the belt, its frame's arrows
+    if shown), and those that only move (the tag)."""
+    shown = belt_frame.find(belt) if belt.qd.show_frame else None
+    return [belt] + ([shown] if shown is not None else []), [tag for tag in (lookup.tag_of(belt),) if tag is not None]
 
 
 _editing = False

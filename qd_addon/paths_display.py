@@ -1,18 +1,24 @@
 """Quaternion paths in the viewport (figures 4, 6 and 7): a curve on the S^2 slice of S^3.
 
 A paths display draws the unit quaternions of its source on a translucent sphere, the slice
-of S^3 whose j part is zero (``core.paths``: 1 at the top, -1 at the bottom, i to the
-right, k towards the viewer): a belt's geodesic from 1 to q (figure 7, right), or the
+of S^3 whose j part is zero: a belt's geodesic from 1 to q (figure 7, right), or the
 quaternions a Dirac rig's deformation applies shell by shell (figures 4 and 6). A marker
-follows the path's end: the tag's q, or the inner sphere's rotation. A kind of driven
-object (see ``handlers``): ``refresh`` keeps it current every frame.
+follows the path's end: the tag's q, or the inner sphere's rotation. The root is turned like
+a demonstrator's stand, so the slice (``core.paths``, in the demonstrator's frame) shows i to
+the right and k towards the viewer as the demonstrator's axes do, with 1 at the top where
+the demonstrator has j; the poles 1 and -1, i and k are labelled, and the great circle of the
+pure quaternions (i-k) is drawn. A kind of driven object (see ``handlers``): ``refresh``
+keeps it current every frame.
 """
+
+import math
+
 
 import bpy
 import numpy as np
 from mathutils import Matrix
 
-from . import animation, dirac_rig, lookup, materials, meshes, objects
+from . import animation, assets, dirac_rig, lookup, materials, meshes, objects
 from .core import belt as core_belt
 from .core import paths
 
@@ -63,26 +69,62 @@ def bake_targets(display):
     return [curve] if curve is not None else [], [marker] if marker is not None else []
 
 
+def _polyline(collection, name, points, parent, mat, depth, role="PART"):
+    data = bpy.data.curves.new(name, type="CURVE")
+    data.dimensions, data.bevel_depth = "3D", depth
+    spline = data.splines.new("POLY")
+    spline.points.add(len(points) - 1)
+    coordinates = np.ones((len(points), 4))
+    coordinates[:, :3] = points
+    spline.points.foreach_set("co", coordinates.ravel())
+    data.materials.append(mat)
+    return objects.link(collection, name, data, parent, role)
+
+
+# The labels: (text, where in the slice's coordinates, in radii; size): the poles, i and k, the
+# slice's name under the sphere.
+LABELS = (("1", (0.0, 1.2, 0.0), 0.1), ("\u22121", (0.0, -1.26, 0.0), 0.1),
+          ("i", (1.16, 0.0, 0.0), 0.1), ("k", (0.18, -0.18, 1.02), 0.1),
+          ("the j = 0 slice", (0.0, -1.6, 0.0), 0.07))
+LABEL_FONT = "fonts/DejaVuSans.ttf"  # a 1 with its flag (Blender's own font's 1 reads as an l at this size)
+
+
+def _add_labels(collection, root):
+    """The labels as one mesh (a vertex group a label), so that a saved file needs no font."""
+    font = bpy.data.fonts.load(assets.path(LABEL_FONT), check_existing=True)
+    parts = []
+    for body, place, size in LABELS:
+        parts.append(objects.text(collection, f"Paths Label {body}", body, root,
+                                  Matrix.Translation([RADIUS * c for c in place]), size, materials.dark()))
+        parts[-1].data.font = font
+    holder = objects.link(collection, "Paths Labels", bpy.data.meshes.new("Paths Labels"), root, "PART")
+    for (body, _, _), vertices in zip(LABELS, meshes.replace_mesh(holder, parts, "Paths Labels")):
+        holder.vertex_groups.new(name=body).add(list(vertices), 1.0, "REPLACE")
+    if not any(getattr(curve, "font", None) == font for curve in bpy.data.curves):  # its users may count stale
+        bpy.data.fonts.remove(font)
+    return holder
+
+
 def add_display(context, source, location):
     """A paths display for a belt or a rig, at ``location``; returns its root."""
     collection = context.collection
     root = objects.link(collection, "Quaternion Paths", None, None, ROLE)
     root.location, root.empty_display_size = location, 0.1
+    root.rotation_euler = (math.pi / 2, 0.0, 0.0)  # the demonstrator's frame: i right, 1 up, k towards you
     root.qd.paths_source = source
     objects.shell_sphere(collection, "Paths S2 Slice", root, RADIUS, (0.75, 0.8, 0.9, 0.15), 0.3, "PART")
+    angles = np.linspace(0.0, 2.0 * np.pi, 97)
+    equator = RADIUS * np.stack([np.cos(angles), np.zeros_like(angles), np.sin(angles)], axis=1)
+    _polyline(collection, "Paths i-k Circle", equator, root, materials.material("QD Paths Circle",
+              (0.45, 0.5, 0.6, 1.0)), 0.002)
 
-    data = bpy.data.curves.new("Paths Curve", type="CURVE")
-    data.dimensions, data.bevel_depth = "3D", 0.006
-    data.splines.new("POLY").points.add(SAMPLES - 1)
-    data.materials.append(materials.material("QD Paths Curve", (0.85, 0.2, 0.15, 1.0)))
-    objects.link(collection, "Paths Curve", data, root, "PATHS_CURVE")
+    _polyline(collection, "Paths Curve", np.zeros((SAMPLES, 3)), root,
+              materials.material("QD Paths Curve", (0.85, 0.2, 0.15, 1.0)), 0.006, "PATHS_CURVE")
 
     marker = objects.link(collection, "Paths Marker",
                           meshes.uv_sphere(bpy.data.meshes.new("Paths Marker"), 0.025, rings=8, segments=16),
                           root, "PATHS_MARKER")
     marker.data.materials.append(materials.dark())
-    for pole, height in (("1", RADIUS + 0.06), ("-1", -RADIUS - 0.1)):
-        objects.text(collection, f"Paths {pole}", pole, root, Matrix.Translation((0.0, 0.0, height)), 0.07,
-                     materials.dark())
+    _add_labels(collection, root)
     refresh(root)
     return root
