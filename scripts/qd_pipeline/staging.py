@@ -205,9 +205,11 @@ def stop_on_signals(program):
 
 
 def restore_signals(previous):
-    """Put back the handlers ``stop_on_signals`` replaced (for callers in the same process)."""
+    """Put back the handlers ``stop_on_signals`` replaced (for callers in the same process). A
+    handler that was not set from Python (None: Blender's own, in the binary) cannot be put back
+    from Python; the default takes its place."""
     for number, handler in previous.items():
-        signal.signal(number, handler)
+        signal.signal(number, signal.SIG_DFL if handler is None else handler)
 
 
 def replace(new, final):

@@ -28,7 +28,9 @@ def test_a_movie_decodes_to_its_frames(chroot, tmp_path):
     assert chroot.probe(movie) == (30, 64, 36)
     frames = chroot.pixels(movie)
     assert np.abs(frames[0].astype(int) - frames[-1]).max() > 50  # the tag has turned
-    assert [p.name for p in tmp_path.iterdir()] == ["i.mp4"]  # no temporaries left
+    # with its captions, and no temporaries left (encoded by Blender's sequencer: no imageio-ffmpeg here)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["i.mp4", "i.srt", "i.vtt"]
+    assert (tmp_path / "i.vtt").read_text(encoding="utf-8").startswith("WEBVTT\n\n1\n00:00:00.000 --> ")
 
 
 @pytest.fixture(scope="module")
