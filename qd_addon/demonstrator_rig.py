@@ -32,6 +32,8 @@ TAG_LABELS = (
     ("k", (-1, 0, 0), (0, 0, -1), -1, 1),
     ("i", (1, 0, 0), (0, 0, 1), -1, -1),
 )
+LABEL_SIZE = 1.9  # a label's em in belt half-widths
+UNDERLINE_POSITION, UNDERLINE_HEIGHT = -0.2, 0.12  # in ems, from the baseline
 BELT_COLOURS = {
     "QD Belt Front": (0.95, 0.62, 0.18, 1.0),
     "QD Belt Back": (0.16, 0.45, 0.85, 1.0),
@@ -108,9 +110,19 @@ def _labelled_plate(collection, tag, settings):
     parts = [plate]
     for label, right, up, side, position in TAG_LABELS:
         location_on_tag = (position * 0.55 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)
-        parts.append(objects.text(collection, f"QD Tag {label}", label, tag,
-                                  objects.frame(right, up, location_on_tag), size=1.9 * rho, mat=materials.dark()))
+        text = objects.text(collection, f"QD Tag {label}", label, tag, objects.frame(right, up, location_on_tag),
+                            size=LABEL_SIZE * rho, mat=materials.dark())
+        _underline(text.data)
+        parts.append(text)
     return parts, [label for label, *_ in TAG_LABELS]
+
+
+def _underline(curve):
+    """A bar under the label, so that which way is up reads at a glance: an upside-down i or j
+    would otherwise look like the other, or like a "!"."""
+    for character in curve.body_format:
+        character.use_underline = True
+    curve.underline_position, curve.underline_height = UNDERLINE_POSITION, UNDERLINE_HEIGHT
 
 
 def _labelled_solid(collection, tag, name, radius):
