@@ -65,6 +65,9 @@ def parse_arguments(argv):
                         help="x.mp4 (H.264 movie), x.png (one still) or a folder (numbered PNG frames; a whole "
                              "run replaces the folder)")
     parser.add_argument("--save-blend", type=Path, help="also save the scene, baked for stock Blender")
+    parser.add_argument("--camera", choices=("fixed", "orbit"), default="fixed",
+                        help="orbit: the camera swings slowly about the demonstrator while a state is held, "
+                             "and stands still while it moves (default fixed)")
     parser.add_argument("--axes", action=argparse.BooleanOptionalAction, default=True,
                         help="show the i, j, k axes (default: shown; --no-axes hides them)")
     pace = parser.add_argument_group("pace", "seconds (the preset's own pace unless given)")
@@ -131,7 +134,7 @@ def still_frame(choice, key_frames, start, end):
 
 def scene_options(args):
     return scene.SceneOptions(program=args.program, engine=args.engine, resolution=args.resolution, fps=args.fps,
-                              quality=args.quality, samples=args.samples, axes=args.axes,
+                              quality=args.quality, samples=args.samples, axes=args.axes, camera=args.camera,
                               even_size=args.kind == "movie", multiply_seconds=args.multiply_seconds,
                               hold_seconds=args.hold_seconds, trick_seconds=args.trick_seconds,
                               pause_seconds=args.pause_seconds, max_frames=ANIMATION_FRAMES_MAX)

@@ -11,7 +11,7 @@ import bpy
 from qd_addon import materials
 from qd_addon.core import typeset
 
-from . import caption_texts, presets, readout, stage
+from . import caption_texts, inset, presets, readout, stage
 
 # quality: (resolution scale, samples for each engine; for Workbench the anti-aliasing samples,
 # where 2 is FXAA, the cheapest that keeps the text's edges clean)
@@ -38,6 +38,7 @@ class SceneOptions:
     trick_seconds: float | None = None
     pause_seconds: float | None = None
     max_frames: int | None = None  # the longest animation (None: core.pacing's default)
+    camera: str = "fixed"  # or "orbit": a slow turn about the look's target during the holds
 
 
 def ensure_addon():
@@ -83,6 +84,9 @@ def build_scene(options):
     text_material = materials.material("QD Readout", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
     _add_readouts(scene, camera, staged.belts, text_material)
     caption_texts.add(scene, camera, staged.cues, text_material)
+    inset.add_all(scene, camera, staged.belts, preset.look.inset)
+    if options.camera == "orbit":  # the texts and insets hang from the camera: they follow it
+        stage.orbit(camera, preset.look, stage.hold_frames(staged.lesson, scene.frame_end), options.fps)
     scene.frame_set(1)
     return scene, preset, staged
 

@@ -35,6 +35,7 @@ class Look:
     elevation: float = 0.48  # radians above the i-k plane, towards +j
     azimuth: float = 0.28  # radians from +k towards +i
     lens: float = 42.0
+    inset: float = 0.2  # the tag inset's height in the frame's (0: none; see ``inset``)
 
 
 def paper_to_world(point):
@@ -43,17 +44,70 @@ def paper_to_world(point):
     return Vector((x, -z, y))
 
 
+def camera_matrix(look, turn=0.0):
+    """The camera's world matrix for ``look``, turned ``turn`` radians further about the paper's
+    j axis through the target (positive from +k towards +i)."""
+    target, azimuth = Vector(look.target), look.azimuth + turn
+    direction = Vector((math.cos(look.elevation) * math.sin(azimuth), math.sin(look.elevation),
+                        math.cos(look.elevation) * math.cos(azimuth)))
+    location = paper_to_world(target + look.distance * direction)
+    rotation = (paper_to_world(target) - location).to_track_quat("-Z", "Y")
+    return Matrix.LocRotScale(location, rotation, None)
+
+
 def add_camera(scene, look):
-    target = Vector(look.target)
-    direction = Vector((math.cos(look.elevation) * math.sin(look.azimuth), math.sin(look.elevation),
-                        math.cos(look.elevation) * math.cos(look.azimuth)))
     camera = bpy.data.objects.new("QD Camera", bpy.data.cameras.new("QD Camera"))
     scene.collection.objects.link(camera)
     camera.data.lens = look.lens
-    camera.location = paper_to_world(target + look.distance * direction)
-    camera.rotation_euler = (paper_to_world(target) - camera.location).to_track_quat("-Z", "Y").to_euler()
+    camera.matrix_world = camera_matrix(look)
     scene.camera = camera
     return camera
+
+
+ORBIT_SWING = 0.2  # radians either side of the look's azimuth
+ORBIT_PERIOD = 10.0  # seconds of holding for one swing there and back
+
+
+def hold_frames(lesson, last):
+    """The scene frame ranges [a, b) in which a lesson (``core.pacing.Timeline``, frame 0 at the
+    scene's frame 1; None: no lesson) dwells on a state, the end up to the scene's ``last`` frame
+    held too; adjacent ranges joined."""
+    ranges = [(1 + s.still, 1 + s.end) for s in (lesson.segments if lesson is not None else ()) if s.end > s.still]
+    ranges.append((1 + (lesson.frames if lesson is not None else last), last + 1))
+    joined = []
+    for a, b in sorted(ranges):
+        if joined and a <= joined[-1][1]:
+            joined[-1] = (joined[-1][0], max(b, joined[-1][1]))
+        elif b > a:
+            joined.append((a, b))
+    return joined
+
+
+def orbit_turns(holds, fps, swing=ORBIT_SWING, period=ORBIT_PERIOD):
+    """{frame: turn} for the frames of the holds: a slow swing about the look, swing * sin(2 pi
+    tau / period), where tau, the time held so far, advances only within the holds and eases in
+    and out of each (its rate 2 sin^2 of the way through the hold), so the camera never jerks
+    and stands still while the demonstrator moves."""
+    turns, held = {}, 0.0
+    for a, b in holds:
+        for frame in range(a, b):
+            held += 2 * math.sin(math.pi * (frame - a + 0.5) / (b - a)) ** 2 / fps
+            turns[frame] = swing * math.sin(2 * math.pi * held / period)
+    return turns
+
+
+def orbit(camera, look, holds, fps):
+    """Key the camera's slow swing about ``look`` within ``holds`` (see ``orbit_turns``); between
+    holds it stays where the last hold left it."""
+    camera.rotation_mode = "QUATERNION"
+    previous = camera.matrix_world.to_quaternion()
+    for frame, turn in orbit_turns(holds, fps).items():
+        location, rotation, _ = camera_matrix(look, turn).decompose()
+        rotation.make_compatible(previous)  # no flip of sign between keys
+        camera.location, camera.rotation_quaternion = location, rotation
+        previous = camera.rotation_quaternion.copy()
+        camera.keyframe_insert("location", frame=frame)
+        camera.keyframe_insert("rotation_quaternion", frame=frame)
 
 
 def _light(scene, name, kind, energy, location, target, size=1.0):
@@ -96,13 +150,16 @@ def add_lights_and_world(scene, floor_height=-1.0, floor=True):
 def pin_to_view(obj, scene, camera, x, y, height, em=1.0, shift=0.0, distance=2.0):
     """Place a text in the camera's view at (x, y) of the frame (0..1 from the bottom left),
     facing the camera, its characters (``em`` object units high) scaled to ``height`` of the
-    frame's height and moved ``shift`` ems to the right."""
+    frame's height and moved ``shift`` ems to the right. It hangs from the camera, so it stays
+    in place when the camera moves."""
     render = scene.render
     half_width = distance * 0.5 * camera.data.sensor_width / camera.data.lens
     half_height = half_width * render.resolution_y / render.resolution_x
     scale = height * 2 * half_height / em
     point = Vector(((2 * x - 1) * half_width + shift * em * scale, (2 * y - 1) * half_height, -distance))
-    obj.matrix_world = camera.matrix_world @ Matrix.Translation(point) @ Matrix.Scale(scale, 4)
+    obj.parent = camera
+    obj.matrix_parent_inverse = Matrix.Identity(4)
+    obj.matrix_basis = Matrix.Translation(point) @ Matrix.Scale(scale, 4)
 
 
 def frame_position(scene, camera, world_point):
