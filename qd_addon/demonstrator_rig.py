@@ -15,7 +15,7 @@ import math
 import bpy
 from mathutils import Matrix, Quaternion, Vector
 
-from . import animation, lookup, materials, meshes, objects, validation
+from . import animation, assets, lookup, materials, meshes, objects, validation
 from .core import belt as core_belt
 from .core import binary_groups, quat, topology
 
@@ -32,7 +32,8 @@ TAG_LABELS = (
     ("k", (-1, 0, 0), (0, 0, -1), -1, 1),
     ("i", (1, 0, 0), (0, 0, 1), -1, -1),
 )
-LABEL_SIZE = 1.9  # a label's em in belt half-widths
+LABEL_SIZE = 2.1  # a label's em in belt half-widths
+LABEL_FONT = "fonts/DejaVuSans-Bold.ttf"
 UNDERLINE_POSITION, UNDERLINE_HEIGHT = -0.2, 0.12  # in ems, from the baseline
 BELT_COLOURS = {
     "QD Belt Front": (0.95, 0.62, 0.18, 1.0),
@@ -113,6 +114,7 @@ def _labelled_plate(collection, tag, settings):
         text = objects.text(collection, f"QD Tag {label}", label, tag, objects.frame(right, up, location_on_tag),
                             size=LABEL_SIZE * rho, mat=materials.dark())
         _underline(text.data)
+        text.data.font = bpy.data.fonts.load(assets.path(LABEL_FONT), check_existing=True)
         parts.append(text)
     return parts, [label for label, *_ in TAG_LABELS]
 

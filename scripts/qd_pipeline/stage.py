@@ -35,7 +35,7 @@ class Look:
     elevation: float = 0.48  # radians above the i-k plane, towards +j
     azimuth: float = 0.28  # radians from +k towards +i
     lens: float = 42.0
-    inset: float = 0.2  # the tag inset's height in the frame's (0: none; see ``inset``)
+    inset: float = 0.22  # the tag inset's height in the frame's (0: none; see ``inset``)
 
 
 def paper_to_world(point):

@@ -48,10 +48,17 @@ def label_vertices(tag, label):
     return np.array([tuple(tag.matrix_world @ mesh.vertices[i].co) for i in indices])
 
 
-def glyph(body, size):
-    """A centred text's mesh as Blender tessellates it, in the text's own frame (z = 0)."""
+def glyph(body, size, font=None, underline=None):
+    """A centred text's mesh as Blender tessellates it, in the text's own frame (z = 0): in
+    ``font`` (a file; None: Blender's own), underlined at (position, height) if given."""
     curve = bpy.data.curves.new("glyph", type="FONT")
     curve.body, curve.size, curve.align_x, curve.align_y = body, size, "CENTER", "CENTER"
+    if font is not None:
+        curve.font = bpy.data.fonts.load(font, check_existing=True)
+    if underline is not None:
+        for character in curve.body_format:
+            character.use_underline = True
+        curve.underline_position, curve.underline_height = underline
     obj = bpy.data.objects.new("glyph", curve)
     bpy.context.scene.collection.objects.link(obj)
     mesh = bpy.data.meshes.new_from_object(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()))

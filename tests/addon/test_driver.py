@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import lookup
+from qd_addon import assets, demonstrator_rig, lookup
 from qd_addon.core import belt as core_belt, quat
 from tests.addon.helpers import evaluated_vertices, paced_states, glyph, label_vertices, ribbon
 
@@ -90,7 +90,9 @@ def test_the_label_of_each_state_reads_upright(belt, program, label):
     tag = lookup.tag_of(belt)
     to_paper = paper_matrix(tag) @ np.linalg.inv(np.array(tag.matrix_world))
     placed = label_vertices(tag, label) @ to_paper[:3, :3].T
-    letter = glyph(label, size=1.9 * belt.qd.half_width)
+    letter = glyph(label, size=demonstrator_rig.LABEL_SIZE * belt.qd.half_width,
+                   font=assets.path(demonstrator_rig.LABEL_FONT),
+                   underline=(demonstrator_rig.UNDERLINE_POSITION, demonstrator_rig.UNDERLINE_HEIGHT))
     # Reads left to right along i, its top away from the viewer (-k): the letter as Blender
     # draws it, its x turned onto i and its y onto -k, so that it faces up (+j).
     upright = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]]).T

@@ -1,0 +1,197 @@
+"""The tag reads: at every state a movie dwells on, the label naming it faces the camera in the tag
+inset, unhidden and at least 24 px tall at 1280x720; rendered at 640x360, it stands upright (its
+bar below it), and the four labels and their upside-down forms differ from one another.
+
+The state's label comes from the tag's own rotation in its demonstrator (section 2.2: 1, i, j, k,
+signs aside), the label's vertices from the tag mesh's vertex groups, the view from Blender's
+evaluated objects (the inset's constraint applied), its camera matrix and its ray casts."""
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Vector
+
+from scripts.qd_pipeline import output
+from scripts.qd_pipeline import scene as scene_module
+from tests.pipeline.conftest import read_png
+from tests.pipeline.test_framing import camera_transform
+
+LABELLED = ["default", "fig2", "fig3", "hold-k", "ijk", "plate", "i -i j -j k"]
+MIN_HEIGHT = 24 / 720  # of the frame's height
+
+
+def state_label(tag):
+    """'1', 'i', 'j' or 'k': the unit the tag's rotation in its demonstrator stands for (q and -q
+    alike), None between them."""
+    q = np.abs(np.array(tag.matrix_basis.to_quaternion()))
+    return "1ijk"[int(q.argmax())] if q.max() > 0.999 else None
+
+
+def inset_of(scene, belt):
+    return next(obj for obj in scene.objects if obj.get("qd_inset") == belt.name and obj.data == belt.qd.tag.data)
+
+
+def evaluated_matrix(obj):
+    return obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).matrix_world
+
+
+def label_points(obj, tag, label):
+    """World positions of ``label``'s vertices on ``obj`` (the tag or its inset: one mesh)."""
+    group = tag.vertex_groups[label].index
+    matrix = evaluated_matrix(obj)
+    return np.array([tuple(matrix @ v.co) for v in obj.data.vertices if any(g.group == group for g in v.groups)])
+
+
+def reading(scene, belt):
+    """(the state's label, its height in the frame's heights, the cosine between its front's
+    normal and the way to the camera, how many of its 4 outermost points in the picture a ray
+    from the camera reaches before anything else)."""
+    tag = belt.qd.tag
+    label = state_label(tag)
+    inset = inset_of(scene, belt)
+    points = label_points(inset, tag, label)
+    clip = np.c_[points, np.ones(len(points))] @ camera_transform(scene).T
+    picture = clip[:, :2] / clip[:, 3:]
+    centre = points.mean(axis=0)
+    normal = np.linalg.svd(points - centre)[2][2]  # a label is flat
+    outwards = centre - np.array(evaluated_matrix(inset) @ sum((Vector(c) for c in inset.bound_box), Vector()) / 8)
+    normal *= np.sign(normal @ outwards)  # its front, away from the plate
+    camera = np.array(scene.camera.matrix_world.translation)
+    towards = camera - centre
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    reached = 0
+    for index in {picture[:, 0].argmin(), picture[:, 0].argmax(), picture[:, 1].argmin(), picture[:, 1].argmax()}:
+        target = Vector(points[index])
+        hit, location, _, _, obj, _ = scene.ray_cast(depsgraph, Vector(camera), (target - Vector(camera)).normalized())
+        reached += bool(hit and obj.original == inset and (location - target).length < 0.01 * np.linalg.norm(towards))
+    return label, 0.5 * np.ptp(picture[:, 1]), float(normal @ towards / np.linalg.norm(towards)), reached
+
+
+def dwelt_frames(scene, staged):
+    """The middle frame of every hold of the lead demonstrator's lesson, and the last frame."""
+    holds = [(1 + s.still + 1 + s.end - 1) // 2 for s in staged.lesson.segments if s.end > s.still]
+    return sorted({*holds, scene.frame_end})
+
+
+@pytest.mark.parametrize("program", LABELLED)
+def test_the_state_label_faces_the_camera_unhidden_and_tall_in_the_inset(program):
+    built, _, staged = scene_module.build_scene(scene_module.SceneOptions(program=program))
+    readings = []
+    for frame in dwelt_frames(built, staged):
+        built.frame_set(frame)
+        belts = staged.belts if frame == built.frame_end else staged.belts[:1]
+        readings += [(frame, belt.name, *reading(built, belt)) for belt in belts]
+    faults = [r for r in readings if r[2] is None or r[3] < MIN_HEIGHT or r[4] < 0.9 or r[5] < 3]
+    assert len(readings) >= 2 and not faults, faults
+    assert {r[2] for r in readings} >= ({"1", "i", "j", "k"} if program == "i -i j -j k" else {"1"})
+
+
+FORMS = {"1": ("i", "start"), "i": ("i", "end"), "j": ("j", "end"), "k": ("k", "end")}  # program, frame
+PARTNERS = {"1": "j", "j": "1", "i": "k", "k": "i"}  # the label on the same side (figure 1)
+
+
+@pytest.fixture(scope="module")
+def rendered_forms(tmp_path_factory):
+    """{label: (upright mask, upside-down mask of the label beside it)} cut from the tag inset of
+    640x360 Workbench renders at the states 1, i, j and k."""
+    forms = {}
+    for label, (program, when) in FORMS.items():
+        built, _, staged = scene_module.build_scene(scene_module.SceneOptions(program=program, resolution=(640, 360)))
+        frame = 1 if when == "start" else built.frame_end
+        belt = staged.belts[0]
+        built.frame_set(frame)
+        assert state_label(belt.qd.tag) == label
+        inset = inset_of(built, belt)
+        boxes = {}
+        for name in ("1", "i", "j", "k"):
+            points = label_points(inset, belt.qd.tag, name)
+            clip = np.c_[points, np.ones(len(points))] @ camera_transform(built).T
+            boxes[name] = 0.5 * (clip[:, :2] / clip[:, 3:] + 1)
+        path = tmp_path_factory.mktemp("forms") / f"{label}.png"
+        output.render_still(built, frame, path)
+        pixels = read_png(path)[:, :, :3].mean(axis=2)  # Blender reads rows from the bottom, as the frame's y
+        forms[label] = tuple(mask_of(pixels, boxes[name]) for name in (label, PARTNERS[label]))
+    return forms
+
+
+def mask_of(pixels, picture_points, pad=2):
+    """The dark pixels within the box of a label's projected vertices (and ``pad`` pixels about it)."""
+    height, width = pixels.shape
+    x0, y0 = np.floor(picture_points.min(axis=0) * (width, height)).astype(int) - pad
+    x1, y1 = np.ceil(picture_points.max(axis=0) * (width, height)).astype(int) + pad
+    return pixels[y0:y1, x0:x1] < 0.35
+
+
+def runs(mask):
+    """The row bands (first, last) that hold dark pixels, from the bottom, split by empty rows."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    breaks = np.flatnonzero(np.diff(rows) > 1)
+    return list(zip(rows[np.r_[0, breaks + 1]], rows[np.r_[breaks, len(rows) - 1]]))
+
+
+def bar_below(mask):
+    """True if the label's bar (the widest of its two end bands) is at its bottom."""
+    bands = runs(mask)
+    width = [np.ptp(np.flatnonzero(mask[a:b + 1].any(axis=0))) for a, b in (bands[0], bands[-1])]
+    return width[0] > width[1]
+
+
+def glyph_height(mask):
+    """The label's height in pixels without its bar."""
+    bands = runs(mask)
+    glyph = bands[1:] if bar_below(mask) else bands[:-1]
+    return glyph[-1][1] - glyph[0][0] + 1
+
+
+def trimmed(mask):
+    rows, columns = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    return mask[rows[0]:rows[-1] + 1, columns[0]:columns[-1] + 1]
+
+
+def difference(a, b):
+    """Where one of two masks has ink and the other none, each trimmed to its ink and centred on
+    one canvas."""
+    a, b = trimmed(a), trimmed(b)
+    height, width = max(a.shape[0], b.shape[0]), max(a.shape[1], b.shape[1])
+    canvases = []
+    for mask in (a, b):
+        canvas = np.zeros((height, width), dtype=bool)
+        top, left = (height - mask.shape[0]) // 2, (width - mask.shape[1]) // 2
+        canvas[top:top + mask.shape[0], left:left + mask.shape[1]] = mask
+        canvases.append(canvas)
+    return canvases[0] ^ canvases[1]
+
+
+def largest_patch(mask):
+    """The pixels of the largest 4-connected patch of ``mask``."""
+    seen, largest = np.zeros_like(mask), 0
+    for start in zip(*np.nonzero(mask)):
+        if seen[start]:
+            continue
+        seen[start], stack, size = True, [start], 0
+        while stack:  # each pixel enters once: bounded by the mask's size
+            y, x = stack.pop()
+            size += 1
+            for near in ((y + 1, x), (y - 1, x), (y, x + 1), (y, x - 1)):
+                if 0 <= near[0] < mask.shape[0] and 0 <= near[1] < mask.shape[1] and mask[near] and not seen[near]:
+                    seen[near] = True
+                    stack.append(near)
+        largest = max(largest, size)
+    return largest
+
+
+def test_each_state_label_renders_upright_and_tall_its_partner_upside_down(rendered_forms):
+    for label, (upright, upside_down) in rendered_forms.items():
+        assert bar_below(upright) and not bar_below(upside_down), label
+        assert glyph_height(upright) >= 12, (label, glyph_height(upright))  # 24 px at 1280x720, halved
+
+
+def test_the_eight_forms_differ_from_one_another_at_640x360(rendered_forms):
+    """Any two forms differ by a patch of at least 3x3 pixels (a stroke here is 3 px wide): the
+    hook of an upside-down j against an upside-down i, the descender of j against i."""
+    masks = {form: mask for label, pair in rendered_forms.items()
+             for form, mask in zip((label, f"{PARTNERS[label]} upside down"), pair)}
+    assert len(masks) == 8
+    names = sorted(masks)
+    closest = min((largest_patch(difference(masks[a], masks[b])), a, b) for a in names for b in names if a < b)
+    assert closest[0] >= 9, closest
