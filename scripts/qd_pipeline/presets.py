@@ -119,10 +119,19 @@ def _solid_caption(name, turn, n):
     return f"{name}: turn {turn} of {2 * n}"
 
 
+SOLID_LOOKS = {  # fitted to each solid's sweep, clear of its captions and readout
+    "tetrahedron": Look(target=(0.096, 0.018, 0.408), distance=5.017),
+    "cube": Look(target=(-0.063, -0.096, 0.516), distance=2.878),
+    "octahedron": Look(target=(-0.049, -0.087, 0.507), distance=2.831),
+    "dodecahedron": Look(target=(-0.103, 0.018, 0.466), distance=3.743),
+    "icosahedron": Look(target=(-0.098, 0.019, 0.465), distance=3.709),
+}
+
+
 def _solid_preset(name):
     n = max(binary_groups.solid(name).generator_orders.values())
     return Preset(name, f"the {name}'s {n}-fold turn {2 * n} times: the solid is back after {n}, the belt "
-                        f"after {2 * n} (section 5.2)", _solid(name))
+                        f"after {2 * n} (section 5.2)", _solid(name), look=SOLID_LOOKS[name])
 
 
 def _dirac(action, count, inner, **keywords):
@@ -139,17 +148,20 @@ def _dirac(action, count, inner, **keywords):
 
 
 TOUR = ('"this is 1: the label 1 faces you" pause:1.5 i reset j reset k reset i j reset k k hold:k:360')
-BALL = Look(target=(0.0, 0.0, 0.0), distance=5.0, elevation=0.45, azimuth=0.5, lens=40.0)
-WIDE = Look(target=(0.0, -0.1, 0.45), distance=4.6, elevation=0.5, azimuth=0.0, lens=40.0)
+BALL = Look(target=(-0.026, 0.11, -0.046), distance=4.93, elevation=0.45, azimuth=0.5, lens=40.0)
+WIDE = Look(target=(-0.2, -0.573, 0.708), distance=5.821, elevation=0.5, azimuth=0.0, lens=40.0, inset=0.18)
 PRESETS = {preset.name: preset for preset in (
     Preset("fig1", "the 1 state, top and bottom views (figure 1)", _fig1,
-           look=Look(target=(0.0, -0.1, 0.55), distance=3.6, azimuth=0.0), best=0.0),
+           look=Look(target=(0.02, -0.11, 0.555), distance=2.944, azimuth=0.0, inset=0.0), best=0.0),
     Preset("fig2", "multiplication by i (red), j (green) and k (blue) (figure 2)", _fig2, look=WIDE, best=1.0),
-    Preset("fig3", "the belt trick equation k^2 = (-k)^2 (figure 3)", _program("k k trick"), best=0.85),
-    Preset("ijk", "i then j gives k, then -k returns to 1 (section 2.2)", _program("i j -k"), best=0.6),
+    Preset("fig3", "the belt trick equation k^2 = (-k)^2 (figure 3)", _program("k k trick"),
+           look=Look(target=(0.081, -0.077, 0.464), distance=2.814), best=0.85),
+    Preset("ijk", "i then j gives k, then -k returns to 1 (section 2.2)", _program("i j -k"),
+           look=Look(target=(0.235, -0.224, 0.5), distance=3.82), best=0.6),
     Preset("hold-k", "holding k: the belt trick at the midway point, untwisted after 720 degrees (section 5.1)",
-           _program("hold:k:720")),
-    Preset("plate", "the plate trick j^4 = 1 (section 3)", _program("j j j j")),
+           _program("hold:k:720"), look=Look(target=(0.093, -0.037, 0.439), distance=3.124)),
+    Preset("plate", "the plate trick j^4 = 1 (section 3)", _program("j j j j"),
+           look=Look(target=(0.211, -0.01, 0.391), distance=2.981)),
     Preset("default", "the tour, a lesson: 1, i, j and k one at a time, i j = k, k k = -1, then holding k: "
                       "the belt trick and back to 1 after 720 degrees", _program(TOUR), best=0.62,
            pace={"multiply_seconds": 1.0, "hold_seconds": 1.0}),

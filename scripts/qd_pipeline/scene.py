@@ -91,15 +91,20 @@ def build_scene(options):
     return scene, preset, staged
 
 
-def _add_readouts(scene, camera, belts, text_material):
-    """The quaternion readout: both lines at the bottom left for one demonstrator; q alone,
-    centred under each, for several."""
+def _add_readouts(scene, camera, belts, text_material, margin=0.03):
+    """The quaternion readout: both lines at the bottom left for one demonstrator; for several,
+    q alone centred under each (within the frame), small enough that neighbours do not touch."""
+    if len(belts) <= 1:
+        for belt in belts:
+            stage.pin_to_view(readout.attach(belt, scene, text_material), scene, camera, 0.04, 0.14, 0.045)
+        return
+    aspect = scene.render.resolution_y / scene.render.resolution_x
+    width = typeset.width(readout.lines_of((0.0, 0.0, 0.0), 1))  # ems
+    xs = sorted(stage.frame_position(scene, camera, belt.parent.matrix_world.translation)[0] for belt in belts)
+    height = min(0.028, 0.92 * min(b - a for a, b in zip(xs, xs[1:])) / (width * aspect))
+    half = 0.5 * width * height * aspect  # of the frame's width
     for belt in belts:
-        if len(belts) == 1:
-            display = readout.attach(belt, scene, text_material)
-            stage.pin_to_view(display, scene, camera, 0.04, 0.14, 0.045)
-        else:
-            display = readout.attach(belt, scene, text_material, lines=1)
-            x = stage.frame_position(scene, camera, belt.parent.matrix_world.translation)[0]
-            width = typeset.width(readout.lines_of((0.0, 0.0, 0.0), 1))
-            stage.pin_to_view(display, scene, camera, x, 0.2, 0.028, shift=-0.5 * width)
+        x = stage.frame_position(scene, camera, belt.parent.matrix_world.translation)[0]
+        display = readout.attach(belt, scene, text_material, lines=1)
+        stage.pin_to_view(display, scene, camera, min(max(x, margin + half), 1 - margin - half), 0.2, height,
+                          shift=-0.5 * width)

@@ -28,10 +28,11 @@ def engine_id(engine):
 
 @dataclass(frozen=True)
 class Look:
-    """Where the camera looks, in the paper's coordinates of the first demonstrator's root."""
+    """Where the camera looks, in the paper's coordinates of the first demonstrator's root. The
+    default frames the tour (every kind of move) clear of its captions, readout and inset."""
 
-    target: tuple = (0.0, -0.1, 0.5)
-    distance: float = 3.1
+    target: tuple = (0.354, -0.179, 0.44)
+    distance: float = 4.327
     elevation: float = 0.48  # radians above the i-k plane, towards +j
     azimuth: float = 0.28  # radians from +k towards +i
     lens: float = 42.0

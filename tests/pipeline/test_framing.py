@@ -1,0 +1,107 @@
+"""Framing, measured: every preset, every 4th frame, each object's evaluated vertices projected
+through Blender's own camera matrix lie inside the frame with a margin, and the texts (captions,
+readouts) and the tag insets overlap no object and no other overlay."""
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Vector
+
+from scripts.qd_pipeline import scene as scene_module
+from scripts.qd_pipeline.presets import PRESETS
+
+MARGIN = 0.02  # of the frame's width and height
+FRAME_STEP = 4
+
+
+def camera_transform(scene):
+    """The 4x4 map from world points to clip space of the scene's camera at this frame."""
+    render, camera = scene.render, scene.camera.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    projection = camera.calc_matrix_camera(bpy.context.evaluated_depsgraph_get(), x=render.resolution_x,
+                                           y=render.resolution_y)
+    return np.array(projection) @ np.array(camera.matrix_world.inverted())
+
+
+def frame_box(transform, points):
+    """The (x0, y0, x1, y1) box of world ``points`` in the frame, 0..1 from the bottom left."""
+    clip = np.c_[points, np.ones(len(points))] @ transform.T
+    assert (clip[:, 3] > 0).all(), "a point behind the camera"
+    xy = 0.5 * (clip[:, :2] / clip[:, 3:] + 1.0)
+    return (*xy.min(axis=0), *xy.max(axis=0))
+
+
+def rendered_boxes(scene):
+    """{object name: frame box} of every mesh, curve and glyph text drawn at this frame: meshes by
+    their evaluated vertices, instanced glyphs by their bounding boxes; lights and the floor left out."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    transform = camera_transform(scene)
+    points = {}
+    for instance in depsgraph.object_instances:
+        owner = (instance.parent if instance.is_instance else instance.object).original
+        if owner.type not in {"MESH", "CURVE", "FONT"} or owner.name == "QD Floor" or owner.hide_render:
+            continue
+        matrix = np.array(instance.matrix_world)
+        if instance.is_instance:
+            local = np.array([Vector(corner) for corner in instance.object.bound_box])
+        else:
+            mesh = instance.object.to_mesh()
+            local = np.empty(3 * len(mesh.vertices))
+            mesh.vertices.foreach_get("co", local)
+            instance.object.to_mesh_clear()
+            local = local.reshape(-1, 3)
+        if len(local):  # an inset (its tag and backdrop) is one thing in the picture
+            name = f"QD Inset {owner['qd_inset']}" if "qd_inset" in owner else owner.name
+            points.setdefault(name, []).append(local @ matrix[:3, :3].T + matrix[:3, 3])
+    return {name: frame_box(transform, np.concatenate(parts)) for name, parts in points.items()}
+
+
+def is_overlay(scene, name):
+    """A caption, a readout or a tag inset: drawn over the scene, in the camera's view."""
+    obj = scene.objects.get(name)
+    return obj is None or "qd_caption" in obj or "qd_belt" in obj  # None: an inset's name (see rendered_boxes)
+
+
+def overlap(a, b):
+    return min(a[2], b[2]) > max(a[0], b[0]) and min(a[3], b[3]) > max(a[1], b[1])
+
+
+def framing_faults(scene, frames):
+    """Every fault at ``frames``: (frame, what, the names) for a box within MARGIN of the frame's
+    edge or an overlay over another object's box."""
+    faults = []
+    for frame in frames:
+        scene.frame_set(frame)
+        boxes = rendered_boxes(scene)
+        for name, box in boxes.items():
+            if min(box[0], box[1], 1 - box[2], 1 - box[3]) < MARGIN:
+                faults.append((frame, "near the edge", name, tuple(round(v, 3) for v in box)))
+        overlays = [name for name in boxes if is_overlay(scene, name)]
+        for name in overlays:
+            for other in boxes:
+                if other != name and (other not in overlays or other < name) and overlap(boxes[name], boxes[other]):
+                    faults.append((frame, "overlaps", name, other))
+    return faults
+
+
+def sampled_frames(scene):
+    return sorted({*range(scene.frame_start, scene.frame_end + 1, FRAME_STEP), scene.frame_end})
+
+
+@pytest.mark.parametrize("camera", ["fixed", "orbit"])
+@pytest.mark.parametrize("preset", sorted(PRESETS))
+def test_every_object_is_inside_the_frame_and_no_text_covers_one(preset, camera):
+    built, _, staged = scene_module.build_scene(scene_module.SceneOptions(program=preset, camera=camera))
+    faults = framing_faults(built, sampled_frames(built))
+    assert not faults, f"{len(faults)} faults, the first: {faults[:4]}"
+
+
+def test_the_measure_sees_an_object_pushed_out_of_the_frame_and_a_caption_over_the_belt():
+    built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program="i"))
+    assert not framing_faults(built, [1])
+    belt = next(obj for obj in built.objects if obj.get("qd_belt") is not None)["qd_belt"]
+    caption = next(obj for obj in built.objects if "qd_caption" in obj)
+    caption.matrix_world.translation = belt.matrix_world.translation + Vector((0.0, 0.0, 0.1))
+    faults = framing_faults(built, [1])
+    assert any(fault[1] == "overlaps" and caption.name in fault[2:] for fault in faults)
+    belt.parent.location.x += 3.0
+    assert any(fault[1] == "near the edge" and fault[2] == "QD Belt" for fault in framing_faults(built, [1]))
