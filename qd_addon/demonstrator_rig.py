@@ -33,7 +33,7 @@ TAG_LABELS = (
     ("i", (1, 0, 0), (0, 0, 1), -1, -1),
 )
 LABEL_SIZE = 2.1  # a label's em in belt half-widths
-LABEL_FONT = "fonts/DejaVuSans-Bold.ttf"
+LABEL_FONT = "fonts/DejaVuSansMono.woff2"
 UNDERLINE_POSITION, UNDERLINE_HEIGHT = -0.2, 0.12  # in ems, from the baseline
 BELT_COLOURS = {
     "QD Belt Front": (0.95, 0.62, 0.18, 1.0),
