@@ -32,9 +32,10 @@ TAG_LABELS = (
     ("k", (-1, 0, 0), (0, 0, -1), -1, 1),
     ("i", (1, 0, 0), (0, 0, 1), -1, -1),
 )
-LABEL_SIZE = 2.1  # a label's em in belt half-widths
+LABEL_SIZE = 2.6  # a label's em in belt half-widths
 LABEL_FONT = "fonts/DejaVuSansMono.woff2"
 UNDERLINE_POSITION, UNDERLINE_HEIGHT = -0.2, 0.12  # in ems, from the baseline
+LABEL_RAISE = 0.16  # ems from a centred text's middle up to the middle of it and its bar (in LABEL_FONT)
 BELT_COLOURS = {
     "QD Belt Front": (0.95, 0.62, 0.18, 1.0),
     "QD Belt Back": (0.16, 0.45, 0.85, 1.0),
@@ -110,7 +111,8 @@ def _labelled_plate(collection, tag, settings):
     plate.data.materials.append(materials.material("QD Tag", (0.92, 0.92, 0.88, 1.0)))
     parts = [plate]
     for label, right, up, side, position in TAG_LABELS:
-        location_on_tag = (position * 0.55 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)
+        raised = Vector(up) * LABEL_RAISE * LABEL_SIZE * rho  # the label and its bar centred on the plate
+        location_on_tag = Vector((position * 0.5 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)) + raised
         text = objects.text(collection, f"QD Tag {label}", label, tag, objects.frame(right, up, location_on_tag),
                             size=LABEL_SIZE * rho, mat=materials.dark())
         _underline(text.data)

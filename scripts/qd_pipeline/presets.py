@@ -152,7 +152,7 @@ BALL = Look(target=(-0.026, 0.11, -0.046), distance=4.93, elevation=0.45, azimut
 WIDE = Look(target=(-0.2, -0.573, 0.708), distance=5.821, elevation=0.5, azimuth=0.0, lens=40.0, inset=0.18)
 PRESETS = {preset.name: preset for preset in (
     Preset("fig1", "the 1 state, top and bottom views (figure 1)", _fig1,
-           look=Look(target=(0.02, -0.11, 0.555), distance=2.944, azimuth=0.0, inset=0.0), best=0.0),
+           look=Look(target=(0.001, -0.116, 0.558), distance=3.267, elevation=0.56, azimuth=0.0, inset=0.0), best=0.0),
     Preset("fig2", "multiplication by i (red), j (green) and k (blue) (figure 2)", _fig2, look=WIDE, best=1.0),
     Preset("fig3", "the belt trick equation k^2 = (-k)^2 (figure 3)", _program("k k trick"),
            look=Look(target=(0.081, -0.077, 0.464), distance=2.814), best=0.85),

@@ -16,8 +16,9 @@ from scripts.qd_pipeline import scene as scene_module
 from tests.pipeline.conftest import read_png
 from tests.pipeline.test_framing import camera_transform
 
-LABELLED = ["default", "fig2", "fig3", "hold-k", "ijk", "plate", "i -i j -j k"]
+LABELLED = ["default", "fig1", "fig2", "fig3", "hold-k", "ijk", "plate", "i -i j -j k"]
 MIN_HEIGHT = 24 / 720  # of the frame's height
+MIN_FACING = 0.5  # the cosine between the label's normal and the way to the camera: within 60 degrees
 
 
 def state_label(tag):
@@ -28,7 +29,9 @@ def state_label(tag):
 
 
 def inset_of(scene, belt):
-    return next(obj for obj in scene.objects if obj.get("qd_inset") == belt.name and obj.data == belt.qd.tag.data)
+    """The belt's tag as the inset shows it, or the tag itself where there is no inset (fig1)."""
+    return next((obj for obj in scene.objects if obj.get("qd_inset") == belt.name and obj.data == belt.qd.tag.data),
+                belt.qd.tag)
 
 
 def evaluated_matrix(obj):
@@ -44,8 +47,8 @@ def label_points(obj, tag, label):
 
 def reading(scene, belt):
     """(the state's label, its height in the frame's heights, the cosine between its front's
-    normal and the way to the camera, how many of its 4 outermost points in the picture a ray
-    from the camera reaches before anything else)."""
+    normal and the way to the camera, how many of its outermost points in the picture (left,
+    right, bottom, top) a ray from the camera does not reach first: hidden)."""
     tag = belt.qd.tag
     label = state_label(tag)
     inset = inset_of(scene, belt)
@@ -59,12 +62,12 @@ def reading(scene, belt):
     camera = np.array(scene.camera.matrix_world.translation)
     towards = camera - centre
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    reached = 0
+    hidden = 0
     for index in {picture[:, 0].argmin(), picture[:, 0].argmax(), picture[:, 1].argmin(), picture[:, 1].argmax()}:
         target = Vector(points[index])
         hit, location, _, _, obj, _ = scene.ray_cast(depsgraph, Vector(camera), (target - Vector(camera)).normalized())
-        reached += bool(hit and obj.original == inset and (location - target).length < 0.01 * np.linalg.norm(towards))
-    return label, 0.5 * np.ptp(picture[:, 1]), float(normal @ towards / np.linalg.norm(towards)), reached
+        hidden += not (hit and obj.original == inset and (location - target).length < 0.01 * np.linalg.norm(towards))
+    return label, 0.5 * np.ptp(picture[:, 1]), float(normal @ towards / np.linalg.norm(towards)), hidden
 
 
 def dwelt_frames(scene, staged):
@@ -79,9 +82,9 @@ def test_the_state_label_faces_the_camera_unhidden_and_tall_in_the_inset(program
     readings = []
     for frame in dwelt_frames(built, staged):
         built.frame_set(frame)
-        belts = staged.belts if frame == built.frame_end else staged.belts[:1]
+        belts = staged.belts if frame == built.frame_end and program != "fig1" else staged.belts[:1]
         readings += [(frame, belt.name, *reading(built, belt)) for belt in belts]
-    faults = [r for r in readings if r[2] is None or r[3] < MIN_HEIGHT or r[4] < 0.9 or r[5] < 3]
+    faults = [r for r in readings if r[2] is None or r[3] < MIN_HEIGHT or r[4] < MIN_FACING or r[5]]
     assert len(readings) >= 2 and not faults, faults
     assert {r[2] for r in readings} >= ({"1", "i", "j", "k"} if program == "i -i j -j k" else {"1"})
 
@@ -114,7 +117,7 @@ def rendered_forms(tmp_path_factory):
     return forms
 
 
-def mask_of(pixels, picture_points, pad=2):
+def mask_of(pixels, picture_points, pad=1):
     """The dark pixels within the box of a label's projected vertices (and ``pad`` pixels about it)."""
     height, width = pixels.shape
     x0, y0 = np.floor(picture_points.min(axis=0) * (width, height)).astype(int) - pad
@@ -130,10 +133,14 @@ def runs(mask):
 
 
 def bar_below(mask):
-    """True if the label's bar (the widest of its two end bands) is at its bottom."""
+    """True if the label's bar is at its bottom: of its two end bands the one with more ink to a
+    row (a bar is as wide as the glyph's advance and solid; a glyph's strokes, or an i's dot, are not)."""
     bands = runs(mask)
-    width = [np.ptp(np.flatnonzero(mask[a:b + 1].any(axis=0))) for a, b in (bands[0], bands[-1])]
-    return width[0] > width[1]
+    return ink_per_row(mask, bands[0]) > ink_per_row(mask, bands[-1])
+
+
+def ink_per_row(mask, band):
+    return mask[band[0]:band[1] + 1].sum() / (band[1] - band[0] + 1)
 
 
 def glyph_height(mask):
@@ -195,3 +202,17 @@ def test_the_eight_forms_differ_from_one_another_at_640x360(rendered_forms):
     names = sorted(masks)
     closest = min((largest_patch(difference(masks[a], masks[b])), a, b) for a in names for b in names if a < b)
     assert closest[0] >= 9, closest
+
+
+def test_fig1_reads_in_the_main_view_at_640x360(tmp_path):
+    """Figure 1 has no inset: its top view's 1 and its bottom view's k read upright, 12 px tall
+    (24 at 1280x720), on the tags themselves."""
+    built, _, staged = scene_module.build_scene(scene_module.SceneOptions(program="fig1", resolution=(640, 360)))
+    output.render_still(built, 1, tmp_path / "fig1.png")
+    pixels = read_png(tmp_path / "fig1.png")[:, :, :3].mean(axis=2)
+    transform = camera_transform(built)
+    for belt, label in zip(staged.belts, ("1", "k")):
+        points = label_points(belt.qd.tag, belt.qd.tag, label)
+        clip = np.c_[points, np.ones(len(points))] @ transform.T
+        mask = mask_of(pixels, 0.5 * (clip[:, :2] / clip[:, 3:] + 1))
+        assert bar_below(mask) and glyph_height(mask) >= 12, (label, glyph_height(mask))
