@@ -111,8 +111,8 @@ def _labelled_plate(collection, tag, settings):
     plate.data.materials.append(materials.material("QD Tag", (0.92, 0.92, 0.88, 1.0)))
     parts = [plate]
     for label, right, up, side, position in TAG_LABELS:
-        raised = Vector(up) * LABEL_RAISE * LABEL_SIZE * rho  # the label and its bar centred on the plate
-        location_on_tag = Vector((position * 0.5 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)) + raised
+        middle = Vector((position * 0.5 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length))
+        location_on_tag = middle + Vector(up) * LABEL_RAISE * LABEL_SIZE * rho  # the label and its bar centred
         text = objects.text(collection, f"QD Tag {label}", label, tag, objects.frame(right, up, location_on_tag),
                             size=LABEL_SIZE * rho, mat=materials.dark())
         _underline(text.data)

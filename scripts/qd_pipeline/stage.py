@@ -71,10 +71,11 @@ ORBIT_PERIOD = 10.0  # seconds of holding for one swing there and back
 
 def hold_frames(lesson, last):
     """The scene frame ranges [a, b) in which a lesson (``core.pacing.Timeline``, frame 0 at the
-    scene's frame 1; None: no lesson) dwells on a state, the end up to the scene's ``last`` frame
-    held too; adjacent ranges joined."""
-    ranges = [(1 + s.still, 1 + s.end) for s in (lesson.segments if lesson is not None else ()) if s.end > s.still]
-    ranges.append((1 + (lesson.frames if lesson is not None else last), last + 1))
+    scene's frame 1) dwells on a state, the end held up to the scene's ``last`` frame, adjacent
+    ranges joined; none without a lesson (the Dirac belts move throughout)."""
+    if lesson is None:
+        return []
+    ranges = [(1 + s.still, 1 + s.end) for s in lesson.segments if s.end > s.still] + [(1 + lesson.frames, last + 1)]
     joined = []
     for a, b in sorted(ranges):
         if joined and a <= joined[-1][1]:

@@ -100,7 +100,8 @@ def test_the_label_of_each_state_reads_upright(belt, program, label):
     group = tag.vertex_groups[label].index
     normals = [tuple(p.normal) for p in tag.data.polygons
                if all(group in [g.group for g in tag.data.vertices[v].groups] for v in p.vertices)]
-    np.testing.assert_allclose(np.array(normals) @ paper_matrix(tag)[:3, :3].T, [[0, 1, 0]] * len(normals), atol=1e-4)  # tiny triangles, single precision
+    np.testing.assert_allclose(np.array(normals) @ paper_matrix(tag)[:3, :3].T, [[0, 1, 0]] * len(normals),
+                               atol=1e-4)  # the glyphs' tiny triangles, in single precision
 
 
 def note_of_a_render(scene, tmp_path):
