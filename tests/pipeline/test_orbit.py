@@ -7,6 +7,7 @@ import bpy
 import numpy as np
 import pytest
 
+from scripts import render_movie
 from scripts.qd_pipeline import scene as scene_module
 from scripts.qd_pipeline.stage import paper_to_world
 
@@ -68,3 +69,11 @@ def test_captions_readouts_and_insets_ride_with_the_camera(orbiting):
             seen = np.linalg.inv(np.array(camera)) @ np.array(rider)
             np.testing.assert_allclose(seen, relative.setdefault(obj.name, seen), atol=1e-5)
     assert len(relative) >= 3
+
+
+def test_the_command_line_passes_camera_orbit_and_refuses_other_cameras(tmp_path, capsys):
+    args = render_movie.parse_arguments(["--camera", "orbit", "--out", str(tmp_path / "x.png")])
+    assert render_movie.scene_options(args).camera == "orbit"
+    assert render_movie.scene_options(render_movie.parse_arguments(["--out", str(tmp_path / "x.png")])).camera == "fixed"
+    assert render_movie.main(["--camera", "spin", "--out", str(tmp_path / "x.png")]) == 2
+    assert "--camera" in capsys.readouterr().err and not list(tmp_path.iterdir())
