@@ -89,9 +89,19 @@ class Parts:
 
 def _exported_meshes(scene):
     """The meshes a viewer sees: visible in renders, with faces; not the readouts (the page
-    prints those) nor text (the captions)."""
+    prints those) nor text (the captions), nor what rides with the camera (a corner inset: the
+    page's camera turns freely)."""
     return [obj for obj in scene.objects if obj.type == "MESH" and not obj.hide_render and obj.get("qd_belt") is None
-            and len(obj.data.polygons) > 0]
+            and len(obj.data.polygons) > 0 and not _rides_with(obj, scene.camera)]
+
+
+def _rides_with(obj, camera):
+    parent = obj.parent
+    while parent is not None:
+        if parent == camera:
+            return True
+        parent = parent.parent
+    return False
 
 
 def _shaped(scene, meshes):
@@ -179,6 +189,8 @@ def _copy_for_export(obj, collection, frames, matrices, positions=None, keep=Non
     """An unparented copy of ``obj`` keyed with its world matrices, and with ``positions[keep]``
     as shape keys blended linearly between their frames when given."""
     copy = obj.copy()
+    copy.data = obj.data.copy()  # a mesh of its own: three.js names a shared mesh after one of its nodes
+    copy.constraints.clear()
     copy.animation_data_clear()
     copy.parent = None
     copy.qd.role = "NONE"  # the handlers leave it alone
@@ -191,7 +203,6 @@ def _copy_for_export(obj, collection, frames, matrices, positions=None, keep=Non
         channels.update({(path, index): (frames, values[:, index]) for index in range(values.shape[1])})
     animation.keyframe_values(copy, channels)
     if positions is not None:
-        copy.data = obj.data.copy()
         copy.data.attributes["position"].data.foreach_set("vector", positions[keep[0]].ravel())
         copy.shape_key_add(name="Basis", from_mix=False)
         weights = {}

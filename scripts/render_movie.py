@@ -65,6 +65,9 @@ def parse_arguments(argv):
                         help="x.mp4 (H.264 movie, x.vtt and x.srt beside it), x.png (one still), a folder "
                              "(numbered PNG frames; a whole run replaces the folder) or x.html (a web twin, and x.vtt)")
     parser.add_argument("--save-blend", type=Path, help="also save the scene, baked for stock Blender")
+    parser.add_argument("--camera", choices=("fixed", "orbit"), default="fixed",
+                        help="orbit: the camera swings slowly about the demonstrator while a state is held, "
+                             "and stands still while it moves (default fixed)")
     parser.add_argument("--axes", action=argparse.BooleanOptionalAction, default=True,
                         help="show the i, j, k axes (default: shown; --no-axes hides them)")
     parser.add_argument("--show-frame", action="store_true",
@@ -138,7 +141,7 @@ def still_frame(choice, key_frames, start, end):
 
 def scene_options(args):
     return scene.SceneOptions(program=args.program, engine=args.engine, resolution=args.resolution, fps=args.fps,
-                              quality=args.quality, samples=args.samples, axes=args.axes,
+                              quality=args.quality, samples=args.samples, axes=args.axes, camera=args.camera,
                               show_frame=args.show_frame,
                               even_size=args.kind == "movie", multiply_seconds=args.multiply_seconds,
                               hold_seconds=args.hold_seconds, trick_seconds=args.trick_seconds,

@@ -31,16 +31,6 @@ def mathutils():
     return module
 
 
-WEB_TESTS = Path(__file__).resolve().parent / "web"
-
-
-def pytest_ignore_collect(collection_path, config):
-    """The browser tests (tests/web) need Chromium: they run when named (pytest tests/web, as
-    .ci/run does after scripts/setup_web_tests.sh), not in the default run."""
-    if collection_path.resolve() != WEB_TESTS:
-        return None
-    named = [Path(arg.split("::")[0]).resolve() for arg in config.args]
-    return not any(path == WEB_TESTS or WEB_TESTS in path.parents for path in named) or None
 
 
 _exit_status = 0
@@ -59,15 +49,16 @@ def pytest_unconfigure(config):
     end_bpy_module_process(_exit_status)
 
 
-BINARY_TESTS = "blender_binary"
+NAMED_ONLY = ("web", "blender_binary")
 
 
 def pytest_ignore_collect(collection_path, config):
-    """Leave tests/blender_binary out unless it (or a file in it) is named on the command line.
-    Those tests drive Debian's Blender in a chroot (root, 2 GB, minutes: see their conftest);
-    `bash scripts/debian_blender.sh test` runs them, `.ci/run` after the bpy suites. Named,
-    they run, and fail when the binary is missing; never skipped."""
-    if collection_path.name != BINARY_TESTS or collection_path.parent != config.rootpath / "tests":
+    """Two folders of tests run only when named on the command line (the folder or a file in
+    it), never in the default run, and are never skipped: tests/web needs Chromium (run after
+    scripts/setup_web_tests.sh), tests/blender_binary drives Debian's Blender in a chroot (root,
+    2 GB, minutes: `bash scripts/debian_blender.sh test`). `.ci/run` runs both after the bpy
+    suites; named without what they need, they fail."""
+    if collection_path.name not in NAMED_ONLY or collection_path.parent != config.rootpath / "tests":
         return None
-    named = (config.invocation_params.dir / arg.split("::")[0] for arg in config.args)
-    return not any(collection_path == path or collection_path in path.resolve().parents for path in named) or None
+    named = [(config.invocation_params.dir / arg.split("::")[0]).resolve() for arg in config.args]
+    return not any(path == collection_path or collection_path in path.parents for path in named) or None

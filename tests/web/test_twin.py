@@ -143,7 +143,7 @@ def test_dragging_orbits_and_the_wheel_zooms(browser, twin, tmp_path):
     browser.evaluate("new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done)))")
     turned = read_png(browser.screenshot(str(tmp_path / "turned.png")))[..., 0] > 0.5
     assert iou(before, turned) < 0.8
-    browser.call("Input.dispatchMouseEvent", type="mouseWheel", x=x, y=y, deltaX=0, deltaY=-500)
+    browser.call("Input.dispatchMouseEvent", type="mouseWheel", x=x, y=y, deltaX=0, deltaY=-300)
     browser.evaluate("new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done)))")
     zoomed = read_png(browser.screenshot(str(tmp_path / "zoomed.png")))[..., 0] > 0.5
     assert zoomed.sum() > 1.2 * turned.sum()  # nearer: the silhouette grows

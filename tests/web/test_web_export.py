@@ -12,7 +12,7 @@ from scripts import render_movie
 from scripts.qd_pipeline.presets import PRESETS
 
 TINY = ["--resolution", "64x36"]
-LONG = "i j k i j k i j k"  # the belt needs more morph targets than one mesh of the twin may have
+LONG = "i j k i j k i j k i j k i j k"  # the belt needs more morph targets than one mesh of the twin may have
 
 
 def run(*arguments):
