@@ -32,6 +32,19 @@ def material(name, colour, roughness=0.45, emission=0.0):
     return mat
 
 
+def flat(name, colour):
+    """A material that shows ``colour`` whatever the light: it emits its colour and reflects
+    nothing (no diffuse, no highlights), in every engine; for text and labels, whose contrast
+    must not depend on where the lights are."""
+    mat = material(name, (0.0, 0.0, 0.0, 1.0), roughness=1.0, emission=1.0)
+    mat.diffuse_color = colour  # Workbench shows the diffuse colour, without highlights
+    mat.specular_intensity = 0.0
+    principled = _principled(mat)
+    principled.inputs["Emission Color"].default_value = colour
+    principled.inputs["Specular IOR Level"].default_value = 0.0
+    return mat
+
+
 def see_through(name, colour, roughness):
     """A translucent material (its alpha from ``colour``): alpha blending in EEVEE and Cycles,
     transparency in Workbench."""

@@ -75,7 +75,7 @@ def build_scene(options):
                            options.fps)
     staged = presets.stage(scene, preset, pace)
     camera = stage.add_camera(scene, preset.look)
-    stage.add_lights_and_world(scene, floor=options.engine != "workbench")
+    stage.add_lights_and_world(scene)
     bpy.context.view_layer.update()
     scene.render.use_stamp = False  # the movies show the readout in the scene instead
     if not options.axes:
@@ -84,7 +84,7 @@ def build_scene(options):
     if options.show_frame:
         for belt in staged.belts:
             belt.qd.show_frame = True
-    text_material = materials.material("QD Readout", (0.05, 0.05, 0.05, 1.0), roughness=0.6)
+    text_material = materials.flat("QD Readout", (0.004, 0.004, 0.006, 1.0))
     _add_readouts(scene, camera, staged.belts, text_material)
     caption_texts.add(scene, camera, staged.cues, text_material)
     scene.frame_set(1)

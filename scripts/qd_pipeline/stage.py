@@ -1,4 +1,4 @@
-"""Staging a demonstrator scene for rendering: camera, lights, world, floor and engine.
+"""Staging a demonstrator scene for rendering: camera, lights, backdrop and engine.
 
 The camera stands in the positive j-k quadrant of the paper's coordinates (section 2.2),
 above and in front of the belt, so the belt's two faces and the tag's labels read clearly;
@@ -15,7 +15,8 @@ from mathutils import Matrix, Vector
 from qd_addon.materials import material
 
 ENGINES = ("cycles", "eevee", "workbench")
-BACKGROUND = (0.8, 0.82, 0.86)
+BACKGROUND = (0.8, 0.82, 0.86)  # the backdrop (scene linear): sRGB 0.91 to 0.93 under the Standard view
+SKY, SKY_STRENGTH = (1.0, 1.0, 1.0), 0.45  # the world's light on the objects
 
 
 def engine_id(engine):
@@ -68,9 +69,13 @@ def _light(scene, name, kind, energy, location, target, size=1.0):
     return obj
 
 
-def add_lights_and_world(scene, floor_height=-1.0, floor=True):
-    """A key, a fill and a rim light, a soft grey world and (optionally) a floor that catches
-    shadows. Workbench lights from the view, which leaves a floor dim: leave it out there."""
+def add_lights_and_world(scene):
+    """A key, a fill and a rim light, and a world that the camera sees as the plain backdrop
+    BACKGROUND (the colour Workbench shows too) while it lights the scene as a dimmer, neutral sky.
+
+    No floor: a floor's horizon crosses the frame and a pale tag vanishes against it; the plain
+    backdrop keeps everything against one known colour, so contrast can be chosen (and tested).
+    """
     centre = (0.0, -0.5, 0.0)
     _light(scene, "QD Key", "AREA", 150.0, (2.2, -2.8, 3.2), centre, size=2.5)
     _light(scene, "QD Fill", "AREA", 45.0, (-2.8, -1.8, 1.2), centre, size=3.0)
@@ -79,18 +84,20 @@ def add_lights_and_world(scene, floor_height=-1.0, floor=True):
     world.color = BACKGROUND
     if getattr(world, "node_tree", None) is None:
         world.use_nodes = True
-    background = next(node for node in world.node_tree.nodes if node.type == "BACKGROUND")
-    background.inputs["Color"].default_value = (*BACKGROUND, 1.0)
-    background.inputs["Strength"].default_value = 0.35
+    nodes, links = world.node_tree.nodes, world.node_tree.links
+    sky = next(node for node in nodes if node.type == "BACKGROUND")
+    sky.inputs["Color"].default_value = (*SKY, 1.0)
+    sky.inputs["Strength"].default_value = SKY_STRENGTH
+    backdrop = nodes.new("ShaderNodeBackground")
+    backdrop.inputs["Color"].default_value = (*BACKGROUND, 1.0)
+    backdrop.inputs["Strength"].default_value = 1.0
+    mix = nodes.new("ShaderNodeMixShader")
+    links.new(nodes.new("ShaderNodeLightPath").outputs["Is Camera Ray"], mix.inputs["Fac"])
+    links.new(sky.outputs["Background"], mix.inputs[1])
+    links.new(backdrop.outputs["Background"], mix.inputs[2])
+    output = next(node for node in nodes if node.type == "OUTPUT_WORLD")
+    links.new(mix.outputs["Shader"], output.inputs["Surface"])
     scene.world = world
-    if not floor:
-        return
-    floor_mesh = bpy.data.meshes.new("QD Floor")
-    floor_mesh.from_pydata([(-8, -8, 0), (8, -8, 0), (8, 8, 0), (-8, 8, 0)], [], [(0, 1, 2, 3)])
-    floor = bpy.data.objects.new("QD Floor", floor_mesh)
-    floor.location.z = floor_height
-    scene.collection.objects.link(floor)
-    floor_mesh.materials.append(material("QD Floor", (1.0, 1.0, 1.0, 1.0), roughness=0.9))
 
 
 def pin_to_view(obj, scene, camera, x, y, height, em=1.0, shift=0.0, distance=2.0):
@@ -125,19 +132,81 @@ def caption(scene, camera, body, size=0.055):
     return obj
 
 
+DENOISE_FROM = 8  # fewer samples are a quick look, and denoising so few smears the text
+GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL")  # Cycles' GPU back ends, the preferred first
+
+
+def gpu_backend(devices):
+    """The Cycles back end to render with, given the devices found as (type, name) pairs: the
+    first of GPU_BACKENDS that has a device (OptiX before CUDA on the same NVIDIA card), or None
+    for the CPU."""
+    found = {kind for kind, _ in devices}
+    return next((backend for backend in GPU_BACKENDS if backend in found), None)
+
+
+def use_gpu_if_present(scene):
+    """Render Cycles on the GPU when the machine has one (its back end by ``gpu_backend``, its
+    devices switched on), else on the CPU; the back end used, or None for the CPU."""
+    addon = bpy.context.preferences.addons.get("cycles")
+    preferences = addon.preferences if addon is not None else None
+    backend = None
+    if preferences is not None and hasattr(preferences, "refresh_devices"):
+        preferences.refresh_devices()
+        backend = gpu_backend((device.type, device.name) for device in preferences.devices)
+    if backend is None:
+        scene.cycles.device = "CPU"
+        return None
+    preferences.compute_device_type = backend
+    for device in preferences.devices:
+        device.use = device.type == backend
+    scene.cycles.device = "GPU"
+    return backend
+
+
+def has_denoiser():
+    """Whether this Cycles was built with OpenImageDenoise (Debian's Blender is not)."""
+    import _cycles  # Cycles' own module, there whenever Cycles is
+
+    return bool(getattr(_cycles, "with_openimagedenoise", False))
+
+
+def _configure_cycles(scene, samples):
+    """Samples, adaptive sampling, OpenImageDenoise (or one line saying it is missing) and light
+    paths for the scene: matte and opaque surfaces, so two diffuse bounces and no caustics."""
+    cycles = scene.cycles
+    cycles.samples = samples
+    cycles.use_adaptive_sampling = True
+    cycles.adaptive_threshold = 0.02
+    cycles.use_denoising = samples >= DENOISE_FROM and has_denoiser()
+    if cycles.use_denoising:
+        cycles.denoiser = "OPENIMAGEDENOISE"
+        cycles.denoising_input_passes = "RGB_ALBEDO_NORMAL"
+    elif samples >= DENOISE_FROM:
+        print(f"Cycles: denoising is unavailable (this Blender has no OpenImageDenoise); {samples} samples "
+              f"without it")
+    cycles.max_bounces, cycles.diffuse_bounces, cycles.glossy_bounces = 6, 2, 2
+    cycles.transmission_bounces, cycles.transparent_max_bounces = 4, 8
+    cycles.caustics_reflective = cycles.caustics_refractive = False
+    cycles.sample_clamp_indirect = 4.0
+    use_gpu_if_present(scene)
+
+
 def configure_engine(scene, engine, samples, resolution, fps):
+    """The engine and its samples, the size and rate, and the colour management: the Standard
+    view (what a material's colour says is what the frame shows; AgX greys the backdrop and pales
+    the belt's faces)."""
     render = scene.render
     render.engine = engine_id(engine)
     render.resolution_x, render.resolution_y = resolution
     render.resolution_percentage = 100
     render.fps = fps
     render.film_transparent = False
-    scene.view_settings.view_transform = "Standard" if engine == "workbench" else "AgX"
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
     if engine == "cycles":
-        scene.cycles.samples = samples
-        scene.cycles.use_denoising = samples >= 16
-        scene.cycles.device = "CPU"
-        scene.cycles.max_bounces = 4
+        _configure_cycles(scene, samples)
     elif engine == "eevee":
         scene.eevee.taa_render_samples = samples
     else:
@@ -146,6 +215,7 @@ def configure_engine(scene, engine, samples, resolution, fps):
         shading = scene.display.shading
         shading.light = "STUDIO"
         shading.color_type = "MATERIAL"
+        shading.show_specular_highlight = False  # the studio light's highlights grey the black text
         shading.show_shadows = True
         shading.shadow_intensity = 0.35
         shading.show_cavity = True

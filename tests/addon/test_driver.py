@@ -27,7 +27,7 @@ def test_add_builds_the_demonstrator_in_the_1_state(belt):
     tag = lookup.tag_of(belt)
     assert tag.parent == belt and tag.type == "MESH" and not tag.children  # plate and labels: one object
     assert sorted(group.name for group in tag.vertex_groups) == ["1", "i", "j", "k"]
-    assert [m.name for m in tag.data.materials] == ["QD Tag", "QD Dark"]
+    assert [m.name for m in tag.data.materials] == ["QD Tag", "QD Tag Label"]
     # The root is the stand: the clamp and the i, j, k axes, each label in its arrow's colour.
     assert root.type == "MESH" and [child.name for child in root.children] == ["QD Belt"]
     assert [m.name for m in root.data.materials] == ["QD Dark", "QD Axis i", "QD Axis j", "QD Axis k"]
