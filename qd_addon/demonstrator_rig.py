@@ -36,7 +36,7 @@ BELT_COLOURS = {  # scene linear: amber (sRGB 0.97, 0.62, 0.14) and blue (sRGB 0
     "QD Belt Front": (0.93, 0.34, 0.016, 1.0),
     "QD Belt Back": (0.016, 0.15, 0.73, 1.0),
 }
-TAG_COLOUR = (0.035, 0.04, 0.06, 1.0)  # dark slate (sRGB 0.2, 0.22, 0.27): stands out from a light backdrop
+TAG_COLOUR = (0.045, 0.016, 0.09, 1.0)  # deep violet (sRGB 0.24, 0.13, 0.33): apart from the clamp, the belt and the axes
 LABEL_COLOUR = (0.92, 0.92, 0.88, 1.0)  # the labels, light on the dark plate
 SOLID_COLOURS = ((0.93, 0.93, 0.9, 1.0), (0.95, 0.75, 0.3, 1.0), (0.45, 0.7, 0.95, 1.0), (0.85, 0.45, 0.45, 1.0))
 
@@ -106,7 +106,7 @@ def _labelled_plate(collection, tag, settings):
     plate_half_width, plate_length = 1.8 * rho, 3.0 * rho
     plate = objects.link(collection, "QD Tag Plate", meshes.box(bpy.data.meshes.new("QD Tag Plate"),
                          (-plate_half_width, -half, 0.0), (plate_half_width, half, plate_length)), tag, "PART")
-    plate.data.materials.append(materials.material("QD Tag", TAG_COLOUR, roughness=0.6))
+    plate.data.materials.append(materials.material("QD Tag", TAG_COLOUR, roughness=0.7, specular=0.1))
     parts = [plate]
     for label, right, up, side, position in TAG_LABELS:
         location_on_tag = (position * 0.55 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length)

@@ -13,8 +13,9 @@ def _principled(mat):
     return next(node for node in mat.node_tree.nodes if node.type == "BSDF_PRINCIPLED")
 
 
-def material(name, colour, roughness=0.45, emission=0.0):
-    """A material by name, created once per file: node colour for renders, diffuse for Solid."""
+def material(name, colour, roughness=0.45, emission=0.0, specular=0.5):
+    """A material by name, created once per file: node colour for renders, diffuse for Solid;
+    ``specular`` scales its reflections (0.5 is Blender's default, a plastic's)."""
     existing = bpy.data.materials.get(name)
     if existing is not None:
         return existing
@@ -26,6 +27,7 @@ def material(name, colour, roughness=0.45, emission=0.0):
     principled = _principled(mat)
     principled.inputs["Base Color"].default_value = colour
     principled.inputs["Roughness"].default_value = roughness
+    principled.inputs["Specular IOR Level"].default_value = specular
     if emission:
         principled.inputs["Emission Color"].default_value = colour
         principled.inputs["Emission Strength"].default_value = emission
@@ -36,12 +38,9 @@ def flat(name, colour):
     """A material that shows ``colour`` whatever the light: it emits its colour and reflects
     nothing (no diffuse, no highlights), in every engine; for text and labels, whose contrast
     must not depend on where the lights are."""
-    mat = material(name, (0.0, 0.0, 0.0, 1.0), roughness=1.0, emission=1.0)
-    mat.diffuse_color = colour  # Workbench shows the diffuse colour, without highlights
-    mat.specular_intensity = 0.0
-    principled = _principled(mat)
-    principled.inputs["Emission Color"].default_value = colour
-    principled.inputs["Specular IOR Level"].default_value = 0.0
+    mat = material(name, (0.0, 0.0, 0.0, 1.0), roughness=1.0, emission=1.0, specular=0.0)
+    mat.diffuse_color = colour  # Workbench shows the diffuse colour
+    _principled(mat).inputs["Emission Color"].default_value = colour
     return mat
 
 

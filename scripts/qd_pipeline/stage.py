@@ -77,9 +77,9 @@ def add_lights_and_world(scene):
     backdrop keeps everything against one known colour, so contrast can be chosen (and tested).
     """
     centre = (0.0, -0.5, 0.0)
-    _light(scene, "QD Key", "AREA", 150.0, (2.2, -2.8, 3.2), centre, size=2.5)
-    _light(scene, "QD Fill", "AREA", 45.0, (-2.8, -1.8, 1.2), centre, size=3.0)
-    _light(scene, "QD Rim", "AREA", 70.0, (0.5, 2.5, 2.0), centre, size=2.0)
+    _light(scene, "QD Key", "AREA", 110.0, (2.2, -2.8, 3.2), centre, size=2.5)
+    _light(scene, "QD Fill", "AREA", 35.0, (-2.8, -1.8, 1.2), centre, size=3.0)
+    _light(scene, "QD Rim", "AREA", 50.0, (0.5, 2.5, 2.0), centre, size=2.0)
     world = bpy.data.worlds.new("QD World")
     world.color = BACKGROUND
     if getattr(world, "node_tree", None) is None:

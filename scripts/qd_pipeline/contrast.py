@@ -1,0 +1,56 @@
+"""Contrast in a rendered frame, by WCAG 2's definitions: how much an object stands out from
+what is behind it, measured on a frame rendered with it and the same frame without it.
+
+Pixels are the rendered sRGB values in 0..1. The object's pixels are those that change by more
+than ``COVERED`` in some channel between the two frames; each one's contrast is taken between
+its two values, so it compares the object with exactly what is behind it.
+"""
+
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+COVERED = 0.1  # the least change (in some channel) that counts a pixel as the object's
+
+
+def relative_luminance(srgb):
+    """WCAG 2's relative luminance of sRGB values in 0..1 (the last axis R, G, B)."""
+    srgb = np.asarray(srgb, dtype=float)
+    linear = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+    return linear @ np.array([0.2126, 0.7152, 0.0722])
+
+
+def contrast_ratio(first, second):
+    """WCAG 2's contrast ratio of two relative luminances, the lighter over the darker (1 to 21)."""
+    lighter, darker = np.maximum(first, second), np.minimum(first, second)
+    return (lighter + 0.05) / (darker + 0.05)
+
+
+def covered_contrasts(with_object, without_object):
+    """The contrast ratio of each pixel the object covers (height, width, 3 arrays in; a flat array out)."""
+    with_object, without_object = np.asarray(with_object)[..., :3], np.asarray(without_object)[..., :3]
+    covered = np.abs(with_object - without_object).max(axis=-1) > COVERED
+    return contrast_ratio(relative_luminance(with_object[covered]), relative_luminance(without_object[covered]))
+
+
+def _render(scene, path):
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    image = bpy.data.images.load(str(path))
+    try:
+        width, height = image.size
+        return np.array(image.pixels[:]).reshape(height, width, 4)[..., :3]
+    finally:
+        bpy.data.images.remove(image)
+
+
+def object_contrasts(scene, hidden, folder):
+    """``covered_contrasts`` of the objects ``hidden`` at the scene's frame: rendered (into
+    ``folder``) as it is, then with them hidden from the render (their keyed visibility removed:
+    the scene is changed for good)."""
+    with_them = _render(scene, Path(folder) / "with.png")
+    for obj in hidden:
+        obj.animation_data_clear()
+        obj.hide_render = True
+    return covered_contrasts(with_them, _render(scene, Path(folder) / "without.png"))

@@ -1,0 +1,107 @@
+"""The look of the renders: the tag stands out from what is behind it and the text from its
+background (the WCAG contrast ratios), in Workbench and Cycles; Cycles' engine defaults and its
+choice of device.
+
+How the pixels are picked: each frame is rendered twice, once as it is and once with the
+measured objects hidden (the tags, or the captions and readouts). The measured pixels are those
+that change by more than a tenth in some channel; each one's contrast is taken between its two
+values, the object and exactly what is behind it. The tag must reach 3:1 on at least half of its
+pixels (the plate; the light labels on it are meant to contrast with the plate, not with the
+backdrop); the text 4.5:1 on at least a tenth of its pixels, the strokes' cores (the rest are
+their anti-aliased edges). EEVEE's look is measured by ``benchmarks/bench_look.py``: one EEVEE
+frame takes longer than this suite can give it.
+"""
+
+import bpy
+import numpy as np
+import pytest
+
+from qd_addon import lookup
+from scripts.qd_pipeline import presets, readout, scene, stage
+from scripts.qd_pipeline.contrast import contrast_ratio, covered_contrasts, object_contrasts, relative_luminance
+
+TAG_SIZE = (320, 180)
+TEXT_SIZE = (640, 360)  # the smallest at which the text's strokes are about two pixels wide
+SAMPLES = {"workbench": 8, "cycles": 4}
+FRAMES = {"fig1": "best", "hold-k": 130, "hold-k trick": "middle"}  # frame 130: the tag in front of the belt
+
+
+def test_the_contrast_ratio_is_wcags():
+    white, black = relative_luminance([1.0, 1.0, 1.0]), relative_luminance([0.0, 0.0, 0.0])
+    assert (white, black) == (pytest.approx(1.0), 0.0)
+    assert contrast_ratio(white, black) == pytest.approx(21.0)
+    assert relative_luminance([1.0, 0.0, 0.0]) == pytest.approx(0.2126)
+    # WCAG's own boundary for normal text on white: #767676 is 4.54:1, #777777 is 4.48:1.
+    assert contrast_ratio(relative_luminance(np.array([0x76] * 3) / 255), white) == pytest.approx(4.54, abs=0.005)
+    assert contrast_ratio(relative_luminance(np.array([0x77] * 3) / 255), white) == pytest.approx(4.48, abs=0.005)
+
+
+def test_covered_contrasts_measure_only_what_the_object_covers():
+    behind = np.full((4, 4, 3), 0.9)
+    drawn = behind.copy()
+    drawn[1:3, 1:3] = 0.0  # the object: four black pixels
+    drawn[0, 0] = 0.85  # a change too small to be the object's
+    # sRGB 0.9 is relative luminance 0.7874: (0.7874 + 0.05) / 0.05 against black
+    np.testing.assert_allclose(covered_contrasts(drawn, behind), [16.75] * 4, atol=0.01)
+
+
+def staged_frame(program, engine, size):
+    preset_name = program.split()[0]
+    built, preset, staged = scene.build_scene(scene.SceneOptions(program=preset_name, engine=engine,
+                                                                 resolution=size, samples=SAMPLES[engine]))
+    frame = FRAMES[program]
+    built.frame_set(presets.key_frames(built, staged, preset)[frame] if isinstance(frame, str) else frame)
+    return built, staged
+
+
+def texts(built):
+    return [obj for obj in built.objects if "qd_caption" in obj] + [obj for obj, _ in readout.readouts(built)]
+
+
+@pytest.mark.parametrize("engine", ["workbench", "cycles"])
+@pytest.mark.parametrize("program", list(FRAMES))
+def test_the_tag_stands_out_from_what_is_behind_it(tmp_path, engine, program):
+    built, staged = staged_frame(program, engine, TAG_SIZE)
+    ratios = object_contrasts(built, [lookup.tag_of(belt) for belt in staged.belts], tmp_path)
+    assert ratios.size > 40 * len(staged.belts)  # the tags are in view, some 40 pixels or more each
+    assert np.median(ratios) >= 3.0, f"the tag's median contrast is {np.median(ratios):.2f}:1"
+
+
+@pytest.mark.parametrize("engine", ["workbench", "cycles"])
+@pytest.mark.parametrize("program", ["fig1", "hold-k"])
+def test_the_text_stands_out_from_its_background(tmp_path, engine, program):
+    built, _ = staged_frame(program, engine, TEXT_SIZE)
+    ratios = object_contrasts(built, texts(built), tmp_path)
+    assert ratios.size > 500  # a caption and the readout
+    assert np.percentile(ratios, 90) >= 4.5, f"the text's cores reach {np.percentile(ratios, 90):.2f}:1"
+
+
+@pytest.mark.parametrize("devices, backend", [
+    ([], None),
+    ([("CPU", "Xeon")], None),
+    ([("CPU", "Xeon"), ("CUDA", "RTX 4090"), ("OPTIX", "RTX 4090")], "OPTIX"),
+    ([("CUDA", "GTX 1080"), ("CPU", "Ryzen")], "CUDA"),
+    ([("HIP", "RX 7900"), ("CPU", "Ryzen")], "HIP"),
+    ([("METAL", "Apple M2"), ("CPU", "Apple M2")], "METAL"),
+    ([("ONEAPI", "Arc A770"), ("CPU", "Core")], "ONEAPI"),
+])
+def test_cycles_renders_on_a_gpu_when_there_is_one(devices, backend):
+    assert stage.gpu_backend(devices) == backend
+
+
+def test_cycles_falls_back_to_the_cpu_here():
+    bpy.ops.wm.read_homefile(use_empty=True)
+    built = bpy.context.scene
+    built.cycles.device = "GPU"
+    assert stage.use_gpu_if_present(built) is None  # no GPU on this machine
+    assert built.cycles.device == "CPU"
+
+
+def test_final_cycles_denoises_when_it_can(capsys):
+    built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=TAG_SIZE))
+    import _cycles
+
+    assert built.cycles.samples == scene.QUALITIES["final"][1]["cycles"]
+    assert built.cycles.use_denoising == _cycles.with_openimagedenoise
+    said = "denoising is unavailable" in capsys.readouterr().out
+    assert said != _cycles.with_openimagedenoise  # one line where it cannot
