@@ -36,7 +36,7 @@ BELT_COLOURS = {  # scene linear: amber (sRGB 0.97, 0.62, 0.14) and blue (sRGB 0
     "QD Belt Front": (0.93, 0.34, 0.016, 1.0),
     "QD Belt Back": (0.016, 0.15, 0.73, 1.0),
 }
-TAG_COLOUR = (0.045, 0.016, 0.09, 1.0)  # deep violet (sRGB 0.24, 0.13, 0.33): apart from the clamp, the belt and the axes
+TAG_COLOUR = (0.035, 0.012, 0.075, 1.0)  # deep violet (sRGB 0.21, 0.11, 0.31): apart from the clamp, belt and axes
 LABEL_COLOUR = (0.92, 0.92, 0.88, 1.0)  # the labels, light on the dark plate
 SOLID_COLOURS = ((0.93, 0.93, 0.9, 1.0), (0.95, 0.75, 0.3, 1.0), (0.45, 0.7, 0.95, 1.0), (0.85, 0.45, 0.45, 1.0))
 

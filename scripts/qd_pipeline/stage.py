@@ -132,6 +132,7 @@ def caption(scene, camera, body, size=0.055):
     return obj
 
 
+WORKBENCH_STUDIO_LIGHT = "paint.sl"  # one of the studio lights Blender ships
 DENOISE_FROM = 8  # fewer samples are a quick look, and denoising so few smears the text
 GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL")  # Cycles' GPU back ends, the preferred first
 
@@ -214,6 +215,8 @@ def configure_engine(scene, engine, samples, resolution, fps):
         scene.display.render_aa = aa[max(level for level in aa if level <= max(samples, 1))]
         shading = scene.display.shading
         shading.light = "STUDIO"
+        if WORKBENCH_STUDIO_LIGHT in bpy.context.preferences.studio_lights:
+            shading.studio_light = WORKBENCH_STUDIO_LIGHT  # brighter than the default: the belt's colours stay clear
         shading.color_type = "MATERIAL"
         shading.show_specular_highlight = False  # the studio light's highlights grey the black text
         shading.show_shadows = True

@@ -1,15 +1,15 @@
 """The look of the renders: the tag stands out from what is behind it and the text from its
-background (the WCAG contrast ratios), in Workbench and Cycles; Cycles' engine defaults and its
-choice of device.
+background (the WCAG contrast ratios); Cycles' engine defaults and its choice of device.
 
-How the pixels are picked: each frame is rendered twice, once as it is and once with the
-measured objects hidden (the tags, or the captions and readouts). The measured pixels are those
-that change by more than a tenth in some channel; each one's contrast is taken between its two
-values, the object and exactly what is behind it. The tag must reach 3:1 on at least half of its
-pixels (the plate; the light labels on it are meant to contrast with the plate, not with the
-backdrop); the text 4.5:1 on at least a tenth of its pixels, the strokes' cores (the rest are
-their anti-aliased edges). EEVEE's look is measured by ``benchmarks/bench_look.py``: one EEVEE
-frame takes longer than this suite can give it.
+How the pixels are picked (``scripts/qd_pipeline/contrast.py``): each frame is rendered twice,
+once as it is and once with the measured objects hidden (the tags, or the captions and
+readouts); the measured pixels are those that change by more than a tenth in some channel, each
+one's contrast taken between its two values: the object against exactly what is behind it.
+The tag must reach 3:1 on at least half of its pixels (the plate: the light labels on it are
+meant to stand out from the plate, not from the backdrop); the text 4.5:1 on at least a tenth of
+its pixels, the strokes' cores (the rest are their anti-aliased edges).
+Workbench and Cycles are measured on every frame here; EEVEE (software OpenGL here: some 20 s
+for two small frames) on one, and on all of them by ``benchmarks/bench_look.py``.
 """
 
 import bpy
@@ -20,9 +20,9 @@ from qd_addon import lookup
 from scripts.qd_pipeline import presets, readout, scene, stage
 from scripts.qd_pipeline.contrast import contrast_ratio, covered_contrasts, object_contrasts, relative_luminance
 
-TAG_SIZE = (320, 180)
-TEXT_SIZE = (640, 360)  # the smallest at which the text's strokes are about two pixels wide
-SAMPLES = {"workbench": 8, "cycles": 4}
+SIZE = (640, 360)  # the text's strokes about two pixels wide, an edge-on tag more than its edges
+EEVEE_SIZE = (320, 180)
+SAMPLES = {"workbench": 8, "cycles": 4, "eevee": 4}
 FRAMES = {"fig1": "best", "hold-k": 130, "hold-k trick": "middle"}  # frame 130: the tag in front of the belt
 
 
@@ -58,10 +58,10 @@ def texts(built):
     return [obj for obj in built.objects if "qd_caption" in obj] + [obj for obj, _ in readout.readouts(built)]
 
 
-@pytest.mark.parametrize("engine", ["workbench", "cycles"])
-@pytest.mark.parametrize("program", list(FRAMES))
+@pytest.mark.parametrize("engine, program", [(engine, program) for engine in ("workbench", "cycles")
+                                              for program in FRAMES] + [("eevee", "hold-k")])
 def test_the_tag_stands_out_from_what_is_behind_it(tmp_path, engine, program):
-    built, staged = staged_frame(program, engine, TAG_SIZE)
+    built, staged = staged_frame(program, engine, EEVEE_SIZE if engine == "eevee" else SIZE)
     ratios = object_contrasts(built, [lookup.tag_of(belt) for belt in staged.belts], tmp_path)
     assert ratios.size > 40 * len(staged.belts)  # the tags are in view, some 40 pixels or more each
     assert np.median(ratios) >= 3.0, f"the tag's median contrast is {np.median(ratios):.2f}:1"
@@ -70,7 +70,7 @@ def test_the_tag_stands_out_from_what_is_behind_it(tmp_path, engine, program):
 @pytest.mark.parametrize("engine", ["workbench", "cycles"])
 @pytest.mark.parametrize("program", ["fig1", "hold-k"])
 def test_the_text_stands_out_from_its_background(tmp_path, engine, program):
-    built, _ = staged_frame(program, engine, TEXT_SIZE)
+    built, _ = staged_frame(program, engine, SIZE)
     ratios = object_contrasts(built, texts(built), tmp_path)
     assert ratios.size > 500  # a caption and the readout
     assert np.percentile(ratios, 90) >= 4.5, f"the text's cores reach {np.percentile(ratios, 90):.2f}:1"
@@ -98,7 +98,7 @@ def test_cycles_falls_back_to_the_cpu_here():
 
 
 def test_final_cycles_denoises_when_it_can(capsys):
-    built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=TAG_SIZE))
+    built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=EEVEE_SIZE))
     import _cycles
 
     assert built.cycles.samples == scene.QUALITIES["final"][1]["cycles"]
