@@ -32,8 +32,8 @@ TAG_LABELS = (
     ("k", (-1, 0, 0), (0, 0, -1), -1, 1),
     ("i", (1, 0, 0), (0, 0, 1), -1, -1),
 )
-BELT_COLOURS = {  # scene linear: amber (sRGB 0.97, 0.62, 0.14) and blue (sRGB 0.14, 0.42, 0.87)
-    "QD Belt Front": (0.93, 0.34, 0.016, 1.0),
+BELT_COLOURS = {  # scene linear: amber (sRGB 0.97, 0.68, 0.16) and blue (sRGB 0.14, 0.42, 0.87)
+    "QD Belt Front": (0.93, 0.42, 0.02, 1.0),
     "QD Belt Back": (0.016, 0.15, 0.73, 1.0),
 }
 TAG_COLOUR = (0.035, 0.012, 0.075, 1.0)  # deep violet (sRGB 0.21, 0.11, 0.31): apart from the clamp, belt and axes
