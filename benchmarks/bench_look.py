@@ -4,9 +4,9 @@ seconds a frame.
 Run: .venv/bin/python benchmarks/bench_look.py [--engines workbench,cycles,eevee] [--skip-times]
 Contrast (targets 3:1 for the tag, 4.5:1 for the text; ``scripts/qd_pipeline/contrast.py`` says
 how the pixels are picked): the tag's median on fig1, hold-k at frame 130 and at the belt trick's
-middle (320x180), the text's cores (90th percentile) on fig1 and hold-k (640x360), at the test
-suite's samples. The suite measures Workbench and Cycles, and EEVEE's tag on one frame; this
-measures EEVEE everywhere. Times: the hold-k scene at each quality (preview: half the asked size
+middle, the text's cores (90th percentile) on fig1 and hold-k, at 640x360 and the test suite's
+samples. The suite measures Workbench and Cycles so, and EEVEE's tag on one frame at 320x180;
+this measures EEVEE everywhere. Times: the hold-k scene at each quality (preview: half the asked size
 and fewer samples) asked for 640x360 and 1280x720, two frames: the first (a still's cost, with
 the shaders and the scene's acceleration built) and the next (a frame of a movie).
 """
@@ -41,7 +41,7 @@ def staged(program, engine, resolution, **options):
 
 def measure_contrast(engine, folder):
     for program in TAG_FRAMES:
-        built, found = staged(program, engine, (320, 180), samples=SAMPLES[engine])
+        built, found = staged(program, engine, (640, 360), samples=SAMPLES[engine])
         ratios = contrast.object_contrasts(built, [lookup.tag_of(belt) for belt in found.belts], folder)
         print(f"{engine:9s} tag  {program:13s} median {np.median(ratios):5.2f}:1 over {ratios.size} pixels")
     for program in TEXT_FRAMES:

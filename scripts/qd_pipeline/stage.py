@@ -210,6 +210,7 @@ def configure_engine(scene, engine, samples, resolution, fps):
         _configure_cycles(scene, samples)
     elif engine == "eevee":
         scene.eevee.taa_render_samples = samples
+        render.filter_size = 1.0  # EEVEE's default 1.5 pixels blurs the small readouts' strokes to grey
     else:
         aa = {1: "OFF", 2: "FXAA", 5: "5", 8: "8", 11: "11", 16: "16", 32: "32"}
         scene.display.render_aa = aa[max(level for level in aa if level <= max(samples, 1))]

@@ -12,6 +12,7 @@ Workbench and Cycles are measured on every frame here; EEVEE (software OpenGL he
 for two small frames) on one, and on all of them by ``benchmarks/bench_look.py``.
 """
 
+import _cycles  # Cycles' own module (bpy loads it)
 import bpy
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ import pytest
 from qd_addon import lookup
 from scripts.qd_pipeline import presets, readout, scene, stage
 from scripts.qd_pipeline.contrast import contrast_ratio, covered_contrasts, object_contrasts, relative_luminance
+from tests.pipeline.conftest import read_png
 
 SIZE = (640, 360)  # the text's strokes about two pixels wide, an edge-on tag more than its edges
 EEVEE_SIZE = (320, 180)
@@ -89,19 +91,32 @@ def test_cycles_renders_on_a_gpu_when_there_is_one(devices, backend):
     assert stage.gpu_backend(devices) == backend
 
 
-def test_cycles_falls_back_to_the_cpu_here():
+def test_cycles_falls_back_to_the_cpu_without_a_gpu():
     bpy.ops.wm.read_homefile(use_empty=True)
     built = bpy.context.scene
     built.cycles.device = "GPU"
-    assert stage.use_gpu_if_present(built) is None  # no GPU on this machine
-    assert built.cycles.device == "CPU"
+    backend = stage.use_gpu_if_present(built)
+    found = {device.type for device in bpy.context.preferences.addons["cycles"].preferences.devices}
+    if found <= {"CPU"}:  # this machine (no GPU): the CPU
+        assert backend is None and built.cycles.device == "CPU"
+    else:
+        assert backend in found and built.cycles.device == "GPU"
 
 
-def test_final_cycles_denoises_when_it_can(capsys):
+def test_final_cycles_denoises_where_blender_has_openimagedenoise(capsys):
     built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=EEVEE_SIZE))
-    import _cycles
-
     assert built.cycles.samples == scene.QUALITIES["final"][1]["cycles"]
     assert built.cycles.use_denoising == _cycles.with_openimagedenoise
-    said = "denoising is unavailable" in capsys.readouterr().out
-    assert said != _cycles.with_openimagedenoise  # one line where it cannot
+    assert ("denoising is unavailable" in capsys.readouterr().out) != _cycles.with_openimagedenoise
+
+
+def test_without_openimagedenoise_cycles_says_so_once_and_renders(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(stage, "has_denoiser", lambda: False)  # as in Debian's Blender
+    built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=(64, 36),
+                                                       samples=8))
+    assert not built.cycles.use_denoising
+    said = [line for line in capsys.readouterr().out.splitlines() if "denoising is unavailable" in line]
+    assert len(said) == 1
+    built.render.filepath = str(tmp_path / "noisy.png")
+    bpy.ops.render.render(write_still=True)
+    assert read_png(tmp_path / "noisy.png").shape == (36, 64, 4)
