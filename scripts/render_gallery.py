@@ -3,8 +3,9 @@
 Run: .venv/bin/python scripts/render_gallery.py [--engine workbench] [--resolution 480x270]
      .venv/bin/python scripts/render_gallery.py --engines-row   (only the row of the three engines)
 Each still is rendered by scripts/render_movie.py itself, at the preset's most telling frame.
-The engines row is one frame (ENGINES_ROW: holding k, the belt trick under way) in each engine at
-its final quality's samples, as engine-workbench.png, engine-cycles.png and engine-eevee.png.
+The engines row is one frame (ENGINES_ROW: holding k, the belt trick under way) in each engine,
+Cycles and EEVEE at their final quality's samples, Workbench at the gallery's anti-aliasing, as
+engine-workbench.png, engine-cycles.png and engine-eevee.png.
 """
 
 import argparse
@@ -22,11 +23,12 @@ from scripts.qd_pipeline.stage import ENGINES  # noqa: E402
 ENGINES_ROW = ("--program", "hold-k", "--still-frame", "130")
 
 
-def engines_row(resolution, folder):
-    """The same frame in each engine, at the final quality; the first failing status, or 0."""
+def engines_row(resolution, workbench_samples, folder):
+    """The same frame in each engine; the first failing status, or 0."""
     for engine in ("workbench", "cycles", "eevee"):
-        status = render_movie.main([*ENGINES_ROW, "--engine", engine, "--quality", "final", "--resolution",
-                                    resolution, "--out", str(folder / f"engine-{engine}.png")])
+        samples = ["--samples", workbench_samples] if engine == "workbench" else []
+        status = render_movie.main([*ENGINES_ROW, "--engine", engine, "--quality", "final", *samples,
+                                    "--resolution", resolution, "--out", str(folder / f"engine-{engine}.png")])
         if status:
             return status
     return 0
@@ -42,7 +44,7 @@ def main(argv=None):
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "gallery")
     args = parser.parse_args(argv)
     if args.engines_row:
-        return engines_row(args.resolution, args.out)
+        return engines_row(args.resolution, args.samples, args.out)
     for name in PRESETS:
         status = render_movie.main(["--program", name, "--engine", args.engine, "--resolution", args.resolution,
                                     "--samples", args.samples, "--out", str(args.out / f"{name}.png")])
