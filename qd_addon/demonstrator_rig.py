@@ -38,7 +38,7 @@ BELT_COLOURS = {  # scene linear: amber (sRGB 0.97, 0.68, 0.16) and blue (sRGB 0
 }
 TAG_COLOUR = (0.035, 0.012, 0.075, 1.0)  # deep violet (sRGB 0.21, 0.11, 0.31): apart from the clamp, belt and axes
 LABEL_COLOUR = (0.92, 0.92, 0.88, 1.0)  # the labels, light on the dark plate
-SOLID_COLOURS = ((0.93, 0.93, 0.9, 1.0), (0.95, 0.75, 0.3, 1.0), (0.45, 0.7, 0.95, 1.0), (0.85, 0.45, 0.45, 1.0))
+SOLID_COLOURS = ((0.9, 0.9, 0.86, 1.0), (0.95, 0.6, 0.12, 1.0), (0.25, 0.55, 0.95, 1.0), (0.9, 0.3, 0.3, 1.0))
 
 
 def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
