@@ -36,11 +36,13 @@ LABEL_SIZE = 2.6  # a label's em in belt half-widths
 LABEL_FONT = "fonts/DejaVuSansMono.woff2"
 UNDERLINE_POSITION, UNDERLINE_HEIGHT = -0.2, 0.12  # in ems, from the baseline
 LABEL_RAISE = 0.16  # ems from a centred text's middle up to the middle of it and its bar (in LABEL_FONT)
-BELT_COLOURS = {
-    "QD Belt Front": (0.95, 0.62, 0.18, 1.0),
-    "QD Belt Back": (0.16, 0.45, 0.85, 1.0),
+BELT_COLOURS = {  # scene linear: amber (sRGB 0.97, 0.68, 0.16) and blue (sRGB 0.14, 0.42, 0.87)
+    "QD Belt Front": (0.93, 0.42, 0.02, 1.0),
+    "QD Belt Back": (0.016, 0.15, 0.73, 1.0),
 }
-SOLID_COLOURS = ((0.93, 0.93, 0.9, 1.0), (0.95, 0.75, 0.3, 1.0), (0.45, 0.7, 0.95, 1.0), (0.85, 0.45, 0.45, 1.0))
+TAG_COLOUR = (0.035, 0.012, 0.075, 1.0)  # deep violet (sRGB 0.21, 0.11, 0.31): apart from the clamp, belt and axes
+LABEL_COLOUR = (0.92, 0.92, 0.88, 1.0)  # the labels, light on the dark plate
+SOLID_COLOURS = ((0.9, 0.9, 0.86, 1.0), (0.95, 0.6, 0.12, 1.0), (0.25, 0.55, 0.95, 1.0), (0.9, 0.3, 0.3, 1.0))
 
 
 def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
@@ -108,13 +110,13 @@ def _labelled_plate(collection, tag, settings):
     plate_half_width, plate_length = 1.8 * rho, 3.0 * rho
     plate = objects.link(collection, "QD Tag Plate", meshes.box(bpy.data.meshes.new("QD Tag Plate"),
                          (-plate_half_width, -half, 0.0), (plate_half_width, half, plate_length)), tag, "PART")
-    plate.data.materials.append(materials.material("QD Tag", (0.92, 0.92, 0.88, 1.0)))
+    plate.data.materials.append(materials.material("QD Tag", TAG_COLOUR, roughness=0.7, specular=0.1))
     parts = [plate]
     for label, right, up, side, position in TAG_LABELS:
         middle = Vector((position * 0.5 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length))
         location_on_tag = middle + Vector(up) * LABEL_RAISE * LABEL_SIZE * rho  # the label and its bar centred
         text = objects.text(collection, f"QD Tag {label}", label, tag, objects.frame(right, up, location_on_tag),
-                            size=LABEL_SIZE * rho, mat=materials.dark())
+                            size=LABEL_SIZE * rho, mat=materials.flat("QD Tag Label", LABEL_COLOUR))
         _underline(text.data)
         text.data.font = bpy.data.fonts.load(assets.path(LABEL_FONT), check_existing=True)
         parts.append(text)

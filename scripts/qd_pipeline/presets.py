@@ -177,7 +177,7 @@ PRESETS = {preset.name: preset for preset in (
 
 
 
-def _beside_its_path(text, belt_at=(-0.65, 0.0, 0.0), path_at=(0.6, 0.3, 0.45), scale=0.8):
+def _beside_its_path(text, belt_at=(-0.6, 0.15, 0.0), path_at=(0.65, 0.1, 0.45), scale=0.75):
     """A demonstrator running ``text`` beside a paths display of its geodesic (figure 7): the
     path from 1 to q on the j = 0 slice, its marker at the tag's q every frame."""
     def build_beside_its_path(scene, pace):
@@ -203,7 +203,7 @@ def _with_frame(text):
 # i j -k stays on the slice: i e^(theta j) = i cos(theta) + k sin(theta), so its path is drawn true.
 PRESETS.update((preset.name, preset) for preset in (
     Preset("fig7", "the belt beside its geodesic from 1 to q on the j = 0 slice, in sync: i, j, -k (figure 7)",
-           _beside_its_path("i j -k"), look=Look(target=(0.0, 0.1, 0.45), distance=3.6, azimuth=0.15), best=0.42),
+           _beside_its_path("i j -k"), look=Look(target=(0.2, -0.05, 0.45), distance=4.1, azimuth=0.15), best=0.42),
     Preset("fig8", "the belt's frame along its spine: tangent (blue), binormal (red), normal (green) (figure 8)",
            _with_frame("i j -k"), best=0.42),
 ))

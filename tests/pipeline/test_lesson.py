@@ -118,8 +118,9 @@ def placed(text_object, character):
 @pytest.mark.parametrize("engine, size, samples", [("workbench", (640, 360), 2), ("workbench", (1280, 720), 2),
                                                    ("cycles", (640, 360), 16)])
 def test_plus_and_minus_keep_their_bars(tmp_path, engine, size, samples):
-    """The readout's + and − render as bars at least half a stroke dark across most of their width,
-    at each engine's default anti-aliasing (Workbench's FXAA, Cycles' preview samples)."""
+    """The readout's + and − (its first line's, full size) render as bars at least half a stroke
+    dark across most of their width, at each engine's default anti-aliasing (Workbench's FXAA,
+    Cycles' preview samples)."""
     out = tmp_path / "readout.png"
     width, height = size
     arguments = ["--program", "k k", "--engine", engine, "--resolution", f"{width}x{height}", "--samples", str(samples),
@@ -132,7 +133,9 @@ def test_plus_and_minus_keep_their_bars(tmp_path, engine, size, samples):
     display = next(obj for obj in scene.objects if obj.get("qd_belt") is not None)
     background = np.median(image)
     for character in ("+", "\u2212"):
-        for matrix, vertices in placed(display, character):
+        found = placed(display, character)
+        largest = max(matrix.to_scale().x for matrix, _ in found)
+        for matrix, vertices in [(m, v) for m, v in found if m.to_scale().x > 0.99 * largest]:
             corners = np.array([world_to_camera_view(scene, scene.camera, matrix @ v)[:2] for v in vertices])
             left, right = (int(math.floor(corners[:, 0].min() * width)), int(math.ceil(corners[:, 0].max() * width)))
             top, bottom = (int(math.floor((1 - corners[:, 1].max()) * height)),

@@ -118,15 +118,16 @@ def rendered_forms(tmp_path_factory):
 
 
 def mask_of(pixels, picture_points, pad=1):
-    """The dark pixels within the box of a label's projected vertices (and ``pad`` pixels about it)."""
+    """The label's ink, light on the tag's dark plate, within the box of its projected vertices
+    (and ``pad`` pixels about it)."""
     height, width = pixels.shape
     x0, y0 = np.floor(picture_points.min(axis=0) * (width, height)).astype(int) - pad
     x1, y1 = np.ceil(picture_points.max(axis=0) * (width, height)).astype(int) + pad
-    return pixels[y0:y1, x0:x1] < 0.35
+    return pixels[y0:y1, x0:x1] > 0.6
 
 
 def runs(mask):
-    """The row bands (first, last) that hold dark pixels, from the bottom, split by empty rows."""
+    """The row bands (first, last) that hold ink, from the bottom, split by empty rows."""
     rows = np.flatnonzero(mask.any(axis=1))
     breaks = np.flatnonzero(np.diff(rows) > 1)
     return list(zip(rows[np.r_[0, breaks + 1]], rows[np.r_[breaks, len(rows) - 1]]))
