@@ -164,7 +164,7 @@ PRESETS = {preset.name: preset for preset in (
            look=Look(target=(0.211, -0.01, 0.391), distance=2.981)),
     Preset("default", "the tour, a lesson: 1, i, j and k one at a time, i j = k, k k = -1, then holding k: "
                       "the belt trick and back to 1 after 720 degrees", _program(TOUR), best=0.62,
-           pace={"multiply_seconds": 1.0, "hold_seconds": 1.0}),
+           pace={"multiply_seconds": 0.9, "hold_seconds": 1.0, "reset_seconds": 0.6}),
     *(_solid_preset(name) for name in ("tetrahedron", "cube", "octahedron", "dodecahedron", "icosahedron")),
     Preset("belt-trick", "the belt trick in the hollow ball: B_t, t from 0 to 1 (figure 3, global form)",
            _dirac(dirac_rig.belt_trick, 1, "SPHERE", frames=120), title="the belt trick, B_t", look=BALL),
