@@ -163,7 +163,7 @@ PRESETS = {preset.name: preset for preset in (
     Preset("plate", "the plate trick j^4 = 1 (section 3)", _program("j j j j"),
            look=Look(target=(0.211, -0.01, 0.391), distance=2.981)),
     Preset("default", "the tour, a lesson: 1, i, j and k one at a time, i j = k, k k = -1, then holding k: "
-                      "the belt trick and back to 1 after 720 degrees", _program(TOUR), best=0.62,
+                      "the belt trick and back to 1 after 720 degrees", _program(TOUR), best=0.84,
            pace={"multiply_seconds": 0.9, "hold_seconds": 1.0, "reset_seconds": 0.6}),
     *(_solid_preset(name) for name in ("tetrahedron", "cube", "octahedron", "dodecahedron", "icosahedron")),
     Preset("belt-trick", "the belt trick in the hollow ball: B_t, t from 0 to 1 (figure 3, global form)",
