@@ -8,8 +8,6 @@ settings out of range included, raises ValueError before anything is keyed: the 
 frame stay exactly as they were.
 """
 
-import math
-
 import numpy as np
 
 from . import animation, demonstrator_rig, validation

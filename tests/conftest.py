@@ -1,7 +1,5 @@
 """Shared fixtures. Tests run under the pip ``bpy`` module, which also provides mathutils."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 

@@ -12,7 +12,6 @@ import bpy
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Matrix, Vector
 
-from qd_addon.materials import material
 
 ENGINES = ("cycles", "eevee", "workbench")
 BACKGROUND = (0.8, 0.82, 0.86)  # the backdrop (scene linear): sRGB 0.91 to 0.93 under the Standard view
@@ -175,20 +174,6 @@ def frame_position(scene, camera, world_point):
     """(x, y) of a world point in the camera's frame, 0..1 from the bottom left."""
     x, y, _ = world_to_camera_view(scene, camera, world_point)
     return x, y
-
-
-def caption(scene, camera, body, size=0.055):
-    """A title such as 'k^2 = (-k)^2' across the top of the frame."""
-    curve = bpy.data.curves.new("QD Caption", type="FONT")
-    curve.body = body
-    curve.size = 0.1
-    curve.align_x = "CENTER"
-    curve.align_y = "TOP"
-    curve.materials.append(material("QD Caption", (0.05, 0.05, 0.08, 1.0), roughness=0.7))
-    obj = bpy.data.objects.new("QD Caption", curve)
-    scene.collection.objects.link(obj)
-    pin_to_view(obj, scene, camera, 0.5, 0.95, size, em=curve.size)
-    return obj
 
 
 WORKBENCH_STUDIO_LIGHT = "paint.sl"  # one of the studio lights Blender ships

@@ -18,7 +18,6 @@ def curve_points(display):
 
 def test_a_belts_geodesic_fig7(empty_scene):
     bpy.ops.qd.add_demonstrator()
-    belt = bpy.context.active_object
     bpy.ops.qd.run_program(program="i j")
     bpy.ops.qd.add_quaternion_paths()
     display = next(o for o in bpy.context.scene.objects if o.qd.role == "PATHS")
