@@ -19,6 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from qd_addon.core import quat  # noqa: E402
 from qd_addon.core import demonstrator as dm  # noqa: E402
+from qd_addon.presentation.program import run_program
 
 
 def near_miss(delta, before, **settings):
@@ -64,7 +65,7 @@ def main():
 
     def belt_trick():
         demonstrator = dm.Demonstrator(**smallest)
-        demonstrator.run("k k")
+        run_program(demonstrator, "k k")
         return demonstrator.belt_trick_steps(), demonstrator.belt_trick
 
     def hold(settings):

@@ -15,6 +15,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from qd_addon.core import Demonstrator, belt_vertices  # noqa: E402
+from qd_addon.presentation.program import run_program
 
 
 def median_us(function, number, repeat=15):
@@ -40,7 +41,7 @@ def bench_belt():
 def bench_step():
     def hold(axis, start):
         demonstrator = Demonstrator()
-        demonstrator.run(start)
+        run_program(demonstrator, start)
         return lambda: demonstrator.step(axis)
 
     def regulated():

@@ -46,7 +46,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import qd_addon  # noqa: E402
-from qd_addon import animation  # noqa: E402
+from qd_addon.blender import animation  # noqa: E402
 from qd_addon.core import belt as core_belt  # noqa: E402
 from scripts.qd_pipeline.cli import end_bpy_module_process  # noqa: E402
 

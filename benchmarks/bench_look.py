@@ -22,15 +22,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from qd_addon import lookup  # noqa: E402
-from scripts.qd_pipeline import contrast, presets, readout, scene  # noqa: E402
+from qd_addon.blender import lookup  # noqa: E402
+from scripts.qd_pipeline import contrast, presets, readout_glyphs, scene  # noqa: E402
 
 SAMPLES = {"workbench": 8, "cycles": 4, "eevee": 4}  # as in tests/pipeline/test_look.py
 TAG_FRAMES = {"fig1": "best", "hold-k": 130, "hold-k trick": "middle"}
 TEXT_FRAMES = ("fig1", "hold-k")
 
 
-def staged(program, engine, resolution, **options):
+def animated(program, engine, resolution, **options):
     name = program.split()[0]
     built, preset, found = scene.build_scene(scene.SceneOptions(program=name, engine=engine, resolution=resolution,
                                                                 **options))
@@ -41,12 +41,12 @@ def staged(program, engine, resolution, **options):
 
 def measure_contrast(engine, folder):
     for program in TAG_FRAMES:
-        built, found = staged(program, engine, (640, 360), samples=SAMPLES[engine])
+        built, found = animated(program, engine, (640, 360), samples=SAMPLES[engine])
         ratios = contrast.object_contrasts(built, [lookup.tag_of(belt) for belt in found.belts], folder)
         print(f"{engine:9s} tag  {program:13s} median {np.median(ratios):5.2f}:1 over {ratios.size} pixels")
     for program in TEXT_FRAMES:
-        built, _ = staged(program, engine, (640, 360), samples=SAMPLES[engine])
-        texts = [obj for obj in built.objects if "qd_caption" in obj] + [obj for obj, _ in readout.readouts(built)]
+        built, _ = animated(program, engine, (640, 360), samples=SAMPLES[engine])
+        texts = [obj for obj in built.objects if "qd_caption" in obj] + [obj for obj, _ in readout_glyphs.readouts(built)]
         ratios = contrast.object_contrasts(built, texts, folder)
         print(f"{engine:9s} text {program:13s} cores  {np.percentile(ratios, 90):5.2f}:1 over {ratios.size} pixels")
 
@@ -61,7 +61,7 @@ def render_seconds(built, path):
 def measure_times(engine, folder):
     for quality in scene.QUALITIES:
         for asked in ((640, 360), (1280, 720)):
-            built, _ = staged("hold-k", engine, asked, quality=quality)
+            built, _ = animated("hold-k", engine, asked, quality=quality)
             first = render_seconds(built, Path(folder) / "first.png")
             built.frame_set(built.frame_current + 1)
             second = render_seconds(built, Path(folder) / "second.png")

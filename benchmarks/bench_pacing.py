@@ -15,7 +15,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from qd_addon.core.pacing import Pace, reference_speeds, tag_speeds, timeline  # noqa: E402
+from qd_addon.presentation.pacing import Pace, reference_speeds, tag_speeds, timeline  # noqa: E402
 
 PROGRAMS = ("hold:k:720", "i j -k", "k k trick", "i reset j reset k reset i j k hold:k:360",
             "i reset j reset k reset i j k reset hold:k:720")

@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import bpy  # noqa: E402
 
-from qd_addon import web_twin  # noqa: E402
+from qd_addon.exports import web_twin  # noqa: E402
 from scripts.qd_pipeline import bake, scene, web  # noqa: E402
 from tests.web.browser import Browser  # noqa: E402
 
@@ -44,11 +44,11 @@ def main(argv=None):
     parser.add_argument("--plain", action="store_true", help="also export the baked scene plainly, for comparison")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as folder:
-        built, preset, staged = scene.build_scene(scene.SceneOptions(program=args.program))
+        built, preset, animated = scene.build_scene(scene.SceneOptions(program=args.program))
         frames = built.frame_end - built.frame_start + 1
         out = Path(folder) / "twin.html"
         started = time.monotonic()
-        web.write_twin(built, preset, staged, out)
+        web.write_twin(built, preset, animated, out)
         written = time.monotonic() - started
         _, binary, state, _ = web_twin.read_page(out.read_text(encoding="utf-8"))
         print(f"{args.program!r}: {frames} frames; twin {out.stat().st_size / 1e6:.2f} MB (the glb's "

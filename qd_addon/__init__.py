@@ -6,7 +6,9 @@ Nothing here imports bpy until ``register()``, so ``qd_addon.core`` imports anyw
 
 
 def _classes():
-    from . import interactive, operators, panel, properties, web_export
+    from .ui import interactive, operators, panel
+    from . import properties
+    from .exports import web_export
 
     return properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES + web_export.CLASSES
 
@@ -14,7 +16,9 @@ def _classes():
 def register():
     import bpy
 
-    from . import handlers, operators, overlay, properties, web_export
+    from . import handlers, properties
+    from .ui import operators, overlay
+    from .exports import web_export
 
     for cls in _classes():
         bpy.utils.register_class(cls)
@@ -28,7 +32,9 @@ def register():
 def unregister():
     import bpy
 
-    from . import handlers, operators, overlay, properties, web_export
+    from . import handlers, properties
+    from .ui import operators, overlay
+    from .exports import web_export
 
     bpy.types.TOPBAR_MT_file_export.remove(web_export.menu_export)
     bpy.types.VIEW3D_MT_add.remove(operators.menu_add)

@@ -1,8 +1,6 @@
 """The handlers: every driven object follows its keyed state on every frame, load, undo and render.
 
-Three kinds of object are driven, each a module with the same small interface: its ``ROLE``,
-``refresh(obj, frame)``, whether it writes its children's meshes (``WRITES_CHILDREN``) and
-``bake_targets(obj)`` (what baking keeps). A persistent ``frame_change_pre`` handler refreshes
+Three kinds of object are driven, each a module with the interface of ``kinds.Kind``. A persistent ``frame_change_pre`` handler refreshes
 every driven object of the scene from the state at the new frame, read from the F-curves:
 before Blender evaluates a frame, the properties still hold the previous frame's values.
 """
@@ -10,10 +8,12 @@ before Blender evaluates a frame, the properties still hold the previous frame's
 import bpy
 from bpy.app.handlers import persistent
 
-from . import animation, demonstrator_rig, dirac_rig, lookup, objects, paths_display, stamp
+from .blender import animation, lookup, objects, stamp
+from . import kinds
+from .kinds import demonstrator_rig
 from .core import belt as core_belt
 
-KINDS = (demonstrator_rig, dirac_rig, paths_display)
+KINDS = kinds.all_kinds()
 ROLES = tuple(kind.ROLE for kind in KINDS)
 
 _rendering = set()  # names of the scenes being rendered

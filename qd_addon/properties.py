@@ -11,7 +11,7 @@ import bpy
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
                        PointerProperty, StringProperty)
 
-from . import belt_frame, demonstrator_rig, dirac_rig
+from .kinds import belt_frame, demonstrator_rig, dirac_rig
 
 ROLES = (
     ("NONE", "None", "Not part of a quaternion demonstrator"),

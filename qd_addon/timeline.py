@@ -1,7 +1,7 @@
 """What the operators do, as plain functions: animate demonstrator states into keyframes.
 
 Each action starts from the state keyed at the current frame, runs the core demonstrator
-through the paced timeline (``core.pacing``: each turn eased in and out, the state reached held,
+through the paced timeline (``presentation.pacing``: each turn eased in and out, the state reached held,
 a belt trick at its own slower pace), keys the state at every frame and moves the playhead to
 the end. The pace comes from the belt's settings and the scene's frame rate. Bad input,
 settings out of range included, raises ValueError before anything is keyed: the keys and the
@@ -10,8 +10,10 @@ frame stay exactly as they were.
 
 import numpy as np
 
-from . import animation, demonstrator_rig, validation
-from .core import Demonstrator, binary_groups, pacing, program, quat
+from .blender import animation, validation
+from .kinds import demonstrator_rig
+from .core import Demonstrator, binary_groups, quat
+from .presentation import pacing, program
 from .core import belt as core_belt
 
 PACE_SETTINGS = ("multiply_seconds", "hold_seconds", "trick_seconds")
@@ -46,7 +48,7 @@ def pace_of(belt, scene):
 
 
 def animate_timeline(belt, scene, moves, group=None, pace=None):
-    """Key the paced timeline of ``moves`` (program text or ``core.program`` moves) from the
+    """Key the paced timeline of ``moves`` (program text or ``presentation.program`` moves) from the
     current frame on (its frame 0, the start state, at the current frame); the timeline.
 
     ``group``: see ``demonstrator_at``; ``pace``: default ``pace_of(belt, scene)``.

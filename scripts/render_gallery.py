@@ -18,7 +18,7 @@ sys.path.insert(0, str(REPO))  # the repository, for its packages
 from scripts import render_movie  # noqa: E402
 from scripts.qd_pipeline import cli  # noqa: E402
 from scripts.qd_pipeline.presets import PRESETS  # noqa: E402
-from scripts.qd_pipeline.stage import ENGINES  # noqa: E402
+from scripts.qd_pipeline.engines import ENGINES  # noqa: E402
 
 ENGINES_ROW = ("--program", "hold-k", "--still-frame", "130")
 

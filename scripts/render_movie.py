@@ -30,8 +30,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: Blender's -P does not add it
 
-from qd_addon.core import program  # noqa: E402
-from scripts.qd_pipeline import cli, output, presets, scene, staging, web  # noqa: E402
+from qd_addon.exports import safe_write  # noqa: E402
+from qd_addon.presentation import program  # noqa: E402
+from scripts.qd_pipeline import cli, output, presets, scene, web  # noqa: E402
 from scripts.qd_pipeline.cli import Parser, UsageError  # noqa: E402
 
 PROGRAM = "render_movie.py"
@@ -150,17 +151,17 @@ def scene_options(args):
 
 def render(argv):
     """Build, render and write what ``argv`` asks for, holding the outputs' locks; UsageError for
-    bad input, staging.OutputInUse if another run holds an output."""
+    bad input, safe_write.OutputInUse if another run holds an output."""
     started = time.monotonic()
     args = parse_arguments(argv)
     subtitles = {"movie": [".vtt", ".srt"], "html": [".vtt"]}.get(args.kind, [])
     subtitles = [args.out.with_suffix(suffix) for suffix in subtitles]
     with contextlib.ExitStack() as claims:
         for path in filter(None, (args.out, *subtitles, args.save_blend)):
-            claims.enter_context(staging.claimed(path))
-        claims.enter_context(staging.together())
+            claims.enter_context(safe_write.claimed(path))
+        claims.enter_context(safe_write.together())
         try:
-            built, preset, staged = scene.build_scene(scene_options(args))
+            built, preset, animated = scene.build_scene(scene_options(args))
         except ValueError as error:
             raise UsageError(str(error)) from None
         frames = built.frame_end - built.frame_start + 1
@@ -170,16 +171,16 @@ def render(argv):
         start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
         fps = built.render.fps / built.render.fps_base
         if args.kind == "html":  # the web twin (qd_pipeline.web)
-            web.write_twin(built, preset, staged, args.out)
+            web.write_twin(built, preset, animated, args.out)
             wrote = [f"the web twin {args.out} with its captions {subtitles[0].name}"]
         elif args.kind == "still":
-            frame = still_frame(args.still_frame or "best", presets.key_frames(built, staged, preset), start, end)
+            frame = still_frame(args.still_frame or "best", presets.key_frames(built, animated, preset), start, end)
             output.render_still(built, frame, args.out, verbose=args.verbose)
             wrote = [f"the still {args.out} (frame {frame})"]
         elif args.kind == "movie":
-            chapters = presets.chapters(staged, start, end, fps) if args.chapters else None
+            chapters = presets.chapters(animated, start, end, fps) if args.chapters else None
             output.render_animation(built, start, end, args.out, args.kind, verbose=args.verbose, chapters=chapters)
-            output.write_subtitles(args.out, presets.cues_between(staged, start, end, fps))
+            output.write_subtitles(args.out, presets.cues_between(animated, start, end, fps))
             wrote = [f"the movie {args.out} ({end - start + 1} frames) with its captions "
                      f"{' and '.join(path.name for path in subtitles)}"]
         else:

@@ -1,4 +1,5 @@
-"""The paper's mathematics, pure numpy (no bpy): importable anywhere.
+"""The paper's mathematics, pure numpy (no bpy): importable anywhere. Imports nothing of qd's
+outside this package.
 
 - ``quat``: quaternion algebra in exponential notation (section 2, eq. 1-7)
 - ``belt``: the belt's geodesic, frame, spine and ruled surface (section 4.2, eq. 13-14)
@@ -8,21 +9,11 @@
 - ``paths``: quaternion paths on the S^2 slice of S^3 (figures 4, 6, 7)
 - ``binary_groups``: the binary polyhedral groups and their solids (section 5.2, eq. 19-20)
 - ``sphere_tracing``: the unfurled belt rendered as an implicit surface (the appendix, eq. 21-32)
-- ``topology``: the faces of the demonstrator's ribbon and of the Dirac belts' grid
-- ``readout``: the state as text, as the paper's qd printed it (section 4.1)
-- ``program``: the program language (moves: i, j, k, reset, trick, hold, pause, captions)
-- ``pacing``: a program as frames with rhythm (holds, easing, a regulated belt trick)
-- ``captions``: the words of each step, as WebVTT and SRT cues and chapter marks
-- ``typeset``: the readout and captions as placed glyphs (bold i, j, k; true minus; exponents)
 """
 
 from . import quat
 from .belt import belt_vertices
-from .demonstrator import Demonstrator, State
-from .program import parse_program
 from .deformations import belt_trick_deformation, unfurling_deformation
+from .demonstrator import Demonstrator, State
 
-__all__ = [
-    "quat", "belt_vertices", "Demonstrator", "State", "parse_program",
-    "belt_trick_deformation", "unfurling_deformation",
-]
+__all__ = ["quat", "belt_vertices", "Demonstrator", "State", "belt_trick_deformation", "unfurling_deformation"]

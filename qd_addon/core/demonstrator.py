@@ -36,7 +36,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import quat
-from .program import parse
 
 BELT_TRICK_MODES = ("automatic", "explicit")
 
@@ -248,7 +247,7 @@ class Demonstrator:
 
     def check_steps(self, moves):
         """ValueError, before any work, when the moves' stated step bounds (``move.max_steps``,
-        ``core.program``) add up past one animation's cap, MAX_STEPS."""
+        ``presentation.program``) add up past one animation's cap, MAX_STEPS."""
         check_total_steps(sum(move.max_steps(self) for move in moves), "the program")
 
     def belt_trick_steps(self):
@@ -457,13 +456,3 @@ class Demonstrator:
             states.append(self._slide_towards(opposite))
         raise RuntimeError(f"the belt trick took more than its stated {self.belt_trick_steps()} "  # pragma: no cover
                            f"steps")
-
-    def run(self, program):
-        """Run a program such as "i j -k" or "k k reset" (``program.parse``): the states, one per
-        step. ValueError, before any work, for a program whose steps could pass MAX_STEPS."""
-        moves = parse(program)
-        self.check_steps(moves)
-        states = []
-        for move in moves:
-            states.extend(move.states(self))
-        return states

@@ -11,10 +11,10 @@ a Blender that does have the add-on renders the same baked frames.
 
 import numpy as np
 
-from qd_addon import animation, handlers
+from qd_addon.blender import animation
+from qd_addon import handlers
 
-from . import glyphs
-from . import readout as readout_glyphs
+from . import glyphs, readout_glyphs
 
 
 def _key_constant(id_data, data_path, frame_values, index=-1):

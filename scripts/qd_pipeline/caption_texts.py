@@ -1,13 +1,13 @@
 """The captions burnt into the movies: one typeset text a cue, shown only during its cue.
 
-Each cue of the preset's captions (``core.captions``: milliseconds from the movie's first frame)
+Each cue of the preset's captions (``presentation.captions``: milliseconds from the movie's first frame)
 becomes a glyph text (``glyphs``) centred at the top of the frame, its visibility keyed on the
 frames the cue covers, so a baked .blend carries the captions as they are.
 """
 
-from qd_addon.core import typeset
+from qd_addon.presentation import typeset
 
-from . import glyphs, stage
+from . import glyphs, viewpoint
 from .bake import key_shown
 
 
@@ -26,7 +26,7 @@ def add(scene, camera, cues, material, height=0.05, top=0.9):
         obj = glyphs.make_text(f"QD Caption {number:03d}", typeset.layout(cue.text, "center"), material)
         scene.collection.objects.link(obj)
         obj["qd_caption"] = cue.text
-        stage.pin_to_view(obj, scene, camera, 0.5, top, height)
+        viewpoint.pin_to_view(obj, scene, camera, 0.5, top, height)
         key_shown(obj, frames_of(cue, scene.render.fps / scene.render.fps_base, scene.frame_start), frames)
         texts.append(obj)
     return texts

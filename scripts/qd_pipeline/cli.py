@@ -11,7 +11,7 @@ import zlib
 
 import numpy as np
 
-from . import staging
+from qd_addon.exports import safe_write
 
 
 class UsageError(Exception):
@@ -31,21 +31,21 @@ def run(program, main, argv):
     -P`` an escaping error would exit 0); SIGINT and SIGTERM stop it with 130 and 143 (importing
     bpy swallows SIGINT, so the handlers are set here, after the imports). Whatever happens, the
     run's temporaries are removed."""
-    previous = staging.stop_on_signals(program)
+    previous = safe_write.stop_on_signals(program)
     try:
         return main(argv) or 0
-    except (UsageError, staging.OutputInUse) as error:
+    except (UsageError, safe_write.OutputInUse) as error:
         print(f"{program}: error: {error}", file=sys.stderr)
         return 2
-    except staging.WriteFailed as error:
+    except safe_write.WriteFailed as error:
         print(f"{program}: failed: cannot write {error}", file=sys.stderr)
         return 1
     except Exception as error:  # noqa: BLE001 - one line, not a traceback
         print(f"{program}: failed: {type(error).__name__}: {error}", file=sys.stderr)
         return 1
     finally:
-        staging.discard_all()
-        staging.restore_signals(previous)
+        safe_write.discard_all()
+        safe_write.restore_signals(previous)
 
 
 def command_line_arguments():
@@ -120,7 +120,7 @@ def write_png_atomically(path, rgb):
     """Write the PNG under a temporary name beside ``path``, read it back whole, then rename it
     into place, holding ``path``'s lock; WriteFailed naming the path and the cause otherwise (the
     previous file is kept)."""
-    with staging.claimed(path), staging.writing(path) as partial:
+    with safe_write.claimed(path), safe_write.writing(path) as partial:
         write_png(partial, rgb)
-        staging.check_png(partial, np.shape(rgb)[1::-1])
-        staging.replace(partial, path)
+        safe_write.check_png(partial, np.shape(rgb)[1::-1])
+        safe_write.replace(partial, path)

@@ -1,6 +1,6 @@
 """Typeset text in the scene, rendered by every engine: one point a glyph, instanced by Geometry Nodes.
 
-A text is a mesh with one vertex a placed glyph (``core.typeset.Glyph``: x and y in ems) and
+A text is a mesh with one vertex a placed glyph (``presentation.typeset.Glyph``: x and y in ems) and
 two point attributes, ``glyph`` (the index of its character and style in
 ``typeset.GLYPH_SET``) and ``scale``; a Geometry Nodes modifier puts an instance of that
 glyph's mesh on each vertex. Changing what a text says writes the ``glyph`` attribute only
@@ -13,8 +13,8 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from qd_addon import assets
-from qd_addon.core import typeset
+from qd_addon.blender import assets
+from qd_addon.presentation import typeset
 
 GLYPHS = "QD Glyphs"
 NODE_GROUP = "QD Glyph Text"

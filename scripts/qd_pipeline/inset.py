@@ -7,7 +7,7 @@ demonstrator, the picture's up pointing away from the viewer (-k), so the label 
 state reads upright and its partner on the same side upside down.
 
 The inset is the tag's own mesh on an object that hangs from the camera: a holder pinned in
-the camera's view (``stage.pin_to_view``) turns the paper's frame into that view from above,
+the camera's view (``viewpoint.pin_to_view``) turns the paper's frame into that view from above,
 and a pivot copies the tag's rotation in its demonstrator (a Copy Rotation constraint, local
 to local). Blender evaluates it every frame by itself, in every engine and in a baked file
 without the add-on, and it follows the camera when the camera moves.
@@ -16,9 +16,9 @@ without the add-on, and it follows the camera when the camera moves.
 import bpy
 from mathutils import Matrix, Vector
 
-from qd_addon import lookup, materials
+from qd_addon.blender import lookup, materials
 
-from . import stage
+from . import viewpoint
 
 DISTANCE = 0.5  # from the camera, in front of everything in the scene
 SPAN = 5.0  # the inset's side in belt half-widths: the tag (3.6 by 3) turning about its centre fits
@@ -32,7 +32,7 @@ def add(scene, camera, belt, x, y, height):
     tag = lookup.tag_of(belt)
     rho = belt.qd.half_width
     holder = _empty(scene, f"QD Inset {belt.name}")
-    stage.pin_to_view(holder, scene, camera, x, y, height, em=SPAN * rho, distance=DISTANCE)
+    viewpoint.pin_to_view(holder, scene, camera, x, y, height, em=SPAN * rho, distance=DISTANCE)
     place, _, size = holder.matrix_basis.decompose()
     turn = _empty(scene, f"QD Inset Turn {belt.name}", holder, FROM_ABOVE.inverted().to_4x4())
     pivot = _empty(scene, f"QD Inset Pivot {belt.name}", turn)
@@ -86,5 +86,5 @@ def add_all(scene, camera, belts, height, margin=0.03, above=0.24):
     half_width = 0.5 * height * render.resolution_y / render.resolution_x
     if len(belts) == 1:
         return [add(scene, camera, labelled[0], 1 - margin - half_width, margin + 0.5 * height, height)]
-    return [add(scene, camera, belt, stage.frame_position(scene, camera, belt.parent.matrix_world.translation)[0],
+    return [add(scene, camera, belt, viewpoint.frame_position(scene, camera, belt.parent.matrix_world.translation)[0],
                 above + 0.5 * height, height) for belt in labelled]

@@ -2,7 +2,7 @@
 and the farm-ready .blend. This is the one place where outputs are written: each is rendered
 under a temporary name beside its final one, checked (a movie decoded by Blender's reader for
 its frame count and size, PNGs read back whole, a .blend's structure and scenes), and only then
-renamed over the previous output (see ``staging``); a failure keeps the previous output."""
+renamed over the previous output (see ``safe_write``); a failure keeps the previous output."""
 
 import contextlib
 import hashlib
@@ -15,9 +15,9 @@ import tempfile
 import bpy
 import numpy as np
 
-from qd_addon.core import captions
+from qd_addon.presentation import captions
 
-from . import staging
+from qd_addon.exports import safe_write
 from .bake import bake_scene
 from .cli import UsageError
 from .progress import Progress
@@ -114,13 +114,13 @@ def render_still(scene, frame, out, verbose=False):
     """Render ``frame`` to the PNG ``out``; returns [out]."""
     _still_settings(scene)
     scene.frame_set(frame)
-    with staging.writing(out) as partial, quiet(verbose):
+    with safe_write.writing(out) as partial, quiet(verbose):
         progress = Progress(1, stream=sys.stdout)
         _render_to(scene, partial)
         progress.frame_done()
         progress.finish()
-        staging.check_png(partial, render_size(scene))
-        staging.replace(partial, out)
+        safe_write.check_png(partial, render_size(scene))
+        safe_write.replace(partial, out)
     return [out]
 
 
@@ -182,27 +182,27 @@ def render_animation(scene, start, end, out, kind, whole=True, verbose=False, ch
     frames = list(range(start, end + 1))
     new = distinct_frames(scene, frames)
     _still_settings(scene)
-    with staging.writing(out) as partial, quiet(verbose):
+    with safe_write.writing(out) as partial, quiet(verbose):
         if kind == "movie":
-            stills = staging.temporary(out.with_suffix(""))
+            stills = safe_write.temporary(out.with_suffix(""))
             try:
                 _render_frames_to(scene, frames, new, stills)
                 encode(stills, frames, partial, scene.render.fps / scene.render.fps_base, chapters)
             finally:
-                staging.discard(stills)
+                safe_write.discard(stills)
             check_movie(partial, len(frames), render_size(scene))
-            staging.replace(partial, out)
+            safe_write.replace(partial, out)
             return [out]
         names = _render_frames_to(scene, frames, new, partial)
         for name in names:
             try:
-                staging.check_png(partial / name, render_size(scene))
-            except (staging.Damaged, OSError) as error:
-                raise staging.Damaged(f"{name}: {getattr(error, 'strerror', None) or error}") from None
+                safe_write.check_png(partial / name, render_size(scene))
+            except (safe_write.Damaged, OSError) as error:
+                raise safe_write.Damaged(f"{name}: {getattr(error, 'strerror', None) or error}") from None
         if whole:
-            staging.replace(partial, out)
+            safe_write.replace(partial, out)
         else:
-            staging.replace_each(partial, names, out)
+            safe_write.replace_each(partial, names, out)
         return [out / name for name in names]
 
 
@@ -240,7 +240,7 @@ def encode(folder, frames, out, fps, chapters=None):
                 "+faststart", "-f", "mp4", str(out)]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
-        raise staging.Damaged(f"ffmpeg could not encode the movie: {' '.join(result.stderr.split())[-300:]}")
+        raise safe_write.Damaged(f"ffmpeg could not encode the movie: {' '.join(result.stderr.split())[-300:]}")
     return None
 
 
@@ -282,31 +282,31 @@ def write_subtitles(movie, cues):
     written = []
     for suffix, writer in ((".vtt", captions.webvtt), (".srt", captions.srt)):
         final = movie.with_suffix(suffix)
-        with staging.writing(final) as partial:
+        with safe_write.writing(final) as partial:
             partial.write_text(writer(cues), encoding="utf-8")
             try:
                 read_back = captions.parse_subtitles(partial.read_text(encoding="utf-8"))
             except ValueError as error:
-                raise staging.Damaged(str(error)) from None
+                raise safe_write.Damaged(str(error)) from None
             if read_back != list(cues):
-                raise staging.Damaged("the subtitles do not read back as written")
-            staging.replace(partial, final)
+                raise safe_write.Damaged("the subtitles do not read back as written")
+            safe_write.replace(partial, final)
         written.append(final)
     return written
 
 
 def check_movie(path, count, size):
-    """staging.Damaged unless Blender's movie reader decodes ``count`` frames of ``size`` from ``path``."""
+    """safe_write.Damaged unless Blender's movie reader decodes ``count`` frames of ``size`` from ``path``."""
     try:
         clip = bpy.data.movieclips.load(str(path))
     except RuntimeError:
-        raise staging.Damaged("the movie does not decode") from None
+        raise safe_write.Damaged("the movie does not decode") from None
     try:
         found = clip.frame_duration, tuple(clip.size)
     finally:
         bpy.data.movieclips.remove(clip)
     if found != (count, tuple(size)):
-        raise staging.Damaged(f"the movie decodes to {found[0]} frames of {found[1][0]}x{found[1][1]}, "
+        raise safe_write.Damaged(f"the movie decodes to {found[0]} frames of {found[1][0]}x{found[1][1]}, "
                               f"expected {count} of {size[0]}x{size[1]}")
 
 
@@ -318,20 +318,20 @@ def save_baked(scene, path):
     if hasattr(image, "media_type"):  # Blender 5.0 and newer
         image.media_type = "IMAGE"
     image.file_format = "PNG"
-    with staging.writing(path) as partial:
+    with safe_write.writing(path) as partial:
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(partial), copy=True, compress=True)
         check_blend(partial, scene.name)
-        staging.replace(partial, path)
+        safe_write.replace(partial, path)
     return path
 
 
 def check_blend(path, scene_name):
-    """staging.Damaged unless ``path`` is a whole .blend whose scenes Blender's reader lists."""
-    staging.check_blend_structure(path)
+    """safe_write.Damaged unless ``path`` is a whole .blend whose scenes Blender's reader lists."""
+    safe_write.check_blend_structure(path)
     try:
         with bpy.data.libraries.load(str(path)) as (found, _):
             scenes = list(found.scenes)
     except (OSError, RuntimeError) as error:
-        raise staging.Damaged(f"Blender cannot read the .blend: {error}") from None
+        raise safe_write.Damaged(f"Blender cannot read the .blend: {error}") from None
     if scene_name not in scenes:
-        raise staging.Damaged(f"the .blend holds the scenes {scenes}, not {scene_name!r}")
+        raise safe_write.Damaged(f"the .blend holds the scenes {scenes}, not {scene_name!r}")

@@ -1,9 +1,9 @@
 """Presets that reproduce the paper's figures, and the default movie: the tour, a lesson.
 
 A preset adds its demonstrators to the scene and keys their animation with the add-on's own
-functions (``qd_addon.timeline``) at a pace (``core.pacing``: eased turns, holds at each state,
+functions (``qd_addon.timeline``) at a pace (``presentation.pacing``: eased turns, holds at each state,
 a belt trick at its own pace), and says how the camera should look. Its captions come from the
-lead demonstrator's timeline (``core.captions``: every step named) or, for the Dirac belts,
+lead demonstrator's timeline (``presentation.captions``: every step named) or, for the Dirac belts,
 from its phases. A program such as "i j -k" is a preset of its own: one demonstrator running it.
 """
 
@@ -12,16 +12,19 @@ from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import bpy
-from qd_addon import demonstrator_rig, dirac_rig, materials, paths_display, timeline
-from qd_addon.core import binary_groups, captions, pacing, program
+from qd_addon.kinds import demonstrator_rig, dirac_rig, paths_display
+from qd_addon.blender import materials
+from qd_addon import timeline
+from qd_addon.core import binary_groups
+from qd_addon.presentation import captions, pacing, program
 
-from .stage import Look, paper_to_world
+from .viewpoint import Look, paper_to_world
 
 END_HOLD_SECONDS = 1.0  # the last state stays a little longer than the holds between moves
 
 
 @dataclass(frozen=True)
-class Staged:
+class Animated:
     """What a preset put in the scene: its belts, the lead demonstrator's timeline (frame 0 at
     the scene's frame 1; None for the Dirac belts) and the captions' cues (milliseconds)."""
 
@@ -135,7 +138,7 @@ def _solid_preset(name):
 
 
 def _dirac(action, count, inner, **keywords):
-    """A Dirac belts rig (section 3) keyed with ``action`` (a ``qd_addon.dirac_rig`` function)
+    """A Dirac belts rig (section 3) keyed with ``action`` (a ``qd_addon.kinds.dirac_rig`` function)
     after the lead-in."""
     def build_dirac(scene, pace):
         with bpy.context.temp_override(scene=scene, collection=scene.collection):
@@ -228,8 +231,8 @@ def pace_for(preset, fps, **chosen):
     return pacing.Pace(fps=fps, **{**preset.pace, **{k: v for k, v in chosen.items() if v is not None}})
 
 
-def stage(scene, preset, pace):
-    """Build the preset in ``scene`` from frame 1 at ``pace``, the end held; what it staged."""
+def animate(scene, preset, pace):
+    """Build the preset in ``scene`` from frame 1 at ``pace``, the end held; what it animated."""
     scene.frame_start = scene.frame_end = 1
     belts, lesson, cues = preset.build(scene, pace)
     last = scene.frame_end
@@ -239,29 +242,29 @@ def stage(scene, preset, pace):
         cues = captions.cues(lesson) if lesson is not None else [captions.Cue(0, length_ms, preset.title)]
     cues = [*cues[:-1], replace(cues[-1], end=length_ms)]  # the last caption stays to the end
     first = 1 + (lesson.segments[0].end - 1 if lesson is not None else pace.frames(pace.lead_in_seconds))
-    return Staged(belts, lesson, cues, (min(first, last), last))
+    return Animated(belts, lesson, cues, (min(first, last), last))
 
 
-def cues_between(staged, start, end, fps):
-    """The staged captions of the scene frames ``start`` to ``end`` (a movie of just those
+def cues_between(animated, start, end, fps):
+    """The animated captions of the scene frames ``start`` to ``end`` (a movie of just those
     frames): shifted to begin at 0, cut to its length, the empty ones left out."""
     offset, length = round((start - 1) * 1000 / fps), round((end - start + 1) * 1000 / fps)
-    cut = [captions.Cue(max(0, cue.start - offset), min(length, cue.end - offset), cue.text) for cue in staged.cues]
+    cut = [captions.Cue(max(0, cue.start - offset), min(length, cue.end - offset), cue.text) for cue in animated.cues]
     return [cue for cue in cut if cue.end > cue.start]
 
 
-def chapters(staged, start, end, fps):
+def chapters(animated, start, end, fps):
     """Chapter marks [(seconds, title)] of the scene frames ``start`` to ``end``: one a step of the
     lesson (None without one), from the movie's start."""
-    if staged.lesson is None:
+    if animated.lesson is None:
         return None
-    marks = [(seconds - (start - 1) / fps, title) for seconds, title in captions.chapters(staged.lesson)]
+    marks = [(seconds - (start - 1) / fps, title) for seconds, title in captions.chapters(animated.lesson)]
     inside = [(max(0.0, seconds), title) for seconds, title in marks if seconds < (end - start + 1) / fps]
     return [mark for n, mark in enumerate(inside) if n + 1 == len(inside) or inside[n + 1][0] > 0.0] or None
 
 
-def key_frames(scene, staged, preset):
-    """Frames of a staged preset's start, its motion's middle, its end and its best still."""
-    first, last = staged.motion
+def key_frames(scene, animated, preset):
+    """Frames of a animated preset's start, its motion's middle, its end and its best still."""
+    first, last = animated.motion
     return {"start": 1, "middle": (first + last) // 2, "end": scene.frame_end,
             "best": max(1, round(first + preset.best * (last - first)))}

@@ -8,10 +8,10 @@ from dataclasses import dataclass
 
 import bpy
 
-from qd_addon import materials
-from qd_addon.core import typeset
+from qd_addon.blender import materials
+from qd_addon.presentation import typeset
 
-from . import caption_texts, inset, presets, readout, stage
+from . import caption_texts, engines, inset, presets, readout_glyphs, viewpoint
 
 # quality: (resolution scale, samples for each engine; for Workbench the anti-aliasing samples,
 # where 2 is FXAA, the cheapest that keeps the text's edges clean)
@@ -34,11 +34,11 @@ class SceneOptions:
     axes: bool = True
     show_frame: bool = False  # the belts' frames along their spines (figure 8)
     even_size: bool = False  # H.264 needs even sizes
-    multiply_seconds: float | None = None  # the pace (None: the preset's, else core.pacing's default)
+    multiply_seconds: float | None = None  # the pace (None: the preset's, else presentation.pacing's default)
     hold_seconds: float | None = None
     trick_seconds: float | None = None
     pause_seconds: float | None = None
-    max_frames: int | None = None  # the longest animation (None: core.pacing's default)
+    max_frames: int | None = None  # the longest animation (None: presentation.pacing's default)
     camera: str = "fixed"  # or "orbit": a slow turn about the look's target during the holds
 
 
@@ -59,7 +59,7 @@ def render_size(options):
 
 def build_scene(options):
     """A fresh scene with the preset's demonstrators, keyed at its pace, with camera, lights,
-    readout and captions; returns (scene, preset, staged: ``presets.Staged``).
+    readout and captions; returns (scene, preset, animated: ``presets.Animated``).
 
     ValueError (naming it) for a program that is neither a preset nor valid tokens, or a pace
     out of range.
@@ -72,27 +72,27 @@ def build_scene(options):
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     _, samples = QUALITIES[options.quality]
-    stage.configure_engine(scene, options.engine, options.samples or samples[options.engine], render_size(options),
+    engines.configure_engine(scene, options.engine, options.samples or samples[options.engine], render_size(options),
                            options.fps)
-    staged = presets.stage(scene, preset, pace)
-    camera = stage.add_camera(scene, preset.look)
-    stage.add_lights_and_world(scene)
+    animated = presets.animate(scene, preset, pace)
+    camera = viewpoint.add_camera(scene, preset.look)
+    engines.add_lights_and_world(scene)
     bpy.context.view_layer.update()
     scene.render.use_stamp = False  # the movies show the readout in the scene instead
     if not options.axes:
-        for belt in staged.belts:
+        for belt in animated.belts:
             belt.qd.show_axes = False
     if options.show_frame:
-        for belt in staged.belts:
+        for belt in animated.belts:
             belt.qd.show_frame = True
     text_material = materials.flat("QD Readout", (0.004, 0.004, 0.006, 1.0))
-    _add_readouts(scene, camera, staged.belts, text_material)
-    caption_texts.add(scene, camera, staged.cues, text_material)
-    inset.add_all(scene, camera, staged.belts, preset.look.inset)
+    _add_readouts(scene, camera, animated.belts, text_material)
+    caption_texts.add(scene, camera, animated.cues, text_material)
+    inset.add_all(scene, camera, animated.belts, preset.look.inset)
     if options.camera == "orbit":  # the texts and insets hang from the camera: they follow it
-        stage.orbit(camera, preset.look, stage.hold_frames(staged.lesson, scene.frame_end), options.fps)
+        viewpoint.orbit(camera, preset.look, viewpoint.hold_frames(animated.lesson, scene.frame_end), options.fps)
     scene.frame_set(1)
-    return scene, preset, staged
+    return scene, preset, animated
 
 
 def _add_readouts(scene, camera, belts, text_material, margin=0.03):
@@ -100,15 +100,15 @@ def _add_readouts(scene, camera, belts, text_material, margin=0.03):
     q alone centred under each (within the frame), small enough that neighbours do not touch."""
     if len(belts) <= 1:
         for belt in belts:
-            stage.pin_to_view(readout.attach(belt, scene, text_material), scene, camera, 0.04, 0.14, 0.045)
+            viewpoint.pin_to_view(readout_glyphs.attach(belt, scene, text_material), scene, camera, 0.04, 0.14, 0.045)
         return
     aspect = scene.render.resolution_y / scene.render.resolution_x
-    width = typeset.width(readout.lines_of((0.0, 0.0, 0.0), 1))  # ems
-    xs = sorted(stage.frame_position(scene, camera, belt.parent.matrix_world.translation)[0] for belt in belts)
+    width = typeset.width(readout_glyphs.lines_of((0.0, 0.0, 0.0), 1))  # ems
+    xs = sorted(viewpoint.frame_position(scene, camera, belt.parent.matrix_world.translation)[0] for belt in belts)
     height = min(0.028, 0.92 * min(b - a for a, b in zip(xs, xs[1:])) / (width * aspect))
     half = 0.5 * width * height * aspect  # of the frame's width
     for belt in belts:
-        x = stage.frame_position(scene, camera, belt.parent.matrix_world.translation)[0]
-        display = readout.attach(belt, scene, text_material, lines=1)
-        stage.pin_to_view(display, scene, camera, min(max(x, margin + half), 1 - margin - half), 0.2, height,
+        x = viewpoint.frame_position(scene, camera, belt.parent.matrix_world.translation)[0]
+        display = readout_glyphs.attach(belt, scene, text_material, lines=1)
+        viewpoint.pin_to_view(display, scene, camera, min(max(x, margin + half), 1 - margin - half), 0.2, height,
                           shift=-0.5 * width)

@@ -1,6 +1,6 @@
 """Writing a web twin (--out x.html): fetch three.js if the cache lacks it, then write the page.
 
-The twin itself is made by the add-on's ``qd_addon.web_twin`` (the add-on's Export Web Twin
+The twin itself is made by the add-on's ``qd_addon.exports.web_twin`` (the add-on's Export Web Twin
 operator writes the same page); this module fetches three.js through
 ``scripts/setup_web.sh`` (npm, the pinned version) and turns bad input into usage errors.
 """
@@ -8,9 +8,9 @@ operator writes the same page); this module fetches three.js through
 import subprocess
 from pathlib import Path
 
-from qd_addon import web_twin
+from qd_addon.exports import web_twin
 
-from . import presets, readout
+from . import presets, readout_glyphs
 from .cli import UsageError
 
 SETUP = Path(__file__).resolve().parents[1] / "setup_web.sh"
@@ -26,17 +26,17 @@ def ensure_three():
         raise UsageError(f"cannot fetch three.js {web_twin.THREE_VERSION} for the web twin: {last}")
 
 
-def write_twin(scene, preset, staged, out):
+def write_twin(scene, preset, animated, out):
     """The twin of a built scene at ``out`` (.html, and .vtt beside it); the paths written.
 
-    The captions are the staged lesson's (the movie's own cues) and the page's readout prints
+    The captions are the animated lesson's (the movie's own cues) and the page's readout prints
     what the movie's readout objects show: both lines for one belt, q alone for several."""
     ensure_three()
     fps = scene.render.fps / scene.render.fps_base
-    lines = 2 if len(staged.belts) == 1 else 1
+    lines = 2 if len(animated.belts) == 1 else 1
     try:
         return web_twin.write(scene, out, title=f"qd: {preset.description}", caption=preset.title,
-                              cues=presets.cues_between(staged, scene.frame_start, scene.frame_end, fps),
-                              readout=lambda w: readout.text(w, lines))
+                              cues=presets.cues_between(animated, scene.frame_start, scene.frame_end, fps),
+                              readout=lambda w: readout_glyphs.text(w, lines))
     except ValueError as error:
         raise UsageError(f"--out {out}: {error}") from None

@@ -3,15 +3,17 @@
 import bpy
 import numpy as np
 
-from qd_addon.core import Demonstrator, State, pacing
+from qd_addon.core import Demonstrator, State
+from qd_addon.presentation import pacing
 from qd_addon.core import belt as core_belt
+from qd_addon.presentation.program import run_program
 
 
 def expected_states(program, start=None):
     """The states a program passes through, a step at a time, after the start state (how
     qd 0.1 keyed them: one step a frame)."""
     demonstrator = Demonstrator() if start is None else Demonstrator.from_geodesic(start)
-    return [demonstrator.state] + demonstrator.run(program)
+    return [demonstrator.state] + run_program(demonstrator, program)
 
 
 def paced_states(program, multiply_seconds=1.3, hold_seconds=0.6, trick_seconds=2.0):

@@ -2,7 +2,7 @@
 
 import bpy
 
-from qd_addon import animation
+from qd_addon.blender import animation
 
 
 def blenders_fcurves(obj):

@@ -6,7 +6,7 @@ import blf
 import bpy
 import pytest
 
-from qd_addon import assets
+from qd_addon.blender import assets
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 

@@ -4,7 +4,7 @@ import bpy
 import numpy as np
 from mathutils import Quaternion, Vector
 
-from qd_addon import belt_frame, demonstrator_rig
+from qd_addon.kinds import belt_frame, demonstrator_rig
 from qd_addon.core import belt as core_belt
 from tests.addon.helpers import evaluated_vertices
 

@@ -6,7 +6,7 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import dirac_rig
+from qd_addon.kinds import dirac_rig
 from qd_addon.core import dirac, quat
 from tests.addon.helpers import evaluated_vertices
 

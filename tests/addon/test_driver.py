@@ -9,7 +9,8 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import assets, demonstrator_rig, lookup
+from qd_addon.blender import assets, lookup
+from qd_addon.kinds import demonstrator_rig
 from qd_addon.core import belt as core_belt, quat
 from tests.addon.helpers import evaluated_vertices, paced_states, glyph, label_vertices, ribbon
 

@@ -9,7 +9,7 @@ import pytest
 
 from qd_addon import timeline
 from qd_addon.core import Demonstrator
-from qd_addon.interactive import MOST_STEPS_A_TICK, QD_OT_interactive, Pace
+from qd_addon.ui.interactive import MOST_STEPS_A_TICK, QD_OT_interactive, Pace
 
 
 class Clock:

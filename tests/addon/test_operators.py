@@ -6,7 +6,8 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import animation, lookup, timeline
+from qd_addon.blender import animation, lookup
+from qd_addon import timeline
 from qd_addon.core import Demonstrator
 from tests.addon.helpers import evaluated_vertices, paced_states, ribbon
 

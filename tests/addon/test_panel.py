@@ -5,7 +5,7 @@ import types
 import bpy
 import pytest
 
-from qd_addon import panel
+from qd_addon.ui import panel
 from qd_addon.core import binary_groups
 
 

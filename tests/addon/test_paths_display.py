@@ -4,7 +4,7 @@ import bpy
 import numpy as np
 from mathutils import Quaternion, Vector
 
-from qd_addon import paths_display
+from qd_addon.kinds import paths_display
 from qd_addon.core import paths
 from tests.addon.helpers import label_vertices, paced_states
 

@@ -3,7 +3,8 @@
 import bpy
 
 import qd_addon
-from qd_addon import handlers, interactive, operators, overlay, panel, properties
+from qd_addon import handlers, properties
+from qd_addon.ui import interactive, operators, overlay, panel
 
 CLASSES = properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES
 CLASS_NAMES = [cls.__name__ for cls in CLASSES]

@@ -12,7 +12,8 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import animation, dirac_rig, lookup
+from qd_addon.blender import animation, lookup
+from qd_addon.kinds import dirac_rig
 from qd_addon.core import dirac
 from tests.addon.helpers import evaluated_vertices, expected_states, ribbon
 

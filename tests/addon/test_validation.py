@@ -7,7 +7,8 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import animation, dirac_rig
+from qd_addon.blender import animation
+from qd_addon.kinds import dirac_rig
 from tests.addon.helpers import evaluated_vertices
 
 

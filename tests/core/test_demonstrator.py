@@ -6,9 +6,11 @@ import re
 import numpy as np
 import pytest
 
-from qd_addon.core import Demonstrator, belt, parse_program, quat
+from qd_addon.core import Demonstrator, belt, quat
+from qd_addon.presentation.program import parse_program
 from qd_addon.core import demonstrator as dm
 from qd_addon.core.demonstrator import angle_between
+from qd_addon.presentation.program import run_program
 
 AXES = ("i", "j", "k", "-i", "-j", "-k")
 EPSILON, S_MAX = 0.02, 0.1
@@ -22,7 +24,7 @@ def start_states():
     starts = {"1": Demonstrator()}
     for program in ("i", "j", "k", "-k", "i i", "j j", "k k", "-i -i", "i j k", "i j"):
         demonstrator = Demonstrator()
-        demonstrator.run(program)
+        run_program(demonstrator, program)
         starts[program] = demonstrator
     rng = np.random.default_rng(7)
     for n, w in enumerate([[1e-6, 0, math.pi - 1e-3], [0, 1e-9, -(math.pi - 0.05)], [math.pi - 1e-12, 0, 0]]
@@ -147,7 +149,7 @@ def test_multiplications_match_mathutils(mathutils):
 @pytest.mark.parametrize("program", ["i i", "j j", "k k", "i j k", "-i -i"])
 def test_hamilton_rules_eq1(program):
     demonstrator = Demonstrator()
-    demonstrator.run(program)
+    run_program(demonstrator, program)
     np.testing.assert_allclose(demonstrator.q, [-1, 0, 0, 0], atol=1e-12)
 
 
@@ -155,8 +157,8 @@ def test_the_belt_at_minus_one_depends_on_the_path():
     """At -1 the belt is that of the path: i*i loops back to the fixed end, k*k is straight
     with a full twist (q alone cannot tell them apart)."""
     looped, twisted = Demonstrator(), Demonstrator()
-    looped.run("i i")
-    twisted.run("k k")
+    run_program(looped, "i i")
+    run_program(twisted, "k k")
     assert looped.at_minus_one and twisted.at_minus_one
     np.testing.assert_allclose(looped.w, [math.pi, 0, 0], atol=1e-12)
     np.testing.assert_allclose(belt.tag_pose(looped.w)[0], [0, 0, 0], atol=1e-12)
@@ -175,7 +177,7 @@ def test_multiply_steps_are_at_most_epsilon_and_one_per_frame():
 
 def test_k_cubed_performs_one_belt_trick_and_ends_on_minus_k():
     demonstrator = Demonstrator()
-    demonstrator.run("k k")
+    run_program(demonstrator, "k k")
     states = demonstrator.multiply("k")
     np.testing.assert_allclose(demonstrator.q, [0, 0, 0, -1], atol=1e-12)
     np.testing.assert_allclose(demonstrator.w, [0, 0, -math.pi / 2], atol=1e-12)
@@ -187,13 +189,13 @@ def test_k_cubed_performs_one_belt_trick_and_ends_on_minus_k():
 
 def test_explicit_belt_trick_k_squared_is_minus_k_squared_fig3():
     demonstrator = Demonstrator()
-    demonstrator.run("k k")
+    run_program(demonstrator, "k k")
     states = demonstrator.belt_trick()
     assert len(states) == TRICK_STEPS
     assert all(np.array_equal(s.q, [-1.0, 0, 0, 0]) for s in states)
     np.testing.assert_allclose(demonstrator.w, [0, 0, -math.pi], atol=1e-12)
     other = Demonstrator()
-    other.run("-k -k")
+    run_program(other, "-k -k")
     np.testing.assert_allclose(demonstrator.w, other.w, atol=1e-12)
 
 
@@ -201,10 +203,10 @@ def test_plate_trick_j_to_the_fourth_is_one():
     """Section 3: j^4 = 1 with the belt untwisted at the end, with or without an explicit trick."""
     for explicit in (False, True):
         demonstrator = Demonstrator()
-        demonstrator.run("j j")
+        run_program(demonstrator, "j j")
         if explicit:
             demonstrator.belt_trick()
-        demonstrator.run("j j")
+        run_program(demonstrator, "j j")
         np.testing.assert_allclose(demonstrator.q, [1, 0, 0, 0], atol=1e-12)
         np.testing.assert_allclose(demonstrator.w, [0, 0, 0], atol=1e-12)
 
@@ -248,9 +250,9 @@ def test_program_parsing():
         parse_program("i x j 2")
     demonstrator = Demonstrator()
     with pytest.raises(ValueError, match="'q'"):
-        demonstrator.run("i q")
+        run_program(demonstrator, "i q")
     np.testing.assert_array_equal(demonstrator.q, [1, 0, 0, 0])  # nothing ran
-    states = demonstrator.run("i reset")
+    states = run_program(demonstrator, "i reset")
     np.testing.assert_array_equal(states[-1].q, [1, 0, 0, 0])
 
 
@@ -320,7 +322,7 @@ def test_the_setting_ranges_end_exactly_at_their_bounds():
 @pytest.mark.parametrize("mode", ["automatic", "explicit"])
 def test_a_belt_trick_at_the_smallest_s_max_takes_its_stated_steps(mode):
     demonstrator = Demonstrator(s_max=dm.MIN_S_MAX, belt_trick=mode)
-    demonstrator.run("k k")
+    run_program(demonstrator, "k k")
     states = demonstrator.belt_trick()
     assert len(states) == math.ceil(math.pi / dm.MIN_S_MAX) == 629
     np.testing.assert_allclose(demonstrator.w, [0, 0, -math.pi], atol=1e-12)

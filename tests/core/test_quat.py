@@ -227,12 +227,15 @@ def test_exp_of_floats_is_exp(rng):
 
 
 def test_the_core_imports_without_bpy():
-    """qd_addon.core is pure numpy: it imports in a Python that has no bpy at all."""
+    """qd_addon.core and qd_addon.presentation are pure numpy: they import in a Python that has
+    no bpy at all."""
     import subprocess
     import sys
 
     script = ("import sys; sys.modules['bpy'] = None; sys.modules['mathutils'] = None\n"
               "from qd_addon.core import Demonstrator, belt_vertices, quat, binary_groups, dirac, sphere_tracing\n"
-              "d = Demonstrator(); d.run('i j'); print(quat.format_quaternion(d.q))")
+              "from qd_addon.presentation import captions, morph_keys, pacing, readout, topology, typeset\n"
+              "from qd_addon.presentation.program import run_program\n"
+              "d = Demonstrator(); run_program(d, 'i j'); print(quat.format_quaternion(d.q))")
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "0.000 + 0.000i + 0.000j + 1.000k"

@@ -4,7 +4,8 @@ import bpy
 import numpy as np
 from mathutils import Quaternion, Vector
 
-from qd_addon import lookup, paths_display
+from qd_addon.blender import lookup
+from qd_addon.kinds import paths_display
 from scripts.qd_pipeline import bake, scene
 
 
@@ -25,8 +26,8 @@ def marker_position(display):
 
 
 def test_fig7_the_marker_is_at_the_tags_q_every_frame_also_baked():
-    built, _, staged = scene.build_scene(scene.SceneOptions(program="fig7", resolution=(64, 36), samples=1, fps=10))
-    belt, = staged.belts
+    built, _, animated = scene.build_scene(scene.SceneOptions(program="fig7", resolution=(64, 36), samples=1, fps=10))
+    belt, = animated.belts
     display = next(o for o in built.objects if o.qd.role == paths_display.ROLE)
     assert display.qd.paths_source == belt
     frames = range(built.frame_start, built.frame_end + 1, 5)

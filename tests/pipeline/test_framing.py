@@ -90,7 +90,7 @@ def sampled_frames(scene):
 @pytest.mark.parametrize("camera", ["fixed", "orbit"])
 @pytest.mark.parametrize("preset", sorted(PRESETS))
 def test_every_object_is_inside_the_frame_and_no_text_covers_one(preset, camera):
-    built, _, staged = scene_module.build_scene(scene_module.SceneOptions(program=preset, camera=camera))
+    built, _, animated = scene_module.build_scene(scene_module.SceneOptions(program=preset, camera=camera))
     faults = framing_faults(built, sampled_frames(built))
     assert not faults, f"{len(faults)} faults, the first: {faults[:4]}"
 

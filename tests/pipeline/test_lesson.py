@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from bpy_extras.object_utils import world_to_camera_view
 
-from qd_addon import animation, lookup
-from qd_addon.core import captions, typeset
+from qd_addon.blender import animation, lookup
+from qd_addon.presentation import captions, typeset
 from scripts import render_movie
 from scripts.qd_pipeline import glyphs, scene as pipeline_scene
 from tests.pipeline.conftest import read_png
@@ -41,8 +41,8 @@ def tag_track(scene, belt):
 
 @pytest.mark.parametrize("program", ["hold-k", "default"])
 def test_the_belt_trick_takes_its_time_and_is_no_whip(program):
-    scene, _, staged = built(program)
-    belt = staged.belts[0]
+    scene, _, animated = built(program)
+    belt = animated.belts[0]
     points, lengths, q = tag_track(scene, belt)
     speed = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1)  # the tag's fastest point a frame
     at_minus_one = np.abs(q[:, 0] + 1.0) < 1e-5
@@ -57,12 +57,12 @@ def test_the_belt_trick_takes_its_time_and_is_no_whip(program):
 
 
 def test_the_tour_holds_still_at_each_state_it_shows():
-    scene, _, staged = built("default")
-    points, lengths, q = tag_track(scene, staged.belts[0])
+    scene, _, animated = built("default")
+    points, lengths, q = tag_track(scene, animated.belts[0])
     moved = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) > 1e-7
     still_runs = np.flatnonzero(np.diff(np.concatenate([[1], moved.astype(int), [1]])))
     holds = [(b - a) / FPS for a, b in zip(still_runs[::2], still_runs[1::2])]
-    states = [segment for segment in staged.lesson.segments if segment.move is not None]
+    states = [segment for segment in animated.lesson.segments if segment.move is not None]
     assert len(holds) >= len(states) and min(holds) >= 0.5
     named = [captions.state_name(segment.state.q) for segment in states]
     assert named[:7] == ["1", "i", "1", "j", "1", "k", "1"]  # 1, then i, j and k one at a time from it
@@ -70,11 +70,11 @@ def test_the_tour_holds_still_at_each_state_it_shows():
 
 
 def test_each_caption_is_burnt_in_during_its_cue_only():
-    scene, _, staged = built('"a caption of my own" i j')
+    scene, _, animated = built('"a caption of my own" i j')
     texts = sorted((obj for obj in scene.objects if obj.get("qd_caption") is not None), key=lambda o: o.name)
-    assert [obj["qd_caption"] for obj in texts] == [cue.text for cue in staged.cues]
-    assert staged.cues[1].text == "a caption of my own"
-    for cue, text in zip(staged.cues, texts):
+    assert [obj["qd_caption"] for obj in texts] == [cue.text for cue in animated.cues]
+    assert animated.cues[1].text == "a caption of my own"
+    for cue, text in zip(animated.cues, texts):
         frame = 1 + round((cue.start + cue.end) / 2 * FPS / 1000)
         scene.frame_set(frame)
         shown = [obj for obj in texts if not obj.hide_render]
@@ -97,7 +97,7 @@ def test_the_subtitles_beside_a_movie_match_its_steps_and_length(tmp_path):
 
 
 def test_the_readouts_digits_are_18_pixels_tall_at_1280x720():
-    scene, _, staged = built("ijk")
+    scene, _, animated = built("ijk")
     scene.render.resolution_x, scene.render.resolution_y = 1280, 720
     display = next(obj for obj in scene.objects if obj.get("qd_belt") is not None)
     (matrix, vertices), *_ = placed(display, "1")

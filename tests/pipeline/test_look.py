@@ -17,8 +17,8 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import lookup
-from scripts.qd_pipeline import presets, readout, scene, stage
+from qd_addon.blender import lookup
+from scripts.qd_pipeline import engines, presets, readout_glyphs, scene
 from scripts.qd_pipeline.contrast import contrast_ratio, covered_contrasts, object_contrasts, relative_luminance
 from tests.pipeline.conftest import read_png
 
@@ -49,23 +49,23 @@ def test_covered_contrasts_measure_only_what_the_object_covers():
 
 def staged_frame(program, engine, size):
     preset_name = program.split()[0]
-    built, preset, staged = scene.build_scene(scene.SceneOptions(program=preset_name, engine=engine,
+    built, preset, animated = scene.build_scene(scene.SceneOptions(program=preset_name, engine=engine,
                                                                  resolution=size, samples=SAMPLES[engine]))
     frame = FRAMES[program]
-    built.frame_set(presets.key_frames(built, staged, preset)[frame] if isinstance(frame, str) else frame)
-    return built, staged
+    built.frame_set(presets.key_frames(built, animated, preset)[frame] if isinstance(frame, str) else frame)
+    return built, animated
 
 
 def texts(built):
-    return [obj for obj in built.objects if "qd_caption" in obj] + [obj for obj, _ in readout.readouts(built)]
+    return [obj for obj in built.objects if "qd_caption" in obj] + [obj for obj, _ in readout_glyphs.readouts(built)]
 
 
 @pytest.mark.parametrize("engine, program", [(engine, program) for engine in ("workbench", "cycles")
                                               for program in FRAMES] + [("eevee", "hold-k")])
 def test_the_tag_stands_out_from_what_is_behind_it(tmp_path, engine, program):
-    built, staged = staged_frame(program, engine, EEVEE_SIZE if engine == "eevee" else SIZE)
-    ratios = object_contrasts(built, [lookup.tag_of(belt) for belt in staged.belts], tmp_path)
-    assert ratios.size > 40 * len(staged.belts)  # the tags are in view, some 40 pixels or more each
+    built, animated = staged_frame(program, engine, EEVEE_SIZE if engine == "eevee" else SIZE)
+    ratios = object_contrasts(built, [lookup.tag_of(belt) for belt in animated.belts], tmp_path)
+    assert ratios.size > 40 * len(animated.belts)  # the tags are in view, some 40 pixels or more each
     assert np.median(ratios) >= 3.0, f"the tag's median contrast is {np.median(ratios):.2f}:1"
 
 
@@ -88,14 +88,14 @@ def test_the_text_stands_out_from_its_background(tmp_path, engine, program):
     ([("ONEAPI", "Arc A770"), ("CPU", "Core")], "ONEAPI"),
 ])
 def test_cycles_renders_on_a_gpu_when_there_is_one(devices, backend):
-    assert stage.gpu_backend(devices) == backend
+    assert engines.gpu_backend(devices) == backend
 
 
 def test_cycles_falls_back_to_the_cpu_without_a_gpu():
     bpy.ops.wm.read_homefile(use_empty=True)
     built = bpy.context.scene
     built.cycles.device = "GPU"
-    backend = stage.use_gpu_if_present(built)
+    backend = engines.use_gpu_if_present(built)
     found = {device.type for device in bpy.context.preferences.addons["cycles"].preferences.devices}
     if found <= {"CPU"}:  # this machine (no GPU): the CPU
         assert backend is None and built.cycles.device == "CPU"
@@ -111,7 +111,7 @@ def test_final_cycles_denoises_where_blender_has_openimagedenoise(capsys):
 
 
 def test_without_openimagedenoise_cycles_says_so_once_and_renders(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(stage, "has_denoiser", lambda: False)  # as in Debian's Blender
+    monkeypatch.setattr(engines, "has_denoiser", lambda: False)  # as in Debian's Blender
     built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=(64, 36),
                                                        samples=8))
     assert not built.cycles.use_denoising

@@ -9,18 +9,18 @@ import pytest
 
 from scripts import render_movie
 from scripts.qd_pipeline import scene as scene_module
-from scripts.qd_pipeline.stage import paper_to_world
+from scripts.qd_pipeline.viewpoint import paper_to_world
 
 
 @pytest.fixture(scope="module")
 def orbiting():
-    built, preset, staged = scene_module.build_scene(scene_module.SceneOptions(program="i j", camera="orbit"))
+    built, preset, animated = scene_module.build_scene(scene_module.SceneOptions(program="i j", camera="orbit"))
     poses = {}
     for frame in range(built.frame_start, built.frame_end + 1):
         built.frame_set(frame)
         poses[frame] = np.array(built.camera.matrix_world)
-    held = {1 + f for s in staged.lesson.segments for f in range(s.still, s.end)}
-    held |= set(range(1 + staged.lesson.frames, built.frame_end + 1))
+    held = {1 + f for s in animated.lesson.segments for f in range(s.still, s.end)}
+    held |= set(range(1 + animated.lesson.frames, built.frame_end + 1))
     return built, preset, poses, held
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from scripts import render_movie
-from scripts.qd_pipeline import staging
+from qd_addon.exports import safe_write
 from tests.pipeline.conftest import fill, read_png, snapshot, temporaries
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "render_movie.py"
@@ -121,7 +121,7 @@ def test_after_kill_9_the_next_run_removes_the_dead_runs_temporaries(tmp_path):
     process.communicate(timeout=60)
     assert snapshot(out) == before
     left = temporaries(tmp_path)
-    assert f".qd-lock.{out.name}" in left and any(name.startswith(f".qd-tmp.{staging.HOST}.{process.pid}.") for name in left)
+    assert f".qd-lock.{out.name}" in left and any(name.startswith(f".qd-tmp.{safe_write.HOST}.{process.pid}.") for name in left)
     assert run("--program", "i", "--frames", "1:2", "--out", out) == 0
     assert temporaries(tmp_path) == []
 

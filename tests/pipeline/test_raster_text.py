@@ -4,7 +4,7 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon import assets
+from qd_addon.blender import assets
 from scripts.qd_pipeline import glyphs, raster_text
 
 

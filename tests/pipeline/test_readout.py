@@ -6,9 +6,9 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon.core import typeset
-from qd_addon.materials import material
-from scripts.qd_pipeline import glyphs, readout
+from qd_addon.presentation import typeset
+from qd_addon.blender.materials import material
+from scripts.qd_pipeline import glyphs, readout_glyphs
 from tests.addon.helpers import paced_states
 
 MINUS = "\u2212"
@@ -42,7 +42,7 @@ def shown():
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.qd.add_demonstrator()
     belt = bpy.context.active_object
-    return belt, readout.attach(belt, bpy.context.scene, material("QD Readout", (0, 0, 0, 1)))
+    return belt, readout_glyphs.attach(belt, bpy.context.scene, material("QD Readout", (0, 0, 0, 1)))
 
 
 def test_the_readout_spells_the_quaternion_frame_by_frame(shown):

@@ -70,19 +70,19 @@ def reading(scene, belt):
     return label, 0.5 * np.ptp(picture[:, 1]), float(normal @ towards / np.linalg.norm(towards)), hidden
 
 
-def dwelt_frames(scene, staged):
+def dwelt_frames(scene, animated):
     """The middle frame of every hold of the lead demonstrator's lesson, and the last frame."""
-    holds = [(1 + s.still + 1 + s.end - 1) // 2 for s in staged.lesson.segments if s.end > s.still]
+    holds = [(1 + s.still + 1 + s.end - 1) // 2 for s in animated.lesson.segments if s.end > s.still]
     return sorted({*holds, scene.frame_end})
 
 
 @pytest.mark.parametrize("program", LABELLED)
 def test_the_state_label_faces_the_camera_unhidden_and_tall_in_the_inset(program):
-    built, _, staged = scene_module.build_scene(scene_module.SceneOptions(program=program))
+    built, _, animated = scene_module.build_scene(scene_module.SceneOptions(program=program))
     readings = []
-    for frame in dwelt_frames(built, staged):
+    for frame in dwelt_frames(built, animated):
         built.frame_set(frame)
-        belts = staged.belts if frame == built.frame_end and program != "fig1" else staged.belts[:1]
+        belts = animated.belts if frame == built.frame_end and program != "fig1" else animated.belts[:1]
         readings += [(frame, belt.name, *reading(built, belt)) for belt in belts]
     faults = [r for r in readings if r[2] is None or r[3] < MIN_HEIGHT or r[4] < MIN_FACING or r[5]]
     assert len(readings) >= 2 and not faults, faults
@@ -99,9 +99,9 @@ def rendered_forms(tmp_path_factory):
     640x360 Workbench renders at the states 1, i, j and k."""
     forms = {}
     for label, (program, when) in FORMS.items():
-        built, _, staged = scene_module.build_scene(scene_module.SceneOptions(program=program, resolution=(640, 360)))
+        built, _, animated = scene_module.build_scene(scene_module.SceneOptions(program=program, resolution=(640, 360)))
         frame = 1 if when == "start" else built.frame_end
-        belt = staged.belts[0]
+        belt = animated.belts[0]
         built.frame_set(frame)
         assert state_label(belt.qd.tag) == label
         inset = inset_of(built, belt)
@@ -208,11 +208,11 @@ def test_the_eight_forms_differ_from_one_another_at_640x360(rendered_forms):
 def test_fig1_reads_in_the_main_view_at_640x360(tmp_path):
     """Figure 1 has no inset: its top view's 1 and its bottom view's k read upright, 12 px tall
     (24 at 1280x720), on the tags themselves."""
-    built, _, staged = scene_module.build_scene(scene_module.SceneOptions(program="fig1", resolution=(640, 360)))
+    built, _, animated = scene_module.build_scene(scene_module.SceneOptions(program="fig1", resolution=(640, 360)))
     output.render_still(built, 1, tmp_path / "fig1.png")
     pixels = read_png(tmp_path / "fig1.png")[:, :, :3].mean(axis=2)
     transform = camera_transform(built)
-    for belt, label in zip(staged.belts, ("1", "k")):
+    for belt, label in zip(animated.belts, ("1", "k")):
         points = label_points(belt.qd.tag, belt.qd.tag, label)
         clip = np.c_[points, np.ones(len(points))] @ transform.T
         mask = mask_of(pixels, 0.5 * (clip[:, :2] / clip[:, 3:] + 1))

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import bpy
 
-from qd_addon import animation
+from qd_addon.blender import animation
 import numpy as np
 import pytest
 
@@ -38,10 +38,10 @@ class Twin:
 
     def __init__(self, program, folder):
         self.program = program
-        self.scene, self.preset, self.staged = scene.build_scene(scene.SceneOptions(program=program,
+        self.scene, self.preset, self.animated = scene.build_scene(scene.SceneOptions(program=program,
                                                                                     resolution=RESOLUTION))
         self.path = Path(folder) / f"{program}.html"
-        self.written = web.write_twin(self.scene, self.preset, self.staged, self.path)
+        self.written = web.write_twin(self.scene, self.preset, self.animated, self.path)
         self.url = self.path.as_uri()
 
     def blender_mask(self, frame, folder):
@@ -100,10 +100,10 @@ def frames_to_check(twin):
     kept = next(iter(state["keyframes"].values()))
     gaps = [(a, b) for a, b in zip(kept, kept[1:]) if b - a >= 2]
     blended = [(a + b) // 2 for a, b in gaps[len(gaps) // 4::max(1, len(gaps) // 4)][:3]]
-    return sorted({presets.key_frames(twin.scene, twin.staged, twin.preset)["best"], *stops, *middles, *blended})
+    return sorted({presets.key_frames(twin.scene, twin.animated, twin.preset)["best"], *stops, *middles, *blended})
 
 
 def twin_state(twin):
-    from qd_addon import web_twin
+    from qd_addon.exports import web_twin
 
     return web_twin.read_page(twin.path.read_text(encoding="utf-8"))[2]

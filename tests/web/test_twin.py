@@ -5,9 +5,9 @@ import re
 
 import numpy as np
 
-from qd_addon import web_twin
-from qd_addon.core import captions
-from scripts.qd_pipeline import readout as movie_readout
+from qd_addon.exports import web_twin
+from qd_addon.presentation import captions
+from scripts.qd_pipeline import readout_glyphs as movie_readout
 from tests.web.conftest import SIZE, frames_to_check, iou, page_mask, twin_state
 
 MAX_BYTES = 10_000_000

@@ -6,8 +6,8 @@ from pathlib import Path
 import bpy
 import pytest
 
-from qd_addon import web_twin
-from qd_addon.core import captions
+from qd_addon.exports import web_twin
+from qd_addon.presentation import captions
 from scripts import render_movie
 from scripts.qd_pipeline.presets import PRESETS
 

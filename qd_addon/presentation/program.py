@@ -220,3 +220,15 @@ def parse(text):
 def parse_program(text):
     """The tokens of the program's moves, e.g. ["i", "j", "-k", "reset"]; ValueError for bad input."""
     return [move.token for move in parse(text)]
+
+
+def run_program(demonstrator, text):
+    """Run a program such as "i j -k" or "k k reset" on a demonstrator: its states, one a step.
+    ValueError, before any work, for a program whose steps could pass the demonstrator's
+    MAX_STEPS (``Demonstrator.check_steps``)."""
+    moves = parse(text)
+    demonstrator.check_steps(moves)
+    states = []
+    for move in moves:
+        states.extend(move.states(demonstrator))
+    return states

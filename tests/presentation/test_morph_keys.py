@@ -1,9 +1,9 @@
-"""core.morph_keys: the keyframes kept redraw every frame within the tolerance, and few are kept."""
+"""presentation.morph_keys: the keyframes kept redraw every frame within the tolerance, and few are kept."""
 
 import numpy as np
 import pytest
 
-from qd_addon.core.morph_keys import interpolation_error, keyframes
+from qd_addon.presentation.morph_keys import interpolation_error, keyframes
 
 
 def largest_distance(true):

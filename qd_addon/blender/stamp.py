@@ -4,7 +4,7 @@ Written only while a render runs and only when it changes: a scene setting writt
 frame would cost a scene update each time, and a text object re-evaluates its whole curve.
 """
 
-from .core.readout import readout_text
+from ..presentation.readout import readout_text
 
 
 def note(states):

@@ -13,7 +13,7 @@ from functools import lru_cache
 import bpy
 import numpy as np
 
-from . import materials, meshes, objects
+from ..blender import materials, meshes, objects
 
 ROLE = "BELT_FRAME"
 STATIONS = 9
@@ -74,7 +74,7 @@ def arrow_vertices(ribbon_vertices, samples, length):
     """The arrows' vertices (3 * STATIONS * v, 3), float32, for the belt's vertices: at each
     station the arrows t, b, n in order, from the middle of the top face.
 
-    The frame is read off the ribbon's corners (``core.topology.ribbon_faces``: corner 0 is
+    The frame is read off the ribbon's corners (``presentation.topology.ribbon_faces``: corner 0 is
     +b +n, 1 is -b +n, 2 is +b -n), so the arrows show the frame of the belt as drawn, at a
     fraction of the cost of computing it again; t = b x n.
     """

@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 from qd_addon.core import quat
-from qd_addon.core.captions import (Cue, chapters, cues, ffmetadata, parse_subtitles, srt, state_name,
-                                    webvtt)
-from qd_addon.core.pacing import Pace, timeline
+from qd_addon.presentation.captions import Cue, chapters, cues, ffmetadata, parse_subtitles, srt, state_name, webvtt
+from qd_addon.presentation.pacing import Pace, timeline
 
 TOUR = "i reset j reset k reset i j k hold:k:360"
 UNITS = {"1": [1, 0, 0, 0], "i": [0, 1, 0, 0], "j": [0, 0, 1, 0], "k": [0, 0, 0, 1]}

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from qd_addon.core import Demonstrator
-from qd_addon.core.pacing import TAG_POINTS, Pace, smoothstep, tag_points, timeline
+from qd_addon.presentation.pacing import TAG_POINTS, Pace, smoothstep, tag_points, timeline
+from qd_addon.presentation.program import run_program
 
 FPS = 30
 
@@ -139,7 +140,7 @@ def test_the_belt_never_passes_a_full_twist():
 
 def test_reset_unwinds_monotonically():
     demonstrator = Demonstrator()
-    demonstrator.run("i j")   # k, w = (pi/2) k
+    run_program(demonstrator, "i j")   # k, w = (pi/2) k
     demonstrator.multiply("i")  # k i = j, off the principal path
     result = timeline("reset", Pace(fps=FPS), demonstrator)
     start = np.linalg.norm(result.w[0])

@@ -5,7 +5,9 @@ import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from mathutils import Vector
 
-from . import demonstrator_rig, dirac_rig, lookup, objects, paths_display, stamp, timeline
+from ..kinds import demonstrator_rig, dirac_rig, paths_display
+from ..blender import lookup, objects, stamp
+from .. import timeline
 
 AXIS_ITEMS = tuple((axis, axis, f"Multiply by {axis}") for axis in ("i", "j", "k", "-i", "-j", "-k"))
 NO_DEMONSTRATOR = "Select a quaternion demonstrator (Add > Quaternion Demonstrator)"

@@ -1,14 +1,14 @@
 """The movies' quaternion readout: q and its exponential form, typeset, changing every frame.
 
-The readout is a glyph text (``glyphs``) laid out by ``core.typeset.readout``, which puts every
+The readout is a glyph text (``glyphs``) laid out by ``presentation.typeset.readout``, which puts every
 glyph at the same place whatever the state, so a frame writes the glyph indices only. Each
 readout names its belt (custom property ``qd_belt``); a frame-change handler keeps it current.
 """
 
 import bpy
 
-from qd_addon import animation
-from qd_addon.core import typeset
+from qd_addon.blender import animation
+from qd_addon.presentation import typeset
 from qd_addon.core.belt import as_belt_state
 
 from . import glyphs

@@ -5,10 +5,11 @@ import math
 import bpy
 import numpy as np
 
-from . import lookup, timeline
-from .core import belt as core_belt
-from .core import binary_groups, quat
-from .core.readout import readout_text
+from ..blender import lookup
+from .. import timeline
+from ..core import belt as core_belt
+from ..core import binary_groups, quat
+from ..presentation.readout import readout_text
 
 
 class _QuaternionTab:

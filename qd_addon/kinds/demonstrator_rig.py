@@ -15,9 +15,11 @@ import math
 import bpy
 from mathutils import Matrix, Quaternion, Vector
 
-from . import animation, assets, belt_frame, lookup, materials, meshes, objects, validation
-from .core import belt as core_belt
-from .core import binary_groups, quat, topology
+from ..blender import animation, assets, lookup, materials, meshes, objects, validation
+from . import belt_frame
+from ..core import belt as core_belt
+from ..core import binary_groups, quat
+from ..presentation import topology
 
 ROLE = "BELT"
 WRITES_CHILDREN = False  # the tag is moved, not rewritten

@@ -7,8 +7,8 @@ import re
 import numpy as np
 import pytest
 
-from qd_addon.core import typeset
-from qd_addon.core.typeset import ADVANCES, FONTS, GLYPH_SET, MINUS, glyph_indices, layout, readout
+from qd_addon.presentation import typeset
+from qd_addon.presentation.typeset import ADVANCES, FONTS, GLYPH_SET, MINUS, glyph_indices, layout, readout
 
 from .truetype import advances
 
@@ -120,7 +120,7 @@ def test_glyph_indices():
 def test_the_readout_as_text_reads_as_the_paper_prints_it():
     import math
 
-    from qd_addon.core.typeset import readout, text_of
+    from qd_addon.presentation.typeset import readout, text_of
 
     assert text_of(readout((0.0, 0.0, math.pi))) == ("q = \u22121.000 + 0.000i + 0.000j + 0.000k\n"
                                                      "= e^(360.0\u00b0/2)(0.000i + 0.000j + 1.000k)")

@@ -2,7 +2,7 @@
 
 import math
 
-from qd_addon.core.readout import readout_text
+from qd_addon.presentation.readout import readout_text
 
 
 def test_the_readout_of_one_and_of_a_half_turn_about_k():

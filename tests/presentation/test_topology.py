@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from qd_addon.core import topology
+from qd_addon.presentation import topology
 from qd_addon.core.belt import ribbon_vertices
 
 

@@ -3,7 +3,7 @@
 The scene's meshes go through Blender's own glTF exporter as a .glb: every driven mesh (a
 belt, a Dirac rig's belts) as morph targets, kept only at the frames that linear blending
 between them cannot redraw within half a pixel of the scene's camera, at 1280 pixels wide
-or more (``core.morph_keys``), without normals (the page shades from the surface), and
+or more (``presentation.morph_keys``), without normals (the page shades from the surface), and
 every mesh's transform as node animation sampled each frame. The per-frame state (q, w and
 the readout's text for each belt, as the movie keys and prints it), the captions (WebVTT),
 the camera and the frames where each state is reached go beside it as JSON. The
@@ -31,10 +31,12 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from . import animation, handlers, lookup
-from .core import captions, morph_keys, quat
-from .core.belt import as_belt_state
-from .core.readout import readout_text
+from ..blender import animation, lookup
+from .. import handlers
+from ..presentation import captions, morph_keys
+from ..core import quat
+from ..core.belt import as_belt_state
+from ..presentation.readout import readout_text
 
 THREE_VERSION = "0.160.0"
 THREE_INTEGRITY = ("sha512-DLU8lc0zNIPkM7rH5/e1Ks1Z8tWCGRq6g8mPowdDJpw1CFBJMU7UoJjC6PefXW7z//SSl0b2+"
@@ -46,7 +48,7 @@ THREE_MODULES = {
     "three/addons/loaders/GLTFLoader.js": "examples/jsm/loaders/GLTFLoader.js",
     "three/addons/controls/OrbitControls.js": "examples/jsm/controls/OrbitControls.js",
 }
-PAGE_ASSETS = Path(__file__).resolve().parents[1] / "assets" / "web"
+PAGE_ASSETS = Path(__file__).resolve().parents[2] / "assets" / "web"
 TOLERANCE_PIXELS = 0.9  # under a pixel, with room to spare, at the render size or MEASURE_WIDTH
 MEASURE_WIDTH = 1280
 #: three.js gives each morph target a texture layer and a vertex uniform (its weight): WebGL 2 guarantees
@@ -156,7 +158,7 @@ def _pixels(projection, size, world_matrix, points):
 
 
 def _keyframes(positions, matrices, projection, size):
-    """The frame indices to keep as morph targets of one mesh (see core.morph_keys)."""
+    """The frame indices to keep as morph targets of one mesh (see presentation.morph_keys)."""
     true = np.array([_pixels(projection, size, m, p) for m, p in zip(matrices, positions)])
 
     def pixel_error(c, points):
@@ -310,7 +312,7 @@ def _camera(scene, matrices):
 def twin_parts(scene, caption="", cues=None, readout=readout_text):
     """The .glb, state and WebVTT of a keyed scene (see the module docstring).
 
-    ``cues``: the lesson's captions (``core.captions.cues``), else generated from the states
+    ``cues``: the lesson's captions (``presentation.captions.cues``), else generated from the states
     and ``caption``; ``readout(w)``: the readout's text for a belt state w, as the movie prints
     it. ValueError for a scene too long to export (MAX_FRAMES, MAX_TARGETS)."""
     if scene.camera is None:

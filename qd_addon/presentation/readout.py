@@ -3,7 +3,7 @@
 The first line is the tag's quaternion q = e^w, the second its exponential form (eq. 5-6).
 """
 
-from . import quat
+from ..core import quat
 
 
 def readout_text(w):

@@ -8,9 +8,9 @@ beside its binary).
 
 from pathlib import Path
 
-FOLDER = Path(__file__).resolve().parents[1] / "assets"
+FOLDER = Path(__file__).resolve().parents[2] / "assets"
 # The DejaVu fonts, licence in fonts/LICENSE-DejaVu.txt: DejaVu Sans Mono for the viewport's
-# readout, DejaVu Sans and DejaVu Sans Bold (subset to core.typeset's glyphs) for the movies'.
+# readout, DejaVu Sans and DejaVu Sans Bold (subset to presentation.typeset's glyphs) for the movies'.
 MONOSPACE_FONT = "fonts/DejaVuSansMono.woff2"
 
 

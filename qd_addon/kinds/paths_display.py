@@ -18,9 +18,10 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from . import animation, assets, dirac_rig, lookup, materials, meshes, objects
-from .core import belt as core_belt
-from .core import paths
+from ..blender import animation, assets, lookup, materials, meshes, objects
+from . import dirac_rig
+from ..core import belt as core_belt
+from ..core import paths
 
 ROLE = "PATHS"
 WRITES_CHILDREN = True  # the curve is a child's

@@ -8,7 +8,8 @@ import bpy
 import numpy as np
 import pytest
 
-from scripts.qd_pipeline import cli, staging
+from qd_addon.exports import safe_write
+from scripts.qd_pipeline import cli
 from tests.pipeline.conftest import fill, snapshot, temporaries
 
 
@@ -31,9 +32,9 @@ def damaged(path, data):
 
 
 def test_check_png_accepts_whole_pngs_and_refuses_damaged_ones(tmp_path, blender_png):
-    staging.check_png(blender_png, (12, 5))
+    safe_write.check_png(blender_png, (12, 5))
     cli.write_png(tmp_path / "ours.png", np.zeros((4, 6, 3)))
-    staging.check_png(tmp_path / "ours.png", (6, 4))
+    safe_write.check_png(tmp_path / "ours.png", (6, 4))
     data = blender_png.read_bytes()
     iend = data.rindex(b"IEND") - 4
     idat = data.index(b"IDAT") + 4
@@ -46,10 +47,10 @@ def test_check_png_accepts_whole_pngs_and_refuses_damaged_ones(tmp_path, blender
         "zero bytes": (b"", "not a PNG"),
     }
     for name, (content, cause) in cases.items():
-        with pytest.raises(staging.Damaged, match=cause):
-            staging.check_png(damaged(tmp_path / f"{name}.png", content))
-    with pytest.raises(staging.Damaged, match="is 12x5, expected 64x36"):
-        staging.check_png(blender_png, (64, 36))
+        with pytest.raises(safe_write.Damaged, match=cause):
+            safe_write.check_png(damaged(tmp_path / f"{name}.png", content))
+    with pytest.raises(safe_write.Damaged, match="is 12x5, expected 64x36"):
+        safe_write.check_png(blender_png, (64, 36))
 
 
 @pytest.mark.parametrize("compress", [True, False])
@@ -57,48 +58,48 @@ def test_check_blend_finds_a_missing_tail_that_blenders_reader_accepts(tmp_path,
     bpy.ops.wm.read_homefile(use_empty=True)
     whole = tmp_path / "whole.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(whole), copy=True, compress=compress)
-    staging.check_blend_structure(whole)
+    safe_write.check_blend_structure(whole)
     cut = damaged(tmp_path / "cut.blend", whole.read_bytes()[:-10])
     with bpy.data.libraries.load(str(cut)) as (found, _):
         assert list(found.scenes) == ["Scene"]  # Blender's reader alone would take it
-    with pytest.raises(staging.Damaged, match="truncated"):
-        staging.check_blend_structure(cut)
+    with pytest.raises(safe_write.Damaged, match="truncated"):
+        safe_write.check_blend_structure(cut)
 
 
 def test_temporaries_and_locks_fit_the_name_limit_and_are_unique(tmp_path):
     final = tmp_path / ("a" * 248 + ".mp4")
-    names = {staging.temporary(final).name for _ in range(50)}
+    names = {safe_write.temporary(final).name for _ in range(50)}
     assert len(names) == 50 and all(len(name) <= 255 and name.endswith(".mp4") for name in names)
-    assert len(staging.lock_path(final).name) <= 255
-    staging.discard_all()
+    assert len(safe_write.lock_path(final).name) <= 255
+    safe_write.discard_all()
 
 
 def test_only_dead_runs_temporaries_and_unheld_locks_are_removed(tmp_path):
     finished = subprocess.Popen([sys.executable, "-c", "pass"])
     finished.wait()  # its pid now names no process
-    dead_file = tmp_path / f".qd-tmp.{staging.HOST}.{finished.pid}.00000000.mp4"
-    dead_folder = tmp_path / f".qd-tmp.{staging.HOST}.{finished.pid}.11111111"
-    live = tmp_path / f".qd-tmp.{staging.HOST}.1.22222222.png"  # pid 1 (init) is alive
-    elsewhere = tmp_path / f".qd-tmp.{'0' * 8 if staging.HOST != '0' * 8 else '1' * 8}.{finished.pid}.3333.png"
+    dead_file = tmp_path / f".qd-tmp.{safe_write.HOST}.{finished.pid}.00000000.mp4"
+    dead_folder = tmp_path / f".qd-tmp.{safe_write.HOST}.{finished.pid}.11111111"
+    live = tmp_path / f".qd-tmp.{safe_write.HOST}.1.22222222.png"  # pid 1 (init) is alive
+    elsewhere = tmp_path / f".qd-tmp.{'0' * 8 if safe_write.HOST != '0' * 8 else '1' * 8}.{finished.pid}.3333.png"
     for path in (dead_file, live, elsewhere):
         path.write_bytes(b"x")
     dead_folder.mkdir()
     (dead_folder / "frame_0001.png").write_bytes(b"x")
     (tmp_path / ".qd-lock.old.mp4").write_bytes(b"")
     (tmp_path / "mine.png").write_bytes(b"x")
-    with staging.claimed(tmp_path / "held.mp4"):
-        staging.remove_dead_temporaries(tmp_path)
+    with safe_write.claimed(tmp_path / "held.mp4"):
+        safe_write.remove_dead_temporaries(tmp_path)
         assert temporaries(tmp_path) == sorted([".qd-lock.held.mp4", live.name, elsewhere.name])
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, elsewhere.name, "mine.png"])
 
 
 def test_a_claimed_output_is_refused_until_released(tmp_path):
     out = tmp_path / "new" / "x.png"
-    with staging.claimed(out):
-        with pytest.raises(staging.OutputInUse, match=f"{out} is in use by another run"), staging.claimed(out):
+    with safe_write.claimed(out):
+        with pytest.raises(safe_write.OutputInUse, match=f"{out} is in use by another run"), safe_write.claimed(out):
             pass
     assert not (tmp_path / "new").exists()  # the folder it made, left empty, is gone again
-    with staging.claimed(out):
+    with safe_write.claimed(out):
         pass
 
 
@@ -107,6 +108,6 @@ def test_the_png_writer_on_a_full_disk_keeps_the_previous_image(small_disk):
     cli.write_png_atomically(out, np.zeros((8, 8, 3)))
     before = snapshot(out)
     fill(small_disk)
-    with pytest.raises(staging.WriteFailed, match=f"{out}: No space left on device"):
+    with pytest.raises(safe_write.WriteFailed, match=f"{out}: No space left on device"):
         cli.write_png_atomically(out, np.random.default_rng(1).random((300, 300, 3)))
     assert snapshot(out) == before and temporaries(small_disk) == []

@@ -11,7 +11,8 @@ import time
 
 import bpy
 
-from . import lookup, timeline
+from ..blender import lookup
+from .. import timeline
 from .operators import NO_DEMONSTRATOR
 
 MOST_STEPS_A_TICK = 30

@@ -17,8 +17,10 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
-from . import animation, demonstrator_rig, lookup, materials, meshes, objects, validation
-from .core import dirac, topology
+from ..blender import animation, lookup, materials, meshes, objects, validation
+from . import demonstrator_rig
+from ..core import dirac
+from ..presentation import topology
 
 ROLE = "DIRAC_RIG"
 WRITES_CHILDREN = True  # the belts' mesh is a child's

@@ -30,8 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import belt, quat
-from .demonstrator import Demonstrator, State, equator_distance
+from ..core import belt, quat
+from ..core.demonstrator import Demonstrator, State, equator_distance
 from .program import Move, Pause, Reset, parse
 
 _MAX_RETIMINGS = 12

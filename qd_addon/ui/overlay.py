@@ -9,9 +9,9 @@ import bpy
 from bpy_extras.view3d_utils import location_3d_to_region_2d
 from mathutils import Vector
 
-from . import assets, lookup
-from .core.belt import as_belt_state
-from .core.readout import readout_text
+from ..blender import assets, lookup
+from ..core.belt import as_belt_state
+from ..presentation.readout import readout_text
 
 ANCHOR = Vector((-0.75, 0.62, 0.0))  # in a demonstrator's root frame (the paper's): above, to the left
 _state = {"handle": None, "font": 0}

@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from qd_addon.core import Demonstrator, parse_program
-from qd_addon.core.program import (MAX_TOKENS, BeltTrick, Hold, Multiply, Pause, Reset, parse,
-                                   tokenize)
+from qd_addon.core import Demonstrator
+from qd_addon.presentation.program import parse_program
+from qd_addon.presentation.program import MAX_TOKENS, BeltTrick, Hold, Multiply, Pause, Reset, parse, tokenize
+from qd_addon.presentation.program import run_program
 
 
 def test_moves_of_every_token():
@@ -72,30 +73,31 @@ def test_length_is_checked_before_parsing():
 def test_moves_act_on_a_demonstrator():
     """hold:k:720 is holding k through 4 pi (section 5.1: back to 1, untwisted); trick needs -1."""
     demonstrator = Demonstrator()
-    states = demonstrator.run("hold:k:720")
+    states = run_program(demonstrator, "hold:k:720")
     np.testing.assert_allclose(states[-1].q, [1, 0, 0, 0], atol=1e-9)
     assert np.linalg.norm(states[-1].w) < 1e-6
     assert max(state.twist for state in states) == pytest.approx(2 * math.pi)
-    assert demonstrator.run("pause:3") == []
-    states = Demonstrator().run("k k trick")
+    assert run_program(demonstrator, "pause:3") == []
+    states = run_program(Demonstrator(), "k k trick")
     np.testing.assert_allclose(states[-1].w, [0, 0, -math.pi], atol=1e-9)  # k^2 = (-k)^2: the twist reversed
     with pytest.raises(ValueError, match="needs the -1 state"):
-        Demonstrator().run("i trick")
+        run_program(Demonstrator(), "i trick")
 
 
 def test_a_program_whose_steps_could_pass_the_cap_is_refused_before_any_work():
     import time
 
-    from qd_addon.core import Demonstrator, pacing
+    from qd_addon.core import Demonstrator
+    from qd_addon.presentation import pacing
     from qd_addon.core.demonstrator import MAX_STEPS
 
     demonstrator = Demonstrator()
     per_move = demonstrator.max_steps_for_multiplication("i")
     fits = "i " * (MAX_STEPS // per_move)
-    assert len(demonstrator.run("k")) > 0
+    assert len(run_program(demonstrator, "k")) > 0
     started = time.perf_counter()
     with pytest.raises(ValueError, match="could take up to"):
-        Demonstrator().run(fits + "i")
+        run_program(Demonstrator(), fits + "i")
     with pytest.raises(ValueError, match="could take up to"):
         pacing.timeline(fits + "i")
     assert time.perf_counter() - started < 0.5  # refused before any step

@@ -1,20 +1,17 @@
-"""Staging a demonstrator scene for rendering: camera, lights, backdrop and engine.
-
-The camera stands in the positive j-k quadrant of the paper's coordinates (section 2.2),
-above and in front of the belt, so the belt's two faces and the tag's labels read clearly;
-readouts and captions are turned to face it.
+"""The engines and the light: Workbench, Cycles and EEVEE set up for the same picture, the lights
+and the world's plain backdrop.
 """
 
-import math
-from dataclasses import dataclass
-
 import bpy
-from bpy_extras.object_utils import world_to_camera_view
-from mathutils import Matrix, Vector
+from mathutils import Vector
 
 
 ENGINES = ("cycles", "eevee", "workbench")
+
+
 BACKGROUND = (0.8, 0.82, 0.86)  # the backdrop (scene linear): sRGB 0.91 to 0.93 under the Standard view
+
+
 SKY, SKY_STRENGTH = (1.0, 1.0, 1.0), 0.45  # the world's light on the objects
 
 
@@ -24,92 +21,6 @@ def engine_id(engine):
         engines = bpy.types.RenderSettings.bl_rna.properties["engine"].enum_items.keys()
         return "BLENDER_EEVEE" if "BLENDER_EEVEE" in engines else "BLENDER_EEVEE_NEXT"
     return {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH"}[engine]
-
-
-@dataclass(frozen=True)
-class Look:
-    """Where the camera looks, in the paper's coordinates of the first demonstrator's root. The
-    default frames the tour (every kind of move) clear of its captions, readout and inset."""
-
-    target: tuple = (0.354, -0.179, 0.44)
-    distance: float = 4.327
-    elevation: float = 0.48  # radians above the i-k plane, towards +j
-    azimuth: float = 0.28  # radians from +k towards +i
-    lens: float = 42.0
-    inset: float = 0.22  # the tag inset's height in the frame's (0: none; see ``inset``)
-
-
-def paper_to_world(point):
-    """The paper's (i, j, k) to Blender's world for a root at the origin: i -> x, j -> z, k -> -y."""
-    x, y, z = point
-    return Vector((x, -z, y))
-
-
-def camera_matrix(look, turn=0.0):
-    """The camera's world matrix for ``look``, turned ``turn`` radians further about the paper's
-    j axis through the target (positive from +k towards +i)."""
-    target, azimuth = Vector(look.target), look.azimuth + turn
-    direction = Vector((math.cos(look.elevation) * math.sin(azimuth), math.sin(look.elevation),
-                        math.cos(look.elevation) * math.cos(azimuth)))
-    location = paper_to_world(target + look.distance * direction)
-    rotation = (paper_to_world(target) - location).to_track_quat("-Z", "Y")
-    return Matrix.LocRotScale(location, rotation, None)
-
-
-def add_camera(scene, look):
-    camera = bpy.data.objects.new("QD Camera", bpy.data.cameras.new("QD Camera"))
-    scene.collection.objects.link(camera)
-    camera.data.lens = look.lens
-    camera.matrix_world = camera_matrix(look)
-    scene.camera = camera
-    return camera
-
-
-ORBIT_SWING = 0.2  # radians either side of the look's azimuth
-ORBIT_PERIOD = 10.0  # seconds of holding for one swing there and back
-
-
-def hold_frames(lesson, last):
-    """The scene frame ranges [a, b) in which a lesson (``core.pacing.Timeline``, frame 0 at the
-    scene's frame 1) dwells on a state, the end held up to the scene's ``last`` frame, adjacent
-    ranges joined; none without a lesson (the Dirac belts move throughout)."""
-    if lesson is None:
-        return []
-    ranges = [(1 + s.still, 1 + s.end) for s in lesson.segments if s.end > s.still] + [(1 + lesson.frames, last + 1)]
-    joined = []
-    for a, b in sorted(ranges):
-        if joined and a <= joined[-1][1]:
-            joined[-1] = (joined[-1][0], max(b, joined[-1][1]))
-        elif b > a:
-            joined.append((a, b))
-    return joined
-
-
-def orbit_turns(holds, fps, swing=ORBIT_SWING, period=ORBIT_PERIOD):
-    """{frame: turn} for the frames of the holds: a slow swing about the look, swing * sin(2 pi
-    tau / period), where tau, the time held so far, advances only within the holds and eases in
-    and out of each (its rate 2 sin^2 of the way through the hold), so the camera never jerks
-    and stands still while the demonstrator moves."""
-    turns, held = {}, 0.0
-    for a, b in holds:
-        for frame in range(a, b):
-            held += 2 * math.sin(math.pi * (frame - a + 0.5) / (b - a)) ** 2 / fps
-            turns[frame] = swing * math.sin(2 * math.pi * held / period)
-    return turns
-
-
-def orbit(camera, look, holds, fps):
-    """Key the camera's slow swing about ``look`` within ``holds`` (see ``orbit_turns``); between
-    holds it stays where the last hold left it."""
-    camera.rotation_mode = "QUATERNION"
-    previous = camera.matrix_world.to_quaternion()
-    for frame, turn in orbit_turns(holds, fps).items():
-        location, rotation, _ = camera_matrix(look, turn).decompose()
-        rotation.make_compatible(previous)  # no flip of sign between keys
-        camera.location, camera.rotation_quaternion = location, rotation
-        previous = camera.rotation_quaternion.copy()
-        camera.keyframe_insert("location", frame=frame)
-        camera.keyframe_insert("rotation_quaternion", frame=frame)
 
 
 def _light(scene, name, kind, energy, location, target, size=1.0):
@@ -155,29 +66,12 @@ def add_lights_and_world(scene):
     scene.world = world
 
 
-def pin_to_view(obj, scene, camera, x, y, height, em=1.0, shift=0.0, distance=2.0):
-    """Place a text in the camera's view at (x, y) of the frame (0..1 from the bottom left),
-    facing the camera, its characters (``em`` object units high) scaled to ``height`` of the
-    frame's height and moved ``shift`` ems to the right. It hangs from the camera, so it stays
-    in place when the camera moves."""
-    render = scene.render
-    half_width = distance * 0.5 * camera.data.sensor_width / camera.data.lens
-    half_height = half_width * render.resolution_y / render.resolution_x
-    scale = height * 2 * half_height / em
-    point = Vector(((2 * x - 1) * half_width + shift * em * scale, (2 * y - 1) * half_height, -distance))
-    obj.parent = camera
-    obj.matrix_parent_inverse = Matrix.Identity(4)
-    obj.matrix_basis = Matrix.Translation(point) @ Matrix.Scale(scale, 4)
-
-
-def frame_position(scene, camera, world_point):
-    """(x, y) of a world point in the camera's frame, 0..1 from the bottom left."""
-    x, y, _ = world_to_camera_view(scene, camera, world_point)
-    return x, y
-
-
 WORKBENCH_STUDIO_LIGHT = "paint.sl"  # one of the studio lights Blender ships
+
+
 DENOISE_FROM = 8  # fewer samples are a quick look, and denoising so few smears the text
+
+
 GPU_BACKENDS = ("OPTIX", "CUDA", "HIP", "ONEAPI", "METAL")  # Cycles' GPU back ends, the preferred first
 
 

@@ -66,7 +66,7 @@ def geodesic_at(obj, frame):
     if not any(found):
         keyed_q = [curves.find("qd.q", index=index) for index in range(4)]
         if any(keyed_q):
-            from .core import quat
+            from ..core import quat
 
             q = [c.evaluate(frame) if c is not None else value for c, value in zip(keyed_q, obj.qd.q)]
             return tuple(float(c) for c in quat.log(q if any(q) else quat.ONE))

@@ -1,0 +1,34 @@
+"""The kinds of scene object qd drives, each a module with the interface of ``kind.Kind``: the
+demonstrator (belt, tag, axes), the Dirac belts and the quaternion paths, and the belt's frame
+arrows that a demonstrator draws. May import ``qd_addon.blender``, the core and the
+presentation; never the handlers, the interface or the exports.
+"""
+
+from typing import Protocol, runtime_checkable
+
+
+@runtime_checkable
+class Kind(Protocol):
+    """What the handlers and the bake loop over: a module for one kind of driven object.
+
+    ``ROLE`` is the value of ``obj.qd.role`` that marks such an object; ``WRITES_CHILDREN``
+    says whether ``refresh`` writes its children's meshes (they are then left alone while one
+    is in Edit Mode); ``refresh(obj, frame)`` brings the object to its keyed state at ``frame``
+    (the properties' state for None) and returns that state; ``bake_targets(obj)`` is
+    ``(shapes, transforms)``: the objects whose mesh changes and those that only move.
+    """
+
+    ROLE: str
+    WRITES_CHILDREN: bool
+
+    def refresh(self, obj, frame=None): ...
+
+    def bake_targets(self, obj) -> tuple[list, list]: ...
+
+
+def all_kinds() -> tuple[Kind, ...]:
+    """The kinds, in the order their objects are refreshed (a demonstrator before the paths
+    that may follow it)."""
+    from . import demonstrator_rig, dirac_rig, paths_display
+
+    return (demonstrator_rig, dirac_rig, paths_display)
