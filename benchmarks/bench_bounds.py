@@ -17,8 +17,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from qd_addon.core import quat  # noqa: E402
-from qd_addon.core import demonstrator as dm  # noqa: E402
+from qd_addon.core import demonstrator as dm
+from qd_addon.core import quat
 from qd_addon.presentation.program import run_program
 
 
@@ -39,7 +39,7 @@ def measure(label, prepare):
     operation()
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    print(f"{label:<58} {bound:>7} {steps:>7} {seconds:>8.2f}s {peak / 2 ** 20:>7.1f}MB")
+    print(f"{label:<58} {bound:>7} {steps:>7} {seconds:>8.2f}s {peak / 2**20:>7.1f}MB")
 
 
 def longest_turn(demonstrator):
@@ -53,8 +53,10 @@ def longest_turn(demonstrator):
 
 
 def main():
-    print(f"MIN_EPSILON {dm.MIN_EPSILON}, MAX_EPSILON {dm.MAX_EPSILON}, MIN_S_MAX {dm.MIN_S_MAX}, "
-          f"MAX_STEPS {dm.MAX_STEPS}")
+    print(
+        f"MIN_EPSILON {dm.MIN_EPSILON}, MAX_EPSILON {dm.MAX_EPSILON}, MIN_S_MAX {dm.MIN_S_MAX}, "
+        f"MAX_STEPS {dm.MAX_STEPS}"
+    )
     print(f"{'operation':<58} {'bound':>7} {'steps':>7} {'time':>9} {'states':>9}")
     smallest = dict(epsilon=dm.MIN_EPSILON, s_max=dm.MIN_S_MAX)
     g = quat.exp([0.0, 0.0, math.pi - 1e-9])
@@ -74,12 +76,13 @@ def main():
         return demonstrator.max_steps_for_turn(turn), lambda: demonstrator.hold("j", turn)
 
     for mode in dm.BELT_TRICK_MODES:
-        measure(f"multiply_by(nearly -1), smallest settings, {mode}", lambda: multiplication(mode))
+        measure(f"multiply_by(nearly -1), smallest settings, {mode}", lambda mode=mode: multiplication(mode))
     measure("belt_trick() at the smallest s_max", belt_trick)
     for settings in (dict(epsilon=dm.MAX_EPSILON, s_max=dm.MIN_S_MAX), smallest, {}):
         name = ", ".join(f"{key} {value}" for key, value in settings.items()) or "default settings"
         turn = longest_turn(dm.Demonstrator(**settings))
-        measure(f"hold('j', {turn:.1f}), {name}", lambda: hold(settings))
+        measure(f"hold('j', {turn:.1f}), {name}", lambda settings=settings: hold(settings))
+
 
 if __name__ == "__main__":
     main()

@@ -14,7 +14,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from qd_addon.core import Demonstrator, belt_vertices  # noqa: E402
+from qd_addon.core import Demonstrator, belt_vertices
 from qd_addon.presentation.program import run_program
 
 
@@ -30,10 +30,12 @@ def bench_belt():
     for samples in (256, 1024, 4096, 16384):
         out = np.empty((2 * samples, 3), dtype=np.float32)
         number = max(20, 200_000 // samples)
-        fresh = median_us(lambda: belt_vertices(w, samples), number)
-        reused = median_us(lambda: belt_vertices(w, samples, out=out), number)
+        fresh = median_us(lambda samples=samples: belt_vertices(w, samples), number)
+        reused = median_us(lambda samples=samples, out=out: belt_vertices(w, samples, out=out), number)
         base = base or fresh
-        print(f"{samples:>8} {fresh:>10.1f}us {reused:>10.1f}us {1000 * fresh / samples:>10.1f}ns {fresh / base:>7.2f}x")
+        print(
+            f"{samples:>8} {fresh:>10.1f}us {reused:>10.1f}us {1000 * fresh / samples:>10.1f}ns {fresh / base:>7.2f}x"
+        )
     euler = median_us(lambda: belt_vertices(w, 256, method="euler"), 2000)
     print(f"euler spine at 256 samples: {euler:.1f}us")
 
@@ -58,8 +60,9 @@ def bench_step():
         "holding j from i (mostly unregulated)": hold("j", "i"),
         "one regulated step near -1 (bisection)": regulated,
         "one belt-trick step at -1 (slide)": slide,
-        "Demonstrator.from_geodesic alone (overhead of the two above)":
-            lambda: Demonstrator.from_geodesic([0.0, 0.0, np.pi]),
+        "Demonstrator.from_geodesic alone (overhead of the two above)": lambda: Demonstrator.from_geodesic(
+            [0.0, 0.0, np.pi]
+        ),
     }
     for name, tick in cases.items():
         print(f"  {name:<62} {median_us(tick, 300):8.1f}us")

@@ -45,10 +45,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import qd_addon  # noqa: E402
-from qd_addon.blender import animation  # noqa: E402
-from qd_addon.core import belt as core_belt  # noqa: E402
-from scripts.qd_pipeline.cli import end_bpy_module_process  # noqa: E402
+import qd_addon
+from qd_addon.blender import animation
+from qd_addon.core import belt as core_belt
+from scripts.qd_pipeline.cli import end_bpy_module_process
 
 PROGRAM = "i j k k"
 SAMPLE_COUNTS = (256, 4096)
@@ -58,9 +58,13 @@ TOLERANCE = 1e-5
 TARGET_MS = 0.15  # at 256 samples
 TARGET_RATIOS = {256: 0.6, 4096: 0.5}  # of GN's time
 # Inputs of the GN belt's modifier: (name, socket type, the add-on's setting it copies).
-GN_INPUTS = (("w", "NodeSocketVector", "w"), ("Samples", "NodeSocketInt", "samples"),
-             ("Half Width", "NodeSocketFloat", "half_width"), ("Thickness", "NodeSocketFloat", "thickness"),
-             ("Length", "NodeSocketFloat", "length"))
+GN_INPUTS = (
+    ("w", "NodeSocketVector", "w"),
+    ("Samples", "NodeSocketInt", "samples"),
+    ("Half Width", "NodeSocketFloat", "half_width"),
+    ("Thickness", "NodeSocketFloat", "thickness"),
+    ("Length", "NodeSocketFloat", "length"),
+)
 # Vertex 4k + c is corner c of sample k. On the add-on's mesh the corners are those of
 # ribbon_vertices: (+b, +n), (-b, +n), (+b, -n), (-b, -n). Across a grid they go round the
 # cross-section instead, so that the grid's quads are the ribbon's: (+b, +n), (-b, +n),
@@ -111,9 +115,11 @@ class NodeBuilder:
     def rodrigues_form(self, u, v, weights):
         """weights[0] v + weights[1] (u x v) + weights[2] (u.v) u: the rows of core.belt."""
         along = self.math("MULTIPLY", self.vector("DOT_PRODUCT", u, v), weights[2])
-        terms = (self.vector("SCALE", v, weights[0]),
-                 self.vector("SCALE", self.vector("CROSS_PRODUCT", u, v), weights[1]),
-                 self.vector("SCALE", u, along))
+        terms = (
+            self.vector("SCALE", v, weights[0]),
+            self.vector("SCALE", self.vector("CROSS_PRODUCT", u, v), weights[1]),
+            self.vector("SCALE", u, along),
+        )
         return self.vector("ADD", self.vector("ADD", terms[0], terms[1]), terms[2])
 
 
@@ -151,8 +157,9 @@ def gn_belt_tree(on_mesh):
     half_sin = nodes.math("SINE", nodes.math("MULTIPLY", phi, 0.5))
     one_minus_cos = nodes.math("MULTIPLY", nodes.math("MULTIPLY", half_sin, half_sin), 2.0)
     big_s = nodes.math("DIVIDE", sin, theta)
-    spine = nodes.rodrigues_form(u, (0.0, 0.0, 1.0), (
-        big_s, nodes.math("DIVIDE", one_minus_cos, theta), nodes.math("SUBTRACT", s, big_s)))
+    spine = nodes.rodrigues_form(
+        u, (0.0, 0.0, 1.0), (big_s, nodes.math("DIVIDE", one_minus_cos, theta), nodes.math("SUBTRACT", s, big_s))
+    )
 
     # ribbon_vertices' corners 0 .. 3 have binormal signs +, -, +, - and normal signs +, +, -, -;
     # round the grid, corners 2 and 3 trade places.
@@ -160,10 +167,17 @@ def gn_belt_tree(on_mesh):
     binormal_sign = nodes.math("MULTIPLY_ADD", nodes.math("MODULO", corner, 2.0), -2.0, 1.0)
     if not on_mesh:
         binormal_sign = nodes.math("MULTIPLY", binormal_sign, normal_sign)
-    offset = nodes.node("ShaderNodeCombineXYZ", nodes.math("MULTIPLY", binormal_sign, half_width),
-                        nodes.math("MULTIPLY", normal_sign, nodes.math("MULTIPLY", thickness, 0.5)), 0.0)
-    position = nodes.vector("ADD", nodes.vector("SCALE", spine, length),
-                            nodes.rodrigues_form(u, offset.outputs[0], (cos, sin, one_minus_cos)))
+    offset = nodes.node(
+        "ShaderNodeCombineXYZ",
+        nodes.math("MULTIPLY", binormal_sign, half_width),
+        nodes.math("MULTIPLY", normal_sign, nodes.math("MULTIPLY", thickness, 0.5)),
+        0.0,
+    )
+    position = nodes.vector(
+        "ADD",
+        nodes.vector("SCALE", spine, length),
+        nodes.rodrigues_form(u, offset.outputs[0], (cos, sin, one_minus_cos)),
+    )
 
     moved = nodes.node("GeometryNodeSetPosition", mesh, True, position)
     nodes.feed(tree.nodes.new("NodeGroupOutput").inputs, (moved.outputs[0],))
@@ -205,8 +219,9 @@ class GNBelt:
             positions = np.empty(3 * len(mesh.vertices), dtype=np.float32)
             mesh.vertices.foreach_get("co", positions)
             evaluated.to_mesh_clear()
-            expected = core_belt.ribbon_vertices(states[frame], settings.samples, settings.half_width,
-                                                 settings.thickness, settings.length)
+            expected = core_belt.ribbon_vertices(
+                states[frame], settings.samples, settings.half_width, settings.thickness, settings.length
+            )
             expected = expected.reshape(-1, 4, 3)[:, self.corners].reshape(-1)
             assert positions.shape == expected.shape, f"{self.scene.name}: {len(positions) // 3} vertices"
             errors.append(float(np.abs(positions - expected).max()))
@@ -275,33 +290,51 @@ def report(passes, gn_names, frames, gn_error):
     A time is the median of the passes' medians; a ratio is the median of the ratios within
     each pass (the scenes of a pass run seconds apart), printed with the passes' range.
     """
-    print(f"scene.frame_set, Blender {bpy.app.version_string}: program {PROGRAM!r}, frames "
-          f"{frames[0]}-{frames[-1]}, {PASSES} passes")
-    print(f"GN belts = ribbon_vertices at frames {', '.join(map(str, CHECKED_FRAMES))}: "
-          f"largest error {gn_error:.1e} (tolerance {TOLERANCE:.0e})\n")
+    print(
+        f"scene.frame_set, Blender {bpy.app.version_string}: program {PROGRAM!r}, frames "
+        f"{frames[0]}-{frames[-1]}, {PASSES} passes"
+    )
+    print(
+        f"GN belts = ribbon_vertices at frames {', '.join(map(str, CHECKED_FRAMES))}: "
+        f"largest error {gn_error:.1e} (tolerance {TOLERANCE:.0e})\n"
+    )
     print(f"{'':<30}" + "".join(f"{f'{samples} samples':>22}" for samples in SAMPLE_COUNTS))
-    rows = {name: {samples: statistics.median(values) for samples, values in times.items()}
-            for name, times in passes.items()}
+    rows = {
+        name: {samples: statistics.median(values) for samples, values in times.items()}
+        for name, times in passes.items()
+    }
     for name, times in rows.items():
         print(f"{name:<30}" + "".join(f"{times[samples]:>19.3f} ms" for samples in SAMPLE_COUNTS))
     ratios = {}
     for name in ("qd demonstrator", "qd belt alone"):
         ratios[name] = {}
         for samples in SAMPLE_COUNTS:
-            per_pass = [qd / min(gn) for qd, *gn in
-                        zip(passes[name][samples], *(passes[gn_name][samples] for gn_name in gn_names))]
+            per_pass = [
+                qd / min(gn)
+                for qd, *gn in zip(passes[name][samples], *(passes[gn_name][samples] for gn_name in gn_names))
+            ]
             ratios[name][samples] = statistics.median(per_pass), min(per_pass), max(per_pass)
     for name, ratio in ratios.items():
-        print(f"{name + ' / faster GN':<30}" + "".join(
-            f"{f'{ratio[samples][0]:.2f}x ({ratio[samples][1]:.2f}-{ratio[samples][2]:.2f})':>22}"
-            for samples in SAMPLE_COUNTS))
+        print(
+            f"{name + ' / faster GN':<30}"
+            + "".join(
+                f"{f'{ratio[samples][0]:.2f}x ({ratio[samples][1]:.2f}-{ratio[samples][2]:.2f})':>22}"
+                for samples in SAMPLE_COUNTS
+            )
+        )
 
     print("\ntargets (issue)")
     for name, ratio in ratios.items():
-        checks = [(f"{name} at 256 samples <= {TARGET_MS} ms", rows[name][256], f"{rows[name][256]:.3f} ms",
-                   TARGET_MS)]
-        checks += [(f"{name} / faster GN at {samples} samples <= {limit}x", ratio[samples][0],
-                    f"{ratio[samples][0]:.2f}x", limit) for samples, limit in TARGET_RATIOS.items()]
+        checks = [(f"{name} at 256 samples <= {TARGET_MS} ms", rows[name][256], f"{rows[name][256]:.3f} ms", TARGET_MS)]
+        checks += [
+            (
+                f"{name} / faster GN at {samples} samples <= {limit}x",
+                ratio[samples][0],
+                f"{ratio[samples][0]:.2f}x",
+                limit,
+            )
+            for samples, limit in TARGET_RATIOS.items()
+        ]
         for label, value, shown, limit in checks:
             print(f"  {label:<52} {shown:>10}  {'met' if value <= limit else 'missed'}")
 

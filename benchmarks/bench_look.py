@@ -22,8 +22,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from qd_addon.blender import lookup  # noqa: E402
-from scripts.qd_pipeline import contrast, presets, readout_glyphs, scene  # noqa: E402
+from qd_addon.blender import lookup
+from scripts.qd_pipeline import contrast, presets, readout_glyphs, scene
 
 SAMPLES = {"workbench": 8, "cycles": 4, "eevee": 4}  # as in tests/pipeline/test_look.py
 TAG_FRAMES = {"fig1": "best", "hold-k": 130, "hold-k trick": "middle"}
@@ -32,8 +32,9 @@ TEXT_FRAMES = ("fig1", "hold-k")
 
 def animated(program, engine, resolution, **options):
     name = program.split()[0]
-    built, preset, found = scene.build_scene(scene.SceneOptions(program=name, engine=engine, resolution=resolution,
-                                                                **options))
+    built, preset, found = scene.build_scene(
+        scene.SceneOptions(program=name, engine=engine, resolution=resolution, **options)
+    )
     frame = TAG_FRAMES[program]
     built.frame_set(presets.key_frames(built, found, preset)[frame] if isinstance(frame, str) else frame)
     return built, found
@@ -46,7 +47,9 @@ def measure_contrast(engine, folder):
         print(f"{engine:9s} tag  {program:13s} median {np.median(ratios):5.2f}:1 over {ratios.size} pixels")
     for program in TEXT_FRAMES:
         built, _ = animated(program, engine, (640, 360), samples=SAMPLES[engine])
-        texts = [obj for obj in built.objects if "qd_caption" in obj] + [obj for obj, _ in readout_glyphs.readouts(built)]
+        texts = [obj for obj in built.objects if "qd_caption" in obj] + [
+            obj for obj, _ in readout_glyphs.readouts(built)
+        ]
         ratios = contrast.object_contrasts(built, texts, folder)
         print(f"{engine:9s} text {program:13s} cores  {np.percentile(ratios, 90):5.2f}:1 over {ratios.size} pixels")
 
@@ -67,8 +70,11 @@ def measure_times(engine, folder):
             second = render_seconds(built, Path(folder) / "second.png")
             width, height = built.render.resolution_x, built.render.resolution_y
             samples = {"cycles": built.cycles.samples, "eevee": built.eevee.taa_render_samples}.get(engine, "-")
-            print(f"{engine:9s} {quality:7s} {width}x{height} samples {samples}: first frame {first:6.1f} s, "
-                  f"next {second:6.1f} s", flush=True)
+            print(
+                f"{engine:9s} {quality:7s} {width}x{height} samples {samples}: first frame {first:6.1f} s, "
+                f"next {second:6.1f} s",
+                flush=True,
+            )
 
 
 def main():

@@ -15,10 +15,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from qd_addon.presentation.pacing import Pace, reference_speeds, tag_speeds, timeline  # noqa: E402
+from qd_addon.presentation.pacing import Pace, reference_speeds, tag_speeds, timeline
 
-PROGRAMS = ("hold:k:720", "i j -k", "k k trick", "i reset j reset k reset i j k hold:k:360",
-            "i reset j reset k reset i j k reset hold:k:720")
+PROGRAMS = (
+    "hold:k:720",
+    "i j -k",
+    "k k trick",
+    "i reset j reset k reset i j k hold:k:360",
+    "i reset j reset k reset i j k reset hold:k:720",
+)
 
 
 def report(program, pace):
@@ -27,14 +32,18 @@ def report(program, pace):
     trick = np.zeros(len(speeds), dtype=bool)
     tricks = [(a, b) for segment in result.segments for a, b in segment.tricks]
     for a, b in tricks:
-        trick[a - 1:b - 1] = True
+        trick[a - 1 : b - 1] = True
     holds = [(segment.end - segment.still) / pace.fps for segment in result.segments]
     turning = speeds[~trick].max() if (~trick).any() else 0.0
-    line = (f"{program!r}: {result.frames} frames ({result.seconds:.1f} s), {int(result.distinct().sum())} distinct; "
-            f"shortest hold {min(holds):.2f} s")
+    line = (
+        f"{program!r}: {result.frames} frames ({result.seconds:.1f} s), {int(result.distinct().sum())} distinct; "
+        f"shortest hold {min(holds):.2f} s"
+    )
     if tricks:
-        line += (f"; tricks {', '.join(f'{(b - a) / pace.fps:.2f} s' for a, b in tricks)}, fastest trick frame "
-                 f"{speeds[trick].max():.4f} = {speeds[trick].max() / turning:.2f}x the fastest turning frame")
+        line += (
+            f"; tricks {', '.join(f'{(b - a) / pace.fps:.2f} s' for a, b in tricks)}, fastest trick frame "
+            f"{speeds[trick].max():.4f} = {speeds[trick].max() / turning:.2f}x the fastest turning frame"
+        )
     print(line)
 
 

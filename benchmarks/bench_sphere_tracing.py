@@ -14,8 +14,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from qd_addon.core import sphere_tracing as st  # noqa: E402
-from qd_addon.core.deformations import lipschitz_bound, lipschitz_constant  # noqa: E402
+from qd_addon.core import sphere_tracing as st
+from qd_addon.core.deformations import lipschitz_bound, lipschitz_constant
 
 WIDTH, HEIGHT, R0, TARGET = 320, 240, 0.25, 60.0
 
@@ -30,8 +30,10 @@ def best_time(function, repeat=3):
 
 
 def main():
-    print(f"sphere tracing {WIDTH}x{HEIGHT}, r0 = {R0}, L = {lipschitz_constant(R0):.3f} "
-          f"(eq. 32: {lipschitz_bound(R0):.3f})")
+    print(
+        f"sphere tracing {WIDTH}x{HEIGHT}, r0 = {R0}, L = {lipschitz_constant(R0):.3f} "
+        f"(eq. 32: {lipschitz_bound(R0):.3f})"
+    )
     worst = 0.0
     for s, t in [(1.0, 0.5), (0.3, 0.0), (1.0, 0.0), (-1.0, 0.0)]:
         seconds, (_, hit) = best_time(functools.partial(st.render, s, t, R0, WIDTH, HEIGHT))

@@ -18,11 +18,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import bpy  # noqa: E402
+import bpy
 
-from qd_addon.exports import web_twin  # noqa: E402
-from scripts.qd_pipeline import bake, scene, web  # noqa: E402
-from tests.web.browser import Browser  # noqa: E402
+from qd_addon.exports import web_twin
+from scripts.qd_pipeline import bake, scene, web
+from tests.web.browser import Browser
 
 
 def plain_export(program, folder):
@@ -51,9 +51,11 @@ def main(argv=None):
         web.write_twin(built, preset, animated, out)
         written = time.monotonic() - started
         _, binary, state, _ = web_twin.read_page(out.read_text(encoding="utf-8"))
-        print(f"{args.program!r}: {frames} frames; twin {out.stat().st_size / 1e6:.2f} MB (the glb's "
-              f"binary chunk {len(binary) / 1e6:.2f} MB before base64); morph targets "
-              f"{', '.join(f'{name} {count}' for name, count in state['targets'].items())}; written in {written:.1f} s")
+        print(
+            f"{args.program!r}: {frames} frames; twin {out.stat().st_size / 1e6:.2f} MB (the glb's "
+            f"binary chunk {len(binary) / 1e6:.2f} MB before base64); morph targets "
+            f"{', '.join(f'{name} {count}' for name, count in state['targets'].items())}; written in {written:.1f} s"
+        )
         browser = Browser(1280, 720)
         try:
             loads = []
@@ -64,8 +66,10 @@ def main(argv=None):
             errors = browser.console_errors()
         finally:
             browser.close()
-        print(f"page load in headless Chromium (SwiftShader, 1280x720): median {statistics.median(loads):.2f} s "
-              f"of {args.loads} ({', '.join(f'{t:.2f}' for t in loads)}); console errors: {len(errors)}")
+        print(
+            f"page load in headless Chromium (SwiftShader, 1280x720): median {statistics.median(loads):.2f} s "
+            f"of {args.loads} ({', '.join(f'{t:.2f}' for t in loads)}); console errors: {len(errors)}"
+        )
         if args.plain:
             size, seconds, frames = plain_export(args.program, folder)
             print(f"plain export of the baked scene: {frames} morph targets, {size / 1e6:.1f} MB in {seconds:.1f} s")

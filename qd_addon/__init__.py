@@ -6,9 +6,9 @@ Nothing here imports bpy until ``register()``, so ``qd_addon.core`` imports anyw
 
 
 def _classes():
-    from .ui import interactive, operators, panel
     from . import properties
     from .exports import web_export
+    from .ui import interactive, operators, panel
 
     return properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES + web_export.CLASSES
 
@@ -17,8 +17,8 @@ def register():
     import bpy
 
     from . import handlers, properties
-    from .ui import operators, overlay
     from .exports import web_export
+    from .ui import operators, overlay
 
     for cls in _classes():
         bpy.utils.register_class(cls)
@@ -33,8 +33,8 @@ def unregister():
     import bpy
 
     from . import handlers, properties
-    from .ui import operators, overlay
     from .exports import web_export
+    from .ui import operators, overlay
 
     bpy.types.TOPBAR_MT_file_export.remove(web_export.menu_export)
     bpy.types.VIEW3D_MT_add.remove(operators.menu_add)

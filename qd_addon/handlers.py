@@ -8,10 +8,10 @@ before Blender evaluates a frame, the properties still hold the previous frame's
 import bpy
 from bpy.app.handlers import persistent
 
-from .blender import animation, lookup, objects, stamp
 from . import kinds
-from .kinds import demonstrator_rig
+from .blender import animation, lookup, objects, stamp
 from .core import belt as core_belt
+from .kinds import demonstrator_rig
 
 KINDS = kinds.all_kinds()
 ROLES = tuple(kind.ROLE for kind in KINDS)
@@ -45,7 +45,7 @@ def _guarded(kind, obj, frame):
         return None
     try:
         return kind.refresh(obj, frame)
-    except Exception as error:  # noqa: BLE001 - a handler must not raise every frame
+    except Exception as error:
         if obj.name not in _reported:
             _reported.add(obj.name)
             print(f"qd: could not update {obj.name!r}: {error}")
@@ -63,8 +63,9 @@ def on_frame_change(scene, depsgraph=None):
 def on_render_init(scene, *_args):
     _rendering.add(scene.name)
     frame = scene.frame_current + scene.frame_subframe
-    stamp.write(scene, [(belt, core_belt.as_belt_state(animation.geodesic_at(belt, frame)))
-                        for belt in lookup.belts(scene)])
+    stamp.write(
+        scene, [(belt, core_belt.as_belt_state(animation.geodesic_at(belt, frame))) for belt in lookup.belts(scene)]
+    )
 
 
 @persistent
@@ -111,6 +112,10 @@ def register():
 def unregister():
     """Remove our handlers, also copies left by an earlier import of this module."""
     for handlers, function in HANDLERS:
-        for handler in [h for h in handlers if getattr(h, "__qualname__", None) == function.__qualname__
-                        and getattr(h, "__module__", None) == function.__module__]:
+        for handler in [
+            h
+            for h in handlers
+            if getattr(h, "__qualname__", None) == function.__qualname__
+            and getattr(h, "__module__", None) == function.__module__
+        ]:
             handlers.remove(handler)

@@ -8,14 +8,25 @@ order: files store the index).
 """
 
 import bpy
-from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
-                       PointerProperty, StringProperty)
+from bpy.props import (
+    BoolProperty,
+    EnumProperty,
+    FloatProperty,
+    FloatVectorProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
 
 from .kinds import belt_frame, demonstrator_rig, dirac_rig
 
 ROLES = (
     ("NONE", "None", "Not part of a quaternion demonstrator"),
-    ("ROOT", "Root", "The demonstrator's root, its stand (the fixed end and the axes): move, rotate or scale it to place the demonstrator"),
+    (
+        "ROOT",
+        "Root",
+        "The demonstrator's root, its stand (the fixed end and the axes): move, rotate or scale it to place the demonstrator",
+    ),
     ("BELT", "Belt", "The belt; it carries the demonstrator's state"),
     ("TAG", "Tag", "The tag at the free end of the belt"),
     ("PART", "Part", "Another part: the sphere of the quaternion paths and its labels"),
@@ -41,12 +52,14 @@ def _quaternion_edited(settings, context):
 def _refreshed(*builders, rebuild=False):
     """An update callback that rebuilds parts (``demonstrator_rig.build_tag``, ``build_stand``)
     and refreshes the belt (its topology too if ``rebuild``)."""
+
     def update(settings, context):
         if settings.id_data.qd.role != demonstrator_rig.ROLE:
             return
         for build in builders:
             build(settings.id_data)
         demonstrator_rig.refresh(settings.id_data, rebuild=rebuild)
+
     return update
 
 
@@ -61,68 +74,169 @@ _frame_edited = _refreshed(belt_frame.build)
 class QD_ObjectSettings(bpy.types.PropertyGroup):
     role: EnumProperty(name="Role", items=ROLES, default="NONE")
     tag: PointerProperty(name="Tag", type=bpy.types.Object, description="The belt's tag (found again if stale)")
-    paths_source: PointerProperty(name="Source", type=bpy.types.Object,
-                                  description="The belt or Dirac rig whose quaternion paths are shown")
+    paths_source: PointerProperty(
+        name="Source", type=bpy.types.Object, description="The belt or Dirac rig whose quaternion paths are shown"
+    )
 
     w: FloatVectorProperty(
-        name="Geodesic w", size=3, subtype="XYZ", default=(0.0, 0.0, 0.0), update=_state_edited,
-        description="The belt's geodesic from 1 to q in exponential coordinates (q = e^w, |w| <= pi)")
+        name="Geodesic w",
+        size=3,
+        subtype="XYZ",
+        default=(0.0, 0.0, 0.0),
+        update=_state_edited,
+        description="The belt's geodesic from 1 to q in exponential coordinates (q = e^w, |w| <= pi)",
+    )
     q: FloatVectorProperty(
-        name="Quaternion q", size=4, subtype="QUATERNION", default=(1.0, 0.0, 0.0, 0.0), update=_quaternion_edited,
-        description="The tag's unit quaternion (w, x, y, z) = r + xi + yj + zk; editing it takes the shortest belt")
+        name="Quaternion q",
+        size=4,
+        subtype="QUATERNION",
+        default=(1.0, 0.0, 0.0, 0.0),
+        update=_quaternion_edited,
+        description="The tag's unit quaternion (w, x, y, z) = r + xi + yj + zk; editing it takes the shortest belt",
+    )
 
-    samples: IntProperty(name="Samples", default=256, min=2, soft_max=4096, max=65536, update=_shape_edited,
-                         description="Samples along the belt (the paper's qd used 256)")
-    half_width: FloatProperty(name="Half Width", default=0.06, min=0.001, soft_max=0.5, max=5.0, unit="LENGTH",
-                              update=_width_edited, description="Half the belt's width, rho")
-    length: FloatProperty(name="Length", default=1.0, min=0.01, soft_max=10.0, max=100.0, unit="LENGTH",
-                          update=_look_edited, description="The belt's length")
-    thickness: FloatProperty(name="Thickness", default=0.008, min=0.0001, soft_max=0.05, max=1.0, unit="LENGTH",
-                             update=_width_edited, description="The belt's thickness")
+    samples: IntProperty(
+        name="Samples",
+        default=256,
+        min=2,
+        soft_max=4096,
+        max=65536,
+        update=_shape_edited,
+        description="Samples along the belt (the paper's qd used 256)",
+    )
+    half_width: FloatProperty(
+        name="Half Width",
+        default=0.06,
+        min=0.001,
+        soft_max=0.5,
+        max=5.0,
+        unit="LENGTH",
+        update=_width_edited,
+        description="Half the belt's width, rho",
+    )
+    length: FloatProperty(
+        name="Length",
+        default=1.0,
+        min=0.01,
+        soft_max=10.0,
+        max=100.0,
+        unit="LENGTH",
+        update=_look_edited,
+        description="The belt's length",
+    )
+    thickness: FloatProperty(
+        name="Thickness",
+        default=0.008,
+        min=0.0001,
+        soft_max=0.05,
+        max=1.0,
+        unit="LENGTH",
+        update=_width_edited,
+        description="The belt's thickness",
+    )
     spine_method: EnumProperty(
-        name="Spine", default="exact", update=_look_edited,
-        items=(("exact", "Exact", "Integrate the spine (eq. 14) in closed form"),
-               ("euler", "Euler", "The paper's Euler sum of eq. 14 (section 5.1)")))
+        name="Spine",
+        default="exact",
+        update=_look_edited,
+        items=(
+            ("exact", "Exact", "Integrate the spine (eq. 14) in closed form"),
+            ("euler", "Euler", "The paper's Euler sum of eq. 14 (section 5.1)"),
+        ),
+    )
 
-    epsilon: FloatProperty(name="Epsilon", default=0.02, min=0.0005, max=0.5, precision=4,
-                           description="The step of eq. 12 in radians (a step turns the tag by 2 epsilon)")
-    s_max: FloatProperty(name="s max", default=0.1, min=0.005, max=1.0, precision=3,
-                         description="The largest swing of the belt's geodesic per step (eq. 17)")
+    epsilon: FloatProperty(
+        name="Epsilon",
+        default=0.02,
+        min=0.0005,
+        max=0.5,
+        precision=4,
+        description="The step of eq. 12 in radians (a step turns the tag by 2 epsilon)",
+    )
+    s_max: FloatProperty(
+        name="s max",
+        default=0.1,
+        min=0.005,
+        max=1.0,
+        precision=3,
+        description="The largest swing of the belt's geodesic per step (eq. 17)",
+    )
     belt_trick: EnumProperty(
-        name="Belt Trick", default="automatic",
-        items=(("automatic", "Automatic", "Regulated automatic belt tricks (section 4.3, second remedy)"),
-               ("explicit", "Explicit", "Steer the tag to -1 and perform the belt trick there (first remedy)")))
-    multiply_seconds: FloatProperty(name="Turn Time", default=1.3, min=0.1, max=60.0, unit="TIME_ABSOLUTE",
-                                    description="Seconds for each half turn of the tag (a multiplication by i, "
-                                                "j or k), eased in and out")
-    hold_seconds: FloatProperty(name="Hold Time", default=0.6, min=0.0, max=60.0, unit="TIME_ABSOLUTE",
-                                description="Seconds the state reached is held after each move")
-    trick_seconds: FloatProperty(name="Belt Trick Time", default=2.0, min=0.1, max=60.0, unit="TIME_ABSOLUTE",
-                                 description="The shortest a belt trick may last; it is also never faster than "
-                                             "three times the tag's speed in a turn")
+        name="Belt Trick",
+        default="automatic",
+        items=(
+            ("automatic", "Automatic", "Regulated automatic belt tricks (section 4.3, second remedy)"),
+            ("explicit", "Explicit", "Steer the tag to -1 and perform the belt trick there (first remedy)"),
+        ),
+    )
+    multiply_seconds: FloatProperty(
+        name="Turn Time",
+        default=1.3,
+        min=0.1,
+        max=60.0,
+        unit="TIME_ABSOLUTE",
+        description="Seconds for each half turn of the tag (a multiplication by i, j or k), eased in and out",
+    )
+    hold_seconds: FloatProperty(
+        name="Hold Time",
+        default=0.6,
+        min=0.0,
+        max=60.0,
+        unit="TIME_ABSOLUTE",
+        description="Seconds the state reached is held after each move",
+    )
+    trick_seconds: FloatProperty(
+        name="Belt Trick Time",
+        default=2.0,
+        min=0.1,
+        max=60.0,
+        unit="TIME_ABSOLUTE",
+        description="The shortest a belt trick may last; it is also never faster than "
+        "three times the tag's speed in a turn",
+    )
 
     tag_shape: EnumProperty(
-        name="Tag", default="TAG", update=_tag_edited,
+        name="Tag",
+        default="TAG",
+        update=_tag_edited,
         description="What the belt carries: the labelled tag of figure 1, or a regular solid (section 5.2)",
-        items=(("TAG", "Tag", "The rectangular tag, its symmetries the quaternion group (eq. 20)"),
-               ("TETRAHEDRON", "Tetrahedron", "The binary tetrahedral group, 24 elements"),
-               ("CUBE", "Cube", "The binary octahedral group, 48 elements"),
-               ("OCTAHEDRON", "Octahedron", "The binary octahedral group, 48 elements"),
-               ("DODECAHEDRON", "Dodecahedron", "The binary icosahedral group, 120 elements"),
-               ("ICOSAHEDRON", "Icosahedron", "The binary icosahedral group, 120 elements")))
-    show_axes: BoolProperty(name="Show Axes", default=True, update=_stand_edited,
-                            description="Show the i, j, k axes beside the fixed end (part of the root's mesh)")
-    show_frame: BoolProperty(name="Show Frame", default=False, update=_frame_edited,
-                             description="Draw the belt's frame along its spine (figure 8): the tangent t (blue, "
-                                         "k at the fixed end), the binormal b (red, i) and the normal n (green, j)")
-    show_readout: BoolProperty(name="Show Quaternion", default=True, update=_look_edited,
-                               description="Show the current quaternion as text in the viewport (beside the "
-                                           "demonstrator) and in renders (the render stamp's note)")
-    program: StringProperty(name="Program", default="i j -k",
-                            description="Tokens separated by spaces: i, j, k, -i, -j, -k, reset, trick, "
-                                        "pause or pause:SECONDS, hold:AXIS:DEGREES (such as hold:k:720)")
-    record: BoolProperty(name="Record", default=True,
-                         description="Interactive mode keyframes what is done, a step a frame")
+        items=(
+            ("TAG", "Tag", "The rectangular tag, its symmetries the quaternion group (eq. 20)"),
+            ("TETRAHEDRON", "Tetrahedron", "The binary tetrahedral group, 24 elements"),
+            ("CUBE", "Cube", "The binary octahedral group, 48 elements"),
+            ("OCTAHEDRON", "Octahedron", "The binary octahedral group, 48 elements"),
+            ("DODECAHEDRON", "Dodecahedron", "The binary icosahedral group, 120 elements"),
+            ("ICOSAHEDRON", "Icosahedron", "The binary icosahedral group, 120 elements"),
+        ),
+    )
+    show_axes: BoolProperty(
+        name="Show Axes",
+        default=True,
+        update=_stand_edited,
+        description="Show the i, j, k axes beside the fixed end (part of the root's mesh)",
+    )
+    show_frame: BoolProperty(
+        name="Show Frame",
+        default=False,
+        update=_frame_edited,
+        description="Draw the belt's frame along its spine (figure 8): the tangent t (blue, "
+        "k at the fixed end), the binormal b (red, i) and the normal n (green, j)",
+    )
+    show_readout: BoolProperty(
+        name="Show Quaternion",
+        default=True,
+        update=_look_edited,
+        description="Show the current quaternion as text in the viewport (beside the "
+        "demonstrator) and in renders (the render stamp's note)",
+    )
+    program: StringProperty(
+        name="Program",
+        default="i j -k",
+        description="Tokens separated by spaces: i, j, k, -i, -j, -k, reset, trick, "
+        "pause or pause:SECONDS, hold:AXIS:DEGREES (such as hold:k:720)",
+    )
+    record: BoolProperty(
+        name="Record", default=True, description="Interactive mode keyframes what is done, a step a frame"
+    )
 
 
 def _rig_edited(settings, context):
@@ -141,22 +255,47 @@ class QD_DiracSettings(bpy.types.PropertyGroup):
     """A Dirac belts rig (section 3): belts between an inner and an outer sphere."""
 
     mode: EnumProperty(
-        name="Deformation", default="unfurl", update=_rig_edited,
-        items=(("trick", "Belt Trick", "B_t (eq. 10): a 360-degree twist turned into the opposite one"),
-               ("unfurl", "Unfurling", "B_{s,t} (eq. 11): s turns the inner sphere 720 degrees, t unfurls"),
-               ("spin", "Spin", "s and t together: the inner object spins 720 degrees, the belts never tangle")))
-    s: FloatProperty(name="s", default=-1.0, min=-1.0, max=1.0, update=_rig_edited,
-                     description="The twist parameter of the unfurling (eq. 11): -1 untwisted, 1 a 720-degree twist")
-    t: FloatProperty(name="t", default=0.0, min=0.0, max=1.0, update=_rig_edited,
-                     description="The belt trick's time (eq. 9-10)")
+        name="Deformation",
+        default="unfurl",
+        update=_rig_edited,
+        items=(
+            ("trick", "Belt Trick", "B_t (eq. 10): a 360-degree twist turned into the opposite one"),
+            ("unfurl", "Unfurling", "B_{s,t} (eq. 11): s turns the inner sphere 720 degrees, t unfurls"),
+            ("spin", "Spin", "s and t together: the inner object spins 720 degrees, the belts never tangle"),
+        ),
+    )
+    s: FloatProperty(
+        name="s",
+        default=-1.0,
+        min=-1.0,
+        max=1.0,
+        update=_rig_edited,
+        description="The twist parameter of the unfurling (eq. 11): -1 untwisted, 1 a 720-degree twist",
+    )
+    t: FloatProperty(
+        name="t", default=0.0, min=0.0, max=1.0, update=_rig_edited, description="The belt trick's time (eq. 9-10)"
+    )
     count: IntProperty(name="Belts", default=8, min=1, max=64, update=_rig_shape_edited)
-    r0: FloatProperty(name="Inner Radius", default=0.3, min=0.05, max=0.9, update=_rig_shape_edited,
-                      description="r0, the radius of the inner sphere (the outer one is 1)")
+    r0: FloatProperty(
+        name="Inner Radius",
+        default=0.3,
+        min=0.05,
+        max=0.9,
+        update=_rig_shape_edited,
+        description="r0, the radius of the inner sphere (the outer one is 1)",
+    )
     half_width: FloatProperty(name="Half Width", default=0.05, min=0.005, max=0.4, update=_rig_shape_edited)
-    radial: IntProperty(name="Subdivisions", default=48, min=2, max=512, update=_rig_shape_edited,
-                        description="Vertices along each belt")
-    across: IntProperty(name="Across", default=4, min=2, max=32, update=_rig_shape_edited,
-                        description="Vertices across each belt")
+    radial: IntProperty(
+        name="Subdivisions",
+        default=48,
+        min=2,
+        max=512,
+        update=_rig_shape_edited,
+        description="Vertices along each belt",
+    )
+    across: IntProperty(
+        name="Across", default=4, min=2, max=32, update=_rig_shape_edited, description="Vertices across each belt"
+    )
 
 
 CLASSES = (QD_ObjectSettings, QD_DiracSettings)

@@ -11,10 +11,10 @@ frame stay exactly as they were.
 import numpy as np
 
 from .blender import animation, validation
-from .kinds import demonstrator_rig
 from .core import Demonstrator, binary_groups, quat
-from .presentation import pacing, program
 from .core import belt as core_belt
+from .kinds import demonstrator_rig
+from .presentation import pacing, program
 
 PACE_SETTINGS = ("multiply_seconds", "hold_seconds", "trick_seconds")
 LAST_FRAME = 1_048_574  # Blender's MAXFRAME
@@ -43,8 +43,13 @@ def pace_of(belt, scene):
     """The pace the belt's settings ask for at the scene's frame rate, with no lead-in (an
     operator's motion starts at the current frame)."""
     multiply_seconds, hold_seconds, trick_seconds = validation.check(belt.qd, PACE_SETTINGS)
-    return pacing.Pace(fps=scene.render.fps / scene.render.fps_base, multiply_seconds=multiply_seconds,
-                       hold_seconds=hold_seconds, trick_seconds=trick_seconds, lead_in_seconds=0.0)
+    return pacing.Pace(
+        fps=scene.render.fps / scene.render.fps_base,
+        multiply_seconds=multiply_seconds,
+        hold_seconds=hold_seconds,
+        trick_seconds=trick_seconds,
+        lead_in_seconds=0.0,
+    )
 
 
 def animate_timeline(belt, scene, moves, group=None, pace=None):
@@ -60,8 +65,10 @@ def animate_timeline(belt, scene, moves, group=None, pace=None):
         raise ValueError("nothing to animate: the program is empty")
     end_frame = start_frame + line.frames - 1
     if end_frame > LAST_FRAME:
-        raise ValueError(f"the animation would end at frame {end_frame}, past Blender's last frame {LAST_FRAME}: "
-                         f"shorten it or speed it up")
+        raise ValueError(
+            f"the animation would end at frame {end_frame}, past Blender's last frame {LAST_FRAME}: "
+            f"shorten it or speed it up"
+        )
     animation.keyframe_states(belt, np.arange(start_frame, end_frame + 1), line.w, line.q)
     scene.frame_end = max(scene.frame_end, end_frame)
     scene.frame_set(end_frame)
@@ -99,8 +106,9 @@ def multiply_generator(belt, scene, generator):
     """Multiply by a generator of the belt's binary group, animated like ``multiply``."""
     gens = binary_groups.generators(group_name(belt))
     if generator not in gens:
-        raise ValueError(f"unknown generator {generator!r} for the {group_name(belt)}: expected one of "
-                         f"{', '.join(gens)}")
+        raise ValueError(
+            f"unknown generator {generator!r} for the {group_name(belt)}: expected one of {', '.join(gens)}"
+        )
     move = program.MultiplyBy(generator, 1, name=generator, q=tuple(gens[generator]))
     return animate(belt, scene, [move], group=binary_groups.binary_group(group_name(belt)))
 

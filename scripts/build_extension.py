@@ -18,7 +18,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from scripts.qd_pipeline.cli import command_line_arguments  # noqa: E402
+from scripts.qd_pipeline.cli import command_line_arguments  # noqa: E402 - importable once the repository is on sys.path
 
 
 def build(output_dir):
@@ -32,8 +32,7 @@ def build(output_dir):
     handle, partial = tempfile.mkstemp(suffix=".zip", dir=output_dir)
     os.close(handle)
     os.remove(partial)
-    status = bl_extension_cli.cli_extension_handler(
-        ["build", "--source-dir", str(REPO), "--output-filepath", partial])
+    status = bl_extension_cli.cli_extension_handler(["build", "--source-dir", str(REPO), "--output-filepath", partial])
     if status or not os.path.exists(partial):
         if os.path.exists(partial):
             os.remove(partial)

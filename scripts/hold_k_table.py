@@ -11,7 +11,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from qd_addon.core import Demonstrator, quat  # noqa: E402
+from qd_addon.core import Demonstrator, quat
 
 
 def main(argv=None):
@@ -28,8 +28,10 @@ def main(argv=None):
         if step % args.every == 0 or demonstrator.at_minus_one:
             marker = "  belt trick at -1" if demonstrator.at_minus_one else ""
             w = "(" + ", ".join(f"{c:+.3f}" for c in state.w) + ")"
-            print(f"{step:>5}  {quat.format_quaternion(state.q):<36} {w:<26} {math.sqrt(state.w @ state.w):7.4f} "
-                  f"{math.degrees(state.twist):7.1f}\u00b0{marker}")
+            print(
+                f"{step:>5}  {quat.format_quaternion(state.q):<36} {w:<26} {math.sqrt(state.w @ state.w):7.4f} "
+                f"{math.degrees(state.twist):7.1f}\u00b0{marker}"
+            )
 
 
 if __name__ == "__main__":

@@ -30,20 +30,29 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for its packages
 
-from qd_addon.core import paths  # noqa: E402
-from qd_addon.core.belt import check_state  # noqa: E402
-from scripts.qd_pipeline import cli, raster_text  # noqa: E402
-from scripts.qd_pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically  # noqa: E402
+from qd_addon.core import paths
+from qd_addon.core.belt import check_state
+from scripts.qd_pipeline import cli, raster_text
+from scripts.qd_pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically
 
 AZIMUTH, ELEVATION = 0.35, 0.38  # radians: the viewer from +k towards +i, and above the i-k circle
 BACKGROUND, OUTLINE, INK = np.array([1.0, 1.0, 1.0]), np.array([0.55, 0.58, 0.65]), np.array([0.08, 0.08, 0.1])
 MINUS = "\u2212"
 # The marked points: (label, slice coordinates (i, 1, k)).
-POINTS = (("1", (0.0, 1.0, 0.0)), (MINUS + "1", (0.0, -1.0, 0.0)), ("i", (1.0, 0.0, 0.0)),
-          (MINUS + "i", (-1.0, 0.0, 0.0)), ("k", (0.0, 0.0, 1.0)), (MINUS + "k", (0.0, 0.0, -1.0)))
+POINTS = (
+    ("1", (0.0, 1.0, 0.0)),
+    (MINUS + "1", (0.0, -1.0, 0.0)),
+    ("i", (1.0, 0.0, 0.0)),
+    (MINUS + "i", (-1.0, 0.0, 0.0)),
+    ("k", (0.0, 0.0, 1.0)),
+    (MINUS + "k", (0.0, 0.0, -1.0)),
+)
 SLICE_NAME = "j = 0 slice, r + xi + zk"
-PARAMETER = {4: ("t", "the belt trick B(t)"), 6: ("t", "the unfurling B(1, t)"),
-             7: ("s", "the belt's geodesic e^(sw) from 1 to q")}
+PARAMETER = {
+    4: ("t", "the belt trick B(t)"),
+    6: ("t", "the unfurling B(1, t)"),
+    7: ("s", "the belt's geodesic e^(sw) from 1 to q"),
+}
 
 
 def view():
@@ -115,9 +124,11 @@ def draw_text(image, text, column, row, size, anchor=(0.5, 0.5), colour=INK):
     mask, _ = raster_text.text_mask(text, size)
     height, width = mask.shape
     left, top = int(round(column - anchor[0] * width)), int(round(row - anchor[1] * height))
-    rows, columns = slice(max(top, 0), min(top + height, image.shape[0])), slice(max(left, 0),
-                                                                                  min(left + width, image.shape[1]))
-    cover = mask[rows.start - top:rows.stop - top, columns.start - left:columns.stop - left, None]
+    rows, columns = (
+        slice(max(top, 0), min(top + height, image.shape[0])),
+        slice(max(left, 0), min(left + width, image.shape[1])),
+    )
+    cover = mask[rows.start - top : rows.stop - top, columns.start - left : columns.stop - left, None]
     image[rows, columns] = image[rows, columns] * (1 - cover) + np.asarray(colour) * cover
 
 

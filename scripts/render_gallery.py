@@ -12,13 +12,14 @@ import argparse
 import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))  # the repository, for its packages
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for its packages
 
-from scripts import render_movie  # noqa: E402
-from scripts.qd_pipeline import cli  # noqa: E402
-from scripts.qd_pipeline.presets import PRESETS  # noqa: E402
-from scripts.qd_pipeline.engines import ENGINES  # noqa: E402
+from scripts import render_movie
+from scripts.qd_pipeline import cli
+from scripts.qd_pipeline.engines import ENGINES
+from scripts.qd_pipeline.presets import PRESETS
+
+REPO = Path(__file__).resolve().parents[1]
 
 ENGINES_ROW = ("--program", "hold-k", "--still-frame", "130")
 
@@ -27,8 +28,20 @@ def engines_row(resolution, workbench_samples, folder):
     """The same frame in each engine; the first failing status, or 0."""
     for engine in ("workbench", "cycles", "eevee"):
         samples = ["--samples", workbench_samples] if engine == "workbench" else []
-        status = render_movie.main([*ENGINES_ROW, "--engine", engine, "--quality", "final", *samples,
-                                    "--resolution", resolution, "--out", str(folder / f"engine-{engine}.png")])
+        status = render_movie.main(
+            [
+                *ENGINES_ROW,
+                "--engine",
+                engine,
+                "--quality",
+                "final",
+                *samples,
+                "--resolution",
+                resolution,
+                "--out",
+                str(folder / f"engine-{engine}.png"),
+            ]
+        )
         if status:
             return status
     return 0
@@ -39,15 +52,28 @@ def main(argv=None):
     parser.add_argument("--engine", default="workbench", choices=ENGINES)
     parser.add_argument("--resolution", default="480x270")
     parser.add_argument("--samples", default="8", help="Workbench's anti-aliasing samples (default 8)")
-    parser.add_argument("--engines-row", action="store_true",
-                        help="render only the engines row: the same frame in each engine")
+    parser.add_argument(
+        "--engines-row", action="store_true", help="render only the engines row: the same frame in each engine"
+    )
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "gallery")
     args = parser.parse_args(argv)
     if args.engines_row:
         return engines_row(args.resolution, args.samples, args.out)
     for name in PRESETS:
-        status = render_movie.main(["--program", name, "--engine", args.engine, "--resolution", args.resolution,
-                                    "--samples", args.samples, "--out", str(args.out / f"{name}.png")])
+        status = render_movie.main(
+            [
+                "--program",
+                name,
+                "--engine",
+                args.engine,
+                "--resolution",
+                args.resolution,
+                "--samples",
+                args.samples,
+                "--out",
+                str(args.out / f"{name}.png"),
+            ]
+        )
         if status:
             return status
     return 0

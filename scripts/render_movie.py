@@ -30,61 +30,112 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: Blender's -P does not add it
 
-from qd_addon.exports import safe_write  # noqa: E402
-from qd_addon.presentation import program  # noqa: E402
-from scripts.qd_pipeline import cli, output, presets, scene, web  # noqa: E402
-from scripts.qd_pipeline.cli import Parser, UsageError  # noqa: E402
+from qd_addon.exports import safe_write
+from qd_addon.presentation import program
+from scripts.qd_pipeline import cli, output, presets, scene, web
+from scripts.qd_pipeline.cli import Parser, UsageError
 
 PROGRAM = "render_movie.py"
 PROGRAM_TOKENS_MAX = program.MAX_TOKENS  # tokens in a --program
 ANIMATION_FRAMES_MAX = 36_000  # 20 minutes at 30 frames per second
 SAMPLES_MAX = 65_536
-DEFAULTS = {"program": "default", "engine": "workbench", "resolution": "1280x720", "fps": 30,
-            "quality": "final", "out": "renders/qd.mp4"}
+DEFAULTS = {
+    "program": "default",
+    "engine": "workbench",
+    "resolution": "1280x720",
+    "fps": 30,
+    "quality": "final",
+    "out": "renders/qd.mp4",
+}
 
 
 def parse_arguments(argv):
-    parser = Parser(prog=PROGRAM, description=__doc__.splitlines()[0],
-                    formatter_class=argparse.RawDescriptionHelpFormatter,
-                    epilog=__doc__[__doc__.index("Outputs never lie"):] + "\npresets: "
-                    + "; ".join(f"{p.name}: {p.description}" for p in presets.PRESETS.values()))
-    parser.add_argument("--program", default=DEFAULTS["program"],
-                        help="a preset name or a program such as 'i j -k': tokens i, j, k, -i, -j, -k, reset, "
-                             "trick, pause or pause:SECONDS, hold:AXIS:DEGREES, \"caption\" (replaces the next "
-                             f"move's captions) or +\"caption\" (adds to them), at most {PROGRAM_TOKENS_MAX} tokens "
-                             f"and {ANIMATION_FRAMES_MAX} frames of animation; default: the tour")
-    parser.add_argument("--engine", choices=("cycles", "eevee", "workbench"), default=DEFAULTS["engine"],
-                        help="render engine (default workbench: fast on a CPU)")
+    parser = Parser(
+        prog=PROGRAM,
+        description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=__doc__[__doc__.index("Outputs never lie") :]
+        + "\npresets: "
+        + "; ".join(f"{p.name}: {p.description}" for p in presets.PRESETS.values()),
+    )
+    parser.add_argument(
+        "--program",
+        default=DEFAULTS["program"],
+        help="a preset name or a program such as 'i j -k': tokens i, j, k, -i, -j, -k, reset, "
+        'trick, pause or pause:SECONDS, hold:AXIS:DEGREES, "caption" (replaces the next '
+        f'move\'s captions) or +"caption" (adds to them), at most {PROGRAM_TOKENS_MAX} tokens '
+        f"and {ANIMATION_FRAMES_MAX} frames of animation; default: the tour",
+    )
+    parser.add_argument(
+        "--engine",
+        choices=("cycles", "eevee", "workbench"),
+        default=DEFAULTS["engine"],
+        help="render engine (default workbench: fast on a CPU)",
+    )
     parser.add_argument("--resolution", default=DEFAULTS["resolution"], help="WxH (default 1280x720)")
     parser.add_argument("--fps", type=int, default=DEFAULTS["fps"], help="frames per second (default 30)")
     parser.add_argument("--samples", type=int, help=f"render samples, 1 to {SAMPLES_MAX} (default: set by --quality)")
-    parser.add_argument("--quality", choices=tuple(scene.QUALITIES), default=DEFAULTS["quality"],
-                        help="preview renders at half resolution with fewer samples")
-    parser.add_argument("--frames", help="A:B, render only frames A to B of the animation (a chunk: into a "
-                                         "folder, it replaces only its own frames)")
-    parser.add_argument("--out", default=DEFAULTS["out"],
-                        help="x.mp4 (H.264 movie, x.vtt and x.srt beside it), x.png (one still), a folder "
-                             "(numbered PNG frames; a whole run replaces the folder) or x.html (a web twin, and x.vtt)")
+    parser.add_argument(
+        "--quality",
+        choices=tuple(scene.QUALITIES),
+        default=DEFAULTS["quality"],
+        help="preview renders at half resolution with fewer samples",
+    )
+    parser.add_argument(
+        "--frames",
+        help="A:B, render only frames A to B of the animation (a chunk: into a "
+        "folder, it replaces only its own frames)",
+    )
+    parser.add_argument(
+        "--out",
+        default=DEFAULTS["out"],
+        help="x.mp4 (H.264 movie, x.vtt and x.srt beside it), x.png (one still), a folder "
+        "(numbered PNG frames; a whole run replaces the folder) or x.html (a web twin, and x.vtt)",
+    )
     parser.add_argument("--save-blend", type=Path, help="also save the scene, baked for stock Blender")
-    parser.add_argument("--camera", choices=("fixed", "orbit"), default="fixed",
-                        help="orbit: the camera swings slowly about the demonstrator while a state is held, "
-                             "and stands still while it moves (default fixed)")
-    parser.add_argument("--axes", action=argparse.BooleanOptionalAction, default=True,
-                        help="show the i, j, k axes (default: shown; --no-axes hides them)")
-    parser.add_argument("--show-frame", action="store_true",
-                        help="draw each belt's frame along its spine (figure 8): tangent, binormal and normal arrows")
+    parser.add_argument(
+        "--camera",
+        choices=("fixed", "orbit"),
+        default="fixed",
+        help="orbit: the camera swings slowly about the demonstrator while a state is held, "
+        "and stands still while it moves (default fixed)",
+    )
+    parser.add_argument(
+        "--axes",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="show the i, j, k axes (default: shown; --no-axes hides them)",
+    )
+    parser.add_argument(
+        "--show-frame",
+        action="store_true",
+        help="draw each belt's frame along its spine (figure 8): tangent, binormal and normal arrows",
+    )
     pace = parser.add_argument_group("pace", "seconds (the preset's own pace unless given)")
-    pace.add_argument("--multiply-seconds", type=float, help="each half turn of the tag (a multiplication), "
-                                                             "eased in and out (default 1.3)")
+    pace.add_argument(
+        "--multiply-seconds",
+        type=float,
+        help="each half turn of the tag (a multiplication), eased in and out (default 1.3)",
+    )
     pace.add_argument("--hold-seconds", type=float, help="the state reached, held after each move (default 0.6)")
-    pace.add_argument("--trick-seconds", type=float, help="the shortest belt trick (default 2; never faster than "
-                                                          "3 times the tag's speed in a turn)")
+    pace.add_argument(
+        "--trick-seconds",
+        type=float,
+        help="the shortest belt trick (default 2; never faster than 3 times the tag's speed in a turn)",
+    )
     pace.add_argument("--pause-seconds", type=float, help="a 'pause' token without a duration (default 1)")
-    parser.add_argument("--chapters", action=argparse.BooleanOptionalAction, default=True,
-                        help="chapter marks in the movie, one a step (default: on)")
+    parser.add_argument(
+        "--chapters",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="chapter marks in the movie, one a step (default: on)",
+    )
     parser.add_argument("--verbose", action="store_true", help="show Blender's own log lines while rendering")
-    parser.add_argument("--still-frame", help="with a .png --out: a frame number, or start, middle, end or "
-                                              "best (default: best, the preset's most telling frame)")
+    parser.add_argument(
+        "--still-frame",
+        help="with a .png --out: a frame number, or start, middle, end or "
+        "best (default: best, the preset's most telling frame)",
+    )
     args = parser.parse_args(argv)
     args.resolution = cli.resolution(args.resolution)
     if args.fps < 1 or args.fps > 240:
@@ -121,8 +172,9 @@ def parse_frames(text, first, last):
     except ValueError:
         raise UsageError(f"--frames must be A:B such as 1:48, got {text!r}") from None
     if not first <= start <= end <= last:
-        raise UsageError(f"--frames {text}: the animation has frames {first} to {last}; need {first} <= A <= B "
-                         f"<= {last}")
+        raise UsageError(
+            f"--frames {text}: the animation has frames {first} to {last}; need {first} <= A <= B <= {last}"
+        )
     return start, end
 
 
@@ -133,20 +185,30 @@ def still_frame(choice, key_frames, start, end):
     try:
         frame = int(choice)
     except ValueError:
-        raise UsageError(f"--still-frame must be a frame number or start, middle, end, best; got {choice!r}") \
-            from None
+        raise UsageError(f"--still-frame must be a frame number or start, middle, end, best; got {choice!r}") from None
     if not start <= frame <= end:
         raise UsageError(f"--still-frame {frame} is outside the frames {start} to {end}")
     return frame
 
 
 def scene_options(args):
-    return scene.SceneOptions(program=args.program, engine=args.engine, resolution=args.resolution, fps=args.fps,
-                              quality=args.quality, samples=args.samples, axes=args.axes, camera=args.camera,
-                              show_frame=args.show_frame,
-                              even_size=args.kind == "movie", multiply_seconds=args.multiply_seconds,
-                              hold_seconds=args.hold_seconds, trick_seconds=args.trick_seconds,
-                              pause_seconds=args.pause_seconds, max_frames=ANIMATION_FRAMES_MAX)
+    return scene.SceneOptions(
+        program=args.program,
+        engine=args.engine,
+        resolution=args.resolution,
+        fps=args.fps,
+        quality=args.quality,
+        samples=args.samples,
+        axes=args.axes,
+        camera=args.camera,
+        show_frame=args.show_frame,
+        even_size=args.kind == "movie",
+        multiply_seconds=args.multiply_seconds,
+        hold_seconds=args.hold_seconds,
+        trick_seconds=args.trick_seconds,
+        pause_seconds=args.pause_seconds,
+        max_frames=ANIMATION_FRAMES_MAX,
+    )
 
 
 def render(argv):
@@ -166,8 +228,10 @@ def render(argv):
             raise UsageError(str(error)) from None
         frames = built.frame_end - built.frame_start + 1
         if frames > ANIMATION_FRAMES_MAX:
-            raise UsageError(f"--program {args.program!r} makes {frames} frames of animation, more than the "
-                             f"{ANIMATION_FRAMES_MAX} allowed")
+            raise UsageError(
+                f"--program {args.program!r} makes {frames} frames of animation, more than the "
+                f"{ANIMATION_FRAMES_MAX} allowed"
+            )
         start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
         fps = built.render.fps / built.render.fps_base
         if args.kind == "html":  # the web twin (qd_pipeline.web)
@@ -181,11 +245,14 @@ def render(argv):
             chapters = presets.chapters(animated, start, end, fps) if args.chapters else None
             output.render_animation(built, start, end, args.out, args.kind, verbose=args.verbose, chapters=chapters)
             output.write_subtitles(args.out, presets.cues_between(animated, start, end, fps))
-            wrote = [f"the movie {args.out} ({end - start + 1} frames) with its captions "
-                     f"{' and '.join(path.name for path in subtitles)}"]
+            wrote = [
+                f"the movie {args.out} ({end - start + 1} frames) with its captions "
+                f"{' and '.join(path.name for path in subtitles)}"
+            ]
         else:
-            written = output.render_animation(built, start, end, args.out, args.kind, whole=args.frames is None,
-                                              verbose=args.verbose)
+            written = output.render_animation(
+                built, start, end, args.out, args.kind, whole=args.frames is None, verbose=args.verbose
+            )
             wrote = [f"{len(written)} frames in {args.out} ({written[0].name} to {written[-1].name})"]
         if args.save_blend:
             output.save_baked(built, args.save_blend)

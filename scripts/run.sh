@@ -3,6 +3,7 @@
 #   bash scripts/run.sh movie [render_movie options]   the main job: the default movie
 #   bash scripts/run.sh test  [pytest options]         the test suite
 #   bash scripts/run.sh build                          the extension zip, in dist/
+#   bash scripts/run.sh lint                           ruff: lint and format check
 # QD_REQUIREMENTS picks another pinned toolchain (requirements-bpy4.2.txt: Blender 4.2 LTS,
 # requirements-bpy5.3.txt: Blender 5.3...); each requirements file gets a virtual environment
 # of its own, made with the Python its first line names ("# python: 3.13"), found on PATH or
@@ -64,5 +65,6 @@ case "$job" in
     movie) exec "$venv/bin/python" scripts/render_movie.py "$@" ;;
     test) exec "$venv/bin/python" -m pytest "$@" ;;
     build) exec "$venv/bin/python" scripts/build_extension.py "$@" ;;
-    *) echo "usage: bash scripts/run.sh movie|test|build [options]" >&2; exit 2 ;;
+    lint) "$venv/bin/python" -m ruff check "$@" . && exec "$venv/bin/python" -m ruff format --check "$@" . ;;
+    *) echo "usage: bash scripts/run.sh movie|test|build|lint [options]" >&2; exit 2 ;;
 esac

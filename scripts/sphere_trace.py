@@ -14,9 +14,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for its packages
 
-from qd_addon.core import sphere_tracing  # noqa: E402
-from scripts.qd_pipeline import cli  # noqa: E402
-from scripts.qd_pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically  # noqa: E402
+from qd_addon.core import sphere_tracing
+from scripts.qd_pipeline import cli
+from scripts.qd_pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically
 
 
 def _vector(text):
@@ -35,11 +35,18 @@ def parse_arguments(argv):
     parser.add_argument("--s", type=float, default=1.0, help="the twist s in [-1, 1] (default 1)")
     parser.add_argument("--t", type=float, default=0.5, help="the time t in [0, 1] (default 0.5)")
     parser.add_argument("--r0", type=float, default=0.25, help="the inner radius, 0 < r0 < 1 (default 0.25)")
-    parser.add_argument("--family", choices=sphere_tracing.FAMILIES, default="unfurling",
-                        help="unfurling B_{s,t} (eq. 11) or belt_trick B_t (eq. 10, ignores --s)")
+    parser.add_argument(
+        "--family",
+        choices=sphere_tracing.FAMILIES,
+        default="unfurling",
+        help="unfurling B_{s,t} (eq. 11) or belt_trick B_t (eq. 10, ignores --s)",
+    )
     parser.add_argument("--resolution", default="320x240", help="WxH (default 320x240)")
-    parser.add_argument("--camera", default=",".join(map(str, camera.position)),
-                        help="camera position X,Y,Z, looking at the origin with +j up")
+    parser.add_argument(
+        "--camera",
+        default=",".join(map(str, camera.position)),
+        help="camera position X,Y,Z, looking at the origin with +j up",
+    )
     parser.add_argument("--fov", type=float, default=camera.fov_y, help="vertical field of view in degrees")
     parser.add_argument("--out", type=Path, default=Path("unfurl.png"), help="the PNG to write")
     args = parser.parse_args(argv)
@@ -59,8 +66,10 @@ def trace_to_file(argv):
     except ValueError as error:  # s, t, r0 or the camera out of range
         raise UsageError(str(error)) from None
     write_png_atomically(args.out, rgb)
-    print(f"wrote {args.out} ({width}x{height}, {hit.mean():.1%} of pixels on the belt) "
-          f"in {time.monotonic() - started:.1f}s")
+    print(
+        f"wrote {args.out} ({width}x{height}, {hit.mean():.1%} of pixels on the belt) "
+        f"in {time.monotonic() - started:.1f}s"
+    )
 
 
 def main(argv):

@@ -29,8 +29,6 @@ def mathutils():
     return module
 
 
-
-
 _exit_status = 0
 
 

@@ -47,8 +47,11 @@ def _channelbag(animation):
 
 def state_fcurves(obj):
     """{(data_path, index): fcurve} of the state channels that are animated."""
-    return {(fc.data_path, fc.array_index): fc for fc in fcurve_collection(obj)
-            if (fc.data_path, fc.array_index) in CHANNELS}
+    return {
+        (fc.data_path, fc.array_index): fc
+        for fc in fcurve_collection(obj)
+        if (fc.data_path, fc.array_index) in CHANNELS
+    }
 
 
 def geodesic_at(obj, frame):
@@ -71,8 +74,9 @@ def geodesic_at(obj, frame):
             q = [c.evaluate(frame) if c is not None else value for c, value in zip(keyed_q, obj.qd.q)]
             return tuple(float(c) for c in quat.log(q if any(q) else quat.ONE))
         return w
-    return tuple(curve.evaluate(frame) if curve is not None and not curve.mute else value
-                 for curve, value in zip(found, w))
+    return tuple(
+        curve.evaluate(frame) if curve is not None and not curve.mute else value for curve, value in zip(found, w)
+    )
 
 
 GROUP = "qd State"
@@ -87,7 +91,8 @@ def _ensure_fcurve(obj, data_path, index):
     action = animation.action
     if _ENSURE is None:
         return action.fcurves.find(data_path, index=index) or action.fcurves.new(
-            data_path, index=index, action_group=GROUP)
+            data_path, index=index, action_group=GROUP
+        )
     if "group_name" in _ENSURE.parameters:
         return action.fcurve_ensure_for_datablock(obj, data_path, index=index, group_name=GROUP)
     curve = action.fcurve_ensure_for_datablock(obj, data_path, index=index)  # no group_name: group it here
@@ -126,14 +131,14 @@ def keyframe_values(obj, channels, interpolation="LINEAR"):
     for (data_path, index), (frames, channel) in channels.items():
         frames = np.asarray(frames, dtype=float)
         curve = _ensure_fcurve(obj, data_path, index)
-        removed += _remove_points(curve, keep=lambda frame: frame < frames[0] - 1e-6)
+        removed += _remove_points(curve, keep=lambda frame, first=frames[0]: frame < first - 1e-6)
         start = len(curve.keyframe_points)
         curve.keyframe_points.add(len(frames))
         points = curve.keyframe_points
         coordinates = np.empty(2 * len(points), dtype=np.float32)
         points.foreach_get("co", coordinates)
-        coordinates[2 * start::2] = frames
-        coordinates[2 * start + 1::2] = channel
+        coordinates[2 * start :: 2] = frames
+        coordinates[2 * start + 1 :: 2] = channel
         points.foreach_set("co", coordinates)
         for point in points[start:]:
             point.interpolation = interpolation

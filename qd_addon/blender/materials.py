@@ -6,7 +6,11 @@ share what they can: one dark material serves the belt's edges, the labels and t
 
 import bpy
 
-AXIS_COLOURS = {"i": (0.8, 0.03, 0.02, 1.0), "j": (0.03, 0.45, 0.05, 1.0), "k": (0.03, 0.12, 0.85, 1.0)}  # saturated: still red, green, blue when lit
+AXIS_COLOURS = {
+    "i": (0.8, 0.03, 0.02, 1.0),
+    "j": (0.03, 0.45, 0.05, 1.0),
+    "k": (0.03, 0.12, 0.85, 1.0),
+}  # saturated: still red, green, blue when lit
 
 
 def _principled(mat):

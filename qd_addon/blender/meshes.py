@@ -64,8 +64,14 @@ def arrow(mesh, length, radius, head_length, head_radius, segments=16):
     angles = 2 * np.pi * np.arange(segments) / segments
     ring = np.stack([np.cos(angles), np.sin(angles), np.zeros(segments)], axis=1)
     shaft_top = length - head_length
-    vertices = np.vstack([radius * ring, radius * ring + [0, 0, shaft_top],
-                          head_radius * ring + [0, 0, shaft_top], [[0, 0, length], [0, 0, 0]]])
+    vertices = np.vstack(
+        [
+            radius * ring,
+            radius * ring + [0, 0, shaft_top],
+            head_radius * ring + [0, 0, shaft_top],
+            [[0, 0, length], [0, 0, 0]],
+        ]
+    )
     tip, base = 3 * segments, 3 * segments + 1
     faces = []
     for n in range(segments):
@@ -81,8 +87,14 @@ def uv_sphere(mesh, radius, rings=24, segments=48):
     """A UV sphere mesh of ``radius`` about the origin, smooth shaded."""
     theta = np.linspace(0, np.pi, rings + 1)[1:-1]
     phi = np.linspace(0, 2 * np.pi, segments, endpoint=False)
-    ring_points = np.stack([np.outer(np.sin(theta), np.cos(phi)), np.outer(np.sin(theta), np.sin(phi)),
-                            np.outer(np.cos(theta), np.ones(segments))], axis=-1).reshape(-1, 3)
+    ring_points = np.stack(
+        [
+            np.outer(np.sin(theta), np.cos(phi)),
+            np.outer(np.sin(theta), np.sin(phi)),
+            np.outer(np.cos(theta), np.ones(segments)),
+        ],
+        axis=-1,
+    ).reshape(-1, 3)
     vertices = np.vstack([ring_points, [[0, 0, 1], [0, 0, -1]]]) * radius
     top, bottom = len(ring_points), len(ring_points) + 1
     faces = []

@@ -19,8 +19,10 @@ def check(settings, names):
         value = getattr(settings, name)
         prop = properties[name]
         if not (math.isfinite(value) and prop.hard_min <= value <= prop.hard_max):
-            raise ValueError(f"{settings.id_data.name}: {prop.name} ({name}) is {value!r}, outside "
-                             f"{prop.hard_min:g} to {prop.hard_max:g}")
+            raise ValueError(
+                f"{settings.id_data.name}: {prop.name} ({name}) is {value!r}, outside "
+                f"{prop.hard_min:g} to {prop.hard_max:g}"
+            )
         values.append(value)
     return values
 

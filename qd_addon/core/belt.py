@@ -41,14 +41,16 @@ _STRAIGHT = 1e-12  # Theta below this draws the straight belt (off by < length*T
 
 
 def _check_samples(samples):
-    if (isinstance(samples, bool) or not isinstance(samples, (int, np.integer))
-            or not 2 <= samples <= MAX_SAMPLES):
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or not 2 <= samples <= MAX_SAMPLES:
         raise ValueError(f"samples must be an integer from 2 to {MAX_SAMPLES}, got {samples!r}")
 
 
 def _check_size(name, value):
-    if (isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer))
-            or not MIN_SIZE <= value <= MAX_SIZE):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float, np.floating, np.integer))
+        or not MIN_SIZE <= value <= MAX_SIZE
+    ):
         raise ValueError(f"{name} must be a number from {MIN_SIZE:g} to {MAX_SIZE:g}, got {value!r}")
 
 
@@ -72,8 +74,9 @@ def check_state(w):
     if w.shape != (3,):
         raise ValueError(f"a belt state is one 3-vector, got shape {w.shape}")
     if not w @ w <= (np.pi * (1 + 1e-12)) ** 2:
-        raise ValueError(f"a belt state needs finite w with |w| <= pi (at most a full turn of "
-                         f"twist), got w = {w.tolist()}")
+        raise ValueError(
+            f"a belt state needs finite w with |w| <= pi (at most a full turn of twist), got w = {w.tolist()}"
+        )
     return w
 
 
@@ -96,7 +99,7 @@ def as_belt_state(w, rounding=1e-5):
     if not math.isfinite(length):
         raise ValueError(f"a belt state needs finite components, got w = {[x, y, z]}")
     if length <= np.pi * (1 + rounding):
-        scale = np.pi * (1 - 2.0 ** -50) / length
+        scale = np.pi * (1 - 2.0**-50) / length
         return x * scale, y * scale, z * scale
     return tuple(float(c) for c in quat.log(quat.exp((x, y, z))))
 
@@ -250,24 +253,44 @@ class _OffsetSurface:
         u, theta = _axis_and_angle(w)
         ux, uy, uz = (float(c) for c in u)
         length = self.length
-        spine_rows = ((0.0, 0.0, length), (length * uy, -length * ux, 0.0),
-                      (length * uz * ux, length * uz * uy, length * uz * uz))
+        spine_rows = (
+            (0.0, 0.0, length),
+            (length * uy, -length * ux, 0.0),
+            (length * uz * ux, length * uz * uy, length * uz * uz),
+        )
         rows = [[], [], [], [], [], []]
         for a, c in self.offsets:
             along = ux * a + uy * c
             offset_rows = ((a, c, 0.0), (-uz * c, uz * a, ux * c - uy * a), (ux * along, uy * along, uz * along))
             for row, values in zip(rows, spine_rows + offset_rows):
                 row.extend(values)
-        np.matmul(_basis(theta, self.s, "euler").T, np.array(rows), out=out.reshape(self.s.size, -1),
-                  casting="same_kind")
+        np.matmul(
+            _basis(theta, self.s, "euler").T, np.array(rows), out=out.reshape(self.s.size, -1), casting="same_kind"
+        )
         return out
 
 
 def _monomials(u, r):
     """The monomials of the axis u and r = length/Theta that the exact form's weights are linear in."""
     ux, uy, uz = u
-    return (1.0, ux, uy, uz, ux * ux, uy * uy, uz * uz, ux * uy, ux * uz, uy * uz,
-            r * ux, r * uy, r, r * ux * uz, r * uy * uz, r * uz * uz)
+    return (
+        1.0,
+        ux,
+        uy,
+        uz,
+        ux * ux,
+        uy * uy,
+        uz * uz,
+        ux * uy,
+        ux * uz,
+        uy * uz,
+        r * ux,
+        r * uy,
+        r,
+        r * ux * uz,
+        r * uy * uz,
+        r * uz * uz,
+    )
 
 
 def _row_weights(length, offsets):
@@ -281,12 +304,16 @@ def _row_weights(length, offsets):
     for k, (a, c) in enumerate(offsets):
         x, y, z = 3 * k, 3 * k + 1, 3 * k + 2
         for row, column, terms in (
-            (0, x, {ONE: a}), (0, y, {ONE: c}),
-            (1, x, {XZ: length}), (1, y, {YZ: length}), (1, z, {ZZ: length}),
+            (0, x, {ONE: a}),
+            (0, y, {ONE: c}),
+            (1, x, {XZ: length}),
+            (1, y, {YZ: length}),
+            (1, z, {ZZ: length}),
             (2, x, {RY: 2.0, ONE: -2.0 * a, XX: 2.0 * a, XY: 2.0 * c}),
             (2, y, {RX: -2.0, ONE: -2.0 * c, XY: 2.0 * a, YY: 2.0 * c}),
             (2, z, {XZ: 2.0 * a, YZ: 2.0 * c}),
-            (3, x, {RXZ: -1.0, UZ: -c}), (3, y, {RYZ: -1.0, UZ: a}),
+            (3, x, {RXZ: -1.0, UZ: -c}),
+            (3, y, {RYZ: -1.0, UZ: a}),
             (3, z, {R: 1.0, RZZ: -1.0, UX: c, UY: -a}),
         ):
             for monomial, weight in terms.items():

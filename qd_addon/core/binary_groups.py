@@ -28,7 +28,7 @@ Faces are lists of vertex indices, counter-clockwise seen from outside.
 """
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from itertools import product
 from types import MappingProxyType
 
@@ -113,7 +113,7 @@ def _read_only(array):
     return array
 
 
-@lru_cache(maxsize=None)
+@cache
 def solid(name):
     """The RegularSolid ``name``, one of SOLID_NAMES; ValueError naming an unknown name."""
     if name not in _GENERATOR_AXES:
@@ -137,8 +137,7 @@ def generators(name):
     if name in TAG_NAMES:
         return {"i": _turn((1, 0, 0), 2), "j": _turn((0, 1, 0), 2)}
     if name not in _GENERATOR_AXES:
-        raise ValueError(f"unknown group {name!r}: expected one of "
-                         f"{', '.join(SOLID_NAMES + TAG_NAMES)}")
+        raise ValueError(f"unknown group {name!r}: expected one of {', '.join(SOLID_NAMES + TAG_NAMES)}")
     return dict(solid(name).generators)
 
 
@@ -153,12 +152,13 @@ def element_index(group, q, tol=1e-9):
     distances = np.abs(np.asarray(group) - q).max(axis=-1)
     index = int(np.argmin(distances))
     if distances[index] > tol:
-        raise ValueError(f"{q.tolist()} is not an element of the group "
-                         f"(nearest element at distance {distances[index]:.3g})")
+        raise ValueError(
+            f"{q.tolist()} is not an element of the group (nearest element at distance {distances[index]:.3g})"
+        )
     return index
 
 
-@lru_cache(maxsize=None)
+@cache
 def _search(name):
     """Breadth-first closure from 1 under right multiplication: (elements, words)."""
     gens = generators(name)

@@ -76,7 +76,7 @@ def lipschitz_bound(r0):
     It is not quite a bound: see ``lipschitz_constant``, about 0.2 % larger.
     """
     r0 = check_inner_radius(r0)
-    return float(np.sqrt(1.0 + 16.0 * np.pi ** 2 / (1.0 - r0) ** 2))
+    return float(np.sqrt(1.0 + 16.0 * np.pi**2 / (1.0 - r0) ** 2))
 
 
 def lipschitz_constant(r0):

@@ -42,7 +42,7 @@ BELT_TRICK_MODES = ("automatic", "explicit")
 _ONE = (1.0, 0.0, 0.0, 0.0)
 _MINUS_ONE = (-1.0, 0.0, 0.0, 0.0)
 _K = (0.0, 0.0, 1.0)
-_PI_BELOW = math.pi * (1.0 - 2.0 ** -50)  # |w| for q = -1: no norm algorithm rounds it past pi
+_PI_BELOW = math.pi * (1.0 - 2.0**-50)  # |w| for q = -1: no norm algorithm rounds it past pi
 _BISECTIONS = 60
 _FULL_SWING = 0.95  # a regulated step swings the geodesic by 0.95 s_max to s_max
 _SNAP_DISTANCE = 1e-6
@@ -78,13 +78,13 @@ class State:
         return 2.0 * float(np.linalg.norm(self.w))
 
     def __eq__(self, other):
-        return (isinstance(other, State) and np.array_equal(self.q, other.q)
-                and np.array_equal(self.w, other.w))
+        return isinstance(other, State) and np.array_equal(self.q, other.q) and np.array_equal(self.w, other.w)
 
     __hash__ = None
 
 
 # --- scalar arithmetic on tuples -----------------------------------------------------------
+
 
 def _length(v):
     return math.hypot(*v)
@@ -144,8 +144,11 @@ def default_belt_trick_axis(d):
 
 def _number(name, value, low, high=math.inf):
     """``value`` as a float; ValueError naming it unless it is a finite number in [low, high]."""
-    if (isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating))
-            or not (math.isfinite(value) and low <= value <= high)):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float, np.integer, np.floating))
+        or not (math.isfinite(value) and low <= value <= high)
+    ):
         bounds = f"at least {low:g}" if high == math.inf else f"in [{low:g}, {high:g}]"
         raise ValueError(f"{name} must be a finite number {bounds}, got {value!r}")
     return float(value)
@@ -157,8 +160,9 @@ def check_total_steps(steps, what="the animation"):
     For callers that add up the stated bounds of several operations before doing any.
     """
     if steps > MAX_STEPS:
-        raise ValueError(f"{what} could take up to {steps} steps, more than the {MAX_STEPS} "
-                         f"steps (frames) an animation may have")
+        raise ValueError(
+            f"{what} could take up to {steps} steps, more than the {MAX_STEPS} steps (frames) an animation may have"
+        )
     return int(steps)
 
 
@@ -179,8 +183,7 @@ class Demonstrator:
     def __init__(self, epsilon=0.02, s_max=0.1, belt_trick="automatic"):
         self.epsilon, self.s_max = epsilon, s_max
         if belt_trick not in BELT_TRICK_MODES:
-            raise ValueError(f"unknown belt trick mode {belt_trick!r}: expected one of "
-                             f"{', '.join(BELT_TRICK_MODES)}")
+            raise ValueError(f"unknown belt trick mode {belt_trick!r}: expected one of {', '.join(BELT_TRICK_MODES)}")
         self.belt_trick_mode = belt_trick
         self.reset()
 
@@ -430,8 +433,10 @@ class Demonstrator:
             turned += 2.0 * math.atan2(_length(relative[1:]), abs(relative[0]))
         if turned >= turn - TURN_TOLERANCE:
             return states
-        raise RuntimeError(f"holding {axis} took more than its stated {bound} steps "  # pragma: no cover
-                           f"to turn the tag by {turn} radians")
+        raise RuntimeError(
+            f"holding {axis} took more than its stated {bound} steps "  # pragma: no cover
+            f"to turn the tag by {turn} radians"
+        )
 
     def belt_trick(self, via=None):
         """The explicit belt trick at -1 (section 3, figure 3): w from pi*d to -pi*d, the tag still.
@@ -440,8 +445,10 @@ class Demonstrator:
         ``default_belt_trick_axis``). ValueError when the tag is not at -1.
         """
         if not self.at_minus_one:
-            raise ValueError(f"a belt trick needs the -1 state (where the belt has a full twist), "
-                             f"the demonstrator is at q = {quat.format_quaternion(self._q)}")
+            raise ValueError(
+                f"a belt trick needs the -1 state (where the belt has a full twist), "
+                f"the demonstrator is at q = {quat.format_quaternion(self._q)}"
+            )
         d = self._direction()
         via = default_belt_trick_axis(d) if via is None else tuple(float(c) for c in quat.as_vector(via))
         along = _dot(via, d)
@@ -454,5 +461,7 @@ class Demonstrator:
             if angle_between(self._direction(), opposite) <= 1e-12:
                 return states
             states.append(self._slide_towards(opposite))
-        raise RuntimeError(f"the belt trick took more than its stated {self.belt_trick_steps()} "  # pragma: no cover
-                           f"steps")
+        raise RuntimeError(
+            f"the belt trick took more than its stated {self.belt_trick_steps()} "  # pragma: no cover
+            f"steps"
+        )

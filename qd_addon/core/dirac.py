@@ -33,7 +33,7 @@ def belt_directions(count):
         return np.array([[0.0, 0.0, 1.0]])
     n = np.arange(count) + 0.5
     z = 1.0 - 2.0 * n / count
-    azimuth = np.pi * (1.0 + 5.0 ** 0.5) * n
+    azimuth = np.pi * (1.0 + 5.0**0.5) * n
     radius = np.sqrt(1.0 - z * z)
     return np.stack([radius * np.cos(azimuth), radius * np.sin(azimuth), z], axis=1)
 
@@ -61,7 +61,7 @@ def belt_points(count, half_width, r0, radial=48, across=4, offset=0.0):
     r0 = check_inner_radius(r0)
     if not (_is_number(half_width) and 0 < half_width < r0):
         raise ValueError(f"the belts' half width must be positive and below r0 = {r0}, got {half_width!r}")
-    if not (_is_number(offset) and half_width ** 2 + offset ** 2 < r0 ** 2):
+    if not (_is_number(offset) and half_width**2 + offset**2 < r0**2):
         raise ValueError(f"the offset must be a number with half_width^2 + offset^2 < r0^2, got {offset!r}")
     for name, value, most in (("radial", radial, MAX_RADIAL), ("across", across, MAX_ACROSS)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 2 <= value <= most:
@@ -71,7 +71,11 @@ def belt_points(count, half_width, r0, radial=48, across=4, offset=0.0):
     n = np.cross(d, e)
     r = np.linspace(r0, 1.0, radial)[None, :, None, None]
     a = np.linspace(-half_width, half_width, across)[None, None, :, None]
-    return a * e[:, None, None, :] + offset * n[:, None, None, :] + np.sqrt(r * r - a * a - offset ** 2) * d[:, None, None, :]
+    return (
+        a * e[:, None, None, :]
+        + offset * n[:, None, None, :]
+        + np.sqrt(r * r - a * a - offset**2) * d[:, None, None, :]
+    )
 
 
 def slab_points(count, half_width, half_thickness, r0, radial=48, across=4):

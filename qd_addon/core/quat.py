@@ -70,10 +70,12 @@ def hamilton_product(p, q):
     """
     w1, x1, y1, z1 = p
     w2, x2, y2, z2 = q
-    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 + y1 * w2 + z1 * x2 - x1 * z2,
-            w1 * z2 + z1 * w2 + x1 * y2 - y1 * x2)
+    return (
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 + y1 * w2 + z1 * x2 - x1 * z2,
+        w1 * z2 + z1 * w2 + x1 * y2 - y1 * x2,
+    )
 
 
 def mul(p, q):
@@ -187,8 +189,9 @@ def to_axis_angle(q):
     """
     v = log(q)
     half_angle = np.linalg.norm(v, axis=-1)
-    axis = np.where(half_angle[..., None] > 0.0, v / np.where(half_angle > 0, half_angle, 1.0)[..., None],
-                    np.array([0.0, 0.0, 1.0]))
+    axis = np.where(
+        half_angle[..., None] > 0.0, v / np.where(half_angle > 0, half_angle, 1.0)[..., None], np.array([0.0, 0.0, 1.0])
+    )
     return axis, 2.0 * half_angle
 
 
@@ -205,11 +208,14 @@ def to_matrix(q):
     """R(q) as a 3x3 rotation matrix (eq. 7), shape (..., 3, 3), columns R(q)i, R(q)j, R(q)k."""
     q = normalize(q)
     w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
-    ], axis=-2)
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
+        ],
+        axis=-2,
+    )
 
 
 def to_polar(q):
@@ -235,8 +241,9 @@ def from_polar(alpha, phi, theta):
         if not np.all(np.isfinite(angle)):
             raise ValueError(f"the polar angle {name} must be finite, got {angle.tolist()}")
     sa = np.sin(alpha)
-    return np.stack([np.cos(alpha), sa * np.sin(phi) * np.cos(theta),
-                     sa * np.sin(phi) * np.sin(theta), sa * np.cos(phi)], axis=-1)
+    return np.stack(
+        [np.cos(alpha), sa * np.sin(phi) * np.cos(theta), sa * np.sin(phi) * np.sin(theta), sa * np.cos(phi)], axis=-1
+    )
 
 
 def _signed_terms(values, names, digits):
@@ -273,5 +280,4 @@ def format_exponential(w, digits=1):
     if not math.isfinite(half_angle):
         raise ValueError(f"vector has a NaN or infinite component: {[x, y, z]}")
     u = (x / half_angle, y / half_angle, z / half_angle) if half_angle > 0 else (0.0, 0.0, 1.0)
-    return (f"e^{{({math.degrees(2 * half_angle):.{digits}f}\u00b0/2)"
-            f"({_signed_terms(u, ('i', 'j', 'k'), 3)})}}")
+    return f"e^{{({math.degrees(2 * half_angle):.{digits}f}\u00b0/2)({_signed_terms(u, ('i', 'j', 'k'), 3)})}}"

@@ -97,9 +97,13 @@ class DeformedBelt:
         r0 = check_inner_radius(self.r0)
         if self.family not in FAMILIES:
             raise ValueError(f"family must be one of {', '.join(FAMILIES)}, got {self.family!r}")
-        values = {"s": _number("s", self.s, -1.0, 1.0), "t": _number("t", self.t, 0.0, 1.0), "r0": r0,
-                  "rho": RHO_FRACTION * r0 if self.rho is None else _number("rho", self.rho, 0.0, r0, "()"),
-                  "thickness": _number("thickness", self.thickness, 0.0, 1.0, "()")}
+        values = {
+            "s": _number("s", self.s, -1.0, 1.0),
+            "t": _number("t", self.t, 0.0, 1.0),
+            "r0": r0,
+            "rho": RHO_FRACTION * r0 if self.rho is None else _number("rho", self.rho, 0.0, r0, "()"),
+            "thickness": _number("thickness", self.thickness, 0.0, 1.0, "()"),
+        }
         for name, value in values.items():
             object.__setattr__(self, name, value)
 
@@ -172,8 +176,9 @@ class Camera:
             raise ValueError(f"camera position and target must differ, got {self.position!r} for both")
         up = np.asarray(self.up, dtype=float)
         if np.linalg.norm(np.cross(_unit(forward), up)) <= 1e-9 * np.linalg.norm(up):
-            raise ValueError(f"camera up {self.up!r} must be non-zero and not along the view direction "
-                             f"{forward.tolist()}")
+            raise ValueError(
+                f"camera up {self.up!r} must be non-zero and not along the view direction {forward.tolist()}"
+            )
 
     def basis(self):
         """(right, true_up, forward), unit world vectors: Blender's camera +X, +Y and -Z."""
@@ -264,8 +269,9 @@ def render(s, t, r0, width=320, height=240, camera=Camera(), family="unfurling",
     return rgb.reshape(height, width, 3), hit.reshape(height, width)
 
 
-def lipschitz_ratio(s, t, r0, width=64, height=48, camera=Camera(), family="unfurling", rho=None,
-                    thickness=THICKNESS, pairs=8, seed=0):
+def lipschitz_ratio(
+    s, t, r0, width=64, height=48, camera=Camera(), family="unfurling", rho=None, thickness=THICKNESS, pairs=8, seed=0
+):
     """The worst |g(a) - g(b)| / (L |a - b|) over point pairs on the traced rays, g = f∘D^-1 and
     L = eq. 32: at most 1 where the bound holds.
 

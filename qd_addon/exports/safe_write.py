@@ -195,8 +195,7 @@ def stop_on_signals(program):
 
     def stop(number, _frame):
         discard_all()
-        print(f"{program}: stopped by {signal.Signals(number).name}; previous outputs are unchanged",
-              file=sys.stderr)
+        print(f"{program}: stopped by {signal.Signals(number).name}; previous outputs are unchanged", file=sys.stderr)
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(128 + number)
@@ -298,10 +297,10 @@ def check_png(path, size=None):
     while True:  # each pass moves past one chunk, within the file's length
         if at + 12 > len(data):
             raise Damaged(f"the PNG ends before its IEND chunk (truncated at byte {len(data)})")
-        length, kind = struct.unpack(">I4s", data[at:at + 8])
+        length, kind = struct.unpack(">I4s", data[at : at + 8])
         if at + 12 + length > len(data):
             raise Damaged(f"the PNG ends inside its {kind.decode('latin-1')} chunk (truncated)")
-        body, (crc,) = data[at + 8:at + 8 + length], struct.unpack(">I", data[at + 8 + length:at + 12 + length])
+        body, (crc,) = data[at + 8 : at + 8 + length], struct.unpack(">I", data[at + 8 + length : at + 12 + length])
         if zlib.crc32(kind + body) != crc:
             raise Damaged(f"the PNG's {kind.decode('latin-1')} chunk at byte {at} is damaged")
         if header is None and kind != b"IHDR":
@@ -319,8 +318,7 @@ def check_png(path, size=None):
     width, height, depth, colour, _, _, interlace = header
     row = 1 + (width * PNG_CHANNELS.get(colour, 0) * depth + 7) // 8
     if interlace or not inflate.eof or inflated != height * row:
-        raise Damaged(f"the PNG's image data holds {inflated} bytes, expected {height * row} "
-                          f"for {width}x{height}")
+        raise Damaged(f"the PNG's image data holds {inflated} bytes, expected {height * row} for {width}x{height}")
     if size is not None and (width, height) != tuple(size):
         raise Damaged(f"the PNG is {width}x{height}, expected {size[0]}x{size[1]}")
 
@@ -336,7 +334,7 @@ def check_blend_structure(path):
     Blender's own reader accepts a file missing its tail, so this is checked from the bytes."""
     data = path.read_bytes()
     if data.startswith(b"BLENDER"):
-        if data[-_block_header_size(data):].startswith(b"ENDB"):
+        if data[-_block_header_size(data) :].startswith(b"ENDB"):
             return
         raise Damaged("the .blend does not end with its ENDB block (truncated)")
     if not data.startswith(ZSTD_FRAME) or len(data) < 17:
@@ -344,13 +342,15 @@ def check_blend_structure(path):
     frames, descriptor, magic = struct.unpack("<IBI", data[-9:])
     entry = 12 if descriptor & 0x80 else 8
     table = 8 + frames * entry + 9
-    if magic != ZSTD_SEEK_TABLE_FOOTER or table > len(data) or \
-            struct.unpack("<I", data[-table:-table + 4])[0] != ZSTD_SKIPPABLE:
+    if (
+        magic != ZSTD_SEEK_TABLE_FOOTER
+        or table > len(data)
+        or struct.unpack("<I", data[-table : -table + 4])[0] != ZSTD_SKIPPABLE
+    ):
         raise Damaged("the compressed .blend has no seek table at its end (truncated)")
-    sizes = struct.unpack(f"<{frames * entry // 4}I", data[-table + 8:-9])[::entry // 4]
+    sizes = struct.unpack(f"<{frames * entry // 4}I", data[-table + 8 : -9])[:: entry // 4]
     if sum(sizes) + table != len(data):
-        raise Damaged(f"the compressed .blend's frames add up to {sum(sizes) + table} bytes, "
-                          f"the file has {len(data)}")
+        raise Damaged(f"the compressed .blend's frames add up to {sum(sizes) + table} bytes, the file has {len(data)}")
 
 
 def _block_header_size(data):

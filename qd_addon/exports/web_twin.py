@@ -31,16 +31,18 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..blender import animation, lookup
 from .. import handlers
-from ..presentation import captions, morph_keys
+from ..blender import animation, lookup
 from ..core import quat
 from ..core.belt import as_belt_state
+from ..presentation import captions, morph_keys
 from ..presentation.readout import readout_text
 
 THREE_VERSION = "0.160.0"
-THREE_INTEGRITY = ("sha512-DLU8lc0zNIPkM7rH5/e1Ks1Z8tWCGRq6g8mPowdDJpw1CFBJMU7UoJjC6PefXW7z//SSl0b2+"
-                   "GCw14LB+uDhng==")  # npm's dist.integrity of three-<THREE_VERSION>.tgz
+THREE_INTEGRITY = (
+    "sha512-DLU8lc0zNIPkM7rH5/e1Ks1Z8tWCGRq6g8mPowdDJpw1CFBJMU7UoJjC6PefXW7z//SSl0b2+"
+    "GCw14LB+uDhng=="
+)  # npm's dist.integrity of three-<THREE_VERSION>.tgz
 #: The import specifiers the page uses, and their files in the three package.
 THREE_MODULES = {
     "three": "build/three.module.min.js",
@@ -74,8 +76,10 @@ def three_missing(cache=None):
     missing = [path for path in THREE_MODULES.values() if not (folder / path).is_file()]
     if not missing:
         return None
-    return (f"three.js {THREE_VERSION} is not in {folder.parent}: run scripts/setup_web.sh from the qd "
-            f"repository, or unpack `npm pack three@{THREE_VERSION}` there")
+    return (
+        f"three.js {THREE_VERSION} is not in {folder.parent}: run scripts/setup_web.sh from the qd "
+        f"repository, or unpack `npm pack three@{THREE_VERSION}` there"
+    )
 
 
 @dataclass
@@ -89,12 +93,20 @@ class Parts:
 
 # --- sampling the scene ---------------------------------------------------------------------
 
+
 def _exported_meshes(scene):
     """The meshes a viewer sees: visible in renders, with faces; not the readouts (the page
     prints those) nor text (the captions), nor what rides with the camera (a corner inset: the
     page's camera turns freely)."""
-    return [obj for obj in scene.objects if obj.type == "MESH" and not obj.hide_render and obj.get("qd_belt") is None
-            and len(obj.data.polygons) > 0 and not _rides_with(obj, scene.camera)]
+    return [
+        obj
+        for obj in scene.objects
+        if obj.type == "MESH"
+        and not obj.hide_render
+        and obj.get("qd_belt") is None
+        and len(obj.data.polygons) > 0
+        and not _rides_with(obj, scene.camera)
+    ]
 
 
 def _rides_with(obj, camera):
@@ -110,8 +122,13 @@ def _shaped(scene, meshes):
     """The meshes the add-on rewrites every frame."""
     found = handlers.driven(scene)
     names = {obj.name for obj in meshes}
-    return [shape for kind in handlers.KINDS for obj in found[kind.ROLE] for shape in kind.bake_targets(obj)[0]
-            if shape.name in names]
+    return [
+        shape
+        for kind in handlers.KINDS
+        for obj in found[kind.ROLE]
+        for shape in kind.bake_targets(obj)[0]
+        if shape.name in names
+    ]
 
 
 def _positions(obj):
@@ -133,8 +150,11 @@ def _sample(scene, frames, meshes, shaped, belts):
             matrices[obj.name].append(np.array(obj.matrix_world, dtype=float))
         for belt in belts:
             geodesics[belt.name].append(as_belt_state(animation.geodesic_at(belt, frame)))
-    return ({name: np.array(p) for name, p in positions.items()}, {name: np.array(m) for name, m in matrices.items()},
-            geodesics)
+    return (
+        {name: np.array(p) for name, p in positions.items()},
+        {name: np.array(m) for name, m in matrices.items()},
+        geodesics,
+    )
 
 
 def _projection(scene):
@@ -146,8 +166,13 @@ def _projection(scene):
     scale = max(1.0, MEASURE_WIDTH / width)
     size = (round(width * scale), round(height * scale))
     camera = scene.camera
-    matrix = camera.calc_matrix_camera(bpy.context.evaluated_depsgraph_get(), x=size[0], y=size[1],
-                                       scale_x=render.pixel_aspect_x, scale_y=render.pixel_aspect_y)
+    matrix = camera.calc_matrix_camera(
+        bpy.context.evaluated_depsgraph_get(),
+        x=size[0],
+        y=size[1],
+        scale_x=render.pixel_aspect_x,
+        scale_y=render.pixel_aspect_y,
+    )
     return np.array(matrix, dtype=float) @ np.array(camera.matrix_world.inverted(), dtype=float), size
 
 
@@ -169,12 +194,13 @@ def _keyframes(positions, matrices, projection, size):
 
 # --- the temporary copies that are exported -------------------------------------------------
 
+
 def chunks(keep, most=MAX_TARGETS):
     """The kept frames (indices, in order) split into runs of at most ``most``, each starting on
     the last frame of the one before: a copy of the mesh a run, shown only during its frames."""
     runs, start = [], 0
     while True:
-        runs.append(keep[start:start + most])
+        runs.append(keep[start : start + most])
         if start + most >= len(keep):
             return runs
         start += most - 1
@@ -212,7 +238,9 @@ def _copy_for_export(obj, collection, frames, matrices, positions=None, keep=Non
             copy.shape_key_add(name=f"frame {frames[n]}", from_mix=False).data.foreach_set("co", positions[n].ravel())
             around = [frames[keep[p]] for p in (place - 1, place, place + 1) if 0 <= p < len(keep)]
             weights[(f'key_blocks["frame {frames[n]}"].value', 0)] = (
-                around, [1.0 if f == frames[n] else 0.0 for f in around])
+                around,
+                [1.0 if f == frames[n] else 0.0 for f in around],
+            )
         animation.keyframe_values(copy.data.shape_keys, weights)
     return copy
 
@@ -237,16 +265,27 @@ def _export_glb(scene, copies):
     try:
         with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
             bpy.ops.export_scene.gltf(
-                filepath=path, export_format="GLB", use_selection=True, export_cameras=False,
-                export_lights=False, export_animations=True, export_animation_mode="SCENE",
-                export_force_sampling=True, export_morph_normal=False, export_texcoords=False,
-                export_extras=False, export_yup=True, export_apply=False)
+                filepath=path,
+                export_format="GLB",
+                use_selection=True,
+                export_cameras=False,
+                export_lights=False,
+                export_animations=True,
+                export_animation_mode="SCENE",
+                export_force_sampling=True,
+                export_morph_normal=False,
+                export_texcoords=False,
+                export_extras=False,
+                export_yup=True,
+                export_apply=False,
+            )
         return Path(path).read_bytes()
     finally:
         os.remove(path)
 
 
 # --- the state, captions and camera ---------------------------------------------------------
+
 
 def _stops(frames, positions, matrices):
     """Indices of the frames where a still stretch starts (a state reached), the first and the last."""
@@ -304,9 +343,16 @@ def _camera(scene, matrices):
     width, height = render.resolution_x * render.pixel_aspect_x, render.resolution_y * render.pixel_aspect_y
     fit = data.sensor_fit if data.sensor_fit != "AUTO" else ("HORIZONTAL" if width >= height else "VERTICAL")
     sensor = data.sensor_height if data.sensor_fit == "VERTICAL" else data.sensor_width
-    return {"position": _y_up(position), "target": _y_up(position + depth * forward),
-            "up": _y_up(np.array(world.col[1][:3])), "fov": math.degrees(2 * math.atan(sensor / (2 * data.lens))),
-            "fit": fit, "aspect": width / height, "near": data.clip_start, "far": data.clip_end}
+    return {
+        "position": _y_up(position),
+        "target": _y_up(position + depth * forward),
+        "up": _y_up(np.array(world.col[1][:3])),
+        "fov": math.degrees(2 * math.atan(sensor / (2 * data.lens))),
+        "fit": fit,
+        "aspect": width / height,
+        "near": data.clip_start,
+        "far": data.clip_end,
+    }
 
 
 def twin_parts(scene, caption="", cues=None, readout=readout_text):
@@ -333,9 +379,11 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
     too_many = {name: len(keep) for name, keep in kept.items() if len(chunks(keep)) > MAX_CHUNKS}
     if too_many:
         name, count = max(too_many.items(), key=lambda item: item[1])
-        raise ValueError(f"{name} needs {count} morph targets to stay within {TOLERANCE_PIXELS} px; a web twin "
-                         f"has at most {MAX_CHUNKS} copies of a mesh of {MAX_TARGETS} each (what every WebGL 2 "
-                         f"device can blend): shorten the program")
+        raise ValueError(
+            f"{name} needs {count} morph targets to stay within {TOLERANCE_PIXELS} px; a web twin "
+            f"has at most {MAX_CHUNKS} copies of a mesh of {MAX_TARGETS} each (what every WebGL 2 "
+            f"device can blend): shorten the program"
+        )
     collection = bpy.data.collections.new("QD Web Twin")
     scene.collection.children.link(collection)
     copies, selected = {}, [obj for obj in scene.objects if obj.select_get()]
@@ -346,10 +394,14 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
                 copies[obj.name] = [_copy_for_export(obj, collection, frames, matrices[obj.name])]
                 continue
             runs = chunks(kept[obj.name])
-            windows = [(frames[run[0]] if n else frames[0], frames[run[-1]] - (n + 1 < len(runs)))
-                       for n, run in enumerate(runs)]
-            copies[obj.name] = [_copy_for_export(obj, collection, frames, _shown(matrices[obj.name], frames, window),
-                                                 shape, run) for run, window in zip(runs, windows)]
+            windows = [
+                (frames[run[0]] if n else frames[0], frames[run[-1]] - (n + 1 < len(runs)))
+                for n, run in enumerate(runs)
+            ]
+            copies[obj.name] = [
+                _copy_for_export(obj, collection, frames, _shown(matrices[obj.name], frames, window), shape, run)
+                for run, window in zip(runs, windows)
+            ]
         glb = _export_glb(scene, [copy for parts in copies.values() for copy in parts])
         copies = {name: [copy.name for copy in parts] for name, parts in copies.items()}  # the .glb's node names
     finally:
@@ -357,22 +409,40 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
         for obj in scene.objects:
             obj.select_set(obj in selected)
         scene.frame_set(current)
-    states = {name: [{"w": list(w), "q": list(quat.exp_of_floats(w)), "readout": readout(w)} for w in ws]
-              for name, ws in geodesics.items()}
-    silhouette = [copy for belt in belts for obj in (belt, lookup.tag_of(belt))
-                  if obj is not None and obj.name in copies for copy in copies[obj.name]]
+    states = {
+        name: [{"w": list(w), "q": list(quat.exp_of_floats(w)), "readout": readout(w)} for w in ws]
+        for name, ws in geodesics.items()
+    }
+    silhouette = [
+        copy
+        for belt in belts
+        for obj in (belt, lookup.tag_of(belt))
+        if obj is not None and obj.name in copies
+        for copy in copies[obj.name]
+    ]
     first_q = [s["q"] for s in states[belts[0].name]] if belts else []
-    cue_list = cues if cues is not None else fallback_cues(frames, scene.render.fps / scene.render.fps_base,
-                                                           first_q, caption)
-    state = {"frame_start": frames[0], "frame_end": frames[-1], "fps": scene.render.fps / scene.render.fps_base,
-             "camera": _camera(scene, matrices), "belts": [belt.name for belt in belts], "states": states,
-             "stops": [frames[n] for n in _stops(frames, positions, matrices)], "caption": caption,
-             "silhouette": silhouette, "morphing": [copy for obj in shaped for copy in copies[obj.name]],
-             "targets": {copy: len(run) for name, keep in kept.items()
-                         for copy, run in zip(copies[name], chunks(keep))},
-             "keyframes": {copy: [frames[n] for n in run] for name, keep in kept.items()
-                           for copy, run in zip(copies[name], chunks(keep))},
-             "nodes": {copy: name for name, parts in copies.items() for copy in parts}}
+    cue_list = (
+        cues if cues is not None else fallback_cues(frames, scene.render.fps / scene.render.fps_base, first_q, caption)
+    )
+    state = {
+        "frame_start": frames[0],
+        "frame_end": frames[-1],
+        "fps": scene.render.fps / scene.render.fps_base,
+        "camera": _camera(scene, matrices),
+        "belts": [belt.name for belt in belts],
+        "states": states,
+        "stops": [frames[n] for n in _stops(frames, positions, matrices)],
+        "caption": caption,
+        "silhouette": silhouette,
+        "morphing": [copy for obj in shaped for copy in copies[obj.name]],
+        "targets": {copy: len(run) for name, keep in kept.items() for copy, run in zip(copies[name], chunks(keep))},
+        "keyframes": {
+            copy: [frames[n] for n in run]
+            for name, keep in kept.items()
+            for copy, run in zip(copies[name], chunks(keep))
+        },
+        "nodes": {copy: name for name, parts in copies.items() for copy in parts},
+    }
     return Parts(glb, state, captions.webvtt(cue_list))
 
 
@@ -397,6 +467,7 @@ def _remove(collection):
 
 # --- the page -------------------------------------------------------------------------------
 
+
 def _module_url(source):
     return "data:text/javascript;base64," + base64.b64encode(source.encode()).decode()
 
@@ -406,7 +477,8 @@ def _three_sources(cache=None):
     sources = {name: (folder / path).read_text(encoding="utf-8") for name, path in THREE_MODULES.items()}
     # a data: URL has no base for relative imports: name the one GLTFLoader makes
     sources["three/addons/loaders/GLTFLoader.js"] = sources["three/addons/loaders/GLTFLoader.js"].replace(
-        "'../utils/BufferGeometryUtils.js'", "'three/addons/utils/BufferGeometryUtils.js'")
+        "'../utils/BufferGeometryUtils.js'", "'three/addons/utils/BufferGeometryUtils.js'"
+    )
     return sources
 
 
@@ -449,8 +521,8 @@ def read_glb(data):
     json_length, json_type = struct.unpack_from("<II", data, 12)
     if version != 2 or length != len(data) or json_type != 0x4E4F534A:
         raise ValueError("a damaged binary glTF")
-    document = json.loads(data[20:20 + json_length])
-    binary = data[28 + json_length:]
+    document = json.loads(data[20 : 20 + json_length])
+    binary = data[28 + json_length :]
     return document, binary
 
 
@@ -468,8 +540,9 @@ def verify(path, frame_count):
     if frames != frame_count or any(len(s) != frame_count for s in state["states"].values()):
         raise ValueError(f"{path}: the state has {frames} frames, expected {frame_count}")
     accessors = document["accessors"]
-    times = [accessors[sampler["input"]]["count"] for anim in document.get("animations", ())
-             for sampler in anim["samplers"]]
+    times = [
+        accessors[sampler["input"]]["count"] for anim in document.get("animations", ()) for sampler in anim["samplers"]
+    ]
     if any(count not in (1, 2, frame_count) for count in times):
         raise ValueError(f"{path}: an animation has {sorted(set(times))} keys, expected {frame_count}")
     targets = {mesh["name"]: len(mesh["primitives"][0].get("targets", ())) for mesh in document["meshes"]}
@@ -495,15 +568,17 @@ def write(scene, path, title, caption="", cues=None, readout=readout_text, cache
     written = []
     try:
         for target, text in ((path, html), (path.with_suffix(".vtt"), parts.vtt)):
-            handle, partial = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=f".partial{target.suffix}",
-                                               dir=target.parent)
+            handle, partial = tempfile.mkstemp(
+                prefix=f".{target.stem}.", suffix=f".partial{target.suffix}", dir=target.parent
+            )
             written.append(partial)
             with os.fdopen(handle, "w", encoding="utf-8") as stream:
                 stream.write(text)
             os.chmod(partial, 0o644)  # mkstemp's 0600 would hide a shared lesson from its readers
         verify(written[0], scene.frame_end - scene.frame_start + 1)
-        if captions.parse_subtitles(Path(written[1]).read_text(encoding="utf-8")) != \
-                captions.parse_subtitles(parts.vtt):
+        if captions.parse_subtitles(Path(written[1]).read_text(encoding="utf-8")) != captions.parse_subtitles(
+            parts.vtt
+        ):
             raise ValueError(f"{path.with_suffix('.vtt')}: the captions did not read back")
         os.replace(written[0], path)
         os.replace(written[1], path.with_suffix(".vtt"))

@@ -16,10 +16,10 @@ import bpy
 from mathutils import Matrix, Quaternion, Vector
 
 from ..blender import animation, assets, lookup, materials, meshes, objects, validation
-from . import belt_frame
 from ..core import belt as core_belt
 from ..core import binary_groups, quat
 from ..presentation import topology
+from . import belt_frame
 
 ROLE = "BELT"
 WRITES_CHILDREN = False  # the tag is moved, not rewritten
@@ -82,7 +82,7 @@ def build_tag(belt):
         parts, labels = _labelled_solid(collection, tag, belt.qd.tag_shape.lower(), radius=2.2 * belt.qd.half_width)
     pieces = meshes.replace_mesh(tag, parts, f"QD Tag {belt.qd.tag_shape.title()}")
     tag.vertex_groups.clear()
-    for label, vertices in zip(labels, pieces[-len(labels):]):
+    for label, vertices in zip(labels, pieces[-len(labels) :]):
         tag.vertex_groups.new(name=label).add(list(vertices), 1.0, "REPLACE")
 
 
@@ -97,8 +97,13 @@ def build_stand(belt):
         return
     collection = root.users_collection[0]
     rho, half = belt.qd.half_width, 0.5 * belt.qd.thickness
-    clamp = objects.link(collection, "QD Fixed End", meshes.box(bpy.data.meshes.new("QD Fixed End"),
-                         (-1.5 * rho, -4 * half, -0.08), (1.5 * rho, 4 * half, 0.0)), root, "PART")
+    clamp = objects.link(
+        collection,
+        "QD Fixed End",
+        meshes.box(bpy.data.meshes.new("QD Fixed End"), (-1.5 * rho, -4 * half, -0.08), (1.5 * rho, 4 * half, 0.0)),
+        root,
+        "PART",
+    )
     clamp.data.materials.append(materials.dark())
     parts = [clamp]
     if belt.qd.show_axes:
@@ -110,15 +115,29 @@ def _labelled_plate(collection, tag, settings):
     """The plate and its four labels as separate objects (to be merged), and the labels' names."""
     rho, half = settings.half_width, 0.5 * settings.thickness
     plate_half_width, plate_length = 1.8 * rho, 3.0 * rho
-    plate = objects.link(collection, "QD Tag Plate", meshes.box(bpy.data.meshes.new("QD Tag Plate"),
-                         (-plate_half_width, -half, 0.0), (plate_half_width, half, plate_length)), tag, "PART")
+    plate = objects.link(
+        collection,
+        "QD Tag Plate",
+        meshes.box(
+            bpy.data.meshes.new("QD Tag Plate"), (-plate_half_width, -half, 0.0), (plate_half_width, half, plate_length)
+        ),
+        tag,
+        "PART",
+    )
     plate.data.materials.append(materials.material("QD Tag", TAG_COLOUR, roughness=0.7, specular=0.1))
     parts = [plate]
     for label, right, up, side, position in TAG_LABELS:
         middle = Vector((position * 0.5 * plate_half_width, side * (half + 0.0015), 0.5 * plate_length))
         location_on_tag = middle + Vector(up) * LABEL_RAISE * LABEL_SIZE * rho  # the label and its bar centred
-        text = objects.text(collection, f"QD Tag {label}", label, tag, objects.frame(right, up, location_on_tag),
-                            size=LABEL_SIZE * rho, mat=materials.flat("QD Tag Label", LABEL_COLOUR))
+        text = objects.text(
+            collection,
+            f"QD Tag {label}",
+            label,
+            tag,
+            objects.frame(right, up, location_on_tag),
+            size=LABEL_SIZE * rho,
+            mat=materials.flat("QD Tag Label", LABEL_COLOUR),
+        )
         _underline(text.data)
         text.data.font = bpy.data.fonts.load(assets.path(LABEL_FONT), check_existing=True)
         parts.append(text)
@@ -142,8 +161,9 @@ def _labelled_solid(collection, tag, name, radius):
     mesh = bpy.data.meshes.new(f"QD {name.title()}")
     mesh.from_pydata((shape.vertices * radius).tolist(), [], [list(face) for face in shape.faces])
     for colour in SOLID_COLOURS:
-        mesh.materials.append(materials.material("QD Solid " + " ".join(f"{c:.2f}" for c in colour[:3]), colour,
-                                                 roughness=0.5))
+        mesh.materials.append(
+            materials.material("QD Solid " + " ".join(f"{c:.2f}" for c in colour[:3]), colour, roughness=0.5)
+        )
     mesh.polygons.foreach_set("material_index", [n % len(SOLID_COLOURS) for n in range(len(shape.faces))])
     mesh.update()
     parts = [objects.link(collection, f"QD {name.title()}", mesh, tag, "PART", Matrix.Translation(centre))]
@@ -154,9 +174,17 @@ def _labelled_solid(collection, tag, name, radius):
         normal = middle.normalized()
         up = (corners[0] - middle) - (corners[0] - middle).project(normal)
         right = up.cross(normal).normalized()
-        parts.append(objects.text(collection, f"QD Face {number}", str(number), tag,
-                                  objects.frame(right, up.normalized(), centre + middle + 0.002 * normal),
-                                  size=label_size, mat=materials.dark()))
+        parts.append(
+            objects.text(
+                collection,
+                f"QD Face {number}",
+                str(number),
+                tag,
+                objects.frame(right, up.normalized(), centre + middle + 0.002 * normal),
+                size=label_size,
+                mat=materials.dark(),
+            )
+        )
     return parts, [str(number) for number in range(1, len(shape.faces) + 1)]
 
 
@@ -173,9 +201,17 @@ def axes(collection, root, origin, length, label_up=(0, 1, 0)):
         arrow_obj = objects.link(collection, f"QD Axis {name}", shape, root, "PART", rotation)
         arrow_obj.data.materials.append(colour)
         parts.append(arrow_obj)
-        parts.append(objects.text(collection, f"QD Axis Label {name}", name, root,
-                                  objects.frame((1, 0, 0), label_up, origin + direction * (length + 0.05)),
-                                  size=0.07, mat=colour))
+        parts.append(
+            objects.text(
+                collection,
+                f"QD Axis Label {name}",
+                name,
+                root,
+                objects.frame((1, 0, 0), label_up, origin + direction * (length + 0.05)),
+                size=0.07,
+                mat=colour,
+            )
+        )
     return parts
 
 

@@ -18,9 +18,9 @@ import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
 from ..blender import animation, lookup, materials, meshes, objects, validation
-from . import demonstrator_rig
 from ..core import dirac
 from ..presentation import topology
+from . import demonstrator_rig
 
 ROLE = "DIRAC_RIG"
 WRITES_CHILDREN = True  # the belts' mesh is a child's
@@ -52,8 +52,10 @@ def parts(rig):
 
 def belt_materials():
     """The belts' top, bottom and edge materials: the demonstrator's amber, blue and dark."""
-    return [*(materials.material(name, colour) for name, colour in demonstrator_rig.BELT_COLOURS.items()),
-            materials.dark()]
+    return [
+        *(materials.material(name, colour) for name, colour in demonstrator_rig.BELT_COLOURS.items()),
+        materials.dark(),
+    ]
 
 
 def build_topology(belts, settings):
@@ -64,8 +66,9 @@ def build_topology(belts, settings):
         belts.data.materials.clear()
         for mat in belt_materials():
             belts.data.materials.append(mat)
-    meshes.write_topology(belts.data, 2 * settings.count * settings.radial * settings.across, faces, slots,
-                          smooth=slots != topology.EDGE)
+    meshes.write_topology(
+        belts.data, 2 * settings.count * settings.radial * settings.across, faces, slots, smooth=slots != topology.EDGE
+    )
 
 
 def parameters_at(rig, frame):
@@ -94,8 +97,9 @@ def refresh(rig, frame=None, rebuild=False):
     points = undeformed(settings)
     if rebuild or len(belts.data.vertices) != points.size // 3:
         build_topology(belts, settings)
-    mode, s, t = (settings.mode, *validation.check(settings, ("s", "t"))) if frame is None else \
-        parameters_at(rig, frame)
+    mode, s, t = (
+        (settings.mode, *validation.check(settings, ("s", "t"))) if frame is None else parameters_at(rig, frame)
+    )
     moved = dirac.deform(points, mode, s, t, settings.r0).astype(np.float32)
     meshes.write_positions(belts.data, moved.reshape(-1, 3))
     if inner is not None:
@@ -142,8 +146,9 @@ def _capped_sphere(mesh, radius, rings=6, segments=48):
     quad_slots, triangle_slots = [np.zeros(len(faces[0]), dtype=int)], [0] * len(triangles)
     polar = np.linspace(0.0, math.acos(CAP), rings + 1)[1:, None]
     phi = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False)[None, :]
-    local = np.stack([np.sin(polar) * np.cos(phi), np.sin(polar) * np.sin(phi), np.cos(polar) * np.ones_like(phi)],
-                     axis=-1).reshape(-1, 3)
+    local = np.stack(
+        [np.sin(polar) * np.cos(phi), np.sin(polar) * np.sin(phi), np.cos(polar) * np.ones_like(phi)], axis=-1
+    ).reshape(-1, 3)
     local = 1.003 * radius * np.vstack([local, [[0.0, 0.0, 1.0]]])
     ring, step = np.meshgrid(np.arange(rings - 1), np.arange(segments), indexing="ij")
     a, b = ring * segments + step, ring * segments + (step + 1) % segments
@@ -166,8 +171,7 @@ def _add_axes(collection, rig):
     """The i, j, k arrows and labels beside the ball (lower left, outside the outer sphere), one
     mesh: the rig's frame is the paper's, i, j, k along Blender's x, y, z; the labels face -y."""
     holder = objects.link(collection, "Dirac Axes", bpy.data.meshes.new("Dirac Axes"), rig, "PART")
-    pieces = demonstrator_rig.axes(collection, holder, origin=Vector((-1.5, 0.0, -0.8)), length=0.4,
-                                   label_up=(0, 0, 1))
+    pieces = demonstrator_rig.axes(collection, holder, origin=Vector((-1.5, 0.0, -0.8)), length=0.4, label_up=(0, 0, 1))
     meshes.replace_mesh(holder, pieces, "Dirac Axes")
     return holder
 
@@ -210,8 +214,9 @@ def keyframe_sequence(rig, scene, mode, phases):
         tau = np.arange(1, length + 1) / length
         frames.extend(frames[-1] + np.arange(1, length + 1))
         values.extend(zip(s0 + (s1 - s0) * tau, t0 + (t1 - t0) * tau))
-    animation.keyframe_values(rig, {("qd_dirac.s", 0): (frames, [v[0] for v in values]),
-                                    ("qd_dirac.t", 0): (frames, [v[1] for v in values])})
+    animation.keyframe_values(
+        rig, {("qd_dirac.s", 0): (frames, [v[0] for v in values]), ("qd_dirac.t", 0): (frames, [v[1] for v in values])}
+    )
     end = int(frames[-1])
     scene.frame_end = max(scene.frame_end, end)
     scene.frame_set(end)

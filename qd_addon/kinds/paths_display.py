@@ -13,15 +13,14 @@ keeps it current every frame.
 
 import math
 
-
 import bpy
 import numpy as np
 from mathutils import Matrix
 
 from ..blender import animation, assets, lookup, materials, meshes, objects
-from . import dirac_rig
 from ..core import belt as core_belt
 from ..core import paths
+from . import dirac_rig
 
 ROLE = "PATHS"
 WRITES_CHILDREN = True  # the curve is a child's
@@ -33,8 +32,9 @@ def path_of(source, frame=None):
     """The quaternions of a belt's geodesic or of a rig's deformation, shape (SAMPLES, 4)."""
     if source.qd.role == dirac_rig.ROLE:
         settings = source.qd_dirac
-        mode, s, t = (settings.mode, settings.s, settings.t) if frame is None else \
-            dirac_rig.parameters_at(source, frame)
+        mode, s, t = (
+            (settings.mode, settings.s, settings.t) if frame is None else dirac_rig.parameters_at(source, frame)
+        )
         if mode == "trick":
             return paths.belt_trick_path(t, SAMPLES)
         return paths.unfurling_path(2.0 * t - 1.0 if mode == "spin" else s, t, SAMPLES)
@@ -84,9 +84,13 @@ def _polyline(collection, name, points, parent, mat, depth, role="PART"):
 
 # The labels: (text, where in the slice's coordinates, in radii; size): the poles, i and k, the
 # slice's name under the sphere.
-LABELS = (("1", (0.0, 1.2, 0.0), 0.1), ("\u22121", (0.0, -1.26, 0.0), 0.1),
-          ("i", (1.16, 0.0, 0.0), 0.1), ("k", (0.18, -0.18, 1.02), 0.1),
-          ("the j = 0 slice", (0.0, -1.6, 0.0), 0.07))
+LABELS = (
+    ("1", (0.0, 1.2, 0.0), 0.1),
+    ("\u22121", (0.0, -1.26, 0.0), 0.1),
+    ("i", (1.16, 0.0, 0.0), 0.1),
+    ("k", (0.18, -0.18, 1.02), 0.1),
+    ("the j = 0 slice", (0.0, -1.6, 0.0), 0.07),
+)
 LABEL_FONT = "fonts/DejaVuSans.ttf"  # a 1 with its flag (Blender's own font's 1 reads as an l at this size)
 
 
@@ -95,8 +99,17 @@ def _add_labels(collection, root):
     font = bpy.data.fonts.load(assets.path(LABEL_FONT), check_existing=True)
     parts = []
     for body, place, size in LABELS:
-        parts.append(objects.text(collection, f"Paths Label {body}", body, root,
-                                  Matrix.Translation([RADIUS * c for c in place]), size, materials.dark()))
+        parts.append(
+            objects.text(
+                collection,
+                f"Paths Label {body}",
+                body,
+                root,
+                Matrix.Translation([RADIUS * c for c in place]),
+                size,
+                materials.dark(),
+            )
+        )
         parts[-1].data.font = font
     holder = objects.link(collection, "Paths Labels", bpy.data.meshes.new("Paths Labels"), root, "PART")
     for (body, _, _), vertices in zip(LABELS, meshes.replace_mesh(holder, parts, "Paths Labels")):
@@ -116,15 +129,32 @@ def add_display(context, source, location):
     objects.shell_sphere(collection, "Paths S2 Slice", root, RADIUS, (0.75, 0.8, 0.9, 0.15), 0.3, "PART")
     angles = np.linspace(0.0, 2.0 * np.pi, 97)
     equator = RADIUS * np.stack([np.cos(angles), np.zeros_like(angles), np.sin(angles)], axis=1)
-    _polyline(collection, "Paths i-k Circle", equator, root, materials.material("QD Paths Circle",
-              (0.45, 0.5, 0.6, 1.0)), 0.002)
+    _polyline(
+        collection,
+        "Paths i-k Circle",
+        equator,
+        root,
+        materials.material("QD Paths Circle", (0.45, 0.5, 0.6, 1.0)),
+        0.002,
+    )
 
-    _polyline(collection, "Paths Curve", np.zeros((SAMPLES, 3)), root,
-              materials.material("QD Paths Curve", (0.85, 0.2, 0.15, 1.0)), 0.006, "PATHS_CURVE")
+    _polyline(
+        collection,
+        "Paths Curve",
+        np.zeros((SAMPLES, 3)),
+        root,
+        materials.material("QD Paths Curve", (0.85, 0.2, 0.15, 1.0)),
+        0.006,
+        "PATHS_CURVE",
+    )
 
-    marker = objects.link(collection, "Paths Marker",
-                          meshes.uv_sphere(bpy.data.meshes.new("Paths Marker"), 0.025, rings=8, segments=16),
-                          root, "PATHS_MARKER")
+    marker = objects.link(
+        collection,
+        "Paths Marker",
+        meshes.uv_sphere(bpy.data.meshes.new("Paths Marker"), 0.025, rings=8, segments=16),
+        root,
+        "PATHS_MARKER",
+    )
     marker.data.materials.append(materials.dark())
     _add_labels(collection, root)
     refresh(root)

@@ -113,8 +113,10 @@ class _Words:
             text = f"{MINUS}1 again, the twist reversed"
         else:
             text = _algebra(before, move, after) or (
-                f"{signed(move.axis)} held through {move.degrees:g}\u00b0" if isinstance(move, Hold)
-                else self.moving(segment))
+                f"{signed(move.axis)} held through {move.degrees:g}\u00b0"
+                if isinstance(move, Hold)
+                else self.moving(segment)
+            )
         if after == "1" and np.linalg.norm(segment.state.w) < 1e-6:
             if self.tricked and not isinstance(move, Reset):
                 text += "\nback to 1 after 720\u00b0"
@@ -177,11 +179,14 @@ def cues(timeline):
 def chapters(timeline):
     """Chapter marks, one a segment: [(start in seconds, title)], the title the first line of the
     segment's last cue (the state's algebra, or the move's own caption)."""
-    return [(segment.start / timeline.pace.fps, segment_cues[-1].text.split("\n")[0])
-            for segment, segment_cues in zip(timeline.segments, _segment_cues(timeline))]
+    return [
+        (segment.start / timeline.pace.fps, segment_cues[-1].text.split("\n")[0])
+        for segment, segment_cues in zip(timeline.segments, _segment_cues(timeline))
+    ]
 
 
 # --- subtitle files -------------------------------------------------------------------------
+
 
 def _timestamp(milliseconds, separator):
     hours, rest = divmod(milliseconds, 3_600_000)
@@ -191,8 +196,10 @@ def _timestamp(milliseconds, separator):
 
 
 def _blocks(cue_list, separator):
-    return "".join(f"{number}\n{_timestamp(cue.start, separator)} --> {_timestamp(cue.end, separator)}\n"
-                   f"{cue.text}\n\n" for number, cue in enumerate(cue_list, 1))
+    return "".join(
+        f"{number}\n{_timestamp(cue.start, separator)} --> {_timestamp(cue.end, separator)}\n{cue.text}\n\n"
+        for number, cue in enumerate(cue_list, 1)
+    )
 
 
 def webvtt(cue_list):
@@ -211,7 +218,7 @@ _TIMING = re.compile(r"^(\d{2,}):(\d{2}):(\d{2})[.,](\d{3}) --> (\d{2,}):(\d{2})
 def parse_subtitles(text):
     """The cues of a WebVTT or SRT text written by ``webvtt`` or ``srt`` (numbered blocks);
     ValueError naming a block that does not parse."""
-    body = text[len("WEBVTT\n\n"):] if text.startswith("WEBVTT\n\n") else text
+    body = text[len("WEBVTT\n\n") :] if text.startswith("WEBVTT\n\n") else text
     result = []
     for number, block in enumerate(filter(None, body.split("\n\n")), 1):
         lines = block.split("\n")
@@ -219,8 +226,9 @@ def parse_subtitles(text):
         if timing is None:
             raise ValueError(f"subtitle block {number} does not parse: {block[:60]!r}")
         h1, m1, s1, f1, h2, m2, s2, f2 = map(int, timing.groups())
-        result.append(Cue(((h1 * 60 + m1) * 60 + s1) * 1000 + f1, ((h2 * 60 + m2) * 60 + s2) * 1000 + f2,
-                          "\n".join(lines[2:])))
+        result.append(
+            Cue(((h1 * 60 + m1) * 60 + s1) * 1000 + f1, ((h2 * 60 + m2) * 60 + s2) * 1000 + f2, "\n".join(lines[2:]))
+        )
     return result
 
 
@@ -230,4 +238,5 @@ def ffmetadata(marks, end_seconds):
     ends = [start for start, _ in marks[1:]] + [end_seconds]
     return ";FFMETADATA1\n" + "".join(
         f"[CHAPTER]\nTIMEBASE=1/1000\nSTART={round(start * 1000)}\nEND={round(end * 1000)}\ntitle={title}\n"
-        for (start, title), end in zip(escaped, ends))
+        for (start, title), end in zip(escaped, ends)
+    )

@@ -41,8 +41,11 @@ TAG_POINTS = ((0.0, 0.0, 0.0), (0.108, 0.0, 0.18), (-0.108, 0.0, 0.18), (0.108, 
 
 
 def _check(name, value, maximum, zero=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-            (0 <= value if zero else 0 < value) and value <= maximum):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not ((0 <= value if zero else 0 < value) and value <= maximum)
+    ):
         raise ValueError(f"{name} must be a number in {'[' if zero else '('}0, {maximum:g}], got {value!r}")
 
 
@@ -201,8 +204,10 @@ class _Builder:
         self.q.extend(q)
         if len(self.w) > self.pace.max_frames:
             where = "the lead-in" if move is None else f"move {move.position} {move.token!r}"
-            raise ValueError(f"the movie would pass {self.pace.max_frames} frames at {where} "
-                             f"({self.pace.fps:g} fps): shorten the program or the durations")
+            raise ValueError(
+                f"the movie would pass {self.pace.max_frames} frames at {where} "
+                f"({self.pace.fps:g} fps): shorten the program or the durations"
+            )
 
     def _run_frames(self, kind, previous, states, reset=False):
         points = np.array([previous.w] + [state.w for state in states])
@@ -289,4 +294,3 @@ def timeline(program, pace=Pace(), demonstrator=None):
     for move in moves:
         builder.move(move)
     return Timeline(pace, np.array(builder.w), np.array(builder.q), tuple(builder.segments))
-

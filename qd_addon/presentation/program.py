@@ -28,8 +28,7 @@ MAX_CHARACTERS = 20_000
 MAX_HOLD_DEGREES = 7200.0
 MAX_PAUSE_SECONDS = 600.0
 MAX_CAPTION_CHARACTERS = 200
-SYNTAX = ('expected i, j, k, -i, -j, -k, reset, trick, pause, pause:SECONDS, hold:AXIS:DEGREES, '
-          '"caption" or +"caption"')
+SYNTAX = 'expected i, j, k, -i, -j, -k, reset, trick, pause, pause:SECONDS, hold:AXIS:DEGREES, "caption" or +"caption"'
 
 
 @dataclass(frozen=True)
@@ -38,8 +37,8 @@ class Move:
 
     token: str
     position: int
-    caption: str | None = None   # replaces the generated captions
-    added: str | None = None     # shown with the generated captions
+    caption: str | None = None  # replaces the generated captions
+    added: str | None = None  # shown with the generated captions
 
 
 @dataclass(frozen=True)
@@ -140,8 +139,7 @@ def _move(position, token, caption, added):
         axis, colon, degrees = rest.partition(":")
         if axis not in AXES or not colon:
             raise _problem(position, token, "a hold is hold:AXIS:DEGREES, AXIS one of i, j, k, -i, -j, -k")
-        return Hold(axis=axis, degrees=_number(position, token, degrees, "the turn", MAX_HOLD_DEGREES),
-                    **keywords)
+        return Hold(axis=axis, degrees=_number(position, token, degrees, "the turn", MAX_HOLD_DEGREES), **keywords)
     raise _problem(position, token, "unknown token")
 
 
@@ -160,13 +158,15 @@ def tokenize(text):
             index += 1
             continue
         if len(tokens) == MAX_TOKENS:
-            raise ValueError(f"a program has at most {MAX_TOKENS} tokens; token {MAX_TOKENS + 1} "
-                             f"starts at character {index + 1}: {text[index:index + 20]!r}")
+            raise ValueError(
+                f"a program has at most {MAX_TOKENS} tokens; token {MAX_TOKENS + 1} "
+                f"starts at character {index + 1}: {text[index : index + 20]!r}"
+            )
         quote = 1 if text.startswith('"', index) else 2 if text.startswith('+"', index) else 0
         if quote:
             end = text.find('"', index + quote)
             if end < 0:
-                raise _problem(len(tokens) + 1, text[index:index + 20], "the caption has no closing quote")
+                raise _problem(len(tokens) + 1, text[index : index + 20], "the caption has no closing quote")
             end += 1
         else:
             end = index
@@ -178,7 +178,7 @@ def tokenize(text):
 
 
 def _caption_text(position, token):
-    body = token[token.index('"') + 1:-1].strip()
+    body = token[token.index('"') + 1 : -1].strip()
     if not body:
         raise _problem(position, token, "the caption is empty")
     if len(body) > MAX_CAPTION_CHARACTERS:

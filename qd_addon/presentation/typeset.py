@@ -20,26 +20,76 @@ from dataclasses import dataclass
 
 FONTS = {"regular": "DejaVuSans.ttf", "bold": "DejaVuSans-Bold.ttf"}
 MINUS, TIMES, DOT, DEGREE = "\u2212", "\u00d7", "\u00b7", "\u00b0"
-SCRIPT_SCALE = 0.7      # an exponent's size
-SCRIPT_RAISE = 0.42     # its baseline above the line's, ems
-LINE_SPACING = 1.3      # ems from one baseline to the next
+SCRIPT_SCALE = 0.7  # an exponent's size
+SCRIPT_RAISE = 0.42  # its baseline above the line's, ems
+LINE_SPACING = 1.3  # ems from one baseline to the next
 SUPERSCRIPT_DIGITS = "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079"
 
 _UNITS_PER_EM = 2048
 _REGULAR_WIDTHS = {
-    563: "'", 569: "ijl", 604: "IJ", 651: " ,.\u00b7", 690: "/:;\\|", 721: "f", 739: "-", 799: "()[]",
-    803: "t", 821: "!", 842: "r", 942: '"', 1024: "*_`\u00b0", 1067: "s", 1075: "z", 1087: "?", 1126: "c",
-    1141: "L", 1178: "F", 1186: "k", 1212: "vxy", 1235: "P", 1251: "TY", 1253: "o", 1255: "a", 1260: "e",
-    1294: "E", 1298: "hnu", 1300: "Sbdgpq", 1303: "$0123456789{}", 1343: "K", 1401: "AV", 1403: "XZ",
-    1405: "B", 1423: "R", 1430: "C", 1499: "U", 1532: "N", 1540: "H", 1577: "D", 1587: "G", 1597: "&",
-    1612: "OQ", 1675: "w", 1716: "#+<=>^~\u2212\u00d7", 1767: "M", 1946: "%", 1995: "m", 2025: "W", 2048: "@",
+    563: "'",
+    569: "ijl",
+    604: "IJ",
+    651: " ,.\u00b7",
+    690: "/:;\\|",
+    721: "f",
+    739: "-",
+    799: "()[]",
+    803: "t",
+    821: "!",
+    842: "r",
+    942: '"',
+    1024: "*_`\u00b0",
+    1067: "s",
+    1075: "z",
+    1087: "?",
+    1126: "c",
+    1141: "L",
+    1178: "F",
+    1186: "k",
+    1212: "vxy",
+    1235: "P",
+    1251: "TY",
+    1253: "o",
+    1255: "a",
+    1260: "e",
+    1294: "E",
+    1298: "hnu",
+    1300: "Sbdgpq",
+    1303: "$0123456789{}",
+    1343: "K",
+    1401: "AV",
+    1403: "XZ",
+    1405: "B",
+    1423: "R",
+    1430: "C",
+    1499: "U",
+    1532: "N",
+    1540: "H",
+    1577: "D",
+    1587: "G",
+    1597: "&",
+    1612: "OQ",
+    1675: "w",
+    1716: "#+<=>^~\u2212\u00d7",
+    1767: "M",
+    1946: "%",
+    1995: "m",
+    2025: "W",
+    2048: "@",
 }
 _BOLD_WIDTHS = {702: "ij", 1362: "k"}
 ADVANCES = {
-    **{(character, "regular"): width / _UNITS_PER_EM for width, characters in _REGULAR_WIDTHS.items()
-       for character in characters},
-    **{(character, "bold"): width / _UNITS_PER_EM for width, characters in _BOLD_WIDTHS.items()
-       for character in characters},
+    **{
+        (character, "regular"): width / _UNITS_PER_EM
+        for width, characters in _REGULAR_WIDTHS.items()
+        for character in characters
+    },
+    **{
+        (character, "bold"): width / _UNITS_PER_EM
+        for width, characters in _BOLD_WIDTHS.items()
+        for character in characters
+    },
 }
 #: Every (character, style) a layout can hold, the blank first: the glyph set to build.
 GLYPH_SET = (" ", "regular"), *sorted(key for key in ADVANCES if key[0] != " ")
@@ -65,8 +115,10 @@ def advance(character, style="regular"):
     try:
         return ADVANCES[character, style]
     except KeyError:
-        raise ValueError(f"no {style} glyph for {character!r} (U+{ord(character):04X}) in the typeset fonts; "
-                         f"characters: printable ASCII and {MINUS}{TIMES}{DOT}{DEGREE}, bold i, j, k") from None
+        raise ValueError(
+            f"no {style} glyph for {character!r} (U+{ord(character):04X}) in the typeset fonts; "
+            f"characters: printable ASCII and {MINUS}{TIMES}{DOT}{DEGREE}, bold i, j, k"
+        ) from None
 
 
 def width(glyphs):
@@ -92,7 +144,8 @@ def _style(text, index):
     """Bold for an i, j or k standing alone (the imaginaries), not for one inside a word."""
     character = text[index]
     alone = not (index > 0 and _is_letter(text[index - 1])) and not (
-        index + 1 < len(text) and _is_letter(text[index + 1]))
+        index + 1 < len(text) and _is_letter(text[index + 1])
+    )
     return "bold" if character in "ijk" and alone else "regular"
 
 
@@ -107,7 +160,7 @@ def typeset(text):
         elif character == " ":
             pen.x += advance(" ")
         else:
-            following, preceding = text[index + 1:index + 2], text[index - 1:index] if index else ""
+            following, preceding = text[index + 1 : index + 2], text[index - 1 : index] if index else ""
             if character == "-" and (following.isalnum() or following == "(") and not _is_letter(preceding):
                 character = MINUS
             pen.put(character, _style(text, index))
@@ -128,6 +181,7 @@ def layout(text, align="left"):
 
 
 # --- the readout: fixed fields -------------------------------------------------------------
+
 
 def _number(pen, value, digits, integer_digits=1, y=0.0, scale=1.0, signed=False):
     """A fixed-width field: [sign slot] integer digits (leading ones blank), '.', decimals.
@@ -217,8 +271,12 @@ def text_of(glyphs):
             if glyph.character == " ":
                 continue
             lifted = glyph.y > baseline + 0.5 * SCRIPT_RAISE
-            if pen is not None and glyph.x - pen > 0.2 * glyph.scale and not (lifted and not raised) \
-                    and not line.endswith("("):
+            if (
+                pen is not None
+                and glyph.x - pen > 0.2 * glyph.scale
+                and not (lifted and not raised)
+                and not line.endswith("(")
+            ):
                 line += " "
             if lifted and not raised:
                 line += "^"

@@ -11,8 +11,8 @@ import time
 
 import bpy
 
-from ..blender import lookup
 from .. import timeline
+from ..blender import lookup
 from .operators import NO_DEMONSTRATOR
 
 MOST_STEPS_A_TICK = 30
@@ -82,11 +82,12 @@ class QD_OT_interactive(bpy.types.Operator):
         record = "on" if self.belt.qd.record else "off"
         context.area.header_text_set(
             f"Quaternion demonstrator: hold I, J, K (Shift: -i, -j, -k) | Space: reset | "
-            f"R: record ({record}) | Esc: done")
+            f"R: record ({record}) | Esc: done"
+        )
 
     def modal(self, context, event):
         try:
-            self.belt.name  # ReferenceError once the belt is deleted or undone away
+            _ = self.belt.name  # ReferenceError once the belt is deleted or undone away
         except ReferenceError:
             return self.finish(context, {"CANCELLED"})
         if event.type == "WINDOW_DEACTIVATE":
@@ -120,8 +121,9 @@ class QD_OT_interactive(bpy.types.Operator):
         """The steps due for the held key up to now (none held: nothing)."""
         steps = self.pace.due() if self.held else 0
         if steps:
-            timeline.interactive_tick(self.belt, context.scene, self.demonstrator, self.held,
-                                      self.belt.qd.record, steps)
+            timeline.interactive_tick(
+                self.belt, context.scene, self.demonstrator, self.held, self.belt.qd.record, steps
+            )
             context.area.tag_redraw()
 
     def finish(self, context, result):

@@ -5,9 +5,9 @@ import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from mathutils import Vector
 
-from ..kinds import demonstrator_rig, dirac_rig, paths_display
-from ..blender import lookup, objects, stamp
 from .. import timeline
+from ..blender import lookup, objects, stamp
+from ..kinds import demonstrator_rig, dirac_rig, paths_display
 
 AXIS_ITEMS = tuple((axis, axis, f"Multiply by {axis}") for axis in ("i", "j", "k", "-i", "-j", "-k"))
 NO_DEMONSTRATOR = "Select a quaternion demonstrator (Add > Quaternion Demonstrator)"
@@ -138,10 +138,15 @@ class QD_OT_add_dirac_belts(_AddOperator, bpy.types.Operator):
 
     count: IntProperty(name="Belts", default=8, min=1, max=64)
     r0: FloatProperty(name="Inner Radius", default=0.3, min=0.05, max=0.9)
-    inner: EnumProperty(name="Inner Object", default="SPHERE",
-                        items=(("SPHERE", "Sphere", "A sphere inside the inner sphere"),
-                               ("CUBE", "Cube", "A cube, the classic picture of orientation entanglement"),
-                               ("SELECTED", "Selected Mesh", "The selected mesh object, scaled to fit")))
+    inner: EnumProperty(
+        name="Inner Object",
+        default="SPHERE",
+        items=(
+            ("SPHERE", "Sphere", "A sphere inside the inner sphere"),
+            ("CUBE", "Cube", "A cube, the classic picture of orientation entanglement"),
+            ("SELECTED", "Selected Mesh", "The selected mesh object, scaled to fit"),
+        ),
+    )
 
     def execute(self, context):
         chosen = None
@@ -152,8 +157,14 @@ class QD_OT_add_dirac_belts(_AddOperator, bpy.types.Operator):
                 return {"CANCELLED"}
             size = max(chosen.dimensions) or 1.0
             chosen.scale = chosen.scale * (1.6 * self.r0 / size)
-        rig = dirac_rig.add_rig(context, location=context.scene.cursor.location.copy(), count=self.count,
-                                r0=self.r0, inner_shape=self.inner, inner_object=chosen)
+        rig = dirac_rig.add_rig(
+            context,
+            location=context.scene.cursor.location.copy(),
+            count=self.count,
+            r0=self.r0,
+            inner_shape=self.inner,
+            inner_object=chosen,
+        )
         objects.select_only(context, rig)
         return {"FINISHED"}
 
@@ -219,9 +230,19 @@ class QD_OT_add_quaternion_paths(bpy.types.Operator):
         return {"FINISHED"}
 
 
-CLASSES = (QD_OT_add_demonstrator, QD_OT_multiply, QD_OT_reset, QD_OT_run_program, QD_OT_belt_trick,
-           QD_OT_multiply_generator, QD_OT_add_dirac_belts, QD_OT_dirac_belt_trick, QD_OT_dirac_unfurl,
-           QD_OT_dirac_spin, QD_OT_add_quaternion_paths)
+CLASSES = (
+    QD_OT_add_demonstrator,
+    QD_OT_multiply,
+    QD_OT_reset,
+    QD_OT_run_program,
+    QD_OT_belt_trick,
+    QD_OT_multiply_generator,
+    QD_OT_add_dirac_belts,
+    QD_OT_dirac_belt_trick,
+    QD_OT_dirac_unfurl,
+    QD_OT_dirac_spin,
+    QD_OT_add_quaternion_paths,
+)
 
 
 def menu_add(self, context):

@@ -5,8 +5,8 @@ import math
 import bpy
 import numpy as np
 
-from ..blender import lookup
 from .. import timeline
+from ..blender import lookup
 from ..core import belt as core_belt
 from ..core import binary_groups, quat
 from ..presentation.readout import readout_text
@@ -101,8 +101,17 @@ class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):
         for name in ("samples", "half_width", "length", "thickness", "spine_method"):
             layout.prop(settings, name)
         layout.separator()
-        for name in ("epsilon", "s_max", "belt_trick", "multiply_seconds", "hold_seconds", "trick_seconds",
-                     "show_readout", "show_axes", "show_frame"):
+        for name in (
+            "epsilon",
+            "s_max",
+            "belt_trick",
+            "multiply_seconds",
+            "hold_seconds",
+            "trick_seconds",
+            "show_readout",
+            "show_axes",
+            "show_frame",
+        ):
             layout.prop(settings, name)
 
 

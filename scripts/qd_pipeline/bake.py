@@ -11,8 +11,8 @@ a Blender that does have the add-on renders the same baked frames.
 
 import numpy as np
 
-from qd_addon.blender import animation
 from qd_addon import handlers
+from qd_addon.blender import animation
 
 from . import glyphs, readout_glyphs
 
@@ -58,9 +58,15 @@ def _shape_keys(obj, frames, positions):
         obj.shape_key_add(name=f"frame {frame}", from_mix=False).data.foreach_set("co", frame_positions)
     keys = obj.data.shape_keys
     for frame in frames:
-        _key_constant(keys, f'key_blocks["frame {frame}"].value',
-                      [(f, 1.0 if f == frame else 0.0) for f in sorted({frames[0], frame - 1, frame, frame + 1})
-                       if frames[0] <= f <= frames[-1]])
+        _key_constant(
+            keys,
+            f'key_blocks["frame {frame}"].value',
+            [
+                (f, 1.0 if f == frame else 0.0)
+                for f in sorted({frames[0], frame - 1, frame, frame + 1})
+                if frames[0] <= f <= frames[-1]
+            ],
+        )
 
 
 def _key_transforms(obj, frames, matrices):

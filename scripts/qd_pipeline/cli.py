@@ -40,7 +40,7 @@ def run(program, main, argv):
     except safe_write.WriteFailed as error:
         print(f"{program}: failed: cannot write {error}", file=sys.stderr)
         return 1
-    except Exception as error:  # noqa: BLE001 - one line, not a traceback
+    except Exception as error:
         print(f"{program}: failed: {type(error).__name__}: {error}", file=sys.stderr)
         return 1
     finally:
@@ -53,7 +53,7 @@ def command_line_arguments():
     arguments under a plain Python."""
     bpy = sys.modules.get("bpy")
     if "--" in sys.argv:
-        return sys.argv[sys.argv.index("--") + 1:]
+        return sys.argv[sys.argv.index("--") + 1 :]
     return [] if bpy is not None and bpy.app.binary_path else sys.argv[1:]
 
 
@@ -112,8 +112,12 @@ def write_png(path, rgb):
 
     header = struct.pack(">IIBBBBB", width, height, 8, 2 if channels == 3 else 6, 0, 0, 0)
     with open(path, "wb") as stream:
-        stream.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows.tobytes(), 6))
-                     + chunk(b"IEND", b""))
+        stream.write(
+            b"\x89PNG\r\n\x1a\n"
+            + chunk(b"IHDR", header)
+            + chunk(b"IDAT", zlib.compress(rows.tobytes(), 6))
+            + chunk(b"IEND", b"")
+        )
 
 
 def write_png_atomically(path, rgb):

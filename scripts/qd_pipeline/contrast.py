@@ -70,9 +70,13 @@ def _projected(scene, objects, shape, padding=2):
     height, width = shape
     mask = np.zeros(shape, dtype=bool)
     for obj in objects:
-        points = np.array([world_to_camera_view(scene, scene.camera, obj.matrix_world @ Vector(corner))[:2]
-                           for corner in obj.bound_box])
+        points = np.array(
+            [
+                world_to_camera_view(scene, scene.camera, obj.matrix_world @ Vector(corner))[:2]
+                for corner in obj.bound_box
+            ]
+        )
         left, bottom = np.floor(points.min(axis=0) * (width, height)).astype(int) - padding
         right, top = np.ceil(points.max(axis=0) * (width, height)).astype(int) + padding
-        mask[max(bottom, 0):max(top, 0), max(left, 0):max(right, 0)] = True
+        mask[max(bottom, 0) : max(top, 0), max(left, 0) : max(right, 0)] = True
     return mask

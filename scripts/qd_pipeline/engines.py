@@ -5,7 +5,6 @@ and the world's plain backdrop.
 import bpy
 from mathutils import Vector
 
-
 ENGINES = ("cycles", "eevee", "workbench")
 
 
@@ -121,8 +120,7 @@ def _configure_cycles(scene, samples):
         cycles.denoiser = "OPENIMAGEDENOISE"
         cycles.denoising_input_passes = "RGB_ALBEDO_NORMAL"
     elif samples >= DENOISE_FROM:
-        print(f"Cycles: denoising is unavailable (this Blender has no OpenImageDenoise); {samples} samples "
-              f"without it")
+        print(f"Cycles: denoising is unavailable (this Blender has no OpenImageDenoise); {samples} samples without it")
     cycles.max_bounces, cycles.diffuse_bounces, cycles.glossy_bounces = 6, 2, 2
     cycles.transmission_bounces, cycles.transparent_max_bounces = 4, 8
     cycles.caustics_reflective = cycles.caustics_refractive = False

@@ -62,12 +62,16 @@ def glyph_collection(material):
     if existing is not None and len(existing.objects) == len(typeset.GLYPH_SET):
         return existing
     collection = existing or bpy.data.collections.new(GLYPHS)
-    fonts = {style: bpy.data.fonts.load(assets.path(asset), check_existing=True)
-             for style, asset in FONT_ASSETS.items()}
+    fonts = {
+        style: bpy.data.fonts.load(assets.path(asset), check_existing=True) for style, asset in FONT_ASSETS.items()
+    }
     to_ems = {style: 1.0 / units_per_em(font, style) for style, font in fonts.items()}
     for index, (character, style) in enumerate(typeset.GLYPH_SET):
-        mesh = bpy.data.meshes.new("QD Glyph blank") if character == " " else \
-            _glyph_mesh(fonts[style], character, material, to_ems[style])
+        mesh = (
+            bpy.data.meshes.new("QD Glyph blank")
+            if character == " "
+            else _glyph_mesh(fonts[style], character, material, to_ems[style])
+        )
         mesh.name = f"QD Glyph {index:03d}"
         collection.objects.link(bpy.data.objects.new(f"QD Glyph {index:03d}", mesh))
     for font in fonts.values():
@@ -116,7 +120,8 @@ def make_text(name, glyphs, material):
     mesh.from_pydata([(glyph.x, glyph.y, 0.0) for glyph in glyphs], [], [])
     mesh.attributes.new(GLYPH_ATTRIBUTE, "INT", "POINT")
     mesh.attributes.new(SCALE_ATTRIBUTE, "FLOAT", "POINT").data.foreach_set(
-        "value", np.array([glyph.scale for glyph in glyphs], dtype=np.float32))
+        "value", np.array([glyph.scale for glyph in glyphs], dtype=np.float32)
+    )
     obj = bpy.data.objects.new(name, mesh)
     obj.modifiers.new("QD Glyph Text", "NODES").node_group = node_group(collection)
     write(obj, glyphs)
@@ -132,7 +137,8 @@ def write(obj, glyphs):
         return
     obj["qd_text"] = text
     obj.data.attributes[GLYPH_ATTRIBUTE].data.foreach_set(
-        "value", np.array(typeset.glyph_indices(glyphs), dtype=np.int32))
+        "value", np.array(typeset.glyph_indices(glyphs), dtype=np.int32)
+    )
     obj.data.update()
 
 

@@ -40,8 +40,13 @@ def add(scene, camera, belt, x, y, height):
     copy.target, copy.owner_space, copy.target_space = tag, "LOCAL", "LOCAL"
     view = _object(scene, f"QD Inset Tag {belt.name}", tag.data, pivot, Matrix.Translation(-_centre(tag)))
     farther = 0.6 * SPAN * rho * size.z / DISTANCE  # behind the turning tag, along the ray: centred in view
-    backdrop = _object(scene, f"QD Inset Backdrop {belt.name}", _square(SPAN * rho), holder,
-                       Matrix.Translation(place * farther / size.z) @ Matrix.Scale(1 + farther, 4))
+    backdrop = _object(
+        scene,
+        f"QD Inset Backdrop {belt.name}",
+        _square(SPAN * rho),
+        holder,
+        Matrix.Translation(place * farther / size.z) @ Matrix.Scale(1 + farther, 4),
+    )
     backdrop.data.materials.append(materials.material("QD Inset", (0.6, 0.62, 0.66, 1.0), roughness=0.8))
     for obj in (view, backdrop):
         obj["qd_inset"] = belt.name
@@ -86,5 +91,14 @@ def add_all(scene, camera, belts, height, margin=0.03, above=0.24):
     half_width = 0.5 * height * render.resolution_y / render.resolution_x
     if len(belts) == 1:
         return [add(scene, camera, labelled[0], 1 - margin - half_width, margin + 0.5 * height, height)]
-    return [add(scene, camera, belt, viewpoint.frame_position(scene, camera, belt.parent.matrix_world.translation)[0],
-                above + 0.5 * height, height) for belt in labelled]
+    return [
+        add(
+            scene,
+            camera,
+            belt,
+            viewpoint.frame_position(scene, camera, belt.parent.matrix_world.translation)[0],
+            above + 0.5 * height,
+            height,
+        )
+        for belt in labelled
+    ]

@@ -15,9 +15,9 @@ import tempfile
 import bpy
 import numpy as np
 
+from qd_addon.exports import safe_write
 from qd_addon.presentation import captions
 
-from qd_addon.exports import safe_write
 from .bake import bake_scene
 from .cli import UsageError
 from .progress import Progress
@@ -60,14 +60,17 @@ def check_replaceable_folder(folder):
         return
     others = sorted(name for name in os.listdir(folder) if not FRAME_NAME.fullmatch(name))
     if others:
-        raise UsageError(f"--out {folder}: a whole run replaces the folder, which holds {len(others)} other "
-                         f"files such as {others[0]!r}: give a new folder, one of frames, or --frames A:B")
+        raise UsageError(
+            f"--out {folder}: a whole run replaces the folder, which holds {len(others)} other "
+            f"files such as {others[0]!r}: give a new folder, one of frames, or --frames A:B"
+        )
 
 
 def render_size(scene):
     render = scene.render
-    return tuple(round(side * render.resolution_percentage / 100) for side in
-                 (render.resolution_x, render.resolution_y))
+    return tuple(
+        round(side * render.resolution_percentage / 100) for side in (render.resolution_x, render.resolution_y)
+    )
 
 
 @contextlib.contextmanager
@@ -230,14 +233,38 @@ def encode(folder, frames, out, fps, chapters=None):
         import imageio_ffmpeg
     except ImportError:  # a Blender of its own, without the pipeline's Python packages
         return _encode_in_blender(folder, frames, out, fps)
-    command = [imageio_ffmpeg.get_ffmpeg_exe(), "-nostdin", "-y", "-loglevel", "error", "-framerate", f"{fps:g}",
-               "-start_number", str(frames[0]), "-i", str(folder / "frame_%04d.png")]
+    command = [
+        imageio_ffmpeg.get_ffmpeg_exe(),
+        "-nostdin",
+        "-y",
+        "-loglevel",
+        "error",
+        "-framerate",
+        f"{fps:g}",
+        "-start_number",
+        str(frames[0]),
+        "-i",
+        str(folder / "frame_%04d.png"),
+    ]
     if chapters:
         metadata = folder / "chapters.txt"
         metadata.write_text(captions.ffmetadata(chapters, len(frames) / fps), encoding="utf-8")
         command += ["-f", "ffmetadata", "-i", str(metadata), "-map", "0", "-map_metadata", "1", "-map_chapters", "1"]
-    command += ["-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "18", "-preset", "medium", "-movflags",
-                "+faststart", "-f", "mp4", str(out)]
+    command += [
+        "-c:v",
+        "libx264",
+        "-pix_fmt",
+        "yuv420p",
+        "-crf",
+        "18",
+        "-preset",
+        "medium",
+        "-movflags",
+        "+faststart",
+        "-f",
+        "mp4",
+        str(out),
+    ]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         raise safe_write.Damaged(f"ffmpeg could not encode the movie: {' '.join(result.stderr.split())[-300:]}")
@@ -306,8 +333,10 @@ def check_movie(path, count, size):
     finally:
         bpy.data.movieclips.remove(clip)
     if found != (count, tuple(size)):
-        raise safe_write.Damaged(f"the movie decodes to {found[0]} frames of {found[1][0]}x{found[1][1]}, "
-                              f"expected {count} of {size[0]}x{size[1]}")
+        raise safe_write.Damaged(
+            f"the movie decodes to {found[0]} frames of {found[1][0]}x{found[1][1]}, "
+            f"expected {count} of {size[0]}x{size[1]}"
+        )
 
 
 def save_baked(scene, path):

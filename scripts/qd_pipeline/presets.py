@@ -8,14 +8,15 @@ from its phases. A program such as "i j -k" is a preset of its own: one demonstr
 """
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Callable
 
 import bpy
-from qd_addon.kinds import demonstrator_rig, dirac_rig, paths_display
-from qd_addon.blender import materials
+
 from qd_addon import timeline
+from qd_addon.blender import materials
 from qd_addon.core import binary_groups
+from qd_addon.kinds import demonstrator_rig, dirac_rig, paths_display
 from qd_addon.presentation import captions, pacing, program
 
 from .viewpoint import Look, paper_to_world
@@ -82,9 +83,11 @@ def _fig1(scene, pace):
     return belts, lesson, None
 
 
-FIGURE_2_COLOURS = {"i": ((0.85, 0.15, 0.12, 1), (0.35, 0.1, 0.1, 1)),
-                    "j": ((0.2, 0.7, 0.2, 1), (0.1, 0.3, 0.1, 1)),
-                    "k": ((0.15, 0.35, 0.9, 1), (0.1, 0.12, 0.35, 1))}
+FIGURE_2_COLOURS = {
+    "i": ((0.85, 0.15, 0.12, 1), (0.35, 0.1, 0.1, 1)),
+    "j": ((0.2, 0.7, 0.2, 1), (0.1, 0.3, 0.1, 1)),
+    "k": ((0.15, 0.35, 0.9, 1), (0.1, 0.12, 0.35, 1)),
+}
 
 
 def _fig2(scene, pace):
@@ -99,14 +102,17 @@ def _fig2(scene, pace):
 def _solid(name):
     """The solid's highest-order generator applied 2n times: the solid is back after n turns
     (q = -1, the belt twisted a full turn), the belt only after 2n (section 5.2)."""
+
     def build_solid(scene, pace):
         belt = add(scene)
         belt.qd.tag_shape = name.upper()
         orders = binary_groups.solid(name).generator_orders
         generator = max(orders, key=orders.get)
         n, q = orders[generator], tuple(binary_groups.generators(name)[generator])
-        moves = [program.MultiplyBy(generator, turn, caption=_solid_caption(name, turn, n), name=generator, q=q)
-                 for turn in range(1, 2 * n + 1)]
+        moves = [
+            program.MultiplyBy(generator, turn, caption=_solid_caption(name, turn, n), name=generator, q=q)
+            for turn in range(1, 2 * n + 1)
+        ]
         scene.frame_set(1)
         lesson = timeline.animate_timeline(belt, scene, moves, group=binary_groups.binary_group(name), pace=pace)
         return [belt], lesson, None
@@ -133,13 +139,18 @@ SOLID_LOOKS = {  # fitted to each solid's sweep, clear of its captions and reado
 
 def _solid_preset(name):
     n = max(binary_groups.solid(name).generator_orders.values())
-    return Preset(name, f"the {name}'s {n}-fold turn {2 * n} times: the solid is back after {n}, the belt "
-                        f"after {2 * n} (section 5.2)", _solid(name), look=SOLID_LOOKS[name])
+    return Preset(
+        name,
+        f"the {name}'s {n}-fold turn {2 * n} times: the solid is back after {n}, the belt after {2 * n} (section 5.2)",
+        _solid(name),
+        look=SOLID_LOOKS[name],
+    )
 
 
 def _dirac(action, count, inner, **keywords):
     """A Dirac belts rig (section 3) keyed with ``action`` (a ``qd_addon.kinds.dirac_rig`` function)
     after the lead-in."""
+
     def build_dirac(scene, pace):
         with bpy.context.temp_override(scene=scene, collection=scene.collection):
             rig = dirac_rig.add_rig(bpy.context, count=count, inner_shape=inner)
@@ -150,39 +161,86 @@ def _dirac(action, count, inner, **keywords):
     return build_dirac
 
 
-TOUR = ('"this is 1: the label 1 faces you" pause:1.5 i reset j reset k reset i j reset k k hold:k:360')
+TOUR = '"this is 1: the label 1 faces you" pause:1.5 i reset j reset k reset i j reset k k hold:k:360'
 BALL = Look(target=(-0.026, 0.11, -0.046), distance=4.93, elevation=0.45, azimuth=0.5, lens=40.0)
 WIDE = Look(target=(-0.2, -0.573, 0.708), distance=5.821, elevation=0.5, azimuth=0.0, lens=40.0, inset=0.18)
-PRESETS = {preset.name: preset for preset in (
-    Preset("fig1", "the 1 state, top and bottom views (figure 1)", _fig1,
-           look=Look(target=(0.001, -0.116, 0.558), distance=3.267, elevation=0.56, azimuth=0.0, inset=0.0), best=0.0),
-    Preset("fig2", "multiplication by i (red), j (green) and k (blue) (figure 2)", _fig2, look=WIDE, best=1.0),
-    Preset("fig3", "the belt trick equation k^2 = (-k)^2 (figure 3)", _program("k k trick"),
-           look=Look(target=(0.081, -0.077, 0.464), distance=2.814), best=0.85),
-    Preset("ijk", "i then j gives k, then -k returns to 1 (section 2.2)", _program("i j -k"),
-           look=Look(target=(0.235, -0.224, 0.5), distance=3.82), best=0.6),
-    Preset("hold-k", "holding k: the belt trick at the midway point, untwisted after 720 degrees (section 5.1)",
-           _program("hold:k:720"), look=Look(target=(0.093, -0.037, 0.439), distance=3.124)),
-    Preset("plate", "the plate trick j^4 = 1 (section 3)", _program("j j j j"),
-           look=Look(target=(0.211, -0.01, 0.391), distance=2.981)),
-    Preset("default", "the tour, a lesson: 1, i, j and k one at a time, i j = k, k k = -1, then holding k: "
-                      "the belt trick and back to 1 after 720 degrees", _program(TOUR), best=0.84,
-           pace={"multiply_seconds": 0.9, "hold_seconds": 1.0, "reset_seconds": 0.6}),
-    *(_solid_preset(name) for name in ("tetrahedron", "cube", "octahedron", "dodecahedron", "icosahedron")),
-    Preset("belt-trick", "the belt trick in the hollow ball: B_t, t from 0 to 1 (figure 3, global form)",
-           _dirac(dirac_rig.belt_trick, 1, "SPHERE", frames=120), title="the belt trick, B_t", look=BALL),
-    Preset("unfurl", "the unfurling: a 720-degree twist removed without moving either end (figure 5)",
-           _dirac(dirac_rig.unfurl, 1, "SPHERE", frames=120), title="the unfurling", look=BALL, best=0.75),
-    Preset("entanglement", "a cube on 8 belts spun through 720 degrees; the belts never tangle",
-           _dirac(dirac_rig.spin, 8, "CUBE", frames=240), title="orientation entanglement: 720\u00b0", look=BALL,
-           best=0.35),
-)}
-
+PRESETS = {
+    preset.name: preset
+    for preset in (
+        Preset(
+            "fig1",
+            "the 1 state, top and bottom views (figure 1)",
+            _fig1,
+            look=Look(target=(0.001, -0.116, 0.558), distance=3.267, elevation=0.56, azimuth=0.0, inset=0.0),
+            best=0.0,
+        ),
+        Preset("fig2", "multiplication by i (red), j (green) and k (blue) (figure 2)", _fig2, look=WIDE, best=1.0),
+        Preset(
+            "fig3",
+            "the belt trick equation k^2 = (-k)^2 (figure 3)",
+            _program("k k trick"),
+            look=Look(target=(0.081, -0.077, 0.464), distance=2.814),
+            best=0.85,
+        ),
+        Preset(
+            "ijk",
+            "i then j gives k, then -k returns to 1 (section 2.2)",
+            _program("i j -k"),
+            look=Look(target=(0.235, -0.224, 0.5), distance=3.82),
+            best=0.6,
+        ),
+        Preset(
+            "hold-k",
+            "holding k: the belt trick at the midway point, untwisted after 720 degrees (section 5.1)",
+            _program("hold:k:720"),
+            look=Look(target=(0.093, -0.037, 0.439), distance=3.124),
+        ),
+        Preset(
+            "plate",
+            "the plate trick j^4 = 1 (section 3)",
+            _program("j j j j"),
+            look=Look(target=(0.211, -0.01, 0.391), distance=2.981),
+        ),
+        Preset(
+            "default",
+            "the tour, a lesson: 1, i, j and k one at a time, i j = k, k k = -1, then holding k: "
+            "the belt trick and back to 1 after 720 degrees",
+            _program(TOUR),
+            best=0.84,
+            pace={"multiply_seconds": 0.9, "hold_seconds": 1.0, "reset_seconds": 0.6},
+        ),
+        *(_solid_preset(name) for name in ("tetrahedron", "cube", "octahedron", "dodecahedron", "icosahedron")),
+        Preset(
+            "belt-trick",
+            "the belt trick in the hollow ball: B_t, t from 0 to 1 (figure 3, global form)",
+            _dirac(dirac_rig.belt_trick, 1, "SPHERE", frames=120),
+            title="the belt trick, B_t",
+            look=BALL,
+        ),
+        Preset(
+            "unfurl",
+            "the unfurling: a 720-degree twist removed without moving either end (figure 5)",
+            _dirac(dirac_rig.unfurl, 1, "SPHERE", frames=120),
+            title="the unfurling",
+            look=BALL,
+            best=0.75,
+        ),
+        Preset(
+            "entanglement",
+            "a cube on 8 belts spun through 720 degrees; the belts never tangle",
+            _dirac(dirac_rig.spin, 8, "CUBE", frames=240),
+            title="orientation entanglement: 720\u00b0",
+            look=BALL,
+            best=0.35,
+        ),
+    )
+}
 
 
 def _beside_its_path(text, belt_at=(-0.6, 0.15, 0.0), path_at=(0.65, 0.1, 0.45), scale=0.75):
     """A demonstrator running ``text`` beside a paths display of its geodesic (figure 7): the
     path from 1 to q on the j = 0 slice, its marker at the tag's q every frame."""
+
     def build_beside_its_path(scene, pace):
         belt = add(scene, belt_at)
         with bpy.context.temp_override(scene=scene, collection=scene.collection):
@@ -195,6 +253,7 @@ def _beside_its_path(text, belt_at=(-0.6, 0.15, 0.0), path_at=(0.65, 0.1, 0.45),
 
 def _with_frame(text):
     """A demonstrator running ``text`` with its frame drawn along the spine (figure 8)."""
+
     def build_with_frame(scene, pace):
         belt = add(scene)
         belt.qd.show_frame = True
@@ -204,12 +263,25 @@ def _with_frame(text):
 
 
 # i j -k stays on the slice: i e^(theta j) = i cos(theta) + k sin(theta), so its path is drawn true.
-PRESETS.update((preset.name, preset) for preset in (
-    Preset("fig7", "the belt beside its geodesic from 1 to q on the j = 0 slice, in sync: i, j, -k (figure 7)",
-           _beside_its_path("i j -k"), look=Look(target=(0.2, -0.05, 0.45), distance=4.1, azimuth=0.15), best=0.42),
-    Preset("fig8", "the belt's frame along its spine: tangent (blue), binormal (red), normal (green) (figure 8)",
-           _with_frame("i j -k"), best=0.42),
-))
+PRESETS.update(
+    (preset.name, preset)
+    for preset in (
+        Preset(
+            "fig7",
+            "the belt beside its geodesic from 1 to q on the j = 0 slice, in sync: i, j, -k (figure 7)",
+            _beside_its_path("i j -k"),
+            look=Look(target=(0.2, -0.05, 0.45), distance=4.1, azimuth=0.15),
+            best=0.42,
+        ),
+        Preset(
+            "fig8",
+            "the belt's frame along its spine: tangent (blue), binormal (red), normal (green) (figure 8)",
+            _with_frame("i j -k"),
+            best=0.42,
+        ),
+    )
+)
+
 
 def preset_for(text):
     """The preset named ``text``, or a one-demonstrator preset running it; ValueError if neither."""
@@ -220,8 +292,9 @@ def preset_for(text):
     try:
         program.parse(text)
     except ValueError as error:
-        raise ValueError(f"--program {text!r} is neither a preset ({', '.join(PRESETS)}) nor a program: {error}") \
-            from None
+        raise ValueError(
+            f"--program {text!r} is neither a preset ({', '.join(PRESETS)}) nor a program: {error}"
+        ) from None
     return Preset("program", f"the program {text}", _program(text))
 
 
@@ -266,5 +339,9 @@ def chapters(animated, start, end, fps):
 def key_frames(scene, animated, preset):
     """Frames of a animated preset's start, its motion's middle, its end and its best still."""
     first, last = animated.motion
-    return {"start": 1, "middle": (first + last) // 2, "end": scene.frame_end,
-            "best": max(1, round(first + preset.best * (last - first)))}
+    return {
+        "start": 1,
+        "middle": (first + last) // 2,
+        "end": scene.frame_end,
+        "best": max(1, round(first + preset.best * (last - first))),
+    }

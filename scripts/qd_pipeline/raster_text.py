@@ -30,40 +30,40 @@ class Font:
         count = struct.unpack(">H", data[4:6])[0]
         self.tables = {}
         for n in range(count):
-            tag, _, offset, length = struct.unpack(">4sIII", data[12 + 16 * n:28 + 16 * n])
+            tag, _, offset, length = struct.unpack(">4sIII", data[12 + 16 * n : 28 + 16 * n])
             self.tables[tag.decode("latin-1")] = offset
         head = self.tables["head"]
-        self.units = struct.unpack(">H", data[head + 18:head + 20])[0]
-        self.long_offsets = struct.unpack(">h", data[head + 50:head + 52])[0] == 1
-        self.metrics = struct.unpack(">H", data[self.tables["hhea"] + 34:self.tables["hhea"] + 36])[0]
+        self.units = struct.unpack(">H", data[head + 18 : head + 20])[0]
+        self.long_offsets = struct.unpack(">h", data[head + 50 : head + 52])[0] == 1
+        self.metrics = struct.unpack(">H", data[self.tables["hhea"] + 34 : self.tables["hhea"] + 36])[0]
         self.cmap = self._unicode_map()
 
     def _unicode_map(self):
         data, cmap = self.data, self.tables["cmap"]
-        for n in range(struct.unpack(">H", data[cmap + 2:cmap + 4])[0]):
-            platform, encoding, offset = struct.unpack(">HHI", data[cmap + 4 + 8 * n:cmap + 12 + 8 * n])
+        for n in range(struct.unpack(">H", data[cmap + 2 : cmap + 4])[0]):
+            platform, encoding, offset = struct.unpack(">HHI", data[cmap + 4 + 8 * n : cmap + 12 + 8 * n])
             sub = cmap + offset
-            if platform == 3 and encoding == 1 and struct.unpack(">H", data[sub:sub + 2])[0] == 4:
+            if platform == 3 and encoding == 1 and struct.unpack(">H", data[sub : sub + 2])[0] == 4:
                 return sub
         raise ValueError("the font has no Unicode (format 4) character map")
 
     def glyph_index(self, character):
         """The glyph of ``character``; ValueError if the font lacks it."""
         data, sub, code = self.data, self.cmap, ord(character)
-        segments = struct.unpack(">H", data[sub + 6:sub + 8])[0] // 2
-        ends = struct.unpack(f">{segments}H", data[sub + 14:sub + 14 + 2 * segments])
+        segments = struct.unpack(">H", data[sub + 6 : sub + 8])[0] // 2
+        ends = struct.unpack(f">{segments}H", data[sub + 14 : sub + 14 + 2 * segments])
         base = sub + 16 + 2 * segments
-        starts = struct.unpack(f">{segments}H", data[base:base + 2 * segments])
-        deltas = struct.unpack(f">{segments}h", data[base + 2 * segments:base + 4 * segments])
+        starts = struct.unpack(f">{segments}H", data[base : base + 2 * segments])
+        deltas = struct.unpack(f">{segments}h", data[base + 2 * segments : base + 4 * segments])
         range_base = base + 4 * segments
-        ranges = struct.unpack(f">{segments}H", data[range_base:range_base + 2 * segments])
+        ranges = struct.unpack(f">{segments}H", data[range_base : range_base + 2 * segments])
         for s in range(segments):
             if starts[s] <= code <= ends[s]:
                 if ranges[s] == 0:
                     glyph = (code + deltas[s]) & 0xFFFF
                 else:
                     at = range_base + 2 * s + ranges[s] + 2 * (code - starts[s])
-                    glyph = struct.unpack(">H", data[at:at + 2])[0]
+                    glyph = struct.unpack(">H", data[at : at + 2])[0]
                     glyph = (glyph + deltas[s]) & 0xFFFF if glyph else 0
                 if glyph:
                     return glyph
@@ -71,14 +71,14 @@ class Font:
 
     def advance(self, glyph):
         row = self.tables["hmtx"] + 4 * min(glyph, self.metrics - 1)
-        return struct.unpack(">H", self.data[row:row + 2])[0] / self.units
+        return struct.unpack(">H", self.data[row : row + 2])[0] / self.units
 
     def _glyph_data(self, glyph):
         loca = self.tables["loca"]
         if self.long_offsets:
-            start, end = struct.unpack(">II", self.data[loca + 4 * glyph:loca + 4 * glyph + 8])
+            start, end = struct.unpack(">II", self.data[loca + 4 * glyph : loca + 4 * glyph + 8])
         else:
-            start, end = (2 * v for v in struct.unpack(">HH", self.data[loca + 2 * glyph:loca + 2 * glyph + 4]))
+            start, end = (2 * v for v in struct.unpack(">HH", self.data[loca + 2 * glyph : loca + 2 * glyph + 4]))
         return self.tables["glyf"] + start, end - start
 
     def contours(self, glyph, depth=0):
@@ -86,7 +86,7 @@ class Font:
         offset, length = self._glyph_data(glyph)
         if length == 0:
             return []
-        contour_count = struct.unpack(">h", self.data[offset:offset + 2])[0]
+        contour_count = struct.unpack(">h", self.data[offset : offset + 2])[0]
         if contour_count >= 0:
             return self._simple(offset, contour_count)
         if depth > 2:
@@ -96,9 +96,9 @@ class Font:
     def _simple(self, offset, contour_count):
         data = self.data
         at = offset + 10
-        ends = struct.unpack(f">{contour_count}H", data[at:at + 2 * contour_count])
+        ends = struct.unpack(f">{contour_count}H", data[at : at + 2 * contour_count])
         at += 2 * contour_count
-        at += 2 + struct.unpack(">H", data[at:at + 2])[0]  # skip the instructions
+        at += 2 + struct.unpack(">H", data[at : at + 2])[0]  # skip the instructions
         count = ends[-1] + 1 if ends else 0
         flags = []
         while len(flags) < count:
@@ -118,7 +118,7 @@ class Font:
                     at += 1
                     value += delta if flag & same else -delta
                 elif not flag & same:
-                    value += struct.unpack(">h", data[at:at + 2])[0]
+                    value += struct.unpack(">h", data[at : at + 2])[0]
                     at += 2
                 values.append(value)
             coordinates.append(values)
@@ -126,30 +126,30 @@ class Font:
         on_curve = np.array([bool(flag & 1) for flag in flags[:count]])
         polygons, start = [], 0
         for end in ends:
-            polygons.append(_flatten(points[start:end + 1], on_curve[start:end + 1]))
+            polygons.append(_flatten(points[start : end + 1], on_curve[start : end + 1]))
             start = end + 1
         return polygons
 
     def _composite(self, offset, depth):
         data, at, polygons = self.data, offset + 10, []
         for _ in range(MAX_COMPONENTS):
-            flags, glyph = struct.unpack(">HH", data[at:at + 4])
+            flags, glyph = struct.unpack(">HH", data[at : at + 4])
             at += 4
             if flags & 1:
-                dx, dy = struct.unpack(">hh", data[at:at + 4])
+                dx, dy = struct.unpack(">hh", data[at : at + 4])
                 at += 4
             else:
-                dx, dy = struct.unpack(">bb", data[at:at + 2])
+                dx, dy = struct.unpack(">bb", data[at : at + 2])
                 at += 2
             matrix = np.eye(2)
             if flags & 8:
-                matrix *= struct.unpack(">h", data[at:at + 2])[0] / 16384
+                matrix *= struct.unpack(">h", data[at : at + 2])[0] / 16384
                 at += 2
             elif flags & 0x40:
-                matrix = np.diag(struct.unpack(">hh", data[at:at + 4])) / 16384
+                matrix = np.diag(struct.unpack(">hh", data[at : at + 4])) / 16384
                 at += 4
             elif flags & 0x80:
-                matrix = np.array(struct.unpack(">hhhh", data[at:at + 8]), dtype=float).reshape(2, 2) / 16384
+                matrix = np.array(struct.unpack(">hhhh", data[at : at + 8]), dtype=float).reshape(2, 2) / 16384
                 at += 8
             if not flags & 2:
                 raise ValueError("composite glyphs placed by point matching are not supported")
@@ -179,7 +179,7 @@ def _flatten(points, on_curve):
         following = points[(k + 1) % n]
         end = following if on_curve[(k + 1) % n] else (point + following) / 2
         begin = outline[-1]
-        outline.extend((1 - steps) ** 2 * begin + 2 * (1 - steps) * steps * point + steps ** 2 * end)
+        outline.extend((1 - steps) ** 2 * begin + 2 * (1 - steps) * steps * point + steps**2 * end)
         k += 2 if on_curve[(k + 1) % n] else 1
     return np.array(outline)
 

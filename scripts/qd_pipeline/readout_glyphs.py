@@ -8,8 +8,8 @@ readout names its belt (custom property ``qd_belt``); a frame-change handler kee
 import bpy
 
 from qd_addon.blender import animation
-from qd_addon.presentation import typeset
 from qd_addon.core.belt import as_belt_state
+from qd_addon.presentation import typeset
 
 from . import glyphs
 
@@ -46,8 +46,11 @@ def attach(belt, scene, material, lines=2):
 
 def readouts(scene):
     """(readout, belt) pairs of the scene's live readouts."""
-    return [(obj, obj["qd_belt"]) for obj in scene.objects
-            if obj.get("qd_belt") is not None and obj["qd_belt"].qd.role == "BELT"]
+    return [
+        (obj, obj["qd_belt"])
+        for obj in scene.objects
+        if obj.get("qd_belt") is not None and obj["qd_belt"].qd.role == "BELT"
+    ]
 
 
 def update(scene, depsgraph=None):

@@ -65,15 +65,22 @@ def build_scene(options):
     out of range.
     """
     preset = presets.preset_for(options.program)
-    pace = presets.pace_for(preset, options.fps, multiply_seconds=options.multiply_seconds,
-                            hold_seconds=options.hold_seconds, trick_seconds=options.trick_seconds,
-                            pause_seconds=options.pause_seconds, max_frames=options.max_frames)
+    pace = presets.pace_for(
+        preset,
+        options.fps,
+        multiply_seconds=options.multiply_seconds,
+        hold_seconds=options.hold_seconds,
+        trick_seconds=options.trick_seconds,
+        pause_seconds=options.pause_seconds,
+        max_frames=options.max_frames,
+    )
     ensure_addon()
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     _, samples = QUALITIES[options.quality]
-    engines.configure_engine(scene, options.engine, options.samples or samples[options.engine], render_size(options),
-                           options.fps)
+    engines.configure_engine(
+        scene, options.engine, options.samples or samples[options.engine], render_size(options), options.fps
+    )
     animated = presets.animate(scene, preset, pace)
     camera = viewpoint.add_camera(scene, preset.look)
     engines.add_lights_and_world(scene)
@@ -110,5 +117,6 @@ def _add_readouts(scene, camera, belts, text_material, margin=0.03):
     for belt in belts:
         x = viewpoint.frame_position(scene, camera, belt.parent.matrix_world.translation)[0]
         display = readout_glyphs.attach(belt, scene, text_material, lines=1)
-        viewpoint.pin_to_view(display, scene, camera, min(max(x, margin + half), 1 - margin - half), 0.2, height,
-                          shift=-0.5 * width)
+        viewpoint.pin_to_view(
+            display, scene, camera, min(max(x, margin + half), 1 - margin - half), 0.2, height, shift=-0.5 * width
+        )

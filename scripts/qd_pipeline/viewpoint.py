@@ -37,8 +37,13 @@ def camera_matrix(look, turn=0.0):
     """The camera's world matrix for ``look``, turned ``turn`` radians further about the paper's
     j axis through the target (positive from +k towards +i)."""
     target, azimuth = Vector(look.target), look.azimuth + turn
-    direction = Vector((math.cos(look.elevation) * math.sin(azimuth), math.sin(look.elevation),
-                        math.cos(look.elevation) * math.cos(azimuth)))
+    direction = Vector(
+        (
+            math.cos(look.elevation) * math.sin(azimuth),
+            math.sin(look.elevation),
+            math.cos(look.elevation) * math.cos(azimuth),
+        )
+    )
     location = paper_to_world(target + look.distance * direction)
     rotation = (paper_to_world(target) - location).to_track_quat("-Z", "Y")
     return Matrix.LocRotScale(location, rotation, None)

@@ -35,8 +35,13 @@ def write_twin(scene, preset, animated, out):
     fps = scene.render.fps / scene.render.fps_base
     lines = 2 if len(animated.belts) == 1 else 1
     try:
-        return web_twin.write(scene, out, title=f"qd: {preset.description}", caption=preset.title,
-                              cues=presets.cues_between(animated, scene.frame_start, scene.frame_end, fps),
-                              readout=lambda w: readout_glyphs.text(w, lines))
+        return web_twin.write(
+            scene,
+            out,
+            title=f"qd: {preset.description}",
+            caption=preset.title,
+            cues=presets.cues_between(animated, scene.frame_start, scene.frame_end, fps),
+            readout=lambda w: readout_glyphs.text(w, lines),
+        )
     except ValueError as error:
         raise UsageError(f"--out {out}: {error}") from None

@@ -4,8 +4,8 @@ import bpy
 import numpy as np
 
 from qd_addon.core import Demonstrator, State
-from qd_addon.presentation import pacing
 from qd_addon.core import belt as core_belt
+from qd_addon.presentation import pacing
 from qd_addon.presentation.program import run_program
 
 
@@ -21,8 +21,13 @@ def paced_states(program, multiply_seconds=1.3, hold_seconds=0.6, trick_seconds=
     the current scene: the core pacing at the scene's frame rate, the add-on's default
     durations, no lead-in. Index n is frame 1 + n."""
     render = bpy.context.scene.render
-    pace = pacing.Pace(fps=render.fps / render.fps_base, multiply_seconds=multiply_seconds, hold_seconds=hold_seconds,
-                       trick_seconds=trick_seconds, lead_in_seconds=0.0)
+    pace = pacing.Pace(
+        fps=render.fps / render.fps_base,
+        multiply_seconds=multiply_seconds,
+        hold_seconds=hold_seconds,
+        trick_seconds=trick_seconds,
+        lead_in_seconds=0.0,
+    )
     line = pacing.timeline(program, pace)
     return [State(q, w) for q, w in zip(line.q, line.w)]
 
@@ -38,8 +43,9 @@ def evaluated_vertices(obj):
 
 
 def ribbon(settings, w):
-    return core_belt.ribbon_vertices(w, settings.samples, settings.half_width, settings.thickness,
-                                     settings.length, settings.spine_method)
+    return core_belt.ribbon_vertices(
+        w, settings.samples, settings.half_width, settings.thickness, settings.length, settings.spine_method
+    )
 
 
 def label_vertices(tag, label):

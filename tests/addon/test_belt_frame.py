@@ -4,8 +4,8 @@ import bpy
 import numpy as np
 from mathutils import Quaternion, Vector
 
-from qd_addon.kinds import belt_frame, demonstrator_rig
 from qd_addon.core import belt as core_belt
+from qd_addon.kinds import belt_frame, demonstrator_rig
 from tests.addon.helpers import evaluated_vertices
 
 START = {"t": (0, 0, 1), "b": (1, 0, 0), "n": (0, 1, 0)}  # section 4.2: t0 = k, b0 = i, n0 = j
@@ -37,16 +37,18 @@ def test_the_arrows_follow_the_frame_along_the_spine(belt):
             s = k / (samples - 1)
             angle = 2 * s * np.linalg.norm(w)  # gamma(s) = e^(s w) turns by 2 s |w| about w
             turn = Quaternion(Vector(w).normalized(), angle) if angle > 0 else Quaternion()
-            for (name, start), (arrow_base, arrow_tip), core in zip(START.items(), placed[station], (t, b, n)):
+            for (_, start), (arrow_base, arrow_tip), core in zip(START.items(), placed[station], (t, b, n)):
                 direction = (arrow_tip - arrow_base) / np.linalg.norm(arrow_tip - arrow_base)
                 np.testing.assert_allclose(direction, np.array(turn @ Vector(start)), atol=1e-4)
                 np.testing.assert_allclose(direction, core[k], atol=1e-4)  # the belt's float32 corners
-                np.testing.assert_allclose(np.linalg.norm(arrow_tip - arrow_base), belt_frame.ARROW_LENGTH * length,
-                                           rtol=1e-4)
+                np.testing.assert_allclose(
+                    np.linalg.norm(arrow_tip - arrow_base), belt_frame.ARROW_LENGTH * length, rtol=1e-4
+                )
             top_middle = corners[k, :2].mean(axis=0)  # corners 0 and 1: the top face's edges (+n)
             np.testing.assert_allclose(placed[station, 0, 0], top_middle, atol=2e-5)  # on the top face
-    np.testing.assert_allclose(placed[0, :, 1] - placed[0, :, 0],
-                               belt_frame.ARROW_LENGTH * length * np.array(list(START.values())), atol=2e-6)
+    np.testing.assert_allclose(
+        placed[0, :, 1] - placed[0, :, 0], belt_frame.ARROW_LENGTH * length * np.array(list(START.values())), atol=2e-6
+    )
 
 
 def test_the_frame_is_baked_and_goes_when_switched_off(belt):

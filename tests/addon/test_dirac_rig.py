@@ -6,8 +6,8 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon.kinds import dirac_rig
 from qd_addon.core import dirac, quat
+from qd_addon.kinds import dirac_rig
 from tests.addon.helpers import evaluated_vertices
 
 AXIS_DIRECTIONS = {"i": (1.0, 0.0, 0.0), "j": (0.0, 1.0, 0.0), "k": (0.0, 0.0, 1.0)}
@@ -26,8 +26,14 @@ def belts_of(rig):
 
 def expected(rig, mode, s, t):
     settings = rig.qd_dirac
-    points = dirac.slab_points(settings.count, settings.half_width, dirac_rig.THICKNESS * settings.half_width,
-                               settings.r0, settings.radial, settings.across)
+    points = dirac.slab_points(
+        settings.count,
+        settings.half_width,
+        dirac_rig.THICKNESS * settings.half_width,
+        settings.r0,
+        settings.radial,
+        settings.across,
+    )
     return dirac.deform(points, mode, s, t, settings.r0)
 
 
@@ -45,7 +51,14 @@ def test_unfurling_follows_the_core_at_every_phase(rig):
     bpy.ops.qd.dirac_unfurl(frames=20)
     assert scene.frame_current == 41
     belts, inner, _ = belts_of(rig)
-    for frame, s, t in ((1, -1.0, 0.0), (6, -0.5, 0.0), (11, 0.0, 0.0), (21, 1.0, 0.0), (26, 1.0, 0.25), (41, 1.0, 1.0)):
+    for frame, s, t in (
+        (1, -1.0, 0.0),
+        (6, -0.5, 0.0),
+        (11, 0.0, 0.0),
+        (21, 1.0, 0.0),
+        (26, 1.0, 0.25),
+        (41, 1.0, 1.0),
+    ):
         scene.frame_set(frame)
         np.testing.assert_allclose(evaluated_vertices(belts), expected(rig, "unfurl", s, t).reshape(-1, 3), atol=2e-6)
         q = dirac.inner_rotation("unfurl", s, t, rig.qd_dirac.r0)
@@ -218,7 +231,8 @@ def test_the_rig_has_i_j_k_axes_in_their_colours(rig):
         extent = faces.max(axis=0) - faces.min(axis=0)
         assert np.argmax(extent) == np.argmax(direction)  # each arrow (and its label) along its axis
         assert axes.data.materials[f"QD Axis {axis}"].diffuse_color[:3] == pytest.approx(
-            bpy.data.materials[f"QD Axis {axis}"].diffuse_color[:3])
+            bpy.data.materials[f"QD Axis {axis}"].diffuse_color[:3]
+        )
 
 
 def test_the_inner_spheres_caps_are_round_and_face_outwards(empty_scene):

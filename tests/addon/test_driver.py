@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from qd_addon.blender import assets, lookup
+from qd_addon.core import belt as core_belt
+from qd_addon.core import quat
 from qd_addon.kinds import demonstrator_rig
-from qd_addon.core import belt as core_belt, quat
-from tests.addon.helpers import evaluated_vertices, paced_states, glyph, label_vertices, ribbon
+from tests.addon.helpers import evaluated_vertices, glyph, label_vertices, paced_states, ribbon
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -91,18 +92,25 @@ def test_the_label_of_each_state_reads_upright(belt, program, label):
     tag = lookup.tag_of(belt)
     to_paper = paper_matrix(tag) @ np.linalg.inv(np.array(tag.matrix_world))
     placed = label_vertices(tag, label) @ to_paper[:3, :3].T
-    letter = glyph(label, size=demonstrator_rig.LABEL_SIZE * belt.qd.half_width,
-                   font=assets.path(demonstrator_rig.LABEL_FONT),
-                   underline=(demonstrator_rig.UNDERLINE_POSITION, demonstrator_rig.UNDERLINE_HEIGHT))
+    letter = glyph(
+        label,
+        size=demonstrator_rig.LABEL_SIZE * belt.qd.half_width,
+        font=assets.path(demonstrator_rig.LABEL_FONT),
+        underline=(demonstrator_rig.UNDERLINE_POSITION, demonstrator_rig.UNDERLINE_HEIGHT),
+    )
     # Reads left to right along i, its top away from the viewer (-k): the letter as Blender
     # draws it, its x turned onto i and its y onto -k, so that it faces up (+j).
     upright = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]]).T
     np.testing.assert_allclose(placed - placed.mean(axis=0), (letter - letter.mean(axis=0)) @ upright.T, atol=1e-5)
     group = tag.vertex_groups[label].index
-    normals = [tuple(p.normal) for p in tag.data.polygons
-               if all(group in [g.group for g in tag.data.vertices[v].groups] for v in p.vertices)]
-    np.testing.assert_allclose(np.array(normals) @ paper_matrix(tag)[:3, :3].T, [[0, 1, 0]] * len(normals),
-                               atol=1e-4)  # the glyphs' tiny triangles, in single precision
+    normals = [
+        tuple(p.normal)
+        for p in tag.data.polygons
+        if all(group in [g.group for g in tag.data.vertices[v].groups] for v in p.vertices)
+    ]
+    np.testing.assert_allclose(
+        np.array(normals) @ paper_matrix(tag)[:3, :3].T, [[0, 1, 0]] * len(normals), atol=1e-4
+    )  # the glyphs' tiny triangles, in single precision
 
 
 def note_of_a_render(scene, tmp_path):
@@ -115,8 +123,10 @@ def test_readout_is_the_render_stamps_note(belt, tmp_path):
     add_camera(scene)
     render = scene.render
     assert render.use_stamp and render.use_stamp_note and not render.use_stamp_date and not render.use_stamp_frame
-    assert note_of_a_render(scene, tmp_path) == \
-        "q = 1.000 + 0.000i + 0.000j + 0.000k e^{(0.0\u00b0/2)(0.000i + 0.000j + 1.000k)}"
+    assert (
+        note_of_a_render(scene, tmp_path)
+        == "q = 1.000 + 0.000i + 0.000j + 0.000k e^{(0.0\u00b0/2)(0.000i + 0.000j + 1.000k)}"
+    )
     bpy.ops.qd.run_program(program="i j")
     assert note_of_a_render(scene, tmp_path).startswith("q = 0.000 + 0.000i + 0.000j + 1.000k e^{(180.0\u00b0/2)")
     scene.frame_set(20)  # part way into the multiplication by i: q = e^{w}, w along i
@@ -124,7 +134,8 @@ def test_readout_is_the_render_stamps_note(belt, tmp_path):
     assert 0.1 < half_angle < 1.4
     assert note_of_a_render(scene, tmp_path).startswith(
         f"q = {math.cos(half_angle):.3f} + {math.sin(half_angle):.3f}i + 0.000j + 0.000k "
-        f"e^{{({math.degrees(2 * half_angle):.1f}\u00b0/2)(1.000i")
+        f"e^{{({math.degrees(2 * half_angle):.1f}\u00b0/2)(1.000i"
+    )
     belt.qd.show_readout = False
     assert note_of_a_render(scene, tmp_path) == ""
 
@@ -147,7 +158,10 @@ def test_stamp_lists_every_demonstrator(belt, tmp_path):
     bpy.ops.qd.multiply(axis="k")
     add_camera(bpy.context.scene)
     notes = note_of_a_render(bpy.context.scene, tmp_path).split("   |   ")
-    assert sorted(note[:38] for note in notes) == ["q = 0.000 + 0.000i + 0.000j + 1.000k e", "q = 1.000 + 0.000i + 0.000j + 0.000k e"]
+    assert sorted(note[:38] for note in notes) == [
+        "q = 0.000 + 0.000i + 0.000j + 1.000k e",
+        "q = 1.000 + 0.000i + 0.000j + 0.000k e",
+    ]
 
 
 def test_stamp_is_burnt_into_renders(belt, tmp_path):
@@ -178,8 +192,11 @@ def test_several_demonstrators_and_several_scenes(belt):
         scene.frame_set(frame)
         second.frame_set(frame + 5)
         np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, states[frame - 1].w), atol=2e-6)
-        np.testing.assert_allclose(np.array(other.evaluated_get(second.view_layers[0].depsgraph).data.vertices[7].co),
-                                   ribbon(other.qd, third_state[frame + 4].w)[7], atol=2e-6)
+        np.testing.assert_allclose(
+            np.array(other.evaluated_get(second.view_layers[0].depsgraph).data.vertices[7].co),
+            ribbon(other.qd, third_state[frame + 4].w)[7],
+            atol=2e-6,
+        )
 
 
 def test_editing_the_state_moves_the_belt_and_keeps_q_the_exponential(belt):

@@ -9,7 +9,7 @@ import pytest
 
 from qd_addon import timeline
 from qd_addon.core import Demonstrator
-from qd_addon.ui.interactive import MOST_STEPS_A_TICK, QD_OT_interactive, Pace
+from qd_addon.ui.interactive import MOST_STEPS_A_TICK, Pace, QD_OT_interactive
 
 
 class Clock:
@@ -97,9 +97,14 @@ def session(belt):
     manager.timers.append("timer")
     render = bpy.context.scene.render
     clock = Clock()
-    operator = types.SimpleNamespace(belt=belt, demonstrator=timeline.demonstrator_at(belt, 1), held=None,
-                                     timer="timer", KEYS=QD_OT_interactive.KEYS,
-                                     pace=Pace(render.fps / render.fps_base, clock))
+    operator = types.SimpleNamespace(
+        belt=belt,
+        demonstrator=timeline.demonstrator_at(belt, 1),
+        held=None,
+        timer="timer",
+        KEYS=QD_OT_interactive.KEYS,
+        pace=Pace(render.fps / render.fps_base, clock),
+    )
     for name in ("show_status", "advance", "finish", "cancel"):
         setattr(operator, name, getattr(QD_OT_interactive, name).__get__(operator))
     context = types.SimpleNamespace(scene=bpy.context.scene, area=Area(), window_manager=manager, clock=clock)

@@ -6,16 +6,18 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon.blender import animation, lookup
 from qd_addon import timeline
+from qd_addon.blender import animation, lookup
 from qd_addon.core import Demonstrator
 from tests.addon.helpers import evaluated_vertices, paced_states, ribbon
 
 
 def keyed(belt):
     """Every key of the state channels, as {(path, index): [(frame, value), ...]}."""
-    return {channel: [tuple(p.co) for p in curve.keyframe_points]
-            for channel, curve in sorted(animation.state_fcurves(belt).items())}
+    return {
+        channel: [tuple(p.co) for p in curve.keyframe_points]
+        for channel, curve in sorted(animation.state_fcurves(belt).items())
+    }
 
 
 def test_multiply_keys_an_eased_turn_and_a_hold_and_moves_the_playhead(belt):
@@ -26,13 +28,15 @@ def test_multiply_keys_an_eased_turn_and_a_hold_and_moves_the_playhead(belt):
     np.testing.assert_allclose(belt.qd.q, [0, 1, 0, 0], atol=1e-7)
     keys = keyed(belt)
     assert len(keys) == 7 and all(len(points) == len(states) for points in keys.values())
-    assert [p.interpolation for p in animation.state_fcurves(belt)["qd.w", 0].keyframe_points] == ["LINEAR"] * len(states)
+    assert [p.interpolation for p in animation.state_fcurves(belt)["qd.w", 0].keyframe_points] == ["LINEAR"] * len(
+        states
+    )
     np.testing.assert_allclose([v for _, v in keys["qd.w", 0]], [s.w[0] for s in states], atol=1e-7)
     angle = np.array([v for _, v in keys["qd.w", 0]])  # w = (theta/2) i: half the tag's turn
     fps = scene.render.fps / scene.render.fps_base
     held = int(np.sum(np.isclose(angle, np.pi / 2, atol=1e-6)))
     assert held >= 0.6 * fps  # the state reached is held
-    turn = np.diff(angle[:len(angle) - held + 1])
+    turn = np.diff(angle[: len(angle) - held + 1])
     assert (turn >= 0).all() and turn[0] < 0.25 * turn.max() and turn[-1] < 0.25 * turn.max()  # eased in and out
     assert len(turn) == pytest.approx(1.3 * fps, abs=1)  # a half turn in the turn time
 
@@ -93,14 +97,25 @@ def test_plate_trick_j4_is_1_with_the_belt_untwisted(belt):
 
 def snapshot(scene):
     belts = [o for o in scene.objects if o.qd.role == "BELT"]
-    return (scene.frame_current, scene.frame_end, sorted(o.name for o in bpy.data.objects),
-            [keyed(b) for b in belts], [tuple(b.qd.w) for b in belts])
+    return (
+        scene.frame_current,
+        scene.frame_end,
+        sorted(o.name for o in bpy.data.objects),
+        [keyed(b) for b in belts],
+        [tuple(b.qd.w) for b in belts],
+    )
 
 
-@pytest.mark.parametrize("call", [
-    lambda: bpy.ops.qd.multiply(axis="i"), lambda: bpy.ops.qd.reset(), lambda: bpy.ops.qd.belt_trick(),
-    lambda: bpy.ops.qd.run_program(program="i"), lambda: bpy.ops.qd.interactive("INVOKE_DEFAULT"),
-])
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: bpy.ops.qd.multiply(axis="i"),
+        lambda: bpy.ops.qd.reset(),
+        lambda: bpy.ops.qd.belt_trick(),
+        lambda: bpy.ops.qd.run_program(program="i"),
+        lambda: bpy.ops.qd.interactive("INVOKE_DEFAULT"),
+    ],
+)
 def test_operators_without_a_demonstrator_report_and_change_nothing(call):
     bpy.ops.mesh.primitive_cube_add()
     before = snapshot(bpy.context.scene)
@@ -189,8 +204,9 @@ def test_interactive_ticks_step_reset_and_record(belt):
     np.testing.assert_allclose(belt.qd.w, reference.w, atol=1e-7)
 
 
-@pytest.mark.parametrize("shape, faces", [("TETRAHEDRON", 4), ("CUBE", 6), ("OCTAHEDRON", 8),
-                                          ("DODECAHEDRON", 12), ("ICOSAHEDRON", 20)])
+@pytest.mark.parametrize(
+    "shape, faces", [("TETRAHEDRON", 4), ("CUBE", 6), ("OCTAHEDRON", 8), ("DODECAHEDRON", 12), ("ICOSAHEDRON", 20)]
+)
 def test_a_solid_tag_with_numbered_faces(belt, shape, faces):
     belt.qd.tag_shape = shape
     tag = next(child for child in belt.children if child.qd.role == "TAG")
@@ -245,8 +261,9 @@ def test_the_generator_operator_keys_states_that_land_on_the_element_to_1e_12(be
     belt.qd.tag_shape = "ICOSAHEDRON"
     keyed_states = []
     original = animation.keyframe_states
-    monkeypatch.setattr(animation, "keyframe_states",
-                        lambda obj, frames, w, q: (keyed_states.append(q), original(obj, frames, w, q))[1])
+    monkeypatch.setattr(
+        animation, "keyframe_states", lambda obj, frames, w, q: (keyed_states.append(q), original(obj, frames, w, q))[1]
+    )
     group, gens = binary_group("icosahedron"), generators("icosahedron")
     expected = np.array([1.0, 0, 0, 0])
     for generator in ("vertex5", "face3", "vertex5"):

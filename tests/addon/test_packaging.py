@@ -39,12 +39,20 @@ def test_zip_holds_only_the_add_on(tmp_path):
     path = build(tmp_path)
     assert path.name == "quaternion_demonstrator-0.1.0.zip"
     names = zipfile.ZipFile(path).namelist()
-    assets = {"assets/fonts/DejaVuSansMono.woff2", "assets/fonts/DejaVuSans.ttf", "assets/fonts/DejaVuSans-Bold.ttf",
-              "assets/fonts/LICENSE-DejaVu.txt"}
+    assets = {
+        "assets/fonts/DejaVuSansMono.woff2",
+        "assets/fonts/DejaVuSans.ttf",
+        "assets/fonts/DejaVuSans-Bold.ttf",
+        "assets/fonts/LICENSE-DejaVu.txt",
+    }
     assert {"blender_manifest.toml", "__init__.py", "LICENSE", "qd_addon/core/demonstrator.py"} | assets <= set(names)
     assert {"assets/web/twin.html", "assets/web/twin.css", "assets/web/twin.js"} <= set(names)  # the web twin's page
-    assert all(n in ("blender_manifest.toml", "__init__.py", "LICENSE") or n.startswith("assets/") or
-               (n.startswith("qd_addon/") and n.endswith(".py")) for n in names), names
+    assert all(
+        n in ("blender_manifest.toml", "__init__.py", "LICENSE")
+        or n.startswith("assets/")
+        or (n.startswith("qd_addon/") and n.endswith(".py"))
+        for n in names
+    ), names
     assert list(tmp_path.iterdir()) == [path]  # nothing half-written left beside it
 
 
@@ -52,8 +60,13 @@ def test_the_zip_installs_enables_works_and_disables_cleanly(tmp_path):
     path = build(tmp_path / "dist")
     report = tmp_path / "report.json"
     environment = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
-    subprocess.run([sys.executable, "-c", INSTALL_AND_USE, str(path), str(report)], env=environment,
-                   check=True, capture_output=True, cwd=tmp_path)
+    subprocess.run(
+        [sys.executable, "-c", INSTALL_AND_USE, str(path), str(report)],
+        env=environment,
+        check=True,
+        capture_output=True,
+        cwd=tmp_path,
+    )
     result = json.loads(report.read_text())
     assert result["module"] == "bl_ext.user_default.quaternion_demonstrator"
     assert result["install"] == result["add"] == result["multiply"] == result["disable"] == ["FINISHED"]
@@ -64,7 +77,9 @@ def test_the_zip_installs_enables_works_and_disables_cleanly(tmp_path):
 
 def test_the_manifest_asks_for_the_oldest_blender_tested():
     repo = Path(__file__).resolve().parents[2]
-    tested = [tuple(int(part) for part in re.search(r"^bpy==(\d+)\.(\d+)\.", path.read_text(), re.MULTILINE).groups())
-              for path in repo.glob("requirements*.txt")]
+    tested = [
+        tuple(int(part) for part in re.search(r"^bpy==(\d+)\.(\d+)\.", path.read_text(), re.MULTILINE).groups())
+        for path in repo.glob("requirements*.txt")
+    ]
     manifest = tomllib.loads((repo / "blender_manifest.toml").read_text())
     assert len(tested) == 5 and manifest["blender_version_min"] == "{}.{}.0".format(*min(tested))

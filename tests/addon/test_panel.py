@@ -5,8 +5,8 @@ import types
 import bpy
 import pytest
 
-from qd_addon.ui import panel
 from qd_addon.core import binary_groups
+from qd_addon.ui import panel
 
 
 class RecordingLayout:
@@ -19,6 +19,7 @@ class RecordingLayout:
         def record(*args, **kwargs):
             self.calls.append((name, args, kwargs))
             return RecordingLayout(self.calls)
+
         return record
 
     def __setattr__(self, name, value):
@@ -52,21 +53,41 @@ def test_the_panel_reads_the_state_at_a_glance(belt):
     assert labels[1].startswith("e^{(360.0\u00b0/2)")
     assert "Twist 360.0\u00b0" in labels[2] and "belt trick" in labels[2]
     assert operators(calls).count("qd.multiply") == 6
-    assert {"qd.reset", "qd.belt_trick", "qd.run_program", "qd.interactive", "qd.add_quaternion_paths"} <= \
-        set(operators(calls))
+    assert {"qd.reset", "qd.belt_trick", "qd.run_program", "qd.interactive", "qd.add_quaternion_paths"} <= set(
+        operators(calls)
+    )
 
 
 def properties(calls):
     return [args[1] for name, args, _ in calls if name == "prop"]
 
 
-@pytest.mark.parametrize("panel_class, shown", [
-    (panel.QD_PT_settings, ["samples", "half_width", "length", "thickness", "spine_method", "epsilon", "s_max",
-                            "belt_trick", "multiply_seconds", "hold_seconds", "trick_seconds", "show_readout",
-                            "show_axes", "show_frame"]),
-    (panel.QD_PT_state, ["q", "w"]),
-    (panel.QD_PT_symmetry, ["tag_shape"]),
-])
+@pytest.mark.parametrize(
+    "panel_class, shown",
+    [
+        (
+            panel.QD_PT_settings,
+            [
+                "samples",
+                "half_width",
+                "length",
+                "thickness",
+                "spine_method",
+                "epsilon",
+                "s_max",
+                "belt_trick",
+                "multiply_seconds",
+                "hold_seconds",
+                "trick_seconds",
+                "show_readout",
+                "show_axes",
+                "show_frame",
+            ],
+        ),
+        (panel.QD_PT_state, ["q", "w"]),
+        (panel.QD_PT_symmetry, ["tag_shape"]),
+    ],
+)
 def test_subpanels_show_their_settings(belt, panel_class, shown):
     assert panel_class.poll(bpy.context)
     calls = draw(panel_class)

@@ -4,8 +4,8 @@ import bpy
 import numpy as np
 from mathutils import Quaternion, Vector
 
-from qd_addon.kinds import paths_display
 from qd_addon.core import paths
+from qd_addon.kinds import paths_display
 from tests.addon.helpers import label_vertices, paced_states
 
 
@@ -42,14 +42,16 @@ def test_a_rigs_unfurling_fig6_and_belt_trick_fig4(empty_scene):
     for frame, s, t in ((1, -1.0, 0.0), (11, 1.0, 0.0), (16, 1.0, 0.5)):
         scene.frame_set(frame)
         points, _ = curve_points(display)
-        np.testing.assert_allclose(points, paths.to_slice(paths.unfurling_path(s, t, paths_display.SAMPLES))
-                                   * paths_display.RADIUS, atol=1e-6)
+        np.testing.assert_allclose(
+            points, paths.to_slice(paths.unfurling_path(s, t, paths_display.SAMPLES)) * paths_display.RADIUS, atol=1e-6
+        )
     bpy.context.view_layer.objects.active = rig
     bpy.ops.qd.dirac_belt_trick(frames=10)
     scene.frame_set(scene.frame_current - 5)
     points, _ = curve_points(display)
-    np.testing.assert_allclose(points, paths.to_slice(paths.belt_trick_path(0.5, paths_display.SAMPLES))
-                               * paths_display.RADIUS, atol=1e-6)
+    np.testing.assert_allclose(
+        points, paths.to_slice(paths.belt_trick_path(0.5, paths_display.SAMPLES)) * paths_display.RADIUS, atol=1e-6
+    )
 
 
 def world(display, local):
@@ -77,9 +79,11 @@ def test_the_slice_has_the_demonstrators_orientation_and_labels(empty_scene):
     assert middle["1"] @ up > paths_display.RADIUS and middle["\u22121"] @ up < -paths_display.RADIUS
     assert middle["i"] @ right > paths_display.RADIUS
     assert middle["the j = 0 slice"] @ up < middle["\u22121"] @ up
-    for name, vertices in labels.items():  # each label lies flat, facing the stand's viewer (its +k)
+    for vertices in labels.values():  # each label lies flat, facing the stand's viewer (its +k)
         assert np.ptp(vertices @ towards) < 1e-5 and np.ptp(vertices @ right) > 0.004
-    assert not [f for f in bpy.data.fonts if f.filepath.endswith(paths_display.LABEL_FONT.split("/")[-1])]  # meshes: no font needed
+    assert not [
+        f for f in bpy.data.fonts if f.filepath.endswith(paths_display.LABEL_FONT.split("/")[-1])
+    ]  # meshes: no font needed
 
 
 def test_the_marker_is_at_the_tags_q_every_frame(empty_scene):

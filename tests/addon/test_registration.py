@@ -11,8 +11,12 @@ CLASS_NAMES = [cls.__name__ for cls in CLASSES]
 
 
 def our_handlers():
-    return [h for registered_list, _ in handlers.HANDLERS for h in registered_list
-            if getattr(h, "__module__", "") == handlers.__name__]
+    return [
+        h
+        for registered_list, _ in handlers.HANDLERS
+        for h in registered_list
+        if getattr(h, "__module__", "") == handlers.__name__
+    ]
 
 
 def registered():
@@ -28,11 +32,23 @@ def registered():
 
 def test_register_unregister_register():
     on = registered()
-    assert on == {"classes": CLASS_NAMES, "property": True, "handlers": 7, "menu": True, "operators": True,
-                  "overlay": True}
+    assert on == {
+        "classes": CLASS_NAMES,
+        "property": True,
+        "handlers": 7,
+        "menu": True,
+        "operators": True,
+        "overlay": True,
+    }
     qd_addon.unregister()
-    assert registered() == {"classes": [], "property": False, "handlers": 0, "menu": False, "operators": False,
-                            "overlay": False}
+    assert registered() == {
+        "classes": [],
+        "property": False,
+        "handlers": 0,
+        "menu": False,
+        "operators": False,
+        "overlay": False,
+    }
     qd_addon.register()
     assert registered() == on
     assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}

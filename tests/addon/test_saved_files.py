@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from qd_addon.blender import animation, lookup
-from qd_addon.kinds import dirac_rig
 from qd_addon.core import dirac
+from qd_addon.kinds import dirac_rig
 from tests.addon.helpers import evaluated_vertices, expected_states, ribbon
 
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -25,6 +25,7 @@ def opened():
     def open_file(name):
         bpy.ops.wm.open_mainfile(filepath=str(DATA / name))
         return bpy.context.scene
+
     return open_file
 
 
@@ -39,10 +40,17 @@ def test_a_live_file_plays(opened):
     belts = next(child for child in rig.children if child.qd.role == "DIRAC_BELTS")
     start = animation.fcurve_collection(rig).find("qd_dirac.t").keyframe_points[0].co[0]
     scene.frame_set(int(start) + 10)  # the spin was keyed over 20 frames: half way, t = 0.5
-    points = dirac.slab_points(settings.count, settings.half_width, dirac_rig.THICKNESS * settings.half_width,
-                               settings.r0, settings.radial, settings.across)  # the old strip rebuilt as a solid
-    np.testing.assert_allclose(evaluated_vertices(belts), dirac.deform(points, "spin", 0.0, 0.5, settings.r0)
-                               .reshape(-1, 3), atol=2e-6)
+    points = dirac.slab_points(
+        settings.count,
+        settings.half_width,
+        dirac_rig.THICKNESS * settings.half_width,
+        settings.r0,
+        settings.radial,
+        settings.across,
+    )  # the old strip rebuilt as a solid
+    np.testing.assert_allclose(
+        evaluated_vertices(belts), dirac.deform(points, "spin", 0.0, 0.5, settings.r0).reshape(-1, 3), atol=2e-6
+    )
     assert [m.name for m in belts.data.materials] == [m.name for m in dirac_rig.belt_materials()]
     assert lookup.find_rig(belts) == rig
     display = next(o for o in scene.objects if o.qd.role == "PATHS")

@@ -13,8 +13,9 @@ from tests.addon.helpers import evaluated_vertices
 
 
 def keyed(obj):
-    return {(c.data_path, c.array_index): [tuple(p.co) for p in c.keyframe_points]
-            for c in animation.fcurve_collection(obj)}
+    return {
+        (c.data_path, c.array_index): [tuple(p.co) for p in c.keyframe_points] for c in animation.fcurve_collection(obj)
+    }
 
 
 @pytest.fixture
@@ -29,27 +30,39 @@ def refused(operator, report_names, **arguments):
         operator(**arguments)
 
 
-@pytest.mark.parametrize("name, value, named", [
-    ("s_max", 1e-9, "s_max"),
-    ("epsilon", 1e-6, "epsilon"),
-    ("multiply_seconds", 0.0, "multiply_seconds"),
-    ("hold_seconds", math.nan, "hold_seconds"),
-    ("trick_seconds", -1.0, "trick_seconds"),
-])
-@pytest.mark.parametrize("operator, arguments", [
-    (bpy.ops.qd.multiply, {"axis": "i"}),
-    (bpy.ops.qd.run_program, {"program": "k k"}),
-    (bpy.ops.qd.reset, {}),
-])
-def test_a_setting_out_of_range_cancels_every_operator_and_keeps_the_keys(programmed, name, value, named, operator,
-                                                                       arguments):
+@pytest.mark.parametrize(
+    "name, value, named",
+    [
+        ("s_max", 1e-9, "s_max"),
+        ("epsilon", 1e-6, "epsilon"),
+        ("multiply_seconds", 0.0, "multiply_seconds"),
+        ("hold_seconds", math.nan, "hold_seconds"),
+        ("trick_seconds", -1.0, "trick_seconds"),
+    ],
+)
+@pytest.mark.parametrize(
+    "operator, arguments",
+    [
+        (bpy.ops.qd.multiply, {"axis": "i"}),
+        (bpy.ops.qd.run_program, {"program": "k k"}),
+        (bpy.ops.qd.reset, {}),
+    ],
+)
+def test_a_setting_out_of_range_cancels_every_operator_and_keeps_the_keys(
+    programmed, name, value, named, operator, arguments
+):
     scene = bpy.context.scene
     programmed.qd[name] = value  # an ID property: the property's range is skipped
     before, frame = keyed(programmed), scene.frame_current
     refused(operator, named, **arguments)
     assert keyed(programmed) == before and scene.frame_current == frame
-    programmed.qd[name] = {"s_max": 0.1, "epsilon": 0.02, "multiply_seconds": 1.3, "hold_seconds": 0.6,
-                           "trick_seconds": 2.0}[name]
+    programmed.qd[name] = {
+        "s_max": 0.1,
+        "epsilon": 0.02,
+        "multiply_seconds": 1.3,
+        "hold_seconds": 0.6,
+        "trick_seconds": 2.0,
+    }[name]
     assert operator(**arguments) == {"FINISHED"}  # nothing was left broken
 
 

@@ -32,13 +32,22 @@ class Chroot:
     def command(self, *argv, env=None):
         """The host's command line that runs ``argv`` in the chroot."""
         variables = {"PATH": PATH, "HOME": "/root", "LANG": "C.UTF-8", **(env or {})}
-        return ["chroot", self.root, "/usr/bin/env", "-i", "-C", str(REPO),
-                *(f"{k}={v}" for k, v in variables.items()), *map(str, argv)]
+        return [
+            "chroot",
+            self.root,
+            "/usr/bin/env",
+            "-i",
+            "-C",
+            str(REPO),
+            *(f"{k}={v}" for k, v in variables.items()),
+            *map(str, argv),
+        ]
 
     def run(self, *argv, env=None, timeout=300, check=True):
         """``argv`` in the chroot; its stdout and stderr (merged, as text) in ``.stdout``."""
-        result = subprocess.run(self.command(*argv, env=env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                text=True, timeout=timeout)
+        result = subprocess.run(
+            self.command(*argv, env=env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=timeout
+        )
         if check and result.returncode != 0:
             raise AssertionError(f"{' '.join(map(str, argv))} exited {result.returncode}:\n{result.stdout[-4000:]}")
         return result
@@ -50,16 +59,31 @@ class Chroot:
 
     def probe(self, path):
         """(frame count, width, height) of a video or image, decoded by ffprobe."""
-        out = self.run("ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
-                       "stream=nb_read_frames,width,height", "-of", "csv=p=0", path).stdout
+        out = self.run(
+            "ffprobe",
+            "-v",
+            "error",
+            "-count_frames",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+            "stream=nb_read_frames,width,height",
+            "-of",
+            "csv=p=0",
+            path,
+        ).stdout
         width, height, frames = (int(v) for v in out.strip().split(","))
         return frames, width, height
 
     def pixels(self, path):
         """The frames of a video or image as uint8 (frames, height, width, 3), decoded by ffmpeg."""
         _, width, height = self.probe(path)
-        raw = subprocess.run(self.command("ffmpeg", "-v", "error", "-i", path, "-f", "rawvideo", "-pix_fmt", "rgb24",
-                                          "-"), stdout=subprocess.PIPE, check=True, timeout=120).stdout
+        raw = subprocess.run(
+            self.command("ffmpeg", "-v", "error", "-i", path, "-f", "rawvideo", "-pix_fmt", "rgb24", "-"),
+            stdout=subprocess.PIPE,
+            check=True,
+            timeout=120,
+        ).stdout
         return np.frombuffer(raw, np.uint8).reshape(-1, height, width, 3)
 
 
@@ -80,7 +104,9 @@ def chroot(tmp_path_factory):
     if not os.path.exists(root + str(REPO / "blender_manifest.toml")):
         pytest.fail(f"the repository is not mounted in {root}: run `bash scripts/debian_blender.sh test`")
     if not os.path.isdir(root + str(tmp_path_factory.getbasetemp())):
-        pytest.fail("pytest's temporary folder is not shared with the chroot: run `bash scripts/debian_blender.sh test`")
+        pytest.fail(
+            "pytest's temporary folder is not shared with the chroot: run `bash scripts/debian_blender.sh test`"
+        )
     return Chroot(root, tmp_path_factory.mktemp("user"))
 
 

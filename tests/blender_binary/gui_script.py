@@ -25,12 +25,14 @@ def add():
     return bpy.ops.qd.add_demonstrator()
 
 
-STEPS = [("add", add),
-         ("i", lambda: bpy.ops.qd.multiply(axis="i")),
-         ("j", lambda: bpy.ops.qd.multiply(axis="j")),
-         ("k", lambda: bpy.ops.qd.multiply(axis="k")),
-         ("belt_trick", lambda: bpy.ops.qd.belt_trick()),
-         ("reset", lambda: bpy.ops.qd.reset())]
+STEPS = [
+    ("add", add),
+    ("i", lambda: bpy.ops.qd.multiply(axis="i")),
+    ("j", lambda: bpy.ops.qd.multiply(axis="j")),
+    ("k", lambda: bpy.ops.qd.multiply(axis="k")),
+    ("belt_trick", lambda: bpy.ops.qd.belt_trick()),
+    ("reset", lambda: bpy.ops.qd.reset()),
+]
 REDRAW_SECONDS = 2.0  # software OpenGL: a redraw of the whole window takes a fraction of this
 ATTEMPTS = 60  # waiting for the window: at most a minute
 VIEW_DISTANCE = 2.5  # the demonstrator fills the viewport
@@ -114,8 +116,16 @@ def step():
             view = area.spaces.active.region_3d
             view.view_location, view.view_distance = (belt.parent or belt).matrix_world.translation, VIEW_DISTANCE
     belt = bpy.data.objects[state["belt"]]
-    state["results"].append({"step": name, "status": status, "q": list(belt.qd.q), "w": list(belt.qd.w),
-                             "tab": sidebar.active_panel_category, "frame": bpy.context.scene.frame_current})
+    state["results"].append(
+        {
+            "step": name,
+            "status": status,
+            "q": list(belt.qd.q),
+            "w": list(belt.qd.w),
+            "tab": sidebar.active_panel_category,
+            "frame": bpy.context.scene.frame_current,
+        }
+    )
     state["step"] += 1
     return REDRAW_SECONDS
 

@@ -29,8 +29,9 @@ def test_validate_build_install_and_use(chroot, tmp_path):
     assert "assets/fonts/DejaVuSansMono.woff2" in zipfile.ZipFile(zip_path).namelist()
 
     user = tmp_path / "user"
-    installed = chroot.blender("--command", "extension", "install-file", "-r", "user_default", "-e", zip_path,
-                               user=user)
+    installed = chroot.blender(
+        "--command", "extension", "install-file", "-r", "user_default", "-e", zip_path, user=user
+    )
     assert 'Installed "quaternion_demonstrator"' in installed.stdout, installed.stdout
     package = user / "extensions" / "user_default" / "quaternion_demonstrator"
     assert (package / "blender_manifest.toml").is_file()

@@ -21,8 +21,11 @@ STARTUP_SECONDS = 20  # Xvfb tells its display number within this
 @pytest.fixture
 def display(chroot):
     """An Xvfb server in the chroot (it picks a free display itself): ":N"."""
-    server = subprocess.Popen(chroot.command("Xvfb", "-displayfd", "1", "-screen", "0", f"{SCREEN[0]}x{SCREEN[1]}x24",
-                                            "-nolisten", "tcp"), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    server = subprocess.Popen(
+        chroot.command("Xvfb", "-displayfd", "1", "-screen", "0", f"{SCREEN[0]}x{SCREEN[1]}x24", "-nolisten", "tcp"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         ready, _, _ = select.select([server.stdout], [], [], STARTUP_SECONDS)
         number = server.stdout.readline().strip() if ready else b""
@@ -56,9 +59,21 @@ def test_the_panels_operators_in_a_real_session(chroot, display, tmp_path, artif
     install_extension(chroot, tmp_path)
     shots = tmp_path / "shots"
     shots.mkdir()
-    session = chroot.blender("--gpu-backend", "opengl", "--window-geometry", "0", "0", *map(str, SCREEN),
-                             "--python", REPO / "tests" / "blender_binary" / "gui_script.py", "--", shots,
-                             user=tmp_path / "user", env={"DISPLAY": display}, timeout=150)
+    session = chroot.blender(
+        "--gpu-backend",
+        "opengl",
+        "--window-geometry",
+        "0",
+        "0",
+        *map(str, SCREEN),
+        "--python",
+        REPO / "tests" / "blender_binary" / "gui_script.py",
+        "--",
+        shots,
+        user=tmp_path / "user",
+        env={"DISPLAY": display},
+        timeout=150,
+    )
     (tmp_path / "blender.log").write_text(session.stdout)
     kept = artifacts / "gui"
     shutil.copytree(shots, kept, dirs_exist_ok=True)

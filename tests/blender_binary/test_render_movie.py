@@ -12,8 +12,9 @@ STILL = 128, 72  # the belt a few hundred pixels: enough to compare engines, EEV
 
 def render(chroot, *options, size=(64, 36), check=True):
     resolution = "x".join(map(str, size))
-    return chroot.blender("-b", "-P", "scripts/render_movie.py", "--", "--resolution", resolution, *options,
-                          check=check)
+    return chroot.blender(
+        "-b", "-P", "scripts/render_movie.py", "--", "--resolution", resolution, *options, check=check
+    )
 
 
 def belt_mask(rgb):
@@ -58,11 +59,14 @@ def test_the_other_engines_show_the_same_belt(chroot, tmp_path, workbench_still,
     assert overlap > 0.5
 
 
-@pytest.mark.parametrize("options, named", [
-    (["--engine", "nope"], "--engine"),
-    (["--program", "i x"], "x"),
-    (["--frames", "9:3"], "9:3"),
-])
+@pytest.mark.parametrize(
+    "options, named",
+    [
+        (["--engine", "nope"], "--engine"),
+        (["--program", "i x"], "x"),
+        (["--frames", "9:3"], "9:3"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line(chroot, tmp_path, options, named):
     result = render(chroot, *options, "--out", tmp_path / "x.png", check=False)
     errors = [line for line in result.stdout.splitlines() if line.startswith("render_movie.py:")]

@@ -123,8 +123,12 @@ def test_euler_method_is_the_papers_left_sum():
     assert 1e-4 < errors[0] < 1e-2
 
 
-SIZE_CORNERS = [(belt.MIN_SIZE, belt.MIN_SIZE, belt.MIN_SIZE), (belt.MAX_SIZE, belt.MAX_SIZE, belt.MAX_SIZE),
-                (belt.MIN_SIZE, belt.MAX_SIZE, belt.MIN_SIZE), (belt.MAX_SIZE, belt.MIN_SIZE, belt.MAX_SIZE)]
+SIZE_CORNERS = [
+    (belt.MIN_SIZE, belt.MIN_SIZE, belt.MIN_SIZE),
+    (belt.MAX_SIZE, belt.MAX_SIZE, belt.MAX_SIZE),
+    (belt.MIN_SIZE, belt.MAX_SIZE, belt.MIN_SIZE),
+    (belt.MAX_SIZE, belt.MIN_SIZE, belt.MAX_SIZE),
+]
 
 
 @pytest.mark.parametrize("length, half_width, thickness", SIZE_CORNERS)
@@ -142,16 +146,26 @@ def test_the_corners_of_the_size_range_keep_the_stated_error(length, half_width,
     assert np.abs(edges - np.stack([x + half_width * b, x - half_width * b], axis=1).reshape(-1, 3)).max() <= bound
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"samples": 0}, "samples"), ({"samples": -3}, "samples"), ({"samples": 1}, "samples"),
-    ({"samples": 2.5}, "samples"), ({"samples": True}, "samples"),
-    ({"samples": belt.MAX_SAMPLES + 1}, "samples.*65537$"),
-    ({"half_width": 0}, "half_width"), ({"half_width": -0.1}, "half_width"),
-    ({"half_width": 1e300}, "half_width.*1e\\+300$"), ({"half_width": 3e38}, "half_width.*3e\\+38$"),
-    ({"half_width": np.nextafter(belt.MAX_SIZE, np.inf)}, "half_width"),
-    ({"length": np.nextafter(belt.MIN_SIZE, 0)}, "length"), ({"length": np.inf}, "length.*inf$"),
-    ({"length": np.nan}, "length"), ({"method": "rk4"}, "rk4"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"samples": 0}, "samples"),
+        ({"samples": -3}, "samples"),
+        ({"samples": 1}, "samples"),
+        ({"samples": 2.5}, "samples"),
+        ({"samples": True}, "samples"),
+        ({"samples": belt.MAX_SAMPLES + 1}, "samples.*65537$"),
+        ({"half_width": 0}, "half_width"),
+        ({"half_width": -0.1}, "half_width"),
+        ({"half_width": 1e300}, "half_width.*1e\\+300$"),
+        ({"half_width": 3e38}, "half_width.*3e\\+38$"),
+        ({"half_width": np.nextafter(belt.MAX_SIZE, np.inf)}, "half_width"),
+        ({"length": np.nextafter(belt.MIN_SIZE, 0)}, "length"),
+        ({"length": np.inf}, "length.*inf$"),
+        ({"length": np.nan}, "length"),
+        ({"method": "rk4"}, "rk4"),
+    ],
+)
 def test_bad_arguments_raise_naming_the_value(kwargs, message):
     with pytest.raises(ValueError, match=message):
         belt_vertices([0, 0, 1], **kwargs)

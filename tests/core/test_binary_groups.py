@@ -9,15 +9,25 @@ import pytest
 from qd_addon.core import binary_groups as bg
 from qd_addon.core import quat
 
-PHI = (1 + 5 ** 0.5) / 2
+PHI = (1 + 5**0.5) / 2
 GROUP_NAMES = bg.SOLID_NAMES + ("tag",)
-ORDERS = {"tag": 8, "tetrahedron": 24, "cube": 48, "octahedron": 48,
-          "dodecahedron": 120, "icosahedron": 120}
-ROTATION_GROUP_SIZES = {"tag": 4, "tetrahedron": 12, "cube": 24, "octahedron": 24,
-                        "dodecahedron": 60, "icosahedron": 60}
+ORDERS = {"tag": 8, "tetrahedron": 24, "cube": 48, "octahedron": 48, "dodecahedron": 120, "icosahedron": 120}
+ROTATION_GROUP_SIZES = {
+    "tag": 4,
+    "tetrahedron": 12,
+    "cube": 24,
+    "octahedron": 24,
+    "dodecahedron": 60,
+    "icosahedron": 60,
+}
 # (vertices, edges, faces, vertices per face) of the five Platonic solids.
-COUNTS = {"tetrahedron": (4, 6, 4, 3), "cube": (8, 12, 6, 4), "octahedron": (6, 12, 8, 3),
-          "dodecahedron": (20, 30, 12, 5), "icosahedron": (12, 30, 20, 3)}
+COUNTS = {
+    "tetrahedron": (4, 6, 4, 3),
+    "cube": (8, 12, 6, 4),
+    "octahedron": (6, 12, 8, 3),
+    "dodecahedron": (20, 30, 12, 5),
+    "icosahedron": (12, 30, 20, 3),
+}
 # Element orders in the binary group, from the rotation group: a rotation of order m lifts to
 # +-q; for m even both have order 2m, for m odd one has order m and the other 2m. The
 # tetrahedral group has 3 half turns and 8 third turns; the octahedral group 9 half turns,
@@ -94,8 +104,11 @@ def test_binary_tetrahedral_group_is_the_hurwitz_units():
 
 
 def test_binary_octahedral_group_adds_the_half_sums_over_root_two():
-    pairs = [np.eye(4)[a] * sa + np.eye(4)[b] * sb
-             for a, b in combinations(range(4), 2) for sa, sb in product((1, -1), repeat=2)]
+    pairs = [
+        np.eye(4)[a] * sa + np.eye(4)[b] * sb
+        for a, b in combinations(range(4), 2)
+        for sa, sb in product((1, -1), repeat=2)
+    ]
     expected = np.vstack([hurwitz_units(), np.array(pairs) / np.sqrt(2)])
     assert as_set(bg.binary_group("cube")) == as_set(expected)
 
@@ -186,7 +199,7 @@ def test_generator_of_rotation_order_n_has_order_2n(name):
             powers.append(quat.mul(powers[-1], g))
         np.testing.assert_allclose(powers[n], quat.MINUS_ONE, atol=1e-12)
         np.testing.assert_allclose(powers[2 * n], quat.ONE, atol=1e-12)
-        assert not any(np.allclose(p, quat.ONE, atol=1e-9) for p in powers[1:2 * n])
+        assert not any(np.allclose(p, quat.ONE, atol=1e-9) for p in powers[1 : 2 * n])
         bg.element_index(bg.binary_group(name), g)
 
 
@@ -240,8 +253,9 @@ def test_returned_data_is_read_only():
         bg.solid("cube").generators["x"] = quat.ONE
 
 
-@pytest.mark.parametrize("call", [bg.solid, bg.binary_group, bg.generators,
-                                  lambda name: bg.shortest_word(name, quat.ONE)])
+@pytest.mark.parametrize(
+    "call", [bg.solid, bg.binary_group, bg.generators, lambda name: bg.shortest_word(name, quat.ONE)]
+)
 def test_unknown_name_raises_value_error_naming_it(call):
     with pytest.raises(ValueError, match="rhombicosidodecahedron"):
         call("rhombicosidodecahedron")

@@ -88,8 +88,9 @@ def test_appendix_b10_winds_the_radius_twice_around_the_origin():
     x = np.stack([radius, np.zeros_like(radius), np.zeros_like(radius)], axis=1)
     moved = unfurling_deformation(x, 1.0, 0.0, R0)
     theta = 2 * math.pi * (1 - radius) / (1 - R0)
-    np.testing.assert_allclose(moved[:, :2], np.stack([radius * np.cos(2 * theta), radius * np.sin(2 * theta)], 1),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        moved[:, :2], np.stack([radius * np.cos(2 * theta), radius * np.sin(2 * theta)], 1), atol=1e-12
+    )
 
 
 def largest_dilation(deform, x, h=1e-6):
@@ -103,9 +104,12 @@ def test_the_lipschitz_constant_bounds_the_dilation_of_every_deformation(r0):
     x = ball_points(2000) * 0.999
     x = x[(np.linalg.norm(x, axis=1) > r0 * 1.001)]
     bound = lipschitz_constant(r0)
-    unfurling = max(largest_dilation(lambda p: unfurling_deformation(p, s, t, r0), x)
-                    for s in np.linspace(-1, 1, 5) for t in np.linspace(0, 1, 5))
-    trick = max(largest_dilation(lambda p: belt_trick_deformation(p, t, r0), x) for t in np.linspace(0, 1, 5))
+    unfurling = max(
+        largest_dilation(lambda p, s=s, t=t: unfurling_deformation(p, s, t, r0), x)
+        for s in np.linspace(-1, 1, 5)
+        for t in np.linspace(0, 1, 5)
+    )
+    trick = max(largest_dilation(lambda p, t=t: belt_trick_deformation(p, t, r0), x) for t in np.linspace(0, 1, 5))
     at_b10 = largest_dilation(lambda p: unfurling_deformation(p, 1.0, 0.0, r0), x)
     assert unfurling <= bound and trick <= bound
     assert at_b10 == pytest.approx(unfurling)  # B_{1,0} dilates most (appendix)

@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 
 from qd_addon.core import Demonstrator, belt, quat
-from qd_addon.presentation.program import parse_program
 from qd_addon.core import demonstrator as dm
 from qd_addon.core.demonstrator import angle_between
-from qd_addon.presentation.program import run_program
+from qd_addon.presentation.program import parse_program, run_program
 
 AXES = ("i", "j", "k", "-i", "-j", "-k")
 EPSILON, S_MAX = 0.02, 0.1
@@ -27,8 +26,10 @@ def start_states():
         run_program(demonstrator, program)
         starts[program] = demonstrator
     rng = np.random.default_rng(7)
-    for n, w in enumerate([[1e-6, 0, math.pi - 1e-3], [0, 1e-9, -(math.pi - 0.05)], [math.pi - 1e-12, 0, 0]]
-                          + [rng.normal(size=3) for _ in range(4)]):
+    for n, w in enumerate(
+        [[1e-6, 0, math.pi - 1e-3], [0, 1e-9, -(math.pi - 0.05)], [math.pi - 1e-12, 0, 0]]
+        + [rng.normal(size=3) for _ in range(4)]
+    ):
         w = np.asarray(w, dtype=float)
         if np.linalg.norm(w) > math.pi:
             w *= (math.pi - 0.1) / np.linalg.norm(w)
@@ -141,8 +142,9 @@ def test_multiplications_eq2(first, second, product):
 
 def test_multiplications_match_mathutils(mathutils):
     for first, second, _ in PRODUCTS:
-        reference = mathutils.Quaternion(np.concatenate([[0.0], quat.axis_vector(first)])) @ \
-            mathutils.Quaternion(np.concatenate([[0.0], quat.axis_vector(second)]))
+        reference = mathutils.Quaternion(np.concatenate([[0.0], quat.axis_vector(first)])) @ mathutils.Quaternion(
+            np.concatenate([[0.0], quat.axis_vector(second)])
+        )
         np.testing.assert_allclose(multiplied(first, second), tuple(reference), atol=1e-7)
 
 
@@ -256,20 +258,29 @@ def test_program_parsing():
     np.testing.assert_array_equal(states[-1].q, [1, 0, 0, 0])
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"epsilon": 0}, "epsilon.*got 0$"), ({"epsilon": -0.1}, "epsilon.*got -0.1$"),
-    ({"epsilon": float("nan")}, "epsilon.*got nan$"), ({"epsilon": float("inf")}, "epsilon.*got inf$"),
-    ({"epsilon": 1e-6}, "epsilon.*got 1e-06$"), ({"epsilon": 0.6}, "epsilon.*got 0.6$"),
-    ({"s_max": 0}, "s_max.*got 0$"), ({"s_max": "fast"}, "s_max.*got 'fast'$"),
-    ({"s_max": 1e-9}, "s_max.*got 1e-09$"), ({"s_max": float("inf")}, "s_max.*got inf$"),
-    ({"belt_trick": "magic"}, "'magic'"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"epsilon": 0}, "epsilon.*got 0$"),
+        ({"epsilon": -0.1}, "epsilon.*got -0.1$"),
+        ({"epsilon": float("nan")}, "epsilon.*got nan$"),
+        ({"epsilon": float("inf")}, "epsilon.*got inf$"),
+        ({"epsilon": 1e-6}, "epsilon.*got 1e-06$"),
+        ({"epsilon": 0.6}, "epsilon.*got 0.6$"),
+        ({"s_max": 0}, "s_max.*got 0$"),
+        ({"s_max": "fast"}, "s_max.*got 'fast'$"),
+        ({"s_max": 1e-9}, "s_max.*got 1e-09$"),
+        ({"s_max": float("inf")}, "s_max.*got inf$"),
+        ({"belt_trick": "magic"}, "'magic'"),
+    ],
+)
 def test_bad_settings_raise_naming_the_value(kwargs, message):
     with pytest.raises(ValueError, match=message):
         Demonstrator(**kwargs)
 
 
 # --- stated bounds ----------------------------------------------------------------------
+
 
 def stated_trick_steps(s_max):
     return math.ceil(math.pi / s_max)
@@ -288,8 +299,13 @@ def stated_turn_steps(turn, epsilon, s_max):
     return math.ceil(turn / (2 * epsilon)) + 1 + passages * stated_passage_steps(s_max)
 
 
-EXTREMES = [(dm.MIN_EPSILON, dm.MIN_S_MAX), (dm.MAX_EPSILON, dm.MIN_S_MAX), (dm.MIN_EPSILON, 1.0),
-            (EPSILON, S_MAX), (dm.MAX_EPSILON, 4.0)]
+EXTREMES = [
+    (dm.MIN_EPSILON, dm.MIN_S_MAX),
+    (dm.MAX_EPSILON, dm.MIN_S_MAX),
+    (dm.MIN_EPSILON, 1.0),
+    (EPSILON, S_MAX),
+    (dm.MAX_EPSILON, 4.0),
+]
 
 
 @pytest.mark.parametrize("epsilon, s_max", EXTREMES)
@@ -308,9 +324,12 @@ def test_the_setting_ranges_end_exactly_at_their_bounds():
     for epsilon in (dm.MIN_EPSILON, dm.MAX_EPSILON):
         assert Demonstrator(epsilon=epsilon).epsilon == epsilon
     assert Demonstrator(s_max=dm.MIN_S_MAX).s_max == dm.MIN_S_MAX
-    for kwargs in ({"epsilon": math.nextafter(dm.MIN_EPSILON, 0)}, {"epsilon": math.nextafter(dm.MAX_EPSILON, 1)},
-                   {"s_max": math.nextafter(dm.MIN_S_MAX, 0)}):
-        (name, value), = kwargs.items()
+    for kwargs in (
+        {"epsilon": math.nextafter(dm.MIN_EPSILON, 0)},
+        {"epsilon": math.nextafter(dm.MAX_EPSILON, 1)},
+        {"s_max": math.nextafter(dm.MIN_S_MAX, 0)},
+    ):
+        ((name, value),) = kwargs.items()
         with pytest.raises(ValueError, match=f"{name}.*{value!r}"):
             Demonstrator(**kwargs)
         demonstrator = Demonstrator()
@@ -423,8 +442,10 @@ def test_an_animation_is_at_most_max_steps():
     assert dm.check_total_steps(dm.MAX_STEPS) == dm.MAX_STEPS
     with pytest.raises(ValueError, match=f"{dm.MAX_STEPS + 1} steps"):
         dm.check_total_steps(dm.MAX_STEPS + 1)
-    assert Demonstrator(epsilon=dm.MIN_EPSILON, s_max=dm.MIN_S_MAX).max_steps_for_multiplication(
-        [-1.0, 0, 0, 1e-12]) <= dm.MAX_STEPS  # every multiplication fits in an animation
+    assert (
+        Demonstrator(epsilon=dm.MIN_EPSILON, s_max=dm.MIN_S_MAX).max_steps_for_multiplication([-1.0, 0, 0, 1e-12])
+        <= dm.MAX_STEPS
+    )  # every multiplication fits in an animation
 
 
 def test_unknown_axis_raises():

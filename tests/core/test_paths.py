@@ -9,12 +9,12 @@ from qd_addon.core import paths, quat
 from qd_addon.core.deformations import belt_trick_rotation
 
 ONE, MINUS_ONE = (0, 1, 0), (0, -1, 0)  # slice coordinates (x, r, z): i right, 1 up, k towards the viewer
-K, I = (0, 0, 1), (1, 0, 0)
+AXIS_K, AXIS_I = (0, 0, 1), (1, 0, 0)
 
 
 def test_belt_trick_paths_fig4():
     """t = 0: from 1 through k to -1; t = 1/2: through i; t = 1: through -k; all on the slice."""
-    for t, middle in ((0.0, K), (0.5, I), (1.0, (0, 0, -1))):
+    for t, middle in ((0.0, AXIS_K), (0.5, AXIS_I), (1.0, (0, 0, -1))):
         q = paths.belt_trick_path(t, samples=129)
         np.testing.assert_array_equal(q[:, 2], 0.0)
         points = paths.to_slice(q)
@@ -39,7 +39,7 @@ def test_belt_trick_path_is_what_the_deformation_applies_shell_by_shell():
 def test_unfurling_paths_fig6():
     """s = 1, t = 0: a full circle from 1 through k, -1 and -k back to 1; t = 1: the point 1."""
     circle = paths.to_slice(paths.unfurling_path(1.0, 0.0, samples=129))
-    np.testing.assert_allclose(circle[[0, 32, 64, 96, 128]], [ONE, K, MINUS_ONE, (0, 0, -1), ONE], atol=1e-15)
+    np.testing.assert_allclose(circle[[0, 32, 64, 96, 128]], [ONE, AXIS_K, MINUS_ONE, (0, 0, -1), ONE], atol=1e-15)
     np.testing.assert_allclose(paths.unfurling_path(1.0, 1.0), np.tile([1.0, 0, 0, 0], (129, 1)), atol=1e-15)
     np.testing.assert_allclose(paths.unfurling_path(-1.0, 0.0), np.tile([1.0, 0, 0, 0], (129, 1)), atol=1e-15)
     for t in np.linspace(0, 1, 7):  # every circle begins and ends at 1
@@ -59,10 +59,12 @@ def test_belt_geodesic_fig7():
 
 @pytest.mark.parametrize("bad", [float("nan"), float("inf")])
 def test_non_finite_parameters_raise_naming_them(bad):
-    for message, call in [("t must be finite", lambda: paths.belt_trick_path(bad)),
-                          ("s must be finite", lambda: paths.unfurling_path(bad, 0.5)),
-                          ("t must be finite", lambda: paths.unfurling_path(0.5, bad)),
-                          ("NaN or infinite", lambda: paths.belt_path([0, bad, 1])),
-                          ("NaN or infinite", lambda: paths.to_slice([1, 0, bad, 0]))]:
+    for message, call in [
+        ("t must be finite", lambda: paths.belt_trick_path(bad)),
+        ("s must be finite", lambda: paths.unfurling_path(bad, 0.5)),
+        ("t must be finite", lambda: paths.unfurling_path(0.5, bad)),
+        ("NaN or infinite", lambda: paths.belt_path([0, bad, 1])),
+        ("NaN or infinite", lambda: paths.to_slice([1, 0, bad, 0])),
+    ]:
         with pytest.raises(ValueError, match=message):
             call()

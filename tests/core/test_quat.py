@@ -26,10 +26,17 @@ def test_hamilton_rules_eq1():
         np.testing.assert_array_equal(square, -one)
 
 
-@pytest.mark.parametrize("a, b, product, sign", [
-    ("i", "j", "k", 1), ("j", "k", "i", 1), ("k", "i", "j", 1),
-    ("j", "i", "k", -1), ("k", "j", "i", -1), ("i", "k", "j", -1),
-])
+@pytest.mark.parametrize(
+    "a, b, product, sign",
+    [
+        ("i", "j", "k", 1),
+        ("j", "k", "i", 1),
+        ("k", "i", "j", 1),
+        ("j", "i", "k", -1),
+        ("k", "j", "i", -1),
+        ("i", "k", "j", -1),
+    ],
+)
 def test_products_of_imaginaries_eq2(a, b, product, sign):
     np.testing.assert_array_equal(quat.mul(BASIS[a], BASIS[b]), sign * BASIS[product])
 
@@ -159,11 +166,17 @@ BIGGEST = np.finfo(float).max
 TINIEST = np.finfo(float).smallest_subnormal
 
 
-@pytest.mark.parametrize("q, unit", [
-    ([1e300, 1e300, 0, 0], [2 ** -0.5, 2 ** -0.5, 0, 0]), ([BIGGEST] * 4, [0.5] * 4),
-    ([-3e300, 0, 4e300, 0], [-0.6, 0, 0.8, 0]), ([1e-300, 0, 0, -1e-300], [2 ** -0.5, 0, 0, -2 ** -0.5]),
-    ([0, TINIEST, 0, 0], [0, 1, 0, 0]), ([1e300, 1e-300, 0, 0], [1, 0, 0, 0]),
-])
+@pytest.mark.parametrize(
+    "q, unit",
+    [
+        ([1e300, 1e300, 0, 0], [2**-0.5, 2**-0.5, 0, 0]),
+        ([BIGGEST] * 4, [0.5] * 4),
+        ([-3e300, 0, 4e300, 0], [-0.6, 0, 0.8, 0]),
+        ([1e-300, 0, 0, -1e-300], [2**-0.5, 0, 0, -(2**-0.5)]),
+        ([0, TINIEST, 0, 0], [0, 1, 0, 0]),
+        ([1e300, 1e-300, 0, 0], [1, 0, 0, 0]),
+    ],
+)
 def test_finite_extremes_normalize(q, unit):
     """Scaled by the largest component before squaring, no finite quaternion overflows or
     underflows; the 3-4-5 triangle gives the exact norm."""
@@ -190,15 +203,19 @@ NON_FINITE = [math.nan, math.inf, -math.inf]
 @pytest.mark.parametrize("bad", NON_FINITE)
 def test_nan_and_infinity_raise_value_errors_everywhere(bad):
     calls = {
-        "exp": lambda: quat.exp([bad, 0, 0]), "exp_of_floats": lambda: quat.exp_of_floats((0, bad, 0)),
-        "log": lambda: quat.log([1, 0, 0, bad]), "norm": lambda: quat.normalize([bad, 1, 0, 0]),
-        "angle": lambda: quat.from_axis_angle([0, 0, 1], bad), "axis": lambda: quat.from_axis_angle([bad, 0, 1], 1),
-        "polar": lambda: quat.from_polar(0.5, bad, 0.1), "rotate": lambda: quat.rotate([1, 0, 0, 0], [bad, 0, 0]),
+        "exp": lambda: quat.exp([bad, 0, 0]),
+        "exp_of_floats": lambda: quat.exp_of_floats((0, bad, 0)),
+        "log": lambda: quat.log([1, 0, 0, bad]),
+        "norm": lambda: quat.normalize([bad, 1, 0, 0]),
+        "angle": lambda: quat.from_axis_angle([0, 0, 1], bad),
+        "axis": lambda: quat.from_axis_angle([bad, 0, 1], 1),
+        "polar": lambda: quat.from_polar(0.5, bad, 0.1),
+        "rotate": lambda: quat.rotate([1, 0, 0, 0], [bad, 0, 0]),
         "format": lambda: quat.format_quaternion([0, 0, bad, 1]),
         "format_exponential": lambda: quat.format_exponential([0, 0, bad]),
         "log_axis": lambda: quat.log([-1, 0, 0, 0], (0, bad, 1)),
     }
-    for name, call in calls.items():
+    for call in calls.values():
         with pytest.raises(ValueError, match=str(bad)):
             call()
 
@@ -232,10 +249,12 @@ def test_the_core_imports_without_bpy():
     import subprocess
     import sys
 
-    script = ("import sys; sys.modules['bpy'] = None; sys.modules['mathutils'] = None\n"
-              "from qd_addon.core import Demonstrator, belt_vertices, quat, binary_groups, dirac, sphere_tracing\n"
-              "from qd_addon.presentation import captions, morph_keys, pacing, readout, topology, typeset\n"
-              "from qd_addon.presentation.program import run_program\n"
-              "d = Demonstrator(); run_program(d, 'i j'); print(quat.format_quaternion(d.q))")
+    script = (
+        "import sys; sys.modules['bpy'] = None; sys.modules['mathutils'] = None\n"
+        "from qd_addon.core import Demonstrator, belt_vertices, quat, binary_groups, dirac, sphere_tracing\n"
+        "from qd_addon.presentation import captions, morph_keys, pacing, readout, topology, typeset\n"
+        "from qd_addon.presentation.program import run_program\n"
+        "d = Demonstrator(); run_program(d, 'i j'); print(quat.format_quaternion(d.q))"
+    )
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "0.000 + 0.000i + 0.000j + 1.000k"

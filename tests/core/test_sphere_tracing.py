@@ -12,8 +12,7 @@ from qd_addon.core.deformations import lipschitz_bound, lipschitz_constant
 
 R0 = 0.25
 STATES = [(1.0, 0.0), (1.0, 0.5), (0.3, 0.0), (-0.4, 0.8), (1.0, 1.0), (-1.0, 0.0)]
-BELTS = [st.DeformedBelt(s, t, R0) for s, t in STATES] + [st.DeformedBelt(0.0, t, R0, "belt_trick")
-                                                          for t in (0.0, 0.5)]
+BELTS = [st.DeformedBelt(s, t, R0) for s, t in STATES] + [st.DeformedBelt(0.0, t, R0, "belt_trick") for t in (0.0, 0.5)]
 
 
 def ball_points(rng, n, radius=1.0):
@@ -31,8 +30,13 @@ def point_pairs(rng, n, radius=1.0):
 
 def in_belt(p, belt):
     radius = np.linalg.norm(p, axis=-1)
-    return ((np.abs(p[:, 0]) <= belt.rho) & (np.abs(p[:, 1]) <= belt.thickness / 2) & (p[:, 2] >= 0)
-            & (radius >= belt.r0) & (radius <= 1.0))
+    return (
+        (np.abs(p[:, 0]) <= belt.rho)
+        & (np.abs(p[:, 1]) <= belt.thickness / 2)
+        & (p[:, 2] >= 0)
+        & (radius >= belt.r0)
+        & (radius <= 1.0)
+    )
 
 
 def test_undeformed_sdf_is_a_distance_bound(rng):
@@ -57,8 +61,11 @@ def test_undeform_inverts_deform(rng, belt):
     x = ball_points(rng, 5000, radius=1.2)
     np.testing.assert_allclose(belt.undeform(belt.deform(x)), x, atol=1e-12)
     np.testing.assert_allclose(belt.deform(belt.undeform(x)), x, atol=1e-12)
-    reference = (unfurling_deformation(x, belt.s, belt.t, R0) if belt.family == "unfurling"
-                 else belt_trick_deformation(x, belt.t, R0))
+    reference = (
+        unfurling_deformation(x, belt.s, belt.t, R0)
+        if belt.family == "unfurling"
+        else belt_trick_deformation(x, belt.t, R0)
+    )
     np.testing.assert_array_equal(belt.deform(x), reference)
 
 
@@ -146,11 +153,24 @@ def test_the_identity_states_render_the_undeformed_belt():
 
 
 BAD = [
-    (dict(r0=1.0), "1.0"), (dict(r0=0), "0"), (dict(r0=-0.5), "-0.5"), (dict(s=1.5), "1.5"), (dict(s=-2), "-2"),
-    (dict(t=-0.1), "-0.1"), (dict(t=1.01), "1.01"), (dict(s=float("nan")), "nan"), (dict(width=0), "0"),
-    (dict(height=-3), "-3"), (dict(width=2.5), "2.5"), (dict(family="twist"), "'twist'"),
-    (dict(rho=0.3), "0.3"), (dict(thickness=0.0), "0.0"), (dict(r0=float("nan")), "nan"),
-    (dict(t=float("inf")), "inf"), (dict(rho=float("nan")), "nan"), (dict(thickness=float("inf")), "inf"),
+    (dict(r0=1.0), "1.0"),
+    (dict(r0=0), "0"),
+    (dict(r0=-0.5), "-0.5"),
+    (dict(s=1.5), "1.5"),
+    (dict(s=-2), "-2"),
+    (dict(t=-0.1), "-0.1"),
+    (dict(t=1.01), "1.01"),
+    (dict(s=float("nan")), "nan"),
+    (dict(width=0), "0"),
+    (dict(height=-3), "-3"),
+    (dict(width=2.5), "2.5"),
+    (dict(family="twist"), "'twist'"),
+    (dict(rho=0.3), "0.3"),
+    (dict(thickness=0.0), "0.0"),
+    (dict(r0=float("nan")), "nan"),
+    (dict(t=float("inf")), "inf"),
+    (dict(rho=float("nan")), "nan"),
+    (dict(thickness=float("inf")), "inf"),
     (dict(width=4000, height=3000), "4000x3000"),
 ]
 
@@ -162,20 +182,43 @@ def test_bad_input_raises_a_value_error_naming_the_value(change, named):
         st.render(**arguments)
 
 
-@pytest.mark.parametrize("change", [dict(fov_y=0.0), dict(fov_y=180), dict(up=(0, 0, 0)), dict(position=(0, 0, 0)),
-                                    dict(position=(0, 3, 0)), dict(target=(1, 2))])
+@pytest.mark.parametrize(
+    "change",
+    [
+        dict(fov_y=0.0),
+        dict(fov_y=180),
+        dict(up=(0, 0, 0)),
+        dict(position=(0, 0, 0)),
+        dict(position=(0, 3, 0)),
+        dict(target=(1, 2)),
+    ],
+)
 def test_bad_cameras_raise_value_errors(change):
     with pytest.raises(ValueError, match="camera|fov_y"):
         st.Camera(**change)
 
 
-@pytest.mark.parametrize("change, named", [
-    (dict(lipschitz=0.0), "lipschitz"), (dict(lipschitz=float("nan")), "lipschitz"), (dict(epsilon=-1.0), "epsilon"),
-    (dict(max_steps=0), "max_steps"), (dict(max_steps=2.5), "max_steps"), (dict(radius=float("inf")), "radius"),
-    (dict(origin=(0.0, float("nan"), 3.0)), "origin"),
-])
+@pytest.mark.parametrize(
+    "change, named",
+    [
+        (dict(lipschitz=0.0), "lipschitz"),
+        (dict(lipschitz=float("nan")), "lipschitz"),
+        (dict(epsilon=-1.0), "epsilon"),
+        (dict(max_steps=0), "max_steps"),
+        (dict(max_steps=2.5), "max_steps"),
+        (dict(radius=float("inf")), "radius"),
+        (dict(origin=(0.0, float("nan"), 3.0)), "origin"),
+    ],
+)
 def test_bad_tracing_arguments_raise_naming_them(change, named):
-    arguments = dict(sdf=BELTS[0].sdf, origin=(0.0, 0.0, 3.0), directions=np.array([[0.0, 0.0, -1.0]]),
-                     lipschitz=BELTS[0].lipschitz) | change
+    arguments = (
+        dict(
+            sdf=BELTS[0].sdf,
+            origin=(0.0, 0.0, 3.0),
+            directions=np.array([[0.0, 0.0, -1.0]]),
+            lipschitz=BELTS[0].lipschitz,
+        )
+        | change
+    )
     with pytest.raises(ValueError, match=named):
         st.sphere_trace(**arguments)

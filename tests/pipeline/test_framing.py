@@ -17,8 +17,9 @@ FRAME_STEP = 4
 def camera_transform(scene):
     """The 4x4 map from world points to clip space of the scene's camera at this frame."""
     render, camera = scene.render, scene.camera.evaluated_get(bpy.context.evaluated_depsgraph_get())
-    projection = camera.calc_matrix_camera(bpy.context.evaluated_depsgraph_get(), x=render.resolution_x,
-                                           y=render.resolution_y)
+    projection = camera.calc_matrix_camera(
+        bpy.context.evaluated_depsgraph_get(), x=render.resolution_x, y=render.resolution_y
+    )
     return np.array(projection) @ np.array(camera.matrix_world.inverted())
 
 

@@ -12,7 +12,8 @@ from bpy_extras.object_utils import world_to_camera_view
 from qd_addon.blender import animation, lookup
 from qd_addon.presentation import captions, typeset
 from scripts import render_movie
-from scripts.qd_pipeline import glyphs, scene as pipeline_scene
+from scripts.qd_pipeline import glyphs
+from scripts.qd_pipeline import scene as pipeline_scene
 from tests.pipeline.conftest import read_png
 from tests.pipeline.test_readout import spelled
 
@@ -85,8 +86,9 @@ def test_each_caption_is_burnt_in_during_its_cue_only():
 def test_the_subtitles_beside_a_movie_match_its_steps_and_length(tmp_path):
     out = tmp_path / "lesson.mp4"
     assert render_movie.main(["--program", "k k trick", "--resolution", "64x36", "--out", str(out)]) == 0
-    vtt, srt = (captions.parse_subtitles(out.with_suffix(suffix).read_text(encoding="utf-8")) for suffix in
-                (".vtt", ".srt"))
+    vtt, srt = (
+        captions.parse_subtitles(out.with_suffix(suffix).read_text(encoding="utf-8")) for suffix in (".vtt", ".srt")
+    )
     assert vtt == srt  # the same cues, the same timing
     clip = bpy.data.movieclips.load(str(out))
     length_ms = clip.frame_duration * 1000 / clip.fps
@@ -109,22 +111,39 @@ def placed(text_object, character):
     """(world matrix, glyph vertices) of each instance of ``character`` on a glyph text."""
     found = []
     for instance in bpy.context.evaluated_depsgraph_get().object_instances:
-        if instance.is_instance and instance.parent and instance.parent.original == text_object \
-                and glyphs.character_of(instance.object.original.name)[0] == character:
+        if (
+            instance.is_instance
+            and instance.parent
+            and instance.parent.original == text_object
+            and glyphs.character_of(instance.object.original.name)[0] == character
+        ):
             found.append((instance.matrix_world.copy(), [v.co.copy() for v in instance.object.data.vertices]))
     return found
 
 
-@pytest.mark.parametrize("engine, size, samples", [("workbench", (640, 360), 2), ("workbench", (1280, 720), 2),
-                                                   ("cycles", (640, 360), 16)])
+@pytest.mark.parametrize(
+    "engine, size, samples", [("workbench", (640, 360), 2), ("workbench", (1280, 720), 2), ("cycles", (640, 360), 16)]
+)
 def test_plus_and_minus_keep_their_bars(tmp_path, engine, size, samples):
     """The readout's + and − (its first line's, full size) render as bars at least half a stroke
     dark across most of their width, at each engine's default anti-aliasing (Workbench's FXAA,
     Cycles' preview samples)."""
     out = tmp_path / "readout.png"
     width, height = size
-    arguments = ["--program", "k k", "--engine", engine, "--resolution", f"{width}x{height}", "--samples", str(samples),
-                 "--still-frame", "end", "--out", str(out)]
+    arguments = [
+        "--program",
+        "k k",
+        "--engine",
+        engine,
+        "--resolution",
+        f"{width}x{height}",
+        "--samples",
+        str(samples),
+        "--still-frame",
+        "end",
+        "--out",
+        str(out),
+    ]
     assert render_movie.main(arguments) == 0
     image = read_png(out)[::-1, :, :3].mean(axis=2)  # rows from the top
     scene, _, _ = built("k k")
@@ -138,9 +157,11 @@ def test_plus_and_minus_keep_their_bars(tmp_path, engine, size, samples):
         for matrix, vertices in [(m, v) for m, v in found if m.to_scale().x > 0.99 * largest]:
             corners = np.array([world_to_camera_view(scene, scene.camera, matrix @ v)[:2] for v in vertices])
             left, right = (int(math.floor(corners[:, 0].min() * width)), int(math.ceil(corners[:, 0].max() * width)))
-            top, bottom = (int(math.floor((1 - corners[:, 1].max()) * height)),
-                           int(math.ceil((1 - corners[:, 1].min()) * height)))
-            box = image[top:bottom + 1, left:right + 1]
+            top, bottom = (
+                int(math.floor((1 - corners[:, 1].max()) * height)),
+                int(math.ceil((1 - corners[:, 1].min()) * height)),
+            )
+            box = image[top : bottom + 1, left : right + 1]
             row = box[np.argmin(box.mean(axis=1))]  # the darkest row: the bar
             dark = row < background - 0.5 * (background - box.min())
             assert dark.mean() >= 0.6, (character, row)

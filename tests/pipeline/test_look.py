@@ -49,8 +49,9 @@ def test_covered_contrasts_measure_only_what_the_object_covers():
 
 def staged_frame(program, engine, size):
     preset_name = program.split()[0]
-    built, preset, animated = scene.build_scene(scene.SceneOptions(program=preset_name, engine=engine,
-                                                                 resolution=size, samples=SAMPLES[engine]))
+    built, preset, animated = scene.build_scene(
+        scene.SceneOptions(program=preset_name, engine=engine, resolution=size, samples=SAMPLES[engine])
+    )
     frame = FRAMES[program]
     built.frame_set(presets.key_frames(built, animated, preset)[frame] if isinstance(frame, str) else frame)
     return built, animated
@@ -60,8 +61,10 @@ def texts(built):
     return [obj for obj in built.objects if "qd_caption" in obj] + [obj for obj, _ in readout_glyphs.readouts(built)]
 
 
-@pytest.mark.parametrize("engine, program", [(engine, program) for engine in ("workbench", "cycles")
-                                              for program in FRAMES] + [("eevee", "hold-k")])
+@pytest.mark.parametrize(
+    "engine, program",
+    [(engine, program) for engine in ("workbench", "cycles") for program in FRAMES] + [("eevee", "hold-k")],
+)
 def test_the_tag_stands_out_from_what_is_behind_it(tmp_path, engine, program):
     built, animated = staged_frame(program, engine, EEVEE_SIZE if engine == "eevee" else SIZE)
     ratios = object_contrasts(built, [lookup.tag_of(belt) for belt in animated.belts], tmp_path)
@@ -78,15 +81,18 @@ def test_the_text_stands_out_from_its_background(tmp_path, engine, program):
     assert np.percentile(ratios, 90) >= 4.5, f"the text's cores reach {np.percentile(ratios, 90):.2f}:1"
 
 
-@pytest.mark.parametrize("devices, backend", [
-    ([], None),
-    ([("CPU", "Xeon")], None),
-    ([("CPU", "Xeon"), ("CUDA", "RTX 4090"), ("OPTIX", "RTX 4090")], "OPTIX"),
-    ([("CUDA", "GTX 1080"), ("CPU", "Ryzen")], "CUDA"),
-    ([("HIP", "RX 7900"), ("CPU", "Ryzen")], "HIP"),
-    ([("METAL", "Apple M2"), ("CPU", "Apple M2")], "METAL"),
-    ([("ONEAPI", "Arc A770"), ("CPU", "Core")], "ONEAPI"),
-])
+@pytest.mark.parametrize(
+    "devices, backend",
+    [
+        ([], None),
+        ([("CPU", "Xeon")], None),
+        ([("CPU", "Xeon"), ("CUDA", "RTX 4090"), ("OPTIX", "RTX 4090")], "OPTIX"),
+        ([("CUDA", "GTX 1080"), ("CPU", "Ryzen")], "CUDA"),
+        ([("HIP", "RX 7900"), ("CPU", "Ryzen")], "HIP"),
+        ([("METAL", "Apple M2"), ("CPU", "Apple M2")], "METAL"),
+        ([("ONEAPI", "Arc A770"), ("CPU", "Core")], "ONEAPI"),
+    ],
+)
 def test_cycles_renders_on_a_gpu_when_there_is_one(devices, backend):
     assert engines.gpu_backend(devices) == backend
 
@@ -112,8 +118,7 @@ def test_final_cycles_denoises_where_blender_has_openimagedenoise(capsys):
 
 def test_without_openimagedenoise_cycles_says_so_once_and_renders(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(engines, "has_denoiser", lambda: False)  # as in Debian's Blender
-    built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=(64, 36),
-                                                       samples=8))
+    built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=(64, 36), samples=8))
     assert not built.cycles.use_denoising
     said = [line for line in capsys.readouterr().out.splitlines() if "denoising is unavailable" in line]
     assert len(said) == 1

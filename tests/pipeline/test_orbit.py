@@ -57,8 +57,11 @@ def test_the_camera_eases_in_and_out_of_every_hold(orbiting):
 
 def test_captions_readouts_and_insets_ride_with_the_camera(orbiting):
     built, _, poses, _ = orbiting
-    riders = [obj for obj in built.objects if "qd_caption" in obj or "qd_belt" in obj
-              or ("qd_inset" in obj and obj.data.name == "QD Inset Backdrop")]  # the inset's tag turns
+    riders = [
+        obj
+        for obj in built.objects
+        if "qd_caption" in obj or "qd_belt" in obj or ("qd_inset" in obj and obj.data.name == "QD Inset Backdrop")
+    ]  # the inset's tag turns
     assert len(riders) >= 3
     relative = {}
     for frame in (1, 30, max(poses)):
@@ -74,6 +77,8 @@ def test_captions_readouts_and_insets_ride_with_the_camera(orbiting):
 def test_the_command_line_passes_camera_orbit_and_refuses_other_cameras(tmp_path, capsys):
     args = render_movie.parse_arguments(["--camera", "orbit", "--out", str(tmp_path / "x.png")])
     assert render_movie.scene_options(args).camera == "orbit"
-    assert render_movie.scene_options(render_movie.parse_arguments(["--out", str(tmp_path / "x.png")])).camera == "fixed"
+    assert (
+        render_movie.scene_options(render_movie.parse_arguments(["--out", str(tmp_path / "x.png")])).camera == "fixed"
+    )
     assert render_movie.main(["--camera", "spin", "--out", str(tmp_path / "x.png")]) == 2
     assert "--camera" in capsys.readouterr().err and not list(tmp_path.iterdir())

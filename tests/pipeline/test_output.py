@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from scripts import render_movie
 from qd_addon.exports import safe_write
+from scripts import render_movie
 from tests.pipeline.conftest import fill, read_png, snapshot, temporaries
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "render_movie.py"
@@ -30,8 +30,12 @@ def one_line(capsys):
 
 def start(*arguments):
     """A render in another process (the venv's Python), its output read line by line."""
-    return subprocess.Popen([sys.executable, str(SCRIPT), *TINY, *map(str, arguments)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, str(SCRIPT), *TINY, *map(str, arguments)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def wait_for_progress(process):
@@ -104,8 +108,10 @@ def test_a_signal_stops_the_render_and_keeps_the_previous_movie(tmp_path, number
     process.send_signal(number)
     rest, error = process.communicate(timeout=60)
     assert process.returncode == status
-    assert error.strip().splitlines()[-1] == \
-        f"render_movie.py: stopped by {signal.Signals(number).name}; previous outputs are unchanged"
+    assert (
+        error.strip().splitlines()[-1]
+        == f"render_movie.py: stopped by {signal.Signals(number).name}; previous outputs are unchanged"
+    )
     frames_after = [line for line in rest.splitlines() if "Saved:" in line]
     assert len(frames_after) <= 2  # within a frame (plus one the pipe may already hold), not 231 more
     assert snapshot(out) == before and temporaries(tmp_path) == []
@@ -121,7 +127,9 @@ def test_after_kill_9_the_next_run_removes_the_dead_runs_temporaries(tmp_path):
     process.communicate(timeout=60)
     assert snapshot(out) == before
     left = temporaries(tmp_path)
-    assert f".qd-lock.{out.name}" in left and any(name.startswith(f".qd-tmp.{safe_write.HOST}.{process.pid}.") for name in left)
+    assert f".qd-lock.{out.name}" in left and any(
+        name.startswith(f".qd-tmp.{safe_write.HOST}.{process.pid}.") for name in left
+    )
     assert run("--program", "i", "--frames", "1:2", "--out", out) == 0
     assert temporaries(tmp_path) == []
 
@@ -133,8 +141,10 @@ def test_a_second_run_to_the_same_output_is_refused(tmp_path, capsys):
         wait_for_progress(process)
         assert run("--program", "i", "--frames", "1:2", "--out", out) == 2
         captured = capsys.readouterr()
-        assert captured.err.strip() == f"render_movie.py: error: {out} is in use by another run " \
-                                       f"(it holds .qd-lock.{out.name})"
+        assert (
+            captured.err.strip() == f"render_movie.py: error: {out} is in use by another run "
+            f"(it holds .qd-lock.{out.name})"
+        )
         assert "frame " not in captured.err.replace(f"render_movie.py: error: {out}", "")  # before any work
     finally:
         process.terminate()
@@ -158,8 +168,10 @@ def test_a_baked_scene_inside_the_folder_of_frames_is_refused(tmp_path, capsys):
 def test_an_empty_out_is_refused(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert run("--program", "i", "--out", "") == 2
-    assert one_line(capsys) == "render_movie.py: error: --out is empty: give a .mp4 or .png file, or a folder " \
-                                "for the frames"
+    assert (
+        one_line(capsys) == "render_movie.py: error: --out is empty: give a .mp4 or .png file, or a folder "
+        "for the frames"
+    )
     assert list(tmp_path.iterdir()) == []
 
 
@@ -173,16 +185,21 @@ def test_samples_out_of_range_name_the_option(tmp_path, capsys, samples):
 def test_a_program_too_long_is_refused_before_any_work(tmp_path, capsys):
     assert run("--program", "i " * (render_movie.PROGRAM_TOKENS_MAX + 1), "--out", tmp_path / "x.mp4") == 2
     captured = capsys.readouterr()
-    assert captured.err.strip() == f"render_movie.py: error: --program has {render_movie.PROGRAM_TOKENS_MAX + 1} " \
-                                   f"tokens, more than the {render_movie.PROGRAM_TOKENS_MAX} allowed"
+    assert (
+        captured.err.strip() == f"render_movie.py: error: --program has {render_movie.PROGRAM_TOKENS_MAX + 1} "
+        f"tokens, more than the {render_movie.PROGRAM_TOKENS_MAX} allowed"
+    )
     assert captured.out == "" and list(tmp_path.iterdir()) == []
 
 
 def test_an_animation_too_long_is_refused_before_rendering(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(render_movie, "ANIMATION_FRAMES_MAX", 100)
     assert run("--program", "i", "--out", tmp_path / "new" / "x.mp4") == 2
-    assert re.fullmatch(r"render_movie.py: error: --program 'i' makes 1\d\d frames of animation, more than "
-                        r"the 100 allowed", one_line(capsys))
+    assert re.fullmatch(
+        r"render_movie.py: error: --program 'i' makes 1\d\d frames of animation, more than "
+        r"the 100 allowed",
+        one_line(capsys),
+    )
     assert list(tmp_path.iterdir()) == []  # not even the folder it would have made
 
 
@@ -190,19 +207,28 @@ def test_help_states_the_bounds_and_how_folders_are_replaced(capsys):
     with pytest.raises(SystemExit):
         render_movie.parse_arguments(["--help"])
     text = " ".join(capsys.readouterr().out.split())
-    for words in (f"at most {render_movie.PROGRAM_TOKENS_MAX} tokens", f"{render_movie.ANIMATION_FRAMES_MAX} frames",
-                  f"1 to {render_movie.SAMPLES_MAX}", "replaces only its own frames", "a whole run replaces the folder",
-                  "130 and 143"):
+    for words in (
+        f"at most {render_movie.PROGRAM_TOKENS_MAX} tokens",
+        f"{render_movie.ANIMATION_FRAMES_MAX} frames",
+        f"1 to {render_movie.SAMPLES_MAX}",
+        "replaces only its own frames",
+        "a whole run replaces the folder",
+        "130 and 143",
+    ):
         assert words in text
 
 
 def test_the_final_message_lists_what_was_written(tmp_path, capsys):
     movie, blend, frames = tmp_path / "m.mp4", tmp_path / "s.blend", tmp_path / "f"
     assert run("--program", "i", "--frames", "1:2", "--out", movie, "--save-blend", blend) == 0
-    assert re.fullmatch(rf"wrote the movie {movie} \(2 frames\) with its captions m.vtt and m.srt and the baked "
-                        rf"scene {blend} in \d+\.\ds",
-                        capsys.readouterr().out.splitlines()[-1])
+    assert re.fullmatch(
+        rf"wrote the movie {movie} \(2 frames\) with its captions m.vtt and m.srt and the baked "
+        rf"scene {blend} in \d+\.\ds",
+        capsys.readouterr().out.splitlines()[-1],
+    )
     assert run("--program", "i", "--frames", "3:5", "--out", frames) == 0
-    assert re.fullmatch(rf"wrote 3 frames in {frames} \(frame_0003.png to frame_0005.png\) in \d+\.\ds",
-                        capsys.readouterr().out.splitlines()[-1])
+    assert re.fullmatch(
+        rf"wrote 3 frames in {frames} \(frame_0003.png to frame_0005.png\) in \d+\.\ds",
+        capsys.readouterr().out.splitlines()[-1],
+    )
     assert sorted(os.listdir(frames)) == ["frame_0003.png", "frame_0004.png", "frame_0005.png"]

@@ -28,7 +28,7 @@ def path_end(image):
     """The (column, row) of the path's end: its reddest pixels (s = 1 on the scale; faint behind
     the sphere), above the legend."""
     score = image[..., 0] - image[..., 2]
-    score[int(0.72 * len(image)):] = 0
+    score[int(0.72 * len(image)) :] = 0
     rows, columns = np.nonzero(score > score.max() - 0.05)
     assert score.max() > 0.2 and len(rows) > 5
     return np.median(columns), np.median(rows)
@@ -71,7 +71,7 @@ def test_the_points_the_slice_and_the_scale_are_labelled(tmp_path):
 
     def box(label, dx, dy, half=14):
         column, row = int(placed[label][0][0] + dx), int(placed[label][1][0] + dy)
-        return image[row - half:row + half, column - half:column + half]
+        return image[row - half : row + half, column - half : column + half]
 
     assert ink(box("1", 0, -36)).sum() > 30 and ink(box("1", 0, 24)).sum() < 5  # above it, not inside the sphere
     assert ink(box("i", 24, 0)).sum() > 20
@@ -81,19 +81,26 @@ def test_the_points_the_slice_and_the_scale_are_labelled(tmp_path):
     narrow = np.nonzero(ink(box("i", 24, 0)).any(axis=0))[0]
     wide = np.nonzero(ink(box("1", 0, -36)).any(axis=0))[0]
     assert np.ptp(narrow) < np.ptp(wide)  # an i, narrower than a 1
-    scale = image[size - 92:size - 88]  # the colour bar's rows
+    scale = image[size - 92 : size - 88]  # the colour bar's rows
     bar = np.nonzero((np.abs(scale[..., 0] - scale[..., 2]) > 0.5).any(axis=0))[0]
     left, right = image[size - 90, bar[0] + 2], image[size - 90, bar[-1] - 2]
     assert left[2] > 0.8 and left[0] < 0.3 and right[0] > 0.8 and right[2] < 0.3  # blue t = 0, red t = 1
-    words = dark[size - 105:size - 75]
-    assert words[:, :bar[0]].sum() > 40 and words[:, bar[-1]:].sum() > 40  # "t = 0" and "t = 1"
-    assert dark[size - 70:].sum() > 400  # what is plotted, and the slice's name
+    words = dark[size - 105 : size - 75]
+    assert words[:, : bar[0]].sum() > 40 and words[:, bar[-1] :].sum() > 40  # "t = 0" and "t = 1"
+    assert dark[size - 70 :].sum() > 400  # what is plotted, and the slice's name
 
 
-@pytest.mark.parametrize("arguments, named", [
-    (["--figure", "5"], "5"), (["--w", "0,0,4"], "|w| <= pi"), (["--w", "1,2"], "1,2"),
-    (["--paths", "0"], "0"), (["--out", "x.jpg"], "x.jpg"), (["--resolution", "9"], "9"),
-])
+@pytest.mark.parametrize(
+    "arguments, named",
+    [
+        (["--figure", "5"], "5"),
+        (["--w", "0,0,4"], "|w| <= pi"),
+        (["--w", "1,2"], "1,2"),
+        (["--paths", "0"], "0"),
+        (["--out", "x.jpg"], "x.jpg"),
+        (["--resolution", "9"], "9"),
+    ],
+)
 def test_bad_input_is_one_line_exit_2(tmp_path, capsys, monkeypatch, arguments, named):
     monkeypatch.chdir(tmp_path)
     assert plot_paths.main(arguments) == 2

@@ -17,7 +17,15 @@ class Clock:
 
 def test_durations():
     assert [duration(s) for s in (0, 7.4, 59.6, 754, 3723, None, float("inf"), -3)] == [
-        "0:00", "0:07", "1:00", "12:34", "1:02:03", "--:--", "--:--", "0:00"]
+        "0:00",
+        "0:07",
+        "1:00",
+        "12:34",
+        "1:02:03",
+        "--:--",
+        "--:--",
+        "0:00",
+    ]
     assert time_left(10.0, 0, 5) is None and time_left(10.0, 2, 5) == 15.0
     assert progress_line(12, 342, 7, 192) == "frame 12 of 342  0:07 elapsed  3:12 left"
 
@@ -29,9 +37,11 @@ def test_one_updating_line_on_a_terminal():
         clock.now += seconds
         progress.frame_done()
     progress.finish()
-    assert stream.getvalue() == ("\rframe 1 of 3  0:02 elapsed  0:04 left"
-                                 "\rframe 2 of 3  0:04 elapsed  0:02 left"
-                                 "\rframe 3 of 3  0:06 elapsed  0:00 left\n")
+    assert stream.getvalue() == (
+        "\rframe 1 of 3  0:02 elapsed  0:04 left"
+        "\rframe 2 of 3  0:04 elapsed  0:02 left"
+        "\rframe 3 of 3  0:06 elapsed  0:00 left\n"
+    )
 
 
 def test_a_shorter_line_covers_the_longer_one_before():
@@ -54,15 +64,19 @@ def test_plain_lines_in_a_log_at_most_every_interval_and_the_last():
     progress.finish()
     lines = stream.getvalue().split("\n")
     assert "\r" not in stream.getvalue() and lines[-1] == ""
-    assert [line.split("  ")[0] for line in lines[:-1]] == ["frame 1 of 10", "frame 5 of 10", "frame 9 of 10",
-                                                             "frame 10 of 10"]
+    assert [line.split("  ")[0] for line in lines[:-1]] == [
+        "frame 1 of 10",
+        "frame 5 of 10",
+        "frame 9 of 10",
+        "frame 10 of 10",
+    ]
 
 
 def test_held_frames_cost_nothing_in_the_time_left():
     stream, clock = io.StringIO(), Clock()
     progress = Progress(4, weights=[1, 0, 0, 1], stream=stream, terminal=False, clock=clock, log_interval=0)
     clock.now += 5
-    assert progress.frame_done().endswith("0:05 left")   # one rendered frame of two: 5 s more
+    assert progress.frame_done().endswith("0:05 left")  # one rendered frame of two: 5 s more
     clock.now += 0.01
     assert progress.frame_done().endswith("0:05 left")
 

@@ -6,8 +6,8 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon.presentation import typeset
 from qd_addon.blender.materials import material
+from qd_addon.presentation import typeset
 from scripts.qd_pipeline import glyphs, readout_glyphs
 from tests.addon.helpers import paced_states
 
@@ -23,8 +23,16 @@ def instanced(text_object):
             local = text_object.matrix_world.inverted() @ instance.matrix_world
             character, style = glyphs.character_of(instance.object.original.name)
             y = local.translation.y
-            found.append((round(-y / typeset.LINE_SPACING), round(local.translation.x, 4), character, style,
-                          round(local.to_scale().x, 3), round(y, 4)))
+            found.append(
+                (
+                    round(-y / typeset.LINE_SPACING),
+                    round(local.translation.x, 4),
+                    character,
+                    style,
+                    round(local.to_scale().x, 3),
+                    round(y, 4),
+                )
+            )
     return sorted(found)
 
 

@@ -86,22 +86,34 @@ def test_the_baked_blend_renders_the_same_frames_without_the_add_on(tmp_path):
     assert blend.exists() and not list(blend.parent.glob(".*partial*"))
     for frame in (60, 150):
         out = tmp_path / f"farm_{frame}.png"
-        subprocess.run([sys.executable, "-c", RENDER_WITHOUT_ADDON, str(blend), str(frame), str(out)],
-                       check=True, capture_output=True, cwd=tmp_path, env=dict(os.environ, PYTHONPATH=""))
+        subprocess.run(
+            [sys.executable, "-c", RENDER_WITHOUT_ADDON, str(blend), str(frame), str(out)],
+            check=True,
+            capture_output=True,
+            cwd=tmp_path,
+            env=dict(os.environ, PYTHONPATH=""),
+        )
         if frame == 60:
             np.testing.assert_allclose(read_png(out), read_png(tmp_path / "frames" / "frame_0060.png"), atol=2 / 255)
     assert run("--program", "k k", "--frames", "150:150", "--out", tmp_path / "late") == 0
-    np.testing.assert_allclose(read_png(tmp_path / "farm_150.png"), read_png(tmp_path / "late" / "frame_0150.png"),
-                               atol=2 / 255)
+    np.testing.assert_allclose(
+        read_png(tmp_path / "farm_150.png"), read_png(tmp_path / "late" / "frame_0150.png"), atol=2 / 255
+    )
 
 
 def test_the_baked_dirac_belts_render_the_same_without_the_add_on(tmp_path):
     blend = tmp_path / "farm.blend"
-    assert run("--program", "entanglement", "--frames", "90:90", "--out", tmp_path / "frames",
-               "--save-blend", blend) == 0
+    assert (
+        run("--program", "entanglement", "--frames", "90:90", "--out", tmp_path / "frames", "--save-blend", blend) == 0
+    )
     out = tmp_path / "farm_90.png"
-    subprocess.run([sys.executable, "-c", RENDER_WITHOUT_ADDON, str(blend), "90", str(out)],
-                   check=True, capture_output=True, cwd=tmp_path, env=dict(os.environ, PYTHONPATH=""))
+    subprocess.run(
+        [sys.executable, "-c", RENDER_WITHOUT_ADDON, str(blend), "90", str(out)],
+        check=True,
+        capture_output=True,
+        cwd=tmp_path,
+        env=dict(os.environ, PYTHONPATH=""),
+    )
     np.testing.assert_allclose(read_png(out), read_png(tmp_path / "frames" / "frame_0090.png"), atol=2 / 255)
 
 
@@ -139,21 +151,24 @@ def test_a_failure_is_one_line_and_status_1(tmp_path, capsys, monkeypatch):
     assert capsys.readouterr().err.strip() == "render_movie.py: failed: RuntimeError: the engine fell over"
 
 
-@pytest.mark.parametrize("arguments, named", [
-    (["--bogus"], "--bogus"),
-    (["--program", "i x j"], "'x'"),
-    (["--program", "fig9"], "fig9"),
-    (["--frames", "30:20"], "30:20"),
-    (["--frames", "1:99999"], "1:99999"),
-    (["--frames", "a:b"], "a:b"),
-    (["--resolution", "12x"], "12x"),
-    (["--engine", "povray"], "povray"),
-    (["--fps", "0"], "0"),
-    (["--out", "/proc/qd/movie.mp4"], "/proc/qd"),
-    (["--out", "movie.gif"], "movie.gif"),
-    (["--save-blend", "scene.txt"], "scene.txt"),
-    (["--out", "x.png", "--still-frame", "soon"], "soon"),
-])
+@pytest.mark.parametrize(
+    "arguments, named",
+    [
+        (["--bogus"], "--bogus"),
+        (["--program", "i x j"], "'x'"),
+        (["--program", "fig9"], "fig9"),
+        (["--frames", "30:20"], "30:20"),
+        (["--frames", "1:99999"], "1:99999"),
+        (["--frames", "a:b"], "a:b"),
+        (["--resolution", "12x"], "12x"),
+        (["--engine", "povray"], "povray"),
+        (["--fps", "0"], "0"),
+        (["--out", "/proc/qd/movie.mp4"], "/proc/qd"),
+        (["--out", "movie.gif"], "movie.gif"),
+        (["--save-blend", "scene.txt"], "scene.txt"),
+        (["--out", "x.png", "--still-frame", "soon"], "soon"),
+    ],
+)
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, arguments, named, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert render_movie.main([*TINY, "--out", "out.mp4", *arguments]) == 2
@@ -163,11 +178,22 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, argum
 
 
 def test_the_command_line_exits_with_status_2(tmp_path):
-    result = subprocess.run([sys.executable, str(REPO / "scripts" / "render_movie.py"), "--frames", "9:1",
-                             "--out", str(tmp_path / "x.mp4")], capture_output=True, text=True)
+    result = subprocess.run(
+        [
+            sys.executable,
+            str(REPO / "scripts" / "render_movie.py"),
+            "--frames",
+            "9:1",
+            "--out",
+            str(tmp_path / "x.mp4"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode == 2
     assert result.stderr.strip().splitlines()[-1].startswith("render_movie.py: error: --frames 9:1")
     assert list(tmp_path.iterdir()) == []
-    help_text = subprocess.run([sys.executable, str(REPO / "scripts" / "render_movie.py"), "--help"],
-                               capture_output=True, text=True)
+    help_text = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / "render_movie.py"), "--help"], capture_output=True, text=True
+    )
     assert help_text.returncode == 0 and "fig3" in help_text.stdout and "--save-blend" in help_text.stdout

@@ -42,7 +42,7 @@ def test_check_png_accepts_whole_pngs_and_refuses_damaged_ones(tmp_path, blender
     flipped[idat + 3] ^= 0xFF
     cases = {
         "no IEND": (data[:iend], "ends before its IEND"),
-        "cut in the image data": (data[:idat + 5], "ends inside its IDAT"),
+        "cut in the image data": (data[: idat + 5], "ends inside its IDAT"),
         "a flipped byte": (bytes(flipped), "IDAT chunk at byte"),
         "zero bytes": (b"", "not a PNG"),
     }

@@ -37,11 +37,19 @@ def belt_surface(belt, radial=400, across=32, through=3):
     rho, half = belt.rho, belt.thickness / 2
     x, y = np.linspace(-rho, rho, across)[None, :], np.linspace(-half, half, through)[None, :]
     r = np.linspace(belt.r0, 1.0, radial)[:, None]
-    sheets = [sheet(x, -half, r), sheet(x, half, r), sheet(-rho, y, r), sheet(rho, y, r),
-              sheet(x, y.T, belt.r0), sheet(x, y.T, 1.0)]
+    sheets = [
+        sheet(x, -half, r),
+        sheet(x, half, r),
+        sheet(-rho, y, r),
+        sheet(rho, y, r),
+        sheet(x, y.T, belt.r0),
+        sheet(x, y.T, 1.0),
+    ]
     offsets = np.cumsum([0] + [len(vertices) for vertices, _ in sheets[:-1]])
-    return (np.concatenate([vertices for vertices, _ in sheets]),
-            np.concatenate([quads + offset for (_, quads), offset in zip(sheets, offsets)]))
+    return (
+        np.concatenate([vertices for vertices, _ in sheets]),
+        np.concatenate([quads + offset for (_, quads), offset in zip(sheets, offsets)]),
+    )
 
 
 def blender_camera(scene, camera):
@@ -82,8 +90,10 @@ def mesh_silhouette(belt, camera, path):
     return read_png(path)[::-1, :, 3] > 0.5  # Blender's rows run bottom-up
 
 
-@pytest.mark.parametrize("s, t, family", [(1.0, 0.5, "unfurling"), (0.3, 0.0, "unfurling"), (1.0, 0.0, "unfurling"),
-                                          (0.0, 0.3, "belt_trick")])
+@pytest.mark.parametrize(
+    "s, t, family",
+    [(1.0, 0.5, "unfurling"), (0.3, 0.0, "unfurling"), (1.0, 0.0, "unfurling"), (0.0, 0.3, "belt_trick")],
+)
 def test_the_silhouette_matches_blenders_mesh_render(tmp_path, s, t, family):
     camera = st.Camera()
     belt = st.DeformedBelt(s, t, R0, family)
@@ -103,10 +113,18 @@ def test_the_script_writes_a_png(tmp_path, capsys):
     assert "wrote" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("arguments, named", [(["--s", "2"], "2.0"), (["--r0", "1"], "1.0"),
-                                              (["--resolution", "0x10"], "0"), (["--resolution", "big"], "'big'"),
-                                              (["--camera", "1,2"], "'1,2'"), (["--out", "x.jpg"], "x.jpg"),
-                                              (["--family", "twist"], "'twist'")])
+@pytest.mark.parametrize(
+    "arguments, named",
+    [
+        (["--s", "2"], "2.0"),
+        (["--r0", "1"], "1.0"),
+        (["--resolution", "0x10"], "0"),
+        (["--resolution", "big"], "'big'"),
+        (["--camera", "1,2"], "'1,2'"),
+        (["--out", "x.jpg"], "x.jpg"),
+        (["--family", "twist"], "'twist'"),
+    ],
+)
 def test_the_script_reports_bad_input_in_one_line(tmp_path, capsys, arguments, named):
     assert sphere_trace.main(["--out", str(tmp_path / "x.png"), *arguments]) == 2
     error = capsys.readouterr().err

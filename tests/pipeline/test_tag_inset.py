@@ -30,8 +30,9 @@ def state_label(tag):
 
 def inset_of(scene, belt):
     """The belt's tag as the inset shows it, or the tag itself where there is no inset (fig1)."""
-    return next((obj for obj in scene.objects if obj.get("qd_inset") == belt.name and obj.data == belt.qd.tag.data),
-                belt.qd.tag)
+    return next(
+        (obj for obj in scene.objects if obj.get("qd_inset") == belt.name and obj.data == belt.qd.tag.data), belt.qd.tag
+    )
 
 
 def evaluated_matrix(obj):
@@ -141,7 +142,7 @@ def bar_below(mask):
 
 
 def ink_per_row(mask, band):
-    return mask[band[0]:band[1] + 1].sum() / (band[1] - band[0] + 1)
+    return mask[band[0] : band[1] + 1].sum() / (band[1] - band[0] + 1)
 
 
 def glyph_height(mask):
@@ -153,7 +154,7 @@ def glyph_height(mask):
 
 def trimmed(mask):
     rows, columns = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
-    return mask[rows[0]:rows[-1] + 1, columns[0]:columns[-1] + 1]
+    return mask[rows[0] : rows[-1] + 1, columns[0] : columns[-1] + 1]
 
 
 def difference(a, b):
@@ -165,7 +166,7 @@ def difference(a, b):
     for mask in (a, b):
         canvas = np.zeros((height, width), dtype=bool)
         top, left = (height - mask.shape[0]) // 2, (width - mask.shape[1]) // 2
-        canvas[top:top + mask.shape[0], left:left + mask.shape[1]] = mask
+        canvas[top : top + mask.shape[0], left : left + mask.shape[1]] = mask
         canvases.append(canvas)
     return canvases[0] ^ canvases[1]
 
@@ -197,8 +198,11 @@ def test_each_state_label_renders_upright_and_tall_its_partner_upside_down(rende
 def test_the_eight_forms_differ_from_one_another_at_640x360(rendered_forms):
     """Any two forms differ by a patch of at least 3x3 pixels (a stroke here is 3 px wide): the
     hook of an upside-down j against an upside-down i, the descender of j against i."""
-    masks = {form: mask for label, pair in rendered_forms.items()
-             for form, mask in zip((label, f"{PARTNERS[label]} upside down"), pair)}
+    masks = {
+        form: mask
+        for label, pair in rendered_forms.items()
+        for form, mask in zip((label, f"{PARTNERS[label]} upside down"), pair)
+    }
     assert len(masks) == 8
     names = sorted(masks)
     closest = min((largest_patch(difference(masks[a], masks[b])), a, b) for a in names for b in names if a < b)

@@ -22,22 +22,30 @@ def name_of(q):
 
 
 def test_subtitle_files_for_a_small_program():
-    """"i j" at 30 fps: 19 frames of 1, 38 of motion and 19 held for each multiplication."""
+    """ "i j" at 30 fps: 19 frames of 1, 38 of motion and 19 held for each multiplication."""
     cue_list = cues(timeline("i j", Pace(fps=30)))
-    expected = [(0, 633, "q = 1"), (633, 1900, "\u00d7 i"), (1900, 2533, "q = i"), (2533, 3800, "\u00d7 j"),
-                (3800, 4433, "i j = k")]
+    expected = [
+        (0, 633, "q = 1"),
+        (633, 1900, "\u00d7 i"),
+        (1900, 2533, "q = i"),
+        (2533, 3800, "\u00d7 j"),
+        (3800, 4433, "i j = k"),
+    ]
     assert [(cue.start, cue.end, cue.text) for cue in cue_list] == expected
     assert srt(cue_list).startswith("1\n00:00:00,000 --> 00:00:00,633\nq = 1\n\n2\n00:00:00,633 --> 00:00:01,900\n")
-    assert webvtt(cue_list) == ("WEBVTT\n\n1\n00:00:00.000 --> 00:00:00.633\nq = 1\n\n"
-                                "2\n00:00:00.633 --> 00:00:01.900\n\u00d7 i\n\n"
-                                "3\n00:00:01.900 --> 00:00:02.533\nq = i\n\n"
-                                "4\n00:00:02.533 --> 00:00:03.800\n\u00d7 j\n\n"
-                                "5\n00:00:03.800 --> 00:00:04.433\ni j = k\n\n")
-    assert srt([Cue(3_723_004, 3_723_005, "late\ntwo lines")]) == "1\n01:02:03,004 --> 01:02:03,005\nlate\ntwo lines\n\n"
+    assert webvtt(cue_list) == (
+        "WEBVTT\n\n1\n00:00:00.000 --> 00:00:00.633\nq = 1\n\n"
+        "2\n00:00:00.633 --> 00:00:01.900\n\u00d7 i\n\n"
+        "3\n00:00:01.900 --> 00:00:02.533\nq = i\n\n"
+        "4\n00:00:02.533 --> 00:00:03.800\n\u00d7 j\n\n"
+        "5\n00:00:03.800 --> 00:00:04.433\ni j = k\n\n"
+    )
+    assert (
+        srt([Cue(3_723_004, 3_723_005, "late\ntwo lines")]) == "1\n01:02:03,004 --> 01:02:03,005\nlate\ntwo lines\n\n"
+    )
 
 
-@pytest.mark.parametrize("program", [TOUR, "hold:k:720", 'k k trick pause "own" i +"more" j hold:-j:90 k',
-                                     "reset"])
+@pytest.mark.parametrize("program", [TOUR, "hold:k:720", 'k k trick pause "own" i +"more" j hold:-j:90 k', "reset"])
 def test_cues_cover_the_movie_in_order(program):
     result = timeline(program, Pace(fps=24))
     cue_list = cues(result)
@@ -48,15 +56,23 @@ def test_cues_cover_the_movie_in_order(program):
         start, end = round(segment.start * 1000 / 24), round(segment.end * 1000 / 24)
         assert any(start <= cue.start and cue.end <= end for cue in cue_list)
     assert parse_subtitles(webvtt(cue_list)) == cue_list == parse_subtitles(srt(cue_list))
-    assert all("-" not in cue.text for cue in cue_list if "own" not in cue.text)   # true minus signs only
+    assert all("-" not in cue.text for cue in cue_list if "own" not in cue.text)  # true minus signs only
     assert len(chapters(result)) == len(result.segments)
 
 
 def test_the_tour_says_what_happens():
     result = timeline(TOUR, Pace(fps=30))
     texts = [cue.text for cue in cues(result)]
-    for text in ("q = i", "q = j", "q = k", "i j = k", "k k = \u22121", "back to 1",
-                 "belt trick: k\u00b2 = (\u2212k)\u00b2", "(\u22121) k\u00b2 = 1\nback to 1 after 720\u00b0"):
+    for text in (
+        "q = i",
+        "q = j",
+        "q = k",
+        "i j = k",
+        "k k = \u22121",
+        "back to 1",
+        "belt trick: k\u00b2 = (\u2212k)\u00b2",
+        "(\u22121) k\u00b2 = 1\nback to 1 after 720\u00b0",
+    ):
         assert text in texts
     assert texts.count("\u00d7 i") == 2 and texts.count("reset") == 3
     # the trick's cue is shown while the tag is at -1 and w crosses from pi k to -pi k
@@ -78,12 +94,17 @@ def test_products_are_multiplied_out():
 
 def test_holds_and_tricks():
     texts = [cue.text for cue in cues(timeline("hold:k:720"))]
-    assert texts == ["q = 1", "holding k", "belt trick: k\u00b2 = (\u2212k)\u00b2", "holding k",
-                     "k\u2074 = 1\nback to 1 after 720\u00b0"]
+    assert texts == [
+        "q = 1",
+        "holding k",
+        "belt trick: k\u00b2 = (\u2212k)\u00b2",
+        "holding k",
+        "k\u2074 = 1\nback to 1 after 720\u00b0",
+    ]
     texts = [cue.text for cue in cues(timeline("-j -j trick hold:i:90"))]
     assert "belt trick: (\u2212j)\u00b2 = j\u00b2" in texts and "\u22121 again, the twist reversed" in texts
     assert texts[-1] == "i held through 90\u00b0"
-    for program in ("i -i k k reset", "i i -i -i"):   # no trick: a twist undone, not a 720-degree turn
+    for program in ("i -i k k reset", "i i -i -i"):  # no trick: a twist undone, not a 720-degree turn
         assert "after 720" not in " ".join(cue.text for cue in cues(timeline(program)))
     assert cues(timeline("i i i i"))[-1].text == "(\u2212i) i = 1\nback to 1 after 720\u00b0"
 
@@ -108,4 +129,5 @@ def test_chapters_and_ffmetadata():
     assert marks == [(0.0, "q = 1"), (19 / 30, "q = i"), (76 / 30, "i j = k")]
     assert ffmetadata([(0.0, "q = 1"), (0.5, "a=b; c")], 2.0) == (
         ";FFMETADATA1\n[CHAPTER]\nTIMEBASE=1/1000\nSTART=0\nEND=500\ntitle=q \\= 1\n"
-        "[CHAPTER]\nTIMEBASE=1/1000\nSTART=500\nEND=2000\ntitle=a\\=b\\; c\n")
+        "[CHAPTER]\nTIMEBASE=1/1000\nSTART=500\nEND=2000\ntitle=a\\=b\\; c\n"
+    )

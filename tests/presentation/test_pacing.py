@@ -54,7 +54,7 @@ def hold_k():
 
 def test_smoothstep():
     u = np.linspace(0, 1, 101)
-    np.testing.assert_allclose(smoothstep(u), 3 * u ** 2 - 2 * u ** 3)
+    np.testing.assert_allclose(smoothstep(u), 3 * u**2 - 2 * u**3)
     assert smoothstep(-1.0) == 0.0 and smoothstep(2.0) == 1.0
 
 
@@ -69,30 +69,31 @@ def test_a_multiplication_is_eased_and_held():
     pace = Pace(fps=FPS)
     result = timeline("i", pace)
     lead, move = result.segments
-    assert (lead.start, lead.still, lead.end) == (0, 0, 19)   # 0.6 s of the 1 state after frame 0
-    assert move.still - move.start + 1 == 39                  # 1.3 s at 30 fps
-    assert move.end - move.still == 1 + 18                    # the arrival, then 0.6 s still
+    assert (lead.start, lead.still, lead.end) == (0, 0, 19)  # 0.6 s of the 1 state after frame 0
+    assert move.still - move.start + 1 == 39  # 1.3 s at 30 fps
+    assert move.end - move.still == 1 + 18  # the arrival, then 0.6 s still
     assert result.frames == move.end
-    np.testing.assert_array_equal(result.q[-1], [0, 1, 0, 0])   # exactly i
+    np.testing.assert_array_equal(result.q[-1], [0, 1, 0, 0])  # exactly i
     np.testing.assert_allclose(result.w[-1], [math.pi / 2, 0, 0], atol=1e-12)
-    steps = np.linalg.norm(np.diff(result.w[move.start - 1:move.still + 1], axis=0), axis=1)
+    steps = np.linalg.norm(np.diff(result.w[move.start - 1 : move.still + 1], axis=0), axis=1)
     assert steps[0] < 0.1 * steps.max() and steps[-1] < 0.1 * steps.max()  # eased in and out
     assert abs(np.argmax(steps) - (len(steps) - 1) / 2) <= 1
-    assert steps.max() == pytest.approx(1.5 * steps.mean(), rel=0.03)      # smoothstep's peak
+    assert steps.max() == pytest.approx(1.5 * steps.mean(), rel=0.03)  # smoothstep's peak
     # every frame's q is the exponential of its w (eq. 4): cos|w| + sin|w| w/|w|
     length = np.linalg.norm(result.w, axis=1)
     direction = np.divide(result.w, length[:, None], out=np.zeros_like(result.w), where=length[:, None] > 0)
-    np.testing.assert_allclose(result.q, np.column_stack([np.cos(length), np.sin(length)[:, None] * direction]),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        result.q, np.column_stack([np.cos(length), np.sin(length)[:, None] * direction]), atol=1e-12
+    )
 
 
 def test_every_state_reached_is_held_half_a_second():
     result = timeline("i j -k reset k k trick hold:k:360 pause", Pace(fps=FPS))
     for segment in result.segments:
-        assert np.all(result.w[segment.still:segment.end] == result.w[segment.still])
+        assert np.all(result.w[segment.still : segment.end] == result.w[segment.still])
         assert segment.end - segment.still >= 0.5 * FPS
     pause = result.segments[-1]
-    assert pause.start == pause.still and pause.end - pause.start == FPS   # pause: 1 s by default
+    assert pause.start == pause.still and pause.end - pause.start == FPS  # pause: 1 s by default
     assert min(still_runs(result.w)) == 1 and max(still_runs(result.w)) >= FPS
     assert timeline("i pause:2.5", Pace(fps=FPS)).segments[-1].end - timeline("i").frames == 75
 
@@ -105,31 +106,31 @@ def test_the_automatic_belt_trick_is_slowed(hold_k):
     (trick,) = segment.tricks
     a, b = trick
     assert b - a >= 2 * FPS
-    np.testing.assert_array_equal(hold_k.q[a:b], np.tile([-1.0, 0, 0, 0], (b - a, 1)))   # the tag stays at -1
-    np.testing.assert_allclose(hold_k.w[a - 1], [0, 0, math.pi], atol=1e-9)              # from pi k
-    assert np.arccos(-hold_k.w[b - 1][2] / math.pi) <= 0.1 + 1e-9                         # to -pi k, within s_max
+    np.testing.assert_array_equal(hold_k.q[a:b], np.tile([-1.0, 0, 0, 0], (b - a, 1)))  # the tag stays at -1
+    np.testing.assert_allclose(hold_k.w[a - 1], [0, 0, math.pi], atol=1e-9)  # from pi k
+    assert np.arccos(-hold_k.w[b - 1][2] / math.pi) <= 0.1 + 1e-9  # to -pi k, within s_max
     np.testing.assert_allclose(np.linalg.norm(hold_k.w[a:b], axis=1), math.pi, atol=1e-9)
     speeds = reference_speeds(hold_k.w)
-    during_trick = speeds[a - 1:b - 1].max()
+    during_trick = speeds[a - 1 : b - 1].max()
     turning = np.delete(speeds, np.arange(a - 1, b - 1))
     assert during_trick <= 3.0 * turning.max()
     multiply_k, multiply_i = (reference_speeds(timeline(axis, Pace(fps=FPS)).w).max() for axis in "ki")
     assert during_trick <= 3.0 * multiply_k * 1.001 and during_trick <= 3.0 * multiply_i
-    assert np.allclose(hold_k.q[-1], [1, 0, 0, 0]) and np.linalg.norm(hold_k.w[-1]) < 1e-6   # back to 1 after 720
+    assert np.allclose(hold_k.q[-1], [1, 0, 0, 0]) and np.linalg.norm(hold_k.w[-1]) < 1e-6  # back to 1 after 720
 
 
 def test_a_near_miss_of_minus_one_is_a_slowed_trick_too():
     """Section 4.3: a tag path that misses -1 narrowly swings the geodesic across S^3 in a few
     regulated steps while the tag barely turns; that too is a trick, and is slowed."""
     result = timeline("hold:k:720", Pace(fps=FPS), Demonstrator.from_geodesic([0.1, 0.2, 3.0]))
-    (a, b), = result.segments[1].tricks
+    ((a, b),) = result.segments[1].tricks
     assert b - a >= 2 * FPS
     before, after = result.w[a - 1], result.w[b - 1]
     assert np.degrees(np.arccos(before @ after / np.linalg.norm(before) / np.linalg.norm(after))) > 150
     assert np.all(np.linalg.norm(result.w[a:b], axis=1) > 3.0)  # near the sphere |w| = pi
     speeds = reference_speeds(result.w)
     multiply_k = reference_speeds(timeline("k", Pace(fps=FPS)).w).max()
-    assert speeds[a - 1:b - 1].max() <= 3.0 * multiply_k * 1.001
+    assert speeds[a - 1 : b - 1].max() <= 3.0 * multiply_k * 1.001
 
 
 def test_the_belt_never_passes_a_full_twist():
@@ -140,13 +141,13 @@ def test_the_belt_never_passes_a_full_twist():
 
 def test_reset_unwinds_monotonically():
     demonstrator = Demonstrator()
-    run_program(demonstrator, "i j")   # k, w = (pi/2) k
+    run_program(demonstrator, "i j")  # k, w = (pi/2) k
     demonstrator.multiply("i")  # k i = j, off the principal path
     result = timeline("reset", Pace(fps=FPS), demonstrator)
     start = np.linalg.norm(result.w[0])
     twist = 2 * np.linalg.norm(result.w, axis=1)
     assert np.all(np.diff(twist) <= 1e-12) and twist[0] == pytest.approx(2 * start)
-    moving = result.w[:result.segments[1].still]
+    moving = result.w[: result.segments[1].still]
     directions = moving / np.linalg.norm(moving, axis=1)[:, None]
     np.testing.assert_allclose(np.abs(directions @ (result.w[0] / start)), 1.0, atol=1e-9)
     np.testing.assert_array_equal(result.w[-1], [0, 0, 0])
@@ -175,8 +176,14 @@ def test_bad_input_changes_nothing():
     with pytest.raises(ValueError, match="would pass 100 frames at move 2 'j'"):
         timeline("i j k", Pace(max_frames=100))
     assert timeline("i", Pace(hold_seconds=0, lead_in_seconds=0)).frames == 1 + 39
-    for bad in ({"fps": 0}, {"hold_seconds": -1}, {"trick_seconds": 0}, {"trick_speed_ratio": math.nan}, {"max_frames": 1.5},
-                {"multiply_seconds": True}):
+    for bad in (
+        {"fps": 0},
+        {"hold_seconds": -1},
+        {"trick_seconds": 0},
+        {"trick_speed_ratio": math.nan},
+        {"max_frames": 1.5},
+        {"multiply_seconds": True},
+    ):
         with pytest.raises(ValueError, match=next(iter(bad))):
             Pace(**bad)
 

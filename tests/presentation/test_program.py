@@ -6,17 +6,31 @@ import numpy as np
 import pytest
 
 from qd_addon.core import Demonstrator
-from qd_addon.presentation.program import parse_program
-from qd_addon.presentation.program import MAX_TOKENS, BeltTrick, Hold, Multiply, Pause, Reset, parse, tokenize
-from qd_addon.presentation.program import run_program
+from qd_addon.presentation.program import (
+    MAX_TOKENS,
+    BeltTrick,
+    Hold,
+    Multiply,
+    Pause,
+    Reset,
+    parse,
+    parse_program,
+    run_program,
+    tokenize,
+)
 
 
 def test_moves_of_every_token():
-    moves = parse('i -j reset trick hold:k:720 hold:-i:90.5 pause pause:2.5')
+    moves = parse("i -j reset trick hold:k:720 hold:-i:90.5 pause pause:2.5")
     assert moves == [
-        Multiply("i", 1, axis="i"), Multiply("-j", 2, axis="-j"), Reset("reset", 3), BeltTrick("trick", 4),
-        Hold("hold:k:720", 5, axis="k", degrees=720.0), Hold("hold:-i:90.5", 6, axis="-i", degrees=90.5),
-        Pause("pause", 7), Pause("pause:2.5", 8, seconds=2.5),
+        Multiply("i", 1, axis="i"),
+        Multiply("-j", 2, axis="-j"),
+        Reset("reset", 3),
+        BeltTrick("trick", 4),
+        Hold("hold:k:720", 5, axis="k", degrees=720.0),
+        Hold("hold:-i:90.5", 6, axis="-i", degrees=90.5),
+        Pause("pause", 7),
+        Pause("pause:2.5", 8, seconds=2.5),
     ]
 
 
@@ -29,29 +43,35 @@ def test_existing_programs_parse_as_before():
 def test_captions_replace_or_add_to_the_next_move():
     moves = parse('"a flip" i +"first" +"second" j "now k" +"and more" k')
     assert [(move.caption, move.added) for move in moves] == [
-        ("a flip", None), (None, "first\nsecond"), ("now k", "and more")]
+        ("a flip", None),
+        (None, "first\nsecond"),
+        ("now k", "and more"),
+    ]
     assert parse('  "  spaced out  "  i')[0].caption == "spaced out"
     assert parse('"i j = k"i')[0] == Multiply("i", 2, caption="i j = k", axis="i")
     assert [token for _, token in tokenize('i"x y"+"z" j')] == ["i", '"x y"', '+"z"', "j"]
 
 
-@pytest.mark.parametrize("program, message", [
-    ("i x j 2", r"token 2 'x': unknown token; program token 4 '2': unknown token; expected i, j, k"),
-    ("i hold:q:90", r"token 2 'hold:q:90': a hold is hold:AXIS:DEGREES"),
-    ("hold:k", r"token 1 'hold:k': a hold is"),
-    ("hold:k:abc", r"token 1 'hold:k:abc': the turn 'abc' is not a number"),
-    ("hold:k:0", r"the turn must be in \(0, 7200\], got 0"),
-    ("hold:k:nan", r"got nan"),
-    ("hold:k:1e9", r"got 1e9"),
-    ("pause:-1", r"token 1 'pause:-1': the pause must be in \(0, 600\]"),
-    ("pause:", r"token 1 'pause:': the pause '' is not a number"),
-    ('i "unclosed j', r"token 2 '\"unclosed j': the caption has no closing quote"),
-    ('"" i', r"token 1 '\"\"': the caption is empty"),
-    ('"a" "b" i', r"token 2 '\"b\"': two captions for one move"),
-    ('i "dangling"', r"ends with a caption \('dangling'\) and no move"),
-    ('"tab\there" i', r"control character"),
-    (["i"], r"a program is a string"),
-])
+@pytest.mark.parametrize(
+    "program, message",
+    [
+        ("i x j 2", r"token 2 'x': unknown token; program token 4 '2': unknown token; expected i, j, k"),
+        ("i hold:q:90", r"token 2 'hold:q:90': a hold is hold:AXIS:DEGREES"),
+        ("hold:k", r"token 1 'hold:k': a hold is"),
+        ("hold:k:abc", r"token 1 'hold:k:abc': the turn 'abc' is not a number"),
+        ("hold:k:0", r"the turn must be in \(0, 7200\], got 0"),
+        ("hold:k:nan", r"got nan"),
+        ("hold:k:1e9", r"got 1e9"),
+        ("pause:-1", r"token 1 'pause:-1': the pause must be in \(0, 600\]"),
+        ("pause:", r"token 1 'pause:': the pause '' is not a number"),
+        ('i "unclosed j', r"token 2 '\"unclosed j': the caption has no closing quote"),
+        ('"" i', r"token 1 '\"\"': the caption is empty"),
+        ('"a" "b" i', r"token 2 '\"b\"': two captions for one move"),
+        ('i "dangling"', r"ends with a caption \('dangling'\) and no move"),
+        ('"tab\there" i', r"control character"),
+        (["i"], r"a program is a string"),
+    ],
+)
 def test_bad_programs_name_the_problem(program, message):
     with pytest.raises(ValueError, match=message):
         parse(program)
@@ -88,8 +108,8 @@ def test_a_program_whose_steps_could_pass_the_cap_is_refused_before_any_work():
     import time
 
     from qd_addon.core import Demonstrator
-    from qd_addon.presentation import pacing
     from qd_addon.core.demonstrator import MAX_STEPS
+    from qd_addon.presentation import pacing
 
     demonstrator = Demonstrator()
     per_move = demonstrator.max_steps_for_multiplication("i")

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from qd_addon.presentation import topology
 from qd_addon.core.belt import ribbon_vertices
+from qd_addon.presentation import topology
 
 
 @pytest.mark.parametrize("samples", [2, 3, 17])
@@ -53,8 +53,11 @@ def test_slab_faces_two_faces_and_sides():
     n = dirac.belt_normals(count)[belt]
     along = np.einsum("fk,fk->f", normals, n)
     assert np.all(along[slots == topology.FRONT] > 0) and np.all(along[slots == topology.BACK] < 0)
-    assert np.count_nonzero(slots == topology.FRONT) == np.count_nonzero(slots == topology.BACK) \
+    assert (
+        np.count_nonzero(slots == topology.FRONT)
+        == np.count_nonzero(slots == topology.BACK)
         == count * (radial - 1) * (across - 1)
+    )
     assert np.count_nonzero(slots == topology.EDGE) == 2 * count * (radial - 1)
     centre = quads.mean(axis=1)
     spine = dirac.belt_points(count, 0.05, 0.3, radial, across).mean(axis=2).reshape(-1, 3)  # each row's middle

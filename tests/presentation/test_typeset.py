@@ -30,7 +30,7 @@ def test_advances_are_the_fonts_own(style):
     for character in characters:
         assert ADVANCES[character, style] == measured[character], character
     if style == "regular":
-        assert len({measured[digit] for digit in "0123456789"}) == 1        # tabular figures
+        assert len({measured[digit] for digit in "0123456789"}) == 1  # tabular figures
         assert measured["+"] == measured[MINUS] == measured["\u00d7"]
 
 
@@ -42,9 +42,12 @@ def decode(glyphs):
 
 def test_readout_shows_the_state_in_fixed_places():
     rng = np.random.default_rng(11)
-    states = [np.zeros(3), np.array([0, 0, math.pi]), np.array([-1e-9, 0, math.pi / 2]),
-              np.array([math.pi / 2, 0, 0])] + [v * rng.uniform(0, math.pi) / np.linalg.norm(v)
-                                                 for v in rng.normal(size=(40, 3))]
+    states = [
+        np.zeros(3),
+        np.array([0, 0, math.pi]),
+        np.array([-1e-9, 0, math.pi / 2]),
+        np.array([math.pi / 2, 0, 0]),
+    ] + [v * rng.uniform(0, math.pi) / np.linalg.norm(v) for v in rng.normal(size=(40, 3))]
     places = None
     for w in states:
         glyphs = readout(w)
@@ -72,13 +75,13 @@ def test_readout_typography():
     assert all(g.y == pytest.approx(-typeset.LINE_SPACING + typeset.SCRIPT_RAISE) for g in exponent)
     assert {g.style for g in glyphs if g.character in "ijk"} == {"bold"}
     base = [g for g in glyphs if g.y == -typeset.LINE_SPACING]
-    assert [g.character for g in base] == ["=", "e"] and base[0].x == first_line[1].x   # aligned equals signs
+    assert [g.character for g in base] == ["=", "e"] and base[0].x == first_line[1].x  # aligned equals signs
     assert exponent[0].x == pytest.approx(base[1].x + typeset.advance("e"))
-    for a, b in zip(glyphs, glyphs[1:]):   # nothing overlaps on a line
+    for a, b in zip(glyphs, glyphs[1:]):  # nothing overlaps on a line
         if a.y == b.y:
             assert b.x >= a.x + a.advance - 1e-12
     angle = "".join(g.character for g in readout([0, 0, 0.05]) if g.scale != 1)
-    assert angle.startswith("(  5.7\u00b0/2)")   # leading digits blank, the point in place
+    assert angle.startswith("(  5.7\u00b0/2)")  # leading digits blank, the point in place
     with pytest.raises(ValueError, match=r"\|w\| <= pi"):
         readout([0, 0, 4.0])
 
@@ -86,13 +89,18 @@ def test_readout_typography():
 def test_captions_are_typeset():
     glyphs = typeset.typeset("belt trick: k\u00b2 = (-k)\u00b2 i j")
     assert [(g.character, g.style) for g in glyphs if g.character in "ijk"] == [
-        ("i", "regular"), ("k", "regular"), ("k", "bold"), ("k", "bold"), ("i", "bold"), ("j", "bold")]
+        ("i", "regular"),
+        ("k", "regular"),
+        ("k", "bold"),
+        ("k", "bold"),
+        ("i", "bold"),
+        ("j", "bold"),
+    ]
     squares = [g for g in glyphs if g.character == "2"]
-    assert len(squares) == 2 and all(g.scale == typeset.SCRIPT_SCALE and g.y == typeset.SCRIPT_RAISE
-                                     for g in squares)
+    assert len(squares) == 2 and all(g.scale == typeset.SCRIPT_SCALE and g.y == typeset.SCRIPT_RAISE for g in squares)
     assert MINUS in [g.character for g in glyphs] and "-" not in [g.character for g in glyphs]
     assert [g.character for g in typeset.typeset("q = -1 (-i)")] == ["q", "=", MINUS, "1", "(", MINUS, "i", ")"]
-    assert [g.character for g in typeset.typeset("well-known")] == list("well-known")   # a hyphen
+    assert [g.character for g in typeset.typeset("well-known")] == list("well-known")  # a hyphen
     with pytest.raises(ValueError, match=r"'\u2603' \(U\+2603\)"):
         typeset.typeset("snow \u2603")
 
@@ -122,5 +130,6 @@ def test_the_readout_as_text_reads_as_the_paper_prints_it():
 
     from qd_addon.presentation.typeset import readout, text_of
 
-    assert text_of(readout((0.0, 0.0, math.pi))) == ("q = \u22121.000 + 0.000i + 0.000j + 0.000k\n"
-                                                     "= e^(360.0\u00b0/2)(0.000i + 0.000j + 1.000k)")
+    assert text_of(readout((0.0, 0.0, math.pi))) == (
+        "q = \u22121.000 + 0.000i + 0.000j + 0.000k\n= e^(360.0\u00b0/2)(0.000i + 0.000j + 1.000k)"
+    )

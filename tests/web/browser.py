@@ -36,9 +36,12 @@ class WebSocket:
         host, port, path = re.match(r"ws://([^:/]+):(\d+)(/.*)", url).groups()
         self.socket = socket.create_connection((host, int(port)), timeout=TIMEOUT)
         key = base64.b64encode(os.urandom(16)).decode()
-        self.socket.sendall((f"GET {path} HTTP/1.1\r\nHost: {host}:{port}\r\nUpgrade: websocket\r\n"
-                             f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n\r\n")
-                            .encode())
+        self.socket.sendall(
+            (
+                f"GET {path} HTTP/1.1\r\nHost: {host}:{port}\r\nUpgrade: websocket\r\n"
+                f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n\r\n"
+            ).encode()
+        )
         response = b""
         while b"\r\n\r\n" not in response:
             chunk = self.socket.recv(4096)
@@ -101,11 +104,26 @@ class Browser:
     def __init__(self, width, height):
         self.profile = tempfile.mkdtemp(prefix="qd-chromium-")
         self.process = subprocess.Popen(
-            [chromium(), "--headless", "--no-sandbox", "--remote-debugging-port=0", f"--user-data-dir={self.profile}",
-             "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-first-run", "--disable-gpu-sandbox",
-             "--hide-scrollbars", "--mute-audio", "--force-device-scale-factor=1", f"--window-size={width},{height}",
-             "about:blank"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            [
+                chromium(),
+                "--headless",
+                "--no-sandbox",
+                "--remote-debugging-port=0",
+                f"--user-data-dir={self.profile}",
+                "--use-angle=swiftshader",
+                "--enable-unsafe-swiftshader",
+                "--no-first-run",
+                "--disable-gpu-sandbox",
+                "--hide-scrollbars",
+                "--mute-audio",
+                "--force-device-scale-factor=1",
+                f"--window-size={width},{height}",
+                "about:blank",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         try:
             port = self._devtools_port()
             self.socket = WebSocket(self._page_target(port))
@@ -160,9 +178,11 @@ class Browser:
         """Load ``url`` afresh and wait until the twin's ``window.qd.ready`` has resolved."""
         self.call("Page.navigate", url="about:blank")  # else a new #fragment alone would not reload
         self.call("Page.navigate", url=url)
-        self.evaluate("new Promise((done, fail) => { let n = 0; const wait = () => window.qd ? "
-                      "window.qd.ready.then(done, fail) : ++n > 1500 ? fail(new Error('no window.qd')) : "
-                      "setTimeout(wait, 20); wait(); })")
+        self.evaluate(
+            "new Promise((done, fail) => { let n = 0; const wait = () => window.qd ? "
+            "window.qd.ready.then(done, fail) : ++n > 1500 ? fail(new Error('no window.qd')) : "
+            "setTimeout(wait, 20); wait(); })"
+        )
 
     def screenshot(self, path):
         data = self.call("Page.captureScreenshot", format="png")["data"]

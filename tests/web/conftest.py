@@ -8,11 +8,10 @@ when named (``pytest tests/web``, as .ci/run does) and fail, not skip, when eith
 from pathlib import Path
 
 import bpy
-
-from qd_addon.blender import animation
 import numpy as np
 import pytest
 
+from qd_addon.blender import animation
 from scripts.qd_pipeline import presets, scene, web
 from tests.pipeline.conftest import read_png
 from tests.web.browser import Browser
@@ -38,8 +37,9 @@ class Twin:
 
     def __init__(self, program, folder):
         self.program = program
-        self.scene, self.preset, self.animated = scene.build_scene(scene.SceneOptions(program=program,
-                                                                                    resolution=RESOLUTION))
+        self.scene, self.preset, self.animated = scene.build_scene(
+            scene.SceneOptions(program=program, resolution=RESOLUTION)
+        )
         self.path = Path(folder) / f"{program}.html"
         self.written = web.write_twin(self.scene, self.preset, self.animated, self.path)
         self.url = self.path.as_uri()
@@ -48,8 +48,12 @@ class Twin:
         """Blender's Workbench render of ``frame`` at SIZE: the belts and tags alone, True where drawn."""
         shown = {belt.name for belt in _belts(self.scene)} | {belt.qd.tag.name for belt in _belts(self.scene)}
         hidden = {obj.name: obj.hide_render for obj in self.scene.objects}
-        keyed = [curve for obj in self.scene.objects for curve in animation.fcurve_collection(obj)
-                 if curve.data_path == "hide_render" and not curve.mute]  # the captions' visibility
+        keyed = [
+            curve
+            for obj in self.scene.objects
+            for curve in animation.fcurve_collection(obj)
+            if curve.data_path == "hide_render" and not curve.mute
+        ]  # the captions' visibility
         render = self.scene.render
         saved = (render.resolution_percentage, render.film_transparent, self.scene.display.render_aa)
         try:
@@ -99,7 +103,7 @@ def frames_to_check(twin):
     middles = [(a + b) // 2 for a, b in zip(stops, stops[1:])]
     kept = next(iter(state["keyframes"].values()))
     gaps = [(a, b) for a, b in zip(kept, kept[1:]) if b - a >= 2]
-    blended = [(a + b) // 2 for a, b in gaps[len(gaps) // 4::max(1, len(gaps) // 4)][:3]]
+    blended = [(a + b) // 2 for a, b in gaps[len(gaps) // 4 :: max(1, len(gaps) // 4)][:3]]
     return sorted({presets.key_frames(twin.scene, twin.animated, twin.preset)["best"], *stops, *middles, *blended})
 
 

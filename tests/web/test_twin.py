@@ -44,8 +44,10 @@ def test_scrubbing_shows_that_frame_and_not_another(browser, twin, tmp_path):
     first, last = twin.scene.frame_start, twin.scene.frame_end
     frame = (first + last) // 3
     browser.open(twin.url + "#mask")
-    browser.evaluate(f"(() => {{ const s = document.getElementById('scrub'); s.value = {frame}; "
-                     "s.dispatchEvent(new Event('input')); })()")
+    browser.evaluate(
+        f"(() => {{ const s = document.getElementById('scrub'); s.value = {frame}; "
+        "s.dispatchEvent(new Event('input')); })()"
+    )
     assert browser.evaluate("window.qd.frame()") == frame
     shown = browser.screenshot(str(tmp_path / "scrubbed.png"))
     from tests.pipeline.conftest import read_png
@@ -93,7 +95,7 @@ def test_next_state_steps_to_each_state_reached(browser, twin):
     for _ in state["stops"]:
         browser.evaluate("document.getElementById('next').click()")
         visited.append(browser.evaluate("window.qd.frame()"))
-    assert visited[:len(state["stops"])] == state["stops"] and visited[-1] == state["frame_end"]
+    assert visited[: len(state["stops"])] == state["stops"] and visited[-1] == state["frame_end"]
     if "QD Belt" in state["states"]:  # each stop but the last starts a still stretch: q does not change
         q = np.array([s["q"] for s in state["states"]["QD Belt"]])
         for stop in state["stops"][1:-1]:
@@ -117,8 +119,10 @@ def test_play_pause_and_speed(browser, twin):
     fps = twin_state(twin)["fps"]
     browser.open(twin.url)
     for speed in (1, 2):
-        browser.evaluate(f"(() => {{ const s = document.getElementById('speed'); s.value = '{speed}'; "
-                         "s.dispatchEvent(new Event('change')); })()")
+        browser.evaluate(
+            f"(() => {{ const s = document.getElementById('speed'); s.value = '{speed}'; "
+            "s.dispatchEvent(new Event('change')); })()"
+        )
         seconds, played = browser.evaluate(PLAY_FOR.replace("MS", "600"))
         expected = seconds * fps * speed
         assert abs(played - expected) <= 0.25 * expected + 3, (speed, seconds, played)

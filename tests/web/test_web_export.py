@@ -81,8 +81,10 @@ def _demonstrator_scene():
 
 
 def _contents():
-    return {kind: sorted(item.name for item in getattr(bpy.data, kind))
-            for kind in ("objects", "meshes", "actions", "collections", "shape_keys", "materials")}
+    return {
+        kind: sorted(item.name for item in getattr(bpy.data, kind))
+        for kind in ("objects", "meshes", "actions", "collections", "shape_keys", "materials")
+    }
 
 
 def test_the_operator_writes_a_twin_and_leaves_the_scene_as_it_was(tmp_path):
