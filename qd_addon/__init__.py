@@ -1,7 +1,10 @@
 """The Blender add-on: properties, the frame handlers, operators and the N-panel.
 
-The mathematics lives in ``core`` (pure numpy); the modules beside it are thin Blender glue.
-Nothing here imports bpy until ``register()``, so ``qd_addon.core`` imports anywhere.
+The layers, each a package whose docstring says what it may import: ``core`` (the paper's
+mathematics) and ``presentation`` (how it is shown), both pure numpy; ``blender`` (small bpy
+helpers); ``kinds`` (the driven objects); ``handlers``, ``properties`` and ``timeline``; ``ui``
+and ``exports`` on top. Nothing here imports bpy until ``register()``, so ``qd_addon.core``
+imports anywhere.
 """
 
 
@@ -13,31 +16,43 @@ def _classes():
     return properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES + web_export.CLASSES
 
 
+def _menus():
+    """(Blender menu, the function that draws qd's entries in it)."""
+    import bpy
+
+    from .exports import web_export
+    from .ui import operators
+
+    return (
+        (bpy.types.VIEW3D_MT_add, operators.menu_add),
+        (bpy.types.VIEW3D_MT_view, operators.menu_view),
+        (bpy.types.TOPBAR_MT_file_export, web_export.menu_export),
+    )
+
+
 def register():
     import bpy
 
     from . import handlers, properties
-    from .exports import web_export
-    from .ui import operators, overlay
+    from .ui import overlay
 
     for cls in _classes():
         bpy.utils.register_class(cls)
     properties.register()
     handlers.register()
     overlay.register()
-    bpy.types.VIEW3D_MT_add.append(operators.menu_add)
-    bpy.types.TOPBAR_MT_file_export.append(web_export.menu_export)
+    for menu, draw in _menus():
+        menu.append(draw)
 
 
 def unregister():
     import bpy
 
     from . import handlers, properties
-    from .exports import web_export
-    from .ui import operators, overlay
+    from .ui import overlay
 
-    bpy.types.TOPBAR_MT_file_export.remove(web_export.menu_export)
-    bpy.types.VIEW3D_MT_add.remove(operators.menu_add)
+    for menu, draw in reversed(_menus()):
+        menu.remove(draw)
     overlay.unregister()
     handlers.unregister()
     properties.unregister()

@@ -1,4 +1,4 @@
-"""The kinds of scene object qd drives, each a module with the interface of ``kind.Kind``: the
+"""The kinds of scene object qd drives, each a module with the interface of ``kinds.Kind``: the
 demonstrator (belt, tag, axes), the Dirac belts and the quaternion paths, and the belt's frame
 arrows that a demonstrator draws. May import ``qd_addon.blender``, the core and the
 presentation; never the handlers, the interface or the exports.

@@ -6,7 +6,7 @@ from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from mathutils import Vector
 
 from .. import timeline
-from ..blender import lookup, objects, stamp
+from ..blender import lookup, objects, placement, stamp
 from ..kinds import demonstrator_rig, dirac_rig, paths_display
 
 AXIS_ITEMS = tuple((axis, axis, f"Multiply by {axis}") for axis in ("i", "j", "k", "-i", "-j", "-k"))
@@ -67,9 +67,35 @@ class QD_OT_add_demonstrator(_AddOperator, bpy.types.Operator):
 
     def execute(self, context):
         belt = demonstrator_rig.add_demonstrator(context, location=context.scene.cursor.location.copy())
+        placement.move_clear_of_others(belt.parent, context.scene)
         if not context.scene.render.use_stamp:
             stamp.enable(context.scene)
         objects.select_only(context, belt)
+        view = getattr(context.space_data, "region_3d", None)
+        if view is not None:  # added from a 3D viewport: show it from the paper's eyepoint
+            placement.view_from_eyepoint(view, belt.parent, context.space_data.lens)
+        return {"FINISHED"}
+
+
+class QD_OT_view_demonstrator(bpy.types.Operator):
+    """Look at the selected demonstrator from the paper's eyepoint, in the positive j-k quadrant"""
+
+    bl_idname = "qd.view_demonstrator"
+    bl_label = "View from the Paper's Eyepoint"
+
+    @classmethod
+    def poll(cls, context):
+        if getattr(context.space_data, "region_3d", None) is None:
+            cls.poll_message_set("Needs a 3D viewport")
+            return False
+        if lookup.find_belt(context.active_object) is None:
+            cls.poll_message_set(NO_DEMONSTRATOR)
+            return False
+        return True
+
+    def execute(self, context):
+        belt = lookup.find_belt(context.active_object)
+        placement.view_from_eyepoint(context.space_data.region_3d, belt.parent or belt, context.space_data.lens)
         return {"FINISHED"}
 
 
@@ -165,6 +191,7 @@ class QD_OT_add_dirac_belts(_AddOperator, bpy.types.Operator):
             inner_shape=self.inner,
             inner_object=chosen,
         )
+        placement.move_clear_of_others(rig, context.scene)
         objects.select_only(context, rig)
         return {"FINISHED"}
 
@@ -226,7 +253,8 @@ class QD_OT_add_quaternion_paths(bpy.types.Operator):
     def execute(self, context):
         source = self.source(context.active_object)
         anchor = (source.parent or source).matrix_world.translation
-        paths_display.add_display(context, source, anchor + Vector((1.8, 0.0, 0.3)))
+        display = paths_display.add_display(context, source, anchor + Vector((1.8, 0.0, 0.3)))
+        placement.move_clear_of_others(display, context.scene)
         return {"FINISHED"}
 
 
@@ -242,7 +270,12 @@ CLASSES = (
     QD_OT_dirac_unfurl,
     QD_OT_dirac_spin,
     QD_OT_add_quaternion_paths,
+    QD_OT_view_demonstrator,
 )
+
+
+def menu_view(self, context):
+    self.layout.operator(QD_OT_view_demonstrator.bl_idname, icon="HIDE_OFF")
 
 
 def menu_add(self, context):

@@ -1,6 +1,7 @@
 """The N-panel: a "Quaternion" tab in the 3D Viewport's sidebar."""
 
 import math
+import textwrap
 
 import bpy
 import numpy as np
@@ -9,7 +10,21 @@ from .. import timeline
 from ..blender import lookup
 from ..core import belt as core_belt
 from ..core import binary_groups, quat
-from ..presentation.readout import readout_text
+from ..presentation import typeset
+
+CHARACTER_PIXELS = 7.5  # the UI font's widest common advance at a UI scale of 1, digits included
+SIDEBAR_PIXELS = 280  # the sidebar's width where no region is at hand
+
+
+def label_lines(layout, context, text):
+    """``text`` as labels wrapped at spaces to the sidebar's width, so that no line is cut."""
+    region = getattr(context, "region", None)
+    width = region.width if region is not None and region.width > 1 else SIDEBAR_PIXELS
+    scale = context.preferences.system.ui_scale or 1.0  # 0 in a process with no window
+    characters = max(16, int((width - 40) / (CHARACTER_PIXELS * scale)))
+    column = layout.column(align=True)
+    for line in textwrap.wrap(text, characters, break_long_words=False, subsequent_indent="  ") or [""]:
+        column.label(text=line)
 
 
 class _QuaternionTab:
@@ -30,12 +45,12 @@ class QD_PT_demonstrator(_QuaternionTab, bpy.types.Panel):
             return
         w = core_belt.as_belt_state(belt.qd.w)
         state = layout.box().column(align=True)
-        q_line, exponential = readout_text(w).split("\n")
-        state.label(text=q_line)
-        state.label(text=exponential.strip())
+        for line in typeset.text_of(typeset.readout(w)).split("\n"):
+            label_lines(state, context, line)
         twist = math.degrees(2 * float(np.linalg.norm(w)))
-        at_minus_one = np.allclose(quat.exp(w), quat.MINUS_ONE, atol=1e-6)
-        state.label(text=f"Twist {twist:.1f}\u00b0" + ("   at -1: a belt trick is possible" if at_minus_one else ""))
+        state.label(text=f"Twist {twist:.1f}\u00b0")
+        if np.allclose(quat.exp(w), quat.MINUS_ONE, atol=1e-6):
+            label_lines(state, context, "At \u22121: a belt trick is possible")
 
         layout.label(text="Multiply")
         for row_axes in (("i", "j", "k"), ("-i", "-j", "-k")):
@@ -53,7 +68,9 @@ class QD_PT_demonstrator(_QuaternionTab, bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("qd.interactive", icon="HAND")
         row.prop(belt.qd, "record", toggle=True, icon="REC")
-        layout.operator("qd.add_quaternion_paths", icon="CURVE_BEZCIRCLE")
+        row = layout.row(align=True)
+        row.operator("qd.add_quaternion_paths", icon="CURVE_BEZCIRCLE")
+        row.operator("qd.view_demonstrator", text="Paper's View", icon="HIDE_OFF")
 
 
 class _BeltSubpanel(_QuaternionTab):
@@ -82,12 +99,12 @@ class QD_PT_symmetry(_BeltSubpanel, bpy.types.Panel):
         element = timeline.group_element(belt)
         box = layout.box().column(align=True)
         if element is None:
-            box.label(text=f"Between elements of the {len(group)}-element group")
+            label_lines(box, context, f"Between elements of the {len(group)}-element group")
             return
         index, word, q = element
         box.label(text=f"Element {index} of {len(group)}")
-        box.label(text="Word: " + (" ".join(word) if word else "1 (the empty word)"))
-        box.label(text="q = " + quat.format_quaternion(q))
+        label_lines(box, context, "Word: " + (" ".join(word) if word else "1 (the empty word)"))
+        label_lines(box, context, "q = " + quat.format_quaternion(q))
 
 
 class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):

@@ -13,6 +13,8 @@ import bpy
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Matrix, Vector
 
+from qd_addon.presentation import eyepoint
+
 
 @dataclass(frozen=True)
 class Look:
@@ -21,29 +23,22 @@ class Look:
 
     target: tuple = (0.354, -0.179, 0.44)
     distance: float = 4.327
-    elevation: float = 0.48  # radians above the i-k plane, towards +j
-    azimuth: float = 0.28  # radians from +k towards +i
+    elevation: float = eyepoint.ELEVATION  # radians above the i-k plane, towards +j
+    azimuth: float = eyepoint.AZIMUTH  # radians from +k towards +i
     lens: float = 42.0
     inset: float = 0.22  # the tag inset's height in the frame's (0: none; see ``inset``)
 
 
 def paper_to_world(point):
-    """The paper's (i, j, k) to Blender's world for a root at the origin: i -> x, j -> z, k -> -y."""
-    x, y, z = point
-    return Vector((x, -z, y))
+    """The paper's (i, j, k) to Blender's world for a root at the origin (``eyepoint.paper_to_world``)."""
+    return Vector(eyepoint.paper_to_world(point))
 
 
 def camera_matrix(look, turn=0.0):
     """The camera's world matrix for ``look``, turned ``turn`` radians further about the paper's
     j axis through the target (positive from +k towards +i)."""
     target, azimuth = Vector(look.target), look.azimuth + turn
-    direction = Vector(
-        (
-            math.cos(look.elevation) * math.sin(azimuth),
-            math.sin(look.elevation),
-            math.cos(look.elevation) * math.cos(azimuth),
-        )
-    )
+    direction = Vector(eyepoint.direction(look.elevation, azimuth))
     location = paper_to_world(target + look.distance * direction)
     rotation = (paper_to_world(target) - location).to_track_quat("-Z", "Y")
     return Matrix.LocRotScale(location, rotation, None)

@@ -46,12 +46,17 @@ def test_without_a_demonstrator_the_panel_offers_to_add_one():
 
 
 def test_the_panel_reads_the_state_at_a_glance(belt):
+    """The readout as the movies print it (true minus signs, no braces), wrapped so that no line
+    is cut at the sidebar's width, the twist, and at -1 that a belt trick is possible."""
     bpy.ops.qd.run_program(program="k k")
     calls = draw(panel.QD_PT_demonstrator)
     labels = texts(calls)
-    assert labels[0] == "q = -1.000 + 0.000i + 0.000j + 0.000k"
-    assert labels[1].startswith("e^{(360.0\u00b0/2)")
-    assert "Twist 360.0\u00b0" in labels[2] and "belt trick" in labels[2]
+    joined = " ".join(labels)
+    assert joined.startswith("q = \u22121.000 + 0.000") and "360.0\u00b0/2" in joined
+    assert "{" not in joined and "Twist 360.0\u00b0" in labels
+    assert "At \u22121: a belt trick is possible" in labels
+    fits = int((panel.SIDEBAR_PIXELS - 40) / panel.CHARACTER_PIXELS)
+    assert max(len(label) for label in labels) <= fits
     assert operators(calls).count("qd.multiply") == 6
     assert {"qd.reset", "qd.belt_trick", "qd.run_program", "qd.interactive", "qd.add_quaternion_paths"} <= set(
         operators(calls)

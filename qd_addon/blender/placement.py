@@ -1,0 +1,72 @@
+"""Where new rigs go and how the viewport first sees them: clear of the scene's other rigs, and
+framed from the paper's eyepoint (``presentation.eyepoint``)."""
+
+import math
+
+from mathutils import Vector
+
+from ..presentation import eyepoint
+
+RIG_ROLES = ("ROOT", "DIRAC_RIG", "PATHS")  # the top object of each kind of rig
+GAP = 0.2  # between two rigs' bounding boxes, in scene units
+
+
+def world_box(root):
+    """(low, high) corners of the world-space bounding box of a rig: its root and every
+    descendant with geometry; None for a rig with none."""
+    corners = [
+        obj.matrix_world @ Vector(corner)
+        for obj in (root, *root.children_recursive)
+        if obj.type in {"MESH", "CURVE", "FONT", "SURFACE"}
+        for corner in obj.bound_box
+    ]
+    if not corners:
+        return None
+    return (
+        Vector(tuple(min(c[n] for c in corners) for n in range(3))),
+        Vector(tuple(max(c[n] for c in corners) for n in range(3))),
+    )
+
+
+def overlaps(a, b, gap=GAP):
+    """Whether the boxes (low, high) come within ``gap`` of each other on every axis."""
+    return all(a[0][n] < b[1][n] + gap and b[0][n] < a[1][n] + gap for n in range(3))
+
+
+def clear_shift(box, others, gap=GAP):
+    """How far along +x ``box`` moves to stand clear of every box in ``others`` (0 if it is
+    already): past each one it meets, in at most one step per other box."""
+    shift = 0.0
+    for _ in range(len(others) + 1):
+        moved = (box[0] + Vector((shift, 0, 0)), box[1] + Vector((shift, 0, 0)))
+        met = [other for other in others if overlaps(moved, other, gap)]
+        if not met:
+            return shift
+        shift = max(other[1][0] for other in met) + gap - box[0][0]
+    return shift
+
+
+def move_clear_of_others(root, scene):
+    """Move a newly added rig along +x until it stands clear of the scene's other rigs."""
+    box = world_box(root)
+    if box is None:
+        return
+    others = [world_box(obj) for obj in scene.objects if obj.qd.role in RIG_ROLES and obj != root]
+    shift = clear_shift(box, [other for other in others if other is not None])
+    if shift:
+        root.location.x += shift
+
+
+def view_from_eyepoint(view, root, lens=50.0, aspect=16 / 9):
+    """Point a 3D view (its ``region_3d``) at a rig from the paper's eyepoint: its middle in the
+    middle of the view, the eye in the root's positive j-k quadrant, and far enough that the
+    rig's bounding sphere fits the height of a view of ``aspect`` with a ``lens`` mm lens (a
+    36 mm sensor across, as Blender's viewport has it)."""
+    low, high = world_box(root)
+    centre, radius = (low + high) / 2, (high - low).length / 2
+    half_height = math.atan(18.0 / lens / aspect)
+    towards_eye = root.matrix_world.to_quaternion() @ Vector(eyepoint.paper_to_world(eyepoint.direction()))
+    view.view_perspective = "PERSP"
+    view.view_location = centre
+    view.view_rotation = (-towards_eye).to_track_quat("-Z", "Y")
+    view.view_distance = radius / math.sin(half_height)

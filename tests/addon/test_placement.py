@@ -1,0 +1,64 @@
+"""New rigs stand clear of the others, and a demonstrator is first seen from the paper's eyepoint."""
+
+import math
+import types
+
+import bpy
+import numpy as np
+from mathutils import Quaternion, Vector
+
+from qd_addon.blender import placement
+
+
+def world_points(root):
+    """Every vertex of a rig's meshes in world space, from the evaluated meshes."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    points = []
+    for obj in (root, *root.children_recursive):
+        if obj.type == "MESH":
+            evaluated = obj.evaluated_get(depsgraph)
+            points += [evaluated.matrix_world @ v.co for v in evaluated.data.vertices]
+    return np.array(points)
+
+
+def test_a_second_demonstrator_at_the_same_cursor_stands_beside_the_first():
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    first = bpy.context.active_object.parent
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    second = bpy.context.active_object.parent
+    assert bpy.ops.qd.add_dirac_belts() == {"FINISHED"}
+    rig = bpy.context.active_object
+    boxes = [world_points(root) for root in (first, second, rig)]
+    for a, b in zip(boxes, boxes[1:]):
+        assert a[:, 0].max() + placement.GAP <= b[:, 0].min() + 1e-6
+
+
+def test_a_rig_already_clear_stays_where_it_was_put():
+    bpy.context.scene.cursor.location = (0, 0, 0)
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    bpy.context.scene.cursor.location = (10, 0, 0)
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    assert tuple(bpy.context.active_object.parent.location) == (10, 0, 0)
+
+
+def test_the_view_sees_the_demonstrator_from_the_positive_j_k_quadrant():
+    """From the eye the view makes, every vertex of the demonstrator projects inside a 16:9
+    viewport with Blender's default 50 mm lens (36 mm sensor), and the eye lies in the root's
+    positive j-k quadrant (the paper's section 2.2): j is the root's +z, k its -y."""
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    belt = bpy.context.active_object
+    root = belt.parent
+    root.location, root.rotation_euler = (1.0, 2.0, 0.5), (0.0, 0.0, 0.7)
+    bpy.context.view_layer.update()
+    view = types.SimpleNamespace()
+    placement.view_from_eyepoint(view, root)
+    rotation = Quaternion(view.view_rotation)
+    eye = Vector(view.view_location) + rotation @ Vector((0, 0, view.view_distance))
+    local_eye = root.matrix_world.inverted() @ eye
+    assert local_eye.z > 0 and -local_eye.y > 0  # j > 0 and k > 0
+    to_view = rotation.inverted()
+    half_width = math.atan(18 / 50)
+    for point in world_points(root):
+        x, y, z = to_view @ (Vector(point) - eye)
+        assert z < 0
+        assert abs(x / -z) <= math.tan(half_width) and abs(y / -z) <= math.tan(half_width) * 9 / 16
