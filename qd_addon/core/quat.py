@@ -10,8 +10,24 @@ rotation of theta about u. ``log`` is its principal inverse, |log q| <= pi.
 """
 
 import math
+from collections.abc import Sequence
+from typing import TypeAlias, overload
 
 import numpy as np
+
+#: A quaternion (w, x, y, z) as four floats, or an array of them, shape (..., 4).
+QuaternionLike: TypeAlias = Sequence[float] | np.ndarray
+#: A pure quaternion (a vector x, y, z) as three floats, or an array of them, shape (..., 3).
+VectorLike: TypeAlias = Sequence[float] | np.ndarray
+#: A number, or an array of numbers taken element by element (angles, parameters).
+NumberLike: TypeAlias = float | np.ndarray
+#: What a reduction over the last axis returns: one float64 for one quaternion or vector, an
+#: array for many. numpy's stubs know neither that a float64 indexes as a 0-d array does nor
+#: that many points give an array: the few ``type: ignore`` comments of the core mark where
+#: the code relies on one of these.
+FloatOrArray: TypeAlias = np.float64 | np.ndarray
+#: Four plain floats (w, x, y, z): a quaternion for scalar code.
+FloatQuaternion: TypeAlias = tuple[float, float, float, float]
 
 ONE = np.array([1.0, 0.0, 0.0, 0.0])
 MINUS_ONE = -ONE
@@ -27,7 +43,7 @@ AXES = {
 }
 
 
-def axis_vector(axis):
+def axis_vector(axis: str) -> np.ndarray:
     """The unit vector of an axis name: one of i, j, k, -i, -j, -k."""
     try:
         return AXES[axis].copy()
@@ -35,7 +51,7 @@ def axis_vector(axis):
         raise ValueError(f"unknown axis {axis!r}: expected one of {', '.join(AXES)}") from None
 
 
-def as_quaternion(q):
+def as_quaternion(q: QuaternionLike) -> np.ndarray:
     """``q`` as a float array of shape (..., 4); ValueError for another shape or NaN."""
     q = np.asarray(q, dtype=float)
     if q.shape[-1:] != (4,):
@@ -45,7 +61,7 @@ def as_quaternion(q):
     return q
 
 
-def as_vector(v):
+def as_vector(v: VectorLike) -> np.ndarray:
     """``v`` as a float array of shape (..., 3); ValueError for another shape or NaN."""
     v = np.asarray(v, dtype=float)
     if v.shape[-1:] != (3,):
@@ -55,14 +71,20 @@ def as_vector(v):
     return v
 
 
-def cross(a, b):
+def cross(a: VectorLike, b: VectorLike) -> np.ndarray:
     """The cross product a x b over the last axis (faster than np.cross for small arrays)."""
     ax, ay, az = np.moveaxis(np.asarray(a, dtype=float), -1, 0)
     bx, by, bz = np.moveaxis(np.asarray(b, dtype=float), -1, 0)
     return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
 
 
-def hamilton_product(p, q):
+@overload
+def hamilton_product(p: Sequence[float], q: Sequence[float]) -> FloatQuaternion: ...
+@overload
+def hamilton_product(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
+def hamilton_product(
+    p: Sequence[float] | np.ndarray, q: Sequence[float] | np.ndarray
+) -> FloatQuaternion | tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The components of pq from the components of p and q (arrays or plain floats).
 
     pq = a1 a2 - v1.v2 + a1 v2 + a2 v1 + v1 x v2 (section 2); one formula for the
@@ -78,14 +100,14 @@ def hamilton_product(p, q):
     )
 
 
-def mul(p, q):
+def mul(p: QuaternionLike, q: QuaternionLike) -> np.ndarray:
     """The quaternion product pq (section 2), vectorized over leading axes."""
     p = np.moveaxis(np.asarray(p, dtype=float), -1, 0)
     q = np.moveaxis(np.asarray(q, dtype=float), -1, 0)
     return np.stack(hamilton_product(p, q), axis=-1)
 
 
-def conj(q):
+def conj(q: QuaternionLike) -> np.ndarray:
     """The conjugate a - bu; for a unit quaternion also the inverse (eq. 6)."""
     q = np.asarray(q, dtype=float)
     return np.concatenate([q[..., :1], -q[..., 1:]], axis=-1)
@@ -99,14 +121,14 @@ def _by_largest(q):
     return q / largest, largest[..., 0]
 
 
-def norm(q):
+def norm(q: QuaternionLike | VectorLike) -> FloatOrArray:
     """The magnitude ||q|| = sqrt(a^2 + b^2) (eq. 5), for any finite q (scaled before squaring);
     also the length of pure quaternions (..., 3)."""
     scaled, largest = _by_largest(np.asarray(q, dtype=float))
     return largest * np.linalg.norm(scaled, axis=-1)
 
 
-def normalize(q):
+def normalize(q: QuaternionLike) -> np.ndarray:
     """q / ||q|| for any finite non-zero q (scaled by its largest component first, so that
     [1e300, 1e300, 0, 0] and [1e-300, 0, 0, 0] work); ValueError for zero, NaN or infinity."""
     q = as_quaternion(q)
@@ -117,19 +139,19 @@ def normalize(q):
     return scaled / n[..., None]
 
 
-def exp(v):
+def exp(v: VectorLike) -> np.ndarray:
     """e^v for a pure quaternion v = (theta/2) u: cos(theta/2) + sin(theta/2) u (section 2.1).
 
     Exact for v = 0 and stable near it (sin|v|/|v| through numpy's sinc); |v| is scaled
     before squaring, so any finite v works. ValueError for NaN or infinity.
     """
     v = as_vector(v)
-    half_angle = norm(v)[..., None]
+    half_angle = norm(v)[..., None]  # type: ignore[index]
     sin_over_norm = np.sinc(half_angle / np.pi)
     return np.concatenate([np.cos(half_angle), sin_over_norm * v], axis=-1)
 
 
-def exp_of_floats(w):
+def exp_of_floats(w: VectorLike) -> FloatQuaternion:
     """e^w for one pure quaternion given as three floats, as a tuple of four floats.
 
     The same as ``exp`` without numpy's per-call cost, for code that runs every step or frame.
@@ -144,7 +166,7 @@ def exp_of_floats(w):
     return (math.cos(half_angle), scale * x, scale * y, scale * z)
 
 
-def log(q, axis_at_minus_one=(0.0, 0.0, 1.0)):
+def log(q: QuaternionLike, axis_at_minus_one: VectorLike = (0.0, 0.0, 1.0)) -> np.ndarray:
     """The principal logarithm: the pure quaternion v with e^v = q/||q|| and |v| <= pi.
 
     At exactly -1 every v with |v| = pi qualifies (every geodesic from 1 reaches -1); the
@@ -172,7 +194,7 @@ def _unit(v):
     return v / n
 
 
-def from_axis_angle(axis, angle):
+def from_axis_angle(axis: VectorLike, angle: NumberLike) -> np.ndarray:
     """The unit quaternion e^{(angle/2) u} of a rotation by ``angle`` radians about ``axis``."""
     u = _unit(as_vector(axis))
     angle = np.asarray(angle, dtype=float)
@@ -181,7 +203,7 @@ def from_axis_angle(axis, angle):
     return exp(0.5 * angle[..., None] * u)
 
 
-def to_axis_angle(q):
+def to_axis_angle(q: QuaternionLike) -> tuple[np.ndarray, FloatOrArray]:
     """(axis, angle) of the rotation R(q), angle in [0, 2 pi]: q = e^{(angle/2) axis}.
 
     The angle keeps the double cover: q and -q give angles a and 2 pi - a about
@@ -195,7 +217,7 @@ def to_axis_angle(q):
     return axis, 2.0 * half_angle
 
 
-def rotate(q, v):
+def rotate(q: QuaternionLike, v: VectorLike) -> np.ndarray:
     """R(q) v = q v q^-1 (eq. 7): the vector v rotated by the unit quaternion q."""
     q = normalize(q)
     v = as_vector(v)
@@ -204,7 +226,7 @@ def rotate(q, v):
     return v + 2.0 * (r * uv + cross(u, uv))
 
 
-def to_matrix(q):
+def to_matrix(q: QuaternionLike) -> np.ndarray:
     """R(q) as a 3x3 rotation matrix (eq. 7), shape (..., 3, 3), columns R(q)i, R(q)j, R(q)k."""
     q = normalize(q)
     w, x, y, z = np.moveaxis(q, -1, 0)
@@ -218,7 +240,7 @@ def to_matrix(q):
     )
 
 
-def to_polar(q):
+def to_polar(q: QuaternionLike) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray]:
     """The polar form (alpha, phi, theta) of a unit quaternion (section 4.3, after Misner et al.).
 
     x = sin a sin p cos t, y = sin a sin p sin t, z = sin a cos p, r = cos a, with
@@ -233,7 +255,7 @@ def to_polar(q):
     return alpha, phi, theta
 
 
-def from_polar(alpha, phi, theta):
+def from_polar(alpha: NumberLike, phi: NumberLike, theta: NumberLike) -> np.ndarray:
     """The unit quaternion of the polar form (alpha, phi, theta) (section 4.3); ValueError
     for a NaN or infinite angle."""
     alpha, phi, theta = (np.asarray(a, dtype=float) for a in (alpha, phi, theta))
@@ -260,7 +282,7 @@ def _signed_terms(values, names, digits):
     return text
 
 
-def format_quaternion(q, digits=3):
+def format_quaternion(q: QuaternionLike, digits: int = 3) -> str:
     """'0.000 + 0.000i + 0.000j + 1.000k', as the paper's qd prints the current state;
     ValueError for a NaN or infinite component."""
     values = [float(c) for c in q]
@@ -269,7 +291,7 @@ def format_quaternion(q, digits=3):
     return _signed_terms(values, ("", "i", "j", "k"), digits)
 
 
-def format_exponential(w, digits=1):
+def format_exponential(w: VectorLike, digits: int = 1) -> str:
     """The exponential form e^{(theta/2)u} of the state with geodesic w (theta in degrees).
 
     'e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}' for the k state reached by a turn.
