@@ -17,11 +17,13 @@ Euler sum of eq. 14 (section 5.1); ``method="euler"`` reproduces it.
 """
 
 import math
+from collections.abc import Sequence
 from functools import lru_cache
 
 import numpy as np
 
 from . import quat
+from .quat import VectorLike
 
 T0 = np.array([0.0, 0.0, 1.0])
 B0 = np.array([1.0, 0.0, 0.0])
@@ -68,7 +70,7 @@ def _state_floats(w):
     return x, y, z, half_angle
 
 
-def check_state(w):
+def check_state(w: VectorLike) -> np.ndarray:
     """w as a float (3,) array; ValueError for NaN or a geodesic longer than pi."""
     w = np.asarray(w, dtype=float)
     if w.shape != (3,):
@@ -80,7 +82,7 @@ def check_state(w):
     return w
 
 
-def as_belt_state(w, rounding=1e-5):
+def as_belt_state(w: VectorLike, rounding: float = 1e-5) -> tuple[float, ...]:
     """The belt state (|w| <= pi) for a stored geodesic w, as a tuple of three floats.
 
     Stored values (Blender keeps single precision) may overshoot pi by a rounding error:
@@ -118,7 +120,7 @@ def _scratch(samples):
     return np.empty((6, samples))
 
 
-def sample_parameters(samples):
+def sample_parameters(samples: int) -> np.ndarray:
     """s_k = k/(samples-1), k = 0 .. samples-1; ValueError unless 2 <= samples <= MAX_SAMPLES."""
     _check_samples(samples)
     return _parameters(int(samples))
@@ -164,13 +166,13 @@ def _rodrigues_rows(u, v):
     return np.array([v, (uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx), u * along])
 
 
-def geodesic(w, s):
+def geodesic(w: VectorLike, s: Sequence[float] | np.ndarray) -> np.ndarray:
     """gamma(s) = e^{s w}, the orientations along the belt (eq. 13); shape (len(s), 4)."""
     w = quat.as_vector(w)
     return quat.exp(np.asarray(s, dtype=float)[:, None] * w)
 
 
-def frames(w, samples=256):
+def frames(w: VectorLike, samples: int = 256) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The frame t(s), b(s), n(s) = R(gamma(s)) (t0, b0, n0) at s_k (figure 8), each (samples, 3)."""
     w = check_state(w)
     s = sample_parameters(samples)
@@ -180,7 +182,7 @@ def frames(w, samples=256):
     return tuple(weights @ _rodrigues_rows(u, v) for v in (T0, B0, N0))
 
 
-def spine(w, samples=256, length=1.0, method="exact"):
+def spine(w: VectorLike, samples: int = 256, length: float = 1.0, method: str = "exact") -> np.ndarray:
     """The spine x(s_k) = length * integral_0^{s_k} t(sigma) dsigma (eq. 14), shape (samples, 3)."""
     w, s, method = _check_belt_arguments(w, samples, length, 1.0, method)
     u, theta = _axis_and_angle(w)
@@ -232,7 +234,7 @@ class _OffsetSurface:
         self._rows = np.empty((4, 3 * len(self.offsets)), dtype=np.float32)
         self._row_weights = _row_weights(self.length, self.offsets).astype(np.float32)
 
-    def vertices(self, w, out=None):
+    def vertices(self, w: VectorLike, out: np.ndarray | None = None) -> np.ndarray:
         out = _check_out(out, (len(self.offsets) * self.s.size, 3))
         if self.method == "euler":
             return self._euler_vertices(check_state(w), out)
@@ -327,7 +329,14 @@ def _edges(samples, half_width, length, method):
     return _OffsetSurface(samples, length, ((half_width, 0.0), (-half_width, 0.0)), method)
 
 
-def belt_vertices(w, samples=256, half_width=0.06, length=1.0, method="exact", out=None):
+def belt_vertices(
+    w: VectorLike,
+    samples: int = 256,
+    half_width: float = 0.06,
+    length: float = 1.0,
+    method: str = "exact",
+    out: np.ndarray | None = None,
+) -> np.ndarray:
     """The ruled surface x(s) +- rho b(s) (section 4.2) as float32 vertices, shape (2*samples, 3).
 
     Vertices 2k and 2k+1 are the edges x(s_k) + rho b(s_k) and x(s_k) - rho b(s_k) at
@@ -348,7 +357,14 @@ class Ribbon:
     the shape once keeps the per-frame call to the arithmetic.
     """
 
-    def __init__(self, samples=256, half_width=0.06, thickness=0.006, length=1.0, method="exact"):
+    def __init__(
+        self,
+        samples: int = 256,
+        half_width: float = 0.06,
+        thickness: float = 0.006,
+        length: float = 1.0,
+        method: str = "exact",
+    ) -> None:
         _, s, method = _check_belt_arguments((0.0, 0.0, 0.0), samples, length, half_width, method)
         _check_size("thickness", thickness)
         h = 0.5 * thickness
@@ -356,20 +372,28 @@ class Ribbon:
         self._surface = _OffsetSurface(s.size, length, corners, method)
 
     @property
-    def samples(self):
+    def samples(self) -> int:
         return self._surface.s.size
 
-    def vertices(self, w, out=None):
+    def vertices(self, w: VectorLike, out: np.ndarray | None = None) -> np.ndarray:
         """The ribbon of state w, float32, shape (4*samples, 3)."""
         return self._surface.vertices(w, out)
 
 
-def ribbon_vertices(w, samples=256, half_width=0.06, thickness=0.006, length=1.0, method="exact", out=None):
+def ribbon_vertices(
+    w: VectorLike,
+    samples: int = 256,
+    half_width: float = 0.06,
+    thickness: float = 0.006,
+    length: float = 1.0,
+    method: str = "exact",
+    out: np.ndarray | None = None,
+) -> np.ndarray:
     """The ribbon of state w (see ``Ribbon``), shape (4*samples, 3)."""
     return Ribbon(samples, half_width, thickness, length, method).vertices(w, out)
 
 
-def tag_pose(w, length=1.0):
+def tag_pose(w: VectorLike, length: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """The tag at the free end: (centre x(1), rotation matrix R(e^w)) (section 4.1)."""
     w = check_state(w)
     return spine(w, samples=2, length=length)[-1], quat.to_matrix(quat.exp(w))

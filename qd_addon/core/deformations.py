@@ -13,19 +13,22 @@ implemented here, grows the twist with the shell angle:
 B_{s,t}(x) = R(e^{theta(x) u(t)/2}) R(e^{s theta(x) k/2}) x.
 """
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from . import quat
+from .quat import FloatOrArray, NumberLike, VectorLike
 
 
-def check_inner_radius(r0):
+def check_inner_radius(r0: float) -> float:
     """r0 as a float; ValueError unless 0 < r0 < 1."""
     if isinstance(r0, bool) or not isinstance(r0, (int, float, np.floating, np.integer)) or not 0.0 < r0 < 1.0:
         raise ValueError(f"the inner radius r0 must lie strictly between 0 and 1, got {r0!r}")
     return float(r0)
 
 
-def finite(name, value):
+def finite(name: str, value: NumberLike | Sequence[float]) -> np.ndarray:
     """``value`` as a float array; ValueError naming it if any element is NaN or infinite."""
     value = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(value)):
@@ -33,26 +36,26 @@ def finite(name, value):
     return value
 
 
-def shell_angle(x, r0):
+def shell_angle(x: VectorLike, r0: float) -> FloatOrArray:
     """theta(x) = 2 pi (1 - |x|)/(1 - r0) (eq. 8), held at 2 pi inside and 0 outside HB."""
     r0 = check_inner_radius(r0)
     radius = np.linalg.norm(quat.as_vector(x), axis=-1)
     return 2.0 * np.pi * np.clip((1.0 - radius) / (1.0 - r0), 0.0, 1.0)
 
 
-def trick_axis(t):
+def trick_axis(t: NumberLike) -> np.ndarray:
     """u(t) = e^{pi t j} k = (sin pi t, 0, cos pi t) (eq. 9)."""
     t = finite("t", t)
     return np.stack([np.sin(np.pi * t), np.zeros_like(t), np.cos(np.pi * t)], axis=-1)
 
 
-def belt_trick_rotation(x, t, r0):
+def belt_trick_rotation(x: VectorLike, t: NumberLike, r0: float) -> np.ndarray:
     """The unit quaternion e^{theta(x) u(t)/2} that B_t applies at x (eq. 10), shape (..., 4)."""
     theta = shell_angle(x, r0)
-    return quat.exp(0.5 * theta[..., None] * trick_axis(t))
+    return quat.exp(0.5 * theta[..., None] * trick_axis(t))  # type: ignore[index]
 
 
-def unfurling_rotation(x, s, t, r0):
+def unfurling_rotation(x: VectorLike, s: NumberLike, t: NumberLike, r0: float) -> np.ndarray:
     """The unit quaternion e^{theta(x) u(t)/2} e^{s theta(x) k/2} of B_{s,t} at x (eq. 11, consistent form)."""
     s = finite("s", s)
     theta = shell_angle(x, r0)
@@ -60,17 +63,17 @@ def unfurling_rotation(x, s, t, r0):
     return quat.mul(belt_trick_rotation(x, t, r0), twist)
 
 
-def belt_trick_deformation(x, t, r0):
+def belt_trick_deformation(x: VectorLike, t: NumberLike, r0: float) -> np.ndarray:
     """B_t(x) = R(e^{theta(x) u(t)/2}) x (eq. 10): t = 0 twists the belt +360 degrees, t = 1 -360."""
     return quat.rotate(belt_trick_rotation(x, t, r0), x)
 
 
-def unfurling_deformation(x, s, t, r0):
+def unfurling_deformation(x: VectorLike, s: NumberLike, t: NumberLike, r0: float) -> np.ndarray:
     """B_{s,t}(x) (eq. 11, consistent form): identity at (-1, 0) and (1, 1), a 720-degree twist at (1, 0)."""
     return quat.rotate(unfurling_rotation(x, s, t, r0), x)
 
 
-def lipschitz_bound(r0):
+def lipschitz_bound(r0: float) -> float:
     """Eq. 32 as printed: sqrt(1 + 16 pi^2/(1 - r0)^2), how much B_{1,0} stretches a radius.
 
     It is not quite a bound: see ``lipschitz_constant``, about 0.2 % larger.
@@ -79,7 +82,7 @@ def lipschitz_bound(r0):
     return float(np.sqrt(1.0 + 16.0 * np.pi**2 / (1.0 - r0) ** 2))
 
 
-def lipschitz_constant(r0):
+def lipschitz_constant(r0: float) -> float:
     """The Lipschitz constant of B_{1,0}, a bound for every B_{s,t} and B_t (appendix, corrected).
 
     The Jacobian of these deformations is a rotation times a shear I + a n^T, n = x/|x|, with

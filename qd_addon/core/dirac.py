@@ -18,6 +18,7 @@ import numpy as np
 
 from . import quat
 from .deformations import belt_trick_rotation, check_inner_radius, unfurling_rotation
+from .quat import VectorLike
 
 MODES = ("trick", "unfurl", "spin")
 #: The most grid points along and across a belt (64 belts of 512 x 32 points are 1 M points,
@@ -25,7 +26,7 @@ MODES = ("trick", "unfurl", "spin")
 MAX_RADIAL, MAX_ACROSS = 512, 32
 
 
-def belt_directions(count):
+def belt_directions(count: int) -> np.ndarray:
     """``count`` unit vectors spread evenly over the sphere (a Fibonacci lattice); 1 gives k."""
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or not 1 <= count <= 64:
         raise ValueError(f"the number of belts must be an integer from 1 to 64, got {count!r}")
@@ -45,13 +46,15 @@ def _across(direction):
     return across / np.linalg.norm(across, axis=1, keepdims=True)
 
 
-def belt_normals(count):
+def belt_normals(count: int) -> np.ndarray:
     """Each belt's normal n = d x e, perpendicular to its direction d and its width e (j for the paper's belt)."""
     d = belt_directions(count)
     return np.cross(d, _across(d))
 
 
-def belt_points(count, half_width, r0, radial=48, across=4, offset=0.0):
+def belt_points(
+    count: int, half_width: float, r0: float, radial: int = 48, across: int = 4, offset: float = 0.0
+) -> np.ndarray:
     """The undeformed belts' grid points, shape (count, radial, across, 3).
 
     Row 0 lies on the inner sphere S(r0) and row radial-1 on the outer sphere S(1). ``offset``
@@ -78,7 +81,9 @@ def belt_points(count, half_width, r0, radial=48, across=4, offset=0.0):
     )
 
 
-def slab_points(count, half_width, half_thickness, r0, radial=48, across=4):
+def slab_points(
+    count: int, half_width: float, half_thickness: float, r0: float, radial: int = 48, across: int = 4
+) -> np.ndarray:
     """The belts as thin solids: their top (+n) and bottom (-n) surfaces, half_thickness from the
     paper's strip, shape (2, count, radial, across, 3) (``belt_points`` at offset +-half_thickness)."""
     if not (_is_number(half_thickness) and half_thickness > 0):
@@ -101,7 +106,7 @@ def _parameters(mode, s, t):
     return s, t
 
 
-def rotation(points, mode, s, t, r0):
+def rotation(points: VectorLike, mode: str, s: float, t: float, r0: float) -> np.ndarray:
     """The unit quaternion each point's shell is turned by (eq. 10 or 11), shape (..., 4)."""
     s, t = _parameters(mode, s, t)
     if mode == "trick":
@@ -109,11 +114,11 @@ def rotation(points, mode, s, t, r0):
     return unfurling_rotation(points, s, t, r0)
 
 
-def deform(points, mode, s, t, r0):
+def deform(points: VectorLike, mode: str, s: float, t: float, r0: float) -> np.ndarray:
     """The deformed points: R(q(|x|)) x for the mode's deformation at (s, t)."""
     return quat.rotate(rotation(points, mode, s, t, r0), points)
 
 
-def inner_rotation(mode, s, t, r0):
+def inner_rotation(mode: str, s: float, t: float, r0: float) -> np.ndarray:
     """The rotation of the inner sphere (the tag, the inner object), a unit quaternion."""
     return rotation(np.array([0.0, 0.0, r0]), mode, s, t, r0)

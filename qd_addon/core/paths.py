@@ -14,9 +14,10 @@ import numpy as np
 from . import quat
 from .belt import geodesic, sample_parameters
 from .deformations import finite, trick_axis
+from .quat import QuaternionLike, VectorLike
 
 
-def to_slice(q):
+def to_slice(q: QuaternionLike) -> np.ndarray:
     """Drawing coordinates (x, r, z) of quaternions r + xi + yj + zk (..., 4) on the j = 0 slice, in
     the demonstrator's frame (i right, the real part up, k towards the viewer), shape (..., 3)."""
     q = quat.as_quaternion(q)
@@ -28,18 +29,18 @@ def _shell_angles(samples):
     return 2.0 * np.pi * sample_parameters(samples)
 
 
-def belt_trick_path(t, samples=129):
+def belt_trick_path(t: float, samples: int = 129) -> np.ndarray:
     """The quaternions e^{theta u(t)/2}, theta in [0, 2 pi], that B_t applies shell by shell (figure 4)."""
     return quat.exp(0.5 * _shell_angles(samples)[:, None] * trick_axis(t))
 
 
-def unfurling_path(s, t, samples=129):
+def unfurling_path(s: float, t: float, samples: int = 129) -> np.ndarray:
     """The quaternions e^{theta u(t)/2} e^{s theta k/2} of B_{s,t}, theta in [0, 2 pi] (figure 6)."""
     theta = _shell_angles(samples)[:, None]
     twist = quat.exp(0.5 * finite("s", s) * theta * quat.AXES["k"])
     return quat.mul(quat.exp(0.5 * theta * trick_axis(t)), twist)
 
 
-def belt_path(w, samples=129):
+def belt_path(w: VectorLike, samples: int = 129) -> np.ndarray:
     """The geodesic gamma(s) = e^{s w} from 1 to q of a belt state (eq. 13, figure 7 right)."""
     return geodesic(w, sample_parameters(samples))
