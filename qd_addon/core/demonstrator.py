@@ -31,11 +31,14 @@ its own geodesic to -1, performs the belt trick there and hands control back).
 """
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any, Protocol, Self
 
 import numpy as np
 
 from . import quat
+from .quat import QuaternionLike, VectorLike
 
 BELT_TRICK_MODES = ("automatic", "explicit")
 
@@ -73,14 +76,14 @@ class State:
     w: np.ndarray
 
     @property
-    def twist(self):
+    def twist(self) -> float:
         """The belt's twist in radians: the rotation angle 2|w| from the fixed end to the tag."""
         return 2.0 * float(np.linalg.norm(self.w))
 
-    def __eq__(self, other):
+    def __eq__(self, other: object) -> bool:
         return isinstance(other, State) and np.array_equal(self.q, other.q) and np.array_equal(self.w, other.w)
 
-    __hash__ = None
+    __hash__ = None  # type: ignore[assignment]  # unhashable: the stubs type object.__hash__ as a method
 
 
 # --- scalar arithmetic on tuples -----------------------------------------------------------
@@ -98,7 +101,7 @@ def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def angle_between(a, b):
+def angle_between(a: VectorLike, b: VectorLike) -> float:
     """The angle between two 3-vectors, accurate near 0 and pi."""
     ax, ay, az = a
     bx, by, bz = b
@@ -117,7 +120,7 @@ def _normalized(q):
     return _scaled(q, 1.0 / math.sqrt(sum(c * c for c in q)))
 
 
-def equator_distance(w0, w1):
+def equator_distance(w0: VectorLike, w1: VectorLike) -> float:
     """The swing of the geodesic from w0 to w1 (section 4.3, Gamma_d).
 
     For geodesics that reach the equator of S^3 (|w| > pi/2) this is the distance of their
@@ -129,7 +132,7 @@ def equator_distance(w0, w1):
     return angle_between(w0, w1)
 
 
-def default_belt_trick_axis(d):
+def default_belt_trick_axis(d: VectorLike) -> tuple[float, float, float]:
     """The unit vector perpendicular to d that a belt trick at -1 passes through.
 
     Figure 4: the trick from pi*k to -pi*k passes through i (u(t) = e^{pi t j} k, eq. 9).
@@ -154,7 +157,7 @@ def _number(name, value, low, high=math.inf):
     return float(value)
 
 
-def check_total_steps(steps, what="the animation"):
+def check_total_steps(steps: int, what: str = "the animation") -> int:
     """``steps`` as an int; ValueError naming it when it exceeds MAX_STEPS (one animation's cap).
 
     For callers that add up the stated bounds of several operations before doing any.
@@ -164,6 +167,13 @@ def check_total_steps(steps, what="the animation"):
             f"{what} could take up to {steps} steps, more than the {MAX_STEPS} steps (frames) an animation may have"
         )
     return int(steps)
+
+
+class StepBounded(Protocol):
+    """What ``Demonstrator.check_steps`` adds up: anything that states a bound on its steps,
+    such as a move of ``presentation.program``."""
+
+    def max_steps(self, demonstrator: "Demonstrator") -> int: ...
 
 
 def _axis(axis):
@@ -180,7 +190,7 @@ class Demonstrator:
     ``max_steps_for_multiplication``, ``max_steps_for_turn``).
     """
 
-    def __init__(self, epsilon=0.02, s_max=0.1, belt_trick="automatic"):
+    def __init__(self, epsilon: float = 0.02, s_max: float = 0.1, belt_trick: str = "automatic") -> None:
         self.epsilon, self.s_max = epsilon, s_max
         if belt_trick not in BELT_TRICK_MODES:
             raise ValueError(f"unknown belt trick mode {belt_trick!r}: expected one of {', '.join(BELT_TRICK_MODES)}")
@@ -188,23 +198,23 @@ class Demonstrator:
         self.reset()
 
     @property
-    def epsilon(self):
+    def epsilon(self) -> float:
         return self._epsilon
 
     @epsilon.setter
-    def epsilon(self, value):
+    def epsilon(self, value: float) -> None:
         self._epsilon = _number("epsilon", value, MIN_EPSILON, MAX_EPSILON)
 
     @property
-    def s_max(self):
+    def s_max(self) -> float:
         return self._s_max
 
     @s_max.setter
-    def s_max(self, value):
+    def s_max(self, value: float) -> None:
         self._s_max = _number("s_max", value, MIN_S_MAX)
 
     @classmethod
-    def from_geodesic(cls, w, **settings):
+    def from_geodesic(cls, w: VectorLike, **settings: Any) -> Self:
         """A demonstrator in the state with geodesic w (q = e^w).
 
         A geodesic within 1e-6 of length pi is taken to end on -1 exactly: single-precision
@@ -223,19 +233,19 @@ class Demonstrator:
         return demonstrator
 
     @property
-    def q(self):
+    def q(self) -> np.ndarray:
         return np.array(self._q)
 
     @property
-    def w(self):
+    def w(self) -> np.ndarray:
         return np.array(self._w)
 
     @property
-    def state(self):
+    def state(self) -> State:
         return State(self.q, self.w)
 
     @property
-    def at_minus_one(self):
+    def at_minus_one(self) -> bool:
         return self._q == _MINUS_ONE
 
     def _set(self, q, w):
@@ -248,16 +258,16 @@ class Demonstrator:
 
     # --- stated bounds ----------------------------------------------------------------
 
-    def check_steps(self, moves):
+    def check_steps(self, moves: Iterable[StepBounded]) -> None:
         """ValueError, before any work, when the moves' stated step bounds (``move.max_steps``,
         ``presentation.program``) add up past one animation's cap, MAX_STEPS."""
         check_total_steps(sum(move.max_steps(self) for move in moves), "the program")
 
-    def belt_trick_steps(self):
+    def belt_trick_steps(self) -> int:
         """The steps of ``belt_trick``: ceil(pi/s_max) (the geodesic turns by pi, s_max a step)."""
         return math.ceil(math.pi / self.s_max)
 
-    def passage_steps(self):
+    def passage_steps(self) -> int:
         """The most steps that one passage of the tag by -1 adds to those that turn it.
 
         3 ceil(pi/s_max) + 3. Along q e^{tau u} the geodesic's direction is that of the
@@ -271,7 +281,7 @@ class Demonstrator:
         """
         return 3 * math.ceil(math.pi / self.s_max) + 3
 
-    def max_steps_for_multiplication(self, g):
+    def max_steps_for_multiplication(self, g: QuaternionLike | str) -> int:
         """The most steps ``multiply_by(g)`` (or ``multiply``, g an axis name) can take.
 
         ceil(a/epsilon) + ``passage_steps()``, a = |log g| <= pi (pi/2 for an axis): the
@@ -281,7 +291,7 @@ class Demonstrator:
         angle = math.pi / 2 if isinstance(g, str) else float(np.linalg.norm(quat.log(g)))
         return math.ceil(angle / self.epsilon) + self.passage_steps()
 
-    def max_steps_for_turn(self, turn):
+    def max_steps_for_turn(self, turn: float) -> int:
         """The most steps ``hold(axis, turn)`` can take: ValueError for a turn that is no
         positive finite number.
 
@@ -293,13 +303,13 @@ class Demonstrator:
         passages = math.floor(turn / (4.0 * math.pi)) + 1
         return math.ceil(turn / (2.0 * self.epsilon)) + 1 + passages * self.passage_steps()
 
-    def reset(self):
+    def reset(self) -> State:
         """Back to the 1 state with an untwisted belt (section 5.1's space bar)."""
         return self._set(_ONE, (0.0, 0.0, 0.0))
 
     # --- one step --------------------------------------------------------------------
 
-    def step(self, axis):
+    def step(self, axis: str) -> State:
         """One tick of holding the key ``axis`` (i, j, k, -i, -j, -k): eq. 12 regulated by eq. 18."""
         return self._advance(_axis(axis), self.epsilon)
 
@@ -376,14 +386,14 @@ class Demonstrator:
 
     # --- whole operations --------------------------------------------------------------
 
-    def multiply(self, axis):
+    def multiply(self, axis: str) -> list[State]:
         """Multiply q by the imaginary ``axis`` exactly, in regulated steps of at most epsilon.
 
         Returns the states after each step, one per animation frame (see ``multiply_by``).
         """
         return self.multiply_by((0.0,) + _axis(axis))
 
-    def multiply_by(self, g):
+    def multiply_by(self, g: QuaternionLike) -> list[State]:
         """Multiply q on the right by the unit quaternion g exactly, in regulated steps.
 
         The steps aim at the exact product q g from wherever the tag is, so a belt trick on
@@ -394,7 +404,7 @@ class Demonstrator:
         g = tuple(float(c) for c in quat.normalize(g))
         target = _normalized(quat.hamilton_product(self._q, g))
         bound = self.max_steps_for_multiplication(g)
-        states = []
+        states: list[State] = []
         while True:
             remaining = self._log_to(target)
             angle = _length(remaining)
@@ -410,7 +420,7 @@ class Demonstrator:
             states.append(final)
         return states
 
-    def hold(self, axis, turn):
+    def hold(self, axis: str, turn: float) -> list[State]:
         """Hold the key ``axis`` until the tag has turned by ``turn`` radians; the states.
 
         Section 5.1: holding k for 720 degrees (turn = 4 pi) shows the automatic belt trick
@@ -423,6 +433,7 @@ class Demonstrator:
         bound = self.max_steps_for_turn(turn)
         turn = float(turn)
         check_total_steps(bound, f"holding {axis} for a turn of {turn!r} radians")
+        states: list[State]
         states, turned = [], 0.0
         for _ in range(bound):
             if turned >= turn - TURN_TOLERANCE:
@@ -438,7 +449,7 @@ class Demonstrator:
             f"to turn the tag by {turn} radians"
         )
 
-    def belt_trick(self, via=None):
+    def belt_trick(self, via: VectorLike | None = None) -> list[State]:
         """The explicit belt trick at -1 (section 3, figure 3): w from pi*d to -pi*d, the tag still.
 
         ``via`` is the direction the geodesic passes through half way (default: see
