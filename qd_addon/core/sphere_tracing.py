@@ -28,12 +28,14 @@ the bound numerically along the traced rays.
 RGB image and the hit mask (scripts/sphere_trace.py writes it as a PNG).
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import quat
 from .deformations import belt_trick_rotation, check_inner_radius, lipschitz_constant, unfurling_rotation
+from .quat import FloatOrArray, VectorLike
 
 FAMILIES = ("unfurling", "belt_trick")
 RHO_FRACTION = 0.6  # the default half width rho = 0.6 r0 (section 3.1 asks rho < r0)
@@ -68,13 +70,13 @@ def _unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def box_sdf(points, half_extents, centre=(0.0, 0.0, 0.0)):
+def box_sdf(points: VectorLike, half_extents: VectorLike, centre: VectorLike = (0.0, 0.0, 0.0)) -> FloatOrArray:
     """The exact signed distance to an axis-aligned box."""
     q = np.abs(points - np.asarray(centre)) - np.asarray(half_extents)
     return np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
 
 
-def shell_sdf(points, r0):
+def shell_sdf(points: VectorLike, r0: float) -> FloatOrArray:
     """The exact signed distance to the hollow ball HB = {r0 <= |p| <= 1} (section 3.1)."""
     radius = np.linalg.norm(points, axis=-1)
     return np.maximum(radius - 1.0, r0 - radius)
@@ -90,7 +92,7 @@ class DeformedBelt:
     t: float
     r0: float
     family: str = "unfurling"
-    rho: float = None
+    rho: float | None = None
     thickness: float = THICKNESS
 
     def __post_init__(self):
@@ -108,38 +110,39 @@ class DeformedBelt:
             object.__setattr__(self, name, value)
 
     @property
-    def lipschitz(self):
+    def lipschitz(self) -> float:
         """Eq. 32: the paper's bound for Lip D^-1, hence for Lip f∘D^-1."""
         return lipschitz_constant(self.r0)
 
-    def rotation(self, points):
+    def rotation(self, points: VectorLike) -> np.ndarray:
         """The unit quaternion q(|x|) that D applies on the sphere through each point."""
         if self.family == "belt_trick":
             return belt_trick_rotation(points, self.t, self.r0)
         return unfurling_rotation(points, self.s, self.t, self.r0)
 
-    def deform(self, points):
+    def deform(self, points: VectorLike) -> np.ndarray:
         """D(x) = R(q(|x|)) x (eq. 10 or 11)."""
         return quat.rotate(self.rotation(points), points)
 
-    def undeform(self, points):
+    def undeform(self, points: VectorLike) -> np.ndarray:
         """D^-1(y) = R(conj q(|y|)) y: rotations about the origin keep |y| = |x|."""
         return quat.rotate(quat.conj(self.rotation(points)), points)
 
-    def undeformed_sdf(self, points):
+    def undeformed_sdf(self, points: VectorLike) -> FloatOrArray:
         """f = max(box, shell): 1-Lipschitz, negative exactly inside B (eq. 21-23)."""
-        box = box_sdf(points, (self.rho, 0.5 * self.thickness, 0.5), centre=(0.0, 0.0, 0.5))
+        # __post_init__ has replaced a None rho by its default
+        box = box_sdf(points, (self.rho, 0.5 * self.thickness, 0.5), centre=(0.0, 0.0, 0.5))  # type: ignore[arg-type]
         return np.maximum(box, shell_sdf(points, self.r0))
 
-    def sdf(self, points):
+    def sdf(self, points: VectorLike) -> FloatOrArray:
         """f∘D^-1: negative exactly inside D(B) (appendix), Lipschitz constant at most Lip D^-1."""
         return self.undeformed_sdf(self.undeform(points))
 
-    def normals(self, points, h=NORMAL_STEP):
+    def normals(self, points: np.ndarray, h: float = NORMAL_STEP) -> np.ndarray:
         """Unit gradients of f∘D^-1 by central differences."""
         return _unit(np.stack([self.sdf(points + e) - self.sdf(points - e) for e in h * np.eye(3)], axis=-1))
 
-    def top_side(self, points):
+    def top_side(self, points: VectorLike) -> np.ndarray | np.bool_:
         """True where D^-1(p) lies on the +j side of the undeformed belt."""
         return self.undeform(points)[..., 1] >= 0.0
 
@@ -160,9 +163,9 @@ class Camera:
     100 % and pixel aspect 1.
     """
 
-    position: tuple = (1.2, 2.0, 2.2)
-    target: tuple = (0.0, 0.0, 0.0)
-    up: tuple = (0.0, 1.0, 0.0)
+    position: VectorLike = (1.2, 2.0, 2.2)
+    target: VectorLike = (0.0, 0.0, 0.0)
+    up: VectorLike = (0.0, 1.0, 0.0)
     fov_y: float = 38.0
 
     def __post_init__(self):
@@ -180,13 +183,13 @@ class Camera:
                 f"camera up {self.up!r} must be non-zero and not along the view direction {forward.tolist()}"
             )
 
-    def basis(self):
+    def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(right, true_up, forward), unit world vectors: Blender's camera +X, +Y and -Z."""
         forward = _unit(np.subtract(self.target, self.position).astype(float))
         right = _unit(np.cross(forward, self.up))
         return right, np.cross(right, forward), forward
 
-    def matrix_world(self):
+    def matrix_world(self) -> np.ndarray:
         """The 4x4 camera-to-world matrix of the equivalent Blender camera."""
         right, up, forward = self.basis()
         matrix = np.eye(4)
@@ -194,7 +197,7 @@ class Camera:
         matrix[:3, 3] = self.position
         return matrix
 
-    def rays(self, width, height):
+    def rays(self, width: int, height: int) -> np.ndarray:
         """Unit ray directions, shape (height, width, 3), row 0 at the top of the image."""
         width, height = _size("width", width), _size("height", height)
         if width * height > MAX_PIXELS:
@@ -206,7 +209,7 @@ class Camera:
         return _unit(forward + u[None, :, None] * right + v[:, None, None] * up)
 
 
-def clip_to_ball(origin, directions, radius=1.0):
+def clip_to_ball(origin: VectorLike, directions: np.ndarray, radius: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """(near, far): where unit rays from ``origin`` run inside |p| <= radius, near >= 0;
     far < near for a ray that misses the ball."""
     b = directions @ np.asarray(origin, dtype=float)
@@ -215,13 +218,22 @@ def clip_to_ball(origin, directions, radius=1.0):
     return np.maximum(-b - root, 0.0), np.where(disc > 0.0, -b + root, -1.0)
 
 
-def sphere_trace(sdf, origin, directions, lipschitz, epsilon=EPSILON, max_steps=MAX_STEPS, radius=1.0):
+def sphere_trace(
+    sdf: Callable[[np.ndarray], FloatOrArray],
+    origin: VectorLike,
+    directions: np.ndarray,
+    lipschitz: float,
+    epsilon: float = EPSILON,
+    max_steps: int = MAX_STEPS,
+    radius: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray]:
     """March all rays at once by t += sdf(p)/lipschitz from each ray's entry into the ball.
 
     ``directions`` (n, 3) are unit vectors. A ray stops with a hit once sdf < epsilon, and
     without one when it leaves the ball (or after max_steps: a ray grazing the surface). Only
     the rays still marching are evaluated. Returns (hit (n,) bool, distance (n,)).
     """
+    value: float | FloatOrArray
     for name, value in (("lipschitz", lipschitz), ("epsilon", epsilon), ("radius", radius)):
         _number(name, value, 0.0, np.inf, "()")
     max_steps = _size("max_steps", max_steps)
@@ -237,29 +249,39 @@ def sphere_trace(sdf, origin, directions, lipschitz, epsilon=EPSILON, max_steps=
         value = sdf(origin + distance[active, None] * directions[active])
         landed = value < epsilon
         hit[active[landed]] = True
-        active, value = active[~landed], value[~landed]
+        active, value = active[~landed], value[~landed]  # type: ignore[index]  # (m, 3) points: (m,) values
         distance[active] += value / lipschitz
         active = active[distance[active] <= far[active]]
     return hit, distance
 
 
-def trace(belt, camera, width, height):
+def trace(belt: DeformedBelt, camera: Camera, width: int, height: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Sphere trace ``belt`` through every pixel: (directions (n, 3), hit (n,), distance (n,)),
     pixels in row-major order from the top left."""
     directions = camera.rays(width, height).reshape(-1, 3)
     return (directions, *sphere_trace(belt.sdf, camera.position, directions, belt.lipschitz))
 
 
-def shade(belt, points, directions, camera):
+def shade(belt: DeformedBelt, points: np.ndarray, directions: np.ndarray, camera: Camera) -> np.ndarray:
     """Lambert + ambient under a light from the camera's upper right, the two sides of the belt
     in two colours (the sign of the undeformed j coordinate of D^-1(p))."""
     right, up, forward = camera.basis()
     lambert = np.clip(belt.normals(points) @ _unit(0.3 * right + 0.5 * up - forward), 0.0, 1.0)
-    colour = np.where(belt.top_side(points)[:, None], TOP_COLOUR, BOTTOM_COLOUR)
+    colour = np.where(belt.top_side(points)[:, None], TOP_COLOUR, BOTTOM_COLOUR)  # type: ignore[index]
     return colour * (AMBIENT + (1.0 - AMBIENT) * lambert)[:, None]
 
 
-def render(s, t, r0, width=320, height=240, camera=Camera(), family="unfurling", rho=None, thickness=THICKNESS):
+def render(
+    s: float,
+    t: float,
+    r0: float,
+    width: int = 320,
+    height: int = 240,
+    camera: Camera = Camera(),
+    family: str = "unfurling",
+    rho: float | None = None,
+    thickness: float = THICKNESS,
+) -> tuple[np.ndarray, np.ndarray]:
     """Sphere trace the deformed belt: (rgb float (height, width, 3) in [0, 1], hit (height, width))."""
     belt = DeformedBelt(s, t, r0, family, rho, thickness)
     directions, hit, distance = trace(belt, camera, width, height)
@@ -270,8 +292,18 @@ def render(s, t, r0, width=320, height=240, camera=Camera(), family="unfurling",
 
 
 def lipschitz_ratio(
-    s, t, r0, width=64, height=48, camera=Camera(), family="unfurling", rho=None, thickness=THICKNESS, pairs=8, seed=0
-):
+    s: float,
+    t: float,
+    r0: float,
+    width: int = 64,
+    height: int = 48,
+    camera: Camera = Camera(),
+    family: str = "unfurling",
+    rho: float | None = None,
+    thickness: float = THICKNESS,
+    pairs: int = 8,
+    seed: int = 0,
+) -> float:
     """The worst |g(a) - g(b)| / (L |a - b|) over point pairs on the traced rays, g = f∘D^-1 and
     L = eq. 32: at most 1 where the bound holds.
 
