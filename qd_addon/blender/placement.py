@@ -65,7 +65,7 @@ def view_from_eyepoint(view, root, lens=50.0, aspect=16 / 9):
     low, high = world_box(root)
     centre, radius = (low + high) / 2, (high - low).length / 2
     half_height = math.atan(18.0 / lens / aspect)
-    towards_eye = root.matrix_world.to_quaternion() @ Vector(eyepoint.paper_to_world(eyepoint.direction()))
+    towards_eye = root.matrix_world.to_quaternion() @ Vector(eyepoint.direction())  # the root's frame is the paper's
     view.view_perspective = "PERSP"
     view.view_location = centre
     view.view_rotation = (-towards_eye).to_track_quat("-Z", "Y")

@@ -68,7 +68,7 @@ MAX_STEPS = 100_000
 TURN_TOLERANCE = 1e-9
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class State:
     """One state of the demonstrator: the tag's quaternion q and the belt's geodesic w."""
 

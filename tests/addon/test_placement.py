@@ -44,18 +44,20 @@ def test_a_rig_already_clear_stays_where_it_was_put():
 def test_the_view_sees_the_demonstrator_from_the_positive_j_k_quadrant():
     """From the eye the view makes, every vertex of the demonstrator projects inside a 16:9
     viewport with Blender's default 50 mm lens (36 mm sensor), and the eye lies in the root's
-    positive j-k quadrant (the paper's section 2.2): j is the root's +z, k its -y."""
+    positive j-k quadrant (the paper's section 2.2; the root's frame is the paper's: i, j, k its
+    x, y, z), wherever the root stands and however it is turned."""
     assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
     belt = bpy.context.active_object
     root = belt.parent
-    root.location, root.rotation_euler = (1.0, 2.0, 0.5), (0.0, 0.0, 0.7)
+    root.location = (1.0, 2.0, 0.5)
+    root.rotation_euler.z += 0.7
     bpy.context.view_layer.update()
     view = types.SimpleNamespace()
     placement.view_from_eyepoint(view, root)
     rotation = Quaternion(view.view_rotation)
     eye = Vector(view.view_location) + rotation @ Vector((0, 0, view.view_distance))
     local_eye = root.matrix_world.inverted() @ eye
-    assert local_eye.z > 0 and -local_eye.y > 0  # j > 0 and k > 0
+    assert local_eye.y > 0 and local_eye.z > 0  # j > 0 and k > 0
     to_view = rotation.inverted()
     half_width = math.atan(18 / 50)
     for point in world_points(root):

@@ -454,3 +454,10 @@ def test_unknown_axis_raises():
         demonstrator.step("l")
     with pytest.raises(ValueError, match="'2'"):
         demonstrator.multiply("2")
+
+
+def test_a_state_is_unhashable_as_its_arrays_are():
+    """States compare by value (their arrays), so they are not hashable: hash() names State."""
+    state = Demonstrator().state
+    with pytest.raises(TypeError, match="'State'"):
+        hash(state)
