@@ -1,8 +1,6 @@
 """Where new rigs go and how the viewport first sees them: clear of the scene's other rigs, and
 framed from the paper's eyepoint (``presentation.eyepoint``)."""
 
-import math
-
 from mathutils import Vector
 
 from ..presentation import eyepoint
@@ -11,15 +9,21 @@ RIG_ROLES = ("ROOT", "DIRAC_RIG", "PATHS")  # the top object of each kind of rig
 GAP = 0.2  # between two rigs' bounding boxes, in scene units
 
 
+def world_points(root):
+    """Points of a rig in world space: every vertex of its meshes, the bounding box corners of
+    its curves and texts (the root and every descendant)."""
+    points = []
+    for obj in (root, *root.children_recursive):
+        if obj.type == "MESH":
+            points += [obj.matrix_world @ vertex.co for vertex in obj.data.vertices]
+        elif obj.type in {"CURVE", "FONT", "SURFACE"}:
+            points += [obj.matrix_world @ Vector(corner) for corner in obj.bound_box]
+    return points
+
+
 def world_box(root):
-    """(low, high) corners of the world-space bounding box of a rig: its root and every
-    descendant with geometry; None for a rig with none."""
-    corners = [
-        obj.matrix_world @ Vector(corner)
-        for obj in (root, *root.children_recursive)
-        if obj.type in {"MESH", "CURVE", "FONT", "SURFACE"}
-        for corner in obj.bound_box
-    ]
+    """(low, high) corners of the world-space bounding box of a rig; None for one with no geometry."""
+    corners = world_points(root)
     if not corners:
         return None
     return (
@@ -57,16 +61,22 @@ def move_clear_of_others(root, scene):
         root.location.x += shift
 
 
-def view_from_eyepoint(view, root, lens=50.0, aspect=16 / 9):
+def view_from_eyepoint(view, root, lens=50.0, aspect=16 / 9, margin=1.1):
     """Point a 3D view (its ``region_3d``) at a rig from the paper's eyepoint: its middle in the
-    middle of the view, the eye in the root's positive j-k quadrant, and far enough that the
-    rig's bounding sphere fits the height of a view of ``aspect`` with a ``lens`` mm lens (a
-    36 mm sensor across, as Blender's viewport has it)."""
+    middle of the view, the eye in the root's positive j-k quadrant, and just far enough that
+    every point of the rig (``world_points``) lies inside a view of ``aspect`` with a ``lens`` mm
+    lens (a 36 mm sensor across, as Blender's viewport has it), ``margin`` to spare."""
     low, high = world_box(root)
-    centre, radius = (low + high) / 2, (high - low).length / 2
-    half_height = math.atan(18.0 / lens / aspect)
+    centre = (low + high) / 2
     towards_eye = root.matrix_world.to_quaternion() @ Vector(eyepoint.direction())  # the root's frame is the paper's
+    rotation = (-towards_eye).to_track_quat("-Z", "Y")
+    across, up = 18.0 / lens, 18.0 / lens / aspect  # tangents of the half angles of view
+    distance = 0.0
+    to_view = rotation.inverted()
+    for point in world_points(root):
+        x, y, z = to_view @ (point - centre)  # z: towards the eye
+        distance = max(distance, z + abs(x) / across, z + abs(y) / up)
     view.view_perspective = "PERSP"
     view.view_location = centre
-    view.view_rotation = (-towards_eye).to_track_quat("-Z", "Y")
-    view.view_distance = radius / math.sin(half_height)
+    view.view_rotation = rotation
+    view.view_distance = margin * distance
