@@ -82,8 +82,18 @@ def colour_of(glyph):
     return IMAGINARY[glyph.character] if glyph.style == "bold" and glyph.character in IMAGINARY else TEXT
 
 
-def _covering(area, region):
-    return [(r.x, r.y, r.width, r.height) for r in area.regions if r != region and r.width > 1 and r.height > 1]
+NAVIGATION_GIZMO = 80, 250  # pixels at a UI scale of 1: the axes gizmo and the buttons below it
+
+
+def _covering(area, region, ui_scale):
+    """Rectangles over the view: the other regions (with region overlap), the navigation gizmo."""
+    covering = [(r.x, r.y, r.width, r.height) for r in area.regions if r != region and r.width > 1 and r.height > 1]
+    space = area.spaces.active
+    if getattr(space, "show_gizmo", False) and getattr(space, "show_gizmo_navigate", False):
+        x0, _, x1, y1 = clear_rectangle((region.x, region.y, region.width, region.height), covering)
+        width, height = (ui_scale * size for size in NAVIGATION_GIZMO)
+        covering.append((region.x + x1 - width, region.y + y1 - height, width, height))
+    return covering
 
 
 def draw():
@@ -91,8 +101,9 @@ def draw():
     region, view, area = context.region, context.region_data, context.area
     if context.scene is None or view is None or area is None:
         return
-    em = EM_PIXELS * context.preferences.system.ui_scale
-    clear = clear_rectangle((region.x, region.y, region.width, region.height), _covering(area, region))
+    ui_scale = context.preferences.system.ui_scale
+    em = EM_PIXELS * ui_scale
+    clear = clear_rectangle((region.x, region.y, region.width, region.height), _covering(area, region, ui_scale))
     for belt in lookup.belts(context.scene):
         if not belt.qd.show_readout or not belt.visible_get():
             continue

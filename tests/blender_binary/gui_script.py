@@ -25,6 +25,11 @@ def add():
     return bpy.ops.qd.add_demonstrator()
 
 
+def new_file():
+    """File > New: Blender reads the startup file again (and drops the add-ons' fonts)."""
+    return bpy.ops.wm.read_homefile()
+
+
 STEPS = [
     ("add", add),
     ("i", lambda: bpy.ops.qd.multiply(axis="i")),
@@ -32,10 +37,11 @@ STEPS = [
     ("k", lambda: bpy.ops.qd.multiply(axis="k")),
     ("belt_trick", lambda: bpy.ops.qd.belt_trick()),
     ("reset", lambda: bpy.ops.qd.reset()),
+    ("new", new_file),
+    ("add_again", add),
 ]
 REDRAW_SECONDS = 2.0  # software OpenGL: a redraw of the whole window takes a fraction of this
 ATTEMPTS = 60  # waiting for the window: at most a minute
-VIEW_DISTANCE = 2.5  # the demonstrator fills the viewport
 TAB_STRIP = 20  # pixels: the width of the sidebar's column of tabs (at a UI scale of 1)
 TAB_FLIPS = 8  # each way: more than the sidebar has tabs
 state = {"step": 0, "attempts": 0, "flips": 0, "results": [], "belt": None}
@@ -77,6 +83,53 @@ def finish():
         bpy.ops.wm.quit_blender()
 
 
+def screen_box(window, region, left, top, right, bottom):
+    """A rectangle in a region's pixels (y up) as (x0, y0, x1, y1) on the X screen (y down)."""
+    to_x, to_y = window.x + region.x, window.y + window.height - region.y
+    return [to_x + left, to_y - top, to_x + right, to_y - bottom]
+
+
+def readout_box(window, area, region, belt):
+    """Where the overlay draws the belt's readout, as the overlay computes it, on the screen."""
+    from bpy_extras.view3d_utils import location_3d_to_region_2d
+
+    overlay = sys.modules[type(belt.qd).__module__.rpartition(".")[0] + ".ui.overlay"]
+    typeset = sys.modules[type(belt.qd).__module__.rpartition(".")[0] + ".presentation.typeset"]
+    ui_scale = bpy.context.preferences.system.ui_scale
+    em = overlay.EM_PIXELS * ui_scale
+    covering = overlay._covering(area, region, ui_scale)
+    clear = overlay.clear_rectangle((region.x, region.y, region.width, region.height), covering)
+    root = belt.parent or belt
+    anchor = location_3d_to_region_2d(region, region.data, root.matrix_world @ overlay.ANCHOR)
+    width, top, bottom = overlay.extent(typeset.readout(list(belt.qd.w)))
+    left, top_edge = overlay.placed(anchor, (width * em, (top - bottom) * em), clear)
+    return screen_box(window, region, left, top_edge, left + width * em, top_edge - (top - bottom) * em)
+
+
+def record(name, status, window, area, region, sidebar):
+    belt = bpy.data.objects[state["belt"]]
+    view = area.spaces.active.region_3d
+    eye = view.view_location + view.view_rotation @ type(view.view_location)((0.0, 0.0, view.view_distance))
+    header = next(r for r in area.regions if r.type == "HEADER")
+    return {
+        "step": name,
+        "status": status,
+        "q": list(belt.qd.q),
+        "w": list(belt.qd.w),
+        "tab": sidebar.active_panel_category,
+        "frame": bpy.context.scene.frame_current,
+        "eye_in_root": list((belt.parent or belt).matrix_world.inverted() @ eye),
+        "readout": readout_box(window, area, region, belt),
+        "view": screen_box(window, region, 0, region.height, region.width, 0),
+        "covering": [
+            screen_box(
+                window, region, r.x - region.x, r.y - region.y + r.height, r.x - region.x + r.width, r.y - region.y
+            )
+            for r in (sidebar, header)
+        ],
+    }
+
+
 def tick():
     """One step of the session; the number of seconds to the next, or None when it is over."""
     try:
@@ -101,33 +154,23 @@ def step():
         state["flips"] += 1
         return 0.5
     index = state["step"]
-    if index > 0:  # the previous step has been drawn by now
-        screenshot(STEPS[index - 1][0])
+    if index > 0:  # the previous step has been drawn by now: its screenshot, and where things are
+        name, status = STEPS[index - 1][0], state.pop("status")
+        screenshot(name)
+        state["results"].append(
+            {"step": name, "status": status} if name == "new" else record(name, status, window, area, region, sidebar)
+        )
     if index == len(STEPS):
         return finish()
     name, operator = STEPS[index]
     with bpy.context.temp_override(window=window, area=area, region=region):
         status = list(operator())
-        if name == "add":
-            belt = bpy.context.active_object
-            state["belt"] = belt.name
+        if name.startswith("add"):  # the view is Add's own: from the paper's eyepoint
+            state["belt"] = bpy.context.active_object.name
             area.spaces.active.show_region_ui = True
-            bpy.ops.view3d.view_axis(type="FRONT")  # the paper's view: i right, j up, k towards you
-            view = area.spaces.active.region_3d
-            view.view_location, view.view_distance = (belt.parent or belt).matrix_world.translation, VIEW_DISTANCE
-    belt = bpy.data.objects[state["belt"]]
-    state["results"].append(
-        {
-            "step": name,
-            "status": status,
-            "q": list(belt.qd.q),
-            "w": list(belt.qd.w),
-            "tab": sidebar.active_panel_category,
-            "frame": bpy.context.scene.frame_current,
-        }
-    )
+    state["status"] = status
     state["step"] += 1
     return REDRAW_SECONDS
 
 
-bpy.app.timers.register(tick, first_interval=1.0)
+bpy.app.timers.register(tick, first_interval=1.0, persistent=True)  # it lives through File > New

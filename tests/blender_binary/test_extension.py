@@ -11,7 +11,7 @@ import json, sys
 import bpy
 module = "bl_ext.user_default.quaternion_demonstrator"
 result = {"enabled": module in bpy.context.preferences.addons,
-          "assets": sys.modules[module + ".qd_addon.assets"].path("fonts/DejaVuSansMono.woff2"),
+          "assets": sys.modules[module + ".qd_addon.blender.assets"].path("fonts/DejaVuSansMono.woff2"),
           "add": list(bpy.ops.qd.add_demonstrator()),
           "multiply": list(bpy.ops.qd.multiply(axis="j"))}
 result["q"] = list(bpy.context.active_object.qd.q)

@@ -72,7 +72,7 @@ def test_the_panels_operators_in_a_real_session(chroot, display, tmp_path, artif
         shots,
         user=tmp_path / "user",
         env={"DISPLAY": display},
-        timeout=150,
+        timeout=240,
     )
     (tmp_path / "blender.log").write_text(session.stdout)
     kept = artifacts / "gui"
@@ -81,9 +81,9 @@ def test_the_panels_operators_in_a_real_session(chroot, display, tmp_path, artif
     print(f"\nGUI screenshots and log in {kept}")
     assert "Traceback" not in session.stdout, session.stdout
     steps = {step["step"]: step for step in json.loads((shots / "steps.json").read_text())}
-    assert list(steps) == ["add", "i", "j", "k", "belt_trick", "reset"]
+    assert list(steps) == ["add", "i", "j", "k", "belt_trick", "reset", "new", "add_again"]
     assert all(step["status"] == ["FINISHED"] for step in steps.values())
-    assert all(steps[name]["tab"] == "Quaternion" for name in list(steps)[1:])  # flipped to after adding
+    assert all(steps[name]["tab"] == "Quaternion" for name in ("i", "j", "k", "belt_trick", "reset"))
     assert close(steps["add"]["q"], [1, 0, 0, 0]) and close(steps["add"]["w"], [0, 0, 0])
     assert close(steps["i"]["q"], [0, 1, 0, 0])
     assert close(steps["j"]["q"], [0, 0, 0, 1])  # i j = k
@@ -93,7 +93,32 @@ def test_the_panels_operators_in_a_real_session(chroot, display, tmp_path, artif
     assert close(steps["belt_trick"]["w"], -np.array(steps["k"]["w"]))
     assert close(steps["reset"]["q"], [1, 0, 0, 0]) and close(steps["reset"]["w"], [0, 0, 0])
     frames = sorted(p.name for p in shots.glob("*.png"))
-    assert len(frames) == 6
+    assert len(frames) == 8
     for name in frames:  # the screen itself: Blender's window, not a black or blank image
         assert chroot.probe(shots / name)[1:] == SCREEN
         assert chroot.pixels(shots / name)[0].std() > 10, name
+    for number, name in enumerate(steps):
+        if name != "new":
+            check_view_and_readout(steps[name], chroot.pixels(shots / frames[number])[0], name)
+
+
+def inside(box, outer):
+    return box[0] >= outer[0] and box[1] >= outer[1] and box[2] <= outer[2] and box[3] <= outer[3]
+
+
+def apart(a, b):
+    return a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
+
+
+def check_view_and_readout(step, screen, name):
+    """Added from the viewport, the demonstrator is seen from the paper's eyepoint (the eye in the
+    root's positive j-k quadrant); its typeset readout lies inside the view, clear of the sidebar
+    and the header, and is drawn there: light text and the k's blue tint, also after File > New."""
+    _, j, k = step["eye_in_root"]
+    assert j > 0 and k > 0, (name, step["eye_in_root"])
+    box = [round(v) for v in step["readout"]]
+    assert inside(box, step["view"]) and all(apart(box, other) for other in step["covering"]), (name, step)
+    pixels = screen[box[1] : box[3], box[0] : box[2]].astype(int)
+    light = (pixels.min(axis=2) > 200).sum()
+    tinted_k = ((pixels[..., 2] > 200) & (pixels[..., 2] - pixels[..., 0] > 50)).sum()
+    assert light > 100 and tinted_k > 5, (name, light, tinted_k)
