@@ -44,6 +44,7 @@ BELT_COLOURS = {  # scene linear: amber (sRGB 0.97, 0.68, 0.16) and blue (sRGB 0
 }
 TAG_COLOUR = (0.035, 0.012, 0.075, 1.0)  # deep violet (sRGB 0.21, 0.11, 0.31): apart from the clamp, belt and axes
 LABEL_COLOUR = (0.92, 0.92, 0.88, 1.0)  # the labels, light on the dark plate
+SOLID_LABEL_SIZE = 2.0  # a face number's size, in solid radii over the square root of the face count
 SOLID_COLOURS = ((0.9, 0.9, 0.86, 1.0), (0.95, 0.6, 0.12, 1.0), (0.25, 0.55, 0.95, 1.0), (0.9, 0.3, 0.3, 1.0))
 
 
@@ -167,24 +168,26 @@ def _labelled_solid(collection, tag, name, radius):
     mesh.polygons.foreach_set("material_index", [n % len(SOLID_COLOURS) for n in range(len(shape.faces))])
     mesh.update()
     parts = [objects.link(collection, f"QD {name.title()}", mesh, tag, "PART", Matrix.Translation(centre))]
-    label_size = 1.6 * radius / math.sqrt(len(shape.faces))
+    label_size = SOLID_LABEL_SIZE * radius / math.sqrt(len(shape.faces))
+    font = bpy.data.fonts.load(assets.path(LABEL_FONT), check_existing=True)
     for number, face in enumerate(shape.faces, start=1):
         corners = [Vector(shape.vertices[index]) * radius for index in face]
         middle = sum(corners, Vector()) / len(corners)
         normal = middle.normalized()
         up = (corners[0] - middle) - (corners[0] - middle).project(normal)
         right = up.cross(normal).normalized()
-        parts.append(
-            objects.text(
-                collection,
-                f"QD Face {number}",
-                str(number),
-                tag,
-                objects.frame(right, up.normalized(), centre + middle + 0.002 * normal),
-                size=label_size,
-                mat=materials.dark(),
-            )
+        label = objects.text(
+            collection,
+            f"QD Face {number}",
+            str(number),
+            tag,
+            objects.frame(right, up.normalized(), centre + middle + 0.002 * normal),
+            size=label_size,
+            mat=materials.dark(),
         )
+        label.data.font = font  # its 1 has a flag and a foot: Blender's own font's reads as "/" here
+        _underline(label.data)  # which way is up, and 6 apart from 9
+        parts.append(label)
     return parts, [str(number) for number in range(1, len(shape.faces) + 1)]
 
 

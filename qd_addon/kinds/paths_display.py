@@ -15,7 +15,7 @@ import math
 
 import bpy
 import numpy as np
-from mathutils import Matrix
+from mathutils import Matrix, Vector
 
 from ..blender import animation, assets, lookup, materials, meshes, objects
 from ..core import belt as core_belt
@@ -85,21 +85,39 @@ def _polyline(collection, name, points, parent, mat, depth, role="PART"):
 # The labels: (text, where in the slice's coordinates, in radii; size): the poles, i and k, the
 # slice's name under the sphere.
 LABELS = (
-    ("1", (0.0, 1.2, 0.0), 0.1),
-    ("\u22121", (0.0, -1.26, 0.0), 0.1),
-    ("i", (1.16, 0.0, 0.0), 0.1),
-    ("k", (0.18, -0.18, 1.02), 0.1),
-    ("the j = 0 slice", (0.0, -1.6, 0.0), 0.07),
+    ("1", (0.0, 1.25, 0.0), 0.16),
+    ("\u22121", (0.0, -1.32, 0.0), 0.16),
+    ("i", (1.22, 0.0, 0.0), 0.16),
+    ("k", (0.2, -0.2, 1.05), 0.16),
+    ("the j = 0 slice", (0.0, -1.72, 0.0), 0.1),
 )
 LABEL_FONT = "fonts/DejaVuSans.ttf"  # a 1 with its flag (Blender's own font's 1 reads as an l at this size)
 
 
+PLATE = "plate"  # the vertex group of the plates behind the labels
+PLATE_COLOUR = (0.86, 0.87, 0.9, 1.0)  # light: the dark labels read on it over the viewport's dark grey too
+PLATE_PADDING = 0.25  # around a label, in its own size
+
+
+def _plate(collection, root, label, size):
+    """A flat light plate just behind a label, padded around its glyphs."""
+    corners = [Vector(corner) for corner in label.evaluated_get(bpy.context.evaluated_depsgraph_get()).bound_box]
+    pad = PLATE_PADDING * size
+    x0, y0 = min(c.x for c in corners) - pad, min(c.y for c in corners) - pad
+    x1, y1 = max(c.x for c in corners) + pad, max(c.y for c in corners) + pad
+    mesh = bpy.data.meshes.new("Paths Label Plate")
+    mesh.from_pydata([(x0, y0, -0.002), (x1, y0, -0.002), (x1, y1, -0.002), (x0, y1, -0.002)], [], [(0, 1, 2, 3)])
+    mesh.materials.append(materials.flat("QD Paths Label Plate", PLATE_COLOUR))
+    return objects.link(collection, "Paths Label Plate", mesh, root, "PART", label.matrix_basis.copy())
+
+
 def _add_labels(collection, root):
-    """The labels as one mesh (a vertex group a label), so that a saved file needs no font."""
+    """The labels on their plates as one mesh (a vertex group a label, one for the plates), so
+    that a saved file needs no font."""
     font = bpy.data.fonts.load(assets.path(LABEL_FONT), check_existing=True)
-    parts = []
+    labels = []
     for body, place, size in LABELS:
-        parts.append(
+        labels.append(
             objects.text(
                 collection,
                 f"Paths Label {body}",
@@ -110,10 +128,13 @@ def _add_labels(collection, root):
                 materials.dark(),
             )
         )
-        parts[-1].data.font = font
+        labels[-1].data.font = font
+    plates = [_plate(collection, root, label, size) for label, (_, _, size) in zip(labels, LABELS)]
     holder = objects.link(collection, "Paths Labels", bpy.data.meshes.new("Paths Labels"), root, "PART")
-    for (body, _, _), vertices in zip(LABELS, meshes.replace_mesh(holder, parts, "Paths Labels")):
+    pieces = meshes.replace_mesh(holder, labels + plates, "Paths Labels")
+    for (body, _, _), vertices in zip(LABELS, pieces):
         holder.vertex_groups.new(name=body).add(list(vertices), 1.0, "REPLACE")
+    holder.vertex_groups.new(name=PLATE).add([v for piece in pieces[len(labels) :] for v in piece], 1.0, "REPLACE")
     if not any(getattr(curve, "font", None) == font for curve in bpy.data.curves):  # its users may count stale
         bpy.data.fonts.remove(font)
     return holder

@@ -60,14 +60,18 @@ def clear_rectangle(window, covering):
     return x0, y0, x1, y1
 
 
-def placed(anchor, size, clear, margin=MARGIN):
+def placed(anchor, size, clear, avoid=(), margin=MARGIN):
     """The top-left corner of a block of ``size`` (width, height) hung from ``anchor``, moved
-    inside ``clear`` (x0, y0, x1, y1) by ``margin``; where it does not fit, its top-left is kept."""
+    inside ``clear`` (x0, y0, x1, y1) by ``margin``, and below each rectangle of ``avoid`` (x0, y0,
+    x1, y1) that it would cover; where it does not fit, its top-left is kept."""
     x0, y0, x1, y1 = clear
     width, height = size
-    x = min(max(anchor[0], x0 + margin), x1 - margin - width)
-    y = max(min(anchor[1], y1 - margin), y0 + margin + height)
-    return max(x, x0 + margin), min(y, y1 - margin)
+    x = max(min(max(anchor[0], x0 + margin), x1 - margin - width), x0 + margin)
+    y = min(max(min(anchor[1], y1 - margin), y0 + margin + height), y1 - margin)
+    for a0, b0, a1, b1 in avoid:
+        if x < a1 and a0 < x + width and y - height < b1 and b0 < y:
+            y = b0 - margin
+    return x, y
 
 
 def extent(glyphs):
@@ -83,6 +87,8 @@ def colour_of(glyph):
 
 
 NAVIGATION_GIZMO = 80, 250  # pixels at a UI scale of 1: the axes gizmo and the buttons below it
+INFO_TEXT = 330, 64  # the view's name and the active object's, at the top left (Overlays > Text Info)
+STATISTICS = 330, 200  # with Overlays > Statistics below it
 
 
 def _covering(area, region, ui_scale):
@@ -96,6 +102,16 @@ def _covering(area, region, ui_scale):
     return covering
 
 
+def _info_text(area, clear, ui_scale):
+    """Where the viewport writes its text info (x0, y0, x1, y1 in the region), if it does."""
+    overlay = getattr(area.spaces.active, "overlay", None)
+    if overlay is None or not getattr(overlay, "show_overlays", True) or not getattr(overlay, "show_text", False):
+        return []
+    width, height = (ui_scale * size for size in (STATISTICS if getattr(overlay, "show_stats", False) else INFO_TEXT))
+    x0, _, _, y1 = clear
+    return [(x0, y1 - height, x0 + width, y1)]
+
+
 def draw():
     context = bpy.context
     region, view, area = context.region, context.region_data, context.area
@@ -104,6 +120,7 @@ def draw():
     ui_scale = context.preferences.system.ui_scale
     em = EM_PIXELS * ui_scale
     clear = clear_rectangle((region.x, region.y, region.width, region.height), _covering(area, region, ui_scale))
+    avoid = _info_text(area, clear, ui_scale)
     for belt in lookup.belts(context.scene):
         if not belt.qd.show_readout or not belt.visible_get():
             continue
@@ -113,7 +130,7 @@ def draw():
             continue
         glyphs = typeset.readout(as_belt_state(belt.qd.w))
         width, top, bottom = extent(glyphs)
-        left, top_edge = placed(anchor, (width * em, (top - bottom) * em), clear)
+        left, top_edge = placed(anchor, (width * em, (top - bottom) * em), clear, avoid)
         _draw_glyphs(glyphs, left, top_edge - top * em, em)
 
 

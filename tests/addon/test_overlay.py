@@ -52,6 +52,13 @@ def test_a_readout_is_moved_inside_the_clear_part_only_as_far_as_needed():
     assert x >= 40 + overlay.MARGIN and y - size[1] >= overlay.MARGIN
 
 
+def test_a_readout_moves_below_the_views_text_info():
+    clear, size, info = (0, 0, 1000, 600), (300, 40), (0, 536, 330, 600)
+    x, y = overlay.placed((100, 590), size, clear, [info])
+    assert y <= 536 - overlay.MARGIN and x == 100
+    assert overlay.placed((500, 590), size, clear, [info]) == (500, 590)  # beside it: kept
+
+
 def test_the_readout_is_the_movies_typeset_readout():
     glyphs = typeset.readout((0.0, 0.0, 1.2))
     width, top, bottom = overlay.extent(glyphs)

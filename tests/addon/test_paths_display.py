@@ -72,6 +72,7 @@ def test_the_slice_has_the_demonstrators_orientation_and_labels(empty_scene):
         np.testing.assert_allclose(point / paths_display.RADIUS, np.array(stand @ Vector(stand_axis)), atol=1e-6)
     holder = next(child for child in display.children if child.name.startswith("Paths Labels"))
     labels = {group.name: label_vertices(holder, group.name) - centre for group in holder.vertex_groups}
+    plates = labels.pop(paths_display.PLATE)
     assert set(labels) == {"1", "\u22121", "i", "k", "the j = 0 slice"}
     middle = {name: vertices.mean(axis=0) for name, vertices in labels.items()}
     up, right = np.array(stand @ Vector((0, 1, 0))), np.array(stand @ Vector((1, 0, 0)))
@@ -81,6 +82,10 @@ def test_the_slice_has_the_demonstrators_orientation_and_labels(empty_scene):
     assert middle["the j = 0 slice"] @ up < middle["\u22121"] @ up
     for vertices in labels.values():  # each label lies flat, facing the stand's viewer (its +k)
         assert np.ptp(vertices @ towards) < 1e-5 and np.ptp(vertices @ right) > 0.004
+        behind = plates[np.abs(plates @ towards - (vertices @ towards)[0] + 0.002) < 1e-5]  # its plate, just behind
+        for axis in (right, up):
+            assert (behind @ axis).min() < (vertices @ axis).min() and (behind @ axis).max() > (vertices @ axis).max()
+    assert len(plates) == 4 * len(labels)
     assert not [
         f for f in bpy.data.fonts if f.filepath.endswith(paths_display.LABEL_FONT.split("/")[-1])
     ]  # meshes: no font needed

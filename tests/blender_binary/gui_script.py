@@ -102,7 +102,8 @@ def readout_box(window, area, region, belt):
     root = belt.parent or belt
     anchor = location_3d_to_region_2d(region, region.data, root.matrix_world @ overlay.ANCHOR)
     width, top, bottom = overlay.extent(typeset.readout(list(belt.qd.w)))
-    left, top_edge = overlay.placed(anchor, (width * em, (top - bottom) * em), clear)
+    avoid = overlay._info_text(area, clear, ui_scale)
+    left, top_edge = overlay.placed(anchor, (width * em, (top - bottom) * em), clear, avoid)
     return screen_box(window, region, left, top_edge, left + width * em, top_edge - (top - bottom) * em)
 
 
