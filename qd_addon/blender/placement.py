@@ -61,22 +61,29 @@ def move_clear_of_others(root, scene):
         root.location.x += shift
 
 
-def view_from_eyepoint(view, root, lens=50.0, aspect=16 / 9, margin=1.1):
-    """Point a 3D view (its ``region_3d``) at a rig from the paper's eyepoint: its middle in the
-    middle of the view, the eye in the root's positive j-k quadrant, and just far enough that
-    every point of the rig (``world_points``) lies inside a view of ``aspect`` with a ``lens`` mm
-    lens (a 36 mm sensor across, as Blender's viewport has it), ``margin`` to spare."""
+def view_from_eyepoint(view, root, lens=50.0, size=(16, 9), clear=None, margin=1.1):
+    """Point a 3D view (its ``region_3d``) at a rig from the paper's eyepoint, the eye in the
+    root's positive j-k quadrant, just far enough that every point of the rig (``world_points``)
+    lies inside the view's ``clear`` part (x0, y0, x1, y1 in pixels of a view of ``size``, the
+    part no sidebar or header covers; default all of it), ``margin`` to spare, and its middle in
+    the middle of that part. ``lens`` in mm on a 36 mm sensor fitted to the view's longer side,
+    as Blender's viewport has it."""
+    width, height = size
+    x0, y0, x1, y1 = clear or (0, 0, width, height)
+    per_pixel = 18.0 / lens / (max(width, height) / 2)  # the tangent of the angle a pixel spans
+    across, up = per_pixel * (x1 - x0) / 2, per_pixel * (y1 - y0) / 2
     low, high = world_box(root)
     centre = (low + high) / 2
     towards_eye = root.matrix_world.to_quaternion() @ Vector(eyepoint.direction())  # the root's frame is the paper's
     rotation = (-towards_eye).to_track_quat("-Z", "Y")
-    across, up = 18.0 / lens, 18.0 / lens / aspect  # tangents of the half angles of view
-    distance = 0.0
     to_view = rotation.inverted()
+    distance = 0.0
     for point in world_points(root):
         x, y, z = to_view @ (point - centre)  # z: towards the eye
         distance = max(distance, z + abs(x) / across, z + abs(y) / up)
+    distance *= margin
+    shift = Vector((per_pixel * ((x0 + x1 - width) / 2), per_pixel * ((y0 + y1 - height) / 2), 0.0))
     view.view_perspective = "PERSP"
-    view.view_location = centre
     view.view_rotation = rotation
-    view.view_distance = margin * distance
+    view.view_location = centre - rotation @ (distance * shift)  # the middle seen at the clear part's middle
+    view.view_distance = distance

@@ -8,6 +8,7 @@ from mathutils import Vector
 from .. import timeline
 from ..blender import lookup, objects, placement, stamp
 from ..kinds import demonstrator_rig, dirac_rig, paths_display
+from . import overlay
 
 AXIS_ITEMS = tuple((axis, axis, f"Multiply by {axis}") for axis in ("i", "j", "k", "-i", "-j", "-k"))
 NO_DEMONSTRATOR = "Select a quaternion demonstrator (Add > Quaternion Demonstrator)"
@@ -71,10 +72,20 @@ class QD_OT_add_demonstrator(_AddOperator, bpy.types.Operator):
         if not context.scene.render.use_stamp:
             stamp.enable(context.scene)
         objects.select_only(context, belt)
-        view = getattr(context.space_data, "region_3d", None)
-        if view is not None:  # added from a 3D viewport: show it from the paper's eyepoint
-            placement.view_from_eyepoint(view, belt.parent, context.space_data.lens)
+        if getattr(context.space_data, "region_3d", None) is not None:  # added in a viewport: the paper's view
+            _view_from_eyepoint(context, belt.parent)
         return {"FINISHED"}
+
+
+def _view_from_eyepoint(context, root):
+    """The viewport of ``context`` looks at ``root`` from the paper's eyepoint, the rig framed in
+    the part of the view that the sidebar, the header and the toolbar leave clear."""
+    region = next((r for r in context.area.regions if r.type == "WINDOW"), context.region)
+    covering = [(r.x, r.y, r.width, r.height) for r in context.area.regions if r != region and r.width > 1]
+    clear = overlay.clear_rectangle((region.x, region.y, region.width, region.height), covering)
+    placement.view_from_eyepoint(
+        context.space_data.region_3d, root, context.space_data.lens, (region.width, region.height), clear
+    )
 
 
 class QD_OT_view_demonstrator(bpy.types.Operator):
@@ -95,7 +106,7 @@ class QD_OT_view_demonstrator(bpy.types.Operator):
 
     def execute(self, context):
         belt = lookup.find_belt(context.active_object)
-        placement.view_from_eyepoint(context.space_data.region_3d, belt.parent or belt, context.space_data.lens)
+        _view_from_eyepoint(context, belt.parent or belt)
         return {"FINISHED"}
 
 

@@ -1,6 +1,5 @@
 """New rigs stand clear of the others, and a demonstrator is first seen from the paper's eyepoint."""
 
-import math
 import types
 
 import bpy
@@ -42,8 +41,9 @@ def test_a_rig_already_clear_stays_where_it_was_put():
 
 
 def test_the_view_sees_the_demonstrator_from_the_positive_j_k_quadrant():
-    """From the eye the view makes, every vertex of the demonstrator projects inside a 16:9
-    viewport with Blender's default 50 mm lens (36 mm sensor), and the eye lies in the root's
+    """From the eye the view makes, every vertex of the demonstrator projects inside the part of a
+    1050x600 viewport that a 260-pixel sidebar and a 26-pixel header leave clear, with
+    Blender's default 50 mm lens (36 mm across the longer side), and the eye lies in the root's
     positive j-k quadrant (the paper's section 2.2; the root's frame is the paper's: i, j, k its
     x, y, z), wherever the root stands and however it is turned."""
     assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
@@ -53,14 +53,21 @@ def test_the_view_sees_the_demonstrator_from_the_positive_j_k_quadrant():
     root.rotation_euler.z += 0.7
     bpy.context.view_layer.update()
     view = types.SimpleNamespace()
-    placement.view_from_eyepoint(view, root)
+    size, clear = (1050, 600), (0, 0, 790, 574)
+    placement.view_from_eyepoint(view, root, 50.0, size, clear)
     rotation = Quaternion(view.view_rotation)
     eye = Vector(view.view_location) + rotation @ Vector((0, 0, view.view_distance))
     local_eye = root.matrix_world.inverted() @ eye
     assert local_eye.y > 0 and local_eye.z > 0  # j > 0 and k > 0
     to_view = rotation.inverted()
-    half_width = math.atan(18 / 50)
+    focal = 50 / 36 * 1050  # pixels
+    pixels = []
     for point in world_points(root):
         x, y, z = to_view @ (Vector(point) - eye)
         assert z < 0
-        assert abs(x / -z) <= math.tan(half_width) and abs(y / -z) <= math.tan(half_width) * 9 / 16
+        pixels.append((525 + focal * x / -z, 300 + focal * y / -z))
+    pixels = np.array(pixels)
+    assert (
+        pixels[:, 0].min() >= 0 and pixels[:, 0].max() <= 790 and pixels[:, 1].min() >= 0 and pixels[:, 1].max() <= 574
+    )
+    assert pixels[:, 1].max() - pixels[:, 1].min() > 0.6 * 574  # it fills the clear part: no sliver

@@ -155,7 +155,7 @@ def step():
         state["flips"] += 1
         return 0.5
     index = state["step"]
-    if index > 0:  # the previous step has been drawn by now: its screenshot, and where things are
+    if "status" in state:  # the previous step has been drawn by now: its screenshot, and where things are
         name, status = STEPS[index - 1][0], state.pop("status")
         screenshot(name)
         state["results"].append(
@@ -164,11 +164,13 @@ def step():
     if index == len(STEPS):
         return finish()
     name, operator = STEPS[index]
+    if name.startswith("add") and sidebar.width <= 1:  # added from the sidebar's tab, as a user would
+        area.spaces.active.show_region_ui = True
+        return 1.0  # its width is known once it is drawn
     with bpy.context.temp_override(window=window, area=area, region=region):
         status = list(operator())
         if name.startswith("add"):  # the view is Add's own: from the paper's eyepoint
             state["belt"] = bpy.context.active_object.name
-            area.spaces.active.show_region_ui = True
     state["status"] = status
     state["step"] += 1
     return REDRAW_SECONDS
