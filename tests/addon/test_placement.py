@@ -71,3 +71,40 @@ def test_the_view_sees_the_demonstrator_from_the_positive_j_k_quadrant():
         pixels[:, 0].min() >= 0 and pixels[:, 0].max() <= 790 and pixels[:, 1].min() >= 0 and pixels[:, 1].max() <= 574
     )
     assert pixels[:, 1].max() - pixels[:, 1].min() > 0.6 * 574  # it fills the clear part: no sliver
+
+
+def projected_size(view, points, size=(1050, 600), lens=50.0):
+    """The larger side, in pixels, of the points' projection in a view (36 mm across the longer side)."""
+    rotation = Quaternion(view.view_rotation)
+    eye = Vector(view.view_location) + rotation @ Vector((0, 0, view.view_distance))
+    focal = lens / 36 * max(size)
+    projected = []
+    for point in points:
+        x, y, z = rotation.inverted() @ (Vector(point) - eye)
+        projected.append((focal * x / -z, focal * y / -z))
+    return np.ptp(np.array(projected), axis=0).max()
+
+
+def group_points(obj, name):
+    index = obj.vertex_groups[name].index
+    return [obj.matrix_world @ v.co for v in obj.data.vertices if any(g.group == index for g in v.groups)]
+
+
+def test_labels_read_at_the_first_view_of_their_rig():
+    """Seen as Add shows a rig (from the paper's eyepoint, in a 1050x600 viewport less a sidebar),
+    every number on a cube tag and every label of a paths display spans at least 14 pixels."""
+    view, size, clear = types.SimpleNamespace(), (1050, 600), (0, 0, 790, 574)
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    belt = bpy.context.active_object
+    belt.qd.tag_shape = "CUBE"
+    placement.view_from_eyepoint(view, belt.parent, 50.0, size, clear)
+    tag = belt.qd.tag
+    assert {group.name for group in tag.vertex_groups} == {"1", "2", "3", "4", "5", "6"}
+    for group in tag.vertex_groups:
+        assert projected_size(view, group_points(tag, group.name)) >= 14, group.name
+    assert bpy.ops.qd.add_quaternion_paths() == {"FINISHED"}
+    display = next(obj for obj in bpy.context.scene.objects if obj.qd.role == "PATHS")
+    placement.view_from_eyepoint(view, display, 50.0, size, clear)
+    labels = next(child for child in display.children if child.name.startswith("Paths Labels"))
+    for group in labels.vertex_groups:
+        assert projected_size(view, group_points(labels, group.name)) >= 14, group.name
