@@ -6,7 +6,11 @@
 Builds a demonstrator scene, keys a program (or a preset), and renders it with Cycles,
 EEVEE or Workbench: an H.264 movie (--out x.mp4), one still (--out x.png) or numbered PNG
 frames (--out a folder). --save-blend writes a baked .blend that stock Blender renders with
-no add-on (for render farms); --frames A:B renders a chunk of the frames.
+no add-on; --frames A:B renders a chunk of the frames. For render farms (docs/farm.md),
+--farm-bundle DIR writes an Open Job Description job bundle (`openjd run DIR/template.yaml` runs
+it here, `deadline bundle submit DIR` on AWS Deadline Cloud) and --join FRAMES_DIR --out x.mp4
+makes the movie, with its subtitles and chapter marks, from a folder of frames that chunks or a
+farm's workers rendered.
 
 Outputs never lie: each is rendered under a temporary name (.qd-tmp.*, marked with its machine
 and process) beside its final one, checked (a movie decoded for its frame count and size, PNGs
@@ -14,8 +18,8 @@ read back whole, a .blend's structure and scenes), and only then renamed over th
 output, together with the run's other output (--save-blend) once both are checked: a failure
 keeps both previous outputs. A whole run into a folder replaces the folder (it must be new or
 hold numbered frames only); a chunk (--frames A:B) replaces only its own frame files, so chunks
-of one animation fill one folder. A run holds a lock on its outputs (.qd-lock.*): a second
-run to the same output is refused.
+of one animation fill one folder, at the same time too. A run holds a lock on its outputs
+(.qd-lock.*): a second run to the same output is refused, except that chunks share a folder.
 Exit status: 0 done; 2 bad input or an output in use (one line naming it, before any work);
 1 a failure (one line naming the path and the cause; the previous output is kept); 130 and 143
 for SIGINT (Ctrl-C) and SIGTERM (stopped within a frame, the previous output kept; a still
@@ -32,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: 
 
 from qd_addon.exports import safe_write
 from qd_addon.presentation import program
-from scripts.qd_pipeline import cli, output, presets, scene, web
+from scripts.qd_pipeline import cli, farm, output, presets, scene, web
 from scripts.qd_pipeline.cli import Parser, UsageError
 
 PROGRAM = "render_movie.py"
@@ -93,6 +97,23 @@ def parse_arguments(argv):
         "(numbered PNG frames; a whole run replaces the folder) or x.html (a web twin, and x.vtt)",
     )
     parser.add_argument("--save-blend", type=Path, help="also save the scene, baked for stock Blender")
+    farms = parser.add_argument_group("render farms", "see docs/farm.md")
+    farms.add_argument(
+        "--farm-bundle",
+        type=Path,
+        help="instead of rendering, write an Open Job Description job bundle into this folder: the "
+        "baked scene, a Render step in chunks and a Join step making --out's NAME.mp4 in DIR/output",
+    )
+    farms.add_argument(
+        "--farm-chunk-size", type=int, default=10, help="frames a farm task renders (the bundle's default: 10)"
+    )
+    farms.add_argument(
+        "--join",
+        type=Path,
+        metavar="FRAMES_DIR",
+        help="make the --out movie (.mp4, with .vtt and .srt) from a folder of frames written by chunks "
+        "or a farm; the scene options are not used",
+    )
     parser.add_argument(
         "--camera",
         choices=("fixed", "orbit"),
@@ -149,6 +170,7 @@ def parse_arguments(argv):
         raise UsageError("--out is empty: give a .mp4 or .png file, or a folder for the frames")
     args.out = Path(args.out)
     args.kind = output.kind_of(args.out)
+    _check_farm_arguments(args)
     if args.kind == "html" and args.frames:  # the web twin (qd_pipeline.web)
         raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")
     output.check_writable(args.out)
@@ -161,6 +183,26 @@ def parse_arguments(argv):
         if args.kind == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
             raise UsageError(f"--save-blend {args.save_blend}: put it beside the --out folder of frames, not in it")
     return args
+
+
+def _check_farm_arguments(args):
+    """UsageError unless --join and --farm-bundle come with a movie --out and without --frames."""
+    for option, given in (("--join", args.join), ("--farm-bundle", args.farm_bundle)):
+        if given is None:
+            continue
+        if args.kind != "movie":
+            raise UsageError(f"{option}: --out must name the movie (x.mp4), got {args.out}")
+        if args.frames or args.save_blend or (args.join and args.farm_bundle):
+            raise UsageError(f"{option} goes without --frames, --save-blend and the other of --join, --farm-bundle")
+    if args.join is not None and not args.join.is_dir():
+        raise UsageError(f"--join {args.join}: not a folder of frames")
+    if args.farm_bundle is not None:
+        if not 1 <= args.farm_chunk_size <= ANIMATION_FRAMES_MAX:
+            raise UsageError(
+                f"--farm-chunk-size must be between 1 and {ANIMATION_FRAMES_MAX}, got {args.farm_chunk_size}"
+            )
+        farm.check_bundle_folder(args.farm_bundle)
+        output.check_writable(args.farm_bundle)
 
 
 def parse_frames(text, first, last):
@@ -218,10 +260,15 @@ def render(argv):
     args = parse_arguments(argv)
     subtitles = {"movie": [".vtt", ".srt"], "html": [".vtt"]}.get(args.kind, [])
     subtitles = [args.out.with_suffix(suffix) for suffix in subtitles]
+    outputs = [args.farm_bundle] if args.farm_bundle else [args.out, *subtitles, args.save_blend]
     with contextlib.ExitStack() as claims:
-        for path in filter(None, (args.out, *subtitles, args.save_blend)):
-            claims.enter_context(safe_write.claimed(path))
+        for path in filter(None, outputs):
+            claims.enter_context(safe_write.claimed(path, shared=args.kind == "frames" and args.frames is not None))
         claims.enter_context(safe_write.together())
+        if args.join:
+            count = farm.join(args.join, args.out, verbose=args.verbose)
+            print(f"wrote the movie {args.out} ({count} frames from {args.join}) in {time.monotonic() - started:.1f}s")
+            return
         try:
             built, preset, animated = scene.build_scene(scene_options(args))
         except ValueError as error:
@@ -234,7 +281,11 @@ def render(argv):
             )
         start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
         fps = built.render.fps / built.render.fps_base
-        if args.kind == "html":  # the web twin (qd_pipeline.web)
+        if args.farm_bundle:
+            plan = farm.join_plan(built, animated, args.chapters)
+            rendered = farm.write_bundle(built, plan, args.farm_bundle, args.out.stem, args.farm_chunk_size)
+            wrote = [f"the job bundle {args.farm_bundle} ({len(rendered)} of {frames} frames to render)"]
+        elif args.kind == "html":  # the web twin (qd_pipeline.web)
             web.write_twin(built, preset, animated, args.out)
             wrote = [f"the web twin {args.out} with its captions {subtitles[0].name}"]
         elif args.kind == "still":
@@ -250,8 +301,9 @@ def render(argv):
                 f"{' and '.join(path.name for path in subtitles)}"
             ]
         else:
+            plan = farm.plan_text(farm.join_plan(built, animated, args.chapters))
             written = output.render_animation(
-                built, start, end, args.out, args.kind, whole=args.frames is None, verbose=args.verbose
+                built, start, end, args.out, args.kind, whole=args.frames is None, verbose=args.verbose, join_plan=plan
             )
             wrote = [f"{len(written)} frames in {args.out} ({written[0].name} to {written[-1].name})"]
         if args.save_blend:

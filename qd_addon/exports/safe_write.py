@@ -126,15 +126,16 @@ def lock_path(final):
 
 
 @contextlib.contextmanager
-def _locked(path):
-    """Hold ``flock`` on the file at ``path`` (created if missing); OutputInUse if another run holds it.
+def _locked(path, shared=False):
+    """Hold ``flock`` on the file at ``path`` (created if missing); OutputInUse if another run holds it
+    (with ``shared``: holds it exclusively; shared holders coexist).
 
     A holder removes its lock file before letting go, so a lock won on a file that is no longer at
-    ``path`` is worthless: open the path again."""
+    ``path`` is worthless: open the path again. A shared holder removes it only if it is the last."""
     for _ in range(LOCK_ATTEMPTS):
         descriptor = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
         try:
-            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(descriptor, (fcntl.LOCK_SH if shared else fcntl.LOCK_EX) | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(descriptor)
             raise OutputInUse(path) from None
@@ -146,22 +147,39 @@ def _locked(path):
             try:
                 yield
             finally:
+                if shared:
+                    _remove_if_last(descriptor, path)
                 os.close(descriptor)
             return
         os.close(descriptor)
     raise OutputInUse(path)
 
 
+def _remove_if_last(descriptor, path):
+    """Remove a shared lock's file if no other run holds it: only once the lock is held exclusively."""
+    try:
+        fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(path)
+
+
 @contextlib.contextmanager
-def claimed(final):
+def claimed(final, shared=False):
     """Hold ``final``'s lock for the block (its folder created if missing, and removed again if
     left empty); the dead runs' temporaries beside it are removed first. OutputInUse naming
-    ``final`` if another run holds it."""
+    ``final`` if another run holds it. ``shared``: held together with other shared claims (chunks
+    of one folder of frames, each replacing only its own files), refused only by a whole claim."""
     created = [folder for folder in [final.parent, *final.parent.parents] if not folder.exists()]
     final.parent.mkdir(parents=True, exist_ok=True)
     path = lock_path(final)
     try:
-        with _locked(path):
+        with _locked(path, shared):
+            if shared:  # other runs hold it too: never removed on a signal, only by its last holder
+                remove_dead_temporaries(final.parent)
+                yield
+                return
             _live.add(path)
             try:
                 remove_dead_temporaries(final.parent)

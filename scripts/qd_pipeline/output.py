@@ -58,7 +58,7 @@ def check_replaceable_folder(folder):
     """UsageError unless ``folder`` is missing or holds numbered frames only: a whole run replaces it."""
     if not folder.is_dir():
         return
-    others = sorted(name for name in os.listdir(folder) if not FRAME_NAME.fullmatch(name))
+    others = sorted(name for name in os.listdir(folder) if not FRAME_NAME.fullmatch(name) and name != JOIN_PLAN)
     if others:
         raise UsageError(
             f"--out {folder}: a whole run replaces the folder, which holds {len(others)} other "
@@ -177,23 +177,26 @@ def distinct_frames(scene, frames):
     return [n == 0 or signatures[n] != signatures[n - 1] for n in range(len(frames))]
 
 
-def render_animation(scene, start, end, out, kind, whole=True, verbose=False, chapters=None):
+def render_animation(scene, start, end, out, kind, whole=True, verbose=False, chapters=None, join_plan=None):
     """Render frames ``start`` to ``end`` as a movie or a folder of frames; the paths written.
     A folder is replaced as a whole, or with ``whole`` False (a chunk) only the chunk's frames.
     A frame that renders like the one before it (a hold) is not rendered again but linked.
-    ``chapters``: [(seconds, title)] for the movie's metadata."""
+    ``chapters``: [(seconds, title)] for the movie's metadata. ``join_plan``: the text of what
+    ``--join`` needs (``farm.JOIN_PLAN``), written into the folder with the frames."""
     frames = list(range(start, end + 1))
     new = distinct_frames(scene, frames)
     _still_settings(scene)
     with safe_write.writing(out) as partial, quiet(verbose):
         if kind == "movie":
-            stills = safe_write.temporary(out.with_suffix(""))
-            try:
-                _render_frames_to(scene, frames, new, stills)
-                encode(stills, frames, partial, scene.render.fps / scene.render.fps_base, chapters)
-            finally:
-                safe_write.discard(stills)
-            check_movie(partial, len(frames), render_size(scene))
+            fps = scene.render.fps / scene.render.fps_base
+            write_movie(
+                lambda stills: _render_frames_to(scene, frames, new, stills),
+                frames,
+                partial,
+                fps,
+                render_size(scene),
+                chapters,
+            )
             safe_write.replace(partial, out)
             return [out]
         names = _render_frames_to(scene, frames, new, partial)
@@ -202,11 +205,37 @@ def render_animation(scene, start, end, out, kind, whole=True, verbose=False, ch
                 safe_write.check_png(partial / name, render_size(scene))
             except (safe_write.Damaged, OSError) as error:
                 raise safe_write.Damaged(f"{name}: {getattr(error, 'strerror', None) or error}") from None
+        carried = names + ([write_join_plan(partial, join_plan)] if join_plan is not None else [])
         if whole:
             safe_write.replace(partial, out)
         else:
-            safe_write.replace_each(partial, names, out)
+            safe_write.replace_each(partial, carried, out)
         return [out / name for name in names]
+
+
+JOIN_PLAN = "qd-join.json"  # beside a folder's frames: what --join needs to make the movie
+
+
+def write_join_plan(folder, text):
+    """Write the join plan's ``text`` into ``folder`` and read it back; its name."""
+    path = folder / JOIN_PLAN
+    path.write_text(text, encoding="utf-8")
+    if path.read_text(encoding="utf-8") != text:
+        raise safe_write.Damaged(f"{JOIN_PLAN} does not read back as written")
+    return JOIN_PLAN
+
+
+def write_movie(fill, frames, partial, fps, size, chapters=None):
+    """The movie ``partial`` (a temporary) of ``frames``: ``fill(folder)`` puts them in a temporary
+    folder as frame_NNNN.png, they are encoded, and the movie is decoded for its frame count and
+    ``size``."""
+    stills = safe_write.temporary(partial.with_suffix(""))
+    try:
+        fill(stills)
+        encode(stills, frames, partial, fps, chapters)
+    finally:
+        safe_write.discard(stills)
+    check_movie(partial, len(frames), size)
 
 
 def _render_frames_to(scene, frames, new, folder):

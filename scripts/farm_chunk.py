@@ -1,0 +1,73 @@
+"""Render one chunk of a qd render-farm bundle's frames with stock Blender, no add-on needed:
+
+    blender -b -P farm_chunk.py -- SCENE.blend FRAMES FOLDER PLAN
+    python  -b -P farm_chunk.py -- SCENE.blend FRAMES FOLDER PLAN   (a Python with the bpy module)
+
+FRAMES is an Open Job Description range expression such as 1-9,12,20-30:2 (the bundle's Render
+step passes its chunk). Each frame is rendered under a temporary name in FOLDER, read back whole
+and renamed into place, so chunks rendering into one folder at the same time never leave a
+broken frame; PLAN (what render_movie.py --join needs) is copied beside them the same way. The
+folder is claimed shared: chunks coexist, a whole run into it is refused while they render.
+Exit status as render_movie.py's: 0 done, 2 bad input, 1 a failure, 130 and 143 for signals.
+"""
+
+import re
+import shutil
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # qd's sources: Blender's -P does not add them
+
+import bpy
+
+from qd_addon.exports import safe_write
+from scripts.qd_pipeline import cli, output
+from scripts.qd_pipeline.cli import UsageError
+
+PROGRAM = "farm_chunk.py"
+RANGE_PART = re.compile(r"(\d+)(?:-(\d+)(?::(\d+))?)?")
+
+
+def frames_of(expression, first, last):
+    """The frames of a range expression, each within first..last; UsageError otherwise."""
+    frames = []
+    for part in expression.split(","):
+        match = RANGE_PART.fullmatch(part.strip())
+        if not match:
+            raise UsageError(f"FRAMES must be a range expression such as 1-9,12, got {expression!r}")
+        start, end, step = (int(group) if group else None for group in match.groups())
+        end = start if end is None else end
+        if not first <= start <= end <= last or step == 0:
+            raise UsageError(f"FRAMES {part}: the scene has frames {first} to {last}")
+        frames += range(start, end + 1, step or 1)
+    return frames
+
+
+def render_chunk(argv):
+    if len(argv) != 4:
+        raise UsageError("expected SCENE.blend FRAMES FOLDER PLAN")
+    blend, expression, folder, plan = argv[0], argv[1], Path(argv[2]), Path(argv[3])
+    if not Path(blend).is_file() or not plan.is_file():
+        raise UsageError(f"no such file: {blend if not Path(blend).is_file() else plan}")
+    bpy.ops.wm.open_mainfile(filepath=str(Path(blend).resolve()))
+    scene = bpy.context.scene
+    frames = frames_of(expression, scene.frame_start, scene.frame_end)
+    with safe_write.claimed(folder, shared=True):
+        folder.mkdir(exist_ok=True)
+        for frame in frames:
+            scene.frame_set(frame)
+            final = folder / f"frame_{frame:04d}.png"
+            with safe_write.writing(final) as partial:
+                scene.render.filepath = str(partial.resolve())
+                bpy.ops.render.render(write_still=True)
+                safe_write.check_png(partial, output.render_size(scene))
+                safe_write.replace(partial, final)
+        final = folder / output.JOIN_PLAN
+        with safe_write.writing(final) as partial:
+            shutil.copyfile(plan, partial)
+            safe_write.replace(partial, final)
+    print(f"{PROGRAM}: rendered frames {expression} into {folder}")
+
+
+if __name__ == "__main__":
+    cli.exit_with(cli.run(PROGRAM, render_chunk, cli.command_line_arguments()))
