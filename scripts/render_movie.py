@@ -283,7 +283,9 @@ def render(argv):
         fps = built.render.fps / built.render.fps_base
         if args.farm_bundle:
             plan = farm.join_plan(built, animated, args.chapters)
-            rendered = farm.write_bundle(built, plan, args.farm_bundle, args.out.stem, args.farm_chunk_size)
+            rendered = farm.write_bundle(
+                built, plan, args.farm_bundle, args.out.stem, args.farm_chunk_size, args.verbose
+            )
             wrote = [f"the job bundle {args.farm_bundle} ({len(rendered)} of {frames} frames to render)"]
         elif args.kind == "html":  # the web twin (qd_pipeline.web)
             web.write_twin(built, preset, animated, args.out)

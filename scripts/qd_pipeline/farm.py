@@ -152,24 +152,25 @@ def blender_command():
     return bpy.app.binary_path or sys.executable
 
 
-def write_bundle(scene, plan, folder, movie_name, chunk_size):
+def write_bundle(scene, plan, folder, movie_name, chunk_size, verbose=False):
     """Bake ``scene`` and write the job bundle ``folder`` (replaced whole); the frames to render."""
     rendered = sorted(set(plan["shows"]))
     with safe_write.writing(folder) as partial:
         partial.mkdir()
-        output.save_baked(scene, partial / "scene.blend")
+        with output.quiet(verbose):
+            output.save_baked(scene, partial / "scene.blend")
         output.write_join_plan(partial, plan_text(plan))
         for carried in CARRIED:
             _copy_sources(REPOSITORY / carried, partial / "qd" / carried)
         defaults = {
             "Blender": blender_command(),
-            "BundleDir": str(folder.resolve()),
-            "OutputDir": str((folder / "output").resolve()),
+            "BundleDir": ".",  # default paths are relative to the template's folder
+            "OutputDir": "output",
             "Frames": spans(rendered),
             "ChunkSize": chunk_size,
             "MovieName": movie_name,
         }
-        template = job_template(scene.name, defaults)
+        template = job_template(movie_name, defaults)
         (partial / TEMPLATE).write_text(f"{BUNDLE_MARK}: {_JSON_IS_YAML}\n{json.dumps(template, indent=2)}\n")
         values = {"parameterValues": [{"name": name, "value": value} for name, value in defaults.items()]}
         (partial / "parameter_values.yaml").write_text(f"# {_JSON_IS_YAML}\n{json.dumps(values, indent=2)}\n")

@@ -372,10 +372,7 @@ def save_baked(scene, path):
     """Bake the scene for stock Blender and save it (a temporary file, checked and renamed)."""
     bake_scene(scene)
     scene.render.filepath = "//frames/frame_####"  # beside the .blend, for blender -b scene.blend -a
-    image = scene.render.image_settings
-    if hasattr(image, "media_type"):  # Blender 5.0 and newer
-        image.media_type = "IMAGE"
-    image.file_format = "PNG"
+    _still_settings(scene)  # the frames a farm renders are the ones a local run renders
     with safe_write.writing(path) as partial:
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(partial), copy=True, compress=True)
         check_blend(partial, scene.name)
