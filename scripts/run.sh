@@ -7,7 +7,8 @@
 # QD_REQUIREMENTS picks another pinned toolchain (requirements-bpy4.2.txt: Blender 4.2 LTS,
 # requirements-bpy5.3.txt: Blender 5.3...); each requirements file gets a virtual environment
 # of its own, made with the Python its first line names ("# python: 3.13"), found on PATH or
-# through pyenv.
+# through pyenv. Every environment also gets requirements-farm.txt: Open Job Description's
+# runner and model, which the render-farm tests run and check the job bundle with.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -43,7 +44,8 @@ find_python() {
 
 name=$(basename "$requirements" .txt)
 venv=.venv${name#requirements}
-stamp="$venv/.installed-$(sha1sum "$requirements" | cut -c1-12)"
+farm=requirements-farm.txt
+stamp="$venv/.installed-$(cat "$requirements" "$farm" | sha1sum | cut -c1-12)"
 
 if [ ! -e "$stamp" ]; then
     if ! python=$(find_python); then
@@ -57,7 +59,7 @@ if [ ! -e "$stamp" ]; then
     fi
     "$python" -m venv "${clear[@]}" "$venv"
     "$venv/bin/python" -m pip install --quiet --upgrade pip
-    "$venv/bin/python" -m pip install --quiet -r "$requirements"
+    "$venv/bin/python" -m pip install --quiet -r "$requirements" -r "$farm"
     touch "$stamp"
 fi
 

@@ -88,7 +88,7 @@ def test_a_saved_blend_renders_in_stock_blender_to_the_pipelines_frames(chroot, 
     farm = chroot.blender("-b", blend, "--python-expr", NO_ADDON, "-s", "20", "-e", "22", "-a", user=tmp_path / "user")
     assert result_of(farm.stdout) is False
     names = [f"frame_{n:04d}.png" for n in (20, 21, 22)]
-    assert sorted(p.name for p in (tmp_path / "own").iterdir()) == names
+    assert sorted(p.name for p in (tmp_path / "own").glob("frame_*.png")) == names
     assert sorted(p.name for p in (tmp_path / "farm" / "frames").iterdir()) == names
     for name in names:
         own = chroot.pixels(tmp_path / "own" / name)[0].astype(int)

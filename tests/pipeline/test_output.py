@@ -82,12 +82,13 @@ def test_a_failed_baked_scene_keeps_the_runs_other_output_too(small_disk, capsys
 def test_a_whole_run_replaces_a_folder_of_more_frames(tmp_path):
     out, alone = tmp_path / "frames", tmp_path / "alone"
     assert run("--program", "reset", "--out", alone) == 0
-    shorter = sorted(p.name for p in alone.iterdir())
+    shorter = sorted(p.name for p in alone.glob("frame_*.png"))
     assert run("--program", "i", "--frames", f"1:{len(shorter) + 4}", "--out", out) == 0
     assert run("--program", "reset", "--out", out) == 0
     names = sorted(p.name for p in out.iterdir())
-    assert names == shorter == [f"frame_{n:04d}.png" for n in range(1, len(shorter) + 1)]  # no stale frames
-    assert read_png(out / names[-1]).shape == (36, 64, 4)
+    assert names == [*shorter, "qd-join.json"]  # no stale frames; the plan for --join is the run's own
+    assert shorter == [f"frame_{n:04d}.png" for n in range(1, len(shorter) + 1)]
+    assert read_png(out / shorter[-1]).shape == (36, 64, 4)
     assert temporaries(tmp_path) == []
 
 
@@ -231,4 +232,4 @@ def test_the_final_message_lists_what_was_written(tmp_path, capsys):
         rf"wrote 3 frames in {frames} \(frame_0003.png to frame_0005.png\) in \d+\.\ds",
         capsys.readouterr().out.splitlines()[-1],
     )
-    assert sorted(os.listdir(frames)) == ["frame_0003.png", "frame_0004.png", "frame_0005.png"]
+    assert sorted(os.listdir(frames)) == ["frame_0003.png", "frame_0004.png", "frame_0005.png", "qd-join.json"]

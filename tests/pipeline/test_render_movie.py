@@ -26,7 +26,7 @@ def run(*arguments):
 @pytest.mark.parametrize("preset", sorted(PRESETS))
 def test_every_preset_renders_two_frames(tmp_path, preset, engine):
     assert run("--program", preset, "--engine", engine, "--frames", "20:21", "--out", tmp_path / "frames") == 0
-    frames = sorted((tmp_path / "frames").iterdir())
+    frames = sorted((tmp_path / "frames").glob("frame_*.png"))
     assert [f.name for f in frames] == ["frame_0020.png", "frame_0021.png"]
     first = read_png(frames[0])
     assert first.shape == (36, 64, 4)
@@ -57,8 +57,8 @@ def test_chunks_give_the_same_frames_as_a_whole_run(tmp_path):
     assert run("--program", "i j", "--frames", "10:29", "--out", tmp_path / "whole") == 0
     assert run("--program", "i j", "--frames", "10:19", "--out", tmp_path / "chunks") == 0
     assert run("--program", "i j", "--frames", "20:29", "--out", tmp_path / "chunks") == 0
-    whole = sorted(p.name for p in (tmp_path / "whole").iterdir())
-    assert whole == sorted(p.name for p in (tmp_path / "chunks").iterdir()) and len(whole) == 20
+    whole = sorted(p.name for p in (tmp_path / "whole").glob("frame_*.png"))
+    assert whole == sorted(p.name for p in (tmp_path / "chunks").glob("frame_*.png")) and len(whole) == 20
     for name in whole:
         np.testing.assert_array_equal(read_png(tmp_path / "whole" / name), read_png(tmp_path / "chunks" / name))
     assert np.abs(read_png(tmp_path / "whole" / whole[0]) - read_png(tmp_path / "whole" / whole[-1])).max() > 0.1

@@ -1,0 +1,215 @@
+"""Render farms for real: an Open Job Description bundle run end to end by `openjd run` and checked
+by openjd-model, its movie and subtitles against the local run's; chunk processes sharing one
+folder at the same time; the join refusing a folder with a frame missing or damaged."""
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import bpy
+import numpy as np
+import pytest
+import yaml
+from openjd import model
+
+from qd_addon.exports import safe_write
+from scripts import render_movie
+from tests.pipeline.conftest import read_png, temporaries
+
+REPO = Path(__file__).resolve().parents[2]
+SCRIPT = REPO / "scripts" / "render_movie.py"
+OPENJD = Path(sys.executable).with_name("openjd")  # installed from requirements-farm.txt by scripts/run.sh
+LESSON = ["--program", "i", "--fps", "10", "--resolution", "64x36"]  # 36 frames, a hold at each end
+
+
+def run(*arguments):
+    return render_movie.main([*LESSON, *map(str, arguments)])
+
+
+def decoded(movie):
+    """A movie's frames as an (n, height, width, 3) array, decoded by ffmpeg (imageio-ffmpeg's)."""
+    import imageio_ffmpeg
+
+    reader = imageio_ffmpeg.read_frames(str(movie))
+    meta = next(reader)
+    width, height = meta["size"]
+    return np.stack([np.frombuffer(frame, np.uint8).reshape(height, width, 3) for frame in reader])
+
+
+def chapters(movie):
+    """The chapter marks ffmpeg reads from a movie (its ffmetadata's CHAPTER blocks)."""
+    import imageio_ffmpeg
+
+    result = subprocess.run(
+        [imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(movie), "-f", "ffmetadata", "-"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return result.stdout[result.stdout.index("[CHAPTER]") :]
+
+
+def frame_numbers(folder):
+    return sorted(int(path.stem.split("_")[1]) for path in folder.glob("frame_*.png"))
+
+
+def test_openjd_runs_the_bundle_and_makes_the_local_movie(tmp_path):
+    bundle = tmp_path / "bundle"
+    assert run("--farm-bundle", bundle, "--farm-chunk-size", "8", "--out", "lesson.mp4") == 0
+    assert not (tmp_path / "lesson.mp4").exists()  # a bundle renders nothing here
+    check = subprocess.run([OPENJD, "check", bundle / "template.yaml"], capture_output=True, text=True)
+    assert check.returncode == 0 and "passes validation" in check.stdout, check.stdout + check.stderr
+
+    template = model.decode_job_template(
+        template=yaml.safe_load((bundle / "template.yaml").read_text()), supported_extensions=["TASK_CHUNKING"]
+    )
+    values = model.preprocess_job_parameters(
+        job_template=template, job_parameter_values={}, job_template_dir=bundle, current_working_dir=tmp_path
+    )
+    job = model.create_job(job_template=template, job_parameter_values=values)
+    assert [step.name for step in job.steps] == ["Render", "Join"]
+    assert [dependency.dependsOn for dependency in job.steps[1].dependencies] == ["Render"]
+    assert values["Blender"].value == sys.executable and values["OutputDir"].value == str(bundle / "output")
+    chunks = [task["Frame"].value for task in model.StepParameterSpaceIterator(space=job.steps[0].parameterSpace)]
+    rendered = [
+        frame
+        for chunk in chunks
+        for part in chunk.split(",")
+        for frame in range(int(part.split("-")[0]), int(part.split("-")[-1]) + 1)
+    ]
+    assert len(chunks) >= 2 and len(rendered) == len(set(rendered)) and 1 in rendered
+    assert len(rendered) < 36  # the holds are left out: joined, not rendered
+
+    result = subprocess.run([OPENJD, "run", bundle / "template.yaml"], capture_output=True, text=True, cwd=tmp_path)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    assert frame_numbers(bundle / "output" / "frames") == sorted(rendered)
+
+    local = tmp_path / "local" / "lesson.mp4"
+    assert run("--out", local) == 0
+    farmed = bundle / "output" / "lesson.mp4"
+    np.testing.assert_array_equal(decoded(farmed), decoded(local))
+    assert bpy.data.movieclips.load(str(farmed)).frame_duration == 36
+    assert chapters(farmed) == chapters(local) and chapters(local).count("[CHAPTER]") == 2
+    for suffix in (".vtt", ".srt"):
+        assert farmed.with_suffix(suffix).read_text() == local.with_suffix(suffix).read_text()
+    assert "× i" in local.with_suffix(".vtt").read_text()
+    assert temporaries(bundle) == [] and temporaries(bundle / "output") == []
+    assert temporaries(bundle / "output" / "frames") == []
+
+
+def test_a_bundle_folder_holding_other_files_is_refused(tmp_path, capsys):
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("keep me")
+    assert run("--farm-bundle", folder) == 2
+    assert "files qd did not write" in capsys.readouterr().err
+    assert [path.name for path in folder.iterdir()] == ["notes.txt"]
+
+
+def start(*arguments):
+    return subprocess.Popen(
+        [sys.executable, str(SCRIPT), *LESSON, "--verbose", *map(str, arguments)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def stopped_after_its_first_frame(process):
+    """Read a --verbose run's output up to its first frame written ("Saved: ..."), then stop it
+    (SIGSTOP): it holds its claim on the folder, mid-chunk, until it is continued."""
+    for line in process.stdout:  # ends with the process's output
+        if "Saved:" in line:
+            process.send_signal(signal.SIGSTOP)
+            return
+    raise AssertionError(f"no frame written; stderr: {process.stderr.read()}")
+
+
+def test_chunk_processes_share_one_folder_at_the_same_time(tmp_path):
+    folder = tmp_path / "frames"
+    first = start("--frames", "1:24", "--out", folder)
+    try:
+        stopped_after_its_first_frame(first)
+        second = subprocess.run(
+            [sys.executable, str(SCRIPT), *LESSON, "--frames", "20:36", "--out", folder],
+            capture_output=True,
+            text=True,
+        )
+        assert second.returncode == 0, second.stderr  # overlapping the first chunk's 20 to 24, too
+        whole = subprocess.run([sys.executable, str(SCRIPT), *LESSON, "--out", folder], capture_output=True, text=True)
+        assert whole.returncode == 2 and "in use by another run" in whole.stderr  # a whole run still waits
+        first.send_signal(signal.SIGCONT)
+        out, error = first.communicate(timeout=120)
+        assert first.returncode == 0, error
+    finally:
+        if first.poll() is None:
+            first.kill()
+            first.wait()
+    assert frame_numbers(folder) == list(range(1, 37))
+    assert run("--frames", "1:36", "--out", tmp_path / "one") == 0
+    for frame in range(1, 37):
+        name = f"frame_{frame:04d}.png"
+        safe_write.check_png(folder / name, (64, 36))
+        np.testing.assert_array_equal(read_png(folder / name), read_png(tmp_path / "one" / name))
+    assert temporaries(folder) == [] and temporaries(tmp_path) == []
+
+    before = {path.name: path.stat().st_ino for path in folder.iterdir()}
+    assert run("--frames", "5:7", "--out", folder) == 0
+    after = {path.name: path.stat().st_ino for path in folder.iterdir()}
+    replaced = sorted(name for name in before if after[name] != before[name])
+    assert replaced == ["frame_0005.png", "frame_0006.png", "frame_0007.png", "qd-join.json"]
+
+
+def test_the_join_refuses_a_folder_with_a_frame_missing_or_damaged(tmp_path, capsys):
+    folder = tmp_path / "frames"
+    assert run("--frames", "1:9", "--out", folder) == 0
+    capsys.readouterr()
+    movie = tmp_path / "joined.mp4"
+    assert run("--join", folder, "--out", movie) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and error[0].startswith(f"render_movie.py: error: --join {folder}: ")
+    assert error[0].endswith("frames are missing: 10-20")  # frames 21 to 36 hold frame 20
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["frames"]
+
+    assert run("--frames", "10:36", "--out", folder) == 0
+    damaged = folder / "frame_0015.png"
+    damaged.write_bytes(damaged.read_bytes()[:-20])
+    capsys.readouterr()
+    assert run("--join", folder, "--out", movie) == 2
+    assert "frame_0015.png is damaged" in capsys.readouterr().err
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["frames"]
+
+
+def test_the_join_refuses_a_folder_without_a_plan(tmp_path, capsys):
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    assert run("--join", folder, "--out", tmp_path / "x.mp4") == 2
+    assert "no qd-join.json" in capsys.readouterr().err
+    assert [path.name for path in tmp_path.iterdir()] == ["frames"]
+
+
+@pytest.mark.parametrize(
+    "arguments, named",
+    [
+        (["--join", "frames", "--out", "x.png"], "--out must name the movie"),
+        (["--join", "frames", "--frames", "1:2", "--out", "x.mp4"], "goes without --frames"),
+        (["--farm-bundle", "b", "--farm-chunk-size", "0"], "--farm-chunk-size"),
+        (["--join", "nowhere", "--out", "x.mp4"], "not a folder of frames"),
+    ],
+)
+def test_bad_farm_options_are_one_line_exit_2(tmp_path, capsys, monkeypatch, arguments, named):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "frames").mkdir()
+    assert run(*arguments) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and named in error[0]
+    assert [path.name for path in tmp_path.iterdir()] == ["frames"]
+
+
+def test_a_whole_run_into_a_folder_of_frames_and_its_plan_replaces_it(tmp_path):
+    folder = tmp_path / "frames"
+    assert run("--frames", "1:2", "--out", folder) == 0
+    assert run("--program", "reset", "--out", folder) == 0  # the plan is the run's own, not in the way
+    assert (folder / "qd-join.json").is_file() and os.listdir(folder)
