@@ -266,6 +266,7 @@ def render(argv):
             claims.enter_context(safe_write.claimed(path, shared=args.kind == "frames" and args.frames is not None))
         claims.enter_context(safe_write.together())
         if args.join:
+            claims.enter_context(safe_write.claimed(args.join, shared=True))  # no whole run replaces it meanwhile
             count = farm.join(args.join, args.out, verbose=args.verbose)
             print(f"wrote the movie {args.out} ({count} frames from {args.join}) in {time.monotonic() - started:.1f}s")
             return

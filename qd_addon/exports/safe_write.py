@@ -35,6 +35,7 @@ PNG_CHANNELS = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}  # colour type: samples a pixel
 STOPPING = (signal.SIGINT, signal.SIGTERM)
 
 _live = set()  # this run's temporaries and lock files, removed on failure or a signal
+_shared = {}  # the shared locks this run holds: {lock file: descriptor}, removed by their last holder
 _pending = None  # inside ``together``: (temporary, rename) for each output waiting to be renamed
 
 
@@ -90,6 +91,8 @@ def discard_all():
     for path in list(_live):
         with contextlib.suppress(OSError):
             discard(path)
+    for path, descriptor in list(_shared.items()):
+        _remove_if_last(descriptor, path)
 
 
 def _owner_is_alive(pid):
@@ -144,11 +147,14 @@ def _locked(path, shared=False):
         except FileNotFoundError:
             same = False
         if same:
+            if shared:
+                _shared[path] = descriptor
             try:
                 yield
             finally:
                 if shared:
                     _remove_if_last(descriptor, path)
+                    del _shared[path]
                 os.close(descriptor)
             return
         os.close(descriptor)

@@ -213,3 +213,17 @@ def test_a_whole_run_into_a_folder_of_frames_and_its_plan_replaces_it(tmp_path):
     assert run("--frames", "1:2", "--out", folder) == 0
     assert run("--program", "reset", "--out", folder) == 0  # the plan is the run's own, not in the way
     assert (folder / "qd-join.json").is_file() and os.listdir(folder)
+
+
+def test_a_stopped_chunk_leaves_the_shared_folder_as_it_was(tmp_path):
+    folder = tmp_path / "frames"
+    assert run("--frames", "1:3", "--out", folder) == 0
+    before = {path.name: path.read_bytes() for path in folder.iterdir()}
+    chunk = start("--frames", "1:30", "--out", folder)
+    stopped_after_its_first_frame(chunk)
+    chunk.send_signal(signal.SIGTERM)
+    chunk.send_signal(signal.SIGCONT)
+    _, error = chunk.communicate(timeout=60)
+    assert chunk.returncode == 143, error
+    assert {path.name: path.read_bytes() for path in folder.iterdir()} == before
+    assert temporaries(tmp_path) == [] and temporaries(folder) == []  # its shared lock too
