@@ -1,9 +1,15 @@
 """scripts/render_movie.py under the binary (``blender -b -P scripts/render_movie.py -- ...``):
 a movie and stills decoded by ffmpeg, each engine, bad input, and a --save-blend file that
-stock Blender renders to the pipeline's own frames."""
+stock Blender renders to the pipeline's own frames, and a farm bundle run with stock Blender."""
+
+import shlex
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from tests.blender_binary.conftest import result_of
 
@@ -94,3 +100,30 @@ def test_a_saved_blend_renders_in_stock_blender_to_the_pipelines_frames(chroot, 
         own = chroot.pixels(tmp_path / "own" / name)[0].astype(int)
         baked = chroot.pixels(tmp_path / "farm" / "frames" / name)[0].astype(int)
         assert np.abs(own - baked).max() <= 8 and np.abs(own - baked).mean() < 0.5, name
+
+
+def test_a_farm_bundle_runs_with_stock_blender_and_joins_the_local_movie(chroot, tmp_path):
+    """The bundle written by the binary, run by `openjd run` (on the host, from the .venv) with
+    the chroot's Blender as the workers' Blender: stock, with an empty user folder (no add-on)."""
+    lesson = ["--program", "i", "--fps", "10"]
+    bundle = tmp_path / "bundle"
+    render(chroot, *lesson, "--farm-bundle", bundle, "--farm-chunk-size", "12", "--out", "lesson.mp4")
+    template = yaml.safe_load((bundle / "template.yaml").read_text())
+    (blender,) = [p["default"] for p in template["parameterDefinitions"] if p["name"] == "Blender"]
+    assert Path(blender).name.startswith("blender")  # the binary that wrote it, not a Python
+    workers = tmp_path / "blender"
+    command = chroot.command("blender", env={"BLENDER_USER_RESOURCES": str(tmp_path / "empty")})
+    workers.write_text(f'#!/bin/sh\nexec {shlex.join(map(str, command))} "$@"\n')
+    workers.chmod(0o755)
+    openjd = Path(sys.executable).with_name("openjd")
+    result = subprocess.run(
+        [openjd, "run", bundle / "template.yaml", "-p", f"Blender={workers}"], capture_output=True, text=True
+    )
+    assert result.returncode == 0, result.stdout[-4000:]
+    local = tmp_path / "local" / "lesson.mp4"
+    render(chroot, *lesson, "--out", local)
+    farmed = bundle / "output" / "lesson.mp4"
+    assert chroot.probe(farmed) == chroot.probe(local) == (36, 64, 36)
+    assert np.array_equal(chroot.pixels(farmed), chroot.pixels(local))
+    for suffix in (".vtt", ".srt"):
+        assert farmed.with_suffix(suffix).read_text() == local.with_suffix(suffix).read_text()
