@@ -34,6 +34,7 @@ REPOSITORY = Path(__file__).resolve().parents[2]
 CARRIED = ("qd_addon", "scripts/qd_pipeline", "scripts/render_movie.py", "scripts/farm_chunk.py")
 BUNDLE_MARK = "# qd render-farm bundle"  # the template's first line: a folder holding it is ours to replace
 TEMPLATE = "template.yaml"
+BUNDLE_NAMES = {TEMPLATE, "parameter_values.yaml", "scene.blend", output.JOIN_PLAN, "qd"}
 
 
 def join_plan(scene, animated, with_chapters):
@@ -134,7 +135,8 @@ def _gather(sources, frames, folder):
 
 
 def check_bundle_folder(folder):
-    """UsageError unless ``folder`` is missing, empty or a bundle qd wrote (which is replaced)."""
+    """UsageError unless ``folder`` is missing, empty or a bundle qd wrote and nothing else (it is
+    replaced whole: a job's output in it, or any other file, is refused)."""
     if not folder.exists():
         return
     if not folder.is_dir():
@@ -143,8 +145,12 @@ def check_bundle_folder(folder):
         ours = (folder / TEMPLATE).read_text(encoding="utf-8").startswith(BUNDLE_MARK)
     except (OSError, UnicodeDecodeError):
         ours = False
-    if any(folder.iterdir()) and not ours:
-        raise UsageError(f"--farm-bundle {folder}: the folder holds files qd did not write: give a new folder")
+    others = sorted(set(os.listdir(folder)) - (BUNDLE_NAMES if ours else set()))
+    if others:
+        raise UsageError(
+            f"--farm-bundle {folder}: the folder holds {len(others)} files qd's bundle does not, such as "
+            f"{others[0]!r}: give a new folder (or move them)"
+        )
 
 
 def blender_command():

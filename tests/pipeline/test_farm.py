@@ -104,8 +104,17 @@ def test_a_bundle_folder_holding_other_files_is_refused(tmp_path, capsys):
     folder.mkdir()
     (folder / "notes.txt").write_text("keep me")
     assert run("--farm-bundle", folder) == 2
-    assert "files qd did not write" in capsys.readouterr().err
+    assert "'notes.txt'" in capsys.readouterr().err
     assert [path.name for path in folder.iterdir()] == ["notes.txt"]
+    (folder / "notes.txt").unlink()
+    assert run("--farm-bundle", folder, "--program", "reset") == 0  # an empty folder takes a bundle
+    before = (folder / "template.yaml").read_bytes()
+    (folder / "output").mkdir()  # as openjd run leaves it: the job's results are not replaced
+    assert run("--farm-bundle", folder, "--program", "reset") == 2
+    assert "'output'" in capsys.readouterr().err and (folder / "template.yaml").read_bytes() == before
+    (folder / "output").rmdir()
+    assert run("--farm-bundle", folder) == 0  # a bundle is replaced by the next
+    assert (folder / "template.yaml").read_bytes() != before
 
 
 def start(*arguments):
