@@ -305,6 +305,8 @@ def render(argv):
             ]
         else:
             plan = farm.plan_text(farm.join_plan(built, animated, args.chapters))
+            if args.frames is not None:
+                farm.check_same_animation(args.out, plan)
             written = output.render_animation(
                 built, start, end, args.out, args.kind, whole=args.frames is None, verbose=args.verbose, join_plan=plan
             )

@@ -3,8 +3,8 @@
 
 A farm renders a baked scene in chunks on many workers, into one folder, and leaves out the
 holds (frames that render like the one before them). The join plan says what a movie of the
-folder needs beyond the frames: the frame rate, which rendered frame each movie frame shows
-(the holds linked), the captions' cues and the chapter marks. Every chunk writes the same plan,
+folder needs beyond the frames: the frame rate and size, which rendered frame each movie frame
+shows (the holds linked), the captions' cues and the chapter marks. Every chunk writes the same plan,
 the whole animation's, so any chunk's folder can be joined once every frame is in.
 
 The bundle is a job template in Open Job Description's 2023-09 format with the TASK_CHUNKING
@@ -17,7 +17,6 @@ sources for both, so a worker needs Blender and nothing else.
 import json
 import os
 import shutil
-import struct
 import sys
 from pathlib import Path
 
@@ -49,6 +48,7 @@ def join_plan(scene, animated, with_chapters):
     return {
         "format": PLAN_FORMAT,
         "fps": fps,
+        "size": list(output.render_size(scene)),
         "first": first,
         "shows": shows,
         "cues": [[cue.start, cue.end, cue.text] for cue in cues],
@@ -76,6 +76,22 @@ def read_plan(folder):
     return plan
 
 
+def check_same_animation(folder, text):
+    """UsageError if ``folder`` holds the frames of another animation (its join plan is not
+    ``text``): a chunk adds to the frames of its own animation only."""
+    try:
+        found = (folder / output.JOIN_PLAN).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return
+    except (OSError, UnicodeDecodeError) as error:
+        raise UsageError(f"--out {folder}: cannot read its {output.JOIN_PLAN}: {error}") from None
+    if found != text:
+        raise UsageError(
+            f"--out {folder}: it holds the frames of another animation (another program, pace, size, "
+            f"frame rate or captions: its {output.JOIN_PLAN} differs): give a new folder for this one's chunks"
+        )
+
+
 def spans(numbers):
     """Sorted integers as '1-3,7': an Open Job Description range expression."""
     runs = []
@@ -87,13 +103,6 @@ def spans(numbers):
     return ",".join(str(a) if a == b else f"{a}-{b}" for a, b in runs)
 
 
-def png_size(path):
-    """A PNG's (width, height) from its header (check_png checks the rest)."""
-    with open(path, "rb") as stream:
-        header = stream.read(24)
-    return struct.unpack(">II", header[16:24]) if header.startswith(safe_write.PNG_SIGNATURE) else None
-
-
 def join(folder, out, verbose=False):
     """The movie ``out`` with its subtitles from the frames in ``folder`` and its join plan; UsageError
     naming the missing or damaged frames before any work."""
@@ -103,11 +112,11 @@ def join(folder, out, verbose=False):
     missing = sorted({shown for shown, source in zip(shows, sources) if not source.is_file()})
     if missing:
         raise UsageError(f"--join {folder}: {len(missing)} frames are missing: {spans(missing)}")
-    size = png_size(sources[0])
+    size = tuple(plan["size"])
     for source in sorted(set(sources)):
         try:
             safe_write.check_png(source, size)
-        except (safe_write.Damaged, TypeError) as error:
+        except safe_write.Damaged as error:
             raise UsageError(f"--join {folder}: {source.name} is damaged: {error}") from None
     frames = list(range(plan["first"], plan["first"] + len(shows)))
     scene = bpy.context.scene  # Blender's sequencer encodes at this scene's size

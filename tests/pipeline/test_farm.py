@@ -136,31 +136,29 @@ def stopped_after_its_first_frame(process):
     raise AssertionError(f"no frame written; stderr: {process.stderr.read()}")
 
 
-def test_chunk_processes_share_one_folder_at_the_same_time(tmp_path):
+def test_chunk_processes_share_one_folder_at_the_same_time(tmp_path, capsys):
+    """Another process stopped mid-chunk while this one renders a chunk overlapping it, into one folder."""
     folder = tmp_path / "frames"
-    first = start("--frames", "1:24", "--out", folder)
+    other = start("--frames", "1:24", "--out", folder)
     try:
-        stopped_after_its_first_frame(first)
-        second = subprocess.run(
-            [sys.executable, str(SCRIPT), *LESSON, "--frames", "20:36", "--out", folder],
-            capture_output=True,
-            text=True,
-        )
-        assert second.returncode == 0, second.stderr  # overlapping the first chunk's 20 to 24, too
-        whole = subprocess.run([sys.executable, str(SCRIPT), *LESSON, "--out", folder], capture_output=True, text=True)
-        assert whole.returncode == 2 and "in use by another run" in whole.stderr  # a whole run still waits
-        first.send_signal(signal.SIGCONT)
-        out, error = first.communicate(timeout=120)
-        assert first.returncode == 0, error
+        stopped_after_its_first_frame(other)
+        assert run("--frames", "20:36", "--out", folder) == 0  # overlapping the other's 20 to 24, too
+        capsys.readouterr()
+        assert run("--out", folder) == 2  # a whole run, which replaces the folder, waits for the chunks
+        assert "in use by another run" in capsys.readouterr().err
+        other.send_signal(signal.SIGCONT)
+        _, error = other.communicate(timeout=120)
+        assert other.returncode == 0, error
     finally:
-        if first.poll() is None:
-            first.kill()
-            first.wait()
+        if other.poll() is None:
+            other.kill()
+            other.wait()
     assert frame_numbers(folder) == list(range(1, 37))
-    assert run("--frames", "1:36", "--out", tmp_path / "one") == 0
     for frame in range(1, 37):
+        safe_write.check_png(folder / f"frame_{frame:04d}.png", (64, 36))
+    assert run("--frames", "16:28", "--out", tmp_path / "one") == 0
+    for frame in range(16, 29):  # both sides of where the chunks meet and overlap
         name = f"frame_{frame:04d}.png"
-        safe_write.check_png(folder / name, (64, 36))
         np.testing.assert_array_equal(read_png(folder / name), read_png(tmp_path / "one" / name))
     assert temporaries(folder) == [] and temporaries(tmp_path) == []
 
@@ -236,3 +234,14 @@ def test_a_stopped_chunk_leaves_the_shared_folder_as_it_was(tmp_path):
     assert chunk.returncode == 143, error
     assert {path.name: path.read_bytes() for path in folder.iterdir()} == before
     assert temporaries(tmp_path) == [] and temporaries(folder) == []  # its shared lock too
+
+
+def test_a_chunk_of_another_animation_is_refused_in_a_folder_of_frames(tmp_path, capsys):
+    folder = tmp_path / "frames"
+    assert run("--frames", "1:3", "--out", folder) == 0
+    before = {path.name: path.read_bytes() for path in folder.iterdir()}
+    capsys.readouterr()
+    for other in (["--program", "j"], ["--resolution", "32x18"], ["--fps", "12"]):
+        assert run("--frames", "4:6", "--out", folder, *other) == 2
+        assert "frames of another animation" in capsys.readouterr().err
+        assert {path.name: path.read_bytes() for path in folder.iterdir()} == before
