@@ -138,7 +138,7 @@ case "$job" in
     test)
         # pytest's temporary folders live in $work, which the chroot shares at the same path;
         # the GUI's screenshots are kept in QD_ARTIFACTS (default $work/artifacts).
-        [ -x .venv/bin/python ] || bash scripts/run.sh test --version >/dev/null   # sets up .venv
+        bash scripts/run.sh test --version >/dev/null   # sets up .venv (with openjd), or finds it done
         work=$(mktemp -d "${TMPDIR:-/tmp}/qd-blender-binary.XXXXXX")
         export QD_ARTIFACTS=${QD_ARTIFACTS:-$work/artifacts}
         echo "debian_blender: working in $work; screenshots in $QD_ARTIFACTS" >&2
