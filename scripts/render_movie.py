@@ -267,7 +267,7 @@ def render(argv):
         claims.enter_context(safe_write.together())
         if args.join:
             claims.enter_context(safe_write.claimed(args.join, shared=True))  # no whole run replaces it meanwhile
-            count = farm.join(args.join, args.out, verbose=args.verbose)
+            count = farm.join(args.join, args.out, ANIMATION_FRAMES_MAX, verbose=args.verbose)
             print(f"wrote the movie {args.out} ({count} frames from {args.join}) in {time.monotonic() - started:.1f}s")
             return
         try:

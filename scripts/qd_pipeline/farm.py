@@ -60,8 +60,8 @@ def plan_text(plan):
     return json.dumps(plan, ensure_ascii=False) + "\n"
 
 
-def read_plan(folder):
-    """The join plan in ``folder``; UsageError naming what is wrong."""
+def read_plan(folder, max_frames):
+    """The join plan in ``folder`` (at most ``max_frames`` movie frames); UsageError naming what is wrong."""
     path = folder / output.JOIN_PLAN
     try:
         plan = json.loads(path.read_text(encoding="utf-8"))
@@ -73,7 +73,38 @@ def read_plan(folder):
         raise UsageError(f"--join {folder}: cannot read {output.JOIN_PLAN}: {error}") from None
     if not isinstance(plan, dict) or plan.get("format") != PLAN_FORMAT:
         raise UsageError(f"--join {folder}: {output.JOIN_PLAN} is not a {PLAN_FORMAT!r}")
+    problem = _plan_problem(plan, max_frames)
+    if problem:
+        raise UsageError(f"--join {folder}: {output.JOIN_PLAN} is damaged: {problem}")
     return plan
+
+
+def _plan_problem(plan, max_frames):
+    """What is wrong with a join plan's fields, or None."""
+
+    def counts(value):
+        return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+    shows, cues, chapters = plan.get("shows"), plan.get("cues"), plan.get("chapters")
+    if not (isinstance(plan.get("fps"), (int, float)) and 0 < plan["fps"] <= 240):
+        return f"its fps is {plan.get('fps')!r}"
+    if not (isinstance(plan.get("size"), list) and len(plan["size"]) == 2 and all(map(counts, plan["size"]))):
+        return f"its size is {plan.get('size')!r}"
+    if not counts(plan.get("first")):
+        return f"its first frame is {plan.get('first')!r}"
+    if not (isinstance(shows, list) and 0 < len(shows) <= max_frames and all(map(counts, shows))):
+        return f"its frames ('shows') are not a list of 1 to {max_frames} frame numbers"
+    cue_shape = (counts, counts, lambda text: isinstance(text, str))
+    if not (isinstance(cues, list) and all(_shaped(cue, cue_shape) for cue in cues)):
+        return "its cues are not [start, end, text] lists"
+    chapter_shape = (lambda at: isinstance(at, (int, float)), lambda title: isinstance(title, str))
+    if chapters is not None and not (isinstance(chapters, list) and all(_shaped(c, chapter_shape) for c in chapters)):
+        return "its chapters are not [seconds, title] lists"
+    return None
+
+
+def _shaped(item, checks):
+    return isinstance(item, list) and len(item) == len(checks) and all(check(v) for check, v in zip(checks, item))
 
 
 def check_same_animation(folder, text):
@@ -103,10 +134,10 @@ def spans(numbers):
     return ",".join(str(a) if a == b else f"{a}-{b}" for a, b in runs)
 
 
-def join(folder, out, verbose=False):
+def join(folder, out, max_frames, verbose=False):
     """The movie ``out`` with its subtitles from the frames in ``folder`` and its join plan; UsageError
     naming the missing or damaged frames before any work."""
-    plan = read_plan(folder)
+    plan = read_plan(folder, max_frames)
     shows = plan["shows"]
     sources = [folder / f"frame_{shown:04d}.png" for shown in shows]
     missing = sorted({shown for shown, source in zip(shows, sources) if not source.is_file()})

@@ -16,6 +16,7 @@ from openjd import model
 
 from qd_addon.exports import safe_write
 from scripts import render_movie
+from scripts.qd_pipeline.cli import UsageError
 from tests.pipeline.conftest import read_png, temporaries
 
 REPO = Path(__file__).resolve().parents[2]
@@ -189,11 +190,24 @@ def test_the_join_refuses_a_folder_with_a_frame_missing_or_damaged(tmp_path, cap
     assert sorted(path.name for path in tmp_path.iterdir()) == ["frames"]
 
 
-def test_the_join_refuses_a_folder_without_a_plan(tmp_path, capsys):
+@pytest.mark.parametrize(
+    "plan, named",
+    [
+        (None, "no qd-join.json"),
+        ("{", "cannot read qd-join.json"),
+        ('{"format": "qd join plan 1", "fps": 0}', "its fps is 0"),
+        ('{"format": "qd join plan 1", "fps": 10, "size": [64, 36], "first": 1, "shows": "1"}', "'shows'"),
+        ('{"format": "qd join plan 1", "fps": 10, "size": [64, 36], "first": 1, "shows": [1], "cues": [[0]]}', "cues"),
+    ],
+)
+def test_the_join_refuses_a_folder_without_a_good_plan(tmp_path, capsys, plan, named):
     folder = tmp_path / "frames"
     folder.mkdir()
+    if plan is not None:
+        (folder / "qd-join.json").write_text(plan)
     assert run("--join", folder, "--out", tmp_path / "x.mp4") == 2
-    assert "no qd-join.json" in capsys.readouterr().err
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and named in error[0]
     assert [path.name for path in tmp_path.iterdir()] == ["frames"]
 
 
@@ -245,3 +259,12 @@ def test_a_chunk_of_another_animation_is_refused_in_a_folder_of_frames(tmp_path,
         assert run("--frames", "4:6", "--out", folder, *other) == 2
         assert "frames of another animation" in capsys.readouterr().err
         assert {path.name: path.read_bytes() for path in folder.iterdir()} == before
+
+
+def test_the_chunk_script_reads_open_job_description_range_expressions():
+    from scripts import farm_chunk
+
+    assert farm_chunk.frames_of("1-3,7, 10-14:2", 1, 36) == [1, 2, 3, 7, 10, 12, 14]
+    for bad in ("30-40", "0", "5-3", "1-9:0", "a", "1,,2", "-3"):
+        with pytest.raises(UsageError, match="FRAMES"):
+            farm_chunk.frames_of(bad, 1, 36)
