@@ -101,11 +101,16 @@ def parse_arguments(argv):
     farms.add_argument(
         "--farm-bundle",
         type=Path,
+        metavar="DIR",
         help="instead of rendering, write an Open Job Description job bundle into this folder: the "
         "baked scene, a Render step in chunks and a Join step making --out's NAME.mp4 in DIR/output",
     )
     farms.add_argument(
-        "--farm-chunk-size", type=int, default=10, help="frames a farm task renders (the bundle's default: 10)"
+        "--farm-chunk-size",
+        type=int,
+        default=10,
+        metavar="N",
+        help="frames a farm task renders (the bundle's default: 10)",
     )
     farms.add_argument(
         "--join",
