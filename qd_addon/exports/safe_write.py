@@ -131,7 +131,7 @@ def lock_path(final):
 @contextlib.contextmanager
 def _locked(path, shared=False):
     """Hold ``flock`` on the file at ``path`` (created if missing); OutputInUse if another run holds it
-    (with ``shared``: holds it exclusively; shared holders coexist).
+    (with ``shared``, if another run holds it exclusively: shared holders coexist).
 
     A holder removes its lock file before letting go, so a lock won on a file that is no longer at
     ``path`` is worthless: open the path again. A shared holder removes it only if it is the last."""

@@ -229,7 +229,7 @@ def write_movie(fill, frames, partial, fps, size, chapters=None):
     """The movie ``partial`` (a temporary) of ``frames``: ``fill(folder)`` puts them in a temporary
     folder as frame_NNNN.png, they are encoded, and the movie is decoded for its frame count and
     ``size``."""
-    stills = safe_write.temporary(partial.with_suffix(""))
+    stills = safe_write.temporary(partial.parent / "stills")
     try:
         fill(stills)
         encode(stills, frames, partial, fps, chapters)
