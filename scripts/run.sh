@@ -7,7 +7,7 @@
 # QD_REQUIREMENTS picks another pinned toolchain (requirements-bpy4.2.txt: Blender 4.2 LTS,
 # requirements-bpy5.3.txt: Blender 5.3...); each requirements file gets a virtual environment
 # of its own, made with the Python its first line names ("# python: 3.13"), found on PATH or
-# through pyenv. Every environment also gets requirements-farm.txt: Open Job Description's
+# through pyenv. Every environment also gets farm-requirements.txt: Open Job Description's
 # runner and model, which the render-farm tests run and check the job bundle with.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -44,7 +44,7 @@ find_python() {
 
 name=$(basename "$requirements" .txt)
 venv=.venv${name#requirements}
-farm=requirements-farm.txt
+farm=farm-requirements.txt  # not requirements-*.txt: that names a bpy toolchain (QD_REQUIREMENTS)
 stamp="$venv/.installed-$(cat "$requirements" "$farm" | sha1sum | cut -c1-12)"
 
 if [ ! -e "$stamp" ]; then

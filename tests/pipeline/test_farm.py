@@ -21,7 +21,7 @@ from tests.pipeline.conftest import read_png, temporaries
 
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "scripts" / "render_movie.py"
-OPENJD = Path(sys.executable).with_name("openjd")  # installed from requirements-farm.txt by scripts/run.sh
+OPENJD = Path(sys.executable).with_name("openjd")  # installed from farm-requirements.txt by scripts/run.sh
 LESSON = ["--program", "i", "--fps", "10", "--resolution", "64x36"]  # 36 frames, a hold at each end
 
 

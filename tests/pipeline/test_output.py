@@ -50,7 +50,7 @@ def wait_for_progress(process):
 PREVIOUS = {  # a good previous output of each kind, a larger run over it, and the space left for that
     "movie": ("m.mp4", ["--program", "i", "--frames", "1:3"], ["--program", "i", "--frames", "1:60"], 4096),
     "still": ("s.png", ["--program", "i"], ["--program", "i", "--still-frame", "40"], 0),
-    "frames": ("f", ["--program", "reset"], ["--program", "i j", "--frames", "20:28"], 4096),
+    "frames": ("f", ["--program", "i j", "--frames", "1:3"], ["--program", "i j", "--frames", "20:28"], 4096),
 }  # a page left: the movie is cut off inside (its 60 frames need more), the first frame fits, the rest do not
 
 
