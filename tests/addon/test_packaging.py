@@ -11,6 +11,9 @@ from pathlib import Path
 
 from scripts.build_extension import build
 
+REPO = Path(__file__).resolve().parents[2]
+MANIFEST = tomllib.loads((REPO / "blender_manifest.toml").read_text())
+
 INSTALL_AND_USE = r"""
 import json, os, sys
 import bpy
@@ -37,7 +40,7 @@ os._exit(0)  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see scripts/qd
 
 def test_zip_holds_only_the_add_on(tmp_path):
     path = build(tmp_path)
-    assert path.name == "quaternion_demonstrator-0.1.0.zip"
+    assert path.name == f"{MANIFEST['id']}-{MANIFEST['version']}.zip"
     names = zipfile.ZipFile(path).namelist()
     assets = {
         "assets/fonts/DejaVuSansMono.woff2",
@@ -76,10 +79,17 @@ def test_the_zip_installs_enables_works_and_disables_cleanly(tmp_path):
 
 
 def test_the_manifest_asks_for_the_oldest_blender_tested():
-    repo = Path(__file__).resolve().parents[2]
     tested = [
         tuple(int(part) for part in re.search(r"^bpy==(\d+)\.(\d+)\.", path.read_text(), re.MULTILINE).groups())
-        for path in repo.glob("requirements*.txt")
+        for path in REPO.glob("requirements*.txt")
     ]
-    manifest = tomllib.loads((repo / "blender_manifest.toml").read_text())
-    assert len(tested) == 5 and manifest["blender_version_min"] == "{}.{}.0".format(*min(tested))
+    assert len(tested) == 5 and MANIFEST["blender_version_min"] == "{}.{}.0".format(*min(tested))
+
+
+def test_the_python_package_takes_its_version_from_the_manifest():
+    """hatchling's regex version source (re.search, MULTILINE) on the file pyproject names."""
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())
+    assert project["project"]["dynamic"] == ["version"] and "version" not in project["project"]
+    source = project["tool"]["hatch"]["version"]
+    match = re.search(source["pattern"], (REPO / source["path"]).read_text(), re.MULTILINE)
+    assert match["version"] == MANIFEST["version"] and re.fullmatch(r"\d+\.\d+\.\d+", MANIFEST["version"])

@@ -1,9 +1,13 @@
 """The extension through Blender's own command line: validated, built, installed from the zip
 into a fresh user folder, and enabled in a new session with its operators and assets."""
 
+import tomllib
 import zipfile
 
 from tests.blender_binary.conftest import REPO, result_of
+
+MANIFEST = tomllib.loads((REPO / "blender_manifest.toml").read_text())
+ZIP_NAME = f"{MANIFEST['id']}-{MANIFEST['version']}.zip"
 
 # Run in a new Blender session after the install: what the enabled extension offers.
 USE_INSTALLED = r"""
@@ -25,7 +29,7 @@ def test_validate_build_install_and_use(chroot, tmp_path):
     (tmp_path / "dist").mkdir()
     chroot.blender("--command", "extension", "build", "--source-dir", REPO, "--output-dir", tmp_path / "dist")
     (zip_path,) = (tmp_path / "dist").iterdir()
-    assert zip_path.name == "quaternion_demonstrator-0.1.0.zip"
+    assert zip_path.name == ZIP_NAME
     assert "assets/fonts/DejaVuSansMono.woff2" in zipfile.ZipFile(zip_path).namelist()
 
     user = tmp_path / "user"
@@ -47,4 +51,4 @@ def test_validate_build_install_and_use(chroot, tmp_path):
 
 def test_build_extension_script_takes_its_arguments_after_the_double_dash(chroot, tmp_path):
     built = chroot.blender("-b", "-P", "scripts/build_extension.py", "--", "--output-dir", tmp_path)
-    assert [p.name for p in tmp_path.iterdir()] == ["quaternion_demonstrator-0.1.0.zip"], built.stdout
+    assert [p.name for p in tmp_path.iterdir()] == [ZIP_NAME], built.stdout
