@@ -4,7 +4,7 @@ the animation is ready; with --plain, the plain export of the baked scene beside
 key a frame, as --save-blend bakes, through Blender's glTF exporter with its defaults).
 
 Run: .venv/bin/python benchmarks/bench_web_twin.py [--program default] [--loads 3] [--plain]
-(needs scripts/setup_web_tests.sh: Chromium and three.js). Issue 15's target: the tour's
+(needs Chromium: scripts/setup_web_tests.sh). Issue 15's target: the tour's
 twin at most 10 MB.
 """
 

@@ -1,6 +1,6 @@
 """File > Export > Web Twin (.html): the scene's animation as one page that plays it offline.
 
-Thin over ``web_twin.write``; three.js must be in the cache (``web_twin.three_missing`` says how).
+Thin over ``web_twin.write``, with the three.js vendored in the extension (no network).
 """
 
 from pathlib import Path

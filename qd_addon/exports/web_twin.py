@@ -18,6 +18,7 @@ scene is left as it was. ``twin_parts`` returns the pieces, ``page`` assembles t
 
 import base64
 import gzip
+import hashlib
 import itertools
 import json
 import math
@@ -42,15 +43,27 @@ THREE_VERSION = "0.160.0"
 THREE_INTEGRITY = (
     "sha512-DLU8lc0zNIPkM7rH5/e1Ks1Z8tWCGRq6g8mPowdDJpw1CFBJMU7UoJjC6PefXW7z//SSl0b2+"
     "GCw14LB+uDhng=="
-)  # npm's dist.integrity of three-<THREE_VERSION>.tgz
-#: The import specifiers the page uses, and their files in the three package.
+)  # npm's dist.integrity of three-<THREE_VERSION>.tgz, checked by scripts/vendor_three.sh
+#: The import specifiers the page uses: their files in the three package and those files' sha256.
 THREE_MODULES = {
-    "three": "build/three.module.min.js",
-    "three/addons/utils/BufferGeometryUtils.js": "examples/jsm/utils/BufferGeometryUtils.js",
-    "three/addons/loaders/GLTFLoader.js": "examples/jsm/loaders/GLTFLoader.js",
-    "three/addons/controls/OrbitControls.js": "examples/jsm/controls/OrbitControls.js",
+    "three": ("build/three.module.min.js", "3e690ac7d180b0aadf0891bea39eec643e29e2d3e75c99b18689518665f69ba6"),
+    "three/addons/utils/BufferGeometryUtils.js": (
+        "examples/jsm/utils/BufferGeometryUtils.js",
+        "9be041e96308775d00e2695cc607645b9a9b64fd7c0e759dd8f7c00a8d92becb",
+    ),
+    "three/addons/loaders/GLTFLoader.js": (
+        "examples/jsm/loaders/GLTFLoader.js",
+        "d073b438e6a07e1359741dd5d6c76c953420cc0d4fd84eb1bdde94315540e6a3",
+    ),
+    "three/addons/controls/OrbitControls.js": (
+        "examples/jsm/controls/OrbitControls.js",
+        "5a44a9e86a2a0fb11933eed69bc2cd33c76a496854c1aed6ed776efa87d7b064",
+    ),
 }
 PAGE_ASSETS = Path(__file__).resolve().parents[2] / "assets" / "web"
+#: Vendored into the extension (gzipped, beside its MIT licence) by scripts/vendor_three.sh, so
+#: that an installed zip exports with no repository and no network.
+THREE_FOLDER = PAGE_ASSETS / f"three-{THREE_VERSION}"
 TOLERANCE_PIXELS = 0.9  # under a pixel, with room to spare, at the render size or MEASURE_WIDTH
 MEASURE_WIDTH = 1280
 #: three.js gives each morph target a texture layer and a vertex uniform (its weight): WebGL 2 guarantees
@@ -60,26 +73,27 @@ MAX_CHUNKS = 12  # copies of one belt, each with its own targets and shown only 
 MAX_FRAMES = 108_000  # an hour at 30 fps
 
 
-def cache_folder():
-    """Where three.js is unpacked: $QD_WEB_CACHE, else ~/.cache/qd/web."""
-    return Path(os.environ.get("QD_WEB_CACHE") or Path.home() / ".cache" / "qd" / "web")
-
-
-def three_folder(cache=None):
-    """The unpacked three package of THREE_VERSION (it may not exist yet)."""
-    return (cache or cache_folder()) / f"three-{THREE_VERSION}" / "package"
-
-
-def three_missing(cache=None):
-    """None when three.js is in the cache, else a sentence saying how to fetch it."""
-    folder = three_folder(cache)
-    missing = [path for path in THREE_MODULES.values() if not (folder / path).is_file()]
-    if not missing:
+def _vendored(path, folder=None):
+    """A vendored three.js file's bytes, or None when it is missing or not gzip."""
+    try:
+        return gzip.decompress(((folder or THREE_FOLDER) / f"{path}.gz").read_bytes())
+    except (OSError, EOFError):
         return None
-    return (
-        f"three.js {THREE_VERSION} is not in {folder.parent}: run scripts/setup_web.sh from the qd "
-        f"repository, or unpack `npm pack three@{THREE_VERSION}` there"
-    )
+
+
+def three_problem(folder=None):
+    """None when the vendored three.js is whole and the pinned release, else a sentence saying
+    which file is wrong."""
+    folder = folder or THREE_FOLDER
+    for path, digest in THREE_MODULES.values():
+        data = _vendored(path, folder)
+        if data is None or hashlib.sha256(data).hexdigest() != digest:
+            state = "missing or unreadable" if data is None else "not the pinned release"
+            return (
+                f"three.js {THREE_VERSION}: {folder / path}.gz is {state}; reinstall the extension "
+                f"(or run scripts/vendor_three.sh in the qd repository)"
+            )
+    return None
 
 
 @dataclass
@@ -472,9 +486,8 @@ def _module_url(source):
     return "data:text/javascript;base64," + base64.b64encode(source.encode()).decode()
 
 
-def _three_sources(cache=None):
-    folder = three_folder(cache)
-    sources = {name: (folder / path).read_text(encoding="utf-8") for name, path in THREE_MODULES.items()}
+def _three_sources():
+    sources = {name: _vendored(path).decode("utf-8") for name, (path, _) in THREE_MODULES.items()}
     # a data: URL has no base for relative imports: name the one GLTFLoader makes
     sources["three/addons/loaders/GLTFLoader.js"] = sources["three/addons/loaders/GLTFLoader.js"].replace(
         "'../utils/BufferGeometryUtils.js'", "'three/addons/utils/BufferGeometryUtils.js'"
@@ -487,12 +500,12 @@ def _script_text(text):
     return text.replace("</", "<\\/")
 
 
-def page(parts, title, cache=None):
+def page(parts, title):
     """The twin's HTML: the page's assets, three.js and the parts, inlined."""
-    problem = three_missing(cache)
+    problem = three_problem()
     if problem:
         raise ValueError(problem)
-    imports = {"imports": {name: _module_url(source) for name, source in _three_sources(cache).items()}}
+    imports = {"imports": {name: _module_url(source) for name, source in _three_sources().items()}}
     template = (PAGE_ASSETS / "twin.html").read_text(encoding="utf-8")
     fills = {
         "TITLE": title.replace("&", "&amp;").replace("<", "&lt;"),
@@ -554,16 +567,16 @@ def verify(path, frame_count):
     return state
 
 
-def write(scene, path, title, caption="", cues=None, readout=readout_text, cache=None):
+def write(scene, path, title, caption="", cues=None, readout=readout_text):
     """Write the twin of ``scene`` to ``path`` (.html) and its captions beside it (.vtt), each under
     a temporary name, verified, then renamed; returns the paths. ValueError for a scene too long
-    to export or three.js missing (nothing is written then)."""
+    to export or three.js damaged (nothing is written then)."""
     path = Path(path)
-    problem = three_missing(cache)
+    problem = three_problem()
     if problem:
         raise ValueError(problem)
     parts = twin_parts(scene, caption, cues, readout)
-    html = page(parts, title, cache)
+    html = page(parts, title)
     path.parent.mkdir(parents=True, exist_ok=True)
     written = []
     try:

@@ -1,29 +1,14 @@
-"""Writing a web twin (--out x.html): fetch three.js if the cache lacks it, then write the page.
+"""Writing a web twin (--out x.html) with the movie's captions and readout.
 
 The twin itself is made by the add-on's ``qd_addon.exports.web_twin`` (the add-on's Export Web Twin
-operator writes the same page); this module fetches three.js through
-``scripts/setup_web.sh`` (npm, the pinned version) and turns bad input into usage errors.
+operator writes the same page, with the three.js vendored in the extension); this module turns
+bad input into usage errors.
 """
-
-import subprocess
-from pathlib import Path
 
 from qd_addon.exports import web_twin
 
 from . import presets, readout_glyphs
 from .cli import UsageError
-
-SETUP = Path(__file__).resolve().parents[1] / "setup_web.sh"
-
-
-def ensure_three():
-    """three.js in the cache, fetched by scripts/setup_web.sh when missing; UsageError if it fails."""
-    if web_twin.three_missing() is None:
-        return
-    result = subprocess.run(["bash", str(SETUP)], capture_output=True, text=True, timeout=600)
-    if result.returncode != 0 or web_twin.three_missing() is not None:
-        last = (result.stderr.strip().splitlines() or ["no message"])[-1]
-        raise UsageError(f"cannot fetch three.js {web_twin.THREE_VERSION} for the web twin: {last}")
 
 
 def write_twin(scene, preset, animated, out):
@@ -31,7 +16,6 @@ def write_twin(scene, preset, animated, out):
 
     The captions are the animated lesson's (the movie's own cues) and the page's readout prints
     what the movie's readout objects show: both lines for one belt, q alone for several."""
-    ensure_three()
     fps = scene.render.fps / scene.render.fps_base
     lines = 2 if len(animated.belts) == 1 else 1
     try:

@@ -9,6 +9,7 @@ import tomllib
 import zipfile
 from pathlib import Path
 
+from qd_addon.exports import web_twin
 from scripts.build_extension import build
 
 REPO = Path(__file__).resolve().parents[2]
@@ -50,6 +51,9 @@ def test_zip_holds_only_the_add_on(tmp_path):
     }
     assert {"blender_manifest.toml", "__init__.py", "LICENSE", "qd_addon/core/demonstrator.py"} | assets <= set(names)
     assert {"assets/web/twin.html", "assets/web/twin.css", "assets/web/twin.js"} <= set(names)  # the web twin's page
+    three = f"assets/web/three-{web_twin.THREE_VERSION}/"
+    assert {f"{three}{path}.gz" for path, _ in web_twin.THREE_MODULES.values()} | {f"{three}LICENSE"} <= set(names)
+    assert path.stat().st_size < 750_000  # the fonts, three.js gzipped, the code: about 490 KB
     assert all(
         n in ("blender_manifest.toml", "__init__.py", "LICENSE")
         or n.startswith("assets/")

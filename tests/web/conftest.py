@@ -1,8 +1,9 @@
 """Fixtures for the browser tests: a headless Chromium, and twins of presets beside the live scenes
 they were made from (for Blender's own renders of the same frames).
 
-These tests need Chromium and three.js (scripts/setup_web_tests.sh installs both); they run only
-when named (``pytest tests/web``, as .ci/run does) and fail, not skip, when either is missing.
+These tests need Chromium, and npm for re-creating the vendored three.js (scripts/setup_web_tests.sh
+installs both); they run only when named (``pytest tests/web``, as .ci/run does) and fail, not
+skip, when either is missing.
 """
 
 from pathlib import Path

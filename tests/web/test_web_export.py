@@ -1,6 +1,8 @@
 """Writing twins: the CLI (--out x.html) for every preset and its bad input, and the add-on's
 Export Web Twin operator, which leaves the scene as it was."""
 
+import gzip
+import subprocess
 from pathlib import Path
 
 import bpy
@@ -11,6 +13,7 @@ from qd_addon.presentation import captions
 from scripts import render_movie
 from scripts.qd_pipeline.presets import PRESETS
 
+REPO = Path(__file__).resolve().parents[2]
 TINY = ["--resolution", "64x36"]
 LONG = "i j k i j k i j k i j k i j k"  # the belt needs more morph targets than one mesh of the twin may have
 
@@ -60,13 +63,24 @@ def test_bad_paths_are_refused_before_anything_is_built(tmp_path, capsys):
     assert "it is a folder" in capsys.readouterr().err
 
 
-def test_three_missing_is_named_with_how_to_fetch_it(tmp_path, monkeypatch):
-    monkeypatch.setenv("QD_WEB_CACHE", str(tmp_path / "empty"))
-    assert "scripts/setup_web.sh" in web_twin.three_missing()
-    bpy.ops.wm.read_homefile(use_empty=True)
-    with pytest.raises(ValueError, match=f"three.js {web_twin.THREE_VERSION} is not in"):
-        web_twin.write(bpy.context.scene, tmp_path / "x.html", "x")
-    assert not (tmp_path / "x.html").exists()
+def test_the_vendored_three_js_is_what_npm_serves_under_its_pinned_integrity(tmp_path):
+    """scripts/vendor_three.sh re-creates the vendored files from the npm tarball whose sha512 it
+    checks against the pin: the same modules, byte for byte, and the same licence."""
+    fresh = tmp_path / "three"
+    result = subprocess.run(
+        ["bash", str(REPO / "scripts" / "vendor_three.sh"), str(fresh)], capture_output=True, text=True, timeout=600
+    )
+    assert result.returncode == 0, result.stderr
+    vendored = web_twin.THREE_FOLDER
+    assert sorted(p.relative_to(fresh) for p in fresh.rglob("*") if p.is_file()) == sorted(
+        p.relative_to(vendored) for p in vendored.rglob("*") if p.is_file()
+    )
+    for path, _ in web_twin.THREE_MODULES.values():
+        assert gzip.decompress((fresh / f"{path}.gz").read_bytes()) == gzip.decompress(
+            (vendored / f"{path}.gz").read_bytes()
+        ), path
+    assert (fresh / "LICENSE").read_bytes() == (vendored / "LICENSE").read_bytes()
+    assert web_twin.three_problem(fresh) is None
 
 
 def _demonstrator_scene():
