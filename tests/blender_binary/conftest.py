@@ -29,8 +29,8 @@ class Chroot:
     def __init__(self, root, user):
         self.root, self.user = root, user
 
-    def command(self, *argv, env=None):
-        """The host's command line that runs ``argv`` in the chroot."""
+    def command(self, *argv, env=None, cwd=REPO):
+        """The host's command line that runs ``argv`` in the chroot, from ``cwd``."""
         variables = {"PATH": PATH, "HOME": "/root", "LANG": "C.UTF-8", **(env or {})}
         return [
             "chroot",
@@ -38,15 +38,19 @@ class Chroot:
             "/usr/bin/env",
             "-i",
             "-C",
-            str(REPO),
+            str(cwd),
             *(f"{k}={v}" for k, v in variables.items()),
             *map(str, argv),
         ]
 
-    def run(self, *argv, env=None, timeout=300, check=True):
+    def run(self, *argv, env=None, cwd=REPO, timeout=300, check=True):
         """``argv`` in the chroot; its stdout and stderr (merged, as text) in ``.stdout``."""
         result = subprocess.run(
-            self.command(*argv, env=env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=timeout
+            self.command(*argv, env=env, cwd=cwd),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            timeout=timeout,
         )
         if check and result.returncode != 0:
             raise AssertionError(f"{' '.join(map(str, argv))} exited {result.returncode}:\n{result.stdout[-4000:]}")
