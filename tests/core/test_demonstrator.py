@@ -1,5 +1,6 @@
 """The regulated demonstrator (sections 4.1, 4.3, 5.1; eq. 12, 16-18)."""
 
+import copy
 import math
 import re
 
@@ -41,23 +42,25 @@ def hold(demonstrator, axis, steps):
     return [demonstrator.state] + [demonstrator.step(axis) for _ in range(steps)]
 
 
+def tag_turns(q):
+    """How far the tag turned between consecutive states (rows of q): 2|log(q0^-1 q1)|, sign-free,
+    that is 2 atan2(|v|, |s|) for the relative rotation q0^-1 q1 = (s, v) (eq. 2's product)."""
+    a, b = q[:-1], q[1:]
+    scalar = np.sum(a * b, axis=1)  # of conj(a) b
+    vector = a[:, :1] * b[:, 1:] - b[:, :1] * a[:, 1:] - np.cross(a[:, 1:], b[:, 1:])
+    return 2 * np.arctan2(np.linalg.norm(vector, axis=1), np.abs(scalar))
+
+
 def tag_turn(q0, q1):
-    """How far the tag turned between two states, 2|log(q0^-1 q1)| (sign-free)."""
-    relative = quat.mul(quat.conj(q0), q1)
-    return 2 * np.linalg.norm(quat.log(relative if relative[0] >= 0 else -relative))
-
-
-HELD_RUNS = [(start, axis) for start in start_states() for axis in AXES]
+    return tag_turns(np.array([q0, q1]))[0]
 
 
 @pytest.fixture(scope="module")
 def held():
-    """Every start state holding every axis for 400 steps (a 720-degree turn and a belt trick)."""
-    runs = {}
-    for start, axis in HELD_RUNS:
-        demonstrator = start_states()[start]
-        runs[start, axis] = hold(demonstrator, axis, 400)
-    return runs
+    """Every start state holding every axis for 400 steps (a 720-degree turn and a belt trick),
+    each run from its own copy of the start states, built once."""
+    starts = start_states()
+    return {(start, axis): hold(copy.deepcopy(starts[start]), axis, 400) for start in starts for axis in AXES}
 
 
 def test_no_step_swings_the_geodesic_more_than_s_max(held):
@@ -69,18 +72,25 @@ def test_no_step_swings_the_geodesic_more_than_s_max(held):
     assert worst <= S_MAX + 1e-12
 
 
+def exp_closed_form(w):
+    """e^w = (cos|w|, sin|w| w/|w|) for each row of w."""
+    angle = np.linalg.norm(w, axis=1, keepdims=True)
+    axis = np.divide(w, angle, out=np.zeros_like(w), where=angle > 0)
+    return np.hstack([np.cos(angle), np.sin(angle) * axis])
+
+
 def test_twist_never_exceeds_a_full_turn_and_w_stays_the_log_of_q(held):
-    for states in held.values():
-        for state in states:
-            assert np.linalg.norm(state.w) <= math.pi
-            np.testing.assert_allclose(quat.exp(state.w), state.q, atol=1e-12)
+    for run, states in held.items():
+        w, q = np.array([state.w for state in states]), np.array([state.q for state in states])
+        assert np.all(np.linalg.norm(w, axis=1) <= math.pi), run
+        np.testing.assert_allclose(exp_closed_form(w), q, atol=1e-12, err_msg=str(run))
 
 
 def test_never_locks_up(held):
     """Holding any axis from any state the tag keeps turning: in 400 steps it loses at most
     two belt tricks' worth of steps (each pass of -1 costs at most pi/s_max steps)."""
     for (start, axis), states in held.items():
-        turned = sum(tag_turn(a.q, b.q) for a, b in zip(states, states[1:]))
+        turned = tag_turns(np.array([state.q for state in states])).sum()
         assert turned >= 2 * EPSILON * (400 - 2 * (TRICK_STEPS + 2)), (start, axis)
 
 

@@ -12,26 +12,27 @@ from qd_addon.presentation.program import run_program
 FPS = 30
 
 
-def rodrigues(w):
-    """R(e^w) as a matrix: a rotation by 2|w| about w/|w| (Rodrigues' formula)."""
-    theta = 2.0 * np.linalg.norm(w)
-    if theta == 0.0:
-        return np.eye(3)
-    u = w / np.linalg.norm(w)
-    cross = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
-    return np.eye(3) + math.sin(theta) * cross + (1 - math.cos(theta)) * cross @ cross
+def rotated(w, v):
+    """R(e^w) v, a rotation of v by 2|w| about w/|w| (Rodrigues' formula), over the leading axes
+    of w and v (broadcast, the last axis the three components)."""
+    half_angle = np.linalg.norm(w, axis=-1, keepdims=True)
+    u = np.divide(w, half_angle, out=np.zeros(np.shape(w)), where=half_angle > 0)
+    cos, sin = np.cos(2.0 * half_angle), np.sin(2.0 * half_angle)
+    return v * cos + np.cross(u, v) * sin + u * np.sum(u * v, axis=-1, keepdims=True) * (1.0 - cos)
 
 
-def reference_tag(w, samples=4001):
-    """The tag's points by eq. 14 integrated numerically (trapezoid rule over R(e^{s w}) k)."""
+def reference_tags(ws, samples=4001):
+    """The tag's points at each of the states ``ws`` by eq. 14 integrated numerically (trapezoid
+    rule over R(e^{s w}) k): (states, points, 3)."""
+    ws = np.atleast_2d(ws)
     s = np.linspace(0.0, 1.0, samples)
-    tangents = np.array([rodrigues(sigma * w)[:, 2] for sigma in s])
-    end = np.trapezoid(tangents, s, axis=0) if hasattr(np, "trapezoid") else np.trapz(tangents, s, axis=0)
-    return end + np.array(TAG_POINTS) @ rodrigues(w).T
+    tangents = rotated(s[None, :, None] * ws[:, None, :], np.array([0.0, 0.0, 1.0]))
+    ends = np.trapezoid(tangents, s, axis=1) if hasattr(np, "trapezoid") else np.trapz(tangents, s, axis=1)
+    return ends[:, None, :] + rotated(ws[:, None, :], np.array(TAG_POINTS)[None, :, :])
 
 
 def reference_speeds(ws):
-    points = np.array([reference_tag(w, samples=401) for w in ws])
+    points = reference_tags(ws, samples=401)
     return np.max(np.linalg.norm(np.diff(points, axis=0), axis=2), axis=1)
 
 
@@ -62,7 +63,7 @@ def test_tag_points_follow_eq_14():
     rng = np.random.default_rng(3)
     states = [np.zeros(3), np.array([0, 0, math.pi]), np.array([math.pi / 2, 0, 0])]
     for w in states + list(rng.uniform(-1.8, 1.8, (4, 3))):
-        np.testing.assert_allclose(tag_points(w)[0], reference_tag(w), atol=1e-6)
+        np.testing.assert_allclose(tag_points(w)[0], reference_tags(w)[0], atol=1e-6)
 
 
 def test_a_multiplication_is_eased_and_held():
