@@ -85,7 +85,8 @@ def test_each_caption_is_burnt_in_during_its_cue_only():
 
 def test_the_subtitles_beside_a_movie_match_its_steps_and_length(tmp_path):
     out = tmp_path / "lesson.mp4"
-    assert render_movie.main(["--program", "k k trick", "--resolution", "64x36", "--out", str(out)]) == 0
+    # 6 frames a second: the cues and the movie share one clock at any rate, and it renders a fifth of the frames
+    assert render_movie.main(["--program", "k k trick", "--resolution", "64x36", "--fps", "6", "--out", str(out)]) == 0
     vtt, srt = (
         captions.parse_subtitles(out.with_suffix(suffix).read_text(encoding="utf-8")) for suffix in (".vtt", ".srt")
     )
