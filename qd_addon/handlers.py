@@ -55,7 +55,7 @@ def _guarded(kind, obj, frame):
 @persistent
 def on_frame_change(scene, depsgraph=None):
     states = refresh_scene(scene, scene.frame_current + scene.frame_subframe)
-    if scene.name in _rendering:
+    if _rendering and scene.name in _rendering:  # the scene's name is read only while a render runs
         stamp.write(scene, states)
 
 
