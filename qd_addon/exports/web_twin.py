@@ -26,6 +26,7 @@ import os
 import re
 import struct
 import tempfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -74,10 +75,10 @@ MAX_FRAMES = 108_000  # an hour at 30 fps
 
 
 def _vendored(path, folder=None):
-    """A vendored three.js file's bytes, or None when it is missing or not gzip."""
+    """A vendored three.js file's bytes, or None when it is missing or not whole gzip data."""
     try:
         return gzip.decompress(((folder or THREE_FOLDER) / f"{path}.gz").read_bytes())
-    except (OSError, EOFError):
+    except (OSError, EOFError, zlib.error):  # unreadable; truncated; a damaged deflate stream
         return None
 
 

@@ -54,13 +54,17 @@ def test_the_page_inlines_the_vendored_modules_as_they_are(tmp_path):
         assert importmap[name].startswith(MODULE_URL) and inlined == release, name
 
 
-@pytest.mark.parametrize("damage", ["truncated", "edited", "missing"])
+@pytest.mark.parametrize("damage", ["truncated", "corrupted", "edited", "missing"])
 def test_a_damaged_three_js_is_named_and_nothing_is_written(tmp_path, monkeypatch, damage):
     folder = tmp_path / "three"
     shutil.copytree(web_twin.THREE_FOLDER, folder)
     target = folder / "examples/jsm/loaders/GLTFLoader.js.gz"
     if damage == "truncated":
         target.write_bytes(target.read_bytes()[:-100])
+    elif damage == "corrupted":  # a byte of the deflate stream flipped
+        data = bytearray(target.read_bytes())
+        data[len(data) // 2] ^= 0xFF
+        target.write_bytes(bytes(data))
     elif damage == "edited":
         target.write_bytes(gzip.compress(gzip.decompress(target.read_bytes()) + b"\n", mtime=0))
     else:
