@@ -81,10 +81,11 @@ def test_a_failed_baked_scene_keeps_the_runs_other_output_too(small_disk, capsys
 
 def test_a_whole_run_replaces_a_folder_of_more_frames(tmp_path):
     out, alone = tmp_path / "frames", tmp_path / "alone"
-    assert run("--program", "reset", "--out", alone) == 0
+    slow = ("--fps", "6")  # fewer frames to render; what is replaced is the same at any rate
+    assert run(*slow, "--program", "reset", "--out", alone) == 0
     shorter = sorted(p.name for p in alone.iterdir())
-    assert run("--program", "i", "--frames", f"1:{len(shorter) + 4}", "--out", out) == 0
-    assert run("--program", "reset", "--out", out) == 0
+    assert run(*slow, "--program", "i", "--frames", f"1:{len(shorter) + 4}", "--out", out) == 0
+    assert run(*slow, "--program", "reset", "--out", out) == 0
     names = sorted(p.name for p in out.iterdir())
     assert names == shorter == [f"frame_{n:04d}.png" for n in range(1, len(shorter) + 1)]  # no stale frames
     assert read_png(out / names[-1]).shape == (36, 64, 4)
