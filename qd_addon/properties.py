@@ -38,6 +38,7 @@ ROLES = (
     ("PATHS_CURVE", "Paths Curve", "The path of a quaternion paths display"),
     ("PATHS_MARKER", "Paths Marker", "The marker at the end of a displayed path"),
     ("BELT_FRAME", "Belt Frame", "The belt's frame (tangent, binormal, normal) drawn along its spine (figure 8)"),
+    ("FOLLOWER", "Follower", "A belt that follows an object's rotation: the double cover of its rotation path"),
 )
 
 
@@ -76,6 +77,19 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
     tag: PointerProperty(name="Tag", type=bpy.types.Object, description="The belt's tag (found again if stale)")
     paths_source: PointerProperty(
         name="Source", type=bpy.types.Object, description="The belt or Dirac rig whose quaternion paths are shown"
+    )
+
+    follow_source: PointerProperty(
+        name="Follows", type=bpy.types.Object, description="The object whose rotation a follower's belt follows"
+    )
+    follow_bone: StringProperty(name="Bone", description="The pose bone a follower follows (empty: the object)")
+    follow_space: EnumProperty(
+        name="Rotation",
+        default="WORLD",
+        items=(
+            ("WORLD", "World", "The rotation in the world: parents and constraints included"),
+            ("LOCAL", "Local", "The object's (or bone's) own rotation channels"),
+        ),
     )
 
     w: FloatVectorProperty(

@@ -29,6 +29,6 @@ class Kind(Protocol):
 def all_kinds() -> tuple[Kind, ...]:
     """The kinds, in the order their objects are refreshed (a demonstrator before the paths
     that may follow it)."""
-    from . import demonstrator_rig, dirac_rig, paths_display
+    from . import demonstrator_rig, dirac_rig, follower, paths_display
 
-    return (demonstrator_rig, dirac_rig, paths_display)
+    return (demonstrator_rig, follower, dirac_rig, paths_display)

@@ -244,12 +244,17 @@ def write_belt_topology(mesh, samples):
 
 def refresh(belt, frame=None, rebuild=False):
     """Bring a belt and its tag to the state at ``frame`` (default: the properties); the state."""
+    w = core_belt.as_belt_state(belt.qd.w if frame is None else animation.geodesic_at(belt, frame))
+    return draw(belt, w, rebuild)
+
+
+def draw(belt, w, rebuild=False):
+    """Write the belt's vertices for the belt state w and move the tag to its free end; w."""
     settings = belt.qd
     mesh = belt.data
     ribbon = ribbon_of(settings)
     if rebuild or len(mesh.vertices) != 4 * ribbon.samples:
         write_belt_topology(mesh, ribbon.samples)
-    w = core_belt.as_belt_state(settings.w if frame is None else animation.geodesic_at(belt, frame))
     vertices = ribbon.vertices(w)
     meshes.write_positions(mesh, vertices)
     tag = lookup.tag_of(belt)

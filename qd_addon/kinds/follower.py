@@ -1,0 +1,131 @@
+"""A demonstrator that follows an object's (or pose bone's) own rotation: its belt is the double
+cover of the animator's rotation path (``core.lift``).
+
+The follower is a demonstrator (``demonstrator_rig``) whose belt has the role FOLLOWER and
+points at its source (``qd.follow_source``, ``qd.follow_bone``, ``qd.follow_space``). The
+source's rotation is sampled once per frame of the scene's range (``blender.rotation_path``,
+which sets each frame: the evaluated rotation, parents and constraints included) and stored on
+the belt (``belt["qd_follow_path"]``, saved with the file). The belt at frame f is the regulated
+demonstrator's state after it has been fed the lift of the path from the first frame to f
+(``lift.belt_states``): computed once per path and cached, so the state at a frame depends on
+the path up to it only, never on the order frames were shown in. Sampling needs frame changes,
+which a frame-change handler cannot make: after changing the source's animation, sample again
+(``qd.update_follow_path``).
+
+The tag turns as the source turns: the stand maps the paper's coordinates to Blender's by its
+rotation c, so the belt is fed c* q c, whose tag then shows q c in the world.
+"""
+
+import bpy
+import numpy as np
+from mathutils import Vector
+
+from ..blender import rotation_path
+from ..core import lift, quat
+from . import demonstrator_rig
+
+ROLE = "FOLLOWER"
+WRITES_CHILDREN = False
+PATH, FIRST = "qd_follow_path", "qd_follow_first"
+PLACEMENTS = ("BESIDE", "ORIGIN")
+_cache = {}  # belt.session_uid: (key, states)
+
+
+def owner_size(source, bone_name):
+    """The source's size in the world: its bounding box's largest side, a bone's length (1 when
+    it has none, as an empty has)."""
+    if bone_name:
+        size = source.pose.bones[bone_name].length * max(source.matrix_world.to_scale())
+    else:
+        size = max(source.dimensions)
+    return size if size > 1e-6 else 1.0
+
+
+def owner_location(source, bone_name):
+    if bone_name:
+        return source.matrix_world @ source.pose.bones[bone_name].head
+    return source.matrix_world.translation.copy()
+
+
+def attach(context, source, bone_name="", space="WORLD", placement="BESIDE"):
+    """Add a follower for ``source`` (or its pose bone): its stand beside the source or at its
+    origin, scaled to its size, and the path sampled; returns the belt. ValueError (nothing
+    added) for an unknown space or placement, or a bone the source lacks."""
+    if placement not in PLACEMENTS:
+        raise ValueError(f"unknown placement {placement!r}: expected one of {', '.join(PLACEMENTS)}")
+    if space not in rotation_path.SPACES:
+        raise ValueError(f"unknown rotation space {space!r}: expected one of {', '.join(rotation_path.SPACES)}")
+    if bone_name and (source.pose is None or bone_name not in source.pose.bones):
+        raise ValueError(f"{source.name!r} has no pose bone {bone_name!r}")
+    size = owner_size(source, bone_name)
+    location = owner_location(source, bone_name)
+    if placement == "BESIDE":
+        location += Vector((1.5 * size, 0.0, 0.0))
+    belt = demonstrator_rig.add_demonstrator(context, location=location)
+    belt.parent.scale = (size, size, size)
+    belt.qd.role = ROLE
+    belt.qd.follow_source, belt.qd.follow_bone, belt.qd.follow_space = source, bone_name, space
+    belt.parent.name = f"Belt of {source.name}" + (f": {bone_name}" if bone_name else "")
+    sample_path(belt, context.scene)
+    refresh(belt, context.scene.frame_current)
+    return belt
+
+
+def sample_path(belt, scene):
+    """Sample the source's rotation over the scene's frame range and store it on the belt.
+    ValueError when the source is gone or the bone missing."""
+    settings = belt.qd
+    source = settings.follow_source
+    if source is None:
+        raise ValueError(f"{belt.name!r} follows no object: its source was deleted")
+    rotations = rotation_path.sample(
+        scene, source, settings.follow_bone, settings.follow_space, scene.frame_start, scene.frame_end
+    )
+    belt[PATH] = rotations.ravel().tolist()
+    belt[FIRST] = scene.frame_start
+    return len(rotations)
+
+
+def _stand_rotation(belt):
+    root = belt.parent
+    return np.array(root.matrix_world.to_quaternion()) if root is not None else quat.ONE
+
+
+def states(belt):
+    """The demonstrator's states along the stored path, one per sampled frame (cached)."""
+    if PATH not in belt:
+        return []
+    path = np.asarray(belt[PATH], dtype=float).reshape(-1, 4)
+    c = _stand_rotation(belt)
+    key = (path.tobytes(), np.round(c, 9).tobytes(), belt.qd.epsilon, belt.qd.s_max)
+    cached = _cache.get(belt.session_uid)
+    if cached is None or cached[0] != key:
+        if len(_cache) >= 64:
+            _cache.clear()
+        conjugated = quat.mul(quat.mul(quat.conj(c), path), c)
+        cached = _cache[belt.session_uid] = (key, lift.belt_states(conjugated, belt.qd.epsilon, belt.qd.s_max))
+    return cached[1]
+
+
+def state_at(belt, frame):
+    """The state at ``frame`` (clamped to the sampled range; None: the scene's current frame)."""
+    found = states(belt)
+    if not found:
+        return None
+    if frame is None:
+        scenes = belt.users_scene
+        frame = scenes[0].frame_current if scenes else bpy.context.scene.frame_current
+    index = int(np.clip(round(frame) - belt.get(FIRST, 0), 0, len(found) - 1))
+    return found[index]
+
+
+def refresh(belt, frame=None):
+    """Draw the belt and tag for the stored path at ``frame``; the belt state w (None if unsampled)."""
+    state = state_at(belt, frame)
+    if state is None:
+        return None
+    return demonstrator_rig.draw(belt, tuple(float(c) for c in state.w))
+
+
+def bake_targets(belt):
+    return demonstrator_rig.bake_targets(belt)

@@ -1,0 +1,268 @@
+"""A belt on any object, and quaternion flips found and fixed: operators, the flip list, the
+"Follow" panel in the Quaternion tab and entries in the Graph Editor's Channel menu."""
+
+import math
+
+import bpy
+from bpy.props import CollectionProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+
+from ..blender import objects, quaternion_curves
+from ..kinds import follower
+
+SPACE_ITEMS = (
+    ("WORLD", "World", "The rotation in the world: parents and constraints included"),
+    ("LOCAL", "Local", "The object's (or bone's) own rotation channels"),
+)
+PLACEMENT_ITEMS = (
+    ("BESIDE", "Beside", "The belt's fixed end beside the object"),
+    ("ORIGIN", "At Origin", "The belt's fixed end at the object's origin"),
+)
+LISTED = 40  # flips listed in the panel; the report counts them all
+
+
+def follower_of(obj):
+    """The follower belt that ``obj`` is part of (the belt, its stand or its tag), or None."""
+    for candidate in (obj, *(obj.children if obj else ()), obj.parent if obj else None):
+        if candidate is not None and candidate.qd.role == follower.ROLE:
+            return candidate
+    return None
+
+
+def selected_curves(context):
+    """The QuaternionCurves of the selection: in Pose Mode the selected bones' (and the armature's
+    own), else each selected object's own and all its bones'."""
+    if context.mode == "POSE":
+        owners = []
+        bones = {}
+        for bone in context.selected_pose_bones or ():
+            bones.setdefault(bone.id_data, set()).add(bone.name)
+        for obj, names in bones.items():
+            owners += quaternion_curves.quaternion_curves(obj, bones=names)
+        return owners
+    return [owner for obj in context.selected_objects for owner in quaternion_curves.quaternion_curves(obj)]
+
+
+class QD_Flip(bpy.types.PropertyGroup):
+    """One flip found: keys ``before`` and ``frame`` of an object or bone."""
+
+    owner: PointerProperty(type=bpy.types.Object)
+    bone: StringProperty()
+    before: FloatProperty()
+    frame: FloatProperty()
+    far_side: bpy.props.BoolProperty()
+    turn: FloatProperty(subtype="ANGLE")
+
+
+def _record(scene, flips):
+    scene.qd_flips.clear()
+    for flip in flips:
+        item = scene.qd_flips.add()
+        item.owner, item.bone = flip.owner.obj, flip.owner.bone
+        item.before, item.frame, item.far_side, item.turn = flip.before, flip.frame, flip.far_side, flip.turn
+
+
+def _find(context):
+    flips = [flip for owner in selected_curves(context) for flip in quaternion_curves.find_flips(owner)]
+    _record(context.scene, flips)
+    return flips
+
+
+class _CurvesOperator:
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None or not (context.selected_objects or context.selected_pose_bones):
+            cls.poll_message_set("Select objects or pose bones with quaternion rotation keys")
+            return False
+        return True
+
+
+class QD_OT_find_quaternion_flips(_CurvesOperator, bpy.types.Operator):
+    """Find the quaternion keys of the selection on the far side of the key before them, and the
+    keys between which the rotation turns by more than 180 degrees"""
+
+    bl_idname = "qd.find_quaternion_flips"
+    bl_label = "Find Quaternion Flips"
+
+    def execute(self, context):
+        owners = selected_curves(context)
+        if not owners:
+            self.report({"WARNING"}, "The selection has no quaternion rotation keys")
+            return {"CANCELLED"}
+        flips = _find(context)
+        far = sum(flip.far_side for flip in flips)
+        self.report(
+            {"INFO"},
+            f"{len(flips)} flip(s) in {len(owners)} quaternion rotation(s): {far} key(s) on the far side of the "
+            f"one before, {sum(flip.turn > math.pi for flip in flips)} turn(s) of more than 180\u00b0",
+        )
+        return {"FINISHED"}
+
+
+class QD_OT_make_quaternion_continuous(_CurvesOperator, bpy.types.Operator):
+    """Negate quaternion keys (values and handles) so that each lies on the side of the key before:
+    every key's rotation stays, the interpolation turns the short way"""
+
+    bl_idname = "qd.make_quaternion_continuous"
+    bl_label = "Make Quaternions Continuous"
+
+    def execute(self, context):
+        owners = selected_curves(context)
+        if not owners:
+            self.report({"WARNING"}, "The selection has no quaternion rotation keys")
+            return {"CANCELLED"}
+        try:
+            negations = [quaternion_curves.negations(owner) for owner in owners]
+        except ValueError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        changed = sum(quaternion_curves.negate(owner, points) for owner, points in zip(owners, negations))
+        left = _find(context)
+        self.report(
+            {"INFO"}, f"Negated {changed} key(s) in {len(owners)} quaternion rotation(s); {len(left)} flip(s) left"
+        )
+        return {"FINISHED"}
+
+
+class QD_OT_jump_to_flip(bpy.types.Operator):
+    """Go to the frame of a flip found, between the two keys"""
+
+    bl_idname = "qd.jump_to_flip"
+    bl_label = "Jump to Flip"
+    bl_options = {"REGISTER"}
+
+    index: IntProperty(name="Flip", min=0)
+
+    def execute(self, context):
+        flips = context.scene.qd_flips
+        if self.index >= len(flips):
+            self.report({"ERROR"}, f"No flip {self.index}: {len(flips)} found; find them again")
+            return {"CANCELLED"}
+        flip = flips[self.index]
+        context.scene.frame_set(math.floor(0.5 * (flip.before + flip.frame)))
+        return {"FINISHED"}
+
+
+class QD_OT_attach_belt(bpy.types.Operator):
+    """Add a demonstrator whose tag turns as the active object (or pose bone) turns, and whose
+    belt is the double cover of its rotation path"""
+
+    bl_idname = "qd.attach_belt"
+    bl_label = "Attach Belt"
+    bl_options = {"REGISTER", "UNDO"}
+
+    space: EnumProperty(name="Rotation", items=SPACE_ITEMS, default="WORLD")
+    placement: EnumProperty(name="Place", items=PLACEMENT_ITEMS, default="BESIDE")
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        if context.scene is None or context.collection is None or obj is None:
+            cls.poll_message_set("Select the object whose rotation the belt should follow")
+            return False
+        if obj.qd.role != "NONE":
+            cls.poll_message_set("Select an object of your own, not a part of qd's demonstrators")
+            return False
+        return True
+
+    def execute(self, context):
+        source = context.active_object
+        bone = context.active_pose_bone.name if context.mode == "POSE" and context.active_pose_bone else ""
+        try:
+            follower.attach(context, source, bone, self.space, self.placement)
+        except ValueError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        objects.require_interface_lock(context.scene)
+        self.report({"INFO"}, f"A belt follows {source.name}" + (f": {bone}" if bone else ""))
+        return {"FINISHED"}
+
+
+class QD_OT_update_follow_path(bpy.types.Operator):
+    """Sample the followed object's rotation again over the scene's frame range (after changing
+    its animation)"""
+
+    bl_idname = "qd.update_follow_path"
+    bl_label = "Update Belt Path"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        if follower_of(context.active_object) is None:
+            cls.poll_message_set("Select a belt made by Attach Belt")
+            return False
+        return True
+
+    def execute(self, context):
+        belt = follower_of(context.active_object)
+        try:
+            frames = follower.sample_path(belt, context.scene)
+        except ValueError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        follower.refresh(belt, context.scene.frame_current)
+        self.report({"INFO"}, f"Sampled {frames} frames of {belt.qd.follow_source.name}")
+        return {"FINISHED"}
+
+
+class QD_PT_follow(bpy.types.Panel):
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Quaternion"
+    bl_label = "Follow and Flips"
+
+    def draw(self, context):
+        layout = self.layout
+        belt = follower_of(context.active_object)
+        if belt is None:
+            layout.operator(QD_OT_attach_belt.bl_idname, icon="CON_FOLLOWPATH")
+        else:
+            column = layout.column(align=True)
+            column.prop(belt.qd, "follow_source")
+            column.prop(belt.qd, "follow_space")
+            column.operator(QD_OT_update_follow_path.bl_idname, icon="FILE_REFRESH")
+        row = layout.row(align=True)
+        row.operator(QD_OT_find_quaternion_flips.bl_idname, text="Find Flips", icon="VIEWZOOM")
+        row.operator(QD_OT_make_quaternion_continuous.bl_idname, text="Fix", icon="DISCONTINUE_EULER")
+        draw_flips(layout, context.scene.qd_flips)
+
+
+def draw_flips(layout, flips):
+    """The flips found, one row each with a jump to it (the first LISTED)."""
+    if not flips:
+        return
+    column = layout.column(align=True)
+    for index, flip in enumerate(flips[:LISTED]):
+        owner = flip.owner.name if flip.owner else "?"
+        what = "far side" if flip.far_side else "long turn"
+        text = f"{owner}{': ' + flip.bone if flip.bone else ''}  {flip.before:g}-{flip.frame:g}  {what} {math.degrees(flip.turn):.0f}\u00b0"
+        column.operator(QD_OT_jump_to_flip.bl_idname, text=text, icon="ERROR").index = index
+    if len(flips) > LISTED:
+        column.label(text=f"... and {len(flips) - LISTED} more")
+
+
+def menu_channel(self, context):
+    self.layout.operator(QD_OT_make_quaternion_continuous.bl_idname, icon="DISCONTINUE_EULER")
+    self.layout.operator(QD_OT_find_quaternion_flips.bl_idname)
+
+
+CLASSES = (
+    QD_Flip,
+    QD_OT_find_quaternion_flips,
+    QD_OT_make_quaternion_continuous,
+    QD_OT_jump_to_flip,
+    QD_OT_attach_belt,
+    QD_OT_update_follow_path,
+    QD_PT_follow,
+)
+
+
+def register():
+    bpy.types.Scene.qd_flips = CollectionProperty(type=QD_Flip)
+    bpy.types.GRAPH_MT_channel.append(menu_channel)
+
+
+def unregister():
+    bpy.types.GRAPH_MT_channel.remove(menu_channel)
+    del bpy.types.Scene.qd_flips
