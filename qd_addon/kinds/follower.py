@@ -12,8 +12,10 @@ the path up to it only, never on the order frames were shown in. Sampling needs 
 which a frame-change handler cannot make: after changing the source's animation, sample again
 (``qd.update_follow_path``).
 
-The tag turns as the source turns: the stand maps the paper's coordinates to Blender's by its
-rotation c, so the belt is fed c* q c, whose tag then shows q c in the world.
+The belt starts untwisted on the first frame and the tag turns as the source turns: with q_0
+the source's rotation on the first frame and c the stand's (it maps the paper's coordinates to
+Blender's), the belt is fed c* (q q_0*) c, whose tag then shows q q_0* c in the world. So after
+the source has turned by 360 degrees the belt has a full twist, after 720 none (section 5.1).
 """
 
 import bpy
@@ -102,7 +104,8 @@ def states(belt):
     if cached is None or cached[0] != key:
         if len(_cache) >= 64:
             _cache.clear()
-        conjugated = quat.mul(quat.mul(quat.conj(c), path), c)
+        relative = quat.mul(path, quat.conj(path[0]))
+        conjugated = quat.mul(quat.mul(quat.conj(c), relative), c)
         cached = _cache[belt.session_uid] = (key, lift.belt_states(conjugated, belt.qd.epsilon, belt.qd.s_max))
     return cached[1]
 

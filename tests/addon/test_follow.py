@@ -1,0 +1,348 @@
+"""A belt on any object (kinds.follower, ui.follow): the double cover of an object's rotation path,
+and quaternion flips found and fixed, on animation written and read by Blender's glTF add-on."""
+
+import json
+import math
+import struct
+
+import addon_utils
+import bpy
+import numpy as np
+import pytest
+from mathutils import Euler, Quaternion
+
+from qd_addon.blender import animation
+from qd_addon.core import Demonstrator
+from qd_addon.kinds import follower
+from tests.addon.helpers import evaluated_vertices
+
+AXIS = Quaternion((0.3, 0.2, 0.93), 1.0).axis  # a unit axis off the principal ones
+PLANTED = (1, -1, -1, 1, 1, -1)  # the keys' signs: flips at keys 1, 3 and 5
+KEY_FRAMES = (1, 11, 21, 31, 41, 51)
+
+
+def linear(obj):
+    for curve in animation.fcurve_collection(obj):
+        for point in curve.keyframe_points:
+            point.interpolation = "LINEAR"
+
+
+def spinning_cube(scene, mode="XYZ", turns=2.0, frames=97):
+    """A cube turning ``turns`` full turns about z at constant speed, in rotation mode ``mode``."""
+    scene.frame_start, scene.frame_end = 1, frames
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.active_object
+    cube.rotation_mode = mode
+    if mode == "QUATERNION":  # a key every 90 degrees, e^{n (pi/4) k}: each on the side of the one before
+        step = int((frames - 1) // (4 * turns))
+        for n in range(int(4 * turns) + 1):
+            cube.rotation_quaternion = (math.cos(n * math.pi / 4), 0.0, 0.0, math.sin(n * math.pi / 4))
+            cube.keyframe_insert("rotation_quaternion", frame=1 + n * step)
+    for frame, angle in ((1, 0.0), (frames, 2 * math.pi * turns)) if mode != "QUATERNION" else ():
+        if mode == "AXIS_ANGLE":
+            cube.rotation_axis_angle = (angle, 0.0, 0.0, 1.0)
+            cube.keyframe_insert("rotation_axis_angle", frame=frame)
+        else:
+            cube.rotation_euler = Euler((0.0, 0.0, angle), mode)
+            cube.keyframe_insert("rotation_euler", frame=frame)
+    linear(cube)
+    return cube
+
+
+def followers(scene):
+    return [obj for obj in scene.objects if obj.qd.role == follower.ROLE]
+
+
+def twist_degrees(belt, frame):
+    return math.degrees(follower.state_at(belt, frame).twist)
+
+
+@pytest.mark.parametrize("mode", ["XYZ", "ZXY", "AXIS_ANGLE", "QUATERNION"])
+def test_the_belt_of_a_720_degree_spin_twists_fully_and_comes_back(empty_scene, mode):
+    """Section 5.1: after 360 degrees a full twist, after 720 the automatic belt trick has untwisted it."""
+    cube = spinning_cube(empty_scene, mode)
+    assert bpy.ops.qd.attach_belt() == {"FINISHED"}
+    (belt,) = followers(empty_scene)
+    angles = np.radians(np.linspace(0.0, 720.0, 97))
+    twists = [math.radians(twist_degrees(belt, frame)) for frame in range(1, 98)]
+    if mode == "QUATERNION":  # linear keys every 90 degrees: not a constant speed, check the key frames
+        angles, twists = angles[::12], twists[::12]
+    np.testing.assert_allclose(twists, np.minimum(angles, 4 * math.pi - angles), atol=1e-4)
+    assert cube.qd.role == "NONE"
+
+
+def test_the_tag_turns_as_the_object_and_the_belt_is_the_demonstrators_fed_the_same(empty_scene):
+    scene = empty_scene
+    cube = spinning_cube(scene, "YZX", turns=1.5)
+    cube.rotation_euler[0] = 0.4  # a tilted spin: the path misses -1
+    cube.keyframe_insert("rotation_euler", index=0, frame=1)
+    assert bpy.ops.qd.attach_belt() == {"FINISHED"}
+    (belt,) = followers(scene)
+    stand = belt.parent.matrix_world.to_quaternion()
+    scene.frame_set(1)
+    start = cube.matrix_world.to_quaternion().conjugated()
+    rotations = []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        tag = belt.qd.tag.matrix_world.to_quaternion()
+        turned = cube.matrix_world.to_quaternion() @ start
+        assert abs(tag.dot(turned @ stand)) == pytest.approx(1.0, abs=1e-6), frame
+        rotations.append(stand.conjugated() @ turned @ stand)
+    assert follower.state_at(belt, 1).twist == 0.0
+    demonstrator = Demonstrator()
+    for frame, (before, after) in enumerate(zip(rotations, rotations[1:]), start=2):
+        if before.dot(after) < 0:
+            after.negate()
+        rotations[frame - 1] = after
+        demonstrator.multiply_by(tuple(before.conjugated() @ after))
+        np.testing.assert_allclose(follower.state_at(belt, frame).w, demonstrator.w, atol=1e-5)  # float32 rotations
+
+
+def test_scrubbing_backwards_draws_the_belt_playing_forwards_drew(empty_scene):
+    scene = empty_scene
+    spinning_cube(scene, "XYZ")
+    bpy.ops.qd.attach_belt()
+    (belt,) = followers(scene)
+    forwards = {}
+    for frame in range(1, 98):
+        scene.frame_set(frame)
+        forwards[frame] = evaluated_vertices(belt)
+    for frame in (97, 60, 49, 20, 3, 77):
+        scene.frame_set(frame)
+        np.testing.assert_array_equal(evaluated_vertices(belt), forwards[frame])
+
+
+def test_world_rotation_includes_the_parent_and_local_does_not(empty_scene):
+    scene = empty_scene
+    cube = spinning_cube(scene, "XYZ", turns=0.25, frames=25)
+    cube.location = (1.0, 2.0, 3.0)
+    bpy.ops.object.empty_add()
+    parent = bpy.context.active_object
+    parent.rotation_euler = (0.0, math.pi / 2, 0.0)
+    cube.parent = parent
+    bpy.context.view_layer.objects.active = cube
+    for space in ("WORLD", "LOCAL"):
+        assert bpy.ops.qd.attach_belt(space=space, placement="ORIGIN") == {"FINISHED"}
+    world, local = sorted(followers(scene), key=lambda belt: belt.qd.follow_space, reverse=True)
+    scene.frame_set(1)
+    starts = (cube.matrix_world.to_quaternion(), cube.matrix_basis.to_quaternion())
+    scene.frame_set(25)
+    stand = world.parent.matrix_world.to_quaternion()
+    for belt, rotation, start in zip((world, local), (cube.matrix_world, cube.matrix_basis), starts):
+        expected = rotation.to_quaternion() @ start.conjugated() @ stand
+        assert abs(belt.qd.tag.matrix_world.to_quaternion().dot(expected)) == pytest.approx(1.0, abs=1e-6)
+    assert tuple(world.parent.matrix_world.translation) == pytest.approx(tuple(cube.matrix_world.translation))
+
+
+def test_a_pose_bone_is_followed_and_the_belt_is_at_the_objects_scale(empty_scene):
+    scene = empty_scene
+    scene.frame_start, scene.frame_end = 1, 49
+    bpy.ops.object.armature_add()
+    armature = bpy.context.active_object
+    bpy.ops.object.mode_set(mode="POSE")
+    bone = armature.pose.bones[0]
+    bone.rotation_mode = "QUATERNION"
+    for frame, n in ((1, 0), (13, 1), (25, 2), (37, 3), (49, 4)):
+        bone.rotation_quaternion = (math.cos(n * math.pi / 4), math.sin(n * math.pi / 4), 0.0, 0.0)
+        bone.keyframe_insert("rotation_quaternion", frame=frame)
+    linear(armature)
+    assert bpy.ops.qd.attach_belt() == {"FINISHED"}
+    (belt,) = followers(scene)
+    assert belt.qd.follow_bone == bone.name
+    assert twist_degrees(belt, 49) == pytest.approx(360.0, abs=1e-3)
+    assert tuple(belt.parent.scale) == pytest.approx((bone.length,) * 3)
+
+
+def test_a_follower_is_baked_for_a_blender_without_the_add_on(empty_scene):
+    from scripts.qd_pipeline import bake
+
+    spinning_cube(empty_scene, "XYZ", frames=25)
+    bpy.ops.qd.attach_belt()
+    (belt,) = followers(empty_scene)
+    expected = {}
+    for frame in (1, 13, 25):
+        empty_scene.frame_set(frame)
+        expected[frame] = evaluated_vertices(belt)
+    bake.bake_scene(empty_scene)
+    assert belt.qd.role == "NONE" and len(belt.data.shape_keys.key_blocks) == 26
+    for frame in (25, 13, 1):
+        empty_scene.frame_set(frame)
+        np.testing.assert_allclose(evaluated_vertices(belt), expected[frame], atol=1e-6)
+
+
+def test_attach_without_an_object_of_ones_own_reports_and_adds_nothing(empty_scene):
+    assert not bpy.ops.qd.attach_belt.poll()
+    bpy.ops.qd.add_demonstrator()
+    count = len(bpy.data.objects)
+    assert not bpy.ops.qd.attach_belt.poll()
+    assert len(bpy.data.objects) == count
+
+
+# --- flips, on glTF files written and read by Blender's own glTF add-on -------------------
+
+
+@pytest.fixture(scope="module")
+def gltf():
+    addon_utils.enable("io_scene_gltf2", default_set=False)
+    assert hasattr(bpy.ops.import_scene, "gltf")
+
+
+def keyed_with_flips(owner, path_owner, data_path="rotation_quaternion"):
+    """Key a turn about AXIS by 1 radian a key, each key's sign as PLANTED: the rotations."""
+    rotations = []
+    for frame, sign, n in zip(KEY_FRAMES, PLANTED, range(len(KEY_FRAMES))):
+        q = Quaternion(AXIS, 0.6 * n)  # below pi: mathutils wraps larger angles, flipping the sign
+        rotations.append(q)
+        path_owner.rotation_quaternion = [sign * c for c in q]
+        owner.keyframe_insert(data_path, frame=frame)
+    return rotations
+
+
+def flipped_cube():
+    """A cube keyed with PLANTED flips, linear (the glTF exporter then writes a LINEAR sampler)."""
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.active_object
+    cube.rotation_mode = "QUATERNION"
+    keyed_with_flips(cube, cube)
+    linear(cube)
+    return cube
+
+
+def glb_rotations(path):
+    """The rotation samples (n, 4), w first, of the first rotation channel in a .glb, decoded here."""
+    with open(path, "rb") as file:
+        data = file.read()
+    length = struct.unpack_from("<I", data, 12)[0]
+    document = json.loads(data[20 : 20 + length])
+    binary = data[20 + length + 8 :]
+    (animation_,) = document["animations"]
+    channel = next(c for c in animation_["channels"] if c["target"]["path"] == "rotation")
+    accessor = document["accessors"][animation_["samplers"][channel["sampler"]]["output"]]
+    view = document["bufferViews"][accessor["bufferView"]]
+    start = view.get("byteOffset", 0) + accessor.get("byteOffset", 0)
+    xyzw = np.frombuffer(binary, dtype="<f4", count=4 * accessor["count"], offset=start).reshape(-1, 4)
+    return xyzw[:, [3, 0, 1, 2]]
+
+
+def key_values(obj, data_path="rotation_quaternion"):
+    curves = sorted(
+        (c for c in animation.fcurve_collection(obj) if c.data_path == data_path), key=lambda c: c.array_index
+    )
+    return np.array([[point.co[1] for point in curve.keyframe_points] for curve in curves]).T
+
+
+def blender_axes(file_quaternions):
+    """glTF's Y-up (w, x, y, z) in Blender's Z-up: (w, x, -z, y)."""
+    w, x, y, z = np.asarray(file_quaternions).T
+    return np.stack([w, x, -z, y], axis=1)
+
+
+def test_the_fix_agrees_with_the_gltf_exporters_and_importers_own(empty_scene, gltf, tmp_path):
+    """Blender's glTF add-on makes quaternion keys continuous on the way out and again on the way
+    in (the fix for glTF-Blender-IO #254): two independent references for ours."""
+    cube = flipped_cube()
+    path = str(tmp_path / "flips.glb")
+    bpy.ops.export_scene.gltf(filepath=path, export_format="GLB", export_force_sampling=False)
+    assert bpy.ops.qd.find_quaternion_flips() == {"FINISHED"}
+    flips = empty_scene.qd_flips
+    assert [(flip.before, flip.frame, flip.far_side) for flip in flips] == [
+        (KEY_FRAMES[n - 1], KEY_FRAMES[n], True) for n in (1, 3, 5)
+    ]
+    assert all(flip.turn > math.pi for flip in flips)
+    assert bpy.ops.qd.make_quaternion_continuous() == {"FINISHED"}
+    fixed = key_values(cube)
+    np.testing.assert_allclose(fixed, blender_axes(glb_rotations(path)), atol=1e-6)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.import_scene.gltf(filepath=path)
+    imported = bpy.context.selected_objects[0]
+    np.testing.assert_allclose(fixed, key_values(imported), atol=1e-6)
+    assert bpy.ops.qd.find_quaternion_flips() == {"FINISHED"} and len(bpy.context.scene.qd_flips) == 0
+
+
+def interpolated_turns(obj, data_path="rotation_quaternion"):
+    """The angle each segment between keys turns, from the F-curves evaluated at 64 points a
+    segment and mathutils' dot products (2 acos(q . q') between neighbours, signs counted)."""
+    curves = sorted(
+        (c for c in animation.fcurve_collection(obj) if c.data_path == data_path), key=lambda c: c.array_index
+    )
+    frames = [point.co[0] for point in curves[0].keyframe_points]
+    turns = []
+    for first, last in zip(frames, frames[1:]):
+        samples = [
+            Quaternion([curve.evaluate(f) for curve in curves]).normalized() for f in np.linspace(first, last, 65)
+        ]
+        turns.append(sum(2 * math.acos(min(1.0, a.dot(b))) for a, b in zip(samples, samples[1:])))
+    return turns
+
+
+@pytest.mark.parametrize("interpolation", ["LINEAR", "BEZIER"])
+def test_after_the_fix_every_key_is_the_same_rotation_and_no_segment_turns_past_180(empty_scene, interpolation):
+    scene = empty_scene
+    cube = flipped_cube()
+    for curve in animation.fcurve_collection(cube):
+        for point in curve.keyframe_points:
+            point.interpolation = interpolation
+    before = []
+    for frame in KEY_FRAMES:
+        scene.frame_set(frame)
+        before.append(cube.matrix_world.copy())
+    assert max(interpolated_turns(cube)) > math.pi
+    assert bpy.ops.qd.make_quaternion_continuous() == {"FINISHED"}
+    for frame, matrix in zip(KEY_FRAMES, before):
+        scene.frame_set(frame)
+        assert max(abs(a - b) for row_a, row_b in zip(cube.matrix_world, matrix) for a, b in zip(row_a, row_b)) < 1e-6
+    assert max(interpolated_turns(cube)) < math.pi
+    assert bpy.ops.qd.find_quaternion_flips() == {"FINISHED"} and len(scene.qd_flips) == 0
+
+
+def test_bones_flips_in_pose_mode_only_the_selected(empty_scene):
+    bpy.ops.object.armature_add()
+    armature = bpy.context.active_object
+    bpy.ops.object.mode_set(mode="EDIT")
+    second = armature.data.edit_bones.new("Second")
+    second.head, second.tail = (1, 0, 0), (1, 0, 1)
+    bpy.ops.object.mode_set(mode="POSE")
+    for bone in armature.pose.bones:
+        bone.rotation_mode = "QUATERNION"
+        keyed_with_flips(armature, bone, f'pose.bones["{bone.name}"].rotation_quaternion')
+    for bone in armature.pose.bones:  # selection moved from Bone to PoseBone in Blender 5.0
+        (bone if "select" in bone.bl_rna.properties else armature.data.bones[bone.name]).select = bone.name == "Second"
+    assert bpy.ops.qd.find_quaternion_flips() == {"FINISHED"}
+    assert {(flip.bone, flip.frame) for flip in empty_scene.qd_flips} == {("Second", KEY_FRAMES[n]) for n in (1, 3, 5)}
+    assert bpy.ops.qd.make_quaternion_continuous() == {"FINISHED"}
+    assert max(interpolated_turns(armature, 'pose.bones["Second"].rotation_quaternion')) < math.pi
+    assert max(interpolated_turns(armature, 'pose.bones["Bone"].rotation_quaternion')) > math.pi
+
+
+def test_a_key_missing_on_one_curve_is_refused_and_nothing_changes(empty_scene):
+    cube = flipped_cube()
+    x_curve = next(c for c in animation.fcurve_collection(cube) if c.array_index == 1)
+    x_curve.keyframe_points.remove(x_curve.keyframe_points[1])
+    before = {
+        (c.array_index, n): tuple(p.co)
+        for c in animation.fcurve_collection(cube)
+        for n, p in enumerate(c.keyframe_points)
+    }
+    with pytest.raises(RuntimeError, match="frame 11 is not on all four"):
+        bpy.ops.qd.make_quaternion_continuous()
+    after = {
+        (c.array_index, n): tuple(p.co)
+        for c in animation.fcurve_collection(cube)
+        for n, p in enumerate(c.keyframe_points)
+    }
+    assert after == before
+
+
+def test_the_flip_list_jumps_between_the_keys(empty_scene):
+    flipped_cube()
+    bpy.ops.qd.find_quaternion_flips()
+    assert bpy.ops.qd.jump_to_flip(index=1) == {"FINISHED"}
+    assert empty_scene.frame_current == (KEY_FRAMES[2] + KEY_FRAMES[3]) // 2
+    with pytest.raises(RuntimeError, match="No flip 9"):
+        bpy.ops.qd.jump_to_flip(index=9)
+
+
+def test_the_graph_editors_channel_menu_offers_the_fix(empty_scene):
+    from qd_addon.ui import follow
+
+    assert follow.menu_channel in bpy.types.GRAPH_MT_channel._dyn_ui_initialize()
