@@ -15,8 +15,8 @@ import bpy
 
 from qd_addon import timeline
 from qd_addon.blender import materials
-from qd_addon.core import binary_groups
-from qd_addon.kinds import demonstrator_rig, dirac_rig, paths_display
+from qd_addon.core import binary_groups, lift, quat
+from qd_addon.kinds import demonstrator_rig, dirac_rig, follower, paths_display
 from qd_addon.presentation import captions, pacing, program
 
 from .viewpoint import Look, paper_to_world
@@ -262,6 +262,49 @@ def _with_frame(text):
     return build_with_frame
 
 
+FOLLOW_AXIS = (0.35, -0.2, 1.0)  # the turn's axis in the world: off the belt's, so the belt bends as it twists
+FOLLOW_TURN_SECONDS, FOLLOW_HOLD_SECONDS = 2.6, 1.6
+FOLLOW_COLOUR = (0.3, 0.55, 0.35, 1.0)  # scene linear: a sage green, apart from the belt's amber and blue
+FOLLOW_SEGMENTS = (  # (a turn or a hold, its caption), one between each two keys
+    ("turn", "the next key is \u2212r, the same rotation as r, but q \u00b7 (\u2212r) < 0"),
+    ("hold", "the long way round: 300\u00b0 of twist for a 60\u00b0 change"),
+    ("turn", "and back the long way"),
+    ("hold", "Make Quaternions Continuous: \u2212r negated to r, the same rotation"),
+    ("turn", "now the short way round: 60\u00b0"),
+    ("hold", "and the belt shows 60\u00b0 of twist"),
+    ("turn", "back to the start: every key kept its rotation"),
+)
+
+
+def _follow(scene, pace):
+    """An object keyed with a quaternion flip and a follower's belt beside it: the flip turns it
+    the long way (the belt twists 300 degrees), then the same keys made continuous
+    (``core.lift.continuous``, as qd.make_quaternion_continuous does) turn it the short way."""
+    with bpy.context.temp_override(scene=scene, collection=scene.collection):
+        bpy.ops.mesh.primitive_monkey_add(size=0.5)
+        bpy.ops.object.shade_smooth()
+        source = bpy.context.active_object
+    source.name = "Keyed Object"
+    source.data.materials.append(materials.material("QD Keyed Object", FOLLOW_COLOUR))
+    source.rotation_mode = "QUATERNION"
+    turned = quat.from_axis_angle(FOLLOW_AXIS, math.radians(60.0))
+    flipped = [quat.ONE, -turned, -turned, quat.ONE]  # as keyed: the second and third on the far side
+    keys = [*flipped, *lift.continuous(flipped)]
+    frame = 1 + pace.frames(pace.lead_in_seconds)
+    to_ms = lambda f: round((f - 1) * 1000 / pace.fps)  # noqa: E731
+    cues = [captions.Cue(0, to_ms(frame), "an object keyed with quaternions, and its belt")]
+    for q, (kind, caption) in zip(keys, (("", ""), *FOLLOW_SEGMENTS)):
+        if kind:
+            start, frame = frame, frame + pace.frames(FOLLOW_TURN_SECONDS if kind == "turn" else FOLLOW_HOLD_SECONDS)
+            cues.append(captions.Cue(to_ms(start), to_ms(frame), caption))
+        source.rotation_quaternion = tuple(q)
+        source.keyframe_insert("rotation_quaternion", frame=frame)
+    scene.frame_end = frame
+    with bpy.context.temp_override(scene=scene, collection=scene.collection):
+        follower.attach(bpy.context, source)
+    return [], None, cues
+
+
 # i j -k stays on the slice: i e^(theta j) = i cos(theta) + k sin(theta), so its path is drawn true.
 PRESETS.update(
     (preset.name, preset)
@@ -272,6 +315,14 @@ PRESETS.update(
             _beside_its_path("i j -k"),
             look=Look(target=(0.2, -0.05, 0.45), distance=4.1, azimuth=0.15),
             best=0.42,
+        ),
+        Preset(
+            "follow",
+            "a belt on an animator's object: a quaternion flip turns it the long way, the belt shows it, "
+            "then the keys made continuous turn it the short way",
+            _follow,
+            look=Look(target=(0.62, 0.05, 0.35), distance=2.9, azimuth=0.1, inset=0.0),
+            best=0.22,
         ),
         Preset(
             "fig8",
