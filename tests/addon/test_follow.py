@@ -346,3 +346,30 @@ def test_the_graph_editors_channel_menu_offers_the_fix(empty_scene):
     from qd_addon.ui import follow
 
     assert follow.menu_channel in bpy.types.GRAPH_MT_channel._dyn_ui_initialize()
+
+
+def test_the_fix_is_undone_by_blenders_undo(empty_scene):
+    bpy.ops.ed.undo_push(message="start")
+    name = flipped_cube().name  # undo replaces the Python objects: look it up again by name
+    bpy.ops.ed.undo_push(message="keyed")
+    keyed = key_values(bpy.data.objects[name])
+    assert bpy.ops.qd.make_quaternion_continuous("EXEC_DEFAULT", True) == {"FINISHED"}
+    assert not np.array_equal(key_values(bpy.data.objects[name]), keyed)
+    bpy.ops.ed.undo()
+    np.testing.assert_array_equal(key_values(bpy.data.objects[name]), keyed)
+
+
+def test_a_saved_follower_draws_the_same_belt_after_loading(empty_scene, tmp_path):
+    spinning_cube(empty_scene, "XYZ", frames=49)
+    bpy.ops.qd.attach_belt()
+    empty_scene.frame_set(30)
+    (belt,) = followers(empty_scene)
+    drawn = evaluated_vertices(belt)
+    path = str(tmp_path / "follower.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    scene = bpy.context.scene
+    scene.frame_set(1)
+    scene.frame_set(30)
+    (belt,) = followers(scene)
+    np.testing.assert_allclose(evaluated_vertices(belt), drawn, atol=1e-6)
