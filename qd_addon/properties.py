@@ -18,6 +18,7 @@ from bpy.props import (
     StringProperty,
 )
 
+from .blender import rotation_path
 from .kinds import belt_frame, demonstrator_rig, dirac_rig
 
 ROLES = (
@@ -83,14 +84,7 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
         name="Follows", type=bpy.types.Object, description="The object whose rotation a follower's belt follows"
     )
     follow_bone: StringProperty(name="Bone", description="The pose bone a follower follows (empty: the object)")
-    follow_space: EnumProperty(
-        name="Rotation",
-        default="WORLD",
-        items=(
-            ("WORLD", "World", "The rotation in the world: parents and constraints included"),
-            ("LOCAL", "Local", "The object's (or bone's) own rotation channels"),
-        ),
-    )
+    follow_space: EnumProperty(name="Rotation", default="WORLD", items=rotation_path.SPACE_ITEMS)
 
     w: FloatVectorProperty(
         name="Geodesic w",

@@ -9,7 +9,11 @@ removed before the rotation is read (``Matrix.to_quaternion`` on the normalized 
 
 import numpy as np
 
-SPACES = ("WORLD", "LOCAL")
+SPACE_ITEMS = (  # for the interface's enums
+    ("WORLD", "World", "The rotation in the world: parents and constraints included"),
+    ("LOCAL", "Local", "The object's (or bone's) own rotation channels"),
+)
+SPACES = tuple(name for name, _, _ in SPACE_ITEMS)
 MAX_FRAMES = 100_000  # the demonstrator's MAX_STEPS: no path longer than one animation
 
 

@@ -6,13 +6,9 @@ import math
 import bpy
 from bpy.props import CollectionProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
-from ..blender import objects, quaternion_curves
+from ..blender import objects, quaternion_curves, rotation_path
 from ..kinds import follower
 
-SPACE_ITEMS = (
-    ("WORLD", "World", "The rotation in the world: parents and constraints included"),
-    ("LOCAL", "Local", "The object's (or bone's) own rotation channels"),
-)
 PLACEMENT_ITEMS = (
     ("BESIDE", "Beside", "The belt's fixed end beside the object"),
     ("ORIGIN", "At Origin", "The belt's fixed end at the object's origin"),
@@ -61,13 +57,16 @@ def _record(scene, flips):
         item.before, item.frame, item.far_side, item.turn = flip.before, flip.frame, flip.far_side, flip.turn
 
 
-def _find(context):
-    flips = [flip for owner in selected_curves(context) for flip in quaternion_curves.find_flips(owner)]
-    _record(context.scene, flips)
+def _find(scene, owners):
+    flips = [flip for owner in owners for flip in quaternion_curves.find_flips(owner)]
+    _record(scene, flips)
     return flips
 
 
 class _CurvesOperator:
+    """Operators on the quaternion curves of the selection: ``act(context, owners)`` returns the
+    report or raises ValueError, reported, with nothing changed."""
+
     bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
@@ -77,6 +76,18 @@ class _CurvesOperator:
             return False
         return True
 
+    def execute(self, context):
+        owners = selected_curves(context)
+        if not owners:
+            self.report({"WARNING"}, "The selection has no quaternion rotation keys")
+            return {"CANCELLED"}
+        try:
+            self.report({"INFO"}, self.act(context, owners))
+        except ValueError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
 
 class QD_OT_find_quaternion_flips(_CurvesOperator, bpy.types.Operator):
     """Find the quaternion keys of the selection on the far side of the key before them, and the
@@ -85,19 +96,13 @@ class QD_OT_find_quaternion_flips(_CurvesOperator, bpy.types.Operator):
     bl_idname = "qd.find_quaternion_flips"
     bl_label = "Find Quaternion Flips"
 
-    def execute(self, context):
-        owners = selected_curves(context)
-        if not owners:
-            self.report({"WARNING"}, "The selection has no quaternion rotation keys")
-            return {"CANCELLED"}
-        flips = _find(context)
+    def act(self, context, owners):
+        flips = _find(context.scene, owners)
         far = sum(flip.far_side for flip in flips)
-        self.report(
-            {"INFO"},
+        return (
             f"{len(flips)} flip(s) in {len(owners)} quaternion rotation(s): {far} key(s) on the far side of the "
-            f"one before, {sum(flip.turn > math.pi for flip in flips)} turn(s) of more than 180\u00b0",
+            f"one before, {sum(flip.turn > math.pi for flip in flips)} turn(s) of more than 180\u00b0"
         )
-        return {"FINISHED"}
 
 
 class QD_OT_make_quaternion_continuous(_CurvesOperator, bpy.types.Operator):
@@ -107,22 +112,11 @@ class QD_OT_make_quaternion_continuous(_CurvesOperator, bpy.types.Operator):
     bl_idname = "qd.make_quaternion_continuous"
     bl_label = "Make Quaternions Continuous"
 
-    def execute(self, context):
-        owners = selected_curves(context)
-        if not owners:
-            self.report({"WARNING"}, "The selection has no quaternion rotation keys")
-            return {"CANCELLED"}
-        try:
-            negations = [quaternion_curves.negations(owner) for owner in owners]
-        except ValueError as error:
-            self.report({"ERROR"}, str(error))
-            return {"CANCELLED"}
+    def act(self, context, owners):
+        negations = [quaternion_curves.negations(owner) for owner in owners]  # all checked before any change
         changed = sum(quaternion_curves.negate(owner, points) for owner, points in zip(owners, negations))
-        left = _find(context)
-        self.report(
-            {"INFO"}, f"Negated {changed} key(s) in {len(owners)} quaternion rotation(s); {len(left)} flip(s) left"
-        )
-        return {"FINISHED"}
+        left = _find(context.scene, owners)
+        return f"Negated {changed} key(s) in {len(owners)} quaternion rotation(s); {len(left)} flip(s) left"
 
 
 class QD_OT_jump_to_flip(bpy.types.Operator):
@@ -152,7 +146,7 @@ class QD_OT_attach_belt(bpy.types.Operator):
     bl_label = "Attach Belt"
     bl_options = {"REGISTER", "UNDO"}
 
-    space: EnumProperty(name="Rotation", items=SPACE_ITEMS, default="WORLD")
+    space: EnumProperty(name="Rotation", items=rotation_path.SPACE_ITEMS, default="WORLD")
     placement: EnumProperty(name="Place", items=PLACEMENT_ITEMS, default="BESIDE")
 
     @classmethod
