@@ -9,8 +9,9 @@ the belt (``belt["qd_follow_path"]``, saved with the file). The belt at frame f 
 demonstrator's state after it has been fed the lift of the path from the first frame to f
 (``lift.belt_states``): computed once per path and cached, so the state at a frame depends on
 the path up to it only, never on the order frames were shown in. Sampling needs frame changes,
-which a frame-change handler cannot make: after changing the source's animation, sample again
-(``qd.update_follow_path``).
+which a frame-change handler cannot make: ``path_matches`` compares the stored path with the
+source's rotation as evaluated now, and ``follow_updates`` samples again, outside the handlers,
+where they differ (``qd.update_follow_path`` does it by hand).
 
 The belt starts untwisted on the first frame and the tag turns as the source turns: with q_0
 the source's rotation on the first frame and c the stand's (it maps the paper's coordinates to
@@ -73,19 +74,45 @@ def attach(context, source, bone_name="", space="WORLD", placement="BESIDE"):
     return belt
 
 
+sampling = False  # True while ``sample_path`` sets frames: the handlers' checks then wait
+
+
 def sample_path(belt, scene):
     """Sample the source's rotation over the scene's frame range and store it on the belt.
     ValueError when the source is gone or the bone missing."""
+    global sampling
     settings = belt.qd
     source = settings.follow_source
     if source is None:
         raise ValueError(f"{belt.name!r} follows no object: its source was deleted")
-    rotations = rotation_path.sample(
-        scene, source, settings.follow_bone, settings.follow_space, scene.frame_start, scene.frame_end
-    )
+    sampling = True
+    try:
+        rotations = rotation_path.sample(
+            scene, source, settings.follow_bone, settings.follow_space, scene.frame_start, scene.frame_end
+        )
+    finally:
+        sampling = False
     belt[PATH] = rotations.ravel().tolist()
     belt[FIRST] = scene.frame_start
     return len(rotations)
+
+
+def path_matches(belt, scene, tolerance=1e-6):
+    """Whether the stored path holds the source's rotation as evaluated at the scene's frame (q or
+    -q), and covers the scene's frame range: False when the animation has changed since sampling."""
+    source, bone = belt.qd.follow_source, belt.qd.follow_bone
+    if PATH not in belt or source is None or (bone and bone not in source.pose.bones):
+        return source is None  # a follower of nothing has nothing to sample
+    stored = len(belt[PATH]) // 4
+    first = belt.get(FIRST, 0)
+    if (first, first + stored - 1) != (scene.frame_start, scene.frame_end):
+        return False
+    index = scene.frame_current - first
+    if not 0 <= index < stored or scene.frame_subframe:
+        return True
+    now = rotation_path.rotation(rotation_path.owner_matrix(source, bone, belt.qd.follow_space))
+    sampled = belt[PATH][4 * index : 4 * index + 4]
+    return abs(sum(a * b for a, b in zip(now, sampled))) >= 1.0 - tolerance
 
 
 def _stand_rotation(belt):

@@ -6,6 +6,7 @@ import math
 import bpy
 from bpy.props import CollectionProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
+from .. import follow_updates
 from ..blender import objects, quaternion_curves, rotation_path
 from ..kinds import follower
 
@@ -216,6 +217,8 @@ class QD_PT_follow(bpy.types.Panel):
             column.prop(belt.qd, "follow_source")
             column.prop(belt.qd, "follow_space")
             column.operator(QD_OT_update_follow_path.bl_idname, icon="FILE_REFRESH")
+            if follow_updates.is_stale(context.scene, belt):
+                column.label(text="The animation changed: the belt follows when playback stops", icon="INFO")
         row = layout.row(align=True)
         row.operator(QD_OT_find_quaternion_flips.bl_idname, text="Find Flips", icon="VIEWZOOM")
         row.operator(QD_OT_make_quaternion_continuous.bl_idname, text="Fix", icon="DISCONTINUE_EULER")
@@ -255,8 +258,10 @@ CLASSES = (
 def register():
     bpy.types.Scene.qd_flips = CollectionProperty(type=QD_Flip)
     bpy.types.GRAPH_MT_channel.append(menu_channel)
+    follow_updates.register()
 
 
 def unregister():
+    follow_updates.unregister()
     bpy.types.GRAPH_MT_channel.remove(menu_channel)
     del bpy.types.Scene.qd_flips

@@ -373,3 +373,23 @@ def test_a_saved_follower_draws_the_same_belt_after_loading(empty_scene, tmp_pat
     scene.frame_set(30)
     (belt,) = followers(scene)
     np.testing.assert_allclose(evaluated_vertices(belt), drawn, atol=1e-6)
+
+
+def test_a_changed_animation_is_noticed_and_sampled_again(empty_scene):
+    from qd_addon import follow_updates
+
+    cube = spinning_cube(empty_scene, "XYZ", turns=1.0, frames=49)
+    bpy.ops.qd.attach_belt()
+    (belt,) = followers(empty_scene)
+    empty_scene.frame_set(49)
+    assert not follow_updates.is_stale(empty_scene, belt)
+    assert twist_degrees(belt, 49) == pytest.approx(360.0, abs=1e-3)
+    curve = next(c for c in animation.fcurve_collection(cube) if c.data_path == "rotation_euler" and c.array_index == 2)
+    curve.keyframe_points[-1].co[1] = 4 * math.pi  # now two full turns
+    curve.update()
+    empty_scene.frame_set(48)
+    assert follow_updates.is_stale(empty_scene, belt)
+    assert follow_updates.resample_stale() is None  # no window plays the animation: done at once
+    assert not follow_updates.is_stale(empty_scene, belt)
+    assert twist_degrees(belt, 25) == pytest.approx(360.0, abs=1e-3)
+    assert twist_degrees(belt, 49) == pytest.approx(0.0, abs=1e-3)

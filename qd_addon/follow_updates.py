@@ -1,0 +1,83 @@
+"""Followers kept up with their sources: a belt's stored rotation path sampled again when the
+source's animation changes (``kinds.follower``).
+
+After each frame change and each edit, ``check`` compares every follower's stored path with its
+source's rotation as Blender has just evaluated it; a follower whose path differs is marked stale
+and a timer samples it again. Sampling sets frames, which no handler may do, and would disturb
+playback, so the timer waits for the playback to stop. Without an event loop (``blender -b``)
+timers do not run: the pipeline samples when it builds the scene, and ``resample_stale`` does it
+on demand.
+"""
+
+import bpy
+from bpy.app.handlers import persistent
+
+from .blender import lookup
+from .kinds import follower
+
+RETRY_SECONDS = 0.5  # while the animation plays
+_stale = set()  # (scene name, belt name)
+
+
+def check(scene):
+    """Mark the scene's followers whose path no longer matches their source; schedule a resampling."""
+    if follower.sampling:
+        return
+    for belt in lookup.by_role(scene, (follower.ROLE,))[follower.ROLE]:
+        if (scene.name, belt.name) not in _stale and not follower.path_matches(belt, scene):
+            _stale.add((scene.name, belt.name))
+    if _stale and not bpy.app.timers.is_registered(resample_stale):
+        bpy.app.timers.register(resample_stale, first_interval=0.1)
+
+
+def is_stale(scene, belt):
+    return (scene.name, belt.name) in _stale
+
+
+def _playing():
+    manager = bpy.context.window_manager
+    return manager is not None and any(
+        window.screen and window.screen.is_animation_playing for window in manager.windows
+    )
+
+
+def resample_stale():
+    """Sample every stale follower's path again and redraw it (a timer: None when done, else the
+    seconds until it tries again, while the animation plays)."""
+    if _playing():
+        return RETRY_SECONDS
+    for scene_name, belt_name in sorted(_stale):
+        scene, belt = bpy.data.scenes.get(scene_name), bpy.data.objects.get(belt_name)
+        if scene is None or belt is None or belt.qd.role != follower.ROLE:
+            continue
+        try:
+            follower.sample_path(belt, scene)
+        except (ValueError, KeyError) as error:
+            print(f"qd: could not follow {belt.qd.follow_source.name if belt.qd.follow_source else '?'}: {error}")
+            continue
+        follower.refresh(belt, scene.frame_current)
+    _stale.clear()
+    return None
+
+
+@persistent
+def on_change(scene, depsgraph=None):
+    check(scene)
+
+
+HANDLERS = ((bpy.app.handlers.frame_change_post, on_change), (bpy.app.handlers.depsgraph_update_post, on_change))
+
+
+def register():
+    for handlers, function in HANDLERS:
+        if function not in handlers:
+            handlers.append(function)
+
+
+def unregister():
+    for handlers, function in HANDLERS:
+        if function in handlers:
+            handlers.remove(function)
+    if bpy.app.timers.is_registered(resample_stale):
+        bpy.app.timers.unregister(resample_stale)
+    _stale.clear()
