@@ -221,7 +221,7 @@ class QD_PT_follow(bpy.types.Panel):
                 column.label(text="The animation changed: the belt follows when playback stops", icon="INFO")
         row = layout.row(align=True)
         row.operator(QD_OT_find_quaternion_flips.bl_idname, text="Find Flips", icon="VIEWZOOM")
-        row.operator(QD_OT_make_quaternion_continuous.bl_idname, text="Fix", icon="DISCONTINUE_EULER")
+        row.operator(QD_OT_make_quaternion_continuous.bl_idname, text="Fix", icon="CHECKMARK")
         draw_flips(layout, context.scene.qd_flips)
 
 
@@ -240,7 +240,7 @@ def draw_flips(layout, flips):
 
 
 def menu_channel(self, context):
-    self.layout.operator(QD_OT_make_quaternion_continuous.bl_idname, icon="DISCONTINUE_EULER")
+    self.layout.operator(QD_OT_make_quaternion_continuous.bl_idname, icon="CHECKMARK")
     self.layout.operator(QD_OT_find_quaternion_flips.bl_idname)
 
 

@@ -393,3 +393,59 @@ def test_a_changed_animation_is_noticed_and_sampled_again(empty_scene):
     assert not follow_updates.is_stale(empty_scene, belt)
     assert twist_degrees(belt, 25) == pytest.approx(360.0, abs=1e-3)
     assert twist_degrees(belt, 49) == pytest.approx(0.0, abs=1e-3)
+
+
+def recorded(draw_function):
+    """The calls a draw function makes on a recording layout (the bpy module has no window)."""
+    import types
+
+    from tests.addon.test_panel import RecordingLayout
+
+    calls = []
+    draw_function(types.SimpleNamespace(layout=RecordingLayout(calls)), bpy.context)
+    return calls
+
+
+def check_icons_and_operators(calls):
+    """Every icon is one this Blender has, every operator one that is registered."""
+    known = bpy.types.UILayout.bl_rna.functions["operator"].parameters["icon"].enum_items.keys()
+    icons = [kwargs["icon"] for _, _, kwargs in calls if isinstance(kwargs, dict) and "icon" in kwargs]
+    assert icons and all(icon in known for icon in icons), icons
+    for name, args, _ in calls:
+        if name == "operator":
+            module, operator = args[0].split(".")
+            getattr(getattr(bpy.ops, module), operator).get_rna_type()  # KeyError if not registered
+
+
+def test_the_panel_lists_each_flip_with_a_jump_to_it(empty_scene):
+    from qd_addon.ui import follow
+
+    flipped_cube()
+    bpy.ops.qd.find_quaternion_flips()
+    calls = recorded(follow.QD_PT_follow.draw)
+    operators = [args[0] for name, args, _ in calls if name == "operator"]
+    assert (
+        operators
+        == ["qd.attach_belt", "qd.find_quaternion_flips", "qd.make_quaternion_continuous"] + ["qd.jump_to_flip"] * 3
+    )
+    assert [value for name, attribute, value in calls if name == "set" and attribute == "index"] == [0, 1, 2]
+    rows = [kwargs["text"] for name, args, kwargs in calls if name == "operator" and args[0] == "qd.jump_to_flip"]
+    assert rows[0] == "Cube  1-11  far side 326\u00b0"  # 0.6 rad apart, the long way: 360 - 34.4 degrees
+    check_icons_and_operators(calls)
+    check_icons_and_operators(recorded(follow.menu_channel))
+
+
+def test_a_followers_panel_names_its_source_and_says_when_it_is_stale(empty_scene):
+    from qd_addon.ui import follow
+
+    cube = spinning_cube(empty_scene, "XYZ", turns=1.0, frames=25)
+    bpy.ops.qd.attach_belt()
+    (belt,) = followers(empty_scene)
+    bpy.context.view_layer.objects.active = belt
+    calls = recorded(follow.QD_PT_follow.draw)
+    assert [args[1] for name, args, _ in calls if name == "prop"] == ["follow_source", "follow_space"]
+    check_icons_and_operators(calls)
+    next(c for c in animation.fcurve_collection(cube) if c.array_index == 2).keyframe_points[-1].co[1] = 1.0
+    empty_scene.frame_set(24)
+    labels = [kwargs.get("text") for name, _, kwargs in recorded(follow.QD_PT_follow.draw) if name == "label"]
+    assert labels == ["The animation changed: the belt follows when playback stops"]

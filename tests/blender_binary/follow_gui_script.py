@@ -1,0 +1,78 @@
+"""Blender's startup script (--python) for test_follow_gui.py: a follower keeps up with an edit.
+
+In timers, once the window is up: registers qd from the repository, keys a cube's turn about z
+(one full turn over frames 1 to 49), attaches a belt, then edits the last key to two full
+turns and changes the frame, as scrubbing would. The follower's stored path no longer matches,
+so qd's own timer samples it again; the next tick records whether it was stale before and
+after, and the belt's twist at frames 25 and 49, to the JSON file given after '--', then quits.
+"""
+
+import json
+import math
+import sys
+
+import bpy
+
+FOLDER = sys.argv[sys.argv.index("--") + 1]
+REPO = sys.argv[sys.argv.index("--") + 2]
+ATTEMPTS = 60  # waiting for the window: at most a minute
+state = {"attempts": 0, "result": {}}
+
+
+def finish():
+    with open(f"{FOLDER}/follow.json", "w") as file:
+        json.dump(state["result"], file)
+    bpy.ops.wm.quit_blender()
+
+
+def degrees(belt, frame):
+    from qd_addon.kinds import follower
+
+    return math.degrees(follower.state_at(belt, frame).twist)
+
+
+def build():
+    sys.path.insert(0, REPO)
+    import qd_addon
+    from qd_addon import follow_updates
+    from qd_addon.blender import animation
+    from qd_addon.kinds import follower
+
+    qd_addon.register()
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 49
+    cube = bpy.data.objects["Cube"]
+    for frame, angle in ((1, 0.0), (49, 2 * math.pi)):
+        cube.rotation_euler = (0.0, 0.0, angle)
+        cube.keyframe_insert("rotation_euler", frame=frame)
+    for curve in animation.fcurve_collection(cube):
+        for point in curve.keyframe_points:
+            point.interpolation = "LINEAR"
+    window = bpy.context.window_manager.windows[0]
+    with bpy.context.temp_override(window=window, scene=scene, collection=scene.collection):
+        belt = follower.attach(bpy.context, cube)
+    state["belt"] = belt.name
+    state["result"]["before_edit"] = [degrees(belt, 25), degrees(belt, 49)]
+    curve = next(c for c in animation.fcurve_collection(cube) if c.data_path == "rotation_euler" and c.array_index == 2)
+    curve.keyframe_points[-1].co[1] = 4 * math.pi
+    curve.update()
+    scene.frame_set(48)
+    state["result"]["stale_after_edit"] = follow_updates.is_stale(scene, belt)
+
+
+def tick():
+    if not bpy.context.window_manager.windows:
+        state["attempts"] += 1
+        return 1.0 if state["attempts"] < ATTEMPTS else finish()
+    if "belt" not in state:
+        build()
+        return 2.0  # qd's timer resamples within this
+    from qd_addon import follow_updates
+
+    belt = bpy.data.objects[state["belt"]]
+    state["result"]["stale_later"] = follow_updates.is_stale(bpy.context.scene, belt)
+    state["result"]["after_edit"] = [degrees(belt, 25), degrees(belt, 49)]
+    return finish()
+
+
+bpy.app.timers.register(tick, first_interval=1.0)

@@ -1,0 +1,33 @@
+"""A follower in a real session (Xvfb): an edit of the followed object's keys is noticed after
+the next frame change, and qd's timer samples the path again (follow_gui_script.py drives it)."""
+
+import json
+
+import pytest
+
+from tests.blender_binary.conftest import REPO
+from tests.blender_binary.test_gui import SCREEN, display  # noqa: F401  (the fixture)
+
+
+def test_an_edited_animation_is_followed_once_qds_timer_has_run(chroot, display, tmp_path):  # noqa: F811
+    session = chroot.blender(
+        "--factory-startup",
+        "--gpu-backend",
+        "opengl",
+        "--window-geometry",
+        "0",
+        "0",
+        *map(str, SCREEN),
+        "--python",
+        REPO / "tests" / "blender_binary" / "follow_gui_script.py",
+        "--",
+        tmp_path,
+        REPO,
+        env={"DISPLAY": display},
+        timeout=120,
+    )
+    assert "Traceback" not in session.stdout, session.stdout
+    result = json.loads((tmp_path / "follow.json").read_text())
+    assert result["before_edit"] == pytest.approx([180.0, 360.0], abs=1e-3)
+    assert result["stale_after_edit"] and not result["stale_later"]
+    assert result["after_edit"] == pytest.approx([360.0, 0.0], abs=1e-3)  # two full turns: untwisted again
