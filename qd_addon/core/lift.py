@@ -87,10 +87,24 @@ def belt_states(quaternions, epsilon=0.02, s_max=0.1):
     """
     lift = continuous(quaternions)
     demonstrator = Demonstrator.from_geodesic(quat.log(lift[0]), epsilon=epsilon, s_max=s_max)
-    steps = quat.mul(quat.conj(lift[:-1]), lift[1:])
-    check_total_steps(sum(demonstrator.max_steps_for_multiplication(g) for g in steps), "the rotation path")
+    steps = _steps(lift, demonstrator)
     states = [demonstrator.state]
     for g in steps:
         demonstrator.multiply_by(g)
         states.append(demonstrator.state)
     return states
+
+
+def _steps(lift, demonstrator):
+    """The turns g = q_{n-1}* q_n between the lift's samples; ValueError when the demonstrator's
+    stated bounds for them add up past MAX_STEPS."""
+    steps = quat.mul(quat.conj(lift[:-1]), lift[1:])
+    check_total_steps(sum(demonstrator.max_steps_for_multiplication(g) for g in steps), "the rotation path")
+    return steps
+
+
+def check_path(quaternions, epsilon=0.02, s_max=0.1):
+    """ValueError, before any step, for a path ``belt_states`` would refuse (see there). The bound
+    is the same for the path relative to any rotation, on either side: q_{n-1}* q_n only changes by
+    a conjugation, which keeps its angle."""
+    _steps(continuous(quaternions), Demonstrator(epsilon=epsilon, s_max=s_max))

@@ -60,6 +60,9 @@ def attach(context, source, bone_name="", space="WORLD", placement="BESIDE"):
         raise ValueError(f"unknown rotation space {space!r}: expected one of {', '.join(rotation_path.SPACES)}")
     if bone_name and (source.pose is None or bone_name not in source.pose.bones):
         raise ValueError(f"{source.name!r} has no pose bone {bone_name!r}")
+    scene = context.scene
+    rotations = _sampled(scene, source, bone_name, space)
+    lift.check_path(rotations)  # with the demonstrator's default epsilon and s_max, the belt's own
     size = owner_size(source, bone_name)
     location = owner_location(source, bone_name)
     if placement == "BESIDE":
@@ -69,8 +72,8 @@ def attach(context, source, bone_name="", space="WORLD", placement="BESIDE"):
     belt.qd.role = ROLE
     belt.qd.follow_source, belt.qd.follow_bone, belt.qd.follow_space = source, bone_name, space
     belt.parent.name = f"Belt of {source.name}" + (f": {bone_name}" if bone_name else "")
-    sample_path(belt, context.scene)
-    refresh(belt, context.scene.frame_current)
+    _store(belt, scene, rotations)
+    refresh(belt, scene.frame_current)
     return belt
 
 
@@ -80,18 +83,22 @@ sampling = False  # True while ``sample_path`` sets frames: the handlers' checks
 def sample_path(belt, scene):
     """Sample the source's rotation over the scene's frame range and store it on the belt.
     ValueError when the source is gone or the bone missing."""
-    global sampling
     settings = belt.qd
-    source = settings.follow_source
-    if source is None:
+    if settings.follow_source is None:
         raise ValueError(f"{belt.name!r} follows no object: its source was deleted")
+    return _store(belt, scene, _sampled(scene, settings.follow_source, settings.follow_bone, settings.follow_space))
+
+
+def _sampled(scene, source, bone_name, space):
+    global sampling
     sampling = True
     try:
-        rotations = rotation_path.sample(
-            scene, source, settings.follow_bone, settings.follow_space, scene.frame_start, scene.frame_end
-        )
+        return rotation_path.sample(scene, source, bone_name, space, scene.frame_start, scene.frame_end)
     finally:
         sampling = False
+
+
+def _store(belt, scene, rotations):
     belt[PATH] = rotations.ravel().tolist()
     belt[FIRST] = scene.frame_start
     return len(rotations)

@@ -449,3 +449,32 @@ def test_a_followers_panel_names_its_source_and_says_when_it_is_stale(empty_scen
     empty_scene.frame_set(24)
     labels = [kwargs.get("text") for name, _, kwargs in recorded(follow.QD_PT_follow.draw) if name == "label"]
     assert labels == ["The animation changed: the belt follows when playback stops"]
+
+
+def test_a_constraint_turns_the_world_belt_and_not_the_local_one(empty_scene):
+    scene = empty_scene
+    scene.frame_start, scene.frame_end = 1, 25
+    bpy.ops.object.empty_add()
+    target = bpy.context.active_object
+    for frame, angle in ((1, 0.0), (25, math.pi)):
+        target.rotation_euler = (angle, 0.0, 0.0)
+        target.keyframe_insert("rotation_euler", frame=frame)
+    linear(target)
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.active_object
+    cube.constraints.new("COPY_ROTATION").target = target
+    for space in ("WORLD", "LOCAL"):
+        assert bpy.ops.qd.attach_belt(space=space) == {"FINISHED"}
+    twists = {belt.qd.follow_space: twist_degrees(belt, 25) for belt in followers(scene)}
+    assert twists == pytest.approx({"WORLD": 180.0, "LOCAL": 0.0}, abs=1e-3)
+
+
+def test_a_path_too_long_for_the_demonstrator_is_refused_and_adds_nothing(empty_scene, monkeypatch):
+    from qd_addon.core import demonstrator
+
+    spinning_cube(empty_scene, "XYZ", frames=25)
+    monkeypatch.setattr(demonstrator, "MAX_STEPS", 50)  # two full turns take more steps than this
+    count = len(bpy.data.objects)
+    with pytest.raises(RuntimeError, match="the rotation path could take up to"):
+        bpy.ops.qd.attach_belt()
+    assert len(bpy.data.objects) == count
