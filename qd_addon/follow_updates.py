@@ -65,19 +65,8 @@ def on_change(scene, depsgraph=None):
     check(scene)
 
 
-HANDLERS = ((bpy.app.handlers.frame_change_post, on_change), (bpy.app.handlers.depsgraph_update_post, on_change))
-
-
-def register():
-    for handlers, function in HANDLERS:
-        if function not in handlers:
-            handlers.append(function)
-
-
-def unregister():
-    for handlers, function in HANDLERS:
-        if function in handlers:
-            handlers.remove(function)
+def stop():
+    """Forget the stale followers and the pending resampling (the add-on is being disabled)."""
     if bpy.app.timers.is_registered(resample_stale):
         bpy.app.timers.unregister(resample_stale)
     _stale.clear()

@@ -8,7 +8,7 @@ before Blender evaluates a frame, the properties still hold the previous frame's
 import bpy
 from bpy.app.handlers import persistent
 
-from . import kinds
+from . import follow_updates, kinds
 from .blender import animation, lookup, objects, stamp
 from .core import belt as core_belt
 from .kinds import demonstrator_rig
@@ -100,6 +100,8 @@ HANDLERS = (
     (bpy.app.handlers.render_init, on_render_init),
     (bpy.app.handlers.render_complete, on_render_end),
     (bpy.app.handlers.render_cancel, on_render_end),
+    (bpy.app.handlers.frame_change_post, follow_updates.on_change),
+    (bpy.app.handlers.depsgraph_update_post, follow_updates.on_change),
 )
 
 

@@ -258,10 +258,9 @@ CLASSES = (
 def register():
     bpy.types.Scene.qd_flips = CollectionProperty(type=QD_Flip)
     bpy.types.GRAPH_MT_channel.append(menu_channel)
-    follow_updates.register()
 
 
 def unregister():
-    follow_updates.unregister()
+    follow_updates.stop()
     bpy.types.GRAPH_MT_channel.remove(menu_channel)
     del bpy.types.Scene.qd_flips

@@ -3,7 +3,7 @@
 In timers, once the window is up: registers qd from the repository, keys a cube's turn about z
 (one full turn over frames 1 to 49), attaches a belt, then edits the last key to two full
 turns and changes the frame, as scrubbing would. The follower's stored path no longer matches,
-so qd's own timer samples it again; the next tick records whether it was stale before and
+so qd's own timer samples it again; a later tick (within half a minute) records whether it was stale before and
 after, and the belt's twist at frames 25 and 49, to the JSON file given after '--', then quits.
 """
 
@@ -16,6 +16,7 @@ import bpy
 FOLDER = sys.argv[sys.argv.index("--") + 1]
 REPO = sys.argv[sys.argv.index("--") + 2]
 ATTEMPTS = 60  # waiting for the window: at most a minute
+WAIT_SECONDS, WAITS = 0.5, 60  # waiting for qd's timer: at most half a minute
 state = {"attempts": 0, "result": {}}
 
 
@@ -66,10 +67,13 @@ def tick():
         return 1.0 if state["attempts"] < ATTEMPTS else finish()
     if "belt" not in state:
         build()
-        return 2.0  # qd's timer resamples within this
+        return WAIT_SECONDS
     from qd_addon import follow_updates
 
     belt = bpy.data.objects[state["belt"]]
+    state["waits"] = state.get("waits", 0) + 1
+    if follow_updates.is_stale(bpy.context.scene, belt) and state["waits"] < WAITS:
+        return WAIT_SECONDS  # qd's timer has not run yet: the window may still be drawing
     state["result"]["stale_later"] = follow_updates.is_stale(bpy.context.scene, belt)
     state["result"]["after_edit"] = [degrees(belt, 25), degrees(belt, 49)]
     return finish()

@@ -6,25 +6,12 @@ import json
 import pytest
 
 from tests.blender_binary.conftest import REPO
-from tests.blender_binary.test_gui import SCREEN, display  # noqa: F401  (the fixture)
+from tests.blender_binary.test_gui import display, gui_session  # noqa: F401  (display: the fixture)
 
 
 def test_an_edited_animation_is_followed_once_qds_timer_has_run(chroot, display, tmp_path):  # noqa: F811
-    session = chroot.blender(
-        "--factory-startup",
-        "--gpu-backend",
-        "opengl",
-        "--window-geometry",
-        "0",
-        "0",
-        *map(str, SCREEN),
-        "--python",
-        REPO / "tests" / "blender_binary" / "follow_gui_script.py",
-        "--",
-        tmp_path,
-        REPO,
-        env={"DISPLAY": display},
-        timeout=120,
+    session = gui_session(
+        chroot, display, "follow_gui_script.py", tmp_path, REPO, timeout=120, options=["--factory-startup"]
     )
     assert "Traceback" not in session.stdout, session.stdout
     result = json.loads((tmp_path / "follow.json").read_text())

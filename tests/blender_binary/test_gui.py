@@ -51,6 +51,26 @@ def install_extension(chroot, tmp_path):
     chroot.blender("-b", "--python-expr", NO_SPLASH, user=user)
 
 
+def gui_session(chroot, display, script, *arguments, user=None, timeout=150, options=()):
+    """Blender in a window on ``display``, running tests/blender_binary/``script`` with ``arguments``."""
+    return chroot.blender(
+        *options,
+        "--gpu-backend",
+        "opengl",
+        "--window-geometry",
+        "0",
+        "0",
+        *map(str, SCREEN),
+        "--python",
+        REPO / "tests" / "blender_binary" / script,
+        "--",
+        *arguments,
+        user=user,
+        env={"DISPLAY": display},
+        timeout=timeout,
+    )
+
+
 def close(a, b):
     return np.allclose(a, b, atol=1e-5)
 
@@ -59,21 +79,7 @@ def test_the_panels_operators_in_a_real_session(chroot, display, tmp_path, artif
     install_extension(chroot, tmp_path)
     shots = tmp_path / "shots"
     shots.mkdir()
-    session = chroot.blender(
-        "--gpu-backend",
-        "opengl",
-        "--window-geometry",
-        "0",
-        "0",
-        *map(str, SCREEN),
-        "--python",
-        REPO / "tests" / "blender_binary" / "gui_script.py",
-        "--",
-        shots,
-        user=tmp_path / "user",
-        env={"DISPLAY": display},
-        timeout=150,
-    )
+    session = gui_session(chroot, display, "gui_script.py", shots, user=tmp_path / "user", timeout=150)
     (tmp_path / "blender.log").write_text(session.stdout)
     kept = artifacts / "gui"
     shutil.copytree(shots, kept, dirs_exist_ok=True)
