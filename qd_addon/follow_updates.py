@@ -6,7 +6,7 @@ source's rotation as Blender has just evaluated it; a follower whose path differ
 and a timer samples it again. Sampling sets frames, which no handler may do, and would disturb
 playback, so the timer waits for the playback to stop. Without an event loop (``blender -b``)
 timers do not run: the pipeline samples when it builds the scene, and ``resample_stale`` does it
-on demand.
+on demand. ``on_change`` is registered with the add-on's other handlers (``handlers.HANDLERS``).
 """
 
 import bpy

@@ -19,6 +19,8 @@ Blender's), the belt is fed c* (q q_0*) c, whose tag then shows q q_0* c in the 
 the source has turned by 360 degrees the belt has a full twist, after 720 none (section 5.1).
 """
 
+import uuid
+
 import bpy
 import numpy as np
 from mathutils import Vector
@@ -30,6 +32,7 @@ from . import demonstrator_rig
 ROLE = "FOLLOWER"
 WRITES_CHILDREN = False
 PATH, FIRST = "qd_follow_path", "qd_follow_first"
+TOKEN = "qd_follow_token"  # new with every path stored (undo brings back the old pair): the cache's key
 PLACEMENTS = ("BESIDE", "ORIGIN")
 _cache = {}  # belt.session_uid: (key, states)
 
@@ -101,6 +104,7 @@ def _sampled(scene, source, bone_name, space):
 def _store(belt, scene, rotations):
     belt[PATH] = rotations.ravel().tolist()
     belt[FIRST] = scene.frame_start
+    belt[TOKEN] = uuid.uuid4().hex
     return len(rotations)
 
 
@@ -124,20 +128,20 @@ def path_matches(belt, scene, tolerance=1e-6):
 
 def _stand_rotation(belt):
     root = belt.parent
-    return np.array(root.matrix_world.to_quaternion()) if root is not None else quat.ONE
+    return tuple(root.matrix_world.to_quaternion()) if root is not None else tuple(quat.ONE)
 
 
 def states(belt):
     """The demonstrator's states along the stored path, one per sampled frame (cached)."""
     if PATH not in belt:
         return []
-    path = np.asarray(belt[PATH], dtype=float).reshape(-1, 4)
     c = _stand_rotation(belt)
-    key = (path.tobytes(), np.round(c, 9).tobytes(), belt.qd.epsilon, belt.qd.s_max)
+    key = (belt.get(TOKEN), c, belt.qd.epsilon, belt.qd.s_max)
     cached = _cache.get(belt.session_uid)
     if cached is None or cached[0] != key:
         if len(_cache) >= 64:
             _cache.clear()
+        path = np.asarray(belt[PATH], dtype=float).reshape(-1, 4)
         relative = quat.mul(path, quat.conj(path[0]))
         conjugated = quat.mul(quat.mul(quat.conj(c), relative), c)
         cached = _cache[belt.session_uid] = (key, lift.belt_states(conjugated, belt.qd.epsilon, belt.qd.s_max))
@@ -152,7 +156,7 @@ def state_at(belt, frame):
     if frame is None:
         scenes = belt.users_scene
         frame = scenes[0].frame_current if scenes else bpy.context.scene.frame_current
-    index = int(np.clip(round(frame) - belt.get(FIRST, 0), 0, len(found) - 1))
+    index = min(max(round(frame) - belt.get(FIRST, 0), 0), len(found) - 1)
     return found[index]
 
 
