@@ -11,9 +11,16 @@ imports anywhere.
 def _classes():
     from . import properties
     from .exports import web_export
-    from .ui import interactive, operators, panel
+    from .ui import follow, interactive, operators, panel
 
-    return properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES + web_export.CLASSES
+    return (
+        properties.CLASSES
+        + operators.CLASSES
+        + interactive.CLASSES
+        + panel.CLASSES
+        + follow.CLASSES
+        + web_export.CLASSES
+    )
 
 
 def _menus():
@@ -21,11 +28,12 @@ def _menus():
     import bpy
 
     from .exports import web_export
-    from .ui import operators
+    from .ui import follow, operators
 
     return (
         (bpy.types.VIEW3D_MT_add, operators.menu_add),
         (bpy.types.VIEW3D_MT_view, operators.menu_view),
+        (bpy.types.GRAPH_MT_channel, follow.menu_channel),
         (bpy.types.TOPBAR_MT_file_export, web_export.menu_export),
     )
 
@@ -34,11 +42,12 @@ def register():
     import bpy
 
     from . import handlers, properties
-    from .ui import overlay
+    from .ui import follow, overlay
 
     for cls in _classes():
         bpy.utils.register_class(cls)
     properties.register()
+    follow.register()
     handlers.register()
     overlay.register()
     for menu, draw in _menus():
@@ -49,12 +58,13 @@ def unregister():
     import bpy
 
     from . import handlers, properties
-    from .ui import overlay
+    from .ui import follow, overlay
 
     for menu, draw in reversed(_menus()):
         menu.remove(draw)
     overlay.unregister()
     handlers.unregister()
+    follow.unregister()
     properties.unregister()
     for cls in reversed(_classes()):
         bpy.utils.unregister_class(cls)

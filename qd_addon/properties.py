@@ -18,6 +18,7 @@ from bpy.props import (
     StringProperty,
 )
 
+from .blender import rotation_path
 from .kinds import belt_frame, demonstrator_rig, dirac_rig
 
 ROLES = (
@@ -38,6 +39,7 @@ ROLES = (
     ("PATHS_CURVE", "Paths Curve", "The path of a quaternion paths display"),
     ("PATHS_MARKER", "Paths Marker", "The marker at the end of a displayed path"),
     ("BELT_FRAME", "Belt Frame", "The belt's frame (tangent, binormal, normal) drawn along its spine (figure 8)"),
+    ("FOLLOWER", "Follower", "A belt that follows an object's rotation: the double cover of its rotation path"),
 )
 
 
@@ -77,6 +79,12 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
     paths_source: PointerProperty(
         name="Source", type=bpy.types.Object, description="The belt or Dirac rig whose quaternion paths are shown"
     )
+
+    follow_source: PointerProperty(
+        name="Follows", type=bpy.types.Object, description="The object whose rotation a follower's belt follows"
+    )
+    follow_bone: StringProperty(name="Bone", description="The pose bone a follower follows (empty: the object)")
+    follow_space: EnumProperty(name="Rotation", default="WORLD", items=rotation_path.SPACE_ITEMS)
 
     w: FloatVectorProperty(
         name="Geodesic w",
