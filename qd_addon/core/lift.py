@@ -12,14 +12,16 @@ carries the geodesic w (|w| <= pi, e^w = q) and passes -1 by the automatic belt 
 """
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from . import quat
-from .demonstrator import Demonstrator, check_total_steps
+from .demonstrator import Demonstrator, State, check_total_steps
+from .quat import QuaternionLike
 
 
-def unit_quaternions(quaternions):
+def unit_quaternions(quaternions: Sequence[QuaternionLike] | np.ndarray) -> np.ndarray:
     """The quaternions (n, 4) as unit quaternions; ValueError naming the first that is zero,
     infinite or NaN, or for a shape other than (n, 4) with n >= 1."""
     q = np.array(quaternions, dtype=float)
@@ -33,7 +35,7 @@ def unit_quaternions(quaternions):
     return q / lengths[:, None]
 
 
-def continuous_signs(quaternions):
+def continuous_signs(quaternions: Sequence[QuaternionLike] | np.ndarray) -> np.ndarray:
     """The signs s_n (+1 or -1) that make s_n q_n a continuous lift: each on the side of the one
     before, s_n q_n . s_{n-1} q_{n-1} >= 0, and s_0 = +1 (the first kept as it is)."""
     q = unit_quaternions(quaternions)
@@ -41,7 +43,7 @@ def continuous_signs(quaternions):
     return np.concatenate([[1.0], np.where(np.cumsum(against) % 2 == 1, -1.0, 1.0)])
 
 
-def continuous(quaternions, start_positive=True):
+def continuous(quaternions: Sequence[QuaternionLike] | np.ndarray, start_positive: bool = True) -> np.ndarray:
     """The continuous lift of a sampled path of rotations: the unit quaternions, each negated where
     needed to lie on the side of the one before. With ``start_positive`` the first has a
     non-negative real part (the shortest belt to it); otherwise it is kept as given."""
@@ -51,21 +53,21 @@ def continuous(quaternions, start_positive=True):
     return q
 
 
-def flips(quaternions):
+def flips(quaternions: Sequence[QuaternionLike] | np.ndarray) -> list[int]:
     """The indices n >= 1 of the quaternions on the far side of the one before, q_n . q_{n-1} < 0:
     the keys of an animation where interpolating the components turns the long way round."""
     q = unit_quaternions(quaternions)
     return [int(n) + 1 for n in np.flatnonzero(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0.0)]
 
 
-def turn_between(a, b):
+def turn_between(a: QuaternionLike, b: QuaternionLike) -> float:
     """The angle in radians of the rotation that takes rotation a to rotation b (quaternions of
     either sign): 2 atan2(|vec(a* b)|, |re(a* b)|), in [0, pi]."""
     relative = quat.hamilton_product(quat.conj(quat.normalize(a)), quat.normalize(b))
     return 2.0 * math.atan2(float(np.linalg.norm(relative[1:])), abs(float(relative[0])))
 
 
-def path_turn(quaternions):
+def path_turn(quaternions: Sequence[QuaternionLike] | np.ndarray) -> float:
     """The angle a sampled path of quaternions turns through: the sum of the turns between
     consecutive samples along the path on S^3, 2 atan2(|vec(q_{n-1}* q_n)|, re(q_{n-1}* q_n)).
 
@@ -77,7 +79,9 @@ def path_turn(quaternions):
     return float(np.sum(2.0 * np.arctan2(np.linalg.norm(relative[:, 1:], axis=1), relative[:, 0])))
 
 
-def belt_states(quaternions, epsilon=0.02, s_max=0.1):
+def belt_states(
+    quaternions: Sequence[QuaternionLike] | np.ndarray, epsilon: float = 0.02, s_max: float = 0.1
+) -> list[State]:
     """The demonstrator's states, one per sample, for a sampled path of rotations.
 
     The first state is the shortest belt to the lift's first quaternion (w = log q_0); from
@@ -103,7 +107,7 @@ def _steps(lift, demonstrator):
     return steps
 
 
-def check_path(quaternions, epsilon=0.02, s_max=0.1):
+def check_path(quaternions: Sequence[QuaternionLike] | np.ndarray, epsilon: float = 0.02, s_max: float = 0.1) -> None:
     """ValueError, before any step, for a path ``belt_states`` would refuse (see there). The bound
     is the same for the path relative to any rotation, on either side: q_{n-1}* q_n only changes by
     a conjugation, which keeps its angle."""

@@ -4,12 +4,12 @@ loop over exactly them."""
 import bpy
 
 from qd_addon import handlers, kinds, properties
-from qd_addon.kinds import demonstrator_rig, dirac_rig, paths_display
+from qd_addon.kinds import demonstrator_rig, dirac_rig, follower, paths_display
 
 
 def test_every_kind_satisfies_the_protocol_with_a_role_of_its_own():
     found = kinds.all_kinds()
-    assert found == (demonstrator_rig, dirac_rig, paths_display)
+    assert set(found) == {demonstrator_rig, dirac_rig, paths_display, follower}
     assert all(isinstance(kind, kinds.Kind) for kind in found)
     assert len({kind.ROLE for kind in found}) == len(found)
     assert {kind.ROLE for kind in found} <= {identifier for identifier, *_ in properties.ROLES}

@@ -5,6 +5,7 @@ import importlib
 import inspect
 import pkgutil
 import types
+from pathlib import Path
 
 import qd_addon.core
 
@@ -73,16 +74,8 @@ def test_the_check_reaches_every_kind_of_callable_in_every_module():
         for name, _, _ in public_callables(module)
     }
     modules = {name.split(".")[0] for name in found}
-    assert modules == {
-        "belt",
-        "binary_groups",
-        "deformations",
-        "demonstrator",
-        "dirac",
-        "paths",
-        "quat",
-        "sphere_tracing",
-    }
+    on_disk = {path.stem for path in (Path(__file__).resolve().parents[2] / "qd_addon" / "core").glob("*.py")}
+    assert modules == on_disk - {"__init__"}  # every module of the core, as the folder lists them
     kinds = {
         "quat.exp",  # a function
         "quat.hamilton_product",  # an overloaded one
