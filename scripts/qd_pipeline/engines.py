@@ -128,20 +128,24 @@ def _configure_cycles(scene, samples):
     use_gpu_if_present(scene)
 
 
+def standard_view(scene):
+    """The Standard view, no look, exposure 0 and gamma 1: a colour is shown as it is (a new
+    scene's default AgX greys the backdrop and pales the belt's faces)."""
+    view = scene.view_settings
+    view.view_transform, view.look = "Standard", "None"
+    view.exposure, view.gamma = 0.0, 1.0
+
+
 def configure_engine(scene, engine, samples, resolution, fps):
     """The engine and its samples, the size and rate, and the colour management: the Standard
-    view (what a material's colour says is what the frame shows; AgX greys the backdrop and pales
-    the belt's faces)."""
+    view (``standard_view``: what a material's colour says is what the frame shows)."""
     render = scene.render
     render.engine = engine_id(engine)
     render.resolution_x, render.resolution_y = resolution
     render.resolution_percentage = 100
     render.fps = fps
     render.film_transparent = False
-    scene.view_settings.view_transform = "Standard"
-    scene.view_settings.look = "None"
-    scene.view_settings.exposure = 0.0
-    scene.view_settings.gamma = 1.0
+    standard_view(scene)
     if engine == "cycles":
         _configure_cycles(scene, samples)
     elif engine == "eevee":

@@ -8,6 +8,7 @@ import contextlib
 import hashlib
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -18,6 +19,7 @@ import numpy as np
 from qd_addon.exports import safe_write
 from qd_addon.presentation import captions
 
+from . import engines
 from .bake import bake_scene
 from .cli import UsageError
 from .progress import Progress
@@ -227,30 +229,21 @@ def _render_frames_to(scene, frames, new, folder):
 
 
 def encode(folder, frames, out, fps, chapters=None):
-    """H.264 from the numbered frames in ``folder``: with the ffmpeg of imageio-ffmpeg where it is
-    installed (fast; with chapter marks), else through Blender's own sequencer."""
+    """H.264 from the numbered frames in ``folder``, with chapter marks: with the ffmpeg of
+    imageio-ffmpeg where it is installed (fast), else through Blender's own sequencer."""
     try:
         import imageio_ffmpeg
     except ImportError:  # a Blender of its own, without the pipeline's Python packages
-        return _encode_in_blender(folder, frames, out, fps)
+        return _encode_in_blender(folder, frames, out, fps, chapters)
     command = [
         imageio_ffmpeg.get_ffmpeg_exe(),
-        "-nostdin",
-        "-y",
-        "-loglevel",
-        "error",
         "-framerate",
         f"{fps:g}",
         "-start_number",
         str(frames[0]),
         "-i",
         str(folder / "frame_%04d.png"),
-    ]
-    if chapters:
-        metadata = folder / "chapters.txt"
-        metadata.write_text(captions.ffmetadata(chapters, len(frames) / fps), encoding="utf-8")
-        command += ["-f", "ffmetadata", "-i", str(metadata), "-map", "0", "-map_metadata", "1", "-map_chapters", "1"]
-    command += [
+        *_chapter_inputs(folder, chapters, len(frames) / fps),
         "-c:v",
         "libx264",
         "-pix_fmt",
@@ -259,19 +252,33 @@ def encode(folder, frames, out, fps, chapters=None):
         "18",
         "-preset",
         "medium",
-        "-movflags",
-        "+faststart",
-        "-f",
-        "mp4",
-        str(out),
     ]
-    result = subprocess.run(command, capture_output=True, text=True)
-    if result.returncode != 0:
-        raise safe_write.Damaged(f"ffmpeg could not encode the movie: {' '.join(result.stderr.split())[-300:]}")
+    _ffmpeg(command, out, "encode")
     return None
 
 
-def _encode_in_blender(folder, frames, out, fps):
+def _chapter_inputs(folder, chapters, seconds):
+    """ffmpeg's options that add ``chapters`` ([(seconds, title)]) as the movie's chapter marks."""
+    if not chapters:
+        return []
+    metadata = folder / "chapters.txt"
+    metadata.write_text(captions.ffmetadata(chapters, seconds), encoding="utf-8")
+    return ["-f", "ffmetadata", "-i", str(metadata), "-map", "0", "-map_metadata", "1", "-map_chapters", "1"]
+
+
+def _ffmpeg(command, out, doing):
+    """Run an ffmpeg ``command`` (its inputs and codecs) writing the MP4 ``out``; Damaged if it fails."""
+    command = [command[0], "-nostdin", "-y", "-loglevel", "error", *command[1:]]
+    command += ["-movflags", "+faststart", "-f", "mp4", str(out)]
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise safe_write.Damaged(f"ffmpeg could not {doing} the movie: {' '.join(result.stderr.split())[-300:]}")
+
+
+def _encode_in_blender(folder, frames, out, fps, chapters=None):
+    """The frames through Blender's sequencer in a scene of its own, whose colour management
+    passes them through unchanged (``_pass_colours_through``); chapter marks added by remuxing
+    with an ffmpeg on PATH (Blender's FFmpeg writer has none), or a line saying they are missing."""
     names = [f"frame_{frame:04d}.png" for frame in frames]
     size = render_size(bpy.context.scene)
     encoder = bpy.data.scenes.new("QD Encoder")
@@ -285,11 +292,40 @@ def _encode_in_blender(folder, frames, out, fps):
         for name in names[1:]:
             strip.elements.append(name)
         encoder.frame_start, encoder.frame_end = 1, len(names)
+        _pass_colours_through(encoder, strip)
         _movie_settings(encoder)
         encoder.render.filepath = os.path.abspath(out)
         bpy.ops.render.render(animation=True, scene=encoder.name)
     finally:
         bpy.data.scenes.remove(encoder)
+    if chapters:
+        _add_chapters(folder, out, chapters, len(frames) / fps)
+
+
+def _pass_colours_through(encoder, strip):
+    """The sequencer works in the frames' own colour space and shows it by the Standard view
+    (no look, exposure 0, gamma 1), without dithering: each pixel is written as the frame has it.
+    A new scene's view is AgX, which greys the frames (231,234,238 becomes 187,188,191)."""
+    engines.standard_view(encoder)
+    frames_space = getattr(strip, "colorspace_settings", None)
+    if frames_space is not None:
+        encoder.sequencer_colorspace_settings.name = frames_space.name
+    encoder.render.dither_intensity = 0.0
+
+
+def _add_chapters(folder, movie, chapters, seconds):
+    """Remux ``movie`` with chapter marks through the ffmpeg on PATH; without one, say so."""
+    ffmpeg = shutil.which("ffmpeg")
+    if ffmpeg is None:
+        print("render_movie.py: no ffmpeg on PATH, so the movie has no chapter marks (Blender's writer adds none)")
+        return
+    chaptered = folder / "chaptered.mp4"
+    _ffmpeg(
+        [ffmpeg, "-i", str(movie), *_chapter_inputs(folder, chapters, seconds), "-c", "copy"],
+        chaptered,
+        "add chapters to",
+    )
+    os.replace(chaptered, movie)
 
 
 def _movie_settings(scene):
@@ -299,7 +335,7 @@ def _movie_settings(scene):
     image.file_format = "FFMPEG"
     ffmpeg = scene.render.ffmpeg
     ffmpeg.format, ffmpeg.codec = "MPEG4", "H264"
-    ffmpeg.constant_rate_factor = "HIGH"
+    ffmpeg.constant_rate_factor = "PERC_LOSSLESS"  # CRF 17, as near as its choices come to the CRF 18 of the other path
     ffmpeg.ffmpeg_preset = "GOOD"
 
 

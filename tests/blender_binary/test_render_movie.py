@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from tests.blender_binary.conftest import result_of
+from tests.movie_colours import CHAPTERS, FRAMES, HELD, PACE, SIZE, assert_same_colours, chapter_titles
 
 STILL = 128, 72  # the belt a few hundred pixels: enough to compare engines, EEVEE still quick
 
@@ -32,6 +33,16 @@ def test_a_movie_decodes_to_its_frames(chroot, tmp_path):
     # with its captions, and no temporaries left (encoded by Blender's sequencer: no imageio-ffmpeg here)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["i.mp4", "i.srt", "i.vtt"]
     assert (tmp_path / "i.vtt").read_text(encoding="utf-8").startswith("WEBVTT\n\n1\n00:00:00.000 --> ")
+
+
+def test_blenders_sequencer_keeps_the_frames_colours_and_chapters(chroot, tmp_path):
+    """No imageio-ffmpeg in Debian's Python: the sequencer encodes, in a scene whose own view
+    would be AgX, and Debian's /usr/bin/ffmpeg adds the chapter marks."""
+    movie, frames = tmp_path / "m.mp4", tmp_path / "f"
+    render(chroot, *PACE, "--frames", f"1:{FRAMES}", "--out", movie, size=SIZE)
+    render(chroot, *PACE, "--frames", f"{HELD}:{HELD}", "--out", frames, size=SIZE)
+    assert_same_colours(movie, frames / f"frame_{HELD:04d}.png", HELD - 1)
+    assert chapter_titles(movie) == CHAPTERS
 
 
 @pytest.fixture(scope="module")
