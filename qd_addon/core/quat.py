@@ -269,15 +269,29 @@ def format_quaternion(q, digits=3):
     return _signed_terms(values, ("", "i", "j", "k"), digits)
 
 
+def any_axis(w, digits=3):
+    """Whether the state with geodesic w prints as +-1 to ``digits`` decimals (its imaginary part
+    all zeros): then q = cos(theta/2) + sin(theta/2)u (section 2.1) holds for every axis u, and
+    the exponential form e^{(theta/2)u} names none (theta 0 or 360 degrees)."""
+    x, y, z = (float(c) for c in w)
+    half_angle = math.hypot(x, y, z)
+    sine = math.sin(half_angle) / half_angle if half_angle > 0 else 1.0
+    return max(abs(sine * c) for c in (x, y, z)) < 0.5 * 10.0**-digits
+
+
 def format_exponential(w, digits=1):
     """The exponential form e^{(theta/2)u} of the state with geodesic w (theta in degrees).
 
-    'e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}' for the k state reached by a turn.
+    'e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}' for the k state reached by a turn; at +-1
+    (``any_axis``) 'e^{(0.0\u00b0/2)(any axis)}' and 'e^{(360.0\u00b0/2)(any axis)}'.
     Plain floats throughout: the readout calls it every frame.
     """
     x, y, z = (float(c) for c in w)
     half_angle = math.hypot(x, y, z)
     if not math.isfinite(half_angle):
         raise ValueError(f"vector has a NaN or infinite component: {[x, y, z]}")
-    u = (x / half_angle, y / half_angle, z / half_angle) if half_angle > 0 else (0.0, 0.0, 1.0)
+    if any_axis(w):
+        angle = 0.0 if math.cos(half_angle) > 0 else 360.0
+        return f"e^{{({angle:.{digits}f}\u00b0/2)(any axis)}}"
+    u = (x / half_angle, y / half_angle, z / half_angle)
     return f"e^{{({math.degrees(2 * half_angle):.{digits}f}\u00b0/2)({_signed_terms(u, ('i', 'j', 'k'), 3)})}}"

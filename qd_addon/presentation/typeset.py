@@ -12,11 +12,13 @@ DejaVu licence): "regular" is DejaVu Sans (DejaVuSans.ttf), "bold" DejaVu Sans B
 (DejaVuSans-Bold.ttf, only i, j and k are needed). The advance widths below are the fonts'
 own (units of 1/2048 em), so a layout needs no font at hand. DejaVu Sans's digits share one
 width (tabular figures): fixed-width numeric fields keep every column still from frame to
-frame, and ``readout`` places every glyph at the same spot whatever the state.
+frame, and ``readout``'s fields keep one width whatever the state.
 """
 
 import math
 from dataclasses import dataclass
+
+from ..core import quat
 
 FONTS = {"regular": "DejaVuSans.ttf", "bold": "DejaVuSans-Bold.ttf"}
 MINUS, TIMES, DOT, DEGREE = "\u2212", "\u00d7", "\u00b7", "\u00b0"
@@ -180,59 +182,52 @@ def layout(text, align="left"):
     return tuple(placed)
 
 
-# --- the readout: fixed fields -------------------------------------------------------------
+# --- the readout: fixed-width fields, no padding -------------------------------------------
 
 
-def _number(pen, value, digits, integer_digits=1, y=0.0, scale=1.0, signed=False):
-    """A fixed-width field: [sign slot] integer digits (leading ones blank), '.', decimals.
-
-    A value that rounds to zero is printed unsigned: no "−0.000".
-    """
+def _signed(pen, value, digits, y=0.0, scale=1.0):
+    """A signed number, its sign always shown ("+" and "−" are equally wide, the digits all one
+    width): the same width whatever the value. A value that rounds to zero is "+0.000"."""
     text = f"{abs(value):.{digits}f}"
-    negative = value < 0 and float(text) != 0.0
-    if signed:
-        pen.put(MINUS if negative else " ", y=y, scale=scale, slot=MINUS)
-    whole, _, fraction = text.partition(".")
-    if len(whole) > integer_digits:
-        raise ValueError(f"{value!r} needs more than {integer_digits} integer digits")
-    for character in whole.rjust(integer_digits):
-        pen.put(character, y=y, scale=scale, slot="0")
-    pen.put(".", y=y, scale=scale)
-    for character in fraction:
+    pen.put(MINUS if value < 0 and float(text) != 0.0 else "+", y=y, scale=scale)
+    for character in text:
         pen.put(character, y=y, scale=scale)
-    return negative
+
+
+def _significant(pen, value, figures, y=0.0, scale=1.0):
+    """A number in [0, 10**figures) to ``figures`` significant digits ("5.730", "90.00", "360.0"):
+    always ``figures`` digits and a point, so always the same width, with no blank padding."""
+    decimals = figures - 1
+    while decimals > 0 and round(value, decimals) >= 10 ** (figures - decimals):
+        decimals -= 1
+    end = pen.x + (figures * advance("0") + advance(".")) * scale
+    for character in f"{value:.{decimals}f}":
+        pen.put(character, y=y, scale=scale)
+    pen.x = end  # exactly, whichever digit the point follows
 
 
 def _sum(pen, values, units, digits, y=0.0, scale=1.0):
-    """a + b i + c j ... in fixed fields: the first sign a slot, then '+' or '−' operators."""
+    """±a ± b i ± c j ...: the first sign shown, then "+" or "−" between spaced terms."""
     for n, (value, unit) in enumerate(zip(values, units)):
         if n:
             text = f"{abs(value):.{digits}f}"
             pen.x += advance(" ") * scale
-            pen.put(MINUS if value < 0 and float(text) != 0.0 else "+", y=y, scale=scale, slot="+")
+            pen.put(MINUS if value < 0 and float(text) != 0.0 else "+", y=y, scale=scale)
             pen.x += advance(" ") * scale
-            _number(pen, abs(value), digits, y=y, scale=scale)
+            for character in text:
+                pen.put(character, y=y, scale=scale)
         else:
-            _number(pen, value, digits, y=y, scale=scale, signed=True)
+            _signed(pen, value, digits, y=y, scale=scale)
         if unit:
             pen.put(unit, "bold", y=y, scale=scale)
 
 
-def readout(w, digits=3, angle_digits=1):
-    """The readout of the state with geodesic w (|w| <= pi), as two lines of glyphs:
-
-    q = r + x i + y j + z k              (the tag's quaternion e^w, eq. 4)
-      = e^{(theta/2)(u_x i + u_y j + u_z k)}   (theta = 2|w| in degrees; the exponent raised
-                                          and smaller, its parentheses the only brackets)
-
-    Every state gives the same glyphs at the same places; only the characters change (a
-    blank slot holds " ")."""
+def _readout_lines(w, digits, angle_figures):
     x, y, z = (float(c) for c in w)
     half = math.hypot(x, y, z)
     if not (math.isfinite(half) and half <= math.pi * (1 + 1e-12)):
         raise ValueError(f"a readout needs a finite geodesic with |w| <= pi, got {[x, y, z]}")
     sine = math.sin(half) / half if half > 0 else 1.0
-    u = (x / half, y / half, z / half) if half > 0 else (0.0, 0.0, 1.0)
     pen = _Pen()
     pen.put("q")
     pen.x += advance(" ")
@@ -248,13 +243,40 @@ def readout(w, digits=3, angle_digits=1):
     pen.put("e")
     raised = {"y": SCRIPT_RAISE, "scale": SCRIPT_SCALE}
     pen.put("(", **raised)
-    _number(pen, math.degrees(2 * half), angle_digits, integer_digits=3, **raised)
+    no_axis = quat.any_axis(w, digits)
+    angle = (0.0 if math.cos(half) > 0 else 360.0) if no_axis else math.degrees(2 * half)
+    _significant(pen, angle, angle_figures, **raised)
     for character in DEGREE + "/2)(":
         pen.put(character, **raised)
-    _sum(pen, u, ("i", "j", "k"), digits, **raised)
+    if no_axis:
+        for n, word in enumerate(("any", "axis")):
+            pen.x += advance(" ") * SCRIPT_SCALE if n else 0.0
+            for character in word:
+                pen.put(character, **raised)
+    else:
+        _sum(pen, (x / half, y / half, z / half), ("i", "j", "k"), digits, **raised)
     pen.put(")", **raised)
     line_two = tuple(Glyph(g.character, g.style, g.x, g.y - LINE_SPACING, g.scale) for g in pen.glyphs)
-    return line_one + line_two
+    return line_one, line_two
+
+
+def readout(w, digits=3, angle_figures=4):
+    """The readout of the state with geodesic w (|w| <= pi), as two lines of glyphs:
+
+    q = ±r ± x i ± y j ± z k              (the tag's quaternion e^w, eq. 4)
+      = e^{(theta/2)(±u_x i ± u_y j ± u_z k)}   (theta = 2|w| in degrees, ``angle_figures``
+                                          significant digits; the exponent raised and smaller)
+
+    At ±1 (``quat.any_axis``) the axis reads "any axis", theta 0 or 360 degrees. Every field
+    has one width whatever its value, and nothing is padded with blanks: from state to state
+    only the characters change, and the angle's point moves inside its field. The glyph count
+    is always the same (blanks after the end where "any axis" is shorter), as glyph instancing
+    needs."""
+    line_one, line_two = _readout_lines(w, digits, angle_figures)
+    full = sum(map(len, _readout_lines((0.0, 0.0, 1.0), digits, angle_figures)))
+    end = line_two[-1].x + line_two[-1].advance
+    blanks = full - len(line_one) - len(line_two)
+    return line_one + line_two + tuple(Glyph(" ", "regular", end, -LINE_SPACING) for _ in range(blanks))
 
 
 def text_of(glyphs):

@@ -3,8 +3,9 @@
 A text is a mesh with one vertex a placed glyph (``presentation.typeset.Glyph``: x and y in ems) and
 two point attributes, ``glyph`` (the index of its character and style in
 ``typeset.GLYPH_SET``) and ``scale``; a Geometry Nodes modifier puts an instance of that
-glyph's mesh on each vertex. Changing what a text says writes the ``glyph`` attribute only
-(the readout, ``readout``), so a frame costs next to nothing; a caption is a text of its own.
+glyph's mesh on each vertex. Changing what a text says rewrites its points (the readout,
+``readout_glyphs``), not its mesh, so a frame costs next to nothing; a caption is a text of
+its own.
 The glyph meshes are made once per file from the fonts in ``assets/fonts`` (DejaVu Sans and
 DejaVu Sans Bold, subset to the glyph set), so a .blend needs neither the fonts nor the add-on.
 """
@@ -129,17 +130,19 @@ def make_text(name, glyphs, material):
 
 
 def write(obj, glyphs):
-    """Show ``glyphs`` (placed as the text's were made: only the characters change); writes
-    only when they changed. The shown text is kept as ``qd_text`` (for baking, the web twin and
-    tests)."""
+    """Show ``glyphs`` (as many as the text was made with): their characters, places and
+    sizes, written only when the text changed. The shown text is kept as ``qd_text`` (for baking, the
+    web twin and tests)."""
     text = typeset.text_of(glyphs)
     if obj.get("qd_text") == text:
         return
     obj["qd_text"] = text
-    obj.data.attributes[GLYPH_ATTRIBUTE].data.foreach_set(
-        "value", np.array(typeset.glyph_indices(glyphs), dtype=np.int32)
-    )
-    obj.data.update()
+    mesh = obj.data
+    mesh.attributes[GLYPH_ATTRIBUTE].data.foreach_set("value", np.array(typeset.glyph_indices(glyphs), dtype=np.int32))
+    places = np.array([(glyph.x, glyph.y, 0.0) for glyph in glyphs], dtype=np.float32)
+    mesh.attributes["position"].data.foreach_set("vector", places.ravel())
+    mesh.attributes[SCALE_ATTRIBUTE].data.foreach_set("value", np.array([glyph.scale for glyph in glyphs], np.float32))
+    mesh.update()
 
 
 def text_of(obj):

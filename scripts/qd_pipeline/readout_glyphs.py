@@ -1,7 +1,8 @@
 """The movies' quaternion readout: q and its exponential form, typeset, changing every frame.
 
-The readout is a glyph text (``glyphs``) laid out by ``presentation.typeset.readout``, which puts every
-glyph at the same place whatever the state, so a frame writes the glyph indices only. Each
+The readout is a glyph text (``glyphs``) laid out by ``presentation.typeset.readout``, whose fields
+keep one width whatever the state and whose glyph count never changes, so a frame rewrites
+the glyphs' points only. Each
 readout names its belt (custom property ``qd_belt``); a frame-change handler keeps it current.
 """
 

@@ -235,7 +235,17 @@ def test_formatting_as_the_paper_prints_it():
     assert quat.format_quaternion([0, 0, 0, 1]) == "0.000 + 0.000i + 0.000j + 1.000k"
     assert quat.format_quaternion([-1, -1e-9, 0.5, -0.25]) == "-1.000 + 0.000i + 0.500j - 0.250k"
     assert quat.format_exponential([0, 0, np.pi / 2]) == "e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}"
-    assert quat.format_exponential([-np.pi, 0, 0]) == "e^{(360.0\u00b0/2)(-1.000i + 0.000j + 0.000k)}"
+    assert quat.format_exponential([-np.pi + 0.01, 0, 0]) == "e^{(358.9\u00b0/2)(-1.000i + 0.000j + 0.000k)}"
+
+
+def test_at_plus_and_minus_one_the_exponential_form_names_no_axis():
+    """q = cos(theta/2) + sin(theta/2)u (section 2.1) with sin(theta/2) = 0 holds for every u."""
+    assert quat.format_exponential([0, 0, 0]) == "e^{(0.0\u00b0/2)(any axis)}"
+    assert quat.format_exponential([-np.pi, 0, 0]) == "e^{(360.0\u00b0/2)(any axis)}"
+    assert quat.format_exponential([0, np.pi * (1 - 1e-5), 0]) == "e^{(360.0\u00b0/2)(any axis)}"
+    # an imaginary part that prints as 0.001 (sin 0.001 = 0.001) names its axis
+    assert quat.format_exponential([0, 0.001, 0]) == "e^{(0.1\u00b0/2)(0.000i + 1.000j + 0.000k)}"
+    assert quat.any_axis([0, 0, 4e-4]) and not quat.any_axis([0, 0, 6e-4])
 
 
 def test_exp_of_floats_is_exp(rng):

@@ -58,9 +58,12 @@ def test_the_readout_spells_the_quaternion_frame_by_frame(shown):
     scene = bpy.context.scene
     bpy.ops.qd.run_program(program="-j")
     scene.frame_set(1)
-    assert spelled(display) == ["q=1.000+0.000i+0.000j+0.000k", "=e(0.0\u00b0/2)(0.000i+0.000j+1.000k)"]
+    assert spelled(display) == ["q=+1.000+0.000i+0.000j+0.000k", "=e(0.000\u00b0/2)(anyaxis)"]
     scene.frame_set(scene.frame_end)
-    assert spelled(display) == [f"q=0.000+0.000i{MINUS}1.000j+0.000k", f"=e(180.0\u00b0/2)(0.000i{MINUS}1.000j+0.000k)"]
+    assert spelled(display) == [
+        f"q=+0.000+0.000i{MINUS}1.000j+0.000k",
+        f"=e(180.0\u00b0/2)(+0.000i{MINUS}1.000j+0.000k)",
+    ]
     states = paced_states("-j")  # a state a frame from frame 1, by the core pacing
     for frame in (8, 16, 24):
         scene.frame_set(frame)
@@ -69,20 +72,34 @@ def test_the_readout_spells_the_quaternion_frame_by_frame(shown):
         np.testing.assert_allclose(values, states[frame - 1].q, atol=1.5e-3)
 
 
-def test_the_readout_is_typeset_and_its_glyphs_never_move(shown):
+def test_the_readout_is_typeset_and_holds_still_without_gaps(shown):
+    """Blender's instances: from frame to frame only the characters change, and the angle's
+    point inside its field (four digits and a point); blanks only after the last glyph."""
     belt, display = shown
     scene = bpy.context.scene
-    before = [(line, x) for line, x, *_ in instanced(display)]
     bpy.ops.qd.run_program(program="i j")
-    scene.frame_set(20)
-    placed = instanced(display)
-    assert [(line, x) for line, x, *_ in placed] == before  # only the characters change
+    angle = slice(3, 8)  # after "=", "e", "(" on the second line
+    places = None
+    for frame in (5, 12, 20, 33, 40):
+        scene.frame_set(frame)
+        placed = instanced(display)
+        second = [entry for entry in placed if entry[0] == 1]
+        assert [entry[2] for entry in second[:3]] == ["=", "e", "("] and second[angle.stop][2] == "\u00b0"
+        kept = [(line, x) for line, x, *_ in placed if not (line == 1 and entry_in(second[angle], line, x))]
+        places = kept if places is None else places
+        assert kept == places, frame
+        shown = [entry for entry in placed if entry[2] != " "]
+        assert all(entry[2] == " " for entry in placed[len(shown) :])  # instances come sorted: blanks last
     styles = {character: style for _, _, character, style, *_ in placed if character in "ijk"}
     assert styles == {"i": "bold", "j": "bold", "k": "bold"}
     degree = next(entry for entry in placed if entry[2] == "\u00b0")
     base = next(entry for entry in placed if entry[2] == "e")
     assert degree[0] == base[0] == 1 and degree[4] == pytest.approx(typeset.SCRIPT_SCALE)  # the exponent: smaller
     assert degree[5] - base[5] == pytest.approx(typeset.SCRIPT_RAISE, abs=1e-3)  # and raised
+
+
+def entry_in(entries, line, x):
+    return any(entry[0] == line and entry[1] == x for entry in entries)
 
 
 def test_a_glyph_is_one_em_of_the_font():

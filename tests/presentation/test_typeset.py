@@ -1,4 +1,5 @@
-"""Typeset maths: the fonts' metrics, bold imaginaries, raised exponents, a readout that holds still."""
+"""Typeset maths: the fonts' metrics, bold imaginaries, raised exponents, a readout that holds still
+without padding gaps."""
 
 import math
 import os
@@ -40,38 +41,92 @@ def decode(glyphs):
     return [float(sign + number) for sign, number in re.findall(r"([-+]?)\s*(\d+(?:\.\d+)?)", text)]
 
 
-def test_readout_shows_the_state_in_fixed_places():
-    rng = np.random.default_rng(11)
-    states = [
-        np.zeros(3),
-        np.array([0, 0, math.pi]),
-        np.array([-1e-9, 0, math.pi / 2]),
-        np.array([math.pi / 2, 0, 0]),
-    ] + [v * rng.uniform(0, math.pi) / np.linalg.norm(v) for v in rng.normal(size=(40, 3))]
-    places = None
-    for w in states:
+STATES = [
+    np.array([-1e-9, 0, math.pi / 2]),
+    np.array([math.pi / 2, 0, 0]),
+    np.array([0, 0, 0.05]),
+    np.array([0, 0, math.pi - 0.01]),
+] + [
+    v * u / np.linalg.norm(v)
+    for v, u in zip(np.random.default_rng(11).normal(size=(40, 3)), np.linspace(0.01, 3.1, 40))
+]
+DEGREE_FIELD = 5  # the angle: four significant digits and its point
+
+
+def lines(glyphs):
+    """The glyphs on each baseline, in order along it."""
+    found = {}
+    for glyph in glyphs:
+        found.setdefault(round(-glyph.y / typeset.LINE_SPACING), []).append(glyph)
+    return [sorted(found[n], key=lambda g: g.x) for n in sorted(found)]
+
+
+def angle_field(glyphs):
+    """The indices of the angle's glyphs: those between the exponent's "(" and the degree sign."""
+    start = next(n for n, g in enumerate(glyphs) if g.character == "(") + 1
+    return range(start, start + DEGREE_FIELD)
+
+
+def test_readout_shows_the_state_in_fields_of_one_width():
+    reference = readout(STATES[0])
+    for w in STATES:
         glyphs = readout(w)
-        layout_of = [(g.x, g.y, g.scale, g.style) for g in glyphs]
-        places = layout_of if places is None else places
-        assert layout_of == places, w
+        assert len(glyphs) == len(reference)
+        field = angle_field(glyphs)
+        assert glyphs[field[-1] + 1].character == "\u00b0"
+
+        # nothing outside the angle moves; inside it only its point can
+        def places(glyphs, field=field):
+            return [(g.x, g.y, g.scale, g.style) for n, g in enumerate(glyphs) if n not in field]
+
+        assert places(glyphs) == places(reference), w
         half = np.linalg.norm(w)
-        u = w / half if half else np.array([0, 0, 1.0])
+        u = w / half
         q = np.concatenate([[math.cos(half)], math.sin(half) * u])
         numbers = decode(glyphs)
         # q's four components, theta in degrees, the 2 of theta/2, u's components
         np.testing.assert_allclose(numbers[:4], q, atol=5e-4)
-        assert numbers[4] == pytest.approx(math.degrees(2 * half), abs=0.05) and numbers[5] == 2
+        theta = math.degrees(2 * half)
+        assert numbers[4] == pytest.approx(theta, rel=5e-4) and numbers[5] == 2
+        assert len(re.sub(r"\D", "", f"{numbers[4]}".rstrip("0"))) <= 4
         np.testing.assert_allclose(numbers[6:9], u, atol=5e-4)
         text = "".join(g.character for g in glyphs)
         assert MINUS + "0.000" not in text and "-" not in text
+
+
+@pytest.mark.parametrize("w", [np.zeros(3), np.array([0, 0, math.pi]), *STATES])
+def test_the_readout_has_no_padding_gaps(w):
+    """Between neighbours on a line the pen moves by a glyph's advance, or by one space (scaled
+    with the text) around an operator; the blanks, if any, come after the last glyph."""
+    glyphs = readout(w)
+    shown = [g for g in glyphs if g.character != " "]
+    assert glyphs[: len(shown)] == tuple(shown)
+    for line in lines(shown):
+        for a, b in zip(line, line[1:]):
+            gap = b.x - (a.x + a.advance)
+            spaced = {a.character, b.character} & {"=", "+", MINUS} or (a.character, b.character) == ("y", "a")
+            allowed = [0.0, typeset.advance(" ") * min(a.scale, b.scale)] if spaced else [0.0]
+            assert min(abs(gap - width) for width in allowed) < 1e-9, (a, b)
+
+
+def test_at_plus_and_minus_one_the_readout_names_no_axis():
+    """q = ±1 = e^{(theta/2)u} for every axis u (theta 0 or 360 degrees, section 2.1)."""
+    assert (
+        typeset.text_of(readout((0.0, 0.0, 0.0)))
+        == "q = +1.000 + 0.000i + 0.000j + 0.000k\n= e^(0.000\u00b0/2)(any axis)"
+    )
+    assert typeset.text_of(readout((0.0, -math.pi, 0.0))) == (
+        f"q = {MINUS}1.000 + 0.000i + 0.000j + 0.000k\n= e^(360.0\u00b0/2)(any axis)"
+    )
+    assert len(readout((0.0, 0.0, 0.0))) == len(readout((0.0, 0.0, 1.0)))
 
 
 def test_readout_typography():
     glyphs = readout([0, 0, math.pi / 2])
     first_line = [g for g in glyphs if g.y == 0]
     exponent = [g for g in glyphs if g.scale != 1]
-    assert "".join(g.character for g in first_line) == "q= 0.000+0.000i+0.000j+1.000k"
-    assert "".join(g.character for g in exponent) == "(180.0\u00b0/2)( 0.000i+0.000j+1.000k)"
+    assert "".join(g.character for g in first_line) == "q=+0.000+0.000i+0.000j+1.000k"
+    assert "".join(g.character for g in exponent) == "(180.0\u00b0/2)(+0.000i+0.000j+1.000k)"
     assert all(g.y == pytest.approx(-typeset.LINE_SPACING + typeset.SCRIPT_RAISE) for g in exponent)
     assert {g.style for g in glyphs if g.character in "ijk"} == {"bold"}
     base = [g for g in glyphs if g.y == -typeset.LINE_SPACING]
@@ -80,8 +135,8 @@ def test_readout_typography():
     for a, b in zip(glyphs, glyphs[1:]):  # nothing overlaps on a line
         if a.y == b.y:
             assert b.x >= a.x + a.advance - 1e-12
-    angle = "".join(g.character for g in readout([0, 0, 0.05]) if g.scale != 1)
-    assert angle.startswith("(  5.7\u00b0/2)")  # leading digits blank, the point in place
+    angles = ["".join(g.character for g in readout([0, 0, half]) if g.scale != 1)[1:6] for half in (0.05, 0.8, 2.0)]
+    assert angles == ["5.730", "91.67", "229.2"]  # four significant digits: always one width
     with pytest.raises(ValueError, match=r"\|w\| <= pi"):
         readout([0, 0, 4.0])
 
@@ -126,10 +181,6 @@ def test_glyph_indices():
 
 
 def test_the_readout_as_text_reads_as_the_paper_prints_it():
-    import math
-
-    from qd_addon.presentation.typeset import readout, text_of
-
-    assert text_of(readout((0.0, 0.0, math.pi))) == (
-        "q = \u22121.000 + 0.000i + 0.000j + 0.000k\n= e^(360.0\u00b0/2)(0.000i + 0.000j + 1.000k)"
+    assert typeset.text_of(readout((0.0, 0.0, math.pi - 0.01))) == (
+        f"q = {MINUS}1.000 + 0.000i + 0.000j + 0.010k\n= e^(358.9\u00b0/2)(+0.000i + 0.000j + 1.000k)"
     )
