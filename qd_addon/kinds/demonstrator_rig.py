@@ -44,6 +44,7 @@ BELT_COLOURS = {  # scene linear: amber (sRGB 0.97, 0.68, 0.16) and blue (sRGB 0
 }
 TAG_COLOUR = (0.035, 0.012, 0.075, 1.0)  # deep violet (sRGB 0.21, 0.11, 0.31): apart from the clamp, belt and axes
 LABEL_COLOUR = (0.92, 0.92, 0.88, 1.0)  # the labels, light on the dark plate
+AXIS_LABEL_SIZE = 0.17  # an axis label's em, scene units: 18 px of ink at 1280x720 in the widest preset
 SOLID_COLOURS = ((0.9, 0.9, 0.86, 1.0), (0.95, 0.6, 0.12, 1.0), (0.25, 0.55, 0.95, 1.0), (0.9, 0.3, 0.3, 1.0))
 
 
@@ -90,7 +91,8 @@ def build_stand(belt):
     """(Re)build the root's mesh, the stand: the clamp at the fixed end and, if the belt's
     ``show_axes`` is on, the i, j, k axes with their labels in the colours of figure 2.
 
-    One object: every object costs Blender time each frame, moving or not.
+    One object: every object costs Blender time each frame, moving or not. Each axis label's
+    vertices form a vertex group named after it ("QD Axis Label i", ...).
     """
     root = belt.parent
     if root is None or root.qd.role != "ROOT" or root.type != "MESH":
@@ -107,8 +109,13 @@ def build_stand(belt):
     clamp.data.materials.append(materials.dark())
     parts = [clamp]
     if belt.qd.show_axes:
-        parts += axes(collection, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
-    meshes.replace_mesh(root, parts, "QD Stand")
+        parts += axes(collection, root, origin=Vector((-0.75, -0.26, 0.0)), length=0.3)
+    names = [part.name for part in parts]  # the parts go once merged
+    pieces = meshes.replace_mesh(root, parts, "QD Stand")
+    root.vertex_groups.clear()
+    for name, vertices in zip(names, pieces):
+        if name.startswith("QD Axis Label"):
+            root.vertex_groups.new(name=name).add(list(vertices), 1.0, "REPLACE")
 
 
 def _labelled_plate(collection, tag, settings):
@@ -207,8 +214,8 @@ def axes(collection, root, origin, length, label_up=(0, 1, 0)):
                 f"QD Axis Label {name}",
                 name,
                 root,
-                objects.frame((1, 0, 0), label_up, origin + direction * (length + 0.05)),
-                size=0.07,
+                objects.frame((1, 0, 0), label_up, origin + direction * (length + 0.45 * AXIS_LABEL_SIZE)),
+                size=AXIS_LABEL_SIZE,
                 mat=colour,
             )
         )

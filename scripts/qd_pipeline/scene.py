@@ -102,21 +102,32 @@ def build_scene(options):
     return scene, preset, animated
 
 
+# A readout's em as a share of the frame's height: a digit's ink (0.73 em) at least 18 px
+# tall at 1280x720, the single readout's raised exponent (0.7 of its size) too.
+READOUT_HEIGHT, READOUTS_HEIGHT = 0.054, 0.038
+
+
 def _add_readouts(scene, camera, belts, text_material, margin=0.03):
     """The quaternion readout: both lines at the bottom left for one demonstrator; for several,
-    q alone centred under each (within the frame), small enough that neighbours do not touch."""
+    q alone under each (within the frame), each of the first three a row lower than the one to
+    its left, so that no two run together (from the fourth on, rows are shared, the readouts
+    small enough that those sharing one do not touch)."""
     if len(belts) <= 1:
         for belt in belts:
-            viewpoint.pin_to_view(readout_glyphs.attach(belt, scene, text_material), scene, camera, 0.04, 0.14, 0.045)
+            display = readout_glyphs.attach(belt, scene, text_material)
+            viewpoint.pin_to_view(display, scene, camera, 0.04, 0.14, READOUT_HEIGHT)
         return
     aspect = scene.render.resolution_y / scene.render.resolution_x
     width = typeset.width(readout_glyphs.lines_of((0.0, 0.0, 0.0), 1))  # ems
-    xs = sorted(viewpoint.frame_position(scene, camera, belt.parent.matrix_world.translation)[0] for belt in belts)
-    height = min(0.028, 0.92 * min(b - a for a, b in zip(xs, xs[1:])) / (width * aspect))
+    placed = sorted(
+        (viewpoint.frame_position(scene, camera, belt.parent.matrix_world.translation)[0], belt) for belt in belts
+    )
+    xs = [x for x, _ in placed]
+    rows = min(len(belts), 3)
+    height = min([READOUTS_HEIGHT] + [0.8 * (b - a) / (width * aspect) for a, b in zip(xs, xs[rows:])])
     half = 0.5 * width * height * aspect  # of the frame's width
-    for belt in belts:
-        x = viewpoint.frame_position(scene, camera, belt.parent.matrix_world.translation)[0]
+    for n, (x, belt) in enumerate(placed):
         display = readout_glyphs.attach(belt, scene, text_material, lines=1)
-        viewpoint.pin_to_view(
-            display, scene, camera, min(max(x, margin + half), 1 - margin - half), 0.2, height, shift=-0.5 * width
-        )
+        y = 0.17 - (n % rows) * typeset.LINE_SPACING * height
+        x = min(max(x, margin + half), 1 - margin - half)
+        viewpoint.pin_to_view(display, scene, camera, x, y, height, shift=-0.5 * width)

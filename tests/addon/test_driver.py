@@ -123,10 +123,7 @@ def test_readout_is_the_render_stamps_note(belt, tmp_path):
     add_camera(scene)
     render = scene.render
     assert render.use_stamp and render.use_stamp_note and not render.use_stamp_date and not render.use_stamp_frame
-    assert (
-        note_of_a_render(scene, tmp_path)
-        == "q = 1.000 + 0.000i + 0.000j + 0.000k e^{(0.0\u00b0/2)(any axis)}"
-    )
+    assert note_of_a_render(scene, tmp_path) == "q = 1.000 + 0.000i + 0.000j + 0.000k e^{(0.0\u00b0/2)(any axis)}"
     bpy.ops.qd.run_program(program="i j")
     assert note_of_a_render(scene, tmp_path).startswith("q = 0.000 + 0.000i + 0.000j + 1.000k e^{(180.0\u00b0/2)")
     scene.frame_set(20)  # part way into the multiplication by i: q = e^{w}, w along i

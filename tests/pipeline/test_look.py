@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 from qd_addon.blender import lookup
-from scripts.qd_pipeline import engines, presets, readout_glyphs, scene
+from qd_addon.presentation import typeset
+from scripts.qd_pipeline import engines, glyphs, presets, readout_glyphs, scene
 from scripts.qd_pipeline.contrast import contrast_ratio, covered_contrasts, object_contrasts, relative_luminance
 from tests.pipeline.conftest import read_png
 
@@ -125,3 +126,116 @@ def test_without_openimagedenoise_cycles_says_so_once_and_renders(tmp_path, caps
     built.render.filepath = str(tmp_path / "noisy.png")
     bpy.ops.render.render(write_still=True)
     assert read_png(tmp_path / "noisy.png").shape == (36, 64, 4)
+
+
+TEXT_SIZE = (1280, 720)
+TALL = 18  # px: the least ink height of a readout's digit or an axis label at 1280x720
+INK = 0.5  # a pixel's least change (in some channel) that counts it as a stroke's core
+
+
+def rendered(built, path):
+    built.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    return read_png(path)[::-1, :, :3]  # rows from the top
+
+
+def pixel(built, point):
+    """(column, row from the top) of a world point in the rendered frame."""
+    from bpy_extras.object_utils import world_to_camera_view
+
+    x, y, _ = world_to_camera_view(built, built.camera, point)
+    return x * TEXT_SIZE[0], (1 - y) * TEXT_SIZE[1]
+
+
+def glyph_cells(built, display):
+    """(character, left, top, right, baseline) in pixels of each glyph a readout instances: its
+    advance wide, from one em above its baseline."""
+    from mathutils import Vector
+
+    cells = []
+    for instance in bpy.context.evaluated_depsgraph_get().object_instances:
+        if instance.is_instance and instance.parent and instance.parent.original == display:
+            character, _ = glyphs.character_of(instance.object.original.name)
+            to_world = instance.matrix_world.copy()
+            left, baseline = pixel(built, to_world @ Vector((0, 0, 0)))
+            right, top = pixel(built, to_world @ Vector((typeset.advance(character), 1.0, 0)))
+            cells.append((character, int(left), int(top), int(right), int(baseline)))
+    return cells
+
+
+def rows_spanned(mask):
+    rows = np.flatnonzero(mask.any(axis=1))
+    return rows[-1] - rows[0] + 1 if rows.size else 0
+
+
+def box(mask):
+    rows, columns = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    return rows[0], rows[-1], columns[0], columns[-1]
+
+
+def readout_ink(built, display, ink):
+    """A readout's ink (the changed pixels in its glyphs' cells, descenders included) and each
+    digit's ink height, in the inner columns of its cell down to its baseline."""
+    mine = np.zeros_like(ink)
+    heights = []
+    for character, left, top, right, baseline in glyph_cells(built, display):
+        mine[top : baseline + (baseline - top) // 3, left:right] = True
+        if character.isdigit():
+            heights.append(rows_spanned(ink[top : baseline + 2, left + 1 : right]))
+    return ink & mine, heights
+
+
+def without_labels(root):
+    """The stand's mesh without the axis labels (their vertex groups' vertices)."""
+    import bmesh
+
+    mesh = root.data.copy()
+    groups = {group.index for group in root.vertex_groups if group.name.startswith("QD Axis Label")}
+    editing = bmesh.new()
+    editing.from_mesh(mesh)
+    layer = editing.verts.layers.deform.verify()
+    bmesh.ops.delete(editing, geom=[v for v in editing.verts if set(v[layer].keys()) & groups], context="VERTS")
+    editing.to_mesh(mesh)
+    editing.free()
+    return mesh
+
+
+def label_boxes(built, root):
+    """Each axis label's box in pixels (left, top, right, bottom): its vertices', padded 2 px."""
+    boxes = {}
+    for group in root.vertex_groups:
+        if group.name.startswith("QD Axis Label"):
+            members = [v.co for v in root.data.vertices if group.index in {g.group for g in v.groups}]
+            points = np.array([pixel(built, root.matrix_world @ co) for co in members])
+            boxes[group.name[-1]] = (*(points.min(axis=0) - 2).astype(int), *(points.max(axis=0) + 3).astype(int))
+    return boxes
+
+
+@pytest.mark.parametrize("program", ["fig2", "i"])
+def test_readouts_and_axis_labels_are_18_px_tall_and_apart(tmp_path, program):
+    """Measured in a 1280x720 render: the frame again without the readouts and the axis labels
+    (removed from the stand's mesh) gives their ink; a digit's ink height in its glyph's columns,
+    a label's in the box of its vertices; the readouts' inks in boxes that do not meet."""
+    built, _, animated = scene.build_scene(
+        scene.SceneOptions(program=program, engine="workbench", resolution=TEXT_SIZE, samples=2)
+    )
+    built.frame_set(built.frame_end)
+    full = rendered(built, tmp_path / "full.png")
+    displays = [display for display, _ in readout_glyphs.readouts(built)]
+    root = animated.belts[0].parent
+    labels = label_boxes(built, root)
+    for display in displays:
+        display.hide_render = True
+    root.data = without_labels(root)
+    ink = np.abs(full - rendered(built, tmp_path / "without.png")).max(axis=-1) > INK
+    boxes = []
+    for display in displays:
+        mine, heights = readout_ink(built, display, ink)
+        assert len(heights) >= 16 and min(heights) >= TALL, heights
+        boxes.append(box(mine))
+    assert len(boxes) == len(animated.belts)
+    for n, (top, bottom, left, right) in enumerate(boxes):  # no two readouts' inks share a row and a column
+        for other_top, other_bottom, other_left, other_right in boxes[n + 1 :]:
+            assert bottom < other_top or other_bottom < top or right < other_left or other_right < left
+    heights = {name: rows_spanned(ink[top:bottom, left:right]) for name, (left, top, right, bottom) in labels.items()}
+    assert sorted(heights) == ["i", "j", "k"] and min(heights.values()) >= TALL, heights
