@@ -44,6 +44,7 @@ BELT_COLOURS = {  # scene linear: amber (sRGB 0.97, 0.68, 0.16) and blue (sRGB 0
 }
 TAG_COLOUR = (0.035, 0.012, 0.075, 1.0)  # deep violet (sRGB 0.21, 0.11, 0.31): apart from the clamp, belt and axes
 LABEL_COLOUR = (0.92, 0.92, 0.88, 1.0)  # the labels, light on the dark plate
+PAPER_TO_WORLD = (math.pi / 2, 0.0, 0.0)  # the root's turn: the paper's j up (Blender's z), k towards -y
 AXIS_LABEL_SIZE = 0.17  # an axis label's em, scene units: 18 px of ink at 1280x720 in the widest preset
 SOLID_COLOURS = ((0.9, 0.9, 0.86, 1.0), (0.95, 0.6, 0.12, 1.0), (0.25, 0.55, 0.95, 1.0), (0.9, 0.3, 0.3, 1.0))
 
@@ -53,7 +54,7 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
     collection = context.collection
     root = objects.link(collection, "Quaternion Demonstrator", bpy.data.meshes.new("QD Stand"), None, "ROOT")
     root.location = location
-    root.rotation_euler = (math.pi / 2, 0.0, 0.0)
+    root.rotation_euler = PAPER_TO_WORLD
 
     belt = objects.link(collection, "QD Belt", bpy.data.meshes.new("QD Belt"), root, ROLE)
     for name, colour in BELT_COLOURS.items():
@@ -110,12 +111,18 @@ def build_stand(belt):
     parts = [clamp]
     if belt.qd.show_axes:
         parts += axes(collection, root, origin=Vector((-0.75, -0.26, 0.0)), length=0.3)
+    replace_with_labelled(root, parts, "QD Stand")
+
+
+def replace_with_labelled(obj, parts, name):
+    """Give ``obj`` the merged mesh of ``parts``, each axis label's vertices a vertex group
+    named after it ("QD Axis Label i", ...)."""
     names = [part.name for part in parts]  # the parts go once merged
-    pieces = meshes.replace_mesh(root, parts, "QD Stand")
-    root.vertex_groups.clear()
-    for name, vertices in zip(names, pieces):
-        if name.startswith("QD Axis Label"):
-            root.vertex_groups.new(name=name).add(list(vertices), 1.0, "REPLACE")
+    pieces = meshes.replace_mesh(obj, parts, name)
+    obj.vertex_groups.clear()
+    for part_name, vertices in zip(names, pieces):
+        if part_name.startswith("QD Axis Label"):
+            obj.vertex_groups.new(name=part_name).add(list(vertices), 1.0, "REPLACE")
 
 
 def _labelled_plate(collection, tag, settings):
@@ -195,9 +202,9 @@ def _labelled_solid(collection, tag, name, radius):
     return parts, [str(number) for number in range(1, len(shape.faces) + 1)]
 
 
-def axes(collection, root, origin, length, label_up=(0, 1, 0)):
-    """The i, j, k arrows and their labels, each label in its arrow's material (to be merged);
-    the labels read with i to their right and ``label_up`` up."""
+def axes(collection, root, origin, length, label_up=(0, 1, 0), label_size=AXIS_LABEL_SIZE):
+    """The i, j, k arrows and their labels (``label_size`` units high), each label in its arrow's
+    material (to be merged); the labels read with i to their right and ``label_up`` up."""
     directions = {"i": Vector((1, 0, 0)), "j": Vector((0, 1, 0)), "k": Vector((0, 0, 1))}
     parts = []
     for name, direction in directions.items():
@@ -214,8 +221,8 @@ def axes(collection, root, origin, length, label_up=(0, 1, 0)):
                 f"QD Axis Label {name}",
                 name,
                 root,
-                objects.frame((1, 0, 0), label_up, origin + direction * (length + 0.45 * AXIS_LABEL_SIZE)),
-                size=AXIS_LABEL_SIZE,
+                objects.frame((1, 0, 0), label_up, origin + direction * (length + 0.45 * label_size)),
+                size=label_size,
                 mat=colour,
             )
         )

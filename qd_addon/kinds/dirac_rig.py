@@ -169,10 +169,11 @@ def _capped_sphere(mesh, radius, rings=6, segments=48):
 
 def _add_axes(collection, rig):
     """The i, j, k arrows and labels beside the ball (lower left, outside the outer sphere), one
-    mesh: the rig's frame is the paper's, i, j, k along Blender's x, y, z; the labels face -y."""
+    mesh, as the demonstrator has them: in the rig's frame, the paper's, i, j, k along its x, y,
+    z, the labels facing +k."""
     holder = objects.link(collection, "Dirac Axes", bpy.data.meshes.new("Dirac Axes"), rig, "PART")
-    pieces = demonstrator_rig.axes(collection, holder, origin=Vector((-1.5, 0.0, -0.8)), length=0.4, label_up=(0, 0, 1))
-    meshes.replace_mesh(holder, pieces, "Dirac Axes")
+    pieces = demonstrator_rig.axes(collection, holder, origin=Vector((-1.5, -0.8, 0.0)), length=0.4, label_size=0.2)
+    demonstrator_rig.replace_with_labelled(holder, pieces, "Dirac Axes")
     return holder
 
 
@@ -182,6 +183,7 @@ def add_rig(context, location=(0.0, 0.0, 0.0), count=8, r0=0.3, inner_shape="SPH
     collection = context.collection
     rig = objects.link(collection, "Dirac Belts", None, None, ROLE)
     rig.location = location
+    rig.rotation_euler = demonstrator_rig.PAPER_TO_WORLD  # j up, k towards the front, as the demonstrator
     rig.empty_display_size = 0.2
     settings = rig.qd_dirac
     settings.count, settings.r0 = count, r0

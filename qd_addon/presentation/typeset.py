@@ -26,6 +26,26 @@ SCRIPT_SCALE = 0.7  # an exponent's size
 SCRIPT_RAISE = 0.42  # its baseline above the line's, ems
 LINE_SPACING = 1.3  # ems from one baseline to the next
 SUPERSCRIPT_DIGITS = "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079"
+SCRIPT_LOWER = 0.22  # a subscript's baseline below the line's, ems
+#: Unicode's subscript characters a caption may hold (B\u209c, B\u209b,\u209c: the paper's B_t, B_{s,t}),
+#: set as lowered smaller letters and digits; a comma between two of them is lowered with them.
+SUBSCRIPTS = {
+    **{chr(0x2080 + n): str(n) for n in range(10)},
+    "\u208a": "+",
+    "\u208b": MINUS,
+    "\u2090": "a",
+    "\u2091": "e",
+    "\u2092": "o",
+    "\u2093": "x",
+    "\u2095": "h",
+    "\u2096": "k",
+    "\u2097": "l",
+    "\u2098": "m",
+    "\u2099": "n",
+    "\u209a": "p",
+    "\u209b": "s",
+    "\u209c": "t",
+}
 
 _UNITS_PER_EM = 2048
 _REGULAR_WIDTHS = {
@@ -151,14 +171,21 @@ def _style(text, index):
     return "bold" if character in "ijk" and alone else "regular"
 
 
+def _lowered_comma(text, index):
+    return text[index] == "," and 0 < index < len(text) - 1 and {text[index - 1], text[index + 1]} <= SUBSCRIPTS.keys()
+
+
 def typeset(text):
     """One line of text as glyphs: bold imaginaries, superscript digits as raised smaller digits,
-    an ASCII '-' as a true minus before a letter, digit or '(' unless it joins a word (a
-    hyphen). Spaces advance the pen and leave no glyph."""
+    subscripts (``SUBSCRIPTS``) as lowered smaller characters, an ASCII '-' as a true minus
+    before a letter, digit or '(' unless it joins a word (a hyphen). Spaces advance the pen and
+    leave no glyph."""
     pen = _Pen()
     for index, character in enumerate(text):
         if character in SUPERSCRIPT_DIGITS:
             pen.put(str(SUPERSCRIPT_DIGITS.index(character)), y=SCRIPT_RAISE, scale=SCRIPT_SCALE)
+        elif character in SUBSCRIPTS or _lowered_comma(text, index):
+            pen.put(SUBSCRIPTS.get(character, character), y=-SCRIPT_LOWER, scale=SCRIPT_SCALE)
         elif character == " ":
             pen.x += advance(" ")
         else:
@@ -281,29 +308,35 @@ def readout(w, digits=3, angle_figures=4):
 
 def text_of(glyphs):
     """Placed glyphs as plain text, a line each: a space where the pen skipped a gap (a blank or
-    a space), "^" before a raised run (an exponent). The readout's text for a web page or a test:
+    a space), "^" before a raised run (an exponent), "_" before a lowered one (a subscript). The readout's text for a web page or a test:
     'q = −1.000 + 0.000i + ...' and '= e^(360.0°/2)(...)'."""
     lines = {}
     for glyph in glyphs:
         lines.setdefault(round(-glyph.y / LINE_SPACING), []).append(glyph)
     text = []
     for number in sorted(lines):
-        baseline, pen, raised, line = -number * LINE_SPACING, None, False, ""
+        baseline, pen, script, line = -number * LINE_SPACING, None, "", ""
         for glyph in sorted(lines[number], key=lambda g: g.x):
             if glyph.character == " ":
                 continue
-            lifted = glyph.y > baseline + 0.5 * SCRIPT_RAISE
+            shift = (
+                "^"
+                if glyph.y > baseline + 0.5 * SCRIPT_RAISE
+                else "_"
+                if glyph.y < baseline - 0.5 * SCRIPT_LOWER
+                else ""
+            )
             if (
                 pen is not None
                 and glyph.x - pen > 0.2 * glyph.scale
-                and not (lifted and not raised)
+                and not (shift and shift != script)
                 and not line.endswith("(")
             ):
                 line += " "
-            if lifted and not raised:
-                line += "^"
+            if shift and shift != script:
+                line += shift
             line += glyph.character
-            pen, raised = glyph.x + glyph.advance, lifted
+            pen, script = glyph.x + glyph.advance, shift
         text.append(line)
     return "\n".join(text)
 

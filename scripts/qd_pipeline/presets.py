@@ -18,6 +18,7 @@ from qd_addon.blender import materials
 from qd_addon.core import binary_groups
 from qd_addon.kinds import demonstrator_rig, dirac_rig, paths_display
 from qd_addon.presentation import captions, pacing, program
+from qd_addon.presentation.typeset import MINUS
 
 from .viewpoint import Look, paper_to_world
 
@@ -115,9 +116,32 @@ def _solid(name):
         ]
         scene.frame_set(1)
         lesson = timeline.animate_timeline(belt, scene, moves, group=binary_groups.binary_group(name), pace=pace)
-        return [belt], lesson, None
+        return [belt], lesson, _with_tricks_named(lesson, captions.cues(lesson), name)
 
     return build_solid
+
+
+SHORTEST_CUE = 500  # milliseconds: a sliver of a caption left before or after a trick joins it
+
+
+def _with_tricks_named(lesson, cues, name):
+    """The cues, each split where the lesson's belt tricks run, the trick named while it does (a
+    solid's turn that passes -1 runs one within it, section 3)."""
+    trick = f"{name}: a belt trick at {MINUS}1\nthe tag stays while the twist swings round"
+    fps = lesson.pace.fps
+    spans = [
+        (round(a * 1000 / fps), round(min(b, segment.still) * 1000 / fps))
+        for segment in lesson.segments
+        for a, b in segment.tricks
+    ]
+    named = []
+    for cue in cues:
+        inside = [edge for span in spans for edge in span if cue.start + SHORTEST_CUE < edge < cue.end - SHORTEST_CUE]
+        edges = sorted({cue.start, cue.end, *inside})  # no sliver of a cue before or after a trick
+        for start, end in zip(edges, edges[1:]):
+            during = any(a < end and start < b for a, b in spans)
+            named.append(captions.Cue(start, end, trick if during else cue.text))
+    return named
 
 
 def _solid_caption(name, turn, n):
@@ -147,18 +171,56 @@ def _solid_preset(name):
     )
 
 
-def _dirac(action, count, inner, **keywords):
+def _dirac(action, count, inner, lead, **keywords):
     """A Dirac belts rig (section 3) keyed with ``action`` (a ``qd_addon.kinds.dirac_rig`` function)
-    after the lead-in."""
+    after the lead-in, captioned ``lead`` during it and then step by step (``_dirac_cues``)."""
 
     def build_dirac(scene, pace):
         with bpy.context.temp_override(scene=scene, collection=scene.collection):
             rig = dirac_rig.add_rig(bpy.context, count=count, inner_shape=inner)
-        scene.frame_set(1 + pace.frames(pace.lead_in_seconds))
+        first = 1 + pace.frames(pace.lead_in_seconds)
+        scene.frame_set(first)
         action(rig, scene, **keywords)
-        return [], None, None
+        return [], None, _dirac_cues(rig, scene, first, lead, pace.fps)
 
     return build_dirac
+
+
+DIRAC_STEP = 0.1  # the captions follow t in tenths, s (from -1 to 1) in fifths
+SUB_T, SUB_S, SUB_0, SUB_1 = "\u209c", "\u209b", "\u2080", "\u2081"  # B\u209c is the paper's B_t
+
+
+def _stepped(value, step=DIRAC_STEP, signed=False):
+    """``value`` down to a multiple of ``step`` ("0.4"; signed: "+0.4", "\u22120.6", "+0.0")."""
+    steps = math.floor(value / step + 1e-6)
+    sign = MINUS if steps < 0 else "+" if signed else ""
+    return f"{sign}{abs(steps) * step:.1f}"
+
+
+def _dirac_words(mode, s, t):
+    """The caption of a Dirac deformation at (s, t): the step (eq. 10 or 11) and where it is."""
+    if mode == "trick":
+        return f"the belt trick B{SUB_T} (eq. 10), t = {_stepped(t)}\nthe full twist goes over to the opposite one"
+    if mode == "unfurl" and t < 1e-9:
+        return f"unfurling B{SUB_S},{SUB_0} (eq. 11), s = {_stepped(s, 2 * DIRAC_STEP, signed=True)}\nthe inner ball turns through 720\u00b0"
+    if mode == "unfurl":
+        return f"unfurling B{SUB_1},{SUB_T} (eq. 11), t = {_stepped(t)}\nthe 720\u00b0 twist undone, neither end moving"
+    return f"spinning through 720\u00b0, t = {_stepped(t)}\nthe belts never tangle"
+
+
+def _dirac_cues(rig, scene, first, lead, fps):
+    """The cues of a Dirac rig keyed from frame ``first``: ``lead`` until then, then
+    ``_dirac_words`` of each frame's (mode, s, t), a cue for each run of frames that reads the same."""
+    texts = [
+        lead if frame < first else _dirac_words(*dirac_rig.parameters_at(rig, frame))
+        for frame in range(1, scene.frame_end + 1)
+    ]
+    cues, start = [], 0
+    for n in range(1, len(texts) + 1):
+        if n == len(texts) or texts[n] != texts[start]:
+            cues.append(captions.Cue(round(start * 1000 / fps), round(n * 1000 / fps), texts[start]))
+            start = n
+    return cues
 
 
 TOUR = '"this is 1: the label 1 faces you" pause:1.5 i reset j reset k reset i j reset k k hold:k:360'
@@ -213,23 +275,22 @@ PRESETS = {
         Preset(
             "belt-trick",
             "the belt trick in the hollow ball: B_t, t from 0 to 1 (figure 3, global form)",
-            _dirac(dirac_rig.belt_trick, 1, "SPHERE", frames=120),
-            title="the belt trick, B_t",
+            _dirac(
+                dirac_rig.belt_trick, 1, "SPHERE", "the belt trick B\u209c: one belt in the hollow ball", frames=120
+            ),
             look=BALL,
         ),
         Preset(
             "unfurl",
             "the unfurling: a 720-degree twist removed without moving either end (figure 5)",
-            _dirac(dirac_rig.unfurl, 1, "SPHERE", frames=120),
-            title="the unfurling",
+            _dirac(dirac_rig.unfurl, 1, "SPHERE", "the unfurling: a 720\u00b0 twist removed", frames=120),
             look=BALL,
             best=0.75,
         ),
         Preset(
             "entanglement",
             "a cube on 8 belts spun through 720 degrees; the belts never tangle",
-            _dirac(dirac_rig.spin, 8, "CUBE", frames=240),
-            title="orientation entanglement: 720\u00b0",
+            _dirac(dirac_rig.spin, 8, "CUBE", "orientation entanglement: a cube on 8 belts", frames=240),
             look=BALL,
             best=0.35,
         ),

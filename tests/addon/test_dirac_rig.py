@@ -5,6 +5,7 @@ import math
 import bpy
 import numpy as np
 import pytest
+from mathutils import Vector
 
 from qd_addon.core import dirac, quat
 from qd_addon.kinds import dirac_rig
@@ -137,10 +138,11 @@ def test_each_sequence_keeps_its_own_deformation(rig):
 
 
 def world_faces(obj):
-    """(centres, normals, material names) of an object's evaluated faces, in world coordinates."""
+    """(centres, normals, material names) of an object's evaluated faces, in the rig's frame (the
+    paper's: i, j, k along its x, y, z)."""
     evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
     mesh = evaluated.to_mesh()
-    matrix = evaluated.matrix_world
+    matrix = obj.parent.matrix_world.inverted() @ evaluated.matrix_world
     centres = np.array([tuple(matrix @ p.center) for p in mesh.polygons])
     normals = np.array([tuple((matrix.to_3x3() @ p.normal).normalized()) for p in mesh.polygons])
     names = [mesh.materials[p.material_index].name for p in mesh.polygons]
@@ -185,7 +187,7 @@ def test_the_inner_objects_marks_turn_720_degrees_and_end_where_they_started(emp
     """The caps in the axes' colours sit at +i, +j, +k at rest, turn with the belts' inner end
     (the rotation core.dirac.inner_rotation gives, checked here by mathutils) and are back after
     the 720-degree turn of the unfurling (s from -1 to 1)."""
-    from mathutils import Quaternion, Vector
+    from mathutils import Quaternion
 
     bpy.ops.qd.add_dirac_belts(count=1, r0=0.3, inner=shape)
     rig = bpy.context.active_object
@@ -204,7 +206,7 @@ def test_the_inner_objects_marks_turn_720_degrees_and_end_where_they_started(emp
         seen.append(cap_direction(inner, "i"))
     assert min(np.dot(direction, (1, 0, 0)) for direction in seen) < -0.99  # half way (360 degrees) at -i
     np.testing.assert_allclose(seen[-1], (1, 0, 0), atol=1e-6)  # back where it started
-    np.testing.assert_allclose(np.array(inner.matrix_world.to_3x3()), np.eye(3), atol=1e-6)
+    np.testing.assert_allclose(np.array(inner.matrix_local.to_3x3()), np.eye(3), atol=1e-6)
 
 
 def test_the_inner_marks_turn_with_the_belts_inner_end(empty_scene):
@@ -219,6 +221,22 @@ def test_the_inner_marks_turn_with_the_belts_inner_end(empty_scene):
         grid = evaluated_vertices(belts).reshape(2, 1, settings.radial, settings.across, 3)
         width = grid[0, 0, 0, -1] - grid[0, 0, 0, 0]
         np.testing.assert_allclose(cap_direction(inner, "i"), width / np.linalg.norm(width), atol=1e-4)
+
+
+def test_the_ball_stands_as_the_demonstrator_does(rig):
+    """j up (Blender's z) and k towards the front (-y), as the demonstrator's root turns the
+    paper's frame, so that the same camera sees both the same way; the axes' labels face k."""
+    bpy.ops.qd.add_demonstrator()
+    root = bpy.context.active_object.parent
+    np.testing.assert_allclose(np.array(rig.matrix_world.to_3x3()), np.array(root.matrix_world.to_3x3()), atol=1e-9)
+    np.testing.assert_allclose(rig.matrix_world.to_3x3() @ Vector((0, 1, 0)), (0, 0, 1), atol=1e-6)
+    np.testing.assert_allclose(rig.matrix_world.to_3x3() @ Vector((0, 0, 1)), (0, -1, 0), atol=1e-6)
+    axes = next(child for child in rig.children if child.name.startswith("Dirac Axes"))
+    for axis in "ijk":
+        group = axes.vertex_groups[f"QD Axis Label {axis}"].index
+        label = np.array([tuple(v.co) for v in axes.data.vertices if group in {g.group for g in v.groups}])
+        extent = label.max(axis=0) - label.min(axis=0)
+        assert extent[2] < 1e-6 and max(extent[:2]) > 0.05  # flat across k: it faces the front
 
 
 def test_the_rig_has_i_j_k_axes_in_their_colours(rig):

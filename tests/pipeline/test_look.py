@@ -211,7 +211,7 @@ def label_boxes(built, root):
     return boxes
 
 
-@pytest.mark.parametrize("program", ["fig2", "i"])
+@pytest.mark.parametrize("program", ["fig2", "i", "belt-trick"])
 def test_readouts_and_axis_labels_are_18_px_tall_and_apart(tmp_path, program):
     """Measured in a 1280x720 render: the frame again without the readouts and the axis labels
     (removed from the stand's mesh) gives their ink; a digit's ink height in its glyph's columns,
@@ -222,7 +222,7 @@ def test_readouts_and_axis_labels_are_18_px_tall_and_apart(tmp_path, program):
     built.frame_set(built.frame_end)
     full = rendered(built, tmp_path / "full.png")
     displays = [display for display, _ in readout_glyphs.readouts(built)]
-    root = animated.belts[0].parent
+    (root,) = [obj for obj in built.objects if any(g.name.startswith("QD Axis Label") for g in obj.vertex_groups)]
     labels = label_boxes(built, root)
     for display in displays:
         display.hide_render = True
@@ -233,7 +233,7 @@ def test_readouts_and_axis_labels_are_18_px_tall_and_apart(tmp_path, program):
         mine, heights = readout_ink(built, display, ink)
         assert len(heights) >= 16 and min(heights) >= TALL, heights
         boxes.append(box(mine))
-    assert len(boxes) == len(animated.belts)
+    assert len(boxes) == len(animated.belts)  # the Dirac belts have none
     for n, (top, bottom, left, right) in enumerate(boxes):  # no two readouts' inks share a row and a column
         for other_top, other_bottom, other_left, other_right in boxes[n + 1 :]:
             assert bottom < other_top or other_bottom < top or right < other_left or other_right < left

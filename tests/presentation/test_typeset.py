@@ -184,3 +184,15 @@ def test_the_readout_as_text_reads_as_the_paper_prints_it():
     assert typeset.text_of(readout((0.0, 0.0, math.pi - 0.01))) == (
         f"q = {MINUS}1.000 + 0.000i + 0.000j + 0.010k\n= e^(358.9\u00b0/2)(+0.000i + 0.000j + 1.000k)"
     )
+
+
+def test_subscripts_are_lowered_and_smaller():
+    """The paper's B_t and B_{s,t} (eq. 10 and 11) written with Unicode's subscripts: lowered,
+    smaller, the comma between two of them too; a comma elsewhere stays on the line."""
+    glyphs = typeset.typeset("B\u209c and B\u209b,\u2081, x,y")
+    lowered = [(g.character, g.scale) for g in glyphs if g.y == -typeset.SCRIPT_LOWER]
+    assert lowered == [("t", typeset.SCRIPT_SCALE), ("s", typeset.SCRIPT_SCALE), (",", 0.7), ("1", 0.7)]
+    assert [g.y for g in glyphs if g.character == ","][1:] == [0.0, 0.0]
+    assert typeset.text_of(glyphs) == "B_t and B_s,1, x,y"
+    b, t = glyphs[0], glyphs[1]
+    assert t.x == pytest.approx(b.x + b.advance)  # right after the B

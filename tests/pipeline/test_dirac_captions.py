@@ -1,0 +1,67 @@
+"""The Dirac belts' and the solids' captions follow their steps: the shown caption names B_t or
+B_{s,t} (typeset with a lowered subscript) and the value of t or s Blender's evaluated rig has,
+and a solid's belt trick is named while it runs."""
+
+import math
+import re
+
+import pytest
+
+from qd_addon.kinds import dirac_rig
+from qd_addon.presentation.typeset import MINUS
+from scripts.qd_pipeline import scene as scene_module
+
+
+def build(program):
+    built, _, animated = scene_module.build_scene(scene_module.SceneOptions(program=program, resolution=(64, 36)))
+    return built, animated
+
+
+def shown(built, frame):
+    """The caption objects shown at ``frame``: (the cue's text, the typeset text) of each."""
+    built.frame_set(frame)
+    return [(obj["qd_caption"], obj["qd_text"]) for obj in built.objects if "qd_caption" in obj and not obj.hide_render]
+
+
+def rig_of(built):
+    return next(obj for obj in built.objects if obj.qd.role == dirac_rig.ROLE)
+
+
+def value_of(text, name):
+    found = re.search(f"{name} = ([+{MINUS}]?)(\\d\\.\\d)", text)
+    return float(found.group(2)) * (-1 if found.group(1) == MINUS else 1)
+
+
+@pytest.mark.parametrize(
+    "program, name, step, formula",
+    [("belt-trick", "t", 0.1, "B_t"), ("unfurl", "s", 0.2, "B_s,0"), ("unfurl", "t", 0.1, "B_1,t")],
+)
+def test_a_dirac_movies_caption_shows_where_its_deformation_is(program, name, step, formula):
+    built, _ = build(program)
+    rig, seen = rig_of(built), set()
+    for frame in range(built.frame_start, built.frame_end + 1, 3):
+        ((cue, typeset_text),) = shown(built, frame)
+        if f"{name} = " not in cue or formula not in typeset_text:
+            continue
+        assert "_" not in cue  # the subtitles carry Unicode's subscripts, not a literal B_t
+        value = getattr(rig.qd_dirac, name)  # Blender's evaluated property, from the rig's F-curves
+        assert value_of(cue, name) == pytest.approx(math.floor(value / step + 1e-6) * step, abs=1e-9), (frame, cue)
+        seen.add(value_of(cue, name))
+    assert len(seen) >= (1.0 / step if name == "t" else 2.0 / step)  # the value shown as it runs
+
+
+def test_a_dirac_movies_captions_stay_long_enough_to_read():
+    _, animated = build("belt-trick")
+    assert len(animated.cues) >= 11 and min(cue.end - cue.start for cue in animated.cues) >= 300
+
+
+@pytest.mark.parametrize("solid", ["cube", "tetrahedron"])
+def test_a_solids_belt_trick_is_named_while_it_runs(solid):
+    built, animated = build(solid)
+    tricks = [(a, min(b, segment.still)) for segment in animated.lesson.segments for a, b in segment.tricks]
+    assert tricks
+    for a, b in tricks:  # lesson frames from 0 at scene frame 1
+        ((during, _),) = shown(built, 1 + (a + b) // 2)
+        assert "belt trick" in during and solid in during
+        ((before, _),) = shown(built, 1 + a - 20)
+        assert "belt trick" not in before
