@@ -127,7 +127,7 @@ SHORTEST_CUE = 500  # milliseconds: a sliver of a caption left before or after a
 def _with_tricks_named(lesson, cues, name):
     """The cues, each split where the lesson's belt tricks run, the trick named while it does (a
     solid's turn that passes -1 runs one within it, section 3)."""
-    trick = f"{name}: a belt trick at {MINUS}1\nthe tag stays while the twist swings round"
+    trick = f"{name}: a belt trick at {MINUS}1, the tag stays still"
     fps = lesson.pace.fps
     spans = [
         (round(a * 1000 / fps), round(min(b, segment.still) * 1000 / fps))
@@ -198,14 +198,15 @@ def _stepped(value, step=DIRAC_STEP, signed=False):
 
 
 def _dirac_words(mode, s, t):
-    """The caption of a Dirac deformation at (s, t): the step (eq. 10 or 11) and where it is."""
+    """The caption of a Dirac deformation at (s, t), one line (clear of the ball): the step
+    (eq. 10 or 11) and where it is."""
     if mode == "trick":
-        return f"the belt trick B{SUB_T} (eq. 10), t = {_stepped(t)}\nthe full twist goes over to the opposite one"
+        return f"the belt trick B{SUB_T} (eq. 10): the twist turns over, t = {_stepped(t)}"
     if mode == "unfurl" and t < 1e-9:
-        return f"unfurling B{SUB_S},{SUB_0} (eq. 11), s = {_stepped(s, 2 * DIRAC_STEP, signed=True)}\nthe inner ball turns through 720\u00b0"
+        return f"unfurling B{SUB_S},{SUB_0} (eq. 11): the ball turns 720\u00b0, s = {_stepped(s, 2 * DIRAC_STEP, signed=True)}"
     if mode == "unfurl":
-        return f"unfurling B{SUB_1},{SUB_T} (eq. 11), t = {_stepped(t)}\nthe 720\u00b0 twist undone, neither end moving"
-    return f"spinning through 720\u00b0, t = {_stepped(t)}\nthe belts never tangle"
+        return f"unfurling B{SUB_1},{SUB_T} (eq. 11): the twist undone, t = {_stepped(t)}"
+    return f"spinning 720\u00b0, the belts never tangle: t = {_stepped(t)}"
 
 
 def _dirac_cues(rig, scene, first, lead, fps):
