@@ -92,6 +92,12 @@ def parse_arguments(argv):
         help="x.mp4 (H.264 movie, x.vtt and x.srt beside it), x.png (one still), a folder "
         "(numbered PNG frames; a whole run replaces the folder) or x.html (a web twin, and x.vtt)",
     )
+    parser.add_argument(
+        "--live",
+        action="store_true",
+        help="with an x.html --out: the live page, the demonstrator computed in the browser (keys and "
+        "buttons i, j, k, -i, -j, -k, reset, belt trick, hold; a program field), the --program in its field",
+    )
     parser.add_argument("--save-blend", type=Path, help="also save the scene, baked for stock Blender")
     parser.add_argument(
         "--camera",
@@ -149,6 +155,10 @@ def parse_arguments(argv):
         raise UsageError("--out is empty: give a .mp4 or .png file, or a folder for the frames")
     args.out = Path(args.out)
     args.kind = output.kind_of(args.out)
+    if args.live and args.kind != "html":
+        raise UsageError(f"--live writes a web page: --out {args.out} must be an .html file")
+    if args.live and (args.frames or args.save_blend):
+        raise UsageError("--live computes the animation in the browser: --frames and --save-blend do not apply")
     if args.kind == "html" and args.frames:  # the web twin (qd_pipeline.web)
         raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")
     output.check_writable(args.out)
@@ -216,7 +226,7 @@ def render(argv):
     bad input, safe_write.OutputInUse if another run holds an output."""
     started = time.monotonic()
     args = parse_arguments(argv)
-    subtitles = {"movie": [".vtt", ".srt"], "html": [".vtt"]}.get(args.kind, [])
+    subtitles = {"movie": [".vtt", ".srt"], "html": [] if args.live else [".vtt"]}.get(args.kind, [])
     subtitles = [args.out.with_suffix(suffix) for suffix in subtitles]
     with contextlib.ExitStack() as claims:
         for path in filter(None, (args.out, *subtitles, args.save_blend)):
@@ -234,7 +244,10 @@ def render(argv):
             )
         start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
         fps = built.render.fps / built.render.fps_base
-        if args.kind == "html":  # the web twin (qd_pipeline.web)
+        if args.live:
+            web.write_live(built, animated, args.out, "" if args.program in presets.PRESETS else args.program)
+            wrote = [f"the live page {args.out}"]
+        elif args.kind == "html":  # the web twin (qd_pipeline.web)
             web.write_twin(built, preset, animated, args.out)
             wrote = [f"the web twin {args.out} with its captions {subtitles[0].name}"]
         elif args.kind == "still":

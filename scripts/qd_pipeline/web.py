@@ -8,7 +8,8 @@ operator writes the same page); this module fetches three.js through
 import subprocess
 from pathlib import Path
 
-from qd_addon.exports import web_twin
+from qd_addon.exports import live_page, safe_write, web_twin
+from qd_addon.presentation import pacing
 
 from . import presets, readout_glyphs
 from .cli import UsageError
@@ -45,3 +46,24 @@ def write_twin(scene, preset, animated, out):
         )
     except ValueError as error:
         raise UsageError(f"--out {out}: {error}") from None
+
+
+def write_live(scene, animated, out, program=""):
+    """The live page of a built scene at ``out`` (one .html file), written under a temporary
+    name, read back, then renamed; UsageError for a scene the page cannot show."""
+    ensure_three()
+    try:
+        pace = animated.lesson.pace if animated.lesson is not None else pacing.Pace()
+        data = live_page.scene_data(scene, pace, program)
+        html = live_page.page(data, "qd: the quaternion demonstrator, live")
+    except ValueError as error:
+        raise UsageError(f"--out {out}: {error}") from None
+    with safe_write.writing(out) as partial:
+        partial.write_text(html, encoding="utf-8")
+        partial.chmod(0o644)
+        try:
+            live_page.verify(partial)
+        except ValueError as error:
+            raise safe_write.Damaged(str(error)) from None
+        safe_write.replace(partial, out)
+    return [out]

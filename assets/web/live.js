@@ -1,0 +1,265 @@
+// The live page: the demonstrator computed in the browser (qd_core.js), drawn with three.js.
+// The scene's camera, shapes and colours come from the page's data (qd_addon/exports/live_page.py).
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import * as core from './qd_core.js';
+
+const element = (id) => document.getElementById(id);
+const data = JSON.parse(element('qd-live').textContent);
+const mask = location.hash === '#mask';  // white belt and tag on black, for silhouette tests
+if (mask) document.body.classList.add('mask');
+const linear = (rgb) => new THREE.Color().setRGB(rgb[0], rgb[1], rgb[2]);
+
+// --- the scene: Blender's Z-up world turned into three.js's Y-up ----------------------------
+const canvas = element('view');
+const renderer = new THREE.WebGLRenderer({ canvas, antialias: !mask, preserveDrawingBuffer: true });
+renderer.setPixelRatio(window.devicePixelRatio);
+renderer.autoClear = false;
+const scene = new THREE.Scene();
+scene.background = new THREE.Color(mask ? 0x000000 : 0xd9d9d9);
+const world = new THREE.Group();
+world.rotation.x = -Math.PI / 2;
+scene.add(world);
+const view = data.camera;
+const camera = new THREE.PerspectiveCamera(view.fov, view.aspect, view.near, view.far);
+camera.position.fromArray(view.position);
+camera.up.fromArray(view.up);
+const controls = new OrbitControls(camera, canvas);
+controls.target.fromArray(view.target);
+camera.lookAt(controls.target);
+controls.update();
+
+function lit(target, withCamera) {
+  target.add(new THREE.HemisphereLight(0xffffff, 0x666666, 2.0));
+  const headlight = new THREE.DirectionalLight(0xffffff, 1.5);
+  headlight.position.set(0.5, 1, 1);
+  (withCamera || target).add(headlight);
+}
+if (!mask) { lit(scene, camera); scene.add(camera); }
+
+const white = new THREE.MeshBasicMaterial({ color: 0xffffff, side: THREE.DoubleSide });
+const shaded = (colour, options = {}) => (mask ? white : new THREE.MeshStandardMaterial({
+  color: colour, side: THREE.DoubleSide, flatShading: true, roughness: 0.6, ...options }));
+
+function triangles(part) {  // flat positions and a colour a triangle, as the exporter wrote them
+  const geometry = new THREE.BufferGeometry(), colours = new Float32Array(part.positions.length);
+  part.colours.forEach((rgb, n) => { for (let v = 0; v < 3; v++) colours.set(rgb, 9 * n + 3 * v); });
+  geometry.setAttribute('position', new THREE.Float32BufferAttribute(part.positions, 3));
+  geometry.setAttribute('color', new THREE.Float32BufferAttribute(colours, 3));
+  return geometry;
+}
+
+const shape = data.belt;
+const placement = new THREE.Group();
+placement.matrixAutoUpdate = false;
+placement.matrix.set(...shape.matrix.flat());
+world.add(placement);
+if (data.stand && !mask) world.add(new THREE.Mesh(triangles(data.stand), shaded(0xffffff, { vertexColors: true })));
+
+function ribbonFaces(samples) {  // top (+n) in front's colour, bottom in back's, the edges dark
+  const groups = [[], [], []];
+  for (let k = 0; k + 1 < samples; k++) {
+    const [a, b] = [4 * k, 4 * k + 4];
+    groups[0].push(a, a + 1, b + 1, a, b + 1, b);
+    groups[1].push(a + 2, b + 3, a + 3, a + 2, b + 2, b + 3);
+    groups[2].push(a, b, b + 2, a, b + 2, a + 2, a + 1, a + 3, b + 3, a + 1, b + 3, b + 1);
+  }
+  const end = 4 * (samples - 1);
+  groups[2].push(0, 2, 3, 0, 3, 1, end, end + 1, end + 3, end, end + 3, end + 2);
+  const geometry = new THREE.BufferGeometry();
+  geometry.setIndex(groups.flat());
+  let start = 0;
+  groups.forEach((indices, n) => { geometry.addGroup(start, indices.length, n); start += indices.length; });
+  return geometry;
+}
+const ribbonGeometry = ribbonFaces(shape.samples);
+const ribbonPositions = new THREE.BufferAttribute(new Float32Array(12 * shape.samples), 3);
+ribbonGeometry.setAttribute('position', ribbonPositions);
+const ribbonMesh = new THREE.Mesh(ribbonGeometry, ['front', 'back', 'edge'].map((n) => shaded(linear(shape.colours[n]))));
+ribbonMesh.frustumCulled = false;
+placement.add(ribbonMesh);
+const tagGeometry = data.tag ? triangles(data.tag) : new THREE.BoxGeometry(0.216, 0.01, 0.18);
+const tag = new THREE.Mesh(tagGeometry, shaded(0xffffff, { vertexColors: true }));
+placement.add(tag);
+
+// --- the inset: the tag from above its demonstrator, i to the right and -k up (as the movies) --
+const SPAN = 5 * shape.half_width;
+const insetScene = new THREE.Scene();
+insetScene.background = linear(data.inset.backdrop);
+lit(insetScene);
+const pivot = new THREE.Group(), insetTag = new THREE.Mesh(tagGeometry, tag.material);
+tagGeometry.computeBoundingBox();
+insetTag.position.copy(tagGeometry.boundingBox.getCenter(new THREE.Vector3()).negate());
+pivot.add(insetTag);
+insetScene.add(pivot);
+const insetCamera = new THREE.OrthographicCamera(-SPAN / 2, SPAN / 2, SPAN / 2, -SPAN / 2, 0.01, 10);
+insetCamera.position.set(0, 2, 0);
+insetCamera.up.set(0, 0, -1);
+insetCamera.lookAt(0, 0, 0);
+
+function resize() {
+  const width = canvas.clientWidth, height = canvas.clientHeight;
+  renderer.setSize(width, height, false);
+  camera.aspect = width / height;
+  const half = Math.tan(THREE.MathUtils.degToRad(view.fov) / 2);  // Blender's sensor fit
+  const vertical = view.fit === 'VERTICAL' ? half : half / camera.aspect;
+  camera.fov = THREE.MathUtils.radToDeg(2 * Math.atan(vertical));
+  camera.updateProjectionMatrix();
+}
+
+function render() {
+  const width = canvas.clientWidth, height = canvas.clientHeight;
+  renderer.setViewport(0, 0, width, height);
+  renderer.setScissorTest(false);
+  renderer.clear();
+  renderer.render(scene, camera);
+  if (mask) return;
+  const side = Math.round(0.3 * height), margin = Math.round(0.03 * height);
+  renderer.setViewport(width - side - margin, height - side - margin, side, side);
+  renderer.setScissor(width - side - margin, height - side - margin, side, side);
+  renderer.setScissorTest(true);
+  renderer.clear();
+  renderer.render(insetScene, insetCamera);
+}
+
+// --- the readout: typeset.readout's glyphs at their places, i, j, k in the axes' colours ----
+const SVG = 'http://www.w3.org/2000/svg';
+const readout = element('readout');
+const axisColour = Object.fromEntries(Object.entries(data.axes).map(([a, rgb]) => [a, `#${linear(rgb).getHexString()}`]));
+for (const axis of 'ijk') document.querySelectorAll(`b.${axis}`).forEach((b) => { b.style.color = axisColour[axis]; });
+let readoutSlots = [];
+
+function showReadout(w) {
+  const glyphs = core.readoutGlyphs(w, data.readout);
+  if (readoutSlots.length !== glyphs.length) {
+    readout.replaceChildren();
+    readoutSlots = glyphs.map(() => readout.appendChild(document.createElementNS(SVG, 'text')));
+    const right = Math.max(...glyphs.map((g) => g.x + g.scale * 0.8));
+    readout.setAttribute('viewBox', `-0.1 -1.1 ${right + 0.2} ${2.6}`);
+  }
+  glyphs.forEach((g, n) => {
+    const slot = readoutSlots[n];
+    slot.textContent = g.character;
+    slot.setAttribute('x', g.x);
+    slot.setAttribute('y', -g.y);
+    slot.setAttribute('font-size', g.scale);
+    slot.setAttribute('font-weight', g.style === 'bold' ? 'bold' : 'normal');
+    slot.style.fill = g.style === 'bold' ? axisColour[g.character] : '';
+  });
+  readout.setAttribute('aria-label', textOf(glyphs));
+}
+
+function textOf(glyphs) {  // the readout as words for a screen reader
+  const lines = [[], []];
+  for (const g of glyphs) if (g.character !== ' ') lines[g.y < -0.5 ? 1 : 0].push(g.character);
+  return lines.map((l) => l.join('')).join(', ');
+}
+
+// --- the demonstrator and its frames ---------------------------------------------------------
+let pace = { ...core.DEFAULT_PACE, ...data.pace };
+let builder = new core.Builder(pace, new core.Demonstrator());
+builder.leadIn();
+let cueList = core.cues(builder), playhead = 0, playing = true, waiting = [], before = performance.now();
+
+function shownFrame() { return Math.min(builder.w.length - 1, Math.floor(playhead + 1e-6)); }
+
+let drawn = null;
+function draw() {
+  const f = shownFrame();
+  if (f === drawn) return;
+  drawn = f;
+  const w = builder.w[f], q = builder.q[f];
+  core.ribbon(w, shape, ribbonPositions.array);
+  ribbonPositions.needsUpdate = true;
+  tag.position.fromArray(core.spinePoint(w, 1, shape.length));
+  tag.quaternion.set(q[1], q[2], q[3], q[0]);
+  pivot.quaternion.copy(tag.quaternion);
+  showReadout(w);
+  const t = core.roundHalfEven(f * 1000 / pace.fps), cue = cueList.find((c) => c.start <= t && t < c.end);
+  element('caption').textContent = cue ? cue.text : '';
+}
+
+function status(text) { element('status').textContent = text; }
+
+/** Key the program's moves after those queued; a promise that resolves when they have played. */
+function run(program) {
+  const saved = { w: builder.w.length, segments: builder.segments.length, state: builder.demonstrator.state };
+  try {
+    const moves = core.parse(program);
+    core.checkSteps(moves, builder.demonstrator);
+    for (const move of moves) builder.move(move);
+  } catch (error) {
+    builder.w.length = builder.q.length = saved.w;
+    builder.segments.length = saved.segments;
+    builder.demonstrator.set(saved.state.q, saved.state.w);
+    status(error.message);
+    return Promise.reject(error);
+  }
+  status('');
+  playing = true;
+  cueList = core.cues(builder);
+  const end = builder.w.length - 1;
+  return new Promise((done) => waiting.push({ end, done }));
+}
+
+function press(move) {
+  const token = move === 'hold' ? `hold:${element('hold-axis').value}:${element('hold-degrees').value}` : move;
+  run(token).catch(() => {});
+}
+
+function tick() {
+  const now = performance.now(), last = builder.w.length - 1;
+  if (playing) playhead = Math.min(last, playhead + (now - before) / 1000 * pace.fps);
+  before = now;
+  draw();
+  render();
+  waiting = waiting.filter((w) => (shownFrame() >= w.end ? (w.done(), false) : true));
+  requestAnimationFrame(tick);
+}
+
+// --- controls --------------------------------------------------------------------------------
+document.querySelectorAll('[data-move]').forEach((button) => button.addEventListener('click', () => press(button.dataset.move)));
+element('program').value = data.program;
+element('program-form').addEventListener('submit', (event) => { event.preventDefault(); run(element('program').value).catch(() => {}); });
+document.querySelectorAll('[data-pace]').forEach((input) => {
+  input.value = pace[input.dataset.pace];
+  input.addEventListener('change', () => {
+    const value = Number(input.value), [low, high] = [Number(input.min), Number(input.max)];
+    if (!(Number.isFinite(value) && value >= low && value <= high && (low > 0 || value >= 0))) {
+      status(`${input.dataset.pace.replace('_', ' ')} must be a number from ${low} to ${high}, got ${input.value}`);
+      input.value = pace[input.dataset.pace];
+      return;
+    }
+    pace = { ...pace, [input.dataset.pace]: value };
+    const next = new core.Builder(pace, builder.demonstrator);  // the frames so far stay; the new pace keys the next moves
+    Object.assign(builder, { pace, caps: next.caps });
+    status('');
+  });
+});
+const KEYS = { i: 'i', j: 'j', k: 'k', I: '-i', J: '-j', K: '-k', r: 'reset', t: 'trick', h: 'hold' };
+window.addEventListener('keydown', (event) => {
+  const typing = ['INPUT', 'SELECT', 'TEXTAREA'].includes(event.target.tagName);
+  if (typing || event.ctrlKey || event.metaKey || event.altKey || !(event.key in KEYS)) return;
+  event.preventDefault();
+  press(KEYS[event.key]);
+});
+window.addEventListener('resize', () => { resize(); drawn = null; });
+
+resize();
+draw();
+render();
+requestAnimationFrame(tick);
+
+// For tests and for course pages that embed the demonstrator.
+window.qd = {
+  ready: Promise.resolve(),
+  live: {
+    run,
+    state: () => { const f = shownFrame(); return { q: builder.q[f].slice(), w: builder.w[f].slice(), frame: f }; },
+    seek: (frame) => { playing = false; playhead = Math.min(builder.w.length - 1, Math.max(0, frame)); draw(); render(); },
+    frames: () => ({ w: builder.w, q: builder.q, cues: cueList }),
+    idle: () => new Promise((done) => waiting.push({ end: builder.w.length - 1, done })),
+    caption: () => element('caption').textContent,
+    core,
+  },
+};

@@ -1,0 +1,281 @@
+"""The live page (render_movie.py --live) in headless Chromium: its mathematics is the core's
+(fixtures written by the Python core at test time, so a change on either side shows), keys and
+buttons move the demonstrator as the core says, and what it draws is what Blender renders."""
+
+import dataclasses
+import json
+import math
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from qd_addon.core import belt
+from qd_addon.core.demonstrator import Demonstrator
+from qd_addon.exports import live_page
+from qd_addon.presentation import captions, pacing, program, typeset
+from scripts.qd_pipeline import scene
+from tests.pipeline.conftest import read_png
+from tests.web.conftest import RESOLUTION, SIZE, Twin, iou
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENE_PROGRAM = "i j -k i"
+#: Programs for the fixtures: every kind of move, belt tricks automatic and explicit, a hold past
+#: -1 at a half turn (where the frame count rounds a half), captions given and added.
+PROGRAMS = (
+    "i j k",
+    "k k trick k k",
+    "hold:k:720 reset",
+    "-k hold:i:450 pause:0.5 reset",
+    'i i j pause -j "the end" i +"more" k',
+    "j -i hold:-j:630 k reset -k",
+)
+
+
+class Live(Twin):
+    """The live page of a scene built from SCENE_PROGRAM, and the scene (for Blender's renders)."""
+
+    def __init__(self, folder):
+        self.program = SCENE_PROGRAM
+        self.scene, self.preset, self.animated = scene.build_scene(
+            scene.SceneOptions(program=SCENE_PROGRAM, resolution=RESOLUTION)
+        )
+        self.path = Path(folder) / "live.html"
+        result = subprocess.run(
+            [sys.executable, str(ROOT / "scripts" / "render_movie.py"), "--live", "--program", SCENE_PROGRAM]
+            + ["--out", str(self.path)],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        assert result.returncode == 0, result.stdout + result.stderr
+        self.url = self.path.as_uri()
+
+
+@pytest.fixture(scope="module")
+def live(tmp_path_factory):
+    return Live(tmp_path_factory.mktemp("live"))
+
+
+def page_timeline(browser, text, pace):
+    return browser.evaluate(
+        f"(() => {{ const c = window.qd.live.core, b = c.timeline({json.dumps(text)}, {json.dumps(pace)}); "
+        "return { w: b.w, q: b.q, cues: c.cues(b) }; })()"
+    )
+
+
+def pace_data(pace):
+    return dataclasses.asdict(pace)
+
+
+def test_the_page_is_one_small_file_that_loads_nothing(live):
+    html = live.path.read_text(encoding="utf-8")
+    assert live.path.stat().st_size <= 2_000_000
+    assert not re.search(r"""(src|href)\s*=\s*["'](https?:)?//""", html)
+    assert not re.search(r"""(from|import)\s*\(?\s*["']https?:""", html)
+    assert "fetch(" not in html.replace("prefetch(", "")
+    assert live_page.read_data(html)["program"] == SCENE_PROGRAM
+    assert not list(live.path.parent.glob(".*"))  # no temporaries left
+
+
+def test_programs_give_the_cores_states_and_captions_frame_for_frame(browser, live):
+    """The page's port of program, demonstrator and pacing against pacing.timeline: states to
+    1e-6 each frame, the same frame count and the same caption cues."""
+    browser.events.clear()
+    browser.open(live.url)
+    pace = pacing.Pace()
+    for text in PROGRAMS:
+        expected = pacing.timeline(text, pace)
+        found = page_timeline(browser, text, pace_data(pace))
+        assert len(found["w"]) == expected.frames, text
+        np.testing.assert_allclose(found["w"], expected.w, atol=1e-6, rtol=0, err_msg=text)
+        np.testing.assert_allclose(found["q"], expected.q, atol=1e-6, rtol=0, err_msg=text)
+        assert [(c["start"], c["end"], c["text"]) for c in found["cues"]] == [
+            (c.start, c.end, c.text) for c in captions.cues(expected)
+        ], text
+    assert browser.console_errors() == []
+
+
+def test_a_slower_pace_and_the_explicit_belt_trick_agree_too(browser, live):
+    browser.open(live.url)
+    pace = pacing.Pace(multiply_seconds=2.1, hold_seconds=0.3, trick_seconds=3.5, pause_seconds=0.4, reset_seconds=1.5)
+    text = "i i pause -k k hold:j:540 reset"
+    expected = pacing.timeline(text, pace, Demonstrator(belt_trick="explicit", s_max=0.15))
+    found = browser.evaluate(
+        f"(() => {{ const b = window.qd.live.core.timeline({json.dumps(text)}, {json.dumps(pace_data(pace))}, "
+        "{belt_trick: 'explicit', s_max: 0.15}); return { w: b.w, q: b.q }; })()"
+    )
+    assert len(found["w"]) == expected.frames
+    np.testing.assert_allclose(found["w"], expected.w, atol=1e-6, rtol=0)
+    np.testing.assert_allclose(found["q"], expected.q, atol=1e-6, rtol=0)
+
+
+def test_the_belts_vertices_are_the_cores(browser, live):
+    """w to ribbon vertices (section 4.2, eq. 13-14) against core.belt.ribbon_vertices, to 1e-5,
+    for the straight belt, tiny twists, everyday states and the full twist |w| = pi."""
+    browser.open(live.url)
+    shape = live_page.read_data(live.path.read_text(encoding="utf-8"))["belt"]
+    rng = np.random.default_rng(25)
+    directions = rng.normal(size=(6, 3))
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    states = [np.zeros(3), np.array([0, 0, 1e-13]), np.array([3e-5, 0, 0]), np.array([0, 0, math.pi])]
+    states += [d * r for d, r in zip(directions, (0.3, 1.0, math.pi / 2, 2.5, 3.1, math.pi))]
+    for w in states:
+        expected = belt.ribbon_vertices(w, shape["samples"], shape["half_width"], shape["thickness"], shape["length"])
+        found = browser.evaluate(
+            f"Array.from(window.qd.live.core.ribbon({json.dumps(w.tolist())}, {json.dumps(shape)}))"
+        )
+        np.testing.assert_allclose(np.reshape(found, (-1, 3)), expected, atol=1e-5, rtol=0, err_msg=str(w))
+
+
+def test_the_readout_is_typesets(browser, live):
+    """The readout's glyphs and their places (typeset.readout), states including 1, -1 and rounding edges."""
+    browser.open(live.url)
+    layout = json.dumps(live_page.readout_layout())
+    for w in ([0, 0, 0], [0, 0, math.pi], [math.pi / 2, 0, 0], [0.1, -0.2, 0.3], [-1.2, 0.00004, 2.0], [0, 0, -1e-9]):
+        expected = [(g.character, g.style, g.x, g.y, g.scale) for g in typeset.readout(w)]
+        found = browser.evaluate(f"window.qd.live.core.readoutGlyphs({json.dumps(w)}, {layout})")
+        assert [(g["character"], g["style"]) for g in found] == [e[:2] for e in expected], w
+        np.testing.assert_allclose([[g["x"], g["y"], g["scale"]] for g in found], [e[2:] for e in expected], atol=1e-9)
+
+
+def press(browser, key, shift=False):
+    code = f"Key{key.upper()}"
+    for kind in ("keyDown", "keyUp"):
+        browser.call(
+            "Input.dispatchKeyEvent",
+            type=kind,
+            key=key.upper() if shift else key,
+            code=code,
+            text=(key.upper() if shift else key) if kind == "keyDown" else "",
+            modifiers=8 if shift else 0,
+            windowsVirtualKeyCode=ord(key.upper()),
+        )
+
+
+def test_key_presses_move_the_demonstrator_as_the_core_says(browser, live):
+    """i, j, shift+K (−k), k, k, t (the belt trick at −1) and r (reset), pressed through the DevTools
+    protocol: after each has played, the state is the core's."""
+    browser.events.clear()
+    browser.open(live.url)
+    done, core_program = [], []
+    for key, shift, token in (
+        ("i", False, "i"),
+        ("j", False, "j"),
+        ("k", True, "-k"),
+        ("k", False, "k"),
+        ("k", False, "k"),
+    ):
+        press(browser, key, shift)
+        core_program.append(token)
+        done.append(browser.evaluate("window.qd.live.idle().then(() => window.qd.live.state())"))
+        demonstrator = Demonstrator()
+        final = program.run_program(demonstrator, " ".join(core_program))[-1]
+        np.testing.assert_allclose(done[-1]["q"], final.q, atol=1e-6)
+        np.testing.assert_allclose(done[-1]["w"], final.w, atol=1e-6)
+    assert captions.state_name(done[-1]["q"]) == captions.MINUS + "1"
+    press(browser, "t")
+    tricked = browser.evaluate("window.qd.live.idle().then(() => window.qd.live.state())")
+    np.testing.assert_allclose(tricked["w"], -np.array(done[-1]["w"]), atol=1e-6)  # the geodesic reversed, q still -1
+    press(browser, "r")
+    home = browser.evaluate("window.qd.live.idle().then(() => window.qd.live.state())")
+    assert home["q"] == [1, 0, 0, 0] and home["w"] == [0, 0, 0]
+    assert home["frame"] > tricked["frame"] > done[0]["frame"] > 0
+    assert browser.console_errors() == []
+
+
+def test_run_keys_a_program_at_the_pages_pace_and_resolves_when_played(browser, live):
+    browser.open(live.url)
+    started = browser.evaluate("performance.now()")
+    browser.evaluate("window.qd.live.run('i j')")
+    seconds = (browser.evaluate("performance.now()") - started) / 1000
+    expected = pacing.timeline("i j", live.animated.lesson.pace)
+    assert seconds >= 0.9 * (expected.frames - 1) / expected.pace.fps
+    state = browser.evaluate("window.qd.live.state()")
+    assert state["frame"] == expected.frames - 1
+    np.testing.assert_allclose(state["q"], expected.q[-1], atol=1e-6)
+    assert browser.evaluate("window.qd.live.caption()") == "i j = k"
+
+
+def test_a_bad_program_is_refused_with_a_message_and_changes_nothing(browser, live):
+    browser.events.clear()
+    browser.open(live.url)
+    before = browser.evaluate("window.qd.live.frames().w.length")
+    for text in ("i x j", "i trick", 'i "unclosed'):
+        with pytest.raises(RuntimeError, match="program token|belt trick needs"):
+            browser.evaluate(f"window.qd.live.run({json.dumps(text)})")
+        assert "token" in browser.evaluate("document.getElementById('status').textContent") or "trick" in text
+        assert browser.evaluate("window.qd.live.frames().w.length") == before
+    assert browser.evaluate("window.qd.live.state()")["q"] == [1, 0, 0, 0]
+
+
+def test_buttons_answer_a_tap_and_are_big_enough_to_touch(browser, live):
+    browser.open(live.url)
+    heights = browser.evaluate(
+        "Array.from(document.querySelectorAll('#keys button')).map(b => b.getBoundingClientRect().height)"
+    )
+    assert len(heights) == 9 and min(heights) >= 44
+    box = browser.evaluate(
+        "(() => { const b = document.querySelector('[data-move=\"k\"]'); b.scrollIntoView(); "
+        "const r = b.getBoundingClientRect(); "
+        "return [r.x + r.width / 2, r.y + r.height / 2]; })()"
+    )
+    before = browser.evaluate("window.qd.live.frames().w.length")
+    browser.call("Emulation.setTouchEmulationEnabled", enabled=True, maxTouchPoints=1)
+    try:
+        for kind, points in (("touchStart", [{"x": box[0], "y": box[1]}]), ("touchEnd", [])):
+            browser.call("Input.dispatchTouchEvent", type=kind, touchPoints=points)
+    finally:
+        browser.call("Emulation.setTouchEmulationEnabled", enabled=False)
+    state = browser.evaluate(
+        f"new Promise((done, fail) => {{ let n = 0; const wait = () => window.qd.live.frames().w.length > {before} ? "
+        "window.qd.live.idle().then(() => done(window.qd.live.state())) : ++n > 150 ? fail(new Error('no tap')) : "
+        "setTimeout(wait, 20); wait(); })"
+    )
+    np.testing.assert_allclose(state["q"], [0, 0, 0, 1], atol=1e-6)
+
+
+def test_the_silhouette_matches_blenders_render(browser, live, tmp_path):
+    """The page's belt and tag (mask view) against Blender's Workbench render of the same frames of
+    the same program: the start, the middle of each move, each state reached."""
+    browser.open(live.url + "#mask")
+    browser.evaluate(f"window.qd.live.run({json.dumps(SCENE_PROGRAM)})")
+    segments = live.animated.lesson.segments
+    frames = sorted({1, *[(s.start + s.still) // 2 + 1 for s in segments[1:]], *[s.still + 1 for s in segments[1:]]})
+    scores = {}
+    for frame in frames:
+        expected = live.blender_mask(frame, tmp_path)
+        assert 0.005 < expected.mean() < 0.5
+        browser.evaluate(f"window.qd.live.seek({frame - live.scene.frame_start})")
+        shown = read_png(browser.screenshot(str(tmp_path / f"live-{frame}.png")))[..., 0] > 0.5
+        scores[frame] = iou(shown, expected)
+    assert min(scores.values()) >= 0.9, scores
+    assert SIZE[0] / SIZE[1] == RESOLUTION[0] / RESOLUTION[1]
+
+
+def test_captions_are_large_and_the_layout_uses_the_width(live, tmp_path):
+    from tests.web.browser import Browser
+
+    wide = Browser(1280, 720)
+    try:
+        wide.open(live.url)
+        wide.evaluate("window.qd.live.run('i')")
+        size = wide.evaluate("parseFloat(getComputedStyle(document.getElementById('caption')).fontSize)")
+        assert size >= 24
+        view = wide.evaluate("document.getElementById('view').getBoundingClientRect().width")
+        panel = wide.evaluate("document.getElementById('panel').getBoundingClientRect().width")
+        assert view + panel >= 1270 and panel >= 250
+        readout = wide.evaluate("document.getElementById('readout').getBoundingClientRect().width")
+        assert readout >= 0.8 * panel - 40
+        colours = wide.evaluate(
+            "Array.from(document.querySelectorAll('#readout text')).filter(t => 'ijk'.includes(t.textContent) "
+            "&& t.getAttribute('font-weight') === 'bold').map(t => getComputedStyle(t).fill)"
+        )
+        assert len(set(colours)) == 3
+        wide.screenshot(str(tmp_path / "wide.png"))
+        assert wide.console_errors() == []
+    finally:
+        wide.close()
