@@ -117,8 +117,10 @@ def page(data, title, cache=None):
         raise ValueError(problem)
     sources = web_twin._three_sources(cache)
     imports = {"imports": {name: web_twin._module_url(sources[name]) for name in THREE_MODULES}}
-    assets = web_twin.PAGE_ASSETS
-    read = lambda name: (assets / name).read_text(encoding="utf-8")  # noqa: E731
+
+    def read(name):
+        return (web_twin.PAGE_ASSETS / name).read_text(encoding="utf-8")
+
     fills = {
         "TITLE": title.replace("&", "&amp;").replace("<", "&lt;"),
         "STYLE": read("live.css"),

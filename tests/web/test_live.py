@@ -245,14 +245,15 @@ def test_the_silhouette_matches_blenders_render(browser, live, tmp_path):
     browser.evaluate(f"window.qd.live.run({json.dumps(SCENE_PROGRAM)})")
     segments = live.animated.lesson.segments
     frames = sorted({1, *[(s.start + s.still) // 2 + 1 for s in segments[1:]], *[s.still + 1 for s in segments[1:]]})
-    scores = {}
+    scores, shown = {}, {}
     for frame in frames:
         expected = live.blender_mask(frame, tmp_path)
         assert 0.005 < expected.mean() < 0.5
         browser.evaluate(f"window.qd.live.seek({frame - live.scene.frame_start})")
-        shown = read_png(browser.screenshot(str(tmp_path / f"live-{frame}.png")))[..., 0] > 0.5
-        scores[frame] = iou(shown, expected)
+        shown[frame] = read_png(browser.screenshot(str(tmp_path / f"live-{frame}.png")))[..., 0] > 0.5
+        scores[frame] = iou(shown[frame], expected)
     assert min(scores.values()) >= 0.9, scores
+    assert iou(shown[frames[0]], shown[frames[len(frames) // 2]]) < 0.9  # the comparison tells states apart
     assert SIZE[0] / SIZE[1] == RESOLUTION[0] / RESOLUTION[1]
 
 
