@@ -2,7 +2,8 @@
 // The scene's camera, shapes and colours come from the page's data (qd_addon/exports/live_page.py).
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
-import * as core from './qd_core.js';
+import * as core from 'qd/core';
+import { fitView } from 'qd/view';
 
 const element = (id) => document.getElementById(id);
 const data = JSON.parse(element('qd-live').textContent);
@@ -245,20 +246,9 @@ window.addEventListener('keydown', (event) => {
 });
 window.addEventListener('resize', () => { resize(); drawn = null; });
 
-function frameTheRig() {  // off the mask view: look at the rig's middle and fill the view with it
-  scene.updateMatrixWorld(true);
-  const sphere = new THREE.Box3().setFromObject(world).getBoundingSphere(new THREE.Sphere());
-  const narrowest = Math.min(camera.fov, THREE.MathUtils.radToDeg(2 * Math.atan(Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2) * camera.aspect)));
-  const distance = sphere.radius / Math.sin(THREE.MathUtils.degToRad(narrowest) / 2);
-  const along = camera.position.clone().sub(sphere.center).normalize();
-  camera.position.copy(sphere.center).addScaledVector(along, 0.85 * distance);
-  controls.target.copy(sphere.center);
-  controls.update();
-}
-
 resize();
 draw();
-if (!mask) frameTheRig();
+if (!mask) fitView(camera, controls, world);
 render();
 requestAnimationFrame(tick);
 

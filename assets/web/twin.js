@@ -3,6 +3,8 @@
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { readoutGlyphs } from 'qd/core';
+import { fitView } from 'qd/view';
 
 const element = (id) => document.getElementById(id);
 const state = JSON.parse(element('qd-state').textContent);
@@ -25,6 +27,7 @@ function gunzipBase64(text) {  // the .glb, gzipped then base64-encoded
   return new Response(new Blob([bytes]).stream().pipeThrough(new DecompressionStream('gzip'))).arrayBuffer();
 }
 
+const INSET_LAYER = 1;  // the tag alone, seen by the inset's camera
 const canvas = element('view');
 const renderer = new THREE.WebGLRenderer({ canvas, antialias: !mask, preserveDrawingBuffer: true });
 renderer.setPixelRatio(window.devicePixelRatio);
@@ -39,11 +42,68 @@ controls.target.fromArray(view.target);
 camera.lookAt(controls.target);
 controls.update();
 if (!mask) {
-  scene.add(new THREE.HemisphereLight(0xffffff, 0x666666, 2.0));
-  const headlight = new THREE.DirectionalLight(0xffffff, 1.5);
+  const sky = new THREE.HemisphereLight(0xffffff, 0x666666, 2.0), headlight = new THREE.DirectionalLight(0xffffff, 1.5);
   headlight.position.set(0.5, 1, 1);
+  for (const light of [sky, headlight]) light.layers.enable(INSET_LAYER);
+  scene.add(sky);
   camera.add(headlight);
   scene.add(camera);
+}
+
+// The movies' tag inset: the tag from above its demonstrator, i to the right and -k up.
+const inset = mask ? null : state.inset;
+let insetTag = null, insetCamera = null;
+if (inset) {
+  const half = inset.span / 2;
+  insetCamera = new THREE.OrthographicCamera(-half, half, half, -half, 0.01, 100);
+  insetCamera.layers.set(INSET_LAYER);
+}
+const insetBackdrop = inset ? new THREE.Color().setRGB(...inset.backdrop) : null;
+
+function renderInset() {
+  if (!insetTag) return;
+  const width = canvas.clientWidth, height = canvas.clientHeight;
+  const side = Math.round(0.3 * Math.min(width, height)), margin = Math.round(0.03 * height);
+  const centre = new THREE.Box3().setFromObject(insetTag).getCenter(new THREE.Vector3());
+  insetCamera.position.copy(centre).addScaledVector(new THREE.Vector3().fromArray(inset.toward), 10);
+  insetCamera.up.fromArray(inset.up);
+  insetCamera.lookAt(centre);
+  const background = scene.background;
+  scene.background = insetBackdrop;
+  renderer.setViewport(width - side - margin, height - side - margin, side, side);
+  renderer.setScissor(width - side - margin, height - side - margin, side, side);
+  renderer.setScissorTest(true);
+  renderer.render(scene, insetCamera);
+  renderer.setScissorTest(false);
+  renderer.setViewport(0, 0, width, height);
+  scene.background = background;
+}
+
+// The readout typeset as in the movies (typeset.readout's glyphs, i, j, k in the axes' colours),
+// for one belt; its text (as the movie's readout objects print it) stays in #readout.
+const SVG = 'http://www.w3.org/2000/svg';
+const typeset = state.belts.length === 1 && state.readout_layout ? element('typeset') : null;
+const axisColour = Object.fromEntries(Object.entries(state.axes || {})
+  .map(([axis, rgb]) => [axis, `#${new THREE.Color().setRGB(...rgb).getHexString()}`]));
+if (typeset) document.body.classList.add('typeset');
+
+function showTypeset(w, text) {
+  const glyphs = readoutGlyphs(w, state.readout_layout);
+  if (typeset.childElementCount !== glyphs.length) {
+    typeset.replaceChildren(...glyphs.map(() => document.createElementNS(SVG, 'text')));
+    const right = Math.max(...glyphs.map((g) => g.x + g.scale * 0.8));
+    typeset.setAttribute('viewBox', `-0.1 -1.1 ${right + 0.2} 2.6`);
+  }
+  glyphs.forEach((g, n) => {
+    const slot = typeset.children[n];
+    slot.textContent = g.character;
+    slot.setAttribute('x', g.x);
+    slot.setAttribute('y', -g.y);
+    slot.setAttribute('font-size', g.scale);
+    slot.setAttribute('font-weight', g.style === 'bold' ? 'bold' : 'normal');
+    slot.style.fill = g.style === 'bold' ? axisColour[g.character] || '' : '';
+  });
+  typeset.setAttribute('aria-label', text);
 }
 
 function resize() {
@@ -75,11 +135,13 @@ function update() {
     // as the movie: both lines for one belt, q alone for each of several
     element('readout').textContent = state.belts.map((belt) => state.states[belt][f - first].readout)
       .map((text) => state.belts.length > 1 ? text.split('\n')[0] : text).join('\n');
+    if (typeset) showTypeset(state.states[state.belts[0]][f - first].w, element('readout').textContent);
     const t = Math.round((f - first) * 1000 / fps);  // whole milliseconds, as the cues are written
     const cue = cues.find((c) => c.start <= t && t < c.end);
     element('caption').textContent = cue ? cue.text : '';
   }
   renderer.render(scene, camera);
+  renderInset();
 }
 
 function setFrame(f) { frame = Math.min(last, Math.max(first, f)); shown = null; update(); }
@@ -142,6 +204,14 @@ function prepare(gltf) {
       });
     }
   }
+  if (inset) {
+    const tags = new Set(inset.nodes);
+    for (const [object, name] of names) {
+      if (!tags.has(name)) continue;
+      insetTag = object;
+      object.traverse((part) => part.layers.enable(INSET_LAYER));
+    }
+  }
   scene.add(gltf.scene);
   mixer = new THREE.AnimationMixer(gltf.scene);
   actions = gltf.animations.map((clip) => mixer.clipAction(clip).play());
@@ -153,6 +223,7 @@ const ready = gunzipBase64(element('qd-glb').textContent)
     prepare(gltf);
     resize();
     setFrame(first);
+    if (!mask) fitView(camera, controls, gltf.scene);
     requestAnimationFrame(tick);
   });
 

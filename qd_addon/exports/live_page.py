@@ -18,13 +18,11 @@ import re
 import numpy as np
 
 from ..blender import lookup
-from ..presentation import typeset
 from . import web_twin
 
 #: The three.js modules the live page imports.
 THREE_MODULES = ("three", "three/addons/controls/OrbitControls.js")
 MAX_BYTES = 2_000_000
-_CORE_IMPORT = "from './qd_core.js'"
 
 
 def _triangles(obj, matrix):
@@ -46,13 +44,6 @@ def _triangles(obj, matrix):
         "positions": [round(float(c), 5) for c in positions[indices].ravel()],
         "colours": [palette[min(slot, len(palette) - 1)] for slot in slots.tolist()],
     }
-
-
-def _colour(name, default):
-    import bpy
-
-    material = bpy.data.materials.get(name)
-    return list(material.diffuse_color[:3]) if material is not None else default
 
 
 def scene_data(scene, pace, program=""):
@@ -77,37 +68,25 @@ def scene_data(scene, pace, program=""):
             "thickness": float(settings.thickness),
             "length": float(settings.length),
             "colours": {
-                "front": _colour("QD Belt Front", [0.93, 0.42, 0.02]),
-                "back": _colour("QD Belt Back", [0.016, 0.15, 0.73]),
-                "edge": _colour("QD Dark", [0.05, 0.05, 0.05]),
+                "front": web_twin._material_colour("QD Belt Front", [0.93, 0.42, 0.02]),
+                "back": web_twin._material_colour("QD Belt Back", [0.016, 0.15, 0.73]),
+                "edge": web_twin._material_colour("QD Dark", [0.05, 0.05, 0.05]),
             },
         },
         "tag": _triangles(tag, identity) if tag is not None else None,
         "stand": _triangles(stand, np.array(stand.matrix_world))
         if stand is not None and stand.type == "MESH"
         else None,
-        "axes": {axis: _colour(f"QD Axis {axis}", [0.5, 0.5, 0.5]) for axis in "ijk"},
-        "inset": {"backdrop": _colour("QD Inset", [0.6, 0.62, 0.66])},
+        "axes": {axis: web_twin._material_colour(f"QD Axis {axis}", [0.5, 0.5, 0.5]) for axis in "ijk"},
+        "inset": {"backdrop": web_twin._material_colour("QD Inset", [0.6, 0.62, 0.66])},
         "pace": {field.name: getattr(pace, field.name) for field in dataclasses.fields(pace)},
         "program": program,
-        "readout": readout_layout(),
+        "readout": web_twin.readout_layout(),
     }
 
 
-def readout_layout():
-    """The typeset readout's metrics for the page's port of ``typeset.readout``: each glyph's
-    advance in ems ("style character" keys), the exponent's scale and raise, the line spacing."""
-    return {
-        "advances": {f"{style} {character}": width for (character, style), width in typeset.ADVANCES.items()},
-        "script_scale": typeset.SCRIPT_SCALE,
-        "script_raise": typeset.SCRIPT_RAISE,
-        "line_spacing": typeset.LINE_SPACING,
-    }
-
-
-def _inline_core(script, core):
-    """live.js with qd_core.js as a data: URL module (a data: URL page has no base for './')."""
-    return script.replace(_CORE_IMPORT, f"from '{web_twin._module_url(core)}'")
+def _asset(name):
+    return (web_twin.PAGE_ASSETS / name).read_text(encoding="utf-8")
 
 
 def page(data, title, cache=None):
@@ -117,18 +96,15 @@ def page(data, title, cache=None):
         raise ValueError(problem)
     sources = web_twin._three_sources(cache)
     imports = {"imports": {name: web_twin._module_url(sources[name]) for name in THREE_MODULES}}
-
-    def read(name):
-        return (web_twin.PAGE_ASSETS / name).read_text(encoding="utf-8")
-
+    imports["imports"].update(web_twin.page_modules())
     fills = {
         "TITLE": title.replace("&", "&amp;").replace("<", "&lt;"),
-        "STYLE": read("live.css"),
+        "STYLE": _asset("live.css"),
         "IMPORTMAP": json.dumps(imports),
         "DATA": web_twin._script_text(json.dumps(data, separators=(",", ":"))),
-        "SCRIPT": web_twin._script_text(_inline_core(read("live.js"), read("qd_core.js"))),
+        "SCRIPT": web_twin._script_text(_asset("live.js")),
     }
-    return re.sub(r"<!--QD:([A-Z]+)-->", lambda match: fills[match.group(1)], read("live.html"))
+    return re.sub(r"<!--QD:([A-Z]+)-->", lambda match: fills[match.group(1)], _asset("live.html"))
 
 
 def read_data(html):

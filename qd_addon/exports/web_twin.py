@@ -35,7 +35,7 @@ from .. import handlers
 from ..blender import animation, lookup
 from ..core import quat
 from ..core.belt import as_belt_state
-from ..presentation import captions, morph_keys
+from ..presentation import captions, morph_keys, typeset
 from ..presentation.readout import readout_text
 
 THREE_VERSION = "0.160.0"
@@ -50,6 +50,8 @@ THREE_MODULES = {
     "three/addons/loaders/GLTFLoader.js": "examples/jsm/loaders/GLTFLoader.js",
     "three/addons/controls/OrbitControls.js": "examples/jsm/controls/OrbitControls.js",
 }
+#: The pages' own modules by import specifier: the port of the core, the opening view.
+PAGE_MODULES = {"qd/core": "qd_core.js", "qd/view": "view.js"}
 PAGE_ASSETS = Path(__file__).resolve().parents[2] / "assets" / "web"
 TOLERANCE_PIXELS = 0.9  # under a pixel, with room to spare, at the render size or MEASURE_WIDTH
 MEASURE_WIDTH = 1280
@@ -425,6 +427,9 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
         cues if cues is not None else fallback_cues(frames, scene.render.fps / scene.render.fps_base, first_q, caption)
     )
     state = {
+        "readout_layout": readout_layout(),
+        "axes": {axis: _material_colour(f"QD Axis {axis}", (0.5, 0.5, 0.5)) for axis in "ijk"},
+        "inset": _inset(belts[0], copies) if len(belts) == 1 else None,
         "frame_start": frames[0],
         "frame_end": frames[-1],
         "fps": scene.render.fps / scene.render.fps_base,
@@ -444,6 +449,41 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
         "nodes": {copy: name for name, parts in copies.items() for copy in parts},
     }
     return Parts(glb, state, captions.webvtt(cue_list))
+
+
+def readout_layout():
+    """The typeset readout's metrics, for the pages' port of ``typeset.readout``: each glyph's
+    advance in ems ("style character" keys), the exponent's scale and raise, the line spacing."""
+    return {
+        "advances": {f"{style} {character}": width for (character, style), width in typeset.ADVANCES.items()},
+        "script_scale": typeset.SCRIPT_SCALE,
+        "script_raise": typeset.SCRIPT_RAISE,
+        "line_spacing": typeset.LINE_SPACING,
+    }
+
+
+def _material_colour(name, default):
+    """A material's viewport colour (linear RGB), else ``default``."""
+    material = bpy.data.materials.get(name)
+    return list(material.diffuse_color[:3]) if material is not None else list(default)
+
+
+def _inset(belt, copies):
+    """What the page's inset needs (the movies' tag inset, scripts/qd_pipeline/inset.py): the
+    tag's nodes, the view from above the demonstrator (right i, up -k, towards the viewer j, in
+    the glTF's Y-up world) and the inset's side, five belt half widths."""
+    tag = lookup.tag_of(belt)
+    if tag is None or tag.name not in copies:
+        return None
+    axes = np.array(belt.matrix_world, dtype=float)[:3, :3]
+    return {
+        "nodes": copies[tag.name],
+        "right": _y_up(axes[:, 0]),
+        "up": _y_up(-axes[:, 2]),
+        "toward": _y_up(axes[:, 1]),
+        "span": 5.0 * belt.qd.half_width,
+        "backdrop": _material_colour("QD Inset", (0.6, 0.62, 0.66)),
+    }
 
 
 def _remove(collection):
@@ -482,6 +522,11 @@ def _three_sources(cache=None):
     return sources
 
 
+def page_modules():
+    """The pages' own modules (PAGE_MODULES) as data: URLs, for an import map."""
+    return {name: _module_url((PAGE_ASSETS / file).read_text(encoding="utf-8")) for name, file in PAGE_MODULES.items()}
+
+
 def _script_text(text):
     """Text safe inside a <script> element."""
     return text.replace("</", "<\\/")
@@ -493,6 +538,7 @@ def page(parts, title, cache=None):
     if problem:
         raise ValueError(problem)
     imports = {"imports": {name: _module_url(source) for name, source in _three_sources(cache).items()}}
+    imports["imports"].update(page_modules())
     template = (PAGE_ASSETS / "twin.html").read_text(encoding="utf-8")
     fills = {
         "TITLE": title.replace("&", "&amp;").replace("<", "&lt;"),

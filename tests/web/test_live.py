@@ -15,7 +15,7 @@ import pytest
 
 from qd_addon.core import belt
 from qd_addon.core.demonstrator import Demonstrator
-from qd_addon.exports import live_page
+from qd_addon.exports import live_page, web_twin
 from qd_addon.presentation import captions, pacing, program, typeset
 from scripts.qd_pipeline import scene
 from tests.pipeline.conftest import read_png
@@ -134,7 +134,7 @@ def test_the_belts_vertices_are_the_cores(browser, live):
 def test_the_readout_is_typesets(browser, live):
     """The readout's glyphs and their places (typeset.readout), states including 1, -1 and rounding edges."""
     browser.open(live.url)
-    layout = json.dumps(live_page.readout_layout())
+    layout = json.dumps(web_twin.readout_layout())
     for w in ([0, 0, 0], [0, 0, math.pi], [math.pi / 2, 0, 0], [0.1, -0.2, 0.3], [-1.2, 0.00004, 2.0], [0, 0, -1e-9]):
         expected = [(g.character, g.style, g.x, g.y, g.scale) for g in typeset.readout(w)]
         found = browser.evaluate(f"window.qd.live.core.readoutGlyphs({json.dumps(w)}, {layout})")
@@ -189,11 +189,13 @@ def test_key_presses_move_the_demonstrator_as_the_core_says(browser, live):
 
 def test_run_keys_a_program_at_the_pages_pace_and_resolves_when_played(browser, live):
     browser.open(live.url)
-    started = browser.evaluate("performance.now()")
-    browser.evaluate("window.qd.live.run('i j')")
-    seconds = (browser.evaluate("performance.now()") - started) / 1000
+    seconds, shown = browser.evaluate(
+        "(() => { const started = performance.now(), shown = window.qd.live.state().frame; "
+        "return window.qd.live.run('i j').then(() => [(performance.now() - started) / 1000, shown]); })()"
+    )
     expected = pacing.timeline("i j", live.animated.lesson.pace)
-    assert seconds >= 0.9 * (expected.frames - 1) / expected.pace.fps
+    to_play = (expected.frames - 1 - shown) / expected.pace.fps  # from the frame shown (the lead-in may be playing)
+    assert 0.9 * to_play <= seconds <= 1.5 * to_play + 0.5
     state = browser.evaluate("window.qd.live.state()")
     assert state["frame"] == expected.frames - 1
     np.testing.assert_allclose(state["q"], expected.q[-1], atol=1e-6)
