@@ -1,0 +1,27 @@
+"""render_movie.py --live: the options it refuses, before any work (the page itself: tests/web/test_live.py)."""
+
+import pytest
+
+from scripts import render_movie
+from scripts.qd_pipeline.cli import UsageError
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--out", "x.mp4"], "must be an .html file"),
+        (["--out", "frames"], "must be an .html file"),
+        (["--out", "x.html", "--frames", "1:2"], "do not apply"),
+        (["--out", "x.html", "--save-blend", "x.blend"], "do not apply"),
+    ],
+)
+def test_live_refuses_what_it_cannot_write(tmp_path, extra, message):
+    extra = [str(tmp_path / part) if part in ("x.mp4", "frames", "x.html", "x.blend") else part for part in extra]
+    with pytest.raises(UsageError, match=message):
+        render_movie.parse_arguments(["--live", *extra])
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_live_takes_an_html_out(tmp_path):
+    args = render_movie.parse_arguments(["--live", "--program", "i j", "--out", str(tmp_path / "qd.html")])
+    assert args.live and args.kind == "html"
