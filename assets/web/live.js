@@ -1,9 +1,8 @@
 // The live page: the demonstrator computed in the browser (qd_core.js), drawn with three.js.
 // The scene's camera, shapes and colours come from the page's data (qd_addon/exports/live_page.py).
 import * as THREE from 'three';
-import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import * as core from 'qd/core';
-import { fitView } from 'qd/view';
+import { cameraOf, fitCamera, fitView } from 'qd/view';
 
 const element = (id) => document.getElementById(id);
 const data = JSON.parse(element('qd-live').textContent);
@@ -22,13 +21,9 @@ const world = new THREE.Group();
 world.rotation.x = -Math.PI / 2;
 scene.add(world);
 const view = data.camera;
-const camera = new THREE.PerspectiveCamera(view.fov, view.aspect, view.near, view.far);
-camera.position.fromArray(view.position);
-camera.up.fromArray(view.up);
-const controls = new OrbitControls(camera, canvas);
-controls.target.fromArray(view.target);
-camera.lookAt(controls.target);
-controls.update();
+const { camera, controls } = cameraOf(view, canvas);
+let dirty = true;  // the view needs drawing: idle pages draw nothing
+controls.addEventListener('change', () => { dirty = true; });
 
 function lit(target, withCamera) {
   target.add(new THREE.HemisphereLight(0xffffff, 0x666666, 2.0));
@@ -99,16 +94,12 @@ insetCamera.up.set(0, 0, -1);
 insetCamera.lookAt(0, 0, 0);
 
 function resize() {
-  const width = canvas.clientWidth, height = canvas.clientHeight;
-  renderer.setSize(width, height, false);
-  camera.aspect = width / height;
-  const half = Math.tan(THREE.MathUtils.degToRad(view.fov) / 2);  // Blender's sensor fit
-  const vertical = view.fit === 'VERTICAL' ? half : half / camera.aspect;
-  camera.fov = THREE.MathUtils.radToDeg(2 * Math.atan(vertical));
-  camera.updateProjectionMatrix();
+  renderer.setSize(canvas.clientWidth, canvas.clientHeight, false);
+  fitCamera(camera, view, canvas.clientWidth / canvas.clientHeight);
 }
 
 function render() {
+  dirty = false;
   const width = canvas.clientWidth, height = canvas.clientHeight;
   renderer.setViewport(0, 0, width, height);
   renderer.setScissorTest(false);
@@ -167,7 +158,7 @@ function shownFrame() { return Math.min(builder.w.length - 1, Math.floor(playhea
 let drawn = null;
 function draw() {
   const f = shownFrame();
-  if (f === drawn) return;
+  if (f === drawn) return false;
   drawn = f;
   const w = builder.w[f], q = builder.q[f];
   core.ribbon(w, shape, ribbonPositions.array);
@@ -178,6 +169,7 @@ function draw() {
   showReadout(w);
   const t = core.roundHalfEven(f * 1000 / pace.fps), cue = cueList.find((c) => c.start <= t && t < c.end);
   element('caption').textContent = cue ? cue.text : '';
+  return true;
 }
 
 function status(text) { element('status').textContent = text; }
@@ -212,8 +204,7 @@ function tick() {
   const now = performance.now(), last = builder.w.length - 1;
   if (playing) playhead = Math.min(last, playhead + (now - before) / 1000 * pace.fps);
   before = now;
-  draw();
-  render();
+  if (draw() || dirty) render();
   waiting = waiting.filter((w) => (shownFrame() >= w.end ? (w.done(), false) : true));
   requestAnimationFrame(tick);
 }

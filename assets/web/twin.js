@@ -1,10 +1,10 @@
 // The web twin's player: the exported .glb, state and captions are in the page (see
-// qd_addon/web_twin.py). Every number shown comes from the exported state; nothing is recomputed.
+// qd_addon/exports/web_twin.py). Every number shown comes from the exported state; the typeset
+// readout lays out the exported w as presentation/typeset.py does (qd_core.js's port).
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
-import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { readoutGlyphs } from 'qd/core';
-import { fitView } from 'qd/view';
+import { cameraOf, fitCamera, fitView } from 'qd/view';
 
 const element = (id) => document.getElementById(id);
 const state = JSON.parse(element('qd-state').textContent);
@@ -34,13 +34,9 @@ renderer.setPixelRatio(window.devicePixelRatio);
 const scene = new THREE.Scene();
 scene.background = new THREE.Color(mask ? 0x000000 : 0xd9d9d9);
 const view = state.camera;
-const camera = new THREE.PerspectiveCamera(view.fov, view.aspect, view.near, view.far);
-camera.position.fromArray(view.position);
-camera.up.fromArray(view.up);
-const controls = new OrbitControls(camera, canvas);
-controls.target.fromArray(view.target);
-camera.lookAt(controls.target);
-controls.update();
+const { camera, controls } = cameraOf(view, canvas);
+let dirty = true;  // the view needs drawing: idle pages draw nothing
+controls.addEventListener('change', () => { dirty = true; });
 if (!mask) {
   const sky = new THREE.HemisphereLight(0xffffff, 0x666666, 2.0), headlight = new THREE.DirectionalLight(0xffffff, 1.5);
   headlight.position.set(0.5, 1, 1);
@@ -107,14 +103,8 @@ function showTypeset(w, text) {
 }
 
 function resize() {
-  const width = canvas.clientWidth, height = canvas.clientHeight;
-  renderer.setSize(width, height, false);
-  camera.aspect = width / height;
-  // Blender's sensor fit: the field of view spans the width (HORIZONTAL) or the height
-  const half = Math.tan(THREE.MathUtils.degToRad(view.fov) / 2);
-  const vertical = view.fit === 'VERTICAL' ? half : half / camera.aspect;
-  camera.fov = THREE.MathUtils.radToDeg(2 * Math.atan(vertical));
-  camera.updateProjectionMatrix();
+  renderer.setSize(canvas.clientWidth, canvas.clientHeight, false);
+  fitCamera(camera, view, canvas.clientWidth / canvas.clientHeight);
 }
 
 let mixer = null, actions = [], frame = first, playing = false, speed = 1, shown = null, before = 0;
@@ -139,7 +129,10 @@ function update() {
     const t = Math.round((f - first) * 1000 / fps);  // whole milliseconds, as the cues are written
     const cue = cues.find((c) => c.start <= t && t < c.end);
     element('caption').textContent = cue ? cue.text : '';
+    dirty = true;
   }
+  if (!dirty && !playing) return;
+  dirty = false;
   renderer.render(scene, camera);
   renderInset();
 }
@@ -172,7 +165,7 @@ window.addEventListener('keydown', (event) => {
                  ArrowRight: () => setFrame(shownFrame() + 1), ArrowLeft: () => setFrame(shownFrame() - 1) };
   if (keys[event.key] && event.target.tagName !== 'SELECT') { event.preventDefault(); keys[event.key](); }
 });
-window.addEventListener('resize', () => { resize(); update(); });
+window.addEventListener('resize', () => { resize(); dirty = true; update(); });
 if (mask) document.body.classList.add('mask');
 
 function tick() {

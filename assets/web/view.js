@@ -1,5 +1,29 @@
 // Shared by the pages (twin.js, live.js): the opening view, off the mask view.
 import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+
+/** The scene's camera (the exporter's ``camera``: position, target, up, fov, fit, clipping) and
+ * orbit controls about its target. */
+export function cameraOf(view, canvas) {
+  const camera = new THREE.PerspectiveCamera(view.fov, view.aspect, view.near, view.far);
+  camera.position.fromArray(view.position);
+  camera.up.fromArray(view.up);
+  const controls = new OrbitControls(camera, canvas);
+  controls.target.fromArray(view.target);
+  camera.lookAt(controls.target);
+  controls.update();
+  return { camera, controls };
+}
+
+/** The camera's field of view for a canvas of ``aspect``, by Blender's sensor fit: the exported
+ * fov spans the width (HORIZONTAL) or the height (VERTICAL). */
+export function fitCamera(camera, view, aspect) {
+  camera.aspect = aspect;
+  const half = Math.tan(THREE.MathUtils.degToRad(view.fov) / 2);
+  const vertical = view.fit === 'VERTICAL' ? half : half / aspect;
+  camera.fov = THREE.MathUtils.radToDeg(2 * Math.atan(vertical));
+  camera.updateProjectionMatrix();
+}
 
 /** Turn the camera to look at the middle of ``object`` from where it stands, near enough that the
  * object's bounding sphere fills the narrower field of view, and orbit about that middle. */

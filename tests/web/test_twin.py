@@ -6,7 +6,7 @@ import re
 import numpy as np
 
 from qd_addon.exports import web_twin
-from qd_addon.presentation import captions
+from qd_addon.presentation import captions, typeset
 from scripts.qd_pipeline import readout_glyphs as movie_readout
 from tests.web.conftest import SIZE, frames_to_check, iou, page_mask, twin_state
 
@@ -151,3 +151,44 @@ def test_dragging_orbits_and_the_wheel_zooms(browser, twin, tmp_path):
     browser.evaluate("new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done)))")
     zoomed = read_png(browser.screenshot(str(tmp_path / "zoomed.png")))[..., 0] > 0.5
     assert zoomed.sum() > 1.2 * turned.sum()  # nearer: the silhouette grows
+
+
+def test_at_1280x720_the_twin_shows_the_inset_the_typeset_readout_and_large_captions(twin, tmp_path):
+    """The page uses the width (view and side panel), the captions are at least 24 px, the readout
+    is typeset.readout's glyphs with i, j, k in three colours, and the view's corner holds the tag
+    inset: its backdrop round the tag's plate (one belt: fig2, the tour)."""
+    from tests.pipeline.conftest import read_png
+    from tests.web.browser import Browser
+
+    state = twin_state(twin)
+    wide = Browser(1280, 720)
+    try:
+        wide.open(twin.url)
+        frame = state["stops"][len(state["stops"]) // 2]
+        wide.evaluate(f"window.qd.setFrame({frame})")
+        wide.evaluate("new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done)))")
+        size = wide.evaluate("parseFloat(getComputedStyle(document.getElementById('caption')).fontSize)")
+        assert size >= 24
+        view, panel = wide.evaluate(
+            "['view', 'panel'].map(id => document.getElementById(id).getBoundingClientRect().width)"
+        )
+        assert view + panel >= 1270 and panel >= 250
+        assert wide.console_errors() == []
+        if len(state["belts"]) != 1:
+            return
+        glyphs = wide.evaluate(
+            "Array.from(document.querySelectorAll('#typeset text')).map(t => [t.textContent, "
+            "t.getAttribute('font-weight'), getComputedStyle(t).fill])"
+        )
+        w = state["states"][state["belts"][0]][frame - state["frame_start"]]["w"]
+        assert [g[0] for g in glyphs] == [g.character for g in typeset.readout(w)]
+        assert len({fill for character, weight, fill in glyphs if weight == "bold"}) == 3
+        pixels = read_png(wide.screenshot(str(tmp_path / "wide.png")))[::-1, :, :3]  # top row first
+        height = wide.evaluate("document.getElementById('view').clientHeight")
+        side, margin = round(0.3 * min(view, height)), round(0.03 * height)
+        corner = pixels[margin : margin + side, int(view) - margin - side : int(view) - margin]
+        backdrop = np.array(state["inset"]["backdrop"]) ** (1 / 2.2)  # linear to the screen, roughly
+        near_backdrop = np.mean(np.max(np.abs(corner - backdrop), axis=2) < 0.08)
+        assert 0.3 < near_backdrop < 0.95  # the backdrop, and the tag on it
+    finally:
+        wide.close()
