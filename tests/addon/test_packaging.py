@@ -46,7 +46,8 @@ def test_zip_holds_only_the_add_on(tmp_path):
         "assets/fonts/LICENSE-DejaVu.txt",
     }
     assert {"blender_manifest.toml", "__init__.py", "LICENSE", "qd_addon/core/demonstrator.py"} | assets <= set(names)
-    assert {"assets/web/twin.html", "assets/web/twin.css", "assets/web/twin.js"} <= set(names)  # the web twin's page
+    page = {"twin.html", "twin.css", "twin.js", "qd_core.js", "view.js"}  # the web twin's page and its modules
+    assert {f"assets/web/{name}" for name in page} <= set(names)
     assert all(
         n in ("blender_manifest.toml", "__init__.py", "LICENSE")
         or n.startswith("assets/")

@@ -111,3 +111,14 @@ def twin_state(twin):
     from qd_addon.exports import web_twin
 
     return web_twin.read_page(twin.path.read_text(encoding="utf-8"))[2]
+
+
+def inset_backdrop(browser, folder, backdrop):
+    """The share of the inset's square (the view's top right corner, 0.3 of its smaller side,
+    0.03 of its height from the edges) in the inset's backdrop colour (linear RGB), in a screenshot."""
+    pixels = read_png(browser.screenshot(str(Path(folder) / "inset.png")))[::-1, :, :3]  # top row first
+    width, height = browser.evaluate("['clientWidth', 'clientHeight'].map(n => document.getElementById('view')[n])")
+    side, margin = round(0.3 * min(width, height)), round(0.03 * height)
+    corner = pixels[margin : margin + side, width - margin - side : width - margin]
+    screen = np.array(backdrop) ** (1 / 2.2)  # linear to the screen's sRGB, near enough
+    return float(np.mean(np.max(np.abs(corner - screen), axis=2) < 0.08))

@@ -19,7 +19,7 @@ from qd_addon.exports import live_page, web_twin
 from qd_addon.presentation import captions, pacing, program, typeset
 from scripts.qd_pipeline import scene
 from tests.pipeline.conftest import read_png
-from tests.web.conftest import RESOLUTION, SIZE, Twin, iou
+from tests.web.conftest import RESOLUTION, SIZE, Twin, inset_backdrop, iou
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE_PROGRAM = "i j -k i"
@@ -259,7 +259,7 @@ def test_the_silhouette_matches_blenders_render(browser, live, tmp_path):
     assert SIZE[0] / SIZE[1] == RESOLUTION[0] / RESOLUTION[1]
 
 
-def test_captions_are_large_and_the_layout_uses_the_width(live, tmp_path):
+def test_captions_are_large_the_layout_uses_the_width_and_the_inset_shows_the_tag(live, tmp_path):
     from tests.web.browser import Browser
 
     wide = Browser(1280, 720)
@@ -278,7 +278,21 @@ def test_captions_are_large_and_the_layout_uses_the_width(live, tmp_path):
             "&& t.getAttribute('font-weight') === 'bold').map(t => getComputedStyle(t).fill)"
         )
         assert len(set(colours)) == 3
-        wide.screenshot(str(tmp_path / "wide.png"))
+        backdrop = live_page.read_data(live.path.read_text(encoding="utf-8"))["inset"]["backdrop"]
+        assert 0.3 < inset_backdrop(wide, tmp_path, backdrop) < 0.95  # the tag inset, the tag on its backdrop
         assert wide.console_errors() == []
     finally:
         wide.close()
+
+
+def test_the_program_field_runs_its_program(browser, live):
+    browser.open(live.url)
+    assert browser.evaluate("document.getElementById('program').value") == SCENE_PROGRAM
+    browser.evaluate(
+        "(() => { document.getElementById('program').value = 'k k hold:i:360'; "
+        "document.querySelector('#program-form button').click(); })()"
+    )
+    state = browser.evaluate("window.qd.live.idle().then(() => window.qd.live.state())")
+    final = program.run_program(Demonstrator(), "k k hold:i:360")[-1]
+    np.testing.assert_allclose(state["q"], final.q, atol=1e-6)
+    np.testing.assert_allclose(state["w"], final.w, atol=1e-6)

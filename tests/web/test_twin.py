@@ -8,7 +8,7 @@ import numpy as np
 from qd_addon.exports import web_twin
 from qd_addon.presentation import captions, typeset
 from scripts.qd_pipeline import readout_glyphs as movie_readout
-from tests.web.conftest import SIZE, frames_to_check, iou, page_mask, twin_state
+from tests.web.conftest import SIZE, frames_to_check, inset_backdrop, iou, page_mask, twin_state
 
 MAX_BYTES = 10_000_000
 
@@ -157,7 +157,6 @@ def test_at_1280x720_the_twin_shows_the_inset_the_typeset_readout_and_large_capt
     """The page uses the width (view and side panel), the captions are at least 24 px, the readout
     is typeset.readout's glyphs with i, j, k in three colours, and the view's corner holds the tag
     inset: its backdrop round the tag's plate (one belt: fig2, the tour)."""
-    from tests.pipeline.conftest import read_png
     from tests.web.browser import Browser
 
     state = twin_state(twin)
@@ -183,12 +182,8 @@ def test_at_1280x720_the_twin_shows_the_inset_the_typeset_readout_and_large_capt
         w = state["states"][state["belts"][0]][frame - state["frame_start"]]["w"]
         assert [g[0] for g in glyphs] == [g.character for g in typeset.readout(w)]
         assert len({fill for character, weight, fill in glyphs if weight == "bold"}) == 3
-        pixels = read_png(wide.screenshot(str(tmp_path / "wide.png")))[::-1, :, :3]  # top row first
-        height = wide.evaluate("document.getElementById('view').clientHeight")
-        side, margin = round(0.3 * min(view, height)), round(0.03 * height)
-        corner = pixels[margin : margin + side, int(view) - margin - side : int(view) - margin]
-        backdrop = np.array(state["inset"]["backdrop"]) ** (1 / 2.2)  # linear to the screen, roughly
-        near_backdrop = np.mean(np.max(np.abs(corner - backdrop), axis=2) < 0.08)
-        assert 0.3 < near_backdrop < 0.95  # the backdrop, and the tag on it
+        assert (
+            0.3 < inset_backdrop(wide, tmp_path, state["inset"]["backdrop"]) < 0.95
+        )  # the backdrop, and the tag on it
     finally:
         wide.close()
