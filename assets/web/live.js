@@ -2,7 +2,7 @@
 // The scene's camera, shapes and colours come from the page's data (qd_addon/exports/live_page.py).
 import * as THREE from 'three';
 import * as core from 'qd/core';
-import { cameraOf, fitCamera, fitView } from 'qd/view';
+import { boundingSphere, cameraOf, fitCamera, fitView } from 'qd/view';
 
 const element = (id) => document.getElementById(id);
 const data = JSON.parse(element('qd-live').textContent);
@@ -168,7 +168,8 @@ function draw() {
   pivot.quaternion.copy(tag.quaternion);
   showReadout(w);
   const t = core.roundHalfEven(f * 1000 / pace.fps), cue = cueList.find((c) => c.start <= t && t < c.end);
-  element('caption').textContent = cue ? cue.text : '';
+  const caption = cue ? cue.text : '';
+  if (element('caption').textContent !== caption) element('caption').textContent = caption;  // announced once
   return true;
 }
 
@@ -239,7 +240,11 @@ window.addEventListener('resize', () => { resize(); drawn = null; });
 
 resize();
 draw();
-if (!mask) fitView(camera, controls, world);
+if (!mask) {  // the stand, and all the belt and tag can reach: a ball of the belt's length and the tag about the fixed end
+  placement.updateMatrixWorld(true);
+  const reach = new THREE.Sphere(new THREE.Vector3().setFromMatrixPosition(placement.matrixWorld), 1.1 * shape.length);
+  fitView(camera, controls, boundingSphere(world, reach), 1);
+}
 render();
 requestAnimationFrame(tick);
 

@@ -4,7 +4,7 @@
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { readoutGlyphs } from 'qd/core';
-import { cameraOf, fitCamera, fitView } from 'qd/view';
+import { cameraOf, fitCamera } from 'qd/view';
 
 const element = (id) => document.getElementById(id);
 const state = JSON.parse(element('qd-state').textContent);
@@ -216,7 +216,6 @@ const ready = gunzipBase64(element('qd-glb').textContent)
     prepare(gltf);
     resize();
     setFrame(first);
-    if (!mask) fitView(camera, controls, gltf.scene);
     requestAnimationFrame(tick);
   });
 

@@ -25,15 +25,21 @@ export function fitCamera(camera, view, aspect) {
   camera.updateProjectionMatrix();
 }
 
-/** Turn the camera to look at the middle of ``object`` from where it stands, near enough that the
- * object's bounding sphere fills the narrower field of view, and orbit about that middle. */
-export function fitView(camera, controls, object, fill = 0.85) {
-  object.updateMatrixWorld(true);
-  const sphere = new THREE.Box3().setFromObject(object, true).getBoundingSphere(new THREE.Sphere());
+/** Turn the camera to look at the centre of ``sphere`` from where it stands, near enough that the
+ * sphere fills ``fill`` of the narrower field of view, and orbit about that centre. */
+export function fitView(camera, controls, sphere, fill = 0.85) {
   const vertical = THREE.MathUtils.degToRad(camera.fov);
   const narrowest = Math.min(vertical, 2 * Math.atan(Math.tan(vertical / 2) * camera.aspect));
   const along = camera.position.clone().sub(sphere.center).normalize();
-  camera.position.copy(sphere.center).addScaledVector(along, fill * sphere.radius / Math.sin(narrowest / 2));
+  camera.position.copy(sphere.center).addScaledVector(along, sphere.radius / (fill * Math.sin(narrowest / 2)));
   controls.target.copy(sphere.center);
   controls.update();
+}
+
+/** The bounding sphere of ``object`` as posed, grown to hold the ``extra`` spheres. */
+export function boundingSphere(object, ...extra) {
+  object.updateMatrixWorld(true);
+  const sphere = new THREE.Box3().setFromObject(object).getBoundingSphere(new THREE.Sphere());
+  for (const more of extra) sphere.union(more);
+  return sphere;
 }
