@@ -50,7 +50,8 @@ def test_zip_holds_only_the_add_on(tmp_path):
         "assets/fonts/LICENSE-DejaVu.txt",
     }
     assert {"blender_manifest.toml", "__init__.py", "LICENSE", "qd_addon/core/demonstrator.py"} | assets <= set(names)
-    assert {"assets/web/twin.html", "assets/web/twin.css", "assets/web/twin.js"} <= set(names)  # the web twin's page
+    page = {"twin.html", "twin.css", "twin.js", "qd_core.js", "view.js"}  # the web twin's page and its modules
+    assert {f"assets/web/{name}" for name in page} <= set(names)
     three = f"assets/web/three-{web_twin.THREE_VERSION}/"
     assert {f"{three}{path}.gz" for path, _ in web_twin.THREE_MODULES.values()} | {f"{three}LICENSE"} <= set(names)
     assert path.stat().st_size < 750_000  # the fonts, three.js gzipped, the code: about 490 KB
