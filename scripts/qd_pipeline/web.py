@@ -1,4 +1,4 @@
-"""Writing a web twin (--out x.html) with the movie's captions and readout.
+"""Writing a web twin (--out x.html) with the movie's captions and readout, and the live page (--live).
 
 The twin itself is made by the add-on's ``qd_addon.exports.web_twin`` (the add-on's Export Web Twin
 operator writes the same page, with the three.js vendored in the extension); this module turns
