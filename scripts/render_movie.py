@@ -39,6 +39,8 @@ PROGRAM = "render_movie.py"
 PROGRAM_TOKENS_MAX = program.MAX_TOKENS  # tokens in a --program
 ANIMATION_FRAMES_MAX = 36_000  # 20 minutes at 30 frames per second
 SAMPLES_MAX = 65_536
+SUBTITLES = {"movie": [".vtt", ".srt"], "html": [".vtt"]}  # written beside an output of each kind
+BLENDER_WRITES = (".png", ".mp4", ".blend")  # outputs whose temporaries Blender is given
 DEFAULTS = {
     "program": "default",
     "engine": "workbench",
@@ -152,25 +154,50 @@ def parse_arguments(argv):
     if args.kind == "html" and args.frames:  # the web twin (qd_pipeline.web)
         raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")
     output.check_writable(args.out)
-    if args.kind == "frames" and args.frames is None:
-        output.check_replaceable_folder(args.out)
     if args.save_blend:
         if args.save_blend.suffix != ".blend":
             raise UsageError(f"--save-blend {args.save_blend}: expected a .blend path")
         output.check_writable(args.save_blend)
         if args.kind == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
             raise UsageError(f"--save-blend {args.save_blend}: put it beside the --out folder of frames, not in it")
+    args.subtitles = [args.out.with_suffix(suffix) for suffix in SUBTITLES.get(args.kind, [])]
+    check_outputs(args)
     return args
+
+
+def check_outputs(args):
+    """Before any work: nothing at an output's path that the run would not write there
+    (safe_write.NotOurs), a folder of frames that is a link followed to its folder, and every
+    path Blender is given within its limit (UsageError)."""
+    files = [path for path in (args.out, *args.subtitles, args.save_blend) if path and path.suffix]
+    for path in files:
+        safe_write.check_in_the_way(path)
+    folders = {}
+    if args.kind == "frames":
+        chunk = frames_asked(args.frames)
+        args.out = output.folder_output(args.out, chunk)
+        folders[args.out] = args.out if chunk and args.out.is_dir() else args.out.parent
+    elif args.kind == "movie":
+        folders[args.out.with_suffix("")] = args.out.parent  # its frames, before they are encoded
+    output.check_path_lengths([path for path in files if path.suffix in BLENDER_WRITES], folders)
+
+
+def frames_asked(text):
+    """--frames A:B as (A, B), None without it; UsageError for other text."""
+    if text is None:
+        return None
+    try:
+        start, end = (int(part) for part in text.split(":"))
+    except ValueError:
+        raise UsageError(f"--frames must be A:B such as 1:48, got {text!r}") from None
+    return start, end
 
 
 def parse_frames(text, first, last):
     """The chunk A:B as a (start, end) pair within first..last; UsageError otherwise."""
     if text is None:
         return first, last
-    try:
-        start, end = (int(part) for part in text.split(":"))
-    except ValueError:
-        raise UsageError(f"--frames must be A:B such as 1:48, got {text!r}") from None
+    start, end = frames_asked(text)
     if not first <= start <= end <= last:
         raise UsageError(
             f"--frames {text}: the animation has frames {first} to {last}; need {first} <= A <= B <= {last}"
@@ -216,8 +243,7 @@ def render(argv):
     bad input, safe_write.OutputInUse if another run holds an output."""
     started = time.monotonic()
     args = parse_arguments(argv)
-    subtitles = {"movie": [".vtt", ".srt"], "html": [".vtt"]}.get(args.kind, [])
-    subtitles = [args.out.with_suffix(suffix) for suffix in subtitles]
+    subtitles = args.subtitles
     with contextlib.ExitStack() as claims:
         for path in filter(None, (args.out, *subtitles, args.save_blend)):
             claims.enter_context(safe_write.claimed(path))
@@ -257,7 +283,7 @@ def render(argv):
         if args.save_blend:
             output.save_baked(built, args.save_blend)
             wrote.append(f"the baked scene {args.save_blend}")
-    print(f"wrote {' and '.join(wrote)} in {time.monotonic() - started:.1f}s")
+    print(cli.one_line(f"wrote {' and '.join(wrote)} in {time.monotonic() - started:.1f}s"))
 
 
 def main(argv):

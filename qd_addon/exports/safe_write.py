@@ -4,8 +4,13 @@ PNGs and .blend files checked from their bytes, and a swap that replaces a file 
 A temporary is named ``.qd-tmp.<host>.<pid>.<random><suffix>`` in the output's folder: unique per
 run, short whatever the output's name, and marked with its owner (a digest of the host's name, for
 folders that several machines share, and the process) so that a later run on the same machine
-removes those of runs that died (``remove_dead_temporaries``). A run claims each output with ``flock`` on
-``.qd-lock.<name>`` beside it for the whole run; a second run is refused (``OutputInUse``).
+removes those of runs that died (``remove_dead_temporaries``). It is created by this run, exclusively
+and without following a link (a name planted there, a symbolic link included, fails the run
+rather than redirecting a write). A run claims each output with ``flock`` on ``.qd-lock.<name>``
+beside it for the whole run, made the same way or, left by a run that died, opened without following a
+link; a second run is refused (``OutputInUse``), and so is anything at the lock's name that is not
+a plain file of its own (``NotOurs``). ``check_in_the_way`` and ``check_folder`` refuse, before
+any work, what sits at an output's path that a run does not write: folders, links, other files.
 SIGINT and SIGTERM (``stop_on_signals``) remove this run's temporaries and locks and exit 128 +
 the signal's number; renames into place hold those signals until they are done.
 """
@@ -21,6 +26,7 @@ import secrets
 import shutil
 import signal
 import socket
+import stat
 import struct
 import sys
 import zlib
@@ -30,6 +36,8 @@ TEMPORARY = ".qd-tmp."
 HOST = hashlib.sha256(socket.gethostname().encode()).hexdigest()[:8]
 LOCK = ".qd-lock."
 LOCK_ATTEMPTS = 10  # a lock file removed under us is opened again, at most this often
+PID_DIGITS = 7  # Linux's largest pid_max, 4194304
+EXCLUSIVE = os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PNG_CHANNELS = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}  # colour type: samples a pixel
 STOPPING = (signal.SIGINT, signal.SIGTERM)
@@ -50,9 +58,27 @@ class Damaged(Exception):
     """A written file failed its check; the message is the cause."""
 
 
-def temporary(final):
-    """A fresh temporary path beside ``final`` (not created), registered for removal."""
-    path = final.parent / f"{TEMPORARY}{HOST}.{os.getpid()}.{secrets.token_hex(4)}{final.suffix}"
+class NotOurs(Exception):
+    """Something a run did not write is where it would write (exit status 2); nothing was touched."""
+
+
+def _fresh_name(final, within=None):
+    return (within or final.parent) / f"{TEMPORARY}{HOST}.{os.getpid()}.{secrets.token_hex(4)}{final.suffix}"
+
+
+def temporary_name_length(final):
+    """The most bytes a temporary's name for ``final`` takes (the longest process id)."""
+    return len(f"{TEMPORARY}{HOST}.{'9' * PID_DIGITS}.{'0' * 8}".encode()) + len(os.fsencode(final.suffix))
+
+
+def temporary(final, folder=False, within=None):
+    """A fresh temporary beside ``final`` (or in ``within``), created now, exclusively and not
+    through a link: an empty file, or with ``folder`` an empty folder; registered for removal."""
+    path = _fresh_name(final, within)
+    if folder:
+        path.mkdir(mode=0o755)  # mkdir makes a new folder or fails, a link at the name included
+    else:
+        os.close(os.open(path, os.O_WRONLY | EXCLUSIVE, 0o644))
     _live.add(path)
     return path
 
@@ -68,22 +94,78 @@ def discard(path):
 
 
 @contextlib.contextmanager
-def writing(final):
-    """A temporary path beside ``final`` for the block to write, check and ``replace``; any failure
-    there becomes WriteFailed naming ``final`` and the cause, and the temporary is removed (as it
-    is after the block unless ``together`` holds it for renaming)."""
-    partial = temporary(final)
+def writing(final, folder=False, within=None):
+    """A temporary beside ``final`` (see ``temporary``) for the block to write, check and
+    ``replace``; any failure there becomes WriteFailed naming ``final`` and the cause (a full
+    disk named as such, whoever reports it), and the temporary is removed (as it is after the
+    block unless ``together`` holds it for renaming)."""
+    try:
+        partial = temporary(final, folder, within)
+    except OSError as error:
+        raise WriteFailed(f"{final}: {error.strerror or error}") from None
     try:
         yield partial
     except Damaged as error:
-        raise WriteFailed(f"{final}: {error}") from None
+        raise WriteFailed(f"{final}: {_full_disk(partial) or error}") from None
     except OSError as error:
         raise WriteFailed(f"{final}: {error.strerror or error}") from None
     except RuntimeError as error:  # Blender's operators report a failed write this way
-        raise WriteFailed(f"{final}: {' '.join(str(error).split())}") from None
+        raise WriteFailed(f"{final}: {_full_disk(partial) or ' '.join(str(error).split())}") from None
     finally:
         if not _handed_over(partial):
             discard(partial)
+
+
+FULL = 64 * 1024  # bytes free under which a failed writer is taken to have run out of space
+
+
+def _full_disk(partial):
+    """The cause 'No space left on device' if the file system ``partial`` is on has (nearly) no
+    room left: a writer that reports only that it failed (Blender's movie writer blames the codec)."""
+    try:
+        usage = shutil.disk_usage(partial.parent)
+    except OSError:
+        return None
+    return os.strerror(errno.ENOSPC) if usage.free < FULL else None
+
+
+def check_in_the_way(final):
+    """NotOurs unless ``final`` is missing or a plain file (a previous output, replaced whole):
+    a folder, a link, a device or a pipe there is not a run's to replace."""
+    try:
+        mode = os.lstat(final).st_mode
+    except FileNotFoundError:
+        return
+    if not stat.S_ISREG(mode):
+        raise NotOurs(f"{final} is {_what(mode)}, not a file this run writes: move it away or choose another path")
+
+
+def check_folder(folder, ours, whole):
+    """NotOurs unless the folder output ``folder`` is missing or a folder where every entry whose
+    name ``ours`` matches (what the run writes) is a plain file and, for a ``whole`` run (which
+    replaces the folder), there is nothing else but temporaries of runs."""
+    try:
+        mode = os.lstat(folder).st_mode
+    except FileNotFoundError:
+        return
+    if not stat.S_ISDIR(mode):
+        raise NotOurs(f"{folder} is {_what(mode)}, not a folder: move it away or choose another path")
+    with os.scandir(folder) as entries:
+        found = {entry.name: entry.stat(follow_symlinks=False).st_mode for entry in entries}
+    for name, mode in sorted(found.items()):
+        if ours(name) and not stat.S_ISREG(mode):
+            raise NotOurs(f"{folder / name} is {_what(mode)}, not a frame: move it away")
+    others = sorted(name for name in found if not (ours(name) or name.startswith(TEMPORARY)))
+    if whole and others:
+        raise NotOurs(
+            f"{folder}: a whole run replaces the folder, which holds {len(others)} other entries such as "
+            f"{others[0]!r} ({_what(found[others[0]])}): give a new folder, one of frames, or --frames A:B"
+        )
+
+
+def _what(mode):
+    kinds = ((stat.S_ISLNK, "a symbolic link"), (stat.S_ISDIR, "a folder"), (stat.S_ISREG, "a file"))
+    return next((name for test, name in kinds if test(mode)), "a device, pipe or socket")
 
 
 def discard_all():
@@ -113,7 +195,7 @@ def remove_dead_temporaries(folder):
                 with contextlib.suppress(OSError):
                     discard(path)
             elif entry.name.startswith(LOCK) and path not in _live and entry.is_file(follow_symlinks=False):
-                with contextlib.suppress(OSError, OutputInUse), _locked(path):
+                with contextlib.suppress(OSError, OutputInUse, NotOurs), _locked(path):
                     path.unlink()
 
 
@@ -125,6 +207,29 @@ def lock_path(final):
     return final.parent / name
 
 
+def _open_lock(path):
+    """A descriptor of the lock file at ``path``: made exclusively, or the plain file a run that
+    died left there, opened without following a link; None if it vanished meanwhile; NotOurs
+    for anything else there."""
+    try:
+        return os.open(path, os.O_RDWR | EXCLUSIVE, 0o644)
+    except FileExistsError:
+        pass
+    try:
+        descriptor = os.open(path, os.O_RDWR | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+    except FileNotFoundError:
+        return None
+    except OSError as error:
+        if error.errno != errno.ELOOP:
+            raise
+        raise NotOurs(f"{path} is a symbolic link, not a lock of qd's: remove it") from None
+    found = os.fstat(descriptor)
+    if not stat.S_ISREG(found.st_mode) or found.st_nlink != 1:
+        os.close(descriptor)
+        raise NotOurs(f"{path} is {_what(found.st_mode)} with {found.st_nlink} names, not a lock of qd's: remove it")
+    return descriptor
+
+
 @contextlib.contextmanager
 def _locked(path):
     """Hold ``flock`` on the file at ``path`` (created if missing); OutputInUse if another run holds it.
@@ -132,7 +237,9 @@ def _locked(path):
     A holder removes its lock file before letting go, so a lock won on a file that is no longer at
     ``path`` is worthless: open the path again."""
     for _ in range(LOCK_ATTEMPTS):
-        descriptor = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        descriptor = _open_lock(path)
+        if descriptor is None:
+            continue
         try:
             fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -155,25 +262,39 @@ def _locked(path):
 @contextlib.contextmanager
 def claimed(final):
     """Hold ``final``'s lock for the block (its folder created if missing, and removed again if
-    left empty); the dead runs' temporaries beside it are removed first. OutputInUse naming
-    ``final`` if another run holds it."""
+    left empty, as is a folder something re-created in its place during the block); the dead
+    runs' temporaries beside it, and in it if it is a folder, are removed first. OutputInUse
+    naming ``final`` if another run holds it."""
     created = [folder for folder in [final.parent, *final.parent.parents] if not folder.exists()]
     final.parent.mkdir(parents=True, exist_ok=True)
+    parent = os.stat(final.parent)
     path = lock_path(final)
+    lock = _locked(path)
     try:
-        with _locked(path):
-            _live.add(path)
-            try:
-                remove_dead_temporaries(final.parent)
-                yield
-            finally:
-                discard(path)
+        lock.__enter__()
     except OutputInUse:
         raise OutputInUse(f"{final} is in use by another run (it holds {path.name})") from None
+    try:
+        _live.add(path)
+        remove_dead_temporaries(final.parent)
+        if final.is_dir() and not final.is_symlink():
+            remove_dead_temporaries(final)
+        yield
     finally:
+        discard(path)
+        lock.__exit__(None, None, None)
+        _remove_if_recreated(final.parent, parent)
         for folder in created:
             with contextlib.suppress(OSError):
                 folder.rmdir()
+
+
+def _remove_if_recreated(folder, before):
+    """Remove ``folder`` if it is empty and not the folder that was there (``before``, its stat):
+    one a writer made again after it was removed."""
+    with contextlib.suppress(OSError):
+        if not os.path.samestat(os.stat(folder), before):
+            folder.rmdir()
 
 
 @contextlib.contextmanager
@@ -219,8 +340,9 @@ def replace(new, final):
 
 
 def replace_each(new, names, folder):
-    """Rename the checked files ``names`` from the temporary folder ``new`` into ``folder`` (made
-    if missing), one by one, leaving its other files: now, or inside ``together`` at its end."""
+    """Rename the checked files ``names`` from the temporary folder ``new`` (made in ``folder``
+    where it exists: the same file system) into ``folder`` (made if missing), one by one,
+    leaving its other files: now, or inside ``together`` at its end."""
 
     def rename():
         folder.mkdir(exist_ok=True)
@@ -234,8 +356,12 @@ def replace_each(new, names, folder):
 @contextlib.contextmanager
 def together():
     """Outputs replaced in the block are renamed into place at its end, all of them, and only if
-    the whole block succeeded: a failed output never leaves the run's other outputs half-new."""
+    the whole block succeeded: a failed output never leaves the run's other outputs half-new.
+    Inside another ``together`` block, the outer one renames them."""
     global _pending
+    if _pending is not None:
+        yield
+        return
     _pending = []
     try:
         yield
@@ -263,7 +389,8 @@ def _handed_over(partial):
 def _rename_over(new, final):
     if final.is_dir() and not final.is_symlink():
         if not _exchange(new, final):
-            aside = temporary(final)
+            aside = _fresh_name(final)
+            _live.add(aside)
             os.rename(final, aside)
             os.rename(new, final)
             new = aside

@@ -5,6 +5,7 @@ when complete, and the way out of a process. No bpy here."""
 
 import argparse
 import os
+import re
 import struct
 import sys
 import zlib
@@ -12,6 +13,8 @@ import zlib
 import numpy as np
 
 from qd_addon.exports import safe_write
+
+CONTROL = re.compile(r"[\x00-\x1f\x7f\u0085\u2028\u2029]")
 
 
 class UsageError(Exception):
@@ -34,18 +37,24 @@ def run(program, main, argv):
     previous = safe_write.stop_on_signals(program)
     try:
         return main(argv) or 0
-    except (UsageError, safe_write.OutputInUse) as error:
-        print(f"{program}: error: {error}", file=sys.stderr)
+    except (UsageError, safe_write.OutputInUse, safe_write.NotOurs) as error:
+        print(one_line(f"{program}: error: {error}"), file=sys.stderr)
         return 2
     except safe_write.WriteFailed as error:
-        print(f"{program}: failed: cannot write {error}", file=sys.stderr)
+        print(one_line(f"{program}: failed: cannot write {error}"), file=sys.stderr)
         return 1
     except Exception as error:
-        print(f"{program}: failed: {type(error).__name__}: {error}", file=sys.stderr)
+        print(one_line(f"{program}: failed: {type(error).__name__}: {error}"), file=sys.stderr)
         return 1
     finally:
         safe_write.discard_all()
         safe_write.restore_signals(previous)
+
+
+def one_line(text):
+    """``text`` on one line whatever the names in it hold: control characters (a newline in a
+    file's name) written as Python writes them in a string, \\n."""
+    return CONTROL.sub(lambda match: repr(match.group())[1:-1], text)
 
 
 def command_line_arguments():

@@ -5,6 +5,7 @@ its frame count and size, PNGs read back whole, a .blend's structure and scenes)
 renamed over the previous output (see ``safe_write``); a failure keeps the previous output."""
 
 import contextlib
+import errno
 import hashlib
 import os
 import re
@@ -24,7 +25,13 @@ from .progress import Progress
 
 SHAPED_ROLES = ("BELT", "DIRAC_BELTS", "PATHS_CURVE")  # objects whose points the add-on writes each frame
 
-FRAME_NAME = re.compile(r"frame_\d{4,}\.png")
+FRAME_NAME = re.compile(r"frame_(\d{4,})\.png")
+BLENDER_PATH_MAX = 1023  # bytes in a path Blender writes exactly (its FILE_MAX, 1024 with the final NUL)
+LONGEST_FRAME_NAME = len("frame_1048574.png")  # Blender's last frame
+
+
+def frame_name(frame):
+    return f"frame_{frame:04d}.png"
 
 
 def kind_of(path):
@@ -38,7 +45,8 @@ def kind_of(path):
 
 
 def check_writable(path):
-    """UsageError unless ``path`` (a file or a folder to create) can be written."""
+    """UsageError unless ``path`` (a file or a folder to create) can be written: its folder, or
+    the nearest one that exists, takes a new file, and its name fits a file system's limit."""
     folder = path if not path.suffix else path.parent
     existing = folder
     while not existing.exists():
@@ -50,20 +58,57 @@ def check_writable(path):
             pass
     except OSError as error:
         raise UsageError(f"cannot write {path}: {error}") from None
-    if path.suffix and path.is_dir():
-        raise UsageError(f"cannot write {path}: it is a folder")
-
-
-def check_replaceable_folder(folder):
-    """UsageError unless ``folder`` is missing or holds numbered frames only: a whole run replaces it."""
-    if not folder.is_dir():
-        return
-    others = sorted(name for name in os.listdir(folder) if not FRAME_NAME.fullmatch(name))
-    if others:
+    too_long = [part for part in path.parts if len(os.fsencode(part)) > safe_write.NAME_MAX]
+    if too_long:
         raise UsageError(
-            f"--out {folder}: a whole run replaces the folder, which holds {len(others)} other "
-            f"files such as {others[0]!r}: give a new folder, one of frames, or --frames A:B"
+            f"cannot write {path}: a name is {len(os.fsencode(too_long[0]))} bytes, past {safe_write.NAME_MAX}"
         )
+
+
+def folder_output(folder, chunk=None):
+    """The folder a run writes its frames into: ``folder``, or the folder a link there points to
+    (its temporaries then beside that folder, on its file system). NotOurs for anything there
+    that is not a run's (see ``safe_write.check_folder``); UsageError for a whole run into a
+    mount point, which cannot be replaced whole. ``chunk``: the frames (first, last) a chunk writes."""
+    if folder.is_symlink() and folder.is_dir():
+        folder = folder.resolve()
+    if chunk is None and os.path.ismount(folder):
+        raise UsageError(
+            f"--out {folder} is a mount point, which a whole run cannot replace: give a folder inside it, or --frames A:B"
+        )
+
+    def ours(name):
+        match = FRAME_NAME.fullmatch(name)
+        return match is not None and (chunk is None or chunk[0] <= int(match.group(1)) <= chunk[1])
+
+    safe_write.check_folder(folder, ours, whole=chunk is None)
+    return folder
+
+
+def check_path_lengths(files, folders):
+    """UsageError unless every path Blender is given for these outputs fits BLENDER_PATH_MAX: the
+    temporaries of the ``files`` (a .blend's own temporary has one byte more), and the frames
+    inside the temporary folders of ``folders`` ({path: the folder its temporary is made in})."""
+    paths = [
+        (final, len(os.fsencode(os.path.abspath(final.parent))) + 2 + safe_write.temporary_name_length(final))
+        for final in files
+    ]
+    paths += [
+        (
+            final,
+            len(os.fsencode(os.path.abspath(within)))
+            + 2
+            + safe_write.temporary_name_length(final)
+            + LONGEST_FRAME_NAME,
+        )
+        for final, within in folders.items()
+    ]
+    for final, length in paths:
+        if length > BLENDER_PATH_MAX:
+            raise UsageError(
+                f"cannot write {final}: Blender would be given paths of {length} bytes there, past its "
+                f"{BLENDER_PATH_MAX}: choose a shorter path"
+            )
 
 
 def render_size(scene):
@@ -118,13 +163,24 @@ def render_still(scene, frame, out, verbose=False):
     _still_settings(scene)
     scene.frame_set(frame)
     with safe_write.writing(out) as partial, quiet(verbose):
-        progress = Progress(1, stream=sys.stdout)
+        progress = Progress(1, stream=sys.stdout, phase="rendering")
         _render_to(scene, partial)
         progress.frame_done()
         progress.finish()
         safe_write.check_png(partial, render_size(scene))
         safe_write.replace(partial, out)
     return [out]
+
+
+def blender_output_path(path, owner=None):
+    """``path`` absolute, as an output setting of ``owner`` (default: a scene's render output)
+    reads it exactly: its braces doubled where the setting expands templates ({blend_name},
+    Blender 4.5 and newer; a # in a folder's name is left as it is)."""
+    text = os.path.abspath(path)
+    setting = (owner or bpy.types.RenderSettings).bl_rna.properties["filepath"]
+    if getattr(setting, "is_path_supports_templates", False):
+        text = text.replace("{", "{{").replace("}", "}}")
+    return text
 
 
 def _still_settings(scene):
@@ -137,7 +193,7 @@ def _still_settings(scene):
 
 
 def _render_to(scene, path):
-    scene.render.filepath = os.path.abspath(path)
+    scene.render.filepath = blender_output_path(path)
     bpy.ops.render.render(write_still=True)
 
 
@@ -171,32 +227,41 @@ def _points(obj):
 def distinct_frames(scene, frames):
     """Which of ``frames`` (in order) render differently from the frame before (the first does)."""
     signatures = []
+    progress = Progress(len(frames), stream=sys.stdout, phase="preparing")
     for frame in frames:
         scene.frame_set(frame)
         signatures.append(frame_signature(scene))
+        progress.frame_done()
+    progress.finish()
     return [n == 0 or signatures[n] != signatures[n - 1] for n in range(len(frames))]
 
 
 def render_animation(scene, start, end, out, kind, whole=True, verbose=False, chapters=None):
     """Render frames ``start`` to ``end`` as a movie or a folder of frames; the paths written.
-    A folder is replaced as a whole, or with ``whole`` False (a chunk) only the chunk's frames.
+    A folder is replaced as a whole, or with ``whole`` False (a chunk) only the chunk's frames
+    (rendered in a temporary folder inside it where it exists: on its file system).
     A frame that renders like the one before it (a hold) is not rendered again but linked.
     ``chapters``: [(seconds, title)] for the movie's metadata."""
     frames = list(range(start, end + 1))
     new = distinct_frames(scene, frames)
     _still_settings(scene)
-    with safe_write.writing(out) as partial, quiet(verbose):
-        if kind == "movie":
-            stills = safe_write.temporary(out.with_suffix(""))
+    if kind == "movie":
+        with safe_write.writing(out) as partial, quiet(verbose):
+            stills = safe_write.temporary(out.with_suffix(""), folder=True)
             try:
                 _render_frames_to(scene, frames, new, stills)
+                announce("encoding the movie")
                 encode(stills, frames, partial, scene.render.fps / scene.render.fps_base, chapters)
             finally:
                 safe_write.discard(stills)
+            announce("verifying the movie")
             check_movie(partial, len(frames), render_size(scene))
             safe_write.replace(partial, out)
-            return [out]
+        return [out]
+    within = out if not whole and out.is_dir() else None
+    with safe_write.writing(out, folder=True, within=within) as partial, quiet(verbose):
         names = _render_frames_to(scene, frames, new, partial)
+        announce("verifying the frames")
         for name in names:
             try:
                 safe_write.check_png(partial / name, render_size(scene))
@@ -206,24 +271,46 @@ def render_animation(scene, start, end, out, kind, whole=True, verbose=False, ch
             safe_write.replace(partial, out)
         else:
             safe_write.replace_each(partial, names, out)
-        return [out / name for name in names]
+    return [out / name for name in names]
+
+
+def announce(phase):
+    """A phase of the work with no frame count of its own, on a line of its own."""
+    print(phase, file=sys.stdout, flush=True)
 
 
 def _render_frames_to(scene, frames, new, folder):
-    """Render the new frames into ``folder`` as frame_NNNN.png, linking each repeated frame to
-    the one before it; the names, in order."""
-    folder.mkdir()
-    progress = Progress(len(frames), weights=[1.0 if fresh else 0.0 for fresh in new], stream=sys.stdout)
-    names = [f"frame_{frame:04d}.png" for frame in frames]
+    """Render the new frames into the (new, empty) ``folder`` as frame_NNNN.png, linking each
+    repeated frame to the one before it; the names, in order. Damaged if the folder is removed
+    or replaced meanwhile (Blender would make it again and write there)."""
+    made = os.stat(folder)
+    progress = Progress(
+        len(frames), weights=[1.0 if fresh else 0.0 for fresh in new], stream=sys.stdout, phase="rendering"
+    )
+    names = [frame_name(frame) for frame in frames]
     for n, (frame, fresh) in enumerate(zip(frames, new)):
+        _still_there(folder, made)
         if fresh:
             scene.frame_set(frame)
             _render_to(scene, folder / names[n])
         else:
             os.link(folder / names[n - 1], folder / names[n])
         progress.frame_done()
+    _still_there(folder, made)
+    missing = [name for name in names if not (folder / name).is_file()]
+    if missing:
+        raise safe_write.Damaged(f"{missing[0]} and {len(missing) - 1} other frames were not written")
     progress.finish()
     return names
+
+
+def _still_there(folder, made):
+    try:
+        same = os.path.samestat(os.stat(folder), made)
+    except FileNotFoundError:
+        same = False
+    if not same:
+        raise safe_write.Damaged(f"its temporary folder {folder.name} was removed during the run")
 
 
 def encode(folder, frames, out, fps, chapters=None):
@@ -243,13 +330,16 @@ def encode(folder, frames, out, fps, chapters=None):
         f"{fps:g}",
         "-start_number",
         str(frames[0]),
+        "-f",
+        "image2",
         "-i",
-        str(folder / "frame_%04d.png"),
+        ffmpeg_path(folder).replace("%", "%%") + "/frame_%04d.png",  # the image2 pattern reads a % as its own
     ]
     if chapters:
         metadata = folder / "chapters.txt"
         metadata.write_text(captions.ffmetadata(chapters, len(frames) / fps), encoding="utf-8")
-        command += ["-f", "ffmetadata", "-i", str(metadata), "-map", "0", "-map_metadata", "1", "-map_chapters", "1"]
+        command += ["-f", "ffmetadata", "-i", ffmpeg_path(metadata)]
+        command += ["-map", "0", "-map_metadata", "1", "-map_chapters", "1"]
     command += [
         "-c:v",
         "libx264",
@@ -263,16 +353,24 @@ def encode(folder, frames, out, fps, chapters=None):
         "+faststart",
         "-f",
         "mp4",
-        str(out),
+        ffmpeg_path(out),
     ]
-    result = subprocess.run(command, capture_output=True, text=True)
+    result = subprocess.run(command, capture_output=True, text=True, errors="replace")
     if result.returncode != 0:
+        if "No space left on device" in result.stderr:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         raise safe_write.Damaged(f"ffmpeg could not encode the movie: {' '.join(result.stderr.split())[-300:]}")
     return None
 
 
+def ffmpeg_path(path):
+    """``path`` as ffmpeg reads a file's name exactly: absolute, through its file: protocol (a
+    name such as 'http:x' is not taken for another protocol)."""
+    return "file:" + os.path.abspath(path)
+
+
 def _encode_in_blender(folder, frames, out, fps):
-    names = [f"frame_{frame:04d}.png" for frame in frames]
+    names = [frame_name(frame) for frame in frames]
     size = render_size(bpy.context.scene)
     encoder = bpy.data.scenes.new("QD Encoder")
     try:
@@ -286,7 +384,7 @@ def _encode_in_blender(folder, frames, out, fps):
             strip.elements.append(name)
         encoder.frame_start, encoder.frame_end = 1, len(names)
         _movie_settings(encoder)
-        encoder.render.filepath = os.path.abspath(out)
+        encoder.render.filepath = blender_output_path(out)
         bpy.ops.render.render(animation=True, scene=encoder.name)
     finally:
         bpy.data.scenes.remove(encoder)
@@ -348,6 +446,7 @@ def save_baked(scene, path):
         image.media_type = "IMAGE"
     image.file_format = "PNG"
     with safe_write.writing(path) as partial:
+        partial.unlink()  # Blender saves through a temporary of its own, and keeps a file it replaces as .blend1
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(partial), copy=True, compress=True)
         check_blend(partial, scene.name)
         safe_write.replace(partial, path)

@@ -1,4 +1,5 @@
-"""Progress of a long render: frame n of N, elapsed and time left (plain Python, no bpy).
+"""Progress of a long render: its phase (preparing, rendering...), frame n of N, elapsed and
+the phase's time left (plain Python, no bpy).
 
 On a terminal it is one line rewritten in place (a carriage return, padded over the line
 before); in a log (a pipe or a file) it is plain lines, at most one every ``log_interval``
@@ -28,19 +29,23 @@ def time_left(elapsed, work_done, work_total):
     return elapsed / work_done * max(0.0, work_total - work_done)
 
 
-def progress_line(done, total, elapsed, left):
-    """'frame 12 of 342  0:07 elapsed  3:12 left'."""
-    return f"frame {done} of {total}  {duration(elapsed)} elapsed  {duration(left)} left"
+def progress_line(done, total, elapsed, left, phase=None):
+    """'frame 12 of 342  0:07 elapsed  3:12 left', after the ``phase`` ('rendering') if given."""
+    line = f"frame {done} of {total}  {duration(elapsed)} elapsed  {duration(left)} left"
+    return f"{phase} {line}" if phase else line
 
 
 class Progress:
     """Report frames as they finish: ``Progress(total).frame_done()`` after each, ``finish()`` at the end.
 
     ``weights``: the work of each frame (default 1 each), ``stream`` (default stderr), ``terminal``
-    (default: whether the stream is a terminal), ``clock`` (default time.monotonic).
+    (default: whether the stream is a terminal), ``clock`` (default time.monotonic), ``phase``:
+    the line's first word, what is being done.
     """
 
-    def __init__(self, total, weights=None, stream=None, terminal=None, clock=time.monotonic, log_interval=10.0):
+    def __init__(
+        self, total, weights=None, stream=None, terminal=None, clock=time.monotonic, log_interval=10.0, phase=None
+    ):
         if isinstance(total, bool) or not isinstance(total, int) or total < 0:
             raise ValueError(f"the frame count must be a whole number >= 0, got {total!r}")
         self.weights = [1.0] * total if weights is None else [float(weight) for weight in weights]
@@ -50,7 +55,7 @@ class Progress:
         self.work_total = sum(self.weights)
         self.stream = sys.stderr if stream is None else stream
         self.terminal = self._is_terminal() if terminal is None else terminal
-        self.clock, self.log_interval = clock, log_interval
+        self.clock, self.log_interval, self.phase = clock, log_interval, phase
         self.start, self.logged_at, self.width = clock(), None, 0
 
     def _is_terminal(self):
@@ -67,7 +72,8 @@ class Progress:
         self.done += 1
         now = self.clock()
         elapsed = now - self.start
-        line = progress_line(self.done, self.total, elapsed, time_left(elapsed, self.work_done, self.work_total))
+        left = time_left(elapsed, self.work_done, self.work_total)
+        line = progress_line(self.done, self.total, elapsed, left, self.phase)
         if self.terminal:
             self.stream.write("\r" + line.ljust(self.width))
             self.width = len(line)
