@@ -261,7 +261,7 @@ def render(argv):
         start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
         fps = built.render.fps / built.render.fps_base
         if args.kind == "html":  # the web twin (qd_pipeline.web)
-            web.write_twin(built, preset, animated, args.out)
+            web.write_twin(built, preset, animated, args.out, verbose=args.verbose)
             wrote = [f"the web twin {args.out} with its captions {subtitles[0].name}"]
         elif args.kind == "still":
             frame = still_frame(args.still_frame or "best", presets.key_frames(built, animated, preset), start, end)

@@ -12,10 +12,12 @@ const first = state.frame_start, last = state.frame_end;
 
 function parseCaptions(text) {
   const cueTime = (h, m, s, ms) => ((+h * 60 + +m) * 60 + +s) * 1000 + +ms;
+  const entities = { amp: '&', lt: '<', gt: '>' };  // the WebVTT text's character references
   const timing = /^(\d+):(\d\d):(\d\d)\.(\d\d\d) --> (\d+):(\d\d):(\d\d)\.(\d\d\d)$/;
   return text.replace(/^WEBVTT\n\n/, '').split('\n\n').filter(Boolean).map((block) => {
     const lines = block.split('\n'), t = timing.exec(lines[1]);
-    return { start: cueTime(...t.slice(1, 5)), end: cueTime(...t.slice(5, 9)), text: lines.slice(2).join('\n') };
+    const text = lines.slice(2).join('\n').replace(/&(amp|lt|gt);/g, (_, name) => entities[name]);
+    return { start: cueTime(...t.slice(1, 5)), end: cueTime(...t.slice(5, 9)), text };
   });
 }
 

@@ -9,7 +9,7 @@ import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
-from . import web_twin
+from . import safe_write, web_twin
 
 
 class QD_OT_export_web_twin(bpy.types.Operator, ExportHelper):
@@ -36,8 +36,9 @@ class QD_OT_export_web_twin(bpy.types.Operator, ExportHelper):
             return {"CANCELLED"}
         scene = context.scene
         try:
-            written = web_twin.write(scene, path, title=f"qd: {scene.name}")
-        except (ValueError, OSError) as error:
+            with safe_write.claimed(path), safe_write.claimed(path.with_suffix(".vtt")):
+                written = web_twin.write(scene, path, title=f"qd: {scene.name}")
+        except (ValueError, OSError, safe_write.WriteFailed, safe_write.NotOurs, safe_write.OutputInUse) as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         self.report({"INFO"}, f"wrote {', '.join(map(str, written))}")

@@ -37,6 +37,7 @@ from ..core import quat
 from ..core.belt import as_belt_state
 from ..presentation import captions, morph_keys
 from ..presentation.readout import readout_text
+from . import safe_write
 
 THREE_VERSION = "0.160.0"
 THREE_INTEGRITY = (
@@ -487,6 +488,18 @@ def _script_text(text):
     return text.replace("</", "<\\/")
 
 
+def script_json(value):
+    """``value`` as JSON that reads the same inside a <script> element: < > & written as \\u
+    escapes, so that no "</script>" or "<!--" can end or swallow the element."""
+    text = json.dumps(value, separators=(",", ":"))
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+
+
+def html_text(text):
+    """``text`` as an HTML element's text: & and < as character references."""
+    return text.replace("&", "&amp;").replace("<", "&lt;")
+
+
 def page(parts, title, cache=None):
     """The twin's HTML: the page's assets, three.js and the parts, inlined."""
     problem = three_missing(cache)
@@ -495,10 +508,10 @@ def page(parts, title, cache=None):
     imports = {"imports": {name: _module_url(source) for name, source in _three_sources(cache).items()}}
     template = (PAGE_ASSETS / "twin.html").read_text(encoding="utf-8")
     fills = {
-        "TITLE": title.replace("&", "&amp;").replace("<", "&lt;"),
+        "TITLE": html_text(title),
         "STYLE": (PAGE_ASSETS / "twin.css").read_text(encoding="utf-8"),
-        "IMPORTMAP": json.dumps(imports),
-        "STATE": _script_text(json.dumps(parts.state, separators=(",", ":"))),
+        "IMPORTMAP": script_json(imports),
+        "STATE": script_json(parts.state),
         "CAPTIONS": _script_text(parts.vtt),
         "GLB": base64.b64encode(gzip.compress(parts.glb, compresslevel=9, mtime=0)).decode(),
         "SCRIPT": _script_text((PAGE_ASSETS / "twin.js").read_text(encoding="utf-8")),
@@ -534,56 +547,63 @@ def read_page(html):
 
 
 def verify(path, frame_count):
-    """Decode a written twin and check its frame counts; ValueError naming what is wrong."""
-    document, _, state, vtt = read_page(Path(path).read_text(encoding="utf-8"))
+    """Decode a written twin and check its frame counts; ValueError naming the path and what is wrong."""
+    try:
+        return check_page(Path(path).read_text(encoding="utf-8"), frame_count)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
+
+
+def check_page(html, frame_count):
+    """Decode a twin's HTML and check its frame counts; its state, or ValueError saying what is wrong."""
+    document, _, state, vtt = read_page(html)
     frames = state["frame_end"] - state["frame_start"] + 1
     if frames != frame_count or any(len(s) != frame_count for s in state["states"].values()):
-        raise ValueError(f"{path}: the state has {frames} frames, expected {frame_count}")
+        raise ValueError(f"the state has {frames} frames, expected {frame_count}")
     accessors = document["accessors"]
     times = [
         accessors[sampler["input"]]["count"] for anim in document.get("animations", ()) for sampler in anim["samplers"]
     ]
     if any(count not in (1, 2, frame_count) for count in times):
-        raise ValueError(f"{path}: an animation has {sorted(set(times))} keys, expected {frame_count}")
+        raise ValueError(f"an animation has {sorted(set(times))} keys, expected {frame_count}")
     targets = {mesh["name"]: len(mesh["primitives"][0].get("targets", ())) for mesh in document["meshes"]}
     for node in state["morphing"]:
         mesh = document["meshes"][next(n["mesh"] for n in document["nodes"] if n["name"] == node)]
         if len(mesh["primitives"][0].get("targets", ())) != state["targets"][node]:
-            raise ValueError(f"{path}: {node} has {targets} morph targets, expected {state['targets'][node]}")
+            raise ValueError(f"{node} has {targets} morph targets, expected {state['targets'][node]}")
     captions.parse_subtitles(vtt)
     return state
 
 
 def write(scene, path, title, caption="", cues=None, readout=readout_text, cache=None):
-    """Write the twin of ``scene`` to ``path`` (.html) and its captions beside it (.vtt), each under
-    a temporary name, verified, then renamed; returns the paths. ValueError for a scene too long
-    to export or three.js missing (nothing is written then)."""
+    """Write the twin of ``scene`` to ``path`` (.html) and its captions beside it (.vtt) through
+    ``safe_write``: each under a temporary name beside it, read back and checked, then both
+    renamed into place together (a failure, or a signal, leaves both previous files as they
+    were and no temporary behind). Returns the paths. ValueError for a scene too long to export
+    or three.js missing, ``safe_write.NotOurs`` for something at either path that is not a file
+    (nothing is written then); ``safe_write.WriteFailed`` naming the path and the cause."""
     path = Path(path)
+    vtt_path = path.with_suffix(".vtt")
     problem = three_missing(cache)
     if problem:
         raise ValueError(problem)
+    for target in (path, vtt_path):
+        safe_write.check_in_the_way(target)
     parts = twin_parts(scene, caption, cues, readout)
     html = page(parts, title, cache)
     path.parent.mkdir(parents=True, exist_ok=True)
-    written = []
-    try:
-        for target, text in ((path, html), (path.with_suffix(".vtt"), parts.vtt)):
-            handle, partial = tempfile.mkstemp(
-                prefix=f".{target.stem}.", suffix=f".partial{target.suffix}", dir=target.parent
-            )
-            written.append(partial)
-            with os.fdopen(handle, "w", encoding="utf-8") as stream:
-                stream.write(text)
-            os.chmod(partial, 0o644)  # mkstemp's 0600 would hide a shared lesson from its readers
-        verify(written[0], scene.frame_end - scene.frame_start + 1)
-        if captions.parse_subtitles(Path(written[1]).read_text(encoding="utf-8")) != captions.parse_subtitles(
-            parts.vtt
-        ):
-            raise ValueError(f"{path.with_suffix('.vtt')}: the captions did not read back")
-        os.replace(written[0], path)
-        os.replace(written[1], path.with_suffix(".vtt"))
-    finally:
-        for partial in written:
-            if os.path.exists(partial):
-                os.remove(partial)
-    return [path, path.with_suffix(".vtt")]
+    frame_count = scene.frame_end - scene.frame_start + 1
+    with safe_write.together():
+        with safe_write.writing(path) as partial:
+            partial.write_text(html, encoding="utf-8")
+            try:
+                check_page(partial.read_text(encoding="utf-8"), frame_count)
+            except ValueError as error:
+                raise safe_write.Damaged(str(error)) from None
+            safe_write.replace(partial, path)
+        with safe_write.writing(vtt_path) as partial:
+            partial.write_text(parts.vtt, encoding="utf-8")
+            if captions.parse_subtitles(partial.read_text(encoding="utf-8")) != captions.parse_subtitles(parts.vtt):
+                raise safe_write.Damaged("the captions do not read back as written")
+            safe_write.replace(partial, vtt_path)
+    return [path, vtt_path]

@@ -204,8 +204,10 @@ def keyframe_sequence(rig, scene, mode, phases):
 
     Keys from the current frame on are replaced, like the demonstrator's (``animation``); the
     mode is keyed with constant interpolation, so earlier motion keeps its own.
-    Returns the last frame.
+    Returns the last frame. ValueError naming a setting out of its range (saved, or written as an
+    ID property, past the property's range), before anything is changed.
     """
+    validation.check(rig.qd_dirac, (*SHAPE, "s", "t"))  # what setting the mode refreshes the belts with
     rig.qd_dirac.mode = mode
     start = scene.frame_current
     animation.keyframe_values(rig, {("qd_dirac.mode", 0): ([start], [dirac.MODES.index(mode)])}, "CONSTANT")

@@ -195,30 +195,61 @@ def _timestamp(milliseconds, separator):
     return f"{hours:02d}:{minutes:02d}:{seconds:02d}{separator}{millis:03d}"
 
 
-def _blocks(cue_list, separator):
+WORD_JOINER = "\u2060"  # invisible, no width: SubRip's only way to keep a character from being read as markup
+_WEBVTT_ESCAPES = {"&": "&amp;", "<": "&lt;", ">": "&gt;"}
+_WEBVTT_ENTITY = re.compile(r"&(amp|lt|gt);")
+_SRT_MARKUP = re.compile(r"([<{\\]|--(?=>))")  # a tag, an ASS override, an ASS escape, a cue timing's arrow
+
+
+def lines_of(text):
+    """A caption as subtitle lines: each line trimmed, empty ones left out (in both formats an
+    empty line ends the cue)."""
+    return [line.strip() for line in text.splitlines() if line.strip()]
+
+
+def as_written(cue_list):
+    """The cues as subtitle files hold them: texts as ``lines_of`` makes them, cues left empty by that dropped."""
+    return [Cue(cue.start, cue.end, "\n".join(lines_of(cue.text))) for cue in cue_list if lines_of(cue.text)]
+
+
+def _webvtt_text(line):
+    """A WebVTT cue line: & < > as character references (so no tag, and no "-->", can be read)."""
+    return "".join(_WEBVTT_ESCAPES.get(character, character) for character in line)
+
+
+def _srt_text(line):
+    """A SubRip line: a word joiner after each character a reader takes for the start of markup
+    (<b>, {\\an8}, \\N) and inside "-->", so that no line reads as a tag or a cue's timing."""
+    return _SRT_MARKUP.sub(lambda match: match.group() + WORD_JOINER, line)
+
+
+def _blocks(cue_list, separator, escape):
     return "".join(
-        f"{number}\n{_timestamp(cue.start, separator)} --> {_timestamp(cue.end, separator)}\n{cue.text}\n\n"
-        for number, cue in enumerate(cue_list, 1)
+        f"{number}\n{_timestamp(cue.start, separator)} --> {_timestamp(cue.end, separator)}\n"
+        + "".join(escape(line) + "\n" for line in lines_of(cue.text))
+        + "\n"
+        for number, cue in enumerate(as_written(cue_list), 1)
     )
 
 
 def webvtt(cue_list):
-    """The cues as a WebVTT file's text."""
-    return "WEBVTT\n\n" + _blocks(cue_list, ".")
+    """The cues as a WebVTT file's text (see ``as_written``)."""
+    return "WEBVTT\n\n" + _blocks(cue_list, ".", _webvtt_text)
 
 
 def srt(cue_list):
-    """The cues as a SubRip (.srt) file's text."""
-    return _blocks(cue_list, ",")
+    """The cues as a SubRip (.srt) file's text (see ``as_written``)."""
+    return _blocks(cue_list, ",", _srt_text)
 
 
 _TIMING = re.compile(r"^(\d{2,}):(\d{2}):(\d{2})[.,](\d{3}) --> (\d{2,}):(\d{2}):(\d{2})[.,](\d{3})$")
 
 
 def parse_subtitles(text):
-    """The cues of a WebVTT or SRT text written by ``webvtt`` or ``srt`` (numbered blocks);
-    ValueError naming a block that does not parse."""
-    body = text[len("WEBVTT\n\n") :] if text.startswith("WEBVTT\n\n") else text
+    """The cues of a WebVTT or SRT text written by ``webvtt`` or ``srt`` (numbered blocks), their
+    texts unescaped; ValueError naming a block that does not parse."""
+    webvtt_file = text.startswith("WEBVTT\n\n")
+    body = text[len("WEBVTT\n\n") :] if webvtt_file else text
     result = []
     for number, block in enumerate(filter(None, body.split("\n\n")), 1):
         lines = block.split("\n")
@@ -226,9 +257,12 @@ def parse_subtitles(text):
         if timing is None:
             raise ValueError(f"subtitle block {number} does not parse: {block[:60]!r}")
         h1, m1, s1, f1, h2, m2, s2, f2 = map(int, timing.groups())
-        result.append(
-            Cue(((h1 * 60 + m1) * 60 + s1) * 1000 + f1, ((h2 * 60 + m2) * 60 + s2) * 1000 + f2, "\n".join(lines[2:]))
-        )
+        words = "\n".join(lines[2:])
+        if webvtt_file:
+            words = _WEBVTT_ENTITY.sub(lambda match: {"amp": "&", "lt": "<", "gt": ">"}[match.group(1)], words)
+        else:
+            words = re.sub(r"([<{\\]|--(?=\u2060>))\u2060", r"\1", words)
+        result.append(Cue(((h1 * 60 + m1) * 60 + s1) * 1000 + f1, ((h2 * 60 + m2) * 60 + s2) * 1000 + f2, words))
     return result
 
 

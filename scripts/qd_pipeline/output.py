@@ -413,7 +413,7 @@ def write_subtitles(movie, cues):
                 read_back = captions.parse_subtitles(partial.read_text(encoding="utf-8"))
             except ValueError as error:
                 raise safe_write.Damaged(str(error)) from None
-            if read_back != list(cues):
+            if read_back != captions.as_written(cues):
                 raise safe_write.Damaged("the subtitles do not read back as written")
             safe_write.replace(partial, final)
         written.append(final)

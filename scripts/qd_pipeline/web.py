@@ -5,12 +5,14 @@ operator writes the same page); this module fetches three.js through
 ``scripts/setup_web.sh`` (npm, the pinned version) and turns bad input into usage errors.
 """
 
+import contextlib
+import io
 import subprocess
 from pathlib import Path
 
 from qd_addon.exports import web_twin
 
-from . import presets, readout_glyphs
+from . import output, presets, readout_glyphs
 from .cli import UsageError
 
 SETUP = Path(__file__).resolve().parents[1] / "setup_web.sh"
@@ -26,22 +28,36 @@ def ensure_three():
         raise UsageError(f"cannot fetch three.js {web_twin.THREE_VERSION} for the web twin: {last}")
 
 
-def write_twin(scene, preset, animated, out):
+def write_twin(scene, preset, animated, out, verbose=False):
     """The twin of a built scene at ``out`` (.html, and .vtt beside it); the paths written.
 
     The captions are the animated lesson's (the movie's own cues) and the page's readout prints
-    what the movie's readout objects show: both lines for one belt, q alone for several."""
+    what the movie's readout objects show: both lines for one belt, q alone for several. The
+    glTF exporter's log lines are kept out of the terminal unless ``verbose``."""
     ensure_three()
     fps = scene.render.fps / scene.render.fps_base
     lines = 2 if len(animated.belts) == 1 else 1
+    output.announce(f"baking the web twin ({scene.frame_end - scene.frame_start + 1} frames)")
     try:
-        return web_twin.write(
-            scene,
-            out,
-            title=f"qd: {preset.description}",
-            caption=preset.title,
-            cues=presets.cues_between(animated, scene.frame_start, scene.frame_end, fps),
-            readout=lambda w: readout_glyphs.text(w, lines),
-        )
+        with _exporter_log_hidden(verbose):
+            return web_twin.write(
+                scene,
+                out,
+                title=f"qd: {preset.description}",
+                caption=preset.title,
+                cues=presets.cues_between(animated, scene.frame_start, scene.frame_end, fps),
+                readout=lambda w: readout_glyphs.text(w, lines),
+            )
     except ValueError as error:
         raise UsageError(f"--out {out}: {error}") from None
+
+
+@contextlib.contextmanager
+def _exporter_log_hidden(verbose):
+    """The glTF exporter prints from Python ("INFO: ..."), and Blender from C: both hidden unless ``verbose``."""
+    if verbose:
+        yield
+        return
+    log = io.StringIO()
+    with output.quiet(verbose), contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+        yield
