@@ -26,7 +26,8 @@ from .progress import Progress
 SHAPED_ROLES = ("BELT", "DIRAC_BELTS", "PATHS_CURVE")  # objects whose points the add-on writes each frame
 
 FRAME_NAME = re.compile(r"frame_(\d{4,})\.png")
-BLENDER_PATH_MAX = 1023  # bytes in a path Blender writes exactly (its FILE_MAX, 1024 with the final NUL)
+BLENDER_PATH_MAX = 1013  # bytes in a path Blender renders to exactly: less than its FILE_MAX (1024 with the
+# final NUL) by the room its path functions keep for a frame number and an extension; longer is cut and written elsewhere
 LONGEST_FRAME_NAME = len("frame_1048574.png")  # Blender's last frame
 
 
