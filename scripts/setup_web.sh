@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Fetch three.js for the web twins (scripts/render_movie.py --out x.html, the add-on's Export
 # Web Twin): `npm pack` of the pinned version from the npm registry, its integrity checked
-# against the pin in qd_addon/web_twin.py, unpacked into the cache folder ($QD_WEB_CACHE, else
+# against the pin in qd_addon/exports/web_twin.py, unpacked into the cache folder ($QD_WEB_CACHE, else
 # ~/.cache/qd/web), outside the repository. Needs node and npm; does nothing when present.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-pin() { sed -n "s/^$1 = (\?\"\([^\"]*\)\".*/\1/p" qd_addon/web_twin.py; }
+pin() { sed -n "s/^$1 = (\?\"\([^\"]*\)\".*/\1/p" qd_addon/exports/web_twin.py; }
 version=$(pin THREE_VERSION)
-integrity=$(python3 -c "import ast,sys; t=ast.parse(open('qd_addon/web_twin.py').read())
+integrity=$(python3 -c "import ast,sys; t=ast.parse(open('qd_addon/exports/web_twin.py').read())
 print(next(ast.literal_eval(n.value) for n in t.body if isinstance(n, ast.Assign) and n.targets[0].id == 'THREE_INTEGRITY'))")
 cache=${QD_WEB_CACHE:-$HOME/.cache/qd/web}
 target="$cache/three-$version"

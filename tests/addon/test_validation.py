@@ -121,3 +121,22 @@ def test_a_rig_with_a_nan_radius_keeps_its_belts(empty_scene, capsys):
     empty_scene.frame_set(6)
     np.testing.assert_array_equal(evaluated_vertices(belts), vertices)
     assert len(belts.data.vertices) == len(vertices) and "r0" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "name, value",
+    [("s", 5.0), ("t", math.nan), ("r0", 0.0), ("count", 1000), ("half_width", -1.0), ("radial", 1)],
+)
+@pytest.mark.parametrize("operator", [bpy.ops.qd.dirac_belt_trick, bpy.ops.qd.dirac_unfurl, bpy.ops.qd.dirac_spin])
+def test_a_rig_setting_out_of_range_cancels_every_dirac_operator_and_keys_nothing(
+    empty_scene, capsys, name, value, operator
+):
+    bpy.ops.qd.add_dirac_belts(count=2)
+    rig = bpy.context.active_object
+    assert bpy.ops.qd.dirac_spin(frames=4) == {"FINISHED"}
+    rig.qd_dirac[name] = value  # an ID property (a saved file, a script): the property's range is skipped
+    before, frame, mode = keyed(rig), empty_scene.frame_current, rig.qd_dirac.mode
+    capsys.readouterr()
+    refused(operator, f"\\({name}\\)", frames=4)
+    assert keyed(rig) == before and empty_scene.frame_current == frame and rig.qd_dirac.mode == mode
+    assert "Traceback" not in capsys.readouterr().err

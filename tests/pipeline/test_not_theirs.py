@@ -5,6 +5,7 @@ output folder removed mid-render, and a full disk; on both encoders (imageio-ffm
 and Blender's sequencer, which a Blender without the pipeline's packages uses)."""
 
 import os
+import re
 import shutil
 import signal
 import stat
@@ -16,6 +17,7 @@ import bpy
 import pytest
 
 from qd_addon.exports import safe_write
+from qd_addon.presentation import captions
 from scripts import render_movie
 from scripts.qd_pipeline import output
 from tests.pipeline.conftest import fill, read_png, snapshot, temporaries
@@ -289,3 +291,45 @@ def test_every_phase_shows_in_the_progress(tmp_path, capsys):
     firsts = sorted(set(phases), key=phases.index)
     assert firsts == ["preparing", "rendering", "encoding the movie", "verifying the movie"]
     assert lines[0].startswith("preparing frame 1 of 4 ")  # at once, before any frame is rendered
+
+
+MARKUP = "<!--<script> a & b <i>c</i> -->"  # a comment, a script, a tag, a cue's arrow
+TIMING = "00:00:01,000 --> 00:00:02,000"  # a line that reads as a cue's timing
+MARKUP_AS_SHOWN = f"{MARKUP}\n{TIMING}"
+METADATA = "x = 1; #2 \\ y"  # what ffmpeg's chapter metadata escapes
+
+
+def ffmpeg(*arguments):
+    import imageio_ffmpeg
+
+    command = [imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", *map(str, arguments)]
+    return subprocess.run(command, capture_output=True, text=True, check=True).stdout
+
+
+def ffmpeg_cues(path):
+    """The cue texts ffmpeg decodes from a subtitle file (rewritten as WebVTT, which ffmpeg writes unescaped)."""
+    blocks = ffmpeg("-i", path, "-f", "webvtt", "-").split("\n\n")[1:]
+    return [block.split("\n", 1)[1] for block in blocks if "-->" in block]
+
+
+def ffmpeg_chapter_titles(movie):
+    text = ffmpeg("-i", movie, "-f", "ffmetadata", "-")
+    titles = [line[len("title=") :] for line in text.split("[CHAPTER]")[1:] for line in [line_with_title(line)]]
+    return [re.sub(r"\\(.)", r"\1", title, flags=re.S) for title in titles]
+
+
+def line_with_title(chapter):
+    return next(line for line in re.split(r"(?<!\\)\n", chapter) if line.startswith("title="))
+
+
+def test_captions_with_markup_decode_in_ffmpeg_as_written(tmp_path):
+    movie = tmp_path / "m.mp4"
+    program = f'"{MARKUP}" +"{TIMING}" i "{METADATA}" j'
+    assert run("--program", program, "--fps", "5", "--out", movie) == 0  # few frames, the same cues
+    vtt_cues = ffmpeg_cues(movie.with_suffix(".vtt"))
+    srt_cues = ffmpeg_cues(movie.with_suffix(".srt"))
+    written = captions.parse_subtitles(movie.with_suffix(".vtt").read_text(encoding="utf-8"))
+    assert MARKUP_AS_SHOWN in vtt_cues and len(vtt_cues) == len(srt_cues) == len(written)  # none split or swallowed
+    visible = [[cue.replace("\u2060", "") for cue in cues] for cues in (vtt_cues, srt_cues)]
+    assert visible[0] == visible[1]  # SubRip's escape, a word joiner, is invisible (ffmpeg adds its own after a \\)
+    assert [MARKUP, METADATA] == [title for title in ffmpeg_chapter_titles(movie) if title in (MARKUP, METADATA)]

@@ -46,8 +46,8 @@ def test_the_movie_decodes_with_blenders_reader(tmp_path, capsys):
     assert clip.frame_duration == 12 and tuple(clip.size) == (64, 36)
     assert abs(clip.fps - 24) < 1e-6
     captured = capsys.readouterr()
-    progress = [line for line in captured.out.splitlines() if line.startswith("frame ")]
-    assert progress[0].startswith("frame 1 of 12 ") and progress[-1].startswith("frame 12 of 12 ")
+    progress = [line for line in captured.out.splitlines() if line.startswith("rendering frame ")]
+    assert progress[0].startswith("rendering frame 1 of 12 ") and progress[-1].startswith("rendering frame 12 of 12 ")
     assert "left" in progress[-1] and len(progress) <= 12  # plain lines in a log, at most one a frame
     assert "Saved:" not in captured.out  # Blender's own line a frame is kept out without --verbose
     assert not list(tmp_path.glob(".qd-tmp*"))
