@@ -57,7 +57,7 @@ def test_bad_paths_are_refused_before_anything_is_built(tmp_path, capsys):
     assert "a web twin" in capsys.readouterr().err and not list(tmp_path.iterdir())
     (tmp_path / "folder.html").mkdir()
     assert run("--out", tmp_path / "folder.html") == 2
-    assert "it is a folder" in capsys.readouterr().err
+    assert "is a folder, not a file this run writes" in capsys.readouterr().err
 
 
 def test_three_missing_is_named_with_how_to_fetch_it(tmp_path, monkeypatch):
