@@ -2,6 +2,9 @@
 a movie and stills decoded by ffmpeg, each engine, bad input, and a --save-blend file that
 stock Blender renders to the pipeline's own frames."""
 
+import shutil
+import subprocess
+
 import numpy as np
 import pytest
 
@@ -94,3 +97,37 @@ def test_a_saved_blend_renders_in_stock_blender_to_the_pipelines_frames(chroot, 
         own = chroot.pixels(tmp_path / "own" / name)[0].astype(int)
         baked = chroot.pixels(tmp_path / "farm" / "frames" / name)[0].astype(int)
         assert np.abs(own - baked).max() <= 8 and np.abs(own - baked).mean() < 0.5, name
+
+
+def test_what_is_not_the_runs_is_refused_and_names_with_pattern_characters_work(chroot, tmp_path):
+    (tmp_path / "m.vtt").mkdir()
+    (tmp_path / "m.vtt" / "notes.txt").write_text("mine")
+    result = render(chroot, "--program", "i", "--frames", "1:3", "--out", tmp_path / "m.mp4", check=False)
+    errors = [line for line in result.stdout.splitlines() if line.startswith("render_movie.py:")]
+    assert result.returncode == 2 and len(errors) == 1 and f"{tmp_path / 'm.vtt'} is a folder" in errors[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.vtt"] and (tmp_path / "m.vtt" / "notes.txt").exists()
+    odd = tmp_path / "a%d {x}#\nb"  # ffmpeg's image2 pattern, Blender's templates and frame numbers, a newline
+    odd.mkdir()
+    render(chroot, "--program", "i", "--frames", "1:3", "--out", odd / "m.mp4")  # the sequencer encodes here
+    assert chroot.probe(odd / "m.mp4") == (3, 64, 36)
+    assert sorted(p.name for p in odd.iterdir()) == ["m.mp4", "m.srt", "m.vtt"]
+
+
+def test_the_output_folder_removed_mid_render_fails_in_one_line_and_leaves_nothing(chroot, tmp_path):
+    folder = tmp_path / "renders"
+    argv = ["blender", "-b", "-P", "scripts/render_movie.py", "--", "--resolution", "64x36", "--program", "i j"]
+    process = subprocess.Popen(
+        chroot.command(*argv, "--verbose", "--out", folder / "m.mp4", env={"BLENDER_USER_RESOURCES": str(chroot.user)}),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    for line in process.stdout:
+        if "Saved:" in line:
+            break
+    shutil.rmtree(folder)
+    rest, _ = process.communicate(timeout=300)
+    errors = [line for line in rest.splitlines() if line.startswith("render_movie.py:")]
+    assert process.returncode == 1, rest[-2000:]
+    assert len(errors) == 1 and "removed during the run" in errors[0]
+    assert list(tmp_path.iterdir()) == []
