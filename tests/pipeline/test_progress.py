@@ -28,6 +28,7 @@ def test_durations():
     ]
     assert time_left(10.0, 0, 5) is None and time_left(10.0, 2, 5) == 15.0
     assert progress_line(12, 342, 7, 192) == "frame 12 of 342  0:07 elapsed  3:12 left"
+    assert progress_line(1, 9, 0, None, "preparing") == "preparing frame 1 of 9  0:00 elapsed  --:-- left"
 
 
 def test_one_updating_line_on_a_terminal():
