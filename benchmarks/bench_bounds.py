@@ -1,6 +1,7 @@
-"""Worst cases of the demonstrator's stated bounds: time and memory at the smallest settings.
+"""Worst cases of the stated bounds: the demonstrator's time and memory at the smallest settings,
+and a web twin at the pipeline's 36,000-frame limit.
 
-Run: .venv/bin/python benchmarks/bench_bounds.py
+Run: .venv/bin/python benchmarks/bench_bounds.py [--twin]
 For each operation: its stated bound, the steps it took, the wall time of one run and, in a
 second run under tracemalloc (which slows it), the peak memory its states hold. The worst multiplication has the smallest epsilon
 and s_max, runs by nearly -1 (the longest geodesic) past a point that misses -1 by 1e-4,
@@ -10,7 +11,10 @@ per step, each mostly regulated steps) and at the default settings.
 """
 
 import math
+import resource
+import subprocess
 import sys
+import tempfile
 import time
 import tracemalloc
 from pathlib import Path
@@ -20,6 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from qd_addon.core import demonstrator as dm
 from qd_addon.core import quat
 from qd_addon.presentation.program import run_program
+
+REPOSITORY = Path(__file__).resolve().parents[1]
 
 
 def near_miss(delta, before, **settings):
@@ -52,7 +58,30 @@ def longest_turn(demonstrator):
     return low
 
 
+TWIN_PROGRAM = "i pause:599 pause:596"  # one move, then held: 35,956 frames at 30 fps, within the morph-target bound
+TWIN_SECONDS, TWIN_MEGABYTES = 600, 2048  # the stated bound for a twin at the frame limit
+
+
+def twin_at_the_frame_limit():
+    """A web twin of TWIN_PROGRAM through the command line, in a process of its own: its wall
+    time and peak resident memory against the stated bound."""
+    with tempfile.TemporaryDirectory() as folder:
+        command = [sys.executable, "scripts/render_movie.py", "--resolution", "64x36", "--program", TWIN_PROGRAM]
+        start = time.perf_counter()
+        subprocess.run([*command, "--out", f"{folder}/twin.html"], check=True, capture_output=True, cwd=REPOSITORY)
+        seconds = time.perf_counter() - start
+    megabytes = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    met = "met" if seconds <= TWIN_SECONDS and megabytes <= TWIN_MEGABYTES else "missed"
+    print(
+        f"web twin of {TWIN_PROGRAM!r}: {seconds:.0f}s (bound {TWIN_SECONDS}s), {megabytes:.0f}MB peak "
+        f"(bound {TWIN_MEGABYTES}MB): {met}"
+    )
+
+
 def main():
+    if "--twin" in sys.argv[1:]:
+        twin_at_the_frame_limit()
+        return
     print(
         f"MIN_EPSILON {dm.MIN_EPSILON}, MAX_EPSILON {dm.MAX_EPSILON}, MIN_S_MAX {dm.MIN_S_MAX}, "
         f"MAX_STEPS {dm.MAX_STEPS}"

@@ -129,14 +129,19 @@ def _full_disk(partial):
     return os.strerror(errno.ENOSPC) if usage.free < FULL else None
 
 
+def _mode(path):
+    """The file type and mode of what is at ``path`` (a link itself, not followed), None if nothing."""
+    try:
+        return os.lstat(path).st_mode
+    except FileNotFoundError:
+        return None
+
+
 def check_in_the_way(final):
     """NotOurs unless ``final`` is missing or a plain file (a previous output, replaced whole):
     a folder, a link, a device or a pipe there is not a run's to replace."""
-    try:
-        mode = os.lstat(final).st_mode
-    except FileNotFoundError:
-        return
-    if not stat.S_ISREG(mode):
+    mode = _mode(final)
+    if mode is not None and not stat.S_ISREG(mode):
         raise NotOurs(f"{final} is {_what(mode)}, not a file this run writes: move it away or choose another path")
 
 
@@ -144,9 +149,8 @@ def check_folder(folder, ours, whole):
     """NotOurs unless the folder output ``folder`` is missing or a folder where every entry whose
     name ``ours`` matches (what the run writes) is a plain file and, for a ``whole`` run (which
     replaces the folder), there is nothing else but temporaries of runs."""
-    try:
-        mode = os.lstat(folder).st_mode
-    except FileNotFoundError:
+    mode = _mode(folder)
+    if mode is None:
         return
     if not stat.S_ISDIR(mode):
         raise NotOurs(f"{folder} is {_what(mode)}, not a folder: move it away or choose another path")

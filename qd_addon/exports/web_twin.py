@@ -59,6 +59,7 @@ MEASURE_WIDTH = 1280
 MAX_TARGETS = 200  # morph targets a mesh of the .glb: what every WebGL 2 device can blend
 MAX_CHUNKS = 12  # copies of one belt, each with its own targets and shown only in its time
 MAX_FRAMES = 108_000  # an hour at 30 fps
+SETTLE_EVERY = 256  # frames sampled between settling a mesh's morph targets: what is held at once
 
 
 def cache_folder():
@@ -138,24 +139,62 @@ def _positions(obj):
     return positions.reshape(-1, 3)
 
 
-def _sample(scene, frames, meshes, shaped, belts):
-    """Per frame: the shaped meshes' vertices, every mesh's world matrix, each belt's w."""
-    positions = {obj.name: [] for obj in shaped}
+class _Kept:
+    """The frames kept as morph targets of one shaped mesh, found as its frames are sampled, so
+    that what is held at once stays bounded: the frames since the last settled keyframe (a
+    hold's frames share one array) and the settled keyframes' vertices. Every SETTLE_EVERY
+    frames the keyframes among the held ones are settled, all but the last (frames to come may
+    take it further); ValueError as soon as the mesh needs more than a twin may have."""
+
+    def __init__(self, name, matrices, projection, size):
+        self.name, self.matrices, self.projection, self.size = name, matrices, projection, size
+        self.base, self.held, self.keep, self.points = 0, [], [], {}
+
+    def add(self, points):
+        if self.held and np.array_equal(points, self.held[-1]):
+            points = self.held[-1]
+        self.held.append(points)
+        if len(self.held) % SETTLE_EVERY == 0:
+            self.settle()
+
+    def settle(self, final=False):
+        found = [self.base + n for n in _keyframes(self.held, self.matrices[self.base :], self.projection, self.size)]
+        settled = found if final else found[:-1]
+        for n in settled:
+            self.points.setdefault(n, self.held[n - self.base])
+        self.keep = sorted({*self.keep, *settled})
+        self.held, self.base = self.held[settled[-1] - self.base :], settled[-1]
+        if len(chunks(self.keep)) > MAX_CHUNKS:
+            raise ValueError(
+                f"{self.name} needs more than {len(self.keep) - 1} morph targets to stay within "
+                f"{TOLERANCE_PIXELS} px; a web twin has at most {MAX_CHUNKS} copies of a mesh of "
+                f"{MAX_TARGETS} each (what every WebGL 2 device can blend): shorten the program"
+            )
+
+
+def _sample(scene, frames, meshes, shaped, belts, projection, size):
+    """Per frame: every mesh's world matrix, each belt's w and whether anything moved; for each
+    shaped mesh, its kept frames (``_Kept``: ValueError, as soon as it is found, for a mesh that
+    needs more morph targets than a twin may have)."""
     matrices = {obj.name: [] for obj in meshes}
+    kept = {obj.name: _Kept(obj.name, matrices[obj.name], projection, size) for obj in shaped}
     geodesics = {belt.name: [] for belt in belts}
-    for frame in frames:
+    moving, before = np.zeros(len(frames), dtype=bool), {}
+    for n, frame in enumerate(frames):
         scene.frame_set(frame)
-        for obj in shaped:
-            positions[obj.name].append(_positions(obj))
+        now = {f"matrix {obj.name}": np.array(obj.matrix_world, dtype=float) for obj in meshes}
+        now.update({f"points {obj.name}": _positions(obj) for obj in shaped})
+        moving[n] = n > 0 and any(np.max(np.abs(now[key] - before[key])) > 1e-6 for key in now)
         for obj in meshes:
-            matrices[obj.name].append(np.array(obj.matrix_world, dtype=float))
+            matrices[obj.name].append(now[f"matrix {obj.name}"])
+        for obj in shaped:
+            kept[obj.name].add(now[f"points {obj.name}"])
         for belt in belts:
             geodesics[belt.name].append(as_belt_state(animation.geodesic_at(belt, frame)))
-    return (
-        {name: np.array(p) for name, p in positions.items()},
-        {name: np.array(m) for name, m in matrices.items()},
-        geodesics,
-    )
+        before = now
+    for keeper in kept.values():
+        keeper.settle(final=True)
+    return kept, {name: np.array(m) for name, m in matrices.items()}, geodesics, moving
 
 
 def _projection(scene):
@@ -185,10 +224,10 @@ def _pixels(projection, size, world_matrix, points):
 
 def _keyframes(positions, matrices, projection, size):
     """The frame indices to keep as morph targets of one mesh (see presentation.morph_keys)."""
-    true = np.array([_pixels(projection, size, m, p) for m, p in zip(matrices, positions)])
 
     def pixel_error(c, points):
-        return float(np.max(np.linalg.norm(_pixels(projection, size, matrices[c], points) - true[c], axis=1)))
+        true = _pixels(projection, size, matrices[c], positions[c])
+        return float(np.max(np.linalg.norm(_pixels(projection, size, matrices[c], points) - true, axis=1)))
 
     return morph_keys.keyframes(positions, TOLERANCE_PIXELS, pixel_error)
 
@@ -288,12 +327,9 @@ def _export_glb(scene, copies):
 # --- the state, captions and camera ---------------------------------------------------------
 
 
-def _stops(frames, positions, matrices):
-    """Indices of the frames where a still stretch starts (a state reached), the first and the last."""
-    moving = np.zeros(len(frames), dtype=bool)
-    for data in list(positions.values()) + list(matrices.values()):
-        changes = np.max(np.abs(np.diff(data.reshape(len(frames), -1), axis=0)), axis=1) > 1e-6
-        moving[1:] |= changes
+def _stops(frames, moving):
+    """Indices of the frames where a still stretch starts (a state reached), the first and the
+    last; ``moving``: whether each frame differs from the one before."""
     starts = [n for n in range(1, len(frames)) if moving[n - 1] and not moving[n]] if len(frames) > 1 else []
     return sorted({0, *[n - 1 for n in starts], len(frames) - 1})
 
@@ -371,26 +407,18 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
     shaped = _shaped(scene, meshes)
     belts = lookup.belts(scene)
     current = scene.frame_current
+    projection, size = _projection(scene)
     try:
-        positions, matrices, geodesics = _sample(scene, frames, meshes, shaped, belts)
+        keepers, matrices, geodesics, moving = _sample(scene, frames, meshes, shaped, belts, projection, size)
     finally:
         scene.frame_set(current)
-    projection, size = _projection(scene)
-    kept = {obj.name: _keyframes(positions[obj.name], matrices[obj.name], projection, size) for obj in shaped}
-    too_many = {name: len(keep) for name, keep in kept.items() if len(chunks(keep)) > MAX_CHUNKS}
-    if too_many:
-        name, count = max(too_many.items(), key=lambda item: item[1])
-        raise ValueError(
-            f"{name} needs {count} morph targets to stay within {TOLERANCE_PIXELS} px; a web twin "
-            f"has at most {MAX_CHUNKS} copies of a mesh of {MAX_TARGETS} each (what every WebGL 2 "
-            f"device can blend): shorten the program"
-        )
+    kept = {name: keeper.keep for name, keeper in keepers.items()}
     collection = bpy.data.collections.new("QD Web Twin")
     scene.collection.children.link(collection)
     copies, selected = {}, [obj for obj in scene.objects if obj.select_get()]
     try:
         for obj in meshes:
-            shape = positions.get(obj.name)
+            shape = keepers[obj.name].points if obj.name in keepers else None
             if shape is None:
                 copies[obj.name] = [_copy_for_export(obj, collection, frames, matrices[obj.name])]
                 continue
@@ -432,7 +460,7 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
         "camera": _camera(scene, matrices),
         "belts": [belt.name for belt in belts],
         "states": states,
-        "stops": [frames[n] for n in _stops(frames, positions, matrices)],
+        "stops": [frames[n] for n in _stops(frames, moving)],
         "caption": caption,
         "silhouette": silhouette,
         "morphing": [copy for obj in shaped for copy in copies[obj.name]],

@@ -12,24 +12,24 @@ import numpy as np
 
 
 def interpolation_error(positions, a, b, measure):
-    """The largest error (``measure``) over the frames strictly between keyframes a and b."""
-    if b - a < 2:
+    """The largest error (``measure``) over the frames strictly between keyframes a and b; 0 at
+    once for a hold whose frames are one and the same array (a sampler shares it, not copies it)."""
+    if b - a < 2 or all(positions[c] is positions[a] for c in range(a + 1, b + 1)):
         return 0.0
-    inner = np.arange(a + 1, b)
-    t = ((inner - a) / (b - a))[:, None, None]
-    between = positions[a][None] + t * (positions[b] - positions[a])[None]
-    return max(measure(c, points) for c, points in zip(inner, between))
+    start = np.asarray(positions[a], dtype=float)
+    step = np.asarray(positions[b], dtype=float) - start
+    return max(measure(c, start + (c - a) / (b - a) * step) for c in range(a + 1, b))
 
 
 def keyframes(positions, tolerance, measure):
     """Indices of the frames to keep (the first and the last among them) so that every frame is
     redrawn within ``tolerance`` by linear interpolation between its neighbouring keyframes.
 
-    ``positions``: (frames, vertices, 3); ``measure(c, points)``: the error of ``points`` drawn
-    for frame c. Each keyframe reaches as far as a doubling then a bisection of the span finds
-    (every accepted span is checked), so a long hold costs a few checks, not one a frame.
+    ``positions``: a sequence of (vertices, 3) arrays, one a frame; ``measure(c, points)``: the
+    error of ``points`` drawn for frame c. Each keyframe reaches as far as a doubling then a
+    bisection of the span finds (every accepted span is checked), so a long hold costs a few
+    checks, not one a frame; one frame at a time is interpolated, whatever the span.
     """
-    positions = np.asarray(positions, dtype=float)
     count = len(positions)
     if count == 0:
         raise ValueError("keyframes: no frames")

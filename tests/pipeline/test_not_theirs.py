@@ -21,6 +21,7 @@ from qd_addon.presentation import captions
 from scripts import render_movie
 from scripts.qd_pipeline import output
 from tests.pipeline.conftest import fill, read_png, snapshot, temporaries
+from tests.pipeline.test_output import one_line
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "render_movie.py"
 TINY = ["--resolution", "64x36", "--samples", "1", "--program", "i"]
@@ -37,12 +38,6 @@ def encoder(request, monkeypatch):
 
 def run(*arguments):
     return render_movie.main([*TINY, *map(str, arguments)])
-
-
-def one_line(capsys):
-    error = capsys.readouterr().err.strip().splitlines()
-    assert len(error) == 1, error
-    return error[0]
 
 
 def tree(folder):
