@@ -172,10 +172,10 @@ class _Kept:
             )
 
 
-def _sample(scene, frames, meshes, shaped, belts, projection, size):
+def _sample(scene, frames, meshes, shaped, belts, projection, size, frame_done):
     """Per frame: every mesh's world matrix, each belt's w and whether anything moved; for each
     shaped mesh, its kept frames (``_Kept``: ValueError, as soon as it is found, for a mesh that
-    needs more morph targets than a twin may have)."""
+    needs more morph targets than a twin may have). ``frame_done()`` after each frame."""
     matrices = {obj.name: [] for obj in meshes}
     kept = {obj.name: _Kept(obj.name, matrices[obj.name], projection, size) for obj in shaped}
     geodesics = {belt.name: [] for belt in belts}
@@ -192,6 +192,7 @@ def _sample(scene, frames, meshes, shaped, belts, projection, size):
         for belt in belts:
             geodesics[belt.name].append(as_belt_state(animation.geodesic_at(belt, frame)))
         before = now
+        frame_done()
     for keeper in kept.values():
         keeper.settle(final=True)
     return kept, {name: np.array(m) for name, m in matrices.items()}, geodesics, moving
@@ -392,12 +393,13 @@ def _camera(scene, matrices):
     }
 
 
-def twin_parts(scene, caption="", cues=None, readout=readout_text):
+def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=lambda: None):
     """The .glb, state and WebVTT of a keyed scene (see the module docstring).
 
     ``cues``: the lesson's captions (``presentation.captions.cues``), else generated from the states
     and ``caption``; ``readout(w)``: the readout's text for a belt state w, as the movie prints
-    it. ValueError for a scene too long to export (MAX_FRAMES, MAX_TARGETS)."""
+    it; ``frame_done()``, called as each frame is sampled (for a progress line). ValueError for
+    a scene too long to export (MAX_FRAMES, MAX_TARGETS)."""
     if scene.camera is None:
         raise ValueError("the scene has no camera: the twin's first view is the camera's")
     frames = list(range(scene.frame_start, scene.frame_end + 1))
@@ -409,7 +411,9 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
     current = scene.frame_current
     projection, size = _projection(scene)
     try:
-        keepers, matrices, geodesics, moving = _sample(scene, frames, meshes, shaped, belts, projection, size)
+        keepers, matrices, geodesics, moving = _sample(
+            scene, frames, meshes, shaped, belts, projection, size, frame_done
+        )
     finally:
         scene.frame_set(current)
     kept = {name: keeper.keep for name, keeper in keepers.items()}
@@ -603,13 +607,14 @@ def check_page(html, frame_count):
     return state
 
 
-def write(scene, path, title, caption="", cues=None, readout=readout_text, cache=None):
+def write(scene, path, title, caption="", cues=None, readout=readout_text, cache=None, frame_done=lambda: None):
     """Write the twin of ``scene`` to ``path`` (.html) and its captions beside it (.vtt) through
     ``safe_write``: each under a temporary name beside it, read back and checked, then both
     renamed into place together (a failure, or a signal, leaves both previous files as they
     were and no temporary behind). Returns the paths. ValueError for a scene too long to export
     or three.js missing, ``safe_write.NotOurs`` for something at either path that is not a file
-    (nothing is written then); ``safe_write.WriteFailed`` naming the path and the cause."""
+    (nothing is written then); ``safe_write.WriteFailed`` naming the path and the cause.
+    ``frame_done``: see ``twin_parts``."""
     path = Path(path)
     vtt_path = path.with_suffix(".vtt")
     problem = three_missing(cache)
@@ -617,7 +622,7 @@ def write(scene, path, title, caption="", cues=None, readout=readout_text, cache
         raise ValueError(problem)
     for target in (path, vtt_path):
         safe_write.check_in_the_way(target)
-    parts = twin_parts(scene, caption, cues, readout)
+    parts = twin_parts(scene, caption, cues, readout, frame_done)
     html = page(parts, title, cache)
     path.parent.mkdir(parents=True, exist_ok=True)
     frame_count = scene.frame_end - scene.frame_start + 1

@@ -8,12 +8,14 @@ operator writes the same page); this module fetches three.js through
 import contextlib
 import io
 import subprocess
+import sys
 from pathlib import Path
 
 from qd_addon.exports import web_twin
 
 from . import output, presets, readout_glyphs
 from .cli import UsageError
+from .progress import Progress
 
 SETUP = Path(__file__).resolve().parents[1] / "setup_web.sh"
 
@@ -37,27 +39,31 @@ def write_twin(scene, preset, animated, out, verbose=False):
     ensure_three()
     fps = scene.render.fps / scene.render.fps_base
     lines = 2 if len(animated.belts) == 1 else 1
-    output.announce(f"baking the web twin ({scene.frame_end - scene.frame_start + 1} frames)")
     try:
-        with _exporter_log_hidden(verbose):
-            return web_twin.write(
-                scene,
-                out,
-                title=f"qd: {preset.description}",
-                caption=preset.title,
-                cues=presets.cues_between(animated, scene.frame_start, scene.frame_end, fps),
-                readout=lambda w: readout_glyphs.text(w, lines),
-            )
+        with output.quiet(verbose):  # Blender's own lines; its Python stdout still reaches the terminal
+            baking = Progress(scene.frame_end - scene.frame_start + 1, stream=sys.stdout, phase="baking the web twin:")
+            with _python_log_hidden(verbose):
+                written = web_twin.write(
+                    scene,
+                    out,
+                    title=f"qd: {preset.description}",
+                    caption=preset.title,
+                    cues=presets.cues_between(animated, scene.frame_start, scene.frame_end, fps),
+                    readout=lambda w: readout_glyphs.text(w, lines),
+                    frame_done=baking.frame_done,
+                )
+            baking.finish()
+            return written
     except ValueError as error:
         raise UsageError(f"--out {out}: {error}") from None
 
 
 @contextlib.contextmanager
-def _exporter_log_hidden(verbose):
-    """The glTF exporter prints from Python ("INFO: ..."), and Blender from C: both hidden unless ``verbose``."""
+def _python_log_hidden(verbose):
+    """What the glTF exporter prints from Python ("INFO: ...") hidden unless ``verbose``."""
     if verbose:
         yield
         return
     log = io.StringIO()
-    with output.quiet(verbose), contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+    with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
         yield
