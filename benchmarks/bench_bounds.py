@@ -70,11 +70,12 @@ def twin_at_the_frame_limit():
         start = time.perf_counter()
         subprocess.run([*command, "--out", f"{folder}/twin.html"], check=True, capture_output=True, cwd=REPOSITORY)
         seconds = time.perf_counter() - start
-    megabytes = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    megabytes, processor = usage.ru_maxrss / 1024, usage.ru_utime + usage.ru_stime
     met = "met" if seconds <= TWIN_SECONDS and megabytes <= TWIN_MEGABYTES else "missed"
     print(
-        f"web twin of {TWIN_PROGRAM!r}: {seconds:.0f}s (bound {TWIN_SECONDS}s), {megabytes:.0f}MB peak "
-        f"(bound {TWIN_MEGABYTES}MB): {met}"
+        f"web twin of {TWIN_PROGRAM!r}: {seconds:.0f}s wall, {processor:.0f}s of processor "
+        f"(bound {TWIN_SECONDS}s wall), {megabytes:.0f}MB peak (bound {TWIN_MEGABYTES}MB): {met}"
     )
 
 
