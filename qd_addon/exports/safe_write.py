@@ -224,9 +224,10 @@ def _open_lock(path):
     except FileNotFoundError:
         return None
     except OSError as error:
-        if error.errno != errno.ELOOP:
+        what = {errno.ELOOP: "a symbolic link", errno.EISDIR: "a folder"}.get(error.errno)
+        if what is None:
             raise
-        raise NotOurs(f"{path} is a symbolic link, not a lock of qd's: remove it") from None
+        raise NotOurs(f"{path} is {what}, not a lock of qd's: remove it") from None
     found = os.fstat(descriptor)
     if not stat.S_ISREG(found.st_mode) or found.st_nlink != 1:
         os.close(descriptor)
@@ -273,20 +274,19 @@ def claimed(final):
     final.parent.mkdir(parents=True, exist_ok=True)
     parent = os.stat(final.parent)
     path = lock_path(final)
-    lock = _locked(path)
     try:
-        lock.__enter__()
-    except OutputInUse:
-        raise OutputInUse(f"{final} is in use by another run (it holds {path.name})") from None
-    try:
-        _live.add(path)
-        remove_dead_temporaries(final.parent)
-        if final.is_dir() and not final.is_symlink():
-            remove_dead_temporaries(final)
-        yield
+        with contextlib.ExitStack() as held:
+            try:
+                held.enter_context(_locked(path))
+            except OutputInUse:  # only this lock's: one raised in the block names its own output
+                raise OutputInUse(f"{final} is in use by another run (it holds {path.name})") from None
+            _live.add(path)
+            held.callback(discard, path)
+            remove_dead_temporaries(final.parent)
+            if final.is_dir() and not final.is_symlink():
+                remove_dead_temporaries(final)
+            yield
     finally:
-        discard(path)
-        lock.__exit__(None, None, None)
         _remove_if_recreated(final.parent, parent)
         for folder in created:
             with contextlib.suppress(OSError):

@@ -189,6 +189,9 @@ def test_a_link_planted_as_a_lock_is_refused_and_its_target_never_made(tmp_path,
     assert run("--out", tmp_path / "x.png") == 2
     assert "is a symbolic link, not a lock of qd's" in one_line(capsys)
     assert not target.exists() and not (tmp_path / "x.png").exists()
+    (tmp_path / ".qd-lock.y.png").mkdir()
+    assert run("--out", tmp_path / "y.png") == 2
+    assert "is a folder, not a lock of qd's" in one_line(capsys) and not (tmp_path / "y.png").exists()
 
 
 def test_a_temporary_is_made_exclusively_never_through_a_planted_link(tmp_path, monkeypatch):
