@@ -99,10 +99,10 @@ def page(data, title):
     imports = {"imports": {name: web_twin._module_url(sources[name]) for name in THREE_MODULES}}
     imports["imports"].update(web_twin.page_modules())
     fills = {
-        "TITLE": title.replace("&", "&amp;").replace("<", "&lt;"),
+        "TITLE": web_twin.html_text(title),
         "STYLE": _asset("live.css"),
-        "IMPORTMAP": json.dumps(imports),
-        "DATA": web_twin._script_text(json.dumps(data, separators=(",", ":"))),
+        "IMPORTMAP": web_twin.script_json(imports),
+        "DATA": web_twin.script_json(data),
         "SCRIPT": web_twin._script_text(_asset("live.js")),
     }
     return re.sub(r"<!--QD:([A-Z]+)-->", lambda match: fills[match.group(1)], _asset("live.html"))
@@ -113,7 +113,7 @@ def read_data(html):
     match = re.search(r'<script type="application/json" id="qd-live">(.*?)</script>', html, re.S)
     if match is None:
         raise ValueError("the page has no qd-live data")
-    return json.loads(match.group(1).replace("<\\/", "</"))
+    return json.loads(match.group(1))
 
 
 def verify(path):

@@ -39,6 +39,7 @@ from ..core import quat
 from ..core.belt import as_belt_state
 from ..presentation import captions, morph_keys, typeset
 from ..presentation.readout import readout_text
+from . import safe_write
 
 THREE_VERSION = "0.160.0"
 THREE_INTEGRITY = (
@@ -74,6 +75,7 @@ MEASURE_WIDTH = 1280
 MAX_TARGETS = 200  # morph targets a mesh of the .glb: what every WebGL 2 device can blend
 MAX_CHUNKS = 12  # copies of one belt, each with its own targets and shown only in its time
 MAX_FRAMES = 108_000  # an hour at 30 fps
+SETTLE_EVERY = 256  # frames sampled between settling a mesh's morph targets: what is held at once
 
 
 def _vendored(path, folder=None):
@@ -154,24 +156,63 @@ def _positions(obj):
     return positions.reshape(-1, 3)
 
 
-def _sample(scene, frames, meshes, shaped, belts):
-    """Per frame: the shaped meshes' vertices, every mesh's world matrix, each belt's w."""
-    positions = {obj.name: [] for obj in shaped}
+class _Kept:
+    """The frames kept as morph targets of one shaped mesh, found as its frames are sampled, so
+    that what is held at once stays bounded: the frames since the last settled keyframe (a
+    hold's frames share one array) and the settled keyframes' vertices. Every SETTLE_EVERY
+    frames the keyframes among the held ones are settled, all but the last (frames to come may
+    take it further); ValueError as soon as the mesh needs more than a twin may have."""
+
+    def __init__(self, name, matrices, projection, size):
+        self.name, self.matrices, self.projection, self.size = name, matrices, projection, size
+        self.base, self.held, self.keep, self.points = 0, [], [], {}
+
+    def add(self, points):
+        if self.held and np.array_equal(points, self.held[-1]):
+            points = self.held[-1]
+        self.held.append(points)
+        if len(self.held) % SETTLE_EVERY == 0:
+            self.settle()
+
+    def settle(self, final=False):
+        found = [self.base + n for n in _keyframes(self.held, self.matrices[self.base :], self.projection, self.size)]
+        settled = found if final else found[:-1]
+        for n in settled:
+            self.points.setdefault(n, self.held[n - self.base])
+        self.keep = sorted({*self.keep, *settled})
+        self.held, self.base = self.held[settled[-1] - self.base :], settled[-1]
+        if len(chunks(self.keep)) > MAX_CHUNKS:
+            raise ValueError(
+                f"{self.name} needs more than {len(self.keep) - 1} morph targets to stay within "
+                f"{TOLERANCE_PIXELS} px; a web twin has at most {MAX_CHUNKS} copies of a mesh of "
+                f"{MAX_TARGETS} each (what every WebGL 2 device can blend): shorten the program"
+            )
+
+
+def _sample(scene, frames, meshes, shaped, belts, projection, size, frame_done):
+    """Per frame: every mesh's world matrix, each belt's w and whether anything moved; for each
+    shaped mesh, its kept frames (``_Kept``: ValueError, as soon as it is found, for a mesh that
+    needs more morph targets than a twin may have). ``frame_done()`` after each frame."""
     matrices = {obj.name: [] for obj in meshes}
+    kept = {obj.name: _Kept(obj.name, matrices[obj.name], projection, size) for obj in shaped}
     geodesics = {belt.name: [] for belt in belts}
-    for frame in frames:
+    moving, before = np.zeros(len(frames), dtype=bool), {}
+    for n, frame in enumerate(frames):
         scene.frame_set(frame)
-        for obj in shaped:
-            positions[obj.name].append(_positions(obj))
+        now = {f"matrix {obj.name}": np.array(obj.matrix_world, dtype=float) for obj in meshes}
+        now.update({f"points {obj.name}": _positions(obj) for obj in shaped})
+        moving[n] = n > 0 and any(np.max(np.abs(now[key] - before[key])) > 1e-6 for key in now)
         for obj in meshes:
-            matrices[obj.name].append(np.array(obj.matrix_world, dtype=float))
+            matrices[obj.name].append(now[f"matrix {obj.name}"])
+        for obj in shaped:
+            kept[obj.name].add(now[f"points {obj.name}"])
         for belt in belts:
             geodesics[belt.name].append(as_belt_state(animation.geodesic_at(belt, frame)))
-    return (
-        {name: np.array(p) for name, p in positions.items()},
-        {name: np.array(m) for name, m in matrices.items()},
-        geodesics,
-    )
+        before = now
+        frame_done()
+    for keeper in kept.values():
+        keeper.settle(final=True)
+    return kept, {name: np.array(m) for name, m in matrices.items()}, geodesics, moving
 
 
 def _projection(scene):
@@ -201,10 +242,10 @@ def _pixels(projection, size, world_matrix, points):
 
 def _keyframes(positions, matrices, projection, size):
     """The frame indices to keep as morph targets of one mesh (see presentation.morph_keys)."""
-    true = np.array([_pixels(projection, size, m, p) for m, p in zip(matrices, positions)])
 
     def pixel_error(c, points):
-        return float(np.max(np.linalg.norm(_pixels(projection, size, matrices[c], points) - true[c], axis=1)))
+        true = _pixels(projection, size, matrices[c], positions[c])
+        return float(np.max(np.linalg.norm(_pixels(projection, size, matrices[c], points) - true, axis=1)))
 
     return morph_keys.keyframes(positions, TOLERANCE_PIXELS, pixel_error)
 
@@ -304,12 +345,9 @@ def _export_glb(scene, copies):
 # --- the state, captions and camera ---------------------------------------------------------
 
 
-def _stops(frames, positions, matrices):
-    """Indices of the frames where a still stretch starts (a state reached), the first and the last."""
-    moving = np.zeros(len(frames), dtype=bool)
-    for data in list(positions.values()) + list(matrices.values()):
-        changes = np.max(np.abs(np.diff(data.reshape(len(frames), -1), axis=0)), axis=1) > 1e-6
-        moving[1:] |= changes
+def _stops(frames, moving):
+    """Indices of the frames where a still stretch starts (a state reached), the first and the
+    last; ``moving``: whether each frame differs from the one before."""
     starts = [n for n in range(1, len(frames)) if moving[n - 1] and not moving[n]] if len(frames) > 1 else []
     return sorted({0, *[n - 1 for n in starts], len(frames) - 1})
 
@@ -372,12 +410,13 @@ def _camera(scene, matrices):
     }
 
 
-def twin_parts(scene, caption="", cues=None, readout=readout_text):
+def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=lambda: None):
     """The .glb, state and WebVTT of a keyed scene (see the module docstring).
 
     ``cues``: the lesson's captions (``presentation.captions.cues``), else generated from the states
     and ``caption``; ``readout(w)``: the readout's text for a belt state w, as the movie prints
-    it. ValueError for a scene too long to export (MAX_FRAMES, MAX_TARGETS)."""
+    it; ``frame_done()``, called as each frame is sampled (for a progress line). ValueError for
+    a scene too long to export (MAX_FRAMES, MAX_TARGETS)."""
     if scene.camera is None:
         raise ValueError("the scene has no camera: the twin's first view is the camera's")
     frames = list(range(scene.frame_start, scene.frame_end + 1))
@@ -387,26 +426,20 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
     shaped = _shaped(scene, meshes)
     belts = lookup.belts(scene)
     current = scene.frame_current
+    projection, size = _projection(scene)
     try:
-        positions, matrices, geodesics = _sample(scene, frames, meshes, shaped, belts)
+        keepers, matrices, geodesics, moving = _sample(
+            scene, frames, meshes, shaped, belts, projection, size, frame_done
+        )
     finally:
         scene.frame_set(current)
-    projection, size = _projection(scene)
-    kept = {obj.name: _keyframes(positions[obj.name], matrices[obj.name], projection, size) for obj in shaped}
-    too_many = {name: len(keep) for name, keep in kept.items() if len(chunks(keep)) > MAX_CHUNKS}
-    if too_many:
-        name, count = max(too_many.items(), key=lambda item: item[1])
-        raise ValueError(
-            f"{name} needs {count} morph targets to stay within {TOLERANCE_PIXELS} px; a web twin "
-            f"has at most {MAX_CHUNKS} copies of a mesh of {MAX_TARGETS} each (what every WebGL 2 "
-            f"device can blend): shorten the program"
-        )
+    kept = {name: keeper.keep for name, keeper in keepers.items()}
     collection = bpy.data.collections.new("QD Web Twin")
     scene.collection.children.link(collection)
     copies, selected = {}, [obj for obj in scene.objects if obj.select_get()]
     try:
         for obj in meshes:
-            shape = positions.get(obj.name)
+            shape = keepers[obj.name].points if obj.name in keepers else None
             if shape is None:
                 copies[obj.name] = [_copy_for_export(obj, collection, frames, matrices[obj.name])]
                 continue
@@ -451,7 +484,7 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text):
         "camera": _camera(scene, matrices),
         "belts": [belt.name for belt in belts],
         "states": states,
-        "stops": [frames[n] for n in _stops(frames, positions, matrices)],
+        "stops": [frames[n] for n in _stops(frames, moving)],
         "caption": caption,
         "silhouette": silhouette,
         "morphing": [copy for obj in shaped for copy in copies[obj.name]],
@@ -546,6 +579,18 @@ def _script_text(text):
     return text.replace("</", "<\\/")
 
 
+def script_json(value):
+    """``value`` as JSON that reads the same inside a <script> element: < > & written as \\u
+    escapes, so that no "</script>" or "<!--" can end or swallow the element."""
+    text = json.dumps(value, separators=(",", ":"))
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+
+
+def html_text(text):
+    """``text`` as an HTML element's text: & and < as character references."""
+    return text.replace("&", "&amp;").replace("<", "&lt;")
+
+
 def page(parts, title):
     """The twin's HTML: the page's assets, three.js and the parts, inlined."""
     problem = three_problem()
@@ -555,10 +600,10 @@ def page(parts, title):
     imports["imports"].update(page_modules())
     template = (PAGE_ASSETS / "twin.html").read_text(encoding="utf-8")
     fills = {
-        "TITLE": title.replace("&", "&amp;").replace("<", "&lt;"),
+        "TITLE": html_text(title),
         "STYLE": (PAGE_ASSETS / "twin.css").read_text(encoding="utf-8"),
-        "IMPORTMAP": json.dumps(imports),
-        "STATE": _script_text(json.dumps(parts.state, separators=(",", ":"))),
+        "IMPORTMAP": script_json(imports),
+        "STATE": script_json(parts.state),
         "CAPTIONS": _script_text(parts.vtt),
         "GLB": base64.b64encode(gzip.compress(parts.glb, compresslevel=9, mtime=0)).decode(),
         "SCRIPT": _script_text((PAGE_ASSETS / "twin.js").read_text(encoding="utf-8")),
@@ -594,56 +639,64 @@ def read_page(html):
 
 
 def verify(path, frame_count):
-    """Decode a written twin and check its frame counts; ValueError naming what is wrong."""
-    document, _, state, vtt = read_page(Path(path).read_text(encoding="utf-8"))
+    """Decode a written twin and check its frame counts; ValueError naming the path and what is wrong."""
+    try:
+        return check_page(Path(path).read_text(encoding="utf-8"), frame_count)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
+
+
+def check_page(html, frame_count):
+    """Decode a twin's HTML and check its frame counts; its state, or ValueError saying what is wrong."""
+    document, _, state, vtt = read_page(html)
     frames = state["frame_end"] - state["frame_start"] + 1
     if frames != frame_count or any(len(s) != frame_count for s in state["states"].values()):
-        raise ValueError(f"{path}: the state has {frames} frames, expected {frame_count}")
+        raise ValueError(f"the state has {frames} frames, expected {frame_count}")
     accessors = document["accessors"]
     times = [
         accessors[sampler["input"]]["count"] for anim in document.get("animations", ()) for sampler in anim["samplers"]
     ]
     if any(count not in (1, 2, frame_count) for count in times):
-        raise ValueError(f"{path}: an animation has {sorted(set(times))} keys, expected {frame_count}")
+        raise ValueError(f"an animation has {sorted(set(times))} keys, expected {frame_count}")
     targets = {mesh["name"]: len(mesh["primitives"][0].get("targets", ())) for mesh in document["meshes"]}
     for node in state["morphing"]:
         mesh = document["meshes"][next(n["mesh"] for n in document["nodes"] if n["name"] == node)]
         if len(mesh["primitives"][0].get("targets", ())) != state["targets"][node]:
-            raise ValueError(f"{path}: {node} has {targets} morph targets, expected {state['targets'][node]}")
+            raise ValueError(f"{node} has {targets} morph targets, expected {state['targets'][node]}")
     captions.parse_subtitles(vtt)
     return state
 
 
-def write(scene, path, title, caption="", cues=None, readout=readout_text):
-    """Write the twin of ``scene`` to ``path`` (.html) and its captions beside it (.vtt), each under
-    a temporary name, verified, then renamed; returns the paths. ValueError for a scene too long
-    to export or three.js damaged (nothing is written then)."""
+def write(scene, path, title, caption="", cues=None, readout=readout_text, frame_done=lambda: None):
+    """Write the twin of ``scene`` to ``path`` (.html) and its captions beside it (.vtt) through
+    ``safe_write``: each under a temporary name beside it, read back and checked, then both
+    renamed into place together (a failure, or a signal, leaves both previous files as they
+    were and no temporary behind). Returns the paths. ValueError for a scene too long to export
+    or three.js damaged, ``safe_write.NotOurs`` for something at either path that is not a file
+    (nothing is written then); ``safe_write.WriteFailed`` naming the path and the cause.
+    ``frame_done``: see ``twin_parts``."""
     path = Path(path)
+    vtt_path = path.with_suffix(".vtt")
     problem = three_problem()
     if problem:
         raise ValueError(problem)
-    parts = twin_parts(scene, caption, cues, readout)
+    for target in (path, vtt_path):
+        safe_write.check_in_the_way(target)
+    parts = twin_parts(scene, caption, cues, readout, frame_done)
     html = page(parts, title)
     path.parent.mkdir(parents=True, exist_ok=True)
-    written = []
-    try:
-        for target, text in ((path, html), (path.with_suffix(".vtt"), parts.vtt)):
-            handle, partial = tempfile.mkstemp(
-                prefix=f".{target.stem}.", suffix=f".partial{target.suffix}", dir=target.parent
-            )
-            written.append(partial)
-            with os.fdopen(handle, "w", encoding="utf-8") as stream:
-                stream.write(text)
-            os.chmod(partial, 0o644)  # mkstemp's 0600 would hide a shared lesson from its readers
-        verify(written[0], scene.frame_end - scene.frame_start + 1)
-        if captions.parse_subtitles(Path(written[1]).read_text(encoding="utf-8")) != captions.parse_subtitles(
-            parts.vtt
-        ):
-            raise ValueError(f"{path.with_suffix('.vtt')}: the captions did not read back")
-        os.replace(written[0], path)
-        os.replace(written[1], path.with_suffix(".vtt"))
-    finally:
-        for partial in written:
-            if os.path.exists(partial):
-                os.remove(partial)
-    return [path, path.with_suffix(".vtt")]
+    frame_count = scene.frame_end - scene.frame_start + 1
+    with safe_write.together():
+        with safe_write.writing(path) as partial:
+            partial.write_text(html, encoding="utf-8")
+            try:
+                check_page(partial.read_text(encoding="utf-8"), frame_count)
+            except ValueError as error:
+                raise safe_write.Damaged(str(error)) from None
+            safe_write.replace(partial, path)
+        with safe_write.writing(vtt_path) as partial:
+            partial.write_text(parts.vtt, encoding="utf-8")
+            if captions.parse_subtitles(partial.read_text(encoding="utf-8")) != captions.parse_subtitles(parts.vtt):
+                raise safe_write.Damaged("the captions do not read back as written")
+            safe_write.replace(partial, vtt_path)
+    return [path, vtt_path]

@@ -156,7 +156,7 @@ def join(folder, out, max_frames, verbose=False):
     chapters = [tuple(mark) for mark in plan["chapters"]] if plan["chapters"] else None
     with safe_write.writing(out) as partial, output.quiet(verbose):
         output.write_movie(
-            lambda stills: _gather(sources, frames, stills), frames, partial, plan["fps"], size, chapters
+            lambda stills: _gather(sources, frames, stills), frames, partial, out, plan["fps"], size, chapters
         )
         safe_write.replace(partial, out)
     output.write_subtitles(out, [captions.Cue(*cue) for cue in plan["cues"]])
@@ -164,8 +164,8 @@ def join(folder, out, max_frames, verbose=False):
 
 
 def _gather(sources, frames, folder):
-    """Each movie frame's source as ``folder``/frame_NNNN.png: linked, or copied across file systems."""
-    folder.mkdir()
+    """Each movie frame's source as ``folder`` (new and empty)/frame_NNNN.png: linked, or copied
+    across file systems."""
     for source, frame in zip(sources, frames):
         target = folder / f"frame_{frame:04d}.png"
         try:

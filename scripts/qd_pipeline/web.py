@@ -1,35 +1,58 @@
 """Writing a web twin (--out x.html) with the movie's captions and readout, and the live page (--live).
 
 The twin itself is made by the add-on's ``qd_addon.exports.web_twin`` (the add-on's Export Web Twin
-operator writes the same page, with the three.js vendored in the extension); this module turns
-bad input into usage errors.
+operator writes the same page, with the three.js vendored in the extension); this module shows
+its progress and turns bad input into usage errors.
 """
+
+import contextlib
+import io
+import sys
 
 from qd_addon.exports import live_page, safe_write, web_twin
 from qd_addon.presentation import pacing
 
-from . import presets, readout_glyphs
+from . import output, presets, readout_glyphs
 from .cli import UsageError
+from .progress import Progress
 
 
-def write_twin(scene, preset, animated, out):
+def write_twin(scene, preset, animated, out, verbose=False):
     """The twin of a built scene at ``out`` (.html, and .vtt beside it); the paths written.
 
     The captions are the animated lesson's (the movie's own cues) and the page's readout prints
-    what the movie's readout objects show: both lines for one belt, q alone for several."""
+    what the movie's readout objects show: both lines for one belt, q alone for several. The
+    glTF exporter's log lines are kept out of the terminal unless ``verbose``."""
     fps = scene.render.fps / scene.render.fps_base
     lines = 2 if len(animated.belts) == 1 else 1
     try:
-        return web_twin.write(
-            scene,
-            out,
-            title=f"qd: {preset.description}",
-            caption=preset.title,
-            cues=presets.cues_between(animated, scene.frame_start, scene.frame_end, fps),
-            readout=lambda w: readout_glyphs.text(w, lines),
-        )
+        with output.quiet(verbose):  # Blender's own lines; its Python stdout still reaches the terminal
+            baking = Progress(scene.frame_end - scene.frame_start + 1, stream=sys.stdout, phase="baking the web twin:")
+            with _python_log_hidden(verbose):
+                written = web_twin.write(
+                    scene,
+                    out,
+                    title=f"qd: {preset.description}",
+                    caption=preset.title,
+                    cues=presets.cues_between(animated, scene.frame_start, scene.frame_end, fps),
+                    readout=lambda w: readout_glyphs.text(w, lines),
+                    frame_done=baking.frame_done,
+                )
+            baking.finish()
+            return written
     except ValueError as error:
         raise UsageError(f"--out {out}: {error}") from None
+
+
+@contextlib.contextmanager
+def _python_log_hidden(verbose):
+    """What the glTF exporter prints from Python ("INFO: ...") hidden unless ``verbose``."""
+    if verbose:
+        yield
+        return
+    log = io.StringIO()
+    with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+        yield
 
 
 def write_live(scene, animated, out, program=""):

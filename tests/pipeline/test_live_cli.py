@@ -25,3 +25,15 @@ def test_live_refuses_what_it_cannot_write(tmp_path, extra, message):
 def test_live_takes_an_html_out(tmp_path):
     args = render_movie.parse_arguments(["--live", "--program", "i j", "--out", str(tmp_path / "qd.html")])
     assert args.live and args.kind == "html"
+
+
+def test_markup_in_the_live_pages_data_reads_back_as_written():
+    """A program or caption holding markup ends no script element and switches the HTML parser
+    into no other state: the data script holds no '<' at all, and decodes to the data as given."""
+    from qd_addon.exports import live_page
+
+    data = {"program": 'i "<!--<script>" k', "captions": ["</script><b>&amp;"]}
+    html = live_page.page(data, "a <title> & more")
+    script = html.split('id="qd-live">', 1)[1].split("</script>", 1)[0]
+    assert "<" not in script and live_page.read_data(html) == data
+    assert "<title>a &lt;title> &amp; more</title>" in html
