@@ -639,31 +639,50 @@ export function cues(builder) {
 export function readoutGlyphs(w, layout) {
   const { advances, script_scale: scriptScale, script_raise: scriptRaise, line_spacing: lineSpacing } = layout;
   const advance = (character, style = 'regular') => advances[`${style} ${character}`];
+  const [fullOne, fullTwo] = readoutLines([0, 0, 1], advance, scriptScale, scriptRaise, lineSpacing);
+  const [one, two] = readoutLines(w, advance, scriptScale, scriptRaise, lineSpacing);
+  const last = two[two.length - 1], end = last.x + advance(last.character, last.style) * last.scale;
+  const blank = { character: ' ', style: 'regular', x: end, y: -lineSpacing, scale: 1 };
+  const blanks = fullOne.length + fullTwo.length - one.length - two.length;  // one glyph count for every state
+  return [...one, ...two, ...Array.from({ length: blanks }, () => ({ ...blank }))];
+}
+
+// typeset.any_axis: the state prints as +-1 to `digits` decimals, so its exponential form names no axis
+export function anyAxis(w, digits = 3) {
+  const half = Math.hypot(...w), sine = half > 0 ? Math.sin(half) / half : 1;
+  return Math.max(...w.map((c) => Math.abs(sine * c))) < 0.5 * 10 ** -digits;
+}
+
+function readoutLines(w, advance, scriptScale, scriptRaise, lineSpacing) {
   let pen = { x: 0, glyphs: [] };
-  const put = (character, style = 'regular', y = 0, scale = 1, slot = null) => {
+  const put = (character, style = 'regular', y = 0, scale = 1) => {
     pen.glyphs.push({ character, style, x: pen.x, y, scale });
-    pen.x += Math.max(...[...(slot || character)].map((c) => advance(c, style))) * scale;
+    pen.x += advance(character, style) * scale;
   };
-  const field = (value, digits, integerDigits = 1, y = 0, scale = 1, isSigned = false) => {
-    const text = Math.abs(value).toFixed(digits), negative = value < 0 && Number(text) !== 0;
-    if (isSigned) put(negative ? MINUS : ' ', 'regular', y, scale, MINUS);
-    const [whole, fraction] = text.split('.');
-    for (const c of whole.padStart(integerDigits)) put(c, 'regular', y, scale, '0');
-    put('.', 'regular', y, scale);
-    for (const c of fraction) put(c, 'regular', y, scale);
+  const signed = (value, digits, y = 0, scale = 1) => {  // the sign always shown: one width whatever the value
+    const text = Math.abs(value).toFixed(digits);
+    put(value < 0 && Number(text) !== 0 ? MINUS : '+', 'regular', y, scale);
+    for (const c of text) put(c, 'regular', y, scale);
+  };
+  const significant = (value, figures, y, scale) => {  // always `figures` digits and a point
+    let decimals = figures - 1;
+    while (decimals > 0 && Number(value.toFixed(decimals)) >= 10 ** (figures - decimals)) decimals -= 1;
+    const end = pen.x + (figures * advance('0') + advance('.')) * scale;
+    for (const c of value.toFixed(decimals)) put(c, 'regular', y, scale);
+    pen.x = end;
   };
   const sum = (values, units, digits, y = 0, scale = 1) => values.forEach((value, n) => {
     if (n) {
       const text = Math.abs(value).toFixed(digits);
       pen.x += advance(' ') * scale;
-      put(value < 0 && Number(text) !== 0 ? MINUS : '+', 'regular', y, scale, '+');
+      put(value < 0 && Number(text) !== 0 ? MINUS : '+', 'regular', y, scale);
       pen.x += advance(' ') * scale;
-      field(Math.abs(value), digits, 1, y, scale);
-    } else field(value, digits, 1, y, scale, true);
+      for (const c of text) put(c, 'regular', y, scale);
+    } else signed(value, digits, y, scale);
     if (units[n]) put(units[n], 'bold', y, scale);
   });
   const [x, y, z] = w, half = Math.hypot(x, y, z);
-  const sine = half > 0 ? Math.sin(half) / half : 1, u = half > 0 ? [x / half, y / half, z / half] : [0, 0, 1];
+  const sine = half > 0 ? Math.sin(half) / half : 1;
   put('q'); pen.x += advance(' ');
   const equalsAt = pen.x;
   put('='); pen.x += advance(' ');
@@ -673,9 +692,15 @@ export function readoutGlyphs(w, layout) {
   put('='); pen.x += advance(' ');
   put('e');
   put('(', 'regular', scriptRaise, scriptScale);
-  field(2 * half * 180 / PI, 1, 3, scriptRaise, scriptScale);
+  const noAxis = anyAxis(w, 3);
+  significant(noAxis ? (Math.cos(half) > 0 ? 0 : 360) : 2 * half * 180 / PI, 4, scriptRaise, scriptScale);
   for (const c of '\u00b0/2)(') put(c, 'regular', scriptRaise, scriptScale);
-  sum(u, ['i', 'j', 'k'], 3, scriptRaise, scriptScale);
+  if (noAxis) {
+    ['any', 'axis'].forEach((word, n) => {
+      if (n) pen.x += advance(' ') * scriptScale;
+      for (const c of word) put(c, 'regular', scriptRaise, scriptScale);
+    });
+  } else sum([x / half, y / half, z / half], ['i', 'j', 'k'], 3, scriptRaise, scriptScale);
   put(')', 'regular', scriptRaise, scriptScale);
-  return [...lineOne, ...pen.glyphs.map((g) => ({ ...g, y: g.y - lineSpacing }))];
+  return [lineOne, pen.glyphs.map((g) => ({ ...g, y: g.y - lineSpacing }))];
 }
