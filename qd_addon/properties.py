@@ -170,7 +170,7 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
     )
     multiply_seconds: FloatProperty(
         name="Turn Time",
-        default=1.3,
+        default=1.5,
         min=0.1,
         max=60.0,
         unit="TIME_ABSOLUTE",
@@ -178,7 +178,7 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
     )
     hold_seconds: FloatProperty(
         name="Hold Time",
-        default=0.6,
+        default=2.5,
         min=0.0,
         max=60.0,
         unit="TIME_ABSOLUTE",
@@ -186,12 +186,20 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
     )
     trick_seconds: FloatProperty(
         name="Belt Trick Time",
-        default=2.0,
+        default=5.0,
         min=0.1,
         max=60.0,
         unit="TIME_ABSOLUTE",
         description="The shortest a belt trick may last; it is also never faster than "
         "three times the tag's speed in a turn",
+    )
+    reset_seconds: FloatProperty(
+        name="Reset Time",
+        default=1.2,
+        min=0.1,
+        max=60.0,
+        unit="TIME_ABSOLUTE",
+        description="The shortest a reset may last; it never turns the tag faster than a multiplication",
     )
 
     tag_shape: EnumProperty(

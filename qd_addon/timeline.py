@@ -16,7 +16,7 @@ from .core import belt as core_belt
 from .kinds import demonstrator_rig
 from .presentation import pacing, program
 
-PACE_SETTINGS = ("multiply_seconds", "hold_seconds", "trick_seconds")
+PACE_SETTINGS = ("multiply_seconds", "hold_seconds", "trick_seconds", "reset_seconds")
 LAST_FRAME = 1_048_574  # Blender's MAXFRAME
 
 
@@ -42,14 +42,8 @@ def demonstrator_at(belt, frame, group=None):
 def pace_of(belt, scene):
     """The pace the belt's settings ask for at the scene's frame rate, with no lead-in (an
     operator's motion starts at the current frame)."""
-    multiply_seconds, hold_seconds, trick_seconds = validation.check(belt.qd, PACE_SETTINGS)
-    return pacing.Pace(
-        fps=scene.render.fps / scene.render.fps_base,
-        multiply_seconds=multiply_seconds,
-        hold_seconds=hold_seconds,
-        trick_seconds=trick_seconds,
-        lead_in_seconds=0.0,
-    )
+    durations = dict(zip(PACE_SETTINGS, validation.check(belt.qd, PACE_SETTINGS)))
+    return pacing.Pace(fps=scene.render.fps / scene.render.fps_base, lead_in_seconds=0.0, **durations)
 
 
 def animate_timeline(belt, scene, moves, group=None, pace=None):

@@ -31,7 +31,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: Blender's -P does not add it
 
 from qd_addon.exports import safe_write
-from qd_addon.presentation import program
+from qd_addon.presentation import pacing, program
 from scripts.qd_pipeline import cli, output, presets, scene, web
 from scripts.qd_pipeline.cli import Parser, UsageError
 
@@ -112,18 +112,29 @@ def parse_arguments(argv):
         help="draw each belt's frame along its spine (figure 8): tangent, binormal and normal arrows",
     )
     pace = parser.add_argument_group("pace", "seconds (the preset's own pace unless given)")
+    default = pacing.Pace()
     pace.add_argument(
         "--multiply-seconds",
         type=float,
-        help="each half turn of the tag (a multiplication), eased in and out (default 1.3)",
+        help=f"each half turn of the tag (a multiplication), eased in and out (default {default.multiply_seconds:g})",
     )
-    pace.add_argument("--hold-seconds", type=float, help="the state reached, held after each move (default 0.6)")
+    pace.add_argument(
+        "--hold-seconds", type=float, help=f"the state reached, held after each move (default {default.hold_seconds:g})"
+    )
     pace.add_argument(
         "--trick-seconds",
         type=float,
-        help="the shortest belt trick (default 2; never faster than 3 times the tag's speed in a turn)",
+        help=f"the shortest belt trick (default {default.trick_seconds:g}; never faster than "
+        f"{default.trick_speed_ratio:g} times the tag's speed in a turn)",
     )
-    pace.add_argument("--pause-seconds", type=float, help="a 'pause' token without a duration (default 1)")
+    pace.add_argument(
+        "--reset-seconds",
+        type=float,
+        help=f"the shortest reset (default {default.reset_seconds:g}; never turning faster than a multiplication)",
+    )
+    pace.add_argument(
+        "--pause-seconds", type=float, help=f"a 'pause' token without a duration (default {default.pause_seconds:g})"
+    )
     parser.add_argument(
         "--chapters",
         action=argparse.BooleanOptionalAction,
@@ -207,6 +218,7 @@ def scene_options(args):
         hold_seconds=args.hold_seconds,
         trick_seconds=args.trick_seconds,
         pause_seconds=args.pause_seconds,
+        reset_seconds=args.reset_seconds,
         max_frames=ANIMATION_FRAMES_MAX,
     )
 

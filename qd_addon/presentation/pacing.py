@@ -15,7 +15,9 @@ multiplication from 1 at this pace: by k (the tag turns in place, the slowest) a
 
 * a turn runs at the pace of a multiplication: ``multiply_seconds`` per half turn of the
   tag (multiplying by i, j or k turns it 180 degrees), so holding k through 720 degrees
-  takes four multiplications' time; ``reset`` turns at ``reset_seconds`` a half turn;
+  takes four multiplications' time;
+* ``reset`` lasts at least ``reset_seconds`` and turns the tag no faster than a
+  multiplication would (a reset from -1, a whole turn, takes two multiplications' time);
 * a trick lasts at least ``trick_seconds``, and no frame of it moves the tag more than
   ``trick_speed_ratio`` times the fastest frame of multiplying by k (so also of i);
 * no frame of a turn moves the tag more than ``trick_speed_ratio`` times the fastest frame
@@ -56,13 +58,13 @@ class Pace:
     the tag's frame; ``max_frames``: the longest movie allowed."""
 
     fps: float = 30.0
-    multiply_seconds: float = 1.3
-    hold_seconds: float = 0.6
-    trick_seconds: float = 2.0
+    multiply_seconds: float = 1.5
+    hold_seconds: float = 2.5
+    trick_seconds: float = 5.0
     trick_speed_ratio: float = 3.0
     pause_seconds: float = 1.0
     lead_in_seconds: float = 0.6
-    reset_seconds: float = 0.8
+    reset_seconds: float = 1.2
     tag_points: tuple = TAG_POINTS
     max_frames: int = 108_000  # an hour at 30 fps
 
@@ -217,7 +219,9 @@ class _Builder:
             frames = max(pace.frames(pace.trick_seconds), math.ceil(1.5 * path / cap))
         else:
             turn = _turn_angle(np.array([previous.q] + [state.q for state in states]))
-            frames = _turn_frames(pace, turn, pace.reset_seconds if reset else None)
+            frames = _turn_frames(pace, turn)
+            if reset:
+                frames = max(frames, pace.frames(pace.reset_seconds))
         for _ in range(_MAX_RETIMINGS):
             w = _sample(points, frames)
             fastest = float(np.max(tag_speeds(np.vstack([previous.w, w]), pace.tag_points)))
@@ -269,9 +273,9 @@ def reference_speeds(pace=Pace(), epsilon=0.02, s_max=0.1):
     return min(fastest), max(fastest)
 
 
-def _turn_frames(pace, turn, seconds=None):
-    """Frames for turning the tag by ``turn`` radians at ``seconds`` (default: multiply_seconds) a half turn."""
-    return max(1, round((seconds or pace.multiply_seconds) * pace.fps * turn / math.pi))
+def _turn_frames(pace, turn):
+    """Frames for turning the tag by ``turn`` radians at ``multiply_seconds`` a half turn."""
+    return max(1, pace.frames(pace.multiply_seconds * turn / math.pi))
 
 
 def timeline(program, pace=Pace(), demonstrator=None):

@@ -108,6 +108,7 @@ class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):
             "multiply_seconds",
             "hold_seconds",
             "trick_seconds",
+            "reset_seconds",
             "show_readout",
             "show_axes",
             "show_frame",

@@ -207,7 +207,6 @@ PRESETS = {
             "the belt trick and back to 1 after 720 degrees",
             _program(TOUR),
             best=0.84,
-            pace={"multiply_seconds": 0.9, "hold_seconds": 1.0, "reset_seconds": 0.6},
         ),
         *(_solid_preset(name) for name in ("tetrahedron", "cube", "octahedron", "dodecahedron", "icosahedron")),
         Preset(

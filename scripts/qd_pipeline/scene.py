@@ -38,6 +38,7 @@ class SceneOptions:
     hold_seconds: float | None = None
     trick_seconds: float | None = None
     pause_seconds: float | None = None
+    reset_seconds: float | None = None
     max_frames: int | None = None  # the longest animation (None: presentation.pacing's default)
     camera: str = "fixed"  # or "orbit": a slow turn about the look's target during the holds
 
@@ -72,6 +73,7 @@ def build_scene(options):
         hold_seconds=options.hold_seconds,
         trick_seconds=options.trick_seconds,
         pause_seconds=options.pause_seconds,
+        reset_seconds=options.reset_seconds,
         max_frames=options.max_frames,
     )
     ensure_addon()

@@ -16,7 +16,7 @@ def expected_states(program, start=None):
     return [demonstrator.state] + run_program(demonstrator, program)
 
 
-def paced_states(program, multiply_seconds=1.3, hold_seconds=0.6, trick_seconds=2.0):
+def paced_states(program, multiply_seconds=1.5, hold_seconds=2.5, trick_seconds=5.0, reset_seconds=1.2):
     """The state at every frame of a program keyed by the add-on's operators from frame 1 in
     the current scene: the core pacing at the scene's frame rate, the add-on's default
     durations, no lead-in. Index n is frame 1 + n."""
@@ -26,6 +26,7 @@ def paced_states(program, multiply_seconds=1.3, hold_seconds=0.6, trick_seconds=
         multiply_seconds=multiply_seconds,
         hold_seconds=hold_seconds,
         trick_seconds=trick_seconds,
+        reset_seconds=reset_seconds,
         lead_in_seconds=0.0,
     )
     line = pacing.timeline(program, pace)

@@ -35,10 +35,10 @@ def test_multiply_keys_an_eased_turn_and_a_hold_and_moves_the_playhead(belt):
     angle = np.array([v for _, v in keys["qd.w", 0]])  # w = (theta/2) i: half the tag's turn
     fps = scene.render.fps / scene.render.fps_base
     held = int(np.sum(np.isclose(angle, np.pi / 2, atol=1e-6)))
-    assert held >= 0.6 * fps  # the state reached is held
+    assert held >= 2.5 * fps  # the state reached is held
     turn = np.diff(angle[: len(angle) - held + 1])
     assert (turn >= 0).all() and turn[0] < 0.25 * turn.max() and turn[-1] < 0.25 * turn.max()  # eased in and out
-    assert len(turn) == pytest.approx(1.3 * fps, abs=1)  # a half turn in the turn time
+    assert len(turn) == pytest.approx(1.5 * fps, abs=1)  # a half turn in the turn time
 
 
 def test_the_turn_time_scales_the_turn_not_the_hold(belt):
@@ -46,10 +46,10 @@ def test_the_turn_time_scales_the_turn_not_the_hold(belt):
     quick = bpy.context.scene.frame_current
     bpy.ops.qd.reset()
     start = bpy.context.scene.frame_current
-    belt.qd.multiply_seconds = 2.6
+    belt.qd.multiply_seconds = 3.0
     bpy.ops.qd.multiply(axis="j")
     fps = bpy.context.scene.render.fps
-    assert bpy.context.scene.frame_current - start == pytest.approx(2 * (quick - 1) - round(0.6 * fps) + 1, abs=2)
+    assert bpy.context.scene.frame_current - start == pytest.approx(2 * (quick - 1) - round(2.5 * fps), abs=2)
 
 
 def test_multiplying_from_a_later_frame_continues_from_the_state_there(belt):
@@ -71,6 +71,18 @@ def test_reset_keys_the_1_state(belt):
     bpy.ops.qd.reset()
     np.testing.assert_array_equal(belt.qd.w, [0, 0, 0])
     np.testing.assert_array_equal(belt.qd.q, [1, 0, 0, 0])
+
+
+def test_reset_takes_the_reset_time_and_never_less_than_a_turn(belt):
+    scene, fps = bpy.context.scene, bpy.context.scene.render.fps
+    bpy.ops.qd.multiply(axis="j")
+    for reset_seconds, seconds in ((4.0, 4.0), (0.5, 1.5)):  # 1.5 s: a half turn at the turn time
+        belt.qd.reset_seconds = reset_seconds
+        start = scene.frame_current
+        bpy.ops.qd.reset()
+        angles = np.array([animation.geodesic_at(belt, frame)[1] for frame in range(start, scene.frame_current + 1)])
+        assert np.count_nonzero(np.diff(angles)) == pytest.approx(seconds * fps, abs=1)  # keys are single precision
+        bpy.ops.qd.multiply(axis="j")
 
 
 def test_belt_trick_operator_reproduces_k_squared_equals_minus_k_squared(belt):

@@ -79,6 +79,7 @@ def properties(calls):
                 "multiply_seconds",
                 "hold_seconds",
                 "trick_seconds",
+                "reset_seconds",
                 "show_readout",
                 "show_axes",
                 "show_frame",

@@ -38,6 +38,7 @@ def refused(operator, report_names, **arguments):
         ("multiply_seconds", 0.0, "multiply_seconds"),
         ("hold_seconds", math.nan, "hold_seconds"),
         ("trick_seconds", -1.0, "trick_seconds"),
+        ("reset_seconds", math.inf, "reset_seconds"),
     ],
 )
 @pytest.mark.parametrize(
@@ -59,9 +60,10 @@ def test_a_setting_out_of_range_cancels_every_operator_and_keeps_the_keys(
     programmed.qd[name] = {
         "s_max": 0.1,
         "epsilon": 0.02,
-        "multiply_seconds": 1.3,
-        "hold_seconds": 0.6,
-        "trick_seconds": 2.0,
+        "multiply_seconds": 1.5,
+        "hold_seconds": 2.5,
+        "trick_seconds": 5.0,
+        "reset_seconds": 1.2,
     }[name]
     assert operator(**arguments) == {"FINISHED"}  # nothing was left broken
 

@@ -11,6 +11,7 @@ from bpy_extras.object_utils import world_to_camera_view
 
 from qd_addon.blender import animation, lookup
 from qd_addon.presentation import captions, typeset
+from qd_addon.presentation.program import Multiply, MultiplyBy, Pause, Reset
 from scripts import render_movie
 from scripts.qd_pipeline import glyphs
 from scripts.qd_pipeline import scene as pipeline_scene
@@ -40,6 +41,31 @@ def tag_track(scene, belt):
     return np.array(points), np.array(lengths), np.array(quaternions)
 
 
+def tag_rotations(scene, belt):
+    """Per frame: the tag's world rotation as read back from Blender (matrix_world) and the
+    belt's geodesic w (its evaluated property)."""
+    tag = lookup.tag_of(belt)
+    rotations, geodesics = [], []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        rotations.append(tag.matrix_world.to_quaternion())
+        geodesics.append(np.array(belt.qd.w))
+    return rotations, np.array(geodesics)
+
+
+def motion_runs(moving, bridge=0):
+    """(first, end) of each run of True in ``moving`` (frame steps where the tag moves), runs
+    apart by at most ``bridge`` steps joined (a belt trick may keep the tag still a moment)."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], moving.astype(int), [0]])))
+    runs = []
+    for start, end in zip(edges[::2], edges[1::2]):
+        if runs and start - runs[-1][1] <= bridge:
+            runs[-1] = (runs[-1][0], end)
+        else:
+            runs.append((start, end))
+    return runs
+
+
 @pytest.mark.parametrize("program", ["hold-k", "default"])
 def test_the_belt_trick_takes_its_time_and_is_no_whip(program):
     scene, _, animated = built(program)
@@ -48,26 +74,42 @@ def test_the_belt_trick_takes_its_time_and_is_no_whip(program):
     speed = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1)  # the tag's fastest point a frame
     at_minus_one = np.abs(q[:, 0] + 1.0) < 1e-5
     in_trick = at_minus_one[1:] & at_minus_one[:-1] & (np.abs(np.diff(lengths)) < 1e-4) & (speed > 1e-7)
-    runs = np.flatnonzero(np.diff(np.concatenate([[0], in_trick.astype(int), [0]])))
-    tricks = list(zip(runs[::2], runs[1::2]))
+    tricks = motion_runs(in_trick)
     assert tricks, "no belt trick found"
     turning = speed[~in_trick & (speed > 1e-7)].max()
     for start, end in tricks:
-        assert (end - start) / FPS >= 2.0  # at least 2 s at 30 fps
+        assert (end - start) / FPS >= 5.0  # a class can follow it
         assert speed[start:end].max() <= 3.0 * turning + 1e-9  # the tag at most 3 times its fastest turn
 
 
-def test_the_tour_holds_still_at_each_state_it_shows():
-    scene, _, animated = built("default")
-    points, lengths, q = tag_track(scene, animated.belts[0])
-    moved = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) > 1e-7
-    still_runs = np.flatnonzero(np.diff(np.concatenate([[1], moved.astype(int), [1]])))
-    holds = [(b - a) / FPS for a, b in zip(still_runs[::2], still_runs[1::2])]
-    states = [segment for segment in animated.lesson.segments if segment.move is not None]
-    assert len(holds) >= len(states) and min(holds) >= 0.5
-    named = [captions.state_name(segment.state.q) for segment in states]
-    assert named[:7] == ["1", "i", "1", "j", "1", "k", "1"]  # 1, then i, j and k one at a time from it
-    assert "k" in named and "\u22121" in named and named[-1] == "1"  # i j = k, k k = -1, back to 1
+@pytest.mark.parametrize("program", ["default", "fig3", "ijk", "plate", "fig7", "cube"])
+def test_a_class_pace_turns_resets_and_holds(program):
+    """Each state reached held 2.5 s, each half turn of a multiplication 1.5 s, each reset 1.2 s
+    and never turning faster than a multiplication: measured on the tag Blender evaluates (and
+    the belt's w: in the plate's belt trick the tag sits still at the root while the belt moves)."""
+    scene, _, animated = built(program)
+    belt = animated.belts[0]
+    points, _, _ = tag_track(scene, belt)
+    rotations, geodesics = tag_rotations(scene, belt)
+    moving = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) > 1e-7
+    moving |= np.linalg.norm(np.diff(geodesics, axis=0), axis=1) > 1e-7  # a belt trick with the tag still
+    angular = np.array([a.rotation_difference(b).angle for a, b in zip(rotations, rotations[1:])])
+    angular = np.minimum(angular, 2 * math.pi - angular)  # q and -q: the same rotation
+    runs = motion_runs(moving, bridge=FPS // 2)
+    moves = [segment.move for segment in animated.lesson.segments[1:] if not isinstance(segment.move, Pause)]
+    assert len(runs) == len(moves)
+    holds = [(b - a) / FPS for (_, a), (b, _) in zip(runs, runs[1:])] + [(len(moving) - runs[-1][1]) / FPS]
+    assert min(holds) >= 2.5
+    turns = [(run, move) for run, move in zip(runs, moves) if not isinstance(move, Reset)]
+    for (start, end), move in turns:
+        half_turns = angular[start:end].sum() / math.pi
+        if isinstance(move, Multiply | MultiplyBy):
+            assert (end - start) / FPS >= 1.5 * half_turns - 1e-9, move
+    fastest_turn = max(angular[start:end].max() for (start, end), _ in turns)
+    for (start, end), move in zip(runs, moves):
+        if isinstance(move, Reset):
+            assert (end - start) / FPS >= 1.2
+            assert angular[start:end].max() <= fastest_turn * (1 + 1e-3)
 
 
 def test_each_caption_is_burnt_in_during_its_cue_only():

@@ -70,8 +70,8 @@ def test_a_multiplication_is_eased_and_held():
     result = timeline("i", pace)
     lead, move = result.segments
     assert (lead.start, lead.still, lead.end) == (0, 0, 19)  # 0.6 s of the 1 state after frame 0
-    assert move.still - move.start + 1 == 39  # 1.3 s at 30 fps
-    assert move.end - move.still == 1 + 18  # the arrival, then 0.6 s still
+    assert move.still - move.start + 1 == 45  # 1.5 s at 30 fps
+    assert move.end - move.still == 1 + 75  # the arrival, then 2.5 s still
     assert result.frames == move.end
     np.testing.assert_array_equal(result.q[-1], [0, 1, 0, 0])  # exactly i
     np.testing.assert_allclose(result.w[-1], [math.pi / 2, 0, 0], atol=1e-12)
@@ -87,11 +87,11 @@ def test_a_multiplication_is_eased_and_held():
     )
 
 
-def test_every_state_reached_is_held_half_a_second():
+def test_every_state_reached_is_held_for_a_class():
     result = timeline("i j -k reset k k trick hold:k:360 pause", Pace(fps=FPS))
-    for segment in result.segments:
+    for segment in result.segments[1:-1]:
         assert np.all(result.w[segment.still : segment.end] == result.w[segment.still])
-        assert segment.end - segment.still >= 0.5 * FPS
+        assert segment.end - segment.still >= 2.5 * FPS
     pause = result.segments[-1]
     assert pause.start == pause.still and pause.end - pause.start == FPS  # pause: 1 s by default
     assert min(still_runs(result.w)) == 1 and max(still_runs(result.w)) >= FPS
@@ -173,9 +173,9 @@ def test_bad_input_changes_nothing():
     with pytest.raises(ValueError, match="token 1 'x'"):
         timeline("x", Pace(), demonstrator)
     assert demonstrator.state == before
-    with pytest.raises(ValueError, match="would pass 100 frames at move 2 'j'"):
-        timeline("i j k", Pace(max_frames=100))
-    assert timeline("i", Pace(hold_seconds=0, lead_in_seconds=0)).frames == 1 + 39
+    with pytest.raises(ValueError, match="would pass 200 frames at move 2 'j'"):
+        timeline("i j k", Pace(max_frames=200))
+    assert timeline("i", Pace(hold_seconds=0, lead_in_seconds=0)).frames == 1 + 45
     for bad in (
         {"fps": 0},
         {"hold_seconds": -1},
