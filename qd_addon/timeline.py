@@ -14,7 +14,7 @@ from .blender import animation, validation
 from .core import Demonstrator, binary_groups, quat
 from .core import belt as core_belt
 from .kinds import demonstrator_rig
-from .presentation import pacing, program
+from .presentation import pacing, program, typeset
 
 PACE_SETTINGS = ("multiply_seconds", "hold_seconds", "trick_seconds", "reset_seconds")
 LAST_FRAME = 1_048_574  # Blender's MAXFRAME
@@ -84,7 +84,18 @@ def reset(belt, scene):
 
 
 def run_program(belt, scene, text):
-    return animate(belt, scene, program.parse(text))
+    """Key a program; ValueError, before any key, for a caption that does not fit in two lines of
+    a frame at the scene's render size (``presentation.typeset.fit_caption``)."""
+    moves = program.parse(text)
+    check_captions_fit(moves, (scene.render.resolution_x, scene.render.resolution_y))
+    return animate(belt, scene, moves)
+
+
+def check_captions_fit(moves, resolution):
+    """ValueError naming the first written caption of ``moves`` that cannot wrap to two lines
+    in a frame of ``resolution`` (how many characters fit)."""
+    for text in program.written_captions(moves):
+        typeset.fit_caption(text, resolution)
 
 
 def belt_trick(belt, scene):

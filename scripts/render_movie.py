@@ -30,6 +30,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: Blender's -P does not add it
 
+from qd_addon import timeline
 from qd_addon.exports import safe_write
 from qd_addon.presentation import pacing, program
 from scripts.qd_pipeline import cli, output, presets, scene, web
@@ -63,7 +64,9 @@ def parse_arguments(argv):
         default=DEFAULTS["program"],
         help="a preset name or a program such as 'i j -k': tokens i, j, k, -i, -j, -k, reset, "
         'trick, pause or pause:SECONDS, hold:AXIS:DEGREES, "caption" (replaces the next '
-        f'move\'s captions) or +"caption" (adds to them), at most {PROGRAM_TOKENS_MAX} tokens '
+        'move\'s captions), +"caption" (adds to them) or ="caption" after a move (the state it '
+        "reaches, while held); a caption wraps to at most two lines, "
+        f"at most {PROGRAM_TOKENS_MAX} tokens "
         f"and {ANIMATION_FRAMES_MAX} frames of animation; default: the tour",
     )
     parser.add_argument(
@@ -156,6 +159,7 @@ def parse_arguments(argv):
     tokens = 0 if args.program in presets.PRESETS else len(args.program.split())
     if tokens > PROGRAM_TOKENS_MAX:
         raise UsageError(f"--program has {tokens} tokens, more than the {PROGRAM_TOKENS_MAX} allowed")
+    check_captions(args.program, args.resolution)
     if not args.out.strip():
         raise UsageError("--out is empty: give a .mp4 or .png file, or a folder for the frames")
     args.out = Path(args.out)
@@ -172,6 +176,22 @@ def parse_arguments(argv):
         if args.kind == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
             raise UsageError(f"--save-blend {args.save_blend}: put it beside the --out folder of frames, not in it")
     return args
+
+
+def check_captions(text, resolution):
+    """UsageError for a caption of the program ``text`` that cannot wrap to two lines at
+    ``resolution`` (a preset's own captions fit; a program that does not parse is reported when
+    the scene is built)."""
+    if text in presets.PRESETS:
+        return
+    try:
+        moves = program.parse(text)
+    except ValueError:
+        return
+    try:
+        timeline.check_captions_fit(moves, resolution)
+    except ValueError as error:
+        raise UsageError(f"--program: {error}") from None
 
 
 def parse_frames(text, first, last):

@@ -7,7 +7,8 @@ movie: while the tag moves, what is done ("× i", "holding k"); while the belt t
 ±i, ±j, ±k. A return to 1 with the belt untwisted after a belt trick is the tag's
 720-degree turn (section 5.1): "back to 1 after 720°" (undoing a 360-degree twist is not). A move's own caption
 (``"text"`` in the program) replaces its cues; an added one (``+"text"``) is a further line
-of each.
+of each; the caption of the state it reaches (``="text"`` after it) replaces the cue of the
+hold.
 
 Text uses the true minus sign U+2212, × U+00D7 and superscript digits. Times are whole
 milliseconds, computed once per frame boundary, so WebVTT and SRT carry identical timing.
@@ -159,6 +160,9 @@ def _segment_cues(timeline):
         move = segment.move
         if move is not None and move.caption is not None:
             parts = [(segment.start, segment.end, move.caption)]
+        if move is not None and move.reached is not None:
+            parts = [(start, min(end, segment.still), text) for start, end, text in parts]
+            parts.append((segment.still, segment.end, move.reached))
         segment_cues = []
         for start, end, text in parts:
             if end > start:

@@ -8,8 +8,11 @@ A program is tokens separated by white space:
 * ``hold:AXIS:DEGREES``: hold the key AXIS until the tag has turned DEGREES
   (``hold:k:720`` is section 5.1's automatic belt trick, back to 1 after 720 degrees);
 * ``pause`` or ``pause:SECONDS``: keep still (the default pause, or SECONDS);
-* ``"text"``: the caption of the next move, replacing the generated ones;
-  ``+"text"``: a caption added to the next move's generated ones.
+* ``"text"``: the caption of the next move, replacing the generated ones (shown while it
+  moves and while the state it reaches is held);
+  ``+"text"``: a caption added to the next move's generated ones;
+  ``="text"`` right after a move: the caption of the state that move reaches, shown while it
+  is held (``k ="i j k = -1" reset``).
 
 Moves carry no timing and no state: ``pacing`` turns them into frames, ``captions`` into
 words. Each move can act on a demonstrator (``move.states(demonstrator)``), which is how
@@ -19,7 +22,7 @@ steps that can take (``move.max_steps(demonstrator)``), so that a whole program 
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 AXES = ("i", "j", "k", "-i", "-j", "-k")
 KEYWORDS = ("reset", "trick", "pause", "hold")
@@ -28,7 +31,10 @@ MAX_CHARACTERS = 20_000
 MAX_HOLD_DEGREES = 7200.0
 MAX_PAUSE_SECONDS = 600.0
 MAX_CAPTION_CHARACTERS = 200
-SYNTAX = 'expected i, j, k, -i, -j, -k, reset, trick, pause, pause:SECONDS, hold:AXIS:DEGREES, "caption" or +"caption"'
+SYNTAX = (
+    "expected i, j, k, -i, -j, -k, reset, trick, pause, pause:SECONDS, hold:AXIS:DEGREES, "
+    '"caption", +"caption" or ="caption" (after a move)'
+)
 
 
 @dataclass(frozen=True)
@@ -39,6 +45,7 @@ class Move:
     position: int
     caption: str | None = None  # replaces the generated captions
     added: str | None = None  # shown with the generated captions
+    reached: str | None = None  # the caption of the state reached, while it is held
 
 
 @dataclass(frozen=True)
@@ -162,7 +169,7 @@ def tokenize(text):
                 f"a program has at most {MAX_TOKENS} tokens; token {MAX_TOKENS + 1} "
                 f"starts at character {index + 1}: {text[index : index + 20]!r}"
             )
-        quote = 1 if text.startswith('"', index) else 2 if text.startswith('+"', index) else 0
+        quote = 1 if text.startswith('"', index) else 2 if text.startswith(('+"', '="'), index) else 0
         if quote:
             end = text.find('"', index + quote)
             if end < 0:
@@ -170,7 +177,7 @@ def tokenize(text):
             end += 1
         else:
             end = index
-            while end < len(text) and not text[end].isspace() and text[end] != '"':
+            while end < len(text) and not text[end].isspace() and not text.startswith(('"', '+"', '="'), end):
                 end += 1
         tokens.append((len(tokens) + 1, text[index:end]))
         index = end
@@ -188,6 +195,17 @@ def _caption_text(position, token):
     return body
 
 
+def _reached_problem(moves, caption, added):
+    """Why a ``="text"`` cannot caption the state the last move reached, or None."""
+    if caption is not None or added is not None:
+        return "a state's caption follows its move, not another caption"
+    if not moves:
+        return "a state's caption follows the move that reaches the state"
+    if moves[-1].reached is not None:
+        return "two captions for one state"
+    return None
+
+
 def parse(text):
     """The moves of a program (see the module's docstring).
 
@@ -195,6 +213,13 @@ def parse(text):
     """
     moves, problems, caption, added = [], [], None, None
     for position, token in tokenize(text):
+        if token.startswith('="'):
+            problem = _reached_problem(moves, caption, added)
+            if problem:
+                problems.append(str(_problem(position, token, problem)))
+            else:
+                moves[-1] = replace(moves[-1], reached=_caption_text(position, token))
+            continue
         if token.startswith(('"', '+"')):
             text_of_caption = _caption_text(position, token)
             if token.startswith("+"):
@@ -215,6 +240,11 @@ def parse(text):
     if caption is not None or added is not None:
         raise ValueError(f"the program ends with a caption ({caption or added!r}) and no move for it")
     return moves
+
+
+def written_captions(moves):
+    """The captions a program's author wrote for its moves (``"text"``, ``+"text"``, ``="text"``)."""
+    return [text for move in moves for text in (move.caption, move.added, move.reached) if text is not None]
 
 
 def parse_program(text):

@@ -180,6 +180,54 @@ def layout(text, align="left"):
     return tuple(placed)
 
 
+# --- captions: wrapped to the frame --------------------------------------------------------
+
+CAPTION_HEIGHT = 0.05  # a caption's em, as a fraction of the frame's height
+CAPTION_MARGIN = 0.05  # the frame's width kept clear at each side of a caption
+CAPTION_LINES = 2  # the most lines a caption may wrap to
+
+
+def caption_width(resolution, height=CAPTION_HEIGHT, margin=CAPTION_MARGIN):
+    """How many ems of caption fit across a frame of ``resolution`` (width, height in pixels)
+    inside its margins, the em ``height`` of the frame's height."""
+    frame_width, frame_height = resolution
+    return (1.0 - 2.0 * margin) * frame_width / frame_height / height
+
+
+def wrap(text, line_width):
+    """The lines of ``text`` (its own lines, each broken at spaces where wider than
+    ``line_width`` ems, as ``typeset`` sets them); a word wider than a line stays whole."""
+    lines = []
+    for paragraph in text.split("\n"):
+        line = ""
+        for word in paragraph.split(" "):
+            longer = f"{line} {word}" if line else word
+            if line and width(typeset(longer)) > line_width:
+                lines.append(line)
+                line = word
+            else:
+                line = longer
+        lines.append(line)
+    return lines
+
+
+def fit_caption(text, resolution, lines=CAPTION_LINES):
+    """``text`` wrapped to the frame of ``resolution`` (its lines joined by newlines); ValueError,
+    saying how many characters fit, if it needs more than ``lines`` lines or a word is wider than
+    the frame."""
+    line_width = caption_width(resolution)
+    wrapped = wrap(text, line_width)
+    if len(wrapped) > lines or any(width(typeset(line)) > line_width for line in wrapped):
+        characters = text.replace("\n", "")
+        mean = width(typeset(characters)) / max(1, len(characters))
+        fit = math.floor(lines * line_width / mean)
+        raise ValueError(
+            f"the caption {text[:40] + '...' if len(text) > 40 else text!r} ({len(characters)} characters) "
+            f"does not fit in {lines} lines at {resolution[0]}x{resolution[1]}: about {fit} characters fit"
+        )
+    return "\n".join(wrapped)
+
+
 # --- the readout: fixed fields -------------------------------------------------------------
 
 

@@ -17,13 +17,16 @@ def frames_of(cue, fps, first_frame=1):
     return set(range(first_frame + start, first_frame + end))
 
 
-def add(scene, camera, cues, material, height=0.05, top=0.9):
+def add(scene, camera, cues, material, height=typeset.CAPTION_HEIGHT, top=0.9):
     """A caption text for each cue, pinned to the camera's view at the top of the frame, the
-    first line's baseline at ``top`` and its em ``height`` of the frame's height; the texts."""
+    first line's baseline at ``top`` and its em ``height`` of the frame's height, its lines
+    wrapped inside the frame's margins (``typeset.wrap``); the texts."""
     frames = list(range(scene.frame_start, scene.frame_end + 1))
+    line_width = typeset.caption_width((scene.render.resolution_x, scene.render.resolution_y), height)
     texts = []
     for number, cue in enumerate(cues):
-        obj = glyphs.make_text(f"QD Caption {number:03d}", typeset.layout(cue.text, "center"), material)
+        wrapped = "\n".join(typeset.wrap(cue.text, line_width))
+        obj = glyphs.make_text(f"QD Caption {number:03d}", typeset.layout(wrapped, "center"), material)
         scene.collection.objects.link(obj)
         obj["qd_caption"] = cue.text
         viewpoint.pin_to_view(obj, scene, camera, 0.5, top, height)

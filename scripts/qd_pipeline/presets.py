@@ -161,7 +161,10 @@ def _dirac(action, count, inner, **keywords):
     return build_dirac
 
 
-TOUR = '"this is 1: the label 1 faces you" pause:1.5 i reset j reset k reset i j reset k k hold:k:360'
+TOUR = (
+    '"this is 1: the label 1 faces you" pause:1.5 i reset j reset k reset i j reset '
+    'k k ="k k = \u22121: the labels carry no sign; the belt\'s twist tells \u22121 from 1" hold:k:360'
+)
 BALL = Look(target=(-0.026, 0.11, -0.046), distance=4.93, elevation=0.45, azimuth=0.5, lens=40.0)
 WIDE = Look(target=(-0.2, -0.573, 0.708), distance=5.821, elevation=0.5, azimuth=0.0, lens=40.0, inset=0.18)
 PRESETS = {
@@ -203,8 +206,8 @@ PRESETS = {
         ),
         Preset(
             "default",
-            "the tour, a lesson: 1, i, j and k one at a time, i j = k, k k = -1, then holding k: "
-            "the belt trick and back to 1 after 720 degrees",
+            "the tour, a lesson: 1, i, j and k one at a time, i j = k, k k = -1 (the twist, not the "
+            "labels, tells -1 from 1), then holding k: the belt trick and back to 1 after 720 degrees",
             _program(TOUR),
             best=0.84,
         ),

@@ -145,6 +145,19 @@ def test_bad_programs_report_by_name_and_key_nothing(belt, program, message):
     assert snapshot(bpy.context.scene) == before
 
 
+def test_a_caption_too_long_for_the_render_size_is_reported_and_keys_nothing(belt):
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y = 640, 360
+    long = "a caption far too long " * 6
+    before = snapshot(scene)
+    with pytest.raises(
+        RuntimeError, match=r"\(137 characters\) does not fit in 2 lines at 640x360: about \d+ characters"
+    ):
+        bpy.ops.qd.run_program(program=f'i ="{long}"')
+    assert snapshot(scene) == before
+    assert bpy.ops.qd.run_program(program=f'i ="{long[:60]}"') == {"FINISHED"}
+
+
 def test_belt_trick_away_from_minus_one_reports_and_changes_nothing(belt):
     bpy.ops.qd.multiply(axis="i")
     before = snapshot(bpy.context.scene)

@@ -112,11 +112,43 @@ def test_a_class_pace_turns_resets_and_holds(program):
             assert angular[start:end].max() <= fastest_turn * (1 + 1e-3)
 
 
+def test_the_tour_holds_still_at_each_state_it_shows():
+    scene, _, animated = built("default")
+    points, lengths, q = tag_track(scene, animated.belts[0])
+    moved = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) > 1e-7
+    still_runs = np.flatnonzero(np.diff(np.concatenate([[1], moved.astype(int), [1]])))
+    holds = [(b - a) / FPS for a, b in zip(still_runs[::2], still_runs[1::2])]
+    states = [segment for segment in animated.lesson.segments if segment.move is not None]
+    assert len(holds) >= len(states) and min(holds) >= 0.5
+    named = [captions.state_name(segment.state.q) for segment in states]
+    assert named[:7] == ["1", "i", "1", "j", "1", "k", "1"]  # 1, then i, j and k one at a time from it
+    assert "k" in named and "\u22121" in named and named[-1] == "1"  # i j = k, k k = -1, back to 1
+
+
+def test_the_tour_says_at_minus_one_that_the_twist_tells_the_sign():
+    scene, _, animated = built("default")
+    (cue,) = [cue for cue in animated.cues if "no sign" in cue.text]
+    assert "twist" in cue.text and cue.text.startswith("k k = \u22121")
+    belt, tag = animated.belts[0], lookup.tag_of(animated.belts[0])
+    frames = range(1 + round(cue.start * FPS / 1000), 1 + round(cue.end * FPS / 1000))
+    assert len(frames) >= 2.5 * FPS
+    matrices = []
+    for frame in frames:
+        scene.frame_set(frame)
+        np.testing.assert_allclose(belt.qd.q, [-1, 0, 0, 0], atol=1e-6)  # held at -1 throughout
+        matrices.append(np.array(tag.matrix_world))
+    np.testing.assert_allclose(matrices, np.broadcast_to(matrices[0], np.shape(matrices)), atol=1e-6)
+
+
 def test_each_caption_is_burnt_in_during_its_cue_only():
-    scene, _, animated = built('"a caption of my own" i j')
+    scene, _, animated = built('"a caption of my own" i j ="i j = k, written" +"added" k')
     texts = sorted((obj for obj in scene.objects if obj.get("qd_caption") is not None), key=lambda o: o.name)
     assert [obj["qd_caption"] for obj in texts] == [cue.text for cue in animated.cues]
     assert animated.cues[1].text == "a caption of my own"
+    assert [cue.text for cue in animated.cues[3:]] == ["i j = k, written", "\u00d7 k\nadded", "k k = \u22121\nadded"]
+    for frame in range(scene.frame_start, scene.frame_end + 1):  # one caption at a time, never none
+        scene.frame_set(frame)
+        assert sum(not obj.hide_render for obj in texts) == 1, frame
     for cue, text in zip(animated.cues, texts):
         frame = 1 + round((cue.start + cue.end) / 2 * FPS / 1000)
         scene.frame_set(frame)
@@ -207,3 +239,26 @@ def test_plus_and_minus_keep_their_bars(tmp_path, engine, size, samples):
             row = box[np.argmin(box.mean(axis=1))]  # the darkest row: the bar
             dark = row < background - 0.5 * (background - box.min())
             assert dark.mean() >= 0.6, (character, row)
+
+
+def test_a_long_caption_is_burnt_in_on_two_lines_inside_the_margins():
+    """A 90-character caption at 640x360 (it filled the frame's width and was clipped): two lines,
+    every glyph inside the 5% margins, measured on the camera's view of the evaluated glyphs."""
+    text = "multiplying by k turns the tag a half turn about the belt; the twist tells k from minus k"
+    scene, _, animated = built(f'"{text}" i')
+    scene.render.resolution_x, scene.render.resolution_y = 640, 360
+    (caption,) = [obj for obj in scene.objects if obj.get("qd_caption") == text]
+    (cue,) = [cue for cue in animated.cues if cue.text == text]
+    scene.frame_set(1 + round((cue.start + cue.end) / 2 * FPS / 1000))
+    xs, baselines = [], set()
+    for instance in bpy.context.evaluated_depsgraph_get().object_instances:
+        if instance.is_instance and instance.parent and instance.parent.original == caption:
+            corners = [
+                world_to_camera_view(scene, scene.camera, instance.matrix_world @ v.co)
+                for v in instance.object.data.vertices
+            ]
+            xs += [corner.x for corner in corners]
+            baselines.add(round(instance.matrix_world.translation.z, 4))
+    assert len(xs) > 0 and 0.05 <= min(xs) and max(xs) <= 0.95
+    assert min(xs) < 0.15 and max(xs) > 0.85  # it wrapped where it had to, not early
+    assert len(baselines) == 2

@@ -167,6 +167,9 @@ def test_a_failure_is_one_line_and_status_1(tmp_path, capsys, monkeypatch):
         (["--out", "movie.gif"], "movie.gif"),
         (["--save-blend", "scene.txt"], "scene.txt"),
         (["--out", "x.png", "--still-frame", "soon"], "soon"),
+        (["--program", f'"{"a caption far too long " * 6}" i', "--resolution", "640x360"], "characters fit"),
+        (["--program", '"a caption long enough for two lines on a wide frame" i', "--resolution", "120x200"], "fit"),
+        (["--reset-seconds", "0"], "reset_seconds"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, arguments, named, monkeypatch):

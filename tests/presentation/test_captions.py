@@ -22,30 +22,39 @@ def name_of(q):
 
 
 def test_subtitle_files_for_a_small_program():
-    """ "i j" at 30 fps: 19 frames of 1, 38 of motion and 19 held for each multiplication."""
+    """ "i j" at 30 fps: 19 frames of 1, 44 of motion and 76 held for each multiplication."""
     cue_list = cues(timeline("i j", Pace(fps=30)))
     expected = [
         (0, 633, "q = 1"),
-        (633, 1900, "\u00d7 i"),
-        (1900, 2533, "q = i"),
-        (2533, 3800, "\u00d7 j"),
-        (3800, 4433, "i j = k"),
+        (633, 2100, "\u00d7 i"),
+        (2100, 4633, "q = i"),
+        (4633, 6100, "\u00d7 j"),
+        (6100, 8633, "i j = k"),
     ]
     assert [(cue.start, cue.end, cue.text) for cue in cue_list] == expected
-    assert srt(cue_list).startswith("1\n00:00:00,000 --> 00:00:00,633\nq = 1\n\n2\n00:00:00,633 --> 00:00:01,900\n")
+    assert srt(cue_list).startswith("1\n00:00:00,000 --> 00:00:00,633\nq = 1\n\n2\n00:00:00,633 --> 00:00:02,100\n")
     assert webvtt(cue_list) == (
         "WEBVTT\n\n1\n00:00:00.000 --> 00:00:00.633\nq = 1\n\n"
-        "2\n00:00:00.633 --> 00:00:01.900\n\u00d7 i\n\n"
-        "3\n00:00:01.900 --> 00:00:02.533\nq = i\n\n"
-        "4\n00:00:02.533 --> 00:00:03.800\n\u00d7 j\n\n"
-        "5\n00:00:03.800 --> 00:00:04.433\ni j = k\n\n"
+        "2\n00:00:00.633 --> 00:00:02.100\n\u00d7 i\n\n"
+        "3\n00:00:02.100 --> 00:00:04.633\nq = i\n\n"
+        "4\n00:00:04.633 --> 00:00:06.100\n\u00d7 j\n\n"
+        "5\n00:00:06.100 --> 00:00:08.633\ni j = k\n\n"
     )
     assert (
         srt([Cue(3_723_004, 3_723_005, "late\ntwo lines")]) == "1\n01:02:03,004 --> 01:02:03,005\nlate\ntwo lines\n\n"
     )
 
 
-@pytest.mark.parametrize("program", [TOUR, "hold:k:720", 'k k trick pause "own" i +"more" j hold:-j:90 k', "reset"])
+@pytest.mark.parametrize(
+    "program",
+    [
+        TOUR,
+        "hold:k:720",
+        'k k trick pause "own" i +"more" j hold:-j:90 k',
+        "reset",
+        'i "x" j ="y" +"z" k ="w" pause ="p"',
+    ],
+)
 def test_cues_cover_the_movie_in_order(program):
     result = timeline(program, Pace(fps=24))
     cue_list = cues(result)
@@ -114,6 +123,23 @@ def test_user_captions_replace_or_add():
     assert [cue.text for cue in cue_list] == ["q = 1", "a flip", "\u00d7 j\nthen a spin", "i j = k\nthen a spin"]
 
 
+def test_a_states_caption_is_shown_while_it_is_held():
+    """``="text"`` after a move captions the state it reaches: from the arrival to the next move;
+    the motion keeps its own caption, generated or written."""
+    result = timeline('i j +"the twist tells" k ="i j k = −1" reset "undo" i ="q = i again"', Pace(fps=30))
+    cue_list = cues(result)
+    k, reset, i = result.segments[3], result.segments[4], result.segments[5]
+    ms = [round(frame * 1000 / 30) for frame in (k.start, k.still, k.end, reset.end, i.still, i.end)]
+    assert (ms[0], ms[1], "× k\nthe twist tells") in [(c.start, c.end, c.text) for c in cue_list]
+    assert (ms[1], ms[2], "i j k = −1\nthe twist tells") in [(c.start, c.end, c.text) for c in cue_list]
+    assert [c.text for c in cue_list if ms[2] <= c.start < ms[3]] == ["reset", "back to 1"]
+    assert [(c.start, c.end, c.text) for c in cue_list if c.start >= ms[3]] == [
+        (ms[3], ms[4], "undo"),
+        (ms[4], ms[5], "q = i again"),
+    ]
+    assert chapters(result)[3] == (k.start / 30, "i j k = −1")
+
+
 def test_state_names():
     assert state_name([-1, 0, 0, 0]) == "\u22121" and state_name([0, 0, -1, 1e-9]) == "\u2212j"
     assert state_name([0.6, 0.8, 0, 0]) is None
@@ -126,7 +152,7 @@ def test_bad_subtitles_are_named():
 
 def test_chapters_and_ffmetadata():
     marks = chapters(timeline("i j", Pace(fps=30)))
-    assert marks == [(0.0, "q = 1"), (19 / 30, "q = i"), (76 / 30, "i j = k")]
+    assert marks == [(0.0, "q = 1"), (19 / 30, "q = i"), (139 / 30, "i j = k")]
     assert ffmetadata([(0.0, "q = 1"), (0.5, "a=b; c")], 2.0) == (
         ";FFMETADATA1\n[CHAPTER]\nTIMEBASE=1/1000\nSTART=0\nEND=500\ntitle=q \\= 1\n"
         "[CHAPTER]\nTIMEBASE=1/1000\nSTART=500\nEND=2000\ntitle=a\\=b\\; c\n"

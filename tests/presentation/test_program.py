@@ -52,6 +52,16 @@ def test_captions_replace_or_add_to_the_next_move():
     assert [token for _, token in tokenize('i"x y"+"z" j')] == ["i", '"x y"', '+"z"', "j"]
 
 
+def test_a_caption_after_a_move_is_the_state_it_reaches():
+    moves = parse('"now k" k ="i j k = -1" +"more" reset pause ="still"')
+    assert [(move.token, move.caption, move.reached, move.added) for move in moves] == [
+        ("k", "now k", "i j k = -1", None),
+        ("reset", None, None, "more"),
+        ("pause", None, "still", None),
+    ]
+    assert [token for _, token in tokenize('k="x y"j')] == ["k", '="x y"', "j"]
+
+
 @pytest.mark.parametrize(
     "program, message",
     [
@@ -67,6 +77,9 @@ def test_captions_replace_or_add_to_the_next_move():
         ('i "unclosed j', r"token 2 '\"unclosed j': the caption has no closing quote"),
         ('"" i', r"token 1 '\"\"': the caption is empty"),
         ('"a" "b" i', r"token 2 '\"b\"': two captions for one move"),
+        ('="a" i', r"token 1 '=\"a\"': a state's caption follows the move that reaches the state"),
+        ('i ="a" ="b"', r"token 3 '=\"b\"': two captions for one state"),
+        ('i "a" ="b" j', r"token 3 '=\"b\"': a state's caption follows its move, not another caption"),
         ('i "dangling"', r"ends with a caption \('dangling'\) and no move"),
         ('"tab\there" i', r"control character"),
         (["i"], r"a program is a string"),

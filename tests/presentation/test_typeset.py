@@ -133,3 +133,40 @@ def test_the_readout_as_text_reads_as_the_paper_prints_it():
     assert text_of(readout((0.0, 0.0, math.pi))) == (
         "q = \u22121.000 + 0.000i + 0.000j + 0.000k\n= e^(360.0\u00b0/2)(0.000i + 0.000j + 1.000k)"
     )
+
+
+def font_width(line):
+    """A line's width in ems from the DejaVu Sans file's own advances (a regular face throughout:
+    the bold i, j and k are wider, so the margin is checked with the typeset glyphs too)."""
+    widths = advances(font_path(FONTS["regular"]), set(line))
+    return sum(widths[character] for character in line)
+
+
+NINETY = "multiplying by k turns the tag a half turn about the belt; the twist tells k from minus k"
+
+
+@pytest.mark.parametrize("resolution", [(640, 360), (1280, 720), (320, 240)])
+def test_a_caption_wraps_inside_the_frames_margins(resolution):
+    """A line at most 90% of the frame's width at a 0.05-frame-high em: 32 ems at 16:9."""
+    ems_across = 0.9 * resolution[0] / resolution[1] / 0.05
+    lines = typeset.fit_caption(NINETY, resolution).split("\n")
+    assert " ".join(lines) == NINETY and len(lines) == 2
+    for line in lines:
+        assert font_width(line) <= ems_across and typeset.width(typeset.typeset(line)) <= ems_across
+    words = NINETY.split(" ")
+    first = len(lines[0].split(" "))
+    assert font_width(" ".join(words[: first + 1])) > ems_across  # the next word would not have fitted
+
+
+def test_a_caption_that_cannot_fit_in_two_lines_says_how_many_characters_do():
+    text = " ".join(["a caption far too long for a frame"] * 4)  # 139 characters
+    with pytest.raises(
+        ValueError, match=r"\(139 characters\) does not fit in 2 lines at 640x360: about (\d+)"
+    ) as error:
+        typeset.fit_caption(text, (640, 360))
+    fit = int(re.search(r"about (\d+)", str(error.value)).group(1))
+    mean = font_width(text) / len(text)
+    assert fit == math.floor(2 * 32 / mean) and 90 <= fit < 139
+    assert typeset.fit_caption(text[: fit - 12], (640, 360))  # a little less fits
+    with pytest.raises(ValueError, match="does not fit"):
+        typeset.fit_caption("w" * 40, (640, 360))  # one word wider than the frame
