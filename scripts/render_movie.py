@@ -32,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: 
 
 from qd_addon import timeline
 from qd_addon.exports import safe_write
-from qd_addon.presentation import pacing, program
+from qd_addon.presentation import captions, pacing, program
 from scripts.qd_pipeline import cli, output, presets, scene, web
 from scripts.qd_pipeline.cli import Parser, UsageError
 
@@ -138,6 +138,20 @@ def parse_arguments(argv):
     pace.add_argument(
         "--pause-seconds", type=float, help=f"a 'pause' token without a duration (default {default.pause_seconds:g})"
     )
+    lesson = parser.add_argument_group("narration", "a teacher's voice over the lesson")
+    lesson.add_argument(
+        "--narration",
+        type=Path,
+        help="a WebVTT file of cues, one a step of the program in order: each step starts at its "
+        "cue and lasts at least as long (the state reached is held until the next cue); the "
+        "subtitles then carry the narration's text",
+    )
+    lesson.add_argument(
+        "--audio",
+        type=Path,
+        help=f"a recording ({', '.join(output.AUDIO_SUFFIXES)}) muxed into the movie as AAC from its "
+        "first frame; the movie lasts at least as long",
+    )
     parser.add_argument(
         "--chapters",
         action=argparse.BooleanOptionalAction,
@@ -164,6 +178,12 @@ def parse_arguments(argv):
         raise UsageError("--out is empty: give a .mp4 or .png file, or a folder for the frames")
     args.out = Path(args.out)
     args.kind = output.kind_of(args.out)
+    args.narration_cues = read_narration(args.narration)
+    args.audio_seconds = None
+    if args.audio is not None:
+        if args.kind != "movie":
+            raise UsageError(f"--audio {args.audio}: only a movie (--out x.mp4) carries sound")
+        args.audio_seconds = output.audio_seconds(args.audio)
     if args.kind == "html" and args.frames:  # the web twin (qd_pipeline.web)
         raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")
     output.check_writable(args.out)
@@ -192,6 +212,21 @@ def check_captions(text, resolution):
         timeline.check_captions_fit(moves, resolution)
     except ValueError as error:
         raise UsageError(f"--program: {error}") from None
+
+
+def read_narration(path):
+    """The cues of the --narration WebVTT file (None without one); UsageError naming the problem."""
+    if path is None:
+        return None
+    try:
+        cues = captions.parse_webvtt(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as error:
+        raise UsageError(f"--narration {path}: cannot read it ({getattr(error, 'strerror', None) or error})") from None
+    except ValueError as error:
+        raise UsageError(f"--narration {path}: {error}") from None
+    if not cues:
+        raise UsageError(f"--narration {path}: no cues")
+    return cues
 
 
 def parse_frames(text, first, last):
@@ -240,6 +275,8 @@ def scene_options(args):
         pause_seconds=args.pause_seconds,
         reset_seconds=args.reset_seconds,
         max_frames=ANIMATION_FRAMES_MAX,
+        narration=tuple((cue.start, cue.end) for cue in args.narration_cues or ()),
+        at_least_seconds=args.audio_seconds or 0.0,
     )
 
 
@@ -275,8 +312,10 @@ def render(argv):
             wrote = [f"the still {args.out} (frame {frame})"]
         elif args.kind == "movie":
             chapters = presets.chapters(animated, start, end, fps) if args.chapters else None
-            output.render_animation(built, start, end, args.out, args.kind, verbose=args.verbose, chapters=chapters)
-            output.write_subtitles(args.out, presets.cues_between(animated, start, end, fps))
+            output.render_animation(
+                built, start, end, args.out, args.kind, verbose=args.verbose, chapters=chapters, audio=args.audio
+            )
+            output.write_subtitles(args.out, presets.cues_between(animated, start, end, fps, args.narration_cues))
             wrote = [
                 f"the movie {args.out} ({end - start + 1} frames) with its captions "
                 f"{' and '.join(path.name for path in subtitles)}"

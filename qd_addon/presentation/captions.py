@@ -236,6 +236,45 @@ def parse_subtitles(text):
     return result
 
 
+_VTT_TIME = r"(?:(\d{2,}):)?([0-5]\d):([0-5]\d)\.(\d{3})"
+_VTT_TIMING = re.compile(rf"^{_VTT_TIME}[ \t]+-->[ \t]+{_VTT_TIME}(?:[ \t].*)?$")
+MAX_NARRATION_CHARACTERS = 2_000_000
+
+
+def _vtt_milliseconds(hours, minutes, seconds, millis):
+    return ((int(hours or 0) * 60 + int(minutes)) * 60 + int(seconds)) * 1000 + int(millis)
+
+
+def parse_webvtt(text):
+    """The cues of any WebVTT file (a teacher's narration): the header, NOTE, STYLE and REGION
+    blocks skipped, cue identifiers and settings allowed, hours optional; the text kept as
+    written (WebVTT's own escapes). ValueError naming the line that does not parse."""
+    if len(text) > MAX_NARRATION_CHARACTERS:
+        raise ValueError(f"a WebVTT file here has at most {MAX_NARRATION_CHARACTERS} characters, got {len(text)}")
+    lines = text.lstrip("\ufeff").replace("\r\n", "\n").replace("\r", "\n").split("\n")
+    if not re.match(r"^WEBVTT(?:[ \t].*)?$", lines[0]):
+        raise ValueError(f"line 1 is {lines[0][:40]!r}: a WebVTT file starts with WEBVTT")
+    result, number = [], 1
+    while number < len(lines):  # each pass consumes a block (or a blank line)
+        block_start = number
+        while number < len(lines) and lines[number].strip():
+            number += 1
+        block = lines[block_start:number]
+        number += 1
+        if not block or block[0].startswith(("NOTE", "STYLE", "REGION")):
+            continue
+        timing_line = 1 if len(block) > 1 and "-->" not in block[0] else 0
+        timing = _VTT_TIMING.match(block[timing_line].strip())
+        if timing is None:
+            raise ValueError(f"line {block_start + timing_line + 1} is not a cue timing: {block[timing_line][:60]!r}")
+        body = "\n".join(block[timing_line + 1 :]).strip()
+        if not body:
+            raise ValueError(f"the cue at line {block_start + timing_line + 1} has no text")
+        groups = timing.groups()
+        result.append(Cue(_vtt_milliseconds(*groups[:4]), _vtt_milliseconds(*groups[4:]), body))
+    return result
+
+
 def ffmetadata(marks, end_seconds):
     """Chapter marks as an FFmpeg metadata file (``ffmpeg -i movie -i chapters.txt -map_metadata 1``)."""
     escaped = [(start, re.sub(r"([=;#\\\n])", r"\\\1", title)) for start, title in marks]

@@ -24,11 +24,13 @@ multiplication from 1 at this pace: by k (the tag turns in place, the slowest) a
   of multiplying by i (this slows only swings near -1);
 * after each move the state reached is held for ``hold_seconds``; ``pause`` holds longer;
 * ``reset`` shrinks w to 0 along its own direction, so the twist 2|w| decreases
-  monotonically (no belt trick, never more than the twist it starts from).
+  monotonically (no belt trick, never more than the twist it starts from);
+* narrated (``Pace.narration``: a teacher's cues, one a move), each move starts on the frame
+  of its cue and lasts at least as long: the state reached is held until the next cue.
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -67,6 +69,7 @@ class Pace:
     reset_seconds: float = 1.2
     tag_points: tuple = TAG_POINTS
     max_frames: int = 108_000  # an hour at 30 fps
+    narration: tuple = ()  # ((start, end) milliseconds) a move: each move starts at its cue
 
     def __post_init__(self):
         _check("fps", self.fps, 240)
@@ -77,10 +80,31 @@ class Pace:
         _check("trick_speed_ratio", self.trick_speed_ratio, 100)
         if isinstance(self.max_frames, bool) or not isinstance(self.max_frames, int) or self.max_frames < 1:
             raise ValueError(f"max_frames must be a positive integer, got {self.max_frames!r}")
+        _check_narration(self.narration)
 
     def frames(self, seconds):
         """The whole number of frames that lasts at least ``seconds``."""
         return math.ceil(seconds * self.fps - 1e-9)
+
+    def cue_frames(self):
+        """The narration's cues as frames: (the frame nearest each cue's start, the first frame
+        at or after its end)."""
+        return [(round(start * self.fps / 1000), self.frames(end / 1000)) for start, end in self.narration]
+
+
+def _check_narration(narration):
+    """ValueError unless ``narration`` is ((start, end) milliseconds) in order, none overlapping."""
+    previous_end = 0
+    for number, cue in enumerate(narration, 1):
+        if not (isinstance(cue, tuple) and len(cue) == 2 and all(isinstance(t, int) for t in cue)):
+            raise ValueError(f"narration cue {number} must be (start, end) in whole milliseconds, got {cue!r}")
+        start, end = cue
+        if not previous_end <= start < end:
+            raise ValueError(
+                f"narration cue {number} ({start} to {end} ms) must end after it starts and start no "
+                f"earlier than the cue before it ends ({previous_end} ms)"
+            )
+        previous_end = end
 
 
 @dataclass(frozen=True)
@@ -235,7 +259,23 @@ class _Builder:
         q[-1], w[-1] = states[-1].q, states[-1].w  # the run ends on the demonstrator's state exactly
         return w, q
 
-    def move(self, move):
+    def hold_until(self, frame, move):
+        """Hold the last state until ``frame`` (the last segment ends there); ValueError, naming
+        ``move`` (the one due then), if the timeline already runs past it."""
+        if len(self.w) > frame:
+            last = self.segments[-1]
+            raise ValueError(
+                f"move {move.position} {move.token!r} is due at {frame / self.pace.fps:.2f} s by its "
+                f"narration cue, but the move before it runs to {len(self.w) / self.pace.fps:.2f} s "
+                f"(it starts at {last.start / self.pace.fps:.2f} s): give that cue more time"
+            )
+        still = frame - len(self.w)
+        self._append([self.w[-1]] * still, [self.q[-1]] * still, move)
+        self.segments[-1] = replace(self.segments[-1], end=len(self.w))
+
+    def move(self, move, hold=None):
+        """Append ``move``: its motion, then the state reached held ``hold`` frames (default: the
+        pace's hold, or a pause's length)."""
         pace, start, previous = self.pace, len(self.w), self.demonstrator.state
         if isinstance(move, Pause):
             states, still = [], pace.frames(move.seconds or pace.pause_seconds)
@@ -248,6 +288,7 @@ class _Builder:
             except ValueError as error:
                 raise ValueError(f"move {move.position} {move.token!r}: {error}") from None
             still = pace.frames(pace.hold_seconds)
+        still = still if hold is None else hold
         tricks = []
         for kind, run in _runs(previous, states, self.demonstrator.epsilon, self.demonstrator.s_max):
             w, q = self._run_frames(kind, previous, run, reset=isinstance(move, Reset))
@@ -290,11 +331,22 @@ def timeline(program, pace=Pace(), demonstrator=None):
     if not isinstance(pace, Pace):
         raise ValueError(f"pace must be a Pace, got {pace!r}")
     demonstrator = Demonstrator() if demonstrator is None else demonstrator
+    if pace.narration and len(pace.narration) != len(moves):
+        raise ValueError(
+            f"the narration has {len(pace.narration)} cues and the program {len(moves)} steps: give one cue a step"
+        )
     demonstrator.check_steps(moves)
     builder = _Builder(pace, demonstrator)
-    lead_in = pace.frames(pace.lead_in_seconds)
+    cues = pace.cue_frames()
+    lead_in = max(0, cues[0][0] - 1) if cues else pace.frames(pace.lead_in_seconds)
     builder._append([builder.w[0]] * lead_in, [builder.q[0]] * lead_in, None)
     builder.segments.append(Segment(None, 0, 0, lead_in + 1, demonstrator.state))
-    for move in moves:
-        builder.move(move)
+    for n, move in enumerate(moves):
+        if cues:
+            builder.hold_until(max(cues[n][0], lead_in + 1), move)
+            builder.move(move, hold=0)
+        else:
+            builder.move(move)
+    if cues:
+        builder.hold_until(max(cues[-1][1], len(builder.w)), moves[-1])
     return Timeline(pace, np.array(builder.w), np.array(builder.q), tuple(builder.segments))

@@ -177,11 +177,12 @@ def distinct_frames(scene, frames):
     return [n == 0 or signatures[n] != signatures[n - 1] for n in range(len(frames))]
 
 
-def render_animation(scene, start, end, out, kind, whole=True, verbose=False, chapters=None):
+def render_animation(scene, start, end, out, kind, whole=True, verbose=False, chapters=None, audio=None):
     """Render frames ``start`` to ``end`` as a movie or a folder of frames; the paths written.
     A folder is replaced as a whole, or with ``whole`` False (a chunk) only the chunk's frames.
     A frame that renders like the one before it (a hold) is not rendered again but linked.
-    ``chapters``: [(seconds, title)] for the movie's metadata."""
+    ``chapters``: [(seconds, title)] for the movie's metadata; ``audio``: a recording (a path) for
+    the movie's sound, from its first frame."""
     frames = list(range(start, end + 1))
     new = distinct_frames(scene, frames)
     _still_settings(scene)
@@ -190,10 +191,12 @@ def render_animation(scene, start, end, out, kind, whole=True, verbose=False, ch
             stills = safe_write.temporary(out.with_suffix(""))
             try:
                 _render_frames_to(scene, frames, new, stills)
-                encode(stills, frames, partial, scene.render.fps / scene.render.fps_base, chapters)
+                encode(stills, frames, partial, scene.render.fps / scene.render.fps_base, chapters, audio)
             finally:
                 safe_write.discard(stills)
             check_movie(partial, len(frames), render_size(scene))
+            if audio is not None:
+                check_sound(partial)
             safe_write.replace(partial, out)
             return [out]
         names = _render_frames_to(scene, frames, new, partial)
@@ -226,13 +229,14 @@ def _render_frames_to(scene, frames, new, folder):
     return names
 
 
-def encode(folder, frames, out, fps, chapters=None):
+def encode(folder, frames, out, fps, chapters=None, audio=None):
     """H.264 from the numbered frames in ``folder``: with the ffmpeg of imageio-ffmpeg where it is
-    installed (fast; with chapter marks), else through Blender's own sequencer."""
+    installed (fast; with chapter marks), else through Blender's own sequencer; with ``audio``
+    (a recording's path) as its AAC sound."""
     try:
         import imageio_ffmpeg
     except ImportError:  # a Blender of its own, without the pipeline's Python packages
-        return _encode_in_blender(folder, frames, out, fps)
+        return _encode_in_blender(folder, frames, out, fps, audio)
     command = [
         imageio_ffmpeg.get_ffmpeg_exe(),
         "-nostdin",
@@ -268,10 +272,72 @@ def encode(folder, frames, out, fps, chapters=None):
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         raise safe_write.Damaged(f"ffmpeg could not encode the movie: {' '.join(result.stderr.split())[-300:]}")
+    if audio is not None:
+        mux_audio(imageio_ffmpeg.get_ffmpeg_exe(), out, audio)
     return None
 
 
-def _encode_in_blender(folder, frames, out, fps):
+AUDIO_SUFFIXES = (".wav", ".mp3", ".m4a", ".ogg")
+
+
+def audio_seconds(path):
+    """How long the recording at ``path`` lasts, in seconds (read by Blender's audio library);
+    UsageError naming it if it is not a recording qd takes or does not read."""
+    import aud
+
+    if path.suffix.lower() not in AUDIO_SUFFIXES:
+        raise UsageError(f"--audio {path}: expected a {', '.join(AUDIO_SUFFIXES)} recording")
+    try:
+        sound = aud.Sound(str(path))
+        rate = sound.specs[0]
+        samples = sound.length
+    except aud.error as error:
+        raise UsageError(f"--audio {path}: cannot read it as a recording ({error})") from None
+    if not (rate > 0 and samples > 0):
+        raise UsageError(f"--audio {path}: the recording is empty")
+    return samples / rate
+
+
+def mux_audio(ffmpeg, movie, audio):
+    """Give ``movie`` (an H.264 .mp4, its chapters kept) the recording ``audio`` as AAC sound,
+    in place: written beside it under a temporary name, then renamed over it."""
+    muxed = safe_write.temporary(movie)
+    try:
+        command = [ffmpeg, "-nostdin", "-y", "-loglevel", "error", "-i", str(movie), "-i", str(audio)]
+        command += ["-map", "0:v", "-map", "1:a", "-map_chapters", "0", "-c:v", "copy", "-c:a", "aac", "-b:a", "160k"]
+        command += ["-movflags", "+faststart", "-f", "mp4", str(muxed)]
+        result = subprocess.run(command, capture_output=True, text=True)
+        if result.returncode != 0:
+            raise safe_write.Damaged(f"ffmpeg could not add the audio: {' '.join(result.stderr.split())[-300:]}")
+        os.replace(muxed, movie)
+    finally:
+        safe_write.discard(muxed)
+
+
+def check_sound(path):
+    """safe_write.Damaged unless Blender's audio library reads a sound track from the movie ``path``."""
+    import aud
+
+    try:
+        length = aud.Sound(str(path)).length
+    except aud.error:
+        raise safe_write.Damaged("the movie has no sound track that decodes") from None
+    if length <= 0:
+        raise safe_write.Damaged("the movie's sound track is empty")
+
+
+def _add_sound_strip(editor, audio):
+    """The recording ``audio`` as a sound strip from the encoder scene's first frame."""
+    strips = editor.strips if hasattr(editor, "strips") else editor.sequences  # renamed in Blender 5.0
+    strips.new_sound("QD Sound", str(audio), 2, 1)
+
+
+def _sound_settings(scene):
+    ffmpeg = scene.render.ffmpeg
+    ffmpeg.audio_codec, ffmpeg.audio_channels, ffmpeg.audio_bitrate = "AAC", "STEREO", 160
+
+
+def _encode_in_blender(folder, frames, out, fps, audio=None):
     names = [f"frame_{frame:04d}.png" for frame in frames]
     size = render_size(bpy.context.scene)
     encoder = bpy.data.scenes.new("QD Encoder")
@@ -286,6 +352,9 @@ def _encode_in_blender(folder, frames, out, fps):
             strip.elements.append(name)
         encoder.frame_start, encoder.frame_end = 1, len(names)
         _movie_settings(encoder)
+        if audio is not None:
+            _add_sound_strip(editor, audio)
+            _sound_settings(encoder)
         encoder.render.filepath = os.path.abspath(out)
         bpy.ops.render.render(animation=True, scene=encoder.name)
     finally:

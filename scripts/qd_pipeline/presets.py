@@ -306,12 +306,15 @@ def pace_for(preset, fps, **chosen):
     return pacing.Pace(fps=fps, **{**preset.pace, **{k: v for k, v in chosen.items() if v is not None}})
 
 
-def animate(scene, preset, pace):
-    """Build the preset in ``scene`` from frame 1 at ``pace``, the end held; what it animated."""
+def animate(scene, preset, pace, at_least_seconds=0.0):
+    """Build the preset in ``scene`` from frame 1 at ``pace``, the end held (the movie lasting at
+    least ``at_least_seconds``); what it animated. ValueError for a narrated preset with no steps."""
     scene.frame_start = scene.frame_end = 1
     belts, lesson, cues = preset.build(scene, pace)
+    if pace.narration and lesson is None:
+        raise ValueError(f"the {preset.name} preset has no program steps to narrate")
     last = scene.frame_end
-    scene.frame_end = last + pace.frames(END_HOLD_SECONDS)
+    scene.frame_end = max(last + pace.frames(END_HOLD_SECONDS), pace.frames(at_least_seconds))
     length_ms = round((scene.frame_end - scene.frame_start + 1) * 1000 / pace.fps)
     if cues is None:
         cues = captions.cues(lesson) if lesson is not None else [captions.Cue(0, length_ms, preset.title)]
@@ -320,11 +323,15 @@ def animate(scene, preset, pace):
     return Animated(belts, lesson, cues, (min(first, last), last))
 
 
-def cues_between(animated, start, end, fps):
-    """The animated captions of the scene frames ``start`` to ``end`` (a movie of just those
-    frames): shifted to begin at 0, cut to its length, the empty ones left out."""
+def cues_between(animated, start, end, fps, cues=None):
+    """The animated captions (or ``cues``, such as a narration's) of the scene frames ``start`` to
+    ``end`` (a movie of just those frames): shifted to begin at 0, cut to its length, the empty
+    ones left out."""
     offset, length = round((start - 1) * 1000 / fps), round((end - start + 1) * 1000 / fps)
-    cut = [captions.Cue(max(0, cue.start - offset), min(length, cue.end - offset), cue.text) for cue in animated.cues]
+    cut = [
+        captions.Cue(max(0, cue.start - offset), min(length, cue.end - offset), cue.text)
+        for cue in (animated.cues if cues is None else cues)
+    ]
     return [cue for cue in cut if cue.end > cue.start]
 
 

@@ -40,6 +40,8 @@ class SceneOptions:
     pause_seconds: float | None = None
     reset_seconds: float | None = None
     max_frames: int | None = None  # the longest animation (None: presentation.pacing's default)
+    narration: tuple = ()  # ((start, end) milliseconds) a step: a teacher's cues (pacing.Pace.narration)
+    at_least_seconds: float = 0.0  # the shortest movie (a recording's length)
     camera: str = "fixed"  # or "orbit": a slow turn about the look's target during the holds
 
 
@@ -75,6 +77,7 @@ def build_scene(options):
         pause_seconds=options.pause_seconds,
         reset_seconds=options.reset_seconds,
         max_frames=options.max_frames,
+        narration=options.narration or None,
     )
     ensure_addon()
     bpy.ops.wm.read_homefile(use_empty=True)
@@ -83,7 +86,7 @@ def build_scene(options):
     engines.configure_engine(
         scene, options.engine, options.samples or samples[options.engine], render_size(options), options.fps
     )
-    animated = presets.animate(scene, preset, pace)
+    animated = presets.animate(scene, preset, pace, options.at_least_seconds)
     camera = viewpoint.add_camera(scene, preset.look)
     engines.add_lights_and_world(scene)
     bpy.context.view_layer.update()
