@@ -263,7 +263,7 @@ def parse_webvtt(text):
         number += 1
         if not block or block[0].startswith(("NOTE", "STYLE", "REGION")):
             continue
-        timing_line = 1 if len(block) > 1 and "-->" not in block[0] else 0
+        timing_line = 1 if len(block) > 1 and "-->" in block[1] else 0  # after a cue identifier
         timing = _VTT_TIMING.match(block[timing_line].strip())
         if timing is None:
             raise ValueError(f"line {block_start + timing_line + 1} is not a cue timing: {block[timing_line][:60]!r}")

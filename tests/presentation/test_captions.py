@@ -6,7 +6,17 @@ import numpy as np
 import pytest
 
 from qd_addon.core import quat
-from qd_addon.presentation.captions import Cue, chapters, cues, ffmetadata, parse_subtitles, srt, state_name, webvtt
+from qd_addon.presentation.captions import (
+    Cue,
+    chapters,
+    cues,
+    ffmetadata,
+    parse_subtitles,
+    parse_webvtt,
+    srt,
+    state_name,
+    webvtt,
+)
 from qd_addon.presentation.pacing import Pace, timeline
 
 TOUR = "i reset j reset k reset i j k hold:k:360"
@@ -157,3 +167,21 @@ def test_chapters_and_ffmetadata():
         ";FFMETADATA1\n[CHAPTER]\nTIMEBASE=1/1000\nSTART=0\nEND=500\ntitle=q \\= 1\n"
         "[CHAPTER]\nTIMEBASE=1/1000\nSTART=500\nEND=2000\ntitle=a\\=b\\; c\n"
     )
+
+
+def test_a_teachers_webvtt_is_read_as_written():
+    text = (
+        "\ufeffWEBVTT - my lesson\r\n\r\nNOTE written by hand\r\nover two lines\r\n\r\n"
+        "STYLE\n::cue { color: white }\n\n"
+        "intro\n00:01.500 --> 00:04.000 align:center line:10%\nThis is one,\nthe start.\n\n"
+        "01:02:03.004 --> 01:02:05.000\nk &amp; \u2212k\n"
+    )
+    assert parse_webvtt(text) == [Cue(1500, 4000, "This is one,\nthe start."), Cue(3723004, 3725000, "k &amp; \u2212k")]
+    for bad, message in (
+        ("1\n00:00.000 --> 00:01.000\nx\n", "line 1 .* starts with WEBVTT"),
+        ("WEBVTT\n\n00:00.000 -> 00:01.000\nx\n", "line 3 is not a cue timing"),
+        ("WEBVTT\n\n00:00.000 --> 00:01.000\n", "the cue at line 3 has no text"),
+        ("WEBVTT\n\nid\n00:00.000 --> 00:01.000\n\n", "the cue at line 4 has no text"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            parse_webvtt(bad)

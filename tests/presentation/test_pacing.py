@@ -191,3 +191,21 @@ def test_bad_input_changes_nothing():
 def test_distinct_frames_skip_the_holds(hold_k):
     distinct = hold_k.distinct()
     assert distinct[0] and distinct.sum() == hold_k.frames - sum(run - 1 for run in still_runs(hold_k.w))
+
+
+def test_a_narrated_timeline_starts_each_move_at_its_cue():
+    """Cues at 0, 3 and 7.5 s (30 fps): the moves start on frames 1 (the first after the start
+    state), 90 and 225, each state held until the next cue, the last until its cue's end."""
+    narration = ((0, 2000), (3000, 6000), (7500, 9010))
+    result = timeline("i j reset", Pace(fps=FPS, narration=narration))
+    moves = result.segments[1:]
+    assert [segment.start for segment in moves] == [1, 90, 225]
+    assert [segment.end for segment in moves] == [90, 225, 271]  # 9.01 s: 270.3 frames, rounded up
+    assert all(segment.still - segment.start + 1 == 45 for segment in moves)  # half turns at the pace
+    with pytest.raises(ValueError, match=r"move 2 'j' is due at 1\.00 s .* runs to 1\.53 s"):
+        timeline("i j reset", Pace(fps=FPS, narration=((0, 1000), (1000, 2000), (5000, 6000))))
+    with pytest.raises(ValueError, match="the narration has 2 cues and the program 3 steps"):
+        timeline("i j reset", Pace(fps=FPS, narration=((0, 1000), (3000, 4000))))
+    for bad in (((0, 1000), (900, 2000)), ((500, 500),), ((0.5, 1000),)):
+        with pytest.raises(ValueError, match="narration cue"):
+            Pace(narration=bad)
