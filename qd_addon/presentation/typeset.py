@@ -194,20 +194,32 @@ def caption_width(resolution, height=CAPTION_HEIGHT, margin=CAPTION_MARGIN):
     return (1.0 - 2.0 * margin) * frame_width / frame_height / height
 
 
+def _greedy(words, line_width):
+    """Words filled into lines no wider than ``line_width`` ems (a word wider stays whole)."""
+    lines, line = [], ""
+    for word in words:
+        longer = f"{line} {word}" if line else word
+        if line and width(typeset(longer)) > line_width:
+            lines.append(line)
+            line = word
+        else:
+            line = longer
+    return lines + [line]
+
+
 def wrap(text, line_width):
     """The lines of ``text`` (its own lines, each broken at spaces where wider than
-    ``line_width`` ems, as ``typeset`` sets them); a word wider than a line stays whole."""
+    ``line_width`` ems, as ``typeset`` sets them), balanced: a paragraph that needs n lines is
+    set in the narrowest width that still takes n, so no word is left alone on a last line."""
     lines = []
     for paragraph in text.split("\n"):
-        line = ""
-        for word in paragraph.split(" "):
-            longer = f"{line} {word}" if line else word
-            if line and width(typeset(longer)) > line_width:
-                lines.append(line)
-                line = word
-            else:
-                line = longer
-        lines.append(line)
+        words = paragraph.split(" ")
+        greedy = _greedy(words, line_width)
+        narrow, wide = max(width(typeset(word)) for word in words), line_width
+        for _ in range(24):  # bisection on the width: 24 halvings settle it far below a glyph
+            middle = 0.5 * (narrow + wide)
+            narrow, wide = (narrow, middle) if len(_greedy(words, middle)) <= len(greedy) else (middle, wide)
+        lines += _greedy(words, wide) if len(greedy) > 1 else greedy
     return lines
 
 

@@ -153,9 +153,11 @@ def test_a_caption_wraps_inside_the_frames_margins(resolution):
     assert " ".join(lines) == NINETY and len(lines) == 2
     for line in lines:
         assert font_width(line) <= ems_across and typeset.width(typeset.typeset(line)) <= ems_across
-    words = NINETY.split(" ")
-    first = len(lines[0].split(" "))
-    assert font_width(" ".join(words[: first + 1])) > ems_across  # the next word would not have fitted
+    assert font_width(NINETY) > ems_across  # one line would not do
+    longer = max(font_width(line) for line in lines)
+    words = lines[0].split(" ")
+    moved = font_width(" ".join(words[:-1])), font_width(f"{words[-1]} {lines[1]}")
+    assert max(moved) >= longer  # balanced: moving a word down makes the longer line no shorter
 
 
 def test_a_caption_that_cannot_fit_in_two_lines_says_how_many_characters_do():
