@@ -240,7 +240,8 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
         name="Program",
         default="i j -k",
         description="Tokens separated by spaces: i, j, k, -i, -j, -k, reset, trick, "
-        "pause or pause:SECONDS, hold:AXIS:DEGREES (such as hold:k:720)",
+        'pause or pause:SECONDS, hold:AXIS:DEGREES (such as hold:k:720); "caption" before a move, '
+        '="caption" after it for the state it reaches (at most two lines at the render size)',
     )
     record: BoolProperty(
         name="Record", default=True, description="Interactive mode keyframes what is done, a step a frame"
