@@ -19,6 +19,17 @@ from bpy.props import (
 )
 
 from .kinds import belt_frame, demonstrator_rig, dirac_rig
+from .presentation import pacing
+
+_PACE = pacing.Pace()  # the durations' defaults: a class's pace
+
+
+def _seconds(name, default, description, minimum=0.1):
+    """A duration of the pace, in seconds, up to a minute."""
+    return FloatProperty(
+        name=name, default=default, min=minimum, max=60.0, unit="TIME_ABSOLUTE", description=description
+    )
+
 
 ROLES = (
     ("NONE", "None", "Not part of a quaternion demonstrator"),
@@ -168,38 +179,21 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
             ("explicit", "Explicit", "Steer the tag to -1 and perform the belt trick there (first remedy)"),
         ),
     )
-    multiply_seconds: FloatProperty(
-        name="Turn Time",
-        default=1.5,
-        min=0.1,
-        max=60.0,
-        unit="TIME_ABSOLUTE",
-        description="Seconds for each half turn of the tag (a multiplication by i, j or k), eased in and out",
+    multiply_seconds: _seconds(
+        "Turn Time",
+        _PACE.multiply_seconds,
+        "Seconds for each half turn of the tag (a multiplication by i, j or k), eased in and out",
     )
-    hold_seconds: FloatProperty(
-        name="Hold Time",
-        default=2.5,
-        min=0.0,
-        max=60.0,
-        unit="TIME_ABSOLUTE",
-        description="Seconds the state reached is held after each move",
+    hold_seconds: _seconds("Hold Time", _PACE.hold_seconds, "Seconds the state reached is held after each move", 0.0)
+    trick_seconds: _seconds(
+        "Belt Trick Time",
+        _PACE.trick_seconds,
+        "The shortest a belt trick may last; it is also never faster than three times the tag's speed in a turn",
     )
-    trick_seconds: FloatProperty(
-        name="Belt Trick Time",
-        default=5.0,
-        min=0.1,
-        max=60.0,
-        unit="TIME_ABSOLUTE",
-        description="The shortest a belt trick may last; it is also never faster than "
-        "three times the tag's speed in a turn",
-    )
-    reset_seconds: FloatProperty(
-        name="Reset Time",
-        default=1.2,
-        min=0.1,
-        max=60.0,
-        unit="TIME_ABSOLUTE",
-        description="The shortest a reset may last; it never turns the tag faster than a multiplication",
+    reset_seconds: _seconds(
+        "Reset Time",
+        _PACE.reset_seconds,
+        "The shortest a reset may last; it never turns the tag faster than a multiplication",
     )
 
     tag_shape: EnumProperty(

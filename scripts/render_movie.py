@@ -116,28 +116,15 @@ def parse_arguments(argv):
     )
     pace = parser.add_argument_group("pace", "seconds (the preset's own pace unless given)")
     default = pacing.Pace()
-    pace.add_argument(
-        "--multiply-seconds",
-        type=float,
-        help=f"each half turn of the tag (a multiplication), eased in and out (default {default.multiply_seconds:g})",
-    )
-    pace.add_argument(
-        "--hold-seconds", type=float, help=f"the state reached, held after each move (default {default.hold_seconds:g})"
-    )
-    pace.add_argument(
-        "--trick-seconds",
-        type=float,
-        help=f"the shortest belt trick (default {default.trick_seconds:g}; never faster than "
+    for name, text in {
+        "multiply": f"each half turn of the tag (a multiplication), eased in and out (default {default.multiply_seconds:g})",
+        "hold": f"the state reached, held after each move (default {default.hold_seconds:g})",
+        "trick": f"the shortest belt trick (default {default.trick_seconds:g}; never faster than "
         f"{default.trick_speed_ratio:g} times the tag's speed in a turn)",
-    )
-    pace.add_argument(
-        "--reset-seconds",
-        type=float,
-        help=f"the shortest reset (default {default.reset_seconds:g}; never turning faster than a multiplication)",
-    )
-    pace.add_argument(
-        "--pause-seconds", type=float, help=f"a 'pause' token without a duration (default {default.pause_seconds:g})"
-    )
+        "reset": f"the shortest reset (default {default.reset_seconds:g}; never turning faster than a multiplication)",
+        "pause": f"a 'pause' token without a duration (default {default.pause_seconds:g})",
+    }.items():
+        pace.add_argument(f"--{name}-seconds", type=float, help=text)
     lesson = parser.add_argument_group("narration", "a teacher's voice over the lesson")
     lesson.add_argument(
         "--narration",

@@ -214,17 +214,25 @@ def render_animation(scene, start, end, out, kind, whole=True, verbose=False, ch
 
 def _render_frames_to(scene, frames, new, folder):
     """Render the new frames into ``folder`` as frame_NNNN.png, linking each repeated frame to
-    the one before it; the names, in order."""
+    the one before it; the names, in order. Under Workbench's FXAA, a frame shown once (in
+    motion) is rendered without anti-aliasing, which halves its time; a held frame keeps FXAA."""
     folder.mkdir()
     progress = Progress(len(frames), weights=[1.0 if fresh else 0.0 for fresh in new], stream=sys.stdout)
     names = [f"frame_{frame:04d}.png" for frame in frames]
-    for n, (frame, fresh) in enumerate(zip(frames, new)):
-        if fresh:
-            scene.frame_set(frame)
-            _render_to(scene, folder / names[n])
-        else:
-            os.link(folder / names[n - 1], folder / names[n])
-        progress.frame_done()
+    smoothing = scene.display.render_aa
+    fxaa = scene.render.engine == "BLENDER_WORKBENCH" and smoothing == "FXAA"
+    held = [n + 1 < len(frames) and not new[n + 1] for n in range(len(frames))]
+    try:
+        for n, (frame, fresh) in enumerate(zip(frames, new)):
+            if fresh:
+                scene.frame_set(frame)
+                scene.display.render_aa = "OFF" if fxaa and not held[n] else smoothing
+                _render_to(scene, folder / names[n])
+            else:
+                os.link(folder / names[n - 1], folder / names[n])
+            progress.frame_done()
+    finally:
+        scene.display.render_aa = smoothing
     progress.finish()
     return names
 

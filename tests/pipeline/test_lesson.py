@@ -261,3 +261,22 @@ def test_a_long_caption_is_burnt_in_on_two_lines_inside_the_margins():
             baselines.add(round(instance.matrix_world.translation.z, 4))
     assert len(xs) > 0 and 0.05 <= min(xs) and max(xs) <= 0.95
     assert len(baselines) == 2
+
+
+def test_held_frames_keep_fxaa_and_frames_in_motion_render_without(tmp_path):
+    """Under Workbench's FXAA (the default), a held frame of a movie's frames is the FXAA still
+    of that frame, and a frame in motion the still rendered with anti-aliasing off."""
+    common = ["--program", "i", "--resolution", "96x54", "--fps", "8"]
+    assert render_movie.main([*common, "--out", str(tmp_path / "frames")]) == 0
+    images = [read_png(path) for path in sorted((tmp_path / "frames").iterdir())]
+    apart = [not np.array_equal(a, b) for a, b in zip(images, images[1:])]
+    moving = next(n for n in range(1, len(apart)) if apart[n - 1] and apart[n]) + 1  # unlike both neighbours
+    held = len(images)  # the end, held
+    for frame, samples in ((moving, "1"), (held, "2"), (moving, "2")):
+        out = tmp_path / f"still_{frame}_{samples}.png"
+        arguments = [*common, "--samples", samples, "--still-frame", str(frame), "--out", str(out)]
+        assert render_movie.main(arguments) == 0
+    frame_of = {frame: images[frame - 1] for frame in (moving, held)}
+    np.testing.assert_array_equal(frame_of[held], read_png(tmp_path / f"still_{held}_2.png"))
+    np.testing.assert_array_equal(frame_of[moving], read_png(tmp_path / f"still_{moving}_1.png"))
+    assert not np.array_equal(frame_of[moving], read_png(tmp_path / f"still_{moving}_2.png"))
