@@ -2,6 +2,8 @@
 a movie and stills decoded by ffmpeg, each engine, bad input, and a --save-blend file that
 stock Blender renders to the pipeline's own frames."""
 
+import wave
+
 import numpy as np
 import pytest
 
@@ -32,6 +34,42 @@ def test_a_movie_decodes_to_its_frames(chroot, tmp_path):
     # with its captions, and no temporaries left (encoded by Blender's sequencer: no imageio-ffmpeg here)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["i.mp4", "i.srt", "i.vtt"]
     assert (tmp_path / "i.vtt").read_text(encoding="utf-8").startswith("WEBVTT\n\n1\n00:00:00.000 --> ")
+
+
+def test_a_narrated_movie_carries_its_recording(chroot, tmp_path):
+    """--narration and --audio under the binary (Blender's sequencer muxes the sound): ffprobe
+    finds the AAC stream, the movie is as long as the recording, the subtitles are the cues."""
+    rate, seconds = 22050, 4.5
+    with wave.open(str(tmp_path / "voice.wav"), "wb") as recording:  # a 220 Hz tone stands in for a voice
+        recording.setnchannels(1)
+        recording.setsampwidth(2)
+        recording.setframerate(rate)
+        tone = 8000 * np.sin(2 * np.pi * 220 * np.arange(int(rate * seconds)) / rate)
+        recording.writeframes(tone.astype(np.int16).tobytes())
+    (tmp_path / "cues.vtt").write_text(
+        "WEBVTT\n\n00:00.000 --> 00:01.800\nfirst i\n\n00:02.000 --> 00:04.000\nthen j\n", encoding="utf-8"
+    )
+    movie = tmp_path / "narrated.mp4"
+    render(
+        chroot,
+        "--program",
+        "i j",
+        "--fps",
+        "8",
+        "--narration",
+        tmp_path / "cues.vtt",
+        "--audio",
+        tmp_path / "voice.wav",
+        "--out",
+        movie,
+    )
+    streams = chroot.run(
+        "ffprobe", "-v", "error", "-show_entries", "stream=codec_type,codec_name", "-of", "csv=p=0", movie
+    ).stdout.split()
+    assert sorted(streams) == ["aac,audio", "h264,video"]
+    frames, _, _ = chroot.probe(movie)
+    assert frames / 8 >= seconds
+    assert "then j" in (tmp_path / "narrated.vtt").read_text(encoding="utf-8")
 
 
 @pytest.fixture(scope="module")
