@@ -193,11 +193,11 @@ def test_a_program_too_long_is_refused_before_any_work(tmp_path, capsys):
 
 
 def test_an_animation_too_long_is_refused_before_rendering(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(render_movie, "ANIMATION_FRAMES_MAX", 100)
+    monkeypatch.setattr(render_movie, "ANIMATION_FRAMES_MAX", 150)  # "i" fits, not with its closing hold
     assert run("--program", "i", "--out", tmp_path / "new" / "x.mp4") == 2
     assert re.fullmatch(
         r"render_movie.py: error: --program 'i' makes 1\d\d frames of animation, more than "
-        r"the 100 allowed",
+        r"the 150 allowed",
         one_line(capsys),
     )
     assert list(tmp_path.iterdir()) == []  # not even the folder it would have made
