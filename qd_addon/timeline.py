@@ -14,9 +14,9 @@ from .blender import animation, validation
 from .core import Demonstrator, binary_groups, quat
 from .core import belt as core_belt
 from .kinds import demonstrator_rig
-from .presentation import pacing, program
+from .presentation import pacing, program, typeset
 
-PACE_SETTINGS = ("multiply_seconds", "hold_seconds", "trick_seconds")
+PACE_SETTINGS = ("multiply_seconds", "hold_seconds", "trick_seconds", "reset_seconds")
 LAST_FRAME = 1_048_574  # Blender's MAXFRAME
 
 
@@ -42,14 +42,8 @@ def demonstrator_at(belt, frame, group=None):
 def pace_of(belt, scene):
     """The pace the belt's settings ask for at the scene's frame rate, with no lead-in (an
     operator's motion starts at the current frame)."""
-    multiply_seconds, hold_seconds, trick_seconds = validation.check(belt.qd, PACE_SETTINGS)
-    return pacing.Pace(
-        fps=scene.render.fps / scene.render.fps_base,
-        multiply_seconds=multiply_seconds,
-        hold_seconds=hold_seconds,
-        trick_seconds=trick_seconds,
-        lead_in_seconds=0.0,
-    )
+    durations = dict(zip(PACE_SETTINGS, validation.check(belt.qd, PACE_SETTINGS)))
+    return pacing.Pace(fps=scene.render.fps / scene.render.fps_base, lead_in_seconds=0.0, **durations)
 
 
 def animate_timeline(belt, scene, moves, group=None, pace=None):
@@ -90,7 +84,18 @@ def reset(belt, scene):
 
 
 def run_program(belt, scene, text):
-    return animate(belt, scene, program.parse(text))
+    """Key a program; ValueError, before any key, for a caption that does not fit in two lines of
+    a frame at the scene's render size (``presentation.typeset.fit_caption``)."""
+    moves = program.parse(text)
+    check_captions_fit(moves, (scene.render.resolution_x, scene.render.resolution_y))
+    return animate(belt, scene, moves)
+
+
+def check_captions_fit(moves, resolution):
+    """ValueError naming the first written caption of ``moves`` that cannot wrap to two lines
+    in a frame of ``resolution`` (how many characters fit)."""
+    for text in program.written_captions(moves):
+        typeset.fit_caption(text, resolution)
 
 
 def belt_trick(belt, scene):

@@ -34,8 +34,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: Blender's -P does not add it
 
+from qd_addon import timeline
 from qd_addon.exports import safe_write
-from qd_addon.presentation import program
+from qd_addon.presentation import captions, pacing, program
 from scripts.qd_pipeline import cli, farm, output, presets, scene, web
 from scripts.qd_pipeline.cli import Parser, UsageError
 
@@ -69,7 +70,9 @@ def parse_arguments(argv):
         default=DEFAULTS["program"],
         help="a preset name or a program such as 'i j -k': tokens i, j, k, -i, -j, -k, reset, "
         'trick, pause or pause:SECONDS, hold:AXIS:DEGREES, "caption" (replaces the next '
-        f'move\'s captions) or +"caption" (adds to them), at most {PROGRAM_TOKENS_MAX} tokens '
+        'move\'s captions), +"caption" (adds to them) or ="caption" after a move (the state it '
+        "reaches, while held); a caption wraps to at most two lines, "
+        f"at most {PROGRAM_TOKENS_MAX} tokens "
         f"and {ANIMATION_FRAMES_MAX} frames of animation; default: the tour",
     )
     parser.add_argument(
@@ -146,18 +149,30 @@ def parse_arguments(argv):
         help="draw each belt's frame along its spine (figure 8): tangent, binormal and normal arrows",
     )
     pace = parser.add_argument_group("pace", "seconds (the preset's own pace unless given)")
-    pace.add_argument(
-        "--multiply-seconds",
-        type=float,
-        help="each half turn of the tag (a multiplication), eased in and out (default 1.3)",
+    default = pacing.Pace()
+    for name, text in {
+        "multiply": f"each half turn of the tag (a multiplication), eased in and out (default {default.multiply_seconds:g})",
+        "hold": f"the state reached, held after each move (default {default.hold_seconds:g})",
+        "trick": f"the shortest belt trick (default {default.trick_seconds:g}; never faster than "
+        f"{default.trick_speed_ratio:g} times the tag's speed in a turn)",
+        "reset": f"the shortest reset (default {default.reset_seconds:g}; never turning faster than a multiplication)",
+        "pause": f"a 'pause' token without a duration (default {default.pause_seconds:g})",
+    }.items():
+        pace.add_argument(f"--{name}-seconds", type=float, help=text)
+    lesson = parser.add_argument_group("narration", "a teacher's voice over the lesson")
+    lesson.add_argument(
+        "--narration",
+        type=Path,
+        help="a WebVTT file of cues, one a step of the program in order: each step starts at its "
+        "cue and lasts at least as long (the state reached is held until the next cue); the "
+        "subtitles then carry the narration's text",
     )
-    pace.add_argument("--hold-seconds", type=float, help="the state reached, held after each move (default 0.6)")
-    pace.add_argument(
-        "--trick-seconds",
-        type=float,
-        help="the shortest belt trick (default 2; never faster than 3 times the tag's speed in a turn)",
+    lesson.add_argument(
+        "--audio",
+        type=Path,
+        help=f"a recording ({', '.join(output.AUDIO_SUFFIXES)}) muxed into the movie as AAC from its "
+        "first frame; the movie lasts at least as long",
     )
-    pace.add_argument("--pause-seconds", type=float, help="a 'pause' token without a duration (default 1)")
     parser.add_argument(
         "--chapters",
         action=argparse.BooleanOptionalAction,
@@ -179,6 +194,7 @@ def parse_arguments(argv):
     tokens = 0 if args.program in presets.PRESETS else len(args.program.split())
     if tokens > PROGRAM_TOKENS_MAX:
         raise UsageError(f"--program has {tokens} tokens, more than the {PROGRAM_TOKENS_MAX} allowed")
+    check_captions(args.program, args.resolution)
     if not args.out.strip():
         raise UsageError("--out is empty: give a .mp4 or .png file, or a folder for the frames")
     args.out = Path(args.out)
@@ -188,6 +204,12 @@ def parse_arguments(argv):
         raise UsageError(f"--live writes a web page: --out {args.out} must be an .html file")
     if args.live and (args.frames or args.save_blend):
         raise UsageError("--live computes the animation in the browser: --frames and --save-blend do not apply")
+    args.narration_cues = read_narration(args.narration)
+    args.audio_seconds = None
+    if args.audio is not None:
+        if args.kind != "movie":
+            raise UsageError(f"--audio {args.audio}: only a movie (--out x.mp4) carries sound")
+        args.audio_seconds = output.audio_seconds(args.audio)
     if args.kind == "html" and args.frames:  # the web twin (qd_pipeline.web)
         raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")
     output.check_writable(args.out)
@@ -250,6 +272,37 @@ def frames_asked(text):
     return start, end
 
 
+def check_captions(text, resolution):
+    """UsageError for a caption of the program ``text`` that cannot wrap to two lines at
+    ``resolution`` (a preset's own captions fit; a program that does not parse is reported when
+    the scene is built)."""
+    if text in presets.PRESETS:
+        return
+    try:
+        moves = program.parse(text)
+    except ValueError:
+        return
+    try:
+        timeline.check_captions_fit(moves, resolution)
+    except ValueError as error:
+        raise UsageError(f"--program: {error}") from None
+
+
+def read_narration(path):
+    """The cues of the --narration WebVTT file (None without one); UsageError naming the problem."""
+    if path is None:
+        return None
+    try:
+        cues = captions.parse_webvtt(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as error:
+        raise UsageError(f"--narration {path}: cannot read it ({getattr(error, 'strerror', None) or error})") from None
+    except ValueError as error:
+        raise UsageError(f"--narration {path}: {error}") from None
+    if not cues:
+        raise UsageError(f"--narration {path}: no cues")
+    return cues
+
+
 def parse_frames(text, first, last):
     """The chunk A:B as a (start, end) pair within first..last; UsageError otherwise."""
     if text is None:
@@ -291,7 +344,10 @@ def scene_options(args):
         hold_seconds=args.hold_seconds,
         trick_seconds=args.trick_seconds,
         pause_seconds=args.pause_seconds,
+        reset_seconds=args.reset_seconds,
         max_frames=ANIMATION_FRAMES_MAX,
+        narration=tuple((cue.start, cue.end) for cue in args.narration_cues or ()),
+        at_least_seconds=args.audio_seconds or 0.0,
     )
 
 
@@ -341,8 +397,10 @@ def render(argv):
             wrote = [f"the still {args.out} (frame {frame})"]
         elif args.kind == "movie":
             chapters = presets.chapters(animated, start, end, fps) if args.chapters else None
-            output.render_animation(built, start, end, args.out, args.kind, verbose=args.verbose, chapters=chapters)
-            output.write_subtitles(args.out, presets.cues_between(animated, start, end, fps))
+            output.render_animation(
+                built, start, end, args.out, args.kind, verbose=args.verbose, chapters=chapters, audio=args.audio
+            )
+            output.write_subtitles(args.out, presets.cues_between(animated, start, end, fps, args.narration_cues))
             wrote = [
                 f"the movie {args.out} ({end - start + 1} frames) with its captions "
                 f"{' and '.join(path.name for path in subtitles)}"

@@ -7,7 +7,8 @@ movie: while the tag moves, what is done ("× i", "holding k"); while the belt t
 ±i, ±j, ±k. A return to 1 with the belt untwisted after a belt trick is the tag's
 720-degree turn (section 5.1): "back to 1 after 720°" (undoing a 360-degree twist is not). A move's own caption
 (``"text"`` in the program) replaces its cues; an added one (``+"text"``) is a further line
-of each.
+of each; the caption of the state it reaches (``="text"`` after it) replaces the cue of the
+hold.
 
 Text uses the true minus sign U+2212, × U+00D7 and superscript digits. Times are whole
 milliseconds, computed once per frame boundary, so WebVTT and SRT carry identical timing.
@@ -159,6 +160,9 @@ def _segment_cues(timeline):
         move = segment.move
         if move is not None and move.caption is not None:
             parts = [(segment.start, segment.end, move.caption)]
+        if move is not None and move.reached is not None:
+            parts = [(start, min(end, segment.still), text) for start, end, text in parts]
+            parts.append((segment.still, segment.end, move.reached))
         segment_cues = []
         for start, end, text in parts:
             if end > start:
@@ -263,6 +267,45 @@ def parse_subtitles(text):
         else:
             words = re.sub(r"([<{\\]|--(?=\u2060>))\u2060", r"\1", words)
         result.append(Cue(((h1 * 60 + m1) * 60 + s1) * 1000 + f1, ((h2 * 60 + m2) * 60 + s2) * 1000 + f2, words))
+    return result
+
+
+_VTT_TIME = r"(?:(\d{2,}):)?([0-5]\d):([0-5]\d)\.(\d{3})"
+_VTT_TIMING = re.compile(rf"^{_VTT_TIME}[ \t]+-->[ \t]+{_VTT_TIME}(?:[ \t].*)?$")
+MAX_NARRATION_CHARACTERS = 2_000_000
+
+
+def _vtt_milliseconds(hours, minutes, seconds, millis):
+    return ((int(hours or 0) * 60 + int(minutes)) * 60 + int(seconds)) * 1000 + int(millis)
+
+
+def parse_webvtt(text):
+    """The cues of any WebVTT file (a teacher's narration): the header, NOTE, STYLE and REGION
+    blocks skipped, cue identifiers and settings allowed, hours optional; the text kept as
+    written (WebVTT's own escapes). ValueError naming the line that does not parse."""
+    if len(text) > MAX_NARRATION_CHARACTERS:
+        raise ValueError(f"a WebVTT file here has at most {MAX_NARRATION_CHARACTERS} characters, got {len(text)}")
+    lines = text.lstrip("\ufeff").replace("\r\n", "\n").replace("\r", "\n").split("\n")
+    if not re.match(r"^WEBVTT(?:[ \t].*)?$", lines[0]):
+        raise ValueError(f"line 1 is {lines[0][:40]!r}: a WebVTT file starts with WEBVTT")
+    result, number = [], 1
+    while number < len(lines):  # each pass consumes a block (or a blank line)
+        block_start = number
+        while number < len(lines) and lines[number].strip():
+            number += 1
+        block = lines[block_start:number]
+        number += 1
+        if not block or block[0].startswith(("NOTE", "STYLE", "REGION")):
+            continue
+        timing_line = 1 if len(block) > 1 and "-->" in block[1] else 0  # after a cue identifier
+        timing = _VTT_TIMING.match(block[timing_line].strip())
+        if timing is None:
+            raise ValueError(f"line {block_start + timing_line + 1} is not a cue timing: {block[timing_line][:60]!r}")
+        body = "\n".join(block[timing_line + 1 :]).strip()
+        if not body:
+            raise ValueError(f"the cue at line {block_start + timing_line + 1} has no text")
+        groups = timing.groups()
+        result.append(Cue(_vtt_milliseconds(*groups[:4]), _vtt_milliseconds(*groups[4:]), body))
     return result
 
 

@@ -209,6 +209,66 @@ def layout(text, align="left"):
     return tuple(placed)
 
 
+# --- captions: wrapped to the frame --------------------------------------------------------
+
+CAPTION_HEIGHT = 0.05  # a caption's em, as a fraction of the frame's height
+CAPTION_MARGIN = 0.05  # the frame's width kept clear at each side of a caption
+CAPTION_LINES = 2  # the most lines a caption may wrap to
+
+
+def caption_width(resolution, height=CAPTION_HEIGHT, margin=CAPTION_MARGIN):
+    """How many ems of caption fit across a frame of ``resolution`` (width, height in pixels)
+    inside its margins, the em ``height`` of the frame's height."""
+    frame_width, frame_height = resolution
+    return (1.0 - 2.0 * margin) * frame_width / frame_height / height
+
+
+def _greedy(words, line_width):
+    """Words filled into lines no wider than ``line_width`` ems (a word wider stays whole)."""
+    lines, line = [], ""
+    for word in words:
+        longer = f"{line} {word}" if line else word
+        if line and width(typeset(longer)) > line_width:
+            lines.append(line)
+            line = word
+        else:
+            line = longer
+    return lines + [line]
+
+
+def wrap(text, line_width):
+    """The lines of ``text`` (its own lines, each broken at spaces where wider than
+    ``line_width`` ems, as ``typeset`` sets them), balanced: a paragraph that needs n lines is
+    set in the narrowest width that still takes n, so no word is left alone on a last line."""
+    lines = []
+    for paragraph in text.split("\n"):
+        words = paragraph.split(" ")
+        greedy = _greedy(words, line_width)
+        narrow, wide = max(width(typeset(word)) for word in words), line_width
+        for _ in range(24):  # bisection on the width: 24 halvings settle it far below a glyph
+            middle = 0.5 * (narrow + wide)
+            narrow, wide = (narrow, middle) if len(_greedy(words, middle)) <= len(greedy) else (middle, wide)
+        lines += _greedy(words, wide) if len(greedy) > 1 else greedy
+    return lines
+
+
+def fit_caption(text, resolution, lines=CAPTION_LINES):
+    """``text`` wrapped to the frame of ``resolution`` (its lines joined by newlines); ValueError,
+    saying how many characters fit, if it needs more than ``lines`` lines or a word is wider than
+    the frame."""
+    line_width = caption_width(resolution)
+    wrapped = wrap(text, line_width)
+    if len(wrapped) > lines or any(width(typeset(line)) > line_width for line in wrapped):
+        characters = text.replace("\n", "")
+        mean = width(typeset(characters)) / max(1, len(characters))
+        fit = math.floor(lines * line_width / mean)
+        raise ValueError(
+            f"the caption {text[:40] + '...' if len(text) > 40 else text!r} ({len(characters)} characters) "
+            f"does not fit in {lines} lines at {resolution[0]}x{resolution[1]}: about {fit} characters fit"
+        )
+    return "\n".join(wrapped)
+
+
 # --- the readout: fixed-width fields, no padding -------------------------------------------
 
 

@@ -125,6 +125,7 @@ class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):
             "multiply_seconds",
             "hold_seconds",
             "trick_seconds",
+            "reset_seconds",
             "show_readout",
             "show_axes",
             "show_frame",

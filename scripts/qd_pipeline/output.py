@@ -241,13 +241,16 @@ def distinct_frames(scene, frames):
     return [n == 0 or signatures[n] != signatures[n - 1] for n in range(len(frames))]
 
 
-def render_animation(scene, start, end, out, kind, whole=True, verbose=False, chapters=None, join_plan=None):
+def render_animation(
+    scene, start, end, out, kind, whole=True, verbose=False, chapters=None, join_plan=None, audio=None
+):
     """Render frames ``start`` to ``end`` as a movie or a folder of frames; the paths written.
     A folder is replaced as a whole, or with ``whole`` False (a chunk) only the chunk's frames
     (rendered in a temporary folder inside it where it exists: on its file system).
     A frame that renders like the one before it (a hold) is not rendered again but linked.
-    ``chapters``: [(seconds, title)] for the movie's metadata. ``join_plan``: the text of what
-    ``--join`` needs (``farm.JOIN_PLAN``), written into the folder with the frames."""
+    ``chapters``: [(seconds, title)] for the movie's metadata; ``audio``: a recording (a path) for
+    the movie's sound, from its first frame. ``join_plan``: the text of what ``--join`` needs
+    (``farm.JOIN_PLAN``), written into the folder with the frames."""
     frames = list(range(start, end + 1))
     new = distinct_frames(scene, frames)
     _still_settings(scene)
@@ -262,6 +265,7 @@ def render_animation(scene, start, end, out, kind, whole=True, verbose=False, ch
                 fps,
                 render_size(scene),
                 chapters,
+                audio,
             )
             safe_write.replace(partial, out)
         return [out]
@@ -299,38 +303,50 @@ def write_join_plan(folder, text):
     return JOIN_PLAN
 
 
-def write_movie(fill, frames, partial, out, fps, size, chapters=None):
+def write_movie(fill, frames, partial, out, fps, size, chapters=None, audio=None):
     """The movie ``partial`` (the temporary of ``out``) of ``frames``: ``fill(folder)`` puts them in
     a new temporary folder beside ``out`` as frame_NNNN.png, they are encoded, and the movie is
-    decoded for its frame count and ``size``."""
+    decoded for its frame count and ``size``; with ``audio`` (a recording's path), its sound track
+    too."""
     stills = safe_write.temporary(out.with_suffix(""), folder=True)
     try:
         fill(stills)
         announce("encoding the movie")
-        encode(stills, frames, partial, fps, chapters)
+        encode(stills, frames, partial, fps, chapters, audio)
     finally:
         safe_write.discard(stills)
     announce("verifying the movie")
     check_movie(partial, len(frames), size)
+    if audio is not None:
+        check_sound(partial)
 
 
 def _render_frames_to(scene, frames, new, folder):
     """Render the new frames into the (new, empty) ``folder`` as frame_NNNN.png, linking each
     repeated frame to the one before it; the names, in order. Damaged if the folder is removed
-    or replaced meanwhile (Blender would make it again and write there)."""
+    or replaced meanwhile (Blender would make it again and write there). Under Workbench's FXAA,
+    a frame shown once (in motion) is rendered without anti-aliasing, which halves its time; a
+    held frame keeps FXAA."""
     made = os.stat(folder)
     progress = Progress(
         len(frames), weights=[1.0 if fresh else 0.0 for fresh in new], stream=sys.stdout, phase="rendering"
     )
     names = [frame_name(frame) for frame in frames]
-    for n, (frame, fresh) in enumerate(zip(frames, new)):
-        _still_there(folder, made)
-        if fresh:
-            scene.frame_set(frame)
-            _render_to(scene, folder / names[n])
-        else:
-            os.link(folder / names[n - 1], folder / names[n])
-        progress.frame_done()
+    smoothing = scene.display.render_aa
+    fxaa = scene.render.engine == "BLENDER_WORKBENCH" and smoothing == "FXAA"
+    held = [n + 1 < len(frames) and not new[n + 1] for n in range(len(frames))]
+    try:
+        for n, (frame, fresh) in enumerate(zip(frames, new)):
+            _still_there(folder, made)
+            if fresh:
+                scene.frame_set(frame)
+                scene.display.render_aa = "OFF" if fxaa and not held[n] else smoothing
+                _render_to(scene, folder / names[n])
+            else:
+                os.link(folder / names[n - 1], folder / names[n])
+            progress.frame_done()
+    finally:
+        scene.display.render_aa = smoothing
     _still_there(folder, made)
     missing = [name for name in names if not (folder / name).is_file()]
     if missing:
@@ -348,13 +364,14 @@ def _still_there(folder, made):
         raise safe_write.Damaged(f"its temporary folder {folder.name} was removed during the run")
 
 
-def encode(folder, frames, out, fps, chapters=None):
+def encode(folder, frames, out, fps, chapters=None, audio=None):
     """H.264 from the numbered frames in ``folder``, with chapter marks: with the ffmpeg of
-    imageio-ffmpeg where it is installed (fast), else through Blender's own sequencer."""
+    imageio-ffmpeg where it is installed (fast), else through Blender's own sequencer; with
+    ``audio`` (a recording's path) as its AAC sound."""
     try:
         import imageio_ffmpeg
     except ImportError:  # a Blender of its own, without the pipeline's Python packages
-        return _encode_in_blender(folder, frames, out, fps, chapters)
+        return _encode_in_blender(folder, frames, out, fps, chapters, audio)
     command = [
         imageio_ffmpeg.get_ffmpeg_exe(),
         "-framerate",
@@ -376,6 +393,8 @@ def encode(folder, frames, out, fps, chapters=None):
         "medium",
     ]
     _ffmpeg(command, out, "encode")
+    if audio is not None:
+        mux_audio(imageio_ffmpeg.get_ffmpeg_exe(), out, audio)
     return None
 
 
@@ -406,7 +425,64 @@ def ffmpeg_path(path):
     return "file:" + os.path.abspath(path)
 
 
-def _encode_in_blender(folder, frames, out, fps, chapters=None):
+AUDIO_SUFFIXES = (".wav", ".mp3", ".m4a", ".ogg")
+
+
+def audio_seconds(path):
+    """How long the recording at ``path`` lasts, in seconds (read by Blender's audio library);
+    UsageError naming it if it is not a recording qd takes or does not read."""
+    import aud
+
+    if path.suffix.lower() not in AUDIO_SUFFIXES:
+        raise UsageError(f"--audio {path}: expected a {', '.join(AUDIO_SUFFIXES)} recording")
+    try:
+        sound = aud.Sound(str(path))
+        rate = sound.specs[0]
+        samples = sound.length
+    except aud.error as error:
+        raise UsageError(f"--audio {path}: cannot read it as a recording ({error})") from None
+    if not (rate > 0 and samples > 0):
+        raise UsageError(f"--audio {path}: the recording is empty")
+    return samples / rate
+
+
+def mux_audio(ffmpeg, movie, audio):
+    """Give ``movie`` (an H.264 .mp4, its chapters kept) the recording ``audio`` as AAC sound,
+    in place: written beside it under a temporary name, then renamed over it."""
+    muxed = safe_write.temporary(movie)
+    try:
+        command = [ffmpeg, "-i", ffmpeg_path(movie), "-i", ffmpeg_path(audio), "-map", "0:v", "-map", "1:a"]
+        command += ["-map_chapters", "0", "-c:v", "copy", "-c:a", "aac", "-b:a", "160k"]
+        _ffmpeg(command, muxed, "add the audio to")
+        os.replace(muxed, movie)
+    finally:
+        safe_write.discard(muxed)
+
+
+def check_sound(path):
+    """safe_write.Damaged unless Blender's audio library reads a sound track from the movie ``path``."""
+    import aud
+
+    try:
+        length = aud.Sound(str(path)).length
+    except aud.error:
+        raise safe_write.Damaged("the movie has no sound track that decodes") from None
+    if length <= 0:
+        raise safe_write.Damaged("the movie's sound track is empty")
+
+
+def _add_sound_strip(editor, audio):
+    """The recording ``audio`` as a sound strip from the encoder scene's first frame."""
+    strips = editor.strips if hasattr(editor, "strips") else editor.sequences  # renamed in Blender 5.0
+    strips.new_sound("QD Sound", str(audio), 2, 1)
+
+
+def _sound_settings(scene):
+    ffmpeg = scene.render.ffmpeg
+    ffmpeg.audio_codec, ffmpeg.audio_channels, ffmpeg.audio_bitrate = "AAC", "STEREO", 160
+
+
+def _encode_in_blender(folder, frames, out, fps, chapters=None, audio=None):
     """The frames through Blender's sequencer in a scene of its own, whose colour management
     passes them through unchanged (``_pass_colours_through``); chapter marks added by remuxing
     with an ffmpeg on PATH (Blender's FFmpeg writer has none), or a line saying they are missing."""
@@ -425,6 +501,9 @@ def _encode_in_blender(folder, frames, out, fps, chapters=None):
         encoder.frame_start, encoder.frame_end = 1, len(names)
         _pass_colours_through(encoder, strip)
         _movie_settings(encoder)
+        if audio is not None:
+            _add_sound_strip(editor, audio)
+            _sound_settings(encoder)
         encoder.render.filepath = blender_output_path(out)
         bpy.ops.render.render(animation=True, scene=encoder.name)
     finally:
@@ -452,7 +531,7 @@ def _add_chapters(folder, movie, chapters, seconds):
         return
     chaptered = folder / "chaptered.mp4"
     _ffmpeg(
-        [ffmpeg, "-i", str(movie), *_chapter_inputs(folder, chapters, seconds), "-c", "copy"],
+        [ffmpeg, "-i", ffmpeg_path(movie), *_chapter_inputs(folder, chapters, seconds), "-c", "copy"],
         chaptered,
         "add chapters to",
     )

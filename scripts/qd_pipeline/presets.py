@@ -224,7 +224,10 @@ def _dirac_cues(rig, scene, first, lead, fps):
     return cues
 
 
-TOUR = '"this is 1: the label 1 faces you" pause:1.5 i reset j reset k reset i j reset k k hold:k:360'
+TOUR = (
+    '"this is 1: the label 1 faces you" pause:1.5 i reset j reset k reset i j reset '
+    'k k ="k k = \u22121: the labels carry no sign; the belt\'s twist tells \u22121 from 1" hold:k:360'
+)
 BALL = Look(target=(-0.026, 0.11, -0.046), distance=4.93, elevation=0.45, azimuth=0.5, lens=40.0)
 WIDE = Look(target=(-0.2, -0.573, 0.708), distance=5.821, elevation=0.5, azimuth=0.0, lens=40.0, inset=0.18)
 PRESETS = {
@@ -266,11 +269,10 @@ PRESETS = {
         ),
         Preset(
             "default",
-            "the tour, a lesson: 1, i, j and k one at a time, i j = k, k k = -1, then holding k: "
-            "the belt trick and back to 1 after 720 degrees",
+            "the tour, a lesson: 1, i, j and k one at a time, i j = k, k k = -1 (the twist, not the "
+            "labels, tells -1 from 1), then holding k: the belt trick and back to 1 after 720 degrees",
             _program(TOUR),
             best=0.84,
-            pace={"multiply_seconds": 0.9, "hold_seconds": 1.0, "reset_seconds": 0.6},
         ),
         *(_solid_preset(name) for name in ("tetrahedron", "cube", "octahedron", "dodecahedron", "icosahedron")),
         Preset(
@@ -417,12 +419,15 @@ def pace_for(preset, fps, **chosen):
     return pacing.Pace(fps=fps, **{**preset.pace, **{k: v for k, v in chosen.items() if v is not None}})
 
 
-def animate(scene, preset, pace):
-    """Build the preset in ``scene`` from frame 1 at ``pace``, the end held; what it animated."""
+def animate(scene, preset, pace, at_least_seconds=0.0):
+    """Build the preset in ``scene`` from frame 1 at ``pace``, the end held (the movie lasting at
+    least ``at_least_seconds``); what it animated. ValueError for a narrated preset with no steps."""
     scene.frame_start = scene.frame_end = 1
     belts, lesson, cues = preset.build(scene, pace)
+    if pace.narration and lesson is None:
+        raise ValueError(f"the {preset.name} preset has no program steps to narrate")
     last = scene.frame_end
-    scene.frame_end = last + pace.frames(END_HOLD_SECONDS)
+    scene.frame_end = max(last + pace.frames(END_HOLD_SECONDS), pace.frames(at_least_seconds))
     length_ms = round((scene.frame_end - scene.frame_start + 1) * 1000 / pace.fps)
     if cues is None:
         cues = captions.cues(lesson) if lesson is not None else [captions.Cue(0, length_ms, preset.title)]
@@ -431,11 +436,15 @@ def animate(scene, preset, pace):
     return Animated(belts, lesson, cues, (min(first, last), last))
 
 
-def cues_between(animated, start, end, fps):
-    """The animated captions of the scene frames ``start`` to ``end`` (a movie of just those
-    frames): shifted to begin at 0, cut to its length, the empty ones left out."""
+def cues_between(animated, start, end, fps, cues=None):
+    """The animated captions (or ``cues``, such as a narration's) of the scene frames ``start`` to
+    ``end`` (a movie of just those frames): shifted to begin at 0, cut to its length, the empty
+    ones left out."""
     offset, length = round((start - 1) * 1000 / fps), round((end - start + 1) * 1000 / fps)
-    cut = [captions.Cue(max(0, cue.start - offset), min(length, cue.end - offset), cue.text) for cue in animated.cues]
+    cut = [
+        captions.Cue(max(0, cue.start - offset), min(length, cue.end - offset), cue.text)
+        for cue in (animated.cues if cues is None else cues)
+    ]
     return [cue for cue in cut if cue.end > cue.start]
 
 

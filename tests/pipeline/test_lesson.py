@@ -11,6 +11,7 @@ from bpy_extras.object_utils import world_to_camera_view
 
 from qd_addon.blender import animation, lookup
 from qd_addon.presentation import captions, typeset
+from qd_addon.presentation.program import Multiply, MultiplyBy, Pause, Reset
 from scripts import render_movie
 from scripts.qd_pipeline import glyphs
 from scripts.qd_pipeline import scene as pipeline_scene
@@ -40,6 +41,31 @@ def tag_track(scene, belt):
     return np.array(points), np.array(lengths), np.array(quaternions)
 
 
+def tag_rotations(scene, belt):
+    """Per frame: the tag's world rotation as read back from Blender (matrix_world) and the
+    belt's geodesic w (its evaluated property)."""
+    tag = lookup.tag_of(belt)
+    rotations, geodesics = [], []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        rotations.append(tag.matrix_world.to_quaternion())
+        geodesics.append(np.array(belt.qd.w))
+    return rotations, np.array(geodesics)
+
+
+def motion_runs(moving, bridge=0):
+    """(first, end) of each run of True in ``moving`` (frame steps where the tag moves), runs
+    apart by at most ``bridge`` steps joined (a belt trick may keep the tag still a moment)."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], moving.astype(int), [0]])))
+    runs = []
+    for start, end in zip(edges[::2], edges[1::2]):
+        if runs and start - runs[-1][1] <= bridge:
+            runs[-1] = (runs[-1][0], end)
+        else:
+            runs.append((start, end))
+    return runs
+
+
 @pytest.mark.parametrize("program", ["hold-k", "default"])
 def test_the_belt_trick_takes_its_time_and_is_no_whip(program):
     scene, _, animated = built(program)
@@ -48,13 +74,42 @@ def test_the_belt_trick_takes_its_time_and_is_no_whip(program):
     speed = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1)  # the tag's fastest point a frame
     at_minus_one = np.abs(q[:, 0] + 1.0) < 1e-5
     in_trick = at_minus_one[1:] & at_minus_one[:-1] & (np.abs(np.diff(lengths)) < 1e-4) & (speed > 1e-7)
-    runs = np.flatnonzero(np.diff(np.concatenate([[0], in_trick.astype(int), [0]])))
-    tricks = list(zip(runs[::2], runs[1::2]))
+    tricks = motion_runs(in_trick)
     assert tricks, "no belt trick found"
     turning = speed[~in_trick & (speed > 1e-7)].max()
     for start, end in tricks:
-        assert (end - start) / FPS >= 2.0  # at least 2 s at 30 fps
+        assert (end - start) / FPS >= 5.0  # a class can follow it
         assert speed[start:end].max() <= 3.0 * turning + 1e-9  # the tag at most 3 times its fastest turn
+
+
+@pytest.mark.parametrize("program", ["default", "fig3", "ijk", "plate", "fig7", "cube"])
+def test_a_class_pace_turns_resets_and_holds(program):
+    """Each state reached held 2.5 s, each half turn of a multiplication 1.5 s, each reset 1.2 s
+    and never turning faster than a multiplication: measured on the tag Blender evaluates (and
+    the belt's w: in the plate's belt trick the tag sits still at the root while the belt moves)."""
+    scene, _, animated = built(program)
+    belt = animated.belts[0]
+    points, _, _ = tag_track(scene, belt)
+    rotations, geodesics = tag_rotations(scene, belt)
+    moving = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) > 1e-7
+    moving |= np.linalg.norm(np.diff(geodesics, axis=0), axis=1) > 1e-7  # a belt trick with the tag still
+    angular = np.array([a.rotation_difference(b).angle for a, b in zip(rotations, rotations[1:])])
+    angular = np.minimum(angular, 2 * math.pi - angular)  # q and -q: the same rotation
+    runs = motion_runs(moving, bridge=FPS // 2)
+    moves = [segment.move for segment in animated.lesson.segments[1:] if not isinstance(segment.move, Pause)]
+    assert len(runs) == len(moves)
+    holds = [(b - a) / FPS for (_, a), (b, _) in zip(runs, runs[1:])] + [(len(moving) - runs[-1][1]) / FPS]
+    assert min(holds) >= 2.5
+    turns = [(run, move) for run, move in zip(runs, moves) if not isinstance(move, Reset)]
+    for (start, end), move in turns:
+        half_turns = angular[start:end].sum() / math.pi
+        if isinstance(move, Multiply | MultiplyBy):
+            assert (end - start) / FPS >= 1.5 * half_turns - 1e-9, move
+    fastest_turn = max(angular[start:end].max() for (start, end), _ in turns)
+    for (start, end), move in zip(runs, moves):
+        if isinstance(move, Reset):
+            assert (end - start) / FPS >= 1.2
+            assert angular[start:end].max() <= fastest_turn * (1 + 1e-3)
 
 
 def test_the_tour_holds_still_at_each_state_it_shows():
@@ -70,11 +125,30 @@ def test_the_tour_holds_still_at_each_state_it_shows():
     assert "k" in named and "\u22121" in named and named[-1] == "1"  # i j = k, k k = -1, back to 1
 
 
+def test_the_tour_says_at_minus_one_that_the_twist_tells_the_sign():
+    scene, _, animated = built("default")
+    (cue,) = [cue for cue in animated.cues if "no sign" in cue.text]
+    assert "twist" in cue.text and cue.text.startswith("k k = \u22121")
+    belt, tag = animated.belts[0], lookup.tag_of(animated.belts[0])
+    frames = range(1 + round(cue.start * FPS / 1000), 1 + round(cue.end * FPS / 1000))
+    assert len(frames) >= 2.5 * FPS
+    matrices = []
+    for frame in frames:
+        scene.frame_set(frame)
+        np.testing.assert_allclose(belt.qd.q, [-1, 0, 0, 0], atol=1e-6)  # held at -1 throughout
+        matrices.append(np.array(tag.matrix_world))
+    np.testing.assert_allclose(matrices, np.broadcast_to(matrices[0], np.shape(matrices)), atol=1e-6)
+
+
 def test_each_caption_is_burnt_in_during_its_cue_only():
-    scene, _, animated = built('"a caption of my own" i j')
+    scene, _, animated = built('"a caption of my own" i j ="i j = k, written" +"added" k')
     texts = sorted((obj for obj in scene.objects if obj.get("qd_caption") is not None), key=lambda o: o.name)
     assert [obj["qd_caption"] for obj in texts] == [cue.text for cue in animated.cues]
     assert animated.cues[1].text == "a caption of my own"
+    assert [cue.text for cue in animated.cues[3:]] == ["i j = k, written", "\u00d7 k\nadded", "k k = \u22121\nadded"]
+    for frame in range(scene.frame_start, scene.frame_end + 1):  # one caption at a time, never none
+        scene.frame_set(frame)
+        assert sum(not obj.hide_render for obj in texts) == 1, frame
     for cue, text in zip(animated.cues, texts):
         frame = 1 + round((cue.start + cue.end) / 2 * FPS / 1000)
         scene.frame_set(frame)
@@ -166,3 +240,44 @@ def test_plus_and_minus_keep_their_bars(tmp_path, engine, size, samples):
             row = box[np.argmin(box.mean(axis=1))]  # the darkest row: the bar
             dark = row < background - 0.5 * (background - box.min())
             assert dark.mean() >= 0.6, (character, row)
+
+
+def test_a_long_caption_is_burnt_in_on_two_lines_inside_the_margins():
+    """A 90-character caption at 640x360 (it filled the frame's width and was clipped): two lines,
+    every glyph inside the 5% margins, measured on the camera's view of the evaluated glyphs."""
+    text = "multiplying by k turns the tag a half turn about the belt; the twist tells k from minus k"
+    scene, _, animated = built(f'"{text}" i')
+    scene.render.resolution_x, scene.render.resolution_y = 640, 360
+    (caption,) = [obj for obj in scene.objects if obj.get("qd_caption") == text]
+    (cue,) = [cue for cue in animated.cues if cue.text == text]
+    scene.frame_set(1 + round((cue.start + cue.end) / 2 * FPS / 1000))
+    xs, baselines = [], set()
+    for instance in bpy.context.evaluated_depsgraph_get().object_instances:
+        if instance.is_instance and instance.parent and instance.parent.original == caption:
+            corners = [
+                world_to_camera_view(scene, scene.camera, instance.matrix_world @ v.co)
+                for v in instance.object.data.vertices
+            ]
+            xs += [corner.x for corner in corners]
+            baselines.add(round(instance.matrix_world.translation.z, 4))
+    assert len(xs) > 0 and 0.05 <= min(xs) and max(xs) <= 0.95
+    assert len(baselines) == 2
+
+
+def test_held_frames_keep_fxaa_and_frames_in_motion_render_without(tmp_path):
+    """Under Workbench's FXAA (the default), a held frame of a movie's frames is the FXAA still
+    of that frame, and a frame in motion the still rendered with anti-aliasing off."""
+    common = ["--program", "i", "--resolution", "96x54", "--fps", "8"]
+    assert render_movie.main([*common, "--out", str(tmp_path / "frames")]) == 0
+    images = [read_png(path) for path in sorted((tmp_path / "frames").iterdir())]
+    apart = [not np.array_equal(a, b) for a, b in zip(images, images[1:])]
+    moving = next(n for n in range(1, len(apart)) if apart[n - 1] and apart[n]) + 1  # unlike both neighbours
+    held = len(images)  # the end, held
+    for frame, samples in ((moving, "1"), (held, "2"), (moving, "2")):
+        out = tmp_path / f"still_{frame}_{samples}.png"
+        arguments = [*common, "--samples", samples, "--still-frame", str(frame), "--out", str(out)]
+        assert render_movie.main(arguments) == 0
+    frame_of = {frame: images[frame - 1] for frame in (moving, held)}
+    np.testing.assert_array_equal(frame_of[held], read_png(tmp_path / f"still_{held}_2.png"))
+    np.testing.assert_array_equal(frame_of[moving], read_png(tmp_path / f"still_{moving}_1.png"))
+    assert not np.array_equal(frame_of[moving], read_png(tmp_path / f"still_{moving}_2.png"))

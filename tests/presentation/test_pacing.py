@@ -71,8 +71,8 @@ def test_a_multiplication_is_eased_and_held():
     result = timeline("i", pace)
     lead, move = result.segments
     assert (lead.start, lead.still, lead.end) == (0, 0, 19)  # 0.6 s of the 1 state after frame 0
-    assert move.still - move.start + 1 == 39  # 1.3 s at 30 fps
-    assert move.end - move.still == 1 + 18  # the arrival, then 0.6 s still
+    assert move.still - move.start + 1 == 45  # 1.5 s at 30 fps
+    assert move.end - move.still == 1 + 75  # the arrival, then 2.5 s still
     assert result.frames == move.end
     np.testing.assert_array_equal(result.q[-1], [0, 1, 0, 0])  # exactly i
     np.testing.assert_allclose(result.w[-1], [math.pi / 2, 0, 0], atol=1e-12)
@@ -88,11 +88,11 @@ def test_a_multiplication_is_eased_and_held():
     )
 
 
-def test_every_state_reached_is_held_half_a_second():
+def test_every_state_reached_is_held_for_a_class():
     result = timeline("i j -k reset k k trick hold:k:360 pause", Pace(fps=FPS))
-    for segment in result.segments:
+    for segment in result.segments[1:-1]:
         assert np.all(result.w[segment.still : segment.end] == result.w[segment.still])
-        assert segment.end - segment.still >= 0.5 * FPS
+        assert segment.end - segment.still >= 2.5 * FPS
     pause = result.segments[-1]
     assert pause.start == pause.still and pause.end - pause.start == FPS  # pause: 1 s by default
     assert min(still_runs(result.w)) == 1 and max(still_runs(result.w)) >= FPS
@@ -174,9 +174,9 @@ def test_bad_input_changes_nothing():
     with pytest.raises(ValueError, match="token 1 'x'"):
         timeline("x", Pace(), demonstrator)
     assert demonstrator.state == before
-    with pytest.raises(ValueError, match="would pass 100 frames at move 2 'j'"):
-        timeline("i j k", Pace(max_frames=100))
-    assert timeline("i", Pace(hold_seconds=0, lead_in_seconds=0)).frames == 1 + 39
+    with pytest.raises(ValueError, match="would pass 200 frames at move 2 'j'"):
+        timeline("i j k", Pace(max_frames=200))
+    assert timeline("i", Pace(hold_seconds=0, lead_in_seconds=0)).frames == 1 + 45
     for bad in (
         {"fps": 0},
         {"hold_seconds": -1},
@@ -192,3 +192,21 @@ def test_bad_input_changes_nothing():
 def test_distinct_frames_skip_the_holds(hold_k):
     distinct = hold_k.distinct()
     assert distinct[0] and distinct.sum() == hold_k.frames - sum(run - 1 for run in still_runs(hold_k.w))
+
+
+def test_a_narrated_timeline_starts_each_move_at_its_cue():
+    """Cues at 0, 3 and 7.5 s (30 fps): the moves start on frames 1 (the first after the start
+    state), 90 and 225, each state held until the next cue, the last until its cue's end."""
+    narration = ((0, 2000), (3000, 6000), (7500, 9010))
+    result = timeline("i j reset", Pace(fps=FPS, narration=narration))
+    moves = result.segments[1:]
+    assert [segment.start for segment in moves] == [1, 90, 225]
+    assert [segment.end for segment in moves] == [90, 225, 271]  # 9.01 s: 270.3 frames, rounded up
+    assert all(segment.still - segment.start + 1 == 45 for segment in moves)  # half turns at the pace
+    with pytest.raises(ValueError, match=r"move 2 'j' is due at 1\.00 s .* runs to 1\.53 s"):
+        timeline("i j reset", Pace(fps=FPS, narration=((0, 1000), (1000, 2000), (5000, 6000))))
+    with pytest.raises(ValueError, match="the narration has 2 cues and the program 3 steps"):
+        timeline("i j reset", Pace(fps=FPS, narration=((0, 1000), (3000, 4000))))
+    for bad in (((0, 1000), (900, 2000)), ((500, 500),), ((0.5, 1000),)):
+        with pytest.raises(ValueError, match="narration cue"):
+            Pace(narration=bad)
