@@ -107,7 +107,8 @@ def build_stand(belt):
     clamp.data.materials.append(materials.dark())
     parts = [clamp]
     if belt.qd.show_axes:
-        parts += axes(collection, root, origin=Vector((-0.75, -0.2, 0.0)), length=0.3)
+        # beside the belt's sweep, to the right of and below the fixed end: small, off the centre
+        parts += axes(collection, root, origin=Vector((0.75, -0.45, 0.0)), length=0.2)
     meshes.replace_mesh(root, parts, "QD Stand")
 
 

@@ -129,11 +129,11 @@ def _solid_caption(name, turn, n):
 
 
 SOLID_LOOKS = {  # fitted to each solid's sweep, clear of its captions and readout
-    "tetrahedron": Look(target=(0.096, 0.018, 0.408), distance=5.017),
-    "cube": Look(target=(-0.063, -0.096, 0.516), distance=2.878),
-    "octahedron": Look(target=(-0.049, -0.087, 0.507), distance=2.831),
-    "dodecahedron": Look(target=(-0.103, 0.018, 0.466), distance=3.743),
-    "icosahedron": Look(target=(-0.098, 0.019, 0.465), distance=3.709),
+    "tetrahedron": Look(target=(0.5, 0.102, 0.457), distance=5.084, elevation=0.4, azimuth=0.0),
+    "cube": Look(target=(0.306, -0.13, 0.508), distance=2.765),
+    "octahedron": Look(target=(0.299, -0.115, 0.499), distance=2.649),
+    "dodecahedron": Look(target=(0.275, 0.022, 0.293), distance=3.886, azimuth=0.6),
+    "icosahedron": Look(target=(0.28, 0.03, 0.282), distance=3.873, azimuth=0.6),
 }
 
 
@@ -179,27 +179,27 @@ PRESETS = {
             "fig3",
             "the belt trick equation k^2 = (-k)^2 (figure 3)",
             _program("k k trick"),
-            look=Look(target=(0.081, -0.077, 0.464), distance=2.814),
+            look=Look(target=(0.3, -0.121, 0.503), distance=2.695),
             best=0.85,
         ),
         Preset(
             "ijk",
             "i then j gives k, then -k returns to 1 (section 2.2)",
             _program("i j -k"),
-            look=Look(target=(0.235, -0.224, 0.5), distance=3.82),
+            look=Look(target=(0.503, -0.207, 0.51), distance=3.26),
             best=0.6,
         ),
         Preset(
             "hold-k",
             "holding k: the belt trick at the midway point, untwisted after 720 degrees (section 5.1)",
             _program("hold:k:720"),
-            look=Look(target=(0.093, -0.037, 0.439), distance=3.124),
+            look=Look(target=(0.3, -0.121, 0.503), distance=2.695),
         ),
         Preset(
             "plate",
             "the plate trick j^4 = 1 (section 3)",
             _program("j j j j"),
-            look=Look(target=(0.211, -0.01, 0.391), distance=2.981),
+            look=Look(target=(0.162, -0.054, 0.523), distance=2.653, elevation=0.4, azimuth=0.0),
         ),
         Preset(
             "default",
@@ -270,13 +270,14 @@ PRESETS.update(
             "fig7",
             "the belt beside its geodesic from 1 to q on the j = 0 slice, in sync: i, j, -k (figure 7)",
             _beside_its_path("i j -k"),
-            look=Look(target=(0.2, -0.05, 0.45), distance=4.1, azimuth=0.15),
+            look=Look(target=(0.258, -0.075, 0.504), distance=3.4, azimuth=0.15),
             best=0.42,
         ),
         Preset(
             "fig8",
             "the belt's frame along its spine: tangent (blue), binormal (red), normal (green) (figure 8)",
             _with_frame("i j -k"),
+            look=Look(target=(0.509, -0.194, 0.498), distance=3.368),
             best=0.42,
         ),
     )

@@ -7,7 +7,7 @@ readouts and captions are turned to face it.
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import bpy
 from bpy_extras.object_utils import world_to_camera_view
@@ -15,15 +15,19 @@ from mathutils import Matrix, Vector
 
 from qd_addon.presentation import eyepoint
 
+# A little above the paper's eyepoint (``eyepoint.ELEVATION``): the belt along k, at q = 1 and
+# at every turn, stands taller in the frame, and its two faces still read.
+MOVIE_ELEVATION = 0.62
+
 
 @dataclass(frozen=True)
 class Look:
     """Where the camera looks, in the paper's coordinates of the first demonstrator's root. The
     default frames the tour (every kind of move) clear of its captions, readout and inset."""
 
-    target: tuple = (0.354, -0.179, 0.44)
-    distance: float = 4.327
-    elevation: float = eyepoint.ELEVATION  # radians above the i-k plane, towards +j
+    target: tuple = (0.378, -0.215, 0.551)
+    distance: float = 3.431
+    elevation: float = MOVIE_ELEVATION  # radians above the i-k plane, towards +j
     azimuth: float = eyepoint.AZIMUTH  # radians from +k towards +i
     lens: float = 42.0
     inset: float = 0.22  # the tag inset's height in the frame's (0: none; see ``inset``)
@@ -53,7 +57,8 @@ def add_camera(scene, look):
     return camera
 
 
-ORBIT_SWING = 0.2  # radians either side of the look's azimuth
+ORBIT_SWING = 0.15  # radians either side of the look's azimuth
+ORBIT_PULL_BACK = 1.2  # the orbiting camera's distance from the target, in the look's distances
 
 
 ORBIT_PERIOD = 10.0  # seconds of holding for one swing there and back
@@ -89,12 +94,13 @@ def orbit_turns(holds, fps, swing=ORBIT_SWING, period=ORBIT_PERIOD):
 
 
 def orbit(camera, look, holds, fps):
-    """Key the camera's slow swing about ``look`` within ``holds`` (see ``orbit_turns``); between
-    holds it stays where the last hold left it."""
+    """Key the camera's slow swing about ``look`` within ``holds`` (see ``orbit_turns``), a little
+    farther than the look (ORBIT_PULL_BACK); between holds it stays where the last hold left it."""
     camera.rotation_mode = "QUATERNION"
     previous = camera.matrix_world.to_quaternion()
+    farther = replace(look, distance=ORBIT_PULL_BACK * look.distance)  # the swing's sweep stays in the frame
     for frame, turn in orbit_turns(holds, fps).items():
-        location, rotation, _ = camera_matrix(look, turn).decompose()
+        location, rotation, _ = camera_matrix(farther, turn).decompose()
         rotation.make_compatible(previous)  # no flip of sign between keys
         camera.location, camera.rotation_quaternion = location, rotation
         previous = camera.rotation_quaternion.copy()

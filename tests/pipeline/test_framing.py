@@ -106,3 +106,47 @@ def test_the_measure_sees_an_object_pushed_out_of_the_frame_and_a_caption_over_t
     assert any(fault[1] == "overlaps" and caption.name in fault[2:] for fault in faults)
     belt.parent.location.x += 3.0
     assert any(fault[1] == "near the edge" and fault[2] == "QD Belt" for fault in framing_faults(built, [1]))
+
+
+def demonstrator_sizes(scene, frames):
+    """(the median over ``frames`` of the belt and tag's larger side, the larger side of the box
+    they sweep over all of them): each side as a fraction of the frame's side along it, the
+    boxes of their evaluated vertices projected by the camera (``rendered_boxes``)."""
+    names = {obj.name for obj in scene.objects if obj.type == "MESH" and obj.qd.role in {"BELT", "TAG"}}
+    sides, swept = [], None
+    for frame in frames:
+        scene.frame_set(frame)
+        boxes = [box for name, box in rendered_boxes(scene).items() if name in names]
+        box = (*np.min(boxes, axis=0)[:2], *np.max(boxes, axis=0)[2:])
+        sides.append(max(box[2] - box[0], box[3] - box[1]))
+        swept = box if swept is None else (*np.minimum(swept[:2], box[:2]), *np.maximum(swept[2:], box[2:]))
+    return float(np.median(sides)), max(swept[2] - swept[0], swept[3] - swept[1])
+
+
+# Presets whose tag sweeps a cone several times the size of one pose (the plate's four quarter
+# turns; the tetrahedron's, dodecahedron's and icosahedron's 3- and 5-fold turns about a tilted
+# axis): a fixed camera that keeps the whole sweep in view shows a typical pose at 0.24 to 0.3.
+WIDE_SWEEPS = {"plate", "tetrahedron", "dodecahedron", "icosahedron"}
+SINGLE = sorted(
+    name
+    for name, preset in PRESETS.items()
+    if preset.build.__name__ in {"build_program", "build_solid", "build_beside_its_path", "build_with_frame"}
+)
+
+
+@pytest.mark.parametrize("preset", SINGLE)
+def test_the_demonstrator_is_big_in_its_frame(preset):
+    """The belt and tag: at a typical frame (the median) their larger side at least 35 % of the
+    frame, over the whole animation they span at least 60 % of it (issue 21)."""
+    built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program=preset, resolution=(640, 360)))
+    median, swept = demonstrator_sizes(built, sampled_frames(built))
+    assert swept >= 0.6, (median, swept)
+    assert median >= (0.2 if preset in WIDE_SWEEPS else 0.35), (median, swept)
+
+
+def test_the_size_measure_sees_a_distant_camera():
+    built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program="i", resolution=(640, 360)))
+    near = demonstrator_sizes(built, [1, built.frame_end])
+    built.camera.data.lens *= 0.5
+    far = demonstrator_sizes(built, [1, built.frame_end])
+    assert far == pytest.approx((0.5 * near[0], 0.5 * near[1]), rel=0.05)
