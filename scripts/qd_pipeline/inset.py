@@ -23,6 +23,7 @@ from . import viewpoint
 DISTANCE = 0.5  # from the camera, in front of everything in the scene
 SPAN = 5.0  # the inset's side in belt half-widths: the tag (3.6 by 3) turning about its centre fits
 # The view from above in the paper's coordinates: the picture's right is i, its up -k, towards the camera j.
+BACKDROP = (0.45, 0.47, 0.52, 1.0)  # flat (lit by nothing): one grey in every engine, the dark tag clear on it
 FROM_ABOVE = Matrix(((1, 0, 0), (0, 0, -1), (0, 1, 0))).transposed()
 
 
@@ -47,10 +48,11 @@ def add(scene, camera, belt, x, y, height):
         holder,
         Matrix.Translation(place * farther / size.z) @ Matrix.Scale(1 + farther, 4),
     )
-    backdrop.data.materials.append(materials.material("QD Inset", (0.6, 0.62, 0.66, 1.0), roughness=0.8))
+    backdrop.data.materials.append(materials.flat("QD Inset", BACKDROP))
     for obj in (view, backdrop):
         obj["qd_inset"] = belt.name
-        obj.visible_shadow = False
+        obj.visible_shadow = False  # Cycles and EEVEE: no shadow of the tag on its backdrop
+        obj.display.show_shadows = False  # Workbench's: the wedge that grew behind a turning tag
     return holder
 
 

@@ -221,3 +221,69 @@ def test_fig1_reads_in_the_main_view_at_640x360(tmp_path):
         clip = np.c_[points, np.ones(len(points))] @ transform.T
         mask = mask_of(pixels, 0.5 * (clip[:, :2] / clip[:, 3:] + 1))
         assert bar_below(mask) and glyph_height(mask) >= 12, (label, glyph_height(mask))
+
+
+def backdrop_pixels(scene, pixels, belt):
+    """The rendered colours (0..1) of the pixels whose whole area shows the inset's backdrop:
+    rays from the camera through the pixel's centre and its four corners all meet the backdrop
+    first (Blender's ray casts on the evaluated scene), and so do rays 1.5 pixels beyond its corners
+    (the reach of the engines' pixel filters): the tag and its anti-aliased edge left out."""
+    height, width = pixels.shape[:2]
+    camera = scene.camera
+    corners = [camera.matrix_world @ corner for corner in camera.data.view_frame(scene=scene)]
+    top_right, bottom_right, bottom_left, top_left = (np.array(corner) for corner in corners)
+    eye = np.array(camera.matrix_world.translation)
+    backdrop = next(
+        o for o in scene.objects if o.get("qd_inset") == belt.name and o.name.startswith("QD Inset Backdrop")
+    )
+    box = frame_box_of(scene, backdrop)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+
+    def meets_backdrop(u, v):
+        point = bottom_left + u * (bottom_right - bottom_left) + v * (top_left - bottom_left)
+        hit, *_, obj, _ = scene.ray_cast(depsgraph, Vector(eye), Vector(point - eye).normalized())
+        return hit and obj.original == backdrop
+
+    kept = []
+    for y in range(int(box[1] * height), int(np.ceil(box[3] * height))):
+        for x in range(int(box[0] * width), int(np.ceil(box[2] * width))):
+            spots = [(x + 0.5, y + 0.5), *((x + a, y + b) for a in (-1.5, 2.5) for b in (-1.5, 2.5))]
+            if all(meets_backdrop(a / width, b / height) for a, b in spots):
+                kept.append(pixels[y, x, :3])
+    return np.array(kept)
+
+
+def frame_box_of(scene, obj):
+    matrix = np.array(evaluated_matrix(obj))
+    points = np.array([tuple(v.co) for v in obj.data.vertices]) @ matrix[:3, :3].T + matrix[:3, 3]
+    clip = np.c_[points, np.ones(len(points))] @ camera_transform(scene).T
+    xy = 0.5 * (clip[:, :2] / clip[:, 3:] + 1)
+    return (*xy.min(axis=0), *xy.max(axis=0))
+
+
+def times_k_frames(animated):
+    """Frames through the tour's first x k: its start, a quarter, halfway, three quarters, its end."""
+    segment = next(s for s in animated.lesson.segments if getattr(s.move, "axis", None) == "k")
+    return [1 + round(segment.start + f * (segment.still - segment.start)) for f in (0.0, 0.25, 0.5, 0.75, 1.0)]
+
+
+# Workbench is not here yet: its world-space cavity (ambient occlusion, sampled) greys the inset's
+# backdrop by the tag in front of it (4.6 to 5.0/255 measured; 1.9 without the cavity, the
+# rest the scene's shadow on it), and Workbench has no per-object switch for either.
+@pytest.mark.parametrize("engine, size", [("cycles", (320, 180)), ("eevee", (160, 90))])
+def test_the_inset_backdrop_is_flat_while_the_tag_turns(tmp_path, engine, size):
+    """The inset's backdrop: one colour, its standard deviation at most 1/255 in each channel,
+    at frames through the tour's x k (where a grey wedge, the tag's shadow, grew in it), and on
+    the last frame of the tour; EEVEE (slow here) on one frame."""
+    built, _, animated = scene_module.build_scene(
+        scene_module.SceneOptions(program="default", engine=engine, resolution=size, samples=4)
+    )
+    frames = times_k_frames(animated)[2:3] if engine == "eevee" else [*times_k_frames(animated), built.frame_end]
+    spreads = []
+    for frame in frames:
+        path = tmp_path / f"{frame}.png"
+        output.render_still(built, frame, path)
+        colours = backdrop_pixels(built, read_png(path), animated.belts[0])
+        assert len(colours) > 0.15 * (0.22 * size[1]) ** 2, (frame, len(colours))  # much of the square
+        spreads.append((frame, float(colours.std(axis=0).max() * 255)))
+    assert all(spread <= 1.0 for _, spread in spreads), spreads
