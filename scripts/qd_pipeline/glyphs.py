@@ -13,13 +13,21 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from qd_addon.blender import assets
+from qd_addon.blender import assets, materials
 from qd_addon.presentation import typeset
 
 GLYPHS = "QD Glyphs"
 NODE_GROUP = "QD Glyph Text"
 GLYPH_ATTRIBUTE, SCALE_ATTRIBUTE = "glyph", "scale"
 FONT_ASSETS = {style: f"fonts/{name}" for style, name in typeset.FONTS.items()}
+# The bold imaginaries in the hues of their axes (``materials.AXIS_COLOURS``: i red, j green, k
+# blue), darkened until each stands at least 4.5:1 against the backdrop (WCAG's ratio for text;
+# the axes' own colours reach only 2.3 to 4.3:1 on it): scene linear, flat.
+IMAGINARY_COLOURS = {
+    "i": (0.4, 0.012, 0.008, 1.0),
+    "j": (0.011, 0.14, 0.014, 1.0),
+    "k": (0.02, 0.06, 0.5, 1.0),
+}
 
 
 def _text_mesh(font, body):
@@ -55,9 +63,17 @@ def _glyph_mesh(font, character, material, scale):
     return mesh
 
 
+def glyph_material(character, style, material):
+    """The material of a glyph: ``material`` (the text's), the bold i, j and k in their axes' hues."""
+    if style == "bold" and character in IMAGINARY_COLOURS:
+        return materials.flat(f"QD Text {character}", IMAGINARY_COLOURS[character])
+    return material
+
+
 def glyph_collection(material):
     """The collection of glyph objects, one a (character, style) of GLYPH_SET in its order
-    (made once per file; the blank first)."""
+    (made once per file; the blank first), in ``material`` but for the bold imaginaries
+    (``glyph_material``)."""
     existing = bpy.data.collections.get(GLYPHS)
     if existing is not None and len(existing.objects) == len(typeset.GLYPH_SET):
         return existing
@@ -70,7 +86,7 @@ def glyph_collection(material):
         mesh = (
             bpy.data.meshes.new("QD Glyph blank")
             if character == " "
-            else _glyph_mesh(fonts[style], character, material, to_ems[style])
+            else _glyph_mesh(fonts[style], character, glyph_material(character, style, material), to_ems[style])
         )
         mesh.name = f"QD Glyph {index:03d}"
         collection.objects.link(bpy.data.objects.new(f"QD Glyph {index:03d}", mesh))
