@@ -16,8 +16,8 @@ import numpy as np
 from ..blender import materials, meshes, objects
 
 ROLE = "BELT_FRAME"
-STATIONS = 9
-ARROW_LENGTH = 0.1  # in belt lengths: the stations are 1/8 apart
+STATIONS = 5
+ARROW_LENGTH = 0.19  # in belt lengths: the stations are 1/4 apart, a few large arrows read best
 # Each arrow's axis, the axis it starts as, and its local frame: (x, y, z) -> the frame vectors
 # (index into (t, b, n)) with z along the arrow; cyclic in the right-handed (b, n, t).
 ARROWS = (("t", "k", (1, 2, 0)), ("b", "i", (2, 0, 1)), ("n", "j", (0, 1, 2)))
@@ -26,7 +26,7 @@ ARROWS = (("t", "k", (1, 2, 0)), ("b", "i", (2, 0, 1)), ("n", "j", (0, 1, 2)))
 @lru_cache(maxsize=1)
 def arrow_template():
     """A unit arrow along +z (``meshes.arrow``): its vertices (v, 3) and faces, as arrays."""
-    mesh = meshes.arrow(bpy.data.meshes.new("QD Frame Arrow"), 1.0, 0.05, 0.32, 0.13, segments=8)
+    mesh = meshes.arrow(bpy.data.meshes.new("QD Frame Arrow"), 1.0, 0.06, 0.3, 0.15, segments=8)
     vertices = np.array([tuple(v.co) for v in mesh.vertices], dtype=np.float32)
     faces = [tuple(p.vertices) for p in mesh.polygons]
     bpy.data.meshes.remove(mesh)

@@ -30,7 +30,7 @@ IMAGINARY_COLOURS = {
 }
 
 
-def _text_mesh(font, body):
+def text_mesh(font, body):
     """Blender's tessellation of ``body`` in ``font`` at text size 1, as a new mesh."""
     curve = bpy.data.curves.new("QD glyph", type="FONT")
     curve.font, curve.body, curve.size = font, body, 1.0
@@ -44,7 +44,7 @@ def _text_mesh(font, body):
 
 
 def _right_edge(font, body):
-    mesh = _text_mesh(font, body)
+    mesh = text_mesh(font, body)
     right = max(vertex.co.x for vertex in mesh.vertices)
     bpy.data.meshes.remove(mesh)
     return right
@@ -57,7 +57,7 @@ def units_per_em(font, style):
 
 
 def _glyph_mesh(font, character, material, scale):
-    mesh = _text_mesh(font, character)
+    mesh = text_mesh(font, character)
     mesh.transform(Matrix.Scale(scale, 4))
     mesh.materials.append(material)
     return mesh

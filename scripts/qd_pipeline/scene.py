@@ -11,7 +11,7 @@ import bpy
 from qd_addon.blender import materials
 from qd_addon.presentation import typeset
 
-from . import caption_texts, engines, inset, presets, readout_glyphs, viewpoint
+from . import caption_texts, engines, frame_legend, inset, presets, readout_glyphs, viewpoint
 
 # quality: (resolution scale, samples for each engine; for Workbench the anti-aliasing samples,
 # where 2 is FXAA, the cheapest that keeps the text's edges clean)
@@ -96,6 +96,8 @@ def build_scene(options):
     _add_readouts(scene, camera, animated.belts, text_material)
     caption_texts.add(scene, camera, animated.cues, text_material)
     inset.add_all(scene, camera, animated.belts, preset.look.inset)
+    if any(belt.qd.show_frame for belt in animated.belts):
+        frame_legend.add(scene, camera)
     if options.camera == "orbit":  # the texts and insets hang from the camera: they follow it
         viewpoint.orbit(camera, preset.look, viewpoint.hold_frames(animated.lesson, scene.frame_end), options.fps)
     scene.frame_set(1)

@@ -57,9 +57,9 @@ def rendered_boxes(scene):
 
 
 def is_overlay(scene, name):
-    """A caption, a readout or a tag inset: drawn over the scene, in the camera's view."""
+    """A caption, a readout, a tag inset or the frame's legend: drawn over the scene, in the camera's view."""
     obj = scene.objects.get(name)
-    return obj is None or "qd_caption" in obj or "qd_belt" in obj  # None: an inset's name (see rendered_boxes)
+    return obj is None or any(key in obj for key in ("qd_caption", "qd_belt", "qd_legend"))  # None: an inset's name
 
 
 def overlap(a, b):

@@ -9,7 +9,7 @@ import pytest
 
 from scripts import render_movie
 from scripts.qd_pipeline import scene as scene_module
-from scripts.qd_pipeline.viewpoint import paper_to_world
+from scripts.qd_pipeline.viewpoint import ORBIT_PULL_BACK, paper_to_world
 
 
 @pytest.fixture(scope="module")
@@ -39,8 +39,9 @@ def test_the_camera_keeps_its_distance_and_height_and_looks_at_the_target(orbiti
     for pose in poses.values():
         location, forward = pose[:3, 3], -pose[:3, 2]
         offset = location - target
-        assert np.linalg.norm(offset) == pytest.approx(look.distance, abs=1e-4)
-        assert math.asin(offset[2] / look.distance) == pytest.approx(look.elevation, abs=1e-4)
+        distance = ORBIT_PULL_BACK * look.distance  # a little farther: the swing's sweep stays in the frame
+        assert np.linalg.norm(offset) == pytest.approx(distance, abs=1e-4)
+        assert math.asin(offset[2] / distance) == pytest.approx(look.elevation, abs=1e-4)
         np.testing.assert_allclose(forward, -offset / np.linalg.norm(offset), atol=1e-4)
         turns.append(math.atan2(offset[0], -offset[1]) - look.azimuth)
     assert 0.1 < max(np.abs(turns)) <= 0.25  # a slow swing of about 10 degrees either side
