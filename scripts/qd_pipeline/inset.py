@@ -10,7 +10,8 @@ The inset is the tag's own mesh on an object that hangs from the camera: a holde
 the camera's view (``viewpoint.pin_to_view``) turns the paper's frame into that view from above,
 and a pivot copies the tag's rotation in its demonstrator (a Copy Rotation constraint, local
 to local). Blender evaluates it every frame by itself, in every engine and in a baked file
-without the add-on, and it follows the camera when the camera moves.
+without the add-on, and it follows the camera when the camera moves. A grey square edge frames
+it; inside, the tag is seen against the world's plain backdrop.
 """
 
 import bpy
@@ -21,9 +22,15 @@ from qd_addon.blender import lookup, materials
 from . import viewpoint
 
 DISTANCE = 0.5  # from the camera, in front of everything in the scene
+# The inset's edge: a grey square ring, far behind the tag (some 30 tag sizes) and still in
+# front of the scene. Inside it the tag is seen against the world's plain backdrop, flat in every
+# engine: a filled square was grainy in Workbench (its cavity's sampled occlusion, even far from
+# the tag) and caught the turning tag's shadow, a grey wedge.
+BACKDROP_DISTANCE = 1.5
 SPAN = 5.0  # the inset's side in belt half-widths: the tag (3.6 by 3) turning about its centre fits
 # The view from above in the paper's coordinates: the picture's right is i, its up -k, towards the camera j.
-BACKDROP = (0.45, 0.47, 0.52, 1.0)  # flat (lit by nothing): one grey in every engine, the dark tag clear on it
+BACKDROP = (0.3, 0.32, 0.36, 1.0)  # the edge's grey, flat (lit by nothing): the same in every engine
+BORDER = 0.05  # the edge's width, of the inset's side
 FROM_ABOVE = Matrix(((1, 0, 0), (0, 0, -1), (0, 1, 0))).transposed()
 
 
@@ -40,11 +47,11 @@ def add(scene, camera, belt, x, y, height):
     copy = pivot.constraints.new("COPY_ROTATION")
     copy.target, copy.owner_space, copy.target_space = tag, "LOCAL", "LOCAL"
     view = _object(scene, f"QD Inset Tag {belt.name}", tag.data, pivot, Matrix.Translation(-_centre(tag)))
-    farther = 0.6 * SPAN * rho * size.z / DISTANCE  # behind the turning tag, along the ray: centred in view
+    farther = BACKDROP_DISTANCE / DISTANCE - 1  # behind the turning tag, along the ray: centred in view
     backdrop = _object(
         scene,
         f"QD Inset Backdrop {belt.name}",
-        _square(SPAN * rho),
+        _frame(SPAN * rho, BORDER * SPAN * rho),
         holder,
         Matrix.Translation(place * farther / size.z) @ Matrix.Scale(1 + farther, 4),
     )
@@ -75,10 +82,13 @@ def _object(scene, name, data, parent, matrix):
     return obj
 
 
-def _square(side):
+def _frame(side, border):
+    """A square ring ``side`` wide, its band ``border`` wide: the inset's edge, open in the middle."""
     mesh = bpy.data.meshes.new("QD Inset Backdrop")
-    half = 0.5 * side
-    mesh.from_pydata([(-half, -half, 0), (half, -half, 0), (half, half, 0), (-half, half, 0)], [], [(0, 1, 2, 3)])
+    outer, inner = 0.5 * side, 0.5 * side - border
+    corners = ((-1, -1), (1, -1), (1, 1), (-1, 1))
+    vertices = [(outer * x, outer * y, 0) for x, y in corners] + [(inner * x, inner * y, 0) for x, y in corners]
+    mesh.from_pydata(vertices, [], [(n, (n + 1) % 4, 4 + (n + 1) % 4, 4 + n) for n in range(4)])
     return mesh
 
 

@@ -224,10 +224,10 @@ def test_fig1_reads_in_the_main_view_at_640x360(tmp_path):
 
 
 def backdrop_pixels(scene, pixels, belt):
-    """The rendered colours (0..1) of the pixels whose whole area shows the inset's backdrop:
-    rays from the camera through the pixel's centre and its four corners all meet the backdrop
-    first (Blender's ray casts on the evaluated scene), and so do rays 1.5 pixels beyond its corners
-    (the reach of the engines' pixel filters): the tag and its anti-aliased edge left out."""
+    """The rendered colours (0..1) of the pixels inside the inset's edge whose whole area shows
+    its backdrop, the world: rays from the camera every half pixel over the pixel and 1.5 pixels
+    beyond it (the reach of the engines' pixel filters) all meet nothing (Blender's ray casts on
+    the evaluated scene); the tag, the edge and their anti-aliased rims left out."""
     height, width = pixels.shape[:2]
     camera = scene.camera
     corners = [camera.matrix_world @ corner for corner in camera.data.view_frame(scene=scene)]
@@ -239,16 +239,19 @@ def backdrop_pixels(scene, pixels, belt):
     box = frame_box_of(scene, backdrop)
     depsgraph = bpy.context.evaluated_depsgraph_get()
 
-    def meets_backdrop(u, v):
+    def misses(u, v):
         point = bottom_left + u * (bottom_right - bottom_left) + v * (top_left - bottom_left)
-        hit, *_, obj, _ = scene.ray_cast(depsgraph, Vector(eye), Vector(point - eye).normalized())
-        return hit and obj.original == backdrop
+        return not scene.ray_cast(depsgraph, Vector(eye), Vector(point - eye).normalized())[0]
 
+    x0, y0 = int(box[0] * width) - 2, int(box[1] * height) - 2
+    x1, y1 = int(np.ceil(box[2] * width)) + 2, int(np.ceil(box[3] * height)) + 2
+    # rays every half pixel; a pixel's window reaches 1.5 pixels beyond its corners
+    clear = np.array([[misses(x / width, y / height) for x in np.arange(x0, x1, 0.5)] for y in np.arange(y0, y1, 0.5)])
     kept = []
     for y in range(int(box[1] * height), int(np.ceil(box[3] * height))):
         for x in range(int(box[0] * width), int(np.ceil(box[2] * width))):
-            spots = [(x + 0.5, y + 0.5), *((x + a, y + b) for a in (-1.5, 2.5) for b in (-1.5, 2.5))]
-            if all(meets_backdrop(a / width, b / height) for a, b in spots):
+            rows, columns = slice(2 * (y - y0) - 3, 2 * (y - y0) + 6), slice(2 * (x - x0) - 3, 2 * (x - x0) + 6)
+            if clear[rows, columns].all():
                 kept.append(pixels[y, x, :3])
     return np.array(kept)
 
@@ -267,10 +270,7 @@ def times_k_frames(animated):
     return [1 + round(segment.start + f * (segment.still - segment.start)) for f in (0.0, 0.25, 0.5, 0.75, 1.0)]
 
 
-# Workbench is not here yet: its world-space cavity (ambient occlusion, sampled) greys the inset's
-# backdrop by the tag in front of it (4.6 to 5.0/255 measured; 1.9 without the cavity, the
-# rest the scene's shadow on it), and Workbench has no per-object switch for either.
-@pytest.mark.parametrize("engine, size", [("cycles", (320, 180)), ("eevee", (160, 90))])
+@pytest.mark.parametrize("engine, size", [("workbench", (320, 180)), ("cycles", (320, 180)), ("eevee", (160, 90))])
 def test_the_inset_backdrop_is_flat_while_the_tag_turns(tmp_path, engine, size):
     """The inset's backdrop: one colour, its standard deviation at most 1/255 in each channel,
     at frames through the tour's x k (where a grey wedge, the tag's shadow, grew in it), and on
@@ -284,6 +284,6 @@ def test_the_inset_backdrop_is_flat_while_the_tag_turns(tmp_path, engine, size):
         path = tmp_path / f"{frame}.png"
         output.render_still(built, frame, path)
         colours = backdrop_pixels(built, read_png(path), animated.belts[0])
-        assert len(colours) > 0.15 * (0.22 * size[1]) ** 2, (frame, len(colours))  # much of the square
+        assert len(colours) > 0.05 * (0.22 * size[1]) ** 2, (frame, len(colours))  # beside the tag
         spreads.append((frame, float(colours.std(axis=0).max() * 255)))
     assert all(spread <= 1.0 for _, spread in spreads), spreads
