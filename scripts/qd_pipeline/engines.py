@@ -42,8 +42,8 @@ def add_lights_and_world(scene):
     backdrop keeps everything against one known colour, so contrast can be chosen (and tested).
     """
     centre = (0.0, -0.5, 0.0)
-    _light(scene, "QD Key", "AREA", 110.0, (2.2, -2.8, 3.2), centre, size=2.5)
-    _light(scene, "QD Fill", "AREA", 35.0, (-2.8, -1.8, 1.2), centre, size=3.0)
+    _light(scene, "QD Key", "AREA", 150.0, (2.2, -2.8, 3.2), centre, size=2.5)
+    _light(scene, "QD Fill", "AREA", 15.0, (-2.8, -1.8, 1.2), centre, size=3.0)
     _light(scene, "QD Rim", "AREA", 50.0, (0.5, 2.5, 2.0), centre, size=2.0)
     world = bpy.data.worlds.new("QD World")
     world.color = BACKGROUND
@@ -157,7 +157,7 @@ def configure_engine(scene, engine, samples, resolution, fps):
         shading.color_type = "MATERIAL"
         shading.show_specular_highlight = False  # the studio light's highlights grey the black text
         shading.show_shadows = True
-        shading.shadow_intensity = 0.35
+        shading.shadow_intensity = 0.5
         shading.show_cavity = True
         shading.cavity_type = "WORLD"
         shading.background_type = "WORLD"
