@@ -163,7 +163,7 @@ def _dirac(action, count, inner, **keywords):
 
 TOUR = '"this is 1: the label 1 faces you" pause:1.5 i reset j reset k reset i j reset k k hold:k:360'
 BALL = Look(target=(-0.026, 0.11, -0.046), distance=4.93, elevation=0.45, azimuth=0.5, lens=40.0)
-WIDE = Look(target=(-0.2, -0.573, 0.708), distance=5.821, elevation=0.5, azimuth=0.0, lens=40.0, inset=0.18)
+WIDE = Look(target=(0.0, -0.616, 0.837), distance=5.582, elevation=0.5, azimuth=0.0, lens=40.0, inset=0.18)
 PRESETS = {
     preset.name: preset
     for preset in (
@@ -171,7 +171,7 @@ PRESETS = {
             "fig1",
             "the 1 state, top and bottom views (figure 1)",
             _fig1,
-            look=Look(target=(0.001, -0.116, 0.558), distance=3.267, elevation=0.56, azimuth=0.0, inset=0.0),
+            look=Look(target=(0.2, -0.158, 0.599), distance=2.62, elevation=0.56, azimuth=0.0, inset=0.0),
             best=0.0,
         ),
         Preset("fig2", "multiplication by i (red), j (green) and k (blue) (figure 2)", _fig2, look=WIDE, best=1.0),
