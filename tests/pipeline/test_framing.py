@@ -101,7 +101,8 @@ def test_the_measure_sees_an_object_pushed_out_of_the_frame_and_a_caption_over_t
     assert not framing_faults(built, [1])
     belt = next(obj for obj in built.objects if obj.get("qd_belt") is not None)["qd_belt"]
     caption = next(obj for obj in built.objects if "qd_caption" in obj)
-    caption.matrix_world.translation = belt.matrix_world.translation + Vector((0.0, 0.0, 0.1))
+    middle = sum((vertex.co for vertex in belt.data.vertices), Vector()) / len(belt.data.vertices)
+    caption.matrix_world.translation = belt.matrix_world @ middle  # on the belt's middle
     faults = framing_faults(built, [1])
     assert any(fault[1] == "overlaps" and caption.name in fault[2:] for fault in faults)
     belt.parent.location.x += 3.0
