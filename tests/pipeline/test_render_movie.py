@@ -131,7 +131,8 @@ def test_the_axes_are_optional(tmp_path):
     shown, hidden = read_png(tmp_path / "axes.png"), read_png(tmp_path / "none.png")
 
     def red(image):  # the i axis: red, with little green or blue (the belt's amber has more green)
-        return ((image[..., 0] > 0.55) & (image[..., 1] < 0.35) & (image[..., 2] < 0.35)).sum()
+        scene = image[45:153]  # between the readout and the caption, whose bold i is red too
+        return ((scene[..., 0] > 0.55) & (scene[..., 1] < 0.35) & (scene[..., 2] < 0.35)).sum()
 
     assert red(shown) > 10 and red(hidden) == 0
 
