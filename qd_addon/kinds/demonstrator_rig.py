@@ -111,7 +111,9 @@ def build_stand(belt):
     clamp.data.materials.append(materials.dark())
     parts = [clamp]
     if belt.qd.show_axes:
-        parts += axes(collection, root, origin=Vector((-0.75, -0.26, 0.0)), length=0.3)
+        # beside the belt's sweep, to the right of and below the fixed end: small, off the centre
+        parts += axes(collection, root, origin=Vector((0.75, -0.45, 0.0)), length=0.2)
+    replace_with_labelled(root, parts, "QD Stand")
     replace_with_labelled(root, parts, "QD Stand")
 
 
