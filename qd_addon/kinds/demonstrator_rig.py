@@ -114,7 +114,6 @@ def build_stand(belt):
         # beside the belt's sweep, to the right of and below the fixed end: small, off the centre
         parts += axes(collection, root, origin=Vector((0.75, -0.45, 0.0)), length=0.2)
     replace_with_labelled(root, parts, "QD Stand")
-    replace_with_labelled(root, parts, "QD Stand")
 
 
 def replace_with_labelled(obj, parts, name):
