@@ -48,14 +48,15 @@ def flat(image, spread, radius=2):
 
 def assert_same_colours(movie, png, frame):
     """The movie's frame has the PNG's colours within 3/255: the backdrop away from edges, the
-    belt's orange face and the tag's purple side (their shaded inner parts), each by its median
+    belt's orange face and the tag's purple side (their shaded inner parts; the tag's flatter
+    still, so the blue k of the readout's thin strokes is not taken for it), each by its median
     difference (H.264's own losses scatter single pixels; a colour transform moves them all)."""
     expected, found = decoded(png).astype(int), decoded(movie, frame).astype(int)
     inner = flat(expected, 16)
     regions = {
         "backdrop": (expected == expected[2, 2]).all(axis=-1) & flat(expected, 0),
         "belt": (expected[..., 0] - expected[..., 2] > 60) & inner,
-        "tag": (expected[..., 2] - expected[..., 1] > 30) & (expected[..., 0] < 100) & inner,
+        "tag": (expected[..., 2] - expected[..., 1] > 30) & (expected[..., 0] < 100) & flat(expected, 8),
     }
     assert [region.sum() > 50 for region in regions.values()] == [True] * 3
     for name, region in regions.items():

@@ -85,18 +85,18 @@ def _polyline(collection, name, points, parent, mat, depth, role="PART"):
 # The labels: (text, where in the slice's coordinates, in radii; size): the poles, i and k, the
 # slice's name under the sphere.
 LABELS = (
-    ("1", (0.0, 1.25, 0.0), 0.16),
-    ("\u22121", (0.0, -1.32, 0.0), 0.16),
-    ("i", (1.22, 0.0, 0.0), 0.16),
-    ("k", (0.2, -0.2, 1.05), 0.16),
-    ("the j = 0 slice", (0.0, -1.72, 0.0), 0.1),
+    ("1", (0.0, 1.22, 0.0), 0.13),
+    ("\u22121", (0.0, -1.28, 0.0), 0.13),
+    ("i", (1.2, 0.0, 0.0), 0.13),
+    ("k", (0.19, -0.19, 1.04), 0.13),
+    ("the j = 0 slice", (0.0, -1.66, 0.0), 0.085),
 )
 LABEL_FONT = "fonts/DejaVuSans.ttf"  # a 1 with its flag (Blender's own font's 1 reads as an l at this size)
 
 
 PLATE = "plate"  # the vertex group of the plates behind the labels
 PLATE_COLOUR = (0.86, 0.87, 0.9, 1.0)  # light: the dark labels read on it over the viewport's dark grey too
-PLATE_PADDING = 0.25  # around a label, in its own size
+PLATE_PADDING = 0.2  # around a label, in its own size
 
 
 def _plate(collection, root, label, size):

@@ -2,8 +2,8 @@
 quadrant" (section 2.2), above and in front of the belt, which lies along +k from the fixed end.
 
 The paper's frame has i right, j up and k towards the viewer; Blender's world has z up, so a
-X
-says. The movies' camera and the viewport's framing both start from here.
+demonstrator's root maps the paper's i, j, k onto Blender's x, z and -y (``paper_to_world``).
+The movies' camera and the viewport's framing both start from here.
 """
 
 import math

@@ -201,8 +201,7 @@ def blender_command():
 def write_bundle(scene, plan, folder, movie_name, chunk_size, verbose=False):
     """Bake ``scene`` and write the job bundle ``folder`` (replaced whole); the frames to render."""
     rendered = sorted(set(plan["shows"]))
-    with safe_write.writing(folder) as partial:
-        partial.mkdir()
+    with safe_write.writing(folder, folder=True) as partial:
         with output.quiet(verbose):
             output.save_baked(scene, partial / "scene.blend")
         output.write_join_plan(partial, plan_text(plan))

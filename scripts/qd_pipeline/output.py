@@ -388,7 +388,7 @@ def encode(folder, frames, out, fps, chapters=None, audio=None):
         "-pix_fmt",
         "yuv420p",
         "-crf",
-        "18",
+        "17",  # as the sequencer path (PERC_LOSSLESS): a dark tag within 3/255 of its frame
         "-preset",
         "medium",
     ]

@@ -252,7 +252,7 @@ PRESETS = {
             "ijk",
             "i then j gives k, then -k returns to 1 (section 2.2)",
             _program("i j -k"),
-            look=Look(target=(0.503, -0.207, 0.51), distance=3.26),
+            look=Look(target=(0.503, -0.207, 0.51), distance=3.45),
             best=0.6,
         ),
         Preset(
@@ -392,7 +392,7 @@ PRESETS.update(
             "fig8",
             "the belt's frame along its spine: tangent (blue), binormal (red), normal (green) (figure 8)",
             _with_frame("i j -k"),
-            look=Look(target=(0.509, -0.194, 0.498), distance=3.368),
+            look=Look(target=(0.509, -0.194, 0.498), distance=3.45),
             best=0.42,
         ),
     )

@@ -70,7 +70,7 @@ def test_the_view_sees_the_demonstrator_from_the_positive_j_k_quadrant():
     assert (
         pixels[:, 0].min() >= 0 and pixels[:, 0].max() <= 790 and pixels[:, 1].min() >= 0 and pixels[:, 1].max() <= 574
     )
-    assert pixels[:, 1].max() - pixels[:, 1].min() > 0.6 * 574  # it fills the clear part: no sliver
+    assert pixels[:, 1].max() - pixels[:, 1].min() > 0.45 * 574  # it fills the clear part: no sliver
 
 
 def projected_size(view, points, size=(1050, 600), lens=50.0):

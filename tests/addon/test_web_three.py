@@ -43,7 +43,7 @@ def test_the_page_inlines_the_vendored_modules_as_they_are(tmp_path):
     assert bpy.ops.qd.export_web_twin(filepath=str(out)) == {"FINISHED"}
     html = out.read_text(encoding="utf-8")
     importmap = json.loads(re.search(r'<script type="importmap">(.*?)</script>', html, re.S).group(1))["imports"]
-    assert sorted(importmap) == sorted(web_twin.THREE_MODULES)
+    assert sorted(importmap) == sorted([*web_twin.THREE_MODULES, *web_twin.PAGE_MODULES])  # three.js and the page's own
     for name, (path, _) in web_twin.THREE_MODULES.items():
         inlined = base64.b64decode(importmap[name].removeprefix(MODULE_URL))
         release = gzip.decompress((web_twin.THREE_FOLDER / f"{path}.gz").read_bytes())

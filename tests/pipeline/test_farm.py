@@ -22,7 +22,7 @@ from tests.pipeline.conftest import read_png, temporaries
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "scripts" / "render_movie.py"
 OPENJD = Path(sys.executable).with_name("openjd")  # installed from farm-requirements.txt by scripts/run.sh
-LESSON = ["--program", "i", "--fps", "10", "--resolution", "64x36"]  # 36 frames, a hold at each end
+LESSON = ["--program", "i", "--fps", "10", "--resolution", "64x36"]  # 57 frames, a hold at each end
 
 
 def run(*arguments):
@@ -178,10 +178,10 @@ def test_the_join_refuses_a_folder_with_a_frame_missing_or_damaged(tmp_path, cap
     assert run("--join", folder, "--out", movie) == 2
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and error[0].startswith(f"render_movie.py: error: --join {folder}: ")
-    assert error[0].endswith("frames are missing: 10-20")  # frames 21 to 36 hold frame 20
+    assert error[0].endswith("frames are missing: 10-22")  # frames 23 to 57 hold frame 22
     assert sorted(path.name for path in tmp_path.iterdir()) == ["frames"]
 
-    assert run("--frames", "10:36", "--out", folder) == 0
+    assert run("--frames", "10:57", "--out", folder) == 0
     damaged = folder / "frame_0015.png"
     damaged.write_bytes(damaged.read_bytes()[:-20])
     capsys.readouterr()

@@ -269,7 +269,7 @@ def test_held_frames_keep_fxaa_and_frames_in_motion_render_without(tmp_path):
     of that frame, and a frame in motion the still rendered with anti-aliasing off."""
     common = ["--program", "i", "--resolution", "96x54", "--fps", "8"]
     assert render_movie.main([*common, "--out", str(tmp_path / "frames")]) == 0
-    images = [read_png(path) for path in sorted((tmp_path / "frames").iterdir())]
+    images = [read_png(path) for path in sorted((tmp_path / "frames").glob("frame_*.png"))]
     apart = [not np.array_equal(a, b) for a, b in zip(images, images[1:])]
     moving = next(n for n in range(1, len(apart)) if apart[n - 1] and apart[n]) + 1  # unlike both neighbours
     held = len(images)  # the end, held

@@ -100,7 +100,7 @@ def test_a_chunk_leaves_other_chunks_frames_and_a_whole_run_refuses_what_is_not_
     assert run("--frames", "1:2", "--out", frames) == 0
     (frames / "frame_0009.png").symlink_to(tmp_path / "target.png")  # not the chunk's frame: left alone
     assert run("--frames", "3:4", "--out", frames) == 0
-    assert sorted(os.listdir(frames)) == [f"frame_{n:04d}.png" for n in (1, 2, 3, 4, 9)]
+    assert sorted(os.listdir(frames)) == [*(f"frame_{n:04d}.png" for n in (1, 2, 3, 4, 9)), "qd-join.json"]
     assert not (tmp_path / "target.png").exists()
     capsys.readouterr()
     assert run("--out", frames) == 2  # a whole run would replace the folder, the link with it
@@ -121,7 +121,7 @@ def test_a_name_with_pattern_characters_and_a_newline_works(tmp_path, encoder):
     clip = bpy.data.movieclips.load(str(movie))
     assert (clip.frame_duration, tuple(clip.size)) == (3, (64, 36))
     assert sorted(os.listdir(folder)) == ["f", "m.mp4", "m.srt", "m.vtt"]
-    assert sorted(os.listdir(frames)) == ["frame_0001.png", "frame_0002.png"]
+    assert sorted(os.listdir(frames)) == ["frame_0001.png", "frame_0002.png", "qd-join.json"]
     assert read_png(frames / "frame_0002.png").shape == (36, 64, 4)
     assert os.listdir(tmp_path) == [PATTERN_NAME]  # nothing written where a pattern would have led
 
@@ -167,15 +167,18 @@ def test_a_folder_output_that_is_a_link_fills_the_folder_it_points_to(tmp_path):
     link.symlink_to(target)
     assert run("--frames", "1:2", "--out", link) == 0
     assert run("--frames", "3:3", "--out", link) == 0
-    assert link.is_symlink() and sorted(os.listdir(target)) == [f"frame_{n:04d}.png" for n in (1, 2, 3)]
+    assert link.is_symlink() and sorted(os.listdir(target)) == [
+        *(f"frame_{n:04d}.png" for n in (1, 2, 3)),
+        "qd-join.json",
+    ]
     assert run("--frames", "1:1", "--out", link) == 0 and run("--out", link, "--program", "reset") == 0
-    assert link.is_symlink() and all(name.startswith("frame_") for name in os.listdir(target))
+    assert link.is_symlink() and all(name.startswith("frame_") or name == "qd-join.json" for name in os.listdir(target))
     assert temporaries(tmp_path) == temporaries(tmp_path / "disk") == temporaries(target) == []
 
 
 def test_a_mount_point_takes_chunks_and_refuses_a_whole_run(small_disk, capsys):
     assert run("--frames", "1:2", "--out", small_disk) == 0  # its temporaries inside it: the same file system
-    assert sorted(os.listdir(small_disk)) == ["frame_0001.png", "frame_0002.png"]
+    assert sorted(os.listdir(small_disk)) == ["frame_0001.png", "frame_0002.png", "qd-join.json"]
     before = snapshot(small_disk)
     capsys.readouterr()
     assert run("--out", small_disk) == 2
