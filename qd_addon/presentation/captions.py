@@ -16,10 +16,13 @@ milliseconds, computed once per frame boundary, so WebVTT and SRT carry identica
 
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.quat import QuaternionLike
+from .pacing import Timeline
 from .program import BeltTrick, Hold, Multiply, MultiplyBy, Pause, Reset
 
 MINUS, TIMES = "\u2212", "\u00d7"
@@ -37,12 +40,12 @@ class Cue:
     text: str
 
 
-def signed(name):
+def signed(name: str) -> str:
     """'-k' as '−k' (true minus)."""
     return name.replace("-", MINUS)
 
 
-def state_name(q):
+def state_name(q: QuaternionLike) -> str | None:
     """'1', '−1', 'i', '−k'... for a q within 1e-6 of one of them, else None."""
     q = np.asarray(q, dtype=float)
     for unit, name in _NAMED.items():
@@ -175,12 +178,12 @@ def _segment_cues(timeline):
     return result
 
 
-def cues(timeline):
+def cues(timeline: Timeline) -> list[Cue]:
     """The cues of a timeline: one or more a segment, in order, contiguous, covering the movie."""
     return [cue for segment_cues in _segment_cues(timeline) for cue in segment_cues]
 
 
-def chapters(timeline):
+def chapters(timeline: Timeline) -> list[tuple[float, str]]:
     """Chapter marks, one a segment: [(start in seconds, title)], the title the first line of the
     segment's last cue (the state's algebra, or the move's own caption)."""
     return [
@@ -205,13 +208,13 @@ _WEBVTT_ENTITY = re.compile(r"&(amp|lt|gt);")
 _SRT_MARKUP = re.compile(r"([<{\\]|--(?=>))")  # a tag, an ASS override, an ASS escape, a cue timing's arrow
 
 
-def lines_of(text):
+def lines_of(text: str) -> list[str]:
     """A caption as subtitle lines: each line trimmed, empty ones left out (in both formats an
     empty line ends the cue)."""
     return [line.strip() for line in text.splitlines() if line.strip()]
 
 
-def as_written(cue_list):
+def as_written(cue_list: Sequence[Cue]) -> list[Cue]:
     """The cues as subtitle files hold them: texts as ``lines_of`` makes them, cues left empty by that dropped."""
     return [Cue(cue.start, cue.end, "\n".join(lines_of(cue.text))) for cue in cue_list if lines_of(cue.text)]
 
@@ -236,12 +239,12 @@ def _blocks(cue_list, separator, escape):
     )
 
 
-def webvtt(cue_list):
+def webvtt(cue_list: Sequence[Cue]) -> str:
     """The cues as a WebVTT file's text (see ``as_written``)."""
     return "WEBVTT\n\n" + _blocks(cue_list, ".", _webvtt_text)
 
 
-def srt(cue_list):
+def srt(cue_list: Sequence[Cue]) -> str:
     """The cues as a SubRip (.srt) file's text (see ``as_written``)."""
     return _blocks(cue_list, ",", _srt_text)
 
@@ -249,7 +252,7 @@ def srt(cue_list):
 _TIMING = re.compile(r"^(\d{2,}):(\d{2}):(\d{2})[.,](\d{3}) --> (\d{2,}):(\d{2}):(\d{2})[.,](\d{3})$")
 
 
-def parse_subtitles(text):
+def parse_subtitles(text: str) -> list[Cue]:
     """The cues of a WebVTT or SRT text written by ``webvtt`` or ``srt`` (numbered blocks), their
     texts unescaped; ValueError naming a block that does not parse."""
     webvtt_file = text.startswith("WEBVTT\n\n")
@@ -279,7 +282,7 @@ def _vtt_milliseconds(hours, minutes, seconds, millis):
     return ((int(hours or 0) * 60 + int(minutes)) * 60 + int(seconds)) * 1000 + int(millis)
 
 
-def parse_webvtt(text):
+def parse_webvtt(text: str) -> list[Cue]:
     """The cues of any WebVTT file (a teacher's narration): the header, NOTE, STYLE and REGION
     blocks skipped, cue identifiers and settings allowed, hours optional; the text kept as
     written (WebVTT's own escapes). ValueError naming the line that does not parse."""
@@ -309,7 +312,7 @@ def parse_webvtt(text):
     return result
 
 
-def ffmetadata(marks, end_seconds):
+def ffmetadata(marks: Sequence[tuple[float, str]], end_seconds: float) -> str:
     """Chapter marks as an FFmpeg metadata file (``ffmpeg -i movie -i chapters.txt -map_metadata 1``)."""
     escaped = [(start, re.sub(r"([=;#\\\n])", r"\\\1", title)) for start, title in marks]
     ends = [start for start, _ in marks[1:]] + [end_seconds]

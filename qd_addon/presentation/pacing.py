@@ -30,13 +30,15 @@ multiplication from 1 at this pace: by k (the tag turns in place, the slowest) a
 """
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..core import belt, quat
 from ..core.demonstrator import Demonstrator, State, equator_distance
-from .program import Move, Pause, Reset, parse
+from ..core.quat import FloatOrArray, NumberLike, VectorLike
+from .program import AnyMove, Move, Pause, Reset, parse
 
 _MAX_RETIMINGS = 12
 #: The tag's free end and the far corners of the default tag plate (half width 1.8 rho, length
@@ -82,11 +84,11 @@ class Pace:
             raise ValueError(f"max_frames must be a positive integer, got {self.max_frames!r}")
         _check_narration(self.narration)
 
-    def frames(self, seconds):
+    def frames(self, seconds: float) -> int:
         """The whole number of frames that lasts at least ``seconds``."""
         return math.ceil(seconds * self.fps - 1e-9)
 
-    def cue_frames(self):
+    def cue_frames(self) -> list[tuple[int, int]]:
         """The narration's cues as frames: (the frame nearest each cue's start, the first frame
         at or after its end)."""
         return [(round(start * self.fps / 1000), self.frames(end / 1000)) for start, end in self.narration]
@@ -133,21 +135,23 @@ class Timeline:
     segments: tuple
 
     @property
-    def frames(self):
+    def frames(self) -> int:
         return len(self.w)
 
     @property
-    def seconds(self):
+    def seconds(self) -> float:
         return self.frames / self.pace.fps
 
-    def distinct(self):
+    def distinct(self) -> np.ndarray:
         """Boolean per frame: True where the state differs from the frame before (frame 0: True)."""
         changed = np.ones(self.frames, dtype=bool)
         changed[1:] = np.any(self.w[1:] != self.w[:-1], axis=1)
         return changed
 
 
-def tag_points(w, points=TAG_POINTS, length=1.0):
+def tag_points(
+    w: VectorLike | Sequence[VectorLike], points: Sequence[VectorLike] | np.ndarray = TAG_POINTS, length: float = 1.0
+) -> np.ndarray:
     """Where the tag's ``points`` (offsets in the tag's frame) are for each geodesic in ``w`` (n, 3):
     x(1) + R(e^w) p, with x(1) the belt's free end (eq. 14); shape (n, len(points), 3)."""
     w = np.reshape(np.asarray(w, dtype=float), (-1, 3))
@@ -155,12 +159,14 @@ def tag_points(w, points=TAG_POINTS, length=1.0):
     return ends[:, None, :] + quat.rotate(quat.exp(w)[:, None, :], np.asarray(points, dtype=float)[None])
 
 
-def tag_speeds(w, points=TAG_POINTS, length=1.0):
+def tag_speeds(
+    w: VectorLike | Sequence[VectorLike], points: Sequence[VectorLike] | np.ndarray = TAG_POINTS, length: float = 1.0
+) -> np.ndarray:
     """How far the tag moves from each frame to the next (its fastest point), in belt lengths (n - 1,)."""
     return np.max(np.linalg.norm(np.diff(tag_points(w, points, length), axis=0), axis=2), axis=1)
 
 
-def smoothstep(u):
+def smoothstep(u: NumberLike) -> FloatOrArray:
     """3u^2 - 2u^3: from 0 to 1 with zero speed at both ends, 1.5 times the mean speed at u = 1/2."""
     u = np.clip(u, 0.0, 1.0)
     return u * u * (3.0 - 2.0 * u)
@@ -301,7 +307,7 @@ class _Builder:
         self.segments.append(Segment(move, start, arrival, len(self.w), self.demonstrator.state, tuple(tricks)))
 
 
-def reference_speeds(pace=Pace(), epsilon=0.02, s_max=0.1):
+def reference_speeds(pace: Pace = Pace(), epsilon: float = 0.02, s_max: float = 0.1) -> tuple[float, float]:
     """How fast a multiplication moves the tag: the fastest frame (belt lengths a frame,
     ``tag_speeds``) of multiplying 1 by k (the tag turns in place) and by i (the tag swings
     round, the fastest), at this pace: (slower, faster)."""
@@ -319,7 +325,9 @@ def _turn_frames(pace, turn):
     return max(1, pace.frames(pace.multiply_seconds * turn / math.pi))
 
 
-def timeline(program, pace=Pace(), demonstrator=None):
+def timeline(
+    program: str | Iterable[AnyMove], pace: Pace = Pace(), demonstrator: Demonstrator | None = None
+) -> Timeline:
     """The timeline of ``program`` (text or moves from ``program.parse``) from the demonstrator's
     state (default: a new Demonstrator, at 1), which is left in the state reached.
 

@@ -22,7 +22,11 @@ steps that can take (``move.max_steps(demonstrator)``), so that a whole program 
 """
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import TypeAlias
+
+from ..core.demonstrator import Demonstrator, State
 
 AXES = ("i", "j", "k", "-i", "-j", "-k")
 KEYWORDS = ("reset", "trick", "pause", "hold")
@@ -52,10 +56,10 @@ class Move:
 class Multiply(Move):
     axis: str = "i"
 
-    def states(self, demonstrator):
+    def states(self, demonstrator: Demonstrator) -> list[State]:
         return demonstrator.multiply(self.axis)
 
-    def max_steps(self, demonstrator):
+    def max_steps(self, demonstrator: Demonstrator) -> int:
         return demonstrator.max_steps_for_multiplication(self.axis)
 
 
@@ -67,28 +71,30 @@ class MultiplyBy(Move):
     name: str = ""
     q: tuple = (1.0, 0.0, 0.0, 0.0)
 
-    def states(self, demonstrator):
+    def states(self, demonstrator: Demonstrator) -> list[State]:
         return demonstrator.multiply_by(self.q)
 
-    def max_steps(self, demonstrator):
+    def max_steps(self, demonstrator: Demonstrator) -> int:
         return demonstrator.max_steps_for_multiplication(self.q)
 
 
 @dataclass(frozen=True)
 class Reset(Move):
-    def states(self, demonstrator):
+    def states(self, demonstrator: Demonstrator) -> list[State]:
         return [demonstrator.reset()]
 
-    def max_steps(self, demonstrator):  # animated, w shrinks by at most epsilon a step from |w| <= pi
+    def max_steps(
+        self, demonstrator: Demonstrator
+    ) -> int:  # animated, w shrinks by at most epsilon a step from |w| <= pi
         return math.ceil(math.pi / demonstrator.epsilon)
 
 
 @dataclass(frozen=True)
 class BeltTrick(Move):
-    def states(self, demonstrator):
+    def states(self, demonstrator: Demonstrator) -> list[State]:
         return demonstrator.belt_trick()
 
-    def max_steps(self, demonstrator):
+    def max_steps(self, demonstrator: Demonstrator) -> int:
         return demonstrator.belt_trick_steps()
 
 
@@ -97,10 +103,10 @@ class Hold(Move):
     axis: str = "k"
     degrees: float = 720.0
 
-    def states(self, demonstrator):
+    def states(self, demonstrator: Demonstrator) -> list[State]:
         return demonstrator.hold(self.axis, math.radians(self.degrees))
 
-    def max_steps(self, demonstrator):
+    def max_steps(self, demonstrator: Demonstrator) -> int:
         return demonstrator.max_steps_for_turn(math.radians(self.degrees))
 
 
@@ -108,11 +114,15 @@ class Hold(Move):
 class Pause(Move):
     seconds: float | None = None  # None: the pacing's default pause
 
-    def states(self, demonstrator):
+    def states(self, demonstrator: Demonstrator) -> list[State]:
         return []
 
-    def max_steps(self, demonstrator):
+    def max_steps(self, demonstrator: Demonstrator) -> int:
         return 0
+
+
+#: Any move a program holds or code makes: what ``parse`` returns and ``pacing`` keys.
+AnyMove: TypeAlias = Multiply | MultiplyBy | Reset | BeltTrick | Hold | Pause
 
 
 def _problem(position, token, message):
@@ -150,7 +160,7 @@ def _move(position, token, caption, added):
     raise _problem(position, token, "unknown token")
 
 
-def tokenize(text):
+def tokenize(text: str) -> list[tuple[int, str]]:
     """The tokens of a program with their positions: [(position, token)], quotes kept.
 
     ValueError for a program too long (checked first), an unclosed or empty caption.
@@ -159,7 +169,8 @@ def tokenize(text):
         raise ValueError(f"a program is a string of tokens, got {text!r}")
     if len(text) > MAX_CHARACTERS:
         raise ValueError(f"a program has at most {MAX_CHARACTERS} characters, got {len(text)}")
-    tokens, index = [], 0
+    tokens: list[tuple[int, str]] = []
+    index = 0
     while index < len(text):  # each pass consumes at least one character
         if text[index].isspace():
             index += 1
@@ -206,12 +217,15 @@ def _reached_problem(moves, caption, added):
     return None
 
 
-def parse(text):
+def parse(text: str) -> list[AnyMove]:
     """The moves of a program (see the module's docstring).
 
     ValueError naming each bad token (its position and text, the first five) before any move is made.
     """
-    moves, problems, caption, added = [], [], None, None
+    moves: list[AnyMove] = []
+    problems: list[str] = []
+    caption: str | None = None
+    added: str | None = None
     for position, token in tokenize(text):
         if token.startswith('="'):
             problem = _reached_problem(moves, caption, added)
@@ -242,17 +256,17 @@ def parse(text):
     return moves
 
 
-def written_captions(moves):
+def written_captions(moves: Sequence[Move]) -> list[str]:
     """The captions a program's author wrote for its moves (``"text"``, ``+"text"``, ``="text"``)."""
     return [text for move in moves for text in (move.caption, move.added, move.reached) if text is not None]
 
 
-def parse_program(text):
+def parse_program(text: str) -> list[str]:
     """The tokens of the program's moves, e.g. ["i", "j", "-k", "reset"]; ValueError for bad input."""
     return [move.token for move in parse(text)]
 
 
-def run_program(demonstrator, text):
+def run_program(demonstrator: Demonstrator, text: str) -> list[State]:
     """Run a program such as "i j -k" or "k k reset" on a demonstrator: its states, one a step.
     ValueError, before any work, for a program whose steps could pass the demonstrator's
     MAX_STEPS (``Demonstrator.check_steps``)."""
