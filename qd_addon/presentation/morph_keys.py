@@ -8,10 +8,14 @@ for example the distance in pixels on the screen between those points and the tr
 Holds (frames equal to their neighbours) and steady motions collapse to their ends.
 """
 
+from collections.abc import Callable, Sequence
+
 import numpy as np
 
 
-def interpolation_error(positions, a, b, measure):
+def interpolation_error(
+    positions: Sequence[np.ndarray], a: int, b: int, measure: Callable[[int, np.ndarray], float]
+) -> float:
     """The largest error (``measure``) over the frames strictly between keyframes a and b; 0 at
     once for a hold whose frames are one and the same array (a sampler shares it, not copies it)."""
     if b - a < 2 or all(positions[c] is positions[a] for c in range(a + 1, b + 1)):
@@ -21,7 +25,9 @@ def interpolation_error(positions, a, b, measure):
     return max(measure(c, start + (c - a) / (b - a) * step) for c in range(a + 1, b))
 
 
-def keyframes(positions, tolerance, measure):
+def keyframes(
+    positions: Sequence[np.ndarray], tolerance: float, measure: Callable[[int, np.ndarray], float]
+) -> list[int]:
     """Indices of the frames to keep (the first and the last among them) so that every frame is
     redrawn within ``tolerance`` by linear interpolation between its neighbouring keyframes.
 

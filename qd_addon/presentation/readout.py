@@ -4,8 +4,9 @@ The first line is the tag's quaternion q = e^w, the second its exponential form 
 """
 
 from ..core import quat
+from ..core.quat import VectorLike
 
 
-def readout_text(w):
+def readout_text(w: VectorLike) -> str:
     """'q = r + xi + yj + zk' and, indented below it, e^{(theta/2)u}, for the belt state w."""
     return f"q = {quat.format_quaternion(quat.exp_of_floats(w))}\n    {quat.format_exponential(w)}"

@@ -1,12 +1,14 @@
 """Mesh topology of the belts, as index arrays: the ribbon of the demonstrator and the grid of
 the Dirac belts. Built once per shape; per frame only the vertices move."""
 
+from collections.abc import Sequence
+
 import numpy as np
 
 FRONT, BACK, EDGE = 0, 1, 2  # the ribbon's material slots: top face, bottom face, edges
 
 
-def ribbon_faces(samples):
+def ribbon_faces(samples: int) -> tuple[np.ndarray, np.ndarray]:
     """Quads of the thin solid ribbon (``core.belt.ribbon_vertices``) and their material slots.
 
     Vertex 4k + c is corner c at sample k: corners 0 (+b, +n), 1 (-b, +n), 2 (+b, -n),
@@ -25,14 +27,14 @@ def ribbon_faces(samples):
     return faces, materials
 
 
-def long_edges(edges):
+def long_edges(edges: Sequence[Sequence[int]] | np.ndarray) -> np.ndarray:
     """Which of the ribbon's edges (pairs of vertex indices) run along it: the same corner at
     neighbouring samples. These stay sharp under smooth shading."""
     edges = np.asarray(edges).reshape(-1, 2)
     return edges[:, 0] % 4 == edges[:, 1] % 4
 
 
-def grid_faces(count, radial, across):
+def grid_faces(count: int, radial: int, across: int) -> tuple[np.ndarray, np.ndarray]:
     """Quads of ``count`` grids of radial x across vertices (vertex (belt, r, a) at index
     (belt * radial + r) * across + a), and the belt each face belongs to."""
     r, a = np.meshgrid(np.arange(radial - 1), np.arange(across - 1), indexing="ij")
@@ -42,7 +44,7 @@ def grid_faces(count, radial, across):
     return faces, np.repeat(np.arange(count), len(one))
 
 
-def slab_faces(count, radial, across):
+def slab_faces(count: int, radial: int, across: int) -> tuple[np.ndarray, np.ndarray]:
     """Quads of the Dirac belts as thin solids (``core.dirac.slab_points``, the top surface's
     vertices first, then the bottom's) and their material slots: the top faces FRONT, the
     bottom ones BACK (wound the other way), the long sides along each belt's edges EDGE."""

@@ -16,9 +16,11 @@ frame, and ``readout``'s fields keep one width whatever the state.
 """
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from ..core import quat
+from ..core.quat import VectorLike
 
 FONTS = {"regular": "DejaVuSans.ttf", "bold": "DejaVuSans-Bold.ttf"}
 MINUS, TIMES, DOT, DEGREE = "\u2212", "\u00d7", "\u00b7", "\u00b0"
@@ -128,11 +130,11 @@ class Glyph:
     scale: float = 1.0
 
     @property
-    def advance(self):
+    def advance(self) -> float:
         return advance(self.character, self.style) * self.scale
 
 
-def advance(character, style="regular"):
+def advance(character: str, style: str = "regular") -> float:
     """The advance width of a character in ems; ValueError for one the fonts' table lacks."""
     try:
         return ADVANCES[character, style]
@@ -143,7 +145,7 @@ def advance(character, style="regular"):
         ) from None
 
 
-def width(glyphs):
+def width(glyphs: Iterable[Glyph]) -> float:
     """The width of a line of glyphs in ems (to the end of its last advance)."""
     return max((glyph.x + glyph.advance for glyph in glyphs), default=0.0)
 
@@ -175,7 +177,7 @@ def _lowered_comma(text, index):
     return text[index] == "," and 0 < index < len(text) - 1 and {text[index - 1], text[index + 1]} <= SUBSCRIPTS.keys()
 
 
-def typeset(text):
+def typeset(text: str) -> tuple[Glyph, ...]:
     """One line of text as glyphs: bold imaginaries, superscript digits as raised smaller digits,
     subscripts (``SUBSCRIPTS``) as lowered smaller characters, an ASCII '-' as a true minus
     before a letter, digit or '(' unless it joins a word (a hyphen). Spaces advance the pen and
@@ -196,7 +198,7 @@ def typeset(text):
     return tuple(pen.glyphs)
 
 
-def layout(text, align="left"):
+def layout(text: str, align: str = "left") -> tuple[Glyph, ...]:
     """Lines of text (split at newlines) as glyphs, each line LINE_SPACING below the one before
     (y of the first baseline 0), aligned "left" or "center" (about x = 0)."""
     if align not in ("left", "center"):
@@ -216,7 +218,7 @@ CAPTION_MARGIN = 0.05  # the frame's width kept clear at each side of a caption
 CAPTION_LINES = 2  # the most lines a caption may wrap to
 
 
-def caption_width(resolution, height=CAPTION_HEIGHT, margin=CAPTION_MARGIN):
+def caption_width(resolution: tuple[int, int], height: float = CAPTION_HEIGHT, margin: float = CAPTION_MARGIN) -> float:
     """How many ems of caption fit across a frame of ``resolution`` (width, height in pixels)
     inside its margins, the em ``height`` of the frame's height."""
     frame_width, frame_height = resolution
@@ -236,7 +238,7 @@ def _greedy(words, line_width):
     return lines + [line]
 
 
-def wrap(text, line_width):
+def wrap(text: str, line_width: float) -> list[str]:
     """The lines of ``text`` (its own lines, each broken at spaces where wider than
     ``line_width`` ems, as ``typeset`` sets them), balanced: a paragraph that needs n lines is
     set in the narrowest width that still takes n, so no word is left alone on a last line."""
@@ -252,7 +254,7 @@ def wrap(text, line_width):
     return lines
 
 
-def fit_caption(text, resolution, lines=CAPTION_LINES):
+def fit_caption(text: str, resolution: tuple[int, int], lines: int = CAPTION_LINES) -> str:
     """``text`` wrapped to the frame of ``resolution`` (its lines joined by newlines); ValueError,
     saying how many characters fit, if it needs more than ``lines`` lines or a word is wider than
     the frame."""
@@ -347,7 +349,7 @@ def _readout_lines(w, digits, angle_figures):
     return line_one, line_two
 
 
-def readout(w, digits=3, angle_figures=4):
+def readout(w: VectorLike, digits: int = 3, angle_figures: int = 4) -> tuple[Glyph, ...]:
     """The readout of the state with geodesic w (|w| <= pi), as two lines of glyphs:
 
     q = ±r ± x i ± y j ± z k              (the tag's quaternion e^w, eq. 4)
@@ -366,11 +368,11 @@ def readout(w, digits=3, angle_figures=4):
     return line_one + line_two + tuple(Glyph(" ", "regular", end, -LINE_SPACING) for _ in range(blanks))
 
 
-def text_of(glyphs):
+def text_of(glyphs: Iterable[Glyph]) -> str:
     """Placed glyphs as plain text, a line each: a space where the pen skipped a gap (a blank or
     a space), "^" before a raised run (an exponent), "_" before a lowered one (a subscript). The readout's text for a web page or a test:
     'q = −1.000 + 0.000i + ...' and '= e^(360.0°/2)(...)'."""
-    lines = {}
+    lines: dict[int, list[Glyph]] = {}
     for glyph in glyphs:
         lines.setdefault(round(-glyph.y / LINE_SPACING), []).append(glyph)
     text = []
@@ -401,7 +403,7 @@ def text_of(glyphs):
     return "\n".join(text)
 
 
-def glyph_indices(glyphs, glyph_set=GLYPH_SET):
+def glyph_indices(glyphs: Iterable[Glyph], glyph_set: Sequence[tuple[str, str]] = GLYPH_SET) -> list[int]:
     """The index in ``glyph_set`` of each glyph's (character, style); ValueError for one not in it."""
     index = {key: n for n, key in enumerate(glyph_set)}
     try:
