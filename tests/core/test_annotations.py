@@ -10,10 +10,15 @@ from pathlib import Path
 import qd_addon.core
 
 
-def _core_modules():
+def package_modules(package):
+    """Every module of ``package``, imported."""
     return [
-        importlib.import_module(f"qd_addon.core.{info.name}") for info in pkgutil.iter_modules(qd_addon.core.__path__)
+        importlib.import_module(f"{package.__name__}.{info.name}") for info in pkgutil.iter_modules(package.__path__)
     ]
+
+
+def _core_modules():
+    return package_modules(qd_addon.core)
 
 
 def _methods(cls):
