@@ -10,15 +10,10 @@ from pathlib import Path
 import qd_addon.core
 
 
-def package_modules(package):
-    """Every module of ``package``, imported."""
+def _package_modules(package):
     return [
         importlib.import_module(f"{package.__name__}.{info.name}") for info in pkgutil.iter_modules(package.__path__)
     ]
-
-
-def _core_modules():
-    return package_modules(qd_addon.core)
 
 
 def _methods(cls):
@@ -62,25 +57,35 @@ def missing_annotations(function, is_method):
     return missing
 
 
-def test_every_public_function_and_method_of_the_core_is_annotated():
-    unannotated = {
+def unannotated(package):
+    """{"module.name": its missing annotations} over every module of ``package``."""
+    return {
         f"{module.__name__}.{name}": missing
-        for module in _core_modules()
+        for module in _package_modules(package)
         for name, function, is_method in public_callables(module)
         if (missing := missing_annotations(function, is_method))
     }
-    assert unannotated == {}
+
+
+def checked_callables(package):
+    """What the check reaches in ``package``, {"module.name"}; AssertionError unless that is every
+    module of the package, as its folder lists them."""
+    found = {
+        f"{module.__name__.rsplit('.', 1)[1]}.{name}"
+        for module in _package_modules(package)
+        for name, _, _ in public_callables(module)
+    }
+    on_disk = {path.stem for path in Path(package.__path__[0]).glob("*.py")}
+    assert {name.split(".")[0] for name in found} == on_disk - {"__init__"}
+    return found
+
+
+def test_every_public_function_and_method_of_the_core_is_annotated():
+    assert unannotated(qd_addon.core) == {}
 
 
 def test_the_check_reaches_every_kind_of_callable_in_every_module():
-    found = {
-        f"{module.__name__.rsplit('.', 1)[1]}.{name}"
-        for module in _core_modules()
-        for name, _, _ in public_callables(module)
-    }
-    modules = {name.split(".")[0] for name in found}
-    on_disk = {path.stem for path in (Path(__file__).resolve().parents[2] / "qd_addon" / "core").glob("*.py")}
-    assert modules == on_disk - {"__init__"}  # every module of the core, as the folder lists them
+    found = checked_callables(qd_addon.core)
     kinds = {
         "quat.exp",  # a function
         "quat.hamilton_product",  # an overloaded one
