@@ -11,6 +11,8 @@ folder is claimed shared: chunks coexist, a whole run into it is refused while t
 Exit status as render_movie.py's: 0 done, 2 bad input, 1 a failure, 130 and 143 for signals.
 """
 
+import collections
+import json
 import re
 import shutil
 import sys
@@ -52,10 +54,13 @@ def render_chunk(argv):
     bpy.ops.wm.open_mainfile(filepath=str(Path(blend).resolve()))
     scene = bpy.context.scene
     frames = frames_of(expression, scene.frame_start, scene.frame_end)
+    shown = collections.Counter(json.loads(plan.read_text(encoding="utf-8"))["shows"])
+    smoothing = scene.display.render_aa
     with safe_write.claimed(folder, shared=True):
         folder.mkdir(exist_ok=True)
         for frame in frames:
             scene.frame_set(frame)
+            scene.display.render_aa = output.anti_aliasing(scene, smoothing, held=shown[frame] > 1)  # as a local run
             final = folder / f"frame_{frame:04d}.png"
             with safe_write.writing(final) as partial:
                 scene.render.filepath = str(partial.resolve())

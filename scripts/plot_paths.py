@@ -32,12 +32,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, 
 
 from qd_addon.core import paths
 from qd_addon.core.belt import check_state
+from qd_addon.presentation.typeset import MINUS
 from scripts.qd_pipeline import cli, raster_text
 from scripts.qd_pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically
 
 AZIMUTH, ELEVATION = 0.35, 0.38  # radians: the viewer from +k towards +i, and above the i-k circle
 BACKGROUND, OUTLINE, INK = np.array([1.0, 1.0, 1.0]), np.array([0.55, 0.58, 0.65]), np.array([0.08, 0.08, 0.1])
-MINUS = "\u2212"
 # The marked points: (label, slice coordinates (i, 1, k)).
 POINTS = (
     ("1", (0.0, 1.0, 0.0)),

@@ -19,6 +19,8 @@ from ..blender import animation, assets, lookup, materials, meshes, objects, val
 from ..core import belt as core_belt
 from ..core import binary_groups, quat
 from ..presentation import topology
+from ..presentation.tag import HALF_WIDTH as PLATE_HALF_WIDTH
+from ..presentation.tag import LENGTH as PLATE_LENGTH
 from . import belt_frame
 
 ROLE = "BELT"
@@ -130,7 +132,7 @@ def replace_with_labelled(obj, parts, name):
 def _labelled_plate(collection, tag, settings):
     """The plate and its four labels as separate objects (to be merged), and the labels' names."""
     rho, half = settings.half_width, 0.5 * settings.thickness
-    plate_half_width, plate_length = 1.8 * rho, 3.0 * rho
+    plate_half_width, plate_length = PLATE_HALF_WIDTH * rho, PLATE_LENGTH * rho
     plate = objects.link(
         collection,
         "QD Tag Plate",

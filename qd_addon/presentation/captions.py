@@ -24,9 +24,9 @@ import numpy as np
 from ..core.quat import QuaternionLike
 from .pacing import Timeline
 from .program import BeltTrick, Hold, Multiply, MultiplyBy, Pause, Reset
+from .typeset import MINUS, SUPERSCRIPT_DIGITS, TIMES
 
-MINUS, TIMES = "\u2212", "\u00d7"
-SUPERSCRIPTS = str.maketrans("0123456789", "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+SUPERSCRIPTS = str.maketrans("0123456789", SUPERSCRIPT_DIGITS)
 _NAMED = {(1, 0, 0, 0): "1", (0, 1, 0, 0): "i", (0, 0, 1, 0): "j", (0, 0, 0, 1): "k"}
 _TOLERANCE = 1e-6
 

@@ -38,12 +38,11 @@ import numpy as np
 from ..core import belt, quat
 from ..core.demonstrator import Demonstrator, State, equator_distance
 from ..core.quat import FloatOrArray, NumberLike, VectorLike
+from . import tag
 from .program import AnyMove, Move, Pause, Reset, parse
 
 _MAX_RETIMINGS = 12
-#: The tag's free end and the far corners of the default tag plate (half width 1.8 rho, length
-#: 3 rho along the belt, rho = 0.06 belt lengths), in the tag's frame (i across, k along the belt).
-TAG_POINTS = ((0.0, 0.0, 0.0), (0.108, 0.0, 0.18), (-0.108, 0.0, 0.18), (0.108, 0.0, 0.0), (-0.108, 0.0, 0.0))
+TAG_POINTS = tag.speed_points()  # the free end and the default plate's corners (``tag``)
 
 
 def _check(name, value, maximum, zero=False):

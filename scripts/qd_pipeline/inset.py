@@ -14,10 +14,14 @@ without the add-on, and it follows the camera when the camera moves. A grey squa
 it; inside, the tag is seen against the world's plain backdrop.
 """
 
+import math
+
 import bpy
 from mathutils import Matrix, Vector
 
 from qd_addon.blender import lookup, materials
+from qd_addon.presentation.tag import HALF_WIDTH as TAG_HALF_WIDTH
+from qd_addon.presentation.tag import LENGTH as TAG_LENGTH
 
 from . import viewpoint
 
@@ -27,7 +31,7 @@ DISTANCE = 0.5  # from the camera, in front of everything in the scene
 # engine: a filled square was grainy in Workbench (its cavity's sampled occlusion, even far from
 # the tag) and caught the turning tag's shadow, a grey wedge.
 BACKDROP_DISTANCE = 1.5
-SPAN = 5.0  # the inset's side in belt half-widths: the tag (3.6 by 3) turning about its centre fits
+SPAN = 1.07 * math.hypot(2 * TAG_HALF_WIDTH, TAG_LENGTH)  # the inset's side, belt half-widths: the turning tag fits
 # The view from above in the paper's coordinates: the picture's right is i, its up -k, towards the camera j.
 BACKDROP = (0.3, 0.32, 0.36, 1.0)  # the edge's grey, flat (lit by nothing): the same in every engine
 BORDER = 0.05  # the edge's width, of the inset's side

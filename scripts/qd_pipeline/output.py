@@ -333,14 +333,13 @@ def _render_frames_to(scene, frames, new, folder):
     )
     names = [frame_name(frame) for frame in frames]
     smoothing = scene.display.render_aa
-    fxaa = scene.render.engine == "BLENDER_WORKBENCH" and smoothing == "FXAA"
     held = [n + 1 < len(frames) and not new[n + 1] for n in range(len(frames))]
     try:
         for n, (frame, fresh) in enumerate(zip(frames, new)):
             _still_there(folder, made)
             if fresh:
                 scene.frame_set(frame)
-                scene.display.render_aa = "OFF" if fxaa and not held[n] else smoothing
+                scene.display.render_aa = anti_aliasing(scene, smoothing, held[n])
                 _render_to(scene, folder / names[n])
             else:
                 os.link(folder / names[n - 1], folder / names[n])
@@ -353,6 +352,13 @@ def _render_frames_to(scene, frames, new, folder):
         raise safe_write.Damaged(f"{missing[0]} and {len(missing) - 1} other frames were not written")
     progress.finish()
     return names
+
+
+def anti_aliasing(scene, smoothing, held):
+    """Workbench's anti-aliasing for a frame: a frame shown once (in motion) renders without
+    FXAA, which halves its time; a held frame, and every other engine, keeps ``smoothing``."""
+    in_motion = scene.render.engine == "BLENDER_WORKBENCH" and smoothing == "FXAA" and not held
+    return "OFF" if in_motion else smoothing
 
 
 def _still_there(folder, made):

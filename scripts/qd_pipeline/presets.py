@@ -171,16 +171,17 @@ def _solid_preset(name):
     )
 
 
-def _dirac(action, count, inner, lead, **keywords):
+def _dirac(action, count, inner, lead, tricks=1.0):
     """A Dirac belts rig (section 3) keyed with ``action`` (a ``qd_addon.kinds.dirac_rig`` function)
-    after the lead-in, captioned ``lead`` during it and then step by step (``_dirac_cues``)."""
+    after the lead-in, each phase ``tricks`` times the pace's belt trick long (at least 5 s at a
+    class's pace), captioned ``lead`` during the lead-in and then step by step (``_dirac_cues``)."""
 
     def build_dirac(scene, pace):
         with bpy.context.temp_override(scene=scene, collection=scene.collection):
             rig = dirac_rig.add_rig(bpy.context, count=count, inner_shape=inner)
         first = 1 + pace.frames(pace.lead_in_seconds)
         scene.frame_set(first)
-        action(rig, scene, **keywords)
+        action(rig, scene, frames=pace.frames(tricks * pace.trick_seconds))
         return [], None, _dirac_cues(rig, scene, first, lead, pace.fps)
 
     return build_dirac
@@ -278,22 +279,20 @@ PRESETS = {
         Preset(
             "belt-trick",
             "the belt trick in the hollow ball: B_t, t from 0 to 1 (figure 3, global form)",
-            _dirac(
-                dirac_rig.belt_trick, 1, "SPHERE", "the belt trick B\u209c: one belt in the hollow ball", frames=120
-            ),
+            _dirac(dirac_rig.belt_trick, 1, "SPHERE", "the belt trick B\u209c: one belt in the hollow ball"),
             look=BALL,
         ),
         Preset(
             "unfurl",
             "the unfurling: a 720-degree twist removed without moving either end (figure 5)",
-            _dirac(dirac_rig.unfurl, 1, "SPHERE", "the unfurling: a 720\u00b0 twist removed", frames=120),
+            _dirac(dirac_rig.unfurl, 1, "SPHERE", "the unfurling: a 720\u00b0 twist removed"),
             look=BALL,
             best=0.75,
         ),
         Preset(
             "entanglement",
             "a cube on 8 belts spun through 720 degrees; the belts never tangle",
-            _dirac(dirac_rig.spin, 8, "CUBE", "orientation entanglement: a cube on 8 belts", frames=240),
+            _dirac(dirac_rig.spin, 8, "CUBE", "orientation entanglement: a cube on 8 belts", tricks=2.0),
             look=BALL,
             best=0.35,
         ),

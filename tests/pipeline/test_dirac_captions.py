@@ -65,3 +65,15 @@ def test_a_solids_belt_trick_is_named_while_it_runs(solid):
         assert "belt trick" in during and solid in during
         ((before, _),) = shown(built, 1 + a - 20)
         assert "belt trick" not in before
+
+
+@pytest.mark.parametrize("program, least", [("belt-trick", 5.0), ("unfurl", 10.0), ("entanglement", 10.0)])
+def test_a_dirac_movie_takes_a_classs_time(program, least):
+    """The Dirac belt trick lasts at least the class pace's 5 s (the unfurling's two phases and
+    the 720-degree spin twice that), read from the rig's evaluated s and t frame by frame."""
+    built, _ = build(program)
+    rig = rig_of(built)
+    fps = built.render.fps / built.render.fps_base
+    states = [dirac_rig.parameters_at(rig, frame)[1:] for frame in range(built.frame_start, built.frame_end + 1)]
+    moving = [n for n in range(1, len(states)) if states[n] != states[n - 1]]
+    assert moving and (moving[-1] - moving[0] + 1) / fps >= least

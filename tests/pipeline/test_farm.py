@@ -81,7 +81,7 @@ def test_openjd_runs_the_bundle_and_makes_the_local_movie(tmp_path):
         for frame in range(int(part.split("-")[0]), int(part.split("-")[-1]) + 1)
     ]
     assert len(chunks) >= 2 and len(rendered) == len(set(rendered)) and 1 in rendered
-    assert len(rendered) < 36  # the holds are left out: joined, not rendered
+    assert len(rendered) < 57  # the holds are left out: joined, not rendered
 
     result = subprocess.run([OPENJD, "run", bundle / "template.yaml"], capture_output=True, text=True, cwd=tmp_path)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
@@ -91,7 +91,7 @@ def test_openjd_runs_the_bundle_and_makes_the_local_movie(tmp_path):
     assert run("--out", local) == 0
     farmed = bundle / "output" / "lesson.mp4"
     np.testing.assert_array_equal(decoded(farmed), decoded(local))
-    assert bpy.data.movieclips.load(str(farmed)).frame_duration == 36
+    assert bpy.data.movieclips.load(str(farmed)).frame_duration == 57
     assert chapters(farmed) == chapters(local) and chapters(local).count("[CHAPTER]") == 2
     for suffix in (".vtt", ".srt"):
         assert farmed.with_suffix(suffix).read_text() == local.with_suffix(suffix).read_text()
