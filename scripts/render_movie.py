@@ -209,6 +209,8 @@ def parse_arguments(argv):
     if args.audio is not None:
         if args.kind != "movie":
             raise UsageError(f"--audio {args.audio}: only a movie (--out x.mp4) carries sound")
+        if not output.can_mux_audio():
+            raise UsageError(f"--audio {args.audio}: this Blender has no audio library and no ffmpeg to add sound with")
         args.audio_seconds = output.audio_seconds(args.audio)
     if args.kind == "html" and args.frames:  # the web twin (qd_pipeline.web)
         raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")

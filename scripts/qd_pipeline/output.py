@@ -13,6 +13,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import wave
 
 import bpy
 import numpy as np
@@ -434,13 +435,59 @@ def ffmpeg_path(path):
 AUDIO_SUFFIXES = (".wav", ".mp3", ".m4a", ".ogg")
 
 
-def audio_seconds(path):
-    """How long the recording at ``path`` lasts, in seconds (read by Blender's audio library);
-    UsageError naming it if it is not a recording qd takes or does not read."""
-    import aud
+def _probe_sound(path):
+    """(seconds, has a sound stream) of a media file as an ffmpeg reads it, for a Blender whose
+    bpy has no audio library (``aud``; the bpy module of 4.2 has none); None without an ffmpeg."""
+    try:
+        import imageio_ffmpeg
 
+        ffmpeg = imageio_ffmpeg.get_ffmpeg_exe()
+    except ImportError:
+        ffmpeg = shutil.which("ffmpeg")
+    if ffmpeg is None:
+        return None
+    result = subprocess.run(
+        [ffmpeg, "-hide_banner", "-i", ffmpeg_path(path)], capture_output=True, text=True, errors="replace"
+    )
+    duration = re.search(r"Duration: (\d+):(\d+):(\d+(?:\.\d+)?)", result.stderr)
+    seconds = 3600 * int(duration[1]) + 60 * int(duration[2]) + float(duration[3]) if duration else 0.0
+    return seconds, re.search(r"Stream #\S+.*: Audio:", result.stderr) is not None
+
+
+def _probe_wave(path):
+    """(seconds, True) of a .wav recording read by Python's own wave module; None for another file."""
+    try:
+        with wave.open(str(path), "rb") as recording:
+            return recording.getnframes() / recording.getframerate(), True
+    except (wave.Error, EOFError, OSError, ZeroDivisionError):
+        return None
+
+
+def can_mux_audio():
+    """Whether a movie can carry sound here: imageio-ffmpeg's ffmpeg muxes it, else Blender's
+    sequencer, which needs a Blender built with its audio library (the bpy module of 4.2 is not)."""
+    try:
+        import imageio_ffmpeg  # noqa: F401 - only whether it is there
+    except ImportError:
+        return bool(getattr(bpy.app.build_options, "audaspace", True))
+    return True
+
+
+def audio_seconds(path):
+    """How long the recording at ``path`` lasts, in seconds (read by Blender's audio library, or
+    an ffmpeg where bpy has none); UsageError naming it if it is not a recording qd takes or does
+    not read."""
     if path.suffix.lower() not in AUDIO_SUFFIXES:
         raise UsageError(f"--audio {path}: expected a {', '.join(AUDIO_SUFFIXES)} recording")
+    try:
+        import aud
+    except ImportError:
+        probed = _probe_sound(path) or _probe_wave(path)
+        if probed is None or not probed[1]:
+            raise UsageError(f"--audio {path}: cannot read it as a recording") from None
+        if probed[0] <= 0:
+            raise UsageError(f"--audio {path}: the recording is empty") from None
+        return probed[0]
     try:
         sound = aud.Sound(str(path))
         rate = sound.specs[0]
@@ -466,9 +513,15 @@ def mux_audio(ffmpeg, movie, audio):
 
 
 def check_sound(path):
-    """safe_write.Damaged unless Blender's audio library reads a sound track from the movie ``path``."""
-    import aud
-
+    """safe_write.Damaged unless Blender's audio library (or an ffmpeg, where bpy has none) reads a
+    sound track from the movie ``path``."""
+    try:
+        import aud
+    except ImportError:
+        probed = _probe_sound(path)
+        if probed is not None and not (probed[1] and probed[0] > 0):
+            raise safe_write.Damaged("the movie has no sound track that decodes") from None
+        return
     try:
         length = aud.Sound(str(path)).length
     except aud.error:

@@ -8,6 +8,7 @@ import subprocess
 import sys
 import wave
 
+import bpy
 import imageio_ffmpeg
 import numpy as np
 import pytest
@@ -90,13 +91,19 @@ def test_each_step_starts_at_its_cue_on_the_evaluated_tag(recording):
 
 
 @pytest.mark.parametrize("encoder", ["imageio-ffmpeg", "sequencer"])
-def test_the_movie_carries_the_recording_and_the_narrations_subtitles(recording, tmp_path, monkeypatch, encoder):
+def test_the_movie_carries_the_recording_and_the_narrations_subtitles(
+    recording, tmp_path, monkeypatch, capsys, encoder
+):
     folder, cues, seconds = recording
     if encoder == "sequencer":  # as under blender -b -P without the pipeline's packages
         monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
     out = tmp_path / "lesson.mp4"
     arguments = ["--program", PROGRAM, "--resolution", "64x36", "--samples", "1", "--fps", "8", "--out", str(out)]
     arguments += ["--narration", str(folder / "narration.vtt"), "--audio", str(folder / "voice.wav")]
+    if encoder == "sequencer" and not bpy.app.build_options.audaspace:  # the bpy module of 4.2
+        assert render_movie.main(arguments) == 2  # refused before any work, saying why
+        assert "no audio library" in capsys.readouterr().err and list(tmp_path.iterdir()) == []
+        return
     assert render_movie.main(arguments) == 0
     monkeypatch.delitem(sys.modules, "imageio_ffmpeg", raising=False)
     streams, length = probe(out)
