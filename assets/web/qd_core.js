@@ -350,8 +350,8 @@ function maxSteps(move, demonstrator) {
 // --- the pace (presentation/pacing.py) --------------------------------------------------------
 
 export const TAG_POINTS = [[0, 0, 0], [0.108, 0, 0.18], [-0.108, 0, 0.18], [0.108, 0, 0], [-0.108, 0, 0]];
-export const DEFAULT_PACE = { fps: 30, multiply_seconds: 1.3, hold_seconds: 0.6, trick_seconds: 2, trick_speed_ratio: 3,
-  pause_seconds: 1, lead_in_seconds: 0.6, reset_seconds: 0.8, tag_points: TAG_POINTS, max_frames: 108000 };
+export const DEFAULT_PACE = { fps: 30, multiply_seconds: 1.5, hold_seconds: 2.5, trick_seconds: 5, trick_speed_ratio: 3,
+  pause_seconds: 1, lead_in_seconds: 0.6, reset_seconds: 1.2, tag_points: TAG_POINTS, max_frames: 108000 };
 const MAX_RETIMINGS = 12;
 
 export function roundHalfEven(x) {  // Python's round()
@@ -443,7 +443,7 @@ function shrinking(state, epsilon) {
   return result;
 }
 
-const turnFrames = (pace, turn, seconds) => Math.max(1, roundHalfEven((seconds || pace.multiply_seconds) * pace.fps * turn / PI));
+const turnFrames = (pace, turn) => Math.max(1, paceFrames(pace, pace.multiply_seconds * turn / PI));
 
 export function referenceSpeeds(pace, epsilon, sMax) {
   const fastest = [], frames = turnFrames(pace, PI);
@@ -485,7 +485,8 @@ export class Builder {
       const path = pairwiseSum(tagSpeeds(points, pace.tag_points));
       frames = Math.max(paceFrames(pace, pace.trick_seconds), Math.ceil(1.5 * path / cap));
     } else {
-      frames = turnFrames(pace, turnAngle([previous.q, ...states.map((s) => s.q)]), reset ? pace.reset_seconds : null);
+      frames = turnFrames(pace, turnAngle([previous.q, ...states.map((s) => s.q)]));
+      if (reset) frames = Math.max(frames, paceFrames(pace, pace.reset_seconds));  // never faster than a turn
     }
     let w;
     for (let n = 0; ; n++) {
