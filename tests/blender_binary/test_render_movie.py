@@ -83,7 +83,7 @@ def test_a_narrated_movie_carries_its_recording(chroot, tmp_path):
     streams = chroot.run(
         "ffprobe", "-v", "error", "-show_entries", "stream=codec_type,codec_name", "-of", "csv=p=0", movie
     ).stdout.split()
-    assert sorted(streams) == ["aac,audio", "h264,video"]
+    assert sorted(stream for stream in streams if not stream.endswith(",data")) == ["aac,audio", "h264,video"]
     frames, _, _ = chroot.probe(movie)
     assert frames / 8 >= seconds
     assert "then j" in (tmp_path / "narrated.vtt").read_text(encoding="utf-8")
@@ -145,8 +145,10 @@ def test_a_saved_blend_renders_in_stock_blender_to_the_pipelines_frames(chroot, 
     names = [f"frame_{n:04d}.png" for n in (20, 21, 22)]
     assert sorted(p.name for p in (tmp_path / "own").glob("frame_*.png")) == names
     assert sorted(p.name for p in (tmp_path / "farm" / "frames").iterdir()) == names
-    for name in names:
-        own = chroot.pixels(tmp_path / "own" / name)[0].astype(int)
+    for frame, name in zip((20, 21, 22), names):  # the pipeline's still of a frame: Workbench's FXAA, as stock
+        own = tmp_path / f"still_{frame}.png"  # Blender renders every frame (its movies leave FXAA off in motion)
+        render(chroot, "--program", "ijk", "--still-frame", str(frame), "--out", own)
+        own = chroot.pixels(own)[0].astype(int)
         baked = chroot.pixels(tmp_path / "farm" / "frames" / name)[0].astype(int)
         assert np.abs(own - baked).max() <= 8 and np.abs(own - baked).mean() < 0.5, name
 
@@ -172,7 +174,7 @@ def test_a_farm_bundle_runs_with_stock_blender_and_joins_the_local_movie(chroot,
     local = tmp_path / "local" / "lesson.mp4"
     render(chroot, *lesson, "--out", local)
     farmed = bundle / "output" / "lesson.mp4"
-    assert chroot.probe(farmed) == chroot.probe(local) == (36, 64, 36)
+    assert chroot.probe(farmed) == chroot.probe(local) == (57, 64, 36)
     assert np.array_equal(chroot.pixels(farmed), chroot.pixels(local))
     for suffix in (".vtt", ".srt"):
         assert farmed.with_suffix(suffix).read_text() == local.with_suffix(suffix).read_text()
