@@ -15,6 +15,7 @@ width (tabular figures): fixed-width numeric fields keep every column still from
 frame, and ``readout``'s fields keep one width whatever the state.
 """
 
+import functools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -362,10 +363,16 @@ def readout(w: VectorLike, digits: int = 3, angle_figures: int = 4) -> tuple[Gly
     is always the same (blanks after the end where "any axis" is shorter), as glyph instancing
     needs."""
     line_one, line_two = _readout_lines(w, digits, angle_figures)
-    full = sum(map(len, _readout_lines((0.0, 0.0, 1.0), digits, angle_figures)))
+    full = _readout_glyph_count(digits, angle_figures)
     end = line_two[-1].x + line_two[-1].advance
     blanks = full - len(line_one) - len(line_two)
     return line_one + line_two + tuple(Glyph(" ", "regular", end, -LINE_SPACING) for _ in range(blanks))
+
+
+@functools.cache
+def _readout_glyph_count(digits, angle_figures):
+    """How many glyphs every readout has: as many as one with an axis (the longest form)."""
+    return sum(map(len, _readout_lines((0.0, 0.0, 1.0), digits, angle_figures)))
 
 
 def text_of(glyphs: Iterable[Glyph]) -> str:

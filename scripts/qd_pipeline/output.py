@@ -6,7 +6,6 @@ renamed over the previous output (see ``safe_write``); a failure keeps the previ
 
 import contextlib
 import errno
-import hashlib
 import os
 import re
 import shutil
@@ -16,8 +15,8 @@ import tempfile
 import wave
 
 import bpy
-import numpy as np
 
+from qd_addon.blender import animation
 from qd_addon.exports import safe_write
 from qd_addon.presentation import captions
 
@@ -25,8 +24,6 @@ from . import engines
 from .bake import bake_scene
 from .cli import UsageError
 from .progress import Progress
-
-SHAPED_ROLES = ("BELT", "DIRAC_BELTS", "PATHS_CURVE")  # objects whose points the add-on writes each frame
 
 FRAME_NAME = re.compile(r"frame_(\d{4,})\.png")
 BLENDER_PATH_MAX = 1013  # bytes in a path Blender renders to exactly: less than its FILE_MAX (1024 with the
@@ -203,43 +200,37 @@ def _render_to(scene, path):
     bpy.ops.render.render(write_still=True)
 
 
-def frame_signature(scene):
-    """A digest of what a render of the current frame depends on that changes from frame to frame:
-    every object's transform and visibility, the driven meshes' and curves' points and the
-    texts' characters. Two frames with the same signature render the same image."""
-    digest = hashlib.blake2b(digest_size=16)
+def animated_ids(scene):
+    """Every data-block of the scene that can carry animation: the scene, its world, and each
+    object with its data, shape keys, materials and their node trees."""
+    ids = [scene, scene.world, scene.world and scene.world.node_tree]
     for obj in scene.objects:
-        digest.update(obj.name.encode())
-        digest.update(bytes([obj.hide_render]))
-        digest.update(np.array(obj.matrix_world, dtype=np.float32).tobytes())
-        if obj.qd.role in SHAPED_ROLES:
-            digest.update(_points(obj).tobytes())
-        text = obj.get("qd_text")
-        if text is not None:
-            digest.update(text.encode())
-    return digest.digest()
-
-
-def _points(obj):
-    if obj.type == "MESH":
-        points = np.empty(3 * len(obj.data.vertices), dtype=np.float32)
-        obj.data.attributes["position"].data.foreach_get("vector", points)
-        return points
-    points = np.empty(4 * len(obj.data.splines[0].points), dtype=np.float32)
-    obj.data.splines[0].points.foreach_get("co", points)
-    return points
+        data = obj.data
+        ids += [obj, data, getattr(data, "shape_keys", None)]
+        for slot in obj.material_slots:
+            ids += [slot.material, slot.material and slot.material.node_tree]
+    return list({id(block): block for block in ids if block is not None}.values())
 
 
 def distinct_frames(scene, frames):
-    """Which of ``frames`` (in order) render differently from the frame before (the first does)."""
-    signatures = []
+    """Which of ``frames`` (in order) render differently from the frame before (the first does).
+
+    Everything that changes from frame to frame in a scene qd builds is a function of its
+    F-curves: the objects' keyed transforms and visibility, and what the add-on's handlers draw
+    from the keyed states (belts, tags, Dirac belts, paths, readouts). So two frames at which
+    every F-curve has the same value render the same image, and the F-curves are read without
+    evaluating the scene at each frame (``tests/pipeline/test_output.py`` holds this against
+    the evaluated scene for every preset)."""
+    curves = [curve for block in animated_ids(scene) for curve in animation.fcurve_collection(block)]
     progress = Progress(len(frames), stream=sys.stdout, phase="preparing")
+    previous, new = None, []
     for frame in frames:
-        scene.frame_set(frame)
-        signatures.append(frame_signature(scene))
+        values = [curve.evaluate(frame) for curve in curves]
+        new.append(values != previous)
+        previous = values
         progress.frame_done()
     progress.finish()
-    return [n == 0 or signatures[n] != signatures[n - 1] for n in range(len(frames))]
+    return new
 
 
 def render_animation(

@@ -6,6 +6,8 @@ the glyphs' points only. Each
 readout names its belt (custom property ``qd_belt``); a frame-change handler keeps it current.
 """
 
+import functools
+
 import bpy
 
 from qd_addon.blender import animation
@@ -17,14 +19,23 @@ from . import glyphs
 
 def lines_of(w, lines):
     """The typeset readout of the belt state w: its first ``lines`` lines (1: q alone)."""
+    return _typeset(tuple(float(c) for c in w), lines)[0]
+
+
+@functools.lru_cache(maxsize=4096)
+def _typeset(w, lines):
+    """(glyphs, their text) of ``lines_of``: kept for the states seen lately, since a held state
+    is shown for many frames and every frame of a pass over the animation asks again."""
     placed = typeset.readout(w)
-    return placed if lines == 2 else tuple(glyph for glyph in placed if glyph.y > -0.5 * typeset.LINE_SPACING)
+    if lines != 2:
+        placed = tuple(glyph for glyph in placed if glyph.y > -0.5 * typeset.LINE_SPACING)
+    return placed, typeset.text_of(placed)
 
 
 def text(w, lines):
     """The readout of the belt state w as plain text (its first ``lines`` lines), as a readout
     object shows it."""
-    return typeset.text_of(lines_of(w, lines))
+    return _typeset(tuple(float(c) for c in w), lines)[1]
 
 
 def text_of(obj):
@@ -57,4 +68,5 @@ def readouts(scene):
 def update(scene, depsgraph=None):
     frame = scene.frame_current + scene.frame_subframe
     for obj, belt in readouts(scene):
-        glyphs.write(obj, lines_of(as_belt_state(animation.geodesic_at(belt, frame)), obj["qd_lines"]))
+        w = tuple(float(c) for c in as_belt_state(animation.geodesic_at(belt, frame)))
+        glyphs.write(obj, *_typeset(w, obj["qd_lines"]))
