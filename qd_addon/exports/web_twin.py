@@ -17,6 +17,7 @@ scene is left as it was. ``twin_parts`` returns the pieces, ``page`` assembles t
 """
 
 import base64
+import functools
 import gzip
 import hashlib
 import itertools
@@ -27,6 +28,7 @@ import re
 import struct
 import tempfile
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -75,7 +77,7 @@ MEASURE_WIDTH = 1280
 MAX_TARGETS = 200  # morph targets a mesh of the .glb: what every WebGL 2 device can blend
 MAX_CHUNKS = 12  # copies of one belt, each with its own targets and shown only in its time
 MAX_FRAMES = 108_000  # an hour at 30 fps
-SETTLE_EVERY = 256  # frames sampled between settling a mesh's morph targets: what is held at once
+SHAPES_HELD = 1024  # a shaped mesh's states whose vertices are kept while its morph targets are found
 
 
 def _vendored(path, folder=None):
@@ -137,82 +139,81 @@ def _rides_with(obj, camera):
     return False
 
 
-def _shaped(scene, meshes):
-    """The meshes the add-on rewrites every frame."""
+def _shape_sources(scene, meshes):
+    """{name: (kind, driven object)} of the meshes among ``meshes`` that the add-on rewrites every frame."""
     found = handlers.driven(scene)
     names = {obj.name for obj in meshes}
-    return [
-        shape
+    return {
+        shape.name: (kind, obj)
         for kind in handlers.KINDS
         for obj in found[kind.ROLE]
         for shape in kind.bake_targets(obj)[0]
         if shape.name in names
-    ]
+    }
 
 
-def _positions(obj):
-    positions = np.empty(3 * len(obj.data.vertices), dtype=np.float32)
-    obj.data.attributes["position"].data.foreach_get("vector", positions)
-    return positions.reshape(-1, 3)
+class _Shapes(Sequence):
+    """One shaped mesh's vertices at each frame, as its kind draws them (``mesh_shapes``) from its
+    state at that frame (``shape_state``), computed when asked and never by setting a frame: the
+    frames of one state share one array (a hold costs one), the last SHAPES_HELD states kept."""
+
+    def __init__(self, name, kind, obj, frames):
+        self.name, self.states = name, [kind.shape_state(obj, frame) for frame in frames]
+        self.drawn = functools.lru_cache(maxsize=SHAPES_HELD)(
+            lambda state: {shape.name: vertices for shape, vertices in kind.mesh_shapes(obj, state).items()}
+        )
+
+    def __len__(self):
+        return len(self.states)
+
+    def __getitem__(self, n):
+        return self.drawn(self.states[n])[self.name]
+
+    def moved(self, n):
+        """Whether frame n's vertices differ from frame n - 1's (by more than 1e-6)."""
+        if self.states[n] == self.states[n - 1]:
+            return False
+        return float(np.max(np.abs(self[n] - self[n - 1]))) > 1e-6
 
 
-class _Kept:
-    """The frames kept as morph targets of one shaped mesh, found as its frames are sampled, so
-    that what is held at once stays bounded: the frames since the last settled keyframe (a
-    hold's frames share one array) and the settled keyframes' vertices. Every SETTLE_EVERY
-    frames the keyframes among the held ones are settled, all but the last (frames to come may
-    take it further); ValueError as soon as the mesh needs more than a twin may have."""
-
-    def __init__(self, name, matrices, projection, size):
-        self.name, self.matrices, self.projection, self.size = name, matrices, projection, size
-        self.base, self.held, self.keep, self.points = 0, [], [], {}
-
-    def add(self, points):
-        if self.held and np.array_equal(points, self.held[-1]):
-            points = self.held[-1]
-        self.held.append(points)
-        if len(self.held) % SETTLE_EVERY == 0:
-            self.settle()
-
-    def settle(self, final=False):
-        found = [self.base + n for n in _keyframes(self.held, self.matrices[self.base :], self.projection, self.size)]
-        settled = found if final else found[:-1]
-        for n in settled:
-            self.points.setdefault(n, self.held[n - self.base])
-        self.keep = sorted({*self.keep, *settled})
-        self.held, self.base = self.held[settled[-1] - self.base :], settled[-1]
-        if len(chunks(self.keep)) > MAX_CHUNKS:
+def _morph_keyframes(scene, meshes, frames):
+    """{name: (shapes, kept frame indices)} of each shaped mesh, from its kind's states and with
+    its world matrix as it is now (no frame is set): ValueError naming the mesh and the count
+    for a mesh that needs more morph targets than a twin may have."""
+    projection, size = _projection(scene)
+    found = {}
+    for name, (kind, obj) in _shape_sources(scene, meshes).items():
+        shapes = _Shapes(name, kind, obj, frames)
+        keep = _keyframes(shapes, np.array(scene.objects[name].matrix_world, dtype=float), projection, size)
+        most = MAX_TARGETS + (MAX_CHUNKS - 1) * (MAX_TARGETS - 1)  # the chunks share their ends
+        if len(keep) > most:
             raise ValueError(
-                f"{self.name} needs more than {len(self.keep) - 1} morph targets to stay within "
-                f"{TOLERANCE_PIXELS} px; a web twin has at most {MAX_CHUNKS} copies of a mesh of "
-                f"{MAX_TARGETS} each (what every WebGL 2 device can blend): shorten the program"
+                f"{name} needs {len(keep)} morph targets to stay within {TOLERANCE_PIXELS} px; a web twin "
+                f"has at most {most} ({MAX_CHUNKS} copies of a mesh of {MAX_TARGETS} each, what every "
+                f"WebGL 2 device can blend): shorten the program"
             )
+        found[name] = shapes, keep
+    return found
 
 
-def _sample(scene, frames, meshes, shaped, belts, projection, size, frame_done):
-    """Per frame: every mesh's world matrix, each belt's w and whether anything moved; for each
-    shaped mesh, its kept frames (``_Kept``: ValueError, as soon as it is found, for a mesh that
-    needs more morph targets than a twin may have). ``frame_done()`` after each frame."""
-    matrices = {obj.name: [] for obj in meshes}
-    kept = {obj.name: _Kept(obj.name, matrices[obj.name], projection, size) for obj in shaped}
+def _sample(scene, frames, meshes, shapes, belts, frame_done):
+    """Per frame: every mesh's world matrix, each belt's w and whether anything moved (``shapes``:
+    the shaped meshes' ``_Shapes``). ``frame_done()`` after each frame."""
+    matrices = {obj.name: np.empty((len(frames), 4, 4)) for obj in meshes}
     geodesics = {belt.name: [] for belt in belts}
-    moving, before = np.zeros(len(frames), dtype=bool), {}
+    moving = np.zeros(len(frames), dtype=bool)
     for n, frame in enumerate(frames):
         scene.frame_set(frame)
-        now = {f"matrix {obj.name}": np.array(obj.matrix_world, dtype=float) for obj in meshes}
-        now.update({f"points {obj.name}": _positions(obj) for obj in shaped})
-        moving[n] = n > 0 and any(np.max(np.abs(now[key] - before[key])) > 1e-6 for key in now)
         for obj in meshes:
-            matrices[obj.name].append(now[f"matrix {obj.name}"])
-        for obj in shaped:
-            kept[obj.name].add(now[f"points {obj.name}"])
+            matrices[obj.name][n] = np.array(obj.matrix_world, dtype=float)
+        moving[n] = n > 0 and (
+            any(np.max(np.abs(m[n] - m[n - 1])) > 1e-6 for m in matrices.values())
+            or any(shape.moved(n) for shape in shapes)
+        )
         for belt in belts:
             geodesics[belt.name].append(as_belt_state(animation.geodesic_at(belt, frame)))
-        before = now
         frame_done()
-    for keeper in kept.values():
-        keeper.settle(final=True)
-    return kept, {name: np.array(m) for name, m in matrices.items()}, geodesics, moving
+    return matrices, geodesics, moving
 
 
 def _projection(scene):
@@ -234,18 +235,19 @@ def _projection(scene):
     return np.array(matrix, dtype=float) @ np.array(camera.matrix_world.inverted(), dtype=float), size
 
 
-def _pixels(projection, size, world_matrix, points):
-    homogeneous = np.c_[points, np.ones(len(points))] @ (projection @ world_matrix).T
+def _pixels(transform, size, points):
+    homogeneous = np.c_[points, np.ones(len(points))] @ transform.T
     depth = np.maximum(homogeneous[:, 3:], 1e-9)  # behind the camera: far off the screen
     return (homogeneous[:, :2] / depth + 1.0) * 0.5 * np.array(size)
 
 
-def _keyframes(positions, matrices, projection, size):
+def _keyframes(positions, world_matrix, projection, size):
     """The frame indices to keep as morph targets of one mesh (see presentation.morph_keys)."""
+    transform = projection @ world_matrix
 
     def pixel_error(c, points):
-        true = _pixels(projection, size, matrices[c], positions[c])
-        return float(np.max(np.linalg.norm(_pixels(projection, size, matrices[c], points) - true, axis=1)))
+        true = _pixels(transform, size, positions[c])
+        return float(np.max(np.linalg.norm(_pixels(transform, size, points) - true, axis=1)))
 
     return morph_keys.keyframes(positions, TOLERANCE_PIXELS, pixel_error)
 
@@ -310,22 +312,56 @@ def _decompose(matrix):
     return tuple(location), tuple(rotation), tuple(scale)
 
 
+def _exported_copies(scene, meshes, frames, matrices, keyframes):
+    """The .glb of the meshes' copies (``_copy_for_export``: a belt's as chunks of its kept frames,
+    ``keyframes``), made in a scene of their own, removed afterwards: {name: the .glb's node
+    names of its copies}, and the .glb's bytes at None."""
+    export = bpy.data.scenes.new(f"{scene.name} web twin")
+    export.frame_start, export.frame_end = scene.frame_start, scene.frame_end
+    export.render.fps, export.render.fps_base = scene.render.fps, scene.render.fps_base
+    collection = bpy.data.collections.new("QD Web Twin")
+    export.collection.children.link(collection)
+    copies = {}
+    try:
+        for obj in meshes:
+            if obj.name not in keyframes:
+                copies[obj.name] = [_copy_for_export(obj, collection, frames, matrices[obj.name])]
+                continue
+            shapes, keep = keyframes[obj.name]
+            runs = chunks(keep)
+            windows = [
+                (frames[run[0]] if n else frames[0], frames[run[-1]] - (n + 1 < len(runs)))
+                for n, run in enumerate(runs)
+            ]
+            copies[obj.name] = [
+                _copy_for_export(obj, collection, frames, _shown(matrices[obj.name], frames, window), shapes, run)
+                for run, window in zip(runs, windows)
+            ]
+        glb = _export_glb(export, [copy for parts in copies.values() for copy in parts])
+        return glb, {name: [copy.name for copy in parts] for name, parts in copies.items()}
+    finally:
+        _remove(collection)
+        bpy.data.scenes.remove(export)
+
+
 def _export_glb(scene, copies):
-    """The copies exported by Blender's glTF exporter, as .glb bytes."""
+    """The copies, the only objects of ``scene``, exported by Blender's glTF exporter, as .glb bytes."""
     import addon_utils
 
     if not addon_utils.check("io_scene_gltf2")[1]:  # Blender's own exporter, bundled but maybe off
         addon_utils.enable("io_scene_gltf2")
-    for obj in scene.objects:
-        obj.select_set(obj in copies)
+    view_layer = scene.view_layers[0]
+    for obj in copies:
+        obj.select_set(True, view_layer=view_layer)
     handle, path = tempfile.mkstemp(suffix=".glb")
     os.close(handle)
     try:
-        with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+        with bpy.context.temp_override(scene=scene, view_layer=view_layer):
             bpy.ops.export_scene.gltf(
                 filepath=path,
                 export_format="GLB",
                 use_selection=True,
+                use_active_scene=True,
                 export_cameras=False,
                 export_lights=False,
                 export_animations=True,
@@ -423,42 +459,18 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
     if len(frames) > MAX_FRAMES:
         raise ValueError(f"{len(frames)} frames: a web twin has at most {MAX_FRAMES}")
     meshes = _exported_meshes(scene)
-    shaped = _shaped(scene, meshes)
+    keyframes = _morph_keyframes(scene, meshes, frames)
     belts = lookup.belts(scene)
     current = scene.frame_current
-    projection, size = _projection(scene)
     try:
-        keepers, matrices, geodesics, moving = _sample(
-            scene, frames, meshes, shaped, belts, projection, size, frame_done
+        matrices, geodesics, moving = _sample(
+            scene, frames, meshes, [shapes for shapes, _ in keyframes.values()], belts, frame_done
         )
     finally:
         scene.frame_set(current)
-    kept = {name: keeper.keep for name, keeper in keepers.items()}
-    collection = bpy.data.collections.new("QD Web Twin")
-    scene.collection.children.link(collection)
-    copies, selected = {}, [obj for obj in scene.objects if obj.select_get()]
-    try:
-        for obj in meshes:
-            shape = keepers[obj.name].points if obj.name in keepers else None
-            if shape is None:
-                copies[obj.name] = [_copy_for_export(obj, collection, frames, matrices[obj.name])]
-                continue
-            runs = chunks(kept[obj.name])
-            windows = [
-                (frames[run[0]] if n else frames[0], frames[run[-1]] - (n + 1 < len(runs)))
-                for n, run in enumerate(runs)
-            ]
-            copies[obj.name] = [
-                _copy_for_export(obj, collection, frames, _shown(matrices[obj.name], frames, window), shape, run)
-                for run, window in zip(runs, windows)
-            ]
-        glb = _export_glb(scene, [copy for parts in copies.values() for copy in parts])
-        copies = {name: [copy.name for copy in parts] for name, parts in copies.items()}  # the .glb's node names
-    finally:
-        _remove(collection)
-        for obj in scene.objects:
-            obj.select_set(obj in selected)
-        scene.frame_set(current)
+    kept = {name: keep for name, (_, keep) in keyframes.items()}
+    glb, copies = _exported_copies(scene, meshes, frames, matrices, keyframes)
+    readout = functools.lru_cache(maxsize=SHAPES_HELD)(readout)  # held frames repeat a state
     states = {
         name: [{"w": list(w), "q": list(quat.exp_of_floats(w)), "readout": readout(w)} for w in ws]
         for name, ws in geodesics.items()
@@ -487,7 +499,7 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
         "stops": [frames[n] for n in _stops(frames, moving)],
         "caption": caption,
         "silhouette": silhouette,
-        "morphing": [copy for obj in shaped for copy in copies[obj.name]],
+        "morphing": [copy for name in keyframes for copy in copies[name]],
         "targets": {copy: len(run) for name, keep in kept.items() for copy, run in zip(copies[name], chunks(keep))},
         "keyframes": {
             copy: [frames[n] for n in run]

@@ -15,7 +15,11 @@ class Kind(Protocol):
     says whether ``refresh`` writes its children's meshes (they are then left alone while one
     is in Edit Mode); ``refresh(obj, frame)`` brings the object to its keyed state at ``frame``
     (the properties' state for None) and returns that state; ``bake_targets(obj)`` is
-    ``(shapes, transforms)``: the objects whose mesh changes and those that only move.
+    ``(shapes, transforms)``: the objects whose mesh changes and those that only move;
+    ``shape_state(obj, frame)`` is what the shapes are drawn from at ``frame``, hashable (equal
+    states draw equal shapes), and ``mesh_shapes(obj, state)`` the vertices ``refresh`` writes
+    for it into each mesh among the shapes, ``{object: (v, 3) float32}``, computed without
+    writing anything or setting a frame.
     """
 
     ROLE: str
@@ -24,6 +28,10 @@ class Kind(Protocol):
     def refresh(self, obj, frame=None): ...
 
     def bake_targets(self, obj) -> tuple[list, list]: ...
+
+    def shape_state(self, obj, frame): ...
+
+    def mesh_shapes(self, obj, state) -> dict: ...
 
 
 def all_kinds() -> tuple[Kind, ...]:

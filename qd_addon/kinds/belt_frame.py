@@ -91,11 +91,3 @@ def arrow_vertices(ribbon_vertices, samples, length):
 
 
 _ORDERS = np.array([order for _, _, order in ARROWS])
-
-
-def refresh(belt, ribbon_vertices, samples):
-    """Move the arrows to the belt's vertices (just computed for its state)."""
-    shown = find(belt)
-    if shown is None or shown.mode == "EDIT":
-        return
-    meshes.write_positions(shown.data, arrow_vertices(ribbon_vertices, samples, belt.qd.length))

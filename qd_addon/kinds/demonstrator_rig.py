@@ -264,8 +264,23 @@ def write_belt_topology(mesh, samples):
 
 def refresh(belt, frame=None, rebuild=False):
     """Bring a belt and its tag to the state at ``frame`` (default: the properties); the state."""
-    w = core_belt.as_belt_state(belt.qd.w if frame is None else animation.geodesic_at(belt, frame))
-    return draw(belt, w, rebuild)
+    return draw(belt, shape_state(belt, frame), rebuild)
+
+
+def shape_state(belt, frame=None):
+    """The belt state w at ``frame`` (default: the properties), a tuple."""
+    return core_belt.as_belt_state(belt.qd.w if frame is None else animation.geodesic_at(belt, frame))
+
+
+def mesh_shapes(belt, w):
+    """The vertices ``draw(belt, w)`` writes, by object: the belt's, and its frame's arrows' if shown."""
+    ribbon = ribbon_of(belt.qd)
+    vertices = ribbon.vertices(w)
+    shapes = {belt: vertices}
+    shown = belt_frame.find(belt) if belt.qd.show_frame else None
+    if shown is not None:
+        shapes[shown] = belt_frame.arrow_vertices(vertices, ribbon.samples, belt.qd.length)
+    return shapes
 
 
 def draw(belt, w, rebuild=False):
@@ -275,14 +290,15 @@ def draw(belt, w, rebuild=False):
     ribbon = ribbon_of(settings)
     if rebuild or len(mesh.vertices) != 4 * ribbon.samples:
         write_belt_topology(mesh, ribbon.samples)
-    vertices = ribbon.vertices(w)
-    meshes.write_positions(mesh, vertices)
+    shapes = mesh_shapes(belt, w)
+    for obj, shape in shapes.items():
+        if obj == belt or obj.mode != "EDIT":  # the frame's arrows are left alone while edited
+            meshes.write_positions(obj.data, shape)
+    vertices = shapes[belt]
     tag = lookup.tag_of(belt)
     if tag is not None:  # at the spine's end x(1), the centre of the last corners
         free_end = [0.5 * (a + b) for a, b in zip(vertices[-4].tolist(), vertices[-1].tolist())]
         tag.matrix_basis = Matrix.LocRotScale(free_end, Quaternion(quat.exp_of_floats(w)), None)
-    if settings.show_frame:
-        belt_frame.refresh(belt, vertices, ribbon.samples)
     _last_states[belt.session_uid] = w
     return w
 

@@ -94,17 +94,30 @@ def refresh(rig, frame=None, rebuild=False):
     belts, inner, _ = parts(rig)
     if belts is None:
         return
-    points = undeformed(settings)
-    if rebuild or len(belts.data.vertices) != points.size // 3:
+    if rebuild or len(belts.data.vertices) != undeformed(settings).size // 3:
         build_topology(belts, settings)
-    mode, s, t = (
-        (settings.mode, *validation.check(settings, ("s", "t"))) if frame is None else parameters_at(rig, frame)
-    )
-    moved = dirac.deform(points, mode, s, t, settings.r0).astype(np.float32)
-    meshes.write_positions(belts.data, moved.reshape(-1, 3))
+    mode, s, t = shape_state(rig, frame)
+    meshes.write_positions(belts.data, mesh_shapes(rig, (mode, s, t))[belts])
     if inner is not None:
         q = dirac.inner_rotation(mode, s, t, settings.r0)
         inner.matrix_basis = Matrix.LocRotScale(None, Quaternion(q.tolist()), inner.matrix_basis.to_scale())
+
+
+def shape_state(rig, frame=None):
+    """(mode, s, t) at ``frame`` (default: the properties)."""
+    if frame is None:
+        return (rig.qd_dirac.mode, *validation.check(rig.qd_dirac, ("s", "t")))
+    return parameters_at(rig, frame)
+
+
+def mesh_shapes(rig, state):
+    """The belts' vertices ``refresh`` writes for the state (mode, s, t), by object (none without belts)."""
+    belts = parts(rig)[0]
+    if belts is None:
+        return {}
+    mode, s, t = state
+    moved = dirac.deform(undeformed(rig.qd_dirac), mode, s, t, rig.qd_dirac.r0).astype(np.float32)
+    return {belts: moved.reshape(-1, 3)}
 
 
 def bake_targets(rig):

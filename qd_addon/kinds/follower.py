@@ -162,10 +162,19 @@ def state_at(belt, frame):
 
 def refresh(belt, frame=None):
     """Draw the belt and tag for the stored path at ``frame``; the belt state w (None if unsampled)."""
+    w = shape_state(belt, frame)
+    return None if w is None else demonstrator_rig.draw(belt, w)
+
+
+def shape_state(belt, frame=None):
+    """The belt state w at ``frame`` along the stored path, a tuple (None if unsampled)."""
     state = state_at(belt, frame)
-    if state is None:
-        return None
-    return demonstrator_rig.draw(belt, tuple(float(c) for c in state.w))
+    return None if state is None else tuple(float(c) for c in state.w)
+
+
+def mesh_shapes(belt, w):
+    """The vertices ``refresh`` writes for the belt state w (none if unsampled: the belt is left as it is)."""
+    return {} if w is None else demonstrator_rig.mesh_shapes(belt, w)
 
 
 def bake_targets(belt):

@@ -64,6 +64,16 @@ def refresh(display, frame=None):
         marker.matrix_basis = Matrix.Translation(points[-1].tolist())
 
 
+def shape_state(display, frame=None):
+    """None: a display's shape is a curve, never a mesh (``mesh_shapes``)."""
+    return None
+
+
+def mesh_shapes(display, state):
+    """None of a display's meshes changes shape (its curve does)."""
+    return {}
+
+
 def bake_targets(display):
     """What baking keeps of a display: the curve, whose shape changes, and the marker, which moves."""
     curve, marker = parts(display)

@@ -6,6 +6,8 @@ the glyphs' points only. Each
 readout names its belt (custom property ``qd_belt``); a frame-change handler keeps it current.
 """
 
+import contextlib
+
 import bpy
 
 from qd_addon.blender import animation
@@ -54,7 +56,25 @@ def readouts(scene):
     ]
 
 
+_paused = False
+
+
+@contextlib.contextmanager
+def paused(scene):
+    """The readouts left as they are while frames are set (a web twin prints its own), then
+    brought to the scene's frame."""
+    global _paused
+    _paused = True
+    try:
+        yield
+    finally:
+        _paused = False
+        update(scene)
+
+
 def update(scene, depsgraph=None):
+    if _paused:
+        return
     frame = scene.frame_current + scene.frame_subframe
     for obj, belt in readouts(scene):
         glyphs.write(obj, lines_of(as_belt_state(animation.geodesic_at(belt, frame)), obj["qd_lines"]))

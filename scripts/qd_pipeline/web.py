@@ -28,7 +28,7 @@ def write_twin(scene, preset, animated, out, verbose=False):
     try:
         with output.quiet(verbose):  # Blender's own lines; its Python stdout still reaches the terminal
             baking = Progress(scene.frame_end - scene.frame_start + 1, stream=sys.stdout, phase="baking the web twin:")
-            with _python_log_hidden(verbose):
+            with _python_log_hidden(verbose), readout_glyphs.paused(scene):
                 written = web_twin.write(
                     scene,
                     out,
