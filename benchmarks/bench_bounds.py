@@ -58,7 +58,7 @@ def longest_turn(demonstrator):
     return low
 
 
-TWIN_PROGRAM = "i pause:599 pause:596"  # one move, then held: 35,956 frames at 30 fps, within the morph-target bound
+TWIN_PROGRAM = "i pause:599 pause:595"  # one move, then held: 35,989 frames at 30 fps, within the morph-target bound
 TWIN_SECONDS, TWIN_MEGABYTES = 600, 2048  # the stated bound for a twin at the frame limit
 
 

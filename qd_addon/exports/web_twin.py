@@ -2,7 +2,7 @@
 
 The scene's meshes go through Blender's own glTF exporter as a .glb: every driven mesh (a
 belt, a Dirac rig's belts) as morph targets, kept only at the frames that linear blending
-between them cannot redraw within half a pixel of the scene's camera, at 1280 pixels wide
+between them cannot redraw within TOLERANCE_PIXELS of the scene's camera, at 1280 pixels wide
 or more (``presentation.morph_keys``), without normals (the page shades from the surface), and
 every mesh's transform as node animation sampled each frame. The per-frame state (q, w and
 the readout's text for each belt, as the movie keys and prints it), the captions (WebVTT),
@@ -11,8 +11,14 @@ page (``assets/web``) and three.js, as ES modules in data: URLs (browsers block 
 loaded from file://), are inlined with the .glb (gzipped: a third smaller, which Draco is
 not, since it leaves morph targets as they are) into one file that opens offline.
 
-The work happens on temporary copies in a collection of their own, removed afterwards: the
-scene is left as it was. ``twin_parts`` returns the pieces, ``page`` assembles them,
+A twin's bounds are checked before any frame is set: the shaped meshes' vertices at every frame
+come from their kinds (``mesh_shapes`` of the frame's ``shape_state``, the vertices the handlers
+would write), which is enough to choose their morph targets; a twin past MAX_FRAMES, past
+MAX_CHUNKS copies of MAX_TARGETS, or past MAX_GLB_BYTES is refused then (ValueError). Frames are
+then set for the meshes' world matrices alone.
+
+The work happens on temporary copies in a scene of their own, removed afterwards: the scene is
+left as it was. ``twin_parts`` returns the pieces, ``page`` assembles them,
 ``verify`` decodes a written page and checks it.
 """
 
@@ -77,6 +83,10 @@ MEASURE_WIDTH = 1280
 MAX_TARGETS = 200  # morph targets a mesh of the .glb: what every WebGL 2 device can blend
 MAX_CHUNKS = 12  # copies of one belt, each with its own targets and shown only in its time
 MAX_FRAMES = 108_000  # an hour at 30 fps
+#: The page carries the .glb as base64 text, which the browser reads into one string: V8 (Chromium,
+#: Node) holds at most 2**29 - 24 characters in one, and the base64 of 2**28 bytes, gzipped or not, is
+#: within that.
+MAX_GLB_BYTES = 2**28
 SHAPES_HELD = 1024  # a shaped mesh's states whose vertices are kept while its morph targets are found
 
 
@@ -194,6 +204,28 @@ def _morph_keyframes(scene, meshes, frames):
             )
         found[name] = shapes, keep
     return found
+
+
+def glb_bytes_at_least(meshes, frames, keyframes):
+    """The least the .glb of ``meshes`` holds, in bytes, once their copies are made (``keyframes``:
+    ``_morph_keyframes``): for each copy a time and its world matrix's 10 floats a frame, its
+    morph targets' weights a frame and their vertices, and its own vertices' positions and normals."""
+    total = 0
+    for obj in meshes:
+        vertices = len(obj.data.vertices)
+        for run in chunks(keyframes[obj.name][1]) if obj.name in keyframes else [[]]:
+            total += 4 * len(frames) * (11 + len(run)) + 12 * vertices * (2 + len(run))
+    return total
+
+
+def _check_size(meshes, frames, keyframes):
+    size = glb_bytes_at_least(meshes, frames, keyframes)
+    if size > MAX_GLB_BYTES:
+        raise ValueError(
+            f"the twin's glTF would hold at least {size / 2**20:,.1f} MB, more than the "
+            f"{MAX_GLB_BYTES / 2**20:,.1f} MB a browser can read from one page: shorten the program or "
+            f"give the belts fewer samples"
+        )
 
 
 def _sample(scene, frames, meshes, shapes, belts, frame_done):
@@ -451,8 +483,9 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
 
     ``cues``: the lesson's captions (``presentation.captions.cues``), else generated from the states
     and ``caption``; ``readout(w)``: the readout's text for a belt state w, as the movie prints
-    it; ``frame_done()``, called as each frame is sampled (for a progress line). ValueError for
-    a scene too long to export (MAX_FRAMES, MAX_TARGETS)."""
+    it; ``frame_done()``, called as each frame is sampled (for a progress line). ValueError,
+    before any frame is set, for a scene too long to export (MAX_FRAMES, MAX_TARGETS and
+    MAX_CHUNKS, MAX_GLB_BYTES)."""
     if scene.camera is None:
         raise ValueError("the scene has no camera: the twin's first view is the camera's")
     frames = list(range(scene.frame_start, scene.frame_end + 1))
@@ -460,6 +493,7 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
         raise ValueError(f"{len(frames)} frames: a web twin has at most {MAX_FRAMES}")
     meshes = _exported_meshes(scene)
     keyframes = _morph_keyframes(scene, meshes, frames)
+    _check_size(meshes, frames, keyframes)
     belts = lookup.belts(scene)
     current = scene.frame_current
     try:

@@ -2,9 +2,11 @@
 loop over exactly them."""
 
 import bpy
+import numpy as np
 
 from qd_addon import handlers, kinds, properties
-from qd_addon.kinds import demonstrator_rig, dirac_rig, follower, paths_display
+from qd_addon.kinds import belt_frame, demonstrator_rig, dirac_rig, follower, paths_display
+from tests.addon.helpers import evaluated_vertices
 
 
 def test_every_kind_satisfies_the_protocol_with_a_role_of_its_own():
@@ -25,3 +27,44 @@ def test_the_handlers_drive_each_kind(empty_scene):
     assert bpy.ops.qd.add_dirac_belts() == {"FINISHED"}
     found = handlers.driven(empty_scene)
     assert [len(found[kind.ROLE]) for kind in (demonstrator_rig, dirac_rig)] == [1, 1]
+
+
+def test_each_kinds_mesh_shapes_are_the_vertices_blender_evaluates_once_the_frame_is_set(empty_scene):
+    """``shape_state`` and ``mesh_shapes``, computed while the scene stays at frame 1, are the
+    vertices of Blender's evaluated meshes at each frame once it is set: a belt, its frame's
+    arrows, a follower's belt and a Dirac rig's belts, moving and held."""
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    belt = bpy.context.active_object
+    belt.qd.show_frame = True
+    assert bpy.ops.qd.run_program(program="i j") == {"FINISHED"}
+    assert bpy.ops.qd.add_dirac_belts(count=4, r0=0.3) == {"FINISHED"}
+    rig = next(obj for obj in empty_scene.objects if obj.qd.role == dirac_rig.ROLE)
+    empty_scene.frame_set(1)
+    assert bpy.ops.qd.dirac_belt_trick(frames=30) == {"FINISHED"}  # from frame 1
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.active_object
+    for frame, turn in ((1, 0.0), (40, 3.0)):
+        cube.rotation_euler.z = turn
+        cube.keyframe_insert("rotation_euler", index=2, frame=frame)
+    empty_scene.frame_end = 60
+    follows = follower.attach(bpy.context, cube)
+    driven = [(demonstrator_rig, belt), (dirac_rig, rig), (follower, follows)]
+    frames = [1, 9, 23, 30, 60]
+    empty_scene.frame_set(1)
+    expected = {
+        frame: {
+            shape.name: vertices
+            for kind, obj in driven
+            for shape, vertices in kind.mesh_shapes(obj, kind.shape_state(obj, frame)).items()
+        }
+        for frame in frames
+    }
+    assert empty_scene.frame_current == 1
+    assert set(expected[1]) == {belt.name, belt_frame.find(belt).name, dirac_rig.parts(rig)[0].name, follows.name}
+    for frame in frames:
+        empty_scene.frame_set(frame)
+        for name, vertices in expected[frame].items():
+            assert vertices.dtype == np.float32
+            assert np.array_equal(evaluated_vertices(bpy.data.objects[name]), vertices), (frame, name)
+    for obj in (belt, dirac_rig.parts(rig)[0], follows):  # each moved
+        assert not np.array_equal(expected[1][obj.name], expected[30][obj.name]), obj.name
