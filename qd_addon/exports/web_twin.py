@@ -188,19 +188,21 @@ class _Shapes(Sequence):
 
 def _morph_keyframes(scene, meshes, frames):
     """{name: (shapes, kept frame indices)} of each shaped mesh, from its kind's states and with
-    its world matrix as it is now (no frame is set): ValueError naming the mesh and the count
-    for a mesh that needs more morph targets than a twin may have."""
+    its world matrix as it is now (no frame is set): ValueError, as soon as it is found, naming
+    the mesh, the bound and the frame that passes it, for a mesh that needs more morph targets
+    than a twin may have."""
     projection, size = _projection(scene)
     found = {}
     for name, (kind, obj) in _shape_sources(scene, meshes).items():
         shapes = _Shapes(name, kind, obj, frames)
-        keep = _keyframes(shapes, np.array(scene.objects[name].matrix_world, dtype=float), projection, size)
         most = MAX_TARGETS + (MAX_CHUNKS - 1) * (MAX_TARGETS - 1)  # the chunks share their ends
+        keep = _keyframes(shapes, np.array(scene.objects[name].matrix_world, dtype=float), projection, size, most)
         if len(keep) > most:
             raise ValueError(
-                f"{name} needs {len(keep)} morph targets to stay within {TOLERANCE_PIXELS} px; a web twin "
-                f"has at most {most} ({MAX_CHUNKS} copies of a mesh of {MAX_TARGETS} each, what every "
-                f"WebGL 2 device can blend): shorten the program"
+                f"{name} needs more than {most} morph targets to stay within {TOLERANCE_PIXELS} px by frame "
+                f"{frames[keep[-1]]} of {frames[0]} to {frames[-1]}; a web twin has at most {most} "
+                f"({MAX_CHUNKS} copies of a mesh of {MAX_TARGETS} each, what every WebGL 2 device can "
+                f"blend): shorten the program"
             )
         found[name] = shapes, keep
     return found
@@ -268,20 +270,30 @@ def _projection(scene):
 
 
 def _pixels(transform, size, points):
-    homogeneous = np.c_[points, np.ones(len(points))] @ transform.T
-    depth = np.maximum(homogeneous[:, 3:], 1e-9)  # behind the camera: far off the screen
-    return (homogeneous[:, :2] / depth + 1.0) * 0.5 * np.array(size)
+    """The pixel positions of ``points`` under ``transform`` (the world-to-pixel projection of
+    their object's world matrix): its rows for x, y and the depth alone."""
+    homogeneous = points @ transform[_XYW, :3].T + transform[_XYW, 3]
+    depth = np.maximum(homogeneous[:, 2:], 1e-9)  # behind the camera: far off the screen
+    return (homogeneous[:, :2] / depth + 1.0) * (0.5 * np.asarray(size, dtype=float))
 
 
-def _keyframes(positions, world_matrix, projection, size):
-    """The frame indices to keep as morph targets of one mesh (see presentation.morph_keys)."""
+_XYW = [0, 1, 3]
+
+
+def _keyframes(positions, world_matrix, projection, size, most):
+    """The frame indices to keep as morph targets of one mesh, at most one past ``most`` (see
+    presentation.morph_keys)."""
     transform = projection @ world_matrix
 
-    def pixel_error(c, points):
-        true = _pixels(transform, size, positions[c])
-        return float(np.max(np.linalg.norm(_pixels(transform, size, points) - true, axis=1)))
+    @functools.lru_cache(maxsize=SHAPES_HELD)
+    def true_pixels(c):
+        return _pixels(transform, size, positions[c])
 
-    return morph_keys.keyframes(positions, TOLERANCE_PIXELS, pixel_error)
+    def pixel_error(c, points):
+        error = _pixels(transform, size, points) - true_pixels(c)
+        return float(np.sqrt(np.max(np.einsum("ij,ij->i", error, error))))
+
+    return morph_keys.keyframes(positions, TOLERANCE_PIXELS, pixel_error, most)
 
 
 # --- the temporary copies that are exported -------------------------------------------------

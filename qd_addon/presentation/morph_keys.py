@@ -26,7 +26,10 @@ def interpolation_error(
 
 
 def keyframes(
-    positions: Sequence[np.ndarray], tolerance: float, measure: Callable[[int, np.ndarray], float]
+    positions: Sequence[np.ndarray],
+    tolerance: float,
+    measure: Callable[[int, np.ndarray], float],
+    most: int | None = None,
 ) -> list[int]:
     """Indices of the frames to keep (the first and the last among them) so that every frame is
     redrawn within ``tolerance`` by linear interpolation between its neighbouring keyframes.
@@ -34,7 +37,9 @@ def keyframes(
     ``positions``: a sequence of (vertices, 3) arrays, one a frame; ``measure(c, points)``: the
     error of ``points`` drawn for frame c. Each keyframe reaches as far as a doubling then a
     bisection of the span finds (every accepted span is checked), so a long hold costs a few
-    checks, not one a frame; one frame at a time is interpolated, whatever the span.
+    checks, not one a frame; one frame at a time is interpolated, whatever the span. With
+    ``most``, the search stops as soon as more than ``most`` frames are kept: the list then ends
+    at the first frame past the bound.
     """
     count = len(positions)
     if count == 0:
@@ -46,7 +51,7 @@ def keyframes(
     def fits(b):
         return interpolation_error(positions, a, b, measure) <= tolerance
 
-    while a < count - 1:  # each pass moves a forward by at least one frame
+    while a < count - 1 and (most is None or len(kept) <= most):  # each pass moves a forward a frame or more
         good, step = a + 1, 1
         while good < count - 1 and fits(min(a + 2 * step, count - 1)):
             step *= 2

@@ -56,9 +56,10 @@ def test_each_bound_is_reported_before_any_frame_is_set_and_nothing_is_written(
     before, frames_set[:] = _contents(), []
     out = tmp_path / "twin.html"
     out.write_text("the previous twin")
-    monkeypatch.setattr(web_twin, "MAX_TARGETS", len(kept) // 2)
+    half = len(kept) // 2
+    monkeypatch.setattr(web_twin, "MAX_TARGETS", half)
     monkeypatch.setattr(web_twin, "MAX_CHUNKS", 1)
-    with pytest.raises(RuntimeError, match=f"QD Belt needs {len(kept)} morph targets .* has at most {len(kept) // 2} "):
+    with pytest.raises(RuntimeError, match=f"QD Belt needs more than {half} morph targets .* by frame {kept[half]} of"):
         bpy.ops.qd.export_web_twin(filepath=str(out))
     monkeypatch.undo()
     monkeypatch.setattr(web_twin, "MAX_GLB_BYTES", 2**20)

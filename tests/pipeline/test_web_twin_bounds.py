@@ -61,7 +61,8 @@ def test_a_twin_past_the_morph_target_bound_is_refused_before_any_frame_naming_t
     monkeypatch.setattr(web_twin, "MAX_TARGETS", len(kept) - 1)
     assert run("--program", PROGRAM, "--out", out) == 2
     line = refused(capsys, out, previous)
-    assert f"QD Belt needs {len(kept)} morph targets" in line and f"has at most {len(kept) - 1} " in line
+    past = f"more than {len(kept) - 1} morph targets to stay within 0.9 px by frame {kept[-1]} of"
+    assert f"QD Belt needs {past}" in line and f"a web twin has at most {len(kept) - 1} " in line
 
 
 def test_a_twin_past_the_size_bound_is_refused_before_any_frame_naming_the_size(twin, capsys, monkeypatch):

@@ -50,3 +50,22 @@ def test_one_frame_and_bad_input():
         keyframes(np.zeros((0, 4, 3)), 0.5, lambda c, p: 0.0)
     with pytest.raises(ValueError, match="tolerance"):
         keyframes(np.zeros((3, 4, 3)), 0.0, lambda c, p: 0.0)
+
+
+def test_a_bound_stops_the_search_one_keyframe_past_it():
+    """With ``most``, the keyframes are the first most + 1 of the unbounded search (it goes
+    left to right), and no frame is measured more than two spans beyond the last of them."""
+    angles = np.linspace(0.0, 2 * np.pi, 721)
+    positions = np.stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)], axis=1)[:, None, :]
+    measured = []
+
+    def measure(c, points):
+        measured.append(c)
+        return largest_distance(positions)(c, points)
+
+    whole = keyframes(positions, 1e-3, measure)
+    measured.clear()
+    bounded = keyframes(positions, 1e-3, measure, most=10)
+    assert bounded == whole[:11] and len(whole) > 11
+    assert max(measured) <= bounded[-1] + 2 * (bounded[-1] - bounded[-2])
+    assert keyframes(positions, 1e-3, largest_distance(positions), most=len(whole)) == whole
