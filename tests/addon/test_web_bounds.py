@@ -7,13 +7,13 @@ import pytest
 
 from qd_addon.exports import web_twin
 
-LONG = "i j k i j k i j k"
+PROGRAM = "i j k"
 
 
 @pytest.fixture
 def keyed_scene(empty_scene):
     assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
-    assert bpy.ops.qd.run_program(program=LONG) == {"FINISHED"}
+    assert bpy.ops.qd.run_program(program=PROGRAM) == {"FINISHED"}
     camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
     empty_scene.collection.objects.link(camera)
     camera.location, camera.rotation_euler = (0.0, -4.0, 0.5), (1.5, 0.0, 0.0)
@@ -51,7 +51,7 @@ def test_each_bound_is_reported_before_any_frame_is_set_and_nothing_is_written(
 ):
     written = tmp_path / "written.html"
     assert bpy.ops.qd.export_web_twin(filepath=str(written)) == {"FINISHED"}
-    kept = _kept_frames(written)  # the belt's morph targets, within the real bounds
+    kept = sorted(_kept_frames(written))  # the belt's morph targets, within the real bounds
     keyed_scene.frame_set(7)
     before, frames_set[:] = _contents(), []
     out = tmp_path / "twin.html"
@@ -62,8 +62,8 @@ def test_each_bound_is_reported_before_any_frame_is_set_and_nothing_is_written(
     with pytest.raises(RuntimeError, match=f"QD Belt needs more than {half} morph targets .* by frame {kept[half]} of"):
         bpy.ops.qd.export_web_twin(filepath=str(out))
     monkeypatch.undo()
-    monkeypatch.setattr(web_twin, "MAX_GLB_BYTES", 2**20)
-    with pytest.raises(RuntimeError, match=r"glTF would hold at least [\d.,]+ MB, more than the 1.0 MB"):
+    monkeypatch.setattr(web_twin, "MAX_GLB_BYTES", 2**16)
+    with pytest.raises(RuntimeError, match=r"glTF would hold at least [\d.,]+ MB, more than the 0.1 MB"):
         bpy.ops.qd.export_web_twin(filepath=str(out))
     keyed_scene.frame_end = web_twin.MAX_FRAMES + 1
     with pytest.raises(
