@@ -87,7 +87,10 @@ MAX_FRAMES = 108_000  # an hour at 30 fps
 #: Node) holds at most 2**29 - 24 characters in one, and the base64 of 2**28 bytes, gzipped or not, is
 #: within that.
 MAX_GLB_BYTES = 2**28
-SHAPES_HELD = 1024  # a shaped mesh's states whose vertices are kept while its morph targets are found
+#: The bytes of a shaped mesh's recent states' vertices (and as many of their pixels) kept while
+#: its morph targets are found: a few thousand states of a belt of the default samples.
+SHAPES_BYTES = 2**26
+READOUTS_HELD = 1024  # distinct states whose readout text is kept
 
 
 def _vendored(path, folder=None):
@@ -165,13 +168,18 @@ def _shape_sources(scene, meshes):
 class _Shapes(Sequence):
     """One shaped mesh's vertices at each frame, as its kind draws them (``mesh_shapes``) from its
     state at that frame (``shape_state``), computed when asked and never by setting a frame: the
-    frames of one state share one array (a hold costs one), the last SHAPES_HELD states kept."""
+    frames of one state share one array (a hold costs one), the last ``held`` states kept (about
+    SHAPES_BYTES)."""
 
     def __init__(self, name, kind, obj, frames):
         self.name, self.states = name, [kind.shape_state(obj, frame) for frame in frames]
-        self.drawn = functools.lru_cache(maxsize=SHAPES_HELD)(
-            lambda state: {shape.name: vertices for shape, vertices in kind.mesh_shapes(obj, state).items()}
-        )
+
+        def drawn(state):
+            return {shape.name: vertices for shape, vertices in kind.mesh_shapes(obj, state).items()}
+
+        one_state = sum(vertices.nbytes for vertices in drawn(self.states[0]).values())
+        self.held = max(16, SHAPES_BYTES // max(one_state, 1))
+        self.drawn = functools.lru_cache(maxsize=self.held)(drawn)
 
     def __len__(self):
         return len(self.states)
@@ -281,11 +289,11 @@ _XYW = [0, 1, 3]
 
 
 def _keyframes(positions, world_matrix, projection, size, most):
-    """The frame indices to keep as morph targets of one mesh, at most one past ``most`` (see
-    presentation.morph_keys)."""
+    """The frame indices to keep as morph targets of one mesh (``positions``: its ``_Shapes``), at
+    most one past ``most`` (see presentation.morph_keys)."""
     transform = projection @ world_matrix
 
-    @functools.lru_cache(maxsize=SHAPES_HELD)
+    @functools.lru_cache(maxsize=positions.held)
     def true_pixels(c):
         return _pixels(transform, size, positions[c])
 
@@ -516,7 +524,7 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
         scene.frame_set(current)
     kept = {name: keep for name, (_, keep) in keyframes.items()}
     glb, copies = _exported_copies(scene, meshes, frames, matrices, keyframes)
-    readout = functools.lru_cache(maxsize=SHAPES_HELD)(readout)  # held frames repeat a state
+    readout = functools.lru_cache(maxsize=READOUTS_HELD)(readout)  # held frames repeat a state
     states = {
         name: [{"w": list(w), "q": list(quat.exp_of_floats(w)), "readout": readout(w)} for w in ws]
         for name, ws in geodesics.items()
