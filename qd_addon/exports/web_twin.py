@@ -277,29 +277,27 @@ def _projection(scene):
     return np.array(matrix, dtype=float) @ np.array(camera.matrix_world.inverted(), dtype=float), size
 
 
-def _pixels(transform, size, points):
-    """The pixel positions of ``points`` under ``transform`` (the world-to-pixel projection of
-    their object's world matrix): its rows for x, y and the depth alone."""
-    homogeneous = points @ transform[_XYW, :3].T + transform[_XYW, 3]
-    depth = np.maximum(homogeneous[:, 2:], 1e-9)  # behind the camera: far off the screen
-    return (homogeneous[:, :2] / depth + 1.0) * (0.5 * np.asarray(size, dtype=float))
-
-
-_XYW = [0, 1, 3]
+def _pixels(rows, size, points):
+    """The pixel positions (2, n) of ``points`` (n, 3) under ``rows``: the x, y and depth rows of
+    the world-to-pixel projection of their object's world matrix, (3, 4)."""
+    homogeneous = rows[:, :3] @ points.T
+    homogeneous += rows[:, 3:]
+    depth = np.maximum(homogeneous[2], 1e-9)  # behind the camera: far off the screen
+    return (homogeneous[:2] / depth + 1.0) * (0.5 * np.asarray(size, dtype=float)[:, None])
 
 
 def _keyframes(positions, world_matrix, projection, size, most):
     """The frame indices to keep as morph targets of one mesh (``positions``: its ``_Shapes``), at
     most one past ``most`` (see presentation.morph_keys)."""
-    transform = projection @ world_matrix
+    rows = (projection @ world_matrix)[[0, 1, 3]]
 
     @functools.lru_cache(maxsize=positions.held)
     def true_pixels(c):
-        return _pixels(transform, size, positions[c])
+        return _pixels(rows, size, positions[c])
 
     def pixel_error(c, points):
-        error = _pixels(transform, size, points) - true_pixels(c)
-        return float(np.sqrt(np.max(np.einsum("ij,ij->i", error, error))))
+        dx, dy = _pixels(rows, size, points) - true_pixels(c)
+        return float(np.sqrt(np.max(dx * dx + dy * dy)))
 
     return morph_keys.keyframes(positions, TOLERANCE_PIXELS, pixel_error, most)
 
