@@ -200,10 +200,10 @@ def _morph_keyframes(scene, meshes, frames):
     the mesh, the bound and the frame that passes it, for a mesh that needs more morph targets
     than a twin may have."""
     projection, size = _projection(scene)
+    most = MAX_TARGETS + (MAX_CHUNKS - 1) * (MAX_TARGETS - 1)  # the chunks share their ends
     found = {}
     for name, (kind, obj) in _shape_sources(scene, meshes).items():
         shapes = _Shapes(name, kind, obj, frames)
-        most = MAX_TARGETS + (MAX_CHUNKS - 1) * (MAX_TARGETS - 1)  # the chunks share their ends
         keep = _keyframes(shapes, np.array(scene.objects[name].matrix_world, dtype=float), projection, size, most)
         if len(keep) > most:
             raise ValueError(
@@ -363,9 +363,9 @@ def _decompose(matrix):
 
 
 def _exported_copies(scene, meshes, frames, matrices, keyframes):
-    """The .glb of the meshes' copies (``_copy_for_export``: a belt's as chunks of its kept frames,
-    ``keyframes``), made in a scene of their own, removed afterwards: {name: the .glb's node
-    names of its copies}, and the .glb's bytes at None."""
+    """(the .glb's bytes, {name: the .glb's node names of its copies}) of the meshes' copies
+    (``_copy_for_export``; a shaped mesh's a copy per chunk of its kept frames, ``keyframes``),
+    made in a scene of their own and removed afterwards: its frame changes drive nothing else."""
     export = bpy.data.scenes.new(f"{scene.name} web twin")
     export.frame_start, export.frame_end = scene.frame_start, scene.frame_end
     export.render.fps, export.render.fps_base = scene.render.fps, scene.render.fps_base
