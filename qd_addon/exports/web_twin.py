@@ -2,7 +2,7 @@
 
 The scene's meshes go through Blender's own glTF exporter as a .glb: every driven mesh (a
 belt, a Dirac rig's belts) as morph targets, kept only at the frames that linear blending
-between them cannot redraw within half a pixel of the scene's camera, at 1280 pixels wide
+between them cannot redraw within TOLERANCE_PIXELS of the scene's camera, at 1280 pixels wide
 or more (``presentation.morph_keys``), without normals (the page shades from the surface), and
 every mesh's transform as node animation sampled each frame. The per-frame state (q, w and
 the readout's text for each belt, as the movie keys and prints it), the captions (WebVTT),
@@ -11,12 +11,19 @@ page (``assets/web``) and three.js, as ES modules in data: URLs (browsers block 
 loaded from file://), are inlined with the .glb (gzipped: a third smaller, which Draco is
 not, since it leaves morph targets as they are) into one file that opens offline.
 
-The work happens on temporary copies in a collection of their own, removed afterwards: the
-scene is left as it was. ``twin_parts`` returns the pieces, ``page`` assembles them,
+A twin's bounds are checked before any frame is set: the shaped meshes' vertices at every frame
+come from their kinds (``mesh_shapes`` of the frame's ``shape_state``, the vertices the handlers
+would write), which is enough to choose their morph targets; a twin past MAX_FRAMES, past
+MAX_CHUNKS copies of MAX_TARGETS, or past MAX_GLB_BYTES is refused then (ValueError). Frames are
+then set for the meshes' world matrices alone.
+
+The work happens on temporary copies in a scene of their own, removed afterwards: the scene is
+left as it was. ``twin_parts`` returns the pieces, ``page`` assembles them,
 ``verify`` decodes a written page and checks it.
 """
 
 import base64
+import functools
 import gzip
 import hashlib
 import itertools
@@ -27,6 +34,7 @@ import re
 import struct
 import tempfile
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -75,7 +83,14 @@ MEASURE_WIDTH = 1280
 MAX_TARGETS = 200  # morph targets a mesh of the .glb: what every WebGL 2 device can blend
 MAX_CHUNKS = 12  # copies of one belt, each with its own targets and shown only in its time
 MAX_FRAMES = 108_000  # an hour at 30 fps
-SETTLE_EVERY = 256  # frames sampled between settling a mesh's morph targets: what is held at once
+#: The page carries the .glb as base64 text, which the browser reads into one string: V8 (Chromium,
+#: Node) holds at most 2**29 - 24 characters in one, and the base64 of 2**28 bytes, gzipped or not, is
+#: within that.
+MAX_GLB_BYTES = 2**28
+#: The bytes of a shaped mesh's recent states' vertices (and as many of their pixels) kept while
+#: its morph targets are found: a few thousand states of a belt of the default samples.
+SHAPES_BYTES = 2**26
+READOUTS_HELD = 1024  # distinct states whose readout text is kept
 
 
 def _vendored(path, folder=None):
@@ -137,82 +152,110 @@ def _rides_with(obj, camera):
     return False
 
 
-def _shaped(scene, meshes):
-    """The meshes the add-on rewrites every frame."""
+def _shape_sources(scene, meshes):
+    """{name: (kind, driven object)} of the meshes among ``meshes`` that the add-on rewrites every frame."""
     found = handlers.driven(scene)
     names = {obj.name for obj in meshes}
-    return [
-        shape
+    return {
+        shape.name: (kind, obj)
         for kind in handlers.KINDS
         for obj in found[kind.ROLE]
         for shape in kind.bake_targets(obj)[0]
         if shape.name in names
-    ]
+    }
 
 
-def _positions(obj):
-    positions = np.empty(3 * len(obj.data.vertices), dtype=np.float32)
-    obj.data.attributes["position"].data.foreach_get("vector", positions)
-    return positions.reshape(-1, 3)
+class _Shapes(Sequence):
+    """One shaped mesh's vertices at each frame, as its kind draws them (``mesh_shapes``) from its
+    state at that frame (``shape_state``), computed when asked and never by setting a frame: the
+    frames of one state share one array (a hold costs one), the last ``held`` states kept (about
+    SHAPES_BYTES)."""
+
+    def __init__(self, name, kind, obj, frames):
+        self.name, self.states = name, [kind.shape_state(obj, frame) for frame in frames]
+
+        def drawn(state):
+            return {shape.name: vertices for shape, vertices in kind.mesh_shapes(obj, state).items()}
+
+        one_state = sum(vertices.nbytes for vertices in drawn(self.states[0]).values())
+        self.held = max(16, SHAPES_BYTES // max(one_state, 1))
+        self.drawn = functools.lru_cache(maxsize=self.held)(drawn)
+
+    def __len__(self):
+        return len(self.states)
+
+    def __getitem__(self, n):
+        return self.drawn(self.states[n])[self.name]
+
+    def moved(self, n):
+        """Whether frame n's vertices differ from frame n - 1's (by more than 1e-6)."""
+        if self.states[n] == self.states[n - 1]:
+            return False
+        return float(np.max(np.abs(self[n] - self[n - 1]))) > 1e-6
 
 
-class _Kept:
-    """The frames kept as morph targets of one shaped mesh, found as its frames are sampled, so
-    that what is held at once stays bounded: the frames since the last settled keyframe (a
-    hold's frames share one array) and the settled keyframes' vertices. Every SETTLE_EVERY
-    frames the keyframes among the held ones are settled, all but the last (frames to come may
-    take it further); ValueError as soon as the mesh needs more than a twin may have."""
-
-    def __init__(self, name, matrices, projection, size):
-        self.name, self.matrices, self.projection, self.size = name, matrices, projection, size
-        self.base, self.held, self.keep, self.points = 0, [], [], {}
-
-    def add(self, points):
-        if self.held and np.array_equal(points, self.held[-1]):
-            points = self.held[-1]
-        self.held.append(points)
-        if len(self.held) % SETTLE_EVERY == 0:
-            self.settle()
-
-    def settle(self, final=False):
-        found = [self.base + n for n in _keyframes(self.held, self.matrices[self.base :], self.projection, self.size)]
-        settled = found if final else found[:-1]
-        for n in settled:
-            self.points.setdefault(n, self.held[n - self.base])
-        self.keep = sorted({*self.keep, *settled})
-        self.held, self.base = self.held[settled[-1] - self.base :], settled[-1]
-        if len(chunks(self.keep)) > MAX_CHUNKS:
+def _morph_keyframes(scene, meshes, frames):
+    """{name: (shapes, kept frame indices)} of each shaped mesh, from its kind's states and with
+    its world matrix as it is now (no frame is set): ValueError, as soon as it is found, naming
+    the mesh, the bound and the frame that passes it, for a mesh that needs more morph targets
+    than a twin may have."""
+    projection, size = _projection(scene)
+    most = MAX_TARGETS + (MAX_CHUNKS - 1) * (MAX_TARGETS - 1)  # the chunks share their ends
+    found = {}
+    for name, (kind, obj) in _shape_sources(scene, meshes).items():
+        shapes = _Shapes(name, kind, obj, frames)
+        keep = _keyframes(shapes, np.array(scene.objects[name].matrix_world, dtype=float), projection, size, most)
+        if len(keep) > most:
             raise ValueError(
-                f"{self.name} needs more than {len(self.keep) - 1} morph targets to stay within "
-                f"{TOLERANCE_PIXELS} px; a web twin has at most {MAX_CHUNKS} copies of a mesh of "
-                f"{MAX_TARGETS} each (what every WebGL 2 device can blend): shorten the program"
+                f"{name} needs more than {most} morph targets to stay within {TOLERANCE_PIXELS} px by frame "
+                f"{frames[keep[-1]]} of {frames[0]} to {frames[-1]}; a web twin has at most {most} "
+                f"({MAX_CHUNKS} copies of a mesh of {MAX_TARGETS} each, what every WebGL 2 device can "
+                f"blend): shorten the program"
             )
+        found[name] = shapes, keep
+    return found
 
 
-def _sample(scene, frames, meshes, shaped, belts, projection, size, frame_done):
-    """Per frame: every mesh's world matrix, each belt's w and whether anything moved; for each
-    shaped mesh, its kept frames (``_Kept``: ValueError, as soon as it is found, for a mesh that
-    needs more morph targets than a twin may have). ``frame_done()`` after each frame."""
-    matrices = {obj.name: [] for obj in meshes}
-    kept = {obj.name: _Kept(obj.name, matrices[obj.name], projection, size) for obj in shaped}
+def glb_bytes_at_least(meshes, frames, keyframes):
+    """The least the .glb of ``meshes`` holds, in bytes, once their copies are made (``keyframes``:
+    ``_morph_keyframes``): for each copy a time and its world matrix's 10 floats a frame, its
+    morph targets' weights a frame and their vertices, and its own vertices' positions and normals."""
+    total = 0
+    for obj in meshes:
+        vertices = len(obj.data.vertices)
+        for run in chunks(keyframes[obj.name][1]) if obj.name in keyframes else [[]]:
+            total += 4 * len(frames) * (11 + len(run)) + 12 * vertices * (2 + len(run))
+    return total
+
+
+def _check_size(meshes, frames, keyframes):
+    size = glb_bytes_at_least(meshes, frames, keyframes)
+    if size > MAX_GLB_BYTES:
+        raise ValueError(
+            f"the twin's glTF would hold at least {size / 2**20:,.1f} MB, more than the "
+            f"{MAX_GLB_BYTES / 2**20:,.1f} MB a browser can read from one page: shorten the program or "
+            f"give the belts fewer samples"
+        )
+
+
+def _sample(scene, frames, meshes, shapes, belts, frame_done):
+    """Per frame: every mesh's world matrix, each belt's w and whether anything moved (``shapes``:
+    the shaped meshes' ``_Shapes``). ``frame_done()`` after each frame."""
+    matrices = {obj.name: np.empty((len(frames), 4, 4)) for obj in meshes}
     geodesics = {belt.name: [] for belt in belts}
-    moving, before = np.zeros(len(frames), dtype=bool), {}
+    moving = np.zeros(len(frames), dtype=bool)
     for n, frame in enumerate(frames):
         scene.frame_set(frame)
-        now = {f"matrix {obj.name}": np.array(obj.matrix_world, dtype=float) for obj in meshes}
-        now.update({f"points {obj.name}": _positions(obj) for obj in shaped})
-        moving[n] = n > 0 and any(np.max(np.abs(now[key] - before[key])) > 1e-6 for key in now)
         for obj in meshes:
-            matrices[obj.name].append(now[f"matrix {obj.name}"])
-        for obj in shaped:
-            kept[obj.name].add(now[f"points {obj.name}"])
+            matrices[obj.name][n] = np.array(obj.matrix_world, dtype=float)
+        moving[n] = n > 0 and (
+            any(np.max(np.abs(m[n] - m[n - 1])) > 1e-6 for m in matrices.values())
+            or any(shape.moved(n) for shape in shapes)
+        )
         for belt in belts:
             geodesics[belt.name].append(as_belt_state(animation.geodesic_at(belt, frame)))
-        before = now
         frame_done()
-    for keeper in kept.values():
-        keeper.settle(final=True)
-    return kept, {name: np.array(m) for name, m in matrices.items()}, geodesics, moving
+    return matrices, geodesics, moving
 
 
 def _projection(scene):
@@ -234,20 +277,29 @@ def _projection(scene):
     return np.array(matrix, dtype=float) @ np.array(camera.matrix_world.inverted(), dtype=float), size
 
 
-def _pixels(projection, size, world_matrix, points):
-    homogeneous = np.c_[points, np.ones(len(points))] @ (projection @ world_matrix).T
-    depth = np.maximum(homogeneous[:, 3:], 1e-9)  # behind the camera: far off the screen
-    return (homogeneous[:, :2] / depth + 1.0) * 0.5 * np.array(size)
+def _pixels(rows, size, points):
+    """The pixel positions (2, n) of ``points`` (n, 3) under ``rows``: the x, y and depth rows of
+    the world-to-pixel projection of their object's world matrix, (3, 4)."""
+    homogeneous = rows[:, :3] @ points.T
+    homogeneous += rows[:, 3:]
+    depth = np.maximum(homogeneous[2], 1e-9)  # behind the camera: far off the screen
+    return (homogeneous[:2] / depth + 1.0) * (0.5 * np.asarray(size, dtype=float)[:, None])
 
 
-def _keyframes(positions, matrices, projection, size):
-    """The frame indices to keep as morph targets of one mesh (see presentation.morph_keys)."""
+def _keyframes(positions, world_matrix, projection, size, most):
+    """The frame indices to keep as morph targets of one mesh (``positions``: its ``_Shapes``), at
+    most one past ``most`` (see presentation.morph_keys)."""
+    rows = (projection @ world_matrix)[[0, 1, 3]]
+
+    @functools.lru_cache(maxsize=positions.held)
+    def true_pixels(c):
+        return _pixels(rows, size, positions[c])
 
     def pixel_error(c, points):
-        true = _pixels(projection, size, matrices[c], positions[c])
-        return float(np.max(np.linalg.norm(_pixels(projection, size, matrices[c], points) - true, axis=1)))
+        dx, dy = _pixels(rows, size, points) - true_pixels(c)
+        return float(np.sqrt(np.max(dx * dx + dy * dy)))
 
-    return morph_keys.keyframes(positions, TOLERANCE_PIXELS, pixel_error)
+    return morph_keys.keyframes(positions, TOLERANCE_PIXELS, pixel_error, most)
 
 
 # --- the temporary copies that are exported -------------------------------------------------
@@ -310,22 +362,56 @@ def _decompose(matrix):
     return tuple(location), tuple(rotation), tuple(scale)
 
 
+def _exported_copies(scene, meshes, frames, matrices, keyframes):
+    """(the .glb's bytes, {name: the .glb's node names of its copies}) of the meshes' copies
+    (``_copy_for_export``; a shaped mesh's a copy per chunk of its kept frames, ``keyframes``),
+    made in a scene of their own and removed afterwards: its frame changes drive nothing else."""
+    export = bpy.data.scenes.new(f"{scene.name} web twin")
+    export.frame_start, export.frame_end = scene.frame_start, scene.frame_end
+    export.render.fps, export.render.fps_base = scene.render.fps, scene.render.fps_base
+    collection = bpy.data.collections.new("QD Web Twin")
+    export.collection.children.link(collection)
+    copies = {}
+    try:
+        for obj in meshes:
+            if obj.name not in keyframes:
+                copies[obj.name] = [_copy_for_export(obj, collection, frames, matrices[obj.name])]
+                continue
+            shapes, keep = keyframes[obj.name]
+            runs = chunks(keep)
+            windows = [
+                (frames[run[0]] if n else frames[0], frames[run[-1]] - (n + 1 < len(runs)))
+                for n, run in enumerate(runs)
+            ]
+            copies[obj.name] = [
+                _copy_for_export(obj, collection, frames, _shown(matrices[obj.name], frames, window), shapes, run)
+                for run, window in zip(runs, windows)
+            ]
+        glb = _export_glb(export, [copy for parts in copies.values() for copy in parts])
+        return glb, {name: [copy.name for copy in parts] for name, parts in copies.items()}
+    finally:
+        _remove(collection)
+        bpy.data.scenes.remove(export)
+
+
 def _export_glb(scene, copies):
-    """The copies exported by Blender's glTF exporter, as .glb bytes."""
+    """The copies, the only objects of ``scene``, exported by Blender's glTF exporter, as .glb bytes."""
     import addon_utils
 
     if not addon_utils.check("io_scene_gltf2")[1]:  # Blender's own exporter, bundled but maybe off
         addon_utils.enable("io_scene_gltf2")
-    for obj in scene.objects:
-        obj.select_set(obj in copies)
+    view_layer = scene.view_layers[0]
+    for obj in copies:
+        obj.select_set(True, view_layer=view_layer)
     handle, path = tempfile.mkstemp(suffix=".glb")
     os.close(handle)
     try:
-        with bpy.context.temp_override(scene=scene, view_layer=scene.view_layers[0]):
+        with bpy.context.temp_override(scene=scene, view_layer=view_layer):
             bpy.ops.export_scene.gltf(
                 filepath=path,
                 export_format="GLB",
                 use_selection=True,
+                use_active_scene=True,
                 export_cameras=False,
                 export_lights=False,
                 export_animations=True,
@@ -415,50 +501,28 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
 
     ``cues``: the lesson's captions (``presentation.captions.cues``), else generated from the states
     and ``caption``; ``readout(w)``: the readout's text for a belt state w, as the movie prints
-    it; ``frame_done()``, called as each frame is sampled (for a progress line). ValueError for
-    a scene too long to export (MAX_FRAMES, MAX_TARGETS)."""
+    it; ``frame_done()``, called as each frame is sampled (for a progress line). ValueError,
+    before any frame is set, for a scene too long to export (MAX_FRAMES, MAX_TARGETS and
+    MAX_CHUNKS, MAX_GLB_BYTES)."""
     if scene.camera is None:
         raise ValueError("the scene has no camera: the twin's first view is the camera's")
     frames = list(range(scene.frame_start, scene.frame_end + 1))
     if len(frames) > MAX_FRAMES:
         raise ValueError(f"{len(frames)} frames: a web twin has at most {MAX_FRAMES}")
     meshes = _exported_meshes(scene)
-    shaped = _shaped(scene, meshes)
+    keyframes = _morph_keyframes(scene, meshes, frames)
+    _check_size(meshes, frames, keyframes)
     belts = lookup.belts(scene)
     current = scene.frame_current
-    projection, size = _projection(scene)
     try:
-        keepers, matrices, geodesics, moving = _sample(
-            scene, frames, meshes, shaped, belts, projection, size, frame_done
+        matrices, geodesics, moving = _sample(
+            scene, frames, meshes, [shapes for shapes, _ in keyframes.values()], belts, frame_done
         )
     finally:
         scene.frame_set(current)
-    kept = {name: keeper.keep for name, keeper in keepers.items()}
-    collection = bpy.data.collections.new("QD Web Twin")
-    scene.collection.children.link(collection)
-    copies, selected = {}, [obj for obj in scene.objects if obj.select_get()]
-    try:
-        for obj in meshes:
-            shape = keepers[obj.name].points if obj.name in keepers else None
-            if shape is None:
-                copies[obj.name] = [_copy_for_export(obj, collection, frames, matrices[obj.name])]
-                continue
-            runs = chunks(kept[obj.name])
-            windows = [
-                (frames[run[0]] if n else frames[0], frames[run[-1]] - (n + 1 < len(runs)))
-                for n, run in enumerate(runs)
-            ]
-            copies[obj.name] = [
-                _copy_for_export(obj, collection, frames, _shown(matrices[obj.name], frames, window), shape, run)
-                for run, window in zip(runs, windows)
-            ]
-        glb = _export_glb(scene, [copy for parts in copies.values() for copy in parts])
-        copies = {name: [copy.name for copy in parts] for name, parts in copies.items()}  # the .glb's node names
-    finally:
-        _remove(collection)
-        for obj in scene.objects:
-            obj.select_set(obj in selected)
-        scene.frame_set(current)
+    kept = {name: keep for name, (_, keep) in keyframes.items()}
+    glb, copies = _exported_copies(scene, meshes, frames, matrices, keyframes)
+    readout = functools.lru_cache(maxsize=READOUTS_HELD)(readout)  # held frames repeat a state
     states = {
         name: [{"w": list(w), "q": list(quat.exp_of_floats(w)), "readout": readout(w)} for w in ws]
         for name, ws in geodesics.items()
@@ -487,7 +551,7 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
         "stops": [frames[n] for n in _stops(frames, moving)],
         "caption": caption,
         "silhouette": silhouette,
-        "morphing": [copy for obj in shaped for copy in copies[obj.name]],
+        "morphing": [copy for name in keyframes for copy in copies[name]],
         "targets": {copy: len(run) for name, keep in kept.items() for copy, run in zip(copies[name], chunks(keep))},
         "keyframes": {
             copy: [frames[n] for n in run]

@@ -6,6 +6,7 @@ the glyphs' points only. Each
 readout names its belt (custom property ``qd_belt``); a frame-change handler keeps it current.
 """
 
+import contextlib
 import functools
 
 import bpy
@@ -65,7 +66,25 @@ def readouts(scene):
     ]
 
 
+_paused = False
+
+
+@contextlib.contextmanager
+def paused(scene):
+    """The readouts left as they are while frames are set (a web twin prints its own), then
+    brought to the scene's frame."""
+    global _paused
+    _paused = True
+    try:
+        yield
+    finally:
+        _paused = False
+        update(scene)
+
+
 def update(scene, depsgraph=None):
+    if _paused:
+        return
     frame = scene.frame_current + scene.frame_subframe
     for obj, belt in readouts(scene):
         w = tuple(float(c) for c in as_belt_state(animation.geodesic_at(belt, frame)))
