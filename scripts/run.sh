@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up a virtual environment with bpy and pytest from PyPI (once), then run a job in it.
 #   bash scripts/run.sh movie [render_movie options]   the main job: the default movie
-#   bash scripts/run.sh test  [pytest options]         the test suite
+#   bash scripts/run.sh test  [pytest options]         the test suite, a worker process a core
 #   bash scripts/run.sh build                          the extension zip, in dist/
 #   bash scripts/run.sh lint                           ruff: lint and format check
 # QD_REQUIREMENTS picks another pinned toolchain (requirements-bpy4.2.txt: Blender 4.2 LTS,
@@ -65,7 +65,7 @@ fi
 
 case "$job" in
     movie) exec "$venv/bin/python" scripts/render_movie.py "$@" ;;
-    test) exec "$venv/bin/python" -m pytest "$@" ;;
+    test) exec "$venv/bin/python" -m pytest -n auto --dist worksteal "$@" ;;  # a worker a core; -n 0 for one process
     build) exec "$venv/bin/python" scripts/build_extension.py "$@" ;;
     lint) "$venv/bin/python" -m ruff check "$@" . && exec "$venv/bin/python" -m ruff format --check "$@" . ;;
     *) echo "usage: bash scripts/run.sh movie|test|build|lint [options]" >&2; exit 2 ;;
