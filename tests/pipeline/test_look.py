@@ -24,7 +24,7 @@ from scripts.qd_pipeline.contrast import contrast_ratio, covered_contrasts, obje
 from tests.pipeline.conftest import read_png
 
 SIZE = (640, 360)  # the text's strokes about two pixels wide, an edge-on tag more than its edges
-EEVEE_SIZE = (320, 180)
+EEVEE_SIZE = (160, 90)
 SAMPLES = {"workbench": 8, "cycles": 4, "eevee": 4}
 FRAMES = {"fig1": "best", "hold-k": 130, "hold-k trick": "middle"}  # frame 130: the tag in front of the belt
 
