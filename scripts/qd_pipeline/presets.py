@@ -91,10 +91,13 @@ FIGURE_2_COLOURS = {
 }
 
 
+FIGURE_2_SPACING = 1.25  # belt lengths between the roots: the j belt's half loop, sideways, clear of the next
+
+
 def _fig2(scene, pace):
     belts, lessons = [], []
     for n, (axis, colours) in enumerate(FIGURE_2_COLOURS.items()):
-        belt = add(scene, ((n - 1) * 1.3, 0.0, 0.0), colours=colours, axes=n == 0)
+        belt = add(scene, ((n - 1) * FIGURE_2_SPACING, 0.0, 0.0), colours=colours, axes=n == 0)
         lessons.append(key(scene, belt, f'"\u00d7 i (red), \u00d7 j (green), \u00d7 k (blue)" {axis}', pace))
         belts.append(belt)
     return belts, lessons[0], None
@@ -152,12 +155,17 @@ def _solid_caption(name, turn, n):
     return f"{name}: turn {turn} of {2 * n}"
 
 
+# The 3- and 5-fold turns are about an axis u tilted from the belt's k: each pose is a helix
+# about u, as long along u as every other (the sweep is a cone about u). Seen from about the
+# plane of u and the vertical j, u stands up in the frame and every pose is nearly as tall as the
+# whole sweep: the solid turns at the top about an upright axis, the fixed end below.
+FIVE_FOLD = Look(target=(-0.22, 0.25, 0.47), distance=4.2, elevation=1.4, azimuth=3.45)
 SOLID_LOOKS = {  # fitted to each solid's sweep, clear of its captions and readout
-    "tetrahedron": Look(target=(0.5, 0.102, 0.457), distance=5.084, elevation=0.4, azimuth=0.0),
+    "tetrahedron": Look(target=(0.163, 0.175, 0.209), distance=2.85, elevation=1.01, azimuth=-2.237),
     "cube": Look(target=(0.306, -0.13, 0.508), distance=2.765),
     "octahedron": Look(target=(0.299, -0.115, 0.499), distance=2.649),
-    "dodecahedron": Look(target=(0.275, 0.022, 0.293), distance=3.886, azimuth=0.6),
-    "icosahedron": Look(target=(0.28, 0.03, 0.282), distance=3.873, azimuth=0.6),
+    "dodecahedron": FIVE_FOLD,
+    "icosahedron": FIVE_FOLD,
 }
 
 
@@ -230,7 +238,7 @@ TOUR = (
     'k k ="k k = \u22121: the labels carry no sign; the belt\'s twist tells \u22121 from 1" hold:k:360'
 )
 BALL = Look(target=(-0.026, 0.11, -0.046), distance=4.93, elevation=0.45, azimuth=0.5, lens=40.0)
-WIDE = Look(target=(0.0, -0.616, 0.837), distance=5.582, elevation=0.5, azimuth=0.0, lens=40.0, inset=0.18)
+WIDE = Look(target=(0.0, -0.3, 0.75), distance=4.1, elevation=0.75, azimuth=0.0, lens=40.0, inset=0.18)
 PRESETS = {
     preset.name: preset
     for preset in (
@@ -266,7 +274,7 @@ PRESETS = {
             "plate",
             "the plate trick j^4 = 1 (section 3)",
             _program("j j j j"),
-            look=Look(target=(0.162, -0.054, 0.523), distance=2.653, elevation=0.4, azimuth=0.0),
+            look=Look(target=(0.126, -0.013, 0.929), distance=2.4, elevation=0.477, azimuth=0.029),
         ),
         Preset(
             "default",

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from mathutils import Vector
 
+from qd_addon.blender import lookup
 from scripts.qd_pipeline import scene as scene_module
 from scripts.qd_pipeline.presets import PRESETS
 
@@ -109,40 +110,80 @@ def test_the_measure_sees_an_object_pushed_out_of_the_frame_and_a_caption_over_t
     assert any(fault[1] == "near the edge" and fault[2] == "QD Belt" for fault in framing_faults(built, [1]))
 
 
-def demonstrator_sizes(scene, frames):
-    """(the median over ``frames`` of the belt and tag's larger side, the larger side of the box
-    they sweep over all of them): each side as a fraction of the frame's side along it, the
+DIRAC_PARTS = {"DIRAC_BELTS", "DIRAC_INNER", "DIRAC_OUTER"}
+
+
+def demonstrators(scene):
+    """The names of each demonstrator's parts: a belt and its tag, or a Dirac rig's belts, inner
+    shape and hollow ball (its axes left out, as a demonstrator's are)."""
+    meshes = [obj for obj in scene.objects if obj.type == "MESH"]
+    belts = [{obj.name, lookup.tag_of(obj).name} for obj in meshes if obj.qd.role == "BELT"]
+    dirac = {obj.name for obj in meshes if obj.qd.role in DIRAC_PARTS}
+    return belts + ([dirac] if dirac else [])
+
+
+def demonstrator_boxes(scene, frames):
+    """[[the (x0, y0, x1, y1) box of a demonstrator's parts at each of ``frames``] for each
+    demonstrator], x in frame heights from the left (issue 21 measures sizes in the frame's
+    height: a side across the frame counts as much as one up it), y 0..1 from the bottom: the
     boxes of their evaluated vertices projected by the camera (``rendered_boxes``)."""
-    names = {obj.name for obj in scene.objects if obj.type == "MESH" and obj.qd.role in {"BELT", "TAG"}}
-    sides, swept = [], None
+    parts = demonstrators(scene)
+    aspect = scene.render.resolution_x / scene.render.resolution_y
+    boxes = [[] for _ in parts]
     for frame in frames:
         scene.frame_set(frame)
-        boxes = [box for name, box in rendered_boxes(scene).items() if name in names]
-        box = (*np.min(boxes, axis=0)[:2], *np.max(boxes, axis=0)[2:])
-        sides.append(max(box[2] - box[0], box[3] - box[1]))
-        swept = box if swept is None else (*np.minimum(swept[:2], box[:2]), *np.maximum(swept[2:], box[2:]))
-    return float(np.median(sides)), max(swept[2] - swept[0], swept[3] - swept[1])
+        drawn = rendered_boxes(scene)
+        for names, track in zip(parts, boxes):
+            box = np.array([drawn[name] for name in names])
+            track.append((aspect * box[:, 0].min(), box[:, 1].min(), aspect * box[:, 2].max(), box[:, 3].max()))
+    return [np.array(track) for track in boxes]
 
 
-# Presets whose tag sweeps a cone several times the size of one pose (the plate's four quarter
-# turns; the tetrahedron's, dodecahedron's and icosahedron's 3- and 5-fold turns about a tilted
-# axis): a fixed camera that keeps the whole sweep in view shows a typical pose at 0.24 to 0.3.
-WIDE_SWEEPS = {"plate", "tetrahedron", "dodecahedron", "icosahedron"}
+def larger_side(boxes):
+    return np.maximum(boxes[..., 2] - boxes[..., 0], boxes[..., 3] - boxes[..., 1])
+
+
+def swept_box(boxes):
+    return np.array([*boxes[:, :2].min(axis=0), *boxes[:, 2:].max(axis=0)])
+
+
+def demonstrator_sizes(scene, frames):
+    """(the median over ``frames`` of the demonstrator's larger side, the larger side of the box
+    it sweeps over all of them), in frame heights (``demonstrator_boxes``)."""
+    (boxes,) = demonstrator_boxes(scene, frames)
+    return float(np.median(larger_side(boxes))), float(larger_side(swept_box(boxes)))
+
+
 SINGLE = sorted(
     name
     for name, preset in PRESETS.items()
-    if preset.build.__name__ in {"build_program", "build_solid", "build_beside_its_path", "build_with_frame"}
+    if preset.build.__name__
+    in {"build_program", "build_solid", "build_beside_its_path", "build_with_frame", "build_dirac"}
 )
+SEVERAL = sorted(name for name, preset in PRESETS.items() if preset.build.__name__ in {"_fig1", "_fig2"})
 
 
 @pytest.mark.parametrize("preset", SINGLE)
 def test_the_demonstrator_is_big_in_its_frame(preset):
-    """The belt and tag: at a typical frame (the median) their larger side at least 35 % of the
-    frame, over the whole animation they span at least 60 % of it (issue 21)."""
+    """The belt and tag (or a Dirac rig): at a typical frame (the median) their larger side at
+    least 35 % of the frame's height, over the whole animation they span at least 60 % of it
+    (issue 21)."""
     built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program=preset, resolution=(640, 360)))
     median, swept = demonstrator_sizes(built, sampled_frames(built))
-    assert swept >= 0.6, (median, swept)
-    assert median >= (0.2 if preset in WIDE_SWEEPS else 0.35), (median, swept)
+    assert median >= 0.35 and swept >= 0.6, (median, swept)
+
+
+@pytest.mark.parametrize("preset", SEVERAL)
+def test_several_demonstrators_use_the_frames_width(preset):
+    """Figures 1 and 2, side by side: over the animation the demonstrators span at least 75 % of
+    the frame's width, and each one's larger side is typically (the median) at least a quarter
+    of its height."""
+    built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program=preset, resolution=(640, 360)))
+    each = demonstrator_boxes(built, sampled_frames(built))
+    union = swept_box(np.concatenate(each))
+    medians = [float(np.median(larger_side(boxes))) for boxes in each]
+    width = (union[2] - union[0]) * built.render.resolution_y / built.render.resolution_x
+    assert len(each) > 1 and width >= 0.75 and min(medians) >= 0.25, (width, medians)
 
 
 def test_the_size_measure_sees_a_distant_camera():
