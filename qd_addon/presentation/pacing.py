@@ -172,12 +172,22 @@ def smoothstep(u: NumberLike) -> FloatOrArray:
 
 
 def _between(a, b, fraction):
-    """w a fraction of the way from a to b: length and direction interpolated (a trick stays on |w| = pi)."""
-    mixed = (1.0 - fraction)[:, None] * a + fraction[:, None] * b
+    """w a fraction of the way from a to b: length and direction interpolated (a trick stays on
+    |w| = pi), the direction along the great circle at an even pace (a chord's, normalized, would
+    crawl at both ends of a long swing and rush through its middle)."""
     la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
-    lm = np.linalg.norm(mixed, axis=1)
     length = (1.0 - fraction) * la + fraction * lb
-    scale = np.divide(length, lm, out=np.ones_like(lm), where=(lm > 1e-12) & (la > 1e-9) & (lb > 1e-9))
+    both = (la > 1e-9) & (lb > 1e-9)
+    ua = np.where(both[:, None], a / np.where(both, la, 1.0)[:, None], a)
+    ub = np.where(both[:, None], b / np.where(both, lb, 1.0)[:, None], b)
+    angle = np.arccos(np.clip(np.sum(ua * ub, axis=1), -1.0, 1.0))
+    arc = both & (np.sin(angle) > 1e-6)  # else along one line: mixed linearly
+    sine = np.where(arc, np.sin(angle), 1.0)
+    from_a = np.where(arc, np.sin((1.0 - fraction) * angle) / sine, 1.0 - fraction)
+    from_b = np.where(arc, np.sin(fraction * angle) / sine, fraction)
+    mixed = from_a[:, None] * ua + from_b[:, None] * ub
+    lm = np.linalg.norm(mixed, axis=1)
+    scale = np.divide(length, lm, out=np.ones_like(lm), where=(lm > 1e-12) & both)
     return mixed * scale[:, None]
 
 

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from qd_addon.core import Demonstrator
+from qd_addon.core import Demonstrator, binary_groups
 from qd_addon.presentation.pacing import TAG_POINTS, Pace, smoothstep, tag_points, timeline
-from qd_addon.presentation.program import run_program
+from qd_addon.presentation.program import MultiplyBy, run_program
 
 FPS = 30
 
@@ -210,3 +210,22 @@ def test_a_narrated_timeline_starts_each_move_at_its_cue():
     for bad in (((0, 1000), (900, 2000)), ((500, 500),), ((0.5, 1000),)):
         with pytest.raises(ValueError, match="narration cue"):
             Pace(narration=bad)
+
+
+def test_a_swing_across_the_sphere_in_one_step_is_paced_evenly():
+    """The icosahedron's 5-fold turn (section 5.2) five times from 1 lands on -1 with the geodesic
+    some 170 degrees from where the next turn needs it: the demonstrator swings it in one step,
+    and the trick eases it along the great circle through both ends (every frame's w in their
+    plane), its direction turning at most 1.5 times (smoothstep's peak) its mean angle a frame, in
+    the pace's trick_seconds."""
+    q = tuple(binary_groups.generators("icosahedron")["vertex5"])
+    result = timeline([MultiplyBy("g", n, name="g", q=q) for n in range(1, 6)], Pace(fps=FPS))
+    ((a, b),) = result.segments[-1].tricks
+    assert b - a == round(Pace().trick_seconds * FPS)
+    w = result.w[a - 1 : b]
+    ends = w[[0, -1]] / np.linalg.norm(w[[0, -1]], axis=1)[:, None]
+    assert np.degrees(np.arccos(ends[0] @ ends[1])) > 150
+    np.testing.assert_allclose(w @ np.cross(*ends), 0.0, atol=1e-9)
+    directions = w / np.linalg.norm(w, axis=1)[:, None]
+    turns = np.arccos(np.clip(np.sum(directions[1:] * directions[:-1], axis=1), -1.0, 1.0))
+    assert turns.max() <= 1.5 * turns.mean() * 1.001
