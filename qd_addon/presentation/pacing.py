@@ -171,24 +171,33 @@ def smoothstep(u: NumberLike) -> FloatOrArray:
     return u * u * (3.0 - 2.0 * u)
 
 
+def _unit(v, fallback):
+    """The rows of ``v`` made unit length; ``fallback``'s row where a row of ``v`` is about 0."""
+    length = np.linalg.norm(v, axis=1)[:, None]
+    return np.where(length > 1e-6, v / np.maximum(length, 1e-300), fallback)
+
+
+def _across(u):
+    """A unit vector at right angles to each unit row of ``u``: along u x k, or u x i where u is
+    along k (k the belt's rest direction)."""
+    return _unit(np.cross(u, [0.0, 0.0, 1.0]), _unit(np.cross(u, [1.0, 0.0, 0.0]), u))
+
+
 def _between(a, b, fraction):
-    """w a fraction of the way from a to b: length and direction interpolated (a trick stays on
-    |w| = pi), the direction along the great circle at an even pace (a chord's, normalized, would
-    crawl at both ends of a long swing and rush through its middle)."""
+    """w a fraction of the way from a to b: length interpolated, the direction along the great
+    circle through both at an even pace, so a trick stays on |w| = pi (a normalized chord would
+    crawl at both ends of a long swing and rush through its middle). From a direction to its
+    opposite (the demonstrator's one-step trick at -1), the circle through u x k."""
     la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
-    length = (1.0 - fraction) * la + fraction * lb
     both = (la > 1e-9) & (lb > 1e-9)
-    ua = np.where(both[:, None], a / np.where(both, la, 1.0)[:, None], a)
-    ub = np.where(both[:, None], b / np.where(both, lb, 1.0)[:, None], b)
-    angle = np.arccos(np.clip(np.sum(ua * ub, axis=1), -1.0, 1.0))
-    arc = both & (np.sin(angle) > 1e-6)  # else along one line: mixed linearly
-    sine = np.where(arc, np.sin(angle), 1.0)
-    from_a = np.where(arc, np.sin((1.0 - fraction) * angle) / sine, 1.0 - fraction)
-    from_b = np.where(arc, np.sin(fraction * angle) / sine, fraction)
-    mixed = from_a[:, None] * ua + from_b[:, None] * ub
-    lm = np.linalg.norm(mixed, axis=1)
-    scale = np.divide(length, lm, out=np.ones_like(lm), where=(lm > 1e-12) & both)
-    return mixed * scale[:, None]
+    ua, ub = _unit(a, a), _unit(b, b)
+    cosine = np.clip(np.sum(ua * ub, axis=1), -1.0, 1.0)
+    towards = _unit(ub - cosine[:, None] * ua, _across(ua))
+    angle = np.arccos(cosine) * fraction
+    arc = (np.cos(angle)[:, None] * ua + np.sin(angle)[:, None] * towards) * ((1.0 - fraction) * la + fraction * lb)[
+        :, None
+    ]
+    return np.where(both[:, None], arc, (1.0 - fraction)[:, None] * a + fraction[:, None] * b)
 
 
 def _sample(points, frames):

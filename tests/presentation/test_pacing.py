@@ -212,20 +212,22 @@ def test_a_narrated_timeline_starts_each_move_at_its_cue():
             Pace(narration=bad)
 
 
-def test_a_swing_across_the_sphere_in_one_step_is_paced_evenly():
-    """The icosahedron's 5-fold turn (section 5.2) five times from 1 lands on -1 with the geodesic
-    some 170 degrees from where the next turn needs it: the demonstrator swings it in one step,
-    and the trick eases it along the great circle through both ends (every frame's w in their
-    plane), its direction turning at most 1.5 times (smoothstep's peak) its mean angle a frame, in
-    the pace's trick_seconds."""
-    q = tuple(binary_groups.generators("icosahedron")["vertex5"])
-    result = timeline([MultiplyBy("g", n, name="g", q=q) for n in range(1, 6)], Pace(fps=FPS))
+@pytest.mark.parametrize(("solid", "generator"), [("icosahedron", "vertex5"), ("tetrahedron", "vertex3")])
+def test_a_swing_across_the_sphere_in_one_step_is_paced_evenly(solid, generator):
+    """A solid's n-fold turn (section 5.2) n times from 1 lands on -1 with the geodesic far from
+    where the next turn needs it (the icosahedron's some 170 degrees, the tetrahedron's opposite):
+    the demonstrator swings it in one step, and the trick eases it along a great circle (every
+    frame's w in one plane through 0), its direction turning at most 1.5 times (smoothstep's
+    peak) its mean angle a frame, never snapping, in the pace's trick_seconds."""
+    q = binary_groups.generators(solid)[generator]
+    n = binary_groups.solid(solid).generator_orders[generator]
+    result = timeline([MultiplyBy("g", m, name="g", q=tuple(q)) for m in range(1, n + 1)], Pace(fps=FPS))
     ((a, b),) = result.segments[-1].tricks
     assert b - a == round(Pace().trick_seconds * FPS)
     w = result.w[a - 1 : b]
-    ends = w[[0, -1]] / np.linalg.norm(w[[0, -1]], axis=1)[:, None]
-    assert np.degrees(np.arccos(ends[0] @ ends[1])) > 150
-    np.testing.assert_allclose(w @ np.cross(*ends), 0.0, atol=1e-9)
     directions = w / np.linalg.norm(w, axis=1)[:, None]
+    assert np.degrees(np.arccos(directions[0] @ directions[-1])) > 150
+    normal = np.linalg.svd(directions)[2][-1]  # the plane's normal: the least squares fit
+    np.testing.assert_allclose(directions @ normal, 0.0, atol=1e-9)
     turns = np.arccos(np.clip(np.sum(directions[1:] * directions[:-1], axis=1), -1.0, 1.0))
     assert turns.max() <= 1.5 * turns.mean() * 1.001
