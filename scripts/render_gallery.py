@@ -1,18 +1,23 @@
-"""Render the README's gallery: a small still of each preset, into docs/gallery/.
+"""Render the README's gallery: a still of each preset, into docs/gallery/.
 
-Run: .venv/bin/python scripts/render_gallery.py [--engine workbench] [--resolution 480x270]
+Run: .venv/bin/python scripts/render_gallery.py [--engine workbench] [--resolution 1280x720] [--shown 640x360]
      .venv/bin/python scripts/render_gallery.py --engines-row   (only the row of the three engines)
-Each still is rendered by scripts/render_movie.py itself, at the preset's most telling frame.
+Each still is rendered by scripts/render_movie.py itself, at the preset's most telling frame, at
+the movies' resolution (the texts and the inset sized as a movie shows them), then scaled down
+to --shown (each pixel the mean of the block it covers) so the repository stays small.
 The engines row is one frame (ENGINES_ROW: holding k, the belt trick under way) in each engine,
 Cycles and EEVEE at their final quality's samples, Workbench at the gallery's anti-aliasing, as
 engine-workbench.png, engine-cycles.png and engine-eevee.png.
 """
 
-import argparse
 import sys
+import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for its packages
+
+import bpy
+import numpy as np
 
 from scripts import render_movie
 from scripts.qd_pipeline import cli
@@ -24,59 +29,78 @@ REPO = Path(__file__).resolve().parents[1]
 ENGINES_ROW = ("--program", "hold-k", "--still-frame", "130")
 
 
-def engines_row(resolution, workbench_samples, folder):
+def scaled_down(rgb, factor):
+    """An (h, w, 3) image ``factor`` times smaller each way, each pixel the mean of its block."""
+    height, width, _ = rgb.shape
+    return rgb.reshape(height // factor, factor, width // factor, factor, 3).mean(axis=(1, 3))
+
+
+def read_rgb(path):
+    """A PNG's RGB (row 0 at the top) through Blender's own reader."""
+    image = bpy.data.images.load(str(path))
+    try:
+        width, height = image.size
+        return np.array(image.pixels[:]).reshape(height, width, 4)[::-1, :, :3]
+    finally:
+        bpy.data.images.remove(image)
+
+
+def render_still(arguments, out, factor):
+    """``render_movie.py`` with ``arguments`` into a temporary still, scaled down by ``factor``
+    into ``out``; its status."""
+    with tempfile.TemporaryDirectory() as folder:
+        full = Path(folder) / out.name
+        status = render_movie.main([*arguments, "--out", str(full)])
+        if not status:
+            cli.write_png_atomically(out, scaled_down(read_rgb(full), factor))
+        return status
+
+
+def engines_row(resolution, factor, workbench_samples, folder):
     """The same frame in each engine; the first failing status, or 0."""
     for engine in ("workbench", "cycles", "eevee"):
         samples = ["--samples", workbench_samples] if engine == "workbench" else []
-        status = render_movie.main(
-            [
-                *ENGINES_ROW,
-                "--engine",
-                engine,
-                "--quality",
-                "final",
-                *samples,
-                "--resolution",
-                resolution,
-                "--out",
-                str(folder / f"engine-{engine}.png"),
-            ]
-        )
+        arguments = [*ENGINES_ROW, "--engine", engine, "--quality", "final", *samples, "--resolution", resolution]
+        status = render_still(arguments, folder / f"engine-{engine}.png", factor)
         if status:
             return status
     return 0
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def parse_arguments(argv):
+    parser = cli.Parser(prog="render_gallery.py", description=__doc__.splitlines()[0])
     parser.add_argument("--engine", default="workbench", choices=ENGINES)
-    parser.add_argument("--resolution", default="480x270")
+    parser.add_argument("--resolution", default="1280x720", help="rendered at (default 1280x720, the movies')")
+    parser.add_argument("--shown", default="640x360", help="written at: --resolution divided evenly (default 640x360)")
     parser.add_argument("--samples", default="8", help="Workbench's anti-aliasing samples (default 8)")
     parser.add_argument(
         "--engines-row", action="store_true", help="render only the engines row: the same frame in each engine"
     )
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "gallery")
     args = parser.parse_args(argv)
+    rendered, shown = cli.resolution(args.resolution), cli.resolution(args.shown, example="640x360")
+    factors = {a / b for a, b in zip(rendered, shown)}
+    if len(factors) != 1 or not factors.pop().is_integer():
+        raise cli.UsageError(f"--shown {args.shown} must divide --resolution {args.resolution} evenly, such as 640x360")
+    args.factor = rendered[0] // shown[0]
+    return args
+
+
+def gallery(argv):
+    args = parse_arguments(argv)
     if args.engines_row:
-        return engines_row(args.resolution, args.samples, args.out)
+        return engines_row(args.resolution, args.factor, args.samples, args.out)
     for name in PRESETS:
-        status = render_movie.main(
-            [
-                "--program",
-                name,
-                "--engine",
-                args.engine,
-                "--resolution",
-                args.resolution,
-                "--samples",
-                args.samples,
-                "--out",
-                str(args.out / f"{name}.png"),
-            ]
-        )
+        arguments = ["--program", name, "--engine", args.engine, "--resolution", args.resolution]
+        status = render_still([*arguments, "--samples", args.samples], args.out / f"{name}.png", args.factor)
         if status:
             return status
     return 0
+
+
+def main(argv=None):
+    """The command: its exit status (see ``cli.run``)."""
+    return cli.run("render_gallery.py", gallery, sys.argv[1:] if argv is None else argv)
 
 
 if __name__ == "__main__":
