@@ -161,7 +161,7 @@ def _solid_caption(name, turn, n):
 # whole sweep: the solid turns at the top about an upright axis, the fixed end below.
 FIVE_FOLD = Look(target=(-0.22, 0.25, 0.47), distance=4.2, elevation=1.4, azimuth=3.45)
 SOLID_LOOKS = {  # fitted to each solid's sweep, clear of its captions and readout
-    "tetrahedron": Look(target=(0.163, 0.175, 0.209), distance=2.85, elevation=1.01, azimuth=-2.237),
+    "tetrahedron": Look(target=(0.12, 0.315, -0.177), distance=3.4, elevation=0.86, azimuth=-2.191),
     "cube": Look(target=(0.306, -0.13, 0.508), distance=2.765),
     "octahedron": Look(target=(0.299, -0.115, 0.499), distance=2.649),
     "dodecahedron": FIVE_FOLD,
