@@ -247,7 +247,6 @@ PRESETS = {
             "the 1 state, top and bottom views (figure 1)",
             _fig1,
             look=Look(target=(0.2, -0.158, 0.599), distance=2.62, elevation=0.56, azimuth=0.0, inset=0.0),
-            best=0.0,
         ),
         Preset("fig2", "multiplication by i (red), j (green) and k (blue) (figure 2)", _fig2, look=WIDE, best=1.0),
         Preset(
@@ -275,6 +274,7 @@ PRESETS = {
             "the plate trick j^4 = 1 (section 3)",
             _program("j j j j"),
             look=Look(target=(0.126, -0.013, 0.929), distance=2.4, elevation=0.477, azimuth=0.029),
+            best=0.75,  # the waiter's position, -j: the hand under the arm and out again (section 3)
         ),
         Preset(
             "default",
