@@ -52,7 +52,9 @@ def render_still(arguments, out, factor):
         full = Path(folder) / out.name
         status = render_movie.main([*arguments, "--out", str(full)])
         if not status:
-            cli.write_png_atomically(out, scaled_down(read_rgb(full), factor))
+            shown = scaled_down(read_rgb(full), factor)
+            cli.write_png_atomically(out, shown)
+            print(f"wrote {out} ({shown.shape[1]}x{shown.shape[0]})")
         return status
 
 
