@@ -1,10 +1,12 @@
 """Render the README's gallery: a still of each preset, into docs/gallery/.
 
-Run: .venv/bin/python scripts/render_gallery.py [--engine workbench] [--resolution 1280x720] [--shown 640x360]
+Run: .venv/bin/python scripts/render_gallery.py [--engine workbench] [--resolution 1280x720]
+     [--shown 640x360]
      .venv/bin/python scripts/render_gallery.py --engines-row   (only the row of the three engines)
-Each still is rendered by scripts/render_movie.py itself, at the preset's most telling frame, at
-the movies' resolution (the texts and the inset sized as a movie shows them), then scaled down
-to --shown (each pixel the mean of the block it covers) so the repository stays small.
+Each still is rendered by scripts/render_movie.py itself, at the preset's most telling frame
+(``follow``: two, for docs/animators.md), at the movies' resolution (the texts and the inset
+sized as a movie shows them), then scaled down to --shown (each pixel the mean of the block it
+covers) so the repository stays small.
 The engines row is one frame (ENGINES_ROW: holding k, the belt trick under way) in each engine,
 Cycles and EEVEE at their final quality's samples, Workbench at the gallery's anti-aliasing, as
 engine-workbench.png, engine-cycles.png and engine-eevee.png.
@@ -27,6 +29,8 @@ from scripts.qd_pipeline.presets import PRESETS
 REPO = Path(__file__).resolve().parents[1]
 
 ENGINES_ROW = ("--program", "hold-k", "--still-frame", "130")
+# Presets shown by other stills than the one at their best frame: (file name, frame)
+STILLS = {"follow": (("follow-before", "best"), ("follow-after", "373"))}  # the flip's hold, the short way's
 
 
 def scaled_down(rgb, factor):
@@ -93,10 +97,20 @@ def gallery(argv):
     if args.engines_row:
         return engines_row(args.resolution, args.factor, args.samples, args.out)
     for name in PRESETS:
-        arguments = ["--program", name, "--engine", args.engine, "--resolution", args.resolution]
-        status = render_still([*arguments, "--samples", args.samples], args.out / f"{name}.png", args.factor)
-        if status:
-            return status
+        arguments = [
+            "--program",
+            name,
+            "--engine",
+            args.engine,
+            "--resolution",
+            args.resolution,
+            "--samples",
+            args.samples,
+        ]
+        for still, frame in STILLS.get(name, ((name, "best"),)):
+            status = render_still([*arguments, "--still-frame", frame], args.out / f"{still}.png", args.factor)
+            if status:
+                return status
     return 0
 
 
