@@ -496,12 +496,13 @@ def _camera(scene, matrices):
     }
 
 
-def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=lambda: None):
+def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=lambda: None, phase=lambda text: None):
     """The .glb, state and WebVTT of a keyed scene (see the module docstring).
 
     ``cues``: the lesson's captions (``presentation.captions.cues``), else generated from the states
     and ``caption``; ``readout(w)``: the readout's text for a belt state w, as the movie prints
-    it; ``frame_done()``, called as each frame is sampled (for a progress line). ValueError,
+    it; ``frame_done()``, called as each frame is sampled (for a progress line), and
+    ``phase(text)`` as each of the other phases starts (the bounds, the export). ValueError,
     before any frame is set, for a scene too long to export (MAX_FRAMES, MAX_TARGETS and
     MAX_CHUNKS, MAX_GLB_BYTES)."""
     if scene.camera is None:
@@ -510,6 +511,7 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
     if len(frames) > MAX_FRAMES:
         raise ValueError(f"{len(frames)} frames: a web twin has at most {MAX_FRAMES}")
     meshes = _exported_meshes(scene)
+    phase("checking the web twin's bounds")
     keyframes = _morph_keyframes(scene, meshes, frames)
     _check_size(meshes, frames, keyframes)
     belts = lookup.belts(scene)
@@ -521,6 +523,7 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
     finally:
         scene.frame_set(current)
     kept = {name: keep for name, (_, keep) in keyframes.items()}
+    phase("exporting the web twin")
     glb, copies = _exported_copies(scene, meshes, frames, matrices, keyframes)
     readout = functools.lru_cache(maxsize=READOUTS_HELD)(readout)  # held frames repeat a state
     states = {
@@ -731,14 +734,16 @@ def check_page(html, frame_count):
     return state
 
 
-def write(scene, path, title, caption="", cues=None, readout=readout_text, frame_done=lambda: None):
+def write(
+    scene, path, title, caption="", cues=None, readout=readout_text, frame_done=lambda: None, phase=lambda text: None
+):
     """Write the twin of ``scene`` to ``path`` (.html) and its captions beside it (.vtt) through
     ``safe_write``: each under a temporary name beside it, read back and checked, then both
     renamed into place together (a failure, or a signal, leaves both previous files as they
     were and no temporary behind). Returns the paths. ValueError for a scene too long to export
     or three.js damaged, ``safe_write.NotOurs`` for something at either path that is not a file
     (nothing is written then); ``safe_write.WriteFailed`` naming the path and the cause.
-    ``frame_done``: see ``twin_parts``."""
+    ``frame_done`` and ``phase``: see ``twin_parts``."""
     path = Path(path)
     vtt_path = path.with_suffix(".vtt")
     problem = three_problem()
@@ -746,7 +751,7 @@ def write(scene, path, title, caption="", cues=None, readout=readout_text, frame
         raise ValueError(problem)
     for target in (path, vtt_path):
         safe_write.check_in_the_way(target)
-    parts = twin_parts(scene, caption, cues, readout, frame_done)
+    parts = twin_parts(scene, caption, cues, readout, frame_done, phase)
     html = page(parts, title)
     path.parent.mkdir(parents=True, exist_ok=True)
     frame_count = scene.frame_end - scene.frame_start + 1

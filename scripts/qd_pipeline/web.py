@@ -25,9 +25,14 @@ def write_twin(scene, preset, animated, out, verbose=False):
     glTF exporter's log lines are kept out of the terminal unless ``verbose``."""
     fps = scene.render.fps / scene.render.fps_base
     lines = 2 if len(animated.belts) == 1 else 1
+    terminal = sys.stdout  # the progress goes here while the exporter's lines are hidden
+    baking = _Sampling(scene.frame_end - scene.frame_start + 1, terminal)
+
+    def phase(text):
+        print(text, file=terminal, flush=True)
+
     try:
         with output.quiet(verbose):  # Blender's own lines; its Python stdout still reaches the terminal
-            baking = Progress(scene.frame_end - scene.frame_start + 1, stream=sys.stdout, phase="baking the web twin:")
             with _python_log_hidden(verbose), readout_glyphs.paused(scene):
                 written = web_twin.write(
                     scene,
@@ -37,11 +42,26 @@ def write_twin(scene, preset, animated, out, verbose=False):
                     cues=presets.cues_between(animated, scene.frame_start, scene.frame_end, fps),
                     readout=lambda w: readout_glyphs.text(w, lines),
                     frame_done=baking.frame_done,
+                    phase=phase,
                 )
-            baking.finish()
             return written
     except ValueError as error:
         raise UsageError(f"--out {out}: {error}") from None
+
+
+class _Sampling:
+    """The twin's sampling of its frames as a progress line, timed from the first frame sampled
+    (not from the bounds checked before it)."""
+
+    def __init__(self, frames, stream):
+        self.frames, self.stream, self.progress = frames, stream, None
+
+    def frame_done(self):
+        if self.progress is None:
+            self.progress = Progress(self.frames, stream=self.stream, phase="baking the web twin:")
+        self.progress.frame_done()
+        if self.progress.done == self.frames:
+            self.progress.finish()
 
 
 @contextlib.contextmanager

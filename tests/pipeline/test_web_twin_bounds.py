@@ -80,3 +80,13 @@ def test_the_size_bound_counts_most_of_what_a_twin_holds_and_never_more(twin):
     and most of it (the morph targets' weights and vertices dominate)."""
     _, _, _, glb_bytes, counted = twin
     assert 0.5 * glb_bytes <= counted <= glb_bytes
+
+
+def test_the_twins_phases_show_in_order_and_its_sampling_is_timed_from_its_first_frame(tmp_path, capsys):
+    assert render_movie.main(["--resolution", "64x36", "--program", "i j", "--out", str(tmp_path / "t.html")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    phases = [line.split(" frame ")[0] for line in lines[:-1]]
+    firsts = sorted(set(phases), key=phases.index)
+    assert firsts[-3:] == ["checking the web twin's bounds", "baking the web twin:", "exporting the web twin"]
+    first_sampled = next(line for line in lines if line.startswith("baking the web twin: frame 1 of "))
+    assert " 0:00 elapsed " in first_sampled
