@@ -6,7 +6,8 @@
 FRAMES is an Open Job Description range expression such as 1-9,12,20-30:2 (the bundle's Render
 step passes its chunk). Each frame is rendered under a temporary name in FOLDER, read back whole
 and renamed into place, so chunks rendering into one folder at the same time never leave a
-broken frame; PLAN (what render_movie.py --join needs) is copied beside them the same way. The
+broken frame; after the chunk's first frame, each renders only where it changed
+(``qd_pipeline.regions``); PLAN (what render_movie.py --join needs) is copied beside them the same way. The
 folder is claimed shared: chunks coexist, a whole run into it is refused while they render.
 Exit status as render_movie.py's: 0 done, 2 bad input, 1 a failure, 130 and 143 for signals.
 """
@@ -23,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # qd's sources: Bl
 import bpy
 
 from qd_addon.exports import safe_write
-from scripts.qd_pipeline import cli, output
+from scripts.qd_pipeline import cli, output, regions
 from scripts.qd_pipeline.cli import UsageError
 
 PROGRAM = "farm_chunk.py"
@@ -45,6 +46,11 @@ def frames_of(expression, first, last):
     return frames
 
 
+def render_whole(scene, path):
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+
+
 def render_chunk(argv):
     if len(argv) != 4:
         raise UsageError("expected SCENE.blend FRAMES FOLDER PLAN")
@@ -56,15 +62,14 @@ def render_chunk(argv):
     frames = frames_of(expression, scene.frame_start, scene.frame_end)
     shown = collections.Counter(json.loads(plan.read_text(encoding="utf-8"))["shows"])
     smoothing = scene.display.render_aa
-    with safe_write.claimed(folder, shared=True):
+    with safe_write.claimed(folder, shared=True), regions.Regions(scene, output.render_size(scene)) as renderer:
         folder.mkdir(exist_ok=True)
         for frame in frames:
             scene.frame_set(frame)
             scene.display.render_aa = output.anti_aliasing(scene, smoothing, held=shown[frame] > 1)  # as a local run
             final = folder / f"frame_{frame:04d}.png"
             with safe_write.writing(final) as partial:
-                scene.render.filepath = str(partial.resolve())
-                bpy.ops.render.render(write_still=True)
+                renderer.render(partial.resolve(), render_whole)
                 safe_write.check_png(partial, output.render_size(scene))
                 safe_write.replace(partial, final)
         final = folder / output.JOIN_PLAN

@@ -109,23 +109,28 @@ def has_denoiser():
 
 
 def _configure_cycles(scene, samples):
-    """Samples, adaptive sampling, OpenImageDenoise (or one line saying it is missing) and light
-    paths for the scene: matte and opaque surfaces, so two diffuse bounces and no caustics."""
+    """Samples, adaptive sampling, the device, denoising and light paths for the scene: matte
+    and opaque surfaces, so two diffuse bounces and no caustics. OpenImageDenoise runs on a GPU
+    (or one line says it is missing); on the CPU it costs about as much again as the samples
+    themselves (docs/rendering.md), more than the noise it takes away is worth on the plain
+    backdrop. The seed is fixed, not animated: a pixel rendered again carries the same noise,
+    which region rendering (``regions``) relies on."""
     cycles = scene.cycles
     cycles.samples = samples
     cycles.use_adaptive_sampling = True
     cycles.adaptive_threshold = 0.02
-    cycles.use_denoising = samples >= DENOISE_FROM and has_denoiser()
+    cycles.seed, cycles.use_animated_seed = 0, False
+    on_gpu = use_gpu_if_present(scene) is not None
+    cycles.use_denoising = samples >= DENOISE_FROM and on_gpu and has_denoiser()
     if cycles.use_denoising:
         cycles.denoiser = "OPENIMAGEDENOISE"
         cycles.denoising_input_passes = "RGB_ALBEDO_NORMAL"
-    elif samples >= DENOISE_FROM:
+    elif samples >= DENOISE_FROM and on_gpu:
         print(f"Cycles: denoising is unavailable (this Blender has no OpenImageDenoise); {samples} samples without it")
     cycles.max_bounces, cycles.diffuse_bounces, cycles.glossy_bounces = 6, 2, 2
     cycles.transmission_bounces, cycles.transparent_max_bounces = 4, 8
     cycles.caustics_reflective = cycles.caustics_refractive = False
     cycles.sample_clamp_indirect = 4.0
-    use_gpu_if_present(scene)
 
 
 def standard_view(scene):

@@ -21,7 +21,7 @@ import numpy as np
 from qd_addon.exports import safe_write
 from qd_addon.presentation import captions
 
-from . import engines
+from . import engines, regions
 from .bake import bake_scene
 from .cli import UsageError
 from .progress import Progress
@@ -323,8 +323,9 @@ def write_movie(fill, frames, partial, out, fps, size, chapters=None, audio=None
 
 
 def _render_frames_to(scene, frames, new, folder):
-    """Render the new frames into the (new, empty) ``folder`` as frame_NNNN.png, linking each
-    repeated frame to the one before it; the names, in order. Damaged if the folder is removed
+    """Render the new frames into the (new, empty) ``folder`` as frame_NNNN.png, each only where
+    it changed from the frame rendered before it (``regions``), linking each repeated frame to
+    the one before it; the names, in order. Damaged if the folder is removed
     or replaced meanwhile (Blender would make it again and write there). Under Workbench's FXAA,
     a frame shown once (in motion) is rendered without anti-aliasing, which halves its time; a
     held frame keeps FXAA."""
@@ -336,15 +337,16 @@ def _render_frames_to(scene, frames, new, folder):
     smoothing = scene.display.render_aa
     held = [n + 1 < len(frames) and not new[n + 1] for n in range(len(frames))]
     try:
-        for n, (frame, fresh) in enumerate(zip(frames, new)):
-            _still_there(folder, made)
-            if fresh:
-                scene.frame_set(frame)
-                scene.display.render_aa = anti_aliasing(scene, smoothing, held[n])
-                _render_to(scene, folder / names[n])
-            else:
-                os.link(folder / names[n - 1], folder / names[n])
-            progress.frame_done()
+        with regions.Regions(scene, render_size(scene)) as renderer:
+            for n, (frame, fresh) in enumerate(zip(frames, new)):
+                _still_there(folder, made)
+                if fresh:
+                    scene.frame_set(frame)
+                    scene.display.render_aa = anti_aliasing(scene, smoothing, held[n])
+                    renderer.render(folder / names[n], _render_to)
+                else:
+                    os.link(folder / names[n - 1], folder / names[n])
+                progress.frame_done(renderer.fraction if fresh else None)
     finally:
         scene.display.render_aa = smoothing
     _still_there(folder, made)

@@ -29,10 +29,19 @@ def time_left(elapsed, work_done, work_total):
     return elapsed / work_done * max(0.0, work_total - work_done)
 
 
-def progress_line(done, total, elapsed, left, phase=None):
-    """'frame 12 of 342  0:07 elapsed  3:12 left', after the ``phase`` ('rendering') if given."""
+def progress_line(done, total, elapsed, left, phase=None, rendered=None):
+    """'frame 12 of 342  0:07 elapsed  3:12 left', after the ``phase`` ('rendering') if given, and
+    with the fraction of the last frame ``rendered`` (0 to 1) if given: '  38% of the frame'."""
     line = f"frame {done} of {total}  {duration(elapsed)} elapsed  {duration(left)} left"
+    if rendered is not None:
+        line += f"  {_percent(rendered)} of the frame"
     return f"{phase} {line}" if phase else line
+
+
+def _percent(fraction):
+    """A fraction as a whole percentage, '<1%' for a sliver above nothing (not 0%, which is none)."""
+    percent = round(100 * fraction)
+    return "<1%" if percent == 0 and fraction > 0 else f"{percent}%"
 
 
 class Progress:
@@ -64,8 +73,11 @@ class Progress:
         except (AttributeError, ValueError):
             return False
 
-    def frame_done(self):
-        """One more frame finished; the line (also returned) goes to the stream when due."""
+    def frame_done(self, rendered=None):
+        """One more frame finished, of which the fraction ``rendered`` (0 to 1) was rendered (None:
+        not said); the line (also returned) goes to the stream when due."""
+        if rendered is not None and not 0 <= rendered <= 1:
+            raise ValueError(f"the fraction of the frame rendered must be 0 to 1, got {rendered!r}")
         if self.done >= self.total:
             raise ValueError(f"all {self.total} frames are already done")
         self.work_done += self.weights[self.done]
@@ -73,7 +85,7 @@ class Progress:
         now = self.clock()
         elapsed = now - self.start
         left = time_left(elapsed, self.work_done, self.work_total)
-        line = progress_line(self.done, self.total, elapsed, left, self.phase)
+        line = progress_line(self.done, self.total, elapsed, left, self.phase, rendered)
         if self.terminal:
             self.stream.write("\r" + line.ljust(self.width))
             self.width = len(line)

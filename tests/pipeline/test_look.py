@@ -110,17 +110,27 @@ def test_cycles_falls_back_to_the_cpu_without_a_gpu():
         assert backend in found and built.cycles.device == "GPU"
 
 
-def test_final_cycles_denoises_where_blender_has_openimagedenoise(capsys):
+def test_final_cycles_denoises_on_a_gpu_where_blender_has_openimagedenoise(capsys, monkeypatch):
+    monkeypatch.setattr(engines, "use_gpu_if_present", lambda scene: "OPTIX")
     built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=EEVEE_SIZE))
     assert built.cycles.samples == scene.QUALITIES["final"][1]["cycles"]
     assert built.cycles.use_denoising == _cycles.with_openimagedenoise
     assert ("denoising is unavailable" in capsys.readouterr().out) != _cycles.with_openimagedenoise
 
 
-def test_without_openimagedenoise_cycles_says_so_once_and_renders(tmp_path, capsys, monkeypatch):
+def test_final_cycles_on_the_cpu_renders_adaptive_samples_undenoised_with_a_fixed_seed(capsys, monkeypatch):
+    monkeypatch.setattr(engines, "use_gpu_if_present", lambda scene: None)
+    built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=EEVEE_SIZE))
+    assert built.cycles.use_adaptive_sampling and not built.cycles.use_denoising
+    assert not built.cycles.use_animated_seed
+    assert "denoising" not in capsys.readouterr().out
+
+
+def test_without_openimagedenoise_cycles_on_a_gpu_says_so_once_and_renders(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(engines, "has_denoiser", lambda: False)  # as in Debian's Blender
+    monkeypatch.setattr(engines, "use_gpu_if_present", lambda scene: "OPTIX")  # the scene's device stays the CPU
     built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=(64, 36), samples=8))
-    assert not built.cycles.use_denoising
+    assert not built.cycles.use_denoising and built.cycles.device == "CPU"
     said = [line for line in capsys.readouterr().out.splitlines() if "denoising is unavailable" in line]
     assert len(said) == 1
     built.render.filepath = str(tmp_path / "noisy.png")

@@ -29,6 +29,14 @@ def test_durations():
     assert time_left(10.0, 0, 5) is None and time_left(10.0, 2, 5) == 15.0
     assert progress_line(12, 342, 7, 192) == "frame 12 of 342  0:07 elapsed  3:12 left"
     assert progress_line(1, 9, 0, None, "preparing") == "preparing frame 1 of 9  0:00 elapsed  --:-- left"
+    assert progress_line(2, 9, 7, 192, "rendering", 0.384) == (
+        "rendering frame 2 of 9  0:07 elapsed  3:12 left  38% of the frame"
+    )
+    assert [progress_line(1, 1, 0, 0, rendered=r).split("left  ")[1] for r in (1.0, 0.004, 0.0)] == [
+        "100% of the frame",
+        "<1% of the frame",
+        "0% of the frame",
+    ]
 
 
 def test_one_updating_line_on_a_terminal():
@@ -88,6 +96,10 @@ def test_bad_input():
     with pytest.raises(ValueError, match="weights must be 2"):
         Progress(2, weights=[1])
     progress = Progress(1, stream=io.StringIO(), terminal=False)
-    progress.frame_done()
+    for fraction in (1.5, -0.1, float("nan")):
+        with pytest.raises(ValueError, match="fraction of the frame"):
+            progress.frame_done(fraction)
+    assert progress.done == 0
+    assert progress.frame_done(0.25).endswith("25% of the frame")
     with pytest.raises(ValueError, match="already done"):
         progress.frame_done()
