@@ -61,9 +61,9 @@ def planned_fractions(built, rendered):
     return fractions
 
 
-def timed(render):
+def timed(render, *arguments):
     started = time.perf_counter()
-    render()
+    render(*arguments)
     return time.perf_counter() - started
 
 
@@ -71,7 +71,7 @@ def whole_seconds(built, frames, folder):
     seconds = []
     for frame in frames:
         built.frame_set(frame)
-        seconds.append(timed(lambda: output._render_to(built, folder / "whole.png")))
+        seconds.append(timed(output._render_to, built, folder / f"whole_{frame}.png"))
     return seconds
 
 
@@ -81,9 +81,20 @@ def region_seconds(built, frames, folder):
     with regions.Regions(built, output.render_size(built)) as renderer:
         for frame in frames:
             built.frame_set(frame)
-            seconds.append(timed(lambda: renderer.render(folder / "region.png", output._render_to)))
+            seconds.append(timed(renderer.render, folder / f"region_{frame}.png", output._render_to))
             fractions.append(renderer.fraction)
     return seconds, fractions
+
+
+def worst_differences(frames, folder):
+    """The largest mean and 99.9th percentile, in 255ths, of the difference between each frame
+    rendered as regions and rendered whole (the test suite's bounds: 1 and 16)."""
+    found = []
+    for frame in frames:
+        region, whole = (regions.read_pixels(folder / f"{kind}_{frame}.png")[..., :3] for kind in ("region", "whole"))
+        difference = np.abs(region - whole).max(axis=2) * 255
+        found.append((difference.mean(), np.percentile(difference, 99.9)))
+    return tuple(max(values) for values in zip(*found))
 
 
 def hours(seconds):
@@ -105,14 +116,19 @@ def measure(engine, resolution, count, folder):
         f"{engine:7s} {resolution[0]}x{resolution[1]} frames {stretch[0]}-{stretch[-1]}: whole median "
         f"{whole_median:6.1f} s, region median {region_median:6.1f} s (rendered fraction median "
         f"{statistics.median(fractions[1:] or [1.0]):.2f}); the chunk of {count} {sum(chunk):7.1f} s against "
-        f"{sum(whole):7.1f} s whole: {sum(chunk) / sum(whole):.2f}",
+        f"{sum(whole):7.1f} s whole: {sum(chunk) / sum(whole):.2f} (target: at most 0.50)",
         flush=True,
     )
     print(
         f"{engine:7s} the tour: {len(rendered)} rendered frames, {sum(f == 1.0 for f in tour)} of them whole "
         f"under regions, mean fraction {statistics.fmean(tour):.2f}; whole {hours(tour_whole)}, regions "
-        f"{hours(tour_region)}, ratio {tour_region / tour_whole:.2f}",
+        f"{hours(tour_region)}, ratio {tour_region / tour_whole:.2f}"
+        + (" (target for Cycles: under 2 h)" if engine == "cycles" else ""),
         flush=True,
+    )
+    mean, high = worst_differences(stretch, folder)
+    print(
+        f"{engine:7s} regions against whole frames: mean difference at most {mean:.2f}/255, 99.9th percentile {high:.0f}/255"
     )
     if engine == "cycles":
         built.cycles.use_denoising = True  # as qd rendered on the CPU before

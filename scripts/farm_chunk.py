@@ -62,6 +62,7 @@ def render_chunk(argv):
     frames = frames_of(expression, scene.frame_start, scene.frame_end)
     shown = collections.Counter(json.loads(plan.read_text(encoding="utf-8"))["shows"])
     smoothing = scene.display.render_aa
+    fractions = []  # of each frame, rendered
     with safe_write.claimed(folder, shared=True), regions.Regions(scene, output.render_size(scene)) as renderer:
         folder.mkdir(exist_ok=True)
         for frame in frames:
@@ -72,11 +73,16 @@ def render_chunk(argv):
                 renderer.render(partial.resolve(), render_whole)
                 safe_write.check_png(partial, output.render_size(scene))
                 safe_write.replace(partial, final)
+            fractions.append(renderer.fraction)
         final = folder / output.JOIN_PLAN
         with safe_write.writing(final) as partial:
             shutil.copyfile(plan, partial)
             safe_write.replace(partial, final)
-    print(f"{PROGRAM}: rendered frames {expression} into {folder}")
+    after_first = fractions[1:] or [1.0]
+    print(
+        f"{PROGRAM}: rendered frames {expression} into {folder}, the frames after the first "
+        f"{100 * sum(after_first) / len(after_first):.0f}% of the picture on average"
+    )
 
 
 if __name__ == "__main__":

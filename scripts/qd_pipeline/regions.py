@@ -1,19 +1,22 @@
-"""Region rendering: a frame renders only the part of the picture where something changed since
-the previous rendered frame, and that part is pasted over the previous frame.
+"""Region rendering: a frame renders only the parts of the picture where something changed since
+the previous rendered frame, and those are pasted over the previous frame.
 
 The camera holds still while the tag turns, the backdrop is plain and the moving objects are
-small, so most of a frame's pixels are the frame before's. The region is the union of the
-camera-projected bounds of every object whose evaluated state (its matrix_world, its evaluated
-points, its materials) changed, at the previous rendered frame and at this one (what moved away
-uncovers pixels too), widened by a margin for the pixel filter, anti-aliasing, soft shadows and
-bounced light. Blender renders it through the render border (the frame kept whole-size, the
-border's pixels rendered, the rest left empty), and the border's inside, less a rim where
-adaptive sampling and the denoiser see only one side of the edge, is pasted over the previous
-frame. Cycles' seed is not animated, so the pixels that are rendered again carry the same noise.
+small, so most of a frame's pixels are the frame before's. What changed is found in the evaluated
+scene: each object's matrix_world, evaluated points and materials, and each instance its geometry
+nodes make (a readout's glyphs one by one), compared with the previous rendered frame's. Each
+changed one's camera-projected bounds, at the previous rendered frame and at this one (what moved
+away uncovers pixels too), widened by a margin for the pixel filter, anti-aliasing, soft shadows
+and bounced light, is a region; regions that touch are joined, and so are any two that cost less
+rendered as one (``OVERHEAD``: a render's fixed cost). Blender renders each through the render
+border (the frame kept whole-size, the border's pixels rendered, the rest left empty), and the
+border's inside, less a rim where adaptive sampling and the denoiser see only one side of the
+edge, is pasted over the previous frame. Cycles' seed is not animated, so the pixels rendered
+again carry the same noise.
 
 A frame renders whole when there is no previous frame (a run's or a farm chunk's first), when the
-camera, a light or the world changed, and when the region covers more than ``AREA_LIMIT`` of the
-frame. The region is never saved: the border is set for a render only and restored after it.
+camera, a light or the world changed, and when the regions cost more than ``AREA_LIMIT`` of a
+whole frame. The border is set for a render only and restored after it, so it is never saved.
 
 The pure part (projection, boxes, the decision, the compositing) needs no bpy; ``Regions`` is
 the thin bpy part.
@@ -30,10 +33,11 @@ import numpy as np
 
 AREA_LIMIT = 0.7  # a larger region renders whole: the part left over no longer pays for the compositing
 SHADING_MARGIN = 0.03  # of the frame's height around a changed object: soft shadows and bounced light
-# A render's fixed cost, as a fraction of a whole frame's (docs/rendering.md): Cycles syncs the scene
-# and builds its BVH; EEVEE also renders its shadow maps and compiles what it has not yet. An engine
-# not here (Workbench) renders whole frames: its whole frame costs less than a region's bookkeeping.
-OVERHEAD = {"CYCLES": 0.01, "BLENDER_EEVEE": 0.3, "BLENDER_EEVEE_NEXT": 0.3}
+# A render's fixed cost, as a fraction of what a whole frame's pixels cost (measured at 1280x720,
+# docs/rendering.md): Cycles syncs the scene and builds its BVH, a small part; EEVEE renders its
+# shadows and lighting for every sample whatever the border, twice what its pixels cost, so its
+# regions are always joined into one. An engine not here (Workbench) renders whole frames.
+OVERHEAD = {"CYCLES": 0.01, "BLENDER_EEVEE": 2.0, "BLENDER_EEVEE_NEXT": 2.0}
 RIM = 3  # pixels at the rendered region's edge that are not pasted (adaptive sampling, the denoiser)
 
 
@@ -330,7 +334,7 @@ class Regions:
     def __init__(self, scene, size):
         self.scene, self.size = scene, size
         self.enabled = uses_regions(scene)
-        self.margin = margin_pixels(size, filter_width(scene))
+        self.margin, self.limit = margin_pixels(size, filter_width(scene)), AREA_LIMIT
         self.previous, self.pixels, self.fraction = None, None, 1.0
         self.scratch = tempfile.TemporaryDirectory(prefix="qd-region-")
 
@@ -353,7 +357,7 @@ class Regions:
         import bpy
 
         state = frame_state(self.scene, bpy.context.evaluated_depsgraph_get(), self.size)
-        decision = plan(self.previous, state, self.size, self.margin, overhead(self.scene))
+        decision = plan(self.previous, state, self.size, self.margin, overhead(self.scene), self.limit)
         if decision == "whole":
             self.fraction = 1.0
             render_whole(self.scene, path)

@@ -4,6 +4,9 @@ projection against Blender's own, the border against the pixels Blender renders,
 the decision, the compositing) is right. The border is never left set, nor saved."""
 
 import re
+import subprocess
+import sys
+from pathlib import Path
 
 import bpy
 import numpy as np
@@ -11,9 +14,11 @@ import pytest
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
+from scripts import render_movie
 from scripts.qd_pipeline import output, regions, scene
 from tests.pipeline.conftest import read_png
 
+FARM_CHUNK = Path(__file__).resolve().parents[2] / "scripts" / "farm_chunk.py"
 SIZE = (160, 90)
 MEAN, HIGH = 1 / 255, 16 / 255  # the issue's bounds: the mean difference and its 99.9th percentile
 
@@ -105,7 +110,11 @@ def assert_same_picture(region_png, whole_png):
 
 
 @pytest.mark.parametrize("engine, frames, samples", [("cycles", (40, 41, 42), 16), ("eevee", (40, 41), 4)])
-def test_a_frame_rendered_where_it_changed_equals_it_rendered_whole(tmp_path, capsys, engine, frames, samples):
+def test_a_frame_rendered_where_it_changed_equals_it_rendered_whole(
+    tmp_path, capsys, monkeypatch, engine, frames, samples
+):
+    if engine == "eevee":  # its one region, the changes' joined box, covers most of a frame and would render whole
+        monkeypatch.setattr(regions, "AREA_LIMIT", 1.0)
     built, _, _ = scene.build_scene(scene.SceneOptions(program="i j", engine=engine, resolution=SIZE, samples=samples))
     percents = rendered_over(built, frames, tmp_path / "frames", capsys)
     assert percents[0] == 100 and all(0 < p < 100 for p in percents[1:]), percents  # regions after the first
@@ -127,3 +136,38 @@ def test_the_baked_file_has_no_border_and_renders_whole(tmp_path, capsys):
         assert not saved.render.use_border and not saved.cycles.use_animated_seed
     finally:
         bpy.data.scenes.remove(saved)
+
+
+WHOLE_IN_STOCK_BLENDER = """
+import sys, bpy
+blend, folder, frames = sys.argv[sys.argv.index("--") + 1 :]
+bpy.ops.wm.open_mainfile(filepath=blend)
+scene = bpy.context.scene
+assert not scene.render.use_border
+for frame in map(int, frames.split(",")):
+    scene.frame_set(frame)
+    scene.render.filepath = f"{folder}/whole_{frame:04d}.png"
+    bpy.ops.render.render(write_still=True)
+"""
+
+
+def stock_blender(*arguments):
+    """Run the bpy module's Python (no add-on) with ``arguments``; its output."""
+    done = subprocess.run([sys.executable, *map(str, arguments)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return done.stdout
+
+
+def test_a_farm_chunk_renders_its_first_frame_whole_and_then_regions_equal_to_whole_frames(tmp_path):
+    """The baked scene's chunk rendered by scripts/farm_chunk.py without the add-on, against the same
+    file's frames rendered whole, both in processes of their own."""
+    blend, local = tmp_path / "scene.blend", tmp_path / "local"
+    arguments = ["--program", "i j", "--engine", "cycles", "--resolution", "160x90", "--samples", "16"]
+    assert render_movie.main([*arguments, "--frames", "40:42", "--out", str(local), "--save-blend", str(blend)]) == 0
+    chunk = tmp_path / "chunk"
+    said = stock_blender(FARM_CHUNK, "--", blend, "40-42", chunk, local / output.JOIN_PLAN)
+    rendered = re.search(r"the frames after the first (\d+)% of the picture", said)
+    assert rendered and 0 < int(rendered[1]) < 100, said  # regions after the chunk's first frame
+    stock_blender("-c", WHOLE_IN_STOCK_BLENDER, "--", blend, tmp_path, "41,42")
+    for frame in (41, 42):
+        assert_same_picture(chunk / output.frame_name(frame), tmp_path / f"whole_{frame:04d}.png")
