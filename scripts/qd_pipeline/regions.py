@@ -22,6 +22,7 @@ The pure part (projection, boxes, the decision, the compositing) needs no bpy; `
 the thin bpy part.
 """
 
+import contextlib
 import hashlib
 import math
 import os
@@ -336,10 +337,11 @@ class Regions:
         self.enabled = uses_regions(scene)
         self.margin, self.limit = margin_pixels(size, filter_width(scene)), AREA_LIMIT
         self.previous, self.pixels, self.fraction = None, None, 1.0
-        self.scratch = tempfile.TemporaryDirectory(prefix="qd-region-")
+        self.scratch = tempfile.TemporaryDirectory(prefix="qd-region-") if self.enabled else None
 
     def close(self):
-        self.scratch.cleanup()
+        if self.scratch is not None:
+            self.scratch.cleanup()
 
     def __enter__(self):
         return self
@@ -373,21 +375,19 @@ class Regions:
         self.previous = state
 
 
-class bordered:
+BORDER_SETTINGS = ("use_border", "use_crop_to_border", "border_min_x", "border_max_x", "border_min_y", "border_max_y")
+
+
+@contextlib.contextmanager
+def bordered(scene, fractions):
     """The scene's render border set to ``fractions`` (min_x, max_x, min_y, max_y), not cropped,
     for a block; the border settings as they were after it."""
-
-    NAMES = ("use_border", "use_crop_to_border", "border_min_x", "border_max_x", "border_min_y", "border_max_y")
-
-    def __init__(self, scene, fractions):
-        self.render, self.fractions = scene.render, fractions
-
-    def __enter__(self):
-        self.saved = [getattr(self.render, name) for name in self.NAMES]
-        values = (True, False, *self.fractions)
-        for name, value in zip(self.NAMES, values):
-            setattr(self.render, name, value)
-
-    def __exit__(self, *exc):
-        for name, value in zip(self.NAMES, self.saved):
-            setattr(self.render, name, value)
+    render = scene.render
+    saved = [getattr(render, name) for name in BORDER_SETTINGS]
+    try:
+        for name, value in zip(BORDER_SETTINGS, (True, False, *fractions)):
+            setattr(render, name, value)
+        yield
+    finally:
+        for name, value in zip(BORDER_SETTINGS, saved):
+            setattr(render, name, value)
