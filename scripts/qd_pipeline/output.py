@@ -191,8 +191,10 @@ def _still_settings(scene):
     if hasattr(image, "media_type"):  # Blender 5.0 and newer
         image.media_type = "IMAGE"
     image.file_format = "PNG"
-    image.color_mode, image.compression = "RGB", 90  # frames for documents and movies: small,
-    scene.render.dither_intensity = 0.0  # and without dithering noise, which PNG cannot compress
+    # RGB and without dithering noise, which PNG cannot compress; zlib's middle level: files
+    # within a few percent of its highest level's, written in a fraction of its time.
+    image.color_mode, image.compression = "RGB", 50
+    scene.render.dither_intensity = 0.0
 
 
 def _render_to(scene, path):
