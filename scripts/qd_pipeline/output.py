@@ -392,7 +392,7 @@ def encode(folder, frames, out, fps, chapters=None, audio=None):
         "-crf",
         "17",  # as the sequencer path (PERC_LOSSLESS): a dark tag within 3/255 of its frame
         "-preset",
-        "medium",
+        "veryfast",  # as small as medium here (flat colours), the encode a fifth quicker
     ]
     _ffmpeg(command, out, "encode")
     if audio is not None:
