@@ -394,11 +394,21 @@ export function tagSpeeds(ws, points) {
 
 const smoothstep = (u) => { u = Math.min(1, Math.max(0, u)); return u * u * (3 - 2 * u); };
 
+const unit = (v, fallback) => { const l = length(v); return l > 1e-6 ? scaled(v, 1 / l) : fallback; };
+
+// At right angles to the unit u: along u x k, or u x i where u is along k (pacing._across).
+const across = (u) => unit(cross(u, [0, 0, 1]), unit(cross(u, [1, 0, 0]), u));
+
+// w a fraction f of the way from a to b (pacing._between): the length interpolated, the direction
+// along the great circle through both at an even pace; from a direction to its opposite, the
+// circle through u x k.
 function between(a, b, f) {
-  const mixed = a.map((c, n) => (1 - f) * c + f * b[n]);
-  const la = length(a), lb = length(b), lm = length(mixed), l = (1 - f) * la + f * lb;
-  const scale = lm > 1e-12 && la > 1e-9 && lb > 1e-9 ? l / lm : 1;
-  return scaled(mixed, scale);
+  const la = length(a), lb = length(b);
+  if (!(la > 1e-9 && lb > 1e-9)) return a.map((c, n) => (1 - f) * c + f * b[n]);
+  const ua = unit(a, a), ub = unit(b, b), cosine = Math.min(1, Math.max(-1, dot(ua, ub)));
+  const towards = unit(ub.map((c, n) => c - cosine * ua[n]), across(ua));
+  const angle = Math.acos(cosine) * f, l = (1 - f) * la + f * lb;
+  return ua.map((c, n) => (Math.cos(angle) * c + Math.sin(angle) * towards[n]) * l);
 }
 
 function sample(points, frames) {

@@ -25,14 +25,14 @@ def write_twin(scene, preset, animated, out, verbose=False):
     glTF exporter's log lines are kept out of the terminal unless ``verbose``."""
     fps = scene.render.fps / scene.render.fps_base
     lines = 2 if len(animated.belts) == 1 else 1
-    terminal = sys.stdout  # the progress goes here while the exporter's lines are hidden
-    baking = _Sampling(scene.frame_end - scene.frame_start + 1, terminal)
-
-    def phase(text):
-        print(text, file=terminal, flush=True)
-
     try:
         with output.quiet(verbose):  # Blender's own lines; its Python stdout still reaches the terminal
+            terminal = sys.stdout  # the progress goes here while the exporter's Python lines are hidden
+            baking = _Sampling(scene.frame_end - scene.frame_start + 1, terminal)
+
+            def phase(text):
+                print(text, file=terminal, flush=True)
+
             with _python_log_hidden(verbose), readout_glyphs.paused(scene):
                 written = web_twin.write(
                     scene,

@@ -5,6 +5,9 @@ the .glb a twin holds."""
 import base64
 import gzip
 import re
+import subprocess
+import sys
+from pathlib import Path
 
 import bpy
 import pytest
@@ -82,9 +85,12 @@ def test_the_size_bound_counts_most_of_what_a_twin_holds_and_never_more(twin):
     assert 0.5 * glb_bytes <= counted <= glb_bytes
 
 
-def test_the_twins_phases_show_in_order_and_its_sampling_is_timed_from_its_first_frame(tmp_path, capsys):
-    assert render_movie.main(["--resolution", "64x36", "--program", "i j", "--out", str(tmp_path / "t.html")]) == 0
-    lines = capsys.readouterr().out.splitlines()
+def test_the_twins_phases_show_in_order_and_its_sampling_is_timed_from_its_first_frame(tmp_path):
+    """In a process of its own, its output a pipe: what a log shows while Blender's lines are hidden."""
+    script = Path(render_movie.__file__)
+    arguments = ["--resolution", "64x36", "--program", "i j", "--out", str(tmp_path / "t.html")]
+    result = subprocess.run([sys.executable, str(script), *arguments], capture_output=True, text=True, check=True)
+    lines = result.stdout.splitlines()
     phases = [line.split(" frame ")[0] for line in lines[:-1]]
     firsts = sorted(set(phases), key=phases.index)
     assert firsts[-3:] == ["checking the web twin's bounds", "baking the web twin:", "exporting the web twin"]
