@@ -20,13 +20,18 @@ from . import glyphs
 
 def lines_of(w, lines):
     """The typeset readout of the belt state w: its first ``lines`` lines (1: q alone)."""
-    return _typeset(tuple(float(c) for c in w), lines)[0]
+    return _typeset(w, lines)[0]
+
+
+def _typeset(w, lines):
+    """(glyphs, their text) of ``lines_of``."""
+    return _typeset_state(tuple(float(c) for c in w), lines)
 
 
 @functools.lru_cache(maxsize=4096)
-def _typeset(w, lines):
-    """(glyphs, their text) of ``lines_of``: kept for the states seen lately, since a held state
-    is shown for many frames and every frame of a pass over the animation asks again."""
+def _typeset_state(w, lines):
+    """``_typeset`` of a state as a tuple of floats, kept for the states seen lately, since a held
+    state is shown for many frames and every frame of a pass over the animation asks again."""
     placed = typeset.readout(w)
     if lines != 2:
         placed = tuple(glyph for glyph in placed if glyph.y > -0.5 * typeset.LINE_SPACING)
@@ -36,7 +41,7 @@ def _typeset(w, lines):
 def text(w, lines):
     """The readout of the belt state w as plain text (its first ``lines`` lines), as a readout
     object shows it."""
-    return _typeset(tuple(float(c) for c in w), lines)[1]
+    return _typeset(w, lines)[1]
 
 
 def text_of(obj):
@@ -87,5 +92,4 @@ def update(scene, depsgraph=None):
         return
     frame = scene.frame_current + scene.frame_subframe
     for obj, belt in readouts(scene):
-        w = tuple(float(c) for c in as_belt_state(animation.geodesic_at(belt, frame)))
-        glyphs.write(obj, *_typeset(w, obj["qd_lines"]))
+        glyphs.write(obj, *_typeset(as_belt_state(animation.geodesic_at(belt, frame)), obj["qd_lines"]))
