@@ -58,8 +58,9 @@ if [ ! -e "$stamp" ]; then
         clear=(--clear)   # made with another Python: start again
     fi
     "$python" -m venv "${clear[@]}" "$venv"
-    "$venv/bin/python" -m pip install --quiet --upgrade pip
-    "$venv/bin/python" -m pip install --quiet -r "$requirements" -r "$farm"
+    # The venv's own pip reads every wheel pinned here. --no-compile: Python compiles a module
+    # when it is first imported, so the thousands of bpy's scripts never imported are not.
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-compile -r "$requirements" -r "$farm"
     touch "$stamp"
 fi
 

@@ -6,6 +6,7 @@ renamed over the previous output (see ``safe_write``); a failure keeps the previ
 
 import contextlib
 import errno
+import fractions
 import os
 import re
 import shutil
@@ -376,15 +377,17 @@ def encode(folder, frames, out, fps, chapters=None, audio=None):
         return _encode_in_blender(folder, frames, out, fps, chapters, audio)
     command = [
         imageio_ffmpeg.get_ffmpeg_exe(),
-        "-framerate",
-        f"{fps:g}",
-        "-start_number",
-        str(frames[0]),
         "-f",
-        "image2",
+        "concat",
+        "-safe",
+        "0",  # the list's per-file options
         "-i",
-        ffmpeg_path(folder).replace("%", "%%") + "/frame_%04d.png",  # the image2 pattern reads a % as its own
+        "file:" + _write_concat_list(folder, frames, fps).name,  # read in the folder: see _write_concat_list
         *_chapter_inputs(folder, chapters, len(frames) / fps),
+        "-vf",
+        f"fps={frame_rate(fps)}",
+        "-frames:v",
+        str(len(frames)),
         "-c:v",
         "libx264",
         "-pix_fmt",
@@ -394,10 +397,55 @@ def encode(folder, frames, out, fps, chapters=None, audio=None):
         "-preset",
         "veryfast",  # as small as medium here (flat colours), the encode a fifth quicker
     ]
-    _ffmpeg(command, out, "encode")
+    _ffmpeg(command, out, "encode", cwd=folder)
     if audio is not None:
         mux_audio(imageio_ffmpeg.get_ffmpeg_exe(), out, audio)
     return None
+
+
+def held_runs(folder, frames):
+    """[(name, count)]: the frames in ``folder`` as runs of one file, a hold being a frame linked to
+    the frame before it (the same inode), in order."""
+    runs, previous = [], None
+    for frame in frames:
+        name = frame_name(frame)
+        found = os.stat(folder / name)
+        if runs and (found.st_dev, found.st_ino) == previous:
+            runs[-1][1] += 1
+        else:
+            runs.append([name, 1])
+        previous = (found.st_dev, found.st_ino)
+    return [tuple(run) for run in runs]
+
+
+def concat_list(runs, fps):
+    """ffmpeg's concat list of ``runs`` ([(file name, frame count)]) at ``fps``: each file read once
+    and shown for its run, so a held frame is decoded once however long it is held. Each entry
+    lasts from its first frame's time to the next run's, in whole microseconds, so the times do
+    not drift; the image demuxer reads at ``fps``, whose time base makes them exact frames; the last
+    file is named twice (the concat demuxer ends at the start of the last entry otherwise)."""
+    lines, start = ["ffconcat version 1.0"], 0
+    for name, count in runs:
+        begin, end = round(start * 1e6 / fps), round((start + count) * 1e6 / fps)
+        lines += [f"file {name}", f"option framerate {frame_rate(fps)}", f"duration {(end - begin) / 1e6:.6f}"]
+        start += count
+    lines += [f"file {runs[-1][0]}", f"option framerate {frame_rate(fps)}"]
+    return "\n".join(lines) + "\n"
+
+
+def frame_rate(fps):
+    """``fps`` as ffmpeg reads a rate exactly: a fraction (29.97... as 30000/1001)."""
+    return str(fractions.Fraction(fps).limit_denominator(1001))
+
+
+def _write_concat_list(folder, frames, fps):
+    """The concat list of the frames in ``folder``, written there; its path. ffmpeg reads it in
+    that folder (``_ffmpeg``'s cwd) and finds the frames beside it: the list's names are relative,
+    since ffmpeg resolves a name against the list's address as a URL, which a folder named with a
+    '#', a '%' or a newline would not survive."""
+    path = folder / "frames.ffconcat"
+    path.write_text(concat_list(held_runs(folder, frames), fps), encoding="utf-8")
+    return path
 
 
 def _chapter_inputs(folder, chapters, seconds):
@@ -409,12 +457,12 @@ def _chapter_inputs(folder, chapters, seconds):
     return ["-f", "ffmetadata", "-i", ffmpeg_path(metadata), "-map", "0", "-map_metadata", "1", "-map_chapters", "1"]
 
 
-def _ffmpeg(command, out, doing):
-    """Run an ffmpeg ``command`` (its inputs and codecs) writing the MP4 ``out``; Damaged if it
-    fails, OSError ENOSPC for a full disk."""
+def _ffmpeg(command, out, doing, cwd=None):
+    """Run an ffmpeg ``command`` (its inputs and codecs) writing the MP4 ``out``, in the folder
+    ``cwd`` (default: this process's); Damaged if it fails, OSError ENOSPC for a full disk."""
     command = [command[0], "-nostdin", "-y", "-loglevel", "error", *command[1:]]
     command += ["-movflags", "+faststart", "-f", "mp4", ffmpeg_path(out)]
-    result = subprocess.run(command, capture_output=True, text=True, errors="replace")
+    result = subprocess.run(command, capture_output=True, text=True, errors="replace", cwd=cwd)
     if result.returncode != 0:
         if "No space left on device" in result.stderr:
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
