@@ -1,6 +1,7 @@
 """Framing, measured: every preset, every 4th frame, each object's evaluated vertices projected
 through Blender's own camera matrix lie inside the frame with a margin, and the texts (captions,
-readouts) and the tag insets overlap no object and no other overlay."""
+readouts) and the tag insets overlap no object and no other overlay; on the same frames, with the
+camera fixed, the demonstrators are big in the frame."""
 
 import bpy
 import numpy as np
@@ -8,6 +9,7 @@ import pytest
 from mathutils import Vector
 
 from qd_addon.blender import lookup
+from scripts.qd_pipeline import output
 from scripts.qd_pipeline import scene as scene_module
 from scripts.qd_pipeline.presets import PRESETS
 
@@ -32,9 +34,11 @@ def frame_box(transform, points):
     return (*xy.min(axis=0), *xy.max(axis=0))
 
 
-def rendered_boxes(scene):
+def rendered_boxes(scene, glyph_corners):
     """{object name: frame box} of every mesh, curve and glyph text drawn at this frame: meshes by
-    their evaluated vertices, instanced glyphs by their bounding boxes; lights and the floor left out."""
+    their evaluated vertices, instanced glyphs by their bounding boxes; lights and the floor left
+    out. ``glyph_corners``: {glyph object: its bounding box's corners}, filled as they are met (a
+    glyph's mesh is made once per file and never changes: a text changes by its points)."""
     depsgraph = bpy.context.evaluated_depsgraph_get()
     transform = camera_transform(scene)
     points = {}
@@ -44,7 +48,10 @@ def rendered_boxes(scene):
             continue
         matrix = np.array(instance.matrix_world)
         if instance.is_instance:
-            local = np.array([Vector(corner) for corner in instance.object.bound_box])
+            glyph = instance.object.name
+            if glyph not in glyph_corners:
+                glyph_corners[glyph] = np.array(instance.object.bound_box, dtype=np.float32)
+            local = glyph_corners[glyph]
         else:
             mesh = instance.object.to_mesh()
             local = np.empty(3 * len(mesh.vertices))
@@ -57,6 +64,23 @@ def rendered_boxes(scene):
     return {name: frame_box(transform, np.concatenate(parts)) for name, parts in points.items()}
 
 
+def boxes_at(scene, frames):
+    """{frame: ``rendered_boxes``} at each of ``frames`` (ascending), the scene evaluated only
+    where it shows something new: a frame at which every F-curve has the value it had at the
+    frame before shows what that frame showed (``output.distinct_frames``, held against the
+    evaluated scene in ``tests/pipeline/test_output.py``), so a frame with no new frame since the
+    previous of ``frames`` has its boxes."""
+    every = list(range(frames[0], frames[-1] + 1))
+    new = dict(zip(every, output.distinct_frames(scene, every)))
+    glyph_corners, drawn = {}, {}
+    for previous, frame in zip([frames[0] - 1, *frames], frames):
+        if any(new[between] for between in range(previous + 1, frame + 1)):
+            scene.frame_set(frame)
+            boxes = rendered_boxes(scene, glyph_corners)
+        drawn[frame] = boxes
+    return drawn
+
+
 def is_overlay(scene, name):
     """A caption, a readout, a tag inset or the frame's legend: drawn over the scene, in the camera's view."""
     obj = scene.objects.get(name)
@@ -67,13 +91,11 @@ def overlap(a, b):
     return min(a[2], b[2]) > max(a[0], b[0]) and min(a[3], b[3]) > max(a[1], b[1])
 
 
-def framing_faults(scene, frames):
-    """Every fault at ``frames``: (frame, what, the names) for a box within MARGIN of the frame's
-    edge or an overlay over another object's box."""
+def framing_faults(scene, drawn):
+    """Every fault in ``drawn`` (``boxes_at``): (frame, what, the names) for a box within MARGIN
+    of the frame's edge or an overlay over another object's box."""
     faults = []
-    for frame in frames:
-        scene.frame_set(frame)
-        boxes = rendered_boxes(scene)
+    for frame, boxes in drawn.items():
         for name, box in boxes.items():
             if min(box[0], box[1], 1 - box[2], 1 - box[3]) < MARGIN:
                 faults.append((frame, "near the edge", name, tuple(round(v, 3) for v in box)))
@@ -89,25 +111,19 @@ def sampled_frames(scene):
     return sorted({*range(scene.frame_start, scene.frame_end + 1, FRAME_STEP), scene.frame_end})
 
 
-@pytest.mark.parametrize("camera", ["fixed", "orbit"])
-@pytest.mark.parametrize("preset", sorted(PRESETS))
-def test_every_object_is_inside_the_frame_and_no_text_covers_one(preset, camera):
-    built, _, animated = scene_module.build_scene(scene_module.SceneOptions(program=preset, camera=camera))
-    faults = framing_faults(built, sampled_frames(built))
-    assert not faults, f"{len(faults)} faults, the first: {faults[:4]}"
-
-
 def test_the_measure_sees_an_object_pushed_out_of_the_frame_and_a_caption_over_the_belt():
     built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program="i"))
-    assert not framing_faults(built, [1])
+    assert not framing_faults(built, boxes_at(built, [1]))
     belt = next(obj for obj in built.objects if obj.get("qd_belt") is not None)["qd_belt"]
     caption = next(obj for obj in built.objects if "qd_caption" in obj)
     middle = sum((vertex.co for vertex in belt.data.vertices), Vector()) / len(belt.data.vertices)
     caption.matrix_world.translation = belt.matrix_world @ middle  # on the belt's middle
-    faults = framing_faults(built, [1])
+    faults = framing_faults(built, boxes_at(built, [1]))
     assert any(fault[1] == "overlaps" and caption.name in fault[2:] for fault in faults)
     belt.parent.location.x += 3.0
-    assert any(fault[1] == "near the edge" and fault[2] == "QD Belt" for fault in framing_faults(built, [1]))
+    assert any(
+        fault[1] == "near the edge" and fault[2] == "QD Belt" for fault in framing_faults(built, boxes_at(built, [1]))
+    )
 
 
 DIRAC_PARTS = {"DIRAC_BELTS", "DIRAC_INNER", "DIRAC_OUTER"}
@@ -122,19 +138,17 @@ def demonstrators(scene):
     return belts + ([dirac] if dirac else [])
 
 
-def demonstrator_boxes(scene, frames):
-    """[[the (x0, y0, x1, y1) box of a demonstrator's parts at each of ``frames``] for each
+def demonstrator_boxes(scene, drawn):
+    """[[the (x0, y0, x1, y1) box of a demonstrator's parts at each frame of ``drawn``] for each
     demonstrator], x in frame heights from the left (issue 21 measures sizes in the frame's
     height: a side across the frame counts as much as one up it), y 0..1 from the bottom: the
-    boxes of their evaluated vertices projected by the camera (``rendered_boxes``)."""
+    boxes of their evaluated vertices projected by the camera (``boxes_at``)."""
     parts = demonstrators(scene)
     aspect = scene.render.resolution_x / scene.render.resolution_y
     boxes = [[] for _ in parts]
-    for frame in frames:
-        scene.frame_set(frame)
-        drawn = rendered_boxes(scene)
+    for frame_boxes in drawn.values():
         for names, track in zip(parts, boxes):
-            box = np.array([drawn[name] for name in names])
+            box = np.array([frame_boxes[name] for name in names])
             track.append((aspect * box[:, 0].min(), box[:, 1].min(), aspect * box[:, 2].max(), box[:, 3].max()))
     return [np.array(track) for track in boxes]
 
@@ -147,10 +161,10 @@ def swept_box(boxes):
     return np.array([*boxes[:, :2].min(axis=0), *boxes[:, 2:].max(axis=0)])
 
 
-def demonstrator_sizes(scene, frames):
-    """(the median over ``frames`` of the demonstrator's larger side, the larger side of the box
-    it sweeps over all of them), in frame heights (``demonstrator_boxes``)."""
-    (boxes,) = demonstrator_boxes(scene, frames)
+def demonstrator_sizes(scene, drawn):
+    """(the median over the frames of ``drawn`` of the demonstrator's larger side, the larger side
+    of the box it sweeps over all of them), in frame heights (``demonstrator_boxes``)."""
+    (boxes,) = demonstrator_boxes(scene, drawn)
     return float(np.median(larger_side(boxes))), float(larger_side(swept_box(boxes)))
 
 
@@ -163,32 +177,45 @@ SINGLE = sorted(
 SEVERAL = sorted(name for name, preset in PRESETS.items() if preset.build.__name__ in {"_fig1", "_fig2"})
 
 
-@pytest.mark.parametrize("preset", SINGLE)
-def test_the_demonstrator_is_big_in_its_frame(preset):
+def is_big(scene, drawn):
     """The belt and tag (or a Dirac rig): at a typical frame (the median) their larger side at
     least 35 % of the frame's height, over the whole animation they span at least 60 % of it
     (issue 21)."""
-    built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program=preset, resolution=(640, 360)))
-    median, swept = demonstrator_sizes(built, sampled_frames(built))
+    median, swept = demonstrator_sizes(scene, drawn)
     assert median >= 0.35 and swept >= 0.6, (median, swept)
 
 
-@pytest.mark.parametrize("preset", SEVERAL)
-def test_several_demonstrators_use_the_frames_width(preset):
+def use_the_frames_width(scene, drawn):
     """Figures 1 and 2, side by side: over the animation the demonstrators span at least 75 % of
     the frame's width, and each one's larger side is typically (the median) at least a quarter
     of its height."""
-    built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program=preset, resolution=(640, 360)))
-    each = demonstrator_boxes(built, sampled_frames(built))
+    each = demonstrator_boxes(scene, drawn)
     union = swept_box(np.concatenate(each))
     medians = [float(np.median(larger_side(boxes))) for boxes in each]
-    width = (union[2] - union[0]) * built.render.resolution_y / built.render.resolution_x
+    width = (union[2] - union[0]) * scene.render.resolution_y / scene.render.resolution_x
     assert len(each) > 1 and width >= 0.75 and min(medians) >= 0.25, (width, medians)
+
+
+SIZE_OF = {**dict.fromkeys(SINGLE, is_big), **dict.fromkeys(SEVERAL, use_the_frames_width)}
+
+
+@pytest.mark.parametrize("camera", ["fixed", "orbit"])
+@pytest.mark.parametrize("preset", sorted(PRESETS))
+def test_every_object_is_inside_the_frame_uncovered_and_the_demonstrators_big(preset, camera):
+    """At every 4th frame no object near the frame's edge and no overlay over an object or
+    another overlay; with the fixed camera, on the same frames, the demonstrators' size
+    (``is_big`` for one, ``use_the_frames_width`` for several side by side)."""
+    built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program=preset, camera=camera))
+    drawn = boxes_at(built, sampled_frames(built))
+    faults = framing_faults(built, drawn)
+    assert not faults, f"{len(faults)} faults, the first: {faults[:4]}"
+    if camera == "fixed" and preset in SIZE_OF:
+        SIZE_OF[preset](built, drawn)
 
 
 def test_the_size_measure_sees_a_distant_camera():
     built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program="i", resolution=(640, 360)))
-    near = demonstrator_sizes(built, [1, built.frame_end])
+    near = demonstrator_sizes(built, boxes_at(built, [1, built.frame_end]))
     built.camera.data.lens *= 0.5
-    far = demonstrator_sizes(built, [1, built.frame_end])
+    far = demonstrator_sizes(built, boxes_at(built, [1, built.frame_end]))
     assert far == pytest.approx((0.5 * near[0], 0.5 * near[1]), rel=0.05)
