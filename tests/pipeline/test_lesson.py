@@ -2,6 +2,7 @@
 belt trick's length and speed, the holds, the captions (burnt in and as subtitles) and the
 readout's size and signs."""
 
+import functools
 import math
 
 import bpy
@@ -13,7 +14,7 @@ from qd_addon.blender import animation, lookup
 from qd_addon.presentation import captions, typeset
 from qd_addon.presentation.program import Multiply, MultiplyBy, Pause, Reset
 from scripts import render_movie
-from scripts.qd_pipeline import glyphs
+from scripts.qd_pipeline import glyphs, output
 from scripts.qd_pipeline import scene as pipeline_scene
 from tests.pipeline.conftest import read_png
 from tests.pipeline.test_readout import spelled
@@ -27,30 +28,37 @@ def built(program):
 
 
 def tag_track(scene, belt):
-    """Per frame: the world positions of the tag's corners (its mesh's bounding box) and |w|, q."""
+    """Per frame: the world positions of the tag's corners (its mesh's bounding box), the belt's
+    |w| and q, the tag's world rotation (matrix_world) and the belt's w (its evaluated property),
+    as Blender evaluates them. A frame at which every F-curve has the value it had at the frame
+    before shows what that frame showed (``output.distinct_frames``, held against the evaluated
+    scene in ``tests/pipeline/test_output.py``): it has that frame's values, unevaluated."""
     tag = lookup.tag_of(belt)
     corners = [np.array(corner) for corner in tag.bound_box]
-    points, lengths, quaternions = [], [], []
-    for frame in range(scene.frame_start, scene.frame_end + 1):
-        scene.frame_set(frame)
-        matrix = np.array(tag.matrix_world)
-        points.append([(matrix @ np.append(corner, 1.0))[:3] for corner in corners])
-        w = np.array(animation.geodesic_at(belt, frame))
-        lengths.append(np.linalg.norm(w))
-        quaternions.append(np.array(belt.qd.q))
-    return np.array(points), np.array(lengths), np.array(quaternions)
+    frames = list(range(scene.frame_start, scene.frame_end + 1))
+    track = []
+    for frame, new in zip(frames, output.distinct_frames(scene, frames)):
+        if new:
+            scene.frame_set(frame)
+            matrix = np.array(tag.matrix_world)
+            values = (
+                [(matrix @ np.append(corner, 1.0))[:3] for corner in corners],
+                np.linalg.norm(animation.geodesic_at(belt, frame)),
+                np.array(belt.qd.q),
+                tag.matrix_world.to_quaternion(),
+                np.array(belt.qd.w),
+            )
+        track.append(values)
+    points, lengths, quaternions, rotations, geodesics = zip(*track)
+    return np.array(points), np.array(lengths), np.array(quaternions), list(rotations), np.array(geodesics)
 
 
-def tag_rotations(scene, belt):
-    """Per frame: the tag's world rotation as read back from Blender (matrix_world) and the
-    belt's geodesic w (its evaluated property)."""
-    tag = lookup.tag_of(belt)
-    rotations, geodesics = [], []
-    for frame in range(scene.frame_start, scene.frame_end + 1):
-        scene.frame_set(frame)
-        rotations.append(tag.matrix_world.to_quaternion())
-        geodesics.append(np.array(belt.qd.w))
-    return rotations, np.array(geodesics)
+@functools.cache
+def lesson_track(program):
+    """``program``'s lesson: its segments and its first belt's ``tag_track``, plain data kept for
+    the tests that measure the same program (the scene itself is built anew for each test)."""
+    scene, _, animated = built(program)
+    return animated.lesson.segments, tag_track(scene, animated.belts[0])
 
 
 def motion_runs(moving, bridge=0):
@@ -68,9 +76,7 @@ def motion_runs(moving, bridge=0):
 
 @pytest.mark.parametrize("program", ["hold-k", "default"])
 def test_the_belt_trick_takes_its_time_and_is_no_whip(program):
-    scene, _, animated = built(program)
-    belt = animated.belts[0]
-    points, lengths, q = tag_track(scene, belt)
+    _, (points, lengths, q, _, _) = lesson_track(program)
     speed = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1)  # the tag's fastest point a frame
     at_minus_one = np.abs(q[:, 0] + 1.0) < 1e-5
     in_trick = at_minus_one[1:] & at_minus_one[:-1] & (np.abs(np.diff(lengths)) < 1e-4) & (speed > 1e-7)
@@ -87,16 +93,13 @@ def test_a_class_pace_turns_resets_and_holds(program):
     """Each state reached held 2.5 s, each half turn of a multiplication 1.5 s, each reset 1.2 s
     and never turning faster than a multiplication: measured on the tag Blender evaluates (and
     the belt's w: in the plate's belt trick the tag sits still at the root while the belt moves)."""
-    scene, _, animated = built(program)
-    belt = animated.belts[0]
-    points, _, _ = tag_track(scene, belt)
-    rotations, geodesics = tag_rotations(scene, belt)
+    segments, (points, _, _, rotations, geodesics) = lesson_track(program)
     moving = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) > 1e-7
     moving |= np.linalg.norm(np.diff(geodesics, axis=0), axis=1) > 1e-7  # a belt trick with the tag still
     angular = np.array([a.rotation_difference(b).angle for a, b in zip(rotations, rotations[1:])])
     angular = np.minimum(angular, 2 * math.pi - angular)  # q and -q: the same rotation
     runs = motion_runs(moving, bridge=FPS // 2)
-    moves = [segment.move for segment in animated.lesson.segments[1:] if not isinstance(segment.move, Pause)]
+    moves = [segment.move for segment in segments[1:] if not isinstance(segment.move, Pause)]
     assert len(runs) == len(moves)
     holds = [(b - a) / FPS for (_, a), (b, _) in zip(runs, runs[1:])] + [(len(moving) - runs[-1][1]) / FPS]
     assert min(holds) >= 2.5
@@ -113,12 +116,11 @@ def test_a_class_pace_turns_resets_and_holds(program):
 
 
 def test_the_tour_holds_still_at_each_state_it_shows():
-    scene, _, animated = built("default")
-    points, lengths, q = tag_track(scene, animated.belts[0])
+    segments, (points, _, _, _, _) = lesson_track("default")
     moved = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) > 1e-7
     still_runs = np.flatnonzero(np.diff(np.concatenate([[1], moved.astype(int), [1]])))
     holds = [(b - a) / FPS for a, b in zip(still_runs[::2], still_runs[1::2])]
-    states = [segment for segment in animated.lesson.segments if segment.move is not None]
+    states = [segment for segment in segments if segment.move is not None]
     assert len(holds) >= len(states) and min(holds) >= 0.5
     named = [captions.state_name(segment.state.q) for segment in states]
     assert named[:7] == ["1", "i", "1", "j", "1", "k", "1"]  # 1, then i, j and k one at a time from it
