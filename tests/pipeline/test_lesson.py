@@ -4,6 +4,7 @@ readout's size and signs."""
 
 import functools
 import math
+from typing import NamedTuple
 
 import bpy
 import numpy as np
@@ -27,12 +28,22 @@ def built(program):
     return pipeline_scene.build_scene(options)
 
 
+class Track(NamedTuple):
+    """A belt and its tag, frame by frame (arrays over the frames from the scene's first)."""
+
+    matrices: np.ndarray  # the tag's matrix_world
+    points: np.ndarray  # the world positions of the tag's corners (its mesh's bounding box)
+    lengths: np.ndarray  # the belt's |w|, from its F-curves
+    quaternions: np.ndarray  # the belt's q (its evaluated property)
+    rotations: list  # the tag's world rotation (from matrix_world)
+    geodesics: np.ndarray  # the belt's w (its evaluated property)
+
+
 def tag_track(scene, belt):
-    """Per frame: the world positions of the tag's corners (its mesh's bounding box), the belt's
-    |w| and q, the tag's world rotation (matrix_world) and the belt's w (its evaluated property),
-    as Blender evaluates them. A frame at which every F-curve has the value it had at the frame
-    before shows what that frame showed (``output.distinct_frames``, held against the evaluated
-    scene in ``tests/pipeline/test_output.py``): it has that frame's values, unevaluated."""
+    """The ``Track`` of ``belt`` as Blender evaluates it. A frame at which every F-curve has the
+    value it had at the frame before shows what that frame showed (``output.distinct_frames``,
+    held against the evaluated scene in ``tests/pipeline/test_output.py``): it has that frame's
+    values, unevaluated."""
     tag = lookup.tag_of(belt)
     corners = [np.array(corner) for corner in tag.bound_box]
     frames = list(range(scene.frame_start, scene.frame_end + 1))
@@ -42,6 +53,7 @@ def tag_track(scene, belt):
             scene.frame_set(frame)
             matrix = np.array(tag.matrix_world)
             values = (
+                matrix,
                 [(matrix @ np.append(corner, 1.0))[:3] for corner in corners],
                 np.linalg.norm(animation.geodesic_at(belt, frame)),
                 np.array(belt.qd.q),
@@ -49,16 +61,17 @@ def tag_track(scene, belt):
                 np.array(belt.qd.w),
             )
         track.append(values)
-    points, lengths, quaternions, rotations, geodesics = zip(*track)
-    return np.array(points), np.array(lengths), np.array(quaternions), list(rotations), np.array(geodesics)
+    matrices, points, lengths, quaternions, rotations, geodesics = (list(column) for column in zip(*track))
+    return Track(*map(np.array, (matrices, points, lengths, quaternions)), rotations, np.array(geodesics))
 
 
 @functools.cache
 def lesson_track(program):
-    """``program``'s lesson: its segments and its first belt's ``tag_track``, plain data kept for
-    the tests that measure the same program (the scene itself is built anew for each test)."""
+    """``program``'s lesson (``pacing.Timeline``: its segments), its cues and its first belt's
+    ``tag_track``: plain data kept for the tests that measure the same program (the scene itself
+    is built anew for each test)."""
     scene, _, animated = built(program)
-    return animated.lesson.segments, tag_track(scene, animated.belts[0])
+    return animated.lesson, animated.cues, tag_track(scene, animated.belts[0])
 
 
 def motion_runs(moving, bridge=0):
@@ -76,7 +89,8 @@ def motion_runs(moving, bridge=0):
 
 @pytest.mark.parametrize("program", ["hold-k", "default"])
 def test_the_belt_trick_takes_its_time_and_is_no_whip(program):
-    _, (points, lengths, q, _, _) = lesson_track(program)
+    _, _, track = lesson_track(program)
+    points, lengths, q = track.points, track.lengths, track.quaternions
     speed = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1)  # the tag's fastest point a frame
     at_minus_one = np.abs(q[:, 0] + 1.0) < 1e-5
     in_trick = at_minus_one[1:] & at_minus_one[:-1] & (np.abs(np.diff(lengths)) < 1e-4) & (speed > 1e-7)
@@ -93,13 +107,14 @@ def test_a_class_pace_turns_resets_and_holds(program):
     """Each state reached held 2.5 s, each half turn of a multiplication 1.5 s, each reset 1.2 s
     and never turning faster than a multiplication: measured on the tag Blender evaluates (and
     the belt's w: in the plate's belt trick the tag sits still at the root while the belt moves)."""
-    segments, (points, _, _, rotations, geodesics) = lesson_track(program)
+    lesson, _, track = lesson_track(program)
+    points, rotations, geodesics = track.points, track.rotations, track.geodesics
     moving = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) > 1e-7
     moving |= np.linalg.norm(np.diff(geodesics, axis=0), axis=1) > 1e-7  # a belt trick with the tag still
     angular = np.array([a.rotation_difference(b).angle for a, b in zip(rotations, rotations[1:])])
     angular = np.minimum(angular, 2 * math.pi - angular)  # q and -q: the same rotation
     runs = motion_runs(moving, bridge=FPS // 2)
-    moves = [segment.move for segment in segments[1:] if not isinstance(segment.move, Pause)]
+    moves = [segment.move for segment in lesson.segments[1:] if not isinstance(segment.move, Pause)]
     assert len(runs) == len(moves)
     holds = [(b - a) / FPS for (_, a), (b, _) in zip(runs, runs[1:])] + [(len(moving) - runs[-1][1]) / FPS]
     assert min(holds) >= 2.5
@@ -116,11 +131,12 @@ def test_a_class_pace_turns_resets_and_holds(program):
 
 
 def test_the_tour_holds_still_at_each_state_it_shows():
-    segments, (points, _, _, _, _) = lesson_track("default")
+    lesson, _, track = lesson_track("default")
+    points = track.points
     moved = np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) > 1e-7
     still_runs = np.flatnonzero(np.diff(np.concatenate([[1], moved.astype(int), [1]])))
     holds = [(b - a) / FPS for a, b in zip(still_runs[::2], still_runs[1::2])]
-    states = [segment for segment in segments if segment.move is not None]
+    states = [segment for segment in lesson.segments if segment.move is not None]
     assert len(holds) >= len(states) and min(holds) >= 0.5
     named = [captions.state_name(segment.state.q) for segment in states]
     assert named[:7] == ["1", "i", "1", "j", "1", "k", "1"]  # 1, then i, j and k one at a time from it
@@ -128,18 +144,15 @@ def test_the_tour_holds_still_at_each_state_it_shows():
 
 
 def test_the_tour_says_at_minus_one_that_the_twist_tells_the_sign():
-    scene, _, animated = built("default")
-    (cue,) = [cue for cue in animated.cues if "no sign" in cue.text]
+    _, cues, track = lesson_track("default")
+    (cue,) = [cue for cue in cues if "no sign" in cue.text]
     assert "twist" in cue.text and cue.text.startswith("k k = \u22121")
-    belt, tag = animated.belts[0], lookup.tag_of(animated.belts[0])
-    frames = range(1 + round(cue.start * FPS / 1000), 1 + round(cue.end * FPS / 1000))
-    assert len(frames) >= 2.5 * FPS
-    matrices = []
-    for frame in frames:
-        scene.frame_set(frame)
-        np.testing.assert_allclose(belt.qd.q, [-1, 0, 0, 0], atol=1e-6)  # held at -1 throughout
-        matrices.append(np.array(tag.matrix_world))
-    np.testing.assert_allclose(matrices, np.broadcast_to(matrices[0], np.shape(matrices)), atol=1e-6)
+    frames = slice(round(cue.start * FPS / 1000), round(cue.end * FPS / 1000))  # the cues' 0 is the first frame
+    assert frames.stop - frames.start >= 2.5 * FPS
+    held = track.quaternions[frames]
+    np.testing.assert_allclose(held, np.broadcast_to([-1, 0, 0, 0], held.shape), atol=1e-6)  # at -1 throughout
+    matrices = track.matrices[frames]
+    np.testing.assert_allclose(matrices, np.broadcast_to(matrices[0], matrices.shape), atol=1e-6)
 
 
 def test_each_caption_is_burnt_in_during_its_cue_only():
@@ -148,9 +161,11 @@ def test_each_caption_is_burnt_in_during_its_cue_only():
     assert [obj["qd_caption"] for obj in texts] == [cue.text for cue in animated.cues]
     assert animated.cues[1].text == "a caption of my own"
     assert [cue.text for cue in animated.cues[3:]] == ["i j = k, written", "\u00d7 k\nadded", "k k = \u22121\nadded"]
-    for frame in range(scene.frame_start, scene.frame_end + 1):  # one caption at a time, never none
-        scene.frame_set(frame)
-        assert sum(not obj.hide_render for obj in texts) == 1, frame
+    frames = list(range(scene.frame_start, scene.frame_end + 1))
+    for frame, new in zip(frames, output.distinct_frames(scene, frames)):  # one caption at a time, never none
+        if new:  # else it shows what the frame before showed (``tag_track``)
+            scene.frame_set(frame)
+            assert sum(not obj.hide_render for obj in texts) == 1, frame
     for cue, text in zip(animated.cues, texts):
         frame = 1 + round((cue.start + cue.end) / 2 * FPS / 1000)
         scene.frame_set(frame)
@@ -161,8 +176,8 @@ def test_each_caption_is_burnt_in_during_its_cue_only():
 
 def test_the_subtitles_beside_a_movie_match_its_steps_and_length(tmp_path):
     out = tmp_path / "lesson.mp4"
-    # 6 frames a second: the cues and the movie share one clock at any rate, and it renders a fifth of the frames
-    assert render_movie.main(["--program", "k k trick", "--resolution", "64x36", "--fps", "6", "--out", str(out)]) == 0
+    # 2 frames a second: the cues and the movie share one clock at any rate, and it renders a fifteenth of the frames
+    assert render_movie.main(["--program", "k k trick", "--resolution", "64x36", "--fps", "2", "--out", str(out)]) == 0
     vtt, srt = (
         captions.parse_subtitles(out.with_suffix(suffix).read_text(encoding="utf-8")) for suffix in (".vtt", ".srt")
     )
