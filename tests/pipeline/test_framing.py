@@ -28,10 +28,21 @@ def camera_transform(scene):
 
 def frame_box(transform, points):
     """The (x0, y0, x1, y1) box of world ``points`` in the frame, 0..1 from the bottom left."""
-    clip = np.c_[points, np.ones(len(points))] @ transform.T
-    assert (clip[:, 3] > 0).all(), "a point behind the camera"
-    xy = 0.5 * (clip[:, :2] / clip[:, 3:] + 1.0)
-    return (*xy.min(axis=0), *xy.max(axis=0))
+    clip = transform[:, :3] @ points.T + transform[:, 3:]  # a point a column: the reductions run along rows
+    assert (clip[3] > 0).all(), "a point behind the camera"
+    xy = 0.5 * (clip[:2] / clip[3] + 1.0)
+    return (*xy.min(axis=1), *xy.max(axis=1))
+
+
+def evaluated_vertices(evaluated):
+    """The local vertices of an evaluated object: a mesh's evaluated data (its modifiers applied),
+    a curve's or a text's through ``to_mesh``."""
+    mesh = evaluated.data if evaluated.type == "MESH" else evaluated.to_mesh()
+    local = np.empty((len(mesh.vertices), 3), dtype=np.float32)  # Blender's own type: read as one copy
+    mesh.vertices.foreach_get("co", local.ravel())
+    if evaluated.type != "MESH":
+        evaluated.to_mesh_clear()
+    return local.astype(np.float64)
 
 
 def rendered_boxes(scene, glyph_corners):
@@ -41,27 +52,26 @@ def rendered_boxes(scene, glyph_corners):
     glyph's mesh is made once per file and never changes: a text changes by its points)."""
     depsgraph = bpy.context.evaluated_depsgraph_get()
     transform = camera_transform(scene)
-    points = {}
+    points, glyphs = {}, {}
     for instance in depsgraph.object_instances:
         owner = (instance.parent if instance.is_instance else instance.object).original
         if owner.type not in {"MESH", "CURVE", "FONT"} or owner.name == "QD Floor" or owner.hide_render:
             continue
+        name = f"QD Inset {owner['qd_inset']}" if "qd_inset" in owner else owner.name  # an inset is one thing
         matrix = np.array(instance.matrix_world)
         if instance.is_instance:
             glyph = instance.object.name
             if glyph not in glyph_corners:
-                glyph_corners[glyph] = np.array(instance.object.bound_box, dtype=np.float32)
-            local = glyph_corners[glyph]
+                glyph_corners[glyph] = np.array(instance.object.bound_box)
+            glyphs.setdefault(name, []).append((matrix, glyph_corners[glyph]))
         else:
-            mesh = instance.object.to_mesh()
-            local = np.empty(3 * len(mesh.vertices))
-            mesh.vertices.foreach_get("co", local)
-            instance.object.to_mesh_clear()
-            local = local.reshape(-1, 3)
-        if len(local):  # an inset (its tag and backdrop) is one thing in the picture
-            name = f"QD Inset {owner['qd_inset']}" if "qd_inset" in owner else owner.name
+            local = evaluated_vertices(instance.object)
             points.setdefault(name, []).append(local @ matrix[:3, :3].T + matrix[:3, 3])
-    return {name: frame_box(transform, np.concatenate(parts)) for name, parts in points.items()}
+    for name, placed in glyphs.items():  # a text's glyphs at once
+        matrices, corners = (np.array(column) for column in zip(*placed))
+        world = np.einsum("kij,kpj->kpi", matrices[:, :3, :3], corners) + matrices[:, None, :3, 3]
+        points.setdefault(name, []).append(world.reshape(-1, 3))
+    return {name: frame_box(transform, np.concatenate(parts)) for name, parts in points.items() if sum(map(len, parts))}
 
 
 def boxes_at(scene, frames):
