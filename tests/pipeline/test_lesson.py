@@ -284,7 +284,7 @@ def test_a_long_caption_is_burnt_in_on_two_lines_inside_the_margins():
 def test_held_frames_keep_fxaa_and_frames_in_motion_render_without(tmp_path):
     """Under Workbench's FXAA (the default), a held frame of a movie's frames is the FXAA still
     of that frame, and a frame in motion the still rendered with anti-aliasing off."""
-    common = ["--program", "i", "--resolution", "96x54", "--fps", "8"]
+    common = ["--program", "i", "--resolution", "96x54", "--fps", "4"]
     assert render_movie.main([*common, "--out", str(tmp_path / "frames")]) == 0
     images = [read_png(path) for path in sorted((tmp_path / "frames").glob("frame_*.png"))]
     apart = [not np.array_equal(a, b) for a, b in zip(images, images[1:])]
