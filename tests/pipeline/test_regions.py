@@ -109,10 +109,12 @@ def assert_same_picture(region_png, whole_png):
     )
 
 
-@pytest.mark.parametrize("engine, frames, samples", [("cycles", (40, 41, 42), 16), ("eevee", (40, 41), 4)])
+@pytest.mark.parametrize("engine, frames, samples", [("cycles", (40, 41, 42), 16), ("eevee", (40, 41), 1)])
 def test_a_frame_rendered_where_it_changed_equals_it_rendered_whole(
     tmp_path, capsys, monkeypatch, engine, frames, samples
 ):
+    # EEVEE at one sample: its cost is some 1 s a sample whatever the border, and a single sample's
+    # pixels, unaveraged, show any difference between the region and the whole frame undiluted
     if engine == "eevee":  # its one region, the changes' joined box, covers most of a frame and would render whole
         monkeypatch.setattr(regions, "AREA_LIMIT", 1.0)
     built, _, _ = scene.build_scene(scene.SceneOptions(program="i j", engine=engine, resolution=SIZE, samples=samples))
