@@ -8,8 +8,9 @@ one's contrast taken between its two values: the object against exactly what is 
 The tag must reach 3:1 on at least half of its pixels (the plate: the light labels on it are
 meant to stand out from the plate, not from the backdrop); the text 4.5:1 on at least a tenth of
 its pixels, the strokes' cores (the rest are their anti-aliased edges).
-Workbench and Cycles are measured on every frame here; EEVEE (software OpenGL here: some 20 s
-for two small frames) on one, and on all of them by ``benchmarks/bench_look.py``.
+Workbench and Cycles are measured on every frame here; EEVEE (software OpenGL here: some 1 s a
+sample whatever the size, on top of some 3 s a render) on one, at one sample, and on all of them,
+at the quality's samples, by ``benchmarks/bench_look.py``.
 """
 
 import _cycles  # Cycles' own module (bpy loads it)
@@ -25,7 +26,7 @@ from tests.pipeline.conftest import read_png
 
 SIZE = (640, 360)  # the text's strokes about two pixels wide, an edge-on tag more than its edges
 EEVEE_SIZE = (160, 90)
-SAMPLES = {"workbench": 8, "cycles": 4, "eevee": 4}
+SAMPLES = {"workbench": 8, "cycles": 4, "eevee": 1}
 FRAMES = {"fig1": "best", "hold-k": 130, "hold-k trick": "middle"}  # frame 130: the tag in front of the belt
 
 
