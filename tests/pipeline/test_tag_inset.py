@@ -270,13 +270,16 @@ def times_k_frames(animated):
     return [1 + round(segment.start + f * (segment.still - segment.start)) for f in (0.0, 0.25, 0.5, 0.75, 1.0)]
 
 
-@pytest.mark.parametrize("engine, size", [("workbench", (320, 180)), ("cycles", (320, 180)), ("eevee", (160, 90))])
-def test_the_inset_backdrop_is_flat_while_the_tag_turns(tmp_path, engine, size):
+@pytest.mark.parametrize(
+    "engine, size, samples", [("workbench", (320, 180), 4), ("cycles", (320, 180), 4), ("eevee", (160, 90), 1)]
+)
+def test_the_inset_backdrop_is_flat_while_the_tag_turns(tmp_path, engine, size, samples):
     """The inset's backdrop: one colour, its standard deviation at most 1/255 in each channel,
     at frames through the tour's x k (where a grey wedge, the tag's shadow, grew in it), and on
-    the last frame of the tour; EEVEE (slow here) on one frame."""
+    the last frame of the tour; EEVEE (slow here: some 1 s a sample whatever the size) on one
+    frame, at one sample."""
     built, _, animated = scene_module.build_scene(
-        scene_module.SceneOptions(program="default", engine=engine, resolution=size, samples=4)
+        scene_module.SceneOptions(program="default", engine=engine, resolution=size, samples=samples)
     )
     frames = times_k_frames(animated)[2:3] if engine == "eevee" else [*times_k_frames(animated), built.frame_end]
     spreads = []
