@@ -52,11 +52,13 @@ def wait_for_progress(process):
     raise AssertionError(f"no frame written; stderr: {process.stderr.read()}")
 
 
+LARGER = ["--resolution", "160x90"]  # frames of more bytes: fewer of them fill the page left
 PREVIOUS = {  # a good previous output of each kind, a larger run over it, and the space left for that
-    "movie": ("m.mp4", ["--program", "i", "--frames", "1:3"], ["--program", "i", "--frames", "1:60"], 4096),
+    "movie": ("m.mp4", ["--program", "i", "--frames", "1:3"], ["--program", "i", "--frames", "1:24", *LARGER], 4096),
     "still": ("s.png", ["--program", "i"], ["--program", "i", "--still-frame", "40"], 0),
     "frames": ("f", ["--program", "i j", "--frames", "1:3"], ["--program", "i j", "--frames", "20:28"], 4096),
-}  # a page left: the movie is cut off inside (its 60 frames need more), the first frame fits, the rest do not
+}  # a page left: the movie is cut off inside (its 24 frames, most of them held, need some 6 KB at
+# 160x90), the first frame fits, the rest do not
 
 
 @pytest.mark.parametrize("kind", sorted(PREVIOUS))
