@@ -67,34 +67,40 @@ def test_chunks_give_the_same_frames_as_a_whole_run(tmp_path):
 RENDER_WITHOUT_ADDON = r"""
 import os, sys
 import bpy
-blend, frame, out = sys.argv[-3:]
+blend, frames, folder = sys.argv[-3:]
 bpy.ops.wm.open_mainfile(filepath=blend)
 assert not hasattr(bpy.types.Object, "qd"), "the add-on must not be here"
 scene = bpy.context.scene
-scene.frame_set(int(frame))
 scene.render.image_settings.file_format = "PNG"
-scene.render.filepath = out
-bpy.ops.render.render(write_still=True)
+for frame in map(int, frames.split(",")):
+    scene.frame_set(frame)
+    scene.render.filepath = f"{folder}/farm_{frame}.png"
+    bpy.ops.render.render(write_still=True)
 sys.stdout.flush()
 os._exit(0)  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see scripts/qd_pipeline/cli.py
 """
+
+
+def render_without_addon(blend, frames, folder):
+    """Render ``frames`` of the baked ``blend`` into ``folder`` as farm_N.png in stock Blender (a
+    process without the add-on)."""
+    subprocess.run(
+        [sys.executable, "-c", RENDER_WITHOUT_ADDON, str(blend), ",".join(map(str, frames)), str(folder)],
+        check=True,
+        capture_output=True,
+        cwd=folder,
+        env=dict(os.environ, PYTHONPATH=""),
+    )
 
 
 def test_the_baked_blend_renders_the_same_frames_without_the_add_on(tmp_path):
     blend = tmp_path / "farm" / "scene.blend"
     assert run("--program", "k k", "--frames", "60:61", "--out", tmp_path / "frames", "--save-blend", blend) == 0
     assert blend.exists() and not list(blend.parent.glob(".*partial*"))
-    for frame in (60, 150):
-        out = tmp_path / f"farm_{frame}.png"
-        subprocess.run(
-            [sys.executable, "-c", RENDER_WITHOUT_ADDON, str(blend), str(frame), str(out)],
-            check=True,
-            capture_output=True,
-            cwd=tmp_path,
-            env=dict(os.environ, PYTHONPATH=""),
-        )
-        if frame == 60:
-            np.testing.assert_allclose(read_png(out), read_png(tmp_path / "frames" / "frame_0060.png"), atol=2 / 255)
+    render_without_addon(blend, (150, 60), tmp_path)  # the late frame straight after opening the file
+    np.testing.assert_allclose(
+        read_png(tmp_path / "farm_60.png"), read_png(tmp_path / "frames" / "frame_0060.png"), atol=2 / 255
+    )
     assert run("--program", "k k", "--frames", "150:150", "--out", tmp_path / "late") == 0
     np.testing.assert_allclose(
         read_png(tmp_path / "farm_150.png"), read_png(tmp_path / "late" / "frame_0150.png"), atol=2 / 255
@@ -106,15 +112,10 @@ def test_the_baked_dirac_belts_render_the_same_without_the_add_on(tmp_path):
     assert (
         run("--program", "entanglement", "--frames", "90:90", "--out", tmp_path / "frames", "--save-blend", blend) == 0
     )
-    out = tmp_path / "farm_90.png"
-    subprocess.run(
-        [sys.executable, "-c", RENDER_WITHOUT_ADDON, str(blend), "90", str(out)],
-        check=True,
-        capture_output=True,
-        cwd=tmp_path,
-        env=dict(os.environ, PYTHONPATH=""),
+    render_without_addon(blend, (90,), tmp_path)
+    np.testing.assert_allclose(
+        read_png(tmp_path / "farm_90.png"), read_png(tmp_path / "frames" / "frame_0090.png"), atol=2 / 255
     )
-    np.testing.assert_allclose(read_png(out), read_png(tmp_path / "frames" / "frame_0090.png"), atol=2 / 255)
 
 
 def test_the_saved_blend_renders_png_frames_beside_itself(tmp_path):
