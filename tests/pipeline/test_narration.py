@@ -90,6 +90,17 @@ def test_each_step_starts_at_its_cue_on_the_evaluated_tag(recording):
         assert end < next_start  # it reaches its state and holds it before the next cue
 
 
+def loudness(samples):
+    return float(np.sqrt(np.mean(np.square(samples, dtype=np.float64))))
+
+
+def sound_track(movie):
+    """The movie's sound as 16-bit mono samples at RATE, decoded by ffmpeg."""
+    command = [imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(movie), "-vn", "-ac", "1", "-ar", str(RATE)]
+    raw = subprocess.run([*command, "-f", "s16le", "-"], capture_output=True, check=True).stdout
+    return np.frombuffer(raw, dtype=np.int16)
+
+
 @pytest.mark.parametrize("encoder", ["imageio-ffmpeg", "sequencer"])
 def test_the_movie_carries_the_recording_and_the_narrations_subtitles(
     recording, tmp_path, monkeypatch, capsys, encoder
@@ -98,7 +109,7 @@ def test_the_movie_carries_the_recording_and_the_narrations_subtitles(
     if encoder == "sequencer":  # as under blender -b -P without the pipeline's packages
         monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
     out = tmp_path / "lesson.mp4"
-    arguments = ["--program", PROGRAM, "--resolution", "64x36", "--samples", "1", "--fps", "8", "--out", str(out)]
+    arguments = ["--program", PROGRAM, "--resolution", "64x36", "--samples", "1", "--fps", "4", "--out", str(out)]
     arguments += ["--narration", str(folder / "narration.vtt"), "--audio", str(folder / "voice.wav")]
     if encoder == "sequencer" and not bpy.app.build_options.audaspace:  # the bpy module of 4.2
         assert render_movie.main(arguments) == 2  # refused before any work, saying why
@@ -110,6 +121,11 @@ def test_the_movie_carries_the_recording_and_the_narrations_subtitles(
     assert any("Video: h264" in line for line in streams)
     assert any("Audio: aac" in line for line in streams), streams
     assert length >= seconds - 0.05
+    with wave.open(str(folder / "voice.wav")) as recording:
+        voice = np.frombuffer(recording.readframes(recording.getnframes()), dtype=np.int16)
+    heard = sound_track(out)
+    assert len(heard) >= len(voice) - 0.05 * RATE  # all of the recording, and as loud: not a silent track
+    assert 0.5 <= loudness(heard[: len(voice)]) / loudness(voice) <= 1.5, (loudness(heard), loudness(voice))
     subtitles = captions.parse_subtitles(out.with_suffix(".vtt").read_text(encoding="utf-8"))
     assert [(c.start, c.end, c.text) for c in subtitles] == [(c.start, c.end, c.text) for c in cues]
 
