@@ -26,7 +26,7 @@ from tests.pipeline.conftest import read_png
 
 SIZE = (640, 360)  # the text's strokes about two pixels wide, an edge-on tag more than its edges
 EEVEE_SIZE = (160, 90)
-SAMPLES = {"workbench": 8, "cycles": 4, "eevee": 1}
+SAMPLES = {"workbench": 2, "cycles": 4, "eevee": 1}  # Workbench's 2: FXAA, as its final renders
 FRAMES = {"fig1": "best", "hold-k": 130, "hold-k trick": "middle"}  # frame 130: the tag in front of the belt
 
 
