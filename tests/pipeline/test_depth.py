@@ -15,6 +15,7 @@ from scripts.qd_pipeline.contrast import _projected, _render, relative_luminance
 
 SIZES = {"workbench": (320, 180), "cycles": (320, 180), "eevee": (160, 90)}  # EEVEE is slow here
 SHADED = {"workbench": 1.35, "cycles": 1.35, "eevee": 1.25}  # the least ratio read as lit and curved (flat: 1.0)
+SAMPLES = {"workbench": 2, "cycles": 8, "eevee": 8}  # Workbench's 2: FXAA, as its final renders
 
 
 def face_luminance_ratio(built, belt, path):
@@ -31,7 +32,7 @@ def face_luminance_ratio(built, belt, path):
 
 def twisted(engine):
     built, _, animated = scene.build_scene(
-        scene.SceneOptions(program="hold-k", engine=engine, resolution=SIZES[engine], samples=8)
+        scene.SceneOptions(program="hold-k", engine=engine, resolution=SIZES[engine], samples=SAMPLES[engine])
     )
     built.frame_set(130)
     return built, animated.belts[0]
