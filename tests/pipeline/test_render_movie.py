@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from scripts import render_movie
-from scripts.qd_pipeline import output
+from scripts.qd_pipeline import engines, output
 from scripts.qd_pipeline.presets import PRESETS
 from tests.pipeline.conftest import read_png
 
@@ -22,16 +22,28 @@ def run(*arguments):
     return render_movie.main([*TINY, *map(str, arguments)])
 
 
-@pytest.mark.parametrize("engine", ["workbench", "cycles"])
-@pytest.mark.parametrize("preset", sorted(PRESETS))
-def test_every_preset_renders_two_frames(tmp_path, preset, engine):
-    assert run("--program", preset, "--engine", engine, "--frames", "20:21", "--out", tmp_path / "frames") == 0
-    frames = sorted((tmp_path / "frames").glob("frame_*.png"))
+def assert_two_frames_in_view(folder):
+    frames = sorted(folder.glob("frame_*.png"))
     assert [f.name for f in frames] == ["frame_0020.png", "frame_0021.png"]
     first = read_png(frames[0])
     assert first.shape == (36, 64, 4)
     assert first[..., :3].std() > 0.02  # not a blank image: the demonstrator is in view
-    assert not list((tmp_path / "frames").glob(".partial*"))
+    assert not list(folder.glob(".partial*"))
+
+
+@pytest.mark.parametrize("preset", sorted(PRESETS))
+def test_every_preset_renders_two_frames(tmp_path, preset):
+    """In Workbench through the command line; then in Cycles, the scene that run built set up
+    as ``--engine cycles`` sets it up (the build does not depend on the engine: only
+    ``engines.configure_engine`` does), so the scene is built once."""
+    assert run("--program", preset, "--frames", "20:21", "--out", tmp_path / "workbench") == 0
+    assert_two_frames_in_view(tmp_path / "workbench")
+    built = bpy.context.scene
+    engines.configure_engine(built, "cycles", 1, (64, 36), built.render.fps)
+    output.render_animation(built, 20, 21, tmp_path / "cycles", "frames")
+    assert_two_frames_in_view(tmp_path / "cycles")
+    workbench, cycles = (read_png(tmp_path / engine / "frame_0020.png") for engine in ("workbench", "cycles"))
+    assert np.abs(workbench - cycles).max() > 0.1  # another renderer's picture, not Workbench's again
 
 
 def test_eevee_smoke(tmp_path):
