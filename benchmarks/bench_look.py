@@ -4,9 +4,10 @@ seconds a frame.
 Run: .venv/bin/python benchmarks/bench_look.py [--engines workbench,cycles,eevee] [--skip-times]
 Contrast (targets 3:1 for the tag, 4.5:1 for the text; ``scripts/qd_pipeline/contrast.py`` says
 how the pixels are picked): the tag's median on fig1, hold-k at frame 130 and at the belt trick's
-middle, the text's cores (90th percentile) on fig1 and hold-k, at 640x360 and the test suite's
-samples. The suite measures Workbench and Cycles so, and EEVEE's tag on one frame at 320x180;
-this measures EEVEE everywhere. Times: the hold-k scene at each quality (preview: half the asked size
+middle, the text's cores (90th percentile) on fig1 and hold-k, at 640x360 and SAMPLES (8
+anti-aliasing passes in Workbench, 4 samples in Cycles and EEVEE). The suite measures Workbench
+with FXAA, Cycles so, and EEVEE's tag on one frame at 160x90 and one sample; this measures EEVEE
+everywhere. Times: the hold-k scene at each quality (preview: half the asked size
 and fewer samples) asked for 640x360 and 1280x720, two frames: the first (a still's cost, with
 the shaders and the scene's acceleration built) and the next (a frame of a movie).
 """
@@ -25,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from qd_addon.blender import lookup
 from scripts.qd_pipeline import contrast, presets, readout_glyphs, scene
 
-SAMPLES = {"workbench": 8, "cycles": 4, "eevee": 4}  # as in tests/pipeline/test_look.py
+SAMPLES = {"workbench": 8, "cycles": 4, "eevee": 4}
 TAG_FRAMES = {"fig1": "best", "hold-k": 130, "hold-k trick": "middle"}
 TEXT_FRAMES = ("fig1", "hold-k")
 

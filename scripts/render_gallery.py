@@ -18,11 +18,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for its packages
 
-import bpy
 import numpy as np
 
 from scripts import render_movie
-from scripts.qd_pipeline import cli
+from scripts.qd_pipeline import cli, regions
 from scripts.qd_pipeline.engines import ENGINES
 from scripts.qd_pipeline.presets import PRESETS
 
@@ -41,12 +40,7 @@ def scaled_down(rgb, factor):
 
 def read_rgb(path):
     """A PNG's RGB (row 0 at the top) through Blender's own reader."""
-    image = bpy.data.images.load(str(path))
-    try:
-        width, height = image.size
-        return np.array(image.pixels[:]).reshape(height, width, 4)[::-1, :, :3]
-    finally:
-        bpy.data.images.remove(image)
+    return regions.read_pixels(path)[::-1, :, :3].astype(np.float64)
 
 
 def render_still(arguments, out, factor):

@@ -11,6 +11,8 @@ from pathlib import Path
 import bpy
 import numpy as np
 
+from . import regions
+
 COVERED = 0.1  # the least change (in some channel) that counts a pixel as the object's
 
 
@@ -40,12 +42,7 @@ def covered_contrasts(with_object, without_object, region=None):
 def _render(scene, path):
     scene.render.filepath = str(path)
     bpy.ops.render.render(write_still=True)
-    image = bpy.data.images.load(str(path))
-    try:
-        width, height = image.size
-        return np.array(image.pixels[:]).reshape(height, width, 4)[..., :3]
-    finally:
-        bpy.data.images.remove(image)
+    return regions.read_pixels(path)[..., :3].astype(np.float64)
 
 
 def object_contrasts(scene, hidden, folder):

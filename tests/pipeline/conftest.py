@@ -5,9 +5,10 @@ import os
 import shutil
 import subprocess
 
-import bpy
 import numpy as np
 import pytest
+
+from scripts.qd_pipeline import regions
 
 
 @pytest.fixture(autouse=True)
@@ -17,12 +18,7 @@ def registered(addon):
 
 def read_png(path):
     """An image's pixels (height, width, 4) through Blender's own reader."""
-    image = bpy.data.images.load(str(path))
-    try:
-        width, height = image.size
-        return np.array(image.pixels[:]).reshape(height, width, 4)
-    finally:
-        bpy.data.images.remove(image)
+    return regions.read_pixels(path).astype(np.float64)
 
 
 @pytest.fixture

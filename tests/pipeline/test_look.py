@@ -13,7 +13,6 @@ sample whatever the size, on top of some 3 s a render) on one, at one sample, an
 at the quality's samples, by ``benchmarks/bench_look.py``.
 """
 
-import _cycles  # Cycles' own module (bpy loads it)
 import bpy
 import numpy as np
 import pytest
@@ -115,6 +114,8 @@ def test_final_cycles_denoises_on_a_gpu_where_blender_has_openimagedenoise(capsy
     monkeypatch.setattr(engines, "use_gpu_if_present", lambda scene: "OPTIX")
     built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=EEVEE_SIZE))
     assert built.cycles.samples == scene.QUALITIES["final"][1]["cycles"]
+    import _cycles  # Cycles' own module, there once bpy has loaded Cycles
+
     assert built.cycles.use_denoising == _cycles.with_openimagedenoise
     assert ("denoising is unavailable" in capsys.readouterr().out) != _cycles.with_openimagedenoise
 
