@@ -38,9 +38,18 @@ def mark_sharp(mesh, sharp):
 
 
 def write_positions(mesh, vertices):
-    """Move the mesh's vertices to ``vertices`` (float32, shape (n, 3)) without touching topology."""
+    """Move the mesh's vertices to ``vertices`` (float32, shape (n, 3)) without touching topology.
+
+    The buffer goes in through the ``position`` attribute, which tags nothing: Blender 4.2 to
+    5.1 would keep the bounds of the previous shape (the viewport culls by them) and
+    ``mesh.update()`` does not reset them. Assigning the first vertex through its RNA property
+    runs Blender's own update for moved vertices (bounds, normals, the depsgraph's tag).
+    """
     mesh.attributes["position"].data.foreach_set("vector", vertices.ravel())
-    mesh.update()
+    if len(vertices):
+        mesh.vertices[0].co = vertices[0].tolist()
+    else:
+        mesh.update()
 
 
 def _from_arrays(mesh, vertices, faces, smooth=False):

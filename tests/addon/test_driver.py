@@ -65,6 +65,20 @@ def test_evaluated_belt_equals_the_core_belt_at_every_keyed_frame(belt, program)
         np.testing.assert_allclose(evaluated_vertices(belt), ribbon(belt.qd, states[frame - 1].w), atol=2e-6)
 
 
+def test_the_evaluated_belts_bounds_follow_its_vertices(belt):
+    """The viewport culls by the bounds: a curled belt must not keep the straight belt's box.
+    The reference is Blender's own evaluated mesh."""
+    assert bpy.ops.qd.run_program(program="i j") == {"FINISHED"}
+    scene = bpy.context.scene
+    for frame in (1, 60, 120, scene.frame_current):
+        scene.frame_set(frame)
+        evaluated = belt.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        corners = np.array([tuple(corner) for corner in evaluated.bound_box])
+        vertices = evaluated_vertices(belt)
+        np.testing.assert_allclose(corners.min(axis=0), vertices.min(axis=0), atol=1e-6)
+        np.testing.assert_allclose(corners.max(axis=0), vertices.max(axis=0), atol=1e-6)
+
+
 def paper_matrix(obj):
     """An object's world matrix in the paper's coordinates (the root's frame)."""
     root = obj
