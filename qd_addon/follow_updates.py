@@ -6,7 +6,9 @@ source's rotation as Blender has just evaluated it; a follower whose path differ
 and a timer samples it again. Sampling sets frames, which no handler may do, and would disturb
 playback, so the timer waits for the playback to stop. Without an event loop (``blender -b``)
 timers do not run: the pipeline samples when it builds the scene, and ``resample_stale`` does it
-on demand. ``on_change`` is registered with the add-on's other handlers (``handlers.HANDLERS``).
+on demand. ``on_frame_changed`` and ``on_change`` are registered with the add-on's other handlers
+(``handlers.HANDLERS``); a frame change's check takes the followers that its refresh found
+(``found_followers``) rather than scanning the scene again.
 """
 
 import bpy
@@ -17,13 +19,17 @@ from .kinds import follower
 
 RETRY_SECONDS = 0.5  # while the animation plays
 _stale = set()  # (scene name, belt name)
+_found = None  # (scene pointer, followers) that the refresh of the frame change under way found
 
 
-def check(scene):
-    """Mark the scene's followers whose path no longer matches their source; schedule a resampling."""
+def check(scene, followers=None):
+    """Mark the scene's followers (found here if not given) whose path no longer matches their
+    source; schedule a resampling."""
     if follower.sampling:
         return
-    for belt in lookup.by_role(scene, (follower.ROLE,))[follower.ROLE]:
+    if followers is None:
+        followers = lookup.by_role(scene, (follower.ROLE,))[follower.ROLE]
+    for belt in followers:
         if (scene.name, belt.name) not in _stale and not follower.path_matches(belt, scene):
             _stale.add((scene.name, belt.name))
     if _stale and not bpy.app.timers.is_registered(resample_stale):
@@ -60,6 +66,23 @@ def resample_stale():
     return None
 
 
+def found_followers(scene, followers):
+    """Hand the scene's followers, found by a frame change's refresh (frame_change_pre), to the
+    same frame change's check (frame_change_post)."""
+    global _found
+    _found = (scene.as_pointer(), followers)
+
+
+@persistent
+def on_frame_changed(scene, depsgraph=None):
+    global _found
+    found, _found = _found, None
+    if found is None or found[0] != scene.as_pointer():
+        check(scene)
+    elif found[1]:
+        check(scene, found[1])
+
+
 @persistent
 def on_change(scene, depsgraph=None):
     check(scene)
@@ -67,6 +90,8 @@ def on_change(scene, depsgraph=None):
 
 def stop():
     """Forget the stale followers and the pending resampling (the add-on is being disabled)."""
+    global _found
     if bpy.app.timers.is_registered(resample_stale):
         bpy.app.timers.unregister(resample_stale)
     _stale.clear()
+    _found = None

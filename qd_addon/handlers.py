@@ -11,7 +11,7 @@ from bpy.app.handlers import persistent
 from . import follow_updates, kinds
 from .blender import animation, lookup, objects, stamp
 from .core import belt as core_belt
-from .kinds import demonstrator_rig
+from .kinds import demonstrator_rig, follower
 
 KINDS = kinds.all_kinds()
 ROLES = tuple(kind.ROLE for kind in KINDS)
@@ -25,9 +25,8 @@ def driven(scene):
     return lookup.by_role(scene, ROLES)
 
 
-def refresh_scene(scene, frame):
-    """Refresh every driven object of the scene at ``frame``; the (belt, w) of each demonstrator."""
-    found = driven(scene)
+def refresh_found(found, frame):
+    """Refresh the driven objects ``found`` (``driven(scene)``) at ``frame``; the (belt, w) of each demonstrator."""
     states = []
     for kind in KINDS:
         for obj in found[kind.ROLE]:
@@ -52,9 +51,15 @@ def _guarded(kind, obj, frame):
         return None
 
 
+def _frame(scene):
+    return scene.frame_current + scene.frame_subframe
+
+
 @persistent
 def on_frame_change(scene, depsgraph=None):
-    states = refresh_scene(scene, scene.frame_current + scene.frame_subframe)
+    found = driven(scene)  # the one scan of the scene in a frame change
+    follow_updates.found_followers(scene, found[follower.ROLE])
+    states = refresh_found(found, _frame(scene))
     if _rendering and scene.name in _rendering:  # the scene's name is read only while a render runs
         stamp.write(scene, states)
 
@@ -62,7 +67,7 @@ def on_frame_change(scene, depsgraph=None):
 @persistent
 def on_render_init(scene, *_args):
     _rendering.add(scene.name)
-    frame = scene.frame_current + scene.frame_subframe
+    frame = _frame(scene)
     stamp.write(
         scene, [(belt, core_belt.as_belt_state(animation.geodesic_at(belt, frame))) for belt in lookup.belts(scene)]
     )
@@ -87,9 +92,10 @@ def on_load(*_args):
     for obj in bpy.data.objects:
         migrate(obj)
     for scene in bpy.data.scenes:
-        if any(driven(scene).values()):
+        found = driven(scene)
+        if any(found.values()):
             objects.require_interface_lock(scene)
-        on_frame_change(scene)
+        refresh_found(found, _frame(scene))
 
 
 HANDLERS = (
@@ -100,7 +106,7 @@ HANDLERS = (
     (bpy.app.handlers.render_init, on_render_init),
     (bpy.app.handlers.render_complete, on_render_end),
     (bpy.app.handlers.render_cancel, on_render_end),
-    (bpy.app.handlers.frame_change_post, follow_updates.on_change),
+    (bpy.app.handlers.frame_change_post, follow_updates.on_frame_changed),
     (bpy.app.handlers.depsgraph_update_post, follow_updates.on_change),
 )
 
