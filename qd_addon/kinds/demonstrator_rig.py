@@ -13,6 +13,7 @@ is a pure function of the frame, so calling it twice (a still render does) chang
 import math
 
 import bpy
+import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
 from ..blender import animation, assets, lookup, materials, meshes, objects, validation
@@ -237,21 +238,28 @@ def axes(collection, root, origin, length, label_up=(0, 1, 0), label_size=AXIS_L
 
 SHAPE = ("samples", "half_width", "thickness", "length")
 LONGEST_GEODESIC = 2 * math.pi  # an edited w longer than two full turns of twist is no belt anyone made
-_ribbons = {}  # (samples, half_width, thickness, length, method): core Ribbon
+_ribbons = {}  # (samples, half_width, thickness, length, method): (core Ribbon, its vertices' buffer)
 _last_states = {}  # belt.session_uid: the last state drawn, kept when an edit is refused
 
 
 def ribbon_of(settings):
     """The core Ribbon for a belt's shape settings, checked once per distinct shape (ValueError
     naming a setting out of its range)."""
+    return _ribbon_and_buffer(settings)[0]
+
+
+def _ribbon_and_buffer(settings):
+    """The core Ribbon for the settings and a vertex buffer for it that each draw reuses (its
+    vertices are copied into the mesh at once): no fresh array a frame."""
     key = (settings.samples, settings.half_width, settings.thickness, settings.length, settings.spine_method)
-    ribbon = _ribbons.get(key)
-    if ribbon is None:
+    found = _ribbons.get(key)
+    if found is None:
         validation.check(settings, SHAPE)
         if len(_ribbons) >= 64:
             _ribbons.clear()
-        ribbon = _ribbons[key] = core_belt.Ribbon(*key)
-    return ribbon
+        ribbon = core_belt.Ribbon(*key)
+        found = _ribbons[key] = ribbon, np.empty((4 * ribbon.samples, 3), dtype=np.float32)
+    return found
 
 
 def write_belt_topology(mesh, samples):
@@ -274,12 +282,17 @@ def shape_state(belt, frame=None):
 
 def mesh_shapes(belt, w):
     """The vertices ``draw(belt, w)`` writes, by object: the belt's, and its frame's arrows' if shown."""
-    ribbon = ribbon_of(belt.qd)
-    vertices = ribbon.vertices(w)
+    settings = belt.qd
+    ribbon = ribbon_of(settings)
+    return _shapes(belt, settings, ribbon, ribbon.vertices(w))
+
+
+def _shapes(belt, settings, ribbon, vertices):
+    """{object: vertices} of the belt's ``vertices`` and its frame's arrows if shown."""
     shapes = {belt: vertices}
-    shown = belt_frame.find(belt) if belt.qd.show_frame else None
+    shown = belt_frame.find(belt) if settings.show_frame else None
     if shown is not None:
-        shapes[shown] = belt_frame.arrow_vertices(vertices, ribbon.samples, belt.qd.length)
+        shapes[shown] = belt_frame.arrow_vertices(vertices, ribbon.samples, settings.length)
     return shapes
 
 
@@ -287,10 +300,10 @@ def draw(belt, w, rebuild=False):
     """Write the belt's vertices for the belt state w and move the tag to its free end; w."""
     settings = belt.qd
     mesh = belt.data
-    ribbon = ribbon_of(settings)
+    ribbon, buffer = _ribbon_and_buffer(settings)
     if rebuild or len(mesh.vertices) != 4 * ribbon.samples:
         write_belt_topology(mesh, ribbon.samples)
-    shapes = mesh_shapes(belt, w)
+    shapes = _shapes(belt, settings, ribbon, ribbon.vertices(w, out=buffer))
     for obj, shape in shapes.items():
         if obj == belt or obj.mode != "EDIT":  # the frame's arrows are left alone while edited
             meshes.write_positions(obj.data, shape)
