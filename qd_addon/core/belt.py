@@ -233,6 +233,9 @@ class _OffsetSurface:
         self._s_twice = np.stack([self._basis[1], 2.0 * self._basis[1]])  # phi/2 and phi, over |w|
         self._rows = np.empty((4, 3 * len(self.offsets)), dtype=np.float32)
         self._row_weights = _row_weights(self.length, self.offsets).astype(np.float32)
+        # Views made once: at a few hundred samples each numpy call costs more than its arithmetic.
+        self._sines, self._half_sine = self._basis[2:], self._basis[2]
+        self._basis_t, self._rows_flat = self._basis.T, self._rows.reshape(-1)
 
     def vertices(self, w: VectorLike, out: np.ndarray | None = None) -> np.ndarray:
         out = _check_out(out, (len(self.offsets) * self.s.size, 3))
@@ -242,12 +245,11 @@ class _OffsetSurface:
         straight = 2.0 * half_angle < _STRAIGHT
         u = (0.0, 0.0, 1.0) if straight else (x / half_angle, y / half_angle, z / half_angle)
         r = 0.0 if straight else self.length / (2.0 * half_angle)
-        sines = self._basis[2:]
-        np.multiply(self._s_twice, np.float32(half_angle), out=sines)
-        np.sin(sines, out=sines)
-        np.square(sines[0], out=sines[0])
-        np.array(_monomials(u, r), dtype=np.float32).dot(self._row_weights, out=self._rows.reshape(-1))
-        np.matmul(self._basis.T, self._rows, out=out.reshape(self.s.size, -1))
+        np.multiply(self._s_twice, np.float32(half_angle), out=self._sines)
+        np.sin(self._sines, out=self._sines)
+        np.square(self._half_sine, out=self._half_sine)
+        np.dot(np.array(_monomials(u, r), dtype=np.float32), self._row_weights, out=self._rows_flat)
+        np.dot(self._basis_t, self._rows, out=out.reshape(self.s.size, -1))
         return out
 
     def _euler_vertices(self, w, out):
