@@ -24,16 +24,16 @@ def fcurve_collection(obj):
         return ()
     if not SLOTTED:
         return action.fcurves
-    channelbag = _channelbag(animation)
+    channelbag = _channelbag(animation, action)
     return channelbag.fcurves if channelbag is not None else ()
 
 
-def _channelbag(animation):
-    """The channelbag of the animation data's action for its slot (slotted actions), or None."""
+def _channelbag(animation, action):
+    """The channelbag of ``action`` (the animation data's) for its slot (slotted actions), or None."""
     slot = animation.action_slot
     if slot is None:
         return None
-    layers = animation.action.layers
+    layers = action.layers
     strips = layers[0].strips if len(layers) == 1 else ()
     if len(strips) == 1:  # every action that Blender 4.4 to 5.x makes
         return strips[0].channelbag(slot)
@@ -97,7 +97,7 @@ def _ensure_fcurve(obj, data_path, index):
         return action.fcurve_ensure_for_datablock(obj, data_path, index=index, group_name=GROUP)
     curve = action.fcurve_ensure_for_datablock(obj, data_path, index=index)  # no group_name: group it here
     if curve.group is None:
-        groups = _channelbag(animation).groups
+        groups = _channelbag(animation, action).groups
         curve.group = groups.get(GROUP) or groups.new(GROUP)
     return curve
 
