@@ -62,9 +62,9 @@ def geodesic_at(obj, frame):
     curves = fcurve_collection(obj)
     if isinstance(curves, tuple):  # not animated
         return tuple(obj.qd.w)
-    found = [curves.find("qd.w", index=index) for index in range(3)]
-    if all(found) and not any(curve.mute for curve in found):  # the usual case, every frame
-        return tuple(curve.evaluate(frame) for curve in found)
+    found = x, y, z = curves.find("qd.w", index=0), curves.find("qd.w", index=1), curves.find("qd.w", index=2)
+    if x and y and z and not (x.mute or y.mute or z.mute):  # the usual case, every frame
+        return x.evaluate(frame), y.evaluate(frame), z.evaluate(frame)
     w = tuple(obj.qd.w)
     if not any(found):
         keyed_q = [curves.find("qd.q", index=index) for index in range(4)]
