@@ -9,10 +9,10 @@ import imageio_ffmpeg
 import numpy as np
 
 SIZE = 640, 360
-# The lesson "i j" at a pace of its own, the same whatever the defaults: i turns over frames
-# 1-15 and is held over 16-45, when j begins; HELD is a frame of that hold.
-PACE = ["--program", "i j", "--multiply-seconds", "0.5", "--hold-seconds", "1"]
-FRAMES, HELD = 48, 40
+# The lesson "i j" at a pace of its own, the same whatever the defaults: at 10 frames a second
+# i turns over frames 1-5 and is held over 6-15, when j begins; HELD is a frame of that hold.
+PACE = ["--program", "i j", "--multiply-seconds", "0.5", "--hold-seconds", "1", "--fps", "10"]
+FRAMES, HELD = 18, 12
 CHAPTERS = ["q = 1", "q = i"]
 FFMPEG = imageio_ffmpeg.get_ffmpeg_exe()
 
