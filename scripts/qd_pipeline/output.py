@@ -187,14 +187,18 @@ def blender_output_path(path, owner=None):
     return text
 
 
-def _still_settings(scene):
+KEPT_COMPRESSION = 50  # zlib's middle level: files within a few percent of its highest level's, in a fraction of its time
+PASSING_COMPRESSION = 20  # zlib's fastest level, for frames the encoder reads once: a fifth larger, quicker to write
+
+
+def _still_settings(scene, compression=KEPT_COMPRESSION):
+    """PNG frames in RGB, without dithering noise (which PNG cannot compress), at Blender's
+    ``compression`` (0 to 100)."""
     image = scene.render.image_settings
     if hasattr(image, "media_type"):  # Blender 5.0 and newer
         image.media_type = "IMAGE"
     image.file_format = "PNG"
-    # RGB and without dithering noise, which PNG cannot compress; zlib's middle level: files
-    # within a few percent of its highest level's, written in a fraction of its time.
-    image.color_mode, image.compression = "RGB", 50
+    image.color_mode, image.compression = "RGB", compression
     scene.render.dither_intensity = 0.0
 
 
@@ -248,7 +252,7 @@ def render_animation(
     (``farm.JOIN_PLAN``), written into the folder with the frames."""
     frames = list(range(start, end + 1))
     new = distinct_frames(scene, frames)
-    _still_settings(scene)
+    _still_settings(scene, PASSING_COMPRESSION if kind == "movie" else KEPT_COMPRESSION)
     if kind == "movie":
         with safe_write.writing(out) as partial, quiet(verbose):
             fps = scene.render.fps / scene.render.fps_base
