@@ -187,7 +187,9 @@ def blender_output_path(path, owner=None):
     return text
 
 
-KEPT_COMPRESSION = 50  # zlib's middle level: files within a few percent of its highest level's, in a fraction of its time
+KEPT_COMPRESSION = (
+    50  # zlib's middle level: files within a few percent of its highest level's, in a fraction of its time
+)
 PASSING_COMPRESSION = 20  # zlib's fastest level, for frames the encoder reads once: a fifth larger, quicker to write
 
 
