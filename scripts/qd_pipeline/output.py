@@ -187,10 +187,9 @@ def blender_output_path(path, owner=None):
     return text
 
 
-KEPT_COMPRESSION = (
-    50  # zlib's middle level: files within a few percent of its highest level's, in a fraction of its time
-)
-PASSING_COMPRESSION = 20  # zlib's fastest level, for frames the encoder reads once: a fifth larger, quicker to write
+# Blender's PNG compression: zlib's middle level for frames kept (files within a few percent of
+# its highest level's, in a fraction of its time), its fastest for frames an encoder reads once.
+KEPT_COMPRESSION, PASSING_COMPRESSION = 50, 20
 
 
 def _still_settings(scene, compression=KEPT_COMPRESSION):
@@ -430,12 +429,12 @@ def concat_list(runs, fps):
     lasts from its first frame's time to the next run's, in whole microseconds, so the times do
     not drift; the image demuxer reads at ``fps``, whose time base makes them exact frames; the last
     file is named twice (the concat demuxer ends at the start of the last entry otherwise)."""
-    lines, start = ["ffconcat version 1.0"], 0
+    lines, start, rate = ["ffconcat version 1.0"], 0, f"option framerate {frame_rate(fps)}"
     for name, count in runs:
         begin, end = round(start * 1e6 / fps), round((start + count) * 1e6 / fps)
-        lines += [f"file {name}", f"option framerate {frame_rate(fps)}", f"duration {(end - begin) / 1e6:.6f}"]
+        lines += [f"file {name}", rate, f"duration {(end - begin) / 1e6:.6f}"]
         start += count
-    lines += [f"file {runs[-1][0]}", f"option framerate {frame_rate(fps)}"]
+    lines += [f"file {runs[-1][0]}", rate]
     return "\n".join(lines) + "\n"
 
 
