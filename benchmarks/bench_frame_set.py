@@ -2,7 +2,7 @@
 
 Run: .venv/bin/python benchmarks/bench_frame_set.py   (bpy as a Python module, 4.2 or newer)
 
-Five scenes of one file, each with the objects below only, are timed side by side in this
+Six scenes of one file, each with the objects below only, are timed side by side in this
 one process, at 256 and at 4096 samples along the belt:
 
 * static mesh (baseline): the add-on belt's mesh, still: the cost of ``frame_set`` itself;
@@ -17,7 +17,12 @@ one process, at 256 and at 4096 samples along the belt:
   fixed end and the axes, the belt, the tag with its labels), animated by ``qd.run_program``;
   the add-on's frame-change handler rebuilds the belt's vertices and moves the tag;
 * qd belt alone: another such demonstrator with every object but its belt deleted, the
-  like of a GN belt.
+  like of a GN belt;
+* the floor (arithmetic only): a third demonstrator that the add-on does not drive (its
+  belt's role cleared), moved by a handler that does only what any frame-change handler must:
+  read w from the F-curves, compute the ribbon, write the positions and move the tag. No
+  scan, no checks, nothing else: what a Python handler cannot go below. Its ratio to GN says
+  how far a target below it is out of a handler's reach.
 
 Each pass times every animated frame in order (the state changes on every call), one
 ``time.perf_counter`` interval per call, and takes the median; the scenes take turns a pass at
@@ -45,9 +50,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from mathutils import Matrix, Quaternion
+
 import qd_addon
-from qd_addon.blender import animation
+from qd_addon.blender import animation, meshes
 from qd_addon.core import belt as core_belt
+from qd_addon.core import quat
+from qd_addon.kinds import demonstrator_rig
 from scripts.qd_pipeline.cli import end_bpy_module_process
 
 PROGRAM = "i j k k"
@@ -236,6 +245,30 @@ def show_still_copy(scene, mesh):
     scene.collection.objects.link(bpy.data.objects.new("Still Belt", mesh.copy()))
 
 
+class Floor:
+    """A demonstrator that the add-on does not drive, moved by the least a handler must do."""
+
+    def __init__(self, scene):
+        self.scene = scene
+        self.belt = add_demonstrator(scene)
+        self.belt.qd.role = "NONE"  # the add-on's handler passes it by
+
+    def set_samples(self, samples):
+        self.belt.qd.samples = samples
+        demonstrator_rig.write_belt_topology(self.belt.data, samples)
+
+    def move(self, scene, depsgraph=None):
+        if scene != self.scene:
+            return
+        belt = self.belt
+        w = core_belt.as_belt_state(animation.geodesic_at(belt, scene.frame_current))
+        ribbon = demonstrator_rig.ribbon_of(belt.qd)
+        vertices = ribbon.vertices(w)
+        meshes.write_positions(belt.data, vertices)
+        free_end = [0.5 * (a + b) for a, b in zip(vertices[-4].tolist(), vertices[-1].tolist())]
+        belt.qd.tag.matrix_basis = Matrix.LocRotScale(free_end, Quaternion(quat.exp_of_floats(w)), None)
+
+
 def pass_medians_ms(scenes, frames):
     """{scene name: [median ms of scene.frame_set in each of PASSES passes through ``frames``]}.
 
@@ -266,15 +299,18 @@ def run():
     alone = add_demonstrator(alone_scene)
     for obj in [obj for obj in alone_scene.objects if obj != alone]:
         bpy.data.objects.remove(obj)
+    floor = Floor(bpy.data.scenes.new("floor (arithmetic only)"))
+    bpy.app.handlers.frame_change_pre.append(floor.move)
     frames = range(1, qd_scene.frame_end + 1)
     states = {frame: core_belt.as_belt_state(animation.geodesic_at(belt, frame)) for frame in frames}
     still_scene = bpy.data.scenes.new("static mesh (baseline)")
     gn_belts = [GNBelt("GN belt, grid in the tree", False, states), GNBelt("GN belt, on the qd mesh", True, states)]
-    scenes = [still_scene, *(gn.scene for gn in gn_belts), qd_scene, alone_scene]
+    scenes = [still_scene, *(gn.scene for gn in gn_belts), qd_scene, alone_scene, floor.scene]
 
     columns, gn_error = {}, 0.0
     for samples in SAMPLE_COUNTS:
         belt.qd.samples = alone.qd.samples = samples
+        floor.set_samples(samples)
         show_still_copy(still_scene, belt.data)
         for gn in gn_belts:
             gn.match(belt)
@@ -298,15 +334,15 @@ def report(passes, gn_names, frames, gn_error):
         f"GN belts = ribbon_vertices at frames {', '.join(map(str, CHECKED_FRAMES))}: "
         f"largest error {gn_error:.1e} (tolerance {TOLERANCE:.0e})\n"
     )
-    print(f"{'':<30}" + "".join(f"{f'{samples} samples':>22}" for samples in SAMPLE_COUNTS))
+    print(f"{'':<38}" + "".join(f"{f'{samples} samples':>22}" for samples in SAMPLE_COUNTS))
     rows = {
         name: {samples: statistics.median(values) for samples, values in times.items()}
         for name, times in passes.items()
     }
     for name, times in rows.items():
-        print(f"{name:<30}" + "".join(f"{times[samples]:>19.3f} ms" for samples in SAMPLE_COUNTS))
+        print(f"{name:<38}" + "".join(f"{times[samples]:>19.3f} ms" for samples in SAMPLE_COUNTS))
     ratios = {}
-    for name in ("qd demonstrator", "qd belt alone"):
+    for name in ("qd demonstrator", "qd belt alone", "floor (arithmetic only)"):
         ratios[name] = {}
         for samples in SAMPLE_COUNTS:
             per_pass = [
@@ -316,7 +352,7 @@ def report(passes, gn_names, frames, gn_error):
             ratios[name][samples] = statistics.median(per_pass), min(per_pass), max(per_pass)
     for name, ratio in ratios.items():
         print(
-            f"{name + ' / faster GN':<30}"
+            f"{name + ' / faster GN':<38}"
             + "".join(
                 f"{f'{ratio[samples][0]:.2f}x ({ratio[samples][1]:.2f}-{ratio[samples][2]:.2f})':>22}"
                 for samples in SAMPLE_COUNTS
@@ -324,7 +360,7 @@ def report(passes, gn_names, frames, gn_error):
         )
 
     print("\ntargets (issue)")
-    for name, ratio in ratios.items():
+    for name, ratio in list(ratios.items())[:2]:  # the floor is a measure, not the add-on
         checks = [(f"{name} at 256 samples <= {TARGET_MS} ms", rows[name][256], f"{rows[name][256]:.3f} ms", TARGET_MS)]
         checks += [
             (
