@@ -23,8 +23,8 @@ def add(scene, camera, x=0.03, top=0.92, height=0.042, spacing=1.3):
     font = bpy.data.fonts.load(assets.path(FONT), check_existing=True)
     em = glyphs.units_per_em(font, "regular")  # object units to an em
     lines = []
-    for number, (arrow, axis, _) in enumerate(belt_frame.ARROWS):
-        mesh = glyphs.text_mesh(font, f"{arrow}  {NAMES[arrow]}")
+    texts = glyphs.text_meshes([(font, f"{arrow}  {NAMES[arrow]}") for arrow, _, _ in belt_frame.ARROWS])
+    for number, ((arrow, axis, _), mesh) in enumerate(zip(belt_frame.ARROWS, texts)):
         mesh.name = f"QD Frame Legend {arrow}"
         mesh.materials.append(materials.flat(f"QD Text {axis}", glyphs.IMAGINARY_COLOURS[axis]))
         obj = bpy.data.objects.new(f"QD Frame Legend {arrow}", mesh)

@@ -31,37 +31,34 @@ IMAGINARY_COLOURS = {
 }
 
 
-def text_mesh(font, body):
-    """Blender's tessellation of ``body`` in ``font`` at text size 1, as a new mesh."""
-    curve = bpy.data.curves.new("QD glyph", type="FONT")
-    curve.font, curve.body, curve.size = font, body, 1.0
-    holder = bpy.data.objects.new("QD glyph", curve)
-    bpy.context.scene.collection.objects.link(holder)
+def text_meshes(texts):
+    """Blender's tessellation of each ``(font, body)`` of ``texts`` at text size 1, as new meshes
+    in order. The texts are evaluated together: each object linked before an evaluation makes
+    the depsgraph rebuild its relations, so one evaluation for all costs about what one text
+    alone would."""
+    holders = []
+    for font, body in texts:
+        curve = bpy.data.curves.new("QD glyph", type="FONT")
+        curve.font, curve.body, curve.size = font, body, 1.0
+        holders.append(bpy.data.objects.new("QD glyph", curve))
+        bpy.context.scene.collection.objects.link(holders[-1])
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    mesh = bpy.data.meshes.new_from_object(holder.evaluated_get(depsgraph))
-    bpy.data.objects.remove(holder)
-    bpy.data.curves.remove(curve)
-    return mesh
-
-
-def _right_edge(font, body):
-    mesh = text_mesh(font, body)
-    right = max(vertex.co.x for vertex in mesh.vertices)
-    bpy.data.meshes.remove(mesh)
-    return right
+    meshes = [bpy.data.meshes.new_from_object(holder.evaluated_get(depsgraph)) for holder in holders]
+    for holder in holders:
+        curve = holder.data
+        bpy.data.objects.remove(holder)
+        bpy.data.curves.remove(curve)
+    return meshes
 
 
 def units_per_em(font, style):
     """Blender units of one em of ``font`` (in ``style``) at text size 1, measured: the advance
     of "k" (the right edge of "kk" less that of "k") over the font's own advance in ems."""
-    return (_right_edge(font, "kk") - _right_edge(font, "k")) / typeset.advance("k", style)
-
-
-def _glyph_mesh(font, character, material, scale):
-    mesh = text_mesh(font, character)
-    mesh.transform(Matrix.Scale(scale, 4))
-    mesh.materials.append(material)
-    return mesh
+    edges = []
+    for mesh in text_meshes([(font, "kk"), (font, "k")]):
+        edges.append(max(vertex.co.x for vertex in mesh.vertices))
+        bpy.data.meshes.remove(mesh)
+    return (edges[0] - edges[1]) / typeset.advance("k", style)
 
 
 def glyph_material(character, style, material):
@@ -83,12 +80,15 @@ def glyph_collection(material):
         style: bpy.data.fonts.load(assets.path(asset), check_existing=True) for style, asset in FONT_ASSETS.items()
     }
     to_ems = {style: 1.0 / units_per_em(font, style) for style, font in fonts.items()}
+    drawn = [(fonts[style], character) for character, style in typeset.GLYPH_SET if character != " "]
+    tessellated = iter(text_meshes(drawn))
     for index, (character, style) in enumerate(typeset.GLYPH_SET):
-        mesh = (
-            bpy.data.meshes.new("QD Glyph blank")
-            if character == " "
-            else _glyph_mesh(fonts[style], character, glyph_material(character, style, material), to_ems[style])
-        )
+        if character == " ":
+            mesh = bpy.data.meshes.new("QD Glyph blank")
+        else:
+            mesh = next(tessellated)
+            mesh.transform(Matrix.Scale(to_ems[style], 4))
+            mesh.materials.append(glyph_material(character, style, material))
         mesh.name = f"QD Glyph {index:03d}"
         collection.objects.link(bpy.data.objects.new(f"QD Glyph {index:03d}", mesh))
     for font in fonts.values():
