@@ -226,12 +226,19 @@ def caption_width(resolution: tuple[int, int], height: float = CAPTION_HEIGHT, m
     return (1.0 - 2.0 * margin) * frame_width / frame_height / height
 
 
+@functools.lru_cache(maxsize=4096)
+def set_width(text: str) -> float:
+    """The width in ems of ``text`` set as one line (``width(typeset(text))``), remembered:
+    wrapping measures the same candidate lines again at every width it tries."""
+    return width(typeset(text))
+
+
 def _greedy(words, line_width):
     """Words filled into lines no wider than ``line_width`` ems (a word wider stays whole)."""
     lines, line = [], ""
     for word in words:
         longer = f"{line} {word}" if line else word
-        if line and width(typeset(longer)) > line_width:
+        if line and set_width(longer) > line_width:
             lines.append(line)
             line = word
         else:
@@ -247,7 +254,7 @@ def wrap(text: str, line_width: float) -> list[str]:
     for paragraph in text.split("\n"):
         words = paragraph.split(" ")
         greedy = _greedy(words, line_width)
-        narrow, wide = max(width(typeset(word)) for word in words), line_width
+        narrow, wide = max(set_width(word) for word in words), line_width
         for _ in range(24):  # bisection on the width: 24 halvings settle it far below a glyph
             middle = 0.5 * (narrow + wide)
             narrow, wide = (narrow, middle) if len(_greedy(words, middle)) <= len(greedy) else (middle, wide)
@@ -261,9 +268,9 @@ def fit_caption(text: str, resolution: tuple[int, int], lines: int = CAPTION_LIN
     the frame."""
     line_width = caption_width(resolution)
     wrapped = wrap(text, line_width)
-    if len(wrapped) > lines or any(width(typeset(line)) > line_width for line in wrapped):
+    if len(wrapped) > lines or any(set_width(line) > line_width for line in wrapped):
         characters = text.replace("\n", "")
-        mean = width(typeset(characters)) / max(1, len(characters))
+        mean = set_width(characters) / max(1, len(characters))
         fit = math.floor(lines * line_width / mean)
         raise ValueError(
             f"the caption {text[:40] + '...' if len(text) > 40 else text!r} ({len(characters)} characters) "
