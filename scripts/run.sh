@@ -58,9 +58,14 @@ if [ ! -e "$stamp" ]; then
         clear=(--clear)   # made with another Python: start again
     fi
     "$python" -m venv "${clear[@]}" "$venv"
-    # The venv's own pip reads every wheel pinned here. --no-compile: Python compiles a module
-    # when it is first imported, so the thousands of bpy's scripts never imported are not.
+    # The venv's own pip reads every wheel pinned here, compiling nothing (pip compiles one file
+    # at a time); compileall then compiles them all in parallel, once. Left to the imports,
+    # every test worker and bpy subprocess would compile bpy's scripts again wherever Python
+    # keeps no bytecode (PYTHONDONTWRITEBYTECODE): importing bpy took 2.5 s of processor time
+    # instead of 1 s. A module that does not compile here fails at its import as before.
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-compile -r "$requirements" -r "$farm"
+    packages=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+    "$venv/bin/python" -m compileall -q -j 0 "$packages" >/dev/null || true
     touch "$stamp"
 fi
 
