@@ -2,7 +2,7 @@
 
 Run: .venv/bin/python benchmarks/bench_frame_set.py   (bpy as a Python module, 4.2 or newer)
 
-Six scenes of one file, each with the objects below only, are timed side by side in this
+Seven scenes of one file, each with the objects below only, are timed side by side in this
 one process, at 256 and at 4096 samples along the belt:
 
 * static mesh (baseline): the add-on belt's mesh, still: the cost of ``frame_set`` itself;
@@ -22,7 +22,11 @@ one process, at 256 and at 4096 samples along the belt:
   belt's role cleared), moved by a handler that does only what any frame-change handler must:
   read w from the F-curves, compute the ribbon, write the positions and move the tag. No
   scan, no checks, nothing else: what a Python handler cannot go below. Its ratio to GN says
-  how far a target below it is out of a handler's reach.
+  how far a target below it is out of a handler's reach;
+* the writes alone (positions precomputed): the floor with its arithmetic done before the
+  timing, every frame's vertices kept in memory. Its handler reads w and writes the positions
+  and the tag: what Blender's evaluation of a mesh whose positions change costs a handler,
+  the part of a frame that no arithmetic, however quick, removes.
 
 Each pass times every animated frame in order (the state changes on every call), one
 ``time.perf_counter`` interval per call, and takes the median; the scenes take turns a pass at
@@ -262,11 +266,25 @@ class Floor:
             return
         belt = self.belt
         w = core_belt.as_belt_state(animation.geodesic_at(belt, scene.frame_current))
-        ribbon = demonstrator_rig.ribbon_of(belt.qd)
-        vertices = ribbon.vertices(w)
+        vertices = self.vertices(w, scene.frame_current)
         meshes.write_positions(belt.data, vertices)
         free_end = [0.5 * (a + b) for a, b in zip(vertices[-4].tolist(), vertices[-1].tolist())]
         belt.qd.tag.matrix_basis = Matrix.LocRotScale(free_end, Quaternion(quat.exp_of_floats(w)), None)
+
+    def vertices(self, w, frame):
+        return demonstrator_rig.ribbon_of(self.belt.qd).vertices(w)
+
+
+class WritesOnly(Floor):
+    """The floor with its arithmetic done beforehand: each frame's vertices looked up, not computed."""
+
+    def set_samples(self, samples, states):
+        super().set_samples(samples)
+        ribbon = demonstrator_rig.ribbon_of(self.belt.qd)
+        self.shapes = {frame: ribbon.vertices(w) for frame, w in states.items()}
+
+    def vertices(self, w, frame):
+        return self.shapes[frame]
 
 
 def pass_medians_ms(scenes, frames):
@@ -300,17 +318,19 @@ def run():
     for obj in [obj for obj in alone_scene.objects if obj != alone]:
         bpy.data.objects.remove(obj)
     floor = Floor(bpy.data.scenes.new("floor (arithmetic only)"))
-    bpy.app.handlers.frame_change_pre.append(floor.move)
+    writes = WritesOnly(bpy.data.scenes.new("writes alone (precomputed)"))
+    bpy.app.handlers.frame_change_pre.extend((floor.move, writes.move))
     frames = range(1, qd_scene.frame_end + 1)
     states = {frame: core_belt.as_belt_state(animation.geodesic_at(belt, frame)) for frame in frames}
     still_scene = bpy.data.scenes.new("static mesh (baseline)")
     gn_belts = [GNBelt("GN belt, grid in the tree", False, states), GNBelt("GN belt, on the qd mesh", True, states)]
-    scenes = [still_scene, *(gn.scene for gn in gn_belts), qd_scene, alone_scene, floor.scene]
+    scenes = [still_scene, *(gn.scene for gn in gn_belts), qd_scene, alone_scene, floor.scene, writes.scene]
 
     columns, gn_error = {}, 0.0
     for samples in SAMPLE_COUNTS:
         belt.qd.samples = alone.qd.samples = samples
         floor.set_samples(samples)
+        writes.set_samples(samples, states)
         show_still_copy(still_scene, belt.data)
         for gn in gn_belts:
             gn.match(belt)
@@ -342,7 +362,7 @@ def report(passes, gn_names, frames, gn_error):
     for name, times in rows.items():
         print(f"{name:<38}" + "".join(f"{times[samples]:>19.3f} ms" for samples in SAMPLE_COUNTS))
     ratios = {}
-    for name in ("qd demonstrator", "qd belt alone", "floor (arithmetic only)"):
+    for name in ("qd demonstrator", "qd belt alone", "floor (arithmetic only)", "writes alone (precomputed)"):
         ratios[name] = {}
         for samples in SAMPLE_COUNTS:
             per_pass = [
@@ -360,7 +380,7 @@ def report(passes, gn_names, frames, gn_error):
         )
 
     print("\ntargets (issue)")
-    for name, ratio in list(ratios.items())[:2]:  # the floor is a measure, not the add-on
+    for name, ratio in list(ratios.items())[:2]:  # the floor and the writes are measures, not the add-on
         checks = [(f"{name} at 256 samples <= {TARGET_MS} ms", rows[name][256], f"{rows[name][256]:.3f} ms", TARGET_MS)]
         checks += [
             (
