@@ -189,6 +189,27 @@ def spine(w: VectorLike, samples: int = 256, length: float = 1.0, method: str = 
     return length * (_basis(theta, s, method)[:3].T @ _rodrigues_rows(u, T0))
 
 
+def free_ends(w: VectorLike | Sequence[VectorLike], length: float = 1.0) -> np.ndarray:
+    """The spine's end x(1) (eq. 14) of each belt state in ``w``, shape (n, 3): the closed
+    form at s = 1, length (S t0 + C (u x t0) + (1 - S) (u.t0) u) with S = sin(Theta)/Theta,
+    C = (1 - cos Theta)/Theta, every state at once (``spine(w)[-1]`` one at a time)."""
+    w = np.reshape(np.asarray(w, dtype=float), (-1, 3))
+    if not np.all(np.einsum("ij,ij->i", w, w) <= (np.pi * (1 + 1e-12)) ** 2):
+        raise ValueError(f"belt states need finite w with |w| <= pi, got {w.tolist()}")
+    _check_size("length", length)
+    half_angle = np.linalg.norm(w, axis=1)
+    u = np.where(half_angle[:, None] > 0.0, w / np.maximum(half_angle, 1e-300)[:, None], T0)
+    theta = 2.0 * half_angle
+    small = theta <= _SMALL_ANGLE
+    safe = np.where(small, 1.0, theta)
+    x2 = theta * theta
+    big_s = np.where(small, 1.0 - x2 / 6.0 + x2 * x2 / 120.0, np.sin(safe) / safe)
+    big_c = np.where(small, theta * (0.5 - x2 / 24.0 + x2 * x2 / 720.0), (1.0 - np.cos(safe)) / safe)
+    across = np.stack([u[:, 1], -u[:, 0], np.zeros(len(u))], axis=1)  # u x t0
+    ends = big_s[:, None] * T0 + big_c[:, None] * across + ((1.0 - big_s) * u[:, 2])[:, None] * u
+    return length * ends
+
+
 def _check_belt_arguments(w, samples, length, half_width, method):
     w = check_state(w)
     s = sample_parameters(samples)

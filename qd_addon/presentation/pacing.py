@@ -32,6 +32,7 @@ multiplication from 1 at this pace: by k (the tag turns in place, the slowest) a
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -154,7 +155,7 @@ def tag_points(
     """Where the tag's ``points`` (offsets in the tag's frame) are for each geodesic in ``w`` (n, 3):
     x(1) + R(e^w) p, with x(1) the belt's free end (eq. 14); shape (n, len(points), 3)."""
     w = np.reshape(np.asarray(w, dtype=float), (-1, 3))
-    ends = np.array([belt.spine(state, samples=2, length=length)[-1] for state in w])
+    ends = belt.free_ends(w, length)
     return ends[:, None, :] + quat.rotate(quat.exp(w)[:, None, :], np.asarray(points, dtype=float)[None])
 
 
@@ -207,31 +208,42 @@ def _sample(points, frames):
     return _between(points[index], points[index + 1], position - index)
 
 
+def _step_turns(q):
+    """The tag's rotation in each step along the quaternions q (n, 4), radians, shape (n - 1,)."""
+    relative = quat.mul(quat.conj(q[:-1]), q[1:])
+    return 2.0 * np.arctan2(np.linalg.norm(relative[:, 1:], axis=1), np.abs(relative[:, 0]))
+
+
 def _turn_angle(q):
     """The tag's rotation along the quaternions q (n, 4), radians."""
-    relative = quat.mul(quat.conj(q[:-1]), q[1:])
-    return float(np.sum(2.0 * np.arctan2(np.linalg.norm(relative[:, 1:], axis=1), np.abs(relative[:, 0]))))
+    return float(np.sum(_step_turns(q)))
 
 
-def _is_trick_step(before, after, epsilon, s_max):
-    """A step of a belt trick: the tag stays while w slides (across |w| = pi at -1), or, near a
-    miss of -1, the step was shortened to keep the geodesic's swing within s_max (eq. 16-18)."""
-    if np.array_equal(before.q, after.q):
-        return not np.array_equal(before.w, after.w)
-    turn = _turn_angle(np.array([before.q, after.q]))
-    return equator_distance(before.w, after.w) >= 0.5 * s_max and turn < 2.0 * epsilon * (1.0 - 1e-6)
+def _trick_steps(start, states, epsilon, s_max):
+    """For each step from ``start`` through ``states``: is it a step of a belt trick? The tag
+    stays while w slides (across |w| = pi at -1), or, near a miss of -1, the step was shortened
+    to keep the geodesic's swing within s_max (eq. 16-18). Every step at once: a program's
+    lead-in and moves take hundreds of steps."""
+    q = np.array([start.q] + [state.q for state in states])
+    w = np.array([start.w] + [state.w for state in states])
+    same_q = np.all(q[1:] == q[:-1], axis=1)
+    same_w = np.all(w[1:] == w[:-1], axis=1)
+    short = _step_turns(q) < 2.0 * epsilon * (1.0 - 1e-6)
+    return [
+        not still_w if still_q else bool(turns_little) and equator_distance(w[k], w[k + 1]) >= 0.5 * s_max
+        for k, (still_q, still_w, turns_little) in enumerate(zip(same_q, same_w, short))
+    ]
 
 
 def _runs(start, states, epsilon, s_max):
     """The steps from ``start`` through ``states`` as runs [(kind, states)], kind "turn" or "trick"."""
-    runs, previous = [], start
-    for state in states:
-        kind = "trick" if _is_trick_step(previous, state, epsilon, s_max) else "turn"
+    runs = []
+    for state, trick in zip(states, _trick_steps(start, states, epsilon, s_max) if states else ()):
+        kind = "trick" if trick else "turn"
         if runs and runs[-1][0] == kind:
             runs[-1][1].append(state)
         else:
             runs.append((kind, [state]))
-        previous = state
     return runs
 
 
@@ -239,7 +251,8 @@ def _shrinking(state, epsilon):
     """Reset's path: w shrunk to 0 along its own direction in steps of at most epsilon."""
     length = float(np.linalg.norm(state.w))
     steps = math.ceil(length / epsilon)
-    return [State(quat.exp(state.w * (1.0 - n / steps)), state.w * (1.0 - n / steps)) for n in range(1, steps + 1)]
+    w = state.w * (1.0 - np.arange(1, steps + 1) / steps)[:, None]
+    return [State(q, w) for q, w in zip(quat.exp(w), w)]
 
 
 class _Builder:
@@ -325,6 +338,7 @@ class _Builder:
         self.segments.append(Segment(move, start, arrival, len(self.w), self.demonstrator.state, tuple(tricks)))
 
 
+@lru_cache(maxsize=64)
 def reference_speeds(pace: Pace = Pace(), epsilon: float = 0.02, s_max: float = 0.1) -> tuple[float, float]:
     """How fast a multiplication moves the tag: the fastest frame (belt lengths a frame,
     ``tag_speeds``) of multiplying 1 by k (the tag turns in place) and by i (the tag swings

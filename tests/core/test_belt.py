@@ -223,3 +223,14 @@ def test_as_belt_state_repairs_stored_geodesics():
     assert np.linalg.norm(repaired) <= PI and repaired[1] == pytest.approx(PI, abs=1e-14)
     np.testing.assert_allclose(belt.as_belt_state([0, 0, 4.0]), [0, 0, 4.0 - 2 * PI], atol=1e-14)
     np.testing.assert_allclose(quat.exp(belt.as_belt_state([1.0, 2.0, 3.0])), quat.exp([1.0, 2.0, 3.0]), atol=1e-15)
+
+
+def test_free_ends_are_the_spines_ends_by_quadrature_for_many_states_at_once():
+    """x(1) of eq. 14 for every state of a batch, including the straight belt, tiny angles
+    (the series branch) and the full turn, against Simpson quadrature of the tangent."""
+    states = np.array(list(STATES.values()), dtype=float)
+    expected = np.array([simpson_spine(w, [1.0])[0] for w in states])
+    np.testing.assert_allclose(belt.free_ends(states), expected, atol=1e-12)
+    np.testing.assert_allclose(belt.free_ends(states[-1], length=2.0), 2.0 * expected[-1:], atol=1e-12)
+    with pytest.raises(ValueError, match="pi"):
+        belt.free_ends([[4.0, 0.0, 0.0]])
