@@ -88,6 +88,14 @@ def on_change(scene, depsgraph=None):
     check(scene)
 
 
+@persistent
+def on_load(*_args):
+    """A file opened: forget the stale followers, which were named in the file before."""
+    global _found
+    _stale.clear()
+    _found = None
+
+
 def stop():
     """Forget the stale followers and the pending resampling (the add-on is being disabled)."""
     global _found

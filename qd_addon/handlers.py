@@ -100,6 +100,7 @@ def on_load(*_args):
 
 HANDLERS = (
     (bpy.app.handlers.frame_change_pre, on_frame_change),
+    (bpy.app.handlers.load_post, follow_updates.on_load),  # before on_load, which may mark them again
     (bpy.app.handlers.load_post, on_load),
     (bpy.app.handlers.undo_post, on_load),
     (bpy.app.handlers.redo_post, on_load),

@@ -395,6 +395,32 @@ def test_a_changed_animation_is_noticed_and_sampled_again(empty_scene):
     assert twist_degrees(belt, 49) == pytest.approx(0.0, abs=1e-3)
 
 
+def test_a_new_file_forgets_the_stale_followers_of_the_file_before(empty_scene):
+    """Stale followers are known by name: a new file's follower of the same names is not stale."""
+    from qd_addon import follow_updates
+
+    def stale_follower(scene):
+        cube = spinning_cube(scene, "XYZ", turns=1.0, frames=49)
+        bpy.ops.qd.attach_belt()
+        (belt,) = followers(scene)
+        curve = next(c for c in animation.fcurve_collection(cube) if c.data_path == "rotation_euler")
+        curve.keyframe_points[-1].co[1] += math.pi
+        curve.update()
+        scene.frame_set(48)
+        return belt
+
+    belt = stale_follower(empty_scene)
+    assert follow_updates.is_stale(empty_scene, belt)
+    names = empty_scene.name, belt.name
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    spinning_cube(scene, "XYZ", turns=1.0, frames=49)
+    bpy.ops.qd.attach_belt()
+    (belt,) = followers(scene)
+    scene.frame_set(49)
+    assert (scene.name, belt.name) == names and not follow_updates.is_stale(scene, belt)
+
+
 def recorded(draw_function):
     """The calls a draw function makes on a recording layout (the bpy module has no window)."""
     import types
