@@ -26,7 +26,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from scripts.qd_pipeline import output, regions, scene
+from scripts.qd_pipeline import holds, output, regions, scene
 
 
 def build(engine, resolution):
@@ -39,7 +39,7 @@ def moving_stretch(built, count):
     """The rendered frames of the tour, and ``count`` consecutive frames, each unlike the one before
     it, from the tour's first such stretch after its first quarter."""
     frames = list(range(built.frame_start, built.frame_end + 1))
-    fresh = output.distinct_frames(built, frames)
+    fresh = holds.distinct_frames(built, frames)
     rendered = [frame for frame, new in zip(frames, fresh) if new]
     for at in range(len(frames) // 4, len(frames) - count):
         if all(fresh[at : at + count]):

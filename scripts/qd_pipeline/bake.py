@@ -2,9 +2,11 @@
 
 The add-on rebuilds belts, Dirac belts and quaternion paths every frame; a render farm's
 Blender has no add-on. Baking replaces that with data Blender animates by itself: one shape
-key a frame for each driven mesh or curve (its value keyed 1 on its frame and 0 elsewhere,
-with constant interpolation), keyed transforms for tags, inner objects and markers, and one
-readout object per distinct text, shown only on its frames. Each kind of driven object says
+key a distinct shape for each driven mesh or curve (its value keyed 1 over the frames that show
+it and 0 elsewhere, with constant interpolation), keyed transforms for tags, inner objects and
+markers, and one readout object per distinct text, shown only on its frames. Only the frames
+that show something new (``holds.distinct_frames``) are evaluated: a hold keeps its frame's
+shape, transforms and text. Each kind of driven object says
 what to bake (``bake_targets``); the baked objects stop being driven (their role cleared), so
 a Blender that does have the add-on renders the same baked frames.
 """
@@ -15,6 +17,7 @@ from qd_addon import handlers
 from qd_addon.blender import animation
 
 from . import glyphs, readout_glyphs
+from .holds import distinct_frames
 
 
 def _key_constant(id_data, data_path, frame_values, index=-1):
@@ -51,21 +54,18 @@ def _positions(obj):
     return np.ascontiguousarray(coordinates.reshape(-1, 4)[:, :3]).ravel()
 
 
-def _shape_keys(obj, frames, positions):
-    """One shape key a frame, its value keyed 1 on its frame and 0 elsewhere (constant)."""
+def _shape_keys(obj, runs, last_frame):
+    """One shape key a run of ``runs`` [(first frame, positions)], its value keyed 1 from its
+    first frame to the next run's (or ``last_frame``) and 0 elsewhere (constant)."""
     obj.shape_key_add(name="Basis", from_mix=False).interpolation = "KEY_LINEAR"
-    for frame, frame_positions in zip(frames, positions):
-        obj.shape_key_add(name=f"frame {frame}", from_mix=False).data.foreach_set("co", frame_positions)
+    for frame, run_positions in runs:
+        obj.shape_key_add(name=f"frame {frame}", from_mix=False).data.foreach_set("co", run_positions)
     keys = obj.data.shape_keys
-    for frame in frames:
+    starts = [frame for frame, _ in runs]
+    for start, end in zip(starts, [*starts[1:], last_frame + 1]):
+        zeros = [f for f in (starts[0], start - 1, end) if f != start and starts[0] <= f <= last_frame]
         _key_constant(
-            keys,
-            f'key_blocks["frame {frame}"].value',
-            [
-                (f, 1.0 if f == frame else 0.0)
-                for f in sorted({frames[0], frame - 1, frame, frame + 1})
-                if frames[0] <= f <= frames[-1]
-            ],
+            keys, f'key_blocks["frame {start}"].value', sorted({start: 1.0, **dict.fromkeys(zeros, 0.0)}.items())
         )
 
 
@@ -115,22 +115,24 @@ def bake_scene(scene):
     readouts = [display for display, _ in readout_glyphs.readouts(scene)]
     shapes, matrices = {o.name: [] for o in shaped}, {o.name: [] for o in moved}
     copies = {r.name: {} for r in readouts}  # readout: {text: (still copy, frames shown)}
-    for frame in frames:
-        scene.frame_set(frame)
-        for obj in shaped:
-            shapes[obj.name].append(_positions(obj))
-        for obj in moved:
-            matrices[obj.name].append(obj.matrix_basis.copy())
+    shown_now = {}
+    for frame, new in zip(frames, distinct_frames(scene, frames)):
+        if new:
+            scene.frame_set(frame)
+            for obj in shaped:
+                shapes[obj.name].append((frame, _positions(obj)))
+            for obj in moved:
+                matrices[obj.name].append((frame, obj.matrix_basis.copy()))
+            shown_now = {display.name: glyphs.text_of(display) for display in readouts}
         for display in readouts:
-            texts = copies[display.name]
-            text = glyphs.text_of(display)
+            texts, text = copies[display.name], shown_now[display.name]
             if text not in texts:
                 texts[text] = (_copy_text(display, len(texts)), set())
             texts[text][1].add(frame)
     for obj in shaped:
-        _shape_keys(obj, frames, shapes[obj.name])
+        _shape_keys(obj, shapes[obj.name], frames[-1])
     for obj in moved:
-        _key_transforms(obj, frames, matrices[obj.name])
+        _key_transforms(obj, *zip(*matrices[obj.name]))
     for display in readouts:
         for copy, shown in copies[display.name].values():
             key_shown(copy, shown, frames)

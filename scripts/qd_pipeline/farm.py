@@ -25,7 +25,7 @@ import bpy
 from qd_addon.exports import safe_write
 from qd_addon.presentation import captions
 
-from . import output, presets
+from . import holds, output, presets
 from .cli import UsageError
 
 PLAN_FORMAT = "qd join plan 1"
@@ -42,7 +42,7 @@ def join_plan(scene, animated, with_chapters):
     fps = scene.render.fps / scene.render.fps_base
     frames = list(range(first, last + 1))
     shows = []
-    for frame, fresh in zip(frames, output.distinct_frames(scene, frames)):
+    for frame, fresh in zip(frames, holds.distinct_frames(scene, frames)):
         shows.append(frame if fresh else shows[-1])
     cues = presets.cues_between(animated, first, last, fps)
     return {

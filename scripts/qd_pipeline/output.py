@@ -17,13 +17,13 @@ import wave
 
 import bpy
 
-from qd_addon.blender import animation
 from qd_addon.exports import safe_write
 from qd_addon.presentation import captions
 
 from . import engines, regions
 from .bake import bake_scene
 from .cli import UsageError
+from .holds import distinct_frames
 from .progress import Progress
 
 FRAME_NAME = re.compile(r"frame_(\d{4,})\.png")
@@ -206,39 +206,6 @@ def _still_settings(scene, compression=KEPT_COMPRESSION):
 def _render_to(scene, path):
     scene.render.filepath = blender_output_path(path)
     bpy.ops.render.render(write_still=True)
-
-
-def animated_ids(scene):
-    """Every data-block of the scene that can carry animation: the scene, its world, and each
-    object with its data, shape keys, materials and their node trees."""
-    ids = [scene, scene.world, scene.world and scene.world.node_tree]
-    for obj in scene.objects:
-        data = obj.data
-        ids += [obj, data, getattr(data, "shape_keys", None)]
-        for slot in obj.material_slots:
-            ids += [slot.material, slot.material and slot.material.node_tree]
-    return list({id(block): block for block in ids if block is not None}.values())
-
-
-def distinct_frames(scene, frames):
-    """Which of ``frames`` (in order) render differently from the frame before (the first does).
-
-    Everything that changes from frame to frame in a scene qd builds is a function of its
-    F-curves: the objects' keyed transforms and visibility, and what the add-on's handlers draw
-    from the keyed states (belts, tags, Dirac belts, paths, readouts). So two frames at which
-    every F-curve has the same value render the same image, and the F-curves are read without
-    evaluating the scene at each frame (``tests/pipeline/test_output.py`` holds this against
-    the evaluated scene for every preset)."""
-    curves = [curve for block in animated_ids(scene) for curve in animation.fcurve_collection(block)]
-    progress = Progress(len(frames), stream=sys.stdout, phase="preparing")
-    previous, new = None, []
-    for frame in frames:
-        values = [curve.evaluate(frame) for curve in curves]
-        new.append(values != previous)
-        previous = values
-        progress.frame_done()
-    progress.finish()
-    return new
 
 
 def render_animation(

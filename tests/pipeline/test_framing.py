@@ -9,7 +9,7 @@ import pytest
 from mathutils import Vector
 
 from qd_addon.blender import lookup
-from scripts.qd_pipeline import output
+from scripts.qd_pipeline import holds
 from scripts.qd_pipeline import scene as scene_module
 from scripts.qd_pipeline.presets import PRESETS
 
@@ -77,11 +77,11 @@ def rendered_boxes(scene, glyph_corners):
 def boxes_at(scene, frames):
     """{frame: ``rendered_boxes``} at each of ``frames`` (ascending), the scene evaluated only
     where it shows something new: a frame at which every F-curve has the value it had at the
-    frame before shows what that frame showed (``output.distinct_frames``, held against the
-    evaluated scene in ``tests/pipeline/test_output.py``), so a frame with no new frame since the
+    frame before shows what that frame showed (``holds.distinct_frames``, held against the
+    evaluated scene in ``tests/pipeline/test_holds.py``), so a frame with no new frame since the
     previous of ``frames`` has its boxes."""
     every = list(range(frames[0], frames[-1] + 1))
-    new = dict(zip(every, output.distinct_frames(scene, every)))
+    new = dict(zip(every, holds.distinct_frames(scene, every)))
     glyph_corners, drawn = {}, {}
     for previous, frame in zip([frames[0] - 1, *frames], frames):
         if any(new[between] for between in range(previous + 1, frame + 1)):

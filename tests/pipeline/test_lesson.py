@@ -15,7 +15,7 @@ from qd_addon.blender import animation, lookup
 from qd_addon.presentation import captions, typeset
 from qd_addon.presentation.program import Multiply, MultiplyBy, Pause, Reset
 from scripts import render_movie
-from scripts.qd_pipeline import glyphs, output
+from scripts.qd_pipeline import glyphs, holds
 from scripts.qd_pipeline import scene as pipeline_scene
 from tests.pipeline.conftest import read_png
 from tests.pipeline.test_readout import spelled
@@ -41,14 +41,14 @@ class Track(NamedTuple):
 
 def tag_track(scene, belt):
     """The ``Track`` of ``belt`` as Blender evaluates it. A frame at which every F-curve has the
-    value it had at the frame before shows what that frame showed (``output.distinct_frames``,
-    held against the evaluated scene in ``tests/pipeline/test_output.py``): it has that frame's
+    value it had at the frame before shows what that frame showed (``holds.distinct_frames``,
+    held against the evaluated scene in ``tests/pipeline/test_holds.py``): it has that frame's
     values, unevaluated."""
     tag = lookup.tag_of(belt)
     corners = [np.array(corner) for corner in tag.bound_box]
     frames = list(range(scene.frame_start, scene.frame_end + 1))
     track = []
-    for frame, new in zip(frames, output.distinct_frames(scene, frames)):
+    for frame, new in zip(frames, holds.distinct_frames(scene, frames)):
         if new:
             scene.frame_set(frame)
             matrix = np.array(tag.matrix_world)
@@ -162,7 +162,7 @@ def test_each_caption_is_burnt_in_during_its_cue_only():
     assert animated.cues[1].text == "a caption of my own"
     assert [cue.text for cue in animated.cues[3:]] == ["i j = k, written", "\u00d7 k\nadded", "k k = \u22121\nadded"]
     frames = list(range(scene.frame_start, scene.frame_end + 1))
-    for frame, new in zip(frames, output.distinct_frames(scene, frames)):  # one caption at a time, never none
+    for frame, new in zip(frames, holds.distinct_frames(scene, frames)):  # one caption at a time, never none
         if new:  # else it shows what the frame before showed (``tag_track``)
             scene.frame_set(frame)
             assert sum(not obj.hide_render for obj in texts) == 1, frame

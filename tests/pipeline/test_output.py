@@ -1,7 +1,6 @@
 """Outputs that never lie, tried for real: a full disk, SIGINT, SIGTERM and kill -9 of a running
 render, two runs to one output, long names, stale frames, and the command line's bounds."""
 
-import hashlib
 import os
 import re
 import signal
@@ -9,14 +8,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from qd_addon.exports import safe_write
 from scripts import render_movie
-from scripts.qd_pipeline import output
-from scripts.qd_pipeline import scene as scene_module
-from scripts.qd_pipeline.presets import PRESETS
 from tests.pipeline.conftest import fill, read_png, snapshot, temporaries
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "render_movie.py"
@@ -241,52 +236,3 @@ def test_the_final_message_lists_what_was_written(tmp_path, capsys):
         capsys.readouterr().out.splitlines()[-1],
     )
     assert sorted(os.listdir(frames)) == ["frame_0003.png", "frame_0004.png", "frame_0005.png", "qd-join.json"]
-
-
-def evaluated_signature(scene):
-    """A digest of what a render of the current, evaluated frame depends on that changes from
-    frame to frame: every object's transform and visibility, every mesh's and curve's points and
-    the texts' characters (the reference for ``output.distinct_frames``)."""
-    digest = hashlib.blake2b(digest_size=16)
-    for obj in scene.objects:
-        digest.update(obj.name.encode() + bytes([obj.hide_render]))
-        digest.update(np.array(obj.matrix_world, dtype=np.float32).tobytes())
-        if obj.type == "MESH":
-            points = np.empty(3 * len(obj.data.vertices), dtype=np.float32)
-            obj.data.attributes["position"].data.foreach_get("vector", points)
-            digest.update(points.tobytes())
-        elif obj.type == "CURVE":
-            for spline in obj.data.splines:
-                points = np.empty(4 * len(spline.points), dtype=np.float32)
-                spline.points.foreach_get("co", points)
-                digest.update(points.tobytes())
-        digest.update(str(obj.get("qd_text", "")).encode())
-    return digest.digest()
-
-
-# One preset of each way of building a scene (presets.py), the orbiting camera and the belt's frame.
-EVERY_BUILD = ["fig1", "fig2", "hold-k", "tetrahedron", "belt-trick", "fig7", "follow", "fig8"]
-
-
-@pytest.mark.parametrize(
-    "preset, options",
-    [(name, {}) for name in EVERY_BUILD] + [("ijk", {"camera": "orbit"}), ("i j", {"show_frame": True})],
-)
-def test_the_frames_found_distinct_are_those_the_evaluated_scene_shows_changed(preset, options):
-    """``distinct_frames`` reads the F-curves only; the scene evaluated frame by frame (the
-    handlers drawing every belt, path and readout) changes at exactly those frames: between
-    holds, and at every frame while the camera orbits."""
-    assert {PRESETS[name].build.__name__ for name in EVERY_BUILD} == {
-        preset.build.__name__ for preset in PRESETS.values()
-    }
-    built, _, _ = scene_module.build_scene(
-        scene_module.SceneOptions(program=preset, resolution=(64, 36), fps=2, **options)
-    )
-    frames = list(range(built.frame_start, built.frame_end + 1))
-    signatures = []
-    for frame in frames:
-        built.frame_set(frame)
-        signatures.append(evaluated_signature(built))
-    changed = [n == 0 or signatures[n] != signatures[n - 1] for n in range(len(frames))]
-    assert output.distinct_frames(built, frames) == changed
-    assert (sum(changed) == len(frames)) == (options.get("camera") == "orbit")

@@ -18,8 +18,13 @@ def test_the_flag_reaches_every_belt_and_the_frames_bake(tmp_path):
     shown = [belt_frame.find(belt) for belt in animated.belts]
     assert len(shown) == 3 and None not in shown
     built.frame_end = built.frame_start + 3  # a few frames are enough to bake
+    drawn = []
+    for frame in range(built.frame_start, built.frame_end + 1):
+        built.frame_set(frame)
+        drawn.append([tuple(vertex.co) for arrows in shown for vertex in arrows.data.vertices])
+    shapes = 1 + sum(drawn[n] != drawn[n - 1] for n in range(1, len(drawn)))
     bake.bake_scene(built)
-    assert all(len(frame.data.shape_keys.key_blocks) == 1 + 4 for frame in shown)  # the basis and a key a frame
+    assert all(len(frame.data.shape_keys.key_blocks) == 1 + shapes for frame in shown)  # the basis and a key a shape
     bpy.ops.wm.read_homefile(use_empty=True)
 
 
