@@ -3,7 +3,7 @@
 import bpy
 
 import qd_addon
-from qd_addon import handlers, properties
+from qd_addon import follow_updates, handlers, properties
 from qd_addon.ui import interactive, operators, overlay, panel
 
 CLASSES = properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES
@@ -11,12 +11,10 @@ CLASS_NAMES = [cls.__name__ for cls in CLASSES]
 
 
 def our_handlers():
-    return [
-        h
-        for registered_list, _ in handlers.HANDLERS
-        for h in registered_list
-        if getattr(h, "__module__", "") == handlers.__name__
-    ]
+    """The add-on's functions in Blender's handler lists that it uses (each list counted once)."""
+    lists = {id(registered_list): registered_list for registered_list, _ in handlers.HANDLERS}.values()
+    modules = {handlers.__name__, follow_updates.__name__}
+    return [h for registered_list in lists for h in registered_list if getattr(h, "__module__", "") in modules]
 
 
 def registered():
@@ -35,7 +33,7 @@ def test_register_unregister_register():
     assert on == {
         "classes": CLASS_NAMES,
         "property": True,
-        "handlers": 7,
+        "handlers": 10,
         "menu": True,
         "operators": True,
         "overlay": True,
