@@ -15,8 +15,7 @@ from scripts.qd_pipeline.contrast import _projected, _render, relative_luminance
 
 SIZES = {"workbench": (320, 180), "cycles": (320, 180), "eevee": (160, 90)}  # EEVEE is slow here
 SHADED = {"workbench": 1.35, "cycles": 1.35, "eevee": 1.25}  # the least ratio read as lit and curved (flat: 1.0)
-# Workbench's 2: FXAA, as its final renders. EEVEE shades the face alike at 1 sample and at 8.
-SAMPLES = {"workbench": 2, "cycles": 8, "eevee": 1}
+SAMPLES = {"workbench": 2, "cycles": 8, "eevee": 8}  # Workbench's 2: FXAA, as its final renders
 
 
 def face_luminance_ratio(built, belt, path):
