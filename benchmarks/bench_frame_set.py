@@ -83,6 +83,7 @@ GN_INPUTS = (
 # cross-section instead, so that the grid's quads are the ribbon's: (+b, +n), (-b, +n),
 # (-b, -n), (+b, -n), that is the corners 0, 1, 3, 2 of ribbon_vertices.
 RIBBON_CORNERS = [0, 1, 2, 3]
+HAS_INPUT_PROPERTIES = "properties" in bpy.types.NodesModifier.bl_rna.properties
 GRID_CORNERS = [0, 1, 3, 2]
 
 
@@ -209,15 +210,28 @@ class GNBelt:
         self.modifier = self.obj.modifiers.new("GN Belt", "NODES")
         self.modifier.node_group = gn_belt_tree(on_mesh)
         self.keys = {item.name: item.identifier for item in self.modifier.node_group.interface.items_tree}
-        path = f'modifiers["{self.modifier.name}"]["{self.keys["w"]}"]'
+        path = self.input_path("w")
         for frame, w in states.items():
-            self.modifier[self.keys["w"]] = w
+            self.set_input("w", w)
             self.obj.keyframe_insert(path, frame=frame)
+
+    def input_path(self, name):
+        """The data path, from the object, of the modifier's input ``name``: an RNA property of
+        ``modifier.properties.inputs`` where the modifier has them (Blender 5.2 and newer), else
+        an ID property of the modifier."""
+        modifier, key = f'modifiers["{self.modifier.name}"]', self.keys[name]
+        return f"{modifier}.properties.inputs.{key}.value" if HAS_INPUT_PROPERTIES else f'{modifier}["{key}"]'
+
+    def set_input(self, name, value):
+        if HAS_INPUT_PROPERTIES:
+            getattr(self.modifier.properties.inputs, self.keys[name]).value = value
+        else:
+            self.modifier[self.keys[name]] = value
 
     def match(self, belt):
         """Take the add-on belt's settings but w (keyed), and its mesh if the tree works on the object's."""
         for name, _, setting in GN_INPUTS[1:]:
-            self.modifier[self.keys[name]] = getattr(belt.qd, setting)
+            self.set_input(name, getattr(belt.qd, setting))
         if self.on_mesh:
             self.obj.data = belt.data.copy()
         self.obj.update_tag()
