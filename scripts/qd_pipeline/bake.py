@@ -81,10 +81,12 @@ def _key_transforms(obj, frames, matrices):
                 point.interpolation = "CONSTANT"
 
 
-def _copy_text(readout, n):
-    """A still copy of a readout showing what it shows now (its mesh holds the glyph indices)."""
+def _copy_text(readout, text, mesh, n):
+    """A still copy of a readout showing ``text``, whose glyphs ``mesh`` holds (a copy of the
+    readout's mesh while it showed the text)."""
     copy = readout.copy()
-    copy.data = readout.data.copy()
+    copy.data = mesh
+    copy[glyphs.TEXT_PROPERTY] = text
     copy.name = f"{readout.name} {n}"
     for key in ("qd_belt", "qd_lines"):
         del copy[key]
@@ -114,7 +116,7 @@ def bake_scene(scene):
             moved += transforms
     readouts = [display for display, _ in readout_glyphs.readouts(scene)]
     shapes, matrices = {o.name: [] for o in shaped}, {o.name: [] for o in moved}
-    copies = {r.name: {} for r in readouts}  # readout: {text: (still copy, frames shown)}
+    texts = {r.name: {} for r in readouts}  # readout: {text: (a copy of its mesh, frames shown)}
     shown_now = {}
     for frame, new in zip(frames, distinct_frames(scene, frames)):
         if new:
@@ -124,18 +126,20 @@ def bake_scene(scene):
             for obj in moved:
                 matrices[obj.name].append((frame, obj.matrix_basis.copy()))
             shown_now = {display.name: glyphs.text_of(display) for display in readouts}
+        # A new text's mesh is copied now and its object made after the loop: an object linked
+        # here would make every later frame change rebuild the depsgraph's relations.
         for display in readouts:
-            texts, text = copies[display.name], shown_now[display.name]
-            if text not in texts:
-                texts[text] = (_copy_text(display, len(texts)), set())
-            texts[text][1].add(frame)
+            seen, text = texts[display.name], shown_now[display.name]
+            if text not in seen:
+                seen[text] = (display.data.copy(), set())
+            seen[text][1].add(frame)
     for obj in shaped:
         _shape_keys(obj, shapes[obj.name], frames[-1])
     for obj in moved:
         _key_transforms(obj, *zip(*matrices[obj.name]))
     for display in readouts:
-        for copy, shown in copies[display.name].values():
-            key_shown(copy, shown, frames)
+        for n, (text, (mesh, shown)) in enumerate(texts[display.name].items()):
+            key_shown(_copy_text(display, text, mesh, n), shown, frames)
         display.hide_render = display.hide_viewport = True
     for obj in driven:
         obj.qd.role = "NONE"  # the handlers and the readouts leave the baked objects alone

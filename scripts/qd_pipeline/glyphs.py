@@ -20,6 +20,7 @@ from qd_addon.presentation import typeset
 GLYPHS = "QD Glyphs"
 NODE_GROUP = "QD Glyph Text"
 GLYPH_ATTRIBUTE, SCALE_ATTRIBUTE = "glyph", "scale"
+TEXT_PROPERTY = "qd_text"  # what a text object shows, as plain text
 FONT_ASSETS = {style: f"fonts/{name}" for style, name in typeset.FONTS.items()}
 # The bold imaginaries in the hues of their axes (``materials.AXIS_COLOURS``: i red, j green, k
 # blue), darkened until each stands at least 4.5:1 against the backdrop (WCAG's ratio for text;
@@ -151,9 +152,9 @@ def write(obj, glyphs, text=None):
     unless the caller has it as ``text``) is kept as ``qd_text`` (for baking, the web twin and
     tests)."""
     text = typeset.text_of(glyphs) if text is None else text
-    if obj.get("qd_text") == text:
+    if obj.get(TEXT_PROPERTY) == text:
         return
-    obj["qd_text"] = text
+    obj[TEXT_PROPERTY] = text
     mesh = obj.data
     mesh.attributes[GLYPH_ATTRIBUTE].data.foreach_set("value", np.array(typeset.glyph_indices(glyphs), dtype=np.int32))
     places = np.array([(glyph.x, glyph.y, 0.0) for glyph in glyphs], dtype=np.float32)
@@ -164,4 +165,4 @@ def write(obj, glyphs, text=None):
 
 def text_of(obj):
     """What a text shows, as plain text (``typeset.text_of``)."""
-    return obj.get("qd_text", "")
+    return obj.get(TEXT_PROPERTY, "")

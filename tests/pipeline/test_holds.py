@@ -7,7 +7,7 @@ import bpy
 import numpy as np
 import pytest
 
-from scripts.qd_pipeline import bake, holds
+from scripts.qd_pipeline import bake, glyphs, holds
 from scripts.qd_pipeline import scene as scene_module
 from scripts.qd_pipeline.presets import PRESETS
 
@@ -71,23 +71,36 @@ def evaluated_state(scene, belt, tag):
     return points, np.array(tag.matrix_world)
 
 
-def test_the_bake_keys_one_shape_a_hold_and_shows_every_frame_as_the_add_on_drew_it():
+def glyph_points(text_object):
+    """What a text's mesh holds: each glyph's index and place."""
+    mesh = text_object.data
+    return [(value.value, tuple(vertex.co)) for value, vertex in zip(mesh.attributes["glyph"].data, mesh.vertices)]
+
+
+def test_the_bake_keys_one_shape_a_hold_and_shows_every_frame_as_the_add_on_drew_it_readout_included():
     built, _, animated = scene_module.build_scene(
         scene_module.SceneOptions(program="i j", resolution=(64, 36), fps=2, axes=False)
     )
     (belt,) = animated.belts
     tag = belt.qd.tag
+    (readout,) = [obj for obj in built.objects if obj.get("qd_belt") == belt]
     frames = list(range(built.frame_start, built.frame_end + 1))
     drawn = []
     for frame in frames:
         built.frame_set(frame)
-        drawn.append(evaluated_state(built, belt, tag))
+        drawn.append((*evaluated_state(built, belt, tag), glyphs.text_of(readout), glyph_points(readout)))
     shapes = 1 + sum(n > 0 and not np.array_equal(drawn[n][0], drawn[n - 1][0]) for n in range(len(frames)))
     assert shapes < len(frames) / 2  # the lesson holds each state
     bake.bake_scene(built)
     assert belt.qd.role == "NONE" and len(belt.data.shape_keys.key_blocks) == 1 + shapes
-    for frame, (points, matrix) in zip(frames[::-1], drawn[::-1]):
+    copies = [obj for obj in built.objects if obj.name.startswith(f"{readout.name} ")]
+    assert len(copies) == len({text for *_, text, _ in drawn})  # a still copy a text
+    for frame, (points, matrix, text, places) in zip(frames[::-1], drawn[::-1]):
         built.frame_set(frame)
         baked_points, baked_matrix = evaluated_state(built, belt, tag)
         np.testing.assert_allclose(baked_points, points, atol=1e-6, err_msg=f"frame {frame}")
         np.testing.assert_allclose(baked_matrix, matrix, atol=1e-6, err_msg=f"frame {frame}")
+        (shown,) = [
+            copy for copy in copies if not copy.evaluated_get(bpy.context.evaluated_depsgraph_get()).hide_render
+        ]
+        assert glyphs.text_of(shown) == text and glyph_points(shown) == places, frame
