@@ -6,9 +6,9 @@ key a distinct shape for each driven mesh or curve (its value keyed 1 over the f
 it and 0 elsewhere, with constant interpolation), keyed transforms for tags, inner objects and
 markers, and one readout object per distinct text, shown only on its frames. Only the frames
 that show something new (``holds.distinct_frames``) are evaluated: a hold keeps its frame's
-shape, transforms and text. Each kind of driven object says
-what to bake (``bake_targets``); the baked objects stop being driven (their role cleared), so
-a Blender that does have the add-on renders the same baked frames.
+shape, transforms and text. Each kind of driven object says what to bake (``bake_targets``);
+the baked objects stop being driven (their role cleared), so a Blender that does have the
+add-on renders the same baked frames.
 """
 
 import numpy as np
