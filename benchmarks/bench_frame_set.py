@@ -292,10 +292,14 @@ class Floor:
 class WritesOnly(Floor):
     """The floor with its arithmetic done beforehand: each frame's vertices looked up, not computed."""
 
-    def set_samples(self, samples, states):
+    def __init__(self, scene, states):
+        super().__init__(scene)
+        self.states = states
+
+    def set_samples(self, samples):
         super().set_samples(samples)
         ribbon = demonstrator_rig.ribbon_of(self.belt.qd)
-        self.shapes = {frame: ribbon.vertices(w) for frame, w in states.items()}
+        self.shapes = {frame: ribbon.vertices(w) for frame, w in self.states.items()}
 
     def vertices(self, w, frame):
         return self.shapes[frame]
@@ -332,10 +336,10 @@ def run():
     for obj in [obj for obj in alone_scene.objects if obj != alone]:
         bpy.data.objects.remove(obj)
     floor = Floor(bpy.data.scenes.new("floor (arithmetic only)"))
-    writes = WritesOnly(bpy.data.scenes.new("writes alone (precomputed)"))
-    bpy.app.handlers.frame_change_pre.extend((floor.move, writes.move))
     frames = range(1, qd_scene.frame_end + 1)
     states = {frame: core_belt.as_belt_state(animation.geodesic_at(belt, frame)) for frame in frames}
+    writes = WritesOnly(bpy.data.scenes.new("writes alone (precomputed)"), states)
+    bpy.app.handlers.frame_change_pre.extend((floor.move, writes.move))
     still_scene = bpy.data.scenes.new("static mesh (baseline)")
     gn_belts = [GNBelt("GN belt, grid in the tree", False, states), GNBelt("GN belt, on the qd mesh", True, states)]
     scenes = [still_scene, *(gn.scene for gn in gn_belts), qd_scene, alone_scene, floor.scene, writes.scene]
@@ -344,7 +348,7 @@ def run():
     for samples in SAMPLE_COUNTS:
         belt.qd.samples = alone.qd.samples = samples
         floor.set_samples(samples)
-        writes.set_samples(samples, states)
+        writes.set_samples(samples)
         show_still_copy(still_scene, belt.data)
         for gn in gn_belts:
             gn.match(belt)

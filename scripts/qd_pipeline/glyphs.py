@@ -149,7 +149,7 @@ def make_text(name, glyphs, material):
 def write(obj, glyphs, text=None):
     """Show ``glyphs`` (as many as the text was made with): their characters, places and
     sizes, written only when the text changed. The shown text (``typeset.text_of(glyphs)``,
-    unless the caller has it as ``text``) is kept as ``qd_text`` (for baking, the web twin and
+    unless the caller has it as ``text``) is kept as ``TEXT_PROPERTY`` (for baking, the web twin and
     tests)."""
     text = typeset.text_of(glyphs) if text is None else text
     if obj.get(TEXT_PROPERTY) == text:

@@ -61,7 +61,7 @@ def test_the_frames_found_distinct_are_those_the_evaluated_scene_shows_changed(p
     assert (sum(changed) == len(frames)) == (options.get("camera") == "orbit")
 
 
-def evaluated_state(scene, belt, tag):
+def evaluated_state(belt, tag):
     """The belt's evaluated vertices (shape keys applied) and the tag's world matrix."""
     evaluated = belt.evaluated_get(bpy.context.evaluated_depsgraph_get())
     mesh = evaluated.to_mesh()
@@ -74,7 +74,10 @@ def evaluated_state(scene, belt, tag):
 def glyph_points(text_object):
     """What a text's mesh holds: each glyph's index and place."""
     mesh = text_object.data
-    return [(value.value, tuple(vertex.co)) for value, vertex in zip(mesh.attributes["glyph"].data, mesh.vertices)]
+    return [
+        (value.value, tuple(vertex.co))
+        for value, vertex in zip(mesh.attributes[glyphs.GLYPH_ATTRIBUTE].data, mesh.vertices)
+    ]
 
 
 def test_the_bake_keys_one_shape_a_hold_and_shows_every_frame_as_the_add_on_drew_it_readout_included():
@@ -88,7 +91,7 @@ def test_the_bake_keys_one_shape_a_hold_and_shows_every_frame_as_the_add_on_drew
     drawn = []
     for frame in frames:
         built.frame_set(frame)
-        drawn.append((*evaluated_state(built, belt, tag), glyphs.text_of(readout), glyph_points(readout)))
+        drawn.append((*evaluated_state(belt, tag), glyphs.text_of(readout), glyph_points(readout)))
     shapes = 1 + sum(n > 0 and not np.array_equal(drawn[n][0], drawn[n - 1][0]) for n in range(len(frames)))
     assert shapes < len(frames) / 2  # the lesson holds each state
     bake.bake_scene(built)
@@ -97,7 +100,7 @@ def test_the_bake_keys_one_shape_a_hold_and_shows_every_frame_as_the_add_on_drew
     assert len(copies) == len({text for *_, text, _ in drawn})  # a still copy a text
     for frame, (points, matrix, text, places) in zip(frames[::-1], drawn[::-1]):
         built.frame_set(frame)
-        baked_points, baked_matrix = evaluated_state(built, belt, tag)
+        baked_points, baked_matrix = evaluated_state(belt, tag)
         np.testing.assert_allclose(baked_points, points, atol=1e-6, err_msg=f"frame {frame}")
         np.testing.assert_allclose(baked_matrix, matrix, atol=1e-6, err_msg=f"frame {frame}")
         (shown,) = [
