@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import qd_addon
 from qd_addon.kinds import demonstrator_rig, follower
-from scripts.qd_pipeline.cli import end_bpy_module_process
+from qd_addon.pipeline.cli import end_bpy_module_process
 
 FRAMES = 250
 PASSES = 5

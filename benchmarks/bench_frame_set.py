@@ -61,7 +61,7 @@ from qd_addon.blender import animation, meshes
 from qd_addon.core import belt as core_belt
 from qd_addon.core import quat
 from qd_addon.kinds import demonstrator_rig
-from scripts.qd_pipeline.cli import end_bpy_module_process
+from qd_addon.pipeline.cli import end_bpy_module_process
 
 PROGRAM = "i j k k"
 SAMPLE_COUNTS = (256, 4096)

@@ -1,5 +1,5 @@
 """What the tour costs at final quality, each frame rendered whole against only where it changed
-(``scripts/qd_pipeline/regions.py``), in each engine.
+(``qd_addon/pipeline/regions.py``), in each engine.
 
 Run: .venv/bin/python benchmarks/bench_lesson.py [--engines cycles,eevee] [--resolution 1280x720]
      [--frames cycles=16,eevee=3]
@@ -26,7 +26,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from scripts.qd_pipeline import holds, output, regions, scene
+from qd_addon.pipeline import holds, output, regions, scene
 
 
 def build(engine, resolution):

@@ -2,7 +2,7 @@
 seconds a frame.
 
 Run: .venv/bin/python benchmarks/bench_look.py [--engines workbench,cycles,eevee] [--skip-times]
-Contrast (targets 3:1 for the tag, 4.5:1 for the text; ``scripts/qd_pipeline/contrast.py`` says
+Contrast (targets 3:1 for the tag, 4.5:1 for the text; ``qd_addon/pipeline/contrast.py`` says
 how the pixels are picked): the tag's median on fig1, hold-k at frame 130 and at the belt trick's
 middle, the text's cores (90th percentile) on fig1 and hold-k, at 640x360 and SAMPLES (8
 anti-aliasing passes in Workbench, 4 samples in Cycles and EEVEE). The suite measures Workbench
@@ -24,7 +24,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from qd_addon.blender import lookup
-from scripts.qd_pipeline import contrast, presets, readout_glyphs, scene
+from qd_addon.pipeline import contrast, presets, readout_glyphs, scene
 
 SAMPLES = {"workbench": 8, "cycles": 4, "eevee": 4}
 TAG_FRAMES = {"fig1": "best", "hold-k": 130, "hold-k trick": "middle"}

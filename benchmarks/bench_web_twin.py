@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import bpy
 
 from qd_addon.exports import web_twin
-from scripts.qd_pipeline import bake, scene, web
+from qd_addon.pipeline import bake, scene, web
 from tests.web.browser import Browser
 
 
@@ -79,4 +79,4 @@ def main(argv=None):
 if __name__ == "__main__":
     code = main()
     sys.stdout.flush()
-    os._exit(code)  # bpy 4.2 and 4.5 crash or hang at interpreter exit (scripts/qd_pipeline/cli.py)
+    os._exit(code)  # bpy 4.2 and 4.5 crash or hang at interpreter exit (qd_addon/pipeline/cli.py)

@@ -18,7 +18,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from scripts.qd_pipeline.cli import command_line_arguments  # noqa: E402 - importable once the repository is on sys.path
+from qd_addon.pipeline.cli import command_line_arguments  # noqa: E402 - importable once the repository is on sys.path
 
 
 def build(output_dir):

@@ -1,89 +1,16 @@
 """Render one chunk of a qd render-farm bundle's frames with stock Blender, no add-on needed:
 
-    blender -b -P farm_chunk.py -- SCENE.blend FRAMES FOLDER PLAN
-    python  -b -P farm_chunk.py -- SCENE.blend FRAMES FOLDER PLAN   (a Python with the bpy module)
+    blender -b -P scripts/farm_chunk.py -- SCENE.blend FRAMES FOLDER PLAN
 
-FRAMES is an Open Job Description range expression such as 1-9,12,20-30:2 (the bundle's Render
-step passes its chunk). Each frame is rendered under a temporary name in FOLDER, read back whole
-and renamed into place, so chunks rendering into one folder at the same time never leave a
-broken frame; after the chunk's first frame, each renders only where it changed
-(``qd_pipeline.regions``); PLAN (what render_movie.py --join needs) is copied beside them the same way. The
-folder is claimed shared: chunks coexist, a whole run into it is refused while they render.
-Exit status as render_movie.py's: 0 done, 2 bad input, 1 a failure, 130 and 143 for signals.
+A thin entry over ``qd_addon.pipeline.farm_chunk`` (a bundle carries its own copy of it).
 """
 
-import collections
-import json
-import re
-import shutil
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # qd's sources: Blender's -P does not add them
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: Blender's -P does not add it
 
-import bpy
-
-from qd_addon.exports import safe_write
-from scripts.qd_pipeline import cli, output, regions
-from scripts.qd_pipeline.cli import UsageError
-
-PROGRAM = "farm_chunk.py"
-RANGE_PART = re.compile(r"(\d+)(?:-(\d+)(?::(\d+))?)?")
-
-
-def frames_of(expression, first, last):
-    """The frames of a range expression, each within first..last; UsageError otherwise."""
-    frames = []
-    for part in expression.split(","):
-        match = RANGE_PART.fullmatch(part.strip())
-        if not match:
-            raise UsageError(f"FRAMES must be a range expression such as 1-9,12, got {expression!r}")
-        start, end, step = (int(group) if group else None for group in match.groups())
-        end = start if end is None else end
-        if not first <= start <= end <= last or step == 0:
-            raise UsageError(f"FRAMES {part}: the scene has frames {first} to {last}")
-        frames += range(start, end + 1, step or 1)
-    return frames
-
-
-def render_whole(scene, path):
-    scene.render.filepath = str(path)
-    bpy.ops.render.render(write_still=True)
-
-
-def render_chunk(argv):
-    if len(argv) != 4:
-        raise UsageError("expected SCENE.blend FRAMES FOLDER PLAN")
-    blend, expression, folder, plan = argv[0], argv[1], Path(argv[2]), Path(argv[3])
-    if not Path(blend).is_file() or not plan.is_file():
-        raise UsageError(f"no such file: {blend if not Path(blend).is_file() else plan}")
-    bpy.ops.wm.open_mainfile(filepath=str(Path(blend).resolve()))
-    scene = bpy.context.scene
-    frames = frames_of(expression, scene.frame_start, scene.frame_end)
-    shown = collections.Counter(json.loads(plan.read_text(encoding="utf-8"))["shows"])
-    smoothing = scene.display.render_aa
-    fractions = []  # of each frame, rendered
-    with safe_write.claimed(folder, shared=True), regions.Regions(scene, output.render_size(scene)) as renderer:
-        folder.mkdir(exist_ok=True)
-        for frame in frames:
-            scene.frame_set(frame)
-            scene.display.render_aa = output.anti_aliasing(scene, smoothing, held=shown[frame] > 1)  # as a local run
-            final = folder / f"frame_{frame:04d}.png"
-            with safe_write.writing(final) as partial:
-                renderer.render(partial.resolve(), render_whole)
-                safe_write.check_png(partial, output.render_size(scene))
-                safe_write.replace(partial, final)
-            fractions.append(renderer.fraction)
-        final = folder / output.JOIN_PLAN
-        with safe_write.writing(final) as partial:
-            shutil.copyfile(plan, partial)
-            safe_write.replace(partial, final)
-    after_first = fractions[1:] or [1.0]
-    print(
-        f"{PROGRAM}: rendered frames {expression} into {folder}, the frames after the first "
-        f"{100 * sum(after_first) / len(after_first):.0f}% of the picture on average"
-    )
-
+from qd_addon.pipeline import cli, farm_chunk
 
 if __name__ == "__main__":
-    cli.exit_with(cli.run(PROGRAM, render_chunk, cli.command_line_arguments()))
+    cli.exit_with(farm_chunk.main(cli.command_line_arguments()))

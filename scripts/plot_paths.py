@@ -17,7 +17,7 @@ figures 4 and 6 colour each path by its t from 0 (blue) to 1 (red); figure 7 col
 geodesic gamma(s) = e^(s w) along itself, from s = 0 (at 1) to s = 1 (at q).
 
 Numpy only: the labels are glyphs of the DejaVu Sans font in assets/fonts, filled by
-scripts/qd_pipeline/raster_text.py (a picture of its own font, the same as the movies' text,
+qd_addon/pipeline/raster_text.py (a picture of its own font, the same as the movies' text,
 with no Blender or imaging library to install). Bad input prints one line naming it and exits
 with status 2.
 """
@@ -32,9 +32,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, 
 
 from qd_addon.core import paths
 from qd_addon.core.belt import check_state
+from qd_addon.pipeline import cli, raster_text
+from qd_addon.pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically
 from qd_addon.presentation.typeset import MINUS
-from scripts.qd_pipeline import cli, raster_text
-from scripts.qd_pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically
 
 AZIMUTH, ELEVATION = 0.35, 0.38  # radians: the viewer from +k towards +i, and above the i-k circle
 BACKGROUND, OUTLINE, INK = np.array([1.0, 1.0, 1.0]), np.array([0.55, 0.58, 0.65]), np.array([0.08, 0.08, 0.1])

@@ -20,10 +20,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, 
 
 import numpy as np
 
-from scripts import render_movie
-from scripts.qd_pipeline import cli, regions
-from scripts.qd_pipeline.engines import ENGINES
-from scripts.qd_pipeline.presets import PRESETS
+from qd_addon.pipeline import cli, regions
+from qd_addon.pipeline import render as render_movie
+from qd_addon.pipeline.engines import ENGINES
+from qd_addon.pipeline.presets import PRESETS
 
 REPO = Path(__file__).resolve().parents[1]
 

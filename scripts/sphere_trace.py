@@ -15,8 +15,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for its packages
 
 from qd_addon.core import sphere_tracing
-from scripts.qd_pipeline import cli
-from scripts.qd_pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically
+from qd_addon.pipeline import cli
+from qd_addon.pipeline.cli import Parser, UsageError, png_path, resolution, write_png_atomically
 
 
 def _vector(text):

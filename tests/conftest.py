@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from scripts.qd_pipeline.cli import end_bpy_module_process
+from qd_addon.pipeline.cli import end_bpy_module_process
 
 
 @pytest.fixture

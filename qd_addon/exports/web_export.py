@@ -9,7 +9,8 @@ import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
-from . import safe_write, web_twin
+from .. import safe_write
+from . import web_twin
 
 
 class QD_OT_export_web_twin(bpy.types.Operator, ExportHelper):

@@ -41,13 +41,12 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from .. import handlers
+from .. import handlers, safe_write
 from ..blender import animation, lookup
 from ..core import quat
 from ..core.belt import as_belt_state
 from ..presentation import captions, morph_keys, typeset
 from ..presentation.readout import readout_text
-from . import safe_write
 
 THREE_VERSION = "0.160.0"
 THREE_INTEGRITY = (
@@ -584,7 +583,7 @@ def _material_colour(name, default):
 
 
 def _inset(belt, copies):
-    """What the page's inset needs (the movies' tag inset, scripts/qd_pipeline/inset.py): the
+    """What the page's inset needs (the movies' tag inset, qd_addon/pipeline/inset.py): the
     tag's nodes, the view from above the demonstrator (right i, up -k, towards the viewer j, in
     the glTF's Y-up world) and the inset's side, five belt half widths."""
     tag = lookup.tag_of(belt)

@@ -289,7 +289,7 @@ def test_the_saved_file_gives_the_same_vertices_in_a_fresh_process(belt, tmp_pat
         "belt = next(o for o in scene.objects if o.qd.role == 'BELT');"
         "co = np.empty(3 * len(belt.data.vertices), np.float32); belt.data.vertices.foreach_get('co', co);"
         f"np.save({str(tmp_path / 'fresh.npy')!r}, co.reshape(-1, 3));"
-        "import os; os._exit(0)"  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see scripts/qd_pipeline/cli.py
+        "import os; os._exit(0)"  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see qd_addon/pipeline/cli.py
     )
     subprocess.run([sys.executable, "-c", script], cwd=REPO, check=True, capture_output=True)
     bpy.context.scene.frame_set(50)

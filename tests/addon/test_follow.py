@@ -154,7 +154,7 @@ def test_a_pose_bone_is_followed_and_the_belt_is_at_the_objects_scale(empty_scen
 
 
 def test_a_follower_is_baked_for_a_blender_without_the_add_on(empty_scene):
-    from scripts.qd_pipeline import bake
+    from qd_addon.pipeline import bake
 
     spinning_cube(empty_scene, "XYZ", frames=25)
     bpy.ops.qd.attach_belt()

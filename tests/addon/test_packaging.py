@@ -35,7 +35,7 @@ result["left"] = {
 }
 with open(report, "w") as out:
     json.dump(result, out)
-os._exit(0)  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see scripts/qd_pipeline/cli.py
+os._exit(0)  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see qd_addon/pipeline/cli.py
 """
 
 

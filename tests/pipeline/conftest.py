@@ -8,7 +8,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from scripts.qd_pipeline import regions
+from qd_addon.pipeline import regions
 
 
 @pytest.fixture(autouse=True)

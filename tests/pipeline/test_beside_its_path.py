@@ -6,7 +6,7 @@ from mathutils import Quaternion, Vector
 
 from qd_addon.blender import lookup
 from qd_addon.kinds import paths_display
-from scripts.qd_pipeline import bake, scene
+from qd_addon.pipeline import bake, scene
 
 
 def marker_and_expected(display, belt):

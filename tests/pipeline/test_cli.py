@@ -10,7 +10,7 @@ import bpy
 import numpy as np
 import pytest
 
-from scripts.qd_pipeline import cli
+from qd_addon.pipeline import cli
 from tests.pipeline.conftest import read_png
 
 

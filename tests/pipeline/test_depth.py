@@ -10,8 +10,8 @@ flat light, no cavity, no shadow) of the same frame is the reference: there the 
 import numpy as np
 import pytest
 
-from scripts.qd_pipeline import scene
-from scripts.qd_pipeline.contrast import _projected, _render, relative_luminance
+from qd_addon.pipeline import scene
+from qd_addon.pipeline.contrast import _projected, _render, relative_luminance
 
 SIZES = {"workbench": (320, 180), "cycles": (320, 180), "eevee": (160, 90)}  # EEVEE is slow here
 SHADED = {"workbench": 1.35, "cycles": 1.35, "eevee": 1.25}  # the least ratio read as lit and curved (flat: 1.0)

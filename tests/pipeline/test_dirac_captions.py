@@ -8,8 +8,8 @@ import re
 import pytest
 
 from qd_addon.kinds import dirac_rig
+from qd_addon.pipeline import scene as scene_module
 from qd_addon.presentation.typeset import MINUS
-from scripts.qd_pipeline import scene as scene_module
 
 
 def build(program):

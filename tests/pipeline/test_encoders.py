@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from scripts import render_movie
+from qd_addon.pipeline import render as render_movie
 from tests.movie_colours import CHAPTERS, FFMPEG, FRAMES, HELD, PACE, SIZE, assert_same_colours, chapter_titles
 
 

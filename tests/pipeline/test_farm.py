@@ -14,9 +14,9 @@ import pytest
 import yaml
 from openjd import model
 
-from qd_addon.exports import safe_write
-from scripts import render_movie
-from scripts.qd_pipeline.cli import UsageError
+from qd_addon import safe_write
+from qd_addon.pipeline import render as render_movie
+from qd_addon.pipeline.cli import UsageError
 from tests.pipeline.conftest import read_png, temporaries
 
 REPO = Path(__file__).resolve().parents[2]
@@ -262,7 +262,7 @@ def test_a_chunk_of_another_animation_is_refused_in_a_folder_of_frames(tmp_path,
 
 
 def test_the_chunk_script_reads_open_job_description_range_expressions():
-    from scripts import farm_chunk
+    from qd_addon.pipeline import farm_chunk
 
     assert farm_chunk.frames_of("1-3,7, 10-14:2", 1, 36) == [1, 2, 3, 7, 10, 12, 14]
     for bad in ("30-40", "0", "5-3", "1-9:0", "a", "1,,2", "-3"):

@@ -7,7 +7,7 @@ import pytest
 
 from qd_addon.blender import quaternion_curves
 from qd_addon.kinds import follower
-from scripts.qd_pipeline import scene as scene_module
+from qd_addon.pipeline import scene as scene_module
 
 
 @pytest.fixture(scope="module")

@@ -9,9 +9,9 @@ import pytest
 from mathutils import Vector
 
 from qd_addon.blender import lookup
-from scripts.qd_pipeline import holds
-from scripts.qd_pipeline import scene as scene_module
-from scripts.qd_pipeline.presets import PRESETS
+from qd_addon.pipeline import holds
+from qd_addon.pipeline import scene as scene_module
+from qd_addon.pipeline.presets import PRESETS
 
 MARGIN = 0.02  # of the frame's width and height
 FRAME_STEP = 4

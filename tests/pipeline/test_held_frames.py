@@ -6,8 +6,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from scripts import render_movie
-from scripts.qd_pipeline import output
+from qd_addon.pipeline import output
+from qd_addon.pipeline import render as render_movie
 from tests.movie_colours import FFMPEG
 
 SIZE = 64, 36

@@ -7,9 +7,9 @@ import bpy
 import numpy as np
 import pytest
 
-from scripts.qd_pipeline import bake, glyphs, holds
-from scripts.qd_pipeline import scene as scene_module
-from scripts.qd_pipeline.presets import PRESETS
+from qd_addon.pipeline import bake, glyphs, holds
+from qd_addon.pipeline import scene as scene_module
+from qd_addon.pipeline.presets import PRESETS
 
 
 def evaluated_signature(scene):

@@ -12,11 +12,11 @@ import pytest
 from bpy_extras.object_utils import world_to_camera_view
 
 from qd_addon.blender import animation, lookup
+from qd_addon.pipeline import glyphs, holds
+from qd_addon.pipeline import render as render_movie
+from qd_addon.pipeline import scene as pipeline_scene
 from qd_addon.presentation import captions, typeset
 from qd_addon.presentation.program import Multiply, MultiplyBy, Pause, Reset
-from scripts import render_movie
-from scripts.qd_pipeline import glyphs, holds
-from scripts.qd_pipeline import scene as pipeline_scene
 from tests.pipeline.conftest import read_png
 from tests.pipeline.test_readout import spelled
 

@@ -2,8 +2,8 @@
 
 import pytest
 
-from scripts import render_movie
-from scripts.qd_pipeline.cli import UsageError
+from qd_addon.pipeline import render as render_movie
+from qd_addon.pipeline.cli import UsageError
 
 
 @pytest.mark.parametrize(

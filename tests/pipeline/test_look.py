@@ -1,7 +1,7 @@
 """The look of the renders: the tag stands out from what is behind it and the text from its
 background (the WCAG contrast ratios); Cycles' engine defaults and its choice of device.
 
-How the pixels are picked (``scripts/qd_pipeline/contrast.py``): each frame is rendered twice,
+How the pixels are picked (``qd_addon/pipeline/contrast.py``): each frame is rendered twice,
 once as it is and once with the measured objects hidden (the tags, or the captions and
 readouts); the measured pixels are those that change by more than a tenth in some channel, each
 one's contrast taken between its two values: the object against exactly what is behind it.
@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 
 from qd_addon.blender import lookup
+from qd_addon.pipeline import engines, glyphs, presets, readout_glyphs, scene
+from qd_addon.pipeline.contrast import contrast_ratio, covered_contrasts, object_contrasts, relative_luminance
 from qd_addon.presentation import typeset
-from scripts.qd_pipeline import engines, glyphs, presets, readout_glyphs, scene
-from scripts.qd_pipeline.contrast import contrast_ratio, covered_contrasts, object_contrasts, relative_luminance
 from tests.pipeline.conftest import read_png
 
 SIZE = (640, 360)  # the text's strokes about two pixels wide, an edge-on tag more than its edges

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from qd_addon.blender import lookup
+from qd_addon.pipeline import render as render_movie
+from qd_addon.pipeline import scene as pipeline_scene
 from qd_addon.presentation import captions
-from scripts import render_movie
-from scripts.qd_pipeline import scene as pipeline_scene
 
 FPS = 30
 PROGRAM = "i j reset"

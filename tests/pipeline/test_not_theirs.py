@@ -16,10 +16,10 @@ from pathlib import Path
 import bpy
 import pytest
 
-from qd_addon.exports import safe_write
+from qd_addon import safe_write
+from qd_addon.pipeline import output
+from qd_addon.pipeline import render as render_movie
 from qd_addon.presentation import captions
-from scripts import render_movie
-from scripts.qd_pipeline import output
 from tests.pipeline.conftest import fill, read_png, snapshot, temporaries
 from tests.pipeline.test_output import one_line
 
@@ -213,7 +213,7 @@ def test_the_in_use_message_names_the_output_that_is_in_use(tmp_path, capsys):
         [
             sys.executable,
             "-c",
-            "import sys, pathlib; from qd_addon.exports import safe_write\n"
+            "import sys, pathlib; from qd_addon import safe_write\n"
             "with safe_write.claimed(pathlib.Path(sys.argv[1])):\n    print('held', flush=True); sys.stdin.read()",
             str(blend),
         ],

@@ -7,9 +7,9 @@ import bpy
 import numpy as np
 import pytest
 
-from scripts import render_movie
-from scripts.qd_pipeline import scene as scene_module
-from scripts.qd_pipeline.viewpoint import ORBIT_PULL_BACK, paper_to_world
+from qd_addon.pipeline import render as render_movie
+from qd_addon.pipeline import scene as scene_module
+from qd_addon.pipeline.viewpoint import ORBIT_PULL_BACK, paper_to_world
 
 
 @pytest.fixture(scope="module")

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from qd_addon.exports import safe_write
-from scripts import render_movie
+from qd_addon import safe_write
+from qd_addon.pipeline import render as render_movie
 from tests.pipeline.conftest import fill, read_png, snapshot, temporaries
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "render_movie.py"

@@ -4,7 +4,7 @@ import io
 
 import pytest
 
-from scripts.qd_pipeline.progress import Progress, duration, progress_line, time_left
+from qd_addon.pipeline.progress import Progress, duration, progress_line, time_left
 
 
 class Clock:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from qd_addon.blender import assets
-from scripts.qd_pipeline import glyphs, raster_text
+from qd_addon.pipeline import glyphs, raster_text
 
 
 def test_coverage_is_the_area_inside_each_pixel():

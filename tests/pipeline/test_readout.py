@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from qd_addon.blender.materials import material
+from qd_addon.pipeline import glyphs, readout_glyphs
 from qd_addon.presentation import typeset
-from scripts.qd_pipeline import glyphs, readout_glyphs
 from tests.addon.helpers import paced_states
 
 MINUS = "\u2212"

@@ -14,8 +14,8 @@ import pytest
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
-from scripts import render_movie
-from scripts.qd_pipeline import output, regions, scene
+from qd_addon.pipeline import output, regions, scene
+from qd_addon.pipeline import render as render_movie
 from tests.pipeline.conftest import read_png
 
 FARM_CHUNK = Path(__file__).resolve().parents[2] / "scripts" / "farm_chunk.py"

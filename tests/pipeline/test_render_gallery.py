@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from scripts import render_gallery, render_movie
+from qd_addon.pipeline import render as render_movie
+from scripts import render_gallery
 from tests.pipeline.conftest import read_png
 
 

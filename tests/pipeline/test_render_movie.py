@@ -9,9 +9,9 @@ import bpy
 import numpy as np
 import pytest
 
-from scripts import render_movie
-from scripts.qd_pipeline import engines, output
-from scripts.qd_pipeline.presets import PRESETS
+from qd_addon.pipeline import engines, output
+from qd_addon.pipeline import render as render_movie
+from qd_addon.pipeline.presets import PRESETS
 from tests.pipeline.conftest import read_png
 
 REPO = Path(__file__).resolve().parents[2]
@@ -89,7 +89,7 @@ for frame in map(int, frames.split(",")):
     scene.render.filepath = f"{folder}/farm_{frame}.png"
     bpy.ops.render.render(write_still=True)
 sys.stdout.flush()
-os._exit(0)  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see scripts/qd_pipeline/cli.py
+os._exit(0)  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see qd_addon/pipeline/cli.py
 """
 
 

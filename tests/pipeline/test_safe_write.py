@@ -8,8 +8,8 @@ import bpy
 import numpy as np
 import pytest
 
-from qd_addon.exports import safe_write
-from scripts.qd_pipeline import cli
+from qd_addon import safe_write
+from qd_addon.pipeline import cli
 from tests.pipeline.conftest import fill, snapshot, temporaries
 
 

@@ -4,9 +4,9 @@ import bpy
 import numpy as np
 
 from qd_addon.kinds import belt_frame
-from scripts import render_movie
-from scripts.qd_pipeline import bake, output, scene
-from scripts.qd_pipeline.contrast import contrast_ratio, relative_luminance
+from qd_addon.pipeline import bake, output, scene
+from qd_addon.pipeline import render as render_movie
+from qd_addon.pipeline.contrast import contrast_ratio, relative_luminance
 from tests.pipeline.conftest import read_png
 from tests.pipeline.test_framing import camera_transform
 

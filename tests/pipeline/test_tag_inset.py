@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from mathutils import Vector
 
-from scripts.qd_pipeline import output
-from scripts.qd_pipeline import scene as scene_module
+from qd_addon.pipeline import output
+from qd_addon.pipeline import scene as scene_module
 from tests.pipeline.conftest import read_png
 from tests.pipeline.test_framing import camera_transform
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from qd_addon.blender import materials
-from scripts.qd_pipeline import engines, glyphs, output
-from scripts.qd_pipeline import scene as scene_module
-from scripts.qd_pipeline.contrast import contrast_ratio, relative_luminance
+from qd_addon.pipeline import engines, glyphs, output
+from qd_addon.pipeline import scene as scene_module
+from qd_addon.pipeline.contrast import contrast_ratio, relative_luminance
 from tests.pipeline.conftest import read_png
 
 

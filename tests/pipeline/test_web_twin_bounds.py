@@ -13,7 +13,9 @@ import bpy
 import pytest
 
 from qd_addon.exports import web_twin
-from scripts import render_movie
+from qd_addon.pipeline import render as render_movie
+
+REPO = Path(__file__).resolve().parents[2]
 
 TINY = ["--resolution", "64x36"]
 PROGRAM = "i j k"
@@ -87,7 +89,7 @@ def test_the_size_bound_counts_most_of_what_a_twin_holds_and_never_more(twin):
 
 def test_the_twins_phases_show_in_order_and_its_sampling_is_timed_from_its_first_frame(tmp_path):
     """In a process of its own, its output a pipe: what a log shows while Blender's lines are hidden."""
-    script = Path(render_movie.__file__)
+    script = REPO / "scripts" / "render_movie.py"
     arguments = ["--resolution", "64x36", "--program", "i j", "--out", str(tmp_path / "t.html")]
     result = subprocess.run([sys.executable, str(script), *arguments], capture_output=True, text=True, check=True)
     lines = result.stdout.splitlines()

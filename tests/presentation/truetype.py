@@ -1,8 +1,8 @@
 """Advance widths of a TrueType font for the tests, in ems: read from its 'cmap' and 'hmtx'
-tables by the project's own font reader (``scripts/qd_pipeline/raster_text.py``, whose outlines
+tables by the project's own font reader (``qd_addon/pipeline/raster_text.py``, whose outlines
 tests/pipeline/test_raster_text.py checks against Blender's)."""
 
-from scripts.qd_pipeline.raster_text import Font
+from qd_addon.pipeline.raster_text import Font
 
 
 def advances(path, characters):

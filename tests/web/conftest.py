@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from qd_addon.blender import animation
-from scripts.qd_pipeline import presets, scene, web
+from qd_addon.pipeline import presets, scene, web
 from tests.pipeline.conftest import read_png
 from tests.web.browser import Browser
 

@@ -16,8 +16,8 @@ import pytest
 from qd_addon.core import belt
 from qd_addon.core.demonstrator import Demonstrator
 from qd_addon.exports import live_page, web_twin
+from qd_addon.pipeline import scene
 from qd_addon.presentation import captions, pacing, program, typeset
-from scripts.qd_pipeline import scene
 from tests.pipeline.conftest import read_png
 from tests.web.conftest import RESOLUTION, SIZE, Twin, inset_backdrop, iou
 

@@ -12,9 +12,10 @@ from pathlib import Path
 import bpy
 import pytest
 
-from qd_addon.exports import safe_write, web_twin
+from qd_addon import safe_write
+from qd_addon.exports import web_twin
+from qd_addon.pipeline import render as render_movie
 from qd_addon.presentation import captions
-from scripts import render_movie
 from tests.pipeline.conftest import snapshot, temporaries
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "render_movie.py"

@@ -6,8 +6,8 @@ import re
 import numpy as np
 
 from qd_addon.exports import web_twin
+from qd_addon.pipeline import readout_glyphs as movie_readout
 from qd_addon.presentation import captions, typeset
-from scripts.qd_pipeline import readout_glyphs as movie_readout
 from tests.web.conftest import SIZE, frames_to_check, inset_backdrop, iou, page_mask, twin_state
 
 MAX_BYTES = 10_000_000

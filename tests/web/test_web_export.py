@@ -9,9 +9,9 @@ import bpy
 import pytest
 
 from qd_addon.exports import web_twin
+from qd_addon.pipeline import render as render_movie
+from qd_addon.pipeline.presets import PRESETS
 from qd_addon.presentation import captions
-from scripts import render_movie
-from scripts.qd_pipeline.presets import PRESETS
 
 REPO = Path(__file__).resolve().parents[2]
 TINY = ["--resolution", "64x36"]

@@ -14,8 +14,8 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from qd_addon.blender import assets, materials
-from qd_addon.presentation import typeset
+from ..blender import assets, materials
+from ..presentation import typeset
 
 GLYPHS = "QD Glyphs"
 NODE_GROUP = "QD Glyph Text"

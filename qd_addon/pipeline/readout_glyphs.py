@@ -11,10 +11,9 @@ import functools
 
 import bpy
 
-from qd_addon.blender import animation
-from qd_addon.core.belt import as_belt_state
-from qd_addon.presentation import typeset
-
+from ..blender import animation
+from ..core.belt import as_belt_state
+from ..presentation import typeset
 from . import glyphs
 
 

@@ -19,10 +19,9 @@ import math
 import bpy
 from mathutils import Matrix, Vector
 
-from qd_addon.blender import lookup, materials
-from qd_addon.presentation.tag import HALF_WIDTH as TAG_HALF_WIDTH
-from qd_addon.presentation.tag import LENGTH as TAG_LENGTH
-
+from ..blender import lookup, materials
+from ..presentation.tag import HALF_WIDTH as TAG_HALF_WIDTH
+from ..presentation.tag import LENGTH as TAG_LENGTH
 from . import viewpoint
 
 DISTANCE = 0.5  # from the camera, in front of everything in the scene

@@ -6,8 +6,7 @@ bake keys one shape a hold. Both ask ``distinct_frames``.
 
 import sys
 
-from qd_addon.blender import animation
-
+from ..blender import animation
 from .progress import Progress
 
 

@@ -9,9 +9,9 @@ import contextlib
 import io
 import sys
 
-from qd_addon.exports import live_page, safe_write, web_twin
-from qd_addon.presentation import pacing
-
+from .. import safe_write
+from ..exports import live_page, web_twin
+from ..presentation import pacing
 from . import output, presets, readout_glyphs
 from .cli import UsageError
 from .progress import Progress

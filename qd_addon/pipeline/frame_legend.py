@@ -8,9 +8,8 @@ outlines, made once), hung from the camera like the captions, so a baked file ne
 
 import bpy
 
-from qd_addon.blender import assets, materials
-from qd_addon.kinds import belt_frame
-
+from ..blender import assets, materials
+from ..kinds import belt_frame
 from . import glyphs, viewpoint
 
 NAMES = {"t": "tangent", "b": "binormal", "n": "normal"}

@@ -9,9 +9,10 @@ the whole animation's, so any chunk's folder can be joined once every frame is i
 
 The bundle is a job template in Open Job Description's 2023-09 format with the TASK_CHUNKING
 extension (the format of AWS Deadline Cloud, run on one machine by ``openjd run``): a Render
-step over the frames to render, in chunks (``scripts/farm_chunk.py`` under stock Blender), and a
-Join step (``render_movie.py --join``) that depends on it. The bundle carries qd's Python
-sources for both, so a worker needs Blender and nothing else.
+step over the frames to render, in chunks (``farm_chunk`` under stock Blender), and a Join step
+(``render --join``) that depends on it. The bundle carries qd's Python package and an entry
+script for each step (``qd/farm_chunk.py``, ``qd/render_movie.py``), so a worker needs Blender
+and nothing else.
 """
 
 import json
@@ -22,15 +23,25 @@ from pathlib import Path
 
 import bpy
 
-from qd_addon.exports import safe_write
-from qd_addon.presentation import captions
-
+from .. import safe_write
+from ..presentation import captions
 from . import holds, output, presets
 from .cli import UsageError
 
 PLAN_FORMAT = "qd join plan 1"
-REPOSITORY = Path(__file__).resolve().parents[2]
-CARRIED = ("qd_addon", "scripts/qd_pipeline", "scripts/render_movie.py", "scripts/farm_chunk.py")
+PACKAGE = Path(__file__).resolve().parents[1]  # qd_addon, in a checkout or an installed extension
+ENTRIES = {"farm_chunk.py": "farm_chunk", "render_movie.py": "render"}  # a step's script: the module it runs
+ENTRY = '''"""A qd render-farm bundle's {script}: runs qd_addon.pipeline.{module}, carried beside it."""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the bundle's qd_addon: Blender's -P does not add it
+
+from qd_addon.pipeline import cli, {module}
+
+cli.exit_with({module}.main(cli.command_line_arguments()))
+'''
 BUNDLE_MARK = "# qd render-farm bundle"  # the template's first line: a folder holding it is ours to replace
 TEMPLATE = "template.yaml"
 BUNDLE_NAMES = {TEMPLATE, "parameter_values.yaml", "scene.blend", output.JOIN_PLAN, "qd"}
@@ -205,8 +216,9 @@ def write_bundle(scene, plan, folder, movie_name, chunk_size, verbose=False):
         with output.quiet(verbose):
             output.save_baked(scene, partial / "scene.blend")
         output.write_join_plan(partial, plan_text(plan))
-        for carried in CARRIED:
-            _copy_sources(REPOSITORY / carried, partial / "qd" / carried)
+        _copy_sources(PACKAGE, partial / "qd" / "qd_addon")
+        for script, module in ENTRIES.items():
+            (partial / "qd" / script).write_text(ENTRY.format(script=script, module=module), encoding="utf-8")
         defaults = {
             "Blender": blender_command(),
             "BundleDir": ".",  # default paths are relative to the template's folder
@@ -227,10 +239,6 @@ _JSON_IS_YAML = "written as JSON, which YAML reads as it is"
 
 
 def _copy_sources(source, target):
-    if source.is_file():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(source, target)
-        return
     shutil.copytree(source, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
 
 
@@ -301,5 +309,5 @@ def _blender_script(script, arguments):
     """A step's script: Blender running one of the bundle's qd scripts in the background. A Python
     with the bpy module reads ``-b -P`` as flags of its own (bytes warnings; no script folder on
     sys.path), so one command line serves both."""
-    command = ["-b", "-P", f"{{{{Param.BundleDir}}}}/qd/scripts/{script}", "--", *arguments]
+    command = ["-b", "-P", f"{{{{Param.BundleDir}}}}/qd/{script}", "--", *arguments]
     return {"actions": {"onRun": {"command": "{{Param.Blender}}", "args": command}}}

@@ -14,7 +14,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from qd_addon.blender import assets
+from ..blender import assets
 
 FONT = "fonts/DejaVuSans.ttf"
 CURVE_STEPS = 6  # line segments a quadratic curve is flattened into

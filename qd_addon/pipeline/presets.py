@@ -13,13 +13,12 @@ from dataclasses import dataclass, field, replace
 
 import bpy
 
-from qd_addon import timeline
-from qd_addon.blender import materials
-from qd_addon.core import binary_groups, lift, quat
-from qd_addon.kinds import demonstrator_rig, dirac_rig, follower, paths_display
-from qd_addon.presentation import captions, pacing, program
-from qd_addon.presentation.typeset import MINUS
-
+from .. import timeline
+from ..blender import materials
+from ..core import binary_groups, lift, quat
+from ..kinds import demonstrator_rig, dirac_rig, follower, paths_display
+from ..presentation import captions, pacing, program
+from ..presentation.typeset import MINUS
 from .viewpoint import Look, paper_to_world
 
 END_HOLD_SECONDS = 1.0  # the last state stays a little longer than the holds between moves

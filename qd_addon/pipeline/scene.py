@@ -8,9 +8,8 @@ from dataclasses import dataclass
 
 import bpy
 
-from qd_addon.blender import materials
-from qd_addon.presentation import typeset
-
+from ..blender import materials
+from ..presentation import typeset
 from . import caption_texts, engines, frame_legend, inset, presets, readout_glyphs, viewpoint
 
 # quality: (resolution scale, samples for each engine; for Workbench the anti-aliasing samples,

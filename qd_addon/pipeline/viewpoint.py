@@ -13,7 +13,7 @@ import bpy
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Matrix, Vector
 
-from qd_addon.presentation import eyepoint
+from ..presentation import eyepoint
 
 # A little above the paper's eyepoint (``eyepoint.ELEVATION``): the belt along k, at q = 1 and
 # at every turn, stands taller in the frame, and its two faces still read.

@@ -5,8 +5,7 @@ becomes a glyph text (``glyphs``) centred at the top of the frame, its visibilit
 frames the cue covers, so a baked .blend carries the captions as they are.
 """
 
-from qd_addon.presentation import typeset
-
+from ..presentation import typeset
 from . import glyphs, viewpoint
 from .bake import key_shown
 

@@ -17,9 +17,8 @@ import wave
 
 import bpy
 
-from qd_addon.exports import safe_write
-from qd_addon.presentation import captions
-
+from .. import safe_write
+from ..presentation import captions
 from . import engines, regions
 from .bake import bake_scene
 from .cli import UsageError

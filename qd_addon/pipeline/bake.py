@@ -13,9 +13,8 @@ add-on renders the same baked frames.
 
 import numpy as np
 
-from qd_addon import handlers
-from qd_addon.blender import animation
-
+from .. import handlers
+from ..blender import animation
 from . import glyphs, readout_glyphs
 from .holds import distinct_frames
 

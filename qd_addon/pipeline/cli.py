@@ -12,7 +12,7 @@ import zlib
 
 import numpy as np
 
-from qd_addon.exports import safe_write
+from .. import safe_write
 
 CONTROL = re.compile(r"[\x00-\x1f\x7f\u0085\u2028\u2029]")
 
