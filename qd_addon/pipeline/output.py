@@ -625,20 +625,25 @@ def _movie_settings(scene):
 def write_subtitles(movie, cues):
     """The captions beside ``movie`` as WebVTT (x.vtt) and SRT (x.srt), the same cues and timing;
     each read back before it replaces anything. The paths."""
-    written = []
-    for suffix, writer in ((".vtt", captions.webvtt), (".srt", captions.srt)):
-        final = movie.with_suffix(suffix)
-        with safe_write.writing(final) as partial:
-            partial.write_text(writer(cues), encoding="utf-8")
-            try:
-                read_back = captions.parse_subtitles(partial.read_text(encoding="utf-8"))
-            except ValueError as error:
-                raise safe_write.Damaged(str(error)) from None
-            if read_back != captions.as_written(cues):
-                raise safe_write.Damaged("the subtitles do not read back as written")
-            safe_write.replace(partial, final)
-        written.append(final)
-    return written
+    return [
+        write_cues(movie.with_suffix(suffix), cues, writer)
+        for suffix, writer in ((".vtt", captions.webvtt), (".srt", captions.srt))
+    ]
+
+
+def write_cues(final, cues, writer=captions.webvtt):
+    """The ``cues`` as the subtitle file ``final`` (``writer``: ``captions.webvtt`` or ``srt``),
+    read back before it replaces anything; its path."""
+    with safe_write.writing(final) as partial:
+        partial.write_text(writer(cues), encoding="utf-8")
+        try:
+            read_back = captions.parse_subtitles(partial.read_text(encoding="utf-8"))
+        except ValueError as error:
+            raise safe_write.Damaged(str(error)) from None
+        if read_back != captions.as_written(cues):
+            raise safe_write.Damaged("the subtitles do not read back as written")
+        safe_write.replace(partial, final)
+    return final
 
 
 def check_movie(path, count, size):

@@ -33,7 +33,7 @@ from pathlib import Path
 
 from .. import safe_write, timeline
 from ..presentation import captions, pacing, program
-from . import cli, farm, output, presets, scene, web
+from . import cli, espeak, farm, output, presets, scene, voice, web
 from .cli import Parser, UsageError
 
 PROGRAM = "render_movie.py"
@@ -169,6 +169,25 @@ def parse_arguments(argv):
         help=f"a recording ({', '.join(output.AUDIO_SUFFIXES)}) muxed into the movie as AAC from its "
         "first frame; the movie lasts at least as long",
     )
+    lesson.add_argument(
+        "--voice",
+        nargs="?",
+        const=espeak.DEFAULT_VOICE,
+        metavar="VOICE",
+        help=f"a drafted narration instead of a recording: each step's captions (or, with --narration, its "
+        f"cue's words) spoken offline by {espeak.ENGINE}'s VOICE (default {espeak.DEFAULT_VOICE}; en-gb, fr, "
+        f"en-us+f3...), each step lasting until its speech ends and a breath after; the movie carries the "
+        f"voice, and x{voice.NARRATION_SUFFIX} beside its subtitles the narration (a cue a step)",
+    )
+    lesson.add_argument(
+        "--voice-draft",
+        type=Path,
+        metavar="DRAFT.vtt",
+        help="instead of rendering, write the voice's narration as DRAFT.vtt (a cue a step: the words and "
+        "their times) and its sound as DRAFT.wav, to edit or record over; then render with --narration "
+        "DRAFT.vtt and --audio DRAFT.wav (or your recording), or --narration DRAFT.vtt --voice to speak the "
+        "edited words",
+    )
     parser.add_argument(
         "--chapters",
         action=argparse.BooleanOptionalAction,
@@ -201,6 +220,7 @@ def parse_arguments(argv):
     if args.live and (args.frames or args.save_blend):
         raise UsageError("--live computes the animation in the browser: --frames and --save-blend do not apply")
     args.narration_cues = read_narration(args.narration)
+    _check_voice_arguments(args)
     args.audio_seconds = None
     if args.audio is not None:
         if args.kind != "movie":
@@ -218,8 +238,62 @@ def parse_arguments(argv):
         if args.kind == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
             raise UsageError(f"--save-blend {args.save_blend}: put it beside the --out folder of frames, not in it")
     args.subtitles = [] if args.live else [args.out.with_suffix(suffix) for suffix in SUBTITLES.get(args.kind, [])]
+    args.narration_out = voice.narration_path(args.subtitles[0]) if args.voice and not args.voice_draft else None
     check_outputs(args)
+    if args.voice:
+        _check_voice(args)
     return args
+
+
+def _check_voice_arguments(args):
+    """UsageError for --voice and --voice-draft where they do not apply (--voice-draft brings
+    the default voice)."""
+    if args.voice_draft is not None:
+        args.voice = args.voice or espeak.DEFAULT_VOICE
+        if args.voice_draft.suffix != ".vtt":
+            raise UsageError(f"--voice-draft {args.voice_draft}: expected a .vtt path (its .wav beside it)")
+        for path in voice_draft_paths(args):
+            output.check_writable(path)
+            safe_write.check_in_the_way(path)
+    if args.voice is None:
+        return
+    if args.audio is not None:
+        raise UsageError(f"--voice speaks the narration itself: give --voice or --audio {args.audio}, not both")
+    if args.voice_draft is None and args.kind != "movie":
+        raise UsageError(f"--voice: only a movie carries sound (--out x.mp4, not {args.out}), or write --voice-draft")
+    if args.voice_draft is None and not output.can_mux_audio():
+        raise UsageError("--voice: this Blender has no audio library and no ffmpeg to add sound with")
+    if args.join or args.farm_bundle or args.frames or args.live:
+        raise UsageError("--voice times the whole lesson: it goes without --frames, --join, --farm-bundle and --live")
+
+
+def _check_voice(args):
+    """UsageError unless a speech engine is installed, --voice names one of its voices and it
+    can say the words of the narration, or the captions written in the program."""
+    if args.narration_cues is not None:
+        texts, label = [cue.text for cue in args.narration_cues], "the narration's cue"
+    else:
+        texts, label = _program_captions(args.program), "the program's caption"
+    try:
+        voice.check(args.voice, texts, label)
+    except ValueError as error:
+        raise UsageError(f"--voice {args.voice}: {error}") from None
+
+
+def _program_captions(text):
+    """The captions written in the program ``text`` (none for a preset or a program that does not parse)."""
+    if text in presets.PRESETS:
+        return []
+    try:
+        moves = program.parse(text)
+    except ValueError:
+        return []
+    return [caption for move in moves for caption in (move.caption, move.added, move.reached) if caption]
+
+
+def voice_draft_paths(args):
+    """The narration and the recording --voice-draft writes."""
+    return [args.voice_draft, args.voice_draft.with_suffix(".wav")]
 
 
 def _check_farm_arguments(args):
@@ -246,7 +320,7 @@ def check_outputs(args):
     """Before any work: nothing at an output's path that the run would not write there
     (safe_write.NotOurs), a folder of frames that is a link followed to its folder, and every
     path Blender is given within its limit (UsageError)."""
-    files = [path for path in (args.out, *args.subtitles, args.save_blend) if path and path.suffix]
+    files = [path for path in (args.out, *args.subtitles, args.narration_out, args.save_blend) if path and path.suffix]
     for path in files:
         safe_write.check_in_the_way(path)
     folders = {}
@@ -349,13 +423,40 @@ def scene_options(args):
     )
 
 
+def voiced(args):
+    """The lesson's narration drafted by --voice (``voice.draft``): its captions spoken, or the
+    --narration's words; UsageError for what the voice cannot do."""
+    texts = None if args.narration_cues is None else [cue.text for cue in args.narration_cues]
+    try:
+        return voice.draft(scene_options(args), args.voice, texts)
+    except ValueError as error:
+        raise UsageError(f"--voice {args.voice}: {error}") from None
+
+
+def write_voice_draft(args):
+    """--voice-draft: the narration and its recording written; what was written."""
+    drafted = voiced(args)
+    narration, recording = voice_draft_paths(args)
+    voice.write_wav(recording, drafted)
+    output.write_cues(narration, drafted.cues)
+    return (
+        f"the narration {narration} ({len(drafted.cues)} cues) and its voice {recording} "
+        f"({drafted.seconds:.1f} s, {drafted.engine} {drafted.voice})"
+    )
+
+
 def render(argv):
     """Build, render and write what ``argv`` asks for, holding the outputs' locks; UsageError for
     bad input, safe_write.OutputInUse if another run holds an output."""
     started = time.monotonic()
     args = parse_arguments(argv)
     subtitles = args.subtitles
-    outputs = [args.farm_bundle] if args.farm_bundle else [args.out, *subtitles, args.save_blend]
+    if args.voice_draft:
+        outputs = voice_draft_paths(args)
+    elif args.farm_bundle:
+        outputs = [args.farm_bundle]
+    else:
+        outputs = [args.out, *subtitles, args.narration_out, args.save_blend]
     with contextlib.ExitStack() as claims:
         for path in filter(None, outputs):
             claims.enter_context(safe_write.claimed(path, shared=args.kind == "frames" and args.frames is not None))
@@ -365,8 +466,16 @@ def render(argv):
             count = farm.join(args.join, args.out, ANIMATION_FRAMES_MAX, verbose=args.verbose)
             print(f"wrote the movie {args.out} ({count} frames from {args.join}) in {time.monotonic() - started:.1f}s")
             return
+        if args.voice_draft:
+            print(cli.one_line(f"wrote {write_voice_draft(args)} in {time.monotonic() - started:.1f}s"))
+            return
+        options, drafted = scene_options(args), None
+        if args.voice:
+            drafted = voiced(args)
+            options = drafted.narrated(options)
+            args.narration_cues = list(drafted.cues) if args.narration_cues is not None else None
         try:
-            built, preset, animated = scene.build_scene(scene_options(args))
+            built, preset, animated = scene.build_scene(options)
         except ValueError as error:
             raise UsageError(str(error)) from None
         frames = built.frame_end - built.frame_start + 1
@@ -395,14 +504,25 @@ def render(argv):
             wrote = [f"the still {args.out} (frame {frame})"]
         elif args.kind == "movie":
             chapters = presets.chapters(animated, start, end, fps) if args.chapters else None
-            output.render_animation(
-                built, start, end, args.out, args.kind, verbose=args.verbose, chapters=chapters, audio=args.audio
-            )
+            with voice.recording(drafted, args.out) as sound:
+                output.render_animation(
+                    built,
+                    start,
+                    end,
+                    args.out,
+                    args.kind,
+                    verbose=args.verbose,
+                    chapters=chapters,
+                    audio=sound or args.audio,
+                )
             output.write_subtitles(args.out, presets.cues_between(animated, start, end, fps, args.narration_cues))
             wrote = [
                 f"the movie {args.out} ({end - start + 1} frames) with its captions "
                 f"{' and '.join(path.name for path in subtitles)}"
             ]
+            if drafted is not None:
+                output.write_cues(args.narration_out, drafted.cues)
+                wrote[0] += f", its voice ({drafted.engine} {drafted.voice}) and narration {args.narration_out.name}"
         else:
             plan = farm.plan_text(farm.join_plan(built, animated, args.chapters))
             if args.frames is not None:

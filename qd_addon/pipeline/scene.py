@@ -66,18 +66,7 @@ def build_scene(options):
     ValueError (naming it) for a program that is neither a preset nor valid tokens, or a pace
     out of range.
     """
-    preset = presets.preset_for(options.program)
-    pace = presets.pace_for(
-        preset,
-        options.fps,
-        multiply_seconds=options.multiply_seconds,
-        hold_seconds=options.hold_seconds,
-        trick_seconds=options.trick_seconds,
-        pause_seconds=options.pause_seconds,
-        reset_seconds=options.reset_seconds,
-        max_frames=options.max_frames,
-        narration=options.narration or None,
-    )
+    preset, pace = _preset_and_pace(options)
     ensure_addon()
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
@@ -106,6 +95,32 @@ def build_scene(options):
         viewpoint.orbit(camera, preset.look, viewpoint.hold_frames(animated.lesson, scene.frame_end), options.fps)
     scene.frame_set(1)
     return scene, preset, animated
+
+
+def _preset_and_pace(options):
+    preset = presets.preset_for(options.program)
+    pace = presets.pace_for(
+        preset,
+        options.fps,
+        multiply_seconds=options.multiply_seconds,
+        hold_seconds=options.hold_seconds,
+        trick_seconds=options.trick_seconds,
+        pause_seconds=options.pause_seconds,
+        reset_seconds=options.reset_seconds,
+        max_frames=options.max_frames,
+        narration=options.narration or None,
+    )
+    return preset, pace
+
+
+def lesson(options):
+    """The lesson ``build_scene`` would animate, keyed alone in a fresh file (no camera, texts
+    or lights): ``presets.Animated``, for what depends on its steps' words and lengths (a voice).
+    ValueError as ``build_scene``."""
+    preset, pace = _preset_and_pace(options)
+    ensure_addon()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    return presets.animate(bpy.context.scene, preset, pace, options.at_least_seconds)
 
 
 # A readout's em as a share of the frame's height: a digit's ink (0.73 em) at least 18 px

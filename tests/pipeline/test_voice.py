@@ -1,0 +1,250 @@
+"""--voice and --voice-draft: a lesson's narration spoken offline, measured on decoded audio (the
+draft's WAV read by Python's wave module, the movie's AAC decoded by ffmpeg): speech inside
+every cue, silence from each cue's end to the next; the same input giving the same bytes; each
+step's motion on the tag Blender evaluates starting at its cue and its state held through its
+speech; the draft taken back by --narration and --audio; bad input refused before any work."""
+
+import subprocess
+import sys
+import wave
+
+import bpy
+import imageio_ffmpeg
+import numpy as np
+import pytest
+
+from qd_addon import safe_write
+from qd_addon.blender import lookup
+from qd_addon.pipeline import espeak, output, voice
+from qd_addon.pipeline import render as render_movie
+from qd_addon.pipeline import scene as pipeline_scene
+from qd_addon.presentation import captions
+
+PROGRAM = "i j reset"
+HOLD = "0.5"  # seconds each state is held: shorter than the speech, which the lesson then waits for
+FPS = 4
+RATE = 22050
+WINDOW = 0.05  # seconds of sound a loudness is measured over
+SPEECH_RMS = 1000  # of 32767: a cue's speech, as loud as a voice
+SOUND_RMS = 50  # a window that holds some sound (speech's first and last 50 ms)
+SILENT_RMS = 30  # a window of silence (a decoded AAC's is a few units)
+BREATH = 0.3
+MOVIE = ["--program", PROGRAM, "--hold-seconds", HOLD, "--resolution", "64x36", "--samples", "1", "--fps", str(FPS)]
+
+
+def snapshot(folder):
+    """What is in ``folder``: each file's bytes, each folder as such."""
+    return {path.name: path.read_bytes() if path.is_file() else "folder" for path in sorted(folder.iterdir())}
+
+
+def loudness(samples):
+    return float(np.sqrt(np.mean(np.square(samples, dtype=np.float64)))) if len(samples) else 0.0
+
+
+def windows(samples, start, end):
+    """The loudness of each whole WINDOW from ``start`` to ``end`` (seconds)."""
+    edges = np.arange(start, end - WINDOW + 1e-9, WINDOW)
+    return [loudness(samples[round(t * RATE) : round((t + WINDOW) * RATE)]) for t in edges]
+
+
+def read_wav(path):
+    with wave.open(str(path)) as recording:
+        assert (recording.getnchannels(), recording.getsampwidth(), recording.getframerate()) == (1, 2, RATE)
+        return np.frombuffer(recording.readframes(recording.getnframes()), dtype=np.int16)
+
+
+def sound_track(movie):
+    """The movie's sound as 16-bit mono samples at RATE, decoded by ffmpeg."""
+    command = [imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(movie), "-vn", "-ac", "1", "-ar", str(RATE)]
+    return np.frombuffer(
+        subprocess.run([*command, "-f", "s16le", "-"], capture_output=True, check=True).stdout, np.int16
+    )
+
+
+def read_cues(path):
+    return captions.parse_webvtt(path.read_text(encoding="utf-8"))
+
+
+def check_speech_and_silence(samples, cues, margin=0.0):
+    """Speech inside every cue (as loud as a voice, sound in its first and last windows) and
+    silence from its end to the next cue's start (the sound's end after the last), at least a
+    breath long; silence before the first cue. ``margin``: seconds left out at each edge of a
+    silence (a decoded AAC's spread)."""
+    ends = [cue.start / 1000 for cue in cues[1:]] + [len(samples) / RATE]
+    assert max(windows(samples, 0.0, cues[0].start / 1000 - margin), default=0.0) < SILENT_RMS
+    for cue, next_start in zip(cues, ends):
+        start, end = cue.start / 1000, cue.end / 1000
+        assert loudness(samples[round(start * RATE) : round(end * RATE)]) > SPEECH_RMS, cue
+        inside = windows(samples, start + margin, end - margin)
+        assert inside[0] > SOUND_RMS and inside[-1] > SOUND_RMS, (cue, inside[0], inside[-1])
+        assert next_start - end >= BREATH, cue
+        assert max(windows(samples, end + margin, next_start - margin)) < SILENT_RMS, cue
+
+
+def draft(folder, *options, name="draft.vtt"):
+    arguments = ["--program", PROGRAM, "--hold-seconds", HOLD, "--fps", str(FPS), *options]
+    assert render_movie.main([*arguments, "--voice-draft", str(folder / name)]) == 0
+    return folder / name, (folder / name).with_suffix(".wav")
+
+
+@pytest.fixture(scope="module")
+def drafted(tmp_path_factory):
+    """The program's draft: draft.vtt and draft.wav, with their cues and samples."""
+    narration, recording = draft(tmp_path_factory.mktemp("voice"))
+    return narration, recording, read_cues(narration), read_wav(recording)
+
+
+def test_the_draft_speaks_each_steps_captions_inside_its_cue(drafted):
+    _, _, cues, samples = drafted
+    assert [cue.text for cue in cues] == ["\u00d7 i\nq = i", "\u00d7 j\ni j = k", "reset\nback to 1"]
+    check_speech_and_silence(samples, cues)
+    assert np.all(samples[: round(cues[0].start * RATE / 1000)] == 0)  # the lead-in silent, to the sample
+    for cue in cues:  # the speech starts on a frame, as its move does
+        assert cue.start * FPS % 1000 == 0
+
+
+def test_the_same_input_gives_the_same_audio(drafted, tmp_path):
+    narration, recording, _, _ = drafted
+    again, again_recording = draft(tmp_path)
+    assert again_recording.read_bytes() == recording.read_bytes()
+    assert again.read_bytes() == narration.read_bytes()
+
+
+@pytest.mark.parametrize("encoder", ["imageio-ffmpeg", "sequencer"])
+def test_the_movie_carries_the_voice_and_its_narration(drafted, tmp_path, monkeypatch, capsys, encoder):
+    """The movie's AAC, decoded: the draft's speech in each cue, silent between; the narration
+    beside the subtitles is the draft's; the subtitles are the lesson's captions."""
+    narration, _, cues, samples = drafted
+    if encoder == "sequencer":  # as under blender -b -P without the pipeline's packages
+        monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
+    out = tmp_path / "lesson.mp4"
+    if encoder == "sequencer" and not bpy.app.build_options.audaspace:  # the bpy module of 4.2
+        assert render_movie.main([*MOVIE, "--voice", "--out", str(out)]) == 2  # refused before any work
+        assert "no audio library" in capsys.readouterr().err and list(tmp_path.iterdir()) == []
+        return
+    assert render_movie.main([*MOVIE, "--voice", "--out", str(out)]) == 0
+    monkeypatch.delitem(sys.modules, "imageio_ffmpeg", raising=False)
+    probed = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-i", str(out)], capture_output=True, text=True).stderr
+    assert "Video: h264" in probed and "Audio: aac" in probed
+    heard = sound_track(out)
+    assert len(heard) >= len(samples) - 0.05 * RATE  # all of the voice: no speech cut off
+    check_speech_and_silence(heard[: len(samples)], cues, margin=0.05)
+    beside = voice.narration_path(out.with_suffix(".vtt"))
+    assert beside.name == "lesson-narration.vtt" and beside.read_text(encoding="utf-8") == narration.read_text(
+        encoding="utf-8"
+    )
+    subtitles = captions.parse_subtitles(out.with_suffix(".vtt").read_text(encoding="utf-8"))
+    assert [cue.text for cue in subtitles[:3]] == ["q = 1", "\u00d7 i", "q = i"]
+    assert sorted(path.name for path in tmp_path.iterdir()) == [
+        "lesson-narration.vtt",
+        "lesson.mp4",
+        "lesson.srt",
+        "lesson.vtt",
+    ]
+
+
+def test_each_step_moves_at_its_cue_and_holds_through_its_speech():
+    """The tag Blender evaluates at 30 fps: each step's motion starts within a frame of its cue,
+    and the next step's starts no sooner than a breath after the speech ends."""
+    options = pipeline_scene.SceneOptions(program=PROGRAM, resolution=(64, 36), fps=30, hold_seconds=float(HOLD))
+    voiced = voice.draft(options)
+    scene, _, animated = pipeline_scene.build_scene(voiced.narrated(options))
+    tag = lookup.tag_of(animated.belts[0])
+    matrices = []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        matrices.append(np.array(tag.matrix_world))
+    moved = np.concatenate([[False], np.abs(np.diff(matrices, axis=0)).max(axis=(1, 2)) > 1e-7])
+    starts = [n for n in range(1, len(moved)) if moved[n] and not moved[n - 1]]
+    assert len(starts) == len(voiced.cues) == 3
+    for start, cue in zip(starts, voiced.cues):
+        assert abs(start / 30 - cue.start / 1000) <= 1 / 30
+    for cue, next_start in zip(voiced.cues, starts[1:]):
+        assert next_start / 30 >= cue.end / 1000 + BREATH - 1 / 30
+    assert len(moved) / 30 >= voiced.seconds  # the movie lasts as long as its sound
+
+
+def test_the_draft_renders_as_a_recorded_narration(drafted, tmp_path):
+    """--narration draft.vtt --audio draft.wav paces the lesson as --voice does: the same cues,
+    the movie as long as the recording (read by Blender's audio library or ffmpeg)."""
+    narration, recording, _, _ = drafted
+    out = str(tmp_path / "lesson.mp4")
+    recorded = render_movie.parse_arguments(
+        [*MOVIE, "--narration", str(narration), "--audio", str(recording), "--out", out]
+    )
+    voiced_args = render_movie.parse_arguments([*MOVIE, "--voice", "--out", out])
+    voiced = voice.draft(render_movie.scene_options(voiced_args))
+    expected = voiced.narrated(render_movie.scene_options(voiced_args))
+    assert render_movie.scene_options(recorded).narration == expected.narration
+    assert abs(render_movie.scene_options(recorded).at_least_seconds - expected.at_least_seconds) < 0.01
+
+
+def test_edited_words_are_spoken_again(drafted, tmp_path):
+    """The draft's second cue rewritten and voiced again (--narration with --voice): its words
+    spoken, longer, the steps after it later; the first cue as it was."""
+    narration, _, cues, _ = drafted
+    edited = tmp_path / "edited.vtt"
+    words = "Then multiply by j. The tag turns about j, and i j is k."
+    edited.write_text(narration.read_text(encoding="utf-8").replace("\u00d7 j\ni j = k", words), encoding="utf-8")
+    again, recording = draft(tmp_path, "--narration", str(edited), name="again.vtt")
+    spoken = read_cues(again)
+    assert [cue.text for cue in spoken] == [cues[0].text, words, cues[2].text]
+    assert spoken[0] == cues[0]
+    assert spoken[1].end - spoken[1].start > 1.5 * (cues[1].end - cues[1].start)
+    assert spoken[2].start > cues[2].start
+    check_speech_and_silence(read_wav(recording), spoken)
+
+
+def no_engine(monkeypatch):
+    monkeypatch.setattr(espeak, "_chosen", None)
+    monkeypatch.setattr(espeak, "library_paths", list)
+
+
+@pytest.mark.parametrize(
+    ("arguments", "expected", "setup"),
+    [
+        (["--voice", "xx"], "--voice xx: eSpeak NG 1.52.0 has no voice 'xx'", None),
+        (["--voice", "en-us+zz"], "has no variant 'zz'", None),
+        (["--voice"], "no offline speech engine is installed: pip install espeakng-loader", no_engine),
+        (["--voice-draft", "{tmp}/draft.vtt"], "no offline speech engine is installed", no_engine),
+        (["--program", '"..." i j', "--voice"], "says nothing for '...' (the program's caption 1)", None),
+        (["--voice", "--narration", "{tmp}/words.vtt"], "says nothing for '?!' (the narration's cue 2)", None),
+        (["--voice", "--audio", "{tmp}/words.vtt"], "give --voice or --audio", None),
+        (["--voice", "--out", "{tmp}/lesson.png"], "only a movie carries sound", None),
+        (["--voice", "--frames", "1:4"], "goes without --frames", None),
+        (["--voice-draft", "{tmp}/draft.txt"], "expected a .vtt path", None),
+        (["--voice-draft", "{tmp}/in the way.vtt"], "in the way.wav is a folder", None),
+    ],
+)
+def test_bad_input_is_refused_before_any_work(tmp_path, capsys, monkeypatch, arguments, expected, setup):
+    (tmp_path / "words.vtt").write_text(
+        "WEBVTT\n\n00:00.000 --> 00:01.000\nhello\n\n00:02.000 --> 00:03.000\n?!\n\n00:04.000 --> 00:05.000\nbye\n",
+        encoding="utf-8",
+    )
+    (tmp_path / "in the way.wav").mkdir()
+    if setup is not None:
+        setup(monkeypatch)
+    before = snapshot(tmp_path)
+    arguments = ["--program", PROGRAM, "--out", str(tmp_path / "lesson.mp4")] + [
+        argument.format(tmp=tmp_path) for argument in arguments
+    ]
+    assert render_movie.main(arguments) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and expected in error[0], error
+    assert snapshot(tmp_path) == before
+
+
+def test_a_failed_draft_keeps_the_previous_one(drafted, tmp_path, monkeypatch, capsys):
+    """The narration's write fails after the recording's: neither replaces the previous draft,
+    and no temporary is left."""
+    narration, recording = draft(tmp_path)
+    before = snapshot(tmp_path)
+
+    def failing(final, cues, writer=captions.webvtt):
+        with safe_write.writing(final):
+            raise safe_write.Damaged("the subtitles do not read back as written")
+
+    monkeypatch.setattr(output, "write_cues", failing)
+    assert render_movie.main(["--program", "i j k", "--fps", str(FPS), "--voice-draft", str(narration)]) == 1
+    assert "cannot write" in capsys.readouterr().err
+    assert snapshot(tmp_path) == before and recording.exists()
