@@ -8,6 +8,7 @@ import subprocess
 import numpy as np
 import pytest
 
+from qd_addon.blender import lookup
 from qd_addon.pipeline import regions
 
 
@@ -61,3 +62,19 @@ def snapshot(path):
 def temporaries(folder):
     """The run-owned names (temporaries and locks) left in ``folder``."""
     return sorted(entry.name for entry in folder.iterdir() if entry.name.startswith(".qd-"))
+
+
+def tag_moves(scene, animated):
+    """Whether the lead tag, as Blender evaluates it, moved into each frame of the scene (the
+    first: False): moved[n] for the frame shown at n / fps seconds."""
+    tag = lookup.tag_of(animated.belts[0])
+    matrices = []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        matrices.append(np.array(tag.matrix_world))
+    return np.concatenate([[False], np.abs(np.diff(matrices, axis=0)).max(axis=(1, 2)) > 1e-7])
+
+
+def motion_starts(moved):
+    """The frames (from 0) where the tag starts to move after standing still."""
+    return [n for n in range(1, len(moved)) if moved[n] and not moved[n - 1]]

@@ -13,10 +13,10 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from qd_addon.blender import lookup
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline import scene as pipeline_scene
 from qd_addon.presentation import captions
+from tests.pipeline.conftest import motion_starts, tag_moves
 
 FPS = 30
 PROGRAM = "i j reset"
@@ -73,14 +73,8 @@ def test_each_step_starts_at_its_cue_on_the_evaluated_tag(recording):
         program=PROGRAM, resolution=(64, 36), fps=FPS, narration=tuple((c.start, c.end) for c in cues)
     )
     scene, _, animated = pipeline_scene.build_scene(options)
-    tag = lookup.tag_of(animated.belts[0])
-    matrices = []
-    for frame in range(scene.frame_start, scene.frame_end + 1):
-        scene.frame_set(frame)
-        matrices.append(np.array(tag.matrix_world))
-    # moved[n]: the frame shown at n / FPS seconds differs from the one before it
-    moved = np.concatenate([[False], np.abs(np.diff(matrices, axis=0)).max(axis=(1, 2)) > 1e-7])
-    starts = [n for n in range(1, len(moved)) if moved[n] and not moved[n - 1]]
+    moved = tag_moves(scene, animated)
+    starts = motion_starts(moved)
     assert len(starts) == len(cues)
     for start, cue in zip(starts, cues):
         assert abs(start / FPS - cue.start / 1000) <= 1 / FPS

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 from qd_addon import safe_write
-from qd_addon.blender import lookup
 from qd_addon.pipeline import espeak, output, voice
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline import scene as pipeline_scene
 from qd_addon.presentation import captions
+from tests.pipeline.conftest import motion_starts, tag_moves
 
 PROGRAM = "i j reset"
 HOLD = "0.5"  # seconds each state is held: shorter than the speech, which the lesson then waits for
@@ -149,13 +149,8 @@ def test_each_step_moves_at_its_cue_and_holds_through_its_speech():
     options = pipeline_scene.SceneOptions(program=PROGRAM, resolution=(64, 36), fps=30, hold_seconds=float(HOLD))
     voiced = voice.draft(options)
     scene, _, animated = pipeline_scene.build_scene(voiced.narrated(options))
-    tag = lookup.tag_of(animated.belts[0])
-    matrices = []
-    for frame in range(scene.frame_start, scene.frame_end + 1):
-        scene.frame_set(frame)
-        matrices.append(np.array(tag.matrix_world))
-    moved = np.concatenate([[False], np.abs(np.diff(matrices, axis=0)).max(axis=(1, 2)) > 1e-7])
-    starts = [n for n in range(1, len(moved)) if moved[n] and not moved[n - 1]]
+    moved = tag_moves(scene, animated)
+    starts = motion_starts(moved)
     assert len(starts) == len(voiced.cues) == 3
     for start, cue in zip(starts, voiced.cues):
         assert abs(start / 30 - cue.start / 1000) <= 1 / 30
