@@ -445,20 +445,22 @@ def write_voice_draft(args):
     )
 
 
+def outputs(args):
+    """The paths a run of the parsed ``args`` writes (each claimed for the run)."""
+    if args.voice_draft:
+        return voice_draft_paths(args)
+    written = (args.out, *args.subtitles, args.narration_out, args.save_blend)
+    return [args.farm_bundle] if args.farm_bundle else [path for path in written if path]
+
+
 def render(argv):
     """Build, render and write what ``argv`` asks for, holding the outputs' locks; UsageError for
     bad input, safe_write.OutputInUse if another run holds an output."""
     started = time.monotonic()
     args = parse_arguments(argv)
     subtitles = args.subtitles
-    if args.voice_draft:
-        outputs = voice_draft_paths(args)
-    elif args.farm_bundle:
-        outputs = [args.farm_bundle]
-    else:
-        outputs = [args.out, *subtitles, args.narration_out, args.save_blend]
     with contextlib.ExitStack() as claims:
-        for path in filter(None, outputs):
+        for path in outputs(args):
             claims.enter_context(safe_write.claimed(path, shared=args.kind == "frames" and args.frames is not None))
         claims.enter_context(safe_write.together())
         if args.join:

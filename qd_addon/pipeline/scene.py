@@ -59,6 +59,24 @@ def render_size(options):
     return tuple(side - side % 2 if options.even_size else side for side in size)
 
 
+def preset_and_pace(options):
+    """The preset the options name (or run) and its pace; ValueError naming a program that is
+    neither a preset nor valid tokens, or a pace out of range. Builds nothing."""
+    preset = presets.preset_for(options.program)
+    pace = presets.pace_for(
+        preset,
+        options.fps,
+        multiply_seconds=options.multiply_seconds,
+        hold_seconds=options.hold_seconds,
+        trick_seconds=options.trick_seconds,
+        pause_seconds=options.pause_seconds,
+        reset_seconds=options.reset_seconds,
+        max_frames=options.max_frames,
+        narration=options.narration or None,
+    )
+    return preset, pace
+
+
 def build_scene(options):
     """A fresh scene with the preset's demonstrators, keyed at its pace, with camera, lights,
     readout and captions; returns (scene, preset, animated: ``presets.Animated``).
@@ -66,7 +84,7 @@ def build_scene(options):
     ValueError (naming it) for a program that is neither a preset nor valid tokens, or a pace
     out of range.
     """
-    preset, pace = _preset_and_pace(options)
+    preset, pace = preset_and_pace(options)
     ensure_addon()
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
@@ -97,27 +115,11 @@ def build_scene(options):
     return scene, preset, animated
 
 
-def _preset_and_pace(options):
-    preset = presets.preset_for(options.program)
-    pace = presets.pace_for(
-        preset,
-        options.fps,
-        multiply_seconds=options.multiply_seconds,
-        hold_seconds=options.hold_seconds,
-        trick_seconds=options.trick_seconds,
-        pause_seconds=options.pause_seconds,
-        reset_seconds=options.reset_seconds,
-        max_frames=options.max_frames,
-        narration=options.narration or None,
-    )
-    return preset, pace
-
-
 def lesson(options):
     """The lesson ``build_scene`` would animate, keyed alone in a fresh file (no camera, texts
     or lights): ``presets.Animated``, for what depends on its steps' words and lengths (a voice).
     ValueError as ``build_scene``."""
-    preset, pace = _preset_and_pace(options)
+    preset, pace = preset_and_pace(options)
     ensure_addon()
     bpy.ops.wm.read_homefile(use_empty=True)
     return presets.animate(bpy.context.scene, preset, pace, options.at_least_seconds)
