@@ -60,11 +60,11 @@ def check(voice, texts=(), label="text"):
 def _speak(say, voice, max_seconds, label):
     """Each text of ``say`` spoken ('' is silent: None); ValueError naming the ``label`` and
     number of a text the engine says nothing for. (engine, rate, [samples or None])."""
-    spoken = [text for text in say if text]
+    places = [n for n, text in enumerate(say) if text]
     try:
-        engine, rate, parts = espeak.speak(spoken, voice, max_seconds=max_seconds)
+        engine, rate, parts = espeak.speak([say[n] for n in places], voice, max_seconds=max_seconds)
     except espeak.Unspeakable as error:
-        raise ValueError(f"{error} ({label} {say.index(spoken[error.index]) + 1})") from None
+        raise ValueError(f"{error} ({label} {places[error.index] + 1})") from None
     speech = iter(parts)
     return engine, rate, [next(speech) if text else None for text in say]
 

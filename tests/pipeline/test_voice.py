@@ -203,7 +203,7 @@ def no_engine(monkeypatch):
         (["--voice"], "no offline speech engine is installed: pip install espeakng-loader", no_engine),
         (["--voice-draft", "{tmp}/draft.vtt"], "no offline speech engine is installed", no_engine),
         (["--program", '"..." i j', "--voice"], "says nothing for '...' (the program's caption 1)", None),
-        (["--voice", "--narration", "{tmp}/words.vtt"], "says nothing for '?!' (the narration's cue 2)", None),
+        (["--voice", "--narration", "{tmp}/words.vtt"], "says nothing for '?!' (the narration's cue 3)", None),
         (["--voice", "--audio", "{tmp}/words.vtt"], "give --voice or --audio", None),
         (["--voice", "--out", "{tmp}/lesson.png"], "only a movie carries sound", None),
         (["--voice", "--frames", "1:4"], "goes without --frames", None),
@@ -213,7 +213,7 @@ def no_engine(monkeypatch):
 )
 def test_bad_input_is_refused_before_any_work(tmp_path, capsys, monkeypatch, arguments, expected, setup):
     (tmp_path / "words.vtt").write_text(
-        "WEBVTT\n\n00:00.000 --> 00:01.000\nhello\n\n00:02.000 --> 00:03.000\n?!\n\n00:04.000 --> 00:05.000\nbye\n",
+        "WEBVTT\n\n00:00.000 --> 00:01.000\nhello\n\n00:02.000 --> 00:03.000\nhello\n\n00:04.000 --> 00:05.000\n?!\n",
         encoding="utf-8",
     )
     (tmp_path / "in the way.wav").mkdir()
