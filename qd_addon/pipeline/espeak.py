@@ -14,6 +14,7 @@ library only. No bpy here.
 import array
 import ctypes
 import ctypes.util
+import importlib.util
 import json
 import os
 import re
@@ -56,12 +57,11 @@ def library_paths():
     """Where eSpeak NG's library may be, in order: [(library, its data folder or None: where
     the library looks itself)], espeakng-loader's first, then the system's."""
     found = []
-    try:
-        import espeakng_loader
-    except ImportError:
-        pass
-    else:
-        found.append((Path(espeakng_loader.get_library_path()), Path(espeakng_loader.get_data_path())))
+    package = importlib.util.find_spec("espeakng_loader")  # found, not imported: its files are all qd needs
+    if package is not None and package.origin:
+        folder = Path(package.origin).parent
+        name = {"win32": "espeak-ng.dll", "darwin": "libespeak-ng.dylib"}.get(sys.platform, "libespeak-ng.so")
+        found.append((folder / name, folder / "espeak-ng-data"))
     system = ctypes.util.find_library("espeak-ng")
     if system:
         found.append((Path(system), None))
