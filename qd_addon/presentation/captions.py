@@ -14,6 +14,7 @@ Text uses the true minus sign U+2212, × U+00D7 and superscript digits. Times ar
 milliseconds, computed once per frame boundary, so WebVTT and SRT carry identical timing.
 """
 
+import html
 import math
 import re
 from collections.abc import Sequence
@@ -275,17 +276,35 @@ def parse_subtitles(text: str) -> list[Cue]:
 
 _VTT_TIME = r"(?:(\d{2,}):)?([0-5]\d):([0-5]\d)\.(\d{3})"
 _VTT_TIMING = re.compile(rf"^{_VTT_TIME}[ \t]+-->[ \t]+{_VTT_TIME}(?:[ \t].*)?$")
+_VTT_TAG = re.compile(r"<[^>]*(?:>|$)")  # <b>, </i>, <v Teacher>, <c.loud>, <00:01.000>: WebVTT's cue markup
+_VTT_COMMENT = re.compile(r"^NOTE(?:[ \t]|$)")
+_VTT_HEADER_BLOCK = re.compile(r"^(?:STYLE|REGION)[ \t]*$")
 MAX_NARRATION_CHARACTERS = 2_000_000
+MAX_CUE_HOURS = 24  # a narration's cue times, read before any arithmetic on them
 
 
-def _vtt_milliseconds(hours, minutes, seconds, millis):
-    return ((int(hours or 0) * 60 + int(minutes)) * 60 + int(seconds)) * 1000 + int(millis)
+def _vtt_milliseconds(line_number, hours, minutes, seconds, millis):
+    if hours is not None and (len(hours) > 2 or int(hours) > MAX_CUE_HOURS):
+        raise ValueError(
+            f"line {line_number}: a cue time of {hours[:12]}{'...' if len(hours) > 12 else ''} hours is past {MAX_CUE_HOURS}"
+        )
+    total = ((int(hours or 0) * 60 + int(minutes)) * 60 + int(seconds)) * 1000 + int(millis)
+    if total > MAX_CUE_HOURS * 3_600_000:
+        raise ValueError(f"line {line_number}: a cue time past {MAX_CUE_HOURS} hours")
+    return total
+
+
+def webvtt_plain_text(body: str) -> str:
+    """A WebVTT cue's text as plain text, read once: its markup (<b>, <i>, <v Teacher>, <c.x>,
+    timestamps) left out, then its character references (&amp;, &lt;, &nbsp;, &#x2212;...) decoded."""
+    return html.unescape(_VTT_TAG.sub("", body))
 
 
 def parse_webvtt(text: str) -> list[Cue]:
     """The cues of any WebVTT file (a teacher's narration): the header, NOTE, STYLE and REGION
-    blocks skipped, cue identifiers and settings allowed, hours optional; the text kept as
-    written (WebVTT's own escapes). ValueError naming the line that does not parse."""
+    blocks skipped (a block that holds a timing is a cue, whatever its identifier), cue
+    identifiers and settings allowed, hours optional (at most MAX_CUE_HOURS); each cue's text as
+    plain text (``webvtt_plain_text``). ValueError naming the line that does not parse."""
     if len(text) > MAX_NARRATION_CHARACTERS:
         raise ValueError(f"a WebVTT file here has at most {MAX_NARRATION_CHARACTERS} characters, got {len(text)}")
     lines = text.lstrip("\ufeff").replace("\r\n", "\n").replace("\r", "\n").split("\n")
@@ -298,17 +317,23 @@ def parse_webvtt(text: str) -> list[Cue]:
             number += 1
         block = lines[block_start:number]
         number += 1
-        if not block or block[0].startswith(("NOTE", "STYLE", "REGION")):
+        if not block or _VTT_COMMENT.match(block[0]):
             continue
-        timing_line = 1 if len(block) > 1 and "-->" in block[1] else 0  # after a cue identifier
+        timing_line = 0 if "-->" in block[0] else 1 if len(block) > 1 and "-->" in block[1] else None
+        if timing_line is None and _VTT_HEADER_BLOCK.match(block[0]):
+            continue
+        timing_line = timing_line or 0
+        line_number = block_start + timing_line + 1
         timing = _VTT_TIMING.match(block[timing_line].strip())
         if timing is None:
-            raise ValueError(f"line {block_start + timing_line + 1} is not a cue timing: {block[timing_line][:60]!r}")
-        body = "\n".join(block[timing_line + 1 :]).strip()
-        if not body:
-            raise ValueError(f"the cue at line {block_start + timing_line + 1} has no text")
+            raise ValueError(f"line {line_number} is not a cue timing: {block[timing_line][:60]!r}")
+        body = webvtt_plain_text("\n".join(block[timing_line + 1 :])).strip()
+        if not lines_of(body):
+            raise ValueError(f"the cue at line {line_number} has no text")
         groups = timing.groups()
-        result.append(Cue(_vtt_milliseconds(*groups[:4]), _vtt_milliseconds(*groups[4:]), body))
+        result.append(
+            Cue(_vtt_milliseconds(line_number, *groups[:4]), _vtt_milliseconds(line_number, *groups[4:]), body)
+        )
     return result
 
 

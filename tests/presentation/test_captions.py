@@ -1,6 +1,7 @@
 """Captions for every step, as WebVTT, SRT and chapter marks."""
 
 import itertools
+import re
 
 import numpy as np
 import pytest
@@ -176,7 +177,7 @@ def test_a_teachers_webvtt_is_read_as_written():
         "intro\n00:01.500 --> 00:04.000 align:center line:10%\nThis is one,\nthe start.\n\n"
         "01:02:03.004 --> 01:02:05.000\nk &amp; \u2212k\n"
     )
-    assert parse_webvtt(text) == [Cue(1500, 4000, "This is one,\nthe start."), Cue(3723004, 3725000, "k &amp; \u2212k")]
+    assert parse_webvtt(text) == [Cue(1500, 4000, "This is one,\nthe start."), Cue(3723004, 3725000, "k & \u2212k")]
     for bad, message in (
         ("1\n00:00.000 --> 00:01.000\nx\n", "line 1 .* starts with WEBVTT"),
         ("WEBVTT\n\n00:00.000 -> 00:01.000\nx\n", "line 3 is not a cue timing"),
@@ -185,3 +186,52 @@ def test_a_teachers_webvtt_is_read_as_written():
     ):
         with pytest.raises(ValueError, match=message):
             parse_webvtt(bad)
+
+
+@pytest.mark.parametrize(
+    "written, plain",
+    [
+        ("k &amp; \u2212k", "k & \u2212k"),  # WebVTT's escapes, read once
+        ("&lt;b&gt; is a tag", "<b> is a tag"),  # escaped markup is text
+        ("a <b>bold</b> word", "a bold word"),  # markup is read, not shown
+        ("<v Teacher>i j = k</v>", "i j = k"),
+        ("<c.loud>loud</c> and <i>slanted</i> <u>under</u>", "loud and slanted under"),
+        ("<00:00:01.000>timed <lang en>words</lang>", "timed words"),
+        ("&#x2212;1 &#8722;1 &minus;1", "\u22121 \u22121 \u22121"),  # character references, named or numbered
+        ("no&nbsp;break", "no\u00a0break"),
+        ("an unclosed <b tag", "an unclosed"),
+        ("&amp;amp; is written &amp;amp;", "&amp; is written &amp;"),
+    ],
+)
+def test_a_narrations_markup_and_references_are_read_once_to_plain_text(written, plain):
+    (cue,) = parse_webvtt(f"WEBVTT\n\n00:00.000 --> 00:01.000\n{written}\n")
+    assert cue.text == plain
+
+
+def test_plain_text_is_escaped_once_in_each_format_written():
+    cues = parse_webvtt("WEBVTT\n\n00:00.000 --> 00:01.000\nA &amp; B <b>bold</b> &lt;i&gt;\n")
+    assert webvtt(cues).endswith("A &amp; B bold &lt;i&gt;\n\n")  # written once: the reader's escapes, no tag
+    assert srt(cues).endswith("A & B bold <\u2060i>\n\n")  # SubRip has no escapes: a word joiner keeps <i> text
+    assert parse_webvtt(webvtt(cues)) == cues  # read again, the same plain text: nothing grows on each run
+
+
+@pytest.mark.parametrize("identifier", ["NOTEBOOK", "NOTE1", "NOTE-1", "STYLE", "REGION", "STYLES of hold"])
+def test_a_cue_whose_identifier_starts_like_a_block_keyword_is_a_cue(identifier):
+    text = f"WEBVTT\n\nNOTE a comment\n\n{identifier}\n00:00.000 --> 00:01.000\nfirst\n\nNOTE\ntwo lines\n\n"
+    text += "NOTE\tafter a tab\n\n00:02.000 --> 00:03.000\nsecond\n"
+    assert parse_webvtt(text) == [Cue(0, 1000, "first"), Cue(2000, 3000, "second")]
+
+
+@pytest.mark.parametrize(
+    "timing, named",
+    [
+        ("2000:00:00.000 --> 2000:00:01.000", "line 3: a cue time of 2000 hours is past 24"),
+        ("9" * 400 + ":00:00.000 --> " + "9" * 400 + ":00:01.000", "line 3: a cue time of 999999999999... hours"),
+        ("00:00.000 --> 100:00:00.000", "line 3: a cue time of 100 hours"),
+        ("00:00.000 --> 24:00:00.001", "line 3: a cue time past 24 hours"),
+    ],
+)
+def test_cue_times_are_bounded_before_any_arithmetic_on_them(timing, named):
+    with pytest.raises(ValueError, match=re.escape(named)):
+        parse_webvtt(f"WEBVTT\n\n{timing}\nx\n")
+    assert parse_webvtt("WEBVTT\n\n00:00.000 --> 24:00:00.000\nx\n") == [Cue(0, 86_400_000, "x")]
