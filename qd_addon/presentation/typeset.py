@@ -263,20 +263,33 @@ def wrap(text: str, line_width: float) -> list[str]:
 
 
 def fit_caption(text: str, resolution: tuple[int, int], lines: int = CAPTION_LINES) -> str:
-    """``text`` wrapped to the frame of ``resolution`` (its lines joined by newlines); ValueError,
-    saying how many characters fit, if it needs more than ``lines`` lines or a word is wider than
-    the frame."""
+    """``text`` wrapped to the frame of ``resolution`` (its lines joined by newlines); ValueError
+    saying why it does not fit: a word wider than a line (how many characters fit on one), more
+    lines of its own than ``lines``, or more characters than ``lines`` lines take (how many fit)."""
     line_width = caption_width(resolution)
     wrapped = wrap(text, line_width)
-    if len(wrapped) > lines or any(set_width(line) > line_width for line in wrapped):
-        characters = text.replace("\n", "")
-        mean = set_width(characters) / max(1, len(characters))
-        fit = math.floor(lines * line_width / mean)
+    if len(wrapped) <= lines and all(set_width(line) <= line_width for line in wrapped):
+        return "\n".join(wrapped)
+    quoted = repr(text[:40] + "..." if len(text) > 40 else text)
+    size = f"{resolution[0]}x{resolution[1]}"
+    wide = next((word for word in text.split() if set_width(word) > line_width), None)
+    if wide is not None:
+        fit = math.floor(line_width / (set_width(wide) / len(wide)))
         raise ValueError(
-            f"the caption {text[:40] + '...' if len(text) > 40 else text!r} ({len(characters)} characters) "
-            f"does not fit in {lines} lines at {resolution[0]}x{resolution[1]}: about {fit} characters fit"
+            f"the caption {quoted} has a word wider than a line at {size}: {wide[:20] + '...' if len(wide) > 20 else wide!r} "
+            f"({len(wide)} characters; about {fit} fit on a line)"
         )
-    return "\n".join(wrapped)
+    paragraphs = text.count("\n") + 1
+    if paragraphs > lines:
+        raise ValueError(
+            f"the caption {quoted} has {paragraphs} lines of its own, more than the {lines} a caption shows"
+        )
+    characters = text.replace("\n", "")
+    fit = math.floor(lines * line_width / (set_width(characters) / max(1, len(characters))))
+    raise ValueError(
+        f"the caption {quoted} ({len(characters)} characters) does not fit in {lines} lines at {size}: "
+        f"about {fit} characters fit"
+    )
 
 
 # --- the readout: fixed-width fields, no padding -------------------------------------------

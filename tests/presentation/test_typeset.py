@@ -233,5 +233,18 @@ def test_a_caption_that_cannot_fit_in_two_lines_says_how_many_characters_do():
     mean = font_width(text) / len(text)
     assert fit == math.floor(2 * 32 / mean) and 90 <= fit < 139
     assert typeset.fit_caption(text[: fit - 12], (640, 360))  # a little less fits
-    with pytest.raises(ValueError, match="does not fit"):
-        typeset.fit_caption("w" * 40, (640, 360))  # one word wider than the frame
+
+
+@pytest.mark.parametrize("words", ["w" * 40, "a few words then " + "m" * 45, "x" * 200])
+def test_a_word_wider_than_a_line_is_named_as_such_and_the_count_is_true(words):
+    with pytest.raises(ValueError, match="has a word wider than a line at 640x360") as error:
+        typeset.fit_caption(words, (640, 360))
+    word = max(words.split(), key=len)
+    length, fit = map(int, re.search(r"\((\d+) characters; about (\d+) fit on a line\)", str(error.value)).groups())
+    assert length == len(word) and fit < length  # no contradiction: fewer fit than the word has
+    assert font_width(word[:fit]) <= typeset.caption_width((640, 360)) * 1.1  # about that many do fit
+
+
+def test_a_caption_of_more_lines_than_a_caption_shows_says_so():
+    with pytest.raises(ValueError, match="has 3 lines of its own, more than the 2 a caption shows"):
+        typeset.fit_caption("one\ntwo\nthree", (1280, 720))
