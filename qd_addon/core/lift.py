@@ -20,6 +20,26 @@ from . import quat
 from .demonstrator import Demonstrator, State, check_total_steps
 from .quat import QuaternionLike
 
+SMALLEST = 1e-12  # a quaternion shorter than this is no rotation
+
+
+def _scaled(q):
+    """The rows scaled by their largest component (no overflow near the largest floats, zero
+    rows kept zero) and the rows' lengths (inf past the largest float, NaN for a row that is
+    not finite)."""
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        scale = np.max(np.abs(q), axis=1)
+        scaled = q / np.where(scale > 0, scale, 1.0)[:, None]
+        lengths = scale * np.sqrt(np.einsum("ij,ij->i", scaled, scaled))
+    return scaled, np.where(np.all(np.isfinite(q), axis=1), lengths, np.nan)
+
+
+def rotations(quaternions: Sequence[QuaternionLike] | np.ndarray) -> np.ndarray:
+    """Which of the quaternions (n, 4) are rotations: finite, and not zero (the components
+    interpolated from q to -q pass through zero half-way, eq. 3)."""
+    _, lengths = _scaled(np.array(quaternions, dtype=float).reshape(-1, 4))
+    return np.nan_to_num(lengths, nan=0.0) > SMALLEST
+
 
 def unit_quaternions(quaternions: Sequence[QuaternionLike] | np.ndarray) -> np.ndarray:
     """The quaternions (n, 4) as unit quaternions; ValueError naming the first that is zero,
@@ -27,12 +47,12 @@ def unit_quaternions(quaternions: Sequence[QuaternionLike] | np.ndarray) -> np.n
     q = np.array(quaternions, dtype=float)
     if q.ndim != 2 or q.shape[1] != 4 or len(q) == 0:
         raise ValueError(f"expected a sequence of quaternions (n, 4), got shape {q.shape}")
-    lengths = np.sqrt(np.einsum("ij,ij->i", q, q))
-    bad = ~(np.isfinite(lengths) & (lengths > 1e-12))
+    scaled, lengths = _scaled(q)
+    bad = ~(np.nan_to_num(lengths, nan=0.0) > SMALLEST)
     if bad.any():
         first = int(np.argmax(bad))
         raise ValueError(f"quaternion {first} is no rotation: {q[first].tolist()}")
-    return q / lengths[:, None]
+    return scaled / np.linalg.norm(scaled, axis=1)[:, None]
 
 
 def continuous_signs(quaternions: Sequence[QuaternionLike] | np.ndarray) -> np.ndarray:

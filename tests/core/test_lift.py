@@ -87,3 +87,20 @@ def test_no_rotation_is_refused_by_name(bad):
 def test_a_path_too_long_for_one_animation_is_refused_before_any_step():
     with pytest.raises(ValueError, match="rotation path"):
         lift.belt_states(about_k(np.linspace(0, 1200 * math.pi, 4000)), epsilon=0.0005)
+
+
+def test_quaternions_near_the_largest_floats_are_rotations_and_normalize():
+    big32, big64 = float(np.finfo(np.float32).max), float(np.finfo(np.float64).max)
+    q = np.array([[big32, 0, 0, 0], [big32, -big32, big32, big32], [big64, big64, 0, 0], [1e-300, 0, 0, 1e-300]])
+    expected = np.array([[1, 0, 0, 0], [0.5, -0.5, 0.5, 0.5], [math.sqrt(0.5), math.sqrt(0.5), 0, 0], [0, 0, 0, 0]])
+    assert lift.rotations(q).tolist() == [True, True, True, False]  # 1e-300 is below the smallest rotation
+    np.testing.assert_allclose(lift.unit_quaternions(q[:3]), expected[:3], atol=1e-15)
+
+
+def test_the_midpoint_from_q_to_minus_q_and_what_is_not_finite_are_no_rotations():
+    q = np.array([0.5, 0.5, 0.5, 0.5])
+    between = np.array([(1 - t) * q - t * q for t in np.linspace(0, 1, 33)])  # the components interpolated
+    mask = lift.rotations(between)
+    assert mask.sum() == 32 and not mask[16]  # through zero half-way
+    assert lift.path_turn(between[mask]) == pytest.approx(2 * math.pi)  # a full turn on S^3, at once
+    assert lift.rotations([[math.nan, 0, 0, 1], [math.inf, 0, 0, 0], [0, 0, 0, -math.inf]]).tolist() == [False] * 3
