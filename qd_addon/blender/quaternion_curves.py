@@ -100,19 +100,38 @@ def evaluate(owner, frames):
     )
 
 
+def key_quaternions(owner, frames):
+    """The quaternions keyed at ``frames``; ValueError naming the first key that is no rotation
+    (zero, infinite or NaN), its owner and frame."""
+    keys = evaluate(owner, frames)
+    bad = ~lift.rotations(keys)
+    if bad.any():
+        first = int(np.argmax(bad))
+        raise ValueError(
+            f"{owner.label}: the key at frame {frames[first]:g} is no rotation ({keys[first].tolist()}): key a rotation there"
+        )
+    return keys
+
+
+def interpolated_turn(owner, before, frame):
+    """How far the interpolation from key ``before`` to key ``frame`` turns (``lift.path_turn`` of
+    SAMPLES_BETWEEN_KEYS evaluations), over the samples that are rotations: between q and -q the
+    components pass through zero, where the rotation jumps by a full turn on S^3."""
+    samples = evaluate(owner, np.linspace(before, frame, SAMPLES_BETWEEN_KEYS + 1))
+    return lift.path_turn(samples[lift.rotations(samples)])
+
+
 def find_flips(owner):
     """The Flips of one owner: each pair of consecutive keys where the later lies on the far
     side of the earlier (q . q' < 0) or the interpolation between them turns by more than 180
-    degrees (``lift.path_turn`` of SAMPLES_BETWEEN_KEYS evaluations)."""
+    degrees (``interpolated_turn``). ValueError for a key that is no rotation."""
     frames = key_frames(owner)
     if len(frames) < 2:
         return []
-    keys = evaluate(owner, frames)
-    far = set(lift.flips(keys))
+    far = set(lift.flips(key_quaternions(owner, frames)))
     flips = []
     for n in range(1, len(frames)):
-        between = np.linspace(frames[n - 1], frames[n], SAMPLES_BETWEEN_KEYS + 1)
-        turn = lift.path_turn(evaluate(owner, between))
+        turn = interpolated_turn(owner, frames[n - 1], frames[n])
         if n in far or turn > np.pi + 1e-9:
             flips.append(Flip(owner, frames[n - 1], frames[n], n in far, turn))
     return flips
@@ -129,7 +148,7 @@ def negations(owner):
     frames = key_frames(owner)
     if len(frames) < 2:
         return []
-    signs = lift.continuous_signs(evaluate(owner, frames))
+    signs = lift.continuous_signs(key_quaternions(owner, frames))
     points = []
     for frame in (frame for frame, sign in zip(frames, signs) if sign < 0):
         at = [_point_at(curve, frame) if curve is not None else None for curve in owner.curves]

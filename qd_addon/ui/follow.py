@@ -15,6 +15,7 @@ PLACEMENT_ITEMS = (
     ("ORIGIN", "At Origin", "The belt's fixed end at the object's origin"),
 )
 LISTED = 40  # flips listed in the panel; the report counts them all
+FRAME_LIMIT = 1_048_574  # Blender's MAXFRAME: a flip's frames beyond it are no frames of a scene
 
 
 def follower_of(obj):
@@ -116,7 +117,12 @@ class QD_OT_make_quaternion_continuous(_CurvesOperator, bpy.types.Operator):
     def act(self, context, owners):
         negations = [quaternion_curves.negations(owner) for owner in owners]  # all checked before any change
         changed = sum(quaternion_curves.negate(owner, points) for owner, points in zip(owners, negations))
-        left = _find(context.scene, owners)
+        try:
+            left = _find(context.scene, owners)
+        except ValueError:  # the keys as they were: a cancelled operator leaves no undo step
+            for owner, points in zip(owners, negations):
+                quaternion_curves.negate(owner, points)
+            raise
         return f"Negated {changed} key(s) in {len(owners)} quaternion rotation(s); {len(left)} flip(s) left"
 
 
@@ -135,7 +141,14 @@ class QD_OT_jump_to_flip(bpy.types.Operator):
             self.report({"ERROR"}, f"No flip {self.index}: {len(flips)} found; find them again")
             return {"CANCELLED"}
         flip = flips[self.index]
-        context.scene.frame_set(math.floor(0.5 * (flip.before + flip.frame)))
+        middle = 0.5 * (flip.before + flip.frame)
+        if not (math.isfinite(middle) and -FRAME_LIMIT <= middle <= FRAME_LIMIT):
+            self.report(
+                {"ERROR"},
+                f"Flip {self.index} lies between frames {flip.before:g} and {flip.frame:g}: find the flips again",
+            )
+            return {"CANCELLED"}
+        context.scene.frame_set(math.floor(middle))
         return {"FINISHED"}
 
 

@@ -504,3 +504,126 @@ def test_a_path_too_long_for_the_demonstrator_is_refused_and_adds_nothing(empty_
     with pytest.raises(RuntimeError, match="the rotation path could take up to"):
         bpy.ops.qd.attach_belt()
     assert len(bpy.data.objects) == count
+
+
+# --- degenerate keys: q and -q, keys that are no rotation, the largest floats, flips stored bad ---
+
+
+def keyed_cube(quaternions, interpolation="BEZIER"):
+    """A cube keyed with ``quaternions`` (w, x, y, z), ten frames apart from frame 1, written
+    straight into the F-curves (mathutils would normalise them)."""
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.active_object
+    cube.rotation_mode = "QUATERNION"
+    cube.keyframe_insert("rotation_quaternion", frame=1)
+    curves = sorted(
+        (c for c in animation.fcurve_collection(cube) if c.data_path == "rotation_quaternion"),
+        key=lambda c: c.array_index,
+    )
+    for curve in curves:
+        curve.keyframe_points.clear()
+        for n, q in enumerate(quaternions):
+            point = curve.keyframe_points.insert(1 + 10 * n, q[curve.array_index])
+            point.interpolation = interpolation
+        curve.update()
+    return cube
+
+
+def key_points(obj):
+    """Every key of every F-curve as it is, (value, both handles), as text: to compare before and
+    after (a NaN reads as itself)."""
+    return repr(
+        [
+            [(tuple(p.co), tuple(p.handle_left), tuple(p.handle_right)) for p in curve.keyframe_points]
+            for curve in animation.fcurve_collection(obj)
+        ]
+    )
+
+
+GENERAL = tuple(Quaternion(AXIS, 2.0))  # off every principal axis
+
+
+@pytest.mark.parametrize(
+    "keys",
+    [
+        [(1, 0, 0, 0), (-1, 0, 0, 0)],  # 1 to -1: a full turn keyed in quaternions
+        [(0, 0, 0, 1), (0, 0, 0, -1)],  # k to -k
+        [GENERAL, tuple(-c for c in GENERAL)],  # any q to -q
+        [(1, 0, 0, 0), (-1, 0, 0, 0), (1, 0, 0, 0)],  # and back
+    ],
+    ids=["1 to -1", "k to -k", "q to -q", "1 to -1 to 1"],
+)
+@pytest.mark.parametrize("interpolation", ["LINEAR", "BEZIER"])
+def test_keys_q_and_minus_q_are_found_as_full_turns_and_fixed(empty_scene, keys, interpolation):
+    cube = keyed_cube(keys, interpolation)
+    before = []
+    for n in range(len(keys)):
+        empty_scene.frame_set(1 + 10 * n)
+        before.append(cube.matrix_world.copy())
+    assert bpy.ops.qd.find_quaternion_flips() == {"FINISHED"}
+    flips = [(flip.before, flip.frame, flip.far_side) for flip in empty_scene.qd_flips]
+    assert flips == [(1 + 10 * n, 11 + 10 * n, True) for n in range(len(keys) - 1)]
+    first, second = Quaternion(keys[0]), Quaternion(keys[1])
+    assert first.dot(second) == pytest.approx(-1.0)  # mathutils: the far side, yet one rotation
+    assert max(abs(a - b) for u, v in zip(first.to_matrix(), second.to_matrix()) for a, b in zip(u, v)) < 1e-6
+    # the components pass through zero half-way: a whole turn on S^3, at once
+    assert all(flip.turn == pytest.approx(2 * math.pi, abs=1e-4) for flip in empty_scene.qd_flips)
+    assert bpy.ops.qd.make_quaternion_continuous() == {"FINISHED"}
+    values = key_values(cube)
+    np.testing.assert_allclose(values, [keys[0]] * len(keys), atol=1e-7)  # each key now on the first's side
+    for n, matrix in enumerate(before):
+        empty_scene.frame_set(1 + 10 * n)
+        assert max(abs(a - b) for row_a, row_b in zip(cube.matrix_world, matrix) for a, b in zip(row_a, row_b)) < 1e-6
+    assert bpy.ops.qd.find_quaternion_flips() == {"FINISHED"} and len(empty_scene.qd_flips) == 0
+
+
+NO_ROTATION = {  # an F-curve stores inf and the largest double as the largest float, a rotation
+    "zero": (0.0, 0.0, 0.0, 0.0),
+    "minus zero": (-0.0, -0.0, -0.0, -0.0),
+    "NaN": (math.nan, 0.0, 0.0, 0.0),
+    "NaN in z": (0.0, 0.0, 1.0, math.nan),
+}
+
+
+@pytest.mark.parametrize("bad", sorted(NO_ROTATION))
+@pytest.mark.parametrize("operator", ["find_quaternion_flips", "make_quaternion_continuous"])
+def test_a_key_that_is_no_rotation_is_reported_by_its_frame_and_nothing_changes(empty_scene, bad, operator):
+    cube = keyed_cube([(1, 0, 0, 0), (-0.6, 0.8, 0, 0), NO_ROTATION[bad], (0, 0, 1, 0)])
+    empty_scene.qd_flips.add().frame = 7.0  # a list from before: kept as it is
+    keys = key_points(cube)
+    with pytest.raises(RuntimeError, match=r"Cube: the key at frame 21 is no rotation"):
+        getattr(bpy.ops.qd, operator)()
+    assert key_points(cube) == keys
+    assert [flip.frame for flip in empty_scene.qd_flips] == [7.0]
+
+
+@pytest.mark.parametrize(
+    "big",
+    [float(np.finfo(np.float32).max), -float(np.finfo(np.float32).max), math.inf, float(np.finfo(np.float64).max)],
+    ids=["the largest float", "its negative", "inf", "the largest double"],  # the last two stored as the first
+)
+def test_keys_at_the_largest_float_are_fixed_with_every_rotation_kept_and_undone(empty_scene, big):
+    bpy.ops.ed.undo_push(message="start")
+    name = keyed_cube([(1, 0, 0, 0), (-0.6, 0.8, 0, 0), (big, 0, 0, 0), (-1, 0, 0, 0)]).name
+    bpy.ops.ed.undo_push(message="keyed")
+    keyed = key_values(bpy.data.objects[name])
+    assert bpy.ops.qd.find_quaternion_flips("EXEC_DEFAULT", True) == {"FINISHED"}
+    assert bpy.ops.qd.make_quaternion_continuous("EXEC_DEFAULT", True) == {"FINISHED"}
+    fixed = key_values(bpy.data.objects[name])
+    signs = np.sign(fixed[:, 0] * keyed[:, 0] + fixed[:, 1] * keyed[:, 1])
+    np.testing.assert_array_equal(fixed, keyed * signs[:, None])  # each key its own rotation, some negated
+    assert np.all(np.einsum("ij,ij->i", fixed[1:], fixed[:-1]) >= 0)  # each on the side of the one before
+    bpy.ops.ed.undo()
+    np.testing.assert_array_equal(key_values(bpy.data.objects[name]), keyed)
+
+
+@pytest.mark.parametrize("stored", [math.nan, math.inf, -math.inf, 1e30])
+def test_a_flip_stored_at_no_frame_is_reported_and_the_frame_stays(empty_scene, stored):
+    flipped_cube()
+    bpy.ops.qd.find_quaternion_flips()
+    empty_scene.frame_set(5)
+    empty_scene.qd_flips[1].frame = stored
+    with pytest.raises(RuntimeError, match="Flip 1 lies between frames 21 and .*: find the flips again"):
+        bpy.ops.qd.jump_to_flip(index=1)
+    assert empty_scene.frame_current == 5
+    assert bpy.ops.qd.jump_to_flip(index=2) == {"FINISHED"}  # the next works
