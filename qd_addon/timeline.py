@@ -112,7 +112,7 @@ def multiply_generator(belt, scene, generator):
     gens = binary_groups.generators(group_name(belt))
     if generator not in gens:
         raise ValueError(
-            f"unknown generator {generator!r} for the {group_name(belt)}: expected one of {', '.join(gens)}"
+            f"unknown generator {program.shown(generator)} for the {group_name(belt)}: expected one of {', '.join(gens)}"
         )
     move = program.MultiplyBy(generator, 1, name=generator, q=tuple(gens[generator]))
     return animate(belt, scene, [move], group=binary_groups.binary_group(group_name(belt)))

@@ -94,7 +94,9 @@ def resolution(text, example="1280x720", low=16, high=8192):
     try:
         width, height = (int(part) for part in text.lower().split("x"))
     except ValueError:
-        raise UsageError(f"--resolution must be WxH such as {example}, got {text!r}") from None
+        raise UsageError(
+            f"--resolution must be WxH such as {example}, got {text[:40]!r}{'...' if len(text) > 40 else ''}"
+        ) from None
     if not (low <= width <= high and low <= height <= high):
         raise UsageError(f"--resolution {text}: width and height must be between {low} and {high}")
     return width, height

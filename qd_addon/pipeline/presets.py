@@ -415,7 +415,7 @@ def preset_for(text):
         program.parse(text)
     except ValueError as error:
         raise ValueError(
-            f"--program {text!r} is neither a preset ({', '.join(PRESETS)}) nor a program: {error}"
+            f"--program {program.shown(text)} is neither a preset ({', '.join(PRESETS)}) nor a program: {error}"
         ) from None
     return Preset("program", f"the program {text}", _program(text))
 

@@ -40,7 +40,7 @@ from ..core import belt, quat
 from ..core.demonstrator import Demonstrator, State, equator_distance
 from ..core.quat import FloatOrArray, NumberLike, VectorLike
 from . import tag
-from .program import AnyMove, Move, Pause, Reset, parse
+from .program import AnyMove, Move, Pause, Reset, parse, shown
 
 _MAX_RETIMINGS = 12
 TAG_POINTS = tag.speed_points()  # the free end and the default plate's corners (``tag``)
@@ -266,7 +266,7 @@ class _Builder:
         self.w.extend(w)
         self.q.extend(q)
         if len(self.w) > self.pace.max_frames:
-            where = "the lead-in" if move is None else f"move {move.position} {move.token!r}"
+            where = "the lead-in" if move is None else f"move {move.position} {shown(move.token)}"
             raise ValueError(
                 f"the movie would pass {self.pace.max_frames} frames at {where} "
                 f"({self.pace.fps:g} fps): shorten the program or the durations"
@@ -302,9 +302,14 @@ class _Builder:
         if len(self.w) > frame:
             last = self.segments[-1]
             raise ValueError(
-                f"move {move.position} {move.token!r} is due at {frame / self.pace.fps:.2f} s by its "
+                f"move {move.position} {shown(move.token)} is due at {frame / self.pace.fps:.2f} s by its "
                 f"narration cue, but the move before it runs to {len(self.w) / self.pace.fps:.2f} s "
                 f"(it starts at {last.start / self.pace.fps:.2f} s): give that cue more time"
+            )
+        if frame > self.pace.max_frames:  # checked before the held frames are made
+            raise ValueError(
+                f"move {move.position} {shown(move.token)} is due at {frame / self.pace.fps:.2f} s by its narration "
+                f"cue, past the {self.pace.max_frames} frames a movie may last ({self.pace.fps:g} fps)"
             )
         still = frame - len(self.w)
         self._append([self.w[-1]] * still, [self.q[-1]] * still, move)
@@ -323,7 +328,7 @@ class _Builder:
             try:
                 states = move.states(self.demonstrator)
             except ValueError as error:
-                raise ValueError(f"move {move.position} {move.token!r}: {error}") from None
+                raise ValueError(f"move {move.position} {shown(move.token)}: {error}") from None
             still = pace.frames(pace.hold_seconds)
         still = still if hold is None else hold
         tricks = []

@@ -125,17 +125,32 @@ class Pause(Move):
 AnyMove: TypeAlias = Multiply | MultiplyBy | Reset | BeltTrick | Hold | Pause
 
 
+SHOWN_CHARACTERS = 40  # of a token or a program echoed in a message
+
+
+def shown(text: str, limit: int = SHOWN_CHARACTERS) -> str:
+    """``text`` as a message quotes it: its repr, cut after ``limit`` characters ('...' and the
+    length said), so that a long caption or program is never echoed whole."""
+    if len(text) <= limit:
+        return repr(text)
+    return f"{text[:limit]!r}... ({len(text)} characters)"
+
+
 def _problem(position, token, message):
-    return ValueError(f"program token {position} {token!r}: {message}")
+    return ValueError(f"program token {position} {shown(token)}: {message}")
 
 
 def _number(position, token, text, name, maximum):
     try:
         value = float(text)
     except ValueError:
-        raise _problem(position, token, f"{name} {text!r} is not a number") from None
+        raise _problem(position, token, f"{name} {shown(text)} is not a number") from None
     if not (math.isfinite(value) and 0 < value <= maximum):
-        raise _problem(position, token, f"{name} must be in (0, {maximum:g}], got {text}")
+        raise _problem(
+            position,
+            token,
+            f"{name} must be in (0, {maximum:g}], got {text if len(text) <= SHOWN_CHARACTERS else shown(text)}",
+        )
     return value
 
 
@@ -252,7 +267,7 @@ def parse(text: str) -> list[AnyMove]:
         more = f" (and {len(problems) - 5} more)" if len(problems) > 5 else ""
         raise ValueError(f"{'; '.join(problems[:5])}{more}; {SYNTAX}")
     if caption is not None or added is not None:
-        raise ValueError(f"the program ends with a caption ({caption or added!r}) and no move for it")
+        raise ValueError(f"the program ends with a caption ({shown(caption or added)}) and no move for it")
     return moves
 
 

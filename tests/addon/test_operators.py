@@ -297,3 +297,33 @@ def test_the_generator_operator_keys_states_that_land_on_the_element_to_1e_12(be
         final = keyed_states[-1][-1]
         np.testing.assert_allclose(final, expected, atol=1e-12)
         assert np.abs(group[element_index(group, final)] - final).max() < 1e-12
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: bpy.ops.qd.run_program(program='"' + "c" * 10_000 + '" i'),  # a caption past 200 characters
+        lambda: bpy.ops.qd.run_program(program="pause:" + "1" * 10_000),
+        lambda: bpy.ops.qd.run_program(program="x" * 19_000),
+        lambda: bpy.ops.qd.run_program(program='i "' + "c" * 10_000),  # no closing quote
+        lambda: bpy.ops.qd.run_program(program='i +"' + "c" * 190 + '"'),  # a caption with no move after it
+        lambda: bpy.ops.qd.multiply_generator(generator="g" * 10_000),
+    ],
+    ids=["caption", "pause", "token", "unclosed", "trailing caption", "generator"],
+)
+def test_a_report_quotes_a_long_text_in_part(belt, call):
+    before = snapshot(bpy.context.scene)
+    with pytest.raises(RuntimeError) as error:
+        call()
+    assert len(str(error.value)) < 400, len(str(error.value))
+    assert snapshot(bpy.context.scene) == before
+
+
+@pytest.mark.parametrize("text", ["i\x00j", "\x00", "i j\x00"])
+def test_a_program_with_a_nul_is_refused_where_qd_reads_it_whole(belt, text):
+    """Blender's string properties end at a NUL before an operator runs (bpy.ops.qd.run_program
+    receives "i" for "i\\x00j"); the Python API reads the whole text and refuses it."""
+    before = snapshot(bpy.context.scene)
+    with pytest.raises(ValueError, match="unknown token"):
+        timeline.run_program(belt, bpy.context.scene, text)
+    assert snapshot(bpy.context.scene) == before

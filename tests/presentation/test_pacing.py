@@ -231,3 +231,18 @@ def test_a_swing_across_the_sphere_in_one_step_is_paced_evenly(solid, generator)
     np.testing.assert_allclose(directions @ normal, 0.0, atol=1e-9)
     turns = np.arccos(np.clip(np.sum(directions[1:] * directions[:-1], axis=1), -1.0, 1.0))
     assert turns.max() <= 1.5 * turns.mean() * 1.001
+
+
+@pytest.mark.parametrize("hours", [2000, 24])
+def test_a_cue_past_the_longest_movie_is_refused_before_its_hold_is_made(hours):
+    import tracemalloc
+
+    late = hours * 3_600_000
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError, match=r"move 2 'j' is due at .* past the 108000 frames"):
+            timeline("i j", Pace(fps=FPS, narration=((0, 1000), (late, late + 1000))))
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 50e6, peak  # the hold of 2000 hours would take gigabytes
