@@ -9,8 +9,12 @@
 # of its own, made with the Python its first line names ("# python: 3.13"), found on PATH or
 # through pyenv. Every environment also gets farm-requirements.txt: Open Job Description's
 # runner and model, which the render-farm tests run and check the job bundle with.
+# `movie` runs in the caller's folder, so that its paths (--out, --narration, --audio...) are the
+# caller's; the rest run in the repository.
 set -euo pipefail
+caller=$PWD
 cd "$(dirname "$0")/.."
+repo=$PWD
 
 job=${1:-}
 shift || true
@@ -70,7 +74,7 @@ if [ ! -e "$stamp" ]; then
 fi
 
 case "$job" in
-    movie) exec "$venv/bin/python" scripts/render_movie.py "$@" ;;
+    movie) cd "$caller" && exec "$repo/$venv/bin/python" "$repo/scripts/render_movie.py" "$@" ;;
     test) exec "$venv/bin/python" -m pytest -n auto --dist worksteal "$@" ;;  # a worker a core; -n 0 for one process
     build) exec "$venv/bin/python" scripts/build_extension.py "$@" ;;
     lint) "$venv/bin/python" -m ruff check "$@" . && exec "$venv/bin/python" -m ruff format --check "$@" . ;;

@@ -447,11 +447,13 @@ def ffmpeg_path(path):
 
 
 AUDIO_SUFFIXES = (".wav", ".mp3", ".m4a", ".ogg")
+SAMPLE_RATES = (8000, 384000)  # samples a second a recording may have: from a telephone's to a studio's
 
 
 def _probe_sound(path):
-    """(seconds, has a sound stream) of a media file as an ffmpeg reads it, for a Blender whose
-    bpy has no audio library (``aud``; the bpy module of 4.2 has none); None without an ffmpeg."""
+    """(seconds, has a sound stream, its sample rate) of a media file as an ffmpeg reads it, for a
+    Blender whose bpy has no audio library (``aud``; the bpy module of 4.2 has none); None
+    without an ffmpeg."""
     try:
         import imageio_ffmpeg
 
@@ -465,14 +467,16 @@ def _probe_sound(path):
     )
     duration = re.search(r"Duration: (\d+):(\d+):(\d+(?:\.\d+)?)", result.stderr)
     seconds = 3600 * int(duration[1]) + 60 * int(duration[2]) + float(duration[3]) if duration else 0.0
-    return seconds, re.search(r"Stream #\S+.*: Audio:", result.stderr) is not None
+    stream = re.search(r"Stream #\S+.*: Audio: [^\n]*?(\d+) Hz", result.stderr)
+    return seconds, stream is not None, int(stream[1]) if stream else 0
 
 
 def _probe_wave(path):
-    """(seconds, True) of a .wav recording read by Python's own wave module; None for another file."""
+    """(seconds, True, sample rate) of a .wav recording read by Python's own wave module; None for another file."""
     try:
         with wave.open(str(path), "rb") as recording:
-            return recording.getnframes() / recording.getframerate(), True
+            rate = recording.getframerate()
+            return recording.getnframes() / rate, True, rate
     except (wave.Error, EOFError, OSError, ZeroDivisionError):
         return None
 
@@ -489,8 +493,8 @@ def can_mux_audio():
 
 def audio_seconds(path):
     """How long the recording at ``path`` lasts, in seconds (read by Blender's audio library, or
-    an ffmpeg where bpy has none); UsageError naming it if it is not a recording qd takes or does
-    not read."""
+    an ffmpeg where bpy has none); UsageError naming it if it is not a recording qd takes, does
+    not read, or has a sample rate outside SAMPLE_RATES (an encoder would drop its sound)."""
     if path.suffix.lower() not in AUDIO_SUFFIXES:
         raise UsageError(f"--audio {path}: expected a {', '.join(AUDIO_SUFFIXES)} recording")
     try:
@@ -499,18 +503,23 @@ def audio_seconds(path):
         probed = _probe_sound(path) or _probe_wave(path)
         if probed is None or not probed[1]:
             raise UsageError(f"--audio {path}: cannot read it as a recording") from None
-        if probed[0] <= 0:
-            raise UsageError(f"--audio {path}: the recording is empty") from None
-        return probed[0]
-    try:
-        sound = aud.Sound(str(path))
-        rate = sound.specs[0]
-        samples = sound.length
-    except aud.error as error:
-        raise UsageError(f"--audio {path}: cannot read it as a recording ({error})") from None
-    if not (rate > 0 and samples > 0):
+        seconds, _, rate = probed
+    else:
+        try:
+            sound = aud.Sound(str(path))
+            rate = sound.specs[0]
+            samples = sound.length
+        except aud.error as error:
+            raise UsageError(f"--audio {path}: cannot read it as a recording ({error})") from None
+        seconds = samples / rate if rate > 0 and samples > 0 else 0.0
+    if not SAMPLE_RATES[0] <= rate <= SAMPLE_RATES[1]:
+        raise UsageError(
+            f"--audio {path}: its sample rate is {rate:g} Hz; a recording here has {SAMPLE_RATES[0]} to "
+            f"{SAMPLE_RATES[1]} samples a second"
+        )
+    if seconds <= 0:
         raise UsageError(f"--audio {path}: the recording is empty")
-    return samples / rate
+    return seconds
 
 
 def mux_audio(ffmpeg, movie, audio):

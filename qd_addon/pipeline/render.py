@@ -20,6 +20,9 @@ keeps both previous outputs. A whole run into a folder replaces the folder (it m
 hold numbered frames only); a chunk (--frames A:B) replaces only its own frame files, so chunks
 of one animation fill one folder, at the same time too. A run holds a lock on its outputs
 (.qd-lock.*): a second run to the same output is refused, except that chunks share a folder.
+Inputs are never outputs: a --narration, --audio or join plan that is one of the run's outputs
+(by any name), or lies in a folder the run writes, is refused; each is a regular file within
+its bound. Without --out, the movie is renders/NAME.mp4, named after the preset or program.
 Exit status: 0 done; 2 bad input or an output in use (one line naming it, before any work);
 1 a failure (one line naming the path and the cause; the previous output is kept); 130 and 143
 for SIGINT (Ctrl-C) and SIGTERM (stopped within a frame, the previous output kept; a still
@@ -28,12 +31,14 @@ is one frame).
 
 import argparse
 import contextlib
+import hashlib
+import re
 import time
 from pathlib import Path
 
 from .. import safe_write, timeline
 from ..presentation import captions, pacing, program
-from . import cli, espeak, farm, output, presets, scene, voice, web
+from . import cli, espeak, farm, inputs, output, presets, scene, voice, web
 from .cli import Parser, UsageError
 
 PROGRAM = "render_movie.py"
@@ -48,8 +53,10 @@ DEFAULTS = {
     "resolution": "1280x720",
     "fps": 30,
     "quality": "final",
-    "out": "renders/qd.mp4",
 }
+DEFAULT_FOLDER = "renders"  # the movie of a run without --out: renders/NAME.mp4 (``default_out``)
+NARRATION_BYTES_MAX = 4 * captions.MAX_NARRATION_CHARACTERS  # UTF-8: at most 4 bytes a character
+AUDIO_BYTES_MAX = 4 << 30
 
 
 def parse_arguments(argv):
@@ -93,9 +100,9 @@ def parse_arguments(argv):
     )
     parser.add_argument(
         "--out",
-        default=DEFAULTS["out"],
         help="x.mp4 (H.264 movie, x.vtt and x.srt beside it), x.png (one still), a folder "
-        "(numbered PNG frames; a whole run replaces the folder) or x.html (a web twin, and x.vtt)",
+        "(numbered PNG frames; a whole run replaces the folder) or x.html (a web twin, and x.vtt); "
+        "default: renders/NAME.mp4, NAME the preset's (qd for the tour), the program's or the --join folder's",
     )
     parser.add_argument(
         "--live",
@@ -210,8 +217,13 @@ def parse_arguments(argv):
     if tokens > PROGRAM_TOKENS_MAX:
         raise UsageError(f"--program has {tokens} tokens, more than the {PROGRAM_TOKENS_MAX} allowed")
     check_captions(args.program, args.resolution)
+    if args.out is None:
+        args.out = default_out(args)
     if not args.out.strip():
         raise UsageError("--out is empty: give a .mp4 or .png file, or a folder for the frames")
+    for option in ("out", "save_blend", "farm_bundle", "join", "narration", "audio", "voice_draft"):
+        if getattr(args, option) is not None:
+            inputs.check_text_path(f"--{option.replace('_', '-')}", getattr(args, option))
     args.out = Path(args.out)
     args.kind = output.kind_of(args.out)
     _check_farm_arguments(args)
@@ -219,15 +231,11 @@ def parse_arguments(argv):
         raise UsageError(f"--live writes a web page: --out {args.out} must be an .html file")
     if args.live and (args.frames or args.save_blend):
         raise UsageError("--live computes the animation in the browser: --frames and --save-blend do not apply")
-    args.narration_cues = read_narration(args.narration)
+    if args.audio is not None and args.kind not in ("movie", "frames"):
+        raise UsageError(
+            f"--audio {args.audio}: only a movie (--out x.mp4) carries sound, or frames lasting as long for --join"
+        )
     _check_voice_arguments(args)
-    args.audio_seconds = None
-    if args.audio is not None:
-        if args.kind != "movie":
-            raise UsageError(f"--audio {args.audio}: only a movie (--out x.mp4) carries sound")
-        if not output.can_mux_audio():
-            raise UsageError(f"--audio {args.audio}: this Blender has no audio library and no ffmpeg to add sound with")
-        args.audio_seconds = output.audio_seconds(args.audio)
     if args.kind == "html" and args.frames:  # the web twin (pipeline.web)
         raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")
     output.check_writable(args.out)
@@ -239,6 +247,9 @@ def parse_arguments(argv):
             raise UsageError(f"--save-blend {args.save_blend}: put it beside the --out folder of frames, not in it")
     args.subtitles = [] if args.live else [args.out.with_suffix(suffix) for suffix in SUBTITLES.get(args.kind, [])]
     args.narration_out = voice.narration_path(args.subtitles[0]) if args.voice and not args.voice_draft else None
+    check_inputs_are_not_outputs(args)
+    args.narration_cues = read_narration(args.narration, args.fps)
+    args.audio_seconds = read_audio(args.audio, None if args.join else args.fps)  # a join checks its plan's length
     check_outputs(args)
     if args.voice:
         _check_voice(args)
@@ -296,8 +307,43 @@ def voice_draft_paths(args):
     return [args.voice_draft, args.voice_draft.with_suffix(".wav")]
 
 
+def default_out(args):
+    """The movie a run writes without --out: renders/NAME.mp4, NAME the preset's ("qd" for the
+    tour), the --join folder's, or the program's (its moves, with a digest of the whole text
+    where they do not say it all), so that trying one program never replaces another's movie."""
+    if args.join is not None:
+        name = args.join.resolve().name or "joined"
+    elif args.program == DEFAULTS["program"]:
+        name = "qd"
+    elif args.program in presets.PRESETS:
+        name = args.program
+    else:
+        name = program_file_name(args.program)
+    return f"{DEFAULT_FOLDER}/{name}.mp4"
+
+
+PLAIN_PROGRAM = re.compile(r"[A-Za-z0-9:.+\- ]+")  # moves only: written out in the name
+NAME_WORDS_MAX = 40
+
+
+def program_file_name(text):
+    """A file name for the program ``text``: its tokens joined by "_" (':' as '-', a character no
+    file system refuses) when they are moves only and short; otherwise its tokens that are plain
+    words (not captions), cut short, and a digest of the whole text ("i_j-3f2a1b4c")."""
+    try:
+        tokens = [token for _, token in program.tokenize(text)]
+    except ValueError:
+        tokens = text.split()
+    words = "_".join(token.replace(":", "-") for token in tokens if PLAIN_PROGRAM.fullmatch(token))
+    if PLAIN_PROGRAM.fullmatch(text) and len(words) <= NAME_WORDS_MAX:
+        return words
+    digest = hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()[:8]
+    return f"{words[:NAME_WORDS_MAX].rstrip('_') or 'program'}-{digest}"
+
+
 def _check_farm_arguments(args):
-    """UsageError unless --join and --farm-bundle come with a movie --out and without --frames."""
+    """UsageError unless --join and --farm-bundle come with a movie --out and without --frames,
+    and --join without --narration (the narration paces the frames: their join plan carries it)."""
     for option, given in (("--join", args.join), ("--farm-bundle", args.farm_bundle)):
         if given is None:
             continue
@@ -305,15 +351,37 @@ def _check_farm_arguments(args):
             raise UsageError(f"{option}: --out must name the movie (x.mp4), got {args.out}")
         if args.frames or args.save_blend or (args.join and args.farm_bundle):
             raise UsageError(f"{option} goes without --frames, --save-blend and the other of --join, --farm-bundle")
-    if args.join is not None and not args.join.is_dir():
-        raise UsageError(f"--join {args.join}: not a folder of frames")
+    if args.join is not None:
+        if not args.join.is_dir():
+            raise UsageError(f"--join {args.join}: not a folder of frames")
+        if args.narration is not None:
+            raise UsageError(
+                f"--narration {args.narration}: a narration paces the frames, so give it to the runs that "
+                f"render them (--frames or --farm-bundle); the join plan in {args.join} carries its cues"
+            )
     if args.farm_bundle is not None:
         if not 1 <= args.farm_chunk_size <= ANIMATION_FRAMES_MAX:
             raise UsageError(
                 f"--farm-chunk-size must be between 1 and {ANIMATION_FRAMES_MAX}, got {args.farm_chunk_size}"
             )
+        farm.check_bundle_outside_sources(args.farm_bundle)
         farm.check_bundle_folder(args.farm_bundle)
         output.check_writable(args.farm_bundle)
+
+
+def check_inputs_are_not_outputs(args):
+    """UsageError, before anything is read or written, for an input (--narration, --audio, the
+    --join folder's plan) that is one of the run's ``outputs`` or lies in a folder the run writes
+    (a bundle, a folder of frames)."""
+    written = outputs(args)
+    folders = [path for path in written if path == args.farm_bundle or (args.kind == "frames" and path == args.out)]
+    files = [path for path in written if path not in folders]
+    given = {"--narration": args.narration, "--audio": args.audio}
+    if args.join is not None:
+        given[f"--join {args.join}:"] = args.join / output.JOIN_PLAN
+    for option, path in given.items():
+        if path is not None:
+            inputs.check_not_an_output(option, path, files, folders)
 
 
 def check_outputs(args):
@@ -340,7 +408,7 @@ def frames_asked(text):
     try:
         start, end = (int(part) for part in text.split(":"))
     except ValueError:
-        raise UsageError(f"--frames must be A:B such as 1:48, got {text!r}") from None
+        raise UsageError(f"--frames must be A:B such as 1:48, got {program.shown(text)}") from None
     return start, end
 
 
@@ -360,19 +428,45 @@ def check_captions(text, resolution):
         raise UsageError(f"--program: {error}") from None
 
 
-def read_narration(path):
-    """The cues of the --narration WebVTT file (None without one); UsageError naming the problem."""
+def read_narration(path, fps):
+    """The cues of the --narration WebVTT file (None without one): a regular file of at most
+    NARRATION_BYTES_MAX bytes, its cues ending within the longest animation at ``fps``;
+    UsageError naming the file, and the line or the cue."""
     if path is None:
         return None
+    text = inputs.read_text(f"--narration {path}", path, NARRATION_BYTES_MAX)
     try:
-        cues = captions.parse_webvtt(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as error:
-        raise UsageError(f"--narration {path}: cannot read it ({getattr(error, 'strerror', None) or error})") from None
+        cues = captions.parse_webvtt(text)
     except ValueError as error:
         raise UsageError(f"--narration {path}: {error}") from None
     if not cues:
         raise UsageError(f"--narration {path}: no cues")
+    longest = ANIMATION_FRAMES_MAX * 1000 // fps
+    for number, cue in enumerate(cues, 1):
+        if cue.end > longest:
+            raise UsageError(
+                f"--narration {path}: cue {number} ends at {cue.end / 1000:g} s, past the {longest / 1000:g} s "
+                f"a movie may last ({ANIMATION_FRAMES_MAX} frames at {fps} fps)"
+            )
     return cues
+
+
+def read_audio(path, fps):
+    """How long the --audio recording lasts (None without one): a regular file of at most
+    AUDIO_BYTES_MAX bytes that a movie can carry, no longer than the longest animation at
+    ``fps`` (None: not checked here); UsageError naming it."""
+    if path is None:
+        return None
+    inputs.check_file(f"--audio {path}", path, AUDIO_BYTES_MAX)
+    if not output.can_mux_audio():
+        raise UsageError(f"--audio {path}: this Blender has no audio library and no ffmpeg to add sound with")
+    seconds = output.audio_seconds(path)
+    if fps is not None and seconds * fps > ANIMATION_FRAMES_MAX:
+        raise UsageError(
+            f"--audio {path}: the recording lasts {seconds:g} s, longer than the {ANIMATION_FRAMES_MAX / fps:g} s "
+            f"a movie may last ({ANIMATION_FRAMES_MAX} frames at {fps} fps)"
+        )
+    return seconds
 
 
 def parse_frames(text, first, last):
@@ -394,7 +488,9 @@ def still_frame(choice, key_frames, start, end):
     try:
         frame = int(choice)
     except ValueError:
-        raise UsageError(f"--still-frame must be a frame number or start, middle, end, best; got {choice!r}") from None
+        raise UsageError(
+            f"--still-frame must be a frame number or start, middle, end, best; got {program.shown(choice)}"
+        ) from None
     if not start <= frame <= end:
         raise UsageError(f"--still-frame {frame} is outside the frames {start} to {end}")
     return frame
@@ -465,8 +561,19 @@ def render(argv):
         claims.enter_context(safe_write.together())
         if args.join:
             claims.enter_context(safe_write.claimed(args.join, shared=True))  # no whole run replaces it meanwhile
-            count = farm.join(args.join, args.out, ANIMATION_FRAMES_MAX, verbose=args.verbose)
-            print(f"wrote the movie {args.out} ({count} frames from {args.join}) in {time.monotonic() - started:.1f}s")
+            count = farm.join(
+                args.join,
+                args.out,
+                ANIMATION_FRAMES_MAX,
+                verbose=args.verbose,
+                audio=args.audio,
+                audio_seconds=args.audio_seconds,
+            )
+            print(
+                cli.one_line(
+                    f"wrote the movie {args.out} ({count} frames from {args.join}) in {time.monotonic() - started:.1f}s"
+                )
+            )
             return
         if args.voice_draft:
             print(cli.one_line(f"wrote {write_voice_draft(args)} in {time.monotonic() - started:.1f}s"))
@@ -483,15 +590,15 @@ def render(argv):
         frames = built.frame_end - built.frame_start + 1
         if frames > ANIMATION_FRAMES_MAX:
             raise UsageError(
-                f"--program {args.program!r} makes {frames} frames of animation, more than the "
+                f"--program {program.shown(args.program)} makes {frames} frames of animation, more than the "
                 f"{ANIMATION_FRAMES_MAX} allowed"
             )
         start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
         fps = built.render.fps / built.render.fps_base
         if args.farm_bundle:
-            plan = farm.join_plan(built, animated, args.chapters)
+            plan = farm.join_plan(built, animated, args.chapters, args.narration_cues)
             rendered = farm.write_bundle(
-                built, plan, args.farm_bundle, args.out.stem, args.farm_chunk_size, args.verbose
+                built, plan, args.farm_bundle, args.out.stem, args.farm_chunk_size, args.verbose, audio=args.audio
             )
             wrote = [f"the job bundle {args.farm_bundle} ({len(rendered)} of {frames} frames to render)"]
         elif args.live:
@@ -526,7 +633,7 @@ def render(argv):
                 output.write_cues(args.narration_out, drafted.cues)
                 wrote[0] += f", its voice ({drafted.engine} {drafted.voice}) and narration {args.narration_out.name}"
         else:
-            plan = farm.plan_text(farm.join_plan(built, animated, args.chapters))
+            plan = farm.plan_text(farm.join_plan(built, animated, args.chapters, args.narration_cues))
             if args.frames is not None:
                 farm.check_same_animation(args.out, plan)
             written = output.render_animation(
