@@ -13,7 +13,6 @@ Exit status as render_movie.py's: 0 done, 2 bad input, 1 a failure, 130 and 143 
 """
 
 import collections
-import json
 import re
 import shutil
 from pathlib import Path
@@ -21,7 +20,7 @@ from pathlib import Path
 import bpy
 
 from .. import safe_write
-from . import cli, output, regions
+from . import cli, farm, output, regions
 from .cli import UsageError
 
 PROGRAM = "farm_chunk.py"
@@ -34,7 +33,9 @@ def frames_of(expression, first, last):
     for part in expression.split(","):
         match = RANGE_PART.fullmatch(part.strip())
         if not match:
-            raise UsageError(f"FRAMES must be a range expression such as 1-9,12, got {expression!r}")
+            raise UsageError(
+                f"FRAMES must be a range expression such as 1-9,12, got {expression[:40]!r}{'...' if len(expression) > 40 else ''}"
+            )
         start, end, step = (int(group) if group else None for group in match.groups())
         end = start if end is None else end
         if not first <= start <= end <= last or step == 0:
@@ -52,12 +53,12 @@ def render_chunk(argv):
     if len(argv) != 4:
         raise UsageError("expected SCENE.blend FRAMES FOLDER PLAN")
     blend, expression, folder, plan = argv[0], argv[1], Path(argv[2]), Path(argv[3])
-    if not Path(blend).is_file() or not plan.is_file():
-        raise UsageError(f"no such file: {blend if not Path(blend).is_file() else plan}")
+    if not Path(blend).is_file():
+        raise UsageError(f"no such file: {blend}")
     bpy.ops.wm.open_mainfile(filepath=str(Path(blend).resolve()))
     scene = bpy.context.scene
     frames = frames_of(expression, scene.frame_start, scene.frame_end)
-    shown = collections.Counter(json.loads(plan.read_text(encoding="utf-8"))["shows"])
+    shown = collections.Counter(farm.read_plan(plan, farm.LAST_FRAME + 1, str(plan))["shows"])
     smoothing = scene.display.render_aa
     fractions = []  # of each frame, rendered
     with safe_write.claimed(folder, shared=True), regions.Regions(scene, output.render_size(scene)) as renderer:

@@ -4,6 +4,7 @@ import errno
 import os
 import shutil
 import subprocess
+import wave
 
 import numpy as np
 import pytest
@@ -78,3 +79,30 @@ def tag_moves(scene, animated):
 def motion_starts(moved):
     """The frames (from 0) where the tag starts to move after standing still."""
     return [n for n in range(1, len(moved)) if moved[n] and not moved[n - 1]]
+
+
+TONE_RATE = 22050
+
+
+def tone(path, seconds, rate=TONE_RATE, hertz=440.0):
+    """A recording: a sine tone of ``seconds`` at ``rate`` samples a second, 16-bit mono WAV; its samples."""
+    samples = (0.3 * 32767 * np.sin(2 * np.pi * hertz * np.arange(round(seconds * rate)) / rate)).astype(np.int16)
+    with wave.open(str(path), "wb") as out:
+        out.setnchannels(1)
+        out.setsampwidth(2)
+        out.setframerate(rate)
+        out.writeframes(samples.tobytes())
+    return samples
+
+
+def sound_track(movie, rate=TONE_RATE):
+    """A movie's sound as 16-bit mono samples at ``rate``, decoded by imageio-ffmpeg's ffmpeg."""
+    import imageio_ffmpeg
+
+    command = [imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(movie), "-vn", "-ac", "1", "-ar", str(rate)]
+    raw = subprocess.run([*command, "-f", "s16le", "-"], capture_output=True, check=True).stdout
+    return np.frombuffer(raw, dtype=np.int16)
+
+
+def loudness(samples):
+    return float(np.sqrt(np.mean(np.square(samples, dtype=np.float64))))

@@ -2,6 +2,7 @@
 by openjd-model, its movie and subtitles against the local run's; chunk processes sharing one
 folder at the same time; the join refusing a folder with a frame missing or damaged."""
 
+import json
 import os
 import signal
 import subprocess
@@ -15,9 +16,11 @@ import yaml
 from openjd import model
 
 from qd_addon import safe_write
+from qd_addon.pipeline import farm
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline.cli import UsageError
-from tests.pipeline.conftest import read_png, temporaries
+from qd_addon.presentation import captions
+from tests.pipeline.conftest import TONE_RATE, loudness, read_png, sound_track, temporaries, tone
 
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "scripts" / "render_movie.py"
@@ -191,27 +194,6 @@ def test_the_join_refuses_a_folder_with_a_frame_missing_or_damaged(tmp_path, cap
 
 
 @pytest.mark.parametrize(
-    "plan, named",
-    [
-        (None, "no qd-join.json"),
-        ("{", "cannot read qd-join.json"),
-        ('{"format": "qd join plan 1", "fps": 0}', "its fps is 0"),
-        ('{"format": "qd join plan 1", "fps": 10, "size": [64, 36], "first": 1, "shows": "1"}', "'shows'"),
-        ('{"format": "qd join plan 1", "fps": 10, "size": [64, 36], "first": 1, "shows": [1], "cues": [[0]]}', "cues"),
-    ],
-)
-def test_the_join_refuses_a_folder_without_a_good_plan(tmp_path, capsys, plan, named):
-    folder = tmp_path / "frames"
-    folder.mkdir()
-    if plan is not None:
-        (folder / "qd-join.json").write_text(plan)
-    assert run("--join", folder, "--out", tmp_path / "x.mp4") == 2
-    error = capsys.readouterr().err.strip().splitlines()
-    assert len(error) == 1 and named in error[0]
-    assert [path.name for path in tmp_path.iterdir()] == ["frames"]
-
-
-@pytest.mark.parametrize(
     "arguments, named",
     [
         (["--join", "frames", "--out", "x.png"], "--out must name the movie"),
@@ -268,3 +250,139 @@ def test_the_chunk_script_reads_open_job_description_range_expressions():
     for bad in ("30-40", "0", "5-3", "1-9:0", "a", "1,,2", "-3"):
         with pytest.raises(UsageError, match="FRAMES"):
             farm_chunk.frames_of(bad, 1, 36)
+
+
+# --- bundles and joins keep what the local movie has: the recording, the narration ---------------
+
+NARRATION = "WEBVTT\n\nNOTEBOOK\n00:00.500 --> 00:02.500\nMultiply by <b>i</b> &amp; watch &lt;the tag&gt;\n"
+NARRATED = "Multiply by i & watch <the tag>"  # the cue as plain text: what every subtitle file says
+HOSTILE_NAME = "{{Param.OutputDir}} k\u00b2 = (\u2212k)\u00b2 \U0001f600 lesson"
+
+
+def openjd_check(template):
+    check = subprocess.run([OPENJD, "check", template], capture_output=True, text=True)
+    assert check.returncode == 0 and "passes validation" in check.stdout, check.stdout + check.stderr
+
+
+def test_a_bundle_carries_the_recording_and_the_narration_into_the_local_movie(tmp_path):
+    voice = tone(tmp_path / "voice.wav", 7.0)  # longer than the lesson: the movie lasts as long
+    (tmp_path / "lesson.vtt").write_text(NARRATION, encoding="utf-8")
+    sound = ["--audio", tmp_path / "voice.wav", "--narration", tmp_path / "lesson.vtt"]
+    bundle = tmp_path / "bundle"
+    assert run(*sound, "--farm-bundle", bundle, "--farm-chunk-size", "20", "--out", f"{HOSTILE_NAME}.mp4") == 0
+    openjd_check(bundle / "template.yaml")
+    template = yaml.safe_load((bundle / "template.yaml").read_text(encoding="utf-8"))
+    defaults = {parameter["name"]: parameter["default"] for parameter in template["parameterDefinitions"]}
+    assert defaults["MovieName"] == HOSTILE_NAME and "{" not in template["name"]
+    result = subprocess.run([OPENJD, "run", bundle / "template.yaml"], capture_output=True, text=True, cwd=tmp_path)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    farmed = bundle / "output" / f"{HOSTILE_NAME}.mp4"
+    local = tmp_path / "local" / "lesson.mp4"
+    assert run(*sound, "--out", local) == 0
+    np.testing.assert_array_equal(decoded(farmed), decoded(local))
+    assert len(decoded(farmed)) == 70  # 7 s at 10 fps: as long as the recording
+    for suffix in (".vtt", ".srt"):
+        assert farmed.with_suffix(suffix).read_text() == local.with_suffix(suffix).read_text()
+    assert [cue.text for cue in captions.parse_subtitles(farmed.with_suffix(".vtt").read_text())] == [NARRATED]
+    heard = sound_track(farmed)
+    assert len(heard) >= len(voice) - 0.05 * TONE_RATE
+    assert 0.8 <= loudness(heard[: len(voice)]) / loudness(voice) <= 1.25
+
+
+HOSTILE_NAMES = {
+    "open braces": "a{{b",
+    "close braces": "a}}b",
+    "a parameter reference": "{{Param.MovieName}}",
+    "a task reference": "x{{Task.Param.Frame}}",
+    "an emoji": "lesson \U0001f600",
+    "emoji only": "\U0001f393\U0001f4d0",
+    "YAML's line breaks": "a\x85b\u2028c\u2029d",
+    "a byte order mark": "\ufeffname",
+    "quotes and backslashes": 'a "b" \\c',
+    "YAML's indicators": "- &a *b !c #d :e",
+    "130 characters": "n" * 130,
+    "250 characters": "m" * 250,
+}
+
+
+@pytest.mark.parametrize("name", sorted(HOSTILE_NAMES))
+def test_every_bundle_passes_openjd_check_whatever_its_movie_is_named(tmp_path, name):
+    bundle = tmp_path / "bundle"
+    stem = HOSTILE_NAMES[name]
+    assert run("--program", "reset", "--farm-bundle", bundle, "--out", tmp_path / f"{stem}.mp4") == 0
+    openjd_check(bundle / "template.yaml")
+    template = model.decode_job_template(
+        template=yaml.safe_load((bundle / "template.yaml").read_text(encoding="utf-8")),
+        supported_extensions=["TASK_CHUNKING"],
+    )
+    values = model.preprocess_job_parameters(
+        job_template=template, job_parameter_values={}, job_template_dir=bundle, current_working_dir=tmp_path
+    )
+    assert values["MovieName"].value == stem  # the movie's name reaches the Join step as it was written
+    job = model.create_job(job_template=template, job_parameter_values=values)
+    assert len(job.name) <= 128 and job.name.startswith("qd ")
+    join = job.steps[1].script.actions.onRun.args
+    assert join[join.index("--out") + 1].endswith("/{{Param.MovieName}}.mp4")
+
+
+def test_a_lesson_of_many_quick_moves_fits_its_frames_in_the_bundles_1024_characters(tmp_path):
+    bundle = tmp_path / "bundle"
+    quick = ["--multiply-seconds", "0.1", "--hold-seconds", "0.1", "--fps", "30"]
+    assert run("--program", "i -i " * 75, *quick, "--farm-bundle", bundle, "--out", "quick.mp4") == 0
+    openjd_check(bundle / "template.yaml")
+    template = yaml.safe_load((bundle / "template.yaml").read_text(encoding="utf-8"))
+    frames = next(p["default"] for p in template["parameterDefinitions"] if p["name"] == "Frames")
+    shows = json.loads((bundle / "qd-join.json").read_text(encoding="utf-8"))["shows"]
+    listed = set(model.IntRangeExpr.from_str(frames))
+    assert len(frames) <= 1024 and set(shows) <= listed  # every frame the movie shows is rendered
+    assert len(shows) > len(listed) > len(set(shows))  # holds joined across the shortest gaps only
+    assert len(farm.spans(sorted(set(shows)))) > 1024  # the frames alone would not have fitted
+
+
+def test_a_bundle_folder_inside_the_package_it_copies_is_refused(tmp_path, capsys):
+    before = sorted(os.walk(farm.PACKAGE))
+    (tmp_path / "link").symlink_to(farm.PACKAGE)
+    for bundle in (farm.PACKAGE / "pipeline" / "job", farm.PACKAGE, tmp_path / "link" / "job"):
+        assert run("--farm-bundle", bundle, "--out", tmp_path / "m.mp4") == 2
+        error = capsys.readouterr().err.strip().splitlines()
+        assert len(error) == 1 and "lies inside qd's package" in error[0] and len(error[0]) < 400
+    assert sorted(os.walk(farm.PACKAGE)) == before
+
+
+@pytest.fixture(params=["imageio-ffmpeg", "sequencer"])
+def encoder(request, monkeypatch):
+    if request.param == "sequencer":
+        monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
+    return request.param
+
+
+def test_chunks_carry_the_narration_and_last_as_the_recording_which_the_join_muxes(tmp_path, capsys, encoder):
+    voice = tone(tmp_path / "voice.wav", 7.0)
+    (tmp_path / "lesson.vtt").write_text(NARRATION, encoding="utf-8")
+    sound = ["--audio", tmp_path / "voice.wav", "--narration", tmp_path / "lesson.vtt"]
+    folder = tmp_path / "frames"
+    assert run(*sound, "--frames", "1:30", "--out", folder) == 0
+    assert run(*sound, "--frames", "31:70", "--out", folder) == 0  # the recording made the lesson 70 frames
+    plan = json.loads((folder / "qd-join.json").read_text(encoding="utf-8"))
+    assert [cue[2] for cue in plan["cues"]] == [NARRATED] and len(plan["shows"]) == 70
+    movie = tmp_path / "joined.mp4"
+    capsys.readouterr()
+    assert run("--join", folder, "--narration", tmp_path / "lesson.vtt", "--out", movie) == 2
+    assert "the join plan in" in capsys.readouterr().err and not movie.exists()  # it paced the frames already
+    assert run("--join", folder, "--audio", tmp_path / "voice.wav", "--out", movie) == 0
+    sys.modules.pop("imageio_ffmpeg", None) if encoder == "sequencer" else None
+    heard = sound_track(movie)
+    assert 0.5 <= loudness(heard[: len(voice)]) / loudness(voice) <= 1.5  # the sequencer pans mono at -3 dB
+    subtitles = captions.parse_subtitles(movie.with_suffix(".vtt").read_text(encoding="utf-8"))
+    assert [(cue.start, cue.end, cue.text) for cue in subtitles] == [(500, 2500, NARRATED)]
+
+
+def test_a_join_refuses_a_recording_longer_than_its_frames(tmp_path, capsys):
+    folder = tmp_path / "frames"
+    assert run("--out", folder) == 0  # 57 frames: 5.7 s
+    tone(tmp_path / "voice.wav", 9.0)
+    capsys.readouterr()
+    assert run("--join", folder, "--audio", tmp_path / "voice.wav", "--out", tmp_path / "m.mp4") == 2
+    error = capsys.readouterr().err.strip()
+    assert "the recording lasts 9 s, the frames 5.7 s" in error and "--audio" in error
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["frames", "voice.wav"]

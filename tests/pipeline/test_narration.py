@@ -16,7 +16,8 @@ import pytest
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline import scene as pipeline_scene
 from qd_addon.presentation import captions
-from tests.pipeline.conftest import motion_starts, tag_moves
+from tests.pipeline.conftest import loudness, motion_starts, sound_track, tag_moves
+from tests.pipeline.test_not_theirs import ffmpeg_cues
 
 FPS = 30
 PROGRAM = "i j reset"
@@ -84,17 +85,6 @@ def test_each_step_starts_at_its_cue_on_the_evaluated_tag(recording):
         assert end < next_start  # it reaches its state and holds it before the next cue
 
 
-def loudness(samples):
-    return float(np.sqrt(np.mean(np.square(samples, dtype=np.float64))))
-
-
-def sound_track(movie):
-    """The movie's sound as 16-bit mono samples at RATE, decoded by ffmpeg."""
-    command = [imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(movie), "-vn", "-ac", "1", "-ar", str(RATE)]
-    raw = subprocess.run([*command, "-f", "s16le", "-"], capture_output=True, check=True).stdout
-    return np.frombuffer(raw, dtype=np.int16)
-
-
 @pytest.mark.parametrize("encoder", ["imageio-ffmpeg", "sequencer"])
 def test_the_movie_carries_the_recording_and_the_narrations_subtitles(
     recording, tmp_path, monkeypatch, capsys, encoder
@@ -117,7 +107,7 @@ def test_the_movie_carries_the_recording_and_the_narrations_subtitles(
     assert length >= seconds - 0.05
     with wave.open(str(folder / "voice.wav")) as recording:
         voice = np.frombuffer(recording.readframes(recording.getnframes()), dtype=np.int16)
-    heard = sound_track(out)
+    heard = sound_track(out, RATE)
     assert len(heard) >= len(voice) - 0.05 * RATE  # all of the recording, and as loud: not a silent track
     assert 0.5 <= loudness(heard[: len(voice)]) / loudness(voice) <= 1.5, (loudness(heard), loudness(voice))
     subtitles = captions.parse_subtitles(out.with_suffix(".vtt").read_text(encoding="utf-8"))
@@ -133,3 +123,29 @@ def test_a_narration_with_a_cue_count_unlike_the_steps_is_refused(recording, tmp
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and "2 cues" in error[0] and "3 steps" in error[0]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["two.vtt"]
+
+
+MARKED_UP = (  # a teacher's cue text as written, and as plain text
+    ("Multiply by <b>i</b> &amp; the tag &lt;flips&gt;", "Multiply by i & the tag <flips>"),
+    ("<v Teacher>then by <i>j</i>: i j = k</v>", "then by j: i j = k"),
+    ("and reset &#x2192; back to one&nbsp;&#8722;&minus;", "and reset \u2192 back to one\u00a0\u2212\u2212"),
+)
+
+
+def test_a_narrations_text_is_read_once_and_escaped_once_in_each_subtitle_file(tmp_path):
+    vtt = "WEBVTT\n\n" + "".join(
+        f"NOTE{n}\n00:0{2 * n}.000 --> 00:0{2 * n + 1}.500 line:90%\n{written}\n\n"
+        for n, (written, _) in enumerate(MARKED_UP)
+    )
+    (tmp_path / "n.vtt").write_text(vtt, encoding="utf-8")
+    tiny = ["--program", PROGRAM, "--resolution", "64x36", "--samples", "1", "--fps", "4"]
+    assert render_movie.main([*tiny, "--narration", str(tmp_path / "n.vtt"), "--out", str(tmp_path / "a.mp4")]) == 0
+    plain = [text for _, text in MARKED_UP]
+    for suffix in (".vtt", ".srt"):  # ffmpeg's readers: each cue the plain text, no tag, no reference left
+        assert [cue.replace("\u2060", "").rstrip("\n") for cue in ffmpeg_cues(tmp_path / f"a{suffix}")] == plain
+    written = (tmp_path / "a.vtt").read_text(encoding="utf-8")
+    assert "&amp;amp;" not in written and written.count("&amp;") == 1 and "<b>" not in written
+    # the subtitles written are a narration too: read again, the same text; nothing grows on each run
+    assert render_movie.main([*tiny, "--narration", str(tmp_path / "a.vtt"), "--out", str(tmp_path / "b.mp4")]) == 0
+    assert (tmp_path / "b.vtt").read_text(encoding="utf-8") == written
+    assert (tmp_path / "b.srt").read_text(encoding="utf-8") == (tmp_path / "a.srt").read_text(encoding="utf-8")
