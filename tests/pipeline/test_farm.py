@@ -361,6 +361,10 @@ def test_chunks_carry_the_narration_and_last_as_the_recording_which_the_join_mux
     (tmp_path / "lesson.vtt").write_text(NARRATION, encoding="utf-8")
     sound = ["--audio", tmp_path / "voice.wav", "--narration", tmp_path / "lesson.vtt"]
     folder = tmp_path / "frames"
+    if encoder == "sequencer" and not bpy.app.build_options.audaspace:  # the bpy module of 4.2
+        assert run(*sound, "--frames", "1:30", "--out", folder) == 2  # refused before any work, saying why
+        assert "no audio library" in capsys.readouterr().err and not folder.exists()
+        return
     assert run(*sound, "--frames", "1:30", "--out", folder) == 0
     assert run(*sound, "--frames", "31:70", "--out", folder) == 0  # the recording made the lesson 70 frames
     plan = json.loads((folder / "qd-join.json").read_text(encoding="utf-8"))
