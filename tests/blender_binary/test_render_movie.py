@@ -212,3 +212,25 @@ def test_the_output_folder_removed_mid_render_fails_in_one_line_and_leaves_nothi
     assert process.returncode == 1, rest[-2000:]
     assert len(errors) == 1 and "removed during the run" in errors[0]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_hostile_inputs_are_refused_and_odd_frames_join_under_the_binary(chroot, tmp_path):
+    """The binary's Python opens a FIFO as a narration without waiting, refuses an input that is an
+    output, and joins frames of an odd size through Blender's own image reader and sequencer."""
+    import os
+
+    os.mkfifo(tmp_path / "fifo.vtt")
+    (tmp_path / "lesson.vtt").write_text(
+        "WEBVTT\n\nNOTE mine\n\n00:00.000 --> 00:01.000\na &amp; b\n", encoding="utf-8"
+    )
+    before = (tmp_path / "lesson.vtt").read_bytes()
+    for narration, named in (("fifo.vtt", "it is a pipe"), ("lesson.vtt", "is also an output of this run")):
+        result = render(
+            chroot, "--program", "i", "--narration", tmp_path / narration, "--out", tmp_path / "lesson.mp4", check=False
+        )
+        errors = [line for line in result.stdout.splitlines() if line.startswith("render_movie.py:")]
+        assert result.returncode == 2 and len(errors) == 1 and named in errors[0], result.stdout
+    assert (tmp_path / "lesson.vtt").read_bytes() == before
+    render(chroot, "--program", "i", "--fps", "4", "--out", tmp_path / "frames", size=(48, 27))
+    render(chroot, "--join", tmp_path / "frames", "--out", tmp_path / "joined.mp4")
+    assert chroot.probe(tmp_path / "joined.mp4") == (24, 48, 26)
