@@ -15,13 +15,15 @@ READ_CHUNK = 1 << 20
 
 
 def check_text_path(option, path):
-    """UsageError unless ``path`` is text Blender's paths can hold: a name with a byte that is
-    not UTF-8 (held by Python as a lone surrogate) is refused, the byte named."""
+    """UsageError unless ``path``, made absolute as Blender is given it, is text Blender's paths
+    can hold: a name with a byte that is not UTF-8 (held by Python as a lone surrogate), here or
+    in the working folder, is refused, the byte named."""
     text = os.fspath(path)
     try:
-        text.encode("utf-8")
+        os.path.abspath(text).encode("utf-8")
     except UnicodeEncodeError as error:
-        byte = os.fsencode(text[error.start : error.start + 1])
+        absolute = os.path.abspath(text)
+        byte = os.fsencode(absolute[error.start : error.start + 1])
         raise UsageError(
             f"{option} {os.fsencode(text)!r}: the path holds the byte {byte!r}, which is not UTF-8 text; "
             "Blender's paths are: rename it"

@@ -325,6 +325,13 @@ def test_a_path_with_a_byte_that_is_not_utf8_is_refused_naming_the_byte(tmp_path
     refused(capsys, tmp_path, arguments, option, "\\xff", "not UTF-8")
 
 
+def test_a_working_folder_that_is_not_utf8_is_refused_for_a_relative_path(tmp_path, capsys, monkeypatch):
+    folder = tmp_path / f"d{NOT_UTF8}"
+    folder.mkdir()
+    monkeypatch.chdir(folder)
+    refused(capsys, tmp_path, ["--out", "m.png"], "--out b'm.png'", "\\xff", "not UTF-8")
+
+
 def default_out(*arguments):
     return str(render_movie.parse_arguments([*map(str, arguments)]).out)
 
