@@ -10,7 +10,6 @@ result is a narration (``pacing.Pace.narration``: a (start, end) cue a step, in 
 milliseconds), so a voiced lesson is paced as a narrated one: the timeline is not changed here.
 """
 
-import html
 import re
 from collections.abc import Sequence
 
@@ -19,7 +18,6 @@ from .pacing import Timeline
 from .typeset import SUPERSCRIPT_DIGITS
 
 BREATH_SECONDS = 0.5  # silence after each step's speech before the next step starts
-_TAG = re.compile(r"<[^<>\n]*>")  # WebVTT's cue tags (<i>, <v Teacher>, <00:01.000>)
 _CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
 _POWER = re.compile(rf"(\([^()]*\)|\S)([{SUPERSCRIPT_DIGITS}]+)")
 _POWERS = {"2": "squared", "3": "cubed"}
@@ -32,11 +30,11 @@ def _power(match):
 
 
 def spoken(text: str) -> str:
-    """A caption as an engine should say it: WebVTT's tags and character references read as the
-    text they stand for, control characters as spaces, powers in words ("k² = (−k)²": "k
-    squared = −k, squared"), each line a sentence."""
+    """A caption (plain text: a narration's cues are read from WebVTT once, by
+    ``captions.parse_webvtt``) as an engine should say it: control characters as spaces, powers
+    in words ("k² = (−k)²": "k squared = −k, squared"), each line a sentence."""
     sentences = []
-    for line in html.unescape(_TAG.sub("", text)).splitlines():
+    for line in text.splitlines():
         line = " ".join(_POWER.sub(_power, _CONTROL.sub(" ", line)).split()).rstrip(",")
         if line:
             sentences.append(line if line[-1] in ".!?:;" else line + ".")

@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from qd_addon.pipeline import render as render_movie
+from qd_addon.pipeline import voice
 from qd_addon.presentation import captions
 from tests.pipeline.test_not_theirs import tree
 from tests.pipeline.test_output import one_line
@@ -87,6 +88,14 @@ CLASHES = {  # (set up: returns the options, the input named)
     ),
     "the narration inside the chunk's folder of frames": lambda t: (
         ["--narration", _narration(_folder(t / "f")), "--frames", "1:2", "--out", t / "f"],
+        "--narration",
+    ),
+    "the narration is the voice's narration beside the subtitles": lambda t: (
+        ["--narration", _narration(t, f"lesson{voice.NARRATION_SUFFIX}"), "--voice", "--out", t / "lesson.mp4"],
+        "--narration",
+    ),
+    "the narration is the voice's draft": lambda t: (
+        ["--narration", _narration(t), "--voice-draft", t / "lesson.vtt"],
         "--narration",
     ),
     "the recording a link to the movie": lambda t: (

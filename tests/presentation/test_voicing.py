@@ -21,7 +21,7 @@ FPS = 30
         ("\u00d7 i\nq = i", "\u00d7 i. q = i."),
         ("back to 1 after 720\u00b0", "back to 1 after 720\u00b0."),
         ("Multiply by i: the tag flips!", "Multiply by i: the tag flips!"),
-        ("<v Teacher>one &amp; <i>two</i></v>", "one & two."),
+        ("one & <two> &amp; three", "one & <two> &amp; three."),  # plain text, said as written: read once
         ("a\x00b\tc", "a b c."),
         ("  \n \n", ""),
     ],
