@@ -28,6 +28,7 @@ is one frame).
 
 import argparse
 import contextlib
+import functools
 import time
 from pathlib import Path
 
@@ -52,9 +53,11 @@ DEFAULTS = {
 }
 
 
-def parse_arguments(argv):
+def parse_arguments(argv, prog=PROGRAM):
+    """The options of ``argv`` checked before any work (UsageError naming the problem);
+    ``prog`` names the command in its usage and help."""
     parser = Parser(
-        prog=PROGRAM,
+        prog=prog,
         description=__doc__.splitlines()[0],
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=__doc__[__doc__.index("Outputs never lie") :]
@@ -349,15 +352,31 @@ def scene_options(args):
     )
 
 
-def render(argv):
+def outputs(args):
+    """The paths a run of the parsed ``args`` writes (each claimed for the run)."""
+    return [args.farm_bundle] if args.farm_bundle else [p for p in (args.out, *args.subtitles, args.save_blend) if p]
+
+
+def check_arguments(argv, prog=PROGRAM):
+    """``parse_arguments``, then the program and its pace as the scene's build will take them:
+    every bad input found before any work (UsageError); the parsed arguments."""
+    args = parse_arguments(argv, prog)
+    if args.join is None:
+        try:
+            scene.preset_and_pace(scene_options(args))
+        except ValueError as error:
+            raise UsageError(str(error)) from None
+    return args
+
+
+def render(argv, prog=PROGRAM):
     """Build, render and write what ``argv`` asks for, holding the outputs' locks; UsageError for
     bad input, safe_write.OutputInUse if another run holds an output."""
     started = time.monotonic()
-    args = parse_arguments(argv)
+    args = parse_arguments(argv, prog)
     subtitles = args.subtitles
-    outputs = [args.farm_bundle] if args.farm_bundle else [args.out, *subtitles, args.save_blend]
     with contextlib.ExitStack() as claims:
-        for path in filter(None, outputs):
+        for path in outputs(args):
             claims.enter_context(safe_write.claimed(path, shared=args.kind == "frames" and args.frames is not None))
         claims.enter_context(safe_write.together())
         if args.join:
@@ -419,4 +438,4 @@ def render(argv):
 
 def main(argv, program=PROGRAM):
     """The command: its exit status (see ``cli.run``); ``program`` names it in its messages."""
-    return cli.run(program, render, argv)
+    return cli.run(program, functools.partial(render, prog=program), argv)

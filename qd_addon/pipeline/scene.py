@@ -59,13 +59,9 @@ def render_size(options):
     return tuple(side - side % 2 if options.even_size else side for side in size)
 
 
-def build_scene(options):
-    """A fresh scene with the preset's demonstrators, keyed at its pace, with camera, lights,
-    readout and captions; returns (scene, preset, animated: ``presets.Animated``).
-
-    ValueError (naming it) for a program that is neither a preset nor valid tokens, or a pace
-    out of range.
-    """
+def preset_and_pace(options):
+    """The preset the options name (or run) and its pace; ValueError naming a program that is
+    neither a preset nor valid tokens, or a pace out of range. Builds nothing."""
     preset = presets.preset_for(options.program)
     pace = presets.pace_for(
         preset,
@@ -78,6 +74,17 @@ def build_scene(options):
         max_frames=options.max_frames,
         narration=options.narration or None,
     )
+    return preset, pace
+
+
+def build_scene(options):
+    """A fresh scene with the preset's demonstrators, keyed at its pace, with camera, lights,
+    readout and captions; returns (scene, preset, animated: ``presets.Animated``).
+
+    ValueError (naming it) for a program that is neither a preset nor valid tokens, or a pace
+    out of range.
+    """
+    preset, pace = preset_and_pace(options)
     ensure_addon()
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
