@@ -10,10 +10,12 @@ import fractions
 import os
 import re
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
 import wave
+from pathlib import Path
 
 import bpy
 
@@ -342,12 +344,11 @@ def encode(folder, frames, out, fps, chapters=None, audio=None):
     """H.264 from the numbered frames in ``folder``, with chapter marks: with the ffmpeg of
     imageio-ffmpeg where it is installed (fast), else through Blender's own sequencer; with
     ``audio`` (a recording's path) as its AAC sound."""
-    try:
-        import imageio_ffmpeg
-    except ImportError:  # a Blender of its own, without the pipeline's Python packages
+    ffmpeg = ffmpeg_executable()
+    if ffmpeg is None:  # a Blender without the extension's imageio-ffmpeg (or its binary)
         return _encode_in_blender(folder, frames, out, fps, chapters, audio)
     command = [
-        imageio_ffmpeg.get_ffmpeg_exe(),
+        ffmpeg,
         "-f",
         "concat",
         "-safe",
@@ -370,7 +371,7 @@ def encode(folder, frames, out, fps, chapters=None, audio=None):
     ]
     _ffmpeg(command, out, "encode", cwd=folder)
     if audio is not None:
-        mux_audio(imageio_ffmpeg.get_ffmpeg_exe(), out, audio)
+        mux_audio(ffmpeg, out, audio)
     return None
 
 
@@ -449,15 +450,30 @@ def ffmpeg_path(path):
 AUDIO_SUFFIXES = (".wav", ".mp3", ".m4a", ".ogg")
 
 
+def ffmpeg_executable():
+    """The ffmpeg of imageio-ffmpeg (the extension bundles its wheel; the checkout's environments
+    install it), or None without the package or a working binary. An installer that keeps no
+    permission bits (Blender installs an extension's wheels with zipfile) leaves the bundled
+    binary unable to run: it is given the execute bits its read bits allow."""
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return None
+    for binary in (Path(imageio_ffmpeg.__file__).parent / "binaries").glob("ffmpeg*"):
+        with contextlib.suppress(OSError):  # a read-only install keeps its modes
+            mode = binary.stat().st_mode
+            if stat.S_ISREG(mode) and not mode & stat.S_IXUSR:
+                binary.chmod(mode | (mode & 0o444) >> 2)
+    try:
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except RuntimeError:
+        return None
+
+
 def _probe_sound(path):
     """(seconds, has a sound stream) of a media file as an ffmpeg reads it, for a Blender whose
     bpy has no audio library (``aud``; the bpy module of 4.2 has none); None without an ffmpeg."""
-    try:
-        import imageio_ffmpeg
-
-        ffmpeg = imageio_ffmpeg.get_ffmpeg_exe()
-    except ImportError:
-        ffmpeg = shutil.which("ffmpeg")
+    ffmpeg = ffmpeg_executable() or shutil.which("ffmpeg")
     if ffmpeg is None:
         return None
     result = subprocess.run(
@@ -480,9 +496,7 @@ def _probe_wave(path):
 def can_mux_audio():
     """Whether a movie can carry sound here: imageio-ffmpeg's ffmpeg muxes it, else Blender's
     sequencer, which needs a Blender built with its audio library (the bpy module of 4.2 is not)."""
-    try:
-        import imageio_ffmpeg  # noqa: F401 - only whether it is there
-    except ImportError:
+    if ffmpeg_executable() is None:
         return bool(getattr(bpy.app.build_options, "audaspace", True))
     return True
 
@@ -600,7 +614,7 @@ def _add_chapters(folder, movie, chapters, seconds):
     """Remux ``movie`` with chapter marks through the ffmpeg on PATH; without one, say so."""
     ffmpeg = shutil.which("ffmpeg")
     if ffmpeg is None:
-        print("render_movie.py: no ffmpeg on PATH, so the movie has no chapter marks (Blender's writer adds none)")
+        print("no ffmpeg (neither imageio-ffmpeg's nor one on PATH), so the movie has no chapter marks")
         return
     chaptered = folder / "chaptered.mp4"
     _ffmpeg(
