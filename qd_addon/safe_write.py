@@ -342,9 +342,11 @@ def stop_on_signals(program):
 
     def stop(number, _frame):
         discard_all()
-        print(f"{program}: stopped by {signal.Signals(number).name}; previous outputs are unchanged", file=sys.stderr)
-        sys.stdout.flush()
-        sys.stderr.flush()
+        said = f"{program}: stopped by {signal.Signals(number).name}; previous outputs are unchanged"
+        with contextlib.suppress(RuntimeError, OSError, ValueError):  # a stream the signal caught mid-write
+            print(said, file=sys.stderr, flush=True)
+        with contextlib.suppress(RuntimeError, OSError, ValueError):
+            sys.stdout.flush()
         os._exit(128 + number)
 
     return {number: signal.signal(number, stop) for number in STOPPING}
