@@ -8,8 +8,12 @@ of 0 (a hold that repeats the frame before it, copied rather than rendered) cost
 """
 
 import math
+import re
 import sys
 import time
+
+LOG_INTERVAL = 10.0  # seconds between two lines in a log (a background render's parent asks for every frame)
+LINE = re.compile(r"(?:(?P<phase>\S.*?) )?frame (?P<done>\d+) of (?P<total>\d+)  ")
 
 
 def duration(seconds):
@@ -38,6 +42,15 @@ def progress_line(done, total, elapsed, left, phase=None, rendered=None):
     return f"{phase} {line}" if phase else line
 
 
+def parse_line(line):
+    """(phase or None, frames done, frames in all) of a line ``progress_line`` wrote; None for
+    another line."""
+    match = LINE.match(line)
+    if match is None:
+        return None
+    return match["phase"], int(match["done"]), int(match["total"])
+
+
 def _percent(fraction):
     """A fraction as a whole percentage, '<1%' for a sliver above nothing (not 0%, which is none)."""
     percent = round(100 * fraction)
@@ -48,12 +61,12 @@ class Progress:
     """Report frames as they finish: ``Progress(total).frame_done()`` after each, ``finish()`` at the end.
 
     ``weights``: the work of each frame (default 1 each), ``stream`` (default stderr), ``terminal``
-    (default: whether the stream is a terminal), ``clock`` (default time.monotonic), ``phase``:
-    the line's first word, what is being done.
+    (default: whether the stream is a terminal), ``clock`` (default time.monotonic),
+    ``log_interval`` (default LOG_INTERVAL), ``phase``: the line's first word, what is being done.
     """
 
     def __init__(
-        self, total, weights=None, stream=None, terminal=None, clock=time.monotonic, log_interval=10.0, phase=None
+        self, total, weights=None, stream=None, terminal=None, clock=time.monotonic, log_interval=None, phase=None
     ):
         if isinstance(total, bool) or not isinstance(total, int) or total < 0:
             raise ValueError(f"the frame count must be a whole number >= 0, got {total!r}")
@@ -64,7 +77,8 @@ class Progress:
         self.work_total = sum(self.weights)
         self.stream = sys.stderr if stream is None else stream
         self.terminal = self._is_terminal() if terminal is None else terminal
-        self.clock, self.log_interval, self.phase = clock, log_interval, phase
+        self.clock, self.phase = clock, phase
+        self.log_interval = LOG_INTERVAL if log_interval is None else log_interval
         self.start, self.logged_at, self.width = clock(), None, 0
 
     def _is_terminal(self):
