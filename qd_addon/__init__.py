@@ -4,21 +4,23 @@ The layers, each a package whose docstring says what it may import: ``safe_write
 that never lie) on the ground floor; ``core`` (the paper's mathematics) and ``presentation``
 (how it is shown), both pure numpy; ``blender`` (small bpy helpers); ``kinds`` (the driven
 objects); ``handlers``, ``properties`` and ``timeline``; ``exports`` (web pages);
-``pipeline`` (the lesson renderer); ``ui`` on top. Nothing here imports bpy until ``register()``, so ``qd_addon.core``
-imports anywhere.
+``pipeline`` (the lesson renderer); ``ui`` on top. ``register()`` also registers the command line,
+``blender --command qd`` (``pipeline.command``). Nothing here imports bpy until ``register()``, so
+``qd_addon.core`` imports anywhere.
 """
 
 
 def _classes():
     from . import properties
     from .exports import web_export
-    from .ui import follow, interactive, operators, panel
+    from .ui import follow, interactive, operators, panel, render_lesson
 
     return (
         properties.CLASSES
         + operators.CLASSES
         + interactive.CLASSES
         + panel.CLASSES
+        + render_lesson.CLASSES
         + follow.CLASSES
         + web_export.CLASSES
     )
@@ -29,14 +31,25 @@ def _menus():
     import bpy
 
     from .exports import web_export
-    from .ui import follow, operators
+    from .ui import follow, operators, render_lesson
 
     return (
         (bpy.types.VIEW3D_MT_add, operators.menu_add),
         (bpy.types.VIEW3D_MT_view, operators.menu_view),
         (bpy.types.GRAPH_MT_channel, follow.menu_channel),
         (bpy.types.TOPBAR_MT_file_export, web_export.menu_export),
+        (bpy.types.TOPBAR_MT_render, render_lesson.menu_render),
     )
+
+
+_commands = []  # the handle of `blender --command qd`, while registered
+
+
+def _command(argv):
+    """`blender --command qd ...`: the extension's command line (pipeline.command), imported when run."""
+    from .pipeline import command
+
+    return command.execute(argv)
 
 
 def register():
@@ -53,6 +66,8 @@ def register():
     overlay.register()
     for menu, draw in _menus():
         menu.append(draw)
+    if hasattr(bpy.utils, "register_cli_command"):  # Blender's command line for extensions (4.2 and newer)
+        _commands.append(bpy.utils.register_cli_command("qd", _command))
 
 
 def unregister():
@@ -61,6 +76,8 @@ def unregister():
     from . import handlers, properties
     from .ui import follow, overlay
 
+    while _commands:
+        bpy.utils.unregister_cli_command(_commands.pop())
     for menu, draw in reversed(_menus()):
         menu.remove(draw)
     overlay.unregister()

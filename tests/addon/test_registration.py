@@ -4,9 +4,9 @@ import bpy
 
 import qd_addon
 from qd_addon import follow_updates, handlers, properties
-from qd_addon.ui import interactive, operators, overlay, panel
+from qd_addon.ui import interactive, operators, overlay, panel, render_lesson
 
-CLASSES = properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES
+CLASSES = properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES + render_lesson.CLASSES
 CLASS_NAMES = [cls.__name__ for cls in CLASSES]
 
 
@@ -23,6 +23,8 @@ def registered():
         "property": hasattr(bpy.types.Object, "qd"),
         "handlers": len(our_handlers()),
         "menu": operators.menu_add in bpy.types.VIEW3D_MT_add._dyn_ui_initialize(),
+        "render_menu": render_lesson.menu_render in bpy.types.TOPBAR_MT_render._dyn_ui_initialize(),
+        "command": len(qd_addon._commands),  # blender --command qd
         "operators": hasattr(bpy.ops.qd, "multiply") and "multiply" in dir(bpy.ops.qd),
         "overlay": overlay._state["handle"] is not None,
     }
@@ -35,6 +37,8 @@ def test_register_unregister_register():
         "property": True,
         "handlers": 10,
         "menu": True,
+        "render_menu": True,
+        "command": 1,
         "operators": True,
         "overlay": True,
     }
@@ -44,6 +48,8 @@ def test_register_unregister_register():
         "property": False,
         "handlers": 0,
         "menu": False,
+        "render_menu": False,
+        "command": 0,
         "operators": False,
         "overlay": False,
     }

@@ -103,3 +103,13 @@ def test_bad_input():
     assert progress.frame_done(0.25).endswith("25% of the frame")
     with pytest.raises(ValueError, match="already done"):
         progress.frame_done()
+
+
+def test_a_progress_line_reads_back():
+    """What a background render's parent reads (pipeline.background): the phase and the frames."""
+    from qd_addon.pipeline.progress import parse_line
+
+    assert parse_line(progress_line(12, 342, 7, 192, "rendering", 0.384)) == ("rendering", 12, 342)
+    assert parse_line(progress_line(3, 9, 0, None, "baking the web twin:")) == ("baking the web twin:", 3, 9)
+    assert parse_line(progress_line(1, 1, 0, 0)) == (None, 1, 1)
+    assert [parse_line(line) for line in ("encoding the movie", "wrote frame 1 of 2", "")] == [None, None, None]

@@ -1,0 +1,47 @@
+"""Render Lesson's settings as the renderer's options: what the renderer's own parser reads."""
+
+import pytest
+
+from qd_addon.pipeline import lesson_options, render
+
+
+def test_the_settings_are_the_options_the_renderer_reads(tmp_path):
+    out = tmp_path / "-lesson.mp4"  # a value beginning with a dash is still a value
+    argv = lesson_options.arguments(
+        "-i j",
+        str(out),
+        "CYCLES",
+        "PREVIEW",
+        (320, 180),
+        24,
+        {"multiply": 1.5, "hold": 0.0, "trick": 2.0},
+    )
+    args = render.parse_arguments(argv)
+    assert (args.program, args.out, args.engine, args.quality) == ("-i j", out, "cycles", "preview")
+    assert (args.resolution, args.fps, args.multiply_seconds, args.trick_seconds) == ((320, 180), 24, 1.5, 2.0)
+    assert args.hold_seconds is None and args.reset_seconds is None  # 0: the preset's own
+    assert args.narration is None and args.audio is None
+    assert args.subtitles == [out.with_suffix(".vtt"), out.with_suffix(".srt")]
+
+
+def test_the_files_and_what_is_not_a_setting(tmp_path):
+    vtt = tmp_path / "cues.vtt"
+    argv = lesson_options.arguments("i", "x.mp4", narration=str(vtt), audio="")
+    assert argv[-1] == f"--narration={vtt}" and not any(a.startswith("--audio") for a in argv)
+    with pytest.raises(ValueError, match="no pace 'spin'"):
+        lesson_options.arguments("i", "x.mp4", pace={"spin": 1.0})
+    with pytest.raises(ValueError, match="no setting 'voice'"):
+        lesson_options.arguments("i", "x.mp4", voice="v.wav")
+
+
+@pytest.mark.parametrize(
+    ("message", "shown"),
+    [
+        ("--out x.txt: expected a .mp4, .png or .html file", "Output x.txt: expected a .mp4, .png or .html file"),
+        ("--hold-seconds must be at most 60", "Hold Seconds must be at most 60"),
+        ("--narration a.vtt: no cues", "Narration a.vtt: no cues"),
+        ("--frames 1:2 and --out-of-reach", "--frames 1:2 and --out-of-reach"),  # not the dialog's: left
+    ],
+)
+def test_messages_name_the_dialogs_settings(message, shown):
+    assert lesson_options.in_the_interface(message) == shown
