@@ -1,4 +1,6 @@
-"""The extension zip: built and validated by Blender's tooling, installed, used and disabled."""
+"""The extension's zips, one a platform: built and validated by Blender's tooling, each with its
+platform's ffmpeg wheel (pinned), their sizes as the docs state them; this machine's installed,
+used and disabled."""
 
 import json
 import os
@@ -9,8 +11,10 @@ import tomllib
 import zipfile
 from pathlib import Path
 
+import pytest
+
 from qd_addon.exports import web_twin
-from scripts.build_extension import build
+from scripts.build_extension import _digest, build, pinned_hashes
 
 REPO = Path(__file__).resolve().parents[2]
 MANIFEST = tomllib.loads((REPO / "blender_manifest.toml").read_text())
@@ -26,7 +30,11 @@ result["module"] = module
 result["add"] = list(bpy.ops.qd.add_demonstrator())
 result["multiply"] = list(bpy.ops.qd.multiply(axis="j"))
 result["q"] = list(bpy.context.active_object.qd.q)
+site = os.path.join(bpy.utils.user_resource("EXTENSIONS"), ".local", "lib",
+                    "python{}.{}".format(*sys.version_info[:2]), "site-packages", "imageio_ffmpeg")
+result["wheel"] = sorted(os.listdir(os.path.join(site, "binaries")))  # where Blender installs wheels
 result["disable"] = list(bpy.ops.preferences.addon_disable(module=module))
+result["wheel_left"] = os.path.exists(site)
 result["left"] = {
     "property": hasattr(bpy.types.Object, "qd"),
     "operators": [name for name in dir(bpy.ops.qd)],
@@ -39,10 +47,47 @@ os._exit(0)  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see qd_addon/p
 """
 
 
-def test_zip_holds_only_the_add_on(tmp_path):
-    path = build(tmp_path)
-    assert path.name == f"{MANIFEST['id']}-{MANIFEST['version']}.zip"
-    names = zipfile.ZipFile(path).namelist()
+@pytest.fixture(scope="module")
+def zips(tmp_path_factory):
+    """The platform zips, built once for the module: {Blender's platform name: path}."""
+    folder = tmp_path_factory.mktemp("dist")
+    built = build(folder)
+    assert sorted(os.listdir(folder)) == sorted(path.name for path in built)  # nothing half-written beside them
+    prefix = f"{MANIFEST['id']}-{MANIFEST['version']}-"
+    return {path.stem.removeprefix(prefix).replace("_", "-"): path for path in built}
+
+
+def this_platform():
+    import bpy  # noqa: F401  (puts Blender's bundled add-ons, bl_pkg among them, on sys.path)
+    from bl_pkg.cli import blender_ext
+
+    return blender_ext.platform_from_this_system()
+
+
+def test_one_zip_a_platform_each_with_its_own_wheel(zips):
+    """Which wheel goes with which platform, as Blender's own tooling reads a wheel's name."""
+    import bpy  # noqa: F401
+    from bl_pkg.cli import blender_ext
+
+    assert sorted(zips) == sorted(MANIFEST["platforms"]) and this_platform() in zips
+    for platform, path in zips.items():
+        (wheel,) = [name for name in zipfile.ZipFile(path).namelist() if name.endswith(".whl")]
+        tag = Path(wheel).stem.split("-")[-1]
+        assert blender_ext.blender_platforms_from_wheel_platform(tag) == [platform], wheel
+        assert f"./{wheel}" in MANIFEST["wheels"]
+    assert len(MANIFEST["wheels"]) == len(MANIFEST["platforms"])
+
+
+def test_the_wheels_are_the_pinned_release():
+    assert re.search(r"^imageio-ffmpeg==0\.8\.2 ", (REPO / "extension-wheels.txt").read_text(), re.MULTILINE)
+    assert {_digest(REPO / wheel) for wheel in MANIFEST["wheels"]} == pinned_hashes()
+    assert "/wheels/" in (REPO / ".gitignore").read_text().splitlines()  # never committed
+
+
+def test_zip_holds_only_the_add_on(zips):
+    path = zips[this_platform()]
+    archive = zipfile.ZipFile(path)
+    names = archive.namelist()
     assets = {
         "assets/fonts/DejaVuSansMono.woff2",
         "assets/fonts/DejaVuSans.ttf",
@@ -50,22 +95,43 @@ def test_zip_holds_only_the_add_on(tmp_path):
         "assets/fonts/LICENSE-DejaVu.txt",
     }
     assert {"blender_manifest.toml", "__init__.py", "LICENSE", "qd_addon/core/demonstrator.py"} | assets <= set(names)
+    assert {"qd_addon/pipeline/render.py", "qd_addon/pipeline/background.py", "qd_addon/ui/render_lesson.py"} <= set(
+        names
+    )
     page = {"twin.html", "twin.css", "twin.js", "qd_core.js", "view.js"}  # the web twin's page and its modules
     assert {f"assets/web/{name}" for name in page} <= set(names)
     three = f"assets/web/three-{web_twin.THREE_VERSION}/"
     assert {f"{three}{path}.gz" for path, _ in web_twin.THREE_MODULES.values()} | {f"{three}LICENSE"} <= set(names)
-    assert path.stat().st_size < 750_000  # the fonts, three.js gzipped, the code: about 490 KB
+    (wheel,) = [name for name in names if name.startswith("wheels/")]
+    code = path.stat().st_size - archive.getinfo(wheel).compress_size
+    assert code < 750_000  # the fonts, three.js gzipped, the code: about 630 KB
     assert all(
-        n in ("blender_manifest.toml", "__init__.py", "LICENSE")
+        n in ("blender_manifest.toml", "__init__.py", "LICENSE", wheel)
         or n.startswith("assets/")
         or (n.startswith("qd_addon/") and n.endswith(".py"))
         for n in names
     ), names
-    assert list(tmp_path.iterdir()) == [path]  # nothing half-written left beside it
 
 
-def test_the_zip_installs_enables_works_and_disables_cleanly(tmp_path):
-    path = build(tmp_path / "dist")
+def stated_sizes():
+    """{zip name: megabytes} as docs/installing.md's table states them."""
+    table = (REPO / "docs" / "installing.md").read_text(encoding="utf-8")
+    return {
+        name: float(size) for name, size in re.findall(r"^\| [^|]+ \| `([^`]+\.zip)` \| ([\d.]+) MB \|$", table, re.M)
+    }
+
+
+def test_the_docs_state_each_zips_size(zips):
+    """To the 0.1 MB the table gives (and the code's growth of a few KB a change): rebuild and
+    update the table when this fails."""
+    measured = {path.name: path.stat().st_size / 1e6 for path in zips.values()}
+    stated = stated_sizes()
+    assert sorted(stated) == sorted(measured)
+    assert all(abs(measured[name] - stated[name]) <= 0.1 for name in measured), (measured, stated)
+
+
+def test_the_zip_installs_enables_works_and_disables_cleanly(tmp_path, zips):
+    path = zips[this_platform()]
     report = tmp_path / "report.json"
     environment = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
     subprocess.run(
@@ -81,6 +147,7 @@ def test_the_zip_installs_enables_works_and_disables_cleanly(tmp_path):
     assert abs(result["q"][2] - 1.0) < 1e-6
     assert result["left"] == {"property": False, "operators": [], "handlers": []}
     assert (tmp_path / "user" / "extensions" / "user_default" / "quaternion_demonstrator" / "__init__.py").exists()
+    assert any(name.startswith("ffmpeg-") for name in result["wheel"]) and not result["wheel_left"]
 
 
 def test_the_manifest_asks_for_the_oldest_blender_tested():
