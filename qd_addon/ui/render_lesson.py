@@ -174,6 +174,7 @@ class QD_OT_render_lesson(bpy.types.Operator):
         if event.type == "ESC" and event.value == "PRESS":
             job.stop()
             _show(self._workspace, job)
+            _redraw_tabs(context)
             return {"RUNNING_MODAL"}
         if event.type != "TIMER":
             return {"PASS_THROUGH"}

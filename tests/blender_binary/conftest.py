@@ -12,8 +12,10 @@ test fails, rather than skips, when the binary cannot be had.
 
 import json
 import os
+import platform
 import subprocess
 import tempfile
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +23,20 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 PATH = "/usr/local/bin:/usr/bin:/bin"
+MANIFEST = tomllib.loads((REPO / "blender_manifest.toml").read_text())
+HOST_PLATFORM = "linux_" + {"x86_64": "x64", "aarch64": "arm64"}[platform.machine()]  # as Blender names its zips
+HOST_ZIP = f"{MANIFEST['id']}-{MANIFEST['version']}-{HOST_PLATFORM}.zip"
+# Wrapped around the chroot: a mount namespace of its own (private: nothing it mounts reaches the
+# host) where the chroot's ffmpeg and ffprobe cannot run (/dev/null bound over them), and a
+# network namespace with no network. Arguments: the chroot's root, then the command in it.
+WITHOUT_FFMPEG = (
+    "unshare",
+    "--mount",
+    "--net",
+    "sh",
+    "-c",
+    'for tool in ffmpeg ffprobe; do mount --bind /dev/null "$0/usr/bin/$tool" || exit 1; done; exec chroot "$0" "$@"',
+)
 
 
 class Chroot:
@@ -29,11 +45,12 @@ class Chroot:
     def __init__(self, root, user):
         self.root, self.user = root, user
 
-    def command(self, *argv, env=None, cwd=REPO):
-        """The host's command line that runs ``argv`` in the chroot, from ``cwd``."""
-        variables = {"PATH": PATH, "HOME": "/root", "LANG": "C.UTF-8", **(env or {})}
+    def command(self, *argv, env=None, cwd=REPO, alone=False):
+        """The host's command line that runs ``argv`` in the chroot, from ``cwd``; ``alone``: with
+        no ffmpeg to run, none on PATH and no network (WITHOUT_FFMPEG)."""
+        variables = {"PATH": "/nonexistent" if alone else PATH, "HOME": "/root", "LANG": "C.UTF-8", **(env or {})}
         return [
-            "chroot",
+            *(WITHOUT_FFMPEG if alone else ("chroot",)),
             self.root,
             "/usr/bin/env",
             "-i",
@@ -43,10 +60,10 @@ class Chroot:
             *map(str, argv),
         ]
 
-    def run(self, *argv, env=None, cwd=REPO, timeout=300, check=True):
+    def run(self, *argv, env=None, cwd=REPO, timeout=300, check=True, alone=False):
         """``argv`` in the chroot; its stdout and stderr (merged, as text) in ``.stdout``."""
         result = subprocess.run(
-            self.command(*argv, env=env, cwd=cwd),
+            self.command(*argv, env=env, cwd=cwd, alone=alone),
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
@@ -56,10 +73,28 @@ class Chroot:
             raise AssertionError(f"{' '.join(map(str, argv))} exited {result.returncode}:\n{result.stdout[-4000:]}")
         return result
 
-    def blender(self, *args, user=None, **kwargs):
-        """The binary, with a user folder of its own (``user``, default an empty one for the session)."""
+    def blender(self, *args, user=None, alone=False, **kwargs):
+        """The binary, with a user folder of its own (``user``, default an empty one for the session);
+        ``alone``: with no ffmpeg to run, none on PATH and no network (WITHOUT_FFMPEG)."""
         env = {"BLENDER_USER_RESOURCES": str(user or self.user), **kwargs.pop("env", {})}
-        return self.run("blender", *args, env=env, **kwargs)
+        return self.run("/usr/bin/blender" if alone else "blender", *args, env=env, alone=alone, **kwargs)
+
+    def build_and_install(self, folder):
+        """The platform zips built by Blender's command line into ``folder``/dist, and this
+        machine's installed into a fresh user folder, ``folder``/user; (the zips, the user folder).
+        The manifest's wheels are fetched on the host first (the chroot has no pip)."""
+        from scripts.build_extension import fetch_wheels
+
+        fetch_wheels()
+        dist, user = folder / "dist", folder / "user"
+        dist.mkdir()
+        self.blender("--command", "extension", "build", "--split-platforms", "--source-dir", REPO, "--output-dir", dist)
+        zips = sorted(dist.iterdir())
+        installed = self.blender(
+            "--command", "extension", "install-file", "-r", "user_default", "-e", dist / HOST_ZIP, user=user
+        )
+        assert 'Installed "quaternion_demonstrator"' in installed.stdout, installed.stdout
+        return zips, user
 
     def probe(self, path):
         """(frame count, width, height) of a video or image, decoded by ffprobe."""

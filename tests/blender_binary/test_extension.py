@@ -1,21 +1,30 @@
-"""The extension through Blender's own command line: validated, built, installed from the zip
-into a fresh user folder, and enabled in a new session with its operators and assets; a web twin
-exported there with nothing of the repository at hand."""
+"""The extension through Blender's own command line: validated, built as one zip a platform,
+each zip validated, this machine's installed from the zip into a fresh user folder and enabled in
+a new session with its operators and assets; a web twin exported there, and lessons rendered
+there (``blender --command qd render``, Render Lesson in the background, a farm bundle) with
+nothing of the repository at hand, no network and no ffmpeg but the bundled one."""
 
 import base64
 import gzip
 import hashlib
 import json
 import re
-import tomllib
+import shlex
+import subprocess
+import sys
 import zipfile
 from html.parser import HTMLParser
+from pathlib import Path
+
+import yaml
 
 from qd_addon.exports import web_twin
-from tests.blender_binary.conftest import REPO, result_of
+from scripts.build_extension import fetch_wheels
+from tests.blender_binary.conftest import MANIFEST, REPO, result_of
+from tests.movie_colours import chapter_titles
 
-MANIFEST = tomllib.loads((REPO / "blender_manifest.toml").read_text())
-ZIP_NAME = f"{MANIFEST['id']}-{MANIFEST['version']}.zip"
+PLATFORMS = {platform.replace("-", "_") for platform in MANIFEST["platforms"]}
+ZIPS = sorted(f"{MANIFEST['id']}-{MANIFEST['version']}-{platform}.zip" for platform in PLATFORMS)
 
 # Run in a new Blender session after the install: what the enabled extension offers.
 USE_INSTALLED = r"""
@@ -32,19 +41,19 @@ print("RESULT " + json.dumps(result))
 
 
 def test_validate_build_install_and_use(chroot, tmp_path):
+    fetch_wheels()
     validated = chroot.blender("--command", "extension", "validate", REPO)
     assert "Success" in validated.stdout, validated.stdout
-    (tmp_path / "dist").mkdir()
-    chroot.blender("--command", "extension", "build", "--source-dir", REPO, "--output-dir", tmp_path / "dist")
-    (zip_path,) = (tmp_path / "dist").iterdir()
-    assert zip_path.name == ZIP_NAME
-    assert "assets/fonts/DejaVuSansMono.woff2" in zipfile.ZipFile(zip_path).namelist()
-
-    user = tmp_path / "user"
-    installed = chroot.blender(
-        "--command", "extension", "install-file", "-r", "user_default", "-e", zip_path, user=user
-    )
-    assert 'Installed "quaternion_demonstrator"' in installed.stdout, installed.stdout
+    zips, user = chroot.build_and_install(tmp_path)
+    assert [path.name for path in zips] == ZIPS
+    wheels = {Path(wheel).name for wheel in MANIFEST["wheels"]}
+    for path in zips:
+        validated = chroot.blender("--command", "extension", "validate", path)
+        assert "Success" in validated.stdout, validated.stdout
+        names = zipfile.ZipFile(path).namelist()
+        assert "assets/fonts/DejaVuSansMono.woff2" in names
+        (wheel,) = [name for name in names if name.startswith("wheels/")]  # its platform's, no other
+        assert Path(wheel).name in wheels
     package = user / "extensions" / "user_default" / "quaternion_demonstrator"
     assert (package / "blender_manifest.toml").is_file()
 
@@ -58,8 +67,9 @@ def test_validate_build_install_and_use(chroot, tmp_path):
 
 
 def test_build_extension_script_takes_its_arguments_after_the_double_dash(chroot, tmp_path):
+    fetch_wheels()  # on the host: the chroot's Python has no pip
     built = chroot.blender("-b", "-P", "scripts/build_extension.py", "--", "--output-dir", tmp_path)
-    assert [p.name for p in tmp_path.iterdir()] == [ZIP_NAME], built.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ZIPS, built.stdout
 
 
 # Run from a folder outside the repository, after the install: a short program keyed and
@@ -104,10 +114,9 @@ class Elements(HTMLParser):
 
 
 def test_the_installed_zip_exports_a_web_twin_on_its_own(chroot, tmp_path):
-    chroot.blender("--command", "extension", "build", "--source-dir", REPO, "--output-dir", tmp_path)
-    user, elsewhere = tmp_path / "user", tmp_path / "elsewhere"
+    _, user = chroot.build_and_install(tmp_path)
+    elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    chroot.blender("--command", "extension", "install-file", "-r", "user_default", "-e", tmp_path / ZIP_NAME, user=user)
     out = elsewhere / "twin.html"
     session = chroot.blender(
         "-b",
@@ -141,3 +150,133 @@ def test_the_installed_zip_exports_a_web_twin_on_its_own(chroot, tmp_path):
     assert document["asset"]["version"] == "2.0" and document["meshes"] and document["animations"]
     state = json.loads(page.scripts["application/json"])
     assert state["frame_end"] - state["frame_start"] + 1 == result["frames"] > 1
+
+
+def cues(path):
+    """(start, end, text) of each cue of a WebVTT or SRT file, read with a pattern of its own."""
+    stamp = r"(\d\d):(\d\d):(\d\d)[.,](\d\d\d)"
+    found = re.findall(rf"{stamp} --> {stamp}\n(.+)", path.read_text(encoding="utf-8"))
+    seconds = [
+        (
+            3600 * int(h) + 60 * int(m) + int(s) + int(ms) / 1000,
+            3600 * int(h2) + 60 * int(m2) + int(s2) + int(ms2) / 1000,
+            text,
+        )
+        for h, m, s, ms, h2, m2, s2, ms2, text in found
+    ]
+    return seconds
+
+
+def chapters_of(chroot, movie):
+    """(start seconds, title) of each chapter mark, as ffprobe reads them."""
+    out = chroot.run("ffprobe", "-v", "error", "-show_chapters", "-of", "json", movie).stdout
+    return [(float(c["start_time"]), c["tags"]["title"]) for c in json.loads(out)["chapters"]]
+
+
+def check_lesson(chroot, movie, size, fps):
+    """A movie of ``size`` decoded whole, with chapter marks where its steps begin, and its WebVTT
+    and SRT subtitles beside it, the same cues, the last ending with the movie."""
+    frames, width, height = chroot.probe(movie)
+    assert (width, height) == size and frames > fps
+    vtt, srt = cues(movie.with_suffix(".vtt")), cues(movie.with_suffix(".srt"))
+    assert vtt == srt and len(vtt) >= 3
+    assert movie.with_suffix(".vtt").read_text(encoding="utf-8").startswith("WEBVTT\n")
+    assert abs(vtt[-1][1] - frames / fps) < 1 / fps
+    marks = chapters_of(chroot, movie)
+    assert len(marks) >= 2 and [title for _, title in marks] == chapter_titles(movie)
+    # each mark where a step begins (a cue begins), titled by the state the step reaches (a cue's text)
+    assert all(any(abs(start - cue[0]) < 1e-3 for cue in vtt) for start, _ in marks), (marks, vtt)
+    assert {title for _, title in marks} <= {cue[2] for cue in vtt}, (marks, vtt)
+    return vtt, marks
+
+
+# Run from a folder outside the repository, alone (no ffmpeg, no network), after the install.
+RENDER_LESSON = r"""
+import json, sys
+import bpy
+out = sys.argv[sys.argv.index("--") + 1]
+result = {"render": list(bpy.ops.qd.render_lesson(program="k k", filepath=out, resolution_x=160, resolution_y=90, fps=8))}
+try:
+    bpy.ops.qd.render_lesson(program="k q", filepath=out.replace(".mp4", "-bad.mp4"))
+except RuntimeError as error:
+    result["bad"] = str(error)
+result["objects"] = sorted(o.name for o in bpy.data.objects)
+print("RESULT " + json.dumps(result))
+"""
+
+
+def test_the_installed_extension_renders_lessons_alone(chroot, tmp_path):
+    """`blender --command qd render --program "i j" --out x.mp4` and Render Lesson in the
+    background, from the installed zip alone: no repository, no network, no ffmpeg to run but the
+    one in the extension's wheel (chapter marks: Blender's own writer adds none)."""
+    _, user = chroot.build_and_install(tmp_path)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    assert chroot.run("/usr/bin/ffmpeg", "-version", alone=True, check=False).returncode != 0  # none to run
+    reach = "import socket; socket.create_connection(('deb.debian.org', 80), timeout=10)"
+    assert chroot.run("/usr/bin/python3", "-c", reach, alone=True, check=False).returncode != 0  # no network
+    alone = {"user": user, "cwd": elsewhere, "alone": True, "env": {"HOME": str(tmp_path / "home")}}
+    typed = chroot.blender("--command", "qd", "render", "--program", "i j", "--out", "x.mp4", **alone)
+    assert re.search(r"^wrote the movie x\.mp4 \(\d+ frames\) with its captions x\.vtt and x\.srt", typed.stdout, re.M)
+    vtt, marks = check_lesson(chroot, elsewhere / "x.mp4", (1280, 720), 30)
+    assert [text for _, _, text in vtt] == ["q = 1", "\u00d7 i", "q = i", "\u00d7 j", "i j = k"]
+    assert [title for _, title in marks] == ["q = 1", "q = i", "i j = k"]
+
+    for out in ("twin.html", "still.png"):  # a web twin (three.js from the extension) and a still
+        chroot.blender(
+            "--command", "qd", "render", "--program", "i", "--fps", "6", "--resolution", "160x90", "--out", out, **alone
+        )
+    assert (elsewhere / "twin.html").read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
+    assert chroot.probe(elsewhere / "still.png") == (1, 160, 90)
+
+    session = chroot.blender("-b", "--python-expr", RENDER_LESSON, "--", elsewhere / "op" / "y.mp4", **alone)
+    result = result_of(session.stdout)
+    assert result["render"] == ["FINISHED"] and result["objects"] == ["Camera", "Cube", "Light"]  # the file untouched
+    assert "Render Lesson: wrote the movie" in session.stdout
+    assert result["bad"].startswith("Error: Program 'k q' is neither a preset") and "--program" not in result["bad"]
+    check_lesson(chroot, elsewhere / "op" / "y.mp4", (160, 90), 8)
+    assert sorted(p.name for p in elsewhere.rglob("*")) == [
+        *("op", "still.png", "twin.html", "twin.vtt"),
+        *("x.mp4", "x.srt", "x.vtt", "y.mp4", "y.srt", "y.vtt"),
+    ]
+
+
+def test_the_command_line_names_itself_and_refuses_what_it_does_not_know(chroot, tmp_path):
+    _, user = chroot.build_and_install(tmp_path)
+    helped = chroot.blender("--command", "qd", "--help", user=user)
+    assert "usage: blender --command qd SUBCOMMAND" in helped.stdout and "render" in helped.stdout
+    for argv, said in (
+        (["-c", "qd", "frob"], "blender -c qd: error: unknown subcommand 'frob'"),
+        (["--command", "qd"], "blender --command qd: error: no subcommand"),
+        (["--command", "qd", "render", "--fps", "0"], "blender --command qd render: error: --fps must be between"),
+    ):
+        result = chroot.run("blender", *argv, env={"BLENDER_USER_RESOURCES": str(user)}, check=False)
+        errors = [line for line in result.stdout.splitlines() if ": error: " in line]
+        assert result.returncode == 2 and len(errors) == 1 and errors[0].startswith(said), result.stdout
+    listed = chroot.blender("--command", "qd", "render", "--help", user=user).stdout
+    assert listed.startswith("usage: blender --command qd render [-h] [--program PROGRAM]")
+
+
+def test_a_farm_bundle_from_the_installed_extension_joins_with_its_ffmpeg(chroot, tmp_path):
+    """The bundle `qd render --farm-bundle` writes carries the installed package: run by `openjd
+    run` (on the host) with the chroot's Blender, alone, as its workers, the Join step finds the
+    extension's ffmpeg and marks the chapters."""
+    _, user = chroot.build_and_install(tmp_path)
+    bundle = tmp_path / "bundle"
+    lesson = ["--program", "i", "--fps", "10", "--resolution", "64x36"]
+    chroot.blender("--command", "qd", "render", *lesson, "--farm-bundle", bundle, "--out", "lesson.mp4", user=user)
+    carried = bundle / "qd" / "qd_addon" / "pipeline" / "render.py"
+    package = user / "extensions" / "user_default" / "quaternion_demonstrator"
+    assert carried.read_bytes() == (package / "qd_addon" / "pipeline" / "render.py").read_bytes()
+    workers = tmp_path / "blender"
+    command = chroot.command("/usr/bin/blender", env={"BLENDER_USER_RESOURCES": str(user)}, alone=True)
+    workers.write_text(f'#!/bin/sh\nexec {shlex.join(map(str, command))} "$@"\n')
+    workers.chmod(0o755)
+    result = subprocess.run(
+        [Path(sys.executable).with_name("openjd"), "run", bundle / "template.yaml", "-p", f"Blender={workers}"],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, result.stdout[-4000:]
+    check_lesson(chroot, bundle / "output" / "lesson.mp4", (64, 36), 10)
+    assert yaml.safe_load((bundle / "template.yaml").read_text())["steps"][1]["name"] == "Join"

@@ -42,13 +42,10 @@ NO_SPLASH = "import bpy; bpy.context.preferences.view.show_splash = False; bpy.o
 
 def install_extension(chroot, tmp_path):
     """Built and installed as in test_extension.py, in a user folder whose preferences have the
-    splash screen turned off (it would cover the sidebar and take the input)."""
-    (tmp_path / "dist").mkdir()
-    chroot.blender("--command", "extension", "build", "--source-dir", REPO, "--output-dir", tmp_path / "dist")
-    (zip_path,) = (tmp_path / "dist").iterdir()
-    user = tmp_path / "user"
-    chroot.blender("--command", "extension", "install-file", "-r", "user_default", "-e", zip_path, user=user)
+    splash screen turned off (it would cover the sidebar and take the input); the user folder."""
+    _, user = chroot.build_and_install(tmp_path)
     chroot.blender("-b", "--python-expr", NO_SPLASH, user=user)
+    return user
 
 
 def gui_session(chroot, display, script, *arguments, user=None, timeout=150, options=()):
@@ -71,6 +68,14 @@ def gui_session(chroot, display, script, *arguments, user=None, timeout=150, opt
     )
 
 
+def keep(shots, session, kept):
+    """The session's screenshots and log kept in ``kept``; no Python traceback in the log."""
+    shutil.copytree(shots, kept, dirs_exist_ok=True)
+    (kept / "blender.log").write_text(session.stdout)
+    print(f"\nscreenshots and log in {kept}")
+    assert "Traceback" not in session.stdout, session.stdout
+
+
 def close(a, b):
     return np.allclose(a, b, atol=1e-5)
 
@@ -80,12 +85,7 @@ def test_the_panels_operators_in_a_real_session(chroot, display, tmp_path, artif
     shots = tmp_path / "shots"
     shots.mkdir()
     session = gui_session(chroot, display, "gui_script.py", shots, user=tmp_path / "user", timeout=240)
-    (tmp_path / "blender.log").write_text(session.stdout)
-    kept = artifacts / "gui"
-    shutil.copytree(shots, kept, dirs_exist_ok=True)
-    shutil.copy(tmp_path / "blender.log", kept)
-    print(f"\nGUI screenshots and log in {kept}")
-    assert "Traceback" not in session.stdout, session.stdout
+    keep(shots, session, artifacts / "gui")
     steps = {step["step"]: step for step in json.loads((shots / "steps.json").read_text())}
     assert list(steps) == ["add", "i", "j", "k", "belt_trick", "reset", "new", "add_again"]
     assert all(step["status"] == ["FINISHED"] for step in steps.values())
