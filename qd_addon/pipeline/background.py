@@ -207,8 +207,3 @@ class Job:
         for folder in self.created:
             with contextlib.suppress(OSError):
                 folder.rmdir()
-
-
-def available():
-    """Whether a child can be started here: a Blender binary, or the bpy module's Python."""
-    return bool(bpy.app.binary_path or sys.executable)

@@ -9,6 +9,7 @@ behind. In the background (a script, ``blender -b``) it runs to completion.
 """
 
 import os
+import sys
 
 import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
@@ -101,12 +102,10 @@ class QD_OT_render_lesson(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        from ..pipeline import background
-
         if running() is not None:
             cls.poll_message_set("A lesson is rendering (Esc stops it)")
             return False
-        if not background.available():
+        if not (bpy.app.binary_path or sys.executable):  # what pipeline.background starts
             cls.poll_message_set("No Blender to render in the background")
             return False
         return True
@@ -157,11 +156,15 @@ class QD_OT_render_lesson(bpy.types.Operator):
         except UsageError as error:
             self.report({"ERROR"}, lesson_options.in_the_interface(str(error)))
             return {"CANCELLED"}
-        if bpy.app.background or context.window is None:
-            job = background.Job(argv, PROGRAM_NAME, render.outputs(args), every_frame=False)
+        waiting = bpy.app.background or context.window is None
+        try:
+            job = background.Job(argv, PROGRAM_NAME, render.outputs(args), every_frame=not waiting)
+        except OSError as error:
+            self.report({"ERROR"}, f"{PROGRAM_NAME}: cannot start a Blender in the background: {error}")
+            return {"CANCELLED"}
+        if waiting:
             job.wait(echo=_echo)
             return self._finish(job)
-        job = background.Job(argv, PROGRAM_NAME, render.outputs(args))
         _running["job"] = job
         self._timer = context.window_manager.event_timer_add(TICK_SECONDS, window=context.window)
         self._workspace = context.workspace
@@ -219,8 +222,6 @@ class QD_OT_render_lesson(bpy.types.Operator):
 
 
 def _echo(stream, line):
-    import sys
-
     print(line, file=sys.stderr if stream == "stderr" else sys.stdout, flush=True)
 
 
