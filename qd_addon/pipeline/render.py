@@ -31,6 +31,7 @@ is one frame).
 
 import argparse
 import contextlib
+import functools
 import hashlib
 import re
 import time
@@ -59,9 +60,11 @@ NARRATION_BYTES_MAX = 4 * captions.MAX_NARRATION_CHARACTERS  # UTF-8: at most 4 
 AUDIO_BYTES_MAX = 4 << 30
 
 
-def parse_arguments(argv):
+def parse_arguments(argv, prog=PROGRAM):
+    """The options of ``argv`` checked before any work (UsageError naming the problem);
+    ``prog`` names the command in its usage and help."""
     parser = Parser(
-        prog=PROGRAM,
+        prog=prog,
         description=__doc__.splitlines()[0],
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=__doc__[__doc__.index("Outputs never lie") :]
@@ -549,11 +552,23 @@ def outputs(args):
     return [args.farm_bundle] if args.farm_bundle else [path for path in written if path]
 
 
-def render(argv):
+def check_arguments(argv, prog=PROGRAM):
+    """``parse_arguments``, then the program and its pace as the scene's build will take them:
+    every bad input found before any work (UsageError); the parsed arguments."""
+    args = parse_arguments(argv, prog)
+    if args.join is None:
+        try:
+            scene.preset_and_pace(scene_options(args))
+        except ValueError as error:
+            raise UsageError(str(error)) from None
+    return args
+
+
+def render(argv, prog=PROGRAM):
     """Build, render and write what ``argv`` asks for, holding the outputs' locks; UsageError for
     bad input, safe_write.OutputInUse if another run holds an output."""
     started = time.monotonic()
-    args = parse_arguments(argv)
+    args = parse_arguments(argv, prog)
     subtitles = args.subtitles
     with contextlib.ExitStack() as claims:
         for path in outputs(args):
@@ -648,4 +663,4 @@ def render(argv):
 
 def main(argv, program=PROGRAM):
     """The command: its exit status (see ``cli.run``); ``program`` names it in its messages."""
-    return cli.run(program, render, argv)
+    return cli.run(program, functools.partial(render, prog=program), argv)
