@@ -9,6 +9,8 @@ outside this package.
 - ``paths``: quaternion paths on the S^2 slice of S^3 (figures 4, 6, 7)
 - ``binary_groups``: the binary polyhedral groups and their solids (section 5.2, eq. 19-20)
 - ``sphere_tracing``: the unfurled belt rendered as an implicit surface (the appendix, eq. 21-32)
+- ``lift``: the double cover: a path of rotations lifted to S^3, quaternion flips found and fixed
+- ``rotation_ball``: SO(3) as the ball of radius pi, a path's points and its jumps to the antipode (eq. 7)
 """
 
 from . import quat

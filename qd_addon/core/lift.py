@@ -41,10 +41,14 @@ def rotations(quaternions: Sequence[QuaternionLike] | np.ndarray) -> np.ndarray:
     return np.nan_to_num(lengths, nan=0.0) > SMALLEST
 
 
-def unit_quaternions(quaternions: Sequence[QuaternionLike] | np.ndarray) -> np.ndarray:
+def unit_quaternions(quaternions: Sequence[QuaternionLike] | np.ndarray, tolerance: float | None = None) -> np.ndarray:
     """The quaternions (n, 4) as unit quaternions; ValueError naming the first that is zero,
-    infinite or NaN, or for a shape other than (n, 4) with n >= 1."""
-    q = np.array(quaternions, dtype=float)
+    infinite or NaN, or off unit length by more than ``tolerance`` if one is given, or for
+    anything but numbers of shape (n, 4) with n >= 1."""
+    try:
+        q = np.array(quaternions, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"expected a sequence of quaternions (n, 4), got {quaternions!r}") from None
     if q.ndim != 2 or q.shape[1] != 4 or len(q) == 0:
         raise ValueError(f"expected a sequence of quaternions (n, 4), got shape {q.shape}")
     scaled, lengths = _scaled(q)
@@ -52,6 +56,13 @@ def unit_quaternions(quaternions: Sequence[QuaternionLike] | np.ndarray) -> np.n
     if bad.any():
         first = int(np.argmax(bad))
         raise ValueError(f"quaternion {first} is no rotation: {q[first].tolist()}")
+    if tolerance is not None:
+        off = np.abs(lengths - 1.0) > tolerance
+        if off.any():
+            first = int(np.argmax(off))
+            raise ValueError(
+                f"quaternion {first} is not a unit quaternion: {q[first].tolist()} (length {lengths[first]:.6g})"
+            )
     return scaled / np.linalg.norm(scaled, axis=1)[:, None]
 
 
