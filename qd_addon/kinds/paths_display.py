@@ -15,9 +15,9 @@ import math
 
 import bpy
 import numpy as np
-from mathutils import Matrix, Vector
+from mathutils import Matrix
 
-from ..blender import animation, assets, lookup, materials, meshes, objects
+from ..blender import animation, lookup, materials, meshes, objects
 from ..core import belt as core_belt
 from ..core import paths
 from . import dirac_rig
@@ -80,18 +80,6 @@ def bake_targets(display):
     return [curve] if curve is not None else [], [marker] if marker is not None else []
 
 
-def _polyline(collection, name, points, parent, mat, depth, role="PART"):
-    data = bpy.data.curves.new(name, type="CURVE")
-    data.dimensions, data.bevel_depth = "3D", depth
-    spline = data.splines.new("POLY")
-    spline.points.add(len(points) - 1)
-    coordinates = np.ones((len(points), 4))
-    coordinates[:, :3] = points
-    spline.points.foreach_set("co", coordinates.ravel())
-    data.materials.append(mat)
-    return objects.link(collection, name, data, parent, role)
-
-
 # The labels: (text, where in the slice's coordinates, in radii; size): the poles, i and k, the
 # slice's name under the sphere.
 LABELS = (
@@ -101,53 +89,8 @@ LABELS = (
     ("k", (0.19, -0.19, 1.04), 0.13),
     ("the j = 0 slice", (0.0, -1.66, 0.0), 0.085),
 )
-LABEL_FONT = "fonts/DejaVuSans.ttf"  # a 1 with its flag (Blender's own font's 1 reads as an l at this size)
-
-
-PLATE = "plate"  # the vertex group of the plates behind the labels
-PLATE_COLOUR = (0.86, 0.87, 0.9, 1.0)  # light: the dark labels read on it over the viewport's dark grey too
-PLATE_PADDING = 0.2  # around a label, in its own size
-
-
-def _plate(collection, root, label, size):
-    """A flat light plate just behind a label, padded around its glyphs."""
-    corners = [Vector(corner) for corner in label.evaluated_get(bpy.context.evaluated_depsgraph_get()).bound_box]
-    pad = PLATE_PADDING * size
-    x0, y0 = min(c.x for c in corners) - pad, min(c.y for c in corners) - pad
-    x1, y1 = max(c.x for c in corners) + pad, max(c.y for c in corners) + pad
-    mesh = bpy.data.meshes.new("Paths Label Plate")
-    mesh.from_pydata([(x0, y0, -0.002), (x1, y0, -0.002), (x1, y1, -0.002), (x0, y1, -0.002)], [], [(0, 1, 2, 3)])
-    mesh.materials.append(materials.flat("QD Paths Label Plate", PLATE_COLOUR))
-    return objects.link(collection, "Paths Label Plate", mesh, root, "PART", label.matrix_basis.copy())
-
-
-def _add_labels(collection, root):
-    """The labels on their plates as one mesh (a vertex group a label, one for the plates), so
-    that a saved file needs no font."""
-    font = bpy.data.fonts.load(assets.path(LABEL_FONT), check_existing=True)
-    labels = []
-    for body, place, size in LABELS:
-        labels.append(
-            objects.text(
-                collection,
-                f"Paths Label {body}",
-                body,
-                root,
-                Matrix.Translation([RADIUS * c for c in place]),
-                size,
-                materials.dark(),
-            )
-        )
-        labels[-1].data.font = font
-    plates = [_plate(collection, root, label, size) for label, (_, _, size) in zip(labels, LABELS)]
-    holder = objects.link(collection, "Paths Labels", bpy.data.meshes.new("Paths Labels"), root, "PART")
-    pieces = meshes.replace_mesh(holder, labels + plates, "Paths Labels")
-    for (body, _, _), vertices in zip(LABELS, pieces):
-        holder.vertex_groups.new(name=body).add(list(vertices), 1.0, "REPLACE")
-    holder.vertex_groups.new(name=PLATE).add([v for piece in pieces[len(labels) :] for v in piece], 1.0, "REPLACE")
-    if not any(getattr(curve, "font", None) == font for curve in bpy.data.curves):  # its users may count stale
-        bpy.data.fonts.remove(font)
-    return holder
+LABEL_FONT = objects.LABEL_FONT
+PLATE = objects.PLATE
 
 
 def add_display(context, source, location):
@@ -160,7 +103,7 @@ def add_display(context, source, location):
     objects.shell_sphere(collection, "Paths S2 Slice", root, RADIUS, (0.75, 0.8, 0.9, 0.15), 0.3, "PART")
     angles = np.linspace(0.0, 2.0 * np.pi, 97)
     equator = RADIUS * np.stack([np.cos(angles), np.zeros_like(angles), np.sin(angles)], axis=1)
-    _polyline(
+    objects.polyline(
         collection,
         "Paths i-k Circle",
         equator,
@@ -169,7 +112,7 @@ def add_display(context, source, location):
         0.002,
     )
 
-    _polyline(
+    objects.polyline(
         collection,
         "Paths Curve",
         np.zeros((SAMPLES, 3)),
@@ -187,6 +130,8 @@ def add_display(context, source, location):
         "PATHS_MARKER",
     )
     marker.data.materials.append(materials.dark())
-    _add_labels(collection, root)
+    objects.plated_labels(
+        collection, root, "Paths", [(body, [RADIUS * c for c in place], size) for body, place, size in LABELS]
+    )
     refresh(root)
     return root
