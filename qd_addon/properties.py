@@ -3,8 +3,8 @@
 The belt object carries the state: ``w`` (the geodesic from 1 to q, exponential coordinates
 with |w| <= pi) and ``q`` (the tag's quaternion, e^w), both keyframable, and the settings
 of its belt and regulation. ``role`` is the one record of what an object is: a demonstrator's
-belt, tag or stand, a Dirac rig or one of its parts, a paths display (its items keep their
-order: files store the index).
+belt, tag or stand, a Dirac rig or one of its parts, a paths display, a rotation ball (its
+items keep their order: files store the index).
 """
 
 import bpy
@@ -51,6 +51,9 @@ ROLES = (
     ("PATHS_MARKER", "Paths Marker", "The marker at the end of a displayed path"),
     ("BELT_FRAME", "Belt Frame", "The belt's frame (tangent, binormal, normal) drawn along its spine (figure 8)"),
     ("FOLLOWER", "Follower", "A belt that follows an object's rotation: the double cover of its rotation path"),
+    ("ROTATION_BALL", "Rotation Ball", "The tag's rotations in the ball of radius pi, antipodes of its surface one"),
+    ("BALL_PATH", "Ball Path", "The path of a rotation ball, revealed up to the current frame"),
+    ("BALL_MARKER", "Ball Marker", "The marker at the tag's rotation in a rotation ball"),
 )
 
 
@@ -91,6 +94,9 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
         name="Source", type=bpy.types.Object, description="The belt or Dirac rig whose quaternion paths are shown"
     )
 
+    ball_source: PointerProperty(
+        name="Source", type=bpy.types.Object, description="The belt whose tag's rotations the rotation ball shows"
+    )
     follow_source: PointerProperty(
         name="Follows", type=bpy.types.Object, description="The object whose rotation a follower's belt follows"
     )

@@ -1,4 +1,4 @@
-"""Meshes: primitives (box, arrow, sphere), topology written from index arrays, per-frame
+"""Meshes: primitives (box, arrow, sphere, tube), topology written from index arrays, per-frame
 vertex writes, and parts merged into one mesh.
 
 Per frame only vertex positions change, written through the ``position`` attribute from a
@@ -117,6 +117,38 @@ def uv_sphere(mesh, radius, rings=24, segments=48):
         faces.append((top, n, m))
         faces.append((bottom, (rings - 2) * segments + m, (rings - 2) * segments + n))
     return _from_arrays(mesh, vertices, faces, smooth=True)
+
+
+def tube(mesh, points, radius, segments=8, closed=False):
+    """A tube of ``radius`` along the polyline ``points`` (n, 3): a ring of ``segments`` vertices
+    about each point, square to the line, its frame carried along without twisting (projected
+    from one point to the next); joined round to the start if ``closed``. Smooth shaded, open at
+    the ends. A mesh, not a beveled curve: its vertices are what is drawn."""
+    points = np.asarray(points, dtype=float)
+    ahead = np.roll(points, -1, axis=0) if closed else np.vstack([points[1:], 2 * points[-1:] - points[-2:-1]])
+    behind = np.roll(points, 1, axis=0) if closed else np.vstack([2 * points[:1] - points[1:2], points[:-1]])
+    tangents = ahead - behind
+    tangents /= np.linalg.norm(tangents, axis=1)[:, None]
+    helper = np.eye(3)[np.argmin(np.abs(tangents[0]))]
+    normals = [np.cross(tangents[0], helper)]
+    for tangent in tangents[1:]:  # one step a point
+        normal = normals[-1] - (normals[-1] @ tangent) * tangent
+        normals.append(normal)
+    normals = np.array(normals)
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    binormals = np.cross(tangents, normals)
+    angles = 2 * np.pi * np.arange(segments) / segments
+    rings = points[:, None] + radius * (
+        np.cos(angles)[None, :, None] * normals[:, None] + np.sin(angles)[None, :, None] * binormals[:, None]
+    )
+    count = len(points)
+    steps = count if closed else count - 1
+    faces = [
+        (a * segments + n, a * segments + (n + 1) % segments, b * segments + (n + 1) % segments, b * segments + n)
+        for a, b in ((step, (step + 1) % count) for step in range(steps))
+        for n in range(segments)
+    ]
+    return _from_arrays(mesh, rings.reshape(-1, 3), faces, smooth=True)
 
 
 def merged_mesh(parts, name):

@@ -5,7 +5,7 @@ from mathutils import Vector
 
 from ..presentation import eyepoint
 
-RIG_ROLES = ("ROOT", "DIRAC_RIG", "PATHS")  # the top object of each kind of rig
+RIG_ROLES = ("ROOT", "DIRAC_RIG", "PATHS", "ROTATION_BALL")  # the top object of each kind of rig
 GAP = 0.2  # between two rigs' bounding boxes, in scene units
 
 

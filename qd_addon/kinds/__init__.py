@@ -1,6 +1,6 @@
 """The kinds of scene object qd drives, each a module with the interface of ``kinds.Kind``: the
-demonstrator (belt, tag, axes), the Dirac belts and the quaternion paths, and the belt's frame
-arrows that a demonstrator draws. May import ``qd_addon.blender``, the core and the
+demonstrator (belt, tag, axes), the Dirac belts, the quaternion paths and the rotation ball, and
+the belt's frame arrows that a demonstrator draws. May import ``qd_addon.blender``, the core and the
 presentation; never the handlers, the interface or the exports.
 """
 
@@ -37,6 +37,6 @@ class Kind(Protocol):
 def all_kinds() -> tuple[Kind, ...]:
     """The kinds, in the order their objects are refreshed (a demonstrator before the paths
     that may follow it)."""
-    from . import demonstrator_rig, dirac_rig, follower, paths_display
+    from . import ball_display, demonstrator_rig, dirac_rig, follower, paths_display
 
-    return (demonstrator_rig, follower, dirac_rig, paths_display)
+    return (demonstrator_rig, follower, dirac_rig, paths_display, ball_display)

@@ -5,13 +5,13 @@ import bpy
 import numpy as np
 
 from qd_addon import handlers, kinds, properties
-from qd_addon.kinds import belt_frame, demonstrator_rig, dirac_rig, follower, paths_display
+from qd_addon.kinds import ball_display, belt_frame, demonstrator_rig, dirac_rig, follower, paths_display
 from tests.addon.helpers import evaluated_vertices
 
 
 def test_every_kind_satisfies_the_protocol_with_a_role_of_its_own():
     found = kinds.all_kinds()
-    assert set(found) == {demonstrator_rig, dirac_rig, paths_display, follower}
+    assert set(found) == {demonstrator_rig, dirac_rig, paths_display, follower, ball_display}
     assert all(isinstance(kind, kinds.Kind) for kind in found)
     assert len({kind.ROLE for kind in found}) == len(found)
     assert {kind.ROLE for kind in found} <= {identifier for identifier, *_ in properties.ROLES}
