@@ -7,7 +7,7 @@ from mathutils import Vector
 
 from .. import timeline
 from ..blender import lookup, objects, placement, stamp
-from ..kinds import demonstrator_rig, dirac_rig, paths_display
+from ..kinds import ball_display, demonstrator_rig, dirac_rig, paths_display
 from . import overlay
 
 AXIS_ITEMS = tuple((axis, axis, f"Multiply by {axis}") for axis in ("i", "j", "k", "-i", "-j", "-k"))
@@ -269,6 +269,39 @@ class QD_OT_add_quaternion_paths(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class QD_OT_rotation_ball(bpy.types.Operator):
+    """Show the selected demonstrator's rotation ball beside it, or hide it: the tag's rotations in
+    the ball of radius pi, whose path jumps to the antipode at the surface (an odd number of jumps:
+    a loop that cannot shrink)"""
+
+    bl_idname = "qd.rotation_ball"
+    bl_label = "Rotation Ball"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None or context.collection is None or lookup.find_belt(context.active_object) is None:
+            cls.poll_message_set(NO_DEMONSTRATOR)
+            return False
+        if context.mode != "OBJECT":
+            cls.poll_message_set("Switch to Object Mode to show or hide the rotation ball")
+            return False
+        return True
+
+    def execute(self, context):
+        belt = lookup.find_belt(context.active_object)
+        shown = ball_display.find(context.scene, belt)
+        if shown is not None:
+            ball_display.remove(shown)
+            self.report({"INFO"}, f"Removed the rotation ball of {belt.name}")
+            return {"FINISHED"}
+        anchor = (belt.parent or belt).matrix_world.translation
+        ball = ball_display.add_ball(context, belt, anchor + Vector((1.8, 0.0, 0.3)))
+        placement.move_clear_of_others(ball, context.scene)
+        self.report({"INFO"}, f"Showing the rotations of {belt.name}'s tag in the rotation ball")
+        return {"FINISHED"}
+
+
 CLASSES = (
     QD_OT_add_demonstrator,
     QD_OT_multiply,
@@ -281,6 +314,7 @@ CLASSES = (
     QD_OT_dirac_unfurl,
     QD_OT_dirac_spin,
     QD_OT_add_quaternion_paths,
+    QD_OT_rotation_ball,
     QD_OT_view_demonstrator,
 )
 

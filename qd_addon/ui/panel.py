@@ -10,6 +10,7 @@ from .. import timeline
 from ..blender import lookup
 from ..core import belt as core_belt
 from ..core import binary_groups, quat
+from ..kinds import ball_display
 from ..presentation import typeset
 
 CHARACTER_PIXELS = 7.5  # the UI font's widest common advance at a UI scale of 1, digits included
@@ -70,7 +71,9 @@ class QD_PT_demonstrator(_QuaternionTab, bpy.types.Panel):
         row.prop(belt.qd, "record", toggle=True, icon="REC")
         row = layout.row(align=True)
         row.operator("qd.add_quaternion_paths", icon="CURVE_BEZCIRCLE")
-        row.operator("qd.view_demonstrator", text="Paper's View", icon="HIDE_OFF")
+        shown = ball_display.find(context.scene, belt) is not None
+        row.operator("qd.rotation_ball", icon="SPHERE", depress=shown)
+        layout.operator("qd.view_demonstrator", text="Paper's View", icon="HIDE_OFF")
 
 
 class _BeltSubpanel(_QuaternionTab):
