@@ -44,6 +44,7 @@ class Preset:
     best: float = 0.5  # where in its motion (0 to 1) a still shows the preset best
     pace: dict = field(default_factory=dict)  # the preset's own durations (the command line's win)
     title: str = ""  # the caption of a preset without a lesson timeline
+    rotation_ball: bool = False  # the lead demonstrator's rotation ball beside it (``ball_inset``)
 
 
 def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=True):
@@ -375,6 +376,14 @@ def _follow(scene, pace):
     return [], None, cues
 
 
+# The rotation ball (``ball_inset``): a turn of 360 degrees about k jumps once (q = -1: that loop of
+# rotations cannot shrink), two turns jump twice (q = 1: the loop shrinks, and the belt untwists).
+BALL_LESSON = (
+    '"the ball of rotations: each one a point, its axis times its angle" pause:4 '
+    'k k ="360°: one jump to the opposite point; odd: this loop cannot shrink (q = −1)" '
+    'k k ="720°: two jumps, even: this loop shrinks, and the belt untwists (q = 1)"'
+)
+
 # i j -k stays on the slice: i e^(theta j) = i cos(theta) + k sin(theta), so its path is drawn true.
 PRESETS.update(
     (preset.name, preset)
@@ -385,6 +394,16 @@ PRESETS.update(
             _beside_its_path("i j -k"),
             look=Look(target=(0.258, -0.075, 0.504), distance=3.4, azimuth=0.15),
             best=0.42,
+        ),
+        Preset(
+            "ball",
+            "the rotation ball beside the belt: k k, a loop of rotations with one jump that cannot "
+            "shrink (q = -1), then k k again, two jumps, a loop that can (q = 1)",
+            _program(BALL_LESSON),
+            look=Look(target=(0.6, -0.1, 0.551), distance=3.431),
+            best=0.3,
+            pace={"hold_seconds": 5.0},
+            rotation_ball=True,
         ),
         Preset(
             "follow",

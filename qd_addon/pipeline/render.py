@@ -147,6 +147,13 @@ def parse_arguments(argv):
         help="show the i, j, k axes (default: shown; --no-axes hides them)",
     )
     parser.add_argument(
+        "--rotation-ball",
+        action="store_true",
+        help="draw the rotation ball beside the belt: the tag's rotations as points of the ball of radius "
+        "180 degrees, the path so far jumping to the opposite point where it leaves through the surface, "
+        "the jumps counted (an odd count: a loop that cannot shrink)",
+    )
+    parser.add_argument(
         "--show-frame",
         action="store_true",
         help="draw each belt's frame along its spine (figure 8): tangent, binormal and normal arrows",
@@ -507,6 +514,7 @@ def scene_options(args):
         axes=args.axes,
         camera=args.camera,
         show_frame=args.show_frame,
+        rotation_ball=args.rotation_ball,
         even_size=args.kind == "movie",
         multiply_seconds=args.multiply_seconds,
         hold_seconds=args.hold_seconds,

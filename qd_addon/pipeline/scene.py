@@ -10,7 +10,7 @@ import bpy
 
 from ..blender import materials
 from ..presentation import typeset
-from . import caption_texts, engines, frame_legend, inset, presets, readout_glyphs, viewpoint
+from . import ball_inset, caption_texts, engines, frame_legend, inset, presets, readout_glyphs, viewpoint
 
 # quality: (resolution scale, samples for each engine; for Workbench the anti-aliasing samples,
 # where 2 is FXAA, the cheapest that keeps the text's edges clean)
@@ -42,6 +42,7 @@ class SceneOptions:
     narration: tuple = ()  # ((start, end) milliseconds) a step: a teacher's cues (pacing.Pace.narration)
     at_least_seconds: float = 0.0  # the shortest movie (a recording's length)
     camera: str = "fixed"  # or "orbit": a slow turn about the look's target during the holds
+    rotation_ball: bool = False  # the lead demonstrator's rotation ball beside it (a preset may ask for it too)
 
 
 def ensure_addon():
@@ -79,10 +80,11 @@ def preset_and_pace(options):
 
 def build_scene(options):
     """A fresh scene with the preset's demonstrators, keyed at its pace, with camera, lights,
-    readout and captions; returns (scene, preset, animated: ``presets.Animated``).
+    readout and captions (and the rotation ball if asked); returns (scene, preset, animated:
+    ``presets.Animated``).
 
-    ValueError (naming it) for a program that is neither a preset nor valid tokens, or a pace
-    out of range.
+    ValueError (naming it) for a program that is neither a preset nor valid tokens, a pace out of
+    range, or a rotation ball asked of a preset without a demonstrator.
     """
     preset, pace = preset_and_pace(options)
     ensure_addon()
@@ -107,6 +109,10 @@ def build_scene(options):
     _add_readouts(scene, camera, animated.belts, text_material)
     caption_texts.add(scene, camera, animated.cues, text_material)
     inset.add_all(scene, camera, animated.belts, preset.look.inset)
+    if options.rotation_ball or preset.rotation_ball:
+        if not animated.belts:
+            raise ValueError(f"--rotation-ball: the {preset.name} preset has no demonstrator whose tag it could follow")
+        ball_inset.add(scene, camera, animated.belts[0], text_material)
     if any(belt.qd.show_frame for belt in animated.belts):
         frame_legend.add(scene, camera)
     if options.camera == "orbit":  # the texts and insets hang from the camera: they follow it

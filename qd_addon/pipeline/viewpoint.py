@@ -108,14 +108,21 @@ def orbit(camera, look, holds, fps):
         camera.keyframe_insert("rotation_quaternion", frame=frame)
 
 
+def view_half_height(scene, camera, distance):
+    """Half the height of the camera's view ``distance`` in front of it, in scene units (the
+    sensor fitted to the frame's width)."""
+    render = scene.render
+    return distance * 0.5 * camera.data.sensor_width / camera.data.lens * render.resolution_y / render.resolution_x
+
+
 def pin_to_view(obj, scene, camera, x, y, height, em=1.0, shift=0.0, distance=2.0):
     """Place a text in the camera's view at (x, y) of the frame (0..1 from the bottom left),
     facing the camera, its characters (``em`` object units high) scaled to ``height`` of the
     frame's height and moved ``shift`` ems to the right. It hangs from the camera, so it stays
     in place when the camera moves."""
     render = scene.render
-    half_width = distance * 0.5 * camera.data.sensor_width / camera.data.lens
-    half_height = half_width * render.resolution_y / render.resolution_x
+    half_height = view_half_height(scene, camera, distance)
+    half_width = half_height * render.resolution_x / render.resolution_y
     scale = height * 2 * half_height / em
     point = Vector(((2 * x - 1) * half_width + shift * em * scale, (2 * y - 1) * half_height, -distance))
     obj.parent = camera
