@@ -29,7 +29,10 @@ REPO = Path(__file__).resolve().parents[1]
 
 ENGINES_ROW = ("--program", "hold-k", "--still-frame", "130")
 # Presets shown by other stills than the one at their best frame: (file name, frame)
-STILLS = {"follow": (("follow-before", "best"), ("follow-after", "373"))}  # the flip's hold, the short way's
+STILLS = {
+    "follow": (("follow-before", "best"), ("follow-after", "373")),  # the flip's hold, the short way's
+    "ball": (("ball", "best"), ("ball-end", "end")),  # one jump at q = -1; two at q = 1
+}
 
 
 def scaled_down(rgb, factor):

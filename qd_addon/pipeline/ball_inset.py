@@ -15,6 +15,8 @@ framing tests take it as one overlay). Blender draws all of it by itself in ever
 baked file needs nothing more than the ball's marker keyed (``bake``).
 """
 
+from dataclasses import replace
+
 import bmesh
 import bpy
 import numpy as np
@@ -44,6 +46,36 @@ MARGIN = 0.03  # of the frame's width, to its right edge
 def name_of(belt):
     """The inset's name, which its parts carry as ``qd_inset``."""
     return f"{belt.name} Rotation Ball"
+
+
+# A preset's look with room for the ball at the right (``beside``): the camera moved this share of
+# the frame's width to the right and this much farther back.
+BESIDE_SHIFT, BESIDE_PULL_BACK = 0.09, 1.12
+
+
+def beside(look, shift=BESIDE_SHIFT, pull_back=BESIDE_PULL_BACK):
+    """``look`` (a ``viewpoint.Look``) moved to make room for the ball: the camera and its target
+    ``shift`` of the frame's width (at the target) to the right, so the scene stands further left,
+    and ``pull_back`` times farther, so it still fits. A preset fitted with the ball
+    (``Preset.rotation_ball``) keeps its own look."""
+    elevation, azimuth = look.elevation, look.azimuth
+    towards = eyepoint.direction(elevation, azimuth)
+    right = Vector((towards[2], 0.0, -towards[0])).normalized()  # j x towards: the picture's right
+    sensor = bpy.types.Camera.bl_rna.properties["sensor_width"].default  # the movies' camera keeps Blender's
+    width = look.distance * sensor / look.lens
+    target = Vector(look.target) + shift * width * right
+    return replace(look, target=tuple(target), distance=pull_back * look.distance)
+
+
+def check_one_demonstrator(preset_name, belts):
+    """ValueError unless the preset shows one demonstrator: the ball follows one tag, at the right
+    of a frame that the demonstrator shares with nothing else."""
+    if len(belts) != 1:
+        shows = "no demonstrator" if not belts else f"{len(belts)} demonstrators side by side"
+        raise ValueError(
+            f"--rotation-ball: the {preset_name} preset shows {shows}; the rotation ball follows the tag "
+            f"of one (a program, or a preset of one demonstrator)"
+        )
 
 
 def place(scene, height=HEIGHT, margin=MARGIN, y=0.56):

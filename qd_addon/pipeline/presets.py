@@ -45,6 +45,7 @@ class Preset:
     pace: dict = field(default_factory=dict)  # the preset's own durations (the command line's win)
     title: str = ""  # the caption of a preset without a lesson timeline
     rotation_ball: bool = False  # the lead demonstrator's rotation ball beside it (``ball_inset``)
+    ball_room: tuple | None = None  # with --rotation-ball: (shift, pull back) of ``ball_inset.beside``, None its own
 
 
 def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=True):
@@ -169,6 +170,10 @@ SOLID_LOOKS = {  # fitted to each solid's sweep, clear of its captions and reado
 }
 
 
+# Fitted room for --rotation-ball where ``ball_inset.beside``'s own leaves a turn under the ball.
+SOLID_BALL_ROOMS = {"tetrahedron": (0.2, 1.2), "octahedron": (0.09, 1.2)}
+
+
 def _solid_preset(name):
     n = max(binary_groups.solid(name).generator_orders.values())
     return Preset(
@@ -176,6 +181,7 @@ def _solid_preset(name):
         f"the {name}'s {n}-fold turn {2 * n} times: the solid is back after {n}, the belt after {2 * n} (section 5.2)",
         _solid(name),
         look=SOLID_LOOKS[name],
+        ball_room=SOLID_BALL_ROOMS.get(name),
     )
 
 
@@ -275,6 +281,7 @@ PRESETS = {
             _program("j j j j"),
             look=Look(target=(0.126, -0.013, 0.929), distance=2.4, elevation=0.477, azimuth=0.029),
             best=0.75,  # the waiter's position, -j: the hand under the arm and out again (section 3)
+            ball_room=(0.12, 1.2),  # the tag swings out to the right under the arm
         ),
         Preset(
             "default",
@@ -401,7 +408,7 @@ PRESETS.update(
             "shrink (q = -1), then k k again, two jumps, a loop that can (q = 1)",
             _program(BALL_LESSON),
             look=Look(target=(0.6, -0.1, 0.551), distance=3.431),
-            best=0.3,
+            best=0.41,  # q = -1 held: one jump, its caption
             pace={"hold_seconds": 5.0},
             rotation_ball=True,
         ),

@@ -95,7 +95,11 @@ def build_scene(options):
         scene, options.engine, options.samples or samples[options.engine], render_size(options), options.fps
     )
     animated = presets.animate(scene, preset, pace, options.at_least_seconds)
-    camera = viewpoint.add_camera(scene, preset.look)
+    ball = options.rotation_ball or preset.rotation_ball
+    look = preset.look
+    if ball and not preset.rotation_ball:
+        look = ball_inset.beside(preset.look, *(preset.ball_room or ()))
+    camera = viewpoint.add_camera(scene, look)
     engines.add_lights_and_world(scene)
     bpy.context.view_layer.update()
     scene.render.use_stamp = False  # the movies show the readout in the scene instead
@@ -108,15 +112,14 @@ def build_scene(options):
     text_material = materials.flat("QD Readout", (0.004, 0.004, 0.006, 1.0))
     _add_readouts(scene, camera, animated.belts, text_material)
     caption_texts.add(scene, camera, animated.cues, text_material)
-    inset.add_all(scene, camera, animated.belts, preset.look.inset)
-    if options.rotation_ball or preset.rotation_ball:
-        if not animated.belts:
-            raise ValueError(f"--rotation-ball: the {preset.name} preset has no demonstrator whose tag it could follow")
+    inset.add_all(scene, camera, animated.belts, look.inset)
+    if ball:
+        ball_inset.check_one_demonstrator(preset.name, animated.belts)
         ball_inset.add(scene, camera, animated.belts[0], text_material)
     if any(belt.qd.show_frame for belt in animated.belts):
         frame_legend.add(scene, camera)
     if options.camera == "orbit":  # the texts and insets hang from the camera: they follow it
-        viewpoint.orbit(camera, preset.look, viewpoint.hold_frames(animated.lesson, scene.frame_end), options.fps)
+        viewpoint.orbit(camera, look, viewpoint.hold_frames(animated.lesson, scene.frame_end), options.fps)
     scene.frame_set(1)
     return scene, preset, animated
 

@@ -18,7 +18,7 @@ from qd_addon.pipeline import ball_inset, holds, scene
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline.contrast import covered_contrasts
 from tests.pipeline.conftest import read_png
-from tests.pipeline.test_framing import camera_transform
+from tests.pipeline.test_framing import boxes_at, camera_transform, framing_faults, sampled_frames
 from tests.pipeline.test_look import INK, TALL, rows_spanned
 from tests.pipeline.test_render_movie import TINY, render_without_addon
 
@@ -272,8 +272,11 @@ def test_the_flag_draws_the_ball_for_a_program_and_a_preset_without_a_demonstrat
     out = tmp_path / "dirac.png"
     assert render_movie.main([*TINY, "--program", "belt-trick", "--rotation-ball", "--out", str(out)]) == 2
     error = capsys.readouterr().err.strip().splitlines()
-    assert len(error) == 1 and "--rotation-ball: the belt-trick preset has no demonstrator" in error[0]
+    assert len(error) == 1 and "--rotation-ball: the belt-trick preset shows no demonstrator" in error[0]
     assert not out.exists() and not list(tmp_path.glob(".qd-*"))
+    assert render_movie.main([*TINY, "--program", "fig2", "--rotation-ball", "--out", str(out)]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "fig2 preset shows 3 demonstrators side by side" in error[0] and not out.exists()
 
 
 def test_the_ball_rides_with_the_orbiting_camera():
@@ -309,3 +312,13 @@ def test_the_ball_changes_only_on_frames_found_distinct_so_a_hold_renders_once()
     changed = [n > 0 and drawn[n] != drawn[n - 1] for n in range(len(frames))]
     distinct = holds.distinct_frames(built, frames)
     assert sum(changed) > 10 and not [f for f, c, d in zip(frames, changed, distinct) if c and not d]
+
+
+@pytest.mark.parametrize("program", ["default", "plate", "tetrahedron", "octahedron", "i -j k"])
+def test_with_the_flag_a_preset_makes_room_for_the_ball(program):
+    """--rotation-ball on a preset fitted without it: its look moved aside (``ball_inset.beside``,
+    a preset's own ``ball_room`` where it needs more), at every 4th frame nothing near the edge
+    and no overlay over an object or another (``test_framing``), the ball included."""
+    built, _, _ = scene.build_scene(scene.SceneOptions(program=program, rotation_ball=True))
+    faults = framing_faults(built, boxes_at(built, sampled_frames(built)))
+    assert not faults, f"{len(faults)} faults, the first: {faults[:4]}"
