@@ -63,7 +63,7 @@ class BallPath:
     exits: np.ndarray
     representatives: np.ndarray
 
-    def pieces(self):
+    def pieces(self) -> list[np.ndarray]:
         """The path as polylines to draw, split at the crossings: each ends at its exit and the
         next begins at the antipode, [(k, 3) arrays] (one more than the crossings)."""
         starts = [0, *self.crossings.tolist()]
@@ -79,7 +79,7 @@ class BallPath:
         return pieces
 
     @property
-    def contractible(self):
+    def contractible(self) -> bool:
         """Whether the path, if it is a loop from the identity, can be shrunk to it: an even
         number of jumps."""
         return len(self.crossings) % 2 == 0
