@@ -151,6 +151,19 @@ def tube(mesh, points, radius, segments=8, closed=False):
     return _from_arrays(mesh, rings.reshape(-1, 3), faces, smooth=True)
 
 
+def geometry_group(name, build):
+    """The Geometry Nodes group ``name``, made once per file: a geometry in and out, its nodes
+    added by ``build(tree, its group input node, its group output node)``."""
+    existing = bpy.data.node_groups.get(name)
+    if existing is not None:
+        return existing
+    tree = bpy.data.node_groups.new(name, "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    build(tree, tree.nodes.new("NodeGroupInput"), tree.nodes.new("NodeGroupOutput"))
+    return tree
+
+
 def merged_mesh(parts, name):
     """Join ``parts`` (mesh or text objects, each placed by its matrix_basis) into a new mesh,
     and remove them. Returns the mesh and each part's vertex indices in it (ranges, in order).

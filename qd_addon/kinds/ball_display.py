@@ -185,14 +185,11 @@ def reveal_group():
     """The Geometry Nodes group of a ball's path (made once per file): the vertices reached by
     the scene's frame (REACHED <= frame), their edges as tubes of PATH_RADIUS, the jumps' as
     dots of JUMP_RADIUS, each in its material."""
-    existing = bpy.data.node_groups.get(REVEAL)
-    if existing is not None:
-        return existing
-    tree = bpy.data.node_groups.new(REVEAL, "GeometryNodeTree")
-    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
-    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    return meshes.geometry_group(REVEAL, _reveal_nodes)
+
+
+def _reveal_nodes(tree, group_in, group_out):
     nodes, links = tree.nodes, tree.links
-    group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
     reached = nodes.new("GeometryNodeInputNamedAttribute")
     reached.data_type, reached.inputs["Name"].default_value = "FLOAT", REACHED
     later = nodes.new("ShaderNodeMath")
@@ -227,7 +224,6 @@ def reveal_group():
         links.new(source.outputs[0], painted.inputs["Geometry"])
         links.new(painted.outputs["Geometry"], join.inputs["Geometry"])
     links.new(join.outputs["Geometry"], group_out.inputs[0])
-    return tree
 
 
 # --- the kind ------------------------------------------------------------------------------------

@@ -10,11 +10,13 @@ The glyph meshes are made once per file from the fonts in ``assets/fonts`` (Deja
 DejaVu Sans Bold, subset to the glyph set), so a .blend needs neither the fonts nor the add-on.
 """
 
+import functools
+
 import bpy
 import numpy as np
 from mathutils import Matrix
 
-from ..blender import assets, materials
+from ..blender import assets, materials, meshes
 from ..presentation import typeset
 
 GLYPHS = "QD Glyphs"
@@ -104,14 +106,11 @@ def character_of(glyph_object_name):
 
 def node_group(collection):
     """Instance glyph[i] on each point, scaled (Geometry Nodes, made once per file)."""
-    existing = bpy.data.node_groups.get(NODE_GROUP)
-    if existing is not None:
-        return existing
-    tree = bpy.data.node_groups.new(NODE_GROUP, "GeometryNodeTree")
-    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
-    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    return meshes.geometry_group(NODE_GROUP, functools.partial(_text_nodes, collection))
+
+
+def _text_nodes(collection, tree, group_in, group_out):
     nodes, links = tree.nodes, tree.links
-    group_in, group_out = nodes.new("NodeGroupInput"), nodes.new("NodeGroupOutput")
     glyphs = nodes.new("GeometryNodeCollectionInfo")
     glyphs.inputs["Collection"].default_value = collection
     glyphs.inputs["Separate Children"].default_value = True
@@ -127,7 +126,6 @@ def node_group(collection):
     links.new(index.outputs["Attribute"], instance.inputs["Instance Index"])
     links.new(scale.outputs["Attribute"], instance.inputs["Scale"])
     links.new(instance.outputs["Instances"], group_out.inputs[0])
-    return tree
 
 
 def make_text(name, glyphs, material):
