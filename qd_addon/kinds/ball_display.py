@@ -33,9 +33,10 @@ ROLE = "ROTATION_BALL"
 PATH_ROLE, MARKER_ROLE = "BALL_PATH", "BALL_MARKER"
 WRITES_CHILDREN = True  # the path's mesh is a child's
 RADIUS = 0.5  # the ball's radius, pi, in the display's own units
-PATH_RADIUS = 0.012 * RADIUS / 0.5  # the tube's
-JUMP_RADIUS = 0.03 * RADIUS / 0.5  # the dots at each exit and entry
-MARKER_RADIUS = 0.045 * RADIUS / 0.5
+PATH_RADIUS = 0.024 * RADIUS  # the path's tube
+JUMP_RADIUS = 0.06 * RADIUS  # the dots at each exit and entry
+MARKER_RADIUS = 0.09 * RADIUS
+LINE_RADIUS = 0.006 * RADIUS  # the axes' and the great circle's
 REACHED, JUMP = "qd_reached", "qd_jump"  # the path's point attributes: the frame a vertex is reached at; exit or entry
 SIGNATURE = "qd_signature"  # on the path's mesh: the keys it was built from
 REVEAL = "QD Rotation Ball Reveal"
@@ -43,6 +44,7 @@ PATH_COLOUR = (0.32, 0.015, 0.26, 1.0)  # a deep magenta, apart from the axes' r
 JUMP_COLOUR = (0.55, 0.1, 0.0, 1.0)  # a dark orange, 3:1 on the backdrop: where the path leaves and comes back
 MARKER_COLOUR = (0.02, 0.02, 0.025, 1.0)
 SHELL_COLOUR = (0.75, 0.8, 0.9, 0.15)
+CIRCLE_COLOUR = (0.45, 0.5, 0.6, 1.0)
 # The labels: (text, where along the stand's axes, in radii; size in radii).
 LABELS = (("i", (1.2, 0.0, 0.0), 0.26), ("j", (0.0, 1.2, 0.0), 0.26), ("k", (0.0, 0.0, 1.22), 0.26))
 _paths = {}  # signature: (frames, BallPath), the latest few
@@ -260,10 +262,6 @@ def bake_targets(ball):
     """What baking keeps of a ball: the marker, which moves (the path reveals itself)."""
     _, marker = parts(ball)
     return [], [marker] if marker is not None else []
-
-
-LINE_RADIUS = 0.003 * RADIUS / 0.5  # the axes' and the circle's
-CIRCLE_COLOUR = (0.45, 0.5, 0.6, 1.0)
 
 
 def _line(collection, root, name, points, mat, closed=False):
