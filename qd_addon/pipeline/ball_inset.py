@@ -4,15 +4,16 @@ camera's view, labelled and typeset as the readout and the captions are.
 The ball is the add-on's own (``kinds.ball_display``: the see-through ball of radius pi, the path
 of the tag's rotations so far with its jumps to the antipode dotted in orange, a dark marker at
 the tag's rotation), hung from the camera as the tag inset is (``inset``), so it stays in its
-place in the picture, in front of the scene. It is seen as the camera sees the demonstrator at
-the first frame: its i, j and k point where the stand's do in the picture, so a turn about k
-runs along the ball's k axis. Its labels are typeset glyph texts (``glyphs``) pinned beside the
-ends of its axes, the bold i, j and k in their axes' hues; under it a line counts the jumps so
-far, one glyph text a count, keyed visible over the frames it holds (the count changes on the
-frame the path's jump appears). Only the shell's far half is kept, so that it shades the ball
-behind the path without dimming it, and a thin dark circle outlines the ball. Every part is marked ``qd_inset`` with the inset's name (the
-framing tests take it as one overlay). Blender draws all of it by itself in every engine, and a
-baked file needs nothing more than the ball's marker keyed (``bake``).
+place in the picture, in front of the scene. It is seen from an eyepoint of its own (``turn``:
+VIEW_ELEVATION, VIEW_AZIMUTH), where its i, j and k axes stand apart in the picture; from the
+movie's camera k would point nearly along j. Its labels are typeset glyph texts (``glyphs``)
+pinned beside the ends of its axes, the bold i, j and k in their axes' hues; under it a line
+counts the jumps so far, one glyph text a count, keyed visible over the frames it holds (the
+count changes on the frame the path's jump appears). Only the shell's far half is kept, so that
+it shades the ball behind the path without dimming it, and a thin dark circle outlines the ball.
+Every part is marked ``qd_inset`` with the inset's name (the framing tests take it as one
+overlay). Blender draws all of it by itself in every engine, and a baked file needs nothing more
+than the ball's marker keyed (``bake``).
 """
 
 from dataclasses import replace
