@@ -44,6 +44,8 @@ class Preset:
     best: float = 0.5  # where in its motion (0 to 1) a still shows the preset best
     pace: dict = field(default_factory=dict)  # the preset's own durations (the command line's win)
     title: str = ""  # the caption of a preset without a lesson timeline
+    rotation_ball: bool = False  # the lead demonstrator's rotation ball beside it (``ball_inset``)
+    ball_room: tuple | None = None  # with --rotation-ball: (shift, pull back) of ``ball_inset.beside``, None its own
 
 
 def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=True):
@@ -168,6 +170,10 @@ SOLID_LOOKS = {  # fitted to each solid's sweep, clear of its captions and reado
 }
 
 
+# Fitted room for --rotation-ball where ``ball_inset.beside``'s own leaves a turn under the ball.
+SOLID_BALL_ROOMS = {"tetrahedron": (0.2, 1.2), "octahedron": (0.09, 1.2)}
+
+
 def _solid_preset(name):
     n = max(binary_groups.solid(name).generator_orders.values())
     return Preset(
@@ -175,6 +181,7 @@ def _solid_preset(name):
         f"the {name}'s {n}-fold turn {2 * n} times: the solid is back after {n}, the belt after {2 * n} (section 5.2)",
         _solid(name),
         look=SOLID_LOOKS[name],
+        ball_room=SOLID_BALL_ROOMS.get(name),
     )
 
 
@@ -274,6 +281,7 @@ PRESETS = {
             _program("j j j j"),
             look=Look(target=(0.126, -0.013, 0.929), distance=2.4, elevation=0.477, azimuth=0.029),
             best=0.75,  # the waiter's position, -j: the hand under the arm and out again (section 3)
+            ball_room=(0.12, 1.2),  # the tag swings out to the right under the arm
         ),
         Preset(
             "default",
@@ -375,6 +383,14 @@ def _follow(scene, pace):
     return [], None, cues
 
 
+# The rotation ball (``ball_inset``): a turn of 360 degrees about k jumps once (q = -1: that loop of
+# rotations cannot shrink), two turns jump twice (q = 1: the loop shrinks, and the belt untwists).
+BALL_LESSON = (
+    '"the ball of rotations: each one a point, its axis times its angle" pause:4 '
+    'k k ="360°: one jump to the opposite point; odd: this loop cannot shrink (q = −1)" '
+    'k k ="720°: two jumps, even: this loop shrinks, and the belt untwists (q = 1)"'
+)
+
 # i j -k stays on the slice: i e^(theta j) = i cos(theta) + k sin(theta), so its path is drawn true.
 PRESETS.update(
     (preset.name, preset)
@@ -385,6 +401,16 @@ PRESETS.update(
             _beside_its_path("i j -k"),
             look=Look(target=(0.258, -0.075, 0.504), distance=3.4, azimuth=0.15),
             best=0.42,
+        ),
+        Preset(
+            "ball",
+            "the rotation ball beside the belt: k k, a loop of rotations with one jump that cannot "
+            "shrink (q = -1), then k k again, two jumps, a loop that can (q = 1)",
+            _program(BALL_LESSON),
+            look=Look(target=(0.6, -0.1, 0.551), distance=3.431),
+            best=0.41,  # q = -1 held: one jump, its caption
+            pace={"hold_seconds": 5.0},
+            rotation_ball=True,
         ),
         Preset(
             "follow",
