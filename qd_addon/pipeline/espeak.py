@@ -1,13 +1,16 @@
 """eSpeak NG, an offline speech engine: texts spoken as 16-bit mono samples, in a process of
 its own.
 
-The library and its data come from the espeakng-loader package (wheels for Windows, macOS and
-Linux) or, without it, from the system (Debian's libespeak-ng1); nothing is fetched, and its
-voices are files of its data. The library keeps state from one utterance to the next (a
-waveform's phase, which neither a new voice nor espeak_Terminate resets), so every request
-runs in a new Python process that loads it afresh (``speak``): the same texts, voice and rate
-give the same samples, and a crash of the library cannot take Blender with it. That process
-runs this file as a script (``python -I espeak.py LIBRARY DATA``), so it imports the standard
+The library and its data come from qd's own wheel of them, ``qd_espeak_ng`` (a folder of data
+files that each platform's extension zip carries, made at build time from espeakng-loader's
+wheels: scripts/build_extension.py), or in a checkout from the espeakng-loader package itself,
+or, without either, from the system (Debian's libespeak-ng1); nothing is fetched, and its voices
+are files of its data. The library keeps state from one utterance to the next (a waveform's
+phase, which neither a new voice nor espeak_Terminate resets), so every request runs in a new
+process that loads it afresh (``speak``): the same texts, voice and rate give the same samples,
+and a crash of the library cannot take Blender with it. That process runs this file as a script
+(``python -I espeak.py -- LIBRARY DATA RUNTIME``; where Blender has no Python program to run, as
+Debian's without one on PATH, Blender itself in the background), so it imports the standard
 library only. No bpy here.
 """
 
@@ -32,6 +35,15 @@ MAX_VOICES = 10_000  # entries read from the engine's voice list
 TIMEOUT_SECONDS = 600  # one request's process
 VOICE_NAME = re.compile(r"[A-Za-z0-9_/-]{1,40}(\+[A-Za-z0-9_-]{1,40})?")
 SILENT = 64  # |sample| at or under this (of 32767) is silence: where an utterance starts and ends
+PACKAGES = ("qd_espeak_ng", "espeakng_loader")  # qd's wheel of the library and its data; the package it is made from
+LIBRARY_NAMES = {"win32": "espeak-ng.dll", "darwin": "libespeak-ng.dylib"}  # else libespeak-ng.so
+RUNTIME = (
+    "msvcp140.dll",
+    "vcruntime140.dll",
+    "vcruntime140_1.dll",
+)  # what espeak-ng.dll and python.exe need on Windows
+ANSWER = b"\nqd-espeak-answer\n"  # where the speech process's answer starts in its output (after Blender's own lines)
+DLL_NOT_FOUND = 0xC0000135  # Windows' exit status for a program that cannot load a DLL it needs
 
 _AUDIO_OUTPUT_SYNCHRONOUS = 2
 _INITIALIZE_DONT_EXIT = 0x8000  # without it the library calls exit() where its data is missing
@@ -53,15 +65,19 @@ class SpeechFailed(RuntimeError):
     """The speech process failed (crashed, timed out, or wrote what does not parse)."""
 
 
+def library_name(platform=sys.platform):
+    """The library's file name on ``platform`` (as sys.platform names it)."""
+    return LIBRARY_NAMES.get(platform, "libespeak-ng.so")
+
+
 def library_paths():
     """Where eSpeak NG's library may be, in order: [(library, its data folder or None: where
-    the library looks itself)], espeakng-loader's first, then the system's."""
+    the library looks itself)], qd's wheel's first, then espeakng-loader's, then the system's."""
     found = []
-    package = importlib.util.find_spec("espeakng_loader")  # found, not imported: its files are all qd needs
-    if package is not None and package.origin:
-        folder = Path(package.origin).parent
-        name = {"win32": "espeak-ng.dll", "darwin": "libespeak-ng.dylib"}.get(sys.platform, "libespeak-ng.so")
-        found.append((folder / name, folder / "espeak-ng-data"))
+    for package in PACKAGES:  # found, not imported: their files are all qd needs
+        spec = importlib.util.find_spec(package)
+        for folder in (spec.submodule_search_locations or []) if spec else []:
+            found.append((Path(folder) / library_name(), Path(folder) / "espeak-ng-data"))
     system = ctypes.util.find_library("espeak-ng")
     if system:
         found.append((Path(system), None))
@@ -102,35 +118,88 @@ def speak(texts, voice=DEFAULT_VOICE, words_per_minute=WORDS_PER_MINUTE, max_sec
         return _results(header, samples)
     tried = f" ({'; '.join(failures)})" if failures else ""
     raise ValueError(
-        f"no offline speech engine is installed{tried}: pip install espeakng-loader "
-        "(or install espeak-ng, for example apt-get install libespeak-ng1)"
+        f"no offline speech engine is installed{tried}: qd's extension zip for this system carries "
+        "eSpeak NG (from a checkout: pip install espeakng-loader, or the system's, as apt-get install libespeak-ng1)"
     )
 
 
 def _run(library, data, request):
     """The speech process's answer to ``request``: (its JSON header, the samples' bytes after it)."""
-    command = [sys.executable, "-I", os.path.abspath(__file__), str(library), "" if data is None else str(data)]
+    runtime = _runtime_folders()
+    command = _command(library, data, runtime)
+    environment = dict(os.environ, PATH=os.pathsep.join([*runtime, os.environ.get("PATH", "")])) if runtime else None
     try:
         done = subprocess.run(
             command,
             input=request,
             capture_output=True,
             timeout=TIMEOUT_SECONDS,
+            env=environment,
             creationflags=getattr(subprocess, "CREATE_NO_WINDOW", 0),  # no console window from Blender on Windows
         )
     except subprocess.TimeoutExpired:
         raise SpeechFailed(f"{ENGINE} did not finish within {TIMEOUT_SECONDS} s") from None
     except OSError as error:
-        raise SpeechFailed(f"cannot start {sys.executable} to run {ENGINE}: {error.strerror or error}") from None
-    line, _, samples = done.stdout.partition(b"\n")
+        raise SpeechFailed(f"cannot start {command[0]} to run {ENGINE}: {error.strerror or error}") from None
+    _, _, answer = done.stdout.partition(ANSWER)
+    line, _, samples = answer.partition(b"\n")
     try:
         header = json.loads(line)
     except ValueError:
         header = None
     if done.returncode != 0 or not isinstance(header, dict):
         said = " ".join(done.stderr.decode(errors="replace").split())[-200:]
+        if done.returncode % 2**32 == DLL_NOT_FOUND:
+            said = f"{command[0]} cannot load a DLL it needs (Microsoft's Visual C++ Redistributable installs it)"
         raise SpeechFailed(f"{ENGINE} failed (exit status {done.returncode}){': ' + said if said else ''}")
     return header, samples
+
+
+def _command(library, data, runtime):
+    """The speech process's command line: this file run by the Python Blender runs on (isolated
+    from the user's site and environment) or, where there is none (Debian's Blender without a
+    python3 on PATH has sys.executable None), by Blender itself in the background; ``runtime``:
+    the folders of Windows' C++ runtime it is given (``_runtime_folders``)."""
+    script = os.path.abspath(__file__)
+    arguments = ["--", str(library), "" if data is None else str(data), os.pathsep.join(runtime)]
+    if sys.executable and os.path.isfile(sys.executable):
+        return [sys.executable, "-I", script, *arguments]
+    blender = getattr(getattr(sys.modules.get("bpy"), "app", None), "binary_path", "")
+    if blender:
+        return [
+            blender,
+            "-b",
+            "--factory-startup",
+            "-noaudio",
+            "--python-exit-code",
+            "1",
+            "--python",
+            script,
+            *arguments,
+        ]
+    raise SpeechFailed(f"no Python program to run {ENGINE} in (sys.executable is {sys.executable!r})")
+
+
+def _runtime_folders():
+    """On Windows, the folders of the C++ runtime this process has loaded (Blender's own, from its
+    blender.crt folder): Blender's python.exe and espeak-ng.dll need it (VCRUNTIME140.dll,
+    MSVCP140.dll) and, without Microsoft's Visual C++ Redistributable, find it nowhere else, so
+    the speech process is given them. Elsewhere none."""
+    if os.name != "nt":
+        return []
+    kernel = ctypes.WinDLL("kernel32")
+    kernel.GetModuleHandleW.argtypes = [ctypes.c_wchar_p]
+    kernel.GetModuleHandleW.restype = ctypes.c_void_p
+    kernel.GetModuleFileNameW.argtypes = [ctypes.c_void_p, ctypes.c_wchar_p, ctypes.c_uint32]
+    kernel.GetModuleFileNameW.restype = ctypes.c_uint32
+    folders = []
+    for name in RUNTIME:
+        handle = kernel.GetModuleHandleW(name)  # a module already loaded, or None: nothing is loaded here
+        path = ctypes.create_unicode_buffer(32768)
+        if handle and kernel.GetModuleFileNameW(handle, path, len(path)):
+            folder = os.path.dirname(path.value)
+            folders += [] if folder in folders else [folder]
+    return folders
 
 
 def _results(header, samples):
@@ -175,7 +244,8 @@ class _Library:
         try:
             lib = ctypes.CDLL(str(library))
         except OSError as error:
-            raise ValueError(f"{library} does not load: {error}") from None
+            needs = " (it needs MSVCP140.dll, Microsoft's Visual C++ runtime)" if os.name == "nt" else ""
+            raise ValueError(f"{library} does not load: {error}{needs}") from None
         lib.espeak_Initialize.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_char_p, ctypes.c_int]
         lib.espeak_SetSynthCallback.argtypes = [_CALLBACK]
         lib.espeak_SetVoiceByName.argtypes = [ctypes.c_char_p]
@@ -289,6 +359,11 @@ def _serve(library, data, stream_in, stream_out):
 
 
 if __name__ == "__main__":
+    library, data, runtime = sys.argv[sys.argv.index("--") + 1 :][:3]
+    for folder in filter(None, runtime.split(os.pathsep)):  # Windows' C++ runtime (_runtime_folders)
+        os.add_dll_directory(folder)
     with os.fdopen(os.dup(1), "wb") as answer:
-        os.dup2(2, 1)  # whatever the library prints goes to stderr, not into the answer
-        _serve(sys.argv[1], sys.argv[2], sys.stdin.buffer, answer)
+        os.dup2(2, 1)  # whatever the library (or Blender) prints goes to stderr, not into the answer
+        answer.write(ANSWER)
+        _serve(library, data, sys.stdin.buffer, answer)
+    os._exit(0)  # under Blender, before its own closing lines

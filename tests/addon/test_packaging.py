@@ -1,7 +1,10 @@
 """The extension's zips, one a platform: built and validated by Blender's tooling, each with its
-platform's ffmpeg wheel (pinned), their sizes as the docs state them; this machine's installed,
-used and disabled."""
+platform's ffmpeg wheel (pinned) and qd's wheel of eSpeak NG (made from espeakng-loader's, pinned:
+its library and data byte for byte, the GPL's text, no code), their sizes as the docs state them;
+this machine's installed, used (the voice spoken by the bundled engine) and disabled."""
 
+import base64
+import hashlib
 import json
 import os
 import re
@@ -14,13 +17,21 @@ from pathlib import Path
 import pytest
 
 from qd_addon.exports import web_twin
-from scripts.build_extension import _digest, build, pinned_hashes
+from scripts.build_extension import (
+    ENGINE_SOURCES,
+    UPSTREAM,
+    _digest,
+    build,
+    engine_wheel,
+    fetch_wheels,
+    pinned_hashes,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 MANIFEST = tomllib.loads((REPO / "blender_manifest.toml").read_text())
 
 INSTALL_AND_USE = r"""
-import json, os, sys
+import importlib, json, os, sys
 import bpy
 zip_path, report = sys.argv[-2:]
 result = {"install": list(bpy.ops.extensions.package_install_files(
@@ -33,8 +44,13 @@ result["q"] = list(bpy.context.active_object.qd.q)
 site = os.path.join(bpy.utils.user_resource("EXTENSIONS"), ".local", "lib",
                     "python{}.{}".format(*sys.version_info[:2]), "site-packages", "imageio_ffmpeg")
 result["wheel"] = sorted(os.listdir(os.path.join(site, "binaries")))  # where Blender installs wheels
+espeak = importlib.import_module(module + ".qd_addon.pipeline.espeak")  # the installed one
+result["engine"] = [str(path) for path in espeak.library_paths()[0]]
+result["spoken"] = espeak.speak(["one, two, three"])[0]
+result["engine_used"] = str(espeak._chosen[0])
 result["disable"] = list(bpy.ops.preferences.addon_disable(module=module))
 result["wheel_left"] = os.path.exists(site)
+result["engine_left"] = os.path.exists(os.path.dirname(result["engine"][0]))
 result["left"] = {
     "property": hasattr(bpy.types.Object, "qd"),
     "operators": [name for name in dir(bpy.ops.qd)],
@@ -45,6 +61,12 @@ with open(report, "w") as out:
     json.dump(result, out)
 os._exit(0)  # bpy 4.2 and 4.5 crash or hang at interpreter exit: see qd_addon/pipeline/cli.py
 """
+
+
+@pytest.fixture(scope="module")
+def wheels():
+    """The manifest's wheels, fetched and made where missing."""
+    return fetch_wheels()
 
 
 @pytest.fixture(scope="module")
@@ -64,24 +86,71 @@ def this_platform():
     return blender_ext.platform_from_this_system()
 
 
-def test_one_zip_a_platform_each_with_its_own_wheel(zips):
-    """Which wheel goes with which platform, as Blender's own tooling reads a wheel's name."""
+def test_one_zip_a_platform_each_with_its_own_wheels(zips):
+    """Which wheels go with which platform, as Blender's own tooling reads a wheel's name: its
+    ffmpeg and its engine, no other."""
     import bpy  # noqa: F401
     from bl_pkg.cli import blender_ext
 
     assert sorted(zips) == sorted(MANIFEST["platforms"]) and this_platform() in zips
     for platform, path in zips.items():
-        (wheel,) = [name for name in zipfile.ZipFile(path).namelist() if name.endswith(".whl")]
-        tag = Path(wheel).stem.split("-")[-1]
-        assert blender_ext.blender_platforms_from_wheel_platform(tag) == [platform], wheel
-        assert f"./{wheel}" in MANIFEST["wheels"]
-    assert len(MANIFEST["wheels"]) == len(MANIFEST["platforms"])
+        wheels = sorted(name for name in zipfile.ZipFile(path).namelist() if name.endswith(".whl"))
+        assert [Path(wheel).name.split("-")[0] for wheel in wheels] == ["imageio_ffmpeg", "qd_espeak_ng"], wheels
+        for wheel in wheels:
+            tag = Path(wheel).stem.split("-")[-1]
+            assert blender_ext.blender_platforms_from_wheel_platform(tag) == [platform], wheel
+            assert f"./{wheel}" in MANIFEST["wheels"]
+    assert len(MANIFEST["wheels"]) == 2 * len(MANIFEST["platforms"])
 
 
-def test_the_wheels_are_the_pinned_release():
-    assert re.search(r"^imageio-ffmpeg==0\.8\.2 ", (REPO / "extension-wheels.txt").read_text(), re.MULTILINE)
-    assert {_digest(REPO / wheel) for wheel in MANIFEST["wheels"]} == pinned_hashes()
+def test_the_wheels_are_the_pinned_releases(wheels):
+    """imageio-ffmpeg's wheels as they are, and espeakng-loader's (each engine wheel's source)."""
+    pins = (REPO / "extension-wheels.txt").read_text()
+    assert re.search(r"^imageio-ffmpeg==0\.8\.2 ", pins, re.M) and re.search(r"^espeakng-loader==0\.2\.4 ", pins, re.M)
+    ffmpeg = [REPO / wheel for wheel in MANIFEST["wheels"] if "/imageio_ffmpeg-" in wheel]
+    engines = [Path(wheel).stem.split("-")[-1] for wheel in MANIFEST["wheels"] if "/qd_espeak_ng-" in wheel]
+    assert sorted(engines) == sorted(ENGINE_SOURCES) and len(ffmpeg) == len(engines)
+    sources = [UPSTREAM / ENGINE_SOURCES[tag] for tag in engines]
+    assert {_digest(wheel) for wheel in ffmpeg + sources} == pinned_hashes()
     assert "/wheels/" in (REPO / ".gitignore").read_text().splitlines()  # never committed
+
+
+@pytest.mark.parametrize("tag", sorted(ENGINE_SOURCES))
+def test_the_engine_wheel_is_espeakng_loaders_library_and_data_and_the_gpl(tag, tmp_path, wheels):
+    """Read against espeakng-loader's wheel itself: its library and every file of espeak-ng-data,
+    byte for byte, under qd_espeak_ng/; the GPL's text; a README naming the source and its digest;
+    no Python (the loader's __init__.py, which states no licence, left out); each file in the
+    RECORD with its digest; the same bytes when made again."""
+    (wheel,) = [REPO / name for name in MANIFEST["wheels"] if name.endswith(f"-{tag}.whl") and "qd_espeak_ng" in name]
+    source = UPSTREAM / ENGINE_SOURCES[tag]
+    upstream = zipfile.ZipFile(source)
+    made = zipfile.ZipFile(wheel)
+    library = {"win": "espeak-ng.dll", "mac": "libespeak-ng.dylib"}.get(tag[:3], "libespeak-ng.so")
+    expected = {f"espeakng_loader/{library}"} | {
+        name for name in upstream.namelist() if name.startswith("espeakng_loader/espeak-ng-data/") and name[-1] != "/"
+    }
+    assert len(expected) > 300
+    for name in expected:
+        assert made.read(name.replace("espeakng_loader/", "qd_espeak_ng/", 1)) == upstream.read(name), name
+    ours = {"qd_espeak_ng/COPYING", "qd_espeak_ng/README.txt"}
+    info = {f"qd_espeak_ng-1.52.0.dist-info/{name}" for name in ("METADATA", "WHEEL", "RECORD")}
+    assert set(made.namelist()) == {n.replace("espeakng_loader/", "qd_espeak_ng/", 1) for n in expected} | ours | info
+    assert not any(name.endswith((".py", ".pyc", ".so.1", ".1.dylib")) for name in made.namelist())
+    assert made.read("qd_espeak_ng/COPYING") == (REPO / "LICENSE").read_bytes()
+    readme = made.read("qd_espeak_ng/README.txt").decode()
+    assert source.name in readme and _digest(source) in readme and "GNU General Public License, version 3" in readme
+    assert "https://github.com/espeak-ng/espeak-ng/tree/1.52.0" in readme
+    assert f"Tag: py3-none-{tag}" in made.read("qd_espeak_ng-1.52.0.dist-info/WHEEL").decode()
+    record = made.read("qd_espeak_ng-1.52.0.dist-info/RECORD").decode().splitlines()
+    assert len(record) == len(made.namelist())
+    for line in record[:-1]:
+        name, digest, size = line.split(",")
+        data = made.read(name)
+        assert digest == "sha256=" + base64.urlsafe_b64encode(hashlib.sha256(data).digest()).rstrip(b"=").decode()
+        assert int(size) == len(data)
+    again = tmp_path / wheel.name
+    engine_wheel(again)
+    assert again.read_bytes() == wheel.read_bytes()
 
 
 def test_zip_holds_only_the_add_on(zips):
@@ -102,11 +171,11 @@ def test_zip_holds_only_the_add_on(zips):
     assert {f"assets/web/{name}" for name in page} <= set(names)
     three = f"assets/web/three-{web_twin.THREE_VERSION}/"
     assert {f"{three}{path}.gz" for path, _ in web_twin.THREE_MODULES.values()} | {f"{three}LICENSE"} <= set(names)
-    (wheel,) = [name for name in names if name.startswith("wheels/")]
-    code = path.stat().st_size - archive.getinfo(wheel).compress_size
-    assert code < 750_000  # the fonts, three.js gzipped, the code: about 630 KB
+    wheels = [name for name in names if name.startswith("wheels/")]
+    code = path.stat().st_size - sum(archive.getinfo(wheel).compress_size for wheel in wheels)
+    assert len(wheels) == 2 and code < 750_000  # the fonts, three.js gzipped, the code: about 630 KB
     assert all(
-        n in ("blender_manifest.toml", "__init__.py", "LICENSE", wheel)
+        n in ("blender_manifest.toml", "__init__.py", "LICENSE", *wheels)
         or n.startswith("assets/")
         or (n.startswith("qd_addon/") and n.endswith(".py"))
         for n in names
@@ -148,6 +217,11 @@ def test_the_zip_installs_enables_works_and_disables_cleanly(tmp_path, zips):
     assert result["left"] == {"property": False, "operators": [], "handlers": []}
     assert (tmp_path / "user" / "extensions" / "user_default" / "quaternion_demonstrator" / "__init__.py").exists()
     assert any(name.startswith("ffmpeg-") for name in result["wheel"]) and not result["wheel_left"]
+    site = tmp_path / "user" / "extensions" / ".local" / "lib" / "python{}.{}".format(*sys.version_info[:2])
+    bundled = site / "site-packages" / "qd_espeak_ng"
+    assert result["engine"] == [str(bundled / "libespeak-ng.so"), str(bundled / "espeak-ng-data")]  # before the venv's
+    assert result["engine_used"] == result["engine"][0] and result["spoken"] == "eSpeak NG 1.52.0"
+    assert not result["engine_left"]
 
 
 def test_the_manifest_asks_for_the_oldest_blender_tested():

@@ -52,8 +52,9 @@ def test_validate_build_install_and_use(chroot, tmp_path):
         assert "Success" in validated.stdout, validated.stdout
         names = zipfile.ZipFile(path).namelist()
         assert "assets/fonts/DejaVuSansMono.woff2" in names
-        (wheel,) = [name for name in names if name.startswith("wheels/")]  # its platform's, no other
-        assert Path(wheel).name in wheels
+        bundled = sorted(Path(name).name.split("-")[0] for name in names if name.startswith("wheels/"))
+        assert bundled == ["imageio_ffmpeg", "qd_espeak_ng"]  # its platform's ffmpeg and voice, no other
+        assert {Path(name).name for name in names if name.startswith("wheels/")} <= wheels
     package = user / "extensions" / "user_default" / "quaternion_demonstrator"
     assert (package / "blender_manifest.toml").is_file()
 

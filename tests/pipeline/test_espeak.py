@@ -1,8 +1,11 @@
-"""eSpeak NG through ctypes in a process of its own: the engine espeakng-loader ships, its
-voices, speech measured on its samples (length, loudness, silence), the same samples for the same
-request, the system's library where the package's is missing, and what it refuses."""
+"""eSpeak NG through ctypes in a process of its own: the engine espeakng-loader ships (in a
+checkout) and qd's wheel of it (in the extension) found first, its voices, speech measured on its
+samples (length, loudness, silence), the same samples for the same request, the system's library
+where the package's is missing, and what it refuses."""
 
 import ctypes.util
+import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +27,26 @@ def test_the_engine_is_the_one_espeakng_loader_ships():
     assert library.parent == Path(espeakng_loader.__file__).parent and (data / "voices").is_dir()
     engine, rate, parts = espeak.speak([COUNTING])
     assert engine.startswith("eSpeak NG 1.52") and rate == 22050
+
+
+def test_qd_s_wheel_of_the_engine_is_found_first(tmp_path, monkeypatch):
+    """The folder the extension's wheel installs (qd_espeak_ng: the library and espeak-ng-data,
+    no code) on the path before espeakng-loader's: the one that speaks."""
+    import espeakng_loader
+
+    loader = Path(espeakng_loader.__file__).parent
+    bundled = tmp_path / "qd_espeak_ng"
+    bundled.mkdir()
+    shutil.copy(loader / espeak.library_name(), bundled)
+    shutil.copytree(loader / "espeak-ng-data", bundled / "espeak-ng-data")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(espeak, "_chosen", None)
+    assert espeak.library_paths()[:2] == [
+        (bundled / espeak.library_name(), bundled / "espeak-ng-data"),
+        (loader / espeak.library_name(), loader / "espeak-ng-data"),
+    ]
+    engine, _, (part,) = espeak.speak([COUNTING])
+    assert espeak._chosen[0].parent == bundled and engine.startswith("eSpeak NG 1.52") and len(part) > 22050
 
 
 def test_ten_words_last_as_long_as_ten_words_at_the_rate_asked():
@@ -107,7 +130,15 @@ def test_no_engine_installed_says_what_to_install(monkeypatch):
         espeak.speak(["hello"])
 
 
-def test_a_speech_process_that_cannot_start_fails(monkeypatch):
-    monkeypatch.setattr(espeak.sys, "executable", "/nonexistent/python")
-    with pytest.raises(espeak.SpeechFailed, match="cannot start /nonexistent/python"):
+def test_a_speech_process_that_cannot_start_fails(tmp_path, monkeypatch):
+    """A Python that does not run; no Python at all under the bpy module, which has no Blender
+    binary to run the speech in instead."""
+    unrunnable = tmp_path / "python"
+    unrunnable.write_bytes(b"")
+    os.chmod(unrunnable, 0o600)
+    monkeypatch.setattr(espeak.sys, "executable", str(unrunnable))
+    with pytest.raises(espeak.SpeechFailed, match=f"cannot start {unrunnable} to run eSpeak NG"):
+        espeak.speak(["hello"])
+    monkeypatch.setattr(espeak.sys, "executable", None)
+    with pytest.raises(espeak.SpeechFailed, match="no Python program to run eSpeak NG in"):
         espeak.speak(["hello"])

@@ -200,7 +200,11 @@ def no_engine(monkeypatch):
     [
         (["--voice", "xx"], "--voice xx: eSpeak NG 1.52.0 has no voice 'xx'", None),
         (["--voice", "en-us+zz"], "has no variant 'zz'", None),
-        (["--voice"], "no offline speech engine is installed: pip install espeakng-loader", no_engine),
+        (
+            ["--voice"],
+            "no offline speech engine is installed: qd's extension zip for this system carries eSpeak NG",
+            no_engine,
+        ),
         (["--voice-draft", "{tmp}/draft.vtt"], "no offline speech engine is installed", no_engine),
         (["--program", '"..." i j', "--voice"], "says nothing for '...' (the program's caption 1)", None),
         (["--voice", "--narration", "{tmp}/words.vtt"], "says nothing for '?!' (the narration's cue 3)", None),
