@@ -51,6 +51,7 @@ _CHARS_UTF8 = 1
 _POS_CHARACTER = 1
 _RATE = 1
 _EE_OK = 0
+_RANDOM_SEED = 1  # the noise's, the same for every request: the same samples
 
 
 class Unspeakable(ValueError):
@@ -263,6 +264,10 @@ class _Library:
         self.rate = lib.espeak_Initialize(_AUDIO_OUTPUT_SYNCHRONOUS, 0, folder, _INITIALIZE_DONT_EXIT)
         if self.rate <= 0:
             raise ValueError(f"{library} did not start (its data: {data or 'the default'})")
+        seed = getattr(lib, "espeak_ng_SetRandSeed", None)  # 1.52 on seeds its noise (a variant's breath) with the time
+        if seed is not None:
+            seed.argtypes = [ctypes.c_long]
+            seed(_RANDOM_SEED)
         self.lib, self.name = lib, f"{ENGINE} {lib.espeak_Info(None).decode(errors='replace')}"
         self.chunks, self.left, self.total = [], 0, 0
         self.callback = _CALLBACK(self._collect)  # kept alive while the library may call it

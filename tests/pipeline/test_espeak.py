@@ -6,6 +6,7 @@ where the package's is missing, and what it refuses."""
 import ctypes.util
 import os
 import shutil
+import time
 from pathlib import Path
 
 import numpy as np
@@ -64,12 +65,16 @@ def test_ten_words_last_as_long_as_ten_words_at_the_rate_asked():
 def test_the_same_request_gives_the_same_samples():
     """A request's utterances, in order, are the same sample for sample in another request: the
     library's state carries over from one utterance to the next (the second 'k squared' differs
-    from the first), and each request starts it afresh."""
+    from the first), and each request starts it afresh. A variant that breathes (f3: noise, which
+    eSpeak NG 1.52 seeds with the clock's second) too, a second later."""
     texts = ["belt trick: k squared", "k squared"]
     first, second = (espeak.speak(texts)[2] for _ in range(2))
     assert [part.tobytes() for part in first] == [part.tobytes() for part in second]
     (alone,) = espeak.speak(["k squared"])[2]
     assert alone.tobytes() != first[1].tobytes()
+    (breathed,) = espeak.speak(texts[:1], "en-us+f3")[2]
+    time.sleep(1.1)  # into another second
+    assert espeak.speak(texts[:1], "en-us+f3")[2][0].tobytes() == breathed.tobytes()
 
 
 def test_a_variant_speaks_in_another_voice():
