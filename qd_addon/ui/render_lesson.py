@@ -2,8 +2,9 @@
 tab and the Render menu.
 
 A thin operator over ``pipeline.lesson_options`` (its settings as the renderer's options, checked
-before any work) and ``pipeline.background`` (the render in a Blender of its own, which never
-touches the open file). In the interface it is modal: a timer reads the render's progress into
+before any work: its Voice and Draft Narration too, the engine, the voice and the captions it
+speaks) and ``pipeline.background`` (the render, or the narration's draft, in a Blender of its
+own, which never touches the open file). In the interface it is modal: a timer reads the render's progress into
 the status bar and the tab while the interface stays live, and Esc stops it, leaving nothing
 behind. In the background (a script, ``blender -b``) it runs to completion.
 """
@@ -12,7 +13,7 @@ import os
 import sys
 
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from .panel import _QuaternionTab
 
@@ -20,6 +21,7 @@ PROGRAM_NAME = "Render Lesson"  # how the render names itself in its messages
 TICK_SECONDS = 0.25
 STATUS_UNITS = 20  # the status bar's progress bar, in UI units
 DEFAULT_NAME = "lesson.mp4"
+DEFAULT_VOICE = "en-us"  # pipeline.espeak's (the property's default, without importing the pipeline here)
 _running = {}  # the lesson under way, if any: {"job": its background.Job}
 
 
@@ -99,6 +101,34 @@ class QD_OT_render_lesson(bpy.types.Operator):
     audio: StringProperty(
         name="Audio", description="A recording muxed into the movie as its sound (optional)", subtype="FILE_PATH"
     )
+    voice: BoolProperty(
+        name="Voice",
+        description="Speak each step's captions (or the Narration's words) offline with eSpeak NG, each step "
+        "held until its speech ends; the movie carries the voice, and NAME-narration.vtt beside it its timing",
+        default=False,
+    )
+    voice_name: StringProperty(
+        name="Voice Name",
+        description="An eSpeak NG voice: a language (en-us, en-gb, fr, de...), or one with a variant (en-us+f3)",
+        default=DEFAULT_VOICE,
+    )
+    draft_narration: BoolProperty(
+        name="Draft Narration",
+        description="Instead of rendering, write the voice's narration beside Output, NAME-draft.vtt (a cue a "
+        "step: its words and times) and NAME-draft.wav (its sound), to edit or record over; then render "
+        "with them as Narration and Audio",
+        default=False,
+        options={"SKIP_SAVE"},
+    )
+
+    @classmethod
+    def description(cls, _context, properties):
+        if properties.draft_narration:
+            return (
+                "Draft the lesson's narration: its steps' captions spoken offline, written beside Output as "
+                "NAME-draft.vtt and NAME-draft.wav to edit or record over, in a Blender of its own"
+            )
+        return cls.__doc__
 
     @classmethod
     def poll(cls, context):
@@ -113,7 +143,8 @@ class QD_OT_render_lesson(bpy.types.Operator):
     def invoke(self, context, _event):
         if not self.filepath:
             self.filepath = default_output(bpy.data.filepath)
-        return context.window_manager.invoke_props_dialog(self, width=420, confirm_text="Render")
+        confirm = "Draft" if self.draft_narration else "Render"
+        return context.window_manager.invoke_props_dialog(self, width=420, confirm_text=confirm)
 
     def draw(self, _context):
         layout = self.layout
@@ -130,6 +161,12 @@ class QD_OT_render_lesson(bpy.types.Operator):
             column.prop(self, f"{name}_seconds", text=name.title())
         layout.prop(self, "narration")
         layout.prop(self, "audio")
+        row = layout.row(heading="Voice")
+        row.prop(self, "voice", text="")
+        name = row.row()
+        name.active = self.voice or self.draft_narration
+        name.prop(self, "voice_name", text="")
+        layout.prop(self, "draft_narration")
 
     def _arguments(self):
         from ..pipeline import lesson_options
@@ -144,6 +181,8 @@ class QD_OT_render_lesson(bpy.types.Operator):
             {name: getattr(self, f"{name}_seconds") for name in lesson_options.PACE},
             narration=bpy.path.abspath(self.narration) if self.narration else "",
             audio=bpy.path.abspath(self.audio) if self.audio else "",
+            voice=self.voice_name if self.voice or self.draft_narration else "",
+            draft=self.draft_narration,
         )
 
     def execute(self, context):
@@ -279,6 +318,8 @@ class QD_PT_lesson(_QuaternionTab, bpy.types.Panel):
         job = running()
         if job is None:
             layout.operator(QD_OT_render_lesson.bl_idname, text="Render Lesson...", icon="RENDER_ANIMATION")
+            draft = layout.operator(QD_OT_render_lesson.bl_idname, text="Draft Narration...", icon="SPEAKER")
+            draft.draft_narration = True
             return
         if hasattr(layout, "progress"):
             layout.progress(factor=fraction(job), text=status_text(job).removeprefix(f"{PROGRAM_NAME}: "))

@@ -30,8 +30,27 @@ def test_the_files_and_what_is_not_a_setting(tmp_path):
     assert argv[-1] == f"--narration={vtt}" and not any(a.startswith("--audio") for a in argv)
     with pytest.raises(ValueError, match="no pace 'spin'"):
         lesson_options.arguments("i", "x.mp4", pace={"spin": 1.0})
-    with pytest.raises(ValueError, match="no setting 'voice'"):
-        lesson_options.arguments("i", "x.mp4", voice="v.wav")
+    with pytest.raises(ValueError, match="no setting 'subtitles'"):
+        lesson_options.arguments("i", "x.mp4", subtitles="x.srt")
+
+
+def test_the_voice_and_its_draft(tmp_path):
+    """Voice as --voice (the narration's timing written beside the movie's subtitles); Draft
+    Narration as --voice-draft beside the output, what the run then writes instead of a movie."""
+    out = tmp_path / "lesson.mp4"
+    args = render.parse_arguments(lesson_options.arguments("i j", str(out), voice="en-us+f3"))
+    assert args.voice == "en-us+f3" and args.voice_draft is None
+    assert render.outputs(args) == [
+        out,
+        out.with_suffix(".vtt"),
+        out.with_suffix(".srt"),
+        tmp_path / "lesson-narration.vtt",
+    ]
+    args = render.parse_arguments(lesson_options.arguments("i j", str(out), voice="fr", draft=True))
+    assert args.voice == "fr" and args.voice_draft == tmp_path / "lesson-draft.vtt"
+    assert render.outputs(args) == [tmp_path / "lesson-draft.vtt", tmp_path / "lesson-draft.wav"]
+    assert lesson_options.draft_path(tmp_path / "frames") == tmp_path / "frames-draft.vtt"
+    assert not any(a.startswith("--voice") for a in lesson_options.arguments("i j", str(out)))
 
 
 @pytest.mark.parametrize(
@@ -40,6 +59,8 @@ def test_the_files_and_what_is_not_a_setting(tmp_path):
         ("--out x.txt: expected a .mp4, .png or .html file", "Output x.txt: expected a .mp4, .png or .html file"),
         ("--hold-seconds must be at most 60", "Hold Seconds must be at most 60"),
         ("--narration a.vtt: no cues", "Narration a.vtt: no cues"),
+        ("--voice xx: eSpeak NG has no voice 'xx'", "Voice xx: eSpeak NG has no voice 'xx'"),
+        ("--voice-draft d.vtt: d.wav is a folder", "Draft Narration d.vtt: d.wav is a folder"),
         ("--frames 1:2 and --out-of-reach", "--frames 1:2 and --out-of-reach"),  # not the dialog's: left
     ],
 )

@@ -6,7 +6,6 @@ speech; the draft taken back by --narration and --audio; bad input refused befor
 
 import subprocess
 import sys
-import wave
 
 import bpy
 import imageio_ffmpeg
@@ -19,16 +18,11 @@ from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline import scene as pipeline_scene
 from qd_addon.presentation import captions
 from tests.pipeline.conftest import motion_starts, tag_moves
+from tests.speech import AAC_MARGIN, BREATH, RATE, check_speech_and_silence, read_wav, sound_track
 
 PROGRAM = "i j reset"
 HOLD = "0.5"  # seconds each state is held: shorter than the speech, which the lesson then waits for
 FPS = 4
-RATE = 22050
-WINDOW = 0.05  # seconds of sound a loudness is measured over
-SPEECH_RMS = 1000  # of 32767: a cue's speech, as loud as a voice
-SOUND_RMS = 50  # a window that holds some sound (speech's first and last 50 ms)
-SILENT_RMS = 30  # a window of silence (a decoded AAC's is a few units)
-BREATH = 0.3
 MOVIE = ["--program", PROGRAM, "--hold-seconds", HOLD, "--resolution", "64x36", "--samples", "1", "--fps", str(FPS)]
 
 
@@ -37,48 +31,8 @@ def snapshot(folder):
     return {path.name: path.read_bytes() if path.is_file() else "folder" for path in sorted(folder.iterdir())}
 
 
-def loudness(samples):
-    return float(np.sqrt(np.mean(np.square(samples, dtype=np.float64)))) if len(samples) else 0.0
-
-
-def windows(samples, start, end):
-    """The loudness of each whole WINDOW from ``start`` to ``end`` (seconds)."""
-    edges = np.arange(start, end - WINDOW + 1e-9, WINDOW)
-    return [loudness(samples[round(t * RATE) : round((t + WINDOW) * RATE)]) for t in edges]
-
-
-def read_wav(path):
-    with wave.open(str(path)) as recording:
-        assert (recording.getnchannels(), recording.getsampwidth(), recording.getframerate()) == (1, 2, RATE)
-        return np.frombuffer(recording.readframes(recording.getnframes()), dtype=np.int16)
-
-
-def sound_track(movie):
-    """The movie's sound as 16-bit mono samples at RATE, decoded by ffmpeg."""
-    command = [imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(movie), "-vn", "-ac", "1", "-ar", str(RATE)]
-    return np.frombuffer(
-        subprocess.run([*command, "-f", "s16le", "-"], capture_output=True, check=True).stdout, np.int16
-    )
-
-
 def read_cues(path):
     return captions.parse_webvtt(path.read_text(encoding="utf-8"))
-
-
-def check_speech_and_silence(samples, cues, margin=0.0):
-    """Speech inside every cue (as loud as a voice, sound in its first and last windows) and
-    silence from its end to the next cue's start (the sound's end after the last), at least a
-    breath long; silence before the first cue. ``margin``: seconds left out at each edge of a
-    silence (a decoded AAC's spread)."""
-    ends = [cue.start / 1000 for cue in cues[1:]] + [len(samples) / RATE]
-    assert max(windows(samples, 0.0, cues[0].start / 1000 - margin), default=0.0) < SILENT_RMS
-    for cue, next_start in zip(cues, ends):
-        start, end = cue.start / 1000, cue.end / 1000
-        assert loudness(samples[round(start * RATE) : round(end * RATE)]) > SPEECH_RMS, cue
-        inside = windows(samples, start + margin, end - margin)
-        assert inside[0] > SOUND_RMS and inside[-1] > SOUND_RMS, (cue, inside[0], inside[-1])
-        assert next_start - end >= BREATH, cue
-        assert max(windows(samples, end + margin, next_start - margin)) < SILENT_RMS, cue
 
 
 def draft(folder, *options, name="draft.vtt"):
@@ -128,7 +82,7 @@ def test_the_movie_carries_the_voice_and_its_narration(drafted, tmp_path, monkey
     assert "Video: h264" in probed and "Audio: aac" in probed
     heard = sound_track(out)
     assert len(heard) >= len(samples) - 0.05 * RATE  # all of the voice: no speech cut off
-    check_speech_and_silence(heard[: len(samples)], cues, margin=0.05)
+    check_speech_and_silence(heard[: len(samples)], cues, margin=AAC_MARGIN)
     beside = voice.narration_path(out.with_suffix(".vtt"))
     assert beside.name == "lesson-narration.vtt" and beside.read_text(encoding="utf-8") == narration.read_text(
         encoding="utf-8"
