@@ -37,11 +37,10 @@ VOICE_NAME = re.compile(r"[A-Za-z0-9_/-]{1,40}(\+[A-Za-z0-9_-]{1,40})?")
 SILENT = 64  # |sample| at or under this (of 32767) is silence: where an utterance starts and ends
 PACKAGES = ("qd_espeak_ng", "espeakng_loader")  # qd's wheel of the library and its data; the package it is made from
 LIBRARY_NAMES = {"win32": "espeak-ng.dll", "darwin": "libespeak-ng.dylib"}  # else libespeak-ng.so
-RUNTIME = (
-    "msvcp140.dll",
-    "vcruntime140.dll",
-    "vcruntime140_1.dll",
-)  # what espeak-ng.dll and python.exe need on Windows
+# Microsoft's C++ runtime, which espeak-ng.dll and Blender's python.exe need on Windows (_runtime_folders)
+RUNTIME = ("msvcp140.dll", "vcruntime140.dll", "vcruntime140_1.dll")
+# Blender as the speech process's interpreter, where there is no Python program (_command)
+IN_BLENDER = ("-b", "--factory-startup", "-noaudio", "--python-exit-code", "1", "--python")
 ANSWER = b"\nqd-espeak-answer\n"  # where the speech process's answer starts in its output (after Blender's own lines)
 DLL_NOT_FOUND = 0xC0000135  # Windows' exit status for a program that cannot load a DLL it needs
 
@@ -167,17 +166,7 @@ def _command(library, data, runtime):
         return [sys.executable, "-I", script, *arguments]
     blender = getattr(getattr(sys.modules.get("bpy"), "app", None), "binary_path", "")
     if blender:
-        return [
-            blender,
-            "-b",
-            "--factory-startup",
-            "-noaudio",
-            "--python-exit-code",
-            "1",
-            "--python",
-            script,
-            *arguments,
-        ]
+        return [blender, *IN_BLENDER, script, *arguments]
     raise SpeechFailed(f"no Python program to run {ENGINE} in (sys.executable is {sys.executable!r})")
 
 
