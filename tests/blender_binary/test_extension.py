@@ -2,7 +2,9 @@
 each zip validated, this machine's installed from the zip into a fresh user folder and enabled in
 a new session with its operators and assets; a web twin exported there, and lessons rendered
 there (``blender --command qd render``, Render Lesson in the background, a farm bundle) with
-nothing of the repository at hand, no network and no ffmpeg but the bundled one."""
+nothing of the repository at hand, no network, no ffmpeg but the bundled one and no speech engine
+but the bundled one (the chroot has no libespeak-ng): voiced movies whose decoded sound speaks
+inside every cue."""
 
 import base64
 import gzip
@@ -22,6 +24,7 @@ from qd_addon.exports import web_twin
 from scripts.build_extension import fetch_wheels
 from tests.blender_binary.conftest import MANIFEST, REPO, result_of
 from tests.movie_colours import chapter_titles
+from tests.speech import AAC_MARGIN, check_speech_and_silence, sound_track
 
 PLATFORMS = {platform.replace("-", "_") for platform in MANIFEST["platforms"]}
 ZIPS = sorted(f"{MANIFEST['id']}-{MANIFEST['version']}-{platform}.zip" for platform in PLATFORMS)
@@ -197,6 +200,8 @@ import json, sys
 import bpy
 out = sys.argv[sys.argv.index("--") + 1]
 result = {"render": list(bpy.ops.qd.render_lesson(program="k k", filepath=out, resolution_x=160, resolution_y=90, fps=8))}
+result["voiced"] = list(bpy.ops.qd.render_lesson(program="i j", filepath=out.replace("y.mp4", "w.mp4"), voice=True,
+                                                 resolution_x=64, resolution_y=36, fps=4))
 try:
     bpy.ops.qd.render_lesson(program="k q", filepath=out.replace(".mp4", "-bad.mp4"))
 except RuntimeError as error:
@@ -206,22 +211,42 @@ print("RESULT " + json.dumps(result))
 """
 
 
+def check_voice(movie, narration):
+    """The movie's sound, decoded: speech inside every cue of ``narration``, silence between."""
+    times = [(round(start * 1000), round(end * 1000)) for start, end, _ in cues(narration)]
+    assert len(times) == 2
+    check_speech_and_silence(sound_track(movie), times, margin=AAC_MARGIN)
+
+
 def test_the_installed_extension_renders_lessons_alone(chroot, tmp_path):
     """`blender --command qd render --program "i j" --out x.mp4` and Render Lesson in the
     background, from the installed zip alone: no repository, no network, no ffmpeg to run but the
-    one in the extension's wheel (chapter marks: Blender's own writer adds none)."""
+    one in the extension's wheel (chapter marks: Blender's own writer adds none), no speech engine
+    but the one in its other wheel; the voice spoken there too (nothing on PATH: no Python program
+    either, so Blender runs the speech itself)."""
     _, user = chroot.build_and_install(tmp_path)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     assert chroot.run("/usr/bin/ffmpeg", "-version", alone=True, check=False).returncode != 0  # none to run
     reach = "import socket; socket.create_connection(('deb.debian.org', 80), timeout=10)"
     assert chroot.run("/usr/bin/python3", "-c", reach, alone=True, check=False).returncode != 0  # no network
+    system_engine = "import ctypes.util; print(ctypes.util.find_library('espeak-ng'))"
+    assert chroot.run("/usr/bin/python3", "-c", system_engine).stdout.strip() == "None"  # the bundle's or none
     alone = {"user": user, "cwd": elsewhere, "alone": True, "env": {"HOME": str(tmp_path / "home")}}
     typed = chroot.blender("--command", "qd", "render", "--program", "i j", "--out", "x.mp4", **alone)
     assert re.search(r"^wrote the movie x\.mp4 \(\d+ frames\) with its captions x\.vtt and x\.srt", typed.stdout, re.M)
     vtt, marks = check_lesson(chroot, elsewhere / "x.mp4", (1280, 720), 30)
     assert [text for _, _, text in vtt] == ["q = 1", "\u00d7 i", "q = i", "\u00d7 j", "i j = k"]
     assert [title for _, title in marks] == ["q = 1", "q = i", "i j = k"]
+
+    small = ("--fps", "4", "--resolution", "64x36")
+    voiced = chroot.blender(
+        "--command", "qd", "render", "--program", "i j", "--voice", *small, "--out", "v.mp4", **alone
+    )
+    assert re.search(r"its voice \(eSpeak NG 1\.52\.0 en-us\) and narration v-narration\.vtt", voiced.stdout), (
+        voiced.stdout
+    )
+    check_voice(elsewhere / "v.mp4", elsewhere / "v-narration.vtt")
 
     for out in ("twin.html", "still.png"):  # a web twin (three.js from the extension) and a still
         chroot.blender(
@@ -232,13 +257,15 @@ def test_the_installed_extension_renders_lessons_alone(chroot, tmp_path):
 
     session = chroot.blender("-b", "--python-expr", RENDER_LESSON, "--", elsewhere / "op" / "y.mp4", **alone)
     result = result_of(session.stdout)
-    assert result["render"] == ["FINISHED"] and result["objects"] == ["Camera", "Cube", "Light"]  # the file untouched
+    assert result["render"] == result["voiced"] == ["FINISHED"]
+    assert result["objects"] == ["Camera", "Cube", "Light"]  # the file untouched
     assert "Render Lesson: wrote the movie" in session.stdout
     assert result["bad"].startswith("Error: Program 'k q' is neither a preset") and "--program" not in result["bad"]
     check_lesson(chroot, elsewhere / "op" / "y.mp4", (160, 90), 8)
+    check_voice(elsewhere / "op" / "w.mp4", elsewhere / "op" / "w-narration.vtt")
     assert sorted(p.name for p in elsewhere.rglob("*")) == [
-        *("op", "still.png", "twin.html", "twin.vtt"),
-        *("x.mp4", "x.srt", "x.vtt", "y.mp4", "y.srt", "y.vtt"),
+        *("op", "still.png", "twin.html", "twin.vtt", "v-narration.vtt", "v.mp4", "v.srt", "v.vtt"),
+        *("w-narration.vtt", "w.mp4", "w.srt", "w.vtt", "x.mp4", "x.srt", "x.vtt", "y.mp4", "y.srt", "y.vtt"),
     ]
 
 
