@@ -4,8 +4,12 @@ every cue, silence from each cue's end to the next; the same input giving the sa
 step's motion on the tag Blender evaluates starting at its cue and its state held through its
 speech; the draft taken back by --narration and --audio; bad input refused before any work."""
 
+import re
+import shlex
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import bpy
 import imageio_ffmpeg
@@ -201,3 +205,21 @@ def test_a_failed_draft_keeps_the_previous_one(drafted, tmp_path, monkeypatch, c
     assert render_movie.main(["--program", "i j k", "--fps", str(FPS), "--voice-draft", str(narration)]) == 1
     assert "cannot write" in capsys.readouterr().err
     assert snapshot(tmp_path) == before and recording.exists()
+
+
+def test_the_docs_examples_go_together(tmp_path, monkeypatch):
+    """docs/rendering.md's drafted-voice commands in turn, from one folder: the draft written,
+    then each render taking it back checked as the command line checks it before any work (a
+    draft named as the voice's own narration output would be refused)."""
+    page = (Path(__file__).resolve().parents[2] / "docs" / "rendering.md").read_text(encoding="utf-8")
+    block = re.search(r"### A drafted voice.*?```sh\n(.*?)```", page, re.S)[1]
+    commands = [shlex.split(line.split("#")[0])[3:] for line in block.splitlines()]  # after `bash scripts/run.sh movie`
+    assert len(commands) == 4 and all(command[:2] == ["--program", "i j reset"] for command in commands)
+    monkeypatch.chdir(tmp_path)
+    small = ["--fps", str(FPS), "--resolution", "64x36"]
+    (draft_command,) = [command for command in commands if "--voice-draft" in command]
+    assert render_movie.main([*draft_command, *small]) == 0
+    shutil.copy(Path(draft_command[-1]).with_suffix(".wav"), "mine.wav")
+    for command in commands:
+        if command is not draft_command:
+            render_movie.check_arguments([*command, *small])  # UsageError if they do not go together
