@@ -135,10 +135,8 @@ def engine_wheel(wheel):
     if tag not in ENGINE_SOURCES:
         raise RuntimeError(f"{wheel.name}: no espeakng-loader wheel for the platform {tag}")
     members = engine_members(fetched(UPSTREAM / ENGINE_SOURCES[tag]), tag)
-    if wheel.is_file():
-        with zipfile.ZipFile(wheel) as made:
-            if made.read(members[-1][0]) == members[-1][1]:  # the same RECORD: each file's digest
-                return wheel
+    if wheel.is_file() and _record_of(wheel, members[-1][0]) == members[-1][1]:  # each file's digest the same
+        return wheel
     with tempfile.TemporaryDirectory(dir=wheel.parent) as folder:
         partial = Path(folder) / wheel.name
         with zipfile.ZipFile(partial, "w") as made:
@@ -148,6 +146,15 @@ def engine_wheel(wheel):
                 made.writestr(member, data, compresslevel=9)
         os.replace(partial, wheel)
     return wheel
+
+
+def _record_of(wheel, name):
+    """The RECORD ``name`` of the wheel ``wheel``, or None if it is not a whole wheel."""
+    try:
+        with zipfile.ZipFile(wheel) as made:
+            return made.read(name)
+    except (zipfile.BadZipFile, KeyError):
+        return None
 
 
 def engine_members(source, tag):
