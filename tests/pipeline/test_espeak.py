@@ -1,8 +1,12 @@
-"""eSpeak NG through ctypes in a process of its own: the engine espeakng-loader ships, its
-voices, speech measured on its samples (length, loudness, silence), the same samples for the same
-request, the system's library where the package's is missing, and what it refuses."""
+"""eSpeak NG through ctypes in a process of its own: the engine espeakng-loader ships (in a
+checkout) and qd's wheel of it (in the extension) found first, its voices, speech measured on its
+samples (length, loudness, silence), the same samples for the same request, the system's library
+where the package's is missing, and what it refuses."""
 
 import ctypes.util
+import os
+import shutil
+import time
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +30,26 @@ def test_the_engine_is_the_one_espeakng_loader_ships():
     assert engine.startswith("eSpeak NG 1.52") and rate == 22050
 
 
+def test_qd_s_wheel_of_the_engine_is_found_first(tmp_path, monkeypatch):
+    """The folder the extension's wheel installs (qd_espeak_ng: the library and espeak-ng-data,
+    no code) on the path before espeakng-loader's: the one that speaks."""
+    import espeakng_loader
+
+    loader = Path(espeakng_loader.__file__).parent
+    bundled = tmp_path / "qd_espeak_ng"
+    bundled.mkdir()
+    shutil.copy(loader / espeak.library_name(), bundled)
+    shutil.copytree(loader / "espeak-ng-data", bundled / "espeak-ng-data")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(espeak, "_chosen", None)
+    assert espeak.library_paths()[:2] == [
+        (bundled / espeak.library_name(), bundled / "espeak-ng-data"),
+        (loader / espeak.library_name(), loader / "espeak-ng-data"),
+    ]
+    engine, _, (part,) = espeak.speak([COUNTING])
+    assert espeak._chosen[0].parent == bundled and engine.startswith("eSpeak NG 1.52") and len(part) > 22050
+
+
 def test_ten_words_last_as_long_as_ten_words_at_the_rate_asked():
     """150 words a minute: ten words (and nine commas' pauses) in 3 to 8 s; at 300 words a minute
     at most two thirds of that. The speech starts and ends on sound, and is loud enough to hear."""
@@ -41,12 +65,16 @@ def test_ten_words_last_as_long_as_ten_words_at_the_rate_asked():
 def test_the_same_request_gives_the_same_samples():
     """A request's utterances, in order, are the same sample for sample in another request: the
     library's state carries over from one utterance to the next (the second 'k squared' differs
-    from the first), and each request starts it afresh."""
+    from the first), and each request starts it afresh. A variant that breathes (f3: noise, which
+    eSpeak NG 1.52 seeds with the clock's second) too, a second later."""
     texts = ["belt trick: k squared", "k squared"]
     first, second = (espeak.speak(texts)[2] for _ in range(2))
     assert [part.tobytes() for part in first] == [part.tobytes() for part in second]
     (alone,) = espeak.speak(["k squared"])[2]
     assert alone.tobytes() != first[1].tobytes()
+    (breathed,) = espeak.speak(texts[:1], "en-us+f3")[2]
+    time.sleep(1.1)  # into another second
+    assert espeak.speak(texts[:1], "en-us+f3")[2][0].tobytes() == breathed.tobytes()
 
 
 def test_a_variant_speaks_in_another_voice():
@@ -107,7 +135,15 @@ def test_no_engine_installed_says_what_to_install(monkeypatch):
         espeak.speak(["hello"])
 
 
-def test_a_speech_process_that_cannot_start_fails(monkeypatch):
-    monkeypatch.setattr(espeak.sys, "executable", "/nonexistent/python")
-    with pytest.raises(espeak.SpeechFailed, match="cannot start /nonexistent/python"):
+def test_a_speech_process_that_cannot_start_fails(tmp_path, monkeypatch):
+    """A Python that does not run; no Python at all under the bpy module, which has no Blender
+    binary to run the speech in instead."""
+    unrunnable = tmp_path / "python"
+    unrunnable.write_bytes(b"")
+    os.chmod(unrunnable, 0o600)
+    monkeypatch.setattr(espeak.sys, "executable", str(unrunnable))
+    with pytest.raises(espeak.SpeechFailed, match=f"cannot start {unrunnable} to run eSpeak NG"):
+        espeak.speak(["hello"])
+    monkeypatch.setattr(espeak.sys, "executable", None)
+    with pytest.raises(espeak.SpeechFailed, match="no Python program to run eSpeak NG in"):
         espeak.speak(["hello"])
