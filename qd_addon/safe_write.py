@@ -6,19 +6,23 @@ run, short whatever the output's name, and marked with its owner (a digest of th
 folders that several machines share, and the process) so that a later run on the same machine
 removes those of runs that died (``remove_dead_temporaries``). It is created by this run, exclusively
 and without following a link (a name planted there, a symbolic link included, fails the run
-rather than redirecting a write). A run claims each output with ``flock`` on ``.qd-lock.<name>``
-beside it for the whole run, made the same way or, left by a run that died, opened without following a
-link; a second run is refused (``OutputInUse``), and so is anything at the lock's name that is not
-a plain file of its own (``NotOurs``). ``check_in_the_way`` and ``check_folder`` refuse, before
-any work, what sits at an output's path that a run does not write: folders, links, other files.
-SIGINT and SIGTERM (``stop_on_signals``) remove this run's temporaries and locks and exit 128 +
-the signal's number; renames into place hold those signals until they are done.
+rather than redirecting a write). A run claims each output with a lock on ``.qd-lock.<name>``
+beside it for the whole run (held by the open file: ``system.lock``), made the same way or, left
+by a run that died, opened without following a link; a second run is refused (``OutputInUse``),
+and so is anything at the lock's name that is not a plain file of its own (``NotOurs``).
+``check_in_the_way`` and ``check_folder`` refuse, before any work, what sits at an output's path
+that a run does not write: folders, links (on Windows junctions too), other files, and on Windows
+a file another program holds open (Windows replaces no open file). ``check_names`` refuses names
+that Windows cannot hold or takes for something else, on every system. SIGINT and SIGTERM (and
+Windows' Ctrl+Break) (``stop_on_signals``) remove this run's temporaries and locks and exit 128 +
+the signal's number; renames into place hold those signals until they are done. A folder is
+replaced by swapping two names in one step where the system can, else by renaming the previous
+folder aside (``.qd-old.<name>``) and the new one into place, undone if the second rename fails
+and finished by the next run to claim it if the process died between them.
 """
 
 import contextlib
-import ctypes
 import errno
-import fcntl
 import hashlib
 import os
 import re
@@ -31,20 +35,22 @@ import struct
 import sys
 import zlib
 
+from . import system
+
 NAME_MAX = 255  # bytes in one file name (ext4, tmpfs, btrfs, xfs)
 TEMPORARY = ".qd-tmp."
 HOST = hashlib.sha256(socket.gethostname().encode()).hexdigest()[:8]
 LOCK = ".qd-lock."
+ASIDE = ".qd-old."  # a folder output's previous self, renamed aside while its successor is renamed in
 LOCK_ATTEMPTS = 10  # a lock file removed under us is opened again, at most this often
 PID_DIGITS = 7  # Linux's largest pid_max, 4194304
-EXCLUSIVE = os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PNG_CHANNELS = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}  # colour type: samples a pixel
-STOPPING = (signal.SIGINT, signal.SIGTERM)
+STOPPING = (signal.SIGINT, signal.SIGTERM, *filter(None, [getattr(signal, "SIGBREAK", None)]))  # Ctrl+Break
 
-_live = set()  # this run's temporaries and lock files, removed on failure or a signal
-_shared = {}  # the shared locks this run holds: {lock file: descriptor}, removed by their last holder
-_pending = None  # inside ``together``: (temporary, rename) for each output waiting to be renamed
+_live = set()  # this run's temporaries, removed on failure or a signal
+_held = {}  # the locks this run holds: {lock file: (descriptor, shared)}, removed by their last holder
+_pending = None  # inside ``together``: (temporary, final, rename) for each output waiting to be renamed
 
 
 class OutputInUse(Exception):
@@ -67,9 +73,14 @@ def _fresh_name(final, within=None):
     return (within or final.parent) / f"{TEMPORARY}{HOST}.{os.getpid()}.{secrets.token_hex(4)}{final.suffix}"
 
 
+def _longest_temporary_name(final):
+    """A temporary's name for ``final`` at its longest (the longest process id)."""
+    return f"{TEMPORARY}{HOST}.{'9' * PID_DIGITS}.{'0' * 8}{final.suffix}"
+
+
 def temporary_name_length(final):
     """The most bytes a temporary's name for ``final`` takes (the longest process id)."""
-    return len(f"{TEMPORARY}{HOST}.{'9' * PID_DIGITS}.{'0' * 8}".encode()) + len(os.fsencode(final.suffix))
+    return len(os.fsencode(_longest_temporary_name(final)))
 
 
 def temporary(final, folder=False, within=None):
@@ -79,7 +90,7 @@ def temporary(final, folder=False, within=None):
     if folder:
         path.mkdir(mode=0o755)  # mkdir makes a new folder or fails, a link at the name included
     else:
-        os.close(os.open(path, os.O_WRONLY | EXCLUSIVE, 0o644))
+        os.close(system.open_new(path))
     _live.add(path)
     return path
 
@@ -87,7 +98,7 @@ def temporary(final, folder=False, within=None):
 def discard(path):
     """Remove a temporary (a file or a folder) if it exists, and forget it."""
     with contextlib.suppress(FileNotFoundError):
-        if path.is_dir() and not path.is_symlink():
+        if path.is_dir() and not system.is_link(path):
             shutil.rmtree(path)
         else:
             path.unlink()
@@ -103,18 +114,26 @@ def writing(final, folder=False, within=None):
     try:
         partial = temporary(final, folder, within)
     except OSError as error:
-        raise WriteFailed(f"{final}: {error.strerror or error}") from None
+        raise WriteFailed(f"{final}: {_cause(error)}") from None
     try:
         yield partial
     except Damaged as error:
         raise WriteFailed(f"{final}: {_full_disk(partial) or error}") from None
     except OSError as error:
-        raise WriteFailed(f"{final}: {error.strerror or error}") from None
+        raise WriteFailed(f"{final}: {_cause(error)}") from None
     except RuntimeError as error:  # Blender's operators report a failed write this way
         raise WriteFailed(f"{final}: {_full_disk(partial) or ' '.join(str(error).split())}") from None
     finally:
         if not _handed_over(partial):
             discard(partial)
+
+
+def _cause(error):
+    """An OSError's cause in words: a full disk in the same words on every system (Windows says
+    "There is not enough space on the disk")."""
+    if error.errno == errno.ENOSPC:
+        return os.strerror(errno.ENOSPC)
+    return error.strerror or str(error)
 
 
 FULL = 64 * 1024  # bytes free under which a failed writer is taken to have run out of space
@@ -130,36 +149,44 @@ def _full_disk(partial):
     return os.strerror(errno.ENOSPC) if usage.free < FULL else None
 
 
-def _mode(path):
-    """The file type and mode of what is at ``path`` (a link itself, not followed), None if nothing."""
+def _found(path):
+    """What is at ``path`` (``os.lstat``: a link itself, not followed), None if nothing."""
     try:
-        return os.lstat(path).st_mode
+        return os.lstat(path)
     except FileNotFoundError:
         return None
 
 
+def _plain(found, test=stat.S_ISREG):
+    """Whether ``found`` (a stat result) is a plain file (or with ``test``, a folder), not a link."""
+    return test(found.st_mode) and not system.is_link_stat(found)
+
+
 def check_in_the_way(final):
     """NotOurs unless ``final`` is missing or a plain file (a previous output, replaced whole):
-    a folder, a link, a device or a pipe there is not a run's to replace."""
-    mode = _mode(final)
-    if mode is not None and not stat.S_ISREG(mode):
-        raise NotOurs(f"{final} is {_what(mode)}, not a file this run writes: move it away or choose another path")
+    a folder, a link, a device or a pipe there is not a run's to replace. OutputInUse for a file
+    that another program holds open where that keeps it from being replaced (Windows)."""
+    found = _found(final)
+    if found is not None and not _plain(found):
+        raise NotOurs(f"{final} is {_what(found)}, not a file this run writes: move it away or choose another path")
+    if found is not None and system.in_use(final):
+        raise OutputInUse(f"{final} is open in another program, and Windows replaces no open file: close it")
 
 
 def check_folder(folder, ours, whole):
     """NotOurs unless the folder output ``folder`` is missing or a folder where every entry whose
     name ``ours`` matches (what the run writes) is a plain file and, for a ``whole`` run (which
     replaces the folder), there is nothing else but temporaries of runs."""
-    mode = _mode(folder)
-    if mode is None:
+    there = _found(folder)
+    if there is None:
         return
-    if not stat.S_ISDIR(mode):
-        raise NotOurs(f"{folder} is {_what(mode)}, not a folder: move it away or choose another path")
+    if not _plain(there, stat.S_ISDIR):
+        raise NotOurs(f"{folder} is {_what(there)}, not a folder: move it away or choose another path")
     with os.scandir(folder) as entries:
-        found = {entry.name: entry.stat(follow_symlinks=False).st_mode for entry in entries}
-    for name, mode in sorted(found.items()):
-        if ours(name) and not stat.S_ISREG(mode):
-            raise NotOurs(f"{folder / name} is {_what(mode)}, not a frame: move it away")
+        found = {entry.name: entry.stat(follow_symlinks=False) for entry in entries}
+    for name, entry in sorted(found.items()):
+        if ours(name) and not _plain(entry):
+            raise NotOurs(f"{folder / name} is {_what(entry)}, not a frame: move it away")
     others = sorted(name for name in found if not (ours(name) or name.startswith(TEMPORARY)))
     if whole and others:
         raise NotOurs(
@@ -168,27 +195,95 @@ def check_folder(folder, ours, whole):
         )
 
 
-def _what(mode):
-    kinds = ((stat.S_ISLNK, "a symbolic link"), (stat.S_ISDIR, "a folder"), (stat.S_ISREG, "a file"))
-    return next((name for test, name in kinds if test(mode)), "a device, pipe or socket")
+WINDOWS_DEVICES = {
+    "CON",
+    "PRN",
+    "AUX",
+    "NUL",
+    *(f"{port}{n}" for port in ("COM", "LPT") for n in "0123456789\xb9\xb2\xb3"),
+}
+WINDOWS_FORBIDDEN = re.compile(r'[<>:"/\\|?*\x00-\x1f]')
+
+
+def name_problem(name):
+    """Why Windows cannot hold a file or folder named ``name``, or would take it for something
+    else, in words; None for a name it holds as it is. Its forbidden characters (``<>:"/\\|?*``
+    and the control characters: ``a:b`` would be a stream of the file ``a``), a dot or a space at
+    the end (dropped: ``x.`` becomes ``x``), and a device's name with any extension and in any
+    case (``CON``, ``nul.txt``, ``COM1.mp4``: the device, not a file). Pure: no file is looked at."""
+    forbidden = WINDOWS_FORBIDDEN.search(name)
+    if forbidden:
+        return f"holds {forbidden.group()!r}, which Windows does not allow in a name"
+    if name.endswith((".", " ")):
+        return "ends in a dot or a space, which Windows drops from a name"
+    device = name.split(".", 1)[0].rstrip(" ").upper()
+    if device in WINDOWS_DEVICES:
+        return f"is {device}, a device on Windows (with any extension), not a file"
+    return None
+
+
+def check_names(path):
+    """ValueError naming the first name that writing ``path`` would create (its own, and each
+    folder on the way that is missing) which Windows cannot hold (``name_problem``), on every
+    system: on Windows it would fail or become something else, and from elsewhere it could not be
+    copied to Windows or to a USB stick's FAT file system. Folders that exist are the system's own."""
+    names = [path.name]
+    folder = path.parent
+    while folder != folder.parent and not folder.exists():  # each pass moves up a folder
+        names.append(folder.name)
+        folder = folder.parent
+    for name in reversed(names):
+        problem = name_problem(name)
+        if problem:
+            raise ValueError(f"{path}: the name {name!r} {problem}: choose another")
+
+
+def check_lengths(final, folder=False, within=None, inner=0):
+    """ValueError unless the paths a run makes for the output ``final`` fit the system's limit
+    (``system.path_limit``; on Windows MAX_PATH unless long paths are enabled): ``final`` itself,
+    its lock, its temporary (made in ``within``, by default beside it), and for a ``folder``
+    (holding names of ``inner`` characters) the names inside both and its name aside."""
+    files, folders = [lock_path(final)], []
+    temporary = os.path.join(within or final.parent, _longest_temporary_name(final))
+    if folder:
+        folders += [final, temporary, _beside(final, ASIDE)]
+        files += [os.path.join(final, "x" * inner), os.path.join(temporary, "x" * inner)]
+    else:
+        files += [final, temporary]
+    file_limit, folder_limit = system.path_limit(_existing(final.parent))
+    for path, limit in [(path, file_limit) for path in files] + [(path, folder_limit) for path in folders]:
+        length = system.path_length(os.path.abspath(path))
+        if length > limit:
+            raise ValueError(
+                f"{final}: the run would make paths of {length} characters there, past the system's {limit}: "
+                "choose a shorter path"
+            )
+
+
+def _existing(folder):
+    """``folder``, or the nearest folder above it that exists."""
+    while not folder.exists() and folder != folder.parent:  # each pass moves up a folder
+        folder = folder.parent
+    return folder
+
+
+def _what(found):
+    """What the stat result ``found`` is, in words."""
+    if stat.S_ISLNK(found.st_mode):
+        return "a symbolic link"
+    if system.is_link_stat(found):
+        return "a junction (a link)" if stat.S_ISDIR(found.st_mode) else "a link (a reparse point)"
+    kinds = ((stat.S_ISDIR, "a folder"), (stat.S_ISREG, "a file"))
+    return next((name for test, name in kinds if test(found.st_mode)), "a device, pipe or socket")
 
 
 def discard_all():
+    """Remove this run's temporaries and let go of its locks (removing their files)."""
     for path in list(_live):
         with contextlib.suppress(OSError):
             discard(path)
-    for path, descriptor in list(_shared.items()):
-        _remove_if_last(descriptor, path)
-
-
-def _owner_is_alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's live process
-        return True
-    return True
+    for path in list(_held):
+        _release(path)
 
 
 def remove_dead_temporaries(folder):
@@ -198,20 +293,25 @@ def remove_dead_temporaries(folder):
         for entry in entries:
             owner = re.fullmatch(re.escape(TEMPORARY) + r"([0-9a-f]{8})\.(\d+)\..*", entry.name, re.DOTALL)
             path = folder / entry.name
-            if owner and owner.group(1) == HOST and not _owner_is_alive(int(owner.group(2))):
+            if owner and owner.group(1) == HOST and not system.alive(int(owner.group(2))):
                 with contextlib.suppress(OSError):
                     discard(path)
-            elif entry.name.startswith(LOCK) and path not in _live and entry.is_file(follow_symlinks=False):
+            elif entry.name.startswith(LOCK) and path not in _held and entry.is_file(follow_symlinks=False):
                 with contextlib.suppress(OSError, OutputInUse, NotOurs), _locked(path):
-                    path.unlink()
+                    pass  # held alone: nobody's, and removed on letting go
+
+
+def _beside(final, prefix):
+    """``prefix`` + ``final``'s name beside it, or a digest of the name where that would be too long."""
+    name = prefix + final.name
+    if len(name.encode()) > NAME_MAX:
+        name = prefix + hashlib.sha256(final.name.encode()).hexdigest()
+    return final.parent / name
 
 
 def lock_path(final):
     """The lock file's path for ``final``: its name, or a digest of it where that would be too long."""
-    name = LOCK + final.name
-    if len(name.encode()) > NAME_MAX:
-        name = LOCK + hashlib.sha256(final.name.encode()).hexdigest()
-    return final.parent / name
+    return _beside(final, LOCK)
 
 
 def _open_lock(path):
@@ -219,38 +319,39 @@ def _open_lock(path):
     died left there, opened without following a link; None if it vanished meanwhile; NotOurs
     for anything else there."""
     try:
-        return os.open(path, os.O_RDWR | EXCLUSIVE, 0o644)
+        return system.open_new(path)
     except FileExistsError:
         pass
     try:
-        descriptor = os.open(path, os.O_RDWR | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+        descriptor = system.open_existing(path)
     except FileNotFoundError:
         return None
-    except OSError as error:
-        what = {errno.ELOOP: "a symbolic link", errno.EISDIR: "a folder"}.get(error.errno)
-        if what is None:
+    except OSError:
+        found = _found(path)
+        if found is None or _plain(found):
             raise
-        raise NotOurs(f"{path} is {what}, not a lock of qd's: remove it") from None
+        raise NotOurs(f"{path} is {_what(found)}, not a lock of qd's: remove it") from None
     found = os.fstat(descriptor)
-    if not stat.S_ISREG(found.st_mode) or found.st_nlink != 1:
+    if not _plain(found) or found.st_nlink != 1:
         os.close(descriptor)
-        raise NotOurs(f"{path} is {_what(found.st_mode)} with {found.st_nlink} names, not a lock of qd's: remove it")
+        raise NotOurs(f"{path} is {_what(found)} with {found.st_nlink} names, not a lock of qd's: remove it")
     return descriptor
 
 
 @contextlib.contextmanager
 def _locked(path, shared=False):
-    """Hold ``flock`` on the file at ``path`` (created if missing); OutputInUse if another run holds it
-    (with ``shared``, if another run holds it exclusively: shared holders coexist).
+    """Hold a lock on the file at ``path`` (created if missing); OutputInUse if another run holds it
+    (with ``shared``, if another run holds it exclusively: shared holders coexist). Letting go
+    removes the file, a shared holder's only if it is the last (``_release``).
 
-    A holder removes its lock file before letting go, so a lock won on a file that is no longer at
-    ``path`` is worthless: open the path again. A shared holder removes it only if it is the last."""
+    A lock won on a file that is no longer at ``path`` (its holder removed it on letting go) is
+    worthless: open the path again."""
     for _ in range(LOCK_ATTEMPTS):
         descriptor = _open_lock(path)
         if descriptor is None:
             continue
         try:
-            fcntl.flock(descriptor, (fcntl.LOCK_SH if shared else fcntl.LOCK_EX) | fcntl.LOCK_NB)
+            system.lock(descriptor, shared)
         except BlockingIOError:
             os.close(descriptor)
             raise OutputInUse(path) from None
@@ -259,28 +360,24 @@ def _locked(path, shared=False):
         except FileNotFoundError:
             same = False
         if same:
-            if shared:
-                _shared[path] = descriptor
+            _held[path] = (descriptor, shared)
             try:
                 yield
             finally:
-                if shared:
-                    _remove_if_last(descriptor, path)
-                    del _shared[path]
-                os.close(descriptor)
+                if path in _held:  # unless a signal's discard_all let go of it
+                    _release(path)
             return
         os.close(descriptor)
     raise OutputInUse(path)
 
 
-def _remove_if_last(descriptor, path):
-    """Remove a shared lock's file if no other run holds it: only once the lock is held exclusively."""
-    try:
-        fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        return
-    with contextlib.suppress(FileNotFoundError):
-        os.unlink(path)
+def _release(path):
+    """Let go of the lock on ``path``, removing its file unless another run holds it too (shared)."""
+    descriptor, shared = _held.pop(path)
+    if shared and not system.sole_holder(descriptor):
+        os.close(descriptor)
+    else:
+        system.remove_held(descriptor, path)
 
 
 @contextlib.contextmanager
@@ -301,11 +398,10 @@ def claimed(final, shared=False):
                 held.enter_context(_locked(path, shared))
             except OutputInUse:  # only this lock's: one raised in the block names its own output
                 raise OutputInUse(f"{final} is in use by another run (it holds {path.name})") from None
-            if not shared:  # a shared lock is never removed on a signal, only by its last holder
-                _live.add(path)
-                held.callback(discard, path)
+            if not shared:
+                _finish_swap(final)
             remove_dead_temporaries(final.parent)
-            if final.is_dir() and not final.is_symlink():
+            if final.is_dir() and not system.is_link(final):
                 remove_dead_temporaries(final)
             yield
     finally:
@@ -323,14 +419,9 @@ def _remove_if_recreated(folder, before):
             folder.rmdir()
 
 
-@contextlib.contextmanager
 def signals_held():
     """SIGINT and SIGTERM wait until the block is done (renames are never left half-way)."""
-    signal.pthread_sigmask(signal.SIG_BLOCK, STOPPING)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, STOPPING)
+    return system.signals_held(STOPPING)
 
 
 def stop_on_signals(program):
@@ -363,8 +454,8 @@ def restore_signals(previous):
 def replace(new, final):
     """Rename the checked ``new`` (a file or a folder) over ``final``: now, or inside ``together``
     at its end. A folder is swapped in one step where the system can swap two names (it is then
-    never missing), and what ``final`` held is removed."""
-    _commit(new, lambda: _rename_over(new, final))
+    never missing), else through a name aside (``_swap_through_aside``); what ``final`` held is removed."""
+    _commit(new, final, lambda: _rename_over(new, final), [final])
 
 
 def replace_each(new, names, folder):
@@ -378,7 +469,7 @@ def replace_each(new, names, folder):
             os.replace(new / name, folder / name)
         discard(new)
 
-    _commit(new, rename)
+    _commit(new, folder, rename, [folder / name for name in names])
 
 
 @contextlib.contextmanager
@@ -393,53 +484,88 @@ def together():
     _pending = []
     try:
         yield
-        with signals_held():
-            for _, rename in _pending:
-                rename()
+        _rename_all(_pending)
     finally:
-        for new, _ in _pending:
+        for new, *_ in _pending:
             discard(new)
         _pending = None
 
 
-def _commit(new, rename):
+def _commit(new, final, rename, files):
+    """Rename ``new`` into place as ``final`` through ``rename`` (now, or at the end of
+    ``together``); ``files`` are the files it replaces."""
     if _pending is None:
-        with signals_held():
-            rename()
+        _rename_all([(new, final, rename, files)])
     else:
-        _pending.append((new, rename))
+        _pending.append((new, final, rename, files))
+
+
+def _rename_all(pending):
+    """Run the renames of ``pending`` ((temporary, final, rename, files replaced)) with the
+    signals held, once no file they replace is held open by another program (Windows replaces
+    no open file, and a refusal there would leave the outputs before it renamed and those
+    after it not); WriteFailed naming the output otherwise."""
+    for *_, files in pending:
+        held_open = next((path for path in files if system.in_use(path)), None)
+        if held_open is not None:
+            raise WriteFailed(
+                f"{held_open}: it is open in another program, and Windows replaces no open file: close it"
+            )
+    with signals_held():
+        for _, final, rename, _ in pending:
+            try:
+                rename()
+            except OSError as error:
+                raise WriteFailed(f"{final}: {_cause(error)}") from None
 
 
 def _handed_over(partial):
-    return _pending is not None and any(new == partial for new, _ in _pending)
+    return _pending is not None and any(new == partial for new, *_ in _pending)
 
 
 def _rename_over(new, final):
-    if final.is_dir() and not final.is_symlink():
-        if not _exchange(new, final):
-            aside = _fresh_name(final)
-            _live.add(aside)
-            os.rename(final, aside)
-            os.rename(new, final)
-            new = aside
-        discard(new)
+    if final.is_dir() and not system.is_link(final):
+        if system.exchange(new, final):
+            discard(new)
+        else:
+            _swap_through_aside(new, final)
     else:
         os.replace(new, final)
         _live.discard(new)
 
 
-def _exchange(first, second):
-    """Swap two names atomically (Linux renameat2 RENAME_EXCHANGE); False where unsupported."""
-    renameat2 = getattr(ctypes.CDLL(None, use_errno=True), "renameat2", None)
-    if renameat2 is None:
-        return False
-    at_working_folder, rename_exchange = -100, 2
-    if renameat2(at_working_folder, os.fsencode(first), at_working_folder, os.fsencode(second), rename_exchange) == 0:
-        return True
-    number = ctypes.get_errno()
-    if number in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
-        return False
-    raise OSError(number, os.strerror(number), str(second))
+def _swap_through_aside(new, final):
+    """Replace the folder ``final`` by the folder ``new`` where the system cannot swap two names
+    in one step (Windows): the previous folder renamed aside (``.qd-old.<name>``), the new one
+    renamed into its place, then the previous removed. If the second rename fails the first is
+    undone; if the process dies between them, the next claim of ``final`` puts the previous
+    folder back (``_finish_swap``): a failure never leaves ``final`` missing for good."""
+    _finish_swap(final)
+    aside = _beside(final, ASIDE)
+    os.rename(final, aside)
+    try:
+        os.rename(new, final)
+    except BaseException:
+        os.rename(aside, final)
+        raise
+    _live.discard(new)
+    with contextlib.suppress(OSError):
+        shutil.rmtree(aside)
+
+
+def _finish_swap(final):
+    """A folder swap that a process left half-way (``_swap_through_aside``) finished: the previous
+    folder, aside, renamed back if ``final`` is missing, else removed (the new one is in place).
+    Anything at the aside name that is not a plain folder is left alone."""
+    aside = _beside(final, ASIDE)
+    found = _found(aside)
+    if found is None or not _plain(found, stat.S_ISDIR):
+        return
+    if _found(final) is None:
+        os.rename(aside, final)
+    else:
+        with contextlib.suppress(OSError):
+            shutil.rmtree(aside)
 
 
 def check_png(path, size=None):

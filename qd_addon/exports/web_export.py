@@ -37,6 +37,7 @@ class QD_OT_export_web_twin(bpy.types.Operator, ExportHelper):
             return {"CANCELLED"}
         scene = context.scene
         try:
+            web_twin.check_targets(path)  # before the claims make its folder
             with safe_write.claimed(path), safe_write.claimed(path.with_suffix(".vtt")):
                 written = web_twin.write(scene, path, title=f"qd: {scene.name}")
         except (ValueError, OSError, safe_write.WriteFailed, safe_write.NotOurs, safe_write.OutputInUse) as error:

@@ -733,6 +733,17 @@ def check_page(html, frame_count):
     return state
 
 
+def check_targets(path):
+    """Before any work, for the twin ``path`` and its captions beside it: ValueError for a name
+    Windows cannot hold or a path past the system's limit, ``safe_write.NotOurs`` for something
+    there that is not a file, ``safe_write.OutputInUse`` for a file another program holds open
+    (Windows)."""
+    for target in (path, path.with_suffix(".vtt")):
+        safe_write.check_names(target)
+        safe_write.check_lengths(target)
+        safe_write.check_in_the_way(target)
+
+
 def write(
     scene, path, title, caption="", cues=None, readout=readout_text, frame_done=lambda: None, phase=lambda text: None
 ):
@@ -740,16 +751,15 @@ def write(
     ``safe_write``: each under a temporary name beside it, read back and checked, then both
     renamed into place together (a failure, or a signal, leaves both previous files as they
     were and no temporary behind). Returns the paths. ValueError for a scene too long to export
-    or three.js damaged, ``safe_write.NotOurs`` for something at either path that is not a file
-    (nothing is written then); ``safe_write.WriteFailed`` naming the path and the cause.
-    ``frame_done`` and ``phase``: see ``twin_parts``."""
+    or three.js damaged, and as ``check_targets`` (nothing is written then);
+    ``safe_write.WriteFailed`` naming the path and the cause. ``frame_done`` and ``phase``: see
+    ``twin_parts``."""
     path = Path(path)
     vtt_path = path.with_suffix(".vtt")
     problem = three_problem()
     if problem:
         raise ValueError(problem)
-    for target in (path, vtt_path):
-        safe_write.check_in_the_way(target)
+    check_targets(path)
     parts = twin_parts(scene, caption, cues, readout, frame_done, phase)
     html = page(parts, title)
     path.parent.mkdir(parents=True, exist_ok=True)

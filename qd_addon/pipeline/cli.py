@@ -1,7 +1,8 @@
 """What the command-line tools share: exit statuses (one line and status 2 for bad input or an
-output another run holds, 1 for a failure, 130 and 143 for SIGINT and SIGTERM), the arguments
-under ``blender -b -P``, WxH sizes, images written under a temporary name, read back and renamed
-when complete, and the way out of a process. No bpy here."""
+output another run holds, 1 for a failure, 130 and 143 for SIGINT (Ctrl+C, on Windows too) and
+SIGTERM, 149 for Windows' Ctrl+Break), the arguments under ``blender -b -P``, WxH sizes, images
+written under a temporary name, read back and renamed when complete, and the way out of a
+process. No bpy here."""
 
 import argparse
 import os
@@ -31,8 +32,9 @@ class Parser(argparse.ArgumentParser):
 def run(program, main, argv):
     """``main(argv)`` as a command: its status (0 unless it returns another), 2 with one line for
     a UsageError or an output in use, 1 with one line for any other failure (under ``blender -b
-    -P`` an escaping error would exit 0); SIGINT and SIGTERM stop it with 130 and 143 (importing
-    bpy swallows SIGINT, so the handlers are set here, after the imports). Whatever happens, the
+    -P`` an escaping error would exit 0); SIGINT and SIGTERM stop it with 130 and 143, and
+    Windows' Ctrl+C and Ctrl+Break with 130 and 149 (importing bpy swallows SIGINT, so the
+    handlers are set here, after the imports). Whatever happens, the
     run's temporaries are removed."""
     previous = safe_write.stop_on_signals(program)
     try:
@@ -103,9 +105,15 @@ def resolution(text, example="1280x720", low=16, high=8192):
 
 
 def png_path(path):
-    """``path`` if it names a .png file (not a folder); UsageError naming it otherwise."""
+    """``path`` if it names a .png file (not a folder) that this system can write (its names and
+    length: ``safe_write.check_names``, ``check_lengths``); UsageError naming it otherwise."""
     if path.suffix.lower() != ".png" or path.is_dir():
         raise UsageError(f"--out {path}: expected a .png file")
+    try:
+        safe_write.check_names(path)
+        safe_write.check_lengths(path)
+    except ValueError as error:
+        raise UsageError(f"--out {error}") from None
     return path
 
 

@@ -54,6 +54,16 @@ BUNDLE_NAMES = {TEMPLATE, "parameter_values.yaml", "scene.blend", output.JOIN_PL
 }
 
 
+def longest_entry():
+    """Characters in the longest path inside a bundle, relative to it: its copy of the package."""
+    return max(
+        len(os.path.join("qd", os.path.relpath(os.path.join(folder, name), PACKAGE.parent)))
+        for folder, _, names in os.walk(PACKAGE)
+        if "__pycache__" not in folder
+        for name in names
+    )
+
+
 def join_plan(scene, animated, with_chapters, narration=None):
     """The whole animation's join plan (see the module docstring), as a dict; its cues the
     ``narration``'s (cues, such as a teacher's WebVTT) where given, as the local movie's."""
@@ -316,22 +326,19 @@ def check_rgb(path):
 
 def _gather(sources, frames, folder, even=None):
     """Each movie frame's source as ``folder`` (new and empty)/frame_NNNN.png: linked, or copied
-    across file systems; with ``even`` (width, height), each source cut to that size once (its
+    where it cannot be (``output.link_or_copy``); with ``even`` (width, height), each source cut to that size once (its
     last column or row left out) and the frames that show it linked to that copy."""
     made = {}
     for source, frame in zip(sources, frames):
         target = folder / output.frame_name(frame)
         if source in made:
-            os.link(made[source], target)
+            output.link_or_copy(made[source], target)
             continue
         if even is not None:
             pixels = regions.read_pixels(source)  # rows from the bottom
             regions.write_pixels(pixels[pixels.shape[0] - even[1] :, : even[0]], target)
         else:
-            try:
-                os.link(source, target)
-            except OSError:
-                shutil.copyfile(source, target)
+            output.link_or_copy(source, target)
         made[source] = target
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import bpy
 
-from .. import safe_write
+from .. import safe_write, system
 from ..presentation import captions
 from . import engines, regions
 from .bake import bake_scene
@@ -49,7 +49,12 @@ def kind_of(path):
 
 def check_writable(path):
     """UsageError unless ``path`` (a file or a folder to create) can be written: its folder, or
-    the nearest one that exists, takes a new file, and its name fits a file system's limit."""
+    the nearest one that exists, takes a new file, and its names fit a file system's limit and
+    Windows' rules (``safe_write.check_names``, on every system)."""
+    try:
+        safe_write.check_names(path)
+    except ValueError as error:
+        raise UsageError(f"cannot write {error}") from None
     folder = path if not path.suffix else path.parent
     existing = folder
     while not existing.exists():
@@ -73,7 +78,7 @@ def folder_output(folder, chunk=None):
     (its temporaries then beside that folder, on its file system). NotOurs for anything there
     that is not a run's (see ``safe_write.check_folder``); UsageError for a whole run into a
     mount point, which cannot be replaced whole. ``chunk``: the frames (first, last) a chunk writes."""
-    if folder.is_symlink() and folder.is_dir():
+    if system.is_link(folder) and folder.is_dir():  # a symbolic link, or on Windows a junction
         folder = folder.resolve()
     if chunk is None and os.path.ismount(folder):
         raise UsageError(
@@ -90,10 +95,20 @@ def folder_output(folder, chunk=None):
     return folder
 
 
-def check_path_lengths(files, folders):
-    """UsageError unless every path Blender is given for these outputs fits BLENDER_PATH_MAX: the
-    temporaries of the ``files`` (a .blend's own temporary has one byte more), and the frames
-    inside the temporary folders of ``folders`` ({path: the folder its temporary is made in})."""
+def check_path_lengths(files, folders, blender_writes):
+    """UsageError unless every path a run makes for these outputs fits the system's limit
+    (``safe_write.check_lengths``) and every path Blender is given fits BLENDER_PATH_MAX: the
+    temporaries of the ``files`` whose suffix is in ``blender_writes`` (a .blend's own temporary
+    has one byte more), and the frames inside the temporary folders of ``folders`` ({path: the
+    folder its temporary is made in})."""
+    try:
+        for final in files:
+            safe_write.check_lengths(final)
+        for final, within in folders.items():
+            safe_write.check_lengths(final, folder=True, within=within, inner=LONGEST_FRAME_NAME)
+    except ValueError as error:
+        raise UsageError(f"cannot write {error}") from None
+    files = [final for final in files if final.suffix in blender_writes]
     paths = [
         (final, len(os.fsencode(os.path.abspath(final.parent))) + 2 + safe_write.temporary_name_length(final))
         for final in files
@@ -312,7 +327,7 @@ def _render_frames_to(scene, frames, new, folder):
                     scene.display.render_aa = anti_aliasing(scene, smoothing, held[n])
                     renderer.render(folder / names[n], _render_to)
                 else:
-                    os.link(folder / names[n - 1], folder / names[n])
+                    link_or_copy(folder / names[n - 1], folder / names[n])
                 progress.frame_done(renderer.fraction if fresh else None)
     finally:
         scene.display.render_aa = smoothing
@@ -322,6 +337,15 @@ def _render_frames_to(scene, frames, new, folder):
         raise safe_write.Damaged(f"{missing[0]} and {len(missing) - 1} other frames were not written")
     progress.finish()
     return names
+
+
+def link_or_copy(source, target):
+    """``target`` made a hard link to ``source`` (a hold, encoded once), or a copy of it where
+    there can be none: across file systems, or on one without hard links (FAT and exFAT: USB sticks)."""
+    try:
+        os.link(source, target)
+    except OSError:
+        shutil.copyfile(source, target)
 
 
 def anti_aliasing(scene, smoothing, held):

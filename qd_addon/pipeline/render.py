@@ -25,8 +25,10 @@ Inputs are never outputs: a --narration, --audio or join plan that is one of the
 its bound. Without --out, the movie is renders/NAME.mp4, named after the preset or program.
 Exit status: 0 done; 2 bad input or an output in use (one line naming it, before any work);
 1 a failure (one line naming the path and the cause; the previous output is kept); 130 and 143
-for SIGINT (Ctrl-C) and SIGTERM (stopped within a frame, the previous output kept; a still
-is one frame).
+for SIGINT (Ctrl-C) and SIGTERM, 149 for Ctrl+Break on Windows (stopped within a frame, the
+previous output kept; a still is one frame). Names that Windows cannot hold (CON, NUL, COM1...
+with any extension; <>:"|?* and control characters; a final dot or space) are refused on every
+system, and paths past the system's limit (on Windows 259 characters unless long paths are on).
 """
 
 import argparse
@@ -377,6 +379,10 @@ def _check_farm_arguments(args):
         farm.check_bundle_outside_sources(args.farm_bundle)
         farm.check_bundle_folder(args.farm_bundle)
         output.check_writable(args.farm_bundle)
+        try:
+            safe_write.check_lengths(args.farm_bundle, folder=True, inner=farm.longest_entry())
+        except ValueError as error:
+            raise UsageError(f"--farm-bundle {error}") from None
 
 
 def check_inputs_are_not_outputs(args):
@@ -408,7 +414,7 @@ def check_outputs(args):
         folders[args.out] = args.out if chunk and args.out.is_dir() else args.out.parent
     elif args.kind == "movie":
         folders[args.out.with_suffix("")] = args.out.parent  # its frames, before they are encoded
-    output.check_path_lengths([path for path in files if path.suffix in BLENDER_WRITES], folders)
+    output.check_path_lengths(files, folders, BLENDER_WRITES)
 
 
 def frames_asked(text):

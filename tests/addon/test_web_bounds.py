@@ -2,6 +2,8 @@
 with too many morph targets or too large is reported, cancelled, no frame set and nothing
 written; the scene is left as it was."""
 
+import re
+
 import bpy
 import pytest
 
@@ -73,3 +75,24 @@ def test_each_bound_is_reported_before_any_frame_is_set_and_nothing_is_written(
     assert frames_set == [] and keyed_scene.frame_current == 7 and _contents() == before
     assert out.read_text() == "the previous twin"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["twin.html", "written.html", "written.vtt"]
+
+
+@pytest.mark.parametrize(
+    "name, problem",
+    [
+        ("CON.html", "'CON.html' is CON, a device on Windows"),
+        ("what?/twin.html", "the name 'what?' holds '?'"),
+        ("twin .html", None),  # a space inside a name is fine; its .vtt too
+    ],
+)
+def test_a_name_windows_cannot_hold_is_reported_before_any_frame_is_set(
+    keyed_scene, frames_set, tmp_path, name, problem
+):
+    out = tmp_path / name
+    if problem is None:
+        assert bpy.ops.qd.export_web_twin(filepath=str(out)) == {"FINISHED"}
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["twin .html", "twin .vtt"]
+        return
+    with pytest.raises(RuntimeError, match=re.escape(problem)):
+        bpy.ops.qd.export_web_twin(filepath=str(out))
+    assert frames_set == [] and list(tmp_path.iterdir()) == []

@@ -1,10 +1,14 @@
 """Fixtures for the render pipeline's tests."""
 
+import ctypes
 import errno
 import os
 import shutil
+import signal
 import subprocess
+import sys
 import wave
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,7 +29,20 @@ def read_png(path):
 
 @pytest.fixture
 def small_disk(tmp_path):
-    """A real 2 MB file system (tmpfs), unmounted at the end; skipped, saying why, where mounting is refused."""
+    """A real 2 MB file system (tmpfs), unmounted at the end; skipped, saying why, where mounting is
+    refused. Where the tests cannot mount one (Windows), QD_SMALL_DISK names an empty one that
+    their runner mounted (scripts/windows_wine.sh), emptied again at the end."""
+    given = os.environ.get("QD_SMALL_DISK")
+    if given:
+        disk = Path(given)
+        assert not any(disk.iterdir()), f"QD_SMALL_DISK {disk} is not empty"
+        yield disk
+        for entry in disk.iterdir():
+            if entry.is_dir():
+                shutil.rmtree(entry)
+            else:
+                entry.unlink()
+        return
     disk = tmp_path / "disk"
     disk.mkdir()
     mounted = subprocess.run(
@@ -35,6 +52,39 @@ def small_disk(tmp_path):
         pytest.skip(f"cannot mount a small tmpfs (needs root): {mounted.stderr.strip()}")
     yield disk
     subprocess.run(["umount", str(disk)], check=True)
+
+
+WINDOWS = sys.platform == "win32"
+# How a user stops a run in another process, and the status it then exits with: SIGINT (Ctrl+C)
+# and SIGTERM on POSIX; on Windows, where no signal reaches another process, Ctrl+C in its console.
+STOPS = {signal.SIGINT: 130} if WINDOWS else {signal.SIGINT: 130, signal.SIGTERM: 143}
+TERMINATE = signal.SIGINT if WINDOWS else signal.SIGTERM  # what a service manager would send
+
+
+def run_in_another_process(script, *arguments, prelude="", **options):
+    """``subprocess.Popen`` of ``script`` with ``arguments`` in another process of this Python,
+    as ``python script arguments`` runs it, after the code ``prelude``; ``stop`` stops it as its
+    user would. On Windows it runs in a process group of its own, so that Ctrl+C reaches it alone,
+    handling Ctrl+C as a process started at a console does (a new group starts ignoring it), on a
+    console (Wine gives a process without a window one that takes no Ctrl+C: one is made)."""
+    if WINDOWS:
+        kernel32 = ctypes.WinDLL("kernel32", use_last_error=True)
+        if not kernel32.GetConsoleWindow():
+            kernel32.FreeConsole()
+            assert kernel32.AllocConsole(), ctypes.get_last_error()
+        prelude = "import ctypes; ctypes.windll.kernel32.SetConsoleCtrlHandler(None, False)\n" + prelude
+        options["creationflags"] = subprocess.CREATE_NEW_PROCESS_GROUP
+    code = f"import runpy, sys\n{prelude}\nsys.argv = sys.argv[1:]\nrunpy.run_path(sys.argv[0], run_name='__main__')"
+    return subprocess.Popen([sys.executable, "-c", code, str(script), *map(str, arguments)], **options)
+
+
+def stop(process, number=signal.SIGINT):
+    """Send ``process`` (from ``run_in_another_process``) the signal ``number`` (one of STOPS): on Windows Ctrl+C."""
+    if WINDOWS:
+        assert number == signal.SIGINT, "Windows sends another process only Ctrl+C"
+        os.kill(process.pid, signal.CTRL_C_EVENT)
+    else:
+        process.send_signal(number)
 
 
 def fill(disk, leave=0):
@@ -48,7 +98,8 @@ def fill(disk, leave=0):
             except OSError as error:
                 assert error.errno == errno.ENOSPC
                 break
-        os.ftruncate(descriptor, os.fstat(descriptor).st_size - leave)
+        if leave:  # Wine refuses to set a full disk's file to its own size
+            os.ftruncate(descriptor, os.fstat(descriptor).st_size - leave)
     finally:
         os.close(descriptor)
 

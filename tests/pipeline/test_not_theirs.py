@@ -7,7 +7,6 @@ and Blender's sequencer, which a Blender without the pipeline's packages uses)."
 import os
 import re
 import shutil
-import signal
 import stat
 import subprocess
 import sys
@@ -16,11 +15,21 @@ from pathlib import Path
 import bpy
 import pytest
 
-from qd_addon import safe_write
+from qd_addon import safe_write, system
 from qd_addon.pipeline import output
 from qd_addon.pipeline import render as render_movie
 from qd_addon.presentation import captions
-from tests.pipeline.conftest import fill, read_png, snapshot, temporaries
+from tests.pipeline.conftest import (
+    STOPS,
+    TERMINATE,
+    WINDOWS,
+    fill,
+    read_png,
+    run_in_another_process,
+    snapshot,
+    stop,
+    temporaries,
+)
 from tests.pipeline.test_output import one_line
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "render_movie.py"
@@ -71,16 +80,19 @@ OBSTACLES = {  # (--out, what is planted, where, the run's other options)
     "a link named like the other subtitles": ("m.mp4", _link_to_a_file, "m.srt", []),
     "a folder named like the movie": ("m.mp4", _folder_with_a_file, "m.mp4", []),
     "a link named like the still": ("s.png", _link_to_a_file, "s.png", []),
-    "a pipe named like the still": ("s.png", lambda path: os.mkfifo(path), "s.png", []),
     "a dangling link named like the .blend": ("s.png", lambda path: path.symlink_to("nowhere"), "s.blend", ["b"]),
     "a folder named like a frame, whole run": ("f", _folder_with_a_file, "f/frame_0001.png", []),
     "a link named like a frame of the chunk": ("f", _link_to_a_file, "f/frame_0002.png", ["--frames", "1:2"]),
     "a file where the folder of frames goes": ("f", lambda path: path.write_text("mine"), "f", []),
     "a folder named like the twin's captions": ("t.html", _folder_with_a_file, "t.vtt", []),
 }
+if hasattr(os, "mkfifo"):  # a pipe in a folder is POSIX's (Windows keeps its pipes apart, in \\.\pipe\)
+    OBSTACLES["a pipe named like the still"] = ("s.png", lambda path: os.mkfifo(path), "s.png", [])
 
 
-@pytest.mark.parametrize("case", sorted(OBSTACLES))
+@pytest.mark.parametrize(
+    "case", [pytest.param(case, marks=[pytest.mark.links] if "link" in case else []) for case in sorted(OBSTACLES)]
+)
 def test_anything_not_the_runs_in_an_outputs_way_is_refused_before_any_work(tmp_path, capsys, case):
     out, plant, where, options = OBSTACLES[case]
     if "f/" in where:
@@ -95,6 +107,7 @@ def test_anything_not_the_runs_in_an_outputs_way_is_refused_before_any_work(tmp_
     assert tree(tmp_path) == before
 
 
+@pytest.mark.links
 def test_a_chunk_leaves_other_chunks_frames_and_a_whole_run_refuses_what_is_not_a_frame(tmp_path, capsys):
     frames = tmp_path / "f"
     assert run("--frames", "1:2", "--out", frames) == 0
@@ -107,12 +120,12 @@ def test_a_chunk_leaves_other_chunks_frames_and_a_whole_run_refuses_what_is_not_
     assert "frame_0009.png" in one_line(capsys) and (frames / "frame_0009.png").is_symlink()
 
 
-PATTERN_NAME = (
-    "a%d%%b {x}{{ #c## http:d\ne"  # ffmpeg's image2 pattern, Blender's templates and frames, a protocol, a newline
-)
+# ffmpeg's image2 pattern, Blender's templates and frames, and where the system's names hold them
+# (not Windows'), a protocol and a newline
+PATTERN_NAME = "a%d%%b {x}{{ #c##" + ("" if WINDOWS else " http:d\ne")
 
 
-def test_a_name_with_pattern_characters_and_a_newline_works(tmp_path, encoder):
+def test_a_folder_named_with_pattern_characters_works(tmp_path, encoder):
     folder = tmp_path / PATTERN_NAME
     folder.mkdir()
     movie, frames = folder / "m.mp4", folder / "f"
@@ -127,11 +140,12 @@ def test_a_name_with_pattern_characters_and_a_newline_works(tmp_path, encoder):
 
 
 def test_messages_stay_on_one_line_whatever_a_name_holds(tmp_path, capsys):
-    (tmp_path / "two\nlines.png").mkdir()
-    assert run("--out", tmp_path / "two\nlines.png") == 2
-    assert "two\\nlines.png" in one_line(capsys)
-    assert run("--out", tmp_path / "n\new.png") == 0
-    assert capsys.readouterr().out.splitlines()[-1].startswith(f"wrote the still {tmp_path}/n\\new.png ")
+    assert run("--out", tmp_path / "n\new.png") == 2  # a name to make: refused (Windows holds no newline)
+    assert "'n\\new.png' holds '\\n'" in one_line(capsys)
+    if not WINDOWS:  # a folder that is there is the system's own: POSIX's may hold a newline
+        (tmp_path / "n\new").mkdir()
+        assert run("--out", tmp_path / "n\new" / "s.png") == 0
+        assert capsys.readouterr().out.splitlines()[-1].startswith(f"wrote the still {tmp_path}/n\\new/s.png ")
 
 
 def _nested(tmp_path, length):
@@ -146,21 +160,27 @@ def _nested(tmp_path, length):
     return folder
 
 
-def test_paths_past_blenders_limit_are_refused_before_any_work_and_those_within_it_work(tmp_path, capsys):
+def test_paths_past_the_limits_are_refused_before_any_work_and_those_within_them_work(tmp_path, capsys):
+    """Blender's limit (BLENDER_PATH_MAX bytes), and the system's where it is lower: Windows' MAX_PATH."""
     out = Path("s.png")
-    longest = output.BLENDER_PATH_MAX - 2 - safe_write.temporary_name_length(out)
+    blenders = output.BLENDER_PATH_MAX - 2 - safe_write.temporary_name_length(out)
+    systems_limit = system.path_limit(tmp_path)[0]
+    systems = systems_limit - 1 - safe_write.temporary_name_length(out)
+    longest = min(blenders, systems)
     within = _nested(tmp_path, longest)
     assert run("--out", within / out) == 0
     assert read_png(within / out).shape == (36, 64, 4)  # written where it was asked, not a truncation of it
     past = _nested(tmp_path / "p", longest + 1)
     capsys.readouterr()
     assert run("--out", past / out) == 2
-    assert f"past its {output.BLENDER_PATH_MAX}" in one_line(capsys)
+    limit = f"past its {output.BLENDER_PATH_MAX}" if blenders <= systems else f"past the system's {systems_limit}"
+    assert limit in one_line(capsys)
     assert not (tmp_path / "p").exists()
     assert run("--frames", "1:2", "--out", within / "f") == 2  # the frames' temporaries are longer still
     assert not (within / "f").exists()
 
 
+@pytest.mark.links
 def test_a_folder_output_that_is_a_link_fills_the_folder_it_points_to(tmp_path):
     target, link = tmp_path / "disk" / "frames", tmp_path / "f"
     target.mkdir(parents=True)
@@ -186,17 +206,22 @@ def test_a_mount_point_takes_chunks_and_refuses_a_whole_run(small_disk, capsys):
     assert temporaries(small_disk.parent) == []
 
 
+@pytest.mark.links
 def test_a_link_planted_as_a_lock_is_refused_and_its_target_never_made(tmp_path, capsys):
     target = tmp_path / "victim"
     (tmp_path / ".qd-lock.x.png").symlink_to(target)
     assert run("--out", tmp_path / "x.png") == 2
     assert "is a symbolic link, not a lock of qd's" in one_line(capsys)
     assert not target.exists() and not (tmp_path / "x.png").exists()
+
+
+def test_a_folder_planted_as_a_lock_is_refused(tmp_path, capsys):
     (tmp_path / ".qd-lock.y.png").mkdir()
     assert run("--out", tmp_path / "y.png") == 2
     assert "is a folder, not a lock of qd's" in one_line(capsys) and not (tmp_path / "y.png").exists()
 
 
+@pytest.mark.links
 def test_a_temporary_is_made_exclusively_never_through_a_planted_link(tmp_path, monkeypatch):
     monkeypatch.setattr(safe_write.secrets, "token_hex", lambda _: "00000000")
     final = tmp_path / "x.png"
@@ -234,16 +259,20 @@ def test_the_in_use_message_names_the_output_that_is_in_use(tmp_path, capsys):
 
 
 def _render_in_another_process(out, encoder_name, *arguments):
-    prefix = SEQUENCER if encoder_name == "sequencer" else ""
-    code = prefix + "import runpy; sys.argv = sys.argv[1:]; runpy.run_path(sys.argv[0], run_name='__main__')"
-    return subprocess.Popen(
-        [sys.executable, "-c", f"import sys; {code}", str(SCRIPT), *TINY[:4], *arguments, "--out", str(out)],
+    return run_in_another_process(
+        SCRIPT,
+        *TINY[:4],
+        *arguments,
+        "--out",
+        out,
+        prelude=SEQUENCER if encoder_name == "sequencer" else "",
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
 
 
+@pytest.mark.posix
 @pytest.mark.parametrize("encoder_name", ["imageio-ffmpeg", "sequencer"])
 def test_the_output_folder_removed_mid_render_fails_in_one_line_and_leaves_nothing(tmp_path, encoder_name):
     folder = tmp_path / "renders"
@@ -260,7 +289,7 @@ def test_the_output_folder_removed_mid_render_fails_in_one_line_and_leaves_nothi
 
 
 @pytest.mark.parametrize("encoder_name", ["imageio-ffmpeg", "sequencer"])
-def test_sigterm_leaves_the_previous_movie_and_no_temporaries_on_either_encoder(tmp_path, encoder_name):
+def test_a_stop_leaves_the_previous_movie_and_no_temporaries_on_either_encoder(tmp_path, encoder_name):
     out = tmp_path / "m.mp4"
     assert run("--frames", "1:2", "--out", out) == 0
     before = snapshot(out), snapshot(out.with_suffix(".vtt"))
@@ -268,9 +297,9 @@ def test_sigterm_leaves_the_previous_movie_and_no_temporaries_on_either_encoder(
     for line in process.stdout:
         if "Saved:" in line:
             break
-    process.send_signal(signal.SIGTERM)
+    stop(process, TERMINATE)  # SIGTERM; on Windows Ctrl+C
     process.communicate(timeout=60)
-    assert process.returncode == 143
+    assert process.returncode == STOPS[TERMINATE]
     assert (snapshot(out), snapshot(out.with_suffix(".vtt"))) == before and temporaries(tmp_path) == []
 
 

@@ -1,18 +1,28 @@
 """Outputs that never lie, tried for real: a full disk, SIGINT, SIGTERM and kill -9 of a running
 render, two runs to one output, long names, stale frames, and the command line's bounds."""
 
+import errno
 import os
 import re
 import signal
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from qd_addon import safe_write
+from qd_addon import safe_write, system
 from qd_addon.pipeline import render as render_movie
-from tests.pipeline.conftest import fill, read_png, snapshot, temporaries
+from tests.movie_colours import FFMPEG
+from tests.pipeline.conftest import (
+    STOPS,
+    TERMINATE,
+    fill,
+    read_png,
+    run_in_another_process,
+    snapshot,
+    stop,
+    temporaries,
+)
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "render_movie.py"
 TINY = ["--resolution", "64x36", "--samples", "1"]
@@ -30,8 +40,10 @@ def one_line(capsys):
 
 def start(*arguments):
     """A render in another process (the venv's Python), its output read line by line."""
-    return subprocess.Popen(
-        [sys.executable, str(SCRIPT), *TINY, *map(str, arguments)],
+    return run_in_another_process(
+        SCRIPT,
+        *TINY,
+        *arguments,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -102,14 +114,14 @@ def test_a_whole_run_refuses_a_folder_holding_other_files(tmp_path, capsys):
     assert [p.name for p in tmp_path.iterdir()] == ["notes.txt"]
 
 
-@pytest.mark.parametrize("number, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize("number, status", sorted(STOPS.items()))
 def test_a_signal_stops_the_render_and_keeps_the_previous_movie(tmp_path, number, status):
     out = tmp_path / "m.mp4"
     assert run("--program", "i", "--frames", "1:3", "--out", out) == 0
     before = snapshot(out)
     process = start("--program", "i j", "--out", out, "--verbose")
     wait_for_progress(process)
-    process.send_signal(number)
+    stop(process, number)
     rest, error = process.communicate(timeout=60)
     assert process.returncode == status
     assert (
@@ -151,17 +163,50 @@ def test_a_second_run_to_the_same_output_is_refused(tmp_path, capsys):
         )
         assert "frame " not in captured.err.replace(f"render_movie.py: error: {out}", "")  # before any work
     finally:
-        process.terminate()
-        process.communicate(timeout=60)
-    assert process.returncode == 143 and temporaries(tmp_path) == []
+        stop(process, TERMINATE)
+        _, error = process.communicate(timeout=60)
+    assert process.returncode == STOPS[TERMINATE], error
+    assert temporaries(tmp_path) == []
 
 
 @pytest.mark.parametrize("suffix, arguments", [(".png", []), (".mp4", ["--frames", "1:2"]), ("", ["--frames", "1:2"])])
-def test_a_252_character_name_works(tmp_path, suffix, arguments):
+def test_a_252_character_name_works_where_the_path_fits(tmp_path, capsys, suffix, arguments):
+    """A name near the file systems' 255: written; on a Windows without long paths the path is
+    past MAX_PATH, and refused before any work."""
     out = tmp_path / ("a" * (252 - len(suffix)) + suffix)
     assert len(out.name) == 252
-    assert run("--program", "i", *arguments, "--out", out) == 0
-    assert out.exists() and temporaries(tmp_path) == []
+    limit = system.path_limit(tmp_path)[0]
+    if limit < system.path_length(out):
+        assert run("--program", "i", *arguments, "--out", out) == 2
+        assert f"past the system's {limit}: choose a shorter path" in one_line(capsys)
+        assert not out.exists()
+    else:
+        assert run("--program", "i", *arguments, "--out", out) == 0
+        assert out.exists()
+    assert temporaries(tmp_path) == []
+
+
+def test_a_file_system_without_hard_links_gets_the_holds_copied(tmp_path, monkeypatch):
+    """FAT and exFAT (USB sticks) have no hard links: each held frame is a copy, and the movie is
+    the same frames as where holds are links."""
+    assert run("--program", "i", "--frames", "70:90", "--out", tmp_path / "linked.mp4") == 0
+
+    def no_links(source, target):
+        raise OSError(errno.EPERM, os.strerror(errno.EPERM), str(source))
+
+    monkeypatch.setattr(os, "link", no_links)
+    assert run("--program", "i", "--frames", "70:90", "--out", tmp_path / "f") == 0
+    assert run("--program", "i", "--frames", "70:90", "--out", tmp_path / "copied.mp4") == 0
+    frames = sorted((tmp_path / "f").glob("frame_*.png"))
+    assert len(frames) == 21 and all(os.stat(frame).st_nlink == 1 for frame in frames)
+    assert len({frame.read_bytes() for frame in frames}) < len(frames)  # holds among them, copied
+    assert every_frame(tmp_path / "copied.mp4") == every_frame(tmp_path / "linked.mp4")
+
+
+def every_frame(movie):
+    """The movie's frames decoded by ffmpeg, as raw RGB bytes."""
+    command = [FFMPEG, "-v", "error", "-i", str(movie), "-f", "rawvideo", "-pix_fmt", "rgb24", "-"]
+    return subprocess.run(command, capture_output=True, check=True).stdout
 
 
 def test_a_baked_scene_inside_the_folder_of_frames_is_refused(tmp_path, capsys):
@@ -226,13 +271,13 @@ def test_the_final_message_lists_what_was_written(tmp_path, capsys):
     movie, blend, frames = tmp_path / "m.mp4", tmp_path / "s.blend", tmp_path / "f"
     assert run("--program", "i", "--frames", "1:2", "--out", movie, "--save-blend", blend) == 0
     assert re.fullmatch(
-        rf"wrote the movie {movie} \(2 frames\) with its captions m.vtt and m.srt and the baked "
-        rf"scene {blend} in \d+\.\ds",
+        rf"wrote the movie {re.escape(str(movie))} \(2 frames\) with its captions m.vtt and m.srt and the baked "
+        rf"scene {re.escape(str(blend))} in \d+\.\ds",
         capsys.readouterr().out.splitlines()[-1],
     )
     assert run("--program", "i", "--frames", "3:5", "--out", frames) == 0
     assert re.fullmatch(
-        rf"wrote 3 frames in {frames} \(frame_0003.png to frame_0005.png\) in \d+\.\ds",
+        rf"wrote 3 frames in {re.escape(str(frames))} \(frame_0003.png to frame_0005.png\) in \d+\.\ds",
         capsys.readouterr().out.splitlines()[-1],
     )
     assert sorted(os.listdir(frames)) == ["frame_0003.png", "frame_0004.png", "frame_0005.png", "qd-join.json"]

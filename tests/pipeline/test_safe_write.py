@@ -1,6 +1,7 @@
 """The pieces under every output: PNG and .blend checks against files Blender writes and damaged
 copies of them, temporaries' names and the removal of dead runs', locks, the PNG writer on a full disk."""
 
+import re
 import subprocess
 import sys
 
@@ -77,9 +78,10 @@ def test_temporaries_and_locks_fit_the_name_limit_and_are_unique(tmp_path):
 def test_only_dead_runs_temporaries_and_unheld_locks_are_removed(tmp_path):
     finished = subprocess.Popen([sys.executable, "-c", "pass"])
     finished.wait()  # its pid now names no process
+    running = subprocess.Popen([sys.executable, "-c", "import sys; sys.stdin.read()"], stdin=subprocess.PIPE)
     dead_file = tmp_path / f".qd-tmp.{safe_write.HOST}.{finished.pid}.00000000.mp4"
     dead_folder = tmp_path / f".qd-tmp.{safe_write.HOST}.{finished.pid}.11111111"
-    live = tmp_path / f".qd-tmp.{safe_write.HOST}.1.22222222.png"  # pid 1 (init) is alive
+    live = tmp_path / f".qd-tmp.{safe_write.HOST}.{running.pid}.22222222.png"
     elsewhere = tmp_path / f".qd-tmp.{'0' * 8 if safe_write.HOST != '0' * 8 else '1' * 8}.{finished.pid}.3333.png"
     for path in (dead_file, live, elsewhere):
         path.write_bytes(b"x")
@@ -90,13 +92,17 @@ def test_only_dead_runs_temporaries_and_unheld_locks_are_removed(tmp_path):
     with safe_write.claimed(tmp_path / "held.mp4"):
         safe_write.remove_dead_temporaries(tmp_path)
         assert temporaries(tmp_path) == sorted([".qd-lock.held.mp4", live.name, elsewhere.name])
+    running.communicate(b"")
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, elsewhere.name, "mine.png"])
 
 
 def test_a_claimed_output_is_refused_until_released(tmp_path):
     out = tmp_path / "new" / "x.png"
     with safe_write.claimed(out):
-        with pytest.raises(safe_write.OutputInUse, match=f"{out} is in use by another run"), safe_write.claimed(out):
+        with (
+            pytest.raises(safe_write.OutputInUse, match=re.escape(f"{out} is in use by another run")),
+            safe_write.claimed(out),
+        ):
             pass
     assert not (tmp_path / "new").exists()  # the folder it made, left empty, is gone again
     with safe_write.claimed(out):
@@ -108,6 +114,6 @@ def test_the_png_writer_on_a_full_disk_keeps_the_previous_image(small_disk):
     cli.write_png_atomically(out, np.zeros((8, 8, 3)))
     before = snapshot(out)
     fill(small_disk)
-    with pytest.raises(safe_write.WriteFailed, match=f"{out}: No space left on device"):
+    with pytest.raises(safe_write.WriteFailed, match=re.escape(f"{out}: No space left on device")):
         cli.write_png_atomically(out, np.random.default_rng(1).random((300, 300, 3)))
     assert snapshot(out) == before and temporaries(small_disk) == []
