@@ -109,8 +109,9 @@ def test_the_layout_names_every_module_of_the_add_on_and_the_pipeline():
     named = set(layout_paths((REPO / "CONTRIBUTING.md").read_text(encoding="utf-8")))
     modules = [*(REPO / "qd_addon").rglob("*.py"), *(REPO / "scripts").rglob("*.py")]
     unnamed = [
-        str(path.relative_to(REPO))
+        path.relative_to(REPO).as_posix()  # the layout's names, written with '/' on every system
         for path in modules
-        if path.name != "__init__.py" and "__pycache__" not in path.parts and str(path.relative_to(REPO)) not in named
+        if path.name != "__init__.py" and "__pycache__" not in path.parts
     ]
+    unnamed = [path for path in unnamed if path not in named]
     assert sorted(unnamed) == []

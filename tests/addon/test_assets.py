@@ -1,6 +1,7 @@
 """The add-on's own files in assets/: found beside the package, never in Blender's install."""
 
 import os
+import re
 
 import blf
 import bpy
@@ -23,5 +24,6 @@ def test_the_monospace_font_is_the_repositorys_and_blender_reads_it():
 
 
 def test_a_missing_asset_is_named():
-    with pytest.raises(FileNotFoundError, match="fonts/none.ttf"):
+    named = os.path.join(REPO, "assets", "fonts", "none.ttf")  # as the system writes a path
+    with pytest.raises(FileNotFoundError, match=re.escape(f"qd asset missing: {named}")):
         assets.path("fonts/none.ttf")

@@ -3,6 +3,7 @@ Blender's own sequencer (what ``blender -b -P`` gets without the pipeline's pack
 is decoded by ffmpeg and compared with the PNG frame the same run renders."""
 
 import os
+import shutil
 import sys
 
 import pytest
@@ -22,7 +23,10 @@ def ffmpeg_on_path(tmp_path, monkeypatch):
     """An ``ffmpeg`` on PATH (imageio-ffmpeg's binary), as Debian's Blender has /usr/bin/ffmpeg."""
     folder = tmp_path / "bin"
     folder.mkdir()
-    (folder / "ffmpeg").symlink_to(FFMPEG)
+    if sys.platform == "win32":  # a copy: Windows makes links only with the right to, Wine none
+        shutil.copy(FFMPEG, folder / "ffmpeg.exe")
+    else:
+        (folder / "ffmpeg").symlink_to(FFMPEG)
     monkeypatch.setenv("PATH", f"{folder}{os.pathsep}{os.environ['PATH']}")
 
 
