@@ -766,14 +766,14 @@ def write(
     frame_count = scene.frame_end - scene.frame_start + 1
     with safe_write.together():
         with safe_write.writing(path) as partial:
-            partial.write_text(html, encoding="utf-8")
+            partial.write_text(html, encoding="utf-8", newline="\n")
             try:
                 check_page(partial.read_text(encoding="utf-8"), frame_count)
             except ValueError as error:
                 raise safe_write.Damaged(str(error)) from None
             safe_write.replace(partial, path)
         with safe_write.writing(vtt_path) as partial:
-            partial.write_text(parts.vtt, encoding="utf-8")
+            partial.write_text(parts.vtt, encoding="utf-8", newline="\n")
             if captions.parse_subtitles(partial.read_text(encoding="utf-8")) != captions.parse_subtitles(parts.vtt):
                 raise safe_write.Damaged("the captions do not read back as written")
             safe_write.replace(partial, vtt_path)

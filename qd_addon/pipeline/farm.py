@@ -407,13 +407,19 @@ def write_bundle(scene, plan, folder, movie_name, chunk_size, verbose=False, aud
         output.write_join_plan(partial, plan_text(plan))
         _copy_sources(PACKAGE, partial / "qd" / "qd_addon")
         for script, module in ENTRIES.items():
-            (partial / "qd" / script).write_text(ENTRY.format(script=script, module=module), encoding="utf-8")
+            (partial / "qd" / script).write_text(
+                ENTRY.format(script=script, module=module), encoding="utf-8", newline="\n"
+            )
         if audio is not None:
             shutil.copyfile(audio, partial / sound)
             if not filecmp.cmp(audio, partial / sound, shallow=False):
                 raise safe_write.Damaged(f"the copy of {audio} does not read back as the recording")
-        (partial / TEMPLATE).write_text(f"{BUNDLE_MARK}: {_JSON_IS_YAML}\n{yaml_text(template)}\n", encoding="utf-8")
-        (partial / "parameter_values.yaml").write_text(f"# {_JSON_IS_YAML}\n{yaml_text(values)}\n", encoding="utf-8")
+        (partial / TEMPLATE).write_text(
+            f"{BUNDLE_MARK}: {_JSON_IS_YAML}\n{yaml_text(template)}\n", encoding="utf-8", newline="\n"
+        )
+        (partial / "parameter_values.yaml").write_text(
+            f"# {_JSON_IS_YAML}\n{yaml_text(values)}\n", encoding="utf-8", newline="\n"
+        )
         safe_write.replace(partial, folder)
     return rendered
 

@@ -280,7 +280,7 @@ JOIN_PLAN = "qd-join.json"  # beside a folder's frames: what --join needs to mak
 def write_join_plan(folder, text):
     """Write the join plan's ``text`` into ``folder`` and read it back; its name."""
     path = folder / JOIN_PLAN
-    path.write_text(text, encoding="utf-8")
+    path.write_text(text, encoding="utf-8", newline="\n")
     if path.read_text(encoding="utf-8") != text:
         raise safe_write.Damaged(f"{JOIN_PLAN} does not read back as written")
     return JOIN_PLAN
@@ -440,7 +440,7 @@ def _write_concat_list(folder, frames, fps):
     since ffmpeg resolves a name against the list's address as a URL, which a folder named with a
     '#', a '%' or a newline would not survive."""
     path = folder / "frames.ffconcat"
-    path.write_text(concat_list(held_runs(folder, frames), fps), encoding="utf-8")
+    path.write_text(concat_list(held_runs(folder, frames), fps), encoding="utf-8", newline="\n")
     return path
 
 
@@ -449,7 +449,7 @@ def _chapter_inputs(folder, chapters, seconds):
     if not chapters:
         return []
     metadata = folder / "chapters.txt"
-    metadata.write_text(captions.ffmetadata(chapters, seconds), encoding="utf-8")
+    metadata.write_text(captions.ffmetadata(chapters, seconds), encoding="utf-8", newline="\n")
     return ["-f", "ffmetadata", "-i", ffmpeg_path(metadata), "-map", "0", "-map_metadata", "1", "-map_chapters", "1"]
 
 
@@ -682,7 +682,7 @@ def write_cues(final, cues, writer=captions.webvtt):
     """The ``cues`` as the subtitle file ``final`` (``writer``: ``captions.webvtt`` or ``srt``),
     read back before it replaces anything; its path."""
     with safe_write.writing(final) as partial:
-        partial.write_text(writer(cues), encoding="utf-8")
+        partial.write_text(writer(cues), encoding="utf-8", newline="\n")
         try:
             read_back = captions.parse_subtitles(partial.read_text(encoding="utf-8"))
         except ValueError as error:

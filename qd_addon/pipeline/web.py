@@ -85,7 +85,7 @@ def write_live(scene, animated, out, program=""):
     except ValueError as error:
         raise UsageError(f"--out {out}: {error}") from None
     with safe_write.writing(out) as partial:
-        partial.write_text(html, encoding="utf-8")
+        partial.write_text(html, encoding="utf-8", newline="\n")
         partial.chmod(0o644)
         try:
             live_page.verify(partial)

@@ -361,3 +361,20 @@ def test_a_signal_during_the_renames_waits_until_they_are_done(monkeypatch, hold
     finally:
         signal.signal(signal.SIGINT, previous)
     assert events == ["renamed", "handled", "after"]
+
+
+def test_text_outputs_are_the_same_bytes_on_every_system(tmp_path):
+    """Subtitles and a folder's join plan end their lines with LF on Windows too (a text file
+    Python writes there ends them with CRLF): a plan one system wrote reads as its own on another."""
+    from qd_addon.pipeline import output
+    from qd_addon.presentation import captions
+
+    cues = [captions.Cue(0, 1000, "q = 1"), captions.Cue(1000, 2000, "i j = k")]
+    written = output.write_subtitles(tmp_path / "m.mp4", cues)
+    assert [path.read_bytes() for path in written] == [
+        captions.webvtt(cues).encode("utf-8"),
+        captions.srt(cues).encode("utf-8"),
+    ]
+    assert all(b"\r" not in path.read_bytes() and b"00:00:01" in path.read_bytes() for path in written)
+    output.write_join_plan(tmp_path, '{"format": "qd join plan 1"}\n')
+    assert (tmp_path / output.JOIN_PLAN).read_bytes() == b'{"format": "qd join plan 1"}\n'
