@@ -7,7 +7,7 @@
 #                                                     Python (`run python -c "import bpy"`)
 #   bash scripts/windows_wine.sh test                 the suites under Windows, and a movie there
 #   bash scripts/windows_wine.sh test PYTEST ARGS      pytest under Windows (`test -q tests/core`)
-# QD_WINE_ROOT: where the chroot lives (default /var/cache/qd-wine; about 2.5 GB).
+# QD_WINE_ROOT: where the chroot lives (default /var/cache/qd-wine; about 3 GB).
 # QD_DEBIAN_MIRROR: the Debian archive (default: the one the host's apt sources use).
 # During `run` and `test` /proc, /sys and /dev and the repository (at its own path, Z:\ in
 # Windows' eyes) are mounted in the chroot; the mounts are undone on exit, whatever the exit.
