@@ -1,6 +1,7 @@
 # What the chroot scripts share (debian_blender.sh, windows_wine.sh source it): the host's Debian
 # archive, a minimal Debian bootstrapped once, the mounts of a session and a clean environment.
-# The sourcing script sets `repo` (the repository's real path) and defines die().
+# The sourcing script sets `repo` (the repository's real path) and `root` (its chroot), and
+# defines die().
 
 host_mirror() {
     # The first Debian archive (a URI ending in /debian) named by an enabled apt source.
@@ -39,6 +40,16 @@ mount_all() {
         mkdir -p "$dir$shared"
         mount --bind "$shared" "$dir$shared"
     done
+}
+
+begin_session() {
+    # Mount $root (and the folders given) for the rest of this script, undone on exit whatever
+    # the exit; refused if it is mounted already.
+    [ -z "$(mounted_under "$root")" ] || die "$root is already mounted (a session that did not end?)"
+    trap 'unmount_all "$root"' EXIT
+    trap "exit 130" INT
+    trap "exit 143" TERM
+    mount_all "$root" "$@"
 }
 
 unmount_all() {

@@ -51,11 +51,7 @@ session() {
     # Mount (with the folder $work shared too, if set), run "$@" on the host, unmount. The host
     # side reaches the chroot through QD_DEBIAN_ROOT (tests/blender_binary/conftest.py).
     setup
-    [ -z "$(mounted_under "$root")" ] || die "$root is already mounted (a session that did not end?)"
-    trap 'unmount_all "$root"' EXIT
-    trap "exit 130" INT
-    trap "exit 143" TERM
-    mount_all "$root" ${work:+"$work"}
+    begin_session ${work:+"$work"}
     QD_DEBIAN_ROOT=$root "$@"
 }
 

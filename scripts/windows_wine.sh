@@ -128,11 +128,7 @@ session_command() {
 session() {
     # Mount, run "$@" (a command or a function of this script) on the host, unmount.
     setup
-    [ -z "$(mounted_under "$root")" ] || die "$root is already mounted (a session that did not end?)"
-    trap 'unmount_all "$root"' EXIT
-    trap "exit 130" INT
-    trap "exit 143" TERM
-    mount_all "$root"
+    begin_session
     # A 2 MB file system for the tests of a full disk, which Windows cannot mount (QD_SMALL_DISK).
     mkdir -p "$root/mnt/qd-small-disk"
     mount -t tmpfs -o size=2m tmpfs "$root/mnt/qd-small-disk"
