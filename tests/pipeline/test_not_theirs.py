@@ -298,8 +298,8 @@ def test_a_stop_leaves_the_previous_movie_and_no_temporaries_on_either_encoder(t
         if "Saved:" in line:
             break
     stop(process, TERMINATE)  # SIGTERM; on Windows Ctrl+C
-    process.communicate(timeout=60)
-    assert process.returncode == STOPS[TERMINATE]
+    _, error = process.communicate(timeout=60)
+    assert process.returncode == STOPS[TERMINATE], error
     assert (snapshot(out), snapshot(out.with_suffix(".vtt"))) == before and temporaries(tmp_path) == []
 
 

@@ -82,33 +82,40 @@ def test_a_lock_file_held_open_is_removed_by_nobody_else(tmp_path):
 
 
 CHILD = """
-import signal, sys, time
+import pathlib, signal, sys, time
 signal.signal(signal.SIGINT, lambda *_: (print("interrupted", flush=True), sys.exit(130)))
 print("ready", flush=True)
-sys.stdin.read()
+for _ in range(1200):  # a minute at most, until the file sys.argv[1] is made
+    if pathlib.Path(sys.argv[1]).exists():
+        break
+    time.sleep(0.05)
 print("done", flush=True)
 """
 
 
-def test_a_process_is_asked_whether_it_lives_without_being_sent_anything(tmp_path):
-    """On Windows ``os.kill(pid, 0)`` would send CTRL_C_EVENT (0): the child, which handles Ctrl+C
-    as a console's process does, would say so."""
+def _child(tmp_path):
+    """CHILD in another process (``run_in_another_process``: on Windows it takes Ctrl+C as a
+    console's process does), ready; it ends when the file ``tmp_path``/end is made."""
     script = tmp_path / "child.py"
     script.write_text(CHILD, encoding="utf-8")
-    child = run_in_another_process(script, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    child = run_in_another_process(script, tmp_path / "end", stdout=subprocess.PIPE, text=True)
     assert child.stdout.readline() == "ready\n"
+    return child
+
+
+def test_a_process_is_asked_whether_it_lives_without_being_sent_anything(tmp_path):
+    """On Windows ``os.kill(pid, 0)`` would send CTRL_C_EVENT (0): the child would say so."""
+    child = _child(tmp_path)
     assert all(system.alive(child.pid) for _ in range(5))
-    out, _ = child.communicate("", timeout=60)
+    (tmp_path / "end").touch()
+    out, _ = child.communicate(timeout=60)
     assert (child.returncode, out) == (0, "done\n")
     assert not system.alive(child.pid)
 
 
 def test_the_child_above_would_have_told_a_ctrl_c(tmp_path):
     """The reference for the test above: the same child, sent Ctrl+C (SIGINT), says so."""
-    script = tmp_path / "child.py"
-    script.write_text(CHILD, encoding="utf-8")
-    child = run_in_another_process(script, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    assert child.stdout.readline() == "ready\n"
+    child = _child(tmp_path)
     stop(child)
     out, _ = child.communicate(timeout=60)
     assert (child.returncode, out) == (130, "interrupted\n")
