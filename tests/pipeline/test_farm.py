@@ -298,8 +298,8 @@ HOSTILE_NAMES = {
     "emoji only": "\U0001f393\U0001f4d0",
     "YAML's line breaks": "a\x85b\u2028c\u2029d",
     "a byte order mark": "\ufeffname",
-    "quotes and backslashes": 'a "b" \\c',
-    "YAML's indicators": "- &a *b !c #d :e",
+    "quotes": "a 'b' `c`",  # a name may hold no '"' or '\\' (Windows holds none: refused on every system)
+    "YAML's indicators": "- &a !c #d %e @f, [g] {h}",  # nor '*' or ':'
     "130 characters": "n" * 130,
     "250 characters": "m" * 250,
 }
