@@ -38,12 +38,12 @@ def test_a_relative_path_is_the_open_files_and_a_preset_is_a_program(tmp_path, m
     [
         ({"program": "k q"}, "Program 'k q' is neither a preset"),
         ({"program": ""}, "Program is empty"),
-        ({"filepath": "{folder}/notes.txt"}, "Output {folder}/notes.txt: expected a .mp4, .png or .html file"),
+        ({"filepath": "{folder}/notes.txt"}, "Output {folder}{sep}notes.txt: expected a .mp4, .png or .html file"),
         (
             {"audio": "{elsewhere}/voice.flac"},
-            "Audio {elsewhere}/voice.flac: expected a .wav, .mp3, .m4a, .ogg recording",
+            "Audio {elsewhere}{sep}voice.flac: expected a .wav, .mp3, .m4a, .ogg recording",
         ),
-        ({"narration": "{folder}/missing.vtt"}, "Narration {folder}/missing.vtt: cannot read it"),
+        ({"narration": "{folder}/missing.vtt"}, "Narration {folder}{sep}missing.vtt: cannot read it"),
         ({"program": "i " * (program.MAX_TOKENS + 1)}, f"Program has {program.MAX_TOKENS + 1} tokens, more than"),
     ],
 )
@@ -64,7 +64,7 @@ def test_bad_input_is_refused_before_any_work(tmp_path, settings, said):
     with pytest.raises(RuntimeError) as refused:  # CANCELLED, its report an error
         bpy.ops.qd.render_lesson(**given)
     assert (
-        said.format(folder=folder, elsewhere=elsewhere) in str(refused.value)
+        said.format(folder=folder, elsewhere=elsewhere, sep=os.sep) in str(refused.value)  # as the system writes it
         and "--" not in str(refused.value).split(": ", 1)[1]
     )
     assert [p.name for p in folder.iterdir()] == ["y.mp4"] and (folder / "y.mp4").read_bytes() == b"the previous movie"
