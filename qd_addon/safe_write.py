@@ -283,7 +283,8 @@ def discard_all():
         with contextlib.suppress(OSError):
             discard(path)
     for path in list(_held):
-        _release(path)
+        with contextlib.suppress(OSError):  # a signal's handler must reach its exit
+            _release(path)
 
 
 def remove_dead_temporaries(folder):
@@ -425,7 +426,8 @@ def signals_held():
 
 
 def stop_on_signals(program):
-    """SIGINT and SIGTERM: remove this run's temporaries and locks, say so, exit 128 + the signal.
+    """SIGINT and SIGTERM (and Windows' Ctrl+Break): remove this run's temporaries and locks, say
+    so, exit 128 + the signal.
 
     Leaving with ``os._exit`` from the handler itself works even where the signal arrives inside
     Blender, which swallows exceptions raised in its callbacks; the handler runs at the next
