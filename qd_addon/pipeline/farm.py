@@ -54,6 +54,16 @@ BUNDLE_NAMES = {TEMPLATE, "parameter_values.yaml", "scene.blend", output.JOIN_PL
 }
 
 
+def longest_entry():
+    """Characters in the longest path inside a bundle, relative to it: its copy of the package."""
+    return max(
+        len(os.path.join("qd", os.path.relpath(os.path.join(folder, name), PACKAGE.parent)))
+        for folder, _, names in os.walk(PACKAGE)
+        if "__pycache__" not in folder
+        for name in names
+    )
+
+
 def join_plan(scene, animated, with_chapters, narration=None):
     """The whole animation's join plan (see the module docstring), as a dict; its cues the
     ``narration``'s (cues, such as a teacher's WebVTT) where given, as the local movie's."""
@@ -316,22 +326,19 @@ def check_rgb(path):
 
 def _gather(sources, frames, folder, even=None):
     """Each movie frame's source as ``folder`` (new and empty)/frame_NNNN.png: linked, or copied
-    across file systems; with ``even`` (width, height), each source cut to that size once (its
+    where it cannot be (``output.link_or_copy``); with ``even`` (width, height), each source cut to that size once (its
     last column or row left out) and the frames that show it linked to that copy."""
     made = {}
     for source, frame in zip(sources, frames):
         target = folder / output.frame_name(frame)
         if source in made:
-            os.link(made[source], target)
+            output.link_or_copy(made[source], target)
             continue
         if even is not None:
             pixels = regions.read_pixels(source)  # rows from the bottom
             regions.write_pixels(pixels[pixels.shape[0] - even[1] :, : even[0]], target)
         else:
-            try:
-                os.link(source, target)
-            except OSError:
-                shutil.copyfile(source, target)
+            output.link_or_copy(source, target)
         made[source] = target
 
 
@@ -400,13 +407,19 @@ def write_bundle(scene, plan, folder, movie_name, chunk_size, verbose=False, aud
         output.write_join_plan(partial, plan_text(plan))
         _copy_sources(PACKAGE, partial / "qd" / "qd_addon")
         for script, module in ENTRIES.items():
-            (partial / "qd" / script).write_text(ENTRY.format(script=script, module=module), encoding="utf-8")
+            (partial / "qd" / script).write_text(
+                ENTRY.format(script=script, module=module), encoding="utf-8", newline="\n"
+            )
         if audio is not None:
             shutil.copyfile(audio, partial / sound)
             if not filecmp.cmp(audio, partial / sound, shallow=False):
                 raise safe_write.Damaged(f"the copy of {audio} does not read back as the recording")
-        (partial / TEMPLATE).write_text(f"{BUNDLE_MARK}: {_JSON_IS_YAML}\n{yaml_text(template)}\n", encoding="utf-8")
-        (partial / "parameter_values.yaml").write_text(f"# {_JSON_IS_YAML}\n{yaml_text(values)}\n", encoding="utf-8")
+        (partial / TEMPLATE).write_text(
+            f"{BUNDLE_MARK}: {_JSON_IS_YAML}\n{yaml_text(template)}\n", encoding="utf-8", newline="\n"
+        )
+        (partial / "parameter_values.yaml").write_text(
+            f"# {_JSON_IS_YAML}\n{yaml_text(values)}\n", encoding="utf-8", newline="\n"
+        )
         safe_write.replace(partial, folder)
     return rendered
 
