@@ -232,6 +232,24 @@ class Demonstrator:
             demonstrator._set(quat.exp_of_floats(w), w)
         return demonstrator
 
+    @classmethod
+    def from_state(cls, state: State, **settings: Any) -> Self:
+        """A demonstrator in ``state`` exactly, its q and w taken as they are (``from_geodesic``
+        computes q = e^w again, which differs from the q a multiplication reached by rounding).
+
+        ValueError unless |w| <= pi and q = e^w to 1e-9 (q = -1 when |w| = pi, the direction of w
+        then free): a state this demonstrator could be in.
+        """
+        q = tuple(float(c) for c in quat.as_quaternion(state.q))
+        w = tuple(float(c) for c in quat.as_vector(state.w))
+        if not all(math.isfinite(c) for c in q + w) or _length(w) > math.pi * (1.0 + 1e-12):
+            raise ValueError(f"a belt state needs a finite w with |w| <= pi, got w = {list(w)}")
+        if math.dist(q, quat.exp_of_floats(w)) > 1e-9:
+            raise ValueError(f"q = {list(q)} is not e^w for w = {list(w)}")
+        demonstrator = cls(**settings)
+        demonstrator._set(q, w)
+        return demonstrator
+
     @property
     def q(self) -> np.ndarray:
         return np.array(self._q)
@@ -400,9 +418,21 @@ class Demonstrator:
         the way (which may divert the tag in explicit mode) still ends on q g; the last state
         is q g itself. For g = u, an imaginary, this is the multiplication of section 2.2;
         for a generator of a binary polyhedral group, a symmetry of a solid (section 5.2).
+
+        A product within 1e-6 of -1 is -1 (as ``from_geodesic`` takes a geodesic within 1e-6 of
+        length pi to end there), and the belt ends on the geodesic the steps arrived with: the
+        last step, within epsilon of q g and swinging the geodesic by at most s_max, lands on
+        q g exactly rather than a rounding beside it. At -1
+        every geodesic of length pi is a belt (section 4.3); the principal log of a q that a
+        rounding put beside -1 would pick the side of the sphere by the rounding's sign, a
+        belt trick (swing pi, eq. 16-18) that nobody asked for: i j k from a state whose k is
+        a rounding past k (single-precision keys: w = (pi/2 + 4e-8) k) would end on
+        pi(-i - k)/sqrt(2) instead of pi k.
         """
         g = tuple(float(c) for c in quat.normalize(g))
         target = _normalized(quat.hamilton_product(self._q, g))
+        if math.dist(target, _MINUS_ONE) <= _SNAP_DISTANCE:
+            target = _MINUS_ONE
         bound = self.max_steps_for_multiplication(g)
         states: list[State] = []
         while True:
@@ -412,6 +442,10 @@ class Demonstrator:
                 break
             if len(states) == bound:  # pragma: no cover - passage_steps() states why this cannot happen
                 raise RuntimeError(f"multiplication by {g} took more than its stated {bound} steps")
+            arrival = _log(target, self._direction())
+            if angle <= self.epsilon and equator_distance(self._w, arrival) <= self.s_max:
+                states.append(self._set(target, arrival))  # the last step: on q g itself
+                break
             states.append(self._advance(_scaled(remaining, 1.0 / angle), min(self.epsilon, angle)))
         final = self._set(target, _log(target, self._direction()))
         if states:

@@ -256,6 +256,51 @@ def test_from_geodesic_snaps_single_precision_pi_to_minus_one():
         Demonstrator.from_geodesic([0, 0, 3.2])
 
 
+@pytest.mark.parametrize("program", ["i j", "j -i", "-i -j", "i i j j k"])
+def test_a_product_a_rounding_from_minus_one_lands_on_it_without_a_belt_trick(program):
+    """From a state rounded to single precision (as Blender keys it: i j is k, w = (pi/2 + 4e-8) k),
+    multiplying by k lands on -1 with the belt's full twist about k, in the steps the exact state
+    takes; the principal log of the product, a rounding past -1, would swing the geodesic to
+    the other side of the sphere (section 4.3), a belt trick."""
+    exact = Demonstrator()
+    run_program(exact, program)
+    rounded = Demonstrator.from_geodesic(exact.w.astype(np.float32))
+    assert not np.array_equal(rounded.q, exact.q)
+    steps = [len(d.multiply("k")) for d in (exact, rounded)]
+    assert steps[0] == steps[1] == math.ceil((math.pi / 2) / EPSILON)
+    for demonstrator in (exact, rounded):
+        assert demonstrator.at_minus_one
+        np.testing.assert_allclose(demonstrator.w, [0, 0, math.pi], atol=1e-6)
+
+
+@pytest.mark.parametrize(("solid", "generator"), [("icosahedron", "vertex5"), ("tetrahedron", "vertex3")])
+def test_a_solids_turn_repeated_to_minus_one_leaves_a_full_twist_about_its_axis(solid, generator):
+    """A solid's n-fold turn n times from 1 (section 5.2) reaches -1 with the belt twisted a
+    full turn about the turn's axis, w = pi u, where the steps led it: the rounding of the
+    generators' product decides nothing."""
+    from qd_addon.core import binary_groups
+
+    g = binary_groups.generators(solid)[generator]
+    axis = g[1:] / np.linalg.norm(g[1:])
+    demonstrator = Demonstrator()
+    for _ in range(binary_groups.solid(solid).generator_orders[generator]):
+        demonstrator.multiply_by(g)
+    assert demonstrator.at_minus_one
+    np.testing.assert_allclose(demonstrator.w, math.pi * axis, atol=1e-9)
+
+
+def test_from_state_keeps_the_state_exactly():
+    demonstrator = Demonstrator()
+    run_program(demonstrator, "i j")
+    copy_of = Demonstrator.from_state(demonstrator.state, epsilon=0.05)
+    assert copy_of.state == demonstrator.state and copy_of.epsilon == 0.05
+    np.testing.assert_array_equal(copy_of.multiply("k")[-1].w, demonstrator.multiply("k")[-1].w)
+    with pytest.raises(ValueError, match="is not e\\^w"):
+        Demonstrator.from_state(dm.State(np.array([1.0, 0, 0, 0]), np.array([0.0, 0, 1])))
+    with pytest.raises(ValueError, match=r"\|w\| <= pi"):
+        Demonstrator.from_state(dm.State(np.array([-1.0, 0, 0, 0]), np.array([0.0, 0, 3.2])))
+
+
 def test_program_parsing():
     assert parse_program(" i  j -k reset ") == ["i", "j", "-k", "reset"]
     with pytest.raises(ValueError, match="'x'.*'2'"):

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from qd_addon.core import Demonstrator, binary_groups
+from qd_addon.core import Demonstrator
 from qd_addon.presentation.pacing import TAG_POINTS, Pace, smoothstep, tag_points, timeline
-from qd_addon.presentation.program import MultiplyBy, run_program
+from qd_addon.presentation.program import run_program
 
 FPS = 30
 
@@ -212,21 +212,22 @@ def test_a_narrated_timeline_starts_each_move_at_its_cue():
             Pace(narration=bad)
 
 
-@pytest.mark.parametrize(("solid", "generator"), [("icosahedron", "vertex5"), ("tetrahedron", "vertex3")])
-def test_a_swing_across_the_sphere_in_one_step_is_paced_evenly(solid, generator):
-    """A solid's n-fold turn (section 5.2) n times from 1 lands on -1 with the geodesic far from
-    where the next turn needs it (the icosahedron's some 170 degrees, the tetrahedron's opposite):
-    the demonstrator swings it in one step, and the trick eases it along a great circle (every
-    frame's w in one plane through 0), its direction turning at most 1.5 times (smoothstep's
-    peak) its mean angle a frame, never snapping, in the pace's trick_seconds."""
-    q = binary_groups.generators(solid)[generator]
-    n = binary_groups.solid(solid).generator_orders[generator]
-    result = timeline([MultiplyBy("g", m, name="g", q=tuple(q)) for m in range(1, n + 1)], Pace(fps=FPS))
+@pytest.mark.parametrize(("program", "s_max", "tilt", "swing"), [("k", 3.0, 1.0, 171.887), ("trick", 4.0, 0.0, 180.0)])
+def test_a_swing_across_the_sphere_in_one_step_is_paced_evenly(program, s_max, tilt, swing):
+    """At -1 with s_max near or past pi (little or no regulation, section 4.3), the demonstrator
+    swings its geodesic across the sphere |w| = pi in one step: turning on by k from a geodesic
+    ``tilt`` degrees off k, it slides s_max towards -k at once (eq. 16-18 allow that much), and
+    an explicit trick from pi k goes to -pi k at once. The trick eases it along a great circle
+    (every frame's w in one plane through 0), its direction turning at most 1.5 times
+    (smoothstep's peak) its mean angle a frame, never snapping, in the pace's trick_seconds."""
+    off = math.radians(tilt)
+    start = Demonstrator.from_geodesic(np.pi * np.array([math.sin(off), 0.0, math.cos(off)]), s_max=s_max)
+    result = timeline(program, Pace(fps=FPS), start)
     ((a, b),) = result.segments[-1].tricks
     assert b - a == round(Pace().trick_seconds * FPS)
     w = result.w[a - 1 : b]
     directions = w / np.linalg.norm(w, axis=1)[:, None]
-    assert np.degrees(np.arccos(directions[0] @ directions[-1])) > 150
+    assert np.degrees(np.arccos(np.clip(directions[0] @ directions[-1], -1, 1))) == pytest.approx(swing, abs=1e-3)
     normal = np.linalg.svd(directions)[2][-1]  # the plane's normal: the least squares fit
     np.testing.assert_allclose(directions @ normal, 0.0, atol=1e-9)
     turns = np.arccos(np.clip(np.sum(directions[1:] * directions[:-1], axis=1), -1.0, 1.0))
