@@ -10,7 +10,7 @@ frame stay exactly as they were.
 
 import numpy as np
 
-from .blender import animation, validation
+from .blender import animation, exact_states, validation
 from .core import Demonstrator, binary_groups, quat
 from .core import belt as core_belt
 from .kinds import demonstrator_rig
@@ -23,19 +23,26 @@ LAST_FRAME = 1_048_574  # Blender's MAXFRAME
 def demonstrator_at(belt, frame, group=None):
     """A core Demonstrator in the belt's state at ``frame``, with the belt's settings.
 
-    Keys hold single precision. With ``group`` (unit quaternions, (n, 4)), a state within
-    1e-5 of an element starts from the element itself, so that products of generators stay
-    exact (to 1e-12) however many are chained.
+    Keys hold single precision: the state qd keyed there is recalled exactly
+    (``blender.exact_states``, which says why nothing may be decided from a rounded state).
+    Keys that qd did not key (edited by hand, or saved by a qd that kept no exact states) are
+    the state as they are, except that a state within 1e-5 of an element of ``group`` (unit
+    quaternions, (n, 4); default the tag's group of eq. 20, +-1, +-i, +-j, +-k, where every
+    multiplication by an imaginary comes to rest) starts from the element itself, its
+    rounding undone.
     """
     settings = belt.qd
-    w = np.array(animation.geodesic_at(belt, frame), dtype=float)
-    if group is not None:
-        try:
-            element = group[binary_groups.element_index(group, quat.exp(core_belt.as_belt_state(w)), tol=1e-5)]
-            w = quat.log(element, axis_at_minus_one=w if np.any(w) else (0, 0, 1))
-        except ValueError:  # between elements: start where the keys are
-            pass
     epsilon, s_max = validation.check(settings, ("epsilon", "s_max"))
+    w = np.array(animation.geodesic_at(belt, frame), dtype=float)
+    exact = exact_states.recall(belt, w)
+    if exact is not None:
+        return Demonstrator.from_state(exact, epsilon=epsilon, s_max=s_max, belt_trick=settings.belt_trick)
+    group = binary_groups.binary_group("tag") if group is None else group
+    try:
+        element = group[binary_groups.element_index(group, quat.exp(core_belt.as_belt_state(w)), tol=1e-5)]
+        w = quat.log(element, axis_at_minus_one=w if np.any(w) else (0, 0, 1))
+    except ValueError:  # between elements: start where the keys are
+        pass
     return Demonstrator.from_geodesic(w, epsilon=epsilon, s_max=s_max, belt_trick=settings.belt_trick)
 
 
@@ -64,6 +71,7 @@ def animate_timeline(belt, scene, moves, group=None, pace=None):
             f"shorten it or speed it up"
         )
     animation.keyframe_states(belt, np.arange(start_frame, end_frame + 1), line.w, line.q)
+    exact_states.remember(belt, line.w, line.q)
     scene.frame_end = max(scene.frame_end, end_frame)
     scene.frame_set(end_frame)
     return line
@@ -136,12 +144,14 @@ def interactive_tick(belt, scene, demonstrator, axis, record, steps=1):
     """One tick of interactive mode: ``steps`` steps by ``axis`` (or a reset, axis None), then
     key them a step a frame and show the last frame, or just show the last state."""
     states = [demonstrator.reset()] if axis is None else [demonstrator.step(axis) for _ in range(steps)]
+    w, q = [s.w for s in states], [s.q for s in states]
     if record:
         frames = list(range(scene.frame_current + 1, scene.frame_current + 1 + len(states)))
-        animation.keyframe_states(belt, frames, [s.w for s in states], [s.q for s in states])
+        animation.keyframe_states(belt, frames, w, q)
         scene.frame_end = max(scene.frame_end, frames[-1])
         scene.frame_set(frames[-1])
     else:
-        belt.qd["w"], belt.qd["q"] = states[-1].w.tolist(), states[-1].q.tolist()
+        belt.qd["w"], belt.qd["q"] = w[-1].tolist(), q[-1].tolist()
         demonstrator_rig.refresh(belt)
+    exact_states.remember(belt, w[-1:], q[-1:])
     return states[-1]
