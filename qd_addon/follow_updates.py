@@ -2,8 +2,10 @@
 source's animation changes (``kinds.follower``).
 
 After each frame change and each edit, ``check`` compares every follower's stored path with its
-source's rotation as Blender has just evaluated it; a follower whose path differs is marked stale
-and a timer samples it again. Sampling sets frames, which no handler may do, and would disturb
+source's rotation as Blender has just evaluated it, and what the path depends on (the keys,
+constraints and parents: ``path_signature.signature``) with what it was when sampled, except
+during playback, when nothing is edited; a follower whose path differs is marked stale and a
+timer samples it again. Sampling sets frames, which no handler may do, and would disturb
 playback, so the timer waits for the playback to stop. Without an event loop (``blender -b``)
 timers do not run: the pipeline samples when it builds the scene, and ``resample_stale`` does it
 on demand. ``on_frame_changed`` and ``on_change`` are registered with the add-on's other handlers
@@ -22,15 +24,15 @@ _stale = set()  # (scene name, belt name)
 _found = None  # (scene pointer, followers) that the refresh of the frame change under way found
 
 
-def check(scene, followers=None):
+def check(scene, followers=None, edits=True):
     """Mark the scene's followers (found here if not given) whose path no longer matches their
-    source; schedule a resampling."""
+    source (``follower.path_matches``, with ``edits``); schedule a resampling."""
     if follower.sampling:
         return
     if followers is None:
         followers = lookup.by_role(scene, (follower.ROLE,))[follower.ROLE]
     for belt in followers:
-        if (scene.name, belt.name) not in _stale and not follower.path_matches(belt, scene):
+        if (scene.name, belt.name) not in _stale and not follower.path_matches(belt, scene, edits=edits):
             _stale.add((scene.name, belt.name))
     if _stale and not bpy.app.timers.is_registered(resample_stale):
         bpy.app.timers.register(resample_stale, first_interval=0.1)
@@ -78,9 +80,9 @@ def on_frame_changed(scene, depsgraph=None):
     global _found
     found, _found = _found, None
     if found is None or found[0] != scene.as_pointer():
-        check(scene)
+        check(scene, edits=not _playing())
     elif found[1]:
-        check(scene, found[1])
+        check(scene, found[1], edits=not _playing())
 
 
 @persistent

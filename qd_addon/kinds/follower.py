@@ -25,13 +25,14 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
-from ..blender import rotation_path
+from ..blender import path_signature, rotation_path
 from ..core import lift, quat
 from . import demonstrator_rig
 
 ROLE = "FOLLOWER"
 WRITES_CHILDREN = False
 PATH, FIRST = "qd_follow_path", "qd_follow_first"
+SIGNATURE = "qd_follow_signature"  # what the path depends on, when it was sampled (path_signature.signature)
 TOKEN = "qd_follow_token"  # new with every path stored (undo brings back the old pair): the cache's key
 PLACEMENTS = ("BESIDE", "ORIGIN")
 _cache = {}  # belt.session_uid: (key, states)
@@ -102,21 +103,28 @@ def _sampled(scene, source, bone_name, space):
 
 
 def _store(belt, scene, rotations):
+    settings = belt.qd
     belt[PATH] = rotations.ravel().tolist()
     belt[FIRST] = scene.frame_start
+    belt[SIGNATURE] = path_signature.signature(settings.follow_source, settings.follow_bone, settings.follow_space)
     belt[TOKEN] = uuid.uuid4().hex
     return len(rotations)
 
 
-def path_matches(belt, scene, tolerance=1e-6):
-    """Whether the stored path holds the source's rotation as evaluated at the scene's frame (q or
-    -q), and covers the scene's frame range: False when the animation has changed since sampling."""
+def path_matches(belt, scene, tolerance=1e-6, edits=True):
+    """Whether the stored path is still the source's: it covers the scene's frame range, holds the
+    source's rotation as evaluated at the scene's frame (q or -q) and, with ``edits``, what it
+    depends on is as it was sampled (``path_signature.signature``: an edit of the keys, the
+    constraints or the parents that leaves this frame's rotation as it was). False when the
+    animation has changed since sampling."""
     source, bone = belt.qd.follow_source, belt.qd.follow_bone
     if PATH not in belt or source is None or (bone and bone not in source.pose.bones):
         return source is None  # a follower of nothing has nothing to sample
     stored = len(belt[PATH]) // 4
     first = belt.get(FIRST, 0)
     if (first, first + stored - 1) != (scene.frame_start, scene.frame_end):
+        return False
+    if edits and SIGNATURE in belt and belt[SIGNATURE] != path_signature.signature(source, bone, belt.qd.follow_space):
         return False
     index = scene.frame_current - first
     if not 0 <= index < stored or scene.frame_subframe:

@@ -395,6 +395,111 @@ def test_a_changed_animation_is_noticed_and_sampled_again(empty_scene):
     assert twist_degrees(belt, 49) == pytest.approx(0.0, abs=1e-3)
 
 
+def half_turn_parent(scene):
+    """An empty at the origin turning about x from 0 (frame 1) to 180 degrees (frame 49)."""
+    bpy.ops.object.empty_add()
+    empty = bpy.context.active_object
+    for frame, angle in ((1, 0.0), (49, math.pi)):
+        empty.rotation_euler = (angle, 0.0, 0.0)
+        empty.keyframe_insert("rotation_euler", frame=frame)
+    linear(empty)
+    return empty
+
+
+def last_key_to_one_turn(cube, scene):
+    """The issue's edit: the last key from 720 to 360 degrees (the same rotation at frame 49)."""
+    curve = next(c for c in animation.fcurve_collection(cube) if c.data_path == "rotation_euler" and c.array_index == 2)
+    curve.keyframe_points[-1].co[1] = 2 * math.pi
+    curve.update()
+
+
+def limit_that_frame_49_keeps(cube, scene):
+    """A constraint that leaves frame 49's rotation (identity) as it was, and not frame 25's."""
+    limit = cube.constraints.new("LIMIT_ROTATION")
+    limit.use_limit_z, limit.min_z, limit.max_z = True, -0.5, 0.5
+
+
+def parent_still_at_frame_1(cube, scene):
+    """A parent whose own rotation is the identity at frame 1, not later."""
+    empty = half_turn_parent(scene)
+    bpy.context.view_layer.objects.active = cube
+    cube.parent = empty
+
+
+def keys_of_the_parent(cube, scene):
+    """The parent's last key from 180 to 360 degrees: the same rotation at frame 1."""
+    curve = next(c for c in animation.fcurve_collection(cube.parent) if c.data_path == "rotation_euler")
+    curve.keyframe_points[-1].co[1] = 2 * math.pi
+    curve.update()
+
+
+def stored_rotation(belt, frame):
+    start = 4 * (frame - belt[follower.FIRST])
+    return Quaternion(belt[follower.PATH][start : start + 4])
+
+
+@pytest.mark.parametrize(
+    "edit, frame, parented",
+    [
+        (last_key_to_one_turn, 49, False),
+        (limit_that_frame_49_keeps, 49, False),
+        (parent_still_at_frame_1, 1, False),
+        (keys_of_the_parent, 1, True),
+    ],
+)
+@pytest.mark.parametrize("noticed_by", ["edit", "frame change"])
+def test_an_edit_that_leaves_the_current_rotation_as_it_was_is_noticed(empty_scene, edit, frame, parented, noticed_by):
+    """Keys, constraints and parents: an edit of any marks the follower stale, also when the
+    rotation at the current frame (all that the check compared before) is unchanged; noticed
+    after the edit (Blender's depsgraph update) or at the next frame change, whichever comes
+    first. Sampled again, the path is the edited one (at frame 13, where the edit shows)."""
+    from qd_addon import follow_updates
+
+    scene = empty_scene
+    cube = spinning_cube(scene, "XYZ", turns=2.0, frames=49)
+    if parented:
+        cube.parent = half_turn_parent(scene)
+        bpy.context.view_layer.objects.active = cube
+    assert bpy.ops.qd.attach_belt() == {"FINISHED"}
+    (belt,) = followers(scene)
+    scene.frame_set(frame)
+    before = cube.matrix_world.to_quaternion()
+    edit(cube, scene)
+    if noticed_by == "edit":
+        bpy.context.view_layer.update()
+    else:
+        scene.frame_set(frame)
+    assert abs(before.dot(cube.matrix_world.to_quaternion())) == pytest.approx(1.0, abs=1e-6)  # unchanged here
+    assert follow_updates.is_stale(scene, belt)
+    scene.frame_set(13)
+    edited = cube.matrix_world.to_quaternion()
+    assert abs(stored_rotation(belt, 13).dot(edited)) < 0.99  # the edit shows at frame 13
+    assert follow_updates.resample_stale() is None
+    assert abs(stored_rotation(belt, 13).dot(edited)) == pytest.approx(1.0, abs=1e-6)
+    assert not follow_updates.is_stale(scene, belt)
+
+
+def test_frame_changes_selections_and_animated_settings_leave_a_follower_fresh(empty_scene):
+    """What changes no path marks no follower stale: scrubbing, selecting, a constraint's keyed
+    influence (its keys count, not its value at the frame)."""
+    from qd_addon import follow_updates
+
+    scene = empty_scene
+    cube = spinning_cube(scene, "XYZ", turns=2.0, frames=49)
+    limit = cube.constraints.new("LIMIT_ROTATION")
+    limit.use_limit_x = True
+    for frame, influence in ((1, 0.0), (49, 1.0)):
+        limit.influence = influence
+        cube.keyframe_insert(f'constraints["{limit.name}"].influence', frame=frame)
+    assert bpy.ops.qd.attach_belt() == {"FINISHED"}
+    (belt,) = followers(scene)
+    for frame in (1, 13, 30, 49, 7):
+        scene.frame_set(frame)
+        cube.select_set(frame % 2 == 0)
+        bpy.context.view_layer.update()
+        assert not follow_updates.is_stale(scene, belt), frame
+
+
 def test_a_new_file_forgets_the_stale_followers_of_the_file_before(empty_scene):
     """Stale followers are known by name: a new file's follower of the same names is not stale."""
     from qd_addon import follow_updates
@@ -490,6 +595,7 @@ def test_a_constraint_turns_the_world_belt_and_not_the_local_one(empty_scene):
     cube = bpy.context.active_object
     cube.constraints.new("COPY_ROTATION").target = target
     for space in ("WORLD", "LOCAL"):
+        bpy.context.view_layer.objects.active = cube
         assert bpy.ops.qd.attach_belt(space=space) == {"FINISHED"}
     twists = {belt.qd.follow_space: twist_degrees(belt, 25) for belt in followers(scene)}
     assert twists == pytest.approx({"WORLD": 180.0, "LOCAL": 0.0}, abs=1e-3)
