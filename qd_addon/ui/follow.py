@@ -178,10 +178,13 @@ class QD_OT_attach_belt(bpy.types.Operator):
         source = context.active_object
         bone = context.active_pose_bone.name if context.mode == "POSE" and context.active_pose_bone else ""
         try:
-            follower.attach(context, source, bone, self.space, self.placement)
+            belt = follower.attach(context, source, bone, self.space, self.placement)
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
+        if context.mode != "OBJECT":  # Pose Mode: the belt is an object of its own
+            bpy.ops.object.mode_set(mode="OBJECT")
+        objects.select_only(context, belt)  # the panel shows the new belt, not Attach Belt again
         objects.require_interface_lock(context.scene)
         self.report({"INFO"}, f"A belt follows {source.name}" + (f": {bone}" if bone else ""))
         return {"FINISHED"}

@@ -122,6 +122,7 @@ def test_world_rotation_includes_the_parent_and_local_does_not(empty_scene):
     cube.parent = parent
     bpy.context.view_layer.objects.active = cube
     for space in ("WORLD", "LOCAL"):
+        bpy.context.view_layer.objects.active = cube
         assert bpy.ops.qd.attach_belt(space=space, placement="ORIGIN") == {"FINISHED"}
     world, local = sorted(followers(scene), key=lambda belt: belt.qd.follow_space, reverse=True)
     scene.frame_set(1)
@@ -168,6 +169,26 @@ def test_a_follower_is_baked_for_a_blender_without_the_add_on(empty_scene):
     for frame in (25, 13, 1):
         empty_scene.frame_set(frame)
         np.testing.assert_allclose(evaluated_vertices(belt), expected[frame], atol=1e-6)
+
+
+@pytest.mark.parametrize("pose", [False, True])
+def test_after_attach_belt_the_new_belt_is_selected_and_active(empty_scene, pose):
+    """The panel then shows the belt's source and Update Belt Path, not Attach Belt again; from
+    Pose Mode the armature is left in Object Mode, the belt an object of its own."""
+    from qd_addon.ui import follow
+
+    if pose:
+        bpy.ops.object.armature_add()
+        bpy.ops.object.mode_set(mode="POSE")
+    else:
+        spinning_cube(empty_scene, frames=25)
+    source = bpy.context.active_object
+    assert bpy.ops.qd.attach_belt() == {"FINISHED"}
+    (belt,) = followers(empty_scene)
+    assert bpy.context.active_object == belt and bpy.context.selected_objects == [belt]
+    assert bpy.context.mode == "OBJECT" and source.mode == "OBJECT"
+    assert follow.follower_of(bpy.context.active_object) == belt
+    assert not bpy.ops.qd.attach_belt.poll()  # the panel offers it no more
 
 
 def test_attach_without_an_object_of_ones_own_reports_and_adds_nothing(empty_scene):
