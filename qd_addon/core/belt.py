@@ -420,3 +420,40 @@ def tag_pose(w: VectorLike, length: float = 1.0) -> tuple[np.ndarray, np.ndarray
     """The tag at the free end: (centre x(1), rotation matrix R(e^w)) (section 4.1)."""
     w = check_state(w)
     return spine(w, samples=2, length=length)[-1], quat.to_matrix(quat.exp(w))
+
+
+_REACH_GRID = 181  # samples of the axis's tilt from k and of |w| in [0, pi]
+_REACH_SLACK = 0.03  # belt lengths: how far a free end can be from the grid's nearest (|dx(1)| <= |dw|)
+
+
+@lru_cache(maxsize=8)
+def reach(levels: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """Every place a belt of unit length reaches, whatever its state |w| <= pi: (edges (levels + 1,),
+    radii (levels,)), such that each point of every spine x(s) (eq. 14) whose k lies between
+    edges[n] and edges[n + 1] is within radii[n] of the k axis.
+
+    The reach is a solid of revolution about k (a turn of w about k turns the whole belt about
+    t0 = k), so it is sampled on states with axis u in the i-k half plane. The spine's point
+    x(s) of state w is s times the free end of state s w (eq. 14, sigma = s tau), so the
+    segments from the fixed end to the free ends hold every spine. Between two states of the
+    grid the free end moves at most by the change in w (each tangent turns by at most
+    2 s |dw|), which the radii and edges allow for (_REACH_SLACK). The free ends span k from
+    -0.217 to 1 and reach 0.725 from the k axis.
+    """
+    if isinstance(levels, bool) or not isinstance(levels, int) or not 1 <= levels <= 1000:
+        raise ValueError(f"levels must be an integer in [1, 1000], got {levels!r}")
+    tilt, half_angle = np.meshgrid(np.linspace(0.0, np.pi, _REACH_GRID), np.linspace(0.0, np.pi, _REACH_GRID))
+    axes = np.stack([np.sin(tilt), np.zeros_like(tilt), np.cos(tilt)], axis=-1).reshape(-1, 3)
+    ends = free_ends(axes * half_angle.reshape(-1, 1))
+    k, radius = ends[:, 2], np.hypot(ends[:, 0], ends[:, 1])
+    edges = np.linspace(min(k.min(), 0.0) - _REACH_SLACK, k.max() + _REACH_SLACK, levels + 1)
+    radii = np.empty(levels)
+    safe = np.where(k == 0.0, 1.0, k)
+    for level in range(levels):
+        low, high = edges[level] - _REACH_SLACK, edges[level + 1] + _REACH_SLACK
+        # the segment s x(1), s in [0, 1], has its k in [low, high] for s in [first, last]
+        first = np.maximum(np.where(k > 0, low / safe, np.where(k < 0, high / safe, 0.0)), 0.0)
+        last = np.minimum(np.where(k > 0, high / safe, np.where(k < 0, low / safe, 1.0)), 1.0)
+        meets = np.where(k == 0.0, (low <= 0.0) & (0.0 <= high), first <= last)
+        radii[level] = np.max(np.where(meets, last * radius, 0.0)) + _REACH_SLACK
+    return edges, radii

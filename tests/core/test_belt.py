@@ -234,3 +234,23 @@ def test_free_ends_are_the_spines_ends_by_quadrature_for_many_states_at_once():
     np.testing.assert_allclose(belt.free_ends(states[-1], length=2.0), 2.0 * expected[-1:], atol=1e-12)
     with pytest.raises(ValueError, match="pi"):
         belt.free_ends([[4.0, 0.0, 0.0]])
+
+
+def test_every_spine_of_every_state_lies_within_the_reach():
+    """Spines by Simpson quadrature (eq. 14) of random states filling the ball |w| <= pi, the full
+    twists |w| = pi among them, every point inside the reach's solid of revolution about k; and
+    the reach is not loose: every level holds a spine point within 0.15 of its radius."""
+    edges, radii = belt.reach()
+    rng = np.random.default_rng(3)
+    directions = rng.normal(size=(400, 3))
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    lengths = PI * np.concatenate([rng.random(300) ** (1 / 3), np.ones(100)])
+    s_values = np.linspace(0.0, 1.0, 21)
+    points = np.concatenate([simpson_spine(w, s_values, intervals=200) for w in directions * lengths[:, None]])
+    level = np.searchsorted(edges, points[:, 2], side="right") - 1
+    assert 0 <= level.min() and level.max() < len(radii)
+    radius = np.hypot(points[:, 0], points[:, 1])
+    assert np.all(radius <= radii[level])
+    for n in range(len(radii)):
+        assert radii[n] - radius[level == n].max() < 0.15, n
+    assert edges[0] < -0.2 and edges[-1] > 1.0
