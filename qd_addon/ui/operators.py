@@ -2,6 +2,7 @@
 (``timeline`` for the demonstrator's keys, the kind modules for building and the Dirac keys)."""
 
 import bpy
+import numpy as np
 from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from mathutils import Vector
 
@@ -72,19 +73,33 @@ class QD_OT_add_demonstrator(_AddOperator, bpy.types.Operator):
         if not context.scene.render.use_stamp:
             stamp.enable(context.scene)
         objects.select_only(context, belt)
-        if getattr(context.space_data, "region_3d", None) is not None:  # added in a viewport: the paper's view
-            _view_from_eyepoint(context, belt.parent)
+        _view_from_eyepoint(context, belt.parent)  # added in a viewport: the paper's view, framed
         return {"FINISHED"}
 
 
-def _view_from_eyepoint(context, root):
-    """The viewport of ``context`` looks at ``root`` from the paper's eyepoint, the rig framed in
-    the part of the view that the sidebar, the header and the toolbar leave clear."""
+def _view_from_eyepoint(context, root, others=()):
+    """The viewport of ``context`` looks at ``root`` from the paper's eyepoint, every place it and
+    the rigs ``others`` can occupy (``placement.extent_points``) framed in the part of the view
+    that the sidebar, the header and the toolbar leave clear (whether they overlap the view or
+    not), below a band at the top for a demonstrator's readout (``overlay.readout_of`` hangs it
+    above the rig)."""
+    if getattr(context.space_data, "region_3d", None) is None:  # not in a viewport: the view is the user's
+        return
+    context.view_layer.update()  # the world matrices of a rig just moved clear of the others
     region = next((r for r in context.area.regions if r.type == "WINDOW"), context.region)
-    covering = [(r.x, r.y, r.width, r.height) for r in context.area.regions if r != region and r.width > 1]
-    clear = overlay.clear_rectangle((region.x, region.y, region.width, region.height), covering)
+    ui_scale = context.preferences.system.ui_scale or 1.0
+    x0, y0, x1, y1 = overlay.clear_rectangle(
+        (region.x, region.y, region.width, region.height), overlay._covering(context.area, region, ui_scale)
+    )
+    if lookup.find_belt(root) is not None:
+        y1 -= overlay.block_size(ui_scale)[1] + 2 * overlay.MARGIN
     placement.view_from_eyepoint(
-        context.space_data.region_3d, root, context.space_data.lens, (region.width, region.height), clear
+        context.space_data.region_3d,
+        root,
+        context.space_data.lens,
+        (region.width, region.height),
+        (x0, y0, x1, y1),
+        points=np.concatenate([placement.extent_points(rig) for rig in (root, *others)]),
     )
 
 
@@ -204,6 +219,7 @@ class QD_OT_add_dirac_belts(_AddOperator, bpy.types.Operator):
         )
         placement.move_clear_of_others(rig, context.scene)
         objects.select_only(context, rig)
+        _view_from_eyepoint(context, rig)
         return {"FINISHED"}
 
 
@@ -266,6 +282,9 @@ class QD_OT_add_quaternion_paths(bpy.types.Operator):
         anchor = (source.parent or source).matrix_world.translation
         display = paths_display.add_display(context, source, anchor + Vector((1.8, 0.0, 0.3)))
         placement.move_clear_of_others(display, context.scene)
+        root = source.parent or source
+        # the paths beside what they show: both in view, neither behind the sidebar
+        _view_from_eyepoint(context, root, others=[display])
         return {"FINISHED"}
 
 

@@ -76,3 +76,69 @@ def glyph(body, size, font=None, underline=None):
     bpy.data.curves.remove(curve)
     bpy.data.meshes.remove(mesh)
     return vertices
+
+
+class StandInView:
+    """A 3D view's region_3d as Blender's viewport has it: a pinhole at ``view_distance`` from
+    ``view_location`` along ``view_rotation``'s +z, a ``lens`` mm lens with 36 mm across the
+    region's longer side (``size``); ``perspective_matrix`` maps the world to clip space."""
+
+    def __init__(self, size, lens=50.0):
+        self.size, self.lens = size, lens
+        self.view_perspective = "PERSP"
+
+    @property
+    def perspective_matrix(self):
+        from mathutils import Matrix, Quaternion, Vector
+
+        width, height = self.size
+        focal = self.lens / 36 * max(self.size)  # pixels
+        rotation = Quaternion(self.view_rotation)
+        eye = Vector(self.view_location) + rotation @ Vector((0, 0, self.view_distance))
+        view = (Matrix.Translation(eye) @ rotation.to_matrix().to_4x4()).inverted()
+        near = 0.01
+        window = Matrix(((2 * focal / width, 0, 0, 0), (0, 2 * focal / height, 0, 0), (0, 0, -1, -2 * near), (0, 0, -1, 0)))
+        return window @ view
+
+
+def region(kind, x, y, width, height):
+    import types
+
+    return types.SimpleNamespace(type=kind, x=x, y=y, width=width, height=height)
+
+
+#: The 3D viewport of Blender 5.2.2's startup layout at 1280x720 under Xvfb (UI scale 1.0417), as
+#: the real binary reports it: the area, then its regions (header, tool header, toolbar,
+#: sidebar open, all over the view with region overlap).
+VIEWPORT_AREA = (2, 74, 1048, 619)
+VIEWPORT_REGIONS = (
+    ("HEADER", 2, 666, 1048, 27),
+    ("TOOL_HEADER", 2, 639, 1048, 27),
+    ("TOOLS", 2, 74, 58, 565),
+    ("UI", 758, 74, 292, 565),
+    ("HUD", 60, 74, 1, 1),
+    ("WINDOW", 2, 74, 1048, 619),
+)
+UI_SCALE = 1.0416666
+
+
+class ViewportContext:
+    """bpy.context with a stand-in 3D viewport (the real binary's startup layout): what an
+    operator run from the viewport, or the viewport's draw handler, sees; anything else is
+    bpy.context's own."""
+
+    def __init__(self):
+        import types
+
+        regions = [region(*r) for r in VIEWPORT_REGIONS]
+        window = regions[-1]
+        self.region_data = window.data = StandInView((window.width, window.height))
+        self.space_data = types.SimpleNamespace(
+            region_3d=self.region_data, lens=50.0, show_gizmo=True, show_gizmo_navigate=True, overlay=None
+        )
+        self.area = types.SimpleNamespace(regions=regions, spaces=types.SimpleNamespace(active=self.space_data))
+        self.region = window
+        self.preferences = types.SimpleNamespace(system=types.SimpleNamespace(ui_scale=UI_SCALE))
+
+    def __getattr__(self, name):
+        return getattr(bpy.context, name)

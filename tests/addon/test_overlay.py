@@ -3,6 +3,7 @@ header, toolbar and sidebar, i, j and k in colours that read on the viewport's b
 
 import blf
 import bpy
+import numpy as np
 import pytest
 
 from qd_addon.presentation import typeset
@@ -69,11 +70,98 @@ def test_the_readout_is_the_movies_typeset_readout():
     assert typeset.MINUS in "".join(g.character for g in typeset.readout((0.0, 0.0, -1.2)))
 
 
-def test_i_j_k_read_on_the_default_themes_viewport_background():
-    """At least 4.5:1 (WCAG's text contrast) against the background Blender's own default theme
-    gives the 3D viewport, and the axes' hues kept (red, green, blue the largest component)."""
-    background = tuple(bpy.context.preferences.themes[0].view_3d.space.gradients.high_gradient)
+def linear_luminance(rgb):
+    """WCAG 2's relative luminance of a colour given in linear light."""
+    return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]
+
+
+@pytest.mark.parametrize("luminance", [relative_luminance, linear_luminance])
+def test_i_j_k_and_the_text_read_at_4_5_to_1_on_the_opaque_backdrop(luminance):
+    """At least 4.5:1 (WCAG's text contrast) against the backdrop, which is opaque, so the same on
+    any background (a light sphere, a white world), whether the viewport takes the colours as
+    sRGB or, as Blender's does, as linear light; the axes' hues kept."""
+    assert overlay.BACKDROP[3] == 1.0
+    back = luminance(overlay.BACKDROP)
+    for name, colour in {**overlay.IMAGINARY, "text": overlay.TEXT}.items():
+        assert (luminance(colour) + 0.05) / (back + 0.05) >= 4.5, name
     for name, colour in overlay.IMAGINARY.items():
-        assert contrast(colour, background) >= 4.5, name
         assert max(range(3), key=lambda n: colour[n]) == "ijk".index(name)
-    assert contrast(overlay.TEXT, background) >= 4.5
+
+
+def rig_box(belt, view, size):
+    """The pixel box (x0, y0, x1, y1) of the demonstrator's vertices as they are (stand, belt, tag)."""
+    from tests.addon.test_placement import pixels_from, world_points
+
+    pixels, _ = pixels_from(view, world_points(belt.parent), size=size)
+    return (*pixels.min(axis=0), *pixels.max(axis=0))
+
+
+def readouts(context, belt, states):
+    from tests.addon.helpers import UI_SCALE
+
+    for w in states:
+        belt.qd.w = w
+        bpy.context.view_layer.update()  # evaluated, as before the viewport draws
+        yield overlay.readout_of(belt, context.area, context.region, context.region_data, UI_SCALE)
+
+
+def added_in_viewport():
+    from qd_addon.ui import operators
+    from tests.addon.helpers import ViewportContext
+
+    context = ViewportContext()
+    operators.QD_OT_add_demonstrator.execute(None, context)
+    return context, bpy.context.active_object
+
+
+def test_the_readout_never_covers_its_rig_and_holds_still():
+    """In the view Add makes (the real binary's layout), the readout stands above the rig: in no
+    state of STATES does its backdrop overlap the rig's vertices, it lies in the clear part of
+    the view, and it stays where it is (the panel of a still rig, not a label that jumps)."""
+    from tests.addon.test_placement import CLEAR, STATES
+
+    context, belt = added_in_viewport()
+    view = context.region_data
+    corners = set()
+    for readout, w in zip(readouts(context, belt, STATES), STATES):
+        belt.qd.w = w
+        assert overlay.overlap(readout.backdrop, rig_box(belt, view, view.size)) == 0.0, w
+        x0, y0, x1, y1 = readout.backdrop
+        assert CLEAR[0] <= x0 and x1 <= CLEAR[2] and CLEAR[1] <= y0 and y1 <= CLEAR[3], w
+        corners.add((round(x0, 6), round(y1, 6)))
+    assert len(corners) == 1
+
+
+def test_zoomed_in_the_readout_stands_beside_the_rig_as_it_is():
+    """With the view too close for the rig's reach, the readout goes where no vertex of the stand,
+    belt or tag is now (in a free corner when the rig spans the view), or, with no such place,
+    is not drawn at all rather than over the rig."""
+    from tests.addon.test_placement import STATES, pixels_from, world_points
+
+    context, belt = added_in_viewport()
+    view = context.region_data
+    view.view_distance *= 0.55
+    drawn = 0
+    for readout, w in zip(readouts(context, belt, STATES), STATES):
+        belt.qd.w = w
+        pixels, _ = pixels_from(view, world_points(belt.parent), size=view.size)
+        if readout is not None:
+            drawn += 1
+            x0, y0, x1, y1 = readout.backdrop
+            assert not np.any((pixels[:, 0] > x0) & (pixels[:, 0] < x1) & (pixels[:, 1] > y0) & (pixels[:, 1] < y1)), w
+    assert drawn >= len(STATES) - 2
+
+
+def test_no_readout_while_the_rig_is_off_screen():
+    from mathutils import Quaternion, Vector
+
+    context, belt = added_in_viewport()
+    assert next(readouts(context, belt, [(0, 0, 0)])) is not None
+    belt.parent.location.x += 40.0  # far to the right of the view
+    bpy.context.view_layer.update()
+    assert next(readouts(context, belt, [(0, 0, 0)])) is None
+    belt.parent.location.x -= 40.0
+    bpy.context.view_layer.update()
+    view = context.region_data
+    view.view_location = view.view_location + Quaternion(view.view_rotation) @ Vector((0, 0, -2 * view.view_distance))
+    assert next(readouts(context, belt, [(0, 0, 0)])) is None  # the view moved on past it: behind the eye
