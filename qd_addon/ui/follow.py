@@ -9,6 +9,7 @@ from bpy.props import CollectionProperty, EnumProperty, FloatProperty, IntProper
 from .. import follow_updates
 from ..blender import objects, quaternion_curves, rotation_path
 from ..kinds import follower
+from . import labels
 
 PLACEMENT_ITEMS = (
     ("BESIDE", "Beside", "The belt's fixed end beside the object"),
@@ -234,7 +235,7 @@ class QD_PT_follow(bpy.types.Panel):
             column.prop(belt.qd, "follow_space")
             column.operator(QD_OT_update_follow_path.bl_idname, icon="FILE_REFRESH")
             if follow_updates.is_stale(context.scene, belt):
-                column.label(text="The animation changed: the belt follows when playback stops", icon="INFO")
+                labels.draw_lines(column, context, ["The animation changed: the belt follows when playback stops"])
         row = layout.row(align=True)
         row.operator(QD_OT_find_quaternion_flips.bl_idname, text="Find Flips", icon="VIEWZOOM")
         row.operator(QD_OT_make_quaternion_continuous.bl_idname, text="Fix", icon="CHECKMARK")

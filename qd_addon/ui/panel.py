@@ -1,7 +1,7 @@
 """The N-panel: a "Quaternion" tab in the 3D Viewport's sidebar."""
 
+import functools
 import math
-import textwrap
 
 import bpy
 import numpy as np
@@ -12,20 +12,43 @@ from ..core import belt as core_belt
 from ..core import binary_groups, quat
 from ..kinds import ball_display
 from ..presentation import typeset
+from . import labels
 
-CHARACTER_PIXELS = 7.5  # the UI font's widest common advance at a UI scale of 1, digits included
-SIDEBAR_PIXELS = 280  # the sidebar's width where no region is at hand
+#: States whose readouts are the shortest and the longest it has ("any axis" at +-1, an axis
+#: with every sign): the readout box is as high as the highest of them, in every state.
+READOUT_STATES = ((0.0, 0.0, 0.0), (0.0, 0.0, math.pi), (-1.2, -0.8, -2.1), (0.0, 0.0, math.pi / 2))
+AT_MINUS_ONE = ("At \u22121: a belt trick is possible", "A belt trick needs \u22121")
 
 
 def label_lines(layout, context, text):
     """``text`` as labels wrapped at spaces to the sidebar's width, so that no line is cut."""
-    region = getattr(context, "region", None)
-    width = region.width if region is not None and region.width > 1 else SIDEBAR_PIXELS
-    scale = context.preferences.system.ui_scale or 1.0  # 0 in a process with no window
-    characters = max(16, int((width - 40) / (CHARACTER_PIXELS * scale)))
-    column = layout.column(align=True)
-    for line in textwrap.wrap(text, characters, break_long_words=False, subsequent_indent="  ") or [""]:
-        column.label(text=line)
+    labels.draw_lines(layout.column(align=True), context, [text])
+
+
+@functools.lru_cache(maxsize=16)
+def _readout_height(room, scale, points):
+    texts = [typeset.text_of(typeset.readout(w)).split("\n") for w in READOUT_STATES]
+    return max(sum(len(labels.wrap(line, room, scale, points)) for line in lines) for lines in texts)
+
+
+def _status_height(room, scale, points):
+    return max(len(labels.wrap(text, room, scale, points)) for text in AT_MINUS_ONE)
+
+
+def draw_readout(layout, context, w):
+    """The state as the movies print it, the twist and whether a belt trick is possible, in a box
+    of one height whatever the state (the buttons below it hold still)."""
+    room, scale, points = labels.room(context), labels.ui_scale(context), labels.points_of(context)
+    state = layout.box().column(align=True)
+    readout = typeset.text_of(typeset.readout(w)).split("\n")
+    labels.draw_lines(state, context, readout, _readout_height(room, scale, points), room)
+    state.label(text=f"Twist {math.degrees(2 * float(np.linalg.norm(w))):.1f}\u00b0")
+    at_minus_one = bool(np.allclose(quat.exp(w), quat.MINUS_ONE, atol=1e-6))
+    status = state.column(align=True)
+    status.active = at_minus_one
+    labels.draw_lines(
+        status, context, [AT_MINUS_ONE[0 if at_minus_one else 1]], _status_height(room, scale, points), room
+    )
 
 
 class _QuaternionTab:
@@ -44,14 +67,7 @@ class QD_PT_demonstrator(_QuaternionTab, bpy.types.Panel):
             layout.label(text="No demonstrator selected", icon="INFO")
             layout.operator("qd.add_demonstrator", icon="ADD")
             return
-        w = core_belt.as_belt_state(belt.qd.w)
-        state = layout.box().column(align=True)
-        for line in typeset.text_of(typeset.readout(w)).split("\n"):
-            label_lines(state, context, line)
-        twist = math.degrees(2 * float(np.linalg.norm(w)))
-        state.label(text=f"Twist {twist:.1f}\u00b0")
-        if np.allclose(quat.exp(w), quat.MINUS_ONE, atol=1e-6):
-            label_lines(state, context, "At \u22121: a belt trick is possible")
+        draw_readout(layout, context, core_belt.as_belt_state(belt.qd.w))
 
         layout.label(text="Multiply")
         for row_axes in (("i", "j", "k"), ("-i", "-j", "-k")):
@@ -141,8 +157,15 @@ class QD_PT_state(_BeltSubpanel, bpy.types.Panel):
 
     def draw(self, context):
         settings = lookup.find_belt(context.active_object).qd
-        self.layout.prop(settings, "q")
-        self.layout.prop(settings, "w")
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        column = layout.column(align=True)  # a component a row: the value's field as wide as the label's
+        for index, name in enumerate(("q  1", "i", "j", "k")):
+            column.prop(settings, "q", index=index, text=name)
+        column = layout.column(align=True)
+        for index, name in enumerate(("w  i", "j", "k")):
+            column.prop(settings, "w", index=index, text=name)
 
 
 class QD_PT_dirac(_QuaternionTab, bpy.types.Panel):

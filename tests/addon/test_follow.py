@@ -6,6 +6,7 @@ import math
 import struct
 
 import addon_utils
+import blf
 import bpy
 import numpy as np
 import pytest
@@ -600,7 +601,9 @@ def test_a_followers_panel_names_its_source_and_says_when_it_is_stale(empty_scen
     next(c for c in animation.fcurve_collection(cube) if c.array_index == 2).keyframe_points[-1].co[1] = 1.0
     empty_scene.frame_set(24)
     labels = [kwargs.get("text") for name, _, kwargs in recorded(follow.QD_PT_follow.draw) if name == "label"]
-    assert labels == ["The animation changed: the belt follows when playback stops"]
+    assert " ".join(labels).split() == "The animation changed: the belt follows when playback stops".split()
+    blf.size(0, 11)
+    assert max(blf.dimensions(0, label)[0] for label in labels) <= 215  # the room in the sidebar (test_panel.ROOM)
 
 
 def test_a_constraint_turns_the_world_belt_and_not_the_local_one(empty_scene):

@@ -1,7 +1,9 @@
 """The N-panel's draw code runs against a recording layout (the bpy module has no window)."""
 
+import math
 import types
 
+import blf
 import bpy
 import pytest
 
@@ -45,6 +47,18 @@ def test_without_a_demonstrator_the_panel_offers_to_add_one():
     assert not panel.QD_PT_settings.poll(bpy.context)
 
 
+#: What a label has in a box of the sidebar at a UI scale of 1, measured in the real binary
+#: (Blender 5.2.2, UI scale 1.0417, the startup file's 292-pixel sidebar): a label 224 pixels wide
+#: fits, 231 is cut: 224 / 1.0417 at a scale of 1.
+ROOM = 215
+
+
+def ui_width(text):
+    """A label's width in pixels in the interface's font at its widget size (11 points, scale 1)."""
+    blf.size(0, 11)
+    return blf.dimensions(0, text)[0]
+
+
 def test_the_panel_reads_the_state_at_a_glance(belt):
     """The readout as the movies print it (true minus signs, no braces), wrapped so that no line
     is cut at the sidebar's width, the twist, and at -1 that a belt trick is possible."""
@@ -55,12 +69,25 @@ def test_the_panel_reads_the_state_at_a_glance(belt):
     assert joined.startswith("q = \u22121.000 + 0.000") and "360.0\u00b0/2" in joined
     assert "{" not in joined and "Twist 360.0\u00b0" in labels
     assert "At \u22121: a belt trick is possible" in labels
-    fits = int((panel.SIDEBAR_PIXELS - 40) / panel.CHARACTER_PIXELS)
-    assert max(len(label) for label in labels) <= fits
+    assert max(ui_width(label) for label in labels) <= ROOM
     assert operators(calls).count("qd.multiply") == 6
     assert {"qd.reset", "qd.belt_trick", "qd.run_program", "qd.interactive", "qd.add_quaternion_paths"} <= set(
         operators(calls)
     )
+
+
+def test_the_readout_box_keeps_one_height_in_every_state(belt):
+    """At 1 ("any axis"), after i, at -1 (a belt trick possible), off the axes: the box has as
+    many lines, and the buttons below it come after as many rows, so that a second click on the
+    same spot hits the same button; no line is wider than the room."""
+    shapes = set()
+    for w in [(0, 0, 0), (math.pi / 2, 0, 0), (0, 0, math.pi), (-1.2, -0.8, -2.1), (0.3, 0.0, 0.0), (-math.pi, 0, 0)]:
+        belt.qd.w = w
+        calls = draw(panel.QD_PT_demonstrator)
+        names = [name for name, _, _ in calls if name in ("label", "operator", "prop")]
+        shapes.add(tuple(names[: names.index("operator")]))
+        assert max(ui_width(label) for label in texts(calls)) <= ROOM, w
+    assert len(shapes) == 1
 
 
 def properties(calls):
@@ -90,7 +117,7 @@ def properties(calls):
                 "show_frame",
             ],
         ),
-        (panel.QD_PT_state, ["q", "w"]),
+        (panel.QD_PT_state, ["q"] * 4 + ["w"] * 3),
         (panel.QD_PT_symmetry, ["tag_shape"]),
     ],
 )
@@ -99,6 +126,17 @@ def test_subpanels_show_their_settings(belt, panel_class, shown):
     calls = draw(panel_class)
     assert properties(calls) == shown
     assert all(args[0] == belt.qd for name, args, _ in calls if name == "prop")
+
+
+def test_the_state_subpanel_shows_a_component_a_row_under_short_labels(belt):
+    """q's and w's components each on a row of their own, its label short enough for the label
+    column of a split row (two fifths of the room), its field the rest: nothing cut ("Quate…",
+    "-1 | 0. | 0.0")."""
+    calls = draw(panel.QD_PT_state)
+    rows = [(args[1], kwargs["index"], kwargs["text"]) for name, args, kwargs in calls if name == "prop"]
+    assert [(path, index) for path, index, _ in rows] == [("q", n) for n in range(4)] + [("w", n) for n in range(3)]
+    assert max(ui_width(text) for _, _, text in rows) <= 0.4 * ROOM
+    assert ("set", "use_property_split", True) in calls
 
 
 def test_the_symmetry_panel_offers_the_tags_generators(belt):
