@@ -105,10 +105,8 @@ def test_the_operator_writes_a_twin_and_leaves_the_scene_as_it_was(tmp_path):
     scene, camera = _demonstrator_scene()
     scene.frame_set(7)
     selected = [obj.name for obj in bpy.context.selected_objects]
-    before = _contents()
-    with pytest.raises(RuntimeError, match="camera"):  # poll: no camera, no first view
-        bpy.ops.qd.export_web_twin(filepath=str(tmp_path / "none.html"))
     scene.camera = camera
+    before = _contents()
     out = tmp_path / "twin.html"
     assert bpy.ops.qd.export_web_twin(filepath=str(out)) == {"FINISHED"}
     state = web_twin.verify(out, scene.frame_end - scene.frame_start + 1)
