@@ -22,6 +22,10 @@ GAP = 0.2  # between two bounding boxes, in scene units
 GEOMETRY = {"MESH", "CURVE", "SURFACE", "META", "FONT", "VOLUME", "POINTCLOUD", "CURVES", "GPENCIL", "GREASEPENCIL"}
 MARKER_HALF_SIZE = 0.25  # the room a camera or a light takes, in scene units
 AZIMUTHS = 24  # points on each ring of a demonstrator's reach
+# Blender draws a perspective viewport with twice a camera's view plane (its
+# CAMERA_PARAM_ZOOM_INIT_PERSP): its lens sees as a camera's does on a sensor twice the default
+# 36 mm, across the region's longer side.
+VIEWPORT_SENSOR = 72.0
 
 
 def _transformed(matrix, points):
@@ -165,16 +169,18 @@ def move_clear_of_others(root, scene):
         root.location.x += shift
 
 
-def view_from_eyepoint(view, root, lens=50.0, size=(16, 9), clear=None, margin=1.1, points=None):
+def view_from_eyepoint(
+    view, root, lens=50.0, size=(16, 9), clear=None, margin=1.1, points=None, sensor=VIEWPORT_SENSOR
+):
     """Point a 3D view (its ``region_3d``) at a rig from the paper's eyepoint, the eye in the
     root's positive j-k quadrant, just far enough that ``points`` (default: everything the rig
     can occupy, ``extent_points``) lie inside the view's ``clear`` part (x0, y0, x1, y1 in pixels
     of a view of ``size``, the part no sidebar or header covers; default all of it), ``margin``
-    to spare, and their middle in the middle of that part. ``lens`` in mm on a 36 mm sensor
-    fitted to the view's longer side, as Blender's viewport has it."""
+    to spare, and their middle in the middle of that part. ``lens`` in mm on a ``sensor`` mm wide
+    sensor fitted to the view's longer side (default: as Blender's viewport sees, VIEWPORT_SENSOR)."""
     width, height = size
     x0, y0, x1, y1 = clear or (0, 0, width, height)
-    per_pixel = 18.0 / lens / (max(width, height) / 2)  # the tangent of the angle a pixel spans
+    per_pixel = 0.5 * sensor / lens / (max(width, height) / 2)  # the tangent of the angle a pixel spans
     across, up = per_pixel * (x1 - x0) / 2, per_pixel * (y1 - y0) / 2
     points = extent_points(root) if points is None else np.asarray(points, dtype=float)
     low, high = points.min(axis=0), points.max(axis=0)
@@ -204,7 +210,7 @@ def frame_camera(camera, roots, size, margin=1.1):
     data.lens, data.sensor_width, data.sensor_fit = 50.0, 36.0, "AUTO"
     view = types.SimpleNamespace()
     points = np.concatenate([extent_points(root) for root in roots])
-    view_from_eyepoint(view, roots[0], data.lens, size, margin=margin, points=points)
+    view_from_eyepoint(view, roots[0], data.lens, size, margin=margin, points=points, sensor=data.sensor_width)
     eye = view.view_location + view.view_rotation @ Vector((0.0, 0.0, view.view_distance))
     camera.matrix_world = Matrix.Translation(eye) @ view.view_rotation.to_matrix().to_4x4()
     data.clip_end = max(data.clip_end, 4.0 * view.view_distance)

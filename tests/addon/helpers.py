@@ -80,7 +80,7 @@ def glyph(body, size, font=None, underline=None):
 
 class StandInView:
     """A 3D view's region_3d as Blender's viewport has it: a pinhole at ``view_distance`` from
-    ``view_location`` along ``view_rotation``'s +z, a ``lens`` mm lens with 36 mm across the
+    ``view_location`` along ``view_rotation``'s +z, a ``lens`` mm lens seeing as a camera's on 72 mm across the
     region's longer side (``size``); ``perspective_matrix`` maps the world to clip space."""
 
     def __init__(self, size, lens=50.0):
@@ -92,12 +92,14 @@ class StandInView:
         from mathutils import Matrix, Quaternion, Vector
 
         width, height = self.size
-        focal = self.lens / 36 * max(self.size)  # pixels
+        focal = self.lens / 72 * max(self.size)  # pixels: a viewport's view plane is twice a camera's
         rotation = Quaternion(self.view_rotation)
         eye = Vector(self.view_location) + rotation @ Vector((0, 0, self.view_distance))
         view = (Matrix.Translation(eye) @ rotation.to_matrix().to_4x4()).inverted()
         near = 0.01
-        window = Matrix(((2 * focal / width, 0, 0, 0), (0, 2 * focal / height, 0, 0), (0, 0, -1, -2 * near), (0, 0, -1, 0)))
+        window = Matrix(
+            ((2 * focal / width, 0, 0, 0), (0, 2 * focal / height, 0, 0), (0, 0, -1, -2 * near), (0, 0, -1, 0))
+        )
         return window @ view
 
 
