@@ -81,8 +81,8 @@ def _view_from_eyepoint(context, root, others=()):
     """The viewport of ``context`` looks at ``root`` from the paper's eyepoint, every place it and
     the rigs ``others`` can occupy (``placement.extent_points``) framed in the part of the view
     that the sidebar, the header and the toolbar leave clear (whether they overlap the view or
-    not), below a band at the top for a demonstrator's readout (``overlay.readout_of`` hangs it
-    above the rig)."""
+    not), below a band at the top for a demonstrator's readout and the view's text info
+    (``overlay.readout_of`` hangs the readout above the rig, ``overlay.top_band``)."""
     if getattr(context.space_data, "region_3d", None) is None:  # not in a viewport: the view is the user's
         return
     context.view_layer.update()  # the world matrices of a rig just moved clear of the others
@@ -92,7 +92,7 @@ def _view_from_eyepoint(context, root, others=()):
         (region.x, region.y, region.width, region.height), overlay._covering(context.area, region, ui_scale)
     )
     if lookup.find_belt(root) is not None:
-        y1 -= overlay.block_size(ui_scale)[1] + 2 * overlay.MARGIN
+        y1 -= overlay.top_band(context.area, region, ui_scale)
     placement.view_from_eyepoint(
         context.space_data.region_3d,
         root,

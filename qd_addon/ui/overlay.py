@@ -148,15 +148,40 @@ INFO_TEXT = 330, 64  # the view's name and the active object's, at the top left 
 STATISTICS = 330, 200  # with Overlays > Statistics below it
 
 
+FLOATING = ("HUD",)  # regions that float in a corner of the view (the redo panel), cutting off no side
+
+
 def _covering(area, region, ui_scale):
-    """Rectangles over the view: the other regions (with region overlap), the navigation gizmo."""
-    covering = [(r.x, r.y, r.width, r.height) for r in area.regions if r != region and r.width > 1 and r.height > 1]
+    """Rectangles over the view that cut off a side of it: the other regions (with region overlap)
+    but the floating ones, and the navigation gizmo."""
+    covering = [
+        (r.x, r.y, r.width, r.height)
+        for r in area.regions
+        if r != region and r.width > 1 and r.height > 1 and r.type not in FLOATING
+    ]
     space = area.spaces.active
     if getattr(space, "show_gizmo", False) and getattr(space, "show_gizmo_navigate", False):
         x0, _, x1, y1 = clear_rectangle((region.x, region.y, region.width, region.height), covering)
         width, height = (ui_scale * size for size in NAVIGATION_GIZMO)
         covering.append((region.x + x1 - width, region.y + y1 - height, width, height))
     return covering
+
+
+def _floating(area, region):
+    """Where the floating regions are (x0, y0, x1, y1 in the region): the redo panel once shown."""
+    return [
+        (r.x - region.x, r.y - region.y, r.x - region.x + r.width, r.y - region.y + r.height)
+        for r in area.regions
+        if r.type in FLOATING and r.width > 1 and r.height > 1
+    ]
+
+
+def top_band(area, region, ui_scale):
+    """The pixels at the top of the view that the readout takes, with the text info above it
+    when the view shows it: what a view framed for a demonstrator leaves free above it."""
+    clear = clear_rectangle((region.x, region.y, region.width, region.height), _covering(area, region, ui_scale))
+    info = sum(y1 - y0 for _, y0, _, y1 in _info_text(area, clear, ui_scale))
+    return info + block_size(ui_scale)[1] + 2 * MARGIN
 
 
 def _info_text(area, clear, ui_scale):
@@ -227,15 +252,17 @@ def readout_of(belt, area, region, view, ui_scale):
     glyphs = typeset.readout(as_belt_state(belt.qd.w))
     size, top, pad = block_size(ui_scale, glyphs), extent(glyphs)[1], PADDING * em
     avoid = _info_text(area, clear, ui_scale)
+    floating = _floating(area, region)
+    free = lambda place: not any(overlap(place, other) > 0.0 for other in floating)  # noqa: E731
     reach = screen_box(region, view, placement.reach_points(belt))
     if reach is not None:  # the same place whatever the state, clear of wherever the rig goes
-        held = next((p for p in places(reach, size, clear, avoid)[:4] if overlap(p, reach) <= 0.0), None)
+        held = next((p for p in places(reach, size, clear, avoid)[:4] if overlap(p, reach) <= 0.0 and free(p)), None)
         if held is not None and not covers(held, now):
             return Readout(glyphs, em, held, (held[0] + pad, held[3] - pad - top * em))
     pixels, boxes = now
     extremes = np.concatenate([pixels.reshape(-1, 2), np.array(boxes).reshape(-1, 2)])
     box = (*extremes.min(axis=0), *extremes.max(axis=0))
-    place = next((p for p in places(box, size, clear, avoid) if not covers(p, now)), None)
+    place = next((p for p in places(box, size, clear, avoid) if not covers(p, now) and free(p)), None)
     return None if place is None else Readout(glyphs, em, place, (place[0] + pad, place[3] - pad - top * em))
 
 

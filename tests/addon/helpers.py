@@ -111,14 +111,14 @@ def region(kind, x, y, width, height):
 
 #: The 3D viewport of Blender 5.2.2's startup layout at 1280x720 under Xvfb (UI scale 1.0417), as
 #: the real binary reports it: the area, then its regions (header, tool header, toolbar,
-#: sidebar open, all over the view with region overlap).
+#: sidebar open, all over the view with region overlap; the redo panel in the bottom-left corner).
 VIEWPORT_AREA = (2, 74, 1048, 619)
 VIEWPORT_REGIONS = (
     ("HEADER", 2, 666, 1048, 27),
     ("TOOL_HEADER", 2, 639, 1048, 27),
     ("TOOLS", 2, 74, 58, 565),
     ("UI", 758, 74, 292, 565),
-    ("HUD", 60, 74, 1, 1),
+    ("HUD", 62, 78, 172, 26),  # the redo panel, shown after an operator
     ("WINDOW", 2, 74, 1048, 619),
 )
 UI_SCALE = 1.0416666
@@ -135,8 +135,9 @@ class ViewportContext:
         regions = [region(*r) for r in VIEWPORT_REGIONS]
         window = regions[-1]
         self.region_data = window.data = StandInView((window.width, window.height))
+        overlay = types.SimpleNamespace(show_overlays=True, show_text=True, show_stats=False)  # the startup file's
         self.space_data = types.SimpleNamespace(
-            region_3d=self.region_data, lens=50.0, show_gizmo=True, show_gizmo_navigate=True, overlay=None
+            region_3d=self.region_data, lens=50.0, show_gizmo=True, show_gizmo_navigate=True, overlay=overlay
         )
         self.area = types.SimpleNamespace(regions=regions, spaces=types.SimpleNamespace(active=self.space_data))
         self.region = window

@@ -213,7 +213,7 @@ def test_add_in_the_startup_scene_frames_every_state_clear_of_the_sidebar_and_he
     belt = bpy.context.active_object
     pixels, eye = pixels_from(view, states_points(belt), size=view.size)
     assert inside(pixels, CLEAR)
-    assert np.ptp(pixels[:, 1]) > 0.55 * (CLEAR[3] - CLEAR[1])  # framed: it fills the height left
+    assert np.ptp(pixels[:, 1]) > 0.45 * (CLEAR[3] - CLEAR[1])  # framed below the readout and the text info
     local_eye = belt.parent.matrix_world.inverted() @ eye
     assert local_eye.y > 0 and local_eye.z > 0
 
