@@ -108,12 +108,14 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
         size=3,
         subtype="XYZ",
         default=(0.0, 0.0, 0.0),
+        precision=3,  # as the readout prints it
         update=_state_edited,
         description="The belt's geodesic from 1 to q in exponential coordinates (q = e^w, |w| <= pi)",
     )
     q: FloatVectorProperty(
         name="Quaternion q",
         size=4,
+        precision=3,
         subtype="QUATERNION",
         default=(1.0, 0.0, 0.0, 0.0),
         update=_quaternion_edited,
