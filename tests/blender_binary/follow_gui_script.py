@@ -3,8 +3,11 @@
 In timers, once the window is up: registers qd from the repository, keys a cube's turn about z
 (one full turn over frames 1 to 49), attaches a belt, then edits the last key to two full
 turns and changes the frame, as scrubbing would. The follower's stored path no longer matches,
-so qd's own timer samples it again; a later tick (within half a minute) records whether it was stale before and
-after, and the belt's twist at frames 25 and 49, to the JSON file given after '--', then quits.
+so qd's own timer samples it again; a later tick (within half a minute) records whether it was
+stale before and after, and the belt's twist at frames 25 and 49. Then, at frame 49, it edits
+the last key back to one full turn, which leaves frame 49's rotation as it was: Blender's own
+update after the edit marks the follower stale, and qd's timer samples it again. Everything goes
+to the JSON file given after '--', then it quits.
 """
 
 import json
@@ -61,6 +64,24 @@ def build():
     state["result"]["stale_after_edit"] = follow_updates.is_stale(scene, belt)
 
 
+def last_key(cube):
+    from qd_addon.blender import animation
+
+    return next(c for c in animation.fcurve_collection(cube) if c.data_path == "rotation_euler" and c.array_index == 2)
+
+
+def edit_back():
+    """At frame 49 the last key from 720 back to 360 degrees: the same rotation there."""
+    from qd_addon import follow_updates
+
+    scene = bpy.context.scene
+    scene.frame_set(49)
+    curve = last_key(bpy.data.objects["Cube"])
+    curve.keyframe_points[-1].co[1] = 2 * math.pi
+    curve.update()
+    state["result"]["stale_right_after_second_edit"] = follow_updates.is_stale(scene, bpy.data.objects[state["belt"]])
+
+
 def tick():
     if not bpy.context.window_manager.windows:
         state["attempts"] += 1
@@ -70,12 +91,23 @@ def tick():
         return WAIT_SECONDS
     from qd_addon import follow_updates
 
-    belt = bpy.data.objects[state["belt"]]
+    scene, belt = bpy.context.scene, bpy.data.objects[state["belt"]]
     state["waits"] = state.get("waits", 0) + 1
-    if follow_updates.is_stale(bpy.context.scene, belt) and state["waits"] < WAITS:
-        return WAIT_SECONDS  # qd's timer has not run yet: the window may still be drawing
-    state["result"]["stale_later"] = follow_updates.is_stale(bpy.context.scene, belt)
-    state["result"]["after_edit"] = [degrees(belt, 25), degrees(belt, 49)]
+    stale = follow_updates.is_stale(scene, belt)
+    if "second" not in state:
+        if stale and state["waits"] < WAITS:
+            return WAIT_SECONDS  # qd's timer has not run yet: the window may still be drawing
+        state["result"]["stale_later"] = stale
+        state["result"]["after_edit"] = [degrees(belt, 25), degrees(belt, 49)]
+        edit_back()
+        state["second"], state["waits"], state["seen_stale"] = True, 0, False
+        return WAIT_SECONDS
+    state["seen_stale"] |= stale
+    if (stale or not state["seen_stale"]) and state["waits"] < WAITS:
+        return WAIT_SECONDS  # stale, and not yet sampled again; or the edit not seen yet
+    state["result"]["stale_after_second_edit"] = state["seen_stale"]
+    state["result"]["stale_at_the_end"] = stale
+    state["result"]["after_second_edit"] = [degrees(belt, 25), degrees(belt, 49)]
     return finish()
 
 
