@@ -417,11 +417,11 @@ def test_a_changed_animation_is_noticed_and_sampled_again(empty_scene):
     assert twist_degrees(belt, 49) == pytest.approx(0.0, abs=1e-3)
 
 
-def half_turn_parent(scene):
-    """An empty at the origin turning about x from 0 (frame 1) to 180 degrees (frame 49)."""
+def half_turn_parent(scene, last=49):
+    """An empty at the origin turning about x from 0 (frame 1) to 180 degrees (frame ``last``)."""
     bpy.ops.object.empty_add()
     empty = bpy.context.active_object
-    for frame, angle in ((1, 0.0), (49, math.pi)):
+    for frame, angle in ((1, 0.0), (last, math.pi)):
         empty.rotation_euler = (angle, 0.0, 0.0)
         empty.keyframe_insert("rotation_euler", frame=frame)
     linear(empty)
@@ -609,12 +609,7 @@ def test_a_followers_panel_names_its_source_and_says_when_it_is_stale(empty_scen
 def test_a_constraint_turns_the_world_belt_and_not_the_local_one(empty_scene):
     scene = empty_scene
     scene.frame_start, scene.frame_end = 1, 25
-    bpy.ops.object.empty_add()
-    target = bpy.context.active_object
-    for frame, angle in ((1, 0.0), (25, math.pi)):
-        target.rotation_euler = (angle, 0.0, 0.0)
-        target.keyframe_insert("rotation_euler", frame=frame)
-    linear(target)
+    target = half_turn_parent(scene, last=25)
     bpy.ops.mesh.primitive_cube_add()
     cube = bpy.context.active_object
     cube.constraints.new("COPY_ROTATION").target = target

@@ -54,7 +54,9 @@ def test_the_twin_opens_on_the_demonstrators_own_view(tmp_path):
     belt = bpy.context.active_object
     assert bpy.ops.qd.run_program(program="i j k") == {"FINISHED"}
     camera = exported(tmp_path)
-    assert sorted(obj.name for obj in bpy.data.objects) == sorted(objects + [o.name for o in belt.parent.children_recursive] + [belt.parent.name])
+    assert sorted(obj.name for obj in bpy.data.objects) == sorted(
+        objects + [o.name for o in belt.parent.children_recursive] + [belt.parent.name]
+    )
     assert bpy.context.scene.camera.name == "Camera"  # the scene's own, as it was
     points = every_state(belt)
     seen = ndc(camera, points)

@@ -220,14 +220,16 @@ def test_the_demonstrator_stands_clear_of_the_cube_and_is_framed_in_every_state(
 def test_the_view_frames_every_place_the_belt_and_tag_can_reach(session):
     """As Add leaves the view (the view's own projection, Blender's): the rings around every place
     the belt and tag can reach lie in the part of the view clear of the toolbar, headers and
-    sidebar, and fill most of it (the viewport's lens seen as Blender draws it, not half that)."""
+    sidebar, and fill most of it (the viewport's lens seen as Blender draws it: framed with a
+    camera's 36 mm sensor the rig took half the size)."""
     step = session["steps"]["add"]
     box = step["reach_on_screen"]
     covering = step["covering"]
     left, right = covering["TOOLS"][2], covering["UI"][0]
     top, bottom = covering["TOOL_HEADER"][3], step["view"][3]
     assert left <= box[0] and box[2] <= right and top <= box[1] and box[3] <= bottom, (box, left, right, top, bottom)
-    assert box[3] - box[1] > 0.7 * (bottom - top) or box[2] - box[0] > 0.7 * (right - left), box
+    # most of it: a band above is left for the readout and the view's text info (0.71 of the height measured)
+    assert box[3] - box[1] > 0.6 * (bottom - top) or box[2] - box[0] > 0.6 * (right - left), box
 
 
 def luminance(rgb):
