@@ -6,7 +6,8 @@ turns and changes the frame, as scrubbing would. The follower's stored path no l
 so qd's own timer samples it again; a later tick (within half a minute) records whether it was
 stale before and after, and the belt's twist at frames 25 and 49. Then, at frame 49, it edits
 the last key back to one full turn, which leaves frame 49's rotation as it was: Blender's own
-update after the edit marks the follower stale, and qd's timer samples it again. Everything goes
+update after the edit marks the follower stale, and qd's timer samples it again (its path's token
+changes), whichever tick sees it. Everything goes
 to the JSON file given after '--', then it quits.
 """
 
@@ -72,14 +73,12 @@ def last_key(cube):
 
 def edit_back():
     """At frame 49 the last key from 720 back to 360 degrees: the same rotation there."""
-    from qd_addon import follow_updates
-
     scene = bpy.context.scene
     scene.frame_set(49)
     curve = last_key(bpy.data.objects["Cube"])
     curve.keyframe_points[-1].co[1] = 2 * math.pi
     curve.update()
-    state["result"]["stale_right_after_second_edit"] = follow_updates.is_stale(scene, bpy.data.objects[state["belt"]])
+    state["token"] = bpy.data.objects[state["belt"]]["qd_follow_token"]  # new with every sampling
 
 
 def tick():
@@ -100,12 +99,12 @@ def tick():
         state["result"]["stale_later"] = stale
         state["result"]["after_edit"] = [degrees(belt, 25), degrees(belt, 49)]
         edit_back()
-        state["second"], state["waits"], state["seen_stale"] = True, 0, False
+        state["second"], state["waits"] = True, 0
         return WAIT_SECONDS
-    state["seen_stale"] |= stale
-    if (stale or not state["seen_stale"]) and state["waits"] < WAITS:
-        return WAIT_SECONDS  # stale, and not yet sampled again; or the edit not seen yet
-    state["result"]["stale_after_second_edit"] = state["seen_stale"]
+    sampled_again = belt["qd_follow_token"] != state["token"]
+    if (stale or not sampled_again) and state["waits"] < WAITS:
+        return WAIT_SECONDS  # the edit not noticed yet, or the path not sampled again
+    state["result"]["sampled_after_second_edit"] = sampled_again
     state["result"]["stale_at_the_end"] = stale
     state["result"]["after_second_edit"] = [degrees(belt, 25), degrees(belt, 49)]
     return finish()

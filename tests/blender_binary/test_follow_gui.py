@@ -20,5 +20,5 @@ def test_an_edited_animation_is_followed_once_qds_timer_has_run(chroot, display,
     assert result["stale_after_edit"] and not result["stale_later"]
     assert result["after_edit"] == pytest.approx([360.0, 0.0], abs=1e-3)  # two full turns: untwisted again
     # back to one turn at frame 49, whose rotation stays as it was: noticed all the same
-    assert result["stale_after_second_edit"] and not result["stale_at_the_end"]
+    assert result["sampled_after_second_edit"] and not result["stale_at_the_end"]
     assert result["after_second_edit"] == pytest.approx([180.0, 360.0], abs=1e-3)
