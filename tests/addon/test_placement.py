@@ -9,17 +9,12 @@ from mathutils import Quaternion, Vector
 
 from qd_addon.blender import placement
 from tests.addon.helpers import ViewportContext
+from tests.blender_binary.screen import rig_points
 
 
 def world_points(root):
     """Every vertex of a rig's meshes in world space, from the evaluated meshes."""
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    points = []
-    for obj in (root, *root.children_recursive):
-        if obj.type == "MESH":
-            evaluated = obj.evaluated_get(depsgraph)
-            points += [evaluated.matrix_world @ v.co for v in evaluated.data.vertices]
-    return np.array(points)
+    return rig_points(root, bpy.context.evaluated_depsgraph_get())
 
 
 def test_a_second_demonstrator_at_the_same_cursor_stands_beside_the_first():

@@ -193,17 +193,8 @@ def screen_rect(window, region, x0, y0, x1, y1):
 
 
 def world_points(root):
-    """Every evaluated vertex of a rig (the root and its descendants), in the world."""
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    points = []
-    for obj in (root, *root.children_recursive):
-        if obj.type == "MESH":
-            evaluated = obj.evaluated_get(depsgraph)
-            local = np.empty(3 * len(evaluated.data.vertices))
-            evaluated.data.vertices.foreach_get("co", local)
-            matrix = np.array(evaluated.matrix_world)
-            points.append(local.reshape(-1, 3) @ matrix[:3, :3].T + matrix[:3, 3])
-    return np.concatenate(points)
+    """Every evaluated vertex of a rig, in the world."""
+    return screen.rig_points(root, bpy.context.evaluated_depsgraph_get())
 
 
 def on_screen(window, region, points):

@@ -1,6 +1,8 @@
-"""Text found in screenshots (numpy only: used by gui_script.py inside Blender and by test_gui.py):
-lines of ink and the runs of ink in each, to click a button where it is drawn and to measure
-whether a label is drawn whole."""
+"""What the GUI tests measure on the screen (numpy only, Blender's objects taken as they come:
+used by gui_script.py inside the real binary, by test_gui.py and by the bpy module's tests):
+lines of ink in a screenshot and the runs of ink in each, to click a button where it is drawn
+and to measure whether a label is drawn whole; and where a rig's vertices are, to project them.
+"""
 
 import numpy as np
 
@@ -36,3 +38,16 @@ def find_run(lines, width, tolerance=3, after=None):
             if after is None or (n and runs[n - 1][1] - runs[n - 1][0] + 1 <= after):
                 return top, bottom, (left, right)
     return None
+
+
+def rig_points(root, depsgraph):
+    """Every evaluated vertex of a rig's meshes (the root and its descendants), in the world (n, 3)."""
+    points = [np.empty((0, 3))]
+    for obj in (root, *root.children_recursive):
+        if obj.type == "MESH":
+            evaluated = obj.evaluated_get(depsgraph)
+            local = np.empty(3 * len(evaluated.data.vertices))
+            evaluated.data.vertices.foreach_get("co", local)
+            matrix = np.array(evaluated.matrix_world)
+            points.append(local.reshape(-1, 3) @ matrix[:3, :3].T + matrix[:3, 3])
+    return np.concatenate(points)
