@@ -29,7 +29,7 @@ import screen  # beside this script, which Blender runs with no package
 
 FOLDER = sys.argv[sys.argv.index("--") + 1]
 REDRAW_SECONDS = 2.0  # software OpenGL: a redraw of the whole window takes a fraction of this
-CLICK_SECONDS = 3.0  # a click (1 s of pointer moves) and the redraw after it
+CLICK_SECONDS = 3.0  # a click (1.5 s of pointer moves) and the redraw after it
 ATTEMPTS = 60  # waiting for the window: at most a minute
 TAB_STRIP = 20  # pixels: the width of the sidebar's column of tabs (at a UI scale of 1)
 TAB_FLIPS = 8  # each way: more than the sidebar has tabs
@@ -45,6 +45,7 @@ state = {
     "buttons": {},
     "clicks": [],
     "retries": {},
+    "waits": {},
 }
 
 
@@ -77,8 +78,8 @@ def click(x, y):
     hovering over no button."""
     state["clicks"].append(
         subprocess.Popen(
-            ["xdotool", "mousemove", str(round(x)), str(round(y)), "sleep", "0.4", "mousedown", "1", "sleep", "0.15"]
-            + ["mouseup", "1", "sleep", "0.4", "mousemove", "400", "600"]
+            ["xdotool", "mousemove", str(round(x)), str(round(y)), "sleep", "0.8", "mousedown", "1", "sleep", "0.25"]
+            + ["mouseup", "1", "sleep", "0.5", "mousemove", "400", "600"]
         )
     )
 
@@ -422,6 +423,9 @@ def step():
         name, status = state["status"]
         pixels = screenshot(name)
         if status == ["CLICKED"] and not pressed(name, pixels, window, sidebar) and state["retries"].get(name, 0) < 3:
+            state["waits"][name] = state["waits"].get(name, 0) + 1
+            if state["waits"][name] % 3:  # a busy machine can be slow to take the click: wait before clicking again
+                return CLICK_SECONDS
             state["retries"][name] = state["retries"].get(name, 0) + 1  # a click X lost: again, as a user would
             state["retry"]()
             return CLICK_SECONDS
