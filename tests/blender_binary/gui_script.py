@@ -371,6 +371,12 @@ STEPS = [
 ]
 
 
+def quit_blender():
+    found = viewport()
+    with bpy.context.temp_override(**({"window": found[0]} if found else {})):
+        bpy.ops.wm.quit_blender()
+
+
 def finish():
     for process in state["clicks"]:
         process.wait(timeout=30)
@@ -384,21 +390,25 @@ def finish():
             },
             out,
         )
-    found = viewport()
-    with bpy.context.temp_override(**({"window": found[0]} if found else {})):
-        bpy.ops.wm.quit_blender()
+    quit_blender()
 
 
-def tick():
-    """One step of the session; the number of seconds to the next, or None when it is over."""
-    try:
-        return step()
-    except Exception:  # a traceback in the log fails the test; quit rather than hang
-        import traceback
+def guarded(step, finish):
+    """A timer's function: ``step()``, one step of the session (the seconds to the next, or None
+    when it is over), or on an error its traceback printed (which fails the test) and ``finish()``:
+    quit rather than hang."""
 
-        traceback.print_exc()
-        sys.stdout.flush()
-        return finish()
+    def tick():
+        try:
+            return step()
+        except Exception:
+            import traceback
+
+            traceback.print_exc()
+            sys.stdout.flush()
+            return finish()
+
+    return tick
 
 
 def step():
@@ -456,4 +466,5 @@ def step():
     return CLICK_SECONDS if status == ["CLICKED"] else REDRAW_SECONDS
 
 
-bpy.app.timers.register(tick, first_interval=1.0, persistent=True)  # it lives through File > New
+if __name__ == "__main__":  # render_lesson_gui_script.py imports the helpers
+    bpy.app.timers.register(guarded(step, finish), first_interval=1.0, persistent=True)  # it lives through File > New

@@ -52,13 +52,10 @@ NO_SPLASH = "import bpy; bpy.context.preferences.view.show_splash = False; bpy.o
 
 def install_extension(chroot, tmp_path):
     """Built and installed as in test_extension.py, in a user folder whose preferences have the
-    splash screen turned off (it would cover the sidebar and take the input)."""
-    (tmp_path / "dist").mkdir()
-    chroot.blender("--command", "extension", "build", "--source-dir", REPO, "--output-dir", tmp_path / "dist")
-    (zip_path,) = (tmp_path / "dist").iterdir()
-    user = tmp_path / "user"
-    chroot.blender("--command", "extension", "install-file", "-r", "user_default", "-e", zip_path, user=user)
+    splash screen turned off (it would cover the sidebar and take the input); the user folder."""
+    _, user = chroot.build_and_install(tmp_path)
     chroot.blender("-b", "--python-expr", NO_SPLASH, user=user)
+    return user
 
 
 def gui_session(chroot, display, script, *arguments, user=None, timeout=150, options=()):
@@ -81,6 +78,19 @@ def gui_session(chroot, display, script, *arguments, user=None, timeout=150, opt
     )
 
 
+def copy_out(shots, session, kept):
+    """The session's screenshots and log kept in ``kept``."""
+    shutil.copytree(shots, kept, dirs_exist_ok=True)
+    (kept / "blender.log").write_text(session.stdout)
+    print(f"\nscreenshots and log in {kept}")
+
+
+def keep(shots, session, kept):
+    """The session's screenshots and log kept in ``kept``; no Python traceback in the log."""
+    copy_out(shots, session, kept)
+    assert "Traceback" not in session.stdout, session.stdout
+
+
 def close(a, b, atol=1e-5):
     return np.allclose(a, b, atol=atol)
 
@@ -91,14 +101,11 @@ def session(chroot, tmp_path_factory, artifacts):
     pixels by step (decoded by ffmpeg), the folder they are in and the log."""
     tmp_path = tmp_path_factory.mktemp("gui")
     with xvfb(chroot) as name:
-        install_extension(chroot, tmp_path)
+        user = install_extension(chroot, tmp_path)
         shots = tmp_path / "shots"
         shots.mkdir()
-        log = gui_session(chroot, name, "gui_script.py", shots, user=tmp_path / "user", timeout=300)
-    kept = artifacts / "gui"
-    shutil.copytree(shots, kept, dirs_exist_ok=True)
-    (kept / "blender.log").write_text(log.stdout)
-    print(f"\nGUI screenshots and log in {kept}")
+        log = gui_session(chroot, name, "gui_script.py", shots, user=user, timeout=300)
+    copy_out(shots, log, artifacts / "gui")  # the traceback check is a test of its own: the others still measure
     recorded = json.loads((shots / "steps.json").read_text())
     steps = {step["step"]: step for step in recorded["steps"]}
     frames = sorted(p.name for p in shots.glob("*.png"))
