@@ -9,6 +9,7 @@ from bpy.props import CollectionProperty, EnumProperty, FloatProperty, IntProper
 from .. import follow_updates
 from ..blender import objects, quaternion_curves, rotation_path
 from ..kinds import follower
+from . import labels
 
 PLACEMENT_ITEMS = (
     ("BESIDE", "Beside", "The belt's fixed end beside the object"),
@@ -178,10 +179,13 @@ class QD_OT_attach_belt(bpy.types.Operator):
         source = context.active_object
         bone = context.active_pose_bone.name if context.mode == "POSE" and context.active_pose_bone else ""
         try:
-            follower.attach(context, source, bone, self.space, self.placement)
+            belt = follower.attach(context, source, bone, self.space, self.placement)
         except ValueError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
+        if context.mode != "OBJECT":  # Pose Mode: the belt is an object of its own
+            bpy.ops.object.mode_set(mode="OBJECT")
+        objects.select_only(context, belt)  # the panel shows the new belt, not Attach Belt again
         objects.require_interface_lock(context.scene)
         self.report({"INFO"}, f"A belt follows {source.name}" + (f": {bone}" if bone else ""))
         return {"FINISHED"}
@@ -231,7 +235,7 @@ class QD_PT_follow(bpy.types.Panel):
             column.prop(belt.qd, "follow_space")
             column.operator(QD_OT_update_follow_path.bl_idname, icon="FILE_REFRESH")
             if follow_updates.is_stale(context.scene, belt):
-                column.label(text="The animation changed: the belt follows when playback stops", icon="INFO")
+                labels.draw_lines(column, context, ["The animation changed: the belt follows when playback stops"])
         row = layout.row(align=True)
         row.operator(QD_OT_find_quaternion_flips.bl_idname, text="Find Flips", icon="VIEWZOOM")
         row.operator(QD_OT_make_quaternion_continuous.bl_idname, text="Fix", icon="CHECKMARK")
