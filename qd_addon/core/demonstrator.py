@@ -14,7 +14,9 @@ estimate, which does not bound the swing near -1; here lambda is found by bisect
 bound holds by construction. Where the path passes through -1 exactly (floating point has
 no noise to make it miss, contrary to section 4.3's second remedy) the swing is
 discontinuous; the tag then stops at -1 and the geodesic slides across the sphere of
-geodesics to -1 in steps of s_max, which is the belt trick, animated.
+geodesics to -1 in steps of s_max, which is the belt trick, animated; the last step is
+shortened so that the trick ends on the geodesic the turn goes on from (pi times -u for
+the key u held), before the tag turns again.
 
 The arithmetic runs on plain floats (numpy's per-call cost would dominate a 4-component
 step); ``quat`` is the vectorized reference the tests hold it to.
@@ -249,6 +251,7 @@ class Demonstrator:
         return self._q == _MINUS_ONE
 
     def _set(self, q, w):
+        self._sliding = False
         self._q = tuple(float(c) for c in q)
         w = tuple(float(c) for c in w)
         if _length(w) > _PI_BELOW:  # pi*d rounds past pi by an ulp in some norms
@@ -325,7 +328,8 @@ class Demonstrator:
     def _advance(self, u, size):
         if self.at_minus_one:
             heading = _scaled(u, -1.0)  # -e^{a u} = e^{-(pi - a) u}: beyond -1 the geodesics point along -u
-            if angle_between(self._direction(), heading) > self.s_max:
+            angle = angle_between(self._direction(), heading)
+            if angle > self.s_max or (self._sliding and angle > 0.0):  # a trick under way ends on pi*heading
                 return self._slide_towards(heading)
         q1, w1 = self._turned(u, size)
         if equator_distance(self._w, w1) <= self.s_max:
@@ -377,7 +381,9 @@ class Demonstrator:
             length = _length(perpendicular)
             via = _scaled(perpendicular, 1.0 / length) if length > 1e-9 else default_belt_trick_axis(d)
         d1 = tuple(math.cos(self.s_max) * c + math.sin(self.s_max) * v for c, v in zip(d, via))
-        return self._set(_MINUS_ONE, _scaled(d1, math.pi / _length(d1)))
+        state = self._set(_MINUS_ONE, _scaled(d1, math.pi / _length(d1)))
+        self._sliding = True
+        return state
 
     def _log_to(self, target):
         """log(q^-1 target): the rest of the way to ``target``, as the exponent of a turn."""

@@ -199,6 +199,25 @@ def test_k_cubed_performs_one_belt_trick_and_ends_on_minus_k():
     assert all(np.array_equal(s.q, [-1.0, 0, 0, 0]) for s in states[:first_down])
 
 
+@pytest.mark.parametrize("axis", ["k", "i", "-j"])
+def test_the_automatic_belt_trick_ends_on_the_geodesic_the_turn_goes_on_from(axis):
+    """Holding u from -1 = e^{pi u} (u u): the trick slides w from pi u to -pi u exactly, its last
+    step shortened, and from there every state is the closed form -e^{t u} = e^{-(pi - t) u},
+    its geodesic along -u (no step of a few degrees left over for the turn to finish)."""
+    demonstrator = Demonstrator()
+    run_program(demonstrator, f"{axis} {axis}")
+    states = demonstrator.hold(axis, 2 * math.pi)
+    u = np.array(dm._axis(axis))
+    sliding = [n for n, s in enumerate(states) if np.array_equal(s.q, [-1.0, 0, 0, 0])]
+    last = sliding[-1]
+    assert sliding == list(range(last + 1)) and last + 1 >= math.pi / S_MAX
+    np.testing.assert_allclose(states[last].w, -math.pi * u, atol=1e-12)
+    for state in states[last + 1 :]:
+        length = np.linalg.norm(state.w)
+        np.testing.assert_allclose(state.w, -length * u, atol=1e-12)
+        np.testing.assert_allclose(state.q, -quat.exp((math.pi - length) * u), atol=1e-12)
+
+
 def test_explicit_belt_trick_k_squared_is_minus_k_squared_fig3():
     demonstrator = Demonstrator()
     run_program(demonstrator, "k k")
