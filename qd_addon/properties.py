@@ -244,6 +244,16 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
         description="Show the current quaternion as text in the viewport (beside the "
         "demonstrator) and in renders (the render stamp's note)",
     )
+    readout_angles: EnumProperty(
+        name="Readout Angles",
+        default="radians",
+        update=_look_edited,
+        description="How the readout writes the exponent of q = e^((theta/2)u)",
+        items=(
+            ("radians", "Radians", "theta/2 in radians, multiples of pi as such: e^((pi/2)k) for k"),
+            ("degrees", "Degrees", "theta in degrees: e^((180.0\u00b0/2)(+0.000i + 0.000j + 1.000k)) for k"),
+        ),
+    )
     program: StringProperty(
         name="Program",
         default="i j -k",

@@ -10,7 +10,9 @@ from ..presentation.readout import readout_text
 def note(states):
     """The render stamp's note for (belt, w) pairs: each shown readout on one line."""
     return "   |   ".join(
-        " ".join(readout_text(w).split()) for belt, w in states if belt.qd.show_readout and not belt.hide_render
+        " ".join(readout_text(w, belt.qd.readout_angles).split())
+        for belt, w in states
+        if belt.qd.show_readout and not belt.hide_render
     )
 
 

@@ -301,19 +301,66 @@ def any_axis(w: VectorLike, digits: int = 3) -> bool:
     return max(abs(sine * c) for c in (x, y, z)) < 0.5 * 10.0**-digits
 
 
-def format_exponential(w: VectorLike, digits: int = 1) -> str:
-    """The exponential form e^{(theta/2)u} of the state with geodesic w (theta in degrees).
+ANGLES = ("radians", "degrees")  # how an exponential form writes its angle
+PI = "\u03c0"
+PI_DENOMINATORS = range(1, 7)  # the multiples of pi written as such: pi/6 to pi, 2pi/5, 3pi/4...
 
-    'e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}' for the k state reached by a turn; at +-1
-    (``any_axis``) 'e^{(0.0\u00b0/2)(any axis)}' and 'e^{(360.0\u00b0/2)(any axis)}'.
-    Plain floats throughout: the readout calls it every frame.
+
+def pi_fraction(value: float, decimals: int = 3) -> tuple[int, int] | None:
+    """(m, d) with m/d in lowest terms, 0 < m/d <= 1 and d <= 6, when ``value`` prints to
+    ``decimals`` places as m pi/d does (1.571 for pi/2); None otherwise."""
+    shown = round(float(value), decimals)
+    for d in PI_DENOMINATORS:
+        m = round(shown * d / math.pi)
+        if 0 < m <= d and math.gcd(m, d) == 1 and round(m * math.pi / d, decimals) == shown:
+            return m, d
+    return None
+
+
+def pi_text(m: int, d: int) -> str:
+    """m pi/d as a class writes it: 'pi', 'pi/2', '3pi/4' (with the letter pi)."""
+    return f"{m if m != 1 else ''}{PI}{f'/{d}' if d != 1 else ''}"
+
+
+def principal_axis(u: VectorLike, digits: int = 3) -> tuple[int, int] | None:
+    """(index 0, 1 or 2 for i, j, k, sign +1 or -1) of the unit ``u`` when its components print
+    to ``digits`` places as one of +-i, +-j, +-k does (0.000 and 1.000); None otherwise."""
+    components = [round(float(c), digits) for c in u]
+    big = [n for n, c in enumerate(components) if c != 0]
+    if len(big) == 1 and abs(components[big[0]]) == 1:
+        return big[0], 1 if components[big[0]] > 0 else -1
+    return None
+
+
+def format_exponential(w: VectorLike, digits: int = 1, angles: str = "radians") -> str:
+    """The exponential form e^{(theta/2)u} of the state with geodesic w (theta/2 = |w|).
+
+    ``angles`` "radians" (a class's way): theta/2 as a multiple of pi where it is one to three
+    places (``pi_fraction``), else to three places, and a principal axis by its name:
+    'e^{(pi/2)k}' for k, 'e^{-(pi/2)k}' for -k, 'e^{1.234(0.600i + 0.000j + 0.800k)}'; at +-1
+    (``any_axis``) 'e^{0u}, any axis u' and 'e^{pi u}, any axis u'. "degrees": theta in degrees
+    to ``digits`` places, as qd printed it before: 'e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}',
+    'e^{(0.0\u00b0/2)(any axis)}'. Plain floats throughout: the readout calls it every frame.
     """
+    if angles not in ANGLES:
+        raise ValueError(f"angles must be one of {', '.join(ANGLES)}, got {angles!r}")
     x, y, z = (float(c) for c in w)
     half_angle = math.hypot(x, y, z)
     if not math.isfinite(half_angle):
         raise ValueError(f"vector has a NaN or infinite component: {[x, y, z]}")
+    minus_one = math.cos(half_angle) < 0
+    if angles == "degrees":
+        if any_axis(w):
+            return f"e^{{({360.0 if minus_one else 0.0:.{digits}f}\u00b0/2)(any axis)}}"
+        u = (x / half_angle, y / half_angle, z / half_angle)
+        return f"e^{{({math.degrees(2 * half_angle):.{digits}f}\u00b0/2)({_signed_terms(u, ('i', 'j', 'k'), 3)})}}"
     if any_axis(w):
-        angle = 0.0 if math.cos(half_angle) > 0 else 360.0
-        return f"e^{{({angle:.{digits}f}\u00b0/2)(any axis)}}"
+        return f"e^{{{PI if minus_one else '0'}u}}, any axis u"
     u = (x / half_angle, y / half_angle, z / half_angle)
-    return f"e^{{({math.degrees(2 * half_angle):.{digits}f}\u00b0/2)({_signed_terms(u, ('i', 'j', 'k'), 3)})}}"
+    fraction = pi_fraction(half_angle)
+    scalar = f"({pi_text(*fraction)})" if fraction else f"{half_angle:.3f}"
+    principal = principal_axis(u)
+    if principal is not None:
+        index, sign = principal
+        return f"e^{{{'-' if sign < 0 else ''}{scalar}{'ijk'[index]}}}"
+    return f"e^{{{scalar}({_signed_terms(u, ('i', 'j', 'k'), 3)})}}"

@@ -17,30 +17,31 @@ from ..presentation import typeset
 from . import glyphs
 
 
-def lines_of(w, lines):
-    """The typeset readout of the belt state w: its first ``lines`` lines (1: q alone)."""
-    return _typeset(w, lines)[0]
+def lines_of(w, lines, angles="radians"):
+    """The typeset readout of the belt state w: its first ``lines`` lines (1: q alone), the
+    exponent's angle in ``angles`` (``typeset.readout``)."""
+    return _typeset(w, lines, angles)[0]
 
 
-def _typeset(w, lines):
+def _typeset(w, lines, angles):
     """(glyphs, their text) of ``lines_of``."""
-    return _typeset_state(tuple(float(c) for c in w), lines)
+    return _typeset_state(tuple(float(c) for c in w), lines, angles)
 
 
 @functools.lru_cache(maxsize=4096)
-def _typeset_state(w, lines):
+def _typeset_state(w, lines, angles):
     """``_typeset`` of a state as a tuple of floats, kept for the states seen lately, since a held
     state is shown for many frames and every frame of a pass over the animation asks again."""
-    placed = typeset.readout(w)
+    placed = typeset.readout(w, angles=angles)
     if lines != 2:
         placed = tuple(glyph for glyph in placed if glyph.y > -0.5 * typeset.LINE_SPACING)
     return placed, typeset.text_of(placed)
 
 
-def text(w, lines):
-    """The readout of the belt state w as plain text (its first ``lines`` lines), as a readout
-    object shows it."""
-    return _typeset(w, lines)[1]
+def text(w, lines, angles="radians"):
+    """The readout of the belt state w as plain text (its first ``lines`` lines, the angle in
+    ``angles``), as a readout object shows it."""
+    return _typeset(w, lines, angles)[1]
 
 
 def text_of(obj):
@@ -50,8 +51,9 @@ def text_of(obj):
 
 def attach(belt, scene, material, lines=2):
     """A readout in ``scene`` that shows ``belt``'s quaternion every frame (its first ``lines``
-    lines: q, then its exponential form). One em is one unit of the object."""
-    obj = glyphs.make_text(f"{belt.name} Readout", lines_of((0.0, 0.0, 0.0), lines), material)
+    lines: q, then its exponential form, its angle as the belt's Readout Angles say). One em is
+    one unit of the object."""
+    obj = glyphs.make_text(f"{belt.name} Readout", lines_of((0.0, 0.0, 0.0), lines, belt.qd.readout_angles), material)
     scene.collection.objects.link(obj)
     obj["qd_belt"] = belt
     obj["qd_lines"] = lines
@@ -91,4 +93,5 @@ def update(scene, depsgraph=None):
         return
     frame = scene.frame_current + scene.frame_subframe
     for obj, belt in readouts(scene):
-        glyphs.write(obj, *_typeset(as_belt_state(animation.geodesic_at(belt, frame)), obj["qd_lines"]))
+        state = as_belt_state(animation.geodesic_at(belt, frame))
+        glyphs.write(obj, *_typeset(state, obj["qd_lines"], belt.qd.readout_angles))

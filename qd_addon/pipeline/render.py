@@ -157,6 +157,13 @@ def parse_arguments(argv, prog=PROGRAM):
         "the jumps counted (an odd count: a loop that cannot shrink)",
     )
     parser.add_argument(
+        "--readout-angles",
+        choices=("radians", "degrees"),
+        default="radians",
+        help="the readout's exponent: radians as a class writes them, e^((pi/2)k) for k (the default), "
+        "or degrees, e^((180.0°/2)(+0.000i + 0.000j + 1.000k))",
+    )
+    parser.add_argument(
         "--show-frame",
         action="store_true",
         help="draw each belt's frame along its spine (figure 8): tangent, binormal and normal arrows",
@@ -518,6 +525,7 @@ def scene_options(args):
         camera=args.camera,
         show_frame=args.show_frame,
         rotation_ball=args.rotation_ball,
+        readout_angles=args.readout_angles,
         even_size=args.kind == "movie",
         multiply_seconds=args.multiply_seconds,
         hold_seconds=args.hold_seconds,

@@ -32,6 +32,7 @@ class SceneOptions:
     samples: int | None = None
     axes: bool = True
     show_frame: bool = False  # the belts' frames along their spines (figure 8)
+    readout_angles: str = "radians"  # or "degrees": how the readout writes its exponent (typeset.readout)
     even_size: bool = False  # H.264 needs even sizes
     multiply_seconds: float | None = None  # the pace (None: the preset's, else presentation.pacing's default)
     hold_seconds: float | None = None
@@ -106,9 +107,9 @@ def build_scene(options):
     if not options.axes:
         for belt in animated.belts:
             belt.qd.show_axes = False
-    if options.show_frame:
-        for belt in animated.belts:
-            belt.qd.show_frame = True
+    for belt in animated.belts:
+        belt.qd.show_frame = belt.qd.show_frame or options.show_frame
+        belt.qd.readout_angles = options.readout_angles
     text_material = materials.flat("QD Readout", (0.004, 0.004, 0.006, 1.0))
     _add_readouts(scene, camera, animated.belts, text_material)
     caption_texts.add(scene, camera, animated.cues, text_material)

@@ -25,6 +25,7 @@ def write_twin(scene, preset, animated, out, verbose=False):
     glTF exporter's log lines are kept out of the terminal unless ``verbose``."""
     fps = scene.render.fps / scene.render.fps_base
     lines = 2 if len(animated.belts) == 1 else 1
+    angles = animated.belts[0].qd.readout_angles if animated.belts else "radians"
     try:
         with output.quiet(verbose):  # Blender's own lines; its Python stdout still reaches the terminal
             terminal = sys.stdout  # the progress goes here while the exporter's Python lines are hidden
@@ -40,7 +41,7 @@ def write_twin(scene, preset, animated, out, verbose=False):
                     title=f"qd: {preset.description}",
                     caption=preset.title,
                     cues=presets.cues_between(animated, scene.frame_start, scene.frame_end, fps),
-                    readout=lambda w: readout_glyphs.text(w, lines),
+                    readout=lambda w: readout_glyphs.text(w, lines, angles),
                     frame_done=baking.frame_done,
                     phase=phase,
                 )

@@ -7,6 +7,7 @@ from ..core import quat
 from ..core.quat import VectorLike
 
 
-def readout_text(w: VectorLike) -> str:
-    """'q = r + xi + yj + zk' and, indented below it, e^{(theta/2)u}, for the belt state w."""
-    return f"q = {quat.format_quaternion(quat.exp_of_floats(w))}\n    {quat.format_exponential(w)}"
+def readout_text(w: VectorLike, angles: str = "radians") -> str:
+    """'q = r + xi + yj + zk' and, indented below it, e^{(theta/2)u} (its angle in ``angles``:
+    ``quat.format_exponential``), for the belt state w."""
+    return f"q = {quat.format_quaternion(quat.exp_of_floats(w))}\n    {quat.format_exponential(w, angles=angles)}"

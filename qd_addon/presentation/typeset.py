@@ -73,6 +73,7 @@ _REGULAR_WIDTHS = {
     1178: "F",
     1186: "k",
     1212: "vxy",
+    1233: "\u03c0",
     1235: "P",
     1251: "TY",
     1253: "o",
@@ -142,7 +143,7 @@ def advance(character: str, style: str = "regular") -> float:
     except KeyError:
         raise ValueError(
             f"no {style} glyph for {character!r} (U+{ord(character):04X}) in the typeset fonts; "
-            f"characters: printable ASCII and {MINUS}{TIMES}{DOT}{DEGREE}, bold i, j, k"
+            f"characters: printable ASCII and {MINUS}{TIMES}{DOT}{DEGREE}{quat.PI}, bold i, j, k"
         ) from None
 
 
@@ -332,11 +333,13 @@ def _sum(pen, values, units, digits, y=0.0, scale=1.0):
             pen.put(unit, "bold", y=y, scale=scale)
 
 
-def _readout_lines(w, digits, angle_figures):
+def _readout_lines(w, digits, angle_figures, angles):
     x, y, z = (float(c) for c in w)
     half = math.hypot(x, y, z)
     if not (math.isfinite(half) and half <= math.pi * (1 + 1e-12)):
         raise ValueError(f"a readout needs a finite geodesic with |w| <= pi, got {[x, y, z]}")
+    if angles not in quat.ANGLES:
+        raise ValueError(f"angles must be one of {', '.join(quat.ANGLES)}, got {angles!r}")
     sine = math.sin(half) / half if half > 0 else 1.0
     pen = _Pen()
     pen.put("q")
@@ -351,38 +354,79 @@ def _readout_lines(w, digits, angle_figures):
     pen.put("=")
     pen.x += advance(" ")
     pen.put("e")
-    raised = {"y": SCRIPT_RAISE, "scale": SCRIPT_SCALE}
-    pen.put("(", **raised)
-    no_axis = quat.any_axis(w, digits)
-    angle = (0.0 if math.cos(half) > 0 else 360.0) if no_axis else math.degrees(2 * half)
-    _significant(pen, angle, angle_figures, **raised)
-    for character in DEGREE + "/2)(":
-        pen.put(character, **raised)
-    if no_axis:
-        for n, word in enumerate(("any", "axis")):
-            pen.x += advance(" ") * SCRIPT_SCALE if n else 0.0
-            for character in word:
-                pen.put(character, **raised)
+    if angles == "degrees":
+        _degrees_exponent(pen, (x, y, z), half, digits, angle_figures)
     else:
-        _sum(pen, (x / half, y / half, z / half), ("i", "j", "k"), digits, **raised)
-    pen.put(")", **raised)
+        _radians_exponent(pen, (x, y, z), half, digits)
     line_two = tuple(Glyph(g.character, g.style, g.x, g.y - LINE_SPACING, g.scale) for g in pen.glyphs)
     return line_one, line_two
 
 
-def readout(w: VectorLike, digits: int = 3, angle_figures: int = 4) -> tuple[Glyph, ...]:
+_RAISED = {"y": SCRIPT_RAISE, "scale": SCRIPT_SCALE}
+
+
+def _degrees_exponent(pen, w, half, digits, angle_figures):
+    """(theta°/2)(±u_x i ± u_y j ± u_z k), raised: theta in degrees to ``angle_figures``
+    significant digits, its field of one width; "(any axis)" at ±1."""
+    no_axis = quat.any_axis(w, digits)
+    pen.put("(", **_RAISED)
+    angle = (0.0 if math.cos(half) > 0 else 360.0) if no_axis else math.degrees(2 * half)
+    _significant(pen, angle, angle_figures, **_RAISED)
+    for character in DEGREE + "/2)(":
+        pen.put(character, **_RAISED)
+    if no_axis:
+        for n, word in enumerate(("any", "axis")):
+            pen.x += advance(" ") * SCRIPT_SCALE if n else 0.0
+            for character in word:
+                pen.put(character, **_RAISED)
+    else:
+        _sum(pen, [c / half for c in w], ("i", "j", "k"), digits, **_RAISED)
+    pen.put(")", **_RAISED)
+
+
+def _radians_exponent(pen, w, half, digits):
+    """theta/2 u, raised, as a class writes it (``quat.format_exponential``): theta/2 in radians,
+    a multiple of pi as such ("(π/2)", "(3π/4)") and three places otherwise, a principal axis
+    by its name with its sign in front ("−(π/2)k"), another as ±u_x i ± u_y j ± u_z k in
+    brackets; at ±1 "0u" or "πu" and, on the line, ", any axis u"."""
+    if quat.any_axis(w, digits):
+        pen.put(quat.PI if math.cos(half) < 0 else "0", **_RAISED)
+        pen.put("u", **_RAISED)
+        pen.put(",")
+        for word in ("any", "axis", "u"):
+            pen.x += advance(" ")
+            for character in word:
+                pen.put(character)
+        return
+    u = [c / half for c in w]
+    principal = quat.principal_axis(u, digits)
+    if principal is not None and principal[1] < 0:
+        pen.put(MINUS, **_RAISED)
+    fraction = quat.pi_fraction(half)
+    for character in f"({quat.pi_text(*fraction)})" if fraction else f"{half:.3f}":
+        pen.put(character, **_RAISED)
+    if principal is not None:
+        pen.put("ijk"[principal[0]], "bold", **_RAISED)
+        return
+    pen.put("(", **_RAISED)
+    _sum(pen, u, ("i", "j", "k"), digits, **_RAISED)
+    pen.put(")", **_RAISED)
+
+
+def readout(w: VectorLike, digits: int = 3, angle_figures: int = 4, angles: str = "radians") -> tuple[Glyph, ...]:
     """The readout of the state with geodesic w (|w| <= pi), as two lines of glyphs:
 
     q = ±r ± x i ± y j ± z k              (the tag's quaternion e^w, eq. 4)
-      = e^{(theta/2)(±u_x i ± u_y j ± u_z k)}   (theta = 2|w| in degrees, ``angle_figures``
-                                          significant digits; the exponent raised and smaller)
+      = e^{(theta/2)u}                    (eq. 5-6, the exponent raised and smaller)
 
-    At ±1 (``quat.any_axis``) the axis reads "any axis", theta 0 or 360 degrees. Every field
-    has one width whatever its value, and nothing is padded with blanks: from state to state
-    only the characters change, and the angle's point moves inside its field. The glyph count
-    is always the same (blanks after the end where "any axis" is shorter), as glyph instancing
-    needs."""
-    line_one, line_two = _readout_lines(w, digits, angle_figures)
+    ``angles`` "radians" writes the exponent as a class does (``quat.format_exponential``):
+    e^{(π/2)k}, e^{−(π/2)k}, e^{1.234(+0.600i + 0.000j + 0.800k)}, and at ±1 (``quat.any_axis``)
+    e^{0u} or e^{πu}, ", any axis u". "degrees" writes (theta°/2)(±u_x i ± u_y j ± u_z k), theta in
+    degrees to ``angle_figures`` significant digits in a field of one width ("any axis" at ±1).
+    The first line's fields have one width whatever the value, and nothing is padded with
+    blanks: from state to state only the characters change. The glyph count is always the same
+    (blanks after the end where a form is shorter), as glyph instancing needs."""
+    line_one, line_two = _readout_lines(w, digits, angle_figures, angles)
     full = _readout_glyph_count(digits, angle_figures)
     end = line_two[-1].x + line_two[-1].advance
     blanks = full - len(line_one) - len(line_two)
@@ -391,20 +435,27 @@ def readout(w: VectorLike, digits: int = 3, angle_figures: int = 4) -> tuple[Gly
 
 @functools.cache
 def _readout_glyph_count(digits, angle_figures):
-    """How many glyphs every readout has: as many as one with an axis (the longest form)."""
-    return sum(map(len, _readout_lines((0.0, 0.0, 1.0), digits, angle_figures)))
+    """How many glyphs every readout has: as many as the longest form (an axis, not a principal
+    one, in degrees or in radians with a multiple of pi)."""
+    longest = (0.0, 5 * math.pi / 6 * 0.6, 5 * math.pi / 6 * 0.8)
+    return max(
+        sum(map(len, _readout_lines(w, digits, angle_figures, angles)))
+        for w in ((0.0, 0.0, 1.0), longest)
+        for angles in quat.ANGLES
+    )
 
 
 def text_of(glyphs: Iterable[Glyph]) -> str:
     """Placed glyphs as plain text, a line each: a space where the pen skipped a gap (a blank or
-    a space), "^" before a raised run (an exponent), "_" before a lowered one (a subscript). The readout's text for a web page or a test:
-    'q = −1.000 + 0.000i + ...' and '= e^(360.0°/2)(...)'."""
+    a space), "^" before a raised run (an exponent; in brackets when it has more than one glyph),
+    "_" before a lowered one (a subscript). The readout's text for a web page, the panel or a
+    test: 'q = +0.000 + 0.000i + 0.000j + 1.000k' and '= e^((π/2)k)'."""
     lines: dict[int, list[Glyph]] = {}
     for glyph in glyphs:
         lines.setdefault(round(-glyph.y / LINE_SPACING), []).append(glyph)
     text = []
     for number in sorted(lines):
-        baseline, pen, script, line = -number * LINE_SPACING, None, "", ""
+        baseline, pen, script, line, run_start, run_count = -number * LINE_SPACING, None, "", "", 0, 0
         for glyph in sorted(lines[number], key=lambda g: g.x):
             if glyph.character == " ":
                 continue
@@ -415,6 +466,8 @@ def text_of(glyphs: Iterable[Glyph]) -> str:
                 if glyph.y < baseline - 0.5 * SCRIPT_LOWER
                 else ""
             )
+            if script and shift != script:
+                line = _braced(line, script, run_start, run_count)
             if (
                 pen is not None
                 and glyph.x - pen > 0.2 * glyph.scale
@@ -424,10 +477,17 @@ def text_of(glyphs: Iterable[Glyph]) -> str:
                 line += " "
             if shift and shift != script:
                 line += shift
+                run_start, run_count = len(line), 0
             line += glyph.character
+            run_count += 1
             pen, script = glyph.x + glyph.advance, shift
-        text.append(line)
+        text.append(_braced(line, script, run_start, run_count) if script else line)
     return "\n".join(text)
+
+
+def _braced(line, script, start, count):
+    """``line`` with its raised run from ``start`` in brackets when it has more than one glyph."""
+    return f"{line[:start]}({line[start:]})" if script == "^" and count > 1 else line
 
 
 def glyph_indices(glyphs: Iterable[Glyph], glyph_set: Sequence[tuple[str, str]] = GLYPH_SET) -> list[int]:

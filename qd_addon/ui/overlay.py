@@ -128,7 +128,7 @@ def draw():
         anchor = location_3d_to_region_2d(region, view, root.matrix_world @ ANCHOR)
         if anchor is None:
             continue
-        glyphs = typeset.readout(as_belt_state(belt.qd.w))
+        glyphs = typeset.readout(as_belt_state(belt.qd.w), angles=belt.qd.readout_angles)
         width, top, bottom = extent(glyphs)
         left, top_edge = placed(anchor, (width * em, (top - bottom) * em), clear, avoid)
         _draw_glyphs(glyphs, left, top_edge - top * em, em)

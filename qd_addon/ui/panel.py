@@ -46,7 +46,7 @@ class QD_PT_demonstrator(_QuaternionTab, bpy.types.Panel):
             return
         w = core_belt.as_belt_state(belt.qd.w)
         state = layout.box().column(align=True)
-        for line in typeset.text_of(typeset.readout(w)).split("\n"):
+        for line in typeset.text_of(typeset.readout(w, angles=belt.qd.readout_angles)).split("\n"):
             label_lines(state, context, line)
         twist = math.degrees(2 * float(np.linalg.norm(w)))
         state.label(text=f"Twist {twist:.1f}\u00b0")
@@ -130,6 +130,7 @@ class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):
             "trick_seconds",
             "reset_seconds",
             "show_readout",
+            "readout_angles",
             "show_axes",
             "show_frame",
         ):

@@ -137,12 +137,16 @@ def test_readout_is_the_render_stamps_note(belt, tmp_path):
     add_camera(scene)
     render = scene.render
     assert render.use_stamp and render.use_stamp_note and not render.use_stamp_date and not render.use_stamp_frame
-    assert note_of_a_render(scene, tmp_path) == "q = 1.000 + 0.000i + 0.000j + 0.000k e^{(0.0\u00b0/2)(any axis)}"
+    assert note_of_a_render(scene, tmp_path) == "q = 1.000 + 0.000i + 0.000j + 0.000k e^{0u}, any axis u"
     bpy.ops.qd.run_program(program="i j")
-    assert note_of_a_render(scene, tmp_path).startswith("q = 0.000 + 0.000i + 0.000j + 1.000k e^{(180.0\u00b0/2)")
+    assert note_of_a_render(scene, tmp_path) == "q = 0.000 + 0.000i + 0.000j + 1.000k e^{(\u03c0/2)k}"
     scene.frame_set(20)  # part way into the multiplication by i: q = e^{w}, w along i
     half_angle = paced_states("i j")[19].w[0]
     assert 0.1 < half_angle < 1.4
+    assert note_of_a_render(scene, tmp_path) == (
+        f"q = {math.cos(half_angle):.3f} + {math.sin(half_angle):.3f}i + 0.000j + 0.000k e^{{{half_angle:.3f}i}}"
+    )
+    belt.qd.readout_angles = "degrees"
     assert note_of_a_render(scene, tmp_path).startswith(
         f"q = {math.cos(half_angle):.3f} + {math.sin(half_angle):.3f}i + 0.000j + 0.000k "
         f"e^{{({math.degrees(2 * half_angle):.1f}\u00b0/2)(1.000i"

@@ -52,7 +52,9 @@ def test_the_panel_reads_the_state_at_a_glance(belt):
     calls = draw(panel.QD_PT_demonstrator)
     labels = texts(calls)
     joined = " ".join(labels)
-    assert joined.startswith("q = \u22121.000 + 0.000") and "360.0\u00b0/2" in joined
+    assert joined.startswith("q = \u22121.000 + 0.000") and "= e^(\u03c0u), any axis u" in joined
+    belt.qd.readout_angles = "degrees"
+    assert "e^((360.0\u00b0/2)(any axis))" in " ".join(texts(draw(panel.QD_PT_demonstrator)))
     assert "{" not in joined and "Twist 360.0\u00b0" in labels
     assert "At \u22121: a belt trick is possible" in labels
     fits = int((panel.SIDEBAR_PIXELS - 40) / panel.CHARACTER_PIXELS)
@@ -86,6 +88,7 @@ def properties(calls):
                 "trick_seconds",
                 "reset_seconds",
                 "show_readout",
+                "readout_angles",
                 "show_axes",
                 "show_frame",
             ],

@@ -234,17 +234,52 @@ def test_wrong_shapes_and_axes_raise():
 def test_formatting_as_the_paper_prints_it():
     assert quat.format_quaternion([0, 0, 0, 1]) == "0.000 + 0.000i + 0.000j + 1.000k"
     assert quat.format_quaternion([-1, -1e-9, 0.5, -0.25]) == "-1.000 + 0.000i + 0.500j - 0.250k"
-    assert quat.format_exponential([0, 0, np.pi / 2]) == "e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}"
-    assert quat.format_exponential([-np.pi + 0.01, 0, 0]) == "e^{(358.9\u00b0/2)(-1.000i + 0.000j + 0.000k)}"
+    assert quat.format_exponential([0, 0, np.pi / 2]) == "e^{(\u03c0/2)k}"
+    assert quat.format_exponential([-np.pi + 0.01, 0, 0]) == "e^{-3.132i}"
+    assert quat.format_exponential([0.3, 0, -0.4]) == "e^{0.500(0.600i + 0.000j - 0.800k)}"
+    assert (
+        quat.format_exponential([0, 0, np.pi / 2], angles="degrees") == "e^{(180.0\u00b0/2)(0.000i + 0.000j + 1.000k)}"
+    )
+    assert (
+        quat.format_exponential([-np.pi + 0.01, 0, 0], angles="degrees")
+        == "e^{(358.9\u00b0/2)(-1.000i + 0.000j + 0.000k)}"
+    )
+    with pytest.raises(ValueError, match="angles must be one of radians, degrees"):
+        quat.format_exponential([0, 0, 1], angles="turns")
+
+
+@pytest.mark.parametrize(
+    "value, text",
+    [
+        (np.pi, "\u03c0"),
+        (np.pi / 2, "\u03c0/2"),
+        (1.5708, "\u03c0/2"),
+        (3 * np.pi / 4, "3\u03c0/4"),
+        (2 * np.pi / 3, "2\u03c0/3"),
+        (np.pi / 5, "\u03c0/5"),
+        (4 * np.pi / 5, "4\u03c0/5"),
+        (5 * np.pi / 6, "5\u03c0/6"),
+        (1.0, None),
+        (0.0, None),
+        (np.pi / 7, None),
+        (np.pi / 2 + 0.001, None),
+    ],
+)
+def test_multiples_of_pi_are_found_to_the_readouts_places(value, text):
+    fraction = quat.pi_fraction(value)
+    assert (quat.pi_text(*fraction) if fraction else None) == text
 
 
 def test_at_plus_and_minus_one_the_exponential_form_names_no_axis():
     """q = cos(theta/2) + sin(theta/2)u (section 2.1) with sin(theta/2) = 0 holds for every u."""
-    assert quat.format_exponential([0, 0, 0]) == "e^{(0.0\u00b0/2)(any axis)}"
-    assert quat.format_exponential([-np.pi, 0, 0]) == "e^{(360.0\u00b0/2)(any axis)}"
-    assert quat.format_exponential([0, np.pi * (1 - 1e-5), 0]) == "e^{(360.0\u00b0/2)(any axis)}"
+    assert quat.format_exponential([0, 0, 0]) == "e^{0u}, any axis u"
+    assert quat.format_exponential([-np.pi, 0, 0]) == "e^{\u03c0u}, any axis u"
+    assert quat.format_exponential([0, np.pi * (1 - 1e-5), 0]) == "e^{\u03c0u}, any axis u"
+    assert quat.format_exponential([0, 0, 0], angles="degrees") == "e^{(0.0\u00b0/2)(any axis)}"
+    assert quat.format_exponential([-np.pi, 0, 0], angles="degrees") == "e^{(360.0\u00b0/2)(any axis)}"
     # an imaginary part that prints as 0.001 (sin 0.001 = 0.001) names its axis
-    assert quat.format_exponential([0, 0.001, 0]) == "e^{(0.1\u00b0/2)(0.000i + 1.000j + 0.000k)}"
+    assert quat.format_exponential([0, 0.001, 0]) == "e^{0.001j}"
+    assert quat.format_exponential([0, 0.001, 0], angles="degrees") == "e^{(0.1\u00b0/2)(0.000i + 1.000j + 0.000k)}"
     assert quat.any_axis([0, 0, 4e-4]) and not quat.any_axis([0, 0, 6e-4])
 
 

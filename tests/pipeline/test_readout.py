@@ -58,12 +58,17 @@ def test_the_readout_spells_the_quaternion_frame_by_frame(shown):
     scene = bpy.context.scene
     bpy.ops.qd.run_program(program="-j")
     scene.frame_set(1)
-    assert spelled(display) == ["q=+1.000+0.000i+0.000j+0.000k", "=e(0.000\u00b0/2)(anyaxis)"]
+    assert spelled(display) == ["q=+1.000+0.000i+0.000j+0.000k", "=e0u,anyaxisu"]
+    scene.frame_set(scene.frame_end)
+    assert spelled(display) == [f"q=+0.000+0.000i{MINUS}1.000j+0.000k", f"=e{MINUS}(\u03c0/2)j"]
+    belt.qd.readout_angles = "degrees"  # the belt's setting, read at each frame
+    scene.frame_set(scene.frame_end - 1)
     scene.frame_set(scene.frame_end)
     assert spelled(display) == [
         f"q=+0.000+0.000i{MINUS}1.000j+0.000k",
         f"=e(180.0\u00b0/2)(+0.000i{MINUS}1.000j+0.000k)",
     ]
+    belt.qd.readout_angles = "radians"
     states = paced_states("-j")  # a state a frame from frame 1, by the core pacing
     for frame in (8, 16, 24):
         scene.frame_set(frame)
@@ -76,6 +81,7 @@ def test_the_readout_is_typeset_and_holds_still_without_gaps(shown):
     """Blender's instances: from frame to frame only the characters change, and the angle's
     point inside its field (four digits and a point); blanks only after the last glyph."""
     belt, display = shown
+    belt.qd.readout_angles = "degrees"  # its angle's field has one width
     scene = bpy.context.scene
     bpy.ops.qd.run_program(program="i j")
     angle = slice(3, 8)  # after "=", "e", "(" on the second line

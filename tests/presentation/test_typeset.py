@@ -37,7 +37,7 @@ def test_advances_are_the_fonts_own(style):
 
 def decode(glyphs):
     """The numbers a readout shows, read back from its characters (each led by its sign or operator)."""
-    text = "".join(glyph.character for glyph in glyphs).replace(MINUS, "-")
+    text = glyphs if isinstance(glyphs, str) else "".join(glyph.character for glyph in glyphs).replace(MINUS, "-")
     return [float(sign + number) for sign, number in re.findall(r"([-+]?)\s*(\d+(?:\.\d+)?)", text)]
 
 
@@ -67,10 +67,10 @@ def angle_field(glyphs):
     return range(start, start + DEGREE_FIELD)
 
 
-def test_readout_shows_the_state_in_fields_of_one_width():
-    reference = readout(STATES[0])
+def test_in_degrees_the_readout_shows_the_state_in_fields_of_one_width():
+    reference = readout(STATES[0], angles="degrees")
     for w in STATES:
-        glyphs = readout(w)
+        glyphs = readout(w, angles="degrees")
         assert len(glyphs) == len(reference)
         field = angle_field(glyphs)
         assert glyphs[field[-1] + 1].character == "\u00b0"
@@ -94,31 +94,90 @@ def test_readout_shows_the_state_in_fields_of_one_width():
         assert MINUS + "0.000" not in text and "-" not in text
 
 
+WORD_BREAKS = {("y", "a"), (",", "a"), ("s", "u")}  # "any axis", ", any axis u"
+
+
+@pytest.mark.parametrize("angles", ["radians", "degrees"])
 @pytest.mark.parametrize("w", [np.zeros(3), np.array([0, 0, math.pi]), *STATES])
-def test_the_readout_has_no_padding_gaps(w):
+def test_the_readout_has_no_padding_gaps(w, angles):
     """Between neighbours on a line the pen moves by a glyph's advance, or by one space (scaled
-    with the text) around an operator; the blanks, if any, come after the last glyph."""
-    glyphs = readout(w)
+    with the text) around an operator or between words; the blanks, if any, come after the last
+    glyph, and every readout has as many glyphs."""
+    glyphs = readout(w, angles=angles)
+    assert len(glyphs) == len(readout(STATES[0]))
     shown = [g for g in glyphs if g.character != " "]
     assert glyphs[: len(shown)] == tuple(shown)
     for line in lines(shown):
         for a, b in zip(line, line[1:]):
             gap = b.x - (a.x + a.advance)
-            spaced = {a.character, b.character} & {"=", "+", MINUS} or (a.character, b.character) == ("y", "a")
+            spaced = {a.character, b.character} & {"=", "+", MINUS} or (a.character, b.character) in WORD_BREAKS
             allowed = [0.0, typeset.advance(" ") * min(a.scale, b.scale)] if spaced else [0.0]
             assert min(abs(gap - width) for width in allowed) < 1e-9, (a, b)
 
 
+PI = "\u03c0"
+EXPONENTS = [  # (w, the exponent as a class writes it, e^{(theta/2)u} with theta/2 = |w|)
+    ((0, 0, math.pi / 2), f"({PI}/2)k"),
+    ((0, 0, -math.pi / 2), f"{MINUS}({PI}/2)k"),
+    ((math.pi / 2, 0, 0), f"({PI}/2)i"),
+    ((0, -math.pi / 4, 0), f"{MINUS}({PI}/4)j"),
+    ((0, 0, 3 * math.pi / 4), f"(3{PI}/4)k"),
+    ((0, 0, math.pi / 3), f"({PI}/3)k"),
+    ((0, 0, 2 * math.pi / 5), f"(2{PI}/5)k"),
+    ((0, 0, 5 * math.pi / 6), f"(5{PI}/6)k"),
+    ((0, 0, 1.0), "1.000k"),
+    ((0, 0, -3.0983), f"{MINUS}3.098k"),
+    ((0.3, 0, 0.4), "0.500(+0.600i + 0.000j + 0.800k)"),
+    ((0.6 * math.pi / 4, 0, -0.8 * math.pi / 4), f"({PI}/4)(+0.600i + 0.000j {MINUS} 0.800k)"),
+    ((0, 0, 0), "0u"),
+    ((0, math.pi, 0), f"{PI}u"),
+]
+
+
+@pytest.mark.parametrize("w, exponent", EXPONENTS)
+def test_the_readout_writes_the_exponent_in_radians_as_a_class_does(w, exponent):
+    """e^{(pi/2)k} for k, multiples of pi (to the readout's three places) as such, three places
+    otherwise, a principal axis by its name with its sign in front, another in brackets; at +-1
+    the exponent names no axis: q = e^{0u} = 1 and e^{pi u} = -1 for any axis u (section 2.1)."""
+    second = typeset.text_of(readout(w)).split("\n")[1]
+    tail = ", any axis u" if exponent.endswith("u") else ""
+    braced = exponent if len(exponent) == 1 else "(" + exponent + ")"
+    assert second == f"= e^{braced}{tail}"
+
+
+@pytest.mark.parametrize("w", STATES)
+def test_the_radians_exponent_reads_back_as_the_state(w):
+    """The exponent's numbers, read back from the text, give theta/2 = |w| (to three places, or as
+    the multiple of pi it shows) and the axis u = w/|w| (to three places)."""
+    second = typeset.text_of(readout(w)).split("\n")[1].replace(MINUS, "-")
+    found = re.fullmatch(r"= e\^\((-?)(?:\((\d*)" + PI + r"(?:/(\d))?\)|(\d\.\d{3}))(.*)\)", second)
+    assert found, second
+    sign, m, d, decimal, axis = found.groups()
+    half = float(decimal) if decimal else int(m or 1) * math.pi / int(d or 1)
+    assert half == pytest.approx(np.linalg.norm(w), abs=5e-4)
+    u = np.asarray(w) / np.linalg.norm(w)
+    if axis in ("i", "j", "k"):
+        expected = np.eye(3)["ijk".index(axis)] * (-1 if sign else 1)
+    else:
+        assert not sign
+        expected = decode(axis.replace(" ", ""))
+    np.testing.assert_allclose(expected, u, atol=5e-4)
+
+
 def test_at_plus_and_minus_one_the_readout_names_no_axis():
     """q = ±1 = e^{(theta/2)u} for every axis u (theta 0 or 360 degrees, section 2.1)."""
-    assert (
-        typeset.text_of(readout((0.0, 0.0, 0.0)))
-        == "q = +1.000 + 0.000i + 0.000j + 0.000k\n= e^(0.000\u00b0/2)(any axis)"
-    )
+    assert typeset.text_of(readout((0.0, 0.0, 0.0))) == "q = +1.000 + 0.000i + 0.000j + 0.000k\n= e^(0u), any axis u"
     assert typeset.text_of(readout((0.0, -math.pi, 0.0))) == (
-        f"q = {MINUS}1.000 + 0.000i + 0.000j + 0.000k\n= e^(360.0\u00b0/2)(any axis)"
+        f"q = {MINUS}1.000 + 0.000i + 0.000j + 0.000k\n= e^({PI}u), any axis u"
     )
-    assert len(readout((0.0, 0.0, 0.0))) == len(readout((0.0, 0.0, 1.0)))
+    assert (
+        typeset.text_of(readout((0.0, 0.0, 0.0), angles="degrees"))
+        == "q = +1.000 + 0.000i + 0.000j + 0.000k\n= e^((0.000\u00b0/2)(any axis))"
+    )
+    assert typeset.text_of(readout((0.0, -math.pi, 0.0), angles="degrees")) == (
+        f"q = {MINUS}1.000 + 0.000i + 0.000j + 0.000k\n= e^((360.0\u00b0/2)(any axis))"
+    )
+    assert len(readout((0.0, 0.0, 0.0))) == len(readout((0.0, 0.0, 1.0), angles="degrees"))
 
 
 def test_readout_typography():
@@ -126,19 +185,26 @@ def test_readout_typography():
     first_line = [g for g in glyphs if g.y == 0]
     exponent = [g for g in glyphs if g.scale != 1]
     assert "".join(g.character for g in first_line) == "q=+0.000+0.000i+0.000j+1.000k"
-    assert "".join(g.character for g in exponent) == "(180.0\u00b0/2)(+0.000i+0.000j+1.000k)"
+    assert "".join(g.character for g in exponent) == f"({PI}/2)k"
+    in_degrees = [g for g in readout([0, 0, math.pi / 2], angles="degrees") if g.scale != 1]
+    assert "".join(g.character for g in in_degrees) == "(180.0\u00b0/2)(+0.000i+0.000j+1.000k)"
     assert all(g.y == pytest.approx(-typeset.LINE_SPACING + typeset.SCRIPT_RAISE) for g in exponent)
     assert {g.style for g in glyphs if g.character in "ijk"} == {"bold"}
-    base = [g for g in glyphs if g.y == -typeset.LINE_SPACING]
+    base = [g for g in glyphs if g.y == -typeset.LINE_SPACING and g.character != " "]
     assert [g.character for g in base] == ["=", "e"] and base[0].x == first_line[1].x  # aligned equals signs
     assert exponent[0].x == pytest.approx(base[1].x + typeset.advance("e"))
     for a, b in zip(glyphs, glyphs[1:]):  # nothing overlaps on a line
-        if a.y == b.y:
+        if a.y == b.y and " " not in (a.character, b.character):
             assert b.x >= a.x + a.advance - 1e-12
-    angles = ["".join(g.character for g in readout([0, 0, half]) if g.scale != 1)[1:6] for half in (0.05, 0.8, 2.0)]
+    angles = [
+        "".join(g.character for g in readout([0, 0, half], angles="degrees") if g.scale != 1)[1:6]
+        for half in (0.05, 0.8, 2.0)
+    ]
     assert angles == ["5.730", "91.67", "229.2"]  # four significant digits: always one width
     with pytest.raises(ValueError, match=r"\|w\| <= pi"):
         readout([0, 0, 4.0])
+    with pytest.raises(ValueError, match="angles must be one of radians, degrees, got 'gradians'"):
+        readout([0, 0, 1.0], angles="gradians")
 
 
 def test_captions_are_typeset():
@@ -182,7 +248,10 @@ def test_glyph_indices():
 
 def test_the_readout_as_text_reads_as_the_paper_prints_it():
     assert typeset.text_of(readout((0.0, 0.0, math.pi - 0.01))) == (
-        f"q = {MINUS}1.000 + 0.000i + 0.000j + 0.010k\n= e^(358.9\u00b0/2)(+0.000i + 0.000j + 1.000k)"
+        f"q = {MINUS}1.000 + 0.000i + 0.000j + 0.010k\n= e^(3.132k)"
+    )
+    assert typeset.text_of(readout((0.0, 0.0, math.pi - 0.01), angles="degrees")) == (
+        f"q = {MINUS}1.000 + 0.000i + 0.000j + 0.010k\n= e^((358.9\u00b0/2)(+0.000i + 0.000j + 1.000k))"
     )
 
 
