@@ -46,15 +46,19 @@ def pace_of(belt, scene):
     return pacing.Pace(fps=scene.render.fps / scene.render.fps_base, lead_in_seconds=0.0, **durations)
 
 
-def animate_timeline(belt, scene, moves, group=None, pace=None):
+def animate_timeline(belt, scene, moves, group=None, pace=None, retime=None):
     """Key the paced timeline of ``moves`` (program text or ``presentation.program`` moves) from the
     current frame on (its frame 0, the start state, at the current frame); the timeline.
 
-    ``group``: see ``demonstrator_at``; ``pace``: default ``pace_of(belt, scene)``.
+    ``group``: see ``demonstrator_at``; ``pace``: default ``pace_of(belt, scene)``; ``retime``: a
+    function of the timeline that gives the one keyed (``presentation.captions.readable``: the
+    holds made long enough to read the captions).
     """
     start_frame = scene.frame_current
     pace = pace_of(belt, scene) if pace is None else pace
     line = pacing.timeline(moves, pace, demonstrator_at(belt, start_frame, group))
+    if retime is not None:
+        line = retime(line)
     if line.frames < 2:
         raise ValueError("nothing to animate: the program is empty")
     end_frame = start_frame + line.frames - 1

@@ -120,8 +120,10 @@ def bake_scene(scene):
     for frame, new in zip(frames, distinct_frames(scene, frames)):
         if new:
             scene.frame_set(frame)
-            for obj in shaped:
-                shapes[obj.name].append((frame, _positions(obj)))
+            for obj in shaped:  # a caption changing over a still belt leaves its shape as it was
+                positions, runs = _positions(obj), shapes[obj.name]
+                if not runs or not np.array_equal(runs[-1][1], positions):
+                    runs.append((frame, positions))
             for obj in moved:
                 matrices[obj.name].append((frame, obj.matrix_basis.copy()))
             shown_now = {display.name: glyphs.text_of(display) for display in readouts}

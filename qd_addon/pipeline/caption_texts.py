@@ -2,7 +2,8 @@
 
 Each cue of the preset's captions (``presentation.captions``: milliseconds from the movie's first frame)
 becomes a glyph text (``glyphs``) centred at the top of the frame, its visibility keyed on the
-frames the cue covers, so a baked .blend carries the captions as they are.
+frames the cue covers, so a baked .blend carries the captions as they are. A deformation's
+parameters (the Dirac belts' t and s) are shown the same way, at the readout's place.
 """
 
 from ..presentation import typeset
@@ -29,6 +30,22 @@ def add(scene, camera, cues, material, height=typeset.CAPTION_HEIGHT, top=0.9):
         scene.collection.objects.link(obj)
         obj["qd_caption"] = cue.text
         viewpoint.pin_to_view(obj, scene, camera, 0.5, top, height)
+        key_shown(obj, frames_of(cue, scene.render.fps / scene.render.fps_base, scene.frame_start), frames)
+        texts.append(obj)
+    return texts
+
+
+def add_values(scene, camera, cues, material, height, x=0.04, y=0.14):
+    """A one-line text for each cue of a deformation's parameters ("t = 0.4"), pinned to the
+    camera's view with its baseline's left end at (x, y) of the frame and its em ``height`` of
+    the frame's height (the readout's place), shown only during its cue; the texts."""
+    frames = list(range(scene.frame_start, scene.frame_end + 1))
+    texts = []
+    for number, cue in enumerate(cues):
+        obj = glyphs.make_text(f"QD Value {number:03d}", typeset.layout(cue.text), material)
+        scene.collection.objects.link(obj)
+        obj["qd_value"] = cue.text
+        viewpoint.pin_to_view(obj, scene, camera, x, y, height)
         key_shown(obj, frames_of(cue, scene.render.fps / scene.render.fps_base, scene.frame_start), frames)
         texts.append(obj)
     return texts

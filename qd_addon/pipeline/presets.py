@@ -33,6 +33,7 @@ class Animated:
     lesson: pacing.Timeline | None
     cues: list
     motion: tuple  # (first, last) scene frame of the motion
+    values: list = field(default_factory=list)  # a deformation's parameters as it runs, as cues (Dirac belts)
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,7 @@ class Preset:
     title: str = ""  # the caption of a preset without a lesson timeline
     rotation_ball: bool = False  # the lead demonstrator's rotation ball beside it (``ball_inset``)
     ball_room: tuple | None = None  # with --rotation-ball: (shift, pull back) of ``ball_inset.beside``, None its own
+    values: Callable | None = None  # values(scene, fps) -> cues of its parameters' values (the Dirac belts)
 
 
 def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=True):
@@ -64,10 +66,14 @@ def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=Tru
     return belt
 
 
-def key(scene, belt, moves, pace):
-    """Key ``moves`` (program text or moves) on a belt from frame 1 at ``pace``; the timeline."""
+def key(scene, belt, moves, pace, group=None, cues_of=None):
+    """Key ``moves`` (program text or moves) on a belt from frame 1 at ``pace``, each caption
+    (``cues_of(timeline)``, default ``captions.cues``) on screen long enough to read
+    (``captions.readable``); the timeline. ``group``: see ``timeline.demonstrator_at``."""
     scene.frame_set(1)
-    return timeline.animate_timeline(belt, scene, moves, pace=pace)
+    return timeline.animate_timeline(
+        belt, scene, moves, group=group, pace=pace, retime=lambda line: captions.readable(line, cues_of)
+    )
 
 
 def _program(text):
@@ -115,12 +121,19 @@ def _solid(name):
         generator = max(orders, key=orders.get)
         n, q = orders[generator], tuple(binary_groups.generators(name)[generator])
         moves = [
-            program.MultiplyBy(generator, turn, caption=_solid_caption(name, turn, n), name=generator, q=q)
+            program.MultiplyBy(generator, turn, caption=f"{name}: turn {turn} of {2 * n}", name=generator, q=q)
             for turn in range(1, 2 * n + 1)
         ]
-        scene.frame_set(1)
-        lesson = timeline.animate_timeline(belt, scene, moves, group=binary_groups.binary_group(name), pace=pace)
-        return [belt], lesson, _with_tricks_named(lesson, captions.cues(lesson), name)
+        moves[n - 1] = replace(
+            moves[n - 1], reached=f"{name}: back after {n} turns, q = \u22121: the belt has a full twist"
+        )
+        moves[-1] = replace(moves[-1], reached=f"{2 * n} turns: the belt is back too, q = 1")
+
+        def named(line):
+            return _with_tricks_named(line, captions.cues(line), name)
+
+        lesson = key(scene, belt, moves, pace, group=binary_groups.binary_group(name), cues_of=named)
+        return [belt], lesson, named(lesson)
 
     return build_solid
 
@@ -146,14 +159,6 @@ def _with_tricks_named(lesson, cues, name):
             during = any(a < end and start < b for a, b in spans)
             named.append(captions.Cue(start, end, trick if during else cue.text))
     return named
-
-
-def _solid_caption(name, turn, n):
-    if turn == n:
-        return f"{name}: back after {n} turns, q = \u22121: the belt has a full twist"
-    if turn == 2 * n:
-        return f"{2 * n} turns: the belt is back too, q = 1"
-    return f"{name}: turn {turn} of {2 * n}"
 
 
 # The 3- and 5-fold turns are about an axis u tilted from the belt's k: each pose is a helix
@@ -188,21 +193,32 @@ def _solid_preset(name):
 def _dirac(action, count, inner, lead, tricks=1.0):
     """A Dirac belts rig (section 3) keyed with ``action`` (a ``qd_addon.kinds.dirac_rig`` function)
     after the lead-in, each phase ``tricks`` times the pace's belt trick long (at least 5 s at a
-    class's pace), captioned ``lead`` during the lead-in and then step by step (``_dirac_cues``)."""
+    class's pace), captioned ``lead`` during the lead-in and then phase by phase (``_dirac_words``),
+    each caption on screen long enough to read (``captions.reading_frames``)."""
+    phases = DIRAC_PHASES[action.__name__]
 
     def build_dirac(scene, pace):
         with bpy.context.temp_override(scene=scene, collection=scene.collection):
             rig = dirac_rig.add_rig(bpy.context, count=count, inner_shape=inner)
-        first = 1 + pace.frames(pace.lead_in_seconds)
+        first = 1 + max(pace.frames(pace.lead_in_seconds), captions.reading_frames(lead, pace.fps))
         scene.frame_set(first)
-        action(rig, scene, frames=pace.frames(tricks * pace.trick_seconds))
+        reading = max(captions.reading_frames(text, pace.fps) for text in phases)
+        action(rig, scene, frames=max(pace.frames(tricks * pace.trick_seconds), reading))
         return [], None, _dirac_cues(rig, scene, first, lead, pace.fps)
 
     return build_dirac
 
 
-DIRAC_STEP = 0.1  # the captions follow t in tenths, s (from -1 to 1) in fifths
+DIRAC_STEP = 0.1  # the values shown: t in tenths, s (from -1 to 1) in fifths
 SUB_T, SUB_S, SUB_0, SUB_1 = "\u209c", "\u209b", "\u2080", "\u2081"  # B\u209c is the paper's B_t
+DIRAC_PHASES = {  # each action's captions, phase by phase
+    "belt_trick": (f"the belt trick B{SUB_T} (eq. 10): the twist turns over",),
+    "unfurl": (
+        f"unfurling B{SUB_S},{SUB_0} (eq. 11): the ball turns 720\u00b0",
+        f"unfurling B{SUB_1},{SUB_T} (eq. 11): the twist undone",
+    ),
+    "spin": ("spinning 720\u00b0, the belts never tangle",),
+}
 
 
 def _stepped(value, step=DIRAC_STEP, signed=False):
@@ -213,30 +229,50 @@ def _stepped(value, step=DIRAC_STEP, signed=False):
 
 
 def _dirac_words(mode, s, t):
-    """The caption of a Dirac deformation at (s, t), one line (clear of the ball): the step
-    (eq. 10 or 11) and where it is."""
+    """The caption of a Dirac deformation in ``mode`` at (s, t), one line (clear of the ball): the
+    step (eq. 10 or 11) and what it does."""
     if mode == "trick":
-        return f"the belt trick B{SUB_T} (eq. 10): the twist turns over, t = {_stepped(t)}"
-    if mode == "unfurl" and t < 1e-9:
-        return f"unfurling B{SUB_S},{SUB_0} (eq. 11): the ball turns 720\u00b0, s = {_stepped(s, 2 * DIRAC_STEP, signed=True)}"
+        return DIRAC_PHASES["belt_trick"][0]
     if mode == "unfurl":
-        return f"unfurling B{SUB_1},{SUB_T} (eq. 11): the twist undone, t = {_stepped(t)}"
-    return f"spinning 720\u00b0, the belts never tangle: t = {_stepped(t)}"
+        return DIRAC_PHASES["unfurl"][0 if t < 1e-9 else 1]
+    return DIRAC_PHASES["spin"][0]
 
 
-def _dirac_cues(rig, scene, first, lead, fps):
-    """The cues of a Dirac rig keyed from frame ``first``: ``lead`` until then, then
-    ``_dirac_words`` of each frame's (mode, s, t), a cue for each run of frames that reads the same."""
-    texts = [
-        lead if frame < first else _dirac_words(*dirac_rig.parameters_at(rig, frame))
-        for frame in range(1, scene.frame_end + 1)
-    ]
+def _dirac_value(mode, s, t):
+    """What a Dirac deformation's parameters read at (s, t): t in tenths ("t = 0.4"), and for the
+    unfurling s in fifths too ("s = +0.2, t = 0.0")."""
+    if mode == "unfurl":
+        return f"s = {_stepped(s, 2 * DIRAC_STEP, signed=True)}, t = {_stepped(t)}"
+    return f"t = {_stepped(t)}"
+
+
+def _runs_of(texts, fps):
+    """A cue for each run of frames (from the scene's frame 1) whose ``texts`` read the same."""
     cues, start = [], 0
     for n in range(1, len(texts) + 1):
         if n == len(texts) or texts[n] != texts[start]:
             cues.append(captions.Cue(round(start * 1000 / fps), round(n * 1000 / fps), texts[start]))
             start = n
     return cues
+
+
+def _dirac_cues(rig, scene, first, lead, fps):
+    """The cues of a Dirac rig keyed from frame ``first``: ``lead`` until then, then
+    ``_dirac_words`` of each frame's (mode, s, t), a cue for each run of frames that reads the same."""
+    return _runs_of(
+        [
+            lead if frame < first else _dirac_words(*dirac_rig.parameters_at(rig, frame))
+            for frame in range(1, scene.frame_end + 1)
+        ],
+        fps,
+    )
+
+
+def _dirac_values(scene, fps):
+    """The values of the scene's Dirac rig at every frame (``_dirac_value``), a cue a run."""
+    rig = next(obj for obj in scene.objects if obj.qd.role == dirac_rig.ROLE)
+    frames = range(1, scene.frame_end + 1)
+    return _runs_of([_dirac_value(*dirac_rig.parameters_at(rig, frame)) for frame in frames], fps)
 
 
 TOUR = (
@@ -296,12 +332,14 @@ PRESETS = {
             "the belt trick in the hollow ball: B_t, t from 0 to 1 (figure 3, global form)",
             _dirac(dirac_rig.belt_trick, 1, "SPHERE", "the belt trick B\u209c: one belt in the hollow ball"),
             look=BALL,
+            values=_dirac_values,
         ),
         Preset(
             "unfurl",
             "the unfurling: a 720-degree twist removed without moving either end (figure 5)",
             _dirac(dirac_rig.unfurl, 1, "SPHERE", "the unfurling: a 720\u00b0 twist removed"),
             look=BALL,
+            values=_dirac_values,
             best=0.75,
         ),
         Preset(
@@ -309,6 +347,7 @@ PRESETS = {
             "a cube on 8 belts spun through 720 degrees; the belts never tangle",
             _dirac(dirac_rig.spin, 8, "CUBE", "orientation entanglement: a cube on 8 belts", tricks=2.0),
             look=BALL,
+            values=_dirac_values,
             best=0.35,
         ),
     )
@@ -357,7 +396,9 @@ FOLLOW_SEGMENTS = (  # (a turn or a hold, its caption), one between each two key
 def _follow(scene, pace):
     """An object keyed with a quaternion flip and a follower's belt beside it: the flip turns it
     the long way (the belt twists 300 degrees), then the same keys made continuous
-    (``core.lift.continuous``, as qd.make_quaternion_continuous does) turn it the short way."""
+    (``core.lift.continuous``, as qd.make_quaternion_continuous does) turn it the short way. Each
+    caption stays long enough to read (``captions.reading_frames``): a hold lasts longer, a turn
+    keeps its speed and its caption shows first over the still object before it."""
     with bpy.context.temp_override(scene=scene, collection=scene.collection):
         bpy.ops.mesh.primitive_monkey_add(size=0.5)
         bpy.ops.object.shade_smooth()
@@ -368,12 +409,17 @@ def _follow(scene, pace):
     turned = quat.from_axis_angle(FOLLOW_AXIS, math.radians(60.0))
     flipped = [quat.ONE, -turned, -turned, quat.ONE]  # as keyed: the second and third on the far side
     keys = [*flipped, *lift.continuous(flipped)]
-    frame = 1 + pace.frames(pace.lead_in_seconds)
+    lead = "an object keyed with quaternions, and its belt"
+    frame = 1 + max(pace.frames(pace.lead_in_seconds), captions.reading_frames(lead, pace.fps))
     to_ms = lambda f: round((f - 1) * 1000 / pace.fps)  # noqa: E731
-    cues = [captions.Cue(0, to_ms(frame), "an object keyed with quaternions, and its belt")]
+    cues = [captions.Cue(0, to_ms(frame), lead)]
     for q, (kind, caption) in zip(keys, (("", ""), *FOLLOW_SEGMENTS)):
         if kind:
-            start, frame = frame, frame + pace.frames(FOLLOW_TURN_SECONDS if kind == "turn" else FOLLOW_HOLD_SECONDS)
+            reading = captions.reading_frames(caption, pace.fps)
+            length = pace.frames(FOLLOW_TURN_SECONDS if kind == "turn" else FOLLOW_HOLD_SECONDS)
+            start, frame = frame, frame + max(length, reading)
+            if kind == "turn" and reading > length:  # still until the turn, which keeps its speed
+                source.keyframe_insert("rotation_quaternion", frame=frame - length)
             cues.append(captions.Cue(to_ms(start), to_ms(frame), caption))
         source.rotation_quaternion = tuple(q)
         source.keyframe_insert("rotation_quaternion", frame=frame)
@@ -465,8 +511,12 @@ def animate(scene, preset, pace, at_least_seconds=0.0):
     if cues is None:
         cues = captions.cues(lesson) if lesson is not None else [captions.Cue(0, length_ms, preset.title)]
     cues = [*cues[:-1], replace(cues[-1], end=length_ms)]  # the last caption stays to the end
-    first = 1 + (lesson.segments[0].end - 1 if lesson is not None else pace.frames(pace.lead_in_seconds))
-    return Animated(belts, lesson, cues, (min(first, last), last))
+    values = preset.values(scene, pace.fps) if preset.values is not None else []
+    if lesson is not None:
+        first = lesson.segments[0].end
+    else:  # the motion starts where the lead-in's caption ends
+        first = 1 + (round(cues[0].end * pace.fps / 1000) if len(cues) > 1 else pace.frames(pace.lead_in_seconds))
+    return Animated(belts, lesson, cues, (min(first, last), last), values)
 
 
 def cues_between(animated, start, end, fps, cues=None):

@@ -113,6 +113,7 @@ def build_scene(options):
     text_material = materials.flat("QD Readout", (0.004, 0.004, 0.006, 1.0))
     _add_readouts(scene, camera, animated.belts, text_material)
     caption_texts.add(scene, camera, animated.cues, text_material)
+    caption_texts.add_values(scene, camera, animated.values, text_material, READOUT_HEIGHT)
     inset.add_all(scene, camera, animated.belts, look.inset)
     if ball:
         ball_inset.check_one_demonstrator(preset.name, animated.belts)

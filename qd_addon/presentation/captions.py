@@ -17,7 +17,7 @@ milliseconds, computed once per frame boundary, so WebVTT and SRT carry identica
 import html
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -128,6 +128,14 @@ class _Words:
             self.tricked = False
         return text
 
+    def turning(self, segment, first, last):
+        """The text while the tag turns over frames [first, last) of ``segment``: ``moving``'s, and
+        for a hold whose twist unwinds there to none (after its belt trick) what the readout shows."""
+        move, w = segment.move, self.timeline.w
+        if isinstance(move, Hold) and last > first and np.linalg.norm(w[last - 1]) < 1e-6 < np.linalg.norm(w[first]):
+            return f"holding {signed(move.axis)}: the twist unwinds, the exponent shrinks to 0"
+        return self.moving(segment)
+
     @staticmethod
     def moving(segment):
         move = segment.move
@@ -158,9 +166,12 @@ def _segment_cues(timeline):
         parts, edge = [], segment.start
         for a, b in segment.tricks:
             b = min(b, segment.still)  # a trick that ends the move ends on the state reached
-            parts += [(edge, a, words.moving(segment)), (a, b, words.trick(segment, a))]
+            parts += [(edge, a, words.turning(segment, edge, a)), (a, b, words.trick(segment, a))]
             edge = b
-        parts += [(edge, segment.still, words.moving(segment)), (segment.still, segment.end, held)]
+        parts += [
+            (edge, segment.still, words.turning(segment, edge, segment.still + 1)),
+            (segment.still, segment.end, held),
+        ]
         move = segment.move
         if move is not None and move.caption is not None:
             parts = [(segment.start, segment.end, move.caption)]
@@ -182,6 +193,59 @@ def _segment_cues(timeline):
 def cues(timeline: Timeline) -> list[Cue]:
     """The cues of a timeline: one or more a segment, in order, contiguous, covering the movie."""
     return [cue for segment_cues in _segment_cues(timeline) for cue in segment_cues]
+
+
+# --- reading time -------------------------------------------------------------------------
+
+READING_RATE = 15.0  # characters a second: between Netflix's 17 for adults and 13 for children
+SHORTEST_CAPTION_SECONDS = 2.0  # the least a caption stays in educational media (DCMP)
+_MAX_READINGS = 8
+
+
+def reading_seconds(text: str) -> float:
+    """How long a caption stays on screen at least: its characters (its lines joined by spaces)
+    at READING_RATE a second, and never less than SHORTEST_CAPTION_SECONDS."""
+    return max(SHORTEST_CAPTION_SECONDS, len(" ".join(lines_of(text))) / READING_RATE)
+
+
+def reading_milliseconds(text: str) -> int:
+    """``reading_seconds`` in whole milliseconds, rounded up (as a cue's times are written)."""
+    return math.ceil(round(reading_seconds(text) * 1000, 6))
+
+
+def reading_frames(text: str, fps: float) -> int:
+    """The frames that show a caption for at least ``reading_milliseconds`` wherever it starts
+    (each of its times rounded to a millisecond)."""
+    return math.ceil((reading_milliseconds(text) + 1) * fps / 1000 - 1e-9)
+
+
+def readable(timeline: Timeline, cues_of: Callable[[Timeline], list[Cue]] | None = None) -> Timeline:
+    """The timeline with its still frames added where a caption is too short to read
+    (``reading_seconds``): a caption of a state held (the lead-in's included) holds it longer; a
+    caption of a move, or of a run of one (a turn after a belt trick), shows first over the state
+    before it, still, and the tag then moves at its speed. ``cues_of(timeline)``: the captions
+    (default ``cues``; a preset that renames some passes its own). Narrated (``Pace.narration``),
+    the teacher's cues set the time and nothing is added. ValueError past ``pace.max_frames``."""
+    cues_of = cues if cues_of is None else cues_of
+    if timeline.pace.narration:
+        return timeline
+    fps = timeline.pace.fps
+    for _ in range(_MAX_READINGS):  # each pass holds every short caption long enough; the next checks
+        holds = []
+        for cue in cues_of(timeline):
+            short = reading_milliseconds(cue.text) - (cue.end - cue.start)
+            if short <= 0:
+                continue
+            first, last = (round(ms * fps / 1000) for ms in (cue.start, cue.end))
+            count = math.ceil(short * fps / 1000)
+            while _milliseconds(last + count, fps) - cue.start < reading_milliseconds(cue.text):
+                count += 1
+            still = bool(np.all(timeline.w[first:last] == timeline.w[first]))
+            holds.append((last, count, False) if still or first == 0 else (first, count, True))
+        if not holds:
+            return timeline
+        timeline = timeline.held_longer(holds)
+    raise RuntimeError(f"captions still too short to read after {_MAX_READINGS} passes")  # pragma: no cover
 
 
 def chapters(timeline: Timeline) -> list[tuple[float, str]]:

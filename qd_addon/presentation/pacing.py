@@ -148,6 +148,42 @@ class Timeline:
         changed[1:] = np.any(self.w[1:] != self.w[:-1], axis=1)
         return changed
 
+    def held_longer(self, holds: Iterable[tuple[int, int, bool]]) -> "Timeline":
+        """The timeline with still frames added, the moves keeping their frames (and speed): for
+        each (frame, count, later) of ``holds``, ``count`` copies of the state at ``frame - 1``
+        inserted before ``frame`` (1 <= frame <= frames), as part of what starts there (``later``:
+        the still before a move or a run of it, under its caption) or of what ends there (a hold
+        made longer). ValueError past ``pace.max_frames``."""
+        holds = sorted((frame, count, later) for frame, count, later in holds if count > 0)
+        if any(not 1 <= frame <= self.frames for frame, _, _ in holds):
+            raise ValueError(f"a hold is added before a frame from 1 to {self.frames}: {holds}")
+        frames = self.frames + sum(count for _, count, _ in holds)
+        if frames > self.pace.max_frames:
+            raise ValueError(
+                f"the movie would pass {self.pace.max_frames} frames ({self.pace.fps:g} fps) with its captions "
+                f"held long enough to read: shorten the program, its captions or the durations"
+            )
+        repeats = np.ones(self.frames, dtype=int)
+        for frame, count, _ in holds:
+            repeats[frame - 1] += count
+
+        def moved(boundary):
+            return boundary + sum(
+                count for frame, count, later in holds if boundary > frame or (boundary == frame and not later)
+            )
+
+        segments = tuple(
+            replace(
+                segment,
+                start=moved(segment.start),
+                still=moved(segment.still),
+                end=moved(segment.end),
+                tricks=tuple((moved(a), moved(b)) for a, b in segment.tricks),
+            )
+            for segment in self.segments
+        )
+        return Timeline(self.pace, np.repeat(self.w, repeats, axis=0), np.repeat(self.q, repeats, axis=0), segments)
+
 
 def tag_points(
     w: VectorLike | Sequence[VectorLike], points: Sequence[VectorLike] | np.ndarray = TAG_POINTS, length: float = 1.0

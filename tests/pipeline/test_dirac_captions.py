@@ -1,6 +1,6 @@
 """The Dirac belts' and the solids' captions follow their steps: the shown caption names B_t or
-B_{s,t} (typeset with a lowered subscript) and the value of t or s Blender's evaluated rig has,
-and a solid's belt trick is named while it runs."""
+B_{s,t} (typeset with a lowered subscript), the values shown at the readout's place are those of
+t and s Blender's evaluated rig has, and a solid's belt trick is named while it runs."""
 
 import math
 import re
@@ -17,10 +17,11 @@ def build(program):
     return built, animated
 
 
-def shown(built, frame):
-    """The caption objects shown at ``frame``: (the cue's text, the typeset text) of each."""
+def shown(built, frame, key="qd_caption"):
+    """The caption objects (or with ``key`` "qd_value", the values) shown at ``frame``: (the
+    cue's text, the typeset text) of each."""
     built.frame_set(frame)
-    return [(obj["qd_caption"], obj["qd_text"]) for obj in built.objects if "qd_caption" in obj and not obj.hide_render]
+    return [(obj[key], obj["qd_text"]) for obj in built.objects if key in obj and not obj.hide_render]
 
 
 def rig_of(built):
@@ -36,23 +37,29 @@ def value_of(text, name):
     "program, name, step, formula",
     [("belt-trick", "t", 0.1, "B_t"), ("unfurl", "s", 0.2, "B_s,0"), ("unfurl", "t", 0.1, "B_1,t")],
 )
-def test_a_dirac_movies_caption_shows_where_its_deformation_is(program, name, step, formula):
+def test_a_dirac_movie_shows_where_its_deformation_is(program, name, step, formula):
+    """The caption names the step while it runs; the value beside it, at the readout's place, is
+    the one Blender's evaluated rig has, to a tenth of t (a fifth of s)."""
     built, _ = build(program)
     rig, seen = rig_of(built), set()
     for frame in range(built.frame_start, built.frame_end + 1, 3):
         ((cue, typeset_text),) = shown(built, frame)
-        if f"{name} = " not in cue or formula not in typeset_text:
+        ((value_text, _),) = shown(built, frame, "qd_value")
+        if formula not in typeset_text:
             continue
-        assert "_" not in cue  # the subtitles carry Unicode's subscripts, not a literal B_t
+        assert "_" not in cue and " = " not in cue  # Unicode's subscripts in the subtitles; no value
         value = getattr(rig.qd_dirac, name)  # Blender's evaluated property, from the rig's F-curves
-        assert value_of(cue, name) == pytest.approx(math.floor(value / step + 1e-6) * step, abs=1e-9), (frame, cue)
-        seen.add(value_of(cue, name))
+        assert value_of(value_text, name) == pytest.approx(math.floor(value / step + 1e-6) * step, abs=1e-9)
+        seen.add(value_of(value_text, name))
     assert len(seen) >= (1.0 / step if name == "t" else 2.0 / step)  # the value shown as it runs
 
 
-def test_a_dirac_movies_captions_stay_long_enough_to_read():
-    _, animated = build("belt-trick")
-    assert len(animated.cues) >= 11 and min(cue.end - cue.start for cue in animated.cues) >= 300
+def test_a_dirac_movies_values_stay_at_the_readouts_place_one_at_a_time():
+    built, animated = build("belt-trick")
+    assert len(animated.values) >= 11 and min(cue.end - cue.start for cue in animated.values) >= 300
+    assert len(animated.cues) == 2  # the lead-in's caption, then the trick's, each long enough to read
+    for frame in (1, built.frame_end // 2, built.frame_end):
+        assert len(shown(built, frame, "qd_value")) == 1
 
 
 @pytest.mark.parametrize("solid", ["cube", "tetrahedron"])

@@ -29,13 +29,19 @@ def test_the_flip_turns_the_long_way_and_the_fixed_keys_the_short_way(built):
 
 
 def test_the_keys_of_both_halves_are_the_same_rotations_only_the_first_half_flipped(built):
-    scene, _, belt = built
+    scene, animated, belt = built
     (owner,) = quaternion_curves.quaternion_curves(belt.qd.follow_source)
-    frames = quaternion_curves.key_frames(owner)
+    every = quaternion_curves.key_frames(owner)
+    # the keys of the story, where its captions change; a still before a turn while its caption is
+    # read repeats the key before it
+    steps = {round(1 + cue.start * 30 / 1000) for cue in animated.cues[1:]} | {max(every)}
+    frames = [frame for frame in every if frame in steps]
     keys = quaternion_curves.evaluate(owner, frames)
+    assert len(keys) == 8 and len(every) > 8
     np.testing.assert_allclose(np.abs(np.sum(keys[:4] * keys[4:], axis=1)), 1.0, atol=1e-6)
     flips = quaternion_curves.find_flips(owner)
-    assert [(flip.before, flip.frame) for flip in flips] == [(frames[0], frames[1]), (frames[2], frames[3])]
+    before = {frame: every[every.index(frame) - 1] for frame in frames[1:]}  # the key just before
+    assert [(flip.before, flip.frame) for flip in flips] == [(before[frames[1]], frames[1]), (frames[2], frames[3])]
     assert all(flip.turn == pytest.approx(math.radians(300.0), abs=1e-3) for flip in flips)
 
 

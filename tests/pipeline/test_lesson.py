@@ -113,9 +113,13 @@ def test_a_class_pace_turns_resets_and_holds(program):
     moving |= np.linalg.norm(np.diff(geodesics, axis=0), axis=1) > 1e-7  # a belt trick with the tag still
     angular = np.array([a.rotation_difference(b).angle for a, b in zip(rotations, rotations[1:])])
     angular = np.minimum(angular, 2 * math.pi - angular)  # q and -q: the same rotation
-    runs = motion_runs(moving, bridge=FPS // 2)
-    moves = [segment.move for segment in lesson.segments[1:] if not isinstance(segment.move, Pause)]
-    assert len(runs) == len(moves)
+    segments = [segment for segment in lesson.segments[1:] if not isinstance(segment.move, Pause)]
+    moves = [segment.move for segment in segments]
+    # a move's motion: its runs (a still inside it, after a belt trick while a caption is read, joined)
+    runs = []
+    for segment in segments:
+        inside = [(a, b) for a, b in motion_runs(moving, bridge=FPS // 2) if segment.start <= a + 1 <= segment.still]
+        runs.append((inside[0][0], inside[-1][1]))
     holds = [(b - a) / FPS for (_, a), (b, _) in zip(runs, runs[1:])] + [(len(moving) - runs[-1][1]) / FPS]
     assert min(holds) >= 2.5
     turns = [(run, move) for run, move in zip(runs, moves) if not isinstance(move, Reset)]

@@ -265,9 +265,12 @@ def frame_box_of(scene, obj):
 
 
 def times_k_frames(animated):
-    """Frames through the tour's first x k: its start, a quarter, halfway, three quarters, its end."""
-    segment = next(s for s in animated.lesson.segments if getattr(s.move, "axis", None) == "k")
-    return [1 + round(segment.start + f * (segment.still - segment.start)) for f in (0.0, 0.25, 0.5, 0.75, 1.0)]
+    """Frames through the tour's first x k: its start, a quarter, halfway, three quarters, its end
+    (the turn itself, after the still while its caption is read)."""
+    lesson = animated.lesson
+    segment = next(s for s in lesson.segments if getattr(s.move, "axis", None) == "k")
+    start = next(n for n in range(segment.start, segment.still) if np.any(lesson.w[n] != lesson.w[n - 1])) - 1
+    return [1 + round(start + f * (segment.still - start)) for f in (0.0, 0.25, 0.5, 0.75, 1.0)]
 
 
 @pytest.mark.parametrize(

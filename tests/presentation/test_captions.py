@@ -118,7 +118,7 @@ def test_holds_and_tricks():
         "q = 1",
         "holding k",
         "belt trick: k\u00b2 = (\u2212k)\u00b2",
-        "holding k",
+        "holding k: the twist unwinds, the exponent shrinks to 0",
         "k\u2074 = 1\nback to 1 after 720\u00b0",
     ]
     texts = [cue.text for cue in cues(timeline("-j -j trick hold:i:90"))]
@@ -127,6 +127,25 @@ def test_holds_and_tricks():
     for program in ("i -i k k reset", "i i -i -i"):  # no trick: a twist undone, not a 720-degree turn
         assert "after 720" not in " ".join(cue.text for cue in cues(timeline(program)))
     assert cues(timeline("i i i i"))[-1].text == "(\u2212i) i = 1\nback to 1 after 720\u00b0"
+
+
+@pytest.mark.parametrize("program", ["hold:k:720", "k k hold:k:360", "-i -i hold:-i:360"])
+def test_after_the_belt_trick_the_hold_is_captioned_by_what_the_readout_shows(program):
+    """The trick ends on -pi u exactly (u the key held); from there, while the caption says the
+    twist unwinds and the exponent shrinks to 0, the readout's exponent is |w| along -u
+    (e^{-|w| u}), shrinking at every frame the tag moves, to 0 on the frame it ends (where the
+    state reached is shown)."""
+    line = timeline(program)
+    axis = program.split(":")[1]
+    u = quat.axis_vector(axis)
+    (cue,) = [cue for cue in cues(line) if "unwinds" in cue.text]
+    assert cue.text == f"holding {axis.replace('-', chr(0x2212))}: the twist unwinds, the exponent shrinks to 0"
+    first, last = (round(ms * line.pace.fps / 1000) for ms in (cue.start, cue.end))
+    np.testing.assert_allclose(line.w[first - 1], -np.pi * u, atol=1e-12)  # where the trick ends
+    assert np.all(line.q[first - 1] == [-1, 0, 0, 0])
+    lengths = np.linalg.norm(line.w[first - 1 : last + 1], axis=1)
+    np.testing.assert_allclose(line.w[first - 1 : last + 1], -lengths[:, None] * u, atol=1e-12)
+    assert np.all(np.diff(lengths) <= 0) and lengths[-1] < 1e-9
 
 
 def test_user_captions_replace_or_add():
