@@ -45,15 +45,15 @@ def pytest_unconfigure(config):
     end_bpy_module_process(_exit_status)
 
 
-NAMED_ONLY = ("web", "blender_binary")
+NAMED_ONLY = ("web", "blender_binary", "players")
 
 
 def pytest_ignore_collect(collection_path, config):
-    """Two folders of tests run only when named on the command line (the folder or a file in
+    """Three folders of tests run only when named on the command line (the folder or a file in
     it), never in the default run, and are never skipped: tests/web needs Chromium (run after
     scripts/setup_web_tests.sh), tests/blender_binary drives Debian's Blender in a chroot (root,
-    2 GB, minutes: `bash scripts/debian_blender.sh test`). `.ci/run` runs both after the bpy
-    suites; named without what they need, they fail."""
+    2 GB, minutes: `bash scripts/debian_blender.sh test`), tests/players Debian's mpv and VLC.
+    `.ci/run` runs them after the bpy suites; named without what they need, they fail."""
     if collection_path.name not in NAMED_ONLY or collection_path.parent != config.rootpath / "tests":
         return None
     named = [(config.invocation_params.dir / arg.split("::")[0]).resolve() for arg in config.args]

@@ -10,9 +10,10 @@ import numpy as np
 
 SIZE = 640, 360
 # The lesson "i j" at a pace of its own, the same whatever the defaults: at 10 frames a second
-# i turns over frames 1-5 and is held over 6-15, when j begins; HELD is a frame of that hold.
+# 1 is held over frames 1-20 (its caption read for 2 s), x i's caption is read over 21-35, i turns
+# over 36-40 and is held over 41-60, when j begins; HELD is a frame of that hold.
 PACE = ["--program", "i j", "--multiply-seconds", "0.5", "--hold-seconds", "1", "--fps", "10"]
-FRAMES, HELD = 18, 12
+FRAMES, HELD = 52, 46
 CHAPTERS = ["q = 1", "q = i"]
 FFMPEG = imageio_ffmpeg.get_ffmpeg_exe()
 

@@ -23,6 +23,7 @@ left as it was. ``twin_parts`` returns the pieces, ``page`` assembles them,
 """
 
 import base64
+import contextlib
 import functools
 import gzip
 import hashlib
@@ -736,24 +737,40 @@ def check_page(html, frame_count):
 def write(
     scene, path, title, caption="", cues=None, readout=readout_text, frame_done=lambda: None, phase=lambda text: None
 ):
-    """Write the twin of ``scene`` to ``path`` (.html) and its captions beside it (.vtt) through
-    ``safe_write``: each under a temporary name beside it, read back and checked, then both
-    renamed into place together (a failure, or a signal, leaves both previous files as they
+    """Write the twin of ``scene`` to ``path`` (.html) and its captions (.vtt) in the captions
+    folder beside it (``captions.subtitle_file``: captions/x.vtt, where no player loads them by
+    itself for a movie of the same name) through ``safe_write``: each under a temporary name
+    beside it, read back and checked, then both renamed into place together (a failure, or a signal, leaves both previous files as they
     were and no temporary behind). Returns the paths. ValueError for a scene too long to export
     or three.js damaged, ``safe_write.NotOurs`` for something at either path that is not a file
     (nothing is written then); ``safe_write.WriteFailed`` naming the path and the cause.
     ``frame_done`` and ``phase``: see ``twin_parts``."""
     path = Path(path)
-    vtt_path = path.with_suffix(".vtt")
+    vtt_path = captions.subtitle_file(path, ".vtt")
     problem = three_problem()
     if problem:
         raise ValueError(problem)
+    folder = vtt_path.parent
+    if folder.exists() and not folder.is_dir():
+        raise safe_write.NotOurs(f"{folder} is not a folder for the captions: move it away or choose another path")
     for target in (path, vtt_path):
         safe_write.check_in_the_way(target)
     parts = twin_parts(scene, caption, cues, readout, frame_done, phase)
     html = page(parts, title)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    frame_count = scene.frame_end - scene.frame_start + 1
+    made = [each for each in (folder, *folder.parents) if not each.exists()]
+    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        _write_both(path, html, vtt_path, parts.vtt, scene.frame_end - scene.frame_start + 1)
+    except BaseException:
+        for empty in made:  # the folders made for them, left as they were
+            with contextlib.suppress(OSError):
+                empty.rmdir()
+        raise
+    return [path, vtt_path]
+
+
+def _write_both(path, html, vtt_path, vtt, frame_count):
+    """The page and its captions, each written, read back and checked, renamed together."""
     with safe_write.together():
         with safe_write.writing(path) as partial:
             partial.write_text(html, encoding="utf-8")
@@ -763,8 +780,7 @@ def write(
                 raise safe_write.Damaged(str(error)) from None
             safe_write.replace(partial, path)
         with safe_write.writing(vtt_path) as partial:
-            partial.write_text(parts.vtt, encoding="utf-8")
-            if captions.parse_subtitles(partial.read_text(encoding="utf-8")) != captions.parse_subtitles(parts.vtt):
+            partial.write_text(vtt, encoding="utf-8")
+            if captions.parse_subtitles(partial.read_text(encoding="utf-8")) != captions.parse_subtitles(vtt):
                 raise safe_write.Damaged("the captions do not read back as written")
             safe_write.replace(partial, vtt_path)
-    return [path, vtt_path]

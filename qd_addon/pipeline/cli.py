@@ -1,13 +1,16 @@
 """What the command-line tools share: exit statuses (one line and status 2 for bad input or an
 output another run holds, 1 for a failure, 130 and 143 for SIGINT and SIGTERM), the arguments
-under ``blender -b -P``, WxH sizes, images written under a temporary name, read back and renamed
-when complete, and the way out of a process. No bpy here."""
+under ``blender -b -P``, Blender's own log lines kept out of the terminal, WxH sizes, images
+written under a temporary name, read back and renamed when complete, and the way out of a
+process. No bpy here."""
 
 import argparse
+import contextlib
 import os
 import re
 import struct
 import sys
+import tempfile
 import zlib
 
 import numpy as np
@@ -49,6 +52,46 @@ def run(program, main, argv):
     finally:
         safe_write.discard_all()
         safe_write.restore_signals(previous)
+
+
+@contextlib.contextmanager
+def quiet(verbose):
+    """Blender's own log lines (a line a frame written, the GPU's warnings) kept out of the
+    terminal unless ``verbose``: file descriptors 1 and 2 go to a scratch file for the block,
+    while Python's own output (progress, errors) still reaches the terminal."""
+    if verbose:
+        yield
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
+    streams = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = (_onto(stream, saved) for stream in streams)
+    with tempfile.TemporaryFile() as log:
+        for fd in saved:
+            os.dup2(log.fileno(), fd)
+        try:
+            yield
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            for fd, copy in saved.items():
+                os.dup2(copy, fd)
+                os.close(copy)
+            for stream, original in zip((sys.stdout, sys.stderr), streams):
+                if stream is not original:
+                    stream.close()
+            sys.stdout, sys.stderr = streams
+
+
+def _onto(stream, saved):
+    """A Python stream writing to the file descriptor 1 or 2 moved onto its saved copy; any
+    other stream (a test's capture) as it is."""
+    try:
+        fd = stream.fileno()
+    except (AttributeError, OSError, ValueError):
+        return stream
+    return os.fdopen(os.dup(saved[fd]), "w", buffering=1) if fd in saved else stream
 
 
 def one_line(text):

@@ -4,7 +4,8 @@
 A farm renders a baked scene in chunks on many workers, into one folder, and leaves out the
 holds (frames that render like the one before them). The join plan says what a movie of the
 folder needs beyond the frames: the frame rate and size, which rendered frame each movie frame
-shows (the holds linked), the captions' cues and the chapter marks. Every chunk writes the same plan,
+shows (the holds linked), the captions' cues (and whether they are burnt into the frames or go
+into the movie's own subtitle track) and the chapter marks. Every chunk writes the same plan,
 the whole animation's, so any chunk's folder can be joined once every frame is in.
 
 The bundle is a job template in Open Job Description's 2023-09 format with the TASK_CHUNKING
@@ -38,7 +39,10 @@ ENTRIES = {"farm_chunk.py": "farm_chunk", "render_movie.py": "render"}  # a step
 ENTRY = '''"""A qd render-farm bundle's {script}: runs qd_addon.pipeline.{module}, carried beside it."""
 
 import sys
+import warnings
 from pathlib import Path
+
+warnings.simplefilter("ignore", BytesWarning)  # a Python with the bpy module takes -b for its bytes warnings
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the bundle's qd_addon: Blender's -P does not add it
 
@@ -54,9 +58,11 @@ BUNDLE_NAMES = {TEMPLATE, "parameter_values.yaml", "scene.blend", output.JOIN_PL
 }
 
 
-def join_plan(scene, animated, with_chapters, narration=None):
+def join_plan(scene, animated, with_chapters, narration=None, soft=False):
     """The whole animation's join plan (see the module docstring), as a dict; its cues the
-    ``narration``'s (cues, such as a teacher's WebVTT) where given, as the local movie's."""
+    ``narration``'s (cues, such as a teacher's WebVTT) where given, as the local movie's;
+    ``soft``: the frames carry no captions and the movie's subtitle track does (``--captions
+    soft``)."""
     first, last = scene.frame_start, scene.frame_end
     fps = scene.render.fps / scene.render.fps_base
     frames = list(range(first, last + 1))
@@ -71,6 +77,7 @@ def join_plan(scene, animated, with_chapters, narration=None):
         "first": first,
         "shows": shows,
         "cues": [[cue.start, cue.end, cue.text] for cue in cues],
+        "captions": "soft" if soft else "burnt",
         "chapters": presets.chapters(animated, first, last, fps) if with_chapters else None,
     }
 
@@ -80,7 +87,8 @@ def plan_text(plan):
 
 
 PLAN_BYTES_MAX = 64 << 20  # a plan of 36,000 frames, each with a cue of 200 characters, is under 16 MB
-PLAN_FIELDS = ("format", "fps", "size", "first", "shows", "cues", "chapters")
+PLAN_FIELDS = ("format", "fps", "size", "first", "shows", "cues", "captions", "chapters")
+CAPTIONS = ("burnt", "soft")  # in the frames, or in the movie's subtitle track
 SIZE_RANGE = (16, 8192)  # a frame's sides, as --resolution allows
 TEXT_MAX = 10_000  # characters in a cue's text or a chapter's title
 
@@ -135,7 +143,8 @@ def _shown(value):
 def plan_problem(plan, max_frames):
     """What is wrong with a join plan, or None: each field's type and range (fps 1 to 240,
     sides 16 to 8192, frames within Blender's, a frame showing itself or the frame before's,
-    cues and chapters in order within the movie, texts of 1 to TEXT_MAX characters)."""
+    cues and chapters in order within the movie, texts of 1 to TEXT_MAX characters, the
+    captions burnt or soft)."""
     if not isinstance(plan, dict):
         return f"it holds {type(plan).__name__}, not a plan's fields"
     if plan.get("format") != PLAN_FORMAT:
@@ -161,6 +170,8 @@ def plan_problem(plan, max_frames):
             _whole(shown, first, first + number) and shown in (first + number, shows[number - 1] if number else first)
         ):
             return f"movie frame {number + 1} shows {_shown(shown)}: expected frame {first + number} or the one the frame before shows"
+    if plan["captions"] not in CAPTIONS:
+        return f"its captions are {_shown(plan['captions'])}, not 'burnt' or 'soft'"
     milliseconds = round(len(shows) * 1000 / fps)
     return _cues_problem(plan["cues"], milliseconds) or _chapters_problem(plan["chapters"], milliseconds / 1000)
 
@@ -259,11 +270,16 @@ def _filled(numbers, gap):
 def join(folder, out, max_frames, verbose=False, audio=None, audio_seconds=None):
     """The movie ``out`` with its subtitles from the frames in ``folder`` and its join plan, with
     the recording ``audio`` (lasting ``audio_seconds``) as its sound if given; UsageError naming
-    the missing or damaged frames, or a recording longer than the frames, before any work.
+    the missing or damaged frames, a recording longer than the frames, or a subtitle track (the
+    plan's captions soft) with no ffmpeg to write it, before any work.
     Frames of an odd width or height lose their last column or row (H.264 needs even sides), as
     the local movie is rendered a pixel smaller."""
     plan = read_plan(folder / output.JOIN_PLAN, max_frames, f"--join {folder}: {output.JOIN_PLAN}")
     shows, fps = plan["shows"], plan["fps"]
+    cues = [captions.Cue(*cue) for cue in plan["cues"]]
+    soft = cues if plan["captions"] == "soft" else None
+    if soft and not output.can_add_subtitle_track():
+        raise UsageError(f"--join {folder}: its captions go into the movie's subtitle track, and there is no ffmpeg")
     if audio_seconds is not None and audio_seconds > (len(shows) + 1) / fps:
         raise UsageError(
             f"--audio {audio}: the recording lasts {audio_seconds:g} s, the frames {len(shows) / fps:g} s: render "
@@ -298,9 +314,10 @@ def join(folder, out, max_frames, verbose=False, audio=None, audio_seconds=None)
             even,
             chapters,
             audio,
+            soft=soft,
         )
         safe_write.replace(partial, out)
-    output.write_subtitles(out, [captions.Cue(*cue) for cue in plan["cues"]])
+    output.write_subtitles(out, cues)
     return len(frames)
 
 
@@ -392,7 +409,7 @@ def write_bundle(scene, plan, folder, movie_name, chunk_size, verbose=False, aud
             raise UsageError(
                 f"the bundle's {name} would be {len(value)} characters, past the {PARAMETER_TEXT_MAX} a job takes"
             )
-    template = job_template(movie_name, defaults, sound)
+    template = job_template(movie_name, defaults, sound, verbose)
     values = {"parameterValues": [{"name": name, "value": value} for name, value in defaults.items()]}
     with safe_write.writing(folder, folder=True) as partial:
         with output.quiet(verbose):
@@ -442,7 +459,7 @@ PARAMETERS = (
     ("OutputDir", "PATH", "where the frames (OutputDir/frames) and the movie go"),
     ("Frames", "STRING", "the frames to render (the holds are joined from the frame they repeat)"),
     ("ChunkSize", "INT", "frames a Render task renders in one Blender process"),
-    ("MovieName", "STRING", "the movie's name: OutputDir/MovieName.mp4, .vtt and .srt"),
+    ("MovieName", "STRING", "the movie's name: OutputDir/MovieName.mp4, OutputDir/captions/MovieName.vtt and .srt"),
 )
 
 
@@ -457,9 +474,11 @@ def _parameter(name, kind, description, default):
     return definition
 
 
-def job_template(title, defaults, sound=None):
+def job_template(title, defaults, sound=None, verbose=False):
     """The job template (a dict): Render in chunks, then Join (muxing the bundle's ``sound``, a
-    file name, if given); every parameter defaulting to ``defaults``."""
+    file name, if given); every parameter defaulting to ``defaults``; its steps show Blender's own
+    lines only if ``verbose`` (the bundle written with --verbose)."""
+    shown = ["--verbose"] if verbose else []
     frames = "{{Param.OutputDir}}/frames"
     join = ["--join", frames, "--out", "{{Param.OutputDir}}/{{Param.MovieName}}.mp4"]
     if sound is not None:
@@ -489,13 +508,14 @@ def job_template(title, defaults, sound=None):
                         "{{Task.Param.Frame}}",
                         frames,
                         f"{{{{Param.BundleDir}}}}/{output.JOIN_PLAN}",
+                        *shown,
                     ],
                 ),
             },
             {
                 "name": "Join",
                 "dependencies": [{"dependsOn": "Render"}],
-                "script": _blender_script("render_movie.py", join),
+                "script": _blender_script("render_movie.py", [*join, *shown]),
             },
         ],
     }

@@ -7,6 +7,7 @@ renamed over the previous output (see ``safe_write``); a failure keeps the previ
 import contextlib
 import errno
 import fractions
+import io
 import os
 import re
 import shutil
@@ -23,7 +24,7 @@ from .. import safe_write
 from ..presentation import captions
 from . import engines, regions
 from .bake import bake_scene
-from .cli import UsageError
+from .cli import UsageError, quiet
 from .holds import distinct_frames
 from .progress import Progress
 
@@ -123,46 +124,6 @@ def render_size(scene):
     )
 
 
-@contextlib.contextmanager
-def quiet(verbose):
-    """Blender's own log lines (a line a frame written, the GPU's warnings) kept out of the
-    terminal unless ``verbose``: file descriptors 1 and 2 go to a scratch file for the block,
-    while Python's own output (progress, errors) still reaches the terminal."""
-    if verbose:
-        yield
-        return
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = {fd: os.dup(fd) for fd in (1, 2)}
-    streams = sys.stdout, sys.stderr
-    sys.stdout, sys.stderr = (_onto(stream, saved) for stream in streams)
-    with tempfile.TemporaryFile() as log:
-        for fd in saved:
-            os.dup2(log.fileno(), fd)
-        try:
-            yield
-        finally:
-            sys.stdout.flush()
-            sys.stderr.flush()
-            for fd, copy in saved.items():
-                os.dup2(copy, fd)
-                os.close(copy)
-            for stream, original in zip((sys.stdout, sys.stderr), streams):
-                if stream is not original:
-                    stream.close()
-            sys.stdout, sys.stderr = streams
-
-
-def _onto(stream, saved):
-    """A Python stream writing to the file descriptor 1 or 2 moved onto its saved copy; any
-    other stream (a test's capture) as it is."""
-    try:
-        fd = stream.fileno()
-    except (AttributeError, OSError, ValueError):
-        return stream
-    return os.fdopen(os.dup(saved[fd]), "w", buffering=1) if fd in saved else stream
-
-
 def render_still(scene, frame, out, verbose=False):
     """Render ``frame`` to the PNG ``out``; returns [out]."""
     _still_settings(scene)
@@ -210,15 +171,16 @@ def _render_to(scene, path):
 
 
 def render_animation(
-    scene, start, end, out, kind, whole=True, verbose=False, chapters=None, join_plan=None, audio=None
+    scene, start, end, out, kind, whole=True, verbose=False, chapters=None, join_plan=None, audio=None, soft=None
 ):
     """Render frames ``start`` to ``end`` as a movie or a folder of frames; the paths written.
     A folder is replaced as a whole, or with ``whole`` False (a chunk) only the chunk's frames
     (rendered in a temporary folder inside it where it exists: on its file system).
     A frame that renders like the one before it (a hold) is not rendered again but linked.
     ``chapters``: [(seconds, title)] for the movie's metadata; ``audio``: a recording (a path) for
-    the movie's sound, from its first frame. ``join_plan``: the text of what ``--join`` needs
-    (``farm.JOIN_PLAN``), written into the folder with the frames."""
+    the movie's sound, from its first frame; ``soft``: cues for the movie's own subtitle track
+    (``--captions soft``). ``join_plan``: the text of what ``--join`` needs (``farm.JOIN_PLAN``),
+    written into the folder with the frames."""
     frames = list(range(start, end + 1))
     new = distinct_frames(scene, frames)
     _still_settings(scene, PASSING_COMPRESSION if kind == "movie" else KEPT_COMPRESSION)
@@ -234,6 +196,7 @@ def render_animation(
                 render_size(scene),
                 chapters,
                 audio,
+                soft,
             )
             safe_write.replace(partial, out)
         return [out]
@@ -271,22 +234,24 @@ def write_join_plan(folder, text):
     return JOIN_PLAN
 
 
-def write_movie(fill, frames, partial, out, fps, size, chapters=None, audio=None):
+def write_movie(fill, frames, partial, out, fps, size, chapters=None, audio=None, soft=None):
     """The movie ``partial`` (the temporary of ``out``) of ``frames``: ``fill(folder)`` puts them in
     a new temporary folder beside ``out`` as frame_NNNN.png, they are encoded, and the movie is
     decoded for its frame count and ``size``; with ``audio`` (a recording's path), its sound track
-    too."""
+    too; with ``soft`` (cues), its subtitle track, read back as those cues."""
     stills = safe_write.temporary(out.with_suffix(""), folder=True)
     try:
         fill(stills)
         announce("encoding the movie")
-        encode(stills, frames, partial, fps, chapters, audio)
+        encode(stills, frames, partial, fps, chapters, audio, soft)
     finally:
         safe_write.discard(stills)
     announce("verifying the movie")
     check_movie(partial, len(frames), size)
     if audio is not None:
         check_sound(partial)
+    if soft:
+        check_subtitle_track(partial, soft)
 
 
 def _render_frames_to(scene, frames, new, folder):
@@ -340,13 +305,15 @@ def _still_there(folder, made):
         raise safe_write.Damaged(f"its temporary folder {folder.name} was removed during the run")
 
 
-def encode(folder, frames, out, fps, chapters=None, audio=None):
+def encode(folder, frames, out, fps, chapters=None, audio=None, soft=None):
     """H.264 from the numbered frames in ``folder``, with chapter marks: with the ffmpeg of
     imageio-ffmpeg where it is installed (fast), else through Blender's own sequencer; with
-    ``audio`` (a recording's path) as its AAC sound."""
+    ``audio`` (a recording's path) as its AAC sound; with ``soft`` (cues) as its subtitle track
+    (mov_text, on by default)."""
     ffmpeg = ffmpeg_executable()
     if ffmpeg is None:  # a Blender without the extension's imageio-ffmpeg (or its binary)
-        return _encode_in_blender(folder, frames, out, fps, chapters, audio)
+        return _encode_in_blender(folder, frames, out, fps, chapters, audio, soft)
+    inputs, options = _tracks(folder, chapters, len(frames) / fps, soft)
     command = [
         ffmpeg,
         "-f",
@@ -355,7 +322,8 @@ def encode(folder, frames, out, fps, chapters=None, audio=None):
         "0",  # the list's per-file options
         "-i",
         "file:" + _write_concat_list(folder, frames, fps).name,  # read in the folder: see _write_concat_list
-        *_chapter_inputs(folder, chapters, len(frames) / fps),
+        *inputs,
+        *options,
         "-vf",
         f"fps={frame_rate(fps)}",
         "-frames:v",
@@ -373,6 +341,31 @@ def encode(folder, frames, out, fps, chapters=None, audio=None):
     if audio is not None:
         mux_audio(ffmpeg, out, audio)
     return None
+
+
+SUBTITLE_TRACK = ("eng", "captions")  # the soft track's language and title
+
+
+def _tracks(folder, chapters, seconds, soft):
+    """(inputs, options) that give a movie read as input 0 (its video, and its sound if it has
+    one) ``chapters`` ([(seconds, title)]) as its chapter marks and ``soft`` (cues) as its
+    subtitle track, mov_text, on by default; the files they read are written in ``folder``."""
+    inputs, index = [], 1
+    options = ["-map", "0:v", "-map", "0:a?"] if chapters or soft else []
+    if chapters:
+        metadata = folder / "chapters.txt"
+        metadata.write_text(captions.ffmetadata(chapters, seconds), encoding="utf-8")
+        inputs += ["-f", "ffmetadata", "-i", ffmpeg_path(metadata)]
+        options += ["-map_metadata", str(index), "-map_chapters", str(index)]
+        index += 1
+    if soft:
+        track = folder / "captions.srt"
+        track.write_text(captions.srt(soft), encoding="utf-8")
+        language, title = SUBTITLE_TRACK
+        inputs += ["-f", "srt", "-i", ffmpeg_path(track)]
+        options += ["-map", f"{index}:s", "-c:s", "mov_text", "-metadata:s:s:0", f"language={language}"]
+        options += ["-metadata:s:s:0", f"title={title}", "-disposition:s:0", "default"]
+    return inputs, options
 
 
 def held_runs(folder, frames):
@@ -418,15 +411,6 @@ def _write_concat_list(folder, frames, fps):
     path = folder / "frames.ffconcat"
     path.write_text(concat_list(held_runs(folder, frames), fps), encoding="utf-8")
     return path
-
-
-def _chapter_inputs(folder, chapters, seconds):
-    """ffmpeg's options that add ``chapters`` ([(seconds, title)]) as the movie's chapter marks."""
-    if not chapters:
-        return []
-    metadata = folder / "chapters.txt"
-    metadata.write_text(captions.ffmetadata(chapters, seconds), encoding="utf-8")
-    return ["-f", "ffmetadata", "-i", ffmpeg_path(metadata), "-map", "0", "-map_metadata", "1", "-map_chapters", "1"]
 
 
 def _ffmpeg(command, out, doing, cwd=None):
@@ -541,8 +525,8 @@ def mux_audio(ffmpeg, movie, audio):
     in place: written beside it under a temporary name, then renamed over it."""
     muxed = safe_write.temporary(movie)
     try:
-        command = [ffmpeg, "-i", ffmpeg_path(movie), "-i", ffmpeg_path(audio), "-map", "0:v", "-map", "1:a"]
-        command += ["-map_chapters", "0", "-c:v", "copy", "-c:a", "aac", "-b:a", "160k"]
+        command = [ffmpeg, "-i", ffmpeg_path(movie), "-i", ffmpeg_path(audio), "-map", "0:v", "-map", "0:s?"]
+        command += ["-map", "1:a", "-map_chapters", "0", "-c:v", "copy", "-c:s", "copy", "-c:a", "aac", "-b:a", "160k"]
         _ffmpeg(command, muxed, "add the audio to")
         os.replace(muxed, movie)
     finally:
@@ -578,10 +562,12 @@ def _sound_settings(scene):
     ffmpeg.audio_codec, ffmpeg.audio_channels, ffmpeg.audio_bitrate = "AAC", "STEREO", 160
 
 
-def _encode_in_blender(folder, frames, out, fps, chapters=None, audio=None):
+def _encode_in_blender(folder, frames, out, fps, chapters=None, audio=None, soft=None):
     """The frames through Blender's sequencer in a scene of its own, whose colour management
-    passes them through unchanged (``_pass_colours_through``); chapter marks added by remuxing
-    with an ffmpeg on PATH (Blender's FFmpeg writer has none), or a line saying they are missing."""
+    passes them through unchanged (``_pass_colours_through``); chapter marks and the subtitle
+    track (``soft``) added by remuxing with an ffmpeg on PATH (Blender's FFmpeg writer has
+    neither), or for the marks a line saying they are missing (a soft track is refused before
+    any work without an ffmpeg: ``can_add_subtitle_track``)."""
     names = [frame_name(frame) for frame in frames]
     size = render_size(bpy.context.scene)
     encoder = bpy.data.scenes.new("QD Encoder")
@@ -604,8 +590,8 @@ def _encode_in_blender(folder, frames, out, fps, chapters=None, audio=None):
         bpy.ops.render.render(animation=True, scene=encoder.name)
     finally:
         bpy.data.scenes.remove(encoder)
-    if chapters:
-        _add_chapters(folder, out, chapters, len(frames) / fps)
+    if chapters or soft:
+        _remux(folder, out, chapters, len(frames) / fps, soft)
 
 
 def _pass_colours_through(encoder, strip):
@@ -619,19 +605,56 @@ def _pass_colours_through(encoder, strip):
     encoder.render.dither_intensity = 0.0
 
 
-def _add_chapters(folder, movie, chapters, seconds):
-    """Remux ``movie`` with chapter marks through the ffmpeg on PATH; without one, say so."""
+def _remux(folder, movie, chapters, seconds, soft):
+    """Remux ``movie`` with chapter marks and the subtitle track through the ffmpeg on PATH;
+    without one, say the marks are missing."""
     ffmpeg = shutil.which("ffmpeg")
     if ffmpeg is None:
+        if soft:
+            raise UsageError("--captions soft: no ffmpeg to add the subtitle track with (install one on PATH)")
         print("no ffmpeg (neither imageio-ffmpeg's nor one on PATH), so the movie has no chapter marks")
         return
-    chaptered = folder / "chaptered.mp4"
-    _ffmpeg(
-        [ffmpeg, "-i", ffmpeg_path(movie), *_chapter_inputs(folder, chapters, seconds), "-c", "copy"],
-        chaptered,
-        "add chapters to",
-    )
-    os.replace(chaptered, movie)
+    remuxed = folder / "remuxed.mp4"
+    inputs, options = _tracks(folder, chapters, seconds, soft)
+    _ffmpeg([ffmpeg, "-i", ffmpeg_path(movie), *inputs, *options, "-c:v", "copy", "-c:a", "copy"], remuxed, "remux")
+    os.replace(remuxed, movie)
+
+
+def subtitle_ffmpeg():
+    """An ffmpeg that writes and reads a movie's subtitle track: imageio-ffmpeg's, else the one on
+    PATH; None without either."""
+    return ffmpeg_executable() or shutil.which("ffmpeg")
+
+
+def can_add_subtitle_track():
+    """Whether a movie can be given its own subtitle track here (``--captions soft``)."""
+    return subtitle_ffmpeg() is not None
+
+
+def read_subtitle_track(movie):
+    """The cues of ``movie``'s first subtitle track, decoded by an ffmpeg to SubRip; [] without one."""
+    ffmpeg = subtitle_ffmpeg()
+    command = [ffmpeg, "-nostdin", "-loglevel", "error", "-i", ffmpeg_path(movie), "-map", "0:s:0?", "-f", "srt", "-"]
+    result = subprocess.run(command, capture_output=True, text=True, encoding="utf-8", errors="replace")
+    if result.returncode != 0 and "does not contain any stream" in result.stderr:
+        return []
+    if result.returncode != 0:
+        raise safe_write.Damaged(f"ffmpeg cannot read the movie's subtitles: {' '.join(result.stderr.split())[-200:]}")
+    try:
+        return captions.parse_subtitles(result.stdout.replace("\r\n", "\n"))
+    except ValueError as error:
+        raise safe_write.Damaged(f"the movie's subtitle track does not read back: {error}") from None
+
+
+def check_subtitle_track(movie, cues):
+    """safe_write.Damaged unless ``movie``'s subtitle track reads back as ``cues`` (their times to
+    the millisecond, their words as SubRip carries them)."""
+    found = [(cue.start, cue.end, cue.text.replace(captions.WORD_JOINER, "")) for cue in read_subtitle_track(movie)]
+    expected = [(cue.start, cue.end, cue.text) for cue in captions.as_written(cues)]
+    if len(found) != len(expected) or any(
+        abs(a[0] - b[0]) > 1 or abs(a[1] - b[1]) > 1 or a[2] != b[2] for a, b in zip(found, expected)
+    ):
+        raise safe_write.Damaged(f"the movie's subtitle track holds {len(found)} cues, not the {len(expected)} written")
 
 
 def _movie_settings(scene):
@@ -646,17 +669,19 @@ def _movie_settings(scene):
 
 
 def write_subtitles(movie, cues):
-    """The captions beside ``movie`` as WebVTT (x.vtt) and SRT (x.srt), the same cues and timing;
+    """The captions of ``movie`` as WebVTT and SRT (captions/x.vtt and captions/x.srt beside it:
+    ``captions.subtitle_file``, where no player loads them by itself), the same cues and timing;
     each read back before it replaces anything. The paths."""
     return [
-        write_cues(movie.with_suffix(suffix), cues, writer)
+        write_cues(captions.subtitle_file(movie, suffix), cues, writer)
         for suffix, writer in ((".vtt", captions.webvtt), (".srt", captions.srt))
     ]
 
 
 def write_cues(final, cues, writer=captions.webvtt):
     """The ``cues`` as the subtitle file ``final`` (``writer``: ``captions.webvtt`` or ``srt``),
-    read back before it replaces anything; its path."""
+    its folder made if missing, read back before it replaces anything; its path."""
+    final.parent.mkdir(exist_ok=True)
     with safe_write.writing(final) as partial:
         partial.write_text(writer(cues), encoding="utf-8")
         try:
@@ -686,14 +711,16 @@ def check_movie(path, count, size):
         )
 
 
-def save_baked(scene, path):
-    """Bake the scene for stock Blender and save it (a temporary file, checked and renamed)."""
+def save_baked(scene, path, verbose=False):
+    """Bake the scene for stock Blender and save it (a temporary file, checked and renamed);
+    Blender's own lines ("Saved copy as ...") only if ``verbose``."""
     bake_scene(scene)
     scene.render.filepath = "//frames/frame_####"  # beside the .blend, for blender -b scene.blend -a
     _still_settings(scene)  # the frames a farm renders are the ones a local run renders
-    with safe_write.writing(path) as partial:
+    with safe_write.writing(path) as partial, quiet(verbose):
         partial.unlink()  # Blender saves through a temporary of its own, and keeps a file it replaces as .blend1
-        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(partial), copy=True, compress=True)
+        with contextlib.redirect_stdout(sys.stdout if verbose else io.StringIO()):  # the operator's report
+            bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(partial), copy=True, compress=True)
         check_blend(partial, scene.name)
         safe_write.replace(partial, path)
     return path

@@ -46,7 +46,7 @@ PROGRAM = "render_movie.py"
 PROGRAM_TOKENS_MAX = program.MAX_TOKENS  # tokens in a --program
 ANIMATION_FRAMES_MAX = 36_000  # 20 minutes at 30 frames per second
 SAMPLES_MAX = 65_536
-SUBTITLES = {"movie": [".vtt", ".srt"], "html": [".vtt"]}  # written beside an output of each kind
+SUBTITLES = {"movie": [".vtt", ".srt"], "html": [".vtt"]}  # written for an output of each kind, in captions/
 BLENDER_WRITES = (".png", ".mp4", ".blend")  # outputs whose temporaries Blender is given
 DEFAULTS = {
     "program": "default",
@@ -103,9 +103,17 @@ def parse_arguments(argv, prog=PROGRAM):
     )
     parser.add_argument(
         "--out",
-        help="x.mp4 (H.264 movie, x.vtt and x.srt beside it), x.png (one still), a folder "
-        "(numbered PNG frames; a whole run replaces the folder) or x.html (a web twin, and x.vtt); "
-        "default: renders/NAME.mp4, NAME the preset's (qd for the tour), the program's or the --join folder's",
+        help="x.mp4 (H.264 movie, its subtitles in captions/x.vtt and captions/x.srt beside it), x.png "
+        "(one still), a folder (numbered PNG frames; a whole run replaces the folder) or x.html (a web "
+        "twin, and captions/x.vtt); default: renders/NAME.mp4, NAME the preset's (qd for the tour), the "
+        "program's or the --join folder's",
+    )
+    parser.add_argument(
+        "--captions",
+        choices=("burnt", "soft"),
+        default="burnt",
+        help="burnt: the captions in the picture (the default); soft: a movie without them, its "
+        "captions a subtitle track of the MP4 (mov_text) that viewers size or turn off themselves",
     )
     parser.add_argument(
         "--live",
@@ -218,7 +226,11 @@ def parse_arguments(argv, prog=PROGRAM):
         default=True,
         help="chapter marks in the movie, one a step (default: on)",
     )
-    parser.add_argument("--verbose", action="store_true", help="show Blender's own log lines while rendering")
+    parser.add_argument(
+        "--verbose",
+        action="store_true",
+        help="show Blender's own log lines (renders, saves, the GPU and OpenGL's warnings) while it works",
+    )
     parser.add_argument(
         "--still-frame",
         help="with a .png --out: a frame number, or start, middle, end or "
@@ -255,6 +267,10 @@ def parse_arguments(argv, prog=PROGRAM):
     _check_voice_arguments(args)
     if args.kind == "html" and args.frames:  # the web twin (pipeline.web)
         raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")
+    if args.captions == "soft" and args.kind == "html":
+        raise UsageError(f"--captions soft: a web page ({args.out}) shows its captions as text already")
+    if args.captions == "soft" and args.kind == "movie" and not output.can_add_subtitle_track():
+        raise UsageError("--captions soft: no ffmpeg to write the movie's subtitle track with (install one on PATH)")
     output.check_writable(args.out)
     if args.save_blend:
         if args.save_blend.suffix != ".blend":
@@ -262,7 +278,9 @@ def parse_arguments(argv, prog=PROGRAM):
         output.check_writable(args.save_blend)
         if args.kind == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
             raise UsageError(f"--save-blend {args.save_blend}: put it beside the --out folder of frames, not in it")
-    args.subtitles = [] if args.live else [args.out.with_suffix(suffix) for suffix in SUBTITLES.get(args.kind, [])]
+    args.subtitles = [] if args.live else [captions.subtitle_file(args.out, s) for s in SUBTITLES.get(args.kind, [])]
+    for path in args.subtitles:
+        output.check_writable(path)
     args.narration_out = voice.narration_path(args.subtitles[0]) if args.voice and not args.voice_draft else None
     check_inputs_are_not_outputs(args)
     args.narration_cues = read_narration(args.narration, args.fps)
@@ -526,6 +544,8 @@ def scene_options(args):
         show_frame=args.show_frame,
         rotation_ball=args.rotation_ball,
         readout_angles=args.readout_angles,
+        burnt_captions=args.captions == "burnt",
+        verbose=args.verbose,
         even_size=args.kind == "movie",
         multiply_seconds=args.multiply_seconds,
         hold_seconds=args.hold_seconds,
@@ -627,7 +647,7 @@ def render(argv, prog=PROGRAM):
         start, end = parse_frames(args.frames, built.frame_start, built.frame_end)
         fps = built.render.fps / built.render.fps_base
         if args.farm_bundle:
-            plan = farm.join_plan(built, animated, args.chapters, args.narration_cues)
+            plan = farm.join_plan(built, animated, args.chapters, args.narration_cues, soft=args.captions == "soft")
             rendered = farm.write_bundle(
                 built, plan, args.farm_bundle, args.out.stem, args.farm_chunk_size, args.verbose, audio=args.audio
             )
@@ -637,13 +657,15 @@ def render(argv, prog=PROGRAM):
             wrote = [f"the live page {args.out}"]
         elif args.kind == "html":  # the web twin (pipeline.web)
             web.write_twin(built, preset, animated, args.out, verbose=args.verbose)
-            wrote = [f"the web twin {args.out} with its captions {subtitles[0].name}"]
+            wrote = [f"the web twin {args.out} with its captions {subtitles[0].relative_to(args.out.parent)}"]
         elif args.kind == "still":
             frame = still_frame(args.still_frame or "best", presets.key_frames(built, animated, preset), start, end)
             output.render_still(built, frame, args.out, verbose=args.verbose)
             wrote = [f"the still {args.out} (frame {frame})"]
         elif args.kind == "movie":
             chapters = presets.chapters(animated, start, end, fps) if args.chapters else None
+            cues = presets.cues_between(animated, start, end, fps, args.narration_cues)
+            soft = cues if args.captions == "soft" else None
             with voice.recording(drafted, args.out) as sound:
                 output.render_animation(
                     built,
@@ -654,17 +676,18 @@ def render(argv, prog=PROGRAM):
                     verbose=args.verbose,
                     chapters=chapters,
                     audio=sound or args.audio,
+                    soft=soft,
                 )
-            output.write_subtitles(args.out, presets.cues_between(animated, start, end, fps, args.narration_cues))
+            output.write_subtitles(args.out, cues)
             wrote = [
-                f"the movie {args.out} ({end - start + 1} frames) with its captions "
-                f"{' and '.join(path.name for path in subtitles)}"
+                f"the movie {args.out} ({end - start + 1} frames{', its captions a subtitle track' if soft else ''}) "
+                f"with its captions {' and '.join(str(path.relative_to(args.out.parent)) for path in subtitles)}"
             ]
             if drafted is not None:
                 output.write_cues(args.narration_out, drafted.cues)
-                wrote[0] += f", its voice ({drafted.engine} {drafted.voice}) and narration {args.narration_out.name}"
+                wrote[0] += f", its voice ({drafted.engine} {drafted.voice}) and narration {args.narration_out.relative_to(args.out.parent)}"
         else:
-            plan = farm.plan_text(farm.join_plan(built, animated, args.chapters, args.narration_cues))
+            plan = farm.plan_text(farm.join_plan(built, animated, args.chapters, args.narration_cues, soft=args.captions == "soft"))
             if args.frames is not None:
                 farm.check_same_animation(args.out, plan)
             written = output.render_animation(
@@ -672,7 +695,7 @@ def render(argv, prog=PROGRAM):
             )
             wrote = [f"{len(written)} frames in {args.out} ({written[0].name} to {written[-1].name})"]
         if args.save_blend:
-            output.save_baked(built, args.save_blend)
+            output.save_baked(built, args.save_blend, verbose=args.verbose)
             wrote.append(f"the baked scene {args.save_blend}")
     print(cli.one_line(f"wrote {' and '.join(wrote)} in {time.monotonic() - started:.1f}s"))
 

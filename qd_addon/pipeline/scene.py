@@ -33,6 +33,8 @@ class SceneOptions:
     axes: bool = True
     show_frame: bool = False  # the belts' frames along their spines (figure 8)
     readout_angles: str = "radians"  # or "degrees": how the readout writes its exponent (typeset.readout)
+    burnt_captions: bool = True  # the captions in the picture (False: a movie's subtitle track carries them)
+    verbose: bool = False  # Blender's own log lines (the GPU's search, OpenGL's warnings) shown
     even_size: bool = False  # H.264 needs even sizes
     multiply_seconds: float | None = None  # the pace (None: the preset's, else presentation.pacing's default)
     hold_seconds: float | None = None
@@ -93,7 +95,12 @@ def build_scene(options):
     scene = bpy.context.scene
     _, samples = QUALITIES[options.quality]
     engines.configure_engine(
-        scene, options.engine, options.samples or samples[options.engine], render_size(options), options.fps
+        scene,
+        options.engine,
+        options.samples or samples[options.engine],
+        render_size(options),
+        options.fps,
+        verbose=options.verbose,
     )
     animated = presets.animate(scene, preset, pace, options.at_least_seconds)
     ball = options.rotation_ball or preset.rotation_ball
@@ -112,7 +119,8 @@ def build_scene(options):
         belt.qd.readout_angles = options.readout_angles
     text_material = materials.flat("QD Readout", (0.004, 0.004, 0.006, 1.0))
     _add_readouts(scene, camera, animated.belts, text_material)
-    caption_texts.add(scene, camera, animated.cues, text_material)
+    if options.burnt_captions:
+        caption_texts.add(scene, camera, animated.cues, text_material)
     caption_texts.add_values(scene, camera, animated.values, text_material, READOUT_HEIGHT)
     inset.add_all(scene, camera, animated.belts, look.inset)
     if ball:

@@ -19,6 +19,7 @@ import math
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import PurePath
 
 import numpy as np
 
@@ -258,6 +259,18 @@ def chapters(timeline: Timeline) -> list[tuple[float, str]]:
 
 
 # --- subtitle files -------------------------------------------------------------------------
+
+SUBTITLES_FOLDER = "captions"  # beside an output: where no player looks for subtitles by itself
+
+
+def subtitle_file(output: PurePath, suffix: str) -> PurePath:
+    """Where the subtitles (``suffix`` .vtt or .srt) of ``output`` (a movie x.mp4, a web twin
+    x.html) are written: in the folder "captions" beside it, named like it (captions/x.vtt).
+    VLC loads by itself the subtitle files in a movie's folder, and in its subs, Subs, subtitles
+    and Subtitles folders, whose names start with the movie's name; mpv loads those named like
+    it in its folder. Neither looks in captions/, so a movie with its captions burnt in (or in
+    its own subtitle track) shows each caption once."""
+    return output.parent / SUBTITLES_FOLDER / output.with_suffix(suffix).name
 
 
 def _timestamp(milliseconds, separator):

@@ -72,4 +72,5 @@ def test_each_bound_is_reported_before_any_frame_is_set_and_nothing_is_written(
         bpy.ops.qd.export_web_twin(filepath=str(out))
     assert frames_set == [] and keyed_scene.frame_current == 7 and _contents() == before
     assert out.read_text() == "the previous twin"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["twin.html", "written.html", "written.vtt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["captions", "twin.html", "written.html"]
+    assert [p.name for p in (tmp_path / "captions").iterdir()] == ["written.vtt"]

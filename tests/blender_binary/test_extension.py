@@ -138,7 +138,8 @@ def test_the_installed_zip_exports_a_web_twin_on_its_own(chroot, tmp_path):
     assert result["cwd"] == str(elsewhere) and result["repo_on_path"] == [] and result["loaded"] == []
     assert result["exporter"] == str(package / "qd_addon" / "exports" / "web_twin.py")
     assert result["add"] == result["program"] == result["export"] == ["FINISHED"]
-    assert sorted(p.name for p in elsewhere.iterdir()) == ["twin.html", "twin.vtt"]
+    assert sorted(p.name for p in elsewhere.iterdir()) == ["captions", "twin.html"]
+    assert [p.name for p in (elsewhere / "captions").iterdir()] == ["twin.vtt"]
 
     html = out.read_text(encoding="utf-8")
     page = Elements()

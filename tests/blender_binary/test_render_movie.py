@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
+from qd_addon.presentation.captions import subtitle_file
 from tests.blender_binary.conftest import result_of
 from tests.movie_colours import CHAPTERS, FRAMES, HELD, PACE, SIZE, assert_same_colours, chapter_titles
 
@@ -39,8 +40,9 @@ def test_a_movie_decodes_to_its_frames(chroot, tmp_path):
     frames = chroot.pixels(movie)
     assert np.abs(frames[0].astype(int) - frames[-1]).max() > 50  # the tag has turned
     # with its captions, and no temporaries left (encoded by Blender's sequencer: no imageio-ffmpeg here)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["i.mp4", "i.srt", "i.vtt"]
-    assert (tmp_path / "i.vtt").read_text(encoding="utf-8").startswith("WEBVTT\n\n1\n00:00:00.000 --> ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["captions", "i.mp4"]
+    assert sorted(p.name for p in (tmp_path / "captions").iterdir()) == ["i.srt", "i.vtt"]
+    assert (tmp_path / "captions" / "i.vtt").read_text(encoding="utf-8").startswith("WEBVTT\n\n1\n00:00:00.000 --> ")
 
 
 def test_blenders_sequencer_keeps_the_frames_colours_and_chapters(chroot, tmp_path):
@@ -86,7 +88,7 @@ def test_a_narrated_movie_carries_its_recording(chroot, tmp_path):
     assert sorted(stream for stream in streams if not stream.endswith(",data")) == ["aac,audio", "h264,video"]
     frames, _, _ = chroot.probe(movie)
     assert frames / 8 >= seconds
-    assert "then j" in (tmp_path / "narrated.vtt").read_text(encoding="utf-8")
+    assert "then j" in (tmp_path / "captions" / "narrated.vtt").read_text(encoding="utf-8")
 
 
 @pytest.fixture(scope="module")
@@ -174,24 +176,26 @@ def test_a_farm_bundle_runs_with_stock_blender_and_joins_the_local_movie(chroot,
     local = tmp_path / "local" / "lesson.mp4"
     render(chroot, *lesson, "--out", local)
     farmed = bundle / "output" / "lesson.mp4"
-    assert chroot.probe(farmed) == chroot.probe(local) == (57, 64, 36)
+    assert chroot.probe(farmed) == chroot.probe(local) == (76, 64, 36)
     assert np.array_equal(chroot.pixels(farmed), chroot.pixels(local))
     for suffix in (".vtt", ".srt"):
-        assert farmed.with_suffix(suffix).read_text() == local.with_suffix(suffix).read_text()
+        assert subtitle_file(farmed, suffix).read_text() == subtitle_file(local, suffix).read_text()
 
 
 def test_what_is_not_the_runs_is_refused_and_names_with_pattern_characters_work(chroot, tmp_path):
-    (tmp_path / "m.vtt").mkdir()
-    (tmp_path / "m.vtt" / "notes.txt").write_text("mine")
+    (tmp_path / "captions" / "m.vtt").mkdir(parents=True)
+    (tmp_path / "captions" / "m.vtt" / "notes.txt").write_text("mine")
     result = render(chroot, "--program", "i", "--frames", "1:3", "--out", tmp_path / "m.mp4", check=False)
     errors = [line for line in result.stdout.splitlines() if line.startswith("render_movie.py:")]
-    assert result.returncode == 2 and len(errors) == 1 and f"{tmp_path / 'm.vtt'} is a folder" in errors[0]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.vtt"] and (tmp_path / "m.vtt" / "notes.txt").exists()
+    in_the_way = tmp_path / "captions" / "m.vtt"
+    assert result.returncode == 2 and len(errors) == 1 and f"{in_the_way} is a folder" in errors[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["captions"] and (in_the_way / "notes.txt").exists()
     odd = tmp_path / "a%d {x}#\nb"  # ffmpeg's image2 pattern, Blender's templates and frame numbers, a newline
     odd.mkdir()
     render(chroot, "--program", "i", "--frames", "1:3", "--out", odd / "m.mp4")  # the sequencer encodes here
     assert chroot.probe(odd / "m.mp4") == (3, 64, 36)
-    assert sorted(p.name for p in odd.iterdir()) == ["m.mp4", "m.srt", "m.vtt"]
+    assert sorted(p.name for p in odd.iterdir()) == ["captions", "m.mp4"]
+    assert sorted(p.name for p in (odd / "captions").iterdir()) == ["m.srt", "m.vtt"]
 
 
 def test_the_output_folder_removed_mid_render_fails_in_one_line_and_leaves_nothing(chroot, tmp_path):

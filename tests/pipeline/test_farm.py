@@ -4,6 +4,7 @@ folder at the same time; the join refusing a folder with a frame missing or dama
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -20,12 +21,13 @@ from qd_addon.pipeline import farm
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline.cli import UsageError
 from qd_addon.presentation import captions
+from qd_addon.presentation.captions import subtitle_file
 from tests.pipeline.conftest import TONE_RATE, loudness, read_png, sound_track, temporaries, tone
 
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "scripts" / "render_movie.py"
 OPENJD = Path(sys.executable).with_name("openjd")  # installed from farm-requirements.txt by scripts/run.sh
-LESSON = ["--program", "i", "--fps", "10", "--resolution", "64x36"]  # 57 frames, a hold at each end
+LESSON = ["--program", "i", "--fps", "10", "--resolution", "64x36"]  # 76 frames, a hold at each end
 
 
 def run(*arguments):
@@ -84,21 +86,25 @@ def test_openjd_runs_the_bundle_and_makes_the_local_movie(tmp_path):
         for frame in range(int(part.split("-")[0]), int(part.split("-")[-1]) + 1)
     ]
     assert len(chunks) >= 2 and len(rendered) == len(set(rendered)) and 1 in rendered
-    assert len(rendered) < 57  # the holds are left out: joined, not rendered
+    assert len(rendered) < 76  # the holds are left out: joined, not rendered
 
     result = subprocess.run([OPENJD, "run", bundle / "template.yaml"], capture_output=True, text=True, cwd=tmp_path)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert frame_numbers(bundle / "output" / "frames") == sorted(rendered)
+    # the job's log: the steps' own lines, none of Blender's or OpenGL's (EGL_BAD_MATCH), no bytes warnings
+    assert not re.findall(r".*(?:EGL|Warning|Saved: |Read blend).*", result.stdout + result.stderr)
 
     local = tmp_path / "local" / "lesson.mp4"
     assert run("--out", local) == 0
     farmed = bundle / "output" / "lesson.mp4"
     np.testing.assert_array_equal(decoded(farmed), decoded(local))
-    assert bpy.data.movieclips.load(str(farmed)).frame_duration == 57
+    assert bpy.data.movieclips.load(str(farmed)).frame_duration == 76
     assert chapters(farmed) == chapters(local) and chapters(local).count("[CHAPTER]") == 2
     for suffix in (".vtt", ".srt"):
-        assert farmed.with_suffix(suffix).read_text() == local.with_suffix(suffix).read_text()
-    assert "× i" in local.with_suffix(".vtt").read_text()
+        joined = subtitle_file(farmed, suffix)
+        assert joined.read_text() == subtitle_file(local, suffix).read_text()
+    assert "× i" in subtitle_file(local, ".vtt").read_text()
+    assert sorted(path.name for path in (bundle / "output").iterdir()) == ["captions", "frames", "lesson.mp4"]
     assert temporaries(bundle) == [] and temporaries(bundle / "output") == []
     assert temporaries(bundle / "output" / "frames") == []
 
@@ -181,15 +187,16 @@ def test_the_join_refuses_a_folder_with_a_frame_missing_or_damaged(tmp_path, cap
     assert run("--join", folder, "--out", movie) == 2
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and error[0].startswith(f"render_movie.py: error: --join {folder}: ")
-    assert error[0].endswith("frames are missing: 10-22")  # frames 23 to 57 hold frame 22
+    # 10 to 20 hold frame 1, 22 to 26 frame 21 (x i read before i turns), 42 to 76 frame 41
+    assert error[0].endswith("frames are missing: 21,27-41")
     assert sorted(path.name for path in tmp_path.iterdir()) == ["frames"]
 
-    assert run("--frames", "10:57", "--out", folder) == 0
-    damaged = folder / "frame_0015.png"
+    assert run("--frames", "10:76", "--out", folder) == 0
+    damaged = folder / "frame_0030.png"
     damaged.write_bytes(damaged.read_bytes()[:-20])
     capsys.readouterr()
     assert run("--join", folder, "--out", movie) == 2
-    assert "frame_0015.png is damaged" in capsys.readouterr().err
+    assert "frame_0030.png is damaged" in capsys.readouterr().err
     assert sorted(path.name for path in tmp_path.iterdir()) == ["frames"]
 
 
@@ -282,8 +289,8 @@ def test_a_bundle_carries_the_recording_and_the_narration_into_the_local_movie(t
     np.testing.assert_array_equal(decoded(farmed), decoded(local))
     assert len(decoded(farmed)) == 70  # 7 s at 10 fps: as long as the recording
     for suffix in (".vtt", ".srt"):
-        assert farmed.with_suffix(suffix).read_text() == local.with_suffix(suffix).read_text()
-    assert [cue.text for cue in captions.parse_subtitles(farmed.with_suffix(".vtt").read_text())] == [NARRATED]
+        assert subtitle_file(farmed, suffix).read_text() == subtitle_file(local, suffix).read_text()
+    assert [cue.text for cue in captions.parse_subtitles(subtitle_file(farmed, ".vtt").read_text())] == [NARRATED]
     heard = sound_track(farmed)
     assert len(heard) >= len(voice) - 0.05 * TONE_RATE
     assert 0.8 <= loudness(heard[: len(voice)]) / loudness(voice) <= 1.25
@@ -377,7 +384,7 @@ def test_chunks_carry_the_narration_and_last_as_the_recording_which_the_join_mux
     sys.modules.pop("imageio_ffmpeg", None) if encoder == "sequencer" else None
     heard = sound_track(movie)
     assert 0.5 <= loudness(heard[: len(voice)]) / loudness(voice) <= 1.5  # the sequencer pans mono at -3 dB
-    subtitles = captions.parse_subtitles(movie.with_suffix(".vtt").read_text(encoding="utf-8"))
+    subtitles = captions.parse_subtitles(subtitle_file(movie, ".vtt").read_text(encoding="utf-8"))
     assert [(cue.start, cue.end, cue.text) for cue in subtitles] == [(500, 2500, NARRATED)]
 
 
@@ -390,3 +397,26 @@ def test_a_join_refuses_a_recording_longer_than_its_frames(tmp_path, capsys):
     error = capsys.readouterr().err.strip()
     assert "the recording lasts 9 s, the frames 5.7 s" in error and "--audio" in error
     assert sorted(path.name for path in tmp_path.iterdir()) == ["frames", "voice.wav"]
+
+
+def test_a_join_follows_the_captions_of_its_frames(tmp_path):
+    """Frames rendered with ``--captions soft`` (none in the picture) join into a movie whose
+    subtitle track carries the captions; either way the subtitle files go to captions/, where no
+    player loads them by itself."""
+    from tests.pipeline.test_encoders import track_cues
+    from tests.presentation.test_reading import read_subtitles
+
+    for mode in ("soft", "burnt"):
+        folder, movie = tmp_path / f"{mode}-frames", tmp_path / f"{mode}.mp4"
+        assert run("--captions", mode, "--out", folder) == 0
+        assert json.loads((folder / "qd-join.json").read_text())["captions"] == mode
+        assert run("--join", folder, "--out", movie) == 0
+        written = read_subtitles(subtitle_file(movie, ".srt").read_text(encoding="utf-8"))
+        assert track_cues(movie) == (written if mode == "soft" else [])
+    assert sorted(path.name for path in tmp_path.iterdir()) == [
+        "burnt-frames",
+        "burnt.mp4",
+        "captions",
+        "soft-frames",
+        "soft.mp4",
+    ]

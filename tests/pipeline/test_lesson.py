@@ -183,7 +183,8 @@ def test_the_subtitles_beside_a_movie_match_its_steps_and_length(tmp_path):
     # 2 frames a second: the cues and the movie share one clock at any rate, and it renders a fifteenth of the frames
     assert render_movie.main(["--program", "k k trick", "--resolution", "64x36", "--fps", "2", "--out", str(out)]) == 0
     vtt, srt = (
-        captions.parse_subtitles(out.with_suffix(suffix).read_text(encoding="utf-8")) for suffix in (".vtt", ".srt")
+        captions.parse_subtitles(captions.subtitle_file(out, suffix).read_text(encoding="utf-8"))
+        for suffix in (".vtt", ".srt")
     )
     assert vtt == srt  # the same cues, the same timing
     clip = bpy.data.movieclips.load(str(out))

@@ -110,7 +110,7 @@ def test_the_movie_carries_the_recording_and_the_narrations_subtitles(
     heard = sound_track(out, RATE)
     assert len(heard) >= len(voice) - 0.05 * RATE  # all of the recording, and as loud: not a silent track
     assert 0.5 <= loudness(heard[: len(voice)]) / loudness(voice) <= 1.5, (loudness(heard), loudness(voice))
-    subtitles = captions.parse_subtitles(out.with_suffix(".vtt").read_text(encoding="utf-8"))
+    subtitles = captions.parse_subtitles(captions.subtitle_file(out, ".vtt").read_text(encoding="utf-8"))
     assert [(c.start, c.end, c.text) for c in subtitles] == [(c.start, c.end, c.text) for c in cues]
 
 

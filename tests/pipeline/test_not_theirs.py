@@ -67,8 +67,9 @@ def _link_to_a_file(path):
 
 
 OBSTACLES = {  # (--out, what is planted, where, the run's other options)
-    "a folder named like the subtitles": ("m.mp4", _folder_with_a_file, "m.vtt", []),
-    "a link named like the other subtitles": ("m.mp4", _link_to_a_file, "m.srt", []),
+    "a folder named like the subtitles": ("m.mp4", _folder_with_a_file, "captions/m.vtt", []),
+    "a link named like the other subtitles": ("m.mp4", _link_to_a_file, "captions/m.srt", []),
+    "a file where the subtitles' folder goes": ("m.mp4", lambda path: path.write_text("mine"), "captions", []),
     "a folder named like the movie": ("m.mp4", _folder_with_a_file, "m.mp4", []),
     "a link named like the still": ("s.png", _link_to_a_file, "s.png", []),
     "a pipe named like the still": ("s.png", lambda path: os.mkfifo(path), "s.png", []),
@@ -76,7 +77,8 @@ OBSTACLES = {  # (--out, what is planted, where, the run's other options)
     "a folder named like a frame, whole run": ("f", _folder_with_a_file, "f/frame_0001.png", []),
     "a link named like a frame of the chunk": ("f", _link_to_a_file, "f/frame_0002.png", ["--frames", "1:2"]),
     "a file where the folder of frames goes": ("f", lambda path: path.write_text("mine"), "f", []),
-    "a folder named like the twin's captions": ("t.html", _folder_with_a_file, "t.vtt", []),
+    "a folder named like the twin's captions": ("t.html", _folder_with_a_file, "captions/t.vtt", []),
+    "a file where the twin's captions' folder goes": ("t.html", lambda path: path.write_text("mine"), "captions", []),
 }
 
 
@@ -86,6 +88,7 @@ def test_anything_not_the_runs_in_an_outputs_way_is_refused_before_any_work(tmp_
     if "f/" in where:
         (tmp_path / "f").mkdir()
         (tmp_path / "f" / "frame_0003.png").write_bytes(b"a frame of an earlier chunk")
+    (tmp_path / where).parent.mkdir(exist_ok=True)
     plant(tmp_path / where)
     options = ["--save-blend", tmp_path / "s.blend"] if options == ["b"] else options
     before = tree(tmp_path)
@@ -120,7 +123,8 @@ def test_a_name_with_pattern_characters_and_a_newline_works(tmp_path, encoder):
     assert run("--frames", "1:2", "--out", frames) == 0
     clip = bpy.data.movieclips.load(str(movie))
     assert (clip.frame_duration, tuple(clip.size)) == (3, (64, 36))
-    assert sorted(os.listdir(folder)) == ["f", "m.mp4", "m.srt", "m.vtt"]
+    assert sorted(os.listdir(folder)) == ["captions", "f", "m.mp4"]
+    assert sorted(os.listdir(folder / "captions")) == ["m.srt", "m.vtt"]
     assert sorted(os.listdir(frames)) == ["frame_0001.png", "frame_0002.png", "qd-join.json"]
     assert read_png(frames / "frame_0002.png").shape == (36, 64, 4)
     assert os.listdir(tmp_path) == [PATTERN_NAME]  # nothing written where a pattern would have led
@@ -263,7 +267,7 @@ def test_the_output_folder_removed_mid_render_fails_in_one_line_and_leaves_nothi
 def test_sigterm_leaves_the_previous_movie_and_no_temporaries_on_either_encoder(tmp_path, encoder_name):
     out = tmp_path / "m.mp4"
     assert run("--frames", "1:2", "--out", out) == 0
-    before = snapshot(out), snapshot(out.with_suffix(".vtt"))
+    before = snapshot(out), snapshot(captions.subtitle_file(out, ".vtt"))
     process = _render_in_another_process(out, encoder_name, "--program", "i j", "--verbose")
     for line in process.stdout:
         if "Saved:" in line:
@@ -271,7 +275,8 @@ def test_sigterm_leaves_the_previous_movie_and_no_temporaries_on_either_encoder(
     process.send_signal(signal.SIGTERM)
     process.communicate(timeout=60)
     assert process.returncode == 143
-    assert (snapshot(out), snapshot(out.with_suffix(".vtt"))) == before and temporaries(tmp_path) == []
+    assert (snapshot(out), snapshot(captions.subtitle_file(out, ".vtt"))) == before and temporaries(tmp_path) == []
+    assert temporaries(tmp_path / "captions") == []
 
 
 def test_a_full_disk_is_named_as_such_by_either_encoder(small_disk, capsys, encoder):
@@ -280,7 +285,7 @@ def test_a_full_disk_is_named_as_such_by_either_encoder(small_disk, capsys, enco
     before = snapshot(out)
     fill(small_disk, 12 * 4096)  # the frames fit, the movie does not
     capsys.readouterr()
-    assert run("--frames", "1:40", "--out", out) == 1
+    assert run("--frames", "1:130", "--out", out) == 1
     assert one_line(capsys).startswith(f"render_movie.py: failed: cannot write {out}: No space left on device")
     assert snapshot(out) == before and temporaries(small_disk) == []
 
@@ -327,9 +332,9 @@ def test_captions_with_markup_decode_in_ffmpeg_as_written(tmp_path):
     movie = tmp_path / "m.mp4"
     program = f'"{MARKUP}" +"{TIMING}" i "{METADATA}" j'
     assert run("--program", program, "--fps", "5", "--out", movie) == 0  # few frames, the same cues
-    vtt_cues = ffmpeg_cues(movie.with_suffix(".vtt"))
-    srt_cues = ffmpeg_cues(movie.with_suffix(".srt"))
-    written = captions.parse_subtitles(movie.with_suffix(".vtt").read_text(encoding="utf-8"))
+    vtt_cues = ffmpeg_cues(captions.subtitle_file(movie, ".vtt"))
+    srt_cues = ffmpeg_cues(captions.subtitle_file(movie, ".srt"))
+    written = captions.parse_subtitles(captions.subtitle_file(movie, ".vtt").read_text(encoding="utf-8"))
     assert MARKUP_AS_SHOWN in vtt_cues and len(vtt_cues) == len(srt_cues) == len(written)  # none split or swallowed
     visible = [[cue.replace("\u2060", "") for cue in cues] for cues in (vtt_cues, srt_cues)]
     assert visible[0] == visible[1]  # SubRip's escape, a word joiner, is invisible (ffmpeg adds its own after a \\)

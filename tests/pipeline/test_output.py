@@ -197,11 +197,11 @@ def test_a_program_too_long_is_refused_before_any_work(tmp_path, capsys):
 
 
 def test_an_animation_too_long_is_refused_before_rendering(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(render_movie, "ANIMATION_FRAMES_MAX", 150)  # "i" fits, not with its closing hold
+    monkeypatch.setattr(render_movie, "ANIMATION_FRAMES_MAX", 200)  # "i" fits, not with its closing hold
     assert run("--program", "i", "--out", tmp_path / "new" / "x.mp4") == 2
     assert re.fullmatch(
-        r"render_movie.py: error: --program 'i' makes 1\d\d frames of animation, more than "
-        r"the 150 allowed",
+        r"render_movie.py: error: --program 'i' makes 2\d\d frames of animation, more than "
+        r"the 200 allowed",
         one_line(capsys),
     )
     assert list(tmp_path.iterdir()) == []  # not even the folder it would have made
@@ -226,7 +226,7 @@ def test_the_final_message_lists_what_was_written(tmp_path, capsys):
     movie, blend, frames = tmp_path / "m.mp4", tmp_path / "s.blend", tmp_path / "f"
     assert run("--program", "i", "--frames", "1:2", "--out", movie, "--save-blend", blend) == 0
     assert re.fullmatch(
-        rf"wrote the movie {movie} \(2 frames\) with its captions m.vtt and m.srt and the baked "
+        rf"wrote the movie {movie} \(2 frames\) with its captions captions/m.vtt and captions/m.srt and the baked "
         rf"scene {blend} in \d+\.\ds",
         capsys.readouterr().out.splitlines()[-1],
     )

@@ -165,11 +165,12 @@ def test_a_farm_chunk_renders_its_first_frame_whole_and_then_regions_equal_to_wh
     file's frames rendered whole, both in processes of their own."""
     blend, local = tmp_path / "scene.blend", tmp_path / "local"
     arguments = ["--program", "i j", "--engine", "cycles", "--resolution", "160x90", "--samples", "16"]
-    assert render_movie.main([*arguments, "--frames", "40:42", "--out", str(local), "--save-blend", str(blend)]) == 0
+    # frames 78 to 80: x i starting to turn (the frames before hold 1, then x i's caption over the still tag)
+    assert render_movie.main([*arguments, "--frames", "78:80", "--out", str(local), "--save-blend", str(blend)]) == 0
     chunk = tmp_path / "chunk"
-    said = stock_blender(FARM_CHUNK, "--", blend, "40-42", chunk, local / output.JOIN_PLAN)
+    said = stock_blender(FARM_CHUNK, "--", blend, "78-80", chunk, local / output.JOIN_PLAN)
     rendered = re.search(r"the frames after the first (\d+)% of the picture", said)
     assert rendered and 0 < int(rendered[1]) < 100, said  # regions after the chunk's first frame
-    stock_blender("-c", WHOLE_IN_STOCK_BLENDER, "--", blend, tmp_path, "41,42")
-    for frame in (41, 42):
+    stock_blender("-c", WHOLE_IN_STOCK_BLENDER, "--", blend, tmp_path, "79,80")
+    for frame in (79, 80):
         assert_same_picture(chunk / output.frame_name(frame), tmp_path / f"whole_{frame:04d}.png")

@@ -1,5 +1,6 @@
 """scripts/render_movie.py: presets render, movies decode, chunks and baked files agree, bad input."""
 
+import json
 import os
 import subprocess
 import sys
@@ -12,7 +13,9 @@ import pytest
 from qd_addon.pipeline import engines, output
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline.presets import PRESETS
+from qd_addon.presentation import captions
 from tests.pipeline.conftest import read_png
+from tests.presentation.test_reading import read_subtitles, too_short
 
 REPO = Path(__file__).resolve().parents[2]
 TINY = ["--resolution", "64x36", "--samples", "1"]
@@ -44,6 +47,25 @@ def test_every_preset_renders_two_frames(tmp_path, preset):
     assert_two_frames_in_view(tmp_path / "cycles")
     workbench, cycles = (read_png(tmp_path / engine / "frame_0020.png") for engine in ("workbench", "cycles"))
     assert np.abs(workbench - cycles).max() > 0.1  # another renderer's picture, not Workbench's again
+    assert_every_caption_can_be_read(tmp_path / "workbench", built, tmp_path / "movie.mp4")
+
+
+def assert_every_caption_can_be_read(frames, built, movie):
+    """The subtitle files of the whole animation, as ``--join`` writes them from the frames' join
+    plan, read back by a parser of the test's own: every caption on screen at least 2 s and at
+    least its characters / 15 seconds, the first from the movie's start, the last to its end."""
+    plan = json.loads((frames / output.JOIN_PLAN).read_text(encoding="utf-8"))
+    written = output.write_subtitles(movie, [captions.Cue(*cue) for cue in plan["cues"]])
+    assert [path.relative_to(movie.parent).as_posix() for path in written] == [
+        "captions/movie.vtt",
+        "captions/movie.srt",
+    ]
+    fps = built.render.fps / built.render.fps_base
+    for path in written:
+        text = path.read_text(encoding="utf-8")
+        cues = read_subtitles(text)
+        assert cues[0][0] == 0 and cues[-1][1] == round((built.frame_end - built.frame_start + 1) * 1000 / fps)
+        assert too_short(text) == [], path.name
 
 
 def test_eevee_smoke(tmp_path):
@@ -66,9 +88,9 @@ def test_the_movie_decodes_with_blenders_reader(tmp_path, capsys):
 
 
 def test_chunks_give_the_same_frames_as_a_whole_run(tmp_path):
-    assert run("--program", "i j", "--frames", "10:29", "--out", tmp_path / "whole") == 0
-    assert run("--program", "i j", "--frames", "10:19", "--out", tmp_path / "chunks") == 0
-    assert run("--program", "i j", "--frames", "20:29", "--out", tmp_path / "chunks") == 0
+    assert run("--program", "i j", "--frames", "80:99", "--out", tmp_path / "whole") == 0  # x i turning
+    assert run("--program", "i j", "--frames", "80:89", "--out", tmp_path / "chunks") == 0
+    assert run("--program", "i j", "--frames", "90:99", "--out", tmp_path / "chunks") == 0
     whole = sorted(p.name for p in (tmp_path / "whole").glob("frame_*.png"))
     assert whole == sorted(p.name for p in (tmp_path / "chunks").glob("frame_*.png")) and len(whole) == 20
     for name in whole:

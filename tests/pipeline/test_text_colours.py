@@ -34,7 +34,7 @@ def test_the_readouts_imaginaries_render_in_their_hues_at_4_5_to_1(tmp_path):
     output.render_still(built, 200, tmp_path / "frame.png")
     pixels = read_png(tmp_path / "frame.png")[:, :, :3]  # rows from the bottom
     backdrop = relative_luminance(pixels[-5, 5])
-    corner = pixels[: int(0.22 * 360), : int(0.6 * 640)].reshape(-1, 3)
+    corner = pixels[: int(0.22 * 360), : int(0.7 * 640)].reshape(-1, 3)
     for channel in range(3):
         others = np.delete(corner, channel, axis=1).max(axis=1)
         ink = corner[corner[:, channel] - others > 0.12]

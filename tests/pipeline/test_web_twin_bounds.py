@@ -53,7 +53,8 @@ def refused(capsys, out, previous):
     captured = capsys.readouterr()
     assert "baking the web twin" not in captured.out  # the first frame sampled prints it
     assert out.read_bytes() == previous
-    assert sorted(p.name for p in out.parent.iterdir()) == ["lesson.html", "lesson.vtt"]
+    assert sorted(p.name for p in out.parent.iterdir()) == ["captions", "lesson.html"]
+    assert [p.name for p in (out.parent / "captions").iterdir()] == ["lesson.vtt"]
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1
     return lines[0]

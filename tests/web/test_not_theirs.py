@@ -42,7 +42,7 @@ def shown_caption(browser, path, text):
     state = web_twin.read_page(path.read_text(encoding="utf-8"))[2]
     cue = next(
         cue
-        for cue in captions.parse_subtitles(path.with_suffix(".vtt").read_text(encoding="utf-8"))
+        for cue in captions.parse_subtitles(captions.subtitle_file(path, ".vtt").read_text(encoding="utf-8"))
         if cue.text == text
     )
     frame = state["frame_start"] + math.ceil(cue.start * state["fps"] / 1000)
@@ -57,7 +57,7 @@ def test_a_caption_with_markup_shows_literally_in_the_page_and_in_chromiums_pars
     browser.open(out.as_uri())
     assert browser.console_errors() == []
     assert shown_caption(browser, out, MARKUP) == MARKUP
-    vtt = out.with_suffix(".vtt").read_text(encoding="utf-8")
+    vtt = captions.subtitle_file(out, ".vtt").read_text(encoding="utf-8")
     assert MARKUP in browser.evaluate(CHROMIUM_CUES % json.dumps(vtt))
 
 
@@ -78,14 +78,15 @@ def test_a_belt_named_with_markup_exports_from_the_add_on(browser, tmp_path):
     assert browser.console_errors() == []
     assert browser.evaluate("document.title") == f"qd: {MARKUP}"
     assert web_twin.read_page(out.read_text(encoding="utf-8"))[2]["belts"] == [MARKUP]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["twin.html", "twin.vtt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["captions", "twin.html"]
+    assert [p.name for p in (tmp_path / "captions").iterdir()] == ["twin.vtt"]
 
 
 @pytest.fixture
 def previous_twin(tmp_path):
     out = tmp_path / "t.html"
     assert run("--program", "i", "--out", out) == 0
-    return out, (snapshot(out), snapshot(out.with_suffix(".vtt")))
+    return out, (snapshot(out), snapshot(captions.subtitle_file(out, ".vtt")))
 
 
 def test_a_failure_after_the_page_is_written_keeps_both_previous_files(previous_twin, capsys, monkeypatch):
@@ -101,9 +102,11 @@ def test_a_failure_after_the_page_is_written_keeps_both_previous_files(previous_
     capsys.readouterr()
     assert run("--program", "j", "--out", out) == 1
     assert capsys.readouterr().err.strip() == (
-        f"render_movie.py: failed: cannot write {out.with_suffix('.vtt')}: No space left on device"
+        f"render_movie.py: failed: cannot write {captions.subtitle_file(out, '.vtt')}: No space left on device"
     )
-    assert (snapshot(out), snapshot(out.with_suffix(".vtt"))) == before and temporaries(out.parent) == []
+    assert (snapshot(out), snapshot(captions.subtitle_file(out, ".vtt"))) == before and temporaries(
+        out.parent
+    ) == [] == temporaries(out.parent / "captions")
 
 
 def test_sigterm_while_the_twin_is_made_leaves_both_previous_files_and_no_temporary(previous_twin):
@@ -120,7 +123,9 @@ def test_sigterm_while_the_twin_is_made_leaves_both_previous_files_and_no_tempor
     process.send_signal(signal.SIGTERM)
     process.communicate(timeout=60)
     assert process.returncode == 143
-    assert (snapshot(out), snapshot(out.with_suffix(".vtt"))) == before and temporaries(out.parent) == []
+    assert (snapshot(out), snapshot(captions.subtitle_file(out, ".vtt"))) == before and temporaries(
+        out.parent
+    ) == [] == temporaries(out.parent / "captions")
 
 
 def test_the_gltf_exporters_log_is_hidden_without_verbose(tmp_path, capfd):

@@ -26,7 +26,7 @@ def test_the_twin_is_one_file_that_loads_nothing(twin):
     assert not re.search(r"""(src|href)\s*=\s*["'](https?:)?//""", html)
     assert not re.search(r"""from\s+["']https?:""", html)
     assert twin.path.stat().st_size <= MAX_BYTES
-    assert [p.name for p in twin.written] == [twin.path.name, twin.path.with_suffix(".vtt").name]
+    assert twin.written == [twin.path, captions.subtitle_file(twin.path, ".vtt")]
     assert not list(twin.path.parent.glob(".*partial*"))
 
 
@@ -74,7 +74,7 @@ def test_the_readout_is_the_movies(browser, twin):
 def test_captions_change_at_the_cue_times(browser, twin):
     html = twin.path.read_text(encoding="utf-8")
     cues = captions.parse_subtitles(web_twin.read_page(html)[3])
-    assert cues == captions.parse_subtitles(twin.path.with_suffix(".vtt").read_text(encoding="utf-8"))
+    assert cues == captions.parse_subtitles(captions.subtitle_file(twin.path, ".vtt").read_text(encoding="utf-8"))
     assert len(cues) >= 2
     state = twin_state(twin)
     first, fps = state["frame_start"], state["fps"]
