@@ -5,6 +5,8 @@ and the world's plain backdrop.
 import bpy
 from mathutils import Vector
 
+from .cli import quiet
+
 ENGINES = ("cycles", "eevee", "workbench")
 
 
@@ -82,14 +84,17 @@ def gpu_backend(devices):
     return next((backend for backend in GPU_BACKENDS if backend in found), None)
 
 
-def use_gpu_if_present(scene):
+def use_gpu_if_present(scene, verbose=False):
     """Render Cycles on the GPU when the machine has one (its back end by ``gpu_backend``, its
-    devices switched on), else on the CPU; the back end used, or None for the CPU."""
+    devices switched on), else on the CPU; the back end used, or None for the CPU. Cycles' lines
+    about the GPU libraries it did not find ("CUEW initialization failed" on a machine without
+    CUDA) only if ``verbose``: nothing a user can do about them."""
     addon = bpy.context.preferences.addons.get("cycles")
     preferences = addon.preferences if addon is not None else None
     backend = None
     if preferences is not None and hasattr(preferences, "refresh_devices"):
-        preferences.refresh_devices()
+        with quiet(verbose):
+            preferences.refresh_devices()
         backend = gpu_backend((device.type, device.name) for device in preferences.devices)
     if backend is None:
         scene.cycles.device = "CPU"
@@ -108,7 +113,7 @@ def has_denoiser():
     return bool(getattr(_cycles, "with_openimagedenoise", False))
 
 
-def _configure_cycles(scene, samples):
+def _configure_cycles(scene, samples, verbose=False):
     """Samples, adaptive sampling, the device, denoising and light paths for the scene: matte
     and opaque surfaces, so two diffuse bounces and no caustics. OpenImageDenoise runs on a GPU
     (or one line says it is missing); on the CPU it costs about as much again as the samples
@@ -120,7 +125,7 @@ def _configure_cycles(scene, samples):
     cycles.use_adaptive_sampling = True
     cycles.adaptive_threshold = 0.02
     cycles.seed, cycles.use_animated_seed = 0, False
-    on_gpu = use_gpu_if_present(scene) is not None
+    on_gpu = use_gpu_if_present(scene, verbose) is not None
     cycles.use_denoising = samples >= DENOISE_FROM and on_gpu and has_denoiser()
     if cycles.use_denoising:
         cycles.denoiser = "OPENIMAGEDENOISE"
@@ -141,9 +146,10 @@ def standard_view(scene):
     view.exposure, view.gamma = 0.0, 1.0
 
 
-def configure_engine(scene, engine, samples, resolution, fps):
+def configure_engine(scene, engine, samples, resolution, fps, verbose=False):
     """The engine and its samples, the size and rate, and the colour management: the Standard
-    view (``standard_view``: what a material's colour says is what the frame shows)."""
+    view (``standard_view``: what a material's colour says is what the frame shows); Blender's
+    own lines while it looks for a GPU only if ``verbose``."""
     render = scene.render
     render.engine = engine_id(engine)
     render.resolution_x, render.resolution_y = resolution
@@ -152,7 +158,7 @@ def configure_engine(scene, engine, samples, resolution, fps):
     render.film_transparent = False
     standard_view(scene)
     if engine == "cycles":
-        _configure_cycles(scene, samples)
+        _configure_cycles(scene, samples, verbose)
     elif engine == "eevee":
         scene.eevee.taa_render_samples = samples
         render.filter_size = 1.0  # EEVEE's default 1.5 pixels blurs the small readouts' strokes to grey

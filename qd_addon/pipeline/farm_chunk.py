@@ -1,6 +1,6 @@
 """Render one chunk of a qd render-farm bundle's frames with stock Blender, no add-on needed:
 
-    blender -b -P qd/farm_chunk.py -- SCENE.blend FRAMES FOLDER PLAN
+    blender -b -P qd/farm_chunk.py -- SCENE.blend FRAMES FOLDER PLAN [--verbose]
     python  -b -P qd/farm_chunk.py -- SCENE.blend FRAMES FOLDER PLAN   (a Python with the bpy module)
 
 FRAMES is an Open Job Description range expression such as 1-9,12,20-30:2 (the bundle's Render
@@ -9,7 +9,9 @@ and renamed into place, so chunks rendering into one folder at the same time nev
 broken frame; after the chunk's first frame, each renders only where it changed
 (``pipeline.regions``); PLAN (what render_movie.py --join needs) is copied beside them the same way. The
 folder is claimed shared: chunks coexist, a whole run into it is refused while they render.
-Exit status as render_movie.py's: 0 done, 2 bad input, 1 a failure, 130 and 143 for signals.
+Blender's own lines (the file read, each frame saved, OpenGL's warnings) are shown only with
+--verbose. Exit status as render_movie.py's: 0 done, 2 bad input, 1 a failure, 130 and 143 for
+signals.
 """
 
 import collections
@@ -50,18 +52,21 @@ def render_whole(scene, path):
 
 
 def render_chunk(argv):
-    if len(argv) != 4:
-        raise UsageError("expected SCENE.blend FRAMES FOLDER PLAN")
+    verbose = argv[4:] == ["--verbose"]
+    if len(argv) - verbose != 4:
+        raise UsageError("expected SCENE.blend FRAMES FOLDER PLAN [--verbose]")
     blend, expression, folder, plan = argv[0], argv[1], Path(argv[2]), Path(argv[3])
     if not Path(blend).is_file():
         raise UsageError(f"no such file: {blend}")
-    bpy.ops.wm.open_mainfile(filepath=str(Path(blend).resolve()))
+    with cli.quiet(verbose):
+        bpy.ops.wm.open_mainfile(filepath=str(Path(blend).resolve()))
     scene = bpy.context.scene
     frames = frames_of(expression, scene.frame_start, scene.frame_end)
     shown = collections.Counter(farm.read_plan(plan, farm.LAST_FRAME + 1, str(plan))["shows"])
     smoothing = scene.display.render_aa
     fractions = []  # of each frame, rendered
-    with safe_write.claimed(folder, shared=True), regions.Regions(scene, output.render_size(scene)) as renderer:
+    claim = safe_write.claimed(folder, shared=True)
+    with claim, cli.quiet(verbose), regions.Regions(scene, output.render_size(scene)) as renderer:
         folder.mkdir(exist_ok=True)
         for frame in frames:
             scene.frame_set(frame)
@@ -76,11 +81,16 @@ def render_chunk(argv):
         with safe_write.writing(final) as partial:
             shutil.copyfile(plan, partial)
             safe_write.replace(partial, final)
-    after_first = fractions[1:] or [1.0]
-    print(
-        f"{PROGRAM}: rendered frames {expression} into {folder}, the frames after the first "
-        f"{100 * sum(after_first) / len(after_first):.0f}% of the picture on average"
-    )
+    print(cli.one_line(f"{PROGRAM}: rendered frames {expression} into {folder}{_share_rendered(fractions)}"))
+
+
+def _share_rendered(fractions):
+    """How much of the picture the frames after the first rendered, where only what changed is
+    rendered (Cycles, EEVEE: ``regions``); nothing for an engine that renders whole frames."""
+    after_first = [fraction for fraction in fractions[1:] if fraction is not None]
+    if not after_first:
+        return ""
+    return f", the frames after the first {100 * sum(after_first) / len(after_first):.0f}% of the picture on average"
 
 
 def main(argv, program=PROGRAM):

@@ -330,13 +330,14 @@ def write_pixels(pixels, path):
 
 class Regions:
     """Render a scene's frames one after another, each over the one rendered before it:
-    ``render(path)`` after each ``frame_set``. ``fraction`` is the part of the last frame rendered."""
+    ``render(path)`` after each ``frame_set``. ``fraction`` is the part of the last frame rendered
+    (None where the engine renders whole frames, as Workbench does: there it says nothing)."""
 
     def __init__(self, scene, size):
         self.scene, self.size = scene, size
         self.enabled = uses_regions(scene)
         self.margin, self.limit = margin_pixels(size, filter_width(scene)), AREA_LIMIT
-        self.previous, self.pixels, self.fraction = None, None, 1.0
+        self.previous, self.pixels, self.fraction = None, None, 1.0 if self.enabled else None
         self.scratch = tempfile.TemporaryDirectory(prefix="qd-region-") if self.enabled else None
 
     def close(self):
@@ -353,7 +354,6 @@ class Regions:
         """Render the current frame into the PNG ``path``: whole by ``render_whole(scene, path)``,
         or its changed regions over the previous frame."""
         if not self.enabled:
-            self.fraction = 1.0
             render_whole(self.scene, path)
             return
         import bpy
