@@ -35,7 +35,7 @@ def add(scene, camera, cues, material, height=typeset.CAPTION_HEIGHT, top=0.9):
     return texts
 
 
-def add_values(scene, camera, cues, material, height, x=0.04, y=0.14):
+def add_values(scene, camera, cues, material, height, x, y):
     """A one-line text for each cue of a deformation's parameters ("t = 0.4"), pinned to the
     camera's view with its baseline's left end at (x, y) of the frame and its em ``height`` of
     the frame's height (the readout's place), shown only during its cue; the texts."""

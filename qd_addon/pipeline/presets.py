@@ -169,7 +169,7 @@ FIVE_FOLD = Look(target=(-0.22, 0.25, 0.47), distance=4.2, elevation=1.4, azimut
 SOLID_LOOKS = {  # fitted to each solid's sweep, clear of its captions and readout
     "tetrahedron": Look(target=(0.12, 0.315, -0.177), distance=3.4, elevation=0.86, azimuth=-2.191),
     "cube": Look(target=(0.306, -0.13, 0.508), distance=2.765),
-    "octahedron": Look(target=(0.299, -0.115, 0.499), distance=2.649),
+    "octahedron": Look(target=(0.302, -0.131, 0.51), distance=2.649),
     "dodecahedron": FIVE_FOLD,
     "icosahedron": FIVE_FOLD,
 }
@@ -239,10 +239,10 @@ def _dirac_words(mode, s, t):
 
 
 def _dirac_value(mode, s, t):
-    """What a Dirac deformation's parameters read at (s, t): t in tenths ("t = 0.4"), and for the
-    unfurling s in fifths too ("s = +0.2, t = 0.0")."""
-    if mode == "unfurl":
-        return f"s = {_stepped(s, 2 * DIRAC_STEP, signed=True)}, t = {_stepped(t)}"
+    """What a Dirac deformation's running parameter reads at (s, t): t in tenths ("t = 0.4"), or
+    while the unfurling turns the ball (t = 0) s in fifths ("s = +0.2")."""
+    if mode == "unfurl" and t < 1e-9:
+        return f"s = {_stepped(s, 2 * DIRAC_STEP, signed=True)}"
     return f"t = {_stepped(t)}"
 
 
@@ -302,7 +302,7 @@ PRESETS = {
             "ijk",
             "i then j gives k, then -k returns to 1 (section 2.2)",
             _program("i j -k"),
-            look=Look(target=(0.503, -0.207, 0.51), distance=3.45),
+            look=Look(target=(0.505, -0.219, 0.518), distance=3.45),
             best=0.6,
         ),
         Preset(
@@ -393,12 +393,26 @@ FOLLOW_SEGMENTS = (  # (a turn or a hold, its caption), one between each two key
 )
 
 
+def follow_timing(pace):
+    """The follow preset's story at ``pace``: [(kind, caption, first frame, frame keyed)], the lead-in
+    ("", its caption, 1, its end) and then each turn and hold of FOLLOW_SEGMENTS, each long enough
+    to read its caption (``captions.reading_frames``): a hold lasts longer, a turn keeps its speed
+    and is keyed still until its last FOLLOW_TURN_SECONDS."""
+    lead = "an object keyed with quaternions, and its belt"
+    frame = 1 + max(pace.frames(pace.lead_in_seconds), captions.reading_frames(lead, pace.fps))
+    story = [("", lead, 1, frame)]
+    for kind, caption in FOLLOW_SEGMENTS:
+        length = pace.frames(FOLLOW_TURN_SECONDS if kind == "turn" else FOLLOW_HOLD_SECONDS)
+        start, frame = frame, frame + max(length, captions.reading_frames(caption, pace.fps))
+        story.append((kind, caption, start, frame))
+    return story
+
+
 def _follow(scene, pace):
     """An object keyed with a quaternion flip and a follower's belt beside it: the flip turns it
     the long way (the belt twists 300 degrees), then the same keys made continuous
-    (``core.lift.continuous``, as qd.make_quaternion_continuous does) turn it the short way. Each
-    caption stays long enough to read (``captions.reading_frames``): a hold lasts longer, a turn
-    keeps its speed and its caption shows first over the still object before it."""
+    (``core.lift.continuous``, as qd.make_quaternion_continuous does) turn it the short way, timed
+    by ``follow_timing``."""
     with bpy.context.temp_override(scene=scene, collection=scene.collection):
         bpy.ops.mesh.primitive_monkey_add(size=0.5)
         bpy.ops.object.shade_smooth()
@@ -409,24 +423,19 @@ def _follow(scene, pace):
     turned = quat.from_axis_angle(FOLLOW_AXIS, math.radians(60.0))
     flipped = [quat.ONE, -turned, -turned, quat.ONE]  # as keyed: the second and third on the far side
     keys = [*flipped, *lift.continuous(flipped)]
-    lead = "an object keyed with quaternions, and its belt"
-    frame = 1 + max(pace.frames(pace.lead_in_seconds), captions.reading_frames(lead, pace.fps))
     to_ms = lambda f: round((f - 1) * 1000 / pace.fps)  # noqa: E731
-    cues = [captions.Cue(0, to_ms(frame), lead)]
-    for q, (kind, caption) in zip(keys, (("", ""), *FOLLOW_SEGMENTS)):
-        if kind:
-            reading = captions.reading_frames(caption, pace.fps)
-            length = pace.frames(FOLLOW_TURN_SECONDS if kind == "turn" else FOLLOW_HOLD_SECONDS)
-            start, frame = frame, frame + max(length, reading)
-            if kind == "turn" and reading > length:  # still until the turn, which keeps its speed
-                source.keyframe_insert("rotation_quaternion", frame=frame - length)
-            cues.append(captions.Cue(to_ms(start), to_ms(frame), caption))
+    cues = []
+    for q, (kind, caption, start, frame) in zip(keys, follow_timing(pace)):
+        turn = pace.frames(FOLLOW_TURN_SECONDS)
+        if kind == "turn" and frame - start > turn:  # still until the turn, which keeps its speed
+            source.keyframe_insert("rotation_quaternion", frame=frame - turn)
+        cues.append(captions.Cue(to_ms(start), to_ms(frame), caption))
         source.rotation_quaternion = tuple(q)
         source.keyframe_insert("rotation_quaternion", frame=frame)
     scene.frame_end = frame
     with bpy.context.temp_override(scene=scene, collection=scene.collection):
-        follower.attach(bpy.context, source)
-    return [], None, cues
+        belt = follower.attach(bpy.context, source)
+    return [belt], None, cues
 
 
 # The rotation ball (``ball_inset``): a turn of 360 degrees about k jumps once (q = -1: that loop of
@@ -445,7 +454,7 @@ PRESETS.update(
             "fig7",
             "the belt beside its geodesic from 1 to q on the j = 0 slice, in sync: i, j, -k (figure 7)",
             _beside_its_path("i j -k"),
-            look=Look(target=(0.258, -0.075, 0.504), distance=3.4, azimuth=0.15),
+            look=Look(target=(0.26, -0.091, 0.515), distance=3.4, azimuth=0.15),
             best=0.42,
         ),
         Preset(
@@ -463,14 +472,14 @@ PRESETS.update(
             "a belt on an animator's object: a quaternion flip turns it the long way, the belt shows it, "
             "then the keys made continuous turn it the short way",
             _follow,
-            look=Look(target=(0.62, 0.05, 0.35), distance=2.9, azimuth=0.1, inset=0.0),
+            look=Look(target=(0.62, 0.05, 0.35), distance=2.9, azimuth=0.1),
             best=0.22,
         ),
         Preset(
             "fig8",
             "the belt's frame along its spine: tangent (blue), binormal (red), normal (green) (figure 8)",
             _with_frame("i j -k"),
-            look=Look(target=(0.509, -0.194, 0.498), distance=3.45),
+            look=Look(target=(0.512, -0.21, 0.509), distance=3.6),
             best=0.42,
         ),
     )

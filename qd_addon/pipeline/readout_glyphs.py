@@ -13,6 +13,7 @@ import bpy
 
 from ..blender import animation
 from ..core.belt import as_belt_state
+from ..kinds import follower
 from ..presentation import typeset
 from . import glyphs
 
@@ -64,12 +65,21 @@ def attach(belt, scene, material, lines=2):
 
 
 def readouts(scene):
-    """(readout, belt) pairs of the scene's live readouts."""
+    """(readout, belt) pairs of the scene's live readouts (a demonstrator's or a follower's)."""
     return [
         (obj, obj["qd_belt"])
         for obj in scene.objects
-        if obj.get("qd_belt") is not None and obj["qd_belt"].qd.role == "BELT"
+        if obj.get("qd_belt") is not None and obj["qd_belt"].qd.role in ("BELT", follower.ROLE)
     ]
+
+
+def geodesic_at(belt, frame):
+    """The belt's state w at ``frame``: from its keys, or for a follower the state its source's
+    rotation path has fed it (``follower.state_at``)."""
+    if belt.qd.role == follower.ROLE:
+        state = follower.state_at(belt, frame)
+        return state.w if state is not None else belt.qd.w
+    return animation.geodesic_at(belt, frame)
 
 
 _paused = False
@@ -93,5 +103,5 @@ def update(scene, depsgraph=None):
         return
     frame = scene.frame_current + scene.frame_subframe
     for obj, belt in readouts(scene):
-        state = as_belt_state(animation.geodesic_at(belt, frame))
+        state = as_belt_state(geodesic_at(belt, frame))
         glyphs.write(obj, *_typeset(state, obj["qd_lines"], belt.qd.readout_angles))

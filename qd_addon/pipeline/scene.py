@@ -117,11 +117,12 @@ def build_scene(options):
     for belt in animated.belts:
         belt.qd.show_frame = belt.qd.show_frame or options.show_frame
         belt.qd.readout_angles = options.readout_angles
+    viewpoint.face_axis_labels(scene, camera)
     text_material = materials.flat("QD Readout", (0.004, 0.004, 0.006, 1.0))
     _add_readouts(scene, camera, animated.belts, text_material)
     if options.burnt_captions:
         caption_texts.add(scene, camera, animated.cues, text_material)
-    caption_texts.add_values(scene, camera, animated.values, text_material, READOUT_HEIGHT)
+    caption_texts.add_values(scene, camera, animated.values, text_material, READOUT_HEIGHT, *READOUT_AT)
     inset.add_all(scene, camera, animated.belts, look.inset)
     if ball:
         ball_inset.check_one_demonstrator(preset.name, animated.belts)
@@ -147,6 +148,10 @@ def lesson(options):
 # A readout's em as a share of the frame's height: a digit's ink (0.73 em) at least 18 px
 # tall at 1280x720, the single readout's raised exponent (0.7 of its size) too.
 READOUT_HEIGHT, READOUTS_HEIGHT = 0.054, 0.038
+# Where the single readout's first baseline sits (x, y of the frame from the bottom left): as
+# low as its second line's descenders allow inside the frame's margin, so that the tag turning
+# down towards it stays clear.
+READOUT_AT = (0.04, 0.125)
 
 
 def _add_readouts(scene, camera, belts, text_material, margin=0.03):
@@ -157,7 +162,7 @@ def _add_readouts(scene, camera, belts, text_material, margin=0.03):
     if len(belts) <= 1:
         for belt in belts:
             display = readout_glyphs.attach(belt, scene, text_material)
-            viewpoint.pin_to_view(display, scene, camera, 0.04, 0.14, READOUT_HEIGHT)
+            viewpoint.pin_to_view(display, scene, camera, *READOUT_AT, READOUT_HEIGHT)
         return
     aspect = scene.render.resolution_y / scene.render.resolution_x
     width = typeset.width(readout_glyphs.lines_of((0.0, 0.0, 0.0), 1))  # ems

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, replace
 
 import bpy
+import numpy as np
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Matrix, Vector
 
@@ -25,7 +26,7 @@ class Look:
     """Where the camera looks, in the paper's coordinates of the first demonstrator's root. The
     default frames the tour (every kind of move) clear of its captions, readout and inset."""
 
-    target: tuple = (0.378, -0.215, 0.551)
+    target: tuple = (0.38, -0.223, 0.557)
     distance: float = 3.431
     elevation: float = MOVIE_ELEVATION  # radians above the i-k plane, towards +j
     azimuth: float = eyepoint.AZIMUTH  # radians from +k towards +i
@@ -134,3 +135,55 @@ def frame_position(scene, camera, world_point):
     """(x, y) of a world point in the camera's frame, 0..1 from the bottom left."""
     x, y, _ = world_to_camera_view(scene, camera, world_point)
     return x, y
+
+
+AXIS_DIRECTIONS = {"i": (1.0, 0.0, 0.0), "j": (0.0, 1.0, 0.0), "k": (0.0, 0.0, 1.0)}
+LABEL_GAP = 0.35  # between an arrow's tip and its label, in the label's heights
+
+
+def face_axis_labels(scene, camera, gap=LABEL_GAP):
+    """Turn each i, j, k axis label (a vertex group "QD Axis Label i"... of a stand's or a Dirac
+    rig's axes, built facing the mesh's +z with its up along +y: ``demonstrator_rig.axes``) to
+    face the camera, upright in its view, and move it beyond its arrow's tip along the arrow as the
+    camera sees it, ``gap`` label heights clear of the tip: from any preset's view every label
+    reads whole and none runs into an arrow. The labels keep their size and their shapes."""
+    for obj in scene.objects:
+        labels = {group.index: group.name[-1] for group in obj.vertex_groups if group.name.startswith("QD Axis Label ")}
+        if obj.type != "MESH" or not labels:
+            continue
+        mesh = obj.data
+        positions = np.array([vertex.co for vertex in mesh.vertices])
+        view = (obj.matrix_world.inverted() @ camera.matrix_world).to_3x3()
+        right, up, back = (np.array(view.col[n]) / np.linalg.norm(view.col[n]) for n in range(3))
+        members = {name: [] for name in labels.values()}
+        for vertex in mesh.vertices:
+            for element in vertex.groups:
+                if element.group in labels:
+                    members[labels[element.group]].append(vertex.index)
+        for name, indices in members.items():
+            arrow = _arrow_vertices(obj, name, set(indices))
+            if not indices or not len(arrow):
+                continue
+            direction = np.array(AXIS_DIRECTIONS[name])
+            tip = positions[arrow][np.argmax(positions[arrow] @ direction)]
+            seen = direction - (direction @ back) * back  # the arrow's direction in the camera's view
+            seen = seen / np.linalg.norm(seen) if np.linalg.norm(seen) > 0.2 else up
+            label = positions[indices]
+            low, high = label.min(axis=0), label.max(axis=0)
+            centre, half = 0.5 * (low + high), 0.5 * (high - low)  # in the label's own frame: x right, y up
+            reach = abs(seen @ right) * half[0] + abs(seen @ up) * half[1]
+            placed = tip + seen * (reach + gap * 2 * half[1])
+            offsets = label - centre
+            positions[indices] = placed + np.outer(offsets[:, 0], right) + np.outer(offsets[:, 1], up)
+        mesh.vertices.foreach_set("co", positions.astype(np.float32).ravel())
+        mesh.update()
+
+
+def _arrow_vertices(obj, name, label):
+    """The vertices of the arrow of axis ``name`` in ``obj``'s mesh: those of its faces in the
+    axis's material, its label's left out."""
+    slots = [
+        n for n, slot in enumerate(obj.material_slots) if slot.material and slot.material.name == f"QD Axis {name}"
+    ]
+    faces = [polygon for polygon in obj.data.polygons if polygon.material_index in slots]
+    return np.array(sorted({index for polygon in faces for index in polygon.vertices} - label), dtype=int)

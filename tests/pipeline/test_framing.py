@@ -1,15 +1,22 @@
 """Framing, measured: every preset, every 4th frame, each object's evaluated vertices projected
 through Blender's own camera matrix lie inside the frame with a margin, and the texts (captions,
 readouts) and the tag insets overlap no object and no other overlay; on the same frames, with the
-camera fixed, the demonstrators are big in the frame."""
+camera fixed, the demonstrators are big in the frame. With the camera fixed, at every frame at
+1280x720, each tag stays at least 24 px from every readout; and each axis label faces the camera
+and is clear of every arrow."""
+
+import math
 
 import bpy
 import numpy as np
 import pytest
-from mathutils import Vector
+from mathutils import Matrix, Vector
 
 from qd_addon.blender import lookup
-from qd_addon.pipeline import holds
+from qd_addon.core import quat
+from qd_addon.core.belt import as_belt_state
+from qd_addon.kinds import demonstrator_rig
+from qd_addon.pipeline import holds, readout_glyphs
 from qd_addon.pipeline import scene as scene_module
 from qd_addon.pipeline.presets import PRESETS
 
@@ -92,9 +99,12 @@ def boxes_at(scene, frames):
 
 
 def is_overlay(scene, name):
-    """A caption, a readout, a tag inset or the frame's legend: drawn over the scene, in the camera's view."""
+    """A caption, a readout, a deformation's values, a tag inset or the frame's legend: drawn over
+    the scene, in the camera's view."""
     obj = scene.objects.get(name)
-    return obj is None or any(key in obj for key in ("qd_caption", "qd_belt", "qd_legend"))  # None: an inset's name
+    return obj is None or any(
+        key in obj for key in ("qd_caption", "qd_belt", "qd_value", "qd_legend")
+    )  # None: an inset
 
 
 def overlap(a, b):
@@ -207,6 +217,88 @@ def use_the_frames_width(scene, drawn):
 
 
 SIZE_OF = {**dict.fromkeys(SINGLE, is_big), **dict.fromkeys(SEVERAL, use_the_frames_width)}
+TAG_CLEARANCE = 24  # pixels between a tag and a readout at 1280x720
+
+
+def tag_points(belt, tag, w):
+    """The tag's mesh where the add-on draws it for the belt state w (``demonstrator_rig.draw``):
+    at the ribbon's free end, the centre of its last corners, turned by e^w; world points."""
+    vertices = demonstrator_rig.ribbon_of(belt.qd).vertices(w)
+    free_end = 0.5 * (vertices[-4] + vertices[-1])
+    local = np.array([vertex.co for vertex in tag.data.vertices]) @ quat.to_matrix(quat.exp(w)).T + free_end
+    matrix = np.array(belt.matrix_world) @ np.array(tag.matrix_parent_inverse)
+    return local @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def pixel_gap(a, b, size):
+    """The distance in pixels between two frame boxes (0 where they overlap)."""
+    dx = max(0.0, b[0] - a[2], a[0] - b[2]) * size[0]
+    dy = max(0.0, b[1] - a[3], a[1] - b[3]) * size[1]
+    return float(np.hypot(dx, dy))
+
+
+def tags_near_readouts(scene, drawn):
+    """(pixels, frame, tag, readout) where a tag comes nearest to a readout, over every frame of
+    the scene, the camera fixed: each readout's box the union of its boxes on ``drawn``'s frames
+    (it changes only in its second line's length), each tag's box at every frame from its belt's
+    keyed state, placed as the add-on draws it (``tag_points``) and checked against Blender's
+    evaluated boxes on ``drawn``'s frames."""
+    transform, size = camera_transform(scene), (scene.render.resolution_x, scene.render.resolution_y)
+    readouts = [obj.name for obj in scene.objects if obj.get("qd_belt") is not None]
+    union = {name: np.array([boxes[name] for boxes in drawn.values()]) for name in readouts}
+    union = {name: (*found[:, :2].min(axis=0), *found[:, 2:].max(axis=0)) for name, found in union.items()}
+    nearest = (math.inf, None, None, None)
+    for _, belt in readout_glyphs.readouts(scene):
+        tag = lookup.tag_of(belt)
+        for frame in range(scene.frame_start, scene.frame_end + 1):
+            box = frame_box(transform, tag_points(belt, tag, as_belt_state(readout_glyphs.geodesic_at(belt, frame))))
+            if frame in drawn:
+                np.testing.assert_allclose(box, drawn[frame][tag.name], atol=0.5 / size[1], err_msg=str(frame))
+            for name, readout in union.items():
+                nearest = min(nearest, (pixel_gap(box, readout, size), frame, tag.name, name))
+    return nearest
+
+
+def axis_label_faults(scene):
+    """Each axis label ("QD Axis Label i"... of a stand's or a Dirac rig's mesh) that the camera
+    sees at a slant (its face turned more than 26 degrees from the camera) or that an arrow's
+    projected vertex enters (its box in the frame widened by 2 pixels): [(object, label, what)]."""
+    transform, size = camera_transform(scene), np.array([scene.render.resolution_x, scene.render.resolution_y])
+    camera = np.array(scene.camera.matrix_world.translation)
+    faults = []
+    for obj in scene.objects:
+        groups = {g.index: g.name[-1] for g in obj.vertex_groups if g.name.startswith("QD Axis Label ")}
+        if not groups or obj.hide_render:
+            continue
+        matrix = np.array(obj.matrix_world)
+        world = np.array([vertex.co for vertex in obj.data.vertices]) @ matrix[:3, :3].T + matrix[:3, 3]
+        members = {
+            name: [v.index for v in obj.data.vertices if any(e.group == g for e in v.groups)]
+            for g, name in groups.items()
+        }
+        axis_slots = [
+            n
+            for n, slot in enumerate(obj.material_slots)
+            if slot.material and slot.material.name.startswith("QD Axis ")
+        ]
+        arrowed = {i for polygon in obj.data.polygons if polygon.material_index in axis_slots for i in polygon.vertices}
+        arrows = world[sorted(arrowed - {i for indices in members.values() for i in indices})]
+        for name, indices in members.items():
+            label = world[indices]
+            centre = label.mean(axis=0)
+            normal = np.linalg.svd(label - centre)[2][-1]  # the flat label's plane
+            towards = (camera - centre) / np.linalg.norm(camera - centre)
+            if abs(normal @ towards) < 0.9:
+                faults.append(
+                    (obj.name, name, f"seen at a slant: {math.degrees(math.acos(abs(normal @ towards))):.0f} degrees")
+                )
+            box = np.array(frame_box(transform, label)) * np.tile(size, 2) + [-2, -2, 2, 2]
+            clip = transform[:, :3] @ arrows.T + transform[:, 3:]
+            pixels = 0.5 * (clip[:2] / clip[3] + 1.0) * size[:, None]
+            inside = (pixels[0] > box[0]) & (pixels[0] < box[2]) & (pixels[1] > box[1]) & (pixels[1] < box[3])
+            if inside.any():
+                faults.append((obj.name, name, f"{int(inside.sum())} arrow vertices in its box"))
+    return faults
 
 
 @pytest.mark.parametrize("camera", ["fixed", "orbit"])
@@ -219,8 +311,13 @@ def test_every_object_is_inside_the_frame_uncovered_and_the_demonstrators_big(pr
     drawn = boxes_at(built, sampled_frames(built))
     faults = framing_faults(built, drawn)
     assert not faults, f"{len(faults)} faults, the first: {faults[:4]}"
-    if camera == "fixed" and preset in SIZE_OF:
-        SIZE_OF[preset](built, drawn)
+    if camera == "fixed":
+        if preset in SIZE_OF:
+            SIZE_OF[preset](built, drawn)
+        assert (built.render.resolution_x, built.render.resolution_y) == (1280, 720)
+        nearest = tags_near_readouts(built, drawn)
+        assert nearest[0] >= TAG_CLEARANCE, nearest
+        assert axis_label_faults(built) == []
 
 
 def test_the_size_measure_sees_a_distant_camera():
@@ -229,3 +326,40 @@ def test_the_size_measure_sees_a_distant_camera():
     built.camera.data.lens *= 0.5
     far = demonstrator_sizes(built, boxes_at(built, [1, built.frame_end]))
     assert far == pytest.approx((0.5 * near[0], 0.5 * near[1]), rel=0.05)
+
+
+def test_the_label_measure_sees_a_label_edge_on_and_one_on_its_arrow():
+    built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program="i", resolution=(640, 360)))
+    assert axis_label_faults(built) == []
+    (stand,) = [obj for obj in built.objects if obj.vertex_groups.get("QD Axis Label j")]
+    mesh, group = stand.data, stand.vertex_groups["QD Axis Label j"].index
+    label = [vertex.index for vertex in mesh.vertices if any(element.group == group for element in vertex.groups)]
+    slot = next(n for n, slot in enumerate(stand.material_slots) if slot.material.name == "QD Axis j")
+    arrow = sorted(
+        {i for polygon in mesh.polygons if polygon.material_index == slot for i in polygon.vertices} - set(label)
+    )
+    positions = np.array([vertex.co for vertex in mesh.vertices])
+    centre = positions[label].mean(axis=0)
+    view = (stand.matrix_world.inverted() @ built.camera.matrix_world).to_3x3()
+    turned = np.array(Matrix.Rotation(math.radians(80), 3, view.col[1].normalized()))  # about the view's up
+
+    def moved(new):
+        changed = positions.copy()
+        changed[label] = new
+        mesh.vertices.foreach_set("co", changed.astype(np.float32).ravel())
+        mesh.update()
+        return axis_label_faults(built)
+
+    assert [fault[1:2] for fault in moved(centre + (positions[label] - centre) @ turned.T)] == [("j",)]  # edge-on
+    on_its_arrow = moved(positions[arrow].mean(axis=0) + positions[label] - centre)  # facing, over its arrow
+    assert [fault[1] for fault in on_its_arrow] == ["j"] and "arrow vertices" in on_its_arrow[0][2]
+
+
+def test_the_gap_measure_sees_a_tag_brought_to_the_readout():
+    built, _, _ = scene_module.build_scene(scene_module.SceneOptions(program="ijk"))
+    drawn = boxes_at(built, sampled_frames(built))
+    pixels, frame, _, readout = tags_near_readouts(built, drawn)
+    assert pixels >= TAG_CLEARANCE
+    built.objects[readout].location.y += 0.02  # the readout raised towards the tag, in the camera's view
+    lowered = boxes_at(built, sampled_frames(built))
+    assert tags_near_readouts(built, lowered)[0] < pixels - 10

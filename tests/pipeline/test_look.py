@@ -111,7 +111,7 @@ def test_cycles_falls_back_to_the_cpu_without_a_gpu():
 
 
 def test_final_cycles_denoises_on_a_gpu_where_blender_has_openimagedenoise(capsys, monkeypatch):
-    monkeypatch.setattr(engines, "use_gpu_if_present", lambda scene: "OPTIX")
+    monkeypatch.setattr(engines, "use_gpu_if_present", lambda scene, verbose=False: "OPTIX")
     built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=EEVEE_SIZE))
     assert built.cycles.samples == scene.QUALITIES["final"][1]["cycles"]
     import _cycles  # Cycles' own module, there once bpy has loaded Cycles
@@ -121,7 +121,7 @@ def test_final_cycles_denoises_on_a_gpu_where_blender_has_openimagedenoise(capsy
 
 
 def test_final_cycles_on_the_cpu_renders_adaptive_samples_undenoised_with_a_fixed_seed(capsys, monkeypatch):
-    monkeypatch.setattr(engines, "use_gpu_if_present", lambda scene: None)
+    monkeypatch.setattr(engines, "use_gpu_if_present", lambda scene, verbose=False: None)
     built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=EEVEE_SIZE))
     assert built.cycles.use_adaptive_sampling and not built.cycles.use_denoising
     assert not built.cycles.use_animated_seed
@@ -130,7 +130,9 @@ def test_final_cycles_on_the_cpu_renders_adaptive_samples_undenoised_with_a_fixe
 
 def test_without_openimagedenoise_cycles_on_a_gpu_says_so_once_and_renders(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(engines, "has_denoiser", lambda: False)  # as in Debian's Blender
-    monkeypatch.setattr(engines, "use_gpu_if_present", lambda scene: "OPTIX")  # the scene's device stays the CPU
+    monkeypatch.setattr(
+        engines, "use_gpu_if_present", lambda scene, verbose=False: "OPTIX"
+    )  # the scene's device stays the CPU
     built, _, _ = scene.build_scene(scene.SceneOptions(program="fig1", engine="cycles", resolution=(64, 36), samples=8))
     assert not built.cycles.use_denoising and built.cycles.device == "CPU"
     said = [line for line in capsys.readouterr().out.splitlines() if "denoising is unavailable" in line]
