@@ -7,7 +7,7 @@ Each still is rendered by scripts/render_movie.py itself, at the preset's most t
 (``follow``: two, for docs/animators.md), at the movies' resolution (the texts and the inset
 sized as a movie shows them), then scaled down to --shown (each pixel the mean of the block it
 covers) so the repository stays small.
-The engines row is one frame (ENGINES_ROW: holding k, the belt trick under way) in each engine,
+The engines row is one frame (ENGINES_ROW: holding k, halfway through the belt trick) in each engine,
 Cycles and EEVEE at their final quality's samples, Workbench at the gallery's anti-aliasing, as
 engine-workbench.png, engine-cycles.png and engine-eevee.png.
 """
@@ -20,17 +20,26 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, 
 
 import numpy as np
 
-from qd_addon.pipeline import cli, regions
+from qd_addon.pipeline import cli, presets, regions
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline.engines import ENGINES
 from qd_addon.pipeline.presets import PRESETS
 
 REPO = Path(__file__).resolve().parents[1]
 
-ENGINES_ROW = ("--program", "hold-k", "--still-frame", "130")
+ENGINES_ROW = ("--program", "hold-k", "--still-frame", "trick")
+
+
+def follow_after():
+    """The frame in the middle of the follow preset's hold after the short way round."""
+    pace = presets.pace_for(PRESETS["follow"], 30)
+    (start, end), *_ = [(a, b) for _, caption, a, b in presets.follow_timing(pace) if "shows 60" in caption]
+    return str((start + end) // 2)
+
+
 # Presets shown by other stills than the one at their best frame: (file name, frame)
 STILLS = {
-    "follow": (("follow-before", "best"), ("follow-after", "373")),  # the flip's hold, the short way's
+    "follow": (("follow-before", "best"), ("follow-after", follow_after())),  # the flip's hold, the short way's
     "ball": (("ball", "best"), ("ball-end", "end")),  # one jump at q = -1; two at q = 1
 }
 

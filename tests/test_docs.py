@@ -114,3 +114,10 @@ def test_the_layout_names_every_module_of_the_add_on_and_the_pipeline():
         if path.name != "__init__.py" and "__pycache__" not in path.parts and str(path.relative_to(REPO)) not in named
     ]
     assert sorted(unnamed) == []
+
+
+def test_the_fonts_are_the_sizes_the_readme_states():
+    """The README's "which keeps them at 20 and 11 KB": DejaVuSans.ttf and DejaVuSans-Bold.ttf."""
+    stated = re.search(r"keeps them at (\d+) and (\d+) KB", " ".join((REPO / "README.md").read_text().split()))
+    fonts = [REPO / "assets" / "fonts" / name for name in ("DejaVuSans.ttf", "DejaVuSans-Bold.ttf")]
+    assert stated and [round(font.stat().st_size / 1024) for font in fonts] == [int(n) for n in stated.groups()]

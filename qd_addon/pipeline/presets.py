@@ -296,7 +296,7 @@ PRESETS = {
             "the belt trick equation k^2 = (-k)^2 (figure 3)",
             _program("k k trick"),
             look=Look(target=(0.3, -0.121, 0.503), distance=2.695),
-            best=0.85,
+            best=0.79,  # the trick under way: the belt twisting back, its caption shown
         ),
         Preset(
             "ijk",
@@ -551,11 +551,16 @@ def chapters(animated, start, end, fps):
 
 
 def key_frames(scene, animated, preset):
-    """Frames of a animated preset's start, its motion's middle, its end and its best still."""
+    """Frames of an animated preset's start, its motion's middle, its end, its best still and,
+    where its lesson has one, the middle of its first belt trick ("trick")."""
     first, last = animated.motion
-    return {
+    frames = {
         "start": 1,
         "middle": (first + last) // 2,
         "end": scene.frame_end,
         "best": max(1, round(first + preset.best * (last - first))),
     }
+    tricks = [trick for segment in animated.lesson.segments for trick in segment.tricks] if animated.lesson else []
+    if tricks:
+        frames["trick"] = 1 + sum(tricks[0]) // 2  # the lesson's frame 0 is the scene's frame 1
+    return frames

@@ -233,8 +233,8 @@ def parse_arguments(argv, prog=PROGRAM):
     )
     parser.add_argument(
         "--still-frame",
-        help="with a .png --out: a frame number, or start, middle, end or "
-        "best (default: best, the preset's most telling frame)",
+        help="with a .png --out: a frame number, or start, middle, end, best (the default: the "
+        "preset's most telling frame) or trick (the middle of its first belt trick)",
     )
     args = parser.parse_args(argv)
     args.resolution = cli.resolution(args.resolution)
@@ -524,7 +524,8 @@ def still_frame(choice, key_frames, start, end):
         frame = int(choice)
     except ValueError:
         raise UsageError(
-            f"--still-frame must be a frame number or start, middle, end, best; got {program.shown(choice)}"
+            "--still-frame must be a frame number or start, middle, end, best, trick (one with a belt trick); "
+            f"got {program.shown(choice)}"
         ) from None
     if not start <= frame <= end:
         raise UsageError(f"--still-frame {frame} is outside the frames {start} to {end}")

@@ -138,7 +138,7 @@ def frame_position(scene, camera, world_point):
 
 
 AXIS_DIRECTIONS = {"i": (1.0, 0.0, 0.0), "j": (0.0, 1.0, 0.0), "k": (0.0, 0.0, 1.0)}
-LABEL_GAP = 0.35  # between an arrow's tip and its label, in the label's heights
+LABEL_GAP = 0.2  # between an arrow's tip and its label, in the label's heights
 
 
 def face_axis_labels(scene, camera, gap=LABEL_GAP):

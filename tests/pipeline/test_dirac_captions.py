@@ -84,3 +84,21 @@ def test_a_dirac_movie_takes_a_classs_time(program, least):
     states = [dirac_rig.parameters_at(rig, frame)[1:] for frame in range(built.frame_start, built.frame_end + 1)]
     moving = [n for n in range(1, len(states)) if states[n] != states[n - 1]]
     assert moving and (moving[-1] - moving[0] + 1) / fps >= least
+
+
+def test_a_still_of_the_trick_is_the_middle_of_the_lessons_first_belt_trick(tmp_path, capsys):
+    """``--still-frame trick``: the frame halfway through the first belt trick, where the tag sits
+    at -1 while the belt's w slides (read from Blender's evaluated belt); refused, in one line, for
+    a lesson without one."""
+    from qd_addon.pipeline import presets
+    from qd_addon.pipeline import render as render_movie
+
+    built, animated = build("hold-k")
+    frame = presets.key_frames(built, animated, presets.PRESETS["hold-k"])["trick"]
+    (belt,) = animated.belts
+    built.frame_set(frame - 1)
+    before = list(belt.qd.w)
+    built.frame_set(frame)
+    assert list(belt.qd.q) == pytest.approx([-1, 0, 0, 0], abs=1e-6) and list(belt.qd.w) != before
+    assert render_movie.main(["--program", "ijk", "--still-frame", "trick", "--out", str(tmp_path / "s.png")]) == 2
+    assert "trick (one with a belt trick)" in capsys.readouterr().err

@@ -19,6 +19,7 @@ from qd_addon.presentation import captions, typeset
 from qd_addon.presentation.program import Multiply, MultiplyBy, Pause, Reset
 from tests.pipeline.conftest import read_png
 from tests.pipeline.test_readout import spelled
+from tests.presentation.test_reading import read_subtitles, too_short
 
 FPS = 30
 
@@ -193,6 +194,22 @@ def test_the_subtitles_beside_a_movie_match_its_steps_and_length(tmp_path):
     assert all(a.end <= b.start for a, b in zip(vtt, vtt[1:])) and all(c.start < c.end for c in vtt)
     texts = [cue.text for cue in vtt]
     assert "\u00d7 k" in texts and "k k = \u22121" in texts and "belt trick: k\u00b2 = (\u2212k)\u00b2" in texts
+    for suffix in (".vtt", ".srt"):  # each on screen long enough to read, by the reading test's own parser
+        assert too_short(captions.subtitle_file(out, suffix).read_text(encoding="utf-8")) == []
+
+
+def test_a_teachers_long_captions_stay_long_enough_to_read_in_the_movies_subtitles(tmp_path):
+    """A caption written before a move (59 characters) and one for the state it reaches, in a
+    movie's subtitle files, read back: each on screen for its characters / 15 seconds."""
+    out = tmp_path / "lesson.mp4"
+    program = (
+        '"a caption written before a move: 59 characters, long enough" i ="the tag reads i, held until it is read"'
+    )
+    assert render_movie.main(["--program", program, "--resolution", "64x36", "--fps", "2", "--out", str(out)]) == 0
+    text = captions.subtitle_file(out, ".vtt").read_text(encoding="utf-8")
+    shown = {" ".join(lines): (end - start) / 1000 for start, end, lines in read_subtitles(text)}
+    assert shown["a caption written before a move: 59 characters, long enough"] >= 59 / 15
+    assert too_short(text) == [] and too_short(captions.subtitle_file(out, ".srt").read_text(encoding="utf-8")) == []
 
 
 def test_the_readouts_digits_are_18_pixels_tall_at_1280x720():
