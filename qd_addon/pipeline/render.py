@@ -686,9 +686,13 @@ def render(argv, prog=PROGRAM):
             ]
             if drafted is not None:
                 output.write_cues(args.narration_out, drafted.cues)
-                wrote[0] += f", its voice ({drafted.engine} {drafted.voice}) and narration {args.narration_out.relative_to(args.out.parent)}"
+                wrote[0] += (
+                    f", its voice ({drafted.engine} {drafted.voice}) and narration {args.narration_out.relative_to(args.out.parent)}"
+                )
         else:
-            plan = farm.plan_text(farm.join_plan(built, animated, args.chapters, args.narration_cues, soft=args.captions == "soft"))
+            plan = farm.plan_text(
+                farm.join_plan(built, animated, args.chapters, args.narration_cues, soft=args.captions == "soft")
+            )
             if args.frames is not None:
                 farm.check_same_animation(args.out, plan)
             written = output.render_animation(

@@ -390,12 +390,12 @@ def test_chunks_carry_the_narration_and_last_as_the_recording_which_the_join_mux
 
 def test_a_join_refuses_a_recording_longer_than_its_frames(tmp_path, capsys):
     folder = tmp_path / "frames"
-    assert run("--out", folder) == 0  # 57 frames: 5.7 s
+    assert run("--out", folder) == 0  # 76 frames: 7.6 s
     tone(tmp_path / "voice.wav", 9.0)
     capsys.readouterr()
     assert run("--join", folder, "--audio", tmp_path / "voice.wav", "--out", tmp_path / "m.mp4") == 2
     error = capsys.readouterr().err.strip()
-    assert "the recording lasts 9 s, the frames 5.7 s" in error and "--audio" in error
+    assert "the recording lasts 9 s, the frames 7.6 s" in error and "--audio" in error
     assert sorted(path.name for path in tmp_path.iterdir()) == ["frames", "voice.wav"]
 
 

@@ -48,6 +48,7 @@ def refused(capsys, folder, arguments, *named):
 
 
 def _narration(folder, name="lesson.vtt"):
+    folder.mkdir(exist_ok=True)
     (folder / name).write_text(NARRATION, encoding="utf-8")
     return folder / name
 
@@ -59,27 +60,32 @@ def _previous_bundle(folder):
 
 CLASHES = {  # (set up: returns the options, the input named)
     "the narration is the movie's subtitles": lambda t: (
-        ["--narration", _narration(t), "--out", t / "lesson.mp4"],
+        ["--narration", _narration(t / "captions"), "--out", t / "lesson.mp4"],
         "--narration",
     ),
     "the narration is the movie's SubRip file": lambda t: (
-        ["--narration", _narration(t, "lesson.srt"), "--out", t / "lesson.mp4"],
+        ["--narration", _narration(t / "captions", "lesson.srt"), "--out", t / "lesson.mp4"],
         "--narration",
     ),
     "the narration is the twin's captions": lambda t: (
-        ["--narration", _narration(t), "--out", t / "lesson.html"],
+        ["--narration", _narration(t / "captions"), "--out", t / "lesson.html"],
         "--narration",
     ),
     "the narration spelled another way": lambda t: (
-        ["--narration", (_narration(t), t / "sub")[1] / ".." / "lesson.vtt", "--out", t / "lesson.mp4"],
+        [
+            "--narration",
+            (_narration(t / "captions"), t / "sub")[1] / ".." / "captions" / "lesson.vtt",
+            "--out",
+            t / "lesson.mp4",
+        ],
         "--narration",
     ),
     "the narration a link to the subtitles": lambda t: (
-        ["--narration", _link(t / "mine.vtt", _narration(t)), "--out", t / "lesson.mp4"],
+        ["--narration", _link(t / "mine.vtt", _narration(t / "captions")), "--out", t / "lesson.mp4"],
         "--narration",
     ),
     "the narration a hard link of the subtitles": lambda t: (
-        ["--narration", _hard_link(t / "mine.vtt", _narration(t)), "--out", t / "lesson.mp4"],
+        ["--narration", _hard_link(t / "mine.vtt", _narration(t / "captions")), "--out", t / "lesson.mp4"],
         "--narration",
     ),
     "the narration is the baked scene": lambda t: (
@@ -91,7 +97,13 @@ CLASHES = {  # (set up: returns the options, the input named)
         "--narration",
     ),
     "the narration is the voice's narration beside the subtitles": lambda t: (
-        ["--narration", _narration(t, f"lesson{voice.NARRATION_SUFFIX}"), "--voice", "--out", t / "lesson.mp4"],
+        [
+            "--narration",
+            _narration(t / "captions", f"lesson{voice.NARRATION_SUFFIX}"),
+            "--voice",
+            "--out",
+            t / "lesson.mp4",
+        ],
         "--narration",
     ),
     "the narration is the voice's draft": lambda t: (
@@ -107,7 +119,7 @@ CLASHES = {  # (set up: returns the options, the input named)
         "--audio",
     ),
     "the join plan a link to the subtitles": lambda t: (
-        ["--join", _plan_linked(t, t / "m.vtt"), "--out", t / "m.mp4"],
+        ["--join", _plan_linked(t, t / "captions" / "m.vtt"), "--out", t / "m.mp4"],
         "qd-join.json",
     ),
 }
@@ -134,6 +146,7 @@ def _hard_link(path, target):
 
 
 def _plan_linked(folder, target):
+    target.parent.mkdir(exist_ok=True)
     target.write_text("WEBVTT\n\n", encoding="utf-8")
     (folder / "f").mkdir()
     (folder / "f" / "qd-join.json").symlink_to(target)
@@ -149,14 +162,21 @@ def test_an_input_that_is_an_output_is_refused_before_any_work(tmp_path, capsys,
 
 
 def test_the_docs_narration_example_keeps_the_teachers_file(tmp_path, capsys, monkeypatch):
+    """``--narration lesson.vtt --out lesson.mp4`` in one folder: the movie's subtitles go to
+    captions/lesson.vtt, the teacher's file is kept as it was; that file as the input is refused."""
     monkeypatch.chdir(tmp_path)
     _narration(tmp_path)
     before = (tmp_path / "lesson.vtt").read_bytes()
-    refused(capsys, tmp_path, ["--narration", "lesson.vtt", "--out", "lesson.mp4"], "--narration lesson.vtt")
-    assert run("--narration", "lesson.vtt", "--out", "movie/lesson.mp4") == 0  # beside it: another folder
+    assert run("--narration", "lesson.vtt", "--out", "lesson.mp4") == 0
     assert (tmp_path / "lesson.vtt").read_bytes() == before  # its NOTE, cue id and settings kept
-    (cue,) = captions.parse_subtitles((tmp_path / "movie" / "lesson.vtt").read_text(encoding="utf-8"))
+    (cue,) = captions.parse_subtitles((tmp_path / "captions" / "lesson.vtt").read_text(encoding="utf-8"))
     assert cue.text == "the tag & its belt"
+    refused(
+        capsys,
+        tmp_path,
+        ["--narration", "captions/lesson.vtt", "--out", "lesson.mp4"],
+        "--narration captions/lesson.vtt",
+    )
 
 
 # --- unbounded narration, recordings and join plans -----------------------------------------
@@ -369,7 +389,8 @@ def test_a_run_without_out_keeps_the_tour_another_program_made(tmp_path, monkeyp
     for name in ("qd.mp4", "qd.vtt", "qd.srt"):
         (tmp_path / "renders" / name).write_bytes(b"the tour, rendered before")
     assert render_movie.main(TINY) == 0
-    assert sorted(os.listdir(tmp_path / "renders")) == ["i.mp4", "i.srt", "i.vtt", "qd.mp4", "qd.srt", "qd.vtt"]
+    assert sorted(os.listdir(tmp_path / "renders")) == ["captions", "i.mp4", "qd.mp4", "qd.srt", "qd.vtt"]
+    assert sorted(os.listdir(tmp_path / "renders" / "captions")) == ["i.srt", "i.vtt"]
     assert (tmp_path / "renders" / "qd.mp4").read_bytes() == b"the tour, rendered before"
 
 
@@ -378,11 +399,11 @@ def test_run_sh_movie_resolves_paths_against_the_callers_folder(tmp_path):
     command = ["bash", REPO / "scripts" / "run.sh", "movie", *TINY, "--narration", "lesson.vtt"]
     result = subprocess.run([*command, "--out", "movie.mp4"], capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert result.returncode == 0, result.stderr
-    (cue,) = captions.parse_subtitles((tmp_path / "movie.vtt").read_text(encoding="utf-8"))
+    (cue,) = captions.parse_subtitles((tmp_path / "captions" / "movie.vtt").read_text(encoding="utf-8"))
     assert cue.text == "the tag & its belt" and (tmp_path / "movie.mp4").stat().st_size > 0
     result = subprocess.run(command, capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert result.returncode == 0, result.stderr
-    assert sorted(os.listdir(tmp_path / "renders")) == ["i.mp4", "i.srt", "i.vtt"]  # in the caller's renders/
+    assert sorted(os.listdir(tmp_path / "renders")) == ["captions", "i.mp4"]  # in the caller's renders/
 
 
 # --- messages quote long texts in part ----------------------------------------------------------

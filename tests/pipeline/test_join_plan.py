@@ -17,7 +17,7 @@ from qd_addon.pipeline import render as render_movie
 from tests.pipeline.conftest import read_png, snapshot, temporaries
 from tests.pipeline.test_farm import decoded
 
-LESSON = ["--program", "i", "--fps", "4", "--resolution", "64x36", "--samples", "1"]  # 24 frames
+LESSON = ["--program", "i", "--fps", "4", "--resolution", "64x36", "--samples", "1"]  # 31 frames
 
 
 def run(*arguments):
@@ -54,7 +54,7 @@ def refused(tmp_path, capsys, folder, named):
 
 def test_the_plan_joins_as_rendered(frames, tmp_path):
     assert run("--join", frames, "--out", tmp_path / "joined.mp4") == 0  # the damaged cases below start from it
-    assert bpy.data.movieclips.load(str(tmp_path / "joined.mp4")).frame_duration == 24
+    assert bpy.data.movieclips.load(str(tmp_path / "joined.mp4")).frame_duration == 31
 
 
 DAMAGED = {  # field: values a plan must not hold there
@@ -91,6 +91,7 @@ DAMAGED = {  # field: values a plan must not hold there
         "[]",
         '[[true, "a"]]',
     ],
+    "captions": ['"hard"', "1", "null", '"Soft"'],
     "format": ['"qd join plan 2"', "1", "null"],
 }
 CASES = [(field, value) for field, values in DAMAGED.items() for value in values]
@@ -183,7 +184,7 @@ def test_frames_of_odd_sizes_join_as_the_local_movie_is_made(tmp_path, encoder, 
     even = tuple(side - side % 2 for side in size)
     for movie in ("joined.mp4", "local.mp4"):
         clip = bpy.data.movieclips.load(str(tmp_path / movie))
-        assert (clip.frame_duration, tuple(clip.size)) == (24, even)
+        assert (clip.frame_duration, tuple(clip.size)) == (31, even)
     sys.modules.pop("imageio_ffmpeg", None) if encoder == "sequencer" else None
     joined = decoded(tmp_path / "joined.mp4")
     for number in (1, 12, 24):  # each movie frame is its frame, its last column or row left out

@@ -141,11 +141,12 @@ def test_a_narrations_text_is_read_once_and_escaped_once_in_each_subtitle_file(t
     tiny = ["--program", PROGRAM, "--resolution", "64x36", "--samples", "1", "--fps", "4"]
     assert render_movie.main([*tiny, "--narration", str(tmp_path / "n.vtt"), "--out", str(tmp_path / "a.mp4")]) == 0
     plain = [text for _, text in MARKED_UP]
+    subtitles = tmp_path / "captions"
     for suffix in (".vtt", ".srt"):  # ffmpeg's readers: each cue the plain text, no tag, no reference left
-        assert [cue.replace("\u2060", "").rstrip("\n") for cue in ffmpeg_cues(tmp_path / f"a{suffix}")] == plain
-    written = (tmp_path / "a.vtt").read_text(encoding="utf-8")
+        assert [cue.replace("\u2060", "").rstrip("\n") for cue in ffmpeg_cues(subtitles / f"a{suffix}")] == plain
+    written = (subtitles / "a.vtt").read_text(encoding="utf-8")
     assert "&amp;amp;" not in written and written.count("&amp;") == 1 and "<b>" not in written
     # the subtitles written are a narration too: read again, the same text; nothing grows on each run
-    assert render_movie.main([*tiny, "--narration", str(tmp_path / "a.vtt"), "--out", str(tmp_path / "b.mp4")]) == 0
-    assert (tmp_path / "b.vtt").read_text(encoding="utf-8") == written
-    assert (tmp_path / "b.srt").read_text(encoding="utf-8") == (tmp_path / "a.srt").read_text(encoding="utf-8")
+    assert render_movie.main([*tiny, "--narration", str(subtitles / "a.vtt"), "--out", str(tmp_path / "b.mp4")]) == 0
+    assert (subtitles / "b.vtt").read_text(encoding="utf-8") == written
+    assert (subtitles / "b.srt").read_text(encoding="utf-8") == (subtitles / "a.srt").read_text(encoding="utf-8")

@@ -87,15 +87,15 @@ def test_the_movie_carries_the_voice_and_its_narration(drafted, tmp_path, monkey
     heard = sound_track(out)
     assert len(heard) >= len(samples) - 0.05 * RATE  # all of the voice: no speech cut off
     check_speech_and_silence(heard[: len(samples)], cues, margin=AAC_MARGIN)
-    beside = voice.narration_path(out.with_suffix(".vtt"))
+    beside = voice.narration_path(captions.subtitle_file(out, ".vtt"))
     assert beside.name == "lesson-narration.vtt" and beside.read_text(encoding="utf-8") == narration.read_text(
         encoding="utf-8"
     )
-    subtitles = captions.parse_subtitles(out.with_suffix(".vtt").read_text(encoding="utf-8"))
+    subtitles = captions.parse_subtitles(captions.subtitle_file(out, ".vtt").read_text(encoding="utf-8"))
     assert [cue.text for cue in subtitles[:3]] == ["q = 1", "\u00d7 i", "q = i"]
-    assert sorted(path.name for path in tmp_path.iterdir()) == [
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["captions", "lesson.mp4"]
+    assert sorted(path.name for path in (tmp_path / "captions").iterdir()) == [
         "lesson-narration.vtt",
-        "lesson.mp4",
         "lesson.srt",
         "lesson.vtt",
     ]
