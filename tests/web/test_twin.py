@@ -55,6 +55,10 @@ def test_scrubbing_shows_that_frame_and_not_another(browser, twin, tmp_path):
     mask = read_png(shown)[..., 0] > 0.5
     assert iou(mask, twin.blender_mask(frame, tmp_path)) >= 0.9
     distant = first if frame - first > last - frame else last
+    belt = twin_state(twin)["states"].get("QD Belt")
+    if belt:  # the frame whose belt differs most from this one's (a lesson comes back to 1 often)
+        w = np.array([entry["w"] for entry in belt])
+        distant = first + int(np.argmax(np.linalg.norm(w - w[frame - first], axis=1)))
     assert iou(mask, twin.blender_mask(distant, tmp_path)) < 0.9  # the comparison tells frames apart
 
 
@@ -96,12 +100,12 @@ def test_next_state_steps_to_each_state_reached(browser, twin):
         browser.evaluate("document.getElementById('next').click()")
         visited.append(browser.evaluate("window.qd.frame()"))
     assert visited[: len(state["stops"])] == state["stops"] and visited[-1] == state["frame_end"]
-    if "QD Belt" in state["states"]:  # each stop but the last starts a still stretch: q does not change
-        q = np.array([s["q"] for s in state["states"]["QD Belt"]])
+    if "QD Belt" in state["states"]:  # each stop but the last starts a still stretch: the belt's w does not change
+        w = np.array([s["w"] for s in state["states"]["QD Belt"]])  # (a belt trick moves w, not q)
         for stop in state["stops"][1:-1]:
             n = stop - state["frame_start"]
-            np.testing.assert_allclose(q[n + 1], q[n], atol=1e-9)
-            assert np.max(np.abs(q[n] - q[n - 1])) > 1e-6
+            np.testing.assert_allclose(w[n + 1], w[n], atol=1e-9)
+            assert np.max(np.abs(w[n] - w[n - 1])) > 1e-6
     browser.evaluate("document.getElementById('previous').click()")
     assert browser.evaluate("window.qd.frame()") == state["stops"][-2]
 

@@ -29,7 +29,7 @@ def test_every_preset_writes_a_twin_that_reads_back(tmp_path, preset):
     state = web_twin.verify(out, bpy.context.scene.frame_end - bpy.context.scene.frame_start + 1)
     assert all(count <= web_twin.MAX_TARGETS for count in state["targets"].values())
     assert captions.parse_subtitles(captions.subtitle_file(out, ".vtt").read_text(encoding="utf-8"))
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["captions", out.name]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["captions", out.name])
     assert [p.name for p in (tmp_path / "captions").iterdir()] == [captions.subtitle_file(out, ".vtt").name]
 
 
