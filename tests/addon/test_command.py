@@ -48,7 +48,8 @@ def test_render_renders_as_render_movie_does(monkeypatch, capsys, tmp_path):
     argv = ["render", "--program", "i j", "--fps", "6", "--resolution", "64x36", "--out", str(movie)]
     assert command.execute(argv) == 0
     assert f"wrote the movie {movie} (" in capsys.readouterr().out
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.mp4", "x.srt", "x.vtt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["captions", "x.mp4"]
+    assert sorted(p.name for p in (tmp_path / "captions").iterdir()) == ["x.srt", "x.vtt"]
     assert chapter_titles(movie) == ["q = 1", "q = i", "i j = k"]
 
 

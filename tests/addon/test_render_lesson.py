@@ -27,7 +27,8 @@ def test_it_writes_the_lesson_and_leaves_the_open_file(belt, tmp_path, capsys):
     before = open_file()
     movie = tmp_path / "lessons" / "y.mp4"
     assert bpy.ops.qd.render_lesson(program="k k", filepath=str(movie), **SMALL) == {"FINISHED"}
-    assert sorted(p.name for p in movie.parent.iterdir()) == ["y.mp4", "y.srt", "y.vtt"]
+    assert sorted(p.name for p in movie.parent.iterdir()) == ["captions", "y.mp4"]
+    assert sorted(p.name for p in (movie.parent / "captions").iterdir()) == ["y.srt", "y.vtt"]
     assert chapter_titles(movie) == ["q = 1", "q = k", "k k = \u22121"]
     assert open_file() == before and bpy.context.active_object == belt
     assert f"Render Lesson: wrote the movie {movie} (" in capsys.readouterr().out  # its report
@@ -88,8 +89,9 @@ def test_with_voice_the_movie_speaks_inside_every_cue(tmp_path):
     silence from each cue's end to the next."""
     movie = tmp_path / "v.mp4"
     assert bpy.ops.qd.render_lesson(program="i j", filepath=str(movie), voice=True, **SMALL) == {"FINISHED"}
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["v-narration.vtt", "v.mp4", "v.srt", "v.vtt"]
-    cues = captions.parse_webvtt((tmp_path / "v-narration.vtt").read_text(encoding="utf-8"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["captions", "v.mp4"]
+    assert sorted(p.name for p in (tmp_path / "captions").iterdir()) == ["v-narration.vtt", "v.srt", "v.vtt"]
+    cues = captions.parse_webvtt((tmp_path / "captions" / "v-narration.vtt").read_text(encoding="utf-8"))
     assert [cue.text for cue in cues] == ["\u00d7 i\nq = i", "\u00d7 j\ni j = k"]
     check_speech_and_silence(sound_track(movie), cues, margin=AAC_MARGIN)
 
@@ -112,7 +114,7 @@ def test_draft_narration_writes_the_voices_draft_beside_the_output(tmp_path):
 
     taken = {"narration": str(narration), "audio": str(recording)}
     assert bpy.ops.qd.render_lesson(filepath=str(out), **taken, **settings) == {"FINISHED"}
-    assert sorted(p.name for p in out.parent.iterdir()) == ["y-draft.vtt", "y-draft.wav", "y.mp4", "y.srt", "y.vtt"]
+    assert sorted(p.name for p in out.parent.iterdir()) == ["captions", "y-draft.vtt", "y-draft.wav", "y.mp4"]
 
 
 def test_no_speech_engine_is_refused_before_any_work(tmp_path, monkeypatch):

@@ -8,6 +8,7 @@ import sys
 import pytest
 
 from qd_addon.pipeline import background
+from qd_addon.presentation.captions import subtitle_file
 
 LONG = ["--program=default", "--resolution=64x36", "--fps=30"]  # the tour: long enough to stop mid-render
 
@@ -28,7 +29,7 @@ def started(tmp_path, name="lesson.mp4"):
     """A child rendering the tour into tmp_path/out/name, read until its frames are rendering."""
     out = tmp_path / "out" / name
     job = background.Job(
-        [*LONG, f"--out={out}"], "Render Lesson", [out, out.with_suffix(".vtt"), out.with_suffix(".srt")]
+        [*LONG, f"--out={out}"], "Render Lesson", [out, subtitle_file(out, ".vtt"), subtitle_file(out, ".srt")]
     )
     for _ in range(1200):  # at most about 10 minutes
         job.update(timeout=0.5)
@@ -61,14 +62,18 @@ def test_a_stop_through_standard_input_leaves_nothing(tmp_path):
 def test_a_stopped_render_keeps_what_was_there(tmp_path):
     out = tmp_path / "out" / "lesson.mp4"
     out.parent.mkdir()
-    previous = {name: f"the previous {name}".encode() for name in ("lesson.mp4", "lesson.vtt", "lesson.srt")}
+    previous = {
+        name: f"the previous {name}".encode() for name in ("lesson.mp4", "captions/lesson.vtt", "captions/lesson.srt")
+    }
+    (out.parent / "captions").mkdir()
     for name, data in previous.items():
         (out.parent / name).write_bytes(data)
     job, _ = started(tmp_path)
     assert any(p.name.startswith(".qd-tmp.") for p in out.parent.iterdir())  # under way
     assert job.wait(stop=True) == 130
     job.clean_up()
-    assert {p.name: p.read_bytes() for p in out.parent.iterdir()} == previous
+    files = [p for p in out.parent.rglob("*") if p.is_file()]
+    assert {p.relative_to(out.parent).as_posix(): p.read_bytes() for p in files} == previous
 
 
 @pytest.mark.parametrize("how", ["terminate", "kill"])

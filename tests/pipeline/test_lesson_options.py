@@ -3,6 +3,7 @@
 import pytest
 
 from qd_addon.pipeline import lesson_options, render
+from qd_addon.presentation.captions import subtitle_file
 
 
 def test_the_settings_are_the_options_the_renderer_reads(tmp_path):
@@ -21,7 +22,7 @@ def test_the_settings_are_the_options_the_renderer_reads(tmp_path):
     assert (args.resolution, args.fps, args.multiply_seconds, args.trick_seconds) == ((320, 180), 24, 1.5, 2.0)
     assert args.hold_seconds is None and args.reset_seconds is None  # 0: the preset's own
     assert args.narration is None and args.audio is None
-    assert args.subtitles == [out.with_suffix(".vtt"), out.with_suffix(".srt")]
+    assert args.subtitles == [subtitle_file(out, ".vtt"), subtitle_file(out, ".srt")]
 
 
 def test_the_files_and_what_is_not_a_setting(tmp_path):
@@ -42,9 +43,9 @@ def test_the_voice_and_its_draft(tmp_path):
     assert args.voice == "en-us+f3" and args.voice_draft is None
     assert render.outputs(args) == [
         out,
-        out.with_suffix(".vtt"),
-        out.with_suffix(".srt"),
-        tmp_path / "lesson-narration.vtt",
+        subtitle_file(out, ".vtt"),
+        subtitle_file(out, ".srt"),
+        tmp_path / "captions" / "lesson-narration.vtt",
     ]
     args = render.parse_arguments(lesson_options.arguments("i j", str(out), voice="fr", draft=True))
     assert args.voice == "fr" and args.voice_draft == tmp_path / "lesson-draft.vtt"
