@@ -32,6 +32,9 @@ class SceneOptions:
     samples: int | None = None
     axes: bool = True
     show_frame: bool = False  # the belts' frames along their spines (figure 8)
+    readout_angles: str = "radians"  # or "degrees": how the readout writes its exponent (typeset.readout)
+    burnt_captions: bool = True  # the captions in the picture (False: a movie's subtitle track carries them)
+    verbose: bool = False  # Blender's own log lines (the GPU's search, OpenGL's warnings) shown
     even_size: bool = False  # H.264 needs even sizes
     multiply_seconds: float | None = None  # the pace (None: the preset's, else presentation.pacing's default)
     hold_seconds: float | None = None
@@ -92,7 +95,12 @@ def build_scene(options):
     scene = bpy.context.scene
     _, samples = QUALITIES[options.quality]
     engines.configure_engine(
-        scene, options.engine, options.samples or samples[options.engine], render_size(options), options.fps
+        scene,
+        options.engine,
+        options.samples or samples[options.engine],
+        render_size(options),
+        options.fps,
+        verbose=options.verbose,
     )
     animated = presets.animate(scene, preset, pace, options.at_least_seconds)
     ball = options.rotation_ball or preset.rotation_ball
@@ -106,12 +114,15 @@ def build_scene(options):
     if not options.axes:
         for belt in animated.belts:
             belt.qd.show_axes = False
-    if options.show_frame:
-        for belt in animated.belts:
-            belt.qd.show_frame = True
+    for belt in animated.belts:
+        belt.qd.show_frame = belt.qd.show_frame or options.show_frame
+        belt.qd.readout_angles = options.readout_angles
+    viewpoint.face_axis_labels(scene, camera)
     text_material = materials.flat("QD Readout", (0.004, 0.004, 0.006, 1.0))
     _add_readouts(scene, camera, animated.belts, text_material)
-    caption_texts.add(scene, camera, animated.cues, text_material)
+    if options.burnt_captions:
+        caption_texts.add(scene, camera, animated.cues, text_material)
+    caption_texts.add_values(scene, camera, animated.values, text_material, READOUT_HEIGHT, *READOUT_AT)
     inset.add_all(scene, camera, animated.belts, look.inset)
     if ball:
         ball_inset.check_one_demonstrator(preset.name, animated.belts)
@@ -137,6 +148,10 @@ def lesson(options):
 # A readout's em as a share of the frame's height: a digit's ink (0.73 em) at least 18 px
 # tall at 1280x720, the single readout's raised exponent (0.7 of its size) too.
 READOUT_HEIGHT, READOUTS_HEIGHT = 0.054, 0.038
+# Where the single readout's first baseline sits (x, y of the frame from the bottom left): as
+# low as its second line's descenders allow inside the frame's margin, so that the tag turning
+# down towards it stays clear.
+READOUT_AT = (0.04, 0.125)
 
 
 def _add_readouts(scene, camera, belts, text_material, margin=0.03):
@@ -147,7 +162,7 @@ def _add_readouts(scene, camera, belts, text_material, margin=0.03):
     if len(belts) <= 1:
         for belt in belts:
             display = readout_glyphs.attach(belt, scene, text_material)
-            viewpoint.pin_to_view(display, scene, camera, 0.04, 0.14, READOUT_HEIGHT)
+            viewpoint.pin_to_view(display, scene, camera, *READOUT_AT, READOUT_HEIGHT)
         return
     aspect = scene.render.resolution_y / scene.render.resolution_x
     width = typeset.width(readout_glyphs.lines_of((0.0, 0.0, 0.0), 1))  # ems

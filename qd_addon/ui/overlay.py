@@ -249,7 +249,7 @@ def readout_of(belt, area, region, view, ui_scale):
     if now is None or not covers(clear, now, margin=0.0):  # nothing of it in front of the eye, in the view
         return None
     em = EM_PIXELS * ui_scale
-    glyphs = typeset.readout(as_belt_state(belt.qd.w))
+    glyphs = typeset.readout(as_belt_state(belt.qd.w), angles=belt.qd.readout_angles)
     size, top, pad = block_size(ui_scale, glyphs), extent(glyphs)[1], PADDING * em
     avoid = _info_text(area, clear, ui_scale)
     floating = _floating(area, region)

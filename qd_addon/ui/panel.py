@@ -26,8 +26,8 @@ def label_lines(layout, context, text):
 
 
 @functools.lru_cache(maxsize=16)
-def _readout_height(room, scale, points):
-    texts = [typeset.text_of(typeset.readout(w)).split("\n") for w in READOUT_STATES]
+def _readout_height(room, scale, points, angles):
+    texts = [typeset.text_of(typeset.readout(w, angles=angles)).split("\n") for w in READOUT_STATES]
     return max(sum(len(labels.wrap(line, room, scale, points)) for line in lines) for lines in texts)
 
 
@@ -35,13 +35,13 @@ def _status_height(room, scale, points):
     return max(len(labels.wrap(text, room, scale, points)) for text in AT_MINUS_ONE)
 
 
-def draw_readout(layout, context, w):
+def draw_readout(layout, context, w, angles="radians"):
     """The state as the movies print it, the twist and whether a belt trick is possible, in a box
     of one height whatever the state (the buttons below it hold still)."""
     room, scale, points = labels.room(context), labels.ui_scale(context), labels.points_of(context)
     state = layout.box().column(align=True)
-    readout = typeset.text_of(typeset.readout(w)).split("\n")
-    labels.draw_lines(state, context, readout, _readout_height(room, scale, points), room)
+    readout = typeset.text_of(typeset.readout(w, angles=angles)).split("\n")
+    labels.draw_lines(state, context, readout, _readout_height(room, scale, points, angles), room)
     state.label(text=f"Twist {math.degrees(2 * float(np.linalg.norm(w))):.1f}\u00b0")
     at_minus_one = bool(np.allclose(quat.exp(w), quat.MINUS_ONE, atol=1e-6))
     status = state.column(align=True)
@@ -67,7 +67,7 @@ class QD_PT_demonstrator(_QuaternionTab, bpy.types.Panel):
             layout.label(text="No demonstrator selected", icon="INFO")
             layout.operator("qd.add_demonstrator", icon="ADD")
             return
-        draw_readout(layout, context, core_belt.as_belt_state(belt.qd.w))
+        draw_readout(layout, context, core_belt.as_belt_state(belt.qd.w), belt.qd.readout_angles)
 
         layout.label(text="Multiply")
         for row_axes in (("i", "j", "k"), ("-i", "-j", "-k")):
@@ -146,6 +146,7 @@ class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):
             "trick_seconds",
             "reset_seconds",
             "show_readout",
+            "readout_angles",
             "show_axes",
             "show_frame",
         ):

@@ -74,7 +74,8 @@ def test_each_bound_is_reported_before_any_frame_is_set_and_nothing_is_written(
         bpy.ops.qd.export_web_twin(filepath=str(out))
     assert frames_set == [] and keyed_scene.frame_current == 7 and _contents() == before
     assert out.read_text() == "the previous twin"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["twin.html", "written.html", "written.vtt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["captions", "twin.html", "written.html"]
+    assert [p.name for p in (tmp_path / "captions").iterdir()] == ["written.vtt"]
 
 
 @pytest.mark.parametrize(
@@ -91,7 +92,8 @@ def test_a_name_windows_cannot_hold_is_reported_before_any_frame_is_set(
     out = tmp_path / name
     if problem is None:
         assert bpy.ops.qd.export_web_twin(filepath=str(out)) == {"FINISHED"}
-        assert sorted(p.name for p in tmp_path.iterdir()) == ["twin .html", "twin .vtt"]
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["captions", "twin .html"]
+        assert [p.name for p in (tmp_path / "captions").iterdir()] == ["twin .vtt"]
         return
     with pytest.raises(RuntimeError, match=re.escape(problem)):
         bpy.ops.qd.export_web_twin(filepath=str(out))

@@ -19,6 +19,7 @@ from qd_addon.presentation import captions, typeset
 from qd_addon.presentation.program import Multiply, MultiplyBy, Pause, Reset
 from tests.pipeline.conftest import read_png
 from tests.pipeline.test_readout import spelled
+from tests.presentation.test_reading import read_subtitles, too_short
 
 FPS = 30
 
@@ -113,9 +114,13 @@ def test_a_class_pace_turns_resets_and_holds(program):
     moving |= np.linalg.norm(np.diff(geodesics, axis=0), axis=1) > 1e-7  # a belt trick with the tag still
     angular = np.array([a.rotation_difference(b).angle for a, b in zip(rotations, rotations[1:])])
     angular = np.minimum(angular, 2 * math.pi - angular)  # q and -q: the same rotation
-    runs = motion_runs(moving, bridge=FPS // 2)
-    moves = [segment.move for segment in lesson.segments[1:] if not isinstance(segment.move, Pause)]
-    assert len(runs) == len(moves)
+    segments = [segment for segment in lesson.segments[1:] if not isinstance(segment.move, Pause)]
+    moves = [segment.move for segment in segments]
+    # a move's motion: its runs (a still inside it, after a belt trick while a caption is read, joined)
+    runs = []
+    for segment in segments:
+        inside = [(a, b) for a, b in motion_runs(moving, bridge=FPS // 2) if segment.start <= a + 1 <= segment.still]
+        runs.append((inside[0][0], inside[-1][1]))
     holds = [(b - a) / FPS for (_, a), (b, _) in zip(runs, runs[1:])] + [(len(moving) - runs[-1][1]) / FPS]
     assert min(holds) >= 2.5
     turns = [(run, move) for run, move in zip(runs, moves) if not isinstance(move, Reset)]
@@ -179,7 +184,8 @@ def test_the_subtitles_beside_a_movie_match_its_steps_and_length(tmp_path):
     # 2 frames a second: the cues and the movie share one clock at any rate, and it renders a fifteenth of the frames
     assert render_movie.main(["--program", "k k trick", "--resolution", "64x36", "--fps", "2", "--out", str(out)]) == 0
     vtt, srt = (
-        captions.parse_subtitles(out.with_suffix(suffix).read_text(encoding="utf-8")) for suffix in (".vtt", ".srt")
+        captions.parse_subtitles(captions.subtitle_file(out, suffix).read_text(encoding="utf-8"))
+        for suffix in (".vtt", ".srt")
     )
     assert vtt == srt  # the same cues, the same timing
     clip = bpy.data.movieclips.load(str(out))
@@ -188,6 +194,22 @@ def test_the_subtitles_beside_a_movie_match_its_steps_and_length(tmp_path):
     assert all(a.end <= b.start for a, b in zip(vtt, vtt[1:])) and all(c.start < c.end for c in vtt)
     texts = [cue.text for cue in vtt]
     assert "\u00d7 k" in texts and "k k = \u22121" in texts and "belt trick: k\u00b2 = (\u2212k)\u00b2" in texts
+    for suffix in (".vtt", ".srt"):  # each on screen long enough to read, by the reading test's own parser
+        assert too_short(captions.subtitle_file(out, suffix).read_text(encoding="utf-8")) == []
+
+
+def test_a_teachers_long_captions_stay_long_enough_to_read_in_the_movies_subtitles(tmp_path):
+    """A caption written before a move (59 characters) and one for the state it reaches, in a
+    movie's subtitle files, read back: each on screen for its characters / 15 seconds."""
+    out = tmp_path / "lesson.mp4"
+    program = (
+        '"a caption written before a move: 59 characters, long enough" i ="the tag reads i, held until it is read"'
+    )
+    assert render_movie.main(["--program", program, "--resolution", "64x36", "--fps", "2", "--out", str(out)]) == 0
+    text = captions.subtitle_file(out, ".vtt").read_text(encoding="utf-8")
+    shown = {" ".join(lines): (end - start) / 1000 for start, end, lines in read_subtitles(text)}
+    assert shown["a caption written before a move: 59 characters, long enough"] >= 59 / 15
+    assert too_short(text) == [] and too_short(captions.subtitle_file(out, ".srt").read_text(encoding="utf-8")) == []
 
 
 def test_the_readouts_digits_are_18_pixels_tall_at_1280x720():
