@@ -237,9 +237,18 @@ def _between(a, b, fraction):
     return np.where(both[:, None], arc, (1.0 - fraction)[:, None] * a + fraction[:, None] * b)
 
 
-def _sample(points, frames):
-    """The run through ``points`` (n + 1 geodesics) eased over ``frames`` frames (the last: points[-1])."""
-    position = smoothstep(np.arange(1, frames + 1) / frames) * (len(points) - 1)
+def _sample(points, frames, by_length=False):
+    """The run through ``points`` (n + 1 geodesics) eased over ``frames`` frames (the last:
+    points[-1]), a step a share of the frames; ``by_length``: each step's share its length's
+    (a trick's last slide, shortened to end on -pi u, takes its share of the swing, not half)."""
+    ease = smoothstep(np.arange(1, frames + 1) / frames)
+    if by_length and len(points) > 2:
+        a, b = points[:-1], points[1:]
+        angles = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1))
+        along = np.concatenate([[0.0], np.cumsum(angles)])
+        position = np.interp(ease * along[-1], along, np.arange(len(points))) if along[-1] > 0 else ease
+    else:
+        position = ease * (len(points) - 1)
     index = np.minimum(position.astype(int), len(points) - 2)
     return _between(points[index], points[index + 1], position - index)
 
@@ -320,7 +329,7 @@ class _Builder:
             if reset:
                 frames = max(frames, pace.frames(pace.reset_seconds))
         for _ in range(_MAX_RETIMINGS):
-            w = _sample(points, frames)
+            w = _sample(points, frames, by_length=kind == "trick")
             fastest = float(np.max(tag_speeds(np.vstack([previous.w, w]), pace.tag_points)))
             if fastest <= cap:
                 break

@@ -212,12 +212,13 @@ def test_a_narrated_timeline_starts_each_move_at_its_cue():
             Pace(narration=bad)
 
 
-@pytest.mark.parametrize(("program", "s_max", "tilt", "swing"), [("k", 3.0, 1.0, 171.887), ("trick", 4.0, 0.0, 180.0)])
-def test_a_swing_across_the_sphere_in_one_step_is_paced_evenly(program, s_max, tilt, swing):
+@pytest.mark.parametrize(("program", "s_max", "tilt", "swing"), [("k", 3.0, 1.0, 179.0), ("trick", 4.0, 0.0, 180.0)])
+def test_a_swing_across_the_sphere_at_once_is_paced_evenly(program, s_max, tilt, swing):
     """At -1 with s_max near or past pi (little or no regulation, section 4.3), the demonstrator
-    swings its geodesic across the sphere |w| = pi in one step: turning on by k from a geodesic
-    ``tilt`` degrees off k, it slides s_max towards -k at once (eq. 16-18 allow that much), and
-    an explicit trick from pi k goes to -pi k at once. The trick eases it along a great circle
+    swings its geodesic across the sphere |w| = pi at once: turning on by k from a geodesic
+    ``tilt`` degrees off k, it slides s_max towards -k (eq. 16-18 allow that much) and the rest
+    of the way to -pi k in a shortened step, and an explicit trick from pi k goes to -pi k in
+    one step. The trick eases it along a great circle, each step its length's share of the frames
     (every frame's w in one plane through 0), its direction turning at most 1.5 times
     (smoothstep's peak) its mean angle a frame, never snapping, in the pace's trick_seconds."""
     off = math.radians(tilt)
