@@ -179,8 +179,7 @@ function status(text) { element('status').textContent = text; }
 function run(program) {
   const saved = { w: builder.w.length, segments: builder.segments.length, state: builder.demonstrator.state };
   try {
-    const moves = core.parse(program);
-    core.checkSteps(moves, builder.demonstrator);
+    const moves = core.acceptProgram(program, data.size, data.readout, builder.demonstrator);
     for (const move of moves) builder.move(move);
   } catch (error) {
     builder.w.length = builder.q.length = saved.w;

@@ -111,6 +111,17 @@ function defaultBeltTrickAxis(d) {
   return scaled(p, 1 / hypot(p));
 }
 
+/** quat.format_quaternion: 'a + bi - cj ...', each term's sign shown, -0.000 as +0.000. */
+export function formatQuaternion(q, digits = 3) {
+  let text = '';
+  q.forEach((value, n) => {
+    const negative = value < 0 && Number(Math.abs(value).toFixed(digits)) !== 0;
+    const term = `${Math.abs(value).toFixed(digits)}${['', 'i', 'j', 'k'][n]}`;
+    text = text ? `${text}${negative ? ' - ' : ' + '}${term}` : `${negative ? '-' : ''}${term}`;
+  });
+  return text;
+}
+
 export const equal = (a, b) => a.every((c, n) => c === b[n]);
 
 export class Demonstrator {
@@ -120,6 +131,16 @@ export class Demonstrator {
     if (!['automatic', 'explicit'].includes(beltTrick)) throw new RangeError(`unknown belt trick mode ${beltTrick}`);
     Object.assign(this, { epsilon, sMax, mode: beltTrick });
     this.reset();
+  }
+
+  /** Demonstrator.from_geodesic: the state with geodesic w (q = e^w), a w within 1e-6 of length pi
+   * taken to end on -1 exactly (single precision rounds pi up). */
+  static fromGeodesic(w, epsilon, sMax, beltTrick) {
+    const demonstrator = new Demonstrator(epsilon, sMax, beltTrick), l = hypot(w);
+    if (Math.abs(l - PI) <= SNAP_DISTANCE) demonstrator.set(MINUS_ONE, scaled(w, PI / l));
+    else if (l > PI) throw new RangeError(`a belt state needs |w| <= pi, got |w| = ${l} for w = ${w}`);
+    else demonstrator.set(exp(w), w);
+    return demonstrator;
   }
 
   get state() { return { q: this.q.slice(), w: this.w.slice() }; }
@@ -228,7 +249,10 @@ export class Demonstrator {
   }
 
   beltTrick() {
-    if (!this.atMinusOne) throw new RangeError('a belt trick needs the −1 state (where the belt has a full twist)');
+    if (!this.atMinusOne) {
+      throw new RangeError('a belt trick needs the -1 state (where the belt has a full twist), the demonstrator is at '
+        + `q = ${formatQuaternion(this.q)}`);
+    }
     const d = this.direction(), via = defaultBeltTrickAxis(d), along = dot(via, d);
     const perpendicular = via.map((v, n) => v - along * d[n]), opposite = scaled(d, -1);
     const states = [this.slideTowards(opposite, scaled(perpendicular, 1 / hypot(perpendicular)))];
@@ -241,50 +265,95 @@ export class Demonstrator {
 }
 
 // --- the program language (presentation/program.py) -------------------------------------------
+// The same grammar to the character: ASCII's white space, ASCII decimal numbers, captions of what
+// the captions' fonts set, strings taken as code points (as Python's), the same messages.
 
 const MAX_TOKENS = 1000, MAX_CHARACTERS = 20000, MAX_HOLD_DEGREES = 7200, MAX_PAUSE_SECONDS = 600;
 const MAX_CAPTION_CHARACTERS = 200;
-const SYNTAX = 'expected i, j, k, -i, -j, -k, reset, trick, pause, pause:SECONDS, hold:AXIS:DEGREES, "caption" or +"caption"';
+const SYNTAX = 'expected i, j, k, -i, -j, -k, reset, trick, pause, pause:SECONDS, hold:AXIS:DEGREES, '
+  + '"caption", +"caption" or ="caption" (after a move)';
+export const WHITE_SPACE = ' \t\n\u000b\u000c\r';
+const NUMBER = /^[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?$/;
+const SUPERSCRIPT_DIGITS = '\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079';
+const SUBSCRIPT_CHARACTERS = '\u2080\u2081\u2082\u2083\u2084\u2085\u2086\u2087\u2088\u2089'
+  + '\u208a\u208b\u2090\u2091\u2092\u2093\u2095\u2096\u2097\u2098\u2099\u209a\u209b\u209c';
+/** program.CAPTION_CHARACTERS: printable ASCII, − × · °, superscript digits and subscripts. */
+export const CAPTION_CHARACTERS = new Set([...Array.from({ length: 95 }, (_, n) => String.fromCharCode(32 + n)),
+  '\u2212', '\u00d7', '\u00b7', '\u00b0', ...SUPERSCRIPT_DIGITS, ...SUBSCRIPT_CHARACTERS]);
+const ESCAPES = { '\\': '\\\\', '\t': '\\t', '\n': '\\n', '\r': '\\r' };
+const hex = (code, digits) => code.toString(16).padStart(digits, '0');
 
-const problem = (position, token, message) => `program token ${position} '${token}': ${message}`;
+/** program.quoted: the text in quotes as Python's repr quotes it, every character a caption cannot
+ * hold escaped. */
+export function quoted(text) {
+  const quote = text.includes("'") && !text.includes('"') ? '"' : "'";
+  let shown = '';
+  for (const character of text) {
+    const code = character.codePointAt(0);
+    if (character === quote) shown += `\\${character}`;
+    else if (character in ESCAPES) shown += ESCAPES[character];
+    else if (CAPTION_CHARACTERS.has(character)) shown += character;
+    else shown += code < 0x100 ? `\\x${hex(code, 2)}` : code < 0x10000 ? `\\u${hex(code, 4)}` : `\\U${hex(code, 8)}`;
+  }
+  return quote + shown + quote;
+}
 
-function tokenize(text) {
+const SHOWN_CHARACTERS = 40;  // of a token or a program echoed in a message
+
+/** program.shown: quoted, cut after ``limit`` characters ('...' and the length said). */
+export function shown(text, limit = SHOWN_CHARACTERS) {
+  const chars = Array.from(text);
+  return chars.length <= limit ? quoted(text) : `${quoted(chars.slice(0, limit).join(''))}... (${chars.length} characters)`;
+}
+
+const problem = (position, token, message) => `program token ${position} ${shown(token)}: ${message}`;
+const startsWith = (chars, index, prefix) => [...prefix].every((c, n) => chars[index + n] === c);
+const opensCaption = (chars, index) => (startsWith(chars, index, '"') ? 1
+  : startsWith(chars, index, '+"') || startsWith(chars, index, '="') ? 2 : 0);
+
+/** program.tokenize: [[position, token]], quotes kept. */
+export function tokenize(text) {
   if (typeof text !== 'string') throw new RangeError(`a program is a string of tokens, got ${text}`);
-  if (text.length > MAX_CHARACTERS) throw new RangeError(`a program has at most ${MAX_CHARACTERS} characters, got ${text.length}`);
-  const tokens = [], space = /\s/;
+  const chars = Array.from(text);
+  if (chars.length > MAX_CHARACTERS) throw new RangeError(`a program has at most ${MAX_CHARACTERS} characters, got ${chars.length}`);
+  const tokens = [];
   let index = 0;
-  while (index < text.length) {
-    if (space.test(text[index])) { index++; continue; }
-    if (tokens.length === MAX_TOKENS) throw new RangeError(`a program has at most ${MAX_TOKENS} tokens`);
-    const quote = text.startsWith('"', index) ? 1 : text.startsWith('+"', index) ? 2 : 0;
+  while (index < chars.length) {  // each pass consumes at least one character
+    if (WHITE_SPACE.includes(chars[index])) { index++; continue; }
+    if (tokens.length === MAX_TOKENS) {
+      throw new RangeError(`a program has at most ${MAX_TOKENS} tokens; token ${MAX_TOKENS + 1} starts at character `
+        + `${index + 1}: ${quoted(chars.slice(index, index + 20).join(''))}`);
+    }
+    const quote = opensCaption(chars, index);
     let end;
     if (quote) {
-      end = text.indexOf('"', index + quote);
-      if (end < 0) throw new RangeError(problem(tokens.length + 1, text.slice(index, index + 20), 'the caption has no closing quote'));
+      end = chars.indexOf('"', index + quote);
+      if (end < 0) throw new RangeError(problem(tokens.length + 1, chars.slice(index, index + 20).join(''), 'the caption has no closing quote'));
       end += 1;
     } else {
       end = index;
-      while (end < text.length && !space.test(text[end]) && text[end] !== '"') end++;
+      while (end < chars.length && !WHITE_SPACE.includes(chars[end]) && !opensCaption(chars, end)) end++;
     }
-    tokens.push([tokens.length + 1, text.slice(index, end)]);
+    tokens.push([tokens.length + 1, chars.slice(index, end).join('')]);
     index = end;
   }
   return tokens;
 }
 
 function number(position, token, text, name, maximum) {
-  const value = /^\s*[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?\s*$/.test(text) ? parseFloat(text) : NaN;
-  if (Number.isNaN(value) && !/^\s*[+-]?(inf|infinity|nan)\s*$/i.test(text)) {
-    throw new RangeError(problem(position, token, `${name} '${text}' is not a number`));
-  }
+  if (!NUMBER.test(text)) throw new RangeError(problem(position, token, `${name} ${shown(text)} is not a number`));
+  const value = Number(text);
   if (!(Number.isFinite(value) && value > 0 && value <= maximum)) {
-    throw new RangeError(problem(position, token, `${name} must be in (0, ${maximum}], got ${text}`));
+    const given = Array.from(text).length <= SHOWN_CHARACTERS ? text : shown(text);
+    throw new RangeError(problem(position, token, `${name} must be in (0, ${maximum}], got ${given}`));
   }
   return value;
 }
 
+const HOLD_SYNTAX = 'a hold is hold:AXIS:DEGREES, AXIS one of i, j, k, -i, -j, -k';
+
 function makeMove(position, token, caption, added) {
-  const move = { token, position, caption, added };
+  const move = { token, position, caption, added, reached: null };
   if (token in AXES) return { ...move, kind: 'multiply', axis: token };
   if (token === 'reset') return { ...move, kind: 'reset' };
   if (token === 'trick') return { ...move, kind: 'trick' };
@@ -293,22 +362,42 @@ function makeMove(position, token, caption, added) {
     if (colon < 0) return { ...move, kind: 'pause', seconds: null };
     return { ...move, kind: 'pause', seconds: number(position, token, rest, 'the pause', MAX_PAUSE_SECONDS) };
   }
-  if (name === 'hold' && colon >= 0) {
-    const second = rest.indexOf(':'), axis = second < 0 ? rest : rest.slice(0, second);
-    if (!(axis in AXES) || second < 0) {
-      throw new RangeError(problem(position, token, 'a hold is hold:AXIS:DEGREES, AXIS one of i, j, k, -i, -j, -k'));
-    }
+  if (name === 'hold') {
+    const second = colon < 0 ? -1 : rest.indexOf(':'), axis = second < 0 ? rest : rest.slice(0, second);
+    if (colon < 0 || !(axis in AXES) || second < 0) throw new RangeError(problem(position, token, HOLD_SYNTAX));
     return { ...move, kind: 'hold', axis, degrees: number(position, token, rest.slice(second + 1), 'the turn', MAX_HOLD_DEGREES) };
   }
-  throw new RangeError(problem(position, token, name === 'hold' ? 'a hold is hold:AXIS:DEGREES, AXIS one of i, j, k, -i, -j, -k' : 'unknown token'));
+  throw new RangeError(problem(position, token, 'unknown token'));
 }
 
+const strip = (text) => {
+  const chars = Array.from(text);
+  let a = 0, b = chars.length;
+  while (a < b && WHITE_SPACE.includes(chars[a])) a++;
+  while (b > a && WHITE_SPACE.includes(chars[b - 1])) b--;
+  return chars.slice(a, b);
+};
+const isControl = (character) => { const code = character.codePointAt(0); return code < 0x20 || (code >= 0x7f && code < 0xa0); };
+
 function captionText(position, token) {
-  const body = token.slice(token.indexOf('"') + 1, -1).trim();
-  if (!body) throw new RangeError(problem(position, token, 'the caption is empty'));
+  const body = strip(token.slice(token.indexOf('"') + 1, -1));
+  if (!body.length) throw new RangeError(problem(position, token, 'the caption is empty'));
   if (body.length > MAX_CAPTION_CHARACTERS) throw new RangeError(problem(position, token, `a caption has at most ${MAX_CAPTION_CHARACTERS} characters`));
-  if (/[\p{Cc}\p{Cf}\p{Zl}\p{Zp}]/u.test(body)) throw new RangeError(problem(position, token, 'the caption has a control character'));
-  return body;
+  if (body.some(isControl)) throw new RangeError(problem(position, token, 'the caption has a control character'));
+  const missing = body.find((character) => !CAPTION_CHARACTERS.has(character));
+  if (missing !== undefined) {
+    const code = missing.codePointAt(0).toString(16).toUpperCase().padStart(4, '0');
+    throw new RangeError(problem(position, token, `the captions' fonts have no ${quoted(missing)} (U+${code}): a caption `
+      + 'holds printable ASCII, \u2212 \u00d7 \u00b7 \u00b0, superscript digits and subscripts'));
+  }
+  return body.join('');
+}
+
+function reachedProblem(moves, caption, added) {
+  if (caption !== null || added !== null) return "a state's caption follows its move, not another caption";
+  if (!moves.length) return "a state's caption follows the move that reaches the state";
+  if (moves[moves.length - 1].reached !== null) return 'two captions for one state';
+  return null;
 }
 
 /** The moves of a program; RangeError naming each bad token (the first five) before any move. */
@@ -316,6 +405,12 @@ export function parse(text) {
   const moves = [], problems = [];
   let caption = null, added = null;
   for (const [position, token] of tokenize(text)) {
+    if (token.startsWith('="')) {
+      const reason = reachedProblem(moves, caption, added);
+      if (reason) problems.push(problem(position, token, reason));
+      else moves[moves.length - 1] = { ...moves[moves.length - 1], reached: captionText(position, token) };
+      continue;
+    }
     if (token.startsWith('"') || token.startsWith('+"')) {
       const body = captionText(position, token);
       if (token.startsWith('+')) added = added === null ? body : `${added}\n${body}`;
@@ -330,7 +425,7 @@ export function parse(text) {
     const more = problems.length > 5 ? ` (and ${problems.length - 5} more)` : '';
     throw new RangeError(`${problems.slice(0, 5).join('; ')}${more}; ${SYNTAX}`);
   }
-  if (caption !== null || added !== null) throw new RangeError(`the program ends with a caption ('${caption || added}') and no move for it`);
+  if (caption !== null || added !== null) throw new RangeError(`the program ends with a caption (${shown(caption || added)}) and no move for it`);
   return moves;
 }
 
@@ -475,7 +570,7 @@ export class Builder {
 
   append(ws, qs, move) {
     if (this.w.length + ws.length > this.pace.max_frames) {
-      const where = move === null ? 'the lead-in' : `move ${move.position} '${move.token}'`;
+      const where = move === null ? 'the lead-in' : `move ${move.position} ${shown(move.token)}`;
       throw new RangeError(`the movie would pass ${this.pace.max_frames} frames at ${where} (${this.pace.fps} fps): shorten the program or the durations`);
     }
     this.w.push(...ws);
@@ -523,7 +618,7 @@ export class Builder {
       demonstrator.reset();
     } else {
       try { states = moveStates(move, demonstrator); } catch (error) {
-        throw new RangeError(`move ${move.position} '${move.token}': ${error.message}`);
+        throw new RangeError(`move ${move.position} ${shown(move.token)}: ${error.message}`);
       }
       still = paceFrames(pace, pace.hold_seconds);
     }
@@ -634,6 +729,10 @@ export function cues(builder) {
     }
     parts.push([edge, segment.still, move ? moving(segment) : null], [segment.still, segment.end, held]);
     if (move !== null && move.caption !== null) parts = [[segment.start, segment.end, move.caption]];
+    if (move !== null && move.reached !== null && move.reached !== undefined) {
+      parts = parts.map(([start, end, text]) => [start, Math.min(end, segment.still), text]);
+      parts.push([segment.still, segment.end, move.reached]);
+    }
     for (const [start, end, text0] of parts) {
       if (end <= start) continue;
       let text = text0 || held;
@@ -643,6 +742,120 @@ export function cues(builder) {
     before = after; previousHeld = held;
   }
   return result;
+}
+
+// --- captions typeset (presentation/typeset.py: typeset, layout, wrap, fit_caption) -----------
+// ``layout`` is web_twin.readout_layout(): the glyphs' advances ("style character" keys), the
+// scripts' scale, raise and lowering, the line spacing.
+
+const SUBSCRIPT_OF = Object.fromEntries([...SUBSCRIPT_CHARACTERS].map((c, n) => [c, n < 10 ? String(n) : '+\u2212aeoxhklmnpst'[n - 10]]));
+const isLetter = (c) => c !== undefined && c !== '' && /^\p{L}$/u.test(c);
+const isAlnum = (c) => c !== undefined && c !== '' && /^[\p{L}\p{N}]$/u.test(c);
+
+function styleOf(chars, index) {  // bold for an i, j or k standing alone (the imaginaries)
+  const alone = !(index > 0 && isLetter(chars[index - 1])) && !isLetter(chars[index + 1]);
+  return 'ijk'.includes(chars[index]) && alone ? 'bold' : 'regular';
+}
+const loweredComma = (chars, index) => chars[index] === ',' && index > 0 && index < chars.length - 1
+  && chars[index - 1] in SUBSCRIPT_OF && chars[index + 1] in SUBSCRIPT_OF;
+
+/** typeset.typeset: one line as glyphs [{character, style, x, y, scale}]. */
+export function typesetLine(text, layout) {
+  const advance = (c, style = 'regular') => layout.advances[`${style} ${c}`];
+  const chars = Array.from(text), glyphs = [];
+  let x = 0;
+  const put = (character, style = 'regular', y = 0, scale = 1) => {
+    glyphs.push({ character, style, x, y, scale });
+    x += advance(character, style) * scale;
+  };
+  chars.forEach((character, index) => {
+    if (SUPERSCRIPT_DIGITS.includes(character)) put(String(SUPERSCRIPT_DIGITS.indexOf(character)), 'regular', layout.script_raise, layout.script_scale);
+    else if (character in SUBSCRIPT_OF || loweredComma(chars, index)) {
+      put(SUBSCRIPT_OF[character] || character, 'regular', -layout.script_lower, layout.script_scale);
+    } else if (character === ' ') x += advance(' ');
+    else {
+      const following = chars[index + 1], preceding = index ? chars[index - 1] : '';
+      const minus = character === '-' && (isAlnum(following) || following === '(') && !isLetter(preceding);
+      put(minus ? MINUS : character, styleOf(chars, index));
+    }
+  });
+  return glyphs;
+}
+
+const lineWidth = (glyphs, layout) => glyphs.reduce((w, g) => Math.max(w, g.x + layout.advances[`${g.style} ${g.character}`] * g.scale), 0);
+const setWidth = (text, layout) => lineWidth(typesetLine(text, layout), layout);
+
+/** typeset.layout: lines (split at newlines) as glyphs, LINE_SPACING apart, left or centred. */
+export function layoutLines(text, layout, align = 'left') {
+  return text.split('\n').flatMap((line, number) => {
+    const glyphs = typesetLine(line, layout), shift = align === 'center' ? -0.5 * lineWidth(glyphs, layout) : 0;
+    return glyphs.map((g) => ({ ...g, x: g.x + shift, y: g.y - number * layout.line_spacing }));
+  });
+}
+
+function greedy(words, width, layout) {
+  const lines = [];
+  let line = '';
+  for (const word of words) {
+    const longer = line ? `${line} ${word}` : word;
+    if (line && setWidth(longer, layout) > width) { lines.push(line); line = word; } else line = longer;
+  }
+  return [...lines, line];
+}
+
+/** typeset.wrap: the lines of text, each broken at spaces where wider than width ems, balanced. */
+export function wrap(text, width, layout) {
+  const lines = [];
+  for (const paragraph of text.split('\n')) {
+    const words = paragraph.split(' '), first = greedy(words, width, layout);
+    let narrow = Math.max(...words.map((word) => setWidth(word, layout))), wide = width;
+    for (let n = 0; n < 24; n++) {
+      const middle = 0.5 * (narrow + wide);
+      if (greedy(words, middle, layout).length <= first.length) wide = middle; else narrow = middle;
+    }
+    lines.push(...(first.length > 1 ? greedy(words, wide, layout) : first));
+  }
+  return lines;
+}
+
+/** typeset.caption_width: the ems of caption that fit across a frame of resolution inside its margins. */
+export const captionWidth = (resolution, layout) => (1 - 2 * layout.caption_margin) * resolution[0] / resolution[1] / layout.caption_height;
+
+/** typeset.fit_caption: the caption wrapped to a frame of resolution; RangeError saying why it
+ * does not fit: a word wider than a line, more lines of its own than ``lines``, or more characters
+ * than ``lines`` lines take (how many fit). */
+export function fitCaption(text, resolution, layout, lines = 2) {
+  const width = captionWidth(resolution, layout), wrapped = wrap(text, width, layout);
+  if (wrapped.length <= lines && wrapped.every((line) => setWidth(line, layout) <= width)) return wrapped.join('\n');
+  const all = Array.from(text), cut = (chars, n) => (chars.length > n ? `${chars.slice(0, n).join('')}...` : chars.join(''));
+  const quotedText = quoted(cut(all, 40)), size = `${resolution[0]}x${resolution[1]}`;
+  const wide = text.split(/[ \n]+/).find((word) => word && setWidth(word, layout) > width);
+  if (wide !== undefined) {
+    const letters = Array.from(wide), fit = Math.floor(width / (setWidth(wide, layout) / letters.length));
+    throw new RangeError(`the caption ${quotedText} has a word wider than a line at ${size}: ${quoted(cut(letters, 20))} `
+      + `(${letters.length} characters; about ${fit} fit on a line)`);
+  }
+  const paragraphs = text.split('\n').length;
+  if (paragraphs > lines) {
+    throw new RangeError(`the caption ${quotedText} has ${paragraphs} lines of its own, more than the ${lines} a caption shows`);
+  }
+  const characters = Array.from(text.replaceAll('\n', '')), mean = setWidth(characters.join(''), layout) / Math.max(1, characters.length);
+  throw new RangeError(`the caption ${quotedText} (${characters.length} characters) does not fit in ${lines} lines at `
+    + `${size}: about ${Math.floor(lines * width / mean)} characters fit`);
+}
+
+/** The captions a program's author wrote (program.written_captions), each checked to fit a frame of resolution. */
+export function fitCaptions(moves, resolution, layout) {
+  for (const move of moves) for (const text of [move.caption, move.added, move.reached]) if (text !== null && text !== undefined) fitCaption(text, resolution, layout);
+}
+
+/** What the command line takes of a program at a resolution: its moves (parse), its captions fitted
+ * (render.py's check_captions), then its steps bounded; RangeError naming the problem. */
+export function acceptProgram(text, resolution, layout, demonstrator = new Demonstrator()) {
+  const moves = parse(text);
+  fitCaptions(moves, resolution, layout);
+  checkSteps(moves, demonstrator);
+  return moves;
 }
 
 // --- the readout (presentation/typeset.py's readout: the same glyphs at the same places) ------

@@ -566,13 +566,17 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
 
 
 def readout_layout():
-    """The typeset readout's metrics, for the pages' port of ``typeset.readout``: each glyph's
-    advance in ems ("style character" keys), the exponent's scale and raise, the line spacing."""
+    """The typeset texts' metrics, for the pages' port of ``typeset`` (the readout, the captions):
+    each glyph's advance in ems ("style character" keys), the scripts' scale, raise and lowering,
+    the line spacing, a caption's em and margins as shares of the frame."""
     return {
         "advances": {f"{style} {character}": width for (character, style), width in typeset.ADVANCES.items()},
         "script_scale": typeset.SCRIPT_SCALE,
         "script_raise": typeset.SCRIPT_RAISE,
         "line_spacing": typeset.LINE_SPACING,
+        "script_lower": typeset.SCRIPT_LOWER,
+        "caption_height": typeset.CAPTION_HEIGHT,
+        "caption_margin": typeset.CAPTION_MARGIN,
     }
 
 

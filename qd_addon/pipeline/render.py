@@ -223,10 +223,7 @@ def parse_arguments(argv, prog=PROGRAM):
         raise UsageError(f"--fps must be between 1 and 240, got {args.fps}")
     if args.samples is not None and not 1 <= args.samples <= SAMPLES_MAX:
         raise UsageError(f"--samples must be between 1 and {SAMPLES_MAX}, got {args.samples}")
-    tokens = 0 if args.program in presets.PRESETS else len(args.program.split())
-    if tokens > PROGRAM_TOKENS_MAX:
-        raise UsageError(f"--program has {tokens} tokens, more than the {PROGRAM_TOKENS_MAX} allowed")
-    check_captions(args.program, args.resolution)
+    check_program(args.program, args.resolution)
     if args.out is None:
         args.out = default_out(args)
     if not args.out.strip():
@@ -422,16 +419,16 @@ def frames_asked(text):
     return start, end
 
 
-def check_captions(text, resolution):
-    """UsageError for a caption of the program ``text`` that cannot wrap to two lines at
-    ``resolution`` (a preset's own captions fit; a program that does not parse is reported when
-    the scene is built)."""
+def check_program(text, resolution):
+    """UsageError, before any work, for a program ``text`` that does not parse (the language's own
+    message, as the web pages give it) or with a caption that cannot wrap to two lines at
+    ``resolution`` (a preset's own captions fit)."""
     if text in presets.PRESETS:
         return
     try:
         moves = program.parse(text)
-    except ValueError:
-        return
+    except ValueError as error:
+        raise UsageError(str(error)) from None
     try:
         timeline.check_captions_fit(moves, resolution)
     except ValueError as error:

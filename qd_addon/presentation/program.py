@@ -1,6 +1,7 @@
 """The demonstrator's program language: the moves of a lesson, parsed from one line of text.
 
-A program is tokens separated by white space:
+A program is tokens separated by white space (ASCII's: space, tab, line feed, vertical tab,
+form feed, carriage return; no other character separates tokens):
 
 * ``i j k -i -j -k``: multiply the tag by that imaginary (section 2.2);
 * ``reset``: back to the 1 state, the belt untwisted (section 5.1's space bar);
@@ -14,6 +15,12 @@ A program is tokens separated by white space:
   ``="text"`` right after a move: the caption of the state that move reaches, shown while it
   is held (``k ="i j k = -1" reset``).
 
+Numbers (the seconds of a pause, the degrees of a hold) are ASCII decimals: digits 0 to 9, an
+optional sign, point and exponent (``90``, ``2.5``, ``.5``, ``1e2``); a caption holds what the
+captions' fonts can show (printable ASCII, the symbols and scripts of ``typeset``). Messages
+quote a token with ``quoted``. The page's port (``assets/web/qd_core.js``) follows the same
+grammar to the character and gives the same messages.
+
 Moves carry no timing and no state: ``pacing`` turns them into frames, ``captions`` into
 words. Each move can act on a demonstrator (``move.states(demonstrator)``), which is how
 ``Demonstrator.run`` and the pacing share one meaning of the language, and states the most
@@ -22,11 +29,13 @@ steps that can take (``move.max_steps(demonstrator)``), so that a whole program 
 """
 
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import TypeAlias
 
 from ..core.demonstrator import Demonstrator, State
+from . import typeset
 
 AXES = ("i", "j", "k", "-i", "-j", "-k")
 KEYWORDS = ("reset", "trick", "pause", "hold")
@@ -35,6 +44,16 @@ MAX_CHARACTERS = 20_000
 MAX_HOLD_DEGREES = 7200.0
 MAX_PAUSE_SECONDS = 600.0
 MAX_CAPTION_CHARACTERS = 200
+#: The language's white space: ASCII's, the same in every Python and every browser.
+WHITE_SPACE = " \t\n\x0b\x0c\r"
+#: An ASCII decimal number, as the language writes one.
+NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+#: What a caption may hold: the characters the captions' fonts set (``typeset``).
+CAPTION_CHARACTERS = frozenset(
+    {character for character, style in typeset.ADVANCES if style == "regular"}
+    | set(typeset.SUPERSCRIPT_DIGITS)
+    | set(typeset.SUBSCRIPTS)
+)
 SYNTAX = (
     "expected i, j, k, -i, -j, -k, reset, trick, pause, pause:SECONDS, hold:AXIS:DEGREES, "
     '"caption", +"caption" or ="caption" (after a move)'
@@ -126,14 +145,36 @@ AnyMove: TypeAlias = Multiply | MultiplyBy | Reset | BeltTrick | Hold | Pause
 
 
 SHOWN_CHARACTERS = 40  # of a token or a program echoed in a message
+_ESCAPES = {"\\": "\\\\", "\t": "\\t", "\n": "\\n", "\r": "\\r"}
+
+
+def quoted(text: str) -> str:
+    """``text`` in quotes for a message, as Python's repr quotes it, except that every character
+    a caption cannot hold is escaped (\\xNN, \\uNNNN, \\UNNNNNNNN) whatever Unicode's tables say
+    of it: a no-break space, a fullwidth digit or a control shows as what it is."""
+    quote = '"' if "'" in text and '"' not in text else "'"
+    written = []
+    for character in text:
+        code = ord(character)
+        if character == quote:
+            written.append("\\" + character)
+        elif character in _ESCAPES:
+            written.append(_ESCAPES[character])
+        elif character in CAPTION_CHARACTERS:
+            written.append(character)
+        else:
+            written.append(
+                f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}"
+            )
+    return quote + "".join(written) + quote
 
 
 def shown(text: str, limit: int = SHOWN_CHARACTERS) -> str:
-    """``text`` as a message quotes it: its repr, cut after ``limit`` characters ('...' and the
+    """``text`` as a message quotes it (``quoted``), cut after ``limit`` characters ('...' and the
     length said), so that a long caption or program is never echoed whole."""
     if len(text) <= limit:
-        return repr(text)
-    return f"{text[:limit]!r}... ({len(text)} characters)"
+        return quoted(text)
+    return f"{quoted(text[:limit])}... ({len(text)} characters)"
 
 
 def _problem(position, token, message):
@@ -141,10 +182,9 @@ def _problem(position, token, message):
 
 
 def _number(position, token, text, name, maximum):
-    try:
-        value = float(text)
-    except ValueError:
-        raise _problem(position, token, f"{name} {shown(text)} is not a number") from None
+    if NUMBER.fullmatch(text) is None:
+        raise _problem(position, token, f"{name} {shown(text)} is not a number")
+    value = float(text)
     if not (math.isfinite(value) and 0 < value <= maximum):
         raise _problem(
             position,
@@ -187,13 +227,13 @@ def tokenize(text: str) -> list[tuple[int, str]]:
     tokens: list[tuple[int, str]] = []
     index = 0
     while index < len(text):  # each pass consumes at least one character
-        if text[index].isspace():
+        if text[index] in WHITE_SPACE:
             index += 1
             continue
         if len(tokens) == MAX_TOKENS:
             raise ValueError(
                 f"a program has at most {MAX_TOKENS} tokens; token {MAX_TOKENS + 1} "
-                f"starts at character {index + 1}: {text[index : index + 20]!r}"
+                f"starts at character {index + 1}: {quoted(text[index : index + 20])}"
             )
         quote = 1 if text.startswith('"', index) else 2 if text.startswith(('+"', '="'), index) else 0
         if quote:
@@ -203,21 +243,34 @@ def tokenize(text: str) -> list[tuple[int, str]]:
             end += 1
         else:
             end = index
-            while end < len(text) and not text[end].isspace() and not text.startswith(('"', '+"', '="'), end):
+            while end < len(text) and text[end] not in WHITE_SPACE and not text.startswith(('"', '+"', '="'), end):
                 end += 1
         tokens.append((len(tokens) + 1, text[index:end]))
         index = end
     return tokens
 
 
+def _is_control(character):
+    code = ord(character)
+    return code < 0x20 or 0x7F <= code < 0xA0
+
+
 def _caption_text(position, token):
-    body = token[token.index('"') + 1 : -1].strip()
+    body = token[token.index('"') + 1 : -1].strip(WHITE_SPACE)
     if not body:
         raise _problem(position, token, "the caption is empty")
     if len(body) > MAX_CAPTION_CHARACTERS:
         raise _problem(position, token, f"a caption has at most {MAX_CAPTION_CHARACTERS} characters")
-    if any(not character.isprintable() for character in body):
+    if any(_is_control(character) for character in body):
         raise _problem(position, token, "the caption has a control character")
+    missing = next((character for character in body if character not in CAPTION_CHARACTERS), None)
+    if missing is not None:
+        raise _problem(
+            position,
+            token,
+            f"the captions' fonts have no {quoted(missing)} (U+{ord(missing):04X}): a caption holds printable "
+            f"ASCII, {typeset.MINUS} {typeset.TIMES} {typeset.DOT} {typeset.DEGREE}, superscript digits and subscripts",
+        )
     return body
 
 

@@ -189,9 +189,9 @@ def test_samples_out_of_range_name_the_option(tmp_path, capsys, samples):
 def test_a_program_too_long_is_refused_before_any_work(tmp_path, capsys):
     assert run("--program", "i " * (render_movie.PROGRAM_TOKENS_MAX + 1), "--out", tmp_path / "x.mp4") == 2
     captured = capsys.readouterr()
-    assert (
-        captured.err.strip() == f"render_movie.py: error: --program has {render_movie.PROGRAM_TOKENS_MAX + 1} "
-        f"tokens, more than the {render_movie.PROGRAM_TOKENS_MAX} allowed"
+    assert captured.err.strip() == (
+        f"render_movie.py: error: a program has at most {render_movie.PROGRAM_TOKENS_MAX} tokens; token "
+        f"{render_movie.PROGRAM_TOKENS_MAX + 1} starts at character {2 * render_movie.PROGRAM_TOKENS_MAX + 1}: 'i '"
     )
     assert captured.out == "" and list(tmp_path.iterdir()) == []
 

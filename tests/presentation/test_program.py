@@ -1,11 +1,14 @@
 """The program language: tokens to moves, captions, limits and errors."""
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from qd_addon.core import Demonstrator
+from qd_addon.presentation import pacing, typeset
 from qd_addon.presentation.program import (
     MAX_TOKENS,
     BeltTrick,
@@ -15,8 +18,10 @@ from qd_addon.presentation.program import (
     Reset,
     parse,
     parse_program,
+    quoted,
     run_program,
     tokenize,
+    written_captions,
 )
 
 
@@ -70,7 +75,7 @@ def test_a_caption_after_a_move_is_the_state_it_reaches():
         ("hold:k", r"token 1 'hold:k': a hold is"),
         ("hold:k:abc", r"token 1 'hold:k:abc': the turn 'abc' is not a number"),
         ("hold:k:0", r"the turn must be in \(0, 7200\], got 0"),
-        ("hold:k:nan", r"got nan"),
+        ("hold:k:nan", r"the turn 'nan' is not a number"),  # ASCII decimals only: no nan, inf, 1_0
         ("hold:k:1e9", r"got 1e9"),
         ("pause:-1", r"token 1 'pause:-1': the pause must be in \(0, 600\]"),
         ("pause:", r"token 1 'pause:': the pause '' is not a number"),
@@ -136,3 +141,73 @@ def test_a_program_whose_steps_could_pass_the_cap_is_refused_before_any_work():
     assert time.perf_counter() - started < 0.5  # refused before any step
     with pytest.raises(ValueError, match="1000"):  # longer than the language allows at all
         pacing.timeline("i " * 2000)
+
+
+CORPUS = Path(__file__).with_name("program_corpus.json")
+
+
+def corpus():
+    """The shared corpus (tests/presentation/program_corpus.json, also read by the page's test
+    tests/web/test_lesson.py): [(program, moves or None, message or None)], and its resolution."""
+    document = json.loads(CORPUS.read_text(encoding="utf-8"))
+    entries = [
+        (entry["program"] * entry.get("repeat", 1) + entry.get("then", ""), entry.get("moves"), entry.get("error"))
+        for entry in document["programs"]
+    ]
+    return entries, tuple(document["resolution"])
+
+
+def what_the_command_line_makes_of(text, resolution):
+    """What render_movie.py does with a program, step by step and in its order: it parses it,
+    fits its captions to the frame, bounds its steps and plays it (pacing.timeline); the moves as
+    [token, caption, added, reached], or ValueError."""
+    moves = parse(text)
+    for caption in written_captions(moves):
+        typeset.fit_caption(caption, resolution)
+    pacing.timeline(moves)
+    return [[move.token, move.caption, move.added, move.reached] for move in moves]
+
+
+def test_the_shared_corpus_is_accepted_and_refused_with_its_messages():
+    """One grammar: ASCII white space, ASCII decimal numbers, captions of what the fonts set, ="..."
+    after a move; every program of the corpus gives its moves or its message exactly."""
+    entries, resolution = corpus()
+    assert len(entries) >= 80 and sum(error is None for _, _, error in entries) >= 15
+    for text, moves, message in entries:
+        if message is None:
+            assert what_the_command_line_makes_of(text, resolution) == moves, text
+        else:
+            with pytest.raises(ValueError) as raised:
+                what_the_command_line_makes_of(text, resolution)
+            assert str(raised.value) == message, text
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("i", "'i'"),
+        ("it's", '"it\'s"'),
+        ("'\"", "'\\'\"'"),
+        ("a\\b", "'a\\\\b'"),
+        ("\t\n\r\x00\x7f", "'\\t\\n\\r\\x00\\x7f'"),
+        (
+            "k\u00b2 = (\u2212k)\u00b2 \u00d7 \u00b7 \u00b0 B\u209c",
+            "'k\u00b2 = (\u2212k)\u00b2 \u00d7 \u00b7 \u00b0 B\u209c'",
+        ),
+        ("\u00e9\u00a0\uff17\U0001f600\udc80", "'\\xe9\\xa0\\uff17\\U0001f600\\udc80'"),
+    ],
+)
+def test_quoted_is_pythons_repr_with_every_character_a_caption_cannot_hold_escaped(text, expected):
+    assert quoted(text) == expected
+    if text.isascii() and text.isprintable():
+        assert quoted(text) == repr(text)
+
+
+def test_the_command_line_refuses_a_bad_program_with_the_languages_message(tmp_path, capsys):
+    from qd_addon.pipeline import render
+
+    for text, _, message in corpus()[0]:
+        if message is not None and text in ("pause:1_0", "i\x1cj", 'i "unclosed'):
+            assert render.main(["--program", text, "--out", str(tmp_path / "x.mp4")]) == 2
+            assert capsys.readouterr().err.strip() == f"render_movie.py: error: {message}"
+    assert list(tmp_path.iterdir()) == []

@@ -31,6 +31,7 @@ PROGRAMS = (
     "hold:k:720 reset",
     "-k hold:i:450 pause:0.5 reset",
     'i i j pause -j "the end" i +"more" k',
+    'k ="i j k = -1" +"more" reset pause ="still" "a flip" i ="the tag reads i"',
     "j -i hold:-j:630 k reset -k",
 )
 
@@ -154,6 +155,32 @@ def press(browser, key, shift=False):
             modifiers=8 if shift else 0,
             windowsVirtualKeyCode=ord(key.upper()),
         )
+
+
+def test_the_page_takes_and_refuses_the_programs_of_the_shared_corpus_as_the_command_line_does(browser, live):
+    """One grammar (issue 35.6): every program of tests/presentation/program_corpus.json gives, in
+    the page's JavaScript, the moves or the exact message the Python language gives (that test:
+    tests/presentation/test_program.py); the page's caption characters are the language's."""
+    browser.open(live.url)
+    corpus = json.loads((ROOT / "tests" / "presentation" / "program_corpus.json").read_text(encoding="utf-8"))
+    found = browser.evaluate(
+        f"(() => {{ const c = window.qd.live.core, layout = {json.dumps(web_twin.readout_layout())}; "
+        f"return {json.dumps(corpus['programs'])}.map((e) => {{ "
+        "const text = e.program.repeat(e.repeat || 1) + (e.then || ''); "
+        f"try {{ const moves = c.acceptProgram(text, {json.dumps(corpus['resolution'])}, layout); c.timeline(text); "
+        "return {moves: moves.map((m) => [m.token, m.caption, m.added, m.reached])}; } "
+        "catch (error) { return {error: error.message}; } }); })()"
+    )
+    expected = [{"error": e["error"]} if "error" in e else {"moves": e["moves"]} for e in corpus["programs"]]
+    assert [f == e for f, e in zip(found, expected)] == [True] * len(expected), [
+        (e["program"][:40], f) for e, f, x in zip(corpus["programs"], found, expected) if f != x
+    ]
+    characters = browser.evaluate("[...window.qd.live.core.CAPTION_CHARACTERS]")
+    assert sorted(characters) == sorted(program.CAPTION_CHARACTERS)
+    assert browser.evaluate("window.qd.live.core.WHITE_SPACE") == program.WHITE_SPACE
+    with pytest.raises(RuntimeError, match=re.escape("program token 1 'pause:1_0': the pause '1_0' is not a number")):
+        browser.evaluate("window.qd.live.run('pause:1_0')")  # refused by the page's own field too
+    assert browser.evaluate("document.getElementById('status').textContent").startswith("program token 1 'pause:1_0'")
 
 
 def test_key_presses_move_the_demonstrator_as_the_core_says(browser, live):
