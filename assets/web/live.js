@@ -3,6 +3,7 @@
 import * as THREE from 'three';
 import * as core from 'qd/core';
 import { boundingSphere, cameraOf, fitCamera, fitView } from 'qd/view';
+import { KEY_MOVES, LiveRun, beltMesh, reported, showBelt, tagPose, tokenOf, wireKeys } from 'qd/demonstrator';
 
 const element = (id) => document.getElementById(id);
 const data = JSON.parse(element('qd-live').textContent);
@@ -52,27 +53,7 @@ placement.matrix.set(...shape.matrix.flat());
 world.add(placement);
 if (data.stand && !mask) world.add(new THREE.Mesh(triangles(data.stand), shaded(0xffffff, { vertexColors: true })));
 
-function ribbonFaces(samples) {  // top (+n) in front's colour, bottom in back's, the edges dark
-  const groups = [[], [], []];
-  for (let k = 0; k + 1 < samples; k++) {
-    const [a, b] = [4 * k, 4 * k + 4];
-    groups[0].push(a, a + 1, b + 1, a, b + 1, b);
-    groups[1].push(a + 2, b + 3, a + 3, a + 2, b + 2, b + 3);
-    groups[2].push(a, b, b + 2, a, b + 2, a + 2, a + 1, a + 3, b + 3, a + 1, b + 3, b + 1);
-  }
-  const end = 4 * (samples - 1);
-  groups[2].push(0, 2, 3, 0, 3, 1, end, end + 1, end + 3, end, end + 3, end + 2);
-  const geometry = new THREE.BufferGeometry();
-  geometry.setIndex(groups.flat());
-  let start = 0;
-  groups.forEach((indices, n) => { geometry.addGroup(start, indices.length, n); start += indices.length; });
-  return geometry;
-}
-const ribbonGeometry = ribbonFaces(shape.samples);
-const ribbonPositions = new THREE.BufferAttribute(new Float32Array(12 * shape.samples), 3);
-ribbonGeometry.setAttribute('position', ribbonPositions);
-const ribbonMesh = new THREE.Mesh(ribbonGeometry, ['front', 'back', 'edge'].map((n) => shaded(linear(shape.colours[n]))));
-ribbonMesh.frustumCulled = false;
+const ribbonMesh = beltMesh(shape, ['front', 'back', 'edge'].map((n) => shaded(linear(shape.colours[n]))));
 placement.add(ribbonMesh);
 const tagGeometry = data.tag ? triangles(data.tag) : new THREE.BoxGeometry(0.216, 0.01, 0.18);
 const tag = new THREE.Mesh(tagGeometry, shaded(0xffffff, { vertexColors: true }));
@@ -149,26 +130,22 @@ function textOf(glyphs) {  // the readout as words for a screen reader
 
 // --- the demonstrator and its frames ---------------------------------------------------------
 let pace = { ...core.DEFAULT_PACE, ...data.pace };
-let builder = new core.Builder(pace, new core.Demonstrator());
-builder.leadIn();
-let cueList = core.cues(builder), playhead = 0, playing = true, waiting = [], before = performance.now();
-
-function shownFrame() { return Math.min(builder.w.length - 1, Math.floor(playhead + 1e-6)); }
+const liveRun = new LiveRun({ pace, resolution: data.size, layout: data.readout });
+let before = performance.now();
 
 let drawn = null;
 function draw() {
-  const f = shownFrame();
+  const f = liveRun.shown();
   if (f === drawn) return false;
   drawn = f;
-  const w = builder.w[f], q = builder.q[f];
-  core.ribbon(w, shape, ribbonPositions.array);
-  ribbonPositions.needsUpdate = true;
-  tag.position.fromArray(core.spinePoint(w, 1, shape.length));
-  tag.quaternion.set(q[1], q[2], q[3], q[0]);
+  const { q, w } = liveRun.state();
+  showBelt(ribbonMesh, w, shape);
+  const pose = tagPose(q, w, shape);
+  tag.position.copy(pose.position);
+  tag.quaternion.copy(pose.quaternion);
   pivot.quaternion.copy(tag.quaternion);
   showReadout(w);
-  const t = core.roundHalfEven(f * 1000 / pace.fps), cue = cueList.find((c) => c.start <= t && t < c.end);
-  const caption = cue ? cue.text : '';
+  const caption = liveRun.caption();
   if (element('caption').textContent !== caption) element('caption').textContent = caption;  // announced once
   return true;
 }
@@ -176,41 +153,18 @@ function draw() {
 function status(text) { element('status').textContent = text; }
 
 /** Key the program's moves after those queued; a promise that resolves when they have played. */
-function run(program) {
-  const saved = { w: builder.w.length, segments: builder.segments.length, state: builder.demonstrator.state };
-  try {
-    const moves = core.acceptProgram(program, data.size, data.readout, builder.demonstrator);
-    for (const move of moves) builder.move(move);
-  } catch (error) {
-    builder.w.length = builder.q.length = saved.w;
-    builder.segments.length = saved.segments;
-    builder.demonstrator.set(saved.state.q, saved.state.w);
-    status(error.message);
-    return Promise.reject(error);
-  }
-  status('');
-  playing = true;
-  cueList = core.cues(builder);
-  const end = builder.w.length - 1;
-  return new Promise((done) => waiting.push({ end, done }));
-}
-
-function press(move) {
-  const token = move === 'hold' ? `hold:${element('hold-axis').value}:${element('hold-degrees').value}` : move;
-  run(token).catch(() => {});
-}
+function run(program) { return reported(liveRun.run(program), status); }
 
 function tick() {
-  const now = performance.now(), last = builder.w.length - 1;
-  if (playing) playhead = Math.min(last, playhead + (now - before) / 1000 * pace.fps);
+  const now = performance.now();
+  liveRun.tick((now - before) / 1000);
   before = now;
   if (draw() || dirty) render();
-  waiting = waiting.filter((w) => (shownFrame() >= w.end ? (w.done(), false) : true));
   requestAnimationFrame(tick);
 }
 
 // --- controls --------------------------------------------------------------------------------
-document.querySelectorAll('[data-move]').forEach((button) => button.addEventListener('click', () => press(button.dataset.move)));
+wireKeys((token) => run(token).catch(() => {}));
 element('program').value = data.program;
 element('program-form').addEventListener('submit', (event) => { event.preventDefault(); run(element('program').value).catch(() => {}); });
 document.querySelectorAll('[data-pace]').forEach((input) => {
@@ -223,17 +177,15 @@ document.querySelectorAll('[data-pace]').forEach((input) => {
       return;
     }
     pace = { ...pace, [input.dataset.pace]: value };
-    const next = new core.Builder(pace, builder.demonstrator);  // the frames so far stay; the new pace keys the next moves
-    Object.assign(builder, { pace, caps: next.caps });
+    liveRun.setPace(pace);  // the frames so far stay; the new pace keys the next moves
     status('');
   });
 });
-const KEYS = { i: 'i', j: 'j', k: 'k', I: '-i', J: '-j', K: '-k', r: 'reset', t: 'trick', h: 'hold' };
 window.addEventListener('keydown', (event) => {
   const typing = ['INPUT', 'SELECT', 'TEXTAREA'].includes(event.target.tagName);
-  if (typing || event.ctrlKey || event.metaKey || event.altKey || !(event.key in KEYS)) return;
+  if (typing || event.ctrlKey || event.metaKey || event.altKey || !(event.key in KEY_MOVES)) return;
   event.preventDefault();
-  press(KEYS[event.key]);
+  run(tokenOf(KEY_MOVES[event.key])).catch(() => {});
 });
 window.addEventListener('resize', () => { resize(); drawn = null; });
 
@@ -252,10 +204,10 @@ window.qd = {
   ready: Promise.resolve(),
   live: {
     run,
-    state: () => { const f = shownFrame(); return { q: builder.q[f].slice(), w: builder.w[f].slice(), frame: f }; },
-    seek: (frame) => { playing = false; playhead = Math.min(builder.w.length - 1, Math.max(0, frame)); draw(); render(); },
-    frames: () => ({ w: builder.w, q: builder.q, cues: cueList }),
-    idle: () => new Promise((done) => waiting.push({ end: builder.w.length - 1, done })),
+    state: () => liveRun.state(),
+    seek: (frame) => { liveRun.seek(frame); draw(); render(); },
+    frames: () => ({ w: liveRun.builder.w, q: liveRun.builder.q, cues: liveRun.cues }),
+    idle: () => liveRun.idle(),
     caption: () => element('caption').textContent,
     core,
   },

@@ -577,8 +577,8 @@ export class Builder {
     this.q.push(...qs);
   }
 
-  leadIn() {
-    const frames = paceFrames(this.pace, this.pace.lead_in_seconds);
+  leadIn(seconds = this.pace.lead_in_seconds) {
+    const frames = paceFrames(this.pace, seconds);
     this.append(Array(frames).fill(this.w[0]), Array(frames).fill(this.q[0]), null);
     this.segments.push({ move: null, start: 0, still: 0, end: frames + 1, state: this.demonstrator.state, tricks: [] });
   }

@@ -54,25 +54,13 @@ def scene_data(scene, pace, program=""):
         raise ValueError("the live page needs a scene with a camera and a demonstrator")
     belt = belts[0]
     tag = lookup.tag_of(belt)
-    settings = belt.qd
     identity = np.eye(4)
     stand = belt.parent
     placement = np.array(belt.matrix_world, dtype=float)
     return {
         "camera": web_twin._camera(scene, {belt.name: [placement]}),
         "size": [scene.render.resolution_x, scene.render.resolution_y],
-        "belt": {
-            "matrix": placement.tolist(),
-            "samples": int(settings.samples),
-            "half_width": float(settings.half_width),
-            "thickness": float(settings.thickness),
-            "length": float(settings.length),
-            "colours": {
-                "front": web_twin._material_colour("QD Belt Front", [0.93, 0.42, 0.02]),
-                "back": web_twin._material_colour("QD Belt Back", [0.016, 0.15, 0.73]),
-                "edge": web_twin._material_colour("QD Dark", [0.05, 0.05, 0.05]),
-            },
-        },
+        "belt": web_twin.belt_shape(belt),
         "tag": _triangles(tag, identity) if tag is not None else None,
         "stand": _triangles(stand, np.array(stand.matrix_world))
         if stand is not None and stand.type == "MESH"
@@ -102,6 +90,7 @@ def page(data, title):
         "TITLE": web_twin.html_text(title),
         "STYLE": _asset("live.css"),
         "IMPORTMAP": web_twin.script_json(imports),
+        "KEYS": _asset("keys.html"),
         "DATA": web_twin.script_json(data),
         "SCRIPT": web_twin._script_text(_asset("live.js")),
     }

@@ -37,7 +37,7 @@ class QD_OT_export_web_twin(bpy.types.Operator, ExportHelper):
             return {"CANCELLED"}
         scene = context.scene
         try:
-            with safe_write.claimed(path), safe_write.claimed(path.with_suffix(".vtt")):
+            with safe_write.claimed(path), safe_write.claimed(web_twin.captions_path(path)):
                 written = web_twin.write(scene, path, title=f"qd: {scene.name}")
         except (ValueError, OSError, safe_write.WriteFailed, safe_write.NotOurs, safe_write.OutputInUse) as error:
             self.report({"ERROR"}, str(error))

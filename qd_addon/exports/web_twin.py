@@ -1,4 +1,4 @@
-"""A web twin of a keyed scene: one HTML file that plays the animation in a browser.
+"""A web twin of a keyed scene: one HTML file that plays the lesson in a browser.
 
 The scene's meshes go through Blender's own glTF exporter as a .glb: every driven mesh (a
 belt, a Dirac rig's belts) as morph targets, kept only at the frames that linear blending
@@ -6,10 +6,12 @@ between them cannot redraw within TOLERANCE_PIXELS of the scene's camera, at 128
 or more (``presentation.morph_keys``), without normals (the page shades from the surface), and
 every mesh's transform as node animation sampled each frame. The per-frame state (q, w and
 the readout's text for each belt, as the movie keys and prints it), the captions (WebVTT),
-the camera and the frames where each state is reached go beside it as JSON. The
-page (``assets/web``) and three.js, as ES modules in data: URLs (browsers block modules
-loaded from file://), are inlined with the .glb (gzipped: a third smaller, which Draco is
-not, since it leaves morph targets as they are) into one file that opens offline.
+the camera (its path, when it moves), the frames where each state is reached and held, and
+what taking over needs (the lead belt's shape, settings and pace, its nodes in the .glb) go
+beside it as JSON, with the narration's cues and sound (an MP3, as given) when the lesson has
+them. The page (``assets/web``) and three.js, as ES modules in data: URLs (browsers block
+modules loaded from file://), are inlined with the .glb (gzipped: a third smaller, which Draco
+is not, since it leaves morph targets as they are) into one file that opens offline.
 
 A twin's bounds are checked before any frame is set: the shaped meshes' vertices at every frame
 come from their kinds (``mesh_shapes`` of the frame's ``shape_state``, the vertices the handlers
@@ -23,6 +25,7 @@ left as it was. ``twin_parts`` returns the pieces, ``page`` assembles them,
 """
 
 import base64
+import dataclasses
 import functools
 import gzip
 import hashlib
@@ -41,7 +44,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from .. import handlers, safe_write
+from .. import handlers, safe_write, timeline
 from ..blender import animation, lookup
 from ..core import quat
 from ..core.belt import as_belt_state
@@ -69,8 +72,8 @@ THREE_MODULES = {
         "5a44a9e86a2a0fb11933eed69bc2cd33c76a496854c1aed6ed776efa87d7b064",
     ),
 }
-#: The pages' own modules by import specifier: the port of the core, the opening view.
-PAGE_MODULES = {"qd/core": "qd_core.js", "qd/view": "view.js"}
+#: The pages' own modules by import specifier: the port of the core, the opening view, the live demonstrator.
+PAGE_MODULES = {"qd/core": "qd_core.js", "qd/view": "view.js", "qd/demonstrator": "demonstrator.js"}
 PAGE_ASSETS = Path(__file__).resolve().parents[2] / "assets" / "web"
 #: Vendored into the extension (gzipped, beside its MIT licence) by scripts/vendor_three.sh, so
 #: that an installed zip exports with no repository and no network.
@@ -115,13 +118,26 @@ def three_problem(folder=None):
     return None
 
 
+#: The captions beside the page (x.vtt): the one place their name is made.
+CAPTIONS_SUFFIX = ".vtt"
+SOUND_TYPE = "audio/mpeg"  # what a page's sound is: MP3 plays in every browser
+
+
+def captions_path(path):
+    """Where a page at ``path`` keeps its captions (WebVTT) beside it."""
+    return Path(path).with_suffix(CAPTIONS_SUFFIX)
+
+
 @dataclass
 class Parts:
-    """What a twin is made of: the .glb bytes, the state (JSON-ready) and the WebVTT text."""
+    """What a twin is made of: the .glb bytes, the state (JSON-ready), the captions' WebVTT text
+    and, for a narrated lesson, the narration's WebVTT text and its sound (MP3 bytes)."""
 
     glb: bytes
     state: dict
     vtt: str
+    subtitles: str | None = None
+    sound: bytes | None = None
 
 
 # --- sampling the scene ---------------------------------------------------------------------
@@ -238,13 +254,15 @@ def _check_size(meshes, frames, keyframes):
 
 
 def _sample(scene, frames, meshes, shapes, belts, frame_done):
-    """Per frame: every mesh's world matrix, each belt's w and whether anything moved (``shapes``:
-    the shaped meshes' ``_Shapes``). ``frame_done()`` after each frame."""
+    """Per frame: every mesh's world matrix, each belt's w, whether anything moved (``shapes``:
+    the shaped meshes' ``_Shapes``) and the camera's world matrix. ``frame_done()`` after each frame."""
     matrices = {obj.name: np.empty((len(frames), 4, 4)) for obj in meshes}
     geodesics = {belt.name: [] for belt in belts}
     moving = np.zeros(len(frames), dtype=bool)
+    cameras = np.empty((len(frames), 4, 4))
     for n, frame in enumerate(frames):
         scene.frame_set(frame)
+        cameras[n] = np.array(scene.camera.matrix_world, dtype=float)
         for obj in meshes:
             matrices[obj.name][n] = np.array(obj.matrix_world, dtype=float)
         moving[n] = n > 0 and (
@@ -254,7 +272,7 @@ def _sample(scene, frames, meshes, shapes, belts, frame_done):
         for belt in belts:
             geodesics[belt.name].append(as_belt_state(animation.geodesic_at(belt, frame)))
         frame_done()
-    return matrices, geodesics, moving
+    return matrices, geodesics, moving, cameras
 
 
 def _projection(scene):
@@ -437,6 +455,74 @@ def _stops(frames, moving):
     return sorted({0, *[n - 1 for n in starts], len(frames) - 1})
 
 
+def held(frames, moving):
+    """The held states: [first, last] frame of each still stretch (a state reached, or the
+    first frame, and the frames that repeat it); ``moving``: whether each frame differs from the
+    one before."""
+    starts = [n for n in range(len(frames)) if n == 0 or (moving[n] and not (n + 1 < len(frames) and moving[n + 1]))]
+    result = []
+    for start in starts:
+        end = start
+        while end + 1 < len(frames) and not moving[end + 1]:
+            end += 1
+        if end > start or start == len(frames) - 1:
+            result.append([frames[start], frames[end]])
+    return result
+
+
+def _camera_path(cameras):
+    """The camera's place and turn each frame in the glTF's Y-up world ([x, y, z, qx, qy, qz,
+    qw], as three.js takes them), or None when it never moves."""
+    if len(cameras) < 2 or float(np.max(np.abs(cameras - cameras[0]))) <= 1e-6:
+        return None
+    from mathutils import Matrix
+
+    turn = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])  # Z-up to Y-up: (x, y, z) to (x, z, -y)
+    path = []
+    for matrix in cameras:
+        rotation = Matrix((turn @ matrix[:3, :3]).tolist()).to_quaternion()
+        path.append([round(c, 6) for c in (*_y_up(matrix[:3, 3]), rotation.x, rotation.y, rotation.z, rotation.w)])
+    return path
+
+
+def belt_shape(belt):
+    """What the pages need to draw a belt from its state w: its placement (world matrix), samples,
+    size and its materials' names and viewport colours (front, back, edge)."""
+    settings = belt.qd
+    names = {"front": "QD Belt Front", "back": "QD Belt Back", "edge": "QD Dark"}
+    defaults = {"front": [0.93, 0.42, 0.02], "back": [0.016, 0.15, 0.73], "edge": [0.05, 0.05, 0.05]}
+    return {
+        "matrix": np.array(belt.matrix_world, dtype=float).tolist(),
+        "samples": int(settings.samples),
+        "half_width": float(settings.half_width),
+        "thickness": float(settings.thickness),
+        "length": float(settings.length),
+        "materials": names,
+        "colours": {part: _material_colour(name, defaults[part]) for part, name in names.items()},
+    }
+
+
+def _take_over(belt, copies, pace):
+    """What the page needs to take over the lesson's one demonstrator: the belt's shape, its
+    demonstrator's settings, the pace of the moves the viewer keys, the belt's and the tag's nodes
+    in the .glb (hidden and posed while the viewer holds the demonstrator)."""
+    tag = lookup.tag_of(belt)
+    if tag is None or tag.name not in copies or belt.name not in copies:
+        return None
+    settings = belt.qd
+    return {
+        "shape": belt_shape(belt),
+        "settings": {
+            "epsilon": float(settings.epsilon),
+            "s_max": float(settings.s_max),
+            "belt_trick": settings.belt_trick.lower(),
+        },
+        "pace": {field.name: getattr(pace, field.name) for field in dataclasses.fields(pace)},
+        "belt_nodes": copies[belt.name],
+        "tag_nodes": copies[tag.name],
+    }
+
+
 def fallback_cues(frames, fps, q, caption):
     """Cues for a scene keyed without a lesson timeline: the caption while q moves, 'q = k' (the
     state's name, when it is one of ±1, ±i, ±j, ±k) while it is still. Frame f shows from
@@ -495,15 +581,27 @@ def _camera(scene, matrices):
     }
 
 
-def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=lambda: None, phase=lambda text: None):
+def twin_parts(
+    scene,
+    caption="",
+    cues=None,
+    readout=readout_text,
+    frame_done=lambda: None,
+    phase=lambda text: None,
+    pace=None,
+    subtitles=None,
+    sound=None,
+):
     """The .glb, state and WebVTT of a keyed scene (see the module docstring).
 
     ``cues``: the lesson's captions (``presentation.captions.cues``), else generated from the states
     and ``caption``; ``readout(w)``: the readout's text for a belt state w, as the movie prints
     it; ``frame_done()``, called as each frame is sampled (for a progress line), and
-    ``phase(text)`` as each of the other phases starts (the bounds, the export). ValueError,
-    before any frame is set, for a scene too long to export (MAX_FRAMES, MAX_TARGETS and
-    MAX_CHUNKS, MAX_GLB_BYTES)."""
+    ``phase(text)`` as each of the other phases starts (the bounds, the export); ``pace``: the
+    pace of the moves a viewer keys on taking over (default: the belt's, as the add-on keys);
+    ``subtitles``: a narration's cues, ``sound``: its recording as MP3 bytes (``SOUND_TYPE``).
+    ValueError, before any frame is set, for a scene too long to export (MAX_FRAMES, MAX_TARGETS
+    and MAX_CHUNKS, MAX_GLB_BYTES)."""
     if scene.camera is None:
         raise ValueError("the scene has no camera: the twin's first view is the camera's")
     frames = list(range(scene.frame_start, scene.frame_end + 1))
@@ -516,7 +614,7 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
     belts = lookup.belts(scene)
     current = scene.frame_current
     try:
-        matrices, geodesics, moving = _sample(
+        matrices, geodesics, moving, cameras = _sample(
             scene, frames, meshes, [shapes for shapes, _ in keyframes.values()], belts, frame_done
         )
     finally:
@@ -540,8 +638,11 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
     cue_list = (
         cues if cues is not None else fallback_cues(frames, scene.render.fps / scene.render.fps_base, first_q, caption)
     )
+    if len(belts) == 1 and pace is None:
+        pace = timeline.pace_of(belts[0], scene)
     state = {
         "readout_layout": readout_layout(),
+        "resolution": [scene.render.resolution_x, scene.render.resolution_y],
         "axes": {axis: _material_colour(f"QD Axis {axis}", (0.5, 0.5, 0.5)) for axis in "ijk"},
         "inset": _inset(belts[0], copies) if len(belts) == 1 else None,
         "frame_start": frames[0],
@@ -551,6 +652,12 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
         "belts": [belt.name for belt in belts],
         "states": states,
         "stops": [frames[n] for n in _stops(frames, moving)],
+        "holds": held(frames, moving),
+        "camera_path": _camera_path(cameras),
+        "live": _take_over(belts[0], copies, pace) if len(belts) == 1 else None,
+        "sound": None
+        if sound is None
+        else {"type": SOUND_TYPE, "bytes": len(sound), "sha256": hashlib.sha256(sound).hexdigest()},
         "caption": caption,
         "silhouette": silhouette,
         "morphing": [copy for name in keyframes for copy in copies[name]],
@@ -562,7 +669,8 @@ def twin_parts(scene, caption="", cues=None, readout=readout_text, frame_done=la
         },
         "nodes": {copy: name for name, parts in copies.items() for copy in parts},
     }
-    return Parts(glb, state, captions.webvtt(cue_list))
+    narration = None if subtitles is None else captions.webvtt(subtitles)
+    return Parts(glb, state, captions.webvtt(cue_list), narration, sound)
 
 
 def readout_layout():
@@ -674,7 +782,10 @@ def page(parts, title):
         "STYLE": (PAGE_ASSETS / "twin.css").read_text(encoding="utf-8"),
         "IMPORTMAP": script_json(imports),
         "STATE": script_json(parts.state),
+        "KEYS": (PAGE_ASSETS / "keys.html").read_text(encoding="utf-8"),
         "CAPTIONS": _script_text(parts.vtt),
+        "SUBTITLES": _script_text(parts.subtitles or ""),
+        "SOUND": base64.b64encode(parts.sound).decode() if parts.sound else "",
         "GLB": base64.b64encode(gzip.compress(parts.glb, compresslevel=9, mtime=0)).decode(),
         "SCRIPT": _script_text((PAGE_ASSETS / "twin.js").read_text(encoding="utf-8")),
     }
@@ -708,6 +819,12 @@ def read_page(html):
     return document, binary, json.loads(_element(html, "state")), _element(html, "captions")
 
 
+def read_narration(html):
+    """(the narration's WebVTT text or None, its sound's bytes or None) of a written page."""
+    subtitles, sound = _element(html, "subtitles"), _element(html, "sound").strip()
+    return subtitles or None, base64.b64decode(sound, validate=True) if sound else None
+
+
 def verify(path, frame_count):
     """Decode a written twin and check its frame counts; ValueError naming the path and what is wrong."""
     try:
@@ -734,27 +851,37 @@ def check_page(html, frame_count):
         if len(mesh["primitives"][0].get("targets", ())) != state["targets"][node]:
             raise ValueError(f"{node} has {targets} morph targets, expected {state['targets'][node]}")
     captions.parse_subtitles(vtt)
+    subtitles, sound = read_narration(html)
+    if subtitles is not None:
+        captions.parse_subtitles(subtitles)
+    expected = state.get("sound")
+    if (sound is None) != (expected is None) or (
+        sound is not None
+        and (len(sound) != expected["bytes"] or hashlib.sha256(sound).hexdigest() != expected["sha256"])
+    ):
+        raise ValueError("the page's sound does not read back as written")
     return state
 
 
-def write(
-    scene, path, title, caption="", cues=None, readout=readout_text, frame_done=lambda: None, phase=lambda text: None
-):
-    """Write the twin of ``scene`` to ``path`` (.html) and its captions beside it (.vtt) through
-    ``safe_write``: each under a temporary name beside it, read back and checked, then both
-    renamed into place together (a failure, or a signal, leaves both previous files as they
-    were and no temporary behind). Returns the paths. ValueError for a scene too long to export
-    or three.js damaged, ``safe_write.NotOurs`` for something at either path that is not a file
-    (nothing is written then); ``safe_write.WriteFailed`` naming the path and the cause.
-    ``frame_done`` and ``phase``: see ``twin_parts``."""
+def write(scene, path, title, **options):
+    """Write the twin of ``scene`` to ``path`` (.html) and its captions beside it (``captions_path``:
+    the narration's cues when there are ``subtitles``, as beside a movie, else the captions)
+    through ``safe_write``: each under a temporary name beside it, read back and checked (the
+    sound too, byte for byte), then both renamed into place together (a failure, or a signal,
+    leaves both previous files as they were and no temporary behind). Returns the paths.
+    ValueError for a scene too long to export or three.js damaged, ``safe_write.NotOurs`` for
+    something at either path that is not a file (nothing is written then);
+    ``safe_write.WriteFailed`` naming the path and the cause. ``options``: ``twin_parts``'s
+    (caption, cues, readout, frame_done, phase, pace, subtitles, sound)."""
     path = Path(path)
-    vtt_path = path.with_suffix(".vtt")
+    vtt_path = captions_path(path)
     problem = three_problem()
     if problem:
         raise ValueError(problem)
     for target in (path, vtt_path):
         safe_write.check_in_the_way(target)
-    parts = twin_parts(scene, caption, cues, readout, frame_done, phase)
+    parts = twin_parts(scene, **options)
+    beside = parts.subtitles or parts.vtt
     html = page(parts, title)
     path.parent.mkdir(parents=True, exist_ok=True)
     frame_count = scene.frame_end - scene.frame_start + 1
@@ -767,8 +894,8 @@ def write(
                 raise safe_write.Damaged(str(error)) from None
             safe_write.replace(partial, path)
         with safe_write.writing(vtt_path) as partial:
-            partial.write_text(parts.vtt, encoding="utf-8")
-            if captions.parse_subtitles(partial.read_text(encoding="utf-8")) != captions.parse_subtitles(parts.vtt):
+            partial.write_text(beside, encoding="utf-8")
+            if captions.parse_subtitles(partial.read_text(encoding="utf-8")) != captions.parse_subtitles(beside):
                 raise safe_write.Damaged("the captions do not read back as written")
             safe_write.replace(partial, vtt_path)
     return [path, vtt_path]

@@ -38,6 +38,7 @@ import time
 from pathlib import Path
 
 from .. import safe_write, timeline
+from ..exports import web_twin
 from ..presentation import captions, pacing, program
 from . import cli, espeak, farm, inputs, output, presets, scene, voice, web
 from .cli import Parser, UsageError
@@ -46,7 +47,7 @@ PROGRAM = "render_movie.py"
 PROGRAM_TOKENS_MAX = program.MAX_TOKENS  # tokens in a --program
 ANIMATION_FRAMES_MAX = 36_000  # 20 minutes at 30 frames per second
 SAMPLES_MAX = 65_536
-SUBTITLES = {"movie": [".vtt", ".srt"], "html": [".vtt"]}  # written beside an output of each kind
+SUBTITLES = {"movie": [".vtt", ".srt"]}  # written beside an output of each kind (a page's: web_twin.captions_path)
 BLENDER_WRITES = (".png", ".mp4", ".blend")  # outputs whose temporaries Blender is given
 DEFAULTS = {
     "program": "default",
@@ -104,7 +105,7 @@ def parse_arguments(argv, prog=PROGRAM):
     parser.add_argument(
         "--out",
         help="x.mp4 (H.264 movie, x.vtt and x.srt beside it), x.png (one still), a folder "
-        "(numbered PNG frames; a whole run replaces the folder) or x.html (a web twin, and x.vtt); "
+        "(numbered PNG frames; a whole run replaces the folder) or x.html (the lesson page, and x.vtt); "
         "default: renders/NAME.mp4, NAME the preset's (qd for the tour), the program's or the --join folder's",
     )
     parser.add_argument(
@@ -184,7 +185,7 @@ def parse_arguments(argv, prog=PROGRAM):
         "--audio",
         type=Path,
         help=f"a recording ({', '.join(output.AUDIO_SUFFIXES)}) muxed into the movie as AAC from its "
-        "first frame; the movie lasts at least as long",
+        "first frame (a lesson page, --out x.html, carries it as MP3); the movie lasts at least as long",
     )
     lesson.add_argument(
         "--voice",
@@ -238,9 +239,10 @@ def parse_arguments(argv, prog=PROGRAM):
         raise UsageError(f"--live writes a web page: --out {args.out} must be an .html file")
     if args.live and (args.frames or args.save_blend):
         raise UsageError("--live computes the animation in the browser: --frames and --save-blend do not apply")
-    if args.audio is not None and args.kind not in ("movie", "frames"):
+    if args.audio is not None and (args.kind not in ("movie", "frames", "html") or args.live):
         raise UsageError(
-            f"--audio {args.audio}: only a movie (--out x.mp4) carries sound, or frames lasting as long for --join"
+            f"--audio {args.audio}: only a movie (--out x.mp4) or a lesson page (--out x.html) carries sound, "
+            "or frames lasting as long for --join"
         )
     _check_voice_arguments(args)
     if args.kind == "html" and args.frames:  # the web twin (pipeline.web)
@@ -252,7 +254,7 @@ def parse_arguments(argv, prog=PROGRAM):
         output.check_writable(args.save_blend)
         if args.kind == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
             raise UsageError(f"--save-blend {args.save_blend}: put it beside the --out folder of frames, not in it")
-    args.subtitles = [] if args.live else [args.out.with_suffix(suffix) for suffix in SUBTITLES.get(args.kind, [])]
+    args.subtitles = [] if args.live else subtitle_paths(args.out, args.kind)
     args.narration_out = voice.narration_path(args.subtitles[0]) if args.voice and not args.voice_draft else None
     check_inputs_are_not_outputs(args)
     args.narration_cues = read_narration(args.narration, args.fps)
@@ -261,6 +263,13 @@ def parse_arguments(argv, prog=PROGRAM):
     if args.voice:
         _check_voice(args)
     return args
+
+
+def subtitle_paths(out, kind):
+    """The subtitle files a run writes beside ``out`` of ``kind``."""
+    if kind == "html":
+        return [web_twin.captions_path(out)]
+    return [out.with_suffix(suffix) for suffix in SUBTITLES.get(kind, [])]
 
 
 def _check_voice_arguments(args):
@@ -625,7 +634,16 @@ def render(argv, prog=PROGRAM):
             web.write_live(built, animated, args.out, "" if args.program in presets.PRESETS else args.program)
             wrote = [f"the live page {args.out}"]
         elif args.kind == "html":  # the web twin (pipeline.web)
-            web.write_twin(built, preset, animated, args.out, verbose=args.verbose)
+            web.write_twin(
+                built,
+                preset,
+                animated,
+                args.out,
+                verbose=args.verbose,
+                narration=args.narration_cues,
+                audio=args.audio,
+                audio_seconds=args.audio_seconds,
+            )
             wrote = [f"the web twin {args.out} with its captions {subtitles[0].name}"]
         elif args.kind == "still":
             frame = still_frame(args.still_frame or "best", presets.key_frames(built, animated, preset), start, end)

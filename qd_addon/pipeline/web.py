@@ -1,12 +1,14 @@
-"""Writing a web twin (--out x.html) with the movie's captions and readout, and the live page (--live).
+"""Writing the lesson page, a web twin (--out x.html), with the movie's captions, readout and the
+narration's sound, and the live page (--live).
 
 The twin itself is made by the add-on's ``qd_addon.exports.web_twin`` (the add-on's Export Web Twin
-operator writes the same page, with the three.js vendored in the extension); this module shows
-its progress and turns bad input into usage errors.
+operator writes the same page, with the three.js vendored in the extension); this module makes
+the page's sound from --audio, shows the progress and turns bad input into usage errors.
 """
 
 import contextlib
 import io
+import subprocess
 import sys
 
 from .. import safe_write
@@ -16,15 +18,72 @@ from . import output, presets, readout_glyphs
 from .cli import UsageError
 from .progress import Progress
 
+#: The page's sound: MP3 (every browser plays it), one channel at 64 kbit/s, a voice's quality.
+SOUND_RATE, SOUND_BITRATE = 44_100, 64_000
+SOUND_TOLERANCE = 0.1  # seconds the MP3 may differ in length from the recording (its frames' padding)
 
-def write_twin(scene, preset, animated, out, verbose=False):
-    """The twin of a built scene at ``out`` (.html, and .vtt beside it); the paths written.
+
+def page_sound(audio, seconds, out, use_ffmpeg=None):
+    """The recording ``audio`` (a path, ``seconds`` long) as the page's sound, MP3 bytes: encoded
+    by imageio-ffmpeg's ffmpeg (or, where there is none or ``use_ffmpeg`` is False, Blender's
+    audio library) under a temporary name beside ``out``, decoded back to its length, then
+    read and removed. WriteFailed naming ``out`` if it cannot be made or does not decode."""
+    partial = safe_write.temporary(out.with_suffix(".mp3"))  # its suffix names its kind to the decoders
+    try:
+        try:
+            if use_ffmpeg is not False and _ffmpeg() is not None:
+                command = [_ffmpeg(), "-y", "-loglevel", "error", "-i", output.ffmpeg_path(audio), "-vn", "-ac", "1"]
+                command += ["-ar", str(SOUND_RATE), "-c:a", "libmp3lame", "-b:a", str(SOUND_BITRATE), "-f", "mp3"]
+                result = subprocess.run([*command, output.ffmpeg_path(partial)], capture_output=True, text=True)
+                if result.returncode:
+                    raise ValueError(" ".join(result.stderr.split())[-300:])
+            else:
+                import aud
+
+                aud.Sound(str(audio)).write(
+                    str(partial),
+                    rate=SOUND_RATE,
+                    channels=aud.CHANNELS_MONO,
+                    format=aud.FORMAT_S16,
+                    container=aud.CONTAINER_MP3,
+                    codec=aud.CODEC_MP3,
+                    bitrate=SOUND_BITRATE,
+                )
+            made = output.audio_seconds(partial)
+        except Exception as error:  # an ffmpeg's message, aud.error, a file that does not decode
+            raise safe_write.WriteFailed(f"{out}: the page's sound from {audio} did not encode: {error}") from None
+        if abs(made - seconds) > SOUND_TOLERANCE:
+            raise safe_write.WriteFailed(
+                f"{out}: the page's sound from {audio} decodes to {made:.2f} s, the recording is {seconds:.2f} s"
+            )
+        return partial.read_bytes()
+    finally:
+        safe_write.discard(partial)
+
+
+def _ffmpeg():
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return None
+    return imageio_ffmpeg.get_ffmpeg_exe()
+
+
+def write_twin(scene, preset, animated, out, verbose=False, narration=None, audio=None, audio_seconds=None):
+    """The twin of a built scene at ``out`` (.html, and its captions beside it); the paths written.
 
     The captions are the animated lesson's (the movie's own cues) and the page's readout prints
-    what the movie's readout objects show: both lines for one belt, q alone for several. The
-    glTF exporter's log lines are kept out of the terminal unless ``verbose``."""
+    what the movie's readout objects show: both lines for one belt, q alone for several. With a
+    ``narration`` (its cues) the page shows them as subtitles and they go beside it, as beside a
+    movie; ``audio`` (a recording, ``audio_seconds`` long) becomes the page's sound
+    (``page_sound``). The glTF exporter's log lines are kept out of the terminal unless
+    ``verbose``."""
     fps = scene.render.fps / scene.render.fps_base
     lines = 2 if len(animated.belts) == 1 else 1
+    sound = page_sound(audio, audio_seconds, out) if audio is not None else None
+    subtitles = (
+        presets.cues_between(animated, scene.frame_start, scene.frame_end, fps, narration) if narration else None
+    )
     try:
         with output.quiet(verbose):  # Blender's own lines; its Python stdout still reaches the terminal
             terminal = sys.stdout  # the progress goes here while the exporter's Python lines are hidden
@@ -43,6 +102,9 @@ def write_twin(scene, preset, animated, out, verbose=False):
                     readout=lambda w: readout_glyphs.text(w, lines),
                     frame_done=baking.frame_done,
                     phase=phase,
+                    pace=animated.lesson.pace if animated.lesson is not None else None,
+                    subtitles=subtitles,
+                    sound=sound,
                 )
             return written
     except ValueError as error:

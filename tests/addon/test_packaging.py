@@ -98,7 +98,14 @@ def test_zip_holds_only_the_add_on(zips):
     assert {"qd_addon/pipeline/render.py", "qd_addon/pipeline/background.py", "qd_addon/ui/render_lesson.py"} <= set(
         names
     )
-    page = {"twin.html", "twin.css", "twin.js", "qd_core.js", "view.js"}  # the web twin's page and its modules
+    page = {
+        "twin.html",
+        "twin.css",
+        "twin.js",
+        "qd_core.js",
+        "view.js",
+        "demonstrator.js",
+    }  # the pages and their modules
     assert {f"assets/web/{name}" for name in page} <= set(names)
     three = f"assets/web/three-{web_twin.THREE_VERSION}/"
     assert {f"{three}{path}.gz" for path, _ in web_twin.THREE_MODULES.values()} | {f"{three}LICENSE"} <= set(names)

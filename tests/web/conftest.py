@@ -114,12 +114,60 @@ def twin_state(twin):
     return web_twin.read_page(twin.path.read_text(encoding="utf-8"))[2]
 
 
-def inset_backdrop(browser, folder, backdrop):
-    """The share of the inset's square (the view's top right corner, 0.3 of its smaller side,
-    0.03 of its height from the edges) in the inset's backdrop colour (linear RGB), in a screenshot."""
+def inset_backdrop(browser, folder, backdrop, corner="top"):
+    """The share of the inset's square (the view's top or bottom right ``corner``, 0.3 of its
+    smaller side, 0.03 of its height from the edges) in the inset's backdrop colour (linear RGB),
+    in a screenshot."""
     pixels = read_png(browser.screenshot(str(Path(folder) / "inset.png")))[::-1, :, :3]  # top row first
-    width, height = browser.evaluate("['clientWidth', 'clientHeight'].map(n => document.getElementById('view')[n])")
+    left, top, width, height = browser.evaluate(
+        "(() => { const r = document.getElementById('view').getBoundingClientRect(); "
+        "return [r.left, r.top, r.width, r.height].map(Math.round); })()"
+    )
     side, margin = round(0.3 * min(width, height)), round(0.03 * height)
-    corner = pixels[margin : margin + side, width - margin - side : width - margin]
+    y = top + margin if corner == "top" else top + height - margin - side
+    corner = pixels[y : y + side, left + width - margin - side : left + width - margin]
     screen = np.array(backdrop) ** (1 / 2.2)  # linear to the screen's sRGB, near enough
     return float(np.mean(np.max(np.abs(corner - screen), axis=2) < 0.08))
+
+
+KEY_CODES = {"ArrowRight": 39, "ArrowLeft": 37, "ArrowUp": 38, "ArrowDown": 40, "PageDown": 34, "PageUp": 33}
+KEY_CODES.update({" ": 32, "Escape": 27, "Tab": 9, "Enter": 13, "Home": 36, "End": 35, "+": 187, ",": 188, ".": 190})
+
+
+def key(browser, name, shift=False):
+    """A real key press through the DevTools protocol (keyDown with its text, keyUp): a letter, or
+    a key named as KeyboardEvent.key names it ("ArrowRight", "PageDown", " ", "Escape", "Tab")."""
+    if len(name) == 1 and name.isalpha():
+        typed, code, virtual = (name.upper() if shift else name), f"Key{name.upper()}", ord(name.upper())
+    else:
+        typed, virtual = name, KEY_CODES[name]
+        code = {" ": "Space", "+": "Equal", ",": "Comma", ".": "Period"}.get(name, name)
+    text = typed if len(typed) == 1 else ""
+    for kind in ("keyDown", "keyUp"):
+        browser.call(
+            "Input.dispatchKeyEvent",
+            type=kind if text or kind == "keyUp" else "rawKeyDown",
+            key=typed,
+            code=code,
+            text=text if kind == "keyDown" else "",
+            modifiers=8 if shift else 0,
+            windowsVirtualKeyCode=virtual,
+        )
+
+
+def click(browser, selector):
+    """A real mouse click at the middle of the element ``selector`` names (scrolled into view)."""
+    x, y = browser.evaluate(
+        f"(() => {{ const e = document.querySelector({selector!r}); e.scrollIntoView({{block: 'nearest'}}); "
+        "const r = e.getBoundingClientRect(); return [r.x + r.width / 2, r.y + r.height / 2]; })()"
+    )
+    for kind in ("mousePressed", "mouseReleased"):
+        browser.call("Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left", clickCount=1)
+
+
+def settle(browser, frames=2):
+    """Wait for the page to draw ``frames`` animation frames."""
+    browser.evaluate(
+        f"new Promise(done => {{ let n = {frames}; const next = () => --n ? requestAnimationFrame(next) : done(); "
+        "requestAnimationFrame(next); })"
+    )

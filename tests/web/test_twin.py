@@ -88,22 +88,23 @@ def test_captions_change_at_the_cue_times(browser, twin):
             assert browser.evaluate("window.qd.caption()") == before.text
 
 
-def test_next_state_steps_to_each_state_reached(browser, twin):
+def test_next_state_steps_to_each_state_held(browser, twin):
+    """Next visits the start of each held state in turn and then stays; previous goes back one."""
     state = twin_state(twin)
     browser.open(twin.url)
     visited = [browser.evaluate("window.qd.frame()")]
-    for _ in state["stops"]:
+    for _ in state["holds"]:
         browser.evaluate("document.getElementById('next').click()")
         visited.append(browser.evaluate("window.qd.frame()"))
-    assert visited[: len(state["stops"])] == state["stops"] and visited[-1] == state["frame_end"]
-    if "QD Belt" in state["states"]:  # each stop but the last starts a still stretch: q does not change
+    starts = [start for start, _ in state["holds"]]
+    assert visited == starts + [starts[-1]] and starts[0] == state["frame_start"]
+    assert set(starts[1:]) <= set(state["stops"])  # each reached where a still stretch starts
+    if "QD Belt" in state["states"]:  # each hold's frames repeat its first: q does not change
         q = np.array([s["q"] for s in state["states"]["QD Belt"]])
-        for stop in state["stops"][1:-1]:
-            n = stop - state["frame_start"]
-            np.testing.assert_allclose(q[n + 1], q[n], atol=1e-9)
-            assert np.max(np.abs(q[n] - q[n - 1])) > 1e-6
+        for start, end in state["holds"]:
+            np.testing.assert_allclose(q[end - state["frame_start"]], q[start - state["frame_start"]], atol=1e-9)
     browser.evaluate("document.getElementById('previous').click()")
-    assert browser.evaluate("window.qd.frame()") == state["stops"][-2]
+    assert browser.evaluate("window.qd.frame()") == starts[-2]
 
 
 PLAY_FOR = """new Promise(done => {
@@ -183,7 +184,25 @@ def test_at_1280x720_the_twin_shows_the_inset_the_typeset_readout_and_large_capt
         assert [g[0] for g in glyphs] == [g.character for g in typeset.readout(w)]
         assert len({fill for character, weight, fill in glyphs if weight == "bold"}) == 3
         assert (
-            0.3 < inset_backdrop(wide, tmp_path, state["inset"]["backdrop"]) < 0.95
+            0.3 < inset_backdrop(wide, tmp_path, state["inset"]["backdrop"], corner="bottom") < 0.95
         )  # the backdrop, and the tag on it
     finally:
         wide.close()
+
+
+def test_one_demonstrator_is_taken_over_by_its_keys_and_several_are_not(browser, twin):
+    """A key pressed on a lesson of one belt takes it over (fig2 has three: it plays and steps,
+    and says why it is not taken over)."""
+    from tests.web.conftest import key
+
+    state = twin_state(twin)
+    browser.open(twin.url)
+    key(browser, "i")
+    shown = browser.evaluate("window.qd.lesson.idle()")
+    if len(state["belts"]) == 1:
+        assert shown["live"] and state["live"] is not None
+        assert browser.evaluate("document.getElementById('resume').disabled") is False
+    else:
+        assert not shown["live"] and state["live"] is None
+        assert "more than one demonstrator" in browser.evaluate("document.getElementById('status').textContent")
+        assert browser.evaluate("getComputedStyle(document.getElementById('keys')).display") == "none"

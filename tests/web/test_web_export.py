@@ -6,6 +6,7 @@ import subprocess
 from pathlib import Path
 
 import bpy
+import numpy as np
 import pytest
 
 from qd_addon.exports import web_twin
@@ -123,3 +124,31 @@ def test_the_operator_refuses_another_suffix_and_writes_nothing(tmp_path):
     with pytest.raises(RuntimeError, match="a web twin is an .html file"):  # reported as an error: CANCELLED
         bpy.ops.qd.export_web_twin(filepath=str(tmp_path / "twin.txt"))
     assert list(Path(tmp_path).iterdir()) == []
+
+
+def test_the_exported_page_plays_and_is_taken_over_at_the_scenes_pace(browser, tmp_path):
+    """File > Export's page is the lesson page: it steps to the held states of the scene's keys,
+    and taken over at i j = k, the key i moves the tag as the core does from that state, at the
+    pace the add-on keys with (timeline.pace_of)."""
+    from qd_addon import timeline
+    from qd_addon.core.demonstrator import Demonstrator
+    from qd_addon.presentation import program
+
+    scene, camera = _demonstrator_scene()
+    scene.camera = camera
+    out = tmp_path / "twin.html"
+    assert bpy.ops.qd.export_web_twin(filepath=str(out)) == {"FINISHED"}
+    state = web_twin.verify(out, scene.frame_end - scene.frame_start + 1)
+    belt = bpy.data.objects["QD Belt"]
+    assert state["live"]["pace"]["multiply_seconds"] == timeline.pace_of(belt, scene).multiply_seconds
+    browser.events.clear()
+    browser.open(out.as_uri())
+    holds = browser.evaluate("window.qd.lesson.holds()")
+    assert len(holds) == len(state["holds"]) >= 2
+    browser.evaluate(f"window.qd.lesson.seek({holds[-1]['start']})")
+    shown = browser.evaluate("window.qd.live.run('i').then(() => window.qd.lesson.state())")
+    w = state["states"]["QD Belt"][-1]["w"]
+    final = program.run_program(Demonstrator.from_geodesic(w), "i")[-1]
+    np.testing.assert_allclose(shown["q"], final.q, atol=1e-6)
+    np.testing.assert_allclose(shown["w"], final.w, atol=1e-6)
+    assert browser.console_errors() == []
