@@ -10,6 +10,11 @@ covers) so the repository stays small.
 The engines row is one frame (ENGINES_ROW: holding k, the belt trick under way) in each engine,
 Cycles and EEVEE at their final quality's samples, Workbench at the gallery's anti-aliasing, as
 engine-workbench.png, engine-cycles.png and engine-eevee.png.
+     .venv/bin/python scripts/render_gallery.py --web   (only the web pages' screenshots)
+The web pages, written by render_movie.py and shown in headless Chromium (the browser tests'
+client, tests/web/browser.py): the tour's lesson page at its belt trick (web-twin.png) and at
+600x900 taken over after j (web-narrow.png), the live page after pressing i (live.png), each
+screenshot at 1280x720 (600x900) scaled down by --shown's factor.
 """
 
 import sys
@@ -70,6 +75,52 @@ def engines_row(resolution, factor, workbench_samples, folder):
     return 0
 
 
+WEB_LIVE_PROGRAM = "i j k reset hold:k:720"
+
+
+def cue_start(page, words):
+    """When the first caption of the lesson page ``page`` that holds ``words`` starts, in seconds."""
+    from qd_addon.exports import web_twin
+    from qd_addon.presentation import captions
+
+    cues = captions.parse_subtitles(web_twin.read_page(page.read_text(encoding="utf-8"))[3])
+    return next(cue.start for cue in cues if words in cue.text) / 1000
+
+
+def web_screenshots(folder, factor):
+    """The web pages' screenshots (see the module docstring); 0, or the first failing status."""
+    from tests.web.browser import Browser  # the browser tests' DevTools client: the standard library only
+
+    with tempfile.TemporaryDirectory() as work:
+        lesson, live = Path(work) / "lesson.html", Path(work) / "live.html"
+        for arguments in (["--out", str(lesson)], ["--live", "--program", WEB_LIVE_PROGRAM, "--out", str(live)]):
+            status = render_movie.main(arguments)
+            if status:
+                return status
+        shots = (  # (page, size, name, the caption to show the lesson at, a program to take over with)
+            (lesson, (1280, 720), "web-twin", "belt trick:", None),
+            (lesson, (600, 900), "web-narrow", "carry no sign", None),
+            (live, (1280, 720), "live", None, "i"),
+        )
+        for page, size, name, caption, program in shots:
+            browser = Browser(*size)
+            try:
+                browser.open(page.as_uri())
+                if caption is not None:
+                    browser.evaluate(f"window.qd.lesson.seek({cue_start(lesson, caption) + 0.4})")
+                if program is not None:
+                    browser.evaluate(f"window.qd.live.run({program!r})")
+                browser.evaluate("new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done)))")
+                shot = Path(work) / f"{name}.png"
+                browser.screenshot(str(shot))
+            finally:
+                browser.close()
+            shown = scaled_down(read_rgb(shot), factor)
+            cli.write_png_atomically(folder / f"{name}.png", shown)
+            print(f"wrote {folder / name}.png ({shown.shape[1]}x{shown.shape[0]})")
+    return 0
+
+
 def parse_arguments(argv):
     parser = cli.Parser(prog="render_gallery.py", description=__doc__.splitlines()[0])
     parser.add_argument("--engine", default="workbench", choices=ENGINES)
@@ -78,6 +129,9 @@ def parse_arguments(argv):
     parser.add_argument("--samples", default="8", help="Workbench's anti-aliasing samples (default 8)")
     parser.add_argument(
         "--engines-row", action="store_true", help="render only the engines row: the same frame in each engine"
+    )
+    parser.add_argument(
+        "--web", action="store_true", help="only the web pages' screenshots, in headless Chromium (tests/web's client)"
     )
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "gallery")
     args = parser.parse_args(argv)
@@ -93,6 +147,8 @@ def gallery(argv):
     args = parse_arguments(argv)
     if args.engines_row:
         return engines_row(args.resolution, args.factor, args.samples, args.out)
+    if args.web:
+        return web_screenshots(args.out, args.factor)
     for name in PRESETS:
         arguments = [
             "--program",
