@@ -4,6 +4,7 @@ narration goes beside it, a moving camera's path is Blender's camera, and what t
 places the tag where Blender does. The page in a browser: tests/web/test_lesson.py."""
 
 import subprocess
+import sys
 import wave
 
 import bpy
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 from mathutils import Matrix, Quaternion
 
+from qd_addon import safe_write
 from qd_addon.blender import lookup
 from qd_addon.core import belt as core_belt
 from qd_addon.core import quat
@@ -94,6 +96,11 @@ def onsets(samples, rate):
 @pytest.mark.parametrize("use_ffmpeg", [True, False], ids=["imageio-ffmpeg", "blender-audio"])
 def test_the_pages_sound_is_the_recording_with_each_click_where_it_was(tmp_path, use_ffmpeg):
     seconds = clicks(tmp_path / "clicks.wav")
+    if not use_ffmpeg and not bpy.app.build_options.audaspace:  # the bpy module of 4.2 has no audio library
+        with pytest.raises(safe_write.WriteFailed, match="did not encode"):
+            web.page_sound(tmp_path / "clicks.wav", seconds, tmp_path / "lesson.html", use_ffmpeg=False)
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["clicks.wav"]
+        return
     mp3 = web.page_sound(tmp_path / "clicks.wav", seconds, tmp_path / "lesson.html", use_ffmpeg=use_ffmpeg)
     assert mp3[:3] == b"ID3" or (mp3[0] == 0xFF and mp3[1] & 0xE0 == 0xE0)  # an MP3 stream
     samples, rate = decoded(mp3, tmp_path)
@@ -103,17 +110,26 @@ def test_the_pages_sound_is_the_recording_with_each_click_where_it_was(tmp_path,
     assert sorted(p.name for p in tmp_path.iterdir()) == ["clicks.wav", "decode-me.mp3"]  # no temporary left
 
 
+@pytest.mark.parametrize("encoder", ["imageio-ffmpeg", "blender-audio"])
 def test_a_narrated_page_shows_the_narration_plays_its_sound_and_keeps_the_words_beside_it(
     tmp_path,
     recording,  # noqa: F811 - the fixture
     monkeypatch,
+    capsys,
+    encoder,
 ):
     folder, cues, seconds = recording
     out = tmp_path / "lesson.html"
     arguments = [*TINY, "--program", PROGRAM, "--narration", str(folder / "narration.vtt")]
     arguments += ["--audio", str(folder / "voice.wav"), "--out", str(out)]
-    monkeypatch.setattr(web, "_ffmpeg", lambda: None)  # Blender's audio library encodes it here
+    if encoder == "blender-audio":  # as under blender -b -P without the pipeline's packages
+        monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
+        if not bpy.app.build_options.audaspace:  # the bpy module of 4.2: refused before any work, saying why
+            assert render.main(arguments) == 2
+            assert "no audio library" in capsys.readouterr().err and list(tmp_path.iterdir()) == []
+            return
     assert render.main(arguments) == 0
+    monkeypatch.delitem(sys.modules, "imageio_ffmpeg", raising=False)
     html = out.read_text(encoding="utf-8")
     subtitles, sound = web_twin.read_narration(html)
     state = web_twin.read_page(html)[2]

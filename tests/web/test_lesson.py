@@ -126,7 +126,10 @@ def test_a_loading_notice_shows_until_the_lesson_can_play(wide, lesson, tmp_path
     try:
         wide.call("Page.navigate", url="about:blank")
         wide.call("Page.navigate", url=lesson.url)
-        time.sleep(0.5)
+        for _ in range(600):  # until the page is parsed (its scripts never run)
+            if wide.evaluate("[location.href, document.readyState]") == [lesson.url, "complete"]:
+                break
+            time.sleep(0.1)
         shown = wide.evaluate("getComputedStyle(document.getElementById('loading')).display")
         words = wide.evaluate("document.getElementById('loading').textContent")
     finally:
