@@ -633,3 +633,24 @@ def test_screenshots_of_the_tour_at_1280x720_and_600x900(tour, tmp_path):
         finally:
             browser.close()
     print(f"screenshots in {folder}")
+
+
+def test_the_gallerys_web_screenshots_are_current(tmp_path):
+    """docs/gallery's web-twin.png, web-narrow.png and live.png are what `render_gallery.py --web`
+    makes of today's pages (regenerate them with it when a page changes)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("render_gallery", ROOT / "scripts" / "render_gallery.py")
+    gallery = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gallery)
+    assert gallery.web_screenshots(tmp_path, 2) == 0
+    for name in ("web-twin", "web-narrow", "live"):
+        made, kept = (
+            read_png(tmp_path / f"{name}.png")[..., :3],
+            read_png(ROOT / "docs" / "gallery" / f"{name}.png")[..., :3],
+        )
+        assert made.shape == kept.shape, name
+        differs = np.mean(np.max(np.abs(made - kept), axis=2) > 0.1)
+        assert differs < 0.01, (
+            f"docs/gallery/{name}.png is out of date ({differs:.1%} of it differs): run render_gallery.py --web"
+        )
