@@ -435,7 +435,7 @@ def preset_for(text):
     """The preset named ``text``, or a one-demonstrator preset running it; ValueError if neither."""
     if text in PRESETS:
         return PRESETS[text]
-    if not text.split():
+    if not text.strip(program.WHITE_SPACE):
         raise ValueError("--program is empty: give a preset name or tokens such as 'i j -k'")
     try:
         program.parse(text)

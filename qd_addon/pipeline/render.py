@@ -435,6 +435,7 @@ def check_program(text, resolution):
     if text in presets.PRESETS:
         return
     try:
+        presets.preset_for(text)  # not empty, and a program: else the language's message, in a sentence naming both
         moves = program.parse(text)
     except ValueError as error:
         raise UsageError(str(error)) from None

@@ -44,7 +44,10 @@ def test_a_relative_path_is_the_open_files_and_a_preset_is_a_program(tmp_path, m
             "Audio {elsewhere}/voice.flac: expected a .wav, .mp3, .m4a, .ogg recording",
         ),
         ({"narration": "{folder}/missing.vtt"}, "Narration {folder}/missing.vtt: cannot read it"),
-        ({"program": "i " * (program.MAX_TOKENS + 1)}, f"Program has {program.MAX_TOKENS + 1} tokens, more than"),
+        (  # the language's own message (tests/presentation/program_corpus.json)
+            {"program": "i " * (program.MAX_TOKENS + 1)},
+            f"a program has at most {program.MAX_TOKENS} tokens; token {program.MAX_TOKENS + 1} starts at character",
+        ),
     ],
 )
 def test_bad_input_is_refused_before_any_work(tmp_path, settings, said):

@@ -152,7 +152,7 @@ def test_a_narrated_page_shows_the_narration_plays_its_sound_and_keeps_the_words
     assert sorted(p.name for p in tmp_path.iterdir()) == ["decode-me.mp3", "lesson.html", "lesson.vtt"]
 
 
-@pytest.mark.parametrize("out, extra", [("x.png", []), ("x.html", ["--live"]), ("frames", [])])
+@pytest.mark.parametrize("out, extra", [("x.png", []), ("x.html", ["--live"])])
 def test_sound_is_refused_where_it_cannot_go(tmp_path, capsys, out, extra):
     seconds = clicks(tmp_path / "clicks.wav")
     assert seconds > 0

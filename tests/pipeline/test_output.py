@@ -189,8 +189,9 @@ def test_samples_out_of_range_name_the_option(tmp_path, capsys, samples):
 def test_a_program_too_long_is_refused_before_any_work(tmp_path, capsys):
     assert run("--program", "i " * (render_movie.PROGRAM_TOKENS_MAX + 1), "--out", tmp_path / "x.mp4") == 2
     captured = capsys.readouterr()
-    assert captured.err.strip() == (
-        f"render_movie.py: error: a program has at most {render_movie.PROGRAM_TOKENS_MAX} tokens; token "
+    assert captured.err.strip().startswith("render_movie.py: error: --program 'i i i")
+    assert captured.err.strip().endswith(
+        f"nor a program: a program has at most {render_movie.PROGRAM_TOKENS_MAX} tokens; token "
         f"{render_movie.PROGRAM_TOKENS_MAX + 1} starts at character {2 * render_movie.PROGRAM_TOKENS_MAX + 1}: 'i '"
     )
     assert captured.out == "" and list(tmp_path.iterdir()) == []

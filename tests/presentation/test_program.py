@@ -209,5 +209,6 @@ def test_the_command_line_refuses_a_bad_program_with_the_languages_message(tmp_p
     for text, _, message in corpus()[0]:
         if message is not None and text in ("pause:1_0", "i\x1cj", 'i "unclosed'):
             assert render.main(["--program", text, "--out", str(tmp_path / "x.mp4")]) == 2
-            assert capsys.readouterr().err.strip() == f"render_movie.py: error: {message}"
+            said = capsys.readouterr().err.strip()  # the language's message, in the command line's sentence
+            assert said.startswith("render_movie.py: error: --program ") and said.endswith(f"nor a program: {message}")
     assert list(tmp_path.iterdir()) == []
