@@ -76,7 +76,7 @@ class QD_OT_export_web_twin(bpy.types.Operator, ExportHelper):
         view = eyepoint_camera(scene, rigs) if self.view == "DEMONSTRATOR" and rigs else contextlib.nullcontext()
         try:
             web_twin.check_targets(path)  # before the claims make its folder
-            with safe_write.claimed(path), safe_write.claimed(path.with_suffix(".vtt")), view:
+            with safe_write.claimed(path), safe_write.claimed(web_twin.captions_path(path)), view:
                 written = web_twin.write(scene, path, title=f"qd: {scene.name}")
         except (ValueError, OSError, safe_write.WriteFailed, safe_write.NotOurs, safe_write.OutputInUse) as error:
             self.report({"ERROR"}, str(error))

@@ -106,9 +106,9 @@ def parse_arguments(argv, prog=PROGRAM):
     parser.add_argument(
         "--out",
         help="x.mp4 (H.264 movie, its subtitles in captions/x.vtt and captions/x.srt beside it), x.png "
-        "(one still), a folder (numbered PNG frames; a whole run replaces the folder) or x.html (a web "
-        "twin, and captions/x.vtt); default: renders/NAME.mp4, NAME the preset's (qd for the tour), the "
-        "program's or the --join folder's",
+        "(one still), a folder (numbered PNG frames; a whole run replaces the folder) or x.html (the "
+        "lesson page, and captions/x.vtt); default: renders/NAME.mp4, NAME the preset's (qd for the "
+        "tour), the program's or the --join folder's",
     )
     parser.add_argument(
         "--captions",
@@ -201,7 +201,7 @@ def parse_arguments(argv, prog=PROGRAM):
         "--audio",
         type=Path,
         help=f"a recording ({', '.join(output.AUDIO_SUFFIXES)}) muxed into the movie as AAC from its "
-        "first frame; the movie lasts at least as long",
+        "first frame (a lesson page, --out x.html, carries it as MP3); the movie lasts at least as long",
     )
     lesson.add_argument(
         "--voice",
@@ -244,10 +244,7 @@ def parse_arguments(argv, prog=PROGRAM):
         raise UsageError(f"--fps must be between 1 and 240, got {args.fps}")
     if args.samples is not None and not 1 <= args.samples <= SAMPLES_MAX:
         raise UsageError(f"--samples must be between 1 and {SAMPLES_MAX}, got {args.samples}")
-    tokens = 0 if args.program in presets.PRESETS else len(args.program.split())
-    if tokens > PROGRAM_TOKENS_MAX:
-        raise UsageError(f"--program has {tokens} tokens, more than the {PROGRAM_TOKENS_MAX} allowed")
-    check_captions(args.program, args.resolution)
+    check_program(args.program, args.resolution)
     if args.out is None:
         args.out = default_out(args)
     if not args.out.strip():
@@ -262,9 +259,10 @@ def parse_arguments(argv, prog=PROGRAM):
         raise UsageError(f"--live writes a web page: --out {args.out} must be an .html file")
     if args.live and (args.frames or args.save_blend):
         raise UsageError("--live computes the animation in the browser: --frames and --save-blend do not apply")
-    if args.audio is not None and args.kind not in ("movie", "frames"):
+    if args.audio is not None and (args.kind not in ("movie", "frames", "html") or args.live):
         raise UsageError(
-            f"--audio {args.audio}: only a movie (--out x.mp4) carries sound, or frames lasting as long for --join"
+            f"--audio {args.audio}: only a movie (--out x.mp4) or a lesson page (--out x.html) carries sound, "
+            "or frames lasting as long for --join"
         )
     _check_voice_arguments(args)
     if args.kind == "html" and args.frames:  # the web twin (pipeline.web)
@@ -280,7 +278,7 @@ def parse_arguments(argv, prog=PROGRAM):
         output.check_writable(args.save_blend)
         if args.kind == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
             raise UsageError(f"--save-blend {args.save_blend}: put it beside the --out folder of frames, not in it")
-    args.subtitles = [] if args.live else [captions.subtitle_file(args.out, s) for s in SUBTITLES.get(args.kind, [])]
+    args.subtitles = [] if args.live else subtitle_paths(args.out, args.kind)
     for path in args.subtitles:
         output.check_writable(path)
     args.narration_out = voice.narration_path(args.subtitles[0]) if args.voice and not args.voice_draft else None
@@ -291,6 +289,12 @@ def parse_arguments(argv, prog=PROGRAM):
     if args.voice:
         _check_voice(args)
     return args
+
+
+def subtitle_paths(out, kind):
+    """The subtitle files a run writes for ``out`` of ``kind``, in the captions folder beside it
+    (a page's: ``web_twin.captions_path``)."""
+    return [captions.subtitle_file(out, suffix) for suffix in SUBTITLES.get(kind, [])]
 
 
 def _check_voice_arguments(args):
@@ -453,16 +457,17 @@ def frames_asked(text):
     return start, end
 
 
-def check_captions(text, resolution):
-    """UsageError for a caption of the program ``text`` that cannot wrap to two lines at
-    ``resolution`` (a preset's own captions fit; a program that does not parse is reported when
-    the scene is built)."""
+def check_program(text, resolution):
+    """UsageError, before any work, for a program ``text`` that does not parse (the language's own
+    message, as the web pages give it) or with a caption that cannot wrap to two lines at
+    ``resolution`` (a preset's own captions fit)."""
     if text in presets.PRESETS:
         return
     try:
+        presets.preset_for(text)  # not empty, and a program: else the language's message, in a sentence naming both
         moves = program.parse(text)
-    except ValueError:
-        return
+    except ValueError as error:
+        raise UsageError(str(error)) from None
     try:
         timeline.check_captions_fit(moves, resolution)
     except ValueError as error:
@@ -663,7 +668,16 @@ def render(argv, prog=PROGRAM):
             web.write_live(built, animated, args.out, "" if args.program in presets.PRESETS else args.program)
             wrote = [f"the live page {args.out}"]
         elif args.kind == "html":  # the web twin (pipeline.web)
-            web.write_twin(built, preset, animated, args.out, verbose=args.verbose)
+            web.write_twin(
+                built,
+                preset,
+                animated,
+                args.out,
+                verbose=args.verbose,
+                narration=args.narration_cues,
+                audio=args.audio,
+                audio_seconds=args.audio_seconds,
+            )
             wrote = [f"the web twin {args.out} with its captions {subtitles[0].relative_to(args.out.parent)}"]
         elif args.kind == "still":
             frame = still_frame(args.still_frame or "best", presets.key_frames(built, animated, preset), start, end)

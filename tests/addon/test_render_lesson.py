@@ -51,7 +51,10 @@ def test_a_relative_path_is_the_open_files_and_a_preset_is_a_program(tmp_path, m
             "Audio {elsewhere}{sep}voice.flac: expected a .wav, .mp3, .m4a, .ogg recording",
         ),
         ({"narration": "{folder}/missing.vtt"}, "Narration {folder}{sep}missing.vtt: cannot read it"),
-        ({"program": "i " * (program.MAX_TOKENS + 1)}, f"Program has {program.MAX_TOKENS + 1} tokens, more than"),
+        (  # the language's own message (tests/presentation/program_corpus.json)
+            {"program": "i " * (program.MAX_TOKENS + 1)},
+            f"a program has at most {program.MAX_TOKENS} tokens; token {program.MAX_TOKENS + 1} starts at character",
+        ),
         ({"voice": True, "voice_name": "xx"}, "Voice xx: eSpeak NG 1.52.0 has no voice 'xx'"),
         ({"draft_narration": True, "voice_name": "en-us+zz"}, "Voice en-us+zz: eSpeak NG 1.52.0 has no variant 'zz'"),
         ({"voice": True, "program": '"..." i'}, "Voice en-us: eSpeak NG 1.52.0 says nothing for '...'"),
