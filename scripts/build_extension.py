@@ -143,6 +143,7 @@ def engine_wheel(wheel):
             for name, data in members:
                 member = zipfile.ZipInfo(name, ZIP_TIME)
                 member.compress_type, member.external_attr = zipfile.ZIP_DEFLATED, 0o644 << 16
+                member.create_system = 3  # Unix, whose permission bits external_attr holds: zipfile says 0 on Windows
                 made.writestr(member, data, compresslevel=9)
         os.replace(partial, wheel)
     return wheel

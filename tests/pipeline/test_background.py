@@ -10,7 +10,7 @@ import pytest
 from qd_addon.pipeline import background
 from qd_addon.presentation.captions import subtitle_file
 
-LONG = ["--program=default", "--resolution=64x36", "--fps=30"]  # the tour: long enough to stop mid-render
+LONG = ["--program=i j k -i -j -k", "--resolution=64x36", "--fps=30"]  # 889 frames: long enough to stop mid-render
 
 
 def test_the_child_is_blender_in_the_background_or_the_bpy_modules_python():
