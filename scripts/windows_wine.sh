@@ -53,7 +53,7 @@ windows_python() {
     local windows=(--platform win_amd64 --python-version 3.11 --implementation cp --abi cp311 --only-binary :all:
                    --no-compile --target "$partial/Lib/site-packages")
     "${pip[@]}" install --quiet "${windows[@]}" "${windows_packages[@]}" \
-        $(pinned pytest pytest-xdist imageio-ffmpeg)
+        $(pinned pytest pytest-xdist imageio-ffmpeg espeakng-loader)
     "${pip[@]}" install --quiet "${windows[@]}" --no-deps $(pinned bpy)   # 330 MB; its numpy is the one above
     .venv/bin/python - "$downloads" "$partial" <<'EOF'
 import pathlib, sys, tarfile, zipfile
@@ -92,7 +92,7 @@ setup() {
     flock -w "$lock_seconds" 8 || die "another session of $root holds $root.lock"
     [ -d "$root" ] || bootstrap trixie "$root"
     local wanted
-    wanted="${packages[*]} | $python_embed ${windows_packages[*]} $(pinned pytest pytest-xdist imageio-ffmpeg bpy | tr '\n' ' ')"
+    wanted="${packages[*]} | $python_embed ${windows_packages[*]} $(pinned pytest pytest-xdist imageio-ffmpeg espeakng-loader bpy | tr '\n' ' ')"
     [ "$(cat "$root/.qd-wine" 2>/dev/null)" = "$wanted" ] && return 0
     [ -z "$(mounted_under "$root")" ] || die "$root is already mounted (a session that did not end?)"
     bash scripts/run.sh test --version >/dev/null   # the default venv, whose pip downloads the Windows wheels

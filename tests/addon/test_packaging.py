@@ -226,7 +226,8 @@ def test_the_zip_installs_enables_works_and_disables_cleanly(tmp_path, zips):
     assert any(name.startswith("ffmpeg-") for name in result["wheel"]) and not result["wheel_left"]
     site = tmp_path / "user" / "extensions" / ".local" / "lib" / "python{}.{}".format(*sys.version_info[:2])
     bundled = site / "site-packages" / "qd_espeak_ng"
-    assert result["engine"] == [str(bundled / "libespeak-ng.so"), str(bundled / "espeak-ng-data")]  # before the venv's
+    library = {"win32": "espeak-ng.dll", "darwin": "libespeak-ng.dylib"}.get(sys.platform, "libespeak-ng.so")
+    assert result["engine"] == [str(bundled / library), str(bundled / "espeak-ng-data")]  # before the venv's
     assert result["engine_used"] == result["engine"][0] and result["spoken"] == "eSpeak NG 1.52.0"
     assert not result["engine_left"]
 

@@ -58,7 +58,11 @@ def test_a_pages_held_states_are_its_lessons(tmp_path):
     out = tmp_path / "lesson.html"
     assert render.main([*TINY, "--program", "i j k trick", "--out", str(out)]) == 0
     state = web_twin.read_page(out.read_text(encoding="utf-8"))[2]
-    expected = holds_of(pacing.timeline("i j k trick", pacing.Pace()))
+    keyed = captions.readable(pacing.timeline("i j k trick", pacing.Pace()))  # as the lesson is keyed
+    expected = holds_of(keyed)
+    for span in expected:  # a move's caption is read over the still tag before it moves: held too
+        while span[1] < keyed.frames and all(np.array_equal(a[span[1]], a[span[1] - 1]) for a in (keyed.w, keyed.q)):
+            span[1] += 1
     assert state["holds"][:-1] == expected[:-1]
     assert state["holds"][-1] == [expected[-1][0], state["frame_end"]]  # the closing hold runs to the end
 
@@ -149,7 +153,8 @@ def test_a_narrated_page_shows_the_narration_plays_its_sound_and_keeps_the_words
     tampered = html[:at] + ("A" if html[at] != "A" else "B") + html[at + 1 :]  # one character of the sound's base64
     with pytest.raises(ValueError, match="sound does not read back"):
         web_twin.check_page(tampered, state["frame_end"] - state["frame_start"] + 1)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["decode-me.mp3", "lesson.html", "lesson.vtt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["captions", "decode-me.mp3", "lesson.html"]
+    assert [p.name for p in (tmp_path / "captions").iterdir()] == ["lesson.vtt"]
 
 
 @pytest.mark.parametrize("out, extra", [("x.png", []), ("x.html", ["--live"])])
