@@ -226,6 +226,12 @@ class _Voice(ctypes.Structure):
     ]
 
 
+def _identifiers(listed):
+    """The identifiers of ``listed`` voices, lower case, with forward slashes (the library lists
+    a variant as !v\\f3 on Windows, !v/f3 elsewhere)."""
+    return {identifier.lower().replace("\\", "/") for identifier, _ in listed}
+
+
 class _Library:
     """eSpeak NG's library loaded and started, its data in ``data`` (None: its own default);
     ValueError if it does not load or start."""
@@ -283,12 +289,12 @@ class _Library:
         variants = _Voice(languages=ctypes.cast(ctypes.c_char_p(b"variant"), ctypes.c_void_p))
         voices, variants = self._listed(), self._listed(ctypes.byref(variants))
         base, _, variant = name.lower().partition("+")
-        known = {identifier.lower() for identifier, _ in voices}
+        known = _identifiers(voices)
         known |= {language.lower() for _, languages in voices for language in languages}
         if base not in known:
             examples = ", ".join(sorted({languages[0] for _, languages in voices if languages})[:6])
             return f"{self.name} has no voice {name.partition('+')[0]!r} (it has {len(voices)}, such as {examples})"
-        if variant and f"!v/{variant}" not in {identifier.lower() for identifier, _ in variants}:
+        if variant and f"!v/{variant}" not in _identifiers(variants):
             return f"{self.name} has no variant {name.partition('+')[2]!r} ({len(variants)} such as f3, m3)"
         if self.lib.espeak_SetVoiceByName(name.encode()) != _EE_OK:
             return f"{self.name} cannot load the voice {name!r}"

@@ -147,3 +147,8 @@ def test_a_speech_process_that_cannot_start_fails(tmp_path, monkeypatch):
     monkeypatch.setattr(espeak.sys, "executable", None)
     with pytest.raises(espeak.SpeechFailed, match="no Python program to run eSpeak NG in"):
         espeak.speak(["hello"])
+
+
+def test_a_variant_is_found_as_windows_lists_it():
+    """eSpeak NG lists a variant as !v\\f3 on Windows (its folder's separator), !v/f3 elsewhere."""
+    assert espeak._identifiers([("!v\\f3", ()), ("gmw/en-US", ("en-us",))]) == {"!v/f3", "gmw/en-us"}
