@@ -311,8 +311,11 @@ def _check_voice_arguments(args):
         return
     if args.audio is not None:
         raise UsageError(f"--voice speaks the narration itself: give --voice or --audio {args.audio}, not both")
-    if args.voice_draft is None and args.kind != "movie":
-        raise UsageError(f"--voice: only a movie carries sound (--out x.mp4, not {args.out}), or write --voice-draft")
+    if args.voice_draft is None and (args.kind not in ("movie", "html") or args.live):
+        raise UsageError(
+            f"--voice: only a movie (--out x.mp4) or a lesson page (--out x.html) carries sound, not {args.out}; "
+            "or write --voice-draft"
+        )
     if args.voice_draft is None and not output.can_mux_audio():
         raise UsageError("--voice: this Blender has no audio library and no ffmpeg to add sound with")
     if args.join or args.farm_bundle or args.frames or args.live:
@@ -580,6 +583,13 @@ def voiced(args):
         raise UsageError(f"--voice {args.voice}: {error}") from None
 
 
+def _voiced(args, drafted):
+    """The voice's narration written beside the subtitles; what the final line adds for it."""
+    output.write_cues(args.narration_out, drafted.cues)
+    shown = args.narration_out.relative_to(args.out.parent)
+    return f", its voice ({drafted.engine} {drafted.voice}) and narration {shown}"
+
+
 def write_voice_draft(args):
     """--voice-draft: the narration and its recording written; what was written."""
     drafted = voiced(args)
@@ -668,17 +678,20 @@ def render(argv, prog=PROGRAM):
             web.write_live(built, animated, args.out, "" if args.program in presets.PRESETS else args.program)
             wrote = [f"the live page {args.out}"]
         elif args.kind == "html":  # the web twin (pipeline.web)
-            web.write_twin(
-                built,
-                preset,
-                animated,
-                args.out,
-                verbose=args.verbose,
-                narration=args.narration_cues,
-                audio=args.audio,
-                audio_seconds=args.audio_seconds,
-            )
+            with voice.recording(drafted, args.out) as sound:
+                web.write_twin(
+                    built,
+                    preset,
+                    animated,
+                    args.out,
+                    verbose=args.verbose,
+                    narration=args.narration_cues,
+                    audio=sound or args.audio,
+                    audio_seconds=drafted.seconds if drafted is not None else args.audio_seconds,
+                )
             wrote = [f"the web twin {args.out} with its captions {subtitles[0].relative_to(args.out.parent)}"]
+            if drafted is not None:
+                wrote[0] += _voiced(args, drafted)
         elif args.kind == "still":
             frame = still_frame(args.still_frame or "best", presets.key_frames(built, animated, preset), start, end)
             output.render_still(built, frame, args.out, verbose=args.verbose)
@@ -705,10 +718,7 @@ def render(argv, prog=PROGRAM):
                 f"with its captions {' and '.join(str(path.relative_to(args.out.parent)) for path in subtitles)}"
             ]
             if drafted is not None:
-                output.write_cues(args.narration_out, drafted.cues)
-                wrote[0] += (
-                    f", its voice ({drafted.engine} {drafted.voice}) and narration {args.narration_out.relative_to(args.out.parent)}"
-                )
+                wrote[0] += _voiced(args, drafted)
         else:
             plan = farm.plan_text(
                 farm.join_plan(built, animated, args.chapters, args.narration_cues, soft=args.captions == "soft")

@@ -58,7 +58,10 @@ def test_a_relative_path_is_the_open_files_and_a_preset_is_a_program(tmp_path, m
         ({"voice": True, "voice_name": "xx"}, "Voice xx: eSpeak NG 1.52.0 has no voice 'xx'"),
         ({"draft_narration": True, "voice_name": "en-us+zz"}, "Voice en-us+zz: eSpeak NG 1.52.0 has no variant 'zz'"),
         ({"voice": True, "program": '"..." i'}, "Voice en-us: eSpeak NG 1.52.0 says nothing for '...'"),
-        ({"voice": True, "filepath": "{folder}/y.png"}, "Voice: only a movie carries sound (Output x.mp4, not"),
+        (
+            {"voice": True, "filepath": "{folder}/y.png"},
+            "Voice: only a movie (Output x.mp4) or a lesson page (Output x.html) carries sound",
+        ),
         ({"voice": True, "audio": "{elsewhere}/voice.wav"}, "Voice speaks the narration itself: give Voice or Audio"),
     ],
 )

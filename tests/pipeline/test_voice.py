@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from qd_addon import safe_write
+from qd_addon.exports import web_twin
 from qd_addon.pipeline import espeak, output, voice
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline import scene as pipeline_scene
@@ -101,6 +102,32 @@ def test_the_movie_carries_the_voice_and_its_narration(drafted, tmp_path, monkey
     ]
 
 
+def test_the_lesson_page_carries_the_voice_and_its_narration(drafted, tmp_path, capsys):
+    """The page's sound (its MP3, decoded): the draft's speech in each cue, silent between, the
+    lesson as long as the voice; the narration beside the page's captions is the draft's."""
+    narration, _, cues, samples = drafted
+    out = tmp_path / "lesson.html"
+    if not output.can_mux_audio():  # the bpy module of 4.2 without imageio-ffmpeg
+        assert render_movie.main([*MOVIE, "--voice", "--out", str(out)]) == 2
+        return
+    assert render_movie.main([*MOVIE, "--voice", "--out", str(out)]) == 0
+    html = out.read_text(encoding="utf-8")
+    subtitles, sound = web_twin.read_narration(html)
+    assert subtitles is None  # the page shows its captions, which the voice speaks
+    (tmp_path / "heard.mp3").write_bytes(sound)
+    heard = sound_track(tmp_path / "heard.mp3")
+    assert len(heard) >= len(samples) - 0.05 * RATE  # all of the voice
+    check_speech_and_silence(heard[: len(samples)], cues, margin=AAC_MARGIN)
+    state = web_twin.read_page(html)[2]
+    assert (state["frame_end"] - state["frame_start"] + 1) / FPS >= len(samples) / RATE - 1 / FPS
+    beside = voice.narration_path(web_twin.captions_path(out))
+    assert beside.read_text(encoding="utf-8") == narration.read_text(encoding="utf-8")
+    assert "its voice (eSpeak NG" in capsys.readouterr().out.splitlines()[-1]
+    (tmp_path / "heard.mp3").unlink()
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["captions", "lesson.html"]
+    assert sorted(path.name for path in (tmp_path / "captions").iterdir()) == ["lesson-narration.vtt", "lesson.vtt"]
+
+
 def test_each_step_moves_at_its_cue_and_holds_through_its_speech():
     """The tag Blender evaluates at 30 fps: each step's motion starts within a frame of its cue,
     and the next step's starts no sooner than a breath after the speech ends."""
@@ -167,7 +194,8 @@ def no_engine(monkeypatch):
         (["--program", '"..." i j', "--voice"], "says nothing for '...' (the program's caption 1)", None),
         (["--voice", "--narration", "{tmp}/words.vtt"], "says nothing for '?!' (the narration's cue 3)", None),
         (["--voice", "--audio", "{tmp}/words.vtt"], "give --voice or --audio", None),
-        (["--voice", "--out", "{tmp}/lesson.png"], "only a movie carries sound", None),
+        (["--voice", "--out", "{tmp}/lesson.png"], "only a movie (--out x.mp4) or a lesson page (--out x.html)", None),
+        (["--voice", "--live", "--out", "{tmp}/lesson.html"], "carries sound, not", None),
         (["--voice", "--frames", "1:4"], "goes without --frames", None),
         (["--voice-draft", "{tmp}/draft.txt"], "expected a .vtt path", None),
         (["--voice-draft", "{tmp}/in the way.vtt"], "in the way.wav is a folder", None),
