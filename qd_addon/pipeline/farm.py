@@ -46,7 +46,10 @@ warnings.simplefilter("ignore", BytesWarning)  # a Python with the bpy module ta
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the bundle's qd_addon: Blender's -P does not add it
 
-from qd_addon.pipeline import cli, {module}
+from qd_addon.pipeline import cli
+
+with cli.quiet("--verbose" in sys.argv):  # what the bpy module prints as it loads (5.3: its colour management)
+    from qd_addon.pipeline import {module}
 
 cli.exit_with({module}.main(cli.command_line_arguments()))
 '''
