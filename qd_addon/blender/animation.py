@@ -1,4 +1,5 @@
-"""Keyframes of the demonstrator's state, across Blender's action APIs (4.2 to 5.x).
+"""Keyframes across Blender's action APIs (4.2 to 5.x): the demonstrator's state, and the
+constant keys that show, hide or place what a render or a baked file shows frame by frame.
 
 Blender 4.4 introduced slotted actions (``Action.fcurve_ensure_for_datablock``, which took a
 ``group_name`` only later) and 5.0 removed ``Action.fcurves``; these helpers reach the
@@ -144,3 +145,39 @@ def keyframe_values(obj, channels, interpolation="LINEAR"):
             point.interpolation = interpolation
         curve.update()
     return removed // len(channels)
+
+
+def key_constant(id_data, data_path, frame_values, index=-1):
+    """Key ``data_path`` of ``id_data`` (its element ``index`` of an array, or all of it) to each
+    (frame, value) of ``frame_values``, each value held until the next key (constant
+    interpolation). Blender's own ``keyframe_insert`` makes the keys, so a boolean or an
+    integer property's F-curve takes only its own values."""
+    owner, _, name = data_path.rpartition(".")
+    target = id_data.path_resolve(owner) if owner else id_data
+    for frame, value in frame_values:
+        if index >= 0:
+            getattr(target, name)[index] = value
+        else:
+            setattr(target, name, value)
+        id_data.keyframe_insert(data_path, index=index, frame=frame)
+    for curve in fcurve_collection(id_data):
+        if curve.data_path == data_path:
+            for point in curve.keyframe_points:
+                point.interpolation = "CONSTANT"
+
+
+def key_transforms(obj, frames, matrices):
+    """Key ``obj``'s location, rotation (as a quaternion) and scale to each of ``matrices`` (its
+    ``matrix_basis``) at its frame of ``frames``, held until the next (constant interpolation)."""
+    obj.rotation_mode = "QUATERNION"
+    parts = [matrix.decompose() for matrix in matrices]
+    for n, path in enumerate(("location", "rotation_quaternion", "scale")):
+        key_constant(obj, path, [(frame, part[n]) for frame, part in zip(frames, parts)])
+
+
+def key_shown(obj, shown, frames):
+    """Key ``obj`` visible, in renders and in the viewport, on the frames in ``shown`` only, over
+    ``frames`` (ascending; constant interpolation, a key only where the visibility changes)."""
+    changes = [f for f in frames if (f in shown) != (f - 1 in shown) or f == frames[0]]
+    key_constant(obj, "hide_render", [(f, f not in shown) for f in changes])
+    key_constant(obj, "hide_viewport", [(f, f not in shown) for f in changes])

@@ -19,28 +19,6 @@ from . import glyphs, readout_glyphs
 from .holds import distinct_frames
 
 
-def _key_constant(id_data, data_path, frame_values, index=-1):
-    for frame, value in frame_values:
-        setattr_path(id_data, data_path, value, index)
-        id_data.keyframe_insert(data_path, index=index, frame=frame)
-    for curve in _fcurves(id_data, data_path):
-        for point in curve.keyframe_points:
-            point.interpolation = "CONSTANT"
-
-
-def setattr_path(id_data, data_path, value, index):
-    owner, _, name = data_path.rpartition(".")
-    target = id_data.path_resolve(owner) if owner else id_data
-    if index >= 0:
-        getattr(target, name)[index] = value
-    else:
-        setattr(target, name, value)
-
-
-def _fcurves(id_data, data_path):
-    return [curve for curve in animation.fcurve_collection(id_data) if curve.data_path == data_path]
-
-
 def _positions(obj):
     """Vertex (mesh) or point (curve) positions, flat float32."""
     if obj.type == "MESH":
@@ -63,21 +41,9 @@ def _shape_keys(obj, runs, last_frame):
     starts = [frame for frame, _ in runs]
     for start, end in zip(starts, [*starts[1:], last_frame + 1]):
         zeros = [f for f in (starts[0], start - 1, end) if f != start and starts[0] <= f <= last_frame]
-        _key_constant(
+        animation.key_constant(
             keys, f'key_blocks["frame {start}"].value', sorted({start: 1.0, **dict.fromkeys(zeros, 0.0)}.items())
         )
-
-
-def _key_transforms(obj, frames, matrices):
-    obj.rotation_mode = "QUATERNION"
-    for frame, matrix in zip(frames, matrices):
-        obj.location, obj.rotation_quaternion, obj.scale = matrix.decompose()
-        for path in ("location", "rotation_quaternion", "scale"):
-            obj.keyframe_insert(path, frame=frame)
-    for path in ("location", "rotation_quaternion", "scale"):
-        for curve in _fcurves(obj, path):
-            for point in curve.keyframe_points:
-                point.interpolation = "CONSTANT"
 
 
 def _copy_text(readout, text, mesh, n):
@@ -92,13 +58,6 @@ def _copy_text(readout, text, mesh, n):
     for collection in readout.users_collection:
         collection.objects.link(copy)
     return copy
-
-
-def key_shown(obj, shown, frames):
-    """Key ``obj`` visible on the frames in ``shown`` only (constant interpolation)."""
-    changes = [f for f in frames if (f in shown) != (f - 1 in shown) or f == frames[0]]
-    _key_constant(obj, "hide_render", [(f, f not in shown) for f in changes])
-    _key_constant(obj, "hide_viewport", [(f, f not in shown) for f in changes])
 
 
 def bake_scene(scene):
@@ -137,10 +96,10 @@ def bake_scene(scene):
     for obj in shaped:
         _shape_keys(obj, shapes[obj.name], frames[-1])
     for obj in moved:
-        _key_transforms(obj, *zip(*matrices[obj.name]))
+        animation.key_transforms(obj, *zip(*matrices[obj.name]))
     for display in readouts:
         for n, (text, (mesh, shown)) in enumerate(texts[display.name].items()):
-            key_shown(_copy_text(display, text, mesh, n), shown, frames)
+            animation.key_shown(_copy_text(display, text, mesh, n), shown, frames)
         display.hide_render = display.hide_viewport = True
     for obj in driven:
         obj.qd.role = "NONE"  # the handlers and the readouts leave the baked objects alone

@@ -23,11 +23,10 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Vector
 
-from ..blender import materials, meshes, objects
+from ..blender import animation, materials, meshes, objects
 from ..kinds import ball_display
 from ..presentation import eyepoint, typeset
 from . import glyphs, viewpoint
-from .bake import key_shown
 
 HEIGHT = 0.34  # the ball's diameter, of the frame's height: 245 px at 1280x720
 LABEL_HEIGHT, COUNT_HEIGHT = 0.05, 0.042  # ems, of the frame's height
@@ -219,6 +218,6 @@ def _counts(scene, camera, belt, material, x, bottom):
             COUNT_HEIGHT,
         )
         obj["qd_ball_jumps"] = count
-        key_shown(obj, set(range(start, end)), every)
+        animation.key_shown(obj, set(range(start, end)), every)
         texts.append(obj)
     return texts

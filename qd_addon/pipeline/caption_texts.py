@@ -6,9 +6,9 @@ frames the cue covers, so a baked .blend carries the captions as they are. A def
 parameters (the Dirac belts' t and s) are shown the same way, at the readout's place.
 """
 
+from ..blender import animation
 from ..presentation import typeset
 from . import glyphs, viewpoint
-from .bake import key_shown
 
 
 def frames_of(cue, fps, first_frame=1):
@@ -30,7 +30,7 @@ def add(scene, camera, cues, material, height=typeset.CAPTION_HEIGHT, top=0.9):
         scene.collection.objects.link(obj)
         obj["qd_caption"] = cue.text
         viewpoint.pin_to_view(obj, scene, camera, 0.5, top, height)
-        key_shown(obj, frames_of(cue, scene.render.fps / scene.render.fps_base, scene.frame_start), frames)
+        animation.key_shown(obj, frames_of(cue, scene.render.fps / scene.render.fps_base, scene.frame_start), frames)
         texts.append(obj)
     return texts
 
