@@ -46,6 +46,6 @@ def add_values(scene, camera, cues, material, height, x, y):
         scene.collection.objects.link(obj)
         obj["qd_value"] = cue.text
         viewpoint.pin_to_view(obj, scene, camera, x, y, height)
-        key_shown(obj, frames_of(cue, scene.render.fps / scene.render.fps_base, scene.frame_start), frames)
+        animation.key_shown(obj, frames_of(cue, scene.render.fps / scene.render.fps_base, scene.frame_start), frames)
         texts.append(obj)
     return texts
