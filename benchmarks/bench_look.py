@@ -83,7 +83,7 @@ def main():
     parser.add_argument("--engines", default="workbench,cycles,eevee")
     parser.add_argument("--skip-times", action="store_true")
     args = parser.parse_args()
-    scene.ensure_addon()
+    scene.ensure_registered()
     with tempfile.TemporaryDirectory() as folder:
         for engine in args.engines.split(","):
             measure_contrast(engine, folder)

@@ -12,13 +12,14 @@ imports anywhere.
 
 
 def _classes():
-    from . import properties
+    """The interface's classes, registered in this order; the settings' classes
+    (``properties.CLASSES``) are registered by ``properties.register()``, which the pipeline also
+    calls where the add-on is not enabled (``pipeline.scene.ensure_registered``)."""
     from .exports import web_export
     from .ui import follow, interactive, operators, panel, render_lesson
 
     return (
-        properties.CLASSES
-        + operators.CLASSES
+        operators.CLASSES
         + interactive.CLASSES
         + panel.CLASSES
         + render_lesson.CLASSES
@@ -59,9 +60,9 @@ def register():
     from . import handlers, properties
     from .ui import follow, overlay
 
+    properties.register()
     for cls in _classes():
         bpy.utils.register_class(cls)
-    properties.register()
     follow.register()
     handlers.register()
     overlay.register()
@@ -84,6 +85,6 @@ def unregister():
     overlay.unregister()
     handlers.unregister()
     follow.unregister()
-    properties.unregister()
     for cls in reversed(_classes()):
         bpy.utils.unregister_class(cls)
+    properties.unregister()

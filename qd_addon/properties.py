@@ -331,6 +331,12 @@ CLASSES = (QD_ObjectSettings, QD_DiracSettings)
 
 
 def register():
+    """The settings' classes and ``obj.qd``, ``obj.qd_dirac``; a class registered already is left
+    as it is (the add-on and the pipeline, which registers what its scenes need where the add-on
+    is not enabled, both call this)."""
+    for cls in CLASSES:
+        if not cls.is_registered:
+            bpy.utils.register_class(cls)
     bpy.types.Object.qd = bpy.props.PointerProperty(type=QD_ObjectSettings)
     bpy.types.Object.qd_dirac = bpy.props.PointerProperty(type=QD_DiracSettings)
 
@@ -338,3 +344,5 @@ def register():
 def unregister():
     del bpy.types.Object.qd_dirac
     del bpy.types.Object.qd
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

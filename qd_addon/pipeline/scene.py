@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import bpy
 
+from .. import handlers, properties
 from ..blender import materials
 from ..presentation import typeset
 from . import ball_inset, caption_texts, engines, frame_legend, inset, presets, readout_glyphs, viewpoint
@@ -48,12 +49,14 @@ class SceneOptions:
     rotation_ball: bool = False  # the lead demonstrator's rotation ball beside it (a preset may ask for it too)
 
 
-def ensure_addon():
-    """The add-on's operators: the installed extension if enabled, else this repository's copy."""
+def ensure_registered():
+    """What the scenes need of the layers below, registered unless the add-on (this copy, or an
+    installed extension) has it: the settings (``obj.qd``, ``obj.qd_dirac``) and the handlers that
+    drive the kinds every frame. Where the add-on is not enabled (``blender -b -P``, Render Lesson's
+    background child, the bpy module) the scenes need neither its operators nor its interface."""
     if not hasattr(bpy.types.Object, "qd"):
-        import qd_addon
-
-        qd_addon.register()
+        properties.register()
+        handlers.register()
 
 
 def render_size(options):
@@ -90,7 +93,7 @@ def build_scene(options):
     range, or a rotation ball asked of a preset without a demonstrator.
     """
     preset, pace = preset_and_pace(options)
-    ensure_addon()
+    ensure_registered()
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     _, samples = QUALITIES[options.quality]
@@ -140,7 +143,7 @@ def lesson(options):
     or lights): ``presets.Animated``, for what depends on its steps' words and lengths (a voice).
     ValueError as ``build_scene``."""
     preset, pace = preset_and_pace(options)
-    ensure_addon()
+    ensure_registered()
     bpy.ops.wm.read_homefile(use_empty=True)
     return presets.animate(bpy.context.scene, preset, pace, options.at_least_seconds)
 
