@@ -1,7 +1,7 @@
 """Worst cases of the stated bounds: the demonstrator's time and memory at the smallest settings,
 and a web twin at the pipeline's 36,000-frame limit.
 
-Run: .venv/bin/python benchmarks/bench_bounds.py [--twin]
+Run: .venv/bin/python -m benchmarks.bench_bounds [--twin]
 For each operation: its stated bound, the steps it took, the wall time of one run and, in a
 second run under tracemalloc (which slows it), the peak memory its states hold. The worst multiplication has the smallest epsilon
 and s_max, runs by nearly -1 (the longest geodesic) past a point that misses -1 by 1e-4,
@@ -18,8 +18,6 @@ import tempfile
 import time
 import tracemalloc
 from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from qd_addon.core import demonstrator as dm
 from qd_addon.core import quat

@@ -1,18 +1,14 @@
 """Cost of the per-frame and per-tick core calls: belt_vertices and Demonstrator.step.
 
-Run: .venv/bin/python benchmarks/bench_core.py
+Run: .venv/bin/python -m benchmarks.bench_core
 Prints medians of repeated timings, measured side by side in this one run. Targets
 (issue 2): belt_vertices at most 40 us at 256 samples, growing linearly beyond.
 """
 
 import statistics
-import sys
 import timeit
-from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from qd_addon.core import Demonstrator, belt_vertices
 from qd_addon.presentation.program import run_program

@@ -1,6 +1,6 @@
 """Cost of a belt on an object (``kinds.follower``): attaching, lifting and the per-frame refresh.
 
-Run: .venv/bin/python benchmarks/bench_follow.py   (bpy as a Python module, 4.2 or newer)
+Run: .venv/bin/python -m benchmarks.bench_follow   (bpy as a Python module, 4.2 or newer)
 
 A cube turns twice about a tilted axis over FRAMES frames (so its path passes near -1 and the
 regulation works). Timed, each the median of PASSES passes:
@@ -15,13 +15,9 @@ regulation works). Timed, each the median of PASSES passes:
 
 import math
 import statistics
-import sys
 import time
-from pathlib import Path
 
 import bpy
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import qd_addon
 from qd_addon.kinds import demonstrator_rig, follower

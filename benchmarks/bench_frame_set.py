@@ -1,6 +1,6 @@
 """Cost of ``scene.frame_set``: the add-on's belt against Geometry Nodes belts of the same shape.
 
-Run: .venv/bin/python benchmarks/bench_frame_set.py   (bpy as a Python module, 4.2 or newer)
+Run: .venv/bin/python -m benchmarks.bench_frame_set   (bpy as a Python module, 4.2 or newer)
 
 Seven scenes of one file, each with the objects below only, are timed side by side in this
 one process, at 256 and at 4096 samples along the belt:
@@ -45,15 +45,10 @@ costs milliseconds (hence topology once, positions per frame).
 """
 
 import statistics
-import sys
 import time
-from pathlib import Path
 
 import bpy
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 from mathutils import Matrix, Quaternion
 
 import qd_addon

@@ -1,7 +1,7 @@
 """What the tour costs at final quality, each frame rendered whole against only where it changed
 (``qd_addon/pipeline/regions.py``), in each engine.
 
-Run: .venv/bin/python benchmarks/bench_lesson.py [--engines cycles,eevee] [--resolution 1280x720]
+Run: .venv/bin/python -m benchmarks.bench_lesson [--engines cycles,eevee] [--resolution 1280x720]
      [--frames cycles=16,eevee=3]
 
 For each engine: a chunk of consecutive moving frames of the tour (each unlike the one before)
@@ -23,8 +23,6 @@ from pathlib import Path
 
 import bpy
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from qd_addon.pipeline import holds, output, regions, scene
 

@@ -1,7 +1,7 @@
 """The look and the cost of each engine: the WCAG contrast of the tag and of the text, and the
 seconds a frame.
 
-Run: .venv/bin/python benchmarks/bench_look.py [--engines workbench,cycles,eevee] [--skip-times]
+Run: .venv/bin/python -m benchmarks.bench_look [--engines workbench,cycles,eevee] [--skip-times]
 Contrast (targets 3:1 for the tag, 4.5:1 for the text; ``qd_addon/pipeline/contrast.py`` says
 how the pixels are picked): the tag's median on fig1, hold-k at frame 130 and at the belt trick's
 middle, the text's cores (90th percentile) on fig1 and hold-k, at 640x360 and SAMPLES (8
@@ -13,15 +13,12 @@ the shaders and the scene's acceleration built) and the next (a frame of a movie
 """
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import bpy
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from qd_addon.blender import lookup
 from qd_addon.pipeline import contrast, presets, readout_glyphs, scene

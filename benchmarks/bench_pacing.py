@@ -1,19 +1,15 @@
 """What the pacing costs: frames, distinct frames (a hold repeats the frame before), the belt
 trick's length and the tag's speeds, for programs at the default Pace (or --fps, --multiply).
 
-Run: .venv/bin/python benchmarks/bench_pacing.py [--fps 30] [--multiply 1.3] [program ...]
+Run: .venv/bin/python -m benchmarks.bench_pacing [--fps 30] [--multiply 1.3] [program ...]
 Issue 13's targets: each trick >= 2 s; the tag's fastest trick frame <= 3x its fastest turning
 frame; a hold of >= 0.5 s at each state reached; the tour within the render budget (distinct
 frames times the seconds a frame takes to render).
 """
 
 import argparse
-import sys
-from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from qd_addon.presentation.pacing import Pace, reference_speeds, tag_speeds, timeline
 

@@ -1,18 +1,14 @@
 """Time of one sphere-traced frame of the unfurling (appendix, eq. 21-32) at 320x240.
 
-Run: .venv/bin/python benchmarks/bench_sphere_tracing.py
+Run: .venv/bin/python -m benchmarks.bench_sphere_tracing
 Target (the sphere tracing issue): at most 60 s for a 320x240 frame on 2 cores. Prints the
 best of three runs for each of a few states, with the number of pixels on the belt.
 """
 
 import functools
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from qd_addon.core import sphere_tracing as st
 from qd_addon.core.deformations import lipschitz_bound, lipschitz_constant

@@ -3,17 +3,13 @@ of speech), the median of several runs, beside the speech's duration; a request'
 new process, the library loaded, the voice checked: an empty request); the whole draft of a
 lesson (keyed once, spoken, timed).
 
-Run: .venv/bin/python benchmarks/bench_voice.py [--runs 7] [--program default]
+Run: .venv/bin/python -m benchmarks.bench_voice [--runs 7] [--program default]
 Issue 38's target: a draft in a small fraction of the lesson's length (a ratio far below 1).
 """
 
 import argparse
 import statistics
-import sys
 import time
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from qd_addon.pipeline import espeak, scene, voice
 from qd_addon.presentation import voicing

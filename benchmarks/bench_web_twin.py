@@ -3,7 +3,7 @@ write it, and the page's load time in headless Chromium (SwiftShader), from navi
 the animation is ready; with --plain, the plain export of the baked scene beside it (one shape
 key a frame, as --save-blend bakes, through Blender's glTF exporter with its defaults).
 
-Run: .venv/bin/python benchmarks/bench_web_twin.py [--program default] [--loads 3] [--plain]
+Run: .venv/bin/python -m benchmarks.bench_web_twin [--program default] [--loads 3] [--plain]
 (needs Chromium: scripts/setup_web_tests.sh). Issue 15's target: the tour's
 twin at most 10 MB.
 """
@@ -15,8 +15,6 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import bpy
 

@@ -1,9 +1,10 @@
 """The Blender add-on: properties, the frame handlers, operators and the N-panel.
 
-The layers, each a package whose docstring says what it may import: ``system`` (what the
-safe writes ask of Windows and POSIX) and ``safe_write`` (outputs that never lie) on the
-ground floor; ``core`` (the paper's mathematics) and ``presentation`` (how it is shown), both
-pure numpy; ``blender`` (small bpy helpers); ``kinds`` (the driven objects); ``handlers``,
+The layers, each a package whose docstring says what it may import: ``bootstrap`` (this
+package imported by its location, for ``blender -b -P``), ``system`` (what the safe writes ask
+of Windows and POSIX) and ``safe_write`` (outputs that never lie) on the ground floor; ``core``
+(the paper's mathematics) and ``presentation`` (how it is shown), both pure numpy; ``blender``
+(small bpy helpers); ``kinds`` (the driven objects); ``follow_updates``; ``handlers``,
 ``properties`` and ``timeline``; ``exports`` (web pages); ``pipeline`` (the lesson renderer);
 ``ui`` on top. ``register()`` also registers the command line, ``blender --command qd``
 (``pipeline.command``). Nothing here imports bpy until ``register()``, so ``qd_addon.core``

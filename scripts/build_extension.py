@@ -24,6 +24,7 @@ import base64
 import hashlib
 import os
 import re
+import runpy
 import shutil
 import subprocess
 import sys
@@ -33,11 +34,10 @@ import zipfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
+runpy.run_path(str(REPO / "qd_addon" / "bootstrap.py"))  # qd_addon, by its location
 
-from qd_addon.pipeline import espeak  # noqa: E402 - importable once the repository is on sys.path
-from qd_addon.pipeline.cli import command_line_arguments  # noqa: E402
+from qd_addon.pipeline import espeak
+from qd_addon.pipeline.cli import command_line_arguments
 
 PINNED = REPO / "extension-wheels.txt"
 UPSTREAM = REPO / "wheels" / "upstream"  # the wheels qd's own are made from (never bundled as they are)

@@ -5,10 +5,10 @@
 A thin entry over ``qd_addon.pipeline.farm_chunk`` (a bundle carries its own copy of it).
 """
 
-import sys
+import runpy
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: Blender's -P does not add it
+runpy.run_path(str(Path(__file__).resolve().parents[1] / "qd_addon" / "bootstrap.py"))  # qd_addon, by its location
 
 from qd_addon.pipeline import cli, farm_chunk
 

@@ -6,10 +6,10 @@ Holding k turns the tag about k (eq. 12); at 360 degrees the regulated belt tric
 
 import argparse
 import math
-import sys
+import runpy
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+runpy.run_path(str(Path(__file__).resolve().parents[1] / "qd_addon" / "bootstrap.py"))  # qd_addon, by its location
 
 from qd_addon.core import Demonstrator, quat
 

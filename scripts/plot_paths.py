@@ -22,13 +22,14 @@ with no Blender or imaging library to install). Bad input prints one line naming
 with status 2.
 """
 
+import runpy
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for its packages
+runpy.run_path(str(Path(__file__).resolve().parents[1] / "qd_addon" / "bootstrap.py"))  # qd_addon, by its location
 
 from qd_addon.core import paths
 from qd_addon.core.belt import check_state

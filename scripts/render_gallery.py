@@ -17,13 +17,14 @@ client, tests/web/browser.py): the tour's lesson page at its belt trick (web-twi
 screenshot at 1280x720 (600x900) scaled down by --shown's factor.
 """
 
+import runpy
 import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for its packages
-
 import numpy as np
+
+runpy.run_path(str(Path(__file__).resolve().parents[1] / "qd_addon" / "bootstrap.py"))  # qd_addon, by its location
 
 from qd_addon.pipeline import cli, presets, regions
 from qd_addon.pipeline import render as render_movie

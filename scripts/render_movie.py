@@ -7,10 +7,10 @@ A thin entry over the extension's own renderer, ``qd_addon.pipeline.render``, wh
 extension runs as ``blender --command qd render [options]``; ``--help`` lists the options.
 """
 
-import sys
+import runpy
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository: Blender's -P does not add it
+runpy.run_path(str(Path(__file__).resolve().parents[1] / "qd_addon" / "bootstrap.py"))  # qd_addon, by its location
 
 from qd_addon.pipeline import cli, render
 

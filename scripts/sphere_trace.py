@@ -8,11 +8,12 @@ for the shear: qd_addon/core/sphere_tracing.py).
 Bad input prints one line naming it and exits with status 2.
 """
 
+import runpy
 import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for its packages
+runpy.run_path(str(Path(__file__).resolve().parents[1] / "qd_addon" / "bootstrap.py"))  # qd_addon, by its location
 
 from qd_addon.core import sphere_tracing
 from qd_addon.pipeline import cli

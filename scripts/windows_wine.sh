@@ -165,7 +165,7 @@ windows_movie() {
     mkdir -p "$folder"
     said=$(session_command python scripts/render_movie.py --program "i j" --resolution 160x90 \
            --out 'C:\qd-movie\lesson.mp4' | tee >(cat >&2) | grep -a '^wrote ' || true)
-    PYTHONPATH=. .venv/bin/python - "$folder" "$said" <<'EOF'
+    .venv/bin/python - "$folder" "$said" <<'EOF'  # python - finds qd_addon and tests in the folder it runs in
 import re, subprocess, sys
 from pathlib import Path
 import numpy as np

@@ -40,7 +40,7 @@ RETRY_SECONDS = 0.5  # the child asks itself to stop this often until it does (a
 ERROR_LINES = 20  # lines of the child's standard error kept for the report
 PHASE_LENGTH = 60  # characters in the longest line taken for a phase of the work
 ENTRY = (
-    "import sys; sys.path.insert(0, {root!r}); "
+    "import runpy; runpy.run_path({bootstrap!r}); "  # qd_addon by its location: --python-expr names no package
     "from qd_addon.pipeline import background; background.child_main({program!r}, {every_frame!r})"
 )
 
@@ -50,7 +50,8 @@ def child_command(argv, program, binary=None, every_frame=True):
     ``program`` in its messages; ``binary`` (default ``bpy.app.binary_path``) the Blender to run,
     empty for the bpy module's Python; ``every_frame``: a progress line every frame, else as in a
     log."""
-    code = ENTRY.format(root=str(ROOT), program=program, every_frame=every_frame)
+    bootstrap = str(ROOT / "qd_addon" / "bootstrap.py")
+    code = ENTRY.format(bootstrap=bootstrap, program=program, every_frame=every_frame)
     binary = bpy.app.binary_path if binary is None else binary
     if binary:
         return [binary, "-b", "--factory-startup", "--python-exit-code", "1", "--python-expr", code, "--", *argv]

@@ -38,13 +38,13 @@ PACKAGE = Path(__file__).resolve().parents[1]  # qd_addon, in a checkout or an i
 ENTRIES = {"farm_chunk.py": "farm_chunk", "render_movie.py": "render"}  # a step's script: the module it runs
 ENTRY = '''"""A qd render-farm bundle's {script}: runs qd_addon.pipeline.{module}, carried beside it."""
 
-import sys
+import runpy
 import warnings
 from pathlib import Path
 
 warnings.simplefilter("ignore", BytesWarning)  # a Python with the bpy module takes -b for its bytes warnings
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # the bundle's qd_addon: Blender's -P does not add it
+runpy.run_path(str(Path(__file__).resolve().with_name("qd_addon") / "bootstrap.py"))  # the bundle's qd_addon, beside this
 
 from qd_addon.pipeline import cli, {module}
 

@@ -13,6 +13,8 @@ to the JSON file given after '--', then it quits.
 
 import json
 import math
+import os
+import runpy
 import sys
 
 import bpy
@@ -37,7 +39,7 @@ def degrees(belt, frame):
 
 
 def build():
-    sys.path.insert(0, REPO)
+    runpy.run_path(os.path.join(REPO, "qd_addon", "bootstrap.py"))  # the checkout's qd_addon, by its location
     import qd_addon
     from qd_addon import follow_updates
     from qd_addon.blender import animation

@@ -15,6 +15,7 @@ the readout's backdrop, the labels the panel draws and their widths in the inter
 Arguments: -- FOLDER (screenshots, steps.json and the twin go there).
 """
 
+import importlib.util
 import json
 import os
 import subprocess
@@ -24,8 +25,12 @@ import blf
 import bpy
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import screen  # beside this script, which Blender runs with no package
+# screen.py, beside this script, by its location: Blender's --python names no package.
+_spec = importlib.util.spec_from_file_location(
+    "screen", os.path.join(os.path.dirname(os.path.abspath(__file__)), "screen.py")
+)
+screen = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(screen)
 
 FOLDER = sys.argv[sys.argv.index("--") + 1]
 REDRAW_SECONDS = 2.0  # software OpenGL: a redraw of the whole window takes a fraction of this

@@ -14,6 +14,7 @@ movie's path).
 """
 
 import hashlib
+import importlib.util
 import json
 import os
 import subprocess
@@ -21,8 +22,20 @@ import sys
 
 import bpy
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from gui_script import ATTEMPTS, REDRAW_SECONDS, TAB_FLIPS, guarded, next_tab, quit_blender, viewport, xdotool
+# gui_script.py, beside this script, by its location: Blender's --python names no package.
+_spec = importlib.util.spec_from_file_location(
+    "gui_script", os.path.join(os.path.dirname(os.path.abspath(__file__)), "gui_script.py")
+)
+_gui = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_gui)
+ATTEMPTS, REDRAW_SECONDS, TAB_FLIPS = _gui.ATTEMPTS, _gui.REDRAW_SECONDS, _gui.TAB_FLIPS
+guarded, next_tab, quit_blender, viewport, xdotool = (
+    _gui.guarded,
+    _gui.next_tab,
+    _gui.quit_blender,
+    _gui.viewport,
+    _gui.xdotool,
+)
 
 FOLDER, OUTPUT = sys.argv[sys.argv.index("--") + 1 :][:2]
 MODULE = "bl_ext.user_default.quaternion_demonstrator.qd_addon"

@@ -18,7 +18,9 @@ def test_the_child_is_blender_in_the_background_or_the_bpy_modules_python():
     blender = background.child_command(argv, "Render Lesson", binary="/opt/blender/blender")
     assert blender[:5] == ["/opt/blender/blender", "-b", "--factory-startup", "--python-exit-code", "1"]
     assert blender[5] == "--python-expr" and blender[7:] == ["--", *argv]
-    assert repr(str(background.ROOT)) in blender[6] and "child_main('Render Lesson', True)" in blender[6]
+    bootstrap = background.ROOT / "qd_addon" / "bootstrap.py"  # the package by its location, no sys.path edit
+    assert repr(str(bootstrap)) in blender[6] and "sys.path" not in blender[6] and bootstrap.is_file()
+    assert "child_main('Render Lesson', True)" in blender[6]
     module = background.child_command(argv, "Render Lesson", binary="", every_frame=False)
     assert module[:2] == [sys.executable, "-c"] and module[3:] == ["--", *argv]
     assert "child_main('Render Lesson', False)" in module[2]
