@@ -1,13 +1,37 @@
-"""Registration: register, unregister and register again in one process, leaving nothing behind."""
+"""Registration: register, unregister and register again in one process, leaving nothing behind.
+
+What is registered is read from Blender itself (each class's ``is_registered``, the types
+``bpy.types`` lists), against every Blender class qd's modules define (found by walking
+``bpy_struct``'s subclasses after importing every module): no list of classes is copied here.
+"""
+
+import importlib
+import pkgutil
 
 import bpy
 
 import qd_addon
-from qd_addon import follow_updates, handlers, properties
-from qd_addon.ui import interactive, operators, overlay, panel, render_lesson
+from qd_addon import follow_updates, handlers
+from qd_addon.ui import operators, overlay, render_lesson
 
-CLASSES = properties.CLASSES + operators.CLASSES + interactive.CLASSES + panel.CLASSES + render_lesson.CLASSES
-CLASS_NAMES = [cls.__name__ for cls in CLASSES]
+
+def qd_classes():
+    """Every Blender class (a subclass of ``bpy_struct``: operators, panels, property groups...)
+    that a module of qd_addon defines, every module imported."""
+    for module in pkgutil.walk_packages(qd_addon.__path__, qd_addon.__name__ + "."):
+        importlib.import_module(module.name)
+    found, stack = set(), [bpy.types.bpy_struct]
+    while stack:  # bounded: Blender's class tree is finite and each class is expanded once
+        for subclass in stack.pop().__subclasses__():
+            if subclass not in found:
+                found.add(subclass)
+                stack.append(subclass)
+    return {cls for cls in found if cls.__module__.split(".")[0] == qd_addon.__name__}
+
+
+def qd_types():
+    """The names ``bpy.types`` lists for qd (its operators' and panels' idnames)."""
+    return {name for name in dir(bpy.types) if name.startswith("QD_")}
 
 
 def our_handlers():
@@ -19,8 +43,10 @@ def our_handlers():
 
 def registered():
     return {
-        "classes": [cls.__name__ for cls in CLASSES if cls.is_registered],
-        "property": hasattr(bpy.types.Object, "qd"),
+        "classes": sorted(cls.__name__ for cls in qd_classes() if cls.is_registered),
+        "types": sorted(qd_types()),
+        "object settings": (hasattr(bpy.types.Object, "qd"), hasattr(bpy.types.Object, "qd_dirac")),
+        "flips": hasattr(bpy.types.Scene, "qd_flips"),
         "handlers": len(our_handlers()),
         "menu": operators.menu_add in bpy.types.VIEW3D_MT_add._dyn_ui_initialize(),
         "render_menu": render_lesson.menu_render in bpy.types.TOPBAR_MT_render._dyn_ui_initialize(),
@@ -31,10 +57,16 @@ def registered():
 
 
 def test_register_unregister_register():
+    defined = sorted(cls.__name__ for cls in qd_classes())
+    assert {"QD_ObjectSettings", "QD_Flip", "QD_OT_attach_belt", "QD_OT_export_web_twin", "QD_PT_follow"} <= set(
+        defined
+    )
     on = registered()
-    assert on == {
-        "classes": CLASS_NAMES,
-        "property": True,
+    assert on["classes"] == defined  # every class qd defines, the follow and export classes among them
+    assert set(on["types"]) <= set(defined) and {"QD_OT_multiply", "QD_PT_demonstrator"} <= set(on["types"])
+    assert {key: value for key, value in on.items() if key not in ("classes", "types")} == {
+        "object settings": (True, True),
+        "flips": True,
         "handlers": 10,
         "menu": True,
         "render_menu": True,
@@ -45,7 +77,9 @@ def test_register_unregister_register():
     qd_addon.unregister()
     assert registered() == {
         "classes": [],
-        "property": False,
+        "types": [],
+        "object settings": (False, False),
+        "flips": False,
         "handlers": 0,
         "menu": False,
         "render_menu": False,
