@@ -126,6 +126,26 @@ class QD_PT_symmetry(_BeltSubpanel, bpy.types.Panel):
         label_lines(box, context, "q = " + quat.format_quaternion(q))
 
 
+#: The Belt Settings subpanel's fields of ``obj.qd``, in groups: the belt's shape; its regulation,
+#: pace and display.
+SETTINGS = (
+    ("samples", "half_width", "length", "thickness", "spine_method"),
+    (
+        "epsilon",
+        "s_max",
+        "belt_trick",
+        "multiply_seconds",
+        "hold_seconds",
+        "trick_seconds",
+        "reset_seconds",
+        "show_readout",
+        "readout_angles",
+        "show_axes",
+        "show_frame",
+    ),
+)
+
+
 class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):
     bl_label = "Belt Settings"
 
@@ -134,23 +154,11 @@ class QD_PT_settings(_BeltSubpanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
-        for name in ("samples", "half_width", "length", "thickness", "spine_method"):
-            layout.prop(settings, name)
-        layout.separator()
-        for name in (
-            "epsilon",
-            "s_max",
-            "belt_trick",
-            "multiply_seconds",
-            "hold_seconds",
-            "trick_seconds",
-            "reset_seconds",
-            "show_readout",
-            "readout_angles",
-            "show_axes",
-            "show_frame",
-        ):
-            layout.prop(settings, name)
+        for number, group in enumerate(SETTINGS):
+            if number:
+                layout.separator()
+            for name in group:
+                layout.prop(settings, name)
 
 
 class QD_PT_state(_BeltSubpanel, bpy.types.Panel):

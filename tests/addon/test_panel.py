@@ -96,33 +96,31 @@ def properties(calls):
     return [args[1] for name, args, _ in calls if name == "prop"]
 
 
+#: Settings of ``obj.qd`` that no subpanel shows as a field: the role, the links and the state
+#: another control sets (the tag, the sources a display or follower reads, the program and its
+#: recording: the main panel's buttons; q and w, tag_shape: the State and Symmetry subpanels',
+#: checked below).
+NOT_SETTINGS = {"rna_type", "name", "role", "tag", "paths_source", "ball_source", "follow_source", "follow_bone"}
+NOT_SETTINGS |= {"follow_space", "w", "q", "program", "record", "tag_shape"}
+
+
+def test_the_settings_subpanel_shows_every_setting_once(belt):
+    """The Belt Settings subpanel draws its own field list (``panel.SETTINGS``), a separator
+    between its groups, each field a property of ``obj.qd`` drawn on the belt's settings; with
+    what other controls set, that is every property the settings' class has."""
+    assert panel.QD_PT_settings.poll(bpy.context)
+    calls = draw(panel.QD_PT_settings)
+    drawn = [name for name, _, _ in calls if name in ("prop", "separator")]
+    assert drawn == ["prop"] * len(panel.SETTINGS[0]) + ["separator"] + ["prop"] * len(panel.SETTINGS[1])
+    shown = properties(calls)
+    assert shown == [name for group in panel.SETTINGS for name in group] and len(set(shown)) == len(shown)
+    assert all(args[0] == belt.qd for name, args, _ in calls if name == "prop")
+    defined = {prop.identifier for prop in belt.qd.bl_rna.properties}
+    assert set(shown) <= defined and set(shown) | NOT_SETTINGS == defined, set(shown) ^ (defined - NOT_SETTINGS)
+
+
 @pytest.mark.parametrize(
-    "panel_class, shown",
-    [
-        (
-            panel.QD_PT_settings,
-            [
-                "samples",
-                "half_width",
-                "length",
-                "thickness",
-                "spine_method",
-                "epsilon",
-                "s_max",
-                "belt_trick",
-                "multiply_seconds",
-                "hold_seconds",
-                "trick_seconds",
-                "reset_seconds",
-                "show_readout",
-                "readout_angles",
-                "show_axes",
-                "show_frame",
-            ],
-        ),
-        (panel.QD_PT_state, ["q"] * 4 + ["w"] * 3),
-        (panel.QD_PT_symmetry, ["tag_shape"]),
-    ],
+    "panel_class, shown", [(panel.QD_PT_state, ["q"] * 4 + ["w"] * 3), (panel.QD_PT_symmetry, ["tag_shape"])]
 )
 def test_subpanels_show_their_settings(belt, panel_class, shown):
     assert panel_class.poll(bpy.context)
