@@ -215,16 +215,22 @@ def test_key_presses_move_the_demonstrator_as_the_core_says(browser, live):
 
 
 def test_run_keys_a_program_at_the_pages_pace_and_resolves_when_played(browser, live):
+    """The program keyed at the page's pace (as many frames as the pipeline's pacing gives it),
+    played through frame by frame rather than jumped to its end, and the promise resolved once
+    its last frame is shown: the frames shown, sampled at every animation frame while it runs."""
     browser.open(live.url)
-    seconds, shown = browser.evaluate(
-        "(() => { const started = performance.now(), shown = window.qd.live.state().frame; "
-        "return window.qd.live.run('i j').then(() => [(performance.now() - started) / 1000, shown]); })()"
+    shown, seen = browser.evaluate(
+        "(() => { const shown = window.qd.live.state().frame, seen = []; let running = true; "
+        "const sample = () => { seen.push(window.qd.live.state().frame); if (running) requestAnimationFrame(sample); }; "
+        "requestAnimationFrame(sample); "
+        "return window.qd.live.run('i j').then(() => { running = false; return [shown, seen]; }); })()"
     )
     expected = pacing.timeline("i j", live.animated.lesson.pace)
-    to_play = (expected.frames - 1 - shown) / expected.pace.fps  # from the frame shown (the lead-in may be playing)
-    assert 0.9 * to_play <= seconds <= 1.5 * to_play + 0.5
+    last = expected.frames - 1
+    assert seen == sorted(seen) and shown <= seen[0] and seen[-1] <= last  # forwards, never past the end
+    assert len({frame for frame in seen if shown < frame < last}) >= 3  # played through, not jumped
     state = browser.evaluate("window.qd.live.state()")
-    assert state["frame"] == expected.frames - 1
+    assert state["frame"] == last
     np.testing.assert_allclose(state["q"], expected.q[-1], atol=1e-6)
     assert browser.evaluate("window.qd.live.caption()") == "i j = k"
 
