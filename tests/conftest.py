@@ -58,3 +58,14 @@ def pytest_ignore_collect(collection_path, config):
         return None
     named = [(config.invocation_params.dir / arg.split("::")[0]).resolve() for arg in config.args]
     return not any(path == collection_path or collection_path in path.parents for path in named) or None
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """A skip is a failure: nothing is skipped (CONTRIBUTING, "Standards for tests"); a test
+    that needs what is missing fails, saying what."""
+    outcome = yield
+    report = outcome.get_result()
+    if report.skipped and not hasattr(report, "wasxfail"):
+        report.outcome = "failed"
+        report.longrepr = f"skipped, which no test may be: {report.longrepr}"

@@ -29,9 +29,10 @@ def read_png(path):
 
 @pytest.fixture
 def small_disk(tmp_path):
-    """A real 2 MB file system (tmpfs), unmounted at the end; skipped, saying why, where mounting is
-    refused. Where the tests cannot mount one (Windows), QD_SMALL_DISK names an empty one that
-    their runner mounted (scripts/windows_wine.sh), emptied again at the end."""
+    """A real 2 MB file system (tmpfs), unmounted at the end. Mounting needs root, as the real-binary
+    and Windows suites do (CI runs as root); where it is refused the test fails, saying why, rather
+    than skipping. Where the tests cannot mount one (Windows), QD_SMALL_DISK names an empty one
+    that their runner mounted (scripts/windows_wine.sh), emptied again at the end."""
     given = os.environ.get("QD_SMALL_DISK")
     if given:
         disk = Path(given)
@@ -49,7 +50,7 @@ def small_disk(tmp_path):
         ["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(disk)], capture_output=True, text=True
     )
     if mounted.returncode != 0:
-        pytest.skip(f"cannot mount a small tmpfs (needs root): {mounted.stderr.strip()}")
+        pytest.fail(f"cannot mount a small tmpfs (needs root, or QD_SMALL_DISK): {mounted.stderr.strip()}")
     yield disk
     subprocess.run(["umount", str(disk)], check=True)
 
