@@ -34,6 +34,9 @@ import stat
 import struct
 import sys
 import zlib
+from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
+from types import FrameType
 
 from . import system
 
@@ -48,9 +51,14 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PNG_CHANNELS = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}  # colour type: samples a pixel
 STOPPING = (signal.SIGINT, signal.SIGTERM, *filter(None, [getattr(signal, "SIGBREAK", None)]))  # Ctrl+Break
 
-_live = set()  # this run's temporaries, removed on failure or a signal
-_held = {}  # the locks this run holds: {lock file: (descriptor, shared)}, removed by their last holder
-_pending = None  # inside ``together``: (temporary, final, rename) for each output waiting to be renamed
+Handler = Callable[[int, FrameType | None], object] | int | None  # what signal.signal returns and takes back
+_live: set[Path] = set()  # this run's temporaries, removed on failure or a signal
+_held: dict[
+    Path, tuple[int, bool]
+] = {}  # the locks this run holds: {lock file: (descriptor, shared)}, removed by their last holder
+_pending: list[tuple[Path, Path, Callable[[], None], list[Path]]] | None = (
+    None  # inside ``together``: (temporary, final, rename, files) for each output waiting
+)
 
 
 class OutputInUse(Exception):
@@ -78,12 +86,12 @@ def _longest_temporary_name(final):
     return f"{TEMPORARY}{HOST}.{'9' * PID_DIGITS}.{'0' * 8}{final.suffix}"
 
 
-def temporary_name_length(final):
+def temporary_name_length(final: Path) -> int:
     """The most bytes a temporary's name for ``final`` takes (the longest process id)."""
     return len(os.fsencode(_longest_temporary_name(final)))
 
 
-def temporary(final, folder=False, within=None):
+def temporary(final: Path, folder: bool = False, within: Path | None = None) -> Path:
     """A fresh temporary beside ``final`` (or in ``within``), created now, exclusively and not
     through a link: an empty file, or with ``folder`` an empty folder; registered for removal."""
     path = _fresh_name(final, within)
@@ -95,7 +103,7 @@ def temporary(final, folder=False, within=None):
     return path
 
 
-def discard(path):
+def discard(path: Path) -> None:
     """Remove a temporary (a file or a folder) if it exists, and forget it."""
     with contextlib.suppress(FileNotFoundError):
         if path.is_dir() and not system.is_link(path):
@@ -106,7 +114,7 @@ def discard(path):
 
 
 @contextlib.contextmanager
-def writing(final, folder=False, within=None):
+def writing(final: Path, folder: bool = False, within: Path | None = None) -> Iterator[Path]:
     """A temporary beside ``final`` (see ``temporary``) for the block to write, check and
     ``replace``; any failure there becomes WriteFailed naming ``final`` and the cause (a full
     disk named as such, whoever reports it), and the temporary is removed (as it is after the
@@ -162,7 +170,7 @@ def _plain(found, test=stat.S_ISREG):
     return test(found.st_mode) and not system.is_link_stat(found)
 
 
-def check_in_the_way(final):
+def check_in_the_way(final: Path) -> None:
     """NotOurs unless ``final`` is missing or a plain file (a previous output, replaced whole):
     a folder, a link, a device or a pipe there is not a run's to replace. OutputInUse for a file
     that another program holds open where that keeps it from being replaced (Windows)."""
@@ -173,7 +181,7 @@ def check_in_the_way(final):
         raise OutputInUse(f"{final} is open in another program, and Windows replaces no open file: close it")
 
 
-def check_folder(folder, ours, whole):
+def check_folder(folder: Path, ours: Callable[[str], bool], whole: bool) -> None:
     """NotOurs unless the folder output ``folder`` is missing or a folder where every entry whose
     name ``ours`` matches (what the run writes) is a plain file and, for a ``whole`` run (which
     replaces the folder), there is nothing else but temporaries of runs."""
@@ -205,7 +213,7 @@ WINDOWS_DEVICES = {
 WINDOWS_FORBIDDEN = re.compile(r'[<>:"/\\|?*\x00-\x1f]')
 
 
-def name_problem(name):
+def name_problem(name: str) -> str | None:
     """Why Windows cannot hold a file or folder named ``name``, or would take it for something
     else, in words; None for a name it holds as it is. Its forbidden characters (``<>:"/\\|?*``
     and the control characters: ``a:b`` would be a stream of the file ``a``), a dot or a space at
@@ -222,7 +230,7 @@ def name_problem(name):
     return None
 
 
-def check_names(path):
+def check_names(path: Path) -> None:
     """ValueError naming the first name that writing ``path`` would create (its own, and each
     folder on the way that is missing) which Windows cannot hold (``name_problem``), on every
     system: on Windows it would fail or become something else, and from elsewhere it could not be
@@ -238,12 +246,13 @@ def check_names(path):
             raise ValueError(f"{path}: the name {name!r} {problem}: choose another")
 
 
-def check_lengths(final, folder=False, within=None, inner=0):
+def check_lengths(final: Path, folder: bool = False, within: Path | None = None, inner: int = 0) -> None:
     """ValueError unless the paths a run makes for the output ``final`` fit the system's limit
     (``system.path_limit``; on Windows MAX_PATH unless long paths are enabled): ``final`` itself,
     its lock, its temporary (made in ``within``, by default beside it), and for a ``folder``
     (holding names of ``inner`` characters) the names inside both and its name aside."""
-    files, folders = [lock_path(final)], []
+    files: list[str | Path] = [lock_path(final)]
+    folders: list[str | Path] = []
     temporary = os.path.join(within or final.parent, _longest_temporary_name(final))
     if folder:
         folders += [final, temporary, _beside(final, ASIDE)]
@@ -277,7 +286,7 @@ def _what(found):
     return next((name for test, name in kinds if test(found.st_mode)), "a device, pipe or socket")
 
 
-def discard_all():
+def discard_all() -> None:
     """Remove this run's temporaries and let go of its locks (removing their files)."""
     for path in list(_live):
         with contextlib.suppress(OSError):
@@ -287,7 +296,7 @@ def discard_all():
             _release(path)
 
 
-def remove_dead_temporaries(folder):
+def remove_dead_temporaries(folder: Path) -> None:
     """Remove the temporaries in ``folder`` made on this machine by a process that is gone, and lock
     files nobody holds."""
     with contextlib.suppress(FileNotFoundError), os.scandir(folder) as entries:
@@ -310,7 +319,7 @@ def _beside(final, prefix):
     return final.parent / name
 
 
-def lock_path(final):
+def lock_path(final: Path) -> Path:
     """The lock file's path for ``final``: its name, or a digest of it where that would be too long."""
     return _beside(final, LOCK)
 
@@ -382,7 +391,7 @@ def _release(path):
 
 
 @contextlib.contextmanager
-def claimed(final, shared=False):
+def claimed(final: Path, shared: bool = False) -> Iterator[None]:
     """Hold ``final``'s lock for the block (its folder created if missing, and removed again if
     left empty, as is a folder something re-created in its place during the block); the dead
     runs' temporaries beside it, and in it if it is a folder, are removed first. OutputInUse
@@ -420,12 +429,12 @@ def _remove_if_recreated(folder, before):
             folder.rmdir()
 
 
-def signals_held():
+def signals_held() -> contextlib.AbstractContextManager[None]:
     """SIGINT and SIGTERM wait until the block is done (renames are never left half-way)."""
     return system.signals_held(STOPPING)
 
 
-def stop_on_signals(program):
+def stop_on_signals(program: str) -> dict[int, Handler]:
     """SIGINT and SIGTERM (and Windows' Ctrl+Break): remove this run's temporaries and locks, say
     so, exit 128 + the signal.
 
@@ -445,7 +454,7 @@ def stop_on_signals(program):
     return {number: signal.signal(number, stop) for number in STOPPING}
 
 
-def restore_signals(previous):
+def restore_signals(previous: dict[int, Handler]) -> None:
     """Put back the handlers ``stop_on_signals`` replaced (for callers in the same process). A
     handler that was not set from Python (None: Blender's own, in the binary) cannot be put back
     from Python; the default takes its place."""
@@ -453,14 +462,14 @@ def restore_signals(previous):
         signal.signal(number, signal.SIG_DFL if handler is None else handler)
 
 
-def replace(new, final):
+def replace(new: Path, final: Path) -> None:
     """Rename the checked ``new`` (a file or a folder) over ``final``: now, or inside ``together``
     at its end. A folder is swapped in one step where the system can swap two names (it is then
     never missing), else through a name aside (``_swap_through_aside``); what ``final`` held is removed."""
     _commit(new, final, lambda: _rename_over(new, final), [final])
 
 
-def replace_each(new, names, folder):
+def replace_each(new: Path, names: Iterable[str], folder: Path) -> None:
     """Rename the checked files ``names`` from the temporary folder ``new`` (made in ``folder``
     where it exists: the same file system) into ``folder`` (made if missing), one by one,
     leaving its other files: now, or inside ``together`` at its end."""
@@ -475,7 +484,7 @@ def replace_each(new, names, folder):
 
 
 @contextlib.contextmanager
-def together():
+def together() -> Iterator[None]:
     """Outputs replaced in the block are renamed into place at its end, all of them, and only if
     the whole block succeeded: a failed output never leaves the run's other outputs half-new.
     Inside another ``together`` block, the outer one renames them."""
@@ -570,7 +579,7 @@ def _finish_swap(final):
             shutil.rmtree(aside)
 
 
-def check_png(path, size=None):
+def check_png(path: Path, size: tuple[int, int] | None = None) -> None:
     """Damaged unless ``path`` is a whole PNG: every chunk's checksum, IHDR first, the image
     data inflating to exactly its rows, IEND at the end, and (width, height) == ``size`` if given."""
     data = path.read_bytes()
@@ -598,6 +607,8 @@ def check_png(path, size=None):
         elif kind == b"IEND":
             break
         at += 12 + length
+    if header is None:
+        raise Damaged("the PNG has no IHDR chunk")
     width, height, depth, colour, _, _, interlace = header
     row = 1 + (width * PNG_CHANNELS.get(colour, 0) * depth + 7) // 8
     if interlace or not inflate.eof or inflated != height * row:
@@ -611,7 +622,7 @@ ZSTD_SEEK_TABLE_FOOTER = 0x8F92EAB1  # zstd's seekable format, as Blender writes
 ZSTD_SKIPPABLE = 0x184D2A5E
 
 
-def check_blend_structure(path):
+def check_blend_structure(path: Path) -> None:
     """Damaged unless ``path`` is a whole .blend: uncompressed, it starts with BLENDER and ends
     with the ENDB block's header; zstd-compressed, its seek table (the last frame) accounts for every byte.
     Blender's own reader accepts a file missing its tail, so this is checked from the bytes."""

@@ -21,7 +21,9 @@ import os
 import signal
 import stat
 import threading
+from collections.abc import Iterable, Iterator
 
+StrPath = str | os.PathLike[str]  # a path as the functions here take it
 NOFOLLOW = getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
 NAME_SURROGATE = (
     0x20000000  # the bit of a reparse tag that makes it a link to another name (a symbolic link, a junction)
@@ -124,7 +126,7 @@ else:
         KERNEL32.UnlockFileEx(msvcrt.get_osfhandle(descriptor), 0, 1, 0, ctypes.byref(overlapped))
 
 
-def open_new(path):
+def open_new(path: StrPath) -> int:
     """A descriptor (read and write) of a new, empty file at ``path``, made by this call or
     FileExistsError: never through a link at the name (a dangling one included)."""
     if WINDOWS:
@@ -132,7 +134,7 @@ def open_new(path):
     return os.open(path, os.O_RDWR | os.O_CREAT | os.O_EXCL | NOFOLLOW, 0o644)
 
 
-def open_existing(path):
+def open_existing(path: StrPath) -> int:
     """A descriptor (read and write) of what is at ``path``, never followed through a link:
     OSError for a link on POSIX (ELOOP); on Windows the link itself is opened (``is_link_stat`` of
     its ``os.fstat`` says so). FileNotFoundError if nothing is there."""
@@ -141,7 +143,7 @@ def open_existing(path):
     return os.open(path, os.O_RDWR | NOFOLLOW | getattr(os, "O_NONBLOCK", 0))
 
 
-def is_link_stat(found):
+def is_link_stat(found: os.stat_result) -> bool:
     """Whether the ``os.stat_result`` ``found`` (from lstat or fstat, or a folder entry's stat
     without following links) is a link: a symbolic link, or on Windows any reparse point that
     names another place (a junction, a mount point). Other reparse points (a file kept in the
@@ -154,7 +156,7 @@ def is_link_stat(found):
     return tag == 0 or bool(tag & NAME_SURROGATE)
 
 
-def is_link(path):
+def is_link(path: StrPath) -> bool:
     """Whether ``path`` is a link (``is_link_stat``); False if nothing is there."""
     try:
         return is_link_stat(os.lstat(path))
@@ -162,7 +164,7 @@ def is_link(path):
         return False
 
 
-def in_use(path):
+def in_use(path: StrPath) -> bool:
     """Whether another program holds the file ``path`` open in a way that keeps it from being
     replaced or removed (Windows: opened without FILE_SHARE_DELETE, as most programs open a file
     they play or show); never on POSIX, which replaces and removes open files. False for a
@@ -171,12 +173,12 @@ def in_use(path):
         return False
     handle = KERNEL32.CreateFileW(str(path), DELETE, SHARE_ALL, None, OPEN_EXISTING, FILE_FLAG_OPEN_REPARSE_POINT, None)
     if handle in (None, INVALID_HANDLE):
-        return ctypes.get_last_error() == ERROR_SHARING_VIOLATION
+        return ctypes.get_last_error() == ERROR_SHARING_VIOLATION  # type: ignore[attr-defined]  # Windows only (as typed)
     KERNEL32.CloseHandle(handle)
     return False
 
 
-def lock(descriptor, shared=False):
+def lock(descriptor: int, shared: bool = False) -> None:
     """Lock the open file ``descriptor`` (shared: together with other shared holders) until it is
     closed or ``unlock``; BlockingIOError at once if another holder keeps it from us."""
     if WINDOWS:
@@ -185,7 +187,7 @@ def lock(descriptor, shared=False):
     fcntl.flock(descriptor, (fcntl.LOCK_SH if shared else fcntl.LOCK_EX) | fcntl.LOCK_NB)
 
 
-def sole_holder(descriptor):
+def sole_holder(descriptor: int) -> bool:
     """Make this process's shared lock on ``descriptor`` exclusive if nobody else holds it: True;
     False if another holder does (the lock may then be given up: this is for letting go)."""
     if WINDOWS:
@@ -197,7 +199,7 @@ def sole_holder(descriptor):
     return True
 
 
-def remove_held(descriptor, path):
+def remove_held(descriptor: int, path: StrPath) -> None:
     """Remove the lock file ``path`` that this process holds through ``descriptor``, and close it.
     POSIX removes it first, so that nobody wins a lock on a file no longer at its name (a new
     holder checks that its file is still there). Windows removes no open file: it is closed
@@ -214,12 +216,12 @@ def remove_held(descriptor, path):
         os.close(descriptor)
 
 
-def alive(pid):
+def alive(pid: int) -> bool:
     """Whether the process ``pid`` is running (on this machine), asked without sending it anything."""
     if WINDOWS:
         handle = KERNEL32.OpenProcess(PROCESS_QUERY_LIMITED_INFORMATION, False, pid)
         if not handle:
-            return ctypes.get_last_error() == ERROR_ACCESS_DENIED  # another user's live process
+            return ctypes.get_last_error() == ERROR_ACCESS_DENIED  # another user's live process  # type: ignore[attr-defined]  # Windows only (as typed)
         try:
             code = wintypes.DWORD()
             return bool(KERNEL32.GetExitCodeProcess(handle, ctypes.byref(code))) and code.value == STILL_ACTIVE
@@ -234,7 +236,7 @@ def alive(pid):
     return True
 
 
-def exchange(first, second):
+def exchange(first: StrPath, second: StrPath) -> bool:
     """Swap the names ``first`` and ``second`` in one step: True; False where the system (or the
     file system) cannot: Windows, a Linux before renameat2, NFS. OSError for another failure."""
     libc = _libc()
@@ -259,7 +261,7 @@ def exchange(first, second):
 
 
 @contextlib.contextmanager
-def signals_held(numbers):
+def signals_held(numbers: Iterable[int]) -> Iterator[None]:
     """The signals ``numbers`` wait until the block is done: blocked (POSIX), or on Windows, which
     has no signal mask, caught by a handler of this block's and given, after it, to the Python
     handler they would have reached (a handler set from C, which Python cannot put back, is left
@@ -275,8 +277,8 @@ def signals_held(numbers):
         yield
         return
     caught = []
-    previous = {number: signal.getsignal(number) for number in numbers}
-    previous = {number: handler for number, handler in previous.items() if callable(handler)}
+    set_from_python = {number: signal.getsignal(number) for number in numbers}
+    previous = {number: handler for number, handler in set_from_python.items() if callable(handler)}
     for number in previous:
         signal.signal(number, lambda number, _frame: caught.append(number))
     try:
@@ -288,13 +290,13 @@ def signals_held(numbers):
             previous[number](number, None)
 
 
-def path_limit(folder=None):
+def path_limit(folder: StrPath | None = None) -> tuple[int, int]:
     """(the longest path of a file, of a folder) this system takes, counted as ``path_length``
     counts: on Windows 259 and 247 characters (MAX_PATH) unless long paths are enabled for this
     process (``RtlAreLongPathsEnabled``: the system's setting and the program's manifest); on
     POSIX the file system's PATH_MAX at ``folder``, less its NUL."""
     if WINDOWS:
-        ntdll = ctypes.WinDLL("ntdll")
+        ntdll = ctypes.WinDLL("ntdll")  # type: ignore[attr-defined]  # Windows only (as typed)
         enabled = getattr(ntdll, "RtlAreLongPathsEnabled", None)
         if enabled is not None and enabled():
             return WINDOWS_LONG_PATH_MAX, WINDOWS_LONG_PATH_MAX
@@ -306,7 +308,7 @@ def path_limit(folder=None):
     return longest, longest
 
 
-def path_length(path):
+def path_length(path: StrPath) -> int:
     """The length of ``path`` as the system counts it: UTF-16 code units on Windows, bytes elsewhere."""
     text = os.fspath(path)
     return len(text.encode("utf-16-le")) // 2 if WINDOWS else len(os.fsencode(text))

@@ -320,7 +320,7 @@ def parse(text: str) -> list[AnyMove]:
         more = f" (and {len(problems) - 5} more)" if len(problems) > 5 else ""
         raise ValueError(f"{'; '.join(problems[:5])}{more}; {SYNTAX}")
     if caption is not None or added is not None:
-        raise ValueError(f"the program ends with a caption ({shown(caption or added)}) and no move for it")
+        raise ValueError(f"the program ends with a caption ({shown(caption or added or '')}) and no move for it")
     return moves
 
 
