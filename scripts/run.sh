@@ -4,6 +4,7 @@
 #   bash scripts/run.sh test  [pytest options]         the test suite, a worker process a core
 #   bash scripts/run.sh build                          the extension zip, in dist/
 #   bash scripts/run.sh lint                           ruff: lint and format check
+#   bash scripts/run.sh typecheck                      mypy on the floors without bpy (pyproject.toml)
 # QD_REQUIREMENTS picks another pinned toolchain (requirements-bpy4.2.txt: Blender 4.2 LTS,
 # requirements-bpy5.3.txt: Blender 5.3...); each requirements file gets a virtual environment
 # of its own, made with the Python its first line names ("# python: 3.13"), found on PATH or
@@ -78,5 +79,6 @@ case "$job" in
     test) exec "$venv/bin/python" -m pytest -n auto --dist worksteal "$@" ;;  # a worker a core; -n 0 for one process
     build) exec "$venv/bin/python" scripts/build_extension.py "$@" ;;
     lint) "$venv/bin/python" -m ruff check "$@" . && exec "$venv/bin/python" -m ruff format --check "$@" . ;;
-    *) echo "usage: bash scripts/run.sh movie|test|build|lint [options]" >&2; exit 2 ;;
+    typecheck) exec "$venv/bin/python" -m mypy "$@" ;;
+    *) echo "usage: bash scripts/run.sh movie|test|build|lint|typecheck [options]" >&2; exit 2 ;;
 esac
