@@ -1,9 +1,10 @@
 """The Blender add-on: properties, the frame handlers, operators and the N-panel.
 
-The layers, each a package whose docstring says what it may import: ``system`` (what the
-safe writes ask of Windows and POSIX) and ``safe_write`` (outputs that never lie) on the
-ground floor; ``core`` (the paper's mathematics) and ``presentation`` (how it is shown), both
-pure numpy; ``blender`` (small bpy helpers); ``kinds`` (the driven objects); ``handlers``,
+The layers, each a package whose docstring says what it may import: ``bootstrap`` (this
+package imported by its location, for ``blender -b -P``), ``system`` (what the safe writes ask
+of Windows and POSIX) and ``safe_write`` (outputs that never lie) on the ground floor; ``core``
+(the paper's mathematics) and ``presentation`` (how it is shown), both pure numpy; ``blender``
+(small bpy helpers); ``kinds`` (the driven objects); ``follow_updates``; ``handlers``,
 ``properties`` and ``timeline``; ``exports`` (web pages); ``pipeline`` (the lesson renderer);
 ``ui`` on top. ``register()`` also registers the command line, ``blender --command qd``
 (``pipeline.command``). Nothing here imports bpy until ``register()``, so ``qd_addon.core``
@@ -12,13 +13,14 @@ imports anywhere.
 
 
 def _classes():
-    from . import properties
+    """The interface's classes, registered in this order; the settings' classes
+    (``properties.CLASSES``) are registered by ``properties.register()``, which the pipeline also
+    calls where the add-on is not enabled (``pipeline.scene.ensure_registered``)."""
     from .exports import web_export
     from .ui import follow, interactive, operators, panel, render_lesson
 
     return (
-        properties.CLASSES
-        + operators.CLASSES
+        operators.CLASSES
         + interactive.CLASSES
         + panel.CLASSES
         + render_lesson.CLASSES
@@ -59,9 +61,9 @@ def register():
     from . import handlers, properties
     from .ui import follow, overlay
 
+    properties.register()
     for cls in _classes():
         bpy.utils.register_class(cls)
-    properties.register()
     follow.register()
     handlers.register()
     overlay.register()
@@ -84,6 +86,6 @@ def unregister():
     overlay.unregister()
     handlers.unregister()
     follow.unregister()
-    properties.unregister()
     for cls in reversed(_classes()):
         bpy.utils.unregister_class(cls)
+    properties.unregister()
