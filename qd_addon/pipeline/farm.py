@@ -39,6 +39,7 @@ ENTRIES = {"farm_chunk.py": "farm_chunk", "render_movie.py": "render"}  # a step
 ENTRY = '''"""A qd render-farm bundle's {script}: runs qd_addon.pipeline.{module}, carried beside it."""
 
 import runpy
+import sys
 import warnings
 from pathlib import Path
 
