@@ -183,9 +183,10 @@ def check_lesson(chroot, movie, size, fps):
     and SRT subtitles beside it, the same cues, the last ending with the movie."""
     frames, width, height = chroot.probe(movie)
     assert (width, height) == size and frames > fps
-    vtt, srt = cues(movie.with_suffix(".vtt")), cues(movie.with_suffix(".srt"))
+    subtitles = movie.parent / "captions" / movie.stem  # where no player loads them by itself
+    vtt, srt = cues(subtitles.with_suffix(".vtt")), cues(subtitles.with_suffix(".srt"))
     assert vtt == srt and len(vtt) >= 3
-    assert movie.with_suffix(".vtt").read_text(encoding="utf-8").startswith("WEBVTT\n")
+    assert subtitles.with_suffix(".vtt").read_text(encoding="utf-8").startswith("WEBVTT\n")
     assert abs(vtt[-1][1] - frames / fps) < 1 / fps
     marks = chapters_of(chroot, movie)
     assert len(marks) >= 2 and [title for _, title in marks] == chapter_titles(movie)
@@ -235,7 +236,11 @@ def test_the_installed_extension_renders_lessons_alone(chroot, tmp_path):
     assert chroot.run("/usr/bin/python3", "-c", system_engine).stdout.strip() == "None"  # the bundle's or none
     alone = {"user": user, "cwd": elsewhere, "alone": True, "env": {"HOME": str(tmp_path / "home")}}
     typed = chroot.blender("--command", "qd", "render", "--program", "i j", "--out", "x.mp4", **alone)
-    assert re.search(r"^wrote the movie x\.mp4 \(\d+ frames\) with its captions x\.vtt and x\.srt", typed.stdout, re.M)
+    assert re.search(
+        r"^wrote the movie x\.mp4 \(\d+ frames\) with its captions captions/x\.vtt and captions/x\.srt",
+        typed.stdout,
+        re.M,
+    )
     vtt, marks = check_lesson(chroot, elsewhere / "x.mp4", (1280, 720), 30)
     assert [text for _, _, text in vtt] == ["q = 1", "\u00d7 i", "q = i", "\u00d7 j", "i j = k"]
     assert [title for _, title in marks] == ["q = 1", "q = i", "i j = k"]
@@ -244,10 +249,10 @@ def test_the_installed_extension_renders_lessons_alone(chroot, tmp_path):
     voiced = chroot.blender(
         "--command", "qd", "render", "--program", "i j", "--voice", *small, "--out", "v.mp4", **alone
     )
-    assert re.search(r"its voice \(eSpeak NG 1\.52\.0 en-us\) and narration v-narration\.vtt", voiced.stdout), (
-        voiced.stdout
-    )
-    check_voice(elsewhere / "v.mp4", elsewhere / "v-narration.vtt")
+    assert re.search(
+        r"its voice \(eSpeak NG 1\.52\.0 en-us\) and narration captions/v-narration\.vtt", voiced.stdout
+    ), voiced.stdout
+    check_voice(elsewhere / "v.mp4", elsewhere / "captions" / "v-narration.vtt")
 
     for out in ("twin.html", "still.png"):  # a web twin (three.js from the extension) and a still
         chroot.blender(
@@ -263,10 +268,12 @@ def test_the_installed_extension_renders_lessons_alone(chroot, tmp_path):
     assert "Render Lesson: wrote the movie" in session.stdout
     assert result["bad"].startswith("Error: Program 'k q' is neither a preset") and "--program" not in result["bad"]
     check_lesson(chroot, elsewhere / "op" / "y.mp4", (160, 90), 8)
-    check_voice(elsewhere / "op" / "w.mp4", elsewhere / "op" / "w-narration.vtt")
-    assert sorted(p.name for p in elsewhere.rglob("*")) == [
-        *("op", "still.png", "twin.html", "twin.vtt", "v-narration.vtt", "v.mp4", "v.srt", "v.vtt"),
-        *("w-narration.vtt", "w.mp4", "w.srt", "w.vtt", "x.mp4", "x.srt", "x.vtt", "y.mp4", "y.srt", "y.vtt"),
+    check_voice(elsewhere / "op" / "w.mp4", elsewhere / "op" / "captions" / "w-narration.vtt")
+    assert sorted(p.relative_to(elsewhere).as_posix() for p in elsewhere.rglob("*")) == [
+        *("captions", "captions/twin.vtt", "captions/v-narration.vtt", "captions/v.srt", "captions/v.vtt"),
+        *("captions/x.srt", "captions/x.vtt", "op", "op/captions", "op/captions/w-narration.vtt"),
+        *("op/captions/w.srt", "op/captions/w.vtt", "op/captions/y.srt", "op/captions/y.vtt"),
+        *("op/w.mp4", "op/y.mp4", "still.png", "twin.html", "v.mp4", "x.mp4"),
     ]
 
 

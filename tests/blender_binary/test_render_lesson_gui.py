@@ -28,7 +28,8 @@ def test_render_lesson_renders_shows_its_progress_and_stops_with_esc(chroot, dis
         assert seen[f"{run}_status"] == f"Render Lesson: rendering frame {done} of {total}"
     # the first wrote the movie and its subtitles, and said so
     written = seen["run1_after"]
-    assert written["files"] == ["lesson.mp4", "lesson.srt", "lesson.vtt"] and written["movie"]
+    assert written["files"] == ["captions", "lesson.mp4"] and written["movie"]
+    assert sorted(p.name for p in (movie.parent / "captions").iterdir()) == ["lesson.srt", "lesson.vtt"]
     assert "Render Lesson: wrote the movie " + str(movie) in session.stdout
     frames, width, height = chroot.probe(movie)
     assert (width, height) == (320, 180) and frames > 24

@@ -35,8 +35,8 @@ def belt_mask(rgb):
 
 def test_a_movie_decodes_to_its_frames(chroot, tmp_path):
     movie = tmp_path / "i.mp4"
-    render(chroot, "--program", "i", "--frames", "1:30", "--out", movie)
-    assert chroot.probe(movie) == (30, 64, 36)
+    render(chroot, "--program", "i", "--fps", "10", "--frames", "1:45", "--out", movie)  # i reached at frame 41
+    assert chroot.probe(movie) == (45, 64, 36)
     frames = chroot.pixels(movie)
     assert np.abs(frames[0].astype(int) - frames[-1]).max() > 50  # the tag has turned
     # with its captions, and no temporaries left (encoded by Blender's sequencer: no imageio-ffmpeg here)
@@ -224,17 +224,17 @@ def test_hostile_inputs_are_refused_and_odd_frames_join_under_the_binary(chroot,
     import os
 
     os.mkfifo(tmp_path / "fifo.vtt")
-    (tmp_path / "lesson.vtt").write_text(
-        "WEBVTT\n\nNOTE mine\n\n00:00.000 --> 00:01.000\na &amp; b\n", encoding="utf-8"
-    )
-    before = (tmp_path / "lesson.vtt").read_bytes()
-    for narration, named in (("fifo.vtt", "it is a pipe"), ("lesson.vtt", "is also an output of this run")):
+    subtitles = tmp_path / "captions" / "lesson.vtt"  # the movie's own subtitles
+    subtitles.parent.mkdir()
+    subtitles.write_text("WEBVTT\n\nNOTE mine\n\n00:00.000 --> 00:01.000\na &amp; b\n", encoding="utf-8")
+    before = subtitles.read_bytes()
+    for narration, named in (("fifo.vtt", "it is a pipe"), ("captions/lesson.vtt", "is also an output of this run")):
         result = render(
             chroot, "--program", "i", "--narration", tmp_path / narration, "--out", tmp_path / "lesson.mp4", check=False
         )
         errors = [line for line in result.stdout.splitlines() if line.startswith("render_movie.py:")]
         assert result.returncode == 2 and len(errors) == 1 and named in errors[0], result.stdout
-    assert (tmp_path / "lesson.vtt").read_bytes() == before
+    assert subtitles.read_bytes() == before
     render(chroot, "--program", "i", "--fps", "4", "--out", tmp_path / "frames", size=(48, 27))
     render(chroot, "--join", tmp_path / "frames", "--out", tmp_path / "joined.mp4")
     assert chroot.probe(tmp_path / "joined.mp4") == (24, 48, 26)
