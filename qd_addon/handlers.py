@@ -1,8 +1,9 @@
 """The handlers: every driven object follows its keyed state on every frame, load, undo and render.
 
-Three kinds of object are driven, each a module with the interface of ``kinds.Kind``. A persistent ``frame_change_pre`` handler refreshes
-every driven object of the scene from the state at the new frame, read from the F-curves:
-before Blender evaluates a frame, the properties still hold the previous frame's values.
+The kinds of ``kinds.all_kinds()`` are driven, each a module with the interface of
+``kinds.Kind``. A persistent ``frame_change_pre`` handler refreshes every driven object of the
+scene from the state at the new frame, read from the F-curves: before Blender evaluates a
+frame, the properties still hold the previous frame's values.
 """
 
 import bpy

@@ -1,7 +1,14 @@
-"""The kinds of scene object qd drives, each a module with the interface of ``kinds.Kind``: the
-demonstrator (belt, tag, axes), the Dirac belts, the quaternion paths and the rotation ball, and
-the belt's frame arrows that a demonstrator draws. May import ``qd_addon.blender``, the core and the
-presentation; never the handlers, the interface or the exports.
+"""The kinds of scene object qd drives, each a module with the interface of ``Kind``, refreshed
+in the order of ``all_kinds()``. May import ``qd_addon.blender``, the core and the presentation;
+never the handlers, the interface or the exports.
+
+- ``demonstrator_rig``: the stand, belt and tag of figure 1
+- ``follower``: a demonstrator fed an animator's object's rotation (``follower.attach``)
+- ``dirac_rig``: Dirac belts in the hollow ball
+- ``paths_display``: quaternion paths on a sphere in the viewport
+- ``ball_display``: the rotation ball: the tag's rotations in the ball of radius pi
+- ``belt_frame``: the belt's frame arrows (figure 8), not a kind of its own: refreshed by the
+  demonstrator whose frame they show
 """
 
 from typing import Protocol, runtime_checkable
