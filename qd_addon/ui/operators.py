@@ -141,7 +141,7 @@ class QD_OT_multiply(_KeyingOperator, bpy.types.Operator):
 
 
 class QD_OT_reset(_KeyingOperator, bpy.types.Operator):
-    """Back to the 1 state with an untwisted belt, keyed at the next frame"""
+    """Back to the 1 state with an untwisted belt: the twist unwinds, animated and keyed from the current frame"""
 
     bl_idname = "qd.reset"
     bl_label = "Reset"
@@ -151,7 +151,7 @@ class QD_OT_reset(_KeyingOperator, bpy.types.Operator):
 
 
 class QD_OT_run_program(_KeyingOperator, bpy.types.Operator):
-    """Key a whole program of multiplications, such as "i j -k" (tokens i, j, k, -i, -j, -k, reset)"""
+    """Key a whole program, such as "i j -k hold:k:720" (tokens: i, j, k, -i, -j, -k, reset, trick, pause or pause:SECONDS, hold:AXIS:DEGREES; captions in quotes)"""
 
     bl_idname = "qd.run_program"
     bl_label = "Run Program"
