@@ -139,12 +139,17 @@ TONE_RATE = 22050
 def tone(path, seconds, rate=TONE_RATE, hertz=440.0):
     """A recording: a sine tone of ``seconds`` at ``rate`` samples a second, 16-bit mono WAV; its samples."""
     samples = (0.3 * 32767 * np.sin(2 * np.pi * hertz * np.arange(round(seconds * rate)) / rate)).astype(np.int16)
+    write_wav(path, samples, rate)
+    return samples
+
+
+def write_wav(path, samples, rate):
+    """16-bit mono ``samples`` at ``rate`` samples a second as the WAV file ``path``."""
     with wave.open(str(path), "wb") as out:
         out.setnchannels(1)
         out.setsampwidth(2)
         out.setframerate(rate)
-        out.writeframes(samples.tobytes())
-    return samples
+        out.writeframes(samples.astype(np.int16).tobytes())
 
 
 def sound_track(movie, rate=TONE_RATE):

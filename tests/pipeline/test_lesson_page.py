@@ -21,6 +21,7 @@ from qd_addon.exports import web_twin
 from qd_addon.pipeline import render, web
 from qd_addon.pipeline import scene as pipeline_scene
 from qd_addon.presentation import captions, pacing
+from tests.pipeline.conftest import write_wav
 from tests.pipeline.test_narration import PROGRAM, SPOKEN, recording  # noqa: F401 - the recording fixture
 
 TINY = ["--resolution", "64x36"]
@@ -72,11 +73,7 @@ def clicks(path, seconds=3.2):
     samples = np.zeros(int(seconds * CLICK_RATE), dtype=np.int16)
     for at in CLICKS:
         samples[int(at * CLICK_RATE) : int(at * CLICK_RATE) + 40] = 20000
-    with wave.open(str(path), "wb") as written:
-        written.setnchannels(1)
-        written.setsampwidth(2)
-        written.setframerate(CLICK_RATE)
-        written.writeframes(samples.tobytes())
+    write_wav(path, samples, CLICK_RATE)
     return seconds
 
 
