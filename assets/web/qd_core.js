@@ -277,9 +277,9 @@ const NUMBER = /^[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?$/;
 const SUPERSCRIPT_DIGITS = '\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079';
 const SUBSCRIPT_CHARACTERS = '\u2080\u2081\u2082\u2083\u2084\u2085\u2086\u2087\u2088\u2089'
   + '\u208a\u208b\u2090\u2091\u2092\u2093\u2095\u2096\u2097\u2098\u2099\u209a\u209b\u209c';
-/** program.CAPTION_CHARACTERS: printable ASCII, − × · °, superscript digits and subscripts. */
+/** program.CAPTION_CHARACTERS: printable ASCII, − × · ° π, superscript digits and subscripts. */
 export const CAPTION_CHARACTERS = new Set([...Array.from({ length: 95 }, (_, n) => String.fromCharCode(32 + n)),
-  '\u2212', '\u00d7', '\u00b7', '\u00b0', ...SUPERSCRIPT_DIGITS, ...SUBSCRIPT_CHARACTERS]);
+  '\u2212', '\u00d7', '\u00b7', '\u00b0', '\u03c0', ...SUPERSCRIPT_DIGITS, ...SUBSCRIPT_CHARACTERS]);
 const ESCAPES = { '\\': '\\\\', '\t': '\\t', '\n': '\\n', '\r': '\\r' };
 const hex = (code, digits) => code.toString(16).padStart(digits, '0');
 
@@ -860,71 +860,207 @@ export function acceptProgram(text, resolution, layout, demonstrator = new Demon
 
 // --- the readout (presentation/typeset.py's readout: the same glyphs at the same places) ------
 
-export function readoutGlyphs(w, layout) {
-  const { advances, script_scale: scriptScale, script_raise: scriptRaise, line_spacing: lineSpacing } = layout;
-  const advance = (character, style = 'regular') => advances[`${style} ${character}`];
-  const [fullOne, fullTwo] = readoutLines([0, 0, 1], advance, scriptScale, scriptRaise, lineSpacing);
-  const [one, two] = readoutLines(w, advance, scriptScale, scriptRaise, lineSpacing);
-  const last = two[two.length - 1], end = last.x + advance(last.character, last.style) * last.scale;
-  const blank = { character: ' ', style: 'regular', x: end, y: -lineSpacing, scale: 1 };
-  const blanks = fullOne.length + fullTwo.length - one.length - two.length;  // one glyph count for every state
-  return [...one, ...two, ...Array.from({ length: blanks }, () => ({ ...blank }))];
+/** Python's f"{value:.{digits}f}": the nearest decimal, an exact tie (a binary fraction) to even,
+ * where toFixed takes the one farther from zero. */
+function fixed(value, digits) {
+  const text = value.toFixed(digits), exact = value.toFixed(100);  // every digit of a double near 1
+  const point = exact.indexOf('.');
+  if (!/^50*$/.test(exact.slice(point + 1 + digits))) return text;
+  const towardZero = exact.slice(0, digits ? point + 1 + digits : point);
+  return Number(towardZero.slice(-1)) % 2 === 0 ? towardZero : text;
 }
+const pyRound = (value, digits) => Number(fixed(value, digits));  // Python's round(value, digits)
+const gcd = (a, b) => (b ? gcd(b, a % b) : a);
 
-// typeset.any_axis: the state prints as +-1 to `digits` decimals, so its exponential form names no axis
+/** quat.ANGLES: how an exponential form writes its angle. */
+export const ANGLES = ['radians', 'degrees'];
+const PI_LETTER = '\u03c0';
+
+// quat.any_axis: the state prints as +-1 to `digits` decimals, so its exponential form names no axis
 export function anyAxis(w, digits = 3) {
   const half = Math.hypot(...w), sine = half > 0 ? Math.sin(half) / half : 1;
   return Math.max(...w.map((c) => Math.abs(sine * c))) < 0.5 * 10 ** -digits;
 }
 
-function readoutLines(w, advance, scriptScale, scriptRaise, lineSpacing) {
-  let pen = { x: 0, glyphs: [] };
-  const put = (character, style = 'regular', y = 0, scale = 1) => {
-    pen.glyphs.push({ character, style, x: pen.x, y, scale });
-    pen.x += advance(character, style) * scale;
+/** quat.pi_fraction: [m, d] with m/d in lowest terms, 0 < m/d <= 1, d <= 6, when value prints to
+ * `decimals` places as m pi/d does; null otherwise. */
+export function piFraction(value, decimals = 3) {
+  const shown = pyRound(value, decimals);
+  for (let d = 1; d <= 6; d++) {
+    const m = roundHalfEven(shown * d / PI);
+    if (m > 0 && m <= d && gcd(m, d) === 1 && pyRound(m * PI / d, decimals) === shown) return [m, d];
+  }
+  return null;
+}
+
+/** quat.pi_text: 'π', 'π/2', '3π/4'. */
+export const piText = (m, d) => `${m !== 1 ? m : ''}${PI_LETTER}${d !== 1 ? `/${d}` : ''}`;
+
+/** quat.principal_axis: [index 0, 1 or 2 for i, j, k, sign] of a unit u that prints to `digits`
+ * places as +-i, +-j or +-k; null otherwise. */
+export function principalAxis(u, digits = 3) {
+  const components = u.map((c) => pyRound(c, digits));
+  const big = [0, 1, 2].filter((n) => components[n] !== 0);
+  if (big.length === 1 && Math.abs(components[big[0]]) === 1) return [big[0], components[big[0]] > 0 ? 1 : -1];
+  return null;
+}
+
+/** typeset.readout: the two lines of the readout of the belt state w (|w| <= pi), q and its
+ * exponential form with its angle in `angles` ("radians", as a class writes it, or "degrees"),
+ * as glyphs [{character, style, x, y, scale}], as many for every state (blanks after the end). */
+export function readoutGlyphs(w, layout, angles = 'radians') {
+  const advance = (character, style = 'regular') => layout.advances[`${style} ${character}`];
+  const [one, two] = readoutLines(w, 3, 4, angles, layout);
+  const last = two[two.length - 1], end = last.x + advance(last.character, last.style) * last.scale;
+  const blank = { character: ' ', style: 'regular', x: end, y: -layout.line_spacing, scale: 1 };
+  const blanks = readoutGlyphCount(layout) - one.length - two.length;
+  return [...one, ...two, ...Array.from({ length: blanks }, () => ({ ...blank }))];
+}
+
+let glyphCount = null;  // the count depends on the digits alone, not on the advances
+
+/** typeset._readout_glyph_count: as many glyphs as the longest form (an axis, not a principal
+ * one, in degrees or in radians with a multiple of pi). */
+function readoutGlyphCount(layout) {
+  if (glyphCount === null) {
+    const longest = [0, 5 * PI / 6 * 0.6, 5 * PI / 6 * 0.8];
+    glyphCount = Math.max(...[[0, 0, 1], longest].flatMap((w) => ANGLES.map((angles) => {
+      const [one, two] = readoutLines(w, 3, 4, angles, layout);
+      return one.length + two.length;
+    })));
+  }
+  return glyphCount;
+}
+
+/** typeset._Pen: glyphs set at a pen that advances by each glyph's width. */
+function makePen(layout) {
+  const at = { x: 0, glyphs: [] };
+  at.advance = (character, style = 'regular') => layout.advances[`${style} ${character}`];
+  at.put = (character, style = 'regular', y = 0, scale = 1) => {
+    at.glyphs.push({ character, style, x: at.x, y, scale });
+    at.x += at.advance(character, style) * scale;
   };
-  const signed = (value, digits, y = 0, scale = 1) => {  // the sign always shown: one width whatever the value
-    const text = Math.abs(value).toFixed(digits);
-    put(value < 0 && Number(text) !== 0 ? MINUS : '+', 'regular', y, scale);
-    for (const c of text) put(c, 'regular', y, scale);
-  };
-  const significant = (value, figures, y, scale) => {  // always `figures` digits and a point
-    let decimals = figures - 1;
-    while (decimals > 0 && Number(value.toFixed(decimals)) >= 10 ** (figures - decimals)) decimals -= 1;
-    const end = pen.x + (figures * advance('0') + advance('.')) * scale;
-    for (const c of value.toFixed(decimals)) put(c, 'regular', y, scale);
-    pen.x = end;
-  };
-  const sum = (values, units, digits, y = 0, scale = 1) => values.forEach((value, n) => {
+  return at;
+}
+
+/** typeset._signed: the sign always shown, so one width whatever the value; "+0.000" for a value rounding to 0. */
+function setSigned(at, value, digits, y = 0, scale = 1) {
+  const text = fixed(Math.abs(value), digits);
+  at.put(value < 0 && Number(text) !== 0 ? MINUS : '+', 'regular', y, scale);
+  for (const c of text) at.put(c, 'regular', y, scale);
+}
+
+/** typeset._significant: a number to `figures` significant digits, always the same width. */
+function setSignificant(at, value, figures, y = 0, scale = 1) {
+  let decimals = figures - 1;
+  while (decimals > 0 && pyRound(value, decimals) >= 10 ** (figures - decimals)) decimals -= 1;
+  const end = at.x + (figures * at.advance('0') + at.advance('.')) * scale;
+  for (const c of fixed(value, decimals)) at.put(c, 'regular', y, scale);
+  at.x = end;
+}
+
+/** typeset._sum: ±a ± b i ± c j ..., the first sign shown, then "+" or "−" between spaced terms. */
+function setSum(at, values, units, digits, y = 0, scale = 1) {
+  values.forEach((value, n) => {
     if (n) {
-      const text = Math.abs(value).toFixed(digits);
-      pen.x += advance(' ') * scale;
-      put(value < 0 && Number(text) !== 0 ? MINUS : '+', 'regular', y, scale);
-      pen.x += advance(' ') * scale;
-      for (const c of text) put(c, 'regular', y, scale);
-    } else signed(value, digits, y, scale);
-    if (units[n]) put(units[n], 'bold', y, scale);
+      const text = fixed(Math.abs(value), digits);
+      at.x += at.advance(' ') * scale;
+      at.put(value < 0 && Number(text) !== 0 ? MINUS : '+', 'regular', y, scale);
+      at.x += at.advance(' ') * scale;
+      for (const c of text) at.put(c, 'regular', y, scale);
+    } else setSigned(at, value, digits, y, scale);
+    if (units[n]) at.put(units[n], 'bold', y, scale);
   });
-  const [x, y, z] = w, half = Math.hypot(x, y, z);
+}
+
+/** typeset._readout_lines: q = ±r ± x i ± y j ± z k, then = e^((theta/2)u) under its "=". */
+function readoutLines(w, digits, angleFigures, angles, layout) {
+  const [x, y, z] = w.map(Number), half = Math.hypot(x, y, z);
+  if (!(Number.isFinite(half) && half <= PI * (1 + 1e-12))) {
+    throw new RangeError(`a readout needs a finite geodesic with |w| <= pi, got ${JSON.stringify([x, y, z])}`);
+  }
+  if (!ANGLES.includes(angles)) throw new RangeError(`angles must be one of ${ANGLES.join(', ')}, got ${quoted(String(angles))}`);
   const sine = half > 0 ? Math.sin(half) / half : 1;
-  put('q'); pen.x += advance(' ');
-  const equalsAt = pen.x;
-  put('='); pen.x += advance(' ');
-  sum([Math.cos(half), sine * x, sine * y, sine * z], ['', 'i', 'j', 'k'], 3);
-  const lineOne = pen.glyphs;
-  pen = { x: equalsAt, glyphs: [] };
-  put('='); pen.x += advance(' ');
-  put('e');
-  put('(', 'regular', scriptRaise, scriptScale);
-  const noAxis = anyAxis(w, 3);
-  significant(noAxis ? (Math.cos(half) > 0 ? 0 : 360) : 2 * half * 180 / PI, 4, scriptRaise, scriptScale);
-  for (const c of '\u00b0/2)(') put(c, 'regular', scriptRaise, scriptScale);
+  let at = makePen(layout);
+  at.put('q'); at.x += at.advance(' ');
+  const equals = at.x;
+  at.put('='); at.x += at.advance(' ');
+  setSum(at, [Math.cos(half), sine * x, sine * y, sine * z], ['', 'i', 'j', 'k'], digits);
+  const lineOne = at.glyphs;
+  at = makePen(layout);
+  at.x = equals;
+  at.put('='); at.x += at.advance(' ');
+  at.put('e');
+  if (angles === 'degrees') degreesExponent(at, [x, y, z], half, digits, angleFigures, layout);
+  else radiansExponent(at, [x, y, z], half, digits, layout);
+  return [lineOne, at.glyphs.map((g) => ({ ...g, y: g.y - layout.line_spacing }))];
+}
+
+/** typeset._degrees_exponent: (theta°/2)(±u_x i ± u_y j ± u_z k), raised; "(any axis)" at ±1. */
+function degreesExponent(at, w, half, digits, angleFigures, layout) {
+  const raise = layout.script_raise, scale = layout.script_scale, noAxis = anyAxis(w, digits);
+  at.put('(', 'regular', raise, scale);
+  setSignificant(at, noAxis ? (Math.cos(half) > 0 ? 0 : 360) : 2 * half * (180 / PI), angleFigures, raise, scale);
+  for (const c of '\u00b0/2)(') at.put(c, 'regular', raise, scale);
   if (noAxis) {
     ['any', 'axis'].forEach((word, n) => {
-      if (n) pen.x += advance(' ') * scriptScale;
-      for (const c of word) put(c, 'regular', scriptRaise, scriptScale);
+      if (n) at.x += at.advance(' ') * scale;
+      for (const c of word) at.put(c, 'regular', raise, scale);
     });
-  } else sum([x / half, y / half, z / half], ['i', 'j', 'k'], 3, scriptRaise, scriptScale);
-  put(')', 'regular', scriptRaise, scriptScale);
-  return [lineOne, pen.glyphs.map((g) => ({ ...g, y: g.y - lineSpacing }))];
+  } else setSum(at, w.map((c) => c / half), ['i', 'j', 'k'], digits, raise, scale);
+  at.put(')', 'regular', raise, scale);
+}
+
+/** typeset._radians_exponent: theta/2 u, raised, as a class writes it: a multiple of pi as such,
+ * a principal axis by name ("−(π/2)k"), another in brackets; at ±1 "0u" or "πu", ", any axis u". */
+function radiansExponent(at, w, half, digits, layout) {
+  const raise = layout.script_raise, scale = layout.script_scale;
+  if (anyAxis(w, digits)) {
+    at.put(Math.cos(half) < 0 ? PI_LETTER : '0', 'regular', raise, scale);
+    at.put('u', 'regular', raise, scale);
+    at.put(',');
+    for (const word of ['any', 'axis', 'u']) {
+      at.x += at.advance(' ');
+      for (const c of word) at.put(c);
+    }
+    return;
+  }
+  const u = w.map((c) => c / half), principal = principalAxis(u, digits), fraction = piFraction(half);
+  if (principal !== null && principal[1] < 0) at.put(MINUS, 'regular', raise, scale);
+  for (const c of fraction ? `(${piText(...fraction)})` : fixed(half, 3)) at.put(c, 'regular', raise, scale);
+  if (principal !== null) {
+    at.put('ijk'[principal[0]], 'bold', raise, scale);
+    return;
+  }
+  at.put('(', 'regular', raise, scale);
+  setSum(at, u, ['i', 'j', 'k'], digits, raise, scale);
+  at.put(')', 'regular', raise, scale);
+}
+
+/** typeset.text_of: placed glyphs as plain text, a line each: a space where the pen skipped a gap,
+ * "^" before a raised run (in brackets when longer than one glyph), "_" before a lowered one. */
+export function textOf(glyphs, layout) {
+  const lines = new Map();
+  for (const g of glyphs) {
+    const number = roundHalfEven(-g.y / layout.line_spacing);
+    if (!lines.has(number)) lines.set(number, []);
+    lines.get(number).push(g);
+  }
+  const braced = (line, script, start, count) => (script === '^' && count > 1 ? `${line.slice(0, start)}(${line.slice(start)})` : line);
+  return [...lines.keys()].sort((a, b) => a - b).map((number) => {
+    const baseline = -number * layout.line_spacing;
+    let end = null, script = '', line = '', runStart = 0, runCount = 0;
+    for (const g of [...lines.get(number)].sort((a, b) => a.x - b.x)) {
+      if (g.character === ' ') continue;
+      const shift = g.y > baseline + 0.5 * layout.script_raise ? '^' : g.y < baseline - 0.5 * layout.script_lower ? '_' : '';
+      if (script && shift !== script) line = braced(line, script, runStart, runCount);
+      if (end !== null && g.x - end > 0.2 * g.scale && !(shift && shift !== script) && !line.endsWith('(')) line += ' ';
+      if (shift && shift !== script) { line += shift; runStart = line.length; runCount = 0; }
+      line += g.character;
+      runCount += 1;
+      end = g.x + layout.advances[`${g.style} ${g.character}`] * g.scale;
+      script = shift;
+    }
+    return script ? braced(line, script, runStart, runCount) : line;
+  }).join('\n');
 }

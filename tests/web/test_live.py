@@ -132,15 +132,74 @@ def test_the_belts_vertices_are_the_cores(browser, live):
         np.testing.assert_allclose(np.reshape(found, (-1, 3)), expected, atol=1e-5, rtol=0, err_msg=str(w))
 
 
-def test_the_readout_is_typesets(browser, live):
-    """The readout's glyphs and their places (typeset.readout), states including 1, -1 and rounding edges."""
+def readout_states():
+    """States for the readout: 1 and -1 (about each axis), +-i, +-j, +-k, every multiple m pi/d
+    (d <= 6) of the half angle about each axis and about others, random w, w near pi and near 0,
+    and rounding edges (exact binary ties such as 1.0625, which Python rounds to even)."""
+    rng = np.random.default_rng(34)
+    directions = rng.normal(size=(40, 3))
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    states = [[0.0, 0.0, 0.0], [math.pi, 0, 0], [0, -math.pi, 0], [0, 0, math.pi], [0, 0, -1e-9], [0, 0, 1e-4]]
+    states += [list(sign * math.pi / 2 * axis) for axis in np.eye(3) for sign in (1, -1)]
+    halves = [m * math.pi / d for d in range(1, 7) for m in range(1, d + 1) if math.gcd(m, d) == 1]
+    states += [list(half * axis) for half in halves for axis in (*np.eye(3), -np.eye(3)[2], directions[0])]
+    states += [list(d * r) for d, r in zip(directions, rng.uniform(0, math.pi, len(directions)))]
+    states += [list(d * (math.pi - 10.0**e)) for d, e in zip(directions[:12], np.linspace(-12, -2, 12))]
+    states += [list(d * 10.0**e) for d, e in zip(directions[12:20], np.linspace(-9, -2, 8))]
+    states += [[-1.2, 0.00004, 2.0], [0, 0, 1.0625], [0, 0.0625, 0], [0, 0, 1.5705], [0, 0, 1.5715], [0.3, 0.4, 0]]
+    return states
+
+
+def test_the_readout_is_typesets_in_radians_and_in_degrees(browser, live):
+    """readoutGlyphs(w, layout, angles) is typeset.readout(w, angles=...): the same characters and
+    styles at the same places and scales, as many glyphs for every state in both forms, and the
+    same text (typeset.text_of); the forms a class writes, spelled out; a bad form or state refused."""
     browser.open(live.url)
     layout = json.dumps(web_twin.readout_layout())
-    for w in ([0, 0, 0], [0, 0, math.pi], [math.pi / 2, 0, 0], [0.1, -0.2, 0.3], [-1.2, 0.00004, 2.0], [0, 0, -1e-9]):
-        expected = [(g.character, g.style, g.x, g.y, g.scale) for g in typeset.readout(w)]
-        found = browser.evaluate(f"window.qd.live.core.readoutGlyphs({json.dumps(w)}, {layout})")
-        assert [(g["character"], g["style"]) for g in found] == [e[:2] for e in expected], w
-        np.testing.assert_allclose([[g["x"], g["y"], g["scale"]] for g in found], [e[2:] for e in expected], atol=1e-9)
+    states = readout_states()
+    for angles in ("radians", "degrees"):
+        found = browser.evaluate(
+            f"(() => {{ const c = window.qd.live.core, layout = {layout}; return {json.dumps(states)}.map((w) => {{ "
+            f"const glyphs = c.readoutGlyphs(w, layout, {json.dumps(angles)}); "
+            "return {glyphs, text: c.textOf(glyphs, layout)}; }); })()"
+        )
+        for w, page in zip(states, found):
+            expected = typeset.readout(w, angles=angles)
+            assert [(g["character"], g["style"]) for g in page["glyphs"]] == [
+                (g.character, g.style) for g in expected
+            ], (
+                angles,
+                w,
+            )
+            np.testing.assert_allclose(
+                [[g["x"], g["y"], g["scale"]] for g in page["glyphs"]],
+                [[g.x, g.y, g.scale] for g in expected],
+                atol=1e-12,
+                err_msg=f"{angles} {w}",
+            )
+            assert page["text"] == typeset.text_of(expected), (angles, w)
+        assert len({len(page["glyphs"]) for page in found}) == 1
+    spelled = {
+        ("radians", (0, 0, math.pi / 2)): "= e^((\u03c0/2)k)",
+        ("radians", (0, -math.pi / 2, 0)): "= e^(\u2212(\u03c0/2)j)",
+        ("radians", (0, 0, 0)): "= e^(0u), any axis u",
+        ("radians", (0, 0, math.pi)): "= e^(\u03c0u), any axis u",
+        ("radians", (0, 0, 1.0625)): "= e^(1.062k)",
+        ("radians", (0, 0.6 * math.pi / 3, 0.8 * math.pi / 3)): "= e^((\u03c0/3)(+0.000i + 0.600j + 0.800k))",
+        ("degrees", (0, 0, math.pi / 2)): "= e^((180.0\u00b0/2)(+0.000i + 0.000j + 1.000k))",
+        ("degrees", (0, 0, 0)): "= e^((0.000\u00b0/2)(any axis))",
+        ("degrees", (math.pi, 0, 0)): "= e^((360.0\u00b0/2)(any axis))",
+    }
+    for (angles, w), line in spelled.items():
+        text = browser.evaluate(
+            f"window.qd.live.core.textOf(window.qd.live.core.readoutGlyphs({json.dumps(w)}, {layout}, "
+            f"{json.dumps(angles)}), {layout})"
+        )
+        assert text.split("\n")[1] == line, (angles, w)
+    with pytest.raises(RuntimeError, match=re.escape("angles must be one of radians, degrees, got 'gradians'")):
+        browser.evaluate(f"window.qd.live.core.readoutGlyphs([0, 0, 1], {layout}, 'gradians')")
+    with pytest.raises(RuntimeError, match=re.escape("a readout needs a finite geodesic with |w| <= pi")):
+        browser.evaluate(f"window.qd.live.core.readoutGlyphs([0, 0, 4], {layout})")
 
 
 def press(browser, key, shift=False):
