@@ -103,7 +103,7 @@ for (const axis of 'ijk') document.querySelectorAll(`b.${axis}`).forEach((b) => 
 let readoutSlots = [];
 
 function showReadout(w) {
-  const glyphs = core.readoutGlyphs(w, data.readout);
+  const glyphs = core.readoutGlyphs(w, data.readout, data.readout_angles);
   if (readoutSlots.length !== glyphs.length) {
     readout.replaceChildren();
     readoutSlots = glyphs.map(() => readout.appendChild(document.createElementNS(SVG, 'text')));
@@ -119,13 +119,7 @@ function showReadout(w) {
     slot.setAttribute('font-weight', g.style === 'bold' ? 'bold' : 'normal');
     slot.style.fill = g.style === 'bold' ? axisColour[g.character] : '';
   });
-  readout.setAttribute('aria-label', textOf(glyphs));
-}
-
-function textOf(glyphs) {  // the readout as words for a screen reader
-  const lines = [[], []];
-  for (const g of glyphs) if (g.character !== ' ') lines[g.y < -0.5 ? 1 : 0].push(g.character);
-  return lines.map((l) => l.join('')).join(', ');
+  readout.setAttribute('aria-label', core.textOf(glyphs, data.readout).replace('\n', ', '));
 }
 
 // --- the demonstrator and its frames ---------------------------------------------------------

@@ -15,7 +15,7 @@ const subtitles = element('qd-subtitles').textContent.trim() ? parseCaptions(ele
 const mask = location.hash === '#mask';  // flat white belts and tags on black, for silhouette tests
 const first = state.frame_start, last = state.frame_end, fps = state.fps;
 const lastTime = (last - first) / fps;  // the last frame's start, in seconds from the first's
-const layout = state.readout_layout;
+const layout = state.readout_layout, angles = state.readout_angles;  // the lead belt's readout, as its movie writes it
 const takeOver = state.live;  // null: the lesson has no single demonstrator to take over
 const reducedMotion = window.matchMedia('(prefers-reduced-motion: reduce)');
 if (mask) document.body.classList.add('mask');
@@ -145,23 +145,10 @@ let readoutWidth = null;
 function showReadout(w, text) {
   element('readout').textContent = text;
   if (!typeset) return;
-  const glyphs = core.readoutGlyphs(w, layout);
+  const glyphs = core.readoutGlyphs(w, layout, angles);
   if (readoutWidth === null) readoutWidth = Math.max(...glyphs.map((g) => g.x + g.scale * 0.8)) + 0.2;
   setGlyphs(typeset, glyphs, [-0.1, -1.1, readoutWidth, 2.6]);
   typeset.setAttribute('aria-label', text);
-}
-
-/** A live state's readout as text: its two lines, a space where the glyphs leave one. */
-function readoutWords(glyphs) {
-  const lines = [[], []], ends = [null, null];
-  for (const g of glyphs) {
-    if (g.character === ' ') continue;
-    const line = g.y < -0.5 ? 1 : 0;
-    if (ends[line] !== null && g.x - ends[line] > 0.2) lines[line].push(' ');
-    lines[line].push(g.character);
-    ends[line] = g.x + layout.advances[`${g.style} ${g.character}`] * g.scale;
-  }
-  return lines.map((l) => l.join('')).join('\n');
 }
 
 let captionShown = null;
@@ -433,7 +420,7 @@ function update() {
       live.drawn = frame;
       showBelt(liveBelt, w, takeOver.shape);
       poseLiveTag(q, w);
-      showReadout(w, readoutWords(core.readoutGlyphs(w, layout)));
+      showReadout(w, core.textOf(core.readoutGlyphs(w, layout, angles), layout));  // as the baked frames' text
       showCaption(live.run.caption());
       element('subtitle').textContent = '';
       dirty = true;

@@ -50,7 +50,6 @@ from ..blender import animation, lookup
 from ..core import quat
 from ..core.belt import as_belt_state
 from ..presentation import captions, morph_keys, typeset
-from ..presentation.readout import readout_text
 
 THREE_VERSION = "0.160.0"
 THREE_INTEGRITY = (
@@ -587,7 +586,7 @@ def twin_parts(
     scene,
     caption="",
     cues=None,
-    readout=readout_text,
+    readout=None,
     frame_done=lambda: None,
     phase=lambda text: None,
     pace=None,
@@ -598,10 +597,11 @@ def twin_parts(
 
     ``cues``: the lesson's captions (``presentation.captions.cues``), else generated from the states
     and ``caption``; ``readout(w)``: the readout's text for a belt state w, as the movie prints
-    it; ``frame_done()``, called as each frame is sampled (for a progress line), and
-    ``phase(text)`` as each of the other phases starts (the bounds, the export); ``pace``: the
-    pace of the moves a viewer keys on taking over (default: the belt's, as the add-on keys);
-    ``subtitles``: a narration's cues, ``sound``: its recording as MP3 bytes (``SOUND_TYPE``).
+    it (default: ``typeset``'s readout as text, its angle as each belt's Readout Angles say; the
+    page's typeset readout writes the lead belt's way); ``frame_done()``, called as each frame is
+    sampled (for a progress line), and ``phase(text)`` as each of the other phases starts (the
+    bounds, the export); ``pace``: the pace of the moves a viewer keys on taking over (default:
+    the belt's, as the add-on keys); ``subtitles``: a narration's cues, ``sound``: its recording as MP3 bytes (``SOUND_TYPE``).
     ValueError, before any frame is set, for a scene too long to export (MAX_FRAMES, MAX_TARGETS
     and MAX_CHUNKS, MAX_GLB_BYTES)."""
     if scene.camera is None:
@@ -624,9 +624,12 @@ def twin_parts(
     kept = {name: keep for name, (_, keep) in keyframes.items()}
     phase("exporting the web twin")
     glb, copies = _exported_copies(scene, meshes, frames, matrices, keyframes)
-    readout = functools.lru_cache(maxsize=READOUTS_HELD)(readout)  # held frames repeat a state
+    texts = {  # held frames repeat a state
+        belt.name: functools.lru_cache(maxsize=READOUTS_HELD)(readout or _readout_text(belt.qd.readout_angles))
+        for belt in belts
+    }
     states = {
-        name: [{"w": list(w), "q": list(quat.exp_of_floats(w)), "readout": readout(w)} for w in ws]
+        name: [{"w": list(w), "q": list(quat.exp_of_floats(w)), "readout": texts[name](w)} for w in ws]
         for name, ws in geodesics.items()
     }
     silhouette = [
@@ -644,6 +647,7 @@ def twin_parts(
         pace = timeline.pace_of(belts[0], scene)
     state = {
         "readout_layout": readout_layout(),
+        "readout_angles": belts[0].qd.readout_angles if belts else "radians",
         "resolution": [scene.render.resolution_x, scene.render.resolution_y],
         "axes": {axis: _material_colour(f"QD Axis {axis}", (0.5, 0.5, 0.5)) for axis in "ijk"},
         "inset": _inset(belts[0], copies) if len(belts) == 1 else None,
@@ -673,6 +677,11 @@ def twin_parts(
     }
     narration = None if subtitles is None else captions.webvtt(subtitles)
     return Parts(glb, state, captions.webvtt(cue_list), narration, sound)
+
+
+def _readout_text(angles):
+    """A belt state's readout as text (``typeset.text_of``), its exponent's angle in ``angles``."""
+    return lambda w: typeset.text_of(typeset.readout(w, angles=angles))
 
 
 def readout_layout():

@@ -75,3 +75,22 @@ def test_without_a_camera_the_demonstrators_view_is_the_twins(empty_scene, tmp_p
     assert np.abs(ndc(exported(tmp_path), every_state(bpy.context.active_object))).max() <= 1.0
     with pytest.raises(RuntimeError, match="no camera"):
         bpy.ops.qd.export_web_twin(filepath=str(tmp_path / "twin.html"), view="CAMERA")
+
+
+def test_the_twins_readout_is_written_as_the_belts_readout_angles_say(empty_scene, tmp_path):
+    """File > Export's twin prints each frame's readout as the belt's Readout Angles write it, in
+    the typeset readout's words, and tells the page's readout that form: at q = k the class's
+    e^((pi/2)k), or the angle in degrees."""
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    belt = bpy.context.active_object
+    assert bpy.ops.qd.multiply(axis="k") == {"FINISHED"}
+    for angles, at_k in (
+        ("radians", "= e^((\u03c0/2)k)"),
+        ("degrees", "= e^((180.0\u00b0/2)(+0.000i + 0.000j + 1.000k))"),
+    ):
+        belt.qd.readout_angles = angles
+        out = tmp_path / f"{angles}.html"
+        assert bpy.ops.qd.export_web_twin(filepath=str(out)) == {"FINISHED"}
+        state = web_twin.read_page(out.read_text(encoding="utf-8"))[2]
+        assert state["readout_angles"] == angles
+        assert state["states"][belt.name][-1]["readout"] == "q = +0.000 + 0.000i + 0.000j + 1.000k\n" + at_k

@@ -63,6 +63,24 @@ def test_a_pages_held_states_are_its_lessons(tmp_path):
     assert state["holds"][-1] == [expected[-1][0], state["frame_end"]]  # the closing hold runs to the end
 
 
+@pytest.mark.parametrize(
+    ("extra", "angles", "at_k"),
+    [
+        ([], "radians", "= e^((\u03c0/2)k)"),
+        (["--readout-angles", "degrees"], "degrees", "= e^((180.0\u00b0/2)(+0.000i + 0.000j + 1.000k))"),
+    ],
+)
+def test_a_pages_readout_is_written_as_the_command_line_asks(tmp_path, extra, angles, at_k):
+    """The page's typeset readout is told the form (radians unless --readout-angles degrees) and
+    each frame's text is the movie's in it: at q = k (w = (pi/2)k) the class's e^((pi/2)k), or the
+    angle in degrees."""
+    out = tmp_path / "lesson.html"
+    assert render.main([*TINY, "--program", "k", *extra, "--out", str(out)]) == 0
+    state = web_twin.read_page(out.read_text(encoding="utf-8"))[2]
+    assert state["readout_angles"] == angles
+    assert state["states"][state["belts"][0]][-1]["readout"] == "q = +0.000 + 0.000i + 0.000j + 1.000k\n" + at_k
+
+
 def clicks(path, seconds=3.2):
     """A recording of short clicks at CLICKS (16-bit mono)."""
     samples = np.zeros(int(seconds * CLICK_RATE), dtype=np.int16)

@@ -37,3 +37,14 @@ def test_markup_in_the_live_pages_data_reads_back_as_written():
     script = html.split('id="qd-live">', 1)[1].split("</script>", 1)[0]
     assert "<" not in script and live_page.read_data(html) == data
     assert "<title>a &lt;title> &amp; more</title>" in html
+
+
+@pytest.mark.parametrize(("extra", "angles"), [([], "radians"), (["--readout-angles", "degrees"], "degrees")])
+def test_the_live_page_writes_the_readout_as_the_command_line_asks(tmp_path, extra, angles):
+    """--readout-angles reaches the live page's data, which its readout follows (in the browser:
+    tests/web/test_live.py)."""
+    from qd_addon.exports import live_page
+
+    out = tmp_path / "live.html"
+    assert render_movie.main(["--live", "--program", "i", *extra, "--out", str(out)]) == 0
+    assert live_page.read_data(out.read_text(encoding="utf-8"))["readout_angles"] == angles

@@ -14,6 +14,7 @@ import pytest
 
 from qd_addon.blender import animation
 from qd_addon.pipeline import presets, scene, web
+from qd_addon.presentation import typeset
 from tests.pipeline.conftest import read_png
 from tests.web.browser import Browser
 
@@ -171,3 +172,19 @@ def settle(browser, frames=2):
         f"new Promise(done => {{ let n = {frames}; const next = () => --n ? requestAnimationFrame(next) : done(); "
         "requestAnimationFrame(next); })"
     )
+
+
+def shown_readout(browser, selector):
+    """The typeset readout an SVG shows: [character, bold, x, y, font size] a glyph, as set."""
+    return browser.evaluate(
+        f"Array.from(document.querySelectorAll('{selector} text')).map(t => [t.textContent, "
+        "t.getAttribute('font-weight') === 'bold', +t.getAttribute('x'), -t.getAttribute('y'), "
+        "+t.getAttribute('font-size')])"
+    )
+
+
+def assert_shows_readout(shown, w, angles):
+    """``shown`` (``shown_readout``) is typeset.readout(w, angles=...), glyph for glyph."""
+    expected = typeset.readout(w, angles=angles)
+    assert [(g[0], g[1]) for g in shown] == [(g.character, g.style == "bold") for g in expected], (angles, w)
+    np.testing.assert_allclose([g[2:] for g in shown], [[g.x, g.y, g.scale] for g in expected], atol=1e-9)

@@ -18,7 +18,7 @@ from tests.pipeline.conftest import read_png
 from tests.pipeline.test_narration import PROGRAM as NARRATED
 from tests.pipeline.test_narration import recording  # noqa: F401 - the fixture, for this module
 from tests.web.browser import Browser
-from tests.web.conftest import RESOLUTION, SIZE, Twin, click, iou, key, settle
+from tests.web.conftest import RESOLUTION, SIZE, Twin, assert_shows_readout, click, iou, key, settle, shown_readout
 
 ROOT = Path(__file__).resolve().parents[2]
 #: A lesson with both ways to -1 (k k, and i i after a reset), a trick, a hold past -1 and captions
@@ -331,6 +331,42 @@ def test_taking_over_mid_move_starts_from_the_frame_shown(wide, lesson):
     q, w = core_after(lesson.at(seconds)["w"], "i")
     np.testing.assert_allclose(shown["q"], q, atol=1e-6)
     np.testing.assert_allclose(shown["w"], w, atol=1e-6)
+
+
+@pytest.fixture(scope="module")
+def in_degrees(tmp_path_factory):
+    return Page(build(tmp_path_factory.mktemp("degrees"), "degrees", "--program", "k j", "--readout-angles", "degrees"))
+
+
+def test_a_paused_page_shows_the_movies_readout_and_taken_over_writes_it_the_same_way(wide, lesson, in_degrees):
+    """The readout in radians by default and in degrees with --readout-angles degrees: paused at
+    q = k, the typeset glyphs are typeset.readout's of the state shown in that form and the words
+    the movie's (the text baked beside each frame); taken over by the key i, the page's own
+    glyphs and words are typeset's of the state it computes, in the same form."""
+    expected_at_k = {
+        "radians": "= e^((\u03c0/2)k)",
+        "degrees": "= e^((180.0\u00b0/2)(+0.000i + 0.000j + 1.000k))",
+    }
+    for page, angles in ((lesson, "radians"), (in_degrees, "degrees")):
+        assert page.state["readout_angles"] == angles
+        wide.events.clear()
+        wide.open(page.url)
+        at_k = next(cue.start for cue in page.cues if cue.text == "q = k") / 1000 + 0.2
+        wide.evaluate("window.qd.lesson.pause()")
+        wide.evaluate(f"window.qd.lesson.seek({at_k})")
+        settle(wide)
+        w = page.at(at_k)["w"]
+        assert_shows_readout(shown_readout(wide, "#typeset"), w, angles)
+        text = typeset.text_of(typeset.readout(w, angles=angles))
+        assert wide.evaluate("window.qd.readout()") == text == page.at(at_k)["readout"]
+        assert text.split("\n")[1] == expected_at_k[angles]
+        key(wide, "i")
+        shown = wide.evaluate("window.qd.lesson.idle()")
+        assert shown["live"]
+        settle(wide)
+        assert_shows_readout(shown_readout(wide, "#typeset"), shown["w"], angles)
+        assert wide.evaluate("window.qd.readout()") == typeset.text_of(typeset.readout(shown["w"], angles=angles))
+        assert wide.console_errors() == []
 
 
 class Scene(Twin):

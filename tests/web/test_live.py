@@ -19,7 +19,7 @@ from qd_addon.exports import live_page, web_twin
 from qd_addon.pipeline import scene
 from qd_addon.presentation import captions, pacing, program, typeset
 from tests.pipeline.conftest import read_png
-from tests.web.conftest import RESOLUTION, SIZE, Twin, inset_backdrop, iou
+from tests.web.conftest import RESOLUTION, SIZE, Twin, assert_shows_readout, inset_backdrop, iou, settle, shown_readout
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE_PROGRAM = "i j -k i"
@@ -39,7 +39,7 @@ PROGRAMS = (
 class Live(Twin):
     """The live page of a scene built from SCENE_PROGRAM, and the scene (for Blender's renders)."""
 
-    def __init__(self, folder):
+    def __init__(self, folder, *arguments):
         self.program = SCENE_PROGRAM
         self.scene, self.preset, self.animated = scene.build_scene(
             scene.SceneOptions(program=SCENE_PROGRAM, resolution=RESOLUTION)
@@ -47,7 +47,7 @@ class Live(Twin):
         self.path = Path(folder) / "live.html"
         result = subprocess.run(
             [sys.executable, str(ROOT / "scripts" / "render_movie.py"), "--live", "--program", SCENE_PROGRAM]
-            + ["--out", str(self.path)],
+            + [*arguments, "--out", str(self.path)],
             capture_output=True,
             text=True,
             timeout=300,
@@ -200,6 +200,33 @@ def test_the_readout_is_typesets_in_radians_and_in_degrees(browser, live):
         browser.evaluate(f"window.qd.live.core.readoutGlyphs([0, 0, 1], {layout}, 'gradians')")
     with pytest.raises(RuntimeError, match=re.escape("a readout needs a finite geodesic with |w| <= pi")):
         browser.evaluate(f"window.qd.live.core.readoutGlyphs([0, 0, 4], {layout})")
+
+
+@pytest.fixture(scope="module")
+def live_in_degrees(tmp_path_factory):
+    return Live(tmp_path_factory.mktemp("degrees"), "--readout-angles", "degrees")
+
+
+def test_the_live_page_writes_the_readout_as_its_run_asks(browser, live, live_in_degrees):
+    """render_movie.py --live writes the readout's exponent in radians unless --readout-angles
+    degrees: at 1 and after k, the page's glyphs are typeset.readout's in that form, and its
+    words (the readout's label) typeset.text_of's."""
+    for page, angles, at_k in (
+        (live, "radians", "= e^((\u03c0/2)k)"),
+        (live_in_degrees, "degrees", "= e^((180.0\u00b0/2)(+0.000i + 0.000j + 1.000k))"),
+    ):
+        assert live_page.read_data(page.path.read_text(encoding="utf-8"))["readout_angles"] == angles
+        browser.open(page.url)
+        for moves in ("", "k"):
+            if moves:
+                browser.evaluate(f"window.qd.live.run({moves!r})")
+            w = browser.evaluate("window.qd.live.idle().then(() => window.qd.live.state())")["w"]
+            settle(browser)
+            assert_shows_readout(shown_readout(browser, "#readout"), w, angles)
+            label = browser.evaluate("document.getElementById('readout').getAttribute('aria-label')")
+            assert label == typeset.text_of(typeset.readout(w, angles=angles)).replace("\n", ", ")
+        assert label.endswith(", " + at_k)
+        assert browser.console_errors() == []
 
 
 def press(browser, key, shift=False):
