@@ -43,6 +43,7 @@ REVEAL = "QD Rotation Ball Reveal"
 PATH_COLOUR = (0.32, 0.015, 0.26, 1.0)  # a deep magenta, apart from the axes' red, green and blue
 JUMP_COLOUR = (0.55, 0.1, 0.0, 1.0)  # a dark orange, 3:1 on the backdrop: where the path leaves and comes back
 MARKER_COLOUR = (0.02, 0.02, 0.025, 1.0)
+OUTLINE_COLOUR = (0.07, 0.08, 0.1, 1.0)  # the inset's and the pages' outline: a dark slate, 5:1 on the backdrop
 SHELL_COLOUR = (0.75, 0.8, 0.9, 0.15)
 CIRCLE_COLOUR = (0.45, 0.5, 0.6, 1.0)
 # The labels: (text, where along the stand's axes, in radii; size in radii).

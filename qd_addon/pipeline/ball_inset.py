@@ -5,8 +5,8 @@ The ball is the add-on's own (``kinds.ball_display``: the see-through ball of ra
 of the tag's rotations so far with its jumps to the antipode dotted in orange, a dark marker at
 the tag's rotation), hung from the camera as the tag inset is (``inset``), so it stays in its
 place in the picture, in front of the scene. It is seen from an eyepoint of its own (``turn``:
-VIEW_ELEVATION, VIEW_AZIMUTH), where its i, j and k axes stand apart in the picture; from the
-movie's camera k would point nearly along j. Its labels are typeset glyph texts (``glyphs``)
+``eyepoint.BALL_ELEVATION``, ``BALL_AZIMUTH``), where its i, j and k axes stand apart in the
+picture; from the movie's camera k would point nearly down along j. Its labels are typeset glyph texts (``glyphs``)
 pinned beside the ends of its axes, the bold i, j and k in their axes' hues; under it a line
 counts the jumps so far, one glyph text a count, keyed visible over the frames it holds (the
 count changes on the frame the path's jump appears). Only the shell's far half is kept, so that
@@ -34,11 +34,6 @@ LABEL_HEIGHT, COUNT_HEIGHT = 0.05, 0.042  # ems, of the frame's height
 LABEL_REACH = 1.25  # the labels stand beyond the axes' ends, in their length in the picture
 LABEL_CLEARANCE = 0.3  # and their boxes at least this far outside the outline, in ems
 LABEL_HALF_HEIGHT = 0.42  # half the height of i, j and k's box about their middle, ems
-# The ball's own eyepoint, in the positive j-k quadrant as the paper's is, turned further towards +i
-# and lower: its axes stand apart in the picture (i to the right, j up, k down to the left, each at
-# least 0.78 of its length), where from the movie's camera k would point nearly down along j.
-VIEW_ELEVATION, VIEW_AZIMUTH = 0.45, 0.75
-OUTLINE_COLOUR = (0.07, 0.08, 0.1, 1.0)  # scene linear: a dark slate, 5:1 on the backdrop
 OUTLINE_PIXELS = 2.0
 DISTANCE, LABEL_DISTANCE = 1.5, 1.2  # from the camera: in front of the scene, the labels in front of the ball
 MARGIN = 0.03  # of the frame's width, to its right edge
@@ -116,11 +111,10 @@ def add(scene, camera, belt, material, at=None, height=HEIGHT):
 
 def turn(centre):
     """The ball's rotation in the camera's frame, the ball's centre at ``centre`` (camera
-    coordinates): seen from its own eyepoint (VIEW_ELEVATION, VIEW_AZIMUTH, in the ball's i, j, k,
-    which are the paper's) along the ray from the camera to its centre, the paper's j up."""
-    towards = Vector(eyepoint.direction(VIEW_ELEVATION, VIEW_AZIMUTH))
-    up = (Vector((0.0, 1.0, 0.0)) - towards.y * towards).normalized()
-    paper_to_view = Matrix((up.cross(towards), up, towards))  # rows: the view's right, up, towards the eye
+    coordinates): seen from its own eyepoint (``eyepoint.BALL_ELEVATION``, ``BALL_AZIMUTH``, in the
+    ball's i, j, k, which are the paper's) along the ray from the camera to its centre, the paper's j up."""
+    # rows: the view's right, up, towards the eye
+    paper_to_view = Matrix(eyepoint.view_axes(eyepoint.BALL_ELEVATION, eyepoint.BALL_AZIMUTH))
     ray = -centre.normalized()  # from the centre towards the camera
     above = (Vector((0.0, 1.0, 0.0)) - ray.y * ray).normalized()
     return Matrix((above.cross(ray), above, ray)).transposed() @ paper_to_view
@@ -157,7 +151,7 @@ def _outline(scene, camera, ball, segments=96):
     )
     pixel = 2 * viewpoint.view_half_height(scene, camera, centre.length) / scene.render.resolution_y
     mesh = meshes.tube(bpy.data.meshes.new("QD Ball Outline"), points, OUTLINE_PIXELS / 2 * pixel, closed=True)
-    mesh.materials.append(materials.flat("QD Ball Outline", OUTLINE_COLOUR))
+    mesh.materials.append(materials.flat("QD Ball Outline", ball_display.OUTLINE_COLOUR))
     return objects.link(scene.collection, "QD Ball Outline", mesh, camera, "NONE")
 
 
