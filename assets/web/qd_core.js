@@ -928,3 +928,85 @@ function readoutLines(w, advance, scriptScale, scriptRaise, lineSpacing) {
   put(')', 'regular', scriptRaise, scriptScale);
   return [lineOne, pen.glyphs.map((g) => ({ ...g, y: g.y - lineSpacing }))];
 }
+
+// --- the rotation ball (core/rotation_ball.py: SO(3) as the ball of radius pi, its jumps to the antipode) ---
+
+export const BALL_SURFACE = 1e-6;  // rotation_ball.SURFACE: samples this near q0 = 0 are on the surface
+export const BALL_UNIT_TOLERANCE = 1e-5;  // rotation_ball.UNIT_TOLERANCE
+const SMALLEST_ROTATION = 1e-12;  // lift.SMALLEST
+const dot4 = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+const listed = (values) => `[${values.map((c) => (Number.isInteger(c) ? c.toFixed(1) : String(c))).join(', ')}]`;
+
+/** lift.unit_quaternions: the quaternions (n arrays of 4) as unit quaternions; RangeError naming the
+ * first that is zero, infinite or NaN, or off unit length by more than ``tolerance`` if one is given. */
+export function unitQuaternions(quaternions, tolerance = null) {
+  if (!Array.isArray(quaternions) || quaternions.length === 0 || quaternions.some((q) => q === null || q.length !== 4)) {
+    throw new RangeError('expected a sequence of quaternions (n, 4)');
+  }
+  return quaternions.map((given, n) => {
+    const q = Array.from(given, Number), scale = Math.max(...q.map(Math.abs));
+    const scaledQ = q.map((c) => c / (scale > 0 ? scale : 1));
+    const size = q.every(Number.isFinite) ? scale * Math.sqrt(dot4(scaledQ, scaledQ)) : NaN;
+    if (!(size > SMALLEST_ROTATION)) throw new RangeError(`quaternion ${n} is no rotation: ${listed(q)}`);
+    if (tolerance !== null && Math.abs(size - 1) > tolerance) {
+      throw new RangeError(`quaternion ${n} is not a unit quaternion: ${listed(q)} (length ${Number(size.toPrecision(6))})`);
+    }
+    const norm = Math.sqrt(dot4(scaledQ, scaledQ));
+    return scaledQ.map((c) => c / norm);
+  });
+}
+
+/** rotation_ball._signs: the sign making each sample its representative (that of q0 off the surface,
+ * on it continuity from the last sample off it before, or for a path that starts on it the first after). */
+function ballSigns(q) {
+  const count = q.length, lift = [1];
+  for (let n = 1; n < count; n++) lift.push(lift[n - 1] * (dot4(q[n], q[n - 1]) < 0 ? -1 : 1));
+  const off = q.map((r) => Math.abs(r[0]) > BALL_SURFACE);
+  if (!off.some(Boolean)) return lift;
+  const before = [], after = new Array(count);
+  for (let n = 0, last = -1; n < count; n++) { if (off[n]) last = n; before.push(last); }
+  for (let n = count - 1, next = count; n >= 0; n--) { if (off[n]) next = n; after[n] = next; }
+  return lift.map((sign, n) => {
+    const anchor = before[n] >= 0 ? before[n] : after[n];
+    return (q[anchor][0] > 0 ? 1 : -1) * lift[anchor] * sign;
+  });
+}
+
+/** rotation_ball._points: p = theta n of each representative, theta = 2 atan2(|v|, |r0|) <= pi. */
+function ballPoint(r) {
+  const v = r.slice(1), sine = Math.sqrt(dot(v, v)), angle = 2 * Math.atan2(sine, Math.abs(r[0]));
+  return scaled(v, sine > 0 ? angle / sine : 0);
+}
+
+/** rotation_ball._exits: where the shortest turn from ``before`` to the far side's ``after`` leaves the ball. */
+function ballExit(before, after) {
+  const onward = scaled(after, -1), x = [0, 1, 2, 3].map((n) => Math.abs(onward[0]) * before[n] + Math.max(before[0], 0) * onward[n]);
+  const v = x.slice(1);
+  return scaled(v, PI / Math.sqrt(dot(v, v)));
+}
+
+/** rotation_ball.path: the ball's path of sampled rotations (unit quaternions of either sign,
+ * consecutive ones less than half a turn apart): {points, crossings, exits, representatives}. */
+export function ballPath(quaternions) {
+  const q = unitQuaternions(quaternions, BALL_UNIT_TOLERANCE), signs = ballSigns(q);
+  const representatives = q.map((r, n) => scaled(r, signs[n]));
+  const crossings = [];
+  for (let n = 1; n < q.length; n++) if (dot4(representatives[n], representatives[n - 1]) < 0) crossings.push(n);
+  return {
+    points: representatives.map(ballPoint),
+    crossings,
+    exits: crossings.map((n) => ballExit(representatives[n - 1], representatives[n])),
+    representatives,
+  };
+}
+
+/** BallPath.pieces: the path as polylines, split at the crossings, each ending at its exit and the
+ * next beginning at the antipode. */
+export function ballPieces(path) {
+  const bounds = [0, ...path.crossings, path.points.length];
+  return path.crossings.concat([null]).map((_, n) => [
+    ...(n > 0 ? [scaled(path.exits[n - 1], -1)] : []),
+    ...path.points.slice(bounds[n], bounds[n + 1]),
+    ...(n < path.crossings.length ? [path.exits[n]] : []),
+  ]);
+}
