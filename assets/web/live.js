@@ -4,6 +4,7 @@ import * as THREE from 'three';
 import * as core from 'qd/core';
 import { boundingSphere, cameraOf, fitCamera, fitView } from 'qd/view';
 import { KEY_MOVES, LiveRun, beltMesh, reported, showBelt, tagPose, tokenOf, wireKeys } from 'qd/demonstrator';
+import { BallView } from 'qd/ball';
 
 const element = (id) => document.getElementById(id);
 const data = JSON.parse(element('qd-live').textContent);
@@ -73,6 +74,18 @@ const insetCamera = new THREE.OrthographicCamera(-SPAN / 2, SPAN / 2, SPAN / 2, 
 insetCamera.position.set(0, 2, 0);
 insetCamera.up.set(0, 0, -1);
 insetCamera.lookAt(0, 0, 0);
+
+// --- the rotation ball (--rotation-ball): under the controls, the path of the frames keyed ------
+const ballView = data.ball && !mask ? new BallView(element('ball'), data.ball) : null;
+if (ballView) document.body.classList.add('ball');
+let ballPath = null;  // {count: the frames it is the path of, path: core.ballPath's}
+
+function showBall(f) {
+  if (!ballView) return;
+  const keyed = liveRun.builder.q;
+  if (!ballPath || ballPath.count !== keyed.length) ballPath = { count: keyed.length, path: core.ballPath(keyed) };
+  ballView.show(ballPath.path, f);
+}
 
 function resize() {
   renderer.setSize(canvas.clientWidth, canvas.clientHeight, false);
@@ -145,6 +158,7 @@ function draw() {
   tag.quaternion.copy(pose.quaternion);
   pivot.quaternion.copy(tag.quaternion);
   showReadout(w);
+  showBall(f);
   const caption = liveRun.caption();
   if (element('caption').textContent !== caption) element('caption').textContent = caption;  // announced once
   return true;
@@ -211,4 +225,5 @@ window.qd = {
     caption: () => element('caption').textContent,
     core,
   },
+  ball: () => (ballView ? ballView.state() : null),  // the rotation ball drawn (BallView.state), or null
 };

@@ -7,6 +7,7 @@ import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import * as core from 'qd/core';
 import { cameraOf, fitCamera } from 'qd/view';
 import { KEY_MOVES, LiveRun, beltMesh, reported, showBelt, tagPose, tokenOf, wireKeys } from 'qd/demonstrator';
+import { BallView } from 'qd/ball';
 
 const element = (id) => document.getElementById(id);
 const state = JSON.parse(element('qd-state').textContent);
@@ -103,6 +104,38 @@ function renderInset() {
   renderer.setScissorTest(false);
   renderer.setViewport(0, 0, canvas.clientWidth, canvas.clientHeight);
   scene.background = background;
+}
+
+// The rotation ball (--rotation-ball) at the view's right above the inset, under two lines of
+// captions (and one of the narration), as in the movies; under the readout where the page is one column.
+const ballView = state.ball && !mask ? new BallView(element('ball'), state.ball) : null;
+if (ballView) document.body.classList.add('ball');
+
+function placeBall() {
+  if (!ballView) return;
+  const { y, side } = insetSquare(), height = canvas.clientHeight, margin = Math.round(0.03 * height);
+  const em = parseFloat(getComputedStyle(element('ball')).fontSize);
+  const captions = parseFloat(getComputedStyle(element('texts')).fontSize) * (0.4 + 2 * 1.25 + (subtitles.length ? 1.6 : 0) + 0.4);
+  const bottom = y + side + margin, around = 2 * 1.25 * em, under = 1.5 * em;
+  const diameter = Math.max(0, Math.min(side, height - bottom - captions - around - under));
+  const style = element('ball').style;
+  style.setProperty('--ball-width', `${diameter + around}px`);
+  style.setProperty('--ball-height', `${diameter + around + under}px`);
+  style.setProperty('--ball-right', `${margin}px`);
+  style.setProperty('--ball-bottom', `${bottom}px`);
+}
+
+/** The ball at frame f: the lesson's path, or taken over, the path of the lesson's rotations up to
+ * the frame paused and the live moves' after it (qd_core.js's ballPath, the core's path). */
+function showBall(f) {
+  if (!ballView) return;
+  if (!live) { ballView.show(state.ball, f - first); return; }
+  const paused = frameAt(live.pausedAt) - first, keyed = live.run.builder.q;
+  if (!live.ball || live.ball.count !== keyed.length) {
+    const lesson = state.states[state.belts[0]].slice(0, paused + 1).map((s) => s.q);
+    live.ball = { count: keyed.length, path: core.ballPath([...lesson, ...keyed.slice(1)]) };
+  }
+  ballView.show(live.ball.path, paused + live.run.state().frame);
 }
 
 function placeInsetFrame() {
@@ -412,6 +445,7 @@ function resize() {
   renderer.setSize(canvas.clientWidth, canvas.clientHeight, false);
   fitCamera(camera, view, canvas.clientWidth / canvas.clientHeight);
   placeInsetFrame();
+  placeBall();
   captionShown = null;
   shown = null;
 }
@@ -435,6 +469,7 @@ function update() {
       poseLiveTag(q, w);
       showReadout(w, readoutWords(core.readoutGlyphs(w, layout)));
       showCaption(live.run.caption());
+      showBall(f);
       element('subtitle').textContent = '';
       dirty = true;
     }
@@ -452,6 +487,7 @@ function update() {
       showReadout(state.belts.length ? state.states[state.belts[0]][f - first].w : [0, 0, 0], text);
       const milliseconds = Math.round((f - first) * 1000 / fps);  // whole milliseconds, as the cues are written
       showCaption(cueAt(cues, milliseconds));
+      showBall(f);
       followCamera(f);
       dirty = true;
     }
@@ -638,6 +674,8 @@ window.qd = {
   live: {
     run,
     state: () => (live ? live.run.state() : { q: lessonState().q, w: lessonState().w, frame: shownFrame() }),
+    // taken over: the live frames keyed (from the frame paused, its index in the lesson), else null
+    frames: () => (live ? { w: live.run.builder.w, q: live.run.builder.q, paused: frameAt(live.pausedAt) - first } : null),
     idle: () => lesson.idle(),
     caption: () => element('caption').getAttribute('aria-label'),
     core,
@@ -648,6 +686,7 @@ window.qd = {
   pause,
   frame: () => { catchUp(); return shownFrame(); },
   readout: () => element('readout').textContent,
+  ball: () => (ballView ? ballView.state() : null),  // the rotation ball drawn (BallView.state), or null
   caption: () => element('caption').getAttribute('aria-label'),
   sound: () => sound,
   drawn: () => drawn.splice(0),  // [the sound's time, the frame's time, the lesson's time, paused] a frame drawn since

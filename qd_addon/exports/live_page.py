@@ -6,7 +6,9 @@ demonstrator (sections 4.1, 4.3, 5.1), its pacing, the program language, the ste
 the typeset readout, and the page (``live.html``, ``live.js``, ``live.css``) keys i, j, k, -i,
 -j, -k, reset, belt trick and hold as the student presses them. What the script cannot compute
 comes from the scene, as data: the camera, the belt's shape and placement, the tag's and the
-stand's triangles with their materials' colours, the pace and the readout's glyph advances.
+stand's triangles with their materials' colours, the pace and the readout's glyph advances,
+and, when the scene has a rotation ball following the demonstrator (--rotation-ball), how it
+is drawn (the page computes its path as the core's ``rotation_ball.path`` does).
 three.js is inlined as ES modules in data: URLs, as in the twin.
 """
 
@@ -70,6 +72,7 @@ def scene_data(scene, pace, program=""):
         "pace": {field.name: getattr(pace, field.name) for field in dataclasses.fields(pace)},
         "program": program,
         "readout": web_twin.readout_layout(),
+        "ball": web_twin.ball_look(scene, belt),
     }
 
 

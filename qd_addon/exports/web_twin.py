@@ -46,10 +46,11 @@ import bpy
 import numpy as np
 
 from .. import handlers, safe_write, timeline
-from ..blender import animation, lookup
-from ..core import quat
+from ..blender import animation, lookup, materials
+from ..core import quat, rotation_ball
 from ..core.belt import as_belt_state
-from ..presentation import captions, morph_keys, typeset
+from ..kinds import ball_display
+from ..presentation import captions, eyepoint, morph_keys, typeset
 from ..presentation.readout import readout_text
 
 THREE_VERSION = "0.160.0"
@@ -73,8 +74,14 @@ THREE_MODULES = {
         "5a44a9e86a2a0fb11933eed69bc2cd33c76a496854c1aed6ed776efa87d7b064",
     ),
 }
-#: The pages' own modules by import specifier: the port of the core, the opening view, the live demonstrator.
-PAGE_MODULES = {"qd/core": "qd_core.js", "qd/view": "view.js", "qd/demonstrator": "demonstrator.js"}
+#: The pages' own modules by import specifier: the port of the core, the opening view, the live demonstrator,
+#: the rotation ball.
+PAGE_MODULES = {
+    "qd/core": "qd_core.js",
+    "qd/view": "view.js",
+    "qd/demonstrator": "demonstrator.js",
+    "qd/ball": "ball.js",
+}
 PAGE_ASSETS = Path(__file__).resolve().parents[2] / "assets" / "web"
 #: Vendored into the extension (gzipped, beside its MIT licence) by scripts/vendor_three.sh, so
 #: that an installed zip exports with no repository and no network.
@@ -148,7 +155,7 @@ class Parts:
 def _exported_meshes(scene):
     """The meshes a viewer sees: visible in renders, with faces; not the readouts (the page
     prints those) nor text (the captions), nor what rides with the camera (a corner inset: the
-    page's camera turns freely)."""
+    page's camera turns freely), nor a rotation ball's parts (the page draws the ball itself)."""
     return [
         obj
         for obj in scene.objects
@@ -156,14 +163,15 @@ def _exported_meshes(scene):
         and not obj.hide_render
         and obj.get("qd_belt") is None
         and len(obj.data.polygons) > 0
-        and not _rides_with(obj, scene.camera)
+        and not _under(obj, lambda parent: parent == scene.camera or parent.qd.role == ball_display.ROLE)
     ]
 
 
-def _rides_with(obj, camera):
+def _under(obj, found):
+    """Whether one of ``obj``'s parents, or theirs, is ``found``."""
     parent = obj.parent
     while parent is not None:
-        if parent == camera:
+        if found(parent):
             return True
         parent = parent.parent
     return False
@@ -657,6 +665,7 @@ def twin_parts(
         "holds": held(frames, moving),
         "camera_path": _camera_path(cameras),
         "live": _take_over(belts[0], copies, pace) if len(belts) == 1 else None,
+        "ball": ball_of(ball_look(scene, belts[0]), first_q) if len(belts) == 1 else None,
         "sound": None
         if sound is None
         else {"type": SOUND_TYPE, "bytes": len(sound), "sha256": hashlib.sha256(sound).hexdigest()},
@@ -687,6 +696,52 @@ def readout_layout():
         "script_lower": typeset.SCRIPT_LOWER,
         "caption_height": typeset.CAPTION_HEIGHT,
         "caption_margin": typeset.CAPTION_MARGIN,
+    }
+
+
+def ball_look(scene, belt):
+    """How the pages draw the rotation ball of ``belt`` beside it, as the movies' inset does
+    (``pipeline.ball_inset``), or None when no ball in ``scene`` follows it: ``view``, the
+    picture's right, up and the direction towards the eye from the ball's own eyepoint, in the
+    ball's i, j, k (``eyepoint.view_axes``); ``colours``, linear RGB of the path, the jumps' dots,
+    the marker, the outline, the shell, the i-k circle and each axis; ``labels``, the text hues of
+    i, j and k (the readout's, darkened for text, where the scene has them)."""
+    if ball_display.find(scene, belt) is None:
+        return None
+    axes = {axis: _material_colour(f"QD Axis {axis}", materials.AXIS_COLOURS[axis][:3]) for axis in "ijk"}
+    parts = {
+        "path": ball_display.PATH_COLOUR,
+        "jump": ball_display.JUMP_COLOUR,
+        "marker": ball_display.MARKER_COLOUR,
+        "outline": ball_display.OUTLINE_COLOUR,
+        "shell": ball_display.SHELL_COLOUR,
+        "circle": ball_display.CIRCLE_COLOUR,
+    }
+    return {
+        "view": [list(row) for row in eyepoint.view_axes(eyepoint.BALL_ELEVATION, eyepoint.BALL_AZIMUTH)],
+        "colours": {**{name: list(colour[:3]) for name, colour in parts.items()}, **axes},
+        "shell_opacity": ball_display.SHELL_COLOUR[3],
+        "labels": {axis: _material_colour(f"QD Text {axis}", axes[axis]) for axis in "ijk"},
+    }
+
+
+def ball_of(look, q):
+    """The lesson page's ball (``look``, ``ball_look``'s, or None): with the ball's path of the
+    tag's rotations ``q`` a frame (``core.rotation_ball.path``): each frame's ``points`` (axis
+    times angle), the frame indices of its ``crossings`` (the jump to the antipode comes between
+    the frame before and that one) and their ``exits`` through the surface."""
+    if look is None:
+        return None
+    found = rotation_ball.path(q)
+
+    def rounded(points):
+        return [[round(float(c), 7) for c in point] for point in points]
+
+    return {
+        **look,
+        "points": rounded(found.points),
+        "crossings": found.crossings.tolist(),
+        "exits": rounded(found.exits),
     }
 
 
