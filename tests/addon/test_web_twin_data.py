@@ -103,3 +103,35 @@ def test_the_morph_targets_and_the_tags_path_are_blenders_evaluated_data(empty_s
         empty_scene.frame_set(frame)
         at = int(np.argmin(np.abs(times - frame / fps)))  # the exporter writes frame f at time f / fps
         assert np.allclose(places[at], y_up([tag.matrix_world.translation])[0], atol=1e-5), frame
+
+
+def test_a_viewport_rotation_ball_is_drawn_by_the_page_not_exported(empty_scene, tmp_path):
+    """With the Rotation Ball shown, the export carries the ball's path a frame (the marker's point
+    at each frame, as Blender evaluates it) for the page to draw, and none of the ball's meshes,
+    whose path Geometry Nodes reveal by the frame (a glTF would hold it at one frame)."""
+    from mathutils import Vector
+
+    from qd_addon.kinds import ball_display
+
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    belt = bpy.context.active_object
+    assert bpy.ops.qd.run_program(program="k k") == {"FINISHED"}
+    assert bpy.ops.qd.rotation_ball() == {"FINISHED"}
+    ball = ball_display.find(empty_scene, belt)
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    empty_scene.collection.objects.link(camera)
+    camera.location, camera.rotation_euler = (0.0, -4.0, 0.5), (1.5, 0.0, 0.0)
+    empty_scene.camera = camera
+    out = tmp_path / "twin.html"
+    assert bpy.ops.qd.export_web_twin(filepath=str(out)) == {"FINISHED"}
+    document, _, state, _ = web_twin.read_page(out.read_text(encoding="utf-8"))
+    parts = {obj.name for obj in ball.children_recursive}
+    assert parts and not parts & set(state["nodes"].values())  # the exported copies, by the names they were copied from
+    assert len(state["ball"]["crossings"]) == 1
+    _, marker = ball_display.parts(ball)
+    for n, frame in list(enumerate(range(state["frame_start"], state["frame_end"] + 1)))[::7]:
+        empty_scene.frame_set(frame)
+        point = ball.matrix_world.inverted() @ marker.matrix_world.translation
+        np.testing.assert_allclose(
+            state["ball"]["points"][n], np.array(point) * np.pi / ball_display.RADIUS, atol=2e-5, err_msg=str(frame)
+        )
