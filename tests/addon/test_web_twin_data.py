@@ -109,7 +109,6 @@ def test_a_viewport_rotation_ball_is_drawn_by_the_page_not_exported(empty_scene,
     """With the Rotation Ball shown, the export carries the ball's path a frame (the marker's point
     at each frame, as Blender evaluates it) for the page to draw, and none of the ball's meshes,
     whose path Geometry Nodes reveal by the frame (a glTF would hold it at one frame)."""
-    from mathutils import Vector
 
     from qd_addon.kinds import ball_display
 
