@@ -33,6 +33,14 @@ def browser():
     started.close()
 
 
+@pytest.fixture(scope="module")
+def wide():
+    """A headless Chromium at 1280x720, the movies' size."""
+    started = Browser(1280, 720)
+    yield started
+    started.close()
+
+
 class Twin:
     """A preset's twin, written by the pipeline, and the live scene it was made from."""
 

@@ -38,13 +38,6 @@ def live(tmp_path_factory):
     return out
 
 
-@pytest.fixture(scope="module")
-def wide():
-    started = Browser(1280, 720)
-    yield started
-    started.close()
-
-
 def page_state(twin):
     return web_twin.read_page(twin.path.read_text(encoding="utf-8"))[2]
 

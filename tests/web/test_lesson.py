@@ -81,13 +81,6 @@ def narrated(tmp_path_factory, recording):  # noqa: F811 - the fixture
 
 
 @pytest.fixture(scope="module")
-def wide():
-    started = Browser(1280, 720)
-    yield started
-    started.close()
-
-
-@pytest.fixture(scope="module")
 def narrow():
     started = Browser(600, 900)
     yield started
