@@ -6,9 +6,10 @@ between them cannot redraw within TOLERANCE_PIXELS of the scene's camera, at 128
 or more (``presentation.morph_keys``), without normals (the page shades from the surface), and
 every mesh's transform as node animation sampled each frame. The per-frame state (q, w and
 the readout's text for each belt, as the movie keys and prints it), the captions (WebVTT),
-the camera (its path, when it moves), the frames where each state is reached and held, and
-what taking over needs (the lead belt's shape, settings and pace, its nodes in the .glb) go
-beside it as JSON, with the narration's cues and sound (an MP3, as given) when the lesson has
+the camera (its path, when it moves), the frames where each state is reached and held, what
+taking over needs (the lead belt's shape, settings and pace, its nodes in the .glb) and, when a
+rotation ball follows the lead belt, its point a frame and its jumps (``ball_of``; the page draws
+the ball, whose meshes stay out of the .glb) go beside it as JSON, with the narration's cues and sound (an MP3, as given) when the lesson has
 them. The page (``assets/web``) and three.js, as ES modules in data: URLs (browsers block
 modules loaded from file://), are inlined with the .glb (gzipped: a third smaller, which Draco
 is not, since it leaves morph targets as they are) into one file that opens offline.
