@@ -7,7 +7,9 @@ the typeset readout, and the page (``live.html``, ``live.js``, ``live.css``) key
 -j, -k, reset, belt trick and hold as the student presses them. What the script cannot compute
 comes from the scene, as data: the camera, the belt's shape and placement, the tag's and the
 stand's triangles with their materials' colours, the pace, the readout's glyph advances and how
-it writes its exponent's angle (the belt's Readout Angles).
+it writes its exponent's angle (the belt's Readout Angles), and, when the scene has a rotation
+ball following the demonstrator (--rotation-ball), how it is drawn (the page computes its path
+as the core's ``rotation_ball.path`` does).
 three.js is inlined as ES modules in data: URLs, as in the twin.
 """
 
@@ -72,6 +74,7 @@ def scene_data(scene, pace, program=""):
         "program": program,
         "readout": web_twin.readout_layout(),
         "readout_angles": belt.qd.readout_angles,
+        "ball": web_twin.ball_look(scene, belt),
     }
 
 
