@@ -5,11 +5,17 @@ Blender 4.4 introduced slotted actions (``Action.fcurve_ensure_for_datablock``, 
 ``group_name`` only later) and 5.0 removed ``Action.fcurves``; these helpers reach the
 F-curves of ``qd.w`` and ``qd.q`` through whichever API the running Blender has.
 The state is read from the F-curves, so that a frame-change handler sees the new frame's
-state before the depsgraph is evaluated (the original properties are stale then).
+state before the depsgraph is evaluated (the original properties are stale then). It is keyed
+twice, as w and as q = e^w, and an edit of either is honoured: the belt follows w, except at
+the frames where the q keys differ from the ones qd keyed (``geodesic_at``).
 """
+
+import math
 
 import bpy
 import numpy as np
+
+from ..core import quat
 
 CHANNELS = tuple(("qd.w", i) for i in range(3)) + tuple(("qd.q", i) for i in range(4))
 
@@ -58,26 +64,90 @@ def state_fcurves(obj):
 def geodesic_at(obj, frame):
     """The belt's geodesic w at ``frame``: from its F-curves if animated, else the property.
 
-    Where only q is keyed (by hand), the belt is the shortest one to q: w = log q.
+    The state is keyed twice, as w and as q = e^w, and an edit of either is honoured. The belt
+    follows the w keys, except where the q keys differ from the ones qd keyed (``keyed_q``: an
+    edit in the Graph Editor, a key moved or deleted, a modifier) at the whole frames around
+    ``frame``: there the tag follows q and the belt takes the geodesic from 1 to q of eq. 13,
+    the shortest, w = log q (at -1, about the keyed w's axis). Where only q is keyed (by hand),
+    the belt is likewise the shortest one to q.
     """
     curves = fcurve_collection(obj)
     if isinstance(curves, tuple):  # not animated
         return tuple(obj.qd.w)
     found = x, y, z = curves.find("qd.w", index=0), curves.find("qd.w", index=1), curves.find("qd.w", index=2)
     if x and y and z and not (x.mute or y.mute or z.mute):  # the usual case, every frame
-        return x.evaluate(frame), y.evaluate(frame), z.evaluate(frame)
+        w = x.evaluate(frame), y.evaluate(frame), z.evaluate(frame)
+        keyed_q = [curves.find("qd.q", index=index) for index in range(4)]
+        if all(keyed_q) and q_edited(obj, keyed_q, frame):
+            return _geodesic_to([curve.evaluate(frame) for curve in keyed_q], w)
+        return w
     w = tuple(obj.qd.w)
     if not any(found):
         keyed_q = [curves.find("qd.q", index=index) for index in range(4)]
         if any(keyed_q):
-            from ..core import quat
-
             q = [c.evaluate(frame) if c is not None else value for c, value in zip(keyed_q, obj.qd.q)]
-            return tuple(float(c) for c in quat.log(q if any(q) else quat.ONE))
+            return _geodesic_to(q, (0.0, 0.0, 0.0))
         return w
     return tuple(
         curve.evaluate(frame) if curve is not None and not curve.mute else value for curve, value in zip(found, w)
     )
+
+
+def _geodesic_to(q, w):
+    """The shortest geodesic from 1 to ``q`` (1 if zero), eq. 13: w = log q, about ``w``'s axis
+    (k if none) at -1."""
+    axis = w if any(w) else (0.0, 0.0, 1.0)
+    return tuple(float(c) for c in quat.log(q if any(q) else quat.ONE, axis_at_minus_one=axis))
+
+
+KEYED_Q = "qd_keyed_q"  # the q keys qd keyed (single precision): [first frame, q at it (4), at the next, ...]
+MOST_GAP = 10_000  # frames between keyed runs recorded as unkeyed; an earlier run further off is forgotten
+Q_TOLERANCE = 1e-6  # a q key differing by more than this from the one qd keyed was edited
+
+
+def keyed_q(obj, frame):
+    """The q qd keyed at the whole ``frame`` (4 floats), or None where it keyed none."""
+    record = obj.get(KEYED_Q)
+    if record is None or len(record) < 5:
+        return None
+    row = int(frame - record[0])
+    if not 0 <= row < (len(record) - 1) // 4:
+        return None
+    q = record[1 + 4 * row : 5 + 4 * row]
+    return None if q[0] != q[0] else q  # NaN: a frame between keyed runs
+
+
+def q_edited(obj, q_curves, frame):
+    """Whether the q F-curves ``q_curves`` (four, unmuted) evaluate otherwise than the q that qd
+    keyed at a whole frame around ``frame`` (the frame itself if whole)."""
+    if any(curve.mute for curve in q_curves):
+        return False
+    for whole in {math.floor(frame), math.ceil(frame)}:
+        keyed = keyed_q(obj, whole)
+        if keyed is not None and any(
+            abs(curve.evaluate(whole) - value) > Q_TOLERANCE for curve, value in zip(q_curves, keyed)
+        ):
+            return True
+    return False
+
+
+def _record_keyed_q(obj, frames, q):
+    """Record the q keys at ``frames`` (whole, ascending, consecutive) in ``obj[KEYED_Q]``,
+    replacing the record from the first frame on (as the keys are)."""
+    frames = np.asarray(frames, dtype=float)
+    if len(frames) == 0 or np.any(frames != np.round(frames)) or np.any(np.diff(frames) != 1):
+        obj.pop(KEYED_Q, None)  # keys qd did not key a frame each: nothing recorded, w decides
+        return
+    rows = np.empty((0, 4), dtype=np.float32)
+    first = frames[0]
+    record = obj.get(KEYED_Q)
+    if record is not None and len(record) >= 5:
+        kept = np.asarray(record[1:], dtype=np.float32).reshape(-1, 4)[: max(int(frames[0] - record[0]), 0)]
+        gap = int(frames[0] - record[0]) - len(kept)
+        if len(kept) and gap <= MOST_GAP:
+            rows, first = np.vstack([kept, np.full((gap, 4), np.nan, dtype=np.float32)]), float(record[0])
+    rows = np.vstack([rows, np.asarray(q, dtype=np.float32)])
+    obj[KEYED_Q] = np.concatenate([[first], rows.ravel()]).tolist()
 
 
 GROUP = "qd State"
@@ -113,12 +183,15 @@ def _remove_points(curve, keep):
 
 def keyframe_states(obj, frames, w, q):
     """Key the states, geodesics ``w`` (n, 3) and quaternions ``q`` (n, 4), at the given frames,
-    replacing keys from the first frame on. Returns the number of keys removed (see
-    ``keyframe_values``)."""
+    replacing keys from the first frame on, and record the q keys (``obj[KEYED_Q]``, saved with
+    the file), so that an edit of them is told from the keys qd made (``geodesic_at``).
+    Returns the number of keys removed (see ``keyframe_values``)."""
     w, q = np.asarray(w, dtype=float), np.asarray(q, dtype=float)
     values = {("qd.w", i): (frames, w[:, i]) for i in range(3)}
     values.update({("qd.q", i): (frames, q[:, i]) for i in range(4)})
-    return keyframe_values(obj, values)
+    removed = keyframe_values(obj, values)
+    _record_keyed_q(obj, frames, q)
+    return removed
 
 
 def keyframe_values(obj, channels, interpolation="LINEAR"):

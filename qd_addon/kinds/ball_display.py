@@ -65,12 +65,10 @@ def parts(ball):
 
 
 def _keyed(belt):
-    """The F-curves the belt's geodesic is read from (``animation.geodesic_at``: its w, else its
+    """The F-curves the belt's geodesic is read from (``animation.geodesic_at``: its w and its
     q), in a fixed order, and the scene frames they key (the first keyframe's to the last's,
     whole frames), or None unkeyed."""
-    found = animation.state_fcurves(belt)
-    w = [found.get(("qd.w", index)) for index in range(3)]
-    curves = w if all(w) else [curve for _, curve in sorted(found.items())]
+    curves = [curve for _, curve in sorted(animation.state_fcurves(belt).items())]
     keyed = [curve.keyframe_points for curve in curves if len(curve.keyframe_points)]
     if not keyed:
         return curves, None
