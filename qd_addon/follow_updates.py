@@ -10,7 +10,7 @@ playback, so the timer waits for the playback to stop. Without an event loop (``
 timers do not run: the pipeline samples when it builds the scene, and ``resample_stale`` does it
 on demand. ``on_frame_changed`` and ``on_change`` are registered with the add-on's other handlers
 (``handlers.HANDLERS``); a frame change's check takes the followers that its refresh found
-(``found_followers``) rather than scanning the scene again.
+(``found_driven``) rather than scanning the scene again.
 """
 
 import bpy
@@ -68,11 +68,11 @@ def resample_stale():
     return None
 
 
-def found_followers(scene, followers):
-    """Hand the scene's followers, found by a frame change's refresh (frame_change_pre), to the
-    same frame change's check (frame_change_post)."""
+def found_driven(scene, found):
+    """Hand the scene's followers among its driven objects ``found`` ({role: objects}, found by a
+    frame change's refresh, frame_change_pre) to the same frame change's check (frame_change_post)."""
     global _found
-    _found = (scene.as_pointer(), followers)
+    _found = (scene.as_pointer(), found[follower.ROLE])
 
 
 @persistent

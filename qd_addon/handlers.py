@@ -1,17 +1,16 @@
 """The handlers: every driven object follows its keyed state on every frame, load, undo and render.
 
-Three kinds of object are driven, each a module with the interface of ``kinds.Kind``. A persistent ``frame_change_pre`` handler refreshes
-every driven object of the scene from the state at the new frame, read from the F-curves:
-before Blender evaluates a frame, the properties still hold the previous frame's values.
+The driven objects are of the kinds ``kinds.all_kinds()``, each a module with the interface of
+``kinds.Kind``, and the handlers treat them alike. A persistent ``frame_change_pre`` handler
+refreshes every driven object of the scene from the state at the new frame, read from the
+F-curves: before Blender evaluates a frame, the properties still hold the previous frame's values.
 """
 
 import bpy
 from bpy.app.handlers import persistent
 
 from . import follow_updates, kinds
-from .blender import animation, lookup, objects, stamp
-from .core import belt as core_belt
-from .kinds import demonstrator_rig, follower
+from .blender import lookup, objects, stamp
 
 KINDS = kinds.all_kinds()
 ROLES = tuple(kind.ROLE for kind in KINDS)
@@ -26,12 +25,13 @@ def driven(scene):
 
 
 def refresh_found(found, frame):
-    """Refresh the driven objects ``found`` (``driven(scene)``) at ``frame``; the (belt, w) of each demonstrator."""
+    """Refresh the driven objects ``found`` (``driven(scene)``) at ``frame``; the (object, state)
+    of each whose kind is ``STAMPED`` (read out in renders)."""
     states = []
     for kind in KINDS:
         for obj in found[kind.ROLE]:
             state = _guarded(kind, obj, frame)
-            if kind is demonstrator_rig and state is not None:
+            if kind.STAMPED and state is not None:
                 states.append((obj, state))
     return states
 
@@ -58,7 +58,7 @@ def _frame(scene):
 @persistent
 def on_frame_change(scene, depsgraph=None):
     found = driven(scene)  # the one scan of the scene in a frame change
-    follow_updates.found_followers(scene, found[follower.ROLE])
+    follow_updates.found_driven(scene, found)
     states = refresh_found(found, _frame(scene))
     if _rendering and scene.name in _rendering:  # the scene's name is read only while a render runs
         stamp.write(scene, states)
@@ -67,9 +67,9 @@ def on_frame_change(scene, depsgraph=None):
 @persistent
 def on_render_init(scene, *_args):
     _rendering.add(scene.name)
-    frame = _frame(scene)
+    frame, found = _frame(scene), driven(scene)
     stamp.write(
-        scene, [(belt, core_belt.as_belt_state(animation.geodesic_at(belt, frame))) for belt in lookup.belts(scene)]
+        scene, [(obj, kind.shape_state(obj, frame)) for kind in KINDS if kind.STAMPED for obj in found[kind.ROLE]]
     )
 
 

@@ -18,8 +18,8 @@ from bpy.props import (
     StringProperty,
 )
 
-from .blender import rotation_path
-from .kinds import belt_frame, demonstrator_rig, dirac_rig
+from .blender import belt_frame, rotation_path
+from .kinds import demonstrator_rig, dirac_rig
 from .presentation import pacing
 
 _PACE = pacing.Pace()  # the durations' defaults: a class's pace
@@ -67,14 +67,14 @@ def _quaternion_edited(settings, context):
 
 def _refreshed(*builders, rebuild=False):
     """An update callback that rebuilds parts (``demonstrator_rig.build_tag``, ``build_stand``)
-    and refreshes the belt (its topology too if ``rebuild``)."""
+    and refreshes the belt (``demonstrator_rig.rebuild``, its topology too, if ``rebuild``)."""
 
     def update(settings, context):
         if settings.id_data.qd.role != demonstrator_rig.ROLE:
             return
         for build in builders:
             build(settings.id_data)
-        demonstrator_rig.refresh(settings.id_data, rebuild=rebuild)
+        (demonstrator_rig.rebuild if rebuild else demonstrator_rig.refresh)(settings.id_data)
 
     return update
 
@@ -277,7 +277,7 @@ def _rig_shape_edited(settings, context):
     if settings.half_width >= settings.r0:
         settings.half_width = 0.5 * settings.r0
     if settings.id_data.qd.role == dirac_rig.ROLE:
-        dirac_rig.refresh(settings.id_data, rebuild=True)
+        dirac_rig.rebuild(settings.id_data)
 
 
 class QD_DiracSettings(bpy.types.PropertyGroup):

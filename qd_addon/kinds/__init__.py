@@ -1,7 +1,8 @@
 """The kinds of scene object qd drives, each a module with the interface of ``kinds.Kind``: the
-demonstrator (belt, tag, axes), the Dirac belts, the quaternion paths and the rotation ball, and
-the belt's frame arrows that a demonstrator draws. May import ``qd_addon.blender``, the core and the
-presentation; never the handlers, the interface or the exports.
+demonstrator (belt, tag, axes), the follower, the Dirac belts, the quaternion paths and the rotation
+ball (the belt's frame arrows, which a demonstrator draws, are ``blender.belt_frame``). May import
+``qd_addon.blender``, the core and the presentation; never the handlers, the interface or the
+exports.
 """
 
 from typing import Protocol, runtime_checkable
@@ -13,7 +14,8 @@ class Kind(Protocol):
 
     ``ROLE`` is the value of ``obj.qd.role`` that marks such an object; ``WRITES_CHILDREN``
     says whether ``refresh`` writes its children's meshes (they are then left alone while one
-    is in Edit Mode); ``refresh(obj, frame)`` brings the object to its keyed state at ``frame``
+    is in Edit Mode); ``STAMPED`` whether its state is a belt's w, read out in the render stamp
+    (``blender.stamp``); ``refresh(obj, frame)`` brings the object to its keyed state at ``frame``
     (the properties' state for None) and returns that state; ``bake_targets(obj)`` is
     ``(shapes, transforms)``: the objects whose mesh changes and those that only move;
     ``shape_state(obj, frame)`` is what the shapes are drawn from at ``frame``, hashable (equal
@@ -24,6 +26,7 @@ class Kind(Protocol):
 
     ROLE: str
     WRITES_CHILDREN: bool
+    STAMPED: bool
 
     def refresh(self, obj, frame=None): ...
 

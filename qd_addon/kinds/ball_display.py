@@ -32,6 +32,7 @@ from ..core import quat, rotation_ball
 ROLE = "ROTATION_BALL"
 PATH_ROLE, MARKER_ROLE = "BALL_PATH", "BALL_MARKER"
 WRITES_CHILDREN = True  # the path's mesh is a child's
+STAMPED = False
 RADIUS = 0.5  # the ball's radius, pi, in the display's own units
 PATH_RADIUS = 0.024 * RADIUS  # the path's tube
 JUMP_RADIUS = 0.06 * RADIUS  # the dots at each exit and entry

@@ -16,16 +16,16 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
-from ..blender import animation, assets, lookup, materials, meshes, objects, validation
+from ..blender import animation, assets, belt_frame, lookup, materials, meshes, objects, validation
 from ..core import belt as core_belt
 from ..core import binary_groups, quat
 from ..presentation import topology
 from ..presentation.tag import HALF_WIDTH as PLATE_HALF_WIDTH
 from ..presentation.tag import LENGTH as PLATE_LENGTH
-from . import belt_frame
 
 ROLE = "BELT"
 WRITES_CHILDREN = False  # the tag is moved, not rewritten
+STAMPED = True  # its state, the belt's w, is read out in renders
 
 # The labels on the tag (section 2.2, figure 1), in the tag's frame: (text, right, up, face,
 # place): face +1 is the top (+j), -1 the bottom; place -1 is left of the centre, +1 right.
@@ -68,7 +68,7 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
     build_tag(belt)
     build_stand(belt)
     objects.require_interface_lock(context.scene)
-    refresh(belt, rebuild=True)
+    rebuild(belt)
     return belt
 
 
@@ -270,9 +270,14 @@ def write_belt_topology(mesh, samples):
     meshes.mark_sharp(mesh, topology.long_edges(meshes.edge_vertices(mesh)))
 
 
-def refresh(belt, frame=None, rebuild=False):
+def refresh(belt, frame=None):
     """Bring a belt and its tag to the state at ``frame`` (default: the properties); the state."""
-    return draw(belt, shape_state(belt, frame), rebuild)
+    return draw(belt, shape_state(belt, frame))
+
+
+def rebuild(belt):
+    """``refresh`` with the belt's topology written again (its shape settings changed); the state."""
+    return draw(belt, shape_state(belt), rebuild=True)
 
 
 def shape_state(belt, frame=None):

@@ -24,6 +24,7 @@ from . import demonstrator_rig
 
 ROLE = "DIRAC_RIG"
 WRITES_CHILDREN = True  # the belts' mesh is a child's
+STAMPED = False
 THICKNESS = 0.12  # the belts' half thickness, in half widths (the demonstrator's belt: 0.004 / 0.06)
 CAP = 0.8  # a face of the inner sphere or cube whose direction is within acos(0.8) of +i, +j or +k
 AXES = ("i", "j", "k")
@@ -88,8 +89,17 @@ def parameters_at(rig, frame):
     return mode, values["qd_dirac.s"], values["qd_dirac.t"]
 
 
-def refresh(rig, frame=None, rebuild=False):
+def refresh(rig, frame=None):
     """Deform the belts and turn the inner object to the state at ``frame`` (default: properties)."""
+    _deform(rig, frame)
+
+
+def rebuild(rig):
+    """``refresh`` with the belts' topology built again (their shape settings changed)."""
+    _deform(rig, None, rebuild=True)
+
+
+def _deform(rig, frame, rebuild=False):
     settings = rig.qd_dirac
     belts, inner, _ = parts(rig)
     if belts is None:
@@ -210,7 +220,7 @@ def add_rig(context, location=(0.0, 0.0, 0.0), count=8, r0=0.3, inner_shape="SPH
     inner_object.matrix_parent_inverse = Matrix.Identity(4)
     inner_object.location = (0.0, 0.0, 0.0)
     objects.require_interface_lock(context.scene)
-    refresh(rig, rebuild=True)
+    rebuild(rig)
     return rig
 
 

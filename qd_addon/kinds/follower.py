@@ -31,6 +31,7 @@ from . import demonstrator_rig
 
 ROLE = "FOLLOWER"
 WRITES_CHILDREN = False
+STAMPED = False
 PATH, FIRST = "qd_follow_path", "qd_follow_first"
 SIGNATURE = "qd_follow_signature"  # what the path depends on, when it was sampled (path_signature.signature)
 TOKEN = "qd_follow_token"  # new with every path stored (undo brings back the old pair): the cache's key

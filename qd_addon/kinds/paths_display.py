@@ -24,6 +24,7 @@ from . import dirac_rig
 
 ROLE = "PATHS"
 WRITES_CHILDREN = True  # the curve is a child's
+STAMPED = False
 RADIUS = 0.5
 SAMPLES = 129
 

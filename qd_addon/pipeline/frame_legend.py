@@ -8,8 +8,7 @@ outlines, made once), hung from the camera like the captions, so a baked file ne
 
 import bpy
 
-from ..blender import assets, materials
-from ..kinds import belt_frame
+from ..blender import assets, belt_frame, materials
 from . import glyphs, viewpoint
 
 NAMES = {"t": "tangent", "b": "binormal", "n": "normal"}

@@ -4,8 +4,9 @@ import bpy
 import numpy as np
 from mathutils import Quaternion, Vector
 
+from qd_addon.blender import belt_frame
 from qd_addon.core import belt as core_belt
-from qd_addon.kinds import belt_frame, demonstrator_rig
+from qd_addon.kinds import demonstrator_rig
 from tests.addon.helpers import evaluated_vertices
 
 START = {"t": (0, 0, 1), "b": (1, 0, 0), "n": (0, 1, 0)}  # section 4.2: t0 = k, b0 = i, n0 = j

@@ -5,7 +5,8 @@ import bpy
 import numpy as np
 
 from qd_addon import handlers, kinds, properties
-from qd_addon.kinds import ball_display, belt_frame, demonstrator_rig, dirac_rig, follower, paths_display
+from qd_addon.blender import belt_frame
+from qd_addon.kinds import ball_display, demonstrator_rig, dirac_rig, follower, paths_display
 from tests.addon.helpers import evaluated_vertices
 
 

@@ -3,7 +3,7 @@
 import bpy
 import numpy as np
 
-from qd_addon.kinds import belt_frame
+from qd_addon.blender import belt_frame
 from qd_addon.pipeline import bake, output, scene
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline.contrast import contrast_ratio, relative_luminance

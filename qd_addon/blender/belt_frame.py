@@ -13,7 +13,7 @@ from functools import lru_cache
 import bpy
 import numpy as np
 
-from ..blender import materials, meshes, objects
+from . import materials, meshes, objects
 
 ROLE = "BELT_FRAME"
 STATIONS = 5
