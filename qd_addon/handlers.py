@@ -37,10 +37,9 @@ def refresh_found(found, frame):
 
 
 def _guarded(kind, obj, frame):
-    """One object's refresh. An object whose mesh it writes is left alone while in Edit Mode
-    (its mesh is then the edit copy): its own, and its children's for kinds that write them.
-    An error in one object is reported once and does not stop the others."""
-    if obj.mode == "EDIT" or (kind.WRITES_CHILDREN and any(child.mode == "EDIT" for child in obj.children)):
+    """One object's refresh, none while it is being edited (``kinds.being_edited``, the Edit Mode
+    rule). An error in one object is reported once and does not stop the others."""
+    if kinds.being_edited(kind, obj):
         return None
     try:
         return kind.refresh(obj, frame)

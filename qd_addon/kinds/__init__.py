@@ -12,9 +12,9 @@ from typing import Protocol, runtime_checkable
 class Kind(Protocol):
     """What the handlers and the bake loop over: a module for one kind of driven object.
 
-    ``ROLE`` is the value of ``obj.qd.role`` that marks such an object; ``WRITES_CHILDREN``
-    says whether ``refresh`` writes its children's meshes (they are then left alone while one
-    is in Edit Mode); ``STAMPED`` whether its state is a belt's w, read out in the render stamp
+    ``ROLE`` is the value of ``obj.qd.role`` that marks such an object; ``written(obj)`` the
+    objects whose mesh (or curve) ``refresh`` writes, which decide the Edit Mode rule
+    (``being_edited``); ``STAMPED`` whether its state is a belt's w, read out in the render stamp
     (``blender.stamp``); ``refresh(obj, frame)`` brings the object to its keyed state at ``frame``
     (the properties' state for None) and returns that state; ``bake_targets(obj)`` is
     ``(shapes, transforms)``: the objects whose mesh changes and those that only move;
@@ -25,16 +25,24 @@ class Kind(Protocol):
     """
 
     ROLE: str
-    WRITES_CHILDREN: bool
     STAMPED: bool
 
     def refresh(self, obj, frame=None): ...
+
+    def written(self, obj) -> list: ...
 
     def bake_targets(self, obj) -> tuple[list, list]: ...
 
     def shape_state(self, obj, frame): ...
 
     def mesh_shapes(self, obj, state) -> dict: ...
+
+
+def being_edited(kind, obj) -> bool:
+    """The Edit Mode rule: an object is not refreshed while it, or an object whose data its
+    refresh writes (``kind.written(obj)``), is in Edit Mode: the mesh is then the edit copy,
+    which Blender writes back when Edit Mode ends."""
+    return obj.mode == "EDIT" or any(written.mode == "EDIT" for written in kind.written(obj))
 
 
 def all_kinds() -> tuple[Kind, ...]:

@@ -31,7 +31,6 @@ from ..core import quat, rotation_ball
 
 ROLE = "ROTATION_BALL"
 PATH_ROLE, MARKER_ROLE = "BALL_PATH", "BALL_MARKER"
-WRITES_CHILDREN = True  # the path's mesh is a child's
 STAMPED = False
 RADIUS = 0.5  # the ball's radius, pi, in the display's own units
 PATH_RADIUS = 0.024 * RADIUS  # the path's tube
@@ -261,6 +260,12 @@ def bake_targets(ball):
     """What baking keeps of a ball: the marker, which moves (the path reveals itself)."""
     _, marker = parts(ball)
     return [], [marker] if marker is not None else []
+
+
+def written(ball):
+    """The objects whose mesh ``refresh`` writes (when the source's keys changed): the path."""
+    path, _ = parts(ball)
+    return [path] if path is not None else []
 
 
 def _line(collection, root, name, points, mat, closed=False):

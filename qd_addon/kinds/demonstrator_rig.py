@@ -24,7 +24,6 @@ from ..presentation.tag import HALF_WIDTH as PLATE_HALF_WIDTH
 from ..presentation.tag import LENGTH as PLATE_LENGTH
 
 ROLE = "BELT"
-WRITES_CHILDREN = False  # the tag is moved, not rewritten
 STAMPED = True  # its state, the belt's w, is read out in renders
 
 # The labels on the tag (section 2.2, figure 1), in the tag's frame: (text, right, up, face,
@@ -310,8 +309,7 @@ def draw(belt, w, rebuild=False):
         write_belt_topology(mesh, ribbon.samples)
     shapes = _shapes(belt, settings, ribbon, ribbon.vertices(w, out=buffer))
     for obj, shape in shapes.items():
-        if obj == belt or obj.mode != "EDIT":  # the frame's arrows are left alone while edited
-            meshes.write_positions(obj.data, shape)
+        meshes.write_positions(obj.data, shape)
     vertices = shapes[belt]
     tag = lookup.tag_of(belt)
     if tag is not None:  # at the spine's end x(1), the centre of the last corners
@@ -326,6 +324,11 @@ def bake_targets(belt):
     if shown), and those that only move (the tag)."""
     shown = belt_frame.find(belt) if belt.qd.show_frame else None
     return [belt] + ([shown] if shown is not None else []), [tag for tag in (lookup.tag_of(belt),) if tag is not None]
+
+
+def written(belt):
+    """The objects whose mesh ``refresh`` writes: the belt, and its frame's arrows if shown."""
+    return bake_targets(belt)[0]
 
 
 _editing = False

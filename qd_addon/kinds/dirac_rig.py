@@ -23,7 +23,6 @@ from ..presentation import topology
 from . import demonstrator_rig
 
 ROLE = "DIRAC_RIG"
-WRITES_CHILDREN = True  # the belts' mesh is a child's
 STAMPED = False
 THICKNESS = 0.12  # the belts' half thickness, in half widths (the demonstrator's belt: 0.004 / 0.06)
 CAP = 0.8  # a face of the inner sphere or cube whose direction is within acos(0.8) of +i, +j or +k
@@ -134,6 +133,11 @@ def bake_targets(rig):
     """What baking keeps of a rig: the belts, whose shape changes, and the inner object, which turns."""
     belts, inner, _ = parts(rig)
     return [belts] if belts is not None else [], [inner] if inner is not None else []
+
+
+def written(rig):
+    """The objects whose mesh ``refresh`` writes: the belts."""
+    return bake_targets(rig)[0]
 
 
 def _inner_mesh(shape, r0):

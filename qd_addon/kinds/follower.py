@@ -30,7 +30,6 @@ from ..core import lift, quat
 from . import demonstrator_rig
 
 ROLE = "FOLLOWER"
-WRITES_CHILDREN = False
 STAMPED = False
 PATH, FIRST = "qd_follow_path", "qd_follow_first"
 SIGNATURE = "qd_follow_signature"  # what the path depends on, when it was sampled (path_signature.signature)
@@ -188,3 +187,7 @@ def mesh_shapes(belt, w):
 
 def bake_targets(belt):
     return demonstrator_rig.bake_targets(belt)
+
+
+def written(belt):
+    return demonstrator_rig.written(belt)

@@ -23,7 +23,6 @@ from ..core import paths
 from . import dirac_rig
 
 ROLE = "PATHS"
-WRITES_CHILDREN = True  # the curve is a child's
 STAMPED = False
 RADIUS = 0.5
 SAMPLES = 129
@@ -79,6 +78,11 @@ def bake_targets(display):
     """What baking keeps of a display: the curve, whose shape changes, and the marker, which moves."""
     curve, marker = parts(display)
     return [curve] if curve is not None else [], [marker] if marker is not None else []
+
+
+def written(display):
+    """The objects whose data ``refresh`` writes: the curve."""
+    return bake_targets(display)[0]
 
 
 # The labels: (text, where in the slice's coordinates, in radii; size): the poles, i and k, the

@@ -69,3 +69,49 @@ def test_each_kinds_mesh_shapes_are_the_vertices_blender_evaluates_once_the_fram
             assert np.array_equal(evaluated_vertices(bpy.data.objects[name]), vertices), (frame, name)
     for obj in (belt, dirac_rig.parts(rig)[0], follows):  # each moved
         assert not np.array_equal(expected[1][obj.name], expected[30][obj.name]), obj.name
+
+
+def test_the_handlers_are_alike_for_every_kind():
+    """No kind named in the handlers: what they do for one kind they do for all (the follower's
+    check and the render stamp read the kinds' members)."""
+    source = open(handlers.__file__).read()
+    assert not [kind.__name__ for kind in kinds.all_kinds() if kind.__name__.rpartition(".")[2] in source]
+    assert [kind for kind in kinds.all_kinds() if kind.STAMPED] == [demonstrator_rig]
+
+
+def edit_mode(obj):
+    """Put ``obj`` alone in Edit Mode."""
+    for other in bpy.context.selected_objects:
+        other.select_set(False)
+    obj.select_set(True)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode="EDIT")
+
+
+def test_an_object_is_not_refreshed_while_one_it_writes_is_in_edit_mode(empty_scene):
+    """The Edit Mode rule (``kinds.being_edited``), alike for a belt with its frame's arrows and a
+    Dirac rig: nothing of it refreshed while an object it writes is edited; an object it only
+    moves (the tag, the inner object) is no hindrance."""
+    assert bpy.ops.qd.add_demonstrator() == {"FINISHED"}
+    belt = bpy.context.active_object
+    belt.qd.show_frame = True
+    assert bpy.ops.qd.run_program(program="i") == {"FINISHED"}
+    assert bpy.ops.qd.add_dirac_belts() == {"FINISHED"}
+    rig = bpy.context.active_object
+    empty_scene.frame_set(1)
+    assert bpy.ops.qd.dirac_belt_trick() == {"FINISHED"}
+    belts, inner, _ = dirac_rig.parts(rig)
+    for edited, written, watched in (
+        (belt_frame.find(belt), True, belt),
+        (belts, True, belts),
+        (belt.qd.tag, False, belt),
+        (inner, False, belts),
+    ):
+        empty_scene.frame_set(1)
+        before = evaluated_vertices(watched)
+        edit_mode(edited)
+        empty_scene.frame_set(20)
+        bpy.ops.object.mode_set(mode="OBJECT")
+        assert kinds.being_edited(demonstrator_rig, belt) is False
+        unchanged = np.array_equal(evaluated_vertices(watched), before)
+        assert unchanged == written, (edited.name, watched.name)
