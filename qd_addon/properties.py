@@ -4,7 +4,7 @@ The belt object carries the state: ``w`` (the geodesic from 1 to q, exponential 
 with |w| <= pi) and ``q`` (the tag's quaternion, e^w), both keyframable, and the settings
 of its belt and regulation. ``role`` is the one record of what an object is: a demonstrator's
 belt, tag or stand, a Dirac rig or one of its parts, a paths display, a rotation ball (its
-items keep their order: files store the index).
+items, each kind's own, carry the number that files store).
 """
 
 import bpy
@@ -18,6 +18,7 @@ from bpy.props import (
     StringProperty,
 )
 
+from . import kinds
 from .blender import belt_frame, rotation_path
 from .kinds import demonstrator_rig, dirac_rig
 from .presentation import pacing
@@ -32,28 +33,16 @@ def _seconds(name, default, description, minimum=0.1):
     )
 
 
-ROLES = (
-    ("NONE", "None", "Not part of a quaternion demonstrator"),
-    (
-        "ROOT",
-        "Root",
-        "The demonstrator's root, its stand (the fixed end and the axes): move, rotate or scale it to place the demonstrator",
-    ),
-    ("BELT", "Belt", "The belt; it carries the demonstrator's state"),
-    ("TAG", "Tag", "The tag at the free end of the belt"),
-    ("PART", "Part", "Another part: the sphere of the quaternion paths and its labels"),
-    ("DIRAC_RIG", "Dirac Rig", "A Dirac belts rig: it carries the deformation's s and t"),
-    ("DIRAC_BELTS", "Dirac Belts", "The belts of a Dirac belts rig"),
-    ("DIRAC_INNER", "Dirac Inner", "The inner object of a Dirac belts rig: it turns with the inner sphere"),
-    ("DIRAC_OUTER", "Dirac Outer", "The outer sphere of a Dirac belts rig"),
-    ("PATHS", "Quaternion Paths", "A display of quaternion paths on the S^2 slice of S^3"),
-    ("PATHS_CURVE", "Paths Curve", "The path of a quaternion paths display"),
-    ("PATHS_MARKER", "Paths Marker", "The marker at the end of a displayed path"),
-    ("BELT_FRAME", "Belt Frame", "The belt's frame (tangent, binormal, normal) drawn along its spine (figure 8)"),
-    ("FOLLOWER", "Follower", "A belt that follows an object's rotation: the double cover of its rotation path"),
-    ("ROTATION_BALL", "Rotation Ball", "The tag's rotations in the ball of radius pi, antipodes of its surface one"),
-    ("BALL_PATH", "Ball Path", "The path of a rotation ball, revealed up to the current frame"),
-    ("BALL_MARKER", "Ball Marker", "The marker at the tag's rotation in a rotation ball"),
+ROLES = tuple(  # obj.qd.role's items, by the number files store: the kinds' (``kinds.Kind``) and two generic ones
+    sorted(
+        (
+            ("NONE", "None", "Not part of a quaternion demonstrator", 0),
+            ("PART", "Part", "Another part: the sphere of the quaternion paths and its labels", 4),
+            *belt_frame.ROLES,
+            *(item for kind in kinds.all_kinds() for item in kind.ROLES),
+        ),
+        key=lambda item: item[3],
+    )
 )
 
 

@@ -16,6 +16,9 @@ import numpy as np
 from . import materials, meshes, objects
 
 ROLE = "BELT_FRAME"
+ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
+    ("BELT_FRAME", "Belt Frame", "The belt's frame (tangent, binormal, normal) drawn along its spine (figure 8)", 12),
+)
 STATIONS = 5
 ARROW_LENGTH = 0.19  # in belt lengths: the stations are 1/4 apart, a few large arrows read best
 # Each arrow's axis, the axis it starts as, and its local frame: (x, y, z) -> the frame vectors

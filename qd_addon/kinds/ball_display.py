@@ -31,6 +31,16 @@ from ..core import quat, rotation_ball
 
 ROLE = "ROTATION_BALL"
 PATH_ROLE, MARKER_ROLE = "BALL_PATH", "BALL_MARKER"
+ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
+    (
+        "ROTATION_BALL",
+        "Rotation Ball",
+        "The tag's rotations in the ball of radius pi, antipodes of its surface one",
+        14,
+    ),
+    ("BALL_PATH", "Ball Path", "The path of a rotation ball, revealed up to the current frame", 15),
+    ("BALL_MARKER", "Ball Marker", "The marker at the tag's rotation in a rotation ball", 16),
+)
 STAMPED = False
 RADIUS = 0.5  # the ball's radius, pi, in the display's own units
 PATH_RADIUS = 0.024 * RADIUS  # the path's tube

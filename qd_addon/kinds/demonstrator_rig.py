@@ -24,6 +24,16 @@ from ..presentation.tag import HALF_WIDTH as PLATE_HALF_WIDTH
 from ..presentation.tag import LENGTH as PLATE_LENGTH
 
 ROLE = "BELT"
+ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
+    (
+        "ROOT",
+        "Root",
+        "The demonstrator's root, its stand (the fixed end and the axes): move, rotate or scale it to place the demonstrator",
+        1,
+    ),
+    ("BELT", "Belt", "The belt; it carries the demonstrator's state", 2),
+    ("TAG", "Tag", "The tag at the free end of the belt", 3),
+)
 STAMPED = True  # its state, the belt's w, is read out in renders
 
 # The labels on the tag (section 2.2, figure 1), in the tag's frame: (text, right, up, face,

@@ -23,6 +23,12 @@ from ..presentation import topology
 from . import demonstrator_rig
 
 ROLE = "DIRAC_RIG"
+ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
+    ("DIRAC_RIG", "Dirac Rig", "A Dirac belts rig: it carries the deformation's s and t", 5),
+    ("DIRAC_BELTS", "Dirac Belts", "The belts of a Dirac belts rig", 6),
+    ("DIRAC_INNER", "Dirac Inner", "The inner object of a Dirac belts rig: it turns with the inner sphere", 7),
+    ("DIRAC_OUTER", "Dirac Outer", "The outer sphere of a Dirac belts rig", 8),
+)
 STAMPED = False
 THICKNESS = 0.12  # the belts' half thickness, in half widths (the demonstrator's belt: 0.004 / 0.06)
 CAP = 0.8  # a face of the inner sphere or cube whose direction is within acos(0.8) of +i, +j or +k

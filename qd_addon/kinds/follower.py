@@ -30,6 +30,9 @@ from ..core import lift, quat
 from . import demonstrator_rig
 
 ROLE = "FOLLOWER"
+ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
+    ("FOLLOWER", "Follower", "A belt that follows an object's rotation: the double cover of its rotation path", 13),
+)
 STAMPED = False
 PATH, FIRST = "qd_follow_path", "qd_follow_first"
 SIGNATURE = "qd_follow_signature"  # what the path depends on, when it was sampled (path_signature.signature)

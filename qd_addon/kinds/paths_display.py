@@ -23,6 +23,11 @@ from ..core import paths
 from . import dirac_rig
 
 ROLE = "PATHS"
+ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
+    ("PATHS", "Quaternion Paths", "A display of quaternion paths on the S^2 slice of S^3", 9),
+    ("PATHS_CURVE", "Paths Curve", "The path of a quaternion paths display", 10),
+    ("PATHS_MARKER", "Paths Marker", "The marker at the end of a displayed path", 11),
+)
 STAMPED = False
 RADIUS = 0.5
 SAMPLES = 129

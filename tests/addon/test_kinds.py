@@ -115,3 +115,17 @@ def test_an_object_is_not_refreshed_while_one_it_writes_is_in_edit_mode(empty_sc
         assert kinds.being_edited(demonstrator_rig, belt) is False
         unchanged = np.array_equal(evaluated_vertices(watched), before)
         assert unchanged == written, (edited.name, watched.name)
+
+
+def test_the_roles_are_the_kinds_own_with_the_numbers_files_store():
+    """``obj.qd.role``'s items come from the kinds, each number once and in order, each kind's ROLE
+    among its own; the numbers are the ones qd 0.1 stored (its files open with the roles they had:
+    ``test_saved_files``)."""
+    items = properties.ROLES
+    assert [number for *_, number in items] == list(range(len(items)))
+    assert len({identifier for identifier, *_ in items}) == len(items)
+    assert all(kind.ROLE in [identifier for identifier, *_ in kind.ROLES] for kind in kinds.all_kinds())
+    enum = bpy.types.Object.bl_rna.properties["qd"].fixed_type.bl_rna.properties["role"]
+    assert [(item.identifier, item.value) for item in enum.enum_items] == [(i, n) for i, _, _, n in items]
+    stored = {"NONE": 0, "ROOT": 1, "BELT": 2, "TAG": 3, "PART": 4, "DIRAC_RIG": 5, "FOLLOWER": 13, "BALL_MARKER": 16}
+    assert {identifier: number for identifier, *_, number in items if identifier in stored} == stored
