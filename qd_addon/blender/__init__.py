@@ -4,6 +4,7 @@
 - ``animation``: keyframes across Blender's action APIs (4.2 to 5.x)
 - ``exact_states``: the states qd keyed, kept in double precision beside their single-precision keys
 - ``assets``: the shipped files in assets/ (the fonts)
+- ``belt_frame``: the belt's frame arrows (figure 8), drawn by the demonstrator whose frame they show
 - ``lookup``: finding a demonstrator's belt and tag, a rig, the objects of a role
 - ``materials``: materials shared by every kind, made once per file
 - ``meshes``: primitives, topology from index arrays, per-frame vertex writes

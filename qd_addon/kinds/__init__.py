@@ -7,8 +7,8 @@ never the handlers, the interface or the exports.
 - ``dirac_rig``: Dirac belts in the hollow ball
 - ``paths_display``: quaternion paths on a sphere in the viewport
 - ``ball_display``: the rotation ball: the tag's rotations in the ball of radius pi
-- ``belt_frame``: the belt's frame arrows (figure 8), not a kind of its own: refreshed by the
-  demonstrator whose frame they show
+
+The belt's frame arrows (figure 8), which a demonstrator draws, are ``blender.belt_frame``.
 """
 
 from typing import Protocol, runtime_checkable
@@ -18,9 +18,12 @@ from typing import Protocol, runtime_checkable
 class Kind(Protocol):
     """What the handlers and the bake loop over: a module for one kind of driven object.
 
-    ``ROLE`` is the value of ``obj.qd.role`` that marks such an object; ``WRITES_CHILDREN``
-    says whether ``refresh`` writes its children's meshes (they are then left alone while one
-    is in Edit Mode); ``refresh(obj, frame)`` brings the object to its keyed state at ``frame``
+    ``ROLE`` is the value of ``obj.qd.role`` that marks such an object; ``ROLES`` the items of
+    that property for the roles of its objects, its own and its parts' ((identifier, name,
+    description, the number files store), ``properties.ROLES``); ``written(obj)`` the
+    objects whose mesh (or curve) ``refresh`` writes, which decide the Edit Mode rule
+    (``being_edited``); ``STAMPED`` whether its state is a belt's w, read out in the render stamp
+    (``blender.stamp``); ``refresh(obj, frame)`` brings the object to its keyed state at ``frame``
     (the properties' state for None) and returns that state; ``bake_targets(obj)`` is
     ``(shapes, transforms)``: the objects whose mesh changes and those that only move;
     ``shape_state(obj, frame)`` is what the shapes are drawn from at ``frame``, hashable (equal
@@ -30,15 +33,25 @@ class Kind(Protocol):
     """
 
     ROLE: str
-    WRITES_CHILDREN: bool
+    ROLES: tuple
+    STAMPED: bool
 
     def refresh(self, obj, frame=None): ...
+
+    def written(self, obj) -> list: ...
 
     def bake_targets(self, obj) -> tuple[list, list]: ...
 
     def shape_state(self, obj, frame): ...
 
     def mesh_shapes(self, obj, state) -> dict: ...
+
+
+def being_edited(kind, obj) -> bool:
+    """The Edit Mode rule: an object is not refreshed while it, or an object whose data its
+    refresh writes (``kind.written(obj)``), is in Edit Mode: the mesh is then the edit copy,
+    which Blender writes back when Edit Mode ends."""
+    return obj.mode == "EDIT" or any(written.mode == "EDIT" for written in kind.written(obj))
 
 
 def all_kinds() -> tuple[Kind, ...]:

@@ -31,7 +31,17 @@ from ..core import quat, rotation_ball
 
 ROLE = "ROTATION_BALL"
 PATH_ROLE, MARKER_ROLE = "BALL_PATH", "BALL_MARKER"
-WRITES_CHILDREN = True  # the path's mesh is a child's
+ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
+    (
+        "ROTATION_BALL",
+        "Rotation Ball",
+        "The tag's rotations in the ball of radius pi, antipodes of its surface one",
+        14,
+    ),
+    ("BALL_PATH", "Ball Path", "The path of a rotation ball, revealed up to the current frame", 15),
+    ("BALL_MARKER", "Ball Marker", "The marker at the tag's rotation in a rotation ball", 16),
+)
+STAMPED = False
 RADIUS = 0.5  # the ball's radius, pi, in the display's own units
 PATH_RADIUS = 0.024 * RADIUS  # the path's tube
 JUMP_RADIUS = 0.06 * RADIUS  # the dots at each exit and entry
@@ -66,12 +76,10 @@ def parts(ball):
 
 
 def _keyed(belt):
-    """The F-curves the belt's geodesic is read from (``animation.geodesic_at``: its w, else its
+    """The F-curves the belt's geodesic is read from (``animation.geodesic_at``: its w and its
     q), in a fixed order, and the scene frames they key (the first keyframe's to the last's,
     whole frames), or None unkeyed."""
-    found = animation.state_fcurves(belt)
-    w = [found.get(("qd.w", index)) for index in range(3)]
-    curves = w if all(w) else [curve for _, curve in sorted(found.items())]
+    curves = [curve for _, curve in sorted(animation.state_fcurves(belt).items())]
     keyed = [curve.keyframe_points for curve in curves if len(curve.keyframe_points)]
     if not keyed:
         return curves, None
@@ -263,6 +271,12 @@ def bake_targets(ball):
     """What baking keeps of a ball: the marker, which moves (the path reveals itself)."""
     _, marker = parts(ball)
     return [], [marker] if marker is not None else []
+
+
+def written(ball):
+    """The objects whose mesh ``refresh`` writes (when the source's keys changed): the path."""
+    path, _ = parts(ball)
+    return [path] if path is not None else []
 
 
 def _line(collection, root, name, points, mat, closed=False):

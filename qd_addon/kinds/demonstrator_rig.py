@@ -16,16 +16,25 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
-from ..blender import animation, assets, lookup, materials, meshes, objects, validation
+from ..blender import animation, assets, belt_frame, lookup, materials, meshes, objects, validation
 from ..core import belt as core_belt
 from ..core import binary_groups, quat
 from ..presentation import topology
 from ..presentation.tag import HALF_WIDTH as PLATE_HALF_WIDTH
 from ..presentation.tag import LENGTH as PLATE_LENGTH
-from . import belt_frame
 
 ROLE = "BELT"
-WRITES_CHILDREN = False  # the tag is moved, not rewritten
+ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
+    (
+        "ROOT",
+        "Root",
+        "The demonstrator's root, its stand (the fixed end and the axes): move, rotate or scale it to place the demonstrator",
+        1,
+    ),
+    ("BELT", "Belt", "The belt; it carries the demonstrator's state", 2),
+    ("TAG", "Tag", "The tag at the free end of the belt", 3),
+)
+STAMPED = True  # its state, the belt's w, is read out in renders
 
 # The labels on the tag (section 2.2, figure 1), in the tag's frame: (text, right, up, face,
 # place): face +1 is the top (+j), -1 the bottom; place -1 is left of the centre, +1 right.
@@ -68,7 +77,7 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
     build_tag(belt)
     build_stand(belt)
     objects.require_interface_lock(context.scene)
-    refresh(belt, rebuild=True)
+    rebuild(belt)
     return belt
 
 
@@ -270,9 +279,14 @@ def write_belt_topology(mesh, samples):
     meshes.mark_sharp(mesh, topology.long_edges(meshes.edge_vertices(mesh)))
 
 
-def refresh(belt, frame=None, rebuild=False):
+def refresh(belt, frame=None):
     """Bring a belt and its tag to the state at ``frame`` (default: the properties); the state."""
-    return draw(belt, shape_state(belt, frame), rebuild)
+    return draw(belt, shape_state(belt, frame))
+
+
+def rebuild(belt):
+    """``refresh`` with the belt's topology written again (its shape settings changed); the state."""
+    return draw(belt, shape_state(belt), rebuild=True)
 
 
 def shape_state(belt, frame=None):
@@ -305,8 +319,7 @@ def draw(belt, w, rebuild=False):
         write_belt_topology(mesh, ribbon.samples)
     shapes = _shapes(belt, settings, ribbon, ribbon.vertices(w, out=buffer))
     for obj, shape in shapes.items():
-        if obj == belt or obj.mode != "EDIT":  # the frame's arrows are left alone while edited
-            meshes.write_positions(obj.data, shape)
+        meshes.write_positions(obj.data, shape)
     vertices = shapes[belt]
     tag = lookup.tag_of(belt)
     if tag is not None:  # at the spine's end x(1), the centre of the last corners
@@ -321,6 +334,11 @@ def bake_targets(belt):
     if shown), and those that only move (the tag)."""
     shown = belt_frame.find(belt) if belt.qd.show_frame else None
     return [belt] + ([shown] if shown is not None else []), [tag for tag in (lookup.tag_of(belt),) if tag is not None]
+
+
+def written(belt):
+    """The objects whose mesh ``refresh`` writes: the belt, and its frame's arrows if shown."""
+    return bake_targets(belt)[0]
 
 
 _editing = False

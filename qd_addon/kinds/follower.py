@@ -30,7 +30,10 @@ from ..core import lift, quat
 from . import demonstrator_rig
 
 ROLE = "FOLLOWER"
-WRITES_CHILDREN = False
+ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
+    ("FOLLOWER", "Follower", "A belt that follows an object's rotation: the double cover of its rotation path", 13),
+)
+STAMPED = False
 PATH, FIRST = "qd_follow_path", "qd_follow_first"
 SIGNATURE = "qd_follow_signature"  # what the path depends on, when it was sampled (path_signature.signature)
 TOKEN = "qd_follow_token"  # new with every path stored (undo brings back the old pair): the cache's key
@@ -187,3 +190,7 @@ def mesh_shapes(belt, w):
 
 def bake_targets(belt):
     return demonstrator_rig.bake_targets(belt)
+
+
+def written(belt):
+    return demonstrator_rig.written(belt)

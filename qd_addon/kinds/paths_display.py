@@ -23,7 +23,12 @@ from ..core import paths
 from . import dirac_rig
 
 ROLE = "PATHS"
-WRITES_CHILDREN = True  # the curve is a child's
+ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
+    ("PATHS", "Quaternion Paths", "A display of quaternion paths on the S^2 slice of S^3", 9),
+    ("PATHS_CURVE", "Paths Curve", "The path of a quaternion paths display", 10),
+    ("PATHS_MARKER", "Paths Marker", "The marker at the end of a displayed path", 11),
+)
+STAMPED = False
 RADIUS = 0.5
 SAMPLES = 129
 
@@ -78,6 +83,11 @@ def bake_targets(display):
     """What baking keeps of a display: the curve, whose shape changes, and the marker, which moves."""
     curve, marker = parts(display)
     return [curve] if curve is not None else [], [marker] if marker is not None else []
+
+
+def written(display):
+    """The objects whose data ``refresh`` writes: the curve."""
+    return bake_targets(display)[0]
 
 
 # The labels: (text, where in the slice's coordinates, in radii; size): the poles, i and k, the
