@@ -54,7 +54,7 @@ def pace_of(belt, scene):
 
 
 def animate_timeline(belt, scene, moves, group=None, pace=None, retime=None):
-    """Key the paced timeline of ``moves`` (program text or ``presentation.program`` moves) from the
+    """Key the paced timeline of ``moves`` (``presentation.program`` moves) from the
     current frame on (its frame 0, the start state, at the current frame); the timeline.
 
     ``group``: see ``demonstrator_at``; ``pace``: default ``pace_of(belt, scene)``; ``retime``: a
@@ -88,17 +88,17 @@ def animate(belt, scene, moves, group=None):
 
 
 def multiply(belt, scene, axis):
-    return animate(belt, scene, axis)
+    return animate(belt, scene, [program.Multiply(axis, 1, axis=axis)])
 
 
 def reset(belt, scene):
-    return animate(belt, scene, "reset")
+    return animate(belt, scene, [program.Reset("reset", 1)])
 
 
-def run_program(belt, scene, text):
-    """Key a program; ValueError, before any key, for a caption that does not fit in two lines of
-    a frame at the scene's render size (``presentation.typeset.fit_caption``)."""
-    moves = program.parse(text)
+def run_program(belt, scene, moves):
+    """Key a program's ``moves`` (``presentation.program.parse``); ValueError, before any key, for
+    a caption that does not fit in two lines of a frame at the scene's render size
+    (``presentation.typeset.fit_caption``)."""
     check_captions_fit(moves, (scene.render.resolution_x, scene.render.resolution_y))
     return animate(belt, scene, moves)
 
@@ -111,7 +111,7 @@ def check_captions_fit(moves, resolution):
 
 
 def belt_trick(belt, scene):
-    return animate(belt, scene, "trick")
+    return animate(belt, scene, [program.BeltTrick("trick", 1)])
 
 
 def group_name(belt):

@@ -48,6 +48,7 @@ class Preset:
     rotation_ball: bool = False  # the lead demonstrator's rotation ball beside it (``ball_inset``)
     ball_room: tuple | None = None  # with --rotation-ball: (shift, pull back) of ``ball_inset.beside``, None its own
     values: Callable | None = None  # values(scene, fps) -> cues of its parameters' values (the Dirac belts)
+    moves: tuple = ()  # a program's preset: the moves of the program it runs (``program_preset``)
 
 
 def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=True):
@@ -67,7 +68,7 @@ def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=Tru
 
 
 def key(scene, belt, moves, pace, group=None, cues_of=None):
-    """Key ``moves`` (program text or moves) on a belt from frame 1 at ``pace``, each caption
+    """Key ``moves`` (``presentation.program`` moves) on a belt from frame 1 at ``pace``, each caption
     (``cues_of(timeline)``, default ``captions.cues``) on screen long enough to read
     (``captions.readable``); the timeline. ``group``: see ``timeline.demonstrator_at``."""
     scene.frame_set(1)
@@ -77,16 +78,21 @@ def key(scene, belt, moves, pace, group=None, cues_of=None):
 
 
 def _program(text):
+    """A demonstrator running the program ``text``, written here and parsed once, as the module loads."""
+    return _running(program.parse(text))
+
+
+def _running(moves):
     def build_program(scene, pace):
         belt = add(scene)
-        return [belt], key(scene, belt, text, pace), None
+        return [belt], key(scene, belt, moves, pace), None
 
     return build_program
 
 
 def _fig1(scene, pace):
     belts = [add(scene, (-0.35, 0.0, 0.0)), add(scene, (0.75, 0.0, 0.0), turned_over=True, axes=False)]
-    still = '"the 1 state: the top (left) and the bottom (right)" pause:2'
+    still = program.parse('"the 1 state: the top (left) and the bottom (right)" pause:2')
     lesson = [key(scene, belt, still, pace) for belt in belts][0]
     return belts, lesson, None
 
@@ -105,7 +111,8 @@ def _fig2(scene, pace):
     belts, lessons = [], []
     for n, (axis, colours) in enumerate(FIGURE_2_COLOURS.items()):
         belt = add(scene, ((n - 1) * FIGURE_2_SPACING, 0.0, 0.0), colours=colours, axes=n == 0)
-        lessons.append(key(scene, belt, f'"\u00d7 i (red), \u00d7 j (green), \u00d7 k (blue)" {axis}', pace))
+        moves = program.parse(f'"\u00d7 i (red), \u00d7 j (green), \u00d7 k (blue)" {axis}')
+        lessons.append(key(scene, belt, moves, pace))
         belts.append(belt)
     return belts, lessons[0], None
 
@@ -357,24 +364,26 @@ PRESETS = {
 def _beside_its_path(text, belt_at=(-0.6, 0.15, 0.0), path_at=(0.65, 0.1, 0.45), scale=0.75):
     """A demonstrator running ``text`` beside a paths display of its geodesic (figure 7): the
     path from 1 to q on the j = 0 slice, its marker at the tag's q every frame."""
+    moves = program.parse(text)
 
     def build_beside_its_path(scene, pace):
         belt = add(scene, belt_at)
         with bpy.context.temp_override(scene=scene, collection=scene.collection):
             display = paths_display.add_display(bpy.context, belt, paper_to_world(path_at))
         display.scale = (scale, scale, scale)
-        return [belt], key(scene, belt, text, pace), None
+        return [belt], key(scene, belt, moves, pace), None
 
     return build_beside_its_path
 
 
 def _with_frame(text):
     """A demonstrator running ``text`` with its frame drawn along the spine (figure 8)."""
+    moves = program.parse(text)
 
     def build_with_frame(scene, pace):
         belt = add(scene)
         belt.qd.show_frame = True
-        return [belt], key(scene, belt, text, pace), None
+        return [belt], key(scene, belt, moves, pace), None
 
     return build_with_frame
 
@@ -486,19 +495,9 @@ PRESETS.update(
 )
 
 
-def preset_for(text):
-    """The preset named ``text``, or a one-demonstrator preset running it; ValueError if neither."""
-    if text in PRESETS:
-        return PRESETS[text]
-    if not text.strip(program.WHITE_SPACE):
-        raise ValueError("--program is empty: give a preset name or tokens such as 'i j -k'")
-    try:
-        program.parse(text)
-    except ValueError as error:
-        raise ValueError(
-            f"--program {program.shown(text)} is neither a preset ({', '.join(PRESETS)}) nor a program: {error}"
-        ) from None
-    return Preset("program", f"the program {text}", _program(text))
+def program_preset(text, moves):
+    """A one-demonstrator preset running ``moves``, the program ``text`` parsed."""
+    return Preset("program", f"the program {text}", _running(moves), moves=tuple(moves))
 
 
 def pace_for(preset, fps, **chosen):

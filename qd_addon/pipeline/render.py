@@ -244,7 +244,7 @@ def parse_arguments(argv, prog=PROGRAM):
         raise UsageError(f"--fps must be between 1 and 240, got {args.fps}")
     if args.samples is not None and not 1 <= args.samples <= SAMPLES_MAX:
         raise UsageError(f"--samples must be between 1 and {SAMPLES_MAX}, got {args.samples}")
-    check_program(args.program, args.resolution)
+    args.preset = check_program(args.program, args.resolution)
     if args.out is None:
         args.out = default_out(args)
     if not args.out.strip():
@@ -328,22 +328,11 @@ def _check_voice(args):
     if args.narration_cues is not None:
         texts, label = [cue.text for cue in args.narration_cues], "the narration's cue"
     else:
-        texts, label = _program_captions(args.program), "the program's caption"
+        texts, label = program.written_captions(args.preset.moves), "the program's caption"
     try:
         voice.check(args.voice, texts, label)
     except ValueError as error:
         raise UsageError(f"--voice {args.voice}: {error}") from None
-
-
-def _program_captions(text):
-    """The captions written in the program ``text`` (none for a preset or a program that does not parse)."""
-    if text in presets.PRESETS:
-        return []
-    try:
-        moves = program.parse(text)
-    except ValueError:
-        return []
-    return [caption for move in moves for caption in (move.caption, move.added, move.reached) if caption]
 
 
 def voice_draft_paths(args):
@@ -461,20 +450,19 @@ def frames_asked(text):
 
 
 def check_program(text, resolution):
-    """UsageError, before any work, for a program ``text`` that does not parse (the language's own
+    """The preset --program names or runs (``scene.preset_for``: the program parsed, once a run);
+    UsageError, before any work, for a program ``text`` that does not parse (the language's own
     message, as the web pages give it) or with a caption that cannot wrap to two lines at
     ``resolution`` (a preset's own captions fit)."""
-    if text in presets.PRESETS:
-        return
     try:
-        presets.preset_for(text)  # not empty, and a program: else the language's message, in a sentence naming both
-        moves = program.parse(text)
+        preset = scene.preset_for(text)
     except ValueError as error:
         raise UsageError(str(error)) from None
     try:
-        timeline.check_captions_fit(moves, resolution)
+        timeline.check_captions_fit(preset.moves, resolution)
     except ValueError as error:
         raise UsageError(f"--program: {error}") from None
+    return preset
 
 
 def read_narration(path, fps):
@@ -549,6 +537,7 @@ def still_frame(choice, key_frames, start, end):
 def scene_options(args):
     return scene.SceneOptions(
         program=args.program,
+        preset=args.preset,
         engine=args.engine,
         resolution=args.resolution,
         fps=args.fps,

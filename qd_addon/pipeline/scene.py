@@ -10,7 +10,7 @@ import bpy
 
 from .. import handlers, properties
 from ..blender import materials
-from ..presentation import typeset
+from ..presentation import program, typeset
 from . import ball_inset, caption_texts, engines, frame_legend, inset, presets, readout_glyphs, viewpoint
 
 # quality: (resolution scale, samples for each engine; for Workbench the anti-aliasing samples,
@@ -25,7 +25,7 @@ QUALITIES = {
 class SceneOptions:
     """What a render scene is made of (the command line's choices)."""
 
-    program: str = "default"
+    program: str = "default"  # a preset's name or a program (``preset_for``)
     engine: str = "workbench"
     resolution: tuple = (1280, 720)
     fps: int = 30
@@ -47,6 +47,7 @@ class SceneOptions:
     at_least_seconds: float = 0.0  # the shortest movie (a recording's length)
     camera: str = "fixed"  # or "orbit": a slow turn about the look's target during the holds
     rotation_ball: bool = False  # the lead demonstrator's rotation ball beside it (a preset may ask for it too)
+    preset: presets.Preset | None = None  # ``preset_for(program)``, found already by the command line
 
 
 def ensure_registered():
@@ -66,10 +67,26 @@ def render_size(options):
     return tuple(side - side % 2 if options.even_size else side for side in size)
 
 
+def preset_for(text):
+    """The preset named ``text``, or a one-demonstrator preset running the program ``text``,
+    parsed here; ValueError if neither."""
+    if text in presets.PRESETS:
+        return presets.PRESETS[text]
+    if not text.strip(program.WHITE_SPACE):
+        raise ValueError("--program is empty: give a preset name or tokens such as 'i j -k'")
+    try:
+        moves = program.parse(text)
+    except ValueError as error:
+        raise ValueError(
+            f"--program {program.shown(text)} is neither a preset ({', '.join(presets.PRESETS)}) nor a program: {error}"
+        ) from None
+    return presets.program_preset(text, moves)
+
+
 def preset_and_pace(options):
     """The preset the options name (or run) and its pace; ValueError naming a program that is
     neither a preset nor valid tokens, or a pace out of range. Builds nothing."""
-    preset = presets.preset_for(options.program)
+    preset = options.preset or preset_for(options.program)
     pace = presets.pace_for(
         preset,
         options.fps,

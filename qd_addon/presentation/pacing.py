@@ -40,7 +40,7 @@ from ..core import belt, quat
 from ..core.demonstrator import Demonstrator, State, equator_distance
 from ..core.quat import FloatOrArray, NumberLike, VectorLike
 from . import tag
-from .program import AnyMove, Move, Pause, Reset, parse, shown
+from .program import AnyMove, Move, Pause, Reset, shown
 
 _MAX_RETIMINGS = 12
 TAG_POINTS = tag.speed_points()  # the free end and the default plate's corners (``tag``)
@@ -407,17 +407,18 @@ def _turn_frames(pace, turn):
     return max(1, pace.frames(pace.multiply_seconds * turn / math.pi))
 
 
-def timeline(
-    program: str | Iterable[AnyMove], pace: Pace = Pace(), demonstrator: Demonstrator | None = None
-) -> Timeline:
-    """The timeline of ``program`` (text or moves from ``program.parse``) from the demonstrator's
-    state (default: a new Demonstrator, at 1), which is left in the state reached.
+def timeline(moves: Iterable[AnyMove], pace: Pace = Pace(), demonstrator: Demonstrator | None = None) -> Timeline:
+    """The timeline of ``moves`` (a program parsed by ``program.parse``, or moves made by code)
+    from the demonstrator's state (default: a new Demonstrator, at 1), which is left in the
+    state reached.
 
     ValueError for bad input or a program whose steps could pass the demonstrator's cap
     (before any work), a belt trick away from -1 (naming the move), or a movie longer than
     ``pace.max_frames``.
     """
-    moves = parse(program) if isinstance(program, str) else list(program)
+    if isinstance(moves, str):
+        raise TypeError(f"pacing takes moves, not text: parse {shown(moves)} with program.parse first")
+    moves = list(moves)
     if not isinstance(pace, Pace):
         raise ValueError(f"pace must be a Pace, got {pace!r}")
     demonstrator = Demonstrator() if demonstrator is None else demonstrator

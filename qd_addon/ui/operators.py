@@ -9,6 +9,7 @@ from mathutils import Vector
 from .. import timeline
 from ..blender import lookup, objects, placement, stamp
 from ..kinds import ball_display, demonstrator_rig, dirac_rig, paths_display
+from ..presentation.program import parse
 from . import overlay
 
 AXIS_ITEMS = tuple((axis, axis, f"Multiply by {axis}") for axis in ("i", "j", "k", "-i", "-j", "-k"))
@@ -158,7 +159,7 @@ class QD_OT_run_program(_KeyingOperator, bpy.types.Operator):
     program: StringProperty(name="Program", description="Leave empty for the demonstrator's own program")
 
     def key(self, belt, scene):
-        return timeline.run_program(belt, scene, self.program or belt.qd.program)
+        return timeline.run_program(belt, scene, parse(self.program or belt.qd.program))
 
 
 class QD_OT_belt_trick(_KeyingOperator, bpy.types.Operator):

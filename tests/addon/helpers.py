@@ -6,7 +6,7 @@ import numpy as np
 from qd_addon.core import Demonstrator, State
 from qd_addon.core import belt as core_belt
 from qd_addon.presentation import pacing
-from qd_addon.presentation.program import run_program
+from qd_addon.presentation.program import parse, run_program
 
 
 def expected_states(program, start=None):
@@ -29,7 +29,7 @@ def paced_states(program, multiply_seconds=1.5, hold_seconds=2.5, trick_seconds=
         reset_seconds=reset_seconds,
         lead_in_seconds=0.0,
     )
-    line = pacing.timeline(program, pace)
+    line = pacing.timeline(parse(program), pace)
     return [State(q, w) for q, w in zip(line.q, line.w)]
 
 

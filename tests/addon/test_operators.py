@@ -9,6 +9,7 @@ import pytest
 from qd_addon import timeline
 from qd_addon.blender import animation, lookup
 from qd_addon.core import Demonstrator
+from qd_addon.presentation.program import parse
 from tests.addon.helpers import evaluated_vertices, paced_states, ribbon
 
 
@@ -325,5 +326,5 @@ def test_a_program_with_a_nul_is_refused_where_qd_reads_it_whole(belt, text):
     receives "i" for "i\\x00j"); the Python API reads the whole text and refuses it."""
     before = snapshot(bpy.context.scene)
     with pytest.raises(ValueError, match="unknown token"):
-        timeline.run_program(belt, bpy.context.scene, text)
+        timeline.run_program(belt, bpy.context.scene, parse(text))
     assert snapshot(bpy.context.scene) == before

@@ -21,6 +21,7 @@ from qd_addon.exports import web_twin
 from qd_addon.pipeline import render, web
 from qd_addon.pipeline import scene as pipeline_scene
 from qd_addon.presentation import captions, pacing
+from qd_addon.presentation.program import parse
 from tests.pipeline.test_narration import PROGRAM, SPOKEN, recording  # noqa: F401 - the recording fixture
 
 TINY = ["--resolution", "64x36"]
@@ -44,7 +45,7 @@ def holds_of(timeline):
 def test_the_held_states_are_the_lessons_holds():
     """held() over a timeline's frames (moving: w or q differs from the frame before) gives the
     segments' holds: each state from the frame it is reached to the frame before the next move."""
-    timeline = pacing.timeline("k k trick pause hold:j:270 pause:0.5 reset i", pacing.Pace())
+    timeline = pacing.timeline(parse("k k trick pause hold:j:270 pause:0.5 reset i"), pacing.Pace())
     moving = [False] + [
         not (np.array_equal(timeline.w[n], timeline.w[n - 1]) and np.array_equal(timeline.q[n], timeline.q[n - 1]))
         for n in range(1, timeline.frames)
@@ -58,7 +59,7 @@ def test_a_pages_held_states_are_its_lessons(tmp_path):
     out = tmp_path / "lesson.html"
     assert render.main([*TINY, "--program", "i j k trick", "--out", str(out)]) == 0
     state = web_twin.read_page(out.read_text(encoding="utf-8"))[2]
-    keyed = captions.readable(pacing.timeline("i j k trick", pacing.Pace()))  # as the lesson is keyed
+    keyed = captions.readable(pacing.timeline(parse("i j k trick"), pacing.Pace()))  # as the lesson is keyed
     expected = holds_of(keyed)
     for span in expected:  # a move's caption is read over the still tag before it moves: held too
         while span[1] < keyed.frames and all(np.array_equal(a[span[1]], a[span[1] - 1]) for a in (keyed.w, keyed.q)):

@@ -137,10 +137,10 @@ def test_a_program_whose_steps_could_pass_the_cap_is_refused_before_any_work():
     with pytest.raises(ValueError, match="could take up to"):
         run_program(Demonstrator(), fits + "i")
     with pytest.raises(ValueError, match="could take up to"):
-        pacing.timeline(fits + "i")
+        pacing.timeline(parse(fits + "i"))
     assert time.perf_counter() - started < 0.5  # refused before any step
     with pytest.raises(ValueError, match="1000"):  # longer than the language allows at all
-        pacing.timeline("i " * 2000)
+        pacing.timeline(parse("i " * 2000))
 
 
 CORPUS = Path(__file__).with_name("program_corpus.json")

@@ -89,7 +89,7 @@ def test_programs_give_the_cores_states_and_captions_frame_for_frame(browser, li
     browser.open(live.url)
     pace = pacing.Pace()
     for text in PROGRAMS:
-        expected = pacing.timeline(text, pace)
+        expected = pacing.timeline(program.parse(text), pace)
         found = page_timeline(browser, text, pace_data(pace))
         assert len(found["w"]) == expected.frames, text
         np.testing.assert_allclose(found["w"], expected.w, atol=1e-6, rtol=0, err_msg=text)
@@ -104,7 +104,7 @@ def test_a_slower_pace_and_the_explicit_belt_trick_agree_too(browser, live):
     browser.open(live.url)
     pace = pacing.Pace(multiply_seconds=2.1, hold_seconds=0.3, trick_seconds=3.5, pause_seconds=0.4, reset_seconds=1.5)
     text = "i i pause -k k hold:j:540 reset"
-    expected = pacing.timeline(text, pace, Demonstrator(belt_trick="explicit", s_max=0.15))
+    expected = pacing.timeline(program.parse(text), pace, Demonstrator(belt_trick="explicit", s_max=0.15))
     found = browser.evaluate(
         f"(() => {{ const b = window.qd.live.core.timeline({json.dumps(text)}, {json.dumps(pace_data(pace))}, "
         "{belt_trick: 'explicit', s_max: 0.15}); return { w: b.w, q: b.q }; })()"
@@ -225,7 +225,7 @@ def test_run_keys_a_program_at_the_pages_pace_and_resolves_when_played(browser, 
         "requestAnimationFrame(sample); "
         "return window.qd.live.run('i j').then(() => { running = false; return [shown, seen]; }); })()"
     )
-    expected = pacing.timeline("i j", live.animated.lesson.pace)
+    expected = pacing.timeline(program.parse("i j"), live.animated.lesson.pace)
     last = expected.frames - 1
     assert seen == sorted(seen) and shown <= seen[0] and seen[-1] <= last  # forwards, never past the end
     assert len({frame for frame in seen if shown < frame < last}) >= 3  # played through, not jumped
