@@ -11,7 +11,7 @@ import argparse
 
 import numpy as np
 
-from qd_addon.presentation.pacing import Pace, reference_speeds, tag_speeds, timeline
+from qd_addon.presentation.pacing import Pace, reference_speeds, schedule, tag_speeds
 from qd_addon.presentation.program import parse
 
 PROGRAMS = (
@@ -24,7 +24,7 @@ PROGRAMS = (
 
 
 def report(program, pace):
-    result = timeline(parse(program), pace)
+    result = schedule(parse(program), pace)
     speeds = tag_speeds(result.w, pace.tag_points)
     trick = np.zeros(len(speeds), dtype=bool)
     tricks = [(a, b) for segment in result.segments for a, b in segment.tricks]

@@ -33,7 +33,7 @@ def main():
     args = parser.parse_args()
     options = scene.SceneOptions(program=args.program)
     animated = scene.lesson(options)
-    say = [text for text in voicing.to_say(voicing.step_words(animated.lesson, animated.cues)) if text]
+    say = [text for text in voicing.to_say(voicing.step_words(animated.schedule, animated.cues)) if text]
     start_up, _ = timed(lambda: espeak.speak([], args.voice), args.runs)
     print(f"a request's start-up (process, library, voice): {start_up:.3f} s, median of {args.runs}")
     for copies in (1, 10):

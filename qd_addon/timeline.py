@@ -1,7 +1,7 @@
 """What the operators do, as plain functions: animate demonstrator states into keyframes.
 
 Each action starts from the state keyed at the current frame, runs the core demonstrator
-through the paced timeline (``presentation.pacing``: each turn eased in and out, the state reached held,
+through its schedule (``presentation.pacing``: each turn eased in and out, the state reached held,
 a belt trick at its own slower pace), keys the state at every frame and moves the playhead to
 the end. The pace comes from the belt's settings and the scene's frame rate. Bad input,
 settings out of range included, raises ValueError before anything is keyed: the keys and the
@@ -53,37 +53,37 @@ def pace_of(belt, scene):
     return pacing.Pace(fps=scene.render.fps / scene.render.fps_base, lead_in_seconds=0.0, **durations)
 
 
-def animate_timeline(belt, scene, moves, group=None, pace=None, retime=None):
-    """Key the paced timeline of ``moves`` (``presentation.program`` moves) from the
-    current frame on (its frame 0, the start state, at the current frame); the timeline.
+def animate_schedule(belt, scene, moves, group=None, pace=None, retime=None):
+    """Key the schedule of ``moves`` (``presentation.program`` moves) from the
+    current frame on (its frame 0, the start state, at the current frame); the schedule.
 
     ``group``: see ``demonstrator_at``; ``pace``: default ``pace_of(belt, scene)``; ``retime``: a
-    function of the timeline that gives the one keyed (``presentation.captions.readable``: the
+    function of the schedule that gives the one keyed (``presentation.captions.readable``: the
     holds made long enough to read the captions).
     """
     start_frame = scene.frame_current
     pace = pace_of(belt, scene) if pace is None else pace
-    line = pacing.timeline(moves, pace, demonstrator_at(belt, start_frame, group))
+    schedule = pacing.schedule(moves, pace, demonstrator_at(belt, start_frame, group))
     if retime is not None:
-        line = retime(line)
-    if line.frames < 2:
+        schedule = retime(schedule)
+    if schedule.frames < 2:
         raise ValueError("nothing to animate: the program is empty")
-    end_frame = start_frame + line.frames - 1
+    end_frame = start_frame + schedule.frames - 1
     if end_frame > LAST_FRAME:
         raise ValueError(
             f"the animation would end at frame {end_frame}, past Blender's last frame {LAST_FRAME}: "
             f"shorten it or speed it up"
         )
-    animation.keyframe_states(belt, np.arange(start_frame, end_frame + 1), line.w, line.q)
-    exact_states.remember(belt, line.w, line.q)
+    animation.keyframe_states(belt, np.arange(start_frame, end_frame + 1), schedule.w, schedule.q)
+    exact_states.remember(belt, schedule.w, schedule.q)
     scene.frame_end = max(scene.frame_end, end_frame)
     scene.frame_set(end_frame)
-    return line
+    return schedule
 
 
 def animate(belt, scene, moves, group=None):
-    """``animate_timeline``'s keys; the last frame keyed (where the playhead is left)."""
-    animate_timeline(belt, scene, moves, group)
+    """``animate_schedule``'s keys; the last frame keyed (where the playhead is left)."""
+    animate_schedule(belt, scene, moves, group)
     return scene.frame_current
 
 

@@ -3,7 +3,7 @@
 A preset adds its demonstrators to the scene and keys their animation with the add-on's own
 functions (``qd_addon.timeline``) at a pace (``presentation.pacing``: eased turns, holds at each state,
 a belt trick at its own pace), and says how the camera should look. Its captions come from the
-lead demonstrator's timeline (``presentation.captions``: every step named) or, for the Dirac belts,
+lead demonstrator's schedule (``presentation.captions``: every step named) or, for the Dirac belts,
 from its phases. A program such as "i j -k" is a preset of its own: one demonstrator running it.
 """
 
@@ -26,11 +26,11 @@ END_HOLD_SECONDS = 1.0  # the last state stays a little longer than the holds be
 
 @dataclass(frozen=True)
 class Animated:
-    """What a preset put in the scene: its belts, the lead demonstrator's timeline (frame 0 at
+    """What a preset put in the scene: its belts, the lead demonstrator's schedule (frame 0 at
     the scene's frame 1; None for the Dirac belts) and the captions' cues (milliseconds)."""
 
     belts: list
-    lesson: pacing.Timeline | None
+    schedule: pacing.Schedule | None
     cues: list
     motion: tuple  # (first, last) scene frame of the motion
     values: list = field(default_factory=list)  # a deformation's parameters as it runs, as cues (Dirac belts)
@@ -40,11 +40,11 @@ class Animated:
 class Preset:
     name: str
     description: str
-    build: Callable  # build(scene, pace) -> (belts, lesson timeline or None, cues or None)
+    build: Callable  # build(scene, pace) -> (belts, schedule or None, cues or None)
     look: Look = field(default_factory=Look)
     best: float = 0.5  # where in its motion (0 to 1) a still shows the preset best
     pace: dict = field(default_factory=dict)  # the preset's own durations (the command line's win)
-    title: str = ""  # the caption of a preset without a lesson timeline
+    title: str = ""  # the caption of a preset without a schedule
     rotation_ball: bool = False  # the lead demonstrator's rotation ball beside it (``ball_inset``)
     ball_room: tuple | None = None  # with --rotation-ball: (shift, pull back) of ``ball_inset.beside``, None its own
     values: Callable | None = None  # values(scene, fps) -> cues of its parameters' values (the Dirac belts)
@@ -69,11 +69,11 @@ def add(scene, offset=(0.0, 0.0, 0.0), colours=None, turned_over=False, axes=Tru
 
 def key(scene, belt, moves, pace, group=None, cues_of=None):
     """Key ``moves`` (``presentation.program`` moves) on a belt from frame 1 at ``pace``, each caption
-    (``cues_of(timeline)``, default ``captions.cues``) on screen long enough to read
-    (``captions.readable``); the timeline. ``group``: see ``timeline.demonstrator_at``."""
+    (``cues_of(schedule)``, default ``captions.cues``) on screen long enough to read
+    (``captions.readable``); the schedule. ``group``: see ``timeline.demonstrator_at``."""
     scene.frame_set(1)
-    return timeline.animate_timeline(
-        belt, scene, moves, group=group, pace=pace, retime=lambda line: captions.readable(line, cues_of)
+    return timeline.animate_schedule(
+        belt, scene, moves, group=group, pace=pace, retime=lambda schedule: captions.readable(schedule, cues_of)
     )
 
 
@@ -93,8 +93,8 @@ def _running(moves):
 def _fig1(scene, pace):
     belts = [add(scene, (-0.35, 0.0, 0.0)), add(scene, (0.75, 0.0, 0.0), turned_over=True, axes=False)]
     still = program.parse('"the 1 state: the top (left) and the bottom (right)" pause:2')
-    lesson = [key(scene, belt, still, pace) for belt in belts][0]
-    return belts, lesson, None
+    schedule = [key(scene, belt, still, pace) for belt in belts][0]
+    return belts, schedule, None
 
 
 FIGURE_2_COLOURS = {
@@ -108,13 +108,13 @@ FIGURE_2_SPACING = 1.25  # belt lengths between the roots: the j belt's half loo
 
 
 def _fig2(scene, pace):
-    belts, lessons = [], []
+    belts, schedules = [], []
     for n, (axis, colours) in enumerate(FIGURE_2_COLOURS.items()):
         belt = add(scene, ((n - 1) * FIGURE_2_SPACING, 0.0, 0.0), colours=colours, axes=n == 0)
         moves = program.parse(f'"\u00d7 i (red), \u00d7 j (green), \u00d7 k (blue)" {axis}')
-        lessons.append(key(scene, belt, moves, pace))
+        schedules.append(key(scene, belt, moves, pace))
         belts.append(belt)
-    return belts, lessons[0], None
+    return belts, schedules[0], None
 
 
 def _solid(name):
@@ -136,11 +136,11 @@ def _solid(name):
         )
         moves[-1] = replace(moves[-1], reached=f"{2 * n} turns: the belt is back too, q = 1")
 
-        def named(line):
-            return _with_tricks_named(line, captions.cues(line), name)
+        def named(schedule):
+            return _with_tricks_named(schedule, captions.cues(schedule), name)
 
-        lesson = key(scene, belt, moves, pace, group=binary_groups.binary_group(name), cues_of=named)
-        return [belt], lesson, named(lesson)
+        schedule = key(scene, belt, moves, pace, group=binary_groups.binary_group(name), cues_of=named)
+        return [belt], schedule, named(schedule)
 
     return build_solid
 
@@ -148,14 +148,14 @@ def _solid(name):
 SHORTEST_CUE = 500  # milliseconds: a sliver of a caption left before or after a trick joins it
 
 
-def _with_tricks_named(lesson, cues, name):
-    """The cues, each split where the lesson's belt tricks run, the trick named while it does (a
+def _with_tricks_named(schedule, cues, name):
+    """The cues, each split where the schedule's belt tricks run, the trick named while it does (a
     solid's turn that passes -1 runs one within it, section 3)."""
     trick = f"{name}: a belt trick at {MINUS}1, the tag stays still"
-    fps = lesson.pace.fps
+    fps = schedule.pace.fps
     spans = [
         (round(a * 1000 / fps), round(min(b, segment.still) * 1000 / fps))
-        for segment in lesson.segments
+        for segment in schedule.segments
         for a, b in segment.tricks
     ]
     named = []
@@ -510,21 +510,21 @@ def animate(scene, preset, pace, at_least_seconds=0.0):
     """Build the preset in ``scene`` from frame 1 at ``pace``, the end held (the movie lasting at
     least ``at_least_seconds``); what it animated. ValueError for a narrated preset with no steps."""
     scene.frame_start = scene.frame_end = 1
-    belts, lesson, cues = preset.build(scene, pace)
-    if pace.narration and lesson is None:
+    belts, schedule, cues = preset.build(scene, pace)
+    if pace.narration and schedule is None:
         raise ValueError(f"the {preset.name} preset has no program steps to narrate")
     last = scene.frame_end
     scene.frame_end = max(last + pace.frames(END_HOLD_SECONDS), pace.frames(at_least_seconds))
     length_ms = round((scene.frame_end - scene.frame_start + 1) * 1000 / pace.fps)
     if cues is None:
-        cues = captions.cues(lesson) if lesson is not None else [captions.Cue(0, length_ms, preset.title)]
+        cues = captions.cues(schedule) if schedule is not None else [captions.Cue(0, length_ms, preset.title)]
     cues = [*cues[:-1], replace(cues[-1], end=length_ms)]  # the last caption stays to the end
     values = preset.values(scene, pace.fps) if preset.values is not None else []
-    if lesson is not None:
-        first = lesson.segments[0].end
+    if schedule is not None:
+        first = schedule.segments[0].end
     else:  # the motion starts where the lead-in's caption ends
         first = 1 + (round(cues[0].end * pace.fps / 1000) if len(cues) > 1 else pace.frames(pace.lead_in_seconds))
-    return Animated(belts, lesson, cues, (min(first, last), last), values)
+    return Animated(belts, schedule, cues, (min(first, last), last), values)
 
 
 def cues_between(animated, start, end, fps, cues=None):
@@ -541,17 +541,17 @@ def cues_between(animated, start, end, fps, cues=None):
 
 def chapters(animated, start, end, fps):
     """Chapter marks [(seconds, title)] of the scene frames ``start`` to ``end``: one a step of the
-    lesson (None without one), from the movie's start."""
-    if animated.lesson is None:
+    schedule (None without one), from the movie's start."""
+    if animated.schedule is None:
         return None
-    marks = [(seconds - (start - 1) / fps, title) for seconds, title in captions.chapters(animated.lesson)]
+    marks = [(seconds - (start - 1) / fps, title) for seconds, title in captions.chapters(animated.schedule)]
     inside = [(max(0.0, seconds), title) for seconds, title in marks if seconds < (end - start + 1) / fps]
     return [mark for n, mark in enumerate(inside) if n + 1 == len(inside) or inside[n + 1][0] > 0.0] or None
 
 
 def key_frames(scene, animated, preset):
     """Frames of an animated preset's start, its motion's middle, its end, its best still and,
-    where its lesson has one, the middle of its first belt trick ("trick")."""
+    where its schedule has one, the middle of its first belt trick ("trick")."""
     first, last = animated.motion
     frames = {
         "start": 1,
@@ -559,7 +559,7 @@ def key_frames(scene, animated, preset):
         "end": scene.frame_end,
         "best": max(1, round(first + preset.best * (last - first))),
     }
-    tricks = [trick for segment in animated.lesson.segments for trick in segment.tricks] if animated.lesson else []
+    tricks = [trick for segment in animated.schedule.segments for trick in segment.tricks] if animated.schedule else []
     if tricks:
-        frames["trick"] = 1 + sum(tricks[0]) // 2  # the lesson's frame 0 is the scene's frame 1
+        frames["trick"] = 1 + sum(tricks[0]) // 2  # the schedule's frame 0 is the scene's frame 1
     return frames

@@ -150,7 +150,7 @@ def build_scene(options):
     if any(belt.qd.show_frame for belt in animated.belts):
         frame_legend.add(scene, camera)
     if options.camera == "orbit":  # the texts and insets hang from the camera: they follow it
-        viewpoint.orbit(camera, look, viewpoint.hold_frames(animated.lesson, scene.frame_end), options.fps)
+        viewpoint.orbit(camera, look, viewpoint.hold_frames(animated.schedule, scene.frame_end), options.fps)
     scene.frame_set(1)
     return scene, preset, animated
 

@@ -65,13 +65,15 @@ ORBIT_PULL_BACK = 1.2  # the orbiting camera's distance from the target, in the 
 ORBIT_PERIOD = 10.0  # seconds of holding for one swing there and back
 
 
-def hold_frames(lesson, last):
-    """The scene frame ranges [a, b) in which a lesson (``presentation.pacing.Timeline``, frame 0 at the
+def hold_frames(schedule, last):
+    """The scene frame ranges [a, b) in which a schedule (``presentation.pacing.Schedule``, frame 0 at the
     scene's frame 1) dwells on a state, the end held up to the scene's ``last`` frame, adjacent
-    ranges joined; none without a lesson (the Dirac belts move throughout)."""
-    if lesson is None:
+    ranges joined; none without a schedule (the Dirac belts move throughout)."""
+    if schedule is None:
         return []
-    ranges = [(1 + s.still, 1 + s.end) for s in lesson.segments if s.end > s.still] + [(1 + lesson.frames, last + 1)]
+    ranges = [(1 + s.still, 1 + s.end) for s in schedule.segments if s.end > s.still] + [
+        (1 + schedule.frames, last + 1)
+    ]
     joined = []
     for a, b in sorted(ranges):
         if joined and a <= joined[-1][1]:

@@ -76,17 +76,17 @@ def draft(options, voice=espeak.DEFAULT_VOICE, texts=None):
     for, no engine or an unknown voice, or a voiced lesson past the longest allowed;
     espeak.SpeechFailed if the engine fails."""
     animated = scene.lesson(replace(options, narration=(), at_least_seconds=0.0))
-    lesson = animated.lesson
-    if lesson is None:
+    schedule = animated.schedule
+    if schedule is None:
         raise ValueError(f"the {options.program} preset has no program steps to voice")
-    steps = len(lesson.segments) - 1
-    words = voicing.step_words(lesson, animated.cues) if texts is None else list(texts)
+    steps = len(schedule.segments) - 1
+    words = voicing.step_words(schedule, animated.cues) if texts is None else list(texts)
     if len(words) != steps:
         raise ValueError(f"the narration has {len(words)} cues and the program {steps} steps: give one cue a step")
-    longest = lesson.pace.max_frames / lesson.pace.fps
+    longest = schedule.pace.max_frames / schedule.pace.fps
     engine, rate, sounds = _speak(voicing.to_say(words), voice, longest, "step")
     lengths = [math.ceil(len(sound) * 1000 / rate) if sound is not None else 0 for sound in sounds]
-    times, end = voicing.voiced_cues(lesson, lengths)
+    times, end = voicing.voiced_cues(schedule, lengths)
     if end > longest * 1000:
         raise ValueError(f"the voiced lesson lasts {end / 1000:.1f} s, past the {longest:g} s allowed")
     samples = array.array("h", bytes(2 * round(end * rate / 1000)))

@@ -103,7 +103,7 @@ def write_twin(scene, preset, animated, out, verbose=False, narration=None, audi
                     readout=lambda w: readout_glyphs.text(w, lines, angles),
                     frame_done=baking.frame_done,
                     phase=phase,
-                    pace=animated.lesson.pace if animated.lesson is not None else None,
+                    pace=animated.schedule.pace if animated.schedule is not None else None,
                     subtitles=subtitles,
                     sound=sound,
                 )
@@ -142,7 +142,7 @@ def write_live(scene, animated, out, program=""):
     """The live page of a built scene at ``out`` (one .html file), written under a temporary
     name, read back, then renamed; UsageError for a scene the page cannot show."""
     try:
-        pace = animated.lesson.pace if animated.lesson is not None else pacing.Pace()
+        pace = animated.schedule.pace if animated.schedule is not None else pacing.Pace()
         data = live_page.scene_data(scene, pace, program)
         html = live_page.page(data, "qd: the quaternion demonstrator, live")
     except ValueError as error:

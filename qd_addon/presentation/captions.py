@@ -1,6 +1,6 @@
-"""The words of a lesson: a caption for every step of a timeline, as subtitles and chapters.
+"""The words of a lesson: a caption for every step of a schedule, as subtitles and chapters.
 
-Each segment of a ``pacing.Timeline`` gets cues in order, never overlapping, covering the
+Each segment of a ``pacing.Schedule`` gets cues in order, never overlapping, covering the
 movie: while the tag moves, what is done ("× i", "holding k"); while the belt trick runs,
 "belt trick: k² = (−k)²" (section 3, figure 3); while the state is held, its algebra
 ("i j = k", "k k = −1", eq. 1), multiplied out to the state reached when it is one of ±1,
@@ -24,7 +24,7 @@ from pathlib import PurePath
 import numpy as np
 
 from ..core.quat import QuaternionLike
-from .pacing import Timeline
+from .pacing import Schedule
 from .program import BeltTrick, Hold, Multiply, MultiplyBy, Pause, Reset
 from .typeset import MINUS, SUPERSCRIPT_DIGITS, TIMES
 
@@ -102,8 +102,8 @@ def _algebra(before, move, after):
 class _Words:
     """The cue texts of each segment, tracking whether a belt trick has happened since 1."""
 
-    def __init__(self, timeline):
-        self.timeline, self.tricked = timeline, False
+    def __init__(self, schedule):
+        self.schedule, self.tricked = schedule, False
 
     def held(self, segment, before):
         """The text while the state ``segment`` reached is held."""
@@ -132,7 +132,7 @@ class _Words:
     def turning(self, segment, first, last):
         """The text while the tag turns over frames [first, last) of ``segment``: ``moving``'s, and
         for a hold whose twist unwinds there to none (after its belt trick) what the readout shows."""
-        move, w = segment.move, self.timeline.w
+        move, w = segment.move, self.schedule.w
         if isinstance(move, Hold) and last > first and np.linalg.norm(w[last - 1]) < 1e-6 < np.linalg.norm(w[first]):
             return f"holding {signed(move.axis)}: the twist unwinds, the exponent shrinks to 0"
         return self.moving(segment)
@@ -151,17 +151,17 @@ class _Words:
         return None
 
     def trick(self, segment, frame):
-        return _trick_text(_axis_of(self.timeline.w[frame - 1]))
+        return _trick_text(_axis_of(self.schedule.w[frame - 1]))
 
 
 def _milliseconds(frame, fps):
     return round(frame * 1000 / fps)
 
 
-def _segment_cues(timeline):
+def _segment_cues(schedule):
     """The cues of each segment, [[Cue]], in order."""
-    words, fps, result, before, previous_held = _Words(timeline), timeline.pace.fps, [], None, None
-    for segment in timeline.segments:
+    words, fps, result, before, previous_held = _Words(schedule), schedule.pace.fps, [], None, None
+    for segment in schedule.segments:
         held = words.held(segment, before)
         held = previous_held if held is None else held
         parts, edge = [], segment.start
@@ -191,9 +191,9 @@ def _segment_cues(timeline):
     return result
 
 
-def cues(timeline: Timeline) -> list[Cue]:
-    """The cues of a timeline: one or more a segment, in order, contiguous, covering the movie."""
-    return [cue for segment_cues in _segment_cues(timeline) for cue in segment_cues]
+def cues(schedule: Schedule) -> list[Cue]:
+    """The cues of a schedule: one or more a segment, in order, contiguous, covering the movie."""
+    return [cue for segment_cues in _segment_cues(schedule) for cue in segment_cues]
 
 
 # --- reading time -------------------------------------------------------------------------
@@ -220,20 +220,20 @@ def reading_frames(text: str, fps: float) -> int:
     return math.ceil((reading_milliseconds(text) + 1) * fps / 1000 - 1e-9)
 
 
-def readable(timeline: Timeline, cues_of: Callable[[Timeline], list[Cue]] | None = None) -> Timeline:
-    """The timeline with its still frames added where a caption is too short to read
+def readable(schedule: Schedule, cues_of: Callable[[Schedule], list[Cue]] | None = None) -> Schedule:
+    """The schedule with its still frames added where a caption is too short to read
     (``reading_seconds``): a caption of a state held (the lead-in's included) holds it longer; a
     caption of a move, or of a run of one (a turn after a belt trick), shows first over the state
-    before it, still, and the tag then moves at its speed. ``cues_of(timeline)``: the captions
+    before it, still, and the tag then moves at its speed. ``cues_of(schedule)``: the captions
     (default ``cues``; a preset that renames some passes its own). Narrated (``Pace.narration``),
     the teacher's cues set the time and nothing is added. ValueError past ``pace.max_frames``."""
     cues_of = cues if cues_of is None else cues_of
-    if timeline.pace.narration:
-        return timeline
-    fps = timeline.pace.fps
+    if schedule.pace.narration:
+        return schedule
+    fps = schedule.pace.fps
     for _ in range(_MAX_READINGS):  # each pass holds every short caption long enough; the next checks
         holds = []
-        for cue in cues_of(timeline):
+        for cue in cues_of(schedule):
             short = reading_milliseconds(cue.text) - (cue.end - cue.start)
             if short <= 0:
                 continue
@@ -241,20 +241,20 @@ def readable(timeline: Timeline, cues_of: Callable[[Timeline], list[Cue]] | None
             count = math.ceil(short * fps / 1000)
             while _milliseconds(last + count, fps) - cue.start < reading_milliseconds(cue.text):
                 count += 1
-            still = bool(np.all(timeline.w[first:last] == timeline.w[first]))
+            still = bool(np.all(schedule.w[first:last] == schedule.w[first]))
             holds.append((last, count, False) if still or first == 0 else (first, count, True))
         if not holds:
-            return timeline
-        timeline = timeline.held_longer(holds)
+            return schedule
+        schedule = schedule.held_longer(holds)
     raise RuntimeError(f"captions still too short to read after {_MAX_READINGS} passes")  # pragma: no cover
 
 
-def chapters(timeline: Timeline) -> list[tuple[float, str]]:
+def chapters(schedule: Schedule) -> list[tuple[float, str]]:
     """Chapter marks, one a segment: [(start in seconds, title)], the title the first line of the
     segment's last cue (the state's algebra, or the move's own caption)."""
     return [
-        (segment.start / timeline.pace.fps, segment_cues[-1].text.split("\n")[0])
-        for segment, segment_cues in zip(timeline.segments, _segment_cues(timeline))
+        (segment.start / schedule.pace.fps, segment_cues[-1].text.split("\n")[0])
+        for segment, segment_cues in zip(schedule.segments, _segment_cues(schedule))
     ]
 
 

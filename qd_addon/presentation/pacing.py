@@ -111,7 +111,7 @@ def _check_narration(narration):
 
 @dataclass(frozen=True)
 class Segment:
-    """One move on the timeline: frames [start, end); the state reached is shown from ``still`` on.
+    """One move on the schedule: frames [start, end); the state reached is shown from ``still`` on.
 
     ``tricks``: the frame ranges [a, b) of the belt tricks within the move. ``move`` is None
     for the lead-in (the start state, held).
@@ -126,7 +126,7 @@ class Segment:
 
 
 @dataclass(frozen=True)
-class Timeline:
+class Schedule:
     """Per-frame belt states (w, q: arrays (frames, 3) and (frames, 4)) and the segments."""
 
     pace: Pace
@@ -148,8 +148,8 @@ class Timeline:
         changed[1:] = np.any(self.w[1:] != self.w[:-1], axis=1)
         return changed
 
-    def held_longer(self, holds: Iterable[tuple[int, int, bool]]) -> "Timeline":
-        """The timeline with still frames added, the moves keeping their frames (and speed): for
+    def held_longer(self, holds: Iterable[tuple[int, int, bool]]) -> "Schedule":
+        """The schedule with still frames added, the moves keeping their frames (and speed): for
         each (frame, count, later) of ``holds``, ``count`` copies of the state at ``frame - 1``
         inserted before ``frame`` (1 <= frame <= frames), as part of what starts there (``later``:
         the still before a move or a run of it, under its caption) or of what ends there (a hold
@@ -182,7 +182,7 @@ class Timeline:
             )
             for segment in self.segments
         )
-        return Timeline(self.pace, np.repeat(self.w, repeats, axis=0), np.repeat(self.q, repeats, axis=0), segments)
+        return Schedule(self.pace, np.repeat(self.w, repeats, axis=0), np.repeat(self.q, repeats, axis=0), segments)
 
 
 def tag_points(
@@ -343,7 +343,7 @@ class _Builder:
 
     def hold_until(self, frame, move):
         """Hold the last state until ``frame`` (the last segment ends there); ValueError, naming
-        ``move`` (the one due then), if the timeline already runs past it."""
+        ``move`` (the one due then), if the schedule already runs past it."""
         if len(self.w) > frame:
             last = self.segments[-1]
             raise ValueError(
@@ -407,8 +407,8 @@ def _turn_frames(pace, turn):
     return max(1, pace.frames(pace.multiply_seconds * turn / math.pi))
 
 
-def timeline(moves: Iterable[AnyMove], pace: Pace = Pace(), demonstrator: Demonstrator | None = None) -> Timeline:
-    """The timeline of ``moves`` (a program parsed by ``program.parse``, or moves made by code)
+def schedule(moves: Iterable[AnyMove], pace: Pace = Pace(), demonstrator: Demonstrator | None = None) -> Schedule:
+    """The schedule of ``moves`` (a program parsed by ``program.parse``, or moves made by code)
     from the demonstrator's state (default: a new Demonstrator, at 1), which is left in the
     state reached.
 
@@ -440,4 +440,4 @@ def timeline(moves: Iterable[AnyMove], pace: Pace = Pace(), demonstrator: Demons
             builder.move(move)
     if cues:
         builder.hold_until(max(cues[-1][1], len(builder.w)), moves[-1])
-    return Timeline(pace, np.array(builder.w), np.array(builder.q), tuple(builder.segments))
+    return Schedule(pace, np.array(builder.w), np.array(builder.q), tuple(builder.segments))

@@ -7,14 +7,14 @@ squared"); a line that repeats the line said just before it (a pause's held capt
 said again. A step's speech starts with its move, and the next step starts once both the pace's
 own hold is over and the speech has ended with a breath after it (``BREATH_SECONDS``). The
 result is a narration (``pacing.Pace.narration``: a (start, end) cue a step, in whole
-milliseconds), so a voiced lesson is paced as a narrated one: the timeline is not changed here.
+milliseconds), so a voiced lesson is paced as a narrated one: the schedule is not changed here.
 """
 
 import re
 from collections.abc import Sequence
 
 from .captions import Cue
-from .pacing import Timeline
+from .pacing import Schedule
 from .typeset import SUPERSCRIPT_DIGITS
 
 BREATH_SECONDS = 0.5  # silence after each step's speech before the next step starts
@@ -41,12 +41,12 @@ def spoken(text: str) -> str:
     return " ".join(sentences)
 
 
-def step_words(timeline: Timeline, cue_list: Sequence[Cue]) -> list[str]:
-    """The captions of each step of ``timeline`` (its segments after the lead-in) from its cues
+def step_words(schedule: Schedule, cue_list: Sequence[Cue]) -> list[str]:
+    """The captions of each step of ``schedule`` (its segments after the lead-in) from its cues
     (``cue_list``, milliseconds from frame 0): the texts of the cues that start within the step,
     in order, a cue's text repeated by the cue after it once."""
-    fps, words = timeline.pace.fps, []
-    for segment in timeline.segments[1:]:
+    fps, words = schedule.pace.fps, []
+    for segment in schedule.segments[1:]:
         start, end = round(segment.start * 1000 / fps), round(segment.end * 1000 / fps)
         texts = [cue.text for cue in cue_list if start <= cue.start < end]
         words.append("\n".join(text for n, text in enumerate(texts) if n == 0 or text != texts[n - 1]))
@@ -69,14 +69,14 @@ def to_say(texts: Sequence[str]) -> list[str]:
 
 
 def voiced_cues(
-    timeline: Timeline, speech_ms: Sequence[int], breath_seconds: float = BREATH_SECONDS
+    schedule: Schedule, speech_ms: Sequence[int], breath_seconds: float = BREATH_SECONDS
 ) -> tuple[list[tuple[int, int]], int]:
-    """The narration cues of ``timeline`` (unnarrated) voiced: [(start, end) ms] a step, from
+    """The narration cues of ``schedule`` (unnarrated) voiced: [(start, end) ms] a step, from
     ``speech_ms`` (how long each step's speech lasts, 0 for a silent step), and the lesson's
     end (ms). A step starts on a frame, as its move did, once the step before has both run its
     own length and, spoken, ended its speech ``breath_seconds`` before; a spoken step's cue is
     its speech, a silent one's its own length. ValueError for a speech count unlike the steps."""
-    steps, pace = timeline.segments[1:], timeline.pace
+    steps, pace = schedule.segments[1:], schedule.pace
     if len(speech_ms) != len(steps):
         raise ValueError(f"{len(speech_ms)} speeches for the {len(steps)} steps: give one a step")
     frame, cues = steps[0].start, []

@@ -29,7 +29,7 @@ def paced_states(program, multiply_seconds=1.5, hold_seconds=2.5, trick_seconds=
         reset_seconds=reset_seconds,
         lead_in_seconds=0.0,
     )
-    line = pacing.timeline(parse(program), pace)
+    line = pacing.schedule(parse(program), pace)
     return [State(q, w) for q, w in zip(line.q, line.w)]
 
 

@@ -69,7 +69,7 @@ def test_i_j_k_one_at_a_time_key_what_the_program_i_j_k_keys(belt):
         start = scene.frame_current
         bpy.ops.qd.multiply(axis=axis)
         frames.append(scene.frame_current - start)
-    reference = pacing.timeline(parse("i j k"), pace(belt), core_demonstrator(belt))
+    reference = pacing.schedule(parse("i j k"), pace(belt), core_demonstrator(belt))
     assert frames == [segment.end - segment.start for segment in reference.segments[1:]]
     assert frames[2] == frames[0]  # a half turn each, 96 frames at 24 fps
     np.testing.assert_allclose(belt.qd.w, [0, 0, math.pi], atol=1e-6)
@@ -118,7 +118,7 @@ class Reference:
     def program(self, text):
         """The timeline of ``text`` from the state reached, keyed from the playhead on (its first
         frame the start state); ValueError as the core raises it."""
-        line = pacing.timeline(parse(text), self.pace, self.demonstrator)
+        line = pacing.schedule(parse(text), self.pace, self.demonstrator)
         self.keyed.update({self.frame + n: (w, q) for n, (w, q) in enumerate(zip(line.w, line.q))})
         self.frame += line.frames - 1
 

@@ -120,7 +120,7 @@ def ball_frames(tmp_path_factory):
     folder = tmp_path_factory.mktemp("ball")
     built, _, animated = scene.build_scene(scene.SceneOptions(program="ball", resolution=SIZE, samples=2))
     belt = animated.belts[0]
-    segments = [s for s in animated.lesson.segments if getattr(s.move, "axis", None) == "k"]
+    segments = [s for s in animated.schedule.segments if getattr(s.move, "axis", None) == "k"]
     held = {name: 1 + (s.still + s.end) // 2 for name, s in zip(("k", "minus one"), segments[:2])}
     found = {}
     ball, path, marker, outline, texts = parts(built)
@@ -230,7 +230,7 @@ def test_cycles_and_eevee_draw_the_marker_and_the_dots_where_the_core_says(tmp_p
     built, _, animated = scene.build_scene(
         scene.SceneOptions(program="ball", engine=engine, resolution=size, samples=samples)
     )
-    segment = [s for s in animated.lesson.segments if getattr(s.move, "axis", None) == "k"][1]
+    segment = [s for s in animated.schedule.segments if getattr(s.move, "axis", None) == "k"][1]
     frame = 1 + (segment.still + segment.end) // 2  # q = -1, after the first jump
     ball, _, marker, outline, _ = parts(built)
     marker_at, dots_at, jumps = expected(built, ball, animated.belts[0], frame)

@@ -65,7 +65,7 @@ def test_a_dirac_movies_values_stay_at_the_readouts_place_one_at_a_time():
 @pytest.mark.parametrize("solid", ["cube", "tetrahedron"])
 def test_a_solids_belt_trick_is_named_while_it_runs(solid):
     built, animated = build(solid)
-    tricks = [(a, min(b, segment.still)) for segment in animated.lesson.segments for a, b in segment.tricks]
+    tricks = [(a, min(b, segment.still)) for segment in animated.schedule.segments for a, b in segment.tricks]
     assert tricks
     for a, b in tricks:  # lesson frames from 0 at scene frame 1
         ((during, _),) = shown(built, 1 + (a + b) // 2)

@@ -68,11 +68,11 @@ def tag_track(scene, belt):
 
 @functools.cache
 def lesson_track(program):
-    """``program``'s lesson (``pacing.Timeline``: its segments), its cues and its first belt's
+    """``program``'s lesson (``pacing.Schedule``: its segments), its cues and its first belt's
     ``tag_track``: plain data kept for the tests that measure the same program (the scene itself
     is built anew for each test)."""
     scene, _, animated = built(program)
-    return animated.lesson, animated.cues, tag_track(scene, animated.belts[0])
+    return animated.schedule, animated.cues, tag_track(scene, animated.belts[0])
 
 
 def motion_runs(moving, bridge=0):

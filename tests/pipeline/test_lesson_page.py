@@ -45,7 +45,7 @@ def holds_of(timeline):
 def test_the_held_states_are_the_lessons_holds():
     """held() over a timeline's frames (moving: w or q differs from the frame before) gives the
     segments' holds: each state from the frame it is reached to the frame before the next move."""
-    timeline = pacing.timeline(parse("k k trick pause hold:j:270 pause:0.5 reset i"), pacing.Pace())
+    timeline = pacing.schedule(parse("k k trick pause hold:j:270 pause:0.5 reset i"), pacing.Pace())
     moving = [False] + [
         not (np.array_equal(timeline.w[n], timeline.w[n - 1]) and np.array_equal(timeline.q[n], timeline.q[n - 1]))
         for n in range(1, timeline.frames)
@@ -59,7 +59,7 @@ def test_a_pages_held_states_are_its_lessons(tmp_path):
     out = tmp_path / "lesson.html"
     assert render.main([*TINY, "--program", "i j k trick", "--out", str(out)]) == 0
     state = web_twin.read_page(out.read_text(encoding="utf-8"))[2]
-    keyed = captions.readable(pacing.timeline(parse("i j k trick"), pacing.Pace()))  # as the lesson is keyed
+    keyed = captions.readable(pacing.schedule(parse("i j k trick"), pacing.Pace()))  # as the lesson is keyed
     expected = holds_of(keyed)
     for span in expected:  # a move's caption is read over the still tag before it moves: held too
         while span[1] < keyed.frames and all(np.array_equal(a[span[1]], a[span[1] - 1]) for a in (keyed.w, keyed.q)):
@@ -204,7 +204,7 @@ def test_taking_over_places_the_tag_where_blender_does_and_names_the_nodes_it_mo
     built, _, animated = pipeline_scene.build_scene(
         pipeline_scene.SceneOptions(program="i -k hold:j:270", resolution=(64, 36))
     )
-    parts = web_twin.twin_parts(built, pace=animated.lesson.pace)
+    parts = web_twin.twin_parts(built, pace=animated.schedule.pace)
     live = parts.state["live"]
     belt = animated.belts[0]
     tag = lookup.tag_of(belt)
@@ -222,7 +222,7 @@ def test_taking_over_places_the_tag_where_blender_does_and_names_the_nodes_it_mo
     assert set(live["belt_nodes"]) | set(live["tag_nodes"]) <= glb_nodes
     assert [parts.state["nodes"][n] for n in live["tag_nodes"]] == [tag.name]
     assert {parts.state["nodes"][n] for n in live["belt_nodes"]} == {belt.name}
-    assert live["pace"]["multiply_seconds"] == animated.lesson.pace.multiply_seconds
+    assert live["pace"]["multiply_seconds"] == animated.schedule.pace.multiply_seconds
     assert live["settings"] == {
         "epsilon": pytest.approx(belt.qd.epsilon),
         "s_max": pytest.approx(belt.qd.s_max),

@@ -19,8 +19,8 @@ def orbiting():
     for frame in range(built.frame_start, built.frame_end + 1):
         built.frame_set(frame)
         poses[frame] = np.array(built.camera.matrix_world)
-    held = {1 + f for s in animated.lesson.segments for f in range(s.still, s.end)}
-    held |= set(range(1 + animated.lesson.frames, built.frame_end + 1))
+    held = {1 + f for s in animated.schedule.segments for f in range(s.still, s.end)}
+    held |= set(range(1 + animated.schedule.frames, built.frame_end + 1))
     return built, preset, poses, held
 
 

@@ -73,7 +73,7 @@ def reading(scene, belt):
 
 def dwelt_frames(scene, animated):
     """The middle frame of every hold of the lead demonstrator's lesson, and the last frame."""
-    holds = [(1 + s.still + 1 + s.end - 1) // 2 for s in animated.lesson.segments if s.end > s.still]
+    holds = [(1 + s.still + 1 + s.end - 1) // 2 for s in animated.schedule.segments if s.end > s.still]
     return sorted({*holds, scene.frame_end})
 
 
@@ -267,7 +267,7 @@ def frame_box_of(scene, obj):
 def times_k_frames(animated):
     """Frames through the tour's first x k: its start, a quarter, halfway, three quarters, its end
     (the turn itself, after the still while its caption is read)."""
-    lesson = animated.lesson
+    lesson = animated.schedule
     segment = next(s for s in lesson.segments if getattr(s.move, "axis", None) == "k")
     start = next(n for n in range(segment.start, segment.still) if np.any(lesson.w[n] != lesson.w[n - 1])) - 1
     return [1 + round(start + f * (segment.still - start)) for f in (0.0, 0.25, 0.5, 0.75, 1.0)]

@@ -16,7 +16,7 @@ def test_the_check_reaches_every_module_and_kind_of_callable_of_the_presentation
         "program.Multiply.states",  # a dataclass's method
         "program.Pause.max_steps",
         "pacing.Pace.frames",
-        "pacing.Timeline.frames",  # a property's getter
+        "pacing.Schedule.frames",  # a property's getter
         "typeset.Glyph.advance",
         "captions.ffmetadata",
         "eyepoint.direction",

@@ -18,7 +18,7 @@ from qd_addon.presentation.captions import (
     state_name,
     webvtt,
 )
-from qd_addon.presentation.pacing import Pace, timeline
+from qd_addon.presentation.pacing import Pace, schedule
 from qd_addon.presentation.program import parse
 
 TOUR = "i reset j reset k reset i j k hold:k:360"
@@ -35,7 +35,7 @@ def name_of(q):
 
 def test_subtitle_files_for_a_small_program():
     """ "i j" at 30 fps: 19 frames of 1, 44 of motion and 76 held for each multiplication."""
-    cue_list = cues(timeline(parse("i j"), Pace(fps=30)))
+    cue_list = cues(schedule(parse("i j"), Pace(fps=30)))
     expected = [
         (0, 633, "q = 1"),
         (633, 2100, "\u00d7 i"),
@@ -68,7 +68,7 @@ def test_subtitle_files_for_a_small_program():
     ],
 )
 def test_cues_cover_the_movie_in_order(program):
-    result = timeline(parse(program), Pace(fps=24))
+    result = schedule(parse(program), Pace(fps=24))
     cue_list = cues(result)
     assert cue_list[0].start == 0 and cue_list[-1].end == round(result.frames * 1000 / 24)
     for a, b in zip(cue_list, cue_list[1:]):
@@ -82,7 +82,7 @@ def test_cues_cover_the_movie_in_order(program):
 
 
 def test_the_tour_says_what_happens():
-    result = timeline(parse(TOUR), Pace(fps=30))
+    result = schedule(parse(TOUR), Pace(fps=30))
     texts = [cue.text for cue in cues(result)]
     for text in (
         "q = i",
@@ -108,13 +108,13 @@ def test_products_are_multiplied_out():
     axes = ["i", "j", "k", "-i", "-j", "-k"]
     for a, b in itertools.product(axes, axes):
         product = quat.mul(quat.exp(np.pi / 2 * quat.axis_vector(a)), quat.exp(np.pi / 2 * quat.axis_vector(b)))
-        held = cues(timeline(parse(f"{a} {b}")))[-1].text.split("\n")
+        held = cues(schedule(parse(f"{a} {b}")))[-1].text.split("\n")
         left = " ".join("(\u2212" + x[1:] + ")" if x.startswith("-") else x for x in (a, b))
         assert held[0] == f"{left} = {name_of(product)}"
 
 
 def test_holds_and_tricks():
-    texts = [cue.text for cue in cues(timeline(parse("hold:k:720")))]
+    texts = [cue.text for cue in cues(schedule(parse("hold:k:720")))]
     assert texts == [
         "q = 1",
         "holding k",
@@ -122,12 +122,12 @@ def test_holds_and_tricks():
         "holding k: the twist unwinds, the exponent shrinks to 0",
         "k\u2074 = 1\nback to 1 after 720\u00b0",
     ]
-    texts = [cue.text for cue in cues(timeline(parse("-j -j trick hold:i:90")))]
+    texts = [cue.text for cue in cues(schedule(parse("-j -j trick hold:i:90")))]
     assert "belt trick: (\u2212j)\u00b2 = j\u00b2" in texts and "\u22121 again, the twist reversed" in texts
     assert texts[-1] == "i held through 90\u00b0"
     for program in ("i -i k k reset", "i i -i -i"):  # no trick: a twist undone, not a 720-degree turn
-        assert "after 720" not in " ".join(cue.text for cue in cues(timeline(parse(program))))
-    assert cues(timeline(parse("i i i i")))[-1].text == "(\u2212i) i = 1\nback to 1 after 720\u00b0"
+        assert "after 720" not in " ".join(cue.text for cue in cues(schedule(parse(program))))
+    assert cues(schedule(parse("i i i i")))[-1].text == "(\u2212i) i = 1\nback to 1 after 720\u00b0"
 
 
 @pytest.mark.parametrize("program", ["hold:k:720", "k k hold:k:360", "-i -i hold:-i:360"])
@@ -136,7 +136,7 @@ def test_after_the_belt_trick_the_hold_is_captioned_by_what_the_readout_shows(pr
     twist unwinds and the exponent shrinks to 0, the readout's exponent is |w| along -u
     (e^{-|w| u}), shrinking at every frame the tag moves, to 0 on the frame it ends (where the
     state reached is shown)."""
-    line = timeline(parse(program))
+    line = schedule(parse(program))
     axis = program.split(":")[1]
     u = quat.axis_vector(axis)
     (cue,) = [cue for cue in cues(line) if "unwinds" in cue.text]
@@ -150,14 +150,14 @@ def test_after_the_belt_trick_the_hold_is_captioned_by_what_the_readout_shows(pr
 
 
 def test_user_captions_replace_or_add():
-    cue_list = cues(timeline(parse('"a flip" i +"then a spin" j')))
+    cue_list = cues(schedule(parse('"a flip" i +"then a spin" j')))
     assert [cue.text for cue in cue_list] == ["q = 1", "a flip", "\u00d7 j\nthen a spin", "i j = k\nthen a spin"]
 
 
 def test_a_states_caption_is_shown_while_it_is_held():
     """``="text"`` after a move captions the state it reaches: from the arrival to the next move;
     the motion keeps its own caption, generated or written."""
-    result = timeline(parse('i j +"the twist tells" k ="i j k = −1" reset "undo" i ="q = i again"'), Pace(fps=30))
+    result = schedule(parse('i j +"the twist tells" k ="i j k = −1" reset "undo" i ="q = i again"'), Pace(fps=30))
     cue_list = cues(result)
     k, reset, i = result.segments[3], result.segments[4], result.segments[5]
     ms = [round(frame * 1000 / 30) for frame in (k.start, k.still, k.end, reset.end, i.still, i.end)]
@@ -182,7 +182,7 @@ def test_bad_subtitles_are_named():
 
 
 def test_chapters_and_ffmetadata():
-    marks = chapters(timeline(parse("i j"), Pace(fps=30)))
+    marks = chapters(schedule(parse("i j"), Pace(fps=30)))
     assert marks == [(0.0, "q = 1"), (19 / 30, "q = i"), (139 / 30, "i j = k")]
     assert ffmetadata([(0.0, "q = 1"), (0.5, "a=b; c")], 2.0) == (
         ";FFMETADATA1\n[CHAPTER]\nTIMEBASE=1/1000\nSTART=0\nEND=500\ntitle=q \\= 1\n"

@@ -1,4 +1,4 @@
-"""The timeline with rhythm: holds, easing, the regulated belt trick, the animated reset."""
+"""The schedule with rhythm: holds, easing, the regulated belt trick, the animated reset."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from qd_addon.core import Demonstrator
-from qd_addon.presentation.pacing import TAG_POINTS, Pace, smoothstep, tag_points, timeline
+from qd_addon.presentation.pacing import TAG_POINTS, Pace, schedule, smoothstep, tag_points
 from qd_addon.presentation.program import parse, run_program
 
 FPS = 30
@@ -50,7 +50,7 @@ def still_runs(w):
 
 @pytest.fixture(scope="module")
 def hold_k():
-    return timeline(parse("hold:k:720"), Pace(fps=FPS))
+    return schedule(parse("hold:k:720"), Pace(fps=FPS))
 
 
 def test_smoothstep():
@@ -68,7 +68,7 @@ def test_tag_points_follow_eq_14():
 
 def test_a_multiplication_is_eased_and_held():
     pace = Pace(fps=FPS)
-    result = timeline(parse("i"), pace)
+    result = schedule(parse("i"), pace)
     lead, move = result.segments
     assert (lead.start, lead.still, lead.end) == (0, 0, 19)  # 0.6 s of the 1 state after frame 0
     assert move.still - move.start + 1 == 45  # 1.5 s at 30 fps
@@ -89,14 +89,14 @@ def test_a_multiplication_is_eased_and_held():
 
 
 def test_every_state_reached_is_held_for_a_class():
-    result = timeline(parse("i j -k reset k k trick hold:k:360 pause"), Pace(fps=FPS))
+    result = schedule(parse("i j -k reset k k trick hold:k:360 pause"), Pace(fps=FPS))
     for segment in result.segments[1:-1]:
         assert np.all(result.w[segment.still : segment.end] == result.w[segment.still])
         assert segment.end - segment.still >= 2.5 * FPS
     pause = result.segments[-1]
     assert pause.start == pause.still and pause.end - pause.start == FPS  # pause: 1 s by default
     assert min(still_runs(result.w)) == 1 and max(still_runs(result.w)) >= FPS
-    assert timeline(parse("i pause:2.5"), Pace(fps=FPS)).segments[-1].end - timeline(parse("i")).frames == 75
+    assert schedule(parse("i pause:2.5"), Pace(fps=FPS)).segments[-1].end - schedule(parse("i")).frames == 75
 
 
 def test_the_automatic_belt_trick_is_slowed(hold_k):
@@ -115,7 +115,7 @@ def test_the_automatic_belt_trick_is_slowed(hold_k):
     during_trick = speeds[a - 1 : b - 1].max()
     turning = np.delete(speeds, np.arange(a - 1, b - 1))
     assert during_trick <= 3.0 * turning.max()
-    multiply_k, multiply_i = (reference_speeds(timeline(parse(axis), Pace(fps=FPS)).w).max() for axis in "ki")
+    multiply_k, multiply_i = (reference_speeds(schedule(parse(axis), Pace(fps=FPS)).w).max() for axis in "ki")
     assert during_trick <= 3.0 * multiply_k * 1.001 and during_trick <= 3.0 * multiply_i
     assert np.allclose(hold_k.q[-1], [1, 0, 0, 0]) and np.linalg.norm(hold_k.w[-1]) < 1e-6  # back to 1 after 720
 
@@ -123,19 +123,19 @@ def test_the_automatic_belt_trick_is_slowed(hold_k):
 def test_a_near_miss_of_minus_one_is_a_slowed_trick_too():
     """Section 4.3: a tag path that misses -1 narrowly swings the geodesic across S^3 in a few
     regulated steps while the tag barely turns; that too is a trick, and is slowed."""
-    result = timeline(parse("hold:k:720"), Pace(fps=FPS), Demonstrator.from_geodesic([0.1, 0.2, 3.0]))
+    result = schedule(parse("hold:k:720"), Pace(fps=FPS), Demonstrator.from_geodesic([0.1, 0.2, 3.0]))
     ((a, b),) = result.segments[1].tricks
     assert b - a >= 2 * FPS
     before, after = result.w[a - 1], result.w[b - 1]
     assert np.degrees(np.arccos(before @ after / np.linalg.norm(before) / np.linalg.norm(after))) > 150
     assert np.all(np.linalg.norm(result.w[a:b], axis=1) > 3.0)  # near the sphere |w| = pi
     speeds = reference_speeds(result.w)
-    multiply_k = reference_speeds(timeline(parse("k"), Pace(fps=FPS)).w).max()
+    multiply_k = reference_speeds(schedule(parse("k"), Pace(fps=FPS)).w).max()
     assert speeds[a - 1 : b - 1].max() <= 3.0 * multiply_k * 1.001
 
 
 def test_the_belt_never_passes_a_full_twist():
-    result = timeline(parse("k k k k i i i reset hold:j:1080"), Pace(fps=FPS))
+    result = schedule(parse("k k k k i i i reset hold:j:1080"), Pace(fps=FPS))
     assert np.max(np.linalg.norm(result.w, axis=1)) <= math.pi
     assert sum(len(segment.tricks) for segment in result.segments) >= 3
 
@@ -144,7 +144,7 @@ def test_reset_unwinds_monotonically():
     demonstrator = Demonstrator()
     run_program(demonstrator, "i j")  # k, w = (pi/2) k
     demonstrator.multiply("i")  # k i = j, off the principal path
-    result = timeline(parse("reset"), Pace(fps=FPS), demonstrator)
+    result = schedule(parse("reset"), Pace(fps=FPS), demonstrator)
     start = np.linalg.norm(result.w[0])
     twist = 2 * np.linalg.norm(result.w, axis=1)
     assert np.all(np.diff(twist) <= 1e-12) and twist[0] == pytest.approx(2 * start)
@@ -154,12 +154,12 @@ def test_reset_unwinds_monotonically():
     np.testing.assert_array_equal(result.w[-1], [0, 0, 0])
     np.testing.assert_array_equal(result.q[-1], [1, 0, 0, 0])
     assert np.array_equal(demonstrator.q, [1, 0, 0, 0])
-    assert timeline(parse("reset reset"), Pace(fps=FPS)).segments[1].still == timeline(parse("reset")).segments[1].start
+    assert schedule(parse("reset reset"), Pace(fps=FPS)).segments[1].still == schedule(parse("reset")).segments[1].start
 
 
 def test_durations_are_configurable():
     pace = Pace(fps=24, multiply_seconds=2.0, hold_seconds=1.0, trick_seconds=5.0, lead_in_seconds=0.25)
-    result = timeline(parse("k k trick"), pace)
+    result = schedule(parse("k k trick"), pace)
     lead, first, second, trick = result.segments
     assert lead.end == 7 and first.still - first.start + 1 == 48 and first.end - first.still == 1 + 24
     assert trick.tricks[0][1] - trick.tricks[0][0] >= 5 * 24
@@ -170,13 +170,13 @@ def test_bad_input_changes_nothing():
     demonstrator.multiply("i")
     before = demonstrator.state
     with pytest.raises(ValueError, match="move 2 'trick': a belt trick needs the -1 state"):
-        timeline(parse("j trick"), Pace(), Demonstrator())
+        schedule(parse("j trick"), Pace(), Demonstrator())
     with pytest.raises(ValueError, match="token 1 'x'"):
-        timeline(parse("x"), Pace(), demonstrator)
+        schedule(parse("x"), Pace(), demonstrator)
     assert demonstrator.state == before
     with pytest.raises(ValueError, match="would pass 200 frames at move 2 'j'"):
-        timeline(parse("i j k"), Pace(max_frames=200))
-    assert timeline(parse("i"), Pace(hold_seconds=0, lead_in_seconds=0)).frames == 1 + 45
+        schedule(parse("i j k"), Pace(max_frames=200))
+    assert schedule(parse("i"), Pace(hold_seconds=0, lead_in_seconds=0)).frames == 1 + 45
     for bad in (
         {"fps": 0},
         {"hold_seconds": -1},
@@ -198,15 +198,15 @@ def test_a_narrated_timeline_starts_each_move_at_its_cue():
     """Cues at 0, 3 and 7.5 s (30 fps): the moves start on frames 1 (the first after the start
     state), 90 and 225, each state held until the next cue, the last until its cue's end."""
     narration = ((0, 2000), (3000, 6000), (7500, 9010))
-    result = timeline(parse("i j reset"), Pace(fps=FPS, narration=narration))
+    result = schedule(parse("i j reset"), Pace(fps=FPS, narration=narration))
     moves = result.segments[1:]
     assert [segment.start for segment in moves] == [1, 90, 225]
     assert [segment.end for segment in moves] == [90, 225, 271]  # 9.01 s: 270.3 frames, rounded up
     assert all(segment.still - segment.start + 1 == 45 for segment in moves)  # half turns at the pace
     with pytest.raises(ValueError, match=r"move 2 'j' is due at 1\.00 s .* runs to 1\.53 s"):
-        timeline(parse("i j reset"), Pace(fps=FPS, narration=((0, 1000), (1000, 2000), (5000, 6000))))
+        schedule(parse("i j reset"), Pace(fps=FPS, narration=((0, 1000), (1000, 2000), (5000, 6000))))
     with pytest.raises(ValueError, match="the narration has 2 cues and the program 3 steps"):
-        timeline(parse("i j reset"), Pace(fps=FPS, narration=((0, 1000), (3000, 4000))))
+        schedule(parse("i j reset"), Pace(fps=FPS, narration=((0, 1000), (3000, 4000))))
     for bad in (((0, 1000), (900, 2000)), ((500, 500),), ((0.5, 1000),)):
         with pytest.raises(ValueError, match="narration cue"):
             Pace(narration=bad)
@@ -223,7 +223,7 @@ def test_a_swing_across_the_sphere_at_once_is_paced_evenly(program, s_max, tilt,
     (smoothstep's peak) its mean angle a frame, never snapping, in the pace's trick_seconds."""
     off = math.radians(tilt)
     start = Demonstrator.from_geodesic(np.pi * np.array([math.sin(off), 0.0, math.cos(off)]), s_max=s_max)
-    result = timeline(parse(program), Pace(fps=FPS), start)
+    result = schedule(parse(program), Pace(fps=FPS), start)
     ((a, b),) = result.segments[-1].tricks
     assert b - a == round(Pace().trick_seconds * FPS)
     w = result.w[a - 1 : b]
@@ -243,7 +243,7 @@ def test_a_cue_past_the_longest_movie_is_refused_before_its_hold_is_made(hours):
     tracemalloc.start()
     try:
         with pytest.raises(ValueError, match=r"move 2 'j' is due at .* past the 108000 frames"):
-            timeline(parse("i j"), Pace(fps=FPS, narration=((0, 1000), (late, late + 1000))))
+            schedule(parse("i j"), Pace(fps=FPS, narration=((0, 1000), (late, late + 1000))))
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()

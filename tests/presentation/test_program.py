@@ -137,10 +137,10 @@ def test_a_program_whose_steps_could_pass_the_cap_is_refused_before_any_work():
     with pytest.raises(ValueError, match="could take up to"):
         run_program(Demonstrator(), fits + "i")
     with pytest.raises(ValueError, match="could take up to"):
-        pacing.timeline(parse(fits + "i"))
+        pacing.schedule(parse(fits + "i"))
     assert time.perf_counter() - started < 0.5  # refused before any step
     with pytest.raises(ValueError, match="1000"):  # longer than the language allows at all
-        pacing.timeline(parse("i " * 2000))
+        pacing.schedule(parse("i " * 2000))
 
 
 CORPUS = Path(__file__).with_name("program_corpus.json")
@@ -159,12 +159,12 @@ def corpus():
 
 def what_the_command_line_makes_of(text, resolution):
     """What render_movie.py does with a program, step by step and in its order: it parses it,
-    fits its captions to the frame, bounds its steps and plays it (pacing.timeline); the moves as
+    fits its captions to the frame, bounds its steps and plays it (pacing.schedule); the moves as
     [token, caption, added, reached], or ValueError."""
     moves = parse(text)
     for caption in written_captions(moves):
         typeset.fit_caption(caption, resolution)
-    pacing.timeline(moves)
+    pacing.schedule(moves)
     return [[move.token, move.caption, move.added, move.reached] for move in moves]
 
 

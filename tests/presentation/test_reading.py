@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from qd_addon.presentation import captions
-from qd_addon.presentation.pacing import Pace, timeline
+from qd_addon.presentation.pacing import Pace, schedule
 from qd_addon.presentation.program import parse
 
 RATE, LEAST = 15.0, 2.0  # characters a second, seconds
@@ -63,7 +63,7 @@ def too_short(text):
 
 
 def readable(program, pace=None):
-    return captions.readable(timeline(parse(program), pace or Pace()))
+    return captions.readable(schedule(parse(program), pace or Pace()))
 
 
 @pytest.mark.parametrize("program", PROGRAMS)
@@ -83,7 +83,7 @@ def test_at_any_frame_rate(fps):
 
 def test_the_measure_sees_the_captions_as_they_were():
     """Before: "q = 1" 0.63 s, each x i 1.47 s, the tour's k k caption (68 characters) 2.53 s."""
-    before = too_short(captions.webvtt(captions.cues(timeline(parse(PROGRAMS[8])))))
+    before = too_short(captions.webvtt(captions.cues(schedule(parse(PROGRAMS[8])))))
     assert ("q = 1", 0.633, 2.0) in before
     assert ("\u00d7 k", 1.467, 2.0) in before
     assert any(
@@ -93,7 +93,7 @@ def test_the_measure_sees_the_captions_as_they_were():
 
 
 def runs(line):
-    """The timeline as runs of one state: [(w, frames)]."""
+    """The schedule as runs of one state: [(w, frames)]."""
     found = []
     for w in line.w:
         if found and np.array_equal(found[-1][0], w):
@@ -107,7 +107,7 @@ def runs(line):
 def test_the_holds_lengthen_and_the_moves_keep_their_speed(program):
     """The same states in the same order, each step of a move from one frame to the next as it
     was (so the tag's speed too); only the frames a state is held for grow."""
-    before, after = runs(timeline(parse(program))), runs(readable(program))
+    before, after = runs(schedule(parse(program))), runs(readable(program))
     assert len(before) == len(after)
     for (w0, n0), (w1, n1) in zip(before, after):
         np.testing.assert_array_equal(w0, w1)
@@ -129,13 +129,13 @@ def test_a_caption_written_before_a_move_is_read_over_the_still_tag_then_the_tag
 
 def test_a_narrated_timeline_keeps_its_teachers_times():
     pace = Pace(narration=((1000, 1500), (3000, 3200)))
-    line = timeline(parse("i j"), pace)
+    line = schedule(parse("i j"), pace)
     assert captions.readable(line) is line
 
 
 def test_a_lesson_held_past_its_longest_is_refused():
     pace = Pace(max_frames=300)
-    line = timeline(
+    line = schedule(
         parse('"a caption long enough to hold the state far beyond three hundred frames' + " and more" * 10 + '" i'),
         pace,
     )

@@ -33,7 +33,7 @@ def test_a_caption_in_spoken_words(caption, said):
 
 @pytest.fixture(scope="module")
 def lesson():
-    line = pacing.timeline(parse(PROGRAM), pacing.Pace(fps=FPS))
+    line = pacing.schedule(parse(PROGRAM), pacing.Pace(fps=FPS))
     return line, captions.cues(line)
 
 
@@ -63,7 +63,7 @@ def test_the_voiced_cues_pace_each_step_to_its_speech(lesson):
     and never shorter than the pace's own hold; a silent step keeps its length."""
     line, _ = lesson
     cues, end = voicing.voiced_cues(line, SPEECH)
-    narrated = pacing.timeline(parse(PROGRAM), replace(line.pace, narration=tuple(cues)))
+    narrated = pacing.schedule(parse(PROGRAM), replace(line.pace, narration=tuple(cues)))
     steps, plain = narrated.segments[1:], line.segments[1:]
     assert [segment.start for segment in steps] == [round(start * FPS / 1000) for start, _ in cues]
     assert steps[0].start == plain[0].start  # the lead-in is as long

@@ -158,7 +158,7 @@ def test_the_lessons_api_plays_pauses_seeks_steps_and_takes_over(wide, lesson):
     api = wide.evaluate("Object.keys(window.qd.lesson).sort()")
     assert api == sorted(["ready", "play", "pause", "seek", "resume", "next", "previous", "holds", "idle", "state"])
     assert sorted(state(wide)) == ["frame", "live", "q", "time", "w"]
-    timeline = pacing.timeline(program.parse(LESSON), pacing.Pace())
+    timeline = pacing.schedule(program.parse(LESSON), pacing.Pace())
     found = wide.evaluate("window.qd.lesson.holds()")
     expected = holds_in_seconds(timeline)
     np.testing.assert_allclose([[h["start"], h["end"]] for h in found][:-1], expected[:-1], atol=1e-9)
@@ -274,7 +274,7 @@ def test_paused_keys_take_over_from_the_state_shown_and_resume_goes_back(wide, l
     hold act; Resume returns to the lesson's time and state and plays on."""
     wide.events.clear()
     wide.open(lesson.url)
-    timeline = pacing.timeline(program.parse(LESSON), pacing.Pace())
+    timeline = pacing.schedule(program.parse(LESSON), pacing.Pace())
     holds = holds_in_seconds(timeline)
     at_minus_one = [
         h[0] + 0.2 for h in holds if captions.state_name(lesson.at(h[0] + 0.2)["q"]) == captions.MINUS + "1"
@@ -323,7 +323,7 @@ def test_paused_keys_take_over_from_the_state_shown_and_resume_goes_back(wide, l
 
 def test_taking_over_mid_move_starts_from_the_frame_shown(wide, lesson):
     wide.open(lesson.url)
-    segment = pacing.timeline(program.parse(LESSON), pacing.Pace()).segments[1]  # the first k, moving
+    segment = pacing.schedule(program.parse(LESSON), pacing.Pace()).segments[1]  # the first k, moving
     seconds = (segment.start + segment.still) / 2 / lesson.fps
     wide.evaluate(f"window.qd.lesson.seek({seconds})")
     click(wide, '[data-move="i"]')
@@ -349,7 +349,7 @@ def test_what_the_viewer_keys_is_drawn_as_blender_draws_it(lesson, tmp_path):
     small = Browser(*SIZE)
     try:
         small.open(lesson.url + "#mask")
-        first_k_k = pacing.timeline(program.parse(LESSON), pacing.Pace()).segments[2]
+        first_k_k = pacing.schedule(program.parse(LESSON), pacing.Pace()).segments[2]
         small.evaluate(f"window.qd.lesson.seek({(first_k_k.still + 5) / lesson.fps})")
         small.evaluate("window.qd.live.run('j')")
         settle(small)
@@ -368,7 +368,7 @@ def test_what_the_viewer_keys_is_drawn_as_blender_draws_it(lesson, tmp_path):
 
 def test_the_arrows_and_page_keys_step_through_the_held_states_with_their_captions(wide, lesson):
     wide.open(lesson.url)
-    holds = holds_in_seconds(pacing.timeline(program.parse(LESSON), pacing.Pace()))
+    holds = holds_in_seconds(pacing.schedule(program.parse(LESSON), pacing.Pace()))
     for forward, back in (("ArrowRight", "ArrowLeft"), ("PageDown", "PageUp")):
         wide.evaluate("window.qd.lesson.seek(0)")
         visited = []

@@ -83,13 +83,13 @@ def test_the_page_is_one_small_file_that_loads_nothing(live):
 
 
 def test_programs_give_the_cores_states_and_captions_frame_for_frame(browser, live):
-    """The page's port of program, demonstrator and pacing against pacing.timeline: states to
+    """The page's port of program, demonstrator and pacing against pacing.schedule: states to
     1e-6 each frame, the same frame count and the same caption cues."""
     browser.events.clear()
     browser.open(live.url)
     pace = pacing.Pace()
     for text in PROGRAMS:
-        expected = pacing.timeline(program.parse(text), pace)
+        expected = pacing.schedule(program.parse(text), pace)
         found = page_timeline(browser, text, pace_data(pace))
         assert len(found["w"]) == expected.frames, text
         np.testing.assert_allclose(found["w"], expected.w, atol=1e-6, rtol=0, err_msg=text)
@@ -104,7 +104,7 @@ def test_a_slower_pace_and_the_explicit_belt_trick_agree_too(browser, live):
     browser.open(live.url)
     pace = pacing.Pace(multiply_seconds=2.1, hold_seconds=0.3, trick_seconds=3.5, pause_seconds=0.4, reset_seconds=1.5)
     text = "i i pause -k k hold:j:540 reset"
-    expected = pacing.timeline(program.parse(text), pace, Demonstrator(belt_trick="explicit", s_max=0.15))
+    expected = pacing.schedule(program.parse(text), pace, Demonstrator(belt_trick="explicit", s_max=0.15))
     found = browser.evaluate(
         f"(() => {{ const b = window.qd.live.core.timeline({json.dumps(text)}, {json.dumps(pace_data(pace))}, "
         "{belt_trick: 'explicit', s_max: 0.15}); return { w: b.w, q: b.q }; })()"
@@ -225,7 +225,7 @@ def test_run_keys_a_program_at_the_pages_pace_and_resolves_when_played(browser, 
         "requestAnimationFrame(sample); "
         "return window.qd.live.run('i j').then(() => { running = false; return [shown, seen]; }); })()"
     )
-    expected = pacing.timeline(program.parse("i j"), live.animated.lesson.pace)
+    expected = pacing.schedule(program.parse("i j"), live.animated.schedule.pace)
     last = expected.frames - 1
     assert seen == sorted(seen) and shown <= seen[0] and seen[-1] <= last  # forwards, never past the end
     assert len({frame for frame in seen if shown < frame < last}) >= 3  # played through, not jumped
@@ -278,7 +278,7 @@ def test_the_silhouette_matches_blenders_render(browser, live, tmp_path):
     the same program: the start, the middle of each move, each state reached."""
     browser.open(live.url + "#mask")
     browser.evaluate(f"window.qd.live.run({json.dumps(SCENE_PROGRAM)})")
-    segments = live.animated.lesson.segments
+    segments = live.animated.schedule.segments
     frames = sorted({1, *[(s.start + s.still) // 2 + 1 for s in segments[1:]], *[s.still + 1 for s in segments[1:]]})
     scores, shown = {}, {}
     for frame in frames:
