@@ -98,10 +98,10 @@ def main():
         run_program(demonstrator, "k k")
         return demonstrator.belt_trick_steps(), demonstrator.belt_trick
 
-    def hold(settings):
+    def turning(settings):
         demonstrator = dm.Demonstrator.from_geodesic([0.4, -1.1, 0.9], **settings)
         turn = longest_turn(demonstrator)
-        return demonstrator.max_steps_for_turn(turn), lambda: demonstrator.hold("j", turn)
+        return demonstrator.max_steps_for_turn(turn), lambda: demonstrator.turn("j", turn)
 
     for mode in dm.BELT_TRICK_MODES:
         measure(f"multiply_by(nearly -1), smallest settings, {mode}", lambda mode=mode: multiplication(mode))
@@ -109,7 +109,7 @@ def main():
     for settings in (dict(epsilon=dm.MAX_EPSILON, s_max=dm.MIN_S_MAX), smallest, {}):
         name = ", ".join(f"{key} {value}" for key, value in settings.items()) or "default settings"
         turn = longest_turn(dm.Demonstrator(**settings))
-        measure(f"hold('j', {turn:.1f}), {name}", lambda settings=settings: hold(settings))
+        measure(f"turn('j', {turn:.1f}), {name}", lambda settings=settings: turning(settings))
 
 
 if __name__ == "__main__":

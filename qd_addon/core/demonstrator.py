@@ -54,7 +54,7 @@ _SNAP_DISTANCE = 1e-6
 
 #: The range of ``epsilon``. A multiplication by i, j or k takes ceil((pi/2)/epsilon)
 #: steps when it does not pass -1, so the minimum keeps it to 3142 (about 2 minutes at
-#: 24 fps); at the maximum a step turns the tag by 1 radian, and ``hold`` measures the turn
+#: 24 fps); at the maximum a step turns the tag by 1 radian, and ``turn`` measures the turn
 #: of each step, which must stay below pi.
 MIN_EPSILON, MAX_EPSILON = 0.0005, 0.5
 #: The smallest ``s_max``: a belt trick takes ceil(pi/s_max) steps, 629 at the minimum.
@@ -65,7 +65,7 @@ MIN_S_MAX = 0.005
 #: stated bound exceeds it is refused before any work; ``check_total_steps`` does the same
 #: for an animation made of several operations.
 MAX_STEPS = 100_000
-#: ``hold`` stops once the tag has turned to within this many radians of the asked turn
+#: ``turn`` stops once the tag has turned to within this many radians of the asked turn
 #: (each step's turn is measured from the states, to about 1e-16 radians).
 TURN_TOLERANCE = 1e-9
 
@@ -313,12 +313,12 @@ class Demonstrator:
         return math.ceil(angle / self.epsilon) + self.passage_steps()
 
     def max_steps_for_turn(self, turn: float) -> int:
-        """The most steps ``hold(axis, turn)`` can take: ValueError for a turn that is no
+        """The most steps ``turn(axis, angle)`` can take: ValueError for a turn that is no
         positive finite number.
 
         ceil(turn/(2 epsilon)) + 1 + (floor(turn/(4 pi)) + 1) ``passage_steps()``: each
         step turns the tag by 2 epsilon but the last and those near -1, which the tag passes
-        once per 720 degrees of a hold.
+        once per 720 degrees of a turn.
         """
         turn = _number("turn", turn, TURN_TOLERANCE)
         passages = math.floor(turn / (4.0 * math.pi)) + 1
@@ -460,33 +460,33 @@ class Demonstrator:
             states.append(final)
         return states
 
-    def hold(self, axis: str, turn: float) -> list[State]:
-        """Hold the key ``axis`` until the tag has turned by ``turn`` radians; the states.
+    def turn(self, axis: str, angle: float) -> list[State]:
+        """Turn the tag about ``axis`` by ``angle`` radians, the key ``axis`` held down; the states.
 
-        Section 5.1: holding k for 720 degrees (turn = 4 pi) shows the automatic belt trick
+        Section 5.1: holding k for 720 degrees (an angle of 4 pi) shows the automatic belt trick
         at the midway point and ends with the belt untwisted. Steps during a belt trick turn
         the tag little or not at all, so they add to the count; the last step is shortened
-        to land on the turn (within TURN_TOLERANCE). ValueError, before any step, for a turn
+        to land on the angle (within TURN_TOLERANCE). ValueError, before any step, for an angle
         below TURN_TOLERANCE or one whose ``max_steps_for_turn`` exceeds MAX_STEPS.
         """
         u = _axis(axis)
-        bound = self.max_steps_for_turn(turn)
-        turn = float(turn)
-        check_total_steps(bound, f"holding {axis} for a turn of {turn!r} radians")
+        bound = self.max_steps_for_turn(angle)
+        angle = float(angle)
+        check_total_steps(bound, f"holding {axis} for a turn of {angle!r} radians")
         states: list[State]
         states, turned = [], 0.0
         for _ in range(bound):
-            if turned >= turn - TURN_TOLERANCE:
+            if turned >= angle - TURN_TOLERANCE:
                 return states
             before = self._q
-            states.append(self._advance(u, min(self.epsilon, 0.5 * (turn - turned))))
+            states.append(self._advance(u, min(self.epsilon, 0.5 * (angle - turned))))
             relative = quat.hamilton_product((before[0], -before[1], -before[2], -before[3]), self._q)
             turned += 2.0 * math.atan2(_length(relative[1:]), abs(relative[0]))
-        if turned >= turn - TURN_TOLERANCE:
+        if turned >= angle - TURN_TOLERANCE:
             return states
         raise RuntimeError(
             f"holding {axis} took more than its stated {bound} steps "  # pragma: no cover
-            f"to turn the tag by {turn} radians"
+            f"to turn the tag by {angle} radians"
         )
 
     def belt_trick(self, via: VectorLike | None = None) -> list[State]:

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..core.quat import QuaternionLike
 from .pacing import Schedule
-from .program import BeltTrick, Hold, Multiply, MultiplyBy, Pause, Reset
+from .program import BeltTrick, Multiply, MultiplyBy, Pause, Reset, Turn
 from .typeset import MINUS, SUPERSCRIPT_DIGITS, TIMES
 
 SUPERSCRIPTS = str.maketrans("0123456789", SUPERSCRIPT_DIGITS)
@@ -120,7 +120,7 @@ class _Words:
         else:
             text = _algebra(before, move, after) or (
                 f"{signed(move.axis)} held through {move.degrees:g}\u00b0"
-                if isinstance(move, Hold)
+                if isinstance(move, Turn)
                 else self.moving(segment)
             )
         if after == "1" and np.linalg.norm(segment.state.w) < 1e-6:
@@ -133,7 +133,7 @@ class _Words:
         """The text while the tag turns over frames [first, last) of ``segment``: ``moving``'s, and
         for a hold whose twist unwinds there to none (after its belt trick) what the readout shows."""
         move, w = segment.move, self.schedule.w
-        if isinstance(move, Hold) and last > first and np.linalg.norm(w[last - 1]) < 1e-6 < np.linalg.norm(w[first]):
+        if isinstance(move, Turn) and last > first and np.linalg.norm(w[last - 1]) < 1e-6 < np.linalg.norm(w[first]):
             return f"holding {signed(move.axis)}: the twist unwinds, the exponent shrinks to 0"
         return self.moving(segment)
 
@@ -144,7 +144,7 @@ class _Words:
             return f"{TIMES} {_factor(signed(move.axis))}"
         if isinstance(move, MultiplyBy):
             return f"{TIMES} {move.name}"
-        if isinstance(move, Hold):
+        if isinstance(move, Turn):
             return f"holding {signed(move.axis)}"
         if isinstance(move, Reset):
             return "reset"

@@ -41,7 +41,7 @@ AXES = ("i", "j", "k", "-i", "-j", "-k")
 KEYWORDS = ("reset", "trick", "pause", "hold")
 MAX_TOKENS = 1000
 MAX_CHARACTERS = 20_000
-MAX_HOLD_DEGREES = 7200.0
+MAX_TURN_DEGREES = 7200.0
 MAX_PAUSE_SECONDS = 600.0
 MAX_CAPTION_CHARACTERS = 200
 #: The language's white space: ASCII's, the same in every Python and every browser.
@@ -118,12 +118,12 @@ class BeltTrick(Move):
 
 
 @dataclass(frozen=True)
-class Hold(Move):
+class Turn(Move):
     axis: str = "k"
     degrees: float = 720.0
 
     def states(self, demonstrator: Demonstrator) -> list[State]:
-        return demonstrator.hold(self.axis, math.radians(self.degrees))
+        return demonstrator.turn(self.axis, math.radians(self.degrees))
 
     def max_steps(self, demonstrator: Demonstrator) -> int:
         return demonstrator.max_steps_for_turn(math.radians(self.degrees))
@@ -141,7 +141,7 @@ class Pause(Move):
 
 
 #: Any move a program holds or code makes: what ``parse`` returns and ``pacing`` keys.
-AnyMove: TypeAlias = Multiply | MultiplyBy | Reset | BeltTrick | Hold | Pause
+AnyMove: TypeAlias = Multiply | MultiplyBy | Reset | BeltTrick | Turn | Pause
 
 
 SHOWN_CHARACTERS = 40  # of a token or a program echoed in a message
@@ -211,7 +211,7 @@ def _move(position, token, caption, added):
         axis, colon, degrees = rest.partition(":")
         if axis not in AXES or not colon:
             raise _problem(position, token, "a hold is hold:AXIS:DEGREES, AXIS one of i, j, k, -i, -j, -k")
-        return Hold(axis=axis, degrees=_number(position, token, degrees, "the turn", MAX_HOLD_DEGREES), **keywords)
+        return Turn(axis=axis, degrees=_number(position, token, degrees, "the turn", MAX_TURN_DEGREES), **keywords)
     raise _problem(position, token, "unknown token")
 
 

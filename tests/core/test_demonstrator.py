@@ -38,7 +38,7 @@ def start_states():
     return starts
 
 
-def hold(demonstrator, axis, steps):
+def turned(demonstrator, axis, steps):
     return [demonstrator.state] + [demonstrator.step(axis) for _ in range(steps)]
 
 
@@ -60,7 +60,7 @@ def held():
     """Every start state holding every axis for 400 steps (a 720-degree turn and a belt trick),
     each run from its own copy of the start states, built once."""
     starts = start_states()
-    return {(start, axis): hold(copy.deepcopy(starts[start]), axis, 400) for start in starts for axis in AXES}
+    return {(start, axis): turned(copy.deepcopy(starts[start]), axis, 400) for start in starts for axis in AXES}
 
 
 def test_no_step_swings_the_geodesic_more_than_s_max(held):
@@ -122,16 +122,16 @@ def test_holding_k_from_one_untwists_after_720_degrees():
 
 def test_hold_k_for_720_degrees_untwists_the_belt():
     demonstrator = Demonstrator()
-    states = demonstrator.hold("k", 4 * math.pi)
+    states = demonstrator.turn("k", 4 * math.pi)
     np.testing.assert_allclose(demonstrator.q, [1, 0, 0, 0], atol=1e-12)
     np.testing.assert_allclose(demonstrator.w, [0, 0, 0], atol=1e-12)
     assert len(states) <= math.ceil(2 * math.pi / EPSILON) + TRICK_STEPS + 1
     assert sum(1 for s in states if np.array_equal(s.q, [-1.0, 0, 0, 0])) >= math.pi / S_MAX - 1
     half = Demonstrator()
-    half.hold("-j", math.pi)  # 180 degrees about -j: the -j state
+    half.turn("-j", math.pi)  # 180 degrees about -j: the -j state
     np.testing.assert_allclose(half.q, [0, 0, -1, 0], atol=1e-12)
     with pytest.raises(ValueError, match="turn"):
-        half.hold("k", -1.0)
+        half.turn("k", -1.0)
 
 
 PRODUCTS = [("i", "j", "k"), ("j", "k", "i"), ("k", "i", "j"), ("j", "i", "-k"), ("k", "j", "-i"), ("i", "k", "-j")]
@@ -206,7 +206,7 @@ def test_the_automatic_belt_trick_ends_on_the_geodesic_the_turn_goes_on_from(axi
     its geodesic along -u (no step of a few degrees left over for the turn to finish)."""
     demonstrator = Demonstrator()
     run_program(demonstrator, f"{axis} {axis}")
-    states = demonstrator.hold(axis, 2 * math.pi)
+    states = demonstrator.turn(axis, 2 * math.pi)
     u = np.array(dm._axis(axis))
     sliding = [n for n, s in enumerate(states) if np.array_equal(s.q, [-1.0, 0, 0, 0])]
     last = sliding[-1]
@@ -245,7 +245,7 @@ def test_plate_trick_j_to_the_fourth_is_one():
 def test_explicit_remedy_steers_to_minus_one_and_keeps_the_bound():
     demonstrator = Demonstrator(belt_trick="explicit")
     demonstrator._set(quat.exp([1e-4, 0, 2.5]), [1e-4, 0, 2.5])
-    states = hold(demonstrator, "k", 400)
+    states = turned(demonstrator, "k", 400)
     assert any(np.array_equal(s.q, [-1.0, 0, 0, 0]) for s in states)
     for a, b in zip(states, states[1:]):
         if min(np.linalg.norm(a.w), np.linalg.norm(b.w)) > math.pi / 2:
@@ -473,7 +473,7 @@ def test_holds_past_minus_one_keep_their_stated_steps(mode):
     for delta, before, u, v, rng in near_misses(12, seed=12):
         demonstrator = near_miss_start(delta, before, u, v, **settings)
         turn = rng.uniform(0.1, 3.0) * 4 * math.pi
-        states = demonstrator.hold(tuple(dm.quat.AXES)[int(rng.integers(6))], turn)
+        states = demonstrator.turn(tuple(dm.quat.AXES)[int(rng.integers(6))], turn)
         assert len(states) <= stated_turn_steps(turn, dm.MAX_EPSILON, S_MAX)
 
 
@@ -495,9 +495,9 @@ def test_the_longest_hold_allowed_keeps_its_bound_and_the_tag_on_its_great_circl
     demonstrator = Demonstrator.from_geodesic([0.4, -1.1, 0.9])
     q0, w0 = demonstrator.q, demonstrator.w
     with pytest.raises(ValueError, match=re.escape(repr(too_long))):
-        demonstrator.hold("j", too_long)
+        demonstrator.turn("j", too_long)
     np.testing.assert_array_equal(demonstrator.w, w0)
-    states = demonstrator.hold("j", turn)
+    states = demonstrator.turn("j", turn)
     assert len(states) <= dm.MAX_STEPS
     np.testing.assert_allclose(demonstrator.q, quat.mul(q0, quat.exp([0, turn / 2, 0])), atol=1e-8)
     assert abs(np.linalg.norm(demonstrator.q) - 1.0) <= 1e-12
@@ -508,7 +508,7 @@ def test_the_longest_hold_allowed_keeps_its_bound_and_the_tag_on_its_great_circl
 def test_bad_turns_raise_before_any_step(turn):
     demonstrator = Demonstrator()
     with pytest.raises(ValueError, match=re.escape(repr(turn))):
-        demonstrator.hold("k", turn)
+        demonstrator.turn("k", turn)
     np.testing.assert_array_equal(demonstrator.q, [1, 0, 0, 0])
 
 

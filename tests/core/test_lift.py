@@ -62,7 +62,7 @@ def test_the_belt_of_a_720_degree_spin_twists_fully_and_comes_back_untwisted():
     np.testing.assert_allclose(twists, np.minimum(angles, 4 * math.pi - angles), atol=1e-9)
     assert twists[60] == pytest.approx(2 * math.pi)
     np.testing.assert_allclose(states[-1].q, quat.ONE, atol=1e-12)
-    held = Demonstrator().hold("k", 4 * math.pi)[-1]
+    held = Demonstrator().turn("k", 4 * math.pi)[-1]
     np.testing.assert_allclose(states[-1].w, held.w, atol=1e-9)
 
 

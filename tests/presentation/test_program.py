@@ -12,10 +12,10 @@ from qd_addon.presentation import pacing, typeset
 from qd_addon.presentation.program import (
     MAX_TOKENS,
     BeltTrick,
-    Hold,
     Multiply,
     Pause,
     Reset,
+    Turn,
     parse,
     parse_program,
     quoted,
@@ -32,8 +32,8 @@ def test_moves_of_every_token():
         Multiply("-j", 2, axis="-j"),
         Reset("reset", 3),
         BeltTrick("trick", 4),
-        Hold("hold:k:720", 5, axis="k", degrees=720.0),
-        Hold("hold:-i:90.5", 6, axis="-i", degrees=90.5),
+        Turn("hold:k:720", 5, axis="k", degrees=720.0),
+        Turn("hold:-i:90.5", 6, axis="-i", degrees=90.5),
         Pause("pause", 7),
         Pause("pause:2.5", 8, seconds=2.5),
     ]
