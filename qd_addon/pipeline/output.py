@@ -38,14 +38,14 @@ def frame_name(frame):
     return f"frame_{frame:04d}.png"
 
 
-def kind_of(path):
+def form_of(path):
     """'movie' (.mp4), 'still' (.png), 'frames' (a folder) or 'html' (a web twin); UsageError for
     another suffix."""
     suffix = path.suffix.lower()
-    kinds = {"": "frames", ".mp4": "movie", ".png": "still", ".html": "html"}
-    if suffix not in kinds:
+    forms = {"": "frames", ".mp4": "movie", ".png": "still", ".html": "html"}
+    if suffix not in forms:
         raise UsageError(f"--out {path}: expected a .mp4, .png or .html file, or a folder")
-    return kinds[suffix]
+    return forms[suffix]
 
 
 def check_writable(path):
@@ -186,7 +186,7 @@ def _render_to(scene, path):
 
 
 def render_animation(
-    scene, start, end, out, kind, whole=True, verbose=False, chapters=None, join_plan=None, audio=None, soft=None
+    scene, start, end, out, form, whole=True, verbose=False, chapters=None, join_plan=None, audio=None, soft=None
 ):
     """Render frames ``start`` to ``end`` as a movie or a folder of frames; the paths written.
     A folder is replaced as a whole, or with ``whole`` False (a chunk) only the chunk's frames
@@ -198,8 +198,8 @@ def render_animation(
     written into the folder with the frames."""
     frames = list(range(start, end + 1))
     new = distinct_frames(scene, frames)
-    _still_settings(scene, PASSING_COMPRESSION if kind == "movie" else KEPT_COMPRESSION)
-    if kind == "movie":
+    _still_settings(scene, PASSING_COMPRESSION if form == "movie" else KEPT_COMPRESSION)
+    if form == "movie":
         with safe_write.writing(out) as partial, quiet(verbose):
             fps = scene.render.fps / scene.render.fps_base
             write_movie(

@@ -48,7 +48,7 @@ PROGRAM = "render_movie.py"
 PROGRAM_TOKENS_MAX = program.MAX_TOKENS  # tokens in a --program
 ANIMATION_FRAMES_MAX = 36_000  # 20 minutes at 30 frames per second
 SAMPLES_MAX = 65_536
-SUBTITLES = {"movie": [".vtt", ".srt"], "html": [".vtt"]}  # written for an output of each kind, in captions/
+SUBTITLES = {"movie": [".vtt", ".srt"], "html": [".vtt"]}  # written for an output of each form, in captions/
 BLENDER_WRITES = (".png", ".mp4", ".blend")  # outputs whose temporaries Blender is given
 DEFAULTS = {
     "program": "default",
@@ -253,32 +253,32 @@ def parse_arguments(argv, prog=PROGRAM):
         if getattr(args, option) is not None:
             inputs.check_text_path(f"--{option.replace('_', '-')}", getattr(args, option))
     args.out = Path(args.out)
-    args.kind = output.kind_of(args.out)
+    args.form = output.form_of(args.out)
     _check_farm_arguments(args)
-    if args.live and args.kind != "html":
+    if args.live and args.form != "html":
         raise UsageError(f"--live writes a web page: --out {args.out} must be an .html file")
     if args.live and (args.frames or args.save_blend):
         raise UsageError("--live computes the animation in the browser: --frames and --save-blend do not apply")
-    if args.audio is not None and (args.kind not in ("movie", "frames", "html") or args.live):
+    if args.audio is not None and (args.form not in ("movie", "frames", "html") or args.live):
         raise UsageError(
             f"--audio {args.audio}: only a movie (--out x.mp4) or a lesson page (--out x.html) carries sound, "
             "or frames lasting as long for --join"
         )
     _check_voice_arguments(args)
-    if args.kind == "html" and args.frames:  # the web twin (pipeline.web)
+    if args.form == "html" and args.frames:  # the web twin (pipeline.web)
         raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")
-    if args.captions == "soft" and args.kind == "html":
+    if args.captions == "soft" and args.form == "html":
         raise UsageError(f"--captions soft: a web page ({args.out}) shows its captions as text already")
-    if args.captions == "soft" and args.kind == "movie" and not output.can_add_subtitle_track():
+    if args.captions == "soft" and args.form == "movie" and not output.can_add_subtitle_track():
         raise UsageError("--captions soft: no ffmpeg to write the movie's subtitle track with (install one on PATH)")
     output.check_writable(args.out)
     if args.save_blend:
         if args.save_blend.suffix != ".blend":
             raise UsageError(f"--save-blend {args.save_blend}: expected a .blend path")
         output.check_writable(args.save_blend)
-        if args.kind == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
+        if args.form == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
             raise UsageError(f"--save-blend {args.save_blend}: put it beside the --out folder of frames, not in it")
-    args.subtitles = [] if args.live else subtitle_paths(args.out, args.kind)
+    args.subtitles = [] if args.live else subtitle_paths(args.out, args.form)
     for path in args.subtitles:
         output.check_writable(path)
     args.narration_out = voice.narration_path(args.subtitles[0]) if args.voice and not args.voice_draft else None
@@ -291,10 +291,10 @@ def parse_arguments(argv, prog=PROGRAM):
     return args
 
 
-def subtitle_paths(out, kind):
-    """The subtitle files a run writes for ``out`` of ``kind``, in the captions folder beside it
+def subtitle_paths(out, form):
+    """The subtitle files a run writes for ``out`` of ``form``, in the captions folder beside it
     (a page's: ``web_twin.captions_path``)."""
-    return [captions.subtitle_file(out, suffix) for suffix in SUBTITLES.get(kind, [])]
+    return [captions.subtitle_file(out, suffix) for suffix in SUBTITLES.get(form, [])]
 
 
 def _check_voice_arguments(args):
@@ -311,7 +311,7 @@ def _check_voice_arguments(args):
         return
     if args.audio is not None:
         raise UsageError(f"--voice speaks the narration itself: give --voice or --audio {args.audio}, not both")
-    if args.voice_draft is None and (args.kind not in ("movie", "html") or args.live):
+    if args.voice_draft is None and (args.form not in ("movie", "html") or args.live):
         raise UsageError(
             f"--voice: only a movie (--out x.mp4) or a lesson page (--out x.html) carries sound, not {args.out}; "
             "or write --voice-draft"
@@ -380,7 +380,7 @@ def _check_farm_arguments(args):
     for option, given in (("--join", args.join), ("--farm-bundle", args.farm_bundle)):
         if given is None:
             continue
-        if args.kind != "movie":
+        if args.form != "movie":
             raise UsageError(f"{option}: --out must name the movie (x.mp4), got {args.out}")
         if args.frames or args.save_blend or (args.join and args.farm_bundle):
             raise UsageError(f"{option} goes without --frames, --save-blend and the other of --join, --farm-bundle")
@@ -411,7 +411,7 @@ def check_inputs_are_not_outputs(args):
     --join folder's plan) that is one of the run's ``outputs`` or lies in a folder the run writes
     (a bundle, a folder of frames)."""
     written = outputs(args)
-    folders = [path for path in written if path == args.farm_bundle or (args.kind == "frames" and path == args.out)]
+    folders = [path for path in written if path == args.farm_bundle or (args.form == "frames" and path == args.out)]
     files = [path for path in written if path not in folders]
     given = {"--narration": args.narration, "--audio": args.audio}
     if args.join is not None:
@@ -429,11 +429,11 @@ def check_outputs(args):
     for path in files:
         safe_write.check_in_the_way(path)
     folders = {}
-    if args.kind == "frames":
+    if args.form == "frames":
         chunk = frames_asked(args.frames)
         args.out = output.folder_output(args.out, chunk)
         folders[args.out] = args.out if chunk and args.out.is_dir() else args.out.parent
-    elif args.kind == "movie":
+    elif args.form == "movie":
         folders[args.out.with_suffix("")] = args.out.parent  # its frames, before they are encoded
     output.check_path_lengths(files, folders, BLENDER_WRITES)
 
@@ -550,7 +550,7 @@ def scene_options(args):
         readout_angles=args.readout_angles,
         burnt_captions=args.captions == "burnt",
         verbose=args.verbose,
-        even_size=args.kind == "movie",
+        even_size=args.form == "movie",
         multiply_seconds=args.multiply_seconds,
         hold_seconds=args.hold_seconds,
         trick_seconds=args.trick_seconds,
@@ -619,7 +619,7 @@ def render(argv, prog=PROGRAM):
     subtitles = args.subtitles
     with contextlib.ExitStack() as claims:
         for path in outputs(args):
-            claims.enter_context(safe_write.claimed(path, shared=args.kind == "frames" and args.frames is not None))
+            claims.enter_context(safe_write.claimed(path, shared=args.form == "frames" and args.frames is not None))
         claims.enter_context(safe_write.together())
         if args.join:
             claims.enter_context(safe_write.claimed(args.join, shared=True))  # no whole run replaces it meanwhile
@@ -666,7 +666,7 @@ def render(argv, prog=PROGRAM):
         elif args.live:
             web.write_live(built, animated, args.out, "" if args.program in presets.PRESETS else args.program)
             wrote = [f"the live page {args.out}"]
-        elif args.kind == "html":  # the web twin (pipeline.web)
+        elif args.form == "html":  # the web twin (pipeline.web)
             with voice.recording(drafted, args.out) as sound:
                 web.write_twin(
                     built,
@@ -681,11 +681,11 @@ def render(argv, prog=PROGRAM):
             wrote = [f"the web twin {args.out} with its captions {subtitles[0].relative_to(args.out.parent)}"]
             if drafted is not None:
                 wrote[0] += _voiced(args, drafted)
-        elif args.kind == "still":
+        elif args.form == "still":
             frame = still_frame(args.still_frame or "best", presets.key_frames(built, animated, preset), start, end)
             output.render_still(built, frame, args.out, verbose=args.verbose)
             wrote = [f"the still {args.out} (frame {frame})"]
-        elif args.kind == "movie":
+        elif args.form == "movie":
             chapters = presets.chapters(animated, start, end, fps) if args.chapters else None
             cues = presets.cues_between(animated, start, end, fps, args.narration_cues)
             soft = cues if args.captions == "soft" else None
@@ -695,7 +695,7 @@ def render(argv, prog=PROGRAM):
                     start,
                     end,
                     args.out,
-                    args.kind,
+                    args.form,
                     verbose=args.verbose,
                     chapters=chapters,
                     audio=sound or args.audio,
@@ -715,7 +715,7 @@ def render(argv, prog=PROGRAM):
             if args.frames is not None:
                 farm.check_same_animation(args.out, plan)
             written = output.render_animation(
-                built, start, end, args.out, args.kind, whole=args.frames is None, verbose=args.verbose, join_plan=plan
+                built, start, end, args.out, args.form, whole=args.frames is None, verbose=args.verbose, join_plan=plan
             )
             wrote = [f"{len(written)} frames in {args.out} ({written[0].name} to {written[-1].name})"]
         if args.save_blend:

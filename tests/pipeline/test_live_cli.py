@@ -24,7 +24,7 @@ def test_live_refuses_what_it_cannot_write(tmp_path, extra, message):
 
 def test_live_takes_an_html_out(tmp_path):
     args = render_movie.parse_arguments(["--live", "--program", "i j", "--out", str(tmp_path / "qd.html")])
-    assert args.live and args.kind == "html"
+    assert args.live and args.form == "html"
 
 
 def test_markup_in_the_live_pages_data_reads_back_as_written():
