@@ -36,7 +36,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..core import belt, quat
+from ..core import belt as core_belt
+from ..core import quat
 from ..core.demonstrator import Demonstrator, State, equator_distance
 from ..core.quat import FloatOrArray, NumberLike, VectorLike
 from . import tag
@@ -191,7 +192,7 @@ def tag_points(
     """Where the tag's ``points`` (offsets in the tag's frame) are for each geodesic in ``w`` (n, 3):
     x(1) + R(e^w) p, with x(1) the belt's free end (eq. 14); shape (n, len(points), 3)."""
     w = np.reshape(np.asarray(w, dtype=float), (-1, 3))
-    ends = belt.free_ends(w, length)
+    ends = core_belt.free_ends(w, length)
     return ends[:, None, :] + quat.rotate(quat.exp(w)[:, None, :], np.asarray(points, dtype=float)[None])
 
 

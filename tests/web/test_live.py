@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from qd_addon.core import belt
+from qd_addon.core import belt as core_belt
 from qd_addon.core.demonstrator import Demonstrator
 from qd_addon.exports import live_page, web_twin
 from qd_addon.pipeline import scene
@@ -125,7 +125,9 @@ def test_the_belts_vertices_are_the_cores(browser, live):
     states = [np.zeros(3), np.array([0, 0, 1e-13]), np.array([3e-5, 0, 0]), np.array([0, 0, math.pi])]
     states += [d * r for d, r in zip(directions, (0.3, 1.0, math.pi / 2, 2.5, 3.1, math.pi))]
     for w in states:
-        expected = belt.ribbon_vertices(w, shape["samples"], shape["half_width"], shape["thickness"], shape["length"])
+        expected = core_belt.ribbon_vertices(
+            w, shape["samples"], shape["half_width"], shape["thickness"], shape["length"]
+        )
         found = browser.evaluate(
             f"Array.from(window.qd.live.core.ribbon({json.dumps(w.tolist())}, {json.dumps(shape)}))"
         )
