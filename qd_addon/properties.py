@@ -264,7 +264,7 @@ class QD_ObjectSettings(bpy.types.PropertyGroup):
         '="caption" after it for the state it reaches (at most two lines at the render size)',
     )
     record: BoolProperty(
-        name="Record", default=True, description="Interactive mode keyframes what is done, a step a frame"
+        name="Record", default=True, description="Interactive mode keyframes what is done, a step per frame"
     )
 
 

@@ -537,7 +537,7 @@ def audio_seconds(path):
     if not SAMPLE_RATES[0] <= rate <= SAMPLE_RATES[1]:
         raise UsageError(
             f"--audio {path}: its sample rate is {rate:g} Hz; a recording here has {SAMPLE_RATES[0]} to "
-            f"{SAMPLE_RATES[1]} samples a second"
+            f"{SAMPLE_RATES[1]} samples per second"
         )
     if seconds <= 0:
         raise UsageError(f"--audio {path}: the recording is empty")

@@ -193,7 +193,7 @@ def parse_arguments(argv, prog=PROGRAM):
     lesson.add_argument(
         "--narration",
         type=Path,
-        help="a WebVTT file of cues, one a step of the program in order: each step starts at its "
+        help="a WebVTT file of cues, one per step of the program in order: each step starts at its "
         "cue and lasts at least as long (the state reached is held until the next cue); the "
         "subtitles then carry the narration's text",
     )
@@ -211,13 +211,13 @@ def parse_arguments(argv, prog=PROGRAM):
         help=f"a drafted narration instead of a recording: each step's captions (or, with --narration, its "
         f"cue's words) spoken offline by {espeak.ENGINE}'s VOICE (default {espeak.DEFAULT_VOICE}; en-gb, fr, "
         f"en-us+f3...), each step lasting until its speech ends and a breath after; the movie carries the "
-        f"voice, and x{voice.NARRATION_SUFFIX} beside its subtitles the narration (a cue a step)",
+        f"voice, and x{voice.NARRATION_SUFFIX} beside its subtitles the narration (a cue per step)",
     )
     lesson.add_argument(
         "--voice-draft",
         type=Path,
         metavar="DRAFT.vtt",
-        help="instead of rendering, write the voice's narration as DRAFT.vtt (a cue a step: the words and "
+        help="instead of rendering, write the voice's narration as DRAFT.vtt (a cue per step: the words and "
         "their times) and its sound as DRAFT.wav, to edit or record over; then render with --narration "
         "DRAFT.vtt and --audio DRAFT.wav (or your recording), or --narration DRAFT.vtt --voice to speak the "
         "edited words",
@@ -226,7 +226,7 @@ def parse_arguments(argv, prog=PROGRAM):
         "--chapters",
         action=argparse.BooleanOptionalAction,
         default=True,
-        help="chapter marks in the movie, one a step (default: on)",
+        help="chapter marks in the movie, one per step (default: on)",
     )
     parser.add_argument(
         "--verbose",

@@ -82,7 +82,7 @@ def draft(options, voice=espeak.DEFAULT_VOICE, texts=None):
     steps = len(schedule.segments) - 1
     words = voicing.step_words(schedule, animated.cues) if texts is None else list(texts)
     if len(words) != steps:
-        raise ValueError(f"the narration has {len(words)} cues and the program {steps} steps: give one cue a step")
+        raise ValueError(f"the narration has {len(words)} cues and the program {steps} steps: give one cue per step")
     longest = schedule.pace.max_frames / schedule.pace.fps
     engine, rate, sounds = _speak(voicing.to_say(words), voice, longest, "step")
     lengths = [math.ceil(len(sound) * 1000 / rate) if sound is not None else 0 for sound in sounds]

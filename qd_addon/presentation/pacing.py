@@ -336,7 +336,7 @@ class _Builder:
                 break
             frames = math.ceil(frames * fastest / cap * 1.01)
         else:  # pragma: no cover - each retiming scales the speeds down past the cap
-            raise RuntimeError(f"a {kind} could not be slowed under {cap} belt lengths a frame")
+            raise RuntimeError(f"a {kind} could not be slowed under {cap} belt lengths per frame")
         still = all(np.array_equal(state.q, previous.q) for state in states)
         q = np.tile(previous.q, (len(w), 1)) if still else quat.exp(w)
         q[-1], w[-1] = states[-1].q, states[-1].w  # the run ends on the demonstrator's state exactly
@@ -425,7 +425,7 @@ def schedule(moves: Iterable[AnyMove], pace: Pace = Pace(), demonstrator: Demons
     demonstrator = Demonstrator() if demonstrator is None else demonstrator
     if pace.narration and len(pace.narration) != len(moves):
         raise ValueError(
-            f"the narration has {len(pace.narration)} cues and the program {len(moves)} steps: give one cue a step"
+            f"the narration has {len(pace.narration)} cues and the program {len(moves)} steps: give one cue per step"
         )
     demonstrator.check_steps(moves)
     builder = _Builder(pace, demonstrator)

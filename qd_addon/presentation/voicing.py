@@ -78,7 +78,7 @@ def voiced_cues(
     its speech, a silent one's its own length. ValueError for a speech count unlike the steps."""
     steps, pace = schedule.segments[1:], schedule.pace
     if len(speech_ms) != len(steps):
-        raise ValueError(f"{len(speech_ms)} speeches for the {len(steps)} steps: give one a step")
+        raise ValueError(f"{len(speech_ms)} speeches for the {len(steps)} steps: give one per step")
     frame, cues = steps[0].start, []
     for segment, speech in zip(steps, speech_ms):
         start = round(frame * 1000 / pace.fps)

@@ -29,7 +29,7 @@ class Pace:
 
     def __init__(self, rate, clock=time.monotonic, most=MOST_STEPS_A_TICK):
         if not rate > 0:
-            raise ValueError(f"the rate must be a positive number of steps a second, got {rate!r}")
+            raise ValueError(f"the rate must be a positive number of steps per second, got {rate!r}")
         self.rate, self.clock, self.most = rate, clock, most
         self.start()
 

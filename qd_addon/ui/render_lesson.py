@@ -96,7 +96,9 @@ class QD_OT_render_lesson(bpy.types.Operator):
     reset_seconds: _pace_property("reset")
     pause_seconds: _pace_property("pause")
     narration: StringProperty(
-        name="Narration", description="A WebVTT file of the teacher's cues, one a step (optional)", subtype="FILE_PATH"
+        name="Narration",
+        description="A WebVTT file of the teacher's cues, one per step (optional)",
+        subtype="FILE_PATH",
     )
     audio: StringProperty(
         name="Audio", description="A recording muxed into the movie as its sound (optional)", subtype="FILE_PATH"
