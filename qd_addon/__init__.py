@@ -17,14 +17,14 @@ def _classes():
     (``properties.CLASSES``) are registered by ``properties.register()``, which the pipeline also
     calls where the add-on is not enabled (``pipeline.scene.ensure_registered``)."""
     from .exports import web_export
-    from .ui import follow, interactive, operators, panel, render_lesson
+    from .ui import follow_panel, interactive, operators, panel, render_lesson
 
     return (
         operators.CLASSES
         + interactive.CLASSES
         + panel.CLASSES
         + render_lesson.CLASSES
-        + follow.CLASSES
+        + follow_panel.CLASSES
         + web_export.CLASSES
     )
 
@@ -34,12 +34,12 @@ def _menus():
     import bpy
 
     from .exports import web_export
-    from .ui import follow, operators, render_lesson
+    from .ui import follow_panel, operators, render_lesson
 
     return (
         (bpy.types.VIEW3D_MT_add, operators.menu_add),
         (bpy.types.VIEW3D_MT_view, operators.menu_view),
-        (bpy.types.GRAPH_MT_channel, follow.menu_channel),
+        (bpy.types.GRAPH_MT_channel, follow_panel.menu_channel),
         (bpy.types.TOPBAR_MT_file_export, web_export.menu_export),
         (bpy.types.TOPBAR_MT_render, render_lesson.menu_render),
     )
@@ -59,12 +59,12 @@ def register():
     import bpy
 
     from . import handlers, properties
-    from .ui import follow, overlay
+    from .ui import follow_panel, overlay
 
     properties.register()
     for cls in _classes():
         bpy.utils.register_class(cls)
-    follow.register()
+    follow_panel.register()
     handlers.register()
     overlay.register()
     for menu, draw in _menus():
@@ -77,7 +77,7 @@ def unregister():
     import bpy
 
     from . import handlers, properties
-    from .ui import follow, overlay
+    from .ui import follow_panel, overlay
 
     while _commands:
         bpy.utils.unregister_cli_command(_commands.pop())
@@ -85,7 +85,7 @@ def unregister():
         menu.remove(draw)
     overlay.unregister()
     handlers.unregister()
-    follow.unregister()
+    follow_panel.unregister()
     for cls in reversed(_classes()):
         bpy.utils.unregister_class(cls)
     properties.unregister()

@@ -1,4 +1,4 @@
-"""A belt on any object (kinds.follower, ui.follow): the double cover of an object's rotation path,
+"""A belt on any object (kinds.follower, ui.follow_panel): the double cover of an object's rotation path,
 and quaternion flips found and fixed, on animation written and read by Blender's glTF add-on."""
 
 import json
@@ -176,7 +176,7 @@ def test_a_follower_is_baked_for_a_blender_without_the_add_on(empty_scene):
 def test_after_attach_belt_the_new_belt_is_selected_and_active(empty_scene, pose):
     """The panel then shows the belt's source and Update Belt Path, not Attach Belt again; from
     Pose Mode the armature is left in Object Mode, the belt an object of its own."""
-    from qd_addon.ui import follow
+    from qd_addon.ui import follow_panel
 
     if pose:
         bpy.ops.object.armature_add()
@@ -188,7 +188,7 @@ def test_after_attach_belt_the_new_belt_is_selected_and_active(empty_scene, pose
     (belt,) = followers(empty_scene)
     assert bpy.context.active_object == belt and bpy.context.selected_objects == [belt]
     assert bpy.context.mode == "OBJECT" and source.mode == "OBJECT"
-    assert follow.follower_of(bpy.context.active_object) == belt
+    assert follow_panel.follower_of(bpy.context.active_object) == belt
     assert not bpy.ops.qd.attach_belt.poll()  # the panel offers it no more
 
 
@@ -365,9 +365,9 @@ def test_the_flip_list_jumps_between_the_keys(empty_scene):
 
 
 def test_the_graph_editors_channel_menu_offers_the_fix(empty_scene):
-    from qd_addon.ui import follow
+    from qd_addon.ui import follow_panel
 
-    assert follow.menu_channel in bpy.types.GRAPH_MT_channel._dyn_ui_initialize()
+    assert follow_panel.menu_channel in bpy.types.GRAPH_MT_channel._dyn_ui_initialize()
 
 
 def test_the_fix_is_undone_by_blenders_undo(empty_scene):
@@ -571,11 +571,11 @@ def check_icons_and_operators(calls):
 
 
 def test_the_panel_lists_each_flip_with_a_jump_to_it(empty_scene):
-    from qd_addon.ui import follow
+    from qd_addon.ui import follow_panel
 
     flipped_cube()
     bpy.ops.qd.find_quaternion_flips()
-    calls = recorded(follow.QD_PT_follow.draw)
+    calls = recorded(follow_panel.QD_PT_follow.draw)
     operators = [args[0] for name, args, _ in calls if name == "operator"]
     assert (
         operators
@@ -585,22 +585,22 @@ def test_the_panel_lists_each_flip_with_a_jump_to_it(empty_scene):
     rows = [kwargs["text"] for name, args, kwargs in calls if name == "operator" and args[0] == "qd.jump_to_flip"]
     assert rows[0] == "Cube  1-11  far side 326\u00b0"  # 0.6 rad apart, the long way: 360 - 34.4 degrees
     check_icons_and_operators(calls)
-    check_icons_and_operators(recorded(follow.menu_channel))
+    check_icons_and_operators(recorded(follow_panel.menu_channel))
 
 
 def test_a_followers_panel_names_its_source_and_says_when_it_is_stale(empty_scene):
-    from qd_addon.ui import follow
+    from qd_addon.ui import follow_panel
 
     cube = spinning_cube(empty_scene, "XYZ", turns=1.0, frames=25)
     bpy.ops.qd.attach_belt()
     (belt,) = followers(empty_scene)
     bpy.context.view_layer.objects.active = belt
-    calls = recorded(follow.QD_PT_follow.draw)
+    calls = recorded(follow_panel.QD_PT_follow.draw)
     assert [args[1] for name, args, _ in calls if name == "prop"] == ["follow_source", "follow_space"]
     check_icons_and_operators(calls)
     next(c for c in animation.fcurve_collection(cube) if c.array_index == 2).keyframe_points[-1].co[1] = 1.0
     empty_scene.frame_set(24)
-    labels = [kwargs.get("text") for name, _, kwargs in recorded(follow.QD_PT_follow.draw) if name == "label"]
+    labels = [kwargs.get("text") for name, _, kwargs in recorded(follow_panel.QD_PT_follow.draw) if name == "label"]
     assert " ".join(labels).split() == "The animation changed: the belt follows when playback stops".split()
     blf.size(0, 11)
     assert max(blf.dimensions(0, label)[0] for label in labels) <= 215  # the room in the sidebar (test_panel.ROOM)
