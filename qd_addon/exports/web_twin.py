@@ -526,7 +526,7 @@ def _take_over(belt, copies, pace):
 
 
 def fallback_cues(frames, fps, q, caption):
-    """Cues for a scene keyed without a lesson timeline: the caption while q moves, 'q = k' (the
+    """Cues for a scene keyed without a schedule: the caption while q moves, 'q = k' (the
     state's name, when it is one of ±1, ±i, ±j, ±k) while it is still. Frame f shows from
     (f - first)/fps, as in the movie; ``q``: the first belt's q each frame, or empty."""
     q = np.asarray(q, dtype=float).reshape(-1, 4)
