@@ -13,7 +13,7 @@ import pytest
 from qd_addon.pipeline import engines, output
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline.presets import PRESETS
-from qd_addon.presentation import captions
+from qd_addon.presentation import captions, program
 from tests.pipeline.conftest import read_png
 from tests.presentation.test_reading import read_subtitles, too_short
 
@@ -66,6 +66,17 @@ def assert_every_caption_can_be_read(frames, built, movie):
         cues = read_subtitles(text)
         assert cues[0][0] == 0 and cues[-1][1] == round((built.frame_end - built.frame_start + 1) * 1000 / fps)
         assert too_short(text) == [], path.name
+
+
+def test_a_run_parses_its_program_once(tmp_path, monkeypatch):
+    """The command line is the program's edge: a run parses the text once, and what renders it
+    (the preset, the keys, the pacing) takes the moves."""
+    parsed, parse = [], program.parse
+    monkeypatch.setattr(program, "parse", lambda text: parsed.append(text) or parse(text))
+    text = '"two turns" i j'
+    assert run("--program", text, "--frames", "20:21", "--out", tmp_path / "frames") == 0
+    assert parsed == [text]
+    assert_two_frames_in_view(tmp_path / "frames")
 
 
 def test_eevee_smoke(tmp_path):

@@ -248,3 +248,9 @@ def test_a_cue_past_the_longest_movie_is_refused_before_its_hold_is_made(hours):
     finally:
         tracemalloc.stop()
     assert peak < 50e6, peak  # the hold of 2000 hours would take gigabytes
+
+
+def test_the_pacing_takes_moves_not_text():
+    """Programs are parsed at the edge; text given to the pacing is refused, saying so."""
+    with pytest.raises(TypeError, match="program.parse"):
+        schedule("i j")
