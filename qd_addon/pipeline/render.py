@@ -48,7 +48,7 @@ PROGRAM = "render_movie.py"
 PROGRAM_TOKENS_MAX = program.MAX_TOKENS  # tokens in a --program
 ANIMATION_FRAMES_MAX = 36_000  # 20 minutes at 30 frames per second
 SAMPLES_MAX = 65_536
-SUBTITLES = {"movie": [".vtt", ".srt"], "html": [".vtt"]}  # written for an output of each kind, in captions/
+SUBTITLES = {"movie": [".vtt", ".srt"], "html": [".vtt"]}  # written for an output of each form, in captions/
 BLENDER_WRITES = (".png", ".mp4", ".blend")  # outputs whose temporaries Blender is given
 DEFAULTS = {
     "program": "default",
@@ -193,7 +193,7 @@ def parse_arguments(argv, prog=PROGRAM):
     lesson.add_argument(
         "--narration",
         type=Path,
-        help="a WebVTT file of cues, one a step of the program in order: each step starts at its "
+        help="a WebVTT file of cues, one per step of the program in order: each step starts at its "
         "cue and lasts at least as long (the state reached is held until the next cue); the "
         "subtitles then carry the narration's text",
     )
@@ -211,13 +211,13 @@ def parse_arguments(argv, prog=PROGRAM):
         help=f"a drafted narration instead of a recording: each step's captions (or, with --narration, its "
         f"cue's words) spoken offline by {espeak.ENGINE}'s VOICE (default {espeak.DEFAULT_VOICE}; en-gb, fr, "
         f"en-us+f3...), each step lasting until its speech ends and a breath after; the movie carries the "
-        f"voice, and x{voice.NARRATION_SUFFIX} beside its subtitles the narration (a cue a step)",
+        f"voice, and x{voice.NARRATION_SUFFIX} beside its subtitles the narration (a cue per step)",
     )
     lesson.add_argument(
         "--voice-draft",
         type=Path,
         metavar="DRAFT.vtt",
-        help="instead of rendering, write the voice's narration as DRAFT.vtt (a cue a step: the words and "
+        help="instead of rendering, write the voice's narration as DRAFT.vtt (a cue per step: the words and "
         "their times) and its sound as DRAFT.wav, to edit or record over; then render with --narration "
         "DRAFT.vtt and --audio DRAFT.wav (or your recording), or --narration DRAFT.vtt --voice to speak the "
         "edited words",
@@ -226,7 +226,7 @@ def parse_arguments(argv, prog=PROGRAM):
         "--chapters",
         action=argparse.BooleanOptionalAction,
         default=True,
-        help="chapter marks in the movie, one a step (default: on)",
+        help="chapter marks in the movie, one per step (default: on)",
     )
     parser.add_argument(
         "--verbose",
@@ -244,7 +244,7 @@ def parse_arguments(argv, prog=PROGRAM):
         raise UsageError(f"--fps must be between 1 and 240, got {args.fps}")
     if args.samples is not None and not 1 <= args.samples <= SAMPLES_MAX:
         raise UsageError(f"--samples must be between 1 and {SAMPLES_MAX}, got {args.samples}")
-    check_program(args.program, args.resolution)
+    args.preset = check_program(args.program, args.resolution)
     if args.out is None:
         args.out = default_out(args)
     if not args.out.strip():
@@ -253,32 +253,32 @@ def parse_arguments(argv, prog=PROGRAM):
         if getattr(args, option) is not None:
             inputs.check_text_path(f"--{option.replace('_', '-')}", getattr(args, option))
     args.out = Path(args.out)
-    args.kind = output.kind_of(args.out)
+    args.form = output.form_of(args.out)
     _check_farm_arguments(args)
-    if args.live and args.kind != "html":
+    if args.live and args.form != "html":
         raise UsageError(f"--live writes a web page: --out {args.out} must be an .html file")
     if args.live and (args.frames or args.save_blend):
         raise UsageError("--live computes the animation in the browser: --frames and --save-blend do not apply")
-    if args.audio is not None and (args.kind not in ("movie", "frames", "html") or args.live):
+    if args.audio is not None and (args.form not in ("movie", "frames", "html") or args.live):
         raise UsageError(
             f"--audio {args.audio}: only a movie (--out x.mp4) or a lesson page (--out x.html) carries sound, "
             "or frames lasting as long for --join"
         )
     _check_voice_arguments(args)
-    if args.kind == "html" and args.frames:  # the web twin (pipeline.web)
+    if args.form == "html" and args.frames:  # the web twin (pipeline.web)
         raise UsageError(f"--frames {args.frames}: a web twin ({args.out}) holds the whole animation")
-    if args.captions == "soft" and args.kind == "html":
+    if args.captions == "soft" and args.form == "html":
         raise UsageError(f"--captions soft: a web page ({args.out}) shows its captions as text already")
-    if args.captions == "soft" and args.kind == "movie" and not output.can_add_subtitle_track():
+    if args.captions == "soft" and args.form == "movie" and not output.can_add_subtitle_track():
         raise UsageError("--captions soft: no ffmpeg to write the movie's subtitle track with (install one on PATH)")
     output.check_writable(args.out)
     if args.save_blend:
         if args.save_blend.suffix != ".blend":
             raise UsageError(f"--save-blend {args.save_blend}: expected a .blend path")
         output.check_writable(args.save_blend)
-        if args.kind == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
+        if args.form == "frames" and args.out.resolve() in args.save_blend.resolve().parents:
             raise UsageError(f"--save-blend {args.save_blend}: put it beside the --out folder of frames, not in it")
-    args.subtitles = [] if args.live else subtitle_paths(args.out, args.kind)
+    args.subtitles = [] if args.live else subtitle_paths(args.out, args.form)
     for path in args.subtitles:
         output.check_writable(path)
     args.narration_out = voice.narration_path(args.subtitles[0]) if args.voice and not args.voice_draft else None
@@ -291,10 +291,10 @@ def parse_arguments(argv, prog=PROGRAM):
     return args
 
 
-def subtitle_paths(out, kind):
-    """The subtitle files a run writes for ``out`` of ``kind``, in the captions folder beside it
+def subtitle_paths(out, form):
+    """The subtitle files a run writes for ``out`` of ``form``, in the captions folder beside it
     (a page's: ``web_twin.captions_path``)."""
-    return [captions.subtitle_file(out, suffix) for suffix in SUBTITLES.get(kind, [])]
+    return [captions.subtitle_file(out, suffix) for suffix in SUBTITLES.get(form, [])]
 
 
 def _check_voice_arguments(args):
@@ -311,7 +311,7 @@ def _check_voice_arguments(args):
         return
     if args.audio is not None:
         raise UsageError(f"--voice speaks the narration itself: give --voice or --audio {args.audio}, not both")
-    if args.voice_draft is None and (args.kind not in ("movie", "html") or args.live):
+    if args.voice_draft is None and (args.form not in ("movie", "html") or args.live):
         raise UsageError(
             f"--voice: only a movie (--out x.mp4) or a lesson page (--out x.html) carries sound, not {args.out}; "
             "or write --voice-draft"
@@ -328,22 +328,11 @@ def _check_voice(args):
     if args.narration_cues is not None:
         texts, label = [cue.text for cue in args.narration_cues], "the narration's cue"
     else:
-        texts, label = _program_captions(args.program), "the program's caption"
+        texts, label = program.written_captions(args.preset.moves), "the program's caption"
     try:
         voice.check(args.voice, texts, label)
     except ValueError as error:
         raise UsageError(f"--voice {args.voice}: {error}") from None
-
-
-def _program_captions(text):
-    """The captions written in the program ``text`` (none for a preset or a program that does not parse)."""
-    if text in presets.PRESETS:
-        return []
-    try:
-        moves = program.parse(text)
-    except ValueError:
-        return []
-    return [caption for move in moves for caption in (move.caption, move.added, move.reached) if caption]
 
 
 def voice_draft_paths(args):
@@ -391,7 +380,7 @@ def _check_farm_arguments(args):
     for option, given in (("--join", args.join), ("--farm-bundle", args.farm_bundle)):
         if given is None:
             continue
-        if args.kind != "movie":
+        if args.form != "movie":
             raise UsageError(f"{option}: --out must name the movie (x.mp4), got {args.out}")
         if args.frames or args.save_blend or (args.join and args.farm_bundle):
             raise UsageError(f"{option} goes without --frames, --save-blend and the other of --join, --farm-bundle")
@@ -422,7 +411,7 @@ def check_inputs_are_not_outputs(args):
     --join folder's plan) that is one of the run's ``outputs`` or lies in a folder the run writes
     (a bundle, a folder of frames)."""
     written = outputs(args)
-    folders = [path for path in written if path == args.farm_bundle or (args.kind == "frames" and path == args.out)]
+    folders = [path for path in written if path == args.farm_bundle or (args.form == "frames" and path == args.out)]
     files = [path for path in written if path not in folders]
     given = {"--narration": args.narration, "--audio": args.audio}
     if args.join is not None:
@@ -440,11 +429,11 @@ def check_outputs(args):
     for path in files:
         safe_write.check_in_the_way(path)
     folders = {}
-    if args.kind == "frames":
+    if args.form == "frames":
         chunk = frames_asked(args.frames)
         args.out = output.folder_output(args.out, chunk)
         folders[args.out] = args.out if chunk and args.out.is_dir() else args.out.parent
-    elif args.kind == "movie":
+    elif args.form == "movie":
         folders[args.out.with_suffix("")] = args.out.parent  # its frames, before they are encoded
     output.check_path_lengths(files, folders, BLENDER_WRITES)
 
@@ -461,20 +450,19 @@ def frames_asked(text):
 
 
 def check_program(text, resolution):
-    """UsageError, before any work, for a program ``text`` that does not parse (the language's own
+    """The preset --program names or runs (``scene.preset_for``: the program parsed, once a run);
+    UsageError, before any work, for a program ``text`` that does not parse (the language's own
     message, as the web pages give it) or with a caption that cannot wrap to two lines at
     ``resolution`` (a preset's own captions fit)."""
-    if text in presets.PRESETS:
-        return
     try:
-        presets.preset_for(text)  # not empty, and a program: else the language's message, in a sentence naming both
-        moves = program.parse(text)
+        preset = scene.preset_for(text)
     except ValueError as error:
         raise UsageError(str(error)) from None
     try:
-        timeline.check_captions_fit(moves, resolution)
+        timeline.check_captions_fit(preset.moves, resolution)
     except ValueError as error:
         raise UsageError(f"--program: {error}") from None
+    return preset
 
 
 def read_narration(path, fps):
@@ -549,6 +537,7 @@ def still_frame(choice, key_frames, start, end):
 def scene_options(args):
     return scene.SceneOptions(
         program=args.program,
+        preset=args.preset,
         engine=args.engine,
         resolution=args.resolution,
         fps=args.fps,
@@ -561,7 +550,7 @@ def scene_options(args):
         readout_angles=args.readout_angles,
         burnt_captions=args.captions == "burnt",
         verbose=args.verbose,
-        even_size=args.kind == "movie",
+        even_size=args.form == "movie",
         multiply_seconds=args.multiply_seconds,
         hold_seconds=args.hold_seconds,
         trick_seconds=args.trick_seconds,
@@ -630,7 +619,7 @@ def render(argv, prog=PROGRAM):
     subtitles = args.subtitles
     with contextlib.ExitStack() as claims:
         for path in outputs(args):
-            claims.enter_context(safe_write.claimed(path, shared=args.kind == "frames" and args.frames is not None))
+            claims.enter_context(safe_write.claimed(path, shared=args.form == "frames" and args.frames is not None))
         claims.enter_context(safe_write.together())
         if args.join:
             claims.enter_context(safe_write.claimed(args.join, shared=True))  # no whole run replaces it meanwhile
@@ -677,7 +666,7 @@ def render(argv, prog=PROGRAM):
         elif args.live:
             web.write_live(built, animated, args.out, "" if args.program in presets.PRESETS else args.program)
             wrote = [f"the live page {args.out}"]
-        elif args.kind == "html":  # the web twin (pipeline.web)
+        elif args.form == "html":  # the web twin (pipeline.web)
             with voice.recording(drafted, args.out) as sound:
                 web.write_twin(
                     built,
@@ -692,11 +681,11 @@ def render(argv, prog=PROGRAM):
             wrote = [f"the web twin {args.out} with its captions {subtitles[0].relative_to(args.out.parent)}"]
             if drafted is not None:
                 wrote[0] += _voiced(args, drafted)
-        elif args.kind == "still":
+        elif args.form == "still":
             frame = still_frame(args.still_frame or "best", presets.key_frames(built, animated, preset), start, end)
             output.render_still(built, frame, args.out, verbose=args.verbose)
             wrote = [f"the still {args.out} (frame {frame})"]
-        elif args.kind == "movie":
+        elif args.form == "movie":
             chapters = presets.chapters(animated, start, end, fps) if args.chapters else None
             cues = presets.cues_between(animated, start, end, fps, args.narration_cues)
             soft = cues if args.captions == "soft" else None
@@ -706,7 +695,7 @@ def render(argv, prog=PROGRAM):
                     start,
                     end,
                     args.out,
-                    args.kind,
+                    args.form,
                     verbose=args.verbose,
                     chapters=chapters,
                     audio=sound or args.audio,
@@ -726,7 +715,7 @@ def render(argv, prog=PROGRAM):
             if args.frames is not None:
                 farm.check_same_animation(args.out, plan)
             written = output.render_animation(
-                built, start, end, args.out, args.kind, whole=args.frames is None, verbose=args.verbose, join_plan=plan
+                built, start, end, args.out, args.form, whole=args.frames is None, verbose=args.verbose, join_plan=plan
             )
             wrote = [f"{len(written)} frames in {args.out} ({written[0].name} to {written[-1].name})"]
         if args.save_blend:

@@ -36,11 +36,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..core import belt, quat
+from ..core import belt as core_belt
+from ..core import quat
 from ..core.demonstrator import Demonstrator, State, equator_distance
 from ..core.quat import FloatOrArray, NumberLike, VectorLike
 from . import tag
-from .program import AnyMove, Move, Pause, Reset, parse, shown
+from .program import AnyMove, Move, Pause, Reset, shown
 
 _MAX_RETIMINGS = 12
 TAG_POINTS = tag.speed_points()  # the free end and the default plate's corners (``tag``)
@@ -111,7 +112,7 @@ def _check_narration(narration):
 
 @dataclass(frozen=True)
 class Segment:
-    """One move on the timeline: frames [start, end); the state reached is shown from ``still`` on.
+    """One move on the schedule: frames [start, end); the state reached is shown from ``still`` on.
 
     ``tricks``: the frame ranges [a, b) of the belt tricks within the move. ``move`` is None
     for the lead-in (the start state, held).
@@ -126,7 +127,7 @@ class Segment:
 
 
 @dataclass(frozen=True)
-class Timeline:
+class Schedule:
     """Per-frame belt states (w, q: arrays (frames, 3) and (frames, 4)) and the segments."""
 
     pace: Pace
@@ -148,8 +149,8 @@ class Timeline:
         changed[1:] = np.any(self.w[1:] != self.w[:-1], axis=1)
         return changed
 
-    def held_longer(self, holds: Iterable[tuple[int, int, bool]]) -> "Timeline":
-        """The timeline with still frames added, the moves keeping their frames (and speed): for
+    def held_longer(self, holds: Iterable[tuple[int, int, bool]]) -> "Schedule":
+        """The schedule with still frames added, the moves keeping their frames (and speed): for
         each (frame, count, later) of ``holds``, ``count`` copies of the state at ``frame - 1``
         inserted before ``frame`` (1 <= frame <= frames), as part of what starts there (``later``:
         the still before a move or a run of it, under its caption) or of what ends there (a hold
@@ -182,7 +183,7 @@ class Timeline:
             )
             for segment in self.segments
         )
-        return Timeline(self.pace, np.repeat(self.w, repeats, axis=0), np.repeat(self.q, repeats, axis=0), segments)
+        return Schedule(self.pace, np.repeat(self.w, repeats, axis=0), np.repeat(self.q, repeats, axis=0), segments)
 
 
 def tag_points(
@@ -191,7 +192,7 @@ def tag_points(
     """Where the tag's ``points`` (offsets in the tag's frame) are for each geodesic in ``w`` (n, 3):
     x(1) + R(e^w) p, with x(1) the belt's free end (eq. 14); shape (n, len(points), 3)."""
     w = np.reshape(np.asarray(w, dtype=float), (-1, 3))
-    ends = belt.free_ends(w, length)
+    ends = core_belt.free_ends(w, length)
     return ends[:, None, :] + quat.rotate(quat.exp(w)[:, None, :], np.asarray(points, dtype=float)[None])
 
 
@@ -335,7 +336,7 @@ class _Builder:
                 break
             frames = math.ceil(frames * fastest / cap * 1.01)
         else:  # pragma: no cover - each retiming scales the speeds down past the cap
-            raise RuntimeError(f"a {kind} could not be slowed under {cap} belt lengths a frame")
+            raise RuntimeError(f"a {kind} could not be slowed under {cap} belt lengths per frame")
         still = all(np.array_equal(state.q, previous.q) for state in states)
         q = np.tile(previous.q, (len(w), 1)) if still else quat.exp(w)
         q[-1], w[-1] = states[-1].q, states[-1].w  # the run ends on the demonstrator's state exactly
@@ -343,7 +344,7 @@ class _Builder:
 
     def hold_until(self, frame, move):
         """Hold the last state until ``frame`` (the last segment ends there); ValueError, naming
-        ``move`` (the one due then), if the timeline already runs past it."""
+        ``move`` (the one due then), if the schedule already runs past it."""
         if len(self.w) > frame:
             last = self.segments[-1]
             raise ValueError(
@@ -407,23 +408,24 @@ def _turn_frames(pace, turn):
     return max(1, pace.frames(pace.multiply_seconds * turn / math.pi))
 
 
-def timeline(
-    program: str | Iterable[AnyMove], pace: Pace = Pace(), demonstrator: Demonstrator | None = None
-) -> Timeline:
-    """The timeline of ``program`` (text or moves from ``program.parse``) from the demonstrator's
-    state (default: a new Demonstrator, at 1), which is left in the state reached.
+def schedule(moves: Iterable[AnyMove], pace: Pace = Pace(), demonstrator: Demonstrator | None = None) -> Schedule:
+    """The schedule of ``moves`` (a program parsed by ``program.parse``, or moves made by code)
+    from the demonstrator's state (default: a new Demonstrator, at 1), which is left in the
+    state reached.
 
     ValueError for bad input or a program whose steps could pass the demonstrator's cap
     (before any work), a belt trick away from -1 (naming the move), or a movie longer than
     ``pace.max_frames``.
     """
-    moves = parse(program) if isinstance(program, str) else list(program)
+    if isinstance(moves, str):
+        raise TypeError(f"pacing takes moves, not text: parse {shown(moves)} with program.parse first")
+    moves = list(moves)
     if not isinstance(pace, Pace):
         raise ValueError(f"pace must be a Pace, got {pace!r}")
     demonstrator = Demonstrator() if demonstrator is None else demonstrator
     if pace.narration and len(pace.narration) != len(moves):
         raise ValueError(
-            f"the narration has {len(pace.narration)} cues and the program {len(moves)} steps: give one cue a step"
+            f"the narration has {len(pace.narration)} cues and the program {len(moves)} steps: give one cue per step"
         )
     demonstrator.check_steps(moves)
     builder = _Builder(pace, demonstrator)
@@ -439,4 +441,4 @@ def timeline(
             builder.move(move)
     if cues:
         builder.hold_until(max(cues[-1][1], len(builder.w)), moves[-1])
-    return Timeline(pace, np.array(builder.w), np.array(builder.q), tuple(builder.segments))
+    return Schedule(pace, np.array(builder.w), np.array(builder.q), tuple(builder.segments))
