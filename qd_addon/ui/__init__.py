@@ -7,6 +7,6 @@
 - ``labels``: labels measured in the interface's font and wrapped to the sidebar
 - ``overlay``: the viewport readout
 - ``interactive``: Interactive Mode's operator and its real-time pacing
-- ``follow``: Attach Belt, Find Quaternion Flips, Make Quaternions Continuous, their panel
+- ``follow_panel``: Attach Belt, Find Quaternion Flips, Make Quaternions Continuous, their panel
 - ``render_lesson``: Render Lesson: its dialog, progress and stop; its panel and Render menu entry
 """
