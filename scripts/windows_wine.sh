@@ -173,7 +173,7 @@ from qd_addon.presentation import captions
 from tests.movie_colours import FFMPEG, chapter_titles
 folder, said = Path(sys.argv[1]), sys.argv[2]
 stated = re.fullmatch(r"wrote the movie C:\\qd-movie\\lesson\.mp4 \((\d+) frames\) with its captions "
-                      r"lesson\.vtt and lesson\.srt in [\d.]+s\r?", said)
+                      r"captions\\lesson\.vtt and captions\\lesson\.srt in [\d.]+s\r?", said)
 assert stated, f"the run's last line: {said!r}"
 raw = subprocess.run([FFMPEG, "-v", "error", "-i", str(folder / "lesson.mp4"), "-f", "rawvideo",
                       "-pix_fmt", "rgb24", "-"], capture_output=True, check=True).stdout
@@ -181,7 +181,8 @@ frames = np.frombuffer(raw, np.uint8).reshape(-1, 90, 160, 3)
 assert len(frames) == int(stated[1]), (len(frames), stated[1])
 assert frames[0].std() > 10, "a blank first frame"
 assert chapter_titles(folder / "lesson.mp4") == ["q = 1", "q = i", "i j = k"]
-vtt, srt = (captions.parse_subtitles((folder / f"lesson.{kind}").read_text(encoding="utf-8")) for kind in ("vtt", "srt"))
+vtt, srt = (captions.parse_subtitles(captions.subtitle_file(folder / "lesson.mp4", f".{kind}").read_text(encoding="utf-8"))
+            for kind in ("vtt", "srt"))
 assert vtt == srt and len(vtt) > 2, (vtt, srt)
 print(f"windows_wine: the movie decodes here: {len(frames)} frames of 160x90, chapters and subtitles")
 EOF
