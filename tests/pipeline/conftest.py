@@ -10,6 +10,7 @@ import sys
 import wave
 from pathlib import Path
 
+import bpy
 import numpy as np
 import pytest
 
@@ -163,3 +164,34 @@ def sound_track(movie, rate=TONE_RATE):
 
 def loudness(samples):
     return float(np.sqrt(np.mean(np.square(samples, dtype=np.float64))))
+
+
+# Blender 5.3's Workbench, as the bpy module here (Mesa's software GL), now and then reads a frame
+# back with a few pixels not yet drawn: one channel of 3 of 9,216 pixels, 18 of 20,736, different
+# from run to run of the same frame (seen in CI and here; never in 4.2 to 5.2). Renders compared
+# across runs allow that many stray pixels there, and no more: anti-aliasing on or off changes
+# 98 % of a frame's pixels, another frame most of them.
+STRAY_PIXELS = 0.002 if bpy.app.version >= (5, 3, 0) else 0.0
+
+
+def assert_same_render(actual, expected):
+    """Two renders of one frame are the same image (but for 5.3's stray pixels, STRAY_PIXELS)."""
+    assert actual.shape == expected.shape
+    if not STRAY_PIXELS:
+        np.testing.assert_array_equal(actual, expected)
+        return
+    differ = np.any(actual != expected, axis=-1)
+    assert differ.mean() <= STRAY_PIXELS, f"{differ.sum()} of {differ.size} pixels differ"
+
+
+def assert_same_movie(actual, expected):
+    """Two movies' decoded frames are the same (but for 5.3's stray pixels, which the encoder,
+    weighing every frame, spreads as small changes: each frame within a level on average, and
+    at most 1 % of its values more than 32 levels apart)."""
+    assert actual.shape == expected.shape
+    if not STRAY_PIXELS:
+        np.testing.assert_array_equal(actual, expected)
+        return
+    difference = np.abs(actual.astype(int) - expected)
+    for frame, apart in enumerate(difference):
+        assert apart.mean() <= 1.0 and (apart > 32).mean() <= 0.01, (frame, apart.mean(), (apart > 32).mean())

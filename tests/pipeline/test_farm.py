@@ -22,7 +22,16 @@ from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline.cli import UsageError
 from qd_addon.presentation import captions
 from qd_addon.presentation.captions import subtitle_file
-from tests.pipeline.conftest import TONE_RATE, loudness, read_png, sound_track, temporaries, tone
+from tests.pipeline.conftest import (
+    TONE_RATE,
+    assert_same_movie,
+    assert_same_render,
+    loudness,
+    read_png,
+    sound_track,
+    temporaries,
+    tone,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "scripts" / "render_movie.py"
@@ -97,7 +106,7 @@ def test_openjd_runs_the_bundle_and_makes_the_local_movie(tmp_path):
     local = tmp_path / "local" / "lesson.mp4"
     assert run("--out", local) == 0
     farmed = bundle / "output" / "lesson.mp4"
-    np.testing.assert_array_equal(decoded(farmed), decoded(local))
+    assert_same_movie(decoded(farmed), decoded(local))
     assert bpy.data.movieclips.load(str(farmed)).frame_duration == 76
     assert chapters(farmed) == chapters(local) and chapters(local).count("[CHAPTER]") == 2
     for suffix in (".vtt", ".srt"):
@@ -169,7 +178,7 @@ def test_chunk_processes_share_one_folder_at_the_same_time(tmp_path, capsys):
     assert run("--frames", "16:28", "--out", tmp_path / "one") == 0
     for frame in range(16, 29):  # both sides of where the chunks meet and overlap
         name = f"frame_{frame:04d}.png"
-        np.testing.assert_array_equal(read_png(folder / name), read_png(tmp_path / "one" / name))
+        assert_same_render(read_png(folder / name), read_png(tmp_path / "one" / name))
     assert temporaries(folder) == [] and temporaries(tmp_path) == []
 
     before = {path.name: path.stat().st_ino for path in folder.iterdir()}
@@ -286,7 +295,7 @@ def test_a_bundle_carries_the_recording_and_the_narration_into_the_local_movie(t
     farmed = bundle / "output" / f"{HOSTILE_NAME}.mp4"
     local = tmp_path / "local" / "lesson.mp4"
     assert run(*sound, "--out", local) == 0
-    np.testing.assert_array_equal(decoded(farmed), decoded(local))
+    assert_same_movie(decoded(farmed), decoded(local))
     assert len(decoded(farmed)) == 70  # 7 s at 10 fps: as long as the recording
     for suffix in (".vtt", ".srt"):
         assert subtitle_file(farmed, suffix).read_text() == subtitle_file(local, suffix).read_text()

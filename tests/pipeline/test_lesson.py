@@ -17,7 +17,7 @@ from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline import scene as pipeline_scene
 from qd_addon.presentation import captions, typeset
 from qd_addon.presentation.program import Multiply, MultiplyBy, Pause, Reset
-from tests.pipeline.conftest import read_png
+from tests.pipeline.conftest import assert_same_render, read_png
 from tests.pipeline.test_readout import spelled
 from tests.presentation.test_reading import read_subtitles, too_short
 
@@ -317,6 +317,6 @@ def test_held_frames_keep_fxaa_and_frames_in_motion_render_without(tmp_path):
         arguments = [*common, "--samples", samples, "--still-frame", str(frame), "--out", str(out)]
         assert render_movie.main(arguments) == 0
     frame_of = {frame: images[frame - 1] for frame in (moving, held)}
-    np.testing.assert_array_equal(frame_of[held], read_png(tmp_path / f"still_{held}_2.png"))
-    np.testing.assert_array_equal(frame_of[moving], read_png(tmp_path / f"still_{moving}_1.png"))
+    assert_same_render(frame_of[held], read_png(tmp_path / f"still_{held}_2.png"))
+    assert_same_render(frame_of[moving], read_png(tmp_path / f"still_{moving}_1.png"))
     assert not np.array_equal(frame_of[moving], read_png(tmp_path / f"still_{moving}_2.png"))

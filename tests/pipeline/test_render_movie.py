@@ -14,7 +14,7 @@ from qd_addon.pipeline import engines, output
 from qd_addon.pipeline import render as render_movie
 from qd_addon.pipeline.presets import PRESETS
 from qd_addon.presentation import captions, program
-from tests.pipeline.conftest import read_png
+from tests.pipeline.conftest import assert_same_render, read_png
 from tests.presentation.test_reading import read_subtitles, too_short
 
 REPO = Path(__file__).resolve().parents[2]
@@ -105,7 +105,7 @@ def test_chunks_give_the_same_frames_as_a_whole_run(tmp_path):
     whole = sorted(p.name for p in (tmp_path / "whole").glob("frame_*.png"))
     assert whole == sorted(p.name for p in (tmp_path / "chunks").glob("frame_*.png")) and len(whole) == 20
     for name in whole:
-        np.testing.assert_array_equal(read_png(tmp_path / "whole" / name), read_png(tmp_path / "chunks" / name))
+        assert_same_render(read_png(tmp_path / "whole" / name), read_png(tmp_path / "chunks" / name))
     assert np.abs(read_png(tmp_path / "whole" / whole[0]) - read_png(tmp_path / "whole" / whole[-1])).max() > 0.1
 
 
