@@ -38,9 +38,9 @@ def view_axes(
     the picture's right, its up (the paper's j, square to the line of sight) and the direction
     towards the eye (``direction``). A point p is seen at (right . p, up . p)."""
     towards = direction(elevation, azimuth)
-    up = (-towards[1] * towards[0], 1.0 - towards[1] * towards[1], -towards[1] * towards[2])
-    size = math.sqrt(sum(c * c for c in up))
-    up = tuple(c / size for c in up)
+    raw = (-towards[1] * towards[0], 1.0 - towards[1] * towards[1], -towards[1] * towards[2])
+    size = math.sqrt(sum(c * c for c in raw))
+    up = (raw[0] / size, raw[1] / size, raw[2] / size)
     right = (
         up[1] * towards[2] - up[2] * towards[1],
         up[2] * towards[0] - up[0] * towards[2],
