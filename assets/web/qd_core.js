@@ -43,6 +43,7 @@ function principalLog(q, directionAtMinusOne) {
   if (sinHalf === 0) return q[0] > 0 ? [0, 0, 0] : scaled(directionAtMinusOne, PI);
   return scaled(q.slice(1), Math.atan2(sinHalf, q[0]) / sinHalf);
 }
+const distance = (a, b) => Math.hypot(...a.map((c, n) => c - b[n]));  // math.dist
 const normalized = (q) => scaled(q, 1 / Math.sqrt(q.reduce((s, c) => s + c * c, 0)));
 
 // --- the belt (section 4.2, eq. 13-14) --------------------------------------------------------
@@ -143,10 +144,24 @@ export class Demonstrator {
     return demonstrator;
   }
 
+  /** Demonstrator.from_state: the state (q, w) exactly, q not computed again from w (a
+   * multiplication's q differs from e^w by rounding); RangeError unless |w| <= pi and q = e^w to 1e-9. */
+  static fromState(state, epsilon, sMax, beltTrick) {
+    const q = state.q.map(Number), w = state.w.map(Number);
+    if (![...q, ...w].every(Number.isFinite) || hypot(w) > PI * (1 + 1e-12)) {
+      throw new RangeError(`a belt state needs a finite w with |w| <= pi, got w = ${w}`);
+    }
+    if (distance(q, exp(w)) > 1e-9) throw new RangeError(`q = ${q} is not e^w for w = ${w}`);
+    const demonstrator = new Demonstrator(epsilon, sMax, beltTrick);
+    demonstrator.set(q, w);
+    return demonstrator;
+  }
+
   get state() { return { q: this.q.slice(), w: this.w.slice() }; }
   get atMinusOne() { return equal(this.q, MINUS_ONE); }
 
   set(q, w) {
+    this.sliding = false;  // a belt trick under way (slideTowards): it ends on pi times the heading
     this.q = q.slice();
     this.w = hypot(w) > PI_BELOW ? scaled(w, PI_BELOW / hypot(w)) : w.slice();
     return this.state;
@@ -173,8 +188,8 @@ export class Demonstrator {
 
   advance(u, size) {
     if (this.atMinusOne) {
-      const heading = scaled(u, -1);
-      if (angleBetween(this.direction(), heading) > this.sMax) return this.slideTowards(heading);
+      const heading = scaled(u, -1), angle = angleBetween(this.direction(), heading);
+      if (angle > this.sMax || (this.sliding && angle > 0)) return this.slideTowards(heading);
     }
     const [q1, w1] = this.turned(u, size);
     if (equatorDistance(this.w, w1) <= this.sMax) return this.set(q1, w1);
@@ -195,7 +210,7 @@ export class Demonstrator {
     }
     if (swing >= 0.5 * this.sMax) return this.set(...best);
     const near = best !== null ? best[0] : this.q;
-    if (Math.hypot(...near.map((c, n) => c - MINUS_ONE[n])) <= SNAP_DISTANCE) {
+    if (distance(near, MINUS_ONE) <= SNAP_DISTANCE) {
       return this.set(MINUS_ONE, scaled(this.direction(), PI));
     }
     return this.set(...(best !== null ? best : this.turned(u, size)));
@@ -217,16 +232,24 @@ export class Demonstrator {
       via = l > 1e-9 ? scaled(perpendicular, 1 / l) : defaultBeltTrickAxis(d);
     }
     const d1 = d.map((c, n) => Math.cos(this.sMax) * c + Math.sin(this.sMax) * via[n]);
-    return this.set(MINUS_ONE, scaled(d1, PI / hypot(d1)));
+    const state = this.set(MINUS_ONE, scaled(d1, PI / hypot(d1)));
+    this.sliding = true;
+    return state;
   }
 
   multiply(axis) {  // multiply_by an imaginary: q on the right times u, in regulated steps
-    const target = normalized(product(this.q, [0, ...AXES[axis]]));
+    let target = normalized(product(this.q, [0, ...AXES[axis]]));
+    if (distance(target, MINUS_ONE) <= SNAP_DISTANCE) target = MINUS_ONE;  // -1 itself, not a rounding beside it
     const bound = this.maxStepsForMultiplication(PI / 2), states = [];
     for (;;) {
       const remaining = principalLog(product(conjugate(this.q), target), K), angle = hypot(remaining);
       if (angle <= 1e-13) break;
       if (states.length === bound) throw new Error(`multiplication by ${axis} took more than ${bound} steps`);
+      const arrival = principalLog(target, this.direction());
+      if (angle <= this.epsilon && equatorDistance(this.w, arrival) <= this.sMax) {
+        states.push(this.set(target, arrival));  // the last step: on q u itself
+        break;
+      }
       states.push(this.advance(scaled(remaining, 1 / angle), Math.min(this.epsilon, angle)));
     }
     const final = this.set(target, principalLog(target, this.direction()));
@@ -506,10 +529,32 @@ function between(a, b, f) {
   return ua.map((c, n) => (Math.cos(angle) * c + Math.sin(angle) * towards[n]) * l);
 }
 
-function sample(points, frames) {
+// np.interp(x, along, [0, 1, ... n]) for along increasing from 0: where x falls among the steps.
+function interpolatedIndex(x, along) {
+  const last = along.length - 1;
+  if (x >= along[last]) return last;
+  let low = 0, high = last;  // along[low] <= x < along[high]
+  while (high - low > 1) { const middle = (low + high) >> 1; if (along[middle] <= x) low = middle; else high = middle; }
+  return (1 / (along[low + 1] - along[low])) * (x - along[low]) + low;
+}
+
+/** pacing._sample: the run through ``points`` eased over ``frames`` frames, a step a share of the
+ * frames; ``byLength``: each step's share its length's (the angle it turns the geodesic by). */
+function sample(points, frames, byLength = false) {
   const result = [];
+  let along = null;
+  if (byLength && points.length > 2) {
+    along = [0];
+    for (let n = 1; n < points.length; n++) {
+      const a = points[n - 1], b = points[n];
+      along.push(along[n - 1] + Math.atan2(length(cross(a, b)), dot(a, b)));
+    }
+  }
   for (let n = 1; n <= frames; n++) {
-    const position = smoothstep(n / frames) * (points.length - 1);
+    const ease = smoothstep(n / frames);
+    let position;
+    if (along === null) position = ease * (points.length - 1);
+    else position = along[along.length - 1] > 0 ? interpolatedIndex(ease * along[along.length - 1], along) : ease;
     const index = Math.min(Math.trunc(position), points.length - 2);
     result.push(between(points[index], points[index + 1], position - index));
   }
@@ -595,7 +640,7 @@ export class Builder {
     }
     let w;
     for (let n = 0; ; n++) {
-      w = sample(points, frames);
+      w = sample(points, frames, kind === 'trick');
       const fastest = Math.max(...tagSpeeds([previous.w, ...w], pace.tag_points));
       if (fastest <= cap) break;
       if (n === MAX_RETIMINGS - 1) throw new Error(`a ${kind} could not be slowed under ${cap} belt lengths a frame`);
@@ -699,6 +744,17 @@ function moving(segment) {
   return null;
 }
 
+/** _Words.turning: the text while the tag turns over frames [first, last) of ``segment``: moving's,
+ * and for a hold whose twist unwinds there to none (after its belt trick) what the readout shows. */
+function turning(segment, first, last, w) {
+  const move = segment.move;
+  if (move === null) return null;
+  if (move.kind === 'hold' && last > first && length(w[last - 1]) < 1e-6 && 1e-6 < length(w[first])) {
+    return `holding ${signed(move.axis)}: the twist unwinds, the exponent shrinks to 0`;
+  }
+  return moving(segment);
+}
+
 const formatG = (x) => String(Number(x.toPrecision(6)));  // Python's {:g} for the degrees of a hold
 
 /** The cues of a built program: [{start, end, text}] in milliseconds, as captions.cues. */
@@ -724,10 +780,10 @@ export function cues(builder) {
     let parts = [], edge = segment.start;
     for (const [a, b0] of segment.tricks) {
       const b = Math.min(b0, segment.still);
-      parts.push([edge, a, move ? moving(segment) : null], [a, b, trickText(axisOf(builder.w[a - 1]))]);
+      parts.push([edge, a, turning(segment, edge, a, builder.w)], [a, b, trickText(axisOf(builder.w[a - 1]))]);
       edge = b;
     }
-    parts.push([edge, segment.still, move ? moving(segment) : null], [segment.still, segment.end, held]);
+    parts.push([edge, segment.still, turning(segment, edge, segment.still + 1, builder.w)], [segment.still, segment.end, held]);
     if (move !== null && move.caption !== null) parts = [[segment.start, segment.end, move.caption]];
     if (move !== null && move.reached !== null && move.reached !== undefined) {
       parts = parts.map(([start, end, text]) => [start, Math.min(end, segment.still), text]);
