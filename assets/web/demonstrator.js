@@ -87,17 +87,18 @@ export class LiveRun {
     return cue ? cue.text : '';
   }
 
-  /** Key ``program`` after the moves queued (what the command line takes, checked first); a
+  /** Key ``program`` after the moves queued (what the command line takes, checked first), each
+   * caption on screen long enough to read (core.readable, as the movies' captions.readable); a
    * promise that resolves when its moves have played. A program refused rejects and changes nothing. */
   run(program) {
     const builder = this.builder;
-    const saved = { frames: builder.w.length, segments: builder.segments.length, state: builder.demonstrator.state };
+    const saved = { w: builder.w.slice(), q: builder.q.slice(), segments: builder.segments.slice(), state: builder.demonstrator.state };
     try {
       const moves = core.acceptProgram(program, this.resolution, this.layout, builder.demonstrator);
       for (const move of moves) builder.move(move);
+      core.readable(builder);
     } catch (error) {
-      builder.w.length = builder.q.length = saved.frames;
-      builder.segments.length = saved.segments;
+      Object.assign(builder, { w: saved.w, q: saved.q, segments: saved.segments });
       builder.demonstrator.set(saved.state.q, saved.state.w);
       return Promise.reject(error);
     }

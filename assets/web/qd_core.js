@@ -800,6 +800,75 @@ export function cues(builder) {
   return result;
 }
 
+// --- reading time (captions.readable, pacing.Timeline.held_longer) ------------------------------
+
+export const READING_RATE = 15, SHORTEST_CAPTION_SECONDS = 2;
+const MAX_READINGS = 8;
+const LINE_BREAK = /\r\n|[\n\r\u000b\u000c\u001c\u001d\u001e\u0085\u2028\u2029]/;  // str.splitlines
+const SPACE = '[\\t\\n\\v\\f\\r\\u001c-\\u001f \\u0085\\u00a0\\u1680\\u2000-\\u200a\\u2028\\u2029\\u202f\\u205f\\u3000]';  // str.isspace
+const PYTHON_SPACE = new RegExp(`^${SPACE}+|${SPACE}+$`, 'gu');
+const pythonStrip = (text) => text.replace(PYTHON_SPACE, '');  // str.strip
+
+/** captions.lines_of: a caption as subtitle lines, each trimmed, empty ones left out. */
+export function linesOf(text) {
+  const lines = text.split(LINE_BREAK);
+  if (lines.length && lines[lines.length - 1] === '') lines.pop();
+  return lines.map(pythonStrip).filter((line) => line);
+}
+
+/** captions.reading_seconds: its characters (lines joined by spaces) at READING_RATE, at least 2 s. */
+export const readingSeconds = (text) => Math.max(SHORTEST_CAPTION_SECONDS, Array.from(linesOf(text).join(' ')).length / READING_RATE);
+/** captions.reading_milliseconds: reading_seconds in whole milliseconds, rounded up. */
+export const readingMilliseconds = (text) => Math.ceil(pyRound(readingSeconds(text) * 1000, 6));
+
+/** pacing.Timeline.held_longer, in place on a built program: for each [frame, count, later] of
+ * ``holds``, ``count`` copies of the state at frame - 1 inserted before ``frame``, as part of what
+ * starts there (``later``) or of what ends there; RangeError past the pace's max_frames. */
+export function heldLonger(builder, holds) {
+  holds = holds.filter(([, count]) => count > 0).sort((a, b) => a[0] - b[0] || a[1] - b[1] || a[2] - b[2]);
+  const frames = builder.w.length;
+  if (holds.some(([frame]) => !(frame >= 1 && frame <= frames))) {
+    throw new RangeError(`a hold is added before a frame from 1 to ${frames}: ${JSON.stringify(holds)}`);
+  }
+  if (frames + holds.reduce((sum, [, count]) => sum + count, 0) > builder.pace.max_frames) {
+    throw new RangeError(`the movie would pass ${builder.pace.max_frames} frames (${formatG(builder.pace.fps)} fps) with its `
+      + 'captions held long enough to read: shorten the program, its captions or the durations');
+  }
+  const repeats = Array(frames).fill(1);
+  for (const [frame, count] of holds) repeats[frame - 1] += count;
+  const moved = (boundary) => boundary + holds.reduce(
+    (sum, [frame, count, later]) => sum + (boundary > frame || (boundary === frame && !later) ? count : 0), 0);
+  builder.segments = builder.segments.map((segment) => ({ ...segment, start: moved(segment.start), still: moved(segment.still),
+    end: moved(segment.end), tricks: segment.tricks.map(([a, b]) => [moved(a), moved(b)]) }));
+  const repeated = (values) => values.flatMap((value, n) => Array(repeats[n]).fill(value));
+  builder.w = repeated(builder.w);
+  builder.q = repeated(builder.q);
+  return builder;
+}
+
+/** captions.readable, in place on a built program: still frames added where a caption is too
+ * short to read (readingSeconds): a state's caption holds the state longer, a move's (or a run's)
+ * shows first over the state before it, still. */
+export function readable(builder, cuesOf = cues) {
+  if (builder.pace.narration && builder.pace.narration.length) return builder;  // the teacher's cues set the time
+  const fps = builder.pace.fps, ms = (frame) => roundHalfEven(frame * 1000 / fps);
+  for (let pass = 0; pass < MAX_READINGS; pass++) {  // each pass holds every short caption long enough; the next checks
+    const holds = [];
+    for (const cue of cuesOf(builder)) {
+      const reading = readingMilliseconds(cue.text), short = reading - (cue.end - cue.start);
+      if (short <= 0) continue;
+      const first = roundHalfEven(cue.start * fps / 1000), last = roundHalfEven(cue.end * fps / 1000);
+      let count = Math.ceil(short * fps / 1000);
+      while (ms(last + count) - cue.start < reading) count += 1;
+      const still = builder.w.slice(first, last).every((w) => equal(w, builder.w[first]));
+      holds.push(still || first === 0 ? [last, count, false] : [first, count, true]);
+    }
+    if (!holds.length) return builder;
+    heldLonger(builder, holds);
+  }
+  throw new Error(`captions still too short to read after ${MAX_READINGS} passes`);
+}
+
 // --- captions typeset (presentation/typeset.py: typeset, layout, wrap, fit_caption) -----------
 // ``layout`` is web_twin.readout_layout(): the glyphs' advances ("style character" keys), the
 // scripts' scale, raise and lowering, the line spacing.

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from qd_addon.core import belt
-from qd_addon.core.demonstrator import Demonstrator
+from qd_addon.core.demonstrator import Demonstrator, State
 from qd_addon.exports import live_page, web_twin
 from qd_addon.pipeline import scene
 from qd_addon.presentation import captions, pacing, program, typeset
@@ -61,10 +61,13 @@ def live(tmp_path_factory):
     return Live(tmp_path_factory.mktemp("live"))
 
 
-def page_timeline(browser, text, pace):
+def page_timeline(browser, text, pace, readable=False):
+    """The page's timeline of ``text`` (``readable``: its captions held long enough to read)."""
+    built = f"window.qd.live.core.timeline({json.dumps(text)}, {json.dumps(pace)})"
+    built = f"window.qd.live.core.readable({built})" if readable else built
     return browser.evaluate(
-        f"(() => {{ const c = window.qd.live.core, b = c.timeline({json.dumps(text)}, {json.dumps(pace)}); "
-        "return { w: b.w, q: b.q, cues: c.cues(b) }; })()"
+        f"(() => {{ const c = window.qd.live.core, b = {built}; "
+        "return { w: b.w, q: b.q, cues: c.cues(b), segments: b.segments.map((s) => [s.start, s.still, s.end, s.tricks]) }; })()"
     )
 
 
@@ -84,19 +87,26 @@ def test_the_page_is_one_small_file_that_loads_nothing(live):
 
 def test_programs_give_the_cores_states_and_captions_frame_for_frame(browser, live):
     """The page's port of program, demonstrator and pacing against pacing.timeline: states to
-    1e-6 each frame, the same frame count and the same caption cues."""
+    1e-6 each frame, the same frame count, segments and caption cues; and with every caption held
+    long enough to read (the page's readable against captions.readable), as the page keys them."""
     browser.events.clear()
     browser.open(live.url)
     pace = pacing.Pace()
     for text in PROGRAMS:
-        expected = pacing.timeline(text, pace)
-        found = page_timeline(browser, text, pace_data(pace))
-        assert len(found["w"]) == expected.frames, text
-        np.testing.assert_allclose(found["w"], expected.w, atol=1e-6, rtol=0, err_msg=text)
-        np.testing.assert_allclose(found["q"], expected.q, atol=1e-6, rtol=0, err_msg=text)
-        assert [(c["start"], c["end"], c["text"]) for c in found["cues"]] == [
-            (c.start, c.end, c.text) for c in captions.cues(expected)
-        ], text
+        paced = pacing.timeline(text, pace)
+        for expected, readable in ((paced, False), (captions.readable(paced), True)):
+            found = page_timeline(browser, text, pace_data(pace), readable)
+            what = f"{text} (readable: {readable})"
+            assert len(found["w"]) == expected.frames, what
+            np.testing.assert_allclose(found["w"], expected.w, atol=1e-6, rtol=0, err_msg=what)
+            np.testing.assert_allclose(found["q"], expected.q, atol=1e-6, rtol=0, err_msg=what)
+            assert found["segments"] == [
+                [s.start, s.still, s.end, [list(t) for t in s.tricks]] for s in expected.segments
+            ], what
+            assert [(c["start"], c["end"], c["text"]) for c in found["cues"]] == [
+                (c.start, c.end, c.text) for c in captions.cues(expected)
+            ], what
+        assert expected.frames > paced.frames, text  # some caption was too short to read
     assert browser.console_errors() == []
 
 
@@ -112,6 +122,36 @@ def test_a_slower_pace_and_the_explicit_belt_trick_agree_too(browser, live):
     assert len(found["w"]) == expected.frames
     np.testing.assert_allclose(found["w"], expected.w, atol=1e-6, rtol=0)
     np.testing.assert_allclose(found["q"], expected.q, atol=1e-6, rtol=0)
+
+
+def test_a_product_a_rounding_from_minus_one_lands_on_it_as_in_the_core(browser, live):
+    """From states rounded to single precision (as the lesson page's keys hold them: i j is k with
+    w = (pi/2 + 4e-8) k), the page's multiplication by k lands on -1 with the full twist about k in
+    the steps the core takes (Demonstrator.multiply's snap), no belt trick; fromState keeps a
+    state exactly and refuses what from_state refuses."""
+    browser.open(live.url)
+    for text in ("i j", "j -i", "-i -j", "i i j j k"):
+        exact = Demonstrator()
+        program.run_program(exact, text)
+        rounded = exact.w.astype(np.float32).astype(float)
+        core_states = Demonstrator.from_geodesic(rounded).multiply("k")
+        found = browser.evaluate(
+            f"window.qd.live.core.Demonstrator.fromGeodesic({json.dumps(rounded.tolist())}).multiply('k')"
+        )
+        assert len(found) == len(core_states) == math.ceil((math.pi / 2) / 0.02), text
+        np.testing.assert_allclose([s["w"] for s in found], [s.w for s in core_states], atol=1e-9, err_msg=text)
+        assert found[-1]["q"] == [-1, 0, 0, 0]
+        np.testing.assert_allclose(found[-1]["w"], [0, 0, math.pi], atol=1e-6)
+    exact = Demonstrator()
+    program.run_program(exact, "i j")
+    state = {"q": exact.q.tolist(), "w": exact.w.tolist()}
+    kept = browser.evaluate(f"window.qd.live.core.Demonstrator.fromState({json.dumps(state)}, 0.05).state")
+    assert kept == state
+    for bad, message in ((([1, 0, 0, 0], [0, 0, 1]), "is not e^w"), (([-1, 0, 0, 0], [0, 0, 3.2]), "|w| <= pi")):
+        with pytest.raises(RuntimeError, match=re.escape(message)):
+            browser.evaluate(f"window.qd.live.core.Demonstrator.fromState({json.dumps({'q': bad[0], 'w': bad[1]})})")
+        with pytest.raises(ValueError, match=re.escape(message)):
+            Demonstrator.from_state(State(np.array(bad[0], dtype=float), np.array(bad[1], dtype=float)))
 
 
 def test_the_belts_vertices_are_the_cores(browser, live):
@@ -311,7 +351,7 @@ def test_run_keys_a_program_at_the_pages_pace_and_resolves_when_played(browser, 
         "requestAnimationFrame(sample); "
         "return window.qd.live.run('i j').then(() => { running = false; return [shown, seen]; }); })()"
     )
-    expected = pacing.timeline("i j", live.animated.lesson.pace)
+    expected = captions.readable(pacing.timeline("i j", live.animated.lesson.pace))  # each caption read
     last = expected.frames - 1
     assert seen == sorted(seen) and shown <= seen[0] and seen[-1] <= last  # forwards, never past the end
     assert len({frame for frame in seen if shown < frame < last}) >= 3  # played through, not jumped
