@@ -64,6 +64,9 @@ export class LiveRun {
       : new core.Demonstrator(settings.epsilon, settings.s_max, settings.belt_trick);
     this.builder = new core.Builder(this.pace, demonstrator);
     this.builder.leadIn(start ? 0 : this.pace.lead_in_seconds);
+    // Taken over, the start state has been on screen as long as the lesson was paused: its
+    // caption is not held again before the first move (the moves' captions are).
+    this.captionsToRead = start ? (builder) => core.cues(builder).filter((cue) => cue.start > 0) : core.cues;
     this.cues = core.cues(this.builder);
     this.playhead = 0;
     this.playing = true;
@@ -88,7 +91,7 @@ export class LiveRun {
   }
 
   /** Key ``program`` after the moves queued (what the command line takes, checked first), each
-   * caption on screen long enough to read (core.readable, as the movies' captions.readable); a
+   * caption on screen long enough to read (core.readable, as a movie's captions.readable); a
    * promise that resolves when its moves have played. A program refused rejects and changes nothing. */
   run(program) {
     const builder = this.builder;
@@ -96,7 +99,7 @@ export class LiveRun {
     try {
       const moves = core.acceptProgram(program, this.resolution, this.layout, builder.demonstrator);
       for (const move of moves) builder.move(move);
-      core.readable(builder);
+      core.readable(builder, this.captionsToRead);
     } catch (error) {
       Object.assign(builder, { w: saved.w, q: saved.q, segments: saved.segments });
       builder.demonstrator.set(saved.state.q, saved.state.w);

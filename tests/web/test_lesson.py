@@ -99,11 +99,21 @@ def played_past(browser, seconds):
     )
 
 
+def lesson_timeline():
+    """LESSON's timeline as the page's lesson is keyed: each caption held long enough to read."""
+    return captions.readable(pacing.timeline(LESSON, pacing.Pace()))
+
+
 def holds_in_seconds(timeline):
-    """The lesson timeline's held states [start, end) in seconds (pacing's segments)."""
-    spans = []
+    """The lesson timeline's held states [start, end) in seconds: from each state reached (pacing's
+    segments) until the tag moves again (the still frames before a move, over which its caption
+    is read, hold the state before it)."""
+    spans, moving = [], timeline.distinct()
     for segment in timeline.segments:
-        start, end = segment.still / timeline.pace.fps, segment.end / timeline.pace.fps
+        end = segment.still + 1
+        while end < timeline.frames and not moving[end]:
+            end += 1
+        start, end = segment.still / timeline.pace.fps, end / timeline.pace.fps
         if spans and start <= spans[-1][1] + 1e-9:
             spans[-1][1] = max(spans[-1][1], end)
         elif end > start:
@@ -151,7 +161,7 @@ def test_the_lessons_api_plays_pauses_seeks_steps_and_takes_over(wide, lesson):
     api = wide.evaluate("Object.keys(window.qd.lesson).sort()")
     assert api == sorted(["ready", "play", "pause", "seek", "resume", "next", "previous", "holds", "idle", "state"])
     assert sorted(state(wide)) == ["frame", "live", "q", "time", "w"]
-    timeline = pacing.timeline(LESSON, pacing.Pace())
+    timeline = lesson_timeline()
     found = wide.evaluate("window.qd.lesson.holds()")
     expected = holds_in_seconds(timeline)
     np.testing.assert_allclose([[h["start"], h["end"]] for h in found][:-1], expected[:-1], atol=1e-9)
@@ -267,7 +277,7 @@ def test_paused_keys_take_over_from_the_state_shown_and_resume_goes_back(wide, l
     hold act; Resume returns to the lesson's time and state and plays on."""
     wide.events.clear()
     wide.open(lesson.url)
-    timeline = pacing.timeline(LESSON, pacing.Pace())
+    timeline = lesson_timeline()
     holds = holds_in_seconds(timeline)
     at_minus_one = [
         h[0] + 0.2 for h in holds if captions.state_name(lesson.at(h[0] + 0.2)["q"]) == captions.MINUS + "1"
@@ -316,14 +326,27 @@ def test_paused_keys_take_over_from_the_state_shown_and_resume_goes_back(wide, l
 
 def test_taking_over_mid_move_starts_from_the_frame_shown(wide, lesson):
     wide.open(lesson.url)
-    segment = pacing.timeline(LESSON, pacing.Pace()).segments[1]  # the first k, moving
-    seconds = (segment.start + segment.still) / 2 / lesson.fps
+    line = lesson_timeline()
+    segment = line.segments[1]  # the first k: its caption read over the still tag, then the tag moving
+    moving = [f for f in range(segment.start, segment.still + 1) if np.any(line.w[f] != line.w[f - 1])]
+    seconds = moving[len(moving) // 2] / lesson.fps
     wide.evaluate(f"window.qd.lesson.seek({seconds})")
     click(wide, '[data-move="i"]')
     shown = wide.evaluate("window.qd.lesson.idle()")
     q, w = core_after(lesson.at(seconds)["w"], "i")
     np.testing.assert_allclose(shown["q"], q, atol=1e-6)
     np.testing.assert_allclose(shown["w"], w, atol=1e-6)
+    # Frame for frame the core's timeline of i from the state shown, each caption read (the move's
+    # "× i" over the still tag first) but the first state's, on screen while the lesson was paused.
+    data = dict(lesson.state["live"]["pace"], narration=(), lead_in_seconds=0)
+    pace = pacing.Pace(**dict(data, tag_points=tuple(map(tuple, data["tag_points"]))))
+    keyed = pacing.timeline("i", pace, Demonstrator.from_geodesic(lesson.at(seconds)["w"]))
+    keyed = captions.readable(keyed, lambda line: [cue for cue in captions.cues(line) if cue.start > 0])
+    frames = wide.evaluate("window.qd.live.frames()")
+    assert len(frames["w"]) == keyed.frames
+    np.testing.assert_allclose(frames["w"], keyed.w, atol=1e-6)
+    still = next(f for f in range(1, keyed.frames) if np.any(keyed.w[f] != keyed.w[0]))
+    assert still / lesson.fps < 1.0  # the tag moves soon after the key
 
 
 @pytest.fixture(scope="module")
@@ -378,7 +401,7 @@ def test_what_the_viewer_keys_is_drawn_as_blender_draws_it(lesson, tmp_path):
     small = Browser(*SIZE)
     try:
         small.open(lesson.url + "#mask")
-        first_k_k = pacing.timeline(LESSON, pacing.Pace()).segments[2]
+        first_k_k = lesson_timeline().segments[2]
         small.evaluate(f"window.qd.lesson.seek({(first_k_k.still + 5) / lesson.fps})")
         small.evaluate("window.qd.live.run('j')")
         settle(small)
@@ -397,7 +420,7 @@ def test_what_the_viewer_keys_is_drawn_as_blender_draws_it(lesson, tmp_path):
 
 def test_the_arrows_and_page_keys_step_through_the_held_states_with_their_captions(wide, lesson):
     wide.open(lesson.url)
-    holds = holds_in_seconds(pacing.timeline(LESSON, pacing.Pace()))
+    holds = holds_in_seconds(lesson_timeline())
     for forward, back in (("ArrowRight", "ArrowLeft"), ("PageDown", "PageUp")):
         wide.evaluate("window.qd.lesson.seek(0)")
         visited = []
