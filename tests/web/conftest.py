@@ -86,6 +86,16 @@ class Twin:
             render.resolution_percentage, render.film_transparent, self.scene.display.render_aa = saved
 
 
+class Scene(Twin):
+    """A program's scene alone (no page), for Blender's renders of its frames."""
+
+    def __init__(self, text):
+        self.program = text.replace(" ", "_")
+        self.scene, self.preset, self.animated = scene.build_scene(
+            scene.SceneOptions(program=text, resolution=RESOLUTION)
+        )
+
+
 def _belts(built):
     return [obj for obj in built.objects if obj.qd.role == "BELT"]
 

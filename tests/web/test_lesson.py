@@ -12,13 +12,13 @@ import pytest
 
 from qd_addon.core.demonstrator import Demonstrator
 from qd_addon.exports import web_twin
-from qd_addon.pipeline import render, scene
+from qd_addon.pipeline import render
 from qd_addon.presentation import captions, pacing, program, typeset
 from tests.pipeline.conftest import read_png
 from tests.pipeline.test_narration import PROGRAM as NARRATED
 from tests.pipeline.test_narration import recording  # noqa: F401 - the fixture, for this module
 from tests.web.browser import Browser
-from tests.web.conftest import RESOLUTION, SIZE, Twin, assert_shows_readout, click, iou, key, settle, shown_readout
+from tests.web.conftest import RESOLUTION, SIZE, Scene, assert_shows_readout, click, iou, key, settle, shown_readout
 
 ROOT = Path(__file__).resolve().parents[2]
 #: A lesson with both ways to -1 (k k, and i i after a reset), a trick, a hold past -1 and captions
@@ -383,16 +383,6 @@ def test_a_paused_page_shows_the_movies_readout_and_taken_over_writes_it_the_sam
         assert_shows_readout(shown_readout(wide, "#typeset"), shown["w"], angles)
         assert wide.evaluate("window.qd.readout()") == typeset.text_of(typeset.readout(shown["w"], angles=angles))
         assert wide.console_errors() == []
-
-
-class Scene(Twin):
-    """A program's scene alone (no page), for Blender's renders of its frames."""
-
-    def __init__(self, text):
-        self.program = text.replace(" ", "_")
-        self.scene, self.preset, self.animated = scene.build_scene(
-            scene.SceneOptions(program=text, resolution=RESOLUTION)
-        )
 
 
 def test_what_the_viewer_keys_is_drawn_as_blender_draws_it(lesson, tmp_path):

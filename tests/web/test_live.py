@@ -19,7 +19,17 @@ from qd_addon.exports import live_page, web_twin
 from qd_addon.pipeline import scene
 from qd_addon.presentation import captions, pacing, program, typeset
 from tests.pipeline.conftest import read_png
-from tests.web.conftest import RESOLUTION, SIZE, Twin, assert_shows_readout, inset_backdrop, iou, settle, shown_readout
+from tests.web.conftest import (
+    RESOLUTION,
+    SIZE,
+    Scene,
+    Twin,
+    assert_shows_readout,
+    inset_backdrop,
+    iou,
+    settle,
+    shown_readout,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE_PROGRAM = "i j -k i"
@@ -401,16 +411,18 @@ def test_buttons_answer_a_tap_and_are_big_enough_to_touch(browser, live):
 
 def test_the_silhouette_matches_blenders_render(browser, live, tmp_path):
     """The page's belt and tag (mask view) against Blender's Workbench render of the same frames of
-    the same program: the start, the middle of each move, each state reached."""
+    the same program: the start, the middle of each move, each state reached. The scene is built
+    again here: the scene of a page built since (live_in_degrees's) removed the module's."""
+    reference = Scene(SCENE_PROGRAM)
     browser.open(live.url + "#mask")
     browser.evaluate(f"window.qd.live.run({json.dumps(SCENE_PROGRAM)})")
-    segments = live.animated.lesson.segments
+    segments = reference.animated.lesson.segments
     frames = sorted({1, *[(s.start + s.still) // 2 + 1 for s in segments[1:]], *[s.still + 1 for s in segments[1:]]})
     scores, shown = {}, {}
     for frame in frames:
-        expected = live.blender_mask(frame, tmp_path)
+        expected = reference.blender_mask(frame, tmp_path)
         assert 0.005 < expected.mean() < 0.5
-        browser.evaluate(f"window.qd.live.seek({frame - live.scene.frame_start})")
+        browser.evaluate(f"window.qd.live.seek({frame - reference.scene.frame_start})")
         shown[frame] = read_png(browser.screenshot(str(tmp_path / f"live-{frame}.png")))[..., 0] > 0.5
         scores[frame] = iou(shown[frame], expected)
     assert min(scores.values()) >= 0.9, scores
