@@ -363,7 +363,9 @@ def test_run_keys_a_program_at_the_pages_pace_and_resolves_when_played(browser, 
         "requestAnimationFrame(sample); "
         "return window.qd.live.run('i j').then(() => { running = false; return [shown, seen]; }); })()"
     )
-    expected = captions.readable(pacing.schedule(program.parse("i j"), live.animated.schedule.pace))  # each caption read
+    expected = captions.readable(
+        pacing.schedule(program.parse("i j"), live.animated.schedule.pace)
+    )  # each caption read
     last = expected.frames - 1
     assert seen == sorted(seen) and shown <= seen[0] and seen[-1] <= last  # forwards, never past the end
     assert len({frame for frame in seen if shown < frame < last}) >= 3  # played through, not jumped
