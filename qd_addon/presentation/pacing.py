@@ -243,13 +243,14 @@ def _sample(points, frames, by_length=False):
     points[-1]), a step a share of the frames; ``by_length``: each step's share its length's
     (a trick's last slide, shortened to end on -pi u, takes its share of the swing, not half)."""
     ease = smoothstep(np.arange(1, frames + 1) / frames)
+    position = ease * (len(points) - 1)
     if by_length and len(points) > 2:
         a, b = points[:-1], points[1:]
-        angles = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1))
-        along = np.concatenate([[0.0], np.cumsum(angles)])
-        position = np.interp(ease * along[-1], along, np.arange(len(points))) if along[-1] > 0 else ease
-    else:
-        position = ease * (len(points) - 1)
+        along = np.concatenate(
+            [[0.0], np.cumsum(np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1)))]
+        )
+        if along[-1] > 0:  # steps that turn w: each its angle's share
+            position = np.interp(ease * along[-1], along, np.arange(len(points)))
     index = np.minimum(position.astype(int), len(points) - 2)
     return _between(points[index], points[index + 1], position - index)
 
