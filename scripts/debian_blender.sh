@@ -69,6 +69,10 @@ case "$job" in
         work=$(mktemp -d "${TMPDIR:-/tmp}/qd-blender-binary.XXXXXX")
         export QD_ARTIFACTS=${QD_ARTIFACTS:-$work/artifacts}
         echo "debian_blender: working in $work; screenshots in $QD_ARTIFACTS" >&2
-        session .venv/bin/python -m pytest tests/blender_binary --basetemp="$work/pytest" "$@" ;;
+        # The zips, the installed user folders and the movies take gigabytes: only the screenshots stay.
+        status=0
+        session .venv/bin/python -m pytest tests/blender_binary --basetemp="$work/pytest" "$@" || status=$?
+        rm -rf "$work/pytest"
+        exit $status ;;
     *) die "usage: bash scripts/debian_blender.sh setup|run CMD [ARGS...]|test [pytest options]" ;;
 esac

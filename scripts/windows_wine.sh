@@ -149,6 +149,7 @@ windows_suites() {
     # The scope above, then a movie made by the command line; both run, whatever the other gave.
     local status=0 start=$SECONDS
     session_command python -m pytest -p no:cacheprovider -m "not links and not posix" "${scope[@]}" || status=1
+    rm -rf "$root"/root/.wine/drive_c/users/*/AppData/Local/Temp/pytest-of-*   # the tests' folders: gigabytes
     echo "windows_wine: the suites took $((SECONDS - start)) s" >&2
     start=$SECONDS
     windows_movie || status=1

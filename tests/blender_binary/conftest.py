@@ -42,8 +42,8 @@ WITHOUT_FFMPEG = (
 class Chroot:
     """Commands inside the chroot at ``root``, with a clean environment, from the repository."""
 
-    def __init__(self, root, user):
-        self.root, self.user = root, user
+    def __init__(self, root, user, dist):
+        self.root, self.user, self.dist, self.zips = root, user, dist, None
 
     def command(self, *argv, env=None, cwd=REPO, alone=False):
         """The host's command line that runs ``argv`` in the chroot, from ``cwd``; ``alone``: with
@@ -80,18 +80,20 @@ class Chroot:
         return self.run("/usr/bin/blender" if alone else "blender", *args, env=env, alone=alone, **kwargs)
 
     def build_and_install(self, folder):
-        """The platform zips built by Blender's command line into ``folder``/dist, and this
-        machine's installed into a fresh user folder, ``folder``/user; (the zips, the user folder).
-        The manifest's wheels are fetched on the host first (the chroot has no pip)."""
+        """The platform zips built by Blender's command line (once a session: they take hundreds
+        of MB), and this machine's installed into a fresh user folder, ``folder``/user; (the zips,
+        the user folder). The manifest's wheels are fetched on the host first (the chroot has no pip)."""
         from scripts.build_extension import fetch_wheels
 
-        fetch_wheels()
-        dist, user = folder / "dist", folder / "user"
-        dist.mkdir()
-        self.blender("--command", "extension", "build", "--split-platforms", "--source-dir", REPO, "--output-dir", dist)
-        zips = sorted(dist.iterdir())
+        if self.zips is None:
+            fetch_wheels()
+            self.blender(
+                "--command", "extension", "build", "--split-platforms", "--source-dir", REPO, "--output-dir", self.dist
+            )
+            self.zips = sorted(self.dist.iterdir())
+        zips, user = self.zips, folder / "user"
         installed = self.blender(
-            "--command", "extension", "install-file", "-r", "user_default", "-e", dist / HOST_ZIP, user=user
+            "--command", "extension", "install-file", "-r", "user_default", "-e", self.dist / HOST_ZIP, user=user
         )
         assert 'Installed "quaternion_demonstrator"' in installed.stdout, installed.stdout
         return zips, user
@@ -146,7 +148,7 @@ def chroot(tmp_path_factory):
         pytest.fail(
             "pytest's temporary folder is not shared with the chroot: run `bash scripts/debian_blender.sh test`"
         )
-    return Chroot(root, tmp_path_factory.mktemp("user"))
+    return Chroot(root, tmp_path_factory.mktemp("user"), tmp_path_factory.mktemp("dist"))
 
 
 @pytest.fixture(scope="session")
