@@ -10,7 +10,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from . import follow_updates, kinds
-from .blender import lookup, objects, stamp
+from .blender import lookup, objects, roles, stamp
 
 KINDS = kinds.all_kinds()
 ROLES = tuple(kind.ROLE for kind in KINDS)
@@ -81,8 +81,8 @@ def migrate(obj):
     """Objects saved by qd 0.1 kept their kind twice, in ``role`` and a flag (``is_belt``):
     a baked belt kept its role with the flag off. The flag, read from the stored data, decides
     for such files."""
-    if obj.qd.role == "BELT" and obj.qd.get("is_belt", 1) == 0:
-        obj.qd.role = "NONE"
+    if obj.qd.role == roles.BELT and obj.qd.get("is_belt", 1) == 0:
+        obj.qd.role = roles.NONE
 
 
 @persistent

@@ -19,7 +19,7 @@ from bpy.props import (
 )
 
 from . import kinds
-from .blender import belt_frame, rotation_path
+from .blender import belt_frame, roles, rotation_path
 from .kinds import demonstrator_rig, dirac_rig
 from .presentation import pacing
 
@@ -36,8 +36,8 @@ def _seconds(name, default, description, minimum=0.1):
 ROLES = tuple(  # obj.qd.role's items, by the number files store: the kinds' (``kinds.Kind``) and two generic ones
     sorted(
         (
-            ("NONE", "None", "Not part of a quaternion demonstrator", 0),
-            ("PART", "Part", "Another part: the sphere of the quaternion paths and its labels", 4),
+            (roles.NONE, "None", "Not part of a quaternion demonstrator", 0),
+            (roles.PART, "Part", "Another part: the sphere of the quaternion paths and its labels", 4),
             *belt_frame.ROLES,
             *(item for kind in kinds.all_kinds() for item in kind.ROLES),
         ),
@@ -77,7 +77,7 @@ _frame_edited = _refreshed(belt_frame.build)
 
 
 class QD_ObjectSettings(bpy.types.PropertyGroup):
-    role: EnumProperty(name="Role", items=ROLES, default="NONE")
+    role: EnumProperty(name="Role", items=ROLES, default=roles.NONE)
     tag: PointerProperty(name="Tag", type=bpy.types.Object, description="The belt's tag (found again if stale)")
     paths_source: PointerProperty(
         name="Source", type=bpy.types.Object, description="The belt or Dirac rig whose quaternion paths are shown"

@@ -13,11 +13,16 @@ from functools import lru_cache
 import bpy
 import numpy as np
 
-from . import materials, meshes, objects
+from . import materials, meshes, objects, roles
 
-ROLE = "BELT_FRAME"
+ROLE = roles.BELT_FRAME
 ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
-    ("BELT_FRAME", "Belt Frame", "The belt's frame (tangent, binormal, normal) drawn along its spine (figure 8)", 12),
+    (
+        roles.BELT_FRAME,
+        "Belt Frame",
+        "The belt's frame (tangent, binormal, normal) drawn along its spine (figure 8)",
+        12,
+    ),
 )
 STATIONS = 5
 ARROW_LENGTH = 0.19  # in belt lengths: the stations are 1/4 apart, a few large arrows read best

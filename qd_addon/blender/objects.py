@@ -5,7 +5,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Vector
 
-from . import assets, materials, meshes
+from . import assets, materials, meshes, roles
 
 
 def link(collection, name, data, parent, role, matrix=None):
@@ -27,7 +27,7 @@ def frame(right, up, location):
     return matrix
 
 
-def text(collection, name, body, parent, matrix, size, mat, role="PART"):
+def text(collection, name, body, parent, matrix, size, mat, role=roles.PART):
     """A centred label: a text object in the material ``mat``."""
     curve = bpy.data.curves.new(name, type="FONT")
     curve.body = body
@@ -46,7 +46,7 @@ def shell_sphere(collection, name, parent, radius, colour, roughness, role):
     return sphere
 
 
-def polyline(collection, name, points, parent, mat, depth, role="PART"):
+def polyline(collection, name, points, parent, mat, depth, role=roles.PART):
     """A curve through ``points`` (n, 3) in the parent's coordinates, beveled ``depth`` round."""
     data = bpy.data.curves.new(name, type="CURVE")
     data.dimensions, data.bevel_depth = "3D", depth
@@ -74,7 +74,7 @@ def _plate(collection, root, label, size, prefix):
     mesh = bpy.data.meshes.new(f"{prefix} Label Plate")
     mesh.from_pydata([(x0, y0, -0.002), (x1, y0, -0.002), (x1, y1, -0.002), (x0, y1, -0.002)], [], [(0, 1, 2, 3)])
     mesh.materials.append(materials.flat(f"QD {prefix} Label Plate", PLATE_COLOUR))
-    return link(collection, f"{prefix} Label Plate", mesh, root, "PART", label.matrix_basis.copy())
+    return link(collection, f"{prefix} Label Plate", mesh, root, roles.PART, label.matrix_basis.copy())
 
 
 def plated_labels(collection, root, prefix, labels):
@@ -89,7 +89,7 @@ def plated_labels(collection, root, prefix, labels):
         )
         texts[-1].data.font = font
     plates = [_plate(collection, root, label, size, prefix) for label, (_, _, size) in zip(texts, labels)]
-    holder = link(collection, f"{prefix} Labels", bpy.data.meshes.new(f"{prefix} Labels"), root, "PART")
+    holder = link(collection, f"{prefix} Labels", bpy.data.meshes.new(f"{prefix} Labels"), root, roles.PART)
     pieces = meshes.replace_mesh(holder, texts + plates, f"{prefix} Labels")
     for (body, _, _), vertices in zip(labels, pieces):
         holder.vertex_groups.new(name=body).add(list(vertices), 1.0, "REPLACE")

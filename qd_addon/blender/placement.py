@@ -14,10 +14,10 @@ from mathutils import Matrix, Vector
 
 from ..core import belt as core_belt
 from ..presentation import eyepoint
-from . import lookup
+from . import lookup, roles
 
-RIG_ROLES = ("ROOT", "DIRAC_RIG", "PATHS", "ROTATION_BALL")  # the top object of each kind of rig
-BELT_ROLES = ("BELT", "FOLLOWER")  # a demonstrator's belt, and one that follows an object
+RIG_ROLES = (roles.ROOT, roles.DIRAC_RIG, roles.PATHS, roles.ROTATION_BALL)  # the top object of each kind of rig
+BELT_ROLES = (roles.BELT, roles.FOLLOWER)  # a demonstrator's belt, and one that follows an object
 GAP = 0.2  # between two bounding boxes, in scene units
 GEOMETRY = {"MESH", "CURVE", "SURFACE", "META", "FONT", "VOLUME", "POINTCLOUD", "CURVES", "GPENCIL", "GREASEPENCIL"}
 MARKER_HALF_SIZE = 0.25  # the room a camera or a light takes, in scene units
@@ -130,7 +130,7 @@ def occupied(scene, root):
             continue
         if obj.qd.role in RIG_ROLES:
             box = world_box(obj)
-        elif obj.qd.role == "NONE" and (obj.type in GEOMETRY or obj.type in {"CAMERA", "LIGHT"}):
+        elif obj.qd.role == roles.NONE and (obj.type in GEOMETRY or obj.type in {"CAMERA", "LIGHT"}):
             box = _object_box(obj)
         else:
             continue  # a part of a rig, counted with its rig

@@ -47,7 +47,7 @@ import bpy
 import numpy as np
 
 from .. import handlers, safe_write, timeline
-from ..blender import animation, lookup, materials
+from ..blender import animation, lookup, materials, roles
 from ..core import quat, rotation_ball
 from ..core.belt import as_belt_state
 from ..kinds import ball_display
@@ -358,7 +358,7 @@ def _copy_for_export(obj, collection, frames, matrices, positions=None, keep=Non
     copy.constraints.clear()
     copy.animation_data_clear()
     copy.parent = None
-    copy.qd.role = "NONE"  # the handlers leave it alone
+    copy.qd.role = roles.NONE  # the handlers leave it alone
     collection.objects.link(copy)
     copy.rotation_mode = "QUATERNION"
     decomposed = [_decompose(m) for m in matrices]

@@ -25,21 +25,20 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Vector
 
-from ..blender import animation, materials, meshes, objects
+from ..blender import animation, materials, meshes, objects, roles
 from ..core import belt as core_belt
 from ..core import quat, rotation_ball
 
-ROLE = "ROTATION_BALL"
-PATH_ROLE, MARKER_ROLE = "BALL_PATH", "BALL_MARKER"
+ROLE = roles.ROTATION_BALL
 ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
     (
-        "ROTATION_BALL",
+        roles.ROTATION_BALL,
         "Rotation Ball",
         "The tag's rotations in the ball of radius pi, antipodes of its surface one",
         14,
     ),
-    ("BALL_PATH", "Ball Path", "The path of a rotation ball, revealed up to the current frame", 15),
-    ("BALL_MARKER", "Ball Marker", "The marker at the tag's rotation in a rotation ball", 16),
+    (roles.BALL_PATH, "Ball Path", "The path of a rotation ball, revealed up to the current frame", 15),
+    (roles.BALL_MARKER, "Ball Marker", "The marker at the tag's rotation in a rotation ball", 16),
 )
 STAMPED = False
 RADIUS = 0.5  # the ball's radius, pi, in the display's own units
@@ -69,7 +68,7 @@ def find(scene, belt):
 def parts(ball):
     """(path, marker) children of a ball, by role."""
     found = {child.qd.role: child for child in ball.children}
-    return found.get(PATH_ROLE), found.get(MARKER_ROLE)
+    return found.get(roles.BALL_PATH), found.get(roles.BALL_MARKER)
 
 
 # --- the tag's rotations -------------------------------------------------------------------------
@@ -283,7 +282,7 @@ def _line(collection, root, name, points, mat, closed=False):
     """A thin tube along ``points`` (the ball's units): an axis, the great circle."""
     mesh = meshes.tube(bpy.data.meshes.new(name), points, LINE_RADIUS, segments=6, closed=closed)
     mesh.materials.append(mat)
-    return objects.link(collection, name, mesh, root, "PART")
+    return objects.link(collection, name, mesh, root, roles.PART)
 
 
 def add_ball(context, belt, location, labels=True):
@@ -295,18 +294,18 @@ def add_ball(context, belt, location, labels=True):
     root.matrix_world = Matrix.LocRotScale(Vector(location), stand.to_quaternion(), None)
     root.empty_display_size = 0.1
     root.qd.ball_source = belt
-    objects.shell_sphere(collection, "Ball Shell", root, RADIUS, SHELL_COLOUR, 0.3, "PART")
+    objects.shell_sphere(collection, "Ball Shell", root, RADIUS, SHELL_COLOUR, 0.3, roles.PART)
     angles = np.linspace(0.0, 2.0 * np.pi, 96, endpoint=False)
     circle = RADIUS * np.stack([np.cos(angles), np.zeros_like(angles), np.sin(angles)], axis=1)
     _line(collection, root, "Ball i-k Circle", circle, materials.material("QD Ball Circle", CIRCLE_COLOUR), closed=True)
     for axis, direction in zip("ijk", np.eye(3)):
         mat = materials.material(f"QD Axis {axis}", materials.AXIS_COLOURS[axis])
         _line(collection, root, f"Ball {axis} Axis", RADIUS * np.linspace(-direction, direction, 2), mat)
-    path = objects.link(collection, "Ball Path", bpy.data.meshes.new("Ball Path"), root, PATH_ROLE)
+    path = objects.link(collection, "Ball Path", bpy.data.meshes.new("Ball Path"), root, roles.BALL_PATH)
     path.modifiers.new("QD Reveal", "NODES").node_group = reveal_group()
     marker_mesh = meshes.uv_sphere(bpy.data.meshes.new("Ball Marker"), MARKER_RADIUS, rings=8, segments=16)
     marker_mesh.materials.append(materials.flat("QD Ball Marker", MARKER_COLOUR))
-    objects.link(collection, "Ball Marker", marker_mesh, root, MARKER_ROLE)
+    objects.link(collection, "Ball Marker", marker_mesh, root, roles.BALL_MARKER)
     if labels:
         objects.plated_labels(
             collection,

@@ -16,23 +16,23 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
-from ..blender import animation, assets, belt_frame, lookup, materials, meshes, objects, validation
+from ..blender import animation, assets, belt_frame, lookup, materials, meshes, objects, roles, validation
 from ..core import belt as core_belt
 from ..core import binary_groups, quat
 from ..presentation import topology
 from ..presentation.tag import HALF_WIDTH as PLATE_HALF_WIDTH
 from ..presentation.tag import LENGTH as PLATE_LENGTH
 
-ROLE = "BELT"
+ROLE = roles.BELT
 ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
     (
-        "ROOT",
+        roles.ROOT,
         "Root",
         "The demonstrator's root, its stand (the fixed end and the axes): move, rotate or scale it to place the demonstrator",
         1,
     ),
-    ("BELT", "Belt", "The belt; it carries the demonstrator's state", 2),
-    ("TAG", "Tag", "The tag at the free end of the belt", 3),
+    (roles.BELT, "Belt", "The belt; it carries the demonstrator's state", 2),
+    (roles.TAG, "Tag", "The tag at the free end of the belt", 3),
 )
 STAMPED = True  # its state, the belt's w, is read out in renders
 
@@ -65,7 +65,7 @@ SOLID_COLOURS = ((0.9, 0.9, 0.86, 1.0), (0.95, 0.6, 0.12, 1.0), (0.25, 0.55, 0.9
 def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
     """Create a demonstrator in the 1 state at ``location``; returns its belt object."""
     collection = context.collection
-    root = objects.link(collection, "Quaternion Demonstrator", bpy.data.meshes.new("QD Stand"), None, "ROOT")
+    root = objects.link(collection, "Quaternion Demonstrator", bpy.data.meshes.new("QD Stand"), None, roles.ROOT)
     root.location = location
     root.rotation_euler = PAPER_TO_WORLD
 
@@ -73,7 +73,7 @@ def add_demonstrator(context, location=(0.0, 0.0, 0.0)):
     for name, colour in BELT_COLOURS.items():
         belt.data.materials.append(materials.material(name, colour))
     belt.data.materials.append(materials.dark())  # the edges
-    belt.qd.tag = objects.link(collection, "QD Tag", bpy.data.meshes.new("QD Tag"), belt, "TAG")
+    belt.qd.tag = objects.link(collection, "QD Tag", bpy.data.meshes.new("QD Tag"), belt, roles.TAG)
     build_tag(belt)
     build_stand(belt)
     objects.require_interface_lock(context.scene)
@@ -109,7 +109,7 @@ def build_stand(belt):
     vertices form a vertex group named after it ("QD Axis Label i", ...).
     """
     root = belt.parent
-    if root is None or root.qd.role != "ROOT" or root.type != "MESH":
+    if root is None or root.qd.role != roles.ROOT or root.type != "MESH":
         return
     collection = root.users_collection[0]
     rho, half = belt.qd.half_width, 0.5 * belt.qd.thickness
@@ -118,7 +118,7 @@ def build_stand(belt):
         "QD Fixed End",
         meshes.box(bpy.data.meshes.new("QD Fixed End"), (-1.5 * rho, -4 * half, -0.08), (1.5 * rho, 4 * half, 0.0)),
         root,
-        "PART",
+        roles.PART,
     )
     clamp.data.materials.append(materials.dark())
     parts = [clamp]
@@ -150,7 +150,7 @@ def _labelled_plate(collection, tag, settings):
             bpy.data.meshes.new("QD Tag Plate"), (-plate_half_width, -half, 0.0), (plate_half_width, half, plate_length)
         ),
         tag,
-        "PART",
+        roles.PART,
     )
     plate.data.materials.append(materials.material("QD Tag", TAG_COLOUR, roughness=0.7, specular=0.1))
     parts = [plate]
@@ -194,7 +194,7 @@ def _labelled_solid(collection, tag, name, radius):
         )
     mesh.polygons.foreach_set("material_index", [n % len(SOLID_COLOURS) for n in range(len(shape.faces))])
     mesh.update()
-    parts = [objects.link(collection, f"QD {name.title()}", mesh, tag, "PART", Matrix.Translation(centre))]
+    parts = [objects.link(collection, f"QD {name.title()}", mesh, tag, roles.PART, Matrix.Translation(centre))]
     label_size = SOLID_LABEL_SIZE * radius / math.sqrt(len(shape.faces))
     font = bpy.data.fonts.load(assets.path(LABEL_FONT), check_existing=True)
     for number, face in enumerate(shape.faces, start=1):
@@ -228,7 +228,7 @@ def axes(collection, root, origin, length, label_up=(0, 1, 0), label_size=AXIS_L
         rotation = Vector((0, 0, 1)).rotation_difference(direction).to_matrix().to_4x4()
         rotation.translation = origin
         colour = materials.material(f"QD Axis {name}", materials.AXIS_COLOURS[name])
-        arrow_obj = objects.link(collection, f"QD Axis {name}", shape, root, "PART", rotation)
+        arrow_obj = objects.link(collection, f"QD Axis {name}", shape, root, roles.PART, rotation)
         arrow_obj.data.materials.append(colour)
         parts.append(arrow_obj)
         parts.append(

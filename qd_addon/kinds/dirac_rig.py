@@ -17,17 +17,17 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
-from ..blender import animation, lookup, materials, meshes, objects, validation
+from ..blender import animation, lookup, materials, meshes, objects, roles, validation
 from ..core import dirac
 from ..presentation import topology
 from . import demonstrator_rig
 
-ROLE = "DIRAC_RIG"
+ROLE = roles.DIRAC_RIG
 ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
-    ("DIRAC_RIG", "Dirac Rig", "A Dirac belts rig: it carries the deformation's s and t", 5),
-    ("DIRAC_BELTS", "Dirac Belts", "The belts of a Dirac belts rig", 6),
-    ("DIRAC_INNER", "Dirac Inner", "The inner object of a Dirac belts rig: it turns with the inner sphere", 7),
-    ("DIRAC_OUTER", "Dirac Outer", "The outer sphere of a Dirac belts rig", 8),
+    (roles.DIRAC_RIG, "Dirac Rig", "A Dirac belts rig: it carries the deformation's s and t", 5),
+    (roles.DIRAC_BELTS, "Dirac Belts", "The belts of a Dirac belts rig", 6),
+    (roles.DIRAC_INNER, "Dirac Inner", "The inner object of a Dirac belts rig: it turns with the inner sphere", 7),
+    (roles.DIRAC_OUTER, "Dirac Outer", "The outer sphere of a Dirac belts rig", 8),
 )
 STAMPED = False
 THICKNESS = 0.12  # the belts' half thickness, in half widths (the demonstrator's belt: 0.004 / 0.06)
@@ -53,7 +53,7 @@ def undeformed(settings):
 def parts(rig):
     """(belts, inner, outer) children of a rig, by role."""
     found = lookup.children_by_role(rig)
-    return found.get("DIRAC_BELTS"), found.get("DIRAC_INNER"), found.get("DIRAC_OUTER")
+    return found.get(roles.DIRAC_BELTS), found.get(roles.DIRAC_INNER), found.get(roles.DIRAC_OUTER)
 
 
 def belt_materials():
@@ -204,7 +204,7 @@ def _add_axes(collection, rig):
     """The i, j, k arrows and labels beside the ball (lower left, outside the outer sphere), one
     mesh, as the demonstrator has them: in the rig's frame, the paper's, i, j, k along its x, y,
     z, the labels facing +k."""
-    holder = objects.link(collection, "Dirac Axes", bpy.data.meshes.new("Dirac Axes"), rig, "PART")
+    holder = objects.link(collection, "Dirac Axes", bpy.data.meshes.new("Dirac Axes"), rig, roles.PART)
     pieces = demonstrator_rig.axes(collection, holder, origin=Vector((-1.5, -0.8, 0.0)), length=0.4, label_size=0.2)
     demonstrator_rig.replace_with_labelled(holder, pieces, "Dirac Axes")
     return holder
@@ -221,12 +221,12 @@ def add_rig(context, location=(0.0, 0.0, 0.0), count=8, r0=0.3, inner_shape="SPH
     settings = rig.qd_dirac
     settings.count, settings.r0 = count, r0
 
-    objects.link(collection, "Dirac Belts Strips", bpy.data.meshes.new("Dirac Belts Strips"), rig, "DIRAC_BELTS")
-    objects.shell_sphere(collection, "Dirac Outer Sphere", rig, 1.0, (0.7, 0.8, 0.95, 0.12), 0.2, "DIRAC_OUTER")
+    objects.link(collection, "Dirac Belts Strips", bpy.data.meshes.new("Dirac Belts Strips"), rig, roles.DIRAC_BELTS)
+    objects.shell_sphere(collection, "Dirac Outer Sphere", rig, 1.0, (0.7, 0.8, 0.95, 0.12), 0.2, roles.DIRAC_OUTER)
     _add_axes(collection, rig)
     if inner_object is None:
-        inner_object = objects.link(collection, "Dirac Inner", _inner_mesh(inner_shape, r0), rig, "DIRAC_INNER")
-    inner_object.parent, inner_object.qd.role = rig, "DIRAC_INNER"
+        inner_object = objects.link(collection, "Dirac Inner", _inner_mesh(inner_shape, r0), rig, roles.DIRAC_INNER)
+    inner_object.parent, inner_object.qd.role = rig, roles.DIRAC_INNER
     inner_object.matrix_parent_inverse = Matrix.Identity(4)
     inner_object.location = (0.0, 0.0, 0.0)
     objects.require_interface_lock(context.scene)

@@ -25,13 +25,13 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
-from ..blender import path_signature, rotation_path
+from ..blender import path_signature, roles, rotation_path
 from ..core import lift, quat
 from . import demonstrator_rig
 
-ROLE = "FOLLOWER"
+ROLE = roles.FOLLOWER
 ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
-    ("FOLLOWER", "Follower", "A belt that follows an object's rotation: the double cover of its rotation path", 13),
+    (roles.FOLLOWER, "Follower", "A belt that follows an object's rotation: the double cover of its rotation path", 13),
 )
 STAMPED = False
 PATH, FIRST = "qd_follow_path", "qd_follow_first"

@@ -17,16 +17,16 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from ..blender import animation, lookup, materials, meshes, objects
+from ..blender import animation, lookup, materials, meshes, objects, roles
 from ..core import belt as core_belt
 from ..core import paths
 from . import dirac_rig
 
-ROLE = "PATHS"
+ROLE = roles.PATHS
 ROLES = (  # the roles of its objects: (identifier, name, description, the number files store), for obj.qd.role
-    ("PATHS", "Quaternion Paths", "A display of quaternion paths on the S^2 slice of S^3", 9),
-    ("PATHS_CURVE", "Paths Curve", "The path of a quaternion paths display", 10),
-    ("PATHS_MARKER", "Paths Marker", "The marker at the end of a displayed path", 11),
+    (roles.PATHS, "Quaternion Paths", "A display of quaternion paths on the S^2 slice of S^3", 9),
+    (roles.PATHS_CURVE, "Paths Curve", "The path of a quaternion paths display", 10),
+    (roles.PATHS_MARKER, "Paths Marker", "The marker at the end of a displayed path", 11),
 )
 STAMPED = False
 RADIUS = 0.5
@@ -50,7 +50,7 @@ def path_of(source, frame=None):
 def parts(display):
     """(curve, marker) children of a display, by role."""
     found = lookup.children_by_role(display)
-    return found.get("PATHS_CURVE"), found.get("PATHS_MARKER")
+    return found.get(roles.PATHS_CURVE), found.get(roles.PATHS_MARKER)
 
 
 def refresh(display, frame=None):
@@ -110,7 +110,7 @@ def add_display(context, source, location):
     root.location, root.empty_display_size = location, 0.1
     root.rotation_euler = (math.pi / 2, 0.0, 0.0)  # the demonstrator's frame: i right, 1 up, k towards you
     root.qd.paths_source = source
-    objects.shell_sphere(collection, "Paths S2 Slice", root, RADIUS, (0.75, 0.8, 0.9, 0.15), 0.3, "PART")
+    objects.shell_sphere(collection, "Paths S2 Slice", root, RADIUS, (0.75, 0.8, 0.9, 0.15), 0.3, roles.PART)
     angles = np.linspace(0.0, 2.0 * np.pi, 97)
     equator = RADIUS * np.stack([np.cos(angles), np.zeros_like(angles), np.sin(angles)], axis=1)
     objects.polyline(
@@ -129,7 +129,7 @@ def add_display(context, source, location):
         root,
         materials.material("QD Paths Curve", (0.85, 0.2, 0.15, 1.0)),
         0.006,
-        "PATHS_CURVE",
+        roles.PATHS_CURVE,
     )
 
     marker = objects.link(
@@ -137,7 +137,7 @@ def add_display(context, source, location):
         "Paths Marker",
         meshes.uv_sphere(bpy.data.meshes.new("Paths Marker"), 0.025, rings=8, segments=16),
         root,
-        "PATHS_MARKER",
+        roles.PATHS_MARKER,
     )
     marker.data.materials.append(materials.dark())
     objects.plated_labels(

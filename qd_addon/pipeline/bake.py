@@ -14,7 +14,7 @@ add-on renders the same baked frames.
 import numpy as np
 
 from .. import handlers
-from ..blender import animation
+from ..blender import animation, roles
 from . import glyphs, readout_glyphs
 from .holds import distinct_frames
 
@@ -102,5 +102,5 @@ def bake_scene(scene):
             animation.key_shown(_copy_text(display, text, mesh, n), shown, frames)
         display.hide_render = display.hide_viewport = True
     for obj in driven:
-        obj.qd.role = "NONE"  # the handlers and the readouts leave the baked objects alone
+        obj.qd.role = roles.NONE  # the handlers and the readouts leave the baked objects alone
     scene.frame_set(current)

@@ -23,7 +23,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Vector
 
-from ..blender import animation, materials, meshes, objects
+from ..blender import animation, materials, meshes, objects, roles
 from ..kinds import ball_display
 from ..presentation import eyepoint, typeset
 from . import glyphs, viewpoint
@@ -151,7 +151,7 @@ def _outline(scene, camera, ball, segments=96):
     pixel = 2 * viewpoint.view_half_height(scene, camera, centre.length) / scene.render.resolution_y
     mesh = meshes.tube(bpy.data.meshes.new("QD Ball Outline"), points, OUTLINE_PIXELS / 2 * pixel, closed=True)
     mesh.materials.append(materials.flat("QD Ball Outline", ball_display.OUTLINE_COLOUR))
-    return objects.link(scene.collection, "QD Ball Outline", mesh, camera, "NONE")
+    return objects.link(scene.collection, "QD Ball Outline", mesh, camera, roles.NONE)
 
 
 def _text(scene, camera, name, text, material, x, y, height):

@@ -11,7 +11,7 @@ import functools
 
 import bpy
 
-from ..blender import animation
+from ..blender import animation, roles
 from ..core.belt import as_belt_state
 from ..kinds import follower
 from ..presentation import typeset
@@ -69,7 +69,7 @@ def readouts(scene):
     return [
         (obj, obj["qd_belt"])
         for obj in scene.objects
-        if obj.get("qd_belt") is not None and obj["qd_belt"].qd.role in ("BELT", follower.ROLE)
+        if obj.get("qd_belt") is not None and obj["qd_belt"].qd.role in (roles.BELT, follower.ROLE)
     ]
 
 

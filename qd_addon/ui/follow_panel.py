@@ -7,7 +7,7 @@ import bpy
 from bpy.props import CollectionProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
 from .. import follow_updates
-from ..blender import objects, quaternion_curves, rotation_path
+from ..blender import objects, quaternion_curves, roles, rotation_path
 from ..kinds import follower
 from . import labels
 
@@ -170,7 +170,7 @@ class QD_OT_attach_belt(bpy.types.Operator):
         if context.scene is None or context.collection is None or obj is None:
             cls.poll_message_set("Select the object whose rotation the belt should follow")
             return False
-        if obj.qd.role != "NONE":
+        if obj.qd.role != roles.NONE:
             cls.poll_message_set("Select an object of your own, not a part of qd's demonstrators")
             return False
         return True

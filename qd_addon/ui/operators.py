@@ -7,7 +7,7 @@ from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
 from mathutils import Vector
 
 from .. import timeline
-from ..blender import lookup, objects, placement, stamp
+from ..blender import lookup, objects, placement, roles, stamp
 from ..kinds import ball_display, demonstrator_rig, dirac_rig, paths_display
 from ..presentation.program import parse
 from . import overlay
@@ -205,7 +205,7 @@ class QD_OT_add_dirac_belts(_AddOperator, bpy.types.Operator):
         chosen = None
         if self.inner == "SELECTED":
             chosen = context.active_object
-            if chosen is None or chosen.type != "MESH" or chosen.qd.role != "NONE":
+            if chosen is None or chosen.type != "MESH" or chosen.qd.role != roles.NONE:
                 self.report({"ERROR"}, "Select a mesh object (not part of a demonstrator) for the inner object")
                 return {"CANCELLED"}
             size = max(chosen.dimensions) or 1.0

@@ -1,11 +1,14 @@
 """The kinds of driven object: each satisfies the Kind protocol, and the handlers and the bake
 loop over exactly them."""
 
+import ast
+from pathlib import Path
+
 import bpy
 import numpy as np
 
 from qd_addon import handlers, kinds, properties
-from qd_addon.blender import belt_frame
+from qd_addon.blender import belt_frame, roles
 from qd_addon.kinds import ball_display, demonstrator_rig, dirac_rig, follower, paths_display
 from tests.addon.helpers import evaluated_vertices
 
@@ -129,3 +132,48 @@ def test_the_roles_are_the_kinds_own_with_the_numbers_files_store():
     assert [(item.identifier, item.value) for item in enum.enum_items] == [(i, n) for i, _, _, n in items]
     stored = {"NONE": 0, "ROOT": 1, "BELT": 2, "TAG": 3, "PART": 4, "DIRAC_RIG": 5, "FOLLOWER": 13, "BALL_MARKER": 16}
     assert {identifier: number for identifier, *_, number in items if identifier in stored} == stored
+
+
+def role_literals(source):
+    """The string literals in ``source`` spelling a role identifier where no role is meant: none
+    but the tag's shape "TAG" (``tag_shape``, its property and its comparisons) and GPU state."""
+    identifiers = {value for name, value in vars(roles).items() if name.isupper()}
+    tree = ast.parse(source)
+    meant_otherwise = set()
+    for node in ast.walk(tree):
+        compared = isinstance(node, ast.Compare) and any(
+            isinstance(side, ast.Attribute) and side.attr == "tag_shape" for side in (node.left, *node.comparators)
+        )
+        shape = isinstance(node, ast.AnnAssign) and getattr(node.target, "id", None) == "tag_shape"
+        gpu = isinstance(node, ast.Call) and getattr(node.func, "attr", None) == "blend_set"
+        if compared or shape or gpu:
+            meant_otherwise.update(id(inner) for inner in ast.walk(node))
+    return [
+        (node.lineno, node.value)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Constant) and node.value in identifiers and id(node) not in meant_otherwise
+    ]
+
+
+def test_each_role_is_named_once_in_roles_and_nowhere_spelled_out():
+    """``obj.qd.role``'s identifiers are exactly ``blender.roles``' constants, and no module of
+    the add-on spells one out: they all name it by the constant."""
+    constants = {name: value for name, value in vars(roles).items() if name.isupper()}
+    assert all(name == value for name, value in constants.items())
+    assert sorted(identifier for identifier, *_ in properties.ROLES) == sorted(constants.values())
+    package = Path(roles.__file__).parents[1]
+    spelled = {
+        str(path.relative_to(package)): found
+        for path in sorted(package.rglob("*.py"))
+        if path != Path(roles.__file__) and (found := role_literals(path.read_text(encoding="utf-8")))
+    }
+    assert spelled == {}
+
+
+def test_role_literals_finds_a_role_spelled_out_but_not_the_tag_shape():
+    source = """
+belt.qd.role = "BELT"
+if obj.qd.tag_shape == "TAG" and obj.qd.role in ("PART", roles.TAG):
+    gpu.state.blend_set("NONE")
+"""
+    assert role_literals(source) == [(2, "BELT"), (3, "PART")]
