@@ -257,7 +257,7 @@ export class Demonstrator {
     return states;
   }
 
-  hold(axis, turn) {
+  turn(axis, turn) {
     const u = AXES[axis], bound = this.maxStepsForTurn(turn), states = [];
     let turned = 0;
     for (let n = 0; n < bound; n++) {
@@ -291,7 +291,7 @@ export class Demonstrator {
 // The same grammar to the character: ASCII's white space, ASCII decimal numbers, captions of what
 // the captions' fonts set, strings taken as code points (as Python's), the same messages.
 
-const MAX_TOKENS = 1000, MAX_CHARACTERS = 20000, MAX_HOLD_DEGREES = 7200, MAX_PAUSE_SECONDS = 600;
+const MAX_TOKENS = 1000, MAX_CHARACTERS = 20000, MAX_TURN_DEGREES = 7200, MAX_PAUSE_SECONDS = 600;
 const MAX_CAPTION_CHARACTERS = 200;
 const SYNTAX = 'expected i, j, k, -i, -j, -k, reset, trick, pause, pause:SECONDS, hold:AXIS:DEGREES, '
   + '"caption", +"caption" or ="caption" (after a move)';
@@ -388,7 +388,7 @@ function makeMove(position, token, caption, added) {
   if (name === 'hold') {
     const second = colon < 0 ? -1 : rest.indexOf(':'), axis = second < 0 ? rest : rest.slice(0, second);
     if (colon < 0 || !(axis in AXES) || second < 0) throw new RangeError(problem(position, token, HOLD_SYNTAX));
-    return { ...move, kind: 'hold', axis, degrees: number(position, token, rest.slice(second + 1), 'the turn', MAX_HOLD_DEGREES) };
+    return { ...move, kind: 'turn', axis, degrees: number(position, token, rest.slice(second + 1), 'the turn', MAX_TURN_DEGREES) };
   }
   throw new RangeError(problem(position, token, 'unknown token'));
 }
@@ -455,13 +455,13 @@ export function parse(text) {
 function moveStates(move, demonstrator) {
   if (move.kind === 'multiply') return demonstrator.multiply(move.axis);
   if (move.kind === 'trick') return demonstrator.beltTrick();
-  if (move.kind === 'hold') return demonstrator.hold(move.axis, move.degrees * (PI / 180));
+  if (move.kind === 'turn') return demonstrator.turn(move.axis, move.degrees * (PI / 180));
   return [];
 }
 
 function maxSteps(move, demonstrator) {
   return { multiply: () => demonstrator.maxStepsForMultiplication(PI / 2), trick: () => demonstrator.beltTrickSteps(),
-           hold: () => demonstrator.maxStepsForTurn(move.degrees * (PI / 180)),
+           turn: () => demonstrator.maxStepsForTurn(move.degrees * (PI / 180)),
            reset: () => Math.ceil(PI / demonstrator.epsilon), pause: () => 0 }[move.kind]();
 }
 
@@ -739,17 +739,17 @@ function algebra(before, move, after) {
 function moving(segment) {
   const move = segment.move;
   if (move.kind === 'multiply') return `${TIMES} ${factor(signed(move.axis))}`;
-  if (move.kind === 'hold') return `holding ${signed(move.axis)}`;
+  if (move.kind === 'turn') return `holding ${signed(move.axis)}`;
   if (move.kind === 'reset') return 'reset';
   return null;
 }
 
 /** _Words.turning: the text while the tag turns over frames [first, last) of ``segment``: moving's,
- * and for a hold whose twist unwinds there to none (after its belt trick) what the readout shows. */
+ * and for a turning hold whose twist unwinds there to none (after its belt trick) what the readout shows. */
 function turning(segment, first, last, w) {
   const move = segment.move;
   if (move === null) return null;
-  if (move.kind === 'hold' && last > first && length(w[last - 1]) < 1e-6 && 1e-6 < length(w[first])) {
+  if (move.kind === 'turn' && last > first && length(w[last - 1]) < 1e-6 && 1e-6 < length(w[first])) {
     return `holding ${signed(move.axis)}: the twist unwinds, the exponent shrinks to 0`;
   }
   return moving(segment);
@@ -770,7 +770,7 @@ export function cues(builder) {
     else {
       if (move.kind === 'reset') held = 'back to 1';
       else if (move.kind === 'trick') held = `${MINUS}1 again, the twist reversed`;
-      else held = algebra(before, move, after) || (move.kind === 'hold' ? `${signed(move.axis)} held through ${formatG(move.degrees)}\u00b0` : moving(segment));
+      else held = algebra(before, move, after) || (move.kind === 'turn' ? `${signed(move.axis)} held through ${formatG(move.degrees)}\u00b0` : moving(segment));
       if (after === '1' && length(segment.state.w) < 1e-6) {
         if (tricked && move.kind !== 'reset') held += '\nback to 1 after 720\u00b0';
         tricked = false;
