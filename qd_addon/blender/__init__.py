@@ -9,7 +9,7 @@
 - ``materials``: materials shared by every kind, made once per file
 - ``meshes``: primitives, topology from index arrays, per-frame vertex writes
 - ``objects``: linking parts under their parent, labels, shells, selection
-- ``roles``: the identifiers of ``obj.qd.role``, each named once
+- ``roles``: the identifiers of an object's role, each named once
 - ``placement``: new rigs clear of everything else; views and cameras from the paper's eyepoint
 - ``stamp``: the readout burnt into renders (the render stamp's note)
 - ``rotation_path``: an object's or pose bone's rotation sampled frame by frame
