@@ -40,7 +40,8 @@ def test_render_lesson_renders_shows_its_progress_and_stops_with_esc(chroot, dis
     assert seen["after"] == seen["before"] and "QD Belt" in seen["before"]["objects"]
     assert seen["undo"] == ["FINISHED"] and "QD Belt" not in seen["undone"]["objects"]
     shots_taken = sorted(p.name for p in shots.glob("*.png"))
-    assert len(shots_taken) == 7
+    steps = [name[3:-4] for name in shots_taken if not name.endswith("-run2-stopping.png")]  # taken if still stopping
+    assert steps == ["run1-dialog", "run1-rendering", "run1-ended", "run2-dialog", "run2-rendering", "run2-ended"]
     for name in shots_taken:  # the screen itself: Blender's window, not a black or blank image
         assert chroot.probe(shots / name)[1:] == SCREEN
         assert chroot.pixels(shots / name)[0].std() > 10, name

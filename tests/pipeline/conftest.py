@@ -166,12 +166,13 @@ def loudness(samples):
     return float(np.sqrt(np.mean(np.square(samples, dtype=np.float64))))
 
 
-# Blender 5.3's Workbench, as the bpy module here (Mesa's software GL), now and then reads a frame
-# back with a few pixels not yet drawn: one channel of 3 of 9,216 pixels, 18 of 20,736, different
-# from run to run of the same frame (seen in CI and here; never in 4.2 to 5.2). Renders compared
-# across runs allow that many stray pixels there, and no more: anti-aliasing on or off changes
-# 98 % of a frame's pixels, another frame most of them.
-STRAY_PIXELS = 0.002 if bpy.app.version >= (5, 3, 0) else 0.0
+# Blender 5.3's Workbench, as the bpy module here (Mesa's software GL), renders a few pixels of a
+# frame differently from one process to another, by up to 203 levels, the same pixels whenever it
+# does (on the axes and the tag): up to 18 a frame whatever its size (15 of
+# 2,304 at 64x36 in CI, 18 of 20,736), with Mesa on one thread too; never in 4.2 to 5.2. Renders
+# compared across runs allow that many pixels there, and no more: at 64x36 a frame of a move
+# differs from the one before it in 79 pixels or more, and anti-aliasing on or off in 98 %.
+STRAY_PIXELS = 24 if bpy.app.version >= (5, 3, 0) else 0
 
 
 def assert_same_render(actual, expected):
@@ -181,7 +182,7 @@ def assert_same_render(actual, expected):
         np.testing.assert_array_equal(actual, expected)
         return
     differ = np.any(actual != expected, axis=-1)
-    assert differ.mean() <= STRAY_PIXELS, f"{differ.sum()} of {differ.size} pixels differ"
+    assert differ.sum() <= STRAY_PIXELS, f"{differ.sum()} of {differ.size} pixels differ"
 
 
 def assert_same_movie(actual, expected):
