@@ -167,12 +167,13 @@ def loudness(samples):
 
 
 # Blender 5.3's Workbench, as the bpy module here (Mesa's software GL), renders a few pixels of a
-# frame differently from one process to another, by up to 203 levels, the same pixels whenever it
-# does (on the axes and the tag): up to 18 a frame whatever its size (15 of
-# 2,304 at 64x36 in CI, 18 of 20,736), with Mesa on one thread too; never in 4.2 to 5.2. Renders
-# compared across runs allow that many pixels there, and no more: at 64x36 a frame of a move
-# differs from the one before it in 79 pixels or more, and anti-aliasing on or off in 98 %.
-STRAY_PIXELS = 24 if bpy.app.version >= (5, 3, 0) else 0
+# frame differently from one process to another, by up to 216 levels, on the edges of the text
+# (the caption's and the readout's glyphs), the axes and the tag: up to 18 a frame whatever its
+# size (15 of 2,304 at 64x36, 18 of 20,736; more often on a loaded machine), with Mesa on one
+# thread and a fixed hash seed too; never in 4.2 to 5.2. Renders compared across runs allow 40
+# pixels there, about twice that, and no more: at 64x36 a frame of a move differs from the one
+# before it in 79 pixels or more, and anti-aliasing on or off in 98 %.
+STRAY_PIXELS = 40 if bpy.app.version >= (5, 3, 0) else 0
 
 
 def assert_same_render(actual, expected):
