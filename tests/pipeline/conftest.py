@@ -167,13 +167,16 @@ def loudness(samples):
 
 
 # Blender 5.3's Workbench, as the bpy module here (Mesa's software GL), renders a few pixels of a
-# frame differently from one process to another, by up to 216 levels, on the edges of the text
-# (the caption's and the readout's glyphs), the axes and the tag: up to 18 a frame whatever its
-# size (15 of 2,304 at 64x36, 18 of 20,736; more often on a loaded machine), with Mesa on one
-# thread and a fixed hash seed too; never in 4.2 to 5.2. Renders compared across runs allow 40
-# pixels there, about twice that, and no more: at 64x36 a frame of a move differs from the one
-# before it in 79 pixels or more, and anti-aliasing on or off in 98 %.
+# frame differently from one render to another, by up to 216 levels, on the edges of the text,
+# the axes and the tag: up to 34 of 5,184 on a loaded machine, fewer on a quiet one, with a fixed
+# hash seed too; never in 4.2 to 5.2. With Mesa rasterizing on the calling thread
+# (LP_NUM_THREADS=0, set here for the tests' renders and their child processes) 1 pixel in 36
+# frames, or none (which points to a read-back racing the rasterizer threads). Renders
+# compared across runs allow 40 pixels there, and no more: at 64x36 a frame of a move differs
+# from the one before it in 79 pixels or more, and anti-aliasing on or off in 98 %.
 STRAY_PIXELS = 40 if bpy.app.version >= (5, 3, 0) else 0
+if STRAY_PIXELS:
+    os.environ.setdefault("LP_NUM_THREADS", "0")
 
 
 def assert_same_render(actual, expected):
