@@ -13,6 +13,7 @@ ROOT = "ROOT"
 BELT = "BELT"
 TAG = "TAG"
 BELT_FRAME = "BELT_FRAME"  # the frame arrows along a belt (blender.belt_frame)
+FOLLOWER = "FOLLOWER"  # a belt following an object's rotation (kinds.follower)
 
 # A Dirac belts rig (kinds.dirac_rig): the rig (the deformation's s and t) and its objects.
 DIRAC_RIG = "DIRAC_RIG"
@@ -24,8 +25,6 @@ DIRAC_OUTER = "DIRAC_OUTER"
 PATHS = "PATHS"
 PATHS_CURVE = "PATHS_CURVE"
 PATHS_MARKER = "PATHS_MARKER"
-FOLLOWER = "FOLLOWER"  # a belt following an object's rotation (kinds.follower)
-
 
 # A rotation ball (kinds.ball_display) and its revealed path and marker.
 ROTATION_BALL = "ROTATION_BALL"

@@ -18,9 +18,9 @@ from typing import Protocol, runtime_checkable
 class Kind(Protocol):
     """What the handlers and the bake loop over: a module for one kind of driven object.
 
-    ``ROLE`` is the value of ``obj.qd.role`` that marks such an object (from ``blender.roles``); ``ROLES`` the items of
-    that property for the roles of its objects, its own and its parts' ((identifier, name,
-    description, the number files store), ``properties.ROLES``); ``written(obj)`` the
+    ``ROLE`` is the value of ``obj.qd.role`` that marks such an object (from ``blender.roles``);
+    ``ROLES`` the items of that property for the roles of its objects, its own and its parts'
+    ((identifier, name, description, the number files store), ``properties.ROLES``); ``written(obj)`` the
     objects whose mesh (or curve) ``refresh`` writes, which decide the Edit Mode rule
     (``being_edited``); ``STAMPED`` whether its state is a belt's w, read out in the render stamp
     (``blender.stamp``); ``refresh(obj, frame)`` brings the object to its keyed state at ``frame``

@@ -25,7 +25,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Vector
 
-from ..blender import animation, materials, meshes, objects, roles
+from ..blender import animation, lookup, materials, meshes, objects, roles
 from ..core import belt as core_belt
 from ..core import quat, rotation_ball
 
@@ -67,7 +67,7 @@ def find(scene, belt):
 
 def parts(ball):
     """(path, marker) children of a ball, by role."""
-    found = {child.qd.role: child for child in ball.children}
+    found = lookup.children_by_role(ball)
     return found.get(roles.BALL_PATH), found.get(roles.BALL_MARKER)
 
 
